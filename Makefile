@@ -1,0 +1,153 @@
+# facespline — see config.mk for the knobs, README.md for the two commands.
+include config.mk
+
+# B is the build folder; the sanitizer pass of `make check` uses $(B)/san.
+B = build
+# WERROR is empty for `make` and -Werror for `make check`.
+WERROR =
+# EXTRA is added to every compile and link (the sanitizer pass sets it).
+EXTRA =
+
+CORE_SRC   = $(wildcard src/*.c)
+RENDER_SRC = $(wildcard src/render/*.c)
+TOOLC_SRC  = $(wildcard tools/common/*.c)
+TOOL_SRC   = $(wildcard tools/*.c)
+BENCH_SRC  = $(wildcard bench/*.c)
+TEST_SRC   = $(wildcard tests/test_*.c)
+TUTIL_SRC  = $(wildcard tests/util/*.c)
+FUZZ_SRC   = $(wildcard tests/fuzz/fuzz_*.c)
+HEADERS    = include/facespline.h $(wildcard include/facespline/*.h)
+MAN1       = $(wildcard man/*.1)
+MAN3       = $(wildcard man/*.3)
+MAN5       = $(wildcard man/*.5)
+
+obj = $(patsubst %.c,$(B)/obj/%.o,$(1))
+
+CORE_LIB   = $(B)/libfacespline.a
+RENDER_LIB = $(B)/libfacespline-render.a
+TOOLC_LIB  = $(B)/libfsptool.a
+FACERENDER = $(B)/facerender
+BENCHES    = $(patsubst bench/%.c,$(B)/%,$(BENCH_SRC))
+TESTS      = $(patsubst tests/%.c,$(B)/%,$(TEST_SRC))
+FUZZERS    = $(patsubst tests/fuzz/%.c,$(B)/%,$(FUZZ_SRC))
+
+ALL_CFLAGS = $(CFLAGS) $(WERROR) $(EXTRA) $(CPPFLAGS) -MMD -MP
+# Tools, benchmarks and tests may use POSIX (clock_gettime, rename, isatty); the core may not.
+POSIX = -D_POSIX_C_SOURCE=200809L
+OUT_CFLAGS = $(POSIX) -Itools/common $(PNG_CFLAGS) $(OSMESA_CFLAGS) $(EXR_CFLAGS)
+OUT_LIBS = $(RENDER_LIB) $(CORE_LIB) $(OSMESA_LIBS) $(EXR_LIBS) $(PNG_LIBS) -lm -lpthread
+
+all: $(CORE_LIB) $(RENDER_LIB) $(FACERENDER) $(BENCHES)
+
+# Rebuild everything when the compiler or its flags change.
+$(B)/flags: FORCE
+	@mkdir -p $(B)
+	@echo '$(CC) $(ALL_CFLAGS) $(LDFLAGS)' | cmp -s - $@ || echo '$(CC) $(ALL_CFLAGS) $(LDFLAGS)' > $@
+
+$(B)/obj/src/render/%.o: src/render/%.c $(B)/flags
+	@mkdir -p $(@D)
+	$(CC) $(ALL_CFLAGS) $(OSMESA_CFLAGS) $(PNG_CFLAGS) $(EXR_CFLAGS) -c $< -o $@
+
+$(B)/obj/src/%.o: src/%.c $(B)/flags
+	@mkdir -p $(@D)
+	$(CC) $(ALL_CFLAGS) -c $< -o $@
+
+$(B)/obj/tests/%.o: tests/%.c $(B)/flags
+	@mkdir -p $(@D)
+	$(CC) $(ALL_CFLAGS) $(OUT_CFLAGS) -Itests/util $(CMOCKA_CFLAGS) -c $< -o $@
+
+$(B)/obj/%.o: %.c $(B)/flags
+	@mkdir -p $(@D)
+	$(CC) $(ALL_CFLAGS) $(OUT_CFLAGS) -c $< -o $@
+
+$(CORE_LIB): $(call obj,$(CORE_SRC))
+	@rm -f $@
+	$(AR) rcs $@ $^
+$(RENDER_LIB): $(call obj,$(RENDER_SRC))
+	@rm -f $@
+	$(AR) rcs $@ $^
+$(TOOLC_LIB): $(call obj,$(TOOLC_SRC))
+	@rm -f $@
+	$(AR) rcs $@ $^
+
+$(FACERENDER): $(call obj,$(TOOL_SRC)) $(TOOLC_LIB) $(RENDER_LIB) $(CORE_LIB)
+	$(CC) $(EXTRA) $(LDFLAGS) -o $@ $(call obj,$(TOOL_SRC)) $(TOOLC_LIB) $(OUT_LIBS)
+
+$(BENCHES): $(B)/%: $(B)/obj/bench/%.o $(TOOLC_LIB) $(RENDER_LIB) $(CORE_LIB)
+	$(CC) $(EXTRA) $(LDFLAGS) -o $@ $< $(TOOLC_LIB) $(OUT_LIBS) $(QHULL_LIBS)
+
+$(B)/test_%: $(B)/obj/tests/test_%.o $(call obj,$(TUTIL_SRC)) $(TOOLC_LIB) $(RENDER_LIB) $(CORE_LIB)
+	$(CC) $(EXTRA) $(LDFLAGS) -o $@ $< $(call obj,$(TUTIL_SRC)) $(TOOLC_LIB) $(OUT_LIBS) $(QHULL_LIBS) $(CMOCKA_LIBS)
+
+# Fuzz targets: with gcc a deterministic mutation driver (run by `make check`);
+# `make fuzz` builds them with clang's libFuzzer instead.
+$(B)/fuzz_%: $(B)/obj/tests/fuzz/fuzz_%.o $(B)/obj/tests/fuzz/driver.o $(CORE_LIB)
+	$(CC) $(EXTRA) $(LDFLAGS) -o $@ $^ -lm
+
+tests: $(TESTS) $(FUZZERS) $(FACERENDER) $(BENCHES)
+
+# `make check`: -Werror build, every suite, the suites again under ASan + UBSan,
+# headers on their own, the core's symbols, and the man pages.
+check:
+	$(MAKE) WERROR=-Werror tests
+	sh tests/run.sh $(B)
+	sh tests/check_headers.sh "$(CC) $(CPPFLAGS) $(WARN) -Werror" $(HEADERS)
+	sh tests/check_core_symbols.sh $(CORE_LIB)
+	sh tests/check_man.sh man/*.[0-9]
+	$(MAKE) B=$(B)/san WERROR=-Werror EXTRA="$(SANFLAGS)" OPT="-O1 -g" tests
+	FSP_SANITIZED=1 sh tests/run.sh $(B)/san
+
+bench: $(BENCHES)
+	@for b in $(BENCHES); do echo "== $$b"; $$b || exit 1; done
+
+demo:
+	@sh tools/install-deps.sh $(DEBS)
+	$(MAKE) all
+	$(FACERENDER) demo -o demo
+
+fuzz:
+	$(MAKE) B=$(B)/libfuzzer CC=clang EXTRA="-fsanitize=fuzzer-no-link,address,undefined" $(CORE_LIB)
+	@for f in $(FUZZ_SRC); do n=$$(basename $$f .c); \
+	  echo "== $$n"; \
+	  clang $(CPPFLAGS) -fsanitize=fuzzer,address,undefined -g -O1 $$f $(B)/libfuzzer/libfacespline.a -lm -o $(B)/libfuzzer/$$n || exit 1; \
+	  mkdir -p $(B)/libfuzzer/corpus-$$n; \
+	  $(B)/libfuzzer/$$n -max_total_time=$${FUZZ_SECONDS:-60} $(B)/libfuzzer/corpus-$$n tests/fuzz/seeds/$$n || exit 1; \
+	done
+
+install: all
+	mkdir -p $(DESTDIR)$(PREFIX)/lib $(DESTDIR)$(PREFIX)/include/facespline $(DESTDIR)$(PREFIX)/bin \
+	  $(DESTDIR)$(MANPREFIX)/man1 $(DESTDIR)$(MANPREFIX)/man3 $(DESTDIR)$(MANPREFIX)/man5 \
+	  $(DESTDIR)$(PREFIX)/share/facespline
+	cp -f $(CORE_LIB) $(RENDER_LIB) $(DESTDIR)$(PREFIX)/lib/
+	cp -f include/facespline.h $(DESTDIR)$(PREFIX)/include/
+	cp -f include/facespline/*.h $(DESTDIR)$(PREFIX)/include/facespline/
+	cp -f $(FACERENDER) $(DESTDIR)$(PREFIX)/bin/
+	for m in $(MAN1); do cp -f $$m $(DESTDIR)$(MANPREFIX)/man1/; done
+	for m in $(MAN3); do cp -f $$m $(DESTDIR)$(MANPREFIX)/man3/; done
+	for m in $(MAN5); do cp -f $$m $(DESTDIR)$(MANPREFIX)/man5/; done
+	for f in data/share/*; do [ -e "$$f" ] && cp -f $$f $(DESTDIR)$(PREFIX)/share/facespline/ || true; done
+
+uninstall:
+	rm -f $(DESTDIR)$(PREFIX)/lib/libfacespline.a $(DESTDIR)$(PREFIX)/lib/libfacespline-render.a
+	rm -rf $(DESTDIR)$(PREFIX)/include/facespline $(DESTDIR)$(PREFIX)/include/facespline.h
+	rm -f $(DESTDIR)$(PREFIX)/bin/facerender
+	rm -rf $(DESTDIR)$(PREFIX)/share/facespline
+
+options:
+	@echo "facespline $(VERSION) build options:"
+	@echo "CC        = $(CC)"
+	@echo "CFLAGS    = $(CFLAGS) $(WERROR) $(EXTRA)"
+	@echo "CPPFLAGS  = $(CPPFLAGS)"
+	@echo "LDFLAGS   = $(LDFLAGS)"
+	@echo "PREFIX    = $(PREFIX)"
+	@echo "SANFLAGS  = $(SANFLAGS)"
+	@echo "libs      = $(OSMESA_LIBS) $(EXR_LIBS) $(PNG_LIBS) (renderer, tools); $(QHULL_LIBS) $(CMOCKA_LIBS) (tests, benchmarks)"
+
+clean:
+	rm -rf $(B) demo
+
+FORCE:
+.PHONY: all tests check bench demo fuzz install uninstall options clean FORCE
+.SECONDARY:
+
+-include $(shell find $(B) -name '*.d' 2>/dev/null)

@@ -1,0 +1,36 @@
+# facespline build configuration: the knobs. The rules are in Makefile.
+VERSION = 0.1.0
+
+PREFIX = /usr/local
+MANPREFIX = $(PREFIX)/share/man
+DESTDIR =
+
+CC = cc
+AR = ar
+PKG_CONFIG = pkg-config
+
+# Warnings of STYLE.md; `make check` adds -Werror.
+WARN = -std=c99 -Wall -Wextra -Wpedantic -Wshadow -Wconversion \
+       -Wstrict-prototypes -Wmissing-prototypes
+OPT = -O2 -g
+CFLAGS = $(OPT) $(WARN)
+CPPFLAGS = -Iinclude
+LDFLAGS =
+
+# ASan + UBSan flags used by the second pass of `make check`.
+SANFLAGS = -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all
+
+# Libraries of the tools, the renderer and the tests (never the core).
+PNG_CFLAGS = $$($(PKG_CONFIG) --cflags libpng)
+PNG_LIBS = $$($(PKG_CONFIG) --libs libpng)
+OSMESA_CFLAGS = $$($(PKG_CONFIG) --cflags osmesa)
+OSMESA_LIBS = $$($(PKG_CONFIG) --libs osmesa)
+EXR_CFLAGS = $$($(PKG_CONFIG) --cflags OpenEXR)
+EXR_LIBS = -lOpenEXRCore-3_1
+CMOCKA_CFLAGS = $$($(PKG_CONFIG) --cflags cmocka)
+CMOCKA_LIBS = $$($(PKG_CONFIG) --libs cmocka)
+QHULL_LIBS = -lqhull_r
+
+# Debian packages `make demo` and `.ci/run` install when they are missing.
+# (one line: .ci/run reads it with sed before make is known to be installed)
+DEBS = build-essential pkg-config libcmocka-dev libpng-dev libosmesa6-dev libopenexr-dev libqhull-dev groff-base

@@ -1,0 +1,16 @@
+/* include/facespline.h — all of libfacespline. See facespline(3). */
+#ifndef FACESPLINE_H
+#define FACESPLINE_H
+
+#include "facespline/config.h"
+#include "facespline/diag.h"
+#include "facespline/bspline.h"
+#include "facespline/solve.h"
+#include "facespline/scan.h"
+#include "facespline/landmark.h"
+#include "facespline/mask.h"
+#include "facespline/param.h"
+#include "facespline/fit.h"
+#include "facespline/synth.h"
+
+#endif

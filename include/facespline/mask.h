@@ -1,0 +1,90 @@
+/* include/facespline/mask.h — the canonical mask: a bicubic B-spline surface of 13 x 16
+ * control points with clamped uniform knots, texture coordinates per control point, and
+ * trim curves (closed polygons in (u, w) parameter space) that cut out eyes and mouth.
+ *
+ * Control point (r, c): row r = 0..12 from forehead to chin (parameter u in [0, 10]),
+ * column c = 0..15 from the subject's right to the subject's left (w in [0, 13]). Columns
+ * c and 15 - c are mirror pairs. Each control point holds x y z s t. */
+#ifndef FACESPLINE_MASK_H
+#define FACESPLINE_MASK_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "facespline/bspline.h"
+#include "facespline/config.h"
+#include "facespline/diag.h"
+#include "facespline/landmark.h"
+
+#define FSP_NAME_MAX 32
+#define FSP_TRIM_MAX 8
+#define FSP_TRIM_MAX_POINTS 128
+#define FSP_PATH_MAX 256
+
+typedef struct fsp_trim {
+    char name[FSP_NAME_MAX];
+    int n;                                /* 3..FSP_TRIM_MAX_POINTS */
+    fsp_real uw[FSP_TRIM_MAX_POINTS][2];  /* (u, w) of each vertex */
+} fsp_trim;
+
+typedef struct fsp_mask {
+    fsp_real cp[FSP_MASK_ROWS][FSP_MASK_COLS][FSP_MASK_DIM];
+    int ntrims;
+    fsp_trim trims[FSP_TRIM_MAX];
+    char texture[FSP_PATH_MAX];           /* relative to the mask file; "" for none */
+} fsp_mask;
+
+/* The knot vectors of the canonical mask: u 0 0 0 0 1 .. 9 10 10 10 10 (17 values),
+ * w 0 0 0 0 1 .. 12 13 13 13 13 (20 values). */
+const fsp_real *fsp_mask_knots_u(void);
+const fsp_real *fsp_mask_knots_w(void);
+
+/* A surface descriptor over the mask's control points (all FSP_MASK_DIM values). */
+void fsp_mask_surface(const fsp_mask *mask, fsp_surface *surface);
+
+/* Zero control points, no trims, no texture. */
+void fsp_mask_init(fsp_mask *mask);
+
+/* Replaces the trims by the canonical holes: one polygon around each eye centre
+ * (u, w) = (4, 5) and (4, 8), and one around the mouth between (7, 5) and (7, 8). */
+void fsp_mask_default_trims(fsp_mask *mask);
+
+/* Point (x y z s t) and first partials at (u, w); du/dw may be NULL. */
+void fsp_mask_eval(const fsp_mask *mask, fsp_real u, fsp_real w, fsp_real point[FSP_MASK_DIM],
+                   fsp_real du[FSP_MASK_DIM], fsp_real dw[FSP_MASK_DIM]);
+
+/* The index of the trim polygon containing (u, w) (even-odd rule), or -1. */
+int fsp_mask_trim_at(const fsp_mask *mask, fsp_real u, fsp_real w);
+
+/* The positions of the four characteristic control points, for the face frame. */
+void fsp_mask_feature_points(const fsp_mask *mask, fsp_real p[FSP_FEATURE_COUNT][3]);
+
+/* Reads `facespline-mask 1`. Only the canonical order, size and knots are accepted;
+ * every control point must be given exactly once. On failure `mask` is left as it was. */
+fsp_result fsp_mask_read(fsp_mask *mask, const char *buf, size_t len, fsp_diag *diag);
+
+/* Writes `facespline-mask 1`: knots, 208 cp lines, trims, texture. */
+fsp_result fsp_mask_write(const fsp_mask *mask, fsp_sink_fn sink, void *user);
+
+/* Tessellation on a regular nu x nw grid of parameter values spanning the whole domain
+ * (vertex (i, j) at u = 10 i / (nu - 1), w = 13 j / (nw - 1)), two triangles per cell,
+ * counter-clockwise seen from the front (+z side of the face frame for a fitted face).
+ * Buffers are the caller's; any of normals, texcoords, params may be NULL:
+ *   positions nu*nw*3, normals nu*nw*3, texcoords nu*nw*2 (s t), params nu*nw*2 (u w),
+ *   indices 2*(nu-1)*(nw-1)*3.
+ * Cells whose centre lies inside a trim are left out when skip_trimmed is set (the
+ * renderer instead discards fragments per pixel). Returns the number of triangles
+ * written, or -1 when nu or nw is outside 2..1024. */
+typedef struct fsp_tess {
+    int nu, nw;            /* 0: the defaults 61 and 79 */
+    int skip_trimmed;
+    float *positions, *normals, *texcoords, *params;
+    uint32_t *indices;
+} fsp_tess;
+
+int fsp_mask_tessellate(const fsp_mask *mask, const fsp_tess *tess);
+/* The vertex and index counts for nu x nw (after defaults). */
+int fsp_tess_vertex_count(int nu, int nw);
+int fsp_tess_index_count(int nu, int nw);
+
+#endif

@@ -1,0 +1,296 @@
+/* src/text.c — the line reader and writer shared by every text format. */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "text_int.h"
+
+void fsp_text_init(fsp_text *t, const char *buf, size_t len)
+{
+    memset(t, 0, sizeof *t);
+    t->p = buf;
+    t->end = buf + len;
+    t->lp = t->lend = t->line_start = buf;
+}
+
+static int is_space(char c)
+{
+    return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v';
+}
+
+/* Splits off the next physical line; returns 0 at the end of the input. */
+static int raw_line(fsp_text *t)
+{
+    const char *s, *e, *hash;
+    if (t->p >= t->end)
+        return 0;
+    s = t->p;
+    e = memchr(s, '\n', (size_t)(t->end - s));
+    if (e) {
+        t->p = e + 1;
+    } else {
+        e = t->end;
+        t->p = t->end;
+    }
+    t->line++;
+    hash = memchr(s, '#', (size_t)(e - s));
+    if (hash)
+        e = hash;
+    while (e > s && is_space(e[-1]))
+        e--;
+    t->line_start = s;
+    t->lp = s;
+    t->lend = e;
+    return 1;
+}
+
+int fsp_text_next_line(fsp_text *t)
+{
+    while (raw_line(t)) {
+        while (t->lp < t->lend && is_space(*t->lp))
+            t->lp++;
+        if (t->lp < t->lend)
+            return 1;
+    }
+    t->lp = t->lend;
+    return 0;
+}
+
+int fsp_text_line_done(const fsp_text *t)
+{
+    const char *s = t->lp;
+    while (s < t->lend && is_space(*s))
+        s++;
+    return s >= t->lend;
+}
+
+int fsp_text_word(fsp_text *t, const char **w, size_t *n)
+{
+    const char *s = t->lp, *e;
+    size_t k;
+    while (s < t->lend && is_space(*s))
+        s++;
+    if (s >= t->lend) {
+        t->lp = s;
+        return 0;
+    }
+    e = s;
+    while (e < t->lend && !is_space(*e))
+        e++;
+    *w = s;
+    *n = (size_t)(e - s);
+    k = *n < sizeof t->word - 1 ? *n : sizeof t->word - 1;
+    memcpy(t->word, s, k);
+    t->word[k] = '\0';
+    t->lp = e;
+    return 1;
+}
+
+int fsp_text_accept(fsp_text *t, const char *s)
+{
+    fsp_text save = *t;
+    const char *w;
+    size_t n;
+    if (fsp_text_word(t, &w, &n) && n == strlen(s) && memcmp(w, s, n) == 0)
+        return 1;
+    *t = save;
+    return 0;
+}
+
+static void vfill(fsp_diag *diag, int line, int column, const char *field, const char *fmt,
+                  va_list ap)
+{
+    if (!diag)
+        return;
+    diag->line = line;
+    diag->column = column;
+    snprintf(diag->field, sizeof diag->field, "%s", field ? field : "");
+    vsnprintf(diag->message, sizeof diag->message, fmt, ap);
+}
+
+fsp_result fsp_text_fail(fsp_text *t, fsp_diag *diag, fsp_result r, const char *field,
+                         const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    vfill(diag, t->line, (int)(t->lp - t->line_start) + 1, field, fmt, ap);
+    va_end(ap);
+    return r;
+}
+
+fsp_result fsp_diag_fail(fsp_diag *diag, fsp_result r, int line, const char *field,
+                         const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    vfill(diag, line, 0, field, fmt, ap);
+    va_end(ap);
+    return r;
+}
+
+fsp_result fsp_text_header(fsp_text *t, const char *magic, int version, fsp_diag *diag)
+{
+    const char *w;
+    size_t n;
+    int v;
+    fsp_result r;
+    if (!raw_line(t))
+        return fsp_diag_fail(diag, FSP_E_TRUNCATED, 1, "magic", "empty input, expected '%s %d'",
+                             magic, version);
+    if (!fsp_text_word(t, &w, &n) || n != strlen(magic) || memcmp(w, magic, n) != 0)
+        return fsp_text_fail(t, diag, FSP_E_MAGIC, "magic", "expected '%s', got '%s'", magic,
+                             n ? t->word : "");
+    r = fsp_text_int(t, 0, 1000000, &v, "version", diag);
+    if (r != FSP_OK)
+        return r;
+    if (v != version)
+        return fsp_text_fail(t, diag, FSP_E_VERSION, "version",
+                             "version %d is not supported (this reader knows %d)", v, version);
+    return fsp_text_line_end(t, "version", diag);
+}
+
+fsp_result fsp_text_real(fsp_text *t, fsp_real *v, const char *field, fsp_diag *diag)
+{
+    const char *w;
+    size_t n;
+    char tmp[64], *endp;
+    double d;
+    const char *at = t->lp;
+    if (!fsp_text_word(t, &w, &n))
+        return fsp_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: expected a number, line ends",
+                             field);
+    if (n >= sizeof tmp) {
+        t->lp = at;
+        return fsp_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: number too long", field);
+    }
+    memcpy(tmp, w, n);
+    tmp[n] = '\0';
+    errno = 0;
+    d = strtod(tmp, &endp);
+    if (endp != tmp + n || n == 0) {
+        t->lp = w;
+        return fsp_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: '%s' is not a number", field,
+                             tmp);
+    }
+    if (!isfinite(d) || (errno == ERANGE && fabs(d) > 1.0)) {
+        t->lp = w;
+        return fsp_text_fail(t, diag, FSP_E_NOT_FINITE, field, "%s: '%s' is not finite", field,
+                             tmp);
+    }
+    *v = d;
+    return FSP_OK;
+}
+
+fsp_result fsp_text_int(fsp_text *t, long lo, long hi, int *v, const char *field, fsp_diag *diag)
+{
+    const char *w;
+    size_t n;
+    char tmp[32], *endp;
+    long x;
+    if (!fsp_text_word(t, &w, &n))
+        return fsp_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: expected an integer, line ends",
+                             field);
+    if (n >= sizeof tmp) {
+        t->lp = w;
+        return fsp_text_fail(t, diag, FSP_E_RANGE, field, "%s: '%s' is too long", field,
+                             t->word);
+    }
+    memcpy(tmp, w, n);
+    tmp[n] = '\0';
+    errno = 0;
+    x = strtol(tmp, &endp, 10);
+    if (endp != tmp + n) {
+        t->lp = w;
+        return fsp_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: '%s' is not an integer", field,
+                             tmp);
+    }
+    if (errno == ERANGE || x < lo || x > hi) {
+        t->lp = w;
+        return fsp_text_fail(t, diag, FSP_E_RANGE, field, "%s: %s is outside %ld..%ld", field,
+                             tmp, lo, hi);
+    }
+    *v = (int)x;
+    return FSP_OK;
+}
+
+fsp_result fsp_text_name(fsp_text *t, char *out, size_t cap, const char *field, fsp_diag *diag)
+{
+    const char *w;
+    size_t n;
+    if (!fsp_text_word(t, &w, &n))
+        return fsp_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: expected a name, line ends",
+                             field);
+    if (n >= cap) {
+        t->lp = w;
+        return fsp_text_fail(t, diag, FSP_E_TOO_LARGE, field, "%s: name longer than %zu bytes",
+                             field, cap - 1);
+    }
+    memcpy(out, w, n);
+    out[n] = '\0';
+    return FSP_OK;
+}
+
+fsp_result fsp_text_line_end(fsp_text *t, const char *field, fsp_diag *diag)
+{
+    const char *w;
+    size_t n;
+    const char *at = t->lp;
+    if (fsp_text_word(t, &w, &n)) {
+        t->lp = at;
+        return fsp_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: unexpected '%s' after the entry",
+                             field, t->word);
+    }
+    return FSP_OK;
+}
+
+/* ---- writer ---- */
+
+void fsp_out_init(fsp_out *o, fsp_sink_fn sink, void *user)
+{
+    o->sink = sink;
+    o->user = user;
+    o->len = 0;
+    o->failed = 0;
+}
+
+static void flush(fsp_out *o)
+{
+    if (o->len && !o->failed && o->sink(o->user, o->buf, o->len) != 0)
+        o->failed = 1;
+    o->len = 0;
+}
+
+void fsp_out_printf(fsp_out *o, const char *fmt, ...)
+{
+    char tmp[512];
+    va_list ap;
+    int n;
+    va_start(ap, fmt);
+    n = vsnprintf(tmp, sizeof tmp, fmt, ap);
+    va_end(ap);
+    if (n < 0 || (size_t)n >= sizeof tmp) {
+        o->failed = 1; /* a programming error: no format of ours is that long */
+        return;
+    }
+    if (o->len + (size_t)n > sizeof o->buf)
+        flush(o);
+    memcpy(o->buf + o->len, tmp, (size_t)n);
+    o->len += (size_t)n;
+}
+
+void fsp_out_real(fsp_out *o, fsp_real v)
+{
+    char tmp[40];
+    snprintf(tmp, sizeof tmp, "%.15g", v);
+    if (strtod(tmp, NULL) != v)
+        snprintf(tmp, sizeof tmp, "%.17g", v);
+    fsp_out_printf(o, " %s", tmp);
+}
+
+fsp_result fsp_out_finish(fsp_out *o)
+{
+    flush(o);
+    return o->failed ? FSP_E_IO : FSP_OK;
+}

@@ -1,0 +1,125 @@
+/* tests/util/testutil.c — shared test helpers. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "testutil.h"
+
+void test_assert_near(double got, double want, double tol, const char *expr, const char *file,
+                      int line)
+{
+    if (!(fabs(got - want) <= tol)) {
+        print_error("%s = %.17g, want %.17g (difference %.3g > tolerance %.3g)\n", expr, got,
+                    want, fabs(got - want), tol);
+        _fail(file, line);
+    }
+}
+
+void test_assert_result(fsp_result got, fsp_result want, const fsp_diag *diag, const char *expr,
+                        const char *file, int line)
+{
+    if (got != want) {
+        print_error("%s returned %s (%s), want %s\n", expr, fsp_result_name(got),
+                    fsp_result_string(got), fsp_result_name(want));
+        if (diag)
+            print_error("  diag: line %d column %d field '%s': %s\n", diag->line, diag->column,
+                        diag->field, diag->message);
+        _fail(file, line);
+    }
+}
+
+void test_poison(void *p, size_t bytes)
+{
+    memset(p, 0xA5, bytes);
+}
+
+void test_poison_reals(double *p, size_t n)
+{
+    size_t i;
+    for (i = 0; i < n; i++)
+        p[i] = TEST_POISON;
+}
+
+uint64_t test_rng_next(test_rng *r)
+{
+    uint64_t z = (r->s += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+}
+
+double test_rng_uniform(test_rng *r, double lo, double hi)
+{
+    return lo + (hi - lo) * ((double)(test_rng_next(r) >> 11) * 0x1.0p-53);
+}
+
+double test_rng_normal(test_rng *r)
+{
+    double u = test_rng_uniform(r, 1e-300, 1.0), v = test_rng_uniform(r, 0.0, 1.0);
+    return sqrt(-2.0 * log(u)) * cos(6.283185307179586 * v);
+}
+
+char *test_read_file(const char *path, size_t *len)
+{
+    FILE *f = fopen(path, "rb");
+    char *buf;
+    long n;
+    if (!f)
+        return NULL;
+    fseek(f, 0, SEEK_END);
+    n = ftell(f);
+    fseek(f, 0, SEEK_SET);
+    buf = malloc((size_t)n + 1);
+    if (!buf || fread(buf, 1, (size_t)n, f) != (size_t)n) {
+        free(buf);
+        fclose(f);
+        return NULL;
+    }
+    fclose(f);
+    buf[n] = '\0';
+    *len = (size_t)n;
+    return buf;
+}
+
+int test_buf_sink(void *user, const char *data, size_t len)
+{
+    test_buf *b = user;
+    if (b->len + len + 1 > b->cap) {
+        size_t cap = b->cap ? b->cap : 4096;
+        char *nd;
+        while (b->len + len + 1 > cap)
+            cap *= 2;
+        nd = realloc(b->data, cap);
+        if (!nd)
+            return -1;
+        b->data = nd;
+        b->cap = cap;
+    }
+    memcpy(b->data + b->len, data, len);
+    b->len += len;
+    b->data[b->len] = '\0';
+    return 0;
+}
+
+void test_buf_free(test_buf *b)
+{
+    free(b->data);
+    b->data = NULL;
+    b->len = b->cap = 0;
+}
+
+const char *test_shared_data(void)
+{
+    static const char *const candidates[] = { "../shared/data", "../../shared/data" };
+    struct stat st;
+    const char *env = getenv("FSP_SHARED_DATA");
+    size_t i;
+    if (env && stat(env, &st) == 0)
+        return env;
+    for (i = 0; i < sizeof candidates / sizeof candidates[0]; i++)
+        if (stat(candidates[i], &st) == 0 && S_ISDIR(st.st_mode))
+            return candidates[i];
+    return NULL;
+}

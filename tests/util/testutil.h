@@ -1,0 +1,50 @@
+/* tests/util/testutil.h — helpers every cmocka suite shares. */
+#ifndef FSP_TESTUTIL_H
+#define FSP_TESTUTIL_H
+
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+
+#include "facespline.h"
+
+/* Fails the test, printing both values, when |got - want| > tol (absolute). */
+#define assert_near(got, want, tol) \
+    test_assert_near((double)(got), (double)(want), (double)(tol), #got, __FILE__, __LINE__)
+void test_assert_near(double got, double want, double tol, const char *expr, const char *file,
+                      int line);
+
+/* Fails unless r == FSP_OK, printing the result and the diagnostic. */
+#define assert_ok(r, diag) test_assert_result((r), FSP_OK, (diag), #r, __FILE__, __LINE__)
+#define assert_result(r, want, diag) \
+    test_assert_result((r), (want), (diag), #r, __FILE__, __LINE__)
+void test_assert_result(fsp_result got, fsp_result want, const fsp_diag *diag, const char *expr,
+                        const char *file, int line);
+
+/* A value no computation produces, to fill outputs before a call. */
+#define TEST_POISON (-7.77e300)
+void test_poison(void *p, size_t bytes);
+void test_poison_reals(double *p, size_t n);
+
+/* A small deterministic generator (splitmix64), so tests do not depend on libc's rand. */
+typedef struct test_rng { uint64_t s; } test_rng;
+uint64_t test_rng_next(test_rng *r);
+double test_rng_uniform(test_rng *r, double lo, double hi);
+double test_rng_normal(test_rng *r);
+
+/* Reads a whole file (NULL when absent); caller frees. */
+char *test_read_file(const char *path, size_t *len);
+
+/* Collects a writer's output into a growing buffer (an fsp_sink_fn; user is test_buf). */
+typedef struct test_buf { char *data; size_t len, cap; } test_buf;
+int test_buf_sink(void *user, const char *data, size_t len);
+void test_buf_free(test_buf *b);
+
+
+/* Where the shared development data is ("../shared/data"), or NULL when absent; a test
+ * that needs it calls skip() with a message when NULL. */
+const char *test_shared_data(void);
+
+#endif

@@ -1,0 +1,14 @@
+/* tools/commands.h — the subcommands of facerender; each lives in tools/cmd_*.c and
+ * returns an exit code (TOOL_EXIT_OK, TOOL_EXIT_FAIL, TOOL_EXIT_USAGE). */
+#ifndef FSP_COMMANDS_H
+#define FSP_COMMANDS_H
+
+typedef int (*command_fn)(int argc, char **argv);
+
+/* Fit (tools/cmd_fit.c). */
+int cmd_synth(int argc, char **argv);
+int cmd_fit(int argc, char **argv);
+int cmd_eval(int argc, char **argv);
+int cmd_demo(int argc, char **argv);
+
+#endif

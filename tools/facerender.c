@@ -1,0 +1,50 @@
+/* tools/facerender.c — the facerender command: dispatches to the subcommands. */
+#include <stdio.h>
+#include <string.h>
+
+#include "commands.h"
+#include "tool.h"
+
+static const struct {
+    const char *name;
+    command_fn fn;
+    const char *summary;
+} commands[] = {
+    { "synth", cmd_synth, "write the built-in synthetic face scan" },
+    { "fit", cmd_fit, "fit the 13 x 16 mask to a scan" },
+    { "eval", cmd_eval, "error figures of a mask against a scan" },
+    { "demo", cmd_demo, "synthesise, fit and report (the built-in demo)" },
+};
+
+static void usage(FILE *f)
+{
+    size_t i;
+    fprintf(f, "usage: facerender COMMAND [OPTIONS]\n\ncommands:\n");
+    for (i = 0; i < sizeof commands / sizeof commands[0]; i++)
+        fprintf(f, "  %-8s %s\n", commands[i].name, commands[i].summary);
+    fprintf(f, "\n'facerender COMMAND --help' describes a command; see facerender(1).\n");
+}
+
+int main(int argc, char **argv)
+{
+    size_t i;
+    tool_name = "facerender";
+    if (argc < 2) {
+        usage(stderr);
+        return TOOL_EXIT_USAGE;
+    }
+    if (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") || !strcmp(argv[1], "help")) {
+        usage(stdout);
+        return TOOL_EXIT_OK;
+    }
+    if (!strcmp(argv[1], "--version")) {
+        printf("facerender %s\n", FSP_VERSION_STRING);
+        return TOOL_EXIT_OK;
+    }
+    for (i = 0; i < sizeof commands / sizeof commands[0]; i++)
+        if (!strcmp(argv[1], commands[i].name))
+            return commands[i].fn(argc - 1, argv + 1);
+    tool_error("unknown command '%s'", argv[1]);
+    usage(stderr);
+    return TOOL_EXIT_USAGE;
+}
