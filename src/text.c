@@ -280,12 +280,17 @@ void fsp_out_printf(fsp_out *o, const char *fmt, ...)
     o->len += (size_t)n;
 }
 
+void fsp_format_real(char *out, size_t cap, fsp_real v)
+{
+    snprintf(out, cap, "%.15g", v);
+    if (strtod(out, NULL) != v)
+        snprintf(out, cap, "%.17g", v);
+}
+
 void fsp_out_real(fsp_out *o, fsp_real v)
 {
     char tmp[40];
-    snprintf(tmp, sizeof tmp, "%.15g", v);
-    if (strtod(tmp, NULL) != v)
-        snprintf(tmp, sizeof tmp, "%.17g", v);
+    fsp_format_real(tmp, sizeof tmp, v);
     fsp_out_printf(o, " %s", tmp);
 }
 

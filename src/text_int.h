@@ -81,6 +81,8 @@ void fsp_out_printf(fsp_out *o, const char *fmt, ...)
 /* Writes a real in the shortest of %.15g / %.17g that reads back to the same value,
  * preceded by one space. */
 void fsp_out_real(fsp_out *o, fsp_real v);
+/* The same text into out (at least 32 bytes), with no leading space. */
+void fsp_format_real(char *out, size_t cap, fsp_real v);
 fsp_result fsp_out_finish(fsp_out *o);
 
 #endif

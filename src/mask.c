@@ -1,0 +1,370 @@
+/* src/mask.c — the canonical mask: knots, evaluation, trims, file format, tessellation. */
+#include <assert.h>
+#include <math.h>
+#include <string.h>
+
+#include "facespline/mask.h"
+#include "text_int.h"
+
+static const fsp_real knots_u[FSP_MASK_KNOTS_U] = { 0, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9,
+                                                    10, 10, 10, 10 };
+static const fsp_real knots_w[FSP_MASK_KNOTS_W] = { 0, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10,
+                                                    11, 12, 13, 13, 13, 13 };
+
+const fsp_real *fsp_mask_knots_u(void)
+{
+    return knots_u;
+}
+
+const fsp_real *fsp_mask_knots_w(void)
+{
+    return knots_w;
+}
+
+void fsp_mask_surface(const fsp_mask *mask, fsp_surface *s)
+{
+    s->cp = &mask->cp[0][0][0];
+    s->rows = FSP_MASK_ROWS;
+    s->cols = FSP_MASK_COLS;
+    s->dim = FSP_MASK_DIM;
+    s->knots_u = knots_u;
+    s->knots_w = knots_w;
+    s->order_u = s->order_w = FSP_MASK_ORDER;
+}
+
+void fsp_mask_init(fsp_mask *mask)
+{
+    memset(mask, 0, sizeof *mask);
+}
+
+static void add_trim(fsp_mask *m, const char *name, fsp_real uc, fsp_real wc, fsp_real ru,
+                     fsp_real rw, int lens)
+{
+    fsp_trim *t = &m->trims[m->ntrims++];
+    const int n = 40;
+    int i;
+    memset(t, 0, sizeof *t);
+    strncpy(t->name, name, sizeof t->name - 1);
+    t->n = n;
+    for (i = 0; i < n; i++) {
+        fsp_real a = 6.283185307179586 * (fsp_real)i / (fsp_real)n;
+        fsp_real c = cos(a), s = sin(a);
+        /* A lens (mouth) narrows to points at the corners; an ellipse (eye) does not. */
+        fsp_real squash = lens ? sqrt(fabs(c) < 1.0 ? 1.0 - c * c : 0.0) : 1.0;
+        t->uw[i][0] = uc + ru * s * (lens ? squash : 1.0);
+        t->uw[i][1] = wc + rw * c;
+    }
+}
+
+void fsp_mask_default_trims(fsp_mask *mask)
+{
+    /* Eyes: ellipses around the eye-centre control points (u = 4; w = 5 and 8), about
+     * one control spacing wide. Mouth: a lens between the corner points (u = 7; w = 5..8)
+     * whose tips are the mouth corners. The holes follow the mask as it animates because
+     * they are drawn in parameter space. */
+    mask->ntrims = 0;
+    add_trim(mask, "right_eye", 4.0, 5.0, 0.32, 0.62, 0);
+    add_trim(mask, "left_eye", 4.0, 8.0, 0.32, 0.62, 0);
+    add_trim(mask, "mouth", 7.0, 6.5, 0.28, 1.45, 1);
+}
+
+void fsp_mask_eval(const fsp_mask *mask, fsp_real u, fsp_real w, fsp_real point[FSP_MASK_DIM],
+                   fsp_real du[FSP_MASK_DIM], fsp_real dw[FSP_MASK_DIM])
+{
+    fsp_surface s;
+    fsp_mask_surface(mask, &s);
+    fsp_surface_eval(&s, u, w, point, du, dw);
+}
+
+int fsp_mask_trim_at(const fsp_mask *mask, fsp_real u, fsp_real w)
+{
+    int k;
+    for (k = 0; k < mask->ntrims; k++) {
+        const fsp_trim *t = &mask->trims[k];
+        int i, j, inside = 0;
+        for (i = 0, j = t->n - 1; i < t->n; j = i++) {
+            fsp_real ui = t->uw[i][0], wi = t->uw[i][1], uj = t->uw[j][0], wj = t->uw[j][1];
+            if ((wi > w) != (wj > w) && u < (uj - ui) * (w - wi) / (wj - wi) + ui)
+                inside = !inside;
+        }
+        if (inside)
+            return k;
+    }
+    return -1;
+}
+
+void fsp_mask_feature_points(const fsp_mask *mask, fsp_real p[FSP_FEATURE_COUNT][3])
+{
+    int f, r, c;
+    for (f = 0; f < FSP_FEATURE_COUNT; f++) {
+        fsp_feature_cp((fsp_feature)f, &r, &c);
+        p[f][0] = mask->cp[r][c][0];
+        p[f][1] = mask->cp[r][c][1];
+        p[f][2] = mask->cp[r][c][2];
+    }
+}
+
+/* ---- facespline-mask 1 ---- */
+
+static fsp_result read_knots(fsp_text *t, const fsp_real *want, int n, const char *field,
+                             fsp_diag *diag)
+{
+    int i;
+    fsp_result r;
+    for (i = 0; i < n; i++) {
+        fsp_real v;
+        if ((r = fsp_text_real(t, &v, field, diag)) != FSP_OK)
+            return r;
+        if (v != want[i])
+            return fsp_text_fail(t, diag, FSP_E_UNSUPPORTED, field,
+                                 "%s: knot %d is %g; only the canonical clamped uniform knots are supported",
+                                 field, i, v);
+    }
+    return fsp_text_line_end(t, field, diag);
+}
+
+fsp_result fsp_mask_read(fsp_mask *mask, const char *buf, size_t len, fsp_diag *diag)
+{
+    /* Parsed into a local copy and stored only when the whole file is good. */
+    static const char *const required[4] = { "order", "size", "knots-u", "knots-w" };
+    fsp_mask m;
+    fsp_text t;
+    fsp_result r;
+    int seen[4] = { 0 }, cps = 0, i;
+    unsigned char have[FSP_MASK_ROWS][FSP_MASK_COLS];
+    assert(mask && (buf || len == 0));
+    memset(have, 0, sizeof have);
+    fsp_mask_init(&m);
+    fsp_text_init(&t, buf, len);
+    if ((r = fsp_text_header(&t, "facespline-mask", 1, diag)) != FSP_OK)
+        return r;
+    while (fsp_text_next_line(&t)) {
+        const char *w;
+        size_t n;
+        char kw[16];
+        int k;
+        fsp_text_word(&t, &w, &n);
+        if (n >= sizeof kw)
+            n = sizeof kw - 1;
+        memcpy(kw, w, n);
+        kw[n] = '\0';
+        for (k = 0; k < 4; k++)
+            if (!strcmp(kw, required[k]))
+                break;
+        if (k < 4) {
+            int a, b;
+            if (seen[k])
+                return fsp_text_fail(&t, diag, FSP_E_DUPLICATE, kw, "%s given twice", kw);
+            seen[k] = t.line;
+            if (k == 0 || k == 1) {
+                if ((r = fsp_text_int(&t, 1, 1000000, &a, kw, diag)) != FSP_OK ||
+                    (r = fsp_text_int(&t, 1, 1000000, &b, kw, diag)) != FSP_OK ||
+                    (r = fsp_text_line_end(&t, kw, diag)) != FSP_OK)
+                    return r;
+                if (k == 0 && (a != FSP_MASK_ORDER || b != FSP_MASK_ORDER))
+                    return fsp_text_fail(&t, diag, FSP_E_UNSUPPORTED, kw,
+                                         "order %d %d: only the canonical order 4 4 is supported", a, b);
+                if (k == 1 && (a != FSP_MASK_ROWS || b != FSP_MASK_COLS))
+                    return fsp_text_fail(&t, diag, FSP_E_UNSUPPORTED, kw,
+                                         "size %d %d: only the canonical 13 x 16 net is supported", a, b);
+            } else if ((r = read_knots(&t, k == 2 ? knots_u : knots_w,
+                                       k == 2 ? FSP_MASK_KNOTS_U : FSP_MASK_KNOTS_W, kw, diag)) != FSP_OK) {
+                return r;
+            }
+        } else if (!strcmp(kw, "cp")) {
+            int row, col;
+            fsp_real v[FSP_MASK_DIM];
+            if ((r = fsp_text_int(&t, 0, FSP_MASK_ROWS - 1, &row, "cp", diag)) != FSP_OK ||
+                (r = fsp_text_int(&t, 0, FSP_MASK_COLS - 1, &col, "cp", diag)) != FSP_OK)
+                return r;
+            for (i = 0; i < FSP_MASK_DIM; i++)
+                if ((r = fsp_text_real(&t, &v[i], "cp", diag)) != FSP_OK)
+                    return r;
+            if ((r = fsp_text_line_end(&t, "cp", diag)) != FSP_OK)
+                return r;
+            if (have[row][col])
+                return fsp_text_fail(&t, diag, FSP_E_DUPLICATE, "cp",
+                                     "control point (%d, %d) given twice", row, col);
+            have[row][col] = 1;
+            memcpy(m.cp[row][col], v, sizeof v);
+            cps++;
+        } else if (!strcmp(kw, "trim")) {
+            fsp_trim *tr;
+            int np, j;
+            if (m.ntrims >= FSP_TRIM_MAX)
+                return fsp_text_fail(&t, diag, FSP_E_TOO_LARGE, "trim",
+                                     "more than %d trims", FSP_TRIM_MAX);
+            tr = &m.trims[m.ntrims];
+            if ((r = fsp_text_name(&t, tr->name, sizeof tr->name, "trim", diag)) != FSP_OK)
+                return r;
+            for (j = 0; j < m.ntrims; j++)
+                if (!strcmp(m.trims[j].name, tr->name))
+                    return fsp_text_fail(&t, diag, FSP_E_DUPLICATE, "trim",
+                                         "trim '%s' given twice", tr->name);
+            if ((r = fsp_text_int(&t, 3, FSP_TRIM_MAX_POINTS, &np, "trim", diag)) != FSP_OK) {
+                return r == FSP_E_RANGE ? FSP_E_TOO_LARGE : r;
+            }
+            if ((r = fsp_text_line_end(&t, "trim", diag)) != FSP_OK)
+                return r;
+            for (j = 0; j < np; j++) {
+                if (!fsp_text_next_line(&t))
+                    return fsp_diag_fail(diag, FSP_E_TRUNCATED, t.line, "trim",
+                                         "trim '%s' ends after %d of %d points", tr->name, j, np);
+                if ((r = fsp_text_real(&t, &tr->uw[j][0], "trim u", diag)) != FSP_OK ||
+                    (r = fsp_text_real(&t, &tr->uw[j][1], "trim w", diag)) != FSP_OK ||
+                    (r = fsp_text_line_end(&t, "trim", diag)) != FSP_OK)
+                    return r;
+                if (tr->uw[j][0] < 0 || tr->uw[j][0] > FSP_MASK_UMAX || tr->uw[j][1] < 0 ||
+                    tr->uw[j][1] > FSP_MASK_WMAX)
+                    return fsp_text_fail(&t, diag, FSP_E_RANGE, "trim",
+                                         "trim point (%g, %g) is outside the domain [0,10] x [0,13]",
+                                         tr->uw[j][0], tr->uw[j][1]);
+            }
+            tr->n = np;
+            m.ntrims++;
+        } else if (!strcmp(kw, "texture")) {
+            if (m.texture[0])
+                return fsp_text_fail(&t, diag, FSP_E_DUPLICATE, "texture", "texture given twice");
+            if ((r = fsp_text_name(&t, m.texture, sizeof m.texture, "texture", diag)) != FSP_OK ||
+                (r = fsp_text_line_end(&t, "texture", diag)) != FSP_OK)
+                return r;
+        } else {
+            t.lp = w;
+            return fsp_text_fail(&t, diag, FSP_E_SYNTAX, kw, "unknown entry '%s'", t.word);
+        }
+    }
+    for (i = 0; i < 4; i++)
+        if (!seen[i])
+            return fsp_diag_fail(diag, FSP_E_MISSING, t.line, required[i], "no '%s' line",
+                                 required[i]);
+    if (cps != FSP_MASK_CPS) {
+        int row, col;
+        for (row = 0; row < FSP_MASK_ROWS; row++)
+            for (col = 0; col < FSP_MASK_COLS; col++)
+                if (!have[row][col])
+                    return fsp_diag_fail(diag, FSP_E_MISSING, t.line, "cp",
+                                         "control point (%d, %d) is missing (%d of %d given)",
+                                         row, col, cps, FSP_MASK_CPS);
+    }
+    *mask = m;
+    return FSP_OK;
+}
+
+fsp_result fsp_mask_write(const fsp_mask *mask, fsp_sink_fn sink, void *user)
+{
+    fsp_out o;
+    int r, c, i, k;
+    fsp_out_init(&o, sink, user);
+    fsp_out_printf(&o, "facespline-mask 1\norder %d %d\nsize %d %d            # rows, columns\nknots-u",
+                   FSP_MASK_ORDER, FSP_MASK_ORDER, FSP_MASK_ROWS, FSP_MASK_COLS);
+    for (i = 0; i < FSP_MASK_KNOTS_U; i++)
+        fsp_out_printf(&o, " %g", knots_u[i]);
+    fsp_out_printf(&o, "\nknots-w");
+    for (i = 0; i < FSP_MASK_KNOTS_W; i++)
+        fsp_out_printf(&o, " %g", knots_w[i]);
+    fsp_out_printf(&o, "\n# cp ROW COL X Y Z S T\n");
+    for (r = 0; r < FSP_MASK_ROWS; r++)
+        for (c = 0; c < FSP_MASK_COLS; c++) {
+            fsp_out_printf(&o, "cp %d %d", r, c);
+            for (i = 0; i < FSP_MASK_DIM; i++)
+                fsp_out_real(&o, mask->cp[r][c][i]);
+            fsp_out_printf(&o, "\n");
+        }
+    for (k = 0; k < mask->ntrims; k++) {
+        const fsp_trim *t = &mask->trims[k];
+        fsp_out_printf(&o, "trim %s %d\n", t->name, t->n);
+        for (i = 0; i < t->n; i++) {
+            fsp_out_real(&o, t->uw[i][0]);
+            fsp_out_real(&o, t->uw[i][1]);
+            fsp_out_printf(&o, "\n");
+        }
+    }
+    if (mask->texture[0])
+        fsp_out_printf(&o, "texture %s\n", mask->texture);
+    return fsp_out_finish(&o);
+}
+
+/* ---- tessellation ---- */
+
+int fsp_tess_vertex_count(int nu, int nw)
+{
+    if (nu == 0)
+        nu = 61;
+    if (nw == 0)
+        nw = 79;
+    return nu * nw;
+}
+
+int fsp_tess_index_count(int nu, int nw)
+{
+    if (nu == 0)
+        nu = 61;
+    if (nw == 0)
+        nw = 79;
+    return 6 * (nu - 1) * (nw - 1);
+}
+
+int fsp_mask_tessellate(const fsp_mask *mask, const fsp_tess *tess)
+{
+    fsp_surface s;
+    int nu = tess->nu ? tess->nu : 61, nw = tess->nw ? tess->nw : 79, i, j, tris = 0;
+    assert(mask && tess && tess->positions && tess->indices);
+    if (nu < 2 || nu > 1024 || nw < 2 || nw > 1024)
+        return -1;
+    fsp_mask_surface(mask, &s);
+    for (i = 0; i < nu; i++) {
+        fsp_real u = FSP_MASK_UMAX * (fsp_real)i / (fsp_real)(nu - 1);
+        for (j = 0; j < nw; j++) {
+            fsp_real w = FSP_MASK_WMAX * (fsp_real)j / (fsp_real)(nw - 1);
+            fsp_real p[FSP_MASK_DIM], du[FSP_MASK_DIM], dw[FSP_MASK_DIM];
+            size_t v = (size_t)i * (size_t)nw + (size_t)j;
+            fsp_surface_eval(&s, u, w, p, du, dw);
+            tess->positions[3 * v + 0] = (float)p[0];
+            tess->positions[3 * v + 1] = (float)p[1];
+            tess->positions[3 * v + 2] = (float)p[2];
+            if (tess->normals) {
+                fsp_real n[3];
+                if (!fsp_surface_normal(&s, u, w, n)) {
+                    /* A collapsed boundary: step inside the domain for a direction. */
+                    fsp_real ui = u < 5 ? u + 1e-4 : u - 1e-4, wi = w < 6.5 ? w + 1e-4 : w - 1e-4;
+                    if (!fsp_surface_normal(&s, ui, wi, n)) {
+                        n[0] = n[1] = 0;
+                        n[2] = 1;
+                    }
+                }
+                tess->normals[3 * v + 0] = (float)n[0];
+                tess->normals[3 * v + 1] = (float)n[1];
+                tess->normals[3 * v + 2] = (float)n[2];
+            }
+            if (tess->texcoords) {
+                tess->texcoords[2 * v + 0] = (float)p[3];
+                tess->texcoords[2 * v + 1] = (float)p[4];
+            }
+            if (tess->params) {
+                tess->params[2 * v + 0] = (float)u;
+                tess->params[2 * v + 1] = (float)w;
+            }
+        }
+    }
+    for (i = 0; i + 1 < nu; i++)
+        for (j = 0; j + 1 < nw; j++) {
+            uint32_t a = (uint32_t)(i * nw + j), b = a + (uint32_t)nw, c = a + 1, d = b + 1;
+            if (tess->skip_trimmed) {
+                fsp_real uc = FSP_MASK_UMAX * ((fsp_real)i + 0.5) / (fsp_real)(nu - 1);
+                fsp_real wc = FSP_MASK_WMAX * ((fsp_real)j + 0.5) / (fsp_real)(nw - 1);
+                if (fsp_mask_trim_at(mask, uc, wc) >= 0)
+                    continue;
+            }
+            /* (a, b, c) and (b, d, c): counter-clockwise seen from the front, where w runs
+             * to the right and u downwards. */
+            tess->indices[3 * tris + 0] = a;
+            tess->indices[3 * tris + 1] = b;
+            tess->indices[3 * tris + 2] = c;
+            tris++;
+            tess->indices[3 * tris + 0] = b;
+            tess->indices[3 * tris + 1] = d;
+            tess->indices[3 * tris + 2] = c;
+            tris++;
+        }
+    return tris;
+}

@@ -1,0 +1,184 @@
+/* src/scan.c — the range grid and its `facespline-grid 1` file format. */
+#include <assert.h>
+#include <math.h>
+#include <string.h>
+
+#include "facespline/scan.h"
+#include "text_int.h"
+
+fsp_result fsp_scan_init(fsp_scan *scan, int rows, int cols)
+{
+    assert(scan);
+    if (rows < 1 || rows > FSP_SCAN_MAX_ROWS || cols < 1 || cols > FSP_SCAN_MAX_COLS)
+        return FSP_E_RANGE;
+    scan->rows = rows;
+    scan->cols = cols;
+    scan->has_color = 0;
+    scan->has_cylinder = 0;
+    memset(scan->cylinder, 0, sizeof scan->cylinder);
+    memset(scan->valid, 0, (size_t)rows * (size_t)cols);
+    memset(scan->xyz, 0, sizeof scan->xyz[0] * (size_t)rows * (size_t)cols);
+    memset(scan->rgb, 0, sizeof scan->rgb[0] * (size_t)rows * (size_t)cols);
+    return FSP_OK;
+}
+
+/* One pass over the input; stores into `scan` only when `store` is set, so the first
+ * pass validates everything and a failing read leaves the scan untouched. */
+static fsp_result parse(fsp_scan *scan, int store, const char *buf, size_t len, fsp_diag *diag)
+{
+    fsp_text t;
+    fsp_result r;
+    int rows = 0, cols = 0, have_cyl = 0, color = -1, n = 0, i;
+    fsp_real cyl[4] = { 0, 0, 0, 0 };
+
+    fsp_text_init(&t, buf, len);
+    if ((r = fsp_text_header(&t, "facespline-grid", 1, diag)) != FSP_OK)
+        return r;
+    /* Header entries: size (required), cylinder (optional), in any order, before data. */
+    for (;;) {
+        fsp_text save = t;
+        if (!fsp_text_next_line(&t))
+            return fsp_diag_fail(diag, FSP_E_TRUNCATED, t.line + 1, "size",
+                                 "input ends before the 'size ROWS COLS' line");
+        if (fsp_text_accept(&t, "size")) {
+            if (rows)
+                return fsp_text_fail(&t, diag, FSP_E_DUPLICATE, "size", "size given twice");
+            if ((r = fsp_text_int(&t, 1, FSP_SCAN_MAX_ROWS, &rows, "size", diag)) != FSP_OK ||
+                (r = fsp_text_int(&t, 1, FSP_SCAN_MAX_COLS, &cols, "size", diag)) != FSP_OK ||
+                (r = fsp_text_line_end(&t, "size", diag)) != FSP_OK) {
+                if (r == FSP_E_RANGE)
+                    r = FSP_E_TOO_LARGE;
+                return r;
+            }
+        } else if (fsp_text_accept(&t, "cylinder")) {
+            if (have_cyl)
+                return fsp_text_fail(&t, diag, FSP_E_DUPLICATE, "cylinder",
+                                     "cylinder given twice");
+            for (i = 0; i < 4; i++)
+                if ((r = fsp_text_real(&t, &cyl[i], "cylinder", diag)) != FSP_OK)
+                    return r;
+            if ((r = fsp_text_line_end(&t, "cylinder", diag)) != FSP_OK)
+                return r;
+            have_cyl = 1;
+        } else {
+            if (!rows)
+                return fsp_text_fail(&t, diag, FSP_E_MISSING, "size",
+                                     "expected 'size ROWS COLS' before the samples");
+            t = save;
+            break;
+        }
+    }
+    if (store) {
+        fsp_scan_init(scan, rows, cols);
+        scan->has_cylinder = have_cyl;
+        memcpy(scan->cylinder, cyl, sizeof cyl);
+    }
+    while (fsp_text_next_line(&t)) {
+        fsp_real v[6];
+        const char *w;
+        size_t wn;
+        int k = 0;
+        fsp_text save = t;
+        if (n >= rows * cols)
+            return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "sample",
+                                 "more than the %d x %d samples the size line gives", rows, cols);
+        if (fsp_text_word(&t, &w, &wn) && wn == 3 && (w[0] == 'n' || w[0] == 'N') &&
+            (w[1] == 'a' || w[1] == 'A') && (w[2] == 'n' || w[2] == 'N')) {
+            if ((r = fsp_text_line_end(&t, "sample", diag)) != FSP_OK)
+                return r;
+            if (store)
+                scan->valid[n] = 0;
+            n++;
+            continue;
+        }
+        t = save;
+        while (k < 6 && !fsp_text_line_done(&t)) {
+            if ((r = fsp_text_real(&t, &v[k], k < 3 ? "xyz" : "rgb", diag)) != FSP_OK)
+                return r;
+            k++;
+        }
+        if (!fsp_text_line_done(&t))
+            return fsp_text_line_end(&t, "sample", diag);
+        if (k != 3 && k != 6)
+            return fsp_text_fail(&t, diag, FSP_E_SYNTAX, k < 3 ? "xyz" : "rgb",
+                                 "sample %d: expected 3 coordinates or 3 coordinates and 3 colours, got %d values",
+                                 n, k);
+        if (color < 0)
+            color = k == 6;
+        else if (color != (k == 6))
+            return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "rgb",
+                                 "sample %d: %s colour where earlier samples %s", n,
+                                 k == 6 ? "has a" : "has no", color ? "have one" : "have none");
+        if (k == 6)
+            for (i = 3; i < 6; i++)
+                if (v[i] < 0.0 || v[i] > 1.0)
+                    return fsp_text_fail(&t, diag, FSP_E_RANGE, "rgb",
+                                         "sample %d: colour %g is outside 0..1", n, v[i]);
+        if (store) {
+            scan->xyz[n][0] = v[0];
+            scan->xyz[n][1] = v[1];
+            scan->xyz[n][2] = v[2];
+            if (k == 6) {
+                scan->rgb[n][0] = (float)v[3];
+                scan->rgb[n][1] = (float)v[4];
+                scan->rgb[n][2] = (float)v[5];
+            }
+            scan->valid[n] = 1;
+        }
+        n++;
+    }
+    if (n < rows * cols)
+        return fsp_diag_fail(diag, FSP_E_TRUNCATED, t.line, "sample",
+                             "input ends after %d of %d samples", n, rows * cols);
+    if (store)
+        scan->has_color = color == 1;
+    return FSP_OK;
+}
+
+fsp_result fsp_scan_read(fsp_scan *scan, const char *buf, size_t len, fsp_diag *diag)
+{
+    fsp_result r;
+    assert(scan && (buf || len == 0));
+    r = parse(scan, 0, buf, len, diag);
+    if (r != FSP_OK)
+        return r;
+    return parse(scan, 1, buf, len, diag);
+}
+
+fsp_result fsp_scan_write(const fsp_scan *scan, fsp_sink_fn sink, void *user)
+{
+    fsp_out o;
+    int i, j, n = scan->rows * scan->cols;
+    fsp_out_init(&o, sink, user);
+    fsp_out_printf(&o, "facespline-grid 1\nsize %d %d\n", scan->rows, scan->cols);
+    if (scan->has_cylinder) {
+        fsp_out_printf(&o, "cylinder");
+        for (i = 0; i < 4; i++)
+            fsp_out_real(&o, scan->cylinder[i]);
+        fsp_out_printf(&o, "\n");
+    }
+    for (i = 0; i < n && !o.failed; i++) {
+        if (!scan->valid[i]) {
+            fsp_out_printf(&o, "nan\n");
+            continue;
+        }
+        char a[40], b[40], c[40];
+        fsp_format_real(a, sizeof a, scan->xyz[i][0]);
+        fsp_format_real(b, sizeof b, scan->xyz[i][1]);
+        fsp_format_real(c, sizeof c, scan->xyz[i][2]);
+        fsp_out_printf(&o, "%s %s %s", a, b, c);
+        if (scan->has_color)
+            for (j = 0; j < 3; j++)
+                fsp_out_printf(&o, " %.9g", (double)scan->rgb[i][j]);
+        fsp_out_printf(&o, "\n");
+    }
+    return fsp_out_finish(&o);
+}
+
+int fsp_scan_count_valid(const fsp_scan *scan)
+{
+    int i, n = scan->rows * scan->cols, k = 0;
+    for (i = 0; i < n; i++)
+        k += scan->valid[i] != 0;
+    return k;
+}

@@ -1,0 +1,110 @@
+/* src/solve.c — Cholesky factorisation and solves, dense and banded. */
+#include <assert.h>
+#include <math.h>
+
+#include "facespline/solve.h"
+#include "text_int.h"
+
+static fsp_result singular(fsp_diag *diag, int *bad_pivot, int k, fsp_real pivot)
+{
+    if (bad_pivot)
+        *bad_pivot = k;
+    return fsp_diag_fail(diag, FSP_E_SINGULAR, 0, "pivot",
+                         "pivot %d is %.3g: the matrix is singular or ill-conditioned", k, pivot);
+}
+
+fsp_result fsp_solve_cholesky(fsp_real *a, int n, fsp_real *b, int nrhs, fsp_real rel_tol,
+                              int *bad_pivot, fsp_diag *diag)
+{
+    int i, j, k, c;
+    fsp_real dmax = 0.0;
+    assert(a && b && n > 0 && nrhs > 0);
+    if (rel_tol <= 0.0)
+        rel_tol = FSP_SOLVE_DEFAULT_TOL;
+    for (i = 0; i < n; i++)
+        if (fabs(a[i * n + i]) > dmax)
+            dmax = fabs(a[i * n + i]);
+    /* Right-looking factorisation of the lower triangle: a = L Lᵀ. */
+    for (k = 0; k < n; k++) {
+        fsp_real d = a[k * n + k];
+        for (j = 0; j < k; j++)
+            d -= a[k * n + j] * a[k * n + j];
+        if (!(d > rel_tol * dmax))
+            return singular(diag, bad_pivot, k, d);
+        d = sqrt(d);
+        a[k * n + k] = d;
+        for (i = k + 1; i < n; i++) {
+            fsp_real s = a[i * n + k];
+            for (j = 0; j < k; j++)
+                s -= a[i * n + j] * a[k * n + j];
+            a[i * n + k] = s / d;
+        }
+    }
+    /* L y = b, then Lᵀ x = y. */
+    for (i = 0; i < n; i++)
+        for (c = 0; c < nrhs; c++) {
+            fsp_real s = b[i * nrhs + c];
+            for (j = 0; j < i; j++)
+                s -= a[i * n + j] * b[j * nrhs + c];
+            b[i * nrhs + c] = s / a[i * n + i];
+        }
+    for (i = n - 1; i >= 0; i--)
+        for (c = 0; c < nrhs; c++) {
+            fsp_real s = b[i * nrhs + c];
+            for (j = i + 1; j < n; j++)
+                s -= a[j * n + i] * b[j * nrhs + c];
+            b[i * nrhs + c] = s / a[i * n + i];
+        }
+    return FSP_OK;
+}
+
+fsp_result fsp_solve_cholesky_banded(fsp_real *ab, int n, int bw, fsp_real *b, int nrhs,
+                                     fsp_real rel_tol, int *bad_pivot, fsp_diag *diag)
+{
+    int i, j, k, c;
+    fsp_real dmax = 0.0;
+    assert(ab && b && n > 0 && bw >= 0 && nrhs > 0);
+    if (rel_tol <= 0.0)
+        rel_tol = FSP_SOLVE_DEFAULT_TOL;
+#define AB(i, j) ab[FSP_BAND_INDEX(i, j, bw)]
+    for (i = 0; i < n; i++)
+        if (fabs(AB(i, i)) > dmax)
+            dmax = fabs(AB(i, i));
+    /* Row-oriented factorisation: for row i, L[i][j] for j in [i-bw, i]. */
+    for (i = 0; i < n; i++) {
+        int j0 = i - bw < 0 ? 0 : i - bw;
+        for (j = j0; j <= i; j++) {
+            int k0 = (j - bw > j0 ? j - bw : j0);
+            fsp_real s = AB(i, j);
+            for (k = k0; k < j; k++)
+                s -= AB(i, k) * AB(j, k);
+            if (j < i) {
+                AB(i, j) = s / AB(j, j);
+            } else {
+                if (!(s > rel_tol * dmax))
+                    return singular(diag, bad_pivot, i, s);
+                AB(i, i) = sqrt(s);
+            }
+        }
+    }
+    for (i = 0; i < n; i++) {
+        int j0 = i - bw < 0 ? 0 : i - bw;
+        for (c = 0; c < nrhs; c++) {
+            fsp_real s = b[i * nrhs + c];
+            for (j = j0; j < i; j++)
+                s -= AB(i, j) * b[j * nrhs + c];
+            b[i * nrhs + c] = s / AB(i, i);
+        }
+    }
+    for (i = n - 1; i >= 0; i--) {
+        int j1 = i + bw >= n ? n - 1 : i + bw;
+        for (c = 0; c < nrhs; c++) {
+            fsp_real s = b[i * nrhs + c];
+            for (j = i + 1; j <= j1; j++)
+                s -= AB(j, i) * b[j * nrhs + c];
+            b[i * nrhs + c] = s / AB(i, i);
+        }
+    }
+#undef AB
+    return FSP_OK;
+}
