@@ -37,7 +37,7 @@ typedef struct fsp_fit_desc {
     int corrections;         /* rounds of parameter correction, 0..FSP_FIT_MAX_CORRECTIONS */
     const float *weights;    /* one per sample (r * cols + c), >= 0; NULL: all 1 */
     fsp_real rel_tol;        /* Cholesky pivot tolerance; 0: FSP_SOLVE_DEFAULT_TOL */
-    int skip_closest;        /* do not compute rms_closest / max_closest (faster) */
+    int skip_errors;         /* compute no error figures (report.errors and rounds stay 0): for timing */
 } fsp_fit_desc;
 
 /* Error figures in the scan's units, over the valid samples (weight > 0). */

@@ -1,0 +1,434 @@
+/* src/fit.c — least-squares fit of the 13 x 16 net: separable and general paths, error
+ * figures, closest-point projection and parameter correction. */
+#include <assert.h>
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+#include "facespline/fit.h"
+#include "facespline/solve.h"
+#include "text_int.h"
+
+#define NU FSP_MASK_ROWS
+#define NW FSP_MASK_COLS
+#define K FSP_MASK_ORDER
+#define DIM FSP_MASK_DIM
+#define NCP FSP_MASK_CPS
+#define SPANS_U (NU - K + 1)
+#define SPANS_W (NW - K + 1)
+/* Two control points share a sample when their rows and columns differ by less than K. */
+#define BAND ((K - 1) * NW + (K - 1))
+
+/* The workspace, carved from the caller's bytes. */
+typedef struct work {
+    fsp_real (*uw)[2];     /* current parameters, one pair per sample */
+    fsp_real *band;        /* NCP x (BAND + 1) lower band of the normal matrix */
+    fsp_real *rhs;         /* NCP x DIM */
+    fsp_real *t;           /* separable: rows x NW x DIM */
+    fsp_real *nu, *nw;     /* separable: NU x NU and NW x NW normal matrices */
+    fsp_real *y;           /* separable: NU x NW x DIM, then its transpose */
+    fsp_real *ub, *wb;     /* separable: basis values per row (K) and column (K) */
+    int *uspan, *wspan;    /* separable: spans per row and column */
+} work;
+
+static size_t align8(size_t n)
+{
+    return (n + 7u) & ~(size_t)7u;
+}
+
+static size_t layout(work *w, unsigned char *base, int rows, int cols)
+{
+    size_t off = 0, n = (size_t)rows * (size_t)cols;
+#define TAKE(field, type, count)                                   \
+    do {                                                           \
+        if (w)                                                     \
+            w->field = (void *)(base + off);                       \
+        off += align8(sizeof(type) * (size_t)(count));             \
+    } while (0)
+    TAKE(uw, fsp_real[2], n);
+    TAKE(band, fsp_real, NCP * (BAND + 1));
+    TAKE(rhs, fsp_real, NCP * DIM);
+    TAKE(t, fsp_real, (size_t)rows * NW * DIM);
+    TAKE(nu, fsp_real, NU * NU);
+    TAKE(nw, fsp_real, NW * NW);
+    TAKE(y, fsp_real, 2 * NU * NW * DIM);
+    TAKE(ub, fsp_real, (size_t)rows * K);
+    TAKE(wb, fsp_real, (size_t)cols * K);
+    TAKE(uspan, int, rows);
+    TAKE(wspan, int, cols);
+#undef TAKE
+    return off;
+}
+
+size_t fsp_fit_workspace_size(const fsp_scan *scan)
+{
+    return layout(NULL, NULL, scan->rows, scan->cols);
+}
+
+/* The five fitted values of sample (g, h): x y z and the texture coordinates. */
+static void sample_data(const fsp_scan *scan, int g, int h, fsp_real d[DIM])
+{
+    int i = g * scan->cols + h;
+    d[0] = scan->xyz[i][0];
+    d[1] = scan->xyz[i][1];
+    d[2] = scan->xyz[i][2];
+    d[3] = (fsp_real)h / (fsp_real)(scan->cols - 1);
+    d[4] = (fsp_real)g / (fsp_real)(scan->rows - 1);
+}
+
+static fsp_result span_fail(fsp_diag *diag, char dir, int span)
+{
+    return fsp_diag_fail(diag, FSP_E_TOO_FEW_POINTS, 0, dir == 'u' ? "u span" : "w span",
+                         "the %c knot span [%d, %d) holds no data points", dir, span, span + 1);
+}
+
+static fsp_result pivot_fail(fsp_diag *diag, int pivot, int cols_of_pivot)
+{
+    if (cols_of_pivot == 0)
+        return fsp_diag_fail(diag, FSP_E_SINGULAR, 0, "cp",
+                             "control point (%d, %d) is not determined by the data (pivot %d)",
+                             pivot / NW, pivot % NW, pivot);
+    return fsp_diag_fail(diag, FSP_E_SINGULAR, 0, cols_of_pivot == 'u' ? "cp row" : "cp column",
+                         "control %s %d is not determined by the data",
+                         cols_of_pivot == 'u' ? "row" : "column", pivot);
+}
+
+/* ---- general path: banded normal equations ---- */
+
+static fsp_result fit_general(fsp_real out[NCP * DIM], const fsp_scan *scan, const work *wk,
+                              const float *weights, fsp_real tol, int *points, fsp_diag *diag)
+{
+    const fsp_real *ku = fsp_mask_knots_u(), *kw = fsp_mask_knots_w();
+    int ucount[SPANS_U] = { 0 }, wcount[SPANS_W] = { 0 };
+    int g, h, k, used = 0, pivot = -1;
+    fsp_result r;
+    memset(wk->band, 0, sizeof(fsp_real) * NCP * (BAND + 1));
+    memset(wk->rhs, 0, sizeof(fsp_real) * NCP * DIM);
+    for (g = 0; g < scan->rows; g++)
+        for (h = 0; h < scan->cols; h++) {
+            int i = g * scan->cols + h, su, sw, a, b, p, q, idx[K * K];
+            fsp_real bu[K], bw[K], nb[K * K], d[DIM], wt = weights ? (fsp_real)weights[i] : 1.0;
+            if (!scan->valid[i] || !(wt > 0.0))
+                continue;
+            su = fsp_bspline_span(ku, NU, K, wk->uw[i][0]);
+            sw = fsp_bspline_span(kw, NW, K, wk->uw[i][1]);
+            fsp_bspline_basis(ku, K, su, wk->uw[i][0], 0, bu);
+            fsp_bspline_basis(kw, K, sw, wk->uw[i][1], 0, bw);
+            ucount[su - K + 1]++;
+            wcount[sw - K + 1]++;
+            sample_data(scan, g, h, d);
+            for (a = 0; a < K; a++)
+                for (b = 0; b < K; b++) {
+                    nb[a * K + b] = bu[a] * bw[b];
+                    idx[a * K + b] = (su - K + 1 + a) * NW + (sw - K + 1 + b);
+                }
+            for (p = 0; p < K * K; p++) {
+                fsp_real wp = wt * nb[p];
+                fsp_real *row = wk->band + (size_t)idx[p] * (BAND + 1) + BAND - idx[p];
+                for (k = 0; k < DIM; k++)
+                    wk->rhs[idx[p] * DIM + k] += wp * d[k];
+                for (q = 0; q <= p; q++)
+                    row[idx[q]] += wp * nb[q];
+            }
+            used++;
+        }
+    for (k = 0; k < SPANS_U; k++)
+        if (!ucount[k])
+            return span_fail(diag, 'u', k);
+    for (k = 0; k < SPANS_W; k++)
+        if (!wcount[k])
+            return span_fail(diag, 'w', k);
+    r = fsp_solve_cholesky_banded(wk->band, NCP, BAND, wk->rhs, DIM, tol, &pivot, NULL);
+    if (r != FSP_OK)
+        return pivot_fail(diag, pivot, 0);
+    memcpy(out, wk->rhs, sizeof(fsp_real) * NCP * DIM);
+    *points = used;
+    return FSP_OK;
+}
+
+/* ---- separable path: C = Bu ⊗ Bw ---- */
+
+static fsp_result fit_separable(fsp_real out[NCP * DIM], const fsp_scan *scan,
+                                const fsp_params *params, const work *wk, fsp_real tol,
+                                int *points, fsp_diag *diag)
+{
+    const fsp_real *ku = fsp_mask_knots_u(), *kw = fsp_mask_knots_w();
+    int rows = scan->rows, cols = scan->cols, g, h, a, b, c, k, pivot = -1;
+    int ucount[SPANS_U] = { 0 }, wcount[SPANS_W] = { 0 };
+    fsp_real *t = wk->t, *y = wk->y, *yt = wk->y + NU * NW * DIM;
+    fsp_result r;
+
+    for (g = 0; g < rows; g++) {
+        wk->uspan[g] = fsp_bspline_span(ku, NU, K, params->u_row[g]);
+        fsp_bspline_basis(ku, K, wk->uspan[g], params->u_row[g], 0, wk->ub + g * K);
+        ucount[wk->uspan[g] - K + 1]++;
+    }
+    for (h = 0; h < cols; h++) {
+        wk->wspan[h] = fsp_bspline_span(kw, NW, K, params->w_col[h]);
+        fsp_bspline_basis(kw, K, wk->wspan[h], params->w_col[h], 0, wk->wb + h * K);
+        wcount[wk->wspan[h] - K + 1]++;
+    }
+    for (k = 0; k < SPANS_U; k++)
+        if (!ucount[k])
+            return span_fail(diag, 'u', k);
+    for (k = 0; k < SPANS_W; k++)
+        if (!wcount[k])
+            return span_fail(diag, 'w', k);
+
+    /* T = D Bw, row by row: T[g][c] = sum_h Bw[h][c] D[g][h]. */
+    memset(t, 0, sizeof(fsp_real) * (size_t)rows * NW * DIM);
+    for (g = 0; g < rows; g++) {
+        fsp_real *tg = t + (size_t)g * NW * DIM, tv = (fsp_real)g / (fsp_real)(rows - 1);
+        const fsp_real(*xyz)[3] = (const fsp_real(*)[3])scan->xyz[g * cols];
+        for (h = 0; h < cols; h++) {
+            const fsp_real *bw = wk->wb + h * K;
+            fsp_real x = xyz[h][0], yv = xyz[h][1], z = xyz[h][2];
+            fsp_real s = (fsp_real)h / (fsp_real)(cols - 1);
+            fsp_real *dst = tg + (wk->wspan[h] - K + 1) * DIM;
+            for (b = 0; b < K; b++, dst += DIM) {
+                dst[0] += bw[b] * x;
+                dst[1] += bw[b] * yv;
+                dst[2] += bw[b] * z;
+                dst[3] += bw[b] * s;
+                dst[4] += bw[b] * tv;
+            }
+        }
+    }
+    /* Y = Buᵀ T; the normal matrices BuᵀBu and BwᵀBw. */
+    memset(y, 0, sizeof(fsp_real) * NU * NW * DIM);
+    memset(wk->nu, 0, sizeof(fsp_real) * NU * NU);
+    memset(wk->nw, 0, sizeof(fsp_real) * NW * NW);
+    for (g = 0; g < rows; g++) {
+        const fsp_real *ub = wk->ub + g * K, *tg = t + (size_t)g * NW * DIM;
+        int r0 = wk->uspan[g] - K + 1;
+        for (a = 0; a < K; a++) {
+            fsp_real *yr = y + (size_t)(r0 + a) * NW * DIM;
+            for (c = 0; c < NW * DIM; c++)
+                yr[c] += ub[a] * tg[c];
+            for (b = 0; b < K; b++)
+                wk->nu[(r0 + a) * NU + r0 + b] += ub[a] * ub[b];
+        }
+    }
+    for (h = 0; h < cols; h++) {
+        const fsp_real *bw = wk->wb + h * K;
+        int c0 = wk->wspan[h] - K + 1;
+        for (a = 0; a < K; a++)
+            for (b = 0; b < K; b++)
+                wk->nw[(c0 + a) * NW + c0 + b] += bw[a] * bw[b];
+    }
+    /* X = Nu⁻¹ Y (13 x 80), then P = X Nw⁻¹: solve Nw Pᵀ = Xᵀ. */
+    r = fsp_solve_cholesky(wk->nu, NU, y, NW * DIM, tol, &pivot, NULL);
+    if (r != FSP_OK)
+        return pivot_fail(diag, pivot, 'u');
+    for (a = 0; a < NU; a++)
+        for (c = 0; c < NW; c++)
+            for (k = 0; k < DIM; k++)
+                yt[(c * NU + a) * DIM + k] = y[(a * NW + c) * DIM + k];
+    r = fsp_solve_cholesky(wk->nw, NW, yt, NU * DIM, tol, &pivot, NULL);
+    if (r != FSP_OK)
+        return pivot_fail(diag, pivot, 'w');
+    for (a = 0; a < NU; a++)
+        for (c = 0; c < NW; c++)
+            for (k = 0; k < DIM; k++)
+                out[(a * NW + c) * DIM + k] = yt[(c * NU + a) * DIM + k];
+    *points = rows * cols;
+    return FSP_OK;
+}
+
+/* ---- projection and errors ---- */
+
+static fsp_real dot3(const fsp_real *a, const fsp_real *b)
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+static fsp_real clampr(fsp_real v, fsp_real lo, fsp_real hi)
+{
+    return v < lo ? lo : v > hi ? hi : v;
+}
+
+fsp_real fsp_fit_project(const fsp_mask *mask, const fsp_real p[3], fsp_real *u, fsp_real *w)
+{
+    fsp_surface s;
+    fsp_real uu = clampr(*u, 0, FSP_MASK_UMAX), ww = clampr(*w, 0, FSP_MASK_WMAX);
+    fsp_real pt[DIM], du[DIM], dw[DIM], duu[DIM], duw[DIM], dww[DIM], e[3], f;
+    int it, k;
+    fsp_mask_surface(mask, &s);
+    fsp_surface_eval2(&s, uu, ww, pt, du, dw, duu, duw, dww);
+    for (k = 0; k < 3; k++)
+        e[k] = pt[k] - p[k];
+    f = dot3(e, e);
+    for (it = 0; it < 20; it++) {
+        fsp_real gu = dot3(du, e), gw = dot3(dw, e);
+        fsp_real a = dot3(du, du) + dot3(duu, e), b = dot3(du, dw) + dot3(duw, e),
+                 c = dot3(dw, dw) + dot3(dww, e), det = a * c - b * b, su, sw, step = 1.0;
+        int tries;
+        if (!(a > 0 && det > 1e-14 * (a * c + 1e-300))) {
+            /* Not positive definite: Gauss–Newton drops the second-order terms. */
+            a = dot3(du, du);
+            b = dot3(du, dw);
+            c = dot3(dw, dw);
+            det = a * c - b * b;
+            if (!(det > 0))
+                break;
+        }
+        su = -(c * gu - b * gw) / det;
+        sw = -(a * gw - b * gu) / det;
+        for (tries = 0; tries < 12; tries++, step *= 0.5) {
+            fsp_real nu = clampr(uu + step * su, 0, FSP_MASK_UMAX);
+            fsp_real nw = clampr(ww + step * sw, 0, FSP_MASK_WMAX), ne[3], nf;
+            fsp_real npt[DIM];
+            fsp_surface_eval(&s, nu, nw, npt, NULL, NULL);
+            for (k = 0; k < 3; k++)
+                ne[k] = npt[k] - p[k];
+            nf = dot3(ne, ne);
+            if (nf < f) {
+                fsp_real moved = fabs(nu - uu) + fabs(nw - ww);
+                uu = nu;
+                ww = nw;
+                f = nf;
+                if (moved < 1e-13)
+                    tries = -1; /* converged */
+                break;
+            }
+        }
+        if (tries == 12 || tries == -1)
+            break;
+        fsp_surface_eval2(&s, uu, ww, pt, du, dw, duu, duw, dww);
+        for (k = 0; k < 3; k++)
+            e[k] = pt[k] - p[k];
+        f = dot3(e, e);
+    }
+    *u = uu;
+    *w = ww;
+    return sqrt(f);
+}
+
+/* Errors of `mask` at parameters uw (one pair per sample). */
+static void errors_at(fsp_fit_errors *er, const fsp_mask *mask, const fsp_scan *scan,
+                      const fsp_real (*uw)[2], const float *weights)
+{
+    fsp_surface s;
+    int i, n = scan->rows * scan->cols, used = 0;
+    fsp_real sum = 0, sumc = 0, mx = 0, mxc = 0;
+    fsp_mask_surface(mask, &s);
+    for (i = 0; i < n; i++) {
+        fsp_real pt[DIM], e[3], d, dc, u = uw[i][0], w = uw[i][1];
+        if (!scan->valid[i] || (weights && !(weights[i] > 0.0f)))
+            continue;
+        fsp_surface_eval(&s, u, w, pt, NULL, NULL);
+        e[0] = pt[0] - scan->xyz[i][0];
+        e[1] = pt[1] - scan->xyz[i][1];
+        e[2] = pt[2] - scan->xyz[i][2];
+        d = sqrt(dot3(e, e));
+        dc = fsp_fit_project(mask, scan->xyz[i], &u, &w);
+        if (dc > d)
+            dc = d;
+        sum += d * d;
+        sumc += dc * dc;
+        if (d > mx)
+            mx = d;
+        if (dc > mxc)
+            mxc = dc;
+        used++;
+    }
+    er->rms = used ? sqrt(sum / used) : 0;
+    er->max = mx;
+    er->rms_closest = used ? sqrt(sumc / used) : 0;
+    er->max_closest = mxc;
+}
+
+void fsp_fit_errors_compute(fsp_fit_errors *errors, const fsp_mask *mask, const fsp_scan *scan,
+                            const fsp_params *params, int skip_closest)
+{
+    fsp_fit_errors e;
+    errors_at(&e, mask, scan, (const fsp_real(*)[2])params->uw, NULL);
+    if (skip_closest) {
+        e.rms_closest = 0;
+        e.max_closest = 0;
+    }
+    *errors = e;
+}
+
+/* ---- the fit ---- */
+
+fsp_result fsp_fit_grid(fsp_mask *mask, const fsp_scan *scan, const fsp_params *params,
+                        const fsp_fit_desc *desc, void *work_bytes, size_t work_size,
+                        fsp_fit_report *report, fsp_diag *diag)
+{
+    fsp_fit_desc d;
+    fsp_fit_report rep;
+    fsp_mask m;
+    work wk;
+    fsp_real cp[NCP * DIM];
+    int i, n, round, complete = 1, points = 0;
+    fsp_result r;
+    assert(mask && scan && params && work_bytes);
+    memset(&d, 0, sizeof d);
+    if (desc)
+        d = *desc;
+    memset(&rep, 0, sizeof rep);
+    if (((uintptr_t)work_bytes & 7u) != 0 || work_size < fsp_fit_workspace_size(scan))
+        return fsp_diag_fail(diag, FSP_E_BUFFER, 0, "work",
+                             "the workspace needs %zu bytes, 8-byte aligned",
+                             fsp_fit_workspace_size(scan));
+    if (params->rows != scan->rows || params->cols != scan->cols || scan->rows < 2 || scan->cols < 2)
+        return fsp_diag_fail(diag, FSP_E_RANGE, 0, "params",
+                             "parameters for %d x %d do not fit the %d x %d grid", params->rows,
+                             params->cols, scan->rows, scan->cols);
+    if (d.corrections < 0 || d.corrections > FSP_FIT_MAX_CORRECTIONS)
+        return fsp_diag_fail(diag, FSP_E_RANGE, 0, "corrections",
+                             "%d correction rounds: allowed 0..%d", d.corrections,
+                             FSP_FIT_MAX_CORRECTIONS);
+    layout(&wk, work_bytes, scan->rows, scan->cols);
+    n = scan->rows * scan->cols;
+    for (i = 0; i < n; i++) {
+        if (!scan->valid[i])
+            complete = 0;
+        if (d.weights && !(d.weights[i] >= 0.0f && isfinite(d.weights[i])))
+            return fsp_diag_fail(diag, FSP_E_RANGE, 0, "weight",
+                                 "weight of sample %d (row %d, col %d) is %g; weights must be finite and >= 0",
+                                 i, i / scan->cols, i % scan->cols, (double)d.weights[i]);
+        if (!isfinite(params->uw[i][0]) || !isfinite(params->uw[i][1]))
+            return fsp_diag_fail(diag, FSP_E_NOT_FINITE, 0, "params",
+                                 "the parameter of sample %d is not finite", i);
+        wk.uw[i][0] = params->uw[i][0];
+        wk.uw[i][1] = params->uw[i][1];
+    }
+    {
+        int separable_ok = params->separable && complete && !d.weights;
+        if (d.path == FSP_FIT_SEPARABLE && !separable_ok)
+            return fsp_diag_fail(diag, FSP_E_UNSUPPORTED, 0, "path",
+                                 "the separable path needs a complete grid, separable parameters and no weights");
+        rep.path = d.path == FSP_FIT_GENERAL || !separable_ok ? FSP_FIT_GENERAL : FSP_FIT_SEPARABLE;
+    }
+    if (rep.path == FSP_FIT_SEPARABLE)
+        r = fit_separable(cp, scan, params, &wk, d.rel_tol, &points, diag);
+    else
+        r = fit_general(cp, scan, &wk, d.weights, d.rel_tol, &points, diag);
+    if (r != FSP_OK)
+        return r;
+
+    m = *mask;
+    memcpy(&m.cp[0][0][0], cp, sizeof cp);
+    if (!d.skip_errors)
+        errors_at(&rep.round[0], &m, scan, (const fsp_real(*)[2])wk.uw, d.weights);
+    for (round = 1; round <= d.corrections; round++) {
+        for (i = 0; i < n; i++)
+            if (scan->valid[i])
+                fsp_fit_project(&m, scan->xyz[i], &wk.uw[i][0], &wk.uw[i][1]);
+        r = fit_general(cp, scan, &wk, d.weights, d.rel_tol, &points, diag);
+        if (r != FSP_OK)
+            return r;
+        memcpy(&m.cp[0][0][0], cp, sizeof cp);
+        if (!d.skip_errors)
+            errors_at(&rep.round[round], &m, scan, (const fsp_real(*)[2])wk.uw, d.weights);
+    }
+    rep.corrections = d.corrections;
+    rep.points = points;
+    rep.errors = rep.round[d.corrections];
+    *mask = m;
+    if (report)
+        *report = rep;
+    return FSP_OK;
+}

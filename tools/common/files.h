@@ -1,0 +1,20 @@
+/* tools/common/files.h — reading and writing the facespline formats from files, with
+ * messages that name the file, line and field. Each returns 0 on success. */
+#ifndef FSP_TOOL_FILES_H
+#define FSP_TOOL_FILES_H
+
+#include "facespline.h"
+
+int tool_load_scan(fsp_scan *scan, const char *path);
+int tool_load_mask(fsp_mask *mask, const char *path);
+int tool_load_landmarks(fsp_landmarks *lm, const char *path);
+
+int tool_save_scan(const fsp_scan *scan, const char *path);
+int tool_save_mask(const fsp_mask *mask, const char *path);
+int tool_save_landmarks(const fsp_landmarks *lm, const char *path);
+
+/* Writes through `write` into a temporary file beside `path` and renames it. */
+typedef fsp_result (*tool_writer_fn)(const void *obj, fsp_sink_fn sink, void *user);
+int tool_save(const char *path, tool_writer_fn write, const void *obj);
+
+#endif
