@@ -1,0 +1,401 @@
+/* tests/test_fit.c — the least-squares fit: exact recovery, path agreement, missing
+ * samples, planes, pinning, parameter correction, errors and failures. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "testutil.h"
+
+static fsp_scan scan;
+static fsp_params params;
+static fsp_mask truth, fitted, other;
+
+static int sanitized(void)
+{
+    return getenv("FSP_SANITIZED") != NULL;
+}
+
+static void *workspace(const fsp_scan *s, size_t *size)
+{
+    *size = fsp_fit_workspace_size(s);
+    return malloc(*size);
+}
+
+/* A random net for x y z; s t set to the values that reproduce the grid's texture
+ * coordinates exactly (linear precision: cp = Greville abscissa / domain length). */
+static void random_truth(fsp_mask *m, test_rng *rng)
+{
+    const fsp_real *ku = fsp_mask_knots_u(), *kw = fsp_mask_knots_w();
+    int r, c, k;
+    fsp_mask_init(m);
+    for (r = 0; r < FSP_MASK_ROWS; r++)
+        for (c = 0; c < FSP_MASK_COLS; c++) {
+            for (k = 0; k < 3; k++)
+                m->cp[r][c][k] = test_rng_uniform(rng, -1, 1);
+            m->cp[r][c][3] = fsp_bspline_greville(kw, 4, c) / FSP_MASK_WMAX;
+            m->cp[r][c][4] = fsp_bspline_greville(ku, 4, r) / FSP_MASK_UMAX;
+        }
+}
+
+/* Samples `m` at the parameters `p` into the grid. */
+static void sample(fsp_scan *s, const fsp_mask *m, const fsp_params *p, int rows, int cols)
+{
+    int i;
+    fsp_scan_init(s, rows, cols);
+    for (i = 0; i < rows * cols; i++) {
+        fsp_real pt[FSP_MASK_DIM];
+        fsp_mask_eval(m, p->uw[i][0], p->uw[i][1], pt, NULL, NULL);
+        memcpy(s->xyz[i], pt, sizeof s->xyz[i]);
+        s->valid[i] = 1;
+    }
+}
+
+static fsp_real max_cp_difference(const fsp_mask *a, const fsp_mask *b)
+{
+    fsp_real mx = 0;
+    int r, c, k;
+    for (r = 0; r < FSP_MASK_ROWS; r++)
+        for (c = 0; c < FSP_MASK_COLS; c++)
+            for (k = 0; k < FSP_MASK_DIM; k++)
+                if (fabs(a->cp[r][c][k] - b->cp[r][c][k]) > mx)
+                    mx = fabs(a->cp[r][c][k] - b->cp[r][c][k]);
+    return mx;
+}
+
+static fsp_result fit(fsp_mask *m, const fsp_scan *s, const fsp_params *p, fsp_fit_path path,
+                      int corrections, fsp_fit_report *rep, fsp_diag *d)
+{
+    fsp_fit_desc desc;
+    size_t size;
+    void *work = workspace(s, &size);
+    fsp_result r;
+    memset(&desc, 0, sizeof desc);
+    desc.path = path;
+    desc.corrections = corrections;
+    r = fsp_fit_grid(m, s, p, &desc, work, size, rep, d);
+    free(work);
+    return r;
+}
+
+static void fit_recovers_a_random_spline_from_200x200_samples_on_both_paths(void **state)
+{
+    test_rng rng = { 21 };
+    fsp_fit_report rep;
+    fsp_diag d;
+    (void)state;
+    random_truth(&truth, &rng);
+    fsp_scan_init(&scan, 200, 200);
+    fsp_param_equidistant(&params, &scan);
+    sample(&scan, &truth, &params, 200, 200);
+
+    test_poison(&fitted.cp, sizeof fitted.cp);
+    assert_ok(fit(&fitted, &scan, &params, FSP_FIT_SEPARABLE, 0, &rep, &d), &d);
+    assert_int_equal(rep.path, FSP_FIT_SEPARABLE);
+    assert_int_equal(rep.points, 40000);
+    assert_true(max_cp_difference(&fitted, &truth) < 1e-10);
+    assert_true(rep.errors.rms < 1e-10);
+
+    test_poison(&fitted.cp, sizeof fitted.cp);
+    assert_ok(fit(&fitted, &scan, &params, FSP_FIT_GENERAL, 0, &rep, &d), &d);
+    assert_int_equal(rep.path, FSP_FIT_GENERAL);
+    assert_true(max_cp_difference(&fitted, &truth) < 1e-10);
+}
+
+static void separable_and_general_paths_agree_on_the_synthetic_face(void **state)
+{
+    fsp_diag d;
+    (void)state;
+    assert_ok(fsp_synth_face(&scan, NULL, NULL), NULL);
+    assert_ok(fsp_param_chord(&params, &scan), NULL);
+    fsp_mask_init(&fitted);
+    fsp_mask_init(&other);
+    assert_ok(fit(&fitted, &scan, &params, FSP_FIT_SEPARABLE, 0, NULL, &d), &d);
+    assert_ok(fit(&other, &scan, &params, FSP_FIT_GENERAL, 0, NULL, &d), &d);
+    assert_true(max_cp_difference(&fitted, &other) < 1e-9);
+}
+
+static void general_path_recovers_an_exact_spline_with_ten_percent_missing(void **state)
+{
+    test_rng rng = { 22 };
+    fsp_fit_report rep;
+    fsp_diag d;
+    int i, dropped = 0;
+    (void)state;
+    random_truth(&truth, &rng);
+    fsp_scan_init(&scan, 200, 200);
+    fsp_param_equidistant(&params, &scan);
+    sample(&scan, &truth, &params, 200, 200);
+    for (i = 0; i < 40000; i++)
+        if (test_rng_uniform(&rng, 0, 1) < 0.1) {
+            scan.valid[i] = 0;
+            scan.xyz[i][0] = 1e30; /* garbage that must not be read */
+            dropped++;
+        }
+    assert_true(dropped > 3500 && dropped < 4500);
+    assert_ok(fit(&fitted, &scan, &params, FSP_FIT_AUTO, 0, &rep, &d), &d);
+    assert_int_equal(rep.path, FSP_FIT_GENERAL);
+    assert_int_equal(rep.points, 40000 - dropped);
+    assert_true(max_cp_difference(&fitted, &truth) < 1e-10);
+    /* The separable path does not apply to an incomplete grid. */
+    assert_result(fit(&fitted, &scan, &params, FSP_FIT_SEPARABLE, 0, NULL, &d), FSP_E_UNSUPPORTED, &d);
+}
+
+static void fitted_surface_of_a_plane_is_that_plane(void **state)
+{
+    /* z = 0.3 x - 0.2 y + 1 sampled on a curved grid: every fitted control point (and so
+     * every surface point, by the convex hull property) lies on the plane. */
+    fsp_diag d;
+    int g, h, r, c;
+    (void)state;
+    fsp_scan_init(&scan, 50, 70);
+    for (g = 0; g < 50; g++)
+        for (h = 0; h < 70; h++) {
+            int i = g * 70 + h;
+            fsp_real x = h * 0.01 + 0.002 * g * g * 0.01, y = -g * 0.012 + 0.0003 * h;
+            scan.xyz[i][0] = x;
+            scan.xyz[i][1] = y;
+            scan.xyz[i][2] = 0.3 * x - 0.2 * y + 1;
+            scan.valid[i] = 1;
+        }
+    assert_ok(fsp_param_chord(&params, &scan), NULL);
+    assert_ok(fit(&fitted, &scan, &params, FSP_FIT_AUTO, 0, NULL, &d), &d);
+    for (r = 0; r < FSP_MASK_ROWS; r++)
+        for (c = 0; c < FSP_MASK_COLS; c++) {
+            const fsp_real *p = fitted.cp[r][c];
+            assert_near(p[2], 0.3 * p[0] - 0.2 * p[1] + 1, 1e-12);
+        }
+}
+
+static fsp_real dist3(const fsp_real *a, const fsp_real *b)
+{
+    return sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) +
+                (a[2] - b[2]) * (a[2] - b[2]));
+}
+
+static void pinned_parameters_put_the_features_at_their_control_points(void **state)
+{
+    /* The analytic face gives the landmark positions independently of the grid. */
+    fsp_landmarks lm;
+    fsp_real feat[FSP_FEATURE_COUNT][3], eye_dist;
+    fsp_diag d;
+    int f;
+    (void)state;
+    assert_ok(fsp_synth_face(&scan, &lm, NULL), NULL);
+    for (f = 0; f < FSP_FEATURE_COUNT; f++)
+        fsp_synth_point(fsp_synth_row_y(scan.rows, lm.row[f]), fsp_synth_col_theta(scan.cols, lm.col[f]),
+                        feat[f]);
+    eye_dist = dist3(feat[FSP_RIGHT_EYE], feat[FSP_LEFT_EYE]);
+    assert_ok(fsp_param_pinned(&params, &scan, &lm, &d), &d);
+    assert_ok(fit(&fitted, &scan, &params, FSP_FIT_AUTO, 0, NULL, &d), &d);
+    for (f = 0; f < FSP_FEATURE_COUNT; f++) {
+        int r, c;
+        fsp_real p[FSP_MASK_DIM];
+        fsp_feature_cp((fsp_feature)f, &r, &c);
+        fsp_mask_eval(&fitted, (fsp_real)(r - 1), (fsp_real)(c - 1), p, NULL, NULL);
+        print_message("%s: %.2f %% of the eye distance\n", fsp_feature_name((fsp_feature)f),
+                      100 * dist3(p, feat[f]) / eye_dist);
+        assert_true(dist3(p, feat[f]) < 0.03 * eye_dist);
+    }
+    /* Equidistant parameters do not pin: at least one feature is far from its point. */
+    assert_ok(fsp_param_equidistant(&params, &scan), NULL);
+    assert_ok(fit(&other, &scan, &params, FSP_FIT_AUTO, 0, NULL, &d), &d);
+    {
+        fsp_real worst = 0, p[FSP_MASK_DIM];
+        for (f = 0; f < FSP_FEATURE_COUNT; f++) {
+            int r, c;
+            fsp_feature_cp((fsp_feature)f, &r, &c);
+            fsp_mask_eval(&other, (fsp_real)(r - 1), (fsp_real)(c - 1), p, NULL, NULL);
+            if (dist3(p, feat[f]) > worst)
+                worst = dist3(p, feat[f]);
+        }
+        assert_true(worst > 0.05 * eye_dist);
+    }
+}
+
+static void parameter_correction_lowers_the_closest_point_error(void **state)
+{
+    fsp_fit_report rep;
+    fsp_synth_desc sd = { 60, 60, 1, 0, 0 };
+    fsp_diag d;
+    int k;
+    (void)state;
+    if (!sanitized()) {
+        sd.rows = 120;
+        sd.cols = 120;
+    }
+    assert_ok(fsp_synth_face(&scan, NULL, &sd), NULL);
+    assert_ok(fsp_param_equidistant(&params, &scan), NULL);
+    assert_ok(fit(&fitted, &scan, &params, FSP_FIT_AUTO, 3, &rep, &d), &d);
+    assert_int_equal(rep.corrections, 3);
+    for (k = 1; k <= 3; k++)
+        print_message("round %d: rms_closest %.6g -> %.6g\n", k, rep.round[k - 1].rms_closest,
+                      rep.round[k].rms_closest);
+    assert_true(rep.round[3].rms_closest < rep.round[0].rms_closest);
+    assert_true(rep.round[1].rms_closest < rep.round[0].rms_closest);
+    assert_near(rep.errors.rms_closest, rep.round[3].rms_closest, 0);
+    /* Closest-point distances never exceed the distances at the assigned parameters. */
+    for (k = 0; k <= 3; k++)
+        assert_true(rep.round[k].rms_closest <= rep.round[k].rms + 1e-15);
+}
+
+static void projection_finds_a_point_offset_along_the_normal(void **state)
+{
+    /* A point at distance 1 mm along the unit normal of a smooth surface projects back to
+     * the foot point, at distance 1 mm. */
+    test_rng rng = { 23 };
+    fsp_surface s;
+    int r, c, trial;
+    (void)state;
+    fsp_mask_init(&truth);
+    for (r = 0; r < FSP_MASK_ROWS; r++)
+        for (c = 0; c < FSP_MASK_COLS; c++) {
+            truth.cp[r][c][0] = 0.01 * c;
+            truth.cp[r][c][1] = -0.01 * r;
+            truth.cp[r][c][2] = 0.02 * sin(0.3 * c) * cos(0.25 * r);
+        }
+    fsp_mask_surface(&truth, &s);
+    for (trial = 0; trial < 50; trial++) {
+        fsp_real u0 = test_rng_uniform(&rng, 1, 9), w0 = test_rng_uniform(&rng, 1, 12);
+        fsp_real p[FSP_MASK_DIM], n[3], q[3], u, w, dist;
+        fsp_mask_eval(&truth, u0, w0, p, NULL, NULL);
+        assert_true(fsp_surface_normal(&s, u0, w0, n));
+        q[0] = p[0] + 0.001 * n[0];
+        q[1] = p[1] + 0.001 * n[1];
+        q[2] = p[2] + 0.001 * n[2];
+        u = u0 + test_rng_uniform(&rng, -0.3, 0.3);
+        w = w0 + test_rng_uniform(&rng, -0.3, 0.3);
+        dist = fsp_fit_project(&truth, q, &u, &w);
+        assert_near(dist, 0.001, 1e-10);
+        assert_near(u, u0, 1e-6);
+        assert_near(w, w0, 1e-6);
+    }
+}
+
+static void an_empty_knot_span_is_an_error_naming_the_span(void **state)
+{
+    fsp_diag d;
+    int i;
+    (void)state;
+    assert_ok(fsp_synth_face(&scan, NULL, NULL), NULL);
+    assert_ok(fsp_param_equidistant(&params, &scan), NULL);
+    /* Squeeze u into [0, 2] U [3, 10]: the span [2, 3) holds nothing. */
+    for (i = 0; i < scan.rows * scan.cols; i++) {
+        fsp_real u = params.uw[i][0];
+        params.uw[i][0] = u < 2.5 ? u * 0.8 : 3 + (u - 2.5) * 7 / 7.5;
+    }
+    params.separable = 0;
+    fsp_mask_init(&fitted);
+    fitted.cp[3][3][0] = 42;
+    assert_result(fit(&fitted, &scan, &params, FSP_FIT_AUTO, 0, NULL, &d), FSP_E_TOO_FEW_POINTS, &d);
+    assert_string_equal(d.field, "u span");
+    assert_non_null(strstr(d.message, "[2, 3)"));
+    assert_near(fitted.cp[3][3][0], 42, 0); /* left as it was */
+}
+
+static void an_undetermined_control_point_is_singular_and_named(void **state)
+{
+    /* Drop every sample of one grid cell neighbourhood so that the corner control point
+     * (0, 0) has no data in its support: it is then undetermined. */
+    fsp_diag d;
+    int g, h;
+    (void)state;
+    assert_ok(fsp_synth_face(&scan, NULL, NULL), NULL);
+    assert_ok(fsp_param_equidistant(&params, &scan), NULL);
+    for (g = 0; g < scan.rows; g++)
+        for (h = 0; h < scan.cols; h++)
+            if (params.uw[g * scan.cols + h][0] < 1.0 && params.uw[g * scan.cols + h][1] < 1.0)
+                scan.valid[g * scan.cols + h] = 0;
+    /* Spans still hold data (other columns), but N_00 is zero on every remaining sample. */
+    assert_result(fit(&fitted, &scan, &params, FSP_FIT_AUTO, 0, NULL, &d), FSP_E_SINGULAR, &d);
+    assert_string_equal(d.field, "cp");
+    assert_non_null(strstr(d.message, "(0, 0)"));
+}
+
+static void weights_of_zero_act_as_missing_samples(void **state)
+{
+    size_t size;
+    void *work;
+    float *wts;
+    fsp_fit_desc desc;
+    fsp_diag d;
+    int i, n;
+    (void)state;
+    assert_ok(fsp_synth_face(&scan, NULL, NULL), NULL);
+    assert_ok(fsp_param_equidistant(&params, &scan), NULL);
+    n = scan.rows * scan.cols;
+    wts = malloc(sizeof *wts * (size_t)n);
+    for (i = 0; i < n; i++)
+        wts[i] = (i % 7 == 3) ? 0.0f : 1.0f;
+    work = workspace(&scan, &size);
+    memset(&desc, 0, sizeof desc);
+    desc.weights = wts;
+    assert_ok(fsp_fit_grid(&fitted, &scan, &params, &desc, work, size, NULL, &d), &d);
+    for (i = 0; i < n; i++)
+        if (i % 7 == 3)
+            scan.valid[i] = 0;
+    assert_ok(fsp_fit_grid(&other, &scan, &params, NULL, work, size, NULL, &d), &d);
+    assert_true(max_cp_difference(&fitted, &other) < 1e-12);
+    wts[5] = -1.0f;
+    assert_result(fsp_fit_grid(&fitted, &scan, &params, &desc, work, size, NULL, &d), FSP_E_RANGE, &d);
+    assert_string_equal(d.field, "weight");
+    free(wts);
+    free(work);
+}
+
+static void a_small_or_misaligned_workspace_is_refused(void **state)
+{
+    size_t size;
+    char *work;
+    fsp_diag d;
+    (void)state;
+    assert_ok(fsp_synth_face(&scan, NULL, NULL), NULL);
+    assert_ok(fsp_param_equidistant(&params, &scan), NULL);
+    work = workspace(&scan, &size);
+    assert_result(fsp_fit_grid(&fitted, &scan, &params, NULL, work, size - 1, NULL, &d), FSP_E_BUFFER, &d);
+    free(work);
+    work = malloc(size + 16);
+    assert_result(fsp_fit_grid(&fitted, &scan, &params, NULL, work + 4, size, NULL, &d), FSP_E_BUFFER, &d);
+    free(work);
+}
+
+static void errors_of_a_mask_against_its_own_samples_are_zero(void **state)
+{
+    test_rng rng = { 24 };
+    fsp_fit_errors e;
+    (void)state;
+    random_truth(&truth, &rng);
+    fsp_scan_init(&scan, 30, 40);
+    fsp_param_equidistant(&params, &scan);
+    sample(&scan, &truth, &params, 30, 40);
+    fsp_fit_errors_compute(&e, &truth, &scan, &params, 0);
+    assert_near(e.rms, 0, 1e-15);
+    assert_near(e.max_closest, 0, 1e-15);
+    /* Shift every sample by 1 along x: rms at the parameters is exactly 1. */
+    {
+        int i;
+        for (i = 0; i < 30 * 40; i++)
+            scan.xyz[i][0] += 1.0;
+    }
+    fsp_fit_errors_compute(&e, &truth, &scan, &params, 1);
+    assert_near(e.rms, 1.0, 1e-12);
+    assert_near(e.max, 1.0, 1e-12);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(fit_recovers_a_random_spline_from_200x200_samples_on_both_paths),
+        cmocka_unit_test(separable_and_general_paths_agree_on_the_synthetic_face),
+        cmocka_unit_test(general_path_recovers_an_exact_spline_with_ten_percent_missing),
+        cmocka_unit_test(fitted_surface_of_a_plane_is_that_plane),
+        cmocka_unit_test(pinned_parameters_put_the_features_at_their_control_points),
+        cmocka_unit_test(parameter_correction_lowers_the_closest_point_error),
+        cmocka_unit_test(projection_finds_a_point_offset_along_the_normal),
+        cmocka_unit_test(an_empty_knot_span_is_an_error_naming_the_span),
+        cmocka_unit_test(an_undetermined_control_point_is_singular_and_named),
+        cmocka_unit_test(weights_of_zero_act_as_missing_samples),
+        cmocka_unit_test(a_small_or_misaligned_workspace_is_refused),
+        cmocka_unit_test(errors_of_a_mask_against_its_own_samples_are_zero),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
