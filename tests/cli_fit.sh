@@ -1,0 +1,69 @@
+#!/bin/sh
+# tests/cli_fit.sh — facerender synth, fit, eval end to end: outputs, JSON, exit codes,
+# error messages naming file, line and field, and no output left behind on failure.
+FR=${FACERENDER:-build/facerender}
+T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
+n=0
+ok() { echo "ok $*"; }
+no() { echo "not ok $*"; }
+check() { # check NAME COMMAND...: passes when the command succeeds
+  name=$1; shift
+  if "$@" >"$T/out" 2>"$T/err"; then ok "$name"; else no "$name"; sed 's/^/  /' "$T/err"; fi
+}
+expect_exit() { # expect_exit NAME CODE PATTERN COMMAND...: exit code and a stderr pattern
+  name=$1 code=$2 pat=$3; shift 3
+  "$@" >"$T/out" 2>"$T/err"; rc=$?
+  if [ $rc -eq "$code" ] && grep -q -- "$pat" "$T/err"; then ok "$name"
+  else no "$name (exit $rc, want $code; stderr:)"; sed 's/^/  /' "$T/err"; fi
+}
+json_field() { # json_field FILE KEY: the number after "KEY":
+  sed -n "s/.*\"$2\": \([-0-9.e+]*\).*/\1/p" "$1"
+}
+
+check synth_writes_grid_and_landmarks $FR synth -o "$T/face.fsg" --rows 80 --cols 90 --landmarks "$T/face.fsl"
+head -n 2 "$T/face.fsg" | grep -q '^size 80 90$' && ok synth_grid_has_its_size || no synth_grid_has_its_size
+grep -q '^right_eye ' "$T/face.fsl" && ok synth_landmarks_name_the_features || no synth_landmarks_name_the_features
+
+check fit_json_reports_the_figures $FR fit "$T/face.fsg" -o "$T/face.fsm" --json
+for key in points rms max rms_closest max_closest corrections ms; do
+  v=$(json_field "$T/out" $key)
+  [ -n "$v" ] && ok "fit_json_has_$key" || no "fit_json_has_$key"
+done
+grep -q '"param": "equidistant"' "$T/out" && ok fit_defaults_to_equidistant_without_landmarks || no fit_defaults_to_equidistant_without_landmarks
+[ "$(json_field "$T/out" points)" = 7200 ] && ok fit_counts_every_sample || no fit_counts_every_sample
+head -n 1 "$T/face.fsm" | grep -q '^facespline-mask 1$' && ok fit_writes_a_mask || no fit_writes_a_mask
+[ "$(grep -c '^cp ' "$T/face.fsm")" = 208 ] && ok mask_has_208_control_points || no mask_has_208_control_points
+
+check fit_with_landmarks_is_pinned $FR fit "$T/face.fsg" -o "$T/pinned.fsm" --landmarks "$T/face.fsl" --json
+grep -q '"param": "pinned"' "$T/out" && ok fit_defaults_to_pinned_with_landmarks || no fit_defaults_to_pinned_with_landmarks
+
+check fit_with_corrections $FR fit "$T/face.fsg" -o "$T/corr.fsm" --correct 2 --json
+c0=$(sed -n 's/.*"rounds": \[{"rms": [^,]*, "max": [^,]*, "rms_closest": \([-0-9.e+]*\).*/\1/p' "$T/out")
+c2=$(json_field "$T/out" rms_closest | head -n 1)
+awk -v a="$c0" -v b="$c2" 'BEGIN { exit !(b < a) }' && ok correction_lowers_rms_closest || no "correction_lowers_rms_closest ($c0 -> $c2)"
+
+# eval of the fitted mask against its own scan gives the fit's figures.
+$FR fit "$T/face.fsg" -o "$T/e.fsm" --json >"$T/fit.json" 2>/dev/null
+check eval_runs $FR eval "$T/e.fsm" "$T/face.fsg" --json
+a=$(json_field "$T/fit.json" rms) b=$(json_field "$T/out" rms)
+[ -n "$a" ] && [ "$a" = "$b" ] && ok eval_agrees_with_fit || no "eval_agrees_with_fit ($a vs $b)"
+
+# Usage errors exit 2; bad data exits 1 with file:line: field.
+expect_exit fit_without_output_is_usage 2 "required" $FR fit "$T/face.fsg"
+expect_exit unknown_param_is_usage 2 "not one of" $FR fit "$T/face.fsg" -o "$T/x.fsm" --param uniform
+expect_exit pinned_without_landmarks_is_usage 2 "needs --landmarks" $FR fit "$T/face.fsg" -o "$T/x.fsm" --param pinned
+expect_exit unknown_command_is_usage 2 "unknown command" $FR frobnicate
+printf 'facespline-grid 1\nsize 2 2\n0 0 0\n1 0 0\n0 1\n' >"$T/bad.fsg"
+expect_exit bad_grid_names_file_line_and_field 1 "bad.fsg:5: xyz" $FR fit "$T/bad.fsg" -o "$T/x.fsm"
+[ ! -e "$T/x.fsm" ] && ok failed_fit_leaves_no_output || no failed_fit_leaves_no_output
+ls -a "$T" | grep -q '^\.x\.fsm' && no failed_fit_leaves_no_temporary || ok failed_fit_leaves_no_temporary
+printf 'facespline-grid 2\nsize 2 2\n' >"$T/v2.fsg"
+expect_exit wrong_version_is_reported 1 "v2.fsg:1: version" $FR fit "$T/v2.fsg" -o "$T/x.fsm"
+expect_exit missing_file_is_reported 1 "nonexistent.fsg" $FR fit "$T/nonexistent.fsg" -o "$T/x.fsm"
+printf 'facespline-landmarks 1\nright_eye 10 10\nleft_eye 10 5\nright_mouth 20 10\nleft_mouth 20 15\n' >"$T/bad.fsl"
+expect_exit inconsistent_landmarks_are_reported 1 "bad.fsl" $FR fit "$T/face.fsg" -o "$T/x.fsm" --landmarks "$T/bad.fsl"
+# A previous output survives a failed run untouched.
+cp "$T/face.fsm" "$T/keep.fsm"
+$FR fit "$T/bad.fsg" -o "$T/keep.fsm" >/dev/null 2>&1
+cmp -s "$T/face.fsm" "$T/keep.fsm" && ok failed_fit_keeps_the_old_output || no failed_fit_keeps_the_old_output
+exit 0
