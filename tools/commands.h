@@ -11,4 +11,8 @@ int cmd_fit(int argc, char **argv);
 int cmd_eval(int argc, char **argv);
 int cmd_demo(int argc, char **argv);
 
+/* Rendering (tools/cmd_render.c). */
+int cmd_render(int argc, char **argv);
+int cmd_animate(int argc, char **argv);
+
 #endif

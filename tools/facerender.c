@@ -13,7 +13,9 @@ static const struct {
     { "synth", cmd_synth, "write the built-in synthetic face scan" },
     { "fit", cmd_fit, "fit the 13 x 16 mask to a scan" },
     { "eval", cmd_eval, "error figures of a mask against a scan" },
-    { "demo", cmd_demo, "synthesise, fit and report (the built-in demo)" },
+    { "render", cmd_render, "render a mask to PNG or OpenEXR" },
+    { "animate", cmd_animate, "render every frame of a sequence" },
+    { "demo", cmd_demo, "synthesise, fit, report and render the paper's figures" },
 };
 
 static void usage(FILE *f)

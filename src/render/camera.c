@@ -1,0 +1,234 @@
+/* src/render/camera.c — framing a mask, the named views, the hole texture and the matrices.
+ * Plain C: no GL here, so all of it is testable without a context. */
+#include <math.h>
+#include <string.h>
+
+#include "facespline/render.h"
+#include "render_int.h"
+
+static void sub3(fsp_real o[3], const fsp_real a[3], const fsp_real b[3])
+{
+    o[0] = a[0] - b[0];
+    o[1] = a[1] - b[1];
+    o[2] = a[2] - b[2];
+}
+
+static fsp_real dot3(const fsp_real a[3], const fsp_real b[3])
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+static void cross3(fsp_real o[3], const fsp_real a[3], const fsp_real b[3])
+{
+    o[0] = a[1] * b[2] - a[2] * b[1];
+    o[1] = a[2] * b[0] - a[0] * b[2];
+    o[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+static fsp_real norm3(fsp_real a[3])
+{
+    fsp_real l = sqrt(dot3(a, a));
+    if (l > 0) {
+        a[0] /= l;
+        a[1] /= l;
+        a[2] /= l;
+    }
+    return l;
+}
+
+fsp_result fsp_camera_frame_mask(fsp_camera *cam, const fsp_mask *mask)
+{
+    /* The characteristic control points (row, col): eyes (5, 6) (5, 9), mouth (8, 6) (8, 9). */
+    const fsp_real *re = mask->cp[5][6], *le = mask->cp[5][9];
+    const fsp_real *rm = mask->cp[8][6], *lm = mask->cp[8][9];
+    fsp_real x[3], y[3], z[3], eye[3], mouth[3], lo[3], hi[3], d[3], t;
+    int r, c, k;
+    fsp_camera out;
+    for (r = 0; r < FSP_MASK_ROWS; r++)
+        for (c = 0; c < FSP_MASK_COLS; c++)
+            for (k = 0; k < 3; k++)
+                if (!isfinite(mask->cp[r][c][k]))
+                    return FSP_E_NOT_FINITE;
+    sub3(x, le, re);
+    if (norm3(x) <= 0)
+        return FSP_E_DEGENERATE;
+    for (k = 0; k < 3; k++) {
+        eye[k] = 0.5 * (re[k] + le[k]);
+        mouth[k] = 0.5 * (rm[k] + lm[k]);
+    }
+    sub3(y, eye, mouth);
+    t = dot3(y, x);
+    for (k = 0; k < 3; k++)
+        y[k] -= t * x[k];
+    if (norm3(y) <= 1e-12 * (1.0 + sqrt(dot3(eye, eye))))
+        return FSP_E_DEGENERATE;
+    cross3(z, x, y);
+    /* The bounding box of the control points in the face frame: the surface lies in their
+     * convex hull, so this box holds it whatever the pose. */
+    for (k = 0; k < 3; k++) {
+        lo[k] = HUGE_VAL;
+        hi[k] = -HUGE_VAL;
+    }
+    for (r = 0; r < FSP_MASK_ROWS; r++)
+        for (c = 0; c < FSP_MASK_COLS; c++) {
+            fsp_real l[3];
+            l[0] = dot3(mask->cp[r][c], x);
+            l[1] = dot3(mask->cp[r][c], y);
+            l[2] = dot3(mask->cp[r][c], z);
+            for (k = 0; k < 3; k++) {
+                lo[k] = l[k] < lo[k] ? l[k] : lo[k];
+                hi[k] = l[k] > hi[k] ? l[k] : hi[k];
+            }
+        }
+    memset(&out, 0, sizeof out);
+    for (k = 0; k < 3; k++) {
+        fsp_real m = 0.5 * (lo[k] + hi[k]);
+        out.target[k] = m * x[k];
+        d[k] = 0.5 * (hi[k] - lo[k]);
+        out.x[k] = x[k];
+        out.y[k] = y[k];
+        out.z[k] = z[k];
+    }
+    for (k = 0; k < 3; k++) {
+        fsp_real m = 0.5 * (lo[1] + hi[1]), n = 0.5 * (lo[2] + hi[2]);
+        out.target[k] += m * y[k] + n * z[k];
+    }
+    out.radius = sqrt(dot3(d, d));
+    if (!(out.radius > 0))
+        return FSP_E_DEGENERATE;
+    *cam = out;
+    return FSP_OK;
+}
+
+fsp_result fsp_camera_view(fsp_real *yaw, fsp_real *pitch, const char *name)
+{
+    static const struct {
+        const char *name;
+        fsp_real yaw, pitch;
+    } views[] = { { "front", 0, 0 }, { "three-quarter", 35, 10 }, { "profile", 90, 0 } };
+    size_t i;
+    for (i = 0; i < sizeof views / sizeof views[0]; i++)
+        if (!strcmp(name, views[i].name)) {
+            *yaw = views[i].yaw;
+            *pitch = views[i].pitch;
+            return FSP_OK;
+        }
+    return FSP_E_UNKNOWN_NAME;
+}
+
+/* Sorts a few reals (insertion sort: a trim has at most FSP_TRIM_MAX_POINTS crossings). */
+static void sort_reals(fsp_real *a, int n)
+{
+    int i, j;
+    for (i = 1; i < n; i++) {
+        fsp_real v = a[i];
+        for (j = i; j > 0 && a[j - 1] > v; j--)
+            a[j] = a[j - 1];
+        a[j] = v;
+    }
+}
+
+void fsp_render_trim_raster(unsigned char *out, int size, const fsp_mask *mask)
+{
+    int i, k;
+    memset(out, 255, (size_t)size * (size_t)size);
+    for (i = 0; i < size; i++) {
+        fsp_real u = FSP_MASK_UMAX * (i + 0.5) / size;
+        for (k = 0; k < mask->ntrims; k++) {
+            const fsp_trim *t = &mask->trims[k];
+            fsp_real xs[FSP_TRIM_MAX_POINTS];
+            int n = 0, a, b, p;
+            /* Crossings of the scanline with each edge, half-open in u so a vertex on the
+             * line counts once: the even-odd rule of fsp_mask_trim_at. */
+            for (a = 0, b = t->n - 1; a < t->n; b = a++) {
+                fsp_real ua = t->uw[a][0], ub = t->uw[b][0];
+                if ((ua > u) != (ub > u))
+                    xs[n++] = t->uw[b][1] + (t->uw[a][1] - t->uw[b][1]) * (u - ub) / (ua - ub);
+            }
+            sort_reals(xs, n);
+            for (p = 0; p + 1 < n; p += 2) {
+                /* Texel j is inside when its centre w lies in [xs[p], xs[p+1]). */
+                fsp_real j0 = ceil(xs[p] * size / FSP_MASK_WMAX - 0.5);
+                fsp_real j1 = ceil(xs[p + 1] * size / FSP_MASK_WMAX - 0.5);
+                int ja = j0 < 0 ? 0 : j0 > size ? size : (int)j0;
+                int jb = j1 < 0 ? 0 : j1 > size ? size : (int)j1;
+                if (jb > ja)
+                    memset(out + (size_t)i * (size_t)size + (size_t)ja, 0, (size_t)(jb - ja));
+            }
+        }
+    }
+}
+
+void render_camera_matrices(const fsp_camera *cam, int width, int height, float view[16],
+                            float proj[16], fsp_real *znear, fsp_real *zfar)
+{
+    fsp_real yaw = cam->yaw * 3.14159265358979323846 / 180.0;
+    fsp_real pitch = cam->pitch * 3.14159265358979323846 / 180.0;
+    fsp_real fov = (cam->fov > 0 ? cam->fov : 20.0) * 3.14159265358979323846 / 180.0;
+    fsp_real back[3], eye[3], right[3], up[3], dist, n, f, sx, sy, th;
+    int k;
+    for (k = 0; k < 3; k++)
+        back[k] = cos(pitch) * sin(yaw) * cam->x[k] + sin(pitch) * cam->y[k] +
+                  cos(pitch) * cos(yaw) * cam->z[k];
+    norm3(back);
+    dist = cam->radius / sin(0.5 * fov) * 1.02;
+    for (k = 0; k < 3; k++)
+        eye[k] = cam->target[k] + dist * back[k];
+    cross3(right, cam->y, back);
+    if (norm3(right) <= 0) { /* looking straight down the face's y axis */
+        for (k = 0; k < 3; k++)
+            right[k] = cam->x[k];
+    }
+    cross3(up, back, right);
+    norm3(up);
+    /* The view matrix (column-major): rows right, up, back; translation -R eye. */
+    memset(view, 0, 16 * sizeof *view);
+    for (k = 0; k < 3; k++) {
+        view[4 * k + 0] = (float)right[k];
+        view[4 * k + 1] = (float)up[k];
+        view[4 * k + 2] = (float)back[k];
+    }
+    view[12] = (float)-dot3(right, eye);
+    view[13] = (float)-dot3(up, eye);
+    view[14] = (float)-dot3(back, eye);
+    view[15] = 1.0f;
+    /* Near and far keep a scan that reaches past the mask (ears, neck) inside. */
+    n = dist - 3.0 * cam->radius;
+    if (n < 0.05 * dist)
+        n = 0.05 * dist;
+    f = dist + 3.0 * cam->radius;
+    th = tan(0.5 * fov);
+    if (width >= height) {
+        sy = 1.0 / th;
+        sx = sy * height / width;
+    } else {
+        sx = 1.0 / th;
+        sy = sx * width / height;
+    }
+    memset(proj, 0, 16 * sizeof *proj);
+    proj[0] = (float)sx;
+    /* Negative: GL's first row is the bottom one; flipping y makes glReadPixels return the
+     * top row first, as images are stored. The winding flips with it (see render.c). */
+    proj[5] = (float)-sy;
+    proj[10] = (float)(-(f + n) / (f - n));
+    proj[11] = -1.0f;
+    proj[14] = (float)(-2.0 * f * n / (f - n));
+    *znear = n;
+    *zfar = f;
+}
+
+void render_project(const float view[16], const float proj[16], const fsp_real p[3],
+                    fsp_real ndc[3])
+{
+    fsp_real e[4], c[4];
+    int i;
+    for (i = 0; i < 4; i++)
+        e[i] = view[i] * p[0] + view[4 + i] * p[1] + view[8 + i] * p[2] + view[12 + i];
+    for (i = 0; i < 4; i++)
+        c[i] = proj[i] * e[0] + proj[4 + i] * e[1] + proj[8 + i] * e[2] + proj[12 + i] * e[3];
+    if (c[3] <= 1e-12)
+        c[3] = 1e-12;
+    ndc[0] = c[0] / c[3];
+    ndc[1] = c[1] / c[3];
+    ndc[2] = c[2] / c[3];
+}

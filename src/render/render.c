@@ -1,0 +1,826 @@
+/* src/render/render.c — the OSMesa context, framebuffers, shaders and drawing. */
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#define GL_GLEXT_PROTOTYPES 1
+#include <GL/osmesa.h>
+#include <GL/gl.h>
+#include <GL/glext.h>
+
+#include "facespline/render.h"
+#include "render_int.h"
+
+/* Attribute locations, bound before linking (GLSL 1.30 has no layout qualifiers). */
+enum { A_POS, A_NRM, A_TEX, A_UW };
+
+struct fsp_renderer {
+    OSMesaContext ctx;
+    unsigned char osbuf[4 * 4 * 4]; /* OSMesa needs a drawable; we draw into FBOs */
+    int width, height, samples, core;
+    fsp_pixel_kind kind;
+    GLuint ms_fbo, ms_color, ms_depth;     /* multisampled drawing */
+    GLuint res_fbo, res_color;             /* resolved colour, read back */
+    GLuint z_fbo, z_color, z_depth;        /* single-sample eye depth (F32 only) */
+    GLuint skin, flat;                     /* programs */
+    GLint u_view, u_proj, u_mode, u_use_tex, u_use_trim, u_albedo, u_key, u_fill;
+    GLint u_tex, u_trim, f_color;
+    GLuint vao, vbo[4], ibo, net_vao, net_vbo;
+    GLuint tex_skin, tex_trim;
+    int has_texture;
+    int trims_valid, ntrims;
+    fsp_trim trims[FSP_TRIM_MAX];
+    unsigned char *trim_img;
+    float *pos, *nrm, *tex, *uw;           /* tessellation, CPU side */
+    uint32_t *idx;
+    int tess_cap_v, tess_cap_i;
+    float view[16], proj[16];
+    float background[4];
+    char info[320];
+};
+
+void render_diag(fsp_diag *diag, const char *field, const char *fmt, ...)
+{
+    va_list ap;
+    if (!diag)
+        return;
+    memset(diag, 0, sizeof *diag);
+    snprintf(diag->field, sizeof diag->field, "%s", field);
+    va_start(ap, fmt);
+    vsnprintf(diag->message, sizeof diag->message, fmt, ap);
+    va_end(ap);
+}
+
+static double now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static const char *vs_src =
+    "in vec3 a_pos;\n"
+    "in vec3 a_nrm;\n"
+    "in vec2 a_tex;\n"
+    "in vec2 a_uw;\n"
+    "uniform mat4 u_view;\n"
+    "uniform mat4 u_proj;\n"
+    "out vec3 v_pos;\n"
+    "out vec3 v_nrm;\n"
+    "out vec2 v_tex;\n"
+    "out vec2 v_uw;\n"
+    "void main() {\n"
+    "  vec4 e = u_view * vec4(a_pos, 1.0);\n"
+    "  v_pos = e.xyz;\n"
+    "  v_nrm = mat3(u_view) * a_nrm;\n"
+    "  v_tex = a_tex;\n"
+    "  v_uw = vec2(a_uw.y / 13.0, a_uw.x / 10.0);\n"
+    "  gl_Position = u_proj * e;\n"
+    "}\n";
+
+/* Blinn–Phong with a key and a fill light in eye space; mode 1 writes the eye depth. */
+static const char *fs_src =
+    "in vec3 v_pos;\n"
+    "in vec3 v_nrm;\n"
+    "in vec2 v_tex;\n"
+    "in vec2 v_uw;\n"
+    "uniform sampler2D u_tex;\n"
+    "uniform sampler2D u_trim;\n"
+    "uniform int u_mode;\n"
+    "uniform int u_use_tex;\n"
+    "uniform int u_use_trim;\n"
+    "uniform vec3 u_albedo;\n"
+    "uniform vec3 u_key;\n"
+    "uniform vec3 u_fill;\n"
+    "out vec4 o_color;\n"
+    "void main() {\n"
+    "  if (u_use_trim != 0 && texture(u_trim, v_uw).r < 0.5) discard;\n"
+    "  if (u_mode == 1) { o_color = vec4(-v_pos.z, 0.0, 0.0, 1.0); return; }\n"
+    "  vec3 n = normalize(v_nrm);\n"
+    "  if (!gl_FrontFacing) n = -n;\n"
+    "  vec3 v = normalize(-v_pos);\n"
+    "  vec3 albedo = u_use_tex != 0 ? texture(u_tex, v_tex).rgb : u_albedo;\n"
+    "  float dk = max(dot(n, u_key), 0.0);\n"
+    "  float df = max(dot(n, u_fill), 0.0);\n"
+    "  float sk = dk > 0.0 ? pow(max(dot(n, normalize(u_key + v)), 0.0), 40.0) : 0.0;\n"
+    "  float sf = df > 0.0 ? pow(max(dot(n, normalize(u_fill + v)), 0.0), 40.0) : 0.0;\n"
+    "  vec3 c = albedo * (0.18 + 0.78 * dk + 0.30 * df) + vec3(0.16 * sk + 0.05 * sf);\n"
+    "  o_color = vec4(min(c, vec3(1.0)), 1.0);\n"
+    "}\n";
+
+static const char *flat_vs_src =
+    "in vec3 a_pos;\n"
+    "in vec3 a_nrm;\n"
+    "out vec3 v_col;\n"
+    "void main() { v_col = a_nrm; gl_Position = vec4(a_pos, 1.0); }\n";
+static const char *flat_fs_src =
+    "in vec3 v_col;\n"
+    "out vec4 o_color;\n"
+    "void main() { o_color = vec4(v_col, 1.0); }\n";
+
+static GLuint compile(GLenum type, const char *version, const char *src, fsp_diag *diag)
+{
+    GLuint s = glCreateShader(type);
+    const char *parts[2];
+    GLint ok = 0;
+    parts[0] = version;
+    parts[1] = src;
+    glShaderSource(s, 2, parts, NULL);
+    glCompileShader(s);
+    glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
+    if (!ok) {
+        char log[512];
+        glGetShaderInfoLog(s, (GLsizei)sizeof log, NULL, log);
+        render_diag(diag, "shader", "%s", log);
+        glDeleteShader(s);
+        return 0;
+    }
+    return s;
+}
+
+static GLuint link_program(const char *version, const char *vs, const char *fs, fsp_diag *diag)
+{
+    GLuint v = compile(GL_VERTEX_SHADER, version, vs, diag), f, p;
+    GLint ok = 0;
+    if (!v)
+        return 0;
+    f = compile(GL_FRAGMENT_SHADER, version, fs, diag);
+    if (!f) {
+        glDeleteShader(v);
+        return 0;
+    }
+    p = glCreateProgram();
+    glAttachShader(p, v);
+    glAttachShader(p, f);
+    glBindAttribLocation(p, A_POS, "a_pos");
+    glBindAttribLocation(p, A_NRM, "a_nrm");
+    glBindAttribLocation(p, A_TEX, "a_tex");
+    glBindAttribLocation(p, A_UW, "a_uw");
+    glBindFragDataLocation(p, 0, "o_color");
+    glLinkProgram(p);
+    glDeleteShader(v);
+    glDeleteShader(f);
+    glGetProgramiv(p, GL_LINK_STATUS, &ok);
+    if (!ok) {
+        char log[512];
+        glGetProgramInfoLog(p, (GLsizei)sizeof log, NULL, log);
+        render_diag(diag, "shader", "%s", log);
+        glDeleteProgram(p);
+        return 0;
+    }
+    return p;
+}
+
+static GLenum color_format(fsp_pixel_kind k)
+{
+    return k == FSP_PIXEL_U8 ? GL_RGBA8 : k == FSP_PIXEL_U16 ? GL_RGBA16 : GL_RGBA32F;
+}
+
+static int check_fbo(const char *what, fsp_diag *diag)
+{
+    GLenum st = glCheckFramebufferStatus(GL_FRAMEBUFFER);
+    if (st != GL_FRAMEBUFFER_COMPLETE) {
+        render_diag(diag, what, "framebuffer incomplete (status 0x%x)", (unsigned)st);
+        return -1;
+    }
+    return 0;
+}
+
+static OSMesaContext make_context(int core)
+{
+    int attr[] = { OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 0, OSMESA_PROFILE,
+                   core ? OSMESA_CORE_PROFILE : OSMESA_COMPAT_PROFILE,
+                   OSMESA_CONTEXT_MAJOR_VERSION, 3, OSMESA_CONTEXT_MINOR_VERSION,
+                   core ? 3 : 0, 0 };
+    return OSMesaCreateContextAttribs(attr, NULL);
+}
+
+fsp_result fsp_renderer_create(fsp_renderer **out, const fsp_renderer_desc *desc, fsp_diag *diag)
+{
+    fsp_renderer *r;
+    GLint max_samples = 1, max_rb = 0, major = 0;
+    const char *version;
+    int w = desc && desc->width ? desc->width : FSP_RENDER_DEFAULT_SIZE;
+    int h = desc && desc->height ? desc->height : FSP_RENDER_DEFAULT_SIZE;
+    int samples = desc && desc->samples ? desc->samples : FSP_RENDER_DEFAULT_SAMPLES;
+    GLenum fmt;
+
+    if (w < 1 || h < 1 || w > FSP_RENDER_MAX_SIZE || h > FSP_RENDER_MAX_SIZE) {
+        render_diag(diag, "size", "%dx%d is outside 1..%d on a side", w, h, FSP_RENDER_MAX_SIZE);
+        return FSP_E_RANGE;
+    }
+    if (samples < 1 || samples > 64) {
+        render_diag(diag, "samples", "%d samples: expected 1..64", samples);
+        return FSP_E_RANGE;
+    }
+    r = calloc(1, sizeof *r);
+    if (!r) {
+        render_diag(diag, "renderer", "out of memory");
+        return FSP_E_TOO_LARGE;
+    }
+    r->width = w;
+    r->height = h;
+    r->kind = desc ? desc->pixels : FSP_PIXEL_U8;
+    r->core = !(desc && desc->force_compat);
+    r->ctx = r->core ? make_context(1) : NULL;
+    if (!r->ctx) {
+        r->core = 0;
+        r->ctx = make_context(0);
+    }
+    if (!r->ctx) {
+        render_diag(diag, "OSMesa", "no OpenGL context (neither 3.3 core nor compatibility)");
+        free(r);
+        return FSP_E_UNSUPPORTED;
+    }
+    if (!OSMesaMakeCurrent(r->ctx, r->osbuf, GL_UNSIGNED_BYTE, 4, 4)) {
+        render_diag(diag, "OSMesa", "OSMesaMakeCurrent failed");
+        OSMesaDestroyContext(r->ctx);
+        free(r);
+        return FSP_E_UNSUPPORTED;
+    }
+    version = (const char *)glGetString(GL_VERSION);
+    glGetIntegerv(GL_MAJOR_VERSION, &major);
+    if (!version || major < 3) {
+        render_diag(diag, "OpenGL", "version %s: need 3.0 or later", version ? version : "?");
+        goto fail;
+    }
+    glGetIntegerv(GL_MAX_SAMPLES, &max_samples);
+    glGetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &max_rb);
+    if (w > max_rb || h > max_rb) {
+        render_diag(diag, "size", "%dx%d exceeds the driver's %d", w, h, (int)max_rb);
+        fsp_renderer_destroy(r);
+        return FSP_E_RANGE;
+    }
+    r->samples = samples > max_samples ? (int)max_samples : samples;
+    snprintf(r->info, sizeof r->info, "OpenGL %s, %s, %dx MSAA", version,
+             (const char *)glGetString(GL_RENDERER), r->samples);
+
+    {
+        const char *ver = r->core ? "#version 330 core\n" : "#version 130\n";
+        r->skin = link_program(ver, vs_src, fs_src, diag);
+        r->flat = r->skin ? link_program(ver, flat_vs_src, flat_fs_src, diag) : 0;
+        if (!r->flat)
+            goto fail;
+    }
+    r->u_view = glGetUniformLocation(r->skin, "u_view");
+    r->u_proj = glGetUniformLocation(r->skin, "u_proj");
+    r->u_mode = glGetUniformLocation(r->skin, "u_mode");
+    r->u_use_tex = glGetUniformLocation(r->skin, "u_use_tex");
+    r->u_use_trim = glGetUniformLocation(r->skin, "u_use_trim");
+    r->u_albedo = glGetUniformLocation(r->skin, "u_albedo");
+    r->u_key = glGetUniformLocation(r->skin, "u_key");
+    r->u_fill = glGetUniformLocation(r->skin, "u_fill");
+    r->u_tex = glGetUniformLocation(r->skin, "u_tex");
+    r->u_trim = glGetUniformLocation(r->skin, "u_trim");
+
+    fmt = color_format(r->kind);
+    glGenFramebuffers(1, &r->ms_fbo);
+    glGenRenderbuffers(1, &r->ms_color);
+    glGenRenderbuffers(1, &r->ms_depth);
+    glBindFramebuffer(GL_FRAMEBUFFER, r->ms_fbo);
+    glBindRenderbuffer(GL_RENDERBUFFER, r->ms_color);
+    glRenderbufferStorageMultisample(GL_RENDERBUFFER, r->samples > 1 ? r->samples : 0, fmt, w, h);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, r->ms_color);
+    glBindRenderbuffer(GL_RENDERBUFFER, r->ms_depth);
+    glRenderbufferStorageMultisample(GL_RENDERBUFFER, r->samples > 1 ? r->samples : 0,
+                                     GL_DEPTH_COMPONENT24, w, h);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, r->ms_depth);
+    if (check_fbo("multisample framebuffer", diag))
+        goto fail;
+    glGenFramebuffers(1, &r->res_fbo);
+    glGenRenderbuffers(1, &r->res_color);
+    glBindFramebuffer(GL_FRAMEBUFFER, r->res_fbo);
+    glBindRenderbuffer(GL_RENDERBUFFER, r->res_color);
+    glRenderbufferStorage(GL_RENDERBUFFER, fmt, w, h);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, r->res_color);
+    if (check_fbo("resolve framebuffer", diag))
+        goto fail;
+    if (r->kind == FSP_PIXEL_F32) {
+        glGenFramebuffers(1, &r->z_fbo);
+        glGenRenderbuffers(1, &r->z_color);
+        glGenRenderbuffers(1, &r->z_depth);
+        glBindFramebuffer(GL_FRAMEBUFFER, r->z_fbo);
+        glBindRenderbuffer(GL_RENDERBUFFER, r->z_color);
+        glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA32F, w, h);
+        glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, r->z_color);
+        glBindRenderbuffer(GL_RENDERBUFFER, r->z_depth);
+        glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, w, h);
+        glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, r->z_depth);
+        if (check_fbo("depth framebuffer", diag))
+            goto fail;
+    }
+    glGenVertexArrays(1, &r->vao);
+    glGenBuffers(4, r->vbo);
+    glGenBuffers(1, &r->ibo);
+    glGenVertexArrays(1, &r->net_vao);
+    glGenBuffers(1, &r->net_vbo);
+    glGenTextures(1, &r->tex_skin);
+    glGenTextures(1, &r->tex_trim);
+    glBindTexture(GL_TEXTURE_2D, r->tex_trim);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    r->trim_img = malloc((size_t)FSP_RENDER_TRIM_SIZE * FSP_RENDER_TRIM_SIZE);
+    if (!r->trim_img) {
+        render_diag(diag, "renderer", "out of memory");
+        goto fail;
+    }
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    if (glGetError() != GL_NO_ERROR) {
+        render_diag(diag, "OpenGL", "set-up failed");
+        goto fail;
+    }
+    *out = r;
+    return FSP_OK;
+fail:
+    fsp_renderer_destroy(r);
+    return FSP_E_UNSUPPORTED;
+}
+
+void fsp_renderer_destroy(fsp_renderer *r)
+{
+    if (!r)
+        return;
+    if (r->ctx) {
+        OSMesaMakeCurrent(r->ctx, r->osbuf, GL_UNSIGNED_BYTE, 4, 4);
+        glDeleteFramebuffers(1, &r->ms_fbo);
+        glDeleteFramebuffers(1, &r->res_fbo);
+        glDeleteFramebuffers(1, &r->z_fbo);
+        glDeleteRenderbuffers(1, &r->ms_color);
+        glDeleteRenderbuffers(1, &r->ms_depth);
+        glDeleteRenderbuffers(1, &r->res_color);
+        glDeleteRenderbuffers(1, &r->z_color);
+        glDeleteRenderbuffers(1, &r->z_depth);
+        glDeleteBuffers(4, r->vbo);
+        glDeleteBuffers(1, &r->ibo);
+        glDeleteBuffers(1, &r->net_vbo);
+        glDeleteVertexArrays(1, &r->vao);
+        glDeleteVertexArrays(1, &r->net_vao);
+        glDeleteTextures(1, &r->tex_skin);
+        glDeleteTextures(1, &r->tex_trim);
+        if (r->skin)
+            glDeleteProgram(r->skin);
+        if (r->flat)
+            glDeleteProgram(r->flat);
+        OSMesaDestroyContext(r->ctx);
+    }
+    free(r->trim_img);
+    free(r->pos);
+    free(r->nrm);
+    free(r->tex);
+    free(r->uw);
+    free(r->idx);
+    free(r);
+}
+
+const char *fsp_renderer_info(const fsp_renderer *r)
+{
+    return r->info;
+}
+
+int fsp_renderer_is_core(const fsp_renderer *r)
+{
+    return r->core;
+}
+
+int fsp_renderer_samples(const fsp_renderer *r)
+{
+    return r->samples;
+}
+
+void fsp_renderer_set_texture(fsp_renderer *r, const unsigned char *rgba, int width, int height)
+{
+    r->has_texture = rgba != NULL && width > 0 && height > 0;
+    if (!r->has_texture)
+        return;
+    glBindTexture(GL_TEXTURE_2D, r->tex_skin);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    /* Row 0 of the image is uploaded first, so t = 0 samples the top row. */
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, width, height, 0, GL_RGBA, GL_UNSIGNED_BYTE, rgba);
+    glGenerateMipmap(GL_TEXTURE_2D);
+}
+
+static int grow(fsp_renderer *r, int nv, int ni)
+{
+    if (nv > r->tess_cap_v) {
+        float *p = realloc(r->pos, (size_t)nv * 3 * sizeof *p);
+        float *n = p ? realloc(r->nrm, (size_t)nv * 3 * sizeof *n) : NULL;
+        float *t = n ? realloc(r->tex, (size_t)nv * 2 * sizeof *t) : NULL;
+        float *u = t ? realloc(r->uw, (size_t)nv * 2 * sizeof *u) : NULL;
+        if (p) r->pos = p;
+        if (n) r->nrm = n;
+        if (t) r->tex = t;
+        if (!u)
+            return -1;
+        r->uw = u;
+        r->tess_cap_v = nv;
+    }
+    if (ni > r->tess_cap_i) {
+        uint32_t *i = realloc(r->idx, (size_t)ni * sizeof *i);
+        if (!i)
+            return -1;
+        r->idx = i;
+        r->tess_cap_i = ni;
+    }
+    return 0;
+}
+
+static void upload(GLuint vbo, GLuint loc, int comps, const float *data, int n)
+{
+    glBindBuffer(GL_ARRAY_BUFFER, vbo);
+    glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)((size_t)n * (size_t)comps * sizeof(float)), data,
+                 GL_STREAM_DRAW);
+    glEnableVertexAttribArray(loc);
+    glVertexAttribPointer(loc, comps, GL_FLOAT, GL_FALSE, 0, NULL);
+}
+
+/* The scan as triangles: a cell with four valid corners gives two, with three gives one.
+ * Normals are the area-weighted sums of the faces around each sample. */
+static int scan_mesh(fsp_renderer *r, const fsp_scan *s, int *ntri)
+{
+    int rows = s->rows, cols = s->cols, i, j, n = 0, k;
+    if (grow(r, rows * cols, 6 * (rows - 1 > 0 ? rows - 1 : 0) * (cols - 1 > 0 ? cols - 1 : 0) + 6))
+        return -1;
+    for (i = 0; i < rows * cols; i++)
+        for (k = 0; k < 3; k++) {
+            r->pos[3 * i + k] = (float)s->xyz[i][k];
+            r->nrm[3 * i + k] = 0.0f;
+        }
+    memset(r->tex, 0, (size_t)rows * (size_t)cols * 2 * sizeof(float));
+    memset(r->uw, 0, (size_t)rows * (size_t)cols * 2 * sizeof(float));
+    for (i = 0; i + 1 < rows; i++)
+        for (j = 0; j + 1 < cols; j++) {
+            uint32_t a = (uint32_t)(i * cols + j), b = a + 1, c = a + (uint32_t)cols, d = c + 1;
+            uint32_t tri[2][3];
+            int m = 0, t;
+            int va = s->valid[a], vb = s->valid[b], vc = s->valid[c], vd = s->valid[d];
+            if (va && vb && vc && vd) {
+                tri[0][0] = a; tri[0][1] = c; tri[0][2] = b;
+                tri[1][0] = b; tri[1][1] = c; tri[1][2] = d;
+                m = 2;
+            } else if (va && vb && vc) {
+                tri[0][0] = a; tri[0][1] = c; tri[0][2] = b;
+                m = 1;
+            } else if (vb && vc && vd) {
+                tri[0][0] = b; tri[0][1] = c; tri[0][2] = d;
+                m = 1;
+            } else if (va && vc && vd) {
+                tri[0][0] = a; tri[0][1] = c; tri[0][2] = d;
+                m = 1;
+            } else if (va && vb && vd) {
+                tri[0][0] = a; tri[0][1] = d; tri[0][2] = b;
+                m = 1;
+            }
+            for (t = 0; t < m; t++) {
+                const float *p0 = r->pos + 3 * tri[t][0], *p1 = r->pos + 3 * tri[t][1],
+                            *p2 = r->pos + 3 * tri[t][2];
+                float e1[3], e2[3], fn[3];
+                int q;
+                for (q = 0; q < 3; q++) {
+                    e1[q] = p1[q] - p0[q];
+                    e2[q] = p2[q] - p0[q];
+                }
+                fn[0] = e1[1] * e2[2] - e1[2] * e2[1];
+                fn[1] = e1[2] * e2[0] - e1[0] * e2[2];
+                fn[2] = e1[0] * e2[1] - e1[1] * e2[0];
+                for (q = 0; q < 3; q++) {
+                    r->nrm[3 * tri[t][0] + (uint32_t)q] += fn[q];
+                    r->nrm[3 * tri[t][1] + (uint32_t)q] += fn[q];
+                    r->nrm[3 * tri[t][2] + (uint32_t)q] += fn[q];
+                }
+                memcpy(r->idx + 3 * n, tri[t], sizeof tri[t]);
+                n++;
+            }
+        }
+    *ntri = n;
+    return 0;
+}
+
+/* The control net as screen-space quads (lines) and squares (points), in NDC; the colour
+ * rides in the normal attribute of the flat program. */
+static int net_mesh(fsp_renderer *r, const fsp_mask *m, float *buf, int cap)
+{
+    fsp_real ndc[FSP_MASK_ROWS][FSP_MASK_COLS][3];
+    fsp_real lw = 1.2 * (r->height < r->width ? r->height : r->width) / 512.0;
+    fsp_real ps = 2.2 * lw;
+    int i, j, n = 0, dir;
+    static const float line_col[3] = { 0.10f, 0.16f, 0.42f }, pt_col[3] = { 0.80f, 0.08f, 0.06f };
+    if (lw < 1.0)
+        lw = 1.0;
+    for (i = 0; i < FSP_MASK_ROWS; i++)
+        for (j = 0; j < FSP_MASK_COLS; j++)
+            render_project(r->view, r->proj, m->cp[i][j], ndc[i][j]);
+#define NET_VERT(X, Y, C)                                                          \
+    do {                                                                           \
+        if (n + 6 <= cap) {                                                        \
+            buf[n++] = (float)(X); buf[n++] = (float)(Y); buf[n++] = 0.0f;         \
+            buf[n++] = (C)[0]; buf[n++] = (C)[1]; buf[n++] = (C)[2];               \
+        }                                                                          \
+    } while (0)
+    for (dir = 0; dir < 2; dir++)
+        for (i = 0; i < FSP_MASK_ROWS; i++)
+            for (j = 0; j < FSP_MASK_COLS; j++) {
+                int i2 = dir ? i + 1 : i, j2 = dir ? j : j + 1;
+                fsp_real ax, ay, bx, by, dx, dy, l, ox, oy;
+                if (i2 >= FSP_MASK_ROWS || j2 >= FSP_MASK_COLS)
+                    continue;
+                ax = ndc[i][j][0] * r->width / 2; ay = ndc[i][j][1] * r->height / 2;
+                bx = ndc[i2][j2][0] * r->width / 2; by = ndc[i2][j2][1] * r->height / 2;
+                dx = bx - ax; dy = by - ay;
+                l = sqrt(dx * dx + dy * dy);
+                if (l <= 0)
+                    continue;
+                ox = -dy / l * lw / 2 * 2 / r->width;
+                oy = dx / l * lw / 2 * 2 / r->height;
+                NET_VERT(ndc[i][j][0] + ox, ndc[i][j][1] + oy, line_col);
+                NET_VERT(ndc[i][j][0] - ox, ndc[i][j][1] - oy, line_col);
+                NET_VERT(ndc[i2][j2][0] + ox, ndc[i2][j2][1] + oy, line_col);
+                NET_VERT(ndc[i2][j2][0] + ox, ndc[i2][j2][1] + oy, line_col);
+                NET_VERT(ndc[i][j][0] - ox, ndc[i][j][1] - oy, line_col);
+                NET_VERT(ndc[i2][j2][0] - ox, ndc[i2][j2][1] - oy, line_col);
+            }
+    for (i = 0; i < FSP_MASK_ROWS; i++)
+        for (j = 0; j < FSP_MASK_COLS; j++) {
+            fsp_real hx = ps / r->width, hy = ps / r->height, x = ndc[i][j][0], y = ndc[i][j][1];
+            NET_VERT(x - hx, y - hy, pt_col);
+            NET_VERT(x + hx, y - hy, pt_col);
+            NET_VERT(x + hx, y + hy, pt_col);
+            NET_VERT(x - hx, y - hy, pt_col);
+            NET_VERT(x + hx, y + hy, pt_col);
+            NET_VERT(x - hx, y + hy, pt_col);
+        }
+#undef NET_VERT
+    return n / 6;
+}
+
+static void draw_geometry(fsp_renderer *r, const fsp_scene *sc, int mask_tris, int mode)
+{
+    static const float key[3] = { -0.42f, 0.52f, 0.74f }, fill[3] = { 0.78f, 0.05f, 0.62f };
+    float kn[3], fn[3], l1 = 0, l2 = 0;
+    int k;
+    for (k = 0; k < 3; k++) {
+        l1 += key[k] * key[k];
+        l2 += fill[k] * fill[k];
+    }
+    for (k = 0; k < 3; k++) {
+        kn[k] = key[k] / sqrtf(l1);
+        fn[k] = fill[k] / sqrtf(l2);
+    }
+    glUseProgram(r->skin);
+    glUniformMatrix4fv(r->u_view, 1, GL_FALSE, r->view);
+    glUniformMatrix4fv(r->u_proj, 1, GL_FALSE, r->proj);
+    glUniform1i(r->u_mode, mode);
+    glUniform3fv(r->u_key, 1, kn);
+    glUniform3fv(r->u_fill, 1, fn);
+    glUniform1i(r->u_tex, 0);
+    glUniform1i(r->u_trim, 1);
+    {
+        float a[3];
+        if (sc->skin[0] == 0 && sc->skin[1] == 0 && sc->skin[2] == 0) {
+            a[0] = 0.87f; a[1] = 0.67f; a[2] = 0.56f;
+        } else {
+            memcpy(a, sc->skin, sizeof a);
+        }
+        glUniform3fv(r->u_albedo, 1, a);
+    }
+    glActiveTexture(GL_TEXTURE0);
+    glBindTexture(GL_TEXTURE_2D, r->tex_skin);
+    glActiveTexture(GL_TEXTURE1);
+    glBindTexture(GL_TEXTURE_2D, r->tex_trim);
+    glActiveTexture(GL_TEXTURE0);
+    glBindVertexArray(r->vao);
+    if (mask_tris > 0) {
+        glUniform1i(r->u_use_tex, sc->textured && r->has_texture);
+        glUniform1i(r->u_use_trim, !sc->no_holes && sc->mask->ntrims > 0);
+        glDrawElements(GL_TRIANGLES, 3 * mask_tris, GL_UNSIGNED_INT, NULL);
+    }
+}
+
+fsp_result fsp_renderer_draw(fsp_renderer *r, const fsp_scene *sc, fsp_render_times *times,
+                             fsp_diag *diag)
+{
+    double t0 = now(), t1;
+    fsp_real zn, zf;
+    int mask_tris = 0, draw_mask = sc->mask && !sc->scan_only, nverts = 0, i;
+    GLenum err;
+
+    OSMesaMakeCurrent(r->ctx, r->osbuf, GL_UNSIGNED_BYTE, 4, 4);
+    if (!(sc->camera.radius > 0) || !isfinite(sc->camera.radius)) {
+        render_diag(diag, "camera", "zero or non-finite radius");
+        return FSP_E_DEGENERATE;
+    }
+    render_camera_matrices(&sc->camera, r->width, r->height, r->view, r->proj, &zn, &zf);
+    memcpy(r->background, sc->background, sizeof r->background);
+    if (draw_mask) {
+        fsp_tess t;
+        int nu = sc->nu ? sc->nu : 61, nw = sc->nw ? sc->nw : 79;
+        if (nu < 2 || nw < 2 || nu > 1024 || nw > 1024) {
+            render_diag(diag, "tessellation", "%dx%d is outside 2..1024", nu, nw);
+            return FSP_E_RANGE;
+        }
+        nverts = fsp_tess_vertex_count(nu, nw);
+        if (grow(r, nverts, fsp_tess_index_count(nu, nw))) {
+            render_diag(diag, "tessellation", "out of memory");
+            return FSP_E_TOO_LARGE;
+        }
+        memset(&t, 0, sizeof t);
+        t.nu = nu;
+        t.nw = nw;
+        t.positions = r->pos;
+        t.normals = r->nrm;
+        t.texcoords = r->tex;
+        t.params = r->uw;
+        t.indices = r->idx;
+        mask_tris = fsp_mask_tessellate(sc->mask, &t);
+        if (mask_tris < 0) {
+            render_diag(diag, "tessellation", "%dx%d rejected", nu, nw);
+            return FSP_E_RANGE;
+        }
+        for (i = 0; i < 3 * nverts; i++)
+            if (!isfinite(r->pos[i])) {
+                render_diag(diag, "mask", "a tessellated vertex is not finite");
+                return FSP_E_NOT_FINITE;
+            }
+        if (!sc->no_holes && sc->mask->ntrims > 0 &&
+            (!r->trims_valid || r->ntrims != sc->mask->ntrims ||
+             memcmp(r->trims, sc->mask->trims, (size_t)r->ntrims * sizeof r->trims[0]) != 0)) {
+            fsp_render_trim_raster(r->trim_img, FSP_RENDER_TRIM_SIZE, sc->mask);
+            glBindTexture(GL_TEXTURE_2D, r->tex_trim);
+            glTexImage2D(GL_TEXTURE_2D, 0, GL_R8, FSP_RENDER_TRIM_SIZE, FSP_RENDER_TRIM_SIZE, 0,
+                         GL_RED, GL_UNSIGNED_BYTE, r->trim_img);
+            r->ntrims = sc->mask->ntrims;
+            memcpy(r->trims, sc->mask->trims, (size_t)r->ntrims * sizeof r->trims[0]);
+            r->trims_valid = 1;
+        }
+    }
+    t1 = now();
+    if (times)
+        times->tessellate = t1 - t0;
+
+    glBindFramebuffer(GL_FRAMEBUFFER, r->ms_fbo);
+    glViewport(0, 0, r->width, r->height);
+    glClearColor(sc->background[0], sc->background[1], sc->background[2], sc->background[3]);
+    glClearDepth(1.0);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LESS);
+    glDisable(GL_CULL_FACE);
+    glDisable(GL_BLEND);
+    /* The projection flips y, which turns the front faces clockwise on screen. */
+    glFrontFace(GL_CW);
+    if (r->samples > 1)
+        glEnable(GL_MULTISAMPLE);
+
+    glBindVertexArray(r->vao);
+    if (draw_mask) {
+        upload(r->vbo[0], A_POS, 3, r->pos, nverts);
+        upload(r->vbo[1], A_NRM, 3, r->nrm, nverts);
+        upload(r->vbo[2], A_TEX, 2, r->tex, nverts);
+        upload(r->vbo[3], A_UW, 2, r->uw, nverts);
+        glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, r->ibo);
+        glBufferData(GL_ELEMENT_ARRAY_BUFFER, (GLsizeiptr)((size_t)mask_tris * 3 * sizeof(uint32_t)),
+                     r->idx, GL_STREAM_DRAW);
+        draw_geometry(r, sc, mask_tris, 0);
+        if (r->kind == FSP_PIXEL_F32) {
+            glBindFramebuffer(GL_FRAMEBUFFER, r->z_fbo);
+            glClearColor(-1.0f, 0.0f, 0.0f, 0.0f);
+            glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+            draw_geometry(r, sc, mask_tris, 1);
+            glBindFramebuffer(GL_FRAMEBUFFER, r->ms_fbo);
+        }
+    } else if (r->kind == FSP_PIXEL_F32) {
+        glBindFramebuffer(GL_FRAMEBUFFER, r->z_fbo);
+        glClearColor(-1.0f, 0.0f, 0.0f, 0.0f);
+        glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+        glBindFramebuffer(GL_FRAMEBUFFER, r->ms_fbo);
+    }
+    if (sc->scan) {
+        int ntri = 0, nv = sc->scan->rows * sc->scan->cols;
+        fsp_scene plain = *sc;
+        if (scan_mesh(r, sc->scan, &ntri)) {
+            render_diag(diag, "scan", "out of memory");
+            return FSP_E_TOO_LARGE;
+        }
+        upload(r->vbo[0], A_POS, 3, r->pos, nv);
+        upload(r->vbo[1], A_NRM, 3, r->nrm, nv);
+        upload(r->vbo[2], A_TEX, 2, r->tex, nv);
+        upload(r->vbo[3], A_UW, 2, r->uw, nv);
+        glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, r->ibo);
+        glBufferData(GL_ELEMENT_ARRAY_BUFFER, (GLsizeiptr)((size_t)ntri * 3 * sizeof(uint32_t)),
+                     r->idx, GL_STREAM_DRAW);
+        plain.textured = 0;
+        plain.no_holes = 1;
+        {
+            static fsp_mask none; /* no trims: draw_geometry reads ntrims */
+            plain.mask = &none;
+        }
+        draw_geometry(r, &plain, ntri, 0);
+        if (r->kind == FSP_PIXEL_F32) {
+            glBindFramebuffer(GL_FRAMEBUFFER, r->z_fbo);
+            draw_geometry(r, &plain, ntri, 1);
+            glBindFramebuffer(GL_FRAMEBUFFER, r->ms_fbo);
+        }
+        /* The tessellation buffers were reused: the mask must be redone next time. */
+    }
+    if (sc->net && sc->mask) {
+        enum { NET_FLOATS = 6 * 6 * (2 * FSP_MASK_CPS + FSP_MASK_CPS) };
+        static float netbuf[NET_FLOATS];
+        int nv = net_mesh(r, sc->mask, netbuf, NET_FLOATS);
+        glDisable(GL_DEPTH_TEST);
+        glUseProgram(r->flat);
+        glBindVertexArray(r->net_vao);
+        glBindBuffer(GL_ARRAY_BUFFER, r->net_vbo);
+        glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)((size_t)nv * 6 * sizeof(float)), netbuf,
+                     GL_STREAM_DRAW);
+        glEnableVertexAttribArray(A_POS);
+        glVertexAttribPointer(A_POS, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), NULL);
+        glEnableVertexAttribArray(A_NRM);
+        glVertexAttribPointer(A_NRM, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float),
+                              (const void *)(3 * sizeof(float)));
+        glDrawArrays(GL_TRIANGLES, 0, nv);
+        glEnable(GL_DEPTH_TEST);
+    }
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, r->ms_fbo);
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, r->res_fbo);
+    glBlitFramebuffer(0, 0, r->width, r->height, 0, 0, r->width, r->height, GL_COLOR_BUFFER_BIT,
+                      GL_NEAREST);
+    glFinish();
+    err = glGetError();
+    if (times)
+        times->draw = now() - t1;
+    if (err != GL_NO_ERROR) {
+        render_diag(diag, "OpenGL", "error 0x%x while drawing", (unsigned)err);
+        return FSP_E_UNSUPPORTED;
+    }
+    (void)zn;
+    (void)zf;
+    return FSP_OK;
+}
+
+size_t fsp_image_bytes(int width, int height, fsp_pixel_kind kind)
+{
+    size_t per = kind == FSP_PIXEL_U8 ? 1 : kind == FSP_PIXEL_U16 ? 2 : 4;
+    return (size_t)width * (size_t)height * 4 * per;
+}
+
+fsp_result fsp_renderer_read(fsp_renderer *r, fsp_image *img, fsp_render_times *times)
+{
+    double t0 = now();
+    size_t n = (size_t)r->width * (size_t)r->height, i;
+    int transparent = r->background[0] == 0 && r->background[1] == 0 &&
+                      r->background[2] == 0 && r->background[3] == 0;
+    if (img->width != r->width || img->height != r->height || img->kind != r->kind)
+        return FSP_E_RANGE;
+    OSMesaMakeCurrent(r->ctx, r->osbuf, GL_UNSIGNED_BYTE, 4, 4);
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, r->res_fbo);
+    glReadBuffer(GL_COLOR_ATTACHMENT0);
+    if (r->kind == FSP_PIXEL_U8) {
+        unsigned char *p = img->rgba;
+        glReadPixels(0, 0, r->width, r->height, GL_RGBA, GL_UNSIGNED_BYTE, p);
+        if (transparent)
+            for (i = 0; i < n; i++, p += 4)
+                if (p[3] > 0 && p[3] < 255) {
+                    int k;
+                    for (k = 0; k < 3; k++) {
+                        unsigned v = (p[k] * 255u + p[3] / 2u) / p[3];
+                        p[k] = (unsigned char)(v > 255 ? 255 : v);
+                    }
+                }
+    } else if (r->kind == FSP_PIXEL_U16) {
+        uint16_t *p = img->rgba;
+        glReadPixels(0, 0, r->width, r->height, GL_RGBA, GL_UNSIGNED_SHORT, p);
+        if (transparent)
+            for (i = 0; i < n; i++, p += 4)
+                if (p[3] > 0 && p[3] < 65535) {
+                    int k;
+                    for (k = 0; k < 3; k++) {
+                        unsigned long v = (p[k] * 65535ul + p[3] / 2u) / p[3];
+                        p[k] = (uint16_t)(v > 65535 ? 65535 : v);
+                    }
+                }
+    } else {
+        glReadPixels(0, 0, r->width, r->height, GL_RGBA, GL_FLOAT, img->rgba);
+        if (img->z) {
+            float *tmp = malloc(n * 4 * sizeof *tmp);
+            if (!tmp)
+                return FSP_E_TOO_LARGE;
+            glBindFramebuffer(GL_READ_FRAMEBUFFER, r->z_fbo);
+            glReadPixels(0, 0, r->width, r->height, GL_RGBA, GL_FLOAT, tmp);
+            for (i = 0; i < n; i++)
+                img->z[i] = tmp[4 * i] < 0.0f ? (float)HUGE_VAL : tmp[4 * i];
+            free(tmp);
+        }
+    }
+    if (times)
+        times->read = now() - t0;
+    return glGetError() == GL_NO_ERROR ? FSP_OK : FSP_E_UNSUPPORTED;
+}

@@ -1,0 +1,23 @@
+/* src/render/render_int.h — private pieces shared by the files of librender. */
+#ifndef FSP_RENDER_INT_H
+#define FSP_RENDER_INT_H
+
+#include "facespline/render.h"
+
+/* Column-major view and projection of `cam` for a width x height image (y flipped so the
+ * first row read back is the top one), and the near and far distances used. */
+void render_camera_matrices(const fsp_camera *cam, int width, int height, float view[16],
+                            float proj[16], fsp_real *znear, fsp_real *zfar);
+
+/* p through view and projection to normalised device coordinates. */
+void render_project(const float view[16], const float proj[16], const fsp_real p[3],
+                    fsp_real ndc[3]);
+
+/* Fills diag (when not NULL) with a field and a formatted message. */
+void render_diag(fsp_diag *diag, const char *field, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+
+#endif
