@@ -14,6 +14,15 @@
 #include "render_job.h"
 #include "tool.h"
 
+/* Mesa's OSMesa keeps a small framebuffer record per context after OSMesaDestroyContext;
+ * under LeakSanitizer (make check's second pass) leaks allocated inside libOSMesa, and only
+ * those, are ignored. */
+const char *__lsan_default_suppressions(void);
+const char *__lsan_default_suppressions(void)
+{
+    return "leak:libOSMesa.so\n";
+}
+
 /* ---- options ------------------------------------------------------------------------ */
 
 void render_opts_init(render_opts *o)

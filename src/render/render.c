@@ -55,6 +55,13 @@ void render_diag(fsp_diag *diag, const char *field, const char *fmt, ...)
     va_end(ap);
 }
 
+/* Makes r's context current only when it is not: each OSMesaMakeCurrent call allocates. */
+static void make_current(fsp_renderer *r)
+{
+    if (OSMesaGetCurrentContext() != r->ctx)
+        OSMesaMakeCurrent(r->ctx, r->osbuf, GL_UNSIGNED_BYTE, 4, 4);
+}
+
 static double now(void)
 {
     struct timespec ts;
@@ -348,7 +355,7 @@ void fsp_renderer_destroy(fsp_renderer *r)
     if (!r)
         return;
     if (r->ctx) {
-        OSMesaMakeCurrent(r->ctx, r->osbuf, GL_UNSIGNED_BYTE, 4, 4);
+        make_current(r);
         glDeleteFramebuffers(1, &r->ms_fbo);
         glDeleteFramebuffers(1, &r->res_fbo);
         glDeleteFramebuffers(1, &r->z_fbo);
@@ -368,6 +375,7 @@ void fsp_renderer_destroy(fsp_renderer *r)
             glDeleteProgram(r->skin);
         if (r->flat)
             glDeleteProgram(r->flat);
+        OSMesaMakeCurrent(NULL, NULL, 0, 0, 0);
         OSMesaDestroyContext(r->ctx);
     }
     free(r->trim_img);
@@ -399,6 +407,7 @@ void fsp_renderer_set_texture(fsp_renderer *r, const unsigned char *rgba, int wi
     r->has_texture = rgba != NULL && width > 0 && height > 0;
     if (!r->has_texture)
         return;
+    make_current(r);
     glBindTexture(GL_TEXTURE_2D, r->tex_skin);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
@@ -613,7 +622,7 @@ fsp_result fsp_renderer_draw(fsp_renderer *r, const fsp_scene *sc, fsp_render_ti
     int mask_tris = 0, draw_mask = sc->mask && !sc->scan_only, nverts = 0, i;
     GLenum err;
 
-    OSMesaMakeCurrent(r->ctx, r->osbuf, GL_UNSIGNED_BYTE, 4, 4);
+    make_current(r);
     if (!(sc->camera.radius > 0) || !isfinite(sc->camera.radius)) {
         render_diag(diag, "camera", "zero or non-finite radius");
         return FSP_E_DEGENERATE;
@@ -780,7 +789,7 @@ fsp_result fsp_renderer_read(fsp_renderer *r, fsp_image *img, fsp_render_times *
                       r->background[2] == 0 && r->background[3] == 0;
     if (img->width != r->width || img->height != r->height || img->kind != r->kind)
         return FSP_E_RANGE;
-    OSMesaMakeCurrent(r->ctx, r->osbuf, GL_UNSIGNED_BYTE, 4, 4);
+    make_current(r);
     glBindFramebuffer(GL_READ_FRAMEBUFFER, r->res_fbo);
     glReadBuffer(GL_COLOR_ATTACHMENT0);
     if (r->kind == FSP_PIXEL_U8) {

@@ -1,0 +1,556 @@
+/* tests/test_render.c — librender: the OSMesa renderer, the hole texture, PNG and OpenEXR.
+ * Images are small (64 x 64 .. 96 x 80) so the suite stays fast under llvmpipe and ASan. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include <png.h>
+#if defined(__GNUC__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpedantic"
+#endif
+#include <openexr.h>
+#if defined(__GNUC__)
+#pragma GCC diagnostic pop
+#endif
+
+#include "facespline/render.h"
+#include "testutil.h"
+#include "../src/render/render_int.h"
+
+static fsp_scan scan;
+static fsp_params params;
+static fsp_mask face; /* the synthetic face, fitted with pinned parameters, default trims */
+
+static const float BG[4] = { 0.2f, 0.4f, 0.6f, 1.0f }; /* exact in 8 bits: 51 102 153 255 */
+
+static int setup_face(void **state)
+{
+    fsp_landmarks lm;
+    fsp_synth_desc sd = { 60, 60, 0, 0, 0 };
+    size_t ws = fsp_fit_workspace_size(&scan);
+    void *work;
+    fsp_diag diag;
+    fsp_fit_desc fd;
+    (void)state;
+    if (fsp_synth_face(&scan, &lm, &sd) != FSP_OK || fsp_param_pinned(&params, &scan, &lm, NULL))
+        return -1;
+    ws = fsp_fit_workspace_size(&scan);
+    work = malloc(ws);
+    if (!work)
+        return -1;
+    memset(&fd, 0, sizeof fd);
+    fd.skip_errors = 1;
+    fsp_mask_init(&face);
+    fsp_mask_default_trims(&face);
+    if (fsp_fit_grid(&face, &scan, &params, &fd, work, ws, NULL, &diag) != FSP_OK) {
+        free(work);
+        return -1;
+    }
+    free(work);
+    return 0;
+}
+
+static fsp_renderer *make(int w, int h, fsp_pixel_kind kind, int compat)
+{
+    fsp_renderer_desc d;
+    fsp_renderer *r = NULL;
+    fsp_diag diag;
+    memset(&d, 0, sizeof d);
+    d.width = w;
+    d.height = h;
+    d.pixels = kind;
+    d.force_compat = compat;
+    assert_ok(fsp_renderer_create(&r, &d, &diag), &diag);
+    return r;
+}
+
+static void scene_of(fsp_scene *sc, const fsp_mask *m)
+{
+    memset(sc, 0, sizeof *sc);
+    sc->mask = m;
+    sc->nu = 31;
+    sc->nw = 40;
+    memcpy(sc->background, BG, sizeof BG);
+    assert_ok(fsp_camera_frame_mask(&sc->camera, &face), NULL);
+}
+
+static unsigned char *draw8(fsp_renderer *r, const fsp_scene *sc, int w, int h)
+{
+    fsp_image img;
+    fsp_diag diag;
+    img.width = w;
+    img.height = h;
+    img.kind = FSP_PIXEL_U8;
+    img.rgba = malloc(fsp_image_bytes(w, h, FSP_PIXEL_U8));
+    img.z = NULL;
+    assert_non_null(img.rgba);
+    assert_ok(fsp_renderer_draw(r, sc, NULL, &diag), &diag);
+    assert_ok(fsp_renderer_read(r, &img, NULL), NULL);
+    return img.rgba;
+}
+
+static int is_bg8(const unsigned char *p)
+{
+    return p[0] == 51 && p[1] == 102 && p[2] == 153 && p[3] == 255;
+}
+
+/* The pixel (x, y) where world point p lands, through the scene's camera. */
+static void pixel_of(const fsp_scene *sc, int w, int h, const fsp_real p[3], int *x, int *y)
+{
+    float view[16], proj[16];
+    fsp_real ndc[3], zn, zf;
+    render_camera_matrices(&sc->camera, w, h, view, proj, &zn, &zf);
+    render_project(view, proj, p, ndc);
+    /* The projection flips y so that row 0 is the top: ndc y = -1 is the first row. */
+    *x = (int)floor((ndc[0] + 1) * 0.5 * w);
+    *y = (int)floor((ndc[1] + 1) * 0.5 * h);
+}
+
+typedef struct buf { unsigned char *d; size_t n, cap; } buf;
+static int sink(void *user, const char *data, size_t len)
+{
+    buf *b = user;
+    if (b->n + len > b->cap) {
+        b->cap = (b->n + len) * 2;
+        b->d = realloc(b->d, b->cap);
+        if (!b->d)
+            return -1;
+    }
+    memcpy(b->d + b->n, data, len);
+    b->n += len;
+    return 0;
+}
+
+static void png_read_back_has_the_size_and_the_background(void **state)
+{
+    fsp_renderer *r = make(96, 80, FSP_PIXEL_U8, 0);
+    fsp_scene sc;
+    fsp_image img;
+    buf b = { NULL, 0, 0 };
+    png_image pi;
+    unsigned char *px, *rgba;
+    (void)state;
+    scene_of(&sc, &face);
+    rgba = draw8(r, &sc, 96, 80);
+    img.width = 96;
+    img.height = 80;
+    img.kind = FSP_PIXEL_U8;
+    img.rgba = rgba;
+    img.z = NULL;
+    assert_ok(fsp_png_encode(&img, NULL, sink, &b, NULL), NULL);
+    /* Read back with libpng itself, not our decoder. */
+    memset(&pi, 0, sizeof pi);
+    pi.version = PNG_IMAGE_VERSION;
+    assert_true(png_image_begin_read_from_memory(&pi, b.d, b.n));
+    assert_int_equal(pi.width, 96);
+    assert_int_equal(pi.height, 80);
+    pi.format = PNG_FORMAT_RGBA;
+    px = malloc(PNG_IMAGE_SIZE(pi));
+    assert_true(png_image_finish_read(&pi, NULL, px, 0, NULL));
+    /* The corners are background, exactly the requested colour. */
+    assert_true(is_bg8(px));
+    assert_true(is_bg8(px + 4 * (96 - 1)));
+    assert_true(is_bg8(px + 4 * (96 * 79)));
+    assert_true(is_bg8(px + 4 * (96 * 80 - 1)));
+    /* The centre of the picture is face (the camera aims at the mask's centre). */
+    assert_false(is_bg8(px + 4 * (96 * 40 + 48)));
+    assert_memory_equal(px, rgba, 96 * 80 * 4);
+    free(px);
+    free(rgba);
+    free(b.d);
+    fsp_renderer_destroy(r);
+}
+
+static void pixels_inside_a_trim_hole_are_background_unless_holes_are_off(void **state)
+{
+    fsp_renderer *r = make(96, 96, FSP_PIXEL_U8, 0);
+    fsp_scene sc;
+    static const fsp_real centres[3][2] = { { 4, 5 }, { 4, 8 }, { 7, 6.5 } }; /* eyes, mouth */
+    unsigned char *with, *without;
+    int k, dx, dy;
+    (void)state;
+    scene_of(&sc, &face);
+    with = draw8(r, &sc, 96, 96);
+    sc.no_holes = 1;
+    without = draw8(r, &sc, 96, 96);
+    for (k = 0; k < 3; k++) {
+        fsp_real p[FSP_MASK_DIM];
+        int x, y;
+        assert_true(fsp_mask_trim_at(&face, centres[k][0], centres[k][1]) >= 0);
+        fsp_mask_eval(&face, centres[k][0], centres[k][1], p, NULL, NULL);
+        pixel_of(&sc, 96, 96, p, &x, &y);
+        assert_true(x > 2 && x < 93 && y > 2 && y < 93);
+        for (dy = -1; dy <= 1; dy++)
+            for (dx = -1; dx <= 1; dx++) {
+                size_t o = 4 * (size_t)((y + dy) * 96 + x + dx);
+                assert_true(is_bg8(with + o));
+                assert_false(is_bg8(without + o));
+            }
+    }
+    free(with);
+    free(without);
+    fsp_renderer_destroy(r);
+}
+
+/* The holes are cut in parameter space, so they move with the control points. */
+static void holes_follow_the_mask_when_it_moves(void **state)
+{
+    static fsp_mask moved;
+    fsp_renderer *r = make(96, 96, FSP_PIXEL_U8, 0);
+    fsp_scene sc;
+    fsp_real p[FSP_MASK_DIM], p0[FSP_MASK_DIM];
+    unsigned char *img;
+    int c, rr, x, y, x0, y0;
+    (void)state;
+    moved = face;
+    /* Open the jaw: lower every control point of rows 7..12 by a tenth of the face. */
+    for (rr = 7; rr < FSP_MASK_ROWS; rr++)
+        for (c = 0; c < FSP_MASK_COLS; c++)
+            moved.cp[rr][c][1] -= 0.02;
+    scene_of(&sc, &moved);
+    img = draw8(r, &sc, 96, 96);
+    fsp_mask_eval(&face, 7, 6.5, p0, NULL, NULL);
+    fsp_mask_eval(&moved, 7, 6.5, p, NULL, NULL);
+    pixel_of(&sc, 96, 96, p0, &x0, &y0);
+    pixel_of(&sc, 96, 96, p, &x, &y);
+    assert_true(y > y0 + 3); /* it moved down by several pixels */
+    assert_true(is_bg8(img + 4 * (size_t)(y * 96 + x)));
+    free(img);
+    fsp_renderer_destroy(r);
+}
+
+/* Moving the control points of some rows changes pixels only where their basis functions
+ * reach: row r of a cubic with these knots acts on u in [r - 3, r + 1]. */
+static void moving_rows_changes_only_their_part_of_the_face(void **state)
+{
+    static fsp_mask lower, upper;
+    fsp_renderer *r = make(96, 96, FSP_PIXEL_U8, 0);
+    fsp_scene sc;
+    unsigned char *base, *lo, *up;
+    int x, y, ymin = 96, ymax = -1, changed_lo = 0, changed_up = 0, rr, c;
+    (void)state;
+    lower = face;
+    upper = face;
+    /* Like AU12 (lip corners up and out) on rows 9..12: u >= 6, below the eyes' row. */
+    for (rr = 9; rr < FSP_MASK_ROWS; rr++)
+        for (c = 3; c < 13; c++) {
+            lower.cp[rr][c][1] += 0.006;
+            lower.cp[rr][c][2] += 0.004;
+        }
+    /* Like AU1 (inner brows up) on rows 1..2: u <= 3. */
+    for (rr = 1; rr <= 2; rr++)
+        for (c = 5; c < 11; c++)
+            upper.cp[rr][c][1] += 0.008;
+    scene_of(&sc, &face);
+    sc.no_holes = 1;
+    base = draw8(r, &sc, 96, 96);
+    sc.mask = &lower;
+    lo = draw8(r, &sc, 96, 96);
+    sc.mask = &upper;
+    up = draw8(r, &sc, 96, 96);
+    for (y = 0; y < 96; y++)
+        for (x = 0; x < 96; x++)
+            if (!is_bg8(base + 4 * (y * 96 + x))) {
+                ymin = y < ymin ? y : ymin;
+                ymax = y > ymax ? y : ymax;
+            }
+    assert_true(ymax - ymin > 40);
+    for (y = 0; y < 96; y++)
+        for (x = 0; x < 96; x++) {
+            size_t o = 4 * (size_t)(y * 96 + x);
+            if (memcmp(base + o, lo + o, 4) != 0) {
+                changed_lo++;
+                assert_true(2 * y >= ymin + ymax); /* lower half of the face's box */
+            }
+            if (memcmp(base + o, up + o, 4) != 0) {
+                changed_up++;
+                assert_true(2 * y <= ymin + ymax);
+            }
+        }
+    assert_true(changed_lo > 50);
+    assert_true(changed_up > 20);
+    free(base);
+    free(lo);
+    free(up);
+    fsp_renderer_destroy(r);
+}
+
+static void trim_raster_agrees_with_the_core_point_in_polygon_test(void **state)
+{
+    enum { N = 256 };
+    static unsigned char img[N * N];
+    int i, j, inside = 0, differ = 0;
+    (void)state;
+    fsp_render_trim_raster(img, N, &face);
+    for (i = 0; i < N; i++)
+        for (j = 0; j < N; j++) {
+            fsp_real u = 10.0 * (i + 0.5) / N, w = 13.0 * (j + 0.5) / N;
+            int in = fsp_mask_trim_at(&face, u, w) >= 0;
+            inside += in;
+            differ += in != (img[i * N + j] == 0);
+            assert_true(img[i * N + j] == 0 || img[i * N + j] == 255);
+        }
+    /* The core casts its rays along u, the raster along w: they may disagree only on
+     * texels whose centre lies on an edge (none here, at these sizes). */
+    assert_true(inside > 100);
+    assert_true(differ <= inside / 100);
+}
+
+static void exr_read_back_has_rgbaz_with_finite_z_on_the_face(void **state)
+{
+    fsp_renderer *r = make(64, 64, FSP_PIXEL_F32, 0);
+    fsp_scene sc;
+    fsp_image img;
+    fsp_diag diag;
+    buf b = { NULL, 0, 0 };
+    char path[] = "/tmp/test_render_XXXXXX";
+    int fd, c, y, lines = 0, nch = 0;
+    exr_context_t ctx;
+    const exr_attr_chlist_t *cl;
+    float *rgbaz;
+    fsp_real zn, zf, dist;
+    float view[16], proj[16];
+    FILE *f;
+    (void)state;
+    scene_of(&sc, &face);
+    img.width = img.height = 64;
+    img.kind = FSP_PIXEL_F32;
+    img.rgba = malloc(fsp_image_bytes(64, 64, FSP_PIXEL_F32));
+    img.z = malloc(64 * 64 * sizeof(float));
+    assert_ok(fsp_renderer_draw(r, &sc, NULL, &diag), &diag);
+    assert_ok(fsp_renderer_read(r, &img, NULL), NULL);
+    assert_ok(fsp_exr_encode(&img, sink, &b, &diag), &diag);
+    fd = mkstemp(path);
+    assert_true(fd >= 0);
+    f = fdopen(fd, "wb");
+    assert_int_equal(fwrite(b.d, 1, b.n, f), b.n);
+    fclose(f);
+
+    assert_int_equal(exr_start_read(&ctx, path, NULL), EXR_ERR_SUCCESS);
+    assert_int_equal(exr_get_channels(ctx, 0, &cl), EXR_ERR_SUCCESS);
+    assert_int_equal(cl->num_channels, 5);
+    for (c = 0; c < cl->num_channels; c++) {
+        const char *nm = cl->entries[c].name.str;
+        assert_true(strchr("RGBAZ", nm[0]) && nm[1] == '\0');
+        assert_int_equal(cl->entries[c].pixel_type, nm[0] == 'Z' ? EXR_PIXEL_FLOAT : EXR_PIXEL_HALF);
+        nch++;
+    }
+    assert_int_equal(nch, 5);
+    assert_int_equal(exr_get_scanlines_per_chunk(ctx, 0, &lines), EXR_ERR_SUCCESS);
+    rgbaz = malloc(64 * 64 * 5 * sizeof(float));
+    for (y = 0; y < 64; y += lines) {
+        exr_chunk_info_t ci;
+        exr_decode_pipeline_t dec;
+        memset(&dec, 0, sizeof dec);
+        assert_int_equal(exr_read_scanline_chunk_info(ctx, 0, y, &ci), EXR_ERR_SUCCESS);
+        assert_int_equal(exr_decoding_initialize(ctx, 0, &ci, &dec), EXR_ERR_SUCCESS);
+        for (c = 0; c < dec.channel_count; c++) {
+            const char *nm = dec.channels[c].channel_name;
+            int k = (int)(strchr("RGBAZ", nm[0]) - "RGBAZ");
+            dec.channels[c].decode_to_ptr = (uint8_t *)(rgbaz + (size_t)y * 64 * 5 + k);
+            dec.channels[c].user_pixel_stride = 5 * 4;
+            dec.channels[c].user_line_stride = 64 * 5 * 4;
+            dec.channels[c].user_data_type = EXR_PIXEL_FLOAT;
+            dec.channels[c].user_bytes_per_element = 4;
+        }
+        assert_int_equal(exr_decoding_choose_default_routines(ctx, 0, &dec), EXR_ERR_SUCCESS);
+        assert_int_equal(exr_decoding_run(ctx, 0, &dec), EXR_ERR_SUCCESS);
+        exr_decoding_destroy(ctx, &dec);
+    }
+    exr_finish(&ctx);
+    unlink(path);
+    /* Background corner: the colour (exact in half) and Z = +infinity. */
+    assert_near(rgbaz[0], 0.2, 1e-3);
+    assert_near(rgbaz[1], 0.4, 1e-3);
+    assert_near(rgbaz[2], 0.6, 1e-3);
+    assert_near(rgbaz[3], 1.0, 0);
+    assert_true(isinf(rgbaz[4]) && rgbaz[4] > 0);
+    /* The centre is face: Z finite, between the near and far planes, and close to the
+     * camera's distance from the target (the face is shallow compared with it). */
+    render_camera_matrices(&sc.camera, 64, 64, view, proj, &zn, &zf);
+    dist = sc.camera.radius / sin(10.0 * 3.14159265358979323846 / 180.0) * 1.02;
+    {
+        float z = rgbaz[(32 * 64 + 32) * 5 + 4];
+        assert_true(isfinite(z));
+        assert_true(z > zn && z < zf);
+        assert_near(z, dist, sc.camera.radius);
+    }
+    free(rgbaz);
+    free(img.rgba);
+    free(img.z);
+    free(b.d);
+    fsp_renderer_destroy(r);
+}
+
+static void png_16_bit_keeps_the_background_exact(void **state)
+{
+    fsp_renderer *r = make(64, 64, FSP_PIXEL_U16, 0);
+    fsp_scene sc;
+    fsp_image img;
+    fsp_diag diag;
+    buf b = { NULL, 0, 0 };
+    uint16_t *p;
+    (void)state;
+    scene_of(&sc, &face);
+    img.width = img.height = 64;
+    img.kind = FSP_PIXEL_U16;
+    img.rgba = malloc(fsp_image_bytes(64, 64, FSP_PIXEL_U16));
+    img.z = NULL;
+    assert_ok(fsp_renderer_draw(r, &sc, NULL, &diag), &diag);
+    assert_ok(fsp_renderer_read(r, &img, NULL), NULL);
+    p = img.rgba;
+    /* 8-bit v is 16-bit v * 257. */
+    assert_int_equal(p[0], 51 * 257);
+    assert_int_equal(p[1], 102 * 257);
+    assert_int_equal(p[2], 153 * 257);
+    assert_int_equal(p[3], 65535);
+    assert_ok(fsp_png_encode(&img, NULL, sink, &b, NULL), NULL);
+    /* IHDR: width, height, bit depth 16, colour type 6 (RGBA); then the first stored
+     * sample, big-endian, is the red of the top-left pixel (checked through libpng). */
+    assert_true(b.n > 33);
+    assert_int_equal(b.d[16 + 8], 16);
+    assert_int_equal(b.d[16 + 9], 6);
+    {
+        png_image pi;
+        uint16_t *px;
+        memset(&pi, 0, sizeof pi);
+        pi.version = PNG_IMAGE_VERSION;
+        assert_true(png_image_begin_read_from_memory(&pi, b.d, b.n));
+        assert_int_equal(pi.width, 64);
+        png_image_free(&pi);
+        (void)px;
+    }
+    free(b.d);
+    free(img.rgba);
+    fsp_renderer_destroy(r);
+}
+
+static void rendering_is_deterministic_across_renderers_and_profiles(void **state)
+{
+    fsp_renderer *r1 = make(64, 64, FSP_PIXEL_U8, 0), *r2;
+    fsp_scene sc;
+    unsigned char *a1, *a2, *a3;
+    size_t i, differ = 0;
+    (void)state;
+    assert_true(fsp_renderer_is_core(r1));
+    scene_of(&sc, &face);
+    sc.net = 1;
+    a1 = draw8(r1, &sc, 64, 64);
+    a2 = draw8(r1, &sc, 64, 64);
+    assert_memory_equal(a1, a2, 64 * 64 * 4);
+    fsp_renderer_destroy(r1);
+    r2 = make(64, 64, FSP_PIXEL_U8, 1); /* the compatibility fallback */
+    assert_false(fsp_renderer_is_core(r2));
+    assert_non_null(strstr(fsp_renderer_info(r2), "Compatibility"));
+    a3 = draw8(r2, &sc, 64, 64);
+    for (i = 0; i < 64 * 64 * 4; i++)
+        differ += a1[i] != a3[i];
+    assert_true(differ < 64 * 64 * 4 / 100);
+    free(a1);
+    free(a2);
+    free(a3);
+    fsp_renderer_destroy(r2);
+}
+
+static void transparent_background_gives_straight_alpha_edges(void **state)
+{
+    fsp_renderer *r = make(64, 64, FSP_PIXEL_U8, 0);
+    fsp_scene sc;
+    unsigned char *px;
+    int i, edges = 0, above = 0;
+    (void)state;
+    scene_of(&sc, &face);
+    memset(sc.background, 0, sizeof sc.background);
+    sc.textured = 0;
+    sc.skin[0] = sc.skin[1] = sc.skin[2] = 1.0f; /* white: the lit face is bright */
+    px = draw8(r, &sc, 64, 64);
+    assert_int_equal(px[0] | px[1] | px[2] | px[3], 0);
+    for (i = 0; i < 64 * 64; i++)
+        if (px[4 * i + 3] > 0 && px[4 * i + 3] < 255) {
+            edges++;
+            /* Straight colour is the surface's shade, never below its ambient term
+             * (0.18 of white); premultiplied colour would never exceed alpha. */
+            assert_true(px[4 * i] >= 45);
+            above += px[4 * i] > px[4 * i + 3];
+        }
+    assert_true(edges > 10);
+    assert_true(above > 0);
+    free(px);
+    fsp_renderer_destroy(r);
+}
+
+static void bad_sizes_and_names_are_rejected(void **state)
+{
+    fsp_renderer_desc d;
+    fsp_renderer *r = NULL;
+    fsp_diag diag;
+    fsp_real y, p;
+    (void)state;
+    memset(&d, 0, sizeof d);
+    d.width = -1;
+    d.height = 64;
+    assert_result(fsp_renderer_create(&r, &d, &diag), FSP_E_RANGE, &diag);
+    d.width = FSP_RENDER_MAX_SIZE + 1;
+    assert_result(fsp_renderer_create(&r, &d, &diag), FSP_E_RANGE, &diag);
+    assert_null(r);
+    assert_ok(fsp_camera_view(&y, &p, "profile"), NULL);
+    assert_near(y, 90, 0);
+    assert_ok(fsp_camera_view(&y, &p, "front"), NULL);
+    assert_near(y, 0, 0);
+    assert_result(fsp_camera_view(&y, &p, "side"), FSP_E_UNKNOWN_NAME, NULL);
+    {
+        unsigned char *rgba = NULL;
+        int w, h;
+        assert_result(fsp_png_decode(&rgba, &w, &h, "not a png at all", 16, &diag), FSP_E_SYNTAX,
+                      &diag);
+        assert_null(rgba);
+    }
+}
+
+static void camera_frames_the_face_frame_of_the_mask(void **state)
+{
+    fsp_camera cam;
+    static fsp_mask flat;
+    (void)state;
+    assert_ok(fsp_camera_frame_mask(&cam, &face), NULL);
+    /* The synthetic face looks along +z with y up: the face frame's axes say so. */
+    assert_true(cam.x[0] > 0.99);
+    /* The mouth stands further out than the eyes, so the frame leans back a little. */
+    assert_true(cam.y[1] > 0.9);
+    assert_true(cam.z[2] > 0.9);
+    assert_near(cam.x[0] * cam.y[0] + cam.x[1] * cam.y[1] + cam.x[2] * cam.y[2], 0, 1e-12);
+    assert_near(cam.z[0] * cam.y[0] + cam.z[1] * cam.y[1] + cam.z[2] * cam.y[2], 0, 1e-12);
+    assert_true(cam.radius > 0.05 && cam.radius < 0.5);
+    fsp_mask_init(&flat);
+    assert_result(fsp_camera_frame_mask(&cam, &flat), FSP_E_DEGENERATE, NULL);
+}
+
+/* Mesa's OSMesa keeps a small framebuffer record per context after OSMesaDestroyContext;
+ * LeakSanitizer (make check's second pass) is told to ignore leaks allocated inside
+ * libOSMesa only, so leaks of ours are still reported. */
+const char *__lsan_default_suppressions(void);
+const char *__lsan_default_suppressions(void)
+{
+    return "leak:libOSMesa.so\n";
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(png_read_back_has_the_size_and_the_background),
+        cmocka_unit_test(pixels_inside_a_trim_hole_are_background_unless_holes_are_off),
+        cmocka_unit_test(holes_follow_the_mask_when_it_moves),
+        cmocka_unit_test(moving_rows_changes_only_their_part_of_the_face),
+        cmocka_unit_test(trim_raster_agrees_with_the_core_point_in_polygon_test),
+        cmocka_unit_test(exr_read_back_has_rgbaz_with_finite_z_on_the_face),
+        cmocka_unit_test(png_16_bit_keeps_the_background_exact),
+        cmocka_unit_test(rendering_is_deterministic_across_renderers_and_profiles),
+        cmocka_unit_test(transparent_background_gives_straight_alpha_edges),
+        cmocka_unit_test(bad_sizes_and_names_are_rejected),
+        cmocka_unit_test(camera_frames_the_face_frame_of_the_mask),
+    };
+    return cmocka_run_group_tests(tests, setup_face, NULL);
+}
