@@ -1,4 +1,8 @@
-/* tools/cmd_demo.c — facerender demo: the built-in demo. */
+/* tools/cmd_demo.c — facerender demo: the built-in demo. It synthesises the built-in face,
+ * fits it (printing the fit report), then renders the paper's figures: the control net
+ * (Fig. 1), the shaded scan beside the fitted mask (Fig. 6), neutral / friendly / angry /
+ * sad side by side with the scan's colours texture-mapped and eyes and mouth cut out
+ * (Fig. 7), one image per emotion prototype, and a 2-second animation through them. */
 #include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -7,7 +11,218 @@
 
 #include "commands.h"
 #include "files.h"
+#include "render_job.h"
 #include "tool.h"
+
+/* The demo's pictures: 512 x 512 panels on a light background, 4x MSAA. */
+#define DEMO_SIZE 512
+#define DEMO_FPS 25
+
+/* The scan's colours as an RGBA texture: grid row g is texture row g (t = g / (R - 1)),
+ * column h is s = h / (C - 1), as the fit maps them. Missing samples are grey. */
+static unsigned char *scan_texture(const fsp_scan *scan)
+{
+    size_t n = (size_t)scan->rows * (size_t)scan->cols, i;
+    unsigned char *t = malloc(n * 4);
+    if (!t)
+        return NULL;
+    for (i = 0; i < n; i++) {
+        int k;
+        for (k = 0; k < 3; k++) {
+            float v = scan->has_color && scan->valid[i] ? scan->rgb[i][k] : 0.5f;
+            v = v < 0 ? 0 : v > 1 ? 1 : v;
+            t[4 * i + (size_t)k] = (unsigned char)(v * 255.0f + 0.5f);
+        }
+        t[4 * i + 3] = 255;
+    }
+    return t;
+}
+
+static int demo_save_texture(const fsp_scan *scan, const char *path)
+{
+    fsp_image img;
+    int rc;
+    img.width = scan->cols;
+    img.height = scan->rows;
+    img.kind = FSP_PIXEL_U8;
+    img.z = NULL;
+    img.rgba = scan_texture(scan);
+    if (!img.rgba) {
+        tool_error("out of memory");
+        return -1;
+    }
+    rc = render_write_image(path, &img, 6);
+    free(img.rgba);
+    return rc;
+}
+
+/* Copies a w x h RGBA8 panel into column x0 of a dst_w-wide image. */
+static void paste(unsigned char *dst, int dst_w, const fsp_image *src, int x0)
+{
+    int y;
+    for (y = 0; y < src->height; y++)
+        memcpy(dst + 4 * ((size_t)y * (size_t)dst_w + (size_t)x0),
+               (const unsigned char *)src->rgba + 4 * (size_t)y * (size_t)src->width,
+               4 * (size_t)src->width);
+}
+
+/* Draws `panels` masks (or the scan, for a NULL mask) side by side into path. */
+static int demo_strip(render_job *j, const fsp_mask *const *masks, int panels,
+                      const fsp_scan *scan, const char *path)
+{
+    fsp_image strip, img;
+    int k, rc = 0;
+    strip.width = DEMO_SIZE * panels;
+    strip.height = DEMO_SIZE;
+    strip.kind = FSP_PIXEL_U8;
+    strip.z = NULL;
+    strip.rgba = malloc(fsp_image_bytes(strip.width, strip.height, FSP_PIXEL_U8));
+    if (!strip.rgba) {
+        tool_error("out of memory");
+        return -1;
+    }
+    for (k = 0; k < panels && rc == 0; k++) {
+        fsp_scan *keep = j->scan;
+        if (!masks[k])
+            j->scan = (fsp_scan *)(size_t)scan;
+        rc = render_job_draw(j, masks[k] ? masks[k] : &j->base, masks[k] == NULL, &img, NULL);
+        j->scan = keep;
+        if (rc == 0) {
+            paste(strip.rgba, strip.width, &img, DEMO_SIZE * k);
+            free(img.rgba);
+        }
+    }
+    if (rc == 0)
+        rc = render_write_image(path, &strip, -1);
+    free(strip.rgba);
+    return rc;
+}
+
+static int write_text(const char *path, const char *text)
+{
+    tool_out o;
+    if (tool_out_open(&o, path) != 0)
+        return -1;
+    fputs(text, o.f);
+    return tool_out_commit(&o);
+}
+
+/* Renders the figures of the fitted `mask` into dir. */
+static int demo_render(const char *dir, const fsp_mask *mask, const fsp_scan *scan)
+{
+    static fsp_mask posed[4];
+    static render_job j;
+    const fsp_mask *strip[4];
+    render_opts o;
+    render_seq *seq;
+    unsigned char *tex;
+    char path[4096], anim[4096], seqpath[4096];
+    int k, rc, facs = render_pose_available(), nexpr = 4;
+    double t0 = tool_now();
+
+    tex = scan_texture(scan);
+    if (!tex) {
+        tool_error("out of memory");
+        return -1;
+    }
+    render_opts_init(&o);
+    o.width = o.height = DEMO_SIZE;
+    o.background[0] = 0.875f;
+    o.background[1] = 0.89f;
+    o.background[2] = 0.918f;
+    o.background[3] = 1.0f;
+    snprintf(path, sizeof path, "%s/net.png", dir);
+    o.out = path;
+    o.no_texture = 1;
+    if (render_job_init(&j, &o, mask, NULL)) {
+        free(tex);
+        return -1;
+    }
+    /* Fig. 1: the control net over the shaded mask. */
+    j.o.net = 1;
+    rc = render_job_still(&j);
+    j.o.net = 0;
+    /* Fig. 6: the scan as a shaded surface beside the fitted mask. */
+    if (rc == 0) {
+        strip[0] = NULL;
+        strip[1] = mask;
+        snprintf(path, sizeof path, "%s/scan_vs_mask.png", dir);
+        rc = demo_strip(&j, strip, 2, scan, path);
+    }
+    /* Fig. 7: the expressions, textured, with holes. */
+    if (rc == 0)
+        rc = render_job_set_texture(&j, tex, scan->cols, scan->rows);
+    for (k = 0; rc == 0 && k < nexpr; k++) {
+        render_pose_spec spec = { NULL, NULL };
+        spec.expr = render_pose_emotions[k];
+        if (facs)
+            rc = render_pose_apply(&posed[k], mask, &spec);
+        else
+            posed[k] = *mask; /* neutral stands in until the facs module is built in */
+        strip[k] = &posed[k];
+    }
+    if (rc == 0) {
+        snprintf(path, sizeof path, "%s/expressions.png", dir);
+        rc = demo_strip(&j, strip, nexpr, scan, path);
+    }
+    for (k = 0; rc == 0 && k < nexpr; k++) {
+        snprintf(path, sizeof path, "%s/%s.png", dir, render_pose_emotions[k]);
+        rc = demo_strip(&j, &strip[k], 1, scan, path);
+    }
+    /* The 2-second animation through the prototypes. */
+    if (rc == 0) {
+        snprintf(seqpath, sizeof seqpath, "%s/emotions.fsq", dir);
+        rc = write_text(seqpath,
+                        "facespline-seq 1\n"
+                        "# neutral -> friendly -> angry -> sad -> neutral in two seconds\n"
+                        "fps 25\n"
+                        "key 0 neutral smooth\n"
+                        "key 0.5 friendly smooth\n"
+                        "key 1.0 angry smooth\n"
+                        "key 1.5 sad smooth\n"
+                        "key 2.0 neutral\n");
+    }
+    if (rc == 0 && !facs) {
+        snprintf(seqpath, sizeof seqpath, "%s/neutral.fsq", dir);
+        rc = write_text(seqpath, "facespline-seq 1\n# neutral for two seconds (no facs module)\n"
+                                 "fps 25\nkey 0 neutral\nkey 2.0 neutral\n");
+    }
+    if (rc == 0) {
+        snprintf(anim, sizeof anim, "%s/anim", dir);
+        if (mkdir(anim, 0777) != 0 && errno != EEXIST) {
+            tool_error("%s: %s", anim, strerror(errno));
+            rc = -1;
+        }
+    }
+    if (rc == 0) {
+        seq = render_seq_open(seqpath, mask);
+        rc = seq ? 0 : -1;
+        if (seq) {
+            snprintf(anim, sizeof anim, "%s/anim/frame_%%04d.png", dir);
+            j.o.out = anim;
+            j.o.quiet = 1;
+            rc = render_job_animate(&j, seq, 0, render_seq_frames(seq) - 1);
+            k = render_seq_frames(seq);
+            render_seq_close(seq);
+        }
+    }
+    render_job_free(&j);
+    free(tex);
+    if (rc != 0)
+        return -1;
+    printf("\nrendered in %.1f s (%s):\n", tool_now() - t0, "OSMesa, 512 x 512, 4x MSAA");
+    printf("  %s/net.png           the control net over the mask (Fig. 1)\n", dir);
+    printf("  %s/scan_vs_mask.png  the scan, shaded, beside the fitted mask (Fig. 6)\n", dir);
+    printf("  %s/expressions.png   neutral, friendly, angry, sad; textured, with holes (Fig. 7)\n",
+           dir);
+    printf("  %s/{neutral,friendly,angry,sad}.png  one image per emotion prototype\n", dir);
+    printf("  %s/anim/frame_0000.png .. frame_%04d.png  2 s at %d fps (%s)\n", dir, k - 1,
+           DEMO_FPS, facs ? "emotions.fsq" : "neutral.fsq");
+    if (!facs)
+        printf("note: this facerender has no facs module yet: friendly, angry and sad are drawn\n"
+               "      neutral and the animation holds the neutral face\n");
+    return 0;
+}
 
 /* Fits `scan` with `params` (and `corrections` rounds) into mask; prints one report row. */
 static int demo_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params *params,
@@ -98,10 +313,18 @@ int cmd_demo(int argc, char **argv)
     snprintf(path, sizeof path, "%s/face.fsl", dir);
     if (tool_save_landmarks(&lm, path) != 0)
         return TOOL_EXIT_FAIL;
+    /* The scan's colours beside the mask, named by it, so `facerender render face.fsm`
+     * is textured like the demo's expressions. */
+    snprintf(path, sizeof path, "%s/face_texture.png", dir);
+    if (demo_save_texture(&scan, path) != 0)
+        return TOOL_EXIT_FAIL;
+    snprintf(mask.texture, sizeof mask.texture, "face_texture.png");
     snprintf(path, sizeof path, "%s/face.fsm", dir);
     if (tool_save_mask(&mask, path) != 0)
         return TOOL_EXIT_FAIL;
     printf("\nwrote %s/face.fsg (scan), %s/face.fsl (landmarks), %s/face.fsm (pinned mask)\n",
            dir, dir, dir);
+    if (demo_render(dir, &mask, &scan) != 0)
+        return TOOL_EXIT_FAIL;
     return TOOL_EXIT_OK;
 }
