@@ -1,0 +1,95 @@
+#!/bin/sh
+# tests/cli_render.sh — facerender render, animate and demo end to end: files and their
+# headers, formats by extension, split runs byte-identical to one run, determinism, and bad
+# input (clear error, exit 1, nothing left behind). Pictures are small (48..96 pixels).
+FR=${FACERENDER:-build/facerender}
+T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
+ok() { echo "ok $*"; }
+no() { echo "not ok $*"; }
+check() { # check NAME COMMAND...: passes when the command succeeds
+  name=$1; shift
+  if "$@" >"$T/out" 2>"$T/err"; then ok "$name"; else no "$name"; sed 's/^/  /' "$T/err"; fi
+}
+expect_fail() { # expect_fail NAME PATTERN OUTPUT COMMAND...: exit 1, stderr pattern, no OUTPUT
+  name=$1 pat=$2 outp=$3; shift 3
+  "$@" >"$T/out" 2>"$T/err"; rc=$?
+  left=$(ls -A "$T/o" 2>/dev/null)
+  if [ $rc -eq 1 ] && grep -q -- "$pat" "$T/err" && [ ! -e "$outp" ] && [ -z "$left" ]; then ok "$name"
+  else no "$name (exit $rc, want 1; left: $left; stderr:)"; sed 's/^/  /' "$T/err"; fi
+}
+u32() { # u32 FILE OFFSET: big-endian 32-bit number at OFFSET
+  od -An -tu1 -j "$2" -N4 "$1" | awk '{ print $1 * 16777216 + $2 * 65536 + $3 * 256 + $4 }'
+}
+byte() { od -An -tu1 -j "$2" -N1 "$1" | tr -d ' '; }
+
+$FR synth -o "$T/face.fsg" --rows 60 --cols 60 --landmarks "$T/face.fsl" >/dev/null 2>&1
+$FR fit "$T/face.fsg" -o "$T/face.fsm" --landmarks "$T/face.fsl" >/dev/null 2>&1
+[ -s "$T/face.fsm" ] || { no "cli_render_setup (synth + fit failed)"; exit 1; }
+mkdir "$T/o"
+
+# ---- render -------------------------------------------------------------------------------
+check render_writes_a_png $FR render "$T/face.fsm" -o "$T/a.png" --size 96x64 --background 336699ff
+[ "$(od -An -c -j1 -N3 "$T/a.png" | tr -d ' ')" = PNG ] && ok render_png_has_the_magic || no render_png_has_the_magic
+[ "$(u32 "$T/a.png" 16)" = 96 ] && [ "$(u32 "$T/a.png" 20)" = 64 ] && ok render_png_has_the_requested_size || no render_png_has_the_requested_size
+[ "$(byte "$T/a.png" 24)" = 8 ] && [ "$(byte "$T/a.png" 25)" = 6 ] && ok render_png_is_8_bit_rgba || no render_png_is_8_bit_rgba
+check render_depth_16 $FR render "$T/face.fsm" -o "$T/a16.png" --size 64x64 --depth 16
+[ "$(byte "$T/a16.png" 24)" = 16 ] && ok render_depth_16_writes_16_bit_samples || no render_depth_16_writes_16_bit_samples
+check render_again $FR render "$T/face.fsm" -o "$T/b.png" --size 96x64 --background 336699ff
+cmp -s "$T/a.png" "$T/b.png" && ok render_is_deterministic || no render_is_deterministic
+check render_exr $FR render "$T/face.fsm" -o "$T/a.exr" --size 64x48
+[ "$(od -An -tx1 -N4 "$T/a.exr" | tr -d ' ')" = 762f3101 ] && ok render_exr_has_the_openexr_magic || no render_exr_has_the_openexr_magic
+check render_views_net_holes $FR render "$T/face.fsm" -o "$T/v.png" --size 64x64 --view profile --net --no-holes --samples 1
+check render_yaw_pitch_tess $FR render "$T/face.fsm" -o "$T/y.png" --size 64x64 --yaw 20 --pitch -10 --tess 20x25 --compression 9
+check render_scan $FR render "$T/face.fsm" -o "$T/s.png" --size 64x64 --scan "$T/face.fsg"
+cmp -s "$T/s.png" "$T/y.png" && no render_scan_draws_something_else || ok render_scan_draws_something_else
+check render_texture $FR render "$T/face.fsm" -o "$T/t.png" --size 64x64 --texture "$T/a.png"
+cmp -s "$T/t.png" "$T/b.png" && no render_texture_changes_the_picture || ok render_texture_changes_the_picture
+check render_expr_neutral $FR render "$T/face.fsm" -o "$T/n.png" --size 64x64 --expr neutral
+
+# ---- bad input: exit 1, a clear message, no output and no temporary file ---------------------
+expect_fail bad_view_is_rejected "unknown view 'side'" "$T/o/x.png" $FR render "$T/face.fsm" -o "$T/o/x.png" --view side
+expect_fail size_zero_is_rejected "size" "$T/o/x.png" $FR render "$T/face.fsm" -o "$T/o/x.png" --size 0x64
+expect_fail size_above_16384_is_rejected "size" "$T/o/x.png" $FR render "$T/face.fsm" -o "$T/o/x.png" --size 16385x64
+expect_fail missing_texture_is_rejected "nope.png" "$T/o/x.png" $FR render "$T/face.fsm" -o "$T/o/x.png" --texture "$T/nope.png"
+expect_fail unreadable_texture_is_rejected "not a readable PNG" "$T/o/x.png" $FR render "$T/face.fsm" -o "$T/o/x.png" --texture "$T/face.fsl"
+expect_fail unknown_format_is_rejected ".png or .exr" "$T/o/x.tif" $FR render "$T/face.fsm" -o "$T/o/x.tif"
+expect_fail bad_background_is_rejected "RRGGBBAA" "$T/o/x.png" $FR render "$T/face.fsm" -o "$T/o/x.png" --background 12345
+expect_fail missing_mask_is_rejected "nomask.fsm" "$T/o/x.png" $FR render "$T/nomask.fsm" -o "$T/o/x.png"
+expect_fail unknown_expression_is_rejected "nosuch" "$T/o/x.png" $FR render "$T/face.fsm" -o "$T/o/x.png" --expr nosuch
+
+# ---- animate ------------------------------------------------------------------------------
+printf 'facespline-seq 1\nfps 10\nkey 0 neutral\nkey 1.9 neutral smooth\n' >"$T/seq.fsq"
+mkdir "$T/one" "$T/split"
+check animate_one_run $FR animate "$T/face.fsm" "$T/seq.fsq" -o "$T/one/f_%04d.png" --size 48x48 --frames 0:19 --quiet
+check animate_first_half $FR animate "$T/face.fsm" "$T/seq.fsq" -o "$T/split/f_%04d.png" --size 48x48 --frames 0:9 --quiet
+check animate_second_half $FR animate "$T/face.fsm" "$T/seq.fsq" -o "$T/split/f_%04d.png" --size 48x48 --frames 10:19 --quiet
+[ "$(ls "$T/one" | wc -l)" -eq 20 ] && ok animate_writes_one_file_per_frame || no animate_writes_one_file_per_frame
+same=1
+for f in "$T"/one/*; do cmp -s "$f" "$T/split/$(basename "$f")" || same=0; done
+[ "$(ls "$T/split" | wc -l)" -eq 20 ] && [ $same -eq 1 ] && ok animate_split_runs_are_byte_identical || no animate_split_runs_are_byte_identical
+[ -s "$T/err" ] && no animate_quiet_prints_nothing || ok animate_quiet_prints_nothing
+mkdir "$T/ex"
+check animate_exr $FR animate "$T/face.fsm" "$T/seq.fsq" -o "$T/ex/f_%02d.png" --exr --size 32x32 --frames 3:4 --timing
+[ -s "$T/ex/f_03.exr" ] && [ -s "$T/ex/f_04.exr" ] && [ "$(ls "$T/ex" | wc -l)" -eq 2 ] && ok animate_exr_renames_and_writes_the_range || no animate_exr_renames_and_writes_the_range
+grep -q "^timing: 2 frames" "$T/err" && ok animate_timing_reports_stages || no animate_timing_reports_stages
+check animate_overshooting_range_is_clamped $FR animate "$T/face.fsm" "$T/seq.fsq" -o "$T/ex/g_%d.png" --size 32x32 --frames 18:25 --quiet
+[ -s "$T/ex/g_19.png" ] && [ ! -e "$T/ex/g_20.png" ] && ok animate_stops_at_the_last_frame || no animate_stops_at_the_last_frame
+
+printf 'facespline-seq 1\nfps 10\nkey 0 neutral\nkey 1 nosuchexpression\n' >"$T/bad.fsq"
+expect_fail sequence_with_unknown_expression_is_rejected "nosuchexpression" "$T/o/f_0000.png" $FR animate "$T/face.fsm" "$T/bad.fsq" -o "$T/o/f_%04d.png" --size 32x32
+expect_fail bad_pattern_is_rejected "%d" "$T/o/f.png" $FR animate "$T/face.fsm" "$T/seq.fsq" -o "$T/o/f.png" --size 32x32
+expect_fail bad_frames_are_rejected "frames" "$T/o/f_0.png" $FR animate "$T/face.fsm" "$T/seq.fsq" -o "$T/o/f_%d.png" --frames 9:3
+expect_fail frames_past_the_end_are_rejected "frames" "$T/o/f_0.png" $FR animate "$T/face.fsm" "$T/seq.fsq" -o "$T/o/f_%d.png" --frames 40:50
+
+# ---- demo (skipped under the sanitizers: it renders some sixty 512 x 512 pictures) ----------
+if [ -n "$FSP_SANITIZED" ]; then
+  echo "skip demo_writes_the_figures (sanitizer pass)"
+else
+  check demo_runs $FR demo -o "$T/demo"
+  for f in net.png scan_vs_mask.png expressions.png neutral.png friendly.png angry.png sad.png anim/frame_0000.png anim/frame_0050.png; do
+    [ -s "$T/demo/$f" ] || no "demo_writes_$f"
+  done
+  [ "$(u32 "$T/demo/expressions.png" 16)" = 2048 ] && ok demo_expressions_has_four_panels || no demo_expressions_has_four_panels
+  grep -q "pinned" "$T/out" && grep -q "expressions.png" "$T/out" && ok demo_prints_the_fit_report_and_the_files || no demo_prints_the_fit_report_and_the_files
+fi
+exit 0
