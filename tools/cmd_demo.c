@@ -110,14 +110,16 @@ static int write_text(const char *path, const char *text)
 /* Renders the figures of the fitted `mask` into dir. */
 static int demo_render(const char *dir, const fsp_mask *mask, const fsp_scan *scan)
 {
-    static fsp_mask posed[4];
+    static fsp_mask posed[64];
     static render_job j;
-    const fsp_mask *strip[4];
+    const fsp_mask *strip[2], *pstrip[64];
+    const char *names[64];
+    int nnames;
     render_opts o;
     render_seq *seq;
     unsigned char *tex;
     char path[4096], anim[4096], seqpath[4096];
-    int k, rc, facs = render_pose_available(), nexpr = 4;
+    int k, rc, facs = render_pose_available(), nexpr = 4, nframes = 0;
     double t0 = tool_now();
 
     tex = scan_texture(scan);
@@ -152,22 +154,40 @@ static int demo_render(const char *dir, const fsp_mask *mask, const fsp_scan *sc
     /* Fig. 7: the expressions, textured, with holes. */
     if (rc == 0)
         rc = render_job_set_texture(&j, tex, scan->cols, scan->rows);
-    for (k = 0; rc == 0 && k < nexpr; k++) {
-        render_pose_spec spec = { NULL, NULL };
-        spec.expr = render_pose_emotions[k];
+    /* The paper's four, then every other expression of the AU table (the emotion
+     * prototypes: happiness, sadness, anger, surprise, fear, disgust). */
+    names[0] = NULL;
+    nnames = 0;
+    for (k = 0; render_pose_emotions[k]; k++)
+        names[nnames++] = render_pose_emotions[k];
+    {
+        const char *table[64];
+        int n = render_pose_expressions(table, 64, NULL), a, b;
+        if (n < 0)
+            rc = -1;
+        for (a = 0; a < n && nnames < 64; a++) {
+            for (b = 0; b < nnames && strcmp(names[b], table[a]) != 0; b++)
+                ;
+            if (b == nnames)
+                names[nnames++] = table[a];
+        }
+    }
+    for (k = 0; rc == 0 && k < nnames; k++) {
+        render_pose_spec spec = { NULL, NULL, NULL };
+        spec.expr = names[k];
         if (facs)
             rc = render_pose_apply(&posed[k], mask, &spec);
         else
             posed[k] = *mask; /* neutral stands in until the facs module is built in */
-        strip[k] = &posed[k];
+        pstrip[k] = &posed[k];
     }
     if (rc == 0) {
         snprintf(path, sizeof path, "%s/expressions.png", dir);
-        rc = demo_strip(&j, strip, nexpr, scan, path);
+        rc = demo_strip(&j, pstrip, nexpr, scan, path);
     }
-    for (k = 0; rc == 0 && k < nexpr; k++) {
-        snprintf(path, sizeof path, "%s/%s.png", dir, render_pose_emotions[k]);
-        rc = demo_strip(&j, &strip[k], 1, scan, path);
+    for (k = 0; rc == 0 && k < nnames; k++) {
+        snprintf(path, sizeof path, "%s/%s.png", dir, names[k]);
+        rc = demo_strip(&j, &pstrip[k], 1, scan, path);
     }
     /* The 2-second animation through the prototypes. */
     if (rc == 0) {
@@ -195,14 +215,14 @@ static int demo_render(const char *dir, const fsp_mask *mask, const fsp_scan *sc
         }
     }
     if (rc == 0) {
-        seq = render_seq_open(seqpath, mask);
+        seq = render_seq_open(seqpath, mask, NULL);
         rc = seq ? 0 : -1;
         if (seq) {
             snprintf(anim, sizeof anim, "%s/anim/frame_%%04d.png", dir);
             j.o.out = anim;
             j.o.quiet = 1;
-            rc = render_job_animate(&j, seq, 0, render_seq_frames(seq) - 1);
-            k = render_seq_frames(seq);
+            nframes = render_seq_frames(seq);
+            rc = render_job_animate(&j, seq, 0, nframes - 1);
             render_seq_close(seq);
         }
     }
@@ -215,8 +235,11 @@ static int demo_render(const char *dir, const fsp_mask *mask, const fsp_scan *sc
     printf("  %s/scan_vs_mask.png  the scan, shaded, beside the fitted mask (Fig. 6)\n", dir);
     printf("  %s/expressions.png   neutral, friendly, angry, sad; textured, with holes (Fig. 7)\n",
            dir);
-    printf("  %s/{neutral,friendly,angry,sad}.png  one image per emotion prototype\n", dir);
-    printf("  %s/anim/frame_0000.png .. frame_%04d.png  2 s at %d fps (%s)\n", dir, k - 1,
+    printf("  %s/NAME.png          one image per expression:", dir);
+    for (k = 0; k < nnames; k++)
+        printf(" %s", names[k]);
+    printf("\n");
+    printf("  %s/anim/frame_0000.png .. frame_%04d.png  2 s at %d fps (%s)\n", dir, nframes - 1,
            DEMO_FPS, facs ? "emotions.fsq" : "neutral.fsq");
     if (!facs)
         printf("note: this facerender has no facs module yet: friendly, angry and sad are drawn\n"

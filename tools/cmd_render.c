@@ -45,6 +45,7 @@ void render_opts_help(FILE *f)
             "  -o PATH               output (.png or .exr; animate: a pattern like face_%%04d.png)\n"
             "  --expr NAME           pose an expression (neutral, friendly, angry, sad, ...)\n"
             "  --au ID=W,ID=W        pose action units with intensities\n"
+            "  --au-table FILE       the AU table (default: the built-in one)\n"
             "  --view NAME           front (default), three-quarter or profile\n"
             "  --yaw D, --pitch D    camera angles in degrees (override --view)\n"
             "  --size WxH            image size, 1..16384 a side (default 512x512)\n"
@@ -59,7 +60,8 @@ void render_opts_help(FILE *f)
             "  --depth 8|16          PNG bits per channel (default 8)\n"
             "  --compression N       PNG zlib level 0..9 (default 1: fast)\n"
             "  --quiet               no progress bar\n"
-            "  --timing              print the time per stage on stderr\n");
+            "  --timing              print the time per stage on stderr\n"
+            "  --no-overlap          (animate) encode each frame before drawing the next\n");
 }
 
 static int parse_pair(const char *s, long lo, long hi, int *a, int *b)
@@ -113,7 +115,8 @@ int render_opts_parse(render_opts *o, int argc, char **argv, int *i)
     static const char *const with_value[] = { "-o", "--expr", "--au", "--view", "--yaw",
                                               "--pitch", "--size", "--samples", "--tess",
                                               "--texture", "--scan", "--background", "--depth",
-                                              "--compression", "--frames", NULL };
+                                              "--compression", "--frames", "--au-table",
+                                              NULL };
     size_t k;
     for (k = 0; with_value[k]; k++)
         if (!strcmp(a, with_value[k])) {
@@ -130,6 +133,8 @@ int render_opts_parse(render_opts *o, int argc, char **argv, int *i)
         o->pose.expr = v;
     } else if (!strcmp(a, "--au")) {
         o->pose.au = v;
+    } else if (!strcmp(a, "--au-table")) {
+        o->pose.table = v;
     } else if (!strcmp(a, "--view")) {
         fsp_real y, p;
         if (fsp_camera_view(&y, &p, v) != FSP_OK) {
@@ -199,6 +204,8 @@ int render_opts_parse(render_opts *o, int argc, char **argv, int *i)
         o->quiet = 1;
     } else if (!strcmp(a, "--timing")) {
         o->timing = 1;
+    } else if (!strcmp(a, "--no-overlap")) {
+        o->no_overlap = 1;
     } else {
         return 0;
     }
@@ -639,6 +646,8 @@ int render_job_animate(render_job *j, const render_seq *seq, int first, int last
         e.frame[slot] = n;
         e.busy[slot] = 1;
         pthread_cond_broadcast(&e.cv);
+        while (j->o.no_overlap && e.busy[slot] && !e.failed)
+            pthread_cond_wait(&e.cv, &e.mu);
         pthread_mutex_unlock(&e.mu);
         slot ^= 1;
         tool_progress_step(&prog, n - first + 1, "animate");
@@ -836,7 +845,7 @@ int cmd_animate(int argc, char **argv)
     dir_of(dir, sizeof dir, mask_path);
     rc = load_base(base, mask_path);
     if (!rc) {
-        seq = render_seq_open(seq_path, base);
+        seq = render_seq_open(seq_path, base, o.pose.table);
         rc = seq ? 0 : -1;
     }
     if (!rc) {

@@ -25,6 +25,7 @@ typedef struct render_opts {
     int exr;                    /* --exr (animate) */
     const char *frames;         /* --frames A:B (animate) */
     int quiet, timing;          /* --quiet, --timing */
+    int no_overlap;             /* --no-overlap: encode in turn, not beside drawing */
 } render_opts;
 
 void render_opts_init(render_opts *o);

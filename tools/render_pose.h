@@ -2,10 +2,10 @@
  * demo) and the FACS module. The commands never pose a mask themselves: they ask this
  * interface for the posed mask of a picture or of frame n of a sequence, and draw it.
  *
- * tools/render_pose.c implements it. Until the facs module (fsp_au_table, expressions,
- * facespline-seq sequences) is merged, it knows the neutral pose only: --expr neutral and
- * sequences whose keys are all "neutral" work, anything else is an explicit error. Hooking
- * facs in means rewriting render_pose.c only (see the comments there). */
+ * tools/render_pose.c implements it twice: with the facs module (fsp_au_table, expressions,
+ * facespline-seq sequences) when its headers are in the tree, and otherwise with the
+ * neutral pose only (--expr neutral and sequences whose keys are all "neutral" work,
+ * anything else is an explicit error). */
 #ifndef FSP_RENDER_POSE_H
 #define FSP_RENDER_POSE_H
 
@@ -16,6 +16,7 @@
 typedef struct render_pose_spec {
     const char *expr;
     const char *au;
+    const char *table;   /* --au-table FILE; NULL: the built-in table */
 } render_pose_spec;
 
 /* 1 when the FACS module is built in (expressions beyond neutral can be posed). */
@@ -25,8 +26,13 @@ int render_pose_available(void);
  * problem ("unknown expression 'x'", "--expr needs the facs module") and returns -1. */
 int render_pose_apply(fsp_mask *out, const fsp_mask *base, const render_pose_spec *spec);
 
-/* The emotion prototypes the demo renders, neutral first; NULL-terminated. */
+/* The paper's four expressions (Fig. 7), neutral first; NULL-terminated. */
 extern const char *const render_pose_emotions[];
+
+/* The names of the expressions the AU table defines (table_file NULL: the built-in one),
+ * at most max; returns how many, or -1 after printing an error. Without the facs module:
+ * "neutral" alone. */
+int render_pose_expressions(const char **names, int max, const char *table_file);
 
 /* An animation read from a `facespline-seq 1` file. */
 typedef struct render_seq render_seq;
@@ -34,8 +40,8 @@ typedef struct render_seq render_seq;
 /* Reads and checks the whole sequence (every expression and AU it names), so a bad
  * sequence fails before any frame is drawn. Prints "PATH:LINE: ..." and returns NULL on
  * failure. */
-render_seq *render_seq_open(const char *path, const fsp_mask *base);
-/* The number of frames (duration * fps + 1: the last key is a frame) and the rate. */
+render_seq *render_seq_open(const char *path, const fsp_mask *base, const char *table_file);
+/* The number of frames (floor(duration * fps) + 1: frame f is at f / fps) and the rate. */
 int render_seq_frames(const render_seq *s);
 int render_seq_fps(const render_seq *s);
 /* The posed mask of frame n (0-based), with `extra` (may be NULL) on top. A pure function

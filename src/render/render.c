@@ -26,9 +26,14 @@ struct fsp_renderer {
     GLuint ms_fbo, ms_color, ms_depth;     /* multisampled drawing */
     GLuint res_fbo, res_color;             /* resolved colour, read back */
     GLuint z_fbo, z_color, z_depth;        /* single-sample eye depth (F32 only) */
-    GLuint skin, flat;                     /* programs */
-    GLint u_view, u_proj, u_mode, u_use_tex, u_use_trim, u_albedo, u_key, u_fill;
-    GLint u_tex, u_trim, f_color;
+    /* The skin programs: [0] without the hole test, [1] with it. llvmpipe's multisampled
+     * path is much slower for a shader that may discard, so only the cells of the mesh
+     * that touch a hole are drawn with [1]. */
+    struct skin_prog {
+        GLuint p;
+        GLint view, proj, mode, use_tex, albedo, key, fill, tex, trim;
+    } skin[2];
+    GLuint flat;
     GLuint vao, vbo[4], ibo, net_vao, net_vbo;
     GLuint tex_skin, tex_trim;
     int has_texture;
@@ -38,6 +43,10 @@ struct fsp_renderer {
     float *pos, *nrm, *tex, *uw;           /* tessellation, CPU side */
     uint32_t *idx;
     int tess_cap_v, tess_cap_i;
+    render_tess tess;
+    int ibo_nu, ibo_nw;                    /* the mask triangles in ibo (0: none) */
+    int ibo_holes;                         /* ibo was sorted for holes */
+    int n_plain, n_edge, n_inside;         /* triangles: away from, across, inside holes */
     float view[16], proj[16];
     float background[4];
     char info[320];
@@ -99,13 +108,15 @@ static const char *fs_src =
     "uniform sampler2D u_trim;\n"
     "uniform int u_mode;\n"
     "uniform int u_use_tex;\n"
-    "uniform int u_use_trim;\n"
+
     "uniform vec3 u_albedo;\n"
     "uniform vec3 u_key;\n"
     "uniform vec3 u_fill;\n"
     "out vec4 o_color;\n"
     "void main() {\n"
-    "  if (u_use_trim != 0 && texture(u_trim, v_uw).r < 0.5) discard;\n"
+    "#ifdef TRIM\n"
+    "  if (texture(u_trim, v_uw).r < 0.5) discard;\n"
+    "#endif\n"
     "  if (u_mode == 1) { o_color = vec4(-v_pos.z, 0.0, 0.0, 1.0); return; }\n"
     "  vec3 n = normalize(v_nrm);\n"
     "  if (!gl_FrontFacing) n = -n;\n"
@@ -129,14 +140,16 @@ static const char *flat_fs_src =
     "out vec4 o_color;\n"
     "void main() { o_color = vec4(v_col, 1.0); }\n";
 
-static GLuint compile(GLenum type, const char *version, const char *src, fsp_diag *diag)
+static GLuint compile(GLenum type, const char *version, const char *defs, const char *src,
+                      fsp_diag *diag)
 {
     GLuint s = glCreateShader(type);
-    const char *parts[2];
+    const char *parts[3];
     GLint ok = 0;
     parts[0] = version;
-    parts[1] = src;
-    glShaderSource(s, 2, parts, NULL);
+    parts[1] = defs;
+    parts[2] = src;
+    glShaderSource(s, 3, parts, NULL);
     glCompileShader(s);
     glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
     if (!ok) {
@@ -149,13 +162,14 @@ static GLuint compile(GLenum type, const char *version, const char *src, fsp_dia
     return s;
 }
 
-static GLuint link_program(const char *version, const char *vs, const char *fs, fsp_diag *diag)
+static GLuint link_program(const char *version, const char *defs, const char *vs, const char *fs,
+                           fsp_diag *diag)
 {
-    GLuint v = compile(GL_VERTEX_SHADER, version, vs, diag), f, p;
+    GLuint v = compile(GL_VERTEX_SHADER, version, "", vs, diag), f, p;
     GLint ok = 0;
     if (!v)
         return 0;
-    f = compile(GL_FRAGMENT_SHADER, version, fs, diag);
+    f = compile(GL_FRAGMENT_SHADER, version, defs, fs, diag);
     if (!f) {
         glDeleteShader(v);
         return 0;
@@ -268,22 +282,26 @@ fsp_result fsp_renderer_create(fsp_renderer **out, const fsp_renderer_desc *desc
 
     {
         const char *ver = r->core ? "#version 330 core\n" : "#version 130\n";
-        r->skin = link_program(ver, vs_src, fs_src, diag);
-        r->flat = r->skin ? link_program(ver, flat_vs_src, flat_fs_src, diag) : 0;
+        int k;
+        for (k = 0; k < 2; k++) {
+            struct skin_prog *sp = &r->skin[k];
+            sp->p = link_program(ver, k ? "#define TRIM 1\n" : "", vs_src, fs_src, diag);
+            if (!sp->p)
+                goto fail;
+            sp->view = glGetUniformLocation(sp->p, "u_view");
+            sp->proj = glGetUniformLocation(sp->p, "u_proj");
+            sp->mode = glGetUniformLocation(sp->p, "u_mode");
+            sp->use_tex = glGetUniformLocation(sp->p, "u_use_tex");
+            sp->albedo = glGetUniformLocation(sp->p, "u_albedo");
+            sp->key = glGetUniformLocation(sp->p, "u_key");
+            sp->fill = glGetUniformLocation(sp->p, "u_fill");
+            sp->tex = glGetUniformLocation(sp->p, "u_tex");
+            sp->trim = glGetUniformLocation(sp->p, "u_trim");
+        }
+        r->flat = link_program(ver, "", flat_vs_src, flat_fs_src, diag);
         if (!r->flat)
             goto fail;
     }
-    r->u_view = glGetUniformLocation(r->skin, "u_view");
-    r->u_proj = glGetUniformLocation(r->skin, "u_proj");
-    r->u_mode = glGetUniformLocation(r->skin, "u_mode");
-    r->u_use_tex = glGetUniformLocation(r->skin, "u_use_tex");
-    r->u_use_trim = glGetUniformLocation(r->skin, "u_use_trim");
-    r->u_albedo = glGetUniformLocation(r->skin, "u_albedo");
-    r->u_key = glGetUniformLocation(r->skin, "u_key");
-    r->u_fill = glGetUniformLocation(r->skin, "u_fill");
-    r->u_tex = glGetUniformLocation(r->skin, "u_tex");
-    r->u_trim = glGetUniformLocation(r->skin, "u_trim");
-
     fmt = color_format(r->kind);
     glGenFramebuffers(1, &r->ms_fbo);
     glGenRenderbuffers(1, &r->ms_color);
@@ -371,13 +389,16 @@ void fsp_renderer_destroy(fsp_renderer *r)
         glDeleteVertexArrays(1, &r->net_vao);
         glDeleteTextures(1, &r->tex_skin);
         glDeleteTextures(1, &r->tex_trim);
-        if (r->skin)
-            glDeleteProgram(r->skin);
+        if (r->skin[0].p)
+            glDeleteProgram(r->skin[0].p);
+        if (r->skin[1].p)
+            glDeleteProgram(r->skin[1].p);
         if (r->flat)
             glDeleteProgram(r->flat);
         OSMesaMakeCurrent(NULL, NULL, 0, 0, 0);
         OSMesaDestroyContext(r->ctx);
     }
+    render_tess_free(&r->tess);
     free(r->trim_img);
     free(r->pos);
     free(r->nrm);
@@ -571,11 +592,17 @@ static int net_mesh(fsp_renderer *r, const fsp_mask *m, float *buf, int cap)
     return n / 6;
 }
 
-static void draw_geometry(fsp_renderer *r, const fsp_scene *sc, int mask_tris, int mode)
+/* Draws triangles [first, first + count) of the bound index buffer with skin program
+ * `trim` (1: with the hole test). */
+static void draw_geometry(fsp_renderer *r, const fsp_scene *sc, int first, int count, int trim,
+                          int mode)
 {
     static const float key[3] = { -0.42f, 0.52f, 0.74f }, fill[3] = { 0.78f, 0.05f, 0.62f };
-    float kn[3], fn[3], l1 = 0, l2 = 0;
+    const struct skin_prog *sp = &r->skin[trim];
+    float kn[3], fn[3], l1 = 0, l2 = 0, a[3];
     int k;
+    if (count <= 0)
+        return;
     for (k = 0; k < 3; k++) {
         l1 += key[k] * key[k];
         l2 += fill[k] * fill[k];
@@ -584,34 +611,91 @@ static void draw_geometry(fsp_renderer *r, const fsp_scene *sc, int mask_tris, i
         kn[k] = key[k] / sqrtf(l1);
         fn[k] = fill[k] / sqrtf(l2);
     }
-    glUseProgram(r->skin);
-    glUniformMatrix4fv(r->u_view, 1, GL_FALSE, r->view);
-    glUniformMatrix4fv(r->u_proj, 1, GL_FALSE, r->proj);
-    glUniform1i(r->u_mode, mode);
-    glUniform3fv(r->u_key, 1, kn);
-    glUniform3fv(r->u_fill, 1, fn);
-    glUniform1i(r->u_tex, 0);
-    glUniform1i(r->u_trim, 1);
-    {
-        float a[3];
-        if (sc->skin[0] == 0 && sc->skin[1] == 0 && sc->skin[2] == 0) {
-            a[0] = 0.87f; a[1] = 0.67f; a[2] = 0.56f;
-        } else {
-            memcpy(a, sc->skin, sizeof a);
-        }
-        glUniform3fv(r->u_albedo, 1, a);
+    if (sc->skin[0] == 0 && sc->skin[1] == 0 && sc->skin[2] == 0) {
+        a[0] = 0.87f;
+        a[1] = 0.67f;
+        a[2] = 0.56f;
+    } else {
+        memcpy(a, sc->skin, sizeof a);
     }
+    glUseProgram(sp->p);
+    glUniformMatrix4fv(sp->view, 1, GL_FALSE, r->view);
+    glUniformMatrix4fv(sp->proj, 1, GL_FALSE, r->proj);
+    glUniform1i(sp->mode, mode);
+    glUniform3fv(sp->key, 1, kn);
+    glUniform3fv(sp->fill, 1, fn);
+    glUniform1i(sp->tex, 0);
+    glUniform1i(sp->trim, 1);
+    glUniform3fv(sp->albedo, 1, a);
+    glUniform1i(sp->use_tex, sc->textured && r->has_texture);
     glActiveTexture(GL_TEXTURE0);
     glBindTexture(GL_TEXTURE_2D, r->tex_skin);
     glActiveTexture(GL_TEXTURE1);
     glBindTexture(GL_TEXTURE_2D, r->tex_trim);
     glActiveTexture(GL_TEXTURE0);
     glBindVertexArray(r->vao);
-    if (mask_tris > 0) {
-        glUniform1i(r->u_use_tex, sc->textured && r->has_texture);
-        glUniform1i(r->u_use_trim, !sc->no_holes && sc->mask->ntrims > 0);
-        glDrawElements(GL_TRIANGLES, 3 * mask_tris, GL_UNSIGNED_INT, NULL);
+    glDrawElements(GL_TRIANGLES, 3 * count, GL_UNSIGNED_INT,
+                   (const void *)((size_t)first * 3 * sizeof(uint32_t)));
+}
+
+/* The mask's triangles: all of them without holes; with holes, the cells away from every
+ * hole plainly, the cells across a hole's edge with the hole test, and none inside. */
+static void draw_mask(fsp_renderer *r, const fsp_scene *sc, int holes, int mode)
+{
+    if (!holes) {
+        draw_geometry(r, sc, 0, r->n_plain + r->n_edge + r->n_inside, 0, mode);
+        return;
     }
+    draw_geometry(r, sc, 0, r->n_plain, 0, mode);
+    draw_geometry(r, sc, r->n_plain, r->n_edge, 1, mode);
+}
+
+/* Sorts the cells of the nu x nw grid by what the hole texture holds over them (with one
+ * texel of margin for its bilinear filter): plain, edge, inside; writes their triangles in
+ * that order. */
+static void sort_cells(fsp_renderer *r, int nu, int nw, int holes)
+{
+    int i, j, T = FSP_RENDER_TRIM_SIZE, pass, n = 0;
+    r->n_plain = r->n_edge = r->n_inside = 0;
+    for (pass = 0; pass < 3; pass++)
+        for (i = 0; i + 1 < nu; i++)
+            for (j = 0; j + 1 < nw; j++) {
+                int kind = 0;
+                if (holes) {
+                    int y0 = (int)floor((double)i / (nu - 1) * T) - 1;
+                    int y1 = (int)ceil((double)(i + 1) / (nu - 1) * T) + 1;
+                    int x0 = (int)floor((double)j / (nw - 1) * T) - 1;
+                    int x1 = (int)ceil((double)(j + 1) / (nw - 1) * T) + 1;
+                    int y, x, lo = 255, hi = 0;
+                    y0 = y0 < 0 ? 0 : y0;
+                    x0 = x0 < 0 ? 0 : x0;
+                    y1 = y1 > T ? T : y1;
+                    x1 = x1 > T ? T : x1;
+                    for (y = y0; y < y1; y++)
+                        for (x = x0; x < x1; x++) {
+                            int v = r->trim_img[(size_t)y * (size_t)T + (size_t)x];
+                            lo = v < lo ? v : lo;
+                            hi = v > hi ? v : hi;
+                        }
+                    kind = lo == 255 ? 0 : hi == 0 ? 2 : 1;
+                }
+                if (kind != pass)
+                    continue;
+                {
+                    uint32_t a = (uint32_t)(i * nw + j), b = a + (uint32_t)nw, c = a + 1,
+                             d = b + 1;
+                    uint32_t *o = r->idx + 6 * (size_t)n;
+                    o[0] = a; o[1] = b; o[2] = c;
+                    o[3] = b; o[4] = d; o[5] = c;
+                    n++;
+                }
+                if (pass == 0)
+                    r->n_plain += 2;
+                else if (pass == 1)
+                    r->n_edge += 2;
+                else
+                    r->n_inside += 2;
+            }
 }
 
 fsp_result fsp_renderer_draw(fsp_renderer *r, const fsp_scene *sc, fsp_render_times *times,
@@ -619,7 +703,7 @@ fsp_result fsp_renderer_draw(fsp_renderer *r, const fsp_scene *sc, fsp_render_ti
 {
     double t0 = now(), t1;
     fsp_real zn, zf;
-    int mask_tris = 0, draw_mask = sc->mask && !sc->scan_only, nverts = 0, i;
+    int mask_tris = 0, want_mask = sc->mask && !sc->scan_only, nverts = 0, i, holes = 0;
     GLenum err;
 
     make_current(r);
@@ -629,7 +713,7 @@ fsp_result fsp_renderer_draw(fsp_renderer *r, const fsp_scene *sc, fsp_render_ti
     }
     render_camera_matrices(&sc->camera, r->width, r->height, r->view, r->proj, &zn, &zf);
     memcpy(r->background, sc->background, sizeof r->background);
-    if (draw_mask) {
+    if (want_mask) {
         fsp_tess t;
         int nu = sc->nu ? sc->nu : 61, nw = sc->nw ? sc->nw : 79;
         if (nu < 2 || nw < 2 || nu > 1024 || nw > 1024) {
@@ -641,6 +725,10 @@ fsp_result fsp_renderer_draw(fsp_renderer *r, const fsp_scene *sc, fsp_render_ti
             render_diag(diag, "tessellation", "out of memory");
             return FSP_E_TOO_LARGE;
         }
+        if (render_tess_prepare(&r->tess, nu, nw)) {
+            render_diag(diag, "tessellation", "out of memory");
+            return FSP_E_TOO_LARGE;
+        }
         memset(&t, 0, sizeof t);
         t.nu = nu;
         t.nw = nw;
@@ -649,19 +737,12 @@ fsp_result fsp_renderer_draw(fsp_renderer *r, const fsp_scene *sc, fsp_render_ti
         t.texcoords = r->tex;
         t.params = r->uw;
         t.indices = r->idx;
-        mask_tris = fsp_mask_tessellate(sc->mask, &t);
-        if (mask_tris < 0) {
-            render_diag(diag, "tessellation", "%dx%d rejected", nu, nw);
-            return FSP_E_RANGE;
-        }
-        for (i = 0; i < 3 * nverts; i++)
-            if (!isfinite(r->pos[i])) {
-                render_diag(diag, "mask", "a tessellated vertex is not finite");
-                return FSP_E_NOT_FINITE;
-            }
-        if (!sc->no_holes && sc->mask->ntrims > 0 &&
-            (!r->trims_valid || r->ntrims != sc->mask->ntrims ||
-             memcmp(r->trims, sc->mask->trims, (size_t)r->ntrims * sizeof r->trims[0]) != 0)) {
+        render_tess_run(&r->tess, sc->mask, &t);
+        mask_tris = 2 * (nu - 1) * (nw - 1);
+        holes = !sc->no_holes && sc->mask->ntrims > 0;
+        if (holes && (!r->trims_valid || r->ntrims != sc->mask->ntrims ||
+                      memcmp(r->trims, sc->mask->trims,
+                             (size_t)r->ntrims * sizeof r->trims[0]) != 0)) {
             fsp_render_trim_raster(r->trim_img, FSP_RENDER_TRIM_SIZE, sc->mask);
             glBindTexture(GL_TEXTURE_2D, r->tex_trim);
             glTexImage2D(GL_TEXTURE_2D, 0, GL_R8, FSP_RENDER_TRIM_SIZE, FSP_RENDER_TRIM_SIZE, 0,
@@ -669,7 +750,24 @@ fsp_result fsp_renderer_draw(fsp_renderer *r, const fsp_scene *sc, fsp_render_ti
             r->ntrims = sc->mask->ntrims;
             memcpy(r->trims, sc->mask->trims, (size_t)r->ntrims * sizeof r->trims[0]);
             r->trims_valid = 1;
+            r->ibo_nu = 0; /* the cells must be sorted again */
         }
+        if (r->ibo_nu != nu || r->ibo_nw != nw || r->ibo_holes != holes) {
+            sort_cells(r, nu, nw, holes);
+            glBindVertexArray(r->vao);
+            glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, r->ibo);
+            glBufferData(GL_ELEMENT_ARRAY_BUFFER,
+                         (GLsizeiptr)((size_t)mask_tris * 3 * sizeof(uint32_t)), r->idx,
+                         GL_STATIC_DRAW);
+            r->ibo_nu = nu;
+            r->ibo_nw = nw;
+            r->ibo_holes = holes;
+        }
+        for (i = 0; i < 3 * nverts; i++)
+            if (!isfinite(r->pos[i])) {
+                render_diag(diag, "mask", "a tessellated vertex is not finite");
+                return FSP_E_NOT_FINITE;
+            }
     }
     t1 = now();
     if (times)
@@ -690,20 +788,18 @@ fsp_result fsp_renderer_draw(fsp_renderer *r, const fsp_scene *sc, fsp_render_ti
         glEnable(GL_MULTISAMPLE);
 
     glBindVertexArray(r->vao);
-    if (draw_mask) {
+    if (want_mask) {
         upload(r->vbo[0], A_POS, 3, r->pos, nverts);
         upload(r->vbo[1], A_NRM, 3, r->nrm, nverts);
         upload(r->vbo[2], A_TEX, 2, r->tex, nverts);
         upload(r->vbo[3], A_UW, 2, r->uw, nverts);
         glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, r->ibo);
-        glBufferData(GL_ELEMENT_ARRAY_BUFFER, (GLsizeiptr)((size_t)mask_tris * 3 * sizeof(uint32_t)),
-                     r->idx, GL_STREAM_DRAW);
-        draw_geometry(r, sc, mask_tris, 0);
+        draw_mask(r, sc, holes, 0);
         if (r->kind == FSP_PIXEL_F32) {
             glBindFramebuffer(GL_FRAMEBUFFER, r->z_fbo);
             glClearColor(-1.0f, 0.0f, 0.0f, 0.0f);
             glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-            draw_geometry(r, sc, mask_tris, 1);
+            draw_mask(r, sc, holes, 1);
             glBindFramebuffer(GL_FRAMEBUFFER, r->ms_fbo);
         }
     } else if (r->kind == FSP_PIXEL_F32) {
@@ -726,19 +822,19 @@ fsp_result fsp_renderer_draw(fsp_renderer *r, const fsp_scene *sc, fsp_render_ti
         glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, r->ibo);
         glBufferData(GL_ELEMENT_ARRAY_BUFFER, (GLsizeiptr)((size_t)ntri * 3 * sizeof(uint32_t)),
                      r->idx, GL_STREAM_DRAW);
+        r->ibo_nu = r->ibo_nw = 0; /* the mask's triangles must be uploaded again */
         plain.textured = 0;
         plain.no_holes = 1;
         {
             static fsp_mask none; /* no trims: draw_geometry reads ntrims */
             plain.mask = &none;
         }
-        draw_geometry(r, &plain, ntri, 0);
+        draw_geometry(r, &plain, 0, ntri, 0, 0);
         if (r->kind == FSP_PIXEL_F32) {
             glBindFramebuffer(GL_FRAMEBUFFER, r->z_fbo);
-            draw_geometry(r, &plain, ntri, 1);
+            draw_geometry(r, &plain, 0, ntri, 0, 1);
             glBindFramebuffer(GL_FRAMEBUFFER, r->ms_fbo);
         }
-        /* The tessellation buffers were reused: the mask must be redone next time. */
     }
     if (sc->net && sc->mask) {
         enum { NET_FLOATS = 6 * 6 * (2 * FSP_MASK_CPS + FSP_MASK_CPS) };

@@ -20,4 +20,20 @@ void render_diag(fsp_diag *diag, const char *field, const char *fmt, ...)
 #endif
     ;
 
+/* The separable tessellator (tess.c): basis values cached per grid size. */
+typedef struct render_tess {
+    int nu, nw;
+    fsp_real *bu, *bw;  /* per parameter value: order values, then order derivatives */
+    int *su, *sw;       /* knot spans */
+} render_tess;
+
+/* Readies t for nu x nw (2..1024 each; checked by the caller). 0, or -1 out of memory. */
+int render_tess_prepare(render_tess *t, int nu, int nw);
+void render_tess_free(render_tess *t);
+/* Fills positions, normals, texcoords and params of `out` (all required) exactly as
+ * fsp_mask_tessellate lays them out. */
+void render_tess_run(const render_tess *t, const fsp_mask *mask, const fsp_tess *out);
+/* The triangles of fsp_mask_tessellate without skipping; returns their number. */
+int render_tess_indices(uint32_t *idx, int nu, int nw);
+
 #endif
