@@ -18,6 +18,12 @@
 
 #include "facespline/render.h"
 #include "testutil.h"
+#if defined(__has_include)
+#if __has_include("facespline/facs.h")
+#include "facespline/facs.h"
+#define TEST_FACS 1
+#endif
+#endif
 #include "../src/render/render_int.h"
 
 static fsp_scan scan;
@@ -222,15 +228,64 @@ static void holes_follow_the_mask_when_it_moves(void **state)
     fsp_renderer_destroy(r);
 }
 
+/* Renders `base_mask` and `moved` (no holes, so only the surface counts) and checks where
+ * pixels changed, against the half of the face's bounding box (its non-background rows)
+ * that should change: lower = 1 for the lower half. strict: no changed pixel at all in the
+ * other half. Otherwise at least 90 % of the change (sum of |delta| over R G B) lies in the
+ * expected half and nothing changes in the far quarter of the other half. */
+static void check_changes_in_half(const fsp_mask *base_mask, const fsp_mask *moved, int lower,
+                                  int strict, int min_changed)
+{
+    fsp_renderer *r = make(96, 96, FSP_PIXEL_U8, 0);
+    fsp_scene sc;
+    unsigned char *base, *mv;
+    int x, y, ymin = 96, ymax = -1, changed = 0, k;
+    long right = 0, wrong = 0;
+    scene_of(&sc, base_mask);
+    sc.no_holes = 1;
+    base = draw8(r, &sc, 96, 96);
+    sc.mask = moved;
+    mv = draw8(r, &sc, 96, 96);
+    for (y = 0; y < 96; y++)
+        for (x = 0; x < 96; x++)
+            if (!is_bg8(base + 4 * (y * 96 + x))) {
+                ymin = y < ymin ? y : ymin;
+                ymax = y > ymax ? y : ymax;
+            }
+    assert_true(ymax - ymin > 40);
+    for (y = 0; y < 96; y++)
+        for (x = 0; x < 96; x++) {
+            size_t o = 4 * (size_t)(y * 96 + x);
+            int in_lower = 2 * y >= ymin + ymax, d = 0;
+            if (memcmp(base + o, mv + o, 4) == 0)
+                continue;
+            changed++;
+            for (k = 0; k < 3; k++)
+                d += abs(base[o + (size_t)k] - mv[o + (size_t)k]);
+            if (in_lower == lower)
+                right += d;
+            else
+                wrong += d;
+            if (strict)
+                assert_int_equal(in_lower, lower);
+            else if (lower)
+                assert_true(4 * (y - ymin) >= ymax - ymin);
+            else
+                assert_true(4 * (ymax - y) >= ymax - ymin);
+        }
+    assert_true(changed >= min_changed);
+    assert_true(wrong * 9 <= right);
+    free(base);
+    free(mv);
+    fsp_renderer_destroy(r);
+}
+
 /* Moving the control points of some rows changes pixels only where their basis functions
  * reach: row r of a cubic with these knots acts on u in [r - 3, r + 1]. */
 static void moving_rows_changes_only_their_part_of_the_face(void **state)
 {
     static fsp_mask lower, upper;
-    fsp_renderer *r = make(96, 96, FSP_PIXEL_U8, 0);
-    fsp_scene sc;
-    unsigned char *base, *lo, *up;
-    int x, y, ymin = 96, ymax = -1, changed_lo = 0, changed_up = 0, rr, c;
+    int rr, c;
     (void)state;
     lower = face;
     upper = face;
@@ -244,39 +299,32 @@ static void moving_rows_changes_only_their_part_of_the_face(void **state)
     for (rr = 1; rr <= 2; rr++)
         for (c = 5; c < 11; c++)
             upper.cp[rr][c][1] += 0.008;
-    scene_of(&sc, &face);
-    sc.no_holes = 1;
-    base = draw8(r, &sc, 96, 96);
-    sc.mask = &lower;
-    lo = draw8(r, &sc, 96, 96);
-    sc.mask = &upper;
-    up = draw8(r, &sc, 96, 96);
-    for (y = 0; y < 96; y++)
-        for (x = 0; x < 96; x++)
-            if (!is_bg8(base + 4 * (y * 96 + x))) {
-                ymin = y < ymin ? y : ymin;
-                ymax = y > ymax ? y : ymax;
-            }
-    assert_true(ymax - ymin > 40);
-    for (y = 0; y < 96; y++)
-        for (x = 0; x < 96; x++) {
-            size_t o = 4 * (size_t)(y * 96 + x);
-            if (memcmp(base + o, lo + o, 4) != 0) {
-                changed_lo++;
-                assert_true(2 * y >= ymin + ymax); /* lower half of the face's box */
-            }
-            if (memcmp(base + o, up + o, 4) != 0) {
-                changed_up++;
-                assert_true(2 * y <= ymin + ymax);
-            }
-        }
-    assert_true(changed_lo > 50);
-    assert_true(changed_up > 20);
-    free(base);
-    free(lo);
-    free(up);
-    fsp_renderer_destroy(r);
+    check_changes_in_half(&face, &lower, 1, 1, 50);
+    check_changes_in_half(&face, &upper, 0, 1, 20);
 }
+
+#ifdef TEST_FACS
+/* The same with the facs module's default table: AU12 acts on the lower half of the
+ * face's box, AU1 on the upper half. Not strictly: the table's AU12 also lifts the cheek
+ * points of row 7, whose basis functions reach up to the eyes' row (u = 4), a little
+ * above the box's middle; AU1 moves row 4, which reaches down to u = 5. */
+static void posing_au12_and_au1_changes_only_their_half(void **state)
+{
+    static fsp_au_table table;
+    static fsp_mask posed;
+    fsp_au_weights w;
+    (void)state;
+    assert_ok(fsp_au_table_default(&table), NULL);
+    fsp_au_weights_clear(&w);
+    assert_ok(fsp_au_weights_add(&w, &table, "12", 1.0), NULL);
+    assert_ok(fsp_facs_pose(&posed, &face, &table, &w), NULL);
+    check_changes_in_half(&face, &posed, 1, 0, 50);
+    fsp_au_weights_clear(&w);
+    assert_ok(fsp_au_weights_add(&w, &table, "1", 1.0), NULL);
+    assert_ok(fsp_facs_pose(&posed, &face, &table, &w), NULL);
+    check_changes_in_half(&face, &posed, 0, 0, 20);
+}
+#endif
 
 static void trim_raster_agrees_with_the_core_point_in_polygon_test(void **state)
 {
@@ -597,6 +645,9 @@ int main(void)
         cmocka_unit_test(pixels_inside_a_trim_hole_are_background_unless_holes_are_off),
         cmocka_unit_test(holes_follow_the_mask_when_it_moves),
         cmocka_unit_test(moving_rows_changes_only_their_part_of_the_face),
+#ifdef TEST_FACS
+        cmocka_unit_test(posing_au12_and_au1_changes_only_their_half),
+#endif
         cmocka_unit_test(trim_raster_agrees_with_the_core_point_in_polygon_test),
         cmocka_unit_test(fast_tessellation_matches_fsp_mask_tessellate),
         cmocka_unit_test(exr_read_back_has_rgbaz_with_finite_z_on_the_face),
