@@ -243,7 +243,7 @@ static int bare_loop(const fsp_mask *mask, int w, int h, int samples, int frames
 }
 
 static int run_animate(const char *fr, const char *dir, int w, int h, int samples, int frames,
-                       int compression, stages *st)
+                       int compression, int overlap, stages *st)
 {
     char cmd[16384], line[512];
     double t0;
@@ -252,9 +252,10 @@ static int run_animate(const char *fr, const char *dir, int w, int h, int sample
     memset(st, 0, sizeof *st);
     snprintf(cmd, sizeof cmd,
              "'%s' animate '%s/face.fsm' '%s/seq.fsq' -o '%s/anim_%%04d.png' --size %dx%d "
-             "--samples %d --frames 0:%d --compression %d --no-texture --quiet --timing "
+             "--samples %d --frames 0:%d --compression %d --no-texture --quiet --timing %s"
              "2>'%s/timing.txt'",
-             fr, dir, dir, dir, w, h, samples, frames - 1, compression < 0 ? 1 : compression, dir);
+             fr, dir, dir, dir, w, h, samples, frames - 1, compression < 0 ? 1 : compression,
+             overlap ? "" : "--no-overlap ", dir);
     t0 = tool_now();
     rc = system(cmd);
     st->total = tool_now() - t0;
@@ -296,7 +297,7 @@ int main(int argc, char **argv)
     static fsp_mask mask;
     int frames = 60, w = 512, h = 512, samples = 4, compression = -1, repeat = 3, i, k;
     char dir[] = "/tmp/renderbench_XXXXXX", path[4096], fr[4096];
-    stages sa[16], sb[16], ma, mb;
+    stages sa[16], sb[16], sc[16], ma, mb, mc;
     double v[16];
     FILE *f;
     tool_name = "renderbench";
@@ -357,8 +358,9 @@ int main(int argc, char **argv)
     fclose(f);
 
     for (k = 0; k < repeat; k++) {
-        if (run_animate(fr, dir, w, h, samples, frames, compression, &sa[k]) ||
-            bare_loop(&mask, w, h, samples, frames, compression, dir, &sb[k])) {
+        if (run_animate(fr, dir, w, h, samples, frames, compression, 1, &sa[k]) ||
+            bare_loop(&mask, w, h, samples, frames, compression, dir, &sb[k]) ||
+            run_animate(fr, dir, w, h, samples, frames, compression, 0, &sc[k])) {
             tool_error("a run failed");
             return 1;
         }
@@ -373,13 +375,18 @@ int main(int argc, char **argv)
     MED(encode, sa, ma); MED(write, sa, ma);
     MED(total, sb, mb); MED(pose, sb, mb); MED(draw, sb, mb); MED(read, sb, mb);
     MED(encode, sb, mb); MED(write, sb, mb);
+    MED(total, sc, mc); MED(pose, sc, mc); MED(draw, sc, mc); MED(read, sc, mc);
+    MED(encode, sc, mc); MED(write, sc, mc);
 #undef MED
     printf("case,frames,size,samples,seconds,fps,pose_tessellate_ms,draw_ms,read_ms,encode_ms,"
            "write_ms\n");
     row("animate", frames, w, h, samples, &ma);
+    row("animate_no_overlap", frames, w, h, samples, &mc);
     row("bare", frames, w, h, samples, &mb);
-    printf("# median of %d runs; PNG zlib level %d; animate's seconds include process start,\n"
-           "# reading the mask and sequence, and the encoder thread's overlap with drawing\n",
+    printf("# median of %d runs; PNG zlib level %d; animate's seconds include process start\n"
+           "# and reading the mask and sequence; animate overlaps encoding frame n with drawing\n"
+           "# frame n + 1 (its draw time then includes waiting for the shared cores);\n"
+           "# animate_no_overlap does not; overhead is animate against bare\n",
            repeat, compression < 0 ? 1 : compression);
     snprintf(path, sizeof path, "rm -rf '%s'", dir);
     if (system(path) != 0)

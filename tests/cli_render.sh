@@ -57,8 +57,17 @@ expect_fail bad_background_is_rejected "RRGGBBAA" "$T/o/x.png" $FR render "$T/fa
 expect_fail missing_mask_is_rejected "nomask.fsm" "$T/o/x.png" $FR render "$T/nomask.fsm" -o "$T/o/x.png"
 expect_fail unknown_expression_is_rejected "nosuch" "$T/o/x.png" $FR render "$T/face.fsm" -o "$T/o/x.png" --expr nosuch
 
+LP_NUM_THREADS=1 $FR render "$T/face.fsm" -o "$T/one_thread.png" --size 96x64 --background 336699ff 2>"$T/err"
+cmp -s "$T/a.png" "$T/one_thread.png" && ok render_does_not_depend_on_llvmpipe_threads || no render_does_not_depend_on_llvmpipe_threads
+
 # ---- animate ------------------------------------------------------------------------------
-printf 'facespline-seq 1\nfps 10\nkey 0 neutral\nkey 1.9 neutral smooth\n' >"$T/seq.fsq"
+# With the facs module built in the frames differ (neutral to friendly); without it the
+# sequence holds the neutral face.
+if $FR render "$T/face.fsm" -o "$T/probe.png" --size 8x8 --expr friendly >/dev/null 2>&1; then
+  printf 'facespline-seq 1\nfps 10\nkey 0 neutral\nkey 1.9 friendly smooth\n' >"$T/seq.fsq"
+else
+  printf 'facespline-seq 1\nfps 10\nkey 0 neutral\nkey 1.9 neutral smooth\n' >"$T/seq.fsq"
+fi
 mkdir "$T/one" "$T/split"
 check animate_one_run $FR animate "$T/face.fsm" "$T/seq.fsq" -o "$T/one/f_%04d.png" --size 48x48 --frames 0:19 --quiet
 check animate_first_half $FR animate "$T/face.fsm" "$T/seq.fsq" -o "$T/split/f_%04d.png" --size 48x48 --frames 0:9 --quiet

@@ -26,13 +26,14 @@ struct fsp_renderer {
     GLuint ms_fbo, ms_color, ms_depth;     /* multisampled drawing */
     GLuint res_fbo, res_color;             /* resolved colour, read back */
     GLuint z_fbo, z_color, z_depth;        /* single-sample eye depth (F32 only) */
-    /* The skin programs: [0] without the hole test, [1] with it. llvmpipe's multisampled
-     * path is much slower for a shader that may discard, so only the cells of the mesh
-     * that touch a hole are drawn with [1]. */
+    /* The skin programs, compiled with and without the hole test and the texture lookup
+     * (index trim + 2 * textured). llvmpipe's multisampled path is much slower for a
+     * shader that may discard, so only the cells of the mesh that touch a hole are drawn
+     * with a trim variant. */
     struct skin_prog {
         GLuint p;
-        GLint view, proj, mode, use_tex, albedo, key, fill, tex, trim;
-    } skin[2];
+        GLint view, proj, mode, albedo, key, fill, tex, trim;
+    } skin[4]; /* index: trim + 2 * textured */
     GLuint flat;
     GLuint vao, vbo[4], ibo, net_vao, net_vbo;
     GLuint tex_skin, tex_trim;
@@ -107,12 +108,15 @@ static const char *fs_src =
     "uniform sampler2D u_tex;\n"
     "uniform sampler2D u_trim;\n"
     "uniform int u_mode;\n"
-    "uniform int u_use_tex;\n"
-
     "uniform vec3 u_albedo;\n"
     "uniform vec3 u_key;\n"
     "uniform vec3 u_fill;\n"
     "out vec4 o_color;\n"
+    "/* x^40 by squaring: llvmpipe's pow is exp2(log2), several times dearer. */\n"
+    "float spec40(float x) {\n"
+    "  float x2 = x * x, x4 = x2 * x2, x8 = x4 * x4, x16 = x8 * x8;\n"
+    "  return x16 * x16 * x8;\n"
+    "}\n"
     "void main() {\n"
     "#ifdef TRIM\n"
     "  if (texture(u_trim, v_uw).r < 0.5) discard;\n"
@@ -121,11 +125,15 @@ static const char *fs_src =
     "  vec3 n = normalize(v_nrm);\n"
     "  if (!gl_FrontFacing) n = -n;\n"
     "  vec3 v = normalize(-v_pos);\n"
-    "  vec3 albedo = u_use_tex != 0 ? texture(u_tex, v_tex).rgb : u_albedo;\n"
+    "#ifdef TEXTURE\n"
+    "  vec3 albedo = texture(u_tex, v_tex).rgb;\n"
+    "#else\n"
+    "  vec3 albedo = u_albedo;\n"
+    "#endif\n"
     "  float dk = max(dot(n, u_key), 0.0);\n"
     "  float df = max(dot(n, u_fill), 0.0);\n"
-    "  float sk = dk > 0.0 ? pow(max(dot(n, normalize(u_key + v)), 0.0), 40.0) : 0.0;\n"
-    "  float sf = df > 0.0 ? pow(max(dot(n, normalize(u_fill + v)), 0.0), 40.0) : 0.0;\n"
+    "  float sk = spec40(max(dot(n, normalize(u_key + v)), 0.0)) * step(0.0, dk);\n"
+    "  float sf = spec40(max(dot(n, normalize(u_fill + v)), 0.0)) * step(0.0, df);\n"
     "  vec3 c = albedo * (0.18 + 0.78 * dk + 0.30 * df) + vec3(0.16 * sk + 0.05 * sf);\n"
     "  o_color = vec4(min(c, vec3(1.0)), 1.0);\n"
     "}\n";
@@ -283,15 +291,16 @@ fsp_result fsp_renderer_create(fsp_renderer **out, const fsp_renderer_desc *desc
     {
         const char *ver = r->core ? "#version 330 core\n" : "#version 130\n";
         int k;
-        for (k = 0; k < 2; k++) {
+        static const char *const defs[4] = { "", "#define TRIM 1\n", "#define TEXTURE 1\n",
+                                             "#define TRIM 1\n#define TEXTURE 1\n" };
+        for (k = 0; k < 4; k++) {
             struct skin_prog *sp = &r->skin[k];
-            sp->p = link_program(ver, k ? "#define TRIM 1\n" : "", vs_src, fs_src, diag);
+            sp->p = link_program(ver, defs[k], vs_src, fs_src, diag);
             if (!sp->p)
                 goto fail;
             sp->view = glGetUniformLocation(sp->p, "u_view");
             sp->proj = glGetUniformLocation(sp->p, "u_proj");
             sp->mode = glGetUniformLocation(sp->p, "u_mode");
-            sp->use_tex = glGetUniformLocation(sp->p, "u_use_tex");
             sp->albedo = glGetUniformLocation(sp->p, "u_albedo");
             sp->key = glGetUniformLocation(sp->p, "u_key");
             sp->fill = glGetUniformLocation(sp->p, "u_fill");
@@ -389,10 +398,12 @@ void fsp_renderer_destroy(fsp_renderer *r)
         glDeleteVertexArrays(1, &r->net_vao);
         glDeleteTextures(1, &r->tex_skin);
         glDeleteTextures(1, &r->tex_trim);
-        if (r->skin[0].p)
-            glDeleteProgram(r->skin[0].p);
-        if (r->skin[1].p)
-            glDeleteProgram(r->skin[1].p);
+        {
+            int k;
+            for (k = 0; k < 4; k++)
+                if (r->skin[k].p)
+                    glDeleteProgram(r->skin[k].p);
+        }
         if (r->flat)
             glDeleteProgram(r->flat);
         OSMesaMakeCurrent(NULL, NULL, 0, 0, 0);
@@ -598,7 +609,7 @@ static void draw_geometry(fsp_renderer *r, const fsp_scene *sc, int first, int c
                           int mode)
 {
     static const float key[3] = { -0.42f, 0.52f, 0.74f }, fill[3] = { 0.78f, 0.05f, 0.62f };
-    const struct skin_prog *sp = &r->skin[trim];
+    const struct skin_prog *sp = &r->skin[trim + 2 * (sc->textured && r->has_texture)];
     float kn[3], fn[3], l1 = 0, l2 = 0, a[3];
     int k;
     if (count <= 0)
@@ -627,7 +638,6 @@ static void draw_geometry(fsp_renderer *r, const fsp_scene *sc, int first, int c
     glUniform1i(sp->tex, 0);
     glUniform1i(sp->trim, 1);
     glUniform3fv(sp->albedo, 1, a);
-    glUniform1i(sp->use_tex, sc->textured && r->has_texture);
     glActiveTexture(GL_TEXTURE0);
     glBindTexture(GL_TEXTURE_2D, r->tex_skin);
     glActiveTexture(GL_TEXTURE1);
