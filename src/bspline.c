@@ -72,6 +72,23 @@ void fsp_bspline_basis(const fsp_real *knots, int order, int span, fsp_real t, i
     fsp_real a[2][FSP_ORDER_MAX];
     assert(order >= 1 && order <= FSP_ORDER_MAX && nderiv >= 0 && nderiv < order);
 
+    if (nderiv == 0) {
+        /* Values only (the fit's inner loop): the plain triangle, The NURBS Book A2.2. */
+        out[0] = 1.0;
+        for (j = 1; j <= p; j++) {
+            fsp_real saved = 0.0;
+            left[j] = t - knots[span + 1 - j];
+            right[j] = knots[span + j] - t;
+            for (r = 0; r < j; r++) {
+                fsp_real tmp = out[r] / (right[r + 1] + left[j - r]);
+                out[r] = saved + right[r + 1] * tmp;
+                saved = left[j - r] * tmp;
+            }
+            out[j] = saved;
+        }
+        return;
+    }
+
     ndu[0][0] = 1.0;
     for (j = 1; j <= p; j++) {
         fsp_real saved = 0.0;

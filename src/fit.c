@@ -95,18 +95,40 @@ static fsp_result pivot_fail(fsp_diag *diag, int pivot, int cols_of_pivot)
 
 /* ---- general path: banded normal equations ---- */
 
+/* Adds a cell's local 16 x 16 normal block and 16 x DIM right side into the band. */
+static void flush_cell(const work *wk, int base, fsp_real loc[K * K][K * K],
+                       fsp_real lrhs[K * K][DIM])
+{
+    int p, q, k;
+    for (p = 0; p < K * K; p++) {
+        int ip = base + (p / K) * NW + p % K;
+        fsp_real *row = wk->band + (size_t)ip * (BAND + 1) + BAND - ip;
+        for (q = 0; q <= p; q++)
+            row[base + (q / K) * NW + q % K] += loc[p][q];
+        for (k = 0; k < DIM; k++)
+            wk->rhs[ip * DIM + k] += lrhs[p][k];
+    }
+    memset(loc, 0, sizeof(fsp_real) * K * K * K * K);
+    memset(lrhs, 0, sizeof(fsp_real) * K * K * DIM);
+}
+
 static fsp_result fit_general(fsp_real out[NCP * DIM], const fsp_scan *scan, const work *wk,
                               const float *weights, fsp_real tol, int *points, fsp_diag *diag)
 {
     const fsp_real *ku = fsp_mask_knots_u(), *kw = fsp_mask_knots_w();
     int ucount[SPANS_U] = { 0 }, wcount[SPANS_W] = { 0 };
-    int g, h, k, used = 0, pivot = -1;
+    int g, h, k, used = 0, pivot = -1, cell = -1;
+    /* Samples of one knot cell touch the same 16 control points: accumulate them in a
+     * small dense block and add it to the band when the cell changes. */
+    fsp_real loc[K * K][K * K], lrhs[K * K][DIM];
     fsp_result r;
     memset(wk->band, 0, sizeof(fsp_real) * NCP * (BAND + 1));
     memset(wk->rhs, 0, sizeof(fsp_real) * NCP * DIM);
+    memset(loc, 0, sizeof loc);
+    memset(lrhs, 0, sizeof lrhs);
     for (g = 0; g < scan->rows; g++)
         for (h = 0; h < scan->cols; h++) {
-            int i = g * scan->cols + h, su, sw, a, b, p, q, idx[K * K];
+            int i = g * scan->cols + h, su, sw, a, b, p, q, base;
             fsp_real bu[K], bw[K], nb[K * K], d[DIM], wt = weights ? (fsp_real)weights[i] : 1.0;
             if (!scan->valid[i] || !(wt > 0.0))
                 continue;
@@ -116,22 +138,27 @@ static fsp_result fit_general(fsp_real out[NCP * DIM], const fsp_scan *scan, con
             fsp_bspline_basis(kw, K, sw, wk->uw[i][1], 0, bw);
             ucount[su - K + 1]++;
             wcount[sw - K + 1]++;
+            base = (su - K + 1) * NW + (sw - K + 1);
+            if (base != cell) {
+                if (cell >= 0)
+                    flush_cell(wk, cell, loc, lrhs);
+                cell = base;
+            }
             sample_data(scan, g, h, d);
             for (a = 0; a < K; a++)
-                for (b = 0; b < K; b++) {
+                for (b = 0; b < K; b++)
                     nb[a * K + b] = bu[a] * bw[b];
-                    idx[a * K + b] = (su - K + 1 + a) * NW + (sw - K + 1 + b);
-                }
             for (p = 0; p < K * K; p++) {
                 fsp_real wp = wt * nb[p];
-                fsp_real *row = wk->band + (size_t)idx[p] * (BAND + 1) + BAND - idx[p];
+                for (q = 0; q < K * K; q++) /* the full row vectorises; flush reads q <= p */
+                    loc[p][q] += wp * nb[q];
                 for (k = 0; k < DIM; k++)
-                    wk->rhs[idx[p] * DIM + k] += wp * d[k];
-                for (q = 0; q <= p; q++)
-                    row[idx[q]] += wp * nb[q];
+                    lrhs[p][k] += wp * d[k];
             }
             used++;
         }
+    if (cell >= 0)
+        flush_cell(wk, cell, loc, lrhs);
     for (k = 0; k < SPANS_U; k++)
         if (!ucount[k])
             return span_fail(diag, 'u', k);

@@ -1,0 +1,239 @@
+/* bench/fitbench.c — times the least-squares fit of the 13 x 16 mask.
+ *
+ * Default: the built-in synthetic face on a 200 x 200 grid, x y z s t, one CSV row per
+ * case (separable, general, general with 10 % missing, chord, pinned, pinned with one
+ * correction round), each the median of repeated runs; `ratio` is each case's median
+ * over the separable case's, measured in the same run.
+ * With --grid FILE it times one case on that grid (what bench/compare_scipy.py uses)
+ * and can write the fitted mask with --mask-out. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "files.h"
+#include "tool.h"
+
+static fsp_scan scan, holed;
+static fsp_params params;
+static fsp_mask mask;
+
+typedef struct result {
+    const char *name, *param, *path;
+    int points, repeats;
+    double median_ms, min_ms, p90_ms, rms;
+} result;
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+/* Times `repeats` fits (after one warm-up) and fills r; returns 0 on success. */
+static int time_case(result *r, const fsp_scan *s, const fsp_params *p, fsp_fit_path path,
+                     int corrections, int repeats, const char *mask_out)
+{
+    fsp_fit_desc desc;
+    fsp_fit_report rep;
+    fsp_diag diag = { 0, 0, "", "" };
+    size_t size = fsp_fit_workspace_size(s);
+    void *work = malloc(size);
+    double *t = malloc(sizeof *t * (size_t)repeats);
+    int k;
+    fsp_result res;
+    if (!work || !t) {
+        tool_error("out of memory");
+        return -1;
+    }
+    memset(&desc, 0, sizeof desc);
+    desc.path = path;
+    desc.corrections = corrections;
+    res = fsp_fit_grid(&mask, s, p, &desc, work, size, &rep, &diag); /* warm-up, with errors */
+    if (res != FSP_OK) {
+        tool_report(r->name, res, &diag);
+        free(work);
+        free(t);
+        return -1;
+    }
+    r->rms = rep.errors.rms;
+    r->points = rep.points;
+    r->path = rep.path == FSP_FIT_SEPARABLE ? "separable" : "general";
+    desc.skip_errors = 1;
+    for (k = 0; k < repeats; k++) {
+        double t0 = tool_now();
+        fsp_fit_grid(&mask, s, p, &desc, work, size, NULL, NULL);
+        t[k] = 1e3 * (tool_now() - t0);
+    }
+    qsort(t, (size_t)repeats, sizeof *t, cmp_double);
+    r->repeats = repeats;
+    r->median_ms = repeats % 2 ? t[repeats / 2] : 0.5 * (t[repeats / 2 - 1] + t[repeats / 2]);
+    r->min_ms = t[0];
+    r->p90_ms = t[(int)(0.9 * (repeats - 1))];
+    free(work);
+    free(t);
+    if (mask_out && tool_save_mask(&mask, mask_out) != 0)
+        return -1;
+    return 0;
+}
+
+static void print_row(FILE *f, const result *r, double ref)
+{
+    fprintf(f, "%s,%s,%s,%d,%d,%d,%d,%.4f,%.4f,%.4f,%.2f,%.6g\n", r->name, r->param, r->path,
+            scan.rows, scan.cols, r->points, r->repeats, r->median_ms, r->min_ms, r->p90_ms,
+            ref > 0 ? r->median_ms / ref : 1.0, r->rms);
+}
+
+static const char header[] =
+    "case,param,path,rows,cols,points,repeats,median_ms,min_ms,p90_ms,ratio,rms\n";
+
+static int write_svg(const char *path, const result *rs, int n)
+{
+    tool_out o;
+    double mx = 0;
+    int i, w = 640, bar = 28, h = 60 + n * (bar + 10);
+    for (i = 0; i < n; i++)
+        if (rs[i].median_ms > mx)
+            mx = rs[i].median_ms;
+    if (tool_out_open(&o, path) != 0)
+        return -1;
+    fprintf(o.f, "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%d\" height=\"%d\" "
+                 "font-family=\"sans-serif\" font-size=\"12\">\n", w, h);
+    fprintf(o.f, "<rect width=\"100%%\" height=\"100%%\" fill=\"white\"/>\n"
+                 "<text x=\"10\" y=\"20\" font-size=\"14\">fitbench: median ms per fit, %d x %d grid, 13 x 16 net, x y z s t</text>\n",
+            scan.rows, scan.cols);
+    for (i = 0; i < n; i++) {
+        int y = 40 + i * (bar + 10);
+        double len = mx > 0 ? 380.0 * rs[i].median_ms / mx : 0;
+        fprintf(o.f, "<text x=\"10\" y=\"%d\">%s</text>\n", y + bar / 2 + 4, rs[i].name);
+        fprintf(o.f, "<rect x=\"190\" y=\"%d\" width=\"%.1f\" height=\"%d\" fill=\"%s\"/>\n", y,
+                len < 1 ? 1 : len, bar, strcmp(rs[i].path, "separable") ? "#c0504d" : "#4f81bd");
+        fprintf(o.f, "<text x=\"%.1f\" y=\"%d\">%.3f ms</text>\n", 195 + len, y + bar / 2 + 4,
+                rs[i].median_ms);
+    }
+    fprintf(o.f, "</svg>\n");
+    return tool_out_commit(&o);
+}
+
+static int usage(FILE *f)
+{
+    fprintf(f, "usage: fitbench [--repeats N] [--rows R] [--cols C] [--csv FILE] [--svg FILE]\n"
+               "       fitbench --grid SCAN.fsg [--param equidistant|chord] [--path auto|separable|general]\n"
+               "                [--repeats N] [--mask-out MASK.fsm] [--csv FILE]\n");
+    return f == stdout ? 0 : 2;
+}
+
+int main(int argc, char **argv)
+{
+    const char *csv = NULL, *svg = NULL, *grid = NULL, *mask_out = NULL, *v;
+    fsp_param_kind kind = FSP_PARAM_EQUIDISTANT;
+    fsp_fit_path path = FSP_FIT_AUTO;
+    fsp_synth_desc sd = { 200, 200, 0, 0, 0 };
+    fsp_landmarks lm;
+    result rs[8];
+    int repeats = 51, n = 0, i;
+    long x;
+    FILE *out = stdout;
+    tool_name = "fitbench";
+    for (i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        if (!strcmp(a, "--help"))
+            return usage(stdout);
+        if (i + 1 >= argc) {
+            tool_error("unknown option or missing value: '%s'", a);
+            return usage(stderr);
+        }
+        v = argv[++i];
+        if (!strcmp(a, "--repeats") && tool_parse_int(v, 1, 100000, &x) == 0)
+            repeats = (int)x;
+        else if (!strcmp(a, "--rows") && tool_parse_int(v, 8, FSP_SCAN_MAX_ROWS, &x) == 0)
+            sd.rows = (int)x;
+        else if (!strcmp(a, "--cols") && tool_parse_int(v, 8, FSP_SCAN_MAX_COLS, &x) == 0)
+            sd.cols = (int)x;
+        else if (!strcmp(a, "--csv"))
+            csv = v;
+        else if (!strcmp(a, "--svg"))
+            svg = v;
+        else if (!strcmp(a, "--grid"))
+            grid = v;
+        else if (!strcmp(a, "--mask-out"))
+            mask_out = v;
+        else if (!strcmp(a, "--param") && fsp_param_kind_parse(v, &kind) == FSP_OK && kind != FSP_PARAM_PINNED)
+            ;
+        else if (!strcmp(a, "--path") && (!strcmp(v, "auto") || !strcmp(v, "separable") || !strcmp(v, "general")))
+            path = !strcmp(v, "auto") ? FSP_FIT_AUTO : !strcmp(v, "separable") ? FSP_FIT_SEPARABLE : FSP_FIT_GENERAL;
+        else {
+            tool_error("bad option or value: %s %s", a, v);
+            return usage(stderr);
+        }
+    }
+    if (csv && !(out = fopen(csv, "w"))) {
+        tool_error("%s: cannot write", csv);
+        return 1;
+    }
+    fputs(header, out);
+    if (grid) {
+        if (tool_load_scan(&scan, grid) != 0)
+            return 1;
+        if ((kind == FSP_PARAM_CHORD ? fsp_param_chord(&params, &scan)
+                                     : fsp_param_equidistant(&params, &scan)) != FSP_OK) {
+            tool_error("%s: cannot make %s parameters", grid, fsp_param_kind_name(kind));
+            return 1;
+        }
+        fsp_mask_init(&mask);
+        rs[0].name = "grid";
+        rs[0].param = fsp_param_kind_name(kind);
+        if (time_case(&rs[0], &scan, &params, path, 0, repeats, mask_out) != 0)
+            return 1;
+        print_row(out, &rs[0], 0);
+        return out != stdout && fclose(out) != 0;
+    }
+
+    fsp_synth_face(&scan, &lm, &sd);
+    holed = scan;
+    {
+        uint64_t s = 12345;
+        for (i = 0; i < scan.rows * scan.cols; i++) {
+            s = s * 6364136223846793005ull + 1442695040888963407ull;
+            if ((s >> 33) % 10 == 0)
+                holed.valid[i] = 0;
+        }
+    }
+    fsp_mask_init(&mask);
+    fsp_param_equidistant(&params, &scan);
+    rs[n].name = "separable";
+    rs[n].param = "equidistant";
+    if (time_case(&rs[n++], &scan, &params, FSP_FIT_SEPARABLE, 0, repeats, NULL) != 0)
+        return 1;
+    rs[n].name = "general";
+    rs[n].param = "equidistant";
+    if (time_case(&rs[n++], &scan, &params, FSP_FIT_GENERAL, 0, repeats, NULL) != 0)
+        return 1;
+    rs[n].name = "general_missing10";
+    rs[n].param = "equidistant";
+    if (time_case(&rs[n++], &holed, &params, FSP_FIT_GENERAL, 0, repeats, NULL) != 0)
+        return 1;
+    fsp_param_chord(&params, &scan);
+    rs[n].name = "separable_chord";
+    rs[n].param = "chord";
+    if (time_case(&rs[n++], &scan, &params, FSP_FIT_SEPARABLE, 0, repeats, NULL) != 0)
+        return 1;
+    fsp_param_pinned(&params, &scan, &lm, NULL);
+    rs[n].name = "general_pinned";
+    rs[n].param = "pinned";
+    if (time_case(&rs[n++], &scan, &params, FSP_FIT_AUTO, 0, repeats, NULL) != 0)
+        return 1;
+    rs[n].name = "pinned_correct1";
+    rs[n].param = "pinned";
+    if (time_case(&rs[n++], &scan, &params, FSP_FIT_AUTO, 1, repeats / 10 + 1, NULL) != 0)
+        return 1;
+    for (i = 0; i < n; i++)
+        print_row(out, &rs[i], rs[0].median_ms);
+    if (out != stdout && fclose(out) != 0) {
+        tool_error("%s: write failed", csv);
+        return 1;
+    }
+    if (svg && write_svg(svg, rs, n) != 0)
+        return 1;
+    return 0;
+}
