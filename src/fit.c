@@ -112,11 +112,49 @@ static void flush_cell(const work *wk, int base, fsp_real loc[K * K][K * K],
     memset(lrhs, 0, sizeof(fsp_real) * K * K * DIM);
 }
 
+/* The basis on each knot span of the mask as cubic polynomials in (t - span start): the
+ * mask's knots are the integers, so the span of t is floor(t) and the basis needs no
+ * division — the general path evaluates two bases per sample. */
+typedef struct span_poly {
+    fsp_real u[SPANS_U][K][K], w[SPANS_W][K][K]; /* [span][basis][power] */
+} span_poly;
+
+static void poly_axis(fsp_real (*c)[K][K], const fsp_real *knots, int n, int spans)
+{
+    int s, j, k;
+    for (s = 0; s < spans; s++) {
+        fsp_real d[K * K];
+        fsp_bspline_basis(knots, K, s + K - 1, (fsp_real)s, K - 1, d);
+        for (j = 0; j < K; j++) {
+            fsp_real fact = 1.0;
+            for (k = 0; k < K; k++) {
+                if (k > 0)
+                    fact *= (fsp_real)k;
+                c[s][j][k] = d[k * K + j] / fact;
+            }
+        }
+    }
+    (void)n;
+}
+
+static void poly_basis(const fsp_real (*c)[K][K], int spans, fsp_real t, int *span, fsp_real b[K])
+{
+    int s = t > 0 ? (int)t : 0, j;
+    fsp_real x;
+    if (s > spans - 1)
+        s = spans - 1;
+    x = t - (fsp_real)s;
+    for (j = 0; j < K; j++)
+        b[j] = ((c[s][j][3] * x + c[s][j][2]) * x + c[s][j][1]) * x + c[s][j][0];
+    *span = s + K - 1;
+}
+
 static fsp_result fit_general(fsp_real out[NCP * DIM], const fsp_scan *scan, const work *wk,
                               const float *weights, fsp_real tol, int *points, fsp_diag *diag)
 {
     const fsp_real *ku = fsp_mask_knots_u(), *kw = fsp_mask_knots_w();
     int ucount[SPANS_U] = { 0 }, wcount[SPANS_W] = { 0 };
+    span_poly poly;
     int g, h, k, used = 0, pivot = -1, cell = -1;
     /* Samples of one knot cell touch the same 16 control points: accumulate them in a
      * small dense block and add it to the band when the cell changes. */
@@ -126,16 +164,16 @@ static fsp_result fit_general(fsp_real out[NCP * DIM], const fsp_scan *scan, con
     memset(wk->rhs, 0, sizeof(fsp_real) * NCP * DIM);
     memset(loc, 0, sizeof loc);
     memset(lrhs, 0, sizeof lrhs);
+    poly_axis(poly.u, ku, NU, SPANS_U);
+    poly_axis(poly.w, kw, NW, SPANS_W);
     for (g = 0; g < scan->rows; g++)
         for (h = 0; h < scan->cols; h++) {
             int i = g * scan->cols + h, su, sw, a, b, p, q, base;
             fsp_real bu[K], bw[K], nb[K * K], d[DIM], wt = weights ? (fsp_real)weights[i] : 1.0;
             if (!scan->valid[i] || !(wt > 0.0))
                 continue;
-            su = fsp_bspline_span(ku, NU, K, wk->uw[i][0]);
-            sw = fsp_bspline_span(kw, NW, K, wk->uw[i][1]);
-            fsp_bspline_basis(ku, K, su, wk->uw[i][0], 0, bu);
-            fsp_bspline_basis(kw, K, sw, wk->uw[i][1], 0, bw);
+            poly_basis((const fsp_real(*)[K][K])poly.u, SPANS_U, wk->uw[i][0], &su, bu);
+            poly_basis((const fsp_real(*)[K][K])poly.w, SPANS_W, wk->uw[i][1], &sw, bw);
             ucount[su - K + 1]++;
             wcount[sw - K + 1]++;
             base = (su - K + 1) * NW + (sw - K + 1);

@@ -1,0 +1,156 @@
+#!/usr/bin/python3
+"""bench/compare_scipy.py — the fit against scipy and numpy, in one run, on the same data.
+
+Writes the synthetic face (200 x 200) and the same grid with 10 % of the samples missing
+as grid files, times `fitbench --grid` on them (separable path, general path, general
+path with missing samples), times scipy's LSQBivariateSpline (one call per coordinate
+x y z s t, the same knots and parameters) and numpy least-squares solutions, checks that
+all agree to 1e-9, and prints the ratios.
+
+Needs Debian's python3-numpy and python3-scipy; not part of `make check`.
+Usage: bench/compare_scipy.py [--build DIR] [--repeats N] [--scipy-repeats M]
+"""
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+from scipy.interpolate import BSpline, LSQBivariateSpline
+
+KU = np.r_[[0.0] * 4, np.arange(1, 10), [10.0] * 4]
+KW = np.r_[[0.0] * 4, np.arange(1, 13), [13.0] * 4]
+
+
+def read_grid(path):
+    with open(path) as f:
+        lines = [l.split('#')[0].strip() for l in f]
+    lines = [l for l in lines if l]
+    assert lines[0] == 'facespline-grid 1'
+    i = 1
+    rows = cols = None
+    while not (lines[i][0].isdigit() or lines[i][0] in '-.n'):
+        k = lines[i].split()
+        if k[0] == 'size':
+            rows, cols = int(k[1]), int(k[2])
+        i += 1
+    xyz = np.full((rows * cols, 3), np.nan)
+    for n, l in enumerate(lines[i:i + rows * cols]):
+        if l != 'nan':
+            xyz[n] = [float(v) for v in l.split()[:3]]
+    return rows, cols, xyz
+
+
+def write_grid(path, rows, cols, xyz):
+    with open(path, 'w') as f:
+        f.write('facespline-grid 1\nsize %d %d\n' % (rows, cols))
+        for p in xyz:
+            f.write('nan\n' if np.isnan(p[0]) else '%r %r %r\n' % tuple(p))
+
+
+def read_mask(path):
+    cp = np.zeros((13, 16, 5))
+    with open(path) as f:
+        for l in f:
+            k = l.split()
+            if k and k[0] == 'cp':
+                cp[int(k[1]), int(k[2])] = [float(v) for v in k[3:8]]
+    return cp
+
+
+def median_time(fn, repeats):
+    ts = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        out = fn()
+        ts.append(time.perf_counter() - t)
+    return 1e3 * statistics.median(ts), out
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    ap.add_argument('--build', default='build')
+    ap.add_argument('--repeats', type=int, default=51)
+    ap.add_argument('--scipy-repeats', type=int, default=5)
+    a = ap.parse_args()
+    fr = os.path.join(a.build, 'facerender')
+    fb = os.path.join(a.build, 'fitbench')
+    tmp = tempfile.mkdtemp(prefix='fsp-scipy-')
+    face = os.path.join(tmp, 'face.fsg')
+    subprocess.run([fr, 'synth', '--rows', '200', '--cols', '200', '-o', face], check=True)
+    rows, cols, xyz = read_grid(face)
+    rng = np.random.default_rng(12345)
+    holed = xyz.copy()
+    holed[rng.random(rows * cols) < 0.1] = np.nan
+    face_missing = os.path.join(tmp, 'face_missing.fsg')
+    write_grid(face_missing, rows, cols, holed)
+
+    g, h = np.meshgrid(np.arange(rows), np.arange(cols), indexing='ij')
+    u = (10.0 * g / (rows - 1)).ravel()
+    w = (13.0 * h / (cols - 1)).ravel()
+    st = np.c_[(h / (cols - 1)).ravel(), (g / (rows - 1)).ravel()]
+    Bu = BSpline.design_matrix(10.0 * np.arange(rows) / (rows - 1), KU, 3).toarray()
+    Bw = BSpline.design_matrix(13.0 * np.arange(cols) / (cols - 1), KW, 3).toarray()
+
+    cases = [('separable', face, 'separable', xyz), ('general', face, 'general', xyz),
+             ('general_missing10', face_missing, 'general', holed)]
+    print('case,points,fitbench_ms,scipy_lsqbivariate_ms,numpy_kron_structured_ms,'
+          'numpy_kron_lstsq_ms,ratio_scipy,ratio_numpy_structured,ratio_numpy_lstsq,'
+          'max_diff_scipy,max_diff_numpy')
+    ok = True
+    rows_out = []
+    for name, grid, path, pts in cases:
+        csv = os.path.join(tmp, name + '.csv')
+        out = os.path.join(tmp, name + '.fsm')
+        subprocess.run([fb, '--grid', grid, '--path', path, '--repeats', str(a.repeats),
+                        '--mask-out', out, '--csv', csv], check=True)
+        with open(csv) as f:
+            hdr, row = f.read().split('\n')[:2]
+        rec = dict(zip(hdr.split(','), row.split(',')))
+        ours = float(rec['median_ms'])
+        cp = read_mask(out)
+        valid = ~np.isnan(pts[:, 0])
+        data = np.c_[pts, st]
+
+        def scipy_fit():
+            return np.stack([LSQBivariateSpline(u[valid], w[valid], data[valid, k], KU[4:-4], KW[4:-4],
+                                                kx=3, ky=3, bbox=[0, 10, 0, 13]).get_coeffs().reshape(13, 16)
+                             for k in range(5)], axis=-1)
+        sp_ms, sp_cp = median_time(scipy_fit, a.scipy_repeats)
+
+        def numpy_structured():
+            D = data.reshape(rows, cols, 5).transpose(2, 0, 1)
+            X = np.linalg.solve(Bu.T @ Bu, Bu.T @ D @ Bw)
+            return np.linalg.solve(Bw.T @ Bw, X.transpose(0, 2, 1)).transpose(2, 1, 0)
+        if valid.all():
+            nk_ms, nk_cp = median_time(numpy_structured, a.repeats)
+        else:
+            nk_ms, nk_cp = float('nan'), None
+
+        def numpy_lstsq():
+            A = np.einsum('ga,hb->ghab', Bu, Bw).reshape(rows * cols, 13 * 16)[valid]
+            return np.linalg.lstsq(A, data[valid], rcond=None)[0].reshape(13, 16, 5)
+        nl_ms, nl_cp = median_time(numpy_lstsq, max(3, a.scipy_repeats))
+
+        d_sp = np.abs(cp - sp_cp).max()
+        d_np = max(np.abs(cp - nl_cp).max(), np.abs(cp - nk_cp).max() if nk_cp is not None else 0.0)
+        ok = ok and d_sp <= 1e-9 and d_np <= 1e-9
+        r = (name, int(rec['points']), ours, sp_ms, nk_ms, nl_ms, sp_ms / ours, nk_ms / ours, nl_ms / ours,
+             d_sp, d_np)
+        rows_out.append(r)
+        print('%s,%d,%.4f,%.2f,%.4f,%.2f,%.0f,%.1f,%.0f,%.2g,%.2g' % r)
+    print()
+    sep, gen = rows_out[0], rows_out[1]
+    print('target separable >= 500x LSQBivariateSpline: %.0fx %s' % (sep[6], 'met' if sep[6] >= 500 else 'NOT met'))
+    print('target separable >= 3x numpy Kronecker (structured): %.1fx %s' % (sep[7], 'met' if sep[7] >= 3 else 'NOT met'))
+    print('target general >= 50x LSQBivariateSpline: %.0fx %s' % (gen[6], 'met' if gen[6] >= 50 else 'NOT met'))
+    print('target general_missing10 >= 50x LSQBivariateSpline: %.0fx %s' % (rows_out[2][6], 'met' if rows_out[2][6] >= 50 else 'NOT met'))
+    print('agreement to 1e-9 (all control points, x y z s t): %s' % ('yes' if ok else 'NO'))
+    return 0 if ok else 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())
