@@ -12,5 +12,6 @@
 #include "facespline/param.h"
 #include "facespline/fit.h"
 #include "facespline/synth.h"
+#include "facespline/mesh.h"
 
 #endif

@@ -10,5 +10,7 @@ int cmd_synth(int argc, char **argv);
 int cmd_fit(int argc, char **argv);
 int cmd_eval(int argc, char **argv);
 int cmd_demo(int argc, char **argv);
+/* Import (tools/cmd_import.c). */
+int cmd_import(int argc, char **argv);
 
 #endif

@@ -1,0 +1,77 @@
+/* include/facespline/mesh.h — triangle meshes from OBJ and VTK legacy files, over caller
+ * buffers, and the virtual cylindrical scanner that turns a mesh into a range grid.
+ *
+ * Readers work in two calls: with mesh->positions NULL they only validate the input and
+ * set nvertices and ntriangles (polygons are split into fans), so the caller can size
+ * its buffers; with buffers they store the mesh. Either way a failing read leaves the
+ * mesh untouched. The buffers' capacities are max_vertices and max_triangles. */
+#ifndef FACESPLINE_MESH_H
+#define FACESPLINE_MESH_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "facespline/config.h"
+#include "facespline/diag.h"
+#include "facespline/scan.h"
+
+typedef struct fsp_mesh {
+    int nvertices, ntriangles;
+    int max_vertices, max_triangles;
+    fsp_real (*positions)[3];  /* max_vertices; NULL: count only */
+    fsp_real (*texcoords)[2];  /* max_vertices, or NULL to drop them */
+    float (*colors)[3];        /* max_vertices, or NULL to drop them */
+    uint32_t (*triangles)[3];  /* max_triangles */
+    int has_texcoords;         /* the file gives a texture coordinate per vertex */
+    /* OBJ only: the file's `vt` list, needed while reading to give vertices their
+     * texture coordinates. The count pass sets nvt; NULL drops texture coordinates. */
+    int nvt, max_vt;
+    fsp_real (*vt)[2];
+    int has_colors;            /* the file gives a colour (0..1) per vertex */
+} fsp_mesh;
+
+/* The largest counts a reader accepts. */
+#define FSP_MESH_MAX_VERTICES (1 << 24)
+#define FSP_MESH_MAX_TRIANGLES (1 << 25)
+
+/* Wavefront OBJ: `v X Y Z [R G B]`, `vt U V`, `f A B C ...` with `A`, `A/T`, `A//N` or
+ * `A/T/N` corners (1-based, or negative: relative to the end). A vertex takes the texture
+ * coordinate of the last face corner that names one for it. Other statements (vn, o, g,
+ * s, usemtl, mtllib, l) are accepted and ignored. */
+fsp_result fsp_mesh_read_obj(fsp_mesh *mesh, const char *buf, size_t len, fsp_diag *diag);
+
+/* VTK legacy ASCII POLYDATA (versions 1.0 to 5.1): POINTS, POLYGONS (and VERTICES and
+ * LINES, skipped), POINT_DATA with TEXTURE_COORDINATES (2 components) and COLOR_SCALARS
+ * (3 or 4 components, the first three kept); other attributes of POINT_DATA and
+ * CELL_DATA (SCALARS with LOOKUP_TABLE, NORMALS, VECTORS) are skipped. BINARY files,
+ * other datasets, TRIANGLE_STRIPS and FIELD data are FSP_E_UNSUPPORTED. */
+fsp_result fsp_mesh_read_vtk(fsp_mesh *mesh, const char *buf, size_t len, fsp_diag *diag);
+
+/* The virtual cylindrical scanner: a cylinder around a vertical (y) axis through
+ * (axis_x, axis_z) samples the mesh on `rows` heights (row 0 at the top) and `cols`
+ * angles (column 0 on the subject's right), keeping the outermost surface hit. */
+typedef struct fsp_cylinder_desc {
+    int rows, cols;            /* 0: 200 each */
+    int axis_auto;             /* find the axis: the least-squares circle centre of the
+                                * vertices' (x, z); else the axis is (axis_x, axis_z),
+                                * by default the mesh's own y axis, where cylindrical
+                                * scanners put theirs */
+    fsp_real axis_x, axis_z;
+    int range_given;           /* else the vertices' own height and angle ranges about
+                                * their mean direction seen from the axis (for a face,
+                                * less than a full turn; give the range for a whole head) */
+    fsp_real y_top, y_bottom;  /* heights of row 0 and the last row */
+    fsp_real theta0, theta1;   /* angles (atan2(x, z) about the axis) of column 0 and the
+                                * last column, theta0 < theta1 */
+} fsp_cylinder_desc;
+
+/* Fills `scan` (xyz, valid, the cylinder metadata, and colours when the mesh has them)
+ * and, when `st` is not NULL, st[i] with each sample's interpolated texture coordinate
+ * (0, 0 for a mesh without them or a missing sample). The radius is interpolated
+ * linearly over each triangle in (angle, height): exact at the vertices. Triangles
+ * that straddle the angle seam opposite the face are skipped. FSP_E_DEGENERATE when the
+ * mesh has no triangle or the axis cannot be found; FSP_E_RANGE for bad sizes. */
+fsp_result fsp_scan_from_mesh(fsp_scan *scan, fsp_real (*st)[2], const fsp_mesh *mesh,
+                              const fsp_cylinder_desc *desc, fsp_diag *diag);
+
+#endif

@@ -1,0 +1,702 @@
+/* src/mesh.c — OBJ and VTK legacy readers over caller buffers, and the virtual
+ * cylindrical scanner (mesh to range grid). */
+#include <assert.h>
+#include <math.h>
+#include <string.h>
+
+#include "facespline/mesh.h"
+#include "facespline/solve.h"
+#include "text_int.h"
+
+/* ---- shared ---- */
+
+static int word_is(const char *w, size_t n, const char *s)
+{
+    return n == strlen(s) && memcmp(w, s, n) == 0;
+}
+
+/* The mesh being read: counts always, values only when `store`. */
+typedef struct reader {
+    fsp_mesh *m;
+    int store;
+    int nv, nt, nvt, has_tc, has_col;
+} reader;
+
+static fsp_result add_vertex(reader *rd, fsp_text *t, const fsp_real p[3], fsp_diag *diag)
+{
+    if (rd->nv >= FSP_MESH_MAX_VERTICES || (rd->store && rd->nv >= rd->m->max_vertices))
+        return fsp_text_fail(t, diag, rd->store ? FSP_E_BUFFER : FSP_E_TOO_LARGE, "vertex",
+                             "more than %d vertices", rd->store ? rd->m->max_vertices : FSP_MESH_MAX_VERTICES);
+    if (rd->store)
+        memcpy(rd->m->positions[rd->nv], p, sizeof(fsp_real) * 3);
+    rd->nv++;
+    return FSP_OK;
+}
+
+static fsp_result add_triangle(reader *rd, fsp_text *t, uint32_t a, uint32_t b, uint32_t c,
+                               fsp_diag *diag)
+{
+    if (rd->nt >= FSP_MESH_MAX_TRIANGLES || (rd->store && rd->nt >= rd->m->max_triangles))
+        return fsp_text_fail(t, diag, rd->store ? FSP_E_BUFFER : FSP_E_TOO_LARGE, "face",
+                             "more than %d triangles", rd->store ? rd->m->max_triangles : FSP_MESH_MAX_TRIANGLES);
+    if (rd->store) {
+        rd->m->triangles[rd->nt][0] = a;
+        rd->m->triangles[rd->nt][1] = b;
+        rd->m->triangles[rd->nt][2] = c;
+    }
+    rd->nt++;
+    return FSP_OK;
+}
+
+static void finish(reader *rd)
+{
+    rd->m->nvertices = rd->nv;
+    rd->m->ntriangles = rd->nt;
+    rd->m->has_texcoords = rd->has_tc && (!rd->store || rd->m->texcoords);
+    rd->m->has_colors = rd->has_col && (!rd->store || rd->m->colors);
+}
+
+/* ---- OBJ ---- */
+
+/* Parses one face corner "A", "A/T", "A//N", "A/T/N" into 0-based v and vt (-1: none). */
+static fsp_result obj_corner(fsp_text *t, const char *w, size_t n, int nv, int nvt, long *v,
+                             long *vt, fsp_diag *diag)
+{
+    long idx[3] = { 0, 0, 0 };
+    int have[3] = { 0, 0, 0 }, part = 0;
+    size_t i = 0;
+    while (i <= n && part < 3) {
+        long x = 0;
+        int neg = 0, digits = 0;
+        if (i < n && w[i] == '-') {
+            neg = 1;
+            i++;
+        }
+        while (i < n && w[i] >= '0' && w[i] <= '9') {
+            if (x > 100000000L)
+                return fsp_text_fail(t, diag, FSP_E_RANGE, "face", "face index '%s' is too large", t->word);
+            x = x * 10 + (w[i] - '0');
+            i++;
+            digits++;
+        }
+        if (digits) {
+            idx[part] = neg ? -x : x;
+            have[part] = 1;
+        } else if (neg || part == 0) {
+            return fsp_text_fail(t, diag, FSP_E_SYNTAX, "face", "bad face corner '%s'", t->word);
+        }
+        if (i == n)
+            break;
+        if (w[i] != '/')
+            return fsp_text_fail(t, diag, FSP_E_SYNTAX, "face", "bad face corner '%s'", t->word);
+        i++;
+        part++;
+    }
+    if (i != n || part > 2)
+        return fsp_text_fail(t, diag, FSP_E_SYNTAX, "face", "bad face corner '%s'", t->word);
+    *v = idx[0] > 0 ? idx[0] - 1 : nv + idx[0];
+    if (idx[0] == 0 || *v < 0 || *v >= nv)
+        return fsp_text_fail(t, diag, FSP_E_RANGE, "face",
+                             "vertex index %ld is outside 1..%d", idx[0], nv);
+    *vt = -1;
+    if (have[1]) {
+        *vt = idx[1] > 0 ? idx[1] - 1 : nvt + idx[1];
+        if (idx[1] == 0 || *vt < 0 || *vt >= nvt)
+            return fsp_text_fail(t, diag, FSP_E_RANGE, "face",
+                                 "texture index %ld is outside 1..%d", idx[1], nvt);
+    }
+    return FSP_OK;
+}
+
+static fsp_result obj_pass(reader *rd, const char *buf, size_t len, fsp_diag *diag)
+{
+    fsp_text t;
+    fsp_result r;
+    fsp_text_init(&t, buf, len);
+    while (fsp_text_next_line(&t)) {
+        const char *w;
+        size_t n;
+        fsp_text_word(&t, &w, &n);
+        if (word_is(w, n, "v")) {
+            fsp_real p[6];
+            int k = 0;
+            while (k < 6 && !fsp_text_line_done(&t))
+                if ((r = fsp_text_real(&t, &p[k++], "v", diag)) != FSP_OK)
+                    return r;
+            if ((r = fsp_text_line_end(&t, "v", diag)) != FSP_OK)
+                return r;
+            if (k != 3 && k != 4 && k != 6)
+                return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "v",
+                                     "v: expected x y z [w] or x y z r g b, got %d values", k);
+            if (k == 6) {
+                int c;
+                for (c = 3; c < 6; c++)
+                    if (p[c] < 0 || p[c] > 1)
+                        return fsp_text_fail(&t, diag, FSP_E_RANGE, "v",
+                                             "v: colour %g is outside 0..1", p[c]);
+                if (rd->nv > 0 && !rd->has_col)
+                    return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "v",
+                                         "v: a colour where earlier vertices have none");
+                rd->has_col = 1;
+                if (rd->store && rd->m->colors && rd->nv < rd->m->max_vertices) {
+                    rd->m->colors[rd->nv][0] = (float)p[3];
+                    rd->m->colors[rd->nv][1] = (float)p[4];
+                    rd->m->colors[rd->nv][2] = (float)p[5];
+                }
+            } else if (rd->has_col) {
+                return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "v",
+                                     "v: no colour where earlier vertices have one");
+            }
+            if (rd->store && rd->m->texcoords && rd->nv < rd->m->max_vertices)
+                rd->m->texcoords[rd->nv][0] = rd->m->texcoords[rd->nv][1] = 0;
+            if ((r = add_vertex(rd, &t, p, diag)) != FSP_OK)
+                return r;
+        } else if (word_is(w, n, "vt")) {
+            fsp_real p[3] = { 0, 0, 0 };
+            int k = 0;
+            while (k < 3 && !fsp_text_line_done(&t))
+                if ((r = fsp_text_real(&t, &p[k++], "vt", diag)) != FSP_OK)
+                    return r;
+            if (k == 0)
+                return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "vt", "vt: expected u [v [w]]");
+            if ((r = fsp_text_line_end(&t, "vt", diag)) != FSP_OK)
+                return r;
+            if (rd->nvt >= FSP_MESH_MAX_VERTICES ||
+                (rd->store && rd->m->vt && rd->nvt >= rd->m->max_vt))
+                return fsp_text_fail(&t, diag, FSP_E_TOO_LARGE, "vt", "too many texture coordinates");
+            if (rd->store && rd->m->vt) {
+                rd->m->vt[rd->nvt][0] = p[0];
+                rd->m->vt[rd->nvt][1] = p[1];
+            }
+            rd->nvt++;
+        } else if (word_is(w, n, "f")) {
+            long first = -1, prev = -1, v = -1, vt = -1;
+            int corners = 0;
+            while (fsp_text_word(&t, &w, &n)) {
+                if ((r = obj_corner(&t, w, n, rd->nv, rd->nvt, &v, &vt, diag)) != FSP_OK)
+                    return r;
+                if (vt >= 0) {
+                    rd->has_tc = 1;
+                    if (rd->store && rd->m->texcoords && rd->m->vt)
+                        memcpy(rd->m->texcoords[v], rd->m->vt[vt], sizeof(fsp_real) * 2);
+                }
+                if (corners == 0)
+                    first = v;
+                else if (corners >= 2 &&
+                         (r = add_triangle(rd, &t, (uint32_t)first, (uint32_t)prev, (uint32_t)v, diag)) != FSP_OK)
+                    return r;
+                prev = v;
+                corners++;
+            }
+            if (corners < 3)
+                return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "face",
+                                     "f: a face needs at least 3 corners, got %d", corners);
+        } else if (word_is(w, n, "vn") || word_is(w, n, "vp") || word_is(w, n, "o") ||
+                   word_is(w, n, "g") || word_is(w, n, "s") || word_is(w, n, "usemtl") ||
+                   word_is(w, n, "mtllib") || word_is(w, n, "l") || word_is(w, n, "p")) {
+            continue;
+        } else {
+            t.lp = w;
+            return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "statement", "unknown OBJ statement '%s'",
+                                 t.word);
+        }
+    }
+    if (rd->nv == 0 || rd->nt == 0)
+        return fsp_diag_fail(diag, rd->nv ? FSP_E_MISSING : FSP_E_TRUNCATED, t.line,
+                             rd->nv ? "face" : "v", "the file has no %s", rd->nv ? "face" : "vertex");
+    return FSP_OK;
+}
+
+fsp_result fsp_mesh_read_obj(fsp_mesh *mesh, const char *buf, size_t len, fsp_diag *diag)
+{
+    reader rd;
+    fsp_result r;
+    assert(mesh && (buf || len == 0));
+    memset(&rd, 0, sizeof rd);
+    rd.m = mesh;
+    if ((r = obj_pass(&rd, buf, len, diag)) != FSP_OK)
+        return r;
+    if (mesh->positions) {
+        if (rd.nv > mesh->max_vertices || rd.nt > mesh->max_triangles ||
+            (mesh->vt && rd.nvt > mesh->max_vt))
+            return fsp_diag_fail(diag, FSP_E_BUFFER, 0, "mesh",
+                                 "the mesh has %d vertices, %d triangles and %d texture coordinates",
+                                 rd.nv, rd.nt, rd.nvt);
+        memset(&rd, 0, sizeof rd);
+        rd.m = mesh;
+        rd.store = 1;
+        if ((r = obj_pass(&rd, buf, len, diag)) != FSP_OK)
+            return r;
+    }
+    finish(&rd);
+    mesh->nvt = rd.nvt;
+    return FSP_OK;
+}
+
+/* ---- VTK legacy ASCII ---- */
+
+/* Moves to the next word, across lines; 0 at the end of the input. */
+static int vtk_more(fsp_text *t)
+{
+    while (fsp_text_line_done(t))
+        if (!fsp_text_next_line(t))
+            return 0;
+    return 1;
+}
+
+static fsp_result vtk_real(fsp_text *t, fsp_real *v, const char *field, fsp_diag *diag)
+{
+    if (!vtk_more(t))
+        return fsp_diag_fail(diag, FSP_E_TRUNCATED, t->line, field, "%s: input ends early", field);
+    return fsp_text_real(t, v, field, diag);
+}
+
+static fsp_result vtk_int(fsp_text *t, long hi, int *v, const char *field, fsp_diag *diag)
+{
+    if (!vtk_more(t))
+        return fsp_diag_fail(diag, FSP_E_TRUNCATED, t->line, field, "%s: input ends early", field);
+    return fsp_text_int(t, 0, hi, v, field, diag);
+}
+
+static fsp_result vtk_word(fsp_text *t, const char **w, size_t *n, const char *field, fsp_diag *diag)
+{
+    if (!vtk_more(t))
+        return fsp_diag_fail(diag, FSP_E_TRUNCATED, t->line, field, "%s: input ends early", field);
+    fsp_text_word(t, w, n);
+    return FSP_OK;
+}
+
+static int vtk_numeric_type(const char *w, size_t n)
+{
+    static const char *const types[] = { "bit", "unsigned_char", "char", "unsigned_short", "short",
+                                         "unsigned_int", "int", "unsigned_long", "long", "float",
+                                         "double", "vtktypeint64", "vtktypeuint64" };
+    size_t i;
+    for (i = 0; i < sizeof types / sizeof types[0]; i++)
+        if (word_is(w, n, types[i]))
+            return 1;
+    return 0;
+}
+
+/* Reads `count` numbers; keeps the first `keep` of every `stride` into out[i][..] when out. */
+static fsp_result vtk_values(fsp_text *t, long count, int stride, int keep, fsp_real *out,
+                             int out_stride, const char *field, fsp_diag *diag)
+{
+    long i;
+    fsp_result r;
+    for (i = 0; i < count * stride; i++) {
+        fsp_real v;
+        if ((r = vtk_real(t, &v, field, diag)) != FSP_OK)
+            return r;
+        if (out && (int)(i % stride) < keep)
+            out[(i / stride) * out_stride + i % stride] = v;
+    }
+    return FSP_OK;
+}
+
+static fsp_result vtk_pass(reader *rd, const char *buf, size_t len, fsp_diag *diag)
+{
+    static const char magic[] = "# vtk DataFile Version ";
+    fsp_text t;
+    fsp_result r;
+    const char *w, *p = buf, *end = buf + len, *nl;
+    size_t n;
+    int npoints = -1, ncells = 0, attr_n = 0, in_points = 0, in_data = 0, k;
+
+    /* Line 1 (the magic, which begins with '#') and line 2 (a free title) are read raw. */
+    if (len == 0)
+        return fsp_diag_fail(diag, FSP_E_TRUNCATED, 1, "magic", "empty input");
+    if (len < sizeof magic - 1 || memcmp(buf, magic, sizeof magic - 1) != 0)
+        return fsp_diag_fail(diag, FSP_E_MAGIC, 1, "magic", "expected '# vtk DataFile Version'");
+    nl = memchr(p, '\n', len);
+    {
+        const char *v = buf + sizeof magic - 1;
+        if (!nl || !(v < nl && v[0] >= '1' && v[0] <= '5' && v + 1 < nl && v[1] == '.'))
+            return fsp_diag_fail(diag, nl ? FSP_E_VERSION : FSP_E_TRUNCATED, 1, "version",
+                                 "expected a version 1.0 to 5.x");
+    }
+    p = nl + 1;
+    nl = memchr(p, '\n', (size_t)(end - p));
+    if (!nl)
+        return fsp_diag_fail(diag, FSP_E_TRUNCATED, 2, "title", "input ends in the title line");
+    p = nl + 1;
+    fsp_text_init(&t, p, (size_t)(end - p));
+    t.line = 2;
+    if ((r = vtk_word(&t, &w, &n, "format", diag)) != FSP_OK)
+        return r;
+    if (word_is(w, n, "BINARY"))
+        return fsp_text_fail(&t, diag, FSP_E_UNSUPPORTED, "format", "BINARY VTK files are not supported");
+    if (!word_is(w, n, "ASCII"))
+        return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "format", "expected ASCII, got '%s'", t.word);
+    if ((r = vtk_word(&t, &w, &n, "DATASET", diag)) != FSP_OK)
+        return r;
+    if (!word_is(w, n, "DATASET"))
+        return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "DATASET", "expected DATASET, got '%s'", t.word);
+    if ((r = vtk_word(&t, &w, &n, "DATASET", diag)) != FSP_OK)
+        return r;
+    if (!word_is(w, n, "POLYDATA"))
+        return fsp_text_fail(&t, diag, FSP_E_UNSUPPORTED, "DATASET",
+                             "only POLYDATA is supported, got '%s'", t.word);
+
+    while (vtk_more(&t)) {
+        fsp_text_word(&t, &w, &n);
+        if (word_is(w, n, "POINTS")) {
+            if (npoints >= 0)
+                return fsp_text_fail(&t, diag, FSP_E_DUPLICATE, "POINTS", "POINTS given twice");
+            if ((r = vtk_int(&t, FSP_MESH_MAX_VERTICES, &npoints, "POINTS", diag)) != FSP_OK)
+                return r == FSP_E_RANGE ? FSP_E_TOO_LARGE : r;
+            if ((r = vtk_word(&t, &w, &n, "POINTS", diag)) != FSP_OK)
+                return r;
+            if (!vtk_numeric_type(w, n))
+                return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "POINTS", "unknown type '%s'", t.word);
+            for (k = 0; k < npoints; k++) {
+                fsp_real q[3];
+                int c;
+                for (c = 0; c < 3; c++)
+                    if ((r = vtk_real(&t, &q[c], "POINTS", diag)) != FSP_OK)
+                        return r;
+                if ((r = add_vertex(rd, &t, q, diag)) != FSP_OK)
+                    return r;
+            }
+        } else if (word_is(w, n, "POLYGONS") || word_is(w, n, "VERTICES") || word_is(w, n, "LINES")) {
+            int polys = word_is(w, n, "POLYGONS"), cells, size, used = 0;
+            char kw[16];
+            memcpy(kw, w, n);
+            kw[n] = '\0';
+            if ((r = vtk_int(&t, FSP_MESH_MAX_TRIANGLES, &cells, kw, diag)) != FSP_OK ||
+                (r = vtk_int(&t, 0x7fffffffL, &size, kw, diag)) != FSP_OK)
+                return r == FSP_E_RANGE ? FSP_E_TOO_LARGE : r;
+            for (k = 0; k < cells; k++) {
+                int cnt, j, idx[3] = { 0, 0, 0 };
+                if ((r = vtk_int(&t, 1 << 20, &cnt, kw, diag)) != FSP_OK)
+                    return r;
+                used += cnt + 1;
+                if (used > size)
+                    return fsp_text_fail(&t, diag, FSP_E_SYNTAX, kw,
+                                         "%s: cells use more than the %d values given", kw, size);
+                if (polys && cnt < 3)
+                    return fsp_text_fail(&t, diag, FSP_E_SYNTAX, kw, "a polygon needs 3 points, got %d", cnt);
+                for (j = 0; j < cnt; j++) {
+                    int v;
+                    if ((r = vtk_int(&t, 0x7fffffffL, &v, kw, diag)) != FSP_OK)
+                        return r;
+                    if (v >= rd->nv)
+                        return fsp_text_fail(&t, diag, FSP_E_RANGE, kw,
+                                             "point index %d is outside 0..%d", v, rd->nv - 1);
+                    if (!polys)
+                        continue;
+                    if (j == 0)
+                        idx[0] = v;
+                    else if (j >= 2 &&
+                             (r = add_triangle(rd, &t, (uint32_t)idx[0], (uint32_t)idx[1], (uint32_t)v, diag)) != FSP_OK)
+                        return r;
+                    idx[1] = v;
+                }
+            }
+            if (used != size)
+                return fsp_text_fail(&t, diag, FSP_E_SYNTAX, kw,
+                                     "%s: cells use %d values, the header says %d", kw, used, size);
+            ncells += cells;
+        } else if (word_is(w, n, "TRIANGLE_STRIPS") || word_is(w, n, "FIELD") || word_is(w, n, "METADATA")) {
+            return fsp_text_fail(&t, diag, FSP_E_UNSUPPORTED, "section", "'%s' is not supported", t.word);
+        } else if (word_is(w, n, "POINT_DATA") || word_is(w, n, "CELL_DATA")) {
+            in_points = word_is(w, n, "POINT_DATA");
+            in_data = 1;
+            if ((r = vtk_int(&t, 0x7fffffffL, &attr_n, in_points ? "POINT_DATA" : "CELL_DATA", diag)) != FSP_OK)
+                return r;
+            if (attr_n != (in_points ? rd->nv : ncells))
+                return fsp_text_fail(&t, diag, FSP_E_RANGE, in_points ? "POINT_DATA" : "CELL_DATA",
+                                     "%d values for %d %s", attr_n, in_points ? rd->nv : ncells,
+                                     in_points ? "points" : "cells");
+        } else if (word_is(w, n, "SCALARS") || word_is(w, n, "COLOR_SCALARS") ||
+                   word_is(w, n, "TEXTURE_COORDINATES") || word_is(w, n, "NORMALS") ||
+                   word_is(w, n, "VECTORS")) {
+            int scal = word_is(w, n, "SCALARS"), color = word_is(w, n, "COLOR_SCALARS");
+            int tc = word_is(w, n, "TEXTURE_COORDINATES"), comps = 3;
+            fsp_real *out = NULL;
+            int out_stride = 0, keep = 0;
+            char kw[24];
+            memcpy(kw, w, n);
+            kw[n] = '\0';
+            if (!in_data)
+                return fsp_text_fail(&t, diag, FSP_E_SYNTAX, kw, "%s outside POINT_DATA or CELL_DATA", kw);
+            if ((r = vtk_word(&t, &w, &n, kw, diag)) != FSP_OK) /* the attribute's name */
+                return r;
+            if (color || tc) {
+                if ((r = vtk_int(&t, 4, &comps, kw, diag)) != FSP_OK)
+                    return r;
+            }
+            if (!color) {
+                if ((r = vtk_word(&t, &w, &n, kw, diag)) != FSP_OK)
+                    return r;
+                if (!vtk_numeric_type(w, n))
+                    return fsp_text_fail(&t, diag, FSP_E_SYNTAX, kw, "unknown type '%s'", t.word);
+            }
+            if (scal) {
+                fsp_text save = t;
+                comps = 1;
+                if (vtk_more(&t) && !fsp_text_accept(&t, "LOOKUP_TABLE")) {
+                    if ((r = vtk_int(&t, 4, &comps, kw, diag)) != FSP_OK)
+                        return r;
+                    save = t;
+                } else {
+                    t = save;
+                }
+                if (!vtk_more(&t) || !fsp_text_accept(&t, "LOOKUP_TABLE"))
+                    return fsp_text_fail(&t, diag, FSP_E_SYNTAX, kw, "SCALARS: expected LOOKUP_TABLE");
+                if ((r = vtk_word(&t, &w, &n, kw, diag)) != FSP_OK)
+                    return r;
+            }
+            if (comps < 1)
+                return fsp_text_fail(&t, diag, FSP_E_RANGE, kw, "%s: %d components", kw, comps);
+            if (in_points && tc && comps >= 2) {
+                rd->has_tc = 1;
+                if (rd->store && rd->m->texcoords) {
+                    out = &rd->m->texcoords[0][0];
+                    out_stride = 2;
+                    keep = 2;
+                }
+            }
+            if (in_points && color && comps >= 3)
+                rd->has_col = 1;
+            if (in_points && color && comps >= 3 && rd->store && rd->m->colors) {
+                for (k = 0; k < attr_n; k++) {
+                    int c;
+                    for (c = 0; c < comps; c++) {
+                        fsp_real v;
+                        if ((r = vtk_real(&t, &v, kw, diag)) != FSP_OK)
+                            return r;
+                        if (v < 0 || v > 1)
+                            return fsp_text_fail(&t, diag, FSP_E_RANGE, kw, "colour %g is outside 0..1", v);
+                        if (c < 3)
+                            rd->m->colors[k][c] = (float)v;
+                    }
+                }
+            } else if ((r = vtk_values(&t, attr_n, comps, keep, out, out_stride, kw, diag)) != FSP_OK) {
+                return r;
+            }
+        } else {
+            t.lp = w;
+            return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "section", "unknown section '%s'", t.word);
+        }
+    }
+    if (npoints < 0)
+        return fsp_diag_fail(diag, FSP_E_MISSING, t.line, "POINTS", "the file has no POINTS");
+    if (rd->nt == 0)
+        return fsp_diag_fail(diag, FSP_E_MISSING, t.line, "POLYGONS", "the file has no polygons");
+    return FSP_OK;
+}
+
+fsp_result fsp_mesh_read_vtk(fsp_mesh *mesh, const char *buf, size_t len, fsp_diag *diag)
+{
+    reader rd;
+    fsp_result r;
+    assert(mesh && (buf || len == 0));
+    memset(&rd, 0, sizeof rd);
+    rd.m = mesh;
+    if ((r = vtk_pass(&rd, buf, len, diag)) != FSP_OK)
+        return r;
+    if (mesh->positions) {
+        if (rd.nv > mesh->max_vertices || rd.nt > mesh->max_triangles)
+            return fsp_diag_fail(diag, FSP_E_BUFFER, 0, "mesh", "the mesh has %d vertices and %d triangles",
+                                 rd.nv, rd.nt);
+        memset(&rd, 0, sizeof rd);
+        rd.m = mesh;
+        rd.store = 1;
+        if ((r = vtk_pass(&rd, buf, len, diag)) != FSP_OK)
+            return r;
+    }
+    finish(&rd);
+    return FSP_OK;
+}
+
+/* ---- virtual cylindrical scanner ---- */
+
+/* Grid nodes this close (in barycentric terms, or grid units for the bounding box) to a
+ * triangle count as inside: a scan's border vertices lie on the grid's border only up to
+ * the rounding of their stored coordinates. */
+#define EDGE_EPS 1e-4
+
+static fsp_real wrap_angle(fsp_real a)
+{
+    while (a > 3.141592653589793)
+        a -= 6.283185307179586;
+    while (a <= -3.141592653589793)
+        a += 6.283185307179586;
+    return a;
+}
+
+/* Least-squares circle through the vertices' (x, z): x² + z² + D x + E z + F = 0. */
+static fsp_result circle_centre(const fsp_mesh *m, fsp_real *cx, fsp_real *cz)
+{
+    fsp_real a[9] = { 0 }, b[3] = { 0 }, sx = 0, sz = 0, scale = 0;
+    int i;
+    for (i = 0; i < m->nvertices; i++) {
+        sx += m->positions[i][0];
+        sz += m->positions[i][2];
+    }
+    sx /= m->nvertices;
+    sz /= m->nvertices;
+    for (i = 0; i < m->nvertices; i++) {
+        fsp_real x = m->positions[i][0] - sx, z = m->positions[i][2] - sz;
+        if (fabs(x) > scale)
+            scale = fabs(x);
+        if (fabs(z) > scale)
+            scale = fabs(z);
+    }
+    if (!(scale > 0))
+        return FSP_E_DEGENERATE;
+    for (i = 0; i < m->nvertices; i++) {
+        fsp_real x = (m->positions[i][0] - sx) / scale, z = (m->positions[i][2] - sz) / scale;
+        fsp_real row[3], rhs = -(x * x + z * z);
+        int j, k;
+        row[0] = x;
+        row[1] = z;
+        row[2] = 1;
+        for (j = 0; j < 3; j++) {
+            for (k = 0; k < 3; k++)
+                a[j * 3 + k] += row[j] * row[k];
+            b[j] += row[j] * rhs;
+        }
+    }
+    if (fsp_solve_cholesky(a, 3, b, 1, 1e-12, NULL, NULL) != FSP_OK)
+        return FSP_E_DEGENERATE;
+    *cx = sx - 0.5 * b[0] * scale;
+    *cz = sz - 0.5 * b[1] * scale;
+    return isfinite(*cx) && isfinite(*cz) ? FSP_OK : FSP_E_DEGENERATE;
+}
+
+fsp_result fsp_scan_from_mesh(fsp_scan *scan, fsp_real (*st)[2], const fsp_mesh *mesh,
+                              const fsp_cylinder_desc *desc, fsp_diag *diag)
+{
+    fsp_cylinder_desc d;
+    fsp_real ax, az, mid, ytop, ybot, th0, th1, dy, dth;
+    int rows, cols, i, tri;
+    assert(scan && mesh && mesh->positions);
+    memset(&d, 0, sizeof d);
+    if (desc)
+        d = *desc;
+    rows = d.rows ? d.rows : 200;
+    cols = d.cols ? d.cols : 200;
+    if (rows < 2 || rows > FSP_SCAN_MAX_ROWS || cols < 2 || cols > FSP_SCAN_MAX_COLS)
+        return fsp_diag_fail(diag, FSP_E_RANGE, 0, "size", "a %d x %d grid is outside 2..512", rows, cols);
+    if (mesh->nvertices < 3 || mesh->ntriangles < 1)
+        return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "mesh", "the mesh has no triangle");
+    ax = d.axis_x;
+    az = d.axis_z;
+    if (d.axis_auto && circle_centre(mesh, &ax, &az) != FSP_OK)
+        return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "axis", "no cylinder axis fits the vertices");
+    if (d.range_given) {
+        mid = 0.5 * (d.theta0 + d.theta1);
+    } else {
+        /* The face direction: the mean direction of the vertices seen from the axis. */
+        fsp_real sx = 0, sz = 0;
+        for (i = 0; i < mesh->nvertices; i++) {
+            fsp_real x = mesh->positions[i][0] - ax, z = mesh->positions[i][2] - az, r = sqrt(x * x + z * z);
+            if (r > 0) {
+                sx += x / r;
+                sz += z / r;
+            }
+        }
+        mid = atan2(sx, sz);
+    }
+    if (d.range_given) {
+        ytop = d.y_top;
+        ybot = d.y_bottom;
+        th0 = d.theta0 - mid;
+        th1 = d.theta1 - mid;
+        if (!(d.theta1 > d.theta0) || !(ytop != ybot))
+            return fsp_diag_fail(diag, FSP_E_RANGE, 0, "range", "empty height or angle range");
+    } else {
+        ytop = -1e300;
+        ybot = 1e300;
+        th0 = 1e300;
+        th1 = -1e300;
+        for (i = 0; i < mesh->nvertices; i++) {
+            const fsp_real *p = mesh->positions[i];
+            fsp_real a = wrap_angle(atan2(p[0] - ax, p[2] - az) - mid);
+            if (p[1] > ytop)
+                ytop = p[1];
+            if (p[1] < ybot)
+                ybot = p[1];
+            if (a < th0)
+                th0 = a;
+            if (a > th1)
+                th1 = a;
+        }
+        if (!(ytop > ybot) || !(th1 > th0))
+            return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "range", "the mesh has no height or angle extent");
+    }
+    dy = (ybot - ytop) / (rows - 1);
+    dth = (th1 - th0) / (cols - 1);
+    fsp_scan_init(scan, rows, cols);
+    scan->has_cylinder = 1;
+    scan->cylinder[0] = ytop;
+    scan->cylinder[1] = dy;
+    scan->cylinder[2] = wrap_angle(th0 + mid);
+    scan->cylinder[3] = dth;
+    scan->has_color = mesh->has_colors && mesh->colors;
+    if (st)
+        memset(st, 0, sizeof st[0] * (size_t)rows * (size_t)cols);
+    /* The radius found so far per sample is kept in xyz[i][0] until the end. */
+    for (tri = 0; tri < mesh->ntriangles; tri++) {
+        fsp_real a[3], y[3], r[3], gmin, gmax, hmin, hmax, den;
+        int k, g, h, g0, g1, h0, h1;
+        for (k = 0; k < 3; k++) {
+            const fsp_real *p = mesh->positions[mesh->triangles[tri][k]];
+            fsp_real x = p[0] - ax, z = p[2] - az;
+            a[k] = (wrap_angle(atan2(x, z) - mid) - th0) / dth; /* column coordinate */
+            y[k] = (p[1] - ytop) / dy;                          /* row coordinate */
+            r[k] = sqrt(x * x + z * z);
+        }
+        if (fabs(a[0] - a[1]) * dth > 3.14159 || fabs(a[1] - a[2]) * dth > 3.14159 ||
+            fabs(a[0] - a[2]) * dth > 3.14159)
+            continue; /* straddles the seam behind the head */
+        den = (y[1] - y[2]) * (a[0] - a[2]) + (a[2] - a[1]) * (y[0] - y[2]);
+        if (!(fabs(den) > 1e-300))
+            continue;
+        gmin = fmin(y[0], fmin(y[1], y[2]));
+        gmax = fmax(y[0], fmax(y[1], y[2]));
+        hmin = fmin(a[0], fmin(a[1], a[2]));
+        hmax = fmax(a[0], fmax(a[1], a[2]));
+        if (gmax < 0 || hmax < 0 || gmin > rows - 1 || hmin > cols - 1)
+            continue;
+        g0 = (int)ceil(fmax(gmin, 0.0) - EDGE_EPS);
+        g1 = (int)floor(fmin(gmax, (fsp_real)(rows - 1)) + EDGE_EPS);
+        h0 = (int)ceil(fmax(hmin, 0.0) - EDGE_EPS);
+        h1 = (int)floor(fmin(hmax, (fsp_real)(cols - 1)) + EDGE_EPS);
+        for (g = g0; g <= g1; g++)
+            for (h = h0; h <= h1; h++) {
+                fsp_real l0 = ((y[1] - y[2]) * (h - a[2]) + (a[2] - a[1]) * (g - y[2])) / den;
+                fsp_real l1 = ((y[2] - y[0]) * (h - a[2]) + (a[0] - a[2]) * (g - y[2])) / den;
+                fsp_real l2 = 1 - l0 - l1, rr;
+                int idx = g * cols + h;
+                if (l0 < -EDGE_EPS || l1 < -EDGE_EPS || l2 < -EDGE_EPS)
+                    continue;
+                rr = l0 * r[0] + l1 * r[1] + l2 * r[2];
+                if (scan->valid[idx] && scan->xyz[idx][0] >= rr)
+                    continue;
+                scan->valid[idx] = 1;
+                scan->xyz[idx][0] = rr;
+                if (st && mesh->has_texcoords && mesh->texcoords)
+                    for (k = 0; k < 2; k++)
+                        st[idx][k] = l0 * mesh->texcoords[mesh->triangles[tri][0]][k] +
+                                     l1 * mesh->texcoords[mesh->triangles[tri][1]][k] +
+                                     l2 * mesh->texcoords[mesh->triangles[tri][2]][k];
+                if (scan->has_color)
+                    for (k = 0; k < 3; k++)
+                        scan->rgb[idx][k] = (float)(l0 * mesh->colors[mesh->triangles[tri][0]][k] +
+                                                    l1 * mesh->colors[mesh->triangles[tri][1]][k] +
+                                                    l2 * mesh->colors[mesh->triangles[tri][2]][k]);
+            }
+    }
+    for (i = 0; i < rows * cols; i++) {
+        fsp_real rr = scan->xyz[i][0], th = th0 + mid + dth * (i % cols);
+        if (!scan->valid[i])
+            continue;
+        scan->xyz[i][0] = ax + rr * sin(th);
+        scan->xyz[i][1] = ytop + dy * (i / cols);
+        scan->xyz[i][2] = az + rr * cos(th);
+    }
+    return FSP_OK;
+}

@@ -1,0 +1,470 @@
+/* tests/test_mesh.c — OBJ and VTK readers and the virtual cylindrical scanner. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "testutil.h"
+
+static fsp_scan scan;
+
+typedef fsp_result (*read_fn)(fsp_mesh *, const char *, size_t, fsp_diag *);
+
+/* Storage for a mesh of up to `nv` vertices and `nt` triangles. */
+static void alloc_mesh(fsp_mesh *m, int nv, int nt, int nvt)
+{
+    memset(m, 0, sizeof *m);
+    m->max_vertices = nv;
+    m->max_triangles = nt;
+    m->max_vt = nvt;
+    m->positions = malloc(sizeof *m->positions * (size_t)nv);
+    m->texcoords = malloc(sizeof *m->texcoords * (size_t)nv);
+    m->colors = malloc(sizeof *m->colors * (size_t)nv);
+    m->triangles = malloc(sizeof *m->triangles * (size_t)nt);
+    m->vt = nvt ? malloc(sizeof *m->vt * (size_t)nvt) : NULL;
+}
+
+static void free_mesh(fsp_mesh *m)
+{
+    free(m->positions);
+    free(m->texcoords);
+    free(m->colors);
+    free(m->triangles);
+    free(m->vt);
+}
+
+/* Reads `text` from an exact-size heap copy (so ASan sees any over-read). */
+static fsp_result read_exact(read_fn fn, fsp_mesh *m, const char *text, size_t len, fsp_diag *d)
+{
+    char *copy = malloc(len ? len : 1);
+    fsp_result r;
+    memcpy(copy, text, len);
+    r = fn(m, copy, len, d);
+    free(copy);
+    return r;
+}
+
+static fsp_result read_count(read_fn fn, const char *text, fsp_diag *d, int *line)
+{
+    fsp_mesh m;
+    fsp_result r;
+    memset(&m, 0, sizeof m);
+    d->line = 0;
+    r = read_exact(fn, &m, text, strlen(text), d);
+    *line = d->line;
+    return r;
+}
+
+static const char quad_obj[] =
+    "# a unit square as one quad, with texture coordinates\n"
+    "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n"
+    "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n"
+    "vn 0 0 1\n"
+    "g square\n"
+    "f 1/1/1 2/2/1 3/3/1 -1/-1/1\n";
+
+static void obj_reads_vertices_fans_and_texture_coordinates(void **state)
+{
+    fsp_mesh m;
+    fsp_diag d;
+    (void)state;
+    memset(&m, 0, sizeof m);
+    assert_ok(read_exact(fsp_mesh_read_obj, &m, quad_obj, strlen(quad_obj), &d), &d);
+    assert_int_equal(m.nvertices, 4);
+    assert_int_equal(m.ntriangles, 2);
+    assert_int_equal(m.nvt, 4);
+    alloc_mesh(&m, 4, 2, 4);
+    assert_ok(read_exact(fsp_mesh_read_obj, &m, quad_obj, strlen(quad_obj), &d), &d);
+    assert_true(m.has_texcoords);
+    assert_false(m.has_colors);
+    /* The fan of 1 2 3 4 is (1 2 3) (1 3 4), 0-based. */
+    assert_int_equal(m.triangles[0][0], 0);
+    assert_int_equal(m.triangles[0][2], 2);
+    assert_int_equal(m.triangles[1][1], 2);
+    assert_int_equal(m.triangles[1][2], 3);
+    assert_near(m.positions[2][0], 1, 0);
+    assert_near(m.positions[2][1], 1, 0);
+    assert_near(m.texcoords[3][0], 0, 0);
+    assert_near(m.texcoords[3][1], 1, 0);
+    free_mesh(&m);
+}
+
+static void obj_with_vertex_colours_and_crlf_reads_the_same(void **state)
+{
+    const char *lf = "v 0 0 0 1 0 0\nv 1 0 0 0 1 0\nv 0 1 0 0 0 1\nf 1 2 3\n";
+    const char *crlf = "v 0 0 0 1 0 0\r\nv 1 0 0 0 1 0\r\nv 0 1 0 0 0 1\r\nf 1 2 3\r\n";
+    fsp_mesh a, b;
+    fsp_diag d;
+    (void)state;
+    alloc_mesh(&a, 3, 1, 0);
+    alloc_mesh(&b, 3, 1, 0);
+    assert_ok(read_exact(fsp_mesh_read_obj, &a, lf, strlen(lf), &d), &d);
+    assert_ok(read_exact(fsp_mesh_read_obj, &b, crlf, strlen(crlf), &d), &d);
+    assert_true(a.has_colors);
+    assert_memory_equal(a.positions, b.positions, sizeof a.positions[0] * 3);
+    assert_memory_equal(a.colors, b.colors, sizeof a.colors[0] * 3);
+    assert_near(a.colors[1][1], 1, 0);
+    free_mesh(&a);
+    free_mesh(&b);
+}
+
+static void obj_bad_input_gives_its_code_and_line(void **state)
+{
+    static const struct {
+        const char *text;
+        fsp_result want;
+        int line;
+    } rows[] = {
+        { "", FSP_E_TRUNCATED, 0 },
+        { "v 0 0 0\nv 1 0 0\nv 0 1 0\n", FSP_E_MISSING, 3 },
+        { "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n", FSP_E_RANGE, 4 },
+        { "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 0\n", FSP_E_RANGE, 4 },
+        { "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\n", FSP_E_SYNTAX, 4 },
+        { "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3x\n", FSP_E_SYNTAX, 4 },
+        { "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/9 2 3\n", FSP_E_RANGE, 4 },
+        { "v 0 0\n", FSP_E_SYNTAX, 1 },
+        { "v 0 nan 0\n", FSP_E_NOT_FINITE, 1 },
+        { "v 0 0 1e999\n", FSP_E_NOT_FINITE, 1 },
+        { "v 0 0 0 2 0 0\n", FSP_E_RANGE, 1 },
+        { "v 0 0 0\nv 1 0 0 1 1 1\n", FSP_E_SYNTAX, 2 },
+        { "v 0 0 0\nbogus 1\n", FSP_E_SYNTAX, 2 },
+        { "v 0 0 0 1 2 3 4\n", FSP_E_SYNTAX, 1 },
+        { "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 99999999999\n", FSP_E_RANGE, 4 },
+    };
+    size_t i;
+    (void)state;
+    for (i = 0; i < sizeof rows / sizeof rows[0]; i++) {
+        fsp_diag d;
+        int line;
+        fsp_result r = read_count(fsp_mesh_read_obj, rows[i].text, &d, &line);
+        if (r != rows[i].want || (rows[i].line && line != rows[i].line))
+            fail_msg("row %zu: got %s line %d (%s), want %s line %d", i, fsp_result_name(r), line,
+                     d.message, fsp_result_name(rows[i].want), rows[i].line);
+    }
+}
+
+static void obj_store_pass_refuses_small_buffers_and_leaves_them(void **state)
+{
+    fsp_mesh m;
+    fsp_diag d;
+    (void)state;
+    alloc_mesh(&m, 3, 2, 4);
+    m.positions[0][0] = 42;
+    assert_result(read_exact(fsp_mesh_read_obj, &m, quad_obj, strlen(quad_obj), &d), FSP_E_BUFFER, &d);
+    assert_near(m.positions[0][0], 42, 0);
+    free_mesh(&m);
+}
+
+static void obj_truncated_before_the_first_face_fails(void **state)
+{
+    size_t len = strlen(quad_obj), k;
+    const char *first_face = strstr(quad_obj, "\nf ") + 1;
+    (void)state;
+    for (k = 0; k < len; k++) {
+        fsp_mesh m;
+        fsp_diag d;
+        fsp_result r;
+        if (quad_obj[k] != '\n')
+            continue;
+        memset(&m, 0, sizeof m);
+        r = read_exact(fsp_mesh_read_obj, &m, quad_obj, k + 1, &d);
+        if (quad_obj + k + 1 <= first_face)
+            assert_true(r != FSP_OK);
+        else
+            assert_ok(r, &d);
+    }
+}
+
+static const char tiny_vtk[] =
+    "# vtk DataFile Version 3.0\n"
+    "a title with # and words\n"
+    "ASCII\n"
+    "DATASET POLYDATA\n"
+    "POINTS 4 float\n"
+    "0 0 1  1 0 1\n0 1 1\n1 1 1\n"
+    "POLYGONS 2 8\n3 0 1 2\n3 1 3 2\n"
+    "CELL_DATA 2\nSCALARS id int 1\nLOOKUP_TABLE default\n7 8\n"
+    "POINT_DATA 4\n"
+    "NORMALS n float\n0 0 1 0 0 1 0 0 1 0 0 1\n"
+    "TEXTURE_COORDINATES tc 2 float\n0 0 1 0 0 1 1 1\n"
+    "COLOR_SCALARS rgb 3\n1 0 0 0 1 0 0 0 1 0.5 0.5 0.5\n";
+
+static void vtk_reads_points_polygons_and_point_data(void **state)
+{
+    fsp_mesh m;
+    fsp_diag d;
+    (void)state;
+    alloc_mesh(&m, 4, 2, 0);
+    assert_ok(read_exact(fsp_mesh_read_vtk, &m, tiny_vtk, strlen(tiny_vtk), &d), &d);
+    assert_int_equal(m.nvertices, 4);
+    assert_int_equal(m.ntriangles, 2);
+    assert_true(m.has_texcoords);
+    assert_true(m.has_colors);
+    assert_near(m.positions[1][0], 1, 0);
+    assert_near(m.positions[2][1], 1, 0);
+    assert_int_equal(m.triangles[1][0], 1);
+    assert_int_equal(m.triangles[1][1], 3);
+    assert_near(m.texcoords[3][0], 1, 0);
+    assert_near(m.texcoords[2][1], 1, 0);
+    assert_near(m.colors[3][2], 0.5, 0);
+    free_mesh(&m);
+}
+
+/* Replaces the first occurrence of `from` in tiny_vtk by `to`. */
+static char *edit(const char *from, const char *to)
+{
+    static char buf[2048];
+    const char *at = strstr(tiny_vtk, from);
+    size_t k = (size_t)(at - tiny_vtk);
+    memcpy(buf, tiny_vtk, k);
+    strcpy(buf + k, to);
+    strcat(buf, at + strlen(from));
+    return buf;
+}
+
+static void vtk_bad_input_gives_its_code_and_line(void **state)
+{
+    struct row {
+        const char *from, *to;
+        fsp_result want;
+        int line;
+    } rows[] = {
+        { "# vtk DataFile", "# VTK DataFile", FSP_E_MAGIC, 1 },
+        { "Version 3.0", "Version 9.0", FSP_E_VERSION, 1 },
+        { "ASCII", "BINARY", FSP_E_UNSUPPORTED, 3 },
+        { "POLYDATA", "STRUCTURED_GRID", FSP_E_UNSUPPORTED, 4 },
+        { "POINTS 4", "POINTS 99999999999", FSP_E_TOO_LARGE, 5 },
+        { "POINTS 4", "POINTS 5", FSP_E_SYNTAX, 9 },
+        { "3 1 3 2", "3 1 4 2", FSP_E_RANGE, 11 },
+        { "POLYGONS 2 8", "POLYGONS 2 9", FSP_E_SYNTAX, 11 },
+        { "0 1 1\n", "0 nan 1\n", FSP_E_NOT_FINITE, 7 },
+        { "POINT_DATA 4", "POINT_DATA 5", FSP_E_RANGE, 16 },
+        { "COLOR_SCALARS rgb 3\n1 0 0", "COLOR_SCALARS rgb 3\n7 0 0", FSP_E_UNSUPPORTED + 0, 0 },
+        { "CELL_DATA 2", "FIELD x 1", FSP_E_UNSUPPORTED, 12 },
+        { "POLYGONS 2 8\n3 0 1 2\n3 1 3 2\n", "TRIANGLE_STRIPS 1 5\n4 0 1 2 3\n", FSP_E_UNSUPPORTED, 9 },
+        { "LOOKUP_TABLE default", "LOOKUP default", FSP_E_SYNTAX, 0 },
+        { "POLYGONS", "HEXAGONS", FSP_E_SYNTAX, 9 },
+    };
+    size_t i;
+    (void)state;
+    rows[10].want = FSP_OK; /* the count pass does not check colours: the store pass does */
+    for (i = 0; i < sizeof rows / sizeof rows[0]; i++) {
+        fsp_diag d;
+        int line;
+        fsp_result r = read_count(fsp_mesh_read_vtk, edit(rows[i].from, rows[i].to), &d, &line);
+        if (r != rows[i].want || (rows[i].line && line != rows[i].line))
+            fail_msg("row %zu: got %s line %d (%s), want %s line %d", i, fsp_result_name(r), line,
+                     d.message, fsp_result_name(rows[i].want), rows[i].line);
+    }
+    {
+        fsp_mesh m;
+        fsp_diag d;
+        const char *bad = edit("COLOR_SCALARS rgb 3\n1 0 0", "COLOR_SCALARS rgb 3\n7 0 0");
+        alloc_mesh(&m, 4, 2, 0);
+        assert_result(read_exact(fsp_mesh_read_vtk, &m, bad, strlen(bad), &d), FSP_E_RANGE, &d);
+        free_mesh(&m);
+    }
+}
+
+static void vtk_truncated_anywhere_fails_and_crlf_reads_the_same(void **state)
+{
+    size_t len = strlen(tiny_vtk), k, j = 0;
+    const char *poly_end = strstr(tiny_vtk, "CELL_DATA");
+    char crlf[4096];
+    fsp_mesh a, b;
+    fsp_diag d;
+    (void)state;
+    for (k = 0; k + 1 < len; k++) {
+        fsp_mesh m;
+        fsp_result r;
+        memset(&m, 0, sizeof m);
+        r = read_exact(fsp_mesh_read_vtk, &m, tiny_vtk, k, &d);
+        /* Before the polygons are complete every prefix fails; after, only cuts inside an
+         * attribute's values do. */
+        if (tiny_vtk + k < poly_end - 1)
+            assert_true(r != FSP_OK);
+    }
+    for (k = 0; k < len; k++) {
+        if (tiny_vtk[k] == '\n')
+            crlf[j++] = '\r';
+        crlf[j++] = tiny_vtk[k];
+    }
+    alloc_mesh(&a, 4, 2, 0);
+    alloc_mesh(&b, 4, 2, 0);
+    assert_ok(read_exact(fsp_mesh_read_vtk, &a, tiny_vtk, len, &d), &d);
+    assert_ok(read_exact(fsp_mesh_read_vtk, &b, crlf, j, &d), &d);
+    assert_memory_equal(a.positions, b.positions, sizeof a.positions[0] * 4);
+    assert_memory_equal(a.texcoords, b.texcoords, sizeof a.texcoords[0] * 4);
+    free_mesh(&a);
+    free_mesh(&b);
+}
+
+/* A closed cylinder of radius `r` around the y axis, n segments x 4 rings. */
+static void cylinder(fsp_mesh *m, int base_v, int base_t, double r, int n)
+{
+    int i, k;
+    for (k = 0; k < 4; k++)
+        for (i = 0; i < n; i++) {
+            double a = -3.141592653589793 + 6.283185307179586 * i / n;
+            double *p = m->positions[base_v + k * n + i];
+            p[0] = r * sin(a);
+            p[1] = 0.5 - k / 3.0;
+            p[2] = r * cos(a);
+        }
+    for (k = 0; k < 3; k++)
+        for (i = 0; i < n; i++) {
+            uint32_t a = (uint32_t)(base_v + k * n + i), b = (uint32_t)(base_v + k * n + (i + 1) % n);
+            uint32_t *t0 = m->triangles[base_t + 2 * (k * n + i)], *t1 = t0 + 3;
+            t0[0] = a;
+            t0[1] = a + (uint32_t)n;
+            t0[2] = b;
+            t1[0] = b;
+            t1[1] = a + (uint32_t)n;
+            t1[2] = b + (uint32_t)n;
+        }
+}
+
+static void scanner_samples_a_cylinder_at_its_radius_keeping_the_outermost(void **state)
+{
+    fsp_mesh m;
+    fsp_cylinder_desc d;
+    fsp_diag dg;
+    int i, n = 64, valid = 0;
+    (void)state;
+    alloc_mesh(&m, 8 * n, 12 * n, 0);
+    cylinder(&m, 0, 0, 2.0, n);
+    cylinder(&m, 4 * n, 6 * n, 1.0, n); /* an inner cylinder: hidden */
+    m.nvertices = 8 * n;
+    m.ntriangles = 12 * n;
+    memset(&d, 0, sizeof d);
+    d.rows = 30;
+    d.cols = 40;
+    d.range_given = 1;
+    d.y_top = 0.4;
+    d.y_bottom = -0.4;
+    d.theta0 = -1.5;
+    d.theta1 = 1.5;
+    assert_ok(fsp_scan_from_mesh(&scan, NULL, &m, &d, &dg), &dg);
+    for (i = 0; i < 30 * 40; i++) {
+        const double *p = scan.xyz[i];
+        if (!scan.valid[i])
+            continue;
+        valid++;
+        /* Linear interpolation of r over triangles whose corners all have r = 2. */
+        assert_near(sqrt(p[0] * p[0] + p[2] * p[2]), 2.0, 1e-12);
+        assert_near(p[1], 0.4 - 0.8 * (i / 40) / 29.0, 1e-12);
+        assert_near(atan2(p[0], p[2]), -1.5 + 3.0 * (i % 40) / 39.0, 1e-12);
+    }
+    assert_int_equal(valid, 30 * 40);
+    /* Column 0 is on the subject's right: negative x for a face looking along +z. */
+    assert_true(scan.xyz[15 * 40][0] < 0);
+    free_mesh(&m);
+}
+
+static void scanner_without_triangles_is_degenerate(void **state)
+{
+    fsp_mesh m;
+    (void)state;
+    alloc_mesh(&m, 3, 1, 0);
+    m.nvertices = 3;
+    m.ntriangles = 0;
+    memset(m.positions, 0, sizeof m.positions[0] * 3);
+    assert_result(fsp_scan_from_mesh(&scan, NULL, &m, NULL, NULL), FSP_E_DEGENERATE, NULL);
+    free_mesh(&m);
+}
+
+static char *read_data(const char *path, size_t *len)
+{
+    char *buf = test_read_file(path, len);
+    if (!buf) {
+        char alt[512];
+        snprintf(alt, sizeof alt, "../%s", path);
+        buf = test_read_file(alt, len);
+    }
+    return buf;
+}
+
+static void fran_imports_with_grid_nodes_on_the_scan_points(void **state)
+{
+    /* Fran is 45 columns x 49 rows of points on a cylinder around the y axis (column
+     * index = point / 49, y rising with point % 49, angle falling with the column). A
+     * 49 x 45 grid over the same ranges puts every node on a point. */
+    size_t len;
+    char *buf = read_data("data/fran/fran_cut.vtk", &len);
+    fsp_mesh m;
+    fsp_cylinder_desc d;
+    fsp_diag dg;
+    int g, h;
+    (void)state;
+    assert_non_null(buf);
+    memset(&m, 0, sizeof m);
+    assert_ok(fsp_mesh_read_vtk(&m, buf, len, &dg), &dg);
+    assert_int_equal(m.nvertices, 2205);
+    assert_int_equal(m.ntriangles, 4224);
+    alloc_mesh(&m, 2205, 4224, 0);
+    assert_ok(fsp_mesh_read_vtk(&m, buf, len, &dg), &dg);
+    /* The first point and texture coordinate as the file states them. */
+    assert_near(m.positions[0][1], -0.2048, 1e-12);
+    assert_near(m.positions[0][2], -0.090616, 1e-12);
+    assert_near(m.texcoords[0][0], 0.232877, 1e-12);
+    assert_near(m.texcoords[0][1], 0.35225, 1e-12);
+    memset(&d, 0, sizeof d);
+    d.rows = 49;
+    d.cols = 45;
+    assert_ok(fsp_scan_from_mesh(&scan, NULL, &m, &d, &dg), &dg);
+    assert_int_equal(fsp_scan_count_valid(&scan), 2205);
+    for (g = 0; g < 49; g++)
+        for (h = 0; h < 45; h++) {
+            const double *p = m.positions[(44 - h) * 49 + (48 - g)], *q = scan.xyz[g * 45 + h];
+            assert_near(q[0], p[0], 2e-6);
+            assert_near(q[1], p[1], 2e-6);
+            assert_near(q[2], p[2], 2e-6);
+        }
+    free_mesh(&m);
+    free(buf);
+}
+
+static void ict_neutral_mesh_reads_when_the_shared_data_is_present(void **state)
+{
+    const char *dir = test_shared_data();
+    char path[512];
+    size_t len;
+    char *buf;
+    fsp_mesh m;
+    fsp_diag d;
+    (void)state;
+    if (!dir || getenv("FSP_SANITIZED")) {
+        print_message("skipped: %s\n", dir ? "slow under the sanitizers" : "../shared/data is absent");
+        skip();
+    }
+    snprintf(path, sizeof path, "%s/ict/generic_neutral_mesh.obj", dir);
+    buf = test_read_file(path, &len);
+    if (!buf) {
+        print_message("skipped: %s is absent\n", path);
+        skip();
+    }
+    memset(&m, 0, sizeof m);
+    assert_ok(fsp_mesh_read_obj(&m, buf, len, &d), &d);
+    assert_true(m.nvertices > 20000);
+    assert_true(m.ntriangles > 20000);
+    free(buf);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(obj_reads_vertices_fans_and_texture_coordinates),
+        cmocka_unit_test(obj_with_vertex_colours_and_crlf_reads_the_same),
+        cmocka_unit_test(obj_bad_input_gives_its_code_and_line),
+        cmocka_unit_test(obj_store_pass_refuses_small_buffers_and_leaves_them),
+        cmocka_unit_test(obj_truncated_before_the_first_face_fails),
+        cmocka_unit_test(vtk_reads_points_polygons_and_point_data),
+        cmocka_unit_test(vtk_bad_input_gives_its_code_and_line),
+        cmocka_unit_test(vtk_truncated_anywhere_fails_and_crlf_reads_the_same),
+        cmocka_unit_test(scanner_samples_a_cylinder_at_its_radius_keeping_the_outermost),
+        cmocka_unit_test(scanner_without_triangles_is_degenerate),
+        cmocka_unit_test(fran_imports_with_grid_nodes_on_the_scan_points),
+        cmocka_unit_test(ict_neutral_mesh_reads_when_the_shared_data_is_present),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
