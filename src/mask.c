@@ -144,6 +144,8 @@ fsp_result fsp_mask_read(fsp_mask *mask, const char *buf, size_t len, fsp_diag *
         char kw[16];
         int k;
         fsp_text_word(&t, &w, &n);
+        if (memchr(w, '\0', n))
+            n = 0; /* not a keyword: strcmp would stop at the NUL ("cp\0junk") */
         if (n >= sizeof kw)
             n = sizeof kw - 1;
         memcpy(kw, w, n);
@@ -157,8 +159,8 @@ fsp_result fsp_mask_read(fsp_mask *mask, const char *buf, size_t len, fsp_diag *
                 return fsp_text_fail(&t, diag, FSP_E_DUPLICATE, kw, "%s given twice", kw);
             seen[k] = t.line;
             if (k == 0 || k == 1) {
-                if ((r = fsp_text_int(&t, 1, 1000000, &a, kw, diag)) != FSP_OK ||
-                    (r = fsp_text_int(&t, 1, 1000000, &b, kw, diag)) != FSP_OK ||
+                if ((r = fsp_text_count(&t, 1, 1000000, &a, kw, diag)) != FSP_OK ||
+                    (r = fsp_text_count(&t, 1, 1000000, &b, kw, diag)) != FSP_OK ||
                     (r = fsp_text_line_end(&t, kw, diag)) != FSP_OK)
                     return r;
                 if (k == 0 && (a != FSP_MASK_ORDER || b != FSP_MASK_ORDER))
@@ -201,14 +203,13 @@ fsp_result fsp_mask_read(fsp_mask *mask, const char *buf, size_t len, fsp_diag *
                 if (!strcmp(m.trims[j].name, tr->name))
                     return fsp_text_fail(&t, diag, FSP_E_DUPLICATE, "trim",
                                          "trim '%s' given twice", tr->name);
-            if ((r = fsp_text_int(&t, 3, FSP_TRIM_MAX_POINTS, &np, "trim", diag)) != FSP_OK) {
-                return r == FSP_E_RANGE ? FSP_E_TOO_LARGE : r;
-            }
+            if ((r = fsp_text_count(&t, 3, FSP_TRIM_MAX_POINTS, &np, "trim", diag)) != FSP_OK)
+                return r;
             if ((r = fsp_text_line_end(&t, "trim", diag)) != FSP_OK)
                 return r;
             for (j = 0; j < np; j++) {
                 if (!fsp_text_next_line(&t))
-                    return fsp_diag_fail(diag, FSP_E_TRUNCATED, t.line, "trim",
+                    return fsp_diag_fail(diag, FSP_E_TRUNCATED, t.line + 1, "trim",
                                          "trim '%s' ends after %d of %d points", tr->name, j, np);
                 if ((r = fsp_text_real(&t, &tr->uw[j][0], "trim u", diag)) != FSP_OK ||
                     (r = fsp_text_real(&t, &tr->uw[j][1], "trim w", diag)) != FSP_OK ||

@@ -37,19 +37,21 @@ static fsp_result parse(fsp_scan *scan, int store, const char *buf, size_t len, 
     /* Header entries: size (required), cylinder (optional), in any order, before data. */
     for (;;) {
         fsp_text save = t;
-        if (!fsp_text_next_line(&t))
+        if (!fsp_text_next_line(&t)) {
+            if (rows)
+                return fsp_diag_fail(diag, FSP_E_TRUNCATED, t.line + 1, "sample",
+                                     "input ends after 0 of %d samples", rows * cols);
             return fsp_diag_fail(diag, FSP_E_TRUNCATED, t.line + 1, "size",
                                  "input ends before the 'size ROWS COLS' line");
+        }
         if (fsp_text_accept(&t, "size")) {
             if (rows)
                 return fsp_text_fail(&t, diag, FSP_E_DUPLICATE, "size", "size given twice");
-            if ((r = fsp_text_int(&t, 1, FSP_SCAN_MAX_ROWS, &rows, "size", diag)) != FSP_OK ||
-                (r = fsp_text_int(&t, 1, FSP_SCAN_MAX_COLS, &cols, "size", diag)) != FSP_OK ||
-                (r = fsp_text_line_end(&t, "size", diag)) != FSP_OK) {
-                if (r == FSP_E_RANGE)
-                    r = FSP_E_TOO_LARGE;
+            /* Above the maximum is FSP_E_TOO_LARGE; zero or negative stays FSP_E_RANGE. */
+            if ((r = fsp_text_count(&t, 1, FSP_SCAN_MAX_ROWS, &rows, "size", diag)) != FSP_OK ||
+                (r = fsp_text_count(&t, 1, FSP_SCAN_MAX_COLS, &cols, "size", diag)) != FSP_OK ||
+                (r = fsp_text_line_end(&t, "size", diag)) != FSP_OK)
                 return r;
-            }
         } else if (fsp_text_accept(&t, "cylinder")) {
             if (have_cyl)
                 return fsp_text_fail(&t, diag, FSP_E_DUPLICATE, "cylinder",
@@ -128,7 +130,7 @@ static fsp_result parse(fsp_scan *scan, int store, const char *buf, size_t len, 
         n++;
     }
     if (n < rows * cols)
-        return fsp_diag_fail(diag, FSP_E_TRUNCATED, t.line, "sample",
+        return fsp_diag_fail(diag, FSP_E_TRUNCATED, t.line + 1, "sample",
                              "input ends after %d of %d samples", n, rows * cols);
     if (store)
         scan->has_color = color == 1;

@@ -1,5 +1,6 @@
 /* src/text.c — the line reader and writer shared by every text format. */
 #include <errno.h>
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -132,8 +133,8 @@ fsp_result fsp_diag_fail(fsp_diag *diag, fsp_result r, int line, const char *fie
 
 fsp_result fsp_text_header(fsp_text *t, const char *magic, int version, fsp_diag *diag)
 {
-    const char *w;
-    size_t n;
+    const char *w, *at;
+    size_t n = 0;
     int v;
     fsp_result r;
     if (!raw_line(t))
@@ -142,12 +143,21 @@ fsp_result fsp_text_header(fsp_text *t, const char *magic, int version, fsp_diag
     if (!fsp_text_word(t, &w, &n) || n != strlen(magic) || memcmp(w, magic, n) != 0)
         return fsp_text_fail(t, diag, FSP_E_MAGIC, "magic", "expected '%s', got '%s'", magic,
                              n ? t->word : "");
-    r = fsp_text_int(t, 0, 1000000, &v, "version", diag);
+    while (t->lp < t->lend && is_space(*t->lp))
+        t->lp++;
+    at = t->lp; /* so that a wrong version is reported at its column */
+    /* Any integer but ours is a version we do not know, however large. */
+    r = fsp_text_int(t, INT_MIN, INT_MAX, &v, "version", diag);
+    if (r == FSP_E_RANGE)
+        return fsp_text_fail(t, diag, FSP_E_VERSION, "version", "version %s is not supported",
+                             t->word);
     if (r != FSP_OK)
         return r;
-    if (v != version)
+    if (v != version) {
+        t->lp = at;
         return fsp_text_fail(t, diag, FSP_E_VERSION, "version",
                              "version %d is not supported (this reader knows %d)", v, version);
+    }
     return fsp_text_line_end(t, "version", diag);
 }
 
@@ -157,12 +167,11 @@ fsp_result fsp_text_real(fsp_text *t, fsp_real *v, const char *field, fsp_diag *
     size_t n;
     char tmp[64], *endp;
     double d;
-    const char *at = t->lp;
     if (!fsp_text_word(t, &w, &n))
         return fsp_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: expected a number, line ends",
                              field);
     if (n >= sizeof tmp) {
-        t->lp = at;
+        t->lp = w;
         return fsp_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: number too long", field);
     }
     memcpy(tmp, w, n);
@@ -193,7 +202,14 @@ fsp_result fsp_text_int(fsp_text *t, long lo, long hi, int *v, const char *field
         return fsp_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: expected an integer, line ends",
                              field);
     if (n >= sizeof tmp) {
+        /* Too many digits for any long: out of range; anything else is not an integer. */
+        size_t i = (w[0] == '-' || w[0] == '+') ? 1 : 0;
+        while (i < n && w[i] >= '0' && w[i] <= '9')
+            i++;
         t->lp = w;
+        if (i < n)
+            return fsp_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: '%s' is not an integer",
+                                 field, t->word);
         return fsp_text_fail(t, diag, FSP_E_RANGE, field, "%s: '%s' is too long", field,
                              t->word);
     }
@@ -215,6 +231,17 @@ fsp_result fsp_text_int(fsp_text *t, long lo, long hi, int *v, const char *field
     return FSP_OK;
 }
 
+fsp_result fsp_text_count(fsp_text *t, long lo, long hi, int *v, const char *field,
+                          fsp_diag *diag)
+{
+    fsp_result r = fsp_text_int(t, lo, hi, v, field, diag);
+    /* The integer reader leaves the offending word in t->word; it is all digits here. */
+    if (r == FSP_E_RANGE && t->word[0] != '-' && strtod(t->word, NULL) > (double)hi)
+        return fsp_text_fail(t, diag, FSP_E_TOO_LARGE, field, "%s: %s exceeds the maximum %ld",
+                             field, t->word, hi);
+    return r;
+}
+
 fsp_result fsp_text_name(fsp_text *t, char *out, size_t cap, const char *field, fsp_diag *diag)
 {
     const char *w;
@@ -226,6 +253,12 @@ fsp_result fsp_text_name(fsp_text *t, char *out, size_t cap, const char *field, 
         t->lp = w;
         return fsp_text_fail(t, diag, FSP_E_TOO_LARGE, field, "%s: name longer than %zu bytes",
                              field, cap - 1);
+    }
+    if (memchr(w, '\0', n)) {
+        /* A NUL would silently shorten the name (to "" even), which then reads differently. */
+        t->lp = w;
+        return fsp_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: the name holds a NUL byte",
+                             field);
     }
     memcpy(out, w, n);
     out[n] = '\0';

@@ -41,7 +41,11 @@ int fsp_text_line_done(const fsp_text *t);
 /* Number readers: on failure they fill `diag` with the line, column and `field`. */
 fsp_result fsp_text_real(fsp_text *t, fsp_real *v, const char *field, fsp_diag *diag);
 fsp_result fsp_text_int(fsp_text *t, long lo, long hi, int *v, const char *field, fsp_diag *diag);
-/* A word of at most cap-1 characters copied into out. */
+/* A count: like fsp_text_int, but a value above hi (however many digits) is
+ * FSP_E_TOO_LARGE; one below lo stays FSP_E_RANGE. */
+fsp_result fsp_text_count(fsp_text *t, long lo, long hi, int *v, const char *field,
+                          fsp_diag *diag);
+/* A word of at most cap-1 characters, holding no NUL byte, copied into out. */
 fsp_result fsp_text_name(fsp_text *t, char *out, size_t cap, const char *field, fsp_diag *diag);
 
 /* FSP_E_SYNTAX when the current line has words left. */
