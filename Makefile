@@ -106,7 +106,7 @@ demo:
 	$(FACERENDER) demo -o demo
 
 fuzz:
-	$(MAKE) B=$(B)/libfuzzer CC=clang EXTRA="-fsanitize=fuzzer-no-link,address,undefined" $(CORE_LIB)
+	$(MAKE) B=$(B)/libfuzzer CC=clang EXTRA="-fsanitize=fuzzer-no-link,address,undefined" $(B)/libfuzzer/libfacespline.a
 	@for f in $(FUZZ_SRC); do n=$$(basename $$f .c); \
 	  echo "== $$n"; \
 	  clang $(CPPFLAGS) -fsanitize=fuzzer,address,undefined -g -O1 $$f $(B)/libfuzzer/libfacespline.a -lm -o $(B)/libfuzzer/$$n || exit 1; \
