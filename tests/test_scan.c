@@ -1,0 +1,537 @@
+/* tests/test_scan.c — the range grid and its `facespline-grid 1` format (src/scan.c). */
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "testutil.h"
+
+/* fsp_scan is about 10 MB: the suite's scans are static. */
+static fsp_scan scan_a, scan_b, scan_ref;
+
+/* ---- building files line by line ---- */
+
+#define MAX_LINES 512
+typedef struct lines {
+    int n;
+    char s[MAX_LINES][128];
+} lines;
+static lines file_lines;
+
+static void lines_add(lines *l, const char *fmt, ...)
+{
+    va_list ap;
+    assert_true(l->n < MAX_LINES);
+    va_start(ap, fmt);
+    vsnprintf(l->s[l->n++], sizeof l->s[0], fmt, ap);
+    va_end(ap);
+}
+
+static void lines_set(lines *l, int i, const char *text)
+{
+    assert_true(i < l->n);
+    snprintf(l->s[i], sizeof l->s[0], "%s", text);
+}
+
+static void lines_insert(lines *l, int at, const char *text)
+{
+    assert_true(l->n < MAX_LINES && at <= l->n);
+    memmove(l->s[at + 1], l->s[at], sizeof l->s[0] * (size_t)(l->n - at));
+    l->n++;
+    lines_set(l, at, text);
+}
+
+/* The lines joined with `eol` after each, in a malloc'd buffer of exactly *len bytes
+ * (no NUL after it, so an over-read is caught by AddressSanitizer). */
+static char *lines_join(const lines *l, const char *eol, size_t *len)
+{
+    size_t n = 0, k;
+    char *buf, *p;
+    int i;
+    for (i = 0; i < l->n; i++)
+        n += strlen(l->s[i]) + strlen(eol);
+    buf = malloc(n ? n : 1);
+    assert_non_null(buf);
+    for (i = 0, p = buf; i < l->n; i++) {
+        k = strlen(l->s[i]);
+        memcpy(p, l->s[i], k);
+        p += k;
+        memcpy(p, eol, strlen(eol));
+        p += strlen(eol);
+    }
+    *len = n;
+    return buf;
+}
+
+static char *exact_copy(const char *s, size_t len)
+{
+    char *p = malloc(len ? len : 1);
+    assert_non_null(p);
+    memcpy(p, s, len);
+    return p;
+}
+
+/* Sample (r, c) of the hand-made grids: values exact in binary, so the expected doubles
+ * are known without parsing: x = c / 4, y = -r / 2, z = (r + c) / 8, colour r/8, c/8, 1. */
+static double sx(int r, int c) { (void)r; return c / 4.0; }
+static double sy(int r, int c) { (void)c; return -r / 2.0; }
+static double sz(int r, int c) { return (r + c) / 8.0; }
+
+/* A valid grid: header, size, optional cylinder, rows x cols samples (sample `gap` is
+ * "nan" when gap >= 0). Samples start at line index 2 + has_cylinder. */
+static void make_grid(lines *l, int rows, int cols, int color, int cylinder, int gap)
+{
+    int r, c;
+    l->n = 0;
+    lines_add(l, "facespline-grid 1");
+    lines_add(l, "size %d %d", rows, cols);
+    if (cylinder)
+        lines_add(l, "cylinder 0.5 -0.25 -1.5 0.125");
+    for (r = 0; r < rows; r++)
+        for (c = 0; c < cols; c++) {
+            if (r * cols + c == gap)
+                lines_add(l, "nan");
+            else if (color)
+                lines_add(l, "%g %g %g %g %g 1", sx(r, c), sy(r, c), sz(r, c), r / 8.0, c / 8.0);
+            else
+                lines_add(l, "%g %g %g", sx(r, c), sy(r, c), sz(r, c));
+        }
+}
+
+static fsp_result read_lines(fsp_scan *s, const lines *l, const char *eol, fsp_diag *d)
+{
+    size_t len;
+    char *buf = lines_join(l, eol, &len);
+    fsp_result r = fsp_scan_read(s, buf, len, d);
+    free(buf);
+    return r;
+}
+
+static fsp_result read_text(fsp_scan *s, const char *text, fsp_diag *d)
+{
+    size_t len = strlen(text);
+    char *buf = exact_copy(text, len);
+    fsp_result r = fsp_scan_read(s, buf, len, d);
+    free(buf);
+    return r;
+}
+
+/* ---- valid input ---- */
+
+static void scan_read_gives_the_samples_colours_and_cylinder_of_a_small_grid(void **state)
+{
+    fsp_diag d;
+    int r, c;
+    (void)state;
+    make_grid(&file_lines, 4, 5, 1, 1, 7);
+    test_poison(&scan_a, sizeof scan_a);
+    assert_ok(read_lines(&scan_a, &file_lines, "\n", &d), &d);
+    assert_int_equal(scan_a.rows, 4);
+    assert_int_equal(scan_a.cols, 5);
+    assert_int_equal(scan_a.has_color, 1);
+    assert_int_equal(scan_a.has_cylinder, 1);
+    assert_true(scan_a.cylinder[0] == 0.5 && scan_a.cylinder[1] == -0.25 &&
+                scan_a.cylinder[2] == -1.5 && scan_a.cylinder[3] == 0.125);
+    for (r = 0; r < 4; r++)
+        for (c = 0; c < 5; c++) {
+            int i = r * 5 + c;
+            if (i == 7) {
+                assert_int_equal(scan_a.valid[i], 0);
+                continue;
+            }
+            assert_int_equal(scan_a.valid[i], 1);
+            assert_true(scan_a.xyz[i][0] == sx(r, c));
+            assert_true(scan_a.xyz[i][1] == sy(r, c));
+            assert_true(scan_a.xyz[i][2] == sz(r, c));
+            assert_true(scan_a.rgb[i][0] == (float)(r / 8.0));
+            assert_true(scan_a.rgb[i][1] == (float)(c / 8.0));
+            assert_true(scan_a.rgb[i][2] == 1.0f);
+        }
+    assert_int_equal(fsp_scan_count_valid(&scan_a), 19);
+}
+
+static void scan_read_accepts_a_grid_without_colour_or_cylinder(void **state)
+{
+    fsp_diag d;
+    (void)state;
+    make_grid(&file_lines, 3, 2, 0, 0, -1);
+    assert_ok(read_lines(&scan_a, &file_lines, "\n", &d), &d);
+    assert_int_equal(scan_a.has_color, 0);
+    assert_int_equal(scan_a.has_cylinder, 0);
+    assert_int_equal(fsp_scan_count_valid(&scan_a), 6);
+    assert_true(scan_a.xyz[5][0] == sx(2, 1) && scan_a.xyz[5][2] == sz(2, 1));
+}
+
+static void scan_read_accepts_comments_blank_lines_and_cylinder_before_size(void **state)
+{
+    static const char text[] =
+        "facespline-grid 1 # a comment on the header\n"
+        "\n"
+        "# a whole-line comment\n"
+        "cylinder 1 2 3 4\n"
+        "   size 1 2   # rows cols\n"
+        "\t\n"
+        "nan # missing\n"
+        "\n"
+        "  0.5 -0.5 2  \n"
+        "# trailing comment";
+    fsp_diag d;
+    (void)state;
+    assert_ok(read_text(&scan_a, text, &d), &d);
+    assert_int_equal(scan_a.rows, 1);
+    assert_int_equal(scan_a.cols, 2);
+    assert_int_equal(scan_a.valid[0], 0);
+    assert_int_equal(scan_a.valid[1], 1);
+    assert_true(scan_a.xyz[1][0] == 0.5 && scan_a.xyz[1][1] == -0.5 && scan_a.xyz[1][2] == 2.0);
+    assert_true(scan_a.cylinder[3] == 4.0);
+}
+
+static void scan_read_gives_identical_results_for_crlf_and_lf(void **state)
+{
+    fsp_diag d;
+    (void)state;
+    make_grid(&file_lines, 6, 7, 1, 1, 11);
+    test_poison(&scan_a, sizeof scan_a);
+    test_poison(&scan_b, sizeof scan_b);
+    assert_ok(read_lines(&scan_a, &file_lines, "\n", &d), &d);
+    assert_ok(read_lines(&scan_b, &file_lines, "\r\n", &d), &d);
+    assert_memory_equal(&scan_a, &scan_b, sizeof scan_a);
+}
+
+static void scan_read_never_reads_past_an_unterminated_buffer(void **state)
+{
+    static const char text[] = "facespline-grid 1\nsize 1 1\n0 0 0.5"; /* no final LF */
+    fsp_diag d;
+    (void)state;
+    assert_ok(read_text(&scan_a, text, &d), &d); /* read_text gives exactly strlen bytes */
+    assert_true(scan_a.xyz[0][2] == 0.5);
+    /* The same bytes followed by more digits in memory: only the length counts. */
+    {
+        static const char longer[] = "facespline-grid 1\nsize 1 1\n0 0 0.5999";
+        char *buf = exact_copy(longer, sizeof text - 1);
+        assert_ok(fsp_scan_read(&scan_a, buf, sizeof text - 1, &d), &d);
+        assert_true(scan_a.xyz[0][2] == 0.5);
+        free(buf);
+    }
+}
+
+static void scan_read_accepts_the_largest_grid_and_rejects_one_more_row(void **state)
+{
+    /* 512 x 512 "nan" lines: the maximum the header allows. */
+    const size_t n = 512u * 512u;
+    const char head[] = "facespline-grid 1\nsize 512 512\n";
+    size_t len = sizeof head - 1 + 4 * n, i;
+    char *buf = malloc(len);
+    fsp_diag d;
+    (void)state;
+    assert_non_null(buf);
+    memcpy(buf, head, sizeof head - 1);
+    for (i = 0; i < n; i++)
+        memcpy(buf + sizeof head - 1 + 4 * i, "nan\n", 4);
+    assert_ok(fsp_scan_read(&scan_a, buf, len, &d), &d);
+    assert_int_equal(scan_a.rows * scan_a.cols, 512 * 512);
+    assert_int_equal(fsp_scan_count_valid(&scan_a), 0);
+    memcpy(buf + 18, "size 513 512", 12);
+    assert_result(fsp_scan_read(&scan_a, buf, len, &d), FSP_E_TOO_LARGE, &d);
+    assert_int_equal(d.line, 2);
+    free(buf);
+}
+
+/* ---- the bad-input table ---- */
+
+typedef struct bad_row {
+    const char *text;
+    fsp_result want;
+    int line;
+    const char *field;
+} bad_row;
+
+static const bad_row bad_rows[] = {
+    /* empty, magic, version */
+    { "", FSP_E_TRUNCATED, 1, "magic" },
+    { "facespline-mask 1\nsize 1 1\n0 0 0\n", FSP_E_MAGIC, 1, "magic" },
+    { "FACESPLINE-GRID 1\nsize 1 1\n0 0 0\n", FSP_E_MAGIC, 1, "magic" },
+    { "facespline-grid 2\nsize 1 1\n0 0 0\n", FSP_E_VERSION, 1, "version" },
+    { "facespline-grid 99999999999\nsize 1 1\n0 0 0\n", FSP_E_VERSION, 1, "version" },
+    { "facespline-grid 1 2\nsize 1 1\n0 0 0\n", FSP_E_SYNTAX, 1, "version" },
+    /* NaN and Inf: "nan" alone marks a missing sample, inside a sample it is not finite */
+    { "facespline-grid 1\nsize 1 2\n0 nan 0\n0 0 0\n", FSP_E_NOT_FINITE, 3, "xyz" },
+    { "facespline-grid 1\nsize 1 1\ninf 0 0\n", FSP_E_NOT_FINITE, 3, "xyz" },
+    { "facespline-grid 1\nsize 1 1\n0 0 -1e999\n", FSP_E_NOT_FINITE, 3, "xyz" },
+    { "facespline-grid 1\nsize 1 1\n0 0 0 0.5 inf 0.5\n", FSP_E_NOT_FINITE, 3, "rgb" },
+    { "facespline-grid 1\nsize 1 1\n0 0 0 NaN 0 0\n", FSP_E_NOT_FINITE, 3, "rgb" },
+    { "facespline-grid 1\ncylinder 0 0 nan 0\nsize 1 1\n0 0 0\n", FSP_E_NOT_FINITE, 2, "cylinder" },
+    { "facespline-grid 1\nsize 1 1\n-nan\n", FSP_E_NOT_FINITE, 3, "xyz" },
+    /* huge counts */
+    { "facespline-grid 1\nsize 100000 100000\n", FSP_E_TOO_LARGE, 2, "size" },
+    { "facespline-grid 1\nsize 513 1\n", FSP_E_TOO_LARGE, 2, "size" },
+    { "facespline-grid 1\nsize 1 513\n", FSP_E_TOO_LARGE, 2, "size" },
+    { "facespline-grid 1\nsize 4 99999999999999999999\n", FSP_E_TOO_LARGE, 2, "size" },
+    { "facespline-grid 1\nsize 2147483648 4\n", FSP_E_TOO_LARGE, 2, "size" },
+    { "facespline-grid 1\nsize 0 4\n", FSP_E_RANGE, 2, "size" },
+    { "facespline-grid 1\nsize 4 -4\n", FSP_E_RANGE, 2, "size" },
+    { "facespline-grid 1\nsize 4\n", FSP_E_SYNTAX, 2, "size" },
+    { "facespline-grid 1\nsize four 4\n", FSP_E_SYNTAX, 2, "size" },
+    /* trailing garbage after an entry */
+    { "facespline-grid 1\nsize 1 1 1\n0 0 0\n", FSP_E_SYNTAX, 2, "size" },
+    { "facespline-grid 1\ncylinder 1 2 3 4 5\nsize 1 1\n0 0 0\n", FSP_E_SYNTAX, 2, "cylinder" },
+    { "facespline-grid 1\nsize 1 1\nnan x\n", FSP_E_SYNTAX, 3, "sample" },
+    { "facespline-grid 1\nsize 1 1\n0 0 0 1 1 1 7\n", FSP_E_SYNTAX, 3, "sample" },
+    { "facespline-grid 1\nsize 1 1\n0 0 0junk\n", FSP_E_SYNTAX, 3, "xyz" },
+    { "facespline-grid 1\nsize 1 1\n0 0 0\n0 0 0\n", FSP_E_SYNTAX, 4, "sample" },
+    { "facespline-grid 1\nsize 1 1\nnan\nnan\n", FSP_E_SYNTAX, 4, "sample" },
+    /* wrong number of values, mixed colour */
+    { "facespline-grid 1\nsize 1 1\n0 0\n", FSP_E_SYNTAX, 3, "xyz" },
+    { "facespline-grid 1\nsize 1 1\n0 0 0 1\n", FSP_E_SYNTAX, 3, "rgb" },
+    { "facespline-grid 1\nsize 1 2\n0 0 0 1 1 1\n0 0 0\n", FSP_E_SYNTAX, 4, "rgb" },
+    { "facespline-grid 1\nsize 1 3\n0 0 0\nnan\n0 0 0 1 1 1\n", FSP_E_SYNTAX, 5, "rgb" },
+    /* duplicates, missing entries */
+    { "facespline-grid 1\nsize 1 1\nsize 1 1\n0 0 0\n", FSP_E_DUPLICATE, 3, "size" },
+    { "facespline-grid 1\ncylinder 0 0 0 0\nsize 1 1\ncylinder 0 0 0 0\n0 0 0\n",
+      FSP_E_DUPLICATE, 4, "cylinder" },
+    { "facespline-grid 1\n0 0 0\n", FSP_E_MISSING, 2, "size" },
+    { "facespline-grid 1\ncylinder 0 0 0 0\nnan\n", FSP_E_MISSING, 3, "size" },
+    /* out of range: colour outside 0..1 */
+    { "facespline-grid 1\nsize 1 1\n0 0 0 1.5 0 0\n", FSP_E_RANGE, 3, "rgb" },
+    { "facespline-grid 1\nsize 1 1\n0 0 0 0 0 -0.001\n", FSP_E_RANGE, 3, "rgb" },
+    /* truncated: the line after the last one is reported */
+    { "facespline-grid 1\n", FSP_E_TRUNCATED, 2, "size" },
+    { "facespline-grid 1\nsize 2 2\n", FSP_E_TRUNCATED, 3, "sample" },
+    { "facespline-grid 1\nsize 2 2\n0 0 0\nnan\n0 0 0", FSP_E_TRUNCATED, 6, "sample" },
+    { "facespline-grid 1\nsize 1 1\n0 0 1e\n", FSP_E_SYNTAX, 3, "xyz" },
+};
+
+static void scan_read_rejects_each_row_of_the_bad_input_table_with_its_code_and_line(void **state)
+{
+    size_t i;
+    (void)state;
+    for (i = 0; i < sizeof bad_rows / sizeof bad_rows[0]; i++) {
+        const bad_row *b = &bad_rows[i];
+        fsp_diag d;
+        memset(&d, 0x5a, sizeof d);
+        test_poison(&scan_a, sizeof scan_a);
+        test_poison(&scan_ref, sizeof scan_ref);
+        if (read_text(&scan_a, b->text, &d) != b->want || d.line != b->line ||
+            strcmp(d.field, b->field) != 0) {
+            print_error("row %zu: %s\n", i, b->text);
+            print_error("  want %s line %d field '%s'\n", fsp_result_name(b->want), b->line,
+                        b->field);
+        }
+        assert_result(read_text(&scan_a, b->text, &d), b->want, &d);
+        assert_int_equal(d.line, b->line);
+        assert_string_equal(d.field, b->field);
+        assert_true(d.message[0] != '\0');
+        /* a failing read leaves the scan as it was, byte for byte */
+        assert_memory_equal(&scan_a, &scan_ref, sizeof scan_a);
+    }
+}
+
+static void scan_read_rejects_a_wrong_version_on_line_1(void **state)
+{
+    fsp_diag d;
+    (void)state;
+    make_grid(&file_lines, 2, 2, 0, 0, -1);
+    lines_set(&file_lines, 0, "facespline-grid 3");
+    assert_result(read_lines(&scan_a, &file_lines, "\n", &d), FSP_E_VERSION, &d);
+    assert_int_equal(d.line, 1);
+    assert_int_equal(d.column, 17);
+    assert_string_equal(d.field, "version");
+}
+
+static void scan_read_reports_the_line_of_a_bad_sample_counting_comments(void **state)
+{
+    fsp_diag d;
+    (void)state;
+    make_grid(&file_lines, 3, 3, 0, 1, -1);
+    lines_insert(&file_lines, 4, "# a comment line");
+    lines_insert(&file_lines, 5, "");
+    lines_set(&file_lines, 8, "1 2 x"); /* the fifth sample, on physical line 9 */
+    assert_result(read_lines(&scan_a, &file_lines, "\r\n", &d), FSP_E_SYNTAX, &d);
+    assert_int_equal(d.line, 9);
+    assert_int_equal(d.column, 5);
+    assert_string_equal(d.field, "xyz");
+}
+
+static void scan_read_rejects_every_truncation_at_a_line_end(void **state)
+{
+    /* A grid file of header, size, cylinder and 12 sample lines: every sample line is
+     * required, so no prefix that stops before the last sample is a valid file. Each
+     * prefix of k whole lines must say the input ends, at line k + 1. */
+    size_t len, i;
+    char *full;
+    fsp_diag d;
+    int eol;
+    (void)state;
+    for (eol = 0; eol < 2; eol++) {
+        make_grid(&file_lines, 3, 4, 1, 1, 5);
+        full = lines_join(&file_lines, eol ? "\r\n" : "\n", &len);
+        int k = 0;
+        for (i = 0; i < len; i++) {
+            char *prefix;
+            if (full[i] != '\n')
+                continue;
+            k++;
+            if (i + 1 == len)
+                break; /* the whole file */
+            prefix = exact_copy(full, i + 1);
+            memset(&d, 0, sizeof d);
+            test_poison(&scan_a, 4096);
+            assert_result(fsp_scan_read(&scan_a, prefix, i + 1, &d), FSP_E_TRUNCATED, &d);
+            assert_int_equal(d.line, k + 1);
+            assert_string_equal(d.field, k == 1 ? "size" : "sample");
+            free(prefix);
+        }
+        assert_int_equal(k, 15);
+        assert_ok(fsp_scan_read(&scan_a, full, len, &d), &d);
+        free(full);
+    }
+}
+
+/* ---- init, write, round trip ---- */
+
+static void scan_init_gives_an_empty_grid_and_rejects_bad_sizes(void **state)
+{
+    (void)state;
+    test_poison(&scan_a, sizeof scan_a);
+    assert_ok(fsp_scan_init(&scan_a, 3, 4), NULL);
+    assert_int_equal(scan_a.rows, 3);
+    assert_int_equal(scan_a.cols, 4);
+    assert_int_equal(scan_a.has_color, 0);
+    assert_int_equal(scan_a.has_cylinder, 0);
+    assert_int_equal(fsp_scan_count_valid(&scan_a), 0);
+    assert_int_equal(fsp_scan_init(&scan_a, 0, 4), FSP_E_RANGE);
+    assert_int_equal(fsp_scan_init(&scan_a, 4, 513), FSP_E_RANGE);
+    assert_int_equal(fsp_scan_init(&scan_a, 513, 4), FSP_E_RANGE);
+}
+
+static double wide_random(test_rng *rng)
+{
+    /* mantissas at full precision over many exponents, and some exact values */
+    double v = test_rng_uniform(rng, -1.0, 1.0);
+    switch (test_rng_next(rng) % 6) {
+    case 0: return v * 1e-200;
+    case 1: return v * 1e200;
+    case 2: return (double)(int)(v * 100.0) / 4.0;
+    case 3: return v == 0.0 ? -0.0 : v * 1e-5;
+    default: return v * 3.0;
+    }
+}
+
+static void fill_random_scan(fsp_scan *s, test_rng *rng, int rows, int cols, int color)
+{
+    int i;
+    assert_ok(fsp_scan_init(s, rows, cols), NULL);
+    s->has_color = color;
+    s->has_cylinder = (int)(test_rng_next(rng) & 1);
+    if (s->has_cylinder)
+        for (i = 0; i < 4; i++)
+            s->cylinder[i] = wide_random(rng);
+    for (i = 0; i < rows * cols; i++) {
+        s->valid[i] = test_rng_next(rng) % 5 != 0;
+        if (!s->valid[i])
+            continue;
+        s->xyz[i][0] = wide_random(rng);
+        s->xyz[i][1] = wide_random(rng);
+        s->xyz[i][2] = wide_random(rng);
+        if (color) {
+            s->rgb[i][0] = (float)test_rng_uniform(rng, 0.0, 1.0);
+            s->rgb[i][1] = (float)test_rng_uniform(rng, 0.0, 1.0);
+            s->rgb[i][2] = i % 7 ? (float)test_rng_uniform(rng, 0.0, 1.0) : 1.0f;
+        }
+    }
+}
+
+static void expect_same_scan(const fsp_scan *a, const fsp_scan *b)
+{
+    int i, n = a->rows * a->cols;
+    assert_int_equal(a->rows, b->rows);
+    assert_int_equal(a->cols, b->cols);
+    assert_int_equal(a->has_color, b->has_color);
+    assert_int_equal(a->has_cylinder, b->has_cylinder);
+    assert_memory_equal(a->cylinder, b->cylinder, sizeof a->cylinder);
+    for (i = 0; i < n; i++) {
+        assert_int_equal(a->valid[i], b->valid[i]);
+        if (!a->valid[i])
+            continue;
+        assert_memory_equal(a->xyz[i], b->xyz[i], sizeof a->xyz[i]);
+        if (a->has_color)
+            assert_memory_equal(a->rgb[i], b->rgb[i], sizeof a->rgb[i]);
+    }
+}
+
+static void scan_write_then_read_gives_bit_identical_random_grids(void **state)
+{
+    test_rng rng = { 7 };
+    int trial;
+    (void)state;
+    for (trial = 0; trial < 12; trial++) {
+        test_buf out = { 0 };
+        fsp_diag d;
+        char *buf;
+        int rows = 1 + (int)(test_rng_next(&rng) % 20), cols = 1 + (int)(test_rng_next(&rng) % 20);
+        fill_random_scan(&scan_a, &rng, rows, cols, trial % 3 != 0);
+        assert_ok(fsp_scan_write(&scan_a, test_buf_sink, &out), NULL);
+        buf = exact_copy(out.data, out.len);
+        test_poison(&scan_b, sizeof scan_b);
+        assert_ok(fsp_scan_read(&scan_b, buf, out.len, &d), &d);
+        expect_same_scan(&scan_a, &scan_b);
+        free(buf);
+        test_buf_free(&out);
+    }
+}
+
+static void scan_write_gives_the_documented_text(void **state)
+{
+    test_buf out = { 0 };
+    (void)state;
+    assert_ok(fsp_scan_init(&scan_a, 1, 2), NULL);
+    scan_a.has_color = 1;
+    scan_a.valid[0] = 1;
+    scan_a.xyz[0][0] = 0.1;
+    scan_a.xyz[0][1] = -2.0;
+    scan_a.xyz[0][2] = 1.0 / 3.0;
+    scan_a.rgb[0][0] = 0.5f;
+    scan_a.rgb[0][1] = 0.0f;
+    scan_a.rgb[0][2] = 1.0f;
+    assert_ok(fsp_scan_write(&scan_a, test_buf_sink, &out), NULL);
+    assert_string_equal(out.data, "facespline-grid 1\nsize 1 2\n"
+                                  "0.1 -2 0.33333333333333331 0.5 0 1\nnan\n");
+    test_buf_free(&out);
+}
+
+static int failing_sink(void *user, const char *data, size_t len)
+{
+    (void)user;
+    (void)data;
+    (void)len;
+    return -1;
+}
+
+static void scan_write_reports_a_failing_sink_as_io(void **state)
+{
+    (void)state;
+    assert_ok(fsp_scan_init(&scan_a, 2, 2), NULL);
+    assert_int_equal(fsp_scan_write(&scan_a, failing_sink, NULL), FSP_E_IO);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(scan_read_gives_the_samples_colours_and_cylinder_of_a_small_grid),
+        cmocka_unit_test(scan_read_accepts_a_grid_without_colour_or_cylinder),
+        cmocka_unit_test(scan_read_accepts_comments_blank_lines_and_cylinder_before_size),
+        cmocka_unit_test(scan_read_gives_identical_results_for_crlf_and_lf),
+        cmocka_unit_test(scan_read_never_reads_past_an_unterminated_buffer),
+        cmocka_unit_test(scan_read_accepts_the_largest_grid_and_rejects_one_more_row),
+        cmocka_unit_test(scan_read_rejects_each_row_of_the_bad_input_table_with_its_code_and_line),
+        cmocka_unit_test(scan_read_rejects_a_wrong_version_on_line_1),
+        cmocka_unit_test(scan_read_reports_the_line_of_a_bad_sample_counting_comments),
+        cmocka_unit_test(scan_read_rejects_every_truncation_at_a_line_end),
+        cmocka_unit_test(scan_init_gives_an_empty_grid_and_rejects_bad_sizes),
+        cmocka_unit_test(scan_write_then_read_gives_bit_identical_random_grids),
+        cmocka_unit_test(scan_write_gives_the_documented_text),
+        cmocka_unit_test(scan_write_reports_a_failing_sink_as_io),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
