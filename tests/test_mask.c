@@ -1,0 +1,896 @@
+/* tests/test_mask.c — the canonical mask: knots, trims, `facespline-mask 1`, tessellation
+ * (src/mask.c). */
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "testutil.h"
+
+/* ---- building files line by line ---- */
+
+#define MAX_LINES 400
+typedef struct lines {
+    int n;
+    char s[MAX_LINES][320];
+} lines;
+static lines file_lines;
+
+static void lines_add(lines *l, const char *fmt, ...)
+{
+    va_list ap;
+    assert_true(l->n < MAX_LINES);
+    va_start(ap, fmt);
+    vsnprintf(l->s[l->n++], sizeof l->s[0], fmt, ap);
+    va_end(ap);
+}
+
+static void lines_set(lines *l, int i, const char *text)
+{
+    assert_true(i < l->n);
+    snprintf(l->s[i], sizeof l->s[0], "%s", text);
+}
+
+static void lines_insert(lines *l, int at, const char *text)
+{
+    assert_true(l->n < MAX_LINES && at <= l->n);
+    memmove(l->s[at + 1], l->s[at], sizeof l->s[0] * (size_t)(l->n - at));
+    l->n++;
+    lines_set(l, at, text);
+}
+
+static void lines_delete(lines *l, int at)
+{
+    assert_true(at < l->n);
+    memmove(l->s[at], l->s[at + 1], sizeof l->s[0] * (size_t)(l->n - at - 1));
+    l->n--;
+}
+
+/* The lines joined with `eol` after each, in a malloc'd buffer of exactly *len bytes
+ * (no NUL after it, so an over-read is caught by AddressSanitizer). */
+static char *lines_join(const lines *l, const char *eol, size_t *len)
+{
+    size_t n = 0, k;
+    char *buf, *p;
+    int i;
+    for (i = 0; i < l->n; i++)
+        n += strlen(l->s[i]) + strlen(eol);
+    buf = malloc(n ? n : 1);
+    assert_non_null(buf);
+    for (i = 0, p = buf; i < l->n; i++) {
+        k = strlen(l->s[i]);
+        memcpy(p, l->s[i], k);
+        p += k;
+        memcpy(p, eol, strlen(eol));
+        p += strlen(eol);
+    }
+    *len = n;
+    return buf;
+}
+
+static char *exact_copy(const char *s, size_t len)
+{
+    char *p = malloc(len ? len : 1);
+    assert_non_null(p);
+    memcpy(p, s, len);
+    return p;
+}
+
+/* Control point (r, c) of the hand-made masks, exact in binary: the plane-like net
+ * x = c - 7.5, y = 6 - r, z = (r mod 3) / 4, s = c / 16, t = r / 8. */
+static double cpv(int r, int c, int i)
+{
+    switch (i) {
+    case 0: return c - 7.5;
+    case 1: return 6.0 - r;
+    case 2: return (r % 3) / 4.0;
+    case 3: return c / 16.0;
+    default: return r / 8.0;
+    }
+}
+
+#define CP_LINE(r, c) (5 + 16 * (r) + (c)) /* index of cp (r, c) in make_mask's lines */
+
+/* Header (5 lines), then the 208 cp lines in row-major order. */
+static void make_mask(lines *l)
+{
+    int r, c;
+    l->n = 0;
+    lines_add(l, "facespline-mask 1");
+    lines_add(l, "order 4 4");
+    lines_add(l, "size 13 16");
+    lines_add(l, "knots-u 0 0 0 0 1 2 3 4 5 6 7 8 9 10 10 10 10");
+    lines_add(l, "knots-w 0 0 0 0 1 2 3 4 5 6 7 8 9 10 11 12 13 13 13 13");
+    for (r = 0; r < 13; r++)
+        for (c = 0; c < 16; c++)
+            lines_add(l, "cp %d %d %g %g %g %g %g", r, c, cpv(r, c, 0), cpv(r, c, 1),
+                      cpv(r, c, 2), cpv(r, c, 3), cpv(r, c, 4));
+}
+
+static fsp_result read_lines(fsp_mask *m, const lines *l, const char *eol, fsp_diag *d)
+{
+    size_t len;
+    char *buf = lines_join(l, eol, &len);
+    fsp_result r = fsp_mask_read(m, buf, len, d);
+    free(buf);
+    return r;
+}
+
+static void expect_hand_made_cps(const fsp_mask *m)
+{
+    int r, c, i;
+    for (r = 0; r < 13; r++)
+        for (c = 0; c < 16; c++)
+            for (i = 0; i < 5; i++)
+                assert_true(m->cp[r][c][i] == cpv(r, c, i));
+}
+
+/* ---- knots, init ---- */
+
+static void mask_knots_are_the_canonical_clamped_uniform_vectors(void **state)
+{
+    static const fsp_real u[17] = { 0, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 10, 10, 10 };
+    static const fsp_real w[20] = { 0, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 13, 13, 13 };
+    (void)state;
+    assert_memory_equal(fsp_mask_knots_u(), u, sizeof u);
+    assert_memory_equal(fsp_mask_knots_w(), w, sizeof w);
+}
+
+static void mask_init_gives_zero_points_no_trims_and_no_texture(void **state)
+{
+    static fsp_mask m;
+    int r, c, i;
+    (void)state;
+    test_poison(&m, sizeof m);
+    fsp_mask_init(&m);
+    for (r = 0; r < 13; r++)
+        for (c = 0; c < 16; c++)
+            for (i = 0; i < 5; i++)
+                assert_true(m.cp[r][c][i] == 0.0);
+    assert_int_equal(m.ntrims, 0);
+    assert_string_equal(m.texture, "");
+}
+
+/* ---- reading ---- */
+
+static void mask_read_gives_the_control_points_of_a_hand_made_file(void **state)
+{
+    static fsp_mask m;
+    fsp_diag d;
+    (void)state;
+    make_mask(&file_lines);
+    test_poison(&m, sizeof m);
+    assert_ok(read_lines(&m, &file_lines, "\n", &d), &d);
+    expect_hand_made_cps(&m);
+    assert_int_equal(m.ntrims, 0);
+    assert_string_equal(m.texture, "");
+}
+
+static void mask_read_gives_trims_and_texture(void **state)
+{
+    static fsp_mask m;
+    fsp_diag d;
+    (void)state;
+    make_mask(&file_lines);
+    lines_add(&file_lines, "trim eye 4");
+    lines_add(&file_lines, "3.5 4.5");
+    lines_add(&file_lines, "3.5 5.5");
+    lines_add(&file_lines, "10 13"); /* the domain's corner is inside [0,10] x [0,13] */
+    lines_add(&file_lines, "0 0");
+    lines_add(&file_lines, "texture textures/face.png");
+    lines_add(&file_lines, "trim m 3");
+    lines_add(&file_lines, "7 5");
+    lines_add(&file_lines, "6.75 6.5");
+    lines_add(&file_lines, "7 8");
+    assert_ok(read_lines(&m, &file_lines, "\n", &d), &d);
+    assert_int_equal(m.ntrims, 2);
+    assert_string_equal(m.trims[0].name, "eye");
+    assert_int_equal(m.trims[0].n, 4);
+    assert_true(m.trims[0].uw[0][0] == 3.5 && m.trims[0].uw[0][1] == 4.5);
+    assert_true(m.trims[0].uw[2][0] == 10.0 && m.trims[0].uw[2][1] == 13.0);
+    assert_string_equal(m.trims[1].name, "m");
+    assert_int_equal(m.trims[1].n, 3);
+    assert_true(m.trims[1].uw[1][0] == 6.75 && m.trims[1].uw[1][1] == 6.5);
+    assert_string_equal(m.texture, "textures/face.png");
+}
+
+static void mask_read_accepts_cps_in_any_order_with_comments_and_blank_lines(void **state)
+{
+    static fsp_mask a, b;
+    fsp_diag d;
+    int i;
+    (void)state;
+    make_mask(&file_lines);
+    assert_ok(read_lines(&a, &file_lines, "\n", &d), &d);
+    for (i = 0; i < 104; i++) { /* reverse the cp lines */
+        char tmp[320];
+        memcpy(tmp, file_lines.s[5 + i], sizeof tmp);
+        memcpy(file_lines.s[5 + i], file_lines.s[212 - i], sizeof tmp);
+        memcpy(file_lines.s[212 - i], tmp, sizeof tmp);
+    }
+    lines_insert(&file_lines, 1, "# comment");
+    lines_insert(&file_lines, 2, "");
+    lines_insert(&file_lines, 100, "   # indented comment");
+    strcat(file_lines.s[50], "   # a comment after an entry");
+    lines_add(&file_lines, "");
+    lines_add(&file_lines, "# end");
+    test_poison(&b, sizeof b);
+    assert_ok(read_lines(&b, &file_lines, "\n", &d), &d);
+    expect_hand_made_cps(&b);
+    assert_memory_equal(&a, &b, sizeof a);
+}
+
+static void mask_read_gives_identical_results_for_crlf_and_lf(void **state)
+{
+    static fsp_mask a, b;
+    fsp_diag d;
+    (void)state;
+    make_mask(&file_lines);
+    lines_add(&file_lines, "trim t 3");
+    lines_add(&file_lines, "1 1");
+    lines_add(&file_lines, "2 1");
+    lines_add(&file_lines, "2 2");
+    lines_add(&file_lines, "texture a.png");
+    test_poison(&a, sizeof a);
+    test_poison(&b, sizeof b);
+    assert_ok(read_lines(&a, &file_lines, "\n", &d), &d);
+    assert_ok(read_lines(&b, &file_lines, "\r\n", &d), &d);
+    assert_memory_equal(&a, &b, sizeof a);
+    assert_string_equal(b.texture, "a.png"); /* not "a.png\r" */
+}
+
+static void mask_read_never_reads_past_an_unterminated_buffer(void **state)
+{
+    /* The last line, "texture face.png", cut to "texture face": nothing after it counts. */
+    static fsp_mask m;
+    size_t len;
+    char *buf;
+    fsp_diag d;
+    (void)state;
+    make_mask(&file_lines);
+    lines_add(&file_lines, "texture face.png");
+    buf = lines_join(&file_lines, "\n", &len);
+    assert_ok(fsp_mask_read(&m, buf, len - 5, &d), &d);
+    assert_string_equal(m.texture, "face");
+    free(buf);
+}
+
+/* ---- the bad-input table ---- */
+
+enum { SET, INSERT, DELETE, APPEND };
+typedef struct bad_row {
+    int op, at;
+    const char *text; /* APPEND: lines separated by '|' */
+    fsp_result want;
+    int line;
+    const char *field;
+    const char *in_message; /* a substring the message must hold, or NULL */
+} bad_row;
+
+#define TRIM3 "trim a 3|1 1|2 1|2 2"
+
+static const bad_row bad_rows[] = {
+    /* magic and version */
+    { SET, 0, "facespline-grid 1", FSP_E_MAGIC, 1, "magic", NULL },
+    { SET, 0, "facespline-mask 2", FSP_E_VERSION, 1, "version", NULL },
+    { SET, 0, "facespline-mask 0", FSP_E_VERSION, 1, "version", NULL },
+    { SET, 0, "facespline-mask", FSP_E_SYNTAX, 1, "version", NULL },
+    /* NaN and Inf */
+    { SET, CP_LINE(2, 3), "cp 2 3 0 nan 0 0 0", FSP_E_NOT_FINITE, 41, "cp", NULL },
+    { SET, CP_LINE(0, 0), "cp 0 0 inf 0 0 0 0", FSP_E_NOT_FINITE, 6, "cp", NULL },
+    { SET, CP_LINE(12, 15), "cp 12 15 0 0 0 0 1e400", FSP_E_NOT_FINITE, 213, "cp", NULL },
+    { SET, 3, "knots-u 0 0 0 0 1 2 3 4 5 6 7 8 9 nan 10 10 10", FSP_E_NOT_FINITE, 4, "knots-u", NULL },
+    { APPEND, 0, "trim a 3|0 0|inf 1|1 1", FSP_E_NOT_FINITE, 216, "trim u", NULL },
+    { APPEND, 0, "trim a 3|0 0|1 -nan|1 1", FSP_E_NOT_FINITE, 216, "trim w", NULL },
+    /* huge counts */
+    { APPEND, 0, "trim a 1000000000", FSP_E_TOO_LARGE, 214, "trim", NULL },
+    { APPEND, 0, "trim a 99999999999999999999", FSP_E_TOO_LARGE, 214, "trim", NULL },
+    { APPEND, 0, "trim a 129", FSP_E_TOO_LARGE, 214, "trim", NULL },
+    { APPEND, 0, "trim a 2|0 0|1 1", FSP_E_RANGE, 214, "trim", NULL },
+    { APPEND, 0, "trim a -3", FSP_E_RANGE, 214, "trim", NULL },
+    { SET, 2, "size 100000 100000", FSP_E_UNSUPPORTED, 3, "size", NULL },
+    { SET, 2, "size 13 99999999999999999999", FSP_E_TOO_LARGE, 3, "size", NULL },
+    { APPEND, 0, TRIM3 "|trim b 3|1 1|2 1|2 2|trim c 3|1 1|2 1|2 2|trim d 3|1 1|2 1|2 2|"
+                 "trim e 3|1 1|2 1|2 2|trim f 3|1 1|2 1|2 2|trim g 3|1 1|2 1|2 2|"
+                 "trim h 3|1 1|2 1|2 2|trim i 3|1 1|2 1|2 2",
+      FSP_E_TOO_LARGE, 214 + 32, "trim", NULL },
+    { APPEND, 0, "trim a_name_of_exactly_32_characters_ 3|1 1|2 1|2 2", FSP_E_TOO_LARGE, 214, "trim", NULL },
+    /* non-canonical order, size, knots */
+    { SET, 1, "order 3 4", FSP_E_UNSUPPORTED, 2, "order", NULL },
+    { SET, 1, "order 4 5", FSP_E_UNSUPPORTED, 2, "order", NULL },
+    { SET, 2, "size 16 13", FSP_E_UNSUPPORTED, 3, "size", NULL },
+    { SET, 2, "size 13 17", FSP_E_UNSUPPORTED, 3, "size", NULL },
+    { SET, 3, "knots-u 0 0 0 0 1 2 3 4 5 6 7 8 9 10 10 10 11", FSP_E_UNSUPPORTED, 4, "knots-u", NULL },
+    { SET, 3, "knots-u 0 0 0 0 0.5 2 3 4 5 6 7 8 9 10 10 10 10", FSP_E_UNSUPPORTED, 4, "knots-u", NULL },
+    { SET, 4, "knots-w 0 0 0 0 1 2 3 4 5 6 7 8 9 10 11 12 13 13 13 14", FSP_E_UNSUPPORTED, 5, "knots-w", NULL },
+    { SET, 4, "knots-w 0 0 0 1 2 3 4 5 6 7 8 9 10 11 12 13 13 13 13 13", FSP_E_UNSUPPORTED, 5, "knots-w", NULL },
+    { SET, 4, "knots-w 0 0 0 0 1 2 3 4 5 6 7 8 9 10 11 12 13 13 13", FSP_E_SYNTAX, 5, "knots-w", NULL },
+    /* out of range */
+    { SET, CP_LINE(0, 0), "cp 13 0 0 0 0 0 0", FSP_E_RANGE, 6, "cp", NULL },
+    { SET, CP_LINE(0, 0), "cp 0 16 0 0 0 0 0", FSP_E_RANGE, 6, "cp", NULL },
+    { SET, CP_LINE(0, 0), "cp -1 0 0 0 0 0 0", FSP_E_RANGE, 6, "cp", NULL },
+    { APPEND, 0, "trim a 3|0 0|10.5 1|1 1", FSP_E_RANGE, 216, "trim", NULL },
+    { APPEND, 0, "trim a 3|0 0|-0.001 1|1 1", FSP_E_RANGE, 216, "trim", NULL },
+    { APPEND, 0, "trim a 3|0 0|1 1|1 13.0001", FSP_E_RANGE, 217, "trim", NULL },
+    { APPEND, 0, "trim a 3|0 0|1 1|1 -1e-300", FSP_E_RANGE, 217, "trim", NULL },
+    /* trailing garbage and malformed entries */
+    { SET, CP_LINE(0, 0), "cp 0 0 -7.5 6 0 0 0 9", FSP_E_SYNTAX, 6, "cp", NULL },
+    { SET, CP_LINE(0, 1), "cp 0 1 1 2 3 4", FSP_E_SYNTAX, 7, "cp", NULL },
+    { SET, CP_LINE(0, 1), "cp 0 x 1 2 3 4 5", FSP_E_SYNTAX, 7, "cp", NULL },
+    { SET, 1, "order 4 4 4", FSP_E_SYNTAX, 2, "order", NULL },
+    { SET, 4, "knots-w 0 0 0 0 1 2 3 4 5 6 7 8 9 10 11 12 13 13 13 13 13", FSP_E_SYNTAX, 5, "knots-w", NULL },
+    { APPEND, 0, "texture a b", FSP_E_SYNTAX, 214, "texture", NULL },
+    { APPEND, 0, "texture", FSP_E_SYNTAX, 214, "texture", NULL },
+    { APPEND, 0, "trim a 3 x|1 1|2 1|2 2", FSP_E_SYNTAX, 214, "trim", NULL },
+    { APPEND, 0, "trim a 3|1 1 1|2 1|2 2", FSP_E_SYNTAX, 215, "trim", NULL },
+    { APPEND, 0, "trim a 3|1 1|cp 0 0 0 0 0 0 0|2 2", FSP_E_SYNTAX, 216, "trim u", NULL },
+    { APPEND, 0, "colour 1 2 3", FSP_E_SYNTAX, 214, "colour", "colour" },
+    { INSERT, 1, "cpx 0 0 1 2 3 4 5", FSP_E_SYNTAX, 2, "cpx", NULL },
+    /* duplicates */
+    { INSERT, 3, "size 13 16", FSP_E_DUPLICATE, 4, "size", NULL },
+    { INSERT, 2, "order 4 4", FSP_E_DUPLICATE, 3, "order", NULL },
+    { SET, CP_LINE(0, 1), "cp 0 0 1 2 3 4 5", FSP_E_DUPLICATE, 7, "cp", "(0, 0)" },
+    { APPEND, 0, TRIM3 "|" TRIM3, FSP_E_DUPLICATE, 218, "trim", "'a'" },
+    { APPEND, 0, "texture a.png|texture b.png", FSP_E_DUPLICATE, 215, "texture", NULL },
+    /* missing entries: reported at the last line, naming what is missing */
+    { DELETE, CP_LINE(7, 3), NULL, FSP_E_MISSING, 212, "cp", "(7, 3)" },
+    { DELETE, CP_LINE(0, 0), NULL, FSP_E_MISSING, 212, "cp", "(0, 0)" },
+    { DELETE, CP_LINE(12, 15), NULL, FSP_E_MISSING, 212, "cp", "(12, 15)" },
+    { DELETE, 1, NULL, FSP_E_MISSING, 212, "order", NULL },
+    { DELETE, 2, NULL, FSP_E_MISSING, 212, "size", NULL },
+    { DELETE, 3, NULL, FSP_E_MISSING, 212, "knots-u", NULL },
+    { DELETE, 4, NULL, FSP_E_MISSING, 212, "knots-w", NULL },
+    /* truncated inside a trim: the line after the last one */
+    { APPEND, 0, "trim a 4|0 0|1 1", FSP_E_TRUNCATED, 217, "trim", "2 of 4" },
+};
+
+static void apply_row(lines *l, const bad_row *b)
+{
+    char tmp[1024], *p, *bar;
+    switch (b->op) {
+    case SET: lines_set(l, b->at, b->text); break;
+    case INSERT: lines_insert(l, b->at, b->text); break;
+    case DELETE: lines_delete(l, b->at); break;
+    default:
+        snprintf(tmp, sizeof tmp, "%s", b->text);
+        for (p = tmp; p; p = bar ? bar + 1 : NULL) {
+            bar = strchr(p, '|');
+            if (bar)
+                *bar = '\0';
+            lines_add(l, "%s", p);
+        }
+    }
+}
+
+static void mask_read_rejects_each_row_of_the_bad_input_table_with_its_code_and_line(void **state)
+{
+    static fsp_mask m, ref;
+    size_t i;
+    (void)state;
+    for (i = 0; i < sizeof bad_rows / sizeof bad_rows[0]; i++) {
+        const bad_row *b = &bad_rows[i];
+        fsp_diag d;
+        fsp_result r;
+        make_mask(&file_lines);
+        apply_row(&file_lines, b);
+        memset(&d, 0x5a, sizeof d);
+        test_poison(&m, sizeof m);
+        test_poison(&ref, sizeof ref);
+        r = read_lines(&m, &file_lines, i % 2 ? "\r\n" : "\n", &d);
+        if (r != b->want || d.line != b->line || strcmp(d.field, b->field) != 0)
+            print_error("row %zu (%s): got %s line %d field '%s' (%s), want %s line %d field '%s'\n",
+                        i, b->text ? b->text : "delete", fsp_result_name(r), d.line, d.field,
+                        d.message, fsp_result_name(b->want), b->line, b->field);
+        assert_result(r, b->want, &d);
+        assert_int_equal(d.line, b->line);
+        assert_string_equal(d.field, b->field);
+        if (b->in_message)
+            assert_non_null(strstr(d.message, b->in_message));
+        assert_memory_equal(&m, &ref, sizeof m); /* a failing read leaves the mask */
+    }
+}
+
+static void mask_read_rejects_empty_input_and_nul_bytes_in_names(void **state)
+{
+    static fsp_mask m;
+    fsp_diag d;
+    size_t len;
+    char *buf, *p;
+    (void)state;
+    buf = exact_copy("", 0);
+    assert_result(fsp_mask_read(&m, buf, 0, &d), FSP_E_TRUNCATED, &d);
+    assert_int_equal(d.line, 1);
+    assert_string_equal(d.field, "magic");
+    free(buf);
+    /* "cp\0..." is not the keyword cp */
+    make_mask(&file_lines);
+    lines_set(&file_lines, CP_LINE(0, 0), "cp#0 0 -7.5 6 0 0 0");
+    buf = lines_join(&file_lines, "\n", &len);
+    p = strstr(buf, "cp#0");
+    p[2] = '\0';
+    assert_result(fsp_mask_read(&m, buf, len, &d), FSP_E_SYNTAX, &d);
+    assert_int_equal(d.line, 6);
+    free(buf);
+    /* a NUL in a trim name would make it "" on reading, and unreadable when written */
+    make_mask(&file_lines);
+    lines_add(&file_lines, "trim #x 3");
+    lines_add(&file_lines, "1 1");
+    lines_add(&file_lines, "2 1");
+    lines_add(&file_lines, "2 2");
+    buf = lines_join(&file_lines, "\n", &len);
+    p = strstr(buf, "#x");
+    p[0] = '\0';
+    assert_result(fsp_mask_read(&m, buf, len, &d), FSP_E_SYNTAX, &d);
+    assert_int_equal(d.line, 214);
+    assert_string_equal(d.field, "trim");
+    free(buf);
+}
+
+static void mask_read_rejects_every_truncation_at_a_line_end_before_a_complete_file(void **state)
+{
+    /* Header (5 lines), 208 cps (lines 6..213), a 4-point trim (214..218), a texture (219).
+     * Every cp line is required, so a prefix of k lines with k <= 212 is missing something:
+     * the first missing header entry, or else cp ((k - 5) / 16, (k - 5) % 16). k = 213 is a
+     * valid mask without trims; 214..217 end inside the trim; 218 is valid with the trim;
+     * 219 is the whole file. */
+    static const char *const head[4] = { "order", "size", "knots-u", "knots-w" };
+    static fsp_mask m;
+    size_t len, i;
+    char *full;
+    int k = 0;
+    (void)state;
+    make_mask(&file_lines);
+    lines_add(&file_lines, "trim eye 4");
+    lines_add(&file_lines, "3.5 4.5");
+    lines_add(&file_lines, "3.5 5.5");
+    lines_add(&file_lines, "4.5 5.5");
+    lines_add(&file_lines, "4.5 4.5");
+    lines_add(&file_lines, "texture face.png");
+    full = lines_join(&file_lines, "\n", &len);
+    for (i = 0; i < len; i++) {
+        char *prefix;
+        fsp_diag d;
+        fsp_result r;
+        if (full[i] != '\n')
+            continue;
+        k++;
+        prefix = exact_copy(full, i + 1);
+        memset(&d, 0, sizeof d);
+        test_poison(&m, sizeof m);
+        r = fsp_mask_read(&m, prefix, i + 1, &d);
+        if (k <= 4) {
+            assert_result(r, FSP_E_MISSING, &d);
+            assert_string_equal(d.field, head[k - 1]);
+            assert_int_equal(d.line, k);
+        } else if (k <= 212) {
+            char want[32];
+            snprintf(want, sizeof want, "(%d, %d)", (k - 5) / 16, (k - 5) % 16);
+            assert_result(r, FSP_E_MISSING, &d);
+            assert_string_equal(d.field, "cp");
+            assert_non_null(strstr(d.message, want));
+            assert_int_equal(d.line, k);
+        } else if (k == 213) {
+            assert_ok(r, &d);
+            assert_int_equal(m.ntrims, 0);
+        } else if (k <= 217) {
+            assert_result(r, FSP_E_TRUNCATED, &d);
+            assert_int_equal(d.line, k + 1);
+            assert_string_equal(d.field, "trim");
+        } else if (k == 218) {
+            assert_ok(r, &d);
+            assert_int_equal(m.ntrims, 1);
+            assert_string_equal(m.texture, "");
+        } else {
+            assert_ok(r, &d);
+            assert_string_equal(m.texture, "face.png");
+        }
+        free(prefix);
+    }
+    assert_int_equal(k, 219);
+    free(full);
+}
+
+/* ---- writing ---- */
+
+static void mask_write_gives_the_documented_header(void **state)
+{
+    static fsp_mask m;
+    test_buf out = { 0 };
+    (void)state;
+    fsp_mask_init(&m);
+    m.cp[0][0][0] = 0.5;
+    assert_ok(fsp_mask_write(&m, test_buf_sink, &out), NULL);
+    /* the header lines of DESIGN.md's example */
+    assert_memory_equal(out.data, "facespline-mask 1\norder 4 4\nsize 13 16", 37);
+    assert_non_null(strstr(out.data, "\nknots-u 0 0 0 0 1 2 3 4 5 6 7 8 9 10 10 10 10\n"));
+    assert_non_null(strstr(out.data, "\nknots-w 0 0 0 0 1 2 3 4 5 6 7 8 9 10 11 12 13 13 13 13\n"));
+    assert_non_null(strstr(out.data, "\ncp 0 0 0.5 0 0 0 0\n"));
+    assert_non_null(strstr(out.data, "\ncp 12 15 0 0 0 0 0\n"));
+    assert_null(strstr(out.data, "trim"));
+    assert_null(strstr(out.data, "texture"));
+    test_buf_free(&out);
+}
+
+static double wide_random(test_rng *rng)
+{
+    double v = test_rng_uniform(rng, -1.0, 1.0);
+    switch (test_rng_next(rng) % 5) {
+    case 0: return v * 1e-150;
+    case 1: return v * 1e150;
+    case 2: return (double)(int)(v * 64.0) / 8.0;
+    default: return v;
+    }
+}
+
+static void mask_write_then_read_gives_bit_identical_random_masks(void **state)
+{
+    static fsp_mask a, b;
+    test_rng rng = { 2024 };
+    int trial, r, c, i, k;
+    (void)state;
+    for (trial = 0; trial < 10; trial++) {
+        test_buf out = { 0 };
+        fsp_diag d;
+        char *buf;
+        fsp_mask_init(&a);
+        for (r = 0; r < 13; r++)
+            for (c = 0; c < 16; c++)
+                for (i = 0; i < 5; i++)
+                    a.cp[r][c][i] = wide_random(&rng);
+        a.ntrims = (int)(test_rng_next(&rng) % (FSP_TRIM_MAX + 1));
+        for (k = 0; k < a.ntrims; k++) {
+            fsp_trim *t = &a.trims[k];
+            snprintf(t->name, sizeof t->name, "trim_%d_of_%d", k, trial);
+            t->n = 3 + (int)(test_rng_next(&rng) % (FSP_TRIM_MAX_POINTS - 2));
+            for (i = 0; i < t->n; i++) {
+                t->uw[i][0] = test_rng_uniform(&rng, 0.0, 10.0);
+                t->uw[i][1] = i == 0 ? 13.0 : test_rng_uniform(&rng, 0.0, 13.0);
+            }
+        }
+        if (trial % 2)
+            snprintf(a.texture, sizeof a.texture, "textures/face-%d.png", trial);
+        assert_ok(fsp_mask_write(&a, test_buf_sink, &out), NULL);
+        buf = exact_copy(out.data, out.len);
+        test_poison(&b, sizeof b);
+        assert_ok(fsp_mask_read(&b, buf, out.len, &d), &d);
+        assert_memory_equal(b.cp, a.cp, sizeof a.cp);
+        assert_int_equal(b.ntrims, a.ntrims);
+        for (k = 0; k < a.ntrims; k++) {
+            assert_string_equal(b.trims[k].name, a.trims[k].name);
+            assert_int_equal(b.trims[k].n, a.trims[k].n);
+            assert_memory_equal(b.trims[k].uw, a.trims[k].uw, sizeof a.trims[k].uw[0] * (size_t)a.trims[k].n);
+        }
+        assert_string_equal(b.texture, a.texture);
+        free(buf);
+        test_buf_free(&out);
+    }
+}
+
+static int failing_sink(void *user, const char *data, size_t len)
+{
+    (void)user;
+    (void)data;
+    (void)len;
+    return 1;
+}
+
+static void mask_write_reports_a_failing_sink_as_io(void **state)
+{
+    static fsp_mask m;
+    (void)state;
+    fsp_mask_init(&m);
+    assert_int_equal(fsp_mask_write(&m, failing_sink, NULL), FSP_E_IO);
+}
+
+/* ---- trims ---- */
+
+static void mask_default_trims_hold_the_eye_and_mouth_centres(void **state)
+{
+    static fsp_mask m;
+    (void)state;
+    fsp_mask_init(&m);
+    m.ntrims = 5; /* replaced, not appended to */
+    fsp_mask_default_trims(&m);
+    assert_int_equal(m.ntrims, 3);
+    assert_true(fsp_mask_trim_at(&m, 4.0, 5.0) >= 0);
+    assert_true(fsp_mask_trim_at(&m, 4.0, 8.0) >= 0);
+    assert_true(fsp_mask_trim_at(&m, 7.0, 6.5) >= 0);
+    assert_int_equal(fsp_mask_trim_at(&m, 2.0, 6.5), -1);
+    /* three different holes, and not the whole face */
+    assert_true(fsp_mask_trim_at(&m, 4.0, 5.0) != fsp_mask_trim_at(&m, 4.0, 8.0));
+    assert_true(fsp_mask_trim_at(&m, 4.0, 5.0) != fsp_mask_trim_at(&m, 7.0, 6.5));
+    assert_true(fsp_mask_trim_at(&m, 4.0, 8.0) != fsp_mask_trim_at(&m, 7.0, 6.5));
+    assert_int_equal(fsp_mask_trim_at(&m, 0.0, 0.0), -1);
+    assert_int_equal(fsp_mask_trim_at(&m, 4.0, 6.5), -1); /* between the eyes */
+    assert_int_equal(fsp_mask_trim_at(&m, 5.5, 6.5), -1); /* between eyes and mouth */
+    assert_int_equal(fsp_mask_trim_at(&m, 10.0, 13.0), -1);
+}
+
+static void mask_trim_at_uses_the_even_odd_rule_on_a_hand_made_polygon(void **state)
+{
+    /* A square 1..3 x 1..3 and, as a second trim, a self-crossing bow tie (crossing at (6, 6)). */
+    static fsp_mask m;
+    (void)state;
+    fsp_mask_init(&m);
+    m.ntrims = 2;
+    m.trims[0].n = 4;
+    m.trims[0].uw[0][0] = 1; m.trims[0].uw[0][1] = 1;
+    m.trims[0].uw[1][0] = 3; m.trims[0].uw[1][1] = 1;
+    m.trims[0].uw[2][0] = 3; m.trims[0].uw[2][1] = 3;
+    m.trims[0].uw[3][0] = 1; m.trims[0].uw[3][1] = 3;
+    m.trims[1].n = 4;
+    m.trims[1].uw[0][0] = 5; m.trims[1].uw[0][1] = 5;
+    m.trims[1].uw[1][0] = 7; m.trims[1].uw[1][1] = 7;
+    m.trims[1].uw[2][0] = 7; m.trims[1].uw[2][1] = 5;
+    m.trims[1].uw[3][0] = 5; m.trims[1].uw[3][1] = 7;
+    assert_int_equal(fsp_mask_trim_at(&m, 2, 2), 0);
+    assert_int_equal(fsp_mask_trim_at(&m, 2.9, 1.1), 0);
+    assert_int_equal(fsp_mask_trim_at(&m, 3.5, 2), -1);
+    assert_int_equal(fsp_mask_trim_at(&m, 2, 0.5), -1);
+    /* the lobes are the triangles (6,6)-(5,5)-(5,7) and (6,6)-(7,7)-(7,5) */
+    assert_int_equal(fsp_mask_trim_at(&m, 5.5, 6), 1);
+    assert_int_equal(fsp_mask_trim_at(&m, 6.5, 6), 1);
+    assert_int_equal(fsp_mask_trim_at(&m, 6, 5.5), -1); /* beside the crossing */
+    assert_int_equal(fsp_mask_trim_at(&m, 6, 6.5), -1);
+    assert_int_equal(fsp_mask_trim_at(&m, 8, 6), -1);
+}
+
+/* ---- evaluation and features ---- */
+
+static void make_plane(fsp_mask *m, int bumpy)
+{
+    int r, c;
+    fsp_mask_init(m);
+    for (r = 0; r < 13; r++)
+        for (c = 0; c < 16; c++) {
+            m->cp[r][c][0] = c - 7.5;        /* x increases with the column */
+            m->cp[r][c][1] = 6.0 - r;        /* y decreases with the row */
+            m->cp[r][c][2] = bumpy ? 0.4 * sin(0.7 * r) * cos(0.5 * c) : 0.0;
+            m->cp[r][c][3] = c / 15.0;
+            m->cp[r][c][4] = r / 12.0;
+        }
+}
+
+static void mask_eval_interpolates_the_corner_control_points(void **state)
+{
+    static fsp_mask m;
+    fsp_real p[5];
+    int i;
+    (void)state;
+    make_plane(&m, 1);
+    /* clamped knots: the surface passes through the four corner control points */
+    fsp_mask_eval(&m, 0.0, 0.0, p, NULL, NULL);
+    for (i = 0; i < 5; i++)
+        assert_near(p[i], m.cp[0][0][i], 1e-14);
+    fsp_mask_eval(&m, 10.0, 13.0, p, NULL, NULL);
+    for (i = 0; i < 5; i++)
+        assert_near(p[i], m.cp[12][15][i], 1e-14);
+    fsp_mask_eval(&m, 10.0, 0.0, p, NULL, NULL);
+    for (i = 0; i < 5; i++)
+        assert_near(p[i], m.cp[12][0][i], 1e-14);
+}
+
+static void mask_feature_points_are_the_pinned_control_points(void **state)
+{
+    static fsp_mask m;
+    fsp_real p[FSP_FEATURE_COUNT][3];
+    (void)state;
+    make_plane(&m, 1);
+    fsp_mask_feature_points(&m, p);
+    /* (row, col) = (5, 6), (5, 9), (8, 6), (8, 9): x = col - 7.5, y = 6 - row */
+    assert_near(p[FSP_RIGHT_EYE][0], -1.5, 0);
+    assert_near(p[FSP_RIGHT_EYE][1], 1.0, 0);
+    assert_near(p[FSP_LEFT_EYE][0], 1.5, 0);
+    assert_near(p[FSP_RIGHT_MOUTH][1], -2.0, 0);
+    assert_near(p[FSP_LEFT_MOUTH][0], 1.5, 0);
+    assert_near(p[FSP_LEFT_MOUTH][2], m.cp[8][9][2], 0);
+}
+
+/* ---- tessellation ---- */
+
+static void tess_counts_are_nu_nw_vertices_and_six_indices_per_cell(void **state)
+{
+    (void)state;
+    assert_int_equal(fsp_tess_vertex_count(0, 0), 61 * 79);
+    assert_int_equal(fsp_tess_index_count(0, 0), 6 * 60 * 78);
+    assert_int_equal(fsp_tess_vertex_count(2, 2), 4);
+    assert_int_equal(fsp_tess_index_count(2, 2), 6);
+    assert_int_equal(fsp_tess_vertex_count(5, 0), 5 * 79);
+    assert_int_equal(fsp_tess_index_count(0, 3), 6 * 60 * 2);
+}
+
+typedef struct tess_bufs {
+    float *pos, *nrm, *tex, *par;
+    uint32_t *idx;
+} tess_bufs;
+
+static fsp_tess tess_alloc(tess_bufs *b, int nu, int nw)
+{
+    fsp_tess t;
+    size_t nv = (size_t)fsp_tess_vertex_count(nu, nw), ni = (size_t)fsp_tess_index_count(nu, nw);
+    b->pos = malloc(nv * 3 * sizeof(float));
+    b->nrm = malloc(nv * 3 * sizeof(float));
+    b->tex = malloc(nv * 2 * sizeof(float));
+    b->par = malloc(nv * 2 * sizeof(float));
+    b->idx = malloc(ni * sizeof(uint32_t));
+    assert_true(b->pos && b->nrm && b->tex && b->par && b->idx);
+    memset(b->idx, 0xff, ni * sizeof(uint32_t));
+    memset(&t, 0, sizeof t);
+    t.nu = nu;
+    t.nw = nw;
+    t.positions = b->pos;
+    t.normals = b->nrm;
+    t.texcoords = b->tex;
+    t.params = b->par;
+    t.indices = b->idx;
+    return t;
+}
+
+static void tess_free(tess_bufs *b)
+{
+    free(b->pos);
+    free(b->nrm);
+    free(b->tex);
+    free(b->par);
+    free(b->idx);
+}
+
+static void tess_vertices_are_the_surface_at_the_grid_parameters(void **state)
+{
+    static fsp_mask m;
+    tess_bufs b;
+    const int nu = 6, nw = 8;
+    fsp_tess t;
+    int i, j, k;
+    (void)state;
+    make_plane(&m, 1);
+    t = tess_alloc(&b, nu, nw);
+    assert_int_equal(fsp_mask_tessellate(&m, &t), 2 * (nu - 1) * (nw - 1));
+    for (i = 0; i < nu; i++)
+        for (j = 0; j < nw; j++) {
+            size_t v = (size_t)(i * nw + j);
+            fsp_real u = 10.0 * i / (nu - 1), w = 13.0 * j / (nw - 1), p[5], du[5], dw[5], n[3], len;
+            fsp_mask_eval(&m, u, w, p, du, dw);
+            for (k = 0; k < 3; k++)
+                assert_near(b.pos[3 * v + (size_t)k], p[k], 1e-5);
+            assert_near(b.tex[2 * v], p[3], 1e-6);
+            assert_near(b.tex[2 * v + 1], p[4], 1e-6);
+            assert_near(b.par[2 * v], u, 1e-5);
+            assert_near(b.par[2 * v + 1], w, 1e-5);
+            /* the normal is the unit vector along dS/du x dS/dw */
+            n[0] = du[1] * dw[2] - du[2] * dw[1];
+            n[1] = du[2] * dw[0] - du[0] * dw[2];
+            n[2] = du[0] * dw[1] - du[1] * dw[0];
+            len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+            assert_true(len > 0);
+            for (k = 0; k < 3; k++)
+                assert_near(b.nrm[3 * v + (size_t)k], n[k] / len, 1e-5);
+            assert_near((double)b.nrm[3 * v] * b.nrm[3 * v] + (double)b.nrm[3 * v + 1] * b.nrm[3 * v + 1] +
+                            (double)b.nrm[3 * v + 2] * b.nrm[3 * v + 2],
+                        1.0, 1e-6);
+        }
+    tess_free(&b);
+}
+
+static void tess_uses_the_default_61_by_79_grid_and_rejects_bad_sizes(void **state)
+{
+    static fsp_mask m;
+    tess_bufs b;
+    fsp_tess t;
+    (void)state;
+    make_plane(&m, 0);
+    t = tess_alloc(&b, 0, 0);
+    assert_int_equal(fsp_mask_tessellate(&m, &t), 2 * 60 * 78);
+    assert_near(b.par[2 * (61 * 79 - 1)], 10.0, 0);
+    assert_near(b.par[2 * (61 * 79 - 1) + 1], 13.0, 0);
+    t.nu = 1;
+    assert_int_equal(fsp_mask_tessellate(&m, &t), -1);
+    t.nu = 1025;
+    assert_int_equal(fsp_mask_tessellate(&m, &t), -1);
+    t.nu = 4;
+    t.nw = -2;
+    assert_int_equal(fsp_mask_tessellate(&m, &t), -1);
+    tess_free(&b);
+    /* normals, texcoords and params may be NULL */
+    t = tess_alloc(&b, 3, 3);
+    t.normals = NULL;
+    t.texcoords = NULL;
+    t.params = NULL;
+    assert_int_equal(fsp_mask_tessellate(&m, &t), 8);
+    tess_free(&b);
+}
+
+static void tess_triangles_wind_counter_clockwise_seen_from_plus_z(void **state)
+{
+    /* The plane z = 0 with x increasing with the column and y decreasing with the row:
+     * the front is +z, and every triangle's (p1 - p0) x (p2 - p0) must point that way,
+     * as must the vertex normals. */
+    static fsp_mask m;
+    tess_bufs b;
+    const int nu = 7, nw = 9;
+    fsp_tess t;
+    int tri, ntri, k;
+    (void)state;
+    make_plane(&m, 0);
+    t = tess_alloc(&b, nu, nw);
+    ntri = fsp_mask_tessellate(&m, &t);
+    assert_int_equal(ntri, 2 * 6 * 8);
+    for (tri = 0; tri < ntri; tri++) {
+        const float *p0 = b.pos + 3 * b.idx[3 * tri], *p1 = b.pos + 3 * b.idx[3 * tri + 1],
+                    *p2 = b.pos + 3 * b.idx[3 * tri + 2];
+        double ax = p1[0] - p0[0], ay = p1[1] - p0[1], bx = p2[0] - p0[0], by = p2[1] - p0[1];
+        for (k = 0; k < 3; k++)
+            assert_true(b.idx[3 * tri + k] < (uint32_t)(nu * nw));
+        assert_true(ax * by - ay * bx > 0.0);
+    }
+    for (k = 0; k < nu * nw; k++) {
+        assert_near(b.nrm[3 * k + 0], 0.0, 1e-6);
+        assert_near(b.nrm[3 * k + 1], 0.0, 1e-6);
+        assert_near(b.nrm[3 * k + 2], 1.0, 1e-6);
+    }
+    tess_free(&b);
+}
+
+static void tess_skip_trimmed_leaves_out_exactly_the_cells_whose_centres_are_trimmed(void **state)
+{
+    static fsp_mask m;
+    tess_bufs b;
+    const int nu = 41, nw = 53;
+    fsp_tess t;
+    int i, j, cells_kept = 0, trimmed = 0, tri = 0, ntri;
+    (void)state;
+    make_plane(&m, 1);
+    fsp_mask_default_trims(&m);
+    t = tess_alloc(&b, nu, nw);
+    t.skip_trimmed = 1;
+    ntri = fsp_mask_tessellate(&m, &t);
+    /* Walk the cells in order: each kept cell (i, j) gives two triangles whose first
+     * vertex is (i, j) and (i + 1, j). */
+    for (i = 0; i + 1 < nu; i++)
+        for (j = 0; j + 1 < nw; j++) {
+            fsp_real uc = 10.0 * (i + 0.5) / (nu - 1), wc = 13.0 * (j + 0.5) / (nw - 1);
+            if (fsp_mask_trim_at(&m, uc, wc) >= 0) {
+                trimmed++;
+                continue;
+            }
+            assert_true(tri + 1 < ntri);
+            assert_int_equal(b.idx[3 * tri], (uint32_t)(i * nw + j));
+            assert_int_equal(b.idx[3 * tri + 3], (uint32_t)((i + 1) * nw + j));
+            tri += 2;
+            cells_kept++;
+        }
+    assert_true(trimmed > 0);
+    assert_int_equal(ntri, 2 * cells_kept);
+    assert_int_equal(ntri, 2 * ((nu - 1) * (nw - 1) - trimmed));
+    tess_free(&b);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(mask_knots_are_the_canonical_clamped_uniform_vectors),
+        cmocka_unit_test(mask_init_gives_zero_points_no_trims_and_no_texture),
+        cmocka_unit_test(mask_read_gives_the_control_points_of_a_hand_made_file),
+        cmocka_unit_test(mask_read_gives_trims_and_texture),
+        cmocka_unit_test(mask_read_accepts_cps_in_any_order_with_comments_and_blank_lines),
+        cmocka_unit_test(mask_read_gives_identical_results_for_crlf_and_lf),
+        cmocka_unit_test(mask_read_never_reads_past_an_unterminated_buffer),
+        cmocka_unit_test(mask_read_rejects_each_row_of_the_bad_input_table_with_its_code_and_line),
+        cmocka_unit_test(mask_read_rejects_empty_input_and_nul_bytes_in_names),
+        cmocka_unit_test(mask_read_rejects_every_truncation_at_a_line_end_before_a_complete_file),
+        cmocka_unit_test(mask_write_gives_the_documented_header),
+        cmocka_unit_test(mask_write_then_read_gives_bit_identical_random_masks),
+        cmocka_unit_test(mask_write_reports_a_failing_sink_as_io),
+        cmocka_unit_test(mask_default_trims_hold_the_eye_and_mouth_centres),
+        cmocka_unit_test(mask_trim_at_uses_the_even_odd_rule_on_a_hand_made_polygon),
+        cmocka_unit_test(mask_eval_interpolates_the_corner_control_points),
+        cmocka_unit_test(mask_feature_points_are_the_pinned_control_points),
+        cmocka_unit_test(tess_counts_are_nu_nw_vertices_and_six_indices_per_cell),
+        cmocka_unit_test(tess_vertices_are_the_surface_at_the_grid_parameters),
+        cmocka_unit_test(tess_uses_the_default_61_by_79_grid_and_rejects_bad_sizes),
+        cmocka_unit_test(tess_triangles_wind_counter_clockwise_seen_from_plus_z),
+        cmocka_unit_test(tess_skip_trimmed_leaves_out_exactly_the_cells_whose_centres_are_trimmed),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
