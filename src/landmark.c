@@ -35,15 +35,20 @@ fsp_result fsp_landmarks_read(fsp_landmarks *lm, const char *buf, size_t len, fs
     if ((r = fsp_text_header(&t, "facespline-landmarks", 1, diag)) != FSP_OK)
         return r;
     while (fsp_text_next_line(&t)) {
-        char name[64];
+        char name[64]; /* for messages; other names may be of any length */
+        const char *w;
+        size_t n, k;
         fsp_real row, col;
-        if ((r = fsp_text_name(&t, name, sizeof name, "name", diag)) != FSP_OK ||
-            (r = fsp_text_real(&t, &row, "row", diag)) != FSP_OK ||
+        fsp_text_word(&t, &w, &n); /* the line has content */
+        k = n < sizeof name - 1 ? n : sizeof name - 1;
+        memcpy(name, w, k);
+        name[k] = '\0';
+        if ((r = fsp_text_real(&t, &row, "row", diag)) != FSP_OK ||
             (r = fsp_text_real(&t, &col, "col", diag)) != FSP_OK ||
             (r = fsp_text_line_end(&t, name, diag)) != FSP_OK)
             return r;
         for (f = 0; f < FSP_FEATURE_COUNT; f++)
-            if (!strcmp(name, feature_names[f]))
+            if (n == strlen(feature_names[f]) && memcmp(w, feature_names[f], n) == 0)
                 break;
         if (f == FSP_FEATURE_COUNT)
             continue; /* other landmarks are allowed and ignored */

@@ -65,6 +65,8 @@ static void landmarks_read_accepts_any_order_comments_blank_lines_and_other_name
                                "\n"
                                "# NAME ROW COL\n"
                                "nose_tip 60 50\n"
+                               "a_landmark_name_much_longer_than_any_feature_name_longer_than_64_bytes 1 2\n"
+                               "right_eye_corner 41 29\n"
                                "left_mouth 80.125 62  # comment\n"
                                "  right_mouth\t80 38\n"
                                "chin 99 50\n"
@@ -139,9 +141,6 @@ static const bad_row bad_rows[] = {
     { LM_HEAD LM_RE LM_LE "right_mouth 80 38 1\n" LM_LM, FSP_E_SYNTAX, 4, "right_mouth" },
     { LM_HEAD LM_RE LM_LE LM_RM "left_mouth 80 62x\n", FSP_E_SYNTAX, 5, "col" },
     { LM_HEAD "right_eye forty 30\n" LM_LE LM_RM LM_LM, FSP_E_SYNTAX, 2, "row" },
-    /* a name longer than the reader holds */
-    { LM_HEAD "a_very_long_landmark_name_that_goes_on_and_on_and_on_past_64_bytes 1 2\n"
-      LM_RE LM_LE LM_RM LM_LM, FSP_E_TOO_LARGE, 2, "name" },
     /* duplicates: the second occurrence's line */
     { LM_HEAD LM_RE LM_LE LM_RE LM_RM LM_LM, FSP_E_DUPLICATE, 4, "right_eye" },
     { LM_HEAD LM_RE LM_LE LM_RM LM_LM "\n# again\n" LM_LM, FSP_E_DUPLICATE, 8, "left_mouth" },
