@@ -459,7 +459,9 @@ static fsp_result vtk_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
             }
             if (in_points && color && comps >= 3)
                 rd->has_col = 1;
-            if (in_points && color && comps >= 3 && rd->store && rd->m->colors) {
+            if (color) {
+                /* Colours are range-checked in both passes, so both agree. */
+                int keep_colors = in_points && comps >= 3 && rd->store && rd->m->colors;
                 for (k = 0; k < attr_n; k++) {
                     int c;
                     for (c = 0; c < comps; c++) {
@@ -468,7 +470,7 @@ static fsp_result vtk_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
                             return r;
                         if (v < 0 || v > 1)
                             return fsp_text_fail(&t, diag, FSP_E_RANGE, kw, "colour %g is outside 0..1", v);
-                        if (c < 3)
+                        if (keep_colors && c < 3)
                             rd->m->colors[k][c] = (float)v;
                     }
                 }

@@ -239,7 +239,7 @@ static void vtk_bad_input_gives_its_code_and_line(void **state)
         { "POLYGONS 2 8", "POLYGONS 2 9", FSP_E_SYNTAX, 11 },
         { "0 1 1\n", "0 nan 1\n", FSP_E_NOT_FINITE, 7 },
         { "POINT_DATA 4", "POINT_DATA 5", FSP_E_RANGE, 16 },
-        { "COLOR_SCALARS rgb 3\n1 0 0", "COLOR_SCALARS rgb 3\n7 0 0", FSP_E_UNSUPPORTED + 0, 0 },
+        { "COLOR_SCALARS rgb 3\n1 0 0", "COLOR_SCALARS rgb 3\n7 0 0", FSP_E_RANGE, 22 },
         { "CELL_DATA 2", "FIELD x 1", FSP_E_UNSUPPORTED, 12 },
         { "POLYGONS 2 8\n3 0 1 2\n3 1 3 2\n", "TRIANGLE_STRIPS 1 5\n4 0 1 2 3\n", FSP_E_UNSUPPORTED, 9 },
         { "LOOKUP_TABLE default", "LOOKUP default", FSP_E_SYNTAX, 0 },
@@ -247,7 +247,6 @@ static void vtk_bad_input_gives_its_code_and_line(void **state)
     };
     size_t i;
     (void)state;
-    rows[10].want = FSP_OK; /* the count pass does not check colours: the store pass does */
     for (i = 0; i < sizeof rows / sizeof rows[0]; i++) {
         fsp_diag d;
         int line;

@@ -1,0 +1,56 @@
+/* tests/fuzz/fuzz_mesh.c — the OBJ and VTK readers on arbitrary bytes: the count pass and
+ * the store pass must agree, and the virtual scanner must take whatever they accept. */
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "facespline.h"
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
+
+static fsp_scan scan;
+
+static void one(fsp_result (*read)(fsp_mesh *, const char *, size_t, fsp_diag *),
+                const uint8_t *data, size_t size)
+{
+    fsp_mesh m;
+    fsp_diag diag;
+    fsp_cylinder_desc d;
+    int nv, nt;
+    memset(&m, 0, sizeof m);
+    if (read(&m, (const char *)data, size, &diag) != FSP_OK)
+        return;
+    nv = m.nvertices;
+    nt = m.ntriangles;
+    m.max_vertices = nv;
+    m.max_triangles = nt;
+    m.max_vt = m.nvt;
+    m.positions = malloc(sizeof *m.positions * (size_t)nv);
+    m.texcoords = malloc(sizeof *m.texcoords * (size_t)nv);
+    m.colors = malloc(sizeof *m.colors * (size_t)nv);
+    m.triangles = malloc(sizeof *m.triangles * (size_t)(nt ? nt : 1));
+    m.vt = malloc(sizeof *m.vt * (size_t)(m.nvt ? m.nvt : 1));
+    if (read(&m, (const char *)data, size, &diag) != FSP_OK || m.nvertices != nv || m.ntriangles != nt) {
+        fprintf(stderr, "store pass disagrees: %d:%s: %s\n", diag.line, diag.field, diag.message);
+        abort();
+    }
+    memset(&d, 0, sizeof d);
+    d.rows = 16;
+    d.cols = 16;
+    (void)fsp_scan_from_mesh(&scan, NULL, &m, &d, &diag);
+    d.axis_auto = 1;
+    (void)fsp_scan_from_mesh(&scan, NULL, &m, &d, &diag);
+    free(m.positions);
+    free(m.texcoords);
+    free(m.colors);
+    free(m.triangles);
+    free(m.vt);
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    one(fsp_mesh_read_obj, data, size);
+    one(fsp_mesh_read_vtk, data, size);
+    return 0;
+}
