@@ -1,6 +1,7 @@
 /* tests/test_fit.c — the least-squares fit: exact recovery, path agreement, missing
  * samples, planes, pinning, parameter correction, errors and failures. */
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -381,6 +382,91 @@ static void errors_of_a_mask_against_its_own_samples_are_zero(void **state)
     assert_near(e.max, 1.0, 1e-12);
 }
 
+
+/* Bilinear interpolation of the grid's samples at fractional (row, col). */
+static void grid_point(const fsp_scan *s, fsp_real row, fsp_real col, fsp_real out[3])
+{
+    int g = (int)row, h = (int)col, k;
+    fsp_real a = row - g, b = col - h;
+    for (k = 0; k < 3; k++)
+        out[k] = (1 - a) * ((1 - b) * s->xyz[g * s->cols + h][k] + b * s->xyz[g * s->cols + h + 1][k]) +
+                 a * ((1 - b) * s->xyz[(g + 1) * s->cols + h][k] + b * s->xyz[(g + 1) * s->cols + h + 1][k]);
+}
+
+static char *read_repo_file(const char *path, size_t *len)
+{
+    char alt[512];
+    char *buf = test_read_file(path, len);
+    if (!buf) {
+        snprintf(alt, sizeof alt, "../%s", path);
+        buf = test_read_file(alt, len);
+    }
+    return buf;
+}
+
+static void pinned_fit_of_fran_puts_the_control_points_on_her_features(void **state)
+{
+    /* Fran, a real Cyberware scan shipped in data/fran: imported onto its own 49 x 45
+     * grid, fitted with the landmarks picked by eye. The surface at the Greville values
+     * of the four characteristic control points lies near the scan at the landmarks. */
+    size_t len;
+    char *vtk = read_repo_file("data/fran/fran_cut.vtk", &len), *lmtext;
+    fsp_mesh m;
+    fsp_cylinder_desc cd;
+    fsp_landmarks lm;
+    fsp_real feat[FSP_FEATURE_COUNT][3], eye;
+    fsp_diag d;
+    fsp_fit_report rep;
+    int f;
+    (void)state;
+    assert_non_null(vtk);
+    memset(&m, 0, sizeof m);
+    assert_ok(fsp_mesh_read_vtk(&m, vtk, len, &d), &d);
+    m.max_vertices = m.nvertices;
+    m.max_triangles = m.ntriangles;
+    m.positions = malloc(sizeof *m.positions * (size_t)m.nvertices);
+    m.triangles = malloc(sizeof *m.triangles * (size_t)m.ntriangles);
+    assert_ok(fsp_mesh_read_vtk(&m, vtk, len, &d), &d);
+    memset(&cd, 0, sizeof cd);
+    cd.rows = 49;
+    cd.cols = 45;
+    assert_ok(fsp_scan_from_mesh(&scan, NULL, &m, &cd, &d), &d);
+    lmtext = read_repo_file("data/fran/fran.fsl", &len);
+    assert_non_null(lmtext);
+    assert_ok(fsp_landmarks_read(&lm, lmtext, len, &d), &d);
+    for (f = 0; f < FSP_FEATURE_COUNT; f++)
+        grid_point(&scan, lm.row[f], lm.col[f], feat[f]);
+    eye = dist3(feat[FSP_RIGHT_EYE], feat[FSP_LEFT_EYE]);
+    print_message("Fran: eye distance %.1f mm\n", 1e3 * eye);
+    assert_true(eye > 0.04 && eye < 0.08); /* a human face */
+    assert_ok(fsp_param_pinned(&params, &scan, &lm, &d), &d);
+    assert_ok(fit(&fitted, &scan, &params, FSP_FIT_AUTO, 0, &rep, &d), &d);
+    print_message("Fran pinned: rms %.2f mm, rms_closest %.2f mm\n", 1e3 * rep.errors.rms,
+                  1e3 * rep.errors.rms_closest);
+    /* The equidistant fit, whose characteristic control points are not pinned, is the
+     * baseline: pinning must bring each feature at least three times closer, and within
+     * 6 % of the eye distance (the coarse net smooths the eye sockets of a real face). */
+    assert_ok(fsp_param_equidistant(&params, &scan), NULL);
+    assert_ok(fit(&other, &scan, &params, FSP_FIT_AUTO, 0, NULL, &d), &d);
+    for (f = 0; f < FSP_FEATURE_COUNT; f++) {
+        int r, c;
+        fsp_real p[FSP_MASK_DIM], q[FSP_MASK_DIM], dp, dq;
+        fsp_feature_cp((fsp_feature)f, &r, &c);
+        fsp_mask_eval(&fitted, (fsp_real)(r - 1), (fsp_real)(c - 1), p, NULL, NULL);
+        fsp_mask_eval(&other, (fsp_real)(r - 1), (fsp_real)(c - 1), q, NULL, NULL);
+        dp = dist3(p, feat[f]) / eye;
+        dq = dist3(q, feat[f]) / eye;
+        print_message("  %s: pinned %.1f %%, equidistant %.1f %% of the eye distance\n",
+                      fsp_feature_name((fsp_feature)f), 100 * dp, 100 * dq);
+        assert_true(dp < 0.06);
+        assert_true(3 * dp < dq);
+    }
+    free(m.positions);
+    free(m.triangles);
+    free(vtk);
+    free(lmtext);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -396,6 +482,7 @@ int main(void)
         cmocka_unit_test(weights_of_zero_act_as_missing_samples),
         cmocka_unit_test(a_small_or_misaligned_workspace_is_refused),
         cmocka_unit_test(errors_of_a_mask_against_its_own_samples_are_zero),
+        cmocka_unit_test(pinned_fit_of_fran_puts_the_control_points_on_her_features),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
