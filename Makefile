@@ -94,6 +94,7 @@ check:
 	sh tests/check_headers.sh "$(CC) $(CPPFLAGS) $(WARN) -Werror" $(HEADERS)
 	sh tests/check_core_symbols.sh $(CORE_LIB)
 	sh tests/check_man.sh man/*.[0-9]
+	sh tests/check_install.sh "$(MAKE) WERROR=-Werror"
 	$(MAKE) B=$(B)/san WERROR=-Werror EXTRA="$(SANFLAGS)" OPT="-O1 -g" tests
 	FSP_SANITIZED=1 sh tests/run.sh $(B)/san
 
@@ -126,12 +127,16 @@ install: all
 	for m in $(MAN3); do cp -f $$m $(DESTDIR)$(MANPREFIX)/man3/; done
 	for m in $(MAN5); do cp -f $$m $(DESTDIR)$(MANPREFIX)/man5/; done
 	for f in data/share/*; do [ -e "$$f" ] && cp -f $$f $(DESTDIR)$(PREFIX)/share/facespline/ || true; done
+	mkdir -p $(DESTDIR)$(PREFIX)/lib/pkgconfig
+	printf 'prefix=%s\nlibdir=$${prefix}/lib\nincludedir=$${prefix}/include\n\nName: facespline\nDescription: B-spline face masks fitted to range scans\nVersion: %s\nCflags: -I$${includedir}\nLibs: -L$${libdir} -lfacespline -lm\n' \
+	  '$(PREFIX)' '$(VERSION)' > $(DESTDIR)$(PREFIX)/lib/pkgconfig/facespline.pc
 
 uninstall:
 	rm -f $(DESTDIR)$(PREFIX)/lib/libfacespline.a $(DESTDIR)$(PREFIX)/lib/libfacespline-render.a
 	rm -rf $(DESTDIR)$(PREFIX)/include/facespline $(DESTDIR)$(PREFIX)/include/facespline.h
 	rm -f $(DESTDIR)$(PREFIX)/bin/facerender
 	rm -rf $(DESTDIR)$(PREFIX)/share/facespline
+	rm -f $(DESTDIR)$(PREFIX)/lib/pkgconfig/facespline.pc
 
 options:
 	@echo "facespline $(VERSION) build options:"
