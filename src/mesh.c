@@ -702,3 +702,364 @@ fsp_result fsp_scan_from_mesh(fsp_scan *scan, fsp_real (*st)[2], const fsp_mesh 
     }
     return FSP_OK;
 }
+
+/* ---- PLY ---- */
+
+typedef enum ply_type {
+    PLY_NONE, PLY_I8, PLY_U8, PLY_I16, PLY_U16, PLY_I32, PLY_U32, PLY_F32, PLY_F64
+} ply_type;
+
+typedef enum ply_role {
+    ROLE_SKIP, ROLE_X, ROLE_Y, ROLE_Z, ROLE_R, ROLE_G, ROLE_B, ROLE_S, ROLE_T, ROLE_FACE
+} ply_role;
+
+#define PLY_MAX_ELEMENTS 16
+#define PLY_MAX_PROPS 32
+
+typedef struct ply_prop {
+    ply_type type, count_type; /* count_type != PLY_NONE: a list */
+    ply_role role;
+} ply_prop;
+
+typedef struct ply_element {
+    int kind; /* 0 other, 1 vertex, 2 face */
+    long count;
+    int nprops;
+    ply_prop props[PLY_MAX_PROPS];
+} ply_element;
+
+typedef struct ply_header {
+    int format; /* 0 ascii, 1 little endian, 2 big endian */
+    int nelements;
+    ply_element el[PLY_MAX_ELEMENTS];
+    size_t data; /* offset of the first byte after end_header */
+    int line;    /* the line of end_header */
+} ply_header;
+
+static ply_type ply_type_of(const char *w, size_t n)
+{
+    static const struct {
+        const char *name;
+        ply_type type;
+    } names[] = { { "char", PLY_I8 },    { "int8", PLY_I8 },     { "uchar", PLY_U8 },
+                  { "uint8", PLY_U8 },   { "short", PLY_I16 },   { "int16", PLY_I16 },
+                  { "ushort", PLY_U16 }, { "uint16", PLY_U16 },  { "int", PLY_I32 },
+                  { "int32", PLY_I32 },  { "uint", PLY_U32 },    { "uint32", PLY_U32 },
+                  { "float", PLY_F32 },  { "float32", PLY_F32 }, { "double", PLY_F64 },
+                  { "float64", PLY_F64 } };
+    size_t i;
+    for (i = 0; i < sizeof names / sizeof names[0]; i++)
+        if (word_is(w, n, names[i].name))
+            return names[i].type;
+    return PLY_NONE;
+}
+
+static int ply_size(ply_type t)
+{
+    static const int sizes[] = { 0, 1, 1, 2, 2, 4, 4, 4, 8 };
+    return sizes[t];
+}
+
+static ply_role ply_role_of(int kind, const char *w, size_t n)
+{
+    if (kind == 1) {
+        if (word_is(w, n, "x"))
+            return ROLE_X;
+        if (word_is(w, n, "y"))
+            return ROLE_Y;
+        if (word_is(w, n, "z"))
+            return ROLE_Z;
+        if (word_is(w, n, "red"))
+            return ROLE_R;
+        if (word_is(w, n, "green"))
+            return ROLE_G;
+        if (word_is(w, n, "blue"))
+            return ROLE_B;
+        if (word_is(w, n, "s") || word_is(w, n, "u") || word_is(w, n, "texture_u") ||
+            word_is(w, n, "texture_s"))
+            return ROLE_S;
+        if (word_is(w, n, "t") || word_is(w, n, "v") || word_is(w, n, "texture_v") ||
+            word_is(w, n, "texture_t"))
+            return ROLE_T;
+    } else if (kind == 2 && (word_is(w, n, "vertex_indices") || word_is(w, n, "vertex_index"))) {
+        return ROLE_FACE;
+    }
+    return ROLE_SKIP;
+}
+
+static fsp_result ply_read_header(ply_header *h, const char *buf, size_t len, fsp_diag *diag)
+{
+    fsp_text t;
+    fsp_result r;
+    const char *w;
+    size_t n;
+    int have_format = 0;
+    memset(h, 0, sizeof *h);
+    fsp_text_init(&t, buf, len);
+    if (!fsp_text_next_line(&t))
+        return fsp_diag_fail(diag, FSP_E_TRUNCATED, 1, "magic", "empty input");
+    if (t.line != 1 || !fsp_text_accept(&t, "ply") || !fsp_text_line_done(&t))
+        return fsp_text_fail(&t, diag, FSP_E_MAGIC, "magic", "expected 'ply' on line 1");
+    for (;;) {
+        if (!fsp_text_next_line(&t))
+            return fsp_diag_fail(diag, FSP_E_TRUNCATED, t.line, "end_header", "the header has no end_header");
+        fsp_text_word(&t, &w, &n);
+        if (word_is(w, n, "comment") || word_is(w, n, "obj_info"))
+            continue;
+        if (word_is(w, n, "format")) {
+            if (have_format)
+                return fsp_text_fail(&t, diag, FSP_E_DUPLICATE, "format", "format given twice");
+            if (fsp_text_accept(&t, "ascii"))
+                h->format = 0;
+            else if (fsp_text_accept(&t, "binary_little_endian"))
+                h->format = 1;
+            else if (fsp_text_accept(&t, "binary_big_endian"))
+                h->format = 2;
+            else
+                return fsp_text_fail(&t, diag, FSP_E_UNSUPPORTED, "format", "unknown PLY format");
+            if (!fsp_text_accept(&t, "1.0") || !fsp_text_line_done(&t))
+                return fsp_text_fail(&t, diag, FSP_E_VERSION, "format", "only PLY version 1.0 is supported");
+            have_format = 1;
+        } else if (word_is(w, n, "element")) {
+            ply_element *e;
+            int count;
+            if (h->nelements >= PLY_MAX_ELEMENTS)
+                return fsp_text_fail(&t, diag, FSP_E_TOO_LARGE, "element", "more than %d elements", PLY_MAX_ELEMENTS);
+            e = &h->el[h->nelements];
+            if (!fsp_text_word(&t, &w, &n))
+                return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "element", "element needs a name and a count");
+            e->kind = word_is(w, n, "vertex") ? 1 : word_is(w, n, "face") ? 2 : 0;
+            if ((r = fsp_text_int(&t, 0, FSP_MESH_MAX_TRIANGLES, &count, "element", diag)) != FSP_OK)
+                return r == FSP_E_RANGE ? FSP_E_TOO_LARGE : r;
+            if ((r = fsp_text_line_end(&t, "element", diag)) != FSP_OK)
+                return r;
+            if (e->kind == 1 && count > FSP_MESH_MAX_VERTICES)
+                return fsp_text_fail(&t, diag, FSP_E_TOO_LARGE, "element", "more than %d vertices", FSP_MESH_MAX_VERTICES);
+            e->count = count;
+            h->nelements++;
+        } else if (word_is(w, n, "property")) {
+            ply_element *e = h->nelements ? &h->el[h->nelements - 1] : NULL;
+            ply_prop *p;
+            if (!e)
+                return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "property", "property before any element");
+            if (e->nprops >= PLY_MAX_PROPS)
+                return fsp_text_fail(&t, diag, FSP_E_TOO_LARGE, "property", "more than %d properties", PLY_MAX_PROPS);
+            p = &e->props[e->nprops];
+            p->count_type = PLY_NONE;
+            if (!fsp_text_word(&t, &w, &n))
+                return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "property", "property needs a type");
+            if (word_is(w, n, "list")) {
+                if (!fsp_text_word(&t, &w, &n) || (p->count_type = ply_type_of(w, n)) == PLY_NONE ||
+                    p->count_type == PLY_F32 || p->count_type == PLY_F64)
+                    return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "property", "bad list count type");
+                if (!fsp_text_word(&t, &w, &n))
+                    return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "property", "list needs an item type");
+            }
+            if ((p->type = ply_type_of(w, n)) == PLY_NONE)
+                return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "property", "unknown type '%s'", t.word);
+            if (!fsp_text_word(&t, &w, &n))
+                return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "property", "property needs a name");
+            p->role = ply_role_of(e->kind, w, n);
+            if ((p->role == ROLE_FACE) != (p->count_type != PLY_NONE) && p->role != ROLE_SKIP)
+                return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "property", "'%s' has the wrong shape", t.word);
+            if ((r = fsp_text_line_end(&t, "property", diag)) != FSP_OK)
+                return r;
+            e->nprops++;
+        } else if (word_is(w, n, "end_header")) {
+            break;
+        } else {
+            t.lp = w;
+            return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "header", "unknown header line '%s'", t.word);
+        }
+    }
+    if (!have_format)
+        return fsp_diag_fail(diag, FSP_E_MISSING, t.line, "format", "the header has no format line");
+    h->data = (size_t)(t.p - buf);
+    h->line = t.line;
+    return FSP_OK;
+}
+
+/* A cursor over the data: text words for ascii, bytes for binary. */
+typedef struct ply_cursor {
+    const ply_header *h;
+    fsp_text t;
+    const unsigned char *p, *end;
+    long item; /* for messages: the element item being read */
+} ply_cursor;
+
+static fsp_result ply_value(ply_cursor *c, ply_type type, fsp_real *v, const char *field, fsp_diag *diag)
+{
+    unsigned char b[8];
+    int k, n = ply_size(type);
+    if (c->h->format == 0) {
+        fsp_result r;
+        if (!vtk_more(&c->t))
+            return fsp_diag_fail(diag, FSP_E_TRUNCATED, c->t.line, field, "%s: input ends early", field);
+        r = fsp_text_real(&c->t, v, field, diag);
+        if (r == FSP_OK && type != PLY_F32 && type != PLY_F64 && *v != floor(*v))
+            return fsp_text_fail(&c->t, diag, FSP_E_SYNTAX, field, "%s: an integer property holds %g", field, *v);
+        return r;
+    }
+    if (c->end - c->p < n)
+        return fsp_diag_fail(diag, FSP_E_TRUNCATED, 0, field, "%s: binary data ends early (item %ld)", field, c->item);
+    for (k = 0; k < n; k++)
+        b[k] = c->h->format == 1 ? c->p[k] : c->p[n - 1 - k]; /* to little endian */
+    c->p += n;
+    switch (type) {
+    case PLY_I8: *v = (fsp_real)(signed char)b[0]; break;
+    case PLY_U8: *v = (fsp_real)b[0]; break;
+    case PLY_I16: *v = (fsp_real)(int16_t)(uint16_t)(b[0] | b[1] << 8); break;
+    case PLY_U16: *v = (fsp_real)(uint16_t)(b[0] | b[1] << 8); break;
+    case PLY_I32:
+    case PLY_U32:
+    case PLY_F32: {
+        uint32_t u = (uint32_t)b[0] | (uint32_t)b[1] << 8 | (uint32_t)b[2] << 16 | (uint32_t)b[3] << 24;
+        if (type == PLY_I32) {
+            *v = (fsp_real)(int32_t)u;
+        } else if (type == PLY_U32) {
+            *v = (fsp_real)u;
+        } else {
+            float f;
+            memcpy(&f, &u, 4);
+            *v = f;
+        }
+        break;
+    }
+    default: {
+        uint64_t u = 0;
+        double d;
+        for (k = 7; k >= 0; k--)
+            u = u << 8 | b[k];
+        memcpy(&d, &u, 8);
+        *v = d;
+        break;
+    }
+    }
+    if (!isfinite(*v))
+        return fsp_diag_fail(diag, FSP_E_NOT_FINITE, 0, field, "%s: not finite (item %ld)", field, c->item);
+    return FSP_OK;
+}
+
+static fsp_result ply_pass(reader *rd, const char *buf, size_t len, fsp_diag *diag)
+{
+    ply_header h;
+    ply_cursor c;
+    fsp_result r;
+    int e, k;
+    long i;
+    if ((r = ply_read_header(&h, buf, len, diag)) != FSP_OK)
+        return r;
+    memset(&c, 0, sizeof c);
+    c.h = &h;
+    fsp_text_init(&c.t, buf + h.data, len - h.data);
+    c.t.line = h.line;
+    c.p = (const unsigned char *)buf + h.data;
+    c.end = (const unsigned char *)buf + len;
+    for (e = 0; e < h.nelements; e++) {
+        const ply_element *el = &h.el[e];
+        int has_xyz = 0, has_rgb = 0, has_st = 0;
+        for (k = 0; k < el->nprops; k++) {
+            if (el->props[k].role >= ROLE_X && el->props[k].role <= ROLE_Z)
+                has_xyz |= 1 << (el->props[k].role - ROLE_X);
+            has_rgb |= el->props[k].role >= ROLE_R && el->props[k].role <= ROLE_B;
+            has_st |= el->props[k].role == ROLE_S || el->props[k].role == ROLE_T;
+        }
+        if (el->kind == 1 && has_xyz != 7)
+            return fsp_diag_fail(diag, FSP_E_MISSING, h.line, "vertex", "the vertex element has no x y z");
+        if (el->kind == 1) {
+            rd->has_col = has_rgb;
+            rd->has_tc = has_st;
+        }
+        for (i = 0; i < el->count; i++) {
+            fsp_real xyz[3] = { 0, 0, 0 }, rgb[3] = { 0, 0, 0 }, st[2] = { 0, 0 };
+            long first = -1, prev = -1;
+            c.item = i;
+            for (k = 0; k < el->nprops; k++) {
+                const ply_prop *p = &el->props[k];
+                fsp_real v;
+                if (p->count_type != PLY_NONE) {
+                    fsp_real cnt;
+                    long j, m;
+                    if ((r = ply_value(&c, p->count_type, &cnt, "list", diag)) != FSP_OK)
+                        return r;
+                    if (cnt < 0 || cnt > 1 << 20)
+                        return fsp_diag_fail(diag, FSP_E_RANGE, c.t.line, "list", "a list of %g items (item %ld)", cnt, i);
+                    m = (long)cnt;
+                    if (p->role == ROLE_FACE && m < 3)
+                        return fsp_diag_fail(diag, FSP_E_SYNTAX, c.t.line, "face", "face %ld has %ld corners", i, m);
+                    for (j = 0; j < m; j++) {
+                        if ((r = ply_value(&c, p->type, &v, "list", diag)) != FSP_OK)
+                            return r;
+                        if (p->role != ROLE_FACE)
+                            continue;
+                        if (v < 0 || v >= rd->nv || v != floor(v))
+                            return fsp_diag_fail(diag, FSP_E_RANGE, c.t.line, "face",
+                                                 "face %ld: vertex index %g is outside 0..%d", i, v, rd->nv - 1);
+                        if (j == 0)
+                            first = (long)v;
+                        else if (j >= 2 &&
+                                 (r = add_triangle(rd, &c.t, (uint32_t)first, (uint32_t)prev, (uint32_t)v, diag)) != FSP_OK)
+                            return r;
+                        prev = (long)v;
+                    }
+                    continue;
+                }
+                if ((r = ply_value(&c, p->type, &v, "property", diag)) != FSP_OK)
+                    return r;
+                if (p->role >= ROLE_X && p->role <= ROLE_Z) {
+                    xyz[p->role - ROLE_X] = v;
+                } else if (p->role >= ROLE_R && p->role <= ROLE_B) {
+                    fsp_real x = p->type == PLY_F32 || p->type == PLY_F64 ? v : v / 255.0;
+                    if (x < 0 || x > 1)
+                        return fsp_diag_fail(diag, FSP_E_RANGE, c.t.line, "colour",
+                                             "vertex %ld: colour %g is outside its range", i, v);
+                    rgb[p->role - ROLE_R] = x;
+                } else if (p->role == ROLE_S || p->role == ROLE_T) {
+                    st[p->role == ROLE_T] = v;
+                }
+            }
+            if (el->kind == 1) {
+                if (rd->store && rd->nv < rd->m->max_vertices) {
+                    if (rd->m->colors)
+                        for (k = 0; k < 3; k++)
+                            rd->m->colors[rd->nv][k] = (float)rgb[k];
+                    if (rd->m->texcoords) {
+                        rd->m->texcoords[rd->nv][0] = st[0];
+                        rd->m->texcoords[rd->nv][1] = st[1];
+                    }
+                }
+                if ((r = add_vertex(rd, &c.t, xyz, diag)) != FSP_OK)
+                    return r;
+            }
+        }
+    }
+    if (h.format == 0 ? vtk_more(&c.t) : c.p != c.end)
+        return fsp_diag_fail(diag, FSP_E_SYNTAX, c.t.line, "data", "data after the last element");
+    if (rd->nv == 0 || rd->nt == 0)
+        return fsp_diag_fail(diag, FSP_E_MISSING, c.t.line, rd->nv ? "face" : "vertex",
+                             "the file has no %s", rd->nv ? "face" : "vertex");
+    return FSP_OK;
+}
+
+fsp_result fsp_mesh_read_ply(fsp_mesh *mesh, const char *buf, size_t len, fsp_diag *diag)
+{
+    reader rd;
+    fsp_result r;
+    assert(mesh && (buf || len == 0));
+    memset(&rd, 0, sizeof rd);
+    rd.m = mesh;
+    if ((r = ply_pass(&rd, buf, len, diag)) != FSP_OK)
+        return r;
+    if (mesh->positions) {
+        if (rd.nv > mesh->max_vertices || rd.nt > mesh->max_triangles)
+            return fsp_diag_fail(diag, FSP_E_BUFFER, 0, "mesh", "the mesh has %d vertices and %d triangles",
+                                 rd.nv, rd.nt);
+        memset(&rd, 0, sizeof rd);
+        rd.m = mesh;
+        rd.store = 1;
+        if ((r = ply_pass(&rd, buf, len, diag)) != FSP_OK)
+            return r;
+    }
+    finish(&rd);
+    return FSP_OK;
+}

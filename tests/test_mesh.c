@@ -298,6 +298,146 @@ static void vtk_truncated_anywhere_fails_and_crlf_reads_the_same(void **state)
     free_mesh(&b);
 }
 
+
+static const char square_ply[] =
+    "ply\nformat ascii 1.0\ncomment a square with colours and texture coordinates\n"
+    "element vertex 4\nproperty float x\nproperty float y\nproperty float z\n"
+    "property uchar red\nproperty uchar green\nproperty uchar blue\n"
+    "property float s\nproperty float t\nproperty float confidence\n"
+    "element face 1\nproperty list uchar int vertex_indices\n"
+    "element note 1\nproperty list uchar uchar text\n"
+    "end_header\n"
+    "0 0 0 255 0 0 0 0 1\n1 0 0 0 255 0 1 0 1\n1 1 0 0 0 255 1 1 1\n0 1 0 51 51 51 0 1 1\n"
+    "4 0 1 2 3\n2 7 9\n";
+
+/* The same square written as binary, in either byte order. */
+static size_t binary_square(char *out, int big)
+{
+    const char *hdr_le = "ply\nformat binary_little_endian 1.0\n", *hdr_be = "ply\nformat binary_big_endian 1.0\n";
+    const char *rest = "element vertex 4\nproperty double x\nproperty double y\nproperty double z\n"
+                       "property uchar red\nproperty uchar green\nproperty uchar blue\n"
+                       "property float s\nproperty float t\nproperty float confidence\n"
+                       "element face 1\nproperty list uchar int vertex_indices\n"
+                       "element note 1\nproperty list uchar uchar text\nend_header\n";
+    static const double xyz[4][3] = { { 0, 0, 0 }, { 1, 0, 0 }, { 1, 1, 0 }, { 0, 1, 0 } };
+    static const unsigned char rgb[4][3] = { { 255, 0, 0 }, { 0, 255, 0 }, { 0, 0, 255 }, { 51, 51, 51 } };
+    static const float st[4][3] = { { 0, 0, 1 }, { 1, 0, 1 }, { 1, 1, 1 }, { 0, 1, 1 } };
+    size_t n = 0;
+    int v, k, b;
+#define PUT(ptr, size)                                                     \
+    do {                                                                   \
+        const unsigned char *q_ = (const unsigned char *)(ptr);            \
+        for (b = 0; b < (size); b++)                                       \
+            out[n++] = (char)q_[big ? (size) - 1 - b : b];                 \
+    } while (0)
+    strcpy(out, big ? hdr_be : hdr_le);
+    strcat(out, rest);
+    n = strlen(out);
+    for (v = 0; v < 4; v++) {
+        for (k = 0; k < 3; k++)
+            PUT(&xyz[v][k], 8);
+        for (k = 0; k < 3; k++)
+            out[n++] = (char)rgb[v][k];
+        for (k = 0; k < 3; k++)
+            PUT(&st[v][k], 4);
+    }
+    out[n++] = 4;
+    for (v = 0; v < 4; v++) {
+        int32_t i = v;
+        PUT(&i, 4);
+    }
+    out[n++] = 2;
+    out[n++] = 7;
+    out[n++] = 9;
+#undef PUT
+    return n;
+}
+
+static void ply_ascii_and_both_binary_orders_read_the_same_square(void **state)
+{
+    char bin[2048];
+    fsp_mesh a, b;
+    fsp_diag d;
+    size_t n;
+    int big;
+    (void)state;
+    alloc_mesh(&a, 4, 2, 0);
+    assert_ok(read_exact(fsp_mesh_read_ply, &a, square_ply, strlen(square_ply), &d), &d);
+    assert_int_equal(a.nvertices, 4);
+    assert_int_equal(a.ntriangles, 2);
+    assert_true(a.has_colors);
+    assert_true(a.has_texcoords);
+    assert_near(a.colors[3][0], 0.2, 1e-7); /* 51 / 255 */
+    assert_near(a.colors[1][1], 1.0, 0);
+    assert_near(a.texcoords[2][1], 1.0, 0);
+    assert_int_equal(a.triangles[1][1], 2);
+    assert_int_equal(a.triangles[1][2], 3);
+    for (big = 0; big <= 1; big++) {
+        n = binary_square(bin, big);
+        alloc_mesh(&b, 4, 2, 0);
+        assert_ok(read_exact(fsp_mesh_read_ply, &b, bin, n, &d), &d);
+        assert_memory_equal(a.positions, b.positions, sizeof a.positions[0] * 4);
+        assert_memory_equal(a.colors, b.colors, sizeof a.colors[0] * 4);
+        assert_memory_equal(a.texcoords, b.texcoords, sizeof a.texcoords[0] * 4);
+        assert_memory_equal(a.triangles, b.triangles, sizeof a.triangles[0] * 2);
+        /* Every cut of the binary data is truncated. */
+        {
+            size_t data = (size_t)(strstr(bin, "end_header\n") - bin) + 11, k;
+            for (k = data; k < n; k++) {
+                fsp_mesh c;
+                memset(&c, 0, sizeof c);
+                assert_result(read_exact(fsp_mesh_read_ply, &c, bin, k, &d), FSP_E_TRUNCATED, &d);
+            }
+        }
+        free_mesh(&b);
+    }
+    free_mesh(&a);
+}
+
+static void ply_bad_input_gives_its_code_and_line(void **state)
+{
+    static const struct {
+        const char *text;
+        fsp_result want;
+        int line;
+    } rows[] = {
+        { "", FSP_E_TRUNCATED, 1 },
+        { "plyx\n", FSP_E_MAGIC, 1 },
+        { "ply\nformat ascii 2.0\n", FSP_E_VERSION, 2 },
+        { "ply\nformat utf8 1.0\n", FSP_E_UNSUPPORTED, 2 },
+        { "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n", FSP_E_TRUNCATED, 4 },
+        { "ply\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n", FSP_E_MISSING, 6 },
+        { "ply\nformat ascii 1.0\nproperty float x\n", FSP_E_SYNTAX, 3 },
+        { "ply\nformat ascii 1.0\nelement vertex 99999999999\n", FSP_E_TOO_LARGE, 3 },
+        { "ply\nformat ascii 1.0\nelement vertex 1\nproperty quad x\n", FSP_E_SYNTAX, 4 },
+        { "ply\nformat ascii 1.0\nelement vertex 1\nproperty float y\nend_header\n0\n", FSP_E_MISSING, 5 },
+        { "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+          "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n",
+          FSP_E_RANGE, 13 },
+        { "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+          "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n2 0 1\n",
+          FSP_E_SYNTAX, 13 },
+        { "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+          "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 nan 0\n0 1 0\n3 0 1 2\n",
+          FSP_E_NOT_FINITE, 11 },
+        { "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+          "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n5\n",
+          FSP_E_SYNTAX, 14 },
+        { "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\n"
+          "property uchar red\nend_header\n0 0 0 300\n", FSP_E_RANGE, 9 },
+    };
+    size_t i;
+    (void)state;
+    for (i = 0; i < sizeof rows / sizeof rows[0]; i++) {
+        fsp_diag d;
+        int line;
+        fsp_result r = read_count(fsp_mesh_read_ply, rows[i].text, &d, &line);
+        if (r != rows[i].want || (rows[i].line && line != rows[i].line))
+            fail_msg("row %zu: got %s line %d (%s), want %s line %d", i, fsp_result_name(r), line,
+                     d.message, fsp_result_name(rows[i].want), rows[i].line);
+    }
+}
+
 /* A closed cylinder of radius `r` around the y axis, n segments x 4 rings. */
 static void cylinder(fsp_mesh *m, int base_v, int base_t, double r, int n)
 {
@@ -460,6 +600,8 @@ int main(void)
         cmocka_unit_test(vtk_reads_points_polygons_and_point_data),
         cmocka_unit_test(vtk_bad_input_gives_its_code_and_line),
         cmocka_unit_test(vtk_truncated_anywhere_fails_and_crlf_reads_the_same),
+        cmocka_unit_test(ply_ascii_and_both_binary_orders_read_the_same_square),
+        cmocka_unit_test(ply_bad_input_gives_its_code_and_line),
         cmocka_unit_test(scanner_samples_a_cylinder_at_its_radius_keeping_the_outermost),
         cmocka_unit_test(scanner_without_triangles_is_degenerate),
         cmocka_unit_test(fran_imports_with_grid_nodes_on_the_scan_points),

@@ -1,4 +1,4 @@
-/* tools/cmd_import.c — facerender import: a mesh (OBJ, VTK) to a range grid through the
+/* tools/cmd_import.c — facerender import: a mesh (OBJ, PLY, VTK) to a range grid through the
  * virtual cylindrical scanner, with colours from the mesh or its texture image. */
 #include <stdio.h>
 #include <stdlib.h>
@@ -11,7 +11,7 @@
 
 static int usage(FILE *f)
 {
-    fprintf(f, "usage: facerender import MESH.{obj,vtk} -o SCAN.fsg [--rows R] [--cols C]\n"
+    fprintf(f, "usage: facerender import MESH.{obj,ply,vtk} -o SCAN.fsg [--rows R] [--cols C]\n"
                "                         [--texture IMAGE.png] [--axis X Z | --axis auto]\n");
     return f == stdout ? TOOL_EXIT_OK : TOOL_EXIT_USAGE;
 }
@@ -29,16 +29,18 @@ static int load_mesh(fsp_mesh *m, const char *path)
     char *buf = tool_read_file(path, &len);
     fsp_diag diag = { 0, 0, "", "" };
     fsp_result r;
-    int vtk = ends_with(path, ".vtk");
+    int vtk = ends_with(path, ".vtk"), ply = ends_with(path, ".ply");
+    fsp_result (*read)(fsp_mesh *, const char *, size_t, fsp_diag *) =
+        vtk ? fsp_mesh_read_vtk : ply ? fsp_mesh_read_ply : fsp_mesh_read_obj;
     if (!buf)
         return -1;
-    if (!vtk && !ends_with(path, ".obj")) {
-        tool_error("%s: unknown mesh format (expected .obj or .vtk)", path);
+    if (!vtk && !ply && !ends_with(path, ".obj")) {
+        tool_error("%s: unknown mesh format (expected .obj, .ply or .vtk)", path);
         free(buf);
         return -1;
     }
     memset(m, 0, sizeof *m);
-    r = vtk ? fsp_mesh_read_vtk(m, buf, len, &diag) : fsp_mesh_read_obj(m, buf, len, &diag);
+    r = read(m, buf, len, &diag);
     if (r == FSP_OK) {
         int nv = m->nvertices, nt = m->ntriangles, nvt = m->nvt;
         m->max_vertices = nv;
@@ -54,7 +56,7 @@ static int load_mesh(fsp_mesh *m, const char *path)
             free(buf);
             return -1;
         }
-        r = vtk ? fsp_mesh_read_vtk(m, buf, len, &diag) : fsp_mesh_read_obj(m, buf, len, &diag);
+        r = read(m, buf, len, &diag);
     }
     free(buf);
     if (r != FSP_OK) {

@@ -47,6 +47,13 @@ fsp_result fsp_mesh_read_obj(fsp_mesh *mesh, const char *buf, size_t len, fsp_di
  * other datasets, TRIANGLE_STRIPS and FIELD data are FSP_E_UNSUPPORTED. */
 fsp_result fsp_mesh_read_vtk(fsp_mesh *mesh, const char *buf, size_t len, fsp_diag *diag);
 
+/* Stanford PLY, `format ascii 1.0`, `binary_little_endian 1.0` or `binary_big_endian
+ * 1.0`: the `vertex` element's x y z, colours red green blue (integer types scaled from
+ * 0..255, float types in 0..1) and texture coordinates (s t, u v, texture_u texture_v or
+ * texture_s texture_t), and the `face` element's vertex_indices (or vertex_index) list,
+ * split into fans. Other properties and elements are read and skipped. */
+fsp_result fsp_mesh_read_ply(fsp_mesh *mesh, const char *buf, size_t len, fsp_diag *diag);
+
 /* The virtual cylindrical scanner: a cylinder around a vertical (y) axis through
  * (axis_x, axis_z) samples the mesh on `rows` heights (row 0 at the top) and `cols`
  * angles (column 0 on the subject's right), keeping the outermost surface hit. */

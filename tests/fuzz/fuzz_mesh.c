@@ -1,4 +1,4 @@
-/* tests/fuzz/fuzz_mesh.c — the OBJ and VTK readers on arbitrary bytes: the count pass and
+/* tests/fuzz/fuzz_mesh.c — the OBJ, PLY and VTK readers on arbitrary bytes: the count pass and
  * the store pass must agree, and the virtual scanner must take whatever they accept. */
 #include <stdint.h>
 #include <stdio.h>
@@ -52,5 +52,6 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     one(fsp_mesh_read_obj, data, size);
     one(fsp_mesh_read_vtk, data, size);
+    one(fsp_mesh_read_ply, data, size);
     return 0;
 }
