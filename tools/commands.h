@@ -10,6 +10,8 @@ int cmd_synth(int argc, char **argv);
 int cmd_fit(int argc, char **argv);
 int cmd_eval(int argc, char **argv);
 int cmd_demo(int argc, char **argv);
+/* Import (tools/cmd_import.c). */
+int cmd_import(int argc, char **argv);
 
 /* Rendering (tools/cmd_render.c). */
 int cmd_render(int argc, char **argv);
