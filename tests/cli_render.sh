@@ -77,6 +77,16 @@ same=1
 for f in "$T"/one/*; do cmp -s "$f" "$T/split/$(basename "$f")" || same=0; done
 [ "$(ls "$T/split" | wc -l)" -eq 20 ] && [ $same -eq 1 ] && ok animate_split_runs_are_byte_identical || no animate_split_runs_are_byte_identical
 [ -s "$T/err" ] && no animate_quiet_prints_nothing || ok animate_quiet_prints_nothing
+# The progress bar: on stderr when it is a terminal (script(1) gives one), never otherwise.
+if command -v script >/dev/null 2>&1; then
+  mkdir "$T/pb"
+  script -qec "$FR animate '$T/face.fsm' '$T/seq.fsq' -o '$T/pb/f_%d.png' --size 16x16 --frames 0:2" /dev/null >"$T/pb.txt" 2>&1
+  grep -q 'animate \[#' "$T/pb.txt" && grep -q '3/3' "$T/pb.txt" && ok animate_shows_progress_on_a_terminal || no animate_shows_progress_on_a_terminal
+  $FR animate "$T/face.fsm" "$T/seq.fsq" -o "$T/pb/g_%d.png" --size 16x16 --frames 0:2 2>"$T/err"
+  [ -s "$T/err" ] && no animate_shows_no_progress_in_a_pipe || ok animate_shows_no_progress_in_a_pipe
+else
+  echo "skip animate_shows_progress_on_a_terminal (no script(1))"
+fi
 mkdir "$T/ex"
 check animate_exr $FR animate "$T/face.fsm" "$T/seq.fsq" -o "$T/ex/f_%02d.png" --exr --size 32x32 --frames 3:4 --timing
 [ -s "$T/ex/f_03.exr" ] && [ -s "$T/ex/f_04.exr" ] && [ "$(ls "$T/ex" | wc -l)" -eq 2 ] && ok animate_exr_renames_and_writes_the_range || no animate_exr_renames_and_writes_the_range
