@@ -612,11 +612,10 @@ static void camera_frames_the_face_frame_of_the_mask(void **state)
     static fsp_mask flat;
     (void)state;
     assert_ok(fsp_camera_frame_mask(&cam, &face), NULL);
-    /* The synthetic face looks along +z with y up: the face frame's axes say so. */
-    assert_true(cam.x[0] > 0.99);
-    /* The mouth stands further out than the eyes, so the frame leans back a little. */
-    assert_true(cam.y[1] > 0.9);
-    assert_true(cam.z[2] > 0.9);
+    /* The synthetic face looks along +z with y up (fsp_synth_face's contract). */
+    assert_true(cam.x[0] > 0.999);
+    assert_true(cam.y[1] > 0.99);
+    assert_true(cam.z[2] > 0.99);
     assert_near(cam.x[0] * cam.y[0] + cam.x[1] * cam.y[1] + cam.x[2] * cam.y[2], 0, 1e-12);
     assert_near(cam.z[0] * cam.y[0] + cam.z[1] * cam.y[1] + cam.z[2] * cam.y[2], 0, 1e-12);
     assert_true(cam.radius > 0.05 && cam.radius < 0.5);

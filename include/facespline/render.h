@@ -7,9 +7,10 @@
  * so the caller decides where the bytes go (the tools write a temporary file and rename).
  * No GL type appears here.
  *
- * The picture: a perspective camera orbits the mask's face frame (x from the subject's
- * right eye to the left eye, y up, z out of the face), aimed at the centre of the control
- * points' bounding box and far enough back that their bounding sphere fills the frame.
+ * The picture: a perspective camera orbits the mask's frame (x from the subject's right eye
+ * to the left eye, y up along the mask from its chin row to its forehead row, square to x,
+ * z = x × y out of the face), aimed at the centre of the control points' bounding box and
+ * far enough back that their bounding sphere fills the frame.
  * Skin is Blinn–Phong with a key light (upper left, in front) and a weaker fill light
  * (right), both fixed to the camera, so every view is lit alike. Holes: the trims of the
  * mask are rasterised into a parameter-space mask texture over (w / 13, u / 10); a fragment
@@ -70,20 +71,22 @@ int fsp_renderer_samples(const fsp_renderer *r);
 void fsp_renderer_set_texture(fsp_renderer *r, const unsigned char *rgba, int width, int height);
 
 /* Where the camera is. Zero yaw and pitch look at the face from the front (along -z of
- * the face frame). Positive yaw moves the camera towards the subject's left (+x), so the
+ * the mask's frame). Positive yaw moves the camera towards the subject's left (+x), so the
  * viewer sees more of that cheek; positive pitch moves it up. */
 typedef struct fsp_camera {
     fsp_real target[3];           /* the point at the image centre */
-    fsp_real x[3], y[3], z[3];    /* the face frame's axes (orthonormal) */
+    fsp_real x[3], y[3], z[3];    /* the mask's frame (orthonormal) */
     fsp_real radius;              /* what must fit in the frame around target */
     fsp_real yaw, pitch;          /* degrees */
     fsp_real fov;                 /* degrees across the shorter image side; 0: 20 */
 } fsp_camera;
 
-/* Frames `mask`: the face frame of its four characteristic control points and the
- * bounding box of all control points. yaw, pitch and fov are left at zero. Returns
- * FSP_E_DEGENERATE when the eyes coincide or the mouth lies on the eye line, and
- * FSP_E_NOT_FINITE for a non-finite control point. */
+/* Frames `mask`: x from the right to the left eye centre (control points (5, 6) and
+ * (5, 9)), y from the centroid of the bottom row of control points to that of the top row,
+ * made square to x (the face frame's y, eyes minus mouth, leans back with the lips), and
+ * the bounding box of all control points in those axes. yaw, pitch and fov are left at
+ * zero. Returns FSP_E_DEGENERATE when the eyes coincide or the rows' axis is parallel to
+ * the eye line, and FSP_E_NOT_FINITE for a non-finite control point. */
 fsp_result fsp_camera_frame_mask(fsp_camera *cam, const fsp_mask *mask);
 
 /* The views of `facerender render --view`: "front" (0, 0), "three-quarter" (35, 10),

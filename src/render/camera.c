@@ -38,10 +38,9 @@ static fsp_real norm3(fsp_real a[3])
 
 fsp_result fsp_camera_frame_mask(fsp_camera *cam, const fsp_mask *mask)
 {
-    /* The characteristic control points (row, col): eyes (5, 6) (5, 9), mouth (8, 6) (8, 9). */
+    /* The eye centres, control points (row, col) (5, 6) and (5, 9), give the x axis. */
     const fsp_real *re = mask->cp[5][6], *le = mask->cp[5][9];
-    const fsp_real *rm = mask->cp[8][6], *lm = mask->cp[8][9];
-    fsp_real x[3], y[3], z[3], eye[3], mouth[3], lo[3], hi[3], d[3], t;
+    fsp_real x[3], y[3], z[3], top[3], bottom[3], lo[3], hi[3], d[3], t;
     int r, c, k;
     fsp_camera out;
     for (r = 0; r < FSP_MASK_ROWS; r++)
@@ -52,15 +51,23 @@ fsp_result fsp_camera_frame_mask(fsp_camera *cam, const fsp_mask *mask)
     sub3(x, le, re);
     if (norm3(x) <= 0)
         return FSP_E_DEGENERATE;
+    /* Up is the mask's own vertical, the centroid of the top row minus that of the bottom
+     * row, square to the eye line: upright heads stay upright in every view. (The face
+     * frame's y, eyes minus mouth, leans back by the lips standing out: 16 degrees on the
+     * synthetic face.) */
     for (k = 0; k < 3; k++) {
-        eye[k] = 0.5 * (re[k] + le[k]);
-        mouth[k] = 0.5 * (rm[k] + lm[k]);
+        top[k] = 0.0;
+        bottom[k] = 0.0;
+        for (c = 0; c < FSP_MASK_COLS; c++) {
+            top[k] += mask->cp[0][c][k] / FSP_MASK_COLS;
+            bottom[k] += mask->cp[FSP_MASK_ROWS - 1][c][k] / FSP_MASK_COLS;
+        }
     }
-    sub3(y, eye, mouth);
+    sub3(y, top, bottom);
     t = dot3(y, x);
     for (k = 0; k < 3; k++)
         y[k] -= t * x[k];
-    if (norm3(y) <= 1e-12 * (1.0 + sqrt(dot3(eye, eye))))
+    if (norm3(y) <= 1e-12 * (1.0 + sqrt(dot3(top, top))))
         return FSP_E_DEGENERATE;
     cross3(z, x, y);
     /* The bounding box of the control points in the face frame: the surface lies in their

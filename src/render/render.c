@@ -204,6 +204,29 @@ static GLuint link_program(const char *version, const char *defs, const char *vs
     return p;
 }
 
+/* Skin program variant k (trim + 2 * textured), compiled on first use. 0 or -1. */
+static int skin_prog_get(fsp_renderer *r, int k, fsp_diag *diag)
+{
+    static const char *const defs[4] = { "", "#define TRIM 1\n", "#define TEXTURE 1\n",
+                                         "#define TRIM 1\n#define TEXTURE 1\n" };
+    struct skin_prog *sp = &r->skin[k];
+    if (sp->p)
+        return 0;
+    sp->p = link_program(r->core ? "#version 330 core\n" : "#version 130\n", defs[k], vs_src,
+                         fs_src, diag);
+    if (!sp->p)
+        return -1;
+    sp->view = glGetUniformLocation(sp->p, "u_view");
+    sp->proj = glGetUniformLocation(sp->p, "u_proj");
+    sp->mode = glGetUniformLocation(sp->p, "u_mode");
+    sp->albedo = glGetUniformLocation(sp->p, "u_albedo");
+    sp->key = glGetUniformLocation(sp->p, "u_key");
+    sp->fill = glGetUniformLocation(sp->p, "u_fill");
+    sp->tex = glGetUniformLocation(sp->p, "u_tex");
+    sp->trim = glGetUniformLocation(sp->p, "u_trim");
+    return 0;
+}
+
 static GLenum color_format(fsp_pixel_kind k)
 {
     return k == FSP_PIXEL_U8 ? GL_RGBA8 : k == FSP_PIXEL_U16 ? GL_RGBA16 : GL_RGBA32F;
@@ -290,23 +313,10 @@ fsp_result fsp_renderer_create(fsp_renderer **out, const fsp_renderer_desc *desc
 
     {
         const char *ver = r->core ? "#version 330 core\n" : "#version 130\n";
-        int k;
-        static const char *const defs[4] = { "", "#define TRIM 1\n", "#define TEXTURE 1\n",
-                                             "#define TRIM 1\n#define TEXTURE 1\n" };
-        for (k = 0; k < 4; k++) {
-            struct skin_prog *sp = &r->skin[k];
-            sp->p = link_program(ver, defs[k], vs_src, fs_src, diag);
-            if (!sp->p)
-                goto fail;
-            sp->view = glGetUniformLocation(sp->p, "u_view");
-            sp->proj = glGetUniformLocation(sp->p, "u_proj");
-            sp->mode = glGetUniformLocation(sp->p, "u_mode");
-            sp->albedo = glGetUniformLocation(sp->p, "u_albedo");
-            sp->key = glGetUniformLocation(sp->p, "u_key");
-            sp->fill = glGetUniformLocation(sp->p, "u_fill");
-            sp->tex = glGetUniformLocation(sp->p, "u_tex");
-            sp->trim = glGetUniformLocation(sp->p, "u_trim");
-        }
+        /* The plain variant now, so a shader problem shows at creation; the others when
+         * first drawn with (each costs a compile at start-up otherwise). */
+        if (skin_prog_get(r, 0, diag))
+            goto fail;
         r->flat = link_program(ver, "", flat_vs_src, flat_fs_src, diag);
         if (!r->flat)
             goto fail;
@@ -605,15 +615,18 @@ static int net_mesh(fsp_renderer *r, const fsp_mask *m, float *buf, int cap)
 
 /* Draws triangles [first, first + count) of the bound index buffer with skin program
  * `trim` (1: with the hole test). */
-static void draw_geometry(fsp_renderer *r, const fsp_scene *sc, int first, int count, int trim,
-                          int mode)
+static int draw_geometry(fsp_renderer *r, const fsp_scene *sc, int first, int count, int trim,
+                         int mode, fsp_diag *diag)
 {
     static const float key[3] = { -0.42f, 0.52f, 0.74f }, fill[3] = { 0.78f, 0.05f, 0.62f };
-    const struct skin_prog *sp = &r->skin[trim + 2 * (sc->textured && r->has_texture)];
+    int variant = trim + 2 * (sc->textured && r->has_texture);
+    const struct skin_prog *sp = &r->skin[variant];
     float kn[3], fn[3], l1 = 0, l2 = 0, a[3];
     int k;
     if (count <= 0)
-        return;
+        return 0;
+    if (skin_prog_get(r, variant, diag))
+        return -1;
     for (k = 0; k < 3; k++) {
         l1 += key[k] * key[k];
         l2 += fill[k] * fill[k];
@@ -646,18 +659,18 @@ static void draw_geometry(fsp_renderer *r, const fsp_scene *sc, int first, int c
     glBindVertexArray(r->vao);
     glDrawElements(GL_TRIANGLES, 3 * count, GL_UNSIGNED_INT,
                    (const void *)((size_t)first * 3 * sizeof(uint32_t)));
+    return 0;
 }
 
 /* The mask's triangles: all of them without holes; with holes, the cells away from every
  * hole plainly, the cells across a hole's edge with the hole test, and none inside. */
-static void draw_mask(fsp_renderer *r, const fsp_scene *sc, int holes, int mode)
+static int draw_mask(fsp_renderer *r, const fsp_scene *sc, int holes, int mode, fsp_diag *diag)
 {
-    if (!holes) {
-        draw_geometry(r, sc, 0, r->n_plain + r->n_edge + r->n_inside, 0, mode);
-        return;
-    }
-    draw_geometry(r, sc, 0, r->n_plain, 0, mode);
-    draw_geometry(r, sc, r->n_plain, r->n_edge, 1, mode);
+    if (!holes)
+        return draw_geometry(r, sc, 0, r->n_plain + r->n_edge + r->n_inside, 0, mode, diag);
+    if (draw_geometry(r, sc, 0, r->n_plain, 0, mode, diag))
+        return -1;
+    return draw_geometry(r, sc, r->n_plain, r->n_edge, 1, mode, diag);
 }
 
 /* Sorts the cells of the nu x nw grid by what the hole texture holds over them (with one
@@ -804,12 +817,14 @@ fsp_result fsp_renderer_draw(fsp_renderer *r, const fsp_scene *sc, fsp_render_ti
         upload(r->vbo[2], A_TEX, 2, r->tex, nverts);
         upload(r->vbo[3], A_UW, 2, r->uw, nverts);
         glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, r->ibo);
-        draw_mask(r, sc, holes, 0);
+        if (draw_mask(r, sc, holes, 0, diag))
+            return FSP_E_UNSUPPORTED;
         if (r->kind == FSP_PIXEL_F32) {
             glBindFramebuffer(GL_FRAMEBUFFER, r->z_fbo);
             glClearColor(-1.0f, 0.0f, 0.0f, 0.0f);
             glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-            draw_mask(r, sc, holes, 1);
+            if (draw_mask(r, sc, holes, 1, diag))
+                return FSP_E_UNSUPPORTED;
             glBindFramebuffer(GL_FRAMEBUFFER, r->ms_fbo);
         }
     } else if (r->kind == FSP_PIXEL_F32) {
@@ -839,10 +854,12 @@ fsp_result fsp_renderer_draw(fsp_renderer *r, const fsp_scene *sc, fsp_render_ti
             static fsp_mask none; /* no trims: draw_geometry reads ntrims */
             plain.mask = &none;
         }
-        draw_geometry(r, &plain, 0, ntri, 0, 0);
+        if (draw_geometry(r, &plain, 0, ntri, 0, 0, diag))
+            return FSP_E_UNSUPPORTED;
         if (r->kind == FSP_PIXEL_F32) {
             glBindFramebuffer(GL_FRAMEBUFFER, r->z_fbo);
-            draw_geometry(r, &plain, 0, ntri, 0, 1);
+            if (draw_geometry(r, &plain, 0, ntri, 0, 1, diag))
+                return FSP_E_UNSUPPORTED;
             glBindFramebuffer(GL_FRAMEBUFFER, r->ms_fbo);
         }
     }
