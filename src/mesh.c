@@ -20,7 +20,35 @@ typedef struct reader {
     fsp_mesh *m;
     int store;
     int nv, nt, nvt, has_tc, has_col;
+    int nf, ni; /* polygon faces and their indices */
 } reader;
+
+/* Records one corner of the face being read (face number rd->nf). */
+static fsp_result add_corner(reader *rd, fsp_text *t, int line, long v, fsp_diag *diag)
+{
+    fsp_mesh *m = rd->m;
+    if (rd->ni >= FSP_MESH_MAX_INDICES)
+        return fsp_text_fail(t, diag, FSP_E_TOO_LARGE, "face", "more than %d face indices",
+                             FSP_MESH_MAX_INDICES);
+    if (rd->store && m->face_start && rd->ni < m->max_indices && rd->nf < m->max_faces) {
+        m->face_vertices[rd->ni] = (int)v;
+        if (m->face_line)
+            m->face_line[rd->nf] = line;
+    }
+    rd->ni++;
+    return FSP_OK;
+}
+
+/* Closes the face being read. */
+static void end_face(reader *rd)
+{
+    fsp_mesh *m = rd->m;
+    rd->nf++;
+    if (rd->store && m->face_start && rd->nf <= m->max_faces) {
+        m->face_start[0] = 0;
+        m->face_start[rd->nf] = rd->ni;
+    }
+}
 
 static fsp_result add_vertex(reader *rd, fsp_text *t, const fsp_real p[3], fsp_diag *diag)
 {
@@ -36,10 +64,10 @@ static fsp_result add_vertex(reader *rd, fsp_text *t, const fsp_real p[3], fsp_d
 static fsp_result add_triangle(reader *rd, fsp_text *t, uint32_t a, uint32_t b, uint32_t c,
                                fsp_diag *diag)
 {
-    if (rd->nt >= FSP_MESH_MAX_TRIANGLES || (rd->store && rd->nt >= rd->m->max_triangles))
+    if (rd->nt >= FSP_MESH_MAX_TRIANGLES || (rd->store && rd->m->triangles && rd->nt >= rd->m->max_triangles))
         return fsp_text_fail(t, diag, rd->store ? FSP_E_BUFFER : FSP_E_TOO_LARGE, "face",
                              "more than %d triangles", rd->store ? rd->m->max_triangles : FSP_MESH_MAX_TRIANGLES);
-    if (rd->store) {
+    if (rd->store && rd->m->triangles) {
         rd->m->triangles[rd->nt][0] = a;
         rd->m->triangles[rd->nt][1] = b;
         rd->m->triangles[rd->nt][2] = c;
@@ -52,8 +80,17 @@ static void finish(reader *rd)
 {
     rd->m->nvertices = rd->nv;
     rd->m->ntriangles = rd->nt;
+    rd->m->nfaces = rd->nf;
+    rd->m->nindices = rd->ni;
     rd->m->has_texcoords = rd->has_tc && (!rd->store || rd->m->texcoords);
     rd->m->has_colors = rd->has_col && (!rd->store || rd->m->colors);
+}
+
+/* Whether the counted mesh fits the caller's buffers. */
+static int fits(const fsp_mesh *m, const reader *rd)
+{
+    return rd->nv <= m->max_vertices && (!m->triangles || rd->nt <= m->max_triangles) &&
+           (!m->face_start || (rd->nf <= m->max_faces && rd->ni <= m->max_indices));
 }
 
 /* ---- OBJ ---- */
@@ -185,12 +222,15 @@ static fsp_result obj_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
                 else if (corners >= 2 &&
                          (r = add_triangle(rd, &t, (uint32_t)first, (uint32_t)prev, (uint32_t)v, diag)) != FSP_OK)
                     return r;
+                if ((r = add_corner(rd, &t, t.line, v, diag)) != FSP_OK)
+                    return r;
                 prev = v;
                 corners++;
             }
             if (corners < 3)
                 return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "face",
                                      "f: a face needs at least 3 corners, got %d", corners);
+            end_face(rd);
         } else if (word_is(w, n, "vn") || word_is(w, n, "vp") || word_is(w, n, "o") ||
                    word_is(w, n, "g") || word_is(w, n, "s") || word_is(w, n, "usemtl") ||
                    word_is(w, n, "mtllib") || word_is(w, n, "l") || word_is(w, n, "p")) {
@@ -217,11 +257,10 @@ fsp_result fsp_mesh_read_obj(fsp_mesh *mesh, const char *buf, size_t len, fsp_di
     if ((r = obj_pass(&rd, buf, len, diag)) != FSP_OK)
         return r;
     if (mesh->positions) {
-        if (rd.nv > mesh->max_vertices || rd.nt > mesh->max_triangles ||
-            (mesh->vt && rd.nvt > mesh->max_vt))
+        if (!fits(mesh, &rd) || (mesh->vt && rd.nvt > mesh->max_vt))
             return fsp_diag_fail(diag, FSP_E_BUFFER, 0, "mesh",
-                                 "the mesh has %d vertices, %d triangles and %d texture coordinates",
-                                 rd.nv, rd.nt, rd.nvt);
+                                 "the mesh has %d vertices, %d triangles, %d faces and %d texture coordinates",
+                                 rd.nv, rd.nt, rd.nf, rd.nvt);
         memset(&rd, 0, sizeof rd);
         rd.m = mesh;
         rd.store = 1;
@@ -390,8 +429,12 @@ static fsp_result vtk_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
                     else if (j >= 2 &&
                              (r = add_triangle(rd, &t, (uint32_t)idx[0], (uint32_t)idx[1], (uint32_t)v, diag)) != FSP_OK)
                         return r;
+                    if ((r = add_corner(rd, &t, t.line, v, diag)) != FSP_OK)
+                        return r;
                     idx[1] = v;
                 }
+                if (polys)
+                    end_face(rd);
             }
             if (used != size)
                 return fsp_text_fail(&t, diag, FSP_E_SYNTAX, kw,
@@ -499,9 +542,9 @@ fsp_result fsp_mesh_read_vtk(fsp_mesh *mesh, const char *buf, size_t len, fsp_di
     if ((r = vtk_pass(&rd, buf, len, diag)) != FSP_OK)
         return r;
     if (mesh->positions) {
-        if (rd.nv > mesh->max_vertices || rd.nt > mesh->max_triangles)
-            return fsp_diag_fail(diag, FSP_E_BUFFER, 0, "mesh", "the mesh has %d vertices and %d triangles",
-                                 rd.nv, rd.nt);
+        if (!fits(mesh, &rd))
+            return fsp_diag_fail(diag, FSP_E_BUFFER, 0, "mesh", "the mesh has %d vertices, %d triangles and %d faces",
+                                 rd.nv, rd.nt, rd.nf);
         memset(&rd, 0, sizeof rd);
         rd.m = mesh;
         rd.store = 1;
@@ -1000,8 +1043,12 @@ static fsp_result ply_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
                         else if (j >= 2 &&
                                  (r = add_triangle(rd, &c.t, (uint32_t)first, (uint32_t)prev, (uint32_t)v, diag)) != FSP_OK)
                             return r;
+                        if ((r = add_corner(rd, &c.t, h.format == 0 ? c.t.line : 0, (long)v, diag)) != FSP_OK)
+                            return r;
                         prev = (long)v;
                     }
+                    if (p->role == ROLE_FACE)
+                        end_face(rd);
                     continue;
                 }
                 if ((r = ply_value(&c, p->type, &v, "property", diag)) != FSP_OK)
@@ -1051,9 +1098,9 @@ fsp_result fsp_mesh_read_ply(fsp_mesh *mesh, const char *buf, size_t len, fsp_di
     if ((r = ply_pass(&rd, buf, len, diag)) != FSP_OK)
         return r;
     if (mesh->positions) {
-        if (rd.nv > mesh->max_vertices || rd.nt > mesh->max_triangles)
-            return fsp_diag_fail(diag, FSP_E_BUFFER, 0, "mesh", "the mesh has %d vertices and %d triangles",
-                                 rd.nv, rd.nt);
+        if (!fits(mesh, &rd))
+            return fsp_diag_fail(diag, FSP_E_BUFFER, 0, "mesh", "the mesh has %d vertices, %d triangles and %d faces",
+                                 rd.nv, rd.nt, rd.nf);
         memset(&rd, 0, sizeof rd);
         rd.m = mesh;
         rd.store = 1;

@@ -438,6 +438,43 @@ static void ply_bad_input_gives_its_code_and_line(void **state)
     }
 }
 
+
+static void polygons_are_kept_as_the_file_gives_them(void **state)
+{
+    /* The quad of quad_obj is one face of four corners on line 12; with no triangle
+     * buffer only the polygons are stored. The PLY square likewise, line 0 for none. */
+    fsp_mesh m;
+    fsp_diag d;
+    int start[2], verts[4], line[1];
+    (void)state;
+    memset(&m, 0, sizeof m);
+    assert_ok(read_exact(fsp_mesh_read_obj, &m, quad_obj, strlen(quad_obj), &d), &d);
+    assert_int_equal(m.nfaces, 1);
+    assert_int_equal(m.nindices, 4);
+    m.positions = malloc(sizeof *m.positions * 4);
+    m.max_vertices = 4;
+    m.face_start = start;
+    m.face_vertices = verts;
+    m.face_line = line;
+    m.max_faces = 1;
+    m.max_indices = 4;
+    assert_ok(read_exact(fsp_mesh_read_obj, &m, quad_obj, strlen(quad_obj), &d), &d);
+    assert_int_equal(start[0], 0);
+    assert_int_equal(start[1], 4);
+    assert_int_equal(verts[0], 0);
+    assert_int_equal(verts[3], 3); /* "-1" is the last vertex */
+    assert_int_equal(line[0], 12);
+    assert_int_equal(m.ntriangles, 2);
+    m.max_indices = 3;
+    assert_result(read_exact(fsp_mesh_read_obj, &m, quad_obj, strlen(quad_obj), &d), FSP_E_BUFFER, &d);
+    m.max_indices = 4;
+    assert_ok(read_exact(fsp_mesh_read_ply, &m, square_ply, strlen(square_ply), &d), &d);
+    assert_int_equal(m.nfaces, 1);
+    assert_int_equal(verts[2], 2);
+    assert_int_equal(line[0], 23);
+    free(m.positions);
+}
+
 /* A closed cylinder of radius `r` around the y axis, n segments x 4 rings. */
 static void cylinder(fsp_mesh *m, int base_v, int base_t, double r, int n)
 {
@@ -602,6 +639,7 @@ int main(void)
         cmocka_unit_test(vtk_truncated_anywhere_fails_and_crlf_reads_the_same),
         cmocka_unit_test(ply_ascii_and_both_binary_orders_read_the_same_square),
         cmocka_unit_test(ply_bad_input_gives_its_code_and_line),
+        cmocka_unit_test(polygons_are_kept_as_the_file_gives_them),
         cmocka_unit_test(scanner_samples_a_cylinder_at_its_radius_keeping_the_outermost),
         cmocka_unit_test(scanner_without_triangles_is_degenerate),
         cmocka_unit_test(fran_imports_with_grid_nodes_on_the_scan_points),

@@ -21,18 +21,27 @@ typedef struct fsp_mesh {
     fsp_real (*positions)[3];  /* max_vertices; NULL: count only */
     fsp_real (*texcoords)[2];  /* max_vertices, or NULL to drop them */
     float (*colors)[3];        /* max_vertices, or NULL to drop them */
-    uint32_t (*triangles)[3];  /* max_triangles */
+    uint32_t (*triangles)[3];  /* max_triangles, or NULL to keep only the polygons below */
     int has_texcoords;         /* the file gives a texture coordinate per vertex */
+    int has_colors;            /* the file gives a colour (0..1) per vertex */
     /* OBJ only: the file's `vt` list, needed while reading to give vertices their
      * texture coordinates. The count pass sets nvt; NULL drops texture coordinates. */
     int nvt, max_vt;
     fsp_real (*vt)[2];
-    int has_colors;            /* the file gives a colour (0..1) per vertex */
+    /* Optional: the faces as the file gives them, before they are split into fans (OBJ,
+     * PLY and VTK polygons). Face f has the 0-based vertex indices
+     * face_vertices[face_start[f] .. face_start[f + 1] - 1] and comes from line
+     * face_line[f] (0 where the file has no lines, as binary PLY). The count pass sets
+     * nfaces and nindices; face_start holds max_faces + 1 values, face_vertices
+     * max_indices, face_line max_faces (face_line may be NULL). */
+    int nfaces, nindices, max_faces, max_indices;
+    int *face_start, *face_vertices, *face_line;
 } fsp_mesh;
 
 /* The largest counts a reader accepts. */
 #define FSP_MESH_MAX_VERTICES (1 << 24)
 #define FSP_MESH_MAX_TRIANGLES (1 << 25)
+#define FSP_MESH_MAX_INDICES (1 << 26)
 
 /* Wavefront OBJ: `v X Y Z [R G B]`, `vt U V`, `f A B C ...` with `A`, `A/T`, `A//N` or
  * `A/T/N` corners (1-based, or negative: relative to the end). A vertex takes the texture

@@ -31,7 +31,13 @@ static void one(fsp_result (*read)(fsp_mesh *, const char *, size_t, fsp_diag *)
     m.colors = malloc(sizeof *m.colors * (size_t)nv);
     m.triangles = malloc(sizeof *m.triangles * (size_t)(nt ? nt : 1));
     m.vt = malloc(sizeof *m.vt * (size_t)(m.nvt ? m.nvt : 1));
-    if (read(&m, (const char *)data, size, &diag) != FSP_OK || m.nvertices != nv || m.ntriangles != nt) {
+    m.max_faces = m.nfaces;
+    m.max_indices = m.nindices;
+    m.face_start = malloc(sizeof *m.face_start * (size_t)(m.nfaces + 1));
+    m.face_vertices = malloc(sizeof *m.face_vertices * (size_t)(m.nindices ? m.nindices : 1));
+    m.face_line = malloc(sizeof *m.face_line * (size_t)(m.nfaces ? m.nfaces : 1));
+    if (read(&m, (const char *)data, size, &diag) != FSP_OK || m.nvertices != nv || m.ntriangles != nt ||
+        m.face_start[m.nfaces] != m.nindices) {
         fprintf(stderr, "store pass disagrees: %d:%s: %s\n", diag.line, diag.field, diag.message);
         abort();
     }
@@ -46,6 +52,9 @@ static void one(fsp_result (*read)(fsp_mesh *, const char *, size_t, fsp_diag *)
     free(m.colors);
     free(m.triangles);
     free(m.vt);
+    free(m.face_start);
+    free(m.face_vertices);
+    free(m.face_line);
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
