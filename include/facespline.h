@@ -12,5 +12,7 @@
 #include "facespline/param.h"
 #include "facespline/fit.h"
 #include "facespline/synth.h"
+#include "facespline/facs.h"
+#include "facespline/anim.h"
 
 #endif
