@@ -481,6 +481,39 @@ fsp_result fsp_au_weights_parse(fsp_au_weights *weights, const fsp_au_table *tab
     return FSP_OK;
 }
 
+/* ---- ARKit names: the one table ---- */
+
+static const struct {
+    const char *id, *arkit;
+} arkit_names[] = {
+    { "1", "browInnerUp" },
+    { "2L", "browOuterUpLeft" }, { "2R", "browOuterUpRight" },
+    { "4L", "browDownLeft" }, { "4R", "browDownRight" },
+    { "5L", "eyeWideLeft" }, { "5R", "eyeWideRight" },
+    { "6L", "cheekSquintLeft" }, { "6R", "cheekSquintRight" },
+    { "7L", "eyeSquintLeft" }, { "7R", "eyeSquintRight" },
+    { "9L", "noseSneerLeft" }, { "9R", "noseSneerRight" },
+    { "10L", "mouthUpperUpLeft" }, { "10R", "mouthUpperUpRight" },
+    { "12L", "mouthSmileLeft" }, { "12R", "mouthSmileRight" },
+    { "15L", "mouthFrownLeft" }, { "15R", "mouthFrownRight" },
+    { "17", "mouthShrugLower" },
+    { "18", "mouthPucker" },
+    { "20L", "mouthStretchLeft" }, { "20R", "mouthStretchRight" },
+    { "22", "mouthFunnel" },
+    { "24L", "mouthPressLeft" }, { "24R", "mouthPressRight" },
+    { "26", "jawOpen" },
+    { "45L", "eyeBlinkLeft" }, { "45R", "eyeBlinkRight" },
+};
+
+const char *fsp_au_arkit_name(const char *id)
+{
+    size_t i;
+    for (i = 0; i < sizeof arkit_names / sizeof arkit_names[0]; i++)
+        if (!strcmp(arkit_names[i].id, id))
+            return arkit_names[i].arkit;
+    return NULL;
+}
+
 /* ---- posing ---- */
 
 fsp_result fsp_facs_frame(fsp_frame *frame, const fsp_mask *mask)

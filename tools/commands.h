@@ -11,4 +11,9 @@ int cmd_fit(int argc, char **argv);
 int cmd_eval(int argc, char **argv);
 int cmd_demo(int argc, char **argv);
 
+/* FACS (tools/cmd_facs.c). */
+int cmd_pose(int argc, char **argv);
+int cmd_au(int argc, char **argv);
+int cmd_export(int argc, char **argv);
+
 #endif

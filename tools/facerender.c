@@ -13,6 +13,9 @@ static const struct {
     { "synth", cmd_synth, "write the built-in synthetic face scan" },
     { "fit", cmd_fit, "fit the 13 x 16 mask to a scan" },
     { "eval", cmd_eval, "error figures of a mask against a scan" },
+    { "pose", cmd_pose, "move a mask by FACS action units or an expression" },
+    { "au", cmd_au, "list an AU table, or print the built-in one" },
+    { "export", cmd_export, "write a mask as OBJ, PLY or glTF (AU morph targets)" },
     { "demo", cmd_demo, "synthesise, fit and report (the built-in demo)" },
 };
 

@@ -125,6 +125,17 @@ fsp_result fsp_au_weights_add_expr(fsp_au_weights *weights, const fsp_au_table *
 fsp_result fsp_au_weights_parse(fsp_au_weights *weights, const fsp_au_table *table,
                                 const char *spec, size_t len, fsp_diag *diag);
 
+/* The Apple ARKit blend-shape name of an AU identifier, or NULL when ARKit has none: the
+ * one mapping table of facespline (facespline-au(5) lists it). ARKit's ...Left / ...Right
+ * are the subject's left and right, as our L and R:
+ *   1 browInnerUp          2L/2R browOuterUpLeft/Right   4L/4R browDownLeft/Right
+ *   5L/5R eyeWideLeft/Right 6L/6R cheekSquintLeft/Right  7L/7R eyeSquintLeft/Right
+ *   9L/9R noseSneerLeft/Right 10L/10R mouthUpperUpLeft/Right 12L/12R mouthSmileLeft/Right
+ *   15L/15R mouthFrownLeft/Right 17 mouthShrugLower 18 mouthPucker 20L/20R
+ *   mouthStretchLeft/Right 22 mouthFunnel 24L/24R mouthPressLeft/Right 26 jawOpen
+ *   45L/45R eyeBlinkLeft/Right */
+const char *fsp_au_arkit_name(const char *id);
+
 /* The face frame of a mask: fsp_frame_from_points of its four characteristic control
  * points. FSP_E_DEGENERATE when they do not span a frame. */
 fsp_result fsp_facs_frame(fsp_frame *frame, const fsp_mask *mask);

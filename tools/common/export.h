@@ -1,0 +1,59 @@
+/* tools/common/export.h — a tessellated mask written as OBJ, PLY or glTF 2.0 (.gltf with
+ * the buffer embedded as base64, or binary .glb) with one morph target per AU. */
+#ifndef FSP_TOOL_EXPORT_H
+#define FSP_TOOL_EXPORT_H
+
+#include <stdint.h>
+#include <stdio.h>
+
+#include "facespline.h"
+
+/* A tessellation (fsp_mask_tessellate with trimmed cells left out) in malloc'ed arrays. */
+typedef struct tool_mesh {
+    int nu, nw, nverts, ntris;
+    float *positions, *normals, *texcoords; /* nverts * 3, * 3, * 2 */
+    uint32_t *indices;                     /* ntris * 3 */
+} tool_mesh;
+
+/* Tessellates `mask` on nu x nw (0: defaults). Returns 0, or -1 with a message. */
+int tool_mesh_build(tool_mesh *m, const fsp_mask *mask, int nu, int nw);
+void tool_mesh_free(tool_mesh *m);
+
+/* One morph target per AU: the surface displacement of each vertex at intensity 1, which is
+ * the tessellation of the control-point displacements (the surface is linear in them). */
+typedef struct tool_morphs {
+    int n;
+    char names[FSP_AU_MAX][FSP_NAME_MAX + 8];
+    float *deltas[FSP_AU_MAX];             /* nverts * 3 each */
+    float weights[FSP_AU_MAX];             /* the default weights written in the mesh */
+} tool_morphs;
+
+/* Fills one target per AU of `table` for `neutral` on m's grid; names are "AU" + id, or
+ * with `arkit` the ARKit name where the AU has one (fsp_au_arkit_name). `weights` (may be
+ * NULL) gives the default weights. Returns 0, or -1 with a message. */
+int tool_morphs_build(tool_morphs *t, const tool_mesh *m, const fsp_mask *neutral,
+                      const fsp_au_table *table, const fsp_au_weights *weights, int arkit);
+void tool_morphs_free(tool_morphs *t);
+
+/* Writers; each returns 0 or -1 (write error). `texture` is the image path as the output
+ * should refer to it (NULL or "" for none). */
+int tool_write_obj(FILE *f, const tool_mesh *m, const char *mtllib);
+int tool_write_mtl(FILE *f, const char *texture);
+int tool_write_ply(FILE *f, const tool_mesh *m, const char *texture);
+
+/* glTF 2.0. `binary`: GLB, with the texture's bytes (image, image_len; PNG or JPEG, may be
+ * NULL) embedded; otherwise JSON with a base64 data URI buffer and the texture by URI. */
+typedef struct tool_gltf_desc {
+    int binary;
+    const char *texture_uri;               /* .gltf: the image's URI relative to the output */
+    const unsigned char *image;            /* .glb: the image's bytes */
+    size_t image_len;
+    const char *image_mime;                /* "image/png" or "image/jpeg" */
+    const tool_morphs *morphs;             /* NULL: no morph targets */
+} tool_gltf_desc;
+int tool_write_gltf(FILE *f, const tool_mesh *m, const tool_gltf_desc *desc);
+
+/* "image/png", "image/jpeg" from the bytes' signature, or NULL. */
+const char *tool_image_mime(const unsigned char *data, size_t len);
+
+#endif
