@@ -1,0 +1,301 @@
+/* tests/test_export.c — the OBJ / PLY / GLB writers of tools/common/export.c, re-read by
+ * small independent readers here and compared with fsp_mask_tessellate called directly. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "export.h"
+#include "testutil.h"
+
+#define NU 9
+#define NW 12
+
+static void cylinder_mask(fsp_mask *m)
+{
+    int r, c;
+    fsp_mask_init(m);
+    for (r = 0; r < FSP_MASK_ROWS; r++)
+        for (c = 0; c < FSP_MASK_COLS; c++) {
+            double th = (c - 7.5) * 0.2, y = (6.0 - r) * 0.25;
+            m->cp[r][c][0] = 1.2 * sin(th);
+            m->cp[r][c][1] = y;
+            m->cp[r][c][2] = 1.2 * cos(th);
+            m->cp[r][c][3] = c / 15.0;
+            m->cp[r][c][4] = r / 12.0;
+        }
+    fsp_mask_default_trims(m);
+}
+
+/* The reference: the core's tessellation with trimmed cells left out. */
+typedef struct ref_mesh {
+    float pos[NU * NW * 3], nrm[NU * NW * 3], tex[NU * NW * 2];
+    uint32_t idx[6 * (NU - 1) * (NW - 1)];
+    int ntris;
+    float lo[3], hi[3];
+} ref_mesh;
+
+static void reference(ref_mesh *r, const fsp_mask *m)
+{
+    fsp_tess t;
+    int i, k;
+    memset(&t, 0, sizeof t);
+    t.nu = NU;
+    t.nw = NW;
+    t.skip_trimmed = 1;
+    t.positions = r->pos;
+    t.normals = r->nrm;
+    t.texcoords = r->tex;
+    t.indices = r->idx;
+    r->ntris = fsp_mask_tessellate(m, &t);
+    assert_true(r->ntris > 0 && r->ntris < 2 * (NU - 1) * (NW - 1)); /* the holes are cut */
+    for (k = 0; k < 3; k++) {
+        r->lo[k] = 1e30f;
+        r->hi[k] = -1e30f;
+    }
+    for (i = 0; i < NU * NW; i++)
+        for (k = 0; k < 3; k++) {
+            if (r->pos[3 * i + k] < r->lo[k])
+                r->lo[k] = r->pos[3 * i + k];
+            if (r->pos[3 * i + k] > r->hi[k])
+                r->hi[k] = r->pos[3 * i + k];
+        }
+}
+
+static char *capture(size_t *len, int kind, const tool_mesh *m, const tool_gltf_desc *d)
+{
+    char *buf = NULL;
+    FILE *f = open_memstream(&buf, len);
+    assert_non_null(f);
+    if (kind == 0)
+        assert_int_equal(tool_write_obj(f, m, NULL), 0);
+    else if (kind == 1)
+        assert_int_equal(tool_write_ply(f, m, NULL), 0);
+    else
+        assert_int_equal(tool_write_gltf(f, m, d), 0);
+    fclose(f);
+    return buf;
+}
+
+static void obj_reread_gives_the_tessellation(void **state)
+{
+    static ref_mesh ref;
+    fsp_mask m;
+    tool_mesh mesh;
+    char *text, *line, *save = NULL;
+    size_t len;
+    int nv = 0, nvt = 0, nvn = 0, nf = 0, k;
+    float lo[3] = { 1e30f, 1e30f, 1e30f }, hi[3] = { -1e30f, -1e30f, -1e30f };
+    (void)state;
+    cylinder_mask(&m);
+    reference(&ref, &m);
+    assert_int_equal(tool_mesh_build(&mesh, &m, NU, NW), 0);
+    text = capture(&len, 0, &mesh, NULL);
+    for (line = strtok_r(text, "\n", &save); line; line = strtok_r(NULL, "\n", &save)) {
+        if (!strncmp(line, "v ", 2)) {
+            double x, y, z;
+            assert_int_equal(sscanf(line + 2, "%lf %lf %lf", &x, &y, &z), 3);
+            assert_near(x, ref.pos[3 * nv], 1e-7);
+            assert_near(y, ref.pos[3 * nv + 1], 1e-7);
+            assert_near(z, ref.pos[3 * nv + 2], 1e-7);
+            lo[0] = fminf(lo[0], (float)x); hi[0] = fmaxf(hi[0], (float)x);
+            lo[1] = fminf(lo[1], (float)y); hi[1] = fmaxf(hi[1], (float)y);
+            lo[2] = fminf(lo[2], (float)z); hi[2] = fmaxf(hi[2], (float)z);
+            nv++;
+        } else if (!strncmp(line, "vt ", 3)) {
+            double s, t;
+            assert_int_equal(sscanf(line + 3, "%lf %lf", &s, &t), 2);
+            assert_near(s, ref.tex[2 * nvt], 1e-7);
+            assert_near(t, 1.0 - ref.tex[2 * nvt + 1], 1e-7); /* OBJ's origin is bottom left */
+            nvt++;
+        } else if (!strncmp(line, "vn ", 3)) {
+            double x, y, z;
+            assert_int_equal(sscanf(line + 3, "%lf %lf %lf", &x, &y, &z), 3);
+            assert_near(x * x + y * y + z * z, 1.0, 1e-5);
+            nvn++;
+        } else if (!strncmp(line, "f ", 2)) {
+            unsigned a[3], b[3], c[3];
+            assert_int_equal(sscanf(line + 2, "%u/%u/%u %u/%u/%u %u/%u/%u", &a[0], &b[0], &c[0],
+                                    &a[1], &b[1], &c[1], &a[2], &b[2], &c[2]), 9);
+            for (k = 0; k < 3; k++) {
+                assert_int_equal(a[k], b[k]);
+                assert_int_equal(a[k], c[k]);
+                assert_int_equal(a[k] - 1, ref.idx[3 * nf + k]);
+            }
+            nf++;
+        }
+    }
+    assert_int_equal(nv, NU * NW);
+    assert_int_equal(nvt, NU * NW);
+    assert_int_equal(nvn, NU * NW);
+    assert_int_equal(nf, ref.ntris);
+    for (k = 0; k < 3; k++) {
+        assert_near(lo[k], ref.lo[k], 1e-7);
+        assert_near(hi[k], ref.hi[k], 1e-7);
+    }
+    free(text);
+    tool_mesh_free(&mesh);
+}
+
+static float le_float(const unsigned char *p)
+{
+    uint32_t v = (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
+    float f;
+    memcpy(&f, &v, 4);
+    return f;
+}
+
+static uint32_t le_u32(const unsigned char *p)
+{
+    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
+}
+
+static void ply_reread_gives_the_tessellation(void **state)
+{
+    static ref_mesh ref;
+    fsp_mask m;
+    tool_mesh mesh;
+    char *data, *end;
+    size_t len;
+    int nv = -1, nf = -1, nprops = 0, i, k;
+    const unsigned char *p;
+    (void)state;
+    cylinder_mask(&m);
+    reference(&ref, &m);
+    assert_int_equal(tool_mesh_build(&mesh, &m, NU, NW), 0);
+    data = capture(&len, 1, &mesh, NULL);
+    assert_memory_equal(data, "ply\nformat binary_little_endian 1.0\n", 36);
+    end = strstr(data, "end_header\n");
+    assert_non_null(end);
+    {
+        char *h = data;
+        while (h < end) {
+            if (sscanf(h, "element vertex %d", &nv) == 1 || sscanf(h, "element face %d", &nf) == 1)
+                ;
+            else if (!strncmp(h, "property float", 14))
+                nprops++;
+            h = strchr(h, '\n') + 1;
+        }
+    }
+    assert_int_equal(nv, NU * NW);
+    assert_int_equal(nf, ref.ntris);
+    assert_int_equal(nprops, 8);
+    p = (const unsigned char *)end + strlen("end_header\n");
+    assert_int_equal((size_t)(p - (const unsigned char *)data) + (size_t)nv * 32 + (size_t)nf * 13, len);
+    for (i = 0; i < nv; i++, p += 32)
+        for (k = 0; k < 3; k++)
+            assert_near(le_float(p + 4 * k), ref.pos[3 * i + k], 0);
+    for (i = 0; i < nf; i++, p += 13) {
+        assert_int_equal(p[0], 3);
+        for (k = 0; k < 3; k++)
+            assert_int_equal(le_u32(p + 1 + 4 * k), ref.idx[3 * i + k]);
+    }
+    free(data);
+    tool_mesh_free(&mesh);
+}
+
+static void glb_container_is_well_formed(void **state)
+{
+    fsp_mask m;
+    tool_mesh mesh;
+    tool_gltf_desc d;
+    unsigned char *b;
+    size_t len, jlen, blen;
+    char want[64];
+    (void)state;
+    cylinder_mask(&m);
+    assert_int_equal(tool_mesh_build(&mesh, &m, NU, NW), 0);
+    memset(&d, 0, sizeof d);
+    d.binary = 1;
+    b = (unsigned char *)capture(&len, 2, &mesh, &d);
+    assert_memory_equal(b, "glTF", 4);
+    assert_int_equal(le_u32(b + 4), 2);
+    assert_int_equal(le_u32(b + 8), len);
+    jlen = le_u32(b + 12);
+    assert_memory_equal(b + 16, "JSON", 4);
+    assert_int_equal(jlen % 4, 0);
+    assert_int_equal(b[20], '{');
+    blen = le_u32(b + 20 + jlen);
+    assert_memory_equal(b + 24 + jlen, "BIN\0", 4);
+    assert_int_equal(blen % 4, 0);
+    assert_int_equal(28 + jlen + blen, len);
+    /* at least the indices, positions, normals and texture coordinates */
+    assert_true(blen >= (size_t)(12 * mesh.ntris + 32 * mesh.nverts));
+    snprintf(want, sizeof want, "\"count\":%d,\"type\":\"VEC3\"", NU * NW);
+    b[20 + jlen - 1] = '\0';
+    assert_non_null(strstr((char *)b + 20, want));
+    free(b);
+    tool_mesh_free(&mesh);
+}
+
+/* The morph target of an AU is the tessellated control-point displacement; a second method
+ * is to pose the mask and subtract the tessellations. */
+static void morph_targets_equal_posed_minus_neutral(void **state)
+{
+    static ref_mesh neutral, posed;
+    static fsp_au_table table;
+    static tool_morphs mo;
+    fsp_mask m, p;
+    tool_mesh mesh;
+    int a, i;
+    (void)state;
+    assert_ok(fsp_au_table_default(&table), NULL);
+    cylinder_mask(&m);
+    reference(&neutral, &m);
+    assert_int_equal(tool_mesh_build(&mesh, &m, NU, NW), 0);
+    assert_int_equal(tool_morphs_build(&mo, &mesh, &m, &table, NULL, 0), 0);
+    assert_int_equal(mo.n, table.nau);
+    for (a = 0; a < table.nau; a++) {
+        fsp_au_weights w;
+        char name[48];
+        double moved = 0;
+        fsp_au_weights_clear(&w);
+        w.w[a] = 1;
+        assert_ok(fsp_facs_pose(&p, &m, &table, &w), NULL);
+        reference(&posed, &p);
+        for (i = 0; i < 3 * NU * NW; i++) {
+            assert_near(mo.deltas[a][i], posed.pos[i] - neutral.pos[i], 1e-6);
+            moved += fabs(mo.deltas[a][i]);
+        }
+        assert_true(moved > 0);
+        snprintf(name, sizeof name, "AU%s", table.au[a].id);
+        assert_string_equal(mo.names[a], name);
+    }
+    tool_morphs_free(&mo);
+    assert_int_equal(tool_morphs_build(&mo, &mesh, &m, &table, NULL, 1), 0);
+    assert_string_equal(mo.names[fsp_au_find(&table, "12L")], "mouthSmileLeft");
+    assert_string_equal(mo.names[fsp_au_find(&table, "23")], "AU23");
+    tool_morphs_free(&mo);
+    tool_mesh_free(&mesh);
+}
+
+static void arkit_names_follow_the_documented_table(void **state)
+{
+    static const char *const pairs[][2] = {
+        { "1", "browInnerUp" },          { "2L", "browOuterUpLeft" }, { "2R", "browOuterUpRight" },
+        { "4L", "browDownLeft" },        { "4R", "browDownRight" },   { "12L", "mouthSmileLeft" },
+        { "12R", "mouthSmileRight" },    { "15L", "mouthFrownLeft" }, { "15R", "mouthFrownRight" },
+        { "26", "jawOpen" },             { "45L", "eyeBlinkLeft" },   { "45R", "eyeBlinkRight" },
+    };
+    size_t i;
+    (void)state;
+    for (i = 0; i < sizeof pairs / sizeof pairs[0]; i++) {
+        const char *n = fsp_au_arkit_name(pairs[i][0]);
+        assert_non_null(n);
+        assert_string_equal(n, pairs[i][1]);
+    }
+    assert_null(fsp_au_arkit_name("23"));
+    assert_null(fsp_au_arkit_name("12"));
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(obj_reread_gives_the_tessellation),
+        cmocka_unit_test(ply_reread_gives_the_tessellation),
+        cmocka_unit_test(glb_container_is_well_formed),
+        cmocka_unit_test(morph_targets_equal_posed_minus_neutral),
+        cmocka_unit_test(arkit_names_follow_the_documented_table),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
