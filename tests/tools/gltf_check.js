@@ -53,7 +53,7 @@ for (const p of pos) for (let k = 0; k < 3; k++) { lo[k] = Math.min(lo[k], p[k])
 const ntri = json.accessors[prim.indices].count / 3;
 const targets = prim.targets ? prim.targets.length : 0;
 const names = (json.meshes[0].extras && json.meshes[0].extras.targetNames) || [];
-const g = (x) => Number(x.toPrecision(6));
+const g = (x) => Number(x.toPrecision(9));
 console.log(`vertices ${pos.length} triangles ${ntri} targets ${targets} min ${lo.map(g).join(' ')} max ${hi.map(g).join(' ')} names ${names.join(',')}`);
 
 if (vdir) {
