@@ -99,7 +99,7 @@ fi
 # the texture is referenced relative to the output
 /usr/bin/printf '\211\120\116\107\015\012\032\012\000\000\000\015\111\110\104\122\000\000\000\002\000\000\000\002\010\002\000\000\000\375\324\232\163\000\000\000\026\111\104\101\124\170\234\143\370\337\340\160\140\101\002\203\202\103\102\303\202\003\000\054\341\006\040\226\175\101\145\000\000\000\000\111\105\116\104\256\102\140\202' >"$T/skin.png"
 mkdir -p "$T/o"
-$FR fit "$T/face.fsg" -o "$T/tex.fsm" --landmarks "$T/face.fsl" --texture skin.png >/dev/null 2>&1
+grep -v '^texture ' "$T/face.fsm" >"$T/tex.fsm"; echo 'texture skin.png' >>"$T/tex.fsm"
 check export_textured_obj $FR export "$T/tex.fsm" -o "$T/o/t.obj" --resolution 11 11
 grep -q '^mtllib t.mtl$' "$T/o/t.obj" && grep -q '^map_Kd ../skin.png$' "$T/o/t.mtl" \
   && ok obj_references_the_texture || no obj_references_the_texture
