@@ -55,6 +55,8 @@ typedef struct pose_opts {
     const char *aus[16];
     int naus;
     const char *table;
+    const char *seq;        /* --seq FILE.fseq, sampled at --frame */
+    long frame;
 } pose_opts;
 
 /* 1 when argv[*i] is a pose option (consumed), 0 when not, -1 on a usage error. */
@@ -81,6 +83,46 @@ static int pose_option(pose_opts *o, int argc, char **argv, int *i)
             return -1;
         return 1;
     }
+    if (!strcmp(a, "--seq")) {
+        if (!(o->seq = value(argc, argv, i)))
+            return -1;
+        return 1;
+    }
+    if (!strcmp(a, "--frame")) {
+        const char *v = value(argc, argv, i);
+        if (!v)
+            return -1;
+        if (tool_parse_int(v, 0, 100000000L, &o->frame) != 0) {
+            tool_error("--frame: '%s' is not a frame number", v);
+            return -1;
+        }
+        return 1;
+    }
+    return 0;
+}
+
+/* Adds the intensities of sequence `path` at `frame`. */
+static int seq_weights(fsp_au_weights *w, const fsp_au_table *t, const char *path, long frame)
+{
+    static fsp_seq seq;
+    fsp_au_weights s;
+    char *buf;
+    size_t len;
+    fsp_diag d;
+    fsp_result r;
+    int a;
+    if (!(buf = tool_read_file(path, &len)))
+        return -1;
+    memset(&d, 0, sizeof d);
+    r = fsp_seq_read(&seq, buf, len, t, &d);
+    free(buf);
+    if (r != FSP_OK) {
+        tool_report(path, r, &d);
+        return -1;
+    }
+    fsp_seq_sample(&s, &seq, (int)frame);
+    for (a = 0; a < FSP_AU_MAX; a++)
+        w->w[a] += s.w[a];
     return 0;
 }
 
@@ -88,6 +130,8 @@ static int pose_weights(fsp_au_weights *w, const fsp_au_table *t, const pose_opt
 {
     int k;
     fsp_au_weights_clear(w);
+    if (o->seq && seq_weights(w, t, o->seq, o->frame) != 0)
+        return -2;
     for (k = 0; k < o->nexprs; k++) {
         fsp_result r = fsp_au_weights_add_expr(w, t, o->exprs[k], 1.0);
         if (r != FSP_OK) {
@@ -119,10 +163,11 @@ static int pose_weights(fsp_au_weights *w, const fsp_au_table *t, const pose_opt
 
 static int usage_pose(FILE *f)
 {
-    fprintf(f, "usage: facerender pose MASK.fsm (--expr NAME | --au ID=W,ID=W ...) [--au-table FILE.fau]\n"
-               "                       -o POSED.fsm\n"
+    fprintf(f, "usage: facerender pose MASK.fsm (--expr NAME | --au ID=W,ID=W ... | --seq FILE.fseq --frame N)\n"
+               "                       [--au-table FILE.fau] -o POSED.fsm\n"
                "Moves the mask's control points by the action units (face-frame displacements of\n"
-               "the AU table, the built-in one by default); --expr and --au may be repeated and add.\n");
+               "the AU table, the built-in one by default); --expr and --au may be repeated, and\n"
+               "they add to each other and to frame N (default 0) of the sequence.\n");
     return f == stdout ? TOOL_EXIT_OK : TOOL_EXIT_USAGE;
 }
 
@@ -152,14 +197,14 @@ int cmd_pose(int argc, char **argv)
         } else
             in = argv[i];
     }
-    if (!in || !out || (o.nexprs == 0 && o.naus == 0)) {
-        tool_error("pose needs MASK.fsm, -o POSED.fsm and --expr or --au");
+    if (!in || !out || (o.nexprs == 0 && o.naus == 0 && !o.seq)) {
+        tool_error("pose needs MASK.fsm, -o POSED.fsm and --expr, --au or --seq");
         return usage_pose(stderr);
     }
     if (load_table(&table, o.table) != 0 || tool_load_mask(&mask, in) != 0)
         return TOOL_EXIT_FAIL;
-    if (pose_weights(&w, &table, &o) != 0)
-        return TOOL_EXIT_USAGE;
+    if ((k = pose_weights(&w, &table, &o)) != 0)
+        return k == -2 ? TOOL_EXIT_FAIL : TOOL_EXIT_USAGE;
     r = fsp_facs_pose(&posed, &mask, &table, &w);
     if (r != FSP_OK) {
         tool_error("%s: cannot pose: %s (the four characteristic control points span no face frame)",
@@ -234,7 +279,8 @@ int cmd_au(int argc, char **argv)
 static int usage_export(FILE *f)
 {
     fprintf(f, "usage: facerender export MASK.fsm -o FILE.{obj,ply,gltf,glb} [--resolution U W]\n"
-               "                         [--expr NAME | --au ID=W,...] [--au-table FILE.fau]\n"
+               "                         [--expr NAME | --au ID=W,... | --seq FILE.fseq --frame N]\n"
+               "                         [--au-table FILE.fau]\n"
                "                         [--morph-targets] [--names au|arkit]\n"
                "Writes the tessellated mask (normals, texture coordinates, the texture referenced)\n"
                "posed by --expr / --au. With --morph-targets (glTF only) the mesh stays neutral and\n"
@@ -392,10 +438,10 @@ int cmd_export(int argc, char **argv)
     }
     if (load_table(&table, o.table) != 0 || tool_load_mask(&mask, in) != 0)
         return TOOL_EXIT_FAIL;
-    if (pose_weights(&w, &table, &o) != 0)
-        return TOOL_EXIT_USAGE;
+    if ((k = pose_weights(&w, &table, &o)) != 0)
+        return k == -2 ? TOOL_EXIT_FAIL : TOOL_EXIT_USAGE;
     posed = mask;
-    if (!morph && (o.nexprs || o.naus)) {
+    if (!morph && (o.nexprs || o.naus || o.seq)) {
         fsp_result r = fsp_facs_pose(&posed, &mask, &table, &w);
         if (r != FSP_OK) {
             tool_error("%s: cannot pose: %s", in, fsp_result_string(r));
