@@ -69,6 +69,9 @@ static fsp_result parse_key(fsp_text *t, fsp_key *key, const fsp_au_table *table
                 t->lp = at;
                 break;
             }
+            /* "12=1, 1=0.5": a comma ending a word separates it from the next word */
+            if (ln > 1 && lw[ln - 1] == ',' && !fsp_text_line_done(t))
+                ln--;
             memset(&d2, 0, sizeof d2);
             res = fsp_au_weights_parse(&key->weights, table, lw, ln, &d2);
             if (res != FSP_OK) {

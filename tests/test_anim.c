@@ -123,6 +123,17 @@ static void hold_steps_at_the_next_key(void **state)
     assert_near(w.w[ix("12L")], 0.25, 0);
 }
 
+static void au_lists_may_span_several_words(void **state)
+{
+    static fsp_seq a, b;
+    (void)state;
+    read_ok(&a, "facespline-seq 1\nfps 30\nkey 0 au 12L=0.5,26=0.25,1=1 hold\n");
+    read_ok(&b, "facespline-seq 1\nfps 30\nkey 0 au 12L=0.5, 26=0.25 1=1 hold\n");
+    assert_memory_equal(&a.key[0], &b.key[0], sizeof a.key[0]);
+    assert_int_equal(b.key[0].ease, FSP_EASE_HOLD);
+    assert_near(b.key[0].weights.w[ix("26")], 0.25, 0);
+}
+
 static void crlf_reads_like_lf(void **state)
 {
     static fsp_seq a, b;
@@ -161,6 +172,8 @@ static void bad_sequences_give_their_code_and_line(void **state)
         { "facespline-seq 1\nfps 24\nkey 0 au 26=x\n", FSP_E_SYNTAX, 3 },
         { "facespline-seq 1\nfps 24\nkey 0 au 26=inf\n", FSP_E_NOT_FINITE, 3 },
         { "facespline-seq 1\nfps 24\nkey 0 au\n", FSP_E_SYNTAX, 3 },
+        { "facespline-seq 1\nfps 24\nkey 0 au 26=1,\n", FSP_E_SYNTAX, 3 },
+        { "facespline-seq 1\nfps 24\nkey 0 au 26=1,,1=1\n", FSP_E_SYNTAX, 3 },
         { "facespline-seq 1\nfps 24\nkey 0\n", FSP_E_SYNTAX, 3 },
         { "facespline-seq 1\nfps 24\nkey 0 happy bouncy\n", FSP_E_SYNTAX, 3 },
         { "facespline-seq 1\nfps 24\nkey 0 happy smooth garbage\n", FSP_E_SYNTAX, 3 },
@@ -233,6 +246,7 @@ int main(void)
         cmocka_unit_test(linear_midpoint_is_the_mean_of_the_keys),
         cmocka_unit_test(smooth_has_zero_slope_at_the_keys),
         cmocka_unit_test(hold_steps_at_the_next_key),
+        cmocka_unit_test(au_lists_may_span_several_words),
         cmocka_unit_test(crlf_reads_like_lf),
         cmocka_unit_test(bad_sequences_give_their_code_and_line),
         cmocka_unit_test(too_many_keys_is_too_large_at_its_line),

@@ -258,6 +258,16 @@ static void morph_targets_equal_posed_minus_neutral(void **state)
             moved += fabs(mo.deltas[a][i]);
         }
         assert_true(moved > 0);
+        /* the posed normals are the base ones plus the normal deltas: unit vectors */
+        for (i = 0; i < NU * NW; i++) {
+            double n2 = 0;
+            int k;
+            for (k = 0; k < 3; k++) {
+                double n = mesh.normals[3 * i + k] + mo.ndeltas[a][3 * i + k];
+                n2 += n * n;
+            }
+            assert_near(n2, 1.0, 1e-5);
+        }
         snprintf(name, sizeof name, "AU%s", table.au[a].id);
         assert_string_equal(mo.names[a], name);
     }

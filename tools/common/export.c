@@ -65,11 +65,15 @@ int tool_morphs_build(tool_morphs *t, const tool_mesh *m, const fsp_mask *neutra
 {
     static fsp_mask dmask;
     static fsp_real delta[FSP_MASK_ROWS][FSP_MASK_COLS][3];
+    static fsp_mask posed;
     uint32_t *idx = malloc(sizeof(uint32_t) * (size_t)fsp_tess_index_count(m->nu, m->nw));
-    int a, r, c;
+    float *scratch = malloc(sizeof(float) * 3 * (size_t)m->nverts);
+    int a, r, c, i;
     memset(t, 0, sizeof *t);
-    if (!idx) {
+    if (!idx || !scratch) {
         tool_error("out of memory");
+        free(idx);
+        free(scratch);
         return -1;
     }
     for (a = 0; a < table->nau; a++) {
@@ -89,17 +93,26 @@ int tool_morphs_build(tool_morphs *t, const tool_mesh *m, const fsp_mask *neutra
             for (c = 0; c < FSP_MASK_COLS; c++)
                 memcpy(dmask.cp[r][c], delta[r][c], sizeof delta[r][c]);
         t->deltas[a] = malloc(sizeof(float) * 3 * (size_t)m->nverts);
-        if (!t->deltas[a]) {
+        t->ndeltas[a] = malloc(sizeof(float) * 3 * (size_t)m->nverts);
+        t->n = a + 1;
+        if (!t->deltas[a] || !t->ndeltas[a]) {
             tool_error("out of memory");
             goto fail;
         }
-        t->n = a + 1;
+        /* positions: the displacement field itself, free of cancellation */
         memset(&ts, 0, sizeof ts);
         ts.nu = m->nu;
         ts.nw = m->nw;
         ts.positions = t->deltas[a];
         ts.indices = idx;
         fsp_mask_tessellate(&dmask, &ts);
+        /* normals: those of the mask posed at intensity 1 minus the neutral ones */
+        fsp_facs_pose(&posed, neutral, table, &one);
+        ts.positions = scratch;
+        ts.normals = t->ndeltas[a];
+        fsp_mask_tessellate(&posed, &ts);
+        for (i = 0; i < 3 * m->nverts; i++)
+            t->ndeltas[a][i] -= m->normals[i];
         if (ark)
             snprintf(t->names[a], sizeof t->names[a], "%s", ark);
         else
@@ -107,9 +120,11 @@ int tool_morphs_build(tool_morphs *t, const tool_mesh *m, const fsp_mask *neutra
         t->weights[a] = weights ? (float)weights->w[a] : 0.0f;
     }
     free(idx);
+    free(scratch);
     return 0;
 fail:
     free(idx);
+    free(scratch);
     tool_morphs_free(t);
     return -1;
 }
@@ -117,8 +132,11 @@ fail:
 void tool_morphs_free(tool_morphs *t)
 {
     int a;
-    for (a = 0; a < t->n; a++)
+    for (a = 0; a < t->n; a++) {
         free(t->deltas[a]);
+        free(t->ndeltas[a]);
+        t->deltas[a] = t->ndeltas[a] = NULL;
+    }
     t->n = 0;
 }
 
@@ -219,7 +237,7 @@ const char *tool_image_mime(const unsigned char *d, size_t n)
 
 /* The binary buffer: indices, positions, normals, texcoords, the targets, the image. */
 typedef struct gl_layout {
-    size_t off[4 + FSP_AU_MAX + 1], len[4 + FSP_AU_MAX + 1];
+    size_t off[4 + 2 * FSP_AU_MAX + 1], len[4 + 2 * FSP_AU_MAX + 1];
     int nviews;
     size_t total;
 } gl_layout;
@@ -340,7 +358,7 @@ static void write_json(FILE *f, const tool_mesh *m, const tool_gltf_desc *d, con
     if (ntargets) {
         fprintf(f, ",\"targets\":[");
         for (i = 0; i < ntargets; i++)
-            fprintf(f, "%s{\"POSITION\":%d}", i ? "," : "", 4 + i);
+            fprintf(f, "%s{\"POSITION\":%d,\"NORMAL\":%d}", i ? "," : "", 4 + 2 * i, 5 + 2 * i);
         fprintf(f, "]");
     }
     fprintf(f, "}]");
@@ -398,9 +416,10 @@ static void write_json(FILE *f, const tool_mesh *m, const tool_gltf_desc *d, con
         minmax(mo->deltas[acc], m->nverts, 3, lo, hi);
         fprintf(f, ",{\"bufferView\":%d,\"componentType\":5126,\"count\":%d,\"type\":\"VEC3\","
                    "\"min\":[%.9g,%.9g,%.9g],\"max\":[%.9g,%.9g,%.9g],\"name\":",
-                4 + acc, m->nverts, lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]);
+                4 + 2 * acc, m->nverts, lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]);
         json_str(f, mo->names[acc]);
-        fprintf(f, "}");
+        fprintf(f, "},{\"bufferView\":%d,\"componentType\":5126,\"count\":%d,\"type\":\"VEC3\"}",
+                5 + 2 * acc, m->nverts);
     }
     fprintf(f, "],\"buffers\":[{\"byteLength\":%zu", L->total);
     if (!d->binary) {
@@ -429,7 +448,7 @@ int tool_write_gltf(FILE *f, const tool_mesh *m, const tool_gltf_desc *d)
     VIEW(sizeof(float) * 3 * (size_t)m->nverts);
     VIEW(sizeof(float) * 3 * (size_t)m->nverts);
     VIEW(sizeof(float) * 2 * (size_t)m->nverts);
-    for (i = 0; i < ntargets; i++)
+    for (i = 0; i < 2 * ntargets; i++)
         VIEW(sizeof(float) * 3 * (size_t)m->nverts);
     if (d->binary && d->image && d->image_len && d->image_mime) {
         image_view = L.nviews;
@@ -447,8 +466,10 @@ int tool_write_gltf(FILE *f, const tool_mesh *m, const tool_gltf_desc *d)
     put_floats(bin + L.off[1], m->positions, 3 * (size_t)m->nverts);
     put_floats(bin + L.off[2], m->normals, 3 * (size_t)m->nverts);
     put_floats(bin + L.off[3], m->texcoords, 2 * (size_t)m->nverts);
-    for (i = 0; i < ntargets; i++)
-        put_floats(bin + L.off[4 + i], d->morphs->deltas[i], 3 * (size_t)m->nverts);
+    for (i = 0; i < ntargets; i++) {
+        put_floats(bin + L.off[4 + 2 * i], d->morphs->deltas[i], 3 * (size_t)m->nverts);
+        put_floats(bin + L.off[5 + 2 * i], d->morphs->ndeltas[i], 3 * (size_t)m->nverts);
+    }
     if (image_view >= 0)
         memcpy(bin + L.off[image_view], d->image, d->image_len);
 

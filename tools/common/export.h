@@ -24,11 +24,13 @@ void tool_mesh_free(tool_mesh *m);
 typedef struct tool_morphs {
     int n;
     char names[FSP_AU_MAX][FSP_NAME_MAX + 8];
-    float *deltas[FSP_AU_MAX];             /* nverts * 3 each */
+    float *deltas[FSP_AU_MAX];             /* position deltas, nverts * 3 each */
+    float *ndeltas[FSP_AU_MAX];            /* normal deltas (posed at 1 minus the mesh's) */
     float weights[FSP_AU_MAX];             /* the default weights written in the mesh */
 } tool_morphs;
 
-/* Fills one target per AU of `table` for `neutral` on m's grid; names are "AU" + id, or
+/* Fills one target per AU of `table` for `neutral` on m's grid (m must be the tessellation
+ * of `neutral`: its normals are the base of the normal deltas); names are "AU" + id, or
  * with `arkit` the ARKit name where the AU has one (fsp_au_arkit_name). `weights` (may be
  * NULL) gives the default weights. Returns 0, or -1 with a message. */
 int tool_morphs_build(tool_morphs *t, const tool_mesh *m, const fsp_mask *neutral,
