@@ -586,6 +586,253 @@ static void weight_lists_parse_and_fail_with_column(void **state)
     }
 }
 
+
+/* ---- against the ICT-FaceKit shapes (../shared/data/ict; skipped when absent) ----
+ * An independent check of the default table: the ICT neutral face is scanned into a
+ * cylindrical range grid here, fitted with pinned parameters by the core's own fit, posed
+ * by an AU, and the surface motion at an ICT landmark is compared with the motion of the
+ * matching ICT expression shape at that landmark (the shapes the table was measured from,
+ * but through the real scan and fit rather than the measuring script's parameter map). */
+
+#define ICT_FACE_VERTS 9409 /* ICT vertices 0..9408 are the face skin */
+#define ICT_ROWS 100
+#define ICT_COLS 100
+
+typedef struct ict_mesh {
+    int nv, nf;
+    double (*v)[3];
+    int (*f)[4];
+} ict_mesh;
+
+static int ict_load(ict_mesh *m, const char *name, int faces)
+{
+    char path[512], *buf, *p, *end;
+    size_t len;
+    int cap = 32768;
+    snprintf(path, sizeof path, "%s/ict/%s", test_shared_data(), name);
+    buf = test_read_file(path, &len);
+    if (!buf)
+        return -1;
+    m->v = malloc(sizeof *m->v * (size_t)cap);
+    m->f = faces ? malloc(sizeof *m->f * (size_t)cap) : NULL;
+    m->nv = m->nf = 0;
+    for (p = buf, end = buf + len; p < end;) {
+        char *nl = memchr(p, '\n', (size_t)(end - p));
+        if (!nl)
+            nl = end;
+        if (p[0] == 'v' && p[1] == ' ' && m->nv < cap) {
+            char *q = p + 2;
+            int k;
+            for (k = 0; k < 3; k++)
+                m->v[m->nv][k] = strtod(q, &q);
+            m->nv++;
+        } else if (faces && p[0] == 'f' && p[1] == ' ' && m->nf < cap) {
+            char *q = p + 2;
+            int k, n = 0, idx[4] = { 0, 0, 0, 0 };
+            for (k = 0; k < 4 && q < nl; k++) {
+                long x = strtol(q, &q, 10);
+                if (x <= 0)
+                    break;
+                idx[n++] = (int)x - 1;
+                while (q < nl && *q != ' ')
+                    q++;
+                while (q < nl && *q == ' ')
+                    q++;
+            }
+            if (n >= 3) {
+                if (n == 3)
+                    idx[3] = -1;
+                memcpy(m->f[m->nf++], idx, sizeof idx);
+            }
+        }
+        p = nl + 1;
+    }
+    free(buf);
+    return 0;
+}
+
+static void ict_free(ict_mesh *m)
+{
+    free(m->v);
+    free(m->f);
+}
+
+/* Cylindrical coordinates of a point: grid column and row (fractional) and radius. */
+static void ict_grid_coords(const double p[3], double *row, double *col, double *rad)
+{
+    const double th0 = -1.3, th1 = 1.3, y0 = 10.5, y1 = -9.5;
+    double th = atan2(p[0], p[2]);
+    *col = (th - th0) / (th1 - th0) * (ICT_COLS - 1);
+    *row = (y0 - p[1]) / (y0 - y1) * (ICT_ROWS - 1);
+    *rad = sqrt(p[0] * p[0] + p[2] * p[2]);
+}
+
+/* A z-buffer in (row, col): each face triangle rasterised, the outermost surface kept. */
+static void ict_scan(fsp_scan *scan, const ict_mesh *m)
+{
+    static double best[ICT_ROWS * ICT_COLS];
+    int f, t, i;
+    fsp_scan_init(scan, ICT_ROWS, ICT_COLS);
+    for (i = 0; i < ICT_ROWS * ICT_COLS; i++)
+        best[i] = -1;
+    for (f = 0; f < m->nf; f++)
+        for (t = 0; t < 2; t++) {
+            int ids[3] = { m->f[f][0], m->f[f][t + 1], m->f[f][t + 2] }, k, r, c;
+            double rr[3], cc[3], rad[3], rlo = 1e9, rhi = -1e9, clo = 1e9, chi = -1e9, det;
+            if (ids[2] < 0)
+                continue;
+            for (k = 0; k < 3; k++) {
+                if (ids[k] >= ICT_FACE_VERTS)
+                    break;
+                ict_grid_coords(m->v[ids[k]], &rr[k], &cc[k], &rad[k]);
+                if (m->v[ids[k]][2] < -2.0)
+                    break;
+                rlo = fmin(rlo, rr[k]); rhi = fmax(rhi, rr[k]);
+                clo = fmin(clo, cc[k]); chi = fmax(chi, cc[k]);
+            }
+            if (k < 3)
+                continue;
+            det = (rr[1] - rr[0]) * (cc[2] - cc[0]) - (rr[2] - rr[0]) * (cc[1] - cc[0]);
+            if (fabs(det) < 1e-12)
+                continue;
+            for (r = (int)ceil(rlo); r <= (int)floor(rhi); r++)
+                for (c = (int)ceil(clo); c <= (int)floor(chi); c++) {
+                    double a, b, g, rd;
+                    if (r < 0 || r >= ICT_ROWS || c < 0 || c >= ICT_COLS)
+                        continue;
+                    a = ((rr[1] - r) * (cc[2] - c) - (rr[2] - r) * (cc[1] - c)) / det;
+                    b = ((rr[2] - r) * (cc[0] - c) - (rr[0] - r) * (cc[2] - c)) / det;
+                    g = 1 - a - b;
+                    if (a < -1e-9 || b < -1e-9 || g < -1e-9)
+                        continue;
+                    rd = a * rad[0] + b * rad[1] + g * rad[2];
+                    if (rd > best[r * ICT_COLS + c]) {
+                        best[r * ICT_COLS + c] = rd;
+                        for (k = 0; k < 3; k++)
+                            scan->xyz[r * ICT_COLS + c][k] = a * m->v[ids[0]][k] +
+                                                             b * m->v[ids[1]][k] +
+                                                             g * m->v[ids[2]][k];
+                        scan->valid[r * ICT_COLS + c] = 1;
+                    }
+                }
+        }
+}
+
+/* The (u, w) of the surface point nearest p: a coarse search, then a finer one. */
+static void nearest_uw(const fsp_mask *m, const double p[3], double *bu, double *bw)
+{
+    double best = 1e300, step = 0.1, cu = 5, cw = 6.5, span_u = 5, span_w = 6.5;
+    int pass;
+    for (pass = 0; pass < 3; pass++) {
+        double u, w, lo_u = fmax(0, cu - span_u), hi_u = fmin(10, cu + span_u);
+        double lo_w = fmax(0, cw - span_w), hi_w = fmin(13, cw + span_w);
+        for (u = lo_u; u <= hi_u + 1e-12; u += step)
+            for (w = lo_w; w <= hi_w + 1e-12; w += step) {
+                double q[FSP_MASK_DIM], d;
+                fsp_mask_eval(m, u, w, q, NULL, NULL);
+                d = (q[0] - p[0]) * (q[0] - p[0]) + (q[1] - p[1]) * (q[1] - p[1]) +
+                    (q[2] - p[2]) * (q[2] - p[2]);
+                if (d < best) {
+                    best = d;
+                    *bu = u;
+                    *bw = w;
+                }
+            }
+        cu = *bu;
+        cw = *bw;
+        span_u = span_w = 3 * step;
+        step /= 10;
+    }
+}
+
+static void default_table_reproduces_the_ict_shapes_on_a_fitted_ict_face(void **state)
+{
+    static const struct {
+        const char *spec, *shape;
+        int landmark;
+    } cases[] = {
+        { "12L=1", "mouthSmile_L.obj", 54 },
+        { "12R=1", "mouthSmile_R.obj", 48 },
+        { "15L=1", "mouthFrown_L.obj", 54 },
+        { "1=1", "browInnerUp_L.obj", 22 },
+        { "2L=1", "browOuterUp_L.obj", 25 },
+        { "4L=1", "browDown_L.obj", 23 },
+        { "26=1", "jawOpen.obj", 8 },
+        { "26=1", "jawOpen.obj", 57 },
+        { "45L=1", "eyeBlink_L.obj", 44 },
+    };
+    static const int lm_idx[68] = {
+        1225, 1888, 1052, 367, 1719, 1722, 2199, 1447, 966, 3661, 4390, 3927, 3924, 2608, 3272,
+        4088, 3443, 268, 493, 1914, 2044, 1401, 3615, 4240, 4114, 2734, 2509, 978, 4527, 4942,
+        4857, 1140, 2075, 1147, 4269, 3360, 1507, 1542, 1537, 1528, 1518, 1511, 3742, 3751,
+        3756, 3721, 3725, 3732, 5708, 5695, 2081, 0, 4275, 6200, 6213, 6346, 6461, 5518, 5957,
+        5841, 5702, 5711, 5533, 6216, 6207, 6470, 5517, 5966 };
+    static fsp_scan scan;
+    static fsp_params params;
+    static ict_mesh neutral;
+    fsp_landmarks lm;
+    fsp_mask mask;
+    fsp_diag d;
+    void *work;
+    size_t i, wsize;
+    int k, j;
+    (void)state;
+    if (!test_shared_data())
+        skip(); /* no ../shared/data */
+    if (ict_load(&neutral, "generic_neutral_mesh.obj", 1) != 0 || neutral.nv < ICT_FACE_VERTS) {
+        print_message("skip: no ICT neutral mesh in %s/ict\n", test_shared_data());
+        skip();
+    }
+    ict_scan(&scan, &neutral);
+    {   /* the four characteristic points from the Multi-PIE landmarks */
+        double eye[2][3] = { { 0, 0, 0 }, { 0, 0, 0 } }, rad;
+        for (j = 0; j < 6; j++)
+            for (k = 0; k < 3; k++) {
+                eye[0][k] += neutral.v[lm_idx[36 + j]][k] / 6;
+                eye[1][k] += neutral.v[lm_idx[42 + j]][k] / 6;
+            }
+        ict_grid_coords(eye[0], &lm.row[FSP_RIGHT_EYE], &lm.col[FSP_RIGHT_EYE], &rad);
+        ict_grid_coords(eye[1], &lm.row[FSP_LEFT_EYE], &lm.col[FSP_LEFT_EYE], &rad);
+        ict_grid_coords(neutral.v[lm_idx[48]], &lm.row[FSP_RIGHT_MOUTH], &lm.col[FSP_RIGHT_MOUTH], &rad);
+        ict_grid_coords(neutral.v[lm_idx[54]], &lm.row[FSP_LEFT_MOUTH], &lm.col[FSP_LEFT_MOUTH], &rad);
+    }
+    assert_ok(fsp_param_pinned(&params, &scan, &lm, &d), &d);
+    wsize = fsp_fit_workspace_size(&scan);
+    work = malloc(wsize);
+    fsp_mask_init(&mask);
+    fsp_mask_default_trims(&mask);
+    assert_ok(fsp_fit_grid(&mask, &scan, &params, NULL, work, wsize, NULL, &d), &d);
+    free(work);
+    for (i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        static ict_mesh shape;
+        fsp_mask posed;
+        double u = 0, w = 0, a[FSP_MASK_DIM], b[FSP_MASK_DIM], dm[3], di[3], nm = 0, ni = 0, dot = 0;
+        const double *p = neutral.v[lm_idx[cases[i].landmark]];
+        assert_int_equal(ict_load(&shape, cases[i].shape, 0), 0);
+        posed_by(&posed, &mask, default_table(), cases[i].spec);
+        nearest_uw(&mask, p, &u, &w);
+        fsp_mask_eval(&mask, u, w, a, NULL, NULL);
+        fsp_mask_eval(&posed, u, w, b, NULL, NULL);
+        for (k = 0; k < 3; k++) {
+            dm[k] = b[k] - a[k];
+            di[k] = shape.v[lm_idx[cases[i].landmark]][k] - p[k];
+            nm += dm[k] * dm[k];
+            ni += di[k] * di[k];
+            dot += dm[k] * di[k];
+        }
+        nm = sqrt(nm);
+        ni = sqrt(ni);
+        print_message("%-6s vs %-18s at landmark %2d (u %.2f w %.2f): mask %.3f cm, ICT %.3f cm, "
+                      "ratio %.2f, cosine %.3f\n", cases[i].spec, cases[i].shape,
+                      cases[i].landmark, u, w, nm, ni, nm / ni, dot / (nm * ni));
+        ict_free(&shape);
+        if (!(dot / (nm * ni) > 0.9 && nm / ni > 0.6 && nm / ni < 1.6))
+            fail_msg("AU %s does not move landmark %d like %s", cases[i].spec, cases[i].landmark,
+                     cases[i].shape);
+    }
+    ict_free(&neutral);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -608,6 +855,7 @@ int main(void)
         cmocka_unit_test(too_many_aus_is_too_large_at_its_line),
         cmocka_unit_test(truncation_at_every_line),
         cmocka_unit_test(weight_lists_parse_and_fail_with_column),
+        cmocka_unit_test(default_table_reproduces_the_ict_shapes_on_a_fitted_ict_face),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -206,7 +206,20 @@ def main():
     au26 = symmetric_bilateral(['jawOpen.obj'], range(8, 13), range(2, 14))
     aus.append(('26', 'jaw_drop', au26, 'measured: jawOpen; rows 8-12, cols 2-13'))
     l, r = symmetric_pair('eyeBlink', range(4, 7), range(8, 11))
-    aus.append(('45L', 'blink', l, 'measured: eyeBlink_L (mirror-averaged); rows 4-6, cols 8-10'))
+    # The lid travel is too local for the 13 x 16 net: the least-squares field moves the
+    # upper lid landmark (Multi-PIE 44) a third as far as ICT does. Keep its shape and scale
+    # it so that the surface at that landmark travels as far as in ICT.
+    v44 = lm[44]
+    k44 = int(np.nonzero(idx == v44)[0][0])
+    surf = sum(Bu[k44, rr] * Bw[k44, cc] * dv for (rr, cc), dv in l.items())
+    lid = ((load(root + '/eyeBlink_L.obj')[v44] - neutral[v44]) @ R.T / unit)
+    scale = np.linalg.norm(lid) / np.linalg.norm(surf)
+    sys.stderr.write('eyeBlink: surface travel at landmark 44 %.4f of ICT %.4f units: scaled by %.3f\n'
+                     % (np.linalg.norm(surf), np.linalg.norm(lid), scale))
+    l = {k: v * scale for k, v in l.items()}
+    r = mirror(l)
+    aus.append(('45L', 'blink', l, 'measured: eyeBlink_L (mirror-averaged, scaled x%.2f to the lid travel '
+                'at landmark 44); rows 4-6, cols 8-10' % scale))
     aus.append(('45R', 'blink', r, 'mirror of 45L'))
 
     exprs = [
