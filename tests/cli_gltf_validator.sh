@@ -1,12 +1,16 @@
 #!/bin/sh
 # tests/cli_gltf_validator.sh — the exported glTF and GLB (synthetic face, fitted, one morph
 # target per AU, textured) pass the Khronos glTF validator with no errors. Runs where node
-# and the gltf-validator package are present:
-#     npm install --prefix build/node gltf-validator
-# (or GLTF_VALIDATOR=/path/to/node_modules/gltf-validator); prints `skip` otherwise.
+# is present: the gltf-validator package is taken from GLTF_VALIDATOR, or from
+# build/node/node_modules, where the test installs it with npm when it is missing
+# (npm install --prefix build/node gltf-validator); prints `skip` when neither works.
 FR=${FACERENDER:-build/facerender}
 V=${GLTF_VALIDATOR:-build/node/node_modules/gltf-validator}
 if ! command -v node >/dev/null 2>&1; then echo "skip gltf_validator (node is not installed)"; exit 0; fi
+if [ ! -f "$V/package.json" ] && [ -z "$GLTF_VALIDATOR" ] && command -v npm >/dev/null 2>&1; then
+  # node is here but the validator is not: fetch it into build/ (never into the sources)
+  timeout 180 npm install --prefix build/node --no-audit --no-fund --silent gltf-validator >/dev/null 2>&1 || true
+fi
 if [ ! -f "$V/package.json" ]; then echo "skip gltf_validator (no $V: npm install --prefix build/node gltf-validator)"; exit 0; fi
 T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
 $FR synth -o "$T/face.fsg" --rows 90 --cols 90 --landmarks "$T/face.fsl" >/dev/null 2>&1
