@@ -119,6 +119,48 @@ static void default_expressions_use_the_prototype_aus(void **state)
     assert_int_equal(t->expr[fsp_expr_find(t, "neutral")].nuse, 0);
 }
 
+/* The regions of facespline-au(5), written out here: every control point an AU of the
+ * default table moves lies in its region (left-half columns; right halves mirrored). */
+static void default_aus_move_only_their_documented_regions(void **state)
+{
+    static const struct { const char *au; int r0, r1, c0, c1; } regions[] = {
+        { "1", 1, 4, 5, 10 },  { "2", 1, 4, 9, 13 },  { "4", 1, 4, 8, 12 },
+        { "5", 4, 5, 8, 10 },  { "6", 5, 7, 9, 12 },  { "7", 5, 6, 8, 10 },
+        { "9", 4, 7, 8, 9 },   { "10", 7, 8, 8, 9 },  { "12", 7, 10, 9, 12 },
+        { "15", 8, 10, 9, 12 }, { "17", 9, 11, 6, 9 }, { "20", 7, 9, 9, 10 },
+        { "23", 7, 9, 6, 9 },  { "25", 7, 9, 6, 9 },  { "26", 8, 12, 2, 13 },
+        { "45", 4, 6, 8, 10 },
+    };
+    const fsp_au_table *t = default_table();
+    int a, j, checked = 0;
+    size_t i;
+    (void)state;
+    for (a = 0; a < t->nau; a++) {
+        char num[FSP_AU_ID_MAX];
+        size_t n = strlen(t->au[a].id);
+        int side = fsp_au_id_side(t->au[a].id, n);
+        memcpy(num, t->au[a].id, n + 1);
+        if (side != 'B')
+            num[n - 1] = '\0';
+        for (i = 0; i < sizeof regions / sizeof regions[0]; i++)
+            if (!strcmp(regions[i].au, num))
+                break;
+        if (i == sizeof regions / sizeof regions[0])
+            fail_msg("AU %s has no documented region", t->au[a].id);
+        for (j = 0; j < t->au[a].ncp; j++) {
+            int r = t->au[a].cp[j].row, c = t->au[a].cp[j].col;
+            if (side == 'R')
+                c = FSP_MASK_COLS - 1 - c;
+            if (r < regions[i].r0 || r > regions[i].r1 || c < regions[i].c0 || c > regions[i].c1)
+                fail_msg("AU %s moves row %d col %d outside rows %d-%d cols %d-%d", t->au[a].id,
+                         t->au[a].cp[j].row, t->au[a].cp[j].col, regions[i].r0, regions[i].r1,
+                         regions[i].c0, regions[i].c1);
+            checked++;
+        }
+    }
+    assert_true(checked > 100);
+}
+
 /* ---- posing ---- */
 
 static void intensity_zero_is_the_neutral_mask_bit_for_bit(void **state)
@@ -839,6 +881,7 @@ int main(void)
         cmocka_unit_test(default_table_text_equals_the_installed_file),
         cmocka_unit_test(default_table_defines_the_required_aus),
         cmocka_unit_test(default_expressions_use_the_prototype_aus),
+        cmocka_unit_test(default_aus_move_only_their_documented_regions),
         cmocka_unit_test(intensity_zero_is_the_neutral_mask_bit_for_bit),
         cmocka_unit_test(pose_commutes_with_rotation_and_scale),
         cmocka_unit_test(bilateral_au_equals_left_plus_right),
