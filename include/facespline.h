@@ -12,6 +12,7 @@
 #include "facespline/param.h"
 #include "facespline/fit.h"
 #include "facespline/synth.h"
+#include "facespline/mesh.h"
 #include "facespline/facs.h"
 #include "facespline/anim.h"
 

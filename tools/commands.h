@@ -10,6 +10,8 @@ int cmd_synth(int argc, char **argv);
 int cmd_fit(int argc, char **argv);
 int cmd_eval(int argc, char **argv);
 int cmd_demo(int argc, char **argv);
+/* Import (tools/cmd_import.c). */
+int cmd_import(int argc, char **argv);
 
 /* FACS (tools/cmd_facs.c). */
 int cmd_pose(int argc, char **argv);
