@@ -137,6 +137,43 @@ static void obj_reread_gives_the_tessellation(void **state)
     tool_mesh_free(&mesh);
 }
 
+/* A second, independent reader: the core's OBJ parser (src/mesh.c). */
+static void obj_reads_back_with_the_core_mesh_reader(void **state)
+{
+    static ref_mesh ref;
+    static fsp_real pos[NU * NW][3];
+    static uint32_t tri[2 * (NU - 1) * (NW - 1)][3];
+    fsp_mask m;
+    tool_mesh mesh;
+    fsp_mesh rd;
+    fsp_diag d;
+    char *text;
+    size_t len;
+    int i, k;
+    (void)state;
+    cylinder_mask(&m);
+    reference(&ref, &m);
+    assert_int_equal(tool_mesh_build(&mesh, &m, NU, NW), 0);
+    text = capture(&len, 0, &mesh, NULL);
+    memset(&rd, 0, sizeof rd);
+    assert_ok(fsp_mesh_read_obj(&rd, text, len, &d), &d);
+    assert_int_equal(rd.nvertices, NU * NW);
+    assert_int_equal(rd.ntriangles, ref.ntris);
+    rd.positions = pos;
+    rd.triangles = tri;
+    rd.max_vertices = NU * NW;
+    rd.max_triangles = 2 * (NU - 1) * (NW - 1);
+    assert_ok(fsp_mesh_read_obj(&rd, text, len, &d), &d);
+    for (i = 0; i < NU * NW; i++)
+        for (k = 0; k < 3; k++)
+            assert_near(pos[i][k], ref.pos[3 * i + k], 1e-7);
+    for (i = 0; i < ref.ntris; i++)
+        for (k = 0; k < 3; k++)
+            assert_int_equal(tri[i][k], ref.idx[3 * i + k]);
+    free(text);
+    tool_mesh_free(&mesh);
+}
+
 static float le_float(const unsigned char *p)
 {
     uint32_t v = (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
@@ -302,6 +339,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(obj_reread_gives_the_tessellation),
+        cmocka_unit_test(obj_reads_back_with_the_core_mesh_reader),
         cmocka_unit_test(ply_reread_gives_the_tessellation),
         cmocka_unit_test(glb_container_is_well_formed),
         cmocka_unit_test(morph_targets_equal_posed_minus_neutral),
