@@ -235,6 +235,17 @@ static void truncation_at_every_line(void **state)
             assert_ok(r, &d);
             assert_int_equal(s.nkeys, line - 2);
         }
+        if (line >= 2) { /* the line cut after its keyword */
+            size_t st = i;
+            const char *sp;
+            while (st > 0 && text[st - 1] != '\n')
+                st--;
+            sp = memchr(text + st, ' ', i - st);
+            memset(&d, 0, sizeof d);
+            r = fsp_seq_read(&s, text, (size_t)(sp - text), &table, &d);
+            assert_result(r, FSP_E_SYNTAX, &d);
+            assert_int_equal(d.line, line);
+        }
         line++;
     }
 }
