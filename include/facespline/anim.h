@@ -35,6 +35,7 @@ typedef struct fsp_key {
     fsp_au_weights weights;     /* one per AU of the table the sequence was read with */
 } fsp_key;
 
+/* About 70 KB: allocate it statically or on the heap. */
 typedef struct fsp_seq {
     int fps;
     int nkeys;

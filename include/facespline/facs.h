@@ -63,6 +63,7 @@ typedef struct fsp_expr {
     fsp_expr_use use[FSP_EXPR_USE_MAX];
 } fsp_expr;
 
+/* A table is about 240 KB: allocate it statically or on the heap, not on a small stack. */
 typedef struct fsp_au_table {
     int nau;
     fsp_au au[FSP_AU_MAX];
