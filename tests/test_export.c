@@ -222,6 +222,27 @@ static void ply_reread_gives_the_tessellation(void **state)
     for (i = 0; i < nv; i++, p += 32)
         for (k = 0; k < 3; k++)
             assert_near(le_float(p + 4 * k), ref.pos[3 * i + k], 0);
+    {   /* and the core's PLY reader (src/mesh.c) agrees */
+        static fsp_real pos[NU * NW][3];
+        static uint32_t tri[2 * (NU - 1) * (NW - 1)][3];
+        fsp_mesh rd;
+        fsp_diag d;
+        memset(&rd, 0, sizeof rd);
+        assert_ok(fsp_mesh_read_ply(&rd, data, len, &d), &d);
+        assert_int_equal(rd.nvertices, NU * NW);
+        assert_int_equal(rd.ntriangles, ref.ntris);
+        rd.positions = pos;
+        rd.triangles = tri;
+        rd.max_vertices = NU * NW;
+        rd.max_triangles = 2 * (NU - 1) * (NW - 1);
+        assert_ok(fsp_mesh_read_ply(&rd, data, len, &d), &d);
+        for (i = 0; i < nv; i++)
+            for (k = 0; k < 3; k++)
+                assert_near(pos[i][k], ref.pos[3 * i + k], 0);
+        for (i = 0; i < nf; i++)
+            for (k = 0; k < 3; k++)
+                assert_int_equal(tri[i][k], ref.idx[3 * i + k]);
+    }
     for (i = 0; i < nf; i++, p += 13) {
         assert_int_equal(p[0], 3);
         for (k = 0; k < 3; k++)
