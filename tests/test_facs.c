@@ -378,6 +378,34 @@ static void aus_move_the_face_the_way_their_names_say(void **state)
     assert_true(p.cp[11][7][1] < m.cp[11][7][1] - 0.05);
 }
 
+/* The paper's faces (Fig. 7) and the prototypes, by what a viewer sees: friendly lifts the
+ * mouth corners, angry lowers the brows, sad lifts the inner brows and drops the corners,
+ * surprise lifts the brows and drops the jaw. */
+static double lift(const fsp_mask *m, const char *expr, int r, int c)
+{
+    const fsp_au_table *t = default_table();
+    fsp_mask p;
+    fsp_au_weights w;
+    fsp_au_weights_clear(&w);
+    assert_ok(fsp_au_weights_add_expr(&w, t, expr, 1.0), NULL);
+    assert_ok(fsp_facs_pose(&p, m, t, &w), NULL);
+    return p.cp[r][c][1] - m->cp[r][c][1];
+}
+
+static void expressions_look_like_their_names(void **state)
+{
+    fsp_mask m;
+    (void)state;
+    cylinder_mask(&m);
+    assert_true(lift(&m, "friendly", 8, 6) > 0 && lift(&m, "friendly", 8, 9) > 0);
+    assert_true(lift(&m, "angry", 4, 8) < 0 && lift(&m, "angry", 4, 7) < 0);
+    assert_true(lift(&m, "sad", 4, 7) > 0 && lift(&m, "sad", 8, 9) < 0 && lift(&m, "sad", 8, 6) < 0);
+    assert_true(lift(&m, "surprise", 4, 7) > 0 && lift(&m, "surprise", 4, 10) > 0 &&
+                lift(&m, "surprise", 11, 7) < 0);
+    assert_true(lift(&m, "happiness", 8, 9) > 0 && lift(&m, "happiness", 6, 10) > 0);
+    assert_near(lift(&m, "neutral", 8, 9), 0, 0);
+}
+
 static void blending_is_linear_in_intensity(void **state)
 {
     const fsp_au_table *t = default_table();
@@ -890,6 +918,7 @@ int main(void)
         cmocka_unit_test(lip_corner_puller_moves_nothing_above_the_nose_row),
         cmocka_unit_test(unilateral_aus_move_only_their_side),
         cmocka_unit_test(aus_move_the_face_the_way_their_names_say),
+        cmocka_unit_test(expressions_look_like_their_names),
         cmocka_unit_test(blending_is_linear_in_intensity),
         cmocka_unit_test(degenerate_frame_is_an_error_and_leaves_the_output),
         cmocka_unit_test(table_round_trips_through_write_and_read),
