@@ -244,8 +244,15 @@ def main():
     out.write('# the subject\'s left, y up, z out of the face. "measured" AUs are least-squares\n')
     out.write('# control-point displacements reproducing the ICT-FaceKit shape (MIT licence);\n')
     out.write('# "by experience" AUs are set by hand, as in Hoch, Fleischmann & Girod 1994.\n')
+    fits = {}
+    for files, rms, res, mx in stats:
+        fits.setdefault(files[0].split('_')[0].split('.')[0], (rms, res))
     for fid, name, m, note in aus:
         out.write('\n# AU%s %s: %s\n' % (fid, name, note))
+        if note.startswith('measured: '):
+            rms, res = fits[note[len('measured: '):].split('_')[0].split(' ')[0].rstrip(';')]
+            out.write('# (ICT field rms %.4f units over the face; the fitted field leaves %.4f%s)\n'
+                      % (rms, res, ' before the scaling' if 'scaled' in note else ''))
         out.write('au %s %s\n' % (fid, name))
         for (r, c) in sorted(m):
             d = np.round(m[(r, c)], 4) + 0.0
