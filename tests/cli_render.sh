@@ -45,6 +45,10 @@ cmp -s "$T/s.png" "$T/y.png" && no render_scan_draws_something_else || ok render
 check render_texture $FR render "$T/face.fsm" -o "$T/t.png" --size 64x64 --texture "$T/a.png"
 cmp -s "$T/t.png" "$T/b.png" && no render_texture_changes_the_picture || ok render_texture_changes_the_picture
 check render_expr_neutral $FR render "$T/face.fsm" -o "$T/n.png" --size 64x64 --expr neutral
+check render_expr_friendly $FR render "$T/face.fsm" -o "$T/f.png" --size 64x64 --expr friendly
+cmp -s "$T/n.png" "$T/f.png" && no render_expr_changes_the_picture || ok render_expr_changes_the_picture
+check render_au $FR render "$T/face.fsm" -o "$T/au.png" --size 64x64 --au 12=1,26=0.5
+cmp -s "$T/n.png" "$T/au.png" && no render_au_changes_the_picture || ok render_au_changes_the_picture
 
 # ---- bad input: exit 1, a clear message, no output and no temporary file ---------------------
 expect_fail bad_view_is_rejected "unknown view 'side'" "$T/o/x.png" $FR render "$T/face.fsm" -o "$T/o/x.png" --view side
@@ -55,19 +59,14 @@ expect_fail unreadable_texture_is_rejected "not a readable PNG" "$T/o/x.png" $FR
 expect_fail unknown_format_is_rejected ".png or .exr" "$T/o/x.tif" $FR render "$T/face.fsm" -o "$T/o/x.tif"
 expect_fail bad_background_is_rejected "RRGGBBAA" "$T/o/x.png" $FR render "$T/face.fsm" -o "$T/o/x.png" --background 12345
 expect_fail missing_mask_is_rejected "nomask.fsm" "$T/o/x.png" $FR render "$T/nomask.fsm" -o "$T/o/x.png"
-expect_fail unknown_expression_is_rejected "nosuch" "$T/o/x.png" $FR render "$T/face.fsm" -o "$T/o/x.png" --expr nosuch
+expect_fail unknown_expression_is_rejected "unknown expression 'nosuch'" "$T/o/x.png" $FR render "$T/face.fsm" -o "$T/o/x.png" --expr nosuch
 
 LP_NUM_THREADS=1 $FR render "$T/face.fsm" -o "$T/one_thread.png" --size 96x64 --background 336699ff 2>"$T/err"
 cmp -s "$T/a.png" "$T/one_thread.png" && ok render_does_not_depend_on_llvmpipe_threads || no render_does_not_depend_on_llvmpipe_threads
 
 # ---- animate ------------------------------------------------------------------------------
-# With the facs module built in the frames differ (neutral to friendly); without it the
-# sequence holds the neutral face.
-if $FR render "$T/face.fsm" -o "$T/probe.png" --size 8x8 --expr friendly >/dev/null 2>&1; then
-  printf 'facespline-seq 1\nfps 10\nkey 0 neutral\nkey 1.9 friendly smooth\n' >"$T/seq.fsq"
-else
-  printf 'facespline-seq 1\nfps 10\nkey 0 neutral\nkey 1.9 neutral smooth\n' >"$T/seq.fsq"
-fi
+# Every frame differs: neutral to friendly over 20 frames.
+printf 'facespline-seq 1\nfps 10\nkey 0 neutral smooth\nkey 1.9 friendly\n' >"$T/seq.fsq"
 mkdir "$T/one" "$T/split"
 check animate_one_run $FR animate "$T/face.fsm" "$T/seq.fsq" -o "$T/one/f_%04d.png" --size 48x48 --frames 0:19 --quiet
 check animate_first_half $FR animate "$T/face.fsm" "$T/seq.fsq" -o "$T/split/f_%04d.png" --size 48x48 --frames 0:9 --quiet
@@ -76,6 +75,7 @@ check animate_second_half $FR animate "$T/face.fsm" "$T/seq.fsq" -o "$T/split/f_
 same=1
 for f in "$T"/one/*; do cmp -s "$f" "$T/split/$(basename "$f")" || same=0; done
 [ "$(ls "$T/split" | wc -l)" -eq 20 ] && [ $same -eq 1 ] && ok animate_split_runs_are_byte_identical || no animate_split_runs_are_byte_identical
+cmp -s "$T/one/f_0000.png" "$T/one/f_0019.png" && no animate_frames_follow_the_sequence || ok animate_frames_follow_the_sequence
 [ -s "$T/err" ] && no animate_quiet_prints_nothing || ok animate_quiet_prints_nothing
 # The progress bar: on stderr when it is a terminal (script(1) gives one), never otherwise.
 if command -v script >/dev/null 2>&1; then
@@ -95,6 +95,7 @@ check animate_overshooting_range_is_clamped $FR animate "$T/face.fsm" "$T/seq.fs
 [ -s "$T/ex/g_19.png" ] && [ ! -e "$T/ex/g_20.png" ] && ok animate_stops_at_the_last_frame || no animate_stops_at_the_last_frame
 
 printf 'facespline-seq 1\nfps 10\nkey 0 neutral\nkey 1 nosuchexpression\n' >"$T/bad.fsq"
+expect_fail unknown_au_is_rejected "--au" "$T/o/x.png" $FR render "$T/face.fsm" -o "$T/o/x.png" --au 77=1
 expect_fail sequence_with_unknown_expression_is_rejected "nosuchexpression" "$T/o/f_0000.png" $FR animate "$T/face.fsm" "$T/bad.fsq" -o "$T/o/f_%04d.png" --size 32x32
 expect_fail bad_pattern_is_rejected "%d" "$T/o/f.png" $FR animate "$T/face.fsm" "$T/seq.fsq" -o "$T/o/f.png" --size 32x32
 expect_fail bad_frames_are_rejected "frames" "$T/o/f_0.png" $FR animate "$T/face.fsm" "$T/seq.fsq" -o "$T/o/f_%d.png" --frames 9:3

@@ -16,14 +16,9 @@
 #pragma GCC diagnostic pop
 #endif
 
+#include "facespline/facs.h"
 #include "facespline/render.h"
 #include "testutil.h"
-#if defined(__has_include)
-#if __has_include("facespline/facs.h")
-#include "facespline/facs.h"
-#define TEST_FACS 1
-#endif
-#endif
 #include "../src/render/render_int.h"
 
 static fsp_scan scan;
@@ -303,7 +298,6 @@ static void moving_rows_changes_only_their_part_of_the_face(void **state)
     check_changes_in_half(&face, &upper, 0, 1, 20);
 }
 
-#ifdef TEST_FACS
 /* The same with the facs module's default table: AU12 acts on the lower half of the
  * face's box, AU1 on the upper half. Not strictly: the table's AU12 also lifts the cheek
  * points of row 7, whose basis functions reach up to the eyes' row (u = 4), a little
@@ -324,7 +318,6 @@ static void posing_au12_and_au1_changes_only_their_half(void **state)
     assert_ok(fsp_facs_pose(&posed, &face, &table, &w), NULL);
     check_changes_in_half(&face, &posed, 0, 0, 20);
 }
-#endif
 
 static void trim_raster_agrees_with_the_core_point_in_polygon_test(void **state)
 {
@@ -644,9 +637,7 @@ int main(void)
         cmocka_unit_test(pixels_inside_a_trim_hole_are_background_unless_holes_are_off),
         cmocka_unit_test(holes_follow_the_mask_when_it_moves),
         cmocka_unit_test(moving_rows_changes_only_their_part_of_the_face),
-#ifdef TEST_FACS
         cmocka_unit_test(posing_au12_and_au1_changes_only_their_half),
-#endif
         cmocka_unit_test(trim_raster_agrees_with_the_core_point_in_polygon_test),
         cmocka_unit_test(fast_tessellation_matches_fsp_mask_tessellate),
         cmocka_unit_test(exr_read_back_has_rgbaz_with_finite_z_on_the_face),

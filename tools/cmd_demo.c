@@ -119,7 +119,7 @@ static int demo_render(const char *dir, const fsp_mask *mask, const fsp_scan *sc
     render_seq *seq;
     unsigned char *tex;
     char path[4096], anim[4096], seqpath[4096];
-    int k, rc, facs = render_pose_available(), nexpr = 4, nframes = 0;
+    int k, rc = 0, nexpr = 4, nframes = 0;
     double t0 = tool_now();
 
     tex = scan_texture(scan);
@@ -175,10 +175,7 @@ static int demo_render(const char *dir, const fsp_mask *mask, const fsp_scan *sc
     for (k = 0; rc == 0 && k < nnames; k++) {
         render_pose_spec spec = { NULL, NULL, NULL };
         spec.expr = names[k];
-        if (facs)
-            rc = render_pose_apply(&posed[k], mask, &spec);
-        else
-            posed[k] = *mask; /* neutral stands in until the facs module is built in */
+        rc = render_pose_apply(&posed[k], mask, &spec);
         pstrip[k] = &posed[k];
     }
     if (rc == 0) {
@@ -201,11 +198,6 @@ static int demo_render(const char *dir, const fsp_mask *mask, const fsp_scan *sc
                         "key 1.0 angry smooth\n"
                         "key 1.5 sad smooth\n"
                         "key 2.0 neutral\n");
-    }
-    if (rc == 0 && !facs) {
-        snprintf(seqpath, sizeof seqpath, "%s/neutral.fsq", dir);
-        rc = write_text(seqpath, "facespline-seq 1\n# neutral for two seconds (no facs module)\n"
-                                 "fps 25\nkey 0 neutral\nkey 2.0 neutral\n");
     }
     if (rc == 0) {
         snprintf(anim, sizeof anim, "%s/anim", dir);
@@ -240,10 +232,7 @@ static int demo_render(const char *dir, const fsp_mask *mask, const fsp_scan *sc
         printf(" %s", names[k]);
     printf("\n");
     printf("  %s/anim/frame_0000.png .. frame_%04d.png  2 s at %d fps (%s)\n", dir, nframes - 1,
-           DEMO_FPS, facs ? "emotions.fsq" : "neutral.fsq");
-    if (!facs)
-        printf("note: this facerender has no facs module yet: friendly, angry and sad are drawn\n"
-               "      neutral and the animation holds the neutral face\n");
+           DEMO_FPS, "emotions.fsq");
     return 0;
 }
 

@@ -13,6 +13,11 @@ int cmd_demo(int argc, char **argv);
 /* Import (tools/cmd_import.c). */
 int cmd_import(int argc, char **argv);
 
+/* FACS (tools/cmd_facs.c). */
+int cmd_pose(int argc, char **argv);
+int cmd_au(int argc, char **argv);
+int cmd_export(int argc, char **argv);
+
 /* Rendering (tools/cmd_render.c). */
 int cmd_render(int argc, char **argv);
 int cmd_animate(int argc, char **argv);

@@ -2,10 +2,8 @@
  * demo) and the FACS module. The commands never pose a mask themselves: they ask this
  * interface for the posed mask of a picture or of frame n of a sequence, and draw it.
  *
- * tools/render_pose.c implements it twice: with the facs module (fsp_au_table, expressions,
- * facespline-seq sequences) when its headers are in the tree, and otherwise with the
- * neutral pose only (--expr neutral and sequences whose keys are all "neutral" work,
- * anything else is an explicit error). */
+ * tools/render_pose.c implements it with the facs module (fsp_au_table, expressions,
+ * facespline-seq sequences). */
 #ifndef FSP_RENDER_POSE_H
 #define FSP_RENDER_POSE_H
 
@@ -19,19 +17,15 @@ typedef struct render_pose_spec {
     const char *table;   /* --au-table FILE; NULL: the built-in table */
 } render_pose_spec;
 
-/* 1 when the FACS module is built in (expressions beyond neutral can be posed). */
-int render_pose_available(void);
-
 /* Checks spec and poses `base` into `out`. Returns 0, or prints a message naming the
- * problem ("unknown expression 'x'", "--expr needs the facs module") and returns -1. */
+ * problem ("unknown expression 'x'") and returns -1. */
 int render_pose_apply(fsp_mask *out, const fsp_mask *base, const render_pose_spec *spec);
 
 /* The paper's four expressions (Fig. 7), neutral first; NULL-terminated. */
 extern const char *const render_pose_emotions[];
 
 /* The names of the expressions the AU table defines (table_file NULL: the built-in one),
- * at most max; returns how many, or -1 after printing an error. Without the facs module:
- * "neutral" alone. */
+ * at most max; returns how many, or -1 after printing an error. */
 int render_pose_expressions(const char **names, int max, const char *table_file);
 
 /* An animation read from a `facespline-seq 1` file. */
