@@ -110,10 +110,10 @@ grep -a -q '"mimeType":"image/png"' "$T/o/t.glb" && ok glb_embeds_the_texture ||
 ls -A "$T/o" | grep -q '^\.' && no export_leaves_no_temporary || ok export_leaves_no_temporary
 
 # a frame of a sequence poses like its intensities
-printf 'facespline-seq 1\nfps 10\nkey 0 neutral\nkey 1 au 12=1 smooth\nkey 2 happiness hold\n' >"$T/s.fseq"
-check pose_with_a_sequence_frame $FR pose "$T/face.fsm" --seq "$T/s.fseq" --frame 10 -o "$T/seq10.fsm"
+printf 'facespline-seq 1\nfps 10\nkey 0 neutral\nkey 1 au 12=1 smooth\nkey 2 happiness hold\n' >"$T/s.fsq"
+check pose_with_a_sequence_frame $FR pose "$T/face.fsm" --seq "$T/s.fsq" --frame 10 -o "$T/seq10.fsm"
 cmp -s "$T/seq10.fsm" "$T/smile.fsm" && ok sequence_key_frame_is_the_key_pose || no sequence_key_frame_is_the_key_pose
-check pose_with_the_sequence_midpoint $FR pose "$T/face.fsm" --seq "$T/s.fseq" --frame 5 --au 12=-0.5 -o "$T/seq5.fsm"
+check pose_with_the_sequence_midpoint $FR pose "$T/face.fsm" --seq "$T/s.fsq" --frame 5 --au 12=-0.5 -o "$T/seq5.fsm"
 cmp -s "$T/seq5.fsm" "$T/face.fsm" && ok smooth_midpoint_is_half_the_key || no smooth_midpoint_is_half_the_key
-printf 'facespline-seq 1\nfps 10\nkey 1 neutral\nkey 0.5 happiness\n' >"$T/bad.fseq"
-expect_exit bad_sequence_names_file_line_and_field 1 "bad.fseq:4: key time" $FR pose "$T/face.fsm" --seq "$T/bad.fseq" -o "$T/x.fsm"
+printf 'facespline-seq 1\nfps 10\nkey 1 neutral\nkey 0.5 happiness\n' >"$T/bad.fsq"
+expect_exit bad_sequence_names_file_line_and_field 1 "bad.fsq:4: key time" $FR pose "$T/face.fsm" --seq "$T/bad.fsq" -o "$T/x.fsm"

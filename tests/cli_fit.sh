@@ -48,6 +48,13 @@ check eval_runs $FR eval "$T/e.fsm" "$T/face.fsg" --json
 a=$(json_field "$T/fit.json" rms) b=$(json_field "$T/out" rms)
 [ -n "$a" ] && [ "$a" = "$b" ] && ok eval_agrees_with_fit || no "eval_agrees_with_fit ($a vs $b)"
 
+# --texture-out writes the scan's colours beside the mask and names them in it.
+mkdir -p "$T/sub"
+check fit_writes_the_scan_texture $FR fit "$T/face.fsg" -o "$T/sub/tex.fsm" --texture-out tex.png
+[ -s "$T/sub/tex.png" ] && head -c 8 "$T/sub/tex.png" | grep -q PNG && ok texture_png_is_beside_the_mask || no texture_png_is_beside_the_mask
+grep -q '^texture tex.png$' "$T/sub/tex.fsm" && ok mask_names_its_texture || no mask_names_its_texture
+expect_exit texture_out_must_be_relative_png 2 "relative .png" $FR fit "$T/face.fsg" -o "$T/x.fsm" --texture-out /abs.png
+
 # Usage errors exit 2; bad data exits 1 with file:line: field.
 expect_exit fit_without_output_is_usage 2 "required" $FR fit "$T/face.fsg"
 expect_exit unknown_param_is_usage 2 "not one of" $FR fit "$T/face.fsg" -o "$T/x.fsm" --param uniform

@@ -616,6 +616,38 @@ static void camera_frames_the_face_frame_of_the_mask(void **state)
     assert_result(fsp_camera_frame_mask(&cam, &flat), FSP_E_DEGENERATE, NULL);
 }
 
+
+static void camera_moves_with_a_rotated_and_translated_mask(void **state)
+{
+    /* Framing is equivariant: rotate the mask by R and move it by t, and the camera's
+     * target becomes R target + t and its axes R axes, so the picture is the same. (A
+     * mask away from the origin and turned, as a real scan is, was once framed off
+     * centre.) */
+    static fsp_mask moved;
+    fsp_camera a, b;
+    const fsp_real ang = 2.33, c = cos(ang), s = sin(ang), t[3] = { 0.07, -0.13, -0.07 };
+    int r, col, k;
+    (void)state;
+    moved = face;
+    for (r = 0; r < FSP_MASK_ROWS; r++)
+        for (col = 0; col < FSP_MASK_COLS; col++) {
+            fsp_real *p = moved.cp[r][col], x = p[0], z = p[2];
+            p[0] = c * x + s * z + t[0];
+            p[1] += t[1];
+            p[2] = -s * x + c * z + t[2];
+        }
+    assert_ok(fsp_camera_frame_mask(&a, &face), NULL);
+    assert_ok(fsp_camera_frame_mask(&b, &moved), NULL);
+    assert_near(b.target[0], c * a.target[0] + s * a.target[2] + t[0], 1e-9);
+    assert_near(b.target[1], a.target[1] + t[1], 1e-9);
+    assert_near(b.target[2], -s * a.target[0] + c * a.target[2] + t[2], 1e-9);
+    assert_near(b.radius, a.radius, 1e-9);
+    assert_near(b.x[0], c * a.x[0] + s * a.x[2], 1e-9);
+    assert_near(b.z[2], -s * a.z[0] + c * a.z[2], 1e-9);
+    for (k = 0; k < 3; k++)
+        assert_near(b.y[k], k == 1 ? a.y[1] : (k == 0 ? c * a.y[0] + s * a.y[2] : -s * a.y[0] + c * a.y[2]), 1e-9);
+}
+
 /* Mesa's OSMesa keeps a small framebuffer record per context after OSMesaDestroyContext;
  * LeakSanitizer (make check's second pass) is told to ignore leaks allocated inside
  * libOSMesa only, so leaks of ours are still reported. */
@@ -646,6 +678,7 @@ int main(void)
         cmocka_unit_test(transparent_background_gives_straight_alpha_edges),
         cmocka_unit_test(bad_sizes_and_names_are_rejected),
         cmocka_unit_test(camera_frames_the_face_frame_of_the_mask),
+        cmocka_unit_test(camera_moves_with_a_rotated_and_translated_mask),
     };
     return cmocka_run_group_tests(tests, setup_face, NULL);
 }

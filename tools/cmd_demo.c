@@ -12,31 +12,12 @@
 #include "commands.h"
 #include "files.h"
 #include "render_job.h"
+#include "image.h"
 #include "tool.h"
 
 /* The demo's pictures: 512 x 512 panels on a light background, 4x MSAA. */
 #define DEMO_SIZE 512
 #define DEMO_FPS 25
-
-/* The scan's colours as an RGBA texture: grid row g is texture row g (t = g / (R - 1)),
- * column h is s = h / (C - 1), as the fit maps them. Missing samples are grey. */
-static unsigned char *scan_texture(const fsp_scan *scan)
-{
-    size_t n = (size_t)scan->rows * (size_t)scan->cols, i;
-    unsigned char *t = malloc(n * 4);
-    if (!t)
-        return NULL;
-    for (i = 0; i < n; i++) {
-        int k;
-        for (k = 0; k < 3; k++) {
-            float v = scan->has_color && scan->valid[i] ? scan->rgb[i][k] : 0.5f;
-            v = v < 0 ? 0 : v > 1 ? 1 : v;
-            t[4 * i + (size_t)k] = (unsigned char)(v * 255.0f + 0.5f);
-        }
-        t[4 * i + 3] = 255;
-    }
-    return t;
-}
 
 static int demo_save_texture(const fsp_scan *scan, const char *path)
 {
@@ -46,7 +27,7 @@ static int demo_save_texture(const fsp_scan *scan, const char *path)
     img.height = scan->rows;
     img.kind = FSP_PIXEL_U8;
     img.z = NULL;
-    img.rgba = scan_texture(scan);
+    img.rgba = tool_scan_texture(scan);
     if (!img.rgba) {
         tool_error("out of memory");
         return -1;
@@ -122,7 +103,7 @@ static int demo_render(const char *dir, const fsp_mask *mask, const fsp_scan *sc
     int k, rc = 0, nexpr = 4, nframes = 0;
     double t0 = tool_now();
 
-    tex = scan_texture(scan);
+    tex = tool_scan_texture(scan);
     if (!tex) {
         tool_error("out of memory");
         return -1;

@@ -55,7 +55,7 @@ typedef struct pose_opts {
     const char *aus[16];
     int naus;
     const char *table;
-    const char *seq;        /* --seq FILE.fseq, sampled at --frame */
+    const char *seq;        /* --seq FILE.fsq, sampled at --frame */
     long frame;
 } pose_opts;
 
@@ -163,7 +163,7 @@ static int pose_weights(fsp_au_weights *w, const fsp_au_table *t, const pose_opt
 
 static int usage_pose(FILE *f)
 {
-    fprintf(f, "usage: facerender pose MASK.fsm (--expr NAME | --au ID=W,ID=W ... | --seq FILE.fseq --frame N)\n"
+    fprintf(f, "usage: facerender pose MASK.fsm (--expr NAME | --au ID=W,ID=W ... | --seq FILE.fsq --frame N)\n"
                "                       [--au-table FILE.fau] -o POSED.fsm\n"
                "Moves the mask's control points by the action units (face-frame displacements of\n"
                "the AU table, the built-in one by default); --expr and --au may be repeated, and\n"
@@ -279,7 +279,7 @@ int cmd_au(int argc, char **argv)
 static int usage_export(FILE *f)
 {
     fprintf(f, "usage: facerender export MASK.fsm -o FILE.{obj,ply,gltf,glb} [--resolution U W]\n"
-               "                         [--expr NAME | --au ID=W,... | --seq FILE.fseq --frame N]\n"
+               "                         [--expr NAME | --au ID=W,... | --seq FILE.fsq --frame N]\n"
                "                         [--au-table FILE.fau]\n"
                "                         [--morph-targets] [--names au|arkit]\n"
                "Writes the tessellated mask (normals, texture coordinates, the texture referenced)\n"

@@ -5,6 +5,8 @@
 
 #include "commands.h"
 #include "files.h"
+#include "image.h"
+#include "render_job.h"
 #include "tool.h"
 
 /* The value of option argv[*i] (advancing *i), or NULL with a usage message. */
@@ -99,7 +101,7 @@ int cmd_synth(int argc, char **argv)
 /* ---- fit and eval ---- */
 
 typedef struct fit_opts {
-    const char *scan, *mask, *out, *landmarks, *texture;
+    const char *scan, *mask, *out, *landmarks, *texture, *texture_out;
     fsp_param_kind param;
     int param_given, corrections, json;
     fsp_fit_path path;
@@ -155,7 +157,7 @@ static int usage_fit(FILE *f, int eval)
     else
         fprintf(f, "usage: facerender fit SCAN.fsg -o MASK.fsm [--param equidistant|chord|pinned]\n"
                    "                      [--landmarks FILE.fsl] [--correct N] [--path auto|separable|general]\n"
-                   "                      [--texture IMAGE] [--json]\n");
+                   "                      [--texture IMAGE | --texture-out IMAGE.png] [--json]\n");
     return f == stdout ? TOOL_EXIT_OK : TOOL_EXIT_USAGE;
 }
 
@@ -180,6 +182,15 @@ static int parse_fit_args(fit_opts *o, int argc, char **argv, int eval)
         } else if (!strcmp(a, "--texture") && !eval) {
             if (!(o->texture = value(argc, argv, &i)))
                 return TOOL_EXIT_USAGE;
+        } else if (!strcmp(a, "--texture-out") && !eval) {
+            if (!(o->texture_out = value(argc, argv, &i)))
+                return TOOL_EXIT_USAGE;
+            if (o->texture_out[0] == '/' || strlen(o->texture_out) >= FSP_PATH_MAX ||
+                strlen(o->texture_out) < 5 || strcmp(o->texture_out + strlen(o->texture_out) - 4, ".png")) {
+                tool_error("--texture-out: '%s' must be a relative .png path (it is written beside the mask)",
+                           o->texture_out);
+                return TOOL_EXIT_USAGE;
+            }
         } else if (!strcmp(a, "--param")) {
             if (!(v = value(argc, argv, &i)))
                 return TOOL_EXIT_USAGE;
@@ -230,6 +241,10 @@ static int parse_fit_args(fit_opts *o, int argc, char **argv, int eval)
     }
     if (!o->param_given)
         o->param = o->landmarks ? FSP_PARAM_PINNED : FSP_PARAM_EQUIDISTANT;
+    if (o->texture && o->texture_out) {
+        tool_error("fit: --texture and --texture-out exclude each other");
+        return TOOL_EXIT_USAGE;
+    }
     if (o->param == FSP_PARAM_PINNED && !o->landmarks) {
         tool_error("--param pinned needs --landmarks FILE.fsl");
         return TOOL_EXIT_USAGE;
@@ -312,6 +327,29 @@ int cmd_fit(int argc, char **argv)
     if (r != FSP_OK) {
         tool_report(o.scan, r, &diag);
         return TOOL_EXIT_FAIL;
+    }
+    if (o.texture_out) {
+        /* The scan's colours, laid out as the fitted (s, t) address them, beside the mask. */
+        char path[4096];
+        const char *slash = strrchr(o.out, '/');
+        int dirlen = slash ? (int)(slash - o.out + 1) : 0;
+        fsp_image img;
+        int rc;
+        snprintf(path, sizeof path, "%.*s%s", dirlen, o.out, o.texture_out);
+        img.width = g_scan.cols;
+        img.height = g_scan.rows;
+        img.kind = FSP_PIXEL_U8;
+        img.z = NULL;
+        img.rgba = tool_scan_texture(&g_scan);
+        if (!img.rgba) {
+            tool_error("out of memory");
+            return TOOL_EXIT_FAIL;
+        }
+        rc = render_write_image(path, &img, 6);
+        free(img.rgba);
+        if (rc != 0)
+            return TOOL_EXIT_FAIL;
+        snprintf(mask.texture, sizeof mask.texture, "%s", o.texture_out);
     }
     if (tool_save_mask(&mask, o.out) != 0)
         return TOOL_EXIT_FAIL;

@@ -38,8 +38,10 @@ static fsp_real norm3(fsp_real a[3])
 
 fsp_result fsp_camera_frame_mask(fsp_camera *cam, const fsp_mask *mask)
 {
-    /* The eye centres, control points (row, col) (5, 6) and (5, 9), give the x axis. */
-    const fsp_real *re = mask->cp[5][6], *le = mask->cp[5][9];
+    /* The eye centres give the x axis: the surface points at the Greville values of
+     * control points (row, col) (5, 6) and (5, 9). (The control points themselves can sit
+     * centimetres deep in a real scan's eye sockets, unequally, which turned the view.) */
+    fsp_real re[FSP_MASK_DIM], le[FSP_MASK_DIM];
     fsp_real x[3], y[3], z[3], top[3], bottom[3], lo[3], hi[3], d[3], t;
     int r, c, k;
     fsp_camera out;
@@ -48,6 +50,8 @@ fsp_result fsp_camera_frame_mask(fsp_camera *cam, const fsp_mask *mask)
             for (k = 0; k < 3; k++)
                 if (!isfinite(mask->cp[r][c][k]))
                     return FSP_E_NOT_FINITE;
+    fsp_mask_eval(mask, 4.0, 5.0, re, NULL, NULL);
+    fsp_mask_eval(mask, 4.0, 8.0, le, NULL, NULL);
     sub3(x, le, re);
     if (norm3(x) <= 0)
         return FSP_E_DEGENERATE;
@@ -70,36 +74,42 @@ fsp_result fsp_camera_frame_mask(fsp_camera *cam, const fsp_mask *mask)
     if (norm3(y) <= 1e-12 * (1.0 + sqrt(dot3(top, top))))
         return FSP_E_DEGENERATE;
     cross3(z, x, y);
-    /* The bounding box of the control points in the face frame: the surface lies in their
-     * convex hull, so this box holds it whatever the pose. */
+    /* The bounding box of the surface in this frame, from a 41 x 53 grid of its points.
+     * (The control points' box can be much larger than the surface: border control
+     * points that few samples constrain stand off it, and framing on them pushed real
+     * scans off centre.) A 4 % margin keeps posed faces in view. */
     for (k = 0; k < 3; k++) {
         lo[k] = HUGE_VAL;
         hi[k] = -HUGE_VAL;
     }
-    for (r = 0; r < FSP_MASK_ROWS; r++)
-        for (c = 0; c < FSP_MASK_COLS; c++) {
-            fsp_real l[3];
-            l[0] = dot3(mask->cp[r][c], x);
-            l[1] = dot3(mask->cp[r][c], y);
-            l[2] = dot3(mask->cp[r][c], z);
+    for (r = 0; r <= 40; r++)
+        for (c = 0; c <= 52; c++) {
+            fsp_real p[FSP_MASK_DIM], l[3];
+            fsp_mask_eval(mask, FSP_MASK_UMAX * r / 40.0, FSP_MASK_WMAX * c / 52.0, p, NULL, NULL);
+            l[0] = dot3(p, x);
+            l[1] = dot3(p, y);
+            l[2] = dot3(p, z);
             for (k = 0; k < 3; k++) {
                 lo[k] = l[k] < lo[k] ? l[k] : lo[k];
                 hi[k] = l[k] > hi[k] ? l[k] : hi[k];
             }
         }
+    for (k = 0; k < 3; k++) {
+        fsp_real pad = 0.04 * (hi[k] - lo[k]);
+        lo[k] -= pad;
+        hi[k] += pad;
+    }
     memset(&out, 0, sizeof out);
     for (k = 0; k < 3; k++) {
-        fsp_real m = 0.5 * (lo[k] + hi[k]);
-        out.target[k] = m * x[k];
         d[k] = 0.5 * (hi[k] - lo[k]);
         out.x[k] = x[k];
         out.y[k] = y[k];
         out.z[k] = z[k];
     }
-    for (k = 0; k < 3; k++) {
-        fsp_real m = 0.5 * (lo[1] + hi[1]), n = 0.5 * (lo[2] + hi[2]);
-        out.target[k] += m * y[k] + n * z[k];
-    }
+    /* The box's centre back in world coordinates: sum over the axes of centre times axis. */
+    for (k = 0; k < 3; k++)
+        out.target[k] = 0.5 * (lo[0] + hi[0]) * x[k] + 0.5 * (lo[1] + hi[1]) * y[k] +
+                        0.5 * (lo[2] + hi[2]) * z[k];
     out.radius = sqrt(dot3(d, d));
     if (!(out.radius > 0))
         return FSP_E_DEGENERATE;

@@ -1,42 +1,46 @@
-/* tools/common/image.c — PNG reading with libpng's simplified API. */
-#include <png.h>
+/* tools/common/image.c — images for the tools: PNG reading, sampling, the scan as a texture. */
 #include <stdlib.h>
 #include <string.h>
 
+#include "facespline/render.h"
 #include "image.h"
 #include "tool.h"
 
 int tool_image_read_png(tool_image *img, const char *path)
 {
-    png_image png;
-    memset(&png, 0, sizeof png);
+    fsp_diag diag = { 0, 0, "", "" };
+    size_t len;
+    char *buf = tool_read_file(path, &len);
+    fsp_result r;
     memset(img, 0, sizeof *img);
-    png.version = PNG_IMAGE_VERSION;
-    if (!png_image_begin_read_from_file(&png, path)) {
-        tool_error("%s: cannot read as PNG: %s", path, png.message);
+    if (!buf)
         return -1;
-    }
-    png.format = PNG_FORMAT_RGBA;
-    if (png.width > 16384 || png.height > 16384) {
-        tool_error("%s: %ux%u is larger than 16384x16384", path, png.width, png.height);
-        png_image_free(&png);
-        return -1;
-    }
-    img->rgba = malloc(PNG_IMAGE_SIZE(png));
-    if (!img->rgba) {
-        tool_error("%s: out of memory", path);
-        png_image_free(&png);
-        return -1;
-    }
-    if (!png_image_finish_read(&png, NULL, img->rgba, 0, NULL)) {
-        tool_error("%s: %s", path, png.message);
-        free(img->rgba);
+    r = fsp_png_decode(&img->rgba, &img->width, &img->height, buf, len, &diag);
+    free(buf);
+    if (r != FSP_OK) {
+        tool_error("%s: cannot read as PNG: %s", path, diag.message[0] ? diag.message : fsp_result_string(r));
         img->rgba = NULL;
         return -1;
     }
-    img->width = (int)png.width;
-    img->height = (int)png.height;
     return 0;
+}
+
+unsigned char *tool_scan_texture(const fsp_scan *scan)
+{
+    size_t n = (size_t)scan->rows * (size_t)scan->cols, i;
+    unsigned char *t = malloc(n * 4);
+    if (!t)
+        return NULL;
+    for (i = 0; i < n; i++) {
+        int k;
+        for (k = 0; k < 3; k++) {
+            float v = scan->has_color && scan->valid[i] ? scan->rgb[i][k] : 0.5f;
+            v = v < 0 ? 0 : v > 1 ? 1 : v;
+            t[4 * i + (size_t)k] = (unsigned char)(v * 255.0f + 0.5f);
+        }
+        t[4 * i + 3] = 255;
+    }
+    return t;
 }
 
 void tool_image_free(tool_image *img)
