@@ -235,8 +235,11 @@ static int demo_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params *para
     memset(&desc, 0, sizeof desc);
     desc.corrections = corrections;
     desc.skip_errors = 1;
-    t0 = tool_now();
+    /* ms is the fit alone, warm: a first run maps the workspace and fills the caches. */
     r = fsp_fit_grid(mask, scan, params, &desc, work, wsize, &rep, &diag);
+    t0 = tool_now();
+    if (r == FSP_OK)
+        r = fsp_fit_grid(mask, scan, params, &desc, work, wsize, &rep, &diag);
     ms = 1e3 * (tool_now() - t0);
     desc.skip_errors = 0;
     if (r == FSP_OK)

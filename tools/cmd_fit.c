@@ -312,12 +312,13 @@ int cmd_fit(int argc, char **argv)
     memset(&desc, 0, sizeof desc);
     desc.path = o.path;
     desc.corrections = o.corrections;
-    /* Timed without the error figures and with the workspace's pages already mapped:
-     * `ms` is the fit alone. */
-    memset(work, 0, wsize);
+    /* Timed without the error figures, after a first run has mapped the workspace and
+     * filled the caches: `ms` is the fit alone. */
     desc.skip_errors = 1;
-    t0 = tool_now();
     r = fsp_fit_grid(&mask, &g_scan, &g_params, &desc, work, wsize, &rep, &diag);
+    t0 = tool_now();
+    if (r == FSP_OK)
+        r = fsp_fit_grid(&mask, &g_scan, &g_params, &desc, work, wsize, &rep, &diag);
     ms = 1e3 * (tool_now() - t0);
     if (r == FSP_OK) {
         desc.skip_errors = 0;
