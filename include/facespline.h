@@ -12,5 +12,7 @@
 #include "facespline/param.h"
 #include "facespline/fit.h"
 #include "facespline/synth.h"
+#include "facespline/mesh.h"
+#include "facespline/clip.h"
 
 #endif

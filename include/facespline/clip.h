@@ -1,0 +1,176 @@
+/* include/facespline/clip.h — clipping lines and segments against a convex polyhedron.
+ *
+ * The methods of Kolingerová (1994), "3D-line clipping algorithms – a comparative study":
+ *   fsp_clip_cyrus_beck       Cyrus–Beck, the textbook loop over every facet plane (O(N)).
+ *   fsp_clip_cyrus_beck_simd  Cyrus–Beck over a structure-of-arrays plane layout, four
+ *                             planes a step, stopping once the entry passes the exit; an
+ *                             AVX2 path is chosen at run time where the CPU has it (O(N)).
+ *   fsp_clip_dual_plane       the line as the intersection of two planes through it; the
+ *                             vertices are classified by their two plane values and the
+ *                             (at most two) facets whose projection contains the line are
+ *                             searched, stopping once both are found (O(N)).
+ *   fsp_clip_dual_plane_cut   the same, computing the second plane value only at the ends
+ *                             of the edges that cross the first plane (O(N)).
+ *   fsp_clip_walk             a walk over facet adjacency along the section of the
+ *                             polyhedron by one plane through the line (O(√N) on average).
+ *   fsp_clip_exact            the reference: Cyrus–Beck in exact arithmetic.
+ *
+ * THE POLYHEDRON is the intersection of the half-spaces n_j · x <= d_j of its facets, with
+ * the planes as this module stores them: the caller's planes (or, when none are given,
+ * planes computed from the facet loops) divided by |n_j|. fsp_clip_plane() returns them.
+ *
+ * WHAT A QUERY ANSWERS. A query is a line x(t) = p + t s restricted to t0 <= t <= t1
+ * (t0 = -INFINITY and t1 = +INFINITY for a whole line; t0 = t1 for a point). The set
+ *     I = { t in [t0, t1] : n_j · (p + t s) <= d_j for every facet j }
+ * is evaluated exactly (real arithmetic on the double inputs, no tolerance). The query
+ * HITS when I is not empty; then t_in = min I and t_out = max I. So a line that only
+ * touches a vertex or an edge, or runs along an edge or inside a facet, hits (with
+ * t_in == t_out for a single touching point), and a segment that ends exactly on the
+ * surface hits at that end. A miss is reported with hit = 0, t_in = t_out = 0 and both
+ * facets -1.
+ * facet_in is a facet whose plane meets the line at t_in and is entered there
+ * (n_j · s < 0), or -1 when t_in = t0 lies inside (the segment starts inside); facet_out
+ * likewise with n_j · s > 0 and t1. Where several facets qualify (the line passes through
+ * an edge or a vertex) any one of them may be returned, and methods may differ in which.
+ * When s = 0 the query is the point p: it hits (t_in = t0, t_out = t1, facets -1) when p
+ * lies in the polyhedron.
+ *
+ * EXACTNESS. Every method returns the same hit/miss as fsp_clip_exact, and t_in, t_out
+ * to about 1e-12 relative to the size of the polyhedron seen from the line. The fast
+ * methods work in double precision with error bounds; when a decision is too close to
+ * call (a line grazing a vertex or an edge, lying in a facet plane, a segment ending on
+ * the surface) they hand the query to the exact path, so degenerate queries are slower,
+ * never wrong.
+ *
+ * MEMORY. fsp_clip_build lays out everything the methods need (plane arrays for
+ * vectorising, vertex arrays, facet adjacency) in a caller workspace of
+ * fsp_clip_workspace_size() bytes; the fsp_clip_poly it returns points into that
+ * workspace and copies nothing the caller must keep. Queries only read the polyhedron,
+ * so any number of threads may query one polyhedron at once; the dual-plane methods
+ * need a scratch of fsp_clip_scratch_size() bytes per thread. */
+#ifndef FACESPLINE_CLIP_H
+#define FACESPLINE_CLIP_H
+
+#include <stddef.h>
+
+#include "facespline/config.h"
+#include "facespline/diag.h"
+
+/* Largest polyhedron: facets, vertices, and facet-vertex indices in all. */
+#define FSP_CLIP_MAX_FACETS (1 << 22)
+#define FSP_CLIP_MAX_VERTICES (1 << 22)
+#define FSP_CLIP_MAX_INDICES (1 << 24)
+
+/* A convex polyhedron as an engine has it. Facet f is the vertex loop
+ * facet_vertices[facet_start[f] .. facet_start[f + 1] - 1], counter-clockwise seen from
+ * outside (so the loop's normal points out). `planes` holds nx ny nz d for each facet
+ * with the inside n · x <= d (n need not be unit length), or is NULL: the planes are then
+ * computed from the loops (Newell's normal through the loop's centroid). */
+typedef struct fsp_polyhedron {
+    const fsp_real *vertices; /* 3 * nvertices: x y z */
+    int nvertices;
+    const int *facet_start;   /* nfacets + 1 offsets, facet_start[0] == 0 */
+    const int *facet_vertices;
+    int nfacets;
+    const fsp_real *planes;   /* 4 * nfacets, or NULL */
+} fsp_polyhedron;
+
+/* Options of fsp_clip_build; all zero means the defaults. */
+typedef struct fsp_clip_desc {
+    /* How far (in the polyhedron's units) a vertex may lie from its facet's plane or
+     * outside another facet's plane before the polyhedron counts as not planar / not
+     * convex. 0: 1e-9 times the largest vertex coordinate magnitude. */
+    fsp_real tolerance;
+} fsp_clip_desc;
+
+/* A checked polyhedron with the methods' data; lives in the caller's workspace. */
+typedef struct fsp_clip_poly fsp_clip_poly;
+
+/* A query: points p + t s for t0 <= t <= t1 (see "What a query answers" above). All of
+ * p, s finite; t0 <= t1, either may be infinite; neither is NaN. */
+typedef struct fsp_clip_line {
+    fsp_real p[3], s[3];
+    fsp_real t0, t1;
+} fsp_clip_line;
+
+typedef struct fsp_clip_result {
+    int hit;
+    fsp_real t_in, t_out;
+    int facet_in, facet_out;
+} fsp_clip_result;
+
+/* The methods, for tools that choose one by name. */
+typedef enum fsp_clip_method {
+    FSP_CLIP_CYRUS_BECK_SCALAR,
+    FSP_CLIP_CYRUS_BECK_SIMD,
+    FSP_CLIP_DUAL_PLANE,
+    FSP_CLIP_DUAL_PLANE_CUT,
+    FSP_CLIP_WALK,
+    FSP_CLIP_EXACT,
+    FSP_CLIP_METHOD_COUNT
+} fsp_clip_method;
+
+/* Bytes of workspace fsp_clip_build needs for a polyhedron of these counts (nindices =
+ * facet_start[nfacets]); 0 when a count is negative or above the FSP_CLIP_MAX_* limits. */
+size_t fsp_clip_workspace_size(int nvertices, int nfacets, int nindices);
+
+/* Checks `poly` and builds the clipping data in `work` (work_size bytes, at least
+ * fsp_clip_workspace_size(...), aligned to 8 bytes; the function aligns further itself).
+ * On success *out points into `work`, which must outlive it and stay unchanged.
+ * Returns FSP_OK, or on bad data (diag names the facet or vertex):
+ *   FSP_E_TOO_LARGE     counts above the limits; FSP_E_BUFFER  work_size too small;
+ *   FSP_E_RANGE         a facet with fewer than 3 vertices or an index out of range;
+ *   FSP_E_NOT_FINITE    a NaN or infinite coordinate or plane;
+ *   FSP_E_DEGENERATE    a facet with a repeated vertex, zero area or a zero normal, a
+ *                       vertex farther than the tolerance from its facet's plane;
+ *   FSP_E_NOT_CLOSED    an edge without exactly one opposite edge, or a surface that is
+ *                       not one sphere (V - E + F != 2);
+ *   FSP_E_ORIENTATION   an edge used twice in one direction (inconsistent winding), or a
+ *                       plane whose normal points inward (against its loop, or with the
+ *                       polyhedron's centroid outside);
+ *   FSP_E_NOT_CONVEX    a vertex outside a neighbouring facet's plane by more than the
+ *                       tolerance (with V - E + F = 2 and outward planes this local test
+ *                       implies global convexity).
+ * On failure *out is left unchanged. `desc` may be NULL. */
+fsp_result fsp_clip_build(fsp_clip_poly **out, const fsp_polyhedron *poly,
+                          const fsp_clip_desc *desc, void *work, size_t work_size,
+                          fsp_diag *diag);
+
+/* Bytes of per-thread scratch the dual-plane methods need (8-byte aligned). */
+size_t fsp_clip_scratch_size(const fsp_clip_poly *poly);
+
+/* Counts of a built polyhedron. */
+int fsp_clip_facets(const fsp_clip_poly *poly);
+int fsp_clip_vertices(const fsp_clip_poly *poly);
+
+/* The stored (unit-normal) plane of `facet`: out[0..2] = n, out[3] = d. */
+void fsp_clip_plane(fsp_real out[4], const fsp_clip_poly *poly, int facet);
+
+/* The queries. Each fills *res and returns res->hit. `poly` from fsp_clip_build; `line`
+ * as documented at fsp_clip_line (violations are asserts). `scratch` holds
+ * fsp_clip_scratch_size(poly) bytes (its contents on entry do not matter). */
+int fsp_clip_cyrus_beck(fsp_clip_result *res, const fsp_clip_poly *poly,
+                        const fsp_clip_line *line);
+int fsp_clip_cyrus_beck_simd(fsp_clip_result *res, const fsp_clip_poly *poly,
+                             const fsp_clip_line *line);
+int fsp_clip_dual_plane(fsp_clip_result *res, const fsp_clip_poly *poly,
+                        const fsp_clip_line *line, void *scratch);
+int fsp_clip_dual_plane_cut(fsp_clip_result *res, const fsp_clip_poly *poly,
+                            const fsp_clip_line *line, void *scratch);
+int fsp_clip_walk(fsp_clip_result *res, const fsp_clip_poly *poly,
+                  const fsp_clip_line *line);
+int fsp_clip_exact(fsp_clip_result *res, const fsp_clip_poly *poly,
+                   const fsp_clip_line *line);
+
+/* Runs `method` (scratch as above; the methods that need none ignore it). */
+int fsp_clip_run(fsp_clip_result *res, fsp_clip_method method, const fsp_clip_poly *poly,
+                 const fsp_clip_line *line, void *scratch);
+
+/* The method's name as tools print it ("cyrus_beck_scalar", "cyrus_beck_simd",
+ * "dual_plane", "dual_plane_cut", "walk", "exact"); NULL for a bad value. */
+const char *fsp_clip_method_name(fsp_clip_method method);
+
+/* 1 when the SIMD Cyrus–Beck runs its AVX2 path on this CPU, 0 for the portable one. */
+int fsp_clip_simd_avx2(void);
+
+#endif

@@ -1,0 +1,1242 @@
+/* src/clip.c — convex polyhedra and their line clippers (see include/facespline/clip.h).
+ *
+ * Every fast method works in double precision and proves its answer with error bounds
+ * (`qbounds`); a query too close to call is handed to exact_query(), Cyrus–Beck over
+ * floating-point expansions (Shewchuk's two-sum / two-product), so all methods agree
+ * with the exact definition of a hit. */
+#include <assert.h>
+#include <float.h>
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+#include "facespline/clip.h"
+#include "text_int.h"
+
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(FSP_NO_AVX2)
+#include <immintrin.h>
+#define HAVE_AVX2_PATH 1
+#else
+#define HAVE_AVX2_PATH 0
+#endif
+
+/* |b| = |n · s| below BETA * |s|_1 counts as "near parallel" to a facet plane. */
+#define BETA (1.0 / 1048576.0)
+#define UNIT (DBL_EPSILON * 0.5)
+
+struct fsp_clip_poly {
+    int nv, nf, ni, nf4, nseeds;
+    fsp_real *nx, *ny, *nz, *nd; /* unit planes, structure of arrays, padded to nf4 */
+    fsp_real *pl;                /* the same planes as nx ny nz d per facet */
+    fsp_real *vx, *vy, *vz;      /* vertices */
+    int *fstart, *fv;            /* facet loops */
+    int *twin;                   /* corner of the opposite half-edge */
+    int *cfacet;                 /* facet of each corner */
+    int *vcorner;                /* a corner leaving each vertex, -1 when unused */
+    int *seeds;                  /* about sqrt(V) spread vertices: starts of the walk */
+    fsp_real c[3], radius;       /* bounding sphere of the vertices */
+    fsp_real g[3];               /* vertex centroid: strictly inside */
+    fsp_real dmax;               /* max |d| */
+    fsp_real vmax1;              /* max |v|_1 */
+    fsp_real delta;              /* margin of the vertex-based decisions */
+};
+
+/* ---------------------------------------------------------------- workspace layout */
+
+typedef struct layout {
+    size_t off_poly, off_soa, off_pl, off_v, off_fstart, off_fv, off_twin, off_cfacet,
+        off_vcorner, off_seeds, off_hash, total;
+    int nf4, hsize;
+} layout;
+
+static size_t up(size_t x)
+{
+    return (x + 63u) & ~(size_t)63u;
+}
+
+static void make_layout(layout *L, int nv, int nf, int ni)
+{
+    size_t o = 0;
+    int h = 16;
+    L->nf4 = (nf + 7) & ~3;
+    while (h < 2 * ni)
+        h *= 2;
+    L->hsize = h;
+    L->off_poly = o; o = up(o + sizeof(fsp_clip_poly));
+    L->off_soa = o; o = up(o + 4 * (size_t)L->nf4 * sizeof(fsp_real));
+    L->off_pl = o; o = up(o + 4 * (size_t)nf * sizeof(fsp_real));
+    L->off_v = o; o = up(o + 3 * (size_t)nv * sizeof(fsp_real));
+    L->off_fstart = o; o = up(o + ((size_t)nf + 1) * sizeof(int));
+    L->off_fv = o; o = up(o + (size_t)ni * sizeof(int));
+    L->off_twin = o; o = up(o + (size_t)ni * sizeof(int));
+    L->off_cfacet = o; o = up(o + (size_t)ni * sizeof(int));
+    L->off_vcorner = o; o = up(o + (size_t)nv * sizeof(int));
+    L->off_seeds = o; o = up(o + (size_t)nv * sizeof(int));
+    L->off_hash = o; o = up(o + (size_t)h * sizeof(int));
+    L->total = o + 64; /* room to align the base */
+}
+
+size_t fsp_clip_workspace_size(int nvertices, int nfacets, int nindices)
+{
+    layout L;
+    if (nvertices < 0 || nfacets < 0 || nindices < 0 || nvertices > FSP_CLIP_MAX_VERTICES ||
+        nfacets > FSP_CLIP_MAX_FACETS || nindices > FSP_CLIP_MAX_INDICES)
+        return 0;
+    make_layout(&L, nvertices, nfacets, nindices);
+    return L.total;
+}
+
+size_t fsp_clip_scratch_size(const fsp_clip_poly *poly)
+{
+    assert(poly);
+    return 2 * (size_t)poly->nv * sizeof(fsp_real) + 64;
+}
+
+int fsp_clip_facets(const fsp_clip_poly *poly)
+{
+    assert(poly);
+    return poly->nf;
+}
+
+int fsp_clip_vertices(const fsp_clip_poly *poly)
+{
+    assert(poly);
+    return poly->nv;
+}
+
+void fsp_clip_plane(fsp_real out[4], const fsp_clip_poly *poly, int facet)
+{
+    assert(poly && out && facet >= 0 && facet < poly->nf);
+    memcpy(out, poly->pl + 4 * facet, 4 * sizeof(fsp_real));
+}
+
+/* ---------------------------------------------------------------------- building */
+
+static int corner_next(const fsp_clip_poly *P, int c)
+{
+    int f = P->cfacet[c];
+    return c + 1 == P->fstart[f + 1] ? P->fstart[f] : c + 1;
+}
+
+static int corner_prev(const fsp_clip_poly *P, int c)
+{
+    int f = P->cfacet[c];
+    return c == P->fstart[f] ? P->fstart[f + 1] - 1 : c - 1;
+}
+
+static unsigned hash2(int a, int b, int mask)
+{
+    uint32_t h = (uint32_t)a * 2654435761u ^ ((uint32_t)b * 2246822519u + 0x9e3779b9u);
+    h ^= h >> 15;
+    return (unsigned)(h & (uint32_t)mask);
+}
+
+fsp_result fsp_clip_build(fsp_clip_poly **out, const fsp_polyhedron *poly,
+                          const fsp_clip_desc *desc, void *work, size_t work_size,
+                          fsp_diag *diag)
+{
+    layout L;
+    fsp_clip_poly *P;
+    char *base;
+    int nv, nf, ni, f, c, v, i, used, hmask;
+    fsp_real scale = 0, tol, resid = 0, lo[3], hi[3], cen[3] = { 0, 0, 0 };
+
+    assert(out && poly && work);
+    nv = poly->nvertices;
+    nf = poly->nfacets;
+    assert(nv >= 0 && nf >= 0 && (nv == 0 || poly->vertices));
+    assert(nf == 0 || (poly->facet_start && poly->facet_vertices));
+    if (nv > FSP_CLIP_MAX_VERTICES || nf > FSP_CLIP_MAX_FACETS)
+        return fsp_diag_fail(diag, FSP_E_TOO_LARGE, 0, "polyhedron",
+                             "%d vertices and %d facets exceed the limits", nv, nf);
+    if (nv < 4 || nf < 4)
+        return fsp_diag_fail(diag, FSP_E_NOT_CLOSED, 0, "polyhedron",
+                             "%d vertices and %d facets cannot close a solid", nv, nf);
+    if (poly->facet_start[0] != 0)
+        return fsp_diag_fail(diag, FSP_E_RANGE, 0, "facet 0", "facet_start[0] is %d, not 0",
+                             poly->facet_start[0]);
+    for (f = 0; f < nf; f++) {
+        int k = poly->facet_start[f + 1] - poly->facet_start[f];
+        if (k < 3 || poly->facet_start[f + 1] > FSP_CLIP_MAX_INDICES)
+            return fsp_diag_fail(diag, k < 3 ? FSP_E_RANGE : FSP_E_TOO_LARGE, 0, "facet",
+                                 "facet %d has %d vertices", f, k);
+    }
+    ni = poly->facet_start[nf];
+    make_layout(&L, nv, nf, ni);
+    if (work_size < L.total)
+        return fsp_diag_fail(diag, FSP_E_BUFFER, 0, "workspace", "%zu bytes given, %zu needed",
+                             work_size, L.total);
+    for (i = 0; i < ni; i++)
+        if (poly->facet_vertices[i] < 0 || poly->facet_vertices[i] >= nv)
+            return fsp_diag_fail(diag, FSP_E_RANGE, 0, "facet",
+                                 "index %d is vertex %d, outside 0..%d", i,
+                                 poly->facet_vertices[i], nv - 1);
+    for (i = 0; i < 3 * nv; i++) {
+        if (!isfinite(poly->vertices[i]))
+            return fsp_diag_fail(diag, FSP_E_NOT_FINITE, 0, "vertex",
+                                 "vertex %d has a coordinate that is not finite", i / 3);
+        if (fabs(poly->vertices[i]) > scale)
+            scale = fabs(poly->vertices[i]);
+    }
+    if (poly->planes)
+        for (i = 0; i < 4 * nf; i++)
+            if (!isfinite(poly->planes[i]))
+                return fsp_diag_fail(diag, FSP_E_NOT_FINITE, 0, "plane",
+                                     "plane %d is not finite", i / 4);
+    if (!(scale > 0))
+        return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "polyhedron", "all vertices are 0");
+    tol = desc && desc->tolerance > 0 ? desc->tolerance : 1e-9 * scale;
+
+    base = (char *)work;
+    base += (64u - ((uintptr_t)base & 63u)) & 63u;
+    P = (fsp_clip_poly *)(void *)(base + L.off_poly);
+    memset(P, 0, sizeof *P);
+    P->nv = nv;
+    P->nf = nf;
+    P->ni = ni;
+    P->nf4 = L.nf4;
+    P->nx = (fsp_real *)(void *)(base + L.off_soa);
+    P->ny = P->nx + L.nf4;
+    P->nz = P->ny + L.nf4;
+    P->nd = P->nz + L.nf4;
+    P->pl = (fsp_real *)(void *)(base + L.off_pl);
+    P->vx = (fsp_real *)(void *)(base + L.off_v);
+    P->vy = P->vx + nv;
+    P->vz = P->vy + nv;
+    P->fstart = (int *)(void *)(base + L.off_fstart);
+    P->fv = (int *)(void *)(base + L.off_fv);
+    P->twin = (int *)(void *)(base + L.off_twin);
+    P->cfacet = (int *)(void *)(base + L.off_cfacet);
+    P->vcorner = (int *)(void *)(base + L.off_vcorner);
+    P->seeds = (int *)(void *)(base + L.off_seeds);
+    {
+        int *hash = (int *)(void *)(base + L.off_hash);
+        hmask = L.hsize - 1;
+        for (i = 0; i < L.hsize; i++)
+            hash[i] = -1;
+        for (v = 0; v < nv; v++) {
+            P->vx[v] = poly->vertices[3 * v];
+            P->vy[v] = poly->vertices[3 * v + 1];
+            P->vz[v] = poly->vertices[3 * v + 2];
+            P->vcorner[v] = -1;
+        }
+        memcpy(P->fstart, poly->facet_start, ((size_t)nf + 1) * sizeof(int));
+        memcpy(P->fv, poly->facet_vertices, (size_t)ni * sizeof(int));
+        for (f = 0; f < nf; f++)
+            for (c = P->fstart[f]; c < P->fstart[f + 1]; c++)
+                P->cfacet[c] = f;
+        /* Half-edges: each directed edge once, each with its opposite. */
+        for (c = 0; c < ni; c++) {
+            int a = P->fv[c], b = P->fv[corner_next(P, c)];
+            unsigned h = hash2(a, b, hmask);
+            if (a == b)
+                return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "facet",
+                                     "facet %d repeats vertex %d", P->cfacet[c], a);
+            while (hash[h] >= 0) {
+                int e = hash[h];
+                if (P->fv[e] == a && P->fv[corner_next(P, e)] == b)
+                    return fsp_diag_fail(diag, FSP_E_ORIENTATION, 0, "facet",
+                                         "facets %d and %d both run edge %d-%d the same way "
+                                         "(inconsistent winding)",
+                                         P->cfacet[e], P->cfacet[c], a, b);
+                h = (h + 1) & (unsigned)hmask;
+            }
+            hash[h] = c;
+            if (P->vcorner[a] < 0)
+                P->vcorner[a] = c;
+        }
+        for (c = 0; c < ni; c++) {
+            int a = P->fv[c], b = P->fv[corner_next(P, c)];
+            unsigned h = hash2(b, a, hmask);
+            P->twin[c] = -1;
+            while (hash[h] >= 0) {
+                int e = hash[h];
+                if (P->fv[e] == b && P->fv[corner_next(P, e)] == a) {
+                    P->twin[c] = e;
+                    break;
+                }
+                h = (h + 1) & (unsigned)hmask;
+            }
+            if (P->twin[c] < 0)
+                return fsp_diag_fail(diag, FSP_E_NOT_CLOSED, 0, "facet",
+                                     "edge %d-%d of facet %d has no opposite facet", a, b,
+                                     P->cfacet[c]);
+        }
+    }
+    used = 0;
+    for (v = 0; v < nv; v++)
+        if (P->vcorner[v] >= 0) {
+            if (!used) {
+                lo[0] = hi[0] = P->vx[v];
+                lo[1] = hi[1] = P->vy[v];
+                lo[2] = hi[2] = P->vz[v];
+            }
+            lo[0] = fmin(lo[0], P->vx[v]); hi[0] = fmax(hi[0], P->vx[v]);
+            lo[1] = fmin(lo[1], P->vy[v]); hi[1] = fmax(hi[1], P->vy[v]);
+            lo[2] = fmin(lo[2], P->vz[v]); hi[2] = fmax(hi[2], P->vz[v]);
+            cen[0] += P->vx[v];
+            cen[1] += P->vy[v];
+            cen[2] += P->vz[v];
+            used++;
+        }
+    if (used - ni / 2 + nf != 2)
+        return fsp_diag_fail(diag, FSP_E_NOT_CLOSED, 0, "polyhedron",
+                             "V - E + F = %d - %d + %d is not 2: not one closed sphere", used,
+                             ni / 2, nf);
+    for (i = 0; i < 3; i++)
+        P->g[i] = cen[i] /= used;
+    /* Planes: unit normals, outward, consistent with the loops. */
+    for (f = 0; f < nf; f++) {
+        fsp_real nw[3] = { 0, 0, 0 }, g[3] = { 0, 0, 0 }, n[3], d, len;
+        int k0 = P->fstart[f], k1 = P->fstart[f + 1];
+        for (c = k0; c < k1; c++) {
+            int a = P->fv[c], b = P->fv[corner_next(P, c)];
+            nw[0] += (P->vy[a] - P->vy[b]) * (P->vz[a] + P->vz[b]);
+            nw[1] += (P->vz[a] - P->vz[b]) * (P->vx[a] + P->vx[b]);
+            nw[2] += (P->vx[a] - P->vx[b]) * (P->vy[a] + P->vy[b]);
+            g[0] += P->vx[a];
+            g[1] += P->vy[a];
+            g[2] += P->vz[a];
+        }
+        len = sqrt(nw[0] * nw[0] + nw[1] * nw[1] + nw[2] * nw[2]);
+        if (!(len > 1e-300) || len < 1e-14 * scale * scale)
+            return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "facet", "facet %d has zero area",
+                                 f);
+        if (poly->planes) {
+            const fsp_real *q = poly->planes + 4 * f;
+            fsp_real ql = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]);
+            if (!(ql > 0))
+                return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "plane",
+                                     "plane %d has a zero normal", f);
+            n[0] = q[0] / ql;
+            n[1] = q[1] / ql;
+            n[2] = q[2] / ql;
+            d = q[3] / ql;
+            if (n[0] * nw[0] + n[1] * nw[1] + n[2] * nw[2] <= 0)
+                return fsp_diag_fail(diag, FSP_E_ORIENTATION, 0, "plane",
+                                     "plane %d points against the winding of its facet", f);
+        } else {
+            n[0] = nw[0] / len;
+            n[1] = nw[1] / len;
+            n[2] = nw[2] / len;
+            d = (n[0] * g[0] + n[1] * g[1] + n[2] * g[2]) / (k1 - k0);
+        }
+        P->nx[f] = P->pl[4 * f] = n[0];
+        P->ny[f] = P->pl[4 * f + 1] = n[1];
+        P->nz[f] = P->pl[4 * f + 2] = n[2];
+        P->nd[f] = P->pl[4 * f + 3] = d;
+        for (c = k0; c < k1; c++) {
+            int a = P->fv[c];
+            fsp_real r = fabs(n[0] * P->vx[a] + n[1] * P->vy[a] + n[2] * P->vz[a] - d);
+            if (!(r <= tol))
+                return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "facet",
+                                     "vertex %d lies %.3g off the plane of facet %d", a, r, f);
+            if (r > resid)
+                resid = r;
+        }
+        {
+            fsp_real m = n[0] * cen[0] + n[1] * cen[1] + n[2] * cen[2] - d;
+            if (m >= tol)
+                return fsp_diag_fail(diag, FSP_E_ORIENTATION, 0, "plane",
+                                     "plane %d points inward (the centroid is outside it)", f);
+            if (!(m < -tol))
+                return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "plane",
+                                     "the polyhedron is flat at plane %d", f);
+        }
+        if (fabs(d) > P->dmax)
+            P->dmax = fabs(d);
+    }
+    for (f = nf; f < L.nf4; f++) { /* padding planes that never constrain */
+        P->nx[f] = P->ny[f] = P->nz[f] = 0;
+        P->nd[f] = 1e300;
+    }
+    /* Local convexity: across every edge, the neighbour's vertices are inside. */
+    for (c = 0; c < ni; c++) {
+        int fa = P->cfacet[c], fb = P->cfacet[P->twin[c]], k;
+        const fsp_real *q = P->pl + 4 * fa;
+        for (k = P->fstart[fb]; k < P->fstart[fb + 1]; k++) {
+            int a = P->fv[k];
+            fsp_real r = q[0] * P->vx[a] + q[1] * P->vy[a] + q[2] * P->vz[a] - q[3];
+            if (!(r <= tol))
+                return fsp_diag_fail(diag, FSP_E_NOT_CONVEX, 0, "facet",
+                                     "vertex %d of facet %d lies %.3g outside facet %d", a, fb,
+                                     r, fa);
+            if (r > resid)
+                resid = r;
+        }
+    }
+    P->radius = 0;
+    for (i = 0; i < 3; i++)
+        P->c[i] = 0.5 * (lo[i] + hi[i]);
+    P->nseeds = 0;
+    {
+        int stride = (int)sqrt((double)used);
+        int k = 0;
+        if (stride < 1)
+            stride = 1;
+        for (v = 0; v < nv; v++) {
+            fsp_real dx, dy, dz, r1;
+            if (P->vcorner[v] < 0)
+                continue;
+            dx = P->vx[v] - P->c[0];
+            dy = P->vy[v] - P->c[1];
+            dz = P->vz[v] - P->c[2];
+            P->radius = fmax(P->radius, sqrt(dx * dx + dy * dy + dz * dz));
+            r1 = fabs(P->vx[v]) + fabs(P->vy[v]) + fabs(P->vz[v]);
+            P->vmax1 = fmax(P->vmax1, r1);
+            if (k++ % stride == 0)
+                P->seeds[P->nseeds++] = v;
+        }
+    }
+    P->delta = fmax(1e-9 * scale, 1e3 * resid);
+    P->radius = P->radius * (1 + 1e-6) + 4 * P->delta;
+    P->vmax1 = P->vmax1 * (1 + 1e-6) + P->delta;
+    *out = P;
+    return FSP_OK;
+}
+
+/* ------------------------------------------------------------ exact arithmetic */
+
+/* Nonoverlapping expansions in increasing magnitude, zero components removed. */
+#define EXP_MAX 200
+
+static void two_sum(double a, double b, double *x, double *y)
+{
+    double s = a + b, bv = s - a, av = s - bv;
+    *x = s;
+    *y = (a - av) + (b - bv);
+}
+
+static int exp_grow(const double *e, int n, double b, double *h)
+{
+    double q = b, hh;
+    int i, k = 0;
+    for (i = 0; i < n; i++) {
+        two_sum(q, e[i], &q, &hh);
+        if (hh != 0)
+            h[k++] = hh;
+    }
+    if (q != 0 || k == 0)
+        h[k++] = q;
+    return k;
+}
+
+static int exp_add(const double *e, int n, const double *f, int m, double *h)
+{
+    double tmp[EXP_MAX];
+    int i, k = n;
+    assert(n + m <= EXP_MAX);
+    memcpy(h, e, (size_t)n * sizeof *h);
+    for (i = 0; i < m; i++) {
+        k = exp_grow(h, k, f[i], tmp);
+        memcpy(h, tmp, (size_t)k * sizeof *h);
+    }
+    return k;
+}
+
+static int exp_scale(const double *e, int n, double b, double *h)
+{
+    double q, hh, p1, p0, s;
+    int i, k = 0;
+    q = e[0] * b;
+    hh = fma(e[0], b, -q);
+    if (hh != 0)
+        h[k++] = hh;
+    for (i = 1; i < n; i++) {
+        p1 = e[i] * b;
+        p0 = fma(e[i], b, -p1);
+        two_sum(q, p0, &s, &hh);
+        if (hh != 0)
+            h[k++] = hh;
+        two_sum(p1, s, &q, &hh);
+        if (hh != 0)
+            h[k++] = hh;
+    }
+    if (q != 0 || k == 0)
+        h[k++] = q;
+    return k;
+}
+
+static int exp_mul(const double *e, int n, const double *f, int m, double *h)
+{
+    double part[2 * 8 + 2], acc[EXP_MAX];
+    int i, k = 0, np;
+    assert(n <= 8);
+    h[0] = 0;
+    k = 1;
+    for (i = 0; i < m; i++) {
+        np = exp_scale(e, n, f[i], part);
+        k = exp_add(h, k, part, np, acc);
+        memcpy(h, acc, (size_t)k * sizeof *h);
+    }
+    return k;
+}
+
+static int exp_sign(const double *e, int n)
+{
+    return e[n - 1] > 0 ? 1 : e[n - 1] < 0 ? -1 : 0;
+}
+
+static double exp_approx(const double *e, int n)
+{
+    double s = 0;
+    int i;
+    for (i = 0; i < n; i++)
+        s += e[i];
+    return s;
+}
+
+/* a = d - n·p and b = n·s of plane j, exactly. */
+typedef struct xab {
+    double a[8], b[8];
+    int na, nb;
+} xab;
+
+static void exact_ab(xab *x, const fsp_clip_poly *P, int j, const fsp_clip_line *L)
+{
+    const fsp_real *q = P->pl + 4 * j;
+    double h[8];
+    int i;
+    x->a[0] = q[3];
+    x->na = 1;
+    x->nb = 1;
+    x->b[0] = 0;
+    for (i = 0; i < 3; i++) {
+        double pr = -q[i] * L->p[i], pe = fma(-q[i], L->p[i], -pr);
+        x->na = exp_grow(x->a, x->na, pe, h);
+        memcpy(x->a, h, (size_t)x->na * sizeof *h);
+        x->na = exp_grow(x->a, x->na, pr, h);
+        memcpy(x->a, h, (size_t)x->na * sizeof *h);
+        pr = q[i] * L->s[i];
+        pe = fma(q[i], L->s[i], -pr);
+        x->nb = exp_grow(x->b, x->nb, pe, h);
+        memcpy(x->b, h, (size_t)x->nb * sizeof *h);
+        x->nb = exp_grow(x->b, x->nb, pr, h);
+        memcpy(x->b, h, (size_t)x->nb * sizeof *h);
+    }
+}
+
+/* sign(a_j / b_j - a_k / b_k), both b nonzero. */
+static int exact_cmp(const xab *j, const xab *k)
+{
+    double p1[EXP_MAX], p2[EXP_MAX], r[EXP_MAX];
+    int n1 = exp_mul(j->a, j->na, k->b, k->nb, p1), n2, nr, i;
+    n2 = exp_mul(k->a, k->na, j->b, j->nb, p2);
+    for (i = 0; i < n2; i++)
+        p2[i] = -p2[i];
+    nr = exp_add(p1, n1, p2, n2, r);
+    return exp_sign(r, nr) * exp_sign(j->b, j->nb) * exp_sign(k->b, k->nb);
+}
+
+/* sign(a_j / b_j - t), b nonzero, t finite. */
+static int exact_vs(const xab *j, double t)
+{
+    double p[20], r[EXP_MAX];
+    int np = exp_scale(j->b, j->nb, -t, p), nr;
+    nr = exp_add(j->a, j->na, p, np, r);
+    return exp_sign(r, nr) * exp_sign(j->b, j->nb);
+}
+
+static double xab_t(const xab *x)
+{
+    return exp_approx(x->a, x->na) / exp_approx(x->b, x->nb);
+}
+
+static int miss(fsp_clip_result *res)
+{
+    res->hit = 0;
+    res->t_in = res->t_out = 0;
+    res->facet_in = res->facet_out = -1;
+    return 0;
+}
+
+static int exact_query(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L)
+{
+    xab cur, ent, ext;
+    int j, je = -1, jx = -1, szero = L->s[0] == 0 && L->s[1] == 0 && L->s[2] == 0;
+    int lo_is_t0, hi_is_t1;
+    double t_lo, t_hi;
+    for (j = 0; j < P->nf; j++) {
+        int sb;
+        exact_ab(&cur, P, j, L);
+        sb = exp_sign(cur.b, cur.nb);
+        if (sb == 0) {
+            if (exp_sign(cur.a, cur.na) < 0)
+                return miss(res);
+            continue;
+        }
+        if (sb < 0) {
+            if (je < 0 || exact_cmp(&cur, &ent) > 0) {
+                ent = cur;
+                je = j;
+            }
+        } else {
+            if (jx < 0 || exact_cmp(&cur, &ext) < 0) {
+                ext = cur;
+                jx = j;
+            }
+        }
+    }
+    if (szero) {
+        res->hit = 1;
+        res->t_in = L->t0;
+        res->t_out = L->t1;
+        res->facet_in = res->facet_out = -1;
+        return 1;
+    }
+    assert(je >= 0 && jx >= 0); /* a bounded polyhedron is entered and left */
+    /* lo = max(t_e, t0), hi = min(t_x, t1); hit iff lo <= hi. */
+    lo_is_t0 = isfinite(L->t0) && exact_vs(&ent, L->t0) <= 0;
+    hi_is_t1 = isfinite(L->t1) && exact_vs(&ext, L->t1) >= 0;
+    if (lo_is_t0 && hi_is_t1) {
+        if (L->t0 > L->t1)
+            return miss(res);
+    } else if (lo_is_t0) {
+        if (exact_vs(&ext, L->t0) < 0)
+            return miss(res);
+    } else if (hi_is_t1) {
+        if (exact_vs(&ent, L->t1) > 0)
+            return miss(res);
+    } else if (exact_cmp(&ent, &ext) > 0) {
+        return miss(res);
+    }
+    t_lo = lo_is_t0 ? L->t0 : xab_t(&ent);
+    t_hi = hi_is_t1 ? L->t1 : xab_t(&ext);
+    if (t_hi < t_lo) /* a single point whose two roundings crossed */
+        t_hi = t_lo;
+    res->hit = 1;
+    res->t_in = t_lo;
+    res->t_out = t_hi;
+    res->facet_in = lo_is_t0 ? -1 : je;
+    res->facet_out = hi_is_t1 ? -1 : jx;
+    return 1;
+}
+
+int fsp_clip_exact(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L)
+{
+    assert(res && P && L && !(L->t0 > L->t1) && L->t0 == L->t0 && L->t1 == L->t1);
+    return exact_query(res, P, L);
+}
+
+/* --------------------------------------------------------- floating-point bounds */
+
+typedef struct qbounds {
+    double bth;  /* |b| below this: near parallel */
+    double ath;  /* ... and |a| below this too: the plane may decide, hand to exact */
+    double gap;  /* an interval shorter than this (or a miss by less) is too close */
+} qbounds;
+
+static void make_bounds(qbounds *q, const fsp_clip_poly *P, const fsp_clip_line *L)
+{
+    double s1 = fabs(L->s[0]) + fabs(L->s[1]) + fabs(L->s[2]);
+    double p1 = fabs(L->p[0]) + fabs(L->p[1]) + fabs(L->p[2]);
+    double sn = sqrt(L->s[0] * L->s[0] + L->s[1] * L->s[1] + L->s[2] * L->s[2]);
+    double T = (p1 + P->vmax1) / sn; /* |t| of any point of the polyhedron */
+    double ea = 8 * UNIT * (P->dmax + p1), eb = 8 * UNIT * s1;
+    q->bth = BETA * s1;
+    q->ath = 2 * T * q->bth + 2 * ea;
+    /* A plane with |b| >= bth meeting the line at |t| <= 2T has t wrong by at most
+     * 2 (ea + 2T eb) / bth + 4 u T; the decision needs four times that. */
+    q->gap = 4 * (2 * (ea + 2 * T * eb) / q->bth + 4 * UNIT * T) + 64 * DBL_MIN;
+}
+
+static int is_point(const fsp_clip_line *L)
+{
+    return L->s[0] == 0 && L->s[1] == 0 && L->s[2] == 0;
+}
+
+static void check_line(const fsp_clip_line *L)
+{
+    assert(L && isfinite(L->p[0]) && isfinite(L->p[1]) && isfinite(L->p[2]));
+    assert(isfinite(L->s[0]) && isfinite(L->s[1]) && isfinite(L->s[2]));
+    assert(L->t0 == L->t0 && L->t1 == L->t1 && L->t0 <= L->t1);
+    (void)L;
+}
+
+/* The common end of every method: the entry plane je at te and the exit plane jx at tx
+ * (from double arithmetic), clamped to [t0, t1]; certified or handed to exact. */
+static int accurate(const fsp_clip_poly *P, const fsp_clip_line *L, int j, double t)
+{
+    const fsp_real *n = P->pl + 4 * j;
+    double s1 = fabs(L->s[0]) + fabs(L->s[1]) + fabs(L->s[2]);
+    double p1 = fabs(L->p[0]) + fabs(L->p[1]) + fabs(L->p[2]);
+    double b = n[0] * L->s[0] + n[1] * L->s[1] + n[2] * L->s[2];
+    double err = 2 * (8 * UNIT * (P->dmax + p1) + fabs(t) * 8 * UNIT * s1) / fabs(b) +
+                 2 * UNIT * fabs(t);
+    return err <= 1e-12 * fmax(1.0, fabs(t));
+}
+
+static int finish(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L,
+                  const qbounds *q, double te, int je, double tx, int jx)
+{
+    double lo = te, hi = tx;
+    int flo = je, fhi = jx;
+    if (L->t0 >= te) {
+        lo = L->t0;
+        flo = -1;
+    }
+    if (L->t1 <= tx) {
+        hi = L->t1;
+        fhi = -1;
+    }
+    if (!isfinite(te) || !isfinite(tx))
+        return exact_query(res, P, L);
+    if (hi - lo > q->gap) {
+        /* A hit: its parameters must be accurate too (a grazing entry is not). */
+        if ((flo >= 0 && !accurate(P, L, flo, lo)) || (fhi >= 0 && !accurate(P, L, fhi, hi)))
+            return exact_query(res, P, L);
+        res->hit = 1;
+        res->t_in = lo;
+        res->t_out = hi;
+        res->facet_in = flo;
+        res->facet_out = fhi;
+        return 1;
+    }
+    if (lo - hi > q->gap)
+        return miss(res);
+    return exact_query(res, P, L);
+}
+
+/* Certified miss when the query stays outside the bounding sphere. */
+static int outside_sphere(const fsp_clip_poly *P, const fsp_clip_line *L)
+{
+    double w[3], ss, tc, d2 = 0, r;
+    int i;
+    ss = L->s[0] * L->s[0] + L->s[1] * L->s[1] + L->s[2] * L->s[2];
+    for (i = 0; i < 3; i++)
+        w[i] = P->c[i] - L->p[i];
+    tc = (w[0] * L->s[0] + w[1] * L->s[1] + w[2] * L->s[2]) / ss;
+    if (tc < L->t0)
+        tc = L->t0;
+    if (tc > L->t1)
+        tc = L->t1;
+    for (i = 0; i < 3; i++) {
+        double e = L->p[i] + tc * L->s[i] - P->c[i];
+        d2 += e * e;
+    }
+    r = P->radius * (1 + 1e-9);
+    return d2 > r * r;
+}
+
+/* ------------------------------------------------------ 1. Cyrus–Beck, textbook */
+
+int fsp_clip_cyrus_beck(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L)
+{
+    qbounds q;
+    double te = -INFINITY, tx = INFINITY;
+    int j, je = -1, jx = -1;
+    assert(res && P);
+    check_line(L);
+    if (is_point(L))
+        return exact_query(res, P, L);
+    make_bounds(&q, P, L);
+    for (j = 0; j < P->nf; j++) {
+        const fsp_real *n = P->pl + 4 * j;
+        double a = n[3] - (n[0] * L->p[0] + n[1] * L->p[1] + n[2] * L->p[2]);
+        double b = n[0] * L->s[0] + n[1] * L->s[1] + n[2] * L->s[2];
+        if (fabs(b) < q.bth && fabs(a) < q.ath)
+            return exact_query(res, P, L);
+        if (b < 0) {
+            double t = a / b;
+            if (t > te) {
+                te = t;
+                je = j;
+            }
+        } else if (b > 0) {
+            double t = a / b;
+            if (t < tx) {
+                tx = t;
+                jx = j;
+            }
+        } else if (a < 0) {
+            return miss(res);
+        }
+    }
+    return finish(res, P, L, &q, te, je, tx, jx);
+}
+
+/* ------------------------------------- 2. Cyrus–Beck, structure of arrays, early exit */
+
+static int cb_portable(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L,
+                       const qbounds *q)
+{
+    double te[4], tx[4];
+    int je[4], jx[4], k, j, flag = 0, par = 0, best_e = 0, best_x = 0;
+    const double px = L->p[0], py = L->p[1], pz = L->p[2];
+    const double sx = L->s[0], sy = L->s[1], sz = L->s[2];
+    for (k = 0; k < 4; k++) {
+        te[k] = -INFINITY;
+        tx[k] = INFINITY;
+        je[k] = jx[k] = -1;
+    }
+    for (j = 0; j < P->nf4; j += 4) {
+        double emax, xmin;
+        for (k = 0; k < 4; k++) {
+            double a = P->nd[j + k] - (P->nx[j + k] * px + P->ny[j + k] * py + P->nz[j + k] * pz);
+            double b = P->nx[j + k] * sx + P->ny[j + k] * sy + P->nz[j + k] * sz;
+            double t = a / b;
+            flag |= (fabs(b) < q->bth) & (fabs(a) < q->ath);
+            par |= (b == 0) & (a < 0);
+            if (b < 0 && t > te[k]) {
+                te[k] = t;
+                je[k] = j + k;
+            }
+            if (b > 0 && t < tx[k]) {
+                tx[k] = t;
+                jx[k] = j + k;
+            }
+        }
+        if (flag)
+            return exact_query(res, P, L);
+        if (par)
+            return miss(res);
+        emax = fmax(fmax(te[0], te[1]), fmax(te[2], te[3]));
+        xmin = fmin(fmin(tx[0], tx[1]), fmin(tx[2], tx[3]));
+        if (emax - xmin > q->gap || emax - L->t1 > q->gap || L->t0 - xmin > q->gap)
+            return miss(res);
+    }
+    for (k = 1; k < 4; k++) {
+        if (te[k] > te[best_e])
+            best_e = k;
+        if (tx[k] < tx[best_x])
+            best_x = k;
+    }
+    return finish(res, P, L, q, te[best_e], je[best_e], tx[best_x], jx[best_x]);
+}
+
+#if HAVE_AVX2_PATH
+__attribute__((target("avx2,fma"))) static int cb_avx2(fsp_clip_result *res,
+                                                        const fsp_clip_poly *P,
+                                                        const fsp_clip_line *L,
+                                                        const qbounds *q)
+{
+    const __m256d px = _mm256_set1_pd(L->p[0]), py = _mm256_set1_pd(L->p[1]),
+                  pz = _mm256_set1_pd(L->p[2]);
+    const __m256d sx = _mm256_set1_pd(L->s[0]), sy = _mm256_set1_pd(L->s[1]),
+                  sz = _mm256_set1_pd(L->s[2]);
+    const __m256d bth = _mm256_set1_pd(q->bth), ath = _mm256_set1_pd(q->ath);
+    const __m256d gap = _mm256_set1_pd(q->gap), zero = _mm256_setzero_pd();
+    const __m256d absmask = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fffffffffffffffLL));
+    const __m256d four = _mm256_set1_pd(4.0);
+    const __m256d t0 = _mm256_set1_pd(L->t0), t1 = _mm256_set1_pd(L->t1);
+    __m256d te = _mm256_set1_pd(-INFINITY), tx = _mm256_set1_pd(INFINITY);
+    __m256d je = _mm256_set1_pd(-1), jx = je, idx = _mm256_set_pd(3, 2, 1, 0);
+    __m256d bad = zero, par = zero;
+    double e4[4], x4[4], ie[4], ix[4];
+    int j, k, be = 0, bx = 0;
+    for (j = 0; j < P->nf4; j += 4) {
+        __m256d nx = _mm256_load_pd(P->nx + j), ny = _mm256_load_pd(P->ny + j);
+        __m256d nz = _mm256_load_pd(P->nz + j), nd = _mm256_load_pd(P->nd + j);
+        __m256d a = _mm256_sub_pd(nd, _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(nx, px),
+                                                                  _mm256_mul_pd(ny, py)),
+                                                    _mm256_mul_pd(nz, pz)));
+        __m256d b = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(nx, sx), _mm256_mul_pd(ny, sy)),
+                                  _mm256_mul_pd(nz, sz));
+        __m256d t = _mm256_div_pd(a, b);
+        __m256d ent = _mm256_and_pd(_mm256_cmp_pd(b, zero, _CMP_LT_OQ),
+                                    _mm256_cmp_pd(t, te, _CMP_GT_OQ));
+        __m256d ext = _mm256_and_pd(_mm256_cmp_pd(b, zero, _CMP_GT_OQ),
+                                    _mm256_cmp_pd(t, tx, _CMP_LT_OQ));
+        te = _mm256_blendv_pd(te, t, ent);
+        je = _mm256_blendv_pd(je, idx, ent);
+        tx = _mm256_blendv_pd(tx, t, ext);
+        jx = _mm256_blendv_pd(jx, idx, ext);
+        bad = _mm256_or_pd(bad, _mm256_and_pd(
+                                    _mm256_cmp_pd(_mm256_and_pd(b, absmask), bth, _CMP_LT_OQ),
+                                    _mm256_cmp_pd(_mm256_and_pd(a, absmask), ath, _CMP_LT_OQ)));
+        par = _mm256_or_pd(par, _mm256_and_pd(_mm256_cmp_pd(b, zero, _CMP_EQ_OQ),
+                                              _mm256_cmp_pd(a, zero, _CMP_LT_OQ)));
+        idx = _mm256_add_pd(idx, four);
+        /* Early exit: within a lane the entry passed the exit, or left [t0, t1]. */
+        {
+            __m256d m = _mm256_or_pd(
+                _mm256_cmp_pd(_mm256_sub_pd(te, tx), gap, _CMP_GT_OQ),
+                _mm256_or_pd(_mm256_cmp_pd(_mm256_sub_pd(te, t1), gap, _CMP_GT_OQ),
+                             _mm256_cmp_pd(_mm256_sub_pd(t0, tx), gap, _CMP_GT_OQ)));
+            if (_mm256_movemask_pd(_mm256_or_pd(_mm256_or_pd(m, par), bad))) {
+                if (_mm256_movemask_pd(bad))
+                    return exact_query(res, P, L);
+                return miss(res);
+            }
+        }
+    }
+    _mm256_storeu_pd(e4, te);
+    _mm256_storeu_pd(x4, tx);
+    _mm256_storeu_pd(ie, je);
+    _mm256_storeu_pd(ix, jx);
+    for (k = 1; k < 4; k++) {
+        if (e4[k] > e4[be])
+            be = k;
+        if (x4[k] < x4[bx])
+            bx = k;
+    }
+    return finish(res, P, L, q, e4[be], (int)ie[be], x4[bx], (int)ix[bx]);
+}
+
+static int have_avx2(void)
+{
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+}
+#endif
+
+int fsp_clip_simd_avx2(void)
+{
+#if HAVE_AVX2_PATH
+    return have_avx2();
+#else
+    return 0;
+#endif
+}
+
+int fsp_clip_cyrus_beck_simd(fsp_clip_result *res, const fsp_clip_poly *P,
+                             const fsp_clip_line *L)
+{
+    qbounds q;
+    assert(res && P);
+    check_line(L);
+    if (is_point(L))
+        return exact_query(res, P, L);
+    if (outside_sphere(P, L))
+        return miss(res);
+    make_bounds(&q, P, L);
+#if HAVE_AVX2_PATH
+    if (have_avx2())
+        return cb_avx2(res, P, L, &q);
+#endif
+    return cb_portable(res, P, L, &q);
+}
+
+/* ------------------------------------------------------------ dual-plane methods */
+
+/* Two unit normals u1, u2 with s, u1, u2 orthogonal: the line is {σ1 = 0} ∩ {σ2 = 0},
+ * σi(x) = ui · x - oi. ρ1 = {σ1 = 0} passes through the vertex centroid g (or, for a line
+ * passing within 1e-3 R of g, close to it), so it always cuts the polyhedron properly.
+ * delta is the margin of decisions on σ values for this line: the polyhedron's plus the
+ * rounding of σ, which grows with the distance of p from the polyhedron. */
+typedef struct duals {
+    double u1[3], u2[3], o1, o2, delta;
+} duals;
+
+static void cross(double r[3], const double a[3], const double b[3])
+{
+    r[0] = a[1] * b[2] - a[2] * b[1];
+    r[1] = a[2] * b[0] - a[0] * b[2];
+    r[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+static double norm3(const double a[3])
+{
+    return sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+}
+
+static void make_duals(duals *D, const fsp_clip_poly *P, const fsp_clip_line *L)
+{
+    double e[3] = { 0, 0, 0 }, w[3], q[3], n, ss, tc, s1, p1;
+    int m = 0, i;
+    ss = L->s[0] * L->s[0] + L->s[1] * L->s[1] + L->s[2] * L->s[2];
+    tc = ((P->g[0] - L->p[0]) * L->s[0] + (P->g[1] - L->p[1]) * L->s[1] +
+          (P->g[2] - L->p[2]) * L->s[2]) / ss;
+    for (i = 0; i < 3; i++) {
+        q[i] = L->p[i] + tc * L->s[i]; /* the point of the line nearest g */
+        w[i] = P->g[i] - q[i];
+    }
+    cross(D->u1, L->s, w);
+    n = norm3(D->u1);
+    if (!(n > 1e-3 * P->radius * sqrt(ss))) {
+        for (i = 1; i < 3; i++)
+            if (fabs(L->s[i]) < fabs(L->s[m]))
+                m = i;
+        e[m] = 1;
+        cross(D->u1, L->s, e);
+        n = norm3(D->u1);
+    }
+    for (i = 0; i < 3; i++)
+        D->u1[i] /= n;
+    cross(D->u2, L->s, D->u1);
+    n = norm3(D->u2);
+    for (i = 0; i < 3; i++)
+        D->u2[i] /= n;
+    D->o1 = D->u1[0] * q[0] + D->u1[1] * q[1] + D->u1[2] * q[2];
+    D->o2 = D->u2[0] * q[0] + D->u2[1] * q[1] + D->u2[2] * q[2];
+    s1 = fabs(L->s[0]) + fabs(L->s[1]) + fabs(L->s[2]);
+    p1 = fabs(L->p[0]) + fabs(L->p[1]) + fabs(L->p[2]);
+    D->delta = P->delta + 64 * UNIT * (p1 + fabs(tc) * s1 + P->vmax1);
+}
+
+static double sig(const double u[3], double o, const fsp_clip_poly *P, int v)
+{
+    return u[0] * P->vx[v] + u[1] * P->vy[v] + u[2] * P->vz[v] - o;
+}
+
+/* σ2 where edge a-b crosses σ1 = 0 (σ1 of a and b on different sides); symmetric in a, b. */
+static double crossing(double s1a, double s2a, double s1b, double s2b)
+{
+    return (s2a * s1b - s2b * s1a) / (s1b - s1a);
+}
+
+/* Ends a dual-plane search that found the facets fa, fb containing the line points
+ * (or none): orders them by n · s and finishes through their planes. */
+static int dual_finish(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L,
+                       int fa, int fb)
+{
+    qbounds q;
+    const fsp_real *na, *nb;
+    double aa, ba, ab, bb;
+    make_bounds(&q, P, L);
+    na = P->pl + 4 * fa;
+    nb = P->pl + 4 * fb;
+    ba = na[0] * L->s[0] + na[1] * L->s[1] + na[2] * L->s[2];
+    bb = nb[0] * L->s[0] + nb[1] * L->s[1] + nb[2] * L->s[2];
+    aa = na[3] - (na[0] * L->p[0] + na[1] * L->p[1] + na[2] * L->p[2]);
+    ab = nb[3] - (nb[0] * L->p[0] + nb[1] * L->p[1] + nb[2] * L->p[2]);
+    if (ba > q.bth && bb < -q.bth)
+        return finish(res, P, L, &q, ab / bb, fb, aa / ba, fa);
+    if (ba < -q.bth && bb > q.bth)
+        return finish(res, P, L, &q, aa / ba, fa, ab / bb, fb);
+    return exact_query(res, P, L);
+}
+
+/* The facet search shared by methods 3 and 4: s1 holds σ1 of every vertex; s2 holds σ2
+ * of every vertex (method 3) or is NULL (method 4: σ2 at crossing edges only). */
+static int dual_search(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L,
+                       const duals *D, const double *s1, const double *s2)
+{
+    int f, found[2], nfound = 0;
+    const double delta = D->delta;
+    for (f = 0; f < P->nf && nfound < 2; f++) {
+        int k0 = P->fstart[f], k1 = P->fstart[f + 1], c, npos = 0, nx = 0;
+        double x[2];
+        for (c = k0; c < k1; c++)
+            npos += s1[P->fv[c]] >= 0;
+        if (npos == 0 || npos == k1 - k0)
+            continue;
+        if (s2) { /* quick reject: all σ2 clearly on one side */
+            int p2 = 0, n2 = 0;
+            for (c = k0; c < k1; c++) {
+                double v = s2[P->fv[c]];
+                p2 += v > delta;
+                n2 += v < -delta;
+            }
+            if (p2 == k1 - k0 || n2 == k1 - k0)
+                continue;
+        }
+        for (c = k0; c < k1; c++) {
+            int a = P->fv[c], b = P->fv[c + 1 == k1 ? k0 : c + 1];
+            if ((s1[a] >= 0) != (s1[b] >= 0)) {
+                double s2a = s2 ? s2[a] : sig(D->u2, D->o2, P, a);
+                double s2b = s2 ? s2[b] : sig(D->u2, D->o2, P, b);
+                if (nx == 2)
+                    return exact_query(res, P, L);
+                x[nx++] = crossing(s1[a], s2a, s1[b], s2b);
+            }
+        }
+        if (nx != 2 || fabs(x[0]) < delta || fabs(x[1]) < delta)
+            return exact_query(res, P, L);
+        if ((x[0] > 0) != (x[1] > 0))
+            found[nfound++] = f;
+    }
+    if (nfound == 0)
+        return miss(res);
+    if (nfound == 1)
+        return exact_query(res, P, L);
+    return dual_finish(res, P, L, found[0], found[1]);
+}
+
+static double *scratch_reals(void *scratch)
+{
+    uintptr_t p = (uintptr_t)scratch;
+    p = (p + 31u) & ~(uintptr_t)31u;
+    return (double *)(void *)p;
+}
+
+int fsp_clip_dual_plane(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L,
+                        void *scratch)
+{
+    duals D;
+    double *s1, *s2;
+    int v, near = 0;
+    assert(res && P && scratch);
+    check_line(L);
+    if (is_point(L))
+        return exact_query(res, P, L);
+    if (outside_sphere(P, L))
+        return miss(res);
+    make_duals(&D, P, L);
+    s1 = scratch_reals(scratch);
+    s2 = s1 + P->nv;
+    for (v = 0; v < P->nv; v++) {
+        s1[v] = D.u1[0] * P->vx[v] + D.u1[1] * P->vy[v] + D.u1[2] * P->vz[v] - D.o1;
+        s2[v] = D.u2[0] * P->vx[v] + D.u2[1] * P->vy[v] + D.u2[2] * P->vz[v] - D.o2;
+        near |= (fabs(s1[v]) < D.delta) & (fabs(s2[v]) < D.delta);
+    }
+    if (near) /* a vertex on the line: its side of ρ1 decides */
+        return exact_query(res, P, L);
+    return dual_search(res, P, L, &D, s1, s2);
+}
+
+int fsp_clip_dual_plane_cut(fsp_clip_result *res, const fsp_clip_poly *P,
+                            const fsp_clip_line *L, void *scratch)
+{
+    duals D;
+    double *s1;
+    int v, near = 0;
+    assert(res && P && scratch);
+    check_line(L);
+    if (is_point(L))
+        return exact_query(res, P, L);
+    if (outside_sphere(P, L))
+        return miss(res);
+    make_duals(&D, P, L);
+    s1 = scratch_reals(scratch);
+    for (v = 0; v < P->nv; v++) {
+        s1[v] = D.u1[0] * P->vx[v] + D.u1[1] * P->vy[v] + D.u1[2] * P->vz[v] - D.o1;
+        near |= fabs(s1[v]) < D.delta;
+    }
+    if (near) /* a vertex on ρ1: is it on the line? */
+        for (v = 0; v < P->nv; v++)
+            if (fabs(s1[v]) < D.delta && fabs(sig(D.u2, D.o2, P, v)) < D.delta)
+                return exact_query(res, P, L);
+    return dual_search(res, P, L, &D, s1, NULL);
+}
+
+/* ------------------------------------------------------- 5. walk along the section */
+
+int fsp_clip_walk(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L)
+{
+    duals D;
+    int i, v, h, h0, g, f, steps, found[2], nfound = 0, cls;
+    double sv, x;
+    double delta;
+    assert(res && P);
+    check_line(L);
+    if (is_point(L))
+        return exact_query(res, P, L);
+    if (outside_sphere(P, L))
+        return miss(res);
+    /* ρ1 through the line and the centroid: it always cuts the polyhedron. */
+    make_duals(&D, P, L);
+    delta = D.delta;
+    v = P->seeds[0];
+    sv = sig(D.u1, D.o1, P, v);
+    for (i = 1; i < P->nseeds; i++) {
+        double s = sig(D.u1, D.o1, P, P->seeds[i]);
+        if (fabs(s) < fabs(sv)) {
+            sv = s;
+            v = P->seeds[i];
+        }
+    }
+    /* Descend |σ1| over the vertex graph until an edge crosses ρ1 (a linear function has
+     * no local minimum on a convex polyhedron other than the global one). */
+    for (steps = 0;; steps++) {
+        int best = -1, hb = -1;
+        double bs = fabs(sv);
+        if (steps > P->nv)
+            return exact_query(res, P, L);
+        cls = sv >= 0;
+        h = h0 = P->vcorner[v];
+        do {
+            int w = P->fv[corner_next(P, h)];
+            double sw = sig(D.u1, D.o1, P, w);
+            if ((sw >= 0) != cls) {
+                hb = h;
+                best = -2;
+                break;
+            }
+            if (fabs(sw) < bs) {
+                bs = fabs(sw);
+                best = w;
+            }
+            h = P->twin[corner_prev(P, h)];
+        } while (h != h0);
+        if (best == -2) {
+            h = hb;
+            break;
+        }
+        if (best < 0) {
+            if (fabs(sv) > delta)
+                return miss(res);
+            return exact_query(res, P, L);
+        }
+        v = best;
+        sv = sig(D.u1, D.o1, P, v);
+    }
+    /* Walk around the section polygon: facet by facet through the crossing edges. */
+    {
+        int a = P->fv[h], b = P->fv[corner_next(P, h)];
+        double s1a = sig(D.u1, D.o1, P, a), s2a = sig(D.u2, D.o2, P, a);
+        double s1b = sig(D.u1, D.o1, P, b), s2b = sig(D.u2, D.o2, P, b);
+        if ((fabs(s1a) < delta && fabs(s2a) < delta) || (fabs(s1b) < delta && fabs(s2b) < delta))
+            return exact_query(res, P, L); /* a vertex on the line */
+        x = crossing(s1a, s2a, s1b, s2b);
+    }
+    if (fabs(x) < delta)
+        return exact_query(res, P, L);
+    h0 = h;
+    for (steps = 0; steps <= P->ni; steps++) {
+        double xg = 0, s1a, s1b;
+        int a, b;
+        f = P->cfacet[h];
+        g = corner_next(P, h);
+        a = P->fv[g];
+        s1a = sig(D.u1, D.o1, P, a);
+        for (;;) {
+            if (g == h)
+                return exact_query(res, P, L); /* no second crossing: inconsistent */
+            b = P->fv[corner_next(P, g)];
+            s1b = sig(D.u1, D.o1, P, b);
+            if ((s1a >= 0) != (s1b >= 0))
+                break;
+            g = corner_next(P, g);
+            a = b;
+            s1a = s1b;
+        }
+        {
+            double s2a = sig(D.u2, D.o2, P, a), s2b = sig(D.u2, D.o2, P, b);
+            if ((fabs(s1a) < delta && fabs(s2a) < delta) ||
+                (fabs(s1b) < delta && fabs(s2b) < delta))
+                return exact_query(res, P, L); /* a vertex on the line */
+            xg = crossing(s1a, s2a, s1b, s2b);
+        }
+        if (fabs(xg) < delta)
+            return exact_query(res, P, L);
+        if ((x > 0) != (xg > 0)) {
+            found[nfound++] = f;
+            if (nfound == 2)
+                return dual_finish(res, P, L, found[0], found[1]);
+        }
+        x = xg;
+        h = P->twin[g];
+        if (h == h0)
+            break;
+    }
+    if (nfound == 0 && h == h0)
+        return miss(res);
+    return exact_query(res, P, L);
+}
+
+/* ------------------------------------------------------------------ dispatching */
+
+int fsp_clip_run(fsp_clip_result *res, fsp_clip_method method, const fsp_clip_poly *poly,
+                 const fsp_clip_line *line, void *scratch)
+{
+    switch (method) {
+    case FSP_CLIP_CYRUS_BECK_SCALAR: return fsp_clip_cyrus_beck(res, poly, line);
+    case FSP_CLIP_CYRUS_BECK_SIMD: return fsp_clip_cyrus_beck_simd(res, poly, line);
+    case FSP_CLIP_DUAL_PLANE: return fsp_clip_dual_plane(res, poly, line, scratch);
+    case FSP_CLIP_DUAL_PLANE_CUT: return fsp_clip_dual_plane_cut(res, poly, line, scratch);
+    case FSP_CLIP_WALK: return fsp_clip_walk(res, poly, line);
+    case FSP_CLIP_EXACT: return fsp_clip_exact(res, poly, line);
+    default: assert(!"bad fsp_clip_method"); return 0;
+    }
+}
+
+const char *fsp_clip_method_name(fsp_clip_method method)
+{
+    static const char *const names[FSP_CLIP_METHOD_COUNT] = {
+        "cyrus_beck_scalar", "cyrus_beck_simd", "dual_plane", "dual_plane_cut", "walk", "exact"
+    };
+    if ((int)method < 0 || method >= FSP_CLIP_METHOD_COUNT)
+        return NULL;
+    return names[method];
+}

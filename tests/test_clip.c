@@ -1,0 +1,435 @@
+/* tests/test_clip.c — polyhedron checks and every clipping method against the oracle. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "testutil.h"
+#include "../bench/clipkit.h"
+
+static int sanitized(void)
+{
+    return getenv("FSP_SANITIZED") != NULL;
+}
+
+/* The cube [-1, 1]^3: facets -x, +x, -y, +y, -z, +z (0..5), loops counter-clockwise from
+ * outside. */
+static const double cube_v[24] = { -1, -1, -1, 1, -1, -1, 1, 1, -1, -1, 1, -1,
+                                   -1, -1, 1,  1, -1, 1,  1, 1, 1,  -1, 1, 1 };
+static const int cube_fs[7] = { 0, 4, 8, 12, 16, 20, 24 };
+static const int cube_fv[24] = { 0, 4, 7, 3, 1, 2, 6, 5, 0, 1, 5, 4,
+                                 3, 7, 6, 2, 0, 3, 2, 1, 4, 5, 6, 7 };
+
+static void kit_from_arrays(kit_poly *k, const double *v, int nv, const int *fs,
+                            const int *fv, int nf, const double *planes)
+{
+    memset(k, 0, sizeof *k);
+    k->nv = nv;
+    k->nf = nf;
+    k->v = malloc(sizeof(double) * 3 * (size_t)nv);
+    memcpy(k->v, v, sizeof(double) * 3 * (size_t)nv);
+    k->fstart = malloc(sizeof(int) * ((size_t)nf + 1));
+    memcpy(k->fstart, fs, sizeof(int) * ((size_t)nf + 1));
+    k->fv = malloc(sizeof(int) * (size_t)fs[nf]);
+    memcpy(k->fv, fv, sizeof(int) * (size_t)fs[nf]);
+    if (planes) {
+        k->planes = malloc(sizeof(double) * 4 * (size_t)nf);
+        memcpy(k->planes, planes, sizeof(double) * 4 * (size_t)nf);
+    }
+}
+
+static void make_cube(kit_poly *k)
+{
+    fsp_diag d;
+    kit_from_arrays(k, cube_v, 8, cube_fs, cube_fv, 6, NULL);
+    assert_ok(kit_build(k, &d), &d);
+}
+
+static fsp_clip_line line_of(double px, double py, double pz, double sx, double sy, double sz,
+                             double t0, double t1)
+{
+    fsp_clip_line L;
+    L.p[0] = px;
+    L.p[1] = py;
+    L.p[2] = pz;
+    L.s[0] = sx;
+    L.s[1] = sy;
+    L.s[2] = sz;
+    L.t0 = t0;
+    L.t1 = t1;
+    return L;
+}
+
+/* Runs every method on L and checks the expected answer by hand; facets -2: any. */
+static void expect_all(const kit_poly *k, const fsp_clip_line *L, int hit, double tin,
+                       double tout, int fin, int fout)
+{
+    int m;
+    for (m = 0; m < FSP_CLIP_METHOD_COUNT; m++) {
+        fsp_clip_result r, o;
+        test_poison(&r, sizeof r);
+        if (fsp_clip_run(&r, (fsp_clip_method)m, k->clip, L, k->scratch) != hit)
+            fail_msg("%s: hit %d, want %d (line %g %g %g + t %g %g %g)", fsp_clip_method_name((fsp_clip_method)m), r.hit, hit, L->p[0], L->p[1], L->p[2], L->s[0], L->s[1], L->s[2]);
+        assert_int_equal(r.hit, hit);
+        if (hit) {
+            assert_near(r.t_in, tin, 1e-12);
+            assert_near(r.t_out, tout, 1e-12);
+            if (fin != -2)
+                assert_int_equal(r.facet_in, fin);
+            if (fout != -2)
+                assert_int_equal(r.facet_out, fout);
+        } else {
+            assert_int_equal(r.facet_in, -1);
+            assert_int_equal(r.facet_out, -1);
+        }
+        kit_oracle(&o, k->clip, L);
+        if (kit_mismatch(&r, &o, k->clip, L))
+            fail_msg("method %s disagrees with the oracle", fsp_clip_method_name((fsp_clip_method)m));
+    }
+}
+
+static void cube_answers_are_the_hand_computed_ones(void **state)
+{
+    kit_poly k;
+    fsp_clip_line L;
+    (void)state;
+    make_cube(&k);
+    assert_int_equal(fsp_clip_facets(k.clip), 6);
+    L = line_of(-5, 0.25, -0.5, 1, 0, 0, -INFINITY, INFINITY); /* through -x and +x */
+    expect_all(&k, &L, 1, 4, 6, 0, 1);
+    L = line_of(0.5, 0.5, 7, 0, 0, -2, -INFINITY, INFINITY); /* down: enters +z at t = 3 */
+    expect_all(&k, &L, 1, 3, 4, 5, 4);
+    L = line_of(-5, 1, 0, 1, 0, 0, -INFINITY, INFINITY); /* inside the plane y = 1 */
+    expect_all(&k, &L, 1, 4, 6, 0, 1);
+    L = line_of(-5, 1, 1, 1, 0, 0, -INFINITY, INFINITY); /* along the edge y = z = 1 */
+    expect_all(&k, &L, 1, 4, 6, 0, 1);
+    L = line_of(1, 1, 1, 1, 1, -1, -INFINITY, INFINITY); /* touches only the vertex */
+    expect_all(&k, &L, 1, 0, 0, -2, -2);
+    L = line_of(2, 0, 0, -1, 0, 1, -INFINITY, INFINITY); /* touches only the edge x=1,z=1 */
+    expect_all(&k, &L, 1, 1, 1, -2, -2);
+    L = line_of(-5, 1.0000000001, 0, 1, 0, 0, -INFINITY, INFINITY); /* just outside y = 1 */
+    expect_all(&k, &L, 0, 0, 0, -1, -1);
+    L = line_of(-5, 3, 0, 1, 0.1, 0, -INFINITY, INFINITY);
+    expect_all(&k, &L, 0, 0, 0, -1, -1);
+    L = line_of(0, 0, 0, 1, 0, 0, -0.5, 0.5); /* a segment inside */
+    expect_all(&k, &L, 1, -0.5, 0.5, -1, -1);
+    L = line_of(-3, 0, 0, 1, 0, 0, 0, 2); /* a segment that ends on the -x face */
+    expect_all(&k, &L, 1, 2, 2, 0, -1);
+    L = line_of(-3, 0, 0, 1, 0, 0, 0, 1.999999999); /* ... and one that stops short */
+    expect_all(&k, &L, 0, 0, 0, -1, -1);
+    L = line_of(0.5, 0.5, 0.5, 0, 1, 0, 0.25, 0.25); /* zero length, inside */
+    expect_all(&k, &L, 1, 0.25, 0.25, -1, -1);
+    L = line_of(0.5, 0.5, 0.5, 0, 1, 0, 0.75, 0.75); /* zero length, outside */
+    expect_all(&k, &L, 0, 0, 0, -1, -1);
+    L = line_of(0.5, 0.5, 0.5, 0, 0, 0, -1, 1); /* s = 0: the point */
+    expect_all(&k, &L, 1, -1, 1, -1, -1);
+    L = line_of(0, 0, -1e15, 0, 0, 1, 0, 2e15); /* huge */
+    expect_all(&k, &L, 1, 1e15 - 1, 1e15 + 1, 4, 5);
+    kit_free(&k);
+}
+
+static void tetrahedron_answers_are_the_hand_computed_ones(void **state)
+{
+    static const double v[12] = { 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1 };
+    static const int fs[5] = { 0, 3, 6, 9, 12 };
+    static const int fv[12] = { 0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3 };
+    kit_poly k;
+    fsp_clip_line L;
+    fsp_diag d;
+    (void)state;
+    kit_from_arrays(&k, v, 4, fs, fv, 4, NULL);
+    assert_ok(kit_build(&k, &d), &d);
+    /* up through z = 0 at t = 1, out through x + y + z = 1 at z = 0.8 */
+    L = line_of(0.1, 0.1, -1, 0, 0, 1, -INFINITY, INFINITY);
+    expect_all(&k, &L, 1, 1, 1.8, 0, 3);
+    L = line_of(0.6, 0.6, -1, 0, 0, 1, -INFINITY, INFINITY);
+    expect_all(&k, &L, 0, 0, 0, -1, -1);
+    L = line_of(0, 0, -1, 0, 0, 1, -INFINITY, INFINITY); /* along the edge x = y = 0 */
+    expect_all(&k, &L, 1, 1, 2, -2, -2);
+    kit_free(&k);
+}
+
+static void dodecahedron_from_qhull_has_twelve_pentagons(void **state)
+{
+    const double phi = (1 + sqrt(5.0)) / 2, iphi = 1 / phi;
+    double pts[60];
+    int i, n = 0, a, b, c, f;
+    kit_poly k;
+    fsp_diag d;
+    fsp_clip_line L;
+    (void)state;
+    for (a = -1; a <= 1; a += 2)
+        for (b = -1; b <= 1; b += 2) {
+            for (c = -1; c <= 1; c += 2) {
+                pts[n++] = a;
+                pts[n++] = b;
+                pts[n++] = c;
+            }
+            pts[n++] = 0; pts[n++] = a * iphi; pts[n++] = b * phi;
+            pts[n++] = a * iphi; pts[n++] = b * phi; pts[n++] = 0;
+            pts[n++] = a * phi; pts[n++] = 0; pts[n++] = b * iphi;
+        }
+    assert_int_equal(n, 60);
+    assert_int_equal(kit_hull(&k, pts, 20, 0), 0);
+    assert_int_equal(k.nf, 12);
+    for (f = 0; f < 12; f++)
+        assert_int_equal(k.fstart[f + 1] - k.fstart[f], 5);
+    assert_ok(kit_build(&k, &d), &d);
+    /* The z axis leaves through the midpoint (0, 0, phi) of the edge at z = phi. */
+    L = line_of(0, 0, 0, 0, 0, 1, -INFINITY, INFINITY);
+    expect_all(&k, &L, 1, -phi, phi, -2, -2);
+    L = line_of(0, 0, 0, 1, 0, 0, -INFINITY, INFINITY);
+    expect_all(&k, &L, 1, -phi, phi, -2, -2);
+    /* The vertex (1, 1, 1) at distance sqrt(3): the diagonal passes through it. */
+    L = line_of(0, 0, 0, 1, 1, 1, -INFINITY, INFINITY);
+    expect_all(&k, &L, 1, -1, 1, -2, -2);
+    for (i = 0; i < 12; i++) { /* every plane at the inradius */
+        double q[4];
+        fsp_clip_plane(q, k.clip, i);
+        assert_near(sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]), 1, 1e-15);
+        assert_near(q[3], phi / sqrt(3 - phi), 1e-12); /* the inradius for edge 2 / phi */
+    }
+    kit_free(&k);
+}
+
+/* All methods, many random lines and the degenerate set, against the oracle. */
+static void check_family(kit_poly *k, const char *what, int nlines, uint64_t seed)
+{
+    fsp_clip_line *lines = malloc(sizeof *lines * (size_t)nlines);
+    int set, i, m, bad = 0;
+    kit_rng r;
+    r.s = seed;
+    for (set = 0; set < 3; set++) {
+        if (set < 2)
+            kit_lines(lines, nlines, k->clip, &r, KIT_MIXED, set);
+        else
+            kit_degenerate_lines(lines, nlines, k, &r);
+        for (i = 0; i < nlines; i++) {
+            fsp_clip_result o, g;
+            kit_oracle(&o, k->clip, &lines[i]);
+            for (m = 0; m < FSP_CLIP_METHOD_COUNT; m++) {
+                int why;
+                fsp_clip_run(&g, (fsp_clip_method)m, k->clip, &lines[i], k->scratch);
+                why = kit_mismatch(&g, &o, k->clip, &lines[i]);
+                if (why && bad++ < 5)
+                    print_error("%s set %d line %d: %s differs (%d): hit %d/%d t %.17g..%.17g "
+                                "oracle %.17g..%.17g\n",
+                                what, set, i, fsp_clip_method_name((fsp_clip_method)m), why,
+                                g.hit, o.hit, g.t_in, g.t_out, o.t_in, o.t_out);
+            }
+        }
+    }
+    free(lines);
+    assert_int_equal(bad, 0);
+}
+
+static void methods_agree_with_the_oracle_on_the_cube(void **state)
+{
+    kit_poly k;
+    (void)state;
+    make_cube(&k);
+    check_family(&k, "cube", sanitized() ? 300 : 3000, 11);
+    kit_free(&k);
+}
+
+static void methods_agree_with_the_oracle_on_both_families(void **state)
+{
+    static const int sizes[] = { 4, 8, 16, 64, 256, 1024 };
+    int i, fam;
+    (void)state;
+    for (fam = 0; fam < 2; fam++)
+        for (i = 0; i < 6; i++) {
+            kit_poly k;
+            fsp_diag d;
+            char what[32];
+            int n = sizes[i];
+            if (sanitized() && n > 256)
+                continue;
+            assert_int_equal(fam ? kit_family_s(&k, n, 100 + (uint64_t)i)
+                                 : kit_family_t(&k, n, 100 + (uint64_t)i), 0);
+            assert_int_equal(k.nf, n);
+            assert_ok(kit_build(&k, &d), &d);
+            snprintf(what, sizeof what, "%c%d", fam ? 'S' : 'T', n);
+            check_family(&k, what, sanitized() ? 100 : (n > 256 ? 300 : 1000),
+                         (uint64_t)(7 * i + fam));
+            kit_free(&k);
+        }
+}
+
+static void qhull_merged_coplanar_facets_clip_like_the_cube(void **state)
+{
+    double pts[3 * 208];
+    int i, n = 0;
+    kit_poly k;
+    fsp_diag d;
+    kit_rng r;
+    fsp_clip_line L;
+    (void)state;
+    r.s = 5;
+    for (i = 0; i < 8; i++) {
+        pts[n++] = cube_v[3 * i];
+        pts[n++] = cube_v[3 * i + 1];
+        pts[n++] = cube_v[3 * i + 2];
+    }
+    for (i = 0; i < 200; i++) { /* points on the faces: qhull merges them into six */
+        int ax = i % 3;
+        pts[n + ax] = (i / 3) % 2 ? 1 : -1;
+        pts[n + (ax + 1) % 3] = kit_uniform(&r, -1, 1);
+        pts[n + (ax + 2) % 3] = kit_uniform(&r, -1, 1);
+        n += 3;
+    }
+    assert_int_equal(kit_hull(&k, pts, 208, 0), 0);
+    assert_int_equal(k.nf, 6);
+    assert_ok(kit_build(&k, &d), &d);
+    L = line_of(-5, 0.25, -0.5, 1, 0, 0, -INFINITY, INFINITY);
+    expect_all(&k, &L, 1, 4, 6, -2, -2);
+    check_family(&k, "merged cube", sanitized() ? 100 : 1000, 3);
+    kit_free(&k);
+}
+
+/* ------------------------------------------------------------ bad polyhedra */
+
+static fsp_result build_arrays(const double *v, int nv, const int *fs, const int *fv, int nf,
+                               const double *planes, fsp_diag *d)
+{
+    static unsigned char work[1 << 16];
+    fsp_polyhedron p;
+    fsp_clip_poly *out = (fsp_clip_poly *)(void *)&p, *was = out;
+    fsp_result r;
+    p.vertices = v;
+    p.nvertices = nv;
+    p.facet_start = fs;
+    p.facet_vertices = fv;
+    p.nfacets = nf;
+    p.planes = planes;
+    assert_true(fsp_clip_workspace_size(nv, nf, fs[nf]) <= sizeof work);
+    r = fsp_clip_build(&out, &p, NULL, work, sizeof work, d);
+    if (r != FSP_OK)
+        assert_ptr_equal(out, was); /* untouched on failure */
+    return r;
+}
+
+static void open_polyhedron_is_not_closed(void **state)
+{
+    fsp_diag d;
+    int fs[6];
+    (void)state;
+    memcpy(fs, cube_fs, sizeof fs);
+    assert_result(build_arrays(cube_v, 8, fs, cube_fv, 5, NULL, &d), FSP_E_NOT_CLOSED, &d);
+    assert_non_null(strstr(d.message, "no opposite"));
+}
+
+static void dented_cube_is_not_convex(void **state)
+{
+    /* The cube's faces as triangles, with vertex 6 = (1, 1, 1) pushed inside. */
+    double v[24];
+    int fs[13], fv[36], f;
+    fsp_diag d;
+    (void)state;
+    memcpy(v, cube_v, sizeof v);
+    v[18] = v[19] = v[20] = 0.5;
+    for (f = 0; f < 6; f++) {
+        const int *q = cube_fv + 4 * f;
+        int t[6] = { q[0], q[1], q[2], q[0], q[2], q[3] }, j;
+        for (j = 0; j < 6; j++)
+            fv[6 * f + j] = t[j];
+    }
+    for (f = 0; f <= 12; f++)
+        fs[f] = 3 * f;
+    assert_result(build_arrays(v, 8, fs, fv, 12, NULL, &d), FSP_E_NOT_CONVEX, &d);
+    v[18] = v[19] = v[20] = 1; /* the same triangles undented are fine */
+    assert_ok(build_arrays(v, 8, fs, fv, 12, NULL, &d), &d);
+}
+
+static void inward_planes_are_an_orientation_error(void **state)
+{
+    double planes[24];
+    int fv[24], f, j;
+    fsp_diag d;
+    (void)state;
+    for (f = 0; f < 6; f++) { /* outward planes, each negated */
+        static const double n[6][3] = { { -1, 0, 0 }, { 1, 0, 0 }, { 0, -1, 0 },
+                                        { 0, 1, 0 },  { 0, 0, -1 }, { 0, 0, 1 } };
+        for (j = 0; j < 3; j++)
+            planes[4 * f + j] = n[f][j];
+        planes[4 * f + 3] = 1;
+    }
+    assert_ok(build_arrays(cube_v, 8, cube_fs, cube_fv, 6, planes, &d), &d);
+    for (j = 0; j < 4; j++)
+        planes[4 * 3 + j] = -planes[4 * 3 + j];
+    assert_result(build_arrays(cube_v, 8, cube_fs, cube_fv, 6, planes, &d), FSP_E_ORIENTATION,
+                  &d);
+    /* Every loop reversed (planes from the loops): all normals inward. */
+    for (f = 0; f < 6; f++)
+        for (j = 0; j < 4; j++)
+            fv[4 * f + j] = cube_fv[4 * f + 3 - j];
+    assert_result(build_arrays(cube_v, 8, cube_fs, fv, 6, NULL, &d), FSP_E_ORIENTATION, &d);
+    /* One loop reversed: the winding is inconsistent. */
+    memcpy(fv, cube_fv, sizeof fv);
+    for (j = 0; j < 4; j++)
+        fv[4 + j] = cube_fv[4 + 3 - j];
+    assert_result(build_arrays(cube_v, 8, cube_fs, fv, 6, NULL, &d), FSP_E_ORIENTATION, &d);
+}
+
+static void bad_data_gives_its_code(void **state)
+{
+    double v[24];
+    int fv[24];
+    fsp_diag d;
+    static unsigned char small[256];
+    fsp_polyhedron p;
+    fsp_clip_poly *out = NULL;
+    (void)state;
+    memcpy(fv, cube_fv, sizeof fv);
+    fv[5] = 8;
+    assert_result(build_arrays(cube_v, 8, cube_fs, fv, 6, NULL, &d), FSP_E_RANGE, &d);
+    memcpy(v, cube_v, sizeof v);
+    v[4] = NAN;
+    assert_result(build_arrays(v, 8, cube_fs, cube_fv, 6, NULL, &d), FSP_E_NOT_FINITE, &d);
+    memcpy(v, cube_v, sizeof v);
+    v[20] = 1.25; /* vertex 6 lifted: the faces through it are no longer planar */
+    assert_result(build_arrays(v, 8, cube_fs, cube_fv, 6, NULL, &d), FSP_E_DEGENERATE, &d);
+    memcpy(fv, cube_fv, sizeof fv);
+    fv[1] = fv[0];
+    assert_result(build_arrays(cube_v, 8, cube_fs, fv, 6, NULL, &d), FSP_E_DEGENERATE, &d);
+    p.vertices = cube_v;
+    p.nvertices = 8;
+    p.facet_start = cube_fs;
+    p.facet_vertices = cube_fv;
+    p.nfacets = 6;
+    p.planes = NULL;
+    assert_result(fsp_clip_build(&out, &p, NULL, small, sizeof small, &d), FSP_E_BUFFER, &d);
+    assert_null(out);
+    assert_int_equal((int)fsp_clip_workspace_size(-1, 6, 24), 0);
+    assert_int_equal((int)fsp_clip_workspace_size(8, FSP_CLIP_MAX_FACETS + 1, 24), 0);
+    p.nfacets = 3;
+    assert_result(fsp_clip_build(&out, &p, NULL, small, sizeof small, &d), FSP_E_NOT_CLOSED, &d);
+}
+
+static void method_names_are_the_csv_names(void **state)
+{
+    (void)state;
+    assert_string_equal(fsp_clip_method_name(FSP_CLIP_CYRUS_BECK_SCALAR), "cyrus_beck_scalar");
+    assert_string_equal(fsp_clip_method_name(FSP_CLIP_CYRUS_BECK_SIMD), "cyrus_beck_simd");
+    assert_string_equal(fsp_clip_method_name(FSP_CLIP_DUAL_PLANE), "dual_plane");
+    assert_string_equal(fsp_clip_method_name(FSP_CLIP_DUAL_PLANE_CUT), "dual_plane_cut");
+    assert_string_equal(fsp_clip_method_name(FSP_CLIP_WALK), "walk");
+    assert_null(fsp_clip_method_name(FSP_CLIP_METHOD_COUNT));
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(cube_answers_are_the_hand_computed_ones),
+        cmocka_unit_test(tetrahedron_answers_are_the_hand_computed_ones),
+        cmocka_unit_test(dodecahedron_from_qhull_has_twelve_pentagons),
+        cmocka_unit_test(methods_agree_with_the_oracle_on_the_cube),
+        cmocka_unit_test(methods_agree_with_the_oracle_on_both_families),
+        cmocka_unit_test(qhull_merged_coplanar_facets_clip_like_the_cube),
+        cmocka_unit_test(open_polyhedron_is_not_closed),
+        cmocka_unit_test(dented_cube_is_not_convex),
+        cmocka_unit_test(inward_planes_are_an_orientation_error),
+        cmocka_unit_test(bad_data_gives_its_code),
+        cmocka_unit_test(method_names_are_the_csv_names),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
