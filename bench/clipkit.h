@@ -610,21 +610,20 @@ static int kit_mismatch(const fsp_clip_result *got, const fsp_clip_result *want,
 
 typedef enum kit_hits { KIT_MIXED, KIT_ALL, KIT_NONE } kit_hits;
 
-/* A random line through the cube [-1.5, 1.5]^3 (about 60 % hit the unit-sphere family);
- * with `segments`, t0 in [-2, 0] and t1 = t0 + [0, 4]. */
+/* A random line through two uniform points p, q of the cube [-1.5, 1.5]^3 (about 60 % of
+ * them hit the unit-sphere families), s = q - p; with `segments`, the segment pq
+ * (t0 = 0, t1 = 1). */
 static void kit_random_line(fsp_clip_line *L, kit_rng *r, int segments)
 {
     int i;
-    for (i = 0; i < 3; i++)
-        L->p[i] = kit_uniform(r, -1.5, 1.5);
-    kit_sphere(r, L->s);
-    if (segments) {
-        L->t0 = kit_uniform(r, -2, 0);
-        L->t1 = L->t0 + kit_uniform(r, 0, 4);
-    } else {
-        L->t0 = -INFINITY;
-        L->t1 = INFINITY;
-    }
+    do {
+        for (i = 0; i < 3; i++) {
+            L->p[i] = kit_uniform(r, -1.5, 1.5);
+            L->s[i] = kit_uniform(r, -1.5, 1.5) - L->p[i];
+        }
+    } while (L->s[0] == 0 && L->s[1] == 0 && L->s[2] == 0);
+    L->t0 = segments ? 0 : -INFINITY;
+    L->t1 = segments ? 1 : INFINITY;
 }
 
 /* Fills n lines with the hit mix asked for (by rejection against the oracle). */

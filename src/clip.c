@@ -8,6 +8,7 @@
 #include <float.h>
 #include <math.h>
 #include <stdint.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "facespline/clip.h"
@@ -34,6 +35,8 @@ struct fsp_clip_poly {
     int *cfacet;                 /* facet of each corner */
     int *vcorner;                /* a corner leaving each vertex, -1 when unused */
     int *seeds;                  /* about sqrt(V) spread vertices: starts of the walk */
+    fsp_real *va;                /* vertices again as x y z 0, for the walk's locality */
+    int *cnext, *cprev;          /* the next and previous corner in the facet loop */
     fsp_real c[3], radius;       /* bounding sphere of the vertices */
     fsp_real g[3];               /* vertex centroid: strictly inside */
     fsp_real dmax;               /* max |d| */
@@ -45,7 +48,7 @@ struct fsp_clip_poly {
 
 typedef struct layout {
     size_t off_poly, off_soa, off_pl, off_v, off_fstart, off_fv, off_twin, off_cfacet,
-        off_vcorner, off_seeds, off_hash, total;
+        off_vcorner, off_seeds, off_va, off_next, off_prev, off_hash, total;
     int nf4, hsize;
 } layout;
 
@@ -72,6 +75,9 @@ static void make_layout(layout *L, int nv, int nf, int ni)
     L->off_cfacet = o; o = up(o + (size_t)ni * sizeof(int));
     L->off_vcorner = o; o = up(o + (size_t)nv * sizeof(int));
     L->off_seeds = o; o = up(o + (size_t)nv * sizeof(int));
+    L->off_va = o; o = up(o + 4 * (size_t)nv * sizeof(fsp_real));
+    L->off_next = o; o = up(o + (size_t)ni * sizeof(int));
+    L->off_prev = o; o = up(o + (size_t)ni * sizeof(int));
     L->off_hash = o; o = up(o + (size_t)h * sizeof(int));
     L->total = o + 64; /* room to align the base */
 }
@@ -114,21 +120,23 @@ void fsp_clip_plane(fsp_real out[4], const fsp_clip_poly *poly, int facet)
 
 static int corner_next(const fsp_clip_poly *P, int c)
 {
-    int f = P->cfacet[c];
-    return c + 1 == P->fstart[f + 1] ? P->fstart[f] : c + 1;
+    return P->cnext[c];
 }
 
-static int corner_prev(const fsp_clip_poly *P, int c)
-{
-    int f = P->cfacet[c];
-    return c == P->fstart[f] ? P->fstart[f + 1] - 1 : c - 1;
-}
 
 static unsigned hash2(int a, int b, int mask)
 {
     uint32_t h = (uint32_t)a * 2654435761u ^ ((uint32_t)b * 2246822519u + 0x9e3779b9u);
     h ^= h >> 15;
     return (unsigned)(h & (uint32_t)mask);
+}
+
+/* Names the facet in diag->field ("facet 12"), so a tool can point at its line. */
+static fsp_result at_facet(int f, fsp_diag *diag, fsp_result r)
+{
+    if (diag)
+        snprintf(diag->field, sizeof diag->field, "facet %d", f);
+    return r;
 }
 
 fsp_result fsp_clip_build(fsp_clip_poly **out, const fsp_polyhedron *poly,
@@ -158,8 +166,8 @@ fsp_result fsp_clip_build(fsp_clip_poly **out, const fsp_polyhedron *poly,
     for (f = 0; f < nf; f++) {
         int k = poly->facet_start[f + 1] - poly->facet_start[f];
         if (k < 3 || poly->facet_start[f + 1] > FSP_CLIP_MAX_INDICES)
-            return fsp_diag_fail(diag, k < 3 ? FSP_E_RANGE : FSP_E_TOO_LARGE, 0, "facet",
-                                 "facet %d has %d vertices", f, k);
+            return at_facet(f, diag, fsp_diag_fail(diag, k < 3 ? FSP_E_RANGE : FSP_E_TOO_LARGE, 0, "facet",
+                                 "facet %d has %d vertices", f, k));
     }
     ni = poly->facet_start[nf];
     make_layout(&L, nv, nf, ni);
@@ -209,6 +217,9 @@ fsp_result fsp_clip_build(fsp_clip_poly **out, const fsp_polyhedron *poly,
     P->cfacet = (int *)(void *)(base + L.off_cfacet);
     P->vcorner = (int *)(void *)(base + L.off_vcorner);
     P->seeds = (int *)(void *)(base + L.off_seeds);
+    P->va = (fsp_real *)(void *)(base + L.off_va);
+    P->cnext = (int *)(void *)(base + L.off_next);
+    P->cprev = (int *)(void *)(base + L.off_prev);
     {
         int *hash = (int *)(void *)(base + L.off_hash);
         hmask = L.hsize - 1;
@@ -218,27 +229,32 @@ fsp_result fsp_clip_build(fsp_clip_poly **out, const fsp_polyhedron *poly,
             P->vx[v] = poly->vertices[3 * v];
             P->vy[v] = poly->vertices[3 * v + 1];
             P->vz[v] = poly->vertices[3 * v + 2];
+            memcpy(P->va + 4 * v, poly->vertices + 3 * v, 3 * sizeof(fsp_real));
+            P->va[4 * v + 3] = 0;
             P->vcorner[v] = -1;
         }
         memcpy(P->fstart, poly->facet_start, ((size_t)nf + 1) * sizeof(int));
         memcpy(P->fv, poly->facet_vertices, (size_t)ni * sizeof(int));
         for (f = 0; f < nf; f++)
-            for (c = P->fstart[f]; c < P->fstart[f + 1]; c++)
+            for (c = P->fstart[f]; c < P->fstart[f + 1]; c++) {
                 P->cfacet[c] = f;
+                P->cnext[c] = c + 1 == P->fstart[f + 1] ? P->fstart[f] : c + 1;
+                P->cprev[c] = c == P->fstart[f] ? P->fstart[f + 1] - 1 : c - 1;
+            }
         /* Half-edges: each directed edge once, each with its opposite. */
         for (c = 0; c < ni; c++) {
             int a = P->fv[c], b = P->fv[corner_next(P, c)];
             unsigned h = hash2(a, b, hmask);
             if (a == b)
-                return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "facet",
-                                     "facet %d repeats vertex %d", P->cfacet[c], a);
+                return at_facet(P->cfacet[c], diag, fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "facet",
+                                     "facet %d repeats vertex %d", P->cfacet[c], a));
             while (hash[h] >= 0) {
                 int e = hash[h];
                 if (P->fv[e] == a && P->fv[corner_next(P, e)] == b)
-                    return fsp_diag_fail(diag, FSP_E_ORIENTATION, 0, "facet",
+                    return at_facet(P->cfacet[c], diag, fsp_diag_fail(diag, FSP_E_ORIENTATION, 0, "facet",
                                          "facets %d and %d both run edge %d-%d the same way "
                                          "(inconsistent winding)",
-                                         P->cfacet[e], P->cfacet[c], a, b);
+                                         P->cfacet[e], P->cfacet[c], a, b));
                 h = (h + 1) & (unsigned)hmask;
             }
             hash[h] = c;
@@ -258,9 +274,9 @@ fsp_result fsp_clip_build(fsp_clip_poly **out, const fsp_polyhedron *poly,
                 h = (h + 1) & (unsigned)hmask;
             }
             if (P->twin[c] < 0)
-                return fsp_diag_fail(diag, FSP_E_NOT_CLOSED, 0, "facet",
+                return at_facet(P->cfacet[c], diag, fsp_diag_fail(diag, FSP_E_NOT_CLOSED, 0, "facet",
                                      "edge %d-%d of facet %d has no opposite facet", a, b,
-                                     P->cfacet[c]);
+                                     P->cfacet[c]));
         }
     }
     used = 0;
@@ -300,21 +316,21 @@ fsp_result fsp_clip_build(fsp_clip_poly **out, const fsp_polyhedron *poly,
         }
         len = sqrt(nw[0] * nw[0] + nw[1] * nw[1] + nw[2] * nw[2]);
         if (!(len > 1e-300) || len < 1e-14 * scale * scale)
-            return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "facet", "facet %d has zero area",
-                                 f);
+            return at_facet(f, diag, fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "facet", "facet %d has zero area",
+                                 f));
         if (poly->planes) {
             const fsp_real *q = poly->planes + 4 * f;
             fsp_real ql = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]);
             if (!(ql > 0))
-                return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "plane",
-                                     "plane %d has a zero normal", f);
+                return at_facet(f, diag, fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "plane",
+                                     "plane %d has a zero normal", f));
             n[0] = q[0] / ql;
             n[1] = q[1] / ql;
             n[2] = q[2] / ql;
             d = q[3] / ql;
             if (n[0] * nw[0] + n[1] * nw[1] + n[2] * nw[2] <= 0)
-                return fsp_diag_fail(diag, FSP_E_ORIENTATION, 0, "plane",
-                                     "plane %d points against the winding of its facet", f);
+                return at_facet(f, diag, fsp_diag_fail(diag, FSP_E_ORIENTATION, 0, "plane",
+                                     "plane %d points against the winding of its facet", f));
         } else {
             n[0] = nw[0] / len;
             n[1] = nw[1] / len;
@@ -329,19 +345,19 @@ fsp_result fsp_clip_build(fsp_clip_poly **out, const fsp_polyhedron *poly,
             int a = P->fv[c];
             fsp_real r = fabs(n[0] * P->vx[a] + n[1] * P->vy[a] + n[2] * P->vz[a] - d);
             if (!(r <= tol))
-                return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "facet",
-                                     "vertex %d lies %.3g off the plane of facet %d", a, r, f);
+                return at_facet(f, diag, fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "facet",
+                                     "vertex %d lies %.3g off the plane of facet %d", a, r, f));
             if (r > resid)
                 resid = r;
         }
         {
             fsp_real m = n[0] * cen[0] + n[1] * cen[1] + n[2] * cen[2] - d;
             if (m >= tol)
-                return fsp_diag_fail(diag, FSP_E_ORIENTATION, 0, "plane",
-                                     "plane %d points inward (the centroid is outside it)", f);
+                return at_facet(f, diag, fsp_diag_fail(diag, FSP_E_ORIENTATION, 0, "plane",
+                                     "plane %d points inward (the centroid is outside it)", f));
             if (!(m < -tol))
-                return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "plane",
-                                     "the polyhedron is flat at plane %d", f);
+                return at_facet(f, diag, fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "plane",
+                                     "the polyhedron is flat at plane %d", f));
         }
         if (fabs(d) > P->dmax)
             P->dmax = fabs(d);
@@ -358,9 +374,9 @@ fsp_result fsp_clip_build(fsp_clip_poly **out, const fsp_polyhedron *poly,
             int a = P->fv[k];
             fsp_real r = q[0] * P->vx[a] + q[1] * P->vy[a] + q[2] * P->vz[a] - q[3];
             if (!(r <= tol))
-                return fsp_diag_fail(diag, FSP_E_NOT_CONVEX, 0, "facet",
+                return at_facet(fa, diag, fsp_diag_fail(diag, FSP_E_NOT_CONVEX, 0, "facet",
                                      "vertex %d of facet %d lies %.3g outside facet %d", a, fb,
-                                     r, fa);
+                                     r, fa));
             if (r > resid)
                 resid = r;
         }
@@ -630,14 +646,14 @@ static void make_bounds(qbounds *q, const fsp_clip_poly *P, const fsp_clip_line 
 {
     double s1 = fabs(L->s[0]) + fabs(L->s[1]) + fabs(L->s[2]);
     double p1 = fabs(L->p[0]) + fabs(L->p[1]) + fabs(L->p[2]);
-    double sn = sqrt(L->s[0] * L->s[0] + L->s[1] * L->s[1] + L->s[2] * L->s[2]);
-    double T = (p1 + P->vmax1) / sn; /* |t| of any point of the polyhedron */
+    double inv = 1.0 / s1;
+    double T = (p1 + P->vmax1) * 1.7320508075688773 * inv; /* |t| in the polyhedron */
     double ea = 8 * UNIT * (P->dmax + p1), eb = 8 * UNIT * s1;
     q->bth = BETA * s1;
     q->ath = 2 * T * q->bth + 2 * ea;
     /* A plane with |b| >= bth meeting the line at |t| <= 2T has t wrong by at most
      * 2 (ea + 2T eb) / bth + 4 u T; the decision needs four times that. */
-    q->gap = 4 * (2 * (ea + 2 * T * eb) / q->bth + 4 * UNIT * T) + 64 * DBL_MIN;
+    q->gap = 4 * (2 * (ea + 2 * T * eb) * inv / BETA + 4 * UNIT * T) + 64 * DBL_MIN;
 }
 
 static int is_point(const fsp_clip_line *L)
@@ -655,15 +671,15 @@ static void check_line(const fsp_clip_line *L)
 
 /* The common end of every method: the entry plane je at te and the exit plane jx at tx
  * (from double arithmetic), clamped to [t0, t1]; certified or handed to exact. */
+/* The parameter t of plane j is accurate to 1e-12 (else the exact path recomputes it). */
 static int accurate(const fsp_clip_poly *P, const fsp_clip_line *L, int j, double t)
 {
     const fsp_real *n = P->pl + 4 * j;
     double s1 = fabs(L->s[0]) + fabs(L->s[1]) + fabs(L->s[2]);
     double p1 = fabs(L->p[0]) + fabs(L->p[1]) + fabs(L->p[2]);
-    double b = n[0] * L->s[0] + n[1] * L->s[1] + n[2] * L->s[2];
-    double err = 2 * (8 * UNIT * (P->dmax + p1) + fabs(t) * 8 * UNIT * s1) / fabs(b) +
-                 2 * UNIT * fabs(t);
-    return err <= 1e-12 * fmax(1.0, fabs(t));
+    double b = fabs(n[0] * L->s[0] + n[1] * L->s[1] + n[2] * L->s[2]), at = fabs(t);
+    return 2 * (8 * UNIT * (P->dmax + p1) + at * 8 * UNIT * s1) + 2 * UNIT * at * b <=
+           1e-12 * fmax(1.0, at) * b;
 }
 
 static int finish(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L,
@@ -700,22 +716,28 @@ static int finish(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_l
 /* Certified miss when the query stays outside the bounding sphere. */
 static int outside_sphere(const fsp_clip_poly *P, const fsp_clip_line *L)
 {
-    double w[3], ss, tc, d2 = 0, r;
+    double w[3], ss, ws, ww, r2;
     int i;
     ss = L->s[0] * L->s[0] + L->s[1] * L->s[1] + L->s[2] * L->s[2];
     for (i = 0; i < 3; i++)
         w[i] = P->c[i] - L->p[i];
-    tc = (w[0] * L->s[0] + w[1] * L->s[1] + w[2] * L->s[2]) / ss;
-    if (tc < L->t0)
-        tc = L->t0;
-    if (tc > L->t1)
-        tc = L->t1;
-    for (i = 0; i < 3; i++) {
-        double e = L->p[i] + tc * L->s[i] - P->c[i];
-        d2 += e * e;
+    ws = w[0] * L->s[0] + w[1] * L->s[1] + w[2] * L->s[2];
+    ww = w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
+    r2 = P->radius * P->radius * (1 + 1e-6);
+    if (L->t0 == -INFINITY && L->t1 == INFINITY) /* |w x s|^2 > r^2 |s|^2, no division */
+        return ww * ss - ws * ws > r2 * ss + 16 * UNIT * ww * ss;
+    {
+        double tc = ws / ss, d2 = 0;
+        if (tc < L->t0)
+            tc = L->t0;
+        if (tc > L->t1)
+            tc = L->t1;
+        for (i = 0; i < 3; i++) {
+            double e = L->p[i] + tc * L->s[i] - P->c[i];
+            d2 += e * e;
+        }
+        return d2 > r2 * (1 + 1e-6) + 16 * UNIT * (ww + tc * tc * ss);
     }
-    r = P->radius * (1 + 1e-9);
-    return d2 > r * r;
 }
 
 /* ------------------------------------------------------ 1. Cyrus–Beck, textbook */
@@ -757,43 +779,48 @@ int fsp_clip_cyrus_beck(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_
 
 /* ------------------------------------- 2. Cyrus–Beck, structure of arrays, early exit */
 
+/* Both SIMD paths keep, per lane, the best entry a/b and exit a/b as fractions (no
+ * division in the loop): a/b > ae/be with b, be < 0 is a·be > ae·b, and a/b < ax/bx with
+ * b, bx > 0 is a·bx < ax·b. Lanes start at 1/-0 = -inf and 1/+0 = +inf. */
 static int cb_portable(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L,
                        const qbounds *q)
 {
-    double te[4], tx[4];
-    int je[4], jx[4], k, j, flag = 0, par = 0, best_e = 0, best_x = 0;
+    double ae[4], be[4], ax[4], bx[4], te[4], tx[4];
+    int je[4], jx[4], k, j, flag = 0, par = 0, stop = 0, best_e = 0, best_x = 0;
     const double px = L->p[0], py = L->p[1], pz = L->p[2];
     const double sx = L->s[0], sy = L->s[1], sz = L->s[2];
+    const double t1g = L->t1 + q->gap, t0g = L->t0 - q->gap;
     for (k = 0; k < 4; k++) {
-        te[k] = -INFINITY;
-        tx[k] = INFINITY;
+        ae[k] = ax[k] = 1;
+        be[k] = -0.0;
+        bx[k] = 0.0;
         je[k] = jx[k] = -1;
     }
     for (j = 0; j < P->nf4; j += 4) {
-        double emax, xmin;
         for (k = 0; k < 4; k++) {
             double a = P->nd[j + k] - (P->nx[j + k] * px + P->ny[j + k] * py + P->nz[j + k] * pz);
             double b = P->nx[j + k] * sx + P->ny[j + k] * sy + P->nz[j + k] * sz;
-            double t = a / b;
+            int ent = (b < 0) & (a * be[k] > ae[k] * b), ext = (b > 0) & (a * bx[k] < ax[k] * b);
             flag |= (fabs(b) < q->bth) & (fabs(a) < q->ath);
             par |= (b == 0) & (a < 0);
-            if (b < 0 && t > te[k]) {
-                te[k] = t;
-                je[k] = j + k;
-            }
-            if (b > 0 && t < tx[k]) {
-                tx[k] = t;
-                jx[k] = j + k;
-            }
+            ae[k] = ent ? a : ae[k];
+            be[k] = ent ? b : be[k];
+            je[k] = ent ? j + k : je[k];
+            ax[k] = ext ? a : ax[k];
+            bx[k] = ext ? b : bx[k];
+            jx[k] = ext ? j + k : jx[k];
+            stop |= (ae[k] * bx[k] - ax[k] * be[k] < q->gap * be[k] * bx[k]) |
+                    (ae[k] < t1g * be[k]) | (ax[k] < t0g * bx[k]);
         }
-        if (flag)
-            return exact_query(res, P, L);
-        if (par)
+        if (flag | par | stop) {
+            if (flag)
+                return exact_query(res, P, L);
             return miss(res);
-        emax = fmax(fmax(te[0], te[1]), fmax(te[2], te[3]));
-        xmin = fmin(fmin(tx[0], tx[1]), fmin(tx[2], tx[3]));
-        if (emax - xmin > q->gap || emax - L->t1 > q->gap || L->t0 - xmin > q->gap)
-            return miss(res);
+        }
+    }
+    for (k = 0; k < 4; k++) {
+        te[k] = ae[k] / be[k];
+        tx[k] = ax[k] / bx[k];
     }
     for (k = 1; k < 4; k++) {
         if (te[k] > te[best_e])
@@ -818,12 +845,12 @@ __attribute__((target("avx2,fma"))) static int cb_avx2(fsp_clip_result *res,
     const __m256d gap = _mm256_set1_pd(q->gap), zero = _mm256_setzero_pd();
     const __m256d absmask = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fffffffffffffffLL));
     const __m256d four = _mm256_set1_pd(4.0);
-    const __m256d t0 = _mm256_set1_pd(L->t0), t1 = _mm256_set1_pd(L->t1);
-    __m256d te = _mm256_set1_pd(-INFINITY), tx = _mm256_set1_pd(INFINITY);
+    const __m256d t1g = _mm256_set1_pd(L->t1 + q->gap), t0g = _mm256_set1_pd(L->t0 - q->gap);
+    __m256d ae = _mm256_set1_pd(1), be = _mm256_set1_pd(-0.0), ax = ae, bx = zero;
     __m256d je = _mm256_set1_pd(-1), jx = je, idx = _mm256_set_pd(3, 2, 1, 0);
     __m256d bad = zero, par = zero;
     double e4[4], x4[4], ie[4], ix[4];
-    int j, k, be = 0, bx = 0;
+    int j, k, be_ = 0, bx_ = 0;
     for (j = 0; j < P->nf4; j += 4) {
         __m256d nx = _mm256_load_pd(P->nx + j), ny = _mm256_load_pd(P->ny + j);
         __m256d nz = _mm256_load_pd(P->nz + j), nd = _mm256_load_pd(P->nd + j);
@@ -832,14 +859,18 @@ __attribute__((target("avx2,fma"))) static int cb_avx2(fsp_clip_result *res,
                                                     _mm256_mul_pd(nz, pz)));
         __m256d b = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(nx, sx), _mm256_mul_pd(ny, sy)),
                                   _mm256_mul_pd(nz, sz));
-        __m256d t = _mm256_div_pd(a, b);
         __m256d ent = _mm256_and_pd(_mm256_cmp_pd(b, zero, _CMP_LT_OQ),
-                                    _mm256_cmp_pd(t, te, _CMP_GT_OQ));
+                                    _mm256_cmp_pd(_mm256_mul_pd(a, be), _mm256_mul_pd(ae, b),
+                                                  _CMP_GT_OQ));
         __m256d ext = _mm256_and_pd(_mm256_cmp_pd(b, zero, _CMP_GT_OQ),
-                                    _mm256_cmp_pd(t, tx, _CMP_LT_OQ));
-        te = _mm256_blendv_pd(te, t, ent);
+                                    _mm256_cmp_pd(_mm256_mul_pd(a, bx), _mm256_mul_pd(ax, b),
+                                                  _CMP_LT_OQ));
+        __m256d m;
+        ae = _mm256_blendv_pd(ae, a, ent);
+        be = _mm256_blendv_pd(be, b, ent);
         je = _mm256_blendv_pd(je, idx, ent);
-        tx = _mm256_blendv_pd(tx, t, ext);
+        ax = _mm256_blendv_pd(ax, a, ext);
+        bx = _mm256_blendv_pd(bx, b, ext);
         jx = _mm256_blendv_pd(jx, idx, ext);
         bad = _mm256_or_pd(bad, _mm256_and_pd(
                                     _mm256_cmp_pd(_mm256_and_pd(b, absmask), bth, _CMP_LT_OQ),
@@ -848,29 +879,27 @@ __attribute__((target("avx2,fma"))) static int cb_avx2(fsp_clip_result *res,
                                               _mm256_cmp_pd(a, zero, _CMP_LT_OQ)));
         idx = _mm256_add_pd(idx, four);
         /* Early exit: within a lane the entry passed the exit, or left [t0, t1]. */
-        {
-            __m256d m = _mm256_or_pd(
-                _mm256_cmp_pd(_mm256_sub_pd(te, tx), gap, _CMP_GT_OQ),
-                _mm256_or_pd(_mm256_cmp_pd(_mm256_sub_pd(te, t1), gap, _CMP_GT_OQ),
-                             _mm256_cmp_pd(_mm256_sub_pd(t0, tx), gap, _CMP_GT_OQ)));
-            if (_mm256_movemask_pd(_mm256_or_pd(_mm256_or_pd(m, par), bad))) {
-                if (_mm256_movemask_pd(bad))
-                    return exact_query(res, P, L);
-                return miss(res);
-            }
+        m = _mm256_cmp_pd(_mm256_sub_pd(_mm256_mul_pd(ae, bx), _mm256_mul_pd(ax, be)),
+                          _mm256_mul_pd(gap, _mm256_mul_pd(be, bx)), _CMP_LT_OQ);
+        m = _mm256_or_pd(m, _mm256_cmp_pd(ae, _mm256_mul_pd(t1g, be), _CMP_LT_OQ));
+        m = _mm256_or_pd(m, _mm256_cmp_pd(ax, _mm256_mul_pd(t0g, bx), _CMP_LT_OQ));
+        if (_mm256_movemask_pd(_mm256_or_pd(_mm256_or_pd(m, par), bad))) {
+            if (_mm256_movemask_pd(bad))
+                return exact_query(res, P, L);
+            return miss(res);
         }
     }
-    _mm256_storeu_pd(e4, te);
-    _mm256_storeu_pd(x4, tx);
+    _mm256_storeu_pd(e4, _mm256_div_pd(ae, be));
+    _mm256_storeu_pd(x4, _mm256_div_pd(ax, bx));
     _mm256_storeu_pd(ie, je);
     _mm256_storeu_pd(ix, jx);
     for (k = 1; k < 4; k++) {
-        if (e4[k] > e4[be])
-            be = k;
-        if (x4[k] < x4[bx])
-            bx = k;
+        if (e4[k] > e4[be_])
+            be_ = k;
+        if (x4[k] < x4[bx_])
+            bx_ = k;
     }
-    return finish(res, P, L, q, e4[be], (int)ie[be], x4[bx], (int)ix[bx]);
+    return finish(res, P, L, q, e4[be_], (int)ie[be_], x4[bx_], (int)ix[bx_]);
 }
 
 static int have_avx2(void)
@@ -966,7 +995,8 @@ static void make_duals(duals *D, const fsp_clip_poly *P, const fsp_clip_line *L)
 
 static double sig(const double u[3], double o, const fsp_clip_poly *P, int v)
 {
-    return u[0] * P->vx[v] + u[1] * P->vy[v] + u[2] * P->vz[v] - o;
+    const fsp_real *x = P->va + 4 * v;
+    return u[0] * x[0] + u[1] * x[1] + u[2] * x[2] - o;
 }
 
 /* σ2 where edge a-b crosses σ1 = 0 (σ1 of a and b on different sides); symmetric in a, b. */
@@ -1102,41 +1132,84 @@ int fsp_clip_dual_plane_cut(fsp_clip_result *res, const fsp_clip_poly *P,
 
 /* ------------------------------------------------------- 5. walk along the section */
 
+/* Walks the section polygon from the crossing half-edge h (σ2 value x there) into facet
+ * cfacet[h] and on through the crossing edges, until a facet whose two crossings have
+ * σ2 of opposite signs: returns that facet; -1 when back at h with none; -2 when a
+ * decision is too close (the caller goes exact). */
+static int section_walk(const fsp_clip_poly *P, const duals *D, int h, double x)
+{
+    const double delta = D->delta;
+    int h0 = h, steps;
+    for (steps = 0; steps <= P->ni; steps++) {
+        int g = P->cnext[h], a = P->fv[g], b;
+        double s1a = sig(D->u1, D->o1, P, a), s1b, s2a, s2b, xg;
+        for (;;) {
+            if (g == h)
+                return -2; /* no second crossing: inconsistent */
+            b = P->fv[P->cnext[g]];
+            s1b = sig(D->u1, D->o1, P, b);
+            if ((s1a >= 0) != (s1b >= 0))
+                break;
+            g = P->cnext[g];
+            a = b;
+            s1a = s1b;
+        }
+        s2a = sig(D->u2, D->o2, P, a);
+        s2b = sig(D->u2, D->o2, P, b);
+        if ((fabs(s1a) < delta && fabs(s2a) < delta) || (fabs(s1b) < delta && fabs(s2b) < delta))
+            return -2; /* a vertex on the line */
+        xg = crossing(s1a, s2a, s1b, s2b);
+        if (fabs(xg) < delta)
+            return -2;
+        if ((x > 0) != (xg > 0))
+            return P->cfacet[h];
+        x = xg;
+        h = P->twin[g];
+        if (h == h0)
+            return -1;
+    }
+    return -2;
+}
+
 int fsp_clip_walk(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L)
 {
     duals D;
-    int i, v, h, h0, g, f, steps, found[2], nfound = 0, cls;
-    double sv, x;
-    double delta;
+    int i, v, h, h0, steps, fa, fb, far_side;
+    double sv, x, delta, sg;
     assert(res && P);
     check_line(L);
     if (is_point(L))
         return exact_query(res, P, L);
     if (outside_sphere(P, L))
         return miss(res);
-    /* ρ1 through the line and the centroid: it always cuts the polyhedron. */
     make_duals(&D, P, L);
     delta = D.delta;
-    v = P->seeds[0];
-    sv = sig(D.u1, D.o1, P, v);
-    for (i = 1; i < P->nseeds; i++) {
-        double s = sig(D.u1, D.o1, P, P->seeds[i]);
-        if (fabs(s) < fabs(sv)) {
-            sv = s;
-            v = P->seeds[i];
+    /* Start near ρ1 on the far side of the line from the centroid: that arc of the section
+     * is the shorter one, and both facets the line crosses end it. */
+    sg = D.u2[0] * P->g[0] + D.u2[1] * P->g[1] + D.u2[2] * P->g[2] - D.o2;
+    v = -1;
+    sv = 0;
+    for (far_side = 1; far_side >= 0 && v < 0; far_side--)
+        for (i = 0; i < P->nseeds; i++) {
+            int w = P->seeds[i];
+            double s = sig(D.u1, D.o1, P, w);
+            if (far_side && sig(D.u2, D.o2, P, w) * sg >= 0)
+                continue;
+            if (v < 0 || fabs(s) < fabs(sv)) {
+                sv = s;
+                v = w;
+            }
         }
-    }
     /* Descend |σ1| over the vertex graph until an edge crosses ρ1 (a linear function has
      * no local minimum on a convex polyhedron other than the global one). */
     for (steps = 0;; steps++) {
-        int best = -1, hb = -1;
+        int best = -1, hb = -1, cls = sv >= 0;
         double bs = fabs(sv);
         if (steps > P->nv)
             return exact_query(res, P, L);
-        cls = sv >= 0;
         h = h0 = P->vcorner[v];
         do {
-            int w = P->fv[corner_next(P, h)];
+            int w = P->fv[P->cnext[h]];
             double sw = sig(D.u1, D.o1, P, w);
             if ((sw >= 0) != cls) {
                 hb = h;
@@ -1147,7 +1220,7 @@ int fsp_clip_walk(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_l
                 bs = fabs(sw);
                 best = w;
             }
-            h = P->twin[corner_prev(P, h)];
+            h = P->twin[P->cprev[h]];
         } while (h != h0);
         if (best == -2) {
             h = hb;
@@ -1161,9 +1234,8 @@ int fsp_clip_walk(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_l
         v = best;
         sv = sig(D.u1, D.o1, P, v);
     }
-    /* Walk around the section polygon: facet by facet through the crossing edges. */
     {
-        int a = P->fv[h], b = P->fv[corner_next(P, h)];
+        int a = P->fv[h], b = P->fv[P->cnext[h]];
         double s1a = sig(D.u1, D.o1, P, a), s2a = sig(D.u2, D.o2, P, a);
         double s1b = sig(D.u1, D.o1, P, b), s2b = sig(D.u2, D.o2, P, b);
         if ((fabs(s1a) < delta && fabs(s2a) < delta) || (fabs(s1b) < delta && fabs(s2b) < delta))
@@ -1172,47 +1244,17 @@ int fsp_clip_walk(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_l
     }
     if (fabs(x) < delta)
         return exact_query(res, P, L);
-    h0 = h;
-    for (steps = 0; steps <= P->ni; steps++) {
-        double xg = 0, s1a, s1b;
-        int a, b;
-        f = P->cfacet[h];
-        g = corner_next(P, h);
-        a = P->fv[g];
-        s1a = sig(D.u1, D.o1, P, a);
-        for (;;) {
-            if (g == h)
-                return exact_query(res, P, L); /* no second crossing: inconsistent */
-            b = P->fv[corner_next(P, g)];
-            s1b = sig(D.u1, D.o1, P, b);
-            if ((s1a >= 0) != (s1b >= 0))
-                break;
-            g = corner_next(P, g);
-            a = b;
-            s1a = s1b;
-        }
-        {
-            double s2a = sig(D.u2, D.o2, P, a), s2b = sig(D.u2, D.o2, P, b);
-            if ((fabs(s1a) < delta && fabs(s2a) < delta) ||
-                (fabs(s1b) < delta && fabs(s2b) < delta))
-                return exact_query(res, P, L); /* a vertex on the line */
-            xg = crossing(s1a, s2a, s1b, s2b);
-        }
-        if (fabs(xg) < delta)
-            return exact_query(res, P, L);
-        if ((x > 0) != (xg > 0)) {
-            found[nfound++] = f;
-            if (nfound == 2)
-                return dual_finish(res, P, L, found[0], found[1]);
-        }
-        x = xg;
-        h = P->twin[g];
-        if (h == h0)
-            break;
-    }
-    if (nfound == 0 && h == h0)
+    /* One way round to the first facet, then the other way from the start to the second:
+     * together the arc of the section that holds the start. */
+    fa = section_walk(P, &D, h, x);
+    if (fa == -1)
         return miss(res);
-    return exact_query(res, P, L);
+    if (fa < 0)
+        return exact_query(res, P, L);
+    fb = section_walk(P, &D, P->twin[h], x);
+    if (fb < 0 || fb == fa)
+        return exact_query(res, P, L);
+    return dual_finish(res, P, L, fa, fb);
 }
 
 /* ------------------------------------------------------------------ dispatching */

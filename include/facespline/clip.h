@@ -131,6 +131,8 @@ size_t fsp_clip_workspace_size(int nvertices, int nfacets, int nindices);
  *   FSP_E_NOT_CONVEX    a vertex outside a neighbouring facet's plane by more than the
  *                       tolerance (with V - E + F = 2 and outward planes this local test
  *                       implies global convexity).
+ * Where one facet is at fault diag->field names it ("facet 12", 0-based, in the order of
+ * poly), so a tool can point at the facet's line in a file.
  * On failure *out is left unchanged. `desc` may be NULL. */
 fsp_result fsp_clip_build(fsp_clip_poly **out, const fsp_polyhedron *poly,
                           const fsp_clip_desc *desc, void *work, size_t work_size,
