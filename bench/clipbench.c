@@ -265,12 +265,16 @@ static int sweep(const options *o)
                 long nd = kit_degenerate_lines(deg, (int)o->degenerate, &k, &rng), j;
                 tool_progress p;
                 tool_progress_begin(&p, (int)(nl / 1000), o->quiet);
+                for (m = 0; m < NMETHODS; m++)
+                    hits[m] = 0;
                 for (j = 0; j < nl + nd; j++) {
                     const fsp_clip_line *L = j < nl ? &lines[j] : &deg[j - nl];
                     fsp_clip_result want, res;
                     kit_oracle(&want, k.clip, L);
                     for (m = 0; m < NMETHODS; m++) {
                         fsp_clip_run(&res, (fsp_clip_method)m, k.clip, L, k.scratch);
+                        if (j < nl)
+                            hits[m] += res.hit;
                         if (kit_mismatch(&res, &want, k.clip, L)) {
                             if (bad[m] < 3)
                                 tool_error("mismatch: %s %c%d line %ld: hit %d t %.17g %.17g, "
@@ -501,8 +505,8 @@ static int user_data(const options *o)
             fsp_clip_run(&res, (fsp_clip_method)m, clip, &lines[i], scratch);
             if (res.hit)
                 fprintf(f, "%s,%d,1,%.17g,%.17g,%d,%d\n",
-                        fsp_clip_method_name((fsp_clip_method)m), line_no[i], res.t_in,
-                        res.t_out, res.facet_in, res.facet_out);
+                        fsp_clip_method_name((fsp_clip_method)m), line_no[i], res.t_in + 0.0,
+                        res.t_out + 0.0, res.facet_in, res.facet_out); /* + 0.0: no "-0" */
             else
                 fprintf(f, "%s,%d,0,nan,nan,-1,-1\n", fsp_clip_method_name((fsp_clip_method)m),
                         line_no[i]);
@@ -512,8 +516,8 @@ static int user_data(const options *o)
             fsp_clip_result res;
             fsp_clip_exact(&res, clip, &lines[i]);
             if (res.hit)
-                fprintf(f, "exact,%d,1,%.17g,%.17g,%d,%d\n", line_no[i], res.t_in, res.t_out,
-                        res.facet_in, res.facet_out);
+                fprintf(f, "exact,%d,1,%.17g,%.17g,%d,%d\n", line_no[i], res.t_in + 0.0,
+                        res.t_out + 0.0, res.facet_in, res.facet_out);
             else
                 fprintf(f, "exact,%d,0,nan,nan,-1,-1\n", line_no[i]);
         }

@@ -429,6 +429,11 @@ static int kit_oracle_exact(fsp_clip_result *res, const fsp_clip_poly *P,
     int nf = fsp_clip_facets(P), j, K = 0, je = -1, jx = -1, lo_t0, hi_t1, i;
     bn A, B, Ae, Be, Ax, Bx;
     double q[4];
+    long double te = 0, tx = 0, ee = 0, ex = 0;
+    long double s1 = fabsl((long double)L->s[0]) + fabsl((long double)L->s[1]) +
+                     fabsl((long double)L->s[2]);
+    long double p1 = fabsl((long double)L->p[0]) + fabsl((long double)L->p[1]) +
+                     fabsl((long double)L->p[2]);
     for (j = 0; j < nf; j++) {
         fsp_clip_plane(q, P, j);
         for (i = 0; i < 4; i++)
@@ -446,7 +451,19 @@ static int kit_oracle_exact(fsp_clip_result *res, const fsp_clip_poly *P,
     if (kit_shift_of(L->t1) > K)
         K = kit_shift_of(L->t1);
     for (j = 0; j < nf; j++) {
+        long double a, b, t, err;
         fsp_clip_plane(q, P, j);
+        /* A long double filter skips the big integers for planes that clearly lose. */
+        a = (long double)q[3] - ((long double)q[0] * L->p[0] + (long double)q[1] * L->p[1] +
+                                 (long double)q[2] * L->p[2]);
+        b = (long double)q[0] * L->s[0] + (long double)q[1] * L->s[1] +
+            (long double)q[2] * L->s[2];
+        t = a / b;
+        err = fabsl(b) > 1e-12L * s1 ? 1e-16L * (1 + p1 + fabsl(t) * s1) / fabsl(b) : INFINITY;
+        if (b < 0 && je >= 0 && t + err < te - ee)
+            continue;
+        if (b > 0 && jx >= 0 && t - err > tx + ex)
+            continue;
         kit_exact_ab(&A, &B, q, L, K);
         if (bn_sign(&B) == 0) {
             if (bn_sign(&A) < 0)
@@ -456,11 +473,15 @@ static int kit_oracle_exact(fsp_clip_result *res, const fsp_clip_poly *P,
                 je = j;
                 Ae = A;
                 Be = B;
+                te = t;
+                ee = err;
             }
         } else if (jx < 0 || kit_frac_cmp(&A, &B, &Ax, &Bx) < 0) {
             jx = j;
             Ax = A;
             Bx = B;
+            tx = t;
+            ex = err;
         }
     }
     if (je < 0 && jx < 0) { /* s = 0: the point p is inside */

@@ -566,30 +566,80 @@ static int miss(fsp_clip_result *res)
     return 0;
 }
 
+/* Cyrus–Beck with exact decisions. Each plane is first judged in double with an error
+ * bound; only signs and comparisons too close for the bound are settled with expansions,
+ * and the final decisions (entry against exit, t0 and t1) always are. */
 static int exact_query(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L)
 {
     xab cur, ent, ext;
     int j, je = -1, jx = -1, szero = L->s[0] == 0 && L->s[1] == 0 && L->s[2] == 0;
     int lo_is_t0, hi_is_t1;
-    double t_lo, t_hi;
+    double t_lo, t_hi, te = 0, tx = 0, ee = 0, ex = 0;
+    double s1 = fabs(L->s[0]) + fabs(L->s[1]) + fabs(L->s[2]);
+    double p1 = fabs(L->p[0]) + fabs(L->p[1]) + fabs(L->p[2]);
+    double ea = 8 * UNIT * (P->dmax + p1), eb = 8 * UNIT * s1;
     for (j = 0; j < P->nf; j++) {
-        int sb;
-        exact_ab(&cur, P, j, L);
-        sb = exp_sign(cur.b, cur.nb);
+        const fsp_real *n = P->pl + 4 * j;
+        double a = n[3] - (n[0] * L->p[0] + n[1] * L->p[1] + n[2] * L->p[2]);
+        double b = n[0] * L->s[0] + n[1] * L->s[1] + n[2] * L->s[2], t, et;
+        int sb, have = 0, take;
+        if (b > eb)
+            sb = 1;
+        else if (b < -eb)
+            sb = -1;
+        else {
+            exact_ab(&cur, P, j, L);
+            have = 1;
+            sb = exp_sign(cur.b, cur.nb);
+        }
         if (sb == 0) {
+            if (a < -ea)
+                return miss(res);
+            if (a > ea)
+                continue;
             if (exp_sign(cur.a, cur.na) < 0)
                 return miss(res);
             continue;
         }
+        t = a / b;
+        et = fabs(b) > 2 * eb ? 2 * (ea + fabs(t) * eb) / fabs(b) + 2 * UNIT * fabs(t) : INFINITY;
         if (sb < 0) {
-            if (je < 0 || exact_cmp(&cur, &ent) > 0) {
+            if (je < 0 || t - et > te + ee)
+                take = 1;
+            else if (t + et < te - ee)
+                take = 0;
+            else {
+                if (!have)
+                    exact_ab(&cur, P, j, L);
+                have = 1;
+                take = exact_cmp(&cur, &ent) > 0;
+            }
+            if (take) {
+                if (!have)
+                    exact_ab(&cur, P, j, L);
                 ent = cur;
                 je = j;
+                te = t;
+                ee = et;
             }
         } else {
-            if (jx < 0 || exact_cmp(&cur, &ext) < 0) {
+            if (jx < 0 || t + et < tx - ex)
+                take = 1;
+            else if (t - et > tx + ex)
+                take = 0;
+            else {
+                if (!have)
+                    exact_ab(&cur, P, j, L);
+                have = 1;
+                take = exact_cmp(&cur, &ext) < 0;
+            }
+            if (take) {
+                if (!have)
+                    exact_ab(&cur, P, j, L);
                 ext = cur;
                 jx = j;
+                tx = t;
+                ex = et;
             }
         }
     }

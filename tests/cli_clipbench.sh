@@ -1,0 +1,89 @@
+#!/bin/sh
+# tests/cli_clipbench.sh — clipbench --polyhedron FILE.obj --lines FILE on a cube with
+# hand-computed answers, and the refusal (exit 1, file and line named) of bad OBJ files.
+B=${BUILD:-build}
+CB="$B/clipbench"
+t=$(mktemp -d)
+trap 'rm -rf "$t"' EXIT
+st=0
+ok() { echo "ok $1"; }
+bad() { echo "not ok $1${2:+: $2}"; st=1; }
+
+if [ ! -x "$CB" ]; then echo "skip clipbench (not built)"; exit 0; fi
+
+cat > "$t/cube.obj" <<'OBJ'
+# the cube [-1, 1]^3, faces counter-clockwise from outside
+v -1 -1 -1
+v 1 -1 -1
+v 1 1 -1
+v -1 1 -1
+v -1 -1 1
+v 1 -1 1
+v 1 1 1
+v -1 1 1
+f 1 5 8 4
+f 2 3 7 6
+f 1 2 6 5
+f 4 8 7 3
+f 1 4 3 2
+f 5 6 7 8
+OBJ
+printf '%s\r\n' '# px py pz dx dy dz [t0 t1]' '-5 0.25 -0.5 1 0 0' '-5 3 0 1 0 0' \
+  '0 0 0 1 0 0 -0.5 0.5' '' '1 1 1 1 1 -1' > "$t/lines.txt"
+
+if "$CB" --polyhedron "$t/cube.obj" --lines "$t/lines.txt" > "$t/out.csv" 2> "$t/err"; then
+  ok clipbench_polyhedron_runs
+else
+  bad clipbench_polyhedron_runs "$(cat "$t/err")"
+fi
+head -n 1 "$t/out.csv" | grep -qx 'method,line,hit,t_in,t_out,facet_in,facet_out' \
+  && ok clipbench_polyhedron_header || bad clipbench_polyhedron_header
+# 4 lines x 5 methods + header
+[ "$(wc -l < "$t/out.csv")" -eq 21 ] && ok clipbench_polyhedron_row_per_line_and_method \
+  || bad clipbench_polyhedron_row_per_line_and_method "$(wc -l < "$t/out.csv") rows"
+# Hand-computed: line 2 of the file enters face 0 (-x) at t = 4 and leaves face 1 at 6.
+n=$(grep -c ',2,1,4,6,0,1$' "$t/out.csv")
+[ "$n" -eq 5 ] && ok clipbench_polyhedron_through_line || bad clipbench_polyhedron_through_line "$n of 5"
+n=$(grep -c ',3,0,nan,nan,-1,-1$' "$t/out.csv")
+[ "$n" -eq 5 ] && ok clipbench_polyhedron_miss || bad clipbench_polyhedron_miss "$n of 5"
+n=$(grep -c ',4,1,-0.5,0.5,-1,-1$' "$t/out.csv")
+[ "$n" -eq 5 ] && ok clipbench_polyhedron_segment_inside || bad clipbench_polyhedron_segment_inside "$n of 5"
+n=$(grep -c ',6,1,0,0,' "$t/out.csv")
+[ "$n" -eq 5 ] && ok clipbench_polyhedron_vertex_touch || bad clipbench_polyhedron_vertex_touch "$n of 5"
+"$CB" --polyhedron "$t/cube.obj" --lines "$t/lines.txt" --method walk --csv "$t/w.csv" \
+  && [ "$(grep -c '^walk,' "$t/w.csv")" -eq 4 ] && [ "$(wc -l < "$t/w.csv")" -eq 5 ] \
+  && ok clipbench_polyhedron_one_method || bad clipbench_polyhedron_one_method
+
+# expect_fail NAME FILE PATTERN: exit 1 and a message naming FILE and matching PATTERN.
+expect_fail() {
+  "$CB" --polyhedron "$2" --lines "$t/lines.txt" > "$t/o" 2> "$t/e"; rc=$?
+  if [ $rc -eq 1 ] && grep -q "$3" "$t/e"; then ok "$1"; else bad "$1" "rc $rc: $(cat "$t/e")"; fi
+}
+sed '$d' "$t/cube.obj" > "$t/open.obj"
+expect_fail clipbench_open_obj "$t/open.obj" "open.obj:[0-9]*: face [0-9]*: .*not closed"
+sed 's/^v 1 1 1$/v 0.5 0.5 0.5/' "$t/cube.obj" > "$t/dent.obj"
+expect_fail clipbench_nonplanar_obj "$t/dent.obj" "dent.obj:1[0-9]: face [0-9]*: .*off the plane"
+sed 's/^f 2 3 7 6$/f 2 6 7 3/' "$t/cube.obj" > "$t/wind.obj"
+expect_fail clipbench_winding_obj "$t/wind.obj" "wind.obj:1[0-9]: face [0-9]*:.*winding"
+sed 's/^f 5 6 7 8$/f 5 6 7 9/' "$t/cube.obj" > "$t/range.obj"
+expect_fail clipbench_index_out_of_range "$t/range.obj" "range.obj:15: f: .*does not exist"
+sed 's/^v 1 1 -1$/v 1 nan -1/' "$t/cube.obj" > "$t/nan.obj"
+expect_fail clipbench_nan_obj "$t/nan.obj" "nan.obj:4: v: .*not finite"
+printf 'v 0 0 0\nv 1 0 0 junk\n' > "$t/junk.obj"
+expect_fail clipbench_trailing_garbage "$t/junk.obj" "junk.obj:2: v: "
+: > "$t/empty.obj"
+expect_fail clipbench_empty_obj "$t/empty.obj" "empty.obj.*no vertex"
+expect_fail clipbench_missing_obj "$t/nothere.obj" "nothere.obj: No such file"
+printf '0 0 0 1 0\n' > "$t/badlines.txt"
+"$CB" --polyhedron "$t/cube.obj" --lines "$t/badlines.txt" > "$t/o" 2> "$t/e"
+[ $? -eq 1 ] && grep -q "badlines.txt:1: expected 6 numbers" "$t/e" && ok clipbench_bad_lines_file \
+  || bad clipbench_bad_lines_file "$(cat "$t/e")"
+"$CB" --hits sometimes > "$t/o" 2> "$t/e"
+[ $? -eq 2 ] && ok clipbench_usage_error || bad clipbench_usage_error
+# A tiny sweep: CSV columns and the SVG.
+"$CB" --family T --sizes 4,8 --lines 200 --time-lines 100 --repeats 1 --verify --degenerate 90 \
+  --csv "$t/s.csv" --svg "$t/s.svg" --quiet > /dev/null 2> "$t/e" \
+  && head -n 1 "$t/s.csv" | grep -q '^method,family,facets,lines,hits,ns_per_line,ns_per_facet,mismatches' \
+  && [ "$(grep -c ',0,[0-9.]*$' "$t/s.csv")" -eq 10 ] && grep -q '</svg>' "$t/s.svg" \
+  && ok clipbench_sweep_csv_svg || bad clipbench_sweep_csv_svg "$(cat "$t/e")"
+exit $st
