@@ -166,7 +166,8 @@ fsp_result fsp_clip_build(fsp_clip_poly **out, const fsp_polyhedron *poly,
     for (f = 0; f < nf; f++) {
         int k = poly->facet_start[f + 1] - poly->facet_start[f];
         if (k < 3 || poly->facet_start[f + 1] > FSP_CLIP_MAX_INDICES)
-            return at_facet(f, diag, fsp_diag_fail(diag, k < 3 ? FSP_E_RANGE : FSP_E_TOO_LARGE, 0, "facet",
+            return at_facet(f, diag,
+                            fsp_diag_fail(diag, k < 3 ? FSP_E_RANGE : FSP_E_TOO_LARGE, 0, "facet",
                                  "facet %d has %d vertices", f, k));
     }
     ni = poly->facet_start[nf];
@@ -246,12 +247,14 @@ fsp_result fsp_clip_build(fsp_clip_poly **out, const fsp_polyhedron *poly,
             int a = P->fv[c], b = P->fv[corner_next(P, c)];
             unsigned h = hash2(a, b, hmask);
             if (a == b)
-                return at_facet(P->cfacet[c], diag, fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "facet",
+                return at_facet(P->cfacet[c], diag,
+                                fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "facet",
                                      "facet %d repeats vertex %d", P->cfacet[c], a));
             while (hash[h] >= 0) {
                 int e = hash[h];
                 if (P->fv[e] == a && P->fv[corner_next(P, e)] == b)
-                    return at_facet(P->cfacet[c], diag, fsp_diag_fail(diag, FSP_E_ORIENTATION, 0, "facet",
+                    return at_facet(P->cfacet[c], diag,
+                                    fsp_diag_fail(diag, FSP_E_ORIENTATION, 0, "facet",
                                          "facets %d and %d both run edge %d-%d the same way "
                                          "(inconsistent winding)",
                                          P->cfacet[e], P->cfacet[c], a, b));
@@ -274,7 +277,8 @@ fsp_result fsp_clip_build(fsp_clip_poly **out, const fsp_polyhedron *poly,
                 h = (h + 1) & (unsigned)hmask;
             }
             if (P->twin[c] < 0)
-                return at_facet(P->cfacet[c], diag, fsp_diag_fail(diag, FSP_E_NOT_CLOSED, 0, "facet",
+                return at_facet(P->cfacet[c], diag,
+                                fsp_diag_fail(diag, FSP_E_NOT_CLOSED, 0, "facet",
                                      "edge %d-%d of facet %d has no opposite facet", a, b,
                                      P->cfacet[c]));
         }
@@ -316,8 +320,9 @@ fsp_result fsp_clip_build(fsp_clip_poly **out, const fsp_polyhedron *poly,
         }
         len = sqrt(nw[0] * nw[0] + nw[1] * nw[1] + nw[2] * nw[2]);
         if (!(len > 1e-300) || len < 1e-14 * scale * scale)
-            return at_facet(f, diag, fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "facet", "facet %d has zero area",
-                                 f));
+            return at_facet(f, diag,
+                            fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "facet",
+                                          "facet %d has zero area", f));
         if (poly->planes) {
             const fsp_real *q = poly->planes + 4 * f;
             fsp_real ql = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]);

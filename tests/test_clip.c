@@ -68,7 +68,9 @@ static void expect_all(const kit_poly *k, const fsp_clip_line *L, int hit, doubl
         fsp_clip_result r, o;
         test_poison(&r, sizeof r);
         if (fsp_clip_run(&r, (fsp_clip_method)m, k->clip, L, k->scratch) != hit)
-            fail_msg("%s: hit %d, want %d (line %g %g %g + t %g %g %g)", fsp_clip_method_name((fsp_clip_method)m), r.hit, hit, L->p[0], L->p[1], L->p[2], L->s[0], L->s[1], L->s[2]);
+            fail_msg("%s: hit %d, want %d (line %g %g %g + t %g %g %g)",
+                     fsp_clip_method_name((fsp_clip_method)m), r.hit, hit, L->p[0], L->p[1],
+                     L->p[2], L->s[0], L->s[1], L->s[2]);
         assert_int_equal(r.hit, hit);
         if (hit) {
             assert_near(r.t_in, tin, 1e-12);
@@ -83,7 +85,8 @@ static void expect_all(const kit_poly *k, const fsp_clip_line *L, int hit, doubl
         }
         kit_oracle(&o, k->clip, L);
         if (kit_mismatch(&r, &o, k->clip, L))
-            fail_msg("method %s disagrees with the oracle", fsp_clip_method_name((fsp_clip_method)m));
+            fail_msg("method %s disagrees with the oracle",
+                     fsp_clip_method_name((fsp_clip_method)m));
     }
 }
 
