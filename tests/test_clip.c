@@ -406,6 +406,10 @@ static void bad_data_gives_its_code(void **state)
     assert_int_equal((int)fsp_clip_workspace_size(8, FSP_CLIP_MAX_FACETS + 1, 24), 0);
     p.nfacets = 3;
     assert_result(fsp_clip_build(&out, &p, NULL, small, sizeof small, &d), FSP_E_NOT_CLOSED, &d);
+    p.nfacets = 6;
+    p.nvertices = FSP_CLIP_MAX_VERTICES + 1; /* refused before the arrays are read */
+    assert_result(fsp_clip_build(&out, &p, NULL, small, sizeof small, &d), FSP_E_TOO_LARGE, &d);
+    assert_null(out);
 }
 
 static void method_names_are_the_csv_names(void **state)

@@ -1,4 +1,5 @@
 /* tests/test_mesh.c — the OBJ reader and its bad-input table. */
+#include <stdlib.h>
 #include <string.h>
 
 #include "testutil.h"
@@ -140,7 +141,7 @@ static void obj_truncated_at_every_line_reports_that_line_or_reads(void **state)
     assert_int_equal(lines, 16);
 }
 
-static void obj_read_refuses_small_arrays_and_huge_counts_are_limited(void **state)
+static void obj_read_refuses_small_arrays(void **state)
 {
     fsp_obj_counts cap = { 8, 5, 24 }, got = { -1, -1, -1 };
     fsp_real v[24];
@@ -150,7 +151,26 @@ static void obj_read_refuses_small_arrays_and_huge_counts_are_limited(void **sta
     assert_result(fsp_obj_read(v, fs, fv, NULL, &got, &cap, cube, strlen(cube), &d),
                   FSP_E_BUFFER, &d);
     assert_int_equal(got.faces, -1);
-    assert_true(FSP_OBJ_MAX_INDICES >= FSP_OBJ_MAX_FACES);
+}
+
+/* One vertex more than FSP_OBJ_MAX_VERTICES is refused at the line that exceeds it. */
+static void obj_huge_vertex_count_is_too_large(void **state)
+{
+    const size_t n = (size_t)FSP_OBJ_MAX_VERTICES + 1, len = 8 * n;
+    char *b;
+    size_t i;
+    fsp_obj_counts c;
+    fsp_diag d;
+    (void)state;
+    if (getenv("FSP_SANITIZED"))
+        skip(); /* 4 million lines: the normal pass covers it */
+    b = malloc(len);
+    assert_non_null(b);
+    for (i = 0; i < n; i++)
+        memcpy(b + 8 * i, "v 0 0 0\n", 8);
+    assert_result(fsp_obj_count(&c, b, len, &d), FSP_E_TOO_LARGE, &d);
+    assert_int_equal(d.line, FSP_OBJ_MAX_VERTICES + 1);
+    free(b);
 }
 
 int main(void)
@@ -161,7 +181,8 @@ int main(void)
         cmocka_unit_test(obj_bad_inputs_give_their_code_and_line),
         cmocka_unit_test(obj_truncated_at_every_byte_is_safe),
         cmocka_unit_test(obj_truncated_at_every_line_reports_that_line_or_reads),
-        cmocka_unit_test(obj_read_refuses_small_arrays_and_huge_counts_are_limited),
+        cmocka_unit_test(obj_read_refuses_small_arrays),
+        cmocka_unit_test(obj_huge_vertex_count_is_too_large),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
