@@ -40,7 +40,10 @@
  * methods work in double precision with error bounds; when a decision is too close to
  * call (a line grazing a vertex or an edge, lying in a facet plane, a segment ending on
  * the surface) they hand the query to the exact path, so degenerate queries are slower,
- * never wrong.
+ * not wrong. The Cyrus–Beck methods need only floating-point error bounds; the vertex-based
+ * methods (dual-plane, walk) also rely on the vertices lying on their facets' planes, to
+ * within a margin of max(1e-9 x the largest coordinate, 1000 x the residual fsp_clip_build
+ * measures), and treat anything closer than that margin as too close to call.
  *
  * MEMORY. fsp_clip_build lays out everything the methods need (plane arrays for
  * vectorising, vertex arrays, facet adjacency) in a caller workspace of
