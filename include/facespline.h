@@ -15,5 +15,6 @@
 #include "facespline/mesh.h"
 #include "facespline/facs.h"
 #include "facespline/anim.h"
+#include "facespline/clip.h"
 
 #endif
