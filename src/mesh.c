@@ -82,6 +82,7 @@ static void finish(reader *rd)
     rd->m->ntriangles = rd->nt;
     rd->m->nfaces = rd->nf;
     rd->m->nindices = rd->ni;
+    rd->m->nvt = rd->nvt;
     rd->m->has_texcoords = rd->has_tc && (!rd->store || rd->m->texcoords);
     rd->m->has_colors = rd->has_col && (!rd->store || rd->m->colors);
 }
@@ -90,7 +91,37 @@ static void finish(reader *rd)
 static int fits(const fsp_mesh *m, const reader *rd)
 {
     return rd->nv <= m->max_vertices && (!m->triangles || rd->nt <= m->max_triangles) &&
-           (!m->face_start || (rd->nf <= m->max_faces && rd->ni <= m->max_indices));
+           (!m->face_start || (rd->nf <= m->max_faces && rd->ni <= m->max_indices)) &&
+           (!m->vt || rd->nvt <= m->max_vt);
+}
+
+typedef fsp_result (*pass_fn)(reader *rd, const char *buf, size_t len, fsp_diag *diag);
+
+/* Every reader: a pass that validates and counts, then, when the caller gave buffers
+ * that fit, a pass that stores. A failing read leaves the mesh untouched. */
+static fsp_result read_two_pass(fsp_mesh *mesh, const char *buf, size_t len, fsp_diag *diag,
+                                pass_fn pass)
+{
+    reader rd;
+    fsp_result r;
+    assert(mesh && (buf || len == 0));
+    memset(&rd, 0, sizeof rd);
+    rd.m = mesh;
+    if ((r = pass(&rd, buf, len, diag)) != FSP_OK)
+        return r;
+    if (mesh->positions) {
+        if (!fits(mesh, &rd))
+            return fsp_diag_fail(diag, FSP_E_BUFFER, 0, "mesh",
+                                 "the mesh has %d vertices, %d triangles, %d faces and %d texture coordinates",
+                                 rd.nv, rd.nt, rd.nf, rd.nvt);
+        memset(&rd, 0, sizeof rd);
+        rd.m = mesh;
+        rd.store = 1;
+        if ((r = pass(&rd, buf, len, diag)) != FSP_OK)
+            return r;
+    }
+    finish(&rd);
+    return FSP_OK;
 }
 
 /* ---- OBJ ---- */
@@ -249,27 +280,7 @@ static fsp_result obj_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
 
 fsp_result fsp_mesh_read_obj(fsp_mesh *mesh, const char *buf, size_t len, fsp_diag *diag)
 {
-    reader rd;
-    fsp_result r;
-    assert(mesh && (buf || len == 0));
-    memset(&rd, 0, sizeof rd);
-    rd.m = mesh;
-    if ((r = obj_pass(&rd, buf, len, diag)) != FSP_OK)
-        return r;
-    if (mesh->positions) {
-        if (!fits(mesh, &rd) || (mesh->vt && rd.nvt > mesh->max_vt))
-            return fsp_diag_fail(diag, FSP_E_BUFFER, 0, "mesh",
-                                 "the mesh has %d vertices, %d triangles, %d faces and %d texture coordinates",
-                                 rd.nv, rd.nt, rd.nf, rd.nvt);
-        memset(&rd, 0, sizeof rd);
-        rd.m = mesh;
-        rd.store = 1;
-        if ((r = obj_pass(&rd, buf, len, diag)) != FSP_OK)
-            return r;
-    }
-    finish(&rd);
-    mesh->nvt = rd.nvt;
-    return FSP_OK;
+    return read_two_pass(mesh, buf, len, diag, obj_pass);
 }
 
 /* ---- VTK legacy ASCII ---- */
@@ -534,25 +545,7 @@ static fsp_result vtk_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
 
 fsp_result fsp_mesh_read_vtk(fsp_mesh *mesh, const char *buf, size_t len, fsp_diag *diag)
 {
-    reader rd;
-    fsp_result r;
-    assert(mesh && (buf || len == 0));
-    memset(&rd, 0, sizeof rd);
-    rd.m = mesh;
-    if ((r = vtk_pass(&rd, buf, len, diag)) != FSP_OK)
-        return r;
-    if (mesh->positions) {
-        if (!fits(mesh, &rd))
-            return fsp_diag_fail(diag, FSP_E_BUFFER, 0, "mesh", "the mesh has %d vertices, %d triangles and %d faces",
-                                 rd.nv, rd.nt, rd.nf);
-        memset(&rd, 0, sizeof rd);
-        rd.m = mesh;
-        rd.store = 1;
-        if ((r = vtk_pass(&rd, buf, len, diag)) != FSP_OK)
-            return r;
-    }
-    finish(&rd);
-    return FSP_OK;
+    return read_two_pass(mesh, buf, len, diag, vtk_pass);
 }
 
 /* ---- virtual cylindrical scanner ---- */
@@ -1090,23 +1083,5 @@ static fsp_result ply_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
 
 fsp_result fsp_mesh_read_ply(fsp_mesh *mesh, const char *buf, size_t len, fsp_diag *diag)
 {
-    reader rd;
-    fsp_result r;
-    assert(mesh && (buf || len == 0));
-    memset(&rd, 0, sizeof rd);
-    rd.m = mesh;
-    if ((r = ply_pass(&rd, buf, len, diag)) != FSP_OK)
-        return r;
-    if (mesh->positions) {
-        if (!fits(mesh, &rd))
-            return fsp_diag_fail(diag, FSP_E_BUFFER, 0, "mesh", "the mesh has %d vertices, %d triangles and %d faces",
-                                 rd.nv, rd.nt, rd.nf);
-        memset(&rd, 0, sizeof rd);
-        rd.m = mesh;
-        rd.store = 1;
-        if ((r = ply_pass(&rd, buf, len, diag)) != FSP_OK)
-            return r;
-    }
-    finish(&rd);
-    return FSP_OK;
+    return read_two_pass(mesh, buf, len, diag, ply_pass);
 }
