@@ -7,19 +7,12 @@
 
 #include "testutil.h"
 
-static char *exact_copy(const char *s, size_t len)
-{
-    char *p = malloc(len ? len : 1);
-    assert_non_null(p);
-    memcpy(p, s, len);
-    return p;
-}
 
 /* Reads from a malloc'd buffer of exactly strlen(text) bytes, no NUL after it. */
 static fsp_result read_text(fsp_landmarks *lm, const char *text, fsp_diag *d)
 {
     size_t len = strlen(text);
-    char *buf = exact_copy(text, len);
+    char *buf = test_exact_copy(text, len);
     fsp_result r = fsp_landmarks_read(lm, buf, len, d);
     free(buf);
     return r;
@@ -103,7 +96,7 @@ static void landmarks_read_never_reads_past_an_unterminated_buffer(void **state)
     /* The buffer ends in the middle of "62.5": only "62" is the input. */
     static const char text[] = "facespline-landmarks 1\nright_eye 1 2\nleft_eye 1 4\n"
                                "right_mouth 3 2\nleft_mouth 3 62.5";
-    char *buf = exact_copy(text, sizeof text - 3);
+    char *buf = test_exact_copy(text, sizeof text - 3);
     fsp_landmarks lm;
     fsp_diag d;
     (void)state;
@@ -190,7 +183,7 @@ static void landmarks_read_rejects_every_truncation_at_a_line_end(void **state)
             continue;
         if (i + 1 == len)
             break;
-        prefix = exact_copy(good, i + 1);
+        prefix = test_exact_copy(good, i + 1);
         assert_result(fsp_landmarks_read(&lm, prefix, i + 1, &d), FSP_E_MISSING, &d);
         assert_string_equal(d.field, fsp_feature_name((fsp_feature)k));
         assert_int_equal(d.line, k + 1);
@@ -202,7 +195,7 @@ static void landmarks_read_rejects_every_truncation_at_a_line_end(void **state)
     {
         fsp_landmarks lm;
         fsp_diag d;
-        char *prefix = exact_copy(good, 10);
+        char *prefix = test_exact_copy(good, 10);
         assert_result(fsp_landmarks_read(&lm, prefix, 10, &d), FSP_E_MAGIC, &d);
         free(prefix);
     }
@@ -223,7 +216,7 @@ static void landmarks_write_then_read_gives_bit_identical_values(void **state)
             a.col[f] = trial % 5 ? test_rng_uniform(&rng, -1e9, 1e9) : (double)f;
         }
         assert_ok(fsp_landmarks_write(&a, test_buf_sink, &out), NULL);
-        buf = exact_copy(out.data, out.len);
+        buf = test_exact_copy(out.data, out.len);
         test_poison(&b, sizeof b);
         assert_ok(fsp_landmarks_read(&b, buf, out.len, &d), &d);
         assert_memory_equal(&a, &b, sizeof a);

@@ -10,72 +10,7 @@
 
 /* ---- building files line by line ---- */
 
-#define MAX_LINES 400
-typedef struct lines {
-    int n;
-    char s[MAX_LINES][320];
-} lines;
-static lines file_lines;
 
-static void lines_add(lines *l, const char *fmt, ...)
-{
-    va_list ap;
-    assert_true(l->n < MAX_LINES);
-    va_start(ap, fmt);
-    vsnprintf(l->s[l->n++], sizeof l->s[0], fmt, ap);
-    va_end(ap);
-}
-
-static void lines_set(lines *l, int i, const char *text)
-{
-    assert_true(i < l->n);
-    snprintf(l->s[i], sizeof l->s[0], "%s", text);
-}
-
-static void lines_insert(lines *l, int at, const char *text)
-{
-    assert_true(l->n < MAX_LINES && at <= l->n);
-    memmove(l->s[at + 1], l->s[at], sizeof l->s[0] * (size_t)(l->n - at));
-    l->n++;
-    lines_set(l, at, text);
-}
-
-static void lines_delete(lines *l, int at)
-{
-    assert_true(at < l->n);
-    memmove(l->s[at], l->s[at + 1], sizeof l->s[0] * (size_t)(l->n - at - 1));
-    l->n--;
-}
-
-/* The lines joined with `eol` after each, in a malloc'd buffer of exactly *len bytes
- * (no NUL after it, so an over-read is caught by AddressSanitizer). */
-static char *lines_join(const lines *l, const char *eol, size_t *len)
-{
-    size_t n = 0, k;
-    char *buf, *p;
-    int i;
-    for (i = 0; i < l->n; i++)
-        n += strlen(l->s[i]) + strlen(eol);
-    buf = malloc(n ? n : 1);
-    assert_non_null(buf);
-    for (i = 0, p = buf; i < l->n; i++) {
-        k = strlen(l->s[i]);
-        memcpy(p, l->s[i], k);
-        p += k;
-        memcpy(p, eol, strlen(eol));
-        p += strlen(eol);
-    }
-    *len = n;
-    return buf;
-}
-
-static char *exact_copy(const char *s, size_t len)
-{
-    char *p = malloc(len ? len : 1);
-    assert_non_null(p);
-    memcpy(p, s, len);
-    return p;
-}
 
 /* Control point (r, c) of the hand-made masks, exact in binary: the plane-like net
  * x = c - 7.5, y = 6 - r, z = (r mod 3) / 4, s = c / 16, t = r / 8. */
@@ -90,28 +25,28 @@ static double cpv(int r, int c, int i)
     }
 }
 
-#define CP_LINE(r, c) (5 + 16 * (r) + (c)) /* index of cp (r, c) in make_mask's lines */
+#define CP_LINE(r, c) (5 + 16 * (r) + (c)) /* index of cp (r, c) in make_mask's test_lines */
 
 /* Header (5 lines), then the 208 cp lines in row-major order. */
-static void make_mask(lines *l)
+static void make_mask(test_lines *l)
 {
     int r, c;
     l->n = 0;
-    lines_add(l, "facespline-mask 1");
-    lines_add(l, "order 4 4");
-    lines_add(l, "size 13 16");
-    lines_add(l, "knots-u 0 0 0 0 1 2 3 4 5 6 7 8 9 10 10 10 10");
-    lines_add(l, "knots-w 0 0 0 0 1 2 3 4 5 6 7 8 9 10 11 12 13 13 13 13");
+    test_lines_add(l, "facespline-mask 1");
+    test_lines_add(l, "order 4 4");
+    test_lines_add(l, "size 13 16");
+    test_lines_add(l, "knots-u 0 0 0 0 1 2 3 4 5 6 7 8 9 10 10 10 10");
+    test_lines_add(l, "knots-w 0 0 0 0 1 2 3 4 5 6 7 8 9 10 11 12 13 13 13 13");
     for (r = 0; r < 13; r++)
         for (c = 0; c < 16; c++)
-            lines_add(l, "cp %d %d %g %g %g %g %g", r, c, cpv(r, c, 0), cpv(r, c, 1),
+            test_lines_add(l, "cp %d %d %g %g %g %g %g", r, c, cpv(r, c, 0), cpv(r, c, 1),
                       cpv(r, c, 2), cpv(r, c, 3), cpv(r, c, 4));
 }
 
-static fsp_result read_lines(fsp_mask *m, const lines *l, const char *eol, fsp_diag *d)
+static fsp_result read_lines(fsp_mask *m, const test_lines *l, const char *eol, fsp_diag *d)
 {
     size_t len;
-    char *buf = lines_join(l, eol, &len);
+    char *buf = test_lines_join(l, eol, &len);
     fsp_result r = fsp_mask_read(m, buf, len, d);
     free(buf);
     return r;
@@ -159,9 +94,9 @@ static void mask_read_gives_the_control_points_of_a_hand_made_file(void **state)
     static fsp_mask m;
     fsp_diag d;
     (void)state;
-    make_mask(&file_lines);
+    make_mask(&test_file_lines);
     test_poison(&m, sizeof m);
-    assert_ok(read_lines(&m, &file_lines, "\n", &d), &d);
+    assert_ok(read_lines(&m, &test_file_lines, "\n", &d), &d);
     expect_hand_made_cps(&m);
     assert_int_equal(m.ntrims, 0);
     assert_string_equal(m.texture, "");
@@ -172,18 +107,18 @@ static void mask_read_gives_trims_and_texture(void **state)
     static fsp_mask m;
     fsp_diag d;
     (void)state;
-    make_mask(&file_lines);
-    lines_add(&file_lines, "trim eye 4");
-    lines_add(&file_lines, "3.5 4.5");
-    lines_add(&file_lines, "3.5 5.5");
-    lines_add(&file_lines, "10 13"); /* the domain's corner is inside [0,10] x [0,13] */
-    lines_add(&file_lines, "0 0");
-    lines_add(&file_lines, "texture textures/face.png");
-    lines_add(&file_lines, "trim m 3");
-    lines_add(&file_lines, "7 5");
-    lines_add(&file_lines, "6.75 6.5");
-    lines_add(&file_lines, "7 8");
-    assert_ok(read_lines(&m, &file_lines, "\n", &d), &d);
+    make_mask(&test_file_lines);
+    test_lines_add(&test_file_lines, "trim eye 4");
+    test_lines_add(&test_file_lines, "3.5 4.5");
+    test_lines_add(&test_file_lines, "3.5 5.5");
+    test_lines_add(&test_file_lines, "10 13"); /* the domain's corner is inside [0,10] x [0,13] */
+    test_lines_add(&test_file_lines, "0 0");
+    test_lines_add(&test_file_lines, "texture textures/face.png");
+    test_lines_add(&test_file_lines, "trim m 3");
+    test_lines_add(&test_file_lines, "7 5");
+    test_lines_add(&test_file_lines, "6.75 6.5");
+    test_lines_add(&test_file_lines, "7 8");
+    assert_ok(read_lines(&m, &test_file_lines, "\n", &d), &d);
     assert_int_equal(m.ntrims, 2);
     assert_string_equal(m.trims[0].name, "eye");
     assert_int_equal(m.trims[0].n, 4);
@@ -201,22 +136,22 @@ static void mask_read_accepts_cps_in_any_order_with_comments_and_blank_lines(voi
     fsp_diag d;
     int i;
     (void)state;
-    make_mask(&file_lines);
-    assert_ok(read_lines(&a, &file_lines, "\n", &d), &d);
-    for (i = 0; i < 104; i++) { /* reverse the cp lines */
+    make_mask(&test_file_lines);
+    assert_ok(read_lines(&a, &test_file_lines, "\n", &d), &d);
+    for (i = 0; i < 104; i++) { /* reverse the cp test_lines */
         char tmp[320];
-        memcpy(tmp, file_lines.s[5 + i], sizeof tmp);
-        memcpy(file_lines.s[5 + i], file_lines.s[212 - i], sizeof tmp);
-        memcpy(file_lines.s[212 - i], tmp, sizeof tmp);
+        memcpy(tmp, test_file_lines.s[5 + i], sizeof tmp);
+        memcpy(test_file_lines.s[5 + i], test_file_lines.s[212 - i], sizeof tmp);
+        memcpy(test_file_lines.s[212 - i], tmp, sizeof tmp);
     }
-    lines_insert(&file_lines, 1, "# comment");
-    lines_insert(&file_lines, 2, "");
-    lines_insert(&file_lines, 100, "   # indented comment");
-    strcat(file_lines.s[50], "   # a comment after an entry");
-    lines_add(&file_lines, "");
-    lines_add(&file_lines, "# end");
+    test_lines_insert(&test_file_lines, 1, "# comment");
+    test_lines_insert(&test_file_lines, 2, "");
+    test_lines_insert(&test_file_lines, 100, "   # indented comment");
+    strcat(test_file_lines.s[50], "   # a comment after an entry");
+    test_lines_add(&test_file_lines, "%s", "");
+    test_lines_add(&test_file_lines, "# end");
     test_poison(&b, sizeof b);
-    assert_ok(read_lines(&b, &file_lines, "\n", &d), &d);
+    assert_ok(read_lines(&b, &test_file_lines, "\n", &d), &d);
     expect_hand_made_cps(&b);
     assert_memory_equal(&a, &b, sizeof a);
 }
@@ -226,16 +161,16 @@ static void mask_read_gives_identical_results_for_crlf_and_lf(void **state)
     static fsp_mask a, b;
     fsp_diag d;
     (void)state;
-    make_mask(&file_lines);
-    lines_add(&file_lines, "trim t 3");
-    lines_add(&file_lines, "1 1");
-    lines_add(&file_lines, "2 1");
-    lines_add(&file_lines, "2 2");
-    lines_add(&file_lines, "texture a.png");
+    make_mask(&test_file_lines);
+    test_lines_add(&test_file_lines, "trim t 3");
+    test_lines_add(&test_file_lines, "1 1");
+    test_lines_add(&test_file_lines, "2 1");
+    test_lines_add(&test_file_lines, "2 2");
+    test_lines_add(&test_file_lines, "texture a.png");
     test_poison(&a, sizeof a);
     test_poison(&b, sizeof b);
-    assert_ok(read_lines(&a, &file_lines, "\n", &d), &d);
-    assert_ok(read_lines(&b, &file_lines, "\r\n", &d), &d);
+    assert_ok(read_lines(&a, &test_file_lines, "\n", &d), &d);
+    assert_ok(read_lines(&b, &test_file_lines, "\r\n", &d), &d);
     assert_memory_equal(&a, &b, sizeof a);
     assert_string_equal(b.texture, "a.png"); /* not "a.png\r" */
 }
@@ -248,9 +183,9 @@ static void mask_read_never_reads_past_an_unterminated_buffer(void **state)
     char *buf;
     fsp_diag d;
     (void)state;
-    make_mask(&file_lines);
-    lines_add(&file_lines, "texture face.png");
-    buf = lines_join(&file_lines, "\n", &len);
+    make_mask(&test_file_lines);
+    test_lines_add(&test_file_lines, "texture face.png");
+    buf = test_lines_join(&test_file_lines, "\n", &len);
     assert_ok(fsp_mask_read(&m, buf, len - 5, &d), &d);
     assert_string_equal(m.texture, "face");
     free(buf);
@@ -345,20 +280,20 @@ static const bad_row bad_rows[] = {
     { APPEND, 0, "trim a 4|0 0|1 1", FSP_E_TRUNCATED, 217, "trim", "2 of 4" },
 };
 
-static void apply_row(lines *l, const bad_row *b)
+static void apply_row(test_lines *l, const bad_row *b)
 {
     char tmp[1024], *p, *bar;
     switch (b->op) {
-    case SET: lines_set(l, b->at, b->text); break;
-    case INSERT: lines_insert(l, b->at, b->text); break;
-    case DELETE: lines_delete(l, b->at); break;
+    case SET: test_lines_set(l, b->at, b->text); break;
+    case INSERT: test_lines_insert(l, b->at, b->text); break;
+    case DELETE: test_lines_delete(l, b->at); break;
     default:
         snprintf(tmp, sizeof tmp, "%s", b->text);
         for (p = tmp; p; p = bar ? bar + 1 : NULL) {
             bar = strchr(p, '|');
             if (bar)
                 *bar = '\0';
-            lines_add(l, "%s", p);
+            test_lines_add(l, "%s", p);
         }
     }
 }
@@ -372,12 +307,12 @@ static void mask_read_rejects_each_row_of_the_bad_input_table_with_its_code_and_
         const bad_row *b = &bad_rows[i];
         fsp_diag d;
         fsp_result r;
-        make_mask(&file_lines);
-        apply_row(&file_lines, b);
+        make_mask(&test_file_lines);
+        apply_row(&test_file_lines, b);
         memset(&d, 0x5a, sizeof d);
         test_poison(&m, sizeof m);
         test_poison(&ref, sizeof ref);
-        r = read_lines(&m, &file_lines, i % 2 ? "\r\n" : "\n", &d);
+        r = read_lines(&m, &test_file_lines, i % 2 ? "\r\n" : "\n", &d);
         if (r != b->want || d.line != b->line || strcmp(d.field, b->field) != 0)
             print_error("row %zu (%s): got %s line %d field '%s' (%s), want %s line %d field '%s'\n",
                         i, b->text ? b->text : "delete", fsp_result_name(r), d.line, d.field,
@@ -398,27 +333,27 @@ static void mask_read_rejects_empty_input_and_nul_bytes_in_names(void **state)
     size_t len;
     char *buf, *p;
     (void)state;
-    buf = exact_copy("", 0);
+    buf = test_exact_copy("", 0);
     assert_result(fsp_mask_read(&m, buf, 0, &d), FSP_E_TRUNCATED, &d);
     assert_int_equal(d.line, 1);
     assert_string_equal(d.field, "magic");
     free(buf);
     /* "cp\0..." is not the keyword cp */
-    make_mask(&file_lines);
-    lines_set(&file_lines, CP_LINE(0, 0), "cp#0 0 -7.5 6 0 0 0");
-    buf = lines_join(&file_lines, "\n", &len);
+    make_mask(&test_file_lines);
+    test_lines_set(&test_file_lines, CP_LINE(0, 0), "cp#0 0 -7.5 6 0 0 0");
+    buf = test_lines_join(&test_file_lines, "\n", &len);
     p = strstr(buf, "cp#0");
     p[2] = '\0';
     assert_result(fsp_mask_read(&m, buf, len, &d), FSP_E_SYNTAX, &d);
     assert_int_equal(d.line, 6);
     free(buf);
     /* a NUL in a trim name would make it "" on reading, and unreadable when written */
-    make_mask(&file_lines);
-    lines_add(&file_lines, "trim #x 3");
-    lines_add(&file_lines, "1 1");
-    lines_add(&file_lines, "2 1");
-    lines_add(&file_lines, "2 2");
-    buf = lines_join(&file_lines, "\n", &len);
+    make_mask(&test_file_lines);
+    test_lines_add(&test_file_lines, "trim #x 3");
+    test_lines_add(&test_file_lines, "1 1");
+    test_lines_add(&test_file_lines, "2 1");
+    test_lines_add(&test_file_lines, "2 2");
+    buf = test_lines_join(&test_file_lines, "\n", &len);
     p = strstr(buf, "#x");
     p[0] = '\0';
     assert_result(fsp_mask_read(&m, buf, len, &d), FSP_E_SYNTAX, &d);
@@ -440,14 +375,14 @@ static void mask_read_rejects_every_truncation_at_a_line_end_before_a_complete_f
     char *full;
     int k = 0;
     (void)state;
-    make_mask(&file_lines);
-    lines_add(&file_lines, "trim eye 4");
-    lines_add(&file_lines, "3.5 4.5");
-    lines_add(&file_lines, "3.5 5.5");
-    lines_add(&file_lines, "4.5 5.5");
-    lines_add(&file_lines, "4.5 4.5");
-    lines_add(&file_lines, "texture face.png");
-    full = lines_join(&file_lines, "\n", &len);
+    make_mask(&test_file_lines);
+    test_lines_add(&test_file_lines, "trim eye 4");
+    test_lines_add(&test_file_lines, "3.5 4.5");
+    test_lines_add(&test_file_lines, "3.5 5.5");
+    test_lines_add(&test_file_lines, "4.5 5.5");
+    test_lines_add(&test_file_lines, "4.5 4.5");
+    test_lines_add(&test_file_lines, "texture face.png");
+    full = test_lines_join(&test_file_lines, "\n", &len);
     for (i = 0; i < len; i++) {
         char *prefix;
         fsp_diag d;
@@ -455,7 +390,7 @@ static void mask_read_rejects_every_truncation_at_a_line_end_before_a_complete_f
         if (full[i] != '\n')
             continue;
         k++;
-        prefix = exact_copy(full, i + 1);
+        prefix = test_exact_copy(full, i + 1);
         memset(&d, 0, sizeof d);
         test_poison(&m, sizeof m);
         r = fsp_mask_read(&m, prefix, i + 1, &d);
@@ -551,7 +486,7 @@ static void mask_write_then_read_gives_bit_identical_random_masks(void **state)
         if (trial % 2)
             snprintf(a.texture, sizeof a.texture, "textures/face-%d.png", trial);
         assert_ok(fsp_mask_write(&a, test_buf_sink, &out), NULL);
-        buf = exact_copy(out.data, out.len);
+        buf = test_exact_copy(out.data, out.len);
         test_poison(&b, sizeof b);
         assert_ok(fsp_mask_read(&b, buf, out.len, &d), &d);
         assert_memory_equal(b.cp, a.cp, sizeof a.cp);

@@ -12,65 +12,7 @@ static fsp_scan scan_a, scan_b, scan_ref;
 
 /* ---- building files line by line ---- */
 
-#define MAX_LINES 512
-typedef struct lines {
-    int n;
-    char s[MAX_LINES][128];
-} lines;
-static lines file_lines;
 
-static void lines_add(lines *l, const char *fmt, ...)
-{
-    va_list ap;
-    assert_true(l->n < MAX_LINES);
-    va_start(ap, fmt);
-    vsnprintf(l->s[l->n++], sizeof l->s[0], fmt, ap);
-    va_end(ap);
-}
-
-static void lines_set(lines *l, int i, const char *text)
-{
-    assert_true(i < l->n);
-    snprintf(l->s[i], sizeof l->s[0], "%s", text);
-}
-
-static void lines_insert(lines *l, int at, const char *text)
-{
-    assert_true(l->n < MAX_LINES && at <= l->n);
-    memmove(l->s[at + 1], l->s[at], sizeof l->s[0] * (size_t)(l->n - at));
-    l->n++;
-    lines_set(l, at, text);
-}
-
-/* The lines joined with `eol` after each, in a malloc'd buffer of exactly *len bytes
- * (no NUL after it, so an over-read is caught by AddressSanitizer). */
-static char *lines_join(const lines *l, const char *eol, size_t *len)
-{
-    size_t n = 0, k;
-    char *buf, *p;
-    int i;
-    for (i = 0; i < l->n; i++)
-        n += strlen(l->s[i]) + strlen(eol);
-    buf = malloc(n ? n : 1);
-    assert_non_null(buf);
-    for (i = 0, p = buf; i < l->n; i++) {
-        k = strlen(l->s[i]);
-        memcpy(p, l->s[i], k);
-        p += k;
-        memcpy(p, eol, strlen(eol));
-        p += strlen(eol);
-    }
-    *len = n;
-    return buf;
-}
-
-static char *exact_copy(const char *s, size_t len)
-{
-    char *p = malloc(len ? len : 1);
-    assert_non_null(p);
-    memcpy(p, s, len);
-    return p;
-}
 
 /* Sample (r, c) of the hand-made grids: values exact in binary, so the expected doubles
  * are known without parsing: x = c / 4, y = -r / 2, z = (r + c) / 8, colour r/8, c/8, 1. */
@@ -80,29 +22,29 @@ static double sz(int r, int c) { return (r + c) / 8.0; }
 
 /* A valid grid: header, size, optional cylinder, rows x cols samples (sample `gap` is
  * "nan" when gap >= 0). Samples start at line index 2 + has_cylinder. */
-static void make_grid(lines *l, int rows, int cols, int color, int cylinder, int gap)
+static void make_grid(test_lines *l, int rows, int cols, int color, int cylinder, int gap)
 {
     int r, c;
     l->n = 0;
-    lines_add(l, "facespline-grid 1");
-    lines_add(l, "size %d %d", rows, cols);
+    test_lines_add(l, "facespline-grid 1");
+    test_lines_add(l, "size %d %d", rows, cols);
     if (cylinder)
-        lines_add(l, "cylinder 0.5 -0.25 -1.5 0.125");
+        test_lines_add(l, "cylinder 0.5 -0.25 -1.5 0.125");
     for (r = 0; r < rows; r++)
         for (c = 0; c < cols; c++) {
             if (r * cols + c == gap)
-                lines_add(l, "nan");
+                test_lines_add(l, "nan");
             else if (color)
-                lines_add(l, "%g %g %g %g %g 1", sx(r, c), sy(r, c), sz(r, c), r / 8.0, c / 8.0);
+                test_lines_add(l, "%g %g %g %g %g 1", sx(r, c), sy(r, c), sz(r, c), r / 8.0, c / 8.0);
             else
-                lines_add(l, "%g %g %g", sx(r, c), sy(r, c), sz(r, c));
+                test_lines_add(l, "%g %g %g", sx(r, c), sy(r, c), sz(r, c));
         }
 }
 
-static fsp_result read_lines(fsp_scan *s, const lines *l, const char *eol, fsp_diag *d)
+static fsp_result read_lines(fsp_scan *s, const test_lines *l, const char *eol, fsp_diag *d)
 {
     size_t len;
-    char *buf = lines_join(l, eol, &len);
+    char *buf = test_lines_join(l, eol, &len);
     fsp_result r = fsp_scan_read(s, buf, len, d);
     free(buf);
     return r;
@@ -111,7 +53,7 @@ static fsp_result read_lines(fsp_scan *s, const lines *l, const char *eol, fsp_d
 static fsp_result read_text(fsp_scan *s, const char *text, fsp_diag *d)
 {
     size_t len = strlen(text);
-    char *buf = exact_copy(text, len);
+    char *buf = test_exact_copy(text, len);
     fsp_result r = fsp_scan_read(s, buf, len, d);
     free(buf);
     return r;
@@ -124,9 +66,9 @@ static void scan_read_gives_the_samples_colours_and_cylinder_of_a_small_grid(voi
     fsp_diag d;
     int r, c;
     (void)state;
-    make_grid(&file_lines, 4, 5, 1, 1, 7);
+    make_grid(&test_file_lines, 4, 5, 1, 1, 7);
     test_poison(&scan_a, sizeof scan_a);
-    assert_ok(read_lines(&scan_a, &file_lines, "\n", &d), &d);
+    assert_ok(read_lines(&scan_a, &test_file_lines, "\n", &d), &d);
     assert_int_equal(scan_a.rows, 4);
     assert_int_equal(scan_a.cols, 5);
     assert_int_equal(scan_a.has_color, 1);
@@ -155,8 +97,8 @@ static void scan_read_accepts_a_grid_without_colour_or_cylinder(void **state)
 {
     fsp_diag d;
     (void)state;
-    make_grid(&file_lines, 3, 2, 0, 0, -1);
-    assert_ok(read_lines(&scan_a, &file_lines, "\n", &d), &d);
+    make_grid(&test_file_lines, 3, 2, 0, 0, -1);
+    assert_ok(read_lines(&scan_a, &test_file_lines, "\n", &d), &d);
     assert_int_equal(scan_a.has_color, 0);
     assert_int_equal(scan_a.has_cylinder, 0);
     assert_int_equal(fsp_scan_count_valid(&scan_a), 6);
@@ -191,11 +133,11 @@ static void scan_read_gives_identical_results_for_crlf_and_lf(void **state)
 {
     fsp_diag d;
     (void)state;
-    make_grid(&file_lines, 6, 7, 1, 1, 11);
+    make_grid(&test_file_lines, 6, 7, 1, 1, 11);
     test_poison(&scan_a, sizeof scan_a);
     test_poison(&scan_b, sizeof scan_b);
-    assert_ok(read_lines(&scan_a, &file_lines, "\n", &d), &d);
-    assert_ok(read_lines(&scan_b, &file_lines, "\r\n", &d), &d);
+    assert_ok(read_lines(&scan_a, &test_file_lines, "\n", &d), &d);
+    assert_ok(read_lines(&scan_b, &test_file_lines, "\r\n", &d), &d);
     assert_memory_equal(&scan_a, &scan_b, sizeof scan_a);
 }
 
@@ -209,7 +151,7 @@ static void scan_read_never_reads_past_an_unterminated_buffer(void **state)
     /* The same bytes followed by more digits in memory: only the length counts. */
     {
         static const char longer[] = "facespline-grid 1\nsize 1 1\n0 0 0.5999";
-        char *buf = exact_copy(longer, sizeof text - 1);
+        char *buf = test_exact_copy(longer, sizeof text - 1);
         assert_ok(fsp_scan_read(&scan_a, buf, sizeof text - 1, &d), &d);
         assert_true(scan_a.xyz[0][2] == 0.5);
         free(buf);
@@ -331,9 +273,9 @@ static void scan_read_rejects_a_wrong_version_on_line_1(void **state)
 {
     fsp_diag d;
     (void)state;
-    make_grid(&file_lines, 2, 2, 0, 0, -1);
-    lines_set(&file_lines, 0, "facespline-grid 3");
-    assert_result(read_lines(&scan_a, &file_lines, "\n", &d), FSP_E_VERSION, &d);
+    make_grid(&test_file_lines, 2, 2, 0, 0, -1);
+    test_lines_set(&test_file_lines, 0, "facespline-grid 3");
+    assert_result(read_lines(&scan_a, &test_file_lines, "\n", &d), FSP_E_VERSION, &d);
     assert_int_equal(d.line, 1);
     assert_int_equal(d.column, 17);
     assert_string_equal(d.field, "version");
@@ -343,11 +285,11 @@ static void scan_read_reports_the_line_of_a_bad_sample_counting_comments(void **
 {
     fsp_diag d;
     (void)state;
-    make_grid(&file_lines, 3, 3, 0, 1, -1);
-    lines_insert(&file_lines, 4, "# a comment line");
-    lines_insert(&file_lines, 5, "");
-    lines_set(&file_lines, 8, "1 2 x"); /* the fifth sample, on physical line 9 */
-    assert_result(read_lines(&scan_a, &file_lines, "\r\n", &d), FSP_E_SYNTAX, &d);
+    make_grid(&test_file_lines, 3, 3, 0, 1, -1);
+    test_lines_insert(&test_file_lines, 4, "# a comment line");
+    test_lines_insert(&test_file_lines, 5, "");
+    test_lines_set(&test_file_lines, 8, "1 2 x"); /* the fifth sample, on physical line 9 */
+    assert_result(read_lines(&scan_a, &test_file_lines, "\r\n", &d), FSP_E_SYNTAX, &d);
     assert_int_equal(d.line, 9);
     assert_int_equal(d.column, 5);
     assert_string_equal(d.field, "xyz");
@@ -364,8 +306,8 @@ static void scan_read_rejects_every_truncation_at_a_line_end(void **state)
     int eol;
     (void)state;
     for (eol = 0; eol < 2; eol++) {
-        make_grid(&file_lines, 3, 4, 1, 1, 5);
-        full = lines_join(&file_lines, eol ? "\r\n" : "\n", &len);
+        make_grid(&test_file_lines, 3, 4, 1, 1, 5);
+        full = test_lines_join(&test_file_lines, eol ? "\r\n" : "\n", &len);
         int k = 0;
         for (i = 0; i < len; i++) {
             char *prefix;
@@ -374,7 +316,7 @@ static void scan_read_rejects_every_truncation_at_a_line_end(void **state)
             k++;
             if (i + 1 == len)
                 break; /* the whole file */
-            prefix = exact_copy(full, i + 1);
+            prefix = test_exact_copy(full, i + 1);
             memset(&d, 0, sizeof d);
             test_poison(&scan_a, 4096);
             assert_result(fsp_scan_read(&scan_a, prefix, i + 1, &d), FSP_E_TRUNCATED, &d);
@@ -472,7 +414,7 @@ static void scan_write_then_read_gives_bit_identical_random_grids(void **state)
         int rows = 1 + (int)(test_rng_next(&rng) % 20), cols = 1 + (int)(test_rng_next(&rng) % 20);
         fill_random_scan(&scan_a, &rng, rows, cols, trial % 3 != 0);
         assert_ok(fsp_scan_write(&scan_a, test_buf_sink, &out), NULL);
-        buf = exact_copy(out.data, out.len);
+        buf = test_exact_copy(out.data, out.len);
         test_poison(&scan_b, sizeof scan_b);
         assert_ok(fsp_scan_read(&scan_b, buf, out.len, &d), &d);
         expect_same_scan(&scan_a, &scan_b);

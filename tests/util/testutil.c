@@ -123,3 +123,63 @@ const char *test_shared_data(void)
             return candidates[i];
     return NULL;
 }
+
+test_lines test_file_lines;
+
+void test_lines_add(test_lines *l, const char *fmt, ...)
+{
+    va_list ap;
+    assert_true(l->n < TEST_LINES_MAX);
+    va_start(ap, fmt);
+    vsnprintf(l->s[l->n++], sizeof l->s[0], fmt, ap);
+    va_end(ap);
+}
+
+void test_lines_set(test_lines *l, int i, const char *text)
+{
+    assert_true(i < l->n);
+    snprintf(l->s[i], sizeof l->s[0], "%s", text);
+}
+
+void test_lines_insert(test_lines *l, int at, const char *text)
+{
+    assert_true(l->n < TEST_LINES_MAX && at <= l->n);
+    memmove(l->s[at + 1], l->s[at], sizeof l->s[0] * (size_t)(l->n - at));
+    l->n++;
+    test_lines_set(l, at, text);
+}
+
+void test_lines_delete(test_lines *l, int at)
+{
+    assert_true(at < l->n);
+    memmove(l->s[at], l->s[at + 1], sizeof l->s[0] * (size_t)(l->n - at - 1));
+    l->n--;
+}
+
+char *test_lines_join(const test_lines *l, const char *eol, size_t *len)
+{
+    size_t n = 0, k;
+    char *buf, *p;
+    int i;
+    for (i = 0; i < l->n; i++)
+        n += strlen(l->s[i]) + strlen(eol);
+    buf = malloc(n ? n : 1);
+    assert_non_null(buf);
+    for (i = 0, p = buf; i < l->n; i++) {
+        k = strlen(l->s[i]);
+        memcpy(p, l->s[i], k);
+        p += k;
+        memcpy(p, eol, strlen(eol));
+        p += strlen(eol);
+    }
+    *len = n;
+    return buf;
+}
+
+char *test_exact_copy(const char *s, size_t len)
+{
+    char *p = malloc(len ? len : 1);
+    assert_non_null(p);
+    memcpy(p, s, len);
+    return p;
+}

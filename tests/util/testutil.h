@@ -43,6 +43,29 @@ int test_buf_sink(void *user, const char *data, size_t len);
 void test_buf_free(test_buf *b);
 
 
+/* A text file as lines, for building bad-input tables: add, replace, insert and delete
+ * lines, then join them with LF or CRLF. */
+#define TEST_LINES_MAX 512
+typedef struct test_lines {
+    int n;
+    char s[TEST_LINES_MAX][320];
+} test_lines;
+extern test_lines test_file_lines; /* one shared instance (about 160 KB) */
+void test_lines_add(test_lines *l, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+void test_lines_set(test_lines *l, int i, const char *text);
+void test_lines_insert(test_lines *l, int at, const char *text);
+void test_lines_delete(test_lines *l, int at);
+/* The lines joined with `eol` after each, in a malloc'd buffer of exactly *len bytes (no
+ * NUL after it, so an over-read is caught by AddressSanitizer). */
+char *test_lines_join(const test_lines *l, const char *eol, size_t *len);
+
+/* A malloc'd copy of s[0..len) of exactly len bytes (never NULL). */
+char *test_exact_copy(const char *s, size_t len);
+
 /* Where the shared development data is ("../shared/data"), or NULL when absent; a test
  * that needs it calls skip() with a message when NULL. */
 const char *test_shared_data(void);
