@@ -10,7 +10,7 @@ static const struct {
     command_fn fn;
     const char *summary;
 } commands[] = {
-    { "import", cmd_import, "scan an OBJ or VTK mesh into a range grid" },
+    { "import", cmd_import, "scan an OBJ, PLY or VTK mesh into a range grid" },
     { "synth", cmd_synth, "write the built-in synthetic face scan" },
     { "fit", cmd_fit, "fit the 13 x 16 mask to a scan" },
     { "eval", cmd_eval, "error figures of a mask against a scan" },

@@ -13,7 +13,7 @@
     X(FSP_OK, "ok") \
     X(FSP_E_SYNTAX, "syntax error") \
     X(FSP_E_RANGE, "value out of range") \
-    X(FSP_E_MAGIC, "not a facespline file of this kind (wrong magic)") \
+    X(FSP_E_MAGIC, "wrong magic: not a file of the expected kind") \
     X(FSP_E_VERSION, "unsupported format version") \
     X(FSP_E_TRUNCATED, "input ends early") \
     X(FSP_E_DUPLICATE, "duplicate definition") \
