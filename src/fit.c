@@ -93,25 +93,6 @@ static fsp_result pivot_fail(fsp_diag *diag, int pivot, int cols_of_pivot)
                          cols_of_pivot == 'u' ? "row" : "column", pivot);
 }
 
-/* ---- general path: banded normal equations ---- */
-
-/* Adds a cell's local 16 x 16 normal block and 16 x DIM right side into the band. */
-static void flush_cell(const work *wk, int base, fsp_real loc[K * K][K * K],
-                       fsp_real lrhs[K * K][DIM])
-{
-    int p, q, k;
-    for (p = 0; p < K * K; p++) {
-        int ip = base + (p / K) * NW + p % K;
-        fsp_real *row = wk->band + (size_t)ip * (BAND + 1) + BAND - ip;
-        for (q = 0; q <= p; q++)
-            row[base + (q / K) * NW + q % K] += loc[p][q];
-        for (k = 0; k < DIM; k++)
-            wk->rhs[ip * DIM + k] += lrhs[p][k];
-    }
-    memset(loc, 0, sizeof(fsp_real) * K * K * K * K);
-    memset(lrhs, 0, sizeof(fsp_real) * K * K * DIM);
-}
-
 /* The basis on each knot span of the mask as cubic polynomials in (t - span start): the
  * mask's knots are the integers, so the span of t is floor(t) and the basis needs no
  * division — the general path evaluates two bases per sample. */
@@ -149,10 +130,83 @@ static void poly_basis(const fsp_real (*c)[K][K], int spans, fsp_real t, int *sp
     *span = s + K - 1;
 }
 
+/* The same with the first and second derivatives: b[d][j] is the d-th derivative. */
+static void poly_basis_d2(const fsp_real (*c)[K][K], int spans, fsp_real t, int *span,
+                          fsp_real b[3][K])
+{
+    int s = t > 0 ? (int)t : 0, j;
+    fsp_real x;
+    if (s > spans - 1)
+        s = spans - 1;
+    x = t - (fsp_real)s;
+    for (j = 0; j < K; j++) {
+        const fsp_real *q = c[s][j];
+        b[0][j] = ((q[3] * x + q[2]) * x + q[1]) * x + q[0];
+        b[1][j] = (3 * q[3] * x + 2 * q[2]) * x + q[1];
+        b[2][j] = 6 * q[3] * x + 2 * q[2];
+    }
+    *span = s + K - 1;
+}
+
+static void poly_init(span_poly *poly)
+{
+    poly_axis(poly->u, fsp_mask_knots_u(), NU, SPANS_U);
+    poly_axis(poly->w, fsp_mask_knots_w(), NW, SPANS_W);
+}
+
+/* x y z of the surface of `cp` (NCP x DIM) at (u, w): out[0] the point and, when
+ * `second`, out[1..5] the partials u, w, uu, uw, ww. */
+static void eval_xyz(const fsp_real *cp, const span_poly *poly, fsp_real u, fsp_real w,
+                     int second, fsp_real out[6][3])
+{
+    fsp_real bu[3][K], bw[3][K];
+    int su, sw, a, b, k, nd = second ? 3 : 1;
+    poly_basis_d2((const fsp_real(*)[K][K])poly->u, SPANS_U, u, &su, bu);
+    poly_basis_d2((const fsp_real(*)[K][K])poly->w, SPANS_W, w, &sw, bw);
+    memset(out, 0, sizeof(fsp_real) * 3 * (second ? 6 : 1));
+    for (a = 0; a < K; a++) {
+        const fsp_real *row = cp + ((size_t)(su - K + 1 + a) * NW + (size_t)(sw - K + 1)) * DIM;
+        fsp_real r[3][3] = { { 0, 0, 0 }, { 0, 0, 0 }, { 0, 0, 0 } };
+        int d;
+        for (b = 0; b < K; b++)
+            for (d = 0; d < nd; d++)
+                for (k = 0; k < 3; k++)
+                    r[d][k] += bw[d][b] * row[b * DIM + k];
+        for (k = 0; k < 3; k++) {
+            out[0][k] += bu[0][a] * r[0][k];
+            if (second) {
+                out[1][k] += bu[1][a] * r[0][k];
+                out[2][k] += bu[0][a] * r[1][k];
+                out[3][k] += bu[2][a] * r[0][k];
+                out[4][k] += bu[1][a] * r[1][k];
+                out[5][k] += bu[0][a] * r[2][k];
+            }
+        }
+    }
+}
+
+/* ---- general path: banded normal equations ---- */
+
+/* Adds a cell's local 16 x 16 normal block and 16 x DIM right side into the band. */
+static void flush_cell(const work *wk, int base, fsp_real loc[K * K][K * K],
+                       fsp_real lrhs[K * K][DIM])
+{
+    int p, q, k;
+    for (p = 0; p < K * K; p++) {
+        int ip = base + (p / K) * NW + p % K;
+        fsp_real *row = wk->band + (size_t)ip * (BAND + 1) + BAND - ip;
+        for (q = 0; q <= p; q++)
+            row[base + (q / K) * NW + q % K] += loc[p][q];
+        for (k = 0; k < DIM; k++)
+            wk->rhs[ip * DIM + k] += lrhs[p][k];
+    }
+    memset(loc, 0, sizeof(fsp_real) * K * K * K * K);
+    memset(lrhs, 0, sizeof(fsp_real) * K * K * DIM);
+}
+
 static fsp_result fit_general(fsp_real out[NCP * DIM], const fsp_scan *scan, const work *wk,
                               const float *weights, fsp_real tol, int *points, fsp_diag *diag)
 {
-    const fsp_real *ku = fsp_mask_knots_u(), *kw = fsp_mask_knots_w();
     int ucount[SPANS_U] = { 0 }, wcount[SPANS_W] = { 0 };
     span_poly poly;
     int g, h, k, used = 0, pivot = -1, cell = -1;
@@ -164,8 +218,7 @@ static fsp_result fit_general(fsp_real out[NCP * DIM], const fsp_scan *scan, con
     memset(wk->rhs, 0, sizeof(fsp_real) * NCP * DIM);
     memset(loc, 0, sizeof loc);
     memset(lrhs, 0, sizeof lrhs);
-    poly_axis(poly.u, ku, NU, SPANS_U);
-    poly_axis(poly.w, kw, NW, SPANS_W);
+    poly_init(&poly);
     for (g = 0; g < scan->rows; g++)
         for (h = 0; h < scan->cols; h++) {
             int i = g * scan->cols + h, su, sw, a, b, p, q, base;
@@ -312,21 +365,22 @@ static fsp_real clampr(fsp_real v, fsp_real lo, fsp_real hi)
     return v < lo ? lo : v > hi ? hi : v;
 }
 
-fsp_real fsp_fit_project(const fsp_mask *mask, const fsp_real p[3], fsp_real *u, fsp_real *w)
+/* The closest point by damped Newton from (*u, *w); see fsp_fit_project. */
+static fsp_real project(const fsp_real *cp, const span_poly *poly, const fsp_real p[3],
+                        fsp_real *u, fsp_real *w)
 {
-    fsp_surface s;
     fsp_real uu = clampr(*u, 0, FSP_MASK_UMAX), ww = clampr(*w, 0, FSP_MASK_WMAX);
-    fsp_real pt[DIM], du[DIM], dw[DIM], duu[DIM], duw[DIM], dww[DIM], e[3], f;
+    fsp_real s[6][3], e[3], f;
     int it, k;
-    fsp_mask_surface(mask, &s);
-    fsp_surface_eval2(&s, uu, ww, pt, du, dw, duu, duw, dww);
+    eval_xyz(cp, poly, uu, ww, 1, s);
     for (k = 0; k < 3; k++)
-        e[k] = pt[k] - p[k];
+        e[k] = s[0][k] - p[k];
     f = dot3(e, e);
     for (it = 0; it < 20; it++) {
+        const fsp_real *du = s[1], *dw = s[2];
         fsp_real gu = dot3(du, e), gw = dot3(dw, e);
-        fsp_real a = dot3(du, du) + dot3(duu, e), b = dot3(du, dw) + dot3(duw, e),
-                 c = dot3(dw, dw) + dot3(dww, e), det = a * c - b * b, su, sw, step = 1.0;
+        fsp_real a = dot3(du, du) + dot3(s[3], e), b = dot3(du, dw) + dot3(s[4], e),
+                 c = dot3(dw, dw) + dot3(s[5], e), det = a * c - b * b, su, sw, step = 1.0;
         int tries;
         if (!(a > 0 && det > 1e-14 * (a * c + 1e-300))) {
             /* Not positive definite: Gauss–Newton drops the second-order terms. */
@@ -341,11 +395,10 @@ fsp_real fsp_fit_project(const fsp_mask *mask, const fsp_real p[3], fsp_real *u,
         sw = -(a * gw - b * gu) / det;
         for (tries = 0; tries < 12; tries++, step *= 0.5) {
             fsp_real nu = clampr(uu + step * su, 0, FSP_MASK_UMAX);
-            fsp_real nw = clampr(ww + step * sw, 0, FSP_MASK_WMAX), ne[3], nf;
-            fsp_real npt[DIM];
-            fsp_surface_eval(&s, nu, nw, npt, NULL, NULL);
+            fsp_real nw = clampr(ww + step * sw, 0, FSP_MASK_WMAX), ne[3], nf, np[6][3];
+            eval_xyz(cp, poly, nu, nw, 0, np);
             for (k = 0; k < 3; k++)
-                ne[k] = npt[k] - p[k];
+                ne[k] = np[0][k] - p[k];
             nf = dot3(ne, ne);
             if (nf < f) {
                 fsp_real moved = fabs(nu - uu) + fabs(nw - ww);
@@ -359,9 +412,9 @@ fsp_real fsp_fit_project(const fsp_mask *mask, const fsp_real p[3], fsp_real *u,
         }
         if (tries == 12 || tries == -1)
             break;
-        fsp_surface_eval2(&s, uu, ww, pt, du, dw, duu, duw, dww);
+        eval_xyz(cp, poly, uu, ww, 1, s);
         for (k = 0; k < 3; k++)
-            e[k] = pt[k] - p[k];
+            e[k] = s[0][k] - p[k];
         f = dot3(e, e);
     }
     *u = uu;
@@ -369,24 +422,32 @@ fsp_real fsp_fit_project(const fsp_mask *mask, const fsp_real p[3], fsp_real *u,
     return sqrt(f);
 }
 
+fsp_real fsp_fit_project(const fsp_mask *mask, const fsp_real p[3], fsp_real *u, fsp_real *w)
+{
+    span_poly poly;
+    poly_init(&poly);
+    return project(&mask->cp[0][0][0], &poly, p, u, w);
+}
+
 /* Errors of `mask` at parameters uw (one pair per sample). */
 static void errors_at(fsp_fit_errors *er, const fsp_mask *mask, const fsp_scan *scan,
                       const fsp_real (*uw)[2], const float *weights)
 {
-    fsp_surface s;
+    span_poly poly;
+    const fsp_real *cp = &mask->cp[0][0][0];
     int i, n = scan->rows * scan->cols, used = 0;
     fsp_real sum = 0, sumc = 0, mx = 0, mxc = 0;
-    fsp_mask_surface(mask, &s);
+    poly_init(&poly);
     for (i = 0; i < n; i++) {
-        fsp_real pt[DIM], e[3], d, dc, u = uw[i][0], w = uw[i][1];
+        fsp_real pt[6][3], e[3], d, dc, u = uw[i][0], w = uw[i][1];
         if (!scan->valid[i] || (weights && !(weights[i] > 0.0f)))
             continue;
-        fsp_surface_eval(&s, u, w, pt, NULL, NULL);
-        e[0] = pt[0] - scan->xyz[i][0];
-        e[1] = pt[1] - scan->xyz[i][1];
-        e[2] = pt[2] - scan->xyz[i][2];
+        eval_xyz(cp, &poly, u, w, 0, pt);
+        e[0] = pt[0][0] - scan->xyz[i][0];
+        e[1] = pt[0][1] - scan->xyz[i][1];
+        e[2] = pt[0][2] - scan->xyz[i][2];
         d = sqrt(dot3(e, e));
-        dc = fsp_fit_project(mask, scan->xyz[i], &u, &w);
+        dc = project(cp, &poly, scan->xyz[i], &u, &w);
         if (dc > d)
             dc = d;
         sum += d * d;
@@ -425,6 +486,7 @@ fsp_result fsp_fit_grid(fsp_mask *mask, const fsp_scan *scan, const fsp_params *
     fsp_fit_report rep;
     fsp_mask m;
     work wk;
+    span_poly poly;
     fsp_real cp[NCP * DIM];
     int i, n, round, complete = 1, points = 0;
     fsp_result r;
@@ -478,10 +540,11 @@ fsp_result fsp_fit_grid(fsp_mask *mask, const fsp_scan *scan, const fsp_params *
     memcpy(&m.cp[0][0][0], cp, sizeof cp);
     if (!d.skip_errors)
         errors_at(&rep.round[0], &m, scan, (const fsp_real(*)[2])wk.uw, d.weights);
+    poly_init(&poly);
     for (round = 1; round <= d.corrections; round++) {
         for (i = 0; i < n; i++)
             if (scan->valid[i])
-                fsp_fit_project(&m, scan->xyz[i], &wk.uw[i][0], &wk.uw[i][1]);
+                project(&m.cp[0][0][0], &poly, scan->xyz[i], &wk.uw[i][0], &wk.uw[i][1]);
         r = fit_general(cp, scan, &wk, d.weights, d.rel_tol, &points, diag);
         if (r != FSP_OK)
             return r;
