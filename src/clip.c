@@ -27,7 +27,7 @@
 
 struct fsp_clip_poly {
     int nv, nf, ni, nf4, nseeds;
-    fsp_real *nx, *ny, *nz, *nd; /* unit planes, structure of arrays, padded to nf4 */
+    fsp_real *nx, *ny, *nz, *nd; /* unit planes, structure of arrays, padded */
     fsp_real *pl;                /* the same planes as nx ny nz d per facet */
     fsp_real *vx, *vy, *vz;      /* vertices */
     int *fstart, *fv;            /* facet loops */
@@ -42,6 +42,8 @@ struct fsp_clip_poly {
     fsp_real dmax;               /* max |d| */
     fsp_real vmax1;              /* max |v|_1 */
     fsp_real delta;              /* margin of the vertex-based decisions */
+    int nf8;                     /* nf rounded up to a multiple of 8: the AVX-512 blocks */
+    int avx2, avx512;            /* the CPU's paths, checked once, at build */
 };
 
 /* ---------------------------------------------------------------- workspace layout */
@@ -49,7 +51,7 @@ struct fsp_clip_poly {
 typedef struct layout {
     size_t off_poly, off_soa, off_pl, off_v, off_fstart, off_fv, off_twin, off_cfacet,
         off_vcorner, off_seeds, off_va, off_next, off_prev, off_hash, total;
-    int nf4, hsize;
+    int nf4, nsoa, hsize;
 } layout;
 
 static size_t up(size_t x)
@@ -62,11 +64,12 @@ static void make_layout(layout *L, int nv, int nf, int ni)
     size_t o = 0;
     int h = 16;
     L->nf4 = (nf + 7) & ~3;
+    L->nsoa = (nf + 15) & ~7; /* >= nf4 and a multiple of 8: room for blocks of 4 and 8 */
     while (h < 2 * ni)
         h *= 2;
     L->hsize = h;
     L->off_poly = o; o = up(o + sizeof(fsp_clip_poly));
-    L->off_soa = o; o = up(o + 4 * (size_t)L->nf4 * sizeof(fsp_real));
+    L->off_soa = o; o = up(o + 4 * (size_t)L->nsoa * sizeof(fsp_real));
     L->off_pl = o; o = up(o + 4 * (size_t)nf * sizeof(fsp_real));
     L->off_v = o; o = up(o + 3 * (size_t)nv * sizeof(fsp_real));
     L->off_fstart = o; o = up(o + ((size_t)nf + 1) * sizeof(int));
@@ -205,9 +208,9 @@ fsp_result fsp_clip_build(fsp_clip_poly **out, const fsp_polyhedron *poly,
     P->ni = ni;
     P->nf4 = L.nf4;
     P->nx = (fsp_real *)(void *)(base + L.off_soa);
-    P->ny = P->nx + L.nf4;
-    P->nz = P->ny + L.nf4;
-    P->nd = P->nz + L.nf4;
+    P->ny = P->nx + L.nsoa;
+    P->nz = P->ny + L.nsoa;
+    P->nd = P->nz + L.nsoa;
     P->pl = (fsp_real *)(void *)(base + L.off_pl);
     P->vx = (fsp_real *)(void *)(base + L.off_v);
     P->vy = P->vx + nv;
@@ -367,7 +370,7 @@ fsp_result fsp_clip_build(fsp_clip_poly **out, const fsp_polyhedron *poly,
         if (fabs(d) > P->dmax)
             P->dmax = fabs(d);
     }
-    for (f = nf; f < L.nf4; f++) { /* padding planes that never constrain */
+    for (f = nf; f < L.nsoa; f++) { /* padding planes that never constrain */
         P->nx[f] = P->ny[f] = P->nz[f] = 0;
         P->nd[f] = 1e300;
     }
@@ -412,6 +415,9 @@ fsp_result fsp_clip_build(fsp_clip_poly **out, const fsp_polyhedron *poly,
     P->delta = fmax(1e-9 * scale, 1e3 * resid);
     P->radius = P->radius * (1 + 1e-6) + 4 * P->delta;
     P->vmax1 = P->vmax1 * (1 + 1e-6) + P->delta;
+    P->nf8 = (nf + 7) & ~7;
+    P->avx2 = fsp_clip_simd_avx2();
+    P->avx512 = fsp_clip_simd_avx512();
     *out = P;
     return FSP_OK;
 }
@@ -957,12 +963,135 @@ __attribute__((target("avx2,fma"))) static int cb_avx2(fsp_clip_result *res,
     return finish(res, P, L, q, e4[be_], (int)ie[be_], x4[bx_], (int)ix[bx_]);
 }
 
+/* The AVX-512 path: one pass over every plane, eight at a time, without a branch, then
+ * one certificate. Each plane's t = a/b is divided out (eight lanes a division); the sign
+ * bit of b (not b < 0: b may be -0) makes the plane an entry or an exit, so a parallel
+ * plane lands where it belongs (a/b = -inf entry or +inf exit: no constraint; +inf entry
+ * or -inf exit: outside, and the non-finite answer goes to the exact path). Lanes keep
+ * their best entry and exit, the plane and its b. The planes too close to call (|b| < bth
+ * and |a| < ath, as in every method) are collected in one mask. At the end the decision
+ * is finish()'s: the interval longer than gap is a hit, shorter than -gap a miss, and a
+ * hit needs its two deciding parameters accurate; anything else goes to exact_query().
+ * No early exit, and the bounding-sphere test only above SPHERE_N facets: below, the
+ * whole pass costs less than a mispredicted branch on them. */
+#define SPHERE_N 64
+
+#if HAVE_AVX2_PATH
+__attribute__((target("avx512f"))) static int cb_avx512(fsp_clip_result *res,
+                                                               const fsp_clip_poly *P,
+                                                               const fsp_clip_line *L)
+{
+    /* check_line() and is_point() on p, s, t0, t1 as one vector of eight. */
+    const __m512d line = _mm512_loadu_pd(L->p);
+    const __mmask8 finite = _mm512_mask_cmp_pd_mask(0x3f, _mm512_abs_pd(line),
+                                                    _mm512_set1_pd(DBL_MAX), _CMP_LE_OQ);
+    const __mmask8 szero = _mm512_mask_cmp_pd_mask(0x38, line, _mm512_setzero_pd(), _CMP_EQ_OQ);
+    const double lsx = L->s[0], lsy = L->s[1], lsz = L->s[2];
+    const double s1 = fabs(lsx) + fabs(lsy) + fabs(lsz);
+    const double p1 = fabs(L->p[0]) + fabs(L->p[1]) + fabs(L->p[2]);
+    /* make_bounds(), inline; ath = 2 T bth + 2 ea with T bth written out, so the pass does
+     * not wait for the division. */
+    const double inv = 1.0 / s1, ea = 8 * UNIT * (P->dmax + p1), eb = 8 * UNIT * s1;
+    const double T = (p1 + P->vmax1) * 1.7320508075688773 * inv, bth_ = BETA * s1;
+    const double ath_ = 2 * ((p1 + P->vmax1) * 1.7320508075688773 * BETA) + 2 * ea;
+    const double gap = 4 * (2 * (ea + 2 * T * eb) * inv / BETA + 4 * UNIT * T) + 64 * DBL_MIN;
+    const __m512d px = _mm512_set1_pd(L->p[0]), py = _mm512_set1_pd(L->p[1]),
+                  pz = _mm512_set1_pd(L->p[2]);
+    const __m512d sx = _mm512_set1_pd(lsx), sy = _mm512_set1_pd(lsy), sz = _mm512_set1_pd(lsz);
+    const __m512d bth = _mm512_set1_pd(bth_), ath = _mm512_set1_pd(ath_);
+    const __m512i sign = _mm512_set1_epi64((long long)0x8000000000000000ULL);
+    __m512d te = _mm512_set1_pd(-INFINITY), tx = _mm512_set1_pd(INFINITY);
+    __m512d je = _mm512_setzero_pd(), jx = je, be = je, bx = je;
+    __m512d idx = _mm512_set_pd(7, 6, 5, 4, 3, 2, 1, 0);
+    __mmask8 bad = 0;
+    double e, x, bl, bh;
+    int j, ke, kx, fe, fx, in0, in1, hit, sure;
+    assert(finite == 0x3f && L->t0 <= L->t1);
+    (void)finite;
+    if (szero == 0x38)
+        return exact_query(res, P, L);
+    if (P->nf > SPHERE_N && outside_sphere(P, L))
+        return miss(res);
+    for (j = 0; j < P->nf8; j += 8) {
+        __m512d nx = _mm512_load_pd(P->nx + j), ny = _mm512_load_pd(P->ny + j);
+        __m512d nz = _mm512_load_pd(P->nz + j), nd = _mm512_load_pd(P->nd + j);
+        __m512d a = _mm512_sub_pd(nd, _mm512_fmadd_pd(nz, pz, _mm512_fmadd_pd(ny, py,
+                                                                  _mm512_mul_pd(nx, px))));
+        __m512d b = _mm512_fmadd_pd(nz, sz, _mm512_fmadd_pd(ny, sy, _mm512_mul_pd(nx, sx)));
+        __m512d t = _mm512_div_pd(a, b);
+        __mmask8 neg = _mm512_test_epi64_mask(_mm512_castpd_si512(b), sign);
+        __mmask8 ge = _mm512_mask_cmp_pd_mask(neg, t, te, _CMP_GT_OQ);
+        __mmask8 lx = _mm512_mask_cmp_pd_mask((__mmask8)~neg, t, tx, _CMP_LT_OQ);
+        te = _mm512_mask_mov_pd(te, ge, t);
+        je = _mm512_mask_mov_pd(je, ge, idx);
+        be = _mm512_mask_mov_pd(be, ge, b);
+        tx = _mm512_mask_mov_pd(tx, lx, t);
+        jx = _mm512_mask_mov_pd(jx, lx, idx);
+        bx = _mm512_mask_mov_pd(bx, lx, b);
+        bad |= _mm512_mask_cmp_pd_mask(_mm512_cmp_pd_mask(_mm512_abs_pd(b), bth, _CMP_LT_OQ),
+                                       _mm512_abs_pd(a), ath, _CMP_LT_OQ);
+        idx = _mm512_add_pd(idx, _mm512_set1_pd(8.0));
+    }
+    e = _mm512_reduce_max_pd(te);
+    x = _mm512_reduce_min_pd(tx);
+    /* The first lane holding the best entry (exit): there is one, as no lane is NaN. */
+    ke = __builtin_ctz((unsigned)_mm512_cmp_pd_mask(te, _mm512_set1_pd(e), _CMP_EQ_OQ) | 256u);
+    kx = __builtin_ctz((unsigned)_mm512_cmp_pd_mask(tx, _mm512_set1_pd(x), _CMP_EQ_OQ) | 256u);
+    {
+        /* The lanes' plane and b, moved to lane 0. */
+        const __m512i vke = _mm512_set1_epi64(ke), vkx = _mm512_set1_epi64(kx);
+        fe = (int)_mm512_cvtsd_f64(_mm512_permutexvar_pd(vke, je));
+        fx = (int)_mm512_cvtsd_f64(_mm512_permutexvar_pd(vkx, jx));
+        bl = fabs(_mm512_cvtsd_f64(_mm512_permutexvar_pd(vke, be)));
+        bh = fabs(_mm512_cvtsd_f64(_mm512_permutexvar_pd(vkx, bx)));
+    }
+    /* finish(), without a branch on the hit: it is unpredictable, and a mispredicted
+     * branch at the end of the pass would cost the latency of the whole pass. The selects
+     * are SSE operations on purpose (the compiler turns ternaries on doubles into jumps). */
+    {
+        __m128d lov = _mm_max_sd(_mm_set_sd(L->t0), _mm_set_sd(e));
+        __m128d hiv = _mm_min_sd(_mm_set_sd(L->t1), _mm_set_sd(x));
+        __m128d one = _mm_set_sd(1.0), hm;
+        double lo = _mm_cvtsd_f64(lov), hi = _mm_cvtsd_f64(hiv), d = hi - lo;
+        double al = fabs(lo), ah = fabs(hi);
+        double ml = _mm_cvtsd_f64(_mm_max_sd(_mm_set_sd(al), one));
+        double mh = _mm_cvtsd_f64(_mm_max_sd(_mm_set_sd(ah), one));
+        in0 = L->t0 >= e;
+        in1 = L->t1 <= x;
+        hit = d > gap;
+        sure = (hit | (-d > gap)) & !bad & (e > -INFINITY) & (x < INFINITY);
+        /* accurate(): the parameter of a deciding plane is good to 1e-12. */
+        sure &= (!hit) | in0 | (2 * (ea + al * eb) + 2 * UNIT * al * bl <= 1e-12 * ml * bl);
+        sure &= (!hit) | in1 | (2 * (ea + ah * eb) + 2 * UNIT * ah * bh <= 1e-12 * mh * bh);
+        if (!sure)
+            return exact_query(res, P, L);
+        hm = _mm_cmpgt_sd(_mm_set_sd(d), _mm_set_sd(gap));
+        res->hit = hit;
+        _mm_store_sd(&res->t_in, _mm_and_pd(lov, hm));
+        _mm_store_sd(&res->t_out, _mm_and_pd(hiv, hm));
+        res->facet_in = fe | -in0 | (hit - 1);
+        res->facet_out = fx | -in1 | (hit - 1);
+    }
+    return hit;
+}
+#endif
+
 static int have_avx2(void)
 {
     __builtin_cpu_init();
     return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
 }
 #endif
+
+int fsp_clip_simd_avx512(void)
+{
+#if HAVE_AVX2_PATH
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx512f") != 0;
+#else
+    return 0;
+#endif
+}
 
 int fsp_clip_simd_avx2(void)
 {
@@ -978,6 +1107,10 @@ int fsp_clip_cyrus_beck_simd(fsp_clip_result *res, const fsp_clip_poly *P,
 {
     qbounds q;
     assert(res && P);
+#if HAVE_AVX2_PATH
+    if (P->avx512)
+        return cb_avx512(res, P, L); /* checks the line itself */
+#endif
     check_line(L);
     if (is_point(L))
         return exact_query(res, P, L);
@@ -985,7 +1118,7 @@ int fsp_clip_cyrus_beck_simd(fsp_clip_result *res, const fsp_clip_poly *P,
         return miss(res);
     make_bounds(&q, P, L);
 #if HAVE_AVX2_PATH
-    if (have_avx2())
+    if (P->avx2)
         return cb_avx2(res, P, L, &q);
 #endif
     return cb_portable(res, P, L, &q);

@@ -258,6 +258,107 @@ static void methods_agree_with_the_oracle_on_both_families(void **state)
         }
 }
 
+/* The one-pass SIMD path (AVX-512 where the CPU has it) picks entry or exit by the sign
+ * bit of b = n . s, so b = -0 and b = +0 must both act as a parallel plane: no
+ * constraint when p is inside it, a miss when p is outside, the exact path when p lies in
+ * it. Axis-parallel lines with every sign of zero in s give exactly such b on the cube; the
+ * answers are those of the cube's slab intervals, and the oracle agrees. */
+static void simd_treats_signed_zero_parallel_planes_like_the_oracle(void **state)
+{
+    static const double zs[2] = { 0.0, -0.0 }, off[5] = { -2, -1, 0.5, 1, 2 };
+    static const double ends[3][2] = { { -INFINITY, INFINITY }, { 0, 10 }, { -10, -9 } };
+    kit_poly k;
+    int a, za, zb, sg, i, j, e, n = 0;
+    (void)state;
+    make_cube(&k);
+    for (a = 0; a < 3; a++)              /* the axis of the line */
+        for (za = 0; za < 2; za++)
+            for (zb = 0; zb < 2; zb++)
+                for (sg = -1; sg <= 1; sg += 2)
+                    for (i = 0; i < 5; i++)
+                        for (j = 0; j < 5; j++)
+                            for (e = 0; e < 3; e++) {
+                                fsp_clip_line L;
+                                fsp_clip_result r, o;
+                                int b1 = (a + 1) % 3, b2 = (a + 2) % 3, inside, want;
+                                double t_in, t_out;
+                                L.p[a] = -5.0 * sg;
+                                L.p[b1] = off[i];
+                                L.p[b2] = off[j];
+                                L.s[a] = sg;
+                                L.s[b1] = zs[za];
+                                L.s[b2] = zs[zb];
+                                L.t0 = ends[e][0];
+                                L.t1 = ends[e][1];
+                                /* |p_b| <= 1 on both other axes; the cube is t in [4, 6] */
+                                inside = fabs(off[i]) <= 1 && fabs(off[j]) <= 1;
+                                t_in = fmax(4, L.t0);
+                                t_out = fmin(6, L.t1);
+                                want = inside && t_in <= t_out;
+                                test_poison(&r, sizeof r);
+                                assert_int_equal(fsp_clip_cyrus_beck_simd(&r, k.clip, &L), want);
+                                assert_int_equal(r.hit, want);
+                                if (want) {
+                                    assert_near(r.t_in, t_in, 1e-12);
+                                    assert_near(r.t_out, t_out, 1e-12);
+                                } else {
+                                    assert_int_equal(r.facet_in, -1);
+                                    assert_int_equal(r.facet_out, -1);
+                                    assert_true(r.t_in == 0 && r.t_out == 0);
+                                }
+                                kit_oracle(&o, k.clip, &L);
+                                assert_int_equal(kit_mismatch(&r, &o, k.clip, &L), 0);
+                                n++;
+                            }
+    assert_int_equal(n, 3 * 2 * 2 * 2 * 5 * 5 * 3);
+    kit_free(&k);
+}
+
+/* The SIMD method on every size the one-pass path covers (eight planes a block, padding
+ * included: N = 4 .. 40 around each multiple of 8), random lines, segments and the
+ * degenerate set, against the oracle; and the report of which path runs. */
+static void simd_agrees_with_the_oracle_around_every_block_size(void **state)
+{
+    static const int sizes[] = { 4, 6, 8, 10, 14, 16, 18, 24, 30, 32, 40 };
+    int i, fam, set, bad = 0;
+    (void)state;
+    assert_true(fsp_clip_simd_avx512() == 0 || fsp_clip_simd_avx512() == 1);
+    for (fam = 0; fam < 2; fam++)
+        for (i = 0; i < (int)(sizeof sizes / sizeof sizes[0]); i++) {
+            kit_poly k;
+            fsp_diag d;
+            kit_rng r;
+            int n = sizes[i], nl = sanitized() ? 200 : 2000, l;
+            fsp_clip_line *lines = malloc(sizeof *lines * (size_t)nl);
+            if ((fam ? kit_family_s(&k, n, 500 + (uint64_t)i)
+                     : kit_family_t(&k, n, 500 + (uint64_t)i)) != 0) {
+                free(lines); /* qhull gives no S polyhedron of some sizes */
+                continue;
+            }
+            assert_ok(kit_build(&k, &d), &d);
+            r.s = 900 + (uint64_t)(i + 20 * fam);
+            for (set = 0; set < 3; set++) {
+                if (set < 2)
+                    kit_lines(lines, nl, k.clip, &r, KIT_MIXED, set);
+                else
+                    nl = kit_degenerate_lines(lines, nl, &k, &r);
+                for (l = 0; l < nl; l++) {
+                    fsp_clip_result g, o;
+                    test_poison(&g, sizeof g);
+                    fsp_clip_cyrus_beck_simd(&g, k.clip, &lines[l]);
+                    kit_oracle(&o, k.clip, &lines[l]);
+                    if (kit_mismatch(&g, &o, k.clip, &lines[l]) && bad++ < 5)
+                        print_error("%c%d set %d line %d: hit %d/%d t %.17g..%.17g oracle "
+                                    "%.17g..%.17g\n", fam ? 'S' : 'T', k.nf, set, l, g.hit,
+                                    o.hit, g.t_in, g.t_out, o.t_in, o.t_out);
+                }
+            }
+            free(lines);
+            kit_free(&k);
+        }
+    assert_int_equal(bad, 0);
+}
+
 static void qhull_merged_coplanar_facets_clip_like_the_cube(void **state)
 {
     double pts[3 * 208];
@@ -431,6 +532,8 @@ int main(void)
         cmocka_unit_test(dodecahedron_from_qhull_has_twelve_pentagons),
         cmocka_unit_test(methods_agree_with_the_oracle_on_the_cube),
         cmocka_unit_test(methods_agree_with_the_oracle_on_both_families),
+        cmocka_unit_test(simd_treats_signed_zero_parallel_planes_like_the_oracle),
+        cmocka_unit_test(simd_agrees_with_the_oracle_around_every_block_size),
         cmocka_unit_test(qhull_merged_coplanar_facets_clip_like_the_cube),
         cmocka_unit_test(open_polyhedron_is_not_closed),
         cmocka_unit_test(dented_cube_is_not_convex),

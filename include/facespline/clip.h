@@ -2,9 +2,10 @@
  *
  * The methods of Kolingerová (1994), "3D-line clipping algorithms – a comparative study":
  *   fsp_clip_cyrus_beck       Cyrus–Beck, the textbook loop over every facet plane (O(N)).
- *   fsp_clip_cyrus_beck_simd  Cyrus–Beck over a structure-of-arrays plane layout, four
- *                             planes a step, stopping once the entry passes the exit; an
- *                             AVX2 path is chosen at run time where the CPU has it (O(N)).
+ *   fsp_clip_cyrus_beck_simd  Cyrus–Beck over a structure-of-arrays plane layout: with
+ *                             AVX-512, eight planes a step in one branch-free pass; else
+ *                             four a step (AVX2 or portable C), stopping once the entry
+ *                             passes the exit; the path is chosen at run time (O(N)).
  *   fsp_clip_dual_plane       the line as the intersection of two planes through it; the
  *                             vertices are classified by their two plane values and the
  *                             (at most two) facets whose projection contains the line are
@@ -177,5 +178,9 @@ const char *fsp_clip_method_name(fsp_clip_method method);
 
 /* 1 when the SIMD Cyrus–Beck runs its AVX2 path on this CPU, 0 for the portable one. */
 int fsp_clip_simd_avx2(void);
+
+/* 1 when the SIMD Cyrus–Beck runs its AVX-512 path on this CPU (it then takes precedence
+ * over the AVX2 one), else 0. Checked once per polyhedron, by fsp_clip_build. */
+int fsp_clip_simd_avx512(void);
 
 #endif
