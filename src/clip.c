@@ -977,7 +977,7 @@ __attribute__((target("avx2,fma"))) static int cb_avx2(fsp_clip_result *res,
 #define SPHERE_N 64
 
 #if HAVE_AVX2_PATH
-__attribute__((target("avx512f"))) static int cb_avx512(fsp_clip_result *res,
+__attribute__((target("avx512f"))) static int cb_avx512_pass(fsp_clip_result *res,
                                                                const fsp_clip_poly *P,
                                                                const fsp_clip_line *L)
 {
@@ -1092,6 +1092,29 @@ int fsp_clip_simd_avx512(void)
     return 0;
 #endif
 }
+
+#if HAVE_AVX2_PATH
+/* The AVX-512 path for callers: the pass, then zmm16..31 cleared and vzeroupper. The pass
+ * uses zmm16..31, which vzeroupper leaves dirty, and dirty upper state made the caller's
+ * later non-VEX SSE code (measured: the textbook Cyrus-Beck, 2.7x slower at 256 facets)
+ * merge into the full registers. */
+__attribute__((target("avx512f"), noinline)) static int cb_avx512(fsp_clip_result *res,
+                                                                   const fsp_clip_poly *P,
+                                                                   const fsp_clip_line *L)
+{
+    int r = cb_avx512_pass(res, P, L);
+    __asm__ volatile("vpxord %%zmm16, %%zmm16, %%zmm16\n\tvpxord %%zmm17, %%zmm17, %%zmm17\n\t"
+                     "vpxord %%zmm18, %%zmm18, %%zmm18\n\tvpxord %%zmm19, %%zmm19, %%zmm19\n\t"
+                     "vpxord %%zmm20, %%zmm20, %%zmm20\n\tvpxord %%zmm21, %%zmm21, %%zmm21\n\t"
+                     "vpxord %%zmm22, %%zmm22, %%zmm22\n\tvpxord %%zmm23, %%zmm23, %%zmm23\n\t"
+                     "vpxord %%zmm24, %%zmm24, %%zmm24\n\tvpxord %%zmm25, %%zmm25, %%zmm25\n\t"
+                     "vpxord %%zmm26, %%zmm26, %%zmm26\n\tvpxord %%zmm27, %%zmm27, %%zmm27\n\t"
+                     "vpxord %%zmm28, %%zmm28, %%zmm28\n\tvpxord %%zmm29, %%zmm29, %%zmm29\n\t"
+                     "vpxord %%zmm30, %%zmm30, %%zmm30\n\tvpxord %%zmm31, %%zmm31, %%zmm31\n\t"
+                     "vzeroupper" ::: "memory");
+    return r;
+}
+#endif
 
 int fsp_clip_simd_avx2(void)
 {
