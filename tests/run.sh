@@ -13,8 +13,10 @@ count() { # count OUTPUT-FILE: adds cmocka's PASSED/FAILED/SKIPPED totals
   pass=$((pass + ${p:-0})); fail=$((fail + ${f:-0})); skip=$((skip + ${s:-0}))
 }
 
-for t in "$B"/test_*; do
-  [ -x "$t" ] || continue
+# Only binaries whose sources exist: a stale build/ may hold tests that were removed.
+for src in tests/test_*.c; do
+  t="$B/$(basename "$src" .c)"
+  [ -x "$t" ] || { echo "== $t: not built"; fail=$((fail + 1)); failed_names="$failed_names $t"; continue; }
   echo "== $t"
   "$t" >"$log" 2>&1; rc=$?
   cat "$log"
@@ -26,9 +28,10 @@ for t in "$B"/test_*; do
   fi
 done
 
-for z in "$B"/fuzz_*; do
-  [ -x "$z" ] || continue
-  n=$(basename "$z")
+for src in tests/fuzz/fuzz_*.c; do
+  n=$(basename "$src" .c)
+  z="$B/$n"
+  [ -x "$z" ] || { echo "== $z: not built"; fail=$((fail + 1)); failed_names="$failed_names $z"; continue; }
   echo "== $z"
   if "$z" "tests/fuzz/seeds/$n" >"$log" 2>&1; then pass=$((pass + 1)); tail -n 1 "$log"
   else fail=$((fail + 1)); failed_names="$failed_names $z"; cat "$log"; fi
