@@ -265,7 +265,7 @@ static void vtk_bad_input_gives_its_code_and_line(void **state)
     }
 }
 
-static void vtk_truncated_anywhere_fails_and_crlf_reads_the_same(void **state)
+static void vtk_truncated_before_its_polygons_end_fails_and_crlf_reads_the_same(void **state)
 {
     size_t len = strlen(tiny_vtk), k, j = 0;
     const char *poly_end = strstr(tiny_vtk, "CELL_DATA");
@@ -636,7 +636,7 @@ int main(void)
         cmocka_unit_test(obj_truncated_before_the_first_face_fails),
         cmocka_unit_test(vtk_reads_points_polygons_and_point_data),
         cmocka_unit_test(vtk_bad_input_gives_its_code_and_line),
-        cmocka_unit_test(vtk_truncated_anywhere_fails_and_crlf_reads_the_same),
+        cmocka_unit_test(vtk_truncated_before_its_polygons_end_fails_and_crlf_reads_the_same),
         cmocka_unit_test(ply_ascii_and_both_binary_orders_read_the_same_square),
         cmocka_unit_test(ply_bad_input_gives_its_code_and_line),
         cmocka_unit_test(polygons_are_kept_as_the_file_gives_them),
