@@ -42,6 +42,8 @@ struct fsp_clip_poly {
     fsp_real dmax;               /* max |d| */
     fsp_real vmax1;              /* max |v|_1 */
     fsp_real delta;              /* margin of the vertex-based decisions */
+    fsp_real ath0, ath1;         /* make_bounds()'s ath = ath0 + ath1 |p|_1 */
+    fsp_real gap0, gap1;         /* ... and gap |s|_1 <= gap0 + gap1 |p|_1 (AVX-512 path) */
     int nf8;                     /* nf rounded up to a multiple of 8: the AVX-512 blocks */
     int avx2, avx512;            /* the CPU's paths, checked once, at build */
 };
@@ -415,6 +417,21 @@ fsp_result fsp_clip_build(fsp_clip_poly **out, const fsp_polyhedron *poly,
     P->delta = fmax(1e-9 * scale, 1e3 * resid);
     P->radius = P->radius * (1 + 1e-6) + 4 * P->delta;
     P->vmax1 = P->vmax1 * (1 + 1e-6) + P->delta;
+    /* make_bounds()'s thresholds as linear functions of |p|_1, for the AVX-512 path: with
+     * ea = 8u (dmax + |p|_1), eb = 8u |s|_1, T = sqrt(3) (|p|_1 + vmax1) / |s|_1,
+     *   ath = 2 T BETA |s|_1 + 2 ea
+     *       = 2 sqrt(3) BETA (vmax1 + |p|_1) + 16u (dmax + |p|_1),
+     *   gap |s|_1 = (8 / BETA) (ea + 2 T eb) + 16u T |s|_1
+     *       = (64u / BETA) (dmax + |p|_1) + sqrt(3) (128u / BETA + 16u) (vmax1 + |p|_1),
+     * each raised by 1e-9 against the rounding of both forms. */
+    {
+        const double r3 = 1.7320508075688773, k = 1 + 1e-9;
+        const double g = r3 * (128 * UNIT / BETA + 16 * UNIT);
+        P->ath0 = k * (2 * r3 * BETA * P->vmax1 + 16 * UNIT * P->dmax);
+        P->ath1 = k * (2 * r3 * BETA + 16 * UNIT);
+        P->gap0 = k * (64 * UNIT / BETA * P->dmax + g * P->vmax1);
+        P->gap1 = k * (64 * UNIT / BETA + g);
+    }
     P->nf8 = (nf + 7) & ~7;
     P->avx2 = fsp_clip_simd_avx2();
     P->avx512 = fsp_clip_simd_avx512();
@@ -967,112 +984,218 @@ __attribute__((target("avx2,fma"))) static int cb_avx2(fsp_clip_result *res,
  * one certificate. Each plane's t = a/b is divided out (eight lanes a division); the sign
  * bit of b (not b < 0: b may be -0) makes the plane an entry or an exit, so a parallel
  * plane lands where it belongs (a/b = -inf entry or +inf exit: no constraint; +inf entry
- * or -inf exit: outside, and the non-finite answer goes to the exact path). Lanes keep
- * their best entry and exit, the plane and its b. The planes too close to call (|b| < bth
- * and |a| < ath, as in every method) are collected in one mask. At the end the decision
- * is finish()'s: the interval longer than gap is a hit, shorter than -gap a miss, and a
- * hit needs its two deciding parameters accurate; anything else goes to exact_query().
+ * or -inf exit: outside). The planes too close to call (|b| < bth and |a| < ath, as in
+ * every method) are collected in one mask. At the end the decision is finish()'s: the
+ * interval longer than gap is a hit, shorter than -gap a miss, and a hit needs its two
+ * deciding parameters accurate; anything else goes to exact_query(). make_bounds() is
+ * inline and has no division: fsp_clip_build precomputed ath and the gap times |s|_1 as
+ * linear functions of |p|_1.
+ * Up to 16 planes (the workspace pads the planes to 16 at least) the two blocks stay in
+ * registers and the best entry is found after the pass, as the first lane of either block
+ * whose t equals the maximum; above, lanes keep their best entry and exit and the plane.
  * No early exit, and the bounding-sphere test only above SPHERE_N facets: below, the
  * whole pass costs less than a mispredicted branch on them. */
 #define SPHERE_N 64
 
 #if HAVE_AVX2_PATH
-__attribute__((target("avx512f"))) static int cb_avx512_pass(fsp_clip_result *res,
-                                                               const fsp_clip_poly *P,
-                                                               const fsp_clip_line *L)
+/* What the passes need of the line. */
+typedef struct cb512_line {
+    __m512d px, py, pz, sx, sy, sz, bth, ath;
+    double lsx, lsy, lsz, s1, ea, eb, gaps;
+} cb512_line;
+
+/* The line's constants, or 0 when it is a point (the exact path takes those). */
+__attribute__((target("avx512f"), always_inline)) static inline int
+cb512_setup(cb512_line *C, const fsp_clip_poly *P, const fsp_clip_line *L)
 {
     /* check_line() and is_point() on p, s, t0, t1 as one vector of eight. */
     const __m512d line = _mm512_loadu_pd(L->p);
     const __mmask8 finite = _mm512_mask_cmp_pd_mask(0x3f, _mm512_abs_pd(line),
                                                     _mm512_set1_pd(DBL_MAX), _CMP_LE_OQ);
     const __mmask8 szero = _mm512_mask_cmp_pd_mask(0x38, line, _mm512_setzero_pd(), _CMP_EQ_OQ);
-    const double lsx = L->s[0], lsy = L->s[1], lsz = L->s[2];
-    const double s1 = fabs(lsx) + fabs(lsy) + fabs(lsz);
     const double p1 = fabs(L->p[0]) + fabs(L->p[1]) + fabs(L->p[2]);
-    /* make_bounds(), inline; ath = 2 T bth + 2 ea with T bth written out, so the pass does
-     * not wait for the division. */
-    const double inv = 1.0 / s1, ea = 8 * UNIT * (P->dmax + p1), eb = 8 * UNIT * s1;
-    const double T = (p1 + P->vmax1) * 1.7320508075688773 * inv, bth_ = BETA * s1;
-    const double ath_ = 2 * ((p1 + P->vmax1) * 1.7320508075688773 * BETA) + 2 * ea;
-    const double gap = 4 * (2 * (ea + 2 * T * eb) * inv / BETA + 4 * UNIT * T) + 64 * DBL_MIN;
-    const __m512d px = _mm512_set1_pd(L->p[0]), py = _mm512_set1_pd(L->p[1]),
-                  pz = _mm512_set1_pd(L->p[2]);
-    const __m512d sx = _mm512_set1_pd(lsx), sy = _mm512_set1_pd(lsy), sz = _mm512_set1_pd(lsz);
-    const __m512d bth = _mm512_set1_pd(bth_), ath = _mm512_set1_pd(ath_);
-    const __m512i sign = _mm512_set1_epi64((long long)0x8000000000000000ULL);
-    __m512d te = _mm512_set1_pd(-INFINITY), tx = _mm512_set1_pd(INFINITY);
-    __m512d je = _mm512_setzero_pd(), jx = je, be = je, bx = je;
-    __m512d idx = _mm512_set_pd(7, 6, 5, 4, 3, 2, 1, 0);
-    __mmask8 bad = 0;
-    double e, x, bl, bh;
-    int j, ke, kx, fe, fx, in0, in1, hit, sure;
     assert(finite == 0x3f && L->t0 <= L->t1);
     (void)finite;
-    if (szero == 0x38)
-        return exact_query(res, P, L);
+    C->lsx = L->s[0];
+    C->lsy = L->s[1];
+    C->lsz = L->s[2];
+    C->s1 = fabs(C->lsx) + fabs(C->lsy) + fabs(C->lsz);
+    C->ea = 8 * UNIT * (P->dmax + p1);
+    C->eb = 8 * UNIT * C->s1;
+    C->gaps = P->gap0 + P->gap1 * p1 + 64 * DBL_MIN * C->s1;
+    C->px = _mm512_set1_pd(L->p[0]);
+    C->py = _mm512_set1_pd(L->p[1]);
+    C->pz = _mm512_set1_pd(L->p[2]);
+    C->sx = _mm512_set1_pd(C->lsx);
+    C->sy = _mm512_set1_pd(C->lsy);
+    C->sz = _mm512_set1_pd(C->lsz);
+    C->bth = _mm512_set1_pd(BETA * C->s1);
+    C->ath = _mm512_set1_pd(P->ath0 + P->ath1 * p1);
+    return szero != 0x38;
+}
+
+/* One block of eight planes from j: a = d - n . p and b = n . s, and t = a / b returned;
+ * *neg: the lanes with the sign bit of b set; *bad gains the lanes too close to call. */
+__attribute__((target("avx512f"), always_inline)) static inline __m512d
+cb512_block(__m512d *b, __mmask8 *neg, __mmask8 *bad, const fsp_clip_poly *P,
+            const cb512_line *C, int j)
+{
+    const __m512d nx = _mm512_load_pd(P->nx + j), ny = _mm512_load_pd(P->ny + j);
+    const __m512d nz = _mm512_load_pd(P->nz + j), nd = _mm512_load_pd(P->nd + j);
+    const __m512d a = _mm512_sub_pd(
+        nd, _mm512_fmadd_pd(nz, C->pz, _mm512_fmadd_pd(ny, C->py, _mm512_mul_pd(nx, C->px))));
+    *b = _mm512_fmadd_pd(nz, C->sz, _mm512_fmadd_pd(ny, C->sy, _mm512_mul_pd(nx, C->sx)));
+    *neg = _mm512_test_epi64_mask(_mm512_castpd_si512(*b),
+                                  _mm512_set1_epi64((long long)0x8000000000000000ULL));
+    *bad |= _mm512_mask_cmp_pd_mask(_mm512_cmp_pd_mask(_mm512_abs_pd(*b), C->bth, _CMP_LT_OQ),
+                                    _mm512_abs_pd(a), C->ath, _CMP_LT_OQ);
+    return _mm512_div_pd(a, *b);
+}
+
+/* The lanes where 2 (ea + |t| eb) <= c max(1, |t|) |b| with c = 1e-12 - 2u: accurate()
+ * for every lane at once, a little stronger than its 2 (ea + |t| eb) + 2u |t| |b| <=
+ * 1e-12 max(1, |t|) |b|. ea2 = 2 ea / c and eb2 = 2 eb / c. */
+__attribute__((target("avx512f"), always_inline)) static inline __mmask8
+cb512_accurate(__m512d t, __m512d b, __m512d ea2, __m512d eb2)
+{
+    __m512d at = _mm512_abs_pd(t);
+    return _mm512_cmp_pd_mask(_mm512_fmadd_pd(at, eb2, ea2),
+                              _mm512_mul_pd(_mm512_max_pd(at, _mm512_set1_pd(1.0)),
+                                            _mm512_abs_pd(b)),
+                              _CMP_LE_OQ);
+}
+
+/* The maximum (minimum) of the eight lanes, in every lane. */
+__attribute__((target("avx512f"), always_inline)) static inline __m512d cb512_allmax(__m512d v)
+{
+    v = _mm512_max_pd(v, _mm512_shuffle_f64x2(v, v, 0x4e));
+    v = _mm512_max_pd(v, _mm512_shuffle_f64x2(v, v, 0xb1));
+    return _mm512_max_pd(v, _mm512_permute_pd(v, 0x55));
+}
+
+__attribute__((target("avx512f"), always_inline)) static inline __m512d cb512_allmin(__m512d v)
+{
+    v = _mm512_min_pd(v, _mm512_shuffle_f64x2(v, v, 0x4e));
+    v = _mm512_min_pd(v, _mm512_shuffle_f64x2(v, v, 0xb1));
+    return _mm512_min_pd(v, _mm512_permute_pd(v, 0x55));
+}
+
+/* finish() for the passes, without a branch on the hit: it is unpredictable, and a
+ * mispredicted branch at the end of the pass would cost the latency of the whole pass.
+ * The tests are paired SSE comparisons whose sign masks are combined as bits (the
+ * compiler turns comparisons of doubles into jumps and flag moves). A miss is sure when
+ * the interval is shorter than -gap (an infinite best entry or exit there is a plane the
+ * line runs parallel to, outside); a hit needs finite parameters, accurate ones where a
+ * plane decides them (acc_e, acc_x). Returns the hit, or -1 for the exact path. */
+__attribute__((target("avx512f"), always_inline)) static inline int
+cb512_finish(fsp_clip_result *res, const fsp_clip_line *L, const cb512_line *C, double e,
+             double x, int fe, int fx, int acc_e, int acc_x, int bad)
+{
+    const __m128d ev = _mm_set_sd(e), xv = _mm_set_sd(x);
+    const __m128d t0v = _mm_set_sd(L->t0), t1v = _mm_set_sd(L->t1);
+    const __m128d lov = _mm_max_sd(t0v, ev), hiv = _mm_min_sd(t1v, xv);
+    /* The interval's length times |s|_1 against the gap times |s|_1. */
+    const __m128d ds = _mm_mul_sd(_mm_sub_sd(hiv, lov), _mm_set_sd(C->s1));
+    const __m128d sgn = _mm_set_pd(-0.0, 0.0);
+    /* bit 0: the hit; bit 1: the miss. */
+    const int hm = _mm_movemask_pd(
+        _mm_cmpgt_pd(_mm_xor_pd(_mm_unpacklo_pd(ds, ds), sgn), _mm_set1_pd(C->gaps)));
+    /* bits 0, 1: e and x finite (e > -inf, -x > -inf). */
+    const int fin = _mm_movemask_pd(
+        _mm_cmpgt_pd(_mm_xor_pd(_mm_unpacklo_pd(ev, xv), sgn), _mm_set1_pd(-INFINITY)));
+    /* bits 0, 1: t0 >= e (the query starts inside), x >= t1 (it ends inside). */
+    const int in = _mm_movemask_pd(_mm_cmpge_pd(_mm_unpacklo_pd(t0v, xv),
+                                                _mm_unpacklo_pd(ev, t1v)));
+    const int hit = hm & 1, acc = in | acc_e | acc_x << 1;
+    const __m128d hmask = _mm_castsi128_pd(_mm_set1_epi64x(-(long long)hit));
+    if (bad || !((hm >> 1) | (hit & (fin == 3) & (acc == 3))))
+        return -1;
+    res->hit = hit;
+    _mm_store_sd(&res->t_in, _mm_and_pd(lov, hmask));
+    _mm_store_sd(&res->t_out, _mm_and_pd(hiv, hmask));
+    res->facet_in = fe | -(in & 1) | (hit - 1);
+    res->facet_out = fx | -(in >> 1) | (hit - 1);
+    return hit;
+}
+
+/* At most 16 planes. */
+__attribute__((target("avx512f"), noinline)) static int
+cb512_small(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L)
+{
+    const double c = 1.0 / (1e-12 - 2 * UNIT);
+    cb512_line C;
+    __m512d b0, b1, t0, t1, te, tx, ea2, eb2;
+    __mmask8 n0, n1, bad = 0;
+    __mmask16 me, mx, ok;
+    if (!cb512_setup(&C, P, L))
+        return -1;
+    t0 = cb512_block(&b0, &n0, &bad, P, &C, 0);
+    t1 = cb512_block(&b1, &n1, &bad, P, &C, 8);
+    te = _mm512_mask_mov_pd(_mm512_set1_pd(-INFINITY), n0, t0);
+    te = cb512_allmax(_mm512_mask_max_pd(te, n1, te, t1));
+    tx = _mm512_mask_mov_pd(_mm512_set1_pd(INFINITY), (__mmask8)~n0, t0);
+    tx = cb512_allmin(_mm512_mask_min_pd(tx, (__mmask8)~n1, tx, t1));
+    /* The lanes at the best entry (exit), and whether their parameters are accurate. */
+    me = _mm512_kunpackb(_mm512_mask_cmp_pd_mask(n1, t1, te, _CMP_EQ_OQ),
+                         _mm512_mask_cmp_pd_mask(n0, t0, te, _CMP_EQ_OQ));
+    mx = _mm512_kunpackb(_mm512_mask_cmp_pd_mask((__mmask8)~n1, t1, tx, _CMP_EQ_OQ),
+                         _mm512_mask_cmp_pd_mask((__mmask8)~n0, t0, tx, _CMP_EQ_OQ));
+    ea2 = _mm512_set1_pd(2 * C.ea * c);
+    eb2 = _mm512_set1_pd(2 * C.eb * c);
+    ok = _mm512_kunpackb(cb512_accurate(t1, b1, ea2, eb2), cb512_accurate(t0, b0, ea2, eb2));
+    /* No lane matches only when one is NaN (too close to call): any plane will do then. */
+    return cb512_finish(res, L, &C, _mm512_cvtsd_f64(te), _mm512_cvtsd_f64(tx),
+                        __builtin_ctz((unsigned)me | 0x8000u),
+                        __builtin_ctz((unsigned)mx | 0x8000u),
+                        _mm512_kortestz(_mm512_kandn(ok, me), _mm512_kandn(ok, me)),
+                        _mm512_kortestz(_mm512_kandn(ok, mx), _mm512_kandn(ok, mx)), bad);
+}
+
+/* Any number of planes. */
+__attribute__((target("avx512f"), noinline)) static int
+cb512_large(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L)
+{
+    const double c = 1.0 / (1e-12 - 2 * UNIT);
+    cb512_line C;
+    __m512d te = _mm512_set1_pd(-INFINITY), tx = _mm512_set1_pd(INFINITY);
+    __m512d je = _mm512_setzero_pd(), jx = je, be = je, bx = je;
+    __m512d idx = _mm512_set_pd(7, 6, 5, 4, 3, 2, 1, 0), E, X, ea2, eb2;
+    __mmask8 bad = 0, me, mx;
+    int j;
+    if (!cb512_setup(&C, P, L))
+        return -1;
     if (P->nf > SPHERE_N && outside_sphere(P, L))
         return miss(res);
     for (j = 0; j < P->nf8; j += 8) {
-        __m512d nx = _mm512_load_pd(P->nx + j), ny = _mm512_load_pd(P->ny + j);
-        __m512d nz = _mm512_load_pd(P->nz + j), nd = _mm512_load_pd(P->nd + j);
-        __m512d a = _mm512_sub_pd(nd, _mm512_fmadd_pd(nz, pz, _mm512_fmadd_pd(ny, py,
-                                                                  _mm512_mul_pd(nx, px))));
-        __m512d b = _mm512_fmadd_pd(nz, sz, _mm512_fmadd_pd(ny, sy, _mm512_mul_pd(nx, sx)));
-        __m512d t = _mm512_div_pd(a, b);
-        __mmask8 neg = _mm512_test_epi64_mask(_mm512_castpd_si512(b), sign);
-        __mmask8 ge = _mm512_mask_cmp_pd_mask(neg, t, te, _CMP_GT_OQ);
-        __mmask8 lx = _mm512_mask_cmp_pd_mask((__mmask8)~neg, t, tx, _CMP_LT_OQ);
+        __m512d b;
+        __mmask8 neg, ge, lx;
+        __m512d t = cb512_block(&b, &neg, &bad, P, &C, j);
+        ge = _mm512_mask_cmp_pd_mask(neg, t, te, _CMP_GT_OQ);
+        lx = _mm512_mask_cmp_pd_mask((__mmask8)~neg, t, tx, _CMP_LT_OQ);
         te = _mm512_mask_mov_pd(te, ge, t);
         je = _mm512_mask_mov_pd(je, ge, idx);
         be = _mm512_mask_mov_pd(be, ge, b);
         tx = _mm512_mask_mov_pd(tx, lx, t);
         jx = _mm512_mask_mov_pd(jx, lx, idx);
         bx = _mm512_mask_mov_pd(bx, lx, b);
-        bad |= _mm512_mask_cmp_pd_mask(_mm512_cmp_pd_mask(_mm512_abs_pd(b), bth, _CMP_LT_OQ),
-                                       _mm512_abs_pd(a), ath, _CMP_LT_OQ);
         idx = _mm512_add_pd(idx, _mm512_set1_pd(8.0));
     }
-    e = _mm512_reduce_max_pd(te);
-    x = _mm512_reduce_min_pd(tx);
-    /* The first lane holding the best entry (exit): there is one, as no lane is NaN. */
-    ke = __builtin_ctz((unsigned)_mm512_cmp_pd_mask(te, _mm512_set1_pd(e), _CMP_EQ_OQ) | 256u);
-    kx = __builtin_ctz((unsigned)_mm512_cmp_pd_mask(tx, _mm512_set1_pd(x), _CMP_EQ_OQ) | 256u);
-    {
-        /* The lanes' plane and b, moved to lane 0. */
-        const __m512i vke = _mm512_set1_epi64(ke), vkx = _mm512_set1_epi64(kx);
-        fe = (int)_mm512_cvtsd_f64(_mm512_permutexvar_pd(vke, je));
-        fx = (int)_mm512_cvtsd_f64(_mm512_permutexvar_pd(vkx, jx));
-        bl = fabs(_mm512_cvtsd_f64(_mm512_permutexvar_pd(vke, be)));
-        bh = fabs(_mm512_cvtsd_f64(_mm512_permutexvar_pd(vkx, bx)));
-    }
-    /* finish(), without a branch on the hit: it is unpredictable, and a mispredicted
-     * branch at the end of the pass would cost the latency of the whole pass. The selects
-     * are SSE operations on purpose (the compiler turns ternaries on doubles into jumps). */
-    {
-        __m128d lov = _mm_max_sd(_mm_set_sd(L->t0), _mm_set_sd(e));
-        __m128d hiv = _mm_min_sd(_mm_set_sd(L->t1), _mm_set_sd(x));
-        __m128d one = _mm_set_sd(1.0), hm;
-        double lo = _mm_cvtsd_f64(lov), hi = _mm_cvtsd_f64(hiv), d = hi - lo;
-        double al = fabs(lo), ah = fabs(hi);
-        double ml = _mm_cvtsd_f64(_mm_max_sd(_mm_set_sd(al), one));
-        double mh = _mm_cvtsd_f64(_mm_max_sd(_mm_set_sd(ah), one));
-        in0 = L->t0 >= e;
-        in1 = L->t1 <= x;
-        hit = d > gap;
-        sure = (hit | (-d > gap)) & !bad & (e > -INFINITY) & (x < INFINITY);
-        /* accurate(): the parameter of a deciding plane is good to 1e-12. */
-        sure &= (!hit) | in0 | (2 * (ea + al * eb) + 2 * UNIT * al * bl <= 1e-12 * ml * bl);
-        sure &= (!hit) | in1 | (2 * (ea + ah * eb) + 2 * UNIT * ah * bh <= 1e-12 * mh * bh);
-        if (!sure)
-            return exact_query(res, P, L);
-        hm = _mm_cmpgt_sd(_mm_set_sd(d), _mm_set_sd(gap));
-        res->hit = hit;
-        _mm_store_sd(&res->t_in, _mm_and_pd(lov, hm));
-        _mm_store_sd(&res->t_out, _mm_and_pd(hiv, hm));
-        res->facet_in = fe | -in0 | (hit - 1);
-        res->facet_out = fx | -in1 | (hit - 1);
-    }
-    return hit;
+    /* The lanes holding the best entry (exit), and whether their parameters are
+     * accurate; the first one's plane moved to lane 0 (there is one: no lane is NaN). */
+    E = cb512_allmax(te);
+    X = cb512_allmin(tx);
+    me = _mm512_cmp_pd_mask(te, E, _CMP_EQ_OQ);
+    mx = _mm512_cmp_pd_mask(tx, X, _CMP_EQ_OQ);
+    ea2 = _mm512_set1_pd(2 * C.ea * c);
+    eb2 = _mm512_set1_pd(2 * C.eb * c);
+    return cb512_finish(
+        res, L, &C, _mm512_cvtsd_f64(E), _mm512_cvtsd_f64(X),
+        (int)_mm512_cvtsd_f64(_mm512_permutexvar_pd(
+            _mm512_set1_epi64(__builtin_ctz((unsigned)me | 128u)), je)),
+        (int)_mm512_cvtsd_f64(_mm512_permutexvar_pd(
+            _mm512_set1_epi64(__builtin_ctz((unsigned)mx | 128u)), jx)),
+        (me & ~cb512_accurate(te, be, ea2, eb2)) == 0,
+        (mx & ~cb512_accurate(tx, bx, ea2, eb2)) == 0, bad);
 }
 #endif
 
@@ -1102,7 +1225,7 @@ __attribute__((target("avx512f"), noinline)) static int cb_avx512(fsp_clip_resul
                                                                    const fsp_clip_poly *P,
                                                                    const fsp_clip_line *L)
 {
-    int r = cb_avx512_pass(res, P, L);
+    int r = P->nf8 <= 16 ? cb512_small(res, P, L) : cb512_large(res, P, L);
     __asm__ volatile("vpxord %%zmm16, %%zmm16, %%zmm16\n\tvpxord %%zmm17, %%zmm17, %%zmm17\n\t"
                      "vpxord %%zmm18, %%zmm18, %%zmm18\n\tvpxord %%zmm19, %%zmm19, %%zmm19\n\t"
                      "vpxord %%zmm20, %%zmm20, %%zmm20\n\tvpxord %%zmm21, %%zmm21, %%zmm21\n\t"
@@ -1112,7 +1235,7 @@ __attribute__((target("avx512f"), noinline)) static int cb_avx512(fsp_clip_resul
                      "vpxord %%zmm28, %%zmm28, %%zmm28\n\tvpxord %%zmm29, %%zmm29, %%zmm29\n\t"
                      "vpxord %%zmm30, %%zmm30, %%zmm30\n\tvpxord %%zmm31, %%zmm31, %%zmm31\n\t"
                      "vzeroupper" ::: "memory");
-    return r;
+    return r >= 0 ? r : exact_query(res, P, L);
 }
 #endif
 
