@@ -30,6 +30,7 @@ typedef struct options {
     const char *csv, *svg;
     const char *polyhedron, *lines_file;
     int method; /* -1: all */
+    fsp_clip_desc desc; /* desc.simd from --simd */
 } options;
 
 typedef struct row {
@@ -45,8 +46,10 @@ static void usage(void)
     fprintf(stderr,
             "usage: clipbench [--family T,S] [--sizes 4,8,...,16384] [--lines N] [--seed S]\n"
             "                 [--hits all|none|mixed] [--segments] [--verify] [--degenerate N]\n"
-            "                 [--time-lines N] [--repeats R] [--csv FILE] [--svg FILE] [--quiet]\n"
-            "       clipbench --polyhedron FILE.obj --lines FILE [--method M|all] [--csv FILE]\n");
+            "                 [--time-lines N] [--repeats R] [--simd auto|portable|avx2|avx512]\n"
+            "                 [--csv FILE] [--svg FILE] [--quiet]\n"
+            "       clipbench --polyhedron FILE.obj --lines FILE [--method M|all]\n"
+            "                 [--simd auto|portable|avx2|avx512] [--csv FILE]\n");
 }
 
 static int parse_sizes(options *o, const char *s)
@@ -235,7 +238,7 @@ static int sweep(const options *o)
             uint64_t pseed = o->seed * 1000003u + (uint64_t)(fam * 100 + si);
             int got = o->families[fam] == 'T' ? kit_family_t(&k, n, pseed)
                                               : kit_family_s(&k, n, pseed);
-            if (got != 0 || kit_build(&k, &d) != FSP_OK) {
+            if (got != 0 || kit_build_desc(&k, &o->desc, &d) != FSP_OK) {
                 tool_error("family %c, %d facets: qhull or fsp_clip_build failed (%s)",
                            o->families[fam], n, d.message);
                 st = TOOL_EXIT_FAIL;
@@ -487,7 +490,7 @@ static int user_data(const options *o)
         goto done;
     }
     memset(&d, 0, sizeof d);
-    if ((r = fsp_clip_build(&clip, &poly, NULL, work, ws, &d)) != FSP_OK) {
+    if ((r = fsp_clip_build(&clip, &poly, &o->desc, work, ws, &d)) != FSP_OK) {
         int face;
         if (sscanf(d.field, "facet %d", &face) == 1 && face >= 0 && face < mesh.nfaces) {
             d.line = fl[face];
@@ -632,6 +635,21 @@ int main(int argc, char **argv)
                 tool_error("--hits: '%s' is not all, none or mixed", val);
                 return TOOL_EXIT_USAGE;
             }
+        } else if (strcmp(a, "--simd") == 0) {
+            static const char *const names[] = { "auto", "portable", "avx2", "avx512" };
+            int k = 0;
+            while (k < 4 && strcmp(val, names[k]) != 0)
+                k++;
+            if (k == 4) {
+                tool_error("--simd: '%s' is not auto, portable, avx2 or avx512", val);
+                return TOOL_EXIT_USAGE;
+            }
+            if ((k == FSP_CLIP_SIMD_AVX2 && !fsp_clip_simd_avx2()) ||
+                (k == FSP_CLIP_SIMD_AVX512 && !fsp_clip_simd_avx512())) {
+                tool_error("--simd: this CPU (or this build) has no %s path", val);
+                return TOOL_EXIT_USAGE;
+            }
+            o.desc.simd = (fsp_clip_simd)k;
         } else if (strcmp(a, "--csv") == 0) {
             o.csv = val;
         } else if (strcmp(a, "--svg") == 0) {

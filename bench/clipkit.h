@@ -76,8 +76,9 @@ static void kit_free(kit_poly *k)
     memset(k, 0, sizeof *k);
 }
 
-/* Builds the clipping data of k; returns the result of fsp_clip_build. */
-static fsp_result kit_build(kit_poly *k, fsp_diag *diag)
+/* Builds the clipping data of k with the options desc (NULL: the defaults); returns the
+ * result of fsp_clip_build. */
+static fsp_result kit_build_desc(kit_poly *k, const fsp_clip_desc *desc, fsp_diag *diag)
 {
     fsp_polyhedron p;
     size_t ws = fsp_clip_workspace_size(k->nv, k->nf, k->fstart[k->nf]);
@@ -95,13 +96,19 @@ static fsp_result kit_build(kit_poly *k, fsp_diag *diag)
     p.facet_vertices = k->fv;
     p.nfacets = k->nf;
     p.planes = k->planes;
-    r = fsp_clip_build(&k->clip, &p, NULL, k->work, ws, diag);
+    r = fsp_clip_build(&k->clip, &p, desc, k->work, ws, diag);
     if (r == FSP_OK) {
         k->scratch = malloc(fsp_clip_scratch_size(k->clip));
         if (!k->scratch)
             abort();
     }
     return r;
+}
+
+/* kit_build_desc() with the defaults. */
+static inline fsp_result kit_build(kit_poly *k, fsp_diag *diag)
+{
+    return kit_build_desc(k, NULL, diag);
 }
 
 /* The convex hull of n points by qhull (reentrant). `triangulate`: option Qt, so every

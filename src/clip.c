@@ -159,6 +159,9 @@ fsp_result fsp_clip_build(fsp_clip_poly **out, const fsp_polyhedron *poly,
     nf = poly->nfacets;
     assert(nv >= 0 && nf >= 0 && (nv == 0 || poly->vertices));
     assert(nf == 0 || (poly->facet_start && poly->facet_vertices));
+    if (desc && (desc->simd < FSP_CLIP_SIMD_AUTO || desc->simd > FSP_CLIP_SIMD_AVX512))
+        return fsp_diag_fail(diag, FSP_E_RANGE, 0, "simd", "simd path %d is not one of 0..3",
+                             (int)desc->simd);
     if (nv > FSP_CLIP_MAX_VERTICES || nf > FSP_CLIP_MAX_FACETS)
         return fsp_diag_fail(diag, FSP_E_TOO_LARGE, 0, "polyhedron",
                              "%d vertices and %d facets exceed the limits", nv, nf);
@@ -433,8 +436,12 @@ fsp_result fsp_clip_build(fsp_clip_poly **out, const fsp_polyhedron *poly,
         P->gap1 = k * (64 * UNIT / BETA + g);
     }
     P->nf8 = (nf + 7) & ~7;
-    P->avx2 = fsp_clip_simd_avx2();
-    P->avx512 = fsp_clip_simd_avx512();
+    {
+        const fsp_clip_simd want = desc && desc->simd != FSP_CLIP_SIMD_AUTO ? desc->simd
+                                                                            : FSP_CLIP_SIMD_AVX512;
+        P->avx2 = want >= FSP_CLIP_SIMD_AVX2 && fsp_clip_simd_avx2();
+        P->avx512 = want >= FSP_CLIP_SIMD_AVX512 && fsp_clip_simd_avx512();
+    }
     *out = P;
     return FSP_OK;
 }
@@ -1246,6 +1253,14 @@ int fsp_clip_simd_avx2(void)
 #else
     return 0;
 #endif
+}
+
+fsp_clip_simd fsp_clip_simd_path(const fsp_clip_poly *poly)
+{
+    assert(poly);
+    return poly->avx512 ? FSP_CLIP_SIMD_AVX512
+           : poly->avx2 ? FSP_CLIP_SIMD_AVX2
+                        : FSP_CLIP_SIMD_PORTABLE;
 }
 
 int fsp_clip_cyrus_beck_simd(fsp_clip_result *res, const fsp_clip_poly *P,

@@ -86,4 +86,24 @@ printf '0 0 0 1 0\n' > "$t/badlines.txt"
   && head -n 1 "$t/s.csv" | grep -q '^method,family,facets,lines,hits,ns_per_line,ns_per_facet,mismatches' \
   && [ "$(grep -c ',0,[0-9.]*$' "$t/s.csv")" -eq 10 ] && grep -q '</svg>' "$t/s.svg" \
   && ok clipbench_sweep_csv_svg || bad clipbench_sweep_csv_svg "$(cat "$t/e")"
+# --simd: every path the CPU has gives the cube's answers of the default path; a name that
+# is no path, or a path this CPU lacks, is a usage error.
+for p in portable avx2 avx512; do
+  if ! "$CB" --polyhedron "$t/cube.obj" --lines "$t/lines.txt" --method cyrus_beck_simd \
+      --simd $p > "$t/p.csv" 2> "$t/e"; then
+    if [ $? -eq 2 ] && grep -q "has no $p path" "$t/e"; then ok "clipbench_simd_${p}_absent"
+    else bad "clipbench_simd_$p" "$(cat "$t/e")"; fi
+    continue
+  fi
+  grep '^cyrus_beck_simd,' "$t/out.csv" > "$t/want.csv"
+  grep '^cyrus_beck_simd,' "$t/p.csv" | cmp -s - "$t/want.csv" && [ -s "$t/want.csv" ] \
+    && ok "clipbench_simd_$p" || bad "clipbench_simd_$p" "$(diff "$t/p.csv" "$t/want.csv")"
+done
+"$CB" --simd sse9 > "$t/o" 2> "$t/e"
+[ $? -eq 2 ] && grep -q "'sse9' is not auto, portable, avx2 or avx512" "$t/e" \
+  && ok clipbench_simd_unknown || bad clipbench_simd_unknown "$(cat "$t/e")"
+"$CB" --family T,S --sizes 8,16,40 --lines 300 --time-lines 10 --repeats 1 --verify \
+  --degenerate 90 --simd portable --csv "$t/v.csv" --quiet > /dev/null 2> "$t/e" \
+  && [ "$(grep -c '^cyrus_beck_simd,.*,0,[0-9.]*$' "$t/v.csv")" -eq 6 ] \
+  && ok clipbench_simd_portable_verifies || bad clipbench_simd_portable_verifies "$(cat "$t/e")"
 exit $st

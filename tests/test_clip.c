@@ -314,49 +314,91 @@ static void simd_treats_signed_zero_parallel_planes_like_the_oracle(void **state
     kit_free(&k);
 }
 
-/* The SIMD method on every size the one-pass path covers (eight planes a block, padding
- * included: N = 4 .. 40 around each multiple of 8), random lines, segments and the
- * degenerate set, against the oracle; and the report of which path runs. */
-static void simd_agrees_with_the_oracle_around_every_block_size(void **state)
+/* The SIMD method on every path this CPU has (portable, AVX2, AVX-512, each asked for
+ * through fsp_clip_desc) and every size around the block sizes (four or eight planes a
+ * block, the AVX-512 path's two register blocks up to 16, padding included: N = 4 .. 40),
+ * random lines, segments and the degenerate set, against the oracle. */
+static void simd_agrees_with_the_oracle_on_every_path_and_block_size(void **state)
 {
     static const int sizes[] = { 4, 6, 8, 10, 14, 16, 18, 24, 30, 32, 40 };
-    int i, fam, set, bad = 0;
+    int i, fam, set, path, bad = 0, tested = 0;
     (void)state;
-    assert_true(fsp_clip_simd_avx512() == 0 || fsp_clip_simd_avx512() == 1);
-    for (fam = 0; fam < 2; fam++)
-        for (i = 0; i < (int)(sizeof sizes / sizeof sizes[0]); i++) {
-            kit_poly k;
-            fsp_diag d;
-            kit_rng r;
-            int n = sizes[i], nl = sanitized() ? 200 : 2000, l;
-            fsp_clip_line *lines = malloc(sizeof *lines * (size_t)nl);
-            if ((fam ? kit_family_s(&k, n, 500 + (uint64_t)i)
-                     : kit_family_t(&k, n, 500 + (uint64_t)i)) != 0) {
-                free(lines); /* qhull gives no S polyhedron of some sizes */
-                continue;
-            }
-            assert_ok(kit_build(&k, &d), &d);
-            r.s = 900 + (uint64_t)(i + 20 * fam);
-            for (set = 0; set < 3; set++) {
-                if (set < 2)
-                    kit_lines(lines, nl, k.clip, &r, KIT_MIXED, set);
-                else
-                    nl = kit_degenerate_lines(lines, nl, &k, &r);
-                for (l = 0; l < nl; l++) {
-                    fsp_clip_result g, o;
-                    test_poison(&g, sizeof g);
-                    fsp_clip_cyrus_beck_simd(&g, k.clip, &lines[l]);
-                    kit_oracle(&o, k.clip, &lines[l]);
-                    if (kit_mismatch(&g, &o, k.clip, &lines[l]) && bad++ < 5)
-                        print_error("%c%d set %d line %d: hit %d/%d t %.17g..%.17g oracle "
-                                    "%.17g..%.17g\n", fam ? 'S' : 'T', k.nf, set, l, g.hit,
-                                    o.hit, g.t_in, g.t_out, o.t_in, o.t_out);
-                }
-            }
-            free(lines);
-            kit_free(&k);
+    for (path = FSP_CLIP_SIMD_PORTABLE; path <= FSP_CLIP_SIMD_AVX512; path++) {
+        fsp_clip_desc desc = { 0, (fsp_clip_simd)path };
+        if ((path == FSP_CLIP_SIMD_AVX2 && !fsp_clip_simd_avx2()) ||
+            (path == FSP_CLIP_SIMD_AVX512 && !fsp_clip_simd_avx512())) {
+            print_message("[ SKIP     ] the SIMD path %d: this CPU does not have it\n", path);
+            continue;
         }
+        for (fam = 0; fam < 2; fam++)
+            for (i = 0; i < (int)(sizeof sizes / sizeof sizes[0]); i++) {
+                kit_poly k;
+                fsp_diag d;
+                kit_rng r;
+                int n = sizes[i], nl = sanitized() ? 200 : 2000, l;
+                fsp_clip_line *lines = malloc(sizeof *lines * (size_t)nl);
+                if ((fam ? kit_family_s(&k, n, 500 + (uint64_t)i)
+                         : kit_family_t(&k, n, 500 + (uint64_t)i)) != 0) {
+                    free(lines); /* qhull gives no S polyhedron of some sizes */
+                    continue;
+                }
+                assert_ok(kit_build_desc(&k, &desc, &d), &d);
+                assert_int_equal(fsp_clip_simd_path(k.clip), path);
+                r.s = 900 + (uint64_t)(i + 20 * fam);
+                for (set = 0; set < 3; set++) {
+                    if (set < 2)
+                        kit_lines(lines, nl, k.clip, &r, KIT_MIXED, set);
+                    else
+                        nl = kit_degenerate_lines(lines, nl, &k, &r);
+                    for (l = 0; l < nl; l++) {
+                        fsp_clip_result g, o;
+                        test_poison(&g, sizeof g);
+                        fsp_clip_cyrus_beck_simd(&g, k.clip, &lines[l]);
+                        kit_oracle(&o, k.clip, &lines[l]);
+                        tested++;
+                        if (kit_mismatch(&g, &o, k.clip, &lines[l]) && bad++ < 5)
+                            print_error("path %d %c%d set %d line %d: hit %d/%d t "
+                                        "%.17g..%.17g oracle %.17g..%.17g\n",
+                                        path, fam ? 'S' : 'T', k.nf, set, l, g.hit, o.hit,
+                                        g.t_in, g.t_out, o.t_in, o.t_out);
+                    }
+                }
+                free(lines);
+                kit_free(&k);
+            }
+    }
+    assert_true(tested > 0);
     assert_int_equal(bad, 0);
+}
+
+/* AUTO takes the widest path the CPU has, a request for a path the CPU lacks the widest
+ * below it, and a value outside the enumeration is FSP_E_RANGE naming the field. */
+static void simd_path_is_the_widest_the_cpu_has_up_to_the_request(void **state)
+{
+    const int widest = fsp_clip_simd_avx512() ? FSP_CLIP_SIMD_AVX512
+                       : fsp_clip_simd_avx2() ? FSP_CLIP_SIMD_AVX2
+                                              : FSP_CLIP_SIMD_PORTABLE;
+    kit_poly k;
+    fsp_diag d;
+    int path;
+    (void)state;
+    assert_int_equal(kit_family_t(&k, 16, 77), 0);
+    assert_ok(kit_build(&k, &d), &d);
+    assert_int_equal(fsp_clip_simd_path(k.clip), widest);
+    for (path = FSP_CLIP_SIMD_AUTO; path <= FSP_CLIP_SIMD_AVX512; path++) {
+        fsp_clip_desc desc = { 0, (fsp_clip_simd)path };
+        int want = path == FSP_CLIP_SIMD_AUTO || path > widest ? widest : path;
+        assert_ok(kit_build_desc(&k, &desc, &d), &d);
+        assert_int_equal(fsp_clip_simd_path(k.clip), want);
+    }
+    {
+        fsp_clip_desc desc = { 0, (fsp_clip_simd)4 };
+        assert_int_equal(kit_build_desc(&k, &desc, &d), FSP_E_RANGE);
+        assert_string_equal(d.field, "simd");
+        desc.simd = (fsp_clip_simd)-1;
+        assert_int_equal(kit_build_desc(&k, &desc, &d), FSP_E_RANGE);
+    }
+    kit_free(&k);
 }
 
 static void qhull_merged_coplanar_facets_clip_like_the_cube(void **state)
@@ -533,7 +575,8 @@ int main(void)
         cmocka_unit_test(methods_agree_with_the_oracle_on_the_cube),
         cmocka_unit_test(methods_agree_with_the_oracle_on_both_families),
         cmocka_unit_test(simd_treats_signed_zero_parallel_planes_like_the_oracle),
-        cmocka_unit_test(simd_agrees_with_the_oracle_around_every_block_size),
+        cmocka_unit_test(simd_agrees_with_the_oracle_on_every_path_and_block_size),
+        cmocka_unit_test(simd_path_is_the_widest_the_cpu_has_up_to_the_request),
         cmocka_unit_test(qhull_merged_coplanar_facets_clip_like_the_cube),
         cmocka_unit_test(open_polyhedron_is_not_closed),
         cmocka_unit_test(dented_cube_is_not_convex),

@@ -3,9 +3,10 @@
  * The methods of Kolingerová (1994), "3D-line clipping algorithms – a comparative study":
  *   fsp_clip_cyrus_beck       Cyrus–Beck, the textbook loop over every facet plane (O(N)).
  *   fsp_clip_cyrus_beck_simd  Cyrus–Beck over a structure-of-arrays plane layout: with
- *                             AVX-512, eight planes a step in one branch-free pass; else
- *                             four a step (AVX2 or portable C), stopping once the entry
- *                             passes the exit; the path is chosen at run time (O(N)).
+ *                             AVX-512, eight planes a step in one branch-free pass (up to
+ *                             16 planes held in registers); else four a step (AVX2 or
+ *                             portable C), stopping once the entry passes the exit; the
+ *                             path is chosen at run time (O(N)).
  *   fsp_clip_dual_plane       the line as the intersection of two planes through it; the
  *                             vertices are classified by their two plane values and the
  *                             (at most two) facets whose projection contains the line are
@@ -79,12 +80,25 @@ typedef struct fsp_polyhedron {
     const fsp_real *planes;   /* 4 * nfacets, or NULL */
 } fsp_polyhedron;
 
+/* The code paths of fsp_clip_cyrus_beck_simd, widest last. */
+typedef enum fsp_clip_simd {
+    FSP_CLIP_SIMD_AUTO,     /* (a request) the widest path the CPU has */
+    FSP_CLIP_SIMD_PORTABLE, /* plain C over blocks of four planes, any CPU */
+    FSP_CLIP_SIMD_AVX2,     /* AVX2 and FMA, four planes a step */
+    FSP_CLIP_SIMD_AVX512    /* AVX-512F, eight planes a step */
+} fsp_clip_simd;
+
 /* Options of fsp_clip_build; all zero means the defaults. */
 typedef struct fsp_clip_desc {
     /* How far (in the polyhedron's units) a vertex may lie from its facet's plane or
      * outside another facet's plane before the polyhedron counts as not planar / not
      * convex. 0: 1e-9 times the largest vertex coordinate magnitude. */
     fsp_real tolerance;
+    /* The widest path fsp_clip_cyrus_beck_simd may take on this polyhedron; it takes
+     * the widest the CPU has up to that one (a path the CPU lacks is never taken), so
+     * AUTO and AVX512 both mean the widest there is. For comparing the paths and testing
+     * each on a CPU that has them all: every path gives the same answers. */
+    fsp_clip_simd simd;
 } fsp_clip_desc;
 
 /* A checked polyhedron with the methods' data; lives in the caller's workspace. */
@@ -123,7 +137,8 @@ size_t fsp_clip_workspace_size(int nvertices, int nfacets, int nindices);
  * On success *out points into `work`, which must outlive it and stay unchanged.
  * Returns FSP_OK, or on bad data (diag names the facet or vertex):
  *   FSP_E_TOO_LARGE     counts above the limits; FSP_E_BUFFER  work_size too small;
- *   FSP_E_RANGE         a facet with fewer than 3 vertices or an index out of range;
+ *   FSP_E_RANGE         a facet with fewer than 3 vertices or an index out of range, or
+ *                       desc->simd not an fsp_clip_simd (diag->field "simd");
  *   FSP_E_NOT_FINITE    a NaN or infinite coordinate or plane;
  *   FSP_E_DEGENERATE    a facet with a repeated vertex, zero area or a zero normal, a
  *                       vertex farther than the tolerance from its facet's plane;
@@ -176,11 +191,14 @@ int fsp_clip_run(fsp_clip_result *res, fsp_clip_method method, const fsp_clip_po
  * "dual_plane", "dual_plane_cut", "walk", "exact"); NULL for a bad value. */
 const char *fsp_clip_method_name(fsp_clip_method method);
 
-/* 1 when the SIMD Cyrus–Beck runs its AVX2 path on this CPU, 0 for the portable one. */
+/* 1 when this CPU (and this build) has the SIMD Cyrus–Beck's AVX2 path, else 0. */
 int fsp_clip_simd_avx2(void);
 
-/* 1 when the SIMD Cyrus–Beck runs its AVX-512 path on this CPU (it then takes precedence
- * over the AVX2 one), else 0. Checked once per polyhedron, by fsp_clip_build. */
+/* 1 when this CPU (and this build) has its AVX-512 path, else 0. fsp_clip_build checks
+ * both once per polyhedron. */
 int fsp_clip_simd_avx512(void);
+
+/* The path fsp_clip_cyrus_beck_simd takes on `poly` (never FSP_CLIP_SIMD_AUTO). */
+fsp_clip_simd fsp_clip_simd_path(const fsp_clip_poly *poly);
 
 #endif
