@@ -26,7 +26,7 @@
 #define UNIT (DBL_EPSILON * 0.5)
 
 struct fsp_clip_poly {
-    int nv, nf, ni, nf4, nseeds;
+    int nv, nf, ni, nf4, cmk;
     fsp_real *nx, *ny, *nz, *nd; /* unit planes, structure of arrays, padded */
     fsp_real *pl;                /* the same planes as nx ny nz d per facet */
     fsp_real *vx, *vy, *vz;      /* vertices */
@@ -34,7 +34,8 @@ struct fsp_clip_poly {
     int *twin;                   /* corner of the opposite half-edge */
     int *cfacet;                 /* facet of each corner */
     int *vcorner;                /* a corner leaving each vertex, -1 when unused */
-    int *seeds;                  /* about sqrt(V) spread vertices: starts of the walk */
+    int *cmap;                   /* direction map: 6 cmk^2 cells, a vertex in each, the starts
+                                  * of the walk */
     fsp_real *va;                /* vertices again as x y z 0, for the walk's locality */
     int *cnext, *cprev;          /* the next and previous corner in the facet loop */
     fsp_real c[3], radius;       /* bounding sphere of the vertices */
@@ -52,8 +53,8 @@ struct fsp_clip_poly {
 
 typedef struct layout {
     size_t off_poly, off_soa, off_pl, off_v, off_fstart, off_fv, off_twin, off_cfacet,
-        off_vcorner, off_seeds, off_va, off_next, off_prev, off_hash, total;
-    int nf4, nsoa, hsize;
+        off_vcorner, off_cmap, off_va, off_next, off_prev, off_hash, total;
+    int nf4, nsoa, hsize, cmk;
 } layout;
 
 static size_t up(size_t x)
@@ -70,6 +71,10 @@ static void make_layout(layout *L, int nv, int nf, int ni)
     while (h < 2 * ni)
         h *= 2;
     L->hsize = h;
+    /* The direction map: about two vertices a cell. */
+    L->cmk = 1;
+    while (12 * L->cmk * L->cmk < nv)
+        L->cmk++;
     L->off_poly = o; o = up(o + sizeof(fsp_clip_poly));
     L->off_soa = o; o = up(o + 4 * (size_t)L->nsoa * sizeof(fsp_real));
     L->off_pl = o; o = up(o + 4 * (size_t)nf * sizeof(fsp_real));
@@ -79,7 +84,7 @@ static void make_layout(layout *L, int nv, int nf, int ni)
     L->off_twin = o; o = up(o + (size_t)ni * sizeof(int));
     L->off_cfacet = o; o = up(o + (size_t)ni * sizeof(int));
     L->off_vcorner = o; o = up(o + (size_t)nv * sizeof(int));
-    L->off_seeds = o; o = up(o + (size_t)nv * sizeof(int));
+    L->off_cmap = o; o = up(o + 6 * (size_t)L->cmk * (size_t)L->cmk * sizeof(int));
     L->off_va = o; o = up(o + 4 * (size_t)nv * sizeof(fsp_real));
     L->off_next = o; o = up(o + (size_t)ni * sizeof(int));
     L->off_prev = o; o = up(o + (size_t)ni * sizeof(int));
@@ -142,6 +147,55 @@ static fsp_result at_facet(int f, fsp_diag *diag, fsp_result r)
     if (diag)
         snprintf(diag->field, sizeof diag->field, "facet %d", f);
     return r;
+}
+
+/* The walk's direction map: each cell holds a vertex whose direction from the centre c
+ * falls in it, or (a cell no vertex falls in) that of the nearest filled cell along its
+ * row, else along its column, else of the first vertex. */
+static int cmap_cell(const fsp_clip_poly *P, const double d[3]);
+
+static void fill_cmap(fsp_clip_poly *P)
+{
+    const int k = P->cmk, n = 6 * k * k;
+    int v, c, any = -1, face, i, j;
+    for (c = 0; c < n; c++)
+        P->cmap[c] = -1;
+    for (v = 0; v < P->nv; v++) {
+        double d[3];
+        if (P->vcorner[v] < 0)
+            continue;
+        d[0] = P->vx[v] - P->c[0];
+        d[1] = P->vy[v] - P->c[1];
+        d[2] = P->vz[v] - P->c[2];
+        c = cmap_cell(P, d);
+        if (P->cmap[c] < 0)
+            P->cmap[c] = v;
+        if (any < 0)
+            any = v;
+    }
+    for (face = 0; face < 6; face++) {
+        int *m = P->cmap + face * k * k, pass;
+        /* Rows (stride 1 within a row of k), then columns (stride k). */
+        for (pass = 0; pass < 2; pass++) {
+            const int step = pass ? k : 1, line = pass ? 1 : k;
+            for (i = 0; i < k; i++) {
+                int *r = m + i * line, last = -1;
+                for (j = 0; j < k; j++)
+                    if (r[j * step] >= 0)
+                        last = r[j * step];
+                    else if (last >= 0)
+                        r[j * step] = last;
+                for (j = k - 1, last = -1; j >= 0; j--)
+                    if (r[j * step] >= 0)
+                        last = r[j * step];
+                    else if (last >= 0)
+                        r[j * step] = last;
+            }
+        }
+        for (c = 0; c < k * k; c++)
+            if (m[c] < 0)
+                m[c] = any;
+    }
 }
 
 fsp_result fsp_clip_build(fsp_clip_poly **out, const fsp_polyhedron *poly,
@@ -225,7 +279,8 @@ fsp_result fsp_clip_build(fsp_clip_poly **out, const fsp_polyhedron *poly,
     P->twin = (int *)(void *)(base + L.off_twin);
     P->cfacet = (int *)(void *)(base + L.off_cfacet);
     P->vcorner = (int *)(void *)(base + L.off_vcorner);
-    P->seeds = (int *)(void *)(base + L.off_seeds);
+    P->cmap = (int *)(void *)(base + L.off_cmap);
+    P->cmk = L.cmk;
     P->va = (fsp_real *)(void *)(base + L.off_va);
     P->cnext = (int *)(void *)(base + L.off_next);
     P->cprev = (int *)(void *)(base + L.off_prev);
@@ -397,26 +452,18 @@ fsp_result fsp_clip_build(fsp_clip_poly **out, const fsp_polyhedron *poly,
     P->radius = 0;
     for (i = 0; i < 3; i++)
         P->c[i] = 0.5 * (lo[i] + hi[i]);
-    P->nseeds = 0;
-    {
-        int stride = (int)sqrt((double)used);
-        int k = 0;
-        if (stride < 1)
-            stride = 1;
-        for (v = 0; v < nv; v++) {
-            fsp_real dx, dy, dz, r1;
-            if (P->vcorner[v] < 0)
-                continue;
-            dx = P->vx[v] - P->c[0];
-            dy = P->vy[v] - P->c[1];
-            dz = P->vz[v] - P->c[2];
-            P->radius = fmax(P->radius, sqrt(dx * dx + dy * dy + dz * dz));
-            r1 = fabs(P->vx[v]) + fabs(P->vy[v]) + fabs(P->vz[v]);
-            P->vmax1 = fmax(P->vmax1, r1);
-            if (k++ % stride == 0)
-                P->seeds[P->nseeds++] = v;
-        }
+    for (v = 0; v < nv; v++) {
+        fsp_real dx, dy, dz, r1;
+        if (P->vcorner[v] < 0)
+            continue;
+        dx = P->vx[v] - P->c[0];
+        dy = P->vy[v] - P->c[1];
+        dz = P->vz[v] - P->c[2];
+        P->radius = fmax(P->radius, sqrt(dx * dx + dy * dy + dz * dz));
+        r1 = fabs(P->vx[v]) + fabs(P->vy[v]) + fabs(P->vz[v]);
+        P->vmax1 = fmax(P->vmax1, r1);
     }
+    fill_cmap(P);
     P->delta = fmax(1e-9 * scale, 1e3 * resid);
     P->radius = P->radius * (1 + 1e-6) + 4 * P->delta;
     P->vmax1 = P->vmax1 * (1 + 1e-6) + P->delta;
@@ -1481,50 +1528,209 @@ int fsp_clip_dual_plane_cut(fsp_clip_result *res, const fsp_clip_poly *P,
 
 /* ------------------------------------------------------- 5. walk along the section */
 
-/* Walks the section polygon from the crossing half-edge h (σ2 value x there) into facet
- * cfacet[h] and on through the crossing edges, until a facet whose two crossings have
- * σ2 of opposite signs: returns that facet; -1 when back at h with none; -2 when a
- * decision is too close (the caller goes exact). */
-static int section_walk(const fsp_clip_poly *P, const duals *D, int h, double x)
+/* A walker on the section polygon P ∩ ρ1: the half-edge h across ρ1 by which it enters
+ * the facet cfacet[h], σ1 and σ2 at the edge's ends a = fv[h] and b = fv[cnext[h]], and
+ * x = σ2 where the edge crosses ρ1. */
+typedef struct walker {
+    int h;
+    double s1a, s2a, s1b, s2b, x;
+} walker;
+
+/* The walker on half-edge h (which crosses ρ1): its σ values, and x. Returns 0, or -2 when
+ * an end lies on the line or the crossing is too close to the line to call. */
+static int walker_at(walker *w, const fsp_clip_poly *P, const duals *D, int h)
 {
     const double delta = D->delta;
-    int h0 = h, steps;
-    for (steps = 0; steps <= P->ni; steps++) {
-        int g = P->cnext[h], a = P->fv[g], b;
-        double s1a = sig(D->u1, D->o1, P, a), s1b, s2a, s2b, xg;
-        for (;;) {
-            if (g == h)
-                return -2; /* no second crossing: inconsistent */
-            b = P->fv[P->cnext[g]];
-            s1b = sig(D->u1, D->o1, P, b);
-            if ((s1a >= 0) != (s1b >= 0))
-                break;
-            g = P->cnext[g];
-            a = b;
-            s1a = s1b;
+    int a = P->fv[h], b = P->fv[P->cnext[h]];
+    w->h = h;
+    w->s1a = sig(D->u1, D->o1, P, a);
+    w->s2a = sig(D->u2, D->o2, P, a);
+    w->s1b = sig(D->u1, D->o1, P, b);
+    w->s2b = sig(D->u2, D->o2, P, b);
+    if ((fabs(w->s1a) < delta && fabs(w->s2a) < delta) ||
+        (fabs(w->s1b) < delta && fabs(w->s2b) < delta))
+        return -2; /* a vertex on the line */
+    w->x = crossing(w->s1a, w->s2a, w->s1b, w->s2b);
+    return fabs(w->x) < delta ? -2 : 0;
+}
+
+/* The walker's facet: its other edge across ρ1. Returns the facet when σ2 changes sign
+ * between the two crossings (the line passes through the facet), -2 when a decision is
+ * too close, else moves the walker through that edge into the next facet and returns -3.
+ * The entering edge's σ values are reused, so a triangle costs two σ evaluations. */
+static int walk_step(walker *w, const fsp_clip_poly *P, const duals *D)
+{
+    const double delta = D->delta;
+    int g = P->cnext[w->h], first = 1, n;
+    double s1a = w->s1b, s2a = w->s2b, s1b, s2b = 0, xg;
+    for (;;) {
+        n = P->cnext[g];
+        if (n == w->h) { /* the closing edge ends where the entering edge starts */
+            s1b = w->s1a;
+            s2b = w->s2a;
+            break;
         }
-        s2a = sig(D->u2, D->o2, P, a);
-        s2b = sig(D->u2, D->o2, P, b);
-        if ((fabs(s1a) < delta && fabs(s2a) < delta) || (fabs(s1b) < delta && fabs(s2b) < delta))
-            return -2; /* a vertex on the line */
-        xg = crossing(s1a, s2a, s1b, s2b);
-        if (fabs(xg) < delta)
+        s1b = sig(D->u1, D->o1, P, P->fv[n]);
+        if ((s1a >= 0) != (s1b >= 0)) {
+            s2b = sig(D->u2, D->o2, P, P->fv[n]);
+            break;
+        }
+        g = n;
+        s1a = s1b;
+        first = 0;
+    }
+    if ((s1a >= 0) == (s1b >= 0))
+        return -2; /* no second crossing: inconsistent */
+    if (!first)
+        s2a = sig(D->u2, D->o2, P, P->fv[g]);
+    if ((fabs(s1a) < delta && fabs(s2a) < delta) || (fabs(s1b) < delta && fabs(s2b) < delta))
+        return -2; /* a vertex on the line */
+    xg = crossing(s1a, s2a, s1b, s2b);
+    if (fabs(xg) < delta)
+        return -2;
+    if ((w->x > 0) != (xg > 0))
+        return P->cfacet[w->h];
+    /* Into the next facet through the twin of g, which runs from fv[n] to fv[g]. */
+    w->h = P->twin[g];
+    w->s1a = s1b;
+    w->s2a = s2b;
+    w->s1b = s1a;
+    w->s2b = s2a;
+    w->x = xg;
+    return -3;
+}
+
+/* The walker that starts on the same crossing edge, into the facet on its other side. */
+static walker walker_back(const walker *w, const fsp_clip_poly *P)
+{
+    walker r;
+    r.h = P->twin[w->h];
+    r.s1a = w->s1b;
+    r.s2a = w->s2b;
+    r.s1b = w->s1a;
+    r.s2b = w->s2a;
+    r.x = w->x;
+    return r;
+}
+
+/* Walks round the section from a crossing edge to the nearer facet the line passes
+ * through: a facet each way, then on in the direction where σ2 came nearer 0 (on a convex
+ * section σ2 runs monotonically between its maximum and its minimum, so that way leads
+ * to a crossing of σ2 = 0 without turning back, when there is one). Returns the facet;
+ * -1 when the walker reaches the other one with none (every facet of the section
+ * examined: the line misses it); -2 when a decision is too close. On a return >= 0,
+ * *other is a walker going on the other way from the start, towards the second facet. */
+static int walk_near(walker *other, const fsp_clip_poly *P, const duals *D, const walker *w)
+{
+    walker ww[2];
+    int k, steps;
+    ww[0] = *w;
+    ww[1] = walker_back(w, P);
+    for (k = 0; k < 2; k++) {
+        int r = walk_step(&ww[k], P, D);
+        if (r >= 0) {
+            *other = ww[1 - k];
+            return r;
+        }
+        if (r == -2)
             return -2;
-        if ((x > 0) != (xg > 0))
-            return P->cfacet[h];
-        x = xg;
-        h = P->twin[g];
-        if (h == h0)
+    }
+    k = fabs(ww[0].x) <= fabs(ww[1].x) ? 0 : 1;
+    *other = ww[1 - k];
+    for (steps = 0; steps <= P->ni; steps++) {
+        /* About to enter the facet the other walker would: the last one to examine. */
+        int last = P->cfacet[ww[k].h] == P->cfacet[other->h];
+        int r = walk_step(&ww[k], P, D);
+        if (r >= 0 || r == -2)
+            return r;
+        if (last)
             return -1;
     }
     return -2;
 }
 
+/* Walks one walker on to the facet the line passes through other than `not`. */
+static int walk_on(walker *w, const fsp_clip_poly *P, const duals *D, int not)
+{
+    int steps;
+    for (steps = 0; steps <= P->ni; steps++) {
+        int r = walk_step(w, P, D);
+        if (r >= 0 && r != not)
+            return r;
+        if (r != -3)
+            return -2; /* too close, or `not` again: inconsistent */
+    }
+    return -2;
+}
+
+/* Descends |σ1| over the vertex graph from vertex v until an edge crosses ρ1 (a linear
+ * function has no local minimum on a convex polyhedron other than the global one): puts
+ * the walker on that edge and returns 0 (or -2 from walker_at); 1 when ρ1 misses the
+ * polyhedron; -2 when that is too close to call. */
+static int descend(walker *w, const fsp_clip_poly *P, const duals *D, int v)
+{
+    double sv = sig(D->u1, D->o1, P, v);
+    int steps;
+    for (steps = 0; steps <= P->nv; steps++) {
+        int best = -1, h, h0, cls = sv >= 0;
+        double bs = fabs(sv);
+        h = h0 = P->vcorner[v];
+        do {
+            int u = P->fv[P->cnext[h]];
+            double su = sig(D->u1, D->o1, P, u);
+            if ((su >= 0) != cls)
+                return walker_at(w, P, D, h);
+            if (fabs(su) < bs) {
+                bs = fabs(su);
+                best = u;
+            }
+            h = P->twin[P->cprev[h]];
+        } while (h != h0);
+        if (best < 0)
+            return fabs(sv) > D->delta ? 1 : -2;
+        v = best;
+        sv = sig(D->u1, D->o1, P, v);
+    }
+    return -2;
+}
+
+/* The direction map's cell of direction d (not 0): the cube face of d's largest
+ * component, then a cmk x cmk grid on the face. */
+static int cmap_cell(const fsp_clip_poly *P, const double d[3])
+{
+    double ax = fabs(d[0]), ay = fabs(d[1]), az = fabs(d[2]), m, u, v;
+    int face, k = P->cmk, i, j;
+    if (ax >= ay && ax >= az) {
+        face = d[0] < 0;
+        m = ax;
+        u = d[1];
+        v = d[2];
+    } else if (ay >= az) {
+        face = 2 + (d[1] < 0);
+        m = ay;
+        u = d[2];
+        v = d[0];
+    } else {
+        face = 4 + (d[2] < 0);
+        m = az;
+        u = d[0];
+        v = d[1];
+    }
+    if (!(m > 0))
+        return 0;
+    i = (int)((u / m + 1) * 0.5 * k);
+    j = (int)((v / m + 1) * 0.5 * k);
+    i = i < 0 ? 0 : i >= k ? k - 1 : i;
+    j = j < 0 ? 0 : j >= k ? k - 1 : j;
+    return (face * k + i) * k + j;
+}
+
 int fsp_clip_walk(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L)
 {
     duals D;
-    int i, v, h, h0, steps, fa, fb, far_side;
-    double sv, x, delta, sg;
+    walker wa, wb, oa, ob;
+    int i, r, fa, fb, start[2];
+    double w[3], ss, ws, tm, h2, h;
     assert(res && P);
     check_line(L);
     if (is_point(L))
@@ -1532,76 +1738,39 @@ int fsp_clip_walk(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_l
     if (outside_sphere(P, L))
         return miss(res);
     make_duals(&D, P, L);
-    delta = D.delta;
-    /* Start near ρ1 on the far side of the line from the centroid: that arc of the section
-     * is the shorter one, and both facets the line crosses end it. */
-    sg = D.u2[0] * P->g[0] + D.u2[1] * P->g[1] + D.u2[2] * P->g[2] - D.o2;
-    v = -1;
-    sv = 0;
-    for (far_side = 1; far_side >= 0 && v < 0; far_side--)
-        for (i = 0; i < P->nseeds; i++) {
-            int w = P->seeds[i];
-            double s = sig(D.u1, D.o1, P, w);
-            if (far_side && sig(D.u2, D.o2, P, w) * sg >= 0)
-                continue;
-            if (v < 0 || fabs(s) < fabs(sv)) {
-                sv = s;
-                v = w;
-            }
-        }
-    /* Descend |σ1| over the vertex graph until an edge crosses ρ1 (a linear function has
-     * no local minimum on a convex polyhedron other than the global one). */
-    for (steps = 0;; steps++) {
-        int best = -1, hb = -1, cls = sv >= 0;
-        double bs = fabs(sv);
-        if (steps > P->nv)
-            return exact_query(res, P, L);
-        h = h0 = P->vcorner[v];
-        do {
-            int w = P->fv[P->cnext[h]];
-            double sw = sig(D.u1, D.o1, P, w);
-            if ((sw >= 0) != cls) {
-                hb = h;
-                best = -2;
-                break;
-            }
-            if (fabs(sw) < bs) {
-                bs = fabs(sw);
-                best = w;
-            }
-            h = P->twin[P->cprev[h]];
-        } while (h != h0);
-        if (best == -2) {
-            h = hb;
-            break;
-        }
-        if (best < 0) {
-            if (fabs(sv) > delta)
-                return miss(res);
-            return exact_query(res, P, L);
-        }
-        v = best;
-        sv = sig(D.u1, D.o1, P, v);
+    /* Two starts: the vertices the direction map gives where the line meets the bounding
+     * sphere, near where it enters and where it leaves the polyhedron when it hits. */
+    ss = L->s[0] * L->s[0] + L->s[1] * L->s[1] + L->s[2] * L->s[2];
+    for (i = 0; i < 3; i++)
+        w[i] = P->c[i] - L->p[i];
+    ws = w[0] * L->s[0] + w[1] * L->s[1] + w[2] * L->s[2];
+    tm = ws / ss;
+    h2 = (P->radius * P->radius - (w[0] * w[0] + w[1] * w[1] + w[2] * w[2] - ws * tm)) / ss;
+    h = h2 > 0 ? sqrt(h2) : 0;
+    for (r = 0; r < 2; r++) {
+        double t = r ? tm + h : tm - h, d[3];
+        for (i = 0; i < 3; i++)
+            d[i] = L->p[i] + t * L->s[i] - P->c[i];
+        start[r] = P->cmap[cmap_cell(P, d)];
     }
-    {
-        int a = P->fv[h], b = P->fv[P->cnext[h]];
-        double s1a = sig(D.u1, D.o1, P, a), s2a = sig(D.u2, D.o2, P, a);
-        double s1b = sig(D.u1, D.o1, P, b), s2b = sig(D.u2, D.o2, P, b);
-        if ((fabs(s1a) < delta && fabs(s2a) < delta) || (fabs(s1b) < delta && fabs(s2b) < delta))
-            return exact_query(res, P, L); /* a vertex on the line */
-        x = crossing(s1a, s2a, s1b, s2b);
-    }
-    if (fabs(x) < delta)
-        return exact_query(res, P, L);
-    /* One way round to the first facet, then the other way from the start to the second:
-     * together the arc of the section that holds the start. */
-    fa = section_walk(P, &D, h, x);
+    /* From the first start, the nearer of the facets the line passes through. */
+    r = descend(&wa, P, &D, start[0]);
+    if (r != 0)
+        return r == 1 ? miss(res) : exact_query(res, P, L);
+    fa = walk_near(&oa, P, &D, &wa);
     if (fa == -1)
         return miss(res);
     if (fa < 0)
         return exact_query(res, P, L);
-    fb = section_walk(P, &D, P->twin[h], x);
+    /* From the second, the nearer again. When that is the first one (or the second start
+     * is no help: a vertex near the line lies at one of the two facets, where the walk
+     * meets it too), the walker from the first start that went the other way goes on to
+     * the second. */
+    r = descend(&wb, P, &D, start[1]);
+    fb = r == 0 ? walk_near(&ob, P, &D, &wb) : -2;
     if (fb < 0 || fb == fa)
+        fb = walk_on(&oa, P, &D, fa);
+    if (fb < 0)
         return exact_query(res, P, L);
     return dual_finish(res, P, L, fa, fb);
 }
