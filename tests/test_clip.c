@@ -258,6 +258,39 @@ static void methods_agree_with_the_oracle_on_both_families(void **state)
         }
 }
 
+/* Far from round: hulls of points on a flat ellipsoid and on a needle, triangulated and
+ * with qhull's merged polygons. The walk starts where the line meets the bounding sphere,
+ * far from where it meets such a polyhedron, and the direction map has cells (whole cube
+ * faces, for the flat one) no vertex falls in; every method must still agree. */
+static void methods_agree_with_the_oracle_on_flat_and_long_hulls(void **state)
+{
+    static const double axes[2][3] = { { 1.4, 0.35, 0.04 }, { 0.06, 1.45, 0.08 } };
+    double pts[3 * 600];
+    int shape, tri, i, n = sanitized() ? 150 : 600;
+    (void)state;
+    for (shape = 0; shape < 2; shape++)
+        for (tri = 0; tri < 2; tri++) {
+            kit_poly k;
+            fsp_diag d;
+            kit_rng r;
+            char what[32];
+            r.s = 4242 + (uint64_t)(2 * shape + tri);
+            for (i = 0; i < n; i++) {
+                double u[3];
+                int j;
+                kit_sphere(&r, u);
+                for (j = 0; j < 3; j++)
+                    pts[3 * i + j] = axes[shape][j] * u[j];
+            }
+            assert_int_equal(kit_hull(&k, pts, n, tri), 0);
+            assert_ok(kit_build(&k, &d), &d);
+            snprintf(what, sizeof what, "%s %s", shape ? "needle" : "flat",
+                     tri ? "triangles" : "polygons");
+            check_family(&k, what, sanitized() ? 150 : 1500, 31 + (uint64_t)(2 * shape + tri));
+            kit_free(&k);
+        }
+}
+
 /* The one-pass SIMD path (AVX-512 where the CPU has it) picks entry or exit by the sign
  * bit of b = n . s, so b = -0 and b = +0 must both act as a parallel plane: no
  * constraint when p is inside it, a miss when p is outside, the exact path when p lies in
@@ -574,6 +607,7 @@ int main(void)
         cmocka_unit_test(dodecahedron_from_qhull_has_twelve_pentagons),
         cmocka_unit_test(methods_agree_with_the_oracle_on_the_cube),
         cmocka_unit_test(methods_agree_with_the_oracle_on_both_families),
+        cmocka_unit_test(methods_agree_with_the_oracle_on_flat_and_long_hulls),
         cmocka_unit_test(simd_treats_signed_zero_parallel_planes_like_the_oracle),
         cmocka_unit_test(simd_agrees_with_the_oracle_on_every_path_and_block_size),
         cmocka_unit_test(simd_path_is_the_widest_the_cpu_has_up_to_the_request),
