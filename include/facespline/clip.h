@@ -14,7 +14,10 @@
  *   fsp_clip_dual_plane_cut   the same, computing the second plane value only at the ends
  *                             of the edges that cross the first plane (O(N)).
  *   fsp_clip_walk             a walk over facet adjacency along the section of the
- *                             polyhedron by one plane through the line (O(√N) on average).
+ *                             polyhedron by one plane through the line, from vertices
+ *                             near where the line meets the bounding sphere (a direction
+ *                             map built once): a few facets on round polyhedra, O(√N)
+ *                             when the starts are far (elongated or flat polyhedra).
  *   fsp_clip_exact            the reference: Cyrus–Beck in exact arithmetic.
  *
  * THE POLYHEDRON is the intersection of the half-spaces n_j · x <= d_j of its facets, with
@@ -48,9 +51,9 @@
  * measures), and treat anything closer than that margin as too close to call.
  *
  * MEMORY. fsp_clip_build lays out everything the methods need (plane arrays for
- * vectorising, vertex arrays, facet adjacency) in a caller workspace of
- * fsp_clip_workspace_size() bytes; the fsp_clip_poly it returns points into that
- * workspace and copies nothing the caller must keep. Queries only read the polyhedron,
+ * vectorising, vertex arrays, facet adjacency, the walk's direction map) in a caller
+ * workspace of fsp_clip_workspace_size() bytes; the fsp_clip_poly it returns points into
+ * that workspace and copies nothing the caller must keep. Queries only read the polyhedron,
  * so any number of threads may query one polyhedron at once; the dual-plane methods
  * need a scratch of fsp_clip_scratch_size() bytes per thread. */
 #ifndef FACESPLINE_CLIP_H
