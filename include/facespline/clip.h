@@ -4,9 +4,10 @@
  *   fsp_clip_cyrus_beck       Cyrus–Beck, the textbook loop over every facet plane (O(N)).
  *   fsp_clip_cyrus_beck_simd  Cyrus–Beck over a structure-of-arrays plane layout: with
  *                             AVX-512, eight planes a step in one branch-free pass (up to
- *                             16 planes held in registers); else four a step (AVX2 or
- *                             portable C), stopping once the entry passes the exit; the
- *                             path is chosen at run time (O(N)).
+ *                             16 planes held in registers); else four a step with AVX2, or
+ *                             eight in portable code (compiler vector extensions, plain C
+ *                             where there are none), stopping once the entry passes the
+ *                             exit; the path is chosen at run time (O(N)).
  *   fsp_clip_dual_plane       the line as the intersection of two planes through it; the
  *                             vertices are classified by their two plane values and the
  *                             (at most two) facets whose projection contains the line are
@@ -83,7 +84,7 @@ typedef struct fsp_polyhedron {
 /* The code paths of fsp_clip_cyrus_beck_simd, widest last. */
 typedef enum fsp_clip_simd {
     FSP_CLIP_SIMD_AUTO,     /* (a request) the widest path the CPU has */
-    FSP_CLIP_SIMD_PORTABLE, /* plain C over blocks of four planes, any CPU */
+    FSP_CLIP_SIMD_PORTABLE, /* no intrinsics (two-lane vectors of GCC/Clang), any CPU */
     FSP_CLIP_SIMD_AVX2,     /* AVX2 and FMA, four planes a step */
     FSP_CLIP_SIMD_AVX512    /* AVX-512F, eight planes a step */
 } fsp_clip_simd;
