@@ -44,7 +44,7 @@ typedef struct row {
 static void usage(void)
 {
     fprintf(stderr,
-            "usage: clipbench [--family T,S] [--sizes 4,8,...,16384] [--lines N] [--seed S]\n"
+            "usage: clipbench [--family T,S,E] [--sizes 4,8,...,16384] [--lines N] [--seed S]\n"
             "                 [--hits all|none|mixed] [--segments] [--verify] [--degenerate N]\n"
             "                 [--time-lines N] [--repeats R] [--simd auto|portable|avx2|avx512]\n"
             "                 [--csv FILE] [--svg FILE] [--quiet]\n"
@@ -74,7 +74,7 @@ static int parse_families(options *o, const char *s)
     for (; *s; s++) {
         if (*s == ',')
             continue;
-        if ((*s != 'T' && *s != 'S') || o->nfamilies == 2)
+        if ((*s != 'T' && *s != 'S' && *s != 'E') || o->nfamilies == 3)
             return -1;
         o->families[o->nfamilies++] = *s;
     }
@@ -102,6 +102,10 @@ static int cmp_double(const void *a, const void *b)
 
 static const char *const colours[NMETHODS] = { "#d62728", "#ff7f0e", "#2ca02c", "#1f77b4",
                                                "#9467bd" };
+
+/* The line style of each family: T solid, then dashed, then dotted. */
+static const char *const dashes[3] = { "", " stroke-dasharray=\"6 4\"",
+                                       " stroke-dasharray=\"2 3\"" };
 
 static int write_svg(const char *path, const row *rows, int nrows, const options *o)
 {
@@ -164,7 +168,7 @@ static int write_svg(const char *path, const row *rows, int nrows, const options
         for (m = 0; m < NMETHODS; m++) {
             int first = 1;
             fprintf(f, "<polyline fill=\"none\" stroke=\"%s\" stroke-width=\"2\"%s points=\"",
-                    colours[m], fam ? " stroke-dasharray=\"6 4\"" : "");
+                    colours[m], dashes[fam]);
             for (i = 0; i < nrows; i++)
                 if (rows[i].method == m && rows[i].family == o->families[fam]) {
                     fprintf(f, "%s%.1f,%.1f", first ? "" : " ", X(rows[i].facets),
@@ -185,7 +189,7 @@ static int write_svg(const char *path, const row *rows, int nrows, const options
         double y = T + 16 + 20 * (NMETHODS + 1 + fam);
         fprintf(f, "<line x1=\"%g\" y1=\"%g\" x2=\"%g\" y2=\"%g\" stroke=\"black\" "
                    "stroke-width=\"2\"%s/>\n",
-                W - R + 12, y, W - R + 40, y, fam ? " stroke-dasharray=\"6 4\"" : "");
+                W - R + 12, y, W - R + 40, y, dashes[fam]);
         fprintf(f, "<text x=\"%g\" y=\"%g\">family %c</text>\n", W - R + 46, y + 4,
                 o->families[fam]);
     }
@@ -236,8 +240,9 @@ static int sweep(const options *o)
             int n = o->sizes[si];
             long hits[NMETHODS], bad[NMETHODS], i;
             uint64_t pseed = o->seed * 1000003u + (uint64_t)(fam * 100 + si);
-            int got = o->families[fam] == 'T' ? kit_family_t(&k, n, pseed)
-                                              : kit_family_s(&k, n, pseed);
+            int got = o->families[fam] == 'T'   ? kit_family_t(&k, n, pseed)
+                      : o->families[fam] == 'S' ? kit_family_s(&k, n, pseed)
+                                                : kit_family_e(&k, n, pseed);
             if (got != 0 || kit_build_desc(&k, &o->desc, &d) != FSP_OK) {
                 tool_error("family %c, %d facets: qhull or fsp_clip_build failed (%s)",
                            o->families[fam], n, d.message);
@@ -598,7 +603,7 @@ int main(int argc, char **argv)
             return TOOL_EXIT_USAGE;
         } else if (strcmp(a, "--family") == 0) {
             if (parse_families(&o, val) != 0) {
-                tool_error("--family: '%s' is not a list of T and S", val);
+                tool_error("--family: '%s' is not a list of T, S and E", val);
                 return TOOL_EXIT_USAGE;
             }
         } else if (strcmp(a, "--sizes") == 0) {

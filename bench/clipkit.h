@@ -208,6 +208,26 @@ static int kit_family_t(kit_poly *k, int facets, uint64_t seed)
     return r;
 }
 
+/* Family E: family T stretched into an elongated ellipsoid, axes 1.4 x 0.35 x 0.35 (the
+ * hull of the stretched points): the walk's starts, where the line meets the bounding
+ * sphere, lie farther from where it meets the surface. */
+static int kit_family_e(kit_poly *k, int facets, uint64_t seed)
+{
+    int n = facets / 2 + 2, i, r;
+    double *pts = malloc(sizeof(double) * 3 * (size_t)n);
+    kit_rng rng;
+    rng.s = seed;
+    for (i = 0; i < n; i++) {
+        kit_sphere(&rng, pts + 3 * i);
+        pts[3 * i] *= 1.4;
+        pts[3 * i + 1] *= 0.35;
+        pts[3 * i + 2] *= 0.35;
+    }
+    r = kit_hull(k, pts, n, 1);
+    free(pts);
+    return r;
+}
+
 /* Family S: the polar dual of a family-T hull of `facets` points about its vertex
  * centroid: `facets` facets, every vertex of degree three. */
 static int kit_family_s(kit_poly *k, int facets, uint64_t seed)

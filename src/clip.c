@@ -39,6 +39,7 @@ struct fsp_clip_poly {
     fsp_real *va;                /* vertices again as x y z 0, for the walk's locality */
     int *cnext, *cprev;          /* the next and previous corner in the facet loop */
     fsp_real c[3], radius;       /* bounding sphere of the vertices */
+    fsp_real blo[3], bhi[3];     /* their bounding box, widened like the sphere */
     fsp_real g[3];               /* vertex centroid: strictly inside */
     fsp_real dmax;               /* max |d| */
     fsp_real vmax1;              /* max |v|_1 */
@@ -466,6 +467,10 @@ fsp_result fsp_clip_build(fsp_clip_poly **out, const fsp_polyhedron *poly,
     fill_cmap(P);
     P->delta = fmax(1e-9 * scale, 1e3 * resid);
     P->radius = P->radius * (1 + 1e-6) + 4 * P->delta;
+    for (i = 0; i < 3; i++) {
+        P->blo[i] = lo[i] - 1e-6 * (hi[i] - lo[i]) - 4 * P->delta;
+        P->bhi[i] = hi[i] + 1e-6 * (hi[i] - lo[i]) + 4 * P->delta;
+    }
     P->vmax1 = P->vmax1 * (1 + 1e-6) + P->delta;
     /* make_bounds()'s thresholds as linear functions of |p|_1, for the AVX-512 path: with
      * ea = 8u (dmax + |p|_1), eb = 8u |s|_1, T = sqrt(3) (|p|_1 + vmax1) / |s|_1,
@@ -870,6 +875,27 @@ static int outside_sphere(const fsp_clip_poly *P, const fsp_clip_line *L)
         }
         return d2 > r2 * (1 + 1e-6) + 16 * UNIT * (ww + tc * tc * ss);
     }
+}
+
+/* Certified miss when the query stays outside the bounding box: the slab test, with the
+ * box widened (at build, and by 1e-9 |p|_1 here) far beyond the rounding of the test. */
+static int outside_box(const fsp_clip_poly *P, const fsp_clip_line *L)
+{
+    double lo = L->t0, hi = L->t1, m = 1e-9 * (fabs(L->p[0]) + fabs(L->p[1]) + fabs(L->p[2]));
+    int i;
+    for (i = 0; i < 3; i++) {
+        double a = P->blo[i] - m - L->p[i], b = P->bhi[i] + m - L->p[i], s = L->s[i], ta, tb;
+        if (s == 0) {
+            if (a > 0 || b < 0)
+                return 1;
+            continue;
+        }
+        ta = (s > 0 ? a : b) / s;
+        tb = (s > 0 ? b : a) / s;
+        lo = ta > lo ? ta : lo;
+        hi = tb < hi ? tb : hi;
+    }
+    return lo > hi;
 }
 
 /* ------------------------------------------------------ 1. Cyrus–Beck, textbook */
@@ -1865,7 +1891,7 @@ int fsp_clip_walk(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_l
     check_line(L);
     if (is_point(L))
         return exact_query(res, P, L);
-    if (outside_sphere(P, L))
+    if (outside_sphere(P, L) || outside_box(P, L))
         return miss(res);
     make_duals(&D, P, L);
     /* Two starts: the vertices the direction map gives where the line meets the bounding

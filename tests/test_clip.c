@@ -234,12 +234,12 @@ static void methods_agree_with_the_oracle_on_the_cube(void **state)
     kit_free(&k);
 }
 
-static void methods_agree_with_the_oracle_on_both_families(void **state)
+static void methods_agree_with_the_oracle_on_every_family(void **state)
 {
     static const int sizes[] = { 4, 8, 16, 64, 256, 1024 };
     int i, fam;
     (void)state;
-    for (fam = 0; fam < 2; fam++)
+    for (fam = 0; fam < 3; fam++)
         for (i = 0; i < 6; i++) {
             kit_poly k;
             fsp_diag d;
@@ -247,11 +247,13 @@ static void methods_agree_with_the_oracle_on_both_families(void **state)
             int n = sizes[i];
             if (sanitized() && n > 256)
                 continue;
-            assert_int_equal(fam ? kit_family_s(&k, n, 100 + (uint64_t)i)
-                                 : kit_family_t(&k, n, 100 + (uint64_t)i), 0);
+            assert_int_equal(fam == 0   ? kit_family_t(&k, n, 100 + (uint64_t)i)
+                             : fam == 1 ? kit_family_s(&k, n, 100 + (uint64_t)i)
+                                        : kit_family_e(&k, n, 100 + (uint64_t)i),
+                             0);
             assert_int_equal(k.nf, n);
             assert_ok(kit_build(&k, &d), &d);
-            snprintf(what, sizeof what, "%c%d", fam ? 'S' : 'T', n);
+            snprintf(what, sizeof what, "%c%d", "TSE"[fam], n);
             check_family(&k, what, sanitized() ? 100 : (n > 256 ? 300 : 1000),
                          (uint64_t)(7 * i + fam));
             kit_free(&k);
@@ -606,7 +608,7 @@ int main(void)
         cmocka_unit_test(tetrahedron_answers_are_the_hand_computed_ones),
         cmocka_unit_test(dodecahedron_from_qhull_has_twelve_pentagons),
         cmocka_unit_test(methods_agree_with_the_oracle_on_the_cube),
-        cmocka_unit_test(methods_agree_with_the_oracle_on_both_families),
+        cmocka_unit_test(methods_agree_with_the_oracle_on_every_family),
         cmocka_unit_test(methods_agree_with_the_oracle_on_flat_and_long_hulls),
         cmocka_unit_test(simd_treats_signed_zero_parallel_planes_like_the_oracle),
         cmocka_unit_test(simd_agrees_with_the_oracle_on_every_path_and_block_size),
