@@ -106,4 +106,12 @@ done
   --degenerate 90 --simd portable --csv "$t/v.csv" --quiet > /dev/null 2> "$t/e" \
   && [ "$(grep -c '^cyrus_beck_simd,.*,0,[0-9.]*$' "$t/v.csv")" -eq 6 ] \
   && ok clipbench_simd_portable_verifies || bad clipbench_simd_portable_verifies "$(cat "$t/e")"
+# Family E, on request: its rows, verified; a fourth family is a usage error.
+"$CB" --family E --sizes 8,64 --lines 300 --time-lines 10 --repeats 1 --verify --degenerate 90 \
+  --csv "$t/e.csv" --quiet > /dev/null 2> "$t/e" \
+  && [ "$(grep -c '^[a-z_]*,E,[0-9]*,300,.*,0,[0-9.]*$' "$t/e.csv")" -eq 10 ] \
+  && ok clipbench_family_e || bad clipbench_family_e "$(cat "$t/e")"
+"$CB" --family T,S,E,T > "$t/o" 2> "$t/e"
+[ $? -eq 2 ] && grep -q "is not a list of T, S and E" "$t/e" && ok clipbench_four_families \
+  || bad clipbench_four_families "$(cat "$t/e")"
 exit $st

@@ -17,8 +17,9 @@
  *   fsp_clip_walk             a walk over facet adjacency along the section of the
  *                             polyhedron by one plane through the line, from vertices
  *                             near where the line meets the bounding sphere (a direction
- *                             map built once): a few facets on round polyhedra, O(√N)
- *                             when the starts are far (elongated or flat polyhedra).
+ *                             map built once), after a bounding sphere and box test: a
+ *                             few facets on round polyhedra, O(√N) when the starts are
+ *                             far (elongated or flat polyhedra) or the line misses.
  *   fsp_clip_exact            the reference: Cyrus–Beck in exact arithmetic.
  *
  * THE POLYHEDRON is the intersection of the half-spaces n_j · x <= d_j of its facets, with
