@@ -193,25 +193,10 @@ static int kit_hull(kit_poly *k, const double *pts, int n, int triangulate)
     return 0;
 }
 
-/* Family T: the hull of random points on the unit sphere, triangulated, with `facets` =
- * 2n - 4 facets (facets even, >= 4). */
-static int kit_family_t(kit_poly *k, int facets, uint64_t seed)
-{
-    int n = facets / 2 + 2, i, r;
-    double *pts = malloc(sizeof(double) * 3 * (size_t)n);
-    kit_rng rng;
-    rng.s = seed;
-    for (i = 0; i < n; i++)
-        kit_sphere(&rng, pts + 3 * i);
-    r = kit_hull(k, pts, n, 1);
-    free(pts);
-    return r;
-}
-
-/* Family E: family T stretched into an elongated ellipsoid, axes 1.4 x 0.35 x 0.35 (the
- * hull of the stretched points): the walk's starts, where the line meets the bounding
- * sphere, lie farther from where it meets the surface. */
-static int kit_family_e(kit_poly *k, int facets, uint64_t seed)
+/* The hull of n = facets / 2 + 2 random points of the unit sphere scaled by (ax, ay, az),
+ * triangulated: `facets` = 2n - 4 facets (facets even, >= 4). */
+static int kit_family_scaled(kit_poly *k, int facets, uint64_t seed, double ax, double ay,
+                             double az)
 {
     int n = facets / 2 + 2, i, r;
     double *pts = malloc(sizeof(double) * 3 * (size_t)n);
@@ -219,13 +204,28 @@ static int kit_family_e(kit_poly *k, int facets, uint64_t seed)
     rng.s = seed;
     for (i = 0; i < n; i++) {
         kit_sphere(&rng, pts + 3 * i);
-        pts[3 * i] *= 1.4;
-        pts[3 * i + 1] *= 0.35;
-        pts[3 * i + 2] *= 0.35;
+        pts[3 * i] *= ax;
+        pts[3 * i + 1] *= ay;
+        pts[3 * i + 2] *= az;
     }
     r = kit_hull(k, pts, n, 1);
     free(pts);
     return r;
+}
+
+/* Family T: the hull of random points on the unit sphere, triangulated, with `facets` =
+ * 2n - 4 facets (facets even, >= 4). */
+static int kit_family_t(kit_poly *k, int facets, uint64_t seed)
+{
+    return kit_family_scaled(k, facets, seed, 1, 1, 1);
+}
+
+/* Family E: family T stretched into an elongated ellipsoid, axes 1.4 x 0.35 x 0.35: the
+ * walk's starts, where the line meets the bounding sphere, lie farther from where it
+ * meets the surface. */
+static int kit_family_e(kit_poly *k, int facets, uint64_t seed)
+{
+    return kit_family_scaled(k, facets, seed, 1.4, 0.35, 0.35);
 }
 
 /* Family S: the polar dual of a family-T hull of `facets` points about its vertex
