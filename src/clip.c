@@ -1208,10 +1208,11 @@ __attribute__((target("avx2,fma"))) static int cb_avx2(fsp_clip_result *res,
 #define SPHERE_N 64
 
 #if HAVE_AVX2_PATH
-/* What the passes need of the line. */
+/* What the passes need of the line: p and s, the thresholds, cb512_accurate()'s ea2 and
+ * eb2, |s|_1 and the gap times |s|_1. */
 typedef struct cb512_line {
-    __m512d px, py, pz, sx, sy, sz, bth, ath;
-    double lsx, lsy, lsz, s1, ea, eb, gaps;
+    __m512d px, py, pz, sx, sy, sz, bth, ath, ea2, eb2;
+    double s1, gaps;
 } cb512_line;
 
 /* The line's constants, or 0 when it is a point (the exact path takes those). */
@@ -1224,21 +1225,19 @@ cb512_setup(cb512_line *C, const fsp_clip_poly *P, const fsp_clip_line *L)
                                                     _mm512_set1_pd(DBL_MAX), _CMP_LE_OQ);
     const __mmask8 szero = _mm512_mask_cmp_pd_mask(0x38, line, _mm512_setzero_pd(), _CMP_EQ_OQ);
     const double p1 = fabs(L->p[0]) + fabs(L->p[1]) + fabs(L->p[2]);
+    const double c = 1.0 / (1e-12 - 2 * UNIT); /* 1 / cb512_accurate()'s c */
     assert(finite == 0x3f && L->t0 <= L->t1);
     (void)finite;
-    C->lsx = L->s[0];
-    C->lsy = L->s[1];
-    C->lsz = L->s[2];
-    C->s1 = fabs(C->lsx) + fabs(C->lsy) + fabs(C->lsz);
-    C->ea = 8 * UNIT * (P->dmax + p1);
-    C->eb = 8 * UNIT * C->s1;
+    C->s1 = fabs(L->s[0]) + fabs(L->s[1]) + fabs(L->s[2]);
+    C->ea2 = _mm512_set1_pd(2 * c * 8 * UNIT * (P->dmax + p1));
+    C->eb2 = _mm512_set1_pd(2 * c * 8 * UNIT * C->s1);
     C->gaps = P->gap0 + P->gap1 * p1 + 64 * DBL_MIN * C->s1;
     C->px = _mm512_set1_pd(L->p[0]);
     C->py = _mm512_set1_pd(L->p[1]);
     C->pz = _mm512_set1_pd(L->p[2]);
-    C->sx = _mm512_set1_pd(C->lsx);
-    C->sy = _mm512_set1_pd(C->lsy);
-    C->sz = _mm512_set1_pd(C->lsz);
+    C->sx = _mm512_set1_pd(L->s[0]);
+    C->sy = _mm512_set1_pd(L->s[1]);
+    C->sz = _mm512_set1_pd(L->s[2]);
     C->bth = _mm512_set1_pd(BETA * C->s1);
     C->ath = _mm512_set1_pd(P->ath0 + P->ath1 * p1);
     return szero != 0x38;
@@ -1332,9 +1331,8 @@ cb512_finish(fsp_clip_result *res, const fsp_clip_line *L, const cb512_line *C, 
 __attribute__((target("avx512f"), noinline)) static int
 cb512_small(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L)
 {
-    const double c = 1.0 / (1e-12 - 2 * UNIT);
     cb512_line C;
-    __m512d b0, b1, t0, t1, te, tx, ea2, eb2;
+    __m512d b0, b1, t0, t1, te, tx;
     __mmask8 n0, n1, bad = 0;
     __mmask16 me, mx, ok;
     if (!cb512_setup(&C, P, L))
@@ -1350,9 +1348,8 @@ cb512_small(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L
                          _mm512_mask_cmp_pd_mask(n0, t0, te, _CMP_EQ_OQ));
     mx = _mm512_kunpackb(_mm512_mask_cmp_pd_mask((__mmask8)~n1, t1, tx, _CMP_EQ_OQ),
                          _mm512_mask_cmp_pd_mask((__mmask8)~n0, t0, tx, _CMP_EQ_OQ));
-    ea2 = _mm512_set1_pd(2 * C.ea * c);
-    eb2 = _mm512_set1_pd(2 * C.eb * c);
-    ok = _mm512_kunpackb(cb512_accurate(t1, b1, ea2, eb2), cb512_accurate(t0, b0, ea2, eb2));
+    ok = _mm512_kunpackb(cb512_accurate(t1, b1, C.ea2, C.eb2),
+                         cb512_accurate(t0, b0, C.ea2, C.eb2));
     /* No lane matches only when one is NaN (too close to call): any plane will do then. */
     return cb512_finish(res, L, &C, _mm512_cvtsd_f64(te), _mm512_cvtsd_f64(tx),
                         __builtin_ctz((unsigned)me | 0x8000u),
@@ -1365,11 +1362,10 @@ cb512_small(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L
 __attribute__((target("avx512f"), noinline)) static int
 cb512_large(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L)
 {
-    const double c = 1.0 / (1e-12 - 2 * UNIT);
     cb512_line C;
     __m512d te = _mm512_set1_pd(-INFINITY), tx = _mm512_set1_pd(INFINITY);
     __m512d je = _mm512_setzero_pd(), jx = je, be = je, bx = je;
-    __m512d idx = _mm512_set_pd(7, 6, 5, 4, 3, 2, 1, 0), E, X, ea2, eb2;
+    __m512d idx = _mm512_set_pd(7, 6, 5, 4, 3, 2, 1, 0), E, X;
     __mmask8 bad = 0, me, mx;
     int j;
     if (!cb512_setup(&C, P, L))
@@ -1396,16 +1392,14 @@ cb512_large(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L
     X = cb512_allmin(tx);
     me = _mm512_cmp_pd_mask(te, E, _CMP_EQ_OQ);
     mx = _mm512_cmp_pd_mask(tx, X, _CMP_EQ_OQ);
-    ea2 = _mm512_set1_pd(2 * C.ea * c);
-    eb2 = _mm512_set1_pd(2 * C.eb * c);
     return cb512_finish(
         res, L, &C, _mm512_cvtsd_f64(E), _mm512_cvtsd_f64(X),
         (int)_mm512_cvtsd_f64(_mm512_permutexvar_pd(
             _mm512_set1_epi64(__builtin_ctz((unsigned)me | 128u)), je)),
         (int)_mm512_cvtsd_f64(_mm512_permutexvar_pd(
             _mm512_set1_epi64(__builtin_ctz((unsigned)mx | 128u)), jx)),
-        (me & ~cb512_accurate(te, be, ea2, eb2)) == 0,
-        (mx & ~cb512_accurate(tx, bx, ea2, eb2)) == 0, bad);
+        (me & ~cb512_accurate(te, be, C.ea2, C.eb2)) == 0,
+        (mx & ~cb512_accurate(tx, bx, C.ea2, C.eb2)) == 0, bad);
 }
 #endif
 
