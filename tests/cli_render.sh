@@ -1,7 +1,7 @@
 #!/bin/sh
 # tests/cli_render.sh — facerender render, animate and demo end to end: files and their
 # headers, formats by extension, split runs byte-identical to one run, determinism, and bad
-# input (clear error, exit 1, nothing left behind). Pictures are small (48..96 pixels).
+# input (clear error, exit 1 — or 2 for a usage error —, nothing left behind). Pictures are small (48..96 pixels).
 FR=${FACERENDER:-build/facerender}
 T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
 ok() { echo "ok $*"; }
@@ -16,6 +16,13 @@ expect_fail() { # expect_fail NAME PATTERN OUTPUT COMMAND...: exit 1, stderr pat
   left=$(ls -A "$T/o" 2>/dev/null)
   if [ $rc -eq 1 ] && grep -q -- "$pat" "$T/err" && [ ! -e "$outp" ] && [ -z "$left" ]; then ok "$name"
   else no "$name (exit $rc, want 1; left: $left; stderr:)"; sed 's/^/  /' "$T/err"; fi
+}
+expect_usage() { # expect_usage NAME PATTERN OUTPUT COMMAND...: exit 2 (a usage error), stderr pattern, no OUTPUT
+  name=$1 pat=$2 outp=$3; shift 3
+  "$@" >"$T/out" 2>"$T/err"; rc=$?
+  left=$(ls -A "$T/o" 2>/dev/null)
+  if [ $rc -eq 2 ] && grep -q -- "$pat" "$T/err" && [ ! -e "$outp" ] && [ -z "$left" ]; then ok "$name"
+  else no "$name (exit $rc, want 2; left: $left; stderr:)"; sed 's/^/  /' "$T/err"; fi
 }
 u32() { # u32 FILE OFFSET: big-endian 32-bit number at OFFSET
   od -An -tu1 -j "$2" -N4 "$1" | awk '{ print $1 * 16777216 + $2 * 65536 + $3 * 256 + $4 }'
@@ -51,13 +58,13 @@ check render_au $FR render "$T/face.fsm" -o "$T/au.png" --size 64x64 --au 12=1,2
 cmp -s "$T/n.png" "$T/au.png" && no render_au_changes_the_picture || ok render_au_changes_the_picture
 
 # ---- bad input: exit 1, a clear message, no output and no temporary file ---------------------
-expect_fail bad_view_is_rejected "unknown view 'side'" "$T/o/x.png" $FR render "$T/face.fsm" -o "$T/o/x.png" --view side
-expect_fail size_zero_is_rejected "size" "$T/o/x.png" $FR render "$T/face.fsm" -o "$T/o/x.png" --size 0x64
-expect_fail size_above_16384_is_rejected "size" "$T/o/x.png" $FR render "$T/face.fsm" -o "$T/o/x.png" --size 16385x64
+expect_usage bad_view_is_rejected "unknown view 'side'" "$T/o/x.png" $FR render "$T/face.fsm" -o "$T/o/x.png" --view side
+expect_usage size_zero_is_rejected "size" "$T/o/x.png" $FR render "$T/face.fsm" -o "$T/o/x.png" --size 0x64
+expect_usage size_above_16384_is_rejected "size" "$T/o/x.png" $FR render "$T/face.fsm" -o "$T/o/x.png" --size 16385x64
 expect_fail missing_texture_is_rejected "nope.png" "$T/o/x.png" $FR render "$T/face.fsm" -o "$T/o/x.png" --texture "$T/nope.png"
 expect_fail unreadable_texture_is_rejected "not a readable PNG" "$T/o/x.png" $FR render "$T/face.fsm" -o "$T/o/x.png" --texture "$T/face.fsl"
-expect_fail unknown_format_is_rejected ".png or .exr" "$T/o/x.tif" $FR render "$T/face.fsm" -o "$T/o/x.tif"
-expect_fail bad_background_is_rejected "RRGGBBAA" "$T/o/x.png" $FR render "$T/face.fsm" -o "$T/o/x.png" --background 12345
+expect_usage unknown_format_is_rejected ".png or .exr" "$T/o/x.tif" $FR render "$T/face.fsm" -o "$T/o/x.tif"
+expect_usage bad_background_is_rejected "RRGGBBAA" "$T/o/x.png" $FR render "$T/face.fsm" -o "$T/o/x.png" --background 12345
 expect_fail missing_mask_is_rejected "nomask.fsm" "$T/o/x.png" $FR render "$T/nomask.fsm" -o "$T/o/x.png"
 expect_fail unknown_expression_is_rejected "unknown expression 'nosuch'" "$T/o/x.png" $FR render "$T/face.fsm" -o "$T/o/x.png" --expr nosuch
 
@@ -97,8 +104,17 @@ check animate_overshooting_range_is_clamped $FR animate "$T/face.fsm" "$T/seq.fs
 printf 'facespline-seq 1\nfps 10\nkey 0 neutral\nkey 1 nosuchexpression\n' >"$T/bad.fsq"
 expect_fail unknown_au_is_rejected "--au" "$T/o/x.png" $FR render "$T/face.fsm" -o "$T/o/x.png" --au 77=1
 expect_fail sequence_with_unknown_expression_is_rejected "nosuchexpression" "$T/o/f_0000.png" $FR animate "$T/face.fsm" "$T/bad.fsq" -o "$T/o/f_%04d.png" --size 32x32
-expect_fail bad_pattern_is_rejected "%d" "$T/o/f.png" $FR animate "$T/face.fsm" "$T/seq.fsq" -o "$T/o/f.png" --size 32x32
-expect_fail bad_frames_are_rejected "frames" "$T/o/f_0.png" $FR animate "$T/face.fsm" "$T/seq.fsq" -o "$T/o/f_%d.png" --frames 9:3
+expect_usage bad_pattern_is_rejected "%d" "$T/o/f.png" $FR animate "$T/face.fsm" "$T/seq.fsq" -o "$T/o/f.png" --size 32x32
+expect_usage bad_frames_are_rejected "frames" "$T/o/f_0.png" $FR animate "$T/face.fsm" "$T/seq.fsq" -o "$T/o/f_%d.png" --frames 9:3
+expect_usage frames_without_a_colon_are_rejected "A:B" "$T/o/f_0.png" $FR animate "$T/face.fsm" "$T/seq.fsq" -o "$T/o/f_%d.png" --frames 7
+expect_usage samples_zero_is_rejected "samples" "$T/o/x.png" $FR render "$T/face.fsm" -o "$T/o/x.png" --samples 0
+expect_usage option_without_value_is_rejected "needs a value" "$T/o/x.png" $FR animate "$T/face.fsm" "$T/seq.fsq" -o
+# A width that does not fit in an int must be refused, not overflow (UBSan catches the overflow).
+expect_usage huge_pattern_width_is_rejected "width" "$T/o/f_0.png" $FR animate "$T/face.fsm" "$T/seq.fsq" -o "$T/o/f_%099999999999d.png" --size 16x16 --frames 0:0
+expect_usage pattern_width_above_the_limit_is_rejected "width 65" "$T/o/f_0.png" $FR animate "$T/face.fsm" "$T/seq.fsq" -o "$T/o/f_%065d.png" --size 16x16 --frames 0:0
+mkdir "$T/w"
+check animate_pattern_width_64_is_accepted $FR animate "$T/face.fsm" "$T/seq.fsq" -o "$T/w/f_%064d.png" --size 16x16 --frames 3:3 --quiet
+[ -s "$T/w/f_$(printf '%064d' 3).png" ] && ok animate_pattern_width_pads_the_frame_number || no animate_pattern_width_pads_the_frame_number
 expect_fail frames_past_the_end_are_rejected "frames" "$T/o/f_0.png" $FR animate "$T/face.fsm" "$T/seq.fsq" -o "$T/o/f_%d.png" --frames 40:50
 
 # ---- demo (skipped under the sanitizers: it renders some sixty 512 x 512 pictures) ----------

@@ -49,7 +49,8 @@ void render_opts_help(FILE *f)
             "  --view NAME           front (default), three-quarter or profile\n"
             "  --yaw D, --pitch D    camera angles in degrees (override --view)\n"
             "  --size WxH            image size, 1..16384 a side (default 512x512)\n"
-            "  --samples N           multisampling, 1..16 (default 4; capped by the driver)\n"
+            "  --samples N           samples per pixel, 1..16 (default 4; at most what the driver\n"
+            "                        offers; 1 turns anti-aliasing off)\n"
             "  --tess NUxNW          tessellation of the mask (default 61x79)\n"
             "  --texture IMG         PNG colour texture (default: the mask's own, if any)\n"
             "  --no-texture          plain skin colour\n"
@@ -238,6 +239,24 @@ static int load_texture(render_job *j, const char *path)
     return 0;
 }
 
+/* The pixels an output name asks for (.png: 8 or 16 bits by depth, .exr: float); prints
+ * and returns -1 for any other name. kind may be NULL. */
+static int out_kind(const char *out, int depth, fsp_pixel_kind *kind)
+{
+    fsp_pixel_kind k;
+    if (ends_with(out, ".exr") || ends_with(out, ".EXR"))
+        k = FSP_PIXEL_F32;
+    else if (ends_with(out, ".png") || ends_with(out, ".PNG"))
+        k = depth == 16 ? FSP_PIXEL_U16 : FSP_PIXEL_U8;
+    else {
+        tool_error("%s: the output name must end in .png or .exr", out);
+        return -1;
+    }
+    if (kind)
+        *kind = k;
+    return 0;
+}
+
 int render_job_init(render_job *j, const render_opts *o, const fsp_mask *base,
                     const char *mask_dir)
 {
@@ -251,14 +270,8 @@ int render_job_init(render_job *j, const render_opts *o, const fsp_mask *base,
         tool_error("no output: give -o PATH");
         return -1;
     }
-    if (ends_with(o->out, ".exr") || ends_with(o->out, ".EXR"))
-        j->kind = FSP_PIXEL_F32;
-    else if (ends_with(o->out, ".png") || ends_with(o->out, ".PNG"))
-        j->kind = o->depth == 16 ? FSP_PIXEL_U16 : FSP_PIXEL_U8;
-    else {
-        tool_error("%s: the output name must end in .png or .exr", o->out);
+    if (out_kind(o->out, o->depth, &j->kind))
         return -1;
-    }
     r = fsp_camera_frame_mask(&j->camera, base);
     if (r != FSP_OK) {
         tool_error("mask: cannot frame it: %s", fsp_result_string(r));
@@ -477,12 +490,18 @@ int render_job_still(render_job *j)
 
 /* ---- animate: frame names and the encoder thread ------------------------------------- */
 
-/* Checks that pattern holds exactly one %d conversion (flags 0 and a width allowed) and
- * only %% otherwise. */
-static int pattern_check(const char *p)
+/* The widest frame number a pattern may ask for (%064d): wider ones would only make names
+ * longer than a file system takes, and the width must fit in an int. */
+#define PATTERN_MAX_WIDTH 64
+
+/* Checks that pattern holds exactly one %d conversion (flags 0 and a width up to
+ * PATTERN_MAX_WIDTH allowed) and only %% otherwise; prints why not. */
+static int pattern_check(const char *pattern)
 {
-    int conv = 0;
-    for (; *p; p++) {
+    const char *p;
+    int conv = 0, bad = 0;
+    for (p = pattern; *p; p++) {
+        const char *digits;
         if (*p != '%')
             continue;
         p++;
@@ -490,13 +509,25 @@ static int pattern_check(const char *p)
             continue;
         while (*p == '0')
             p++;
+        digits = p;
         while (*p >= '0' && *p <= '9')
             p++;
-        if (*p != 'd')
+        if (p - digits > 2 || (p > digits && atoi(digits) > PATTERN_MAX_WIDTH)) {
+            tool_error("%s: the frame number's width %.*s is above %d", pattern,
+                       (int)(p - digits), digits, PATTERN_MAX_WIDTH);
             return -1;
+        }
+        if (*p != 'd') {
+            bad = 1;
+            break;
+        }
         conv++;
     }
-    return conv == 1 ? 0 : -1;
+    if (bad || conv != 1) {
+        tool_error("%s: the frame pattern needs exactly one %%d (like face_%%04d.png)", pattern);
+        return -1;
+    }
+    return 0;
 }
 
 /* The file name of frame n: the pattern with its conversion expanded. */
@@ -520,8 +551,11 @@ static void pattern_name(char *out, size_t cap, const char *p, int n)
             zero = 1;
             p++;
         }
-        while (*p >= '0' && *p <= '9')
-            width = width * 10 + (*p++ - '0');
+        while (*p >= '0' && *p <= '9') {
+            if (width <= PATTERN_MAX_WIDTH)
+                width = width * 10 + (*p - '0');
+            p++;
+        }
         len = snprintf(num, sizeof num, "%d", n);
         for (k = len; k < width && o + 1 < cap; k++)
             out[o++] = zero ? '0' : ' ';
@@ -599,7 +633,6 @@ int render_job_animate(render_job *j, const render_seq *seq, int first, int last
         return -1;
     }
     if (pattern_check(j->o.out)) {
-        tool_error("%s: the frame pattern needs exactly one %%d (like face_%%04d.png)", j->o.out);
         free(posed);
         return -1;
     }
@@ -729,7 +762,7 @@ int cmd_render(int argc, char **argv)
         }
         k = render_opts_parse(&o, argc, argv, &i);
         if (k < 0)
-            return TOOL_EXIT_FAIL;
+            return TOOL_EXIT_USAGE;
         if (k > 0)
             continue;
         if (argv[i][0] == '-' || mask_path) {
@@ -747,6 +780,12 @@ int cmd_render(int argc, char **argv)
         tool_error("render: --frames and --exr are options of animate");
         return TOOL_EXIT_USAGE;
     }
+    if (!o.out) {
+        tool_error("render: no output: give -o PATH");
+        return TOOL_EXIT_USAGE;
+    }
+    if (out_kind(o.out, o.depth, NULL))
+        return TOOL_EXIT_USAGE;
     base = malloc(sizeof *base);
     j = malloc(sizeof *j);
     if (!base || !j) {
@@ -784,7 +823,7 @@ int cmd_animate(int argc, char **argv)
         }
         k = render_opts_parse(&o, argc, argv, &i);
         if (k < 0)
-            return TOOL_EXIT_FAIL;
+            return TOOL_EXIT_USAGE;
         if (k > 0)
             continue;
         if (argv[i][0] == '-' || (mask_path && seq_path)) {
@@ -803,7 +842,7 @@ int cmd_animate(int argc, char **argv)
     }
     if (strlen(o.out) + 8 >= sizeof pattern) {
         tool_error("%s: name too long", o.out);
-        return TOOL_EXIT_FAIL;
+        return TOOL_EXIT_USAGE;
     }
     strcpy(pattern, o.out);
     if (o.exr) {
@@ -814,22 +853,20 @@ int cmd_animate(int argc, char **argv)
             strcat(pattern, ".exr");
     }
     o.out = pattern;
-    if (pattern_check(pattern)) {
-        tool_error("%s: the frame pattern needs exactly one %%d (like face_%%04d.png)", pattern);
-        return TOOL_EXIT_FAIL;
-    }
+    if (pattern_check(pattern) || out_kind(pattern, o.depth, NULL))
+        return TOOL_EXIT_USAGE;
     if (o.frames) {
         char buf[64], *colon;
         long a, b;
         if (strlen(o.frames) >= sizeof buf || !(colon = strchr(strcpy(buf, o.frames), ':'))) {
             tool_error("--frames: '%s': expected A:B", o.frames);
-            return TOOL_EXIT_FAIL;
+            return TOOL_EXIT_USAGE;
         }
         *colon = '\0';
         if (tool_parse_int(buf, 0, 100000000, &a) || tool_parse_int(colon + 1, 0, 100000000, &b) ||
             b < a) {
             tool_error("--frames: '%s': expected A:B with 0 <= A <= B", o.frames);
-            return TOOL_EXIT_FAIL;
+            return TOOL_EXIT_USAGE;
         }
         first = (int)a;
         last = (int)b;
