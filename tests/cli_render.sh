@@ -68,6 +68,20 @@ expect_usage bad_background_is_rejected "RRGGBBAA" "$T/o/x.png" $FR render "$T/f
 expect_fail missing_mask_is_rejected "nomask.fsm" "$T/o/x.png" $FR render "$T/nomask.fsm" -o "$T/o/x.png"
 expect_fail unknown_expression_is_rejected "unknown expression 'nosuch'" "$T/o/x.png" $FR render "$T/face.fsm" -o "$T/o/x.png" --expr nosuch
 
+# An output that is an input is refused before anything is drawn; the input stays as it was.
+cp "$T/a.png" "$T/tex.png"; cp "$T/tex.png" "$T/tex0.png"
+expect_usage render_refuses_to_overwrite_its_texture "is the input" "$T/o/x.png" $FR render "$T/face.fsm" -o "$T/tex.png" --texture "$T/tex.png"
+cmp -s "$T/tex.png" "$T/tex0.png" && ok render_leaves_its_input_intact || no render_leaves_its_input_intact
+ln -s tex.png "$T/texlink.png"
+expect_usage render_refuses_its_input_through_a_link "is the input" "$T/o/x.png" $FR render "$T/face.fsm" -o "$T/texlink.png" --texture "$T/tex.png"
+# A texture is read with a limit (64 MiB), checked before reading a regular file and while
+# reading anything else, so /dev/zero fails fast instead of filling 1 GiB.
+expect_fail texture_from_dev_zero_stops_at_the_limit "limit of 67108864 bytes" "$T/o/x.png" $FR render "$T/face.fsm" -o "$T/o/x.png" --texture /dev/zero
+# The mask's own texture, missing: an error that says how to go on (export does the same).
+sed 's/^texture .*//' "$T/face.fsm" >"$T/tm.fsm"; echo "texture gone.png" >>"$T/tm.fsm"
+expect_fail missing_mask_texture_is_an_error "gone.png: the mask's texture cannot be read; give --no-texture" "$T/o/x.png" $FR render "$T/tm.fsm" -o "$T/o/x.png" --size 16x16
+check missing_mask_texture_with_no_texture_renders $FR render "$T/tm.fsm" -o "$T/nt.png" --size 16x16 --no-texture
+
 LP_NUM_THREADS=1 $FR render "$T/face.fsm" -o "$T/one_thread.png" --size 96x64 --background 336699ff 2>"$T/err"
 cmp -s "$T/a.png" "$T/one_thread.png" && ok render_does_not_depend_on_llvmpipe_threads || no render_does_not_depend_on_llvmpipe_threads
 

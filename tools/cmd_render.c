@@ -221,14 +221,20 @@ static int ends_with(const char *s, const char *suffix)
     return a >= b && !strcmp(s + a - b, suffix);
 }
 
-static int load_texture(render_job *j, const char *path)
+/* Loads a PNG texture; of_mask says the path came from the mask file, not --texture. A
+ * texture that cannot be read is an error either way (export does the same). */
+static int load_texture(render_job *j, const char *path, int of_mask)
 {
     size_t len;
-    char *buf = tool_read_file(path, &len);
+    char *buf = tool_read_file_max(path, &len, TOOL_MAX_SMALL_FILE);
     fsp_diag diag;
     fsp_result r;
-    if (!buf)
+    if (!buf) {
+        if (of_mask)
+            tool_error("%s: the mask's texture cannot be read; give --no-texture to render "
+                       "without it", path);
         return -1;
+    }
     memset(&diag, 0, sizeof diag);
     r = fsp_png_decode(&j->tex, &j->tex_w, &j->tex_h, buf, len, &diag);
     free(buf);
@@ -280,7 +286,7 @@ int render_job_init(render_job *j, const render_opts *o, const fsp_mask *base,
     j->camera.yaw = o->yaw;
     j->camera.pitch = o->pitch;
     if (o->texture && !o->no_texture) {
-        if (load_texture(j, o->texture))
+        if (load_texture(j, o->texture, 0))
             goto fail;
     } else if (base->texture[0] && !o->no_texture) {
         char path[4096];
@@ -288,7 +294,7 @@ int render_job_init(render_job *j, const render_opts *o, const fsp_mask *base,
             snprintf(path, sizeof path, "%s", base->texture);
         else
             snprintf(path, sizeof path, "%s/%s", mask_dir, base->texture);
-        if (load_texture(j, path))
+        if (load_texture(j, path, 1))
             goto fail;
     }
     if (o->scan) {
@@ -786,6 +792,16 @@ int cmd_render(int argc, char **argv)
     }
     if (out_kind(o.out, o.depth, NULL))
         return TOOL_EXIT_USAGE;
+    {
+        const char *outs[1], *ins[4];
+        outs[0] = o.out;
+        ins[0] = mask_path;
+        ins[1] = o.texture;
+        ins[2] = o.scan;
+        ins[3] = o.pose.table;
+        if (tool_check_files(outs, 1, ins, 4))
+            return TOOL_EXIT_USAGE;
+    }
     base = malloc(sizeof *base);
     j = malloc(sizeof *j);
     if (!base || !j) {

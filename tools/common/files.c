@@ -57,7 +57,10 @@ int tool_save(const char *path, tool_writer_fn write, const void *obj)
         return -1;
     r = write(obj, tool_out_sink, &o);
     if (r != FSP_OK) {
-        tool_error("%s: %s", path, fsp_result_string(r));
+        if (r == FSP_E_IO)
+            tool_error("%s: write failed: %s", path, tool_out_error(&o));
+        else
+            tool_error("%s: %s", path, fsp_result_string(r));
         tool_out_abort(&o);
         return -1;
     }

@@ -1,5 +1,7 @@
 /* tools/common/tool.c — files, diagnostics, timing and progress for the tools. */
+#define _XOPEN_SOURCE 700 /* realpath */
 #include <errno.h>
+#include <limits.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdlib.h>
@@ -12,8 +14,28 @@
 
 const char *tool_name = "facespline";
 
-/* Larger inputs than this are refused: no format of ours needs more. */
-#define TOOL_MAX_FILE (1024L * 1024L * 1024L)
+/* The inputs this run has opened, by identity, so that no output replaces one of them. */
+#define TOOL_MAX_INPUTS 64
+static struct {
+    dev_t dev;
+    ino_t ino;
+    char path[256];
+} inputs[TOOL_MAX_INPUTS];
+static int ninputs;
+
+static void note_input(const struct stat *st, const char *path)
+{
+    int k;
+    for (k = 0; k < ninputs; k++)
+        if (inputs[k].dev == st->st_dev && inputs[k].ino == st->st_ino)
+            return;
+    if (ninputs == TOOL_MAX_INPUTS)
+        return;
+    inputs[ninputs].dev = st->st_dev;
+    inputs[ninputs].ino = st->st_ino;
+    snprintf(inputs[ninputs].path, sizeof inputs[ninputs].path, "%s", path);
+    ninputs++;
+}
 
 void tool_error(const char *fmt, ...)
 {
@@ -25,33 +47,73 @@ void tool_error(const char *fmt, ...)
     fputc('\n', stderr);
 }
 
-char *tool_read_file(const char *path, size_t *len)
+char *tool_read_file_max(const char *path, size_t *len, size_t max)
 {
     FILE *f = fopen(path, "rb");
     char *buf = NULL;
     size_t cap = 0, n = 0;
+    struct stat st;
     if (!f) {
         tool_error("%s: %s", path, strerror(errno));
         return NULL;
     }
+    if (fstat(fileno(f), &st) != 0) {
+        tool_error("%s: %s", path, strerror(errno));
+        fclose(f);
+        return NULL;
+    }
+    if (S_ISDIR(st.st_mode)) {
+        tool_error("%s: is a directory", path);
+        fclose(f);
+        return NULL;
+    }
+    note_input(&st, path);
+    /* A regular file's size is known before reading: refuse it at once, and read it into
+     * one buffer of that size (plus one byte, to notice a file that grew). Anything else
+     * (a pipe, a device) is read in growing chunks up to the same limit. */
+    if (S_ISREG(st.st_mode)) {
+        if ((unsigned long long)st.st_size > (unsigned long long)max) {
+            tool_error("%s: %lld bytes, larger than the limit of %zu bytes for this input", path,
+                       (long long)st.st_size, max);
+            fclose(f);
+            return NULL;
+        }
+        cap = (size_t)st.st_size + 2;
+    } else {
+        cap = max < 65536 ? max + 2 : 65536;
+    }
     for (;;) {
         size_t got;
-        if (n + 65536 + 1 > cap) {
+        if (n + 1 >= cap) {
             char *nb;
-            cap = cap ? cap * 2 : 1 << 20;
-            if (cap > (size_t)TOOL_MAX_FILE + 1) {
-                tool_error("%s: file larger than %ld bytes", path, TOOL_MAX_FILE);
+            size_t ncap = cap * 2;
+            if (ncap > max + 2)
+                ncap = max + 2;
+            if (ncap <= cap) {
+                tool_error("%s: larger than the limit of %zu bytes for this input", path, max);
                 goto fail;
             }
-            nb = realloc(buf, cap);
+            nb = realloc(buf, ncap);
             if (!nb) {
                 tool_error("%s: out of memory", path);
                 goto fail;
             }
             buf = nb;
+            cap = ncap;
+        }
+        if (!buf) {
+            buf = malloc(cap);
+            if (!buf) {
+                tool_error("%s: out of memory", path);
+                goto fail;
+            }
         }
         got = fread(buf + n, 1, cap - n - 1, f);
         n += got;
+        if (n > max) {
+            tool_error("%s: larger than the limit of %zu bytes for this input", path, max);
+            goto fail;
+        }
         if (got == 0) {
             if (ferror(f)) {
                 tool_error("%s: %s", path, strerror(errno));
@@ -70,6 +132,11 @@ fail:
     return NULL;
 }
 
+char *tool_read_file(const char *path, size_t *len)
+{
+    return tool_read_file_max(path, len, TOOL_MAX_FILE);
+}
+
 void tool_report(const char *path, fsp_result r, const fsp_diag *diag)
 {
     if (diag && diag->line > 0 && diag->field[0])
@@ -85,21 +152,132 @@ void tool_report(const char *path, fsp_result r, const fsp_diag *diag)
         fprintf(stderr, "%s: %s: %s\n", tool_name, path, fsp_result_string(r));
 }
 
+/* The file a write to path lands on: path itself, or the end of its chain of symbolic links
+ * (a relative link is relative to the link's folder). Returns -1 for a loop. */
+static int resolve_links(const char *path, char *out, size_t cap)
+{
+    char cur[4096], link[4096];
+    int hops;
+    if (strlen(path) >= sizeof cur)
+        return -1;
+    strcpy(cur, path);
+    for (hops = 0; hops < 32; hops++) {
+        struct stat st;
+        ssize_t n;
+        if (lstat(cur, &st) != 0 || !S_ISLNK(st.st_mode)) {
+            if (strlen(cur) >= cap)
+                return -1;
+            strcpy(out, cur);
+            return 0;
+        }
+        n = readlink(cur, link, sizeof link - 1);
+        if (n < 0)
+            return -1;
+        link[n] = '\0';
+        if (link[0] == '/') {
+            strcpy(cur, link);
+        } else {
+            char *slash = strrchr(cur, '/');
+            size_t dirlen = slash ? (size_t)(slash - cur + 1) : 0;
+            if (dirlen + (size_t)n >= sizeof cur)
+                return -1;
+            memcpy(cur + dirlen, link, (size_t)n + 1);
+        }
+    }
+    return -1;
+}
+
+/* A name for a file that may not exist yet: its folder resolved, then its base name. */
+static int canonical_name(const char *path, char *out, size_t cap)
+{
+    char dir[4096], rdir[PATH_MAX];
+    const char *slash = strrchr(path, '/'), *base = slash ? slash + 1 : path;
+    if (!slash)
+        strcpy(dir, ".");
+    else if (slash == path)
+        strcpy(dir, "/");
+    else if ((size_t)(slash - path) < sizeof dir)
+        snprintf(dir, sizeof dir, "%.*s", (int)(slash - path), path);
+    else
+        return -1;
+    if (!realpath(dir, rdir))
+        return -1;
+    return snprintf(out, cap, "%s/%s", rdir, base) < (int)cap ? 0 : -1;
+}
+
+int tool_same_file(const char *a, const char *b)
+{
+    struct stat sa, sb;
+    int ea = stat(a, &sa) == 0, eb = stat(b, &sb) == 0;
+    char ra[4096 + PATH_MAX], rb[4096 + PATH_MAX];
+    if (ea && eb)
+        return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+    if (ea || eb)
+        return 0;
+    if (resolve_links(a, ra, sizeof ra) || resolve_links(b, rb, sizeof rb))
+        return !strcmp(a, b);
+    if (canonical_name(ra, ra, sizeof ra) || canonical_name(rb, rb, sizeof rb))
+        return !strcmp(a, b);
+    return !strcmp(ra, rb);
+}
+
+int tool_check_files(const char *const *outs, int nout, const char *const *ins, int nin)
+{
+    int i, k;
+    for (i = 0; i < nout; i++) {
+        if (!outs[i])
+            continue;
+        for (k = 0; k < nin; k++)
+            if (ins[k] && tool_same_file(outs[i], ins[k])) {
+                tool_error("%s: the output is the input %s; refusing to overwrite it", outs[i],
+                           ins[k]);
+                return -1;
+            }
+        for (k = 0; k < i; k++)
+            if (outs[k] && tool_same_file(outs[i], outs[k])) {
+                tool_error("%s: two outputs are the same file (%s); give each its own name",
+                           outs[i], outs[k]);
+                return -1;
+            }
+    }
+    return 0;
+}
+
 int tool_out_open(tool_out *o, const char *path)
 {
     const char *slash;
     size_t dirlen;
-    int fd;
+    int fd, k;
+    struct stat st;
     memset(o, 0, sizeof *o);
     if (strlen(path) + 16 >= sizeof o->tmp) {
         tool_error("%s: path too long", path);
         return -1;
     }
     strcpy(o->path, path);
-    slash = strrchr(path, '/');
-    dirlen = slash ? (size_t)(slash - path + 1) : 0;
-    memcpy(o->tmp, path, dirlen);
-    snprintf(o->tmp + dirlen, sizeof o->tmp - dirlen, ".%s.XXXXXX", path + dirlen);
+    /* Write through a symbolic link: the new file replaces the link's target. */
+    if (resolve_links(path, o->target, sizeof o->target - 16) != 0) {
+        tool_error("%s: too many levels of symbolic links, or a link too long", path);
+        return -1;
+    }
+    o->mode = -1;
+    if (stat(o->target, &st) == 0) {
+        if (!S_ISREG(st.st_mode)) {
+            tool_error("%s: exists and is not a regular file; refusing to replace it", path);
+            return -1;
+        }
+        for (k = 0; k < ninputs; k++)
+            if (inputs[k].dev == st.st_dev && inputs[k].ino == st.st_ino) {
+                tool_error("%s: the output is the input %s; refusing to overwrite it", path,
+                           inputs[k].path);
+                return -1;
+            }
+        o->mode = (int)(st.st_mode & 07777);
+    }
+    slash = strrchr(o->target, '/');
+    dirlen = slash ? (size_t)(slash - o->target + 1) : 0;
+    memcpy(o->tmp, o->target, dirlen);
+    snprintf(o->tmp + dirlen, sizeof o->tmp - dirlen, ".%s.XXXXXX", o->target + dirlen);
     fd = mkstemp(o->tmp);
     if (fd < 0) {
         tool_error("%s: cannot create a temporary file beside it: %s", path, strerror(errno));
@@ -118,21 +296,32 @@ int tool_out_open(tool_out *o, const char *path)
 
 int tool_out_commit(tool_out *o)
 {
-    int bad = ferror(o->f);
+    int bad = ferror(o->f), err = o->err;
     mode_t m;
-    if (fclose(o->f) != 0)
+    if (fflush(o->f) != 0) {
         bad = 1;
+        err = errno;
+    }
+    if (fclose(o->f) != 0 && !bad) {
+        bad = 1;
+        err = errno;
+    }
     o->f = NULL;
     if (bad) {
-        tool_error("%s: write failed: %s", o->path, strerror(errno));
+        tool_error("%s: write failed: %s", o->path, strerror(err ? err : EIO));
         unlink(o->tmp);
         return -1;
     }
-    /* mkstemp makes the file 0600; outputs are ordinary files. */
-    m = umask(0);
-    umask(m);
-    chmod(o->tmp, 0666 & ~m);
-    if (rename(o->tmp, o->path) != 0) {
+    /* mkstemp makes the file 0600: an output that replaces a file keeps that file's mode,
+     * a new one is an ordinary file (0666 less the umask). */
+    if (o->mode >= 0) {
+        chmod(o->tmp, (mode_t)o->mode);
+    } else {
+        m = umask(0);
+        umask(m);
+        chmod(o->tmp, 0666 & ~m);
+    }
+    if (rename(o->tmp, o->target) != 0) {
         tool_error("%s: %s", o->path, strerror(errno));
         unlink(o->tmp);
         return -1;
@@ -152,7 +341,15 @@ void tool_out_abort(tool_out *o)
 int tool_out_sink(void *user, const char *data, size_t len)
 {
     tool_out *o = user;
-    return fwrite(data, 1, len, o->f) == len ? 0 : -1;
+    if (fwrite(data, 1, len, o->f) == len)
+        return 0;
+    o->err = errno;
+    return -1;
+}
+
+const char *tool_out_error(const tool_out *o)
+{
+    return strerror(o->err ? o->err : EIO);
 }
 
 double tool_now(void)

@@ -13,9 +13,18 @@ enum { TOOL_EXIT_OK = 0, TOOL_EXIT_FAIL = 1, TOOL_EXIT_USAGE = 2 };
 /* The program name for messages ("facerender"). */
 extern const char *tool_name;
 
-/* Reads a whole file into a malloc'ed buffer (*len bytes, plus a NUL not counted).
- * Prints "NAME: PATH: reason" and returns NULL on failure. */
+/* The largest input tool_read_file takes (meshes, grids, polyhedra: 1 GiB), and the largest
+ * of the small kinds (PNG textures, masks, AU tables, sequences, landmarks: 64 MiB). */
+#define TOOL_MAX_FILE ((size_t)1 << 30)
+#define TOOL_MAX_SMALL_FILE ((size_t)64 << 20)
+
+/* Reads a whole file into a malloc'ed buffer (*len bytes, plus a NUL not counted), at most
+ * TOOL_MAX_FILE bytes; a regular file larger than that is refused before it is read, any
+ * other file once that much has arrived. Notes the file as an input of this run (see
+ * tool_out_open). Prints "NAME: PATH: reason" and returns NULL on failure. */
 char *tool_read_file(const char *path, size_t *len);
+/* The same with a limit of max bytes. */
+char *tool_read_file_max(const char *path, size_t *len, size_t max);
 
 /* Prints "NAME: PATH:LINE: FIELD: message (result text)" for a failed parse. */
 void tool_report(const char *path, fsp_result r, const fsp_diag *diag);
@@ -28,13 +37,19 @@ void tool_error(const char *fmt, ...)
     ;
 
 /* An output file written to a temporary file in the same folder and renamed over PATH
- * on commit, so a failed run never leaves a half-written file. */
+ * on commit, so a failed run never leaves a half-written file. When PATH is a symbolic
+ * link the link's target is replaced (the link stays); a replaced file keeps its mode. */
 typedef struct tool_out {
     FILE *f;
-    char path[4096];
+    char path[4096];   /* as given */
+    char target[4096]; /* what the rename replaces: path, or its links' target */
     char tmp[4096];
+    int mode;          /* the replaced file's mode, or -1 for a new file */
+    int err;           /* errno of the first failed write */
 } tool_out;
 
+/* Refuses (prints, returns -1) a path that is one of the files this run has read with
+ * tool_read_file, or an existing file that is not a regular file. */
 int tool_out_open(tool_out *o, const char *path);
 /* Closes and renames; returns 0 on success (prints the reason otherwise). */
 int tool_out_commit(tool_out *o);
@@ -42,6 +57,15 @@ int tool_out_commit(tool_out *o);
 void tool_out_abort(tool_out *o);
 /* An fsp_sink_fn writing to a tool_out (user is the tool_out). */
 int tool_out_sink(void *user, const char *data, size_t len);
+/* The system's reason for the first failed write to o. */
+const char *tool_out_error(const tool_out *o);
+
+/* 1 when a and b name the same file: by device and inode when both exist, by their
+ * resolved folder and name when neither does. */
+int tool_same_file(const char *a, const char *b);
+/* Checks before any work that no output (NULL entries skipped) is one of the inputs or
+ * another output; prints which and returns -1 (a usage error) otherwise. */
+int tool_check_files(const char *const *outs, int nout, const char *const *ins, int nin);
 
 /* Monotonic time in seconds. */
 double tool_now(void);
