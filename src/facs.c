@@ -231,6 +231,10 @@ static fsp_result parse_use(fsp_text *t, au_state *st, fsp_au_table *out, fsp_di
     }
     if ((res = fsp_text_real(t, &weight, "use weight", diag)) != FSP_OK)
         return res;
+    if (fabs(weight) > FSP_AU_MAX_INTENSITY)
+        return fsp_text_fail(t, diag, FSP_E_RANGE, "use weight",
+                             "use weight: %g is outside -%d..%d", weight, FSP_AU_MAX_INTENSITY,
+                             FSP_AU_MAX_INTENSITY);
     if ((res = fsp_text_line_end(t, "use", diag)) != FSP_OK)
         return res;
     for (i = 0; i < st->nuse; i++)
@@ -388,6 +392,8 @@ fsp_result fsp_au_weights_add(fsp_au_weights *weights, const fsp_au_table *table
     int idx[2], n, k;
     if (!isfinite(weight))
         return FSP_E_NOT_FINITE;
+    if (fabs(weight) > FSP_AU_MAX_INTENSITY)
+        return FSP_E_RANGE;
     n = resolve(table, id, strlen(id), idx);
     if (!n)
         return FSP_E_UNKNOWN_NAME;
@@ -415,6 +421,9 @@ fsp_result fsp_au_weights_add_expr(fsp_au_weights *weights, const fsp_au_table *
     *weights = tmp;
     return FSP_OK;
 }
+
+#define FACS_STR2(x) #x
+#define FACS_STR(x) FACS_STR2(x)
 
 static fsp_result spec_fail(fsp_diag *diag, fsp_result r, size_t col, const char *fmt,
                             const char *w, size_t n)
@@ -470,6 +479,10 @@ fsp_result fsp_au_weights_parse(fsp_au_weights *weights, const fsp_au_table *tab
             if (!isfinite(w))
                 return spec_fail(diag, FSP_E_NOT_FINITE, eq + 1, "intensity '%.*s' is not finite",
                                  spec + eq + 1, nl);
+            if (fabs(w) > FSP_AU_MAX_INTENSITY)
+                return spec_fail(diag, FSP_E_RANGE, eq + 1,
+                                 "intensity '%.*s' is outside -" FACS_STR(FSP_AU_MAX_INTENSITY)
+                                 ".." FACS_STR(FSP_AU_MAX_INTENSITY), spec + eq + 1, nl);
         }
         for (k = 0; k < n; k++)
             tmp.w[idx[k]] += w;

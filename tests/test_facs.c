@@ -629,6 +629,10 @@ static void weight_lists_parse_and_fail_with_column(void **state)
         { "12=", FSP_E_SYNTAX, 4 },
         { "1=1,99=1", FSP_E_UNKNOWN_NAME, 5 },
         { "smile=1", FSP_E_SYNTAX, 1 },
+        { "12=10,26=-10", FSP_OK, 0 },            /* FSP_AU_MAX_INTENSITY itself */
+        { "12=10.000001", FSP_E_RANGE, 4 },
+        { "1=1,12L=-1e308", FSP_E_RANGE, 9 },
+        { "12=1e39", FSP_E_RANGE, 4 },            /* above FLT_MAX: a glTF weight of inf */
     };
     const fsp_au_table *t = default_table();
     size_t i;
@@ -654,6 +658,34 @@ static void weight_lists_parse_and_fail_with_column(void **state)
         assert_near(w.w[fsp_au_find(t, "12R")], 1.0, 0);
         assert_near(w.w[fsp_au_find(t, "1")], 0.5, 0);
     }
+}
+
+static void weights_add_refuses_an_intensity_above_the_bound(void **state)
+{
+    const fsp_au_table *t = default_table();
+    fsp_au_weights w, before;
+    (void)state;
+    fsp_au_weights_clear(&w);
+    assert_int_equal(fsp_au_weights_add(&w, t, "12L", FSP_AU_MAX_INTENSITY), FSP_OK);
+    before = w;
+    assert_int_equal(fsp_au_weights_add(&w, t, "12L", -10.5), FSP_E_RANGE);
+    assert_int_equal(fsp_au_weights_add(&w, t, "26", 1e308), FSP_E_RANGE);
+    assert_memory_equal(&w, &before, sizeof w);
+}
+
+static void table_refuses_a_use_weight_above_the_bound(void **state)
+{
+    static const char text[] = "facespline-au 1\nau 12L lip_corner_puller\ncp 8 9 0 0.1 0\n"
+                               "expr big\nuse 12L 11\n";
+    static fsp_au_table t;
+    fsp_diag d;
+    (void)state;
+    memset(&d, 0, sizeof d);
+    if (fsp_au_table_read(&t, text, sizeof text - 1, &d) != FSP_E_RANGE)
+        fail_msg("line %d %s: %s", d.line, d.field, d.message);
+    assert_int_equal(d.line, 5);
+    assert_string_equal(d.field, "use weight");
+    assert_non_null(strstr(d.message, "11"));
 }
 
 
@@ -907,6 +939,8 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(default_table_text_equals_the_installed_file),
+        cmocka_unit_test(weights_add_refuses_an_intensity_above_the_bound),
+        cmocka_unit_test(table_refuses_a_use_weight_above_the_bound),
         cmocka_unit_test(default_table_defines_the_required_aus),
         cmocka_unit_test(default_expressions_use_the_prototype_aus),
         cmocka_unit_test(default_aus_move_only_their_documented_regions),

@@ -201,6 +201,15 @@ int cmd_pose(int argc, char **argv)
         tool_error("pose needs MASK.fsm, -o POSED.fsm and --expr, --au or --seq");
         return usage_pose(stderr);
     }
+    {
+        const char *outs[1], *ins[3];
+        outs[0] = out;
+        ins[0] = in;
+        ins[1] = o.table;
+        ins[2] = o.seq;
+        if (tool_check_files(outs, 1, ins, 3) != 0)
+            return TOOL_EXIT_USAGE;
+    }
     if (load_table(&table, o.table) != 0 || tool_load_mask(&mask, in) != 0)
         return TOOL_EXIT_FAIL;
     if ((k = pose_weights(&w, &table, &o)) != 0)
@@ -211,7 +220,7 @@ int cmd_pose(int argc, char **argv)
                    in, fsp_result_string(r));
         return TOOL_EXIT_FAIL;
     }
-    return tool_save_mask(&posed, out) == 0 ? TOOL_EXIT_OK : TOOL_EXIT_FAIL;
+    return tool_save_mask_from(&posed, out, in) == 0 ? TOOL_EXIT_OK : TOOL_EXIT_FAIL;
 }
 
 /* ---- au ---- */
@@ -281,7 +290,7 @@ static int usage_export(FILE *f)
     fprintf(f, "usage: facerender export MASK.fsm -o FILE.{obj,ply,gltf,glb} [--resolution U W]\n"
                "                         [--expr NAME | --au ID=W,... | --seq FILE.fsq --frame N]\n"
                "                         [--au-table FILE.fau]\n"
-               "                         [--morph-targets] [--names au|arkit]\n"
+               "                         [--morph-targets] [--names au|arkit] [--no-texture]\n"
                "Writes the tessellated mask (normals, texture coordinates, the texture referenced)\n"
                "posed by --expr / --au. With --morph-targets (glTF only) the mesh stays neutral and\n"
                "gets one morph target per AU of the table, its weights set by --expr / --au.\n");
@@ -306,26 +315,6 @@ static void dir_of(const char *path, char *out, size_t cap)
         snprintf(out, cap, "/");
     else
         snprintf(out, cap, "%.*s", (int)(slash - path), path);
-}
-
-/* `target` (absolute, normalised) relative to the folder `from` (absolute, normalised). */
-static void relative_path(const char *target, const char *from, char *out, size_t cap)
-{
-    size_t common = 0, i, n = 0;
-    const char *rest;
-    for (i = 0; target[i] && from[i] && target[i] == from[i]; i++)
-        if (target[i] == '/')
-            common = i;
-    if (from[i] == '\0' && target[i] == '/')
-        common = i;
-    else if (from[i] == '\0' && i == 1) /* from is "/" */
-        common = 0;
-    out[0] = '\0';
-    for (i = common; from[i]; i++)
-        if (from[i] == '/' && from[i + 1])
-            n += (size_t)snprintf(out + n, n < cap ? cap - n : 0, "../");
-    rest = target + common + 1;
-    snprintf(out + (n < cap ? n : cap - 1), n < cap ? cap - n : 1, "%s", rest);
 }
 
 /* The mask's texture as a path usable from the current folder, or 0 when it has none. */
@@ -369,7 +358,7 @@ int cmd_export(int argc, char **argv)
     tool_morphs morphs;
     tool_out of;
     const char *in = NULL, *out = NULL, *ext;
-    int i, k, morph = 0, arkit = 0, nu = 0, nw = 0, rc = -1, kind;
+    int i, k, morph = 0, arkit = 0, nu = 0, nw = 0, rc = -1, kind, no_texture = 0;
     char tex[4096], uri[4096];
     unsigned char *image = NULL;
     size_t image_len = 0;
@@ -389,6 +378,8 @@ int cmd_export(int argc, char **argv)
                 return usage_export(stderr);
         } else if (!strcmp(argv[i], "--morph-targets")) {
             morph = 1;
+        } else if (!strcmp(argv[i], "--no-texture")) {
+            no_texture = 1;
         } else if (!strcmp(argv[i], "--names")) {
             const char *v = value(argc, argv, &i);
             if (!v)
@@ -436,6 +427,18 @@ int cmd_export(int argc, char **argv)
         tool_error("--morph-targets needs a .gltf or .glb output");
         return usage_export(stderr);
     }
+    {
+        char mtl[4096];
+        const char *outs[2], *ins[3];
+        snprintf(mtl, sizeof mtl, "%.*smtl", (int)(ext - out), out);
+        outs[0] = out;
+        outs[1] = kind == 0 ? mtl : NULL;
+        ins[0] = in;
+        ins[1] = o.table;
+        ins[2] = o.seq;
+        if (tool_check_files(outs, 2, ins, 3) != 0)
+            return TOOL_EXIT_USAGE;
+    }
     if (load_table(&table, o.table) != 0 || tool_load_mask(&mask, in) != 0)
         return TOOL_EXIT_FAIL;
     if ((k = pose_weights(&w, &table, &o)) != 0)
@@ -452,25 +455,35 @@ int cmd_export(int argc, char **argv)
         return TOOL_EXIT_FAIL;
     if (morph && tool_morphs_build(&morphs, &mesh, &mask, &table, &w, arkit) != 0)
         goto done;
+    if (tool_mesh_check_finite(&mesh, morph ? &morphs : NULL, out) != 0)
+        goto done;
 
     /* The texture, referred to relative to the output (or embedded in a .glb). */
     uri[0] = '\0';
-    have_tex = texture_path(&mask, in, tex, sizeof tex);
+    have_tex = !no_texture && texture_path(&mask, in, tex, sizeof tex);
     if (have_tex) {
+        /* A texture that cannot be read is an error, as in render. */
         char texabs[PATH_MAX], outdir[4096], outabs[PATH_MAX];
         dir_of(out, outdir, sizeof outdir);
-        if (realpath(tex, texabs) && realpath(outdir, outabs))
-            relative_path(texabs, outabs, uri, sizeof uri);
-        else {
-            tool_error("warning: texture %s: %s; exported without it", tex, strerror(errno));
-            have_tex = 0;
+        if (!realpath(tex, texabs)) {
+            tool_error("%s: the mask's texture cannot be read: %s; give --no-texture to export "
+                       "without it", tex, strerror(errno));
+            goto done;
         }
-        if (have_tex && kind == 3) {
-            image = (unsigned char *)tool_read_file(tex, &image_len);
-            mime = image ? tool_image_mime(image, image_len) : NULL;
+        if (!realpath(outdir, outabs)) {
+            tool_error("%s: %s", outdir, strerror(errno));
+            goto done;
+        }
+        tool_relative_path(texabs, outabs, uri, sizeof uri);
+        if (kind == 3) {
+            image = (unsigned char *)tool_read_file_max(tex, &image_len, TOOL_MAX_SMALL_FILE);
+            if (!image)
+                goto done;
+            mime = tool_image_mime(image, image_len);
             if (!mime) {
-                tool_error("warning: texture %s is not PNG or JPEG; exported without it", tex);
-                have_tex = 0;
+                tool_error("%s: the mask's texture is not PNG or JPEG; give --no-texture to "
+                           "export without it", tex);
+                goto done;
             }
         }
     }

@@ -1,4 +1,5 @@
 /* tools/cmd_fit.c — facerender synth, fit, eval: the scan-to-mask part of the CLI. */
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -86,6 +87,13 @@ int cmd_synth(int argc, char **argv)
     if (!out) {
         tool_error("synth: -o SCAN.fsg is required");
         return usage_synth(stderr);
+    }
+    {
+        const char *outs[2];
+        outs[0] = out;
+        outs[1] = lmout;
+        if (tool_check_files(outs, 2, NULL, 0) != 0)
+            return TOOL_EXIT_USAGE;
     }
     if (fsp_synth_face(&scan, &lm, &d) != FSP_OK) {
         tool_error("synth: bad parameters");
@@ -252,6 +260,19 @@ static int parse_fit_args(fit_opts *o, int argc, char **argv, int eval)
     return 0;
 }
 
+/* The fit's error figures are printed and go into JSON: refuse a run that made them nan. */
+static int errors_finite(const fsp_fit_report *rep, const char *scan)
+{
+    const fsp_fit_errors *e = &rep->errors;
+    if (!isfinite(e->rms) || !isfinite(e->max) || !isfinite(e->rms_closest) ||
+        !isfinite(e->max_closest)) {
+        tool_error("%s: the fit's errors are not finite (rms = %g, max = %g); nothing written",
+                   scan, e->rms, e->max);
+        return -1;
+    }
+    return 0;
+}
+
 static fsp_scan g_scan;
 static fsp_params g_params;
 
@@ -292,11 +313,27 @@ int cmd_fit(int argc, char **argv)
     size_t wsize;
     void *work;
     double t0, ms;
+    tool_out mo;
+    char texpath[4096] = "";
     int st = parse_fit_args(&o, argc, argv, 0);
     if (st >= 100)
         return st - 100;
     if (st)
         return usage_fit(stderr, 0);
+    if (o.texture_out) {
+        const char *slash = strrchr(o.out, '/');
+        int dirlen = slash ? (int)(slash - o.out + 1) : 0;
+        snprintf(texpath, sizeof texpath, "%.*s%s", dirlen, o.out, o.texture_out);
+    }
+    {
+        const char *outs[2], *ins[2];
+        outs[0] = o.out;
+        outs[1] = o.texture_out ? texpath : NULL;
+        ins[0] = o.scan;
+        ins[1] = o.landmarks;
+        if (tool_check_files(outs, 2, ins, 2) != 0)
+            return TOOL_EXIT_USAGE;
+    }
     if (tool_load_scan(&g_scan, o.scan) != 0 || make_params(&o) != 0)
         return TOOL_EXIT_FAIL;
     wsize = fsp_fit_workspace_size(&g_scan);
@@ -329,14 +366,26 @@ int cmd_fit(int argc, char **argv)
         tool_report(o.scan, r, &diag);
         return TOOL_EXIT_FAIL;
     }
+    if (tool_check_mask_finite(&mask, o.out) || errors_finite(&rep, o.scan))
+        return TOOL_EXIT_FAIL;
+    if (o.texture_out)
+        snprintf(mask.texture, sizeof mask.texture, "%s", o.texture_out);
+    /* The mask is written in full first; the texture is committed only once it has been,
+     * and the mask renamed into place last, so a failed write leaves neither behind. */
+    if (tool_out_open(&mo, o.out) != 0)
+        return TOOL_EXIT_FAIL;
+    r = fsp_mask_write(&mask, tool_out_sink, &mo);
+    if (r != FSP_OK) {
+        tool_error("%s: write failed: %s", o.out, tool_out_error(&mo));
+        tool_out_abort(&mo);
+        return TOOL_EXIT_FAIL;
+    }
+    if (tool_out_close(&mo) != 0)
+        return TOOL_EXIT_FAIL;
     if (o.texture_out) {
         /* The scan's colours, laid out as the fitted (s, t) address them, beside the mask. */
-        char path[4096];
-        const char *slash = strrchr(o.out, '/');
-        int dirlen = slash ? (int)(slash - o.out + 1) : 0;
         fsp_image img;
         int rc;
-        snprintf(path, sizeof path, "%.*s%s", dirlen, o.out, o.texture_out);
         img.width = g_scan.cols;
         img.height = g_scan.rows;
         img.kind = FSP_PIXEL_U8;
@@ -344,15 +393,17 @@ int cmd_fit(int argc, char **argv)
         img.rgba = tool_scan_texture(&g_scan);
         if (!img.rgba) {
             tool_error("out of memory");
+            tool_out_abort(&mo);
             return TOOL_EXIT_FAIL;
         }
-        rc = render_write_image(path, &img, 6);
+        rc = render_write_image(texpath, &img, 6);
         free(img.rgba);
-        if (rc != 0)
+        if (rc != 0) {
+            tool_out_abort(&mo);
             return TOOL_EXIT_FAIL;
-        snprintf(mask.texture, sizeof mask.texture, "%s", o.texture_out);
+        }
     }
-    if (tool_save_mask(&mask, o.out) != 0)
+    if (tool_out_commit(&mo) != 0)
         return TOOL_EXIT_FAIL;
     print_report(&o, &rep, ms, 1);
     return TOOL_EXIT_OK;

@@ -129,6 +129,14 @@ int cmd_import(int argc, char **argv)
         tool_error("import: MESH and -o SCAN.fsg are required");
         return usage(stderr);
     }
+    {
+        const char *outs[1], *ins[2];
+        outs[0] = out;
+        ins[0] = in;
+        ins[1] = texture;
+        if (tool_check_files(outs, 1, ins, 2) != 0)
+            return TOOL_EXIT_USAGE;
+    }
     if (load_mesh(&mesh, in) != 0)
         return TOOL_EXIT_FAIL;
     if (texture && !mesh.has_texcoords) {

@@ -107,12 +107,18 @@ int fsp_expr_find(const fsp_au_table *table, const char *name);
  * optionally followed by 'L' or 'R'. Returns 0 (bad), 'B' (bilateral), 'L' or 'R'. */
 int fsp_au_id_side(const char *id, size_t len);
 
+/* The largest intensity, in magnitude, that an AU may be given: FACS intensities run 0..1,
+ * and a few times that is as far as over-driving an AU makes sense; the bound keeps every
+ * posed control point and every glTF morph weight (a float) finite. */
+#define FSP_AU_MAX_INTENSITY 10
+
 /* All intensities zero. */
 void fsp_au_weights_clear(fsp_au_weights *weights);
 
 /* Adds `weight` to the AU `id`: the AU of that identifier, or for a bilateral identifier
  * that the table defines by halves, both halves. FSP_E_UNKNOWN_NAME when neither exists,
- * FSP_E_NOT_FINITE for a weight that is not finite; `weights` is unchanged then. */
+ * FSP_E_NOT_FINITE for a weight that is not finite, FSP_E_RANGE for one whose magnitude is
+ * above FSP_AU_MAX_INTENSITY; `weights` is unchanged then. */
 fsp_result fsp_au_weights_add(fsp_au_weights *weights, const fsp_au_table *table,
                               const char *id, fsp_real weight);
 
@@ -122,7 +128,8 @@ fsp_result fsp_au_weights_add_expr(fsp_au_weights *weights, const fsp_au_table *
 
 /* Adds the intensities of a list "ID=W,ID=W" (len bytes; spaces around the commas are
  * allowed; "ID" alone means ID=1). diag->column is the 1-based byte of the bad item.
- * FSP_E_SYNTAX, FSP_E_NOT_FINITE or FSP_E_UNKNOWN_NAME; `weights` is unchanged then. */
+ * FSP_E_SYNTAX, FSP_E_NOT_FINITE, FSP_E_RANGE (an intensity of magnitude above
+ * FSP_AU_MAX_INTENSITY) or FSP_E_UNKNOWN_NAME; `weights` is unchanged then. */
 fsp_result fsp_au_weights_parse(fsp_au_weights *weights, const fsp_au_table *table,
                                 const char *spec, size_t len, fsp_diag *diag);
 

@@ -1,5 +1,6 @@
 /* tools/common/export.c — OBJ, PLY and glTF 2.0 writers for a tessellated mask. */
 #include <float.h>
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -164,6 +165,40 @@ int tool_write_obj(FILE *f, const tool_mesh *m, const char *mtllib)
         fprintf(f, "f %u/%u/%u %u/%u/%u %u/%u/%u\n", a, a, a, b, b, b, c, c, c);
     }
     return ferror(f) ? -1 : 0;
+}
+
+static int check_floats(const float *v, size_t n, int per, const char *what, const char *path)
+{
+    size_t i;
+    for (i = 0; i < n; i++)
+        if (!isfinite(v[i])) {
+            tool_error("%s: %s of vertex %zu: component %zu = %g is not finite (as a float); "
+                       "nothing written", path, what, i / (size_t)per, i % (size_t)per,
+                       (double)v[i]);
+            return -1;
+        }
+    return 0;
+}
+
+int tool_mesh_check_finite(const tool_mesh *m, const tool_morphs *t, const char *path)
+{
+    size_t n = (size_t)m->nverts;
+    int k;
+    if (check_floats(m->positions, n * 3, 3, "position", path) ||
+        check_floats(m->normals, n * 3, 3, "normal", path) ||
+        check_floats(m->texcoords, n * 2, 2, "texture coordinate", path))
+        return -1;
+    for (k = 0; t && k < t->n; k++) {
+        if (!isfinite(t->weights[k])) {
+            tool_error("%s: morph target %s: weight %g is not finite; nothing written", path,
+                       t->names[k], (double)t->weights[k]);
+            return -1;
+        }
+        if (check_floats(t->deltas[k], n * 3, 3, t->names[k], path) ||
+            check_floats(t->ndeltas[k], n * 3, 3, t->names[k], path))
+            return -1;
+    }
+    return 0;
 }
 
 int tool_write_mtl(FILE *f, const char *texture)

@@ -37,6 +37,10 @@ int tool_morphs_build(tool_morphs *t, const tool_mesh *m, const fsp_mask *neutra
                       const fsp_au_table *table, const fsp_au_weights *weights, int arkit);
 void tool_morphs_free(tool_morphs *t);
 
+/* Checks that every position, normal, texture coordinate and (with t) morph delta and
+ * weight is finite as a float: 0, or -1 with a message naming the first that is not. */
+int tool_mesh_check_finite(const tool_mesh *m, const tool_morphs *t, const char *path);
+
 /* Writers; each returns 0 or -1 (write error). `texture` is the image path as the output
  * should refer to it (NULL or "" for none). */
 int tool_write_obj(FILE *f, const tool_mesh *m, const char *mtllib);

@@ -1,5 +1,7 @@
 /* tools/common/files.c — the formats from and to files. */
+#include <math.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "files.h"
 #include "tool.h"
@@ -80,14 +82,91 @@ static fsp_result write_landmarks(const void *o, fsp_sink_fn s, void *u)
     return fsp_landmarks_write(o, s, u);
 }
 
+/* Readers refuse inf and nan, so writers never write them: each check names the first
+ * value that is not finite. */
+int tool_check_scan_finite(const fsp_scan *scan, const char *path)
+{
+    static const char axis[] = "xyz";
+    static const char *const cyl[4] = { "y0", "dy", "theta0", "dtheta" };
+    int i, k, n = scan->rows * scan->cols;
+    for (k = 0; k < 4 && scan->has_cylinder; k++)
+        if (!isfinite(scan->cylinder[k])) {
+            tool_error("%s: cylinder %s = %g is not finite; nothing written", path, cyl[k],
+                       scan->cylinder[k]);
+            return -1;
+        }
+    for (i = 0; i < n; i++) {
+        if (!scan->valid[i])
+            continue;
+        for (k = 0; k < 3; k++)
+            if (!isfinite(scan->xyz[i][k])) {
+                tool_error("%s: sample row %d col %d: %c = %g is not finite; nothing written",
+                           path, i / scan->cols, i % scan->cols, axis[k], scan->xyz[i][k]);
+                return -1;
+            }
+    }
+    return 0;
+}
+
+int tool_check_mask_finite(const fsp_mask *mask, const char *path)
+{
+    static const char *const name[FSP_MASK_DIM] = { "x", "y", "z", "s", "t" };
+    int r, c, k;
+    for (r = 0; r < FSP_MASK_ROWS; r++)
+        for (c = 0; c < FSP_MASK_COLS; c++)
+            for (k = 0; k < FSP_MASK_DIM; k++)
+                if (!isfinite(mask->cp[r][c][k])) {
+                    tool_error("%s: control point %d %d: %s = %g is not finite; nothing written",
+                               path, r, c, k < 5 ? name[k] : "?", mask->cp[r][c][k]);
+                    return -1;
+                }
+    return 0;
+}
+
 int tool_save_scan(const fsp_scan *scan, const char *path)
 {
+    if (tool_check_scan_finite(scan, path))
+        return -1;
     return tool_save(path, write_scan, scan);
 }
 int tool_save_mask(const fsp_mask *mask, const char *path)
 {
+    if (tool_check_mask_finite(mask, path))
+        return -1;
     return tool_save(path, write_mask, mask);
 }
+int tool_save_mask_from(const fsp_mask *mask, const char *path, const char *from)
+{
+    static fsp_mask moved;
+    char src[8192], abs[8192], dir[8192], absdir[8192], rel[8192];
+    const char *slash;
+    moved = *mask;
+    if (mask->texture[0] && mask->texture[0] != '/') {
+        slash = strrchr(from, '/');
+        snprintf(src, sizeof src, "%.*s%s", slash ? (int)(slash - from + 1) : 0, from,
+                 mask->texture);
+        slash = strrchr(path, '/');
+        if (!slash)
+            snprintf(dir, sizeof dir, ".");
+        else
+            snprintf(dir, sizeof dir, "%.*s", slash == path ? 1 : (int)(slash - path), path);
+        if (tool_resolve_name(src, abs, sizeof abs) != 0 ||
+            tool_resolve_name(dir, absdir, sizeof absdir) != 0) {
+            tool_error("%s: the texture %s cannot be located (its folder does not exist)", from,
+                       src);
+            return -1;
+        }
+        tool_relative_path(abs, absdir, rel, sizeof rel);
+        if (strlen(rel) >= sizeof moved.texture) {
+            tool_error("%s: the texture's path from here, %s, is longer than %d bytes", path, rel,
+                       (int)sizeof moved.texture - 1);
+            return -1;
+        }
+        strcpy(moved.texture, rel);
+    }
+    return tool_save_mask(&moved, path);
+}
+
 int tool_save_landmarks(const fsp_landmarks *lm, const char *path)
 {
     return tool_save(path, write_landmarks, lm);

@@ -9,9 +9,18 @@ int tool_load_scan(fsp_scan *scan, const char *path);
 int tool_load_mask(fsp_mask *mask, const char *path);
 int tool_load_landmarks(fsp_landmarks *lm, const char *path);
 
+/* Each save checks first that every value is finite (readers refuse inf and nan): an error
+ * names the first one that is not, and nothing is written. */
 int tool_save_scan(const fsp_scan *scan, const char *path);
 int tool_save_mask(const fsp_mask *mask, const char *path);
 int tool_save_landmarks(const fsp_landmarks *lm, const char *path);
+/* Saves a mask read from the file `from` as `path`: a relative texture path (relative to
+ * the mask file) is rewritten to name the same image from path's folder. */
+int tool_save_mask_from(const fsp_mask *mask, const char *path, const char *from);
+
+/* The checks of the saves alone: 0, or -1 with a message naming the value and path. */
+int tool_check_scan_finite(const fsp_scan *scan, const char *path);
+int tool_check_mask_finite(const fsp_mask *mask, const char *path);
 
 /* Writes through `write` into a temporary file beside `path` and renames it. */
 typedef fsp_result (*tool_writer_fn)(const void *obj, fsp_sink_fn sink, void *user);

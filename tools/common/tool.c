@@ -205,6 +205,34 @@ static int canonical_name(const char *path, char *out, size_t cap)
     return snprintf(out, cap, "%s/%s", rdir, base) < (int)cap ? 0 : -1;
 }
 
+/* `target` (absolute, normalised) relative to the folder `from` (absolute, normalised). */
+void tool_relative_path(const char *target, const char *from, char *out, size_t cap)
+{
+    size_t common = 0, i, n = 0;
+    const char *rest;
+    for (i = 0; target[i] && from[i] && target[i] == from[i]; i++)
+        if (target[i] == '/')
+            common = i;
+    if (from[i] == '\0' && target[i] == '/')
+        common = i;
+    else if (from[i] == '\0' && i == 1) /* from is "/" */
+        common = 0;
+    out[0] = '\0';
+    for (i = common; from[i]; i++)
+        if (from[i] == '/' && from[i + 1])
+            n += (size_t)snprintf(out + n, n < cap ? cap - n : 0, "../");
+    rest = target + common + 1;
+    snprintf(out + (n < cap ? n : cap - 1), n < cap ? cap - n : 1, "%s", rest);
+}
+
+int tool_resolve_name(const char *path, char *out, size_t cap)
+{
+    char r[PATH_MAX];
+    if (realpath(path, r))
+        return snprintf(out, cap, "%s", r) < (int)cap ? 0 : -1;
+    return canonical_name(path, out, cap);
+}
+
 int tool_same_file(const char *a, const char *b)
 {
     struct stat sa, sb;
@@ -294,10 +322,9 @@ int tool_out_open(tool_out *o, const char *path)
     return 0;
 }
 
-int tool_out_commit(tool_out *o)
+int tool_out_close(tool_out *o)
 {
     int bad = ferror(o->f), err = o->err;
-    mode_t m;
     if (fflush(o->f) != 0) {
         bad = 1;
         err = errno;
@@ -310,8 +337,17 @@ int tool_out_commit(tool_out *o)
     if (bad) {
         tool_error("%s: write failed: %s", o->path, strerror(err ? err : EIO));
         unlink(o->tmp);
+        o->tmp[0] = '\0';
         return -1;
     }
+    return 0;
+}
+
+int tool_out_commit(tool_out *o)
+{
+    mode_t m;
+    if (o->f && tool_out_close(o) != 0)
+        return -1;
     /* mkstemp makes the file 0600: an output that replaces a file keeps that file's mode,
      * a new one is an ordinary file (0666 less the umask). */
     if (o->mode >= 0) {

@@ -51,7 +51,11 @@ typedef struct tool_out {
 /* Refuses (prints, returns -1) a path that is one of the files this run has read with
  * tool_read_file, or an existing file that is not a regular file. */
 int tool_out_open(tool_out *o, const char *path);
-/* Closes and renames; returns 0 on success (prints the reason otherwise). */
+/* Closes the temporary file, checking that every byte was written; returns 0, or -1 with
+ * the reason printed and the temporary file removed. */
+int tool_out_close(tool_out *o);
+/* Closes (unless tool_out_close did) and renames; returns 0 on success (prints the reason
+ * otherwise). */
 int tool_out_commit(tool_out *o);
 /* Closes and removes the temporary file. */
 void tool_out_abort(tool_out *o);
@@ -59,6 +63,12 @@ void tool_out_abort(tool_out *o);
 int tool_out_sink(void *user, const char *data, size_t len);
 /* The system's reason for the first failed write to o. */
 const char *tool_out_error(const tool_out *o);
+
+/* `target` (absolute, normalised) relative to the folder `from` (absolute, normalised). */
+void tool_relative_path(const char *target, const char *from, char *out, size_t cap);
+/* The absolute, normalised name of path: realpath(3) when it exists, else its folder's
+ * realpath and its base name. 0, or -1 when neither resolves. */
+int tool_resolve_name(const char *path, char *out, size_t cap);
 
 /* 1 when a and b name the same file: by device and inode when both exist, by their
  * resolved folder and name when neither does. */

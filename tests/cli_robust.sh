@@ -1,0 +1,146 @@
+#!/bin/sh
+# tests/cli_robust.sh — absurd inputs against every command: no output that its reader would
+# refuse (inf, nan), no command that replaces one of its own inputs, a moved mask that keeps
+# its texture, and how outputs replace files (mode, symbolic links, write errors, size limits).
+FR=${FACERENDER:-build/facerender}
+T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
+ok() { echo "ok $*"; }
+no() { echo "not ok $*"; }
+check() { # check NAME COMMAND...: passes when the command succeeds
+  name=$1; shift
+  if "$@" >"$T/out" 2>"$T/err"; then ok "$name"; else no "$name"; sed 's/^/  /' "$T/err"; fi
+}
+expect() { # expect NAME CODE PATTERN OUTPUT COMMAND...: exit CODE, stderr PATTERN, no OUTPUT
+  name=$1 code=$2 pat=$3 outp=$4; shift 4
+  "$@" >"$T/out" 2>"$T/err"; rc=$?
+  if [ $rc -eq "$code" ] && grep -q -- "$pat" "$T/err" && [ ! -e "$outp" ]; then ok "$name"
+  else no "$name (exit $rc, want $code; stderr:)"; sed 's/^/  /' "$T/err"; fi
+}
+same() { # same NAME FILE COPY: FILE still has the bytes of COPY
+  cmp -s "$2" "$3" && ok "$1" || no "$1"
+}
+no_temp() { # no_temp NAME DIR: no temporary file (.NAME.XXXXXX) left in DIR
+  [ -z "$(ls -A "$2" | grep '^\.')" ] && ok "$1" || no "$1 ($(ls -A "$2" | grep '^\.'))"
+}
+
+$FR synth -o "$T/face.fsg" --rows 40 --cols 40 --landmarks "$T/face.fsl" >/dev/null 2>&1
+$FR fit "$T/face.fsg" -o "$T/face.fsm" --landmarks "$T/face.fsl" >/dev/null 2>&1
+[ -s "$T/face.fsm" ] || { no "cli_robust_setup (synth + fit failed)"; exit 1; }
+
+# ---- 2. writers write only what their readers accept -----------------------------------------
+# AU intensities are bounded (|w| <= 10, FSP_AU_MAX_INTENSITY); the error names the value.
+expect export_refuses_an_intensity_above_the_bound 2 "intensity '1e308' is outside -10..10" "$T/d.gltf" \
+  $FR export "$T/face.fsm" --au 12L=1e308 -o "$T/d.gltf"
+expect export_morph_targets_refuse_a_huge_weight 2 "intensity '1e39' is outside -10..10" "$T/d.gltf" \
+  $FR export "$T/face.fsm" --morph-targets --au 12L=1e39 -o "$T/d.gltf"
+expect pose_refuses_an_intensity_above_the_bound 2 "intensity '1e308' is outside -10..10" "$T/p.fsm" \
+  $FR pose "$T/face.fsm" --au 12L=1e308 -o "$T/p.fsm"
+expect render_refuses_an_intensity_above_the_bound 1 "intensity '-11' is outside -10..10" "$T/p.png" \
+  $FR render "$T/face.fsm" --au 12L=-11 -o "$T/p.png"
+check pose_accepts_the_bound $FR pose "$T/face.fsm" --au 12L=10,26=-10 -o "$T/p10.fsm"
+printf 'facespline-seq 1\nfps 10\nkey 0 neutral\nkey 1 au 12L=1e300\n' >"$T/huge.fsq"
+mkdir "$T/fr"
+expect sequence_refuses_an_intensity_above_the_bound 1 "huge.fsq:4" "$T/fr/f_0.png" \
+  $FR animate "$T/face.fsm" "$T/huge.fsq" -o "$T/fr/f_%d.png" --size 16x16
+# A mask whose control points are huge but finite: its posed, tessellated (float) mesh is not.
+awk '/^cp / { $4 = $4 * 1e300; $5 = $5 * 1e300 } { print }' "$T/face.fsm" >"$T/huge.fsm"
+for f in obj ply gltf glb; do
+  expect "export_$f refuses_a_mesh_that_is_not_finite" 1 "not finite" "$T/h.$f" \
+    $FR export "$T/huge.fsm" -o "$T/h.$f"
+done
+no_temp export_leaves_no_temporary "$T"
+# A grid of samples at +-1e308: the fit overflows; no mask of nan, no rms of nan.
+awk 'NR <= 3 && !/^[-0-9n]/ { print; next } /^[-0-9]/ { $1 = ($1 < 0 ? -1e308 : 1e308); $2 = ($2 < 0 ? -1e308 : 1e308) } { print }' \
+  "$T/face.fsg" >"$T/huge.fsg"
+expect fit_refuses_a_result_that_is_not_finite 1 "control point" "$T/h.fsm" $FR fit "$T/huge.fsg" -o "$T/h.fsm"
+grep -q 'nan' "$T/out" && no fit_prints_no_nan || ok fit_prints_no_nan
+expect synth_refuses_noise_that_overflows 1 "not finite" "$T/n.fsg" $FR synth -o "$T/n.fsg" --noise 1e308
+printf 'v 1e308 0 0\nv -1e308 1e308 0\nv 0 -1e308 1e308\nv 1e308 1e308 -1e308\nf 1 2 3\nf 1 3 4\nf 2 3 4\n' >"$T/huge.obj"
+"$FR" import "$T/huge.obj" -o "$T/hi.fsg" >"$T/out" 2>"$T/err"; rc=$?
+if [ $rc -eq 0 ]; then
+  grep -v '^nan$' "$T/hi.fsg" | grep -q 'inf\|nan' && no import_writes_only_finite_samples || ok import_writes_only_finite_samples
+else
+  [ $rc -eq 1 ] && grep -q 'not finite' "$T/err" && [ ! -e "$T/hi.fsg" ] && ok import_writes_only_finite_samples \
+    || { no "import_writes_only_finite_samples (exit $rc)"; sed 's/^/  /' "$T/err"; }
+fi
+
+# ---- 3. no command destroys its own input --------------------------------------------------
+cp "$T/face.fsg" "$T/a.fsg"; cp "$T/face.fsl" "$T/a.fsl"; cp "$T/face.fsm" "$T/a.fsm"
+printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n' >"$T/m.obj"; cp "$T/m.obj" "$T/m0.obj"
+expect import_refuses_its_input_as_output 2 "is the input" "$T/none" $FR import "$T/m.obj" -o "$T/m.obj"
+same import_leaves_its_input_intact "$T/m.obj" "$T/m0.obj"
+expect fit_refuses_its_scan_as_output 2 "is the input" "$T/none" $FR fit "$T/a.fsg" -o "$T/a.fsg"
+same fit_leaves_its_scan_intact "$T/a.fsg" "$T/face.fsg"
+expect fit_refuses_its_landmarks_as_output 2 "is the input" "$T/none" $FR fit "$T/a.fsg" --landmarks "$T/a.fsl" -o "$T/a.fsl"
+same fit_leaves_its_landmarks_intact "$T/a.fsl" "$T/face.fsl"
+expect fit_refuses_a_spelling_of_its_input 2 "is the input" "$T/none" $FR fit "$T/a.fsg" -o "$T/./a.fsg"
+ln "$T/a.fsg" "$T/hard.fsg"
+expect fit_refuses_a_hard_link_to_its_input 2 "is the input" "$T/none" $FR fit "$T/a.fsg" -o "$T/hard.fsg"
+ln -s a.fsg "$T/soft.fsg"
+expect fit_refuses_a_symlink_to_its_input 2 "is the input" "$T/none" $FR fit "$T/a.fsg" -o "$T/soft.fsg"
+same fit_leaves_its_linked_scan_intact "$T/a.fsg" "$T/face.fsg"
+expect synth_refuses_one_file_for_both_outputs 2 "same file" "$T/b.fsg" $FR synth -o "$T/b.fsg" --landmarks "$T/b.fsg"
+expect synth_refuses_two_spellings_of_one_output 2 "same file" "$T/b.fsg" $FR synth -o "$T/b.fsg" --landmarks "$T/./b.fsg"
+expect pose_refuses_its_input_as_output 2 "is the input" "$T/none" $FR pose "$T/a.fsm" --expr happiness -o "$T/a.fsm"
+same pose_leaves_its_input_intact "$T/a.fsm" "$T/face.fsm"
+cp data/share/default.fau "$T/t.fau"
+expect pose_refuses_its_au_table_as_output 2 "is the input" "$T/none" $FR pose "$T/a.fsm" --expr happiness --au-table "$T/t.fau" -o "$T/t.fau"
+same pose_leaves_its_au_table_intact "$T/t.fau" data/share/default.fau
+ln -s a.fsm "$T/mask_link.gltf"
+expect export_refuses_its_input_as_output 2 "is the input" "$T/none" $FR export "$T/a.fsm" -o "$T/mask_link.gltf"
+same export_leaves_its_input_intact "$T/a.fsm" "$T/face.fsm"
+# A non-regular output is never replaced by a file.
+mkdir "$T/dir.fsg"
+expect fit_refuses_to_replace_a_directory 1 "not a regular file" "$T/none" $FR fit "$T/a.fsg" -o "$T/dir.fsg"
+[ -d "$T/dir.fsg" ] && ok fit_leaves_the_directory || no fit_leaves_the_directory
+
+# ---- 4. a mask moved or written elsewhere keeps its texture ----------------------------------
+mkdir "$T/src" "$T/other" "$T/other/deep"
+$FR fit "$T/face.fsg" -o "$T/src/t.fsm" --texture-out t.png >/dev/null 2>&1
+check pose_into_another_folder $FR pose "$T/src/t.fsm" --expr happiness -o "$T/other/h.fsm"
+grep -q '^texture \.\./src/t\.png$' "$T/other/h.fsm" && ok pose_rewrites_the_texture_for_the_new_folder \
+  || { no pose_rewrites_the_texture_for_the_new_folder; grep '^texture' "$T/other/h.fsm" | sed 's/^/  /'; }
+check render_of_the_moved_mask_finds_its_texture $FR render "$T/other/h.fsm" -o "$T/other/h.png" --size 16x16
+check pose_from_the_moved_mask_again $FR pose "$T/other/h.fsm" --expr neutral -o "$T/other/deep/n.fsm"
+grep -q '^texture \.\./\.\./src/t\.png$' "$T/other/deep/n.fsm" && ok pose_rewrites_the_texture_twice || no pose_rewrites_the_texture_twice
+check pose_back_into_the_same_folder $FR pose "$T/other/deep/n.fsm" --expr neutral -o "$T/src/n.fsm"
+grep -q '^texture t\.png$' "$T/src/n.fsm" && ok pose_back_gives_the_plain_name || no pose_back_gives_the_plain_name
+(cd "$T/src" && "$OLDPWD/$FR" pose t.fsm --expr neutral -o ../other/c.fsm) >/dev/null 2>&1 || case $FR in /*) (cd "$T/src" && "$FR" pose t.fsm --expr neutral -o ../other/c.fsm) ;; esac
+grep -q '^texture \.\./src/t\.png$' "$T/other/c.fsm" && ok pose_with_relative_paths_rewrites_the_texture || no pose_with_relative_paths_rewrites_the_texture
+# A missing texture: render and export both refuse, both name --no-texture.
+sed 's/^texture .*/texture gone.png/' "$T/src/t.fsm" >"$T/src/gone.fsm"
+expect render_refuses_a_missing_mask_texture 1 "gone.png.*--no-texture" "$T/g.png" $FR render "$T/src/gone.fsm" -o "$T/g.png"
+expect export_refuses_a_missing_mask_texture 1 "gone.png.*--no-texture" "$T/g.gltf" $FR export "$T/src/gone.fsm" -o "$T/g.gltf"
+check export_no_texture_goes_without $FR export "$T/src/gone.fsm" -o "$T/g.gltf" --no-texture
+grep -q 'gone.png' "$T/g.gltf" && no export_no_texture_names_no_image || ok export_no_texture_names_no_image
+
+# ---- 5. how outputs replace files -------------------------------------------------------------
+$FR synth -o "$T/mode.fsg" --rows 8 --cols 8 >/dev/null 2>&1
+chmod 640 "$T/mode.fsg"
+$FR synth -o "$T/mode.fsg" --rows 9 --cols 9 >/dev/null 2>&1
+[ "$(stat -c %a "$T/mode.fsg")" = 640 ] && ok overwriting_keeps_the_mode || no "overwriting_keeps_the_mode ($(stat -c %a "$T/mode.fsg"))"
+mkdir "$T/real"
+$FR synth -o "$T/real/r.fsg" --rows 8 --cols 8 >/dev/null 2>&1
+ln -s real/r.fsg "$T/link.fsg"
+check synth_through_a_symlink $FR synth -o "$T/link.fsg" --rows 9 --cols 9
+[ -L "$T/link.fsg" ] && grep -q '^size 9 9$' "$T/real/r.fsg" && ok overwriting_writes_through_the_link || no overwriting_writes_through_the_link
+no_temp symlink_write_leaves_no_temporary "$T/real"
+ln -s nowhere/x.fsg "$T/dangling.fsg"
+expect a_dangling_link_into_a_missing_folder_fails 1 "dangling.fsg" "$T/nowhere" $FR synth -o "$T/dangling.fsg" --rows 8 --cols 8
+# A write that fails carries the system's reason (a file size limit gives EFBIG).
+( trap '' XFSZ; ulimit -f 8; exec "$FR" synth -o "$T/big.fsg" --rows 200 --cols 200 ) >"$T/out" 2>"$T/err"; rc=$?
+[ $rc -eq 1 ] && grep -q 'File too large' "$T/err" && [ ! -e "$T/big.fsg" ] && ok a_failed_write_names_the_system_error \
+  || { no "a_failed_write_names_the_system_error (exit $rc)"; sed 's/^/  /' "$T/err"; }
+no_temp a_failed_write_leaves_no_temporary "$T"
+# Inputs: a regular file above the limit is refused before it is read (a sparse file).
+truncate -s 1073741825 "$T/huge_sparse.obj"
+expect a_file_above_the_limit_is_refused_by_its_size 1 "1073741825 bytes, larger than the limit of 1073741824 bytes" "$T/x.fsg" \
+  $FR import "$T/huge_sparse.obj" -o "$T/x.fsg"
+rm -f "$T/huge_sparse.obj"
+expect a_directory_is_no_input 1 "is a directory" "$T/x.fsm" $FR fit "$T/real" -o "$T/x.fsm"
+# fit --texture-out: when the mask cannot be written, its texture is not left behind either.
+mkdir "$T/tx" "$T/tx/m.fsm"
+expect fit_texture_out_writes_nothing_when_the_mask_fails 1 "m.fsm" "$T/tx/t.png" \
+  $FR fit "$T/face.fsg" -o "$T/tx/m.fsm" --texture-out t.png
+no_temp fit_texture_out_leaves_no_temporary "$T/tx"
+exit 0
