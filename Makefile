@@ -8,11 +8,12 @@ WERROR =
 # EXTRA is added to every compile and link (the sanitizer pass sets it).
 EXTRA =
 
-CORE_SRC   = $(wildcard src/*.c)
+CORE_SRC   = $(wildcard src/*.c) $(wildcard src/clip/*.c)
 RENDER_SRC = $(wildcard src/render/*.c)
 TOOLC_SRC  = $(wildcard tools/common/*.c)
 TOOL_SRC   = $(wildcard tools/*.c)
 BENCH_SRC  = $(wildcard bench/*.c)
+KIT_SRC    = $(wildcard bench/kit/*.c)
 TEST_SRC   = $(wildcard tests/test_*.c)
 TUTIL_SRC  = $(wildcard tests/util/*.c)
 FUZZ_SRC   = $(wildcard tests/fuzz/fuzz_*.c)
@@ -26,6 +27,8 @@ obj = $(patsubst %.c,$(B)/obj/%.o,$(1))
 CORE_LIB   = $(B)/libfacespline.a
 RENDER_LIB = $(B)/libfacespline-render.a
 TOOLC_LIB  = $(B)/libfsptool.a
+# clipkit: the polyhedra, line sets and oracle clipbench and tests/test_clip.c share.
+KIT_LIB    = $(B)/libclipkit.a
 FACERENDER = $(B)/facerender
 BENCHES    = $(patsubst bench/%.c,$(B)/%,$(BENCH_SRC))
 TESTS      = $(patsubst tests/%.c,$(B)/%,$(TEST_SRC))
@@ -69,15 +72,18 @@ $(RENDER_LIB): $(call obj,$(RENDER_SRC))
 $(TOOLC_LIB): $(call obj,$(TOOLC_SRC))
 	@rm -f $@
 	$(AR) rcs $@ $^
+$(KIT_LIB): $(call obj,$(KIT_SRC))
+	@rm -f $@
+	$(AR) rcs $@ $^
 
 $(FACERENDER): $(call obj,$(TOOL_SRC)) $(TOOLC_LIB) $(RENDER_LIB) $(CORE_LIB)
 	$(CC) $(EXTRA) $(LDFLAGS) -o $@ $(call obj,$(TOOL_SRC)) $(TOOLC_LIB) $(OUT_LIBS)
 
-$(BENCHES): $(B)/%: $(B)/obj/bench/%.o $(TOOLC_LIB) $(RENDER_LIB) $(CORE_LIB)
-	$(CC) $(EXTRA) $(LDFLAGS) -o $@ $< $(TOOLC_LIB) $(OUT_LIBS) $(QHULL_LIBS)
+$(BENCHES): $(B)/%: $(B)/obj/bench/%.o $(KIT_LIB) $(TOOLC_LIB) $(RENDER_LIB) $(CORE_LIB)
+	$(CC) $(EXTRA) $(LDFLAGS) -o $@ $< $(KIT_LIB) $(TOOLC_LIB) $(OUT_LIBS) $(QHULL_LIBS)
 
-$(B)/test_%: $(B)/obj/tests/test_%.o $(call obj,$(TUTIL_SRC)) $(TOOLC_LIB) $(RENDER_LIB) $(CORE_LIB)
-	$(CC) $(EXTRA) $(LDFLAGS) -o $@ $< $(call obj,$(TUTIL_SRC)) $(TOOLC_LIB) $(OUT_LIBS) $(QHULL_LIBS) $(CMOCKA_LIBS)
+$(B)/test_%: $(B)/obj/tests/test_%.o $(call obj,$(TUTIL_SRC)) $(KIT_LIB) $(TOOLC_LIB) $(RENDER_LIB) $(CORE_LIB)
+	$(CC) $(EXTRA) $(LDFLAGS) -o $@ $< $(call obj,$(TUTIL_SRC)) $(KIT_LIB) $(TOOLC_LIB) $(OUT_LIBS) $(QHULL_LIBS) $(CMOCKA_LIBS)
 
 # Fuzz targets: with gcc a deterministic mutation driver (run by `make check`);
 # `make fuzz` builds them with clang's libFuzzer instead.
@@ -86,13 +92,15 @@ $(B)/fuzz_%: $(B)/obj/tests/fuzz/fuzz_%.o $(B)/obj/tests/fuzz/driver.o $(CORE_LI
 
 tests: $(TESTS) $(FUZZERS) $(FACERENDER) $(BENCHES)
 
-# `make check`: -Werror build, every suite, the suites again under ASan + UBSan,
+# `make check`: -Werror build, every suite, the clip suites with the SIMD path capped at
+# AVX2 and at portable (FSP_CLIP_SIMD), the suites again under ASan + UBSan,
 # headers on their own, the core's symbols, and the man pages. The sanitizer build also
 # takes the plain-C fallback of the portable Cyrus-Beck path (-DFSP_NO_VECTOR_EXT), so
 # both versions of that path are tested.
 check:
 	$(MAKE) WERROR=-Werror tests
 	sh tests/run.sh $(B)
+	sh tests/check_clip_simd.sh $(B)
 	sh tests/check_headers.sh "$(CC) $(CPPFLAGS) $(WARN) -Werror" $(HEADERS)
 	sh tests/check_core_symbols.sh $(CORE_LIB)
 	sh tests/check_man.sh man/*.[0-9]

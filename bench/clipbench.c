@@ -8,7 +8,7 @@
 #include <string.h>
 
 #include "tool.h"
-#include "clipkit.h"
+#include "kit/clipkit.h"
 
 #define MAX_SIZES 32
 #define NMETHODS 5 /* the timed methods: FSP_CLIP_CYRUS_BECK_SCALAR .. FSP_CLIP_WALK */
@@ -581,6 +581,14 @@ int main(int argc, char **argv)
     o.seed = 1;
     o.hits = KIT_MIXED;
     o.method = -1;
+    /* FSP_CLIP_SIMD caps the path like --simd (which wins); a cap above the CPU's is no
+     * error here: it only caps. */
+    if (kit_simd_env() < 0) {
+        tool_error("FSP_CLIP_SIMD: '%s' is not auto, portable, avx2 or avx512",
+                   getenv("FSP_CLIP_SIMD"));
+        return TOOL_EXIT_USAGE;
+    }
+    o.desc.simd = (fsp_clip_simd)kit_simd_env();
     for (i = 1; i < argc; i++) {
         const char *a = argv[i], *val = i + 1 < argc ? argv[i + 1] : NULL;
         long x;
@@ -641,11 +649,8 @@ int main(int argc, char **argv)
                 return TOOL_EXIT_USAGE;
             }
         } else if (strcmp(a, "--simd") == 0) {
-            static const char *const names[] = { "auto", "portable", "avx2", "avx512" };
-            int k = 0;
-            while (k < 4 && strcmp(val, names[k]) != 0)
-                k++;
-            if (k == 4) {
+            int k = kit_simd_name(val);
+            if (k < 0) {
                 tool_error("--simd: '%s' is not auto, portable, avx2 or avx512", val);
                 return TOOL_EXIT_USAGE;
             }

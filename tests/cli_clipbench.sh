@@ -89,16 +89,20 @@ printf '0 0 0 1 0\n' > "$t/badlines.txt"
 # --simd: every path the CPU has gives the cube's answers of the default path; a name that
 # is no path, or a path this CPU lacks, is a usage error.
 for p in portable avx2 avx512; do
-  if ! "$CB" --polyhedron "$t/cube.obj" --lines "$t/lines.txt" --method cyrus_beck_simd \
-      --simd $p > "$t/p.csv" 2> "$t/e"; then
-    if [ $? -eq 2 ] && grep -q "has no $p path" "$t/e"; then ok "clipbench_simd_${p}_absent"
-    else bad "clipbench_simd_$p" "$(cat "$t/e")"; fi
+  "$CB" --polyhedron "$t/cube.obj" --lines "$t/lines.txt" --method cyrus_beck_simd \
+    --simd $p > "$t/p.csv" 2> "$t/e"; rc=$?
+  if [ $rc -ne 0 ]; then
+    if [ $rc -eq 2 ] && grep -q "has no $p path" "$t/e"; then ok "clipbench_simd_${p}_absent"
+    else bad "clipbench_simd_$p" "rc $rc: $(cat "$t/e")"; fi
     continue
   fi
   grep '^cyrus_beck_simd,' "$t/out.csv" > "$t/want.csv"
   grep '^cyrus_beck_simd,' "$t/p.csv" | cmp -s - "$t/want.csv" && [ -s "$t/want.csv" ] \
     && ok "clipbench_simd_$p" || bad "clipbench_simd_$p" "$(diff "$t/p.csv" "$t/want.csv")"
 done
+FSP_CLIP_SIMD=sse9 "$CB" --family T --sizes 8 --lines 10 > "$t/o" 2> "$t/e"
+[ $? -eq 2 ] && grep -q "FSP_CLIP_SIMD: 'sse9' is not auto, portable, avx2 or avx512" "$t/e" \
+  && ok clipbench_simd_env_unknown || bad clipbench_simd_env_unknown "$(cat "$t/e")"
 "$CB" --simd sse9 > "$t/o" 2> "$t/e"
 [ $? -eq 2 ] && grep -q "'sse9' is not auto, portable, avx2 or avx512" "$t/e" \
   && ok clipbench_simd_unknown || bad clipbench_simd_unknown "$(cat "$t/e")"

@@ -1,10 +1,11 @@
 /* tests/test_clip.c — polyhedron checks and every clipping method against the oracle. */
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "testutil.h"
-#include "../bench/clipkit.h"
+#include "../bench/kit/clipkit.h"
 
 static int sanitized(void)
 {
@@ -418,7 +419,7 @@ static void simd_path_is_the_widest_the_cpu_has_up_to_the_request(void **state)
     int path;
     (void)state;
     assert_int_equal(kit_family_t(&k, 16, 77), 0);
-    assert_ok(kit_build(&k, &d), &d);
+    assert_ok(kit_build_desc(&k, NULL, &d), &d);
     assert_int_equal(fsp_clip_simd_path(k.clip), widest);
     for (path = FSP_CLIP_SIMD_AUTO; path <= FSP_CLIP_SIMD_AVX512; path++) {
         fsp_clip_desc desc = { 0, (fsp_clip_simd)path };

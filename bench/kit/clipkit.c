@@ -1,14 +1,4 @@
-/* bench/clipkit.h — what clipbench and tests/test_clip.c share: polyhedra from qhull (the
- * trusted hull), the random and degenerate line sets, and the oracle.
- *
- * The oracle is independent of src/clip.c: Cyrus–Beck in long double, and where a decision
- * is close (a grazing line, a plane nearly containing the line, a segment ending on the
- * surface) the same Cyrus–Beck in exact big-integer arithmetic. Everything here is
- * static: include it once per program. Not part of the library (it mallocs and uses
- * qhull). */
-#ifndef FSP_CLIPKIT_H
-#define FSP_CLIPKIT_H
-
+/* bench/kit/clipkit.c — what clipbench and tests/test_clip.c share (see clipkit.h). */
 #include <assert.h>
 #include <math.h>
 #include <stdint.h>
@@ -18,13 +8,12 @@
 
 #include "libqhull_r/qhull_ra.h"
 
-#include "facespline.h"
+#include "clipkit.h"
 
 /* ------------------------------------------------------------------ random numbers */
 
-typedef struct kit_rng { uint64_t s; } kit_rng;
 
-static uint64_t kit_next(kit_rng *r)
+uint64_t kit_next(kit_rng *r)
 {
     uint64_t z = (r->s += 0x9E3779B97F4A7C15ull);
     z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
@@ -32,12 +21,12 @@ static uint64_t kit_next(kit_rng *r)
     return z ^ (z >> 31);
 }
 
-static double kit_uniform(kit_rng *r, double lo, double hi)
+double kit_uniform(kit_rng *r, double lo, double hi)
 {
     return lo + (hi - lo) * ((double)(kit_next(r) >> 11) * (1.0 / 9007199254740992.0));
 }
 
-static void kit_sphere(kit_rng *r, double out[3])
+void kit_sphere(kit_rng *r, double out[3])
 {
     double n;
     do {
@@ -54,18 +43,8 @@ static void kit_sphere(kit_rng *r, double out[3])
 
 /* ---------------------------------------------------------------------- polyhedra */
 
-typedef struct kit_poly {
-    double *v;     /* 3 * nv */
-    int nv, nf;
-    int *fstart;   /* nf + 1 */
-    int *fv;
-    double *planes; /* 4 * nf, n · x <= d */
-    void *work;
-    void *scratch;
-    fsp_clip_poly *clip;
-} kit_poly;
 
-static void kit_free(kit_poly *k)
+void kit_free(kit_poly *k)
 {
     free(k->v);
     free(k->fstart);
@@ -78,7 +57,7 @@ static void kit_free(kit_poly *k)
 
 /* Builds the clipping data of k with the options desc (NULL: the defaults); returns the
  * result of fsp_clip_build. */
-static fsp_result kit_build_desc(kit_poly *k, const fsp_clip_desc *desc, fsp_diag *diag)
+fsp_result kit_build_desc(kit_poly *k, const fsp_clip_desc *desc, fsp_diag *diag)
 {
     fsp_polyhedron p;
     size_t ws = fsp_clip_workspace_size(k->nv, k->nf, k->fstart[k->nf]);
@@ -106,15 +85,40 @@ static fsp_result kit_build_desc(kit_poly *k, const fsp_clip_desc *desc, fsp_dia
 }
 
 /* kit_build_desc() with the defaults. */
-static inline fsp_result kit_build(kit_poly *k, fsp_diag *diag)
+int kit_simd_name(const char *name)
 {
-    return kit_build_desc(k, NULL, diag);
+    static const char *const names[] = { "auto", "portable", "avx2", "avx512" };
+    int k;
+    for (k = 0; k < 4; k++)
+        if (strcmp(name, names[k]) == 0)
+            return k;
+    return -1;
+}
+
+int kit_simd_env(void)
+{
+    const char *v = getenv("FSP_CLIP_SIMD");
+    return v && *v ? kit_simd_name(v) : FSP_CLIP_SIMD_AUTO;
+}
+
+fsp_result kit_build(kit_poly *k, fsp_diag *diag)
+{
+    fsp_clip_desc desc;
+    int simd = kit_simd_env();
+    memset(&desc, 0, sizeof desc);
+    if (simd < 0) {
+        fprintf(stderr, "clipkit: FSP_CLIP_SIMD='%s' is not auto, portable, avx2 or avx512\n",
+                getenv("FSP_CLIP_SIMD"));
+        abort();
+    }
+    desc.simd = (fsp_clip_simd)simd;
+    return kit_build_desc(k, &desc, diag);
 }
 
 /* The convex hull of n points by qhull (reentrant). `triangulate`: option Qt, so every
  * facet is a triangle; otherwise qhull's default merging of coplanar facets gives
  * polygons. Facet loops are oriented to agree with qhull's outward normal. Returns 0. */
-static int kit_hull(kit_poly *k, const double *pts, int n, int triangulate)
+int kit_hull(kit_poly *k, const double *pts, int n, int triangulate)
 {
     qhT qh_qh;
     qhT *qh = &qh_qh;
@@ -215,7 +219,7 @@ static int kit_family_scaled(kit_poly *k, int facets, uint64_t seed, double ax, 
 
 /* Family T: the hull of random points on the unit sphere, triangulated, with `facets` =
  * 2n - 4 facets (facets even, >= 4). */
-static int kit_family_t(kit_poly *k, int facets, uint64_t seed)
+int kit_family_t(kit_poly *k, int facets, uint64_t seed)
 {
     return kit_family_scaled(k, facets, seed, 1, 1, 1);
 }
@@ -223,14 +227,14 @@ static int kit_family_t(kit_poly *k, int facets, uint64_t seed)
 /* Family E: family T stretched into an elongated ellipsoid, axes 1.4 x 0.35 x 0.35: the
  * walk's starts, where the line meets the bounding sphere, lie farther from where it
  * meets the surface. */
-static int kit_family_e(kit_poly *k, int facets, uint64_t seed)
+int kit_family_e(kit_poly *k, int facets, uint64_t seed)
 {
     return kit_family_scaled(k, facets, seed, 1.4, 0.35, 0.35);
 }
 
 /* Family S: the polar dual of a family-T hull of `facets` points about its vertex
  * centroid: `facets` facets, every vertex of degree three. */
-static int kit_family_s(kit_poly *k, int facets, uint64_t seed)
+int kit_family_s(kit_poly *k, int facets, uint64_t seed)
 {
     kit_poly t;
     double c[3] = { 0, 0, 0 }, *pts;
@@ -547,11 +551,10 @@ missed:
     return 0;
 }
 
-/* How many queries the oracle settled exactly (for reports). */
-static long kit_oracle_exact_calls;
+long kit_oracle_exact_calls;
 
 /* The oracle: long double Cyrus–Beck, exact where the decision is close. */
-static int kit_oracle(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L)
+int kit_oracle(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L)
 {
     int nf = fsp_clip_facets(P), j, je = -1, jx = -1;
     long double te = -INFINITY, tx = INFINITY, lo, hi, T;
@@ -612,8 +615,8 @@ exact:
  * relative (to max(1, |t|)); and each facet a witness: its plane meets the line within the
  * same tolerance of the parameter, entering (n·s < 0) for facet_in and leaving for
  * facet_out; -1 only where the parameter is the segment end t0 / t1. */
-static int kit_mismatch(const fsp_clip_result *got, const fsp_clip_result *want,
-                        const fsp_clip_poly *P, const fsp_clip_line *L)
+int kit_mismatch(const fsp_clip_result *got, const fsp_clip_result *want,
+                 const fsp_clip_poly *P, const fsp_clip_line *L)
 {
     double q[4];
     int side;
@@ -656,12 +659,11 @@ static int kit_mismatch(const fsp_clip_result *got, const fsp_clip_result *want,
 
 /* ------------------------------------------------------------------- line sets */
 
-typedef enum kit_hits { KIT_MIXED, KIT_ALL, KIT_NONE } kit_hits;
 
 /* A random line through two uniform points p, q of the cube [-1.5, 1.5]^3 (about 60 % of
  * them hit the unit-sphere families), s = q - p; with `segments`, the segment pq
  * (t0 = 0, t1 = 1). */
-static void kit_random_line(fsp_clip_line *L, kit_rng *r, int segments)
+void kit_random_line(fsp_clip_line *L, kit_rng *r, int segments)
 {
     int i;
     do {
@@ -675,8 +677,8 @@ static void kit_random_line(fsp_clip_line *L, kit_rng *r, int segments)
 }
 
 /* Fills n lines with the hit mix asked for (by rejection against the oracle). */
-static void kit_lines(fsp_clip_line *out, int n, const fsp_clip_poly *P, kit_rng *r,
-                      kit_hits hits, int segments)
+void kit_lines(fsp_clip_line *out, int n, const fsp_clip_poly *P, kit_rng *r,
+               kit_hits hits, int segments)
 {
     int i;
     for (i = 0; i < n; i++) {
@@ -694,7 +696,7 @@ static void kit_lines(fsp_clip_line *out, int n, const fsp_clip_poly *P, kit_rng
 /* The degenerate set: lines through vertices, along edges, inside facet planes, tangent
  * at vertices and edge points, zero-length and huge segments. Writes up to n lines and
  * returns how many. Uses the polyhedron's own vertex coordinates and stored planes. */
-static int kit_degenerate_lines(fsp_clip_line *out, int n, const kit_poly *K, kit_rng *r)
+int kit_degenerate_lines(fsp_clip_line *out, int n, const kit_poly *K, kit_rng *r)
 {
     int i = 0;
     while (i < n) {
@@ -765,5 +767,3 @@ static int kit_degenerate_lines(fsp_clip_line *out, int n, const kit_poly *K, ki
     }
     return n;
 }
-
-#endif

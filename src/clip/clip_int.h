@@ -1,0 +1,154 @@
+/* src/clip/clip_int.h — what the rooms of the clip module share (see
+ * include/facespline/clip.h for the contract).
+ *
+ *   build.c          workspace layout, fsp_clip_build in its steps, the direction map
+ *   exact.c          floating-point expansions and the exact Cyrus–Beck (the reference)
+ *   bounds.c         the error bounds every fast method certifies its answer with
+ *   cb_scalar.c      Cyrus–Beck, the textbook loop
+ *   simd.c           fsp_clip_cyrus_beck_simd: the choice of path
+ *   simd_portable.c  its portable path (vector extensions, or plain C)
+ *   simd_x86.c       its AVX2 and AVX-512 paths, and the CPU checks
+ *   dual.c           the dual-plane methods, and the two planes through a line
+ *   walk.c           the walk along the section
+ *   batch.c          many lines a call, and dispatching by method
+ *
+ * Every fast method works in double precision and proves its answer with error bounds
+ * (`fspi_clip_qbounds`); a query too close to call is handed to fspi_clip_exact_query(),
+ * Cyrus–Beck over floating-point expansions (Shewchuk's two-sum / two-product), so all
+ * methods agree with the exact definition of a hit. */
+#ifndef FSP_CLIP_INT_H
+#define FSP_CLIP_INT_H
+
+#include <assert.h>
+#include <float.h>
+#include <math.h>
+
+#include "facespline/clip.h"
+
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(FSP_NO_AVX2)
+#define FSPI_CLIP_X86 1
+#else
+#define FSPI_CLIP_X86 0
+#endif
+
+/* |b| = |n · s| below BETA * |s|_1 counts as "near parallel" to a facet plane. */
+#define FSPI_CLIP_BETA (1.0 / 1048576.0)
+#define FSPI_CLIP_UNIT (DBL_EPSILON * 0.5)
+
+struct fsp_clip_poly {
+    int nv, nf, ni, nf4, cmk;
+    fsp_real *nx, *ny, *nz, *nd; /* unit planes, structure of arrays, padded */
+    fsp_real *pl;                /* the same planes as nx ny nz d per facet */
+    fsp_real *vx, *vy, *vz;      /* vertices */
+    int *fstart, *fv;            /* facet loops */
+    int *twin;                   /* corner of the opposite half-edge */
+    int *cfacet;                 /* facet of each corner */
+    int *vcorner;                /* a corner leaving each vertex, -1 when unused */
+    int *cmap;                   /* direction map: 6 cmk^2 cells, a vertex in each, the starts
+                                  * of the walk */
+    fsp_real *va;                /* vertices again as x y z 0, for the walk's locality */
+    int *cnext, *cprev;          /* the next and previous corner in the facet loop */
+    fsp_real c[3], radius;       /* bounding sphere of the vertices */
+    fsp_real blo[3], bhi[3];     /* their bounding box, widened like the sphere */
+    fsp_real g[3];               /* vertex centroid: strictly inside */
+    fsp_real dmax;               /* max |d| */
+    fsp_real vmax1;              /* max |v|_1 */
+    fsp_real delta;              /* margin of the vertex-based decisions */
+    fsp_real ath0, ath1;         /* make_bounds()'s ath = ath0 + ath1 |p|_1 */
+    fsp_real gap0, gap1;         /* ... and gap |s|_1 <= gap0 + gap1 |p|_1 (AVX-512 path) */
+    int nf8;                     /* nf rounded up to a multiple of 8: the AVX-512 blocks */
+    int avx2, avx512;            /* the CPU's paths, checked once, at build */
+};
+
+/* ---------------------------------------------------------------- build.c */
+
+/* The direction map's cell of direction d (not 0). */
+int fspi_clip_cmap_cell(const fsp_clip_poly *P, const double d[3]);
+
+/* ---------------------------------------------------------------- exact.c */
+
+/* Cyrus–Beck with exact decisions: the answer of the definition, for any line. */
+int fspi_clip_exact_query(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L);
+
+/* Fills *res with a miss; returns 0. */
+int fspi_clip_miss(fsp_clip_result *res);
+
+/* --------------------------------------------------------------- bounds.c */
+
+typedef struct fspi_clip_qbounds {
+    double bth;  /* |b| below this: near parallel */
+    double ath;  /* ... and |a| below this too: the plane may decide, hand to exact */
+    double gap;  /* an interval shorter than this (or a miss by less) is too close */
+} fspi_clip_qbounds;
+
+void fspi_clip_make_bounds(fspi_clip_qbounds *q, const fsp_clip_poly *P, const fsp_clip_line *L);
+
+/* The common end of every method: the entry plane je at te and the exit plane jx at tx
+ * (from double arithmetic), clamped to [t0, t1]; certified or handed to exact. */
+int fspi_clip_finish(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L,
+                     const fspi_clip_qbounds *q, double te, int je, double tx, int jx);
+
+/* Certified misses: the query stays outside the bounding sphere / box. */
+int fspi_clip_outside_sphere(const fsp_clip_poly *P, const fsp_clip_line *L);
+int fspi_clip_outside_box(const fsp_clip_poly *P, const fsp_clip_line *L);
+
+static inline int fspi_clip_is_point(const fsp_clip_line *L)
+{
+    return L->s[0] == 0 && L->s[1] == 0 && L->s[2] == 0;
+}
+
+/* The line contract of clip.h, as asserts. */
+static inline void fspi_clip_check_line(const fsp_clip_line *L)
+{
+    assert(L && isfinite(L->p[0]) && isfinite(L->p[1]) && isfinite(L->p[2]));
+    assert(isfinite(L->s[0]) && isfinite(L->s[1]) && isfinite(L->s[2]));
+    assert(L->t0 == L->t0 && L->t1 == L->t1 && L->t0 <= L->t1);
+    (void)L;
+}
+
+/* -------------------------------------------------------- simd_*.c */
+
+/* The portable path of fsp_clip_cyrus_beck_simd, after the sphere test and the bounds. */
+int fspi_clip_cb_portable(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L,
+                          const fspi_clip_qbounds *q);
+
+#if FSPI_CLIP_X86
+/* The AVX2 path, like the portable one. */
+int fspi_clip_cb_avx2(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L,
+                      const fspi_clip_qbounds *q);
+/* The AVX-512 path: the whole query, the line's checks included. */
+int fspi_clip_cb_avx512(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L);
+#endif
+
+/* ---------------------------------------------------------------- dual.c */
+
+/* Two unit normals u1, u2 with s, u1, u2 orthogonal: the line is {σ1 = 0} ∩ {σ2 = 0},
+ * σi(x) = ui · x - oi. ρ1 = {σ1 = 0} passes through the vertex centroid g (or, for a line
+ * passing within 1e-3 R of g, close to it), so it always cuts the polyhedron properly.
+ * delta is the margin of decisions on σ values for this line: the polyhedron's plus the
+ * rounding of σ, which grows with the distance of p from the polyhedron. */
+typedef struct fspi_clip_duals {
+    double u1[3], u2[3], o1, o2, delta;
+} fspi_clip_duals;
+
+void fspi_clip_make_duals(fspi_clip_duals *D, const fsp_clip_poly *P, const fsp_clip_line *L);
+
+/* Ends a search that found the facets fa, fb containing the line points: orders them by
+ * n · s and finishes through their planes. */
+int fspi_clip_dual_finish(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L,
+                          int fa, int fb);
+
+/* σ of vertex v for the plane (u, o). */
+static inline double fspi_clip_sig(const double u[3], double o, const fsp_clip_poly *P, int v)
+{
+    const fsp_real *x = P->va + 4 * v;
+    return u[0] * x[0] + u[1] * x[1] + u[2] * x[2] - o;
+}
+
+/* σ2 where edge a-b crosses σ1 = 0 (σ1 of a and b on different sides); symmetric in a, b. */
+static inline double fspi_clip_crossing(double s1a, double s2a, double s1b, double s2b)
+{
+    return (s2a * s1b - s2b * s1a) / (s1b - s1a);
+}
+
+#endif
