@@ -101,12 +101,43 @@ check:
 	$(MAKE) WERROR=-Werror tests
 	sh tests/run.sh $(B)
 	sh tests/check_clip_simd.sh $(B)
+	sh tests/memcheck.sh $(B)
 	sh tests/check_headers.sh "$(CC) $(CPPFLAGS) $(WARN) -Werror" $(HEADERS)
 	sh tests/check_core_symbols.sh $(CORE_LIB)
 	sh tests/check_man.sh man/*.[0-9]
 	sh tests/check_install.sh "$(MAKE) WERROR=-Werror"
 	$(MAKE) B=$(B)/san WERROR=-Werror EXTRA="$(SANFLAGS) -DFSP_NO_VECTOR_EXT" OPT="-O1 -g" tests
 	FSP_SANITIZED=1 sh tests/run.sh $(B)/san
+
+# `make core`: libfacespline.a alone (libc and libm only), e.g. with a cross compiler:
+#   make B=build/aarch64 CC=aarch64-linux-gnu-gcc AR=aarch64-linux-gnu-ar core
+core: $(CORE_LIB)
+
+# `make memcheck`: the subset of CLI runs of tests/memcheck.sh under valgrind (skipped
+# when valgrind is not installed); `make check` runs it too.
+memcheck:
+	$(MAKE) WERROR=-Werror $(FACERENDER) $(B)/clipbench
+	sh tests/memcheck.sh $(B)
+
+# `make coverage`: the suite on a gcov build in $(B)/cov; the last line is the line
+# coverage of src/ (the core and the renderer) as lcov counts it.
+coverage:
+	$(MAKE) B=$(B)/cov WERROR=-Werror EXTRA="--coverage" OPT="-O0 -g" tests
+	find $(B)/cov -name '*.gcda' -delete
+	sh tests/run.sh $(B)/cov > $(B)/cov/run.log 2>&1 || { tail -n 3 $(B)/cov/run.log; exit 1; }
+	tail -n 1 $(B)/cov/run.log
+	lcov -q --capture --directory $(B)/cov/obj/src --output-file $(B)/cov/all.info 2>/dev/null
+	lcov -q --extract $(B)/cov/all.info '$(CURDIR)/src/*' --output-file $(B)/cov/src.info
+	@lcov --summary $(B)/cov/src.info 2>&1 | sed -n 's/^ *lines\.*: \([0-9.]*%\) (\([0-9]*\) of \([0-9]*\) lines)/coverage: src\/ lines \1 (\2 of \3)/p'
+
+# `make check-cross`: the core with each cross compiler of CROSS (config.mk), -Werror, in
+# its own build folder, and its symbols checked with that target's nm.
+check-cross:
+	@for t in $(CROSS); do \
+	  echo "== $$t"; \
+	  $(MAKE) B=$(B)/$$t CC=$$t-gcc AR=$$t-ar WERROR=-Werror core || exit 1; \
+	  NM=$$t-nm sh tests/check_core_symbols.sh $(B)/$$t/libfacespline.a || exit 1; \
+	done
 
 bench: $(BENCHES)
 	@for b in $(BENCHES); do echo "== $$b"; $$b || exit 1; done
@@ -162,7 +193,7 @@ clean:
 	rm -rf $(B) demo
 
 FORCE:
-.PHONY: all tests check bench demo fuzz install uninstall options clean FORCE
+.PHONY: all core check-cross coverage memcheck tests check bench demo fuzz install uninstall options clean FORCE
 .SECONDARY:
 
 -include $(shell find $(B) -name '*.d' 2>/dev/null)

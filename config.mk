@@ -34,3 +34,9 @@ QHULL_LIBS = -lqhull_r
 # Debian packages `make demo` and `.ci/run` install when they are missing.
 # (one line: .ci/run reads it with sed before make is known to be installed)
 DEBS = build-essential pkg-config libcmocka-dev libpng-dev libosmesa6-dev libopenexr-dev libqhull-dev groff-base
+# What only CI and the extra checks need, on top of DEBS (.ci/run installs these too):
+# valgrind (make memcheck), lcov (make coverage), clang (make fuzz), the cross compilers.
+CI_DEBS = valgrind lcov clang gcc-aarch64-linux-gnu gcc-arm-linux-gnueabihf
+
+# Cross compilers of `make check-cross` (each TRIPLET-gcc, TRIPLET-ar, TRIPLET-nm).
+CROSS = aarch64-linux-gnu arm-linux-gnueabihf

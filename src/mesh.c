@@ -142,7 +142,10 @@ static fsp_result obj_corner(fsp_text *t, const char *w, size_t n, int nv, int n
         }
         while (i < n && w[i] >= '0' && w[i] <= '9') {
             if (x > 100000000L)
-                return fsp_text_fail(t, diag, FSP_E_RANGE, "face", "face index '%s' is too large", t->word);
+                return fsp_text_fail(t, diag, FSP_E_RANGE, "face",
+                                     neg ? "face index '%s' counts back to before the first vertex"
+                                         : "face index '%s' is too large",
+                                     t->word);
             x = x * 10 + (w[i] - '0');
             i++;
             digits++;

@@ -130,6 +130,7 @@ static void obj_bad_input_gives_its_code_and_line(void **state)
         { "v 0 0 0\nbogus 1\n", FSP_E_SYNTAX, 2 },
         { "v 0 0 0 1 2 3 4\n", FSP_E_SYNTAX, 1 },
         { "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 99999999999\n", FSP_E_RANGE, 4 },
+        { "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 -2147483648\n", FSP_E_RANGE, 4 },
     };
     size_t i;
     (void)state;
@@ -141,6 +142,21 @@ static void obj_bad_input_gives_its_code_and_line(void **state)
             fail_msg("row %zu: got %s line %d (%s), want %s line %d", i, fsp_result_name(r), line,
                      d.message, fsp_result_name(rows[i].want), rows[i].line);
     }
+}
+
+/* A relative index far below the first vertex is out of range on that side: the message
+ * says so, not "too large". */
+static void obj_index_far_below_says_before_the_first_vertex(void **state)
+{
+    static const char text[] = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 -2147483648\n";
+    fsp_diag d;
+    int line;
+    (void)state;
+    assert_int_equal(read_count(fsp_mesh_read_obj, text, &d, &line), FSP_E_RANGE);
+    assert_string_equal(d.field, "face");
+    if (!strstr(d.message, "-2147483648") || !strstr(d.message, "before the first vertex") ||
+        strstr(d.message, "too large"))
+        fail_msg("message: %s", d.message);
 }
 
 static void obj_store_pass_refuses_small_buffers_and_leaves_them(void **state)
@@ -632,6 +648,7 @@ int main(void)
         cmocka_unit_test(obj_reads_vertices_fans_and_texture_coordinates),
         cmocka_unit_test(obj_with_vertex_colours_and_crlf_reads_the_same),
         cmocka_unit_test(obj_bad_input_gives_its_code_and_line),
+        cmocka_unit_test(obj_index_far_below_says_before_the_first_vertex),
         cmocka_unit_test(obj_store_pass_refuses_small_buffers_and_leaves_them),
         cmocka_unit_test(obj_truncated_before_the_first_face_fails),
         cmocka_unit_test(vtk_reads_points_polygons_and_point_data),

@@ -36,7 +36,7 @@ static int load_table(fsp_au_table *t, const char *path)
         }
         return 0;
     }
-    if (!(buf = tool_read_file(path, &len)))
+    if (!(buf = tool_read_file_max(path, &len, TOOL_MAX_SMALL_FILE)))
         return -1;
     memset(&d, 0, sizeof d);
     r = fsp_au_table_read(t, buf, len, &d);
@@ -111,7 +111,7 @@ static int seq_weights(fsp_au_weights *w, const fsp_au_table *t, const char *pat
     fsp_diag d;
     fsp_result r;
     int a;
-    if (!(buf = tool_read_file(path, &len)))
+    if (!(buf = tool_read_file_max(path, &len, TOOL_MAX_SMALL_FILE)))
         return -1;
     memset(&d, 0, sizeof d);
     r = fsp_seq_read(&seq, buf, len, t, &d);

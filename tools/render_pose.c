@@ -29,7 +29,7 @@ static int load_table(const char *path)
     memset(&diag, 0, sizeof diag);
     if (path) {
         size_t len;
-        char *buf = tool_read_file(path, &len);
+        char *buf = tool_read_file_max(path, &len, TOOL_MAX_SMALL_FILE);
         r = buf ? fsp_au_table_read(&table, buf, len, &diag) : FSP_E_IO;
         free(buf);
         if (r != FSP_OK && r != FSP_E_IO)
@@ -114,7 +114,7 @@ render_seq *render_seq_open(const char *path, const fsp_mask *base, const char *
     fsp_result r;
     if (load_table(table_file))
         return NULL;
-    buf = tool_read_file(path, &len);
+    buf = tool_read_file_max(path, &len, TOOL_MAX_SMALL_FILE);
     if (!buf)
         return NULL;
     s = malloc(sizeof *s);

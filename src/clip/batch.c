@@ -11,7 +11,7 @@ int fsp_clip_run(fsp_clip_result *res, fsp_clip_method method, const fsp_clip_po
     case FSP_CLIP_DUAL_PLANE_CUT: return fsp_clip_dual_plane_cut(res, poly, line, scratch);
     case FSP_CLIP_WALK: return fsp_clip_walk(res, poly, line);
     case FSP_CLIP_EXACT: return fsp_clip_exact(res, poly, line);
-    default: assert(!"bad fsp_clip_method"); return 0;
+    default: assert(0 && "bad fsp_clip_method"); return 0;
     }
 }
 

@@ -8,10 +8,10 @@
 
 typedef fsp_result (*reader_fn)(void *obj, const char *buf, size_t len, fsp_diag *diag);
 
-static int load(void *obj, const char *path, reader_fn read)
+static int load(void *obj, const char *path, reader_fn read, size_t max)
 {
     size_t len;
-    char *buf = tool_read_file(path, &len);
+    char *buf = tool_read_file_max(path, &len, max);
     fsp_diag diag = { 0, 0, "", "" };
     fsp_result r;
     if (!buf)
@@ -40,15 +40,15 @@ static fsp_result read_landmarks(void *o, const char *b, size_t n, fsp_diag *d)
 
 int tool_load_scan(fsp_scan *scan, const char *path)
 {
-    return load(scan, path, read_scan);
+    return load(scan, path, read_scan, TOOL_MAX_FILE);
 }
 int tool_load_mask(fsp_mask *mask, const char *path)
 {
-    return load(mask, path, read_mask);
+    return load(mask, path, read_mask, TOOL_MAX_SMALL_FILE);
 }
 int tool_load_landmarks(fsp_landmarks *lm, const char *path)
 {
-    return load(lm, path, read_landmarks);
+    return load(lm, path, read_landmarks, TOOL_MAX_SMALL_FILE);
 }
 
 int tool_save(const char *path, tool_writer_fn write, const void *obj)

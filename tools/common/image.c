@@ -10,7 +10,7 @@ int tool_image_read_png(tool_image *img, const char *path)
 {
     fsp_diag diag = { 0, 0, "", "" };
     size_t len;
-    char *buf = tool_read_file(path, &len);
+    char *buf = tool_read_file_max(path, &len, TOOL_MAX_SMALL_FILE);
     fsp_result r;
     memset(img, 0, sizeof *img);
     if (!buf)
