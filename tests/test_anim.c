@@ -250,10 +250,20 @@ static void truncation_at_every_line(void **state)
     }
 }
 
+/* The names are the keywords of facespline-seq(5): a written name reads back as its ease. */
+static void ease_names_are_the_format_keywords(void **state)
+{
+    (void)state;
+    assert_string_equal(fsp_ease_name(FSP_EASE_LINEAR), "linear");
+    assert_string_equal(fsp_ease_name(FSP_EASE_SMOOTH), "smooth");
+    assert_string_equal(fsp_ease_name(FSP_EASE_HOLD), "hold");
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(keys_are_exact_at_their_frames),
+        cmocka_unit_test(ease_names_are_the_format_keywords),
         cmocka_unit_test(linear_midpoint_is_the_mean_of_the_keys),
         cmocka_unit_test(smooth_has_zero_slope_at_the_keys),
         cmocka_unit_test(hold_steps_at_the_next_key),

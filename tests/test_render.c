@@ -662,10 +662,174 @@ const char *__lsan_default_options(void)
     return "print_suppressions=0";
 }
 
+/* One sample is exactly one (multisampling off); more are capped by the driver, never raised. */
+static void renderer_reports_the_samples_it_uses(void **state)
+{
+    fsp_renderer_desc d;
+    fsp_renderer *r = NULL;
+    fsp_diag diag;
+    int s;
+    (void)state;
+    memset(&d, 0, sizeof d);
+    d.width = d.height = 8;
+    d.samples = 1;
+    assert_ok(fsp_renderer_create(&r, &d, &diag), &diag);
+    assert_int_equal(fsp_renderer_samples(r), 1);
+    fsp_renderer_destroy(r);
+    r = NULL;
+    d.samples = 4;
+    assert_ok(fsp_renderer_create(&r, &d, &diag), &diag);
+    s = fsp_renderer_samples(r);
+    assert_true(s >= 1 && s <= 4);
+    fsp_renderer_destroy(r);
+}
+
+/* ---- PNG and OpenEXR writers and the PNG reader on bad input (their error paths) ---- */
+
+static int failing_sink(void *user, const char *data, size_t len)
+{
+    (void)user;
+    (void)data;
+    (void)len;
+    return -1;
+}
+
+/* The CRC of a PNG chunk (type and data), as the PNG specification defines it. */
+static uint32_t png_crc(const unsigned char *p, size_t n)
+{
+    uint32_t c = 0xffffffffu;
+    size_t i;
+    int k;
+    for (i = 0; i < n; i++) {
+        c ^= p[i];
+        for (k = 0; k < 8; k++)
+            c = c & 1 ? 0xedb88320u ^ (c >> 1) : c >> 1;
+    }
+    return c ^ 0xffffffffu;
+}
+
+static void put_be32(unsigned char *p, uint32_t v)
+{
+    p[0] = (unsigned char)(v >> 24);
+    p[1] = (unsigned char)(v >> 16);
+    p[2] = (unsigned char)(v >> 8);
+    p[3] = (unsigned char)v;
+}
+
+static void png_writer_reports_bad_images_and_failed_sinks(void **state)
+{
+    unsigned char px[2 * 2 * 4];
+    float fpx[2 * 2 * 4];
+    fsp_image img;
+    fsp_diag diag;
+    buf b = { NULL, 0, 0 };
+    (void)state;
+    memset(px, 7, sizeof px);
+    memset(&img, 0, sizeof img);
+    img.width = img.height = 2;
+    img.kind = FSP_PIXEL_F32;
+    img.rgba = fpx;
+    assert_result(fsp_png_encode(&img, NULL, sink, &b, &diag), FSP_E_UNSUPPORTED, &diag);
+    assert_string_equal(diag.field, "png");
+    img.kind = FSP_PIXEL_U8;
+    img.rgba = px;
+    /* every write fails: the encoder finishes, then says so */
+    assert_result(fsp_png_encode(&img, NULL, failing_sink, NULL, &diag), FSP_E_IO, &diag);
+    /* a zero width is refused by libpng itself, through the error callback */
+    img.width = 0;
+    memset(&diag, 0, sizeof diag);
+    assert_result(fsp_png_encode(&img, NULL, sink, &b, &diag), FSP_E_UNSUPPORTED, &diag);
+    assert_string_equal(diag.field, "libpng");
+    assert_true(diag.message[0] != '\0');
+    free(b.d);
+}
+
+static void png_reader_refuses_huge_and_truncated_files(void **state)
+{
+    unsigned char px[4 * 4 * 4], *rgba = NULL, *huge;
+    fsp_image img;
+    fsp_diag diag;
+    buf b = { NULL, 0, 0 };
+    int w = -1, h = -1;
+    (void)state;
+    memset(px, 200, sizeof px);
+    memset(&img, 0, sizeof img);
+    img.width = img.height = 4;
+    img.kind = FSP_PIXEL_U8;
+    img.rgba = px;
+    assert_ok(fsp_png_encode(&img, NULL, sink, &b, &diag), &diag);
+    assert_ok(fsp_png_decode(&rgba, &w, &h, b.d, b.n, &diag), &diag);
+    assert_int_equal(w, 4);
+    free(rgba);
+    rgba = NULL;
+    /* IHDR (at byte 8: length, "IHDR", width, height, ..., CRC) saying 16385 wide */
+    huge = malloc(b.n);
+    assert_non_null(huge);
+    memcpy(huge, b.d, b.n);
+    assert_memory_equal(huge + 12, "IHDR", 4);
+    put_be32(huge + 16, FSP_RENDER_MAX_SIZE + 1);
+    put_be32(huge + 29, png_crc(huge + 12, 17));
+    assert_result(fsp_png_decode(&rgba, &w, &h, huge, b.n, &diag), FSP_E_TOO_LARGE, &diag);
+    assert_non_null(strstr(diag.message, "16385x4"));
+    assert_null(rgba);
+    /* a valid header and no image data after it, or the image data cut short: the header
+     * reads, the pixels do not */
+    assert_result(fsp_png_decode(&rgba, &w, &h, b.d, 8 + 25, &diag), FSP_E_SYNTAX, &diag);
+    assert_null(rgba);
+    assert_result(fsp_png_decode(&rgba, &w, &h, b.d, b.n - 16, &diag), FSP_E_SYNTAX, &diag);
+    assert_null(rgba);
+    free(huge);
+    free(b.d);
+}
+
+static void exr_writer_refuses_integer_pixels_and_writes_without_depth(void **state)
+{
+    float px[3 * 2 * 4];
+    unsigned char u8[4];
+    fsp_image img;
+    fsp_diag diag;
+    buf b = { NULL, 0, 0 };
+    size_t i;
+    (void)state;
+    for (i = 0; i < sizeof px / sizeof px[0]; i++)
+        px[i] = 0.25f;
+    memset(&img, 0, sizeof img);
+    img.width = 1;
+    img.height = 1;
+    img.kind = FSP_PIXEL_U8;
+    img.rgba = u8;
+    assert_result(fsp_exr_encode(&img, sink, &b, &diag), FSP_E_UNSUPPORTED, &diag);
+    assert_string_equal(diag.field, "exr");
+    /* no depth: Z is +infinity everywhere, and the file is still an OpenEXR file */
+    img.width = 3;
+    img.height = 2;
+    img.kind = FSP_PIXEL_F32;
+    img.rgba = px;
+    img.z = NULL;
+    assert_ok(fsp_exr_encode(&img, sink, &b, &diag), &diag);
+    assert_true(b.n > 4);
+    assert_int_equal(b.d[0], 0x76);
+    assert_int_equal(b.d[1], 0x2f);
+    assert_int_equal(b.d[2], 0x31);
+    assert_int_equal(b.d[3], 0x01);
+    /* a failing sink */
+    assert_result(fsp_exr_encode(&img, failing_sink, NULL, &diag), FSP_E_IO, &diag);
+    /* no pixels at all: OpenEXR refuses the size, reported through its message */
+    img.width = 0;
+    memset(&diag, 0, sizeof diag);
+    assert_result(fsp_exr_encode(&img, sink, &b, &diag), FSP_E_UNSUPPORTED, &diag);
+    assert_string_equal(diag.field, "OpenEXR");
+    free(b.d);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(png_read_back_has_the_size_and_the_background),
+        cmocka_unit_test(renderer_reports_the_samples_it_uses),
+        cmocka_unit_test(png_writer_reports_bad_images_and_failed_sinks),
+        cmocka_unit_test(png_reader_refuses_huge_and_truncated_files),
+        cmocka_unit_test(exr_writer_refuses_integer_pixels_and_writes_without_depth),
         cmocka_unit_test(pixels_inside_a_trim_hole_are_background_unless_holes_are_off),
         cmocka_unit_test(holes_follow_the_mask_when_it_moves),
         cmocka_unit_test(moving_rows_changes_only_their_part_of_the_face),

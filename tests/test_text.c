@@ -424,10 +424,23 @@ static void out_writer_reports_a_failing_sink_as_io_and_stops_calling_it(void **
     test_buf_free(&f.b);
 }
 
+/* fsp_result_name gives the enumerator as spelt in diag.h, for every code of the table. */
+static void result_names_are_the_enumerators(void **state)
+{
+    (void)state;
+    assert_string_equal(fsp_result_name(FSP_OK), "FSP_OK");
+    assert_string_equal(fsp_result_name(FSP_E_SYNTAX), "FSP_E_SYNTAX");
+    assert_string_equal(fsp_result_name(FSP_E_RANGE), "FSP_E_RANGE");
+    assert_string_equal(fsp_result_name(FSP_E_IO), "FSP_E_IO");
+    assert_non_null(fsp_result_name((fsp_result)9999));
+    assert_string_equal(fsp_result_string((fsp_result)9999), "unknown result");
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(text_next_line_skips_blank_and_comment_lines_and_counts_physical_lines),
+        cmocka_unit_test(result_names_are_the_enumerators),
         cmocka_unit_test(text_next_line_treats_crlf_like_lf),
         cmocka_unit_test(text_next_line_returns_nothing_for_empty_input),
         cmocka_unit_test(text_accept_consumes_only_an_exact_match),
