@@ -105,7 +105,8 @@ check pose_from_the_moved_mask_again $FR pose "$T/other/h.fsm" --expr neutral -o
 grep -q '^texture \.\./\.\./src/t\.png$' "$T/other/deep/n.fsm" && ok pose_rewrites_the_texture_twice || no pose_rewrites_the_texture_twice
 check pose_back_into_the_same_folder $FR pose "$T/other/deep/n.fsm" --expr neutral -o "$T/src/n.fsm"
 grep -q '^texture t\.png$' "$T/src/n.fsm" && ok pose_back_gives_the_plain_name || no pose_back_gives_the_plain_name
-(cd "$T/src" && "$OLDPWD/$FR" pose t.fsm --expr neutral -o ../other/c.fsm) >/dev/null 2>&1 || case $FR in /*) (cd "$T/src" && "$FR" pose t.fsm --expr neutral -o ../other/c.fsm) ;; esac
+FRA=$(cd "$(dirname "$FR")" && pwd)/$(basename "$FR")
+(cd "$T/src" && "$FRA" pose t.fsm --expr neutral -o ../other/c.fsm) >/dev/null 2>&1
 grep -q '^texture \.\./src/t\.png$' "$T/other/c.fsm" && ok pose_with_relative_paths_rewrites_the_texture || no pose_with_relative_paths_rewrites_the_texture
 # A missing texture: render and export both refuse, both name --no-texture.
 sed 's/^texture .*/texture gone.png/' "$T/src/t.fsm" >"$T/src/gone.fsm"
