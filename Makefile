@@ -87,7 +87,8 @@ $(B)/fuzz_%: $(B)/obj/tests/fuzz/fuzz_%.o $(B)/obj/tests/fuzz/driver.o $(CORE_LI
 tests: $(TESTS) $(FUZZERS) $(FACERENDER) $(BENCHES)
 
 # `make check`: -Werror build, every suite, the suites again under ASan + UBSan,
-# headers on their own, the core's symbols, and the man pages. The sanitizer build also
+# headers on their own, the core's symbols, the libraries' exports (public or fspi_), and
+# the man pages. The sanitizer build also
 # takes the plain-C fallback of the portable Cyrus-Beck path (-DFSP_NO_VECTOR_EXT), so
 # both versions of that path are tested.
 check:
@@ -95,6 +96,7 @@ check:
 	sh tests/run.sh $(B)
 	sh tests/check_headers.sh "$(CC) $(CPPFLAGS) $(WARN) -Werror" $(HEADERS)
 	sh tests/check_core_symbols.sh $(CORE_LIB)
+	sh tests/check_exports.sh "$(CC) $(CPPFLAGS)" $(CORE_LIB) $(RENDER_LIB)
 	sh tests/check_man.sh man/*.[0-9]
 	sh tests/check_install.sh "$(MAKE) WERROR=-Werror"
 	$(MAKE) B=$(B)/san WERROR=-Werror EXTRA="$(SANFLAGS) -DFSP_NO_VECTOR_EXT" OPT="-O1 -g" tests

@@ -36,7 +36,7 @@ static int time_case(result *r, const fsp_scan *s, const fsp_params *p, fsp_fit_
 {
     fsp_fit_desc desc;
     fsp_fit_report rep;
-    fsp_diag diag = { 0, 0, "", "" };
+    fsp_diag diag = { 0, 0, -1, "", "" };
     size_t size = fsp_fit_workspace_size(s);
     void *work = malloc(size);
     double *t = malloc(sizeof *t * (size_t)repeats);

@@ -34,7 +34,7 @@ static int word_is(const char *w, size_t n, const char *s)
 }
 
 /* One key line after "key": TIME, then an expression or "au" with lists, then an ease. */
-static fsp_result parse_key(fsp_text *t, fsp_key *key, const fsp_au_table *table,
+static fsp_result parse_key(fspi_text *t, fsp_key *key, const fsp_au_table *table,
                             fsp_diag *diag)
 {
     const char *w;
@@ -45,17 +45,17 @@ static fsp_result parse_key(fsp_text *t, fsp_key *key, const fsp_au_table *table
     fsp_au_weights_clear(&key->weights);
     key->ease = FSP_EASE_LINEAR;
     at = t->lp;
-    if ((res = fsp_text_real(t, &time, "key time", diag)) != FSP_OK)
+    if ((res = fspi_text_real(t, &time, "key time", diag)) != FSP_OK)
         return res;
     if (time < 0 || time > FSP_SEQ_TIME_MAX) {
         t->lp = at;
-        return fsp_text_fail(t, diag, FSP_E_RANGE, "key time",
+        return fspi_text_fail(t, diag, FSP_E_RANGE, "key time",
                              "key time: %g is outside 0..%g seconds", time, FSP_SEQ_TIME_MAX);
     }
     key->time = time;
     at = t->lp;
-    if (!fsp_text_word(t, &w, &n))
-        return fsp_text_fail(t, diag, FSP_E_SYNTAX, "key", "key: expected an expression or 'au'");
+    if (!fspi_text_word(t, &w, &n))
+        return fspi_text_fail(t, diag, FSP_E_SYNTAX, "key", "key: expected an expression or 'au'");
     if (word_is(w, n, "au")) {
         int nlists = 0;
         for (;;) {
@@ -63,36 +63,36 @@ static fsp_result parse_key(fsp_text *t, fsp_key *key, const fsp_au_table *table
             const char *lw;
             size_t ln;
             at = t->lp;
-            if (!fsp_text_word(t, &lw, &ln))
+            if (!fspi_text_word(t, &lw, &ln))
                 break;
             if (word_is(lw, ln, "linear") || word_is(lw, ln, "smooth") || word_is(lw, ln, "hold")) {
                 t->lp = at;
                 break;
             }
             /* "12=1, 1=0.5": a comma ending a word separates it from the next word */
-            if (ln > 1 && lw[ln - 1] == ',' && !fsp_text_line_done(t))
+            if (ln > 1 && lw[ln - 1] == ',' && !fspi_text_line_done(t))
                 ln--;
             memset(&d2, 0, sizeof d2);
             res = fsp_au_weights_parse(&key->weights, table, lw, ln, &d2);
             if (res != FSP_OK) {
                 t->lp = lw + (d2.column > 0 ? d2.column - 1 : 0);
-                return fsp_text_fail(t, diag, res, "key au", "key au: %s", d2.message);
+                return fspi_text_fail(t, diag, res, "key au", "key au: %s", d2.message);
             }
             nlists++;
         }
         if (!nlists)
-            return fsp_text_fail(t, diag, FSP_E_SYNTAX, "key au", "key au: expected ID=W,ID=W");
+            return fspi_text_fail(t, diag, FSP_E_SYNTAX, "key au", "key au: expected ID=W,ID=W");
     } else {
         char name[FSP_NAME_MAX];
         if (n >= sizeof name || (memcpy(name, w, n), name[n] = '\0',
                                  fsp_au_weights_add_expr(&key->weights, table, name, 1.0) != FSP_OK)) {
             t->lp = at;
-            return fsp_text_fail(t, diag, FSP_E_UNKNOWN_NAME, "key expr",
+            return fspi_text_fail(t, diag, FSP_E_UNKNOWN_NAME, "key expr",
                                  "key: '%s' is not an expression of the AU table", t->word);
         }
     }
     at = t->lp;
-    if (fsp_text_word(t, &w, &n)) {
+    if (fspi_text_word(t, &w, &n)) {
         if (word_is(w, n, "linear"))
             key->ease = FSP_EASE_LINEAR;
         else if (word_is(w, n, "smooth"))
@@ -101,11 +101,11 @@ static fsp_result parse_key(fsp_text *t, fsp_key *key, const fsp_au_table *table
             key->ease = FSP_EASE_HOLD;
         else {
             t->lp = at;
-            return fsp_text_fail(t, diag, FSP_E_SYNTAX, "key ease",
+            return fspi_text_fail(t, diag, FSP_E_SYNTAX, "key ease",
                                  "key ease: '%s' is not linear, smooth or hold", t->word);
         }
     }
-    return fsp_text_line_end(t, "key", diag);
+    return fspi_text_line_end(t, "key", diag);
 }
 
 /* As fsp_au_table_read: a checking pass first, so a failed read leaves `seq` untouched
@@ -113,39 +113,39 @@ static fsp_result parse_key(fsp_text *t, fsp_key *key, const fsp_au_table *table
 static fsp_result parse(fsp_seq *out, const char *buf, size_t len, const fsp_au_table *table,
                         fsp_diag *diag)
 {
-    fsp_text t;
+    fspi_text t;
     fsp_result res;
     fsp_key key;
     int fps = 0, nkeys = 0, fps_line = 0;
     fsp_real last = 0;
-    fsp_text_init(&t, buf, len);
-    if ((res = fsp_text_header(&t, "facespline-seq", 1, diag)) != FSP_OK)
+    fspi_text_init(&t, buf, len);
+    if ((res = fspi_text_header(&t, "facespline-seq", 1, diag)) != FSP_OK)
         return res;
-    while (fsp_text_next_line(&t)) {
-        if (fsp_text_accept(&t, "fps")) {
+    while (fspi_text_next_line(&t)) {
+        if (fspi_text_accept(&t, "fps")) {
             if (fps)
-                return fsp_text_fail(&t, diag, FSP_E_DUPLICATE, "fps",
+                return fspi_text_fail(&t, diag, FSP_E_DUPLICATE, "fps",
                                      "fps: given twice (first on line %d)", fps_line);
             if (nkeys)
-                return fsp_text_fail(&t, diag, FSP_E_ORDER, "fps", "fps: must come before the keys");
-            if ((res = fsp_text_int(&t, 1, FSP_SEQ_FPS_MAX, &fps, "fps", diag)) != FSP_OK)
+                return fspi_text_fail(&t, diag, FSP_E_ORDER, "fps", "fps: must come before the keys");
+            if ((res = fspi_text_int(&t, 1, FSP_SEQ_FPS_MAX, &fps, "fps", diag)) != FSP_OK)
                 return res;
-            if ((res = fsp_text_line_end(&t, "fps", diag)) != FSP_OK)
+            if ((res = fspi_text_line_end(&t, "fps", diag)) != FSP_OK)
                 return res;
             fps_line = t.line;
-        } else if (fsp_text_accept(&t, "key")) {
+        } else if (fspi_text_accept(&t, "key")) {
             if (!fps)
-                return fsp_text_fail(&t, diag, FSP_E_MISSING, "fps", "fps: must come before the keys");
+                return fspi_text_fail(&t, diag, FSP_E_MISSING, "fps", "fps: must come before the keys");
             if ((res = parse_key(&t, &key, table, diag)) != FSP_OK)
                 return res;
             if (nkeys > 0 && !(key.time > last)) {
                 t.lp = t.line_start;
-                return fsp_text_fail(&t, diag, FSP_E_ORDER, "key time",
+                return fspi_text_fail(&t, diag, FSP_E_ORDER, "key time",
                                      "key time: %g is not later than the key before (%g)",
                                      key.time, last);
             }
             if (nkeys >= FSP_SEQ_KEYS_MAX)
-                return fsp_text_fail(&t, diag, FSP_E_TOO_LARGE, "key", "key: more than %d keys",
+                return fspi_text_fail(&t, diag, FSP_E_TOO_LARGE, "key", "key: more than %d keys",
                                      FSP_SEQ_KEYS_MAX);
             if (out)
                 out->key[nkeys] = key;
@@ -154,16 +154,16 @@ static fsp_result parse(fsp_seq *out, const char *buf, size_t len, const fsp_au_
         } else {
             const char *w;
             size_t n;
-            fsp_text_word(&t, &w, &n);
+            fspi_text_word(&t, &w, &n);
             t.lp = w;
-            return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "keyword",
+            return fspi_text_fail(&t, diag, FSP_E_SYNTAX, "keyword",
                                  "unknown keyword '%s' (fps, key)", t.word);
         }
     }
     if (!fps)
-        return fsp_diag_fail(diag, FSP_E_MISSING, t.line, "fps", "fps: the sequence has no fps line");
+        return fspi_diag_fail(diag, FSP_E_MISSING, t.line, "fps", "fps: the sequence has no fps line");
     if (!nkeys)
-        return fsp_diag_fail(diag, FSP_E_MISSING, t.line, "key", "key: the sequence has no key");
+        return fspi_diag_fail(diag, FSP_E_MISSING, t.line, "key", "key: the sequence has no key");
     if (out) {
         out->fps = fps;
         out->nkeys = nkeys;

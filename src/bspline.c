@@ -23,20 +23,23 @@ fsp_result fsp_knots_check(const fsp_real *knots, int n, int order, fsp_diag *di
 {
     int i, run = 1, m = n + order;
     if (order < 2 || order > FSP_ORDER_MAX || n < order)
-        return fsp_diag_fail(diag, FSP_E_RANGE, 0, "order",
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "order",
                              "order %d with %d control points is not supported", order, n);
     for (i = 0; i < m; i++) {
         if (!isfinite(knots[i]))
-            return fsp_diag_fail(diag, FSP_E_NOT_FINITE, 0, "knot", "knot %d is not finite", i);
+            return fspi_diag_index(diag, i, fspi_diag_fail(diag, FSP_E_NOT_FINITE, 0, "knot",
+                                                           "knot %d is not finite", i));
         if (i > 0 && knots[i] < knots[i - 1])
-            return fsp_diag_fail(diag, FSP_E_RANGE, 0, "knot", "knot %d decreases", i);
+            return fspi_diag_index(diag, i, fspi_diag_fail(diag, FSP_E_RANGE, 0, "knot",
+                                                           "knot %d decreases", i));
         run = i > 0 && knots[i] == knots[i - 1] ? run + 1 : 1;
         if (run > order)
-            return fsp_diag_fail(diag, FSP_E_RANGE, 0, "knot",
-                                 "knot %d repeated more than %d times", i, order);
+            return fspi_diag_index(diag, i, fspi_diag_fail(diag, FSP_E_RANGE, 0, "knot",
+                                                           "knot %d repeated more than %d times",
+                                                           i, order));
     }
     if (!(knots[n] > knots[order - 1]))
-        return fsp_diag_fail(diag, FSP_E_RANGE, 0, "knot", "empty domain");
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "knot", "empty domain");
     return FSP_OK;
 }
 

@@ -66,19 +66,19 @@ static int find_id(const au_state *st, const char *w, size_t len)
     return -1;
 }
 
-static fsp_result read_id(fsp_text *t, char out[FSP_AU_ID_MAX], int *side, const char *field,
+static fsp_result read_id(fspi_text *t, char out[FSP_AU_ID_MAX], int *side, const char *field,
                           fsp_diag *diag)
 {
     const char *w;
     size_t n;
     const char *at = t->lp;
-    if (!fsp_text_word(t, &w, &n))
-        return fsp_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: expected an AU identifier, line ends",
+    if (!fspi_text_word(t, &w, &n))
+        return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: expected an AU identifier, line ends",
                              field);
     *side = n < FSP_AU_ID_MAX ? fsp_au_id_side(w, n) : 0;
     if (!*side) {
         t->lp = at;
-        return fsp_text_fail(t, diag, FSP_E_SYNTAX, field,
+        return fspi_text_fail(t, diag, FSP_E_SYNTAX, field,
                              "%s: '%s' is not an AU identifier (1..%d, optionally L or R)", field,
                              t->word, FSP_AU_NUMBER_MAX);
     }
@@ -87,7 +87,7 @@ static fsp_result read_id(fsp_text *t, char out[FSP_AU_ID_MAX], int *side, const
     return FSP_OK;
 }
 
-static fsp_result parse_au(fsp_text *t, au_state *st, fsp_au_table *out, fsp_diag *diag)
+static fsp_result parse_au(fspi_text *t, au_state *st, fsp_au_table *out, fsp_diag *diag)
 {
     char id[FSP_AU_ID_MAX], name[FSP_NAME_MAX], l[FSP_AU_ID_MAX], r[FSP_AU_ID_MAX];
     int side;
@@ -97,22 +97,22 @@ static fsp_result parse_au(fsp_text *t, au_state *st, fsp_au_table *out, fsp_dia
         return res;
     n = strlen(id);
     if (find_id(st, id, n) >= 0)
-        return fsp_text_fail(t, diag, FSP_E_DUPLICATE, "au", "au: AU %s is defined twice", id);
+        return fspi_text_fail(t, diag, FSP_E_DUPLICATE, "au", "au: AU %s is defined twice", id);
     if (side == 'B') {
         halves(id, n, l, r);
         if (find_id(st, l, n + 1) >= 0 || find_id(st, r, n + 1) >= 0)
-            return fsp_text_fail(t, diag, FSP_E_DUPLICATE, "au",
+            return fspi_text_fail(t, diag, FSP_E_DUPLICATE, "au",
                                  "au: AU %s is already defined by its halves %s and %s", id, l, r);
     } else if (find_id(st, id, n - 1) >= 0) {
-        return fsp_text_fail(t, diag, FSP_E_DUPLICATE, "au",
+        return fspi_text_fail(t, diag, FSP_E_DUPLICATE, "au",
                              "au: AU %.*s is already defined as bilateral", (int)(n - 1), id);
     }
-    if ((res = fsp_text_name(t, name, sizeof name, "au name", diag)) != FSP_OK)
+    if ((res = fspi_text_name(t, name, sizeof name, "au name", diag)) != FSP_OK)
         return res;
-    if ((res = fsp_text_line_end(t, "au", diag)) != FSP_OK)
+    if ((res = fspi_text_line_end(t, "au", diag)) != FSP_OK)
         return res;
     if (st->nau >= FSP_AU_MAX)
-        return fsp_text_fail(t, diag, FSP_E_TOO_LARGE, "au", "au: more than %d action units",
+        return fspi_text_fail(t, diag, FSP_E_TOO_LARGE, "au", "au: more than %d action units",
                              FSP_AU_MAX);
     memcpy(st->ids[st->nau], id, sizeof id);
     if (out) {
@@ -129,7 +129,7 @@ static fsp_result parse_au(fsp_text *t, au_state *st, fsp_au_table *out, fsp_dia
     return FSP_OK;
 }
 
-static fsp_result parse_cp(fsp_text *t, au_state *st, fsp_au_table *out, fsp_diag *diag)
+static fsp_result parse_cp(fspi_text *t, au_state *st, fsp_au_table *out, fsp_diag *diag)
 {
     int row, col, k;
     fsp_real d[3];
@@ -137,30 +137,31 @@ static fsp_result parse_cp(fsp_text *t, au_state *st, fsp_au_table *out, fsp_dia
     const char *at;
     static const char *const axes[3] = { "cp dx", "cp dy", "cp dz" };
     if (st->mode != 1)
-        return fsp_text_fail(t, diag, FSP_E_SYNTAX, "cp", "cp: outside an action unit");
-    if ((res = fsp_text_int(t, 0, FSP_MASK_ROWS - 1, &row, "cp row", diag)) != FSP_OK)
+        return fspi_text_fail(t, diag, FSP_E_SYNTAX, "cp", "cp: outside an action unit");
+    if ((res = fspi_text_int(t, 0, FSP_MASK_ROWS - 1, &row, "cp row", diag)) != FSP_OK)
         return res;
     at = t->lp;
-    if ((res = fsp_text_int(t, 0, FSP_MASK_COLS - 1, &col, "cp col", diag)) != FSP_OK)
+    if ((res = fspi_text_int(t, 0, FSP_MASK_COLS - 1, &col, "cp col", diag)) != FSP_OK)
         return res;
     if ((st->side == 'L' && col < FSP_MASK_COLS / 2) ||
         (st->side == 'R' && col >= FSP_MASK_COLS / 2)) {
         t->lp = at;
-        return fsp_text_fail(t, diag, FSP_E_RANGE, "cp col",
+        return fspi_text_fail(t, diag, FSP_E_RANGE, "cp col",
                              "cp col: column %d is not on the %s side of a unilateral AU", col,
                              st->side == 'L' ? "left (8..15)" : "right (0..7)");
     }
     for (k = 0; k < 3; k++)
-        if ((res = fsp_text_real(t, &d[k], axes[k], diag)) != FSP_OK)
+        if ((res = fspi_text_real(t, &d[k], axes[k], diag)) != FSP_OK)
             return res;
-    if ((res = fsp_text_line_end(t, "cp", diag)) != FSP_OK)
+    if ((res = fspi_text_line_end(t, "cp", diag)) != FSP_OK)
         return res;
     if (st->seen[row][col])
-        return fsp_text_fail(t, diag, FSP_E_DUPLICATE, "cp",
-                             "cp: control point %d %d is given twice in AU %s", row, col,
-                             st->ids[st->nau - 1]);
+        return fspi_diag_index(diag, row * FSP_MASK_COLS + col,
+                               fspi_text_fail(t, diag, FSP_E_DUPLICATE, "cp",
+                                              "cp: control point %d %d is given twice in AU %s",
+                                              row, col, st->ids[st->nau - 1]));
     if (st->ncp >= FSP_AU_CP_MAX)
-        return fsp_text_fail(t, diag, FSP_E_TOO_LARGE, "cp",
+        return fspi_text_fail(t, diag, FSP_E_TOO_LARGE, "cp",
                              "cp: more than %d control points in one AU", FSP_AU_CP_MAX);
     st->seen[row][col] = 1;
     if (out) {
@@ -174,21 +175,21 @@ static fsp_result parse_cp(fsp_text *t, au_state *st, fsp_au_table *out, fsp_dia
     return FSP_OK;
 }
 
-static fsp_result parse_expr(fsp_text *t, au_state *st, fsp_au_table *out, fsp_diag *diag)
+static fsp_result parse_expr(fspi_text *t, au_state *st, fsp_au_table *out, fsp_diag *diag)
 {
     char name[FSP_NAME_MAX];
     int i;
-    fsp_result res = fsp_text_name(t, name, sizeof name, "expr", diag);
+    fsp_result res = fspi_text_name(t, name, sizeof name, "expr", diag);
     if (res != FSP_OK)
         return res;
-    if ((res = fsp_text_line_end(t, "expr", diag)) != FSP_OK)
+    if ((res = fspi_text_line_end(t, "expr", diag)) != FSP_OK)
         return res;
     for (i = 0; i < st->nexpr; i++)
         if (!strcmp(st->exprs[i], name))
-            return fsp_text_fail(t, diag, FSP_E_DUPLICATE, "expr",
+            return fspi_text_fail(t, diag, FSP_E_DUPLICATE, "expr",
                                  "expr: expression '%s' is defined twice", name);
     if (st->nexpr >= FSP_EXPR_MAX)
-        return fsp_text_fail(t, diag, FSP_E_TOO_LARGE, "expr", "expr: more than %d expressions",
+        return fspi_text_fail(t, diag, FSP_E_TOO_LARGE, "expr", "expr: more than %d expressions",
                              FSP_EXPR_MAX);
     memcpy(st->exprs[st->nexpr], name, sizeof name);
     if (out) {
@@ -202,7 +203,7 @@ static fsp_result parse_expr(fsp_text *t, au_state *st, fsp_au_table *out, fsp_d
     return FSP_OK;
 }
 
-static fsp_result parse_use(fsp_text *t, au_state *st, fsp_au_table *out, fsp_diag *diag)
+static fsp_result parse_use(fspi_text *t, au_state *st, fsp_au_table *out, fsp_diag *diag)
 {
     char id[FSP_AU_ID_MAX], l[FSP_AU_ID_MAX], r[FSP_AU_ID_MAX];
     int side, i;
@@ -211,7 +212,7 @@ static fsp_result parse_use(fsp_text *t, au_state *st, fsp_au_table *out, fsp_di
     fsp_result res;
     const char *at;
     if (st->mode != 2)
-        return fsp_text_fail(t, diag, FSP_E_SYNTAX, "use", "use: outside an expression");
+        return fspi_text_fail(t, diag, FSP_E_SYNTAX, "use", "use: outside an expression");
     at = t->lp;
     if ((res = read_id(t, id, &side, "use", diag)) != FSP_OK)
         return res;
@@ -225,21 +226,21 @@ static fsp_result parse_use(fsp_text *t, au_state *st, fsp_au_table *out, fsp_di
         }
         if (!defined) {
             t->lp = at;
-            return fsp_text_fail(t, diag, FSP_E_UNKNOWN_NAME, "use",
+            return fspi_text_fail(t, diag, FSP_E_UNKNOWN_NAME, "use",
                                  "use: AU %s is not defined (before this line)", id);
         }
     }
-    if ((res = fsp_text_real(t, &weight, "use weight", diag)) != FSP_OK)
+    if ((res = fspi_text_real(t, &weight, "use weight", diag)) != FSP_OK)
         return res;
-    if ((res = fsp_text_line_end(t, "use", diag)) != FSP_OK)
+    if ((res = fspi_text_line_end(t, "use", diag)) != FSP_OK)
         return res;
     for (i = 0; i < st->nuse; i++)
         if (!strcmp(st->uses[i], id))
-            return fsp_text_fail(t, diag, FSP_E_DUPLICATE, "use",
+            return fspi_text_fail(t, diag, FSP_E_DUPLICATE, "use",
                                  "use: AU %s is used twice in expression '%s'", id,
                                  st->exprs[st->nexpr - 1]);
     if (st->nuse >= FSP_EXPR_USE_MAX)
-        return fsp_text_fail(t, diag, FSP_E_TOO_LARGE, "use",
+        return fspi_text_fail(t, diag, FSP_E_TOO_LARGE, "use",
                              "use: more than %d AUs in one expression", FSP_EXPR_USE_MAX);
     memcpy(st->uses[st->nuse], id, sizeof id);
     if (out) {
@@ -255,29 +256,29 @@ static fsp_result parse_use(fsp_text *t, au_state *st, fsp_au_table *out, fsp_di
 static fsp_result parse(fsp_au_table *out, const char *buf, size_t len, au_state *st,
                         fsp_diag *diag)
 {
-    fsp_text t;
+    fspi_text t;
     fsp_result res;
     memset(st, 0, sizeof *st);
-    fsp_text_init(&t, buf, len);
-    if ((res = fsp_text_header(&t, "facespline-au", 1, diag)) != FSP_OK)
+    fspi_text_init(&t, buf, len);
+    if ((res = fspi_text_header(&t, "facespline-au", 1, diag)) != FSP_OK)
         return res;
     if (out)
         out->nau = out->nexpr = 0;
-    while (fsp_text_next_line(&t)) {
-        if (fsp_text_accept(&t, "cp"))
+    while (fspi_text_next_line(&t)) {
+        if (fspi_text_accept(&t, "cp"))
             res = parse_cp(&t, st, out, diag);
-        else if (fsp_text_accept(&t, "au"))
+        else if (fspi_text_accept(&t, "au"))
             res = parse_au(&t, st, out, diag);
-        else if (fsp_text_accept(&t, "use"))
+        else if (fspi_text_accept(&t, "use"))
             res = parse_use(&t, st, out, diag);
-        else if (fsp_text_accept(&t, "expr"))
+        else if (fspi_text_accept(&t, "expr"))
             res = parse_expr(&t, st, out, diag);
         else {
             const char *w;
             size_t n;
-            fsp_text_word(&t, &w, &n);
+            fspi_text_word(&t, &w, &n);
             t.lp = w;
-            res = fsp_text_fail(&t, diag, FSP_E_SYNTAX, "keyword",
+            res = fspi_text_fail(&t, diag, FSP_E_SYNTAX, "keyword",
                                 "unknown keyword '%s' (au, cp, expr, use)", t.word);
         }
         if (res != FSP_OK)
@@ -305,31 +306,31 @@ fsp_result fsp_au_table_read(fsp_au_table *table, const char *buf, size_t len, f
 
 fsp_result fsp_au_table_write(const fsp_au_table *table, fsp_sink_fn sink, void *user)
 {
-    fsp_out o;
+    fspi_out o;
     int i, j;
-    fsp_out_init(&o, sink, user);
-    fsp_out_printf(&o, "facespline-au 1\n");
+    fspi_out_init(&o, sink, user);
+    fspi_out_printf(&o, "facespline-au 1\n");
     for (i = 0; i < table->nau; i++) {
         const fsp_au *a = &table->au[i];
-        fsp_out_printf(&o, "au %s %s\n", a->id, a->name);
+        fspi_out_printf(&o, "au %s %s\n", a->id, a->name);
         for (j = 0; j < a->ncp; j++) {
-            fsp_out_printf(&o, "cp %d %d", a->cp[j].row, a->cp[j].col);
-            fsp_out_real(&o, a->cp[j].d[0]);
-            fsp_out_real(&o, a->cp[j].d[1]);
-            fsp_out_real(&o, a->cp[j].d[2]);
-            fsp_out_printf(&o, "\n");
+            fspi_out_printf(&o, "cp %d %d", a->cp[j].row, a->cp[j].col);
+            fspi_out_real(&o, a->cp[j].d[0]);
+            fspi_out_real(&o, a->cp[j].d[1]);
+            fspi_out_real(&o, a->cp[j].d[2]);
+            fspi_out_printf(&o, "\n");
         }
     }
     for (i = 0; i < table->nexpr; i++) {
         const fsp_expr *e = &table->expr[i];
-        fsp_out_printf(&o, "expr %s\n", e->name);
+        fspi_out_printf(&o, "expr %s\n", e->name);
         for (j = 0; j < e->nuse; j++) {
-            fsp_out_printf(&o, "use %s", e->use[j].id);
-            fsp_out_real(&o, e->use[j].weight);
-            fsp_out_printf(&o, "\n");
+            fspi_out_printf(&o, "use %s", e->use[j].id);
+            fspi_out_real(&o, e->use[j].weight);
+            fspi_out_printf(&o, "\n");
         }
     }
-    return fsp_out_finish(&o);
+    return fspi_out_finish(&o);
 }
 
 /* ---- lookup and weights ---- */
@@ -419,7 +420,7 @@ fsp_result fsp_au_weights_add_expr(fsp_au_weights *weights, const fsp_au_table *
 static fsp_result spec_fail(fsp_diag *diag, fsp_result r, size_t col, const char *fmt,
                             const char *w, size_t n)
 {
-    fsp_diag_fail(diag, r, 0, "au", fmt, (int)n, w);
+    fspi_diag_fail(diag, r, 0, "au", fmt, (int)n, w);
     if (diag)
         diag->column = (int)col + 1;
     return r;

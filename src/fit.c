@@ -78,19 +78,24 @@ static void sample_data(const fsp_scan *scan, int g, int h, fsp_real d[DIM])
 
 static fsp_result span_fail(fsp_diag *diag, char dir, int span)
 {
-    return fsp_diag_fail(diag, FSP_E_TOO_FEW_POINTS, 0, dir == 'u' ? "u span" : "w span",
-                         "the %c knot span [%d, %d) holds no data points", dir, span, span + 1);
+    return fspi_diag_index(diag, span,
+                           fspi_diag_fail(diag, FSP_E_TOO_FEW_POINTS, 0, dir == 'u' ? "u span" : "w span",
+                                          "the %c knot span [%d, %d) holds no data points", dir,
+                                          span, span + 1));
 }
 
 static fsp_result pivot_fail(fsp_diag *diag, int pivot, int cols_of_pivot)
 {
     if (cols_of_pivot == 0)
-        return fsp_diag_fail(diag, FSP_E_SINGULAR, 0, "cp",
-                             "control point (%d, %d) is not determined by the data (pivot %d)",
-                             pivot / NW, pivot % NW, pivot);
-    return fsp_diag_fail(diag, FSP_E_SINGULAR, 0, cols_of_pivot == 'u' ? "cp row" : "cp column",
-                         "control %s %d is not determined by the data",
-                         cols_of_pivot == 'u' ? "row" : "column", pivot);
+        return fspi_diag_index(diag, pivot,
+                               fspi_diag_fail(diag, FSP_E_SINGULAR, 0, "cp",
+                                              "control point (%d, %d) is not determined by the data (pivot %d)",
+                                              pivot / NW, pivot % NW, pivot));
+    return fspi_diag_index(diag, pivot,
+                           fspi_diag_fail(diag, FSP_E_SINGULAR, 0,
+                                          cols_of_pivot == 'u' ? "cp row" : "cp column",
+                                          "control %s %d is not determined by the data",
+                                          cols_of_pivot == 'u' ? "row" : "column", pivot));
 }
 
 /* The basis on each knot span of the mask as cubic polynomials in (t - span start): the
@@ -496,15 +501,15 @@ fsp_result fsp_fit_grid(fsp_mask *mask, const fsp_scan *scan, const fsp_params *
         d = *desc;
     memset(&rep, 0, sizeof rep);
     if (((uintptr_t)work_bytes & 7u) != 0 || work_size < fsp_fit_workspace_size(scan))
-        return fsp_diag_fail(diag, FSP_E_BUFFER, 0, "work",
+        return fspi_diag_fail(diag, FSP_E_BUFFER, 0, "work",
                              "the workspace needs %zu bytes, 8-byte aligned",
                              fsp_fit_workspace_size(scan));
     if (params->rows != scan->rows || params->cols != scan->cols || scan->rows < 2 || scan->cols < 2)
-        return fsp_diag_fail(diag, FSP_E_RANGE, 0, "params",
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "params",
                              "parameters for %d x %d do not fit the %d x %d grid", params->rows,
                              params->cols, scan->rows, scan->cols);
     if (d.corrections < 0 || d.corrections > FSP_FIT_MAX_CORRECTIONS)
-        return fsp_diag_fail(diag, FSP_E_RANGE, 0, "corrections",
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "corrections",
                              "%d correction rounds: allowed 0..%d", d.corrections,
                              FSP_FIT_MAX_CORRECTIONS);
     layout(&wk, work_bytes, scan->rows, scan->cols);
@@ -513,19 +518,21 @@ fsp_result fsp_fit_grid(fsp_mask *mask, const fsp_scan *scan, const fsp_params *
         if (!scan->valid[i])
             complete = 0;
         if (d.weights && !(d.weights[i] >= 0.0f && isfinite(d.weights[i])))
-            return fsp_diag_fail(diag, FSP_E_RANGE, 0, "weight",
-                                 "weight of sample %d (row %d, col %d) is %g; weights must be finite and >= 0",
-                                 i, i / scan->cols, i % scan->cols, (double)d.weights[i]);
+            return fspi_diag_index(diag, i,
+                                   fspi_diag_fail(diag, FSP_E_RANGE, 0, "weight",
+                                                  "weight of sample %d (row %d, col %d) is %g; weights must be finite and >= 0",
+                                                  i, i / scan->cols, i % scan->cols, (double)d.weights[i]));
         if (!isfinite(params->uw[i][0]) || !isfinite(params->uw[i][1]))
-            return fsp_diag_fail(diag, FSP_E_NOT_FINITE, 0, "params",
-                                 "the parameter of sample %d is not finite", i);
+            return fspi_diag_index(diag, i,
+                                   fspi_diag_fail(diag, FSP_E_NOT_FINITE, 0, "params",
+                                                  "the parameter of sample %d is not finite", i));
         wk.uw[i][0] = params->uw[i][0];
         wk.uw[i][1] = params->uw[i][1];
     }
     {
         int separable_ok = params->separable && complete && !d.weights;
         if (d.path == FSP_FIT_SEPARABLE && !separable_ok)
-            return fsp_diag_fail(diag, FSP_E_UNSUPPORTED, 0, "path",
+            return fspi_diag_fail(diag, FSP_E_UNSUPPORTED, 0, "path",
                                  "the separable path needs a complete grid, separable parameters and no weights");
         rep.path = d.path == FSP_FIT_GENERAL || !separable_ok ? FSP_FIT_GENERAL : FSP_FIT_SEPARABLE;
     }

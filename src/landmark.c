@@ -26,26 +26,26 @@ void fsp_feature_cp(fsp_feature f, int *row, int *col)
 
 fsp_result fsp_landmarks_read(fsp_landmarks *lm, const char *buf, size_t len, fsp_diag *diag)
 {
-    fsp_text t;
+    fspi_text t;
     fsp_result r;
     fsp_landmarks tmp;
     int seen[FSP_FEATURE_COUNT] = { 0 }, f;
     assert(lm && (buf || len == 0));
-    fsp_text_init(&t, buf, len);
-    if ((r = fsp_text_header(&t, "facespline-landmarks", 1, diag)) != FSP_OK)
+    fspi_text_init(&t, buf, len);
+    if ((r = fspi_text_header(&t, "facespline-landmarks", 1, diag)) != FSP_OK)
         return r;
-    while (fsp_text_next_line(&t)) {
+    while (fspi_text_next_line(&t)) {
         char name[64]; /* for messages; other names may be of any length */
         const char *w;
         size_t n, k;
         fsp_real row, col;
-        fsp_text_word(&t, &w, &n); /* the line has content */
+        fspi_text_word(&t, &w, &n); /* the line has content */
         k = n < sizeof name - 1 ? n : sizeof name - 1;
         memcpy(name, w, k);
         name[k] = '\0';
-        if ((r = fsp_text_real(&t, &row, "row", diag)) != FSP_OK ||
-            (r = fsp_text_real(&t, &col, "col", diag)) != FSP_OK ||
-            (r = fsp_text_line_end(&t, name, diag)) != FSP_OK)
+        if ((r = fspi_text_real(&t, &row, "row", diag)) != FSP_OK ||
+            (r = fspi_text_real(&t, &col, "col", diag)) != FSP_OK ||
+            (r = fspi_text_line_end(&t, name, diag)) != FSP_OK)
             return r;
         for (f = 0; f < FSP_FEATURE_COUNT; f++)
             if (n == strlen(feature_names[f]) && memcmp(w, feature_names[f], n) == 0)
@@ -53,33 +53,35 @@ fsp_result fsp_landmarks_read(fsp_landmarks *lm, const char *buf, size_t len, fs
         if (f == FSP_FEATURE_COUNT)
             continue; /* other landmarks are allowed and ignored */
         if (seen[f])
-            return fsp_text_fail(&t, diag, FSP_E_DUPLICATE, name, "%s given twice (first on line %d)",
-                                 name, seen[f]);
+            return fspi_diag_index(diag, f,
+                                   fspi_text_fail(&t, diag, FSP_E_DUPLICATE, name,
+                                                  "%s given twice (first on line %d)", name, seen[f]));
         seen[f] = t.line;
         tmp.row[f] = row;
         tmp.col[f] = col;
     }
     for (f = 0; f < FSP_FEATURE_COUNT; f++)
         if (!seen[f])
-            return fsp_diag_fail(diag, FSP_E_MISSING, t.line, feature_names[f],
-                                 "the landmark %s is missing", feature_names[f]);
+            return fspi_diag_index(diag, f,
+                                   fspi_diag_fail(diag, FSP_E_MISSING, t.line, feature_names[f],
+                                                  "the landmark %s is missing", feature_names[f]));
     *lm = tmp;
     return FSP_OK;
 }
 
 fsp_result fsp_landmarks_write(const fsp_landmarks *lm, fsp_sink_fn sink, void *user)
 {
-    fsp_out o;
+    fspi_out o;
     int f;
-    fsp_out_init(&o, sink, user);
-    fsp_out_printf(&o, "facespline-landmarks 1\n# NAME ROW COL (fractional grid coordinates)\n");
+    fspi_out_init(&o, sink, user);
+    fspi_out_printf(&o, "facespline-landmarks 1\n# NAME ROW COL (fractional grid coordinates)\n");
     for (f = 0; f < FSP_FEATURE_COUNT; f++) {
-        fsp_out_printf(&o, "%s", feature_names[f]);
-        fsp_out_real(&o, lm->row[f]);
-        fsp_out_real(&o, lm->col[f]);
-        fsp_out_printf(&o, "\n");
+        fspi_out_printf(&o, "%s", feature_names[f]);
+        fspi_out_real(&o, lm->row[f]);
+        fspi_out_real(&o, lm->col[f]);
+        fspi_out_printf(&o, "\n");
     }
-    return fsp_out_finish(&o);
+    return fspi_out_finish(&o);
 }
 
 fsp_result fsp_landmarks_check(const fsp_landmarks *lm, int rows, int cols, fsp_diag *diag)
@@ -88,29 +90,30 @@ fsp_result fsp_landmarks_check(const fsp_landmarks *lm, int rows, int cols, fsp_
     for (f = 0; f < FSP_FEATURE_COUNT; f++)
         if (!(lm->row[f] > 0.0 && lm->row[f] < (fsp_real)(rows - 1) && lm->col[f] > 0.0 &&
               lm->col[f] < (fsp_real)(cols - 1)))
-            return fsp_diag_fail(diag, FSP_E_LANDMARKS, 0, feature_names[f],
-                                 "%s (%g, %g) is not strictly inside the %d x %d grid",
-                                 feature_names[f], lm->row[f], lm->col[f], rows, cols);
+            return fspi_diag_index(diag, f,
+                                   fspi_diag_fail(diag, FSP_E_LANDMARKS, 0, feature_names[f],
+                                                  "%s (%g, %g) is not strictly inside the %d x %d grid",
+                                                  feature_names[f], lm->row[f], lm->col[f], rows, cols));
     if (!(lm->col[FSP_RIGHT_EYE] < lm->col[FSP_LEFT_EYE]))
-        return fsp_diag_fail(diag, FSP_E_LANDMARKS, 0, "left_eye",
-                             "the right eye must be left of the left eye in the grid (smaller column)");
+        return fspi_diag_index(diag, FSP_LEFT_EYE, fspi_diag_fail(diag, FSP_E_LANDMARKS, 0, "left_eye",
+                             "the right eye must be left of the left eye in the grid (smaller column)"));
     if (!(lm->col[FSP_RIGHT_MOUTH] < lm->col[FSP_LEFT_MOUTH]))
-        return fsp_diag_fail(diag, FSP_E_LANDMARKS, 0, "left_mouth",
-                             "the right mouth corner must have a smaller column than the left");
+        return fspi_diag_index(diag, FSP_LEFT_MOUTH, fspi_diag_fail(diag, FSP_E_LANDMARKS, 0, "left_mouth",
+                             "the right mouth corner must have a smaller column than the left"));
     if (!(lm->row[FSP_RIGHT_EYE] < lm->row[FSP_RIGHT_MOUTH]))
-        return fsp_diag_fail(diag, FSP_E_LANDMARKS, 0, "right_mouth",
-                             "the right mouth corner must be below the right eye");
+        return fspi_diag_index(diag, FSP_RIGHT_MOUTH, fspi_diag_fail(diag, FSP_E_LANDMARKS, 0, "right_mouth",
+                             "the right mouth corner must be below the right eye"));
     if (!(lm->row[FSP_LEFT_EYE] < lm->row[FSP_LEFT_MOUTH]))
-        return fsp_diag_fail(diag, FSP_E_LANDMARKS, 0, "left_mouth",
-                             "the left mouth corner must be below the left eye");
+        return fspi_diag_index(diag, FSP_LEFT_MOUTH, fspi_diag_fail(diag, FSP_E_LANDMARKS, 0, "left_mouth",
+                             "the left mouth corner must be below the left eye"));
     if (!(lm->row[FSP_RIGHT_EYE] < lm->row[FSP_LEFT_MOUTH]) ||
         !(lm->row[FSP_LEFT_EYE] < lm->row[FSP_RIGHT_MOUTH]))
-        return fsp_diag_fail(diag, FSP_E_LANDMARKS, 0, "right_mouth",
-                             "both eyes must be above both mouth corners");
+        return fspi_diag_index(diag, FSP_RIGHT_MOUTH, fspi_diag_fail(diag, FSP_E_LANDMARKS, 0, "right_mouth",
+                             "both eyes must be above both mouth corners"));
     if (!(lm->col[FSP_RIGHT_EYE] < lm->col[FSP_LEFT_MOUTH]) ||
         !(lm->col[FSP_RIGHT_MOUTH] < lm->col[FSP_LEFT_EYE]))
-        return fsp_diag_fail(diag, FSP_E_LANDMARKS, 0, "left_eye",
-                             "the right features must have smaller columns than the left ones");
+        return fspi_diag_index(diag, FSP_LEFT_EYE, fspi_diag_fail(diag, FSP_E_LANDMARKS, 0, "left_eye",
+                             "the right features must have smaller columns than the left ones"));
     return FSP_OK;
 }
 

@@ -106,21 +106,21 @@ void fsp_mask_feature_points(const fsp_mask *mask, fsp_real p[FSP_FEATURE_COUNT]
 
 /* ---- facespline-mask 1 ---- */
 
-static fsp_result read_knots(fsp_text *t, const fsp_real *want, int n, const char *field,
+static fsp_result read_knots(fspi_text *t, const fsp_real *want, int n, const char *field,
                              fsp_diag *diag)
 {
     int i;
     fsp_result r;
     for (i = 0; i < n; i++) {
         fsp_real v;
-        if ((r = fsp_text_real(t, &v, field, diag)) != FSP_OK)
+        if ((r = fspi_text_real(t, &v, field, diag)) != FSP_OK)
             return r;
         if (v != want[i])
-            return fsp_text_fail(t, diag, FSP_E_UNSUPPORTED, field,
+            return fspi_text_fail(t, diag, FSP_E_UNSUPPORTED, field,
                                  "%s: knot %d is %g; only the canonical clamped uniform knots are supported",
                                  field, i, v);
     }
-    return fsp_text_line_end(t, field, diag);
+    return fspi_text_line_end(t, field, diag);
 }
 
 fsp_result fsp_mask_read(fsp_mask *mask, const char *buf, size_t len, fsp_diag *diag)
@@ -128,22 +128,22 @@ fsp_result fsp_mask_read(fsp_mask *mask, const char *buf, size_t len, fsp_diag *
     /* Parsed into a local copy and stored only when the whole file is good. */
     static const char *const required[4] = { "order", "size", "knots-u", "knots-w" };
     fsp_mask m;
-    fsp_text t;
+    fspi_text t;
     fsp_result r;
     int seen[4] = { 0 }, cps = 0, i;
     unsigned char have[FSP_MASK_ROWS][FSP_MASK_COLS];
     assert(mask && (buf || len == 0));
     memset(have, 0, sizeof have);
     fsp_mask_init(&m);
-    fsp_text_init(&t, buf, len);
-    if ((r = fsp_text_header(&t, "facespline-mask", 1, diag)) != FSP_OK)
+    fspi_text_init(&t, buf, len);
+    if ((r = fspi_text_header(&t, "facespline-mask", 1, diag)) != FSP_OK)
         return r;
-    while (fsp_text_next_line(&t)) {
+    while (fspi_text_next_line(&t)) {
         const char *w;
         size_t n;
         char kw[16];
         int k;
-        fsp_text_word(&t, &w, &n);
+        fspi_text_word(&t, &w, &n);
         if (memchr(w, '\0', n))
             n = 0; /* not a keyword: strcmp would stop at the NUL ("cp\0junk") */
         if (n >= sizeof kw)
@@ -156,18 +156,18 @@ fsp_result fsp_mask_read(fsp_mask *mask, const char *buf, size_t len, fsp_diag *
         if (k < 4) {
             int a, b;
             if (seen[k])
-                return fsp_text_fail(&t, diag, FSP_E_DUPLICATE, kw, "%s given twice", kw);
+                return fspi_text_fail(&t, diag, FSP_E_DUPLICATE, kw, "%s given twice", kw);
             seen[k] = t.line;
             if (k == 0 || k == 1) {
-                if ((r = fsp_text_count(&t, 1, 1000000, &a, kw, diag)) != FSP_OK ||
-                    (r = fsp_text_count(&t, 1, 1000000, &b, kw, diag)) != FSP_OK ||
-                    (r = fsp_text_line_end(&t, kw, diag)) != FSP_OK)
+                if ((r = fspi_text_count(&t, 1, 1000000, &a, kw, diag)) != FSP_OK ||
+                    (r = fspi_text_count(&t, 1, 1000000, &b, kw, diag)) != FSP_OK ||
+                    (r = fspi_text_line_end(&t, kw, diag)) != FSP_OK)
                     return r;
                 if (k == 0 && (a != FSP_MASK_ORDER || b != FSP_MASK_ORDER))
-                    return fsp_text_fail(&t, diag, FSP_E_UNSUPPORTED, kw,
+                    return fspi_text_fail(&t, diag, FSP_E_UNSUPPORTED, kw,
                                          "order %d %d: only the canonical order 4 4 is supported", a, b);
                 if (k == 1 && (a != FSP_MASK_ROWS || b != FSP_MASK_COLS))
-                    return fsp_text_fail(&t, diag, FSP_E_UNSUPPORTED, kw,
+                    return fspi_text_fail(&t, diag, FSP_E_UNSUPPORTED, kw,
                                          "size %d %d: only the canonical 13 x 16 net is supported", a, b);
             } else if ((r = read_knots(&t, k == 2 ? knots_u : knots_w,
                                        k == 2 ? FSP_MASK_KNOTS_U : FSP_MASK_KNOTS_W, kw, diag)) != FSP_OK) {
@@ -176,17 +176,18 @@ fsp_result fsp_mask_read(fsp_mask *mask, const char *buf, size_t len, fsp_diag *
         } else if (!strcmp(kw, "cp")) {
             int row, col;
             fsp_real v[FSP_MASK_DIM];
-            if ((r = fsp_text_int(&t, 0, FSP_MASK_ROWS - 1, &row, "cp", diag)) != FSP_OK ||
-                (r = fsp_text_int(&t, 0, FSP_MASK_COLS - 1, &col, "cp", diag)) != FSP_OK)
+            if ((r = fspi_text_int(&t, 0, FSP_MASK_ROWS - 1, &row, "cp", diag)) != FSP_OK ||
+                (r = fspi_text_int(&t, 0, FSP_MASK_COLS - 1, &col, "cp", diag)) != FSP_OK)
                 return r;
             for (i = 0; i < FSP_MASK_DIM; i++)
-                if ((r = fsp_text_real(&t, &v[i], "cp", diag)) != FSP_OK)
+                if ((r = fspi_text_real(&t, &v[i], "cp", diag)) != FSP_OK)
                     return r;
-            if ((r = fsp_text_line_end(&t, "cp", diag)) != FSP_OK)
+            if ((r = fspi_text_line_end(&t, "cp", diag)) != FSP_OK)
                 return r;
             if (have[row][col])
-                return fsp_text_fail(&t, diag, FSP_E_DUPLICATE, "cp",
-                                     "control point (%d, %d) given twice", row, col);
+                return fspi_diag_index(diag, row * FSP_MASK_COLS + col,
+                                       fspi_text_fail(&t, diag, FSP_E_DUPLICATE, "cp",
+                                                      "control point (%d, %d) given twice", row, col));
             have[row][col] = 1;
             memcpy(m.cp[row][col], v, sizeof v);
             cps++;
@@ -194,30 +195,30 @@ fsp_result fsp_mask_read(fsp_mask *mask, const char *buf, size_t len, fsp_diag *
             fsp_trim *tr;
             int np, j;
             if (m.ntrims >= FSP_TRIM_MAX)
-                return fsp_text_fail(&t, diag, FSP_E_TOO_LARGE, "trim",
+                return fspi_text_fail(&t, diag, FSP_E_TOO_LARGE, "trim",
                                      "more than %d trims", FSP_TRIM_MAX);
             tr = &m.trims[m.ntrims];
-            if ((r = fsp_text_name(&t, tr->name, sizeof tr->name, "trim", diag)) != FSP_OK)
+            if ((r = fspi_text_name(&t, tr->name, sizeof tr->name, "trim", diag)) != FSP_OK)
                 return r;
             for (j = 0; j < m.ntrims; j++)
                 if (!strcmp(m.trims[j].name, tr->name))
-                    return fsp_text_fail(&t, diag, FSP_E_DUPLICATE, "trim",
+                    return fspi_text_fail(&t, diag, FSP_E_DUPLICATE, "trim",
                                          "trim '%s' given twice", tr->name);
-            if ((r = fsp_text_count(&t, 3, FSP_TRIM_MAX_POINTS, &np, "trim", diag)) != FSP_OK)
+            if ((r = fspi_text_count(&t, 3, FSP_TRIM_MAX_POINTS, &np, "trim", diag)) != FSP_OK)
                 return r;
-            if ((r = fsp_text_line_end(&t, "trim", diag)) != FSP_OK)
+            if ((r = fspi_text_line_end(&t, "trim", diag)) != FSP_OK)
                 return r;
             for (j = 0; j < np; j++) {
-                if (!fsp_text_next_line(&t))
-                    return fsp_diag_fail(diag, FSP_E_TRUNCATED, t.line + 1, "trim",
+                if (!fspi_text_next_line(&t))
+                    return fspi_diag_fail(diag, FSP_E_TRUNCATED, t.line + 1, "trim",
                                          "trim '%s' ends after %d of %d points", tr->name, j, np);
-                if ((r = fsp_text_real(&t, &tr->uw[j][0], "trim u", diag)) != FSP_OK ||
-                    (r = fsp_text_real(&t, &tr->uw[j][1], "trim w", diag)) != FSP_OK ||
-                    (r = fsp_text_line_end(&t, "trim", diag)) != FSP_OK)
+                if ((r = fspi_text_real(&t, &tr->uw[j][0], "trim u", diag)) != FSP_OK ||
+                    (r = fspi_text_real(&t, &tr->uw[j][1], "trim w", diag)) != FSP_OK ||
+                    (r = fspi_text_line_end(&t, "trim", diag)) != FSP_OK)
                     return r;
                 if (tr->uw[j][0] < 0 || tr->uw[j][0] > FSP_MASK_UMAX || tr->uw[j][1] < 0 ||
                     tr->uw[j][1] > FSP_MASK_WMAX)
-                    return fsp_text_fail(&t, diag, FSP_E_RANGE, "trim",
+                    return fspi_text_fail(&t, diag, FSP_E_RANGE, "trim",
                                          "trim point (%g, %g) is outside the domain [0,10] x [0,13]",
                                          tr->uw[j][0], tr->uw[j][1]);
             }
@@ -225,27 +226,28 @@ fsp_result fsp_mask_read(fsp_mask *mask, const char *buf, size_t len, fsp_diag *
             m.ntrims++;
         } else if (!strcmp(kw, "texture")) {
             if (m.texture[0])
-                return fsp_text_fail(&t, diag, FSP_E_DUPLICATE, "texture", "texture given twice");
-            if ((r = fsp_text_name(&t, m.texture, sizeof m.texture, "texture", diag)) != FSP_OK ||
-                (r = fsp_text_line_end(&t, "texture", diag)) != FSP_OK)
+                return fspi_text_fail(&t, diag, FSP_E_DUPLICATE, "texture", "texture given twice");
+            if ((r = fspi_text_name(&t, m.texture, sizeof m.texture, "texture", diag)) != FSP_OK ||
+                (r = fspi_text_line_end(&t, "texture", diag)) != FSP_OK)
                 return r;
         } else {
             t.lp = w;
-            return fsp_text_fail(&t, diag, FSP_E_SYNTAX, kw, "unknown entry '%s'", t.word);
+            return fspi_text_fail(&t, diag, FSP_E_SYNTAX, kw, "unknown entry '%s'", t.word);
         }
     }
     for (i = 0; i < 4; i++)
         if (!seen[i])
-            return fsp_diag_fail(diag, FSP_E_MISSING, t.line, required[i], "no '%s' line",
+            return fspi_diag_fail(diag, FSP_E_MISSING, t.line, required[i], "no '%s' line",
                                  required[i]);
     if (cps != FSP_MASK_CPS) {
         int row, col;
         for (row = 0; row < FSP_MASK_ROWS; row++)
             for (col = 0; col < FSP_MASK_COLS; col++)
                 if (!have[row][col])
-                    return fsp_diag_fail(diag, FSP_E_MISSING, t.line, "cp",
-                                         "control point (%d, %d) is missing (%d of %d given)",
-                                         row, col, cps, FSP_MASK_CPS);
+                    return fspi_diag_index(diag, row * FSP_MASK_COLS + col,
+                                           fspi_diag_fail(diag, FSP_E_MISSING, t.line, "cp",
+                                                          "control point (%d, %d) is missing (%d of %d given)",
+                                                          row, col, cps, FSP_MASK_CPS));
     }
     *mask = m;
     return FSP_OK;
@@ -253,36 +255,36 @@ fsp_result fsp_mask_read(fsp_mask *mask, const char *buf, size_t len, fsp_diag *
 
 fsp_result fsp_mask_write(const fsp_mask *mask, fsp_sink_fn sink, void *user)
 {
-    fsp_out o;
+    fspi_out o;
     int r, c, i, k;
-    fsp_out_init(&o, sink, user);
-    fsp_out_printf(&o, "facespline-mask 1\norder %d %d\nsize %d %d            # rows, columns\nknots-u",
+    fspi_out_init(&o, sink, user);
+    fspi_out_printf(&o, "facespline-mask 1\norder %d %d\nsize %d %d            # rows, columns\nknots-u",
                    FSP_MASK_ORDER, FSP_MASK_ORDER, FSP_MASK_ROWS, FSP_MASK_COLS);
     for (i = 0; i < FSP_MASK_KNOTS_U; i++)
-        fsp_out_printf(&o, " %g", knots_u[i]);
-    fsp_out_printf(&o, "\nknots-w");
+        fspi_out_printf(&o, " %g", knots_u[i]);
+    fspi_out_printf(&o, "\nknots-w");
     for (i = 0; i < FSP_MASK_KNOTS_W; i++)
-        fsp_out_printf(&o, " %g", knots_w[i]);
-    fsp_out_printf(&o, "\n# cp ROW COL X Y Z S T\n");
+        fspi_out_printf(&o, " %g", knots_w[i]);
+    fspi_out_printf(&o, "\n# cp ROW COL X Y Z S T\n");
     for (r = 0; r < FSP_MASK_ROWS; r++)
         for (c = 0; c < FSP_MASK_COLS; c++) {
-            fsp_out_printf(&o, "cp %d %d", r, c);
+            fspi_out_printf(&o, "cp %d %d", r, c);
             for (i = 0; i < FSP_MASK_DIM; i++)
-                fsp_out_real(&o, mask->cp[r][c][i]);
-            fsp_out_printf(&o, "\n");
+                fspi_out_real(&o, mask->cp[r][c][i]);
+            fspi_out_printf(&o, "\n");
         }
     for (k = 0; k < mask->ntrims; k++) {
         const fsp_trim *t = &mask->trims[k];
-        fsp_out_printf(&o, "trim %s %d\n", t->name, t->n);
+        fspi_out_printf(&o, "trim %s %d\n", t->name, t->n);
         for (i = 0; i < t->n; i++) {
-            fsp_out_real(&o, t->uw[i][0]);
-            fsp_out_real(&o, t->uw[i][1]);
-            fsp_out_printf(&o, "\n");
+            fspi_out_real(&o, t->uw[i][0]);
+            fspi_out_real(&o, t->uw[i][1]);
+            fspi_out_printf(&o, "\n");
         }
     }
     if (mask->texture[0])
-        fsp_out_printf(&o, "texture %s\n", mask->texture);
-    return fsp_out_finish(&o);
+        fspi_out_printf(&o, "texture %s\n", mask->texture);
+    return fspi_out_finish(&o);
 }
 
 /* ---- tessellation ---- */

@@ -24,11 +24,11 @@ typedef struct reader {
 } reader;
 
 /* Records one corner of the face being read (face number rd->nf). */
-static fsp_result add_corner(reader *rd, fsp_text *t, int line, long v, fsp_diag *diag)
+static fsp_result add_corner(reader *rd, fspi_text *t, int line, long v, fsp_diag *diag)
 {
     fsp_mesh *m = rd->m;
     if (rd->ni >= FSP_MESH_MAX_INDICES)
-        return fsp_text_fail(t, diag, FSP_E_TOO_LARGE, "face", "more than %d face indices",
+        return fspi_text_fail(t, diag, FSP_E_TOO_LARGE, "face", "more than %d face indices",
                              FSP_MESH_MAX_INDICES);
     if (rd->store && m->face_start && rd->ni < m->max_indices && rd->nf < m->max_faces) {
         m->face_vertices[rd->ni] = (int)v;
@@ -50,10 +50,10 @@ static void end_face(reader *rd)
     }
 }
 
-static fsp_result add_vertex(reader *rd, fsp_text *t, const fsp_real p[3], fsp_diag *diag)
+static fsp_result add_vertex(reader *rd, fspi_text *t, const fsp_real p[3], fsp_diag *diag)
 {
     if (rd->nv >= FSP_MESH_MAX_VERTICES || (rd->store && rd->nv >= rd->m->max_vertices))
-        return fsp_text_fail(t, diag, rd->store ? FSP_E_BUFFER : FSP_E_TOO_LARGE, "vertex",
+        return fspi_text_fail(t, diag, rd->store ? FSP_E_BUFFER : FSP_E_TOO_LARGE, "vertex",
                              "more than %d vertices", rd->store ? rd->m->max_vertices : FSP_MESH_MAX_VERTICES);
     if (rd->store)
         memcpy(rd->m->positions[rd->nv], p, sizeof(fsp_real) * 3);
@@ -61,11 +61,11 @@ static fsp_result add_vertex(reader *rd, fsp_text *t, const fsp_real p[3], fsp_d
     return FSP_OK;
 }
 
-static fsp_result add_triangle(reader *rd, fsp_text *t, uint32_t a, uint32_t b, uint32_t c,
+static fsp_result add_triangle(reader *rd, fspi_text *t, uint32_t a, uint32_t b, uint32_t c,
                                fsp_diag *diag)
 {
     if (rd->nt >= FSP_MESH_MAX_TRIANGLES || (rd->store && rd->m->triangles && rd->nt >= rd->m->max_triangles))
-        return fsp_text_fail(t, diag, rd->store ? FSP_E_BUFFER : FSP_E_TOO_LARGE, "face",
+        return fspi_text_fail(t, diag, rd->store ? FSP_E_BUFFER : FSP_E_TOO_LARGE, "face",
                              "more than %d triangles", rd->store ? rd->m->max_triangles : FSP_MESH_MAX_TRIANGLES);
     if (rd->store && rd->m->triangles) {
         rd->m->triangles[rd->nt][0] = a;
@@ -111,7 +111,7 @@ static fsp_result read_two_pass(fsp_mesh *mesh, const char *buf, size_t len, fsp
         return r;
     if (mesh->positions) {
         if (!fits(mesh, &rd))
-            return fsp_diag_fail(diag, FSP_E_BUFFER, 0, "mesh",
+            return fspi_diag_fail(diag, FSP_E_BUFFER, 0, "mesh",
                                  "the mesh has %d vertices, %d triangles, %d faces and %d texture coordinates",
                                  rd.nv, rd.nt, rd.nf, rd.nvt);
         memset(&rd, 0, sizeof rd);
@@ -127,7 +127,7 @@ static fsp_result read_two_pass(fsp_mesh *mesh, const char *buf, size_t len, fsp
 /* ---- OBJ ---- */
 
 /* Parses one face corner "A", "A/T", "A//N", "A/T/N" into 0-based v and vt (-1: none). */
-static fsp_result obj_corner(fsp_text *t, const char *w, size_t n, int nv, int nvt, long *v,
+static fsp_result obj_corner(fspi_text *t, const char *w, size_t n, int nv, int nvt, long *v,
                              long *vt, fsp_diag *diag)
 {
     long idx[3] = { 0, 0, 0 };
@@ -142,7 +142,7 @@ static fsp_result obj_corner(fsp_text *t, const char *w, size_t n, int nv, int n
         }
         while (i < n && w[i] >= '0' && w[i] <= '9') {
             if (x > 100000000L)
-                return fsp_text_fail(t, diag, FSP_E_RANGE, "face", "face index '%s' is too large", t->word);
+                return fspi_text_fail(t, diag, FSP_E_RANGE, "face", "face index '%s' is too large", t->word);
             x = x * 10 + (w[i] - '0');
             i++;
             digits++;
@@ -151,26 +151,26 @@ static fsp_result obj_corner(fsp_text *t, const char *w, size_t n, int nv, int n
             idx[part] = neg ? -x : x;
             have[part] = 1;
         } else if (neg || part == 0) {
-            return fsp_text_fail(t, diag, FSP_E_SYNTAX, "face", "bad face corner '%s'", t->word);
+            return fspi_text_fail(t, diag, FSP_E_SYNTAX, "face", "bad face corner '%s'", t->word);
         }
         if (i == n)
             break;
         if (w[i] != '/')
-            return fsp_text_fail(t, diag, FSP_E_SYNTAX, "face", "bad face corner '%s'", t->word);
+            return fspi_text_fail(t, diag, FSP_E_SYNTAX, "face", "bad face corner '%s'", t->word);
         i++;
         part++;
     }
     if (i != n || part > 2)
-        return fsp_text_fail(t, diag, FSP_E_SYNTAX, "face", "bad face corner '%s'", t->word);
+        return fspi_text_fail(t, diag, FSP_E_SYNTAX, "face", "bad face corner '%s'", t->word);
     *v = idx[0] > 0 ? idx[0] - 1 : nv + idx[0];
     if (idx[0] == 0 || *v < 0 || *v >= nv)
-        return fsp_text_fail(t, diag, FSP_E_RANGE, "face",
+        return fspi_text_fail(t, diag, FSP_E_RANGE, "face",
                              "vertex index %ld is outside 1..%d", idx[0], nv);
     *vt = -1;
     if (have[1]) {
         *vt = idx[1] > 0 ? idx[1] - 1 : nvt + idx[1];
         if (idx[1] == 0 || *vt < 0 || *vt >= nvt)
-            return fsp_text_fail(t, diag, FSP_E_RANGE, "face",
+            return fspi_text_fail(t, diag, FSP_E_RANGE, "face",
                                  "texture index %ld is outside 1..%d", idx[1], nvt);
     }
     return FSP_OK;
@@ -178,32 +178,32 @@ static fsp_result obj_corner(fsp_text *t, const char *w, size_t n, int nv, int n
 
 static fsp_result obj_pass(reader *rd, const char *buf, size_t len, fsp_diag *diag)
 {
-    fsp_text t;
+    fspi_text t;
     fsp_result r;
-    fsp_text_init(&t, buf, len);
-    while (fsp_text_next_line(&t)) {
+    fspi_text_init(&t, buf, len);
+    while (fspi_text_next_line(&t)) {
         const char *w;
         size_t n;
-        fsp_text_word(&t, &w, &n);
+        fspi_text_word(&t, &w, &n);
         if (word_is(w, n, "v")) {
             fsp_real p[6];
             int k = 0;
-            while (k < 6 && !fsp_text_line_done(&t))
-                if ((r = fsp_text_real(&t, &p[k++], "v", diag)) != FSP_OK)
+            while (k < 6 && !fspi_text_line_done(&t))
+                if ((r = fspi_text_real(&t, &p[k++], "v", diag)) != FSP_OK)
                     return r;
-            if ((r = fsp_text_line_end(&t, "v", diag)) != FSP_OK)
+            if ((r = fspi_text_line_end(&t, "v", diag)) != FSP_OK)
                 return r;
             if (k != 3 && k != 4 && k != 6)
-                return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "v",
+                return fspi_text_fail(&t, diag, FSP_E_SYNTAX, "v",
                                      "v: expected x y z [w] or x y z r g b, got %d values", k);
             if (k == 6) {
                 int c;
                 for (c = 3; c < 6; c++)
                     if (p[c] < 0 || p[c] > 1)
-                        return fsp_text_fail(&t, diag, FSP_E_RANGE, "v",
+                        return fspi_text_fail(&t, diag, FSP_E_RANGE, "v",
                                              "v: colour %g is outside 0..1", p[c]);
                 if (rd->nv > 0 && !rd->has_col)
-                    return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "v",
+                    return fspi_text_fail(&t, diag, FSP_E_SYNTAX, "v",
                                          "v: a colour where earlier vertices have none");
                 rd->has_col = 1;
                 if (rd->store && rd->m->colors && rd->nv < rd->m->max_vertices) {
@@ -212,7 +212,7 @@ static fsp_result obj_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
                     rd->m->colors[rd->nv][2] = (float)p[5];
                 }
             } else if (rd->has_col) {
-                return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "v",
+                return fspi_text_fail(&t, diag, FSP_E_SYNTAX, "v",
                                      "v: no colour where earlier vertices have one");
             }
             if (rd->store && rd->m->texcoords && rd->nv < rd->m->max_vertices)
@@ -222,16 +222,16 @@ static fsp_result obj_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
         } else if (word_is(w, n, "vt")) {
             fsp_real p[3] = { 0, 0, 0 };
             int k = 0;
-            while (k < 3 && !fsp_text_line_done(&t))
-                if ((r = fsp_text_real(&t, &p[k++], "vt", diag)) != FSP_OK)
+            while (k < 3 && !fspi_text_line_done(&t))
+                if ((r = fspi_text_real(&t, &p[k++], "vt", diag)) != FSP_OK)
                     return r;
             if (k == 0)
-                return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "vt", "vt: expected u [v [w]]");
-            if ((r = fsp_text_line_end(&t, "vt", diag)) != FSP_OK)
+                return fspi_text_fail(&t, diag, FSP_E_SYNTAX, "vt", "vt: expected u [v [w]]");
+            if ((r = fspi_text_line_end(&t, "vt", diag)) != FSP_OK)
                 return r;
             if (rd->nvt >= FSP_MESH_MAX_VERTICES ||
                 (rd->store && rd->m->vt && rd->nvt >= rd->m->max_vt))
-                return fsp_text_fail(&t, diag, FSP_E_TOO_LARGE, "vt", "too many texture coordinates");
+                return fspi_text_fail(&t, diag, FSP_E_TOO_LARGE, "vt", "too many texture coordinates");
             if (rd->store && rd->m->vt) {
                 rd->m->vt[rd->nvt][0] = p[0];
                 rd->m->vt[rd->nvt][1] = p[1];
@@ -240,7 +240,7 @@ static fsp_result obj_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
         } else if (word_is(w, n, "f")) {
             long first = -1, prev = -1, v = -1, vt = -1;
             int corners = 0;
-            while (fsp_text_word(&t, &w, &n)) {
+            while (fspi_text_word(&t, &w, &n)) {
                 if ((r = obj_corner(&t, w, n, rd->nv, rd->nvt, &v, &vt, diag)) != FSP_OK)
                     return r;
                 if (vt >= 0) {
@@ -259,7 +259,7 @@ static fsp_result obj_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
                 corners++;
             }
             if (corners < 3)
-                return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "face",
+                return fspi_text_fail(&t, diag, FSP_E_SYNTAX, "face",
                                      "f: a face needs at least 3 corners, got %d", corners);
             end_face(rd);
         } else if (word_is(w, n, "vn") || word_is(w, n, "vp") || word_is(w, n, "o") ||
@@ -268,12 +268,12 @@ static fsp_result obj_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
             continue;
         } else {
             t.lp = w;
-            return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "statement", "unknown OBJ statement '%s'",
+            return fspi_text_fail(&t, diag, FSP_E_SYNTAX, "statement", "unknown OBJ statement '%s'",
                                  t.word);
         }
     }
     if (rd->nv == 0 || rd->nt == 0)
-        return fsp_diag_fail(diag, rd->nv ? FSP_E_MISSING : FSP_E_TRUNCATED, t.line,
+        return fspi_diag_fail(diag, rd->nv ? FSP_E_MISSING : FSP_E_TRUNCATED, t.line,
                              rd->nv ? "face" : "v", "the file has no %s", rd->nv ? "face" : "vertex");
     return FSP_OK;
 }
@@ -286,33 +286,33 @@ fsp_result fsp_mesh_read_obj(fsp_mesh *mesh, const char *buf, size_t len, fsp_di
 /* ---- VTK legacy ASCII ---- */
 
 /* Moves to the next word, across lines; 0 at the end of the input. */
-static int vtk_more(fsp_text *t)
+static int vtk_more(fspi_text *t)
 {
-    while (fsp_text_line_done(t))
-        if (!fsp_text_next_line(t))
+    while (fspi_text_line_done(t))
+        if (!fspi_text_next_line(t))
             return 0;
     return 1;
 }
 
-static fsp_result vtk_real(fsp_text *t, fsp_real *v, const char *field, fsp_diag *diag)
+static fsp_result vtk_real(fspi_text *t, fsp_real *v, const char *field, fsp_diag *diag)
 {
     if (!vtk_more(t))
-        return fsp_diag_fail(diag, FSP_E_TRUNCATED, t->line, field, "%s: input ends early", field);
-    return fsp_text_real(t, v, field, diag);
+        return fspi_diag_fail(diag, FSP_E_TRUNCATED, t->line, field, "%s: input ends early", field);
+    return fspi_text_real(t, v, field, diag);
 }
 
-static fsp_result vtk_int(fsp_text *t, long hi, int *v, const char *field, fsp_diag *diag)
+static fsp_result vtk_int(fspi_text *t, long hi, int *v, const char *field, fsp_diag *diag)
 {
     if (!vtk_more(t))
-        return fsp_diag_fail(diag, FSP_E_TRUNCATED, t->line, field, "%s: input ends early", field);
-    return fsp_text_int(t, 0, hi, v, field, diag);
+        return fspi_diag_fail(diag, FSP_E_TRUNCATED, t->line, field, "%s: input ends early", field);
+    return fspi_text_int(t, 0, hi, v, field, diag);
 }
 
-static fsp_result vtk_word(fsp_text *t, const char **w, size_t *n, const char *field, fsp_diag *diag)
+static fsp_result vtk_word(fspi_text *t, const char **w, size_t *n, const char *field, fsp_diag *diag)
 {
     if (!vtk_more(t))
-        return fsp_diag_fail(diag, FSP_E_TRUNCATED, t->line, field, "%s: input ends early", field);
-    fsp_text_word(t, w, n);
+        return fspi_diag_fail(diag, FSP_E_TRUNCATED, t->line, field, "%s: input ends early", field);
+    fspi_text_word(t, w, n);
     return FSP_OK;
 }
 
@@ -329,7 +329,7 @@ static int vtk_numeric_type(const char *w, size_t n)
 }
 
 /* Reads `count` numbers; keeps the first `keep` of every `stride` into out[i][..] when out. */
-static fsp_result vtk_values(fsp_text *t, long count, int stride, int keep, fsp_real *out,
+static fsp_result vtk_values(fspi_text *t, long count, int stride, int keep, fsp_real *out,
                              int out_stride, const char *field, fsp_diag *diag)
 {
     long i;
@@ -347,7 +347,7 @@ static fsp_result vtk_values(fsp_text *t, long count, int stride, int keep, fsp_
 static fsp_result vtk_pass(reader *rd, const char *buf, size_t len, fsp_diag *diag)
 {
     static const char magic[] = "# vtk DataFile Version ";
-    fsp_text t;
+    fspi_text t;
     fsp_result r;
     const char *w, *p = buf, *end = buf + len, *nl;
     size_t n;
@@ -355,50 +355,50 @@ static fsp_result vtk_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
 
     /* Line 1 (the magic, which begins with '#') and line 2 (a free title) are read raw. */
     if (len == 0)
-        return fsp_diag_fail(diag, FSP_E_TRUNCATED, 1, "magic", "empty input");
+        return fspi_diag_fail(diag, FSP_E_TRUNCATED, 1, "magic", "empty input");
     if (len < sizeof magic - 1 || memcmp(buf, magic, sizeof magic - 1) != 0)
-        return fsp_diag_fail(diag, FSP_E_MAGIC, 1, "magic", "expected '# vtk DataFile Version'");
+        return fspi_diag_fail(diag, FSP_E_MAGIC, 1, "magic", "expected '# vtk DataFile Version'");
     nl = memchr(p, '\n', len);
     {
         const char *v = buf + sizeof magic - 1;
         if (!nl || !(v < nl && v[0] >= '1' && v[0] <= '5' && v + 1 < nl && v[1] == '.'))
-            return fsp_diag_fail(diag, nl ? FSP_E_VERSION : FSP_E_TRUNCATED, 1, "version",
+            return fspi_diag_fail(diag, nl ? FSP_E_VERSION : FSP_E_TRUNCATED, 1, "version",
                                  "expected a version 1.0 to 5.x");
     }
     p = nl + 1;
     nl = memchr(p, '\n', (size_t)(end - p));
     if (!nl)
-        return fsp_diag_fail(diag, FSP_E_TRUNCATED, 2, "title", "input ends in the title line");
+        return fspi_diag_fail(diag, FSP_E_TRUNCATED, 2, "title", "input ends in the title line");
     p = nl + 1;
-    fsp_text_init(&t, p, (size_t)(end - p));
+    fspi_text_init(&t, p, (size_t)(end - p));
     t.line = 2;
     if ((r = vtk_word(&t, &w, &n, "format", diag)) != FSP_OK)
         return r;
     if (word_is(w, n, "BINARY"))
-        return fsp_text_fail(&t, diag, FSP_E_UNSUPPORTED, "format", "BINARY VTK files are not supported");
+        return fspi_text_fail(&t, diag, FSP_E_UNSUPPORTED, "format", "BINARY VTK files are not supported");
     if (!word_is(w, n, "ASCII"))
-        return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "format", "expected ASCII, got '%s'", t.word);
+        return fspi_text_fail(&t, diag, FSP_E_SYNTAX, "format", "expected ASCII, got '%s'", t.word);
     if ((r = vtk_word(&t, &w, &n, "DATASET", diag)) != FSP_OK)
         return r;
     if (!word_is(w, n, "DATASET"))
-        return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "DATASET", "expected DATASET, got '%s'", t.word);
+        return fspi_text_fail(&t, diag, FSP_E_SYNTAX, "DATASET", "expected DATASET, got '%s'", t.word);
     if ((r = vtk_word(&t, &w, &n, "DATASET", diag)) != FSP_OK)
         return r;
     if (!word_is(w, n, "POLYDATA"))
-        return fsp_text_fail(&t, diag, FSP_E_UNSUPPORTED, "DATASET",
+        return fspi_text_fail(&t, diag, FSP_E_UNSUPPORTED, "DATASET",
                              "only POLYDATA is supported, got '%s'", t.word);
 
     while (vtk_more(&t)) {
-        fsp_text_word(&t, &w, &n);
+        fspi_text_word(&t, &w, &n);
         if (word_is(w, n, "POINTS")) {
             if (npoints >= 0)
-                return fsp_text_fail(&t, diag, FSP_E_DUPLICATE, "POINTS", "POINTS given twice");
+                return fspi_text_fail(&t, diag, FSP_E_DUPLICATE, "POINTS", "POINTS given twice");
             if ((r = vtk_int(&t, FSP_MESH_MAX_VERTICES, &npoints, "POINTS", diag)) != FSP_OK)
                 return r == FSP_E_RANGE ? FSP_E_TOO_LARGE : r;
             if ((r = vtk_word(&t, &w, &n, "POINTS", diag)) != FSP_OK)
                 return r;
             if (!vtk_numeric_type(w, n))
-                return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "POINTS", "unknown type '%s'", t.word);
+                return fspi_text_fail(&t, diag, FSP_E_SYNTAX, "POINTS", "unknown type '%s'", t.word);
             for (k = 0; k < npoints; k++) {
                 fsp_real q[3];
                 int c;
@@ -422,16 +422,16 @@ static fsp_result vtk_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
                     return r;
                 used += cnt + 1;
                 if (used > size)
-                    return fsp_text_fail(&t, diag, FSP_E_SYNTAX, kw,
+                    return fspi_text_fail(&t, diag, FSP_E_SYNTAX, kw,
                                          "%s: cells use more than the %d values given", kw, size);
                 if (polys && cnt < 3)
-                    return fsp_text_fail(&t, diag, FSP_E_SYNTAX, kw, "a polygon needs 3 points, got %d", cnt);
+                    return fspi_text_fail(&t, diag, FSP_E_SYNTAX, kw, "a polygon needs 3 points, got %d", cnt);
                 for (j = 0; j < cnt; j++) {
                     int v;
                     if ((r = vtk_int(&t, 0x7fffffffL, &v, kw, diag)) != FSP_OK)
                         return r;
                     if (v >= rd->nv)
-                        return fsp_text_fail(&t, diag, FSP_E_RANGE, kw,
+                        return fspi_text_fail(&t, diag, FSP_E_RANGE, kw,
                                              "point index %d is outside 0..%d", v, rd->nv - 1);
                     if (!polys)
                         continue;
@@ -448,18 +448,18 @@ static fsp_result vtk_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
                     end_face(rd);
             }
             if (used != size)
-                return fsp_text_fail(&t, diag, FSP_E_SYNTAX, kw,
+                return fspi_text_fail(&t, diag, FSP_E_SYNTAX, kw,
                                      "%s: cells use %d values, the header says %d", kw, used, size);
             ncells += cells;
         } else if (word_is(w, n, "TRIANGLE_STRIPS") || word_is(w, n, "FIELD") || word_is(w, n, "METADATA")) {
-            return fsp_text_fail(&t, diag, FSP_E_UNSUPPORTED, "section", "'%s' is not supported", t.word);
+            return fspi_text_fail(&t, diag, FSP_E_UNSUPPORTED, "section", "'%s' is not supported", t.word);
         } else if (word_is(w, n, "POINT_DATA") || word_is(w, n, "CELL_DATA")) {
             in_points = word_is(w, n, "POINT_DATA");
             in_data = 1;
             if ((r = vtk_int(&t, 0x7fffffffL, &attr_n, in_points ? "POINT_DATA" : "CELL_DATA", diag)) != FSP_OK)
                 return r;
             if (attr_n != (in_points ? rd->nv : ncells))
-                return fsp_text_fail(&t, diag, FSP_E_RANGE, in_points ? "POINT_DATA" : "CELL_DATA",
+                return fspi_text_fail(&t, diag, FSP_E_RANGE, in_points ? "POINT_DATA" : "CELL_DATA",
                                      "%d values for %d %s", attr_n, in_points ? rd->nv : ncells,
                                      in_points ? "points" : "cells");
         } else if (word_is(w, n, "SCALARS") || word_is(w, n, "COLOR_SCALARS") ||
@@ -473,7 +473,7 @@ static fsp_result vtk_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
             memcpy(kw, w, n);
             kw[n] = '\0';
             if (!in_data)
-                return fsp_text_fail(&t, diag, FSP_E_SYNTAX, kw, "%s outside POINT_DATA or CELL_DATA", kw);
+                return fspi_text_fail(&t, diag, FSP_E_SYNTAX, kw, "%s outside POINT_DATA or CELL_DATA", kw);
             if ((r = vtk_word(&t, &w, &n, kw, diag)) != FSP_OK) /* the attribute's name */
                 return r;
             if (color || tc) {
@@ -484,25 +484,25 @@ static fsp_result vtk_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
                 if ((r = vtk_word(&t, &w, &n, kw, diag)) != FSP_OK)
                     return r;
                 if (!vtk_numeric_type(w, n))
-                    return fsp_text_fail(&t, diag, FSP_E_SYNTAX, kw, "unknown type '%s'", t.word);
+                    return fspi_text_fail(&t, diag, FSP_E_SYNTAX, kw, "unknown type '%s'", t.word);
             }
             if (scal) {
-                fsp_text save = t;
+                fspi_text save = t;
                 comps = 1;
-                if (vtk_more(&t) && !fsp_text_accept(&t, "LOOKUP_TABLE")) {
+                if (vtk_more(&t) && !fspi_text_accept(&t, "LOOKUP_TABLE")) {
                     if ((r = vtk_int(&t, 4, &comps, kw, diag)) != FSP_OK)
                         return r;
                     save = t;
                 } else {
                     t = save;
                 }
-                if (!vtk_more(&t) || !fsp_text_accept(&t, "LOOKUP_TABLE"))
-                    return fsp_text_fail(&t, diag, FSP_E_SYNTAX, kw, "SCALARS: expected LOOKUP_TABLE");
+                if (!vtk_more(&t) || !fspi_text_accept(&t, "LOOKUP_TABLE"))
+                    return fspi_text_fail(&t, diag, FSP_E_SYNTAX, kw, "SCALARS: expected LOOKUP_TABLE");
                 if ((r = vtk_word(&t, &w, &n, kw, diag)) != FSP_OK)
                     return r;
             }
             if (comps < 1)
-                return fsp_text_fail(&t, diag, FSP_E_RANGE, kw, "%s: %d components", kw, comps);
+                return fspi_text_fail(&t, diag, FSP_E_RANGE, kw, "%s: %d components", kw, comps);
             if (in_points && tc && comps >= 2) {
                 rd->has_tc = 1;
                 if (rd->store && rd->m->texcoords) {
@@ -523,7 +523,7 @@ static fsp_result vtk_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
                         if ((r = vtk_real(&t, &v, kw, diag)) != FSP_OK)
                             return r;
                         if (v < 0 || v > 1)
-                            return fsp_text_fail(&t, diag, FSP_E_RANGE, kw, "colour %g is outside 0..1", v);
+                            return fspi_text_fail(&t, diag, FSP_E_RANGE, kw, "colour %g is outside 0..1", v);
                         if (keep_colors && c < 3)
                             rd->m->colors[k][c] = (float)v;
                     }
@@ -533,13 +533,13 @@ static fsp_result vtk_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
             }
         } else {
             t.lp = w;
-            return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "section", "unknown section '%s'", t.word);
+            return fspi_text_fail(&t, diag, FSP_E_SYNTAX, "section", "unknown section '%s'", t.word);
         }
     }
     if (npoints < 0)
-        return fsp_diag_fail(diag, FSP_E_MISSING, t.line, "POINTS", "the file has no POINTS");
+        return fspi_diag_fail(diag, FSP_E_MISSING, t.line, "POINTS", "the file has no POINTS");
     if (rd->nt == 0)
-        return fsp_diag_fail(diag, FSP_E_MISSING, t.line, "POLYGONS", "the file has no polygons");
+        return fspi_diag_fail(diag, FSP_E_MISSING, t.line, "POLYGONS", "the file has no polygons");
     return FSP_OK;
 }
 
@@ -617,13 +617,13 @@ fsp_result fsp_scan_from_mesh(fsp_scan *scan, fsp_real (*st)[2], const fsp_mesh 
     rows = d.rows ? d.rows : 200;
     cols = d.cols ? d.cols : 200;
     if (rows < 2 || rows > FSP_SCAN_MAX_ROWS || cols < 2 || cols > FSP_SCAN_MAX_COLS)
-        return fsp_diag_fail(diag, FSP_E_RANGE, 0, "size", "a %d x %d grid is outside 2..512", rows, cols);
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "size", "a %d x %d grid is outside 2..512", rows, cols);
     if (mesh->nvertices < 3 || mesh->ntriangles < 1)
-        return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "mesh", "the mesh has no triangle");
+        return fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "mesh", "the mesh has no triangle");
     ax = d.axis_x;
     az = d.axis_z;
     if (d.axis_auto && circle_centre(mesh, &ax, &az) != FSP_OK)
-        return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "axis", "no cylinder axis fits the vertices");
+        return fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "axis", "no cylinder axis fits the vertices");
     if (d.range_given) {
         mid = 0.5 * (d.theta0 + d.theta1);
     } else {
@@ -644,7 +644,7 @@ fsp_result fsp_scan_from_mesh(fsp_scan *scan, fsp_real (*st)[2], const fsp_mesh 
         th0 = d.theta0 - mid;
         th1 = d.theta1 - mid;
         if (!(d.theta1 > d.theta0) || !(ytop != ybot))
-            return fsp_diag_fail(diag, FSP_E_RANGE, 0, "range", "empty height or angle range");
+            return fspi_diag_fail(diag, FSP_E_RANGE, 0, "range", "empty height or angle range");
     } else {
         ytop = -1e300;
         ybot = 1e300;
@@ -663,7 +663,7 @@ fsp_result fsp_scan_from_mesh(fsp_scan *scan, fsp_real (*st)[2], const fsp_mesh 
                 th1 = a;
         }
         if (!(ytop > ybot) || !(th1 > th0))
-            return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "range", "the mesh has no height or angle extent");
+            return fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "range", "the mesh has no height or angle extent");
     }
     dy = (ybot - ytop) / (rows - 1);
     dth = (th1 - th0) / (cols - 1);
@@ -825,91 +825,91 @@ static ply_role ply_role_of(int kind, const char *w, size_t n)
 
 static fsp_result ply_read_header(ply_header *h, const char *buf, size_t len, fsp_diag *diag)
 {
-    fsp_text t;
+    fspi_text t;
     fsp_result r;
     const char *w;
     size_t n;
     int have_format = 0;
     memset(h, 0, sizeof *h);
-    fsp_text_init(&t, buf, len);
-    if (!fsp_text_next_line(&t))
-        return fsp_diag_fail(diag, FSP_E_TRUNCATED, 1, "magic", "empty input");
-    if (t.line != 1 || !fsp_text_accept(&t, "ply") || !fsp_text_line_done(&t))
-        return fsp_text_fail(&t, diag, FSP_E_MAGIC, "magic", "expected 'ply' on line 1");
+    fspi_text_init(&t, buf, len);
+    if (!fspi_text_next_line(&t))
+        return fspi_diag_fail(diag, FSP_E_TRUNCATED, 1, "magic", "empty input");
+    if (t.line != 1 || !fspi_text_accept(&t, "ply") || !fspi_text_line_done(&t))
+        return fspi_text_fail(&t, diag, FSP_E_MAGIC, "magic", "expected 'ply' on line 1");
     for (;;) {
-        if (!fsp_text_next_line(&t))
-            return fsp_diag_fail(diag, FSP_E_TRUNCATED, t.line, "end_header", "the header has no end_header");
-        fsp_text_word(&t, &w, &n);
+        if (!fspi_text_next_line(&t))
+            return fspi_diag_fail(diag, FSP_E_TRUNCATED, t.line, "end_header", "the header has no end_header");
+        fspi_text_word(&t, &w, &n);
         if (word_is(w, n, "comment") || word_is(w, n, "obj_info"))
             continue;
         if (word_is(w, n, "format")) {
             if (have_format)
-                return fsp_text_fail(&t, diag, FSP_E_DUPLICATE, "format", "format given twice");
-            if (fsp_text_accept(&t, "ascii"))
+                return fspi_text_fail(&t, diag, FSP_E_DUPLICATE, "format", "format given twice");
+            if (fspi_text_accept(&t, "ascii"))
                 h->format = 0;
-            else if (fsp_text_accept(&t, "binary_little_endian"))
+            else if (fspi_text_accept(&t, "binary_little_endian"))
                 h->format = 1;
-            else if (fsp_text_accept(&t, "binary_big_endian"))
+            else if (fspi_text_accept(&t, "binary_big_endian"))
                 h->format = 2;
             else
-                return fsp_text_fail(&t, diag, FSP_E_UNSUPPORTED, "format", "unknown PLY format");
-            if (!fsp_text_accept(&t, "1.0") || !fsp_text_line_done(&t))
-                return fsp_text_fail(&t, diag, FSP_E_VERSION, "format", "only PLY version 1.0 is supported");
+                return fspi_text_fail(&t, diag, FSP_E_UNSUPPORTED, "format", "unknown PLY format");
+            if (!fspi_text_accept(&t, "1.0") || !fspi_text_line_done(&t))
+                return fspi_text_fail(&t, diag, FSP_E_VERSION, "format", "only PLY version 1.0 is supported");
             have_format = 1;
         } else if (word_is(w, n, "element")) {
             ply_element *e;
             int count;
             if (h->nelements >= PLY_MAX_ELEMENTS)
-                return fsp_text_fail(&t, diag, FSP_E_TOO_LARGE, "element", "more than %d elements", PLY_MAX_ELEMENTS);
+                return fspi_text_fail(&t, diag, FSP_E_TOO_LARGE, "element", "more than %d elements", PLY_MAX_ELEMENTS);
             e = &h->el[h->nelements];
-            if (!fsp_text_word(&t, &w, &n))
-                return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "element", "element needs a name and a count");
+            if (!fspi_text_word(&t, &w, &n))
+                return fspi_text_fail(&t, diag, FSP_E_SYNTAX, "element", "element needs a name and a count");
             e->kind = word_is(w, n, "vertex") ? 1 : word_is(w, n, "face") ? 2 : 0;
-            if ((r = fsp_text_int(&t, 0, FSP_MESH_MAX_TRIANGLES, &count, "element", diag)) != FSP_OK)
+            if ((r = fspi_text_int(&t, 0, FSP_MESH_MAX_TRIANGLES, &count, "element", diag)) != FSP_OK)
                 return r == FSP_E_RANGE ? FSP_E_TOO_LARGE : r;
-            if ((r = fsp_text_line_end(&t, "element", diag)) != FSP_OK)
+            if ((r = fspi_text_line_end(&t, "element", diag)) != FSP_OK)
                 return r;
             if (e->kind == 1 && count > FSP_MESH_MAX_VERTICES)
-                return fsp_text_fail(&t, diag, FSP_E_TOO_LARGE, "element", "more than %d vertices", FSP_MESH_MAX_VERTICES);
+                return fspi_text_fail(&t, diag, FSP_E_TOO_LARGE, "element", "more than %d vertices", FSP_MESH_MAX_VERTICES);
             e->count = count;
             h->nelements++;
         } else if (word_is(w, n, "property")) {
             ply_element *e = h->nelements ? &h->el[h->nelements - 1] : NULL;
             ply_prop *p;
             if (!e)
-                return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "property", "property before any element");
+                return fspi_text_fail(&t, diag, FSP_E_SYNTAX, "property", "property before any element");
             if (e->nprops >= PLY_MAX_PROPS)
-                return fsp_text_fail(&t, diag, FSP_E_TOO_LARGE, "property", "more than %d properties", PLY_MAX_PROPS);
+                return fspi_text_fail(&t, diag, FSP_E_TOO_LARGE, "property", "more than %d properties", PLY_MAX_PROPS);
             p = &e->props[e->nprops];
             p->count_type = PLY_NONE;
-            if (!fsp_text_word(&t, &w, &n))
-                return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "property", "property needs a type");
+            if (!fspi_text_word(&t, &w, &n))
+                return fspi_text_fail(&t, diag, FSP_E_SYNTAX, "property", "property needs a type");
             if (word_is(w, n, "list")) {
-                if (!fsp_text_word(&t, &w, &n) || (p->count_type = ply_type_of(w, n)) == PLY_NONE ||
+                if (!fspi_text_word(&t, &w, &n) || (p->count_type = ply_type_of(w, n)) == PLY_NONE ||
                     p->count_type == PLY_F32 || p->count_type == PLY_F64)
-                    return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "property", "bad list count type");
-                if (!fsp_text_word(&t, &w, &n))
-                    return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "property", "list needs an item type");
+                    return fspi_text_fail(&t, diag, FSP_E_SYNTAX, "property", "bad list count type");
+                if (!fspi_text_word(&t, &w, &n))
+                    return fspi_text_fail(&t, diag, FSP_E_SYNTAX, "property", "list needs an item type");
             }
             if ((p->type = ply_type_of(w, n)) == PLY_NONE)
-                return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "property", "unknown type '%s'", t.word);
-            if (!fsp_text_word(&t, &w, &n))
-                return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "property", "property needs a name");
+                return fspi_text_fail(&t, diag, FSP_E_SYNTAX, "property", "unknown type '%s'", t.word);
+            if (!fspi_text_word(&t, &w, &n))
+                return fspi_text_fail(&t, diag, FSP_E_SYNTAX, "property", "property needs a name");
             p->role = ply_role_of(e->kind, w, n);
             if ((p->role == ROLE_FACE) != (p->count_type != PLY_NONE) && p->role != ROLE_SKIP)
-                return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "property", "'%s' has the wrong shape", t.word);
-            if ((r = fsp_text_line_end(&t, "property", diag)) != FSP_OK)
+                return fspi_text_fail(&t, diag, FSP_E_SYNTAX, "property", "'%s' has the wrong shape", t.word);
+            if ((r = fspi_text_line_end(&t, "property", diag)) != FSP_OK)
                 return r;
             e->nprops++;
         } else if (word_is(w, n, "end_header")) {
             break;
         } else {
             t.lp = w;
-            return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "header", "unknown header line '%s'", t.word);
+            return fspi_text_fail(&t, diag, FSP_E_SYNTAX, "header", "unknown header line '%s'", t.word);
         }
     }
     if (!have_format)
-        return fsp_diag_fail(diag, FSP_E_MISSING, t.line, "format", "the header has no format line");
+        return fspi_diag_fail(diag, FSP_E_MISSING, t.line, "format", "the header has no format line");
     h->data = (size_t)(t.p - buf);
     h->line = t.line;
     return FSP_OK;
@@ -918,7 +918,7 @@ static fsp_result ply_read_header(ply_header *h, const char *buf, size_t len, fs
 /* A cursor over the data: text words for ascii, bytes for binary. */
 typedef struct ply_cursor {
     const ply_header *h;
-    fsp_text t;
+    fspi_text t;
     const unsigned char *p, *end;
     long item; /* for messages: the element item being read */
 } ply_cursor;
@@ -930,14 +930,14 @@ static fsp_result ply_value(ply_cursor *c, ply_type type, fsp_real *v, const cha
     if (c->h->format == 0) {
         fsp_result r;
         if (!vtk_more(&c->t))
-            return fsp_diag_fail(diag, FSP_E_TRUNCATED, c->t.line, field, "%s: input ends early", field);
-        r = fsp_text_real(&c->t, v, field, diag);
+            return fspi_diag_fail(diag, FSP_E_TRUNCATED, c->t.line, field, "%s: input ends early", field);
+        r = fspi_text_real(&c->t, v, field, diag);
         if (r == FSP_OK && type != PLY_F32 && type != PLY_F64 && *v != floor(*v))
-            return fsp_text_fail(&c->t, diag, FSP_E_SYNTAX, field, "%s: an integer property holds %g", field, *v);
+            return fspi_text_fail(&c->t, diag, FSP_E_SYNTAX, field, "%s: an integer property holds %g", field, *v);
         return r;
     }
     if (c->end - c->p < n)
-        return fsp_diag_fail(diag, FSP_E_TRUNCATED, 0, field, "%s: binary data ends early (item %ld)", field, c->item);
+        return fspi_diag_fail(diag, FSP_E_TRUNCATED, 0, field, "%s: binary data ends early (item %ld)", field, c->item);
     for (k = 0; k < n; k++)
         b[k] = c->h->format == 1 ? c->p[k] : c->p[n - 1 - k]; /* to little endian */
     c->p += n;
@@ -972,7 +972,7 @@ static fsp_result ply_value(ply_cursor *c, ply_type type, fsp_real *v, const cha
     }
     }
     if (!isfinite(*v))
-        return fsp_diag_fail(diag, FSP_E_NOT_FINITE, 0, field, "%s: not finite (item %ld)", field, c->item);
+        return fspi_diag_fail(diag, FSP_E_NOT_FINITE, 0, field, "%s: not finite (item %ld)", field, c->item);
     return FSP_OK;
 }
 
@@ -987,7 +987,7 @@ static fsp_result ply_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
         return r;
     memset(&c, 0, sizeof c);
     c.h = &h;
-    fsp_text_init(&c.t, buf + h.data, len - h.data);
+    fspi_text_init(&c.t, buf + h.data, len - h.data);
     c.t.line = h.line;
     c.p = (const unsigned char *)buf + h.data;
     c.end = (const unsigned char *)buf + len;
@@ -1001,7 +1001,7 @@ static fsp_result ply_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
             has_st |= el->props[k].role == ROLE_S || el->props[k].role == ROLE_T;
         }
         if (el->kind == 1 && has_xyz != 7)
-            return fsp_diag_fail(diag, FSP_E_MISSING, h.line, "vertex", "the vertex element has no x y z");
+            return fspi_diag_fail(diag, FSP_E_MISSING, h.line, "vertex", "the vertex element has no x y z");
         if (el->kind == 1) {
             rd->has_col = has_rgb;
             rd->has_tc = has_st;
@@ -1019,18 +1019,21 @@ static fsp_result ply_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
                     if ((r = ply_value(&c, p->count_type, &cnt, "list", diag)) != FSP_OK)
                         return r;
                     if (cnt < 0 || cnt > 1 << 20)
-                        return fsp_diag_fail(diag, FSP_E_RANGE, c.t.line, "list", "a list of %g items (item %ld)", cnt, i);
+                        return fspi_diag_fail(diag, FSP_E_RANGE, c.t.line, "list", "a list of %g items (item %ld)", cnt, i);
                     m = (long)cnt;
                     if (p->role == ROLE_FACE && m < 3)
-                        return fsp_diag_fail(diag, FSP_E_SYNTAX, c.t.line, "face", "face %ld has %ld corners", i, m);
+                        return fspi_diag_index(diag, (int)i, fspi_diag_fail(diag, FSP_E_SYNTAX, c.t.line, "face",
+                                                                          "face %ld has %ld corners", i, m));
                     for (j = 0; j < m; j++) {
                         if ((r = ply_value(&c, p->type, &v, "list", diag)) != FSP_OK)
                             return r;
                         if (p->role != ROLE_FACE)
                             continue;
                         if (v < 0 || v >= rd->nv || v != floor(v))
-                            return fsp_diag_fail(diag, FSP_E_RANGE, c.t.line, "face",
-                                                 "face %ld: vertex index %g is outside 0..%d", i, v, rd->nv - 1);
+                            return fspi_diag_index(diag, (int)i,
+                                                   fspi_diag_fail(diag, FSP_E_RANGE, c.t.line, "face",
+                                                                  "face %ld: vertex index %g is outside 0..%d",
+                                                                  i, v, rd->nv - 1));
                         if (j == 0)
                             first = (long)v;
                         else if (j >= 2 &&
@@ -1051,8 +1054,10 @@ static fsp_result ply_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
                 } else if (p->role >= ROLE_R && p->role <= ROLE_B) {
                     fsp_real x = p->type == PLY_F32 || p->type == PLY_F64 ? v : v / 255.0;
                     if (x < 0 || x > 1)
-                        return fsp_diag_fail(diag, FSP_E_RANGE, c.t.line, "colour",
-                                             "vertex %ld: colour %g is outside its range", i, v);
+                        return fspi_diag_index(diag, (int)i,
+                                               fspi_diag_fail(diag, FSP_E_RANGE, c.t.line, "colour",
+                                                              "vertex %ld: colour %g is outside its range",
+                                                              i, v));
                     rgb[p->role - ROLE_R] = x;
                 } else if (p->role == ROLE_S || p->role == ROLE_T) {
                     st[p->role == ROLE_T] = v;
@@ -1074,9 +1079,9 @@ static fsp_result ply_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
         }
     }
     if (h.format == 0 ? vtk_more(&c.t) : c.p != c.end)
-        return fsp_diag_fail(diag, FSP_E_SYNTAX, c.t.line, "data", "data after the last element");
+        return fspi_diag_fail(diag, FSP_E_SYNTAX, c.t.line, "data", "data after the last element");
     if (rd->nv == 0 || rd->nt == 0)
-        return fsp_diag_fail(diag, FSP_E_MISSING, c.t.line, rd->nv ? "face" : "vertex",
+        return fspi_diag_fail(diag, FSP_E_MISSING, c.t.line, rd->nv ? "face" : "vertex",
                              "the file has no %s", rd->nv ? "face" : "vertex");
     return FSP_OK;
 }

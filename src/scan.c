@@ -26,45 +26,45 @@ fsp_result fsp_scan_init(fsp_scan *scan, int rows, int cols)
  * pass validates everything and a failing read leaves the scan untouched. */
 static fsp_result parse(fsp_scan *scan, int store, const char *buf, size_t len, fsp_diag *diag)
 {
-    fsp_text t;
+    fspi_text t;
     fsp_result r;
     int rows = 0, cols = 0, have_cyl = 0, color = -1, n = 0, i;
     fsp_real cyl[4] = { 0, 0, 0, 0 };
 
-    fsp_text_init(&t, buf, len);
-    if ((r = fsp_text_header(&t, "facespline-grid", 1, diag)) != FSP_OK)
+    fspi_text_init(&t, buf, len);
+    if ((r = fspi_text_header(&t, "facespline-grid", 1, diag)) != FSP_OK)
         return r;
     /* Header entries: size (required), cylinder (optional), in any order, before data. */
     for (;;) {
-        fsp_text save = t;
-        if (!fsp_text_next_line(&t)) {
+        fspi_text save = t;
+        if (!fspi_text_next_line(&t)) {
             if (rows)
-                return fsp_diag_fail(diag, FSP_E_TRUNCATED, t.line + 1, "sample",
-                                     "input ends after 0 of %d samples", rows * cols);
-            return fsp_diag_fail(diag, FSP_E_TRUNCATED, t.line + 1, "size",
+                return fspi_diag_index(diag, 0, fspi_diag_fail(diag, FSP_E_TRUNCATED, t.line + 1, "sample",
+                                     "input ends after 0 of %d samples", rows * cols));
+            return fspi_diag_fail(diag, FSP_E_TRUNCATED, t.line + 1, "size",
                                  "input ends before the 'size ROWS COLS' line");
         }
-        if (fsp_text_accept(&t, "size")) {
+        if (fspi_text_accept(&t, "size")) {
             if (rows)
-                return fsp_text_fail(&t, diag, FSP_E_DUPLICATE, "size", "size given twice");
+                return fspi_text_fail(&t, diag, FSP_E_DUPLICATE, "size", "size given twice");
             /* Above the maximum is FSP_E_TOO_LARGE; zero or negative stays FSP_E_RANGE. */
-            if ((r = fsp_text_count(&t, 1, FSP_SCAN_MAX_ROWS, &rows, "size", diag)) != FSP_OK ||
-                (r = fsp_text_count(&t, 1, FSP_SCAN_MAX_COLS, &cols, "size", diag)) != FSP_OK ||
-                (r = fsp_text_line_end(&t, "size", diag)) != FSP_OK)
+            if ((r = fspi_text_count(&t, 1, FSP_SCAN_MAX_ROWS, &rows, "size", diag)) != FSP_OK ||
+                (r = fspi_text_count(&t, 1, FSP_SCAN_MAX_COLS, &cols, "size", diag)) != FSP_OK ||
+                (r = fspi_text_line_end(&t, "size", diag)) != FSP_OK)
                 return r;
-        } else if (fsp_text_accept(&t, "cylinder")) {
+        } else if (fspi_text_accept(&t, "cylinder")) {
             if (have_cyl)
-                return fsp_text_fail(&t, diag, FSP_E_DUPLICATE, "cylinder",
+                return fspi_text_fail(&t, diag, FSP_E_DUPLICATE, "cylinder",
                                      "cylinder given twice");
             for (i = 0; i < 4; i++)
-                if ((r = fsp_text_real(&t, &cyl[i], "cylinder", diag)) != FSP_OK)
+                if ((r = fspi_text_real(&t, &cyl[i], "cylinder", diag)) != FSP_OK)
                     return r;
-            if ((r = fsp_text_line_end(&t, "cylinder", diag)) != FSP_OK)
+            if ((r = fspi_text_line_end(&t, "cylinder", diag)) != FSP_OK)
                 return r;
             have_cyl = 1;
         } else {
             if (!rows)
-                return fsp_text_fail(&t, diag, FSP_E_MISSING, "size",
+                return fspi_text_fail(&t, diag, FSP_E_MISSING, "size",
                                      "expected 'size ROWS COLS' before the samples");
             t = save;
             break;
@@ -75,47 +75,47 @@ static fsp_result parse(fsp_scan *scan, int store, const char *buf, size_t len, 
         scan->has_cylinder = have_cyl;
         memcpy(scan->cylinder, cyl, sizeof cyl);
     }
-    while (fsp_text_next_line(&t)) {
+    while (fspi_text_next_line(&t)) {
         fsp_real v[6];
         const char *w;
         size_t wn;
         int k = 0;
-        fsp_text save = t;
+        fspi_text save = t;
         if (n >= rows * cols)
-            return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "sample",
-                                 "more than the %d x %d samples the size line gives", rows, cols);
-        if (fsp_text_word(&t, &w, &wn) && wn == 3 && (w[0] == 'n' || w[0] == 'N') &&
+            return fspi_diag_index(diag, n, fspi_text_fail(&t, diag, FSP_E_SYNTAX, "sample",
+                                 "more than the %d x %d samples the size line gives", rows, cols));
+        if (fspi_text_word(&t, &w, &wn) && wn == 3 && (w[0] == 'n' || w[0] == 'N') &&
             (w[1] == 'a' || w[1] == 'A') && (w[2] == 'n' || w[2] == 'N')) {
-            if ((r = fsp_text_line_end(&t, "sample", diag)) != FSP_OK)
-                return r;
+            if ((r = fspi_text_line_end(&t, "sample", diag)) != FSP_OK)
+                return fspi_diag_index(diag, n, r);
             if (store)
                 scan->valid[n] = 0;
             n++;
             continue;
         }
         t = save;
-        while (k < 6 && !fsp_text_line_done(&t)) {
-            if ((r = fsp_text_real(&t, &v[k], k < 3 ? "xyz" : "rgb", diag)) != FSP_OK)
-                return r;
+        while (k < 6 && !fspi_text_line_done(&t)) {
+            if ((r = fspi_text_real(&t, &v[k], k < 3 ? "xyz" : "rgb", diag)) != FSP_OK)
+                return fspi_diag_index(diag, n, r);
             k++;
         }
-        if (!fsp_text_line_done(&t))
-            return fsp_text_line_end(&t, "sample", diag);
+        if (!fspi_text_line_done(&t))
+            return fspi_diag_index(diag, n, fspi_text_line_end(&t, "sample", diag));
         if (k != 3 && k != 6)
-            return fsp_text_fail(&t, diag, FSP_E_SYNTAX, k < 3 ? "xyz" : "rgb",
+            return fspi_diag_index(diag, n, fspi_text_fail(&t, diag, FSP_E_SYNTAX, k < 3 ? "xyz" : "rgb",
                                  "sample %d: expected 3 coordinates or 3 coordinates and 3 colours, got %d values",
-                                 n, k);
+                                 n, k));
         if (color < 0)
             color = k == 6;
         else if (color != (k == 6))
-            return fsp_text_fail(&t, diag, FSP_E_SYNTAX, "rgb",
+            return fspi_diag_index(diag, n, fspi_text_fail(&t, diag, FSP_E_SYNTAX, "rgb",
                                  "sample %d: %s colour where earlier samples %s", n,
-                                 k == 6 ? "has a" : "has no", color ? "have one" : "have none");
+                                 k == 6 ? "has a" : "has no", color ? "have one" : "have none"));
         if (k == 6)
             for (i = 3; i < 6; i++)
                 if (v[i] < 0.0 || v[i] > 1.0)
-                    return fsp_text_fail(&t, diag, FSP_E_RANGE, "rgb",
-                                         "sample %d: colour %g is outside 0..1", n, v[i]);
+                    return fspi_diag_index(diag, n, fspi_text_fail(&t, diag, FSP_E_RANGE, "rgb",
+                                         "sample %d: colour %g is outside 0..1", n, v[i]));
         if (store) {
             scan->xyz[n][0] = v[0];
             scan->xyz[n][1] = v[1];
@@ -130,8 +130,8 @@ static fsp_result parse(fsp_scan *scan, int store, const char *buf, size_t len, 
         n++;
     }
     if (n < rows * cols)
-        return fsp_diag_fail(diag, FSP_E_TRUNCATED, t.line + 1, "sample",
-                             "input ends after %d of %d samples", n, rows * cols);
+        return fspi_diag_index(diag, n, fspi_diag_fail(diag, FSP_E_TRUNCATED, t.line + 1, "sample",
+                             "input ends after %d of %d samples", n, rows * cols));
     if (store)
         scan->has_color = color == 1;
     return FSP_OK;
@@ -149,32 +149,32 @@ fsp_result fsp_scan_read(fsp_scan *scan, const char *buf, size_t len, fsp_diag *
 
 fsp_result fsp_scan_write(const fsp_scan *scan, fsp_sink_fn sink, void *user)
 {
-    fsp_out o;
+    fspi_out o;
     int i, j, n = scan->rows * scan->cols;
-    fsp_out_init(&o, sink, user);
-    fsp_out_printf(&o, "facespline-grid 1\nsize %d %d\n", scan->rows, scan->cols);
+    fspi_out_init(&o, sink, user);
+    fspi_out_printf(&o, "facespline-grid 1\nsize %d %d\n", scan->rows, scan->cols);
     if (scan->has_cylinder) {
-        fsp_out_printf(&o, "cylinder");
+        fspi_out_printf(&o, "cylinder");
         for (i = 0; i < 4; i++)
-            fsp_out_real(&o, scan->cylinder[i]);
-        fsp_out_printf(&o, "\n");
+            fspi_out_real(&o, scan->cylinder[i]);
+        fspi_out_printf(&o, "\n");
     }
     for (i = 0; i < n && !o.failed; i++) {
         if (!scan->valid[i]) {
-            fsp_out_printf(&o, "nan\n");
+            fspi_out_printf(&o, "nan\n");
             continue;
         }
         char a[40], b[40], c[40];
-        fsp_format_real(a, sizeof a, scan->xyz[i][0]);
-        fsp_format_real(b, sizeof b, scan->xyz[i][1]);
-        fsp_format_real(c, sizeof c, scan->xyz[i][2]);
-        fsp_out_printf(&o, "%s %s %s", a, b, c);
+        fspi_format_real(a, sizeof a, scan->xyz[i][0]);
+        fspi_format_real(b, sizeof b, scan->xyz[i][1]);
+        fspi_format_real(c, sizeof c, scan->xyz[i][2]);
+        fspi_out_printf(&o, "%s %s %s", a, b, c);
         if (scan->has_color)
             for (j = 0; j < 3; j++)
-                fsp_out_printf(&o, " %.9g", (double)scan->rgb[i][j]);
-        fsp_out_printf(&o, "\n");
+                fspi_out_printf(&o, " %.9g", (double)scan->rgb[i][j]);
+        fspi_out_printf(&o, "\n");
     }
-    return fsp_out_finish(&o);
+    return fspi_out_finish(&o);
 }
 
 int fsp_scan_count_valid(const fsp_scan *scan)

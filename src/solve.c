@@ -9,8 +9,10 @@ static fsp_result singular(fsp_diag *diag, int *bad_pivot, int k, fsp_real pivot
 {
     if (bad_pivot)
         *bad_pivot = k;
-    return fsp_diag_fail(diag, FSP_E_SINGULAR, 0, "pivot",
-                         "pivot %d is %.3g: the matrix is singular or ill-conditioned", k, pivot);
+    return fspi_diag_index(diag, k,
+                           fspi_diag_fail(diag, FSP_E_SINGULAR, 0, "pivot",
+                                          "pivot %d is %.3g: the matrix is singular or ill-conditioned",
+                                          k, pivot));
 }
 
 fsp_result fsp_solve_cholesky(fsp_real *a, int n, fsp_real *b, int nrhs, fsp_real rel_tol,

@@ -8,7 +8,7 @@
 
 #include "text_int.h"
 
-void fsp_text_init(fsp_text *t, const char *buf, size_t len)
+void fspi_text_init(fspi_text *t, const char *buf, size_t len)
 {
     memset(t, 0, sizeof *t);
     t->p = buf;
@@ -22,7 +22,7 @@ static int is_space(char c)
 }
 
 /* Splits off the next physical line; returns 0 at the end of the input. */
-static int raw_line(fsp_text *t)
+static int raw_line(fspi_text *t)
 {
     const char *s, *e, *hash;
     if (t->p >= t->end)
@@ -47,7 +47,7 @@ static int raw_line(fsp_text *t)
     return 1;
 }
 
-int fsp_text_next_line(fsp_text *t)
+int fspi_text_next_line(fspi_text *t)
 {
     while (raw_line(t)) {
         while (t->lp < t->lend && is_space(*t->lp))
@@ -59,7 +59,7 @@ int fsp_text_next_line(fsp_text *t)
     return 0;
 }
 
-int fsp_text_line_done(const fsp_text *t)
+int fspi_text_line_done(const fspi_text *t)
 {
     const char *s = t->lp;
     while (s < t->lend && is_space(*s))
@@ -67,7 +67,7 @@ int fsp_text_line_done(const fsp_text *t)
     return s >= t->lend;
 }
 
-int fsp_text_word(fsp_text *t, const char **w, size_t *n)
+int fspi_text_word(fspi_text *t, const char **w, size_t *n)
 {
     const char *s = t->lp, *e;
     size_t k;
@@ -89,12 +89,12 @@ int fsp_text_word(fsp_text *t, const char **w, size_t *n)
     return 1;
 }
 
-int fsp_text_accept(fsp_text *t, const char *s)
+int fspi_text_accept(fspi_text *t, const char *s)
 {
-    fsp_text save = *t;
+    fspi_text save = *t;
     const char *w;
     size_t n;
-    if (fsp_text_word(t, &w, &n) && n == strlen(s) && memcmp(w, s, n) == 0)
+    if (fspi_text_word(t, &w, &n) && n == strlen(s) && memcmp(w, s, n) == 0)
         return 1;
     *t = save;
     return 0;
@@ -107,11 +107,12 @@ static void vfill(fsp_diag *diag, int line, int column, const char *field, const
         return;
     diag->line = line;
     diag->column = column;
+    diag->index = -1;
     snprintf(diag->field, sizeof diag->field, "%s", field ? field : "");
     vsnprintf(diag->message, sizeof diag->message, fmt, ap);
 }
 
-fsp_result fsp_text_fail(fsp_text *t, fsp_diag *diag, fsp_result r, const char *field,
+fsp_result fspi_text_fail(fspi_text *t, fsp_diag *diag, fsp_result r, const char *field,
                          const char *fmt, ...)
 {
     va_list ap;
@@ -121,7 +122,7 @@ fsp_result fsp_text_fail(fsp_text *t, fsp_diag *diag, fsp_result r, const char *
     return r;
 }
 
-fsp_result fsp_diag_fail(fsp_diag *diag, fsp_result r, int line, const char *field,
+fsp_result fspi_diag_fail(fsp_diag *diag, fsp_result r, int line, const char *field,
                          const char *fmt, ...)
 {
     va_list ap;
@@ -131,48 +132,55 @@ fsp_result fsp_diag_fail(fsp_diag *diag, fsp_result r, int line, const char *fie
     return r;
 }
 
-fsp_result fsp_text_header(fsp_text *t, const char *magic, int version, fsp_diag *diag)
+fsp_result fspi_diag_index(fsp_diag *diag, int index, fsp_result r)
+{
+    if (diag && r != FSP_OK)
+        diag->index = index;
+    return r;
+}
+
+fsp_result fspi_text_header(fspi_text *t, const char *magic, int version, fsp_diag *diag)
 {
     const char *w, *at;
     size_t n = 0;
     int v;
     fsp_result r;
     if (!raw_line(t))
-        return fsp_diag_fail(diag, FSP_E_TRUNCATED, 1, "magic", "empty input, expected '%s %d'",
+        return fspi_diag_fail(diag, FSP_E_TRUNCATED, 1, "magic", "empty input, expected '%s %d'",
                              magic, version);
-    if (!fsp_text_word(t, &w, &n) || n != strlen(magic) || memcmp(w, magic, n) != 0)
-        return fsp_text_fail(t, diag, FSP_E_MAGIC, "magic", "expected '%s', got '%s'", magic,
+    if (!fspi_text_word(t, &w, &n) || n != strlen(magic) || memcmp(w, magic, n) != 0)
+        return fspi_text_fail(t, diag, FSP_E_MAGIC, "magic", "expected '%s', got '%s'", magic,
                              n ? t->word : "");
     while (t->lp < t->lend && is_space(*t->lp))
         t->lp++;
     at = t->lp; /* so that a wrong version is reported at its column */
     /* Any integer but ours is a version we do not know, however large. */
-    r = fsp_text_int(t, INT_MIN, INT_MAX, &v, "version", diag);
+    r = fspi_text_int(t, INT_MIN, INT_MAX, &v, "version", diag);
     if (r == FSP_E_RANGE)
-        return fsp_text_fail(t, diag, FSP_E_VERSION, "version", "version %s is not supported",
+        return fspi_text_fail(t, diag, FSP_E_VERSION, "version", "version %s is not supported",
                              t->word);
     if (r != FSP_OK)
         return r;
     if (v != version) {
         t->lp = at;
-        return fsp_text_fail(t, diag, FSP_E_VERSION, "version",
+        return fspi_text_fail(t, diag, FSP_E_VERSION, "version",
                              "version %d is not supported (this reader knows %d)", v, version);
     }
-    return fsp_text_line_end(t, "version", diag);
+    return fspi_text_line_end(t, "version", diag);
 }
 
-fsp_result fsp_text_real(fsp_text *t, fsp_real *v, const char *field, fsp_diag *diag)
+fsp_result fspi_text_real(fspi_text *t, fsp_real *v, const char *field, fsp_diag *diag)
 {
     const char *w;
     size_t n;
     char tmp[64], *endp;
     double d;
-    if (!fsp_text_word(t, &w, &n))
-        return fsp_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: expected a number, line ends",
+    if (!fspi_text_word(t, &w, &n))
+        return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: expected a number, line ends",
                              field);
     if (n >= sizeof tmp) {
         t->lp = w;
-        return fsp_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: number too long", field);
+        return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: number too long", field);
     }
     memcpy(tmp, w, n);
     tmp[n] = '\0';
@@ -180,26 +188,26 @@ fsp_result fsp_text_real(fsp_text *t, fsp_real *v, const char *field, fsp_diag *
     d = strtod(tmp, &endp);
     if (endp != tmp + n || n == 0) {
         t->lp = w;
-        return fsp_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: '%s' is not a number", field,
+        return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: '%s' is not a number", field,
                              tmp);
     }
     if (!isfinite(d) || (errno == ERANGE && fabs(d) > 1.0)) {
         t->lp = w;
-        return fsp_text_fail(t, diag, FSP_E_NOT_FINITE, field, "%s: '%s' is not finite", field,
+        return fspi_text_fail(t, diag, FSP_E_NOT_FINITE, field, "%s: '%s' is not finite", field,
                              tmp);
     }
     *v = d;
     return FSP_OK;
 }
 
-fsp_result fsp_text_int(fsp_text *t, long lo, long hi, int *v, const char *field, fsp_diag *diag)
+fsp_result fspi_text_int(fspi_text *t, long lo, long hi, int *v, const char *field, fsp_diag *diag)
 {
     const char *w;
     size_t n;
     char tmp[32], *endp;
     long x;
-    if (!fsp_text_word(t, &w, &n))
-        return fsp_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: expected an integer, line ends",
+    if (!fspi_text_word(t, &w, &n))
+        return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: expected an integer, line ends",
                              field);
     if (n >= sizeof tmp) {
         /* Too many digits for any long: out of range; anything else is not an integer. */
@@ -208,9 +216,9 @@ fsp_result fsp_text_int(fsp_text *t, long lo, long hi, int *v, const char *field
             i++;
         t->lp = w;
         if (i < n)
-            return fsp_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: '%s' is not an integer",
+            return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: '%s' is not an integer",
                                  field, t->word);
-        return fsp_text_fail(t, diag, FSP_E_RANGE, field, "%s: '%s' is too long", field,
+        return fspi_text_fail(t, diag, FSP_E_RANGE, field, "%s: '%s' is too long", field,
                              t->word);
     }
     memcpy(tmp, w, n);
@@ -219,45 +227,45 @@ fsp_result fsp_text_int(fsp_text *t, long lo, long hi, int *v, const char *field
     x = strtol(tmp, &endp, 10);
     if (endp != tmp + n) {
         t->lp = w;
-        return fsp_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: '%s' is not an integer", field,
+        return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: '%s' is not an integer", field,
                              tmp);
     }
     if (errno == ERANGE || x < lo || x > hi) {
         t->lp = w;
-        return fsp_text_fail(t, diag, FSP_E_RANGE, field, "%s: %s is outside %ld..%ld", field,
+        return fspi_text_fail(t, diag, FSP_E_RANGE, field, "%s: %s is outside %ld..%ld", field,
                              tmp, lo, hi);
     }
     *v = (int)x;
     return FSP_OK;
 }
 
-fsp_result fsp_text_count(fsp_text *t, long lo, long hi, int *v, const char *field,
+fsp_result fspi_text_count(fspi_text *t, long lo, long hi, int *v, const char *field,
                           fsp_diag *diag)
 {
-    fsp_result r = fsp_text_int(t, lo, hi, v, field, diag);
+    fsp_result r = fspi_text_int(t, lo, hi, v, field, diag);
     /* The integer reader leaves the offending word in t->word; it is all digits here. */
     if (r == FSP_E_RANGE && t->word[0] != '-' && strtod(t->word, NULL) > (double)hi)
-        return fsp_text_fail(t, diag, FSP_E_TOO_LARGE, field, "%s: %s exceeds the maximum %ld",
+        return fspi_text_fail(t, diag, FSP_E_TOO_LARGE, field, "%s: %s exceeds the maximum %ld",
                              field, t->word, hi);
     return r;
 }
 
-fsp_result fsp_text_name(fsp_text *t, char *out, size_t cap, const char *field, fsp_diag *diag)
+fsp_result fspi_text_name(fspi_text *t, char *out, size_t cap, const char *field, fsp_diag *diag)
 {
     const char *w;
     size_t n;
-    if (!fsp_text_word(t, &w, &n))
-        return fsp_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: expected a name, line ends",
+    if (!fspi_text_word(t, &w, &n))
+        return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: expected a name, line ends",
                              field);
     if (n >= cap) {
         t->lp = w;
-        return fsp_text_fail(t, diag, FSP_E_TOO_LARGE, field, "%s: name longer than %zu bytes",
+        return fspi_text_fail(t, diag, FSP_E_TOO_LARGE, field, "%s: name longer than %zu bytes",
                              field, cap - 1);
     }
     if (memchr(w, '\0', n)) {
         /* A NUL would silently shorten the name (to "" even), which then reads differently. */
         t->lp = w;
-        return fsp_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: the name holds a NUL byte",
+        return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: the name holds a NUL byte",
                              field);
     }
     memcpy(out, w, n);
@@ -265,14 +273,14 @@ fsp_result fsp_text_name(fsp_text *t, char *out, size_t cap, const char *field, 
     return FSP_OK;
 }
 
-fsp_result fsp_text_line_end(fsp_text *t, const char *field, fsp_diag *diag)
+fsp_result fspi_text_line_end(fspi_text *t, const char *field, fsp_diag *diag)
 {
     const char *w;
     size_t n;
     const char *at = t->lp;
-    if (fsp_text_word(t, &w, &n)) {
+    if (fspi_text_word(t, &w, &n)) {
         t->lp = at;
-        return fsp_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: unexpected '%s' after the entry",
+        return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: unexpected '%s' after the entry",
                              field, t->word);
     }
     return FSP_OK;
@@ -280,7 +288,7 @@ fsp_result fsp_text_line_end(fsp_text *t, const char *field, fsp_diag *diag)
 
 /* ---- writer ---- */
 
-void fsp_out_init(fsp_out *o, fsp_sink_fn sink, void *user)
+void fspi_out_init(fspi_out *o, fsp_sink_fn sink, void *user)
 {
     o->sink = sink;
     o->user = user;
@@ -288,14 +296,14 @@ void fsp_out_init(fsp_out *o, fsp_sink_fn sink, void *user)
     o->failed = 0;
 }
 
-static void flush(fsp_out *o)
+static void flush(fspi_out *o)
 {
     if (o->len && !o->failed && o->sink(o->user, o->buf, o->len) != 0)
         o->failed = 1;
     o->len = 0;
 }
 
-void fsp_out_printf(fsp_out *o, const char *fmt, ...)
+void fspi_out_printf(fspi_out *o, const char *fmt, ...)
 {
     char tmp[512];
     va_list ap;
@@ -313,21 +321,21 @@ void fsp_out_printf(fsp_out *o, const char *fmt, ...)
     o->len += (size_t)n;
 }
 
-void fsp_format_real(char *out, size_t cap, fsp_real v)
+void fspi_format_real(char *out, size_t cap, fsp_real v)
 {
     snprintf(out, cap, "%.15g", v);
     if (strtod(out, NULL) != v)
         snprintf(out, cap, "%.17g", v);
 }
 
-void fsp_out_real(fsp_out *o, fsp_real v)
+void fspi_out_real(fspi_out *o, fsp_real v)
 {
     char tmp[40];
-    fsp_format_real(tmp, sizeof tmp, v);
-    fsp_out_printf(o, " %s", tmp);
+    fspi_format_real(tmp, sizeof tmp, v);
+    fspi_out_printf(o, " %s", tmp);
 }
 
-fsp_result fsp_out_finish(fsp_out *o)
+fsp_result fspi_out_finish(fspi_out *o)
 {
     flush(o);
     return o->failed ? FSP_E_IO : FSP_OK;

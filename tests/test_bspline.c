@@ -29,10 +29,12 @@ static void knots_check_rejects_decreasing_and_overfull_knots(void **state)
     fsp_diag d;
     (void)state;
     assert_result(fsp_knots_check(k, 5, 3, &d), FSP_E_RANGE, &d);
+    assert_int_equal(d.index, 4); /* 0.5 after 1 */
     assert_ok(fsp_knots_check(k2, 4, 4, &d), &d);
     k2[3] = 0.0;
     k2[4] = 0.0; /* five equal knots at order 4 */
     assert_result(fsp_knots_check(k2, 4, 4, &d), FSP_E_RANGE, &d);
+    assert_int_equal(d.index, 4); /* the fifth zero */
 }
 
 static void span_finds_the_interval_and_closes_the_right_end(void **state)

@@ -264,6 +264,8 @@ static void expect_rejected(const fsp_landmarks *lm, const char *field)
     memset(&d, 0x5a, sizeof d);
     assert_result(fsp_landmarks_check(lm, 100, 100, &d), FSP_E_LANDMARKS, &d);
     assert_string_equal(d.field, field);
+    assert_in_range(d.index, 0, FSP_FEATURE_COUNT - 1); /* the feature the field names */
+    assert_string_equal(fsp_feature_name((fsp_feature)d.index), field);
     assert_true(d.message[0] != '\0');
 }
 

@@ -326,6 +326,27 @@ static void mask_read_rejects_each_row_of_the_bad_input_table_with_its_code_and_
     }
 }
 
+static void mask_read_gives_the_index_of_a_duplicated_or_missing_control_point(void **state)
+{
+    static fsp_mask m;
+    fsp_diag d;
+    (void)state;
+    make_mask(&test_file_lines);
+    test_lines_set(&test_file_lines, CP_LINE(2, 3), "cp 1 5 0 0 0 0 0");
+    assert_result(read_lines(&m, &test_file_lines, "\n", &d), FSP_E_DUPLICATE, &d);
+    assert_string_equal(d.field, "cp");
+    assert_int_equal(d.index, 1 * 16 + 5);
+    make_mask(&test_file_lines);
+    test_lines_delete(&test_file_lines, CP_LINE(2, 3));
+    assert_result(read_lines(&m, &test_file_lines, "\n", &d), FSP_E_MISSING, &d);
+    assert_string_equal(d.field, "cp");
+    assert_int_equal(d.index, 2 * 16 + 3);
+    make_mask(&test_file_lines);
+    test_lines_set(&test_file_lines, 0, "facespline-mask 2");
+    assert_result(read_lines(&m, &test_file_lines, "\n", &d), FSP_E_VERSION, &d);
+    assert_int_equal(d.index, -1);
+}
+
 static void mask_read_rejects_empty_input_and_nul_bytes_in_names(void **state)
 {
     static fsp_mask m;
@@ -812,6 +833,7 @@ int main(void)
         cmocka_unit_test(mask_read_gives_identical_results_for_crlf_and_lf),
         cmocka_unit_test(mask_read_never_reads_past_an_unterminated_buffer),
         cmocka_unit_test(mask_read_rejects_each_row_of_the_bad_input_table_with_its_code_and_line),
+        cmocka_unit_test(mask_read_gives_the_index_of_a_duplicated_or_missing_control_point),
         cmocka_unit_test(mask_read_rejects_empty_input_and_nul_bytes_in_names),
         cmocka_unit_test(mask_read_rejects_every_truncation_at_a_line_end_before_a_complete_file),
         cmocka_unit_test(mask_write_gives_the_documented_header),

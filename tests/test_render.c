@@ -103,8 +103,8 @@ static void pixel_of(const fsp_scene *sc, int w, int h, const fsp_real p[3], int
 {
     float view[16], proj[16];
     fsp_real ndc[3], zn, zf;
-    render_camera_matrices(&sc->camera, w, h, view, proj, &zn, &zf);
-    render_project(view, proj, p, ndc);
+    fspi_render_camera_matrices(&sc->camera, w, h, view, proj, &zn, &zf);
+    fspi_render_project(view, proj, p, ndc);
     /* The projection flips y so that row 0 is the top: ndc y = -1 is the first row. */
     *x = (int)floor((ndc[0] + 1) * 0.5 * w);
     *y = (int)floor((ndc[1] + 1) * 0.5 * h);
@@ -344,7 +344,7 @@ static void trim_raster_agrees_with_the_core_point_in_polygon_test(void **state)
 static void fast_tessellation_matches_fsp_mask_tessellate(void **state)
 {
     static const int sizes[3][2] = { { 2, 2 }, { 61, 79 }, { 17, 33 } };
-    render_tess rt;
+    fspi_render_tess rt;
     int s;
     (void)state;
     memset(&rt, 0, sizeof rt);
@@ -370,9 +370,9 @@ static void fast_tessellation_matches_fsp_mask_tessellate(void **state)
         tb.indices = ib;
         test_poison(b, (size_t)nv * 10 * sizeof(float));
         assert_int_equal(fsp_mask_tessellate(&face, &ta), ni / 3);
-        assert_int_equal(render_tess_prepare(&rt, nu, nw), 0);
-        render_tess_run(&rt, &face, &tb);
-        assert_int_equal(render_tess_indices(ib, nu, nw), ni / 3);
+        assert_int_equal(fspi_render_tess_prepare(&rt, nu, nw), 0);
+        fspi_render_tess_run(&rt, &face, &tb);
+        assert_int_equal(fspi_render_tess_indices(ib, nu, nw), ni / 3);
         assert_memory_equal(ia, ib, (size_t)ni * sizeof(uint32_t));
         for (i = 0; i < 3 * nv; i++) {
             assert_near(b[i], a[i], 1e-6);                   /* metres */
@@ -385,7 +385,7 @@ static void fast_tessellation_matches_fsp_mask_tessellate(void **state)
         free(ia);
         free(ib);
     }
-    render_tess_free(&rt);
+    fspi_render_tess_free(&rt);
 }
 
 static void exr_read_back_has_rgbaz_with_finite_z_on_the_face(void **state)
@@ -459,7 +459,7 @@ static void exr_read_back_has_rgbaz_with_finite_z_on_the_face(void **state)
     assert_true(isinf(rgbaz[4]) && rgbaz[4] > 0);
     /* The centre is face: Z finite, between the near and far planes, and close to the
      * camera's distance from the target (the face is shallow compared with it). */
-    render_camera_matrices(&sc.camera, 64, 64, view, proj, &zn, &zf);
+    fspi_render_camera_matrices(&sc.camera, 64, 64, view, proj, &zn, &zf);
     dist = sc.camera.radius / sin(10.0 * 3.14159265358979323846 / 180.0) * 1.02;
     {
         float z = rgbaz[(32 * 64 + 32) * 5 + 4];

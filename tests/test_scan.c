@@ -277,6 +277,7 @@ static void scan_read_rejects_a_wrong_version_on_line_1(void **state)
     test_lines_set(&test_file_lines, 0, "facespline-grid 3");
     assert_result(read_lines(&scan_a, &test_file_lines, "\n", &d), FSP_E_VERSION, &d);
     assert_int_equal(d.line, 1);
+    assert_int_equal(d.index, -1); /* the header names no sample */
     assert_int_equal(d.column, 17);
     assert_string_equal(d.field, "version");
 }
@@ -288,11 +289,12 @@ static void scan_read_reports_the_line_of_a_bad_sample_counting_comments(void **
     make_grid(&test_file_lines, 3, 3, 0, 1, -1);
     test_lines_insert(&test_file_lines, 4, "# a comment line");
     test_lines_insert(&test_file_lines, 5, "");
-    test_lines_set(&test_file_lines, 8, "1 2 x"); /* the fifth sample, on physical line 9 */
+    test_lines_set(&test_file_lines, 8, "1 2 x"); /* sample 3 (after the cylinder line), physical line 9 */
     assert_result(read_lines(&scan_a, &test_file_lines, "\r\n", &d), FSP_E_SYNTAX, &d);
     assert_int_equal(d.line, 9);
     assert_int_equal(d.column, 5);
     assert_string_equal(d.field, "xyz");
+    assert_int_equal(d.index, 3); /* the fourth sample: row 1, col 0 of 3 x 3 */
 }
 
 static void scan_read_rejects_every_truncation_at_a_line_end(void **state)

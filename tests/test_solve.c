@@ -90,6 +90,7 @@ static void singular_matrix_names_the_pivot_and_keeps_the_right_side(void **stat
     assert_result(fsp_solve_cholesky(a, 4, b, 1, 0, &pivot, &d), FSP_E_SINGULAR, &d);
     assert_int_equal(pivot, 2);
     assert_string_equal(d.field, "pivot");
+    assert_int_equal(d.index, 2);
     assert_non_null(strstr(d.message, "pivot 2"));
     assert_memory_equal(b, keep, sizeof b);
 }

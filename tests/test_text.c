@@ -17,11 +17,11 @@ static char *exact(const char *s, size_t len)
     return p;
 }
 
-static void next_word_is(fsp_text *t, const char *want)
+static void next_word_is(fspi_text *t, const char *want)
 {
     const char *w;
     size_t n;
-    assert_true(fsp_text_word(t, &w, &n));
+    assert_true(fspi_text_word(t, &w, &n));
     assert_int_equal(n, strlen(want));
     assert_memory_equal(w, want, n);
 }
@@ -30,23 +30,23 @@ static void text_next_line_skips_blank_and_comment_lines_and_counts_physical_lin
 {
     static const char s[] = "a\n\n# only a comment\n  \t \n  b c # d e\nf";
     char *buf = exact(s, sizeof s - 1);
-    fsp_text t;
+    fspi_text t;
     (void)state;
-    fsp_text_init(&t, buf, sizeof s - 1);
-    assert_true(fsp_text_next_line(&t));
+    fspi_text_init(&t, buf, sizeof s - 1);
+    assert_true(fspi_text_next_line(&t));
     assert_int_equal(t.line, 1);
     next_word_is(&t, "a");
-    assert_true(fsp_text_line_done(&t));
-    assert_true(fsp_text_next_line(&t));
+    assert_true(fspi_text_line_done(&t));
+    assert_true(fspi_text_next_line(&t));
     assert_int_equal(t.line, 5); /* lines 2, 3 and 4 hold nothing */
     next_word_is(&t, "b");
     next_word_is(&t, "c");
-    assert_true(fsp_text_line_done(&t)); /* "# d e" is a comment */
-    assert_true(fsp_text_next_line(&t));
+    assert_true(fspi_text_line_done(&t)); /* "# d e" is a comment */
+    assert_true(fspi_text_next_line(&t));
     assert_int_equal(t.line, 6);
     next_word_is(&t, "f"); /* the last line has no LF and the buffer no NUL */
-    assert_false(fsp_text_next_line(&t));
-    assert_false(fsp_text_next_line(&t));
+    assert_false(fspi_text_next_line(&t));
+    assert_false(fspi_text_next_line(&t));
     free(buf);
 }
 
@@ -54,30 +54,30 @@ static void text_next_line_treats_crlf_like_lf(void **state)
 {
     static const char s[] = "one two\r\n\r\n# c\r\nthree\r\n";
     char *buf = exact(s, sizeof s - 1);
-    fsp_text t;
+    fspi_text t;
     const char *w;
     size_t n;
     (void)state;
-    fsp_text_init(&t, buf, sizeof s - 1);
-    assert_true(fsp_text_next_line(&t));
+    fspi_text_init(&t, buf, sizeof s - 1);
+    assert_true(fspi_text_next_line(&t));
     next_word_is(&t, "one");
     next_word_is(&t, "two"); /* not "two\r" */
-    assert_false(fsp_text_word(&t, &w, &n));
-    assert_true(fsp_text_next_line(&t));
+    assert_false(fspi_text_word(&t, &w, &n));
+    assert_true(fspi_text_next_line(&t));
     assert_int_equal(t.line, 4);
     next_word_is(&t, "three");
-    assert_true(fsp_text_line_done(&t));
-    assert_false(fsp_text_next_line(&t));
+    assert_true(fspi_text_line_done(&t));
+    assert_false(fspi_text_next_line(&t));
     free(buf);
 }
 
 static void text_next_line_returns_nothing_for_empty_input(void **state)
 {
-    fsp_text t;
+    fspi_text t;
     char *buf = exact("", 0);
     (void)state;
-    fsp_text_init(&t, buf, 0);
-    assert_false(fsp_text_next_line(&t));
+    fspi_text_init(&t, buf, 0);
+    assert_false(fspi_text_next_line(&t));
     assert_int_equal(t.line, 0);
     free(buf);
 }
@@ -85,25 +85,25 @@ static void text_next_line_returns_nothing_for_empty_input(void **state)
 static void text_accept_consumes_only_an_exact_match(void **state)
 {
     static const char s[] = "sizes size 3";
-    fsp_text t;
+    fspi_text t;
     (void)state;
-    fsp_text_init(&t, s, sizeof s - 1);
-    assert_true(fsp_text_next_line(&t));
-    assert_false(fsp_text_accept(&t, "size")); /* "sizes" is not "size" */
-    assert_false(fsp_text_accept(&t, "sizes2"));
-    assert_true(fsp_text_accept(&t, "sizes"));
-    assert_true(fsp_text_accept(&t, "size"));
+    fspi_text_init(&t, s, sizeof s - 1);
+    assert_true(fspi_text_next_line(&t));
+    assert_false(fspi_text_accept(&t, "size")); /* "sizes" is not "size" */
+    assert_false(fspi_text_accept(&t, "sizes2"));
+    assert_true(fspi_text_accept(&t, "sizes"));
+    assert_true(fspi_text_accept(&t, "size"));
     next_word_is(&t, "3");
 }
 
 static fsp_result header_of(const char *s, fsp_diag *d)
 {
-    fsp_text t;
+    fspi_text t;
     size_t len = strlen(s);
     char *buf = exact(s, len);
     fsp_result r;
-    fsp_text_init(&t, buf, len);
-    r = fsp_text_header(&t, "facespline-grid", 1, d);
+    fspi_text_init(&t, buf, len);
+    r = fspi_text_header(&t, "facespline-grid", 1, d);
     free(buf);
     return r;
 }
@@ -148,14 +148,14 @@ static void text_header_rejects_each_bad_first_line_with_its_code(void **state)
 
 static fsp_result real_of(const char *s, fsp_real *v, fsp_diag *d)
 {
-    fsp_text t;
+    fspi_text t;
     size_t len = strlen(s);
     char *buf = exact(s, len);
     fsp_result r;
-    fsp_text_init(&t, buf, len);
-    assert_true(fsp_text_next_line(&t));
+    fspi_text_init(&t, buf, len);
+    assert_true(fspi_text_next_line(&t));
     next_word_is(&t, "v");
-    r = fsp_text_real(&t, v, "val", d);
+    r = fspi_text_real(&t, v, "val", d);
     free(buf);
     return r;
 }
@@ -211,27 +211,27 @@ static void text_real_never_reads_past_a_number_at_the_end_of_the_buffer(void **
     /* "v 12" followed in memory by "345": strtod on the raw buffer would read 12345. */
     static const char s[] = "v 12345";
     char *buf = exact(s, 4);
-    fsp_text t;
+    fspi_text t;
     fsp_real v;
     fsp_diag d;
     (void)state;
-    fsp_text_init(&t, buf, 4);
-    assert_true(fsp_text_next_line(&t));
+    fspi_text_init(&t, buf, 4);
+    assert_true(fspi_text_next_line(&t));
     next_word_is(&t, "v");
-    assert_ok(fsp_text_real(&t, &v, "val", &d), &d);
+    assert_ok(fspi_text_real(&t, &v, "val", &d), &d);
     assert_true(v == 12.0);
     free(buf);
 }
 
 static fsp_result int_of(const char *s, long lo, long hi, int count, int *v, fsp_diag *d)
 {
-    fsp_text t;
+    fspi_text t;
     size_t len = strlen(s);
     char *buf = exact(s, len);
     fsp_result r;
-    fsp_text_init(&t, buf, len);
-    assert_true(fsp_text_next_line(&t));
-    r = count ? fsp_text_count(&t, lo, hi, v, "n", d) : fsp_text_int(&t, lo, hi, v, "n", d);
+    fspi_text_init(&t, buf, len);
+    assert_true(fspi_text_next_line(&t));
+    r = count ? fspi_text_count(&t, lo, hi, v, "n", d) : fspi_text_int(&t, lo, hi, v, "n", d);
     free(buf);
     return r;
 }
@@ -294,62 +294,62 @@ static void text_name_copies_a_word_and_rejects_long_names_and_nul_bytes(void **
     static const char s[] = "abc 0123456789 x\0y";
     char *buf = exact(s, sizeof s - 1);
     char out[11];
-    fsp_text t;
+    fspi_text t;
     fsp_diag d;
     (void)state;
-    fsp_text_init(&t, buf, sizeof s - 1);
-    assert_true(fsp_text_next_line(&t));
-    assert_ok(fsp_text_name(&t, out, sizeof out, "name", &d), &d);
+    fspi_text_init(&t, buf, sizeof s - 1);
+    assert_true(fspi_text_next_line(&t));
+    assert_ok(fspi_text_name(&t, out, sizeof out, "name", &d), &d);
     assert_string_equal(out, "abc");
-    assert_ok(fsp_text_name(&t, out, sizeof out, "name", &d), &d); /* 10 characters fit */
+    assert_ok(fspi_text_name(&t, out, sizeof out, "name", &d), &d); /* 10 characters fit */
     assert_string_equal(out, "0123456789");
-    assert_result(fsp_text_name(&t, out, sizeof out, "name", &d), FSP_E_SYNTAX, &d);
+    assert_result(fspi_text_name(&t, out, sizeof out, "name", &d), FSP_E_SYNTAX, &d);
     assert_int_equal(d.column, 16);
     assert_string_equal(out, "0123456789"); /* untouched */
     free(buf);
 
-    fsp_text_init(&t, "01234567890", 11);
-    assert_true(fsp_text_next_line(&t));
-    assert_result(fsp_text_name(&t, out, sizeof out, "name", &d), FSP_E_TOO_LARGE, &d);
-    fsp_text_init(&t, "", 0);
-    fsp_text_next_line(&t);
-    assert_result(fsp_text_name(&t, out, sizeof out, "name", &d), FSP_E_SYNTAX, &d);
+    fspi_text_init(&t, "01234567890", 11);
+    assert_true(fspi_text_next_line(&t));
+    assert_result(fspi_text_name(&t, out, sizeof out, "name", &d), FSP_E_TOO_LARGE, &d);
+    fspi_text_init(&t, "", 0);
+    fspi_text_next_line(&t);
+    assert_result(fspi_text_name(&t, out, sizeof out, "name", &d), FSP_E_SYNTAX, &d);
 }
 
 static void text_line_end_rejects_a_word_left_on_the_line(void **state)
 {
     static const char s[] = "a b  c\nd   # comment";
-    fsp_text t;
+    fspi_text t;
     fsp_diag d;
     (void)state;
-    fsp_text_init(&t, s, sizeof s - 1);
-    assert_true(fsp_text_next_line(&t));
+    fspi_text_init(&t, s, sizeof s - 1);
+    assert_true(fspi_text_next_line(&t));
     next_word_is(&t, "a");
     next_word_is(&t, "b");
-    assert_result(fsp_text_line_end(&t, "entry", &d), FSP_E_SYNTAX, &d);
+    assert_result(fspi_text_line_end(&t, "entry", &d), FSP_E_SYNTAX, &d);
     assert_int_equal(d.line, 1);
     assert_string_equal(d.field, "entry");
     assert_non_null(strstr(d.message, "'c'"));
-    assert_true(fsp_text_next_line(&t));
+    assert_true(fspi_text_next_line(&t));
     next_word_is(&t, "d");
-    assert_ok(fsp_text_line_end(&t, "entry", &d), &d);
-    assert_ok(fsp_text_line_end(&t, "entry", NULL), NULL); /* diag may be NULL */
-    assert_int_equal(fsp_text_fail(&t, NULL, FSP_E_RANGE, "x", "no diag"), FSP_E_RANGE);
+    assert_ok(fspi_text_line_end(&t, "entry", &d), &d);
+    assert_ok(fspi_text_line_end(&t, "entry", NULL), NULL); /* diag may be NULL */
+    assert_int_equal(fspi_text_fail(&t, NULL, FSP_E_RANGE, "x", "no diag"), FSP_E_RANGE);
 }
 
 static void format_real_is_the_shortest_of_15_and_17_digits_that_reads_back(void **state)
 {
     char s[40];
     (void)state;
-    fsp_format_real(s, sizeof s, 0.1);
+    fspi_format_real(s, sizeof s, 0.1);
     assert_string_equal(s, "0.1");
-    fsp_format_real(s, sizeof s, 1.0 / 3.0); /* needs 17 digits: 0.333333333333333 != 1/3 */
+    fspi_format_real(s, sizeof s, 1.0 / 3.0); /* needs 17 digits: 0.333333333333333 != 1/3 */
     assert_string_equal(s, "0.33333333333333331");
-    fsp_format_real(s, sizeof s, -0.0);
+    fspi_format_real(s, sizeof s, -0.0);
     assert_string_equal(s, "-0");
-    fsp_format_real(s, sizeof s, 1e300);
+    fspi_format_real(s, sizeof s, 1e300);
     assert_string_equal(s, "1e+300");
-    fsp_format_real(s, sizeof s, 2.5);
+    fspi_format_real(s, sizeof s, 2.5);
     assert_string_equal(s, "2.5");
 }
 
@@ -362,7 +362,7 @@ static void format_real_round_trips_random_doubles_bit_for_bit(void **state)
         double v = test_rng_uniform(&rng, -1.0, 1.0) * pow(10.0, test_rng_uniform(&rng, -300, 300));
         double back;
         char s[40];
-        fsp_format_real(s, sizeof s, v);
+        fspi_format_real(s, sizeof s, v);
         back = strtod(s, NULL);
         assert_memory_equal(&back, &v, sizeof v);
     }
@@ -381,24 +381,24 @@ static int fail_after(void *user, const char *data, size_t len)
 
 static void out_writer_keeps_the_order_over_many_flushes(void **state)
 {
-    fsp_out o;
+    fspi_out o;
     test_buf b = { 0 };
     char want[64];
     const char *p;
     int i;
     (void)state;
-    fsp_out_init(&o, test_buf_sink, &b);
+    fspi_out_init(&o, test_buf_sink, &b);
     for (i = 0; i < 3000; i++) {
-        fsp_out_printf(&o, "line %d", i);
-        fsp_out_real(&o, i * 0.5);
-        fsp_out_printf(&o, "\n");
+        fspi_out_printf(&o, "line %d", i);
+        fspi_out_real(&o, i * 0.5);
+        fspi_out_printf(&o, "\n");
     }
-    assert_ok(fsp_out_finish(&o), NULL);
+    assert_ok(fspi_out_finish(&o), NULL);
     assert_true(b.len > 2 * sizeof o.buf); /* it did flush more than once */
     p = b.data;
     for (i = 0; i < 3000; i++) {
         char num[40];
-        fsp_format_real(num, sizeof num, i * 0.5);
+        fspi_format_real(num, sizeof num, i * 0.5);
         snprintf(want, sizeof want, "line %d %s\n", i, num);
         assert_memory_equal(p, want, strlen(want));
         p += strlen(want);
@@ -409,25 +409,59 @@ static void out_writer_keeps_the_order_over_many_flushes(void **state)
 
 static void out_writer_reports_a_failing_sink_as_io_and_stops_calling_it(void **state)
 {
-    fsp_out o;
+    fspi_out o;
     failing_sink f = { { 0 }, 5000, 0 };
     int i, calls;
     (void)state;
-    fsp_out_init(&o, fail_after, &f);
+    fspi_out_init(&o, fail_after, &f);
     for (i = 0; i < 3000; i++)
-        fsp_out_printf(&o, "some text %d\n", i);
+        fspi_out_printf(&o, "some text %d\n", i);
     calls = f.calls;
     for (i = 0; i < 3000; i++)
-        fsp_out_printf(&o, "more text %d\n", i);
-    assert_int_equal(fsp_out_finish(&o), FSP_E_IO);
+        fspi_out_printf(&o, "more text %d\n", i);
+    assert_int_equal(fspi_out_finish(&o), FSP_E_IO);
     assert_int_equal(f.calls, calls); /* sticky: no calls after the failure */
     test_buf_free(&f.b);
+}
+
+/* The index of a failure: -1 from the fail functions, the caller's number after
+ * fspi_diag_index, and untouched when the result is FSP_OK. */
+static void diag_index_is_minus_one_unless_the_caller_names_an_item(void **state)
+{
+    fsp_diag d;
+    (void)state;
+    memset(&d, 0x5a, sizeof d);
+    assert_int_equal(fspi_diag_fail(&d, FSP_E_RANGE, 3, "x", "bad"), FSP_E_RANGE);
+    assert_int_equal(d.index, -1);
+    assert_int_equal(fspi_diag_index(&d, 17, fspi_diag_fail(&d, FSP_E_RANGE, 3, "x", "bad")),
+                     FSP_E_RANGE);
+    assert_int_equal(d.index, 17);
+    assert_int_equal(fspi_diag_index(&d, 5, FSP_OK), FSP_OK);
+    assert_int_equal(d.index, 17);
+    assert_int_equal(fspi_diag_index(NULL, 5, FSP_E_SYNTAX), FSP_E_SYNTAX);
+}
+
+/* The one result table: every code has its own name and a text; FSP_E_NOMEM is in it. */
+static void result_table_names_every_code_once_including_nomem(void **state)
+{
+    int i, j;
+    (void)state;
+    assert_string_equal(fsp_result_name(FSP_E_NOMEM), "FSP_E_NOMEM");
+    assert_string_equal(fsp_result_string(FSP_E_NOMEM), "out of memory");
+    for (i = 0; i < FSP_RESULT_COUNT; i++) {
+        assert_int_equal(strncmp(fsp_result_name((fsp_result)i), "FSP_", 4), 0);
+        assert_true(fsp_result_string((fsp_result)i)[0] != '\0');
+        for (j = 0; j < i; j++)
+            assert_string_not_equal(fsp_result_name((fsp_result)i), fsp_result_name((fsp_result)j));
+    }
 }
 
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(text_next_line_skips_blank_and_comment_lines_and_counts_physical_lines),
+        cmocka_unit_test(diag_index_is_minus_one_unless_the_caller_names_an_item),
+        cmocka_unit_test(result_table_names_every_code_once_including_nomem),
         cmocka_unit_test(text_next_line_treats_crlf_like_lf),
         cmocka_unit_test(text_next_line_returns_nothing_for_empty_input),
         cmocka_unit_test(text_accept_consumes_only_an_exact_match),

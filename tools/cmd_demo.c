@@ -223,7 +223,7 @@ static int demo_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params *para
 {
     fsp_fit_desc desc;
     fsp_fit_report rep;
-    fsp_diag diag = { 0, 0, "", "" };
+    fsp_diag diag = { 0, 0, -1, "", "" };
     size_t wsize = fsp_fit_workspace_size(scan);
     void *work = malloc(wsize);
     fsp_result r;

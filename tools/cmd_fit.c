@@ -258,7 +258,7 @@ static fsp_params g_params;
 /* Parameters for the loaded scan as the options say; 0 on success. */
 static int make_params(const fit_opts *o)
 {
-    fsp_diag diag = { 0, 0, "", "" };
+    fsp_diag diag = { 0, 0, -1, "", "" };
     fsp_result r;
     fsp_landmarks lm;
     if (o->param == FSP_PARAM_PINNED) {
@@ -287,7 +287,7 @@ int cmd_fit(int argc, char **argv)
     fit_opts o;
     fsp_fit_desc desc;
     fsp_fit_report rep;
-    fsp_diag diag = { 0, 0, "", "" };
+    fsp_diag diag = { 0, 0, -1, "", "" };
     fsp_result r;
     size_t wsize;
     void *work;

@@ -27,7 +27,7 @@ static int load_mesh(fsp_mesh *m, const char *path)
 {
     size_t len;
     char *buf = tool_read_file(path, &len);
-    fsp_diag diag = { 0, 0, "", "" };
+    fsp_diag diag = { 0, 0, -1, "", "" };
     fsp_result r;
     int vtk = ends_with(path, ".vtk"), ply = ends_with(path, ".ply");
     fsp_result (*read)(fsp_mesh *, const char *, size_t, fsp_diag *) =
@@ -80,7 +80,7 @@ int cmd_import(int argc, char **argv)
     static fsp_scan scan;
     fsp_cylinder_desc d;
     fsp_mesh mesh;
-    fsp_diag diag = { 0, 0, "", "" };
+    fsp_diag diag = { 0, 0, -1, "", "" };
     fsp_result r;
     tool_image tex;
     const char *in = NULL, *out = NULL, *texture = NULL;

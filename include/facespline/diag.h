@@ -32,17 +32,28 @@
     X(FSP_E_DEGENERATE, "degenerate geometry") \
     X(FSP_E_UNKNOWN_NAME, "unknown name") \
     X(FSP_E_ORDER, "entries are out of order") \
-    X(FSP_E_IO, "the output sink failed")
+    X(FSP_E_IO, "the output sink failed") \
+    X(FSP_E_NOMEM, "out of memory")
 
 #define FSP_RESULT_ENUM_(name, text) name,
 typedef enum fsp_result { FSP_RESULTS(FSP_RESULT_ENUM_) FSP_RESULT_COUNT } fsp_result;
 #undef FSP_RESULT_ENUM_
 
 /* Where and why a call failed. `line` and `column` are 1-based (0: not applicable);
- * `field` names the entry (a keyword, "cp", "pivot 17", ...); `message` is one sentence. */
+ * `field` names the entry (a keyword, "cp", "pivot", ...); `message` is one sentence.
+ * `index` is the number of the item the failure is about, so that a caller need not parse
+ * `field` or `message` for it, or -1 when the failure names none. Which item, by field:
+ *   field "sample", "xyz", "rgb", "weight", "params": the grid sample, row * cols + col
+ *   field "cp": the control point, row * FSP_MASK_COLS + col
+ *   field "cp row", "cp column": the row, the column
+ *   field "u span", "w span", "knot", "pivot": the knot span, the knot, the pivot
+ *   field "face", "colour" of a PLY file: the face, the vertex (0-based)
+ *   field a landmark name: its fsp_feature
+ * (all 0-based). */
 typedef struct fsp_diag {
     int line;
     int column;
+    int index;
     char field[48];
     char message[160];
 } fsp_diag;

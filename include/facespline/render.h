@@ -5,7 +5,8 @@
  * (the GL context and its buffers) and is not thread-safe (one fsp_renderer per thread).
  * It never prints and never touches the file system: encoders write to an fsp_sink_fn,
  * so the caller decides where the bytes go (the tools write a temporary file and rename).
- * No GL type appears here.
+ * No GL type appears here. Each function below lists every result code it returns; a
+ * failed allocation is FSP_E_NOMEM everywhere.
  *
  * The picture: a perspective camera orbits the mask's frame (x from the subject's right eye
  * to the left eye, y up along the mask from its chin row to its forehead row, square to x,
@@ -53,9 +54,9 @@ typedef struct fsp_renderer_desc {
 typedef struct fsp_renderer fsp_renderer;
 
 /* Creates the OSMesa context (OpenGL 3.3 core when available, otherwise a compatibility
- * context of at least 3.0), the multisampled framebuffer and the shaders. FSP_E_RANGE for
- * a bad size or sample count (diag says which), FSP_E_UNSUPPORTED when no context or
- * framebuffer can be made (diag holds the GL reason). */
+ * context of at least 3.0), the multisampled framebuffer and the shaders. Returns FSP_OK,
+ * FSP_E_RANGE for a bad size or sample count (diag says which), FSP_E_UNSUPPORTED when no
+ * context or framebuffer can be made (diag holds the GL reason), or FSP_E_NOMEM. */
 fsp_result fsp_renderer_create(fsp_renderer **out, const fsp_renderer_desc *desc, fsp_diag *diag);
 void fsp_renderer_destroy(fsp_renderer *r);
 
@@ -85,12 +86,12 @@ typedef struct fsp_camera {
  * (5, 9)), y from the centroid of the bottom row of control points to that of the top row,
  * made square to x (the face frame's y, eyes minus mouth, leans back with the lips), and
  * the bounding box of all control points in those axes. yaw, pitch and fov are left at
- * zero. Returns FSP_E_DEGENERATE when the eyes coincide or the rows' axis is parallel to
- * the eye line, and FSP_E_NOT_FINITE for a non-finite control point. */
+ * zero. Returns FSP_OK, FSP_E_DEGENERATE when the eyes coincide or the rows' axis is
+ * parallel to the eye line, or FSP_E_NOT_FINITE for a non-finite control point. */
 fsp_result fsp_camera_frame_mask(fsp_camera *cam, const fsp_mask *mask);
 
 /* The views of `facerender render --view`: "front" (0, 0), "three-quarter" (35, 10),
- * "profile" (90, 0). FSP_E_UNKNOWN_NAME otherwise. */
+ * "profile" (90, 0): FSP_OK. FSP_E_UNKNOWN_NAME for any other name. */
 fsp_result fsp_camera_view(fsp_real *yaw, fsp_real *pitch, const char *name);
 
 /* One picture. A zero field means its default. */
@@ -114,9 +115,10 @@ typedef struct fsp_render_times {
     double read;         /* glReadPixels and the conversion to the image */
 } fsp_render_times;
 
-/* Draws `scene`. FSP_E_RANGE for a bad tessellation size, FSP_E_NOT_FINITE for a
- * non-finite vertex, FSP_E_DEGENERATE for a zero-radius camera, FSP_E_UNSUPPORTED when
- * GL reports an error (diag holds it). `times` may be NULL. */
+/* Draws `scene`. Returns FSP_OK, FSP_E_RANGE for a bad tessellation size,
+ * FSP_E_NOT_FINITE for a non-finite vertex, FSP_E_DEGENERATE for a zero-radius camera,
+ * FSP_E_UNSUPPORTED when GL reports an error (diag holds it), or FSP_E_NOMEM. `times`
+ * may be NULL. */
 fsp_result fsp_renderer_draw(fsp_renderer *r, const fsp_scene *scene, fsp_render_times *times,
                              fsp_diag *diag);
 
@@ -138,7 +140,8 @@ size_t fsp_image_bytes(int width, int height, fsp_pixel_kind kind);
  * units (metres for a fitted face); background pixels get +infinity. With a fully
  * transparent black background (0 0 0 0) the anti-aliased edges are un-premultiplied for
  * U8 and U16, so a PNG carries straight alpha; F32 (for OpenEXR) stays premultiplied
- * over the background, which is OpenEXR's convention. */
+ * over the background, which is OpenEXR's convention. Returns FSP_OK, FSP_E_RANGE when
+ * the size or kind of `img` does not match the renderer, or FSP_E_NOMEM. */
 fsp_result fsp_renderer_read(fsp_renderer *r, fsp_image *img, fsp_render_times *times);
 
 /* The parameter-space hole texture of `mask` (what the renderer uses): size x size bytes,
@@ -153,20 +156,23 @@ typedef struct fsp_png_desc {
 
 /* Encodes `img` (FSP_PIXEL_U8 or FSP_PIXEL_U16) as an RGBA PNG of 8 or 16 bits. The filter
  * follows the level: none for 0, sub for 1..3, libpng's adaptive choice for 4..9.
- * Deterministic: no time stamp, no text chunks. FSP_E_IO when the sink fails,
- * FSP_E_UNSUPPORTED when libpng fails (diag holds its message). */
+ * Deterministic: no time stamp, no text chunks. Returns FSP_OK, FSP_E_IO when the sink
+ * fails, FSP_E_UNSUPPORTED for another pixel kind or when libpng fails (diag holds its
+ * message), or FSP_E_NOMEM. */
 fsp_result fsp_png_encode(const fsp_image *img, const fsp_png_desc *desc, fsp_sink_fn sink,
                           void *user, fsp_diag *diag);
 
 /* Decodes a PNG (any colour type and depth) to RGBA8 in a malloc'ed buffer the caller
- * frees. FSP_E_SYNTAX when it is not a readable PNG, FSP_E_TOO_LARGE above
- * FSP_RENDER_MAX_SIZE on a side. */
+ * frees. Returns FSP_OK, FSP_E_SYNTAX when it is not a readable PNG, FSP_E_TOO_LARGE
+ * above FSP_RENDER_MAX_SIZE on a side, or FSP_E_NOMEM. */
 fsp_result fsp_png_decode(unsigned char **rgba, int *width, int *height, const void *buf,
                           size_t len, fsp_diag *diag);
 
 /* Encodes `img` (FSP_PIXEL_F32) as a scanline OpenEXR file: R G B A as half, Z as float
  * (ZIP compression, 16 lines per chunk). The image is built in memory and passed to the
- * sink in one piece. When img->z is NULL, Z is +infinity everywhere. */
+ * sink in one piece. When img->z is NULL, Z is +infinity everywhere. Returns FSP_OK,
+ * FSP_E_IO when the sink fails, FSP_E_UNSUPPORTED for another pixel kind or when
+ * OpenEXRCore fails (diag holds its message), or FSP_E_NOMEM. */
 fsp_result fsp_exr_encode(const fsp_image *img, fsp_sink_fn sink, void *user, fsp_diag *diag);
 
 #endif

@@ -176,7 +176,7 @@ void fsp_render_trim_raster(unsigned char *out, int size, const fsp_mask *mask)
     }
 }
 
-void render_camera_matrices(const fsp_camera *cam, int width, int height, float view[16],
+void fspi_render_camera_matrices(const fsp_camera *cam, int width, int height, float view[16],
                             float proj[16], fsp_real *znear, fsp_real *zfar)
 {
     fsp_real yaw = cam->yaw * 3.14159265358979323846 / 180.0;
@@ -234,7 +234,7 @@ void render_camera_matrices(const fsp_camera *cam, int width, int height, float 
     *zfar = f;
 }
 
-void render_project(const float view[16], const float proj[16], const fsp_real p[3],
+void fspi_render_project(const float view[16], const float proj[16], const fsp_real p[3],
                     fsp_real ndc[3])
 {
     fsp_real e[4], c[4];

@@ -67,7 +67,7 @@ fsp_result fsp_exr_encode(const fsp_image *img, fsp_sink_fn sink, void *user, fs
     int k;
 
     if (img->kind != FSP_PIXEL_F32) {
-        render_diag(diag, "exr", "OpenEXR output needs float pixels");
+        fspi_render_diag(diag, "exr", "OpenEXR output needs float pixels");
         return FSP_E_UNSUPPORTED;
     }
     memset(&m, 0, sizeof m);
@@ -76,7 +76,7 @@ fsp_result fsp_exr_encode(const fsp_image *img, fsp_sink_fn sink, void *user, fs
         size_t i;
         zinf = malloc(n * sizeof *zinf);
         if (!zinf)
-            return FSP_E_TOO_LARGE;
+            return FSP_E_NOMEM;
         for (i = 0; i < n; i++)
             zinf[i] = (float)HUGE_VAL;
         z = zinf;
@@ -155,12 +155,12 @@ fsp_result fsp_exr_encode(const fsp_image *img, fsp_sink_fn sink, void *user, fs
     free(zinf);
     return res;
 fail:
-    render_diag(diag, "OpenEXR", "%s", m.failed ? "out of memory" : exr_get_default_error_message(rv));
+    fspi_render_diag(diag, "OpenEXR", "%s", m.failed ? "out of memory" : exr_get_default_error_message(rv));
     if (started)
         exr_encoding_destroy(ctx, &enc);
     if (ctx)
         exr_finish(&ctx);
     free(m.data);
     free(zinf);
-    return FSP_E_UNSUPPORTED;
+    return m.failed ? FSP_E_NOMEM : FSP_E_UNSUPPORTED;
 }

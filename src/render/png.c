@@ -30,7 +30,7 @@ static void io_flush(png_structp p)
 static void on_error(png_structp p, png_const_charp msg)
 {
     png_io *io = png_get_error_ptr(p);
-    render_diag(io->diag, "libpng", "%s", msg);
+    fspi_render_diag(io->diag, "libpng", "%s", msg);
     png_longjmp(p, 1);
 }
 
@@ -53,7 +53,7 @@ fsp_result fsp_png_encode(const fsp_image *img, const fsp_png_desc *desc, fsp_si
     size_t stride;
 
     if (img->kind != FSP_PIXEL_U8 && img->kind != FSP_PIXEL_U16) {
-        render_diag(diag, "png", "PNG holds 8- or 16-bit pixels only");
+        fspi_render_diag(diag, "png", "PNG holds 8- or 16-bit pixels only");
         return FSP_E_UNSUPPORTED;
     }
     stride = (size_t)img->width * 4 * (size_t)(bits / 8);
@@ -63,13 +63,13 @@ fsp_result fsp_png_encode(const fsp_image *img, const fsp_png_desc *desc, fsp_si
     io.diag = diag;
     p = png_create_write_struct(PNG_LIBPNG_VER_STRING, &io, on_error, on_warning);
     if (!p) {
-        render_diag(diag, "libpng", "cannot create the writer");
+        fspi_render_diag(diag, "libpng", "cannot create the writer");
         return FSP_E_UNSUPPORTED;
     }
     info = png_create_info_struct(p);
     if (!info) {
         png_destroy_write_struct(&p, NULL);
-        render_diag(diag, "libpng", "cannot create the writer");
+        fspi_render_diag(diag, "libpng", "cannot create the writer");
         return FSP_E_UNSUPPORTED;
     }
     if (setjmp(png_jmpbuf(p))) {
@@ -78,8 +78,11 @@ fsp_result fsp_png_encode(const fsp_image *img, const fsp_png_desc *desc, fsp_si
         return io.failed ? FSP_E_IO : FSP_E_UNSUPPORTED;
     }
     rows = malloc((size_t)img->height * sizeof *rows);
-    if (!rows)
-        png_error(p, "out of memory");
+    if (!rows) {
+        png_destroy_write_struct(&p, &info);
+        fspi_render_diag(diag, "png", "out of memory");
+        return FSP_E_NOMEM;
+    }
     for (y = 0; y < img->height; y++)
         rows[y] = (png_bytep)img->rgba + (size_t)y * stride;
     png_set_write_fn(p, &io, io_write, io_flush);
@@ -107,12 +110,12 @@ fsp_result fsp_png_decode(unsigned char **rgba, int *width, int *height, const v
     memset(&im, 0, sizeof im);
     im.version = PNG_IMAGE_VERSION;
     if (!png_image_begin_read_from_memory(&im, buf, len)) {
-        render_diag(diag, "png", "%s", im.message);
+        fspi_render_diag(diag, "png", "%s", im.message);
         return FSP_E_SYNTAX;
     }
     if (im.width < 1 || im.height < 1 || im.width > FSP_RENDER_MAX_SIZE ||
         im.height > FSP_RENDER_MAX_SIZE) {
-        render_diag(diag, "png", "%ux%u: larger than %d on a side", (unsigned)im.width,
+        fspi_render_diag(diag, "png", "%ux%u: larger than %d on a side", (unsigned)im.width,
                     (unsigned)im.height, FSP_RENDER_MAX_SIZE);
         png_image_free(&im);
         return FSP_E_TOO_LARGE;
@@ -121,11 +124,11 @@ fsp_result fsp_png_decode(unsigned char **rgba, int *width, int *height, const v
     out = malloc(PNG_IMAGE_SIZE(im));
     if (!out) {
         png_image_free(&im);
-        render_diag(diag, "png", "out of memory");
-        return FSP_E_TOO_LARGE;
+        fspi_render_diag(diag, "png", "out of memory");
+        return FSP_E_NOMEM;
     }
     if (!png_image_finish_read(&im, NULL, out, 0, NULL)) {
-        render_diag(diag, "png", "%s", im.message);
+        fspi_render_diag(diag, "png", "%s", im.message);
         free(out);
         png_image_free(&im);
         return FSP_E_SYNTAX;

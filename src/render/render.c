@@ -44,7 +44,7 @@ struct fsp_renderer {
     float *pos, *nrm, *tex, *uw;           /* tessellation, CPU side */
     uint32_t *idx;
     int tess_cap_v, tess_cap_i;
-    render_tess tess;
+    fspi_render_tess tess;
     int ibo_nu, ibo_nw;                    /* the mask triangles in ibo (0: none) */
     int ibo_holes;                         /* ibo was sorted for holes */
     int n_plain, n_edge, n_inside;         /* triangles: away from, across, inside holes */
@@ -53,12 +53,13 @@ struct fsp_renderer {
     char info[320];
 };
 
-void render_diag(fsp_diag *diag, const char *field, const char *fmt, ...)
+void fspi_render_diag(fsp_diag *diag, const char *field, const char *fmt, ...)
 {
     va_list ap;
     if (!diag)
         return;
     memset(diag, 0, sizeof *diag);
+    diag->index = -1;
     snprintf(diag->field, sizeof diag->field, "%s", field);
     va_start(ap, fmt);
     vsnprintf(diag->message, sizeof diag->message, fmt, ap);
@@ -163,7 +164,7 @@ static GLuint compile(GLenum type, const char *version, const char *defs, const 
     if (!ok) {
         char log[512];
         glGetShaderInfoLog(s, (GLsizei)sizeof log, NULL, log);
-        render_diag(diag, "shader", "%s", log);
+        fspi_render_diag(diag, "shader", "%s", log);
         glDeleteShader(s);
         return 0;
     }
@@ -197,7 +198,7 @@ static GLuint link_program(const char *version, const char *defs, const char *vs
     if (!ok) {
         char log[512];
         glGetProgramInfoLog(p, (GLsizei)sizeof log, NULL, log);
-        render_diag(diag, "shader", "%s", log);
+        fspi_render_diag(diag, "shader", "%s", log);
         glDeleteProgram(p);
         return 0;
     }
@@ -236,7 +237,7 @@ static int check_fbo(const char *what, fsp_diag *diag)
 {
     GLenum st = glCheckFramebufferStatus(GL_FRAMEBUFFER);
     if (st != GL_FRAMEBUFFER_COMPLETE) {
-        render_diag(diag, what, "framebuffer incomplete (status 0x%x)", (unsigned)st);
+        fspi_render_diag(diag, what, "framebuffer incomplete (status 0x%x)", (unsigned)st);
         return -1;
     }
     return 0;
@@ -262,17 +263,17 @@ fsp_result fsp_renderer_create(fsp_renderer **out, const fsp_renderer_desc *desc
     GLenum fmt;
 
     if (w < 1 || h < 1 || w > FSP_RENDER_MAX_SIZE || h > FSP_RENDER_MAX_SIZE) {
-        render_diag(diag, "size", "%dx%d is outside 1..%d on a side", w, h, FSP_RENDER_MAX_SIZE);
+        fspi_render_diag(diag, "size", "%dx%d is outside 1..%d on a side", w, h, FSP_RENDER_MAX_SIZE);
         return FSP_E_RANGE;
     }
     if (samples < 1 || samples > 64) {
-        render_diag(diag, "samples", "%d samples: expected 1..64", samples);
+        fspi_render_diag(diag, "samples", "%d samples: expected 1..64", samples);
         return FSP_E_RANGE;
     }
     r = calloc(1, sizeof *r);
     if (!r) {
-        render_diag(diag, "renderer", "out of memory");
-        return FSP_E_TOO_LARGE;
+        fspi_render_diag(diag, "renderer", "out of memory");
+        return FSP_E_NOMEM;
     }
     r->width = w;
     r->height = h;
@@ -284,12 +285,12 @@ fsp_result fsp_renderer_create(fsp_renderer **out, const fsp_renderer_desc *desc
         r->ctx = make_context(0);
     }
     if (!r->ctx) {
-        render_diag(diag, "OSMesa", "no OpenGL context (neither 3.3 core nor compatibility)");
+        fspi_render_diag(diag, "OSMesa", "no OpenGL context (neither 3.3 core nor compatibility)");
         free(r);
         return FSP_E_UNSUPPORTED;
     }
     if (!OSMesaMakeCurrent(r->ctx, r->osbuf, GL_UNSIGNED_BYTE, 4, 4)) {
-        render_diag(diag, "OSMesa", "OSMesaMakeCurrent failed");
+        fspi_render_diag(diag, "OSMesa", "OSMesaMakeCurrent failed");
         OSMesaDestroyContext(r->ctx);
         free(r);
         return FSP_E_UNSUPPORTED;
@@ -297,13 +298,13 @@ fsp_result fsp_renderer_create(fsp_renderer **out, const fsp_renderer_desc *desc
     version = (const char *)glGetString(GL_VERSION);
     glGetIntegerv(GL_MAJOR_VERSION, &major);
     if (!version || major < 3) {
-        render_diag(diag, "OpenGL", "version %s: need 3.0 or later", version ? version : "?");
+        fspi_render_diag(diag, "OpenGL", "version %s: need 3.0 or later", version ? version : "?");
         goto fail;
     }
     glGetIntegerv(GL_MAX_SAMPLES, &max_samples);
     glGetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &max_rb);
     if (w > max_rb || h > max_rb) {
-        render_diag(diag, "size", "%dx%d exceeds the driver's %d", w, h, (int)max_rb);
+        fspi_render_diag(diag, "size", "%dx%d exceeds the driver's %d", w, h, (int)max_rb);
         fsp_renderer_destroy(r);
         return FSP_E_RANGE;
     }
@@ -371,13 +372,14 @@ fsp_result fsp_renderer_create(fsp_renderer **out, const fsp_renderer_desc *desc
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
     r->trim_img = malloc((size_t)FSP_RENDER_TRIM_SIZE * FSP_RENDER_TRIM_SIZE);
     if (!r->trim_img) {
-        render_diag(diag, "renderer", "out of memory");
-        goto fail;
+        fspi_render_diag(diag, "renderer", "out of memory");
+        fsp_renderer_destroy(r);
+        return FSP_E_NOMEM;
     }
     glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
     glPixelStorei(GL_PACK_ALIGNMENT, 1);
     if (glGetError() != GL_NO_ERROR) {
-        render_diag(diag, "OpenGL", "set-up failed");
+        fspi_render_diag(diag, "OpenGL", "set-up failed");
         goto fail;
     }
     *out = r;
@@ -419,7 +421,7 @@ void fsp_renderer_destroy(fsp_renderer *r)
         OSMesaMakeCurrent(NULL, NULL, 0, 0, 0);
         OSMesaDestroyContext(r->ctx);
     }
-    render_tess_free(&r->tess);
+    fspi_render_tess_free(&r->tess);
     free(r->trim_img);
     free(r->pos);
     free(r->nrm);
@@ -569,7 +571,7 @@ static int net_mesh(fsp_renderer *r, const fsp_mask *m, float *buf, int cap)
         lw = 1.0;
     for (i = 0; i < FSP_MASK_ROWS; i++)
         for (j = 0; j < FSP_MASK_COLS; j++)
-            render_project(r->view, r->proj, m->cp[i][j], ndc[i][j]);
+            fspi_render_project(r->view, r->proj, m->cp[i][j], ndc[i][j]);
 #define NET_VERT(X, Y, C)                                                          \
     do {                                                                           \
         if (n + 6 <= cap) {                                                        \
@@ -731,26 +733,26 @@ fsp_result fsp_renderer_draw(fsp_renderer *r, const fsp_scene *sc, fsp_render_ti
 
     make_current(r);
     if (!(sc->camera.radius > 0) || !isfinite(sc->camera.radius)) {
-        render_diag(diag, "camera", "zero or non-finite radius");
+        fspi_render_diag(diag, "camera", "zero or non-finite radius");
         return FSP_E_DEGENERATE;
     }
-    render_camera_matrices(&sc->camera, r->width, r->height, r->view, r->proj, &zn, &zf);
+    fspi_render_camera_matrices(&sc->camera, r->width, r->height, r->view, r->proj, &zn, &zf);
     memcpy(r->background, sc->background, sizeof r->background);
     if (want_mask) {
         fsp_tess t;
         int nu = sc->nu ? sc->nu : 61, nw = sc->nw ? sc->nw : 79;
         if (nu < 2 || nw < 2 || nu > 1024 || nw > 1024) {
-            render_diag(diag, "tessellation", "%dx%d is outside 2..1024", nu, nw);
+            fspi_render_diag(diag, "tessellation", "%dx%d is outside 2..1024", nu, nw);
             return FSP_E_RANGE;
         }
         nverts = fsp_tess_vertex_count(nu, nw);
         if (grow(r, nverts, fsp_tess_index_count(nu, nw))) {
-            render_diag(diag, "tessellation", "out of memory");
-            return FSP_E_TOO_LARGE;
+            fspi_render_diag(diag, "tessellation", "out of memory");
+            return FSP_E_NOMEM;
         }
-        if (render_tess_prepare(&r->tess, nu, nw)) {
-            render_diag(diag, "tessellation", "out of memory");
-            return FSP_E_TOO_LARGE;
+        if (fspi_render_tess_prepare(&r->tess, nu, nw)) {
+            fspi_render_diag(diag, "tessellation", "out of memory");
+            return FSP_E_NOMEM;
         }
         memset(&t, 0, sizeof t);
         t.nu = nu;
@@ -760,7 +762,7 @@ fsp_result fsp_renderer_draw(fsp_renderer *r, const fsp_scene *sc, fsp_render_ti
         t.texcoords = r->tex;
         t.params = r->uw;
         t.indices = r->idx;
-        render_tess_run(&r->tess, sc->mask, &t);
+        fspi_render_tess_run(&r->tess, sc->mask, &t);
         mask_tris = 2 * (nu - 1) * (nw - 1);
         holes = !sc->no_holes && sc->mask->ntrims > 0;
         if (holes && (!r->trims_valid || r->ntrims != sc->mask->ntrims ||
@@ -788,7 +790,7 @@ fsp_result fsp_renderer_draw(fsp_renderer *r, const fsp_scene *sc, fsp_render_ti
         }
         for (i = 0; i < 3 * nverts; i++)
             if (!isfinite(r->pos[i])) {
-                render_diag(diag, "mask", "a tessellated vertex is not finite");
+                fspi_render_diag(diag, "mask", "a tessellated vertex is not finite");
                 return FSP_E_NOT_FINITE;
             }
     }
@@ -837,8 +839,8 @@ fsp_result fsp_renderer_draw(fsp_renderer *r, const fsp_scene *sc, fsp_render_ti
         int ntri = 0, nv = sc->scan->rows * sc->scan->cols;
         fsp_scene plain = *sc;
         if (scan_mesh(r, sc->scan, &ntri)) {
-            render_diag(diag, "scan", "out of memory");
-            return FSP_E_TOO_LARGE;
+            fspi_render_diag(diag, "scan", "out of memory");
+            return FSP_E_NOMEM;
         }
         upload(r->vbo[0], A_POS, 3, r->pos, nv);
         upload(r->vbo[1], A_NRM, 3, r->nrm, nv);
@@ -890,7 +892,7 @@ fsp_result fsp_renderer_draw(fsp_renderer *r, const fsp_scene *sc, fsp_render_ti
     if (times)
         times->draw = now() - t1;
     if (err != GL_NO_ERROR) {
-        render_diag(diag, "OpenGL", "error 0x%x while drawing", (unsigned)err);
+        fspi_render_diag(diag, "OpenGL", "error 0x%x while drawing", (unsigned)err);
         return FSP_E_UNSUPPORTED;
     }
     (void)zn;
@@ -944,7 +946,7 @@ fsp_result fsp_renderer_read(fsp_renderer *r, fsp_image *img, fsp_render_times *
         if (img->z) {
             float *tmp = malloc(n * 4 * sizeof *tmp);
             if (!tmp)
-                return FSP_E_TOO_LARGE;
+                return FSP_E_NOMEM;
             glBindFramebuffer(GL_READ_FRAMEBUFFER, r->z_fbo);
             glReadPixels(0, 0, r->width, r->height, GL_RGBA, GL_FLOAT, tmp);
             for (i = 0; i < n; i++)

@@ -14,7 +14,7 @@
 
 #define K FSP_MASK_ORDER
 
-int render_tess_prepare(render_tess *t, int nu, int nw)
+int fspi_render_tess_prepare(fspi_render_tess *t, int nu, int nw)
 {
     int i;
     const fsp_real *ku = fsp_mask_knots_u(), *kw = fsp_mask_knots_w();
@@ -30,7 +30,7 @@ int render_tess_prepare(render_tess *t, int nu, int nw)
     t->su = malloc((size_t)nu * sizeof *t->su);
     t->sw = malloc((size_t)nw * sizeof *t->sw);
     if (!t->bu || !t->bw || !t->su || !t->sw) {
-        render_tess_free(t);
+        fspi_render_tess_free(t);
         return -1;
     }
     for (i = 0; i < nu; i++) {
@@ -48,7 +48,7 @@ int render_tess_prepare(render_tess *t, int nu, int nw)
     return 0;
 }
 
-void render_tess_free(render_tess *t)
+void fspi_render_tess_free(fspi_render_tess *t)
 {
     free(t->bu);
     free(t->bw);
@@ -57,7 +57,7 @@ void render_tess_free(render_tess *t)
     memset(t, 0, sizeof *t);
 }
 
-void render_tess_run(const render_tess *t, const fsp_mask *mask, const fsp_tess *out)
+void fspi_render_tess_run(const fspi_render_tess *t, const fsp_mask *mask, const fsp_tess *out)
 {
     int i, j, c, k, d, nu = t->nu, nw = t->nw;
     fsp_surface s;
@@ -125,7 +125,7 @@ void render_tess_run(const render_tess *t, const fsp_mask *mask, const fsp_tess 
     }
 }
 
-int render_tess_indices(uint32_t *idx, int nu, int nw)
+int fspi_render_tess_indices(uint32_t *idx, int nu, int nw)
 {
     int i, j, tris = 0;
     for (i = 0; i + 1 < nu; i++)

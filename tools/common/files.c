@@ -10,7 +10,7 @@ static int load(void *obj, const char *path, reader_fn read)
 {
     size_t len;
     char *buf = tool_read_file(path, &len);
-    fsp_diag diag = { 0, 0, "", "" };
+    fsp_diag diag = { 0, 0, -1, "", "" };
     fsp_result r;
     if (!buf)
         return -1;

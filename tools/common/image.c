@@ -8,7 +8,7 @@
 
 int tool_image_read_png(tool_image *img, const char *path)
 {
-    fsp_diag diag = { 0, 0, "", "" };
+    fsp_diag diag = { 0, 0, -1, "", "" };
     size_t len;
     char *buf = tool_read_file(path, &len);
     fsp_result r;
