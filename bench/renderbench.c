@@ -116,7 +116,7 @@ static GLuint shader(GLenum type, const char *src)
 static int bare_loop(const fsp_mask *mask, int w, int h, int samples, int frames,
                      int compression, const char *dir, stages *st)
 {
-    int nu = 61, nw = 79, nv = fsp_tess_vertex_count(nu, nw), ntri, f;
+    int nu = FSP_TESS_DEFAULT_NU, nw = FSP_TESS_DEFAULT_NW, nv = fsp_tess_vertex_count(nu, nw), ntri, f;
     float *pos = malloc((size_t)nv * 3 * sizeof(float)), *nrm = malloc((size_t)nv * 3 * sizeof(float));
     uint32_t *idx = malloc((size_t)fsp_tess_index_count(nu, nw) * sizeof(uint32_t));
     unsigned char *px = malloc((size_t)w * (size_t)h * 4), osbuf[64];

@@ -1,4 +1,4 @@
-/* src/mask.c — the canonical mask: knots, evaluation, trims, file format, tessellation. */
+/* src/mask.c — the canonical mask: knots, evaluation, trims, file format. */
 #include <assert.h>
 #include <math.h>
 #include <string.h>
@@ -285,89 +285,4 @@ fsp_result fsp_mask_write(const fsp_mask *mask, fsp_sink_fn sink, void *user)
     if (mask->texture[0])
         fspi_out_printf(&o, "texture %s\n", mask->texture);
     return fspi_out_finish(&o);
-}
-
-/* ---- tessellation ---- */
-
-int fsp_tess_vertex_count(int nu, int nw)
-{
-    if (nu == 0)
-        nu = 61;
-    if (nw == 0)
-        nw = 79;
-    return nu * nw;
-}
-
-int fsp_tess_index_count(int nu, int nw)
-{
-    if (nu == 0)
-        nu = 61;
-    if (nw == 0)
-        nw = 79;
-    return 6 * (nu - 1) * (nw - 1);
-}
-
-int fsp_mask_tessellate(const fsp_mask *mask, const fsp_tess *tess)
-{
-    fsp_surface s;
-    int nu = tess->nu ? tess->nu : 61, nw = tess->nw ? tess->nw : 79, i, j, tris = 0;
-    assert(mask && tess && tess->positions && tess->indices);
-    if (nu < 2 || nu > 1024 || nw < 2 || nw > 1024)
-        return -1;
-    fsp_mask_surface(mask, &s);
-    for (i = 0; i < nu; i++) {
-        fsp_real u = FSP_MASK_UMAX * (fsp_real)i / (fsp_real)(nu - 1);
-        for (j = 0; j < nw; j++) {
-            fsp_real w = FSP_MASK_WMAX * (fsp_real)j / (fsp_real)(nw - 1);
-            fsp_real p[FSP_MASK_DIM], du[FSP_MASK_DIM], dw[FSP_MASK_DIM];
-            size_t v = (size_t)i * (size_t)nw + (size_t)j;
-            fsp_surface_eval(&s, u, w, p, du, dw);
-            tess->positions[3 * v + 0] = (float)p[0];
-            tess->positions[3 * v + 1] = (float)p[1];
-            tess->positions[3 * v + 2] = (float)p[2];
-            if (tess->normals) {
-                fsp_real n[3];
-                if (!fsp_surface_normal(&s, u, w, n)) {
-                    /* A collapsed boundary: step inside the domain for a direction. */
-                    fsp_real ui = u < 5 ? u + 1e-4 : u - 1e-4, wi = w < 6.5 ? w + 1e-4 : w - 1e-4;
-                    if (!fsp_surface_normal(&s, ui, wi, n)) {
-                        n[0] = n[1] = 0;
-                        n[2] = 1;
-                    }
-                }
-                tess->normals[3 * v + 0] = (float)n[0];
-                tess->normals[3 * v + 1] = (float)n[1];
-                tess->normals[3 * v + 2] = (float)n[2];
-            }
-            if (tess->texcoords) {
-                tess->texcoords[2 * v + 0] = (float)p[3];
-                tess->texcoords[2 * v + 1] = (float)p[4];
-            }
-            if (tess->params) {
-                tess->params[2 * v + 0] = (float)u;
-                tess->params[2 * v + 1] = (float)w;
-            }
-        }
-    }
-    for (i = 0; i + 1 < nu; i++)
-        for (j = 0; j + 1 < nw; j++) {
-            uint32_t a = (uint32_t)(i * nw + j), b = a + (uint32_t)nw, c = a + 1, d = b + 1;
-            if (tess->skip_trimmed) {
-                fsp_real uc = FSP_MASK_UMAX * ((fsp_real)i + 0.5) / (fsp_real)(nu - 1);
-                fsp_real wc = FSP_MASK_WMAX * ((fsp_real)j + 0.5) / (fsp_real)(nw - 1);
-                if (fsp_mask_trim_at(mask, uc, wc) >= 0)
-                    continue;
-            }
-            /* (a, b, c) and (b, d, c): counter-clockwise seen from the front, where w runs
-             * to the right and u downwards. */
-            tess->indices[3 * tris + 0] = a;
-            tess->indices[3 * tris + 1] = b;
-            tess->indices[3 * tris + 2] = c;
-            tris++;
-            tess->indices[3 * tris + 0] = b;
-            tess->indices[3 * tris + 1] = d;
-            tess->indices[3 * tris + 2] = c;
-            tris++;
-        }
-    return tris;
 }

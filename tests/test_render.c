@@ -340,54 +340,6 @@ static void trim_raster_agrees_with_the_core_point_in_polygon_test(void **state)
     assert_true(differ <= inside / 100);
 }
 
-/* The renderer's separable tessellator against the core's point-by-point one. */
-static void fast_tessellation_matches_fsp_mask_tessellate(void **state)
-{
-    static const int sizes[3][2] = { { 2, 2 }, { 61, 79 }, { 17, 33 } };
-    fspi_render_tess rt;
-    int s;
-    (void)state;
-    memset(&rt, 0, sizeof rt);
-    for (s = 0; s < 3; s++) {
-        int nu = sizes[s][0], nw = sizes[s][1], nv = fsp_tess_vertex_count(nu, nw);
-        int ni = fsp_tess_index_count(nu, nw), i;
-        float *a = malloc((size_t)nv * 10 * sizeof(float)), *b = malloc((size_t)nv * 10 * sizeof(float));
-        uint32_t *ia = malloc((size_t)ni * sizeof(uint32_t)), *ib = malloc((size_t)ni * sizeof(uint32_t));
-        fsp_tess ta, tb;
-        memset(&ta, 0, sizeof ta);
-        ta.nu = nu;
-        ta.nw = nw;
-        ta.positions = a;
-        ta.normals = a + 3 * nv;
-        ta.texcoords = a + 6 * nv;
-        ta.params = a + 8 * nv;
-        ta.indices = ia;
-        tb = ta;
-        tb.positions = b;
-        tb.normals = b + 3 * nv;
-        tb.texcoords = b + 6 * nv;
-        tb.params = b + 8 * nv;
-        tb.indices = ib;
-        test_poison(b, (size_t)nv * 10 * sizeof(float));
-        assert_int_equal(fsp_mask_tessellate(&face, &ta), ni / 3);
-        assert_int_equal(fspi_render_tess_prepare(&rt, nu, nw), 0);
-        fspi_render_tess_run(&rt, &face, &tb);
-        assert_int_equal(fspi_render_tess_indices(ib, nu, nw), ni / 3);
-        assert_memory_equal(ia, ib, (size_t)ni * sizeof(uint32_t));
-        for (i = 0; i < 3 * nv; i++) {
-            assert_near(b[i], a[i], 1e-6);                   /* metres */
-            assert_near(b[3 * nv + i], a[3 * nv + i], 1e-5); /* unit normals */
-        }
-        for (i = 0; i < 4 * nv; i++)
-            assert_near(b[6 * nv + i], a[6 * nv + i], 1e-6); /* s t u w */
-        free(a);
-        free(b);
-        free(ia);
-        free(ib);
-    }
-    fspi_render_tess_free(&rt);
-}
-
 static void exr_read_back_has_rgbaz_with_finite_z_on_the_face(void **state)
 {
     fsp_renderer *r = make(64, 64, FSP_PIXEL_F32, 0);
@@ -671,7 +623,6 @@ int main(void)
         cmocka_unit_test(moving_rows_changes_only_their_part_of_the_face),
         cmocka_unit_test(posing_au12_and_au1_changes_only_their_half),
         cmocka_unit_test(trim_raster_agrees_with_the_core_point_in_polygon_test),
-        cmocka_unit_test(fast_tessellation_matches_fsp_mask_tessellate),
         cmocka_unit_test(exr_read_back_has_rgbaz_with_finite_z_on_the_face),
         cmocka_unit_test(png_16_bit_keeps_the_background_exact),
         cmocka_unit_test(rendering_is_deterministic_across_renderers_and_profiles),

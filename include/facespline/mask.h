@@ -66,25 +66,6 @@ fsp_result fsp_mask_read(fsp_mask *mask, const char *buf, size_t len, fsp_diag *
 /* Writes `facespline-mask 1`: knots, 208 cp lines, trims, texture. */
 fsp_result fsp_mask_write(const fsp_mask *mask, fsp_sink_fn sink, void *user);
 
-/* Tessellation on a regular nu x nw grid of parameter values spanning the whole domain
- * (vertex (i, j) at u = 10 i / (nu - 1), w = 13 j / (nw - 1)), two triangles per cell,
- * counter-clockwise seen from the front (+z side of the face frame for a fitted face).
- * Buffers are the caller's; any of normals, texcoords, params may be NULL:
- *   positions nu*nw*3, normals nu*nw*3, texcoords nu*nw*2 (s t), params nu*nw*2 (u w),
- *   indices 2*(nu-1)*(nw-1)*3.
- * Cells whose centre lies inside a trim are left out when skip_trimmed is set (the
- * renderer instead discards fragments per pixel). Returns the number of triangles
- * written, or -1 when nu or nw is outside 2..1024. */
-typedef struct fsp_tess {
-    int nu, nw;            /* 0: the defaults 61 and 79 */
-    int skip_trimmed;
-    float *positions, *normals, *texcoords, *params;
-    uint32_t *indices;
-} fsp_tess;
-
-int fsp_mask_tessellate(const fsp_mask *mask, const fsp_tess *tess);
-/* The vertex and index counts for nu x nw (after defaults). */
-int fsp_tess_vertex_count(int nu, int nw);
-int fsp_tess_index_count(int nu, int nw);
+/* Tessellation into triangles: facespline/tess.h. */
 
 #endif

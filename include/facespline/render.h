@@ -30,6 +30,7 @@
 #include "facespline/diag.h"
 #include "facespline/mask.h"
 #include "facespline/scan.h"
+#include "facespline/tess.h"
 
 #define FSP_RENDER_MAX_SIZE 16384
 #define FSP_RENDER_DEFAULT_SIZE 512
@@ -97,7 +98,7 @@ fsp_result fsp_camera_view(fsp_real *yaw, fsp_real *pitch, const char *name);
 /* One picture. A zero field means its default. */
 typedef struct fsp_scene {
     const fsp_mask *mask;     /* the (posed) mask to draw; may be NULL when scan is set */
-    int nu, nw;               /* tessellation; 0: 61 x 79 */
+    int nu, nw;               /* tessellation; 0: FSP_TESS_DEFAULT_NU x _NW (61 x 79) */
     int no_holes;             /* draw through the trims */
     int textured;             /* use the texture set with fsp_renderer_set_texture */
     int net;                  /* overlay the control net of `mask` (the paper's Fig. 1) */
@@ -110,7 +111,7 @@ typedef struct fsp_scene {
 
 /* Seconds spent in each stage of the last fsp_renderer_draw / fsp_renderer_read. */
 typedef struct fsp_render_times {
-    double tessellate;   /* fsp_mask_tessellate and the hole texture when the trims changed */
+    double tessellate;   /* fsp_tess_run and the hole texture when the trims changed */
     double draw;         /* upload, draw and MSAA resolve, up to glFinish */
     double read;         /* glReadPixels and the conversion to the image */
 } fsp_render_times;

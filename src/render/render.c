@@ -44,7 +44,9 @@ struct fsp_renderer {
     float *pos, *nrm, *tex, *uw;           /* tessellation, CPU side */
     uint32_t *idx;
     int tess_cap_v, tess_cap_i;
-    fspi_render_tess tess;
+    void *plan_mem;                        /* the core's tessellation plan */
+    size_t plan_cap;
+    fsp_tess_plan *plan;
     int ibo_nu, ibo_nw;                    /* the mask triangles in ibo (0: none) */
     int ibo_holes;                         /* ibo was sorted for holes */
     int n_plain, n_edge, n_inside;         /* triangles: away from, across, inside holes */
@@ -421,7 +423,7 @@ void fsp_renderer_destroy(fsp_renderer *r)
         OSMesaMakeCurrent(NULL, NULL, 0, 0, 0);
         OSMesaDestroyContext(r->ctx);
     }
-    fspi_render_tess_free(&r->tess);
+    free(r->plan_mem);
     free(r->trim_img);
     free(r->pos);
     free(r->nrm);
@@ -460,6 +462,27 @@ void fsp_renderer_set_texture(fsp_renderer *r, const unsigned char *rgba, int wi
     /* Row 0 of the image is uploaded first, so t = 0 samples the top row. */
     glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, width, height, 0, GL_RGBA, GL_UNSIGNED_BYTE, rgba);
     glGenerateMipmap(GL_TEXTURE_2D);
+}
+
+/* The core's plan for nu x nw, made again only when the grid changes. 0, or -1 out of
+ * memory. */
+static int prepare_plan(fsp_renderer *r, int nu, int nw)
+{
+    size_t size = fsp_tess_plan_size(nu, nw);
+    int pu = 0, pw = 0;
+    if (r->plan)
+        fsp_tess_plan_grid(r->plan, &pu, &pw);
+    if (r->plan && pu == nu && pw == nw)
+        return 0;
+    r->plan = NULL;
+    if (size > r->plan_cap) {
+        void *m = realloc(r->plan_mem, size);
+        if (!m)
+            return -1;
+        r->plan_mem = m;
+        r->plan_cap = size;
+    }
+    return fsp_tess_plan_init(&r->plan, nu, nw, r->plan_mem, size) == FSP_OK ? 0 : -1;
 }
 
 static int grow(fsp_renderer *r, int nv, int ni)
@@ -739,10 +762,10 @@ fsp_result fsp_renderer_draw(fsp_renderer *r, const fsp_scene *sc, fsp_render_ti
     fspi_render_camera_matrices(&sc->camera, r->width, r->height, r->view, r->proj, &zn, &zf);
     memcpy(r->background, sc->background, sizeof r->background);
     if (want_mask) {
-        fsp_tess t;
-        int nu = sc->nu ? sc->nu : 61, nw = sc->nw ? sc->nw : 79;
-        if (nu < 2 || nw < 2 || nu > 1024 || nw > 1024) {
-            fspi_render_diag(diag, "tessellation", "%dx%d is outside 2..1024", nu, nw);
+        fsp_tess_buffers t;
+        int nu = sc->nu ? sc->nu : FSP_TESS_DEFAULT_NU, nw = sc->nw ? sc->nw : FSP_TESS_DEFAULT_NW;
+        if (nu < 2 || nw < 2 || nu > FSP_TESS_MAX || nw > FSP_TESS_MAX) {
+            fspi_render_diag(diag, "tessellation", "%dx%d is outside 2..%d", nu, nw, FSP_TESS_MAX);
             return FSP_E_RANGE;
         }
         nverts = fsp_tess_vertex_count(nu, nw);
@@ -750,19 +773,19 @@ fsp_result fsp_renderer_draw(fsp_renderer *r, const fsp_scene *sc, fsp_render_ti
             fspi_render_diag(diag, "tessellation", "out of memory");
             return FSP_E_NOMEM;
         }
-        if (fspi_render_tess_prepare(&r->tess, nu, nw)) {
+        if (prepare_plan(r, nu, nw)) {
             fspi_render_diag(diag, "tessellation", "out of memory");
             return FSP_E_NOMEM;
         }
         memset(&t, 0, sizeof t);
-        t.nu = nu;
-        t.nw = nw;
         t.positions = r->pos;
         t.normals = r->nrm;
         t.texcoords = r->tex;
         t.params = r->uw;
-        t.indices = r->idx;
-        fspi_render_tess_run(&r->tess, sc->mask, &t);
+        if (fsp_tess_run(r->plan, sc->mask, &t) != FSP_OK) {
+            fspi_render_diag(diag, "mask", "a tessellated vertex is not finite");
+            return FSP_E_NOT_FINITE;
+        }
         mask_tris = 2 * (nu - 1) * (nw - 1);
         holes = !sc->no_holes && sc->mask->ntrims > 0;
         if (holes && (!r->trims_valid || r->ntrims != sc->mask->ntrims ||

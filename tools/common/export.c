@@ -12,11 +12,11 @@ int tool_mesh_build(tool_mesh *m, const fsp_mask *mask, int nu, int nw)
     int nv, ni, tris;
     memset(m, 0, sizeof *m);
     if (nu == 0)
-        nu = 61;
+        nu = FSP_TESS_DEFAULT_NU;
     if (nw == 0)
-        nw = 79;
-    if (nu < 2 || nu > 1024 || nw < 2 || nw > 1024) {
-        tool_error("resolution %d x %d is outside 2..1024", nu, nw);
+        nw = FSP_TESS_DEFAULT_NW;
+    if (nu < 2 || nu > FSP_TESS_MAX || nw < 2 || nw > FSP_TESS_MAX) {
+        tool_error("resolution %d x %d is outside 2..%d", nu, nw, FSP_TESS_MAX);
         return -1;
     }
     nv = fsp_tess_vertex_count(nu, nw);
