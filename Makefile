@@ -94,7 +94,8 @@ tests: $(TESTS) $(FUZZERS) $(FACERENDER) $(BENCHES)
 
 # `make check`: -Werror build, every suite, the clip suites with the SIMD path capped at
 # AVX2 and at portable (FSP_CLIP_SIMD), the suites again under ASan + UBSan,
-# headers on their own, the core's symbols, and the man pages. The sanitizer build also
+# headers on their own, the core's symbols, the libraries' exports (public or fspi_), and
+# the man pages. The sanitizer build also
 # takes the plain-C fallback of the portable Cyrus-Beck path (-DFSP_NO_VECTOR_EXT), so
 # both versions of that path are tested.
 check:
@@ -104,6 +105,7 @@ check:
 	sh tests/memcheck.sh $(B)
 	sh tests/check_headers.sh "$(CC) $(CPPFLAGS) $(WARN) -Werror" $(HEADERS)
 	sh tests/check_core_symbols.sh $(CORE_LIB)
+	sh tests/check_exports.sh "$(CC) $(CPPFLAGS)" $(CORE_LIB) $(RENDER_LIB)
 	sh tests/check_man.sh man/*.[0-9]
 	sh tests/check_install.sh "$(MAKE) WERROR=-Werror"
 	$(MAKE) B=$(B)/san WERROR=-Werror EXTRA="$(SANFLAGS) -DFSP_NO_VECTOR_EXT" OPT="-O1 -g" tests
