@@ -79,8 +79,11 @@ $(KIT_LIB): $(call obj,$(KIT_SRC))
 $(FACERENDER): $(call obj,$(TOOL_SRC)) $(TOOLC_LIB) $(RENDER_LIB) $(CORE_LIB)
 	$(CC) $(EXTRA) $(LDFLAGS) -o $@ $(call obj,$(TOOL_SRC)) $(TOOLC_LIB) $(OUT_LIBS)
 
+# clipbench has Embree's rows when config.mk found it.
+$(B)/obj/bench/clipbench.o: OUT_CFLAGS += $(EMBREE_CFLAGS)
+$(B)/clipbench: BENCH_LIBS = $(EMBREE_LIBS)
 $(BENCHES): $(B)/%: $(B)/obj/bench/%.o $(KIT_LIB) $(TOOLC_LIB) $(RENDER_LIB) $(CORE_LIB)
-	$(CC) $(EXTRA) $(LDFLAGS) -o $@ $< $(KIT_LIB) $(TOOLC_LIB) $(OUT_LIBS) $(QHULL_LIBS)
+	$(CC) $(EXTRA) $(LDFLAGS) -o $@ $< $(KIT_LIB) $(TOOLC_LIB) $(OUT_LIBS) $(QHULL_LIBS) $(BENCH_LIBS)
 
 $(B)/test_%: $(B)/obj/tests/test_%.o $(call obj,$(TUTIL_SRC)) $(KIT_LIB) $(TOOLC_LIB) $(RENDER_LIB) $(CORE_LIB)
 	$(CC) $(EXTRA) $(LDFLAGS) -o $@ $< $(call obj,$(TUTIL_SRC)) $(KIT_LIB) $(TOOLC_LIB) $(OUT_LIBS) $(QHULL_LIBS) $(CMOCKA_LIBS)
@@ -157,6 +160,7 @@ options:
 	@echo "PREFIX    = $(PREFIX)"
 	@echo "SANFLAGS  = $(SANFLAGS)"
 	@echo "libs      = $(OSMESA_LIBS) $(EXR_LIBS) $(PNG_LIBS) (renderer, tools); $(QHULL_LIBS) $(CMOCKA_LIBS) (tests, benchmarks)"
+	@echo "embree    = $(if $(EMBREE_LIBS),$(EMBREE_LIBS) (clipbench rows embree, embree_robust),not found: clipbench without its rows)"
 
 clean:
 	rm -rf $(B) demo

@@ -30,7 +30,12 @@ EXR_LIBS = -lOpenEXRCore-3_1
 CMOCKA_CFLAGS = $$($(PKG_CONFIG) --cflags cmocka)
 CMOCKA_LIBS = $$($(PKG_CONFIG) --libs cmocka)
 QHULL_LIBS = -lqhull_r
+# Intel Embree 3, for clipbench's embree rows only (bench, like qhull): found by compiling
+# its header (Debian's libembree-dev has no pkg-config file). Empty: clipbench is built
+# without those rows and says so.
+EMBREE_CFLAGS := $(shell $(CC) -E -include embree3/rtcore.h -x c /dev/null >/dev/null 2>&1 && echo -DFSP_HAVE_EMBREE)
+EMBREE_LIBS := $(if $(EMBREE_CFLAGS),-lembree3)
 
 # Debian packages `make demo` and `.ci/run` install when they are missing.
 # (one line: .ci/run reads it with sed before make is known to be installed)
-DEBS = build-essential pkg-config libcmocka-dev libpng-dev libosmesa6-dev libopenexr-dev libqhull-dev groff-base
+DEBS = build-essential pkg-config libcmocka-dev libpng-dev libosmesa6-dev libopenexr-dev libqhull-dev libembree-dev groff-base

@@ -38,18 +38,23 @@ else
 fi
 head -n 1 "$t/out.csv" | grep -qx 'method,line,hit,t_in,t_out,facet_in,facet_out' \
   && ok clipbench_polyhedron_header || bad clipbench_polyhedron_header
-# 4 lines x 5 methods + header
-[ "$(wc -l < "$t/out.csv")" -eq 21 ] && ok clipbench_polyhedron_row_per_line_and_method \
+# 4 lines x 7 rows (5 methods, 2 batches) + header
+[ "$(wc -l < "$t/out.csv")" -eq 29 ] && ok clipbench_polyhedron_row_per_line_and_method \
   || bad clipbench_polyhedron_row_per_line_and_method "$(wc -l < "$t/out.csv") rows"
 # Hand-computed: line 2 of the file enters face 0 (-x) at t = 4 and leaves face 1 at 6.
 n=$(grep -c ',2,1,4,6,0,1$' "$t/out.csv")
-[ "$n" -eq 5 ] && ok clipbench_polyhedron_through_line || bad clipbench_polyhedron_through_line "$n of 5"
+[ "$n" -eq 7 ] && ok clipbench_polyhedron_through_line || bad clipbench_polyhedron_through_line "$n of 7"
 n=$(grep -c ',3,0,nan,nan,-1,-1$' "$t/out.csv")
-[ "$n" -eq 5 ] && ok clipbench_polyhedron_miss || bad clipbench_polyhedron_miss "$n of 5"
+[ "$n" -eq 7 ] && ok clipbench_polyhedron_miss || bad clipbench_polyhedron_miss "$n of 7"
 n=$(grep -c ',4,1,-0.5,0.5,-1,-1$' "$t/out.csv")
-[ "$n" -eq 5 ] && ok clipbench_polyhedron_segment_inside || bad clipbench_polyhedron_segment_inside "$n of 5"
+[ "$n" -eq 7 ] && ok clipbench_polyhedron_segment_inside || bad clipbench_polyhedron_segment_inside "$n of 7"
 n=$(grep -c ',6,1,0,0,' "$t/out.csv")
-[ "$n" -eq 5 ] && ok clipbench_polyhedron_vertex_touch || bad clipbench_polyhedron_vertex_touch "$n of 5"
+[ "$n" -eq 7 ] && ok clipbench_polyhedron_vertex_touch || bad clipbench_polyhedron_vertex_touch "$n of 7"
+n=$(grep -c '^[a-z_]*_batch,' "$t/out.csv")
+[ "$n" -eq 8 ] && ok clipbench_polyhedron_batch_rows || bad clipbench_polyhedron_batch_rows "$n of 8"
+"$CB" --polyhedron "$t/cube.obj" --lines "$t/lines.txt" --method cyrus_beck_simd_batch \
+  --csv "$t/b.csv" && [ "$(grep -c '^cyrus_beck_simd_batch,' "$t/b.csv")" -eq 4 ] \
+  && ok clipbench_polyhedron_batch_method || bad clipbench_polyhedron_batch_method
 "$CB" --polyhedron "$t/cube.obj" --lines "$t/lines.txt" --method walk --csv "$t/w.csv" \
   && [ "$(grep -c '^walk,' "$t/w.csv")" -eq 4 ] && [ "$(wc -l < "$t/w.csv")" -eq 5 ] \
   && ok clipbench_polyhedron_one_method || bad clipbench_polyhedron_one_method
@@ -84,7 +89,7 @@ printf '0 0 0 1 0\n' > "$t/badlines.txt"
 "$CB" --family T --sizes 4,8 --lines 200 --time-lines 100 --repeats 1 --verify --degenerate 90 \
   --csv "$t/s.csv" --svg "$t/s.svg" --quiet > /dev/null 2> "$t/e" \
   && head -n 1 "$t/s.csv" | grep -q '^method,family,facets,lines,hits,ns_per_line,ns_per_facet,mismatches' \
-  && [ "$(grep -c ',0,[0-9.]*$' "$t/s.csv")" -eq 10 ] && grep -q '</svg>' "$t/s.svg" \
+  && [ "$(grep -v '^embree' "$t/s.csv" | grep -c ',0,[0-9.]*$')" -eq 14 ] && grep -q '</svg>' "$t/s.svg" \
   && ok clipbench_sweep_csv_svg || bad clipbench_sweep_csv_svg "$(cat "$t/e")"
 # --simd: every path the CPU has gives the cube's answers of the default path; a name that
 # is no path, or a path this CPU lacks, is a usage error.
@@ -109,12 +114,24 @@ FSP_CLIP_SIMD=sse9 "$CB" --family T --sizes 8 --lines 10 > "$t/o" 2> "$t/e"
 "$CB" --family T,S --sizes 8,16,40 --lines 300 --time-lines 10 --repeats 1 --verify \
   --degenerate 90 --simd portable --csv "$t/v.csv" --quiet > /dev/null 2> "$t/e" \
   && [ "$(grep -c '^cyrus_beck_simd,.*,0,[0-9.]*$' "$t/v.csv")" -eq 6 ] \
+  && [ "$(grep -c '^cyrus_beck_simd_batch,.*,0,[0-9.]*$' "$t/v.csv")" -eq 6 ] \
   && ok clipbench_simd_portable_verifies || bad clipbench_simd_portable_verifies "$(cat "$t/e")"
 # Family E, on request: its rows, verified; a fourth family is a usage error.
 "$CB" --family E --sizes 8,64 --lines 300 --time-lines 10 --repeats 1 --verify --degenerate 90 \
   --csv "$t/e.csv" --quiet > /dev/null 2> "$t/e" \
-  && [ "$(grep -c '^[a-z_]*,E,[0-9]*,300,.*,0,[0-9.]*$' "$t/e.csv")" -eq 10 ] \
+  && [ "$(grep -v '^embree' "$t/e.csv" | grep -c '^[a-z_]*,E,[0-9]*,300,.*,0,[0-9.]*$')" -eq 14 ] \
   && ok clipbench_family_e || bad clipbench_family_e "$(cat "$t/e")"
+# Embree's rows when the build has Embree (clipbench --help says which), with their
+# mismatches counted; else none.
+"$CB" --family T --sizes 8 --lines 100 --time-lines 10 --repeats 1 --verify --degenerate 9 \
+  --csv "$t/em.csv" --quiet > /dev/null 2> "$t/e"
+if "$CB" --help 2>&1 | grep -q 'built without Embree'; then
+  ! grep -q '^embree' "$t/em.csv" && ok clipbench_no_embree_rows || bad clipbench_no_embree_rows
+else
+  [ "$(grep -c '^embree,T,8,100,[0-9]*,[0-9.]*,[0-9.]*,[0-9]*,' "$t/em.csv")" -eq 1 ] \
+    && [ "$(grep -c '^embree_robust,T,8,100,[0-9]*,[0-9.]*,[0-9.]*,[0-9]*,' "$t/em.csv")" -eq 1 ] \
+    && ok clipbench_embree_rows || bad clipbench_embree_rows "$(cat "$t/em.csv" "$t/e")"
+fi
 "$CB" --family T,S,E,T > "$t/o" 2> "$t/e"
 [ $? -eq 2 ] && grep -q "is not a list of T, S and E" "$t/e" && ok clipbench_four_families \
   || bad clipbench_four_families "$(cat "$t/e")"

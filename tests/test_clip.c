@@ -222,6 +222,26 @@ static void check_family(kit_poly *k, const char *what, int nlines, uint64_t see
             }
         }
     }
+    /* The batch of every method over the last set, as one call. */
+    {
+        fsp_clip_result *g = malloc(sizeof *g * (size_t)nlines);
+        for (m = 0; m < FSP_CLIP_METHOD_COUNT; m++) {
+            size_t hits, want = 0;
+            test_poison(g, sizeof *g * (size_t)nlines);
+            hits = fsp_clip_batch(g, (fsp_clip_method)m, k->clip, lines, (size_t)nlines,
+                                  k->scratch);
+            for (i = 0; i < nlines; i++) {
+                fsp_clip_result o;
+                kit_oracle(&o, k->clip, &lines[i]);
+                want += (size_t)o.hit;
+                if (kit_mismatch(&g[i], &o, k->clip, &lines[i]) && bad++ < 5)
+                    print_error("%s batch line %d: %s differs: hit %d/%d\n", what, i,
+                                fsp_clip_method_name((fsp_clip_method)m), g[i].hit, o.hit);
+            }
+            assert_int_equal(hits, want);
+        }
+        free(g);
+    }
     free(lines);
     assert_int_equal(bad, 0);
 }
@@ -400,6 +420,72 @@ static void simd_agrees_with_the_oracle_on_every_path_and_block_size(void **stat
                     }
                 }
                 free(lines);
+                kit_free(&k);
+            }
+    }
+    assert_true(tested > 0);
+    assert_int_equal(bad, 0);
+}
+
+/* fsp_clip_batch's Cyrus–Beck across lines on every path the CPU has: facet counts up to
+ * FSP_CLIP_BATCH_ACROSS and just above, line counts that leave a partial group of lanes
+ * (and a batch of one line, and none), random lines, segments and the degenerate set,
+ * against the oracle; every result written (poisoned first), the hits counted. */
+static void batch_agrees_with_the_oracle_on_every_path_and_group(void **state)
+{
+    static const int sizes[] = { 4, 8, 16, 30, 64, 66 };
+    static const int counts[] = { 0, 1, 7, 2003 };
+    int i, fam, set, path, c, bad = 0, tested = 0;
+    (void)state;
+    for (path = FSP_CLIP_SIMD_PORTABLE; path <= FSP_CLIP_SIMD_AVX512; path++) {
+        fsp_clip_desc desc = { 0, (fsp_clip_simd)path };
+        if ((path == FSP_CLIP_SIMD_AVX2 && !fsp_clip_simd_avx2()) ||
+            (path == FSP_CLIP_SIMD_AVX512 && !fsp_clip_simd_avx512())) {
+            print_message("[ SKIP     ] the SIMD path %d: this CPU does not have it\n", path);
+            continue;
+        }
+        for (fam = 0; fam < 2; fam++)
+            for (i = 0; i < (int)(sizeof sizes / sizeof sizes[0]); i++) {
+                kit_poly k;
+                fsp_diag d;
+                kit_rng r;
+                const int n = sizes[i], nmax = sanitized() ? 203 : 2003;
+                fsp_clip_line *lines = malloc(sizeof *lines * (size_t)nmax);
+                fsp_clip_result *g = malloc(sizeof *g * (size_t)nmax);
+                if ((fam ? kit_family_s(&k, n, 700 + (uint64_t)i)
+                         : kit_family_t(&k, n, 700 + (uint64_t)i)) != 0) {
+                    free(lines);
+                    free(g);
+                    continue;
+                }
+                assert_ok(kit_build_desc(&k, &desc, &d), &d);
+                r.s = 1900 + (uint64_t)(i + 20 * fam);
+                for (set = 0; set < 3; set++)
+                    for (c = 0; c < 4; c++) {
+                        int nl = counts[c] < nmax ? counts[c] : nmax, l;
+                        size_t hits, want = 0;
+                        if (set < 2)
+                            kit_lines(lines, nl, k.clip, &r, KIT_MIXED, set);
+                        else
+                            nl = kit_degenerate_lines(lines, nl, &k, &r);
+                        test_poison(g, sizeof *g * (size_t)nmax);
+                        hits = fsp_clip_batch(g, FSP_CLIP_CYRUS_BECK_SIMD, k.clip, lines,
+                                              (size_t)nl, k.scratch);
+                        for (l = 0; l < nl; l++) {
+                            fsp_clip_result o;
+                            kit_oracle(&o, k.clip, &lines[l]);
+                            want += (size_t)o.hit;
+                            tested++;
+                            if (kit_mismatch(&g[l], &o, k.clip, &lines[l]) && bad++ < 5)
+                                print_error("path %d %c%d set %d line %d of %d: hit %d/%d t "
+                                            "%.17g..%.17g oracle %.17g..%.17g\n",
+                                            path, fam ? 'S' : 'T', k.nf, set, l, nl, g[l].hit,
+                                            o.hit, g[l].t_in, g[l].t_out, o.t_in, o.t_out);
+                        }
+                        assert_int_equal(hits, want);
+                    }
+                free(lines);
+                free(g);
                 kit_free(&k);
             }
     }
@@ -613,6 +699,7 @@ int main(void)
         cmocka_unit_test(methods_agree_with_the_oracle_on_flat_and_long_hulls),
         cmocka_unit_test(simd_treats_signed_zero_parallel_planes_like_the_oracle),
         cmocka_unit_test(simd_agrees_with_the_oracle_on_every_path_and_block_size),
+        cmocka_unit_test(batch_agrees_with_the_oracle_on_every_path_and_group),
         cmocka_unit_test(simd_path_is_the_widest_the_cpu_has_up_to_the_request),
         cmocka_unit_test(qhull_merged_coplanar_facets_clip_like_the_cube),
         cmocka_unit_test(open_polyhedron_is_not_closed),

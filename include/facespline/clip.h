@@ -192,6 +192,28 @@ int fsp_clip_exact(fsp_clip_result *res, const fsp_clip_poly *poly,
 int fsp_clip_run(fsp_clip_result *res, fsp_clip_method method, const fsp_clip_poly *poly,
                  const fsp_clip_line *line, void *scratch);
 
+/* Many queries against one polyhedron: res[i] answers lines[i] for i < n (each line as
+ * documented at fsp_clip_line), as `method` would one line at a time — the same hit or
+ * miss, t_in and t_out to the same accuracy, facets that qualify (where several do, the
+ * batch may return another one). `scratch` as for fsp_clip_run. Returns the number of hits.
+ * Two methods gain from the batch:
+ *   FSP_CLIP_CYRUS_BECK_SIMD  up to FSP_CLIP_BATCH_ACROSS facets, SIMD across lines instead
+ *                             of across planes: 8 lines a register with AVX-512, 4 with
+ *                             AVX2 and in the portable path (vector extensions), every
+ *                             plane once per group of lines, no horizontal reduction; the
+ *                             lines a group cannot certify go one at a time to the exact
+ *                             path. Above it, the one-line method for each line.
+ *   FSP_CLIP_WALK             the next lines' starts are fetched ahead while a walk runs
+ *                             (their direction-map cells, vertices and half-edges), so the
+ *                             cache misses of several walks overlap.
+ * The others run their one-line method for each line. The path (desc.simd) is the one
+ * fsp_clip_simd_path() names. */
+size_t fsp_clip_batch(fsp_clip_result *res, fsp_clip_method method, const fsp_clip_poly *poly,
+                      const fsp_clip_line *lines, size_t n, void *scratch);
+
+/* The largest facet count at which fsp_clip_batch runs Cyrus–Beck across lines. */
+#define FSP_CLIP_BATCH_ACROSS 64
+
 /* The method's name as tools print it ("cyrus_beck_scalar", "cyrus_beck_simd",
  * "dual_plane", "dual_plane_cut", "walk", "exact"); NULL for a bad value. */
 const char *fsp_clip_method_name(fsp_clip_method method);

@@ -1,5 +1,109 @@
-/* src/clip/batch.c — one query by method name, and many lines a call. */
+/* src/clip/batch.c — many lines a call (fsp_clip_batch), and one query by method. */
+#include <stdint.h>
+#include <string.h>
+
 #include "clip_int.h"
+
+#define BK_CAT_(a, b) a##b
+#define BK_CAT(a, b) BK_CAT_(a, b)
+
+#if defined(__GNUC__) && !defined(FSP_NO_VECTOR_EXT)
+#define HAVE_ACROSS 1
+/* The portable path: four lanes of GCC/Clang vector extensions (two SSE2 or NEON vectors). */
+#define BK_W 4
+#define BK_NAME across_portable
+#include "batch_across.h"
+#undef BK_W
+#undef BK_NAME
+
+#if FSPI_CLIP_X86
+#pragma GCC push_options
+#pragma GCC target("avx2,fma")
+#define BK_W 4
+#define BK_NAME across_avx2
+#include "batch_across.h"
+#undef BK_W
+#undef BK_NAME
+#pragma GCC pop_options
+
+#pragma GCC push_options
+#pragma GCC target("avx512f")
+#define BK_W 8
+#define BK_NAME across_avx512
+#include "batch_across.h"
+#undef BK_W
+#undef BK_NAME
+
+/* All groups of the batch on the AVX-512 path, then zmm16..31 cleared and vzeroupper, as
+ * the one-line path does (simd_x86.c: dirty upper state slows the caller's SSE code). */
+__attribute__((noinline)) static size_t across_avx512_all(fsp_clip_result *res,
+                                                          const fsp_clip_poly *P,
+                                                          const fsp_clip_line *L, size_t n)
+{
+    size_t i, hits = 0;
+    for (i = 0; i < n; i += 8)
+        hits += (size_t)across_avx512(res + i, P, L + i, n - i < 8 ? (int)(n - i) : 8);
+    __asm__ volatile("vpxord %%zmm16, %%zmm16, %%zmm16\n\tvpxord %%zmm17, %%zmm17, %%zmm17\n\t"
+                     "vpxord %%zmm18, %%zmm18, %%zmm18\n\tvpxord %%zmm19, %%zmm19, %%zmm19\n\t"
+                     "vpxord %%zmm20, %%zmm20, %%zmm20\n\tvpxord %%zmm21, %%zmm21, %%zmm21\n\t"
+                     "vpxord %%zmm22, %%zmm22, %%zmm22\n\tvpxord %%zmm23, %%zmm23, %%zmm23\n\t"
+                     "vpxord %%zmm24, %%zmm24, %%zmm24\n\tvpxord %%zmm25, %%zmm25, %%zmm25\n\t"
+                     "vpxord %%zmm26, %%zmm26, %%zmm26\n\tvpxord %%zmm27, %%zmm27, %%zmm27\n\t"
+                     "vpxord %%zmm28, %%zmm28, %%zmm28\n\tvpxord %%zmm29, %%zmm29, %%zmm29\n\t"
+                     "vpxord %%zmm30, %%zmm30, %%zmm30\n\tvpxord %%zmm31, %%zmm31, %%zmm31\n\t"
+                     "vzeroupper" ::: "memory");
+    return hits;
+}
+
+__attribute__((noinline)) static size_t across_avx2_all(fsp_clip_result *res,
+                                                        const fsp_clip_poly *P,
+                                                        const fsp_clip_line *L, size_t n)
+{
+    size_t i, hits = 0;
+    for (i = 0; i < n; i += 4)
+        hits += (size_t)across_avx2(res + i, P, L + i, n - i < 4 ? (int)(n - i) : 4);
+    return hits;
+}
+#pragma GCC pop_options
+#endif
+#else
+#define HAVE_ACROSS 0
+#endif
+
+/* Cyrus–Beck across lines on the polyhedron's path. */
+static size_t batch_across(fsp_clip_result *res, const fsp_clip_poly *P,
+                           const fsp_clip_line *L, size_t n)
+{
+#if HAVE_ACROSS
+    size_t i, hits = 0;
+#if FSPI_CLIP_X86
+    if (P->avx512)
+        return across_avx512_all(res, P, L, n);
+    if (P->avx2)
+        return across_avx2_all(res, P, L, n);
+#endif
+    for (i = 0; i < n; i += 4)
+        hits += (size_t)across_portable(res + i, P, L + i, n - i < 4 ? (int)(n - i) : 4);
+    return hits;
+#else
+    size_t i, hits = 0;
+    for (i = 0; i < n; i++)
+        hits += (size_t)fsp_clip_cyrus_beck_simd(res + i, P, L + i);
+    return hits;
+#endif
+}
+
+size_t fsp_clip_batch(fsp_clip_result *res, fsp_clip_method method, const fsp_clip_poly *poly,
+                      const fsp_clip_line *lines, size_t n, void *scratch)
+{
+    size_t i, hits = 0;
+    assert(res && poly && (lines || n == 0));
+    if (method == FSP_CLIP_CYRUS_BECK_SIMD && poly->nf <= FSP_CLIP_BATCH_ACROSS)
+        return batch_across(res, poly, lines, n);
+    for (i = 0; i < n; i++)
+        hits += (size_t)fsp_clip_run(res + i, method, poly, lines + i, scratch);
+    return hits;
+}
 
 int fsp_clip_run(fsp_clip_result *res, fsp_clip_method method, const fsp_clip_poly *poly,
                  const fsp_clip_line *line, void *scratch)
