@@ -14,8 +14,9 @@
 #include "files.h"
 #include "tool.h"
 
-static fsp_scan scan, holed;
-static fsp_params params;
+/* Heap grids and parameters, reachable until exit. */
+static fsp_scan *scan, *holed;
+static fsp_params *params;
 static fsp_mask mask;
 
 typedef struct result {
@@ -80,7 +81,7 @@ static int time_case(result *r, const fsp_scan *s, const fsp_params *p, fsp_fit_
 static void print_row(FILE *f, const result *r, double ref)
 {
     fprintf(f, "%s,%s,%s,%d,%d,%d,%d,%.4f,%.4f,%.4f,%.2f,%.6g\n", r->name, r->param, r->path,
-            scan.rows, scan.cols, r->points, r->repeats, r->median_ms, r->min_ms, r->p90_ms,
+            scan->rows, scan->cols, r->points, r->repeats, r->median_ms, r->min_ms, r->p90_ms,
             ref > 0 ? r->median_ms / ref : 1.0, r->rms);
 }
 
@@ -101,7 +102,7 @@ static int write_svg(const char *path, const result *rs, int n)
                  "font-family=\"sans-serif\" font-size=\"12\">\n", w, h);
     fprintf(o.f, "<rect width=\"100%%\" height=\"100%%\" fill=\"white\"/>\n"
                  "<text x=\"10\" y=\"20\" font-size=\"14\">fitbench: median ms per fit, %d x %d grid, 13 x 16 net, x y z s t</text>\n",
-            scan.rows, scan.cols);
+            scan->rows, scan->cols);
     for (i = 0; i < n; i++) {
         int y = 40 + i * (bar + 10);
         double len = mx > 0 ? 380.0 * rs[i].median_ms / mx : 0;
@@ -173,59 +174,65 @@ int main(int argc, char **argv)
     }
     fputs(header, out);
     if (grid) {
-        if (tool_load_scan(&scan, grid) != 0)
+        if (!(scan = tool_load_scan(grid)) || !(params = tool_params_new(scan->rows, scan->cols)))
             return 1;
-        if ((kind == FSP_PARAM_CHORD ? fsp_param_chord(&params, &scan)
-                                     : fsp_param_equidistant(&params, &scan)) != FSP_OK) {
+        if ((kind == FSP_PARAM_CHORD ? fsp_param_chord(params, scan)
+                                     : fsp_param_equidistant(params, scan)) != FSP_OK) {
             tool_error("%s: cannot make %s parameters", grid, fsp_param_kind_name(kind));
             return 1;
         }
         fsp_mask_init(&mask);
         rs[0].name = "grid";
         rs[0].param = fsp_param_kind_name(kind);
-        if (time_case(&rs[0], &scan, &params, path, 0, repeats, mask_out) != 0)
+        if (time_case(&rs[0], scan, params, path, 0, repeats, mask_out) != 0)
             return 1;
         print_row(out, &rs[0], 0);
         return out != stdout && fclose(out) != 0;
     }
 
-    fsp_synth_face(&scan, &lm, &sd);
-    holed = scan;
+    {
+        int rows = sd.rows ? sd.rows : 200, cols = sd.cols ? sd.cols : 200;
+        if (!(scan = tool_scan_new(rows, cols)) || !(holed = tool_scan_new(rows, cols)) ||
+            !(params = tool_params_new(rows, cols)))
+            return 1;
+    }
+    fsp_synth_face(scan, &lm, &sd);
+    fsp_scan_copy(holed, scan);
     {
         uint64_t s = 12345;
-        for (i = 0; i < scan.rows * scan.cols; i++) {
+        for (i = 0; i < scan->rows * scan->cols; i++) {
             s = s * 6364136223846793005ull + 1442695040888963407ull;
             if ((s >> 33) % 10 == 0)
-                holed.valid[i] = 0;
+                holed->valid[i] = 0;
         }
     }
     fsp_mask_init(&mask);
-    fsp_param_equidistant(&params, &scan);
+    fsp_param_equidistant(params, scan);
     rs[n].name = "separable";
     rs[n].param = "equidistant";
-    if (time_case(&rs[n++], &scan, &params, FSP_FIT_SEPARABLE, 0, repeats, NULL) != 0)
+    if (time_case(&rs[n++], scan, params, FSP_FIT_SEPARABLE, 0, repeats, NULL) != 0)
         return 1;
     rs[n].name = "general";
     rs[n].param = "equidistant";
-    if (time_case(&rs[n++], &scan, &params, FSP_FIT_GENERAL, 0, repeats, NULL) != 0)
+    if (time_case(&rs[n++], scan, params, FSP_FIT_GENERAL, 0, repeats, NULL) != 0)
         return 1;
     rs[n].name = "general_missing10";
     rs[n].param = "equidistant";
-    if (time_case(&rs[n++], &holed, &params, FSP_FIT_GENERAL, 0, repeats, NULL) != 0)
+    if (time_case(&rs[n++], holed, params, FSP_FIT_GENERAL, 0, repeats, NULL) != 0)
         return 1;
-    fsp_param_chord(&params, &scan);
+    fsp_param_chord(params, scan);
     rs[n].name = "separable_chord";
     rs[n].param = "chord";
-    if (time_case(&rs[n++], &scan, &params, FSP_FIT_SEPARABLE, 0, repeats, NULL) != 0)
+    if (time_case(&rs[n++], scan, params, FSP_FIT_SEPARABLE, 0, repeats, NULL) != 0)
         return 1;
-    fsp_param_pinned(&params, &scan, &lm, NULL);
+    fsp_param_pinned(params, scan, &lm, NULL);
     rs[n].name = "general_pinned";
     rs[n].param = "pinned";
-    if (time_case(&rs[n++], &scan, &params, FSP_FIT_AUTO, 0, repeats, NULL) != 0)
+    if (time_case(&rs[n++], scan, params, FSP_FIT_AUTO, 0, repeats, NULL) != 0)
         return 1;
     rs[n].name = "pinned_correct1";
     rs[n].param = "pinned";
-    if (time_case(&rs[n++], &scan, &params, FSP_FIT_AUTO, 1, repeats / 10 + 1, NULL) != 0)
+    if (time_case(&rs[n++], scan, params, FSP_FIT_AUTO, 1, repeats / 10 + 1, NULL) != 0)
         return 1;
     for (i = 0; i < n; i++)
         print_row(out, &rs[i], rs[0].median_ms);

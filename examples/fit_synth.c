@@ -9,8 +9,10 @@
 
 int main(void)
 {
-    static fsp_scan scan;     /* about 10 MB: static, not on the stack */
-    static fsp_params params; /* about 4 MB */
+    fsp_scan scan;     /* small structs; their samples live in memory we give them */
+    fsp_params params;
+    void *scan_mem = malloc(fsp_scan_bytes(200, 200));     /* about 1.5 MB */
+    void *params_mem = malloc(fsp_params_bytes(200, 200)); /* about 0.6 MB */
     fsp_landmarks lm;
     fsp_mask mask;
     fsp_fit_report rep;
@@ -20,6 +22,9 @@ int main(void)
     size_t n;
     void *work;
 
+    if (fsp_scan_init(&scan, 200, 200, scan_mem, fsp_scan_bytes(200, 200)) != FSP_OK ||
+        fsp_params_init(&params, 200, 200, params_mem, fsp_params_bytes(200, 200)) != FSP_OK)
+        return 1; /* out of memory */
     fsp_synth_face(&scan, &lm, NULL);
     r = fsp_param_pinned(&params, &scan, &lm, &diag);
     if (r != FSP_OK) {
@@ -34,6 +39,8 @@ int main(void)
     fsp_mask_default_trims(&mask);
     r = fsp_fit_grid(&mask, &scan, &params, NULL, work, n, &rep, &diag);
     free(work);
+    free(params_mem);
+    free(scan_mem);
     if (r != FSP_OK) {
         fprintf(stderr, "fit: %s (%s)\n", diag.message, fsp_result_string(r));
         return 1;

@@ -618,6 +618,10 @@ fsp_result fsp_scan_from_mesh(fsp_scan *scan, fsp_real (*st)[2], const fsp_mesh 
     cols = d.cols ? d.cols : 200;
     if (rows < 2 || rows > FSP_SCAN_MAX_ROWS || cols < 2 || cols > FSP_SCAN_MAX_COLS)
         return fsp_diag_fail(diag, FSP_E_RANGE, 0, "size", "a %d x %d grid is outside 2..512", rows, cols);
+    if ((long)rows * cols > scan->capacity)
+        return fsp_diag_fail(diag, FSP_E_BUFFER, 0, "size",
+                             "a %d x %d grid does not fit the scan's %d samples", rows, cols,
+                             scan->capacity);
     if (mesh->nvertices < 3 || mesh->ntriangles < 1)
         return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "mesh", "the mesh has no triangle");
     ax = d.axis_x;
@@ -667,7 +671,7 @@ fsp_result fsp_scan_from_mesh(fsp_scan *scan, fsp_real (*st)[2], const fsp_mesh 
     }
     dy = (ybot - ytop) / (rows - 1);
     dth = (th1 - th0) / (cols - 1);
-    fsp_scan_init(scan, rows, cols);
+    fsp_scan_reset(scan, rows, cols);
     scan->has_cylinder = 1;
     scan->cylinder[0] = ytop;
     scan->cylinder[1] = dy;

@@ -1,6 +1,7 @@
 /* src/param.c — parameter assignment: equidistant, chord length, pinned. */
 #include <assert.h>
 #include <math.h>
+#include <stdint.h>
 #include <string.h>
 
 #include "facespline/param.h"
@@ -26,6 +27,49 @@ fsp_result fsp_param_kind_parse(const char *name, fsp_param_kind *kind)
     return FSP_E_UNKNOWN_NAME;
 }
 
+#define PARAMS_ALIGN 16
+
+size_t fsp_params_bytes(int rows, int cols)
+{
+    if (rows < 1 || rows > FSP_SCAN_MAX_ROWS || cols < 1 || cols > FSP_SCAN_MAX_COLS)
+        return 0;
+    return sizeof(fsp_real) * (2 * (size_t)rows * (size_t)cols + (size_t)rows + (size_t)cols) +
+           PARAMS_ALIGN - 1;
+}
+
+fsp_result fsp_params_init(fsp_params *p, int rows, int cols, void *mem, size_t mem_size)
+{
+    size_t need = fsp_params_bytes(rows, cols);
+    unsigned char *m = mem;
+    assert(p);
+    if (need == 0)
+        return FSP_E_RANGE;
+    if (!mem || mem_size < need)
+        return FSP_E_BUFFER;
+    m += (PARAMS_ALIGN - (size_t)((uintptr_t)m % PARAMS_ALIGN)) % PARAMS_ALIGN;
+    p->uw = (fsp_real(*)[2])(void *)m;
+    p->u_row = (fsp_real *)(void *)(m + sizeof(fsp_real[2]) * (size_t)rows * (size_t)cols);
+    p->w_col = p->u_row + rows;
+    p->max_rows = rows;
+    p->max_cols = cols;
+    p->rows = 0;
+    p->cols = 0;
+    p->kind = FSP_PARAM_EQUIDISTANT;
+    p->separable = 1;
+    return FSP_OK;
+}
+
+/* FSP_E_RANGE for a grid too small to parameterise, FSP_E_BUFFER for one larger than
+ * the parameters' memory. */
+static fsp_result check_fits(const fsp_params *p, const fsp_scan *scan)
+{
+    if (scan->rows < 2 || scan->cols < 2)
+        return FSP_E_RANGE;
+    if (scan->rows > p->max_rows || scan->cols > p->max_cols)
+        return FSP_E_BUFFER;
+    return FSP_OK;
+}
+
 /* Fills uw from u_row and w_col. */
 static void fill_separable(fsp_params *p)
 {
@@ -40,9 +84,10 @@ static void fill_separable(fsp_params *p)
 fsp_result fsp_param_equidistant(fsp_params *p, const fsp_scan *scan)
 {
     int g, h;
+    fsp_result r;
     assert(p && scan);
-    if (scan->rows < 2 || scan->cols < 2)
-        return FSP_E_RANGE;
+    if ((r = check_fits(p, scan)) != FSP_OK)
+        return r;
     p->rows = scan->rows;
     p->cols = scan->cols;
     p->kind = FSP_PARAM_EQUIDISTANT;
@@ -116,8 +161,8 @@ fsp_result fsp_param_chord(fsp_params *p, const fsp_scan *scan)
     fsp_result r;
     fsp_real u[FSP_SCAN_MAX_ROWS], w[FSP_SCAN_MAX_COLS];
     assert(p && scan);
-    if (scan->rows < 2 || scan->cols < 2)
-        return FSP_E_RANGE;
+    if ((r = check_fits(p, scan)) != FSP_OK)
+        return r;
     r = chord_axis(u, scan, 1, FSP_MASK_UMAX);
     if (r != FSP_OK)
         return r;
@@ -191,8 +236,8 @@ fsp_result fsp_param_pinned(fsp_params *p, const fsp_scan *scan, const fsp_landm
     fsp_result r;
     int g, h;
     assert(p && scan && lm);
-    if (scan->rows < 2 || scan->cols < 2)
-        return FSP_E_RANGE;
+    if ((r = check_fits(p, scan)) != FSP_OK)
+        return r;
     r = fsp_landmarks_check(lm, scan->rows, scan->cols, diag);
     if (r != FSP_OK)
         return r;

@@ -1,30 +1,96 @@
 /* src/scan.c — the range grid and its `facespline-grid 1` file format. */
 #include <assert.h>
 #include <math.h>
+#include <stdint.h>
 #include <string.h>
 
 #include "facespline/scan.h"
 #include "text_int.h"
 
-fsp_result fsp_scan_init(fsp_scan *scan, int rows, int cols)
+/* The samples start at the first 16-byte boundary in the caller's memory. */
+#define SCAN_ALIGN 16
+
+static size_t sample_bytes(size_t n)
 {
-    assert(scan);
+    return n * (sizeof(fsp_real[3]) + sizeof(float[3]) + 1);
+}
+
+size_t fsp_scan_bytes(int rows, int cols)
+{
     if (rows < 1 || rows > FSP_SCAN_MAX_ROWS || cols < 1 || cols > FSP_SCAN_MAX_COLS)
-        return FSP_E_RANGE;
+        return 0;
+    return sample_bytes((size_t)rows * (size_t)cols) + SCAN_ALIGN - 1;
+}
+
+static void clear(fsp_scan *scan, int rows, int cols)
+{
+    size_t n = (size_t)rows * (size_t)cols;
     scan->rows = rows;
     scan->cols = cols;
     scan->has_color = 0;
     scan->has_cylinder = 0;
     memset(scan->cylinder, 0, sizeof scan->cylinder);
-    memset(scan->valid, 0, (size_t)rows * (size_t)cols);
-    memset(scan->xyz, 0, sizeof scan->xyz[0] * (size_t)rows * (size_t)cols);
-    memset(scan->rgb, 0, sizeof scan->rgb[0] * (size_t)rows * (size_t)cols);
+    memset(scan->valid, 0, n);
+    memset(scan->xyz, 0, sizeof scan->xyz[0] * n);
+    memset(scan->rgb, 0, sizeof scan->rgb[0] * n);
+}
+
+fsp_result fsp_scan_init(fsp_scan *scan, int rows, int cols, void *mem, size_t mem_size)
+{
+    size_t need = fsp_scan_bytes(rows, cols), n, skip;
+    unsigned char *m = mem;
+    assert(scan);
+    if (need == 0)
+        return FSP_E_RANGE;
+    if (!mem || mem_size < need)
+        return FSP_E_BUFFER;
+    n = (size_t)rows * (size_t)cols;
+    skip = (SCAN_ALIGN - (size_t)((uintptr_t)m % SCAN_ALIGN)) % SCAN_ALIGN;
+    m += skip;
+    /* Widest element first, so each array stays aligned for its type. */
+    scan->xyz = (fsp_real(*)[3])(void *)m;
+    scan->rgb = (float(*)[3])(void *)(m + sizeof(fsp_real[3]) * n);
+    scan->valid = m + (sizeof(fsp_real[3]) + sizeof(float[3])) * n;
+    scan->capacity = (int)n;
+    clear(scan, rows, cols);
+    return FSP_OK;
+}
+
+fsp_result fsp_scan_reset(fsp_scan *scan, int rows, int cols)
+{
+    assert(scan);
+    if (rows < 1 || cols < 1 || rows > FSP_SCAN_MAX_ROWS || cols > FSP_SCAN_MAX_COLS)
+        return FSP_E_RANGE;
+    if ((long)rows * cols > scan->capacity)
+        return FSP_E_BUFFER;
+    clear(scan, rows, cols);
+    return FSP_OK;
+}
+
+fsp_result fsp_scan_copy(fsp_scan *dst, const fsp_scan *src)
+{
+    size_t n;
+    assert(dst && src);
+    n = (size_t)src->rows * (size_t)src->cols;
+    if (n > (size_t)dst->capacity)
+        return FSP_E_BUFFER;
+    if (dst == src)
+        return FSP_OK;
+    dst->rows = src->rows;
+    dst->cols = src->cols;
+    dst->has_color = src->has_color;
+    dst->has_cylinder = src->has_cylinder;
+    memcpy(dst->cylinder, src->cylinder, sizeof dst->cylinder);
+    memmove(dst->xyz, src->xyz, sizeof dst->xyz[0] * n);
+    memmove(dst->rgb, src->rgb, sizeof dst->rgb[0] * n);
+    memmove(dst->valid, src->valid, n);
     return FSP_OK;
 }
 
 /* One pass over the input; stores into `scan` only when `store` is set, so the first
  * pass validates everything and a failing read leaves the scan untouched. */
-static fsp_result parse(fsp_scan *scan, int store, const char *buf, size_t len, fsp_diag *diag)
+static fsp_result parse(fsp_scan *scan, int store, const char *buf, size_t len, fsp_diag *diag,
+                        int *size_rows, int *size_cols)
 {
     fsp_text t;
     fsp_result r;
@@ -70,8 +136,17 @@ static fsp_result parse(fsp_scan *scan, int store, const char *buf, size_t len, 
             break;
         }
     }
+    if (size_rows) {
+        *size_rows = rows;
+        *size_cols = cols;
+        return FSP_OK;
+    }
+    if ((long)rows * cols > scan->capacity)
+        return fsp_diag_fail(diag, FSP_E_BUFFER, 0, "size",
+                             "a %d x %d grid does not fit the scan's %d samples", rows, cols,
+                             scan->capacity);
     if (store) {
-        fsp_scan_init(scan, rows, cols);
+        clear(scan, rows, cols);
         scan->has_cylinder = have_cyl;
         memcpy(scan->cylinder, cyl, sizeof cyl);
     }
@@ -141,10 +216,24 @@ fsp_result fsp_scan_read(fsp_scan *scan, const char *buf, size_t len, fsp_diag *
 {
     fsp_result r;
     assert(scan && (buf || len == 0));
-    r = parse(scan, 0, buf, len, diag);
+    r = parse(scan, 0, buf, len, diag, NULL, NULL);
     if (r != FSP_OK)
         return r;
-    return parse(scan, 1, buf, len, diag);
+    return parse(scan, 1, buf, len, diag, NULL, NULL);
+}
+
+fsp_result fsp_scan_read_size(int *rows, int *cols, const char *buf, size_t len,
+                              fsp_diag *diag)
+{
+    int r0 = 0, c0 = 0;
+    fsp_result r;
+    assert(rows && cols && (buf || len == 0));
+    r = parse(NULL, 0, buf, len, diag, &r0, &c0);
+    if (r != FSP_OK)
+        return r;
+    *rows = r0;
+    *cols = c0;
+    return FSP_OK;
 }
 
 fsp_result fsp_scan_write(const fsp_scan *scan, fsp_sink_fn sink, void *user)

@@ -147,8 +147,9 @@ fsp_result fsp_synth_face(fsp_scan *scan, fsp_landmarks *lm, const fsp_synth_des
     if (d.rows < 8 || d.rows > FSP_SCAN_MAX_ROWS || d.cols < 8 || d.cols > FSP_SCAN_MAX_COLS ||
         !(d.noise >= 0.0) || !isfinite(d.noise) || !(d.missing >= 0.0 && d.missing <= 0.5))
         return FSP_E_RANGE;
+    if (fsp_scan_reset(scan, d.rows, d.cols) != FSP_OK)
+        return FSP_E_BUFFER;
     rng = d.seed ^ 0xFACE5EEDull;
-    fsp_scan_init(scan, d.rows, d.cols);
     scan->has_color = 1;
     scan->has_cylinder = 1;
     scan->cylinder[0] = Y_TOP;

@@ -742,7 +742,7 @@ static void ict_scan(fsp_scan *scan, const ict_mesh *m)
 {
     static double best[ICT_ROWS * ICT_COLS];
     int f, t, i;
-    fsp_scan_init(scan, ICT_ROWS, ICT_COLS);
+    fsp_scan_reset(scan, ICT_ROWS, ICT_COLS);
     for (i = 0; i < ICT_ROWS * ICT_COLS; i++)
         best[i] = -1;
     for (f = 0; f < m->nf; f++)
@@ -852,6 +852,10 @@ static void default_table_reproduces_the_ict_shapes_on_a_fitted_ict_face(void **
     if (ict_load(&neutral, "generic_neutral_mesh.obj", 1) != 0 || neutral.nv < ICT_FACE_VERTS) {
         print_message("skip: no ICT neutral mesh in %s/ict\n", test_shared_data());
         skip();
+    }
+    if (!scan.xyz) {
+        test_scan_alloc(&scan, ICT_ROWS, ICT_COLS);
+        test_params_alloc(&params, ICT_ROWS, ICT_COLS);
     }
     ict_scan(&scan, &neutral);
     {   /* the four characteristic points from the Multi-PIE landmarks */

@@ -42,7 +42,7 @@ static void random_truth(fsp_mask *m, test_rng *rng)
 static void sample(fsp_scan *s, const fsp_mask *m, const fsp_params *p, int rows, int cols)
 {
     int i;
-    fsp_scan_init(s, rows, cols);
+    fsp_scan_reset(s, rows, cols);
     for (i = 0; i < rows * cols; i++) {
         fsp_real pt[FSP_MASK_DIM];
         fsp_mask_eval(m, p->uw[i][0], p->uw[i][1], pt, NULL, NULL);
@@ -85,7 +85,7 @@ static void fit_recovers_a_random_spline_from_200x200_samples_on_both_paths(void
     fsp_diag d;
     (void)state;
     random_truth(&truth, &rng);
-    fsp_scan_init(&scan, 200, 200);
+    fsp_scan_reset(&scan, 200, 200);
     fsp_param_equidistant(&params, &scan);
     sample(&scan, &truth, &params, 200, 200);
 
@@ -123,7 +123,7 @@ static void general_path_recovers_an_exact_spline_with_ten_percent_missing(void 
     int i, dropped = 0;
     (void)state;
     random_truth(&truth, &rng);
-    fsp_scan_init(&scan, 200, 200);
+    fsp_scan_reset(&scan, 200, 200);
     fsp_param_equidistant(&params, &scan);
     sample(&scan, &truth, &params, 200, 200);
     for (i = 0; i < 40000; i++)
@@ -148,7 +148,7 @@ static void fitted_surface_of_a_plane_is_that_plane(void **state)
     fsp_diag d;
     int g, h, r, c;
     (void)state;
-    fsp_scan_init(&scan, 50, 70);
+    fsp_scan_reset(&scan, 50, 70);
     for (g = 0; g < 50; g++)
         for (h = 0; h < 70; h++) {
             int i = g * 70 + h;
@@ -365,7 +365,7 @@ static void errors_of_a_mask_against_its_own_samples_are_zero(void **state)
     fsp_fit_errors e;
     (void)state;
     random_truth(&truth, &rng);
-    fsp_scan_init(&scan, 30, 40);
+    fsp_scan_reset(&scan, 30, 40);
     fsp_param_equidistant(&params, &scan);
     sample(&scan, &truth, &params, 30, 40);
     fsp_fit_errors_compute(&e, &truth, &scan, &params, 0);
@@ -484,5 +484,7 @@ int main(void)
         cmocka_unit_test(errors_of_a_mask_against_its_own_samples_are_zero),
         cmocka_unit_test(pinned_fit_of_fran_puts_the_control_points_on_her_features),
     };
+    test_scan_alloc(&scan, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
+    test_params_alloc(&params, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -645,5 +645,6 @@ int main(void)
         cmocka_unit_test(fran_imports_with_grid_nodes_on_the_scan_points),
         cmocka_unit_test(ict_neutral_mesh_reads_when_the_shared_data_is_present),
     };
+    test_scan_alloc(&scan, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

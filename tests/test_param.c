@@ -5,12 +5,12 @@
 #include "testutil.h"
 
 static fsp_scan scan;
-static fsp_params params;
+static fsp_params params, eq;
 
 static void plane_grid(fsp_scan *s, int rows, int cols, const double *xs, const double *ys)
 {
     int g, h;
-    fsp_scan_init(s, rows, cols);
+    fsp_scan_reset(s, rows, cols);
     for (g = 0; g < rows; g++)
         for (h = 0; h < cols; h++) {
             int i = g * cols + h;
@@ -25,8 +25,9 @@ static void equidistant_spans_the_whole_domain(void **state)
 {
     int g, h;
     (void)state;
-    fsp_scan_init(&scan, 11, 14);
-    test_poison(&params, sizeof params);
+    fsp_scan_reset(&scan, 11, 14);
+    test_poison(params.uw, sizeof params.uw[0] * 11 * 14);
+    params.rows = params.cols = -1;
     assert_ok(fsp_param_equidistant(&params, &scan), NULL);
     assert_true(params.separable);
     for (g = 0; g < 11; g++)
@@ -60,7 +61,6 @@ static void chord_on_a_uniform_grid_equals_equidistant_even_with_gaps(void **sta
 {
     double xs[20], ys[15];
     int i;
-    fsp_params eq;
     (void)state;
     for (i = 0; i < 20; i++)
         xs[i] = 0.5 * i;
@@ -80,10 +80,67 @@ static void chord_on_a_uniform_grid_equals_equidistant_even_with_gaps(void **sta
 static void chord_of_a_grid_without_valid_neighbours_is_degenerate(void **state)
 {
     (void)state;
-    fsp_scan_init(&scan, 5, 5); /* nothing valid */
+    fsp_scan_reset(&scan, 5, 5); /* nothing valid */
     params.rows = -99;
     assert_result(fsp_param_chord(&params, &scan), FSP_E_DEGENERATE, NULL);
     assert_int_equal(params.rows, -99);
+}
+
+static void parameters_fit_memory_sized_by_the_grid(void **state)
+{
+    /* 11 x 14 (u, w) pairs of 16 bytes, and a row and a column value of 8 bytes more per
+     * line, with up to 15 bytes of alignment slack; given at an odd address. */
+    static unsigned char mem[1 + 16 * 11 * 14 + 8 * (11 + 14) + 15];
+    size_t need = fsp_params_bytes(11, 14);
+    fsp_params small;
+    int g;
+    (void)state;
+    assert_true(need >= 16 * 11 * 14 + 8 * (11 + 14) && need <= sizeof mem - 1);
+    assert_ok(fsp_params_init(&small, 11, 14, mem + 1, need), NULL);
+    fsp_scan_reset(&scan, 11, 14);
+    assert_ok(fsp_param_equidistant(&small, &scan), NULL);
+    for (g = 0; g < 11; g++)
+        assert_near(small.uw[g * 14 + 13][0], (double)g, 1e-15);
+    assert_near(small.w_col[13], 13.0, 1e-15);
+    assert_near(small.u_row[10], 10.0, 1e-15);
+}
+
+static void parameters_reject_a_grid_larger_than_their_memory(void **state)
+{
+    static unsigned char mem[4096];
+    fsp_params small;
+    fsp_landmarks lm;
+    (void)state;
+    assert_ok(fsp_params_init(&small, 10, 14, mem, sizeof mem), NULL);
+    fsp_scan_reset(&scan, 11, 14);
+    small.kind = FSP_PARAM_CHORD;
+    assert_result(fsp_param_equidistant(&small, &scan), FSP_E_BUFFER, NULL);
+    fsp_scan_reset(&scan, 10, 15);
+    assert_result(fsp_param_chord(&small, &scan), FSP_E_BUFFER, NULL);
+    lm.row[FSP_RIGHT_EYE] = lm.row[FSP_LEFT_EYE] = 3;
+    lm.row[FSP_RIGHT_MOUTH] = lm.row[FSP_LEFT_MOUTH] = 6;
+    lm.col[FSP_RIGHT_EYE] = lm.col[FSP_RIGHT_MOUTH] = 5;
+    lm.col[FSP_LEFT_EYE] = lm.col[FSP_LEFT_MOUTH] = 9;
+    assert_result(fsp_param_pinned(&small, &scan, &lm, NULL), FSP_E_BUFFER, NULL);
+    assert_int_equal(small.rows, 0); /* untouched: still the empty set init made */
+    assert_int_equal(small.kind, FSP_PARAM_CHORD);
+}
+
+static void params_init_rejects_bad_sizes_and_short_memory(void **state)
+{
+    static unsigned char mem[4096];
+    fsp_params p;
+    (void)state;
+    p.rows = -5;
+    assert_int_equal(fsp_params_bytes(0, 4), 0);
+    assert_int_equal(fsp_params_bytes(4, 513), 0);
+    assert_int_equal(fsp_params_bytes(513, 4), 0);
+    assert_result(fsp_params_init(&p, 0, 4, mem, sizeof mem), FSP_E_RANGE, NULL);
+    assert_result(fsp_params_init(&p, 4, 513, mem, sizeof mem), FSP_E_RANGE, NULL);
+    assert_result(fsp_params_init(&p, 4, 4, NULL, sizeof mem), FSP_E_BUFFER, NULL);
+    assert_result(fsp_params_init(&p, 4, 4, mem, fsp_params_bytes(4, 4) - 1), FSP_E_BUFFER, NULL);
+    assert_result(fsp_params_init(&p, 20, 20, mem, sizeof mem), FSP_E_BUFFER, NULL);
+    assert_int_equal(p.rows, -5);
 }
 
 static fsp_landmarks tilted(void)
@@ -109,7 +166,7 @@ static void pinned_maps_each_landmark_to_its_greville_values(void **state)
     fsp_diag d;
     int f;
     (void)state;
-    fsp_scan_init(&scan, 100, 110);
+    fsp_scan_reset(&scan, 100, 110);
     assert_ok(fsp_param_pinned(&params, &scan, &lm, &d), &d);
     assert_false(params.separable);
     for (f = 0; f < 4; f++) {
@@ -124,7 +181,7 @@ static void pinned_rows_and_columns_are_strictly_monotone_and_span_the_domain(vo
     fsp_landmarks lm = tilted();
     int g, h;
     (void)state;
-    fsp_scan_init(&scan, 100, 110);
+    fsp_scan_reset(&scan, 100, 110);
     assert_ok(fsp_param_pinned(&params, &scan, &lm, NULL), NULL);
     for (g = 0; g < 100; g++) {
         assert_near(params.uw[g * 110][1], 0, 1e-15);
@@ -148,7 +205,7 @@ static void pinned_is_separable_when_features_are_level_and_aligned(void **state
     lm.row[FSP_LEFT_MOUTH] = lm.row[FSP_RIGHT_MOUTH];
     lm.col[FSP_RIGHT_MOUTH] = lm.col[FSP_RIGHT_EYE];
     lm.col[FSP_LEFT_MOUTH] = lm.col[FSP_LEFT_EYE];
-    fsp_scan_init(&scan, 100, 110);
+    fsp_scan_reset(&scan, 100, 110);
     assert_ok(fsp_param_pinned(&params, &scan, &lm, NULL), NULL);
     assert_true(params.separable);
     assert_near(params.u_row[30], 4, 1e-12);
@@ -161,7 +218,7 @@ static void pinned_rejects_landmarks_that_are_not_a_face(void **state)
     fsp_landmarks lm = tilted();
     fsp_diag d;
     (void)state;
-    fsp_scan_init(&scan, 100, 110);
+    fsp_scan_reset(&scan, 100, 110);
     lm.col[FSP_LEFT_EYE] = 20; /* left eye on the right of the right eye */
     params.rows = -5;
     assert_result(fsp_param_pinned(&params, &scan, &lm, &d), FSP_E_LANDMARKS, &d);
@@ -189,6 +246,9 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(equidistant_spans_the_whole_domain),
+        cmocka_unit_test(parameters_fit_memory_sized_by_the_grid),
+        cmocka_unit_test(parameters_reject_a_grid_larger_than_their_memory),
+        cmocka_unit_test(params_init_rejects_bad_sizes_and_short_memory),
         cmocka_unit_test(chord_length_follows_the_spacing_of_the_samples),
         cmocka_unit_test(chord_on_a_uniform_grid_equals_equidistant_even_with_gaps),
         cmocka_unit_test(chord_of_a_grid_without_valid_neighbours_is_degenerate),
@@ -198,5 +258,8 @@ int main(void)
         cmocka_unit_test(pinned_rejects_landmarks_that_are_not_a_face),
         cmocka_unit_test(kind_names_round_trip),
     };
+    test_scan_alloc(&scan, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
+    test_params_alloc(&params, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
+    test_params_alloc(&eq, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -680,5 +680,7 @@ int main(void)
         cmocka_unit_test(camera_frames_the_face_frame_of_the_mask),
         cmocka_unit_test(camera_moves_with_a_rotated_and_translated_mask),
     };
+    test_scan_alloc(&scan, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
+    test_params_alloc(&params, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
     return cmocka_run_group_tests(tests, setup_face, NULL);
 }

@@ -7,8 +7,37 @@
 
 #include "testutil.h"
 
-/* fsp_scan is about 10 MB: the suite's scans are static. */
+/* The suite's scans hold the largest grid (main gives them the memory). */
 static fsp_scan scan_a, scan_b, scan_ref;
+
+/* Fills everything a read may write — the scalars and the whole memory — with the poison
+ * pattern; the memory pointers and capacity stay. */
+static void poison_scan(fsp_scan *s)
+{
+    size_t n = (size_t)s->capacity;
+    s->rows = s->cols = s->has_color = s->has_cylinder = -77;
+    test_poison(s->cylinder, sizeof s->cylinder);
+    test_poison(s->xyz, sizeof s->xyz[0] * n);
+    test_poison(s->rgb, sizeof s->rgb[0] * n);
+    test_poison(s->valid, n);
+}
+
+static void expect_same_scan(const fsp_scan *a, const fsp_scan *b);
+
+/* a and b (of equal capacity) hold the same bytes in every field and all their memory. */
+static void expect_identical_bytes(const fsp_scan *a, const fsp_scan *b)
+{
+    size_t n = (size_t)a->capacity;
+    assert_int_equal(a->capacity, b->capacity);
+    assert_int_equal(a->rows, b->rows);
+    assert_int_equal(a->cols, b->cols);
+    assert_int_equal(a->has_color, b->has_color);
+    assert_int_equal(a->has_cylinder, b->has_cylinder);
+    assert_memory_equal(a->cylinder, b->cylinder, sizeof a->cylinder);
+    assert_memory_equal(a->xyz, b->xyz, sizeof a->xyz[0] * n);
+    assert_memory_equal(a->rgb, b->rgb, sizeof a->rgb[0] * n);
+    assert_memory_equal(a->valid, b->valid, n);
+}
 
 /* ---- building files line by line ---- */
 
@@ -67,7 +96,7 @@ static void scan_read_gives_the_samples_colours_and_cylinder_of_a_small_grid(voi
     int r, c;
     (void)state;
     make_grid(&test_file_lines, 4, 5, 1, 1, 7);
-    test_poison(&scan_a, sizeof scan_a);
+    poison_scan(&scan_a);
     assert_ok(read_lines(&scan_a, &test_file_lines, "\n", &d), &d);
     assert_int_equal(scan_a.rows, 4);
     assert_int_equal(scan_a.cols, 5);
@@ -134,11 +163,11 @@ static void scan_read_gives_identical_results_for_crlf_and_lf(void **state)
     fsp_diag d;
     (void)state;
     make_grid(&test_file_lines, 6, 7, 1, 1, 11);
-    test_poison(&scan_a, sizeof scan_a);
-    test_poison(&scan_b, sizeof scan_b);
+    poison_scan(&scan_a);
+    poison_scan(&scan_b);
     assert_ok(read_lines(&scan_a, &test_file_lines, "\n", &d), &d);
     assert_ok(read_lines(&scan_b, &test_file_lines, "\r\n", &d), &d);
-    assert_memory_equal(&scan_a, &scan_b, sizeof scan_a);
+    expect_identical_bytes(&scan_a, &scan_b);
 }
 
 static void scan_read_never_reads_past_an_unterminated_buffer(void **state)
@@ -252,8 +281,8 @@ static void scan_read_rejects_each_row_of_the_bad_input_table_with_its_code_and_
         const bad_row *b = &bad_rows[i];
         fsp_diag d;
         memset(&d, 0x5a, sizeof d);
-        test_poison(&scan_a, sizeof scan_a);
-        test_poison(&scan_ref, sizeof scan_ref);
+        poison_scan(&scan_a);
+        poison_scan(&scan_ref);
         if (read_text(&scan_a, b->text, &d) != b->want || d.line != b->line ||
             strcmp(d.field, b->field) != 0) {
             print_error("row %zu: %s\n", i, b->text);
@@ -265,7 +294,7 @@ static void scan_read_rejects_each_row_of_the_bad_input_table_with_its_code_and_
         assert_string_equal(d.field, b->field);
         assert_true(d.message[0] != '\0');
         /* a failing read leaves the scan as it was, byte for byte */
-        assert_memory_equal(&scan_a, &scan_ref, sizeof scan_a);
+        expect_identical_bytes(&scan_a, &scan_ref);
     }
 }
 
@@ -318,7 +347,7 @@ static void scan_read_rejects_every_truncation_at_a_line_end(void **state)
                 break; /* the whole file */
             prefix = test_exact_copy(full, i + 1);
             memset(&d, 0, sizeof d);
-            test_poison(&scan_a, 4096);
+            poison_scan(&scan_a);
             assert_result(fsp_scan_read(&scan_a, prefix, i + 1, &d), FSP_E_TRUNCATED, &d);
             assert_int_equal(d.line, k + 1);
             assert_string_equal(d.field, k == 1 ? "size" : "sample");
@@ -332,19 +361,156 @@ static void scan_read_rejects_every_truncation_at_a_line_end(void **state)
 
 /* ---- init, write, round trip ---- */
 
-static void scan_init_gives_an_empty_grid_and_rejects_bad_sizes(void **state)
+static void scan_init_gives_an_empty_grid_in_memory_sized_by_the_grid(void **state)
 {
+    /* Exactly fsp_scan_bytes, at an odd address, from malloc: AddressSanitizer catches
+     * any sample stored past the memory the size query asked for. */
+    size_t need = fsp_scan_bytes(3, 4);
+    unsigned char *mem = malloc(need + 1);
+    fsp_scan s;
+    int i;
     (void)state;
-    test_poison(&scan_a, sizeof scan_a);
-    assert_ok(fsp_scan_init(&scan_a, 3, 4), NULL);
-    assert_int_equal(scan_a.rows, 3);
-    assert_int_equal(scan_a.cols, 4);
-    assert_int_equal(scan_a.has_color, 0);
-    assert_int_equal(scan_a.has_cylinder, 0);
-    assert_int_equal(fsp_scan_count_valid(&scan_a), 0);
-    assert_int_equal(fsp_scan_init(&scan_a, 0, 4), FSP_E_RANGE);
-    assert_int_equal(fsp_scan_init(&scan_a, 4, 513), FSP_E_RANGE);
-    assert_int_equal(fsp_scan_init(&scan_a, 513, 4), FSP_E_RANGE);
+    assert_non_null(mem);
+    test_poison(mem, need + 1);
+    test_poison(&s, sizeof s);
+    assert_ok(fsp_scan_init(&s, 3, 4, mem + 1, need), NULL);
+    assert_int_equal(s.rows, 3);
+    assert_int_equal(s.cols, 4);
+    assert_int_equal(s.capacity, 12);
+    assert_int_equal(s.has_color, 0);
+    assert_int_equal(s.has_cylinder, 0);
+    assert_int_equal(fsp_scan_count_valid(&s), 0);
+    for (i = 0; i < 12; i++) {
+        assert_near(s.xyz[i][0], 0.0, 0.0);
+        assert_near(s.rgb[i][2], 0.0, 0.0);
+        s.xyz[i][0] = s.xyz[i][1] = s.xyz[i][2] = i;
+        s.rgb[i][0] = s.rgb[i][1] = s.rgb[i][2] = 0.5f;
+        s.valid[i] = 1;
+    }
+    assert_int_equal(fsp_scan_count_valid(&s), 12);
+    for (i = 0; i < 12; i++)
+        assert_near(s.xyz[i][2], (double)i, 0.0); /* no array overlaps another */
+    free(mem);
+}
+
+static void scan_bytes_is_what_the_samples_hold(void **state)
+{
+    /* 24 bytes of point, 12 of colour and a flag per sample, at most 15 bytes of slack:
+     * a 512 x 512 full head about 9.7 MB, Fran's 49 x 45 under 82 kB. */
+    (void)state;
+    assert_true(fsp_scan_bytes(512, 512) >= 37u * 512u * 512u);
+    assert_true(fsp_scan_bytes(512, 512) <= 37u * 512u * 512u + 15u);
+    assert_true(fsp_scan_bytes(49, 45) >= 37u * 49u * 45u);
+    assert_true(fsp_scan_bytes(49, 45) <= 37u * 49u * 45u + 15u);
+    assert_true(fsp_scan_bytes(1, 1) >= 37u);
+}
+
+static void scan_init_rejects_bad_sizes_and_short_memory_leaving_the_scan(void **state)
+{
+    static unsigned char mem[4096];
+    fsp_scan s, ref;
+    (void)state;
+    assert_int_equal(fsp_scan_bytes(0, 4), 0);
+    assert_int_equal(fsp_scan_bytes(4, 0), 0);
+    assert_int_equal(fsp_scan_bytes(4, 513), 0);
+    assert_int_equal(fsp_scan_bytes(513, 4), 0);
+    assert_int_equal(fsp_scan_bytes(-1, 4), 0);
+    test_poison(&s, sizeof s);
+    test_poison(&ref, sizeof ref);
+    assert_int_equal(fsp_scan_init(&s, 0, 4, mem, sizeof mem), FSP_E_RANGE);
+    assert_int_equal(fsp_scan_init(&s, 4, 513, mem, sizeof mem), FSP_E_RANGE);
+    assert_int_equal(fsp_scan_init(&s, 513, 4, mem, sizeof mem), FSP_E_RANGE);
+    assert_int_equal(fsp_scan_init(&s, 4, 4, NULL, sizeof mem), FSP_E_BUFFER);
+    assert_int_equal(fsp_scan_init(&s, 4, 4, mem, fsp_scan_bytes(4, 4) - 1), FSP_E_BUFFER);
+    assert_int_equal(fsp_scan_init(&s, 20, 20, mem, sizeof mem), FSP_E_BUFFER);
+    assert_memory_equal(&s, &ref, sizeof s);
+}
+
+static void scan_reset_reshapes_within_the_capacity_only(void **state)
+{
+    static unsigned char mem[4096];
+    fsp_scan s;
+    (void)state;
+    assert_ok(fsp_scan_init(&s, 6, 8, mem, sizeof mem), NULL);
+    s.valid[5] = 1;
+    s.has_color = 1;
+    assert_ok(fsp_scan_reset(&s, 12, 4), NULL); /* 48 samples: exactly the capacity */
+    assert_int_equal(s.rows, 12);
+    assert_int_equal(s.cols, 4);
+    assert_int_equal(s.capacity, 48);
+    assert_int_equal(s.has_color, 0);
+    assert_int_equal(fsp_scan_count_valid(&s), 0);
+    s.valid[5] = 1;
+    assert_int_equal(fsp_scan_reset(&s, 7, 7), FSP_E_BUFFER);
+    assert_int_equal(fsp_scan_reset(&s, 0, 7), FSP_E_RANGE);
+    assert_int_equal(s.rows, 12);
+    assert_int_equal(s.valid[5], 1);
+}
+
+static void scan_copy_copies_the_samples_not_the_pointers(void **state)
+{
+    static unsigned char small_mem[2048];
+    fsp_scan small;
+    (void)state;
+    make_grid(&test_file_lines, 4, 5, 1, 1, 7);
+    assert_ok(read_lines(&scan_a, &test_file_lines, "\n", NULL), NULL);
+    poison_scan(&scan_b);
+    assert_ok(fsp_scan_copy(&scan_b, &scan_a), NULL);
+    assert_true(scan_b.xyz != scan_a.xyz);
+    expect_same_scan(&scan_a, &scan_b);
+    scan_a.xyz[3][0] = 99.0;
+    assert_near(scan_b.xyz[3][0], sx(0, 3), 0.0);
+    assert_ok(fsp_scan_init(&small, 2, 9, small_mem, sizeof small_mem), NULL);
+    assert_int_equal(fsp_scan_copy(&small, &scan_a), FSP_E_BUFFER); /* 20 > 18 samples */
+    assert_int_equal(small.rows, 2);
+}
+
+static void scan_read_size_gives_the_header_size_before_any_memory(void **state)
+{
+    fsp_diag d;
+    int rows = -1, cols = -1;
+    size_t len;
+    char *buf;
+    (void)state;
+    make_grid(&test_file_lines, 4, 5, 0, 1, -1);
+    test_lines_insert(&test_file_lines, 1, "# cylinder first, then the size");
+    buf = test_lines_join(&test_file_lines, "\r\n", &len);
+    assert_ok(fsp_scan_read_size(&rows, &cols, buf, len, &d), &d);
+    assert_int_equal(rows, 4);
+    assert_int_equal(cols, 5);
+    free(buf);
+    rows = cols = -1;
+    assert_result(fsp_scan_read_size(&rows, &cols, "facespline-grid 1\nsize 513 1\n", 29, &d),
+                  FSP_E_TOO_LARGE, &d);
+    assert_int_equal(d.line, 2);
+    assert_result(fsp_scan_read_size(&rows, &cols, "facespline-mask 1\n", 18, &d), FSP_E_MAGIC, &d);
+    assert_result(fsp_scan_read_size(&rows, &cols, "", 0, &d), FSP_E_TRUNCATED, &d);
+    assert_result(fsp_scan_read_size(&rows, &cols, "facespline-grid 1\n0 0 0\n", 24, &d),
+                  FSP_E_MISSING, &d);
+    assert_int_equal(rows, -1);
+    assert_int_equal(cols, -1);
+}
+
+static void scan_read_rejects_a_grid_larger_than_the_memory_leaving_the_scan(void **state)
+{
+    static unsigned char mem[4096];
+    fsp_scan s, ref;
+    static unsigned char ref_mem[4096];
+    fsp_diag d;
+    (void)state;
+    assert_ok(fsp_scan_init(&s, 4, 4, mem, sizeof mem), NULL);
+    assert_ok(fsp_scan_init(&ref, 4, 4, ref_mem, sizeof ref_mem), NULL);
+    poison_scan(&s);
+    poison_scan(&ref);
+    make_grid(&test_file_lines, 4, 5, 0, 0, -1);
+    assert_result(read_lines(&s, &test_file_lines, "\n", &d), FSP_E_BUFFER, &d);
+    assert_string_equal(d.field, "size");
+    expect_identical_bytes(&s, &ref);
+    make_grid(&test_file_lines, 2, 8, 0, 0, -1); /* 16 samples: fits a 4 x 4 capacity */
+    assert_ok(read_lines(&s, &test_file_lines, "\n", &d), &d);
+    assert_int_equal(s.rows, 2);
+    assert_int_equal(s.cols, 8);
+    assert_near(s.xyz[15][0], sx(1, 7), 0.0);
 }
 
 static double wide_random(test_rng *rng)
@@ -363,7 +529,7 @@ static double wide_random(test_rng *rng)
 static void fill_random_scan(fsp_scan *s, test_rng *rng, int rows, int cols, int color)
 {
     int i;
-    assert_ok(fsp_scan_init(s, rows, cols), NULL);
+    assert_ok(fsp_scan_reset(s, rows, cols), NULL);
     s->has_color = color;
     s->has_cylinder = (int)(test_rng_next(rng) & 1);
     if (s->has_cylinder)
@@ -415,7 +581,7 @@ static void scan_write_then_read_gives_bit_identical_random_grids(void **state)
         fill_random_scan(&scan_a, &rng, rows, cols, trial % 3 != 0);
         assert_ok(fsp_scan_write(&scan_a, test_buf_sink, &out), NULL);
         buf = test_exact_copy(out.data, out.len);
-        test_poison(&scan_b, sizeof scan_b);
+        poison_scan(&scan_b);
         assert_ok(fsp_scan_read(&scan_b, buf, out.len, &d), &d);
         expect_same_scan(&scan_a, &scan_b);
         free(buf);
@@ -427,7 +593,7 @@ static void scan_write_gives_the_documented_text(void **state)
 {
     test_buf out = { 0 };
     (void)state;
-    assert_ok(fsp_scan_init(&scan_a, 1, 2), NULL);
+    assert_ok(fsp_scan_reset(&scan_a, 1, 2), NULL);
     scan_a.has_color = 1;
     scan_a.valid[0] = 1;
     scan_a.xyz[0][0] = 0.1;
@@ -453,7 +619,7 @@ static int failing_sink(void *user, const char *data, size_t len)
 static void scan_write_reports_a_failing_sink_as_io(void **state)
 {
     (void)state;
-    assert_ok(fsp_scan_init(&scan_a, 2, 2), NULL);
+    assert_ok(fsp_scan_reset(&scan_a, 2, 2), NULL);
     assert_int_equal(fsp_scan_write(&scan_a, failing_sink, NULL), FSP_E_IO);
 }
 
@@ -470,10 +636,19 @@ int main(void)
         cmocka_unit_test(scan_read_rejects_a_wrong_version_on_line_1),
         cmocka_unit_test(scan_read_reports_the_line_of_a_bad_sample_counting_comments),
         cmocka_unit_test(scan_read_rejects_every_truncation_at_a_line_end),
-        cmocka_unit_test(scan_init_gives_an_empty_grid_and_rejects_bad_sizes),
+        cmocka_unit_test(scan_init_gives_an_empty_grid_in_memory_sized_by_the_grid),
+        cmocka_unit_test(scan_bytes_is_what_the_samples_hold),
+        cmocka_unit_test(scan_init_rejects_bad_sizes_and_short_memory_leaving_the_scan),
+        cmocka_unit_test(scan_reset_reshapes_within_the_capacity_only),
+        cmocka_unit_test(scan_copy_copies_the_samples_not_the_pointers),
+        cmocka_unit_test(scan_read_size_gives_the_header_size_before_any_memory),
+        cmocka_unit_test(scan_read_rejects_a_grid_larger_than_the_memory_leaving_the_scan),
         cmocka_unit_test(scan_write_then_read_gives_bit_identical_random_grids),
         cmocka_unit_test(scan_write_gives_the_documented_text),
         cmocka_unit_test(scan_write_reports_a_failing_sink_as_io),
     };
+    test_scan_alloc(&scan_a, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
+    test_scan_alloc(&scan_b, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
+    test_scan_alloc(&scan_ref, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -86,6 +86,20 @@ static void bad_synth_parameters_are_range_errors(void **state)
     assert_result(fsp_synth_face(&a, NULL, &d), FSP_E_RANGE, NULL);
 }
 
+static void synth_face_needs_a_scan_that_holds_the_grid(void **state)
+{
+    static unsigned char mem[64 * 64 * 37 + 15];
+    fsp_synth_desc d = { 64, 65, 0, 0, 0 };
+    fsp_scan s;
+    (void)state;
+    assert_ok(fsp_scan_init(&s, 64, 64, mem, sizeof mem), NULL);
+    assert_result(fsp_synth_face(&s, NULL, &d), FSP_E_BUFFER, NULL);
+    assert_int_equal(s.cols, 64); /* untouched */
+    d.cols = 64;
+    assert_ok(fsp_synth_face(&s, NULL, &d), NULL);
+    assert_int_equal(fsp_scan_count_valid(&s), 64 * 64);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -93,6 +107,9 @@ int main(void)
         cmocka_unit_test(landmarks_are_a_face_and_the_eyes_are_sockets),
         cmocka_unit_test(noise_and_missing_samples_are_reproducible_from_the_seed),
         cmocka_unit_test(bad_synth_parameters_are_range_errors),
+        cmocka_unit_test(synth_face_needs_a_scan_that_holds_the_grid),
     };
+    test_scan_alloc(&a, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
+    test_scan_alloc(&b, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

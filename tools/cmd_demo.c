@@ -257,8 +257,9 @@ static int demo_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params *para
 
 int cmd_demo(int argc, char **argv)
 {
-    static fsp_scan scan;
-    static fsp_params params;
+    /* Heap grid and parameters, reachable until exit (the demo's paths all end the run). */
+    static fsp_scan *scan;
+    static fsp_params *params;
     static fsp_mask mask;
     fsp_landmarks lm;
     fsp_synth_desc sd = { 0, 0, 0, 0, 0 };
@@ -281,30 +282,32 @@ int cmd_demo(int argc, char **argv)
         tool_error("%s: %s", dir, strerror(errno));
         return TOOL_EXIT_FAIL;
     }
-    fsp_synth_face(&scan, &lm, &sd);
+    if (!(scan = tool_scan_new(200, 200)) || !(params = tool_params_new(200, 200)))
+        return TOOL_EXIT_FAIL;
+    fsp_synth_face(scan, &lm, &sd);
     printf("facespline demo: the built-in synthetic face, %d x %d samples, fitted with the\n"
-           "13 x 16 bicubic mask (errors in mm; ms is the fit alone)\n\n", scan.rows, scan.cols);
+           "13 x 16 bicubic mask (errors in mm; ms is the fit alone)\n\n", scan->rows, scan->cols);
     printf("  %-24s %-9s %8s %8s %12s %12s %8s\n", "parameters", "path", "rms", "max",
            "rms_closest", "max_closest", "ms");
     fsp_mask_init(&mask);
     fsp_mask_default_trims(&mask);
-    fsp_param_equidistant(&params, &scan);
-    if (demo_fit(&mask, &scan, &params, 0, "equidistant") != 0)
+    fsp_param_equidistant(params, scan);
+    if (demo_fit(&mask, scan, params, 0, "equidistant") != 0)
         return TOOL_EXIT_FAIL;
-    fsp_param_chord(&params, &scan);
-    if (demo_fit(&mask, &scan, &params, 0, "chord") != 0)
+    fsp_param_chord(params, scan);
+    if (demo_fit(&mask, scan, params, 0, "chord") != 0)
         return TOOL_EXIT_FAIL;
-    fsp_param_equidistant(&params, &scan);
-    if (demo_fit(&mask, &scan, &params, 2, "equidistant + 2 corr.") != 0)
+    fsp_param_equidistant(params, scan);
+    if (demo_fit(&mask, scan, params, 2, "equidistant + 2 corr.") != 0)
         return TOOL_EXIT_FAIL;
-    if (fsp_param_pinned(&params, &scan, &lm, NULL) != FSP_OK) {
+    if (fsp_param_pinned(params, scan, &lm, NULL) != FSP_OK) {
         tool_error("demo: the synthetic landmarks do not pin");
         return TOOL_EXIT_FAIL;
     }
-    if (demo_fit(&mask, &scan, &params, 0, "pinned") != 0)
+    if (demo_fit(&mask, scan, params, 0, "pinned") != 0)
         return TOOL_EXIT_FAIL;
     snprintf(path, sizeof path, "%s/face.fsg", dir);
-    if (tool_save_scan(&scan, path) != 0)
+    if (tool_save_scan(scan, path) != 0)
         return TOOL_EXIT_FAIL;
     snprintf(path, sizeof path, "%s/face.fsl", dir);
     if (tool_save_landmarks(&lm, path) != 0)
@@ -312,7 +315,7 @@ int cmd_demo(int argc, char **argv)
     /* The scan's colours beside the mask, named by it, so `facerender render face.fsm`
      * is textured like the demo's expressions. */
     snprintf(path, sizeof path, "%s/face_texture.png", dir);
-    if (demo_save_texture(&scan, path) != 0)
+    if (demo_save_texture(scan, path) != 0)
         return TOOL_EXIT_FAIL;
     snprintf(mask.texture, sizeof mask.texture, "face_texture.png");
     snprintf(path, sizeof path, "%s/face.fsm", dir);
@@ -320,7 +323,7 @@ int cmd_demo(int argc, char **argv)
         return TOOL_EXIT_FAIL;
     printf("\nwrote %s/face.fsg (scan), %s/face.fsl (landmarks), %s/face.fsm (pinned mask)\n",
            dir, dir, dir);
-    if (demo_render(dir, &mask, &scan) != 0)
+    if (demo_render(dir, &mask, scan) != 0)
         return TOOL_EXIT_FAIL;
     return TOOL_EXIT_OK;
 }

@@ -28,8 +28,9 @@ static int usage_synth(FILE *f)
 
 int cmd_synth(int argc, char **argv)
 {
-    static fsp_scan scan;
+    fsp_scan *scan;
     fsp_synth_desc d = { 0, 0, 0, 0, 0 };
+    int rc;
     fsp_landmarks lm;
     const char *out = NULL, *lmout = NULL, *v;
     int i;
@@ -87,15 +88,16 @@ int cmd_synth(int argc, char **argv)
         tool_error("synth: -o SCAN.fsg is required");
         return usage_synth(stderr);
     }
-    if (fsp_synth_face(&scan, &lm, &d) != FSP_OK) {
+    if (!(scan = tool_scan_new(d.rows ? d.rows : 200, d.cols ? d.cols : 200)))
+        return TOOL_EXIT_FAIL;
+    if (fsp_synth_face(scan, &lm, &d) != FSP_OK) {
         tool_error("synth: bad parameters");
+        free(scan);
         return TOOL_EXIT_USAGE;
     }
-    if (tool_save_scan(&scan, out) != 0)
-        return TOOL_EXIT_FAIL;
-    if (lmout && tool_save_landmarks(&lm, lmout) != 0)
-        return TOOL_EXIT_FAIL;
-    return TOOL_EXIT_OK;
+    rc = tool_save_scan(scan, out) != 0 || (lmout && tool_save_landmarks(&lm, lmout) != 0);
+    free(scan);
+    return rc ? TOOL_EXIT_FAIL : TOOL_EXIT_OK;
 }
 
 /* ---- fit and eval ---- */
@@ -252,8 +254,9 @@ static int parse_fit_args(fit_opts *o, int argc, char **argv, int eval)
     return 0;
 }
 
-static fsp_scan g_scan;
-static fsp_params g_params;
+/* Heap scan and parameters of the one fit or eval a run does (reachable until exit). */
+static fsp_scan *g_scan;
+static fsp_params *g_params;
 
 /* Parameters for the loaded scan as the options say; 0 on success. */
 static int make_params(const fit_opts *o)
@@ -261,18 +264,20 @@ static int make_params(const fit_opts *o)
     fsp_diag diag = { 0, 0, "", "" };
     fsp_result r;
     fsp_landmarks lm;
+    if (!(g_params = tool_params_new(g_scan->rows, g_scan->cols)))
+        return -1;
     if (o->param == FSP_PARAM_PINNED) {
         if (tool_load_landmarks(&lm, o->landmarks) != 0)
             return -1;
-        r = fsp_param_pinned(&g_params, &g_scan, &lm, &diag);
+        r = fsp_param_pinned(g_params, g_scan, &lm, &diag);
         if (r != FSP_OK) {
             tool_report(o->landmarks, r, &diag);
             return -1;
         }
         return 0;
     }
-    r = o->param == FSP_PARAM_CHORD ? fsp_param_chord(&g_params, &g_scan)
-                                    : fsp_param_equidistant(&g_params, &g_scan);
+    r = o->param == FSP_PARAM_CHORD ? fsp_param_chord(g_params, g_scan)
+                                    : fsp_param_equidistant(g_params, g_scan);
     if (r != FSP_OK) {
         tool_error("%s: %s parameters: %s", o->scan, fsp_param_kind_name(o->param),
                    fsp_result_string(r));
@@ -297,9 +302,9 @@ int cmd_fit(int argc, char **argv)
         return st - 100;
     if (st)
         return usage_fit(stderr, 0);
-    if (tool_load_scan(&g_scan, o.scan) != 0 || make_params(&o) != 0)
+    if (!(g_scan = tool_load_scan(o.scan)) || make_params(&o) != 0)
         return TOOL_EXIT_FAIL;
-    wsize = fsp_fit_workspace_size(&g_scan);
+    wsize = fsp_fit_workspace_size(g_scan);
     work = malloc(wsize);
     if (!work) {
         tool_error("out of memory");
@@ -315,14 +320,14 @@ int cmd_fit(int argc, char **argv)
     /* Timed without the error figures, after a first run has mapped the workspace and
      * filled the caches: `ms` is the fit alone. */
     desc.skip_errors = 1;
-    r = fsp_fit_grid(&mask, &g_scan, &g_params, &desc, work, wsize, &rep, &diag);
+    r = fsp_fit_grid(&mask, g_scan, g_params, &desc, work, wsize, &rep, &diag);
     t0 = tool_now();
     if (r == FSP_OK)
-        r = fsp_fit_grid(&mask, &g_scan, &g_params, &desc, work, wsize, &rep, &diag);
+        r = fsp_fit_grid(&mask, g_scan, g_params, &desc, work, wsize, &rep, &diag);
     ms = 1e3 * (tool_now() - t0);
     if (r == FSP_OK) {
         desc.skip_errors = 0;
-        r = fsp_fit_grid(&mask, &g_scan, &g_params, &desc, work, wsize, &rep, &diag);
+        r = fsp_fit_grid(&mask, g_scan, g_params, &desc, work, wsize, &rep, &diag);
     }
     free(work);
     if (r != FSP_OK) {
@@ -337,11 +342,11 @@ int cmd_fit(int argc, char **argv)
         fsp_image img;
         int rc;
         snprintf(path, sizeof path, "%.*s%s", dirlen, o.out, o.texture_out);
-        img.width = g_scan.cols;
-        img.height = g_scan.rows;
+        img.width = g_scan->cols;
+        img.height = g_scan->rows;
         img.kind = FSP_PIXEL_U8;
         img.z = NULL;
-        img.rgba = tool_scan_texture(&g_scan);
+        img.rgba = tool_scan_texture(g_scan);
         if (!img.rgba) {
             tool_error("out of memory");
             return TOOL_EXIT_FAIL;
@@ -368,12 +373,12 @@ int cmd_eval(int argc, char **argv)
         return st - 100;
     if (st)
         return usage_fit(stderr, 1);
-    if (tool_load_mask(&mask, o.mask) != 0 || tool_load_scan(&g_scan, o.scan) != 0 ||
+    if (tool_load_mask(&mask, o.mask) != 0 || !(g_scan = tool_load_scan(o.scan)) ||
         make_params(&o) != 0)
         return TOOL_EXIT_FAIL;
     memset(&rep, 0, sizeof rep);
-    rep.points = fsp_scan_count_valid(&g_scan);
-    fsp_fit_errors_compute(&rep.errors, &mask, &g_scan, &g_params, 0);
+    rep.points = fsp_scan_count_valid(g_scan);
+    fsp_fit_errors_compute(&rep.errors, &mask, g_scan, g_params, 0);
     print_report(&o, &rep, 0, 0);
     return TOOL_EXIT_OK;
 }

@@ -77,7 +77,7 @@ static void free_mesh(fsp_mesh *m)
 
 int cmd_import(int argc, char **argv)
 {
-    static fsp_scan scan;
+    fsp_scan *scan;
     fsp_cylinder_desc d;
     fsp_mesh mesh;
     fsp_diag diag = { 0, 0, "", "" };
@@ -140,33 +140,40 @@ int cmd_import(int argc, char **argv)
         free_mesh(&mesh);
         return TOOL_EXIT_FAIL;
     }
-    st = malloc(sizeof *st * FSP_SCAN_MAX_SAMPLES);
-    if (!st) {
+    scan = tool_scan_new(d.rows ? d.rows : 200, d.cols ? d.cols : 200);
+    st = malloc(sizeof *st * (size_t)(d.rows ? d.rows : 200) * (size_t)(d.cols ? d.cols : 200));
+    if (!st || !scan) {
         tool_error("out of memory");
+        free(scan);
+        free(st);
+        if (texture)
+            tool_image_free(&tex);
+        free_mesh(&mesh);
         return TOOL_EXIT_FAIL;
     }
-    r = fsp_scan_from_mesh(&scan, st, &mesh, &d, &diag);
+    r = fsp_scan_from_mesh(scan, st, &mesh, &d, &diag);
     st_code = TOOL_EXIT_OK;
     if (r != FSP_OK) {
         tool_report(in, r, &diag);
         st_code = TOOL_EXIT_FAIL;
     } else {
         if (texture) {
-            for (i = 0; i < scan.rows * scan.cols; i++)
-                if (scan.valid[i])
-                    tool_image_sample(&tex, st[i][0], st[i][1], scan.rgb[i]);
-            scan.has_color = 1;
+            for (i = 0; i < scan->rows * scan->cols; i++)
+                if (scan->valid[i])
+                    tool_image_sample(&tex, st[i][0], st[i][1], scan->rgb[i]);
+            scan->has_color = 1;
         }
-        if (tool_save_scan(&scan, out) != 0)
+        if (tool_save_scan(scan, out) != 0)
             st_code = TOOL_EXIT_FAIL;
         else
             printf("%s: %d vertices, %d triangles -> %s: %d x %d grid, %d valid samples%s\n", in,
-                   mesh.nvertices, mesh.ntriangles, out, scan.rows, scan.cols,
-                   fsp_scan_count_valid(&scan), scan.has_color ? ", with colour" : "");
+                   mesh.nvertices, mesh.ntriangles, out, scan->rows, scan->cols,
+                   fsp_scan_count_valid(scan), scan->has_color ? ", with colour" : "");
     }
     if (texture)
         tool_image_free(&tex);
     free(st);
+    free(scan);
     free_mesh(&mesh);
     return st_code;
 }

@@ -279,12 +279,7 @@ int render_job_init(render_job *j, const render_opts *o, const fsp_mask *base,
             goto fail;
     }
     if (o->scan) {
-        j->scan = malloc(sizeof *j->scan);
-        if (!j->scan) {
-            tool_error("out of memory");
-            goto fail;
-        }
-        if (tool_load_scan(j->scan, o->scan))
+        if (!(j->scan = tool_load_scan(o->scan)))
             goto fail;
     }
     memset(&rd, 0, sizeof rd);

@@ -86,7 +86,8 @@ typedef struct fsp_cylinder_desc {
  * (0, 0 for a mesh without them or a missing sample). The radius is interpolated
  * linearly over each triangle in (angle, height): exact at the vertices. Triangles
  * that straddle the angle seam opposite the face are skipped. FSP_E_DEGENERATE when the
- * mesh has no triangle or the axis cannot be found; FSP_E_RANGE for bad sizes. */
+ * mesh has no triangle or the axis cannot be found; FSP_E_RANGE for bad sizes;
+ * FSP_E_BUFFER when rows x cols exceeds the scan's capacity. */
 fsp_result fsp_scan_from_mesh(fsp_scan *scan, fsp_real (*st)[2], const fsp_mesh *mesh,
                               const fsp_cylinder_desc *desc, fsp_diag *diag);
 

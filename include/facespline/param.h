@@ -7,7 +7,11 @@
  *                over the grid so the result stays separable (Rogers & Adams)
  *   pinned       a smooth monotone 2-D warp that takes the four characteristic points
  *                to the Greville values of their control points (u = 4, 7; w = 5, 8)
- * fsp_params is large (about 4 MB): allocate it statically or on the heap. */
+ * Like fsp_scan, fsp_params is a small struct whose values live in caller memory:
+ * fsp_params_bytes(R, C) bytes, handed over by fsp_params_init, hold the parameters of
+ * any grid of up to R rows and C columns (16 bytes a sample, 4.2 MB at 512 x 512). Every
+ * method below returns FSP_E_BUFFER, leaving `params` untouched, when the scan has more
+ * rows or columns than that. */
 #ifndef FACESPLINE_PARAM_H
 #define FACESPLINE_PARAM_H
 
@@ -26,10 +30,22 @@ typedef struct fsp_params {
     int rows, cols;
     fsp_param_kind kind;
     int separable;                        /* u depends on the row only, w on the column only */
-    fsp_real u_row[FSP_SCAN_MAX_ROWS];    /* valid when separable */
-    fsp_real w_col[FSP_SCAN_MAX_COLS];    /* valid when separable */
-    fsp_real uw[FSP_SCAN_MAX_SAMPLES][2]; /* always valid: (u, w) of sample r * cols + c */
+    fsp_real *u_row;                      /* valid when separable; max_rows entries */
+    fsp_real *w_col;                      /* valid when separable; max_cols entries */
+    fsp_real (*uw)[2];                    /* always valid: (u, w) of sample r * cols + c */
+    int max_rows, max_cols;               /* the largest grid the memory holds */
 } fsp_params;
+
+/* The bytes of caller memory for the parameters of a grid of up to rows x cols samples
+ * (any alignment will do). 0 unless 1 <= rows <= FSP_SCAN_MAX_ROWS and
+ * 1 <= cols <= FSP_SCAN_MAX_COLS. */
+size_t fsp_params_bytes(int rows, int cols);
+
+/* Hands mem[0..mem_size) to `params` for grids of up to rows x cols samples and sets it
+ * to an empty (0 x 0) equidistant set. FSP_E_RANGE for sizes outside
+ * 1..FSP_SCAN_MAX_ROWS, 1..FSP_SCAN_MAX_COLS; FSP_E_BUFFER when mem is NULL or
+ * mem_size < fsp_params_bytes(rows, cols). On failure `params` is untouched. */
+fsp_result fsp_params_init(fsp_params *params, int rows, int cols, void *mem, size_t mem_size);
 
 /* "equidistant", "chord", "pinned"; NULL for other values. */
 const char *fsp_param_kind_name(fsp_param_kind kind);

@@ -2,9 +2,14 @@
  * virtual scanner makes. Up to FSP_SCAN_MAX_ROWS x FSP_SCAN_MAX_COLS samples, each an
  * x y z point, an optional colour and a valid flag. Row 0 is at the top of the head,
  * column 0 on the subject's right, so a front view shows the grid as an image.
+ * Sample (r, c) is at index r * cols + c.
  *
- * fsp_scan is large (about 10 MB): allocate it statically or on the heap, not on the
- * stack. Sample (r, c) is at index r * cols + c. */
+ * The struct is small; its samples live in caller memory sized by the grid:
+ * fsp_scan_bytes(R, C) bytes (R x C x 37 bytes and a little for alignment, so a
+ * 512 x 512 full head takes about 9.7 MB and a 49 x 45 face 80 kB). fsp_scan_init hands
+ * that memory to the scan; the library never allocates. The scan keeps pointers into
+ * the memory, so it must outlive the scan, and copying the struct copies the pointers,
+ * not the samples (fsp_scan_copy copies the samples). */
 #ifndef FACESPLINE_SCAN_H
 #define FACESPLINE_SCAN_H
 
@@ -18,18 +23,43 @@ typedef struct fsp_scan {
     int has_color;       /* rgb holds colours (0..1) */
     int has_cylinder;    /* cylinder holds y0, dy, theta0, dtheta (metadata only) */
     fsp_real cylinder[4];
-    fsp_real xyz[FSP_SCAN_MAX_SAMPLES][3];
-    float rgb[FSP_SCAN_MAX_SAMPLES][3];
-    unsigned char valid[FSP_SCAN_MAX_SAMPLES];
+    fsp_real (*xyz)[3];     /* capacity points, in caller memory */
+    float (*rgb)[3];        /* capacity colours */
+    unsigned char *valid;   /* capacity flags */
+    int capacity;           /* samples the memory holds; rows * cols <= capacity */
 } fsp_scan;
 
-/* An empty grid of rows x cols samples, all missing, no colour, no cylinder.
- * FSP_E_RANGE unless 1 <= rows <= FSP_SCAN_MAX_ROWS and 1 <= cols <= FSP_SCAN_MAX_COLS. */
-fsp_result fsp_scan_init(fsp_scan *scan, int rows, int cols);
+/* The bytes of caller memory a rows x cols grid needs (any alignment will do: the scan
+ * aligns inside it). 0 unless 1 <= rows <= FSP_SCAN_MAX_ROWS and
+ * 1 <= cols <= FSP_SCAN_MAX_COLS. */
+size_t fsp_scan_bytes(int rows, int cols);
 
-/* Reads a `facespline-grid 1` file from buf[0..len) (need not be NUL-terminated).
- * Returns FSP_OK, or a code with diag naming the line and field; on failure `scan` is
- * left as it was (the input is validated in full before anything is stored). */
+/* An empty grid of rows x cols samples in mem[0..mem_size), all missing, no colour, no
+ * cylinder; its capacity is rows x cols samples. FSP_E_RANGE unless
+ * 1 <= rows <= FSP_SCAN_MAX_ROWS and 1 <= cols <= FSP_SCAN_MAX_COLS; FSP_E_BUFFER when
+ * mem is NULL or mem_size < fsp_scan_bytes(rows, cols). On failure `scan` is untouched. */
+fsp_result fsp_scan_init(fsp_scan *scan, int rows, int cols, void *mem, size_t mem_size);
+
+/* Empties an initialised scan and gives it rows x cols samples within its capacity, as
+ * fsp_scan_init does (the memory stays). FSP_E_RANGE for sizes below 1,
+ * FSP_E_BUFFER when rows x cols exceeds the capacity; then `scan` is untouched. */
+fsp_result fsp_scan_reset(fsp_scan *scan, int rows, int cols);
+
+/* Copies the samples, size, colour flag and cylinder of `src` into `dst`, which keeps
+ * its own memory. FSP_E_BUFFER when src's rows x cols exceeds dst's capacity. */
+fsp_result fsp_scan_copy(fsp_scan *dst, const fsp_scan *src);
+
+/* The size line of a `facespline-grid 1` file in buf[0..len), so a caller can size the
+ * memory before fsp_scan_read: FSP_OK with *rows, *cols, or the code and diag that
+ * fsp_scan_read gives for a bad header. Only the header is read. */
+fsp_result fsp_scan_read_size(int *rows, int *cols, const char *buf, size_t len,
+                              fsp_diag *diag);
+
+/* Reads a `facespline-grid 1` file from buf[0..len) (need not be NUL-terminated) into
+ * an initialised scan, whose capacity must hold the file's rows x cols (FSP_E_BUFFER,
+ * diag field "size", otherwise). Returns FSP_OK, or a code with diag naming the line and
+ * field; on failure `scan` is left as it was (the input is validated in full before
+ * anything is stored). */
 fsp_result fsp_scan_read(fsp_scan *scan, const char *buf, size_t len, fsp_diag *diag);
 
 /* Writes `scan` as `facespline-grid 1`; colours only when has_color. Returns FSP_OK or

@@ -21,7 +21,8 @@ typedef struct fsp_synth_desc {
 
 /* Writes the scan and (when lm is not NULL) its characteristic points as fractional
  * grid coordinates. FSP_E_RANGE for sizes outside 8..FSP_SCAN_MAX_* or a negative or
- * non-finite noise, or missing outside [0, 0.5]. */
+ * non-finite noise, or missing outside [0, 0.5]; FSP_E_BUFFER when the scan's capacity
+ * holds fewer than rows x cols samples (then the scan is untouched). */
 fsp_result fsp_synth_face(fsp_scan *scan, fsp_landmarks *lm, const fsp_synth_desc *desc);
 
 /* The analytic surface point at height y (metres) and cylinder angle theta (radians,

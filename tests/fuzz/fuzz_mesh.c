@@ -10,6 +10,7 @@
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
 static fsp_scan scan;
+static unsigned char scan_mem[16 * 16 * 37 + 15]; /* fsp_scan_bytes(16, 16) */
 
 static void one(fsp_result (*read)(fsp_mesh *, const char *, size_t, fsp_diag *),
                 const uint8_t *data, size_t size)
@@ -41,6 +42,8 @@ static void one(fsp_result (*read)(fsp_mesh *, const char *, size_t, fsp_diag *)
         fprintf(stderr, "store pass disagrees: %d:%s: %s\n", diag.line, diag.field, diag.message);
         abort();
     }
+    if (fsp_scan_init(&scan, 16, 16, scan_mem, sizeof scan_mem) != FSP_OK)
+        abort();
     memset(&d, 0, sizeof d);
     d.rows = 16;
     d.cols = 16;

@@ -183,3 +183,23 @@ char *test_exact_copy(const char *s, size_t len)
     memcpy(p, s, len);
     return p;
 }
+
+void test_scan_alloc(fsp_scan *scan, int rows, int cols)
+{
+    size_t n = fsp_scan_bytes(rows, cols);
+    void *mem = n ? malloc(n) : NULL;
+    if (!mem || fsp_scan_init(scan, rows, cols, mem, n) != FSP_OK) {
+        fprintf(stderr, "test_scan_alloc: no memory for a %d x %d grid\n", rows, cols);
+        exit(2);
+    }
+}
+
+void test_params_alloc(fsp_params *params, int rows, int cols)
+{
+    size_t n = fsp_params_bytes(rows, cols);
+    void *mem = n ? malloc(n) : NULL;
+    if (!mem || fsp_params_init(params, rows, cols, mem, n) != FSP_OK) {
+        fprintf(stderr, "test_params_alloc: no memory for a %d x %d grid\n", rows, cols);
+        exit(2);
+    }
+}

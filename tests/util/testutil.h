@@ -66,6 +66,12 @@ char *test_lines_join(const test_lines *l, const char *eol, size_t *len);
 /* A malloc'd copy of s[0..len) of exactly len bytes (never NULL). */
 char *test_exact_copy(const char *s, size_t len);
 
+/* Gives `scan` (or `params`) heap memory for rows x cols samples and initialises it;
+ * the memory stays until exit (the suites keep their scans in statics, so it stays
+ * reachable). Stops the run when memory runs out. */
+void test_scan_alloc(fsp_scan *scan, int rows, int cols);
+void test_params_alloc(fsp_params *params, int rows, int cols);
+
 /* Where the shared development data is ("../shared/data"), or NULL when absent; a test
  * that needs it calls skip() with a message when NULL. */
 const char *test_shared_data(void);

@@ -23,10 +23,6 @@ static int load(void *obj, const char *path, reader_fn read)
     return 0;
 }
 
-static fsp_result read_scan(void *o, const char *b, size_t n, fsp_diag *d)
-{
-    return fsp_scan_read(o, b, n, d);
-}
 static fsp_result read_mask(void *o, const char *b, size_t n, fsp_diag *d)
 {
     return fsp_mask_read(o, b, n, d);
@@ -36,9 +32,71 @@ static fsp_result read_landmarks(void *o, const char *b, size_t n, fsp_diag *d)
     return fsp_landmarks_read(o, b, n, d);
 }
 
-int tool_load_scan(fsp_scan *scan, const char *path)
+/* The struct first, then its memory, rounded up so the memory starts 16-byte aligned. */
+#define HEAD_BYTES(t) ((sizeof(t) + 15) / 16 * 16)
+
+fsp_scan *tool_scan_new(int rows, int cols)
 {
-    return load(scan, path, read_scan);
+    size_t bytes = fsp_scan_bytes(rows, cols);
+    fsp_scan *scan;
+    if (bytes == 0) {
+        tool_error("a %d x %d grid is outside 1..%d x 1..%d", rows, cols, FSP_SCAN_MAX_ROWS,
+                   FSP_SCAN_MAX_COLS);
+        return NULL;
+    }
+    scan = malloc(HEAD_BYTES(fsp_scan) + bytes);
+    if (!scan) {
+        tool_error("out of memory for a %d x %d grid", rows, cols);
+        return NULL;
+    }
+    fsp_scan_init(scan, rows, cols, (char *)scan + HEAD_BYTES(fsp_scan), bytes);
+    return scan;
+}
+
+fsp_params *tool_params_new(int rows, int cols)
+{
+    size_t bytes = fsp_params_bytes(rows, cols);
+    fsp_params *p;
+    if (bytes == 0) {
+        tool_error("a %d x %d grid is outside 1..%d x 1..%d", rows, cols, FSP_SCAN_MAX_ROWS,
+                   FSP_SCAN_MAX_COLS);
+        return NULL;
+    }
+    p = malloc(HEAD_BYTES(fsp_params) + bytes);
+    if (!p) {
+        tool_error("out of memory for the parameters of a %d x %d grid", rows, cols);
+        return NULL;
+    }
+    fsp_params_init(p, rows, cols, (char *)p + HEAD_BYTES(fsp_params), bytes);
+    return p;
+}
+
+fsp_scan *tool_load_scan(const char *path)
+{
+    size_t len;
+    char *buf = tool_read_file(path, &len);
+    fsp_diag diag = { 0, 0, "", "" };
+    fsp_result r;
+    fsp_scan *scan = NULL;
+    int rows, cols;
+    if (!buf)
+        return NULL;
+    r = fsp_scan_read_size(&rows, &cols, buf, len, &diag);
+    if (r == FSP_OK) {
+        scan = tool_scan_new(rows, cols);
+        if (!scan) {
+            free(buf);
+            return NULL;
+        }
+        r = fsp_scan_read(scan, buf, len, &diag);
+    }
+    free(buf);
+    if (r != FSP_OK) {
+        tool_report(path, r, &diag);
+        free(scan);
+        return NULL;
+    }
+    return scan;
 }
 int tool_load_mask(fsp_mask *mask, const char *path)
 {

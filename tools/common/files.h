@@ -5,7 +5,15 @@
 
 #include "facespline.h"
 
-int tool_load_scan(fsp_scan *scan, const char *path);
+/* A scan of rows x cols samples (or params for grids up to rows x cols) in one heap
+ * block with its memory: release it with free(). NULL, with a message, when the size is
+ * out of range or memory runs out. */
+fsp_scan *tool_scan_new(int rows, int cols);
+fsp_params *tool_params_new(int rows, int cols);
+
+/* Reads a grid file into a new scan sized by its header (free() it); NULL, with a
+ * message naming the file, line and field, on failure. */
+fsp_scan *tool_load_scan(const char *path);
 int tool_load_mask(fsp_mask *mask, const char *path);
 int tool_load_landmarks(fsp_landmarks *lm, const char *path);
 
