@@ -37,8 +37,8 @@ FUZZERS    = $(patsubst tests/fuzz/%.c,$(B)/%,$(FUZZ_SRC))
 ALL_CFLAGS = $(CFLAGS) $(WERROR) $(EXTRA) $(CPPFLAGS) -MMD -MP
 # Tools, benchmarks and tests may use POSIX (clock_gettime, rename, isatty); the core may not.
 POSIX = -D_POSIX_C_SOURCE=200809L
-OUT_CFLAGS = $(POSIX) -Itools/common $(PNG_CFLAGS) $(OSMESA_CFLAGS) $(EXR_CFLAGS)
-OUT_LIBS = $(RENDER_LIB) $(CORE_LIB) $(OSMESA_LIBS) $(EXR_LIBS) $(PNG_LIBS) -lm -lpthread
+OUT_CFLAGS = $(POSIX) -Itools/common $(PNG_CFLAGS) $(OSMESA_CFLAGS) $(EXR_CFLAGS) $(ZLIB_CFLAGS)
+OUT_LIBS = $(RENDER_LIB) $(CORE_LIB) $(OSMESA_LIBS) $(EXR_LIBS) $(PNG_LIBS) $(ZLIB_LIBS) -lm -lpthread
 
 all: $(CORE_LIB) $(RENDER_LIB) $(FACERENDER) $(BENCHES)
 

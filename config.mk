@@ -30,7 +30,10 @@ EXR_LIBS = -lOpenEXRCore-3_1
 CMOCKA_CFLAGS = $$($(PKG_CONFIG) --cflags cmocka)
 CMOCKA_LIBS = $$($(PKG_CONFIG) --libs cmocka)
 QHULL_LIBS = -lqhull_r
+# zlib: the tools read .obj.gz, .ply.gz and .vtk.gz (libpng needs it anyway).
+ZLIB_CFLAGS = $$($(PKG_CONFIG) --cflags zlib)
+ZLIB_LIBS = $$($(PKG_CONFIG) --libs zlib)
 
 # Debian packages `make demo` and `.ci/run` install when they are missing.
 # (one line: .ci/run reads it with sed before make is known to be installed)
-DEBS = build-essential pkg-config libcmocka-dev libpng-dev libosmesa6-dev libopenexr-dev libqhull-dev groff-base
+DEBS = build-essential pkg-config libcmocka-dev libpng-dev libosmesa6-dev libopenexr-dev libqhull-dev zlib1g-dev groff-base

@@ -5,7 +5,7 @@
 set -e
 FR=${1:-build/facerender}
 T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
-$FR import data/fran/fran_cut.vtk --texture data/fran/fran_cut.png --rows 49 --cols 45 -o "$T/fran.fsg"
+$FR import data/fran/fran_cut.vtk --axis 0 0 --texture data/fran/fran_cut.png --rows 49 --cols 45 -o "$T/fran.fsg"
 $FR fit "$T/fran.fsg" -o "$T/fran.fsm" --landmarks data/fran/fran.fsl --texture-out fran_texture.png
 $FR render "$T/fran.fsm" -o docs/fran/scan.png --size 320x320 --scan "$T/fran.fsg" --view three-quarter --background ffffffff
 for e in neutral friendly angry sad; do

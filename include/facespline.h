@@ -13,6 +13,7 @@
 #include "facespline/fit.h"
 #include "facespline/synth.h"
 #include "facespline/mesh.h"
+#include "facespline/scanner.h"
 #include "facespline/facs.h"
 #include "facespline/anim.h"
 #include "facespline/clip.h"

@@ -32,7 +32,7 @@ done
 
 # Fran, the real Cyberware scan, with her colour texture embedded in a GLB
 if [ -z "$FSP_SANITIZED" ] && [ -f data/fran/fran_cut.vtk ]; then
-  $FR import data/fran/fran_cut.vtk --texture data/fran/fran_cut.png --rows 49 --cols 45 -o "$T/fran.fsg" >/dev/null 2>&1
+  $FR import data/fran/fran_cut.vtk --axis 0 0 --texture data/fran/fran_cut.png --rows 49 --cols 45 -o "$T/fran.fsg" >/dev/null 2>&1
   # The texture the fitted (s, t) address: the scan's colours, laid out as the grid.
   if $FR fit "$T/fran.fsg" -o "$T/fran.fsm" --landmarks data/fran/fran.fsl --texture-out fran_texture.png >/dev/null 2>&1 &&
      $FR export "$T/fran.fsm" -o "$T/fran.glb" --morph-targets --names arkit --expr happiness 2>"$T/err" &&

@@ -1,5 +1,5 @@
-/* include/facespline/mesh.h — triangle meshes from OBJ and VTK legacy files, over caller
- * buffers, and the virtual cylindrical scanner that turns a mesh into a range grid.
+/* include/facespline/mesh.h — triangle meshes from OBJ, VTK legacy and PLY files, over
+ * caller buffers (scanner.h turns a mesh into a range grid).
  *
  * Readers work in two calls: with mesh->positions NULL they only validate the input and
  * set nvertices and ntriangles (polygons are split into fans), so the caller can size
@@ -13,7 +13,6 @@
 
 #include "facespline/config.h"
 #include "facespline/diag.h"
-#include "facespline/scan.h"
 
 typedef struct fsp_mesh {
     int nvertices, ntriangles;
@@ -62,33 +61,5 @@ fsp_result fsp_mesh_read_vtk(fsp_mesh *mesh, const char *buf, size_t len, fsp_di
  * texture_s texture_t), and the `face` element's vertex_indices (or vertex_index) list,
  * split into fans. Other properties and elements are read and skipped. */
 fsp_result fsp_mesh_read_ply(fsp_mesh *mesh, const char *buf, size_t len, fsp_diag *diag);
-
-/* The virtual cylindrical scanner: a cylinder around a vertical (y) axis through
- * (axis_x, axis_z) samples the mesh on `rows` heights (row 0 at the top) and `cols`
- * angles (column 0 on the subject's right), keeping the outermost surface hit. */
-typedef struct fsp_cylinder_desc {
-    int rows, cols;            /* 0: 200 each */
-    int axis_auto;             /* find the axis: the least-squares circle centre of the
-                                * vertices' (x, z); else the axis is (axis_x, axis_z),
-                                * by default the mesh's own y axis, where cylindrical
-                                * scanners put theirs */
-    fsp_real axis_x, axis_z;
-    int range_given;           /* else the vertices' own height and angle ranges about
-                                * their mean direction seen from the axis (for a face,
-                                * less than a full turn; give the range for a whole head) */
-    fsp_real y_top, y_bottom;  /* heights of row 0 and the last row */
-    fsp_real theta0, theta1;   /* angles (atan2(x, z) about the axis) of column 0 and the
-                                * last column, theta0 < theta1 */
-} fsp_cylinder_desc;
-
-/* Fills `scan` (xyz, valid, the cylinder metadata, and colours when the mesh has them)
- * and, when `st` is not NULL, st[i] with each sample's interpolated texture coordinate
- * (0, 0 for a mesh without them or a missing sample). The radius is interpolated
- * linearly over each triangle in (angle, height): exact at the vertices. Triangles
- * that straddle the angle seam opposite the face are skipped. FSP_E_DEGENERATE when the
- * mesh has no triangle or the axis cannot be found; FSP_E_RANGE for bad sizes;
- * FSP_E_BUFFER when rows x cols exceeds the scan's capacity. */
-fsp_result fsp_scan_from_mesh(fsp_scan *scan, fsp_real (*st)[2], const fsp_mesh *mesh,
-                              const fsp_cylinder_desc *desc, fsp_diag *diag);
 
 #endif

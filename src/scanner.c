@@ -1,0 +1,696 @@
+/* src/scanner.c — the virtual cylindrical scanner: mesh to range grid, the head frame
+ * (vertical axis and facing direction) and the face window. */
+#include <assert.h>
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+#include "facespline/scanner.h"
+#include "facespline/solve.h"
+#include "text_int.h"
+
+#define PI 3.141592653589793
+#define TWO_PI 6.283185307179586
+
+/* Grid nodes this close (in barycentric terms, or grid units for the bounding box) to a
+ * triangle count as inside: a scan's border vertices lie on the grid's border only up to
+ * the rounding of their stored coordinates. */
+#define EDGE_EPS 1e-4
+
+static fsp_real wrap_angle(fsp_real a)
+{
+    while (a > PI)
+        a -= TWO_PI;
+    while (a <= -PI)
+        a += TWO_PI;
+    return a;
+}
+
+static fsp_real dot3(const fsp_real a[3], const fsp_real b[3])
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+static void cross3(fsp_real out[3], const fsp_real a[3], const fsp_real b[3])
+{
+    fsp_real c[3];
+    c[0] = a[1] * b[2] - a[2] * b[1];
+    c[1] = a[2] * b[0] - a[0] * b[2];
+    c[2] = a[0] * b[1] - a[1] * b[0];
+    memcpy(out, c, sizeof c);
+}
+
+static int normalize3(fsp_real v[3])
+{
+    fsp_real n = sqrt(dot3(v, v));
+    if (!(n > 0) || !isfinite(n))
+        return -1;
+    v[0] /= n;
+    v[1] /= n;
+    v[2] /= n;
+    return 0;
+}
+
+/* A point in frame coordinates. */
+static void to_local(const fsp_head_frame *f, const fsp_real p[3], fsp_real out[3])
+{
+    fsp_real d[3];
+    d[0] = p[0] - f->origin[0];
+    d[1] = p[1] - f->origin[1];
+    d[2] = p[2] - f->origin[2];
+    out[0] = dot3(d, f->x);
+    out[1] = dot3(d, f->y);
+    out[2] = dot3(d, f->z);
+}
+
+/* The grid: row g at height ytop + g dy, column h at angle th0 + h dth about f's axis. */
+typedef struct raster_grid {
+    int rows, cols;
+    fsp_real ytop, dy, th0, dth;
+} raster_grid;
+
+/* What raster leaves in xyz: the surface point in frame or in mesh coordinates, or only
+ * the radius from the axis (in xyz[i][0]). */
+enum { OUT_FRAME, OUT_MESH, OUT_RADIUS };
+
+/* Rasterises every triangle in (angle, height) about f's axis into the scan, already
+ * reset to g's size, keeping the outermost hit per sample. */
+static void raster(fsp_scan *scan, fsp_real (*st)[2], const fsp_mesh *mesh,
+                   const fsp_head_frame *f, const raster_grid *gr, int out)
+{
+    int rows = gr->rows, cols = gr->cols, i, tri;
+    scan->has_cylinder = 1;
+    scan->cylinder[0] = gr->ytop;
+    scan->cylinder[1] = gr->dy;
+    scan->cylinder[2] = gr->th0;
+    scan->cylinder[3] = gr->dth;
+    scan->has_color = out != OUT_RADIUS && mesh->has_colors && mesh->colors;
+    if (st)
+        memset(st, 0, sizeof st[0] * (size_t)rows * (size_t)cols);
+    /* The radius found so far per sample is kept in xyz[i][0] until the end. */
+    for (tri = 0; tri < mesh->ntriangles; tri++) {
+        fsp_real a[3], y[3], r[3], gmin, gmax, hmin, hmax, den;
+        int k, g, h, g0, g1, h0, h1;
+        for (k = 0; k < 3; k++) {
+            fsp_real l[3];
+            to_local(f, mesh->positions[mesh->triangles[tri][k]], l);
+            a[k] = (wrap_angle(atan2(l[0], l[2])) - gr->th0) / gr->dth; /* column coordinate */
+            y[k] = (l[1] - gr->ytop) / gr->dy;                          /* row coordinate */
+            r[k] = sqrt(l[0] * l[0] + l[2] * l[2]);
+        }
+        if (fabs(a[0] - a[1]) * gr->dth > 3.14159 || fabs(a[1] - a[2]) * gr->dth > 3.14159 ||
+            fabs(a[0] - a[2]) * gr->dth > 3.14159)
+            continue; /* straddles the seam behind the head */
+        den = (y[1] - y[2]) * (a[0] - a[2]) + (a[2] - a[1]) * (y[0] - y[2]);
+        if (!(fabs(den) > 1e-300))
+            continue;
+        gmin = fmin(y[0], fmin(y[1], y[2]));
+        gmax = fmax(y[0], fmax(y[1], y[2]));
+        hmin = fmin(a[0], fmin(a[1], a[2]));
+        hmax = fmax(a[0], fmax(a[1], a[2]));
+        if (gmax < 0 || hmax < 0 || gmin > rows - 1 || hmin > cols - 1)
+            continue;
+        g0 = (int)ceil(fmax(gmin, 0.0) - EDGE_EPS);
+        g1 = (int)floor(fmin(gmax, (fsp_real)(rows - 1)) + EDGE_EPS);
+        h0 = (int)ceil(fmax(hmin, 0.0) - EDGE_EPS);
+        h1 = (int)floor(fmin(hmax, (fsp_real)(cols - 1)) + EDGE_EPS);
+        for (g = g0; g <= g1; g++)
+            for (h = h0; h <= h1; h++) {
+                fsp_real l0 = ((y[1] - y[2]) * (h - a[2]) + (a[2] - a[1]) * (g - y[2])) / den;
+                fsp_real l1 = ((y[2] - y[0]) * (h - a[2]) + (a[0] - a[2]) * (g - y[2])) / den;
+                fsp_real l2 = 1 - l0 - l1, rr;
+                int idx = g * cols + h;
+                if (l0 < -EDGE_EPS || l1 < -EDGE_EPS || l2 < -EDGE_EPS)
+                    continue;
+                rr = l0 * r[0] + l1 * r[1] + l2 * r[2];
+                if (scan->valid[idx] && scan->xyz[idx][0] >= rr)
+                    continue;
+                scan->valid[idx] = 1;
+                scan->xyz[idx][0] = rr;
+                if (st && mesh->has_texcoords && mesh->texcoords)
+                    for (k = 0; k < 2; k++)
+                        st[idx][k] = l0 * mesh->texcoords[mesh->triangles[tri][0]][k] +
+                                     l1 * mesh->texcoords[mesh->triangles[tri][1]][k] +
+                                     l2 * mesh->texcoords[mesh->triangles[tri][2]][k];
+                if (scan->has_color)
+                    for (k = 0; k < 3; k++)
+                        scan->rgb[idx][k] = (float)(l0 * mesh->colors[mesh->triangles[tri][0]][k] +
+                                                    l1 * mesh->colors[mesh->triangles[tri][1]][k] +
+                                                    l2 * mesh->colors[mesh->triangles[tri][2]][k]);
+            }
+    }
+    if (out == OUT_RADIUS)
+        return;
+    for (i = 0; i < rows * cols; i++) {
+        fsp_real rr = scan->xyz[i][0], th = gr->th0 + gr->dth * (i % cols);
+        fsp_real l[3];
+        if (!scan->valid[i])
+            continue;
+        l[0] = rr * sin(th);
+        l[1] = gr->ytop + gr->dy * (i / cols);
+        l[2] = rr * cos(th);
+        if (out == OUT_FRAME) {
+            memcpy(scan->xyz[i], l, sizeof l);
+        } else {
+            int k;
+            for (k = 0; k < 3; k++)
+                scan->xyz[i][k] = f->origin[k] + l[0] * f->x[k] + l[1] * f->y[k] + l[2] * f->z[k];
+        }
+    }
+}
+
+/* Least-squares circle through the vertices' (x, z) in frame f (whose origin is
+ * ignored): x² + z² + D x + E z + F = 0. The centre in f's (x, z). */
+static fsp_result circle_centre(const fsp_mesh *m, const fsp_head_frame *f, fsp_real *cx,
+                                fsp_real *cz)
+{
+    fsp_real a[9] = { 0 }, b[3] = { 0 }, sx = 0, sz = 0, scale = 0;
+    int i;
+    if (m->nvertices < 3)
+        return FSP_E_DEGENERATE;
+    for (i = 0; i < m->nvertices; i++) {
+        sx += dot3(m->positions[i], f->x);
+        sz += dot3(m->positions[i], f->z);
+    }
+    sx /= m->nvertices;
+    sz /= m->nvertices;
+    for (i = 0; i < m->nvertices; i++) {
+        fsp_real x = dot3(m->positions[i], f->x) - sx, z = dot3(m->positions[i], f->z) - sz;
+        if (fabs(x) > scale)
+            scale = fabs(x);
+        if (fabs(z) > scale)
+            scale = fabs(z);
+    }
+    if (!(scale > 0) || !isfinite(scale))
+        return FSP_E_DEGENERATE;
+    for (i = 0; i < m->nvertices; i++) {
+        fsp_real x = (dot3(m->positions[i], f->x) - sx) / scale;
+        fsp_real z = (dot3(m->positions[i], f->z) - sz) / scale;
+        fsp_real row[3], rhs = -(x * x + z * z);
+        int j, k;
+        row[0] = x;
+        row[1] = z;
+        row[2] = 1;
+        for (j = 0; j < 3; j++) {
+            for (k = 0; k < 3; k++)
+                a[j * 3 + k] += row[j] * row[k];
+            b[j] += row[j] * rhs;
+        }
+    }
+    if (fsp_solve_cholesky(a, 3, b, 1, 1e-12, NULL, NULL) != FSP_OK)
+        return FSP_E_DEGENERATE;
+    *cx = sx - 0.5 * b[0] * scale;
+    *cz = sz - 0.5 * b[1] * scale;
+    return isfinite(*cx) && isfinite(*cz) ? FSP_OK : FSP_E_DEGENERATE;
+}
+
+/* The frame about the mesh's y axis through (ax, az) facing angle `mid` (atan2(x, z)). */
+static void y_frame(fsp_head_frame *f, fsp_real ax, fsp_real az, fsp_real mid)
+{
+    memset(f, 0, sizeof *f);
+    f->origin[0] = ax;
+    f->origin[2] = az;
+    f->y[1] = 1;
+    f->z[0] = sin(mid);
+    f->z[2] = cos(mid);
+    f->x[0] = cos(mid);
+    f->x[2] = -sin(mid);
+}
+
+fsp_result fsp_scan_from_mesh(fsp_scan *scan, fsp_real (*st)[2], const fsp_mesh *mesh,
+                              const fsp_cylinder_desc *desc, fsp_diag *diag)
+{
+    fsp_cylinder_desc d;
+    fsp_head_frame f;
+    fsp_real ax, az, mid, ytop, ybot, th0, th1;
+    raster_grid gr;
+    int rows, cols, i;
+    assert(scan && mesh && mesh->positions);
+    memset(&d, 0, sizeof d);
+    if (desc)
+        d = *desc;
+    rows = d.rows ? d.rows : 200;
+    cols = d.cols ? d.cols : 200;
+    if (rows < 2 || rows > FSP_SCAN_MAX_ROWS || cols < 2 || cols > FSP_SCAN_MAX_COLS)
+        return fsp_diag_fail(diag, FSP_E_RANGE, 0, "size", "a %d x %d grid is outside 2..512", rows, cols);
+    if ((long)rows * cols > scan->capacity)
+        return fsp_diag_fail(diag, FSP_E_BUFFER, 0, "size",
+                             "a %d x %d grid does not fit the scan's %d samples", rows, cols,
+                             scan->capacity);
+    if (mesh->nvertices < 3 || mesh->ntriangles < 1)
+        return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "mesh", "the mesh has no triangle");
+    ax = d.axis_x;
+    az = d.axis_z;
+    y_frame(&f, 0, 0, 0);
+    if (d.axis_auto && circle_centre(mesh, &f, &ax, &az) != FSP_OK)
+        return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "axis", "no cylinder axis fits the vertices");
+    if (d.range_given) {
+        mid = 0.5 * (d.theta0 + d.theta1);
+    } else {
+        /* The face direction: the mean direction of the vertices seen from the axis. */
+        fsp_real sx = 0, sz = 0;
+        for (i = 0; i < mesh->nvertices; i++) {
+            fsp_real x = mesh->positions[i][0] - ax, z = mesh->positions[i][2] - az, r = sqrt(x * x + z * z);
+            if (r > 0) {
+                sx += x / r;
+                sz += z / r;
+            }
+        }
+        mid = atan2(sx, sz);
+    }
+    if (d.range_given) {
+        ytop = d.y_top;
+        ybot = d.y_bottom;
+        th0 = d.theta0 - mid;
+        th1 = d.theta1 - mid;
+        if (!(d.theta1 > d.theta0) || !(ytop != ybot))
+            return fsp_diag_fail(diag, FSP_E_RANGE, 0, "range", "empty height or angle range");
+    } else {
+        ytop = -1e300;
+        ybot = 1e300;
+        th0 = 1e300;
+        th1 = -1e300;
+        for (i = 0; i < mesh->nvertices; i++) {
+            const fsp_real *p = mesh->positions[i];
+            fsp_real a = wrap_angle(atan2(p[0] - ax, p[2] - az) - mid);
+            if (p[1] > ytop)
+                ytop = p[1];
+            if (p[1] < ybot)
+                ybot = p[1];
+            if (a < th0)
+                th0 = a;
+            if (a > th1)
+                th1 = a;
+        }
+        if (!(ytop > ybot) || !(th1 > th0))
+            return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "range", "the mesh has no height or angle extent");
+    }
+    y_frame(&f, ax, az, mid);
+    gr.rows = rows;
+    gr.cols = cols;
+    gr.ytop = ytop;
+    gr.dy = (ybot - ytop) / (rows - 1);
+    gr.th0 = th0;
+    gr.dth = (th1 - th0) / (cols - 1);
+    fsp_scan_reset(scan, rows, cols);
+    raster(scan, st, mesh, &f, &gr, OUT_MESH);
+    /* The metadata gives the angles about the mesh's own z direction, as before. */
+    scan->cylinder[2] = wrap_angle(th0 + mid);
+    return FSP_OK;
+}
+
+/* ---- the head frame ---- */
+
+#define HEAD_ROWS 96
+#define HEAD_COLS 360
+
+static void head_defaults(fsp_head_desc *d, const fsp_head_desc *desc)
+{
+    memset(d, 0, sizeof *d);
+    if (desc)
+        *d = *desc;
+    if (d->up[0] == 0 && d->up[1] == 0 && d->up[2] == 0)
+        d->up[1] = 1;
+    if (d->max_roll == 0)
+        d->max_roll = 0.35;
+    if (d->rows == 0)
+        d->rows = HEAD_ROWS;
+    if (d->cols == 0)
+        d->cols = HEAD_COLS;
+}
+
+size_t fsp_head_frame_work_size(const fsp_head_desc *desc)
+{
+    fsp_head_desc d;
+    head_defaults(&d, desc);
+    if (d.rows < 16 || d.cols < 16)
+        return 0;
+    return fsp_scan_bytes(d.rows, d.cols) + 16;
+}
+
+/* A frame with unit `up` whose z is the horizontal direction at angle `phi` (measured
+ * from a fixed horizontal reference, so phi turns the frame about up), origin on the
+ * circle-fit axis. */
+static fsp_result make_frame(fsp_head_frame *f, const fsp_mesh *mesh, const fsp_real up[3],
+                             fsp_real phi)
+{
+    fsp_real ref[3] = { 0, 0, 1 }, side[3], cx, cz;
+    int k;
+    memset(f, 0, sizeof *f);
+    memcpy(f->y, up, sizeof f->y);
+    if (normalize3(f->y) != 0)
+        return FSP_E_DEGENERATE;
+    if (fabs(dot3(ref, f->y)) > 0.9) {
+        ref[1] = 1;
+        ref[2] = 0;
+    }
+    /* ref orthogonalised to up is phi = 0; side = up x ref is phi = pi / 2. */
+    for (k = 0; k < 3; k++)
+        ref[k] -= dot3(ref, f->y) * f->y[k];
+    normalize3(ref);
+    cross3(side, f->y, ref);
+    for (k = 0; k < 3; k++)
+        f->z[k] = cos(phi) * ref[k] + sin(phi) * side[k];
+    cross3(f->x, f->y, f->z);
+    if (circle_centre(mesh, f, &cx, &cz) != FSP_OK)
+        return FSP_E_DEGENERATE;
+    for (k = 0; k < 3; k++)
+        f->origin[k] = cx * f->x[k] + cz * f->z[k];
+    return FSP_OK;
+}
+
+/* The full-turn coarse scan of radii about f. */
+static fsp_result radius_scan(fsp_scan *s, const fsp_mesh *mesh, const fsp_head_frame *f,
+                              int rows, int cols)
+{
+    fsp_scan_window w;
+    raster_grid gr;
+    if (fsp_scanner_full_window(&w, mesh, f, cols) != FSP_OK)
+        return FSP_E_DEGENERATE;
+    fsp_scan_reset(s, rows, cols);
+    gr.rows = rows;
+    gr.cols = cols;
+    gr.ytop = w.y_top;
+    gr.dy = (w.y_bottom - w.y_top) / (rows - 1);
+    gr.th0 = w.theta0;
+    gr.dth = (w.theta1 - w.theta0) / (cols - 1);
+    raster(s, NULL, mesh, f, &gr, OUT_RADIUS);
+    return FSP_OK;
+}
+
+/* Mirror asymmetry of a full-turn radius grid about the vertical plane through the
+ * half-column s / 2 (and s / 2 + cols / 2): the mean |r(c) - r(s - c)| over pairs where
+ * both are valid, divided by the mean radius; *pairs counts them. */
+static fsp_real asymmetry(const fsp_scan *s, int sum, long *pairs)
+{
+    int g, c, cols = s->cols;
+    fsp_real acc = 0, racc = 0;
+    long n = 0;
+    for (g = 0; g < s->rows; g++) {
+        const int base = g * cols;
+        for (c = 0; c < cols; c++) {
+            int m = ((sum - c) % cols + cols) % cols;
+            if (m <= c || !s->valid[base + c] || !s->valid[base + m])
+                continue;
+            acc += fabs(s->xyz[base + c][0] - s->xyz[base + m][0]);
+            racc += s->xyz[base + c][0] + s->xyz[base + m][0];
+            n++;
+        }
+    }
+    *pairs = n;
+    return n ? acc / (racc / (2.0 * (fsp_real)n)) / (fsp_real)n : 1e300;
+}
+
+/* The best mirror half-column sum, refined by a parabola: returns the fractional sum. */
+static fsp_real best_mirror(const fsp_scan *s, fsp_real *best_value)
+{
+    int cols = s->cols, k, best = -1;
+    long pairs, most = 0;
+    fsp_real v[2 * FSP_SCAN_MAX_COLS];
+    long np[2 * FSP_SCAN_MAX_COLS];
+    /* Sums k and k + cols give the same plane; 0..cols-1 covers every plane once. */
+    for (k = 0; k < cols; k++) {
+        v[k] = asymmetry(s, k, &pairs);
+        np[k] = pairs;
+        if (pairs > most)
+            most = pairs;
+    }
+    /* A plane few pairs straddle (the edge of a pre-cut scan) cannot win on luck. */
+    for (k = 0; k < cols; k++)
+        if (np[k] * 2 >= most && (best < 0 || v[k] < v[best]))
+            best = k;
+    *best_value = v[best];
+    {
+        fsp_real a = v[(best + cols - 1) % cols], b = v[best], c = v[(best + 1) % cols];
+        fsp_real den = a - 2 * b + c;
+        fsp_real off = den > 0 ? 0.5 * (a - c) / den : 0;
+        if (off > 0.5)
+            off = 0.5;
+        if (off < -0.5)
+            off = -0.5;
+        return best + off;
+    }
+}
+
+/* How far the profile at column c sticks out of the chord between columns c - k and
+ * c + k, the most over the rows where all three are valid (the nose, in front). */
+static fsp_real protrusion(const fsp_scan *s, int c)
+{
+    int cols = s->cols, g, kk;
+    fsp_real best = -1e300;
+    for (kk = 1; kk <= 3; kk++) {
+        int k = kk * cols / 36; /* 10, 20 and 30 degrees */
+        int a = ((c - k) % cols + cols) % cols, b = (c + k) % cols;
+        for (g = 0; g < s->rows; g++) {
+            int i = g * cols;
+            fsp_real p;
+            if (!s->valid[i + c] || !s->valid[i + a] || !s->valid[i + b])
+                continue;
+            p = s->xyz[i + c][0] - 0.5 * (s->xyz[i + a][0] + s->xyz[i + b][0]);
+            if (p > best)
+                best = p;
+        }
+    }
+    return best;
+}
+
+/* The facing angle (about f's reference) of the symmetric plane, on the protruding side. */
+static fsp_result find_facing(fsp_real *phi, fsp_real *value, fsp_scan *s, const fsp_mesh *mesh,
+                              const fsp_real up[3], int rows, int cols)
+{
+    fsp_head_frame f;
+    fsp_real sum, front, dth = TWO_PI / cols;
+    int c0, c1;
+    if (make_frame(&f, mesh, up, 0) != FSP_OK || radius_scan(s, mesh, &f, rows, cols) != FSP_OK)
+        return FSP_E_DEGENERATE;
+    if (fsp_scan_count_valid(s) < 3 * rows)
+        return FSP_E_DEGENERATE;
+    sum = best_mirror(s, value);
+    /* The plane holds the half-columns sum / 2 and sum / 2 + cols / 2; column index c is
+     * at angle -pi + c dth about the frame's z. */
+    c0 = ((int)floor(sum / 2 + 0.5)) % cols;
+    c1 = (c0 + cols / 2) % cols;
+    front = protrusion(s, c0) >= protrusion(s, c1) ? sum / 2 : sum / 2 + cols / 2;
+    *phi = wrap_angle(-PI + front * dth);
+    return FSP_OK;
+}
+
+fsp_result fsp_head_frame_find(fsp_head_frame *frame, const fsp_mesh *mesh,
+                               const fsp_head_desc *desc, void *work, size_t work_size,
+                               fsp_diag *diag)
+{
+    fsp_head_desc d;
+    fsp_scan s;
+    fsp_head_frame f;
+    fsp_real up[3], phi, value, best_roll = 0, best_value;
+    size_t need;
+    int k, steps = 8;
+    assert(frame && mesh);
+    head_defaults(&d, desc);
+    if (d.rows < 16 || d.cols < 16 || d.rows > FSP_SCAN_MAX_ROWS || d.cols > FSP_SCAN_MAX_COLS ||
+        !(d.max_roll >= 0 && d.max_roll < 1.2) || !isfinite(d.up[0] + d.up[1] + d.up[2]))
+        return fsp_diag_fail(diag, FSP_E_RANGE, 0, "desc", "head search sizes or roll out of range");
+    need = fsp_head_frame_work_size(&d);
+    if (!work || work_size < need)
+        return fsp_diag_fail(diag, FSP_E_BUFFER, 0, "work", "the work memory holds %zu of %zu bytes",
+                             work ? work_size : 0, need);
+    if (mesh->nvertices < 3 || mesh->ntriangles < 1 || !mesh->positions || !mesh->triangles)
+        return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "mesh", "the mesh has no triangle");
+    memcpy(up, d.up, sizeof up);
+    if (normalize3(up) != 0)
+        return fsp_diag_fail(diag, FSP_E_RANGE, 0, "up", "the up direction is zero");
+    fsp_scan_init(&s, d.rows, d.cols, work, work_size);
+    if (find_facing(&phi, &best_value, &s, mesh, up, d.rows, d.cols) != FSP_OK)
+        return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "axis",
+                             "no vertical axis and facing direction fit the mesh");
+    /* A sideways lean: turn up about the facing direction while the symmetry improves,
+     * halving the step (the asymmetry is smooth in the lean near its minimum). */
+    if (d.max_roll > 0) {
+        fsp_real step = d.max_roll / 4, roll = 0;
+        make_frame(&f, mesh, up, phi);
+        for (k = 0; k < steps && step > 1e-3; k++) {
+            int sgn, moved = 0;
+            for (sgn = -1; sgn <= 1; sgn += 2) {
+                fsp_real r = roll + sgn * step, u[3], ph, v;
+                int j;
+                if (fabs(r) > d.max_roll)
+                    continue;
+                for (j = 0; j < 3; j++)
+                    u[j] = cos(r) * f.y[j] + sin(r) * f.x[j];
+                if (find_facing(&ph, &v, &s, mesh, u, d.rows, d.cols) == FSP_OK && v < best_value) {
+                    best_value = v;
+                    best_roll = r;
+                    moved = 1;
+                }
+            }
+            if (moved)
+                roll = best_roll;
+            else
+                step /= 2;
+        }
+        for (k = 0; k < 3; k++)
+            up[k] = cos(best_roll) * f.y[k] + sin(best_roll) * f.x[k];
+        if (find_facing(&phi, &value, &s, mesh, up, d.rows, d.cols) != FSP_OK)
+            return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "axis",
+                                 "no vertical axis and facing direction fit the mesh");
+    }
+    if (make_frame(&f, mesh, up, phi) != FSP_OK)
+        return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "axis", "no cylinder axis fits the vertices");
+    *frame = f;
+    return FSP_OK;
+}
+
+/* ---- windows ---- */
+
+fsp_result fsp_scanner_full_window(fsp_scan_window *win, const fsp_mesh *mesh,
+                                   const fsp_head_frame *frame, int cols)
+{
+    fsp_real top = -1e300, bottom = 1e300;
+    int i;
+    assert(win && mesh && frame);
+    if (cols < 2)
+        return FSP_E_RANGE;
+    for (i = 0; i < mesh->nvertices; i++) {
+        fsp_real l[3];
+        to_local(frame, mesh->positions[i], l);
+        if (l[1] > top)
+            top = l[1];
+        if (l[1] < bottom)
+            bottom = l[1];
+    }
+    if (!(top > bottom) || !isfinite(top - bottom))
+        return FSP_E_DEGENERATE;
+    win->y_top = top;
+    win->y_bottom = bottom;
+    win->theta0 = -PI;
+    win->theta1 = PI - TWO_PI / cols;
+    return FSP_OK;
+}
+
+static int window_ok(const fsp_scan_window *w)
+{
+    return isfinite(w->y_top) && isfinite(w->y_bottom) && isfinite(w->theta0) &&
+           isfinite(w->theta1) && w->y_top != w->y_bottom && w->theta1 > w->theta0 &&
+           w->theta1 - w->theta0 < TWO_PI;
+}
+
+fsp_result fsp_scanner_scan(fsp_scan *scan, fsp_real (*st)[2], const fsp_mesh *mesh,
+                            const fsp_head_frame *frame, const fsp_scan_window *win,
+                            int rows, int cols, fsp_diag *diag)
+{
+    raster_grid gr;
+    assert(scan && mesh && frame && win);
+    if (rows < 2 || rows > FSP_SCAN_MAX_ROWS || cols < 2 || cols > FSP_SCAN_MAX_COLS)
+        return fsp_diag_fail(diag, FSP_E_RANGE, 0, "size", "a %d x %d grid is outside 2..%d",
+                             rows, cols, FSP_SCAN_MAX_ROWS);
+    if (!window_ok(win))
+        return fsp_diag_fail(diag, FSP_E_RANGE, 0, "window", "an empty or non-finite window");
+    if ((long)rows * cols > scan->capacity)
+        return fsp_diag_fail(diag, FSP_E_BUFFER, 0, "size",
+                             "a %d x %d grid does not fit the scan's %d samples", rows, cols,
+                             scan->capacity);
+    if (mesh->nvertices < 3 || mesh->ntriangles < 1 || !mesh->positions)
+        return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "mesh", "the mesh has no triangle");
+    gr.rows = rows;
+    gr.cols = cols;
+    gr.ytop = win->y_top;
+    gr.dy = (win->y_bottom - win->y_top) / (rows - 1);
+    gr.th0 = win->theta0;
+    gr.dth = (win->theta1 - win->theta0) / (cols - 1);
+    fsp_scan_reset(scan, rows, cols);
+    raster(scan, st, mesh, frame, &gr, OUT_FRAME);
+    return FSP_OK;
+}
+
+void fsp_scan_window_to_grid(const fsp_scan_window *g, int rows, int cols, fsp_real y,
+                             fsp_real theta, fsp_real *row, fsp_real *col)
+{
+    *row = (y - g->y_top) / (g->y_bottom - g->y_top) * (rows - 1);
+    *col = (theta - g->theta0) / (g->theta1 - g->theta0) * (cols - 1);
+}
+
+void fsp_scan_window_from_grid(const fsp_scan_window *g, int rows, int cols, fsp_real row,
+                               fsp_real col, fsp_real *y, fsp_real *theta)
+{
+    *y = g->y_top + row / (rows - 1) * (g->y_bottom - g->y_top);
+    *theta = g->theta0 + col / (cols - 1) * (g->theta1 - g->theta0);
+}
+
+fsp_result fsp_scan_window_cells(fsp_scan_window *win, const fsp_scan_window *grid, int rows,
+                                 int cols, int r0, int r1, int c0, int c1)
+{
+    fsp_scan_window w;
+    assert(win && grid);
+    if (rows < 2 || cols < 2 || r0 < 0 || r1 <= r0 || r1 >= rows || c0 < 0 || c1 <= c0 ||
+        c1 >= cols)
+        return FSP_E_RANGE;
+    fsp_scan_window_from_grid(grid, rows, cols, r0, c0, &w.y_top, &w.theta0);
+    fsp_scan_window_from_grid(grid, rows, cols, r1, c1, &w.y_bottom, &w.theta1);
+    *win = w;
+    return FSP_OK;
+}
+
+fsp_result fsp_scan_window_from_landmarks(fsp_scan_window *win, const fsp_scan_window *grid,
+                                          int rows, int cols, const fsp_landmarks *lm,
+                                          fsp_diag *diag)
+{
+    fsp_real y[FSP_FEATURE_COUNT], th[FSP_FEATURE_COUNT], eye, mouth, centre, spacing, width;
+    fsp_scan_window w;
+    fsp_result r;
+    int f;
+    assert(win && grid && lm);
+    if ((r = fsp_landmarks_check(lm, rows, cols, diag)) != FSP_OK)
+        return r;
+    for (f = 0; f < FSP_FEATURE_COUNT; f++)
+        fsp_scan_window_from_grid(grid, rows, cols, lm->row[f], lm->col[f], &y[f], &th[f]);
+    eye = 0.5 * (y[FSP_RIGHT_EYE] + y[FSP_LEFT_EYE]);
+    mouth = 0.5 * (y[FSP_RIGHT_MOUTH] + y[FSP_LEFT_MOUTH]);
+    /* eye = top + 0.4 (bottom - top), mouth = top + 0.7 (bottom - top) */
+    w.y_top = eye - (mouth - eye) * 4.0 / 3.0;
+    w.y_bottom = w.y_top + (mouth - eye) / 0.3;
+    centre = 0.25 * (th[0] + th[1] + th[2] + th[3]);
+    spacing = 0.5 * ((th[FSP_LEFT_EYE] - th[FSP_RIGHT_EYE]) + (th[FSP_LEFT_MOUTH] - th[FSP_RIGHT_MOUTH]));
+    width = spacing * 13.0 / 3.0;
+    w.theta0 = centre - 0.5 * width;
+    w.theta1 = centre + 0.5 * width;
+    if (!window_ok(&w))
+        return fsp_diag_fail(diag, FSP_E_LANDMARKS, 0, "window",
+                             "the characteristic points give an empty window");
+    *win = w;
+    return FSP_OK;
+}
+
+fsp_result fsp_scan_window_clip(fsp_scan_window *win, const fsp_scan *scan,
+                                const fsp_scan_window *grid)
+{
+    fsp_real ylo = 1e300, yhi = -1e300, tlo = 1e300, thi = -1e300;
+    fsp_real wy_hi = fmax(win->y_top, win->y_bottom), wy_lo = fmin(win->y_top, win->y_bottom);
+    fsp_scan_window w = *win;
+    int g, h;
+    for (g = 0; g < scan->rows; g++)
+        for (h = 0; h < scan->cols; h++) {
+            fsp_real y, t;
+            if (!scan->valid[g * scan->cols + h])
+                continue;
+            fsp_scan_window_from_grid(grid, scan->rows, scan->cols, g, h, &y, &t);
+            if (y < wy_lo || y > wy_hi || t < win->theta0 || t > win->theta1)
+                continue;
+            ylo = fmin(ylo, y);
+            yhi = fmax(yhi, y);
+            tlo = fmin(tlo, t);
+            thi = fmax(thi, t);
+        }
+    if (!(yhi > ylo) || !(thi > tlo))
+        return FSP_E_DEGENERATE;
+    if (w.y_top > w.y_bottom) {
+        w.y_top = fmin(w.y_top, yhi);
+        w.y_bottom = fmax(w.y_bottom, ylo);
+    } else {
+        w.y_top = fmax(w.y_top, ylo);
+        w.y_bottom = fmin(w.y_bottom, yhi);
+    }
+    w.theta0 = fmax(w.theta0, tlo);
+    w.theta1 = fmin(w.theta1, thi);
+    *win = w;
+    return FSP_OK;
+}

@@ -1,0 +1,392 @@
+/* tools/common/import.c — mesh files to range grids through the virtual scanner. */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <zlib.h>
+
+#include "files.h"
+#include "image.h"
+#include "import.h"
+#include "tool.h"
+
+static int ends_with(const char *s, const char *suffix)
+{
+    size_t n = strlen(s), k = strlen(suffix);
+    return n >= k && !strcmp(s + n - k, suffix);
+}
+
+int tool_is_mesh_path(const char *p)
+{
+    return ends_with(p, ".obj") || ends_with(p, ".ply") || ends_with(p, ".vtk") ||
+           ends_with(p, ".obj.gz") || ends_with(p, ".ply.gz") || ends_with(p, ".vtk.gz");
+}
+
+/* Inflates a gzip file read whole into a buffer, growing it up to TOOL_MAX_FILE bytes of
+ * output: a small file that inflates to more (a zip bomb) is refused when it gets there. */
+static char *read_gz(const char *path, size_t *len)
+{
+    size_t zlen, cap = 1 << 20, n = 0;
+    char *z = tool_read_file(path, &zlen), *out;
+    z_stream s;
+    int rc;
+    if (!z)
+        return NULL;
+    memset(&s, 0, sizeof s);
+    if (inflateInit2(&s, 15 + 16) != Z_OK) { /* 15 + 16: gzip header */
+        tool_error("%s: cannot start zlib", path);
+        free(z);
+        return NULL;
+    }
+    out = malloc(cap + 1);
+    s.next_in = (unsigned char *)z;
+    s.avail_in = (uInt)(zlen < 0x7fffffffu ? zlen : 0x7fffffffu);
+    for (;;) {
+        if (!out) {
+            tool_error("%s: out of memory", path);
+            goto fail;
+        }
+        s.next_out = (unsigned char *)out + n;
+        s.avail_out = (uInt)(cap - n);
+        rc = inflate(&s, Z_NO_FLUSH);
+        n = cap - s.avail_out;
+        if (rc == Z_STREAM_END) {
+            /* A concatenated member follows: go on with it, as gzip -d does. */
+            if (s.avail_in > 0) {
+                inflateReset(&s);
+                continue;
+            }
+            break;
+        }
+        if (rc != Z_OK && rc != Z_BUF_ERROR) {
+            tool_error("%s: not a valid gzip file (%s)", path, s.msg ? s.msg : "zlib error");
+            goto fail;
+        }
+        if (rc == Z_BUF_ERROR && s.avail_in == 0 && s.avail_out > 0) {
+            tool_error("%s: the gzip data ends early", path);
+            goto fail;
+        }
+        if (s.avail_out == 0) {
+            char *nb;
+            if (cap >= TOOL_MAX_FILE) {
+                tool_error("%s: inflates to more than the limit of %zu bytes", path,
+                           (size_t)TOOL_MAX_FILE);
+                goto fail;
+            }
+            cap = cap * 2 > TOOL_MAX_FILE ? TOOL_MAX_FILE : cap * 2;
+            nb = realloc(out, cap + 1);
+            if (!nb)
+                free(out);
+            out = nb;
+        }
+    }
+    inflateEnd(&s);
+    free(z);
+    out[n] = '\0';
+    *len = n;
+    return out;
+fail:
+    inflateEnd(&s);
+    free(z);
+    free(out);
+    return NULL;
+}
+
+int tool_load_mesh(fsp_mesh *m, const char *path)
+{
+    size_t len;
+    int gz = ends_with(path, ".gz");
+    char base[4096];
+    char *buf;
+    fsp_diag diag = { 0, 0, "", "" };
+    fsp_result r;
+    int vtk, ply;
+    fsp_result (*read)(fsp_mesh *, const char *, size_t, fsp_diag *);
+    snprintf(base, sizeof base, "%.*s", (int)(strlen(path) - (gz ? 3 : 0)), path);
+    vtk = ends_with(base, ".vtk");
+    ply = ends_with(base, ".ply");
+    read = vtk ? fsp_mesh_read_vtk : ply ? fsp_mesh_read_ply : fsp_mesh_read_obj;
+    memset(m, 0, sizeof *m);
+    if (!vtk && !ply && !ends_with(base, ".obj")) {
+        tool_error("%s: unknown mesh format (expected .obj, .ply or .vtk, optionally .gz)", path);
+        return -1;
+    }
+    buf = gz ? read_gz(path, &len) : tool_read_file(path, &len);
+    if (!buf)
+        return -1;
+    r = read(m, buf, len, &diag);
+    if (r == FSP_OK) {
+        int nv = m->nvertices, nt = m->ntriangles, nvt = m->nvt;
+        m->max_vertices = nv;
+        m->max_triangles = nt;
+        m->max_vt = nvt;
+        m->positions = malloc(sizeof *m->positions * (size_t)nv);
+        m->texcoords = malloc(sizeof *m->texcoords * (size_t)nv);
+        m->colors = malloc(sizeof *m->colors * (size_t)nv);
+        m->triangles = malloc(sizeof *m->triangles * (size_t)(nt ? nt : 1));
+        m->vt = nvt ? malloc(sizeof *m->vt * (size_t)nvt) : NULL;
+        if (!m->positions || !m->texcoords || !m->colors || !m->triangles || (nvt && !m->vt)) {
+            tool_error("%s: out of memory", path);
+            free(buf);
+            tool_free_mesh(m);
+            return -1;
+        }
+        r = read(m, buf, len, &diag);
+    }
+    free(buf);
+    if (r != FSP_OK) {
+        tool_report(path, r, &diag);
+        tool_free_mesh(m);
+        return -1;
+    }
+    return 0;
+}
+
+void tool_free_mesh(fsp_mesh *m)
+{
+    free(m->positions);
+    free(m->texcoords);
+    free(m->colors);
+    free(m->triangles);
+    free(m->vt);
+    m->positions = NULL;
+    m->texcoords = NULL;
+    m->colors = NULL;
+    m->triangles = NULL;
+    m->vt = NULL;
+}
+
+/* "R0:R1,C0:C1" with 0 <= R0 < R1 < rows, 0 <= C0 < C1 < cols. */
+static int parse_cells(const char *s, tool_import_opts *o)
+{
+    int r0, r1, c0, c1, used = -1;
+    if (sscanf(s, "%d:%d,%d:%d%n", &r0, &r1, &c0, &c1, &used) != 4 || used < 0 || s[used] != '\0')
+        return -1;
+    if (r0 < 0 || r1 <= r0 || r1 >= TOOL_FULL_ROWS || c0 < 0 || c1 <= c0 || c1 >= TOOL_FULL_COLS)
+        return -1;
+    o->r0 = r0;
+    o->r1 = r1;
+    o->c0 = c0;
+    o->c1 = c1;
+    return 0;
+}
+
+int tool_import_option(tool_import_opts *o, int argc, char **argv, int *i)
+{
+    const char *a = argv[*i], *v = *i + 1 < argc ? argv[*i + 1] : NULL;
+    long n;
+    if (!strcmp(a, "--rows") || !strcmp(a, "--cols")) {
+        if (!v || tool_parse_int(v, 2, FSP_SCAN_MAX_ROWS, &n) != 0) {
+            tool_error("%s: '%s' is not an integer in 2..%d", a, v ? v : "", FSP_SCAN_MAX_ROWS);
+            return -1;
+        }
+        if (!strcmp(a, "--rows"))
+            o->rows = (int)n;
+        else
+            o->cols = (int)n;
+        ++*i;
+        return 1;
+    }
+    if (!strcmp(a, "--texture")) {
+        if (!v) {
+            tool_error("--texture: expected an image file");
+            return -1;
+        }
+        o->texture = v;
+        ++*i;
+        return 1;
+    }
+    if (!strcmp(a, "--region")) {
+        if (v && !strcmp(v, "auto")) {
+            o->region = TOOL_REGION_AUTO;
+        } else if (v && !strcmp(v, "whole")) {
+            o->region = TOOL_REGION_WHOLE;
+        } else if (v && parse_cells(v, o) == 0) {
+            o->region = TOOL_REGION_CELLS;
+        } else {
+            tool_error("--region: '%s' is not auto, whole or R0:R1,C0:C1 with "
+                       "0 <= R0 < R1 < %d, 0 <= C0 < C1 < %d", v ? v : "", TOOL_FULL_ROWS,
+                       TOOL_FULL_COLS);
+            return -1;
+        }
+        ++*i;
+        return 1;
+    }
+    if (!strcmp(a, "--axis")) {
+        if (v && !strcmp(v, "auto")) {
+            o->legacy = 1;
+            o->cyl.axis_auto = 1;
+            ++*i;
+            return 1;
+        }
+        if (*i + 2 < argc && tool_parse_real(argv[*i + 1], &o->cyl.axis_x) == 0 &&
+            tool_parse_real(argv[*i + 2], &o->cyl.axis_z) == 0) {
+            o->legacy = 1;
+            *i += 2;
+            return 1;
+        }
+        tool_error("--axis: expected two numbers X Z, or auto");
+        return -1;
+    }
+    return 0;
+}
+
+int tool_detect_landmarks(fsp_landmarks *lm, const fsp_scan *scan, const char *what)
+{
+    /* fsp_landmarks_detect (issue 9, item 4) is not in this build yet. */
+    (void)lm;
+    (void)scan;
+    tool_error("%s: finding the characteristic points automatically is not available in "
+               "this build; give --region whole or R0:R1,C0:C1 (import) or --landmarks (fit)",
+               what);
+    return -1;
+}
+
+/* The coarse grid the auto region looks for the points on: the front half of the head,
+ * full height, at about the sample spacing of a 200 x 200 face window. */
+#define COARSE_ROWS 240
+#define COARSE_COLS 240
+
+static int scan_or_report(fsp_scan *scan, fsp_real (*st)[2], const fsp_mesh *mesh,
+                          const fsp_head_frame *f, const fsp_scan_window *w, int rows, int cols,
+                          const char *path)
+{
+    fsp_diag diag = { 0, 0, "", "" };
+    fsp_result r = fsp_scanner_scan(scan, st, mesh, f, w, rows, cols, &diag);
+    if (r != FSP_OK) {
+        tool_report(path, r, &diag);
+        return -1;
+    }
+    return 0;
+}
+
+/* The head frame, the full window, and the window the options ask for. */
+static int find_window(tool_import_info *info, const fsp_mesh *mesh, const tool_import_opts *o,
+                       const char *path)
+{
+    fsp_diag diag = { 0, 0, "", "" };
+    fsp_scan *full = NULL, *coarse = NULL;
+    size_t wsize = fsp_head_frame_work_size(NULL);
+    void *work = malloc(wsize);
+    fsp_result r;
+    fsp_scan_window w;
+    int rc = -1;
+    if (!work) {
+        tool_error("out of memory");
+        return -1;
+    }
+    r = fsp_head_frame_find(&info->frame, mesh, NULL, work, wsize, &diag);
+    free(work);
+    if (r != FSP_OK) {
+        tool_report(path, r, &diag);
+        return -1;
+    }
+    if (fsp_scanner_full_window(&info->full, mesh, &info->frame, TOOL_FULL_COLS) != FSP_OK) {
+        tool_error("%s: the mesh has no height along its axis", path);
+        return -1;
+    }
+    if (!(full = tool_scan_new(TOOL_FULL_ROWS, TOOL_FULL_COLS)) ||
+        scan_or_report(full, NULL, mesh, &info->frame, &info->full, TOOL_FULL_ROWS,
+                       TOOL_FULL_COLS, path) != 0)
+        goto done;
+    w = info->full;
+    if (o->region == TOOL_REGION_CELLS) {
+        fsp_scan_window_cells(&w, &info->full, TOOL_FULL_ROWS, TOOL_FULL_COLS, o->r0, o->r1,
+                              o->c0, o->c1);
+    } else if (o->region == TOOL_REGION_AUTO) {
+        fsp_scan_window front = info->full;
+        front.theta0 = -1.5707963267948966;
+        front.theta1 = 1.5707963267948966;
+        if (fsp_scan_window_clip(&front, full, &info->full) != FSP_OK) {
+            tool_error("%s: nothing was scanned in front of the face", path);
+            goto done;
+        }
+        if (!(coarse = tool_scan_new(COARSE_ROWS, COARSE_COLS)) ||
+            scan_or_report(coarse, NULL, mesh, &info->frame, &front, COARSE_ROWS, COARSE_COLS,
+                           path) != 0 ||
+            tool_detect_landmarks(&info->coarse_lm, coarse, path) != 0)
+            goto done;
+        info->have_landmarks = 1;
+        r = fsp_scan_window_from_landmarks(&w, &front, COARSE_ROWS, COARSE_COLS, &info->coarse_lm,
+                                           &diag);
+        if (r != FSP_OK) {
+            tool_report(path, r, &diag);
+            goto done;
+        }
+    }
+    if (fsp_scan_window_clip(&w, full, &info->full) != FSP_OK) {
+        tool_error("%s: the region holds no scanned sample", path);
+        goto done;
+    }
+    info->window = w;
+    rc = 0;
+done:
+    free(full);
+    free(coarse);
+    return rc;
+}
+
+fsp_scan *tool_import(const char *path, const tool_import_opts *o, tool_import_info *info_out)
+{
+    tool_import_info info;
+    fsp_mesh mesh;
+    fsp_diag diag = { 0, 0, "", "" };
+    tool_image tex;
+    fsp_scan *scan = NULL;
+    fsp_real (*st)[2] = NULL;
+    int rows = o->rows ? o->rows : 200, cols = o->cols ? o->cols : 200, i, ok = 0;
+    memset(&info, 0, sizeof info);
+    if (tool_load_mesh(&mesh, path) != 0)
+        return NULL;
+    info.nvertices = mesh.nvertices;
+    info.ntriangles = mesh.ntriangles;
+    info.legacy = o->legacy;
+    if (o->texture && !mesh.has_texcoords) {
+        tool_error("%s: the mesh has no texture coordinates for --texture", path);
+        tool_free_mesh(&mesh);
+        return NULL;
+    }
+    if (o->texture && tool_image_read_png(&tex, o->texture) != 0) {
+        tool_free_mesh(&mesh);
+        return NULL;
+    }
+    scan = tool_scan_new(rows, cols);
+    st = malloc(sizeof *st * (size_t)rows * (size_t)cols);
+    if (!scan || !st) {
+        tool_error("out of memory");
+        goto done;
+    }
+    if (o->legacy) {
+        fsp_cylinder_desc d = o->cyl;
+        fsp_result r;
+        d.rows = rows;
+        d.cols = cols;
+        r = fsp_scan_from_mesh(scan, st, &mesh, &d, &diag);
+        if (r != FSP_OK) {
+            tool_report(path, r, &diag);
+            goto done;
+        }
+    } else if (find_window(&info, &mesh, o, path) != 0 ||
+               scan_or_report(scan, st, &mesh, &info.frame, &info.window, rows, cols, path) != 0) {
+        goto done;
+    }
+    if (o->texture) {
+        for (i = 0; i < scan->rows * scan->cols; i++)
+            if (scan->valid[i])
+                tool_image_sample(&tex, st[i][0], st[i][1], scan->rgb[i]);
+        scan->has_color = 1;
+    }
+    ok = 1;
+done:
+    if (o->texture)
+        tool_image_free(&tex);
+    free(st);
+    tool_free_mesh(&mesh);
+    if (!ok) {
+        free(scan);
+        return NULL;
+    }
+    if (info_out)
+        *info_out = info;
+    return scan;
+}
