@@ -301,8 +301,8 @@ fsp_result fsp_scan_from_mesh(fsp_scan *scan, fsp_real (*st)[2], const fsp_mesh 
 
 /* ---- the head frame ---- */
 
-#define HEAD_ROWS 96
-#define HEAD_COLS 360
+#define HEAD_ROWS 64
+#define HEAD_COLS 240
 
 static void head_defaults(fsp_head_desc *d, const fsp_head_desc *desc)
 {
@@ -345,8 +345,11 @@ static fsp_result make_frame(fsp_head_frame *f, const fsp_mesh *mesh, const fsp_
         ref[2] = 0;
     }
     /* ref orthogonalised to up is phi = 0; side = up x ref is phi = pi / 2. */
-    for (k = 0; k < 3; k++)
-        ref[k] -= dot3(ref, f->y) * f->y[k];
+    {
+        fsp_real d = dot3(ref, f->y);
+        for (k = 0; k < 3; k++)
+            ref[k] -= d * f->y[k];
+    }
     normalize3(ref);
     cross3(side, f->y, ref);
     for (k = 0; k < 3; k++)
@@ -401,35 +404,80 @@ static fsp_real asymmetry(const fsp_scan *s, int sum, long *pairs)
     return n ? acc / (racc / (2.0 * (fsp_real)n)) / (fsp_real)n : 1e300;
 }
 
-/* The best mirror half-column sum, refined by a parabola: returns the fractional sum. */
-static fsp_real best_mirror(const fsp_scan *s, fsp_real *best_value)
+/* Mirror asymmetry for every half-column sum 0..cols-1 (sums k and k + cols give the same
+ * plane); a plane that few pairs straddle (the edge of a pre-cut scan) gets 1e300, so it
+ * cannot win on luck. */
+static void mirror_profile(const fsp_scan *s, fsp_real *v)
 {
-    int cols = s->cols, k, best = -1;
-    long pairs, most = 0;
-    fsp_real v[2 * FSP_SCAN_MAX_COLS];
-    long np[2 * FSP_SCAN_MAX_COLS];
-    /* Sums k and k + cols give the same plane; 0..cols-1 covers every plane once. */
+    long np[FSP_SCAN_MAX_COLS], most = 0;
+    int k, cols = s->cols;
     for (k = 0; k < cols; k++) {
-        v[k] = asymmetry(s, k, &pairs);
-        np[k] = pairs;
-        if (pairs > most)
-            most = pairs;
+        v[k] = asymmetry(s, k, &np[k]);
+        if (np[k] > most)
+            most = np[k];
     }
-    /* A plane few pairs straddle (the edge of a pre-cut scan) cannot win on luck. */
     for (k = 0; k < cols; k++)
-        if (np[k] * 2 >= most && (best < 0 || v[k] < v[best]))
+        if (np[k] * 2 < most)
+            v[k] = 1e300;
+}
+
+/* The cyclic distance between half-column sums a and b, modulo cols. */
+static fsp_real sum_distance(fsp_real a, fsp_real b, int cols)
+{
+    fsp_real d = fmod(fabs(a - b), (fsp_real)cols);
+    return d > cols / 2.0 ? cols - d : d;
+}
+
+/* The best sum within `reach` of `near` (any sum when reach < 0), refined by a parabola
+ * through its neighbours. */
+static fsp_real best_mirror(const fsp_real *v, int cols, fsp_real near, fsp_real reach,
+                            fsp_real *best_value)
+{
+    int k, best = -1;
+    fsp_real a, b, c, den, off;
+    for (k = 0; k < cols; k++)
+        if ((reach < 0 || sum_distance(k, near, cols) <= reach) && (best < 0 || v[k] < v[best]))
             best = k;
     *best_value = v[best];
-    {
-        fsp_real a = v[(best + cols - 1) % cols], b = v[best], c = v[(best + 1) % cols];
-        fsp_real den = a - 2 * b + c;
-        fsp_real off = den > 0 ? 0.5 * (a - c) / den : 0;
-        if (off > 0.5)
-            off = 0.5;
-        if (off < -0.5)
-            off = -0.5;
-        return best + off;
+    a = v[(best + cols - 1) % cols];
+    b = v[best];
+    c = v[(best + 1) % cols];
+    den = a - 2 * b + c;
+    off = den > 0 && a < 1e299 && c < 1e299 ? 0.5 * (a - c) / den : 0;
+    if (off > 0.5)
+        off = 0.5;
+    if (off < -0.5)
+        off = -0.5;
+    return best + off;
+}
+
+/* Up to `max` local minima of the profile, best first, at least `apart` sums apart. */
+static int mirror_candidates(const fsp_real *v, int cols, fsp_real apart, fsp_real *out, int max)
+{
+    int n = 0, k, j;
+    fsp_real vals[4];
+    for (k = 0; k < cols; k++) {
+        fsp_real here = v[k];
+        int ok = here < 1e299, pos;
+        for (j = 1; ok && j <= (int)apart; j++)
+            if (v[(k + j) % cols] < here || v[(k + cols - j) % cols] < here)
+                ok = 0;
+        if (!ok)
+            continue;
+        for (pos = n; pos > 0 && vals[pos - 1] > here; pos--)
+            ;
+        if (pos >= max)
+            continue;
+        for (j = (n < max ? n : max - 1); j > pos; j--) {
+            vals[j] = vals[j - 1];
+            out[j] = out[j - 1];
+        }
+        vals[pos] = here;
+        out[pos] = k;
+        if (n < max)
+            n++;
     }
+    return n;
 }
 
 /* How far the profile at column c sticks out of the chord between columns c - k and
@@ -454,25 +502,75 @@ static fsp_real protrusion(const fsp_scan *s, int c)
     return best;
 }
 
-/* The facing angle (about f's reference) of the symmetric plane, on the protruding side. */
+/* The facing angle (about the reference of make_frame for `up`) of the most symmetric
+ * vertical plane within `reach` half-column sums of the plane at angle `near` (anywhere
+ * when reach < 0), on the protruding side. */
 static fsp_result find_facing(fsp_real *phi, fsp_real *value, fsp_scan *s, const fsp_mesh *mesh,
-                              const fsp_real up[3], int rows, int cols)
+                              const fsp_real up[3], int rows, int cols, fsp_real near,
+                              fsp_real reach)
 {
     fsp_head_frame f;
-    fsp_real sum, front, dth = TWO_PI / cols;
+    fsp_real v[FSP_SCAN_MAX_COLS], sum, front, dth = TWO_PI / cols;
     int c0, c1;
     if (make_frame(&f, mesh, up, 0) != FSP_OK || radius_scan(s, mesh, &f, rows, cols) != FSP_OK)
         return FSP_E_DEGENERATE;
     if (fsp_scan_count_valid(s) < 3 * rows)
         return FSP_E_DEGENERATE;
-    sum = best_mirror(s, value);
-    /* The plane holds the half-columns sum / 2 and sum / 2 + cols / 2; column index c is
-     * at angle -pi + c dth about the frame's z. */
+    mirror_profile(s, v);
+    sum = best_mirror(v, cols, 2 * (near + PI) / dth, reach, value);
+    if (!(*value < 1e299))
+        return FSP_E_DEGENERATE;
+    /* The plane holds the half-columns sum / 2 and sum / 2 + cols / 2; column c is at
+     * angle -pi + c dth about the frame's reference. */
     c0 = ((int)floor(sum / 2 + 0.5)) % cols;
     c1 = (c0 + cols / 2) % cols;
     front = protrusion(s, c0) >= protrusion(s, c1) ? sum / 2 : sum / 2 + cols / 2;
     *phi = wrap_angle(-PI + front * dth);
     return FSP_OK;
+}
+
+/* From the plane near `phi0`: turns up about the facing direction while the symmetry
+ * improves, halving the step (the asymmetry is smooth in the lean near its minimum).
+ * Gives the best up, facing angle and asymmetry. */
+static void search_roll(fsp_real up_out[3], fsp_real *phi_out, fsp_real *value_out, fsp_scan *s,
+                        const fsp_mesh *mesh, const fsp_real up[3], fsp_real phi0,
+                        const fsp_head_desc *d)
+{
+    fsp_head_frame f;
+    fsp_real step = d->max_roll / 4, roll = 0, best_roll = 0, best_value, best_phi, reach;
+    int k, j;
+    reach = d->cols / 24.0; /* 15 degrees of plane */
+    memcpy(up_out, up, sizeof(fsp_real[3]));
+    *phi_out = phi0;
+    if (find_facing(&best_phi, &best_value, s, mesh, up, d->rows, d->cols, phi0, reach) != FSP_OK) {
+        *value_out = 1e300;
+        return;
+    }
+    make_frame(&f, mesh, up, best_phi);
+    for (k = 0; k < 12 && step > 4e-3 && d->max_roll > 0; k++) {
+        int sgn, moved = 0;
+        for (sgn = -1; sgn <= 1; sgn += 2) {
+            fsp_real r = roll + sgn * step, u[3], ph, v;
+            if (fabs(r) > d->max_roll)
+                continue;
+            for (j = 0; j < 3; j++)
+                u[j] = cos(r) * f.y[j] + sin(r) * f.x[j];
+            if (find_facing(&ph, &v, s, mesh, u, d->rows, d->cols, best_phi, reach) == FSP_OK &&
+                v < best_value) {
+                best_value = v;
+                best_roll = r;
+                moved = 1;
+            }
+        }
+        if (moved)
+            roll = best_roll;
+        else
+            step /= 2;
+    }
+    for (j = 0; j < 3; j++)
+        up_out[j] = cos(best_roll) * f.y[j] + sin(best_roll) * f.x[j];
+    if (find_facing(phi_out, value_out, s, mesh, up_out, d->rows, d->cols, best_phi, reach) != FSP_OK)
+        *value_out = 1e300;
 }
 
 fsp_result fsp_head_frame_find(fsp_head_frame *frame, const fsp_mesh *mesh,
@@ -482,9 +580,9 @@ fsp_result fsp_head_frame_find(fsp_head_frame *frame, const fsp_mesh *mesh,
     fsp_head_desc d;
     fsp_scan s;
     fsp_head_frame f;
-    fsp_real up[3], phi, value, best_roll = 0, best_value;
+    fsp_real up[3], best_up[3], best_phi = 0, best_value = 1e300, cand[3], v[FSP_SCAN_MAX_COLS];
     size_t need;
-    int k, steps = 8;
+    int k, n;
     assert(frame && mesh);
     head_defaults(&d, desc);
     if (d.rows < 16 || d.cols < 16 || d.rows > FSP_SCAN_MAX_ROWS || d.cols > FSP_SCAN_MAX_COLS ||
@@ -500,42 +598,29 @@ fsp_result fsp_head_frame_find(fsp_head_frame *frame, const fsp_mesh *mesh,
     if (normalize3(up) != 0)
         return fsp_diag_fail(diag, FSP_E_RANGE, 0, "up", "the up direction is zero");
     fsp_scan_init(&s, d.rows, d.cols, work, work_size);
-    if (find_facing(&phi, &best_value, &s, mesh, up, d.rows, d.cols) != FSP_OK)
+    memcpy(best_up, up, sizeof up);
+    /* Candidate planes: the best local minima of the asymmetry with the mesh's own up. A
+     * head leaning sideways can look more symmetric about its coronal plane than about
+     * its sagittal one until the lean is undone, so each candidate gets its lean searched
+     * and the most symmetric result wins. */
+    if (make_frame(&f, mesh, up, 0) != FSP_OK || radius_scan(&s, mesh, &f, d.rows, d.cols) != FSP_OK ||
+        fsp_scan_count_valid(&s) < 3 * d.rows)
         return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "axis",
                              "no vertical axis and facing direction fit the mesh");
-    /* A sideways lean: turn up about the facing direction while the symmetry improves,
-     * halving the step (the asymmetry is smooth in the lean near its minimum). */
-    if (d.max_roll > 0) {
-        fsp_real step = d.max_roll / 4, roll = 0;
-        make_frame(&f, mesh, up, phi);
-        for (k = 0; k < steps && step > 1e-3; k++) {
-            int sgn, moved = 0;
-            for (sgn = -1; sgn <= 1; sgn += 2) {
-                fsp_real r = roll + sgn * step, u[3], ph, v;
-                int j;
-                if (fabs(r) > d.max_roll)
-                    continue;
-                for (j = 0; j < 3; j++)
-                    u[j] = cos(r) * f.y[j] + sin(r) * f.x[j];
-                if (find_facing(&ph, &v, &s, mesh, u, d.rows, d.cols) == FSP_OK && v < best_value) {
-                    best_value = v;
-                    best_roll = r;
-                    moved = 1;
-                }
-            }
-            if (moved)
-                roll = best_roll;
-            else
-                step /= 2;
+    mirror_profile(&s, v);
+    n = mirror_candidates(v, d.cols, d.cols / 12.0, cand, 2);
+    for (k = 0; k < n; k++) {
+        fsp_real u[3], ph, val, near = -PI + cand[k] / 2 * TWO_PI / d.cols;
+        search_roll(u, &ph, &val, &s, mesh, up, near, &d);
+        if (val < best_value) {
+            best_value = val;
+            best_phi = ph;
+            memcpy(best_up, u, sizeof u);
         }
-        for (k = 0; k < 3; k++)
-            up[k] = cos(best_roll) * f.y[k] + sin(best_roll) * f.x[k];
-        if (find_facing(&phi, &value, &s, mesh, up, d.rows, d.cols) != FSP_OK)
-            return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "axis",
-                                 "no vertical axis and facing direction fit the mesh");
     }
-    if (make_frame(&f, mesh, up, phi) != FSP_OK)
-        return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "axis", "no cylinder axis fits the vertices");
+    if (!(best_value < 1e299) || make_frame(&f, mesh, best_up, best_phi) != FSP_OK)
+        return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "axis",
+                             "no vertical axis and facing direction fit the mesh");
     *frame = f;
     return FSP_OK;
 }
@@ -664,7 +749,10 @@ fsp_result fsp_scan_window_clip(fsp_scan_window *win, const fsp_scan *scan,
                                 const fsp_scan_window *grid)
 {
     fsp_real ylo = 1e300, yhi = -1e300, tlo = 1e300, thi = -1e300;
-    fsp_real wy_hi = fmax(win->y_top, win->y_bottom), wy_lo = fmin(win->y_top, win->y_bottom);
+    /* A sample on the window's edge counts as inside it despite rounding. */
+    fsp_real ey = 1e-6 * fabs(grid->y_bottom - grid->y_top) / (scan->rows > 1 ? scan->rows - 1 : 1);
+    fsp_real et = 1e-6 * (grid->theta1 - grid->theta0) / (scan->cols > 1 ? scan->cols - 1 : 1);
+    fsp_real wy_hi = fmax(win->y_top, win->y_bottom) + ey, wy_lo = fmin(win->y_top, win->y_bottom) - ey;
     fsp_scan_window w = *win;
     int g, h;
     for (g = 0; g < scan->rows; g++)
@@ -673,7 +761,7 @@ fsp_result fsp_scan_window_clip(fsp_scan_window *win, const fsp_scan *scan,
             if (!scan->valid[g * scan->cols + h])
                 continue;
             fsp_scan_window_from_grid(grid, scan->rows, scan->cols, g, h, &y, &t);
-            if (y < wy_lo || y > wy_hi || t < win->theta0 || t > win->theta1)
+            if (y < wy_lo || y > wy_hi || t < win->theta0 - et || t > win->theta1 + et)
                 continue;
             ylo = fmin(ylo, y);
             yhi = fmax(yhi, y);

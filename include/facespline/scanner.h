@@ -71,7 +71,7 @@ typedef struct fsp_head_desc {
     fsp_real up[3];       /* the mesh's rough up direction; all 0: +y */
     fsp_real max_roll;    /* radians the head may lean sideways from `up`; 0: 0.35 (20 deg).
                            * Leaning forward or back is kept as the mesh has it. */
-    int rows, cols;       /* the coarse full-turn grid of the search; 0: 96 x 360 */
+    int rows, cols;       /* the coarse full-turn grid of the search; 0: 64 x 240 */
 } fsp_head_desc;
 
 /* The bytes of work memory fsp_head_frame_find needs with `desc` (NULL: defaults); 0 for
