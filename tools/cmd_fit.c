@@ -1,4 +1,5 @@
 /* tools/cmd_fit.c — facerender synth, fit, eval: the scan-to-mask part of the CLI. */
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -6,6 +7,7 @@
 #include "commands.h"
 #include "files.h"
 #include "image.h"
+#include "import.h"
 #include "render_job.h"
 #include "tool.h"
 
@@ -107,7 +109,21 @@ typedef struct fit_opts {
     fsp_param_kind param;
     int param_given, corrections, json;
     fsp_fit_path path;
+    int mesh;                 /* the input is a mesh: import it first */
+    int detect;               /* pinned with automatically found points */
+    tool_import_opts import;  /* the import's options (mesh input) */
+    int import_given;         /* an import option was given */
 } fit_opts;
+
+/* The points the pinned fit used, and where the mask put them (for --json). */
+typedef struct fit_points {
+    int have;
+    fsp_landmarks lm;
+    fsp_real scan_xyz[FSP_FEATURE_COUNT][3]; /* the scan at the points (bilinear) */
+    fsp_real mask_xyz[FSP_FEATURE_COUNT][3]; /* the mask at the Greville values */
+} fit_points;
+
+static fit_points g_points;
 
 static void print_errors_json(const fsp_fit_errors *e)
 {
@@ -125,6 +141,28 @@ static void print_report(const fit_opts *o, const fsp_fit_report *rep, double ms
             printf("\"path\": \"%s\", ", path);
         print_errors_json(&rep->errors);
         printf(", \"corrections\": %d", rep->corrections);
+        if (g_points.have) {
+            const fit_points *p = &g_points;
+            fsp_real eye = 0;
+            int f, j;
+            for (j = 0; j < 3; j++)
+                eye += (p->scan_xyz[FSP_LEFT_EYE][j] - p->scan_xyz[FSP_RIGHT_EYE][j]) *
+                       (p->scan_xyz[FSP_LEFT_EYE][j] - p->scan_xyz[FSP_RIGHT_EYE][j]);
+            eye = sqrt(eye);
+            printf(", \"landmarks\": {\"source\": \"%s\", \"eye_distance\": %.9g",
+                   o->detect ? "detected" : "file", eye);
+            for (f = 0; f < FSP_FEATURE_COUNT; f++) {
+                fsp_real dd = 0;
+                for (j = 0; j < 3; j++)
+                    dd += (p->mask_xyz[f][j] - p->scan_xyz[f][j]) * (p->mask_xyz[f][j] - p->scan_xyz[f][j]);
+                printf(", \"%s\": {\"row\": %.9g, \"col\": %.9g, \"xyz\": [%.9g, %.9g, %.9g], "
+                       "\"mask_xyz\": [%.9g, %.9g, %.9g], \"mask_error\": %.9g}",
+                       fsp_feature_name((fsp_feature)f), p->lm.row[f], p->lm.col[f], p->scan_xyz[f][0],
+                       p->scan_xyz[f][1], p->scan_xyz[f][2], p->mask_xyz[f][0], p->mask_xyz[f][1],
+                       p->mask_xyz[f][2], eye > 0 ? sqrt(dd) / eye : 0.0);
+            }
+            printf("}");
+        }
         if (fit) {
             printf(", \"rounds\": [");
             for (k = 0; k <= rep->corrections; k++) {
@@ -157,9 +195,11 @@ static int usage_fit(FILE *f, int eval)
         fprintf(f, "usage: facerender eval MASK.fsm SCAN.fsg [--param equidistant|chord|pinned]\n"
                    "                       [--landmarks FILE.fsl] [--json]\n");
     else
-        fprintf(f, "usage: facerender fit SCAN.fsg -o MASK.fsm [--param equidistant|chord|pinned]\n"
+        fprintf(f, "usage: facerender fit SCAN.fsg|MESH -o MASK.fsm [--param equidistant|chord|pinned]\n"
                    "                      [--landmarks FILE.fsl] [--correct N] [--path auto|separable|general]\n"
-                   "                      [--texture IMAGE | --texture-out IMAGE.png] [--json]\n");
+                   "                      [--texture IMAGE | --texture-out IMAGE.png] [--json]\n"
+                   "                      [--region auto|whole|R0:R1,C0:C1] [--rows R] [--cols C]\n"
+                   "                      [--axis X Z | --axis auto]   (MESH: .obj .ply .vtk [.gz])\n");
     return f == stdout ? TOOL_EXIT_OK : TOOL_EXIT_USAGE;
 }
 
@@ -173,7 +213,12 @@ static int parse_fit_args(fit_opts *o, int argc, char **argv, int eval)
         const char *a = argv[i];
         if (!strcmp(a, "--help"))
             return usage_fit(stdout, eval) + 100;
-        if (!strcmp(a, "--json")) {
+        if (!eval && (!strcmp(a, "--region") || !strcmp(a, "--rows") || !strcmp(a, "--cols") ||
+                      !strcmp(a, "--axis"))) {
+            if (tool_import_option(&o->import, argc, argv, &i) < 0)
+                return TOOL_EXIT_USAGE;
+            o->import_given = 1;
+        } else if (!strcmp(a, "--json")) {
             o->json = 1;
         } else if (!strcmp(a, "-o") && !eval) {
             if (!(o->out = value(argc, argv, &i)))
@@ -241,13 +286,30 @@ static int parse_fit_args(fit_opts *o, int argc, char **argv, int eval)
                         : "fit: SCAN.fsg and -o MASK.fsm are required");
         return TOOL_EXIT_USAGE;
     }
+    o->mesh = !eval && tool_is_mesh_path(o->scan);
+    if (o->import_given && !o->mesh) {
+        tool_error("fit: --region, --rows, --cols and --axis import a mesh; '%s' is a grid", o->scan);
+        return TOOL_EXIT_USAGE;
+    }
+    if (o->mesh && o->import.legacy && o->import.region != TOOL_REGION_AUTO) {
+        tool_error("fit: --region cuts the head scanner's grid; --axis scans about the mesh's "
+                   "own y axis instead: give one of them");
+        return TOOL_EXIT_USAGE;
+    }
+    /* A mesh is fitted pinned by default: with the points of --landmarks, or found. */
     if (!o->param_given)
-        o->param = o->landmarks ? FSP_PARAM_PINNED : FSP_PARAM_EQUIDISTANT;
+        o->param = o->landmarks || o->mesh ? FSP_PARAM_PINNED : FSP_PARAM_EQUIDISTANT;
+    if (o->mesh) {
+        /* The mesh's texture colours the scan; the mask gets the scan's colours. */
+        o->import.texture = o->texture;
+        o->texture = NULL;
+    }
     if (o->texture && o->texture_out) {
         tool_error("fit: --texture and --texture-out exclude each other");
         return TOOL_EXIT_USAGE;
     }
-    if (o->param == FSP_PARAM_PINNED && !o->landmarks) {
+    o->detect = o->param == FSP_PARAM_PINNED && !o->landmarks;
+    if (o->detect && eval) {
         tool_error("--param pinned needs --landmarks FILE.fsl");
         return TOOL_EXIT_USAGE;
     }
@@ -258,6 +320,67 @@ static int parse_fit_args(fit_opts *o, int argc, char **argv, int eval)
 static fsp_scan *g_scan;
 static fsp_params *g_params;
 
+/* "head_texture.png" for "dir/head.fsm": the colour image written beside the mask. */
+static const char *mesh_texture_name(const char *out)
+{
+    static char name[FSP_PATH_MAX];
+    const char *slash = strrchr(out, '/'), *base = slash ? slash + 1 : out;
+    size_t n = strlen(base);
+    if (n > 4 && !strcmp(base + n - 4, ".fsm"))
+        n -= 4;
+    if (n > sizeof name - 13)
+        n = sizeof name - 13;
+    snprintf(name, sizeof name, "%.*s_texture.png", (int)n, base);
+    return name;
+}
+
+/* The scan bilinearly at fractional grid (row, col), from the valid corners. */
+static void scan_at(const fsp_scan *s, fsp_real row, fsp_real col, fsp_real out[3])
+{
+    int g = (int)floor(row), h = (int)floor(col), a, b, k;
+    fsp_real wsum = 0, fr, fc;
+    if (g < 0)
+        g = 0;
+    if (h < 0)
+        h = 0;
+    if (g > s->rows - 2)
+        g = s->rows - 2;
+    if (h > s->cols - 2)
+        h = s->cols - 2;
+    fr = row - g;
+    fc = col - h;
+    out[0] = out[1] = out[2] = 0;
+    for (a = 0; a < 2; a++)
+        for (b = 0; b < 2; b++) {
+            int i = (g + a) * s->cols + h + b;
+            fsp_real wt = (a ? fr : 1 - fr) * (b ? fc : 1 - fc);
+            if (!s->valid[i] || wt <= 0)
+                continue;
+            for (k = 0; k < 3; k++)
+                out[k] += wt * s->xyz[i][k];
+            wsum += wt;
+        }
+    if (wsum > 0)
+        for (k = 0; k < 3; k++)
+            out[k] /= wsum;
+}
+
+/* The points on the scan, and the mask at their Greville values. */
+static void locate_points(fit_points *p, const fsp_mask *mask, const fsp_scan *scan)
+{
+    int f, k;
+    for (f = 0; f < FSP_FEATURE_COUNT; f++) {
+        int r, c;
+        fsp_real pt[FSP_MASK_DIM];
+        fsp_feature_cp((fsp_feature)f, &r, &c);
+        scan_at(scan, p->lm.row[f], p->lm.col[f], p->scan_xyz[f]);
+        /* control point (row r, col c) peaks at its Greville values u = r - 1, w = c - 1 */
+        fsp_mask_eval(mask, (fsp_real)(r - 1), (fsp_real)(c - 1), pt, NULL, NULL);
+        for (k = 0; k < 3; k++)
+            p->mask_xyz[f][k] = pt[k];
+    }
+}
+
 /* Parameters for the loaded scan as the options say; 0 on success. */
 static int make_params(const fit_opts *o)
 {
@@ -267,13 +390,16 @@ static int make_params(const fit_opts *o)
     if (!(g_params = tool_params_new(g_scan->rows, g_scan->cols)))
         return -1;
     if (o->param == FSP_PARAM_PINNED) {
-        if (tool_load_landmarks(&lm, o->landmarks) != 0)
+        if (o->detect ? tool_detect_landmarks(&lm, g_scan, o->scan) != 0
+                      : tool_load_landmarks(&lm, o->landmarks) != 0)
             return -1;
         r = fsp_param_pinned(g_params, g_scan, &lm, &diag);
         if (r != FSP_OK) {
-            tool_report(o->landmarks, r, &diag);
+            tool_report(o->detect ? o->scan : o->landmarks, r, &diag);
             return -1;
         }
+        g_points.have = 1;
+        g_points.lm = lm;
         return 0;
     }
     r = o->param == FSP_PARAM_CHORD ? fsp_param_chord(g_params, g_scan)
@@ -302,7 +428,22 @@ int cmd_fit(int argc, char **argv)
         return st - 100;
     if (st)
         return usage_fit(stderr, 0);
-    if (!(g_scan = tool_load_scan(o.scan)) || make_params(&o) != 0)
+    if (o.mesh) {
+        const char *ins[2], *outs[2];
+        ins[0] = o.scan;
+        ins[1] = o.import.texture;
+        outs[0] = o.out;
+        outs[1] = NULL;
+        if (tool_check_files(outs, 1, ins, 2) != 0)
+            return TOOL_EXIT_USAGE;
+        g_scan = tool_import(o.scan, &o.import, NULL);
+        /* A coloured scan gives the mask its texture: the colours beside the mask. */
+        if (g_scan && g_scan->has_color && !o.texture_out)
+            o.texture_out = mesh_texture_name(o.out);
+    } else {
+        g_scan = tool_load_scan(o.scan);
+    }
+    if (!g_scan || make_params(&o) != 0)
         return TOOL_EXIT_FAIL;
     wsize = fsp_fit_workspace_size(g_scan);
     work = malloc(wsize);
@@ -359,6 +500,8 @@ int cmd_fit(int argc, char **argv)
     }
     if (tool_save_mask(&mask, o.out) != 0)
         return TOOL_EXIT_FAIL;
+    if (g_points.have)
+        locate_points(&g_points, &mask, g_scan);
     print_report(&o, &rep, ms, 1);
     return TOOL_EXIT_OK;
 }
