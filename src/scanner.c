@@ -232,18 +232,18 @@ fsp_result fsp_scan_from_mesh(fsp_scan *scan, fsp_real (*st)[2], const fsp_mesh 
     rows = d.rows ? d.rows : 200;
     cols = d.cols ? d.cols : 200;
     if (rows < 2 || rows > FSP_SCAN_MAX_ROWS || cols < 2 || cols > FSP_SCAN_MAX_COLS)
-        return fsp_diag_fail(diag, FSP_E_RANGE, 0, "size", "a %d x %d grid is outside 2..512", rows, cols);
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "size", "a %d x %d grid is outside 2..512", rows, cols);
     if ((long)rows * cols > scan->capacity)
-        return fsp_diag_fail(diag, FSP_E_BUFFER, 0, "size",
+        return fspi_diag_fail(diag, FSP_E_BUFFER, 0, "size",
                              "a %d x %d grid does not fit the scan's %d samples", rows, cols,
                              scan->capacity);
     if (mesh->nvertices < 3 || mesh->ntriangles < 1)
-        return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "mesh", "the mesh has no triangle");
+        return fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "mesh", "the mesh has no triangle");
     ax = d.axis_x;
     az = d.axis_z;
     y_frame(&f, 0, 0, 0);
     if (d.axis_auto && circle_centre(mesh, &f, &ax, &az) != FSP_OK)
-        return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "axis", "no cylinder axis fits the vertices");
+        return fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "axis", "no cylinder axis fits the vertices");
     if (d.range_given) {
         mid = 0.5 * (d.theta0 + d.theta1);
     } else {
@@ -264,7 +264,7 @@ fsp_result fsp_scan_from_mesh(fsp_scan *scan, fsp_real (*st)[2], const fsp_mesh 
         th0 = d.theta0 - mid;
         th1 = d.theta1 - mid;
         if (!(d.theta1 > d.theta0) || !(ytop != ybot))
-            return fsp_diag_fail(diag, FSP_E_RANGE, 0, "range", "empty height or angle range");
+            return fspi_diag_fail(diag, FSP_E_RANGE, 0, "range", "empty height or angle range");
     } else {
         ytop = -1e300;
         ybot = 1e300;
@@ -283,7 +283,7 @@ fsp_result fsp_scan_from_mesh(fsp_scan *scan, fsp_real (*st)[2], const fsp_mesh 
                 th1 = a;
         }
         if (!(ytop > ybot) || !(th1 > th0))
-            return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "range", "the mesh has no height or angle extent");
+            return fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "range", "the mesh has no height or angle extent");
     }
     y_frame(&f, ax, az, mid);
     gr.rows = rows;
@@ -587,16 +587,25 @@ fsp_result fsp_head_frame_find(fsp_head_frame *frame, const fsp_mesh *mesh,
     head_defaults(&d, desc);
     if (d.rows < 16 || d.cols < 16 || d.rows > FSP_SCAN_MAX_ROWS || d.cols > FSP_SCAN_MAX_COLS ||
         !(d.max_roll >= 0 && d.max_roll < 1.2) || !isfinite(d.up[0] + d.up[1] + d.up[2]))
-        return fsp_diag_fail(diag, FSP_E_RANGE, 0, "desc", "head search sizes or roll out of range");
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "desc", "head search sizes or roll out of range");
     need = fsp_head_frame_work_size(&d);
     if (!work || work_size < need)
-        return fsp_diag_fail(diag, FSP_E_BUFFER, 0, "work", "the work memory holds %zu of %zu bytes",
+        return fspi_diag_fail(diag, FSP_E_BUFFER, 0, "work", "the work memory holds %zu of %zu bytes",
                              work ? work_size : 0, need);
     if (mesh->nvertices < 3 || mesh->ntriangles < 1 || !mesh->positions || !mesh->triangles)
-        return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "mesh", "the mesh has no triangle");
+        return fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "mesh", "the mesh has no triangle");
     memcpy(up, d.up, sizeof up);
     if (normalize3(up) != 0)
-        return fsp_diag_fail(diag, FSP_E_RANGE, 0, "up", "the up direction is zero");
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "up", "the up direction is zero");
+    /* Squares of the coordinates must stay finite (radii, the circle fit). */
+    for (k = 0; k < mesh->nvertices; k++) {
+        int j;
+        for (j = 0; j < 3; j++)
+            if (!(fabs(mesh->positions[k][j]) < 1e150))
+                return fspi_diag_fail(diag, FSP_E_NOT_FINITE, 0, "vertex",
+                                      "vertex %d: coordinate %g is not finite in the scanner's "
+                                      "arithmetic (|x| < 1e150)", k + 1, mesh->positions[k][j]);
+    }
     fsp_scan_init(&s, d.rows, d.cols, work, work_size);
     memcpy(best_up, up, sizeof up);
     /* Candidate planes: the best local minima of the asymmetry with the mesh's own up. A
@@ -605,7 +614,7 @@ fsp_result fsp_head_frame_find(fsp_head_frame *frame, const fsp_mesh *mesh,
      * and the most symmetric result wins. */
     if (make_frame(&f, mesh, up, 0) != FSP_OK || radius_scan(&s, mesh, &f, d.rows, d.cols) != FSP_OK ||
         fsp_scan_count_valid(&s) < 3 * d.rows)
-        return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "axis",
+        return fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "axis",
                              "no vertical axis and facing direction fit the mesh");
     mirror_profile(&s, v);
     n = mirror_candidates(v, d.cols, d.cols / 12.0, cand, 2);
@@ -619,7 +628,7 @@ fsp_result fsp_head_frame_find(fsp_head_frame *frame, const fsp_mesh *mesh,
         }
     }
     if (!(best_value < 1e299) || make_frame(&f, mesh, best_up, best_phi) != FSP_OK)
-        return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "axis",
+        return fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "axis",
                              "no vertical axis and facing direction fit the mesh");
     *frame = f;
     return FSP_OK;
@@ -666,16 +675,16 @@ fsp_result fsp_scanner_scan(fsp_scan *scan, fsp_real (*st)[2], const fsp_mesh *m
     raster_grid gr;
     assert(scan && mesh && frame && win);
     if (rows < 2 || rows > FSP_SCAN_MAX_ROWS || cols < 2 || cols > FSP_SCAN_MAX_COLS)
-        return fsp_diag_fail(diag, FSP_E_RANGE, 0, "size", "a %d x %d grid is outside 2..%d",
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "size", "a %d x %d grid is outside 2..%d",
                              rows, cols, FSP_SCAN_MAX_ROWS);
     if (!window_ok(win))
-        return fsp_diag_fail(diag, FSP_E_RANGE, 0, "window", "an empty or non-finite window");
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "window", "an empty or non-finite window");
     if ((long)rows * cols > scan->capacity)
-        return fsp_diag_fail(diag, FSP_E_BUFFER, 0, "size",
+        return fspi_diag_fail(diag, FSP_E_BUFFER, 0, "size",
                              "a %d x %d grid does not fit the scan's %d samples", rows, cols,
                              scan->capacity);
     if (mesh->nvertices < 3 || mesh->ntriangles < 1 || !mesh->positions)
-        return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "mesh", "the mesh has no triangle");
+        return fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "mesh", "the mesh has no triangle");
     gr.rows = rows;
     gr.cols = cols;
     gr.ytop = win->y_top;
@@ -739,7 +748,7 @@ fsp_result fsp_scan_window_from_landmarks(fsp_scan_window *win, const fsp_scan_w
     w.theta0 = centre - 0.5 * width;
     w.theta1 = centre + 0.5 * width;
     if (!window_ok(&w))
-        return fsp_diag_fail(diag, FSP_E_LANDMARKS, 0, "window",
+        return fspi_diag_fail(diag, FSP_E_LANDMARKS, 0, "window",
                              "the characteristic points give an empty window");
     *win = w;
     return FSP_OK;

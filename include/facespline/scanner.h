@@ -84,8 +84,9 @@ size_t fsp_head_frame_work_size(const fsp_head_desc *desc);
  * tried, then refined), on the side whose profile protrudes (the nose) rather than the
  * smooth back of the head; a sideways lean is found the same way, by the symmetry.
  * FSP_E_DEGENERATE (diag says why) when the mesh has no triangle, no axis, or nothing to
- * be symmetric about; FSP_E_BUFFER when work_size is too small; FSP_E_RANGE for bad
- * desc values. On failure `frame` is untouched. */
+ * be symmetric about; FSP_E_NOT_FINITE for a vertex coordinate of magnitude 1e150 or
+ * more (its square would overflow); FSP_E_BUFFER when work_size is too small; FSP_E_RANGE
+ * for bad desc values. On failure `frame` is untouched. */
 fsp_result fsp_head_frame_find(fsp_head_frame *frame, const fsp_mesh *mesh,
                                const fsp_head_desc *desc, void *work, size_t work_size,
                                fsp_diag *diag);

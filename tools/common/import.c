@@ -98,7 +98,7 @@ int tool_load_mesh(fsp_mesh *m, const char *path)
     int gz = ends_with(path, ".gz");
     char base[4096];
     char *buf;
-    fsp_diag diag = { 0, 0, "", "" };
+    fsp_diag diag = { 0, 0, -1, "", "" };
     fsp_result r;
     int vtk, ply;
     fsp_result (*read)(fsp_mesh *, const char *, size_t, fsp_diag *);
@@ -251,7 +251,7 @@ static int scan_or_report(fsp_scan *scan, fsp_real (*st)[2], const fsp_mesh *mes
                           const fsp_head_frame *f, const fsp_scan_window *w, int rows, int cols,
                           const char *path)
 {
-    fsp_diag diag = { 0, 0, "", "" };
+    fsp_diag diag = { 0, 0, -1, "", "" };
     fsp_result r = fsp_scanner_scan(scan, st, mesh, f, w, rows, cols, &diag);
     if (r != FSP_OK) {
         tool_report(path, r, &diag);
@@ -264,7 +264,7 @@ static int scan_or_report(fsp_scan *scan, fsp_real (*st)[2], const fsp_mesh *mes
 static int find_window(tool_import_info *info, const fsp_mesh *mesh, const tool_import_opts *o,
                        const char *path)
 {
-    fsp_diag diag = { 0, 0, "", "" };
+    fsp_diag diag = { 0, 0, -1, "", "" };
     fsp_scan *full = NULL, *coarse = NULL;
     size_t wsize = fsp_head_frame_work_size(NULL);
     void *work = malloc(wsize);
@@ -330,7 +330,7 @@ fsp_scan *tool_import(const char *path, const tool_import_opts *o, tool_import_i
 {
     tool_import_info info;
     fsp_mesh mesh;
-    fsp_diag diag = { 0, 0, "", "" };
+    fsp_diag diag = { 0, 0, -1, "", "" };
     tool_image tex;
     fsp_scan *scan = NULL;
     fsp_real (*st)[2] = NULL;
