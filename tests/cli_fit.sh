@@ -58,7 +58,9 @@ expect_exit texture_out_must_be_relative_png 2 "relative .png" $FR fit "$T/face.
 # Usage errors exit 2; bad data exits 1 with file:line: field.
 expect_exit fit_without_output_is_usage 2 "required" $FR fit "$T/face.fsg"
 expect_exit unknown_param_is_usage 2 "not one of" $FR fit "$T/face.fsg" -o "$T/x.fsm" --param uniform
-expect_exit pinned_without_landmarks_is_usage 2 "needs --landmarks" $FR fit "$T/face.fsg" -o "$T/x.fsm" --param pinned
+# Pinned without --landmarks finds the points itself.
+expect_exit pinned_without_landmarks_finds_them 1 "not available in this build" $FR fit "$T/face.fsg" -o "$T/x.fsm" --param pinned
+expect_exit eval_pinned_without_landmarks_is_usage 2 "needs --landmarks" $FR eval "$T/x.fsm" "$T/face.fsg" --param pinned
 expect_exit unknown_command_is_usage 2 "unknown command" $FR frobnicate
 printf 'facespline-grid 1\nsize 2 2\n0 0 0\n1 0 0\n0 1\n' >"$T/bad.fsg"
 expect_exit bad_grid_names_file_line_and_field 1 "bad.fsg:5: xyz" $FR fit "$T/bad.fsg" -o "$T/x.fsm"

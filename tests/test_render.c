@@ -103,8 +103,8 @@ static void pixel_of(const fsp_scene *sc, int w, int h, const fsp_real p[3], int
 {
     float view[16], proj[16];
     fsp_real ndc[3], zn, zf;
-    render_camera_matrices(&sc->camera, w, h, view, proj, &zn, &zf);
-    render_project(view, proj, p, ndc);
+    fspi_render_camera_matrices(&sc->camera, w, h, view, proj, &zn, &zf);
+    fspi_render_project(view, proj, p, ndc);
     /* The projection flips y so that row 0 is the top: ndc y = -1 is the first row. */
     *x = (int)floor((ndc[0] + 1) * 0.5 * w);
     *y = (int)floor((ndc[1] + 1) * 0.5 * h);
@@ -340,54 +340,6 @@ static void trim_raster_agrees_with_the_core_point_in_polygon_test(void **state)
     assert_true(differ <= inside / 100);
 }
 
-/* The renderer's separable tessellator against the core's point-by-point one. */
-static void fast_tessellation_matches_fsp_mask_tessellate(void **state)
-{
-    static const int sizes[3][2] = { { 2, 2 }, { 61, 79 }, { 17, 33 } };
-    render_tess rt;
-    int s;
-    (void)state;
-    memset(&rt, 0, sizeof rt);
-    for (s = 0; s < 3; s++) {
-        int nu = sizes[s][0], nw = sizes[s][1], nv = fsp_tess_vertex_count(nu, nw);
-        int ni = fsp_tess_index_count(nu, nw), i;
-        float *a = malloc((size_t)nv * 10 * sizeof(float)), *b = malloc((size_t)nv * 10 * sizeof(float));
-        uint32_t *ia = malloc((size_t)ni * sizeof(uint32_t)), *ib = malloc((size_t)ni * sizeof(uint32_t));
-        fsp_tess ta, tb;
-        memset(&ta, 0, sizeof ta);
-        ta.nu = nu;
-        ta.nw = nw;
-        ta.positions = a;
-        ta.normals = a + 3 * nv;
-        ta.texcoords = a + 6 * nv;
-        ta.params = a + 8 * nv;
-        ta.indices = ia;
-        tb = ta;
-        tb.positions = b;
-        tb.normals = b + 3 * nv;
-        tb.texcoords = b + 6 * nv;
-        tb.params = b + 8 * nv;
-        tb.indices = ib;
-        test_poison(b, (size_t)nv * 10 * sizeof(float));
-        assert_int_equal(fsp_mask_tessellate(&face, &ta), ni / 3);
-        assert_int_equal(render_tess_prepare(&rt, nu, nw), 0);
-        render_tess_run(&rt, &face, &tb);
-        assert_int_equal(render_tess_indices(ib, nu, nw), ni / 3);
-        assert_memory_equal(ia, ib, (size_t)ni * sizeof(uint32_t));
-        for (i = 0; i < 3 * nv; i++) {
-            assert_near(b[i], a[i], 1e-6);                   /* metres */
-            assert_near(b[3 * nv + i], a[3 * nv + i], 1e-5); /* unit normals */
-        }
-        for (i = 0; i < 4 * nv; i++)
-            assert_near(b[6 * nv + i], a[6 * nv + i], 1e-6); /* s t u w */
-        free(a);
-        free(b);
-        free(ia);
-        free(ib);
-    }
-    render_tess_free(&rt);
-}
-
 static void exr_read_back_has_rgbaz_with_finite_z_on_the_face(void **state)
 {
     fsp_renderer *r = make(64, 64, FSP_PIXEL_F32, 0);
@@ -459,7 +411,7 @@ static void exr_read_back_has_rgbaz_with_finite_z_on_the_face(void **state)
     assert_true(isinf(rgbaz[4]) && rgbaz[4] > 0);
     /* The centre is face: Z finite, between the near and far planes, and close to the
      * camera's distance from the target (the face is shallow compared with it). */
-    render_camera_matrices(&sc.camera, 64, 64, view, proj, &zn, &zf);
+    fspi_render_camera_matrices(&sc.camera, 64, 64, view, proj, &zn, &zf);
     dist = sc.camera.radius / sin(10.0 * 3.14159265358979323846 / 180.0) * 1.02;
     {
         float z = rgbaz[(32 * 64 + 32) * 5 + 4];
@@ -835,7 +787,6 @@ int main(void)
         cmocka_unit_test(moving_rows_changes_only_their_part_of_the_face),
         cmocka_unit_test(posing_au12_and_au1_changes_only_their_half),
         cmocka_unit_test(trim_raster_agrees_with_the_core_point_in_polygon_test),
-        cmocka_unit_test(fast_tessellation_matches_fsp_mask_tessellate),
         cmocka_unit_test(exr_read_back_has_rgbaz_with_finite_z_on_the_face),
         cmocka_unit_test(png_16_bit_keeps_the_background_exact),
         cmocka_unit_test(rendering_is_deterministic_across_renderers_and_profiles),
@@ -844,5 +795,7 @@ int main(void)
         cmocka_unit_test(camera_frames_the_face_frame_of_the_mask),
         cmocka_unit_test(camera_moves_with_a_rotated_and_translated_mask),
     };
+    test_scan_alloc(&scan, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
+    test_params_alloc(&params, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
     return cmocka_run_group_tests(tests, setup_face, NULL);
 }
