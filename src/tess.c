@@ -4,14 +4,24 @@
  * The separable one computes the basis functions of the nu + nw parameter values once
  * (the plan), then per frame contracts the control net along u for each grid row and
  * along w for each vertex of the row: 4 terms per value instead of 16, and no knot
- * search. */
+ * search. Its output is float, and so is its arithmetic, on coordinates relative to the
+ * centroid of the net: four vertices a step in GCC/Clang vector extensions (SSE, NEON),
+ * plain C otherwise (and with -DFSP_NO_VECTOR_EXT). Where dS/du and dS/dw are near
+ * parallel or near zero, float cannot give the normal's direction, and that vertex's
+ * normal is computed in double exactly as fsp_mask_tessellate does. */
 #include <assert.h>
 #include <math.h>
 #include <string.h>
 
+#if defined(__GNUC__) && !defined(FSP_NO_VECTOR_EXT) && defined(__SSE__)
+#include <xmmintrin.h>
+#endif
+
 #include "facespline/tess.h"
 
 #define K FSP_MASK_ORDER
+/* The per-frame tessellator writes out the four terms of the cubic basis. */
+typedef char tess_order_is_4[K == 4 ? 1 : -1];
 
 static int grid_ok(int nu, int nw)
 {
@@ -139,32 +149,54 @@ int fsp_tess_indices(uint32_t *indices, int nu, int nw)
 
 /* ---- the plan ---- */
 
-/* Per parameter value: the K basis values, then their K derivatives. */
-typedef struct tess_basis {
-    fsp_real b[2 * K];
-} tess_basis;
+/* Along u, per grid row: the first control row of its span (span - K + 1), the K basis
+ * values and their K derivatives. */
+typedef struct tess_row {
+    int first;
+    float b[K], db[K];
+} tess_row;
 
-/* The plan is this header, then nu + nw tess_basis, then nu + nw first control-point
- * indices (span - K + 1). Offsets, not pointers, so it may be copied. */
+/* Along w, per block of LANES consecutive vertices of a row: the control columns first ..
+ * first + width - 1 that any of them uses, and per column the basis value (c) and
+ * derivative (dc) of each vertex, 0 where the column is outside its span; w of each. */
+#define LANES 4
+typedef struct tess_block {
+    int first, width, lanes, pad;
+    float w[LANES];
+    float c[FSP_MASK_COLS][LANES], dc[FSP_MASK_COLS][LANES];
+} tess_block;
+
+/* The plan is this header, nu tess_row, then the blocks. Offsets, not pointers, so it may
+ * be copied. */
 struct fsp_tess_plan {
     int nu, nw;
 };
 
+static size_t align8(size_t n)
+{
+    return (n + 7) / 8 * 8;
+}
+
+static int block_count(int nw)
+{
+    return (nw + LANES - 1) / LANES;
+}
+
 static size_t plan_bytes(int nu, int nw)
 {
-    size_t head = (sizeof(fsp_tess_plan) + sizeof(fsp_real) - 1) / sizeof(fsp_real) *
-                  sizeof(fsp_real);
-    return head + (size_t)(nu + nw) * (sizeof(tess_basis) + sizeof(int));
+    return align8(sizeof(fsp_tess_plan)) + align8((size_t)nu * sizeof(tess_row)) +
+           (size_t)block_count(nw) * sizeof(tess_block);
 }
 
-static const tess_basis *plan_basis(const fsp_tess_plan *p)
+static const tess_row *plan_rows(const fsp_tess_plan *p)
 {
-    return (const tess_basis *)(const void *)((const char *)p + plan_bytes(0, 0));
+    return (const tess_row *)(const void *)((const char *)p + align8(sizeof *p));
 }
 
-static const int *plan_first(const fsp_tess_plan *p)
+static const tess_block *plan_blocks(const fsp_tess_plan *p)
 {
-    return (const int *)(const void *)(plan_basis(p) + p->nu + p->nw);
+    return (const tess_block *)(const void *)((const char *)plan_rows(p) +
+                                              align8((size_t)p->nu * sizeof(tess_row)));
 }
 
 size_t fsp_tess_plan_size(int nu, int nw)
@@ -177,8 +209,9 @@ size_t fsp_tess_plan_size(int nu, int nw)
 fsp_result fsp_tess_plan_init(fsp_tess_plan **plan, int nu, int nw, void *mem, size_t size)
 {
     fsp_tess_plan *p = mem;
-    tess_basis *basis;
-    int *first, i;
+    tess_row *rows;
+    tess_block *blocks;
+    int i, k, g, l;
     const fsp_real *ku = fsp_mask_knots_u(), *kw = fsp_mask_knots_w();
     assert(plan);
     nu = side_u(nu);
@@ -187,18 +220,41 @@ fsp_result fsp_tess_plan_init(fsp_tess_plan **plan, int nu, int nw, void *mem, s
         return FSP_E_RANGE;
     if (!mem || size < plan_bytes(nu, nw) || ((uintptr_t)mem & 7u) != 0)
         return FSP_E_BUFFER;
+    memset(mem, 0, plan_bytes(nu, nw));
     p->nu = nu;
     p->nw = nw;
-    basis = (tess_basis *)(void *)((char *)p + plan_bytes(0, 0));
-    first = (int *)(void *)(basis + nu + nw);
-    for (i = 0; i < nu + nw; i++) {
-        int along_u = i < nu;
-        const fsp_real *kn = along_u ? ku : kw;
-        int n = along_u ? FSP_MASK_ROWS : FSP_MASK_COLS;
-        fsp_real t = along_u ? param_u(i, nu) : param_w(i - nu, nw);
-        int span = fsp_bspline_span(kn, n, K, t);
-        fsp_bspline_basis(kn, K, span, t, 1, basis[i].b);
-        first[i] = span - K + 1;
+    rows = (tess_row *)(void *)((char *)p + align8(sizeof *p));
+    blocks = (tess_block *)(void *)((char *)rows + align8((size_t)nu * sizeof(tess_row)));
+    for (i = 0; i < nu; i++) {
+        fsp_real t = param_u(i, nu), b[2 * K];
+        int span = fsp_bspline_span(ku, FSP_MASK_ROWS, K, t);
+        fsp_bspline_basis(ku, K, span, t, 1, b);
+        rows[i].first = span - K + 1;
+        for (k = 0; k < K; k++) {
+            rows[i].b[k] = (float)b[k];
+            rows[i].db[k] = (float)b[K + k];
+        }
+    }
+    for (g = 0; g < block_count(nw); g++) {
+        tess_block *B = &blocks[g];
+        int first[LANES] = { 0, 0, 0, 0 }, last;
+        fsp_real b[LANES][2 * K];
+        B->lanes = nw - LANES * g < LANES ? nw - LANES * g : LANES;
+        for (l = 0; l < B->lanes; l++) {
+            fsp_real t = param_w(LANES * g + l, nw);
+            int span = fsp_bspline_span(kw, FSP_MASK_COLS, K, t);
+            fsp_bspline_basis(kw, K, span, t, 1, b[l]);
+            first[l] = span - K + 1;
+            B->w[l] = (float)t;
+        }
+        last = first[B->lanes - 1] + K - 1; /* spans do not decrease along w */
+        B->first = first[0];
+        B->width = last - first[0] + 1;
+        for (l = 0; l < B->lanes; l++)
+            for (k = 0; k < K; k++) {
+                B->c[first[l] - B->first + k][l] = (float)b[l][k];
+                B->dc[first[l] - B->first + k][l] = (float)b[l][K + k];
+            }
     }
     *plan = p;
     return FSP_OK;
@@ -210,100 +266,355 @@ void fsp_tess_plan_grid(const fsp_tess_plan *plan, int *nu, int *nw)
     *nw = plan->nw;
 }
 
+/* ---- four floats at a time ---- */
+
+#if defined(__GNUC__) && !defined(FSP_NO_VECTOR_EXT)
+typedef float f4 __attribute__((vector_size(16)));
+#define F4(x, i) ((x)[i])
+static f4 f4_set(float a, float b, float c, float d)
+{
+    f4 r = { a, b, c, d };
+    return r;
+}
+static f4 f4_add(f4 a, f4 b) { return a + b; }
+static f4 f4_sub(f4 a, f4 b) { return a - b; }
+static f4 f4_mul(f4 a, f4 b) { return a * b; }
+static f4 f4_div(f4 a, f4 b) { return a / b; }
+#if defined(__SSE__)
+static f4 f4_sqrt(f4 a) { return (f4)_mm_sqrt_ps((__m128)a); }
+#else
+static f4 f4_sqrt(f4 a)
+{
+    f4 r = { sqrtf(a[0]), sqrtf(a[1]), sqrtf(a[2]), sqrtf(a[3]) };
+    return r;
+}
+#endif
+#else
+typedef struct f4 { float v[4]; } f4;
+#define F4(x, i) ((x).v[i])
+static f4 f4_set(float a, float b, float c, float d)
+{
+    f4 r;
+    r.v[0] = a;
+    r.v[1] = b;
+    r.v[2] = c;
+    r.v[3] = d;
+    return r;
+}
+#define F4_OP(name, expr) \
+    static f4 name(f4 a, f4 b) \
+    { \
+        int i; \
+        for (i = 0; i < 4; i++) \
+            a.v[i] = expr; \
+        return a; \
+    }
+F4_OP(f4_add, a.v[i] + b.v[i])
+F4_OP(f4_sub, a.v[i] - b.v[i])
+F4_OP(f4_mul, a.v[i] * b.v[i])
+F4_OP(f4_div, a.v[i] / b.v[i])
+static f4 f4_sqrt(f4 a)
+{
+    int i;
+    for (i = 0; i < 4; i++)
+        a.v[i] = sqrtf(a.v[i]);
+    return a;
+}
+#endif
+
+static f4 f4_splat(float a)
+{
+    return f4_set(a, a, a, a);
+}
+
+static f4 f4_load(const float *p)
+{
+    f4 r;
+    memcpy(&r, p, sizeof r);
+    return r;
+}
+
+/* 1 when one of the first `lanes` lanes has dS/du or dS/dw below `tiny` (squared) or a
+ * normal too short to trust: |n|^2 <= 1e-4 |pu|^2 |pw|^2, that is sin(angle) <= 1e-2. */
+static int f4_any_bad(f4 pu2, f4 pw2, f4 len2, float tiny, int lanes)
+{
+    int l, good = -1;
+#if defined(__GNUC__) && !defined(FSP_NO_VECTOR_EXT)
+    typedef int i4 __attribute__((vector_size(16)));
+    f4 t = f4_splat(tiny);
+    i4 g = (pu2 > t) & (pw2 > t) & (len2 > f4_splat(1e-4f) * pu2 * pw2);
+#if defined(__SSE__)
+    (void)l;
+    good = (_mm_movemask_ps((__m128)g) | (0xf & ~((1 << lanes) - 1))) == 0xf ? -1 : 0;
+#else
+    for (l = 0; l < lanes; l++)
+        good &= g[l];
+#endif
+#else
+    for (l = 0; l < lanes; l++)
+        good &= -((F4(pu2, l) > tiny) & (F4(pw2, l) > tiny) &
+                  (F4(len2, l) > 1e-4f * F4(pu2, l) * F4(pw2, l)));
+#endif
+    return !good;
+}
+
+/* Four interleaved vertices from a[0..3] (x y z nx of the four) and b[0..3] (ny nz s t). */
+static inline void f4_store_vertices(float *o, const f4 a[4], const f4 b[4])
+{
+#if defined(__GNUC__) && !defined(FSP_NO_VECTOR_EXT) && defined(__SSE__)
+    __m128 a0 = (__m128)a[0], a1 = (__m128)a[1], a2 = (__m128)a[2], a3 = (__m128)a[3];
+    __m128 b0 = (__m128)b[0], b1 = (__m128)b[1], b2 = (__m128)b[2], b3 = (__m128)b[3];
+    _MM_TRANSPOSE4_PS(a0, a1, a2, a3);
+    _MM_TRANSPOSE4_PS(b0, b1, b2, b3);
+    _mm_storeu_ps(o, a0);
+    _mm_storeu_ps(o + 4, b0);
+    _mm_storeu_ps(o + 8, a1);
+    _mm_storeu_ps(o + 12, b1);
+    _mm_storeu_ps(o + 16, a2);
+    _mm_storeu_ps(o + 20, b2);
+    _mm_storeu_ps(o + 24, a3);
+    _mm_storeu_ps(o + 28, b3);
+#else
+    int l, k;
+    for (l = 0; l < 4; l++)
+        for (k = 0; k < 4; k++) {
+            o[8 * l + k] = F4(a[k], l);
+            o[8 * l + 4 + k] = F4(b[k], l);
+        }
+#endif
+}
+
+/* acc + a b */
+static f4 f4_madd(f4 acc, f4 a, f4 b)
+{
+    return f4_add(acc, f4_mul(a, b));
+}
+
 /* ---- the per-frame tessellator ---- */
 
-/* What one grid row holds per control column: x y z s t along the row, then the three
- * u-derivatives of x y z. */
+/* What one grid row gives each control column, each value in all four lanes:
+ * x y z s (relative to the centroid), t, then dx/du dy/du dz/du. */
 #define ROW_VALUES 8
+/* Blocks contracted before their normals are normalised, and what is kept of each. */
+#define CHUNK 16
+enum { V_X, V_Y, V_Z, V_S, V_T, V_NX, V_NY, V_NZ, V_PU2, V_PW2, V_LEN2, VALUES };
+
+/* The centroid of the control points' x y z and the largest squared distance from it. */
+static void net_centre(const fsp_mask *mask, fsp_real centre[3], fsp_real *extent2)
+{
+    int r, c, d;
+    fsp_real e = 0;
+    centre[0] = centre[1] = centre[2] = 0;
+    for (r = 0; r < FSP_MASK_ROWS; r++)
+        for (c = 0; c < FSP_MASK_COLS; c++)
+            for (d = 0; d < 3; d++)
+                centre[d] += mask->cp[r][c][d];
+    for (d = 0; d < 3; d++)
+        centre[d] /= FSP_MASK_CPS;
+    for (r = 0; r < FSP_MASK_ROWS; r++)
+        for (c = 0; c < FSP_MASK_COLS; c++) {
+            fsp_real dx = mask->cp[r][c][0] - centre[0], dy = mask->cp[r][c][1] - centre[1],
+                     dz = mask->cp[r][c][2] - centre[2], q = dx * dx + dy * dy + dz * dz;
+            e = q > e ? q : e;
+        }
+    *extent2 = e;
+}
 
 fsp_result fsp_tess_run(const fsp_tess_plan *plan, const fsp_mask *mask,
                         const fsp_tess_buffers *out)
 {
-    const tess_basis *bu, *bw;
-    const int *ru, *cw;
-    int i, j, c, k, d, r, nu, nw;
+    /* The net as float: p0 = (x, y, z, s), p1 = (t, x, y, z) of each control point. */
+    f4 p0[FSP_MASK_ROWS][FSP_MASK_COLS], p1[FSP_MASK_ROWS][FSP_MASK_COLS];
+    const tess_row *rows;
+    const tess_block *blocks;
+    int i, c, k, r, l, g, g0, nw;
+    fsp_real centre[3], extent2;
+    float cx, cy, cz, tiny;
     fsp_surface s;
     assert(plan && mask && out);
     for (r = 0; r < FSP_MASK_ROWS; r++)
         for (c = 0; c < FSP_MASK_COLS; c++)
-            for (d = 0; d < FSP_MASK_DIM; d++)
-                if (!isfinite(mask->cp[r][c][d]))
+            for (k = 0; k < FSP_MASK_DIM; k++)
+                if (!isfinite(mask->cp[r][c][k]))
                     return FSP_E_NOT_FINITE;
-    nu = plan->nu;
-    nw = plan->nw;
-    bu = plan_basis(plan);
-    bw = bu + nu;
-    ru = plan_first(plan);
-    cw = ru + nu;
-    fsp_mask_surface(mask, &s);
-    for (i = 0; i < nu; i++) {
-        /* Contract along u: row[c] = S(u_i, column c) and dS/du there. */
-        fsp_real row[FSP_MASK_COLS][ROW_VALUES];
-        const fsp_real *b = bu[i].b;
-        const fsp_real(*cp)[FSP_MASK_COLS][FSP_MASK_DIM] = mask->cp + ru[i];
-        fsp_real u = param_u(i, nu);
+    net_centre(mask, centre, &extent2);
+    for (r = 0; r < FSP_MASK_ROWS; r++)
         for (c = 0; c < FSP_MASK_COLS; c++) {
-            for (d = 0; d < FSP_MASK_DIM; d++)
-                row[c][d] = b[0] * cp[0][c][d] + b[1] * cp[1][c][d] + b[2] * cp[2][c][d] +
-                            b[3] * cp[3][c][d];
-            for (d = 0; d < 3; d++)
-                row[c][FSP_MASK_DIM + d] = b[K + 0] * cp[0][c][d] + b[K + 1] * cp[1][c][d] +
-                                           b[K + 2] * cp[2][c][d] + b[K + 3] * cp[3][c][d];
+            const fsp_real *q = mask->cp[r][c];
+            float x = (float)(q[0] - centre[0]), y = (float)(q[1] - centre[1]),
+                  z = (float)(q[2] - centre[2]);
+            p0[r][c] = f4_set(x, y, z, (float)q[3]);
+            p1[r][c] = f4_set((float)q[4], x, y, z);
         }
-        for (j = 0; j < nw; j++) {
-            /* Contract along w: a[0..4] the point, a[5..7] dS/du; pw dS/dw. */
-            const fsp_real *e = bw[j].b;
-            fsp_real(*q)[ROW_VALUES] = row + cw[j];
-            fsp_real a[ROW_VALUES], pw[3], n[3], len2;
-            size_t v = (size_t)i * (size_t)nw + (size_t)j;
-            for (d = 0; d < ROW_VALUES; d++) {
-                fsp_real acc = 0;
-                for (k = 0; k < K; k++)
-                    acc += e[k] * q[k][d];
-                a[d] = acc;
+    cx = (float)centre[0];
+    cy = (float)centre[1];
+    cz = (float)centre[2];
+    /* A derivative below 1e-5 of the net's size per parameter unit is taken as zero: a
+     * collapsed row or column, where float rounding alone would set the direction. */
+    tiny = (float)(1e-10 * extent2);
+    nw = plan->nw;
+    rows = plan_rows(plan);
+    blocks = plan_blocks(plan);
+    fsp_mask_surface(mask, &s);
+    for (i = 0; i < plan->nu; i++) {
+        /* Contract along u: rs[d][c] holds value d of column c at u_i in all lanes. */
+        f4 rs[ROW_VALUES * FSP_MASK_COLS];
+        const tess_row *R = &rows[i];
+        f4 b0[K], b1[K];
+        float u = (float)param_u(i, plan->nu);
+        size_t row0 = (size_t)i * (size_t)nw;
+        for (k = 0; k < K; k++) {
+            b0[k] = f4_splat(R->b[k]);
+            b1[k] = f4_set(R->b[k], R->db[k], R->db[k], R->db[k]);
+        }
+        for (c = 0; c < FSP_MASK_COLS; c++) {
+            const int r0 = R->first;
+            f4 a0 = f4_mul(b0[0], p0[r0][c]), a1 = f4_mul(b1[0], p1[r0][c]);
+            a0 = f4_madd(a0, b0[1], p0[r0 + 1][c]);
+            a1 = f4_madd(a1, b1[1], p1[r0 + 1][c]);
+            a0 = f4_madd(a0, b0[2], p0[r0 + 2][c]);
+            a1 = f4_madd(a1, b1[2], p1[r0 + 2][c]);
+            a0 = f4_madd(a0, b0[3], p0[r0 + 3][c]);
+            a1 = f4_madd(a1, b1[3], p1[r0 + 3][c]);
+            rs[0 * FSP_MASK_COLS + c] = f4_splat(F4(a0, 0));
+            rs[1 * FSP_MASK_COLS + c] = f4_splat(F4(a0, 1));
+            rs[2 * FSP_MASK_COLS + c] = f4_splat(F4(a0, 2));
+            rs[3 * FSP_MASK_COLS + c] = f4_splat(F4(a0, 3));
+            rs[4 * FSP_MASK_COLS + c] = f4_splat(F4(a1, 0));
+            rs[5 * FSP_MASK_COLS + c] = f4_splat(F4(a1, 1));
+            rs[6 * FSP_MASK_COLS + c] = f4_splat(F4(a1, 2));
+            rs[7 * FSP_MASK_COLS + c] = f4_splat(F4(a1, 3));
+        }
+        for (g0 = 0; g0 < block_count(nw); g0 += CHUNK) {
+            /* Contract along w, four vertices a step, for up to CHUNK blocks; then the
+             * normals' lengths, whose square roots and divisions are independent so. */
+            f4 v[CHUNK][VALUES];
+            int gn = block_count(nw) - g0 < CHUNK ? block_count(nw) - g0 : CHUNK;
+            for (g = 0; g < gn; g++) {
+                const tess_block *B = &blocks[g0 + g];
+                f4 x = f4_splat(0), y = x, z = x, ts = x, tt = x, ux = x, uy = x, uz = x,
+                   wx = x, wy = x, wz = x;
+/* One column of the block's window: its value e and derivative de for each vertex. */
+#define TAP(k)                                                  \
+    do {                                                        \
+        const f4 *q = rs + B->first + (k), e = f4_load(B->c[k]), \
+                 de = f4_load(B->dc[k]);                        \
+        x = f4_madd(x, e, q[0 * FSP_MASK_COLS]);                \
+        y = f4_madd(y, e, q[1 * FSP_MASK_COLS]);                \
+        z = f4_madd(z, e, q[2 * FSP_MASK_COLS]);                \
+        ts = f4_madd(ts, e, q[3 * FSP_MASK_COLS]);              \
+        tt = f4_madd(tt, e, q[4 * FSP_MASK_COLS]);              \
+        ux = f4_madd(ux, e, q[5 * FSP_MASK_COLS]);              \
+        uy = f4_madd(uy, e, q[6 * FSP_MASK_COLS]);              \
+        uz = f4_madd(uz, e, q[7 * FSP_MASK_COLS]);              \
+        wx = f4_madd(wx, de, q[0 * FSP_MASK_COLS]);             \
+        wy = f4_madd(wy, de, q[1 * FSP_MASK_COLS]);             \
+        wz = f4_madd(wz, de, q[2 * FSP_MASK_COLS]);             \
+    } while (0)
+                for (k = 0; k + 1 < B->width; k += 2) {
+                    TAP(k);
+                    TAP(k + 1);
+                }
+                if (k < B->width)
+                    TAP(k);
+#undef TAP
+                v[g][V_X] = x;
+                v[g][V_Y] = y;
+                v[g][V_Z] = z;
+                v[g][V_S] = ts;
+                v[g][V_T] = tt;
+                v[g][V_NX] = f4_sub(f4_mul(uy, wz), f4_mul(uz, wy));
+                v[g][V_NY] = f4_sub(f4_mul(uz, wx), f4_mul(ux, wz));
+                v[g][V_NZ] = f4_sub(f4_mul(ux, wy), f4_mul(uy, wx));
+                v[g][V_PU2] = f4_madd(f4_madd(f4_mul(ux, ux), uy, uy), uz, uz);
+                v[g][V_PW2] = f4_madd(f4_madd(f4_mul(wx, wx), wy, wy), wz, wz);
             }
-            for (d = 0; d < 3; d++) {
-                fsp_real acc = 0;
-                for (k = 0; k < K; k++)
-                    acc += e[K + k] * q[k][d];
-                pw[d] = acc;
+            for (g = 0; g < gn; g++) {
+                f4 nx = v[g][V_NX], ny = v[g][V_NY], nz = v[g][V_NZ];
+                f4 len2 = f4_madd(f4_madd(f4_mul(nx, nx), ny, ny), nz, nz);
+                f4 inv = f4_div(f4_splat(1.0f), f4_sqrt(len2));
+                v[g][V_LEN2] = len2;
+                v[g][V_NX] = f4_mul(nx, inv);
+                v[g][V_NY] = f4_mul(ny, inv);
+                v[g][V_NZ] = f4_mul(nz, inv);
             }
-            n[0] = a[6] * pw[2] - a[7] * pw[1];
-            n[1] = a[7] * pw[0] - a[5] * pw[2];
-            n[2] = a[5] * pw[1] - a[6] * pw[0];
-            len2 = n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
-            if (len2 > 0) {
-                fsp_real inv = 1 / sqrt(len2);
-                n[0] *= inv;
-                n[1] *= inv;
-                n[2] *= inv;
-            } else {
-                collapsed_normal(&s, u, param_w(j, nw), n);
-            }
-            if (out->vertices) {
-                float *o = out->vertices + (size_t)FSP_TESS_VERTEX_FLOATS * v;
-                o[0] = (float)a[0];
-                o[1] = (float)a[1];
-                o[2] = (float)a[2];
-                o[3] = (float)n[0];
-                o[4] = (float)n[1];
-                o[5] = (float)n[2];
-                o[6] = (float)a[3];
-                o[7] = (float)a[4];
-            }
-            if (out->positions)
-                for (d = 0; d < 3; d++)
-                    out->positions[3 * v + (size_t)d] = (float)a[d];
-            if (out->normals)
-                for (d = 0; d < 3; d++)
-                    out->normals[3 * v + (size_t)d] = (float)n[d];
-            if (out->texcoords) {
-                out->texcoords[2 * v] = (float)a[3];
-                out->texcoords[2 * v + 1] = (float)a[4];
-            }
-            if (out->params) {
-                out->params[2 * v] = (float)u;
-                out->params[2 * v + 1] = (float)param_w(j, nw);
+            for (g = 0; g < gn; g++) {
+                const tess_block *B = &blocks[g0 + g];
+                const f4 *q = v[g];
+                size_t v0 = row0 + (size_t)(LANES * (g0 + g));
+                int bad = f4_any_bad(q[V_PU2], q[V_PW2], q[V_LEN2], tiny, B->lanes);
+                if (!bad && out->vertices) {
+                    /* The common case: four good normals, stored four vertices a step. */
+                    f4 a[4], b[4];
+                    a[0] = f4_add(q[V_X], f4_splat(cx));
+                    a[1] = f4_add(q[V_Y], f4_splat(cy));
+                    a[2] = f4_add(q[V_Z], f4_splat(cz));
+                    a[3] = q[V_NX];
+                    b[0] = q[V_NY];
+                    b[1] = q[V_NZ];
+                    b[2] = q[V_S];
+                    b[3] = q[V_T];
+                    if (B->lanes == LANES) {
+                        f4_store_vertices(out->vertices + (size_t)FSP_TESS_VERTEX_FLOATS * v0, a, b);
+                    } else {
+                        float tmp[LANES * FSP_TESS_VERTEX_FLOATS];
+                        f4_store_vertices(tmp, a, b);
+                        memcpy(out->vertices + (size_t)FSP_TESS_VERTEX_FLOATS * v0, tmp,
+                               (size_t)B->lanes * FSP_TESS_VERTEX_FLOATS * sizeof(float));
+                    }
+                    if (!out->positions && !out->normals && !out->texcoords && !out->params)
+                        continue;
+                }
+                for (l = 0; l < B->lanes; l++) {
+                    size_t vi = v0 + (size_t)l;
+                    float n[3], px = F4(q[V_X], l) + cx, py = F4(q[V_Y], l) + cy,
+                          pz = F4(q[V_Z], l) + cz, ts = F4(q[V_S], l), tt = F4(q[V_T], l);
+                    float pu2 = F4(q[V_PU2], l), pw2 = F4(q[V_PW2], l);
+                    /* |n| = |pu| |pw| sin(angle): below sin 1e-2 float rounding could
+                     * turn it. */
+                    if (!bad || (pu2 > tiny && pw2 > tiny && F4(q[V_LEN2], l) > 1e-4f * pu2 * pw2)) {
+                        n[0] = F4(q[V_NX], l);
+                        n[1] = F4(q[V_NY], l);
+                        n[2] = F4(q[V_NZ], l);
+                    } else {
+                        fsp_real nd[3], ud = param_u(i, plan->nu),
+                                    wd = param_w(LANES * (g0 + g) + l, nw);
+                        if (!fsp_surface_normal(&s, ud, wd, nd))
+                            collapsed_normal(&s, ud, wd, nd);
+                        n[0] = (float)nd[0];
+                        n[1] = (float)nd[1];
+                        n[2] = (float)nd[2];
+                    }
+                    if (out->vertices && bad) {
+                        float *o = out->vertices + (size_t)FSP_TESS_VERTEX_FLOATS * vi;
+                        o[0] = px;
+                        o[1] = py;
+                        o[2] = pz;
+                        o[3] = n[0];
+                        o[4] = n[1];
+                        o[5] = n[2];
+                        o[6] = ts;
+                        o[7] = tt;
+                    }
+                    if (out->positions) {
+                        out->positions[3 * vi] = px;
+                        out->positions[3 * vi + 1] = py;
+                        out->positions[3 * vi + 2] = pz;
+                    }
+                    if (out->normals) {
+                        out->normals[3 * vi] = n[0];
+                        out->normals[3 * vi + 1] = n[1];
+                        out->normals[3 * vi + 2] = n[2];
+                    }
+                    if (out->texcoords) {
+                        out->texcoords[2 * vi] = ts;
+                        out->texcoords[2 * vi + 1] = tt;
+                    }
+                    if (out->params) {
+                        out->params[2 * vi] = u;
+                        out->params[2 * vi + 1] = B->w[l];
+                    }
+                }
             }
         }
     }

@@ -227,7 +227,7 @@ static void plan_size_is_zero_and_init_a_range_error_outside_2_to_1024(void **st
         assert_ptr_equal(plan, keep);
     }
     assert_true(fsp_tess_plan_size(2, 2) > 0);
-    assert_true(fsp_tess_plan_size(1024, 1024) > fsp_tess_plan_size(1024, 1023));
+    assert_true(fsp_tess_plan_size(1024, 1024) > fsp_tess_plan_size(1023, 1024));
     assert_int_equal(fsp_tess_plan_size(0, 0), fsp_tess_plan_size(61, 79));
 }
 

@@ -9,8 +9,9 @@
  * (0, 0, 1) when that collapses too.
  *
  * Per frame, use a plan: the basis values of the nu + nw parameter values computed once,
- * in caller memory, then fsp_tess_run for each posed mask (about 15 times faster than
- * fsp_mask_tessellate at the default grid). Nothing here allocates. */
+ * in caller memory, then fsp_tess_run for each posed mask (about 0.03 ms at the default
+ * grid, a hundred times faster than fsp_mask_tessellate; see enginebench in README.md).
+ * Nothing here allocates. */
 #ifndef FACESPLINE_TESS_H
 #define FACESPLINE_TESS_H
 
@@ -54,7 +55,7 @@ int fsp_tess_index_count(int nu, int nw);
 typedef struct fsp_tess_plan fsp_tess_plan;
 
 /* Bytes of the plan for nu x nw (0: the defaults); 0 when a side is outside
- * 2..FSP_TESS_MAX. About 1.5 KB for the default grid, 130 KB at most. */
+ * 2..FSP_TESS_MAX. 13 KB for the default grid, 172 KB at most. */
 size_t fsp_tess_plan_size(int nu, int nw);
 
 /* Lays out a plan for nu x nw (0: the defaults) in `mem` (8-byte aligned, `size` bytes)
@@ -76,8 +77,11 @@ typedef struct fsp_tess_buffers {
 } fsp_tess_buffers;
 
 /* Tessellates `mask` on the plan's grid: the same vertices, normals, texture coordinates
- * and parameters as fsp_mask_tessellate (to rounding), computed separably. Returns FSP_OK,
- * or FSP_E_NOT_FINITE (nothing written) when a control point is not finite. */
+ * and parameters as fsp_mask_tessellate, computed separably in single precision on
+ * coordinates relative to the centroid of the control points (positions agree to about
+ * 1e-7 of the mask's size, normals to about 1e-6; where dS/du and dS/dw are near zero or
+ * near parallel the normal is computed in double as fsp_mask_tessellate does). Returns
+ * FSP_OK, or FSP_E_NOT_FINITE (nothing written) when a control point is not finite. */
 fsp_result fsp_tess_run(const fsp_tess_plan *plan, const fsp_mask *mask,
                         const fsp_tess_buffers *out);
 

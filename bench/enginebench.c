@@ -1,0 +1,210 @@
+/* bench/enginebench.c — what a game engine pays per frame for a face: AU weights from a
+ * sequence, the posed mask, its interleaved vertex buffer.
+ *
+ * Cases, each timed frame by frame (the sequence's frame f mod its length drives the
+ * weights) and reported as the median in nanoseconds per frame:
+ *   copy             memcpy of one frame's output bytes (the vertex buffer): the floor
+ *   pose             fsp_seq_sample and fsp_facs_pose
+ *   tessellate       fsp_tess_run into the interleaved buffer (a fixed posed mask)
+ *   pose_tessellate  both, what an engine does every frame
+ * The mask is the built-in synthetic face fitted with pinned parameters (or --mask FILE),
+ * the AU table the built-in one, the grid the default 61 x 79. The target, measured in
+ * the same run: pose_tessellate <= 20 x copy. */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "files.h"
+#include "tool.h"
+
+enum { CASE_COPY, CASE_POSE, CASE_TESS, CASE_BOTH, CASES };
+static const char *const case_names[CASES] = { "copy", "pose", "tessellate", "pose_tessellate" };
+
+/* Four seconds at 25 fps through the emotions of the built-in table and single AUs. */
+static const char sequence[] = "facespline-seq 1\n"
+                               "fps 25\n"
+                               "key 0 neutral\n"
+                               "key 0.5 happiness smooth\n"
+                               "key 1.25 au 12L=1,45=0.5\n"
+                               "key 2 surprise smooth\n"
+                               "key 2.75 anger\n"
+                               "key 3.5 sadness smooth\n"
+                               "key 4 neutral\n";
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+static double median(double *v, int n)
+{
+    qsort(v, (size_t)n, sizeof *v, cmp_double);
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+static int make_mask(fsp_mask *mask)
+{
+    static fsp_scan scan;
+    static fsp_params params;
+    fsp_landmarks lm;
+    fsp_fit_desc fd;
+    size_t ws;
+    void *work;
+    fsp_result r;
+    if (fsp_synth_face(&scan, &lm, NULL) != FSP_OK ||
+        fsp_param_pinned(&params, &scan, &lm, NULL) != FSP_OK)
+        return -1;
+    ws = fsp_fit_workspace_size(&scan);
+    work = malloc(ws);
+    if (!work)
+        return -1;
+    memset(&fd, 0, sizeof fd);
+    fd.skip_errors = 1;
+    fsp_mask_init(mask);
+    fsp_mask_default_trims(mask);
+    r = fsp_fit_grid(mask, &scan, &params, &fd, work, ws, NULL, NULL);
+    free(work);
+    return r == FSP_OK ? 0 : -1;
+}
+
+static int usage(FILE *f)
+{
+    fprintf(f, "usage: enginebench [--csv] [--frames N] [--mask MASK.fsm]\n");
+    return f == stdout ? TOOL_EXIT_OK : TOOL_EXIT_USAGE;
+}
+
+int main(int argc, char **argv)
+{
+    static fsp_mask neutral, posed;
+    static fsp_au_table table;
+    static fsp_seq seq;
+    const char *mask_path = NULL;
+    int frames = 5000, csv = 0, i, c, f, nu, nw, nv, nframes;
+    size_t plan_size, vbytes;
+    void *plan_mem;
+    fsp_tess_plan *plan;
+    fsp_tess_buffers out;
+    fsp_au_weights w;
+    fsp_diag diag;
+    fsp_result r;
+    float *vertices, *copy;
+    double *t[CASES], med[CASES], sink = 0;
+    tool_name = "enginebench";
+    for (i = 1; i < argc; i++) {
+        long n;
+        const char *a = argv[i], *val = i + 1 < argc ? argv[i + 1] : "";
+        if (!strcmp(a, "--csv")) {
+            csv = 1;
+        } else if (!strcmp(a, "--frames") && !tool_parse_int(val, 1, 10000000, &n)) {
+            frames = (int)n;
+            i++;
+        } else if (!strcmp(a, "--mask") && *val) {
+            mask_path = val;
+            i++;
+        } else if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+            return usage(stdout);
+        } else {
+            tool_error("bad option '%s'", a);
+            return usage(stderr);
+        }
+    }
+    if (mask_path ? tool_load_mask(&neutral, mask_path) != 0 : make_mask(&neutral) != 0) {
+        if (!mask_path)
+            tool_error("the synthetic face did not fit");
+        return TOOL_EXIT_FAIL;
+    }
+    if ((r = fsp_au_table_default(&table)) != FSP_OK ||
+        (r = fsp_seq_read(&seq, sequence, sizeof sequence - 1, &table, &diag)) != FSP_OK) {
+        tool_report("built-in sequence", r, &diag);
+        return TOOL_EXIT_FAIL;
+    }
+    nframes = fsp_seq_frame_count(&seq);
+
+    plan_size = fsp_tess_plan_size(0, 0);
+    plan_mem = malloc(plan_size);
+    if (!plan_mem || fsp_tess_plan_init(&plan, 0, 0, plan_mem, plan_size) != FSP_OK) {
+        tool_error("out of memory");
+        return TOOL_EXIT_FAIL;
+    }
+    fsp_tess_plan_grid(plan, &nu, &nw);
+    nv = nu * nw;
+    vbytes = (size_t)nv * FSP_TESS_VERTEX_FLOATS * sizeof(float);
+    vertices = malloc(vbytes);
+    copy = malloc(vbytes);
+    for (c = 0; c < CASES; c++)
+        t[c] = malloc((size_t)frames * sizeof(double));
+    if (!vertices || !copy || !t[0] || !t[1] || !t[2] || !t[3]) {
+        tool_error("out of memory");
+        return TOOL_EXIT_FAIL;
+    }
+    memset(&out, 0, sizeof out);
+    out.vertices = vertices;
+    posed = neutral;
+    if (fsp_tess_run(plan, &posed, &out) != FSP_OK) { /* warm-up; also fills vertices */
+        tool_error("the mask has a non-finite control point");
+        return TOOL_EXIT_FAIL;
+    }
+
+    /* The cases take turns frame by frame, so a slow stretch of the shared machine hits
+     * them all alike. */
+    for (f = 0; f < frames; f++) {
+        double t0, t1;
+        int fr = f % nframes;
+        t0 = tool_now();
+        memcpy(copy, vertices, vbytes);
+        t1 = tool_now();
+        t[CASE_COPY][f] = t1 - t0;
+        sink += copy[(size_t)f % ((size_t)nv * FSP_TESS_VERTEX_FLOATS)];
+
+        t0 = tool_now();
+        fsp_seq_sample(&w, &seq, fr);
+        r = fsp_facs_pose(&posed, &neutral, &table, &w);
+        t1 = tool_now();
+        t[CASE_POSE][f] = t1 - t0;
+        if (r != FSP_OK) {
+            tool_error("pose failed: %s", fsp_result_string(r));
+            return TOOL_EXIT_FAIL;
+        }
+
+        t0 = tool_now();
+        r = fsp_tess_run(plan, &posed, &out);
+        t1 = tool_now();
+        t[CASE_TESS][f] = t1 - t0;
+        sink += vertices[(size_t)f % ((size_t)nv * FSP_TESS_VERTEX_FLOATS)];
+
+        t0 = tool_now();
+        fsp_seq_sample(&w, &seq, (fr + 1) % nframes);
+        r = fsp_facs_pose(&posed, &neutral, &table, &w);
+        if (r == FSP_OK)
+            r = fsp_tess_run(plan, &posed, &out);
+        t1 = tool_now();
+        t[CASE_BOTH][f] = t1 - t0;
+        if (r != FSP_OK) {
+            tool_error("pose or tessellation failed: %s", fsp_result_string(r));
+            return TOOL_EXIT_FAIL;
+        }
+        sink += vertices[(size_t)(f + 1) % ((size_t)nv * FSP_TESS_VERTEX_FLOATS)];
+    }
+    for (c = 0; c < CASES; c++)
+        med[c] = median(t[c], frames);
+
+    if (csv) {
+        printf("case,vertices,ns_per_frame\n");
+        for (c = 0; c < CASES; c++)
+            printf("%s,%d,%.0f\n", case_names[c], nv, 1e9 * med[c]);
+    } else {
+        printf("%-16s %8s %14s\n", "case", "vertices", "ns_per_frame");
+        for (c = 0; c < CASES; c++)
+            printf("%-16s %8d %14.0f\n", case_names[c], nv, 1e9 * med[c]);
+    }
+    printf("# median of %d frames, %d x %d grid, %zu bytes a frame; pose_tessellate / copy = %.1f"
+           " (target <= 20)%s\n",
+           frames, nu, nw, vbytes, med[CASE_BOTH] / med[CASE_COPY], sink == 12345.678 ? " " : "");
+    for (c = 0; c < CASES; c++)
+        free(t[c]);
+    free(vertices);
+    free(copy);
+    free(plan_mem);
+    return TOOL_EXIT_OK;
+}
