@@ -1,6 +1,7 @@
 #!/bin/sh
-# tests/check_install.sh MAKE — installs into a temporary DESTDIR, builds the example
-# against the installed headers, library and pkg-config file, and runs it.
+# tests/check_install.sh MAKE — installs into a temporary DESTDIR, builds the examples
+# against the installed headers, library and pkg-config file, and runs them: fit_synth,
+# and engine on a mask the installed facerender fits to its synthetic face.
 make=${1:-make}
 T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
 $make -s install PREFIX=/usr DESTDIR="$T" >/dev/null || { echo "install failed"; exit 1; }
@@ -14,3 +15,9 @@ cc -std=c99 -Wall -Werror examples/fit_synth.c $flags -o "$T/fit_synth" || { ech
 out=$("$T/fit_synth") || { echo "install: the example failed"; exit 1; }
 echo "install: $out"
 echo "$out" | grep -q '^40000 samples' || exit 1
+cc -std=c99 -Wall -Werror examples/engine.c $flags -o "$T/engine" || { echo "install: examples/engine.c does not build"; exit 1; }
+"$T/usr/bin/facerender" synth -o "$T/face.fsg" >/dev/null &&
+  "$T/usr/bin/facerender" fit "$T/face.fsg" -o "$T/face.fsm" >/dev/null || { echo "install: facerender cannot make a mask"; exit 1; }
+out=$("$T/engine" "$T/face.fsm" "$T/usr/share/facespline/default.fau") || { echo "install: the engine example failed"; exit 1; }
+echo "install: $out"
+echo "$out" | grep -q '^engine: 300 frames of 4819 vertices (61 x 79), 9360 triangles' || exit 1
