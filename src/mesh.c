@@ -1,11 +1,10 @@
-/* src/mesh.c — OBJ and VTK legacy readers over caller buffers, and the virtual
- * cylindrical scanner (mesh to range grid). */
+/* src/mesh.c — OBJ, VTK legacy and PLY readers over caller buffers (the virtual scanner
+ * that turns a mesh into a range grid is src/scanner.c). */
 #include <assert.h>
 #include <math.h>
 #include <string.h>
 
 #include "facespline/mesh.h"
-#include "facespline/solve.h"
 #include "text_int.h"
 
 /* ---- shared ---- */
@@ -142,7 +141,10 @@ static fsp_result obj_corner(fspi_text *t, const char *w, size_t n, int nv, int 
         }
         while (i < n && w[i] >= '0' && w[i] <= '9') {
             if (x > 100000000L)
-                return fspi_text_fail(t, diag, FSP_E_RANGE, "face", "face index '%s' is too large", t->word);
+                return fspi_text_fail(t, diag, FSP_E_RANGE, "face",
+                                     neg ? "face index '%s' counts back to before the first vertex"
+                                         : "face index '%s' is too large",
+                                     t->word);
             x = x * 10 + (w[i] - '0');
             i++;
             digits++;
@@ -546,197 +548,6 @@ static fsp_result vtk_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
 fsp_result fsp_mesh_read_vtk(fsp_mesh *mesh, const char *buf, size_t len, fsp_diag *diag)
 {
     return read_two_pass(mesh, buf, len, diag, vtk_pass);
-}
-
-/* ---- virtual cylindrical scanner ---- */
-
-/* Grid nodes this close (in barycentric terms, or grid units for the bounding box) to a
- * triangle count as inside: a scan's border vertices lie on the grid's border only up to
- * the rounding of their stored coordinates. */
-#define EDGE_EPS 1e-4
-
-static fsp_real wrap_angle(fsp_real a)
-{
-    while (a > 3.141592653589793)
-        a -= 6.283185307179586;
-    while (a <= -3.141592653589793)
-        a += 6.283185307179586;
-    return a;
-}
-
-/* Least-squares circle through the vertices' (x, z): x² + z² + D x + E z + F = 0. */
-static fsp_result circle_centre(const fsp_mesh *m, fsp_real *cx, fsp_real *cz)
-{
-    fsp_real a[9] = { 0 }, b[3] = { 0 }, sx = 0, sz = 0, scale = 0;
-    int i;
-    for (i = 0; i < m->nvertices; i++) {
-        sx += m->positions[i][0];
-        sz += m->positions[i][2];
-    }
-    sx /= m->nvertices;
-    sz /= m->nvertices;
-    for (i = 0; i < m->nvertices; i++) {
-        fsp_real x = m->positions[i][0] - sx, z = m->positions[i][2] - sz;
-        if (fabs(x) > scale)
-            scale = fabs(x);
-        if (fabs(z) > scale)
-            scale = fabs(z);
-    }
-    if (!(scale > 0))
-        return FSP_E_DEGENERATE;
-    for (i = 0; i < m->nvertices; i++) {
-        fsp_real x = (m->positions[i][0] - sx) / scale, z = (m->positions[i][2] - sz) / scale;
-        fsp_real row[3], rhs = -(x * x + z * z);
-        int j, k;
-        row[0] = x;
-        row[1] = z;
-        row[2] = 1;
-        for (j = 0; j < 3; j++) {
-            for (k = 0; k < 3; k++)
-                a[j * 3 + k] += row[j] * row[k];
-            b[j] += row[j] * rhs;
-        }
-    }
-    if (fsp_solve_cholesky(a, 3, b, 1, 1e-12, NULL, NULL) != FSP_OK)
-        return FSP_E_DEGENERATE;
-    *cx = sx - 0.5 * b[0] * scale;
-    *cz = sz - 0.5 * b[1] * scale;
-    return isfinite(*cx) && isfinite(*cz) ? FSP_OK : FSP_E_DEGENERATE;
-}
-
-fsp_result fsp_scan_from_mesh(fsp_scan *scan, fsp_real (*st)[2], const fsp_mesh *mesh,
-                              const fsp_cylinder_desc *desc, fsp_diag *diag)
-{
-    fsp_cylinder_desc d;
-    fsp_real ax, az, mid, ytop, ybot, th0, th1, dy, dth;
-    int rows, cols, i, tri;
-    assert(scan && mesh && mesh->positions);
-    memset(&d, 0, sizeof d);
-    if (desc)
-        d = *desc;
-    rows = d.rows ? d.rows : 200;
-    cols = d.cols ? d.cols : 200;
-    if (rows < 2 || rows > FSP_SCAN_MAX_ROWS || cols < 2 || cols > FSP_SCAN_MAX_COLS)
-        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "size", "a %d x %d grid is outside 2..512", rows, cols);
-    if (mesh->nvertices < 3 || mesh->ntriangles < 1)
-        return fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "mesh", "the mesh has no triangle");
-    ax = d.axis_x;
-    az = d.axis_z;
-    if (d.axis_auto && circle_centre(mesh, &ax, &az) != FSP_OK)
-        return fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "axis", "no cylinder axis fits the vertices");
-    if (d.range_given) {
-        mid = 0.5 * (d.theta0 + d.theta1);
-    } else {
-        /* The face direction: the mean direction of the vertices seen from the axis. */
-        fsp_real sx = 0, sz = 0;
-        for (i = 0; i < mesh->nvertices; i++) {
-            fsp_real x = mesh->positions[i][0] - ax, z = mesh->positions[i][2] - az, r = sqrt(x * x + z * z);
-            if (r > 0) {
-                sx += x / r;
-                sz += z / r;
-            }
-        }
-        mid = atan2(sx, sz);
-    }
-    if (d.range_given) {
-        ytop = d.y_top;
-        ybot = d.y_bottom;
-        th0 = d.theta0 - mid;
-        th1 = d.theta1 - mid;
-        if (!(d.theta1 > d.theta0) || !(ytop != ybot))
-            return fspi_diag_fail(diag, FSP_E_RANGE, 0, "range", "empty height or angle range");
-    } else {
-        ytop = -1e300;
-        ybot = 1e300;
-        th0 = 1e300;
-        th1 = -1e300;
-        for (i = 0; i < mesh->nvertices; i++) {
-            const fsp_real *p = mesh->positions[i];
-            fsp_real a = wrap_angle(atan2(p[0] - ax, p[2] - az) - mid);
-            if (p[1] > ytop)
-                ytop = p[1];
-            if (p[1] < ybot)
-                ybot = p[1];
-            if (a < th0)
-                th0 = a;
-            if (a > th1)
-                th1 = a;
-        }
-        if (!(ytop > ybot) || !(th1 > th0))
-            return fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "range", "the mesh has no height or angle extent");
-    }
-    dy = (ybot - ytop) / (rows - 1);
-    dth = (th1 - th0) / (cols - 1);
-    fsp_scan_init(scan, rows, cols);
-    scan->has_cylinder = 1;
-    scan->cylinder[0] = ytop;
-    scan->cylinder[1] = dy;
-    scan->cylinder[2] = wrap_angle(th0 + mid);
-    scan->cylinder[3] = dth;
-    scan->has_color = mesh->has_colors && mesh->colors;
-    if (st)
-        memset(st, 0, sizeof st[0] * (size_t)rows * (size_t)cols);
-    /* The radius found so far per sample is kept in xyz[i][0] until the end. */
-    for (tri = 0; tri < mesh->ntriangles; tri++) {
-        fsp_real a[3], y[3], r[3], gmin, gmax, hmin, hmax, den;
-        int k, g, h, g0, g1, h0, h1;
-        for (k = 0; k < 3; k++) {
-            const fsp_real *p = mesh->positions[mesh->triangles[tri][k]];
-            fsp_real x = p[0] - ax, z = p[2] - az;
-            a[k] = (wrap_angle(atan2(x, z) - mid) - th0) / dth; /* column coordinate */
-            y[k] = (p[1] - ytop) / dy;                          /* row coordinate */
-            r[k] = sqrt(x * x + z * z);
-        }
-        if (fabs(a[0] - a[1]) * dth > 3.14159 || fabs(a[1] - a[2]) * dth > 3.14159 ||
-            fabs(a[0] - a[2]) * dth > 3.14159)
-            continue; /* straddles the seam behind the head */
-        den = (y[1] - y[2]) * (a[0] - a[2]) + (a[2] - a[1]) * (y[0] - y[2]);
-        if (!(fabs(den) > 1e-300))
-            continue;
-        gmin = fmin(y[0], fmin(y[1], y[2]));
-        gmax = fmax(y[0], fmax(y[1], y[2]));
-        hmin = fmin(a[0], fmin(a[1], a[2]));
-        hmax = fmax(a[0], fmax(a[1], a[2]));
-        if (gmax < 0 || hmax < 0 || gmin > rows - 1 || hmin > cols - 1)
-            continue;
-        g0 = (int)ceil(fmax(gmin, 0.0) - EDGE_EPS);
-        g1 = (int)floor(fmin(gmax, (fsp_real)(rows - 1)) + EDGE_EPS);
-        h0 = (int)ceil(fmax(hmin, 0.0) - EDGE_EPS);
-        h1 = (int)floor(fmin(hmax, (fsp_real)(cols - 1)) + EDGE_EPS);
-        for (g = g0; g <= g1; g++)
-            for (h = h0; h <= h1; h++) {
-                fsp_real l0 = ((y[1] - y[2]) * (h - a[2]) + (a[2] - a[1]) * (g - y[2])) / den;
-                fsp_real l1 = ((y[2] - y[0]) * (h - a[2]) + (a[0] - a[2]) * (g - y[2])) / den;
-                fsp_real l2 = 1 - l0 - l1, rr;
-                int idx = g * cols + h;
-                if (l0 < -EDGE_EPS || l1 < -EDGE_EPS || l2 < -EDGE_EPS)
-                    continue;
-                rr = l0 * r[0] + l1 * r[1] + l2 * r[2];
-                if (scan->valid[idx] && scan->xyz[idx][0] >= rr)
-                    continue;
-                scan->valid[idx] = 1;
-                scan->xyz[idx][0] = rr;
-                if (st && mesh->has_texcoords && mesh->texcoords)
-                    for (k = 0; k < 2; k++)
-                        st[idx][k] = l0 * mesh->texcoords[mesh->triangles[tri][0]][k] +
-                                     l1 * mesh->texcoords[mesh->triangles[tri][1]][k] +
-                                     l2 * mesh->texcoords[mesh->triangles[tri][2]][k];
-                if (scan->has_color)
-                    for (k = 0; k < 3; k++)
-                        scan->rgb[idx][k] = (float)(l0 * mesh->colors[mesh->triangles[tri][0]][k] +
-                                                    l1 * mesh->colors[mesh->triangles[tri][1]][k] +
-                                                    l2 * mesh->colors[mesh->triangles[tri][2]][k]);
-            }
-    }
-    for (i = 0; i < rows * cols; i++) {
-        fsp_real rr = scan->xyz[i][0], th = th0 + mid + dth * (i % cols);
-        if (!scan->valid[i])
-            continue;
-        scan->xyz[i][0] = ax + rr * sin(th);
-        scan->xyz[i][1] = ytop + dy * (i / cols);
-        scan->xyz[i][2] = az + rr * cos(th);
-    }
-    return FSP_OK;
 }
 
 /* ---- PLY ---- */
