@@ -45,26 +45,29 @@ static double median(double *v, int n)
 
 static int make_mask(fsp_mask *mask)
 {
-    static fsp_scan scan;
-    static fsp_params params;
+    fsp_scan *scan = tool_scan_new(200, 200);
+    fsp_params *params = tool_params_new(200, 200);
     fsp_landmarks lm;
     fsp_fit_desc fd;
     size_t ws;
-    void *work;
-    fsp_result r;
-    if (fsp_synth_face(&scan, &lm, NULL) != FSP_OK ||
-        fsp_param_pinned(&params, &scan, &lm, NULL) != FSP_OK)
-        return -1;
-    ws = fsp_fit_workspace_size(&scan);
+    void *work = NULL;
+    fsp_result r = FSP_E_BUFFER;
+    if (!scan || !params || fsp_synth_face(scan, &lm, NULL) != FSP_OK ||
+        fsp_param_pinned(params, scan, &lm, NULL) != FSP_OK)
+        goto done;
+    ws = fsp_fit_workspace_size(scan);
     work = malloc(ws);
     if (!work)
-        return -1;
+        goto done;
     memset(&fd, 0, sizeof fd);
     fd.skip_errors = 1;
     fsp_mask_init(mask);
     fsp_mask_default_trims(mask);
-    r = fsp_fit_grid(mask, &scan, &params, &fd, work, ws, NULL, NULL);
+    r = fsp_fit_grid(mask, scan, params, &fd, work, ws, NULL, NULL);
+done:
     free(work);
+    free(params);
+    free(scan);
     return r == FSP_OK ? 0 : -1;
 }
 
