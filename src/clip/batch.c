@@ -100,6 +100,8 @@ size_t fsp_clip_batch(fsp_clip_result *res, fsp_clip_method method, const fsp_cl
     assert(res && poly && (lines || n == 0));
     if (method == FSP_CLIP_CYRUS_BECK_SIMD && poly->nf <= FSP_CLIP_BATCH_ACROSS)
         return batch_across(res, poly, lines, n);
+    if (method == FSP_CLIP_WALK)
+        return fspi_clip_walk_batch(res, poly, lines, n);
     for (i = 0; i < n; i++)
         hits += (size_t)fsp_clip_run(res + i, method, poly, lines + i, scratch);
     return hits;

@@ -16,7 +16,7 @@
 
 typedef struct layout {
     size_t off_poly, off_soa, off_pl, off_v, off_fstart, off_fv, off_twin, off_cfacet,
-        off_vcorner, off_cmap, off_va, off_next, off_prev, off_hash, total;
+        off_vcorner, off_cmap, off_va, off_next, off_prev, off_hash, off_he, off_hfacet, total;
     int nf4, nsoa, hsize, cmk;
 } layout;
 
@@ -52,6 +52,8 @@ static void make_layout(layout *L, int nv, int nf, int ni)
     L->off_next = o; o = up(o + (size_t)ni * sizeof(int));
     L->off_prev = o; o = up(o + (size_t)ni * sizeof(int));
     L->off_hash = o; o = up(o + (size_t)h * sizeof(int));
+    L->off_he = o; o = up(o + (size_t)ni * sizeof(fspi_clip_hedge));
+    L->off_hfacet = o; o = up(o + (size_t)ni * sizeof(int));
     L->total = o + 64; /* room to align the base */
 }
 
@@ -112,8 +114,8 @@ static fsp_result at_facet(int f, fsp_diag *diag, fsp_result r)
     return r;
 }
 
-/* The walk's direction map: each cell holds a vertex whose direction from the centre c
- * falls in it, or (a cell no vertex falls in) that of the nearest filled cell along its
+/* The walk's direction map: each cell holds (a record leaving) a vertex whose direction
+ * from the centre c, in the box scaled to a cube (ninv), falls in it, or (a cell no vertex falls in) that of the nearest filled cell along its
  * row, else along its column, else of the first vertex. */
 
 /* The cube face of d's largest component, then a cmk x cmk grid on the face. */
@@ -146,7 +148,7 @@ int fspi_clip_cmap_cell(const fsp_clip_poly *P, const double d[3])
     return (face * k + i) * k + j;
 }
 
-static void fill_cmap(fsp_clip_poly *P)
+static void fill_cmap(fsp_clip_poly *P, const int *map)
 {
     const int k = P->cmk, n = 6 * k * k;
     int v, c, any = -1, face, i, j;
@@ -156,9 +158,9 @@ static void fill_cmap(fsp_clip_poly *P)
         double d[3];
         if (P->vcorner[v] < 0)
             continue;
-        d[0] = P->vx[v] - P->c[0];
-        d[1] = P->vy[v] - P->c[1];
-        d[2] = P->vz[v] - P->c[2];
+        d[0] = (P->vx[v] - P->c[0]) * P->ninv[0];
+        d[1] = (P->vy[v] - P->c[1]) * P->ninv[1];
+        d[2] = (P->vz[v] - P->c[2]) * P->ninv[2];
         c = fspi_clip_cmap_cell(P, d);
         if (P->cmap[c] < 0)
             P->cmap[c] = v;
@@ -188,6 +190,8 @@ static void fill_cmap(fsp_clip_poly *P)
             if (m[c] < 0)
                 m[c] = any;
     }
+    for (c = 0; c < n; c++) /* the vertex's record: where the walk's descent starts */
+        P->cmap[c] = map[P->vcorner[P->cmap[c]]];
 }
 
 /* Step 1: the options, the counts and the loops' sizes. */
@@ -278,6 +282,8 @@ static fsp_clip_poly *place(const layout *L, const fsp_polyhedron *poly, char *b
     P->va = (fsp_real *)(void *)(base + L->off_va);
     P->cnext = (int *)(void *)(base + L->off_next);
     P->cprev = (int *)(void *)(base + L->off_prev);
+    P->he = (fspi_clip_hedge *)(void *)(base + L->off_he);
+    P->hfacet = (int *)(void *)(base + L->off_hfacet);
     for (v = 0; v < nv; v++) {
         P->vx[v] = poly->vertices[3 * v];
         P->vy[v] = poly->vertices[3 * v + 1];
@@ -493,6 +499,19 @@ static void bounds(fsp_clip_poly *P, const fsp_real lo[3], const fsp_real hi[3],
         r1 = fabs(P->vx[v]) + fabs(P->vy[v]) + fabs(P->vz[v]);
         P->vmax1 = fmax(P->vmax1, r1);
     }
+    for (i = 0; i < 3; i++) /* the box is not flat: the planes' check saw to that */
+        P->ninv[i] = 2 / (hi[i] - lo[i]);
+    P->nradius = 0;
+    for (v = 0; v < P->nv; v++) {
+        fsp_real dx, dy, dz;
+        if (P->vcorner[v] < 0)
+            continue;
+        dx = (P->vx[v] - P->c[0]) * P->ninv[0];
+        dy = (P->vy[v] - P->c[1]) * P->ninv[1];
+        dz = (P->vz[v] - P->c[2]) * P->ninv[2];
+        P->nradius = fmax(P->nradius, sqrt(dx * dx + dy * dy + dz * dz));
+    }
+    P->nradius *= 1 + 1e-6;
     P->delta = fmax(1e-9 * scale, 1e3 * resid);
     P->radius = P->radius * (1 + 1e-6) + 4 * P->delta;
     for (i = 0; i < 3; i++) {
@@ -515,6 +534,94 @@ static void bounds(fsp_clip_poly *P, const fsp_real lo[3], const fsp_real hi[3],
         P->gap0 = k * (64 * UNIT / BETA * P->dmax + g * P->vmax1);
         P->gap1 = k * (64 * UNIT / BETA + g);
     }
+}
+
+/* Interleaves the low 10 bits of x, y, z: a Morton code of 30 bits. */
+static uint32_t morton3(uint32_t x, uint32_t y, uint32_t z)
+{
+    uint32_t m = 0, b;
+    for (b = 0; b < 10; b++)
+        m |= ((x >> b & 1u) << (3 * b)) | ((y >> b & 1u) << (3 * b + 1)) |
+             ((z >> b & 1u) << (3 * b + 2));
+    return m;
+}
+
+/* Sorts n keys in place (heapsort: no memory beyond the keys). */
+static void sort_keys(uint64_t *a, int n)
+{
+    int i, end;
+    for (end = n; end > 1; end--) {
+        if (end == n)
+            for (i = n / 2 - 1; i >= 0; i--) { /* heapify */
+                int r = i, c;
+                while ((c = 2 * r + 1) < n) {
+                    uint64_t t;
+                    if (c + 1 < n && a[c + 1] > a[c])
+                        c++;
+                    if (a[r] >= a[c])
+                        break;
+                    t = a[r]; a[r] = a[c]; a[c] = t;
+                    r = c;
+                }
+            }
+        {
+            uint64_t t = a[0];
+            int r = 0, c;
+            a[0] = a[end - 1];
+            a[end - 1] = t;
+            while ((c = 2 * r + 1) < end - 1) {
+                if (c + 1 < end - 1 && a[c + 1] > a[c])
+                    c++;
+                if (a[r] >= a[c])
+                    break;
+                t = a[r]; a[r] = a[c]; a[c] = t;
+                r = c;
+            }
+        }
+    }
+}
+
+/* Step 9: the walk's half-edge records, facets in Morton order of their centroids in the
+ * box lo..hi, a facet's records adjacent in its loop's order. `scratch` (the hash table,
+ * done with) holds 2 nf + ni ints: the sort keys, then map[corner] = its record, which
+ * fill_cmap() uses too. Returns map. */
+static int *records(fsp_clip_poly *P, const fsp_real lo[3], const fsp_real hi[3], int *scratch)
+{
+    uint64_t *key = (uint64_t *)(void *)scratch;
+    int *map = scratch + 2 * P->nf;
+    int f, c, i, r = 0;
+    for (f = 0; f < P->nf; f++) {
+        double g[3] = { 0, 0, 0 };
+        uint32_t q[3];
+        const int k0 = P->fstart[f], k1 = P->fstart[f + 1];
+        for (c = k0; c < k1; c++) {
+            g[0] += P->vx[P->fv[c]];
+            g[1] += P->vy[P->fv[c]];
+            g[2] += P->vz[P->fv[c]];
+        }
+        for (i = 0; i < 3; i++) {
+            double x = hi[i] > lo[i] ? (g[i] / (k1 - k0) - lo[i]) / (hi[i] - lo[i]) : 0;
+            q[i] = (uint32_t)(x <= 0 ? 0 : x >= 1 ? 1023 : x * 1023.999);
+        }
+        key[f] = (uint64_t)morton3(q[0], q[1], q[2]) << 32 | (uint32_t)f;
+    }
+    sort_keys(key, P->nf);
+    for (i = 0; i < P->nf; i++) {
+        f = (int)(key[i] & 0xffffffffu);
+        for (c = P->fstart[f]; c < P->fstart[f + 1]; c++)
+            map[c] = r++;
+    }
+    for (c = 0; c < P->ni; c++) {
+        fspi_clip_hedge *e = P->he + map[c];
+        const int v = P->fv[c];
+        e->x = P->vx[v];
+        e->y = P->vy[v];
+        e->z = P->vz[v];
+        e->next = map[P->cnext[c]];
+        e->twin = map[P->twin[c]];
+        P->hfacet[map[c]] = P->cfacet[c];
+    }
+    return map;
 }
 
 fsp_result fsp_clip_build(fsp_clip_poly **out, const fsp_polyhedron *poly,
@@ -548,7 +655,7 @@ fsp_result fsp_clip_build(fsp_clip_poly **out, const fsp_polyhedron *poly,
         (r = convexity(P, tol, &resid, diag)) != FSP_OK)
         return r;
     bounds(P, lo, hi, scale, resid);
-    fill_cmap(P);
+    fill_cmap(P, records(P, lo, hi, (int *)(void *)(base + L.off_hash)));
     P->nf8 = (P->nf + 7) & ~7;
     {
         const fsp_clip_simd want = desc && desc->simd != FSP_CLIP_SIMD_AUTO ? desc->simd

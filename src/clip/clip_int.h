@@ -35,6 +35,15 @@
 #define FSPI_CLIP_BETA (1.0 / 1048576.0)
 #define FSPI_CLIP_UNIT (DBL_EPSILON * 0.5)
 
+/* A half-edge record of the walk: its origin's coordinates, the record of the next
+ * half-edge in its facet's loop and that of its opposite. 32 bytes, so a record never
+ * straddles two cache lines; a facet's records are adjacent, facets in Morton order of
+ * their centroids (neighbours near in memory). */
+typedef struct fspi_clip_hedge {
+    fsp_real x, y, z;
+    int next, twin;
+} fspi_clip_hedge;
+
 struct fsp_clip_poly {
     int nv, nf, ni, nf4, cmk;
     fsp_real *nx, *ny, *nz, *nd; /* unit planes, structure of arrays, padded */
@@ -44,8 +53,12 @@ struct fsp_clip_poly {
     int *twin;                   /* corner of the opposite half-edge */
     int *cfacet;                 /* facet of each corner */
     int *vcorner;                /* a corner leaving each vertex, -1 when unused */
-    int *cmap;                   /* direction map: 6 cmk^2 cells, a vertex in each, the starts
-                                  * of the walk */
+    int *cmap;                   /* direction map: 6 cmk^2 cells, each a record leaving a
+                                  * vertex whose direction falls in it: the walk's starts */
+    fspi_clip_hedge *he;         /* the walk's half-edge records (ni) */
+    int *hfacet;                 /* the caller's facet of each record */
+    fsp_real ninv[3];            /* 1 / the half extents of the box: the direction map's scale */
+    fsp_real nradius;            /* the vertices' largest distance from c, so scaled */
     fsp_real *va;                /* vertices again as x y z 0, for the walk's locality */
     int *cnext, *cprev;          /* the next and previous corner in the facet loop */
     fsp_real c[3], radius;       /* bounding sphere of the vertices */
@@ -119,6 +132,12 @@ int fspi_clip_cb_avx2(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_cl
 /* The AVX-512 path: the whole query, the line's checks included. */
 int fspi_clip_cb_avx512(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L);
 #endif
+
+/* ---------------------------------------------------------------- walk.c */
+
+/* fsp_clip_batch's walk: lines[0..n-1], the next lines' starts fetched ahead. */
+size_t fspi_clip_walk_batch(fsp_clip_result *res, const fsp_clip_poly *P,
+                            const fsp_clip_line *L, size_t n);
 
 /* ---------------------------------------------------------------- dual.c */
 
