@@ -39,7 +39,9 @@ vg export_obj 0 "$FR" export "$T/f.fsm" -o "$T/e.obj" --resolution 20 20
 vg export_ply 0 "$FR" export "$T/f.fsm" -o "$T/e.ply" --resolution 20 20 --au 12=1
 vg export_gltf_morph_targets 0 "$FR" export "$T/f.fsm" -o "$T/e.gltf" --resolution 12 12 --morph-targets
 vg export_glb 0 "$FR" export "$T/f.fsm" -o "$T/e.glb" --resolution 12 12
-vg import_fran 0 "$FR" import data/fran/fran_cut.vtk --texture data/fran/fran_cut.png --rows 49 --cols 45 -o "$T/fran.fsg"
+vg import_fran 0 "$FR" import data/fran/fran_cut.vtk --axis 0 0 --texture data/fran/fran_cut.png --rows 49 --cols 45 -o "$T/fran.fsg"
+gzip -c data/fran/fran_cut.vtk >"$T/fran.vtk.gz"
+vg import_head_scanner_gz 0 "$FR" import "$T/fran.vtk.gz" --region whole --rows 40 --cols 40 -o "$T/head.fsg"
 vg render_png 0 "$FR" render "$T/f.fsm" -o "$T/r.png" --size 32x32 --samples 1
 vg render_exr_scan 0 "$FR" render "$T/f.fsm" -o "$T/r.exr" --size 32x32 --samples 1 --scan "$T/f.fsg"
 printf 'facespline-seq 1\nfps 10\nkey 0 neutral smooth\nkey 0.2 friendly\n' >"$T/s.fsq"
