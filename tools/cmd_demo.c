@@ -11,6 +11,7 @@
 
 #include "commands.h"
 #include "files.h"
+#include "import.h"
 #include "render_job.h"
 #include "image.h"
 #include "tool.h"
@@ -255,6 +256,82 @@ static int demo_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params *para
     return 0;
 }
 
+/* The ICT-FaceKit head shipped in data/, found from the working directory. */
+#define DEMO_ICT "data/ict/generic_neutral_mesh.obj.gz"
+
+/* The no-hand-work path on the shipped head: import it (head frame, face window from the
+ * points found on a coarse grid), find the points on the face grid, fit pinned, pose and
+ * render it; a build or checkout without what it needs skips it, saying why. */
+static int demo_ict(const char *dir)
+{
+    static fsp_mask mask, posed[2];
+    static render_job j;
+    tool_import_opts io;
+    fsp_scan *scan;
+    fsp_params *params = NULL;
+    fsp_landmarks lm;
+    render_opts o;
+    const fsp_mask *strip[3];
+    char path[4096];
+    FILE *f = fopen(DEMO_ICT, "rb");
+    int k, rc = -1;
+    printf("\nno hand work: %s (ICT-FaceKit, MIT) imported, its points found, fitted pinned\n",
+           DEMO_ICT);
+    if (!f) {
+        printf("  skipped: no %s in this directory\n", DEMO_ICT);
+        return 0;
+    }
+    fclose(f);
+    memset(&io, 0, sizeof io);
+    scan = tool_import(DEMO_ICT, &io, NULL);
+    if (!scan || tool_detect_landmarks(&lm, scan, DEMO_ICT) != 0) {
+        printf("  skipped: see the message above\n");
+        free(scan);
+        return 0;
+    }
+    if (!(params = tool_params_new(scan->rows, scan->cols)) ||
+        fsp_param_pinned(params, scan, &lm, NULL) != FSP_OK) {
+        tool_error("demo: the points found on %s do not pin", DEMO_ICT);
+        goto done;
+    }
+    fsp_mask_init(&mask);
+    fsp_mask_default_trims(&mask);
+    if (demo_fit(&mask, scan, params, 0, "ICT head, pinned") != 0)
+        goto done;
+    snprintf(path, sizeof path, "%s/ict_head.fsm", dir);
+    if (tool_save_mask(&mask, path) != 0)
+        goto done;
+    for (k = 0; k < 2; k++) {
+        render_pose_spec spec = { NULL, NULL, NULL };
+        spec.expr = k ? "friendly" : "neutral";
+        if (render_pose_apply(&posed[k], &mask, &spec) != 0)
+            goto done;
+    }
+    render_opts_init(&o);
+    o.width = o.height = DEMO_SIZE;
+    o.background[0] = 0.875f;
+    o.background[1] = 0.89f;
+    o.background[2] = 0.918f;
+    o.background[3] = 1.0f;
+    o.no_texture = 1;
+    snprintf(path, sizeof path, "%s/ict_head.png", dir);
+    o.out = path;
+    if (render_job_init(&j, &o, &mask, NULL))
+        goto done;
+    strip[0] = NULL;
+    strip[1] = &posed[0];
+    strip[2] = &posed[1];
+    rc = demo_strip(&j, strip, 3, scan, path);
+    render_job_free(&j);
+    if (rc == 0)
+        printf("  %s/ict_head.fsm, %s/ict_head.png (the scan, the mask neutral and friendly)\n",
+               dir, dir);
+done:
+    free(params);
+    free(scan);
+    return rc;
+}
+
 int cmd_demo(int argc, char **argv)
 {
     /* Heap grid and parameters, reachable until exit (the demo's paths all end the run). */
@@ -324,6 +401,8 @@ int cmd_demo(int argc, char **argv)
     printf("\nwrote %s/face.fsg (scan), %s/face.fsl (landmarks), %s/face.fsm (pinned mask)\n",
            dir, dir, dir);
     if (demo_render(dir, &mask, scan) != 0)
+        return TOOL_EXIT_FAIL;
+    if (demo_ict(dir) != 0)
         return TOOL_EXIT_FAIL;
     return TOOL_EXIT_OK;
 }
