@@ -74,9 +74,6 @@ fsp_result fspi_diag_fail(fsp_diag *diag, fsp_result r, int line, const char *fi
  * functions above set it to -1. Use: return fspi_diag_index(diag, i, fspi_diag_fail(...)). */
 fsp_result fspi_diag_index(fsp_diag *diag, int index, fsp_result r);
 
-/* src/clip/ still calls fspi_diag_fail by its old name until the clip module
- * renames its calls; the symbol is fspi_diag_fail either way. */
-#define fsp_diag_fail fspi_diag_fail
 
 /* Buffered writer over an fsp_sink_fn. Errors are sticky: check fspi_out_finish(). */
 typedef struct fspi_out {

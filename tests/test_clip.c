@@ -626,6 +626,8 @@ static void inward_planes_are_an_orientation_error(void **state)
         planes[4 * 3 + j] = -planes[4 * 3 + j];
     assert_result(build_arrays(cube_v, 8, cube_fs, cube_fv, 6, planes, &d), FSP_E_ORIENTATION,
                   &d);
+    assert_string_equal(d.field, "facet 3"); /* the plane negated */
+    assert_int_equal(d.index, 3);
     /* Every loop reversed (planes from the loops): all normals inward. */
     for (f = 0; f < 6; f++)
         for (j = 0; j < 4; j++)

@@ -106,12 +106,13 @@ static unsigned hash2(int a, int b, int mask)
     return (unsigned)(h & (uint32_t)mask);
 }
 
-/* Names the facet in diag->field ("facet 12"), so a tool can point at its line. */
+/* Names the facet in diag->field ("facet 12") and diag->index, so a tool can point at its
+ * line. */
 static fsp_result at_facet(int f, fsp_diag *diag, fsp_result r)
 {
     if (diag)
         snprintf(diag->field, sizeof diag->field, "facet %d", f);
-    return r;
+    return fspi_diag_index(diag, f, r);
 }
 
 /* The walk's direction map: each cell holds (a record leaving) a vertex whose direction
@@ -201,22 +202,22 @@ static fsp_result check_counts(const fsp_polyhedron *poly, const fsp_clip_desc *
     const int nv = poly->nvertices, nf = poly->nfacets;
     int f;
     if (desc && (desc->simd < FSP_CLIP_SIMD_AUTO || desc->simd > FSP_CLIP_SIMD_AVX512))
-        return fsp_diag_fail(diag, FSP_E_RANGE, 0, "simd", "simd path %d is not one of 0..3",
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "simd", "simd path %d is not one of 0..3",
                              (int)desc->simd);
     if (nv > FSP_CLIP_MAX_VERTICES || nf > FSP_CLIP_MAX_FACETS)
-        return fsp_diag_fail(diag, FSP_E_TOO_LARGE, 0, "polyhedron",
+        return fspi_diag_fail(diag, FSP_E_TOO_LARGE, 0, "polyhedron",
                              "%d vertices and %d facets exceed the limits", nv, nf);
     if (nv < 4 || nf < 4)
-        return fsp_diag_fail(diag, FSP_E_NOT_CLOSED, 0, "polyhedron",
+        return fspi_diag_fail(diag, FSP_E_NOT_CLOSED, 0, "polyhedron",
                              "%d vertices and %d facets cannot close a solid", nv, nf);
     if (poly->facet_start[0] != 0)
-        return fsp_diag_fail(diag, FSP_E_RANGE, 0, "facet 0", "facet_start[0] is %d, not 0",
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "facet 0", "facet_start[0] is %d, not 0",
                              poly->facet_start[0]);
     for (f = 0; f < nf; f++) {
         int k = poly->facet_start[f + 1] - poly->facet_start[f];
         if (k < 3 || poly->facet_start[f + 1] > FSP_CLIP_MAX_INDICES)
             return at_facet(f, diag,
-                            fsp_diag_fail(diag, k < 3 ? FSP_E_RANGE : FSP_E_TOO_LARGE, 0, "facet",
+                            fspi_diag_fail(diag, k < 3 ? FSP_E_RANGE : FSP_E_TOO_LARGE, 0, "facet",
                                  "facet %d has %d vertices", f, k));
     }
     return FSP_OK;
@@ -230,13 +231,13 @@ static fsp_result check_values(const fsp_polyhedron *poly, fsp_real *scale, fsp_
     int i;
     for (i = 0; i < ni; i++)
         if (poly->facet_vertices[i] < 0 || poly->facet_vertices[i] >= nv)
-            return fsp_diag_fail(diag, FSP_E_RANGE, 0, "facet",
+            return fspi_diag_fail(diag, FSP_E_RANGE, 0, "facet",
                                  "index %d is vertex %d, outside 0..%d", i,
                                  poly->facet_vertices[i], nv - 1);
     *scale = 0;
     for (i = 0; i < 3 * nv; i++) {
         if (!isfinite(poly->vertices[i]))
-            return fsp_diag_fail(diag, FSP_E_NOT_FINITE, 0, "vertex",
+            return fspi_diag_fail(diag, FSP_E_NOT_FINITE, 0, "vertex",
                                  "vertex %d has a coordinate that is not finite", i / 3);
         if (fabs(poly->vertices[i]) > *scale)
             *scale = fabs(poly->vertices[i]);
@@ -244,10 +245,10 @@ static fsp_result check_values(const fsp_polyhedron *poly, fsp_real *scale, fsp_
     if (poly->planes)
         for (i = 0; i < 4 * nf; i++)
             if (!isfinite(poly->planes[i]))
-                return fsp_diag_fail(diag, FSP_E_NOT_FINITE, 0, "plane",
+                return fspi_diag_fail(diag, FSP_E_NOT_FINITE, 0, "plane",
                                      "plane %d is not finite", i / 4);
     if (!(*scale > 0))
-        return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "polyhedron", "all vertices are 0");
+        return fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "polyhedron", "all vertices are 0");
     return FSP_OK;
 }
 
@@ -316,13 +317,13 @@ static fsp_result half_edges(fsp_clip_poly *P, int *hash, int hsize, fsp_diag *d
         unsigned h = hash2(a, b, hmask);
         if (a == b)
             return at_facet(P->cfacet[c], diag,
-                            fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "facet",
+                            fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "facet",
                                  "facet %d repeats vertex %d", P->cfacet[c], a));
         while (hash[h] >= 0) {
             int e = hash[h];
             if (P->fv[e] == a && P->fv[corner_next(P, e)] == b)
                 return at_facet(P->cfacet[c], diag,
-                                fsp_diag_fail(diag, FSP_E_ORIENTATION, 0, "facet",
+                                fspi_diag_fail(diag, FSP_E_ORIENTATION, 0, "facet",
                                      "facets %d and %d both run edge %d-%d the same way "
                                      "(inconsistent winding)",
                                      P->cfacet[e], P->cfacet[c], a, b));
@@ -346,7 +347,7 @@ static fsp_result half_edges(fsp_clip_poly *P, int *hash, int hsize, fsp_diag *d
         }
         if (P->twin[c] < 0)
             return at_facet(P->cfacet[c], diag,
-                            fsp_diag_fail(diag, FSP_E_NOT_CLOSED, 0, "facet",
+                            fspi_diag_fail(diag, FSP_E_NOT_CLOSED, 0, "facet",
                                  "edge %d-%d of facet %d has no opposite facet", a, b,
                                  P->cfacet[c]));
     }
@@ -374,7 +375,7 @@ static fsp_result vertex_box(fsp_clip_poly *P, fsp_real lo[3], fsp_real hi[3], f
             used++;
         }
     if (used - P->ni / 2 + P->nf != 2)
-        return fsp_diag_fail(diag, FSP_E_NOT_CLOSED, 0, "polyhedron",
+        return fspi_diag_fail(diag, FSP_E_NOT_CLOSED, 0, "polyhedron",
                              "V - E + F = %d - %d + %d is not 2: not one closed sphere", used,
                              P->ni / 2, P->nf);
     for (i = 0; i < 3; i++)
@@ -405,20 +406,20 @@ static fsp_result planes(fsp_clip_poly *P, const fsp_polyhedron *poly, int nsoa,
         len = sqrt(nw[0] * nw[0] + nw[1] * nw[1] + nw[2] * nw[2]);
         if (!(len > 1e-300) || len < 1e-14 * scale * scale)
             return at_facet(f, diag,
-                            fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "facet",
+                            fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "facet",
                                           "facet %d has zero area", f));
         if (poly->planes) {
             const fsp_real *q = poly->planes + 4 * f;
             fsp_real ql = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]);
             if (!(ql > 0))
-                return at_facet(f, diag, fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "plane",
+                return at_facet(f, diag, fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "plane",
                                      "plane %d has a zero normal", f));
             n[0] = q[0] / ql;
             n[1] = q[1] / ql;
             n[2] = q[2] / ql;
             d = q[3] / ql;
             if (n[0] * nw[0] + n[1] * nw[1] + n[2] * nw[2] <= 0)
-                return at_facet(f, diag, fsp_diag_fail(diag, FSP_E_ORIENTATION, 0, "plane",
+                return at_facet(f, diag, fspi_diag_fail(diag, FSP_E_ORIENTATION, 0, "plane",
                                      "plane %d points against the winding of its facet", f));
         } else {
             n[0] = nw[0] / len;
@@ -434,7 +435,7 @@ static fsp_result planes(fsp_clip_poly *P, const fsp_polyhedron *poly, int nsoa,
             int a = P->fv[c];
             fsp_real r = fabs(n[0] * P->vx[a] + n[1] * P->vy[a] + n[2] * P->vz[a] - d);
             if (!(r <= tol))
-                return at_facet(f, diag, fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "facet",
+                return at_facet(f, diag, fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "facet",
                                      "vertex %d lies %.3g off the plane of facet %d", a, r, f));
             if (r > *resid)
                 *resid = r;
@@ -442,10 +443,10 @@ static fsp_result planes(fsp_clip_poly *P, const fsp_polyhedron *poly, int nsoa,
         {
             fsp_real m = n[0] * cen[0] + n[1] * cen[1] + n[2] * cen[2] - d;
             if (m >= tol)
-                return at_facet(f, diag, fsp_diag_fail(diag, FSP_E_ORIENTATION, 0, "plane",
+                return at_facet(f, diag, fspi_diag_fail(diag, FSP_E_ORIENTATION, 0, "plane",
                                      "plane %d points inward (the centroid is outside it)", f));
             if (!(m < -tol))
-                return at_facet(f, diag, fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "plane",
+                return at_facet(f, diag, fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "plane",
                                      "the polyhedron is flat at plane %d", f));
         }
         if (fabs(d) > P->dmax)
@@ -469,7 +470,7 @@ static fsp_result convexity(const fsp_clip_poly *P, fsp_real tol, fsp_real *resi
             int a = P->fv[k];
             fsp_real r = q[0] * P->vx[a] + q[1] * P->vy[a] + q[2] * P->vz[a] - q[3];
             if (!(r <= tol))
-                return at_facet(fa, diag, fsp_diag_fail(diag, FSP_E_NOT_CONVEX, 0, "facet",
+                return at_facet(fa, diag, fspi_diag_fail(diag, FSP_E_NOT_CONVEX, 0, "facet",
                                      "vertex %d of facet %d lies %.3g outside facet %d", a, fb,
                                      r, fa));
             if (r > *resid)
@@ -642,7 +643,7 @@ fsp_result fsp_clip_build(fsp_clip_poly **out, const fsp_polyhedron *poly,
         return r;
     make_layout(&L, poly->nvertices, poly->nfacets, poly->facet_start[poly->nfacets]);
     if (work_size < L.total)
-        return fsp_diag_fail(diag, FSP_E_BUFFER, 0, "workspace", "%zu bytes given, %zu needed",
+        return fspi_diag_fail(diag, FSP_E_BUFFER, 0, "workspace", "%zu bytes given, %zu needed",
                              work_size, L.total);
     if ((r = check_values(poly, &scale, diag)) != FSP_OK)
         return r;
