@@ -75,4 +75,26 @@ expect_exit inconsistent_landmarks_are_reported 1 "bad.fsl" $FR fit "$T/face.fsg
 cp "$T/face.fsm" "$T/keep.fsm"
 $FR fit "$T/bad.fsg" -o "$T/keep.fsm" >/dev/null 2>&1
 cmp -s "$T/face.fsm" "$T/keep.fsm" && ok failed_fit_keeps_the_old_output || no failed_fit_keeps_the_old_output
+
+# fit MESH: imported first with import's options; its texture colours the scan, whose
+# colours go beside the mask.
+$FR fit data/fran/fran_cut.vtk --region 150:380,200:310 --param equidistant --texture data/fran/fran_cut.png \
+  -o "$T/mesh.fsm" --json >"$T/out" 2>"$T/err"; rc=$?
+[ $rc -eq 0 ] && ok fit_mesh_imports_and_fits || { no "fit_mesh_imports_and_fits (exit $rc)"; sed 's/^/  /' "$T/err"; }
+[ -s "$T/mesh_texture.png" ] && grep -q '^texture mesh_texture.png' "$T/mesh.fsm" && ok fit_mesh_writes_its_texture_beside_the_mask ||
+  no fit_mesh_writes_its_texture_beside_the_mask
+grep -q '"frame": {"origin": \[' "$T/out" && grep -q '"window": {"y_top": ' "$T/out" && ok fit_mesh_json_has_the_frame ||
+  no fit_mesh_json_has_the_frame
+rms=$(json_field "$T/out" rms_closest)
+awk -v r="$rms" 'BEGIN { exit !(r > 0 && r < 0.002) }' && ok fit_mesh_is_within_2mm || no "fit_mesh_is_within_2mm ($rms)"
+# Pinned with a landmarks file: the JSON says where the points are and where the mask put them.
+printf 'facespline-landmarks 1\nright_eye 60 70\nleft_eye 60 130\nright_mouth 140 80\nleft_mouth 140 120\n' >"$T/m.fsl"
+$FR fit data/fran/fran_cut.vtk --region 150:380,200:310 --landmarks "$T/m.fsl" -o "$T/mp.fsm" --json >"$T/out" 2>"$T/err"; rc=$?
+[ $rc -eq 0 ] && grep -q '"param": "pinned"' "$T/out" && grep -q '"landmarks": {"source": "file", "eye_distance": ' "$T/out" &&
+  grep -q '"left_mouth": {"row": 140, "col": 120, "xyz": \[' "$T/out" && grep -q '"mask_error": ' "$T/out" &&
+  ok fit_mesh_json_reports_the_points || { no "fit_mesh_json_reports_the_points (exit $rc)"; sed 's/^/  /' "$T/err"; }
+expect_exit fit_grid_refuses_import_options 2 "import a mesh" $FR fit "$T/face.fsg" -o "$T/x.fsm" --region whole
+expect_exit fit_mesh_region_and_axis_conflict 2 "give one of them" $FR fit data/fran/fran_cut.vtk --axis 0 0 --region whole -o "$T/x.fsm"
+expect_exit fit_mesh_bad_region_is_usage 2 "--region" $FR fit data/fran/fran_cut.vtk --region 3:2,0:1 -o "$T/x.fsm"
+expect_exit fit_mesh_finds_the_points 1 "not available in this build" $FR fit data/fran/fran_cut.vtk --region whole -o "$T/x.fsm"
 exit 0

@@ -132,6 +132,10 @@ typedef struct fit_points {
 
 static fit_points g_points;
 
+/* What the import of a mesh found (for --json). */
+static tool_import_info g_import;
+static int g_imported;
+
 static void print_errors_json(const fsp_fit_errors *e)
 {
     printf("\"rms\": %.9g, \"max\": %.9g, \"rms_closest\": %.9g, \"max_closest\": %.9g", e->rms,
@@ -148,6 +152,17 @@ static void print_report(const fit_opts *o, const fsp_fit_report *rep, double ms
             printf("\"path\": \"%s\", ", path);
         print_errors_json(&rep->errors);
         printf(", \"corrections\": %d", rep->corrections);
+        if (g_imported && !g_import.legacy) {
+            const fsp_head_frame *f = &g_import.frame;
+            printf(", \"frame\": {\"origin\": [%.9g, %.9g, %.9g], \"x\": [%.9g, %.9g, %.9g], "
+                   "\"y\": [%.9g, %.9g, %.9g], \"z\": [%.9g, %.9g, %.9g]}",
+                   f->origin[0], f->origin[1], f->origin[2], f->x[0], f->x[1], f->x[2], f->y[0],
+                   f->y[1], f->y[2], f->z[0], f->z[1], f->z[2]);
+            printf(", \"window\": {\"y_top\": %.9g, \"y_bottom\": %.9g, \"theta0\": %.9g, "
+                   "\"theta1\": %.9g}",
+                   g_import.window.y_top, g_import.window.y_bottom, g_import.window.theta0,
+                   g_import.window.theta1);
+        }
         if (g_points.have) {
             const fit_points *p = &g_points;
             fsp_real eye = 0;
@@ -468,7 +483,8 @@ int cmd_fit(int argc, char **argv)
         if (tool_check_files(outs, 2, ins, 3) != 0)
             return TOOL_EXIT_USAGE;
     }
-    g_scan = o.mesh ? tool_import(o.scan, &o.import, NULL) : tool_load_scan(o.scan);
+    g_scan = o.mesh ? tool_import(o.scan, &o.import, &g_import) : tool_load_scan(o.scan);
+    g_imported = o.mesh && g_scan;
     if (!g_scan || make_params(&o) != 0)
         return TOOL_EXIT_FAIL;
     wsize = fsp_fit_workspace_size(g_scan);
