@@ -11,6 +11,7 @@ EXTRA =
 CORE_SRC   = $(wildcard src/*.c) $(wildcard src/clip/*.c)
 RENDER_SRC = $(wildcard src/render/*.c)
 TOOLC_SRC  = $(wildcard tools/common/*.c)
+FEAT_SRC   = $(wildcard tools/features/*.c)
 TOOL_SRC   = $(wildcard tools/*.c)
 BENCH_SRC  = $(wildcard bench/*.c)
 KIT_SRC    = $(wildcard bench/kit/*.c)
@@ -26,7 +27,11 @@ obj = $(patsubst %.c,$(B)/obj/%.o,$(1))
 
 CORE_LIB   = $(B)/libfacespline.a
 RENDER_LIB = $(B)/libfacespline-render.a
+# Program support (files, messages, timing) every tool, benchmark and test may use; no
+# library beyond the core.
 TOOLC_LIB  = $(B)/libfsptool.a
+# facerender's features (export, import, images), which need the renderer's libraries.
+FEAT_LIB   = $(B)/libfacerender.a
 # clipkit: the polyhedra, line sets and oracle clipbench and tests/test_clip.c share.
 KIT_LIB    = $(B)/libclipkit.a
 FACERENDER = $(B)/facerender
@@ -37,8 +42,11 @@ FUZZERS    = $(patsubst tests/fuzz/%.c,$(B)/%,$(FUZZ_SRC))
 ALL_CFLAGS = $(CFLAGS) $(WERROR) $(EXTRA) $(CPPFLAGS) -MMD -MP
 # Tools, benchmarks and tests may use POSIX (clock_gettime, rename, isatty); the core may not.
 POSIX = -D_POSIX_C_SOURCE=200809L
-OUT_CFLAGS = $(POSIX) -Itools/common $(PNG_CFLAGS) $(OSMESA_CFLAGS) $(EXR_CFLAGS) $(ZLIB_CFLAGS)
-OUT_LIBS = $(RENDER_LIB) $(CORE_LIB) $(OSMESA_LIBS) $(EXR_LIBS) $(PNG_LIBS) $(ZLIB_LIBS) -lm -lpthread
+TOOL_CFLAGS = $(POSIX) -Itools/common -Itools/features
+OUT_CFLAGS = $(TOOL_CFLAGS) $(PNG_CFLAGS) $(OSMESA_CFLAGS) $(EXR_CFLAGS) $(ZLIB_CFLAGS)
+# The renderer and what it links; OUT_LIBS adds the core.
+RENDER_LIBS = $(RENDER_LIB) $(OSMESA_LIBS) $(EXR_LIBS) $(PNG_LIBS) $(ZLIB_LIBS)
+OUT_LIBS = $(RENDER_LIBS) $(CORE_LIB) -lm -lpthread
 
 all: $(CORE_LIB) $(RENDER_LIB) $(FACERENDER) $(BENCHES)
 
@@ -55,9 +63,15 @@ $(B)/obj/src/%.o: src/%.c $(B)/flags
 	@mkdir -p $(@D)
 	$(CC) $(ALL_CFLAGS) -c $< -o $@
 
+# Tests compile without the renderer's packages: no header of theirs needs them.
 $(B)/obj/tests/%.o: tests/%.c $(B)/flags
 	@mkdir -p $(@D)
-	$(CC) $(ALL_CFLAGS) $(OUT_CFLAGS) -Itests/util $(CMOCKA_CFLAGS) -c $< -o $@
+	$(CC) $(ALL_CFLAGS) $(TOOL_CFLAGS) -Itests/util $(CMOCKA_CFLAGS) -c $< -o $@
+
+# Program support needs no package beyond libc.
+$(B)/obj/tools/common/%.o: tools/common/%.c $(B)/flags
+	@mkdir -p $(@D)
+	$(CC) $(ALL_CFLAGS) $(TOOL_CFLAGS) -c $< -o $@
 
 $(B)/obj/%.o: %.c $(B)/flags
 	@mkdir -p $(@D)
@@ -72,21 +86,39 @@ $(RENDER_LIB): $(call obj,$(RENDER_SRC))
 $(TOOLC_LIB): $(call obj,$(TOOLC_SRC))
 	@rm -f $@
 	$(AR) rcs $@ $^
+$(FEAT_LIB): $(call obj,$(FEAT_SRC))
+	@rm -f $@
+	$(AR) rcs $@ $^
 $(KIT_LIB): $(call obj,$(KIT_SRC))
 	@rm -f $@
 	$(AR) rcs $@ $^
 
-$(FACERENDER): $(call obj,$(TOOL_SRC)) $(TOOLC_LIB) $(RENDER_LIB) $(CORE_LIB)
-	$(CC) $(EXTRA) $(LDFLAGS) -o $@ $(call obj,$(TOOL_SRC)) $(TOOLC_LIB) $(OUT_LIBS)
+$(FACERENDER): $(call obj,$(TOOL_SRC)) $(FEAT_LIB) $(TOOLC_LIB) $(RENDER_LIB) $(CORE_LIB)
+	$(CC) $(EXTRA) $(LDFLAGS) -o $@ $(call obj,$(TOOL_SRC)) $(FEAT_LIB) $(TOOLC_LIB) $(OUT_LIBS)
 
-# clipbench has Embree's rows when config.mk found it.
+# Each benchmark and test links what it uses: the core, program support (and, for tests,
+# tests/util and cmocka) by default; USES adds libraries. A test of the core alone, such
+# as test_bspline, builds without the renderer's -dev packages
+# (tests/check_test_deps.sh keeps it so).
+$(B)/renderbench: USES = $(RENDER_LIBS)
+$(B)/renderbench: $(RENDER_LIB)
+$(B)/clipbench: USES = $(KIT_LIB) $(QHULL_LIBS) $(EMBREE_LIBS)
+$(B)/clipbench: $(KIT_LIB)
 $(B)/obj/bench/clipbench.o: OUT_CFLAGS += $(EMBREE_CFLAGS)
-$(B)/clipbench: BENCH_LIBS = $(EMBREE_LIBS)
-$(BENCHES): $(B)/%: $(B)/obj/bench/%.o $(KIT_LIB) $(TOOLC_LIB) $(RENDER_LIB) $(CORE_LIB)
-	$(CC) $(EXTRA) $(LDFLAGS) -o $@ $< $(KIT_LIB) $(TOOLC_LIB) $(OUT_LIBS) $(QHULL_LIBS) $(BENCH_LIBS)
+$(BENCHES): $(B)/%: $(B)/obj/bench/%.o $(TOOLC_LIB) $(CORE_LIB)
+	$(CC) $(EXTRA) $(LDFLAGS) -o $@ $< $(USES) $(TOOLC_LIB) $(CORE_LIB) -lm -lpthread
 
-$(B)/test_%: $(B)/obj/tests/test_%.o $(call obj,$(TUTIL_SRC)) $(KIT_LIB) $(TOOLC_LIB) $(RENDER_LIB) $(CORE_LIB)
-	$(CC) $(EXTRA) $(LDFLAGS) -o $@ $< $(call obj,$(TUTIL_SRC)) $(KIT_LIB) $(TOOLC_LIB) $(OUT_LIBS) $(QHULL_LIBS) $(CMOCKA_LIBS)
+$(B)/obj/tests/test_render.o: TOOL_CFLAGS += $(PNG_CFLAGS) $(EXR_CFLAGS)
+$(B)/test_render: USES = $(RENDER_LIBS)
+$(B)/test_render: $(RENDER_LIB)
+$(B)/test_export: USES = $(FEAT_LIB)
+$(B)/test_export: $(FEAT_LIB)
+$(B)/test_scanner: USES = $(FEAT_LIB) $(RENDER_LIBS)
+$(B)/test_scanner: $(FEAT_LIB) $(RENDER_LIB)
+$(B)/test_clip $(B)/test_clip_counts: USES = $(KIT_LIB) $(QHULL_LIBS)
+$(B)/test_clip $(B)/test_clip_counts: $(KIT_LIB)
+$(B)/test_%: $(B)/obj/tests/test_%.o $(call obj,$(TUTIL_SRC)) $(TOOLC_LIB) $(CORE_LIB)
+	$(CC) $(EXTRA) $(LDFLAGS) -o $@ $< $(call obj,$(TUTIL_SRC)) $(USES) $(TOOLC_LIB) $(CORE_LIB) $(CMOCKA_LIBS) -lm
 
 # Fuzz targets: with gcc a deterministic mutation driver (run by `make check`);
 # `make fuzz` builds them with clang's libFuzzer instead.
@@ -97,7 +129,8 @@ tests: $(TESTS) $(FUZZERS) $(FACERENDER) $(BENCHES)
 
 # `make check`: -Werror build, every suite, the clip suites with the SIMD path capped at
 # AVX2 and at portable (FSP_CLIP_SIMD), the suites again under ASan + UBSan,
-# headers on their own, the core's symbols, the libraries' exports (public or fspi_), and
+# headers on their own, the core's symbols, the libraries' exports (public or fspi_), the
+# core's tests building without the renderer's packages, and
 # the man pages. The sanitizer build also
 # takes the plain-C fallback of the portable Cyrus-Beck path (-DFSP_NO_VECTOR_EXT), so
 # both versions of that path are tested.
@@ -109,6 +142,7 @@ check:
 	sh tests/check_headers.sh "$(CC) $(CPPFLAGS) $(WARN) -Werror" $(HEADERS)
 	sh tests/check_core_symbols.sh $(CORE_LIB)
 	sh tests/check_exports.sh "$(CC) $(CPPFLAGS)" $(CORE_LIB) $(RENDER_LIB)
+	sh tests/check_test_deps.sh "$(MAKE)"
 	sh tests/check_man.sh man/*.[0-9]
 	sh tests/check_install.sh "$(MAKE) WERROR=-Werror"
 	$(MAKE) B=$(B)/san WERROR=-Werror EXTRA="$(SANFLAGS) -DFSP_NO_VECTOR_EXT" OPT="-O1 -g" tests

@@ -74,25 +74,6 @@ static int file_sink(void *user, const char *data, size_t len)
     return fwrite(data, 1, len, (FILE *)user) == len ? 0 : -1;
 }
 
-typedef struct mem { char *d; size_t n, cap; } mem;
-static int mem_sink(void *user, const char *data, size_t len)
-{
-    mem *m = user;
-    if (m->n + len > m->cap) {
-        size_t cap = m->cap ? m->cap * 2 : 1 << 20;
-        char *nd;
-        while (cap < m->n + len)
-            cap *= 2;
-        nd = realloc(m->d, cap);
-        if (!nd)
-            return -1;
-        m->d = nd;
-        m->cap = cap;
-    }
-    memcpy(m->d + m->n, data, len);
-    m->n += len;
-    return 0;
-}
 
 static const char *bare_vs =
     "#version 330 core\n"
@@ -133,7 +114,7 @@ static int bare_loop(const fsp_mask *mask, int w, int h, int samples, int frames
     fsp_camera cam;
     float mvp[16];
     double t0 = tool_now(), a, b;
-    mem m = { NULL, 0, 0 };
+    tool_membuf m = { NULL, 0, 0 };
     fsp_png_desc pd;
     memset(st, 0, sizeof *st);
     if (!pos || !nrm || !idx || !px)
@@ -225,13 +206,13 @@ static int bare_loop(const fsp_mask *mask, int w, int h, int samples, int frames
         img.kind = FSP_PIXEL_U8;
         img.rgba = px;
         img.z = NULL;
-        m.n = 0;
-        fsp_png_encode(&img, &pd, mem_sink, &m, NULL);
+        m.len = 0;
+        fsp_png_encode(&img, &pd, tool_membuf_sink, &m, NULL);
         b = tool_now();
         st->encode += b - a;
         snprintf(path, sizeof path, "%s/bare_%04d.png", dir, f);
         out = fopen(path, "wb");
-        if (!out || file_sink(out, m.d, m.n) != 0 || fclose(out) != 0)
+        if (!out || file_sink(out, m.data, m.len) != 0 || fclose(out) != 0)
             return -1;
         st->write += tool_now() - b;
     }
@@ -242,7 +223,7 @@ static int bare_loop(const fsp_mask *mask, int w, int h, int samples, int frames
     free(nrm);
     free(idx);
     free(px);
-    free(m.d);
+    tool_membuf_free(&m);
     return 0;
 }
 

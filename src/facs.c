@@ -158,7 +158,7 @@ static fsp_result parse_cp(fspi_text *t, au_state *st, fsp_au_table *out, fsp_di
     if (st->seen[row][col])
         return fspi_diag_index(diag, row * FSP_MASK_COLS + col,
                                fspi_text_fail(t, diag, FSP_E_DUPLICATE, "cp",
-                                              "cp: control point %d %d is given twice in AU %s",
+                                              "cp: control point (%d, %d) is given twice in AU %s",
                                               row, col, st->ids[st->nau - 1]));
     if (st->ncp >= FSP_AU_CP_MAX)
         return fspi_text_fail(t, diag, FSP_E_TOO_LARGE, "cp",

@@ -119,7 +119,7 @@ fsp_real fsp_synth_col_theta(int cols, fsp_real h)
     return -THETA_MAX + 2.0 * THETA_MAX * h / (fsp_real)(cols - 1);
 }
 
-static uint64_t splitmix(uint64_t *s)
+uint64_t fsp_synth_splitmix64(uint64_t *s)
 {
     uint64_t z = (*s += 0x9E3779B97F4A7C15ull);
     z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
@@ -129,7 +129,7 @@ static uint64_t splitmix(uint64_t *s)
 
 static fsp_real uniform01(uint64_t *s)
 {
-    return (fsp_real)(splitmix(s) >> 11) * 0x1.0p-53;
+    return (fsp_real)(fsp_synth_splitmix64(s) >> 11) * 0x1.0p-53;
 }
 
 fsp_result fsp_synth_face(fsp_scan *scan, fsp_landmarks *lm, const fsp_synth_desc *desc)

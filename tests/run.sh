@@ -2,6 +2,11 @@
 # tests/run.sh BUILD — runs every cmocka suite, fuzz driver and CLI script built in BUILD
 # and prints one closing line "check: N passed, N failed, N skipped".
 B=${1:-build}
+# LeakSanitizer (the sanitizer pass) ignores leaks allocated inside libOSMesa, and only
+# those: Mesa keeps a small framebuffer record per context after OSMesaDestroyContext.
+# tests/lsan.supp is the one place this is said.
+LSAN_OPTIONS="suppressions=$(pwd)/tests/lsan.supp:print_suppressions=0${LSAN_OPTIONS:+:$LSAN_OPTIONS}"
+export LSAN_OPTIONS
 pass=0 fail=0 skip=0 failed_names=""
 log=$(mktemp)
 trap 'rm -f "$log"' EXIT

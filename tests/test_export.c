@@ -1,4 +1,4 @@
-/* tests/test_export.c — the OBJ / PLY / GLB writers of tools/common/export.c, re-read by
+/* tests/test_export.c — the OBJ / PLY / GLB writers of tools/features/export.c, re-read by
  * small independent readers here and compared with fsp_mask_tessellate called directly. */
 #include <math.h>
 #include <stdio.h>

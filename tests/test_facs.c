@@ -449,11 +449,11 @@ static void table_round_trips_through_write_and_read(void **state)
 {
     static fsp_au_table back;
     const fsp_au_table *t = default_table();
-    test_buf buf = { 0 };
+    tool_membuf buf = { 0 };
     fsp_diag d;
     int a, j;
     (void)state;
-    assert_ok(fsp_au_table_write(t, test_buf_sink, &buf), NULL);
+    assert_ok(fsp_au_table_write(t, tool_membuf_sink, &buf), NULL);
     test_poison(&back, sizeof back);
     assert_ok(fsp_au_table_read(&back, buf.data, buf.len, &d), &d);
     assert_int_equal(back.nau, t->nau);
@@ -476,7 +476,7 @@ static void table_round_trips_through_write_and_read(void **state)
             assert_near(back.expr[a].use[j].weight, t->expr[a].use[j].weight, 0);
         }
     }
-    test_buf_free(&buf);
+    tool_membuf_free(&buf);
 }
 
 static void crlf_and_comments_read_like_lf(void **state)

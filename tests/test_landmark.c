@@ -208,20 +208,20 @@ static void landmarks_write_then_read_gives_bit_identical_values(void **state)
     (void)state;
     for (trial = 0; trial < 200; trial++) {
         fsp_landmarks a, b;
-        test_buf out = { 0 };
+        tool_membuf out = { 0 };
         fsp_diag d;
         char *buf;
         for (f = 0; f < FSP_FEATURE_COUNT; f++) {
             a.row[f] = test_rng_uniform(&rng, 0, 512) * (trial % 2 ? 1.0 : 1e-7);
             a.col[f] = trial % 5 ? test_rng_uniform(&rng, -1e9, 1e9) : (double)f;
         }
-        assert_ok(fsp_landmarks_write(&a, test_buf_sink, &out), NULL);
+        assert_ok(fsp_landmarks_write(&a, tool_membuf_sink, &out), NULL);
         buf = test_exact_copy(out.data, out.len);
         test_poison(&b, sizeof b);
         assert_ok(fsp_landmarks_read(&b, buf, out.len, &d), &d);
         assert_memory_equal(&a, &b, sizeof a);
         free(buf);
-        test_buf_free(&out);
+        tool_membuf_free(&out);
     }
 }
 

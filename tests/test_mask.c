@@ -452,11 +452,11 @@ static void mask_read_rejects_every_truncation_at_a_line_end_before_a_complete_f
 static void mask_write_gives_the_documented_header(void **state)
 {
     static fsp_mask m;
-    test_buf out = { 0 };
+    tool_membuf out = { 0 };
     (void)state;
     fsp_mask_init(&m);
     m.cp[0][0][0] = 0.5;
-    assert_ok(fsp_mask_write(&m, test_buf_sink, &out), NULL);
+    assert_ok(fsp_mask_write(&m, tool_membuf_sink, &out), NULL);
     /* the header lines of DESIGN.md's example */
     assert_memory_equal(out.data, "facespline-mask 1\norder 4 4\nsize 13 16", 37);
     assert_non_null(strstr(out.data, "\nknots-u 0 0 0 0 1 2 3 4 5 6 7 8 9 10 10 10 10\n"));
@@ -465,7 +465,7 @@ static void mask_write_gives_the_documented_header(void **state)
     assert_non_null(strstr(out.data, "\ncp 12 15 0 0 0 0 0\n"));
     assert_null(strstr(out.data, "trim"));
     assert_null(strstr(out.data, "texture"));
-    test_buf_free(&out);
+    tool_membuf_free(&out);
 }
 
 static double wide_random(test_rng *rng)
@@ -486,7 +486,7 @@ static void mask_write_then_read_gives_bit_identical_random_masks(void **state)
     int trial, r, c, i, k;
     (void)state;
     for (trial = 0; trial < 10; trial++) {
-        test_buf out = { 0 };
+        tool_membuf out = { 0 };
         fsp_diag d;
         char *buf;
         fsp_mask_init(&a);
@@ -506,7 +506,7 @@ static void mask_write_then_read_gives_bit_identical_random_masks(void **state)
         }
         if (trial % 2)
             snprintf(a.texture, sizeof a.texture, "textures/face-%d.png", trial);
-        assert_ok(fsp_mask_write(&a, test_buf_sink, &out), NULL);
+        assert_ok(fsp_mask_write(&a, tool_membuf_sink, &out), NULL);
         buf = test_exact_copy(out.data, out.len);
         test_poison(&b, sizeof b);
         assert_ok(fsp_mask_read(&b, buf, out.len, &d), &d);
@@ -519,7 +519,7 @@ static void mask_write_then_read_gives_bit_identical_random_masks(void **state)
         }
         assert_string_equal(b.texture, a.texture);
         free(buf);
-        test_buf_free(&out);
+        tool_membuf_free(&out);
     }
 }
 

@@ -160,7 +160,7 @@ static fsp_landmarks tilted(void)
 static void pinned_maps_each_landmark_to_its_greville_values(void **state)
 {
     /* Landmarks on grid nodes: their samples get exactly (u, w) = (r - 1, c - 1) of the
-     * control points (6,5) (9,5) (6,8) (9,8) — (col, row). */
+     * control points (row, col) (5, 6) (5, 9) (8, 6) (8, 9). */
     fsp_landmarks lm = tilted();
     const double want[4][2] = { { 4, 5 }, { 4, 8 }, { 7, 5 }, { 7, 8 } };
     fsp_diag d;

@@ -110,27 +110,12 @@ static void pixel_of(const fsp_scene *sc, int w, int h, const fsp_real p[3], int
     *y = (int)floor((ndc[1] + 1) * 0.5 * h);
 }
 
-typedef struct buf { unsigned char *d; size_t n, cap; } buf;
-static int sink(void *user, const char *data, size_t len)
-{
-    buf *b = user;
-    if (b->n + len > b->cap) {
-        b->cap = (b->n + len) * 2;
-        b->d = realloc(b->d, b->cap);
-        if (!b->d)
-            return -1;
-    }
-    memcpy(b->d + b->n, data, len);
-    b->n += len;
-    return 0;
-}
-
 static void png_read_back_has_the_size_and_the_background(void **state)
 {
     fsp_renderer *r = make(96, 80, FSP_PIXEL_U8, 0);
     fsp_scene sc;
     fsp_image img;
-    buf b = { NULL, 0, 0 };
+    tool_membuf b = { NULL, 0, 0 };
     png_image pi;
     unsigned char *px, *rgba;
     (void)state;
@@ -141,11 +126,11 @@ static void png_read_back_has_the_size_and_the_background(void **state)
     img.kind = FSP_PIXEL_U8;
     img.rgba = rgba;
     img.z = NULL;
-    assert_ok(fsp_png_encode(&img, NULL, sink, &b, NULL), NULL);
+    assert_ok(fsp_png_encode(&img, NULL, tool_membuf_sink, &b, NULL), NULL);
     /* Read back with libpng itself, not our decoder. */
     memset(&pi, 0, sizeof pi);
     pi.version = PNG_IMAGE_VERSION;
-    assert_true(png_image_begin_read_from_memory(&pi, b.d, b.n));
+    assert_true(png_image_begin_read_from_memory(&pi, b.data, b.len));
     assert_int_equal(pi.width, 96);
     assert_int_equal(pi.height, 80);
     pi.format = PNG_FORMAT_RGBA;
@@ -161,7 +146,7 @@ static void png_read_back_has_the_size_and_the_background(void **state)
     assert_memory_equal(px, rgba, 96 * 80 * 4);
     free(px);
     free(rgba);
-    free(b.d);
+    tool_membuf_free(&b);
     fsp_renderer_destroy(r);
 }
 
@@ -346,7 +331,7 @@ static void exr_read_back_has_rgbaz_with_finite_z_on_the_face(void **state)
     fsp_scene sc;
     fsp_image img;
     fsp_diag diag;
-    buf b = { NULL, 0, 0 };
+    tool_membuf b = { NULL, 0, 0 };
     char path[] = "/tmp/test_render_XXXXXX";
     int fd, c, y, lines = 0, nch = 0;
     exr_context_t ctx;
@@ -363,11 +348,11 @@ static void exr_read_back_has_rgbaz_with_finite_z_on_the_face(void **state)
     img.z = malloc(64 * 64 * sizeof(float));
     assert_ok(fsp_renderer_draw(r, &sc, NULL, &diag), &diag);
     assert_ok(fsp_renderer_read(r, &img, NULL), NULL);
-    assert_ok(fsp_exr_encode(&img, sink, &b, &diag), &diag);
+    assert_ok(fsp_exr_encode(&img, tool_membuf_sink, &b, &diag), &diag);
     fd = mkstemp(path);
     assert_true(fd >= 0);
     f = fdopen(fd, "wb");
-    assert_int_equal(fwrite(b.d, 1, b.n, f), b.n);
+    assert_int_equal(fwrite(b.data, 1, b.len, f), b.len);
     fclose(f);
 
     assert_int_equal(exr_start_read(&ctx, path, NULL), EXR_ERR_SUCCESS);
@@ -422,7 +407,7 @@ static void exr_read_back_has_rgbaz_with_finite_z_on_the_face(void **state)
     free(rgbaz);
     free(img.rgba);
     free(img.z);
-    free(b.d);
+    tool_membuf_free(&b);
     fsp_renderer_destroy(r);
 }
 
@@ -432,7 +417,7 @@ static void png_16_bit_keeps_the_background_exact(void **state)
     fsp_scene sc;
     fsp_image img;
     fsp_diag diag;
-    buf b = { NULL, 0, 0 };
+    tool_membuf b = { NULL, 0, 0 };
     uint16_t *p;
     (void)state;
     scene_of(&sc, &face);
@@ -448,23 +433,23 @@ static void png_16_bit_keeps_the_background_exact(void **state)
     assert_int_equal(p[1], 102 * 257);
     assert_int_equal(p[2], 153 * 257);
     assert_int_equal(p[3], 65535);
-    assert_ok(fsp_png_encode(&img, NULL, sink, &b, NULL), NULL);
+    assert_ok(fsp_png_encode(&img, NULL, tool_membuf_sink, &b, NULL), NULL);
     /* IHDR: width, height, bit depth 16, colour type 6 (RGBA); then the first stored
      * sample, big-endian, is the red of the top-left pixel (checked through libpng). */
-    assert_true(b.n > 33);
-    assert_int_equal(b.d[16 + 8], 16);
-    assert_int_equal(b.d[16 + 9], 6);
+    assert_true(b.len > 33);
+    assert_int_equal(b.data[16 + 8], 16);
+    assert_int_equal(b.data[16 + 9], 6);
     {
         png_image pi;
         uint16_t *px;
         memset(&pi, 0, sizeof pi);
         pi.version = PNG_IMAGE_VERSION;
-        assert_true(png_image_begin_read_from_memory(&pi, b.d, b.n));
+        assert_true(png_image_begin_read_from_memory(&pi, b.data, b.len));
         assert_int_equal(pi.width, 64);
         png_image_free(&pi);
         (void)px;
     }
-    free(b.d);
+    tool_membuf_free(&b);
     free(img.rgba);
     fsp_renderer_destroy(r);
 }
@@ -600,20 +585,6 @@ static void camera_moves_with_a_rotated_and_translated_mask(void **state)
         assert_near(b.y[k], k == 1 ? a.y[1] : (k == 0 ? c * a.y[0] + s * a.y[2] : -s * a.y[0] + c * a.y[2]), 1e-9);
 }
 
-/* Mesa's OSMesa keeps a small framebuffer record per context after OSMesaDestroyContext;
- * LeakSanitizer (make check's second pass) is told to ignore leaks allocated inside
- * libOSMesa only, so leaks of ours are still reported. */
-const char *__lsan_default_suppressions(void);
-const char *__lsan_default_suppressions(void)
-{
-    return "leak:libOSMesa.so\n";
-}
-const char *__lsan_default_options(void);
-const char *__lsan_default_options(void)
-{
-    return "print_suppressions=0";
-}
-
 /* One sample is exactly one (multisampling off); more are capped by the driver, never raised. */
 static void renderer_reports_the_samples_it_uses(void **state)
 {
@@ -674,14 +645,14 @@ static void png_writer_reports_bad_images_and_failed_sinks(void **state)
     float fpx[2 * 2 * 4];
     fsp_image img;
     fsp_diag diag;
-    buf b = { NULL, 0, 0 };
+    tool_membuf b = { NULL, 0, 0 };
     (void)state;
     memset(px, 7, sizeof px);
     memset(&img, 0, sizeof img);
     img.width = img.height = 2;
     img.kind = FSP_PIXEL_F32;
     img.rgba = fpx;
-    assert_result(fsp_png_encode(&img, NULL, sink, &b, &diag), FSP_E_UNSUPPORTED, &diag);
+    assert_result(fsp_png_encode(&img, NULL, tool_membuf_sink, &b, &diag), FSP_E_UNSUPPORTED, &diag);
     assert_string_equal(diag.field, "png");
     img.kind = FSP_PIXEL_U8;
     img.rgba = px;
@@ -690,10 +661,10 @@ static void png_writer_reports_bad_images_and_failed_sinks(void **state)
     /* a zero width is refused by libpng itself, through the error callback */
     img.width = 0;
     memset(&diag, 0, sizeof diag);
-    assert_result(fsp_png_encode(&img, NULL, sink, &b, &diag), FSP_E_UNSUPPORTED, &diag);
+    assert_result(fsp_png_encode(&img, NULL, tool_membuf_sink, &b, &diag), FSP_E_UNSUPPORTED, &diag);
     assert_string_equal(diag.field, "libpng");
     assert_true(diag.message[0] != '\0');
-    free(b.d);
+    tool_membuf_free(&b);
 }
 
 static void png_reader_refuses_huge_and_truncated_files(void **state)
@@ -701,7 +672,7 @@ static void png_reader_refuses_huge_and_truncated_files(void **state)
     unsigned char px[4 * 4 * 4], *rgba = NULL, *huge;
     fsp_image img;
     fsp_diag diag;
-    buf b = { NULL, 0, 0 };
+    tool_membuf b = { NULL, 0, 0 };
     int w = -1, h = -1;
     (void)state;
     memset(px, 200, sizeof px);
@@ -709,29 +680,29 @@ static void png_reader_refuses_huge_and_truncated_files(void **state)
     img.width = img.height = 4;
     img.kind = FSP_PIXEL_U8;
     img.rgba = px;
-    assert_ok(fsp_png_encode(&img, NULL, sink, &b, &diag), &diag);
-    assert_ok(fsp_png_decode(&rgba, &w, &h, b.d, b.n, &diag), &diag);
+    assert_ok(fsp_png_encode(&img, NULL, tool_membuf_sink, &b, &diag), &diag);
+    assert_ok(fsp_png_decode(&rgba, &w, &h, b.data, b.len, &diag), &diag);
     assert_int_equal(w, 4);
     free(rgba);
     rgba = NULL;
     /* IHDR (at byte 8: length, "IHDR", width, height, ..., CRC) saying 16385 wide */
-    huge = malloc(b.n);
+    huge = malloc(b.len);
     assert_non_null(huge);
-    memcpy(huge, b.d, b.n);
+    memcpy(huge, b.data, b.len);
     assert_memory_equal(huge + 12, "IHDR", 4);
     put_be32(huge + 16, FSP_RENDER_MAX_SIZE + 1);
     put_be32(huge + 29, png_crc(huge + 12, 17));
-    assert_result(fsp_png_decode(&rgba, &w, &h, huge, b.n, &diag), FSP_E_TOO_LARGE, &diag);
+    assert_result(fsp_png_decode(&rgba, &w, &h, huge, b.len, &diag), FSP_E_TOO_LARGE, &diag);
     assert_non_null(strstr(diag.message, "16385x4"));
     assert_null(rgba);
     /* a valid header and no image data after it, or the image data cut short: the header
      * reads, the pixels do not */
-    assert_result(fsp_png_decode(&rgba, &w, &h, b.d, 8 + 25, &diag), FSP_E_SYNTAX, &diag);
+    assert_result(fsp_png_decode(&rgba, &w, &h, b.data, 8 + 25, &diag), FSP_E_SYNTAX, &diag);
     assert_null(rgba);
-    assert_result(fsp_png_decode(&rgba, &w, &h, b.d, b.n - 16, &diag), FSP_E_SYNTAX, &diag);
+    assert_result(fsp_png_decode(&rgba, &w, &h, b.data, b.len - 16, &diag), FSP_E_SYNTAX, &diag);
     assert_null(rgba);
     free(huge);
-    free(b.d);
+    tool_membuf_free(&b);
 }
 
 static void exr_writer_refuses_integer_pixels_and_writes_without_depth(void **state)
@@ -740,7 +711,7 @@ static void exr_writer_refuses_integer_pixels_and_writes_without_depth(void **st
     unsigned char u8[4];
     fsp_image img;
     fsp_diag diag;
-    buf b = { NULL, 0, 0 };
+    tool_membuf b = { NULL, 0, 0 };
     size_t i;
     (void)state;
     for (i = 0; i < sizeof px / sizeof px[0]; i++)
@@ -750,7 +721,7 @@ static void exr_writer_refuses_integer_pixels_and_writes_without_depth(void **st
     img.height = 1;
     img.kind = FSP_PIXEL_U8;
     img.rgba = u8;
-    assert_result(fsp_exr_encode(&img, sink, &b, &diag), FSP_E_UNSUPPORTED, &diag);
+    assert_result(fsp_exr_encode(&img, tool_membuf_sink, &b, &diag), FSP_E_UNSUPPORTED, &diag);
     assert_string_equal(diag.field, "exr");
     /* no depth: Z is +infinity everywhere, and the file is still an OpenEXR file */
     img.width = 3;
@@ -758,20 +729,20 @@ static void exr_writer_refuses_integer_pixels_and_writes_without_depth(void **st
     img.kind = FSP_PIXEL_F32;
     img.rgba = px;
     img.z = NULL;
-    assert_ok(fsp_exr_encode(&img, sink, &b, &diag), &diag);
-    assert_true(b.n > 4);
-    assert_int_equal(b.d[0], 0x76);
-    assert_int_equal(b.d[1], 0x2f);
-    assert_int_equal(b.d[2], 0x31);
-    assert_int_equal(b.d[3], 0x01);
+    assert_ok(fsp_exr_encode(&img, tool_membuf_sink, &b, &diag), &diag);
+    assert_true(b.len > 4);
+    assert_int_equal(b.data[0], 0x76);
+    assert_int_equal(b.data[1], 0x2f);
+    assert_int_equal(b.data[2], 0x31);
+    assert_int_equal(b.data[3], 0x01);
     /* a failing sink */
     assert_result(fsp_exr_encode(&img, failing_sink, NULL, &diag), FSP_E_IO, &diag);
     /* no pixels at all: OpenEXR refuses the size, reported through its message */
     img.width = 0;
     memset(&diag, 0, sizeof diag);
-    assert_result(fsp_exr_encode(&img, sink, &b, &diag), FSP_E_UNSUPPORTED, &diag);
+    assert_result(fsp_exr_encode(&img, tool_membuf_sink, &b, &diag), FSP_E_UNSUPPORTED, &diag);
     assert_string_equal(diag.field, "OpenEXR");
-    free(b.d);
+    tool_membuf_free(&b);
 }
 
 int main(void)

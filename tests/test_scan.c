@@ -576,24 +576,24 @@ static void scan_write_then_read_gives_bit_identical_random_grids(void **state)
     int trial;
     (void)state;
     for (trial = 0; trial < 12; trial++) {
-        test_buf out = { 0 };
+        tool_membuf out = { 0 };
         fsp_diag d;
         char *buf;
         int rows = 1 + (int)(test_rng_next(&rng) % 20), cols = 1 + (int)(test_rng_next(&rng) % 20);
         fill_random_scan(&scan_a, &rng, rows, cols, trial % 3 != 0);
-        assert_ok(fsp_scan_write(&scan_a, test_buf_sink, &out), NULL);
+        assert_ok(fsp_scan_write(&scan_a, tool_membuf_sink, &out), NULL);
         buf = test_exact_copy(out.data, out.len);
         poison_scan(&scan_b);
         assert_ok(fsp_scan_read(&scan_b, buf, out.len, &d), &d);
         expect_same_scan(&scan_a, &scan_b);
         free(buf);
-        test_buf_free(&out);
+        tool_membuf_free(&out);
     }
 }
 
 static void scan_write_gives_the_documented_text(void **state)
 {
-    test_buf out = { 0 };
+    tool_membuf out = { 0 };
     (void)state;
     assert_ok(fsp_scan_reset(&scan_a, 1, 2), NULL);
     scan_a.has_color = 1;
@@ -604,10 +604,10 @@ static void scan_write_gives_the_documented_text(void **state)
     scan_a.rgb[0][0] = 0.5f;
     scan_a.rgb[0][1] = 0.0f;
     scan_a.rgb[0][2] = 1.0f;
-    assert_ok(fsp_scan_write(&scan_a, test_buf_sink, &out), NULL);
+    assert_ok(fsp_scan_write(&scan_a, tool_membuf_sink, &out), NULL);
     assert_string_equal(out.data, "facespline-grid 1\nsize 1 2\n"
                                   "0.1 -2 0.33333333333333331 0.5 0 1\nnan\n");
-    test_buf_free(&out);
+    tool_membuf_free(&out);
 }
 
 static int failing_sink(void *user, const char *data, size_t len)

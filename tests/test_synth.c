@@ -100,6 +100,19 @@ static void synth_face_needs_a_scan_that_holds_the_grid(void **state)
     assert_int_equal(fsp_scan_count_valid(&s), 64 * 64);
 }
 
+/* The generator is splitmix64: from state 0 its reference implementation (Vigna's
+ * splitmix64.c) gives these first four outputs. */
+static void splitmix64_gives_the_reference_sequence(void **state)
+{
+    static const uint64_t want[4] = { 0xe220a8397b1dcdafull, 0x6e789e6aa1b965f4ull,
+                                      0x06c45d188009454full, 0xf88bb8a8724c81ecull };
+    uint64_t s = 0;
+    int i;
+    (void)state;
+    for (i = 0; i < 4; i++)
+        assert_true(fsp_synth_splitmix64(&s) == want[i]);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -108,6 +121,7 @@ int main(void)
         cmocka_unit_test(noise_and_missing_samples_are_reproducible_from_the_seed),
         cmocka_unit_test(bad_synth_parameters_are_range_errors),
         cmocka_unit_test(synth_face_needs_a_scan_that_holds_the_grid),
+        cmocka_unit_test(splitmix64_gives_the_reference_sequence),
     };
     test_scan_alloc(&a, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
     test_scan_alloc(&b, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);

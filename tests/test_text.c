@@ -368,7 +368,7 @@ static void format_real_round_trips_random_doubles_bit_for_bit(void **state)
     }
 }
 
-typedef struct failing_sink { test_buf b; size_t limit; int calls; } failing_sink;
+typedef struct failing_sink { tool_membuf b; size_t limit; int calls; } failing_sink;
 
 static int fail_after(void *user, const char *data, size_t len)
 {
@@ -376,18 +376,18 @@ static int fail_after(void *user, const char *data, size_t len)
     f->calls++;
     if (f->b.len + len > f->limit)
         return 1;
-    return test_buf_sink(&f->b, data, len);
+    return tool_membuf_sink(&f->b, data, len);
 }
 
 static void out_writer_keeps_the_order_over_many_flushes(void **state)
 {
     fspi_out o;
-    test_buf b = { 0 };
+    tool_membuf b = { 0 };
     char want[64];
     const char *p;
     int i;
     (void)state;
-    fspi_out_init(&o, test_buf_sink, &b);
+    fspi_out_init(&o, tool_membuf_sink, &b);
     for (i = 0; i < 3000; i++) {
         fspi_out_printf(&o, "line %d", i);
         fspi_out_real(&o, i * 0.5);
@@ -404,7 +404,7 @@ static void out_writer_keeps_the_order_over_many_flushes(void **state)
         p += strlen(want);
     }
     assert_true(p == b.data + b.len);
-    test_buf_free(&b);
+    tool_membuf_free(&b);
 }
 
 static void out_writer_reports_a_failing_sink_as_io_and_stops_calling_it(void **state)
@@ -421,7 +421,7 @@ static void out_writer_reports_a_failing_sink_as_io_and_stops_calling_it(void **
         fspi_out_printf(&o, "more text %d\n", i);
     assert_int_equal(fspi_out_finish(&o), FSP_E_IO);
     assert_int_equal(f.calls, calls); /* sticky: no calls after the failure */
-    test_buf_free(&f.b);
+    tool_membuf_free(&f.b);
 }
 
 /* The index of a failure: -1 from the fail functions, the caller's number after

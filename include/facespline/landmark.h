@@ -2,7 +2,7 @@
  *
  * The paper's characteristic points are the centres of the eyes and the mouth corners.
  * On a range grid they are given as fractional grid coordinates (row, col); on the mask
- * they are the control points (col 6, row 5), (9, 5), (6, 8), (9, 8). */
+ * they are the control points (row, col) (5, 6), (5, 9), (8, 6), (8, 9). */
 #ifndef FACESPLINE_LANDMARK_H
 #define FACESPLINE_LANDMARK_H
 
@@ -12,10 +12,10 @@
 #include "facespline/diag.h"
 
 typedef enum fsp_feature {
-    FSP_RIGHT_EYE,   /* the subject's right eye centre: control point (6, 5) */
-    FSP_LEFT_EYE,    /* (9, 5) */
-    FSP_RIGHT_MOUTH, /* the subject's right mouth corner: (6, 8) */
-    FSP_LEFT_MOUTH,  /* (9, 8) */
+    FSP_RIGHT_EYE,   /* the subject's right eye centre: control point (row, col) (5, 6) */
+    FSP_LEFT_EYE,    /* (5, 9) */
+    FSP_RIGHT_MOUTH, /* the subject's right mouth corner: (8, 6) */
+    FSP_LEFT_MOUTH,  /* (8, 9) */
     FSP_FEATURE_COUNT
 } fsp_feature;
 

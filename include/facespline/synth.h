@@ -25,6 +25,11 @@ typedef struct fsp_synth_desc {
  * holds fewer than rows x cols samples (then the scan is untouched). */
 fsp_result fsp_synth_face(fsp_scan *scan, fsp_landmarks *lm, const fsp_synth_desc *desc);
 
+/* splitmix64 (Steele, Lea and Flood 2014), the generator behind desc->seed: advances
+ * *state and returns the next 64 random bits. Public so that the tests, the fuzz driver
+ * and the benchmarks draw from this one generator instead of copies of it. */
+uint64_t fsp_synth_splitmix64(uint64_t *state);
+
 /* The analytic surface point at height y (metres) and cylinder angle theta (radians,
  * negative on the subject's right); what the virtual scanner samples, without noise. */
 void fsp_synth_point(fsp_real y, fsp_real theta, fsp_real xyz[3]);

@@ -12,6 +12,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "facespline/synth.h"
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
 #define MAX_SEEDS 64
@@ -21,10 +23,7 @@ static uint64_t rng_state = 0x5EEDF00Dull;
 
 static uint64_t next(void)
 {
-    uint64_t z = (rng_state += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
+    return fsp_synth_splitmix64(&rng_state);
 }
 
 static size_t pick(size_t n)

@@ -44,10 +44,7 @@ void test_poison_reals(double *p, size_t n)
 
 uint64_t test_rng_next(test_rng *r)
 {
-    uint64_t z = (r->s += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
+    return fsp_synth_splitmix64(&r->s);
 }
 
 double test_rng_uniform(test_rng *r, double lo, double hi)
@@ -81,33 +78,6 @@ char *test_read_file(const char *path, size_t *len)
     buf[n] = '\0';
     *len = (size_t)n;
     return buf;
-}
-
-int test_buf_sink(void *user, const char *data, size_t len)
-{
-    test_buf *b = user;
-    if (b->len + len + 1 > b->cap) {
-        size_t cap = b->cap ? b->cap : 4096;
-        char *nd;
-        while (b->len + len + 1 > cap)
-            cap *= 2;
-        nd = realloc(b->data, cap);
-        if (!nd)
-            return -1;
-        b->data = nd;
-        b->cap = cap;
-    }
-    memcpy(b->data + b->len, data, len);
-    b->len += len;
-    b->data[b->len] = '\0';
-    return 0;
-}
-
-void test_buf_free(test_buf *b)
-{
-    free(b->data);
-    b->data = NULL;
-    b->len = b->cap = 0;
 }
 
 const char *test_shared_data(void)

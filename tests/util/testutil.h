@@ -9,6 +9,7 @@
 #include <cmocka.h>
 
 #include "facespline.h"
+#include "tool.h"
 
 /* Fails the test, printing both values, when |got - want| > tol (absolute). */
 #define assert_near(got, want, tol) \
@@ -28,7 +29,8 @@ void test_assert_result(fsp_result got, fsp_result want, const fsp_diag *diag, c
 void test_poison(void *p, size_t bytes);
 void test_poison_reals(double *p, size_t n);
 
-/* A small deterministic generator (splitmix64), so tests do not depend on libc's rand. */
+/* A small deterministic generator (the core's splitmix64, fsp_synth_splitmix64), so tests
+ * do not depend on libc's rand. */
 typedef struct test_rng { uint64_t s; } test_rng;
 uint64_t test_rng_next(test_rng *r);
 double test_rng_uniform(test_rng *r, double lo, double hi);
@@ -37,10 +39,7 @@ double test_rng_normal(test_rng *r);
 /* Reads a whole file (NULL when absent); caller frees. */
 char *test_read_file(const char *path, size_t *len);
 
-/* Collects a writer's output into a growing buffer (an fsp_sink_fn; user is test_buf). */
-typedef struct test_buf { char *data; size_t len, cap; } test_buf;
-int test_buf_sink(void *user, const char *data, size_t len);
-void test_buf_free(test_buf *b);
+/* A writer's output is collected with tools/common's tool_membuf (tool.h). */
 
 
 /* A text file as lines, for building bad-input tables: add, replace, insert and delete

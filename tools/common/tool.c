@@ -447,3 +447,33 @@ int tool_parse_real(const char *s, double *out)
     *out = v;
     return 0;
 }
+
+int tool_membuf_sink(void *user, const char *data, size_t len)
+{
+    tool_membuf *m = user;
+    if (len >= (size_t)-1 - m->len)
+        return -1;
+    if (m->len + len + 1 > m->cap) {
+        size_t cap = m->cap ? m->cap : 4096;
+        char *nd;
+        while (cap < m->len + len + 1)
+            cap = cap > (size_t)-1 / 2 ? m->len + len + 1 : 2 * cap;
+        nd = realloc(m->data, cap);
+        if (!nd)
+            return -1;
+        m->data = nd;
+        m->cap = cap;
+    }
+    if (len)
+        memcpy(m->data + m->len, data, len);
+    m->len += len;
+    m->data[m->len] = '\0';
+    return 0;
+}
+
+void tool_membuf_free(tool_membuf *m)
+{
+    free(m->data);
+    m->data = NULL;
+    m->len = m->cap = 0;
+}

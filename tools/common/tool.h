@@ -77,6 +77,16 @@ int tool_same_file(const char *a, const char *b);
  * another output; prints which and returns -1 (a usage error) otherwise. */
 int tool_check_files(const char *const *outs, int nout, const char *const *ins, int nin);
 
+/* A growable buffer in malloc'ed memory, zero-initialised to start. tool_membuf_sink, an
+ * fsp_sink_fn whose user is the tool_membuf, appends and keeps a NUL after the data (not
+ * counted in len), so text can be read as a string; -1 when memory runs out. */
+typedef struct tool_membuf {
+    char *data;
+    size_t len, cap;
+} tool_membuf;
+int tool_membuf_sink(void *user, const char *data, size_t len);
+void tool_membuf_free(tool_membuf *m);
+
 /* Monotonic time in seconds. */
 double tool_now(void);
 

@@ -1,4 +1,4 @@
-/* tools/common/export.c — OBJ, PLY and glTF 2.0 writers for a tessellated mask. */
+/* tools/features/export.c — OBJ, PLY and glTF 2.0 writers for a tessellated mask. */
 #include <float.h>
 #include <math.h>
 #include <stdlib.h>

@@ -1,4 +1,4 @@
-/* tools/common/image.h — reading images (PNG through libpng) for the tools. */
+/* tools/features/image.h — reading images (PNG through libpng) for the tools. */
 #ifndef FSP_TOOL_IMAGE_H
 #define FSP_TOOL_IMAGE_H
 

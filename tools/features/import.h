@@ -1,4 +1,4 @@
-/* tools/common/import.h — a mesh file to a range grid, as `facerender import` and
+/* tools/features/import.h — a mesh file to a range grid, as `facerender import` and
  * `facerender fit MESH` do it: read the mesh (.obj, .ply, .vtk, each optionally .gz),
  * find the head frame, scan a full turn, cut the face region, scan it at R x C, colour
  * it from the mesh or a texture image. */

@@ -1,4 +1,4 @@
-/* tools/common/image.c — images for the tools: PNG reading, sampling, the scan as a texture. */
+/* tools/features/image.c — images for the tools: PNG reading, sampling, the scan as a texture. */
 #include <stdlib.h>
 #include <string.h>
 

@@ -1,4 +1,4 @@
-/* tools/common/export.h — a tessellated mask written as OBJ, PLY or glTF 2.0 (.gltf with
+/* tools/features/export.h — a tessellated mask written as OBJ, PLY or glTF 2.0 (.gltf with
  * the buffer embedded as base64, or binary .glb) with one morph target per AU. */
 #ifndef FSP_TOOL_EXPORT_H
 #define FSP_TOOL_EXPORT_H

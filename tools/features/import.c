@@ -1,4 +1,4 @@
-/* tools/common/import.c — mesh files to range grids through the virtual scanner. */
+/* tools/features/import.c — mesh files to range grids through the virtual scanner. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
