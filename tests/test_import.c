@@ -1,4 +1,4 @@
-/* tests/test_import.c — the tools' mesh import (tools/common/import.c): gzipped meshes, the
+/* tests/test_import.c — the tools' mesh import (tools/features/import.c): gzipped meshes, the
  * shipped ICT head through the head scanner, and the no-hand-work fit on it. */
 #include <math.h>
 #include <stdio.h>
