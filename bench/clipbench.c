@@ -783,8 +783,8 @@ static int user_data(const options *o)
     }
     memset(&d, 0, sizeof d);
     if ((r = fsp_clip_build(&clip, &poly, &o->desc, work, ws, &d)) != FSP_OK) {
-        int face;
-        if (sscanf(d.field, "facet %d", &face) == 1 && face >= 0 && face < mesh.nfaces) {
+        int face = d.index; /* the facet, when the diagnostic names one */
+        if (strncmp(d.field, "facet", 5) == 0 && face >= 0 && face < mesh.nfaces) {
             d.line = fl[face];
             snprintf(d.field, sizeof d.field, "face %d", face);
         }

@@ -49,6 +49,7 @@ typedef enum fsp_result { FSP_RESULTS(FSP_RESULT_ENUM_) FSP_RESULT_COUNT } fsp_r
  *   field "u span", "w span", "knot", "pivot": the knot span, the knot, the pivot
  *   field "face", "colour" of a PLY file: the face, the vertex (0-based)
  *   field a landmark name: its fsp_feature
+ *   field "facet N" (fsp_clip_build): the facet N
  *   field "facet N" of fsp_clip_build: the facet N
  * (all 0-based). */
 typedef struct fsp_diag {
