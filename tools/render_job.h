@@ -1,11 +1,13 @@
 /* tools/render_job.h — what `render`, `animate` and `demo` share: the options of a
- * picture, loading what they name, and drawing and writing stills and frame sequences. */
+ * picture, loading what they name, and drawing and writing stills (render_job.c) and frame
+ * sequences (render_frames.c). */
 #ifndef FSP_RENDER_JOB_H
 #define FSP_RENDER_JOB_H
 
 #include "facespline.h"
 #include "facespline/render.h"
 #include "render_pose.h"
+#include "tool.h"
 
 typedef struct render_opts {
     const char *out;            /* -o */
@@ -65,5 +67,28 @@ int render_write_image(const char *path, const fsp_image *img, int compression);
 int render_job_still(render_job *j);
 /* Renders frames [first, last] of seq into the printf-like pattern j->o.out. */
 int render_job_animate(render_job *j, const render_seq *seq, int first, int last);
+
+/* ---- between render_job.c, render_frames.c and cmd_render.c ---- */
+
+/* 1 when s ends in suffix. */
+int render_ends_with(const char *s, const char *suffix);
+/* The pixel kind an output name asks for (.png: U8, or U16 with depth 16; .exr: F32);
+ * kind may be NULL. 0, or -1 (printed) for another name. */
+int render_out_kind(const char *out, int depth, fsp_pixel_kind *kind);
+/* 0 when pattern holds exactly one %d conversion (flags 0 and a width up to 64) and only
+ * %% otherwise; -1 (printed) when not. */
+int render_pattern_check(const char *pattern);
+
+/* An image of w x h of `kind` (rgba, and z for FSP_PIXEL_F32) in malloc'ed memory. 0 or -1
+ * (printed). */
+int render_image_alloc(fsp_image *img, int w, int h, fsp_pixel_kind kind);
+/* Draws `posed` into img, already allocated at the job's size and kind. 0 or -1. */
+int render_job_draw_into(render_job *j, const fsp_mask *posed, int scan_only, fsp_image *img,
+                         fsp_render_times *t);
+/* Encodes img as PNG or EXR (by the image kind) into m (emptied first); path is for the
+ * message. 0 or -1 (printed). */
+int render_encode(tool_membuf *m, const fsp_image *img, int compression, const char *path);
+/* Writes m to path through a temporary file. 0 or -1 (printed). */
+int render_write_file(const char *path, const tool_membuf *m);
 
 #endif
