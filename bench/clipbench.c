@@ -278,6 +278,7 @@ typedef struct options {
     kit_hits hits;
     int segments;
     int verify;
+    int best; /* report the fastest repeat, not the median */
     int quiet;
     const char *csv, *svg;
     const char *polyhedron, *lines_file;
@@ -298,7 +299,8 @@ static void usage(void)
     fprintf(stderr,
             "usage: clipbench [--family T,S,E] [--sizes 4,8,...,16384] [--lines N] [--seed S]\n"
             "                 [--hits all|none|mixed] [--segments] [--verify] [--degenerate N]\n"
-            "                 [--time-lines N] [--repeats R] [--simd auto|portable|avx2|avx512]\n"
+            "                 [--time-lines N] [--repeats R] [--best]\n"
+            "                 [--simd auto|portable|avx2|avx512]\n"
             "                 [--csv FILE] [--svg FILE] [--quiet]\n"
             "       clipbench --polyhedron FILE.obj --lines FILE [--method M|all]\n"
             "                 [--simd auto|portable|avx2|avx512] [--csv FILE]\n"
@@ -586,7 +588,7 @@ static int sweep(const options *o)
                 r->lines = o->verify ? nl : nt;
                 r->hits = hits[m];
                 r->mismatches = bad[m];
-                r->ns_line = times[m * o->repeats + o->repeats / 2];
+                r->ns_line = times[m * o->repeats + (o->best ? 0 : o->repeats / 2)];
             }
             for (m = 0; m < nrun; m++) {
                 row *r = &rows[nrows - nrun + m];
@@ -907,6 +909,9 @@ int main(int argc, char **argv)
             takes = 0;
         } else if (strcmp(a, "--verify") == 0) {
             o.verify = 1;
+            takes = 0;
+        } else if (strcmp(a, "--best") == 0) {
+            o.best = 1;
             takes = 0;
         } else if (strcmp(a, "--quiet") == 0) {
             o.quiet = 1;

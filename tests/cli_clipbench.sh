@@ -91,6 +91,10 @@ printf '0 0 0 1 0\n' > "$t/badlines.txt"
   && head -n 1 "$t/s.csv" | grep -q '^method,family,facets,lines,hits,ns_per_line,ns_per_facet,mismatches' \
   && [ "$(grep -v '^embree' "$t/s.csv" | grep -c ',0,[0-9.]*$')" -eq 14 ] && grep -q '</svg>' "$t/s.svg" \
   && ok clipbench_sweep_csv_svg || bad clipbench_sweep_csv_svg "$(cat "$t/e")"
+# --best: the fastest repeat, a row like the median's.
+"$CB" --family T --sizes 8 --lines 50 --repeats 3 --best --quiet > "$t/best.csv" 2> "$t/e" \
+  && grep -q '^walk,T,8,50,[0-9]*,[0-9.]*,' "$t/best.csv" && ok clipbench_best \
+  || bad clipbench_best "$(cat "$t/e")"
 # --simd: every path the CPU has gives the cube's answers of the default path; a name that
 # is no path, or a path this CPU lacks, is a usage error.
 for p in portable avx2 avx512; do
