@@ -1,4 +1,5 @@
 /* tools/common/import.c — mesh files to range grids through the virtual scanner. */
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -260,6 +261,86 @@ static int scan_or_report(fsp_scan *scan, fsp_real (*st)[2], const fsp_mesh *mes
     return 0;
 }
 
+/* The valid fraction of full-grid cells g0..g1 x h0..h1. */
+static fsp_real valid_fraction(const fsp_scan *full, int g0, int g1, int h0, int h1)
+{
+    int g, h, n = 0, v = 0;
+    for (g = g0; g <= g1; g++)
+        for (h = h0; h <= h1; h++) {
+            if (g < 0 || h < 0 || g >= full->rows || h >= full->cols)
+                continue;
+            n++;
+            v += full->valid[g * full->cols + h] != 0;
+        }
+    return n ? (fsp_real)v / n : 0;
+}
+
+/* The emptiest of the knot-span-sized blocks along one side of the window a..b x c..d of
+ * the full grid (side 0 top, 1 bottom, 2 the subject's right, 3 left). */
+static fsp_real side_fill(const fsp_scan *full, int a, int b, int c, int d, int side)
+{
+    int sr = (b - a) / 10, sc = (d - c) / 13, k;
+    fsp_real worst = 1;
+    if (sr < 1)
+        sr = 1;
+    if (sc < 1)
+        sc = 1;
+    for (k = 0; k < (side < 2 ? 13 : 10); k++) {
+        fsp_real v;
+        if (side < 2) {
+            int h0 = c + k * (d - c) / 13, g0 = side == 0 ? a : b - sr;
+            v = valid_fraction(full, g0, g0 + sr, h0, h0 + sc);
+        } else {
+            int g0 = a + k * (b - a) / 10, h0 = side == 2 ? c : d - sc;
+            v = valid_fraction(full, g0, g0 + sr, h0, h0 + sc);
+        }
+        if (v < worst)
+            worst = v;
+    }
+    return worst;
+}
+
+/* A pre-cut scan's outline is rarely a rectangle: the clipped window's border may hold
+ * little, and the mask's border control points (each supported by a few knot spans of a
+ * tenth of the height by a thirteenth of the width) then have hardly any data and swing
+ * wildly. While a span-sized block along a side is less than 60 % valid, the side with
+ * the emptiest block moves in by one cell of the full grid (at most to half the window).
+ * A window whose border is filled (a whole head) stays as it is. */
+static void shrink_to_filled_border(fsp_scan_window *w, const fsp_scan *full,
+                                    const fsp_scan_window *grid)
+{
+    fsp_real r0, r1, c0, c1, rows0, cols0;
+    int it;
+    fsp_scan_window_to_grid(grid, full->rows, full->cols, w->y_top, w->theta0, &r0, &c0);
+    fsp_scan_window_to_grid(grid, full->rows, full->cols, w->y_bottom, w->theta1, &r1, &c1);
+    rows0 = r1 - r0;
+    cols0 = c1 - c0;
+    for (it = 0; it < 1024; it++) {
+        int a = (int)ceil(r0 - 1e-6), b = (int)floor(r1 + 1e-6), c = (int)ceil(c0 - 1e-6);
+        int d = (int)floor(c1 + 1e-6), k, worst = -1;
+        fsp_real fw = 0.6;
+        for (k = 0; k < 4; k++) {
+            fsp_real v = side_fill(full, a, b, c, d, k);
+            if (v < fw) {
+                fw = v;
+                worst = k;
+            }
+        }
+        if (worst < 0 || r1 - r0 < 0.5 * rows0 || c1 - c0 < 0.5 * cols0)
+            break;
+        if (worst == 0)
+            r0 += 1;
+        else if (worst == 1)
+            r1 -= 1;
+        else if (worst == 2)
+            c0 += 1;
+        else
+            c1 -= 1;
+    }
+    fsp_scan_window_from_grid(grid, full->rows, full->cols, r0, c0, &w->y_top, &w->theta0);
+    fsp_scan_window_from_grid(grid, full->rows, full->cols, r1, c1, &w->y_bottom, &w->theta1);
+}
+
 /* The head frame, the full window, and the window the options ask for. */
 static int find_window(tool_import_info *info, const fsp_mesh *mesh, const tool_import_opts *o,
                        const char *path)
@@ -318,6 +399,8 @@ static int find_window(tool_import_info *info, const fsp_mesh *mesh, const tool_
         tool_error("%s: the region holds no scanned sample", path);
         goto done;
     }
+    if (o->region != TOOL_REGION_CELLS)
+        shrink_to_filled_border(&w, full, &info->full);
     info->window = w;
     rc = 0;
 done:
