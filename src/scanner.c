@@ -322,10 +322,12 @@ static void head_defaults(fsp_head_desc *d, const fsp_head_desc *desc)
 size_t fsp_head_frame_work_size(const fsp_head_desc *desc)
 {
     fsp_head_desc d;
+    size_t n;
     head_defaults(&d, desc);
     if (d.rows < 16 || d.cols < 16)
         return 0;
-    return fsp_scan_bytes(d.rows, d.cols) + 16;
+    n = fsp_scan_bytes(d.rows, d.cols);
+    return n ? n + 16 : 0;
 }
 
 /* A frame with unit `up` whose z is the horizontal direction at angle `phi` (measured

@@ -395,6 +395,9 @@ static void head_frame_rejects_bad_input_and_leaves_the_frame(void **state)
     desc.rows = 8;
     assert_result(fsp_head_frame_find(&f, &b.m, &desc, g_work, g_work_size, &d), FSP_E_RANGE, &d);
     assert_int_equal(fsp_head_frame_work_size(&desc), 0);
+    desc.rows = FSP_SCAN_MAX_ROWS + 1;
+    assert_int_equal(fsp_head_frame_work_size(&desc), 0);
+    assert_result(fsp_head_frame_find(&f, &b.m, &desc, g_work, g_work_size, &d), FSP_E_RANGE, &d);
     desc.rows = 0;
     desc.max_roll = -0.1;
     assert_result(fsp_head_frame_find(&f, &b.m, &desc, g_work, g_work_size, &d), FSP_E_RANGE, &d);
