@@ -1,9 +1,10 @@
 /* bench/fitbench.c — times the least-squares fit of the 13 x 16 mask.
  *
  * Default: the built-in synthetic face on a 200 x 200 grid, x y z s t, one CSV row per
- * case (separable, general, general with 10 % missing, chord, pinned, pinned with one
- * correction round), each the median of repeated runs; `ratio` is each case's median
- * over the separable case's, measured in the same run.
+ * case (separable and general without and with the smoothness term, general with 10 %
+ * missing, chord, pinned, pinned with one and three correction rounds, and one correction
+ * round alone), each the median of repeated runs, the cases interleaved; `ratio` is each
+ * case's median over the separable case's, measured in the same run.
  * With --grid FILE it times one case on that grid (what bench/compare_scipy.py uses)
  * and can write the fitted mask with --mask-out. */
 #include <math.h>
@@ -15,8 +16,10 @@
 #include "tool.h"
 
 static fsp_scan scan, holed;
-static fsp_params params;
+static fsp_params params, chord, pinned;
 static fsp_mask mask;
+
+#define NONE FSP_FIT_SMOOTH_NONE
 
 typedef struct result {
     const char *name, *param, *path;
@@ -32,7 +35,7 @@ static int cmp_double(const void *a, const void *b)
 
 /* Times `repeats` fits (after one warm-up) and fills r; returns 0 on success. */
 static int time_case(result *r, const fsp_scan *s, const fsp_params *p, fsp_fit_path path,
-                     int corrections, int repeats, const char *mask_out)
+                     fsp_real smooth, int corrections, int repeats, const char *mask_out)
 {
     fsp_fit_desc desc;
     fsp_fit_report rep;
@@ -49,6 +52,7 @@ static int time_case(result *r, const fsp_scan *s, const fsp_params *p, fsp_fit_
     memset(&desc, 0, sizeof desc);
     desc.path = path;
     desc.corrections = corrections;
+    desc.smooth = smooth;
     res = fsp_fit_grid(&mask, s, p, &desc, work, size, &rep, &diag); /* warm-up, with errors */
     if (res != FSP_OK) {
         tool_report(r->name, res, &diag);
@@ -130,7 +134,7 @@ int main(int argc, char **argv)
     fsp_fit_path path = FSP_FIT_AUTO;
     fsp_synth_desc sd = { 200, 200, 0, 0, 0 };
     fsp_landmarks lm;
-    result rs[8];
+    result rs[16];
     int repeats = 51, n = 0, i;
     long x;
     FILE *out = stdout;
@@ -183,7 +187,7 @@ int main(int argc, char **argv)
         fsp_mask_init(&mask);
         rs[0].name = "grid";
         rs[0].param = fsp_param_kind_name(kind);
-        if (time_case(&rs[0], &scan, &params, path, 0, repeats, mask_out) != 0)
+        if (time_case(&rs[0], &scan, &params, path, FSP_FIT_SMOOTH_NONE, 0, repeats, mask_out) != 0)
             return 1;
         print_row(out, &rs[0], 0);
         return out != stdout && fclose(out) != 0;
@@ -201,32 +205,94 @@ int main(int argc, char **argv)
     }
     fsp_mask_init(&mask);
     fsp_param_equidistant(&params, &scan);
-    rs[n].name = "separable";
-    rs[n].param = "equidistant";
-    if (time_case(&rs[n++], &scan, &params, FSP_FIT_SEPARABLE, 0, repeats, NULL) != 0)
-        return 1;
-    rs[n].name = "general";
-    rs[n].param = "equidistant";
-    if (time_case(&rs[n++], &scan, &params, FSP_FIT_GENERAL, 0, repeats, NULL) != 0)
-        return 1;
-    rs[n].name = "general_missing10";
-    rs[n].param = "equidistant";
-    if (time_case(&rs[n++], &holed, &params, FSP_FIT_GENERAL, 0, repeats, NULL) != 0)
-        return 1;
-    fsp_param_chord(&params, &scan);
-    rs[n].name = "separable_chord";
-    rs[n].param = "chord";
-    if (time_case(&rs[n++], &scan, &params, FSP_FIT_SEPARABLE, 0, repeats, NULL) != 0)
-        return 1;
-    fsp_param_pinned(&params, &scan, &lm, NULL);
-    rs[n].name = "general_pinned";
-    rs[n].param = "pinned";
-    if (time_case(&rs[n++], &scan, &params, FSP_FIT_AUTO, 0, repeats, NULL) != 0)
-        return 1;
-    rs[n].name = "pinned_correct1";
-    rs[n].param = "pinned";
-    if (time_case(&rs[n++], &scan, &params, FSP_FIT_AUTO, 1, repeats / 10 + 1, NULL) != 0)
-        return 1;
+    fsp_param_chord(&chord, &scan);
+    fsp_param_pinned(&pinned, &scan, &lm, NULL);
+    {
+        /* The reference is the plain least-squares fit (no smoothness term), as compared
+         * with scipy; the other rows use the library's defaults unless named. Every repeat
+         * runs every case once, interleaved, so that load from other jobs falls on all
+         * cases alike; correction_round is (pinned_correct3 - general_pinned) / 3 of the
+         * same repeat. */
+        static const struct {
+            const char *name;
+            int scan, params; /* 0 full, 1 holed; 0 equidistant, 1 chord, 2 pinned */
+            fsp_fit_path path;
+            fsp_real smooth;
+            int corrections;
+        } cases[] = {
+            { "separable", 0, 0, FSP_FIT_SEPARABLE, NONE, 0 },
+            { "separable_smooth", 0, 0, FSP_FIT_SEPARABLE, 0, 0 },
+            { "general", 0, 0, FSP_FIT_GENERAL, NONE, 0 },
+            { "general_smooth", 0, 0, FSP_FIT_GENERAL, 0, 0 },
+            { "general_missing10", 1, 0, FSP_FIT_GENERAL, 0, 0 },
+            { "separable_chord", 0, 1, FSP_FIT_SEPARABLE, NONE, 0 },
+            { "general_pinned", 0, 2, FSP_FIT_AUTO, 0, 0 },
+            { "pinned_correct1", 0, 2, FSP_FIT_AUTO, 0, 1 },
+            { "pinned_correct3", 0, 2, FSP_FIT_AUTO, 0, 3 },
+        };
+        enum { NCASE = sizeof cases / sizeof cases[0] };
+        static const char *const param_names[] = { "equidistant", "chord", "pinned" };
+        const fsp_params *ps[3];
+        double *t = malloc(sizeof *t * (size_t)repeats * (NCASE + 1));
+        size_t size = fsp_fit_workspace_size(&scan);
+        void *work = malloc(size);
+        int c, k;
+        ps[0] = &params;
+        ps[1] = &chord;
+        ps[2] = &pinned;
+        if (!t || !work) {
+            tool_error("out of memory");
+            return 1;
+        }
+        for (c = 0; c < NCASE; c++) {
+            fsp_fit_desc desc;
+            fsp_fit_report rep;
+            fsp_diag diag = { 0, 0, "", "" };
+            memset(&desc, 0, sizeof desc);
+            desc.path = cases[c].path;
+            desc.smooth = cases[c].smooth;
+            desc.corrections = cases[c].corrections;
+            if (fsp_fit_grid(&mask, cases[c].scan ? &holed : &scan, ps[cases[c].params], &desc,
+                             work, size, &rep, &diag) != FSP_OK) {
+                tool_report(cases[c].name, FSP_E_SINGULAR, &diag);
+                return 1;
+            }
+            rs[c].name = cases[c].name;
+            rs[c].param = param_names[cases[c].params];
+            rs[c].path = rep.path == FSP_FIT_SEPARABLE ? "separable" : "general";
+            rs[c].points = rep.points;
+            rs[c].rms = rep.errors.rms;
+            rs[c].repeats = repeats;
+        }
+        for (k = 0; k < repeats; k++)
+            for (c = 0; c < NCASE; c++) {
+                fsp_fit_desc desc;
+                double t0;
+                memset(&desc, 0, sizeof desc);
+                desc.path = cases[c].path;
+                desc.smooth = cases[c].smooth;
+                desc.corrections = cases[c].corrections;
+                desc.skip_errors = 1;
+                t0 = tool_now();
+                fsp_fit_grid(&mask, cases[c].scan ? &holed : &scan, ps[cases[c].params], &desc,
+                             work, size, NULL, NULL);
+                t[c * repeats + k] = 1e3 * (tool_now() - t0);
+            }
+        for (k = 0; k < repeats; k++)
+            t[NCASE * repeats + k] = (t[8 * repeats + k] - t[6 * repeats + k]) / 3;
+        rs[NCASE] = rs[8];
+        rs[NCASE].name = "correction_round";
+        for (c = 0; c <= NCASE; c++) {
+            double *tc = t + c * repeats;
+            qsort(tc, (size_t)repeats, sizeof *tc, cmp_double);
+            rs[c].median_ms = repeats % 2 ? tc[repeats / 2] : 0.5 * (tc[repeats / 2 - 1] + tc[repeats / 2]);
+            rs[c].min_ms = tc[0];
+            rs[c].p90_ms = tc[(int)(0.9 * (repeats - 1))];
+        }
+        n = NCASE + 1;
+        free(t);
+        free(work);
+    }
     for (i = 0; i < n; i++)
         print_row(out, &rs[i], rs[0].median_ms);
     if (out != stdout && fclose(out) != 0) {

@@ -18,6 +18,11 @@
 #define SPANS_W (NW - K + 1)
 /* Two control points share a sample when their rows and columns differ by less than K. */
 #define BAND ((K - 1) * NW + (K - 1))
+/* Unordered pairs of the K basis functions of a span. */
+#define NPAIR (K * (K + 1) / 2)
+/* Sums per knot cell of the general path: the NPAIR x NPAIR block values, then the
+ * K*K x DIM right side. */
+#define CELL_ACC (NPAIR * NPAIR + K * K * DIM)
 
 /* The workspace, carved from the caller's bytes. */
 typedef struct work {
@@ -29,6 +34,8 @@ typedef struct work {
     fsp_real *y;           /* separable: NU x NW x DIM, then its transpose */
     fsp_real *ub, *wb;     /* separable: basis values per row (K) and column (K) */
     int *uspan, *wspan;    /* separable: spans per row and column */
+    fsp_real *patch;       /* correction: SPANS_U x SPANS_W cells x 3 x K x K power coefficients */
+    fsp_real *cellacc;     /* general: SPANS_U x SPANS_W cells x CELL_ACC sums */
 } work;
 
 static size_t align8(size_t n)
@@ -56,6 +63,8 @@ static size_t layout(work *w, unsigned char *base, int rows, int cols)
     TAKE(wb, fsp_real, (size_t)cols * K);
     TAKE(uspan, int, rows);
     TAKE(wspan, int, cols);
+    TAKE(patch, fsp_real, SPANS_U * SPANS_W * 3 * K * K);
+    TAKE(cellacc, fsp_real, SPANS_U * SPANS_W * CELL_ACC);
 #undef TAKE
     return off;
 }
@@ -185,81 +194,170 @@ static void eval_xyz(const fsp_real *cp, const span_poly *poly, fsp_real u, fsp_
     }
 }
 
+/* ---- the smoothness term (fit.h) ---- */
+
+/* Adds scale * a aᵀ of one stencil to the lower band (when band is not NULL); returns |a|². */
+static fsp_real add_stencil(fsp_real *band, fsp_real scale, const int *idx, const fsp_real *a, int n)
+{
+    fsp_real sq = 0;
+    int p, q;
+    for (p = 0; p < n; p++) {
+        sq += a[p] * a[p];
+        if (band)
+            for (q = 0; q < n; q++)
+                if (idx[q] <= idx[p])
+                    band[FSP_BAND_INDEX(idx[p], idx[q], BAND)] += scale * a[p] * a[q];
+    }
+    return sq;
+}
+
+/* Adds scale * S to the band (band may be NULL) and returns tr(S). */
+static fsp_real penalty(fsp_real *band, fsp_real scale)
+{
+    const fsp_real *ku = fsp_mask_knots_u(), *kw = fsp_mask_knots_w();
+    fsp_real gu[NU], gw[NW], tr = 0;
+    int r, c;
+    for (r = 0; r < NU; r++)
+        gu[r] = fsp_bspline_greville(ku, K, r);
+    for (c = 0; c < NW; c++)
+        gw[c] = fsp_bspline_greville(kw, K, c);
+    for (c = 0; c < NW; c++)
+        for (r = 1; r < NU - 1; r++) {
+            fsp_real h0 = gu[r] - gu[r - 1], h1 = gu[r + 1] - gu[r], f = 2 / (h0 + h1);
+            int idx[3];
+            fsp_real a[3];
+            idx[0] = (r - 1) * NW + c, idx[1] = r * NW + c, idx[2] = (r + 1) * NW + c;
+            a[0] = f / h0, a[1] = -f * (1 / h0 + 1 / h1), a[2] = f / h1;
+            tr += add_stencil(band, scale, idx, a, 3);
+        }
+    for (r = 0; r < NU; r++)
+        for (c = 1; c < NW - 1; c++) {
+            fsp_real h0 = gw[c] - gw[c - 1], h1 = gw[c + 1] - gw[c], f = 2 / (h0 + h1);
+            int idx[3];
+            fsp_real a[3];
+            idx[0] = r * NW + c - 1, idx[1] = r * NW + c, idx[2] = r * NW + c + 1;
+            a[0] = f / h0, a[1] = -f * (1 / h0 + 1 / h1), a[2] = f / h1;
+            tr += add_stencil(band, scale, idx, a, 3);
+        }
+    for (r = 0; r < NU - 1; r++)
+        for (c = 0; c < NW - 1; c++) {
+            fsp_real f = sqrt(2.0) / ((gu[r + 1] - gu[r]) * (gw[c + 1] - gw[c]));
+            int idx[4];
+            fsp_real a[4];
+            idx[0] = r * NW + c, idx[1] = r * NW + c + 1, idx[2] = (r + 1) * NW + c,
+            idx[3] = (r + 1) * NW + c + 1;
+            a[0] = f, a[1] = -f, a[2] = -f, a[3] = f;
+            tr += add_stencil(band, scale, idx, a, 4);
+        }
+    return tr;
+}
+
+/* Adds λ σ S to the assembled band and solves it into `out`. */
+static fsp_result solve_band(fsp_real out[NCP * DIM], const work *wk, fsp_real lambda,
+                             fsp_real tol, fsp_diag *diag)
+{
+    int i, pivot = -1;
+    fsp_result r;
+    if (lambda > 0) {
+        fsp_real trd = 0;
+        for (i = 0; i < NCP; i++)
+            trd += wk->band[FSP_BAND_INDEX(i, i, BAND)];
+        penalty(wk->band, lambda * trd / penalty(NULL, 0));
+    }
+    r = fsp_solve_cholesky_banded(wk->band, NCP, BAND, wk->rhs, DIM, tol, &pivot, NULL);
+    if (r != FSP_OK)
+        return pivot_fail(diag, pivot, 0);
+    memcpy(out, wk->rhs, sizeof(fsp_real) * NCP * DIM);
+    return FSP_OK;
+}
+
 /* ---- general path: banded normal equations ---- */
 
-/* Adds a cell's local 16 x 16 normal block and 16 x DIM right side into the band. */
-static void flush_cell(const work *wk, int base, fsp_real loc[K * K][K * K],
-                       fsp_real lrhs[K * K][DIM])
+/* The 16 x 16 normal block of a knot cell is Σ wt (bu ⊗ bw)(bu ⊗ bw)ᵀ, whose entry
+ * ((a, b), (c, d)) is Σ wt bu_a bu_c bw_b bw_d: only the 10 x 10 values
+ * M[pair(a, c)][pair(b, d)] over unordered pairs are distinct, so a sample costs 100
+ * multiply-adds instead of 256. */
+static const unsigned char pair_index[K][K] = {
+    { 0, 1, 2, 3 }, { 1, 4, 5, 6 }, { 2, 5, 7, 8 }, { 3, 6, 8, 9 }
+};
+
+/* Adds a cell's block and its 16 x DIM right side into the band. */
+static void flush_cell(const work *wk, int base, const fsp_real *acc)
 {
+    const fsp_real(*m)[NPAIR] = (const fsp_real(*)[NPAIR])acc;
+    const fsp_real(*lrhs)[DIM] = (const fsp_real(*)[DIM])(acc + NPAIR * NPAIR);
     int p, q, k;
     for (p = 0; p < K * K; p++) {
         int ip = base + (p / K) * NW + p % K;
         fsp_real *row = wk->band + (size_t)ip * (BAND + 1) + BAND - ip;
         for (q = 0; q <= p; q++)
-            row[base + (q / K) * NW + q % K] += loc[p][q];
+            row[base + (q / K) * NW + q % K] += m[pair_index[p / K][q / K]][pair_index[p % K][q % K]];
         for (k = 0; k < DIM; k++)
             wk->rhs[ip * DIM + k] += lrhs[p][k];
     }
-    memset(loc, 0, sizeof(fsp_real) * K * K * K * K);
-    memset(lrhs, 0, sizeof(fsp_real) * K * K * DIM);
 }
 
 static fsp_result fit_general(fsp_real out[NCP * DIM], const fsp_scan *scan, const work *wk,
-                              const float *weights, fsp_real tol, int *points, fsp_diag *diag)
+                              const float *weights, fsp_real lambda, fsp_real tol, int *points,
+                              fsp_diag *diag)
 {
     int ucount[SPANS_U] = { 0 }, wcount[SPANS_W] = { 0 };
     span_poly poly;
-    int g, h, k, used = 0, pivot = -1, cell = -1;
-    /* Samples of one knot cell touch the same 16 control points: accumulate them in a
-     * small dense block and add it to the band when the cell changes. */
-    fsp_real loc[K * K][K * K], lrhs[K * K][DIM];
+    int g, h, k, used = 0;
     fsp_result r;
-    memset(wk->band, 0, sizeof(fsp_real) * NCP * (BAND + 1));
-    memset(wk->rhs, 0, sizeof(fsp_real) * NCP * DIM);
-    memset(loc, 0, sizeof loc);
-    memset(lrhs, 0, sizeof lrhs);
+    /* Samples of one knot cell touch the same 16 control points: accumulate each cell's
+     * sums apart and add them to the band at the end. */
+    memset(wk->cellacc, 0, sizeof(fsp_real) * SPANS_U * SPANS_W * CELL_ACC);
     poly_init(&poly);
     for (g = 0; g < scan->rows; g++)
         for (h = 0; h < scan->cols; h++) {
-            int i = g * scan->cols + h, su, sw, a, b, p, q, base;
-            fsp_real bu[K], bw[K], nb[K * K], d[DIM], wt = weights ? (fsp_real)weights[i] : 1.0;
+            int i = g * scan->cols + h, su, sw, a, b, c, np;
+            fsp_real bu[K], bw[K], pu[NPAIR], pw[NPAIR], z[K][DIM], d[DIM], *acc;
+            fsp_real(*m)[NPAIR], (*lrhs)[DIM];
+            fsp_real wt = weights ? (fsp_real)weights[i] : 1.0;
             if (!scan->valid[i] || !(wt > 0.0))
                 continue;
             poly_basis((const fsp_real(*)[K][K])poly.u, SPANS_U, wk->uw[i][0], &su, bu);
             poly_basis((const fsp_real(*)[K][K])poly.w, SPANS_W, wk->uw[i][1], &sw, bw);
             ucount[su - K + 1]++;
             wcount[sw - K + 1]++;
-            base = (su - K + 1) * NW + (sw - K + 1);
-            if (base != cell) {
-                if (cell >= 0)
-                    flush_cell(wk, cell, loc, lrhs);
-                cell = base;
-            }
+            acc = wk->cellacc + (size_t)((su - K + 1) * SPANS_W + (sw - K + 1)) * CELL_ACC;
+            m = (fsp_real(*)[NPAIR])acc;
+            lrhs = (fsp_real(*)[DIM])(acc + NPAIR * NPAIR);
             sample_data(scan, g, h, d);
+            for (a = 0, np = 0; a < K; a++)
+                for (c = a; c < K; c++, np++) {
+                    pu[np] = wt * bu[a] * bu[c];
+                    pw[np] = bw[a] * bw[c];
+                }
+            for (a = 0; a < NPAIR; a++)
+                for (b = 0; b < NPAIR; b++)
+                    m[a][b] += pu[a] * pw[b];
+            for (a = 0; a < K; a++)
+                for (k = 0; k < DIM; k++)
+                    z[a][k] = wt * bu[a] * d[k];
             for (a = 0; a < K; a++)
                 for (b = 0; b < K; b++)
-                    nb[a * K + b] = bu[a] * bw[b];
-            for (p = 0; p < K * K; p++) {
-                fsp_real wp = wt * nb[p];
-                for (q = 0; q < K * K; q++) /* the full row vectorises; flush reads q <= p */
-                    loc[p][q] += wp * nb[q];
-                for (k = 0; k < DIM; k++)
-                    lrhs[p][k] += wp * d[k];
-            }
+                    for (k = 0; k < DIM; k++)
+                        lrhs[a * K + b][k] += z[a][k] * bw[b];
             used++;
         }
-    if (cell >= 0)
-        flush_cell(wk, cell, loc, lrhs);
-    for (k = 0; k < SPANS_U; k++)
+    memset(wk->band, 0, sizeof(fsp_real) * NCP * (BAND + 1));
+    memset(wk->rhs, 0, sizeof(fsp_real) * NCP * DIM);
+    for (g = 0; g < SPANS_U; g++)
+        for (h = 0; h < SPANS_W; h++)
+            flush_cell(wk, g * NW + h, wk->cellacc + (size_t)(g * SPANS_W + h) * CELL_ACC);
+    for (k = 0; k < SPANS_U && !(lambda > 0); k++)
         if (!ucount[k])
             return span_fail(diag, 'u', k);
-    for (k = 0; k < SPANS_W; k++)
+    for (k = 0; k < SPANS_W && !(lambda > 0); k++)
         if (!wcount[k])
             return span_fail(diag, 'w', k);
-    r = fsp_solve_cholesky_banded(wk->band, NCP, BAND, wk->rhs, DIM, tol, &pivot, NULL);
+    if (used == 0)
+        return fsp_diag_fail(diag, FSP_E_TOO_FEW_POINTS, 0, "points", "the grid holds no valid sample");
+    r = solve_band(out, wk, lambda, tol, diag);
     if (r != FSP_OK)
-        return pivot_fail(diag, pivot, 0);
-    memcpy(out, wk->rhs, sizeof(fsp_real) * NCP * DIM);
+        return r;
     *points = used;
     return FSP_OK;
 }
@@ -267,8 +365,8 @@ static fsp_result fit_general(fsp_real out[NCP * DIM], const fsp_scan *scan, con
 /* ---- separable path: C = Bu ⊗ Bw ---- */
 
 static fsp_result fit_separable(fsp_real out[NCP * DIM], const fsp_scan *scan,
-                                const fsp_params *params, const work *wk, fsp_real tol,
-                                int *points, fsp_diag *diag)
+                                const fsp_params *params, const work *wk, fsp_real lambda,
+                                fsp_real tol, int *points, fsp_diag *diag)
 {
     const fsp_real *ku = fsp_mask_knots_u(), *kw = fsp_mask_knots_w();
     int rows = scan->rows, cols = scan->cols, g, h, a, b, c, k, pivot = -1;
@@ -286,10 +384,10 @@ static fsp_result fit_separable(fsp_real out[NCP * DIM], const fsp_scan *scan,
         fsp_bspline_basis(kw, K, wk->wspan[h], params->w_col[h], 0, wk->wb + h * K);
         wcount[wk->wspan[h] - K + 1]++;
     }
-    for (k = 0; k < SPANS_U; k++)
+    for (k = 0; k < SPANS_U && !(lambda > 0); k++)
         if (!ucount[k])
             return span_fail(diag, 'u', k);
-    for (k = 0; k < SPANS_W; k++)
+    for (k = 0; k < SPANS_W && !(lambda > 0); k++)
         if (!wcount[k])
             return span_fail(diag, 'w', k);
 
@@ -333,6 +431,26 @@ static fsp_result fit_separable(fsp_real out[NCP * DIM], const fsp_scan *scan,
         for (a = 0; a < K; a++)
             for (b = 0; b < K; b++)
                 wk->nw[(c0 + a) * NW + c0 + b] += bw[a] * bw[b];
+    }
+    if (lambda > 0) {
+        /* Nu ⊗ Nw + λ σ S does not split: the band, from the two small matrices. */
+        int i, j;
+        for (i = 0; i < NCP; i++) {
+            int ra = i / NW, ca = i % NW;
+            fsp_real *row = wk->band + (size_t)i * (BAND + 1);
+            for (j = 0; j <= BAND; j++) {
+                int jj = i - BAND + j, rb = jj / NW, cb = jj % NW;
+                row[j] = jj >= 0 && ra - rb < K && (ca - cb < K && cb - ca < K)
+                             ? wk->nu[ra * NU + rb] * wk->nw[ca * NW + cb]
+                             : 0.0;
+            }
+        }
+        memcpy(wk->rhs, y, sizeof(fsp_real) * NCP * DIM);
+        r = solve_band(out, wk, lambda, tol, diag);
+        if (r != FSP_OK)
+            return r;
+        *points = rows * cols;
+        return FSP_OK;
     }
     /* X = Nu⁻¹ Y (13 x 80), then P = X Nw⁻¹: solve Nw Pᵀ = Xᵀ. */
     r = fsp_solve_cholesky(wk->nu, NU, y, NW * DIM, tol, &pivot, NULL);
@@ -422,6 +540,124 @@ static fsp_real project(const fsp_real *cp, const span_poly *poly, const fsp_rea
     return sqrt(f);
 }
 
+/* ---- correction: projection on the knot cells' polynomials ---- */
+
+/* The surface x y z on knot cell (su, sw) as Σ c[k][i][j] x^i y^j, x = u - su, y = w - sw:
+ * patch[((su * SPANS_W + sw) * 3 + k) * K * K + i * K + j]. */
+static void build_patches(fsp_real *patch, const fsp_real *cp, const span_poly *poly)
+{
+    int su, sw, a, b, i, j, k;
+    for (su = 0; su < SPANS_U; su++)
+        for (sw = 0; sw < SPANS_W; sw++) {
+            fsp_real t[K][K][3]; /* [a][j][k] = Σ_b w-poly[b][j] P[su + a][sw + b][k] */
+            fsp_real *out = patch + (size_t)(su * SPANS_W + sw) * 3 * K * K;
+            memset(t, 0, sizeof t);
+            for (a = 0; a < K; a++)
+                for (b = 0; b < K; b++) {
+                    const fsp_real *pt = cp + ((size_t)(su + a) * NW + (size_t)(sw + b)) * DIM;
+                    for (j = 0; j < K; j++)
+                        for (k = 0; k < 3; k++)
+                            t[a][j][k] += poly->w[sw][b][j] * pt[k];
+                }
+            for (k = 0; k < 3; k++)
+                for (i = 0; i < K; i++)
+                    for (j = 0; j < K; j++) {
+                        fsp_real v = 0;
+                        for (a = 0; a < K; a++)
+                            v += poly->u[su][a][i] * t[a][j][k];
+                        out[(k * K + i) * K + j] = v;
+                    }
+        }
+}
+
+/* The point and its u and w partials from the patches. */
+static void patch_eval(const fsp_real *patch, fsp_real u, fsp_real w, fsp_real s[3][3], int deriv)
+{
+    int su = u > 0 ? (int)u : 0, sw = w > 0 ? (int)w : 0, k, i;
+    fsp_real x, y;
+    const fsp_real *c;
+    if (su > SPANS_U - 1)
+        su = SPANS_U - 1;
+    if (sw > SPANS_W - 1)
+        sw = SPANS_W - 1;
+    x = u - (fsp_real)su;
+    y = w - (fsp_real)sw;
+    c = patch + (size_t)(su * SPANS_W + sw) * 3 * K * K;
+    for (k = 0; k < 3; k++, c += K * K) {
+        fsp_real q[K], dq[K];
+        for (i = 0; i < K; i++) {
+            const fsp_real *ci = c + i * K;
+            q[i] = ((ci[3] * y + ci[2]) * y + ci[1]) * y + ci[0];
+            if (deriv)
+                dq[i] = (3 * ci[3] * y + 2 * ci[2]) * y + ci[1];
+        }
+        s[0][k] = ((q[3] * x + q[2]) * x + q[1]) * x + q[0];
+        if (deriv) {
+            s[1][k] = (3 * q[3] * x + 2 * q[2]) * x + q[1];
+            s[2][k] = ((dq[3] * x + dq[2]) * x + dq[1]) * x + dq[0];
+        }
+    }
+}
+
+/* A correction round's projection: Gauss–Newton from (*u, *w), a step kept only when it
+ * does not raise the distance (else halved, at most twice), at most FSP_FIT_PROJECT_STEPS
+ * steps, stopping once a step moves (u, w) by less than 1e-7 (the rounds continue from
+ * there). The next fit moves the
+ * surface anyway, so the foot points need not be exact; the error figures use project(). */
+static void project_fast(const fsp_real *patch, const fsp_real p[3], fsp_real *u, fsp_real *w)
+{
+    fsp_real uu = clampr(*u, 0, FSP_MASK_UMAX), ww = clampr(*w, 0, FSP_MASK_WMAX);
+    fsp_real s[3][3], e[3], f;
+    int it, k;
+    patch_eval(patch, uu, ww, s, 1);
+    for (k = 0; k < 3; k++)
+        e[k] = s[0][k] - p[k];
+    f = dot3(e, e);
+    for (it = 0; it < FSP_FIT_PROJECT_STEPS; it++) {
+        fsp_real a = dot3(s[1], s[1]), b = dot3(s[1], s[2]), c = dot3(s[2], s[2]);
+        fsp_real gu = dot3(s[1], e), gw = dot3(s[2], e), det = a * c - b * b, du, dw, step = 1;
+        fsp_real nu = uu, nw = ww;
+        int tries, ok = 0;
+        if (!(det > 1e-14 * (a * c + 1e-300)))
+            break;
+        du = -(c * gu - b * gw) / det;
+        dw = -(a * gw - b * gu) / det;
+        for (tries = 0; tries < 3 && !ok; tries++, step *= 0.5) {
+            fsp_real ns[3][3], nf;
+            nu = clampr(uu + step * du, 0, FSP_MASK_UMAX);
+            nw = clampr(ww + step * dw, 0, FSP_MASK_WMAX);
+            patch_eval(patch, nu, nw, ns, 0);
+            nf = (ns[0][0] - p[0]) * (ns[0][0] - p[0]) + (ns[0][1] - p[1]) * (ns[0][1] - p[1]) +
+                 (ns[0][2] - p[2]) * (ns[0][2] - p[2]);
+            if (nf <= f) {
+                f = nf;
+                ok = 1;
+            }
+        }
+        if (!ok)
+            break;
+        if (fabs(nu - uu) + fabs(nw - ww) < 1e-7 || it + 1 == FSP_FIT_PROJECT_STEPS) {
+            uu = nu;
+            ww = nw;
+            break;
+        }
+        uu = nu;
+        ww = nw;
+        patch_eval(patch, uu, ww, s, 1);
+        for (k = 0; k < 3; k++)
+            e[k] = s[0][k] - p[k];
+    }
+    *u = uu;
+    *w = ww;
+}
+
+/* Pinned parameters near a feature's Greville values are held by correction. */
+static int held(const fsp_real uw[2], fsp_real radius)
+{
+    return (fabs(uw[0] - 4) <= radius || fabs(uw[0] - 7) <= radius) &&
+           (fabs(uw[1] - 5) <= radius || fabs(uw[1] - 8) <= radius);
+}
+
 fsp_real fsp_fit_project(const fsp_mask *mask, const fsp_real p[3], fsp_real *u, fsp_real *w)
 {
     span_poly poly;
@@ -487,7 +723,7 @@ fsp_result fsp_fit_grid(fsp_mask *mask, const fsp_scan *scan, const fsp_params *
     fsp_mask m;
     work wk;
     span_poly poly;
-    fsp_real cp[NCP * DIM];
+    fsp_real cp[NCP * DIM], lambda, hold;
     int i, n, round, complete = 1, points = 0;
     fsp_result r;
     assert(mask && scan && params && work_bytes);
@@ -507,6 +743,14 @@ fsp_result fsp_fit_grid(fsp_mask *mask, const fsp_scan *scan, const fsp_params *
         return fsp_diag_fail(diag, FSP_E_RANGE, 0, "corrections",
                              "%d correction rounds: allowed 0..%d", d.corrections,
                              FSP_FIT_MAX_CORRECTIONS);
+    if (!(d.smooth <= 1e6) || !(d.hold_radius <= 20))
+        return fsp_diag_fail(diag, FSP_E_RANGE, 0, !(d.smooth <= 1e6) ? "smooth" : "hold_radius",
+                             "%s is %g: allowed up to %g", !(d.smooth <= 1e6) ? "smooth" : "hold_radius",
+                             !(d.smooth <= 1e6) ? d.smooth : d.hold_radius, !(d.smooth <= 1e6) ? 1e6 : 20.0);
+    lambda = d.smooth == 0 ? FSP_FIT_SMOOTH_DEFAULT : d.smooth < 0 ? 0 : d.smooth;
+    hold = params->kind != FSP_PARAM_PINNED || d.hold_radius < 0 ? -1
+           : d.hold_radius == 0                                  ? FSP_FIT_HOLD_DEFAULT
+                                                                 : d.hold_radius;
     layout(&wk, work_bytes, scan->rows, scan->cols);
     n = scan->rows * scan->cols;
     for (i = 0; i < n; i++) {
@@ -530,9 +774,9 @@ fsp_result fsp_fit_grid(fsp_mask *mask, const fsp_scan *scan, const fsp_params *
         rep.path = d.path == FSP_FIT_GENERAL || !separable_ok ? FSP_FIT_GENERAL : FSP_FIT_SEPARABLE;
     }
     if (rep.path == FSP_FIT_SEPARABLE)
-        r = fit_separable(cp, scan, params, &wk, d.rel_tol, &points, diag);
+        r = fit_separable(cp, scan, params, &wk, lambda, d.rel_tol, &points, diag);
     else
-        r = fit_general(cp, scan, &wk, d.weights, d.rel_tol, &points, diag);
+        r = fit_general(cp, scan, &wk, d.weights, lambda, d.rel_tol, &points, diag);
     if (r != FSP_OK)
         return r;
 
@@ -542,10 +786,15 @@ fsp_result fsp_fit_grid(fsp_mask *mask, const fsp_scan *scan, const fsp_params *
         errors_at(&rep.round[0], &m, scan, (const fsp_real(*)[2])wk.uw, d.weights);
     poly_init(&poly);
     for (round = 1; round <= d.corrections; round++) {
+        build_patches(wk.patch, &m.cp[0][0][0], &poly);
         for (i = 0; i < n; i++)
-            if (scan->valid[i])
-                project(&m.cp[0][0][0], &poly, scan->xyz[i], &wk.uw[i][0], &wk.uw[i][1]);
-        r = fit_general(cp, scan, &wk, d.weights, d.rel_tol, &points, diag);
+            if (scan->valid[i] && !(hold >= 0 && held(params->uw[i], hold))) {
+                fsp_real u0 = wk.uw[i][0], w0 = wk.uw[i][1];
+                project_fast(wk.patch, scan->xyz[i], &wk.uw[i][0], &wk.uw[i][1]);
+                wk.uw[i][0] = clampr(u0 + FSP_FIT_CORRECT_RELAX * (wk.uw[i][0] - u0), 0, FSP_MASK_UMAX);
+                wk.uw[i][1] = clampr(w0 + FSP_FIT_CORRECT_RELAX * (wk.uw[i][1] - w0), 0, FSP_MASK_WMAX);
+            }
+        r = fit_general(cp, scan, &wk, d.weights, lambda, d.rel_tol, &points, diag);
         if (r != FSP_OK)
             return r;
         memcpy(&m.cp[0][0][0], cp, sizeof cp);

@@ -69,6 +69,25 @@ expect_exit wrong_version_is_reported 1 "v2.fsg:1: version" $FR fit "$T/v2.fsg" 
 expect_exit missing_file_is_reported 1 "nonexistent.fsg" $FR fit "$T/nonexistent.fsg" -o "$T/x.fsm"
 printf 'facespline-landmarks 1\nright_eye 10 10\nleft_eye 10 5\nright_mouth 20 10\nleft_mouth 20 15\n' >"$T/bad.fsl"
 expect_exit inconsistent_landmarks_are_reported 1 "bad.fsl" $FR fit "$T/face.fsg" -o "$T/x.fsm" --landmarks "$T/bad.fsl"
+# Pinned fits correct three rounds by default; --correct 0 turns it off.
+$FR fit "$T/face.fsg" -o "$T/p.fsm" --landmarks "$T/face.fsl" --json >"$T/p.json" 2>/dev/null
+[ "$(json_field "$T/p.json" corrections)" = 3 ] && ok pinned_fit_corrects_three_rounds_by_default || no pinned_fit_corrects_three_rounds_by_default
+$FR fit "$T/face.fsg" -o "$T/p.fsm" --landmarks "$T/face.fsl" --correct 0 --json >"$T/p.json" 2>/dev/null
+[ "$(json_field "$T/p.json" corrections)" = 0 ] && ok correct_0_turns_correction_off || no correct_0_turns_correction_off
+
+# A hole over the whole support of control point (6, 8) (grid rows 24..55, cols 35..62 of
+# 80 x 90: u in (3, 7), w in (5, 9)) fits with the default smoothness term and fails
+# without it, naming the control point.
+awk 'NR <= 3 { print; next } { k = NR - 4; g = int(k / 90); h = k % 90
+     if (g >= 24 && g <= 55 && h >= 35 && h <= 62) print "nan"; else print }' "$T/face.fsg" >"$T/hole.fsg"
+check hole_fits_with_smoothing $FR fit "$T/hole.fsg" -o "$T/hole.fsm"
+expect_exit hole_fails_without_smoothing 1 "control point (6, 8)" $FR fit "$T/hole.fsg" -o "$T/x.fsm" --smooth 0
+check smooth_and_hold_values_are_accepted $FR fit "$T/face.fsg" -o "$T/x.fsm" --landmarks "$T/face.fsl" --smooth 0.01 --hold 1
+for bad in -1 nan 1e7 x; do
+  expect_exit "bad_smooth_${bad}_is_usage" 2 "\--smooth: '$bad'" $FR fit "$T/face.fsg" -o "$T/x.fsm" --smooth "$bad"
+done
+expect_exit bad_hold_is_usage 2 "\--hold: '30'" $FR fit "$T/face.fsg" -o "$T/x.fsm" --hold 30
+
 # A previous output survives a failed run untouched.
 cp "$T/face.fsm" "$T/keep.fsm"
 $FR fit "$T/bad.fsg" -o "$T/keep.fsm" >/dev/null 2>&1

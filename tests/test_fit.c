@@ -63,8 +63,9 @@ static fsp_real max_cp_difference(const fsp_mask *a, const fsp_mask *b)
     return mx;
 }
 
-static fsp_result fit(fsp_mask *m, const fsp_scan *s, const fsp_params *p, fsp_fit_path path,
-                      int corrections, fsp_fit_report *rep, fsp_diag *d)
+/* A fit with smoothness λ = `smooth` (0: the default, FSP_FIT_SMOOTH_NONE: none). */
+static fsp_result fit_smooth(fsp_mask *m, const fsp_scan *s, const fsp_params *p, fsp_fit_path path,
+                             fsp_real smooth, int corrections, fsp_fit_report *rep, fsp_diag *d)
 {
     fsp_fit_desc desc;
     size_t size;
@@ -73,9 +74,24 @@ static fsp_result fit(fsp_mask *m, const fsp_scan *s, const fsp_params *p, fsp_f
     memset(&desc, 0, sizeof desc);
     desc.path = path;
     desc.corrections = corrections;
+    desc.smooth = smooth;
     r = fsp_fit_grid(m, s, p, &desc, work, size, rep, d);
     free(work);
     return r;
+}
+
+/* The library's defaults. */
+static fsp_result fit(fsp_mask *m, const fsp_scan *s, const fsp_params *p, fsp_fit_path path,
+                      int corrections, fsp_fit_report *rep, fsp_diag *d)
+{
+    return fit_smooth(m, s, p, path, 0, corrections, rep, d);
+}
+
+/* The plain least-squares fit, without the smoothness term. */
+static fsp_result fit_plain(fsp_mask *m, const fsp_scan *s, const fsp_params *p, fsp_fit_path path,
+                            int corrections, fsp_fit_report *rep, fsp_diag *d)
+{
+    return fit_smooth(m, s, p, path, FSP_FIT_SMOOTH_NONE, corrections, rep, d);
 }
 
 static void fit_recovers_a_random_spline_from_200x200_samples_on_both_paths(void **state)
@@ -90,14 +106,14 @@ static void fit_recovers_a_random_spline_from_200x200_samples_on_both_paths(void
     sample(&scan, &truth, &params, 200, 200);
 
     test_poison(&fitted.cp, sizeof fitted.cp);
-    assert_ok(fit(&fitted, &scan, &params, FSP_FIT_SEPARABLE, 0, &rep, &d), &d);
+    assert_ok(fit_plain(&fitted, &scan, &params, FSP_FIT_SEPARABLE, 0, &rep, &d), &d);
     assert_int_equal(rep.path, FSP_FIT_SEPARABLE);
     assert_int_equal(rep.points, 40000);
     assert_true(max_cp_difference(&fitted, &truth) < 1e-10);
     assert_true(rep.errors.rms < 1e-10);
 
     test_poison(&fitted.cp, sizeof fitted.cp);
-    assert_ok(fit(&fitted, &scan, &params, FSP_FIT_GENERAL, 0, &rep, &d), &d);
+    assert_ok(fit_plain(&fitted, &scan, &params, FSP_FIT_GENERAL, 0, &rep, &d), &d);
     assert_int_equal(rep.path, FSP_FIT_GENERAL);
     assert_true(max_cp_difference(&fitted, &truth) < 1e-10);
 }
@@ -110,8 +126,8 @@ static void separable_and_general_paths_agree_on_the_synthetic_face(void **state
     assert_ok(fsp_param_chord(&params, &scan), NULL);
     fsp_mask_init(&fitted);
     fsp_mask_init(&other);
-    assert_ok(fit(&fitted, &scan, &params, FSP_FIT_SEPARABLE, 0, NULL, &d), &d);
-    assert_ok(fit(&other, &scan, &params, FSP_FIT_GENERAL, 0, NULL, &d), &d);
+    assert_ok(fit_plain(&fitted, &scan, &params, FSP_FIT_SEPARABLE, 0, NULL, &d), &d);
+    assert_ok(fit_plain(&other, &scan, &params, FSP_FIT_GENERAL, 0, NULL, &d), &d);
     assert_true(max_cp_difference(&fitted, &other) < 1e-9);
 }
 
@@ -133,7 +149,7 @@ static void general_path_recovers_an_exact_spline_with_ten_percent_missing(void 
             dropped++;
         }
     assert_true(dropped > 3500 && dropped < 4500);
-    assert_ok(fit(&fitted, &scan, &params, FSP_FIT_AUTO, 0, &rep, &d), &d);
+    assert_ok(fit_plain(&fitted, &scan, &params, FSP_FIT_AUTO, 0, &rep, &d), &d);
     assert_int_equal(rep.path, FSP_FIT_GENERAL);
     assert_int_equal(rep.points, 40000 - dropped);
     assert_true(max_cp_difference(&fitted, &truth) < 1e-10);
@@ -287,7 +303,7 @@ static void an_empty_knot_span_is_an_error_naming_the_span(void **state)
     params.separable = 0;
     fsp_mask_init(&fitted);
     fitted.cp[3][3][0] = 42;
-    assert_result(fit(&fitted, &scan, &params, FSP_FIT_AUTO, 0, NULL, &d), FSP_E_TOO_FEW_POINTS, &d);
+    assert_result(fit_plain(&fitted, &scan, &params, FSP_FIT_AUTO, 0, NULL, &d), FSP_E_TOO_FEW_POINTS, &d);
     assert_string_equal(d.field, "u span");
     assert_non_null(strstr(d.message, "[2, 3)"));
     assert_near(fitted.cp[3][3][0], 42, 0); /* left as it was */
@@ -307,7 +323,7 @@ static void an_undetermined_control_point_is_singular_and_named(void **state)
             if (params.uw[g * scan.cols + h][0] < 1.0 && params.uw[g * scan.cols + h][1] < 1.0)
                 scan.valid[g * scan.cols + h] = 0;
     /* Spans still hold data (other columns), but N_00 is zero on every remaining sample. */
-    assert_result(fit(&fitted, &scan, &params, FSP_FIT_AUTO, 0, NULL, &d), FSP_E_SINGULAR, &d);
+    assert_result(fit_plain(&fitted, &scan, &params, FSP_FIT_AUTO, 0, NULL, &d), FSP_E_SINGULAR, &d);
     assert_string_equal(d.field, "cp");
     assert_non_null(strstr(d.message, "(0, 0)"));
 }
@@ -467,6 +483,262 @@ static void pinned_fit_of_fran_puts_the_control_points_on_her_features(void **st
     free(lmtext);
 }
 
+
+/* ---- the smoothness term ---- */
+
+/* rms over the samples of the distance between the surfaces of two masks. */
+static fsp_real surface_rms_difference(const fsp_mask *a, const fsp_mask *b, const fsp_params *p)
+{
+    fsp_real sum = 0, pa[FSP_MASK_DIM], pb[FSP_MASK_DIM];
+    int i, n = p->rows * p->cols;
+    for (i = 0; i < n; i++) {
+        fsp_mask_eval(a, p->uw[i][0], p->uw[i][1], pa, NULL, NULL);
+        fsp_mask_eval(b, p->uw[i][0], p->uw[i][1], pb, NULL, NULL);
+        sum += dist3(pa, pb) * dist3(pa, pb);
+    }
+    return sqrt(sum / n);
+}
+
+static void default_smoothing_changes_the_complete_synthetic_face_far_less_than_its_rms(void **state)
+{
+    fsp_fit_report rep;
+    fsp_diag d;
+    fsp_real change;
+    (void)state;
+    assert_ok(fsp_synth_face(&scan, NULL, NULL), NULL);
+    assert_ok(fsp_param_equidistant(&params, &scan), NULL);
+    assert_ok(fit_plain(&other, &scan, &params, FSP_FIT_AUTO, 0, &rep, &d), &d);
+    assert_ok(fit(&fitted, &scan, &params, FSP_FIT_AUTO, 0, NULL, &d), &d);
+    change = surface_rms_difference(&fitted, &other, &params);
+    print_message("lambda %g: the surface moves by %.3g mm rms; the fit's rms is %.3g mm\n",
+                  FSP_FIT_SMOOTH_DEFAULT, 1e3 * change, 1e3 * rep.errors.rms);
+    assert_true(change > 0);                      /* the term is on by default */
+    assert_true(change < 0.02 * rep.errors.rms);
+}
+
+static void separable_and_general_paths_agree_with_smoothing(void **state)
+{
+    fsp_fit_report rs, rg;
+    fsp_diag d;
+    (void)state;
+    assert_ok(fsp_synth_face(&scan, NULL, NULL), NULL);
+    assert_ok(fsp_param_chord(&params, &scan), NULL);
+    assert_ok(fit_smooth(&fitted, &scan, &params, FSP_FIT_SEPARABLE, 0.01, 0, &rs, &d), &d);
+    assert_ok(fit_smooth(&other, &scan, &params, FSP_FIT_GENERAL, 0.01, 0, &rg, &d), &d);
+    assert_int_equal(rs.path, FSP_FIT_SEPARABLE);
+    assert_int_equal(rg.path, FSP_FIT_GENERAL);
+    assert_true(max_cp_difference(&fitted, &other) < 1e-9);
+    /* and λ = 0.01 really smooths: the plain fit differs */
+    assert_ok(fit_plain(&other, &scan, &params, FSP_FIT_SEPARABLE, 0, NULL, &d), &d);
+    assert_true(max_cp_difference(&fitted, &other) > 1e-6);
+}
+
+/* Removes every sample whose parameters lie in the support (3, 7) x (5, 9) of control
+ * point (6, 8): u from knot 6 to knot 10, w from knot 8 to knot 12. */
+static int hole_over_cp_6_8(fsp_scan *s, const fsp_params *p)
+{
+    int i, n = 0;
+    for (i = 0; i < s->rows * s->cols; i++)
+        if (p->uw[i][0] > 3 && p->uw[i][0] < 7 && p->uw[i][1] > 5 && p->uw[i][1] < 9) {
+            s->valid[i] = 0;
+            s->xyz[i][0] = 1e30; /* must not be read */
+            n++;
+        }
+    return n;
+}
+
+static void a_hole_over_a_control_points_support_fits_with_smoothing_and_fails_without(void **state)
+{
+    /* A cylinder of radius 0.1 m, 120 degrees of it, with a hole over the whole support
+     * of cp (6, 8): the plain fit cannot place that control point; with the default
+     * smoothness term the surface across the hole continues the cylinder's curvature.
+     * Bound: 1 % of the sagitta of the hole's arc, the error a flat fill would make. */
+    const fsp_real radius = 0.1, span = 2.0944; /* 120 degrees */
+    fsp_fit_report rep;
+    fsp_diag d;
+    fsp_real worst = 0, sagitta, theta_hole = span * 4.0 / 13.0;
+    int i, g, h, rows = 150, cols = 160;
+    (void)state;
+    fsp_scan_init(&scan, rows, cols);
+    assert_ok(fsp_param_equidistant(&params, &scan), NULL);
+    for (g = 0; g < rows; g++)
+        for (h = 0; h < cols; h++) {
+            fsp_real th = span * ((fsp_real)h / (cols - 1) - 0.5);
+            i = g * cols + h;
+            scan.xyz[i][0] = radius * sin(th);
+            scan.xyz[i][1] = -0.15 * g / (rows - 1);
+            scan.xyz[i][2] = radius * cos(th);
+            scan.valid[i] = 1;
+        }
+    assert_true(hole_over_cp_6_8(&scan, &params) > 1000);
+    assert_result(fit_plain(&fitted, &scan, &params, FSP_FIT_AUTO, 0, NULL, &d), FSP_E_SINGULAR, &d);
+    assert_string_equal(d.field, "cp");
+    assert_non_null(strstr(d.message, "(6, 8)"));
+    test_poison(&fitted.cp, sizeof fitted.cp);
+    assert_ok(fit(&fitted, &scan, &params, FSP_FIT_AUTO, 0, &rep, &d), &d);
+    assert_int_equal(rep.path, FSP_FIT_GENERAL);
+    for (i = 0; i < rows * cols; i++) {
+        fsp_real p[FSP_MASK_DIM], err;
+        if (scan.valid[i])
+            continue;
+        fsp_mask_eval(&fitted, params.uw[i][0], params.uw[i][1], p, NULL, NULL);
+        err = fabs(sqrt(p[0] * p[0] + p[2] * p[2]) - radius);
+        if (err > worst)
+            worst = err;
+    }
+    sagitta = radius * (1 - cos(theta_hole / 2));
+    print_message("hole: surface within %.3g mm of the cylinder (sagitta %.3g mm); rms %.3g mm\n",
+                  1e3 * worst, 1e3 * sagitta, 1e3 * rep.errors.rms);
+    assert_true(worst < 0.01 * sagitta);
+    assert_true(rep.errors.rms < 1e-4);
+}
+
+static void a_plane_with_a_hole_is_filled_by_the_plane(void **state)
+{
+    /* Data affine in (u, w) with a hole over the whole support of cp (6, 8): with the
+     * smoothness term the fit is the plane itself, every control point at the plane's
+     * value at its Greville abscissae (second differences of a plane vanish, and linear
+     * precision of B-splines puts the exact fit there). */
+    const fsp_real *ku = fsp_mask_knots_u(), *kw = fsp_mask_knots_w();
+    fsp_diag d;
+    int i, r, c;
+    (void)state;
+    fsp_scan_init(&scan, 120, 140);
+    assert_ok(fsp_param_equidistant(&params, &scan), NULL);
+    for (i = 0; i < 120 * 140; i++) {
+        fsp_real u = params.uw[i][0], w = params.uw[i][1];
+        scan.xyz[i][0] = 0.01 * w + 0.002 * u;
+        scan.xyz[i][1] = -0.012 * u;
+        scan.xyz[i][2] = 0.003 * u - 0.004 * w + 0.1;
+        scan.valid[i] = 1;
+    }
+    hole_over_cp_6_8(&scan, &params);
+    assert_result(fit_plain(&fitted, &scan, &params, FSP_FIT_AUTO, 0, NULL, &d), FSP_E_SINGULAR, &d);
+    test_poison(&fitted.cp, sizeof fitted.cp);
+    assert_ok(fit_smooth(&fitted, &scan, &params, FSP_FIT_AUTO, 0.1, 0, NULL, &d), &d);
+    for (r = 0; r < FSP_MASK_ROWS; r++)
+        for (c = 0; c < FSP_MASK_COLS; c++) {
+            fsp_real u = fsp_bspline_greville(ku, 4, r), w = fsp_bspline_greville(kw, 4, c);
+            assert_near(fitted.cp[r][c][0], 0.01 * w + 0.002 * u, 1e-11);
+            assert_near(fitted.cp[r][c][1], -0.012 * u, 1e-11);
+            assert_near(fitted.cp[r][c][2], 0.003 * u - 0.004 * w + 0.1, 1e-11);
+            assert_near(fitted.cp[r][c][3], w / FSP_MASK_WMAX, 1e-11);
+            assert_near(fitted.cp[r][c][4], u / FSP_MASK_UMAX, 1e-11);
+        }
+}
+
+static void an_empty_knot_span_is_filled_with_smoothing(void **state)
+{
+    /* No sample has u in [2, 3) (the span error without the term): with it, the fit is
+     * the smooth continuation and stays close to the complete grid's. */
+    static fsp_mask complete;
+    fsp_diag d;
+    int i;
+    (void)state;
+    assert_ok(fsp_synth_face(&scan, NULL, NULL), NULL);
+    assert_ok(fsp_param_equidistant(&params, &scan), NULL);
+    assert_ok(fit(&complete, &scan, &params, FSP_FIT_AUTO, 0, NULL, &d), &d);
+    for (i = 0; i < scan.rows * scan.cols; i++)
+        if (params.uw[i][0] >= 2 && params.uw[i][0] < 3)
+            scan.valid[i] = 0;
+    assert_result(fit_plain(&fitted, &scan, &params, FSP_FIT_AUTO, 0, NULL, &d), FSP_E_TOO_FEW_POINTS, &d);
+    assert_ok(fit(&fitted, &scan, &params, FSP_FIT_AUTO, 0, NULL, &d), &d);
+    print_message("empty span: cp (4, 8) %.2f mm from the complete fit's\n",
+                  1e3 * dist3(fitted.cp[4][8], complete.cp[4][8]));
+    assert_true(dist3(fitted.cp[4][8], complete.cp[4][8]) < 0.005);
+}
+
+static void bad_smoothing_and_hold_values_are_refused_by_name(void **state)
+{
+    static const struct {
+        fsp_real smooth, hold;
+        const char *field;
+    } bad[] = {
+        { 1e7, 0, "smooth" }, { NAN, 0, "smooth" }, { INFINITY, 0, "smooth" },
+        { 0, 25, "hold_radius" }, { 0, NAN, "hold_radius" },
+    };
+    size_t k, size;
+    void *work;
+    (void)state;
+    assert_ok(fsp_synth_face(&scan, NULL, NULL), NULL);
+    assert_ok(fsp_param_equidistant(&params, &scan), NULL);
+    work = workspace(&scan, &size);
+    for (k = 0; k < sizeof bad / sizeof bad[0]; k++) {
+        fsp_fit_desc desc;
+        fsp_diag d;
+        memset(&desc, 0, sizeof desc);
+        desc.smooth = bad[k].smooth;
+        desc.hold_radius = bad[k].hold;
+        fitted.cp[0][0][0] = 42;
+        assert_result(fsp_fit_grid(&fitted, &scan, &params, &desc, work, size, NULL, &d), FSP_E_RANGE, &d);
+        assert_string_equal(d.field, bad[k].field);
+        assert_near(fitted.cp[0][0][0], 42, 0);
+    }
+    free(work);
+}
+
+/* ---- correction keeps the pinning ---- */
+
+static void pinned_correction_keeps_the_features_and_lowers_the_closest_point_error(void **state)
+{
+    /* The issue's target: pinned with three corrections, the surface at the Greville
+     * values of the four characteristic control points stays within 0.03 eye distances
+     * of the analytic face's features, and rms_closest is at least 15 % lower than the
+     * pinned fit's without correction. */
+    fsp_landmarks lm;
+    fsp_real feat[FSP_FEATURE_COUNT][3], eye_dist;
+    fsp_fit_report rep;
+    fsp_diag d;
+    int f;
+    (void)state;
+    assert_ok(fsp_synth_face(&scan, &lm, NULL), NULL);
+    for (f = 0; f < FSP_FEATURE_COUNT; f++)
+        fsp_synth_point(fsp_synth_row_y(scan.rows, lm.row[f]), fsp_synth_col_theta(scan.cols, lm.col[f]),
+                        feat[f]);
+    eye_dist = dist3(feat[FSP_RIGHT_EYE], feat[FSP_LEFT_EYE]);
+    assert_ok(fsp_param_pinned(&params, &scan, &lm, &d), &d);
+    assert_ok(fit(&fitted, &scan, &params, FSP_FIT_AUTO, 3, &rep, &d), &d);
+    print_message("pinned: rms_closest %.4g mm, after 3 corrections %.4g mm (%.1f %% lower)\n",
+                  1e3 * rep.round[0].rms_closest, 1e3 * rep.round[3].rms_closest,
+                  100 * (1 - rep.round[3].rms_closest / rep.round[0].rms_closest));
+    assert_true(rep.round[3].rms_closest <= 0.85 * rep.round[0].rms_closest);
+    for (f = 0; f < FSP_FEATURE_COUNT; f++) {
+        int r, c;
+        fsp_real p[FSP_MASK_DIM];
+        fsp_feature_cp((fsp_feature)f, &r, &c);
+        fsp_mask_eval(&fitted, (fsp_real)(r - 1), (fsp_real)(c - 1), p, NULL, NULL);
+        print_message("  %s: %.2f %% of the eye distance\n", fsp_feature_name((fsp_feature)f),
+                      100 * dist3(p, feat[f]) / eye_dist);
+        assert_true(dist3(p, feat[f]) < 0.03 * eye_dist);
+    }
+}
+
+static void correction_leaves_held_samples_alone(void **state)
+{
+    /* With a hold radius that covers the whole domain no sample is corrected, so the
+     * rounds refit the same data at the same parameters: the mask of round 0, bit for bit. */
+    fsp_landmarks lm;
+    fsp_fit_desc desc;
+    fsp_diag d;
+    size_t size;
+    void *work;
+    fsp_synth_desc sd = { 60, 60, 1, 0, 0 };
+    (void)state;
+    assert_ok(fsp_synth_face(&scan, &lm, &sd), NULL);
+    assert_ok(fsp_param_pinned(&params, &scan, &lm, &d), &d);
+    work = workspace(&scan, &size);
+    memset(&desc, 0, sizeof desc);
+    assert_ok(fsp_fit_grid(&other, &scan, &params, &desc, work, size, NULL, &d), &d);
+    desc.corrections = 2;
+    desc.hold_radius = 13;
+    assert_ok(fsp_fit_grid(&fitted, &scan, &params, &desc, work, size, NULL, &d), &d);
+    assert_true(memcmp(fitted.cp, other.cp, sizeof fitted.cp) == 0);
+    desc.hold_radius = FSP_FIT_HOLD_DEFAULT;
+    assert_ok(fsp_fit_grid(&fitted, &scan, &params, &desc, work, size, NULL, &d), &d);
+    assert_true(max_cp_difference(&fitted, &other) > 1e-6);
+    free(work);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -483,6 +755,14 @@ int main(void)
         cmocka_unit_test(a_small_or_misaligned_workspace_is_refused),
         cmocka_unit_test(errors_of_a_mask_against_its_own_samples_are_zero),
         cmocka_unit_test(pinned_fit_of_fran_puts_the_control_points_on_her_features),
+        cmocka_unit_test(default_smoothing_changes_the_complete_synthetic_face_far_less_than_its_rms),
+        cmocka_unit_test(separable_and_general_paths_agree_with_smoothing),
+        cmocka_unit_test(a_hole_over_a_control_points_support_fits_with_smoothing_and_fails_without),
+        cmocka_unit_test(a_plane_with_a_hole_is_filled_by_the_plane),
+        cmocka_unit_test(an_empty_knot_span_is_filled_with_smoothing),
+        cmocka_unit_test(bad_smoothing_and_hold_values_are_refused_by_name),
+        cmocka_unit_test(pinned_correction_keeps_the_features_and_lowers_the_closest_point_error),
+        cmocka_unit_test(correction_leaves_held_samples_alone),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -303,6 +303,9 @@ int cmd_demo(int argc, char **argv)
     }
     if (demo_fit(&mask, &scan, &params, 0, "pinned") != 0)
         return TOOL_EXIT_FAIL;
+    /* what `facerender fit --landmarks` does by default: the mask the demo keeps */
+    if (demo_fit(&mask, &scan, &params, 3, "pinned + 3 corr.") != 0)
+        return TOOL_EXIT_FAIL;
     snprintf(path, sizeof path, "%s/face.fsg", dir);
     if (tool_save_scan(&scan, path) != 0)
         return TOOL_EXIT_FAIL;
@@ -318,7 +321,7 @@ int cmd_demo(int argc, char **argv)
     snprintf(path, sizeof path, "%s/face.fsm", dir);
     if (tool_save_mask(&mask, path) != 0)
         return TOOL_EXIT_FAIL;
-    printf("\nwrote %s/face.fsg (scan), %s/face.fsl (landmarks), %s/face.fsm (pinned mask)\n",
+    printf("\nwrote %s/face.fsg (scan), %s/face.fsl (landmarks), %s/face.fsm (pinned mask, 3 corrections)\n",
            dir, dir, dir);
     if (demo_render(dir, &mask, &scan) != 0)
         return TOOL_EXIT_FAIL;

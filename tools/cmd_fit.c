@@ -100,10 +100,14 @@ int cmd_synth(int argc, char **argv)
 
 /* ---- fit and eval ---- */
 
+/* Rounds of parameter correction of a pinned fit when --correct is not given. */
+#define FIT_PINNED_CORRECTIONS 3
+
 typedef struct fit_opts {
     const char *scan, *mask, *out, *landmarks, *texture, *texture_out;
     fsp_param_kind param;
-    int param_given, corrections, json;
+    int param_given, corrections, corrections_given, json;
+    double smooth, hold;
     fsp_fit_path path;
 } fit_opts;
 
@@ -157,7 +161,10 @@ static int usage_fit(FILE *f, int eval)
     else
         fprintf(f, "usage: facerender fit SCAN.fsg -o MASK.fsm [--param equidistant|chord|pinned]\n"
                    "                      [--landmarks FILE.fsl] [--correct N] [--path auto|separable|general]\n"
-                   "                      [--texture IMAGE | --texture-out IMAGE.png] [--json]\n");
+                   "                      [--smooth LAMBDA] [--hold RADIUS]\n"
+                   "                      [--texture IMAGE | --texture-out IMAGE.png] [--json]\n"
+                   "Pinned fits (--landmarks) do 3 rounds of parameter correction unless --correct says\n"
+                   "otherwise; --smooth 0 turns the smoothness term off (gaps then fail the fit).\n");
     return f == stdout ? TOOL_EXIT_OK : TOOL_EXIT_USAGE;
 }
 
@@ -207,6 +214,21 @@ static int parse_fit_args(fit_opts *o, int argc, char **argv, int eval)
                 return TOOL_EXIT_USAGE;
             }
             o->corrections = (int)n;
+            o->corrections_given = 1;
+        } else if ((!strcmp(a, "--smooth") || !strcmp(a, "--hold")) && !eval) {
+            int smooth = !strcmp(a, "--smooth");
+            double x;
+            if (!(v = value(argc, argv, &i)))
+                return TOOL_EXIT_USAGE;
+            if (tool_parse_real(v, &x) != 0 || !(x >= 0) || x > (smooth ? 1e6 : 20)) {
+                tool_error("%s: '%s' is not a number in [0, %s]", a, v, smooth ? "1e6" : "20");
+                return TOOL_EXIT_USAGE;
+            }
+            /* 0 means none here; the library reads 0 as its default */
+            if (smooth)
+                o->smooth = x > 0 ? x : FSP_FIT_SMOOTH_NONE;
+            else
+                o->hold = x > 0 ? x : -1;
         } else if (!strcmp(a, "--path") && !eval) {
             if (!(v = value(argc, argv, &i)))
                 return TOOL_EXIT_USAGE;
@@ -241,6 +263,9 @@ static int parse_fit_args(fit_opts *o, int argc, char **argv, int eval)
     }
     if (!o->param_given)
         o->param = o->landmarks ? FSP_PARAM_PINNED : FSP_PARAM_EQUIDISTANT;
+    /* Correction keeps the pinning and costs a few general fits: on for pinned fits. */
+    if (!o->corrections_given && o->param == FSP_PARAM_PINNED)
+        o->corrections = FIT_PINNED_CORRECTIONS;
     if (o->texture && o->texture_out) {
         tool_error("fit: --texture and --texture-out exclude each other");
         return TOOL_EXIT_USAGE;
@@ -312,6 +337,8 @@ int cmd_fit(int argc, char **argv)
     memset(&desc, 0, sizeof desc);
     desc.path = o.path;
     desc.corrections = o.corrections;
+    desc.smooth = o.smooth;
+    desc.hold_radius = o.hold;
     /* Timed without the error figures, after a first run has mapped the workspace and
      * filled the caches: `ms` is the fit alone. */
     desc.skip_errors = 1;

@@ -11,8 +11,37 @@
  *   general    per-sample parameters, weights and missing samples: the 208 x 208 normal
  *              matrix is banded (half-bandwidth 3 * 16 + 3 = 51) and solved by banded
  *              Cholesky.
- * Optional parameter correction: each round projects every sample to its closest
- * surface point (Newton on u, w) and refits on the general path. */
+ * Smoothness term (gaps never fail the fit). The normal equations get a small
+ * thin-plate penalty on the control net,
+ *     (CᵀWC + λ σ S) B = CᵀWD,   S = Σ_k a_k a_kᵀ,   σ = tr(CᵀWC) / tr(S),
+ * where the stencils a_k are the second divided differences of the net over the
+ * Greville abscissae of its rows (u: 0, 1/3, 1, 2, ..., 9, 29/3, 10) and columns
+ * (w: 0, 1/3, 1, ..., 12, 38/3, 13): for every control point not on the border of its
+ * column, 2/(h0 + h1) [(P[r+1] - P[r]) / h1 - (P[r] - P[r-1]) / h0] with h0, h1 the
+ * Greville steps, likewise along each row, and for every cell of the net the twist
+ * √2 (P[r+1][c+1] - P[r+1][c] - P[r][c+1] + P[r][c]) / (hu hw) (counted twice, as in the
+ * thin-plate energy ∫ S_uu² + 2 S_uw² + S_ww²). σ makes λ dimensionless: λ = 1 weighs the
+ * penalty like the data on the average control point. S vanishes exactly on nets whose
+ * control points are an affine function of their Greville abscissae (planes: a plane's
+ * data are fitted exactly, holes or not), so a control point without data takes the
+ * smooth continuation of its neighbours, and with λ > 0 an empty knot span is no error.
+ * The default λ = FSP_FIT_SMOOTH_DEFAULT changes the fit of the complete 200 x 200
+ * synthetic face by far less than its rms (tests/test_fit.c measures it). λ = 0
+ * (FSP_FIT_SMOOTH_NONE in the descriptor) is the plain least-squares fit, which fails
+ * with FSP_E_SINGULAR / FSP_E_TOO_FEW_POINTS on gaps. With λ > 0 the separable path
+ * keeps its O(R C) separable assembly (Cᵀ D = Buᵀ D Bw, CᵀC = Nu ⊗ Nw), puts Nu ⊗ Nw
+ * and λ σ S into the 208 x 208 band and solves that by banded Cholesky (the sum of
+ * Kronecker products does not split); both paths still give the same control points.
+ *
+ * Optional parameter correction: each round moves the samples' parameters towards their
+ * closest surface points (FSP_FIT_PROJECT_STEPS Gauss–Newton steps on u, w from the
+ * current values, evaluated on the bicubic polynomials of the fitted surface's knot
+ * cells, a step kept only where it does not raise the distance, over-relaxed by
+ * FSP_FIT_CORRECT_RELAX) and refits on the general path. With pinned parameters
+ * (params->kind == FSP_PARAM_PINNED) the samples whose pinned (u, w) lie within
+ * hold_radius knot spans (max norm) of the Greville values of the four characteristic
+ * control points, (4, 5), (4, 8), (7, 5), (7, 8) — the features and the AU regions
+ * around them — keep their pinned parameters; the others are corrected. */
 #ifndef FACESPLINE_FIT_H
 #define FACESPLINE_FIT_H
 
@@ -26,6 +55,22 @@
 
 #define FSP_FIT_MAX_CORRECTIONS 16
 
+/* λ of the smoothness term when fsp_fit_desc.smooth is 0, and the value that turns the
+ * term off. */
+#define FSP_FIT_SMOOTH_DEFAULT 1e-4
+#define FSP_FIT_SMOOTH_NONE (-1.0)
+/* Half-width (knot spans, max norm in (u, w)) of the region around each pinned feature
+ * that parameter correction leaves alone, when fsp_fit_desc.hold_radius is 0: the square
+ * of one knot span centred on each feature. */
+#define FSP_FIT_HOLD_DEFAULT 0.5
+/* Gauss–Newton steps of one sample's projection in a correction round, at most (the
+ * rounds continue from there: more steps per round measured no better on the synthetic
+ * face), and the over-relaxation of the parameter update: a corrected sample moves
+ * FSP_FIT_CORRECT_RELAX times the step to its projection (1.5 reaches in three rounds
+ * what plain correction, 1.0, reaches in five there). */
+#define FSP_FIT_PROJECT_STEPS 1
+#define FSP_FIT_CORRECT_RELAX 1.5
+
 typedef enum fsp_fit_path {
     FSP_FIT_AUTO,      /* separable when it applies, general otherwise (the default) */
     FSP_FIT_SEPARABLE, /* FSP_E_UNSUPPORTED when it does not apply */
@@ -38,6 +83,10 @@ typedef struct fsp_fit_desc {
     const float *weights;    /* one per sample (r * cols + c), >= 0; NULL: all 1 */
     fsp_real rel_tol;        /* Cholesky pivot tolerance; 0: FSP_SOLVE_DEFAULT_TOL */
     int skip_errors;         /* compute no error figures (report.errors and rounds stay 0): for timing */
+    fsp_real smooth;         /* λ of the smoothness term, >= 0; 0: FSP_FIT_SMOOTH_DEFAULT;
+                              * FSP_FIT_SMOOTH_NONE (any negative value): no term */
+    fsp_real hold_radius;    /* pinned parameters: see above; 0: FSP_FIT_HOLD_DEFAULT;
+                              * negative: correct every sample */
 } fsp_fit_desc;
 
 /* Error figures in the scan's units, over the valid samples (weight > 0). */
@@ -61,9 +110,10 @@ size_t fsp_fit_workspace_size(const fsp_scan *scan);
 /* Fits the control points (x y z s t) of `mask` to the valid samples of `scan` with the
  * parameters `params` (made for this grid). Trims and texture of `mask` are kept.
  * `work` must hold fsp_fit_workspace_size(scan) bytes, 8-byte aligned. `desc` and
- * `report` may be NULL. Returns FSP_OK; FSP_E_TOO_FEW_POINTS when a knot span holds no
- * data (diag names the span); FSP_E_SINGULAR when a control point is not determined by
- * the data (diag names it); FSP_E_RANGE for bad weights or sizes; FSP_E_UNSUPPORTED for
+ * `report` may be NULL. Returns FSP_OK; without the smoothness term, FSP_E_TOO_FEW_POINTS
+ * when a knot span holds no data (diag names the span) and FSP_E_SINGULAR when a control
+ * point is not determined by the data (diag names it; with the term only for data that
+ * do not even fix a plane, as all samples on one line); FSP_E_RANGE for bad weights or sizes; FSP_E_UNSUPPORTED for
  * a forced separable path that does not apply. On failure `mask` is left as it was. */
 fsp_result fsp_fit_grid(fsp_mask *mask, const fsp_scan *scan, const fsp_params *params,
                         const fsp_fit_desc *desc, void *work, size_t work_size,
