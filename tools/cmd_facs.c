@@ -220,8 +220,10 @@ static int usage_au(FILE *f)
 {
     fprintf(f, "usage: facerender au --list [--au-table FILE.fau]\n"
                "       facerender au --print-default\n"
-               "Lists the action units and expressions of an AU table, or prints the built-in\n"
-               "table (also installed as share/facespline/default.fau).\n");
+               "       facerender au learn --neutral MESH --landmarks FILE.fsl --shape AU=MESH ... -o TABLE.fau\n"
+               "Lists the action units and expressions of an AU table, prints the built-in\n"
+               "table (also installed as share/facespline/default.fau), or learns a table from\n"
+               "blend shapes ('facerender au learn --help').\n");
     return f == stdout ? TOOL_EXIT_OK : TOOL_EXIT_USAGE;
 }
 
@@ -230,6 +232,8 @@ int cmd_au(int argc, char **argv)
     static fsp_au_table t;
     const char *table = NULL;
     int list = 0, print = 0, i, a, j;
+    if (argc >= 2 && !strcmp(argv[1], "learn"))
+        return cmd_au_learn(argc - 1, argv + 1);
     for (i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--help"))
             return usage_au(stdout);

@@ -17,6 +17,8 @@ int cmd_import(int argc, char **argv);
 int cmd_pose(int argc, char **argv);
 int cmd_au(int argc, char **argv);
 int cmd_export(int argc, char **argv);
+/* au learn (tools/cmd_au_learn.c), reached through cmd_au. */
+int cmd_au_learn(int argc, char **argv);
 
 /* Rendering (tools/cmd_render.c). */
 int cmd_render(int argc, char **argv);
