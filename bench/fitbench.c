@@ -4,13 +4,15 @@
  * case (separable and general without and with the smoothness term, general with 10 %
  * missing, chord, pinned, pinned with one and three correction rounds, and one correction
  * round alone), each the median of repeated runs, the cases interleaved; `ratio` is each
- * case's median over the separable case's, measured in the same run.
+ * case's median over the separable case's, measured in the same run. Times are the
+ * thread's CPU time unless --clock wall.
  * With --grid FILE it times one case on that grid (what bench/compare_scipy.py uses)
  * and can write the fitted mask with --mask-out. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "files.h"
 #include "tool.h"
@@ -26,6 +28,18 @@ typedef struct result {
     int points, repeats;
     double median_ms, min_ms, p90_ms, rms;
 } result;
+
+/* The clock: the thread's CPU time by default, so that time the shared machine gives to
+ * other jobs (preemption) is not counted; --clock wall for elapsed time. */
+static int wall_clock;
+
+static double bench_now(void)
+{
+    struct timespec ts;
+    if (wall_clock || clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) != 0)
+        return tool_now();
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
 
 static int cmp_double(const void *a, const void *b)
 {
@@ -65,9 +79,9 @@ static int time_case(result *r, const fsp_scan *s, const fsp_params *p, fsp_fit_
     r->path = rep.path == FSP_FIT_SEPARABLE ? "separable" : "general";
     desc.skip_errors = 1;
     for (k = 0; k < repeats; k++) {
-        double t0 = tool_now();
+        double t0 = bench_now();
         fsp_fit_grid(&mask, s, p, &desc, work, size, NULL, NULL);
-        t[k] = 1e3 * (tool_now() - t0);
+        t[k] = 1e3 * (bench_now() - t0);
     }
     qsort(t, (size_t)repeats, sizeof *t, cmp_double);
     r->repeats = repeats;
@@ -121,7 +135,7 @@ static int write_svg(const char *path, const result *rs, int n)
 
 static int usage(FILE *f)
 {
-    fprintf(f, "usage: fitbench [--repeats N] [--rows R] [--cols C] [--csv FILE] [--svg FILE]\n"
+    fprintf(f, "usage: fitbench [--repeats N] [--rows R] [--cols C] [--csv FILE] [--svg FILE] [--clock cpu|wall]\n"
                "       fitbench --grid SCAN.fsg [--param equidistant|chord] [--path auto|separable|general]\n"
                "                [--repeats N] [--mask-out MASK.fsm] [--csv FILE]\n");
     return f == stdout ? 0 : 2;
@@ -150,6 +164,8 @@ int main(int argc, char **argv)
         v = argv[++i];
         if (!strcmp(a, "--repeats") && tool_parse_int(v, 1, 100000, &x) == 0)
             repeats = (int)x;
+        else if (!strcmp(a, "--clock") && (!strcmp(v, "cpu") || !strcmp(v, "wall")))
+            wall_clock = !strcmp(v, "wall");
         else if (!strcmp(a, "--rows") && tool_parse_int(v, 8, FSP_SCAN_MAX_ROWS, &x) == 0)
             sd.rows = (int)x;
         else if (!strcmp(a, "--cols") && tool_parse_int(v, 8, FSP_SCAN_MAX_COLS, &x) == 0)
@@ -273,10 +289,10 @@ int main(int argc, char **argv)
                 desc.smooth = cases[c].smooth;
                 desc.corrections = cases[c].corrections;
                 desc.skip_errors = 1;
-                t0 = tool_now();
+                t0 = bench_now();
                 fsp_fit_grid(&mask, cases[c].scan ? &holed : &scan, ps[cases[c].params], &desc,
                              work, size, NULL, NULL);
-                t[c * repeats + k] = 1e3 * (tool_now() - t0);
+                t[c * repeats + k] = 1e3 * (bench_now() - t0);
             }
         for (k = 0; k < repeats; k++)
             t[NCASE * repeats + k] = (t[8 * repeats + k] - t[6 * repeats + k]) / 3;

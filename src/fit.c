@@ -312,7 +312,7 @@ static fsp_result fit_general(fsp_real out[NCP * DIM], const fsp_scan *scan, con
     for (g = 0; g < scan->rows; g++)
         for (h = 0; h < scan->cols; h++) {
             int i = g * scan->cols + h, su, sw, a, b, c, np;
-            fsp_real bu[K], bw[K], pu[NPAIR], pw[NPAIR], z[K][DIM], d[DIM], *acc;
+            fsp_real bu[K], bw[K], pu[NPAIR], pw[NPAIR], e[K * DIM], d[DIM], *acc;
             fsp_real(*m)[NPAIR], (*lrhs)[DIM];
             fsp_real wt = weights ? (fsp_real)weights[i] : 1.0;
             if (!scan->valid[i] || !(wt > 0.0))
@@ -333,13 +333,15 @@ static fsp_result fit_general(fsp_real out[NCP * DIM], const fsp_scan *scan, con
             for (a = 0; a < NPAIR; a++)
                 for (b = 0; b < NPAIR; b++)
                     m[a][b] += pu[a] * pw[b];
-            for (a = 0; a < K; a++)
+            /* the right side, row a of the cell: (wt bu_a) times e = bw ⊗ d, contiguous */
+            for (b = 0; b < K; b++)
                 for (k = 0; k < DIM; k++)
-                    z[a][k] = wt * bu[a] * d[k];
-            for (a = 0; a < K; a++)
-                for (b = 0; b < K; b++)
-                    for (k = 0; k < DIM; k++)
-                        lrhs[a * K + b][k] += z[a][k] * bw[b];
+                    e[b * DIM + k] = bw[b] * d[k];
+            for (a = 0; a < K; a++) {
+                fsp_real *row = &lrhs[a * K][0], f = wt * bu[a];
+                for (b = 0; b < K * DIM; b++)
+                    row[b] += f * e[b];
+            }
             used++;
         }
     memset(wk->band, 0, sizeof(fsp_real) * NCP * (BAND + 1));
