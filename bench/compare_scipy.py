@@ -105,8 +105,9 @@ def main():
     for name, grid, path, pts in cases:
         csv = os.path.join(tmp, name + '.csv')
         out = os.path.join(tmp, name + '.fsm')
+        # wall clock, as the Python timings (perf_counter)
         subprocess.run([fb, '--grid', grid, '--path', path, '--repeats', str(a.repeats),
-                        '--mask-out', out, '--csv', csv], check=True)
+                        '--clock', 'wall', '--mask-out', out, '--csv', csv], check=True)
         with open(csv) as f:
             hdr, row = f.read().split('\n')[:2]
         rec = dict(zip(hdr.split(','), row.split(',')))

@@ -61,6 +61,8 @@ fi
 I=$D/ict
 R=100 # a coarser grid than the default 200 x 200 keeps the test short
 SHAPES="12L=mouthSmile_L 1=browInnerUp_L 4R=browDown_R 26=jawOpen"
+# under the sanitizers one shape is enough to exercise the code
+[ -n "$FSP_SANITIZED" ] && SHAPES="12L=mouthSmile_L"
 learn() { # learn IDENTITY: expression meshes of IDENTITY, its landmarks, the learned table
   id=$1 args=""
   for s in $SHAPES; do
@@ -76,7 +78,7 @@ learn() { # learn IDENTITY: expression meshes of IDENTITY, its landmarks, the le
 check learn_on_identity000 learn identity000
 check learn_on_identity001 learn identity001
 check learned_table_lists $FR au --list --au-table "$T/identity000.fau"
-grep -q '^12L ' "$T/out" && grep -q '^26 ' "$T/out" && ok learned_table_has_the_aus || no learned_table_has_the_aus
+grep -q '^12L ' "$T/out" && { [ -n "$FSP_SANITIZED" ] || grep -q '^26 ' "$T/out"; } && ok learned_table_has_the_aus || no learned_table_has_the_aus
 # Relative difference per AU: |D0 - D1| / |D0| over the control points of either table.
 awk '
 FNR == 1 { file++ }

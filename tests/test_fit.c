@@ -477,6 +477,22 @@ static void pinned_fit_of_fran_puts_the_control_points_on_her_features(void **st
         assert_true(dp < 0.06);
         assert_true(3 * dp < dq);
     }
+    /* Pinned with the default three correction rounds: the held features stay within
+     * 6 % of the eye distance while the closest-point error falls. */
+    assert_ok(fsp_param_pinned(&params, &scan, &lm, &d), &d);
+    assert_ok(fit(&other, &scan, &params, FSP_FIT_AUTO, 3, &rep, &d), &d);
+    print_message("Fran pinned + 3 corrections: rms %.2f mm, rms_closest %.2f mm\n", 1e3 * rep.errors.rms,
+                  1e3 * rep.errors.rms_closest);
+    assert_true(rep.round[3].rms_closest < 0.8 * rep.round[0].rms_closest);
+    for (f = 0; f < FSP_FEATURE_COUNT; f++) {
+        int r, c;
+        fsp_real p[FSP_MASK_DIM];
+        fsp_feature_cp((fsp_feature)f, &r, &c);
+        fsp_mask_eval(&other, (fsp_real)(r - 1), (fsp_real)(c - 1), p, NULL, NULL);
+        print_message("  %s: pinned + 3 corrections %.1f %% of the eye distance\n",
+                      fsp_feature_name((fsp_feature)f), 100 * dist3(p, feat[f]) / eye);
+        assert_true(dist3(p, feat[f]) < 0.06 * eye);
+    }
     free(m.positions);
     free(m.triangles);
     free(vtk);
