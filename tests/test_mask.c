@@ -1,5 +1,5 @@
-/* tests/test_mask.c — the canonical mask: knots, trims, `facespline-mask 1`, tessellation
- * (src/mask.c). */
+/* tests/test_mask.c — the canonical mask: knots, trims, evaluation, `facespline-mask 1`
+ * (src/mask.c). Tessellation is tests/test_tess.c. */
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -326,6 +326,27 @@ static void mask_read_rejects_each_row_of_the_bad_input_table_with_its_code_and_
     }
 }
 
+static void mask_read_gives_the_index_of_a_duplicated_or_missing_control_point(void **state)
+{
+    static fsp_mask m;
+    fsp_diag d;
+    (void)state;
+    make_mask(&test_file_lines);
+    test_lines_set(&test_file_lines, CP_LINE(2, 3), "cp 1 5 0 0 0 0 0");
+    assert_result(read_lines(&m, &test_file_lines, "\n", &d), FSP_E_DUPLICATE, &d);
+    assert_string_equal(d.field, "cp");
+    assert_int_equal(d.index, 1 * 16 + 5);
+    make_mask(&test_file_lines);
+    test_lines_delete(&test_file_lines, CP_LINE(2, 3));
+    assert_result(read_lines(&m, &test_file_lines, "\n", &d), FSP_E_MISSING, &d);
+    assert_string_equal(d.field, "cp");
+    assert_int_equal(d.index, 2 * 16 + 3);
+    make_mask(&test_file_lines);
+    test_lines_set(&test_file_lines, 0, "facespline-mask 2");
+    assert_result(read_lines(&m, &test_file_lines, "\n", &d), FSP_E_VERSION, &d);
+    assert_int_equal(d.index, -1);
+}
+
 static void mask_read_rejects_empty_input_and_nul_bytes_in_names(void **state)
 {
     static fsp_mask m;
@@ -622,185 +643,6 @@ static void mask_feature_points_are_the_pinned_control_points(void **state)
     assert_near(p[FSP_LEFT_MOUTH][2], m.cp[8][9][2], 0);
 }
 
-/* ---- tessellation ---- */
-
-static void tess_counts_are_nu_nw_vertices_and_six_indices_per_cell(void **state)
-{
-    (void)state;
-    assert_int_equal(fsp_tess_vertex_count(0, 0), 61 * 79);
-    assert_int_equal(fsp_tess_index_count(0, 0), 6 * 60 * 78);
-    assert_int_equal(fsp_tess_vertex_count(2, 2), 4);
-    assert_int_equal(fsp_tess_index_count(2, 2), 6);
-    assert_int_equal(fsp_tess_vertex_count(5, 0), 5 * 79);
-    assert_int_equal(fsp_tess_index_count(0, 3), 6 * 60 * 2);
-}
-
-typedef struct tess_bufs {
-    float *pos, *nrm, *tex, *par;
-    uint32_t *idx;
-} tess_bufs;
-
-static fsp_tess tess_alloc(tess_bufs *b, int nu, int nw)
-{
-    fsp_tess t;
-    size_t nv = (size_t)fsp_tess_vertex_count(nu, nw), ni = (size_t)fsp_tess_index_count(nu, nw);
-    b->pos = malloc(nv * 3 * sizeof(float));
-    b->nrm = malloc(nv * 3 * sizeof(float));
-    b->tex = malloc(nv * 2 * sizeof(float));
-    b->par = malloc(nv * 2 * sizeof(float));
-    b->idx = malloc(ni * sizeof(uint32_t));
-    assert_true(b->pos && b->nrm && b->tex && b->par && b->idx);
-    memset(b->idx, 0xff, ni * sizeof(uint32_t));
-    memset(&t, 0, sizeof t);
-    t.nu = nu;
-    t.nw = nw;
-    t.positions = b->pos;
-    t.normals = b->nrm;
-    t.texcoords = b->tex;
-    t.params = b->par;
-    t.indices = b->idx;
-    return t;
-}
-
-static void tess_free(tess_bufs *b)
-{
-    free(b->pos);
-    free(b->nrm);
-    free(b->tex);
-    free(b->par);
-    free(b->idx);
-}
-
-static void tess_vertices_are_the_surface_at_the_grid_parameters(void **state)
-{
-    static fsp_mask m;
-    tess_bufs b;
-    const int nu = 6, nw = 8;
-    fsp_tess t;
-    int i, j, k;
-    (void)state;
-    make_plane(&m, 1);
-    t = tess_alloc(&b, nu, nw);
-    assert_int_equal(fsp_mask_tessellate(&m, &t), 2 * (nu - 1) * (nw - 1));
-    for (i = 0; i < nu; i++)
-        for (j = 0; j < nw; j++) {
-            size_t v = (size_t)(i * nw + j);
-            fsp_real u = 10.0 * i / (nu - 1), w = 13.0 * j / (nw - 1), p[5], du[5], dw[5], n[3], len;
-            fsp_mask_eval(&m, u, w, p, du, dw);
-            for (k = 0; k < 3; k++)
-                assert_near(b.pos[3 * v + (size_t)k], p[k], 1e-5);
-            assert_near(b.tex[2 * v], p[3], 1e-6);
-            assert_near(b.tex[2 * v + 1], p[4], 1e-6);
-            assert_near(b.par[2 * v], u, 1e-5);
-            assert_near(b.par[2 * v + 1], w, 1e-5);
-            /* the normal is the unit vector along dS/du x dS/dw */
-            n[0] = du[1] * dw[2] - du[2] * dw[1];
-            n[1] = du[2] * dw[0] - du[0] * dw[2];
-            n[2] = du[0] * dw[1] - du[1] * dw[0];
-            len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-            assert_true(len > 0);
-            for (k = 0; k < 3; k++)
-                assert_near(b.nrm[3 * v + (size_t)k], n[k] / len, 1e-5);
-            assert_near((double)b.nrm[3 * v] * b.nrm[3 * v] + (double)b.nrm[3 * v + 1] * b.nrm[3 * v + 1] +
-                            (double)b.nrm[3 * v + 2] * b.nrm[3 * v + 2],
-                        1.0, 1e-6);
-        }
-    tess_free(&b);
-}
-
-static void tess_uses_the_default_61_by_79_grid_and_rejects_bad_sizes(void **state)
-{
-    static fsp_mask m;
-    tess_bufs b;
-    fsp_tess t;
-    (void)state;
-    make_plane(&m, 0);
-    t = tess_alloc(&b, 0, 0);
-    assert_int_equal(fsp_mask_tessellate(&m, &t), 2 * 60 * 78);
-    assert_near(b.par[2 * (61 * 79 - 1)], 10.0, 0);
-    assert_near(b.par[2 * (61 * 79 - 1) + 1], 13.0, 0);
-    t.nu = 1;
-    assert_int_equal(fsp_mask_tessellate(&m, &t), -1);
-    t.nu = 1025;
-    assert_int_equal(fsp_mask_tessellate(&m, &t), -1);
-    t.nu = 4;
-    t.nw = -2;
-    assert_int_equal(fsp_mask_tessellate(&m, &t), -1);
-    tess_free(&b);
-    /* normals, texcoords and params may be NULL */
-    t = tess_alloc(&b, 3, 3);
-    t.normals = NULL;
-    t.texcoords = NULL;
-    t.params = NULL;
-    assert_int_equal(fsp_mask_tessellate(&m, &t), 8);
-    tess_free(&b);
-}
-
-static void tess_triangles_wind_counter_clockwise_seen_from_plus_z(void **state)
-{
-    /* The plane z = 0 with x increasing with the column and y decreasing with the row:
-     * the front is +z, and every triangle's (p1 - p0) x (p2 - p0) must point that way,
-     * as must the vertex normals. */
-    static fsp_mask m;
-    tess_bufs b;
-    const int nu = 7, nw = 9;
-    fsp_tess t;
-    int tri, ntri, k;
-    (void)state;
-    make_plane(&m, 0);
-    t = tess_alloc(&b, nu, nw);
-    ntri = fsp_mask_tessellate(&m, &t);
-    assert_int_equal(ntri, 2 * 6 * 8);
-    for (tri = 0; tri < ntri; tri++) {
-        const float *p0 = b.pos + 3 * b.idx[3 * tri], *p1 = b.pos + 3 * b.idx[3 * tri + 1],
-                    *p2 = b.pos + 3 * b.idx[3 * tri + 2];
-        double ax = p1[0] - p0[0], ay = p1[1] - p0[1], bx = p2[0] - p0[0], by = p2[1] - p0[1];
-        for (k = 0; k < 3; k++)
-            assert_true(b.idx[3 * tri + k] < (uint32_t)(nu * nw));
-        assert_true(ax * by - ay * bx > 0.0);
-    }
-    for (k = 0; k < nu * nw; k++) {
-        assert_near(b.nrm[3 * k + 0], 0.0, 1e-6);
-        assert_near(b.nrm[3 * k + 1], 0.0, 1e-6);
-        assert_near(b.nrm[3 * k + 2], 1.0, 1e-6);
-    }
-    tess_free(&b);
-}
-
-static void tess_skip_trimmed_leaves_out_exactly_the_cells_whose_centres_are_trimmed(void **state)
-{
-    static fsp_mask m;
-    tess_bufs b;
-    const int nu = 41, nw = 53;
-    fsp_tess t;
-    int i, j, cells_kept = 0, trimmed = 0, tri = 0, ntri;
-    (void)state;
-    make_plane(&m, 1);
-    fsp_mask_default_trims(&m);
-    t = tess_alloc(&b, nu, nw);
-    t.skip_trimmed = 1;
-    ntri = fsp_mask_tessellate(&m, &t);
-    /* Walk the cells in order: each kept cell (i, j) gives two triangles whose first
-     * vertex is (i, j) and (i + 1, j). */
-    for (i = 0; i + 1 < nu; i++)
-        for (j = 0; j + 1 < nw; j++) {
-            fsp_real uc = 10.0 * (i + 0.5) / (nu - 1), wc = 13.0 * (j + 0.5) / (nw - 1);
-            if (fsp_mask_trim_at(&m, uc, wc) >= 0) {
-                trimmed++;
-                continue;
-            }
-            assert_true(tri + 1 < ntri);
-            assert_int_equal(b.idx[3 * tri], (uint32_t)(i * nw + j));
-            assert_int_equal(b.idx[3 * tri + 3], (uint32_t)((i + 1) * nw + j));
-            tri += 2;
-            cells_kept++;
-        }
-    assert_true(trimmed > 0);
-    assert_int_equal(ntri, 2 * cells_kept);
-    assert_int_equal(ntri, 2 * ((nu - 1) * (nw - 1) - trimmed));
-    tess_free(&b);
-}
-
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -812,6 +654,7 @@ int main(void)
         cmocka_unit_test(mask_read_gives_identical_results_for_crlf_and_lf),
         cmocka_unit_test(mask_read_never_reads_past_an_unterminated_buffer),
         cmocka_unit_test(mask_read_rejects_each_row_of_the_bad_input_table_with_its_code_and_line),
+        cmocka_unit_test(mask_read_gives_the_index_of_a_duplicated_or_missing_control_point),
         cmocka_unit_test(mask_read_rejects_empty_input_and_nul_bytes_in_names),
         cmocka_unit_test(mask_read_rejects_every_truncation_at_a_line_end_before_a_complete_file),
         cmocka_unit_test(mask_write_gives_the_documented_header),
@@ -821,11 +664,6 @@ int main(void)
         cmocka_unit_test(mask_trim_at_uses_the_even_odd_rule_on_a_hand_made_polygon),
         cmocka_unit_test(mask_eval_interpolates_the_corner_control_points),
         cmocka_unit_test(mask_feature_points_are_the_pinned_control_points),
-        cmocka_unit_test(tess_counts_are_nu_nw_vertices_and_six_indices_per_cell),
-        cmocka_unit_test(tess_vertices_are_the_surface_at_the_grid_parameters),
-        cmocka_unit_test(tess_uses_the_default_61_by_79_grid_and_rejects_bad_sizes),
-        cmocka_unit_test(tess_triangles_wind_counter_clockwise_seen_from_plus_z),
-        cmocka_unit_test(tess_skip_trimmed_leaves_out_exactly_the_cells_whose_centres_are_trimmed),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
