@@ -263,7 +263,7 @@ int main(int argc, char **argv)
         for (c = 0; c < NCASE; c++) {
             fsp_fit_desc desc;
             fsp_fit_report rep;
-            fsp_diag diag = { 0, 0, "", "" };
+            fsp_diag diag = { 0, 0, -1, "", "" };
             memset(&desc, 0, sizeof desc);
             desc.path = cases[c].path;
             desc.smooth = cases[c].smooth;

@@ -361,7 +361,7 @@ static fsp_result fit_general(fsp_real out[NCP * DIM], const fsp_scan *scan, con
         if (!wcount[k])
             return span_fail(diag, 'w', k);
     if (used == 0)
-        return fsp_diag_fail(diag, FSP_E_TOO_FEW_POINTS, 0, "points", "the grid holds no valid sample");
+        return fspi_diag_fail(diag, FSP_E_TOO_FEW_POINTS, 0, "points", "the grid holds no valid sample");
     r = solve_band(out, wk, lambda, tol, diag);
     if (r != FSP_OK)
         return r;
@@ -751,7 +751,7 @@ fsp_result fsp_fit_grid(fsp_mask *mask, const fsp_scan *scan, const fsp_params *
                              "%d correction rounds: allowed 0..%d", d.corrections,
                              FSP_FIT_MAX_CORRECTIONS);
     if (!(d.smooth <= 1e6) || !(d.hold_radius <= 20))
-        return fsp_diag_fail(diag, FSP_E_RANGE, 0, !(d.smooth <= 1e6) ? "smooth" : "hold_radius",
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, !(d.smooth <= 1e6) ? "smooth" : "hold_radius",
                              "%s is %g: allowed up to %g", !(d.smooth <= 1e6) ? "smooth" : "hold_radius",
                              !(d.smooth <= 1e6) ? d.smooth : d.hold_radius, !(d.smooth <= 1e6) ? 1e6 : 20.0);
     lambda = d.smooth == 0 ? FSP_FIT_SMOOTH_DEFAULT : d.smooth < 0 ? 0 : d.smooth;

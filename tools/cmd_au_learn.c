@@ -62,7 +62,7 @@ static int load_mesh(fsp_mesh *m, const char *path)
 {
     size_t len;
     char *buf;
-    fsp_diag diag = { 0, 0, "", "" };
+    fsp_diag diag = { 0, 0, -1, "", "" };
     fsp_result r;
     int vtk = ends_with(path, ".vtk"), ply = ends_with(path, ".ply");
     fsp_result (*read)(fsp_mesh *, const char *, size_t, fsp_diag *) =
@@ -243,7 +243,7 @@ static int fit_mask(fsp_mask *mask, const fsp_scan *scan, const fsp_params *para
                     const char *what)
 {
     fsp_fit_desc desc;
-    fsp_diag diag = { 0, 0, "", "" };
+    fsp_diag diag = { 0, 0, -1, "", "" };
     size_t size = fsp_fit_workspace_size(scan);
     void *work = malloc(size);
     fsp_result r;
@@ -271,7 +271,7 @@ static int shape_scan(fsp_scan *shape, const fsp_scan *neutral, fsp_mesh *nm, co
                       const fsp_cylinder_desc *win, fsp_real (*st)[2], const char *path)
 {
     static fsp_scan tmp;
-    fsp_diag diag = { 0, 0, "", "" };
+    fsp_diag diag = { 0, 0, -1, "", "" };
     int pass, v, i, n = neutral->rows * neutral->cols;
     *shape = *neutral;
     nm->has_texcoords = 1;
@@ -402,7 +402,7 @@ int cmd_au_learn(int argc, char **argv)
     fsp_cylinder_desc win;
     fsp_landmarks lm, lm_win;
     fsp_frame frame;
-    fsp_diag diag = { 0, 0, "", "" };
+    fsp_diag diag = { 0, 0, -1, "", "" };
     fsp_result r;
     fsp_real(*disp)[2] = NULL;
     membuf text = { NULL, 0, 0 };
