@@ -35,10 +35,13 @@ QHULL_LIBS = -lqhull_r
 # without those rows and says so.
 EMBREE_CFLAGS := $(shell $(CC) -E -include embree3/rtcore.h -x c /dev/null >/dev/null 2>&1 && echo -DFSP_HAVE_EMBREE)
 EMBREE_LIBS := $(if $(EMBREE_CFLAGS),-lembree3)
+# zlib: the tools read .obj.gz, .ply.gz and .vtk.gz (libpng needs it anyway).
+ZLIB_CFLAGS = $$($(PKG_CONFIG) --cflags zlib)
+ZLIB_LIBS = $$($(PKG_CONFIG) --libs zlib)
 
 # Debian packages `make demo` and `.ci/run` install when they are missing.
 # (one line: .ci/run reads it with sed before make is known to be installed)
-DEBS = build-essential pkg-config libcmocka-dev libpng-dev libosmesa6-dev libopenexr-dev libqhull-dev groff-base
+DEBS = build-essential pkg-config libcmocka-dev libpng-dev libosmesa6-dev libopenexr-dev libqhull-dev zlib1g-dev groff-base
 # What only CI and the extra checks need, on top of DEBS (.ci/run installs these too):
 # Embree (clipbench's embree rows), valgrind (make memcheck), lcov (make coverage), clang (make fuzz), the cross compilers.
 CI_DEBS = libembree-dev valgrind lcov clang gcc-aarch64-linux-gnu gcc-arm-linux-gnueabihf

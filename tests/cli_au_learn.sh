@@ -70,7 +70,7 @@ learn() { # learn IDENTITY: expression meshes of IDENTITY, its landmarks, the le
     sh tools/data/ict_expression.sh "$I/$id.obj" "$I/generic_neutral_mesh.obj" "$I/$f.obj" >"$T/$id-$f.obj" || return 1
     args="$args --shape $au=$T/$id-$f.obj"
   done
-  "$FR" import "$I/$id.obj" -o "$T/$id.fsg" --rows $R --cols $R >/dev/null || return 1
+  "$FR" import "$I/$id.obj" -o "$T/$id.fsg" --rows $R --cols $R --axis 0 0 >/dev/null || return 1
   sh tools/data/ict_landmarks.sh "$I/$id.obj" "$I/vertex_indices.json" "$T/$id.fsg" >"$T/$id.fsl" || return 1
   # shellcheck disable=SC2086
   "$FR" au learn --neutral "$I/$id.obj" --landmarks "$T/$id.fsl" --rows $R --cols $R $args -o "$T/$id.fau"

@@ -42,7 +42,7 @@ static void random_truth(fsp_mask *m, test_rng *rng)
 static void sample(fsp_scan *s, const fsp_mask *m, const fsp_params *p, int rows, int cols)
 {
     int i;
-    fsp_scan_init(s, rows, cols);
+    fsp_scan_reset(s, rows, cols);
     for (i = 0; i < rows * cols; i++) {
         fsp_real pt[FSP_MASK_DIM];
         fsp_mask_eval(m, p->uw[i][0], p->uw[i][1], pt, NULL, NULL);
@@ -101,7 +101,7 @@ static void fit_recovers_a_random_spline_from_200x200_samples_on_both_paths(void
     fsp_diag d;
     (void)state;
     random_truth(&truth, &rng);
-    fsp_scan_init(&scan, 200, 200);
+    fsp_scan_reset(&scan, 200, 200);
     fsp_param_equidistant(&params, &scan);
     sample(&scan, &truth, &params, 200, 200);
 
@@ -139,7 +139,7 @@ static void general_path_recovers_an_exact_spline_with_ten_percent_missing(void 
     int i, dropped = 0;
     (void)state;
     random_truth(&truth, &rng);
-    fsp_scan_init(&scan, 200, 200);
+    fsp_scan_reset(&scan, 200, 200);
     fsp_param_equidistant(&params, &scan);
     sample(&scan, &truth, &params, 200, 200);
     for (i = 0; i < 40000; i++)
@@ -164,7 +164,7 @@ static void fitted_surface_of_a_plane_is_that_plane(void **state)
     fsp_diag d;
     int g, h, r, c;
     (void)state;
-    fsp_scan_init(&scan, 50, 70);
+    fsp_scan_reset(&scan, 50, 70);
     for (g = 0; g < 50; g++)
         for (h = 0; h < 70; h++) {
             int i = g * 70 + h;
@@ -381,7 +381,7 @@ static void errors_of_a_mask_against_its_own_samples_are_zero(void **state)
     fsp_fit_errors e;
     (void)state;
     random_truth(&truth, &rng);
-    fsp_scan_init(&scan, 30, 40);
+    fsp_scan_reset(&scan, 30, 40);
     fsp_param_equidistant(&params, &scan);
     sample(&scan, &truth, &params, 30, 40);
     fsp_fit_errors_compute(&e, &truth, &scan, &params, 0);
@@ -575,7 +575,7 @@ static void a_hole_over_a_control_points_support_fits_with_smoothing_and_fails_w
     fsp_real worst = 0, sagitta, theta_hole = span * 4.0 / 13.0;
     int i, g, h, rows = 150, cols = 160;
     (void)state;
-    fsp_scan_init(&scan, rows, cols);
+    fsp_scan_reset(&scan, rows, cols);
     assert_ok(fsp_param_equidistant(&params, &scan), NULL);
     for (g = 0; g < rows; g++)
         for (h = 0; h < cols; h++) {
@@ -619,7 +619,7 @@ static void a_plane_with_a_hole_is_filled_by_the_plane(void **state)
     fsp_diag d;
     int i, r, c;
     (void)state;
-    fsp_scan_init(&scan, 120, 140);
+    fsp_scan_reset(&scan, 120, 140);
     assert_ok(fsp_param_equidistant(&params, &scan), NULL);
     for (i = 0; i < 120 * 140; i++) {
         fsp_real u = params.uw[i][0], w = params.uw[i][1];
@@ -780,5 +780,7 @@ int main(void)
         cmocka_unit_test(pinned_correction_keeps_the_features_and_lowers_the_closest_point_error),
         cmocka_unit_test(correction_leaves_held_samples_alone),
     };
+    test_scan_alloc(&scan, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
+    test_params_alloc(&params, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

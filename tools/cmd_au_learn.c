@@ -1,7 +1,8 @@
 /* tools/cmd_au_learn.c — facerender au learn: action units measured from blend shapes.
  *
- * The neutral mesh is scanned on a full cylindrical grid, its four characteristic points
- * (a landmarks file on that grid) set a face window (eyes at 40 % of its height, mouth
+ * The neutral mesh is scanned on a full cylindrical grid about its own y axis (as
+ * `facerender import --axis` does), its four characteristic points (a landmarks file on
+ * that grid) set a face window (eyes at 40 % of its height, mouth
  * corners at 70 %, width 13/3 of the eye and mouth spacing: the canonical mask's
  * proportions), the window is scanned at R x C and fitted with pinned parameters. Every
  * blend shape is scanned with the neutral's scanner settings and fitted with the same
@@ -46,8 +47,9 @@ static int usage(FILE *f)
                "                           -o TABLE.fau [--rows R] [--cols C] [--axis X Z | --axis auto]\n"
                "                           [--smooth LAMBDA]\n"
                "Learns action units from blend shapes of a neutral mesh (same vertices). The landmarks\n"
-               "are the neutral's four characteristic points on the grid `facerender import MESH` makes\n"
-               "with the same --rows, --cols and --axis. AU is a FACS identifier: 1, 12L, 20R, ...\n");
+               "are the neutral's four characteristic points on the grid `facerender import MESH --axis`\n"
+               "makes with the same --rows, --cols and axis (default --axis 0 0). AU is a FACS\n"
+               "identifier: 1, 12L, 20R, ...\n");
     return f == stdout ? TOOL_EXIT_OK : TOOL_EXIT_USAGE;
 }
 
@@ -192,7 +194,7 @@ static int parse_args(learn_opts *o, int argc, char **argv)
     }
     if (!o->landmarks) {
         tool_error("au learn needs --landmarks FILE.fsl (the neutral's characteristic points on its "
-                   "`facerender import` grid)");
+                   "`facerender import --axis` grid)");
         return TOOL_EXIT_USAGE;
     }
     return 0;
@@ -267,13 +269,16 @@ static int fit_mask(fsp_mask *mask, const fsp_scan *scan, const fsp_params *para
 /* The shape's grid: the neutral's samples moved by the shape's vertex displacements,
  * interpolated at each sample's point of the neutral's surface by the scanner (as texture
  * coordinates: x y, then z). `st` holds a grid of pairs; nm->texcoords nvertices pairs. */
-static int shape_scan(fsp_scan *shape, const fsp_scan *neutral, fsp_mesh *nm, const fsp_mesh *sm,
-                      const fsp_cylinder_desc *win, fsp_real (*st)[2], const char *path)
+static int shape_scan(fsp_scan *shape, fsp_scan *tmp, const fsp_scan *neutral, fsp_mesh *nm,
+                      const fsp_mesh *sm, const fsp_cylinder_desc *win, fsp_real (*st)[2],
+                      const char *path)
 {
-    static fsp_scan tmp;
     fsp_diag diag = { 0, 0, -1, "", "" };
     int pass, v, i, n = neutral->rows * neutral->cols;
-    *shape = *neutral;
+    if (fsp_scan_copy(shape, neutral) != FSP_OK) {
+        tool_error("%s: the shape's grid does not fit", path);
+        return -1;
+    }
     nm->has_texcoords = 1;
     for (pass = 0; pass < 2; pass++) {
         fsp_result r;
@@ -281,7 +286,7 @@ static int shape_scan(fsp_scan *shape, const fsp_scan *neutral, fsp_mesh *nm, co
             nm->texcoords[v][0] = sm->positions[v][pass ? 2 : 0] - nm->positions[v][pass ? 2 : 0];
             nm->texcoords[v][1] = pass ? 0 : sm->positions[v][1] - nm->positions[v][1];
         }
-        r = fsp_scan_from_mesh(&tmp, st, nm, win, &diag);
+        r = fsp_scan_from_mesh(tmp, st, nm, win, &diag);
         if (r != FSP_OK) {
             tool_report(path, r, &diag);
             return -1;
@@ -392,8 +397,8 @@ static fsp_result write_table(const void *o, fsp_sink_fn s, void *u)
 
 int cmd_au_learn(int argc, char **argv)
 {
-    static fsp_scan full, neutral, shape;
-    static fsp_params params;
+    fsp_scan *full = NULL, *neutral = NULL, *shape = NULL, *tmp = NULL;
+    fsp_params *params = NULL;
     static fsp_mask mask_neutral, fit_s;
     static fsp_au_table table, defaults, check;
     static fsp_real d[FSP_MASK_ROWS][FSP_MASK_COLS][3];
@@ -414,42 +419,49 @@ int cmd_au_learn(int argc, char **argv)
     memset(&sm, 0, sizeof sm);
     if (fsp_au_table_default(&defaults) != FSP_OK || load_mesh(&nm, o.neutral) != 0)
         return TOOL_EXIT_FAIL;
-    r = fsp_scan_from_mesh(&full, NULL, &nm, &o.cyl, &diag);
+    {
+        int rows = o.cyl.rows ? o.cyl.rows : 200, cols = o.cyl.cols ? o.cyl.cols : 200;
+        if (!(full = tool_scan_new(rows, cols)) || !(neutral = tool_scan_new(rows, cols)) ||
+            !(shape = tool_scan_new(rows, cols)) || !(tmp = tool_scan_new(rows, cols)) ||
+            !(params = tool_params_new(rows, cols)))
+            goto done;
+    }
+    r = fsp_scan_from_mesh(full, NULL, &nm, &o.cyl, &diag);
     if (r != FSP_OK) {
         tool_report(o.neutral, r, &diag);
         goto done;
     }
     if (tool_load_landmarks(&lm, o.landmarks) != 0)
         goto done;
-    r = fsp_landmarks_check(&lm, full.rows, full.cols, &diag);
+    r = fsp_landmarks_check(&lm, full->rows, full->cols, &diag);
     if (r != FSP_OK) {
         tool_report(o.landmarks, r, &diag);
         goto done;
     }
-    if (face_window(&win, &lm_win, &full, &lm, &o) != 0)
+    if (face_window(&win, &lm_win, full, &lm, &o) != 0)
         goto done;
-    r = fsp_scan_from_mesh(&neutral, NULL, &nm, &win, &diag);
+    r = fsp_scan_from_mesh(neutral, NULL, &nm, &win, &diag);
     if (r == FSP_OK)
-        r = fsp_param_pinned(&params, &neutral, &lm_win, &diag);
+        r = fsp_param_pinned(params, neutral, &lm_win, &diag);
     if (r != FSP_OK) {
         tool_report(o.neutral, r, &diag);
         goto done;
     }
-    if (fit_mask(&mask_neutral, &neutral, &params, &o, o.neutral) != 0)
+    if (fit_mask(&mask_neutral, neutral, params, &o, o.neutral) != 0)
         goto done;
     if (fsp_facs_frame(&frame, &mask_neutral) != FSP_OK) {
         tool_error("%s: the fitted mask's characteristic points span no face frame", o.neutral);
         goto done;
     }
-    disp = malloc(sizeof *disp * (size_t)(neutral.rows * neutral.cols));
+    disp = malloc(sizeof *disp * (size_t)(neutral->rows * neutral->cols));
     nm.texcoords = malloc(sizeof *nm.texcoords * (size_t)nm.nvertices);
     if (!disp || !nm.texcoords) {
         tool_error("out of memory");
         goto done;
     }
     memset(&table, 0, sizeof table);
-    printf("%s: %d x %d face window, %d valid samples, eye distance %.4g\n", o.neutral, neutral.rows,
-           neutral.cols, fsp_scan_count_valid(&neutral), frame.unit);
+    printf("%s: %d x %d face window, %d valid samples, eye distance %.4g\n", o.neutral, neutral->rows,
+           neutral->cols, fsp_scan_count_valid(neutral), frame.unit);
     for (k = 0; k < o.nshapes; k++) {
         fsp_real mx = 0;
         int r0, c0;
@@ -460,10 +472,10 @@ int cmd_au_learn(int argc, char **argv)
                        o.path[k], sm.nvertices, o.neutral, nm.nvertices);
             goto done;
         }
-        if (shape_scan(&shape, &neutral, &nm, &sm, &win, disp, o.path[k]) != 0)
+        if (shape_scan(shape, tmp, neutral, &nm, &sm, &win, disp, o.path[k]) != 0)
             goto done;
         free_mesh(&sm);
-        if (fit_mask(&fit_s, &shape, &params, &o, o.path[k]) != 0)
+        if (fit_mask(&fit_s, shape, params, &o, o.path[k]) != 0)
             goto done;
         for (r0 = 0; r0 < FSP_MASK_ROWS; r0++)
             for (c0 = 0; c0 < FSP_MASK_COLS; c0++) {
@@ -502,6 +514,11 @@ int cmd_au_learn(int argc, char **argv)
 done:
     free(text.data);
     free(disp);
+    free(full);
+    free(neutral);
+    free(shape);
+    free(tmp);
+    free(params);
     free_mesh(&sm);
     free_mesh(&nm);
     return rc;

@@ -11,7 +11,7 @@ set -e
 I=${1:?usage: $0 ICT_DIR [FACERENDER]}
 FR=${2:-build/facerender}
 T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
-"$FR" import "$I/generic_neutral_mesh.obj" -o "$T/neutral.fsg" >/dev/null
+"$FR" import "$I/generic_neutral_mesh.obj" -o "$T/neutral.fsg" --axis 0 0 >/dev/null
 sh tools/data/ict_landmarks.sh "$I/generic_neutral_mesh.obj" "$I/vertex_indices.json" "$T/neutral.fsg" >"$T/neutral.fsl"
 args=""
 for s in browInnerUp:1 browOuterUp:2 browDown:4 cheekSquint:6 mouthSmile:12 mouthFrown:15 eyeBlink:45; do
