@@ -4,11 +4,12 @@
  * The separable one computes the basis functions of the nu + nw parameter values once
  * (the plan), then per frame contracts the control net along u for each grid row and
  * along w for each vertex of the row: 4 terms per value instead of 16, and no knot
- * search. Its output is float, and so is its arithmetic, on coordinates relative to the
- * centroid of the net: four vertices a step in GCC/Clang vector extensions (SSE, NEON),
- * plain C otherwise (and with -DFSP_NO_VECTOR_EXT). Where dS/du and dS/dw are near
- * parallel or near zero, float cannot give the normal's direction, and that vertex's
- * normal is computed in double exactly as fsp_mask_tessellate does. */
+ * search. Its output is float, and so is its arithmetic: four vertices a step in GCC/Clang
+ * vector extensions (SSE, NEON), plain C otherwise (and with -DFSP_NO_VECTOR_EXT). As in
+ * fsp_mask_tessellate, a vertex's values depend on its 4 x 4 control points only, bit for
+ * bit, so moving some control points leaves the rest of the surface exactly as it was.
+ * Where dS/du and dS/dw are near parallel or near zero, float cannot give the normal's
+ * direction, and that vertex's normal is computed in double as fsp_mask_tessellate does. */
 #include <assert.h>
 #include <math.h>
 #include <string.h>
@@ -393,32 +394,11 @@ static f4 f4_madd(f4 acc, f4 a, f4 b)
 /* ---- the per-frame tessellator ---- */
 
 /* What one grid row gives each control column, each value in all four lanes:
- * x y z s (relative to the centroid), t, then dx/du dy/du dz/du. */
+ * x y z s t, then dx/du dy/du dz/du. */
 #define ROW_VALUES 8
 /* Blocks contracted before their normals are normalised, and what is kept of each. */
 #define CHUNK 16
 enum { V_X, V_Y, V_Z, V_S, V_T, V_NX, V_NY, V_NZ, V_PU2, V_PW2, V_LEN2, VALUES };
-
-/* The centroid of the control points' x y z and the largest squared distance from it. */
-static void net_centre(const fsp_mask *mask, fsp_real centre[3], fsp_real *extent2)
-{
-    int r, c, d;
-    fsp_real e = 0;
-    centre[0] = centre[1] = centre[2] = 0;
-    for (r = 0; r < FSP_MASK_ROWS; r++)
-        for (c = 0; c < FSP_MASK_COLS; c++)
-            for (d = 0; d < 3; d++)
-                centre[d] += mask->cp[r][c][d];
-    for (d = 0; d < 3; d++)
-        centre[d] /= FSP_MASK_CPS;
-    for (r = 0; r < FSP_MASK_ROWS; r++)
-        for (c = 0; c < FSP_MASK_COLS; c++) {
-            fsp_real dx = mask->cp[r][c][0] - centre[0], dy = mask->cp[r][c][1] - centre[1],
-                     dz = mask->cp[r][c][2] - centre[2], q = dx * dx + dy * dy + dz * dz;
-            e = q > e ? q : e;
-        }
-    *extent2 = e;
-}
 
 fsp_result fsp_tess_run(const fsp_tess_plan *plan, const fsp_mask *mask,
                         const fsp_tess_buffers *out)
@@ -428,30 +408,26 @@ fsp_result fsp_tess_run(const fsp_tess_plan *plan, const fsp_mask *mask,
     const tess_row *rows;
     const tess_block *blocks;
     int i, c, k, r, l, g, g0, nw;
-    fsp_real centre[3], extent2;
-    float cx, cy, cz, tiny;
+    fsp_real size2 = 0;
+    float tiny;
     fsp_surface s;
     assert(plan && mask && out);
     for (r = 0; r < FSP_MASK_ROWS; r++)
-        for (c = 0; c < FSP_MASK_COLS; c++)
-            for (k = 0; k < FSP_MASK_DIM; k++)
-                if (!isfinite(mask->cp[r][c][k]))
-                    return FSP_E_NOT_FINITE;
-    net_centre(mask, centre, &extent2);
-    for (r = 0; r < FSP_MASK_ROWS; r++)
         for (c = 0; c < FSP_MASK_COLS; c++) {
             const fsp_real *q = mask->cp[r][c];
-            float x = (float)(q[0] - centre[0]), y = (float)(q[1] - centre[1]),
-                  z = (float)(q[2] - centre[2]);
+            float x = (float)q[0], y = (float)q[1], z = (float)q[2];
+            fsp_real q2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2];
+            for (k = 0; k < FSP_MASK_DIM; k++)
+                if (!isfinite(q[k]))
+                    return FSP_E_NOT_FINITE;
+            size2 = q2 > size2 ? q2 : size2;
             p0[r][c] = f4_set(x, y, z, (float)q[3]);
             p1[r][c] = f4_set((float)q[4], x, y, z);
         }
-    cx = (float)centre[0];
-    cy = (float)centre[1];
-    cz = (float)centre[2];
-    /* A derivative below 1e-5 of the net's size per parameter unit is taken as zero: a
-     * collapsed row or column, where float rounding alone would set the direction. */
-    tiny = (float)(1e-10 * extent2);
+    /* A derivative below 1e-5 of the largest coordinate per parameter unit is taken as
+     * zero: a collapsed row or column, where float rounding alone (about 1e-7 of the
+     * coordinates) would set the direction. */
+    tiny = (float)(1e-10 * size2);
     nw = plan->nw;
     rows = plan_rows(plan);
     blocks = plan_blocks(plan);
@@ -546,9 +522,9 @@ fsp_result fsp_tess_run(const fsp_tess_plan *plan, const fsp_mask *mask,
                 if (!bad && out->vertices) {
                     /* The common case: four good normals, stored four vertices a step. */
                     f4 a[4], b[4];
-                    a[0] = f4_add(q[V_X], f4_splat(cx));
-                    a[1] = f4_add(q[V_Y], f4_splat(cy));
-                    a[2] = f4_add(q[V_Z], f4_splat(cz));
+                    a[0] = q[V_X];
+                    a[1] = q[V_Y];
+                    a[2] = q[V_Z];
                     a[3] = q[V_NX];
                     b[0] = q[V_NY];
                     b[1] = q[V_NZ];
@@ -567,8 +543,8 @@ fsp_result fsp_tess_run(const fsp_tess_plan *plan, const fsp_mask *mask,
                 }
                 for (l = 0; l < B->lanes; l++) {
                     size_t vi = v0 + (size_t)l;
-                    float n[3], px = F4(q[V_X], l) + cx, py = F4(q[V_Y], l) + cy,
-                          pz = F4(q[V_Z], l) + cz, ts = F4(q[V_S], l), tt = F4(q[V_T], l);
+                    float n[3], px = F4(q[V_X], l), py = F4(q[V_Y], l), pz = F4(q[V_Z], l),
+                          ts = F4(q[V_S], l), tt = F4(q[V_T], l);
                     float pu2 = F4(q[V_PU2], l), pw2 = F4(q[V_PW2], l);
                     /* |n| = |pu| |pw| sin(angle): below sin 1e-2 float rounding could
                      * turn it. */

@@ -428,6 +428,41 @@ static void a_plan_copied_bytewise_tessellates_alike(void **state)
     free(mem2);
 }
 
+/* Local support: control point (2, 3) acts on u in [0, 3] and w in [0, 4] only (its knot
+ * spans), so moving it leaves every vertex outside that box exactly as it was. */
+static void moving_a_control_point_leaves_vertices_outside_its_support_bit_for_bit(void **state)
+{
+    static fsp_mask m, moved;
+    enum { NV = 61 * 79 * FSP_TESS_VERTEX_FLOATS };
+    static float a[NV], b[NV];
+    fsp_tess_plan *plan;
+    void *mem = plan_memory(0, 0, &plan);
+    fsp_tess_buffers out;
+    int i, j, inside_changed = 0;
+    (void)state;
+    make_test_mask(&m, 7, 0);
+    moved = m;
+    moved.cp[2][3][1] += 0.5;
+    moved.cp[2][3][3] += 0.25;
+    memset(&out, 0, sizeof out);
+    out.vertices = a;
+    assert_ok(fsp_tess_run(plan, &m, &out), NULL);
+    out.vertices = b;
+    assert_ok(fsp_tess_run(plan, &moved, &out), NULL);
+    for (i = 0; i < 61; i++)
+        for (j = 0; j < 79; j++) {
+            double u = 10.0 * i / 60, w = 13.0 * j / 78;
+            size_t v = (size_t)(i * 79 + j) * FSP_TESS_VERTEX_FLOATS;
+            int same = memcmp(a + v, b + v, FSP_TESS_VERTEX_FLOATS * sizeof(float)) == 0;
+            if (u > 3.0 + 1e-9 || w > 4.0 + 1e-9)
+                assert_true(same);
+            else if (u < 3.0 - 1e-9 && w < 4.0 - 1e-9)
+                inside_changed += !same;
+        }
+    assert_true(inside_changed > 100);
+    free(mem);
+}
+
 static void indices_reject_sizes_outside_2_to_1024(void **state)
 {
     uint32_t idx[6];
@@ -460,6 +495,7 @@ int main(void)
         cmocka_unit_test(run_matches_the_reference_where_a_boundary_row_collapses),
         cmocka_unit_test(run_refuses_a_non_finite_control_point_and_writes_nothing),
         cmocka_unit_test(a_plan_copied_bytewise_tessellates_alike),
+        cmocka_unit_test(moving_a_control_point_leaves_vertices_outside_its_support_bit_for_bit),
         cmocka_unit_test(indices_reject_sizes_outside_2_to_1024),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

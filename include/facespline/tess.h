@@ -77,11 +77,13 @@ typedef struct fsp_tess_buffers {
 } fsp_tess_buffers;
 
 /* Tessellates `mask` on the plan's grid: the same vertices, normals, texture coordinates
- * and parameters as fsp_mask_tessellate, computed separably in single precision on
- * coordinates relative to the centroid of the control points (positions agree to about
- * 1e-7 of the mask's size, normals to about 1e-6; where dS/du and dS/dw are near zero or
- * near parallel the normal is computed in double as fsp_mask_tessellate does). Returns
- * FSP_OK, or FSP_E_NOT_FINITE (nothing written) when a control point is not finite. */
+ * and parameters as fsp_mask_tessellate, computed separably in single precision: positions
+ * agree to about 1e-7 of the coordinates, normals to about 1e-6 for a mask near the
+ * origin (model space; normals lose precision as the distance from the origin grows past
+ * the mask's size). Where dS/du and dS/dw are near zero or near parallel the normal is
+ * computed in double as fsp_mask_tessellate does. A vertex depends on its 4 x 4 control
+ * points only, bit for bit. Returns FSP_OK, or FSP_E_NOT_FINITE (nothing written) when a
+ * control point is not finite. */
 fsp_result fsp_tess_run(const fsp_tess_plan *plan, const fsp_mask *mask,
                         const fsp_tess_buffers *out);
 
