@@ -44,6 +44,11 @@ static int setup_face(void **state)
         return -1;
     memset(&fd, 0, sizeof fd);
     fd.skip_errors = 1;
+    /* The plain least-squares fit: the half-of-the-face checks below are strict to the
+     * pixel, and the face they were written against is this one (the default smoothness
+     * term moves its control points by up to 0.013 mm, enough to move the bounding box's
+     * anti-aliased edge by a pixel). */
+    fd.smooth = FSP_FIT_SMOOTH_NONE;
     fsp_mask_init(&face);
     fsp_mask_default_trims(&face);
     if (fsp_fit_grid(&face, &scan, &params, &fd, work, ws, NULL, &diag) != FSP_OK) {
