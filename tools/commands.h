@@ -12,6 +12,8 @@ int cmd_eval(int argc, char **argv);
 int cmd_demo(int argc, char **argv);
 /* Import (tools/cmd_import.c). */
 int cmd_import(int argc, char **argv);
+/* Automatic characteristic points (tools/cmd_landmarks.c). */
+int cmd_landmarks(int argc, char **argv);
 
 /* FACS (tools/cmd_facs.c). */
 int cmd_pose(int argc, char **argv);

@@ -11,6 +11,7 @@ static const struct {
     const char *summary;
 } commands[] = {
     { "import", cmd_import, "scan an OBJ, PLY or VTK mesh into a range grid" },
+    { "landmarks", cmd_landmarks, "find the eyes, mouth corners and nose tip of a scan" },
     { "synth", cmd_synth, "write the built-in synthetic face scan" },
     { "fit", cmd_fit, "fit the 13 x 16 mask to a scan" },
     { "eval", cmd_eval, "error figures of a mask against a scan" },
@@ -27,7 +28,7 @@ static void usage(FILE *f)
     size_t i;
     fprintf(f, "usage: facerender COMMAND [OPTIONS]\n\ncommands:\n");
     for (i = 0; i < sizeof commands / sizeof commands[0]; i++)
-        fprintf(f, "  %-8s %s\n", commands[i].name, commands[i].summary);
+        fprintf(f, "  %-9s %s\n", commands[i].name, commands[i].summary);
     fprintf(f, "\n'facerender COMMAND --help' describes a command; see facerender(1).\n");
 }
 

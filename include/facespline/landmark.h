@@ -10,6 +10,7 @@
 
 #include "facespline/config.h"
 #include "facespline/diag.h"
+#include "facespline/scan.h"
 
 typedef enum fsp_feature {
     FSP_RIGHT_EYE,   /* the subject's right eye centre: control point (6, 5) */
@@ -59,5 +60,53 @@ fsp_result fsp_frame_from_points(fsp_frame *frame, const fsp_real p[FSP_FEATURE_
 void fsp_frame_vector_to_world(const fsp_frame *frame, const fsp_real local[3], fsp_real world[3]);
 /* A world vector in frame units and axes. */
 void fsp_frame_vector_to_local(const fsp_frame *frame, const fsp_real world[3], fsp_real local[3]);
+
+/* Automatic characteristic points (src/landmark_detect.c). */
+
+/* Options of fsp_landmarks_detect; all zero means the defaults. */
+typedef struct fsp_landmarks_detect_desc {
+    fsp_real unit;   /* metres per scan unit; 0: guessed from the grid's size (a head is
+                      * 0.1 to 0.5 m across: metres, centimetres or millimetres) */
+    int no_color;    /* nonzero: geometry only, even when the scan has colour */
+} fsp_landmarks_detect_desc;
+
+/* What the detector found. lm holds the four characteristic points; the nose tip is the
+ * fifth point. xyz[] and confidence[] are indexed by fsp_feature, then
+ * FSP_FEATURE_NOSE_TIP; xyz is the point on the scan at (row, col) (bilinear), confidence
+ * in [0, 1] says how clearly the feature stood out (about 0.5 and more: clear). */
+#define FSP_FEATURE_NOSE_TIP FSP_FEATURE_COUNT
+typedef struct fsp_landmarks_found {
+    fsp_landmarks lm;
+    fsp_real nose_row, nose_col;
+    fsp_real xyz[FSP_FEATURE_COUNT + 1][3];
+    fsp_real confidence[FSP_FEATURE_COUNT + 1];
+    fsp_real spacing[2];  /* the grid's median sample spacing down the rows and across the
+                           * columns, in metres (as measured from xyz and the unit) */
+} fsp_landmarks_found;
+
+/* Bytes of workspace fsp_landmarks_detect needs for a rows x cols grid (0 when the size is
+ * outside 1..FSP_SCAN_MAX_*). */
+size_t fsp_landmarks_detect_work_size(int rows, int cols);
+
+/* Finds the nose tip, the eye centres and the mouth corners on an upright face grid (row 0
+ * at the top, column 0 on the subject's right; a whole-head cylindrical grid is fine).
+ * Every scale is a physical length turned into samples with the grid's own spacing:
+ *   nose tip  the strongest convex cap (height above the surface smoothed at 12 mm) that
+ *             has two eye sockets above it;
+ *   eyes      the deepest concave socket (band-pass 5 to 20 mm) on each side above the
+ *             nose, refined to the convex eyeball in the lid opening, and to the dark
+ *             pupil where the scan has colour;
+ *   mouth     the lip line: the concave crease between the two convex lips below the
+ *             nose (and where there is colour, the dark line in the red lips), traced to
+ *             each side across gaps; its ends are the corners.
+ * `work` must hold fsp_landmarks_detect_work_size(rows, cols) bytes, 8-byte aligned.
+ * Returns FSP_OK; FSP_E_BUFFER when work is NULL or too small; FSP_E_RANGE for a grid
+ * smaller than 8 x 8 or a negative or non-finite desc->unit; FSP_E_DEGENERATE (diag names
+ * the feature) when the grid has no valid sample, no measurable spacing, or no feature
+ * stands out (a flat plane); FSP_E_LANDMARKS when the points found are not a face
+ * (fsp_landmarks_check). On failure `found` is left as it was. */
+fsp_result fsp_landmarks_detect(fsp_landmarks_found *found, const fsp_scan *scan,
+                                const fsp_landmarks_detect_desc *desc, void *work,
+                                size_t work_size, fsp_diag *diag);
 
 #endif

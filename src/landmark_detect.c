@@ -1,0 +1,614 @@
+/* src/landmark_detect.c — automatic characteristic points on a range grid.
+ *
+ * Everything is measured in metres on the scan: the grid's median sample spacing turns
+ * each physical scale (a nose is about 20 mm high, an eye socket 30 mm wide, a lip 8 mm)
+ * into samples, so the same code serves Fran's 3 x 4 mm samples and a 1 mm head.
+ *
+ * The fields: the surface smoothed by a Gaussian of scale s (missing samples carry no
+ * weight), and the height h_s of each sample above it along the surface normal (the
+ * normal of the 20 mm surface). h_s > 0 is a convex bump at scale s, h_20 - h_5 < 0 a
+ * concave socket between 5 and 20 mm. */
+#include <assert.h>
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+#include "facespline/landmark.h"
+#include "text_int.h"
+
+/* The height fields' scales in millimetres. */
+enum { H2, H5, H12, H20, NH };
+static const double h_scale_mm[NH] = { 2.0, 5.0, 12.0, 20.0 };
+
+/* Doubles per sample of workspace: smoothed xyz + weight (4), blur scratch (4), blur
+ * input (4), normal (3), heights (NH), colour luminance and redness (2), sort scratch (1). */
+#define PER_SAMPLE (4 + 4 + 4 + 3 + NH + 2 + 1)
+#define KMAX 256
+
+typedef struct det {
+    const fsp_scan *scan;
+    int rows, cols, n, color;
+    double unit;     /* metres per scan unit */
+    double sr, sc;   /* metres per sample down the rows and across the columns */
+    double *sm, *tmp, *in, *nrm, *h[NH], *lum, *red, *scratch;
+} det;
+
+size_t fsp_landmarks_detect_work_size(int rows, int cols)
+{
+    if (rows < 1 || rows > FSP_SCAN_MAX_ROWS || cols < 1 || cols > FSP_SCAN_MAX_COLS)
+        return 0;
+    return sizeof(double) * PER_SAMPLE * (size_t)rows * (size_t)cols;
+}
+
+/* Samples for a length in millimetres down the rows / across the columns. */
+static double mm_r(const det *d, double mm) { return mm * 1e-3 / d->sr; }
+static double mm_c(const det *d, double mm) { return mm * 1e-3 / d->sc; }
+
+/* The k-th smallest of a[0..n) (a is reordered). */
+static double select_kth(double *a, int n, int k)
+{
+    int lo = 0, hi = n - 1;
+    while (lo < hi) {
+        double pivot = a[(lo + hi) / 2];
+        int i = lo, j = hi;
+        while (i <= j) {
+            while (a[i] < pivot)
+                i++;
+            while (a[j] > pivot)
+                j--;
+            if (i <= j) {
+                double t = a[i];
+                a[i] = a[j];
+                a[j] = t;
+                i++;
+                j--;
+            }
+        }
+        if (k <= j)
+            hi = j;
+        else if (k >= i)
+            lo = i;
+        else
+            break;
+    }
+    return a[k];
+}
+
+/* The median distance between valid neighbours along rows (dr = 1) or columns (dc = 1). */
+static double median_step(det *d, int dr, int dc)
+{
+    const fsp_scan *s = d->scan;
+    int r, c, m = 0;
+    for (r = 0; r + dr < d->rows; r++)
+        for (c = 0; c + dc < d->cols; c++) {
+            int i = r * d->cols + c, j = (r + dr) * d->cols + c + dc;
+            if (s->valid[i] && s->valid[j]) {
+                double a = s->xyz[i][0] - s->xyz[j][0], b = s->xyz[i][1] - s->xyz[j][1],
+                       e = s->xyz[i][2] - s->xyz[j][2], len = sqrt(a * a + b * b + e * e);
+                if (len > 0 && isfinite(len))
+                    d->scratch[m++] = len;
+            }
+        }
+    return m ? select_kth(d->scratch, m, m / 2) : 0.0;
+}
+
+/* One pass of a normalised Gaussian (sigma in samples) along rows (step = cols) or columns
+ * (step = 1) over 4-channel data. */
+static void blur_pass(const det *d, const double *src, double *dst, double sigma, int along_rows)
+{
+    double g[KMAX + 1];
+    int k, K = (int)ceil(3.0 * sigma), r, c, len = along_rows ? d->rows : d->cols;
+    if (K > KMAX)
+        K = KMAX;
+    if (sigma < 0.3)
+        K = 0;
+    for (k = 0; k <= K; k++)
+        g[k] = K ? exp(-0.5 * (double)k * (double)k / (sigma * sigma)) : 1.0;
+    for (r = 0; r < d->rows; r++)
+        for (c = 0; c < d->cols; c++) {
+            int pos = along_rows ? r : c, i = r * d->cols + c, ch;
+            double acc[4] = { 0, 0, 0, 0 }, norm = 0;
+            for (k = -K; k <= K; k++) {
+                int q = pos + k, j;
+                double wk = g[k < 0 ? -k : k];
+                norm += wk;
+                if (q < 0 || q >= len)
+                    continue;
+                j = along_rows ? q * d->cols + c : r * d->cols + q;
+                for (ch = 0; ch < 4; ch++)
+                    acc[ch] += wk * src[4 * j + ch];
+            }
+            for (ch = 0; ch < 4; ch++)
+                dst[4 * i + ch] = acc[ch] / norm;
+        }
+}
+
+/* d->sm = the Gaussian of d->in at `mm` millimetres (channel 3 is the weight). */
+static void blur(det *d, double mm)
+{
+    blur_pass(d, d->in, d->tmp, mm_c(d, mm), 0);
+    blur_pass(d, d->tmp, d->sm, mm_r(d, mm), 1);
+}
+
+/* Loads the valid xyz with weight 1 into d->in. */
+static void load_xyz(det *d)
+{
+    int i, k;
+    for (i = 0; i < d->n; i++) {
+        int v = d->scan->valid[i] != 0;
+        for (k = 0; k < 3; k++)
+            d->in[4 * i + k] = v ? d->scan->xyz[i][k] : 0.0;
+        d->in[4 * i + 3] = v;
+    }
+}
+
+/* The smoothed point at i, when enough data lie near it. */
+static int smooth_point(const det *d, int i, double p[3])
+{
+    double w = d->sm[4 * i + 3];
+    if (!(w > 0.2))
+        return 0;
+    p[0] = d->sm[4 * i] / w;
+    p[1] = d->sm[4 * i + 1] / w;
+    p[2] = d->sm[4 * i + 2] / w;
+    return 1;
+}
+
+/* Normals of the smoothed surface in d->sm, oriented away from the data's centroid. */
+static void normals(det *d)
+{
+    double cen[3] = { 0, 0, 0 }, vote = 0;
+    int r, c, i, k, m = 0;
+    for (i = 0; i < d->n; i++)
+        if (d->scan->valid[i]) {
+            for (k = 0; k < 3; k++)
+                cen[k] += d->scan->xyz[i][k];
+            m++;
+        }
+    for (k = 0; k < 3; k++)
+        cen[k] /= m;
+    for (r = 0; r < d->rows; r++)
+        for (c = 0; c < d->cols; c++) {
+            double a[3], b[3], e[3], f[3], tr[3], tc[3], *nn = d->nrm + 3 * (r * d->cols + c), len;
+            int r0 = r > 0 ? r - 1 : r, r1 = r + 1 < d->rows ? r + 1 : r;
+            int c0 = c > 0 ? c - 1 : c, c1 = c + 1 < d->cols ? c + 1 : c;
+            nn[0] = nn[1] = nn[2] = 0;
+            if (!smooth_point(d, r0 * d->cols + c, a) || !smooth_point(d, r1 * d->cols + c, b) ||
+                !smooth_point(d, r * d->cols + c0, e) || !smooth_point(d, r * d->cols + c1, f))
+                continue;
+            for (k = 0; k < 3; k++) {
+                tr[k] = b[k] - a[k];
+                tc[k] = f[k] - e[k];
+            }
+            nn[0] = tc[1] * tr[2] - tc[2] * tr[1];
+            nn[1] = tc[2] * tr[0] - tc[0] * tr[2];
+            nn[2] = tc[0] * tr[1] - tc[1] * tr[0];
+            len = sqrt(nn[0] * nn[0] + nn[1] * nn[1] + nn[2] * nn[2]);
+            if (!(len > 0)) {
+                nn[0] = nn[1] = nn[2] = 0;
+                continue;
+            }
+            for (k = 0; k < 3; k++)
+                nn[k] /= len;
+            i = r * d->cols + c;
+            if (d->scan->valid[i])
+                vote += nn[0] * (d->scan->xyz[i][0] - cen[0]) + nn[1] * (d->scan->xyz[i][1] - cen[1]) +
+                        nn[2] * (d->scan->xyz[i][2] - cen[2]);
+        }
+    if (vote < 0)
+        for (i = 0; i < 3 * d->n; i++)
+            d->nrm[i] = -d->nrm[i];
+}
+
+/* d->h[f] = height in metres of each valid sample above the surface smoothed at the
+ * field's scale (NAN where it is not defined). */
+static void height_field(det *d, int f)
+{
+    int i;
+    blur(d, h_scale_mm[f]);
+    for (i = 0; i < d->n; i++) {
+        double p[3];
+        const double *nn = d->nrm + 3 * i;
+        if (!d->scan->valid[i] || !smooth_point(d, i, p) || (nn[0] == 0 && nn[1] == 0 && nn[2] == 0)) {
+            d->h[f][i] = NAN;
+            continue;
+        }
+        d->h[f][i] = d->unit * ((d->scan->xyz[i][0] - p[0]) * nn[0] + (d->scan->xyz[i][1] - p[1]) * nn[1] +
+                                (d->scan->xyz[i][2] - p[2]) * nn[2]);
+    }
+}
+
+/* Colour fields smoothed at 2 mm: luminance and redness (r - (g + b) / 2). */
+static void color_fields(det *d)
+{
+    int i;
+    for (i = 0; i < d->n; i++) {
+        int v = d->scan->valid[i] != 0;
+        const float *c = d->scan->rgb[i];
+        d->in[4 * i] = v ? 0.30 * c[0] + 0.59 * c[1] + 0.11 * c[2] : 0.0;
+        d->in[4 * i + 1] = v ? c[0] - 0.5 * (c[1] + c[2]) : 0.0;
+        d->in[4 * i + 2] = 0;
+        d->in[4 * i + 3] = v;
+    }
+    blur(d, 2.0);
+    for (i = 0; i < d->n; i++) {
+        double w = d->sm[4 * i + 3];
+        d->lum[i] = w > 0.2 ? d->sm[4 * i] / w : NAN;
+        d->red[i] = w > 0.2 ? d->sm[4 * i + 1] / w : NAN;
+    }
+}
+
+/* Field value at (r, c), NAN outside the grid. */
+static double at(const det *d, const double *f, int r, int c)
+{
+    if (r < 0 || r >= d->rows || c < 0 || c >= d->cols)
+        return NAN;
+    return f[r * d->cols + c];
+}
+
+/* The vertex of the parabola through (-1, a), (0, b), (1, c), clamped to [-0.5, 0.5]. */
+static double parabola(double a, double b, double c)
+{
+    double den = a - 2 * b + c, t;
+    if (!isfinite(den) || fabs(den) < 1e-300)
+        return 0;
+    t = 0.5 * (a - c) / den;
+    return t < -0.5 ? -0.5 : t > 0.5 ? 0.5 : t;
+}
+
+/* Sub-sample position of an extremum of f at (r, c). */
+static void refine(const det *d, const double *f, int r, int c, double *fr, double *fc)
+{
+    double v = at(d, f, r, c), a = at(d, f, r - 1, c), b = at(d, f, r + 1, c);
+    *fr = r + (isfinite(a) && isfinite(b) ? parabola(a, v, b) : 0);
+    a = at(d, f, r, c - 1);
+    b = at(d, f, r, c + 1);
+    *fc = c + (isfinite(a) && isfinite(b) ? parabola(a, v, b) : 0);
+}
+
+/* The largest of sign * f over rows [r0, r1] and columns [c0, c1] (clipped to the grid);
+ * returns 0 when the window holds no defined value. */
+static int window_max(const det *d, const double *f, double sign, double r0, double r1, double c0,
+                      double c1, int *br, int *bc, double *best)
+{
+    int r, c, ra = (int)ceil(r0), rb = (int)floor(r1), ca = (int)ceil(c0), cb = (int)floor(c1), found = 0;
+    if (ra < 0)
+        ra = 0;
+    if (ca < 0)
+        ca = 0;
+    if (rb > d->rows - 1)
+        rb = d->rows - 1;
+    if (cb > d->cols - 1)
+        cb = d->cols - 1;
+    for (r = ra; r <= rb; r++)
+        for (c = ca; c <= cb; c++) {
+            double v = sign * f[r * d->cols + c];
+            if (isfinite(v) && (!found || v > *best)) {
+                *best = v;
+                *br = r;
+                *bc = c;
+                found = 1;
+            }
+        }
+    return found;
+}
+
+/* The socket field at i: h_20 - h_5 (negative in a concave socket). */
+static double socket(const det *d, int r, int c)
+{
+    return at(d, d->h[H20], r, c) - at(d, d->h[H5], r, c);
+}
+
+typedef struct eye_guess {
+    double row, col, depth; /* depth of the socket in metres (> 0) */
+} eye_guess;
+
+/* The eye on one side (side -1: the subject's right, smaller columns) of a nose at (rn, cn). */
+static int find_eye(const det *d, int rn, int cn, int side, eye_guess *e)
+{
+    double best = 0, v, lo, hi;
+    int r, c, br = -1, bc = -1, rr, cc;
+    int r0 = (int)floor(rn - mm_r(d, 65)), r1 = (int)ceil(rn - mm_r(d, 15));
+    lo = side < 0 ? cn - mm_c(d, 55) : cn + mm_c(d, 12);
+    hi = side < 0 ? cn - mm_c(d, 12) : cn + mm_c(d, 55);
+    for (r = r0 < 0 ? 0 : r0; r <= r1 && r < d->rows; r++)
+        for (c = (int)ceil(lo) < 0 ? 0 : (int)ceil(lo); c <= (int)floor(hi) && c < d->cols; c++) {
+            v = -socket(d, r, c);
+            if (isfinite(v) && (br < 0 || v > best)) {
+                best = v;
+                br = r;
+                bc = c;
+            }
+        }
+    if (br < 0 || !(best > 0))
+        return 0;
+    e->depth = best;
+    /* The eyeball: the most convex point at 5 mm within 10 mm of the socket's bottom. */
+    rr = br;
+    cc = bc;
+    if (window_max(d, d->h[H5], 1.0, br - mm_r(d, 10), br + mm_r(d, 10), bc - mm_c(d, 10),
+                   bc + mm_c(d, 10), &rr, &cc, &v)) {
+        br = rr;
+        bc = cc;
+    }
+    if (d->color) {
+        /* The pupil: the darkest point within 8 mm. */
+        if (window_max(d, d->lum, -1.0, br - mm_r(d, 8), br + mm_r(d, 8), bc - mm_c(d, 8),
+                       bc + mm_c(d, 8), &rr, &cc, &v)) {
+            refine(d, d->lum, rr, cc, &e->row, &e->col);
+            return 1;
+        }
+    }
+    refine(d, d->h[H5], br, bc, &e->row, &e->col);
+    return 1;
+}
+
+/* The crease measure of the lip line at (r, c): negative where concave (and dark). */
+static double crease(const det *d, int r, int c)
+{
+    double v = at(d, d->h[H2], r, c);
+    if (d->color) {
+        double l = at(d, d->lum, r, c);
+        if (isfinite(l))
+            v += 0.002 * (l - 0.5); /* a dark line counts as 1 mm of crease per half step */
+    }
+    return v;
+}
+
+typedef struct mouth_guess {
+    double row[2], col[2]; /* [0] the subject's right corner, [1] the left */
+    double strength;
+} mouth_guess;
+
+/* Traces the lip line from (r, c) towards side (-1, +1); returns the end's position. */
+static void trace_lip(const det *d, int r, int c, int side, double s0, double *er, double *ec)
+{
+    int step, gap = 0, maxgap = (int)ceil(mm_c(d, 3)), reach = (int)ceil(mm_c(d, 40));
+    int win = (int)ceil(mm_r(d, 1.5)), last_r = r, last_c = c;
+    if (win < 1)
+        win = 1;
+    for (step = 1; step <= reach; step++) {
+        int cc = c + side * step, k, br = r;
+        double best = NAN;
+        if (cc < 0 || cc >= d->cols)
+            break;
+        for (k = -win; k <= win; k++) {
+            double v = crease(d, r + k, cc);
+            if (isfinite(v) && (!isfinite(best) || v < best)) {
+                best = v;
+                br = r + k;
+            }
+        }
+        if (isfinite(best) && -best > 0.3 * s0) {
+            r = br;
+            last_r = br;
+            last_c = cc;
+            gap = 0;
+        } else if (++gap > maxgap) {
+            break;
+        }
+    }
+    *er = last_r;
+    *ec = last_c;
+}
+
+static int find_mouth(const det *d, int rn, int cn, mouth_guess *m)
+{
+    /* The profile down the middle, averaged over 3 mm on either side. */
+    int r, r0 = (int)floor(rn + mm_r(d, 6)), r1 = (int)ceil(rn + mm_r(d, 55)), halfc = (int)floor(mm_c(d, 3));
+    int best_line = -1, u, l;
+    double best = 0;
+    if (r1 > d->rows - 2)
+        r1 = d->rows - 2;
+    /* The lip line: the deepest crease that has a convex lip above and below it within
+     * 12 mm; the crease under the lower lip has the chin, not a lip, below it, and the
+     * lips stand out above both. */
+    for (r = r0 + 1; r < r1; r++) {
+        double cr = 0, up = -1e300, dn = -1e300, score;
+        int k, nk = 0;
+        for (k = -halfc; k <= halfc; k++) {
+            double v = crease(d, r, cn + k);
+            if (isfinite(v)) {
+                cr += v;
+                nk++;
+            }
+        }
+        if (!nk)
+            continue;
+        cr /= nk;
+        for (u = 1; u <= (int)ceil(mm_r(d, 12)); u++) {
+            double a = at(d, d->h[H5], r - u, cn), b = at(d, d->h[H5], r + u, cn);
+            if (isfinite(a) && a > up)
+                up = a;
+            if (isfinite(b) && b > dn)
+                dn = b;
+        }
+        score = -cr + (up < dn ? up : dn);
+        if (up > 0 && dn > 0 && -cr > 0 && (best_line < 0 || score > best)) {
+            best = score;
+            best_line = r;
+        }
+    }
+    if (best_line < 0)
+        return 0;
+    m->strength = -crease(d, best_line, cn);
+    if (!(m->strength > 0))
+        m->strength = best;
+    for (l = 0; l < 2; l++)
+        trace_lip(d, best_line, cn, l ? 1 : -1, m->strength, &m->row[l], &m->col[l]);
+    return 1;
+}
+
+/* The point of the scan at fractional (row, col): the bilinear mean of the valid corners. */
+static void surface_point(const fsp_scan *s, double row, double col, double p[3])
+{
+    int r0 = (int)floor(row), c0 = (int)floor(col), dr, dc, k;
+    double w = 0, fr = row - r0, fc = col - c0;
+    p[0] = p[1] = p[2] = 0;
+    for (dr = 0; dr < 2; dr++)
+        for (dc = 0; dc < 2; dc++) {
+            int r = r0 + dr, c = c0 + dc, i;
+            double wk = (dr ? fr : 1 - fr) * (dc ? fc : 1 - fc);
+            if (r < 0 || r >= s->rows || c < 0 || c >= s->cols || !s->valid[i = r * s->cols + c])
+                continue;
+            for (k = 0; k < 3; k++)
+                p[k] += wk * s->xyz[i][k];
+            w += wk;
+        }
+    if (w > 0)
+        for (k = 0; k < 3; k++)
+            p[k] /= w;
+    else {
+        /* no valid corner: the nearest valid sample */
+        int rn = (int)floor(row + 0.5), cn = (int)floor(col + 0.5), rad, best = -1;
+        for (rad = 0; rad < s->rows + s->cols && best < 0; rad++)
+            for (dr = -rad; dr <= rad && best < 0; dr++)
+                for (dc = -rad; dc <= rad; dc++) {
+                    int r = rn + dr, c = cn + dc;
+                    if (r >= 0 && r < s->rows && c >= 0 && c < s->cols && s->valid[r * s->cols + c]) {
+                        best = r * s->cols + c;
+                        break;
+                    }
+                }
+        if (best >= 0)
+            for (k = 0; k < 3; k++)
+                p[k] = s->xyz[best][k];
+    }
+}
+
+static double clamp01(double x)
+{
+    return x < 0 ? 0 : x > 1 ? 1 : x;
+}
+
+fsp_result fsp_landmarks_detect(fsp_landmarks_found *found, const fsp_scan *scan,
+                                const fsp_landmarks_detect_desc *desc, void *work,
+                                size_t work_size, fsp_diag *diag)
+{
+    fsp_landmarks_detect_desc o;
+    fsp_landmarks_found res;
+    det d;
+    double *w = (double *)work, lo[3] = { 1e300, 1e300, 1e300 }, hi[3] = { -1e300, -1e300, -1e300 };
+    double ext, best_score = 0;
+    int i, k, f, nvalid = 0, best = -1, cand;
+    eye_guess eyes[2], best_eyes[2];
+    mouth_guess mouth;
+    fsp_result rc;
+    assert(found && scan);
+    memset(&o, 0, sizeof o);
+    if (desc)
+        o = *desc;
+    if (scan->rows < 8 || scan->cols < 8 || scan->rows > FSP_SCAN_MAX_ROWS || scan->cols > FSP_SCAN_MAX_COLS)
+        return fsp_diag_fail(diag, FSP_E_RANGE, 0, "size",
+                             "a %d x %d grid is too small to find a face in (at least 8 x 8)", scan->rows,
+                             scan->cols);
+    if (!(o.unit >= 0) || !isfinite(o.unit))
+        return fsp_diag_fail(diag, FSP_E_RANGE, 0, "unit", "the unit must be a positive number of metres");
+    if (!work || work_size < fsp_landmarks_detect_work_size(scan->rows, scan->cols) ||
+        ((uintptr_t)work % sizeof(double)) != 0)
+        return fsp_diag_fail(diag, FSP_E_BUFFER, 0, "work", "the workspace needs %lu bytes, 8-byte aligned",
+                             (unsigned long)fsp_landmarks_detect_work_size(scan->rows, scan->cols));
+    memset(&d, 0, sizeof d);
+    d.scan = scan;
+    d.rows = scan->rows;
+    d.cols = scan->cols;
+    d.n = d.rows * d.cols;
+    d.color = scan->has_color && !o.no_color;
+    d.sm = w;
+    d.tmp = w + 4 * d.n;
+    d.in = w + 8 * d.n;
+    d.nrm = w + 12 * d.n;
+    for (f = 0; f < NH; f++)
+        d.h[f] = w + (size_t)(15 + f) * (size_t)d.n;
+    d.lum = w + (15 + NH) * (size_t)d.n;
+    d.red = w + (16 + NH) * (size_t)d.n;
+    d.scratch = w + (17 + NH) * (size_t)d.n;
+    for (i = 0; i < d.n; i++)
+        if (scan->valid[i]) {
+            for (k = 0; k < 3; k++) {
+                if (!isfinite(scan->xyz[i][k]))
+                    return fsp_diag_fail(diag, FSP_E_NOT_FINITE, 0, "xyz", "sample %d is not finite", i);
+                if (scan->xyz[i][k] < lo[k])
+                    lo[k] = scan->xyz[i][k];
+                if (scan->xyz[i][k] > hi[k])
+                    hi[k] = scan->xyz[i][k];
+            }
+            nvalid++;
+        }
+    if (nvalid < 16)
+        return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "valid", "the grid has %d valid samples", nvalid);
+    ext = sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+               (hi[2] - lo[2]) * (hi[2] - lo[2]));
+    if (o.unit > 0) {
+        d.unit = o.unit;
+    } else {
+        /* A head or face is 0.1 to 0.5 m across: take the metric unit that makes it so. */
+        static const double units[3] = { 1.0, 0.01, 0.001 };
+        double bestd = 1e300;
+        for (k = 0; k < 3; k++) {
+            double dd = fabs(log(ext * units[k] / 0.3));
+            if (dd < bestd) {
+                bestd = dd;
+                d.unit = units[k];
+            }
+        }
+    }
+    d.sr = median_step(&d, 1, 0) * d.unit;
+    d.sc = median_step(&d, 0, 1) * d.unit;
+    if (!(d.sr > 0) || !(d.sc > 0))
+        return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "spacing", "no two neighbouring samples are apart");
+    /* The fields. */
+    load_xyz(&d);
+    blur(&d, h_scale_mm[H20]);
+    normals(&d);
+    for (f = 0; f < NH; f++) {
+        load_xyz(&d);
+        height_field(&d, f);
+    }
+    if (d.color)
+        color_fields(&d);
+    /* Nose candidates: local maxima of h_12 over 10 mm, each checked for eye sockets. */
+    for (cand = 0; cand < d.n; cand++) {
+        int r = cand / d.cols, c = cand % d.cols, rr, cc;
+        double v = d.h[H12][cand], m, score;
+        if (!isfinite(v) || v < 0.003)
+            continue;
+        if (!window_max(&d, d.h[H12], 1.0, r - mm_r(&d, 10), r + mm_r(&d, 10), c - mm_c(&d, 10),
+                        c + mm_c(&d, 10), &rr, &cc, &m) || rr != r || cc != c)
+            continue;
+        if (!find_eye(&d, r, c, -1, &eyes[0]) || !find_eye(&d, r, c, 1, &eyes[1]))
+            continue;
+        score = v + sqrt(eyes[0].depth * eyes[1].depth);
+        if (best < 0 || score > best_score) {
+            best_score = score;
+            best = cand;
+            best_eyes[0] = eyes[0];
+            best_eyes[1] = eyes[1];
+        }
+    }
+    if (best < 0)
+        return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "nose_tip",
+                             "no convex cap with two eye sockets above it: is this a face?");
+    memset(&res, 0, sizeof res);
+    refine(&d, d.h[H12], best / d.cols, best % d.cols, &res.nose_row, &res.nose_col);
+    res.confidence[FSP_FEATURE_NOSE_TIP] = clamp01(d.h[H12][best] / 0.012);
+    if (!find_mouth(&d, best / d.cols, best % d.cols, &mouth))
+        return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "right_mouth", "no lip line below the nose");
+    for (k = 0; k < 2; k++) {
+        res.lm.row[FSP_RIGHT_EYE + k] = best_eyes[k].row;
+        res.lm.col[FSP_RIGHT_EYE + k] = best_eyes[k].col;
+        res.confidence[FSP_RIGHT_EYE + k] = clamp01(best_eyes[k].depth / 0.006);
+        res.lm.row[FSP_RIGHT_MOUTH + k] = mouth.row[k];
+        res.lm.col[FSP_RIGHT_MOUTH + k] = mouth.col[k];
+        res.confidence[FSP_RIGHT_MOUTH + k] = clamp01(mouth.strength / 0.0015);
+    }
+    for (f = 0; f < FSP_FEATURE_COUNT; f++)
+        surface_point(scan, res.lm.row[f], res.lm.col[f], res.xyz[f]);
+    surface_point(scan, res.nose_row, res.nose_col, res.xyz[FSP_FEATURE_NOSE_TIP]);
+    res.spacing[0] = d.sr;
+    res.spacing[1] = d.sc;
+    if ((rc = fsp_landmarks_check(&res.lm, d.rows, d.cols, diag)) != FSP_OK)
+        return rc;
+    *found = res;
+    return FSP_OK;
+}

@@ -1,0 +1,36 @@
+/* tools/common/lmtruth.h — true characteristic points for measuring the detector: the
+ * ICT-FaceKit meshes' 68-point landmarks mapped into the grid the virtual scanner makes,
+ * and errors measured along the scanned surface (what landmarkbench and the tests use). */
+#ifndef FSP_LMTRUTH_H
+#define FSP_LMTRUTH_H
+
+#include "facespline.h"
+
+/* The four points and the nose tip in grid coordinates. */
+typedef struct lmtruth {
+    fsp_landmarks lm;
+    double nose_row, nose_col;
+} lmtruth;
+
+/* Scans MESH (an ICT-FaceKit OBJ) with the default cylinder (the import command's
+ * defaults, rows x cols) and maps its landmarks from JSON (vertex_indices.json,
+ * idx_to_landmark_verts, 0-based vertex indices of the 68 points) into the grid: eye
+ * centre = mean of points 36-41 (the subject's right) and 42-47, mouth corners 48 (right)
+ * and 54, nose tip 30. Returns 0, or -1 after printing why. */
+int lmtruth_ict(fsp_scan *scan, lmtruth *truth, const char *mesh_path, const char *json_path,
+                int rows, int cols);
+
+/* Grid coordinates of a 3-D point under the scan's cylinder (axis the y axis). */
+void lmtruth_grid_of_point(const fsp_scan *scan, const double p[3], double *row, double *col);
+
+/* The point of the scan at fractional (row, col): bilinear over the valid corners. */
+int lmtruth_surface_point(const fsp_scan *scan, double row, double col, double p[3]);
+
+/* The length of the path on the scanned surface above the straight grid segment from
+ * (r0, c0) to (r1, c1), in scan units (chords over missing samples). */
+double lmtruth_surface_distance(const fsp_scan *scan, double r0, double c0, double r1, double c1);
+
+/* The 3-D distance between the surface points at the true eye centres. */
+double lmtruth_eye_distance(const fsp_scan *scan, const fsp_landmarks *truth);
+
+#endif
