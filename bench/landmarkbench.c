@@ -57,7 +57,7 @@ static int measure(const char *name, const lmtruth *t, int has_nose, stats *st, 
     for (f = 0; f < 5; f++) {
         double rr = f < 4 ? found.lm.row[f] : found.nose_row, cc = f < 4 ? found.lm.col[f] : found.nose_col;
         double tr = f < 4 ? t->lm.row[f] : t->nose_row, tc = f < 4 ? t->lm.col[f] : t->nose_col;
-        err[f] = lmtruth_surface_distance(&scan, rr, cc, tr, tc) / eye;
+        err[f] = lmtruth_point_distance(&scan, rr, cc, tr, tc) / eye;
         if (verbose)
             fprintf(stderr, "  %-12s found %7.2f %7.2f  true %7.2f %7.2f  conf %.2f\n", point_names[f], rr, cc, tr,
                     tc, found.confidence[f]);
@@ -116,7 +116,7 @@ int main(int argc, char **argv)
         else
             return usage(stderr);
     }
-    printf("# landmarks: distance along the scanned surface to the truth / true eye distance\n");
+    printf("# landmarks: distance between the detected and the true point on the scanned surface / true eye distance\n");
     printf("%-22s %-7s %-10s %6s %6s %6s %6s %6s %6s %6s %7s\n", "face", "grid", "mm/sample", "r_eye", "l_eye",
            "r_mth", "l_mth", "nose", "mean", "worst", "ms");
     snprintf(json, sizeof json, "%s/ict/vertex_indices.json", data);

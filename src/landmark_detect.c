@@ -21,8 +21,9 @@ enum { H2, H5, H12, H20, NH };
 static const double h_scale_mm[NH] = { 2.0, 5.0, 12.0, 20.0 };
 
 /* Doubles per sample of workspace: smoothed xyz + weight (4), blur scratch (4), blur
- * input (4), normal (3), heights (NH), colour luminance and redness (2), sort scratch (1). */
-#define PER_SAMPLE (4 + 4 + 4 + 3 + NH + 2 + 1)
+ * input (4), normal (3), heights (NH), colour luminance and redness (2), sort scratch (1),
+ * the despiked points (3). */
+#define PER_SAMPLE (4 + 4 + 4 + 3 + NH + 2 + 1 + 3)
 #define KMAX 256
 
 typedef struct det {
@@ -30,7 +31,7 @@ typedef struct det {
     int rows, cols, n, color;
     double unit;     /* metres per scan unit */
     double sr, sc;   /* metres per sample down the rows and across the columns */
-    double *sm, *tmp, *in, *nrm, *h[NH], *lum, *red, *scratch;
+    double *sm, *tmp, *in, *nrm, *h[NH], *lum, *red, *scratch, *base;
 } det;
 
 size_t fsp_landmarks_detect_work_size(int rows, int cols)
@@ -130,6 +131,58 @@ static void blur(det *d, double mm)
     blur_pass(d, d->tmp, d->sm, mm_r(d, mm), 1);
 }
 
+static double dist2(const double a[3], const double b[3])
+{
+    return (a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]);
+}
+
+/* d->base = each valid point's coordinates, each the median over the valid samples within
+ * 4 mm (at least the 3 x 3 neighbours): eyelashes and scanner spikes are a sample or two
+ * wide, the features several millimetres. */
+static void despike(det *d)
+{
+    int hr = (int)floor(mm_r(d, 4.0) + 0.5), hc = (int)floor(mm_c(d, 4.0) + 0.5), r, c, k;
+    double v[3][81], cen[3] = { 0, 0, 0 };
+    int m0 = 0;
+    for (r = 0; r < d->n; r++)
+        if (d->scan->valid[r]) {
+            for (k = 0; k < 3; k++)
+                cen[k] += d->scan->xyz[r][k];
+            m0++;
+        }
+    for (k = 0; k < 3; k++)
+        cen[k] /= m0;
+    if (hr < 1)
+        hr = 1;
+    if (hc < 1)
+        hc = 1;
+    if (hr > 4)
+        hr = 4;
+    if (hc > 4)
+        hc = 4;
+    for (r = 0; r < d->rows; r++)
+        for (c = 0; c < d->cols; c++) {
+            int i = r * d->cols + c, m = 0, a, b;
+            if (!d->scan->valid[i])
+                continue;
+            for (a = r - hr; a <= r + hr; a++)
+                for (b = c - hc; b <= c + hc; b++) {
+                    int j = a * d->cols + b;
+                    if (a < 0 || a >= d->rows || b < 0 || b >= d->cols || !d->scan->valid[j])
+                        continue;
+                    for (k = 0; k < 3; k++)
+                        v[k][m] = d->scan->xyz[j][k];
+                    m++;
+                }
+            for (k = 0; k < 3; k++)
+                d->base[3 * i + k] = select_kth(v[k], m, m / 2);
+            /* Only what sticks out by more than 2 mm is a spike; creases (the lip line) stay. */
+            if (sqrt(dist2(d->scan->xyz[i], cen)) <= sqrt(dist2(d->base + 3 * i, cen)) + 0.002 / d->unit)
+                for (k = 0; k < 3; k++)
+                    d->base[3 * i + k] = d->scan->xyz[i][k];
+        }
+}
+
 /* Loads the valid xyz with weight 1 into d->in. */
 static void load_xyz(det *d)
 {
@@ -137,7 +190,7 @@ static void load_xyz(det *d)
     for (i = 0; i < d->n; i++) {
         int v = d->scan->valid[i] != 0;
         for (k = 0; k < 3; k++)
-            d->in[4 * i + k] = v ? d->scan->xyz[i][k] : 0.0;
+            d->in[4 * i + k] = v ? d->base[3 * i + k] : 0.0;
         d->in[4 * i + 3] = v;
     }
 }
@@ -162,7 +215,7 @@ static void normals(det *d)
     for (i = 0; i < d->n; i++)
         if (d->scan->valid[i]) {
             for (k = 0; k < 3; k++)
-                cen[k] += d->scan->xyz[i][k];
+                cen[k] += d->base[3 * i + k];
             m++;
         }
     for (k = 0; k < 3; k++)
@@ -192,8 +245,8 @@ static void normals(det *d)
                 nn[k] /= len;
             i = r * d->cols + c;
             if (d->scan->valid[i])
-                vote += nn[0] * (d->scan->xyz[i][0] - cen[0]) + nn[1] * (d->scan->xyz[i][1] - cen[1]) +
-                        nn[2] * (d->scan->xyz[i][2] - cen[2]);
+                vote += nn[0] * (d->base[3 * i] - cen[0]) + nn[1] * (d->base[3 * i + 1] - cen[1]) +
+                        nn[2] * (d->base[3 * i + 2] - cen[2]);
         }
     if (vote < 0)
         for (i = 0; i < 3 * d->n; i++)
@@ -213,8 +266,8 @@ static void height_field(det *d, int f)
             d->h[f][i] = NAN;
             continue;
         }
-        d->h[f][i] = d->unit * ((d->scan->xyz[i][0] - p[0]) * nn[0] + (d->scan->xyz[i][1] - p[1]) * nn[1] +
-                                (d->scan->xyz[i][2] - p[2]) * nn[2]);
+        d->h[f][i] = d->unit * ((d->base[3 * i] - p[0]) * nn[0] + (d->base[3 * i + 1] - p[1]) * nn[1] +
+                                (d->base[3 * i + 2] - p[2]) * nn[2]);
     }
 }
 
@@ -293,60 +346,80 @@ static int window_max(const det *d, const double *f, double sign, double r0, dou
     return found;
 }
 
-/* The socket field at i: h_20 - h_5 (negative in a concave socket). */
-static double socket(const det *d, int r, int c)
-{
-    return at(d, d->h[H20], r, c) - at(d, d->h[H5], r, c);
-}
-
 typedef struct eye_guess {
     double row, col, depth; /* depth of the socket in metres (> 0) */
 } eye_guess;
 
-/* The eye on one side (side -1: the subject's right, smaller columns) of a nose at (rn, cn). */
-static int find_eye(const det *d, int rn, int cn, int side, eye_guess *e)
+/* The sample spacing in metres near (r, c): mean steps between valid neighbours within
+ * 25 mm, so the searches below measure millimetres where the face is, not over the head. */
+static void local_spacing(det *d, int r, int c)
 {
-    double best = 0, v, lo, hi;
-    int r, c, br = -1, bc = -1, rr, cc;
-    int r0 = (int)floor(rn - mm_r(d, 65)), r1 = (int)ceil(rn - mm_r(d, 15));
-    lo = side < 0 ? cn - mm_c(d, 55) : cn + mm_c(d, 12);
-    hi = side < 0 ? cn - mm_c(d, 12) : cn + mm_c(d, 55);
-    for (r = r0 < 0 ? 0 : r0; r <= r1 && r < d->rows; r++)
-        for (c = (int)ceil(lo) < 0 ? 0 : (int)ceil(lo); c <= (int)floor(hi) && c < d->cols; c++) {
-            v = -socket(d, r, c);
-            if (isfinite(v) && (br < 0 || v > best)) {
-                best = v;
-                br = r;
-                bc = c;
+    int hr = (int)ceil(mm_r(d, 25)), hc = (int)ceil(mm_c(d, 25)), a, b, k, nr = 0, nc = 0;
+    double sr = 0, sc = 0;
+    for (a = r - hr; a <= r + hr; a++)
+        for (b = c - hc; b <= c + hc; b++) {
+            int i = a * d->cols + b;
+            if (a < 0 || a + 1 >= d->rows || b < 0 || b + 1 >= d->cols || !d->scan->valid[i])
+                continue;
+            if (d->scan->valid[i + d->cols]) {
+                double e = 0;
+                for (k = 0; k < 3; k++)
+                    e += (d->base[3 * (i + d->cols) + k] - d->base[3 * i + k]) *
+                         (d->base[3 * (i + d->cols) + k] - d->base[3 * i + k]);
+                sr += sqrt(e);
+                nr++;
+            }
+            if (d->scan->valid[i + 1]) {
+                double e = 0;
+                for (k = 0; k < 3; k++)
+                    e += (d->base[3 * (i + 1) + k] - d->base[3 * i + k]) * (d->base[3 * (i + 1) + k] - d->base[3 * i + k]);
+                sc += sqrt(e);
+                nc++;
             }
         }
-    if (br < 0 || !(best > 0))
+    if (nr && sr > 0)
+        d->sr = d->unit * sr / nr;
+    if (nc && sc > 0)
+        d->sc = d->unit * sc / nc;
+}
+
+/* The eye on one side (side -1: the subject's right, smaller columns) of a nose at (rn, cn).
+ * The inner corner of the eye is the deepest point at 12 mm beside the nasal bridge (3 to
+ * 25 mm to the side, 22 to 50 mm above the tip); the eye's centre lies outward of it by
+ * EYE_FROM_CANTHUS times the distance between the two inner corners: the eye's opening is
+ * about 28 mm long and the inner corners about 32 mm apart (adult averages), so its middle
+ * is 0.45 of that distance out. Where there is colour the dark pupil within 6 mm refines
+ * it. (The convex eyeball did not: the ICT meshes' eyelashes, scanned as spikes up to 8 mm
+ * high round the lids, outweigh it.) */
+#define EYE_FROM_CANTHUS 0.45
+static int find_canthus(const det *d, int rn, int cn, int side, eye_guess *e)
+{
+    double lo = side < 0 ? cn - mm_c(d, 25) : cn + mm_c(d, 3), hi = side < 0 ? cn - mm_c(d, 3) : cn + mm_c(d, 25), v;
+    int rr, cc;
+    if (!window_max(d, d->h[H12], -1.0, rn - mm_r(d, 50), rn - mm_r(d, 22), lo, hi, &rr, &cc, &v) || !(v > 0))
         return 0;
-    e->depth = best;
-    /* The eyeball: the most convex point at 5 mm within 10 mm of the socket's bottom. */
-    rr = br;
-    cc = bc;
-    if (window_max(d, d->h[H5], 1.0, br - mm_r(d, 10), br + mm_r(d, 10), bc - mm_c(d, 10),
-                   bc + mm_c(d, 10), &rr, &cc, &v)) {
-        br = rr;
-        bc = cc;
-    }
-    if (d->color) {
-        /* The pupil: the darkest point within 8 mm. */
-        if (window_max(d, d->lum, -1.0, br - mm_r(d, 8), br + mm_r(d, 8), bc - mm_c(d, 8),
-                       bc + mm_c(d, 8), &rr, &cc, &v)) {
-            refine(d, d->lum, rr, cc, &e->row, &e->col);
-            return 1;
-        }
-    }
-    refine(d, d->h[H5], br, bc, &e->row, &e->col);
+    refine(d, d->h[H12], rr, cc, &e->row, &e->col);
+    e->depth = v;
     return 1;
+}
+
+static void find_eye(const det *d, const eye_guess canthus[2], int side, eye_guess *e)
+{
+    const eye_guess *k = &canthus[side < 0 ? 0 : 1];
+    double span = canthus[1].col - canthus[0].col, v;
+    int rr, cc;
+    e->depth = k->depth;
+    e->row = k->row;
+    e->col = k->col + side * EYE_FROM_CANTHUS * span;
+    if (d->color && window_max(d, d->lum, -1.0, e->row - mm_r(d, 5), e->row + mm_r(d, 5), e->col - mm_c(d, 6),
+                               e->col + mm_c(d, 6), &rr, &cc, &v))
+        refine(d, d->lum, rr, cc, &e->row, &e->col);
 }
 
 /* The crease measure of the lip line at (r, c): negative where concave (and dark). */
 static double crease(const det *d, int r, int c)
 {
-    double v = at(d, d->h[H2], r, c);
+    double v = at(d, d->h[d->sr < 0.0015 && d->sc < 0.0015 ? H2 : H5], r, c);
     if (d->color) {
         double l = at(d, d->lum, r, c);
         if (isfinite(l))
@@ -361,10 +434,12 @@ typedef struct mouth_guess {
 } mouth_guess;
 
 /* Traces the lip line from (r, c) towards side (-1, +1); returns the end's position. */
+#define STAY 0.6
 static void trace_lip(const det *d, int r, int c, int side, double s0, double *er, double *ec)
 {
     int step, gap = 0, maxgap = (int)ceil(mm_c(d, 3)), reach = (int)ceil(mm_c(d, 40));
     int win = (int)ceil(mm_r(d, 1.5)), last_r = r, last_c = c;
+    double thr = fmax(0.2 * s0, 0.0005), last_v = s0, next_v = NAN;
     if (win < 1)
         win = 1;
     for (step = 1; step <= reach; step++) {
@@ -372,70 +447,127 @@ static void trace_lip(const det *d, int r, int c, int side, double s0, double *e
         double best = NAN;
         if (cc < 0 || cc >= d->cols)
             break;
+        /* The line keeps its row unless a neighbouring row is clearly deeper: at the
+         * corner the crease turns down into the cheek, the lips do not. */
         for (k = -win; k <= win; k++) {
             double v = crease(d, r + k, cc);
+            if (isfinite(v) && k != 0)
+                v *= 1.0 / (1.0 + STAY * (k < 0 ? -k : k));
             if (isfinite(v) && (!isfinite(best) || v < best)) {
                 best = v;
                 br = r + k;
             }
         }
-        if (isfinite(best) && -best > 0.3 * s0) {
+        if (isfinite(best) && br != r)
+            best = crease(d, br, cc);
+        if (isfinite(best) && -best > thr) {
             r = br;
             last_r = br;
             last_c = cc;
+            last_v = -best;
+            next_v = NAN;
             gap = 0;
-        } else if (++gap > maxgap) {
-            break;
+        } else {
+            if (gap == 0)
+                next_v = isfinite(best) ? -best : NAN;
+            if (++gap > maxgap)
+                break;
         }
     }
     *er = last_r;
     *ec = last_c;
+    /* The end lies where the crease falls through the threshold after the last strong
+     * sample. */
+    if (isfinite(next_v) && last_v > next_v)
+        *ec += side * fmin(1.0, (last_v - thr) / (last_v - next_v));
 }
 
+/* The mean of field f over columns cn +- half at row r (NAN when none is defined). */
+static double row_mean(const det *d, const double *f, int r, int cn, int half)
+{
+    double sum = 0;
+    int k, n = 0;
+    for (k = -half; k <= half; k++) {
+        double v = at(d, f, r, cn + k);
+        if (isfinite(v)) {
+            sum += v;
+            n++;
+        }
+    }
+    return n ? sum / n : NAN;
+}
+
+/* Whether the profile p[0..n) has a peak at i standing `prom` above the lowest values
+ * between it and the nearest higher values on either side (within the profile). */
+static int is_peak(const double *p, int n, int i, double prom)
+{
+    double lo = p[i];
+    int k;
+    if (!isfinite(p[i]))
+        return 0;
+    for (k = i - 1; k >= 0 && isfinite(p[k]) && p[k] <= p[i]; k--)
+        if (p[k] < lo)
+            lo = p[k];
+    if (p[i] - lo < prom)
+        return 0;
+    lo = p[i];
+    for (k = i + 1; k < n && isfinite(p[k]) && p[k] <= p[i]; k++)
+        if (p[k] < lo)
+            lo = p[k];
+    return p[i] - lo >= prom;
+}
+
+/* The mouth below a nose tip at (rn, cn). Down the middle the profile at 12 mm is the
+ * nose, the crease under it, the upper lip, the lip line, the lower lip, the crease above
+ * the chin, the chin. The lips are the first two peaks standing 1 mm out after the crease
+ * under the nose; the lip line is the sharpest crease between them (at 2 mm, darkest
+ * where there is colour), traced to each side. */
 static int find_mouth(const det *d, int rn, int cn, mouth_guess *m)
 {
-    /* The profile down the middle, averaged over 3 mm on either side. */
-    int r, r0 = (int)floor(rn + mm_r(d, 6)), r1 = (int)ceil(rn + mm_r(d, 55)), halfc = (int)floor(mm_c(d, 3));
-    int best_line = -1, u, l;
-    double best = 0;
-    if (r1 > d->rows - 2)
-        r1 = d->rows - 2;
-    /* The lip line: the deepest crease that has a convex lip above and below it within
-     * 12 mm; the crease under the lower lip has the chin, not a lip, below it, and the
-     * lips stand out above both. */
-    for (r = r0 + 1; r < r1; r++) {
-        double cr = 0, up = -1e300, dn = -1e300, score;
+    double *prof = d->scratch;
+    int half = (int)floor(mm_c(d, 2)), n = (int)ceil(mm_r(d, 75)), i, sub = -1, up = -1, lo = -1, line = -1, l;
+    double v, best = 0;
+    if (n > d->rows - rn)
+        n = d->rows - rn;
+    if (n < 4)
+        return 0;
+    for (i = 0; i < n; i++)
+        prof[i] = row_mean(d, d->h[H12], rn + i, cn, half);
+    for (i = (int)ceil(mm_r(d, 3)); i < n && i <= (int)ceil(mm_r(d, 25)); i++)
+        if (isfinite(prof[i]) && (sub < 0 || prof[i] < prof[sub]))
+            sub = i;
+    if (sub < 0)
+        return 0;
+    for (i = sub + 1; i < n && lo < 0; i++)
+        if (is_peak(prof, n, i, 0.0015)) {
+            if (up < 0)
+                up = i;
+            else
+                lo = i;
+        }
+    if (lo < 0)
+        return 0;
+    for (i = up + 1; i < lo; i++) {
+        double c = 0;
         int k, nk = 0;
-        for (k = -halfc; k <= halfc; k++) {
-            double v = crease(d, r, cn + k);
-            if (isfinite(v)) {
-                cr += v;
+        for (k = -half; k <= half; k++) {
+            double e = crease(d, rn + i, cn + k);
+            if (isfinite(e)) {
+                c += e;
                 nk++;
             }
         }
-        if (!nk)
-            continue;
-        cr /= nk;
-        for (u = 1; u <= (int)ceil(mm_r(d, 12)); u++) {
-            double a = at(d, d->h[H5], r - u, cn), b = at(d, d->h[H5], r + u, cn);
-            if (isfinite(a) && a > up)
-                up = a;
-            if (isfinite(b) && b > dn)
-                dn = b;
-        }
-        score = -cr + (up < dn ? up : dn);
-        if (up > 0 && dn > 0 && -cr > 0 && (best_line < 0 || score > best)) {
-            best = score;
-            best_line = r;
+        if (nk && (line < 0 || c / nk < best)) {
+            best = c / nk;
+            line = i;
         }
     }
-    if (best_line < 0)
+    if (line < 0)
         return 0;
-    m->strength = -crease(d, best_line, cn);
-    if (!(m->strength > 0))
-        m->strength = best;
+    v = -best;
+    m->strength = v > 0 ? v : 0;
     for (l = 0; l < 2; l++)
-        trace_lip(d, best_line, cn, l ? 1 : -1, m->strength, &m->row[l], &m->col[l]);
+        trace_lip(d, rn + line, cn, l ? 1 : -1, v > 0 ? v : 1e-4, &m->row[l], &m->col[l]);
     return 1;
 }
 
@@ -487,7 +619,7 @@ fsp_result fsp_landmarks_detect(fsp_landmarks_found *found, const fsp_scan *scan
 {
     fsp_landmarks_detect_desc o;
     fsp_landmarks_found res;
-    det d;
+    det d, loc, best_loc;
     double *w = (double *)work, lo[3] = { 1e300, 1e300, 1e300 }, hi[3] = { -1e300, -1e300, -1e300 };
     double ext, best_score = 0;
     int i, k, f, nvalid = 0, best = -1, cand;
@@ -523,6 +655,7 @@ fsp_result fsp_landmarks_detect(fsp_landmarks_found *found, const fsp_scan *scan
     d.lum = w + (15 + NH) * (size_t)d.n;
     d.red = w + (16 + NH) * (size_t)d.n;
     d.scratch = w + (17 + NH) * (size_t)d.n;
+    d.base = w + (18 + NH) * (size_t)d.n;
     for (i = 0; i < d.n; i++)
         if (scan->valid[i]) {
             for (k = 0; k < 3; k++) {
@@ -558,6 +691,7 @@ fsp_result fsp_landmarks_detect(fsp_landmarks_found *found, const fsp_scan *scan
     if (!(d.sr > 0) || !(d.sc > 0))
         return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "spacing", "no two neighbouring samples are apart");
     /* The fields. */
+    despike(&d);
     load_xyz(&d);
     blur(&d, h_scale_mm[H20]);
     normals(&d);
@@ -576,14 +710,17 @@ fsp_result fsp_landmarks_detect(fsp_landmarks_found *found, const fsp_scan *scan
         if (!window_max(&d, d.h[H12], 1.0, r - mm_r(&d, 10), r + mm_r(&d, 10), c - mm_c(&d, 10),
                         c + mm_c(&d, 10), &rr, &cc, &m) || rr != r || cc != c)
             continue;
-        if (!find_eye(&d, r, c, -1, &eyes[0]) || !find_eye(&d, r, c, 1, &eyes[1]))
+        loc = d;
+        local_spacing(&loc, r, c);
+        if (!find_canthus(&loc, r, c, -1, &eyes[0]) || !find_canthus(&loc, r, c, 1, &eyes[1]))
             continue;
         score = v + sqrt(eyes[0].depth * eyes[1].depth);
         if (best < 0 || score > best_score) {
             best_score = score;
             best = cand;
-            best_eyes[0] = eyes[0];
-            best_eyes[1] = eyes[1];
+            find_eye(&loc, eyes, -1, &best_eyes[0]);
+            find_eye(&loc, eyes, 1, &best_eyes[1]);
+            best_loc = loc;
         }
     }
     if (best < 0)
@@ -592,7 +729,7 @@ fsp_result fsp_landmarks_detect(fsp_landmarks_found *found, const fsp_scan *scan
     memset(&res, 0, sizeof res);
     refine(&d, d.h[H12], best / d.cols, best % d.cols, &res.nose_row, &res.nose_col);
     res.confidence[FSP_FEATURE_NOSE_TIP] = clamp01(d.h[H12][best] / 0.012);
-    if (!find_mouth(&d, best / d.cols, best % d.cols, &mouth))
+    if (!find_mouth(&best_loc, best / d.cols, best % d.cols, &mouth))
         return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "right_mouth", "no lip line below the nose");
     for (k = 0; k < 2; k++) {
         res.lm.row[FSP_RIGHT_EYE + k] = best_eyes[k].row;

@@ -183,6 +183,14 @@ double lmtruth_surface_distance(const fsp_scan *s, double r0, double c0, double 
     return sum;
 }
 
+double lmtruth_point_distance(const fsp_scan *s, double r0, double c0, double r1, double c1)
+{
+    double a[3], b[3];
+    if (!lmtruth_surface_point(s, r0, c0, a) || !lmtruth_surface_point(s, r1, c1, b))
+        return lmtruth_surface_distance(s, r0, c0, r1, c1);
+    return sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
+}
+
 double lmtruth_eye_distance(const fsp_scan *s, const fsp_landmarks *t)
 {
     double a[3], b[3];

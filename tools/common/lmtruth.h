@@ -30,6 +30,14 @@ int lmtruth_surface_point(const fsp_scan *scan, double row, double col, double p
  * (r0, c0) to (r1, c1), in scan units (chords over missing samples). */
 double lmtruth_surface_distance(const fsp_scan *scan, double r0, double c0, double r1, double c1);
 
+/* The 3-D distance between the points of the scanned surface at (r0, c0) and (r1, c1):
+ * both points lie on the surface (a true point behind it, as the ICT eye centre, is
+ * taken where the scanner's ray through it meets the surface). For points a few
+ * millimetres apart on a face it is the distance along the surface to within a few per
+ * cent, and unlike the path above it does not count the eyelashes of the ICT meshes
+ * (spikes up to 8 mm high round the eye) as distance. */
+double lmtruth_point_distance(const fsp_scan *scan, double r0, double c0, double r1, double c1);
+
 /* The 3-D distance between the surface points at the true eye centres. */
 double lmtruth_eye_distance(const fsp_scan *scan, const fsp_landmarks *truth);
 
