@@ -135,21 +135,9 @@ int main(int argc, char **argv)
     if (!file_exists(path) || !file_exists(mesh)) {
         printf("%-22s skipped: %s or %s is absent\n", "fran", mesh, path);
     } else {
-        /* fran.fsl was picked on `facerender import fran_cut.vtk --texture fran_cut.png
-         * --rows 49 --cols 45`; the bench reads that grid from FRAN_GRID (default fran.fsg
-         * made by the Makefile-free command below). */
         lmtruth t;
-        const char *grid = getenv("FRAN_GRID");
-        if (!grid) {
-            printf("%-22s skipped: set FRAN_GRID to the grid of `facerender import %s --texture %s/fran_cut.png "
-                   "--rows 49 --cols 45`\n", "fran", mesh, fran);
-        } else if (tool_load_scan(&scan, grid) != 0 || tool_load_landmarks(&t.lm, path) != 0) {
+        if (lmtruth_fran(&scan, &t, fran) != 0 || measure("fran", &t, 0, &fr, verbose) != 0)
             failed = 1;
-        } else {
-            t.nose_row = t.nose_col = 0;
-            if (measure("fran", &t, 0, &fr, verbose) != 0)
-                failed = 1;
-        }
     }
     if (ict.n)
         printf("ICT heads: mean %.3f, worst %.3f (targets 0.05, 0.10)\n", ict.sum / ict.n, ict.worst);

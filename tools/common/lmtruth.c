@@ -1,42 +1,54 @@
 /* tools/common/lmtruth.c — true characteristic points and errors along the surface. */
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "files.h"
+#include "image.h"
 #include "lmtruth.h"
 #include "tool.h"
 
 #define LMT_PI 3.14159265358979323846
 
-static int load_obj(fsp_mesh *m, const char *path)
+static void free_mesh(fsp_mesh *m)
+{
+    free(m->positions);
+    free(m->triangles);
+    free(m->texcoords);
+}
+
+/* Reads an OBJ or (with vtk) a VTK mesh: positions, triangles, and texture coordinates
+ * when with_st. */
+static int load_mesh(fsp_mesh *m, const char *path, int vtk, int with_st)
 {
     size_t len;
     char *buf = tool_read_file(path, &len);
     fsp_diag diag = { 0, 0, "", "" };
     fsp_result r;
+    fsp_result (*read)(fsp_mesh *, const char *, size_t, fsp_diag *) = vtk ? fsp_mesh_read_vtk : fsp_mesh_read_obj;
     if (!buf)
         return -1;
     memset(m, 0, sizeof *m);
-    r = fsp_mesh_read_obj(m, buf, len, &diag);
+    r = read(m, buf, len, &diag);
     if (r == FSP_OK) {
         m->max_vertices = m->nvertices;
         m->max_triangles = m->ntriangles;
         m->positions = malloc(sizeof *m->positions * (size_t)m->nvertices);
         m->triangles = malloc(sizeof *m->triangles * (size_t)m->ntriangles);
-        if (!m->positions || !m->triangles) {
+        m->texcoords = with_st ? malloc(sizeof *m->texcoords * (size_t)m->nvertices) : NULL;
+        if (!m->positions || !m->triangles || (with_st && !m->texcoords)) {
             tool_error("%s: out of memory", path);
-            free(m->positions);
-            free(m->triangles);
+            free_mesh(m);
             free(buf);
             return -1;
         }
-        r = fsp_mesh_read_obj(m, buf, len, &diag);
+        r = read(m, buf, len, &diag);
     }
     free(buf);
     if (r != FSP_OK) {
         tool_report(path, r, &diag);
-        free(m->positions);
-        free(m->triangles);
+        free_mesh(m);
         return -1;
     }
     return 0;
@@ -93,7 +105,7 @@ int lmtruth_ict(fsp_scan *scan, lmtruth *truth, const char *mesh_path, const cha
     fsp_diag diag = { 0, 0, "", "" };
     fsp_result r;
     int idx[68], g, k, j;
-    if (read_indices(idx, json_path) != 0 || load_obj(&mesh, mesh_path) != 0)
+    if (read_indices(idx, json_path) != 0 || load_mesh(&mesh, mesh_path, 0, 0) != 0)
         return -1;
     memset(&d, 0, sizeof d);
     d.rows = rows;
@@ -101,8 +113,7 @@ int lmtruth_ict(fsp_scan *scan, lmtruth *truth, const char *mesh_path, const cha
     r = fsp_scan_from_mesh(scan, NULL, &mesh, &d, &diag);
     if (r != FSP_OK) {
         tool_report(mesh_path, r, &diag);
-        free(mesh.positions);
-        free(mesh.triangles);
+        free_mesh(&mesh);
         return -1;
     }
     for (g = 0; g < 5; g++) {
@@ -111,8 +122,7 @@ int lmtruth_ict(fsp_scan *scan, lmtruth *truth, const char *mesh_path, const cha
         for (k = groups[g][0]; k <= groups[g][1]; k++) {
             if (idx[k] >= mesh.nvertices) {
                 tool_error("%s: landmark vertex %d is not in %s", json_path, idx[k], mesh_path);
-                free(mesh.positions);
-                free(mesh.triangles);
+                free_mesh(&mesh);
                 return -1;
             }
             for (j = 0; j < 3; j++)
@@ -127,9 +137,47 @@ int lmtruth_ict(fsp_scan *scan, lmtruth *truth, const char *mesh_path, const cha
             truth->nose_col = col;
         }
     }
-    free(mesh.positions);
-    free(mesh.triangles);
+    free_mesh(&mesh);
     return 0;
+}
+
+int lmtruth_fran(fsp_scan *scan, lmtruth *truth, const char *dir)
+{
+    char vtk[4096], png[4096], fsl[4096];
+    fsp_mesh mesh;
+    fsp_cylinder_desc d;
+    fsp_diag diag = { 0, 0, "", "" };
+    fsp_result r;
+    tool_image tex;
+    fsp_real (*st)[2];
+    int i;
+    snprintf(vtk, sizeof vtk, "%s/fran_cut.vtk", dir);
+    snprintf(png, sizeof png, "%s/fran_cut.png", dir);
+    snprintf(fsl, sizeof fsl, "%s/fran.fsl", dir);
+    if (tool_load_landmarks(&truth->lm, fsl) != 0 || load_mesh(&mesh, vtk, 1, 1) != 0)
+        return -1;
+    truth->nose_row = truth->nose_col = -1;
+    if (tool_image_read_png(&tex, png) != 0) {
+        free_mesh(&mesh);
+        return -1;
+    }
+    memset(&d, 0, sizeof d);
+    d.rows = 49;
+    d.cols = 45;
+    st = malloc(sizeof *st * 49 * 45);
+    r = st ? fsp_scan_from_mesh(scan, st, &mesh, &d, &diag) : FSP_E_BUFFER;
+    if (r == FSP_OK) {
+        for (i = 0; i < scan->rows * scan->cols; i++)
+            if (scan->valid[i])
+                tool_image_sample(&tex, st[i][0], st[i][1], scan->rgb[i]);
+        scan->has_color = 1;
+    } else {
+        tool_report(vtk, r, &diag);
+    }
+    free(st);
+    tool_image_free(&tex);
+    free_mesh(&mesh);
+    return r == FSP_OK ? 0 : -1;
 }
 
 int lmtruth_surface_point(const fsp_scan *s, double row, double col, double p[3])

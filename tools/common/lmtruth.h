@@ -20,6 +20,11 @@ typedef struct lmtruth {
 int lmtruth_ict(fsp_scan *scan, lmtruth *truth, const char *mesh_path, const char *json_path,
                 int rows, int cols);
 
+/* Fran as the shipped landmarks were picked on: DIR/fran_cut.vtk imported at 49 x 45
+ * with DIR/fran_cut.png as its colour (`facerender import DIR/fran_cut.vtk --texture
+ * DIR/fran_cut.png --rows 49 --cols 45`), the truth DIR/fran.fsl (no nose tip: -1). */
+int lmtruth_fran(fsp_scan *scan, lmtruth *truth, const char *dir);
+
 /* Grid coordinates of a 3-D point under the scan's cylinder (axis the y axis). */
 void lmtruth_grid_of_point(const fsp_scan *scan, const double p[3], double *row, double *col);
 
