@@ -388,7 +388,8 @@ static void local_spacing(det *d, int r, int c)
  * 25 mm to the side, 22 to 50 mm above the tip); the eye's centre lies outward of it by
  * EYE_FROM_CANTHUS times the distance between the two inner corners: the eye's opening is
  * about 28 mm long and the inner corners about 32 mm apart (adult averages), so its middle
- * is 0.45 of that distance out. Where there is colour the dark pupil within 6 mm refines
+ * is 0.45 of that distance out. Where there is colour the dark pupil (6 mm up or down, 12
+ * mm to either side) refines
  * it. (The convex eyeball did not: the ICT meshes' eyelashes, scanned as spikes up to 8 mm
  * high round the lids, outweigh it.) */
 #define EYE_FROM_CANTHUS 0.45
@@ -411,8 +412,8 @@ static void find_eye(const det *d, const eye_guess canthus[2], int side, eye_gue
     e->depth = k->depth;
     e->row = k->row;
     e->col = k->col + side * EYE_FROM_CANTHUS * span;
-    if (d->color && window_max(d, d->lum, -1.0, e->row - mm_r(d, 5), e->row + mm_r(d, 5), e->col - mm_c(d, 6),
-                               e->col + mm_c(d, 6), &rr, &cc, &v))
+    if (d->color && window_max(d, d->lum, -1.0, e->row - mm_r(d, 6), e->row + mm_r(d, 6), e->col - mm_c(d, 12),
+                               e->col + mm_c(d, 12), &rr, &cc, &v))
         refine(d, d->lum, rr, cc, &e->row, &e->col);
 }
 
@@ -497,36 +498,33 @@ static double row_mean(const det *d, const double *f, int r, int cn, int half)
     return n ? sum / n : NAN;
 }
 
-/* Whether the profile p[0..n) has a peak at i standing `prom` above the lowest values
- * between it and the nearest higher values on either side (within the profile). */
-static int is_peak(const double *p, int n, int i, double prom)
+/* The crease measure averaged over columns cn +- half at row r. */
+static double crease_mean(const det *d, int r, int cn, int half)
 {
-    double lo = p[i];
-    int k;
-    if (!isfinite(p[i]))
-        return 0;
-    for (k = i - 1; k >= 0 && isfinite(p[k]) && p[k] <= p[i]; k--)
-        if (p[k] < lo)
-            lo = p[k];
-    if (p[i] - lo < prom)
-        return 0;
-    lo = p[i];
-    for (k = i + 1; k < n && isfinite(p[k]) && p[k] <= p[i]; k++)
-        if (p[k] < lo)
-            lo = p[k];
-    return p[i] - lo >= prom;
+    double c = 0;
+    int k, nk = 0;
+    for (k = -half; k <= half; k++) {
+        double e = crease(d, r, cn + k);
+        if (isfinite(e)) {
+            c += e;
+            nk++;
+        }
+    }
+    return nk ? c / nk : NAN;
 }
 
-/* The mouth below a nose tip at (rn, cn). Down the middle the profile at 12 mm is the
- * nose, the crease under it, the upper lip, the lip line, the lower lip, the crease above
- * the chin, the chin. The lips are the first two peaks standing 1 mm out after the crease
- * under the nose; the lip line is the sharpest crease between them (at 2 mm, darkest
- * where there is colour), traced to each side. */
+/* The mouth below a nose tip at (rn, cn). Down the middle are the crease under the nose,
+ * the upper lip, the lip line, the lower lip, the crease above the chin. Each crease
+ * below the one under the nose (a local minimum of the crease measure down the middle,
+ * 0.5 mm deep or more) is traced to both sides; the lip line is the widest: the mouth
+ * is wider than the nose, and the crease above the chin fades before it is as wide.
+ * (The deepest crease is not the lip line on every face: it was the one under the lower
+ * lip on some.) Its ends are the corners. */
 static int find_mouth(const det *d, int rn, int cn, mouth_guess *m)
 {
     double *prof = d->scratch;
-    int half = (int)floor(mm_c(d, 2)), n = (int)ceil(mm_r(d, 75)), i, sub = -1, up = -1, lo = -1, line = -1, l;
-    double v, best = 0;
+    int half = (int)floor(mm_c(d, 2)), n = (int)ceil(mm_r(d, 60)), i, sub = -1, found = 0;
+    double best_w = 0;
     if (n > d->rows - rn)
         n = d->rows - rn;
     if (n < 4)
@@ -538,37 +536,26 @@ static int find_mouth(const det *d, int rn, int cn, mouth_guess *m)
             sub = i;
     if (sub < 0)
         return 0;
-    for (i = sub + 1; i < n && lo < 0; i++)
-        if (is_peak(prof, n, i, 0.0015)) {
-            if (up < 0)
-                up = i;
-            else
-                lo = i;
-        }
-    if (lo < 0)
-        return 0;
-    for (i = up + 1; i < lo; i++) {
-        double c = 0;
-        int k, nk = 0;
-        for (k = -half; k <= half; k++) {
-            double e = crease(d, rn + i, cn + k);
-            if (isfinite(e)) {
-                c += e;
-                nk++;
-            }
-        }
-        if (nk && (line < 0 || c / nk < best)) {
-            best = c / nk;
-            line = i;
+    for (i = 0; i < n; i++)
+        prof[i] = crease_mean(d, rn + i, cn, half);
+    for (i = sub + 1; i + 1 < n; i++) {
+        double s0 = -prof[i], r0, c0, r1, c1, w;
+        if (!isfinite(prof[i]) || !(s0 >= 0.0005) || !(prof[i] <= prof[i - 1]) || !(prof[i] <= prof[i + 1]))
+            continue;
+        trace_lip(d, rn + i, cn, -1, s0, &r0, &c0);
+        trace_lip(d, rn + i, cn, 1, s0, &r1, &c1);
+        w = c1 - c0;
+        if (!found || w > best_w) {
+            best_w = w;
+            m->row[0] = r0;
+            m->col[0] = c0;
+            m->row[1] = r1;
+            m->col[1] = c1;
+            m->strength = s0;
+            found = 1;
         }
     }
-    if (line < 0)
-        return 0;
-    v = -best;
-    m->strength = v > 0 ? v : 0;
-    for (l = 0; l < 2; l++)
-        trace_lip(d, rn + line, cn, l ? 1 : -1, v > 0 ? v : 1e-4, &m->row[l], &m->col[l]);
-    return 1;
+    return found;
 }
 
 /* The point of the scan at fractional (row, col): the bilinear mean of the valid corners. */
