@@ -350,37 +350,36 @@ typedef struct eye_guess {
     double row, col, depth; /* depth of the socket in metres (> 0) */
 } eye_guess;
 
-/* The sample spacing in metres near (r, c): mean steps between valid neighbours within
- * 25 mm, so the searches below measure millimetres where the face is, not over the head. */
+/* The sample spacing in metres near (r, c): the median steps between valid neighbours
+ * within 25 mm, so the searches below measure millimetres where the face is, not over the
+ * head (a whole-head grid's columns are wider at the back). The median, not the mean: the
+ * sides of the nose are steep and their steps long. */
 static void local_spacing(det *d, int r, int c)
 {
-    int hr = (int)ceil(mm_r(d, 25)), hc = (int)ceil(mm_c(d, 25)), a, b, k, nr = 0, nc = 0;
-    double sr = 0, sc = 0;
-    for (a = r - hr; a <= r + hr; a++)
-        for (b = c - hc; b <= c + hc; b++) {
-            int i = a * d->cols + b;
-            if (a < 0 || a + 1 >= d->rows || b < 0 || b + 1 >= d->cols || !d->scan->valid[i])
-                continue;
-            if (d->scan->valid[i + d->cols]) {
+    int hr = (int)ceil(mm_r(d, 25)), hc = (int)ceil(mm_c(d, 25)), a, b, k, dir;
+    for (dir = 0; dir < 2; dir++) {
+        int m = 0, step = dir ? 1 : d->cols;
+        for (a = r - hr; a <= r + hr; a++)
+            for (b = c - hc; b <= c + hc; b++) {
+                int i = a * d->cols + b;
                 double e = 0;
+                if (a < 0 || a + 1 >= d->rows || b < 0 || b + 1 >= d->cols || !d->scan->valid[i] ||
+                    !d->scan->valid[i + step])
+                    continue;
                 for (k = 0; k < 3; k++)
-                    e += (d->base[3 * (i + d->cols) + k] - d->base[3 * i + k]) *
-                         (d->base[3 * (i + d->cols) + k] - d->base[3 * i + k]);
-                sr += sqrt(e);
-                nr++;
+                    e += (d->base[3 * (i + step) + k] - d->base[3 * i + k]) *
+                         (d->base[3 * (i + step) + k] - d->base[3 * i + k]);
+                if (e > 0)
+                    d->scratch[m++] = sqrt(e);
             }
-            if (d->scan->valid[i + 1]) {
-                double e = 0;
-                for (k = 0; k < 3; k++)
-                    e += (d->base[3 * (i + 1) + k] - d->base[3 * i + k]) * (d->base[3 * (i + 1) + k] - d->base[3 * i + k]);
-                sc += sqrt(e);
-                nc++;
-            }
+        if (m) {
+            double s = d->unit * select_kth(d->scratch, m, m / 2);
+            if (dir)
+                d->sc = s;
+            else
+                d->sr = s;
         }
-    if (nr && sr > 0)
-        d->sr = d->unit * sr / nr;
-    if (nc && sc > 0)
-        d->sc = d->unit * sc / nc;
+    }
 }
 
 /* The eye on one side (side -1: the subject's right, smaller columns) of a nose at (rn, cn).
