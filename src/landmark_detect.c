@@ -439,7 +439,7 @@ static void trace_lip(const det *d, int r, int c, int side, double s0, double *e
 {
     int step, gap = 0, maxgap = (int)ceil(mm_c(d, 3)), reach = (int)ceil(mm_c(d, 40));
     int win = (int)ceil(mm_r(d, 1.5)), last_r = r, last_c = c;
-    double thr = fmax(0.2 * s0, 0.0005), last_v = s0, next_v = NAN;
+    double thr = fmax(0.2 * s0, fmin(0.0005, 0.5 * s0)), last_v = s0, next_v = NAN;
     if (win < 1)
         win = 1;
     for (step = 1; step <= reach; step++) {
@@ -515,7 +515,7 @@ static double crease_mean(const det *d, int r, int cn, int half)
 /* The mouth below a nose tip at (rn, cn). Down the middle are the crease under the nose,
  * the upper lip, the lip line, the lower lip, the crease above the chin. Each crease
  * below the one under the nose (a local minimum of the crease measure down the middle,
- * 0.5 mm deep or more) is traced to both sides; the lip line is the widest: the mouth
+ * 0.2 mm deep or more) is traced to both sides; the lip line is the widest: the mouth
  * is wider than the nose, and the crease above the chin fades before it is as wide.
  * (The deepest crease is not the lip line on every face: it was the one under the lower
  * lip on some.) Its ends are the corners. */
@@ -539,7 +539,7 @@ static int find_mouth(const det *d, int rn, int cn, mouth_guess *m)
         prof[i] = crease_mean(d, rn + i, cn, half);
     for (i = sub + 1; i + 1 < n; i++) {
         double s0 = -prof[i], r0, c0, r1, c1, w;
-        if (!isfinite(prof[i]) || !(s0 >= 0.0005) || !(prof[i] <= prof[i - 1]) || !(prof[i] <= prof[i + 1]))
+        if (!isfinite(prof[i]) || !(s0 >= 0.0002) || !(prof[i] <= prof[i - 1]) || !(prof[i] <= prof[i + 1]))
             continue;
         trace_lip(d, rn + i, cn, -1, s0, &r0, &c0);
         trace_lip(d, rn + i, cn, 1, s0, &r1, &c1);
@@ -605,7 +605,7 @@ fsp_result fsp_landmarks_detect(fsp_landmarks_found *found, const fsp_scan *scan
 {
     fsp_landmarks_detect_desc o;
     fsp_landmarks_found res;
-    det d, loc, best_loc;
+    det d, loc;
     double *w = (double *)work, lo[3] = { 1e300, 1e300, 1e300 }, hi[3] = { -1e300, -1e300, -1e300 };
     double ext, best_score = 0;
     int i, k, f, nvalid = 0, best = -1, cand;
@@ -687,10 +687,15 @@ fsp_result fsp_landmarks_detect(fsp_landmarks_found *found, const fsp_scan *scan
     }
     if (d.color)
         color_fields(&d);
-    /* Nose candidates: local maxima of h_12 over 10 mm, each checked for eye sockets. */
+    /* Nose candidates: local maxima of h_12 over 10 mm; the face is the strongest that
+     * has an inner eye corner on either side above it and a lip line below it, all in the
+     * order of a face. (On a whole head the ears are caps too.) */
     for (cand = 0; cand < d.n; cand++) {
         int r = cand / d.cols, c = cand % d.cols, rr, cc;
         double v = d.h[H12][cand], m, score;
+        eye_guess e2[2];
+        mouth_guess mo;
+        fsp_landmarks t;
         if (!isfinite(v) || v < 0.003)
             continue;
         if (!window_max(&d, d.h[H12], 1.0, r - mm_r(&d, 10), r + mm_r(&d, 10), c - mm_c(&d, 10),
@@ -701,22 +706,32 @@ fsp_result fsp_landmarks_detect(fsp_landmarks_found *found, const fsp_scan *scan
         if (!find_canthus(&loc, r, c, -1, &eyes[0]) || !find_canthus(&loc, r, c, 1, &eyes[1]))
             continue;
         score = v + sqrt(eyes[0].depth * eyes[1].depth);
-        if (best < 0 || score > best_score) {
-            best_score = score;
-            best = cand;
-            find_eye(&loc, eyes, -1, &best_eyes[0]);
-            find_eye(&loc, eyes, 1, &best_eyes[1]);
-            best_loc = loc;
+        if (best >= 0 && score <= best_score)
+            continue;
+        find_eye(&loc, eyes, -1, &e2[0]);
+        find_eye(&loc, eyes, 1, &e2[1]);
+        if (!find_mouth(&loc, r, c, &mo))
+            continue;
+        for (k = 0; k < 2; k++) {
+            t.row[FSP_RIGHT_EYE + k] = e2[k].row;
+            t.col[FSP_RIGHT_EYE + k] = e2[k].col;
+            t.row[FSP_RIGHT_MOUTH + k] = mo.row[k];
+            t.col[FSP_RIGHT_MOUTH + k] = mo.col[k];
         }
+        if (fsp_landmarks_check(&t, d.rows, d.cols, NULL) != FSP_OK)
+            continue;
+        best_score = score;
+        best = cand;
+        best_eyes[0] = e2[0];
+        best_eyes[1] = e2[1];
+        mouth = mo;
     }
     if (best < 0)
         return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "nose_tip",
-                             "no convex cap with two eye sockets above it: is this a face?");
+                             "no convex cap with the eyes above it and a mouth below it: is this an upright face?");
     memset(&res, 0, sizeof res);
     refine(&d, d.h[H12], best / d.cols, best % d.cols, &res.nose_row, &res.nose_col);
     res.confidence[FSP_FEATURE_NOSE_TIP] = clamp01(d.h[H12][best] / 0.012);
-    if (!find_mouth(&best_loc, best / d.cols, best % d.cols, &mouth))
-        return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "right_mouth", "no lip line below the nose");
     for (k = 0; k < 2; k++) {
         res.lm.row[FSP_RIGHT_EYE + k] = best_eyes[k].row;
         res.lm.col[FSP_RIGHT_EYE + k] = best_eyes[k].col;
