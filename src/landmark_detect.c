@@ -664,6 +664,7 @@ fsp_result fsp_landmarks_detect(fsp_landmarks_found *found, const fsp_scan *scan
         /* A head or face is 0.1 to 0.5 m across: take the metric unit that makes it so. */
         static const double units[3] = { 1.0, 0.01, 0.001 };
         double bestd = 1e300;
+        d.unit = 1.0;
         for (k = 0; k < 3; k++) {
             double dd = fabs(log(ext * units[k] / 0.3));
             if (dd < bestd) {

@@ -1,0 +1,401 @@
+/* tests/test_landmark_detect.c — automatic characteristic points (src/landmark_detect.c):
+ * against truth from independent sources (the synthetic face's analytic points, the
+ * ICT-FaceKit 68-point landmarks, Fran's hand-picked points), under changes that must not
+ * move them (units, mirroring), and on bad input. Errors are the distance between the
+ * detected and the true point on the scanned surface over the true eye distance
+ * (tools/common/lmtruth.c, as bench/landmarkbench reports them). */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "lmtruth.h"
+#include "testutil.h"
+
+static fsp_scan scan, other;
+
+typedef struct errors {
+    double point[FSP_FEATURE_COUNT], mean, worst;
+} errors;
+
+/* Detects on s with desc; asserts success. */
+static void detect(fsp_landmarks_found *found, const fsp_scan *s, const fsp_landmarks_detect_desc *desc)
+{
+    size_t size = fsp_landmarks_detect_work_size(s->rows, s->cols);
+    void *work = malloc(size);
+    fsp_diag d;
+    assert_non_null(work);
+    assert_ok(fsp_landmarks_detect(found, s, desc, work, size, &d), &d);
+    free(work);
+}
+
+static void measure(errors *e, const fsp_scan *s, const fsp_landmarks *found, const fsp_landmarks *truth)
+{
+    double eye = lmtruth_eye_distance(s, truth);
+    int f;
+    assert_true(eye > 0);
+    e->mean = e->worst = 0;
+    for (f = 0; f < FSP_FEATURE_COUNT; f++) {
+        e->point[f] = lmtruth_point_distance(s, found->row[f], found->col[f], truth->row[f], truth->col[f]) / eye;
+        e->mean += e->point[f] / FSP_FEATURE_COUNT;
+        if (e->point[f] > e->worst)
+            e->worst = e->point[f];
+    }
+}
+
+static void synth_noisy(fsp_scan *s, fsp_landmarks *lm, int rows, int cols, double noise, double missing)
+{
+    fsp_synth_desc sd;
+    memset(&sd, 0, sizeof sd);
+    sd.rows = rows;
+    sd.cols = cols;
+    sd.seed = 9;
+    sd.noise = noise;
+    sd.missing = missing;
+    assert_int_equal(fsp_synth_face(s, lm, &sd), FSP_OK);
+}
+
+static void synth(fsp_scan *s, fsp_landmarks *lm, int rows, int cols)
+{
+    synth_noisy(s, lm, rows, cols, 0, 0);
+}
+
+static void detect_finds_the_synthetic_faces_analytic_points(void **state)
+{
+    fsp_landmarks truth;
+    fsp_landmarks_found found;
+    errors e;
+    (void)state;
+    synth(&scan, &truth, 200, 200);
+    test_poison(&found, sizeof found);
+    detect(&found, &scan, NULL);
+    measure(&e, &scan, &found.lm, &truth);
+    print_message("synthetic face: %.3f %.3f %.3f %.3f\n", e.point[0], e.point[1], e.point[2], e.point[3]);
+    assert_true(e.worst <= 0.05);
+    /* The nose tip is the front of the nose: on the middle column, between eyes and mouth. */
+    assert_near(found.nose_col, 99.5, 1.0);
+    assert_true(found.nose_row > truth.row[FSP_RIGHT_EYE] && found.nose_row < truth.row[FSP_RIGHT_MOUTH]);
+}
+
+static void detect_fills_every_field_with_points_on_the_scan(void **state)
+{
+    fsp_landmarks truth;
+    fsp_landmarks_found found;
+    double p[3];
+    int f, k;
+    (void)state;
+    synth(&scan, &truth, 200, 200);
+    test_poison(&found, sizeof found);
+    detect(&found, &scan, NULL);
+    for (f = 0; f <= FSP_FEATURE_COUNT; f++) {
+        double r = f < FSP_FEATURE_COUNT ? found.lm.row[f] : found.nose_row;
+        double c = f < FSP_FEATURE_COUNT ? found.lm.col[f] : found.nose_col;
+        assert_true(lmtruth_surface_point(&scan, r, c, p));
+        for (k = 0; k < 3; k++)
+            assert_near(found.xyz[f][k], p[k], 1e-12);
+        assert_true(found.confidence[f] >= 0 && found.confidence[f] <= 1);
+    }
+    /* The synthetic grid's rows are 0.26 m / 199 apart in height (synth.c); the median
+     * step along the surface is at least that and, on a face, not much more. */
+    assert_true(found.spacing[0] >= 0.26 / 199 * 0.999 && found.spacing[0] < 0.26 / 199 * 1.3);
+    assert_true(found.spacing[1] > 0);
+}
+
+static void detect_finds_the_synthetic_points_through_noise_and_holes(void **state)
+{
+    fsp_landmarks truth;
+    fsp_landmarks_found found;
+    errors e;
+    (void)state;
+    synth_noisy(&scan, &truth, 200, 200, 0.0003, 0.05); /* 0.3 mm noise, 5 % missing */
+    detect(&found, &scan, NULL);
+    measure(&e, &scan, &found.lm, &truth);
+    print_message("noisy synthetic face: %.3f %.3f %.3f %.3f\n", e.point[0], e.point[1], e.point[2], e.point[3]);
+    assert_true(e.worst <= 0.05);
+}
+
+static void detect_finds_the_synthetic_points_by_geometry_alone(void **state)
+{
+    fsp_landmarks truth;
+    fsp_landmarks_found found;
+    fsp_landmarks_detect_desc desc;
+    errors e;
+    (void)state;
+    memset(&desc, 0, sizeof desc);
+    desc.no_color = 1; /* the dark irises would give the eyes away */
+    synth(&scan, &truth, 200, 200);
+    detect(&found, &scan, &desc);
+    measure(&e, &scan, &found.lm, &truth);
+    print_message("synthetic face, geometry: %.3f %.3f %.3f %.3f\n", e.point[0], e.point[1], e.point[2], e.point[3]);
+    /* The mouth corners are the lip line's ends. The eyes come from the inner corners by
+     * the human proportion (landmark_detect.c), which the synthetic face, with a round
+     * socket centred on each eye, follows only roughly: 0.08 and 0.13 measured. */
+    assert_true(e.point[FSP_RIGHT_MOUTH] <= 0.05 && e.point[FSP_LEFT_MOUTH] <= 0.05);
+    assert_true(e.point[FSP_RIGHT_EYE] <= 0.15 && e.point[FSP_LEFT_EYE] <= 0.15);
+}
+
+static void detect_finds_the_same_points_in_millimetres_as_in_metres(void **state)
+{
+    fsp_landmarks truth;
+    fsp_landmarks_found m, mm, given;
+    fsp_landmarks_detect_desc desc;
+    int i, k, f;
+    (void)state;
+    synth(&scan, &truth, 160, 180);
+    other = scan;
+    for (i = 0; i < other.rows * other.cols; i++)
+        for (k = 0; k < 3; k++)
+            other.xyz[i][k] *= 1000.0;
+    detect(&m, &scan, NULL);
+    detect(&mm, &other, NULL);
+    memset(&desc, 0, sizeof desc);
+    desc.unit = 0.001;
+    detect(&given, &other, &desc);
+    for (f = 0; f < FSP_FEATURE_COUNT; f++) {
+        assert_near(mm.lm.row[f], m.lm.row[f], 1e-6);
+        assert_near(mm.lm.col[f], m.lm.col[f], 1e-6);
+        assert_near(given.lm.row[f], m.lm.row[f], 1e-6);
+        assert_near(given.lm.col[f], m.lm.col[f], 1e-6);
+    }
+    assert_near(mm.spacing[0], m.spacing[0], 1e-9);
+}
+
+static void detect_on_a_mirrored_face_finds_the_mirrored_points(void **state)
+{
+    fsp_landmarks truth;
+    fsp_landmarks_found a, b;
+    int r, c, f;
+    (void)state;
+    /* Noise and holes make the face asymmetric, so its mirror image is another face. */
+    synth_noisy(&scan, &truth, 200, 200, 0.0003, 0.02);
+    other = scan;
+    /* Column c becomes cols - 1 - c and x changes sign: the same face, mirrored. */
+    for (r = 0; r < scan.rows; r++)
+        for (c = 0; c < scan.cols; c++) {
+            int i = r * scan.cols + c, j = r * scan.cols + scan.cols - 1 - c;
+            other.xyz[j][0] = -scan.xyz[i][0];
+            other.xyz[j][1] = scan.xyz[i][1];
+            other.xyz[j][2] = scan.xyz[i][2];
+            other.valid[j] = scan.valid[i];
+            memcpy(other.rgb[j], scan.rgb[i], sizeof scan.rgb[i]);
+        }
+    detect(&a, &scan, NULL);
+    detect(&b, &other, NULL);
+    for (f = 0; f < FSP_FEATURE_COUNT; f++) {
+        assert_near(b.lm.row[f ^ 1], a.lm.row[f], 0.05);
+        assert_near(b.lm.col[f ^ 1], scan.cols - 1 - a.lm.col[f], 0.05);
+    }
+}
+
+static void detect_finds_the_ict_heads_68_point_landmarks_within_the_targets(void **state)
+{
+    static const char *const faces[] = { "generic_neutral_mesh", "identity000", "identity001",
+                                         "identity002", "identity003", "identity004" };
+    char mesh[1024], json[1024];
+    const char *dir = test_shared_data();
+    double sum = 0, worst = 0;
+    int i, n = 0;
+    (void)state;
+    if (!dir) {
+        print_message("skip: no shared data (../shared/data or FSP_SHARED_DATA) for the ICT heads\n");
+        skip();
+    }
+    snprintf(json, sizeof json, "%s/ict/vertex_indices.json", dir);
+    for (i = 0; i < 6; i++) {
+        lmtruth t;
+        fsp_landmarks_found found;
+        errors e;
+        FILE *f;
+        snprintf(mesh, sizeof mesh, "%s/ict/%s.obj", dir, faces[i]);
+        if (!(f = fopen(mesh, "rb"))) {
+            print_message("skip: %s is absent\n", mesh);
+            continue;
+        }
+        fclose(f);
+        assert_int_equal(lmtruth_ict(&scan, &t, mesh, json, 200, 200), 0);
+        detect(&found, &scan, NULL);
+        measure(&e, &scan, &found.lm, &t.lm);
+        print_message("%s: %.3f %.3f %.3f %.3f\n", faces[i], e.point[0], e.point[1], e.point[2], e.point[3]);
+        assert_true(e.worst <= 0.10);
+        sum += e.mean;
+        if (e.worst > worst)
+            worst = e.worst;
+        n++;
+    }
+    if (!n)
+        skip();
+    assert_true(sum / n <= 0.05);
+}
+
+static void detect_finds_frans_hand_picked_points_within_the_targets(void **state)
+{
+    lmtruth t;
+    fsp_landmarks_found found;
+    errors e;
+    FILE *f = fopen("data/fran/fran_cut.vtk", "rb");
+    (void)state;
+    if (!f) {
+        print_message("skip: not run from the source tree (data/fran)\n");
+        skip();
+    }
+    fclose(f);
+    assert_int_equal(lmtruth_fran(&scan, &t, "data/fran"), 0);
+    assert_true(scan.has_color);
+    detect(&found, &scan, NULL);
+    measure(&e, &scan, &found.lm, &t.lm);
+    print_message("fran: %.3f %.3f %.3f %.3f\n", e.point[0], e.point[1], e.point[2], e.point[3]);
+    assert_true(e.mean <= 0.10);
+    assert_true(e.worst <= 0.20);
+}
+
+static void detect_rejects_a_workspace_that_is_missing_small_or_unaligned(void **state)
+{
+    fsp_landmarks truth;
+    fsp_landmarks_found found, before;
+    size_t size;
+    char *work;
+    fsp_diag d;
+    (void)state;
+    synth(&scan, &truth, 64, 64);
+    size = fsp_landmarks_detect_work_size(64, 64);
+    work = malloc(size + 8);
+    assert_non_null(work);
+    test_poison(&found, sizeof found);
+    before = found;
+    assert_result(fsp_landmarks_detect(&found, &scan, NULL, NULL, size, &d), FSP_E_BUFFER, &d);
+    assert_result(fsp_landmarks_detect(&found, &scan, NULL, work, size - 1, &d), FSP_E_BUFFER, &d);
+    assert_result(fsp_landmarks_detect(&found, &scan, NULL, work + 1, size, &d), FSP_E_BUFFER, &d);
+    assert_string_equal(d.field, "work");
+    assert_memory_equal(&found, &before, sizeof found);
+    free(work);
+}
+
+static void detect_work_size_grows_with_the_grid_and_is_zero_outside_the_limits(void **state)
+{
+    (void)state;
+    assert_true(fsp_landmarks_detect_work_size(8, 8) > 0);
+    assert_true(fsp_landmarks_detect_work_size(200, 200) == 625 * fsp_landmarks_detect_work_size(8, 8));
+    assert_int_equal(fsp_landmarks_detect_work_size(0, 10), 0);
+    assert_int_equal(fsp_landmarks_detect_work_size(10, 0), 0);
+    assert_int_equal(fsp_landmarks_detect_work_size(FSP_SCAN_MAX_ROWS + 1, 10), 0);
+    assert_int_equal(fsp_landmarks_detect_work_size(10, FSP_SCAN_MAX_COLS + 1), 0);
+}
+
+/* Runs the detector on `scan` and checks it fails with `want`, naming `field`, and leaves
+ * the output alone. */
+static void expect_failure(const fsp_scan *s, const fsp_landmarks_detect_desc *desc, fsp_result want,
+                           const char *field)
+{
+    size_t size = fsp_landmarks_detect_work_size(s->rows, s->cols);
+    void *work = malloc(size ? size : 8);
+    fsp_landmarks_found found, before;
+    fsp_diag d;
+    assert_non_null(work);
+    test_poison(&found, sizeof found);
+    before = found;
+    memset(&d, 0, sizeof d);
+    assert_result(fsp_landmarks_detect(&found, s, desc, work, size ? size : 8, &d), want, &d);
+    assert_string_equal(d.field, field);
+    assert_true(d.message[0] != '\0');
+    assert_memory_equal(&found, &before, sizeof found);
+    free(work);
+}
+
+static void detect_rejects_grids_smaller_than_8_by_8(void **state)
+{
+    static const int sizes[][2] = { { 7, 200 }, { 200, 7 }, { 1, 1 }, { 7, 7 } };
+    size_t k;
+    int i;
+    (void)state;
+    for (k = 0; k < sizeof sizes / sizeof sizes[0]; k++) {
+        assert_int_equal(fsp_scan_init(&scan, sizes[k][0], sizes[k][1]), FSP_OK);
+        for (i = 0; i < scan.rows * scan.cols; i++) {
+            scan.xyz[i][0] = i % scan.cols;
+            scan.xyz[i][1] = -(i / scan.cols);
+            scan.xyz[i][2] = 0;
+            scan.valid[i] = 1;
+        }
+        expect_failure(&scan, NULL, FSP_E_RANGE, "size");
+    }
+}
+
+static void detect_rejects_an_all_missing_grid(void **state)
+{
+    (void)state;
+    assert_int_equal(fsp_scan_init(&scan, 100, 100), FSP_OK);
+    expect_failure(&scan, NULL, FSP_E_DEGENERATE, "valid");
+}
+
+static void detect_rejects_a_flat_plane_as_no_face(void **state)
+{
+    int i;
+    (void)state;
+    assert_int_equal(fsp_scan_init(&scan, 120, 100), FSP_OK);
+    for (i = 0; i < scan.rows * scan.cols; i++) { /* 2 mm samples, 24 x 20 cm */
+        scan.xyz[i][0] = 0.002 * (i % scan.cols);
+        scan.xyz[i][1] = -0.002 * (i / scan.cols);
+        scan.xyz[i][2] = 0.1;
+        scan.valid[i] = 1;
+    }
+    expect_failure(&scan, NULL, FSP_E_DEGENERATE, "nose_tip");
+}
+
+static void detect_rejects_a_grid_whose_samples_all_coincide(void **state)
+{
+    int i;
+    (void)state;
+    assert_int_equal(fsp_scan_init(&scan, 50, 50), FSP_OK);
+    for (i = 0; i < scan.rows * scan.cols; i++) {
+        scan.xyz[i][0] = scan.xyz[i][1] = scan.xyz[i][2] = 0.05;
+        scan.valid[i] = 1;
+    }
+    expect_failure(&scan, NULL, FSP_E_DEGENERATE, "spacing");
+}
+
+static void detect_rejects_a_non_finite_valid_sample(void **state)
+{
+    fsp_landmarks truth;
+    (void)state;
+    synth(&scan, &truth, 64, 64);
+    scan.xyz[64 * 30 + 30][2] = NAN;
+    scan.valid[64 * 30 + 30] = 1;
+    expect_failure(&scan, NULL, FSP_E_NOT_FINITE, "xyz");
+}
+
+static void detect_rejects_a_negative_or_non_finite_unit(void **state)
+{
+    static const double bad[] = { -1.0, -1e-9, NAN, INFINITY };
+    fsp_landmarks truth;
+    fsp_landmarks_detect_desc desc;
+    size_t k;
+    (void)state;
+    synth(&scan, &truth, 64, 64);
+    memset(&desc, 0, sizeof desc);
+    for (k = 0; k < sizeof bad / sizeof bad[0]; k++) {
+        desc.unit = bad[k];
+        expect_failure(&scan, &desc, FSP_E_RANGE, "unit");
+    }
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(detect_finds_the_synthetic_faces_analytic_points),
+        cmocka_unit_test(detect_fills_every_field_with_points_on_the_scan),
+        cmocka_unit_test(detect_finds_the_synthetic_points_through_noise_and_holes),
+        cmocka_unit_test(detect_finds_the_synthetic_points_by_geometry_alone),
+        cmocka_unit_test(detect_finds_the_same_points_in_millimetres_as_in_metres),
+        cmocka_unit_test(detect_on_a_mirrored_face_finds_the_mirrored_points),
+        cmocka_unit_test(detect_finds_the_ict_heads_68_point_landmarks_within_the_targets),
+        cmocka_unit_test(detect_finds_frans_hand_picked_points_within_the_targets),
+        cmocka_unit_test(detect_rejects_a_workspace_that_is_missing_small_or_unaligned),
+        cmocka_unit_test(detect_work_size_grows_with_the_grid_and_is_zero_outside_the_limits),
+        cmocka_unit_test(detect_rejects_grids_smaller_than_8_by_8),
+        cmocka_unit_test(detect_rejects_an_all_missing_grid),
+        cmocka_unit_test(detect_rejects_a_flat_plane_as_no_face),
+        cmocka_unit_test(detect_rejects_a_grid_whose_samples_all_coincide),
+        cmocka_unit_test(detect_rejects_a_non_finite_valid_sample),
+        cmocka_unit_test(detect_rejects_a_negative_or_non_finite_unit),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
