@@ -86,7 +86,12 @@ int cmd_landmarks(int argc, char **argv)
         print_point("nose_tip", found.nose_row, found.nose_col, found.xyz[FSP_FEATURE_NOSE_TIP],
                     found.confidence[FSP_FEATURE_NOSE_TIP], 1);
         printf("}\n");
-    } else if (!out) {
+    } else if (out) {
+        printf("%s: the eyes, mouth corners and nose tip -> %s (confidence", in, out);
+        for (f = 0; f <= FSP_FEATURE_COUNT; f++)
+            printf(" %.2f", found.confidence[f]);
+        printf(")\n");
+    } else {
         printf("facespline-landmarks 1\n# detected on %s: NAME ROW COL, then the confidence\n", in);
         for (f = 0; f < FSP_FEATURE_COUNT; f++)
             printf("%s %.6g %.6g # %.2f\n", fsp_feature_name((fsp_feature)f), found.lm.row[f], found.lm.col[f],

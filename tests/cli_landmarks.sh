@@ -1,0 +1,56 @@
+#!/bin/sh
+# tests/cli_landmarks.sh — facerender landmarks on the synthetic face and Fran, its outputs
+# (landmarks file, JSON), and bad input.
+FR=${FACERENDER:-build/facerender}
+T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
+ok() { echo "ok $*"; }
+no() { echo "not ok $*"; }
+expect_exit() { # NAME CODE PATTERN COMMAND...
+  name=$1 code=$2 pat=$3; shift 3
+  "$@" >"$T/out" 2>"$T/err"; rc=$?
+  if [ $rc -eq "$code" ] && grep -q -- "$pat" "$T/err" "$T/out"; then ok "$name"
+  else no "$name (exit $rc, want $code)"; sed 's/^/  /' "$T/err"; fi
+}
+
+$FR synth -o "$T/face.fsg" --landmarks "$T/true.fsl" >/dev/null || no synth
+expect_exit prints_a_landmarks_file 0 '^nose_tip ' $FR landmarks "$T/face.fsg"
+expect_exit writes_a_landmarks_file 0 'found.fsl (confidence' $FR landmarks "$T/face.fsg" -o "$T/found.fsl"
+head -n 1 "$T/found.fsl" | grep -q '^facespline-landmarks 1$' && ok file_has_the_header || no file_has_the_header
+# The synthetic face's true points (synth --landmarks) are within a sample or two.
+awk 'NR == FNR { if ($1 ~ /_(eye|mouth)$/) { r[$1] = $2; c[$1] = $3 } next }
+     $1 in r { d = ($2 - r[$1]) ^ 2 + ($3 - c[$1]) ^ 2; if (d > 4) bad = 1; n++ }
+     END { exit !(n == 4 && !bad) }' "$T/true.fsl" "$T/found.fsl" \
+  && ok found_points_are_the_synthetic_truth || no found_points_are_the_synthetic_truth
+expect_exit fit_reads_the_found_points 0 '"param": "pinned"' \
+  $FR fit "$T/face.fsg" -o "$T/face.fsm" --landmarks "$T/found.fsl" --json
+
+expect_exit json_has_every_member 0 '"nose_tip": {"row"' $FR landmarks "$T/face.fsg" --json
+for m in right_eye left_eye right_mouth left_mouth; do
+  grep -q "\"$m\": {\"row\": [-0-9.e+]*, \"col\": [-0-9.e+]*, \"xyz\": \[[^]]*\], \"confidence\": [0-9.e+-]*}" "$T/out" \
+    && ok "json_member_$m" || no "json_member_$m"
+done
+if command -v python3 >/dev/null 2>&1; then
+  python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); assert sorted(d) == sorted(["right_eye","left_eye","right_mouth","left_mouth","nose_tip"]); assert all(len(v["xyz"]) == 3 for v in d.values())' "$T/out" \
+    && ok json_parses || no json_parses
+else
+  echo "skip json_parses (no python3)"
+fi
+
+$FR import data/fran/fran_cut.vtk --texture data/fran/fran_cut.png --rows 49 --cols 45 -o "$T/fran.fsg" >/dev/null
+expect_exit fran_with_colour 0 '"left_mouth"' $FR landmarks "$T/fran.fsg" --json
+expect_exit fran_given_her_unit 0 'right_eye' $FR landmarks "$T/fran.fsg" --unit 1
+
+# Bad input: a flat plane has no face, an unreadable file, bad options.
+awk 'BEGIN { print "facespline-grid 1"; print "size 40 40";
+             for (r = 0; r < 40; r++) for (c = 0; c < 40; c++) print 0.002 * c, -0.002 * r, 0.1 }' >"$T/flat.fsg"
+expect_exit flat_plane_is_no_face 1 "nose_tip" $FR landmarks "$T/flat.fsg" -o "$T/x.fsl"
+[ ! -e "$T/x.fsl" ] && ok failed_run_leaves_no_output || no failed_run_leaves_no_output
+awk 'BEGIN { print "facespline-grid 1"; print "size 6 6"; for (i = 0; i < 36; i++) print i, i % 6, 0 }' >"$T/tiny.fsg"
+expect_exit tiny_grid_is_too_small 1 "too small" $FR landmarks "$T/tiny.fsg"
+expect_exit missing_file 1 "nothere.fsg" $FR landmarks "$T/nothere.fsg"
+expect_exit no_scan_is_usage 2 "usage" $FR landmarks
+expect_exit unknown_option_is_usage 2 "unknown option" $FR landmarks "$T/face.fsg" --bogus
+expect_exit bad_unit_is_usage 2 "--unit" $FR landmarks "$T/face.fsg" --unit -3
+expect_exit two_scans_is_usage 2 "unexpected" $FR landmarks "$T/face.fsg" "$T/face.fsg"
+expect_exit help 0 "usage: facerender landmarks" $FR landmarks --help
+exit 0
