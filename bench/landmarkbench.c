@@ -1,9 +1,16 @@
-/* bench/landmarkbench.c — how well the automatic characteristic points find the truth.
+/* bench/landmarkbench.c — how well the automatic characteristic points find the truth, and
+ * how well a mask fits with them.
  *
- * Per face (the six shared ICT-FaceKit meshes scanned by the virtual scanner, and Fran with
- * her hand-picked points), the distance along the scanned surface from each detected point
- * to the true one, as a fraction of the true eye distance; faces whose data are absent are
- * skipped, saying so. */
+ * Per face (the six shared ICT-FaceKit meshes through the virtual scanner, and Fran with
+ * her hand-picked points):
+ *  1. the distance between each detected point and the true one on the scanned surface, as
+ *     a fraction of the true eye distance, on the grid `facerender import` makes (the whole
+ *     head, 200 x 200) and, for the ICT heads, again on a 200 x 200 face window cut around
+ *     the points found on the whole head (eyes at 40 % of its height, mouth at 70 %);
+ *  2. the fit's rms_closest over the eye distance on that window (Fran: her own grid) with
+ *     equidistant parameters, pinned to the detected points, and pinned with three rounds
+ *     of parameter correction.
+ * Faces whose data are absent are skipped, saying so. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -14,15 +21,28 @@
 #include "tool.h"
 
 static fsp_scan scan;
+static fsp_params params;
 
 static const char *const ict_faces[] = { "generic_neutral_mesh", "identity000", "identity001",
                                          "identity002", "identity003", "identity004" };
-static const char *const point_names[5] = { "right_eye", "left_eye", "right_mouth", "left_mouth", "nose_tip" };
 
 typedef struct stats {
     double sum, worst;
     int n;
 } stats;
+
+typedef struct row {
+    char name[64];
+    int ok, rows, cols;
+    double spacing[2], err[5], mean, worst, ms;
+    char why[200];
+} row;
+
+typedef struct fitrow {
+    char name[64];
+    double eye_mm, rms[3]; /* rms_closest / eye distance; < 0: the fit failed */
+    char why[3][120];
+} fitrow;
 
 static int file_exists(const char *path)
 {
@@ -32,58 +52,111 @@ static int file_exists(const char *path)
     return f != NULL;
 }
 
-/* Detects on `scan`, prints one row of errors / eye distance; adds to st. */
-static int measure(const char *name, const lmtruth *t, int has_nose, stats *st, int verbose)
+/* Detects on `scan`, fills `found` and the row of errors / eye distance; adds to st. */
+static int measure(row *out, fsp_landmarks_found *found, const char *name, const lmtruth *t, int has_nose,
+                   stats *st)
 {
-    fsp_landmarks_found found;
     fsp_diag diag = { 0, 0, "", "" };
     size_t size = fsp_landmarks_detect_work_size(scan.rows, scan.cols);
     void *work = malloc(size);
-    double eye = lmtruth_eye_distance(&scan, &t->lm), err[5], t0, ms;
+    double eye = lmtruth_eye_distance(&scan, &t->lm), t0;
     fsp_result r;
     int f;
+    memset(out, 0, sizeof *out);
+    snprintf(out->name, sizeof out->name, "%s", name);
+    out->rows = scan.rows;
+    out->cols = scan.cols;
     if (!work) {
         tool_error("out of memory");
         return -1;
     }
     t0 = tool_now();
-    r = fsp_landmarks_detect(&found, &scan, NULL, work, size, &diag);
-    ms = 1e3 * (tool_now() - t0);
+    r = fsp_landmarks_detect(found, &scan, NULL, work, size, &diag);
+    out->ms = 1e3 * (tool_now() - t0);
     free(work);
     if (r != FSP_OK) {
-        printf("%-22s detection failed: %s (%s: %s)\n", name, fsp_result_string(r), diag.field, diag.message);
+        snprintf(out->why, sizeof out->why, "detection failed: %s (%s: %s)", fsp_result_string(r), diag.field,
+                 diag.message);
         return -1;
     }
+    out->ok = 1;
+    out->spacing[0] = found->spacing[0];
+    out->spacing[1] = found->spacing[1];
     for (f = 0; f < 5; f++) {
-        double rr = f < 4 ? found.lm.row[f] : found.nose_row, cc = f < 4 ? found.lm.col[f] : found.nose_col;
+        double rr = f < 4 ? found->lm.row[f] : found->nose_row, cc = f < 4 ? found->lm.col[f] : found->nose_col;
         double tr = f < 4 ? t->lm.row[f] : t->nose_row, tc = f < 4 ? t->lm.col[f] : t->nose_col;
-        err[f] = lmtruth_point_distance(&scan, rr, cc, tr, tc) / eye;
-        if (verbose)
-            fprintf(stderr, "  %-12s found %7.2f %7.2f  true %7.2f %7.2f  conf %.2f\n", point_names[f], rr, cc, tr,
-                    tc, found.confidence[f]);
+        out->err[f] = f < 4 || has_nose ? lmtruth_point_distance(&scan, rr, cc, tr, tc) / eye : -1;
     }
-    printf("%-22s %3dx%-3d %5.1fx%-4.1f %6.3f %6.3f %6.3f %6.3f ", name, scan.rows, scan.cols,
-           1e3 * found.spacing[0], 1e3 * found.spacing[1], err[0], err[1], err[2], err[3]);
-    if (has_nose)
-        printf("%6.3f", err[4]);
-    else
-        printf("%6s", "-");
-    printf(" %6.3f %6.3f %7.1f\n", 0.25 * (err[0] + err[1] + err[2] + err[3]),
-           fmax(fmax(err[0], err[1]), fmax(err[2], err[3])), ms);
     for (f = 0; f < 4; f++) {
-        st->sum += err[f];
+        out->mean += 0.25 * out->err[f];
+        if (out->err[f] > out->worst)
+            out->worst = out->err[f];
+        st->sum += out->err[f];
         st->n++;
-        if (err[f] > st->worst)
-            st->worst = err[f];
+        if (out->err[f] > st->worst)
+            st->worst = out->err[f];
     }
     return 0;
 }
 
+static void print_rows(const char *title, const row *rows, int n)
+{
+    int i, f;
+    printf("\n%s\n", title);
+    printf("| face | grid | mm/sample | right_eye | left_eye | right_mouth | left_mouth | nose_tip | mean | worst | ms |\n");
+    printf("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    for (i = 0; i < n; i++) {
+        const row *r = &rows[i];
+        if (!r->ok) {
+            printf("| %s | %dx%d | %s |\n", r->name, r->rows, r->cols, r->why);
+            continue;
+        }
+        printf("| %s | %dx%d | %.1f x %.1f |", r->name, r->rows, r->cols, 1e3 * r->spacing[0], 1e3 * r->spacing[1]);
+        for (f = 0; f < 5; f++)
+            if (r->err[f] >= 0)
+                printf(" %.3f |", r->err[f]);
+            else
+                printf(" — |");
+        printf(" %.3f | %.3f | %.0f |\n", r->mean, r->worst, r->ms);
+    }
+}
+
+/* The three fits of `scan` with the detected points `lm`; rms_closest / eye. */
+static void fits(fitrow *out, const char *name, const fsp_landmarks *lm, double eye)
+{
+    static fsp_mask mask;
+    size_t size = fsp_fit_workspace_size(&scan);
+    void *work = malloc(size);
+    int k;
+    memset(out, 0, sizeof *out);
+    snprintf(out->name, sizeof out->name, "%s", name);
+    out->eye_mm = eye;
+    for (k = 0; k < 3; k++) {
+        fsp_fit_desc desc;
+        fsp_fit_report rep;
+        fsp_diag diag = { 0, 0, "", "" };
+        fsp_result r;
+        memset(&desc, 0, sizeof desc);
+        desc.corrections = k == 2 ? 3 : 0;
+        r = k == 0 ? fsp_param_equidistant(&params, &scan) : fsp_param_pinned(&params, &scan, lm, &diag);
+        if (r == FSP_OK)
+            r = work ? fsp_fit_grid(&mask, &scan, &params, &desc, work, size, &rep, &diag) : FSP_E_BUFFER;
+        if (r != FSP_OK) {
+            out->rms[k] = -1;
+            snprintf(out->why[k], sizeof out->why[k], "fails: %s (%s)", fsp_result_name(r), diag.field);
+        } else {
+            out->rms[k] = rep.errors.rms_closest / eye;
+        }
+    }
+    free(work);
+}
+
 static int usage(FILE *f)
 {
-    fprintf(f, "usage: landmarkbench [--data DIR] [--fran DIR] [--rows R] [--cols C] [--verbose]\n"
-               "  DIR holds ict/ (default ../../shared/data, or $FSP_SHARED_DATA);\n"
-               "  --fran DIR holds fran_cut.vtk, fran_cut.png and fran.fsl (default data/fran)\n");
+    fprintf(f, "usage: landmarkbench [--data DIR] [--fran DIR] [--rows R] [--cols C]\n"
+               "  DIR holds ict/ (default $FSP_SHARED_DATA, else ../../shared/data);\n"
+               "  --fran DIR holds fran_cut.vtk, fran_cut.png and fran.fsl (default data/fran);\n"
+               "  --rows, --cols: the whole-head grid (default 200 x 200)\n");
     return f == stdout ? 0 : 2;
 }
 
@@ -91,10 +164,15 @@ int main(int argc, char **argv)
 {
     const char *data = getenv("FSP_SHARED_DATA"), *fran = "data/fran";
     char mesh[4096], json[4096], path[4096];
-    int rows = 200, cols = 200, verbose = 0, i, failed = 0;
+    row whole[8], window[8];
+    fitrow fit[8];
+    int nwhole = 0, nwin = 0, nfit = 0, i, k, failed = 0;
     long n;
-    stats ict = { 0, 0, 0 }, fr = { 0, 0, 0 };
+    stats ict = { 0, 0, 0 }, ictw = { 0, 0, 0 }, fr = { 0, 0, 0 };
+    fsp_cylinder_desc head;
     tool_name = "landmarkbench";
+    memset(&head, 0, sizeof head);
+    head.rows = head.cols = 200;
     if (!data)
         data = "../../shared/data";
     for (i = 1; i < argc; i++) {
@@ -107,41 +185,77 @@ int main(int argc, char **argv)
         else if ((!strcmp(argv[i], "--rows") || !strcmp(argv[i], "--cols")) && i + 1 < argc &&
                  tool_parse_int(argv[i + 1], 8, 512, &n) == 0) {
             if (!strcmp(argv[i], "--rows"))
-                rows = (int)n;
+                head.rows = (int)n;
             else
-                cols = (int)n;
+                head.cols = (int)n;
             i++;
-        } else if (!strcmp(argv[i], "--verbose"))
-            verbose = 1;
-        else
+        } else
             return usage(stderr);
     }
-    printf("# landmarks: distance between the detected and the true point on the scanned surface / true eye distance\n");
-    printf("%-22s %-7s %-10s %6s %6s %6s %6s %6s %6s %6s %7s\n", "face", "grid", "mm/sample", "r_eye", "l_eye",
-           "r_mth", "l_mth", "nose", "mean", "worst", "ms");
     snprintf(json, sizeof json, "%s/ict/vertex_indices.json", data);
     for (i = 0; i < (int)(sizeof ict_faces / sizeof ict_faces[0]); i++) {
         lmtruth t;
+        fsp_landmarks_found found;
+        fsp_cylinder_desc win;
         snprintf(mesh, sizeof mesh, "%s/ict/%s.obj", data, ict_faces[i]);
         if (!file_exists(mesh) || !file_exists(json)) {
-            printf("%-22s skipped: %s or %s is absent\n", ict_faces[i], mesh, json);
+            printf("%s: skipped, %s or %s is absent\n", ict_faces[i], mesh, json);
             continue;
         }
-        if (lmtruth_ict(&scan, &t, mesh, json, rows, cols) != 0 || measure(ict_faces[i], &t, 1, &ict, verbose) != 0)
+        if (lmtruth_ict(&scan, &t, mesh, json, &head) != 0) {
             failed = 1;
+            continue;
+        }
+        if (measure(&whole[nwhole++], &found, ict_faces[i], &t, 1, &ict) != 0) {
+            failed = 1;
+            continue;
+        }
+        lmtruth_face_window(&win, &scan, &found.lm, 200, 200);
+        if (lmtruth_ict(&scan, &t, mesh, json, &win) != 0) {
+            failed = 1;
+            continue;
+        }
+        if (measure(&window[nwin++], &found, ict_faces[i], &t, 1, &ictw) != 0) {
+            failed = 1;
+            continue;
+        }
+        fits(&fit[nfit++], ict_faces[i], &found.lm, lmtruth_eye_distance(&scan, &t.lm));
     }
     snprintf(path, sizeof path, "%s/fran.fsl", fran);
     snprintf(mesh, sizeof mesh, "%s/fran_cut.vtk", fran);
     if (!file_exists(path) || !file_exists(mesh)) {
-        printf("%-22s skipped: %s or %s is absent\n", "fran", mesh, path);
+        printf("fran: skipped, %s or %s is absent\n", mesh, path);
     } else {
         lmtruth t;
-        if (lmtruth_fran(&scan, &t, fran) != 0 || measure("fran", &t, 0, &fr, verbose) != 0)
+        fsp_landmarks_found found;
+        if (lmtruth_fran(&scan, &t, fran) != 0 || measure(&whole[nwhole++], &found, "fran", &t, 0, &fr) != 0)
             failed = 1;
+        else
+            fits(&fit[nfit++], "fran", &found.lm, lmtruth_eye_distance(&scan, &t.lm));
     }
+    printf("landmarks: distance between the detected and the true point on the scanned surface / true eye distance\n");
+    print_rows("On the grid `facerender import` makes (ICT: the whole head; Fran: her 49 x 45 grid with colour):",
+               whole, nwhole);
+    if (nwin)
+        print_rows("On a 200 x 200 face window cut around the points found on the whole head:", window, nwin);
     if (ict.n)
-        printf("ICT heads: mean %.3f, worst %.3f (targets 0.05, 0.10)\n", ict.sum / ict.n, ict.worst);
+        printf("\nICT heads, whole head: mean %.3f, worst %.3f; face window: mean %.3f, worst %.3f (targets 0.05, 0.10)\n",
+               ict.sum / ict.n, ict.worst, ictw.n ? ictw.sum / ictw.n : 0, ictw.worst);
     if (fr.n)
         printf("Fran: mean %.3f, worst %.3f (targets 0.10, 0.20)\n", fr.sum / fr.n, fr.worst);
+    if (nfit) {
+        printf("\nFit rms_closest / eye distance (ICT: the face window; Fran: her grid), pinned to the detected points:\n");
+        printf("| face | eye distance | equidistant | pinned | pinned + 3 corrections |\n|---|---:|---:|---:|---:|\n");
+        for (i = 0; i < nfit; i++) {
+            printf("| %s | %.4g |", fit[i].name, fit[i].eye_mm);
+            for (k = 0; k < 3; k++)
+                if (fit[i].rms[k] >= 0)
+                    printf(" %.4f |", fit[i].rms[k]);
+                else
+                    printf(" %s |", fit[i].why[k]);
+            printf("\n");
+        }
+        printf("(eye distance in the scan's units: ICT centimetres, Fran metres)\n");
+    }
     return failed;
 }

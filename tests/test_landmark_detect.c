@@ -212,7 +212,7 @@ static void detect_finds_the_ict_heads_68_point_landmarks_within_the_targets(voi
             continue;
         }
         fclose(f);
-        assert_int_equal(lmtruth_ict(&scan, &t, mesh, json, 200, 200), 0);
+        assert_int_equal(lmtruth_ict(&scan, &t, mesh, json, NULL), 0);
         detect(&found, &scan, NULL);
         measure(&e, &scan, &found.lm, &t.lm);
         print_message("%s: %.3f %.3f %.3f %.3f\n", faces[i], e.point[0], e.point[1], e.point[2], e.point[3]);

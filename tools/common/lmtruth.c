@@ -97,7 +97,7 @@ void lmtruth_grid_of_point(const fsp_scan *scan, const double p[3], double *row,
 }
 
 int lmtruth_ict(fsp_scan *scan, lmtruth *truth, const char *mesh_path, const char *json_path,
-                int rows, int cols)
+                const fsp_cylinder_desc *desc)
 {
     static const int groups[5][2] = { { 36, 41 }, { 42, 47 }, { 48, 48 }, { 54, 54 }, { 30, 30 } };
     fsp_mesh mesh;
@@ -108,8 +108,8 @@ int lmtruth_ict(fsp_scan *scan, lmtruth *truth, const char *mesh_path, const cha
     if (read_indices(idx, json_path) != 0 || load_mesh(&mesh, mesh_path, 0, 0) != 0)
         return -1;
     memset(&d, 0, sizeof d);
-    d.rows = rows;
-    d.cols = cols;
+    if (desc)
+        d = *desc;
     r = fsp_scan_from_mesh(scan, NULL, &mesh, &d, &diag);
     if (r != FSP_OK) {
         tool_report(mesh_path, r, &diag);
@@ -139,6 +139,30 @@ int lmtruth_ict(fsp_scan *scan, lmtruth *truth, const char *mesh_path, const cha
     }
     free_mesh(&mesh);
     return 0;
+}
+
+void lmtruth_face_window(fsp_cylinder_desc *desc, const fsp_scan *scan, const fsp_landmarks *lm, int rows,
+                         int cols)
+{
+    double ye = 0, ym = 0, te = 0, tm = 0, mid = 0, h, w;
+    int k;
+    for (k = 0; k < 2; k++) {
+        ye += 0.5 * (scan->cylinder[0] + lm->row[FSP_RIGHT_EYE + k] * scan->cylinder[1]);
+        ym += 0.5 * (scan->cylinder[0] + lm->row[FSP_RIGHT_MOUTH + k] * scan->cylinder[1]);
+        mid += 0.25 * (lm->col[FSP_RIGHT_EYE + k] + lm->col[FSP_RIGHT_MOUTH + k]);
+    }
+    te = (lm->col[FSP_LEFT_EYE] - lm->col[FSP_RIGHT_EYE]) * scan->cylinder[3];
+    tm = (lm->col[FSP_LEFT_MOUTH] - lm->col[FSP_RIGHT_MOUTH]) * scan->cylinder[3];
+    h = (ye - ym) / 0.30;
+    w = 0.5 * (te + tm) * 13.0 / 3.0;
+    memset(desc, 0, sizeof *desc);
+    desc->rows = rows;
+    desc->cols = cols;
+    desc->range_given = 1;
+    desc->y_top = ye + 0.40 * h;
+    desc->y_bottom = desc->y_top - h;
+    desc->theta0 = scan->cylinder[2] + mid * scan->cylinder[3] - 0.5 * w;
+    desc->theta1 = desc->theta0 + w;
 }
 
 int lmtruth_fran(fsp_scan *scan, lmtruth *truth, const char *dir)

@@ -12,13 +12,20 @@ typedef struct lmtruth {
     double nose_row, nose_col;
 } lmtruth;
 
-/* Scans MESH (an ICT-FaceKit OBJ) with the default cylinder (the import command's
- * defaults, rows x cols) and maps its landmarks from JSON (vertex_indices.json,
+/* Scans MESH (an ICT-FaceKit OBJ) with the cylinder `desc` (NULL: the import command's
+ * defaults, 200 x 200 over the whole head) and maps its landmarks from JSON (vertex_indices.json,
  * idx_to_landmark_verts, 0-based vertex indices of the 68 points) into the grid: eye
  * centre = mean of points 36-41 (the subject's right) and 42-47, mouth corners 48 (right)
  * and 54, nose tip 30. Returns 0, or -1 after printing why. */
 int lmtruth_ict(fsp_scan *scan, lmtruth *truth, const char *mesh_path, const char *json_path,
-                int rows, int cols);
+                const fsp_cylinder_desc *desc);
+
+/* The cylinder of a face window around four points found on `scan` (a grid the virtual
+ * scanner made, so it has its cylinder), in the canonical mask's proportions: the eyes at
+ * 40 % of its height and the mouth at 70 % (the Greville values of rows 5 and 8), the eye
+ * and mouth spacing 3/13 of its width (columns 6 and 9), sampled at rows x cols. */
+void lmtruth_face_window(fsp_cylinder_desc *desc, const fsp_scan *scan, const fsp_landmarks *lm, int rows,
+                         int cols);
 
 /* Fran as the shipped landmarks were picked on: DIR/fran_cut.vtk imported at 49 x 45
  * with DIR/fran_cut.png as its colour (`facerender import DIR/fran_cut.vtk --texture
