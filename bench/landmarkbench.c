@@ -35,7 +35,7 @@ typedef struct row {
     char name[64];
     int ok, rows, cols;
     double spacing[2], err[5], mean, worst, ms;
-    char why[200];
+    char why[400];
 } row;
 
 typedef struct fitrow {

@@ -81,7 +81,7 @@ typedef struct fsp_landmarks_found {
     fsp_real xyz[FSP_FEATURE_COUNT + 1][3];
     fsp_real confidence[FSP_FEATURE_COUNT + 1];
     fsp_real spacing[2];  /* the grid's median sample spacing down the rows and across the
-                           * columns, in metres (as measured from xyz and the unit) */
+                           * columns over all valid neighbours, in metres */
 } fsp_landmarks_found;
 
 /* Bytes of workspace fsp_landmarks_detect needs for a rows x cols grid (0 when the size is
@@ -89,22 +89,27 @@ typedef struct fsp_landmarks_found {
 size_t fsp_landmarks_detect_work_size(int rows, int cols);
 
 /* Finds the nose tip, the eye centres and the mouth corners on an upright face grid (row 0
- * at the top, column 0 on the subject's right; a whole-head cylindrical grid is fine).
- * Every scale is a physical length turned into samples with the grid's own spacing:
- *   nose tip  the strongest convex cap (height above the surface smoothed at 12 mm) that
- *             has two eye sockets above it;
- *   eyes      the deepest concave socket (band-pass 5 to 20 mm) on each side above the
- *             nose, refined to the convex eyeball in the lid opening, and to the dark
- *             pupil where the scan has colour;
- *   mouth     the lip line: the concave crease between the two convex lips below the
- *             nose (and where there is colour, the dark line in the red lips), traced to
- *             each side across gaps; its ends are the corners.
+ * at the top, column 0 on the subject's right; a face window or a whole-head cylindrical
+ * grid). Every scale is a physical length turned into samples with the grid's own spacing
+ * (the median step between valid neighbours near the nose); the grid is first despiked
+ * (samples standing more than 2 mm out of their 4 mm neighbourhood's median). Then:
+ *   nose tip  the strongest convex cap (height above the surface smoothed at 12 mm) with
+ *             an inner eye corner on either side above it and a lip line below it, the
+ *             points in a face's order;
+ *   eyes      each inner corner is the deepest point at 12 mm beside the nasal bridge; the
+ *             centre lies outward of it by 0.45 of the distance between the two corners
+ *             (adult proportions), refined to the dark pupil where the scan has colour;
+ *   mouth     the lip line: of the creases below the nose (at 2 mm on grids finer than
+ *             1.5 mm, else 5 mm; darker counts as deeper where there is colour), the one
+ *             that traces widest to both sides across gaps; its ends are the corners.
+ * Confidences: the nose's height at 12 mm over 12 mm, the inner corners' depth over 6 mm,
+ * the lip line's depth over 1.5 mm, each clipped to [0, 1].
  * `work` must hold fsp_landmarks_detect_work_size(rows, cols) bytes, 8-byte aligned.
- * Returns FSP_OK; FSP_E_BUFFER when work is NULL or too small; FSP_E_RANGE for a grid
- * smaller than 8 x 8 or a negative or non-finite desc->unit; FSP_E_DEGENERATE (diag names
- * the feature) when the grid has no valid sample, no measurable spacing, or no feature
- * stands out (a flat plane); FSP_E_LANDMARKS when the points found are not a face
- * (fsp_landmarks_check). On failure `found` is left as it was. */
+ * Returns FSP_OK; FSP_E_RANGE for a grid smaller than 8 x 8 or a negative or non-finite
+ * desc->unit; FSP_E_BUFFER when work is NULL, too small or unaligned; FSP_E_NOT_FINITE for
+ * a valid sample that is not finite; FSP_E_DEGENERATE (diag names the field or feature)
+ * when the grid has fewer than 16 valid samples, no measurable spacing, or no face (a flat
+ * plane). On failure `found` is left as it was. */
 fsp_result fsp_landmarks_detect(fsp_landmarks_found *found, const fsp_scan *scan,
                                 const fsp_landmarks_detect_desc *desc, void *work,
                                 size_t work_size, fsp_diag *diag);
