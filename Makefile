@@ -37,8 +37,8 @@ FUZZERS    = $(patsubst tests/fuzz/%.c,$(B)/%,$(FUZZ_SRC))
 ALL_CFLAGS = $(CFLAGS) $(WERROR) $(EXTRA) $(CPPFLAGS) -MMD -MP
 # Tools, benchmarks and tests may use POSIX (clock_gettime, rename, isatty); the core may not.
 POSIX = -D_POSIX_C_SOURCE=200809L
-OUT_CFLAGS = $(POSIX) -Itools/common $(PNG_CFLAGS) $(OSMESA_CFLAGS) $(EXR_CFLAGS)
-OUT_LIBS = $(RENDER_LIB) $(CORE_LIB) $(OSMESA_LIBS) $(EXR_LIBS) $(PNG_LIBS) -lm -lpthread
+OUT_CFLAGS = $(POSIX) -Itools/common $(PNG_CFLAGS) $(OSMESA_CFLAGS) $(EXR_CFLAGS) $(ZLIB_CFLAGS)
+OUT_LIBS = $(RENDER_LIB) $(CORE_LIB) $(OSMESA_LIBS) $(EXR_LIBS) $(PNG_LIBS) $(ZLIB_LIBS) -lm -lpthread
 
 all: $(CORE_LIB) $(RENDER_LIB) $(FACERENDER) $(BENCHES)
 
@@ -79,8 +79,11 @@ $(KIT_LIB): $(call obj,$(KIT_SRC))
 $(FACERENDER): $(call obj,$(TOOL_SRC)) $(TOOLC_LIB) $(RENDER_LIB) $(CORE_LIB)
 	$(CC) $(EXTRA) $(LDFLAGS) -o $@ $(call obj,$(TOOL_SRC)) $(TOOLC_LIB) $(OUT_LIBS)
 
+# clipbench has Embree's rows when config.mk found it.
+$(B)/obj/bench/clipbench.o: OUT_CFLAGS += $(EMBREE_CFLAGS)
+$(B)/clipbench: BENCH_LIBS = $(EMBREE_LIBS)
 $(BENCHES): $(B)/%: $(B)/obj/bench/%.o $(KIT_LIB) $(TOOLC_LIB) $(RENDER_LIB) $(CORE_LIB)
-	$(CC) $(EXTRA) $(LDFLAGS) -o $@ $< $(KIT_LIB) $(TOOLC_LIB) $(OUT_LIBS) $(QHULL_LIBS)
+	$(CC) $(EXTRA) $(LDFLAGS) -o $@ $< $(KIT_LIB) $(TOOLC_LIB) $(OUT_LIBS) $(QHULL_LIBS) $(BENCH_LIBS)
 
 $(B)/test_%: $(B)/obj/tests/test_%.o $(call obj,$(TUTIL_SRC)) $(KIT_LIB) $(TOOLC_LIB) $(RENDER_LIB) $(CORE_LIB)
 	$(CC) $(EXTRA) $(LDFLAGS) -o $@ $< $(call obj,$(TUTIL_SRC)) $(KIT_LIB) $(TOOLC_LIB) $(OUT_LIBS) $(QHULL_LIBS) $(CMOCKA_LIBS)
@@ -94,7 +97,8 @@ tests: $(TESTS) $(FUZZERS) $(FACERENDER) $(BENCHES)
 
 # `make check`: -Werror build, every suite, the clip suites with the SIMD path capped at
 # AVX2 and at portable (FSP_CLIP_SIMD), the suites again under ASan + UBSan,
-# headers on their own, the core's symbols, and the man pages. The sanitizer build also
+# headers on their own, the core's symbols, the libraries' exports (public or fspi_), and
+# the man pages. The sanitizer build also
 # takes the plain-C fallback of the portable Cyrus-Beck path (-DFSP_NO_VECTOR_EXT), so
 # both versions of that path are tested.
 check:
@@ -104,6 +108,7 @@ check:
 	sh tests/memcheck.sh $(B)
 	sh tests/check_headers.sh "$(CC) $(CPPFLAGS) $(WARN) -Werror" $(HEADERS)
 	sh tests/check_core_symbols.sh $(CORE_LIB)
+	sh tests/check_exports.sh "$(CC) $(CPPFLAGS)" $(CORE_LIB) $(RENDER_LIB)
 	sh tests/check_man.sh man/*.[0-9]
 	sh tests/check_install.sh "$(MAKE) WERROR=-Werror"
 	$(MAKE) B=$(B)/san WERROR=-Werror EXTRA="$(SANFLAGS) -DFSP_NO_VECTOR_EXT" OPT="-O1 -g" tests
@@ -188,6 +193,7 @@ options:
 	@echo "PREFIX    = $(PREFIX)"
 	@echo "SANFLAGS  = $(SANFLAGS)"
 	@echo "libs      = $(OSMESA_LIBS) $(EXR_LIBS) $(PNG_LIBS) (renderer, tools); $(QHULL_LIBS) $(CMOCKA_LIBS) (tests, benchmarks)"
+	@echo "embree    = $(if $(EMBREE_LIBS),$(EMBREE_LIBS) (clipbench rows embree, embree_robust),not found: clipbench without its rows)"
 
 clean:
 	rm -rf $(B) demo

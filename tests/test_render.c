@@ -103,8 +103,8 @@ static void pixel_of(const fsp_scene *sc, int w, int h, const fsp_real p[3], int
 {
     float view[16], proj[16];
     fsp_real ndc[3], zn, zf;
-    render_camera_matrices(&sc->camera, w, h, view, proj, &zn, &zf);
-    render_project(view, proj, p, ndc);
+    fspi_render_camera_matrices(&sc->camera, w, h, view, proj, &zn, &zf);
+    fspi_render_project(view, proj, p, ndc);
     /* The projection flips y so that row 0 is the top: ndc y = -1 is the first row. */
     *x = (int)floor((ndc[0] + 1) * 0.5 * w);
     *y = (int)floor((ndc[1] + 1) * 0.5 * h);
@@ -340,54 +340,6 @@ static void trim_raster_agrees_with_the_core_point_in_polygon_test(void **state)
     assert_true(differ <= inside / 100);
 }
 
-/* The renderer's separable tessellator against the core's point-by-point one. */
-static void fast_tessellation_matches_fsp_mask_tessellate(void **state)
-{
-    static const int sizes[3][2] = { { 2, 2 }, { 61, 79 }, { 17, 33 } };
-    render_tess rt;
-    int s;
-    (void)state;
-    memset(&rt, 0, sizeof rt);
-    for (s = 0; s < 3; s++) {
-        int nu = sizes[s][0], nw = sizes[s][1], nv = fsp_tess_vertex_count(nu, nw);
-        int ni = fsp_tess_index_count(nu, nw), i;
-        float *a = malloc((size_t)nv * 10 * sizeof(float)), *b = malloc((size_t)nv * 10 * sizeof(float));
-        uint32_t *ia = malloc((size_t)ni * sizeof(uint32_t)), *ib = malloc((size_t)ni * sizeof(uint32_t));
-        fsp_tess ta, tb;
-        memset(&ta, 0, sizeof ta);
-        ta.nu = nu;
-        ta.nw = nw;
-        ta.positions = a;
-        ta.normals = a + 3 * nv;
-        ta.texcoords = a + 6 * nv;
-        ta.params = a + 8 * nv;
-        ta.indices = ia;
-        tb = ta;
-        tb.positions = b;
-        tb.normals = b + 3 * nv;
-        tb.texcoords = b + 6 * nv;
-        tb.params = b + 8 * nv;
-        tb.indices = ib;
-        test_poison(b, (size_t)nv * 10 * sizeof(float));
-        assert_int_equal(fsp_mask_tessellate(&face, &ta), ni / 3);
-        assert_int_equal(render_tess_prepare(&rt, nu, nw), 0);
-        render_tess_run(&rt, &face, &tb);
-        assert_int_equal(render_tess_indices(ib, nu, nw), ni / 3);
-        assert_memory_equal(ia, ib, (size_t)ni * sizeof(uint32_t));
-        for (i = 0; i < 3 * nv; i++) {
-            assert_near(b[i], a[i], 1e-6);                   /* metres */
-            assert_near(b[3 * nv + i], a[3 * nv + i], 1e-5); /* unit normals */
-        }
-        for (i = 0; i < 4 * nv; i++)
-            assert_near(b[6 * nv + i], a[6 * nv + i], 1e-6); /* s t u w */
-        free(a);
-        free(b);
-        free(ia);
-        free(ib);
-    }
-    render_tess_free(&rt);
-}
-
 static void exr_read_back_has_rgbaz_with_finite_z_on_the_face(void **state)
 {
     fsp_renderer *r = make(64, 64, FSP_PIXEL_F32, 0);
@@ -459,7 +411,7 @@ static void exr_read_back_has_rgbaz_with_finite_z_on_the_face(void **state)
     assert_true(isinf(rgbaz[4]) && rgbaz[4] > 0);
     /* The centre is face: Z finite, between the near and far planes, and close to the
      * camera's distance from the target (the face is shallow compared with it). */
-    render_camera_matrices(&sc.camera, 64, 64, view, proj, &zn, &zf);
+    fspi_render_camera_matrices(&sc.camera, 64, 64, view, proj, &zn, &zf);
     dist = sc.camera.radius / sin(10.0 * 3.14159265358979323846 / 180.0) * 1.02;
     {
         float z = rgbaz[(32 * 64 + 32) * 5 + 4];
@@ -662,16 +614,179 @@ const char *__lsan_default_options(void)
     return "print_suppressions=0";
 }
 
+/* One sample is exactly one (multisampling off); more are capped by the driver, never raised. */
+static void renderer_reports_the_samples_it_uses(void **state)
+{
+    fsp_renderer_desc d;
+    fsp_renderer *r = NULL;
+    fsp_diag diag;
+    int s;
+    (void)state;
+    memset(&d, 0, sizeof d);
+    d.width = d.height = 8;
+    d.samples = 1;
+    assert_ok(fsp_renderer_create(&r, &d, &diag), &diag);
+    assert_int_equal(fsp_renderer_samples(r), 1);
+    fsp_renderer_destroy(r);
+    r = NULL;
+    d.samples = 4;
+    assert_ok(fsp_renderer_create(&r, &d, &diag), &diag);
+    s = fsp_renderer_samples(r);
+    assert_true(s >= 1 && s <= 4);
+    fsp_renderer_destroy(r);
+}
+
+/* ---- PNG and OpenEXR writers and the PNG reader on bad input (their error paths) ---- */
+
+static int failing_sink(void *user, const char *data, size_t len)
+{
+    (void)user;
+    (void)data;
+    (void)len;
+    return -1;
+}
+
+/* The CRC of a PNG chunk (type and data), as the PNG specification defines it. */
+static uint32_t png_crc(const unsigned char *p, size_t n)
+{
+    uint32_t c = 0xffffffffu;
+    size_t i;
+    int k;
+    for (i = 0; i < n; i++) {
+        c ^= p[i];
+        for (k = 0; k < 8; k++)
+            c = c & 1 ? 0xedb88320u ^ (c >> 1) : c >> 1;
+    }
+    return c ^ 0xffffffffu;
+}
+
+static void put_be32(unsigned char *p, uint32_t v)
+{
+    p[0] = (unsigned char)(v >> 24);
+    p[1] = (unsigned char)(v >> 16);
+    p[2] = (unsigned char)(v >> 8);
+    p[3] = (unsigned char)v;
+}
+
+static void png_writer_reports_bad_images_and_failed_sinks(void **state)
+{
+    unsigned char px[2 * 2 * 4];
+    float fpx[2 * 2 * 4];
+    fsp_image img;
+    fsp_diag diag;
+    buf b = { NULL, 0, 0 };
+    (void)state;
+    memset(px, 7, sizeof px);
+    memset(&img, 0, sizeof img);
+    img.width = img.height = 2;
+    img.kind = FSP_PIXEL_F32;
+    img.rgba = fpx;
+    assert_result(fsp_png_encode(&img, NULL, sink, &b, &diag), FSP_E_UNSUPPORTED, &diag);
+    assert_string_equal(diag.field, "png");
+    img.kind = FSP_PIXEL_U8;
+    img.rgba = px;
+    /* every write fails: the encoder finishes, then says so */
+    assert_result(fsp_png_encode(&img, NULL, failing_sink, NULL, &diag), FSP_E_IO, &diag);
+    /* a zero width is refused by libpng itself, through the error callback */
+    img.width = 0;
+    memset(&diag, 0, sizeof diag);
+    assert_result(fsp_png_encode(&img, NULL, sink, &b, &diag), FSP_E_UNSUPPORTED, &diag);
+    assert_string_equal(diag.field, "libpng");
+    assert_true(diag.message[0] != '\0');
+    free(b.d);
+}
+
+static void png_reader_refuses_huge_and_truncated_files(void **state)
+{
+    unsigned char px[4 * 4 * 4], *rgba = NULL, *huge;
+    fsp_image img;
+    fsp_diag diag;
+    buf b = { NULL, 0, 0 };
+    int w = -1, h = -1;
+    (void)state;
+    memset(px, 200, sizeof px);
+    memset(&img, 0, sizeof img);
+    img.width = img.height = 4;
+    img.kind = FSP_PIXEL_U8;
+    img.rgba = px;
+    assert_ok(fsp_png_encode(&img, NULL, sink, &b, &diag), &diag);
+    assert_ok(fsp_png_decode(&rgba, &w, &h, b.d, b.n, &diag), &diag);
+    assert_int_equal(w, 4);
+    free(rgba);
+    rgba = NULL;
+    /* IHDR (at byte 8: length, "IHDR", width, height, ..., CRC) saying 16385 wide */
+    huge = malloc(b.n);
+    assert_non_null(huge);
+    memcpy(huge, b.d, b.n);
+    assert_memory_equal(huge + 12, "IHDR", 4);
+    put_be32(huge + 16, FSP_RENDER_MAX_SIZE + 1);
+    put_be32(huge + 29, png_crc(huge + 12, 17));
+    assert_result(fsp_png_decode(&rgba, &w, &h, huge, b.n, &diag), FSP_E_TOO_LARGE, &diag);
+    assert_non_null(strstr(diag.message, "16385x4"));
+    assert_null(rgba);
+    /* a valid header and no image data after it, or the image data cut short: the header
+     * reads, the pixels do not */
+    assert_result(fsp_png_decode(&rgba, &w, &h, b.d, 8 + 25, &diag), FSP_E_SYNTAX, &diag);
+    assert_null(rgba);
+    assert_result(fsp_png_decode(&rgba, &w, &h, b.d, b.n - 16, &diag), FSP_E_SYNTAX, &diag);
+    assert_null(rgba);
+    free(huge);
+    free(b.d);
+}
+
+static void exr_writer_refuses_integer_pixels_and_writes_without_depth(void **state)
+{
+    float px[3 * 2 * 4];
+    unsigned char u8[4];
+    fsp_image img;
+    fsp_diag diag;
+    buf b = { NULL, 0, 0 };
+    size_t i;
+    (void)state;
+    for (i = 0; i < sizeof px / sizeof px[0]; i++)
+        px[i] = 0.25f;
+    memset(&img, 0, sizeof img);
+    img.width = 1;
+    img.height = 1;
+    img.kind = FSP_PIXEL_U8;
+    img.rgba = u8;
+    assert_result(fsp_exr_encode(&img, sink, &b, &diag), FSP_E_UNSUPPORTED, &diag);
+    assert_string_equal(diag.field, "exr");
+    /* no depth: Z is +infinity everywhere, and the file is still an OpenEXR file */
+    img.width = 3;
+    img.height = 2;
+    img.kind = FSP_PIXEL_F32;
+    img.rgba = px;
+    img.z = NULL;
+    assert_ok(fsp_exr_encode(&img, sink, &b, &diag), &diag);
+    assert_true(b.n > 4);
+    assert_int_equal(b.d[0], 0x76);
+    assert_int_equal(b.d[1], 0x2f);
+    assert_int_equal(b.d[2], 0x31);
+    assert_int_equal(b.d[3], 0x01);
+    /* a failing sink */
+    assert_result(fsp_exr_encode(&img, failing_sink, NULL, &diag), FSP_E_IO, &diag);
+    /* no pixels at all: OpenEXR refuses the size, reported through its message */
+    img.width = 0;
+    memset(&diag, 0, sizeof diag);
+    assert_result(fsp_exr_encode(&img, sink, &b, &diag), FSP_E_UNSUPPORTED, &diag);
+    assert_string_equal(diag.field, "OpenEXR");
+    free(b.d);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(png_read_back_has_the_size_and_the_background),
+        cmocka_unit_test(renderer_reports_the_samples_it_uses),
+        cmocka_unit_test(png_writer_reports_bad_images_and_failed_sinks),
+        cmocka_unit_test(png_reader_refuses_huge_and_truncated_files),
+        cmocka_unit_test(exr_writer_refuses_integer_pixels_and_writes_without_depth),
         cmocka_unit_test(pixels_inside_a_trim_hole_are_background_unless_holes_are_off),
         cmocka_unit_test(holes_follow_the_mask_when_it_moves),
         cmocka_unit_test(moving_rows_changes_only_their_part_of_the_face),
         cmocka_unit_test(posing_au12_and_au1_changes_only_their_half),
         cmocka_unit_test(trim_raster_agrees_with_the_core_point_in_polygon_test),
-        cmocka_unit_test(fast_tessellation_matches_fsp_mask_tessellate),
         cmocka_unit_test(exr_read_back_has_rgbaz_with_finite_z_on_the_face),
         cmocka_unit_test(png_16_bit_keeps_the_background_exact),
         cmocka_unit_test(rendering_is_deterministic_across_renderers_and_profiles),
@@ -680,5 +795,7 @@ int main(void)
         cmocka_unit_test(camera_frames_the_face_frame_of_the_mask),
         cmocka_unit_test(camera_moves_with_a_rotated_and_translated_mask),
     };
+    test_scan_alloc(&scan, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
+    test_params_alloc(&params, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
     return cmocka_run_group_tests(tests, setup_face, NULL);
 }

@@ -11,6 +11,7 @@
 
 #include "commands.h"
 #include "files.h"
+#include "import.h"
 #include "render_job.h"
 #include "image.h"
 #include "tool.h"
@@ -223,7 +224,7 @@ static int demo_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params *para
 {
     fsp_fit_desc desc;
     fsp_fit_report rep;
-    fsp_diag diag = { 0, 0, "", "" };
+    fsp_diag diag = { 0, 0, -1, "", "" };
     size_t wsize = fsp_fit_workspace_size(scan);
     void *work = malloc(wsize);
     fsp_result r;
@@ -255,10 +256,87 @@ static int demo_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params *para
     return 0;
 }
 
+/* The ICT-FaceKit head shipped in data/, found from the working directory. */
+#define DEMO_ICT "data/ict/generic_neutral_mesh.obj.gz"
+
+/* The no-hand-work path on the shipped head: import it (head frame, face window from the
+ * points found on a coarse grid), find the points on the face grid, fit pinned, pose and
+ * render it; a build or checkout without what it needs skips it, saying why. */
+static int demo_ict(const char *dir)
+{
+    static fsp_mask mask, posed[2];
+    static render_job j;
+    tool_import_opts io;
+    fsp_scan *scan;
+    fsp_params *params = NULL;
+    fsp_landmarks lm;
+    render_opts o;
+    const fsp_mask *strip[3];
+    char path[4096];
+    FILE *f = fopen(DEMO_ICT, "rb");
+    int k, rc = -1;
+    printf("\nno hand work: %s (ICT-FaceKit, MIT) imported, its points found, fitted pinned\n",
+           DEMO_ICT);
+    if (!f) {
+        printf("  skipped: no %s in this directory\n", DEMO_ICT);
+        return 0;
+    }
+    fclose(f);
+    memset(&io, 0, sizeof io);
+    scan = tool_import(DEMO_ICT, &io, NULL);
+    if (!scan || tool_detect_landmarks(&lm, scan, DEMO_ICT) != 0) {
+        printf("  skipped: see the message above\n");
+        free(scan);
+        return 0;
+    }
+    if (!(params = tool_params_new(scan->rows, scan->cols)) ||
+        fsp_param_pinned(params, scan, &lm, NULL) != FSP_OK) {
+        tool_error("demo: the points found on %s do not pin", DEMO_ICT);
+        goto done;
+    }
+    fsp_mask_init(&mask);
+    fsp_mask_default_trims(&mask);
+    if (demo_fit(&mask, scan, params, 0, "ICT head, pinned") != 0)
+        goto done;
+    snprintf(path, sizeof path, "%s/ict_head.fsm", dir);
+    if (tool_save_mask(&mask, path) != 0)
+        goto done;
+    for (k = 0; k < 2; k++) {
+        render_pose_spec spec = { NULL, NULL, NULL };
+        spec.expr = k ? "friendly" : "neutral";
+        if (render_pose_apply(&posed[k], &mask, &spec) != 0)
+            goto done;
+    }
+    render_opts_init(&o);
+    o.width = o.height = DEMO_SIZE;
+    o.background[0] = 0.875f;
+    o.background[1] = 0.89f;
+    o.background[2] = 0.918f;
+    o.background[3] = 1.0f;
+    o.no_texture = 1;
+    snprintf(path, sizeof path, "%s/ict_head.png", dir);
+    o.out = path;
+    if (render_job_init(&j, &o, &mask, NULL))
+        goto done;
+    strip[0] = NULL;
+    strip[1] = &posed[0];
+    strip[2] = &posed[1];
+    rc = demo_strip(&j, strip, 3, scan, path);
+    render_job_free(&j);
+    if (rc == 0)
+        printf("  %s/ict_head.fsm, %s/ict_head.png (the scan, the mask neutral and friendly)\n",
+               dir, dir);
+done:
+    free(params);
+    free(scan);
+    return rc;
+}
+
 int cmd_demo(int argc, char **argv)
 {
-    static fsp_scan scan;
-    static fsp_params params;
+    /* Heap grid and parameters, reachable until exit (the demo's paths all end the run). */
+    static fsp_scan *scan;
+    static fsp_params *params;
     static fsp_mask mask;
     fsp_landmarks lm;
     fsp_synth_desc sd = { 0, 0, 0, 0, 0 };
@@ -281,30 +359,32 @@ int cmd_demo(int argc, char **argv)
         tool_error("%s: %s", dir, strerror(errno));
         return TOOL_EXIT_FAIL;
     }
-    fsp_synth_face(&scan, &lm, &sd);
+    if (!(scan = tool_scan_new(200, 200)) || !(params = tool_params_new(200, 200)))
+        return TOOL_EXIT_FAIL;
+    fsp_synth_face(scan, &lm, &sd);
     printf("facespline demo: the built-in synthetic face, %d x %d samples, fitted with the\n"
-           "13 x 16 bicubic mask (errors in mm; ms is the fit alone)\n\n", scan.rows, scan.cols);
+           "13 x 16 bicubic mask (errors in mm; ms is the fit alone)\n\n", scan->rows, scan->cols);
     printf("  %-24s %-9s %8s %8s %12s %12s %8s\n", "parameters", "path", "rms", "max",
            "rms_closest", "max_closest", "ms");
     fsp_mask_init(&mask);
     fsp_mask_default_trims(&mask);
-    fsp_param_equidistant(&params, &scan);
-    if (demo_fit(&mask, &scan, &params, 0, "equidistant") != 0)
+    fsp_param_equidistant(params, scan);
+    if (demo_fit(&mask, scan, params, 0, "equidistant") != 0)
         return TOOL_EXIT_FAIL;
-    fsp_param_chord(&params, &scan);
-    if (demo_fit(&mask, &scan, &params, 0, "chord") != 0)
+    fsp_param_chord(params, scan);
+    if (demo_fit(&mask, scan, params, 0, "chord") != 0)
         return TOOL_EXIT_FAIL;
-    fsp_param_equidistant(&params, &scan);
-    if (demo_fit(&mask, &scan, &params, 2, "equidistant + 2 corr.") != 0)
+    fsp_param_equidistant(params, scan);
+    if (demo_fit(&mask, scan, params, 2, "equidistant + 2 corr.") != 0)
         return TOOL_EXIT_FAIL;
-    if (fsp_param_pinned(&params, &scan, &lm, NULL) != FSP_OK) {
+    if (fsp_param_pinned(params, scan, &lm, NULL) != FSP_OK) {
         tool_error("demo: the synthetic landmarks do not pin");
         return TOOL_EXIT_FAIL;
     }
-    if (demo_fit(&mask, &scan, &params, 0, "pinned") != 0)
+    if (demo_fit(&mask, scan, params, 0, "pinned") != 0)
         return TOOL_EXIT_FAIL;
     snprintf(path, sizeof path, "%s/face.fsg", dir);
-    if (tool_save_scan(&scan, path) != 0)
+    if (tool_save_scan(scan, path) != 0)
         return TOOL_EXIT_FAIL;
     snprintf(path, sizeof path, "%s/face.fsl", dir);
     if (tool_save_landmarks(&lm, path) != 0)
@@ -312,7 +392,7 @@ int cmd_demo(int argc, char **argv)
     /* The scan's colours beside the mask, named by it, so `facerender render face.fsm`
      * is textured like the demo's expressions. */
     snprintf(path, sizeof path, "%s/face_texture.png", dir);
-    if (demo_save_texture(&scan, path) != 0)
+    if (demo_save_texture(scan, path) != 0)
         return TOOL_EXIT_FAIL;
     snprintf(mask.texture, sizeof mask.texture, "face_texture.png");
     snprintf(path, sizeof path, "%s/face.fsm", dir);
@@ -320,7 +400,9 @@ int cmd_demo(int argc, char **argv)
         return TOOL_EXIT_FAIL;
     printf("\nwrote %s/face.fsg (scan), %s/face.fsl (landmarks), %s/face.fsm (pinned mask)\n",
            dir, dir, dir);
-    if (demo_render(dir, &mask, &scan) != 0)
+    if (demo_render(dir, &mask, scan) != 0)
+        return TOOL_EXIT_FAIL;
+    if (demo_ict(dir) != 0)
         return TOOL_EXIT_FAIL;
     return TOOL_EXIT_OK;
 }

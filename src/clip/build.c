@@ -16,7 +16,7 @@
 
 typedef struct layout {
     size_t off_poly, off_soa, off_pl, off_v, off_fstart, off_fv, off_twin, off_cfacet,
-        off_vcorner, off_cmap, off_va, off_next, off_prev, off_hash, total;
+        off_vcorner, off_cmap, off_va, off_next, off_prev, off_hash, off_he, off_hfacet, total;
     int nf4, nsoa, hsize, cmk;
 } layout;
 
@@ -52,6 +52,8 @@ static void make_layout(layout *L, int nv, int nf, int ni)
     L->off_next = o; o = up(o + (size_t)ni * sizeof(int));
     L->off_prev = o; o = up(o + (size_t)ni * sizeof(int));
     L->off_hash = o; o = up(o + (size_t)h * sizeof(int));
+    L->off_he = o; o = up(o + (size_t)ni * sizeof(fspi_clip_hedge));
+    L->off_hfacet = o; o = up(o + (size_t)ni * sizeof(int));
     L->total = o + 64; /* room to align the base */
 }
 
@@ -104,16 +106,17 @@ static unsigned hash2(int a, int b, int mask)
     return (unsigned)(h & (uint32_t)mask);
 }
 
-/* Names the facet in diag->field ("facet 12"), so a tool can point at its line. */
+/* Names the facet in diag->field ("facet 12") and diag->index, so a tool can point at its
+ * line. */
 static fsp_result at_facet(int f, fsp_diag *diag, fsp_result r)
 {
     if (diag)
         snprintf(diag->field, sizeof diag->field, "facet %d", f);
-    return r;
+    return fspi_diag_index(diag, f, r);
 }
 
-/* The walk's direction map: each cell holds a vertex whose direction from the centre c
- * falls in it, or (a cell no vertex falls in) that of the nearest filled cell along its
+/* The walk's direction map: each cell holds (a record leaving) a vertex whose direction
+ * from the centre c, in the box scaled to a cube (ninv), falls in it, or (a cell no vertex falls in) that of the nearest filled cell along its
  * row, else along its column, else of the first vertex. */
 
 /* The cube face of d's largest component, then a cmk x cmk grid on the face. */
@@ -146,7 +149,7 @@ int fspi_clip_cmap_cell(const fsp_clip_poly *P, const double d[3])
     return (face * k + i) * k + j;
 }
 
-static void fill_cmap(fsp_clip_poly *P)
+static void fill_cmap(fsp_clip_poly *P, const int *map)
 {
     const int k = P->cmk, n = 6 * k * k;
     int v, c, any = -1, face, i, j;
@@ -156,9 +159,9 @@ static void fill_cmap(fsp_clip_poly *P)
         double d[3];
         if (P->vcorner[v] < 0)
             continue;
-        d[0] = P->vx[v] - P->c[0];
-        d[1] = P->vy[v] - P->c[1];
-        d[2] = P->vz[v] - P->c[2];
+        d[0] = (P->vx[v] - P->c[0]) * P->ninv[0];
+        d[1] = (P->vy[v] - P->c[1]) * P->ninv[1];
+        d[2] = (P->vz[v] - P->c[2]) * P->ninv[2];
         c = fspi_clip_cmap_cell(P, d);
         if (P->cmap[c] < 0)
             P->cmap[c] = v;
@@ -188,6 +191,8 @@ static void fill_cmap(fsp_clip_poly *P)
             if (m[c] < 0)
                 m[c] = any;
     }
+    for (c = 0; c < n; c++) /* the vertex's record: where the walk's descent starts */
+        P->cmap[c] = map[P->vcorner[P->cmap[c]]];
 }
 
 /* Step 1: the options, the counts and the loops' sizes. */
@@ -197,22 +202,22 @@ static fsp_result check_counts(const fsp_polyhedron *poly, const fsp_clip_desc *
     const int nv = poly->nvertices, nf = poly->nfacets;
     int f;
     if (desc && (desc->simd < FSP_CLIP_SIMD_AUTO || desc->simd > FSP_CLIP_SIMD_AVX512))
-        return fsp_diag_fail(diag, FSP_E_RANGE, 0, "simd", "simd path %d is not one of 0..3",
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "simd", "simd path %d is not one of 0..3",
                              (int)desc->simd);
     if (nv > FSP_CLIP_MAX_VERTICES || nf > FSP_CLIP_MAX_FACETS)
-        return fsp_diag_fail(diag, FSP_E_TOO_LARGE, 0, "polyhedron",
+        return fspi_diag_fail(diag, FSP_E_TOO_LARGE, 0, "polyhedron",
                              "%d vertices and %d facets exceed the limits", nv, nf);
     if (nv < 4 || nf < 4)
-        return fsp_diag_fail(diag, FSP_E_NOT_CLOSED, 0, "polyhedron",
+        return fspi_diag_fail(diag, FSP_E_NOT_CLOSED, 0, "polyhedron",
                              "%d vertices and %d facets cannot close a solid", nv, nf);
     if (poly->facet_start[0] != 0)
-        return fsp_diag_fail(diag, FSP_E_RANGE, 0, "facet 0", "facet_start[0] is %d, not 0",
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "facet 0", "facet_start[0] is %d, not 0",
                              poly->facet_start[0]);
     for (f = 0; f < nf; f++) {
         int k = poly->facet_start[f + 1] - poly->facet_start[f];
         if (k < 3 || poly->facet_start[f + 1] > FSP_CLIP_MAX_INDICES)
             return at_facet(f, diag,
-                            fsp_diag_fail(diag, k < 3 ? FSP_E_RANGE : FSP_E_TOO_LARGE, 0, "facet",
+                            fspi_diag_fail(diag, k < 3 ? FSP_E_RANGE : FSP_E_TOO_LARGE, 0, "facet",
                                  "facet %d has %d vertices", f, k));
     }
     return FSP_OK;
@@ -226,13 +231,13 @@ static fsp_result check_values(const fsp_polyhedron *poly, fsp_real *scale, fsp_
     int i;
     for (i = 0; i < ni; i++)
         if (poly->facet_vertices[i] < 0 || poly->facet_vertices[i] >= nv)
-            return fsp_diag_fail(diag, FSP_E_RANGE, 0, "facet",
+            return fspi_diag_fail(diag, FSP_E_RANGE, 0, "facet",
                                  "index %d is vertex %d, outside 0..%d", i,
                                  poly->facet_vertices[i], nv - 1);
     *scale = 0;
     for (i = 0; i < 3 * nv; i++) {
         if (!isfinite(poly->vertices[i]))
-            return fsp_diag_fail(diag, FSP_E_NOT_FINITE, 0, "vertex",
+            return fspi_diag_fail(diag, FSP_E_NOT_FINITE, 0, "vertex",
                                  "vertex %d has a coordinate that is not finite", i / 3);
         if (fabs(poly->vertices[i]) > *scale)
             *scale = fabs(poly->vertices[i]);
@@ -240,10 +245,10 @@ static fsp_result check_values(const fsp_polyhedron *poly, fsp_real *scale, fsp_
     if (poly->planes)
         for (i = 0; i < 4 * nf; i++)
             if (!isfinite(poly->planes[i]))
-                return fsp_diag_fail(diag, FSP_E_NOT_FINITE, 0, "plane",
+                return fspi_diag_fail(diag, FSP_E_NOT_FINITE, 0, "plane",
                                      "plane %d is not finite", i / 4);
     if (!(*scale > 0))
-        return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "polyhedron", "all vertices are 0");
+        return fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "polyhedron", "all vertices are 0");
     return FSP_OK;
 }
 
@@ -278,6 +283,8 @@ static fsp_clip_poly *place(const layout *L, const fsp_polyhedron *poly, char *b
     P->va = (fsp_real *)(void *)(base + L->off_va);
     P->cnext = (int *)(void *)(base + L->off_next);
     P->cprev = (int *)(void *)(base + L->off_prev);
+    P->he = (fspi_clip_hedge *)(void *)(base + L->off_he);
+    P->hfacet = (int *)(void *)(base + L->off_hfacet);
     for (v = 0; v < nv; v++) {
         P->vx[v] = poly->vertices[3 * v];
         P->vy[v] = poly->vertices[3 * v + 1];
@@ -310,13 +317,13 @@ static fsp_result half_edges(fsp_clip_poly *P, int *hash, int hsize, fsp_diag *d
         unsigned h = hash2(a, b, hmask);
         if (a == b)
             return at_facet(P->cfacet[c], diag,
-                            fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "facet",
+                            fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "facet",
                                  "facet %d repeats vertex %d", P->cfacet[c], a));
         while (hash[h] >= 0) {
             int e = hash[h];
             if (P->fv[e] == a && P->fv[corner_next(P, e)] == b)
                 return at_facet(P->cfacet[c], diag,
-                                fsp_diag_fail(diag, FSP_E_ORIENTATION, 0, "facet",
+                                fspi_diag_fail(diag, FSP_E_ORIENTATION, 0, "facet",
                                      "facets %d and %d both run edge %d-%d the same way "
                                      "(inconsistent winding)",
                                      P->cfacet[e], P->cfacet[c], a, b));
@@ -340,7 +347,7 @@ static fsp_result half_edges(fsp_clip_poly *P, int *hash, int hsize, fsp_diag *d
         }
         if (P->twin[c] < 0)
             return at_facet(P->cfacet[c], diag,
-                            fsp_diag_fail(diag, FSP_E_NOT_CLOSED, 0, "facet",
+                            fspi_diag_fail(diag, FSP_E_NOT_CLOSED, 0, "facet",
                                  "edge %d-%d of facet %d has no opposite facet", a, b,
                                  P->cfacet[c]));
     }
@@ -368,7 +375,7 @@ static fsp_result vertex_box(fsp_clip_poly *P, fsp_real lo[3], fsp_real hi[3], f
             used++;
         }
     if (used - P->ni / 2 + P->nf != 2)
-        return fsp_diag_fail(diag, FSP_E_NOT_CLOSED, 0, "polyhedron",
+        return fspi_diag_fail(diag, FSP_E_NOT_CLOSED, 0, "polyhedron",
                              "V - E + F = %d - %d + %d is not 2: not one closed sphere", used,
                              P->ni / 2, P->nf);
     for (i = 0; i < 3; i++)
@@ -399,20 +406,20 @@ static fsp_result planes(fsp_clip_poly *P, const fsp_polyhedron *poly, int nsoa,
         len = sqrt(nw[0] * nw[0] + nw[1] * nw[1] + nw[2] * nw[2]);
         if (!(len > 1e-300) || len < 1e-14 * scale * scale)
             return at_facet(f, diag,
-                            fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "facet",
+                            fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "facet",
                                           "facet %d has zero area", f));
         if (poly->planes) {
             const fsp_real *q = poly->planes + 4 * f;
             fsp_real ql = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]);
             if (!(ql > 0))
-                return at_facet(f, diag, fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "plane",
+                return at_facet(f, diag, fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "plane",
                                      "plane %d has a zero normal", f));
             n[0] = q[0] / ql;
             n[1] = q[1] / ql;
             n[2] = q[2] / ql;
             d = q[3] / ql;
             if (n[0] * nw[0] + n[1] * nw[1] + n[2] * nw[2] <= 0)
-                return at_facet(f, diag, fsp_diag_fail(diag, FSP_E_ORIENTATION, 0, "plane",
+                return at_facet(f, diag, fspi_diag_fail(diag, FSP_E_ORIENTATION, 0, "plane",
                                      "plane %d points against the winding of its facet", f));
         } else {
             n[0] = nw[0] / len;
@@ -428,7 +435,7 @@ static fsp_result planes(fsp_clip_poly *P, const fsp_polyhedron *poly, int nsoa,
             int a = P->fv[c];
             fsp_real r = fabs(n[0] * P->vx[a] + n[1] * P->vy[a] + n[2] * P->vz[a] - d);
             if (!(r <= tol))
-                return at_facet(f, diag, fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "facet",
+                return at_facet(f, diag, fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "facet",
                                      "vertex %d lies %.3g off the plane of facet %d", a, r, f));
             if (r > *resid)
                 *resid = r;
@@ -436,10 +443,10 @@ static fsp_result planes(fsp_clip_poly *P, const fsp_polyhedron *poly, int nsoa,
         {
             fsp_real m = n[0] * cen[0] + n[1] * cen[1] + n[2] * cen[2] - d;
             if (m >= tol)
-                return at_facet(f, diag, fsp_diag_fail(diag, FSP_E_ORIENTATION, 0, "plane",
+                return at_facet(f, diag, fspi_diag_fail(diag, FSP_E_ORIENTATION, 0, "plane",
                                      "plane %d points inward (the centroid is outside it)", f));
             if (!(m < -tol))
-                return at_facet(f, diag, fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "plane",
+                return at_facet(f, diag, fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "plane",
                                      "the polyhedron is flat at plane %d", f));
         }
         if (fabs(d) > P->dmax)
@@ -463,7 +470,7 @@ static fsp_result convexity(const fsp_clip_poly *P, fsp_real tol, fsp_real *resi
             int a = P->fv[k];
             fsp_real r = q[0] * P->vx[a] + q[1] * P->vy[a] + q[2] * P->vz[a] - q[3];
             if (!(r <= tol))
-                return at_facet(fa, diag, fsp_diag_fail(diag, FSP_E_NOT_CONVEX, 0, "facet",
+                return at_facet(fa, diag, fspi_diag_fail(diag, FSP_E_NOT_CONVEX, 0, "facet",
                                      "vertex %d of facet %d lies %.3g outside facet %d", a, fb,
                                      r, fa));
             if (r > *resid)
@@ -493,6 +500,19 @@ static void bounds(fsp_clip_poly *P, const fsp_real lo[3], const fsp_real hi[3],
         r1 = fabs(P->vx[v]) + fabs(P->vy[v]) + fabs(P->vz[v]);
         P->vmax1 = fmax(P->vmax1, r1);
     }
+    for (i = 0; i < 3; i++) /* the box is not flat: the planes' check saw to that */
+        P->ninv[i] = 2 / (hi[i] - lo[i]);
+    P->nradius = 0;
+    for (v = 0; v < P->nv; v++) {
+        fsp_real dx, dy, dz;
+        if (P->vcorner[v] < 0)
+            continue;
+        dx = (P->vx[v] - P->c[0]) * P->ninv[0];
+        dy = (P->vy[v] - P->c[1]) * P->ninv[1];
+        dz = (P->vz[v] - P->c[2]) * P->ninv[2];
+        P->nradius = fmax(P->nradius, sqrt(dx * dx + dy * dy + dz * dz));
+    }
+    P->nradius *= 1 + 1e-6;
     P->delta = fmax(1e-9 * scale, 1e3 * resid);
     P->radius = P->radius * (1 + 1e-6) + 4 * P->delta;
     for (i = 0; i < 3; i++) {
@@ -517,6 +537,94 @@ static void bounds(fsp_clip_poly *P, const fsp_real lo[3], const fsp_real hi[3],
     }
 }
 
+/* Interleaves the low 10 bits of x, y, z: a Morton code of 30 bits. */
+static uint32_t morton3(uint32_t x, uint32_t y, uint32_t z)
+{
+    uint32_t m = 0, b;
+    for (b = 0; b < 10; b++)
+        m |= ((x >> b & 1u) << (3 * b)) | ((y >> b & 1u) << (3 * b + 1)) |
+             ((z >> b & 1u) << (3 * b + 2));
+    return m;
+}
+
+/* Sorts n keys in place (heapsort: no memory beyond the keys). */
+static void sort_keys(uint64_t *a, int n)
+{
+    int i, end;
+    for (end = n; end > 1; end--) {
+        if (end == n)
+            for (i = n / 2 - 1; i >= 0; i--) { /* heapify */
+                int r = i, c;
+                while ((c = 2 * r + 1) < n) {
+                    uint64_t t;
+                    if (c + 1 < n && a[c + 1] > a[c])
+                        c++;
+                    if (a[r] >= a[c])
+                        break;
+                    t = a[r]; a[r] = a[c]; a[c] = t;
+                    r = c;
+                }
+            }
+        {
+            uint64_t t = a[0];
+            int r = 0, c;
+            a[0] = a[end - 1];
+            a[end - 1] = t;
+            while ((c = 2 * r + 1) < end - 1) {
+                if (c + 1 < end - 1 && a[c + 1] > a[c])
+                    c++;
+                if (a[r] >= a[c])
+                    break;
+                t = a[r]; a[r] = a[c]; a[c] = t;
+                r = c;
+            }
+        }
+    }
+}
+
+/* Step 9: the walk's half-edge records, facets in Morton order of their centroids in the
+ * box lo..hi, a facet's records adjacent in its loop's order. `scratch` (the hash table,
+ * done with) holds 2 nf + ni ints: the sort keys, then map[corner] = its record, which
+ * fill_cmap() uses too. Returns map. */
+static int *records(fsp_clip_poly *P, const fsp_real lo[3], const fsp_real hi[3], int *scratch)
+{
+    uint64_t *key = (uint64_t *)(void *)scratch;
+    int *map = scratch + 2 * P->nf;
+    int f, c, i, r = 0;
+    for (f = 0; f < P->nf; f++) {
+        double g[3] = { 0, 0, 0 };
+        uint32_t q[3];
+        const int k0 = P->fstart[f], k1 = P->fstart[f + 1];
+        for (c = k0; c < k1; c++) {
+            g[0] += P->vx[P->fv[c]];
+            g[1] += P->vy[P->fv[c]];
+            g[2] += P->vz[P->fv[c]];
+        }
+        for (i = 0; i < 3; i++) {
+            double x = hi[i] > lo[i] ? (g[i] / (k1 - k0) - lo[i]) / (hi[i] - lo[i]) : 0;
+            q[i] = (uint32_t)(x <= 0 ? 0 : x >= 1 ? 1023 : x * 1023.999);
+        }
+        key[f] = (uint64_t)morton3(q[0], q[1], q[2]) << 32 | (uint32_t)f;
+    }
+    sort_keys(key, P->nf);
+    for (i = 0; i < P->nf; i++) {
+        f = (int)(key[i] & 0xffffffffu);
+        for (c = P->fstart[f]; c < P->fstart[f + 1]; c++)
+            map[c] = r++;
+    }
+    for (c = 0; c < P->ni; c++) {
+        fspi_clip_hedge *e = P->he + map[c];
+        const int v = P->fv[c];
+        e->x = P->vx[v];
+        e->y = P->vy[v];
+        e->z = P->vz[v];
+        e->next = map[P->cnext[c]];
+        e->twin = map[P->twin[c]];
+        P->hfacet[map[c]] = P->cfacet[c];
+    }
+    return map;
+}
+
 fsp_result fsp_clip_build(fsp_clip_poly **out, const fsp_polyhedron *poly,
                           const fsp_clip_desc *desc, void *work, size_t work_size,
                           fsp_diag *diag)
@@ -535,7 +643,7 @@ fsp_result fsp_clip_build(fsp_clip_poly **out, const fsp_polyhedron *poly,
         return r;
     make_layout(&L, poly->nvertices, poly->nfacets, poly->facet_start[poly->nfacets]);
     if (work_size < L.total)
-        return fsp_diag_fail(diag, FSP_E_BUFFER, 0, "workspace", "%zu bytes given, %zu needed",
+        return fspi_diag_fail(diag, FSP_E_BUFFER, 0, "workspace", "%zu bytes given, %zu needed",
                              work_size, L.total);
     if ((r = check_values(poly, &scale, diag)) != FSP_OK)
         return r;
@@ -548,7 +656,7 @@ fsp_result fsp_clip_build(fsp_clip_poly **out, const fsp_polyhedron *poly,
         (r = convexity(P, tol, &resid, diag)) != FSP_OK)
         return r;
     bounds(P, lo, hi, scale, resid);
-    fill_cmap(P);
+    fill_cmap(P, records(P, lo, hi, (int *)(void *)(base + L.off_hash)));
     P->nf8 = (P->nf + 7) & ~7;
     {
         const fsp_clip_simd want = desc && desc->simd != FSP_CLIP_SIMD_AUTO ? desc->simd
