@@ -17,11 +17,11 @@
 #include <string.h>
 
 #include "files.h"
+#include "import.h"
 #include "lmtruth.h"
 #include "tool.h"
 
-static fsp_scan scan;
-static fsp_params params;
+static fsp_scan *scan;
 
 static const char *const ict_faces[] = { "generic_neutral_mesh", "identity000", "identity001",
                                          "identity002", "identity003", "identity004" };
@@ -56,22 +56,22 @@ static int file_exists(const char *path)
 static int measure(row *out, fsp_landmarks_found *found, const char *name, const lmtruth *t, int has_nose,
                    stats *st)
 {
-    fsp_diag diag = { 0, 0, "", "" };
-    size_t size = fsp_landmarks_detect_work_size(scan.rows, scan.cols);
+    fsp_diag diag = { 0, 0, -1, "", "" };
+    size_t size = fsp_landmarks_detect_work_size(scan->rows, scan->cols);
     void *work = malloc(size);
-    double eye = lmtruth_eye_distance(&scan, &t->lm), t0;
+    double eye = lmtruth_eye_distance(scan, &t->lm), t0;
     fsp_result r;
     int f;
     memset(out, 0, sizeof *out);
     snprintf(out->name, sizeof out->name, "%s", name);
-    out->rows = scan.rows;
-    out->cols = scan.cols;
+    out->rows = scan->rows;
+    out->cols = scan->cols;
     if (!work) {
         tool_error("out of memory");
         return -1;
     }
     t0 = tool_now();
-    r = fsp_landmarks_detect(found, &scan, NULL, work, size, &diag);
+    r = fsp_landmarks_detect(found, scan, NULL, work, size, &diag);
     out->ms = 1e3 * (tool_now() - t0);
     free(work);
     if (r != FSP_OK) {
@@ -85,7 +85,7 @@ static int measure(row *out, fsp_landmarks_found *found, const char *name, const
     for (f = 0; f < 5; f++) {
         double rr = f < 4 ? found->lm.row[f] : found->nose_row, cc = f < 4 ? found->lm.col[f] : found->nose_col;
         double tr = f < 4 ? t->lm.row[f] : t->nose_row, tc = f < 4 ? t->lm.col[f] : t->nose_col;
-        out->err[f] = f < 4 || has_nose ? lmtruth_point_distance(&scan, rr, cc, tr, tc) / eye : -1;
+        out->err[f] = f < 4 || has_nose ? lmtruth_point_distance(scan, rr, cc, tr, tc) / eye : -1;
     }
     for (f = 0; f < 4; f++) {
         out->mean += 0.25 * out->err[f];
@@ -125,8 +125,9 @@ static void print_rows(const char *title, const row *rows, int n)
 static void fits(fitrow *out, const char *name, const fsp_landmarks *lm, double eye)
 {
     static fsp_mask mask;
-    size_t size = fsp_fit_workspace_size(&scan);
+    size_t size = fsp_fit_workspace_size(scan);
     void *work = malloc(size);
+    fsp_params *params = tool_params_new(scan->rows, scan->cols);
     int k;
     memset(out, 0, sizeof *out);
     snprintf(out->name, sizeof out->name, "%s", name);
@@ -134,13 +135,13 @@ static void fits(fitrow *out, const char *name, const fsp_landmarks *lm, double 
     for (k = 0; k < 3; k++) {
         fsp_fit_desc desc;
         fsp_fit_report rep;
-        fsp_diag diag = { 0, 0, "", "" };
+        fsp_diag diag = { 0, 0, -1, "", "" };
         fsp_result r;
         memset(&desc, 0, sizeof desc);
         desc.corrections = k == 2 ? 3 : 0;
-        r = k == 0 ? fsp_param_equidistant(&params, &scan) : fsp_param_pinned(&params, &scan, lm, &diag);
+        r = !params ? FSP_E_BUFFER : k == 0 ? fsp_param_equidistant(params, scan) : fsp_param_pinned(params, scan, lm, &diag);
         if (r == FSP_OK)
-            r = work ? fsp_fit_grid(&mask, &scan, &params, &desc, work, size, &rep, &diag) : FSP_E_BUFFER;
+            r = work ? fsp_fit_grid(&mask, scan, params, &desc, work, size, &rep, &diag) : FSP_E_BUFFER;
         if (r != FSP_OK) {
             out->rms[k] = -1;
             snprintf(out->why[k], sizeof out->why[k], "fails: %s (%s)", fsp_result_name(r), diag.field);
@@ -149,6 +150,7 @@ static void fits(fitrow *out, const char *name, const fsp_landmarks *lm, double 
         }
     }
     free(work);
+    free(params);
 }
 
 static int usage(FILE *f)
@@ -169,10 +171,14 @@ int main(int argc, char **argv)
     int nwhole = 0, nwin = 0, nfit = 0, i, k, failed = 0;
     long n;
     stats ict = { 0, 0, 0 }, ictw = { 0, 0, 0 }, fr = { 0, 0, 0 };
-    fsp_cylinder_desc head;
+    tool_import_opts whole_o, auto_o;
     tool_name = "landmarkbench";
-    memset(&head, 0, sizeof head);
-    head.rows = head.cols = 200;
+    memset(&whole_o, 0, sizeof whole_o);
+    whole_o.region = TOOL_REGION_WHOLE;
+    whole_o.rows = whole_o.cols = 200;
+    memset(&auto_o, 0, sizeof auto_o);
+    auto_o.region = TOOL_REGION_AUTO;
+    auto_o.rows = auto_o.cols = 200;
     if (!data)
         data = "../../shared/data";
     for (i = 1; i < argc; i++) {
@@ -185,9 +191,9 @@ int main(int argc, char **argv)
         else if ((!strcmp(argv[i], "--rows") || !strcmp(argv[i], "--cols")) && i + 1 < argc &&
                  tool_parse_int(argv[i + 1], 8, 512, &n) == 0) {
             if (!strcmp(argv[i], "--rows"))
-                head.rows = (int)n;
+                whole_o.rows = (int)n;
             else
-                head.cols = (int)n;
+                whole_o.cols = (int)n;
             i++;
         } else
             return usage(stderr);
@@ -196,30 +202,24 @@ int main(int argc, char **argv)
     for (i = 0; i < (int)(sizeof ict_faces / sizeof ict_faces[0]); i++) {
         lmtruth t;
         fsp_landmarks_found found;
-        fsp_cylinder_desc win;
         snprintf(mesh, sizeof mesh, "%s/ict/%s.obj", data, ict_faces[i]);
         if (!file_exists(mesh) || !file_exists(json)) {
             printf("%s: skipped, %s or %s is absent\n", ict_faces[i], mesh, json);
             continue;
         }
-        if (lmtruth_ict(&scan, &t, mesh, json, &head) != 0) {
+        if (!(scan = lmtruth_ict(&t, mesh, json, &whole_o)) ||
+            measure(&whole[nwhole++], &found, ict_faces[i], &t, 1, &ict) != 0)
+            failed = 1;
+        free(scan);
+        if (!(scan = lmtruth_ict(&t, mesh, json, &auto_o))) {
             failed = 1;
             continue;
         }
-        if (measure(&whole[nwhole++], &found, ict_faces[i], &t, 1, &ict) != 0) {
+        if (measure(&window[nwin++], &found, ict_faces[i], &t, 1, &ictw) != 0)
             failed = 1;
-            continue;
-        }
-        lmtruth_face_window(&win, &scan, &found.lm, 200, 200);
-        if (lmtruth_ict(&scan, &t, mesh, json, &win) != 0) {
-            failed = 1;
-            continue;
-        }
-        if (measure(&window[nwin++], &found, ict_faces[i], &t, 1, &ictw) != 0) {
-            failed = 1;
-            continue;
-        }
-        fits(&fit[nfit++], ict_faces[i], &found.lm, lmtruth_eye_distance(&scan, &t.lm));
+        else
+            fits(&fit[nfit++], ict_faces[i], &found.lm, lmtruth_eye_distance(scan, &t.lm));
+        free(scan);
     }
     snprintf(path, sizeof path, "%s/fran.fsl", fran);
     snprintf(mesh, sizeof mesh, "%s/fran_cut.vtk", fran);
@@ -228,16 +228,17 @@ int main(int argc, char **argv)
     } else {
         lmtruth t;
         fsp_landmarks_found found;
-        if (lmtruth_fran(&scan, &t, fran) != 0 || measure(&whole[nwhole++], &found, "fran", &t, 0, &fr) != 0)
+        if (!(scan = lmtruth_fran(&t, fran)) || measure(&whole[nwhole++], &found, "fran", &t, 0, &fr) != 0)
             failed = 1;
         else
-            fits(&fit[nfit++], "fran", &found.lm, lmtruth_eye_distance(&scan, &t.lm));
+            fits(&fit[nfit++], "fran", &found.lm, lmtruth_eye_distance(scan, &t.lm));
+        free(scan);
     }
     printf("landmarks: distance between the detected and the true point on the scanned surface / true eye distance\n");
-    print_rows("On the grid `facerender import` makes (ICT: the whole head; Fran: her 49 x 45 grid with colour):",
+    print_rows("On the whole head (`facerender import --region whole`, 200 x 200, the head scanner's full turn) and Fran's 49 x 45 grid with colour:",
                whole, nwhole);
     if (nwin)
-        print_rows("On a 200 x 200 face window cut around the points found on the whole head:", window, nwin);
+        print_rows("On the face window of `facerender import` (--region auto, 200 x 200: cut around the points found on its coarse grid):", window, nwin);
     if (ict.n)
         printf("\nICT heads, whole head: mean %.3f, worst %.3f; face window: mean %.3f, worst %.3f (targets 0.05, 0.10)\n",
                ict.sum / ict.n, ict.worst, ictw.n ? ictw.sum / ictw.n : 0, ictw.worst);

@@ -617,14 +617,14 @@ fsp_result fsp_landmarks_detect(fsp_landmarks_found *found, const fsp_scan *scan
     if (desc)
         o = *desc;
     if (scan->rows < 8 || scan->cols < 8 || scan->rows > FSP_SCAN_MAX_ROWS || scan->cols > FSP_SCAN_MAX_COLS)
-        return fsp_diag_fail(diag, FSP_E_RANGE, 0, "size",
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "size",
                              "a %d x %d grid is too small to find a face in (at least 8 x 8)", scan->rows,
                              scan->cols);
     if (!(o.unit >= 0) || !isfinite(o.unit))
-        return fsp_diag_fail(diag, FSP_E_RANGE, 0, "unit", "the unit must be a positive number of metres");
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "unit", "the unit must be a positive number of metres");
     if (!work || work_size < fsp_landmarks_detect_work_size(scan->rows, scan->cols) ||
         ((uintptr_t)work % sizeof(double)) != 0)
-        return fsp_diag_fail(diag, FSP_E_BUFFER, 0, "work", "the workspace needs %lu bytes, 8-byte aligned",
+        return fspi_diag_fail(diag, FSP_E_BUFFER, 0, "work", "the workspace needs %lu bytes, 8-byte aligned",
                              (unsigned long)fsp_landmarks_detect_work_size(scan->rows, scan->cols));
     memset(&d, 0, sizeof d);
     d.scan = scan;
@@ -646,7 +646,7 @@ fsp_result fsp_landmarks_detect(fsp_landmarks_found *found, const fsp_scan *scan
         if (scan->valid[i]) {
             for (k = 0; k < 3; k++) {
                 if (!isfinite(scan->xyz[i][k]))
-                    return fsp_diag_fail(diag, FSP_E_NOT_FINITE, 0, "xyz", "sample %d is not finite", i);
+                    return fspi_diag_fail(diag, FSP_E_NOT_FINITE, 0, "xyz", "sample %d is not finite", i);
                 if (scan->xyz[i][k] < lo[k])
                     lo[k] = scan->xyz[i][k];
                 if (scan->xyz[i][k] > hi[k])
@@ -655,7 +655,7 @@ fsp_result fsp_landmarks_detect(fsp_landmarks_found *found, const fsp_scan *scan
             nvalid++;
         }
     if (nvalid < 16)
-        return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "valid", "the grid has %d valid samples", nvalid);
+        return fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "valid", "the grid has %d valid samples", nvalid);
     ext = sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
                (hi[2] - lo[2]) * (hi[2] - lo[2]));
     if (o.unit > 0) {
@@ -676,7 +676,7 @@ fsp_result fsp_landmarks_detect(fsp_landmarks_found *found, const fsp_scan *scan
     d.sr = median_step(&d, 1, 0) * d.unit;
     d.sc = median_step(&d, 0, 1) * d.unit;
     if (!(d.sr > 0) || !(d.sc > 0))
-        return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "spacing", "no two neighbouring samples are apart");
+        return fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "spacing", "no two neighbouring samples are apart");
     /* The fields. */
     despike(&d);
     load_xyz(&d);
@@ -728,7 +728,7 @@ fsp_result fsp_landmarks_detect(fsp_landmarks_found *found, const fsp_scan *scan
         mouth = mo;
     }
     if (best < 0)
-        return fsp_diag_fail(diag, FSP_E_DEGENERATE, 0, "nose_tip",
+        return fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "nose_tip",
                              "no convex cap with the eyes above it and a mouth below it: is this an upright face?");
     memset(&res, 0, sizeof res);
     refine(&d, d.h[H12], best / d.cols, best % d.cols, &res.nose_row, &res.nose_col);

@@ -59,7 +59,8 @@ expect_exit texture_out_must_be_relative_png 2 "relative .png" $FR fit "$T/face.
 expect_exit fit_without_output_is_usage 2 "required" $FR fit "$T/face.fsg"
 expect_exit unknown_param_is_usage 2 "not one of" $FR fit "$T/face.fsg" -o "$T/x.fsm" --param uniform
 # Pinned without --landmarks finds the points itself.
-expect_exit pinned_without_landmarks_finds_them 1 "not available in this build" $FR fit "$T/face.fsg" -o "$T/x.fsm" --param pinned
+$FR fit "$T/face.fsg" -o "$T/found.fsm" --param pinned --json >"$T/out" 2>"$T/err" && grep -q '"source": "detected"' "$T/out" \
+  && ok pinned_without_landmarks_finds_them || no pinned_without_landmarks_finds_them
 expect_exit eval_pinned_without_landmarks_is_usage 2 "needs --landmarks" $FR eval "$T/x.fsm" "$T/face.fsg" --param pinned
 expect_exit unknown_command_is_usage 2 "unknown command" $FR frobnicate
 printf 'facespline-grid 1\nsize 2 2\n0 0 0\n1 0 0\n0 1\n' >"$T/bad.fsg"
@@ -96,5 +97,6 @@ $FR fit data/fran/fran_cut.vtk --region 150:380,200:310 --landmarks "$T/m.fsl" -
 expect_exit fit_grid_refuses_import_options 2 "import a mesh" $FR fit "$T/face.fsg" -o "$T/x.fsm" --region whole
 expect_exit fit_mesh_region_and_axis_conflict 2 "give one of them" $FR fit data/fran/fran_cut.vtk --axis 0 0 --region whole -o "$T/x.fsm"
 expect_exit fit_mesh_bad_region_is_usage 2 "--region" $FR fit data/fran/fran_cut.vtk --region 3:2,0:1 -o "$T/x.fsm"
-expect_exit fit_mesh_finds_the_points 1 "not available in this build" $FR fit data/fran/fran_cut.vtk --region whole -o "$T/x.fsm"
+$FR fit data/ict/generic_neutral_mesh.obj.gz -o "$T/head.fsm" --json >"$T/out" 2>"$T/err" && grep -q '"source": "detected"' "$T/out" \
+  && ok fit_mesh_finds_the_points || no fit_mesh_finds_the_points
 exit 0

@@ -36,7 +36,7 @@ else
   echo "skip json_parses (no python3)"
 fi
 
-$FR import data/fran/fran_cut.vtk --texture data/fran/fran_cut.png --rows 49 --cols 45 -o "$T/fran.fsg" >/dev/null
+$FR import data/fran/fran_cut.vtk --axis 0 0 --texture data/fran/fran_cut.png --rows 49 --cols 45 -o "$T/fran.fsg" >/dev/null
 expect_exit fran_with_colour 0 '"left_mouth"' $FR landmarks "$T/fran.fsg" --json
 expect_exit fran_given_her_unit 0 'right_eye' $FR landmarks "$T/fran.fsg" --unit 1
 

@@ -179,7 +179,12 @@ static void ict_head_fits_with_no_hand_work_within_the_targets(void **state)
     assert_non_null(work);
     fsp_mask_init(&mask);
     fsp_mask_default_trims(&mask);
-    assert_ok(fsp_fit_grid(&mask, scan, &params, NULL, work, wsize, &rep, &d), &d);
+    {
+        fsp_fit_desc fd;
+        memset(&fd, 0, sizeof fd);
+        fd.corrections = 1;
+        assert_ok(fsp_fit_grid(&mask, scan, &params, &fd, work, wsize, &rep, &d), &d);
+    }
     print_message("ict: rms_closest %.4f eye distances (eye distance %.3f)\n",
                   rep.errors.rms_closest / eye, eye);
     assert_true(rep.errors.rms_closest <= 0.02 * eye);

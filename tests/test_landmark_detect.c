@@ -9,10 +9,12 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "files.h"
 #include "lmtruth.h"
 #include "testutil.h"
 
-static fsp_scan scan, other;
+/* Grids of up to 512 x 512 samples, made in main. */
+static fsp_scan *scan, *other;
 
 typedef struct errors {
     double point[FSP_FEATURE_COUNT], mean, worst;
@@ -66,10 +68,10 @@ static void detect_finds_the_synthetic_faces_analytic_points(void **state)
     fsp_landmarks_found found;
     errors e;
     (void)state;
-    synth(&scan, &truth, 200, 200);
+    synth(scan, &truth, 200, 200);
     test_poison(&found, sizeof found);
-    detect(&found, &scan, NULL);
-    measure(&e, &scan, &found.lm, &truth);
+    detect(&found, scan, NULL);
+    measure(&e, scan, &found.lm, &truth);
     print_message("synthetic face: %.3f %.3f %.3f %.3f\n", e.point[0], e.point[1], e.point[2], e.point[3]);
     assert_true(e.worst <= 0.05);
     /* The nose tip is the front of the nose: on the middle column, between eyes and mouth. */
@@ -84,13 +86,13 @@ static void detect_fills_every_field_with_points_on_the_scan(void **state)
     double p[3];
     int f, k;
     (void)state;
-    synth(&scan, &truth, 200, 200);
+    synth(scan, &truth, 200, 200);
     test_poison(&found, sizeof found);
-    detect(&found, &scan, NULL);
+    detect(&found, scan, NULL);
     for (f = 0; f <= FSP_FEATURE_COUNT; f++) {
         double r = f < FSP_FEATURE_COUNT ? found.lm.row[f] : found.nose_row;
         double c = f < FSP_FEATURE_COUNT ? found.lm.col[f] : found.nose_col;
-        assert_true(lmtruth_surface_point(&scan, r, c, p));
+        assert_true(lmtruth_surface_point(scan, r, c, p));
         for (k = 0; k < 3; k++)
             assert_near(found.xyz[f][k], p[k], 1e-12);
         assert_true(found.confidence[f] >= 0 && found.confidence[f] <= 1);
@@ -107,9 +109,9 @@ static void detect_finds_the_synthetic_points_through_noise_and_holes(void **sta
     fsp_landmarks_found found;
     errors e;
     (void)state;
-    synth_noisy(&scan, &truth, 200, 200, 0.0003, 0.05); /* 0.3 mm noise, 5 % missing */
-    detect(&found, &scan, NULL);
-    measure(&e, &scan, &found.lm, &truth);
+    synth_noisy(scan, &truth, 200, 200, 0.0003, 0.05); /* 0.3 mm noise, 5 % missing */
+    detect(&found, scan, NULL);
+    measure(&e, scan, &found.lm, &truth);
     print_message("noisy synthetic face: %.3f %.3f %.3f %.3f\n", e.point[0], e.point[1], e.point[2], e.point[3]);
     assert_true(e.worst <= 0.05);
 }
@@ -123,9 +125,9 @@ static void detect_finds_the_synthetic_points_by_geometry_alone(void **state)
     (void)state;
     memset(&desc, 0, sizeof desc);
     desc.no_color = 1; /* the dark irises would give the eyes away */
-    synth(&scan, &truth, 200, 200);
-    detect(&found, &scan, &desc);
-    measure(&e, &scan, &found.lm, &truth);
+    synth(scan, &truth, 200, 200);
+    detect(&found, scan, &desc);
+    measure(&e, scan, &found.lm, &truth);
     print_message("synthetic face, geometry: %.3f %.3f %.3f %.3f\n", e.point[0], e.point[1], e.point[2], e.point[3]);
     /* The mouth corners are the lip line's ends. The eyes come from the inner corners by
      * the human proportion (landmark_detect.c), which the synthetic face, with a round
@@ -141,16 +143,16 @@ static void detect_finds_the_same_points_in_millimetres_as_in_metres(void **stat
     fsp_landmarks_detect_desc desc;
     int i, k, f;
     (void)state;
-    synth(&scan, &truth, 160, 180);
-    other = scan;
-    for (i = 0; i < other.rows * other.cols; i++)
+    synth(scan, &truth, 160, 180);
+    assert_int_equal(fsp_scan_copy(other, scan), FSP_OK);
+    for (i = 0; i < other->rows * other->cols; i++)
         for (k = 0; k < 3; k++)
-            other.xyz[i][k] *= 1000.0;
-    detect(&m, &scan, NULL);
-    detect(&mm, &other, NULL);
+            other->xyz[i][k] *= 1000.0;
+    detect(&m, scan, NULL);
+    detect(&mm, other, NULL);
     memset(&desc, 0, sizeof desc);
     desc.unit = 0.001;
-    detect(&given, &other, &desc);
+    detect(&given, other, &desc);
     for (f = 0; f < FSP_FEATURE_COUNT; f++) {
         assert_near(mm.lm.row[f], m.lm.row[f], 1e-6);
         assert_near(mm.lm.col[f], m.lm.col[f], 1e-6);
@@ -167,23 +169,23 @@ static void detect_on_a_mirrored_face_finds_the_mirrored_points(void **state)
     int r, c, f;
     (void)state;
     /* Noise and holes make the face asymmetric, so its mirror image is another face. */
-    synth_noisy(&scan, &truth, 200, 200, 0.0003, 0.02);
-    other = scan;
+    synth_noisy(scan, &truth, 200, 200, 0.0003, 0.02);
+    assert_int_equal(fsp_scan_copy(other, scan), FSP_OK);
     /* Column c becomes cols - 1 - c and x changes sign: the same face, mirrored. */
-    for (r = 0; r < scan.rows; r++)
-        for (c = 0; c < scan.cols; c++) {
-            int i = r * scan.cols + c, j = r * scan.cols + scan.cols - 1 - c;
-            other.xyz[j][0] = -scan.xyz[i][0];
-            other.xyz[j][1] = scan.xyz[i][1];
-            other.xyz[j][2] = scan.xyz[i][2];
-            other.valid[j] = scan.valid[i];
-            memcpy(other.rgb[j], scan.rgb[i], sizeof scan.rgb[i]);
+    for (r = 0; r < scan->rows; r++)
+        for (c = 0; c < scan->cols; c++) {
+            int i = r * scan->cols + c, j = r * scan->cols + scan->cols - 1 - c;
+            other->xyz[j][0] = -scan->xyz[i][0];
+            other->xyz[j][1] = scan->xyz[i][1];
+            other->xyz[j][2] = scan->xyz[i][2];
+            other->valid[j] = scan->valid[i];
+            memcpy(other->rgb[j], scan->rgb[i], sizeof scan->rgb[i]);
         }
-    detect(&a, &scan, NULL);
-    detect(&b, &other, NULL);
+    detect(&a, scan, NULL);
+    detect(&b, other, NULL);
     for (f = 0; f < FSP_FEATURE_COUNT; f++) {
         assert_near(b.lm.row[f ^ 1], a.lm.row[f], 0.05);
-        assert_near(b.lm.col[f ^ 1], scan.cols - 1 - a.lm.col[f], 0.05);
+        assert_near(b.lm.col[f ^ 1], scan->cols - 1 - a.lm.col[f], 0.05);
     }
 }
 
@@ -200,21 +202,30 @@ static void detect_finds_the_ict_heads_68_point_landmarks_within_the_targets(voi
         print_message("skip: no shared data (../shared/data or FSP_SHARED_DATA) for the ICT heads\n");
         skip();
     }
+    if (getenv("FSP_SANITIZED")) {
+        print_message("skipped: slow under the sanitizers\n");
+        skip();
+    }
     snprintf(json, sizeof json, "%s/ict/vertex_indices.json", dir);
     for (i = 0; i < 6; i++) {
         lmtruth t;
         fsp_landmarks_found found;
         errors e;
         FILE *f;
+        tool_import_opts o;
+        fsp_scan *s;
         snprintf(mesh, sizeof mesh, "%s/ict/%s.obj", dir, faces[i]);
         if (!(f = fopen(mesh, "rb"))) {
             print_message("skip: %s is absent\n", mesh);
             continue;
         }
         fclose(f);
-        assert_int_equal(lmtruth_ict(&scan, &t, mesh, json, NULL), 0);
-        detect(&found, &scan, NULL);
-        measure(&e, &scan, &found.lm, &t.lm);
+        memset(&o, 0, sizeof o); /* as `facerender import` does it: the face window, 200 x 200 */
+        s = lmtruth_ict(&t, mesh, json, &o);
+        assert_non_null(s);
+        detect(&found, s, NULL);
+        measure(&e, s, &found.lm, &t.lm);
+        free(s);
         print_message("%s: %.3f %.3f %.3f %.3f\n", faces[i], e.point[0], e.point[1], e.point[2], e.point[3]);
         assert_true(e.worst <= 0.10);
         sum += e.mean;
@@ -232,6 +243,7 @@ static void detect_finds_frans_hand_picked_points_within_the_targets(void **stat
     lmtruth t;
     fsp_landmarks_found found;
     errors e;
+    fsp_scan *s;
     FILE *f = fopen("data/fran/fran_cut.vtk", "rb");
     (void)state;
     if (!f) {
@@ -239,10 +251,12 @@ static void detect_finds_frans_hand_picked_points_within_the_targets(void **stat
         skip();
     }
     fclose(f);
-    assert_int_equal(lmtruth_fran(&scan, &t, "data/fran"), 0);
-    assert_true(scan.has_color);
-    detect(&found, &scan, NULL);
-    measure(&e, &scan, &found.lm, &t.lm);
+    s = lmtruth_fran(&t, "data/fran");
+    assert_non_null(s);
+    assert_true(s->has_color);
+    detect(&found, s, NULL);
+    measure(&e, s, &found.lm, &t.lm);
+    free(s);
     print_message("fran: %.3f %.3f %.3f %.3f\n", e.point[0], e.point[1], e.point[2], e.point[3]);
     assert_true(e.mean <= 0.10);
     assert_true(e.worst <= 0.20);
@@ -256,15 +270,15 @@ static void detect_rejects_a_workspace_that_is_missing_small_or_unaligned(void *
     char *work;
     fsp_diag d;
     (void)state;
-    synth(&scan, &truth, 64, 64);
+    synth(scan, &truth, 64, 64);
     size = fsp_landmarks_detect_work_size(64, 64);
     work = malloc(size + 8);
     assert_non_null(work);
     test_poison(&found, sizeof found);
     before = found;
-    assert_result(fsp_landmarks_detect(&found, &scan, NULL, NULL, size, &d), FSP_E_BUFFER, &d);
-    assert_result(fsp_landmarks_detect(&found, &scan, NULL, work, size - 1, &d), FSP_E_BUFFER, &d);
-    assert_result(fsp_landmarks_detect(&found, &scan, NULL, work + 1, size, &d), FSP_E_BUFFER, &d);
+    assert_result(fsp_landmarks_detect(&found, scan, NULL, NULL, size, &d), FSP_E_BUFFER, &d);
+    assert_result(fsp_landmarks_detect(&found, scan, NULL, work, size - 1, &d), FSP_E_BUFFER, &d);
+    assert_result(fsp_landmarks_detect(&found, scan, NULL, work + 1, size, &d), FSP_E_BUFFER, &d);
     assert_string_equal(d.field, "work");
     assert_memory_equal(&found, &before, sizeof found);
     free(work);
@@ -308,58 +322,58 @@ static void detect_rejects_grids_smaller_than_8_by_8(void **state)
     int i;
     (void)state;
     for (k = 0; k < sizeof sizes / sizeof sizes[0]; k++) {
-        assert_int_equal(fsp_scan_init(&scan, sizes[k][0], sizes[k][1]), FSP_OK);
-        for (i = 0; i < scan.rows * scan.cols; i++) {
-            scan.xyz[i][0] = i % scan.cols;
-            scan.xyz[i][1] = -(i / scan.cols);
-            scan.xyz[i][2] = 0;
-            scan.valid[i] = 1;
+        assert_int_equal(fsp_scan_reset(scan, sizes[k][0], sizes[k][1]), FSP_OK);
+        for (i = 0; i < scan->rows * scan->cols; i++) {
+            scan->xyz[i][0] = i % scan->cols;
+            scan->xyz[i][1] = -(i / scan->cols);
+            scan->xyz[i][2] = 0;
+            scan->valid[i] = 1;
         }
-        expect_failure(&scan, NULL, FSP_E_RANGE, "size");
+        expect_failure(scan, NULL, FSP_E_RANGE, "size");
     }
 }
 
 static void detect_rejects_an_all_missing_grid(void **state)
 {
     (void)state;
-    assert_int_equal(fsp_scan_init(&scan, 100, 100), FSP_OK);
-    expect_failure(&scan, NULL, FSP_E_DEGENERATE, "valid");
+    assert_int_equal(fsp_scan_reset(scan, 100, 100), FSP_OK);
+    expect_failure(scan, NULL, FSP_E_DEGENERATE, "valid");
 }
 
 static void detect_rejects_a_flat_plane_as_no_face(void **state)
 {
     int i;
     (void)state;
-    assert_int_equal(fsp_scan_init(&scan, 120, 100), FSP_OK);
-    for (i = 0; i < scan.rows * scan.cols; i++) { /* 2 mm samples, 24 x 20 cm */
-        scan.xyz[i][0] = 0.002 * (i % scan.cols);
-        scan.xyz[i][1] = -0.002 * (i / scan.cols);
-        scan.xyz[i][2] = 0.1;
-        scan.valid[i] = 1;
+    assert_int_equal(fsp_scan_reset(scan, 120, 100), FSP_OK);
+    for (i = 0; i < scan->rows * scan->cols; i++) { /* 2 mm samples, 24 x 20 cm */
+        scan->xyz[i][0] = 0.002 * (i % scan->cols);
+        scan->xyz[i][1] = -0.002 * (i / scan->cols);
+        scan->xyz[i][2] = 0.1;
+        scan->valid[i] = 1;
     }
-    expect_failure(&scan, NULL, FSP_E_DEGENERATE, "nose_tip");
+    expect_failure(scan, NULL, FSP_E_DEGENERATE, "nose_tip");
 }
 
 static void detect_rejects_a_grid_whose_samples_all_coincide(void **state)
 {
     int i;
     (void)state;
-    assert_int_equal(fsp_scan_init(&scan, 50, 50), FSP_OK);
-    for (i = 0; i < scan.rows * scan.cols; i++) {
-        scan.xyz[i][0] = scan.xyz[i][1] = scan.xyz[i][2] = 0.05;
-        scan.valid[i] = 1;
+    assert_int_equal(fsp_scan_reset(scan, 50, 50), FSP_OK);
+    for (i = 0; i < scan->rows * scan->cols; i++) {
+        scan->xyz[i][0] = scan->xyz[i][1] = scan->xyz[i][2] = 0.05;
+        scan->valid[i] = 1;
     }
-    expect_failure(&scan, NULL, FSP_E_DEGENERATE, "spacing");
+    expect_failure(scan, NULL, FSP_E_DEGENERATE, "spacing");
 }
 
 static void detect_rejects_a_non_finite_valid_sample(void **state)
 {
     fsp_landmarks truth;
     (void)state;
-    synth(&scan, &truth, 64, 64);
-    scan.xyz[64 * 30 + 30][2] = NAN;
-    scan.valid[64 * 30 + 30] = 1;
-    expect_failure(&scan, NULL, FSP_E_NOT_FINITE, "xyz");
+    synth(scan, &truth, 64, 64);
+    scan->xyz[64 * 30 + 30][2] = NAN;
+    scan->valid[64 * 30 + 30] = 1;
+    expect_failure(scan, NULL, FSP_E_NOT_FINITE, "xyz");
 }
 
 static void detect_rejects_a_negative_or_non_finite_unit(void **state)
@@ -369,11 +383,11 @@ static void detect_rejects_a_negative_or_non_finite_unit(void **state)
     fsp_landmarks_detect_desc desc;
     size_t k;
     (void)state;
-    synth(&scan, &truth, 64, 64);
+    synth(scan, &truth, 64, 64);
     memset(&desc, 0, sizeof desc);
     for (k = 0; k < sizeof bad / sizeof bad[0]; k++) {
         desc.unit = bad[k];
-        expect_failure(&scan, &desc, FSP_E_RANGE, "unit");
+        expect_failure(scan, &desc, FSP_E_RANGE, "unit");
     }
 }
 
@@ -397,5 +411,13 @@ int main(void)
         cmocka_unit_test(detect_rejects_a_non_finite_valid_sample),
         cmocka_unit_test(detect_rejects_a_negative_or_non_finite_unit),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    int rc;
+    scan = tool_scan_new(FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
+    other = tool_scan_new(FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
+    if (!scan || !other)
+        return 1;
+    rc = cmocka_run_group_tests(tests, NULL, NULL);
+    free(scan);
+    free(other);
+    return rc;
 }

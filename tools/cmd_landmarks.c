@@ -22,10 +22,10 @@ static void print_point(const char *name, double row, double col, const double x
 
 int cmd_landmarks(int argc, char **argv)
 {
-    static fsp_scan scan;
+    fsp_scan *scan;
     fsp_landmarks_detect_desc desc;
     fsp_landmarks_found found;
-    fsp_diag diag = { 0, 0, "", "" };
+    fsp_diag diag = { 0, 0, -1, "", "" };
     fsp_result r;
     const char *in = NULL, *out = NULL;
     int i, json = 0, f;
@@ -62,16 +62,18 @@ int cmd_landmarks(int argc, char **argv)
         tool_error("landmarks: SCAN.fsg is required");
         return usage(stderr);
     }
-    if (tool_load_scan(&scan, in) != 0)
+    if (!(scan = tool_load_scan(in)))
         return TOOL_EXIT_FAIL;
-    size = fsp_landmarks_detect_work_size(scan.rows, scan.cols);
+    size = fsp_landmarks_detect_work_size(scan->rows, scan->cols);
     work = malloc(size ? size : 1);
     if (!work) {
         tool_error("out of memory");
+        free(scan);
         return TOOL_EXIT_FAIL;
     }
-    r = fsp_landmarks_detect(&found, &scan, &desc, work, size, &diag);
+    r = fsp_landmarks_detect(&found, scan, &desc, work, size, &diag);
     free(work);
+    free(scan);
     if (r != FSP_OK) {
         tool_report(in, r, &diag);
         return TOOL_EXIT_FAIL;

@@ -233,13 +233,25 @@ int tool_import_option(tool_import_opts *o, int argc, char **argv, int *i)
 
 int tool_detect_landmarks(fsp_landmarks *lm, const fsp_scan *scan, const char *what)
 {
-    /* fsp_landmarks_detect (issue 9, item 4) is not in this build yet. */
-    (void)lm;
-    (void)scan;
-    tool_error("%s: finding the characteristic points automatically is not available in "
-               "this build; give --region whole or R0:R1,C0:C1 (import) or --landmarks (fit)",
-               what);
-    return -1;
+    fsp_landmarks_found found;
+    fsp_diag diag = { 0, 0, -1, "", "" };
+    size_t size = fsp_landmarks_detect_work_size(scan->rows, scan->cols);
+    void *work = size ? malloc(size) : NULL;
+    fsp_result r;
+    if (size && !work) {
+        tool_error("out of memory");
+        return -1;
+    }
+    r = fsp_landmarks_detect(&found, scan, NULL, work, size, &diag);
+    free(work);
+    if (r != FSP_OK) {
+        tool_error("%s: the characteristic points were not found: %s: %s (%s); give --region whole or "
+                   "R0:R1,C0:C1 (import) or --landmarks (fit)",
+                   what, diag.field, diag.message, fsp_result_string(r));
+        return -1;
+    }
+    *lm = found.lm;
+    return 0;
 }
 
 /* The coarse grid the auto region looks for the points on: the front half of the head,

@@ -1,10 +1,12 @@
 /* tools/common/lmtruth.h — true characteristic points for measuring the detector: the
- * ICT-FaceKit meshes' 68-point landmarks mapped into the grid the virtual scanner makes,
- * and errors measured along the scanned surface (what landmarkbench and the tests use). */
+ * ICT-FaceKit meshes' 68-point landmarks mapped into the grid the scanner makes, Fran's
+ * hand-picked points, and errors measured on the scanned surface (what landmarkbench and
+ * the tests use). */
 #ifndef FSP_LMTRUTH_H
 #define FSP_LMTRUTH_H
 
 #include "facespline.h"
+#include "import.h"
 
 /* The four points and the nose tip in grid coordinates. */
 typedef struct lmtruth {
@@ -12,28 +14,19 @@ typedef struct lmtruth {
     double nose_row, nose_col;
 } lmtruth;
 
-/* Scans MESH (an ICT-FaceKit OBJ) with the cylinder `desc` (NULL: the import command's
- * defaults, 200 x 200 over the whole head) and maps its landmarks from JSON (vertex_indices.json,
- * idx_to_landmark_verts, 0-based vertex indices of the 68 points) into the grid: eye
+/* Imports MESH (an ICT-FaceKit OBJ) as `facerender import` does with the options `o`
+ * (the head scanner: region auto, whole or cells) into a new scan (free() it) and maps its
+ * landmarks from JSON (vertex_indices.json, idx_to_landmark_verts, 0-based vertex indices
+ * of the 68 points) into the grid, each where the scanner's ray through it lies: eye
  * centre = mean of points 36-41 (the subject's right) and 42-47, mouth corners 48 (right)
- * and 54, nose tip 30. Returns 0, or -1 after printing why. */
-int lmtruth_ict(fsp_scan *scan, lmtruth *truth, const char *mesh_path, const char *json_path,
-                const fsp_cylinder_desc *desc);
-
-/* The cylinder of a face window around four points found on `scan` (a grid the virtual
- * scanner made, so it has its cylinder), in the canonical mask's proportions: the eyes at
- * 40 % of its height and the mouth at 70 % (the Greville values of rows 5 and 8), the eye
- * and mouth spacing 3/13 of its width (columns 6 and 9), sampled at rows x cols. */
-void lmtruth_face_window(fsp_cylinder_desc *desc, const fsp_scan *scan, const fsp_landmarks *lm, int rows,
-                         int cols);
+ * and 54, nose tip 30. NULL after printing why. */
+fsp_scan *lmtruth_ict(lmtruth *truth, const char *mesh_path, const char *json_path, const tool_import_opts *o);
 
 /* Fran as the shipped landmarks were picked on: DIR/fran_cut.vtk imported at 49 x 45
- * with DIR/fran_cut.png as its colour (`facerender import DIR/fran_cut.vtk --texture
- * DIR/fran_cut.png --rows 49 --cols 45`), the truth DIR/fran.fsl (no nose tip: -1). */
-int lmtruth_fran(fsp_scan *scan, lmtruth *truth, const char *dir);
-
-/* Grid coordinates of a 3-D point under the scan's cylinder (axis the y axis). */
-void lmtruth_grid_of_point(const fsp_scan *scan, const double p[3], double *row, double *col);
+ * about her scanner's axis with DIR/fran_cut.png as its colour (`facerender import
+ * DIR/fran_cut.vtk --axis 0 0 --texture DIR/fran_cut.png --rows 49 --cols 45`), the
+ * truth DIR/fran.fsl (no nose tip: -1). A new scan (free() it), NULL after printing why. */
+fsp_scan *lmtruth_fran(lmtruth *truth, const char *dir);
 
 /* The point of the scan at fractional (row, col): bilinear over the valid corners. */
 int lmtruth_surface_point(const fsp_scan *scan, double row, double col, double p[3]);
