@@ -3,7 +3,7 @@
  * ICT-FaceKit 68-point landmarks, Fran's hand-picked points), under changes that must not
  * move them (units, mirroring), and on bad input. Errors are the distance between the
  * detected and the true point on the scanned surface over the true eye distance
- * (tools/common/lmtruth.c, as bench/landmarkbench reports them). */
+ * (tools/features/lmtruth.c, as bench/landmarkbench reports them). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>

@@ -1,4 +1,4 @@
-/* tools/common/lmtruth.c — true characteristic points and errors along the surface. */
+/* tools/features/lmtruth.c — true characteristic points and errors along the surface. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>

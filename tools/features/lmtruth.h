@@ -1,4 +1,4 @@
-/* tools/common/lmtruth.h — true characteristic points for measuring the detector: the
+/* tools/features/lmtruth.h — true characteristic points for measuring the detector: the
  * ICT-FaceKit meshes' 68-point landmarks mapped into the grid the scanner makes, Fran's
  * hand-picked points, and errors measured on the scanned surface (what landmarkbench and
  * the tests use). */
