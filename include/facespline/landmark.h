@@ -10,6 +10,7 @@
 
 #include "facespline/config.h"
 #include "facespline/diag.h"
+#include "facespline/scan.h"
 
 typedef enum fsp_feature {
     FSP_RIGHT_EYE,   /* the subject's right eye centre: control point (row, col) (5, 6) */
@@ -59,5 +60,58 @@ fsp_result fsp_frame_from_points(fsp_frame *frame, const fsp_real p[FSP_FEATURE_
 void fsp_frame_vector_to_world(const fsp_frame *frame, const fsp_real local[3], fsp_real world[3]);
 /* A world vector in frame units and axes. */
 void fsp_frame_vector_to_local(const fsp_frame *frame, const fsp_real world[3], fsp_real local[3]);
+
+/* Automatic characteristic points (src/landmark_detect.c). */
+
+/* Options of fsp_landmarks_detect; all zero means the defaults. */
+typedef struct fsp_landmarks_detect_desc {
+    fsp_real unit;   /* metres per scan unit; 0: guessed from the grid's size (a head is
+                      * 0.1 to 0.5 m across: metres, centimetres or millimetres) */
+    int no_color;    /* nonzero: geometry only, even when the scan has colour */
+} fsp_landmarks_detect_desc;
+
+/* What the detector found. lm holds the four characteristic points; the nose tip is the
+ * fifth point. xyz[] and confidence[] are indexed by fsp_feature, then
+ * FSP_FEATURE_NOSE_TIP; xyz is the point on the scan at (row, col) (bilinear), confidence
+ * in [0, 1] says how clearly the feature stood out (about 0.5 and more: clear). */
+#define FSP_FEATURE_NOSE_TIP FSP_FEATURE_COUNT
+typedef struct fsp_landmarks_found {
+    fsp_landmarks lm;
+    fsp_real nose_row, nose_col;
+    fsp_real xyz[FSP_FEATURE_COUNT + 1][3];
+    fsp_real confidence[FSP_FEATURE_COUNT + 1];
+    fsp_real spacing[2];  /* the grid's median sample spacing down the rows and across the
+                           * columns over all valid neighbours, in metres */
+} fsp_landmarks_found;
+
+/* Bytes of workspace fsp_landmarks_detect needs for a rows x cols grid (0 when the size is
+ * outside 1..FSP_SCAN_MAX_*). */
+size_t fsp_landmarks_detect_work_size(int rows, int cols);
+
+/* Finds the nose tip, the eye centres and the mouth corners on an upright face grid (row 0
+ * at the top, column 0 on the subject's right; a face window or a whole-head cylindrical
+ * grid). Every scale is a physical length turned into samples with the grid's own spacing
+ * (the median step between valid neighbours near the nose); the grid is first despiked
+ * (samples standing more than 2 mm out of their 4 mm neighbourhood's median). Then:
+ *   nose tip  the strongest convex cap (height above the surface smoothed at 12 mm) with
+ *             an inner eye corner on either side above it and a lip line below it, the
+ *             points in a face's order;
+ *   eyes      each inner corner is the deepest point at 12 mm beside the nasal bridge; the
+ *             centre lies outward of it by 0.45 of the distance between the two corners
+ *             (adult proportions), refined to the dark pupil where the scan has colour;
+ *   mouth     the lip line: of the creases below the nose (at 2 mm on grids finer than
+ *             1.5 mm, else 5 mm; darker counts as deeper where there is colour), the one
+ *             that traces widest to both sides across gaps; its ends are the corners.
+ * Confidences: the nose's height at 12 mm over 12 mm, the inner corners' depth over 6 mm,
+ * the lip line's depth over 1.5 mm, each clipped to [0, 1].
+ * `work` must hold fsp_landmarks_detect_work_size(rows, cols) bytes, 8-byte aligned.
+ * Returns FSP_OK; FSP_E_RANGE for a grid smaller than 8 x 8 or a negative or non-finite
+ * desc->unit; FSP_E_BUFFER when work is NULL, too small or unaligned; FSP_E_NOT_FINITE for
+ * a valid sample that is not finite; FSP_E_DEGENERATE (diag names the field or feature)
+ * when the grid has fewer than 16 valid samples, no measurable spacing, or no face (a flat
+ * plane). On failure `found` is left as it was. */
+fsp_result fsp_landmarks_detect(fsp_landmarks_found *found, const fsp_scan *scan,
+                                const fsp_landmarks_detect_desc *desc, void *work,
+                                size_t work_size, fsp_diag *diag);
 
 #endif

@@ -1,0 +1,178 @@
+/* tools/features/lmtruth.c — true characteristic points and errors along the surface. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "files.h"
+#include "lmtruth.h"
+#include "tool.h"
+
+
+/* The 68 indices of idx_to_landmark_verts. */
+static int read_indices(int idx[68], const char *path)
+{
+    size_t len;
+    char *buf = tool_read_file(path, &len), *p, *end;
+    int k;
+    if (!buf)
+        return -1;
+    p = strstr(buf, "\"idx_to_landmark_verts\"");
+    p = p ? strchr(p, '[') : NULL;
+    for (k = 0; p && k < 68; k++) {
+        long v = strtol(p + 1, &end, 10);
+        if (end == p + 1 || v < 0)
+            break;
+        idx[k] = (int)v;
+        p = end;
+        while (*p == ' ' || *p == '\n' || *p == '\r' || *p == '\t')
+            p++;
+        if (*p != ',' && *p != ']')
+            break;
+    }
+    free(buf);
+    if (k < 68) {
+        tool_error("%s: idx_to_landmark_verts does not hold 68 vertex indices", path);
+        return -1;
+    }
+    return 0;
+}
+
+/* p in the head frame. */
+static void frame_point(const fsp_head_frame *f, const fsp_real p[3], fsp_real out[3])
+{
+    fsp_real d[3];
+    int k;
+    for (k = 0; k < 3; k++)
+        d[k] = p[k] - f->origin[k];
+    out[0] = d[0] * f->x[0] + d[1] * f->x[1] + d[2] * f->x[2];
+    out[1] = d[0] * f->y[0] + d[1] * f->y[1] + d[2] * f->y[2];
+    out[2] = d[0] * f->z[0] + d[1] * f->z[1] + d[2] * f->z[2];
+}
+
+fsp_scan *lmtruth_ict(lmtruth *truth, const char *mesh_path, const char *json_path, const tool_import_opts *o)
+{
+    static const int groups[5][2] = { { 36, 41 }, { 42, 47 }, { 48, 48 }, { 54, 54 }, { 30, 30 } };
+    tool_import_info info;
+    fsp_mesh mesh;
+    fsp_scan *scan;
+    int idx[68], g, k, j;
+    if (read_indices(idx, json_path) != 0 || tool_load_mesh(&mesh, mesh_path) != 0)
+        return NULL;
+    if (!(scan = tool_import(mesh_path, o, &info))) {
+        tool_free_mesh(&mesh);
+        return NULL;
+    }
+    for (g = 0; g < 5; g++) {
+        double p[3] = { 0, 0, 0 }, q[3], row, col;
+        int n = groups[g][1] - groups[g][0] + 1;
+        for (k = groups[g][0]; k <= groups[g][1]; k++) {
+            if (idx[k] >= mesh.nvertices) {
+                tool_error("%s: landmark vertex %d is not in %s", json_path, idx[k], mesh_path);
+                tool_free_mesh(&mesh);
+                free(scan);
+                return NULL;
+            }
+            for (j = 0; j < 3; j++)
+                p[j] += mesh.positions[idx[k]][j] / n;
+        }
+        /* Where the scanner's ray through the point lies: its height and angle. */
+        frame_point(&info.frame, p, q);
+        fsp_scan_window_to_grid(&info.window, scan->rows, scan->cols, q[1], atan2(q[0], q[2]), &row, &col);
+        if (g < 4) {
+            truth->lm.row[g] = row;
+            truth->lm.col[g] = col;
+        } else {
+            truth->nose_row = row;
+            truth->nose_col = col;
+        }
+    }
+    tool_free_mesh(&mesh);
+    return scan;
+}
+
+fsp_scan *lmtruth_fran(lmtruth *truth, const char *dir)
+{
+    char vtk[4096], png[4096], fsl[4096];
+    tool_import_opts o;
+    snprintf(vtk, sizeof vtk, "%s/fran_cut.vtk", dir);
+    snprintf(png, sizeof png, "%s/fran_cut.png", dir);
+    snprintf(fsl, sizeof fsl, "%s/fran.fsl", dir);
+    if (tool_load_landmarks(&truth->lm, fsl) != 0)
+        return NULL;
+    truth->nose_row = truth->nose_col = -1;
+    memset(&o, 0, sizeof o);
+    o.rows = 49;
+    o.cols = 45;
+    o.legacy = 1; /* --axis 0 0: her scanner's axis */
+    o.texture = png;
+    return tool_import(vtk, &o, NULL);
+}
+
+int lmtruth_surface_point(const fsp_scan *s, double row, double col, double p[3])
+{
+    int r0 = (int)floor(row), c0 = (int)floor(col), dr, dc, k;
+    double w = 0, fr = row - r0, fc = col - c0;
+    p[0] = p[1] = p[2] = 0;
+    for (dr = 0; dr < 2; dr++)
+        for (dc = 0; dc < 2; dc++) {
+            int r = r0 + dr, c = c0 + dc, i;
+            double wk = (dr ? fr : 1 - fr) * (dc ? fc : 1 - fc);
+            if (r < 0 || r >= s->rows || c < 0 || c >= s->cols || !s->valid[i = r * s->cols + c] || wk <= 0)
+                continue;
+            for (k = 0; k < 3; k++)
+                p[k] += wk * s->xyz[i][k];
+            w += wk;
+        }
+    if (!(w > 0))
+        return 0;
+    for (k = 0; k < 3; k++)
+        p[k] /= w;
+    return 1;
+}
+
+double lmtruth_surface_distance(const fsp_scan *s, double r0, double c0, double r1, double c1)
+{
+    double steps = 8 * (fabs(r1 - r0) > fabs(c1 - c0) ? fabs(r1 - r0) : fabs(c1 - c0)) + 1, sum = 0;
+    double prev[3] = { 0, 0, 0 }, chord_from[3] = { 0, 0, 0 };
+    int n = (int)ceil(steps), k, have_prev, have_from;
+    have_prev = lmtruth_surface_point(s, r0, c0, prev);
+    have_from = have_prev;
+    if (have_from)
+        memcpy(chord_from, prev, sizeof prev);
+    for (k = 1; k <= n; k++) {
+        double t = (double)k / n, p[3];
+        if (lmtruth_surface_point(s, r0 + t * (r1 - r0), c0 + t * (c1 - c0), p)) {
+            if (have_prev)
+                sum += sqrt((p[0] - prev[0]) * (p[0] - prev[0]) + (p[1] - prev[1]) * (p[1] - prev[1]) +
+                            (p[2] - prev[2]) * (p[2] - prev[2]));
+            else if (have_from)
+                sum += sqrt((p[0] - chord_from[0]) * (p[0] - chord_from[0]) +
+                            (p[1] - chord_from[1]) * (p[1] - chord_from[1]) +
+                            (p[2] - chord_from[2]) * (p[2] - chord_from[2]));
+            memcpy(prev, p, sizeof p);
+            memcpy(chord_from, p, sizeof p);
+            have_prev = have_from = 1;
+        } else {
+            have_prev = 0; /* bridge the gap by a chord from the last point on the surface */
+        }
+    }
+    return sum;
+}
+
+double lmtruth_point_distance(const fsp_scan *s, double r0, double c0, double r1, double c1)
+{
+    double a[3], b[3];
+    if (!lmtruth_surface_point(s, r0, c0, a) || !lmtruth_surface_point(s, r1, c1, b))
+        return lmtruth_surface_distance(s, r0, c0, r1, c1);
+    return sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
+}
+
+double lmtruth_eye_distance(const fsp_scan *s, const fsp_landmarks *t)
+{
+    double a[3], b[3];
+    if (!lmtruth_surface_point(s, t->row[FSP_RIGHT_EYE], t->col[FSP_RIGHT_EYE], a) ||
+        !lmtruth_surface_point(s, t->row[FSP_LEFT_EYE], t->col[FSP_LEFT_EYE], b))
+        return 0;
+    return sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
+}
