@@ -199,10 +199,10 @@ int fsp_clip_run(fsp_clip_result *res, fsp_clip_method method, const fsp_clip_po
  * Two methods gain from the batch:
  *   FSP_CLIP_CYRUS_BECK_SIMD  up to FSP_CLIP_BATCH_ACROSS facets, SIMD across lines instead
  *                             of across planes: 8 lines a register with AVX-512, 4 with
- *                             AVX2 and in the portable path (vector extensions), every
- *                             plane once per group of lines, no horizontal reduction; the
- *                             lines a group cannot certify go one at a time to the exact
- *                             path. Above it, the one-line method for each line.
+ *                             AVX2, every plane once per group of lines, no horizontal
+ *                             reduction; the lines a group cannot certify go one at a time
+ *                             to the exact path. Above it, and on the portable path (where
+ *                             it measured slower), the one-line method for each line.
  *   FSP_CLIP_WALK             the next lines' starts are fetched ahead while a walk runs
  *                             (their direction-map cells, vertices and half-edges), so the
  *                             cache misses of several walks overlap.

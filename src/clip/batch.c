@@ -7,16 +7,11 @@
 #define BK_CAT_(a, b) a##b
 #define BK_CAT(a, b) BK_CAT_(a, b)
 
-#if defined(__GNUC__) && !defined(FSP_NO_VECTOR_EXT)
+/* Cyrus–Beck across lines on the AVX2 and AVX-512 paths. The portable path runs the
+ * one-line method: the same kernel in vector extensions without AVX was slower than it
+ * (T 16: 95 ns a line with two lanes, 400 with four, against 48 ns one line at a time). */
+#if defined(__GNUC__) && !defined(FSP_NO_VECTOR_EXT) && FSPI_CLIP_X86
 #define HAVE_ACROSS 1
-/* The portable path: four lanes of GCC/Clang vector extensions (two SSE2 or NEON vectors). */
-#define BK_W 4
-#define BK_NAME across_portable
-#include "batch_across.h"
-#undef BK_W
-#undef BK_NAME
-
-#if FSPI_CLIP_X86
 #pragma GCC push_options
 #pragma GCC target("avx2,fma")
 #define BK_W 4
@@ -65,7 +60,6 @@ __attribute__((noinline)) static size_t across_avx2_all(fsp_clip_result *res,
     return hits;
 }
 #pragma GCC pop_options
-#endif
 #else
 #define HAVE_ACROSS 0
 #endif
@@ -74,23 +68,16 @@ __attribute__((noinline)) static size_t across_avx2_all(fsp_clip_result *res,
 static size_t batch_across(fsp_clip_result *res, const fsp_clip_poly *P,
                            const fsp_clip_line *L, size_t n)
 {
-#if HAVE_ACROSS
     size_t i, hits = 0;
-#if FSPI_CLIP_X86
+#if HAVE_ACROSS
     if (P->avx512)
         return across_avx512_all(res, P, L, n);
     if (P->avx2)
         return across_avx2_all(res, P, L, n);
 #endif
-    for (i = 0; i < n; i += 4)
-        hits += (size_t)across_portable(res + i, P, L + i, n - i < 4 ? (int)(n - i) : 4);
-    return hits;
-#else
-    size_t i, hits = 0;
     for (i = 0; i < n; i++)
         hits += (size_t)fsp_clip_cyrus_beck_simd(res + i, P, L + i);
     return hits;
-#endif
 }
 
 size_t fsp_clip_batch(fsp_clip_result *res, fsp_clip_method method, const fsp_clip_poly *poly,
