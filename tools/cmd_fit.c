@@ -111,10 +111,14 @@ int cmd_synth(int argc, char **argv)
 
 /* ---- fit and eval ---- */
 
+/* Rounds of parameter correction of a pinned fit when --correct is not given. */
+#define FIT_PINNED_CORRECTIONS 3
+
 typedef struct fit_opts {
     const char *scan, *mask, *out, *landmarks, *texture, *texture_out;
     fsp_param_kind param;
-    int param_given, corrections, json;
+    int param_given, corrections, corrections_given, json;
+    double smooth, hold;
     fsp_fit_path path;
     int mesh;                 /* the input is a mesh: import it first */
     int detect;               /* pinned with automatically found points */
@@ -132,6 +136,10 @@ typedef struct fit_points {
 
 static fit_points g_points;
 
+/* What the import of a mesh found (for --json). */
+static tool_import_info g_import;
+static int g_imported;
+
 static void print_errors_json(const fsp_fit_errors *e)
 {
     printf("\"rms\": %.9g, \"max\": %.9g, \"rms_closest\": %.9g, \"max_closest\": %.9g", e->rms,
@@ -148,6 +156,17 @@ static void print_report(const fit_opts *o, const fsp_fit_report *rep, double ms
             printf("\"path\": \"%s\", ", path);
         print_errors_json(&rep->errors);
         printf(", \"corrections\": %d", rep->corrections);
+        if (g_imported && !g_import.legacy) {
+            const fsp_head_frame *f = &g_import.frame;
+            printf(", \"frame\": {\"origin\": [%.9g, %.9g, %.9g], \"x\": [%.9g, %.9g, %.9g], "
+                   "\"y\": [%.9g, %.9g, %.9g], \"z\": [%.9g, %.9g, %.9g]}",
+                   f->origin[0], f->origin[1], f->origin[2], f->x[0], f->x[1], f->x[2], f->y[0],
+                   f->y[1], f->y[2], f->z[0], f->z[1], f->z[2]);
+            printf(", \"window\": {\"y_top\": %.9g, \"y_bottom\": %.9g, \"theta0\": %.9g, "
+                   "\"theta1\": %.9g}",
+                   g_import.window.y_top, g_import.window.y_bottom, g_import.window.theta0,
+                   g_import.window.theta1);
+        }
         if (g_points.have) {
             const fit_points *p = &g_points;
             fsp_real eye = 0;
@@ -204,9 +223,12 @@ static int usage_fit(FILE *f, int eval)
     else
         fprintf(f, "usage: facerender fit SCAN.fsg|MESH -o MASK.fsm [--param equidistant|chord|pinned]\n"
                    "                      [--landmarks FILE.fsl] [--correct N] [--path auto|separable|general]\n"
+                   "                      [--smooth LAMBDA] [--hold RADIUS]\n"
                    "                      [--texture IMAGE | --texture-out IMAGE.png] [--json]\n"
                    "                      [--region auto|whole|R0:R1,C0:C1] [--rows R] [--cols C]\n"
-                   "                      [--axis X Z | --axis auto]   (MESH: .obj .ply .vtk [.gz])\n");
+                   "                      [--axis X Z | --axis auto]   (MESH: .obj .ply .vtk [.gz])\n"
+                   "Pinned fits (--landmarks, or a mesh) do 3 rounds of parameter correction unless\n"
+                   "--correct says otherwise; --smooth 0 turns the smoothness term off (gaps then fail).\n");
     return f == stdout ? TOOL_EXIT_OK : TOOL_EXIT_USAGE;
 }
 
@@ -261,6 +283,21 @@ static int parse_fit_args(fit_opts *o, int argc, char **argv, int eval)
                 return TOOL_EXIT_USAGE;
             }
             o->corrections = (int)n;
+            o->corrections_given = 1;
+        } else if ((!strcmp(a, "--smooth") || !strcmp(a, "--hold")) && !eval) {
+            int smooth = !strcmp(a, "--smooth");
+            double x;
+            if (!(v = value(argc, argv, &i)))
+                return TOOL_EXIT_USAGE;
+            if (tool_parse_real(v, &x) != 0 || !(x >= 0) || x > (smooth ? 1e6 : 20)) {
+                tool_error("%s: '%s' is not a number in [0, %s]", a, v, smooth ? "1e6" : "20");
+                return TOOL_EXIT_USAGE;
+            }
+            /* 0 means none here; the library reads 0 as its default */
+            if (smooth)
+                o->smooth = x > 0 ? x : FSP_FIT_SMOOTH_NONE;
+            else
+                o->hold = x > 0 ? x : -1;
         } else if (!strcmp(a, "--path") && !eval) {
             if (!(v = value(argc, argv, &i)))
                 return TOOL_EXIT_USAGE;
@@ -306,6 +343,9 @@ static int parse_fit_args(fit_opts *o, int argc, char **argv, int eval)
     /* A mesh is fitted pinned by default: with the points of --landmarks, or found. */
     if (!o->param_given)
         o->param = o->landmarks || o->mesh ? FSP_PARAM_PINNED : FSP_PARAM_EQUIDISTANT;
+    /* Correction keeps the pinning and costs a few general fits: on for pinned fits. */
+    if (!o->corrections_given && o->param == FSP_PARAM_PINNED)
+        o->corrections = FIT_PINNED_CORRECTIONS;
     if (o->mesh) {
         /* The mesh's texture colours the scan; the mask gets the scan's colours. */
         o->import.texture = o->texture;
@@ -468,7 +508,8 @@ int cmd_fit(int argc, char **argv)
         if (tool_check_files(outs, 2, ins, 3) != 0)
             return TOOL_EXIT_USAGE;
     }
-    g_scan = o.mesh ? tool_import(o.scan, &o.import, NULL) : tool_load_scan(o.scan);
+    g_scan = o.mesh ? tool_import(o.scan, &o.import, &g_import) : tool_load_scan(o.scan);
+    g_imported = o.mesh && g_scan;
     if (!g_scan || make_params(&o) != 0)
         return TOOL_EXIT_FAIL;
     wsize = fsp_fit_workspace_size(g_scan);
@@ -484,6 +525,8 @@ int cmd_fit(int argc, char **argv)
     memset(&desc, 0, sizeof desc);
     desc.path = o.path;
     desc.corrections = o.corrections;
+    desc.smooth = o.smooth;
+    desc.hold_radius = o.hold;
     /* Timed without the error figures, after a first run has mapped the workspace and
      * filled the caches: `ms` is the fit alone. */
     desc.skip_errors = 1;

@@ -12,11 +12,15 @@ int cmd_eval(int argc, char **argv);
 int cmd_demo(int argc, char **argv);
 /* Import (tools/cmd_import.c). */
 int cmd_import(int argc, char **argv);
+/* Automatic characteristic points (tools/cmd_landmarks.c). */
+int cmd_landmarks(int argc, char **argv);
 
 /* FACS (tools/cmd_facs.c). */
 int cmd_pose(int argc, char **argv);
 int cmd_au(int argc, char **argv);
 int cmd_export(int argc, char **argv);
+/* au learn (tools/cmd_au_learn.c), reached through cmd_au. */
+int cmd_au_learn(int argc, char **argv);
 
 /* Rendering (tools/cmd_render.c). */
 int cmd_render(int argc, char **argv);
