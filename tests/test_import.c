@@ -180,9 +180,10 @@ static void ict_head_fits_with_no_hand_work_within_the_targets(void **state)
     fsp_mask_init(&mask);
     fsp_mask_default_trims(&mask);
     {
+        /* As `facerender fit MESH` does: pinned, three rounds of correction. */
         fsp_fit_desc fd;
         memset(&fd, 0, sizeof fd);
-        fd.corrections = 1;
+        fd.corrections = 3;
         assert_ok(fsp_fit_grid(&mask, scan, &params, &fd, work, wsize, &rep, &d), &d);
     }
     print_message("ict: rms_closest %.4f eye distances (eye distance %.3f)\n",
