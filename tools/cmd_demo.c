@@ -296,7 +296,15 @@ static int demo_ict(const char *dir)
     }
     fsp_mask_init(&mask);
     fsp_mask_default_trims(&mask);
-    if (demo_fit(&mask, scan, params, 0, "ICT head, pinned") != 0)
+    /* As fit MESH does: three rounds of correction. The model is in centimetres: the
+     * report's figures are printed in mm like the synthetic face's. */
+    for (k = 0; k < scan->rows * scan->cols; k++)
+        if (scan->valid[k]) {
+            scan->xyz[k][0] *= 0.01;
+            scan->xyz[k][1] *= 0.01;
+            scan->xyz[k][2] *= 0.01;
+        }
+    if (demo_fit(&mask, scan, params, 3, "ICT head, pinned + 3") != 0)
         goto done;
     snprintf(path, sizeof path, "%s/ict_head.fsm", dir);
     if (tool_save_mask(&mask, path) != 0)
