@@ -59,7 +59,8 @@ expect_exit texture_out_must_be_relative_png 2 "relative .png" $FR fit "$T/face.
 expect_exit fit_without_output_is_usage 2 "required" $FR fit "$T/face.fsg"
 expect_exit unknown_param_is_usage 2 "not one of" $FR fit "$T/face.fsg" -o "$T/x.fsm" --param uniform
 # Pinned without --landmarks finds the points itself.
-expect_exit pinned_without_landmarks_finds_them 1 "not available in this build" $FR fit "$T/face.fsg" -o "$T/x.fsm" --param pinned
+$FR fit "$T/face.fsg" -o "$T/found.fsm" --param pinned --json >"$T/out" 2>"$T/err" && grep -q '"source": "detected"' "$T/out" \
+  && ok pinned_without_landmarks_finds_them || no pinned_without_landmarks_finds_them
 expect_exit eval_pinned_without_landmarks_is_usage 2 "needs --landmarks" $FR eval "$T/x.fsm" "$T/face.fsg" --param pinned
 expect_exit unknown_command_is_usage 2 "unknown command" $FR frobnicate
 printf 'facespline-grid 1\nsize 2 2\n0 0 0\n1 0 0\n0 1\n' >"$T/bad.fsg"
@@ -71,6 +72,25 @@ expect_exit wrong_version_is_reported 1 "v2.fsg:1: version" $FR fit "$T/v2.fsg" 
 expect_exit missing_file_is_reported 1 "nonexistent.fsg" $FR fit "$T/nonexistent.fsg" -o "$T/x.fsm"
 printf 'facespline-landmarks 1\nright_eye 10 10\nleft_eye 10 5\nright_mouth 20 10\nleft_mouth 20 15\n' >"$T/bad.fsl"
 expect_exit inconsistent_landmarks_are_reported 1 "bad.fsl" $FR fit "$T/face.fsg" -o "$T/x.fsm" --landmarks "$T/bad.fsl"
+# Pinned fits correct three rounds by default; --correct 0 turns it off.
+$FR fit "$T/face.fsg" -o "$T/p.fsm" --landmarks "$T/face.fsl" --json >"$T/p.json" 2>/dev/null
+[ "$(json_field "$T/p.json" corrections)" = 3 ] && ok pinned_fit_corrects_three_rounds_by_default || no pinned_fit_corrects_three_rounds_by_default
+$FR fit "$T/face.fsg" -o "$T/p.fsm" --landmarks "$T/face.fsl" --correct 0 --json >"$T/p.json" 2>/dev/null
+[ "$(json_field "$T/p.json" corrections)" = 0 ] && ok correct_0_turns_correction_off || no correct_0_turns_correction_off
+
+# A hole over the whole support of control point (6, 8) (grid rows 24..55, cols 35..62 of
+# 80 x 90: u in (3, 7), w in (5, 9)) fits with the default smoothness term and fails
+# without it, naming the control point.
+awk 'NR <= 3 { print; next } { k = NR - 4; g = int(k / 90); h = k % 90
+     if (g >= 24 && g <= 55 && h >= 35 && h <= 62) print "nan"; else print }' "$T/face.fsg" >"$T/hole.fsg"
+check hole_fits_with_smoothing $FR fit "$T/hole.fsg" -o "$T/hole.fsm"
+expect_exit hole_fails_without_smoothing 1 "control point (6, 8)" $FR fit "$T/hole.fsg" -o "$T/x.fsm" --smooth 0
+check smooth_and_hold_values_are_accepted $FR fit "$T/face.fsg" -o "$T/x.fsm" --landmarks "$T/face.fsl" --smooth 0.01 --hold 1
+for bad in -1 nan 1e7 x; do
+  expect_exit "bad_smooth_${bad}_is_usage" 2 "\--smooth: '$bad'" $FR fit "$T/face.fsg" -o "$T/x.fsm" --smooth "$bad"
+done
+expect_exit bad_hold_is_usage 2 "\--hold: '30'" $FR fit "$T/face.fsg" -o "$T/x.fsm" --hold 30
+
 # A previous output survives a failed run untouched.
 cp "$T/face.fsm" "$T/keep.fsm"
 $FR fit "$T/bad.fsg" -o "$T/keep.fsm" >/dev/null 2>&1
@@ -96,5 +116,6 @@ $FR fit data/fran/fran_cut.vtk --region 150:380,200:310 --landmarks "$T/m.fsl" -
 expect_exit fit_grid_refuses_import_options 2 "import a mesh" $FR fit "$T/face.fsg" -o "$T/x.fsm" --region whole
 expect_exit fit_mesh_region_and_axis_conflict 2 "give one of them" $FR fit data/fran/fran_cut.vtk --axis 0 0 --region whole -o "$T/x.fsm"
 expect_exit fit_mesh_bad_region_is_usage 2 "--region" $FR fit data/fran/fran_cut.vtk --region 3:2,0:1 -o "$T/x.fsm"
-expect_exit fit_mesh_finds_the_points 1 "not available in this build" $FR fit data/fran/fran_cut.vtk --region whole -o "$T/x.fsm"
+$FR fit data/ict/generic_neutral_mesh.obj.gz -o "$T/head.fsm" --json >"$T/out" 2>"$T/err" && grep -q '"source": "detected"' "$T/out" \
+  && ok fit_mesh_finds_the_points || no fit_mesh_finds_the_points
 exit 0

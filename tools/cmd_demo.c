@@ -296,7 +296,15 @@ static int demo_ict(const char *dir)
     }
     fsp_mask_init(&mask);
     fsp_mask_default_trims(&mask);
-    if (demo_fit(&mask, scan, params, 0, "ICT head, pinned") != 0)
+    /* As fit MESH does: three rounds of correction. The model is in centimetres: the
+     * report's figures are printed in mm like the synthetic face's. */
+    for (k = 0; k < scan->rows * scan->cols; k++)
+        if (scan->valid[k]) {
+            scan->xyz[k][0] *= 0.01;
+            scan->xyz[k][1] *= 0.01;
+            scan->xyz[k][2] *= 0.01;
+        }
+    if (demo_fit(&mask, scan, params, 3, "ICT head, pinned + 3") != 0)
         goto done;
     snprintf(path, sizeof path, "%s/ict_head.fsm", dir);
     if (tool_save_mask(&mask, path) != 0)
@@ -383,6 +391,9 @@ int cmd_demo(int argc, char **argv)
     }
     if (demo_fit(&mask, scan, params, 0, "pinned") != 0)
         return TOOL_EXIT_FAIL;
+    /* what `facerender fit --landmarks` does by default: the mask the demo keeps */
+    if (demo_fit(&mask, scan, params, 3, "pinned + 3 corr.") != 0)
+        return TOOL_EXIT_FAIL;
     snprintf(path, sizeof path, "%s/face.fsg", dir);
     if (tool_save_scan(scan, path) != 0)
         return TOOL_EXIT_FAIL;
@@ -398,7 +409,7 @@ int cmd_demo(int argc, char **argv)
     snprintf(path, sizeof path, "%s/face.fsm", dir);
     if (tool_save_mask(&mask, path) != 0)
         return TOOL_EXIT_FAIL;
-    printf("\nwrote %s/face.fsg (scan), %s/face.fsl (landmarks), %s/face.fsm (pinned mask)\n",
+    printf("\nwrote %s/face.fsg (scan), %s/face.fsl (landmarks), %s/face.fsm (pinned mask, 3 corrections)\n",
            dir, dir, dir);
     if (demo_render(dir, &mask, scan) != 0)
         return TOOL_EXIT_FAIL;

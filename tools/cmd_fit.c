@@ -111,10 +111,14 @@ int cmd_synth(int argc, char **argv)
 
 /* ---- fit and eval ---- */
 
+/* Rounds of parameter correction of a pinned fit when --correct is not given. */
+#define FIT_PINNED_CORRECTIONS 3
+
 typedef struct fit_opts {
     const char *scan, *mask, *out, *landmarks, *texture, *texture_out;
     fsp_param_kind param;
-    int param_given, corrections, json;
+    int param_given, corrections, corrections_given, json;
+    double smooth, hold;
     fsp_fit_path path;
     int mesh;                 /* the input is a mesh: import it first */
     int detect;               /* pinned with automatically found points */
@@ -219,9 +223,12 @@ static int usage_fit(FILE *f, int eval)
     else
         fprintf(f, "usage: facerender fit SCAN.fsg|MESH -o MASK.fsm [--param equidistant|chord|pinned]\n"
                    "                      [--landmarks FILE.fsl] [--correct N] [--path auto|separable|general]\n"
+                   "                      [--smooth LAMBDA] [--hold RADIUS]\n"
                    "                      [--texture IMAGE | --texture-out IMAGE.png] [--json]\n"
                    "                      [--region auto|whole|R0:R1,C0:C1] [--rows R] [--cols C]\n"
-                   "                      [--axis X Z | --axis auto]   (MESH: .obj .ply .vtk [.gz])\n");
+                   "                      [--axis X Z | --axis auto]   (MESH: .obj .ply .vtk [.gz])\n"
+                   "Pinned fits (--landmarks, or a mesh) do 3 rounds of parameter correction unless\n"
+                   "--correct says otherwise; --smooth 0 turns the smoothness term off (gaps then fail).\n");
     return f == stdout ? TOOL_EXIT_OK : TOOL_EXIT_USAGE;
 }
 
@@ -276,6 +283,21 @@ static int parse_fit_args(fit_opts *o, int argc, char **argv, int eval)
                 return TOOL_EXIT_USAGE;
             }
             o->corrections = (int)n;
+            o->corrections_given = 1;
+        } else if ((!strcmp(a, "--smooth") || !strcmp(a, "--hold")) && !eval) {
+            int smooth = !strcmp(a, "--smooth");
+            double x;
+            if (!(v = value(argc, argv, &i)))
+                return TOOL_EXIT_USAGE;
+            if (tool_parse_real(v, &x) != 0 || !(x >= 0) || x > (smooth ? 1e6 : 20)) {
+                tool_error("%s: '%s' is not a number in [0, %s]", a, v, smooth ? "1e6" : "20");
+                return TOOL_EXIT_USAGE;
+            }
+            /* 0 means none here; the library reads 0 as its default */
+            if (smooth)
+                o->smooth = x > 0 ? x : FSP_FIT_SMOOTH_NONE;
+            else
+                o->hold = x > 0 ? x : -1;
         } else if (!strcmp(a, "--path") && !eval) {
             if (!(v = value(argc, argv, &i)))
                 return TOOL_EXIT_USAGE;
@@ -321,6 +343,9 @@ static int parse_fit_args(fit_opts *o, int argc, char **argv, int eval)
     /* A mesh is fitted pinned by default: with the points of --landmarks, or found. */
     if (!o->param_given)
         o->param = o->landmarks || o->mesh ? FSP_PARAM_PINNED : FSP_PARAM_EQUIDISTANT;
+    /* Correction keeps the pinning and costs a few general fits: on for pinned fits. */
+    if (!o->corrections_given && o->param == FSP_PARAM_PINNED)
+        o->corrections = FIT_PINNED_CORRECTIONS;
     if (o->mesh) {
         /* The mesh's texture colours the scan; the mask gets the scan's colours. */
         o->import.texture = o->texture;
@@ -500,6 +525,8 @@ int cmd_fit(int argc, char **argv)
     memset(&desc, 0, sizeof desc);
     desc.path = o.path;
     desc.corrections = o.corrections;
+    desc.smooth = o.smooth;
+    desc.hold_radius = o.hold;
     /* Timed without the error figures, after a first run has mapped the workspace and
      * filled the caches: `ms` is the fit alone. */
     desc.skip_errors = 1;

@@ -1,0 +1,49 @@
+/* tools/features/lmtruth.h — true characteristic points for measuring the detector: the
+ * ICT-FaceKit meshes' 68-point landmarks mapped into the grid the scanner makes, Fran's
+ * hand-picked points, and errors measured on the scanned surface (what landmarkbench and
+ * the tests use). */
+#ifndef FSP_LMTRUTH_H
+#define FSP_LMTRUTH_H
+
+#include "facespline.h"
+#include "import.h"
+
+/* The four points and the nose tip in grid coordinates. */
+typedef struct lmtruth {
+    fsp_landmarks lm;
+    double nose_row, nose_col;
+} lmtruth;
+
+/* Imports MESH (an ICT-FaceKit OBJ) as `facerender import` does with the options `o`
+ * (the head scanner: region auto, whole or cells) into a new scan (free() it) and maps its
+ * landmarks from JSON (vertex_indices.json, idx_to_landmark_verts, 0-based vertex indices
+ * of the 68 points) into the grid, each where the scanner's ray through it lies: eye
+ * centre = mean of points 36-41 (the subject's right) and 42-47, mouth corners 48 (right)
+ * and 54, nose tip 30. NULL after printing why. */
+fsp_scan *lmtruth_ict(lmtruth *truth, const char *mesh_path, const char *json_path, const tool_import_opts *o);
+
+/* Fran as the shipped landmarks were picked on: DIR/fran_cut.vtk imported at 49 x 45
+ * about her scanner's axis with DIR/fran_cut.png as its colour (`facerender import
+ * DIR/fran_cut.vtk --axis 0 0 --texture DIR/fran_cut.png --rows 49 --cols 45`), the
+ * truth DIR/fran.fsl (no nose tip: -1). A new scan (free() it), NULL after printing why. */
+fsp_scan *lmtruth_fran(lmtruth *truth, const char *dir);
+
+/* The point of the scan at fractional (row, col): bilinear over the valid corners. */
+int lmtruth_surface_point(const fsp_scan *scan, double row, double col, double p[3]);
+
+/* The length of the path on the scanned surface above the straight grid segment from
+ * (r0, c0) to (r1, c1), in scan units (chords over missing samples). */
+double lmtruth_surface_distance(const fsp_scan *scan, double r0, double c0, double r1, double c1);
+
+/* The 3-D distance between the points of the scanned surface at (r0, c0) and (r1, c1):
+ * both points lie on the surface (a true point behind it, as the ICT eye centre, is
+ * taken where the scanner's ray through it meets the surface). For points a few
+ * millimetres apart on a face it is the distance along the surface to within a few per
+ * cent, and unlike the path above it does not count the eyelashes of the ICT meshes
+ * (spikes up to 8 mm high round the eye) as distance. */
+double lmtruth_point_distance(const fsp_scan *scan, double r0, double c0, double r1, double c1);
+
+/* The 3-D distance between the surface points at the true eye centres. */
+double lmtruth_eye_distance(const fsp_scan *scan, const fsp_landmarks *truth);
+
+#endif
