@@ -1,13 +1,13 @@
 /* bench/landmarkbench.c — how well the automatic characteristic points find the truth, and
  * how well a mask fits with them.
  *
- * Per face (the six shared ICT-FaceKit meshes through the virtual scanner, and Fran with
- * her hand-picked points):
+ * Per face (the six shared ICT-FaceKit meshes through the head scanner, and Fran with her
+ * hand-picked points on her native 49 x 45 grid):
  *  1. the distance between each detected point and the true one on the scanned surface, as
- *     a fraction of the true eye distance, on the grid `facerender import` makes (the whole
- *     head, 200 x 200) and, for the ICT heads, again on a 200 x 200 face window cut around
- *     the points found on the whole head (eyes at 40 % of its height, mouth at 70 %);
- *  2. the fit's rms_closest over the eye distance on that window (Fran: her own grid) with
+ *     a fraction of the true eye distance, on the ICT heads' whole turn (import --region
+ *     whole, 200 x 200) and on their face window (import --region auto, 200 x 200, cut
+ *     around the points found on the scanner's coarse grid), and on Fran's grid;
+ *  2. the fit's rms_closest over the eye distance on the face window (Fran: her grid) with
  *     equidistant parameters, pinned to the detected points, and pinned with three rounds
  *     of parameter correction.
  * Faces whose data are absent are skipped, saying so. */
