@@ -12,17 +12,26 @@
  * (T 16: 95 ns a line with two lanes, 400 with four, against 48 ns one line at a time). */
 #if defined(__GNUC__) && !defined(FSP_NO_VECTOR_EXT) && FSPI_CLIP_X86
 #define HAVE_ACROSS 1
-#pragma GCC push_options
-#pragma GCC target("avx2,fma")
+/* The kernels below are compiled for their path's instructions: GCC's target pragmas, or
+ * clang's equivalent (clang ignores the GCC ones, and the kernels would be plain SSE). */
+#define FSPI_BK_PRAGMA_(x) _Pragma(#x)
+#if defined(__clang__)
+#define FSPI_BK_TARGET_PUSH(t) \
+    FSPI_BK_PRAGMA_(clang attribute push(__attribute__((target(t))), apply_to = function))
+#define FSPI_BK_TARGET_POP FSPI_BK_PRAGMA_(clang attribute pop)
+#else
+#define FSPI_BK_TARGET_PUSH(t) FSPI_BK_PRAGMA_(GCC push_options) FSPI_BK_PRAGMA_(GCC target(t))
+#define FSPI_BK_TARGET_POP FSPI_BK_PRAGMA_(GCC pop_options)
+#endif
+FSPI_BK_TARGET_PUSH("avx2,fma")
 #define BK_W 4
 #define BK_NAME across_avx2
 #include "batch_across.h"
 #undef BK_W
 #undef BK_NAME
-#pragma GCC pop_options
+FSPI_BK_TARGET_POP
 
-#pragma GCC push_options
-#pragma GCC target("avx512f")
+FSPI_BK_TARGET_PUSH("avx512f")
 #define BK_W 8
 #define BK_NAME across_avx512
 #include "batch_across.h"
@@ -38,15 +47,7 @@ __attribute__((noinline)) static size_t across_avx512_all(fsp_clip_result *res,
     size_t i, hits = 0;
     for (i = 0; i < n; i += 8)
         hits += (size_t)across_avx512(res + i, P, L + i, n - i < 8 ? (int)(n - i) : 8);
-    __asm__ volatile("vpxord %%zmm16, %%zmm16, %%zmm16\n\tvpxord %%zmm17, %%zmm17, %%zmm17\n\t"
-                     "vpxord %%zmm18, %%zmm18, %%zmm18\n\tvpxord %%zmm19, %%zmm19, %%zmm19\n\t"
-                     "vpxord %%zmm20, %%zmm20, %%zmm20\n\tvpxord %%zmm21, %%zmm21, %%zmm21\n\t"
-                     "vpxord %%zmm22, %%zmm22, %%zmm22\n\tvpxord %%zmm23, %%zmm23, %%zmm23\n\t"
-                     "vpxord %%zmm24, %%zmm24, %%zmm24\n\tvpxord %%zmm25, %%zmm25, %%zmm25\n\t"
-                     "vpxord %%zmm26, %%zmm26, %%zmm26\n\tvpxord %%zmm27, %%zmm27, %%zmm27\n\t"
-                     "vpxord %%zmm28, %%zmm28, %%zmm28\n\tvpxord %%zmm29, %%zmm29, %%zmm29\n\t"
-                     "vpxord %%zmm30, %%zmm30, %%zmm30\n\tvpxord %%zmm31, %%zmm31, %%zmm31\n\t"
-                     "vzeroupper" ::: "memory");
+    __asm__ volatile(FSPI_CLIP_ZMM_CLEAR_ASM ::: "memory");
     return hits;
 }
 
@@ -59,7 +60,7 @@ __attribute__((noinline)) static size_t across_avx2_all(fsp_clip_result *res,
         hits += (size_t)across_avx2(res + i, P, L + i, n - i < 4 ? (int)(n - i) : 4);
     return hits;
 }
-#pragma GCC pop_options
+FSPI_BK_TARGET_POP
 #else
 #define HAVE_ACROSS 0
 #endif

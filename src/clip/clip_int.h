@@ -31,6 +31,19 @@
 #define FSPI_CLIP_X86 0
 #endif
 
+/* The AVX-512 paths end with this: zmm16..31 cleared and vzeroupper, since dirty upper
+ * state slows the caller's SSE code that follows (simd_x86.c, batch.c). */
+#define FSPI_CLIP_ZMM_CLEAR_ASM \
+    "vpxord %%zmm16, %%zmm16, %%zmm16\n\tvpxord %%zmm17, %%zmm17, %%zmm17\n\t" \
+    "vpxord %%zmm18, %%zmm18, %%zmm18\n\tvpxord %%zmm19, %%zmm19, %%zmm19\n\t" \
+    "vpxord %%zmm20, %%zmm20, %%zmm20\n\tvpxord %%zmm21, %%zmm21, %%zmm21\n\t" \
+    "vpxord %%zmm22, %%zmm22, %%zmm22\n\tvpxord %%zmm23, %%zmm23, %%zmm23\n\t" \
+    "vpxord %%zmm24, %%zmm24, %%zmm24\n\tvpxord %%zmm25, %%zmm25, %%zmm25\n\t" \
+    "vpxord %%zmm26, %%zmm26, %%zmm26\n\tvpxord %%zmm27, %%zmm27, %%zmm27\n\t" \
+    "vpxord %%zmm28, %%zmm28, %%zmm28\n\tvpxord %%zmm29, %%zmm29, %%zmm29\n\t" \
+    "vpxord %%zmm30, %%zmm30, %%zmm30\n\tvpxord %%zmm31, %%zmm31, %%zmm31\n\t" \
+    "vzeroupper"
+
 /* |b| = |n · s| below BETA * |s|_1 counts as "near parallel" to a facet plane. */
 #define FSPI_CLIP_BETA (1.0 / 1048576.0)
 #define FSPI_CLIP_UNIT (DBL_EPSILON * 0.5)

@@ -307,15 +307,7 @@ __attribute__((target("avx512f"), noinline)) int fspi_clip_cb_avx512(fsp_clip_re
                                                                       const fsp_clip_line *L)
 {
     int r = P->nf8 <= 16 ? cb512_small(res, P, L) : cb512_large(res, P, L);
-    __asm__ volatile("vpxord %%zmm16, %%zmm16, %%zmm16\n\tvpxord %%zmm17, %%zmm17, %%zmm17\n\t"
-                     "vpxord %%zmm18, %%zmm18, %%zmm18\n\tvpxord %%zmm19, %%zmm19, %%zmm19\n\t"
-                     "vpxord %%zmm20, %%zmm20, %%zmm20\n\tvpxord %%zmm21, %%zmm21, %%zmm21\n\t"
-                     "vpxord %%zmm22, %%zmm22, %%zmm22\n\tvpxord %%zmm23, %%zmm23, %%zmm23\n\t"
-                     "vpxord %%zmm24, %%zmm24, %%zmm24\n\tvpxord %%zmm25, %%zmm25, %%zmm25\n\t"
-                     "vpxord %%zmm26, %%zmm26, %%zmm26\n\tvpxord %%zmm27, %%zmm27, %%zmm27\n\t"
-                     "vpxord %%zmm28, %%zmm28, %%zmm28\n\tvpxord %%zmm29, %%zmm29, %%zmm29\n\t"
-                     "vpxord %%zmm30, %%zmm30, %%zmm30\n\tvpxord %%zmm31, %%zmm31, %%zmm31\n\t"
-                     "vzeroupper" ::: "memory");
+    __asm__ volatile(FSPI_CLIP_ZMM_CLEAR_ASM ::: "memory");
     return r >= 0 ? r : fspi_clip_exact_query(res, P, L);
 }
 
