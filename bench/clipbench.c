@@ -342,12 +342,6 @@ static int parse_families(options *o, const char *s)
     return o->nfamilies ? 0 : -1;
 }
 
-static int cmp_double(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return x < y ? -1 : x > y;
-}
-
 /* ---------------------------------------------------------------------- the plot */
 
 static const char *const colours[MAX_RUNNERS] = { "#d62728", "#ff7f0e", "#2ca02c", "#1f77b4",
@@ -581,7 +575,7 @@ static int sweep(const options *o)
             }
             for (m = 0; m < nrun; m++) {
                 row *r = &rows[nrows++];
-                qsort(times + m * o->repeats, (size_t)o->repeats, sizeof(double), cmp_double);
+                qsort(times + m * o->repeats, (size_t)o->repeats, sizeof(double), tool_cmp_double);
                 r->runner = m;
                 r->family = o->families[fam];
                 r->facets = k.nf;

@@ -31,46 +31,6 @@ static const char sequence[] = "facespline-seq 1\n"
                                "key 3.5 sadness smooth\n"
                                "key 4 neutral\n";
 
-static int cmp_double(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return x < y ? -1 : x > y;
-}
-
-static double median(double *v, int n)
-{
-    qsort(v, (size_t)n, sizeof *v, cmp_double);
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
-static int make_mask(fsp_mask *mask)
-{
-    fsp_scan *scan = tool_scan_new(200, 200);
-    fsp_params *params = tool_params_new(200, 200);
-    fsp_landmarks lm;
-    fsp_fit_desc fd;
-    size_t ws;
-    void *work = NULL;
-    fsp_result r = FSP_E_BUFFER;
-    if (!scan || !params || fsp_synth_face(scan, &lm, NULL) != FSP_OK ||
-        fsp_param_pinned(params, scan, &lm, NULL) != FSP_OK)
-        goto done;
-    ws = fsp_fit_workspace_size(scan);
-    work = malloc(ws);
-    if (!work)
-        goto done;
-    memset(&fd, 0, sizeof fd);
-    fd.skip_errors = 1;
-    fsp_mask_init(mask);
-    fsp_mask_default_trims(mask);
-    r = fsp_fit_grid(mask, scan, params, &fd, work, ws, NULL, NULL);
-done:
-    free(work);
-    free(params);
-    free(scan);
-    return r == FSP_OK ? 0 : -1;
-}
-
 static int usage(FILE *f)
 {
     fprintf(f, "usage: enginebench [--csv] [--frames N] [--mask MASK.fsm]\n");
@@ -112,11 +72,8 @@ int main(int argc, char **argv)
             return usage(stderr);
         }
     }
-    if (mask_path ? tool_load_mask(&neutral, mask_path) != 0 : make_mask(&neutral) != 0) {
-        if (!mask_path)
-            tool_error("the synthetic face did not fit");
+    if (mask_path ? tool_load_mask(&neutral, mask_path) != 0 : tool_synth_mask(&neutral) != 0)
         return TOOL_EXIT_FAIL;
-    }
     if ((r = fsp_au_table_default(&table)) != FSP_OK ||
         (r = fsp_seq_read(&seq, sequence, sizeof sequence - 1, &table, &diag)) != FSP_OK) {
         tool_report("built-in sequence", r, &diag);
@@ -190,7 +147,7 @@ int main(int argc, char **argv)
         sink += vertices[(size_t)(f + 1) % ((size_t)nv * FSP_TESS_VERTEX_FLOATS)];
     }
     for (c = 0; c < CASES; c++)
-        med[c] = median(t[c], frames);
+        med[c] = tool_median(t[c], frames);
 
     if (csv) {
         printf("case,vertices,ns_per_frame\n");

@@ -42,12 +42,6 @@ static double bench_now(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-static int cmp_double(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return x < y ? -1 : x > y;
-}
-
 /* Times `repeats` fits (after one warm-up) and fills r; returns 0 on success. */
 static int time_case(result *r, const fsp_scan *s, const fsp_params *p, fsp_fit_path path,
                      fsp_real smooth, int corrections, int repeats, const char *mask_out)
@@ -84,7 +78,7 @@ static int time_case(result *r, const fsp_scan *s, const fsp_params *p, fsp_fit_
         fsp_fit_grid(&mask, s, p, &desc, work, size, NULL, NULL);
         t[k] = 1e3 * (bench_now() - t0);
     }
-    qsort(t, (size_t)repeats, sizeof *t, cmp_double);
+    qsort(t, (size_t)repeats, sizeof *t, tool_cmp_double);
     r->repeats = repeats;
     r->median_ms = repeats % 2 ? t[repeats / 2] : 0.5 * (t[repeats / 2 - 1] + t[repeats / 2]);
     r->min_ms = t[0];
@@ -308,7 +302,7 @@ int main(int argc, char **argv)
         rs[NCASE].name = "correction_round";
         for (c = 0; c <= NCASE; c++) {
             double *tc = t + c * repeats;
-            qsort(tc, (size_t)repeats, sizeof *tc, cmp_double);
+            qsort(tc, (size_t)repeats, sizeof *tc, tool_cmp_double);
             rs[c].median_ms = repeats % 2 ? tc[repeats / 2] : 0.5 * (tc[repeats / 2 - 1] + tc[repeats / 2]);
             rs[c].min_ms = tc[0];
             rs[c].p90_ms = tc[(int)(0.9 * (repeats - 1))];

@@ -29,46 +29,6 @@ typedef struct stages {
     double total, pose, draw, read, encode, write;
 } stages;
 
-static int cmp_double(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return x < y ? -1 : x > y;
-}
-
-static double median(double *v, int n)
-{
-    qsort(v, (size_t)n, sizeof *v, cmp_double);
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
-static int make_mask(fsp_mask *mask)
-{
-    fsp_scan *scan = tool_scan_new(200, 200);
-    fsp_params *params = tool_params_new(200, 200);
-    fsp_landmarks lm;
-    fsp_fit_desc fd;
-    size_t ws;
-    void *work = NULL;
-    fsp_result r = FSP_E_BUFFER;
-    if (!scan || !params || fsp_synth_face(scan, &lm, NULL) != FSP_OK ||
-        fsp_param_pinned(params, scan, &lm, NULL) != FSP_OK)
-        goto done;
-    ws = fsp_fit_workspace_size(scan);
-    work = malloc(ws);
-    if (!work)
-        goto done;
-    memset(&fd, 0, sizeof fd);
-    fd.skip_errors = 1;
-    fsp_mask_init(mask);
-    fsp_mask_default_trims(mask);
-    r = fsp_fit_grid(mask, scan, params, &fd, work, ws, NULL, NULL);
-done:
-    free(work);
-    free(params);
-    free(scan);
-    return r == FSP_OK ? 0 : -1;
-}
-
 static int file_sink(void *user, const char *data, size_t len)
 {
     return fwrite(data, 1, len, (FILE *)user) == len ? 0 : -1;
@@ -325,10 +285,8 @@ int main(int argc, char **argv)
         tool_error("cannot make a temporary folder");
         return 1;
     }
-    if (make_mask(&mask)) {
-        tool_error("the synthetic face did not fit");
+    if (tool_synth_mask(&mask) != 0)
         return 1;
-    }
     snprintf(path, sizeof path, "%s/face.fsm", dir);
     f = fopen(path, "w");
     if (!f || fsp_mask_write(&mask, file_sink, f) != FSP_OK || fclose(f) != 0) {
@@ -354,7 +312,7 @@ int main(int argc, char **argv)
     do {                                              \
         for (k = 0; k < repeat; k++)                  \
             v[k] = arr[k].field;                      \
-        out.field = median(v, repeat);                \
+        out.field = tool_median(v, repeat);                \
     } while (0)
     MED(total, sa, ma); MED(pose, sa, ma); MED(draw, sa, ma); MED(read, sa, ma);
     MED(encode, sa, ma); MED(write, sa, ma);

@@ -229,3 +229,33 @@ int tool_save_landmarks(const fsp_landmarks *lm, const char *path)
 {
     return tool_save(path, write_landmarks, lm);
 }
+
+int tool_synth_mask(fsp_mask *mask)
+{
+    fsp_scan *scan = tool_scan_new(200, 200);
+    fsp_params *params = tool_params_new(200, 200);
+    fsp_landmarks lm;
+    fsp_fit_desc fd;
+    size_t ws;
+    void *work = NULL;
+    fsp_result r = FSP_E_BUFFER;
+    if (!scan || !params || fsp_synth_face(scan, &lm, NULL) != FSP_OK ||
+        fsp_param_pinned(params, scan, &lm, NULL) != FSP_OK)
+        goto done;
+    ws = fsp_fit_workspace_size(scan);
+    work = malloc(ws);
+    if (!work)
+        goto done;
+    memset(&fd, 0, sizeof fd);
+    fd.skip_errors = 1;
+    fsp_mask_init(mask);
+    fsp_mask_default_trims(mask);
+    r = fsp_fit_grid(mask, scan, params, &fd, work, ws, NULL, NULL);
+done:
+    free(work);
+    free(params);
+    free(scan);
+    if (r != FSP_OK)
+        tool_error("the synthetic face did not fit: %s", fsp_result_string(r));
+    return r == FSP_OK ? 0 : -1;
+}

@@ -34,4 +34,8 @@ int tool_check_mask_finite(const fsp_mask *mask, const char *path);
 typedef fsp_result (*tool_writer_fn)(const void *obj, fsp_sink_fn sink, void *user);
 int tool_save(const char *path, tool_writer_fn write, const void *obj);
 
+/* The built-in synthetic face (200 x 200) fitted pinned with the default trims and no
+ * error figures: the mask the benchmarks time. 0, or -1 after a message. */
+int tool_synth_mask(fsp_mask *mask);
+
 #endif

@@ -477,3 +477,15 @@ void tool_membuf_free(tool_membuf *m)
     m->data = NULL;
     m->len = m->cap = 0;
 }
+
+int tool_cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+double tool_median(double *v, int n)
+{
+    qsort(v, (size_t)n, sizeof *v, tool_cmp_double);
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}

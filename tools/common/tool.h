@@ -89,6 +89,10 @@ void tool_membuf_free(tool_membuf *m);
 
 /* Monotonic time in seconds. */
 double tool_now(void);
+/* qsort's comparison of doubles, ascending. */
+int tool_cmp_double(const void *a, const void *b);
+/* The median of v[0..n-1], n >= 1; sorts v. */
+double tool_median(double *v, int n);
 
 /* Progress on stderr when it is a terminal and not quiet. */
 typedef struct tool_progress {
