@@ -61,10 +61,11 @@ expect_exit gz_errors_name_the_line 1 "bad.obj.gz:4: face" $FR import "$T/bad.ob
 cp "$T/plain.obj" "$T/plain.stl.gz"
 expect_exit unknown_gz_extension 1 "unknown mesh format" $FR import "$T/plain.stl.gz" -o "$T/x.fsg"
 
-ICT=${FSP_SHARED_DATA:-../../shared/data}/ict/generic_neutral_mesh.obj
+# The shipped ICT-FaceKit head (data/ict), turned to face +x (x' = z, z' = -x): the
+# scanner finds the face looking along +x.
+ICT=data/ict/generic_neutral_mesh.obj.gz
 if [ -r "$ICT" ]; then
-  # Turned to face +x (x' = z, z' = -x): the scanner finds the face looking along +x.
-  awk '/^v /{ printf "v %s %s %s\n", $4, $3, -$2; next } { print }' "$ICT" >"$T/ict_x.obj"
+  gzip -dc "$ICT" | awk '/^v /{ printf "v %s %s %s\n", $4, $3, -$2; next } { print }' >"$T/ict_x.obj"
   expect_exit ict_facing_x_is_found 0 "face toward (1.0000, [-]*0.0000, [-]*0.0000)" $FR import "$T/ict_x.obj" --region whole -o "$T/ict.fsg"
 else
   echo "skip ict_facing_x_is_found: no ICT-FaceKit mesh at $ICT"
