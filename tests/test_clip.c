@@ -12,6 +12,17 @@ static int sanitized(void)
     return getenv("FSP_SANITIZED") != NULL;
 }
 
+/* Whether this CPU runs the SIMD path `path`; says so when it does not. */
+static int cpu_has_path(int path)
+{
+    if ((path == FSP_CLIP_SIMD_AVX2 && !fsp_clip_simd_avx2()) ||
+        (path == FSP_CLIP_SIMD_AVX512 && !fsp_clip_simd_avx512())) {
+        print_message("[ SKIP     ] the SIMD path %d: this CPU does not have it\n", path);
+        return 0;
+    }
+    return 1;
+}
+
 /* The cube [-1, 1]^3: facets -x, +x, -y, +y, -z, +z (0..5), loops counter-clockwise from
  * outside. */
 static const double cube_v[24] = { -1, -1, -1, 1, -1, -1, 1, 1, -1, -1, 1, -1,
@@ -381,11 +392,8 @@ static void simd_agrees_with_the_oracle_on_every_path_and_block_size(void **stat
     (void)state;
     for (path = FSP_CLIP_SIMD_PORTABLE; path <= FSP_CLIP_SIMD_AVX512; path++) {
         fsp_clip_desc desc = { 0, (fsp_clip_simd)path };
-        if ((path == FSP_CLIP_SIMD_AVX2 && !fsp_clip_simd_avx2()) ||
-            (path == FSP_CLIP_SIMD_AVX512 && !fsp_clip_simd_avx512())) {
-            print_message("[ SKIP     ] the SIMD path %d: this CPU does not have it\n", path);
+        if (!cpu_has_path(path))
             continue;
-        }
         for (fam = 0; fam < 2; fam++)
             for (i = 0; i < (int)(sizeof sizes / sizeof sizes[0]); i++) {
                 kit_poly k;
@@ -439,11 +447,8 @@ static void batch_agrees_with_the_oracle_on_every_path_and_group(void **state)
     (void)state;
     for (path = FSP_CLIP_SIMD_PORTABLE; path <= FSP_CLIP_SIMD_AVX512; path++) {
         fsp_clip_desc desc = { 0, (fsp_clip_simd)path };
-        if ((path == FSP_CLIP_SIMD_AVX2 && !fsp_clip_simd_avx2()) ||
-            (path == FSP_CLIP_SIMD_AVX512 && !fsp_clip_simd_avx512())) {
-            print_message("[ SKIP     ] the SIMD path %d: this CPU does not have it\n", path);
+        if (!cpu_has_path(path))
             continue;
-        }
         for (fam = 0; fam < 2; fam++)
             for (i = 0; i < (int)(sizeof sizes / sizeof sizes[0]); i++) {
                 kit_poly k;

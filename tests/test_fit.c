@@ -189,6 +189,19 @@ static fsp_real dist3(const fsp_real *a, const fsp_real *b)
                 (a[2] - b[2]) * (a[2] - b[2]));
 }
 
+/* The synthetic face in `scan`, its landmarks, the true 3-D features (the analytic
+ * surface at the landmarks) and their eye distance. */
+static fsp_real synth_face_features(fsp_scan *s, fsp_landmarks *lm,
+                                    fsp_real feat[FSP_FEATURE_COUNT][3])
+{
+    int f;
+    assert_ok(fsp_synth_face(s, lm, NULL), NULL);
+    for (f = 0; f < FSP_FEATURE_COUNT; f++)
+        fsp_synth_point(fsp_synth_row_y(s->rows, lm->row[f]),
+                        fsp_synth_col_theta(s->cols, lm->col[f]), feat[f]);
+    return dist3(feat[FSP_RIGHT_EYE], feat[FSP_LEFT_EYE]);
+}
+
 static void pinned_parameters_put_the_features_at_their_control_points(void **state)
 {
     /* The analytic face gives the landmark positions independently of the grid. */
@@ -197,11 +210,7 @@ static void pinned_parameters_put_the_features_at_their_control_points(void **st
     fsp_diag d;
     int f;
     (void)state;
-    assert_ok(fsp_synth_face(&scan, &lm, NULL), NULL);
-    for (f = 0; f < FSP_FEATURE_COUNT; f++)
-        fsp_synth_point(fsp_synth_row_y(scan.rows, lm.row[f]), fsp_synth_col_theta(scan.cols, lm.col[f]),
-                        feat[f]);
-    eye_dist = dist3(feat[FSP_RIGHT_EYE], feat[FSP_LEFT_EYE]);
+    eye_dist = synth_face_features(&scan, &lm, feat);
     assert_ok(fsp_param_pinned(&params, &scan, &lm, &d), &d);
     assert_ok(fit(&fitted, &scan, &params, FSP_FIT_AUTO, 0, NULL, &d), &d);
     for (f = 0; f < FSP_FEATURE_COUNT; f++) {
@@ -707,11 +716,7 @@ static void pinned_correction_keeps_the_features_and_lowers_the_closest_point_er
     fsp_diag d;
     int f;
     (void)state;
-    assert_ok(fsp_synth_face(&scan, &lm, NULL), NULL);
-    for (f = 0; f < FSP_FEATURE_COUNT; f++)
-        fsp_synth_point(fsp_synth_row_y(scan.rows, lm.row[f]), fsp_synth_col_theta(scan.cols, lm.col[f]),
-                        feat[f]);
-    eye_dist = dist3(feat[FSP_RIGHT_EYE], feat[FSP_LEFT_EYE]);
+    eye_dist = synth_face_features(&scan, &lm, feat);
     assert_ok(fsp_param_pinned(&params, &scan, &lm, &d), &d);
     assert_ok(fit(&fitted, &scan, &params, FSP_FIT_AUTO, 3, &rep, &d), &d);
     print_message("pinned: rms_closest %.4g mm, after 3 corrections %.4g mm (%.1f %% lower)\n",

@@ -594,27 +594,13 @@ static void mask_trim_at_uses_the_even_odd_rule_on_a_hand_made_polygon(void **st
 
 /* ---- evaluation and features ---- */
 
-static void make_plane(fsp_mask *m, int bumpy)
-{
-    int r, c;
-    fsp_mask_init(m);
-    for (r = 0; r < 13; r++)
-        for (c = 0; c < 16; c++) {
-            m->cp[r][c][0] = c - 7.5;        /* x increases with the column */
-            m->cp[r][c][1] = 6.0 - r;        /* y decreases with the row */
-            m->cp[r][c][2] = bumpy ? 0.4 * sin(0.7 * r) * cos(0.5 * c) : 0.0;
-            m->cp[r][c][3] = c / 15.0;
-            m->cp[r][c][4] = r / 12.0;
-        }
-}
-
 static void mask_eval_interpolates_the_corner_control_points(void **state)
 {
     static fsp_mask m;
     fsp_real p[5];
     int i;
     (void)state;
-    make_plane(&m, 1);
+    test_plane_mask(&m, 1);
     /* clamped knots: the surface passes through the four corner control points */
     fsp_mask_eval(&m, 0.0, 0.0, p, NULL, NULL);
     for (i = 0; i < 5; i++)
@@ -632,7 +618,7 @@ static void mask_feature_points_are_the_pinned_control_points(void **state)
     static fsp_mask m;
     fsp_real p[FSP_FEATURE_COUNT][3];
     (void)state;
-    make_plane(&m, 1);
+    test_plane_mask(&m, 1);
     fsp_mask_feature_points(&m, p);
     /* (row, col) = (5, 6), (5, 9), (8, 6), (8, 9): x = col - 7.5, y = 6 - row */
     assert_near(p[FSP_RIGHT_EYE][0], -1.5, 0);

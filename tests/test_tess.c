@@ -6,22 +6,6 @@
 
 #include "testutil.h"
 
-/* The plane-like net x = c - 7.5, y = 6 - r (z = 0, or a smooth bump), s = c / 15,
- * t = r / 12. */
-static void make_plane(fsp_mask *m, int bumpy)
-{
-    int r, c;
-    fsp_mask_init(m);
-    for (r = 0; r < 13; r++)
-        for (c = 0; c < 16; c++) {
-            m->cp[r][c][0] = c - 7.5;        /* x increases with the column */
-            m->cp[r][c][1] = 6.0 - r;        /* y decreases with the row */
-            m->cp[r][c][2] = bumpy ? 0.4 * sin(0.7 * r) * cos(0.5 * c) : 0.0;
-            m->cp[r][c][3] = c / 15.0;
-            m->cp[r][c][4] = r / 12.0;
-        }
-}
-
 /* ---- the point-by-point reference, fsp_mask_tessellate ---- */
 
 static void tess_counts_are_nu_nw_vertices_and_six_indices_per_cell(void **state)
@@ -79,7 +63,7 @@ static void tess_vertices_are_the_surface_at_the_grid_parameters(void **state)
     fsp_tess t;
     int i, j, k;
     (void)state;
-    make_plane(&m, 1);
+    test_plane_mask(&m, 1);
     t = tess_alloc(&b, nu, nw);
     assert_int_equal(fsp_mask_tessellate(&m, &t), 2 * (nu - 1) * (nw - 1));
     for (i = 0; i < nu; i++)
@@ -114,7 +98,7 @@ static void tess_uses_the_default_61_by_79_grid_and_rejects_bad_sizes(void **sta
     tess_bufs b;
     fsp_tess t;
     (void)state;
-    make_plane(&m, 0);
+    test_plane_mask(&m, 0);
     t = tess_alloc(&b, 0, 0);
     assert_int_equal(fsp_mask_tessellate(&m, &t), 2 * 60 * 78);
     assert_near(b.par[2 * (61 * 79 - 1)], 10.0, 0);
@@ -147,7 +131,7 @@ static void tess_triangles_wind_counter_clockwise_seen_from_plus_z(void **state)
     fsp_tess t;
     int tri, ntri, k;
     (void)state;
-    make_plane(&m, 0);
+    test_plane_mask(&m, 0);
     t = tess_alloc(&b, nu, nw);
     ntri = fsp_mask_tessellate(&m, &t);
     assert_int_equal(ntri, 2 * 6 * 8);
@@ -175,7 +159,7 @@ static void tess_skip_trimmed_leaves_out_exactly_the_cells_whose_centres_are_tri
     fsp_tess t;
     int i, j, cells_kept = 0, trimmed = 0, tri = 0, ntri;
     (void)state;
-    make_plane(&m, 1);
+    test_plane_mask(&m, 1);
     fsp_mask_default_trims(&m);
     t = tess_alloc(&b, nu, nw);
     t.skip_trimmed = 1;
@@ -274,7 +258,7 @@ static void make_test_mask(fsp_mask *m, uint64_t seed, int collapsed)
 {
     test_rng rng;
     int r, c, d;
-    make_plane(m, 1);
+    test_plane_mask(m, 1);
     rng.s = seed;
     if (seed)
         for (r = 0; r < 13; r++)
@@ -388,7 +372,7 @@ static void run_refuses_a_non_finite_control_point_and_writes_nothing(void **sta
     float v[4 * 5 * FSP_TESS_VERTEX_FLOATS], keep[4 * 5 * FSP_TESS_VERTEX_FLOATS];
     fsp_tess_buffers out;
     (void)state;
-    make_plane(&m, 0);
+    test_plane_mask(&m, 0);
     m.cp[12][15][4] = NAN;
     test_poison(v, sizeof v);
     memcpy(keep, v, sizeof v);

@@ -173,3 +173,17 @@ void test_params_alloc(fsp_params *params, int rows, int cols)
         exit(2);
     }
 }
+
+void test_plane_mask(fsp_mask *m, int bumpy)
+{
+    int r, c;
+    fsp_mask_init(m);
+    for (r = 0; r < 13; r++)
+        for (c = 0; c < 16; c++) {
+            m->cp[r][c][0] = c - 7.5;  /* x increases with the column */
+            m->cp[r][c][1] = 6.0 - r;  /* y decreases with the row */
+            m->cp[r][c][2] = bumpy ? 0.4 * sin(0.7 * r) * cos(0.5 * c) : 0.0;
+            m->cp[r][c][3] = c / 15.0;
+            m->cp[r][c][4] = r / 12.0;
+        }
+}

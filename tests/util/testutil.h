@@ -68,6 +68,9 @@ char *test_exact_copy(const char *s, size_t len);
 /* Gives `scan` (or `params`) heap memory for rows x cols samples and initialises it;
  * the memory stays until exit (the suites keep their scans in statics, so it stays
  * reachable). Stops the run when memory runs out. */
+/* The plane-like net x = c - 7.5, y = 6 - r (z = 0, or a smooth bump when `bumpy`),
+ * s = c / 15, t = r / 12, in a freshly initialised mask. */
+void test_plane_mask(fsp_mask *m, int bumpy);
 void test_scan_alloc(fsp_scan *scan, int rows, int cols);
 void test_params_alloc(fsp_params *params, int rows, int cols);
 
