@@ -141,11 +141,8 @@ static void ict_head_fits_with_no_hand_work_within_the_targets(void **state)
     }
     memset(&o, 0, sizeof o);
     scan = tool_import(ICT_HEAD, &o, &info);
-    if (!scan || tool_detect_landmarks(&lm, scan, ICT_HEAD) != 0) {
-        print_message("skip: the characteristic points are not found automatically in this build\n");
-        free(scan);
-        skip();
-    }
+    assert_non_null(scan);
+    assert_int_equal(tool_detect_landmarks(&lm, scan, ICT_HEAD), 0); /* a miss fails, never skips */
     assert_int_equal(tool_load_mesh(&mesh, ICT_HEAD), 0);
     for (k = 0; k < 3; k++) {
         fsp_real re = 0, le = 0;
