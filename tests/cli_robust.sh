@@ -65,6 +65,16 @@ else
 fi
 
 # ---- 3. no command destroys its own input --------------------------------------------------
+# Two new outputs named without a folder are two files (the README's first command): the
+# same-file check once compared garbled names and refused them.
+case $FR in /*) FRA=$FR ;; *) FRA=$PWD/$FR ;; esac
+mkdir "$T/cwd"
+if (cd "$T/cwd" && "$FRA" synth -o a.fsg --landmarks a.fsl --rows 20 --cols 20) >"$T/out" 2>"$T/err" &&
+   [ -s "$T/cwd/a.fsg" ] && [ -s "$T/cwd/a.fsl" ]; then ok bare_output_names_are_two_files
+else no bare_output_names_are_two_files; sed 's/^/  /' "$T/err"; fi
+(cd "$T/cwd" && "$FRA" synth -o b.fsg --landmarks ./b.fsg --rows 20 --cols 20) >"$T/out" 2>"$T/err"
+[ $? -eq 2 ] && grep -q "same file" "$T/err" && ok bare_output_names_same_file_refused \
+  || { no bare_output_names_same_file_refused; sed 's/^/  /' "$T/err"; }
 cp "$T/face.fsg" "$T/a.fsg"; cp "$T/face.fsl" "$T/a.fsl"; cp "$T/face.fsm" "$T/a.fsm"
 printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n' >"$T/m.obj"; cp "$T/m.obj" "$T/m0.obj"
 expect import_refuses_its_input_as_output 2 "is the input" "$T/none" $FR import "$T/m.obj" -o "$T/m.obj"

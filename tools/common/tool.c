@@ -237,14 +237,15 @@ int tool_same_file(const char *a, const char *b)
 {
     struct stat sa, sb;
     int ea = stat(a, &sa) == 0, eb = stat(b, &sb) == 0;
-    char ra[4096 + PATH_MAX], rb[4096 + PATH_MAX];
+    char la[4096], lb[4096], ra[4096 + PATH_MAX], rb[4096 + PATH_MAX];
     if (ea && eb)
         return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
     if (ea || eb)
         return 0;
-    if (resolve_links(a, ra, sizeof ra) || resolve_links(b, rb, sizeof rb))
+    if (resolve_links(a, la, sizeof la) || resolve_links(b, lb, sizeof lb))
         return !strcmp(a, b);
-    if (canonical_name(ra, ra, sizeof ra) || canonical_name(rb, rb, sizeof rb))
+    /* canonical_name may not write over its input: its base name points into it. */
+    if (canonical_name(la, ra, sizeof ra) || canonical_name(lb, rb, sizeof rb))
         return !strcmp(a, b);
     return !strcmp(ra, rb);
 }
