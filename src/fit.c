@@ -302,9 +302,10 @@ static void flush_cell(const work *wk, int base, const fsp_real *acc)
     }
 }
 
+/* The fit to the samples of every `step`-th row and column (step 1: all of them). */
 static fsp_result fit_general(fsp_real out[NCP * DIM], const fsp_scan *scan, const work *wk,
-                              const float *weights, fsp_real lambda, fsp_real tol, int *points,
-                              fsp_diag *diag)
+                              const float *weights, fsp_real lambda, fsp_real tol, int step,
+                              int *points, fsp_diag *diag)
 {
     int ucount[SPANS_U] = { 0 }, wcount[SPANS_W] = { 0 };
     span_poly poly;
@@ -314,8 +315,8 @@ static fsp_result fit_general(fsp_real out[NCP * DIM], const fsp_scan *scan, con
      * sums apart and add them to the band at the end. */
     memset(wk->cellacc, 0, sizeof(fsp_real) * SPANS_U * SPANS_W * CELL_ACC);
     poly_init(&poly);
-    for (g = 0; g < scan->rows; g++)
-        for (h = 0; h < scan->cols; h++) {
+    for (g = 0; g < scan->rows; g += step)
+        for (h = 0; h < scan->cols; h += step) {
             int i = g * scan->cols + h, su, sw, a, b, c, np;
             fsp_real bu[K], bw[K], pu[NPAIR], pw[NPAIR], e[K * DIM], d[DIM], *acc;
             fsp_real(*m)[NPAIR], (*lrhs)[DIM];
@@ -611,15 +612,15 @@ static void patch_eval(const fsp_real *patch, fsp_real u, fsp_real w, fsp_real s
  * steps, stopping once a step moves (u, w) by less than 1e-7 (the rounds continue from
  * there). The next fit moves the
  * surface anyway, so the foot points need not be exact; the error figures use project(). */
-static void project_fast(const fsp_real *patch, const fsp_real p[3], fsp_real *u, fsp_real *w)
+static fsp_real project_fast(const fsp_real *patch, const fsp_real p[3], fsp_real *u, fsp_real *w)
 {
     fsp_real uu = clampr(*u, 0, FSP_MASK_UMAX), ww = clampr(*w, 0, FSP_MASK_WMAX);
-    fsp_real s[3][3], e[3], f;
+    fsp_real s[3][3], e[3], f, f0;
     int it, k;
     patch_eval(patch, uu, ww, s, 1);
     for (k = 0; k < 3; k++)
         e[k] = s[0][k] - p[k];
-    f = dot3(e, e);
+    f0 = f = dot3(e, e);
     for (it = 0; it < FSP_FIT_PROJECT_STEPS; it++) {
         fsp_real a = dot3(s[1], s[1]), b = dot3(s[1], s[2]), c = dot3(s[2], s[2]);
         fsp_real gu = dot3(s[1], e), gw = dot3(s[2], e), det = a * c - b * b, du, dw, step = 1;
@@ -656,6 +657,7 @@ static void project_fast(const fsp_real *patch, const fsp_real p[3], fsp_real *u
     }
     *u = uu;
     *w = ww;
+    return f0;
 }
 
 /* Pinned parameters near a feature's Greville values are held by correction. */
@@ -663,6 +665,92 @@ static int held(const fsp_real uw[2], fsp_real radius)
 {
     return (fabs(uw[0] - 4) <= radius || fabs(uw[0] - 7) <= radius) &&
            (fabs(uw[1] - 5) <= radius || fabs(uw[1] - 8) <= radius);
+}
+
+/* One projection pass of correction over the samples of every `step`-th row and column
+ * that are valid and not held, onto the surface whose patches wk->patch holds: each moves
+ * FSP_FIT_CORRECT_RELAX times the step to its projection. Returns the sum of the squared
+ * distances at the parameters the pass started from (the fit's error there). */
+static fsp_real project_pass(const work *wk, const fsp_scan *scan, const fsp_params *params,
+                             fsp_real hold, int step)
+{
+    fsp_real sse = 0;
+    int g, h;
+    for (g = 0; g < scan->rows; g += step)
+        for (h = 0; h < scan->cols; h += step) {
+            int i = g * scan->cols + h;
+            fsp_real u0 = wk->uw[i][0], w0 = wk->uw[i][1];
+            if (!scan->valid[i] || (hold >= 0 && held(params->uw[i], hold)))
+                continue;
+            sse += project_fast(wk->patch, scan->xyz[i], &wk->uw[i][0], &wk->uw[i][1]);
+            wk->uw[i][0] = clampr(u0 + FSP_FIT_CORRECT_RELAX * (wk->uw[i][0] - u0), 0, FSP_MASK_UMAX);
+            wk->uw[i][1] = clampr(w0 + FSP_FIT_CORRECT_RELAX * (wk->uw[i][1] - w0), 0, FSP_MASK_WMAX);
+        }
+    return sse;
+}
+
+/* The coarse grid's step for an R x C grid: every step-th row and column leaves about
+ * FSP_FIT_COARSE_SAMPLES along the shorter side; 1 (no coarse stage) below twice that. */
+static int coarse_step(int rows, int cols)
+{
+    int shorter = rows < cols ? rows : cols;
+    return shorter < 2 * FSP_FIT_COARSE_SAMPLES ? 1 : shorter / FSP_FIT_COARSE_SAMPLES;
+}
+
+/* The coarse stage of the first correction round (fit.h): rounds of projection and refit
+ * on the samples of every step-th row and column, starting from the surface `cp`, until
+ * a round lowers their error by less than FSP_FIT_COARSE_GAIN (at most
+ * FSP_FIT_COARSE_ROUNDS); then every other corrected sample moves by the bilinear blend
+ * of the moves of the valid coarse samples around it. Returns the rounds done; on a
+ * failed coarse solve the parameters are put back and it returns 0. */
+static int coarse_stage(const work *wk, const fsp_scan *scan, const fsp_params *params,
+                        const fsp_real *cp, const span_poly *poly, const float *weights,
+                        fsp_real lambda, fsp_real tol, fsp_real hold, int step)
+{
+    fsp_real ccp[NCP * DIM], prev = -1;
+    int round, points, g, h, rows = scan->rows, cols = scan->cols;
+    memcpy(ccp, cp, sizeof ccp);
+    for (round = 0; round < FSP_FIT_COARSE_ROUNDS; round++) {
+        fsp_real sse;
+        build_patches(wk->patch, ccp, poly);
+        sse = project_pass(wk, scan, params, hold, step);
+        if (prev >= 0 && !(sse < (1 - FSP_FIT_COARSE_GAIN) * prev))
+            break;
+        prev = sse;
+        if (fit_general(ccp, scan, wk, weights, lambda, tol, step, &points, NULL) != FSP_OK) {
+            memcpy(wk->uw, params->uw, sizeof(fsp_real[2]) * (size_t)rows * (size_t)cols);
+            return 0;
+        }
+    }
+    for (g = 0; g < rows; g++)
+        for (h = 0; h < cols; h++) {
+            int i = g * cols + h, g0 = g / step * step, h0 = h / step * step, a, b;
+            fsp_real fr, fc, sum = 0, du = 0, dw = 0;
+            if ((g % step == 0 && h % step == 0) || !scan->valid[i] ||
+                (hold >= 0 && held(params->uw[i], hold)))
+                continue;
+            if (g0 + step > rows - 1)
+                g0 = (rows - 1 - step) / step * step;
+            if (h0 + step > cols - 1)
+                h0 = (cols - 1 - step) / step * step;
+            fr = clampr((fsp_real)(g - g0) / (fsp_real)step, 0, 1);
+            fc = clampr((fsp_real)(h - h0) / (fsp_real)step, 0, 1);
+            for (a = 0; a < 2; a++)
+                for (b = 0; b < 2; b++) {
+                    int j = (g0 + a * step) * cols + h0 + b * step;
+                    fsp_real wt = (a ? fr : 1 - fr) * (b ? fc : 1 - fc);
+                    if (!scan->valid[j] || !(wt > 0))
+                        continue;
+                    du += wt * (wk->uw[j][0] - params->uw[j][0]);
+                    dw += wt * (wk->uw[j][1] - params->uw[j][1]);
+                    sum += wt;
+                }
+            if (sum > 0) {
+                wk->uw[i][0] = clampr(params->uw[i][0] + du / sum, 0, FSP_MASK_UMAX);
+                wk->uw[i][1] = clampr(params->uw[i][1] + dw / sum, 0, FSP_MASK_WMAX);
+            }
+        }
+    return round;
 }
 
 fsp_real fsp_fit_project(const fsp_mask *mask, const fsp_real p[3], fsp_real *u, fsp_real *w)
@@ -731,7 +819,7 @@ fsp_result fsp_fit_grid(fsp_mask *mask, const fsp_scan *scan, const fsp_params *
     work wk;
     span_poly poly;
     fsp_real cp[NCP * DIM], lambda, hold;
-    int i, n, round, complete = 1, points = 0;
+    int i, n, round, step, complete = 1, points = 0;
     fsp_result r;
     assert(mask && scan && params && work_bytes);
     memset(&d, 0, sizeof d);
@@ -785,7 +873,7 @@ fsp_result fsp_fit_grid(fsp_mask *mask, const fsp_scan *scan, const fsp_params *
     if (rep.path == FSP_FIT_SEPARABLE)
         r = fit_separable(cp, scan, params, &wk, lambda, d.rel_tol, &points, diag);
     else
-        r = fit_general(cp, scan, &wk, d.weights, lambda, d.rel_tol, &points, diag);
+        r = fit_general(cp, scan, &wk, d.weights, lambda, d.rel_tol, 1, &points, diag);
     if (r != FSP_OK)
         return r;
 
@@ -794,16 +882,16 @@ fsp_result fsp_fit_grid(fsp_mask *mask, const fsp_scan *scan, const fsp_params *
     if (!d.skip_errors)
         errors_at(&rep.round[0], &m, scan, (const fsp_real(*)[2])wk.uw, d.weights);
     poly_init(&poly);
+    step = d.corrections > 0 ? coarse_step(scan->rows, scan->cols) : 1;
     for (round = 1; round <= d.corrections; round++) {
-        build_patches(wk.patch, &m.cp[0][0][0], &poly);
-        for (i = 0; i < n; i++)
-            if (scan->valid[i] && !(hold >= 0 && held(params->uw[i], hold))) {
-                fsp_real u0 = wk.uw[i][0], w0 = wk.uw[i][1];
-                project_fast(wk.patch, scan->xyz[i], &wk.uw[i][0], &wk.uw[i][1]);
-                wk.uw[i][0] = clampr(u0 + FSP_FIT_CORRECT_RELAX * (wk.uw[i][0] - u0), 0, FSP_MASK_UMAX);
-                wk.uw[i][1] = clampr(w0 + FSP_FIT_CORRECT_RELAX * (wk.uw[i][1] - w0), 0, FSP_MASK_WMAX);
-            }
-        r = fit_general(cp, scan, &wk, d.weights, lambda, d.rel_tol, &points, diag);
+        /* The first round's projection is the coarse stage where the grid has one. */
+        if (round > 1 || step == 1 ||
+            (rep.coarse_rounds = coarse_stage(&wk, scan, params, &m.cp[0][0][0], &poly, d.weights,
+                                              lambda, d.rel_tol, hold, step)) == 0) {
+            build_patches(wk.patch, &m.cp[0][0][0], &poly);
+            project_pass(&wk, scan, params, hold, 1);
+        }
+        r = fit_general(cp, scan, &wk, d.weights, lambda, d.rel_tol, 1, &points, diag);
         if (r != FSP_OK)
             return r;
         memcpy(&m.cp[0][0][0], cp, sizeof cp);

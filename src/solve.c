@@ -72,20 +72,24 @@ fsp_result fsp_solve_cholesky_banded(fsp_real *ab, int n, int bw, fsp_real *b, i
     for (i = 0; i < n; i++)
         if (fabs(AB(i, i)) > dmax)
             dmax = fabs(AB(i, i));
-    /* Row-oriented factorisation: for row i, L[i][j] for j in [i-bw, i]. */
+    /* Row-oriented factorisation: for row i, L[i][j] for j in [i-bw, i]. Row r of the
+     * band, indexed by column, is ab + r * bw (FSP_BAND_INDEX(r, c, bw) = r * bw + bw + c),
+     * so the inner product runs over two contiguous rows. */
     for (i = 0; i < n; i++) {
         int j0 = i - bw < 0 ? 0 : i - bw;
+        fsp_real *ri = ab + (size_t)i * (size_t)bw + (size_t)bw;
         for (j = j0; j <= i; j++) {
             int k0 = (j - bw > j0 ? j - bw : j0);
-            fsp_real s = AB(i, j);
+            const fsp_real *rj = ab + (size_t)j * (size_t)bw + (size_t)bw;
+            fsp_real s = ri[j];
             for (k = k0; k < j; k++)
-                s -= AB(i, k) * AB(j, k);
+                s -= ri[k] * rj[k];
             if (j < i) {
-                AB(i, j) = s / AB(j, j);
+                ri[j] = s / rj[j];
             } else {
                 if (!(s > rel_tol * dmax))
                     return singular(diag, bad_pivot, i, s);
-                AB(i, i) = sqrt(s);
+                ri[i] = sqrt(s);
             }
         }
     }

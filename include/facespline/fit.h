@@ -70,6 +70,14 @@
  * what plain correction, 1.0, reaches in five there). */
 #define FSP_FIT_PROJECT_STEPS 1
 #define FSP_FIT_CORRECT_RELAX 1.5
+/* The coarse stage of the first correction round: on grids of at least twice
+ * FSP_FIT_COARSE_SAMPLES rows and columns, every step-th row and column (about
+ * FSP_FIT_COARSE_SAMPLES along the shorter side) is corrected in rounds of its own until
+ * a round lowers their error by less than the fraction FSP_FIT_COARSE_GAIN, at most
+ * FSP_FIT_COARSE_ROUNDS rounds. */
+#define FSP_FIT_COARSE_SAMPLES 50
+#define FSP_FIT_COARSE_GAIN 0.01
+#define FSP_FIT_COARSE_ROUNDS 40
 
 typedef enum fsp_fit_path {
     FSP_FIT_AUTO,      /* separable when it applies, general otherwise (the default) */
@@ -100,6 +108,7 @@ typedef struct fsp_fit_report {
     fsp_fit_path path;                 /* the path taken (the first solve) */
     fsp_fit_errors errors;             /* of the returned mask */
     int corrections;                   /* rounds done */
+    int coarse_rounds;                 /* rounds of the first round's coarse stage (0: none) */
     /* round[0] is the fit before any correction, round[k] after k corrections. */
     fsp_fit_errors round[FSP_FIT_MAX_CORRECTIONS + 1];
 } fsp_fit_report;
