@@ -2,10 +2,13 @@
  *
  * Default: the built-in synthetic face on a 200 x 200 grid, x y z s t, one CSV row per
  * case (separable and general without and with the smoothness term, general with 10 %
- * missing, chord, pinned, pinned with one and three correction rounds, and one correction
- * round alone), each the median of repeated runs, the cases interleaved; `ratio` is each
- * case's median over the separable case's, measured in the same run. Times are the
- * thread's CPU time unless --clock wall.
+ * missing, chord, pinned, pinned with one and three correction rounds) and three derived
+ * rows (the first correction round with its coarse stage, a later round, the mean round
+ * of three), each the median of repeated runs, the cases interleaved. Every repeat takes
+ * both the thread's CPU time and the elapsed time: `median_ms`, `min_ms`, `p90_ms` and
+ * `ratio` (each case's median over the separable case's, in the same run) are by the
+ * clock --clock names (cpu, the default, or wall), `wall_median_ms` and `wall_ratio` by
+ * elapsed time always.
  * With --grid FILE it times one case on that grid (what bench/compare_scipy.py uses)
  * and can write the fitted mask with --mask-out. */
 #include <math.h>
@@ -27,19 +30,30 @@ static fsp_mask mask;
 typedef struct result {
     const char *name, *param, *path;
     int points, repeats;
-    double median_ms, min_ms, p90_ms, rms;
+    double median_ms, min_ms, p90_ms, rms, wall_median_ms;
 } result;
 
 /* The clock: the thread's CPU time by default, so that time the shared machine gives to
  * other jobs (preemption) is not counted; --clock wall for elapsed time. */
 static int wall_clock;
 
-static double bench_now(void)
+static double cpu_now(void)
 {
     struct timespec ts;
-    if (wall_clock || clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) != 0)
+    if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) != 0)
         return tool_now();
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static double bench_now(void)
+{
+    return wall_clock ? tool_now() : cpu_now();
+}
+
+static double median_of(double *t, int n)
+{
+    qsort(t, (size_t)n, sizeof *t, tool_cmp_double);
+    return n % 2 ? t[n / 2] : 0.5 * (t[n / 2 - 1] + t[n / 2]);
 }
 
 /* Times `repeats` fits (after one warm-up) and fills r; returns 0 on success. */
@@ -51,10 +65,10 @@ static int time_case(result *r, const fsp_scan *s, const fsp_params *p, fsp_fit_
     fsp_diag diag = { 0, 0, -1, "", "" };
     size_t size = fsp_fit_workspace_size(s);
     void *work = malloc(size);
-    double *t = malloc(sizeof *t * (size_t)repeats);
+    double *t = malloc(sizeof *t * (size_t)repeats), *tw = malloc(sizeof *tw * (size_t)repeats);
     int k;
     fsp_result res;
-    if (!work || !t) {
+    if (!work || !t || !tw) {
         tool_error("out of memory");
         return -1;
     }
@@ -74,31 +88,34 @@ static int time_case(result *r, const fsp_scan *s, const fsp_params *p, fsp_fit_
     r->path = rep.path == FSP_FIT_SEPARABLE ? "separable" : "general";
     desc.skip_errors = 1;
     for (k = 0; k < repeats; k++) {
-        double t0 = bench_now();
+        double t0 = bench_now(), w0 = tool_now();
         fsp_fit_grid(&mask, s, p, &desc, work, size, NULL, NULL);
         t[k] = 1e3 * (bench_now() - t0);
+        tw[k] = 1e3 * (tool_now() - w0);
     }
-    qsort(t, (size_t)repeats, sizeof *t, tool_cmp_double);
     r->repeats = repeats;
-    r->median_ms = repeats % 2 ? t[repeats / 2] : 0.5 * (t[repeats / 2 - 1] + t[repeats / 2]);
+    r->median_ms = median_of(t, repeats);
     r->min_ms = t[0];
     r->p90_ms = t[(int)(0.9 * (repeats - 1))];
+    r->wall_median_ms = median_of(tw, repeats);
     free(work);
     free(t);
+    free(tw);
     if (mask_out && tool_save_mask(&mask, mask_out) != 0)
         return -1;
     return 0;
 }
 
-static void print_row(FILE *f, const result *r, double ref)
+static void print_row(FILE *f, const result *r, double ref, double wall_ref)
 {
-    fprintf(f, "%s,%s,%s,%d,%d,%d,%d,%.4f,%.4f,%.4f,%.2f,%.6g\n", r->name, r->param, r->path,
-            scan->rows, scan->cols, r->points, r->repeats, r->median_ms, r->min_ms, r->p90_ms,
-            ref > 0 ? r->median_ms / ref : 1.0, r->rms);
+    fprintf(f, "%s,%s,%s,%d,%d,%d,%d,%.4f,%.4f,%.4f,%.2f,%.6g,%.4f,%.2f\n", r->name, r->param,
+            r->path, scan->rows, scan->cols, r->points, r->repeats, r->median_ms, r->min_ms,
+            r->p90_ms, ref > 0 ? r->median_ms / ref : 1.0, r->rms, r->wall_median_ms,
+            wall_ref > 0 ? r->wall_median_ms / wall_ref : 1.0);
 }
 
-static const char header[] =
-    "case,param,path,rows,cols,points,repeats,median_ms,min_ms,p90_ms,ratio,rms\n";
+static const char header[] = "case,param,path,rows,cols,points,repeats,median_ms,min_ms,p90_ms,"
+                             "ratio,rms,wall_median_ms,wall_ratio\n";
 
 static int write_svg(const char *path, const result *rs, int n)
 {
@@ -200,7 +217,7 @@ int main(int argc, char **argv)
         rs[0].param = fsp_param_kind_name(kind);
         if (time_case(&rs[0], scan, params, path, FSP_FIT_SMOOTH_NONE, 0, repeats, mask_out) != 0)
             return 1;
-        print_row(out, &rs[0], 0);
+        print_row(out, &rs[0], 0, 0);
         return out != stdout && fclose(out) != 0;
     }
 
@@ -229,8 +246,11 @@ int main(int argc, char **argv)
         /* The reference is the plain least-squares fit (no smoothness term), as compared
          * with scipy; the other rows use the library's defaults unless named. Every repeat
          * runs every case once, interleaved, so that load from other jobs falls on all
-         * cases alike; correction_round is (pinned_correct3 - general_pinned) / 3 of the
-         * same repeat. */
+         * cases alike, and takes the CPU and the elapsed time of each. The derived rows
+         * are differences within the same repeat: first_round = pinned_correct1 -
+         * general_pinned (the coarse stage, then a refit), correction_round =
+         * (pinned_correct3 - pinned_correct1) / 2 (a plain round: projection and refit),
+         * mean_round = (pinned_correct3 - general_pinned) / 3. */
         static const struct {
             const char *name;
             int scan, params; /* 0 full, 1 holed; 0 equidistant, 1 chord, 2 pinned */
@@ -248,17 +268,19 @@ int main(int argc, char **argv)
             { "pinned_correct1", 0, 2, FSP_FIT_AUTO, 0, 1 },
             { "pinned_correct3", 0, 2, FSP_FIT_AUTO, 0, 3 },
         };
-        enum { NCASE = sizeof cases / sizeof cases[0] };
+        enum { NCASE = sizeof cases / sizeof cases[0], NROW = NCASE + 3, PIN = 6, C1 = 7, C3 = 8 };
         static const char *const param_names[] = { "equidistant", "chord", "pinned" };
+        static const char *const derived[] = { "first_round", "correction_round", "mean_round" };
         const fsp_params *ps[3];
-        double *t = malloc(sizeof *t * (size_t)repeats * (NCASE + 1));
+        double *t = malloc(sizeof *t * (size_t)repeats * NROW);
+        double *tw = malloc(sizeof *tw * (size_t)repeats * NROW);
         size_t size = fsp_fit_workspace_size(scan);
         void *work = malloc(size);
-        int c, k;
+        int c, k, clk;
         ps[0] = params;
         ps[1] = chord;
         ps[2] = pinned;
-        if (!t || !work) {
+        if (!t || !tw || !work) {
             tool_error("out of memory");
             return 1;
         }
@@ -285,34 +307,45 @@ int main(int argc, char **argv)
         for (k = 0; k < repeats; k++)
             for (c = 0; c < NCASE; c++) {
                 fsp_fit_desc desc;
-                double t0;
+                double t0, w0;
                 memset(&desc, 0, sizeof desc);
                 desc.path = cases[c].path;
                 desc.smooth = cases[c].smooth;
                 desc.corrections = cases[c].corrections;
                 desc.skip_errors = 1;
                 t0 = bench_now();
+                w0 = tool_now();
                 fsp_fit_grid(&mask, cases[c].scan ? holed : scan, ps[cases[c].params], &desc,
                              work, size, NULL, NULL);
                 t[c * repeats + k] = 1e3 * (bench_now() - t0);
+                tw[c * repeats + k] = 1e3 * (tool_now() - w0);
             }
-        for (k = 0; k < repeats; k++)
-            t[NCASE * repeats + k] = (t[8 * repeats + k] - t[6 * repeats + k]) / 3;
-        rs[NCASE] = rs[8];
-        rs[NCASE].name = "correction_round";
-        for (c = 0; c <= NCASE; c++) {
+        for (clk = 0; clk < 2; clk++) {
+            double *xs = clk ? tw : t;
+            for (k = 0; k < repeats; k++) {
+                xs[NCASE * repeats + k] = xs[C1 * repeats + k] - xs[PIN * repeats + k];
+                xs[(NCASE + 1) * repeats + k] = (xs[C3 * repeats + k] - xs[C1 * repeats + k]) / 2;
+                xs[(NCASE + 2) * repeats + k] = (xs[C3 * repeats + k] - xs[PIN * repeats + k]) / 3;
+            }
+        }
+        for (c = NCASE; c < NROW; c++) {
+            rs[c] = rs[c == NCASE ? C1 : C3];
+            rs[c].name = derived[c - NCASE];
+        }
+        for (c = 0; c < NROW; c++) {
             double *tc = t + c * repeats;
-            qsort(tc, (size_t)repeats, sizeof *tc, tool_cmp_double);
-            rs[c].median_ms = repeats % 2 ? tc[repeats / 2] : 0.5 * (tc[repeats / 2 - 1] + tc[repeats / 2]);
+            rs[c].median_ms = median_of(tc, repeats);
             rs[c].min_ms = tc[0];
             rs[c].p90_ms = tc[(int)(0.9 * (repeats - 1))];
+            rs[c].wall_median_ms = median_of(tw + c * repeats, repeats);
         }
-        n = NCASE + 1;
+        n = NROW;
         free(t);
+        free(tw);
         free(work);
     }
     for (i = 0; i < n; i++)
-        print_row(out, &rs[i], rs[0].median_ms);
+        print_row(out, &rs[i], rs[0].median_ms, rs[0].wall_median_ms);
     if (out != stdout && fclose(out) != 0) {
         tool_error("%s: write failed", csv);
         return 1;

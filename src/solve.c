@@ -81,9 +81,17 @@ fsp_result fsp_solve_cholesky_banded(fsp_real *ab, int n, int bw, fsp_real *b, i
         for (j = j0; j <= i; j++) {
             int k0 = (j - bw > j0 ? j - bw : j0);
             const fsp_real *rj = ab + (size_t)j * (size_t)bw + (size_t)bw;
-            fsp_real s = ri[j];
-            for (k = k0; k < j; k++)
+            fsp_real s = ri[j], s1 = 0, s2 = 0, s3 = 0;
+            /* four partial sums: the products do not wait on each other */
+            for (k = k0; k + 3 < j; k += 4) {
                 s -= ri[k] * rj[k];
+                s1 += ri[k + 1] * rj[k + 1];
+                s2 += ri[k + 2] * rj[k + 2];
+                s3 += ri[k + 3] * rj[k + 3];
+            }
+            for (; k < j; k++)
+                s -= ri[k] * rj[k];
+            s -= s1 + s2 + s3;
             if (j < i) {
                 ri[j] = s / rj[j];
             } else {
