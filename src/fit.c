@@ -882,7 +882,7 @@ fsp_result fsp_fit_grid(fsp_mask *mask, const fsp_scan *scan, const fsp_params *
     if (!d.skip_errors)
         errors_at(&rep.round[0], &m, scan, (const fsp_real(*)[2])wk.uw, d.weights);
     poly_init(&poly);
-    step = d.corrections > 0 ? coarse_step(scan->rows, scan->cols) : 1;
+    step = d.corrections > 0 && d.coarse >= 0 ? coarse_step(scan->rows, scan->cols) : 1;
     for (round = 1; round <= d.corrections; round++) {
         /* The first round's projection is the coarse stage where the grid has one. */
         if (round > 1 || step == 1 ||

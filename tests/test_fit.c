@@ -760,6 +760,63 @@ static void correction_leaves_held_samples_alone(void **state)
     free(work);
 }
 
+static void the_coarse_stage_undoes_a_warped_parameterisation_faster_than_plain_rounds(void **state)
+{
+    /* A mask sampled at equidistant parameters on a 200 x 200 grid is a surface the net
+     * represents exactly, so the closest-point error of the best fit is zero. Fitted with
+     * parameters warped away from the sampling ones (u + 0.5 sin(pi u / 5) and likewise
+     * in w, monotone), correction has to slide every sample back. The coarse stage runs
+     * there (200 >= 2 x FSP_FIT_COARSE_SAMPLES) and, after the same three rounds, leaves
+     * under half of what three plain rounds leave (they keep 0.83 of the uncorrected
+     * error; with the stage 0.37, measured) and under half of the uncorrected error. On a
+     * grid under twice FSP_FIT_COARSE_SAMPLES it does not run. */
+    const fsp_real PI = 3.14159265358979323846;
+    fsp_fit_report rep, plain;
+    fsp_fit_desc desc;
+    fsp_diag d;
+    size_t size;
+    void *work;
+    int i, n = 200;
+    (void)state;
+    if (sanitized())
+        skip();
+    /* the truth: the synthetic face's equidistant fit, a smooth face-like net */
+    assert_ok(fsp_synth_face(&scan, NULL, NULL), NULL);
+    assert_ok(fsp_param_equidistant(&params, &scan), NULL);
+    fsp_mask_init(&truth);
+    assert_ok(fit(&truth, &scan, &params, FSP_FIT_AUTO, 0, NULL, &d), &d);
+    fsp_scan_reset(&scan, n, n);
+    assert_ok(fsp_param_equidistant(&params, &scan), NULL);
+    sample(&scan, &truth, &params, n, n);
+    for (i = 0; i < n * n; i++) {
+        fsp_real u = params.uw[i][0], w = params.uw[i][1];
+        params.uw[i][0] = u + 0.5 * sin(PI * u / 5);
+        params.uw[i][1] = w + 0.5 * sin(PI * w / 6.5);
+    }
+    params.separable = 0;
+    work = workspace(&scan, &size);
+    memset(&desc, 0, sizeof desc);
+    desc.corrections = 3;
+    desc.coarse = -1;
+    assert_ok(fsp_fit_grid(&fitted, &scan, &params, &desc, work, size, &plain, &d), &d);
+    assert_int_equal(plain.coarse_rounds, 0);
+    desc.coarse = 0;
+    assert_ok(fsp_fit_grid(&fitted, &scan, &params, &desc, work, size, &rep, &d), &d);
+    print_message("warped: rms_closest %.4g; 3 plain rounds %.4g; 3 rounds with a coarse stage of "
+                  "%d rounds %.4g\n", rep.round[0].rms_closest, plain.round[3].rms_closest,
+                  rep.coarse_rounds, rep.round[3].rms_closest);
+    assert_true(rep.coarse_rounds >= 1 && rep.coarse_rounds <= FSP_FIT_COARSE_ROUNDS);
+    assert_true(rep.round[3].rms_closest < 0.5 * plain.round[3].rms_closest);
+    assert_true(rep.round[3].rms_closest < 0.5 * rep.round[0].rms_closest);
+    /* 99 x 99: below twice FSP_FIT_COARSE_SAMPLES along the shorter side */
+    fsp_scan_reset(&scan, 2 * FSP_FIT_COARSE_SAMPLES - 1, n);
+    assert_ok(fsp_param_equidistant(&params, &scan), NULL);
+    sample(&scan, &truth, &params, 2 * FSP_FIT_COARSE_SAMPLES - 1, n);
+    assert_ok(fsp_fit_grid(&fitted, &scan, &params, &desc, work, size, &rep, &d), &d);
+    assert_int_equal(rep.coarse_rounds, 0);
+    free(work);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -784,6 +841,7 @@ int main(void)
         cmocka_unit_test(bad_smoothing_and_hold_values_are_refused_by_name),
         cmocka_unit_test(pinned_correction_keeps_the_features_and_lowers_the_closest_point_error),
         cmocka_unit_test(correction_leaves_held_samples_alone),
+        cmocka_unit_test(the_coarse_stage_undoes_a_warped_parameterisation_faster_than_plain_rounds),
     };
     test_scan_alloc(&scan, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
     test_params_alloc(&params, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);

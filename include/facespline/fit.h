@@ -95,6 +95,8 @@ typedef struct fsp_fit_desc {
                               * FSP_FIT_SMOOTH_NONE (any negative value): no term */
     fsp_real hold_radius;    /* pinned parameters: see above; 0: FSP_FIT_HOLD_DEFAULT;
                               * negative: correct every sample */
+    int coarse;              /* the first round's coarse stage: 0 where the grid is large
+                              * enough (see above); negative: never */
 } fsp_fit_desc;
 
 /* Error figures in the scan's units, over the valid samples (weight > 0). */
