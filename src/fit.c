@@ -690,7 +690,8 @@ static fsp_real project_pass(const work *wk, const fsp_scan *scan, const fsp_par
 }
 
 /* The coarse grid's step for an R x C grid: every step-th row and column leaves about
- * FSP_FIT_COARSE_SAMPLES along the shorter side; 1 (no coarse stage) below twice that. */
+ * FSP_FIT_COARSE_SAMPLES along the shorter side; 1 (the stage on every sample) below
+ * twice that. */
 static int coarse_step(int rows, int cols)
 {
     int shorter = rows < cols ? rows : cols;
@@ -882,10 +883,10 @@ fsp_result fsp_fit_grid(fsp_mask *mask, const fsp_scan *scan, const fsp_params *
     if (!d.skip_errors)
         errors_at(&rep.round[0], &m, scan, (const fsp_real(*)[2])wk.uw, d.weights);
     poly_init(&poly);
-    step = d.corrections > 0 && d.coarse >= 0 ? coarse_step(scan->rows, scan->cols) : 1;
+    step = coarse_step(scan->rows, scan->cols);
     for (round = 1; round <= d.corrections; round++) {
-        /* The first round's projection is the coarse stage where the grid has one. */
-        if (round > 1 || step == 1 ||
+        /* The first round's projection is the coarse stage unless it is turned off. */
+        if (round > 1 || d.coarse < 0 ||
             (rep.coarse_rounds = coarse_stage(&wk, scan, params, &m.cp[0][0][0], &poly, d.weights,
                                               lambda, d.rel_tol, hold, step)) == 0) {
             build_patches(wk.patch, &m.cp[0][0][0], &poly);

@@ -768,8 +768,7 @@ static void the_coarse_stage_undoes_a_warped_parameterisation_faster_than_plain_
      * in w, monotone), correction has to slide every sample back. The coarse stage runs
      * there (200 >= 2 x FSP_FIT_COARSE_SAMPLES) and, after the same three rounds, leaves
      * under half of what three plain rounds leave (they keep 0.83 of the uncorrected
-     * error; with the stage 0.37, measured) and under half of the uncorrected error. On a
-     * grid under twice FSP_FIT_COARSE_SAMPLES it does not run. */
+     * error; with the stage 0.37, measured) and under half of the uncorrected error. */
     const fsp_real PI = 3.14159265358979323846;
     fsp_fit_report rep, plain;
     fsp_fit_desc desc;
@@ -808,12 +807,36 @@ static void the_coarse_stage_undoes_a_warped_parameterisation_faster_than_plain_
     assert_true(rep.coarse_rounds >= 1 && rep.coarse_rounds <= FSP_FIT_COARSE_ROUNDS);
     assert_true(rep.round[3].rms_closest < 0.5 * plain.round[3].rms_closest);
     assert_true(rep.round[3].rms_closest < 0.5 * rep.round[0].rms_closest);
-    /* 99 x 99: below twice FSP_FIT_COARSE_SAMPLES along the shorter side */
-    fsp_scan_reset(&scan, 2 * FSP_FIT_COARSE_SAMPLES - 1, n);
-    assert_ok(fsp_param_equidistant(&params, &scan), NULL);
-    sample(&scan, &truth, &params, 2 * FSP_FIT_COARSE_SAMPLES - 1, n);
+    free(work);
+}
+
+static void below_twice_the_coarse_size_the_stage_is_plain_rounds_until_one_gains_little(void **state)
+{
+    /* On a 60 x 60 grid (under 2 x FSP_FIT_COARSE_SAMPLES) the coarse grid is the grid: the
+     * stage's k rounds project and refit every sample, the one after them projects and
+     * finds the gain under FSP_FIT_COARSE_GAIN, and the round's refit follows. That is
+     * k + 1 plain rounds, bit for bit. (The 2 mm noise makes the gain small after a few
+     * rounds, so that k + 1 stays within FSP_FIT_MAX_CORRECTIONS.) */
+    fsp_landmarks lm;
+    fsp_fit_report rep;
+    fsp_fit_desc desc;
+    fsp_diag d;
+    size_t size;
+    void *work;
+    fsp_synth_desc sd = { 60, 60, 1, 0.002, 0 };
+    (void)state;
+    assert_ok(fsp_synth_face(&scan, &lm, &sd), NULL);
+    assert_ok(fsp_param_pinned(&params, &scan, &lm, &d), &d);
+    work = workspace(&scan, &size);
+    memset(&desc, 0, sizeof desc);
+    desc.corrections = 1;
     assert_ok(fsp_fit_grid(&fitted, &scan, &params, &desc, work, size, &rep, &d), &d);
-    assert_int_equal(rep.coarse_rounds, 0);
+    print_message("60 x 60: the stage ran %d rounds\n", rep.coarse_rounds);
+    assert_true(rep.coarse_rounds >= 1 && rep.coarse_rounds + 1 <= FSP_FIT_MAX_CORRECTIONS);
+    desc.corrections = rep.coarse_rounds + 1;
+    desc.coarse = -1;
+    assert_ok(fsp_fit_grid(&other, &scan, &params, &desc, work, size, NULL, &d), &d);
+    assert_true(memcmp(fitted.cp, other.cp, sizeof fitted.cp) == 0);
     free(work);
 }
 
@@ -842,6 +865,7 @@ int main(void)
         cmocka_unit_test(pinned_correction_keeps_the_features_and_lowers_the_closest_point_error),
         cmocka_unit_test(correction_leaves_held_samples_alone),
         cmocka_unit_test(the_coarse_stage_undoes_a_warped_parameterisation_faster_than_plain_rounds),
+        cmocka_unit_test(below_twice_the_coarse_size_the_stage_is_plain_rounds_until_one_gains_little),
     };
     test_scan_alloc(&scan, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
     test_params_alloc(&params, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
