@@ -118,4 +118,15 @@ expect_exit fit_mesh_region_and_axis_conflict 2 "give one of them" $FR fit data/
 expect_exit fit_mesh_bad_region_is_usage 2 "--region" $FR fit data/fran/fran_cut.vtk --region 3:2,0:1 -o "$T/x.fsm"
 $FR fit data/ict/generic_neutral_mesh.obj.gz -o "$T/head.fsm" --json >"$T/out" 2>"$T/err" && grep -q '"source": "detected"' "$T/out" \
   && ok fit_mesh_finds_the_points || no fit_mesh_finds_the_points
+# The issue's targets (issue 9), with points found, pinned, three corrections by default:
+# the ICT head within 0.02 eye distances rms_closest and the mask at the four features'
+# Greville values within 0.10 of the points; Fran with her texture within 1.0 mm and 0.20.
+worst_feature() { grep -o '"mask_error": [-0-9.e+]*' "$1" | awk '{ if ($2 > m) m = $2 } END { print m + 0 }'; }
+eye=$(json_field "$T/out" eye_distance) rms=$(json_field "$T/out" rms_closest) wf=$(worst_feature "$T/out")
+awk -v r="$rms" -v e="$eye" -v f="$wf" 'BEGIN { exit !(e > 0 && r / e <= 0.02 && f <= 0.10) }' &&
+  ok fit_ict_head_meets_the_targets || no "fit_ict_head_meets_the_targets (rms_closest $rms, eye distance $eye, worst feature $wf)"
+$FR fit data/fran/fran_cut.vtk --texture data/fran/fran_cut.png -o "$T/fran.fsm" --json >"$T/out" 2>"$T/err"; rc=$?
+rms=$(json_field "$T/out" rms_closest) wf=$(worst_feature "$T/out")
+[ $rc -eq 0 ] && awk -v r="$rms" -v f="$wf" 'BEGIN { exit !(r > 0 && r <= 0.001 && f <= 0.20) }' &&
+  ok fit_fran_meets_the_targets || no "fit_fran_meets_the_targets (exit $rc, rms_closest $rms m, worst feature $wf)"
 exit 0
