@@ -132,7 +132,7 @@ static void poly_axis(fsp_real (*c)[K][K], const fsp_real *knots, int n, int spa
     (void)n;
 }
 
-static void poly_basis(const fsp_real (*c)[K][K], int spans, fsp_real t, int *span, fsp_real b[K])
+static inline void poly_basis(const fsp_real (*c)[K][K], int spans, fsp_real t, int *span, fsp_real b[K])
 {
     int s = t > 0 ? (int)t : 0, j;
     fsp_real x;
@@ -286,6 +286,22 @@ static const unsigned char pair_index[K][K] = {
     { 0, 1, 2, 3 }, { 1, 4, 5, 6 }, { 2, 5, 7, 8 }, { 3, 6, 8, 9 }
 };
 
+/* acc[0..9] += f q[0..9], written out: straight-line code the compiler vectorises without
+ * a loop around it (the loops of ten cost as much again in their control). */
+static inline void axpy10(fsp_real *restrict acc, fsp_real f, const fsp_real *restrict q)
+{
+    acc[0] += f * q[0];
+    acc[1] += f * q[1];
+    acc[2] += f * q[2];
+    acc[3] += f * q[3];
+    acc[4] += f * q[4];
+    acc[5] += f * q[5];
+    acc[6] += f * q[6];
+    acc[7] += f * q[7];
+    acc[8] += f * q[8];
+    acc[9] += f * q[9];
+}
+
 /* Adds a cell's block and its 16 x DIM right side into the band. */
 static void flush_cell(const work *wk, int base, const fsp_real *acc)
 {
@@ -337,16 +353,14 @@ static fsp_result fit_general(fsp_real out[NCP * DIM], const fsp_scan *scan, con
                     pw[np] = bw[a] * bw[c];
                 }
             for (a = 0; a < NPAIR; a++)
-                for (b = 0; b < NPAIR; b++)
-                    m[a][b] += pu[a] * pw[b];
+                axpy10(m[a], pu[a], pw);
             /* the right side, row a of the cell: (wt bu_a) times e = bw ⊗ d, contiguous */
             for (b = 0; b < K; b++)
                 for (k = 0; k < DIM; k++)
                     e[b * DIM + k] = bw[b] * d[k];
             for (a = 0; a < K; a++) {
-                fsp_real *row = &lrhs[a * K][0], f = wt * bu[a];
-                for (b = 0; b < K * DIM; b++)
-                    row[b] += f * e[b];
+                axpy10(&lrhs[a * K][0], wt * bu[a], e);
+                axpy10(&lrhs[a * K][0] + 10, wt * bu[a], e + 10);
             }
             used++;
         }

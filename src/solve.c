@@ -60,11 +60,15 @@ fsp_result fsp_solve_cholesky(fsp_real *a, int n, fsp_real *b, int nrhs, fsp_rea
     return FSP_OK;
 }
 
+/* The reciprocals of the first INV_MAX pivots are kept: row i's entries of L follow each
+ * other, each waiting on the one before, and a multiplication waits less than a division. */
+#define INV_MAX 1024
+
 fsp_result fsp_solve_cholesky_banded(fsp_real *ab, int n, int bw, fsp_real *b, int nrhs,
                                      fsp_real rel_tol, int *bad_pivot, fsp_diag *diag)
 {
     int i, j, k, c;
-    fsp_real dmax = 0.0;
+    fsp_real dmax = 0.0, inv[INV_MAX];
     assert(ab && b && n > 0 && bw >= 0 && nrhs > 0);
     if (rel_tol <= 0.0)
         rel_tol = FSP_SOLVE_DEFAULT_TOL;
@@ -93,11 +97,13 @@ fsp_result fsp_solve_cholesky_banded(fsp_real *ab, int n, int bw, fsp_real *b, i
                 s -= ri[k] * rj[k];
             s -= s1 + s2 + s3;
             if (j < i) {
-                ri[j] = s / rj[j];
+                ri[j] = j < INV_MAX ? s * inv[j] : s / rj[j];
             } else {
                 if (!(s > rel_tol * dmax))
                     return singular(diag, bad_pivot, i, s);
                 ri[i] = sqrt(s);
+                if (i < INV_MAX)
+                    inv[i] = 1 / ri[i];
             }
         }
     }
