@@ -7,8 +7,12 @@ path with missing samples), times scipy's LSQBivariateSpline (one call per coord
 x y z s t, the same knots and parameters) and numpy least-squares solutions, checks that
 all agree to 1e-9, and prints the ratios.
 
+Times are CPU time by default (the process's, which counts every thread numpy's BLAS
+starts, and fitbench's thread CPU time), so that other jobs on a shared machine do not
+charge their time to the longer cases; --clock wall measures elapsed time for both.
+
 Needs Debian's python3-numpy and python3-scipy; not part of `make check`.
-Usage: bench/compare_scipy.py [--build DIR] [--repeats N] [--scipy-repeats M]
+Usage: bench/compare_scipy.py [--build DIR] [--repeats N] [--scipy-repeats M] [--clock cpu|wall]
 """
 import argparse
 import os
@@ -61,12 +65,15 @@ def read_mask(path):
     return cp
 
 
+CLOCK = time.process_time
+
+
 def median_time(fn, repeats):
     ts = []
     for _ in range(repeats):
-        t = time.perf_counter()
+        t = CLOCK()
         out = fn()
-        ts.append(time.perf_counter() - t)
+        ts.append(CLOCK() - t)
     return 1e3 * statistics.median(ts), out
 
 
@@ -75,7 +82,10 @@ def main():
     ap.add_argument('--build', default='build')
     ap.add_argument('--repeats', type=int, default=51)
     ap.add_argument('--scipy-repeats', type=int, default=5)
+    ap.add_argument('--clock', choices=['cpu', 'wall'], default='cpu')
     a = ap.parse_args()
+    global CLOCK
+    CLOCK = time.process_time if a.clock == 'cpu' else time.perf_counter
     fr = os.path.join(a.build, 'facerender')
     fb = os.path.join(a.build, 'fitbench')
     tmp = tempfile.mkdtemp(prefix='fsp-scipy-')
@@ -105,9 +115,9 @@ def main():
     for name, grid, path, pts in cases:
         csv = os.path.join(tmp, name + '.csv')
         out = os.path.join(tmp, name + '.fsm')
-        # wall clock, as the Python timings (perf_counter)
+        # the same clock as the Python timings
         subprocess.run([fb, '--grid', grid, '--path', path, '--repeats', str(a.repeats),
-                        '--clock', 'wall', '--mask-out', out, '--csv', csv], check=True)
+                        '--clock', a.clock, '--mask-out', out, '--csv', csv], check=True)
         with open(csv) as f:
             hdr, row = f.read().split('\n')[:2]
         rec = dict(zip(hdr.split(','), row.split(',')))

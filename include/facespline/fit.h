@@ -41,7 +41,17 @@
  * (params->kind == FSP_PARAM_PINNED) the samples whose pinned (u, w) lie within
  * hold_radius knot spans (max norm) of the Greville values of the four characteristic
  * control points, (4, 5), (4, 8), (7, 5), (7, 8) — the features and the AU regions
- * around them — keep their pinned parameters; the others are corrected. */
+ * around them — keep their pinned parameters; the others are corrected.
+ * The first round starts with a coarse stage (unless fsp_fit_desc.coarse < 0): the
+ * samples of every step-th row and column (step = the shorter side / FSP_FIT_COARSE_SAMPLES,
+ * 1 under twice that) are projected and refitted alone, round after round from the first
+ * fit's surface, until a round lowers their summed squared distance by less than
+ * FSP_FIT_COARSE_GAIN (at most FSP_FIT_COARSE_ROUNDS rounds); every other corrected sample
+ * then moves by the bilinear blend of the moves of the valid coarse samples around it
+ * (held ones move 0), and the round refits on all samples. Plain rounds converge slowly
+ * where the samples have far to slide (a pinned window cut off round the features); the
+ * coarse rounds cost a sixteenth of the assembly each on a 200 x 200 grid. With step 1
+ * the first round is k + 1 plain rounds, k = report.coarse_rounds. */
 #ifndef FACESPLINE_FIT_H
 #define FACESPLINE_FIT_H
 
