@@ -75,6 +75,9 @@ expect_exit inconsistent_landmarks_are_reported 1 "bad.fsl" $FR fit "$T/face.fsg
 # Pinned fits correct three rounds by default; --correct 0 turns it off.
 $FR fit "$T/face.fsg" -o "$T/p.fsm" --landmarks "$T/face.fsl" --json >"$T/p.json" 2>/dev/null
 [ "$(json_field "$T/p.json" corrections)" = 3 ] && ok pinned_fit_corrects_three_rounds_by_default || no pinned_fit_corrects_three_rounds_by_default
+# 80 x 90 is under twice 50 samples a side: the first round's stage runs on every sample
+cr=$(json_field "$T/p.json" coarse_rounds)
+[ -n "$cr" ] && [ "$cr" -ge 1 ] && ok fit_json_reports_the_coarse_stage || no "fit_json_reports_the_coarse_stage ($cr)"
 $FR fit "$T/face.fsg" -o "$T/p.fsm" --landmarks "$T/face.fsl" --correct 0 --json >"$T/p.json" 2>/dev/null
 [ "$(json_field "$T/p.json" corrections)" = 0 ] && ok correct_0_turns_correction_off || no correct_0_turns_correction_off
 

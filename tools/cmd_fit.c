@@ -156,6 +156,8 @@ static void print_report(const fit_opts *o, const fsp_fit_report *rep, double ms
             printf("\"path\": \"%s\", ", path);
         print_errors_json(&rep->errors);
         printf(", \"corrections\": %d", rep->corrections);
+        if (fit)
+            printf(", \"coarse_rounds\": %d", rep->coarse_rounds);
         if (g_imported && !g_import.legacy) {
             const fsp_head_frame *f = &g_import.frame;
             printf(", \"frame\": {\"origin\": [%.9g, %.9g, %.9g], \"x\": [%.9g, %.9g, %.9g], "
@@ -207,7 +209,10 @@ static void print_report(const fit_opts *o, const fsp_fit_report *rep, double ms
     printf("rms          %.6g\nmax          %.6g\nrms_closest  %.6g\nmax_closest  %.6g\n",
            rep->errors.rms, rep->errors.max, rep->errors.rms_closest, rep->errors.max_closest);
     if (fit) {
-        printf("corrections  %d\n", rep->corrections);
+        printf("corrections  %d", rep->corrections);
+        if (rep->corrections > 0)
+            printf("   (the first with a coarse stage of %d rounds)", rep->coarse_rounds);
+        printf("\n");
         for (k = 0; k <= rep->corrections && rep->corrections > 0; k++)
             printf("  round %d    rms %.6g  rms_closest %.6g  max_closest %.6g\n", k,
                    rep->round[k].rms, rep->round[k].rms_closest, rep->round[k].max_closest);
