@@ -1,9 +1,12 @@
 #!/bin/sh
 # tests/cli_au_learn.sh — facerender au learn: bad input names the file or option; on the
-# shared ICT-FaceKit meshes (skipped, saying so, when ../shared/data is absent) the table
-# reads back, and an AU learned on one identity equals the AU learned on another identity
-# carrying the same expression deltas (relative difference of the control-point
-# displacement fields, face-frame units, <= 0.25; the issue's target).
+# shipped ICT-FaceKit neutral, a rigid translation of it is learned as that translation at
+# every control point (both --sample ways; the fit reproduces a constant exactly, the
+# expected value is the translation over the printed eye distance); on the shared
+# ICT-FaceKit meshes (skipped, saying so, when ../shared/data is absent) an AU learned on
+# one identity equals the AU learned on another identity carrying the same expression
+# deltas (relative difference of the control-point displacement fields, face-frame units,
+# <= 0.25; the issue's target).
 FR=${FACERENDER:-build/facerender}
 T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
 ok() { echo "ok $*"; }
@@ -19,7 +22,7 @@ expect_exit() { # expect_exit NAME CODE PATTERN COMMAND...
   else no "$name (exit $rc, want $code; stderr:)"; sed 's/^/  /' "$T/err"; fi
 }
 
-# ---- bad input (small meshes made here) ----
+# ---- bad input (small meshes made here; the shipped neutral where it must get far) ----
 cat >"$T/quad.obj" <<'OBJ'
 v -1 1 1
 v 1 1 1
@@ -34,22 +37,56 @@ v 1 1 1
 v 1 -1 1
 f 1 2 3
 OBJ
-printf 'facespline-landmarks 1\nright_eye 60 80\nleft_eye 60 120\nright_mouth 120 85\nleft_mouth 120 115\n' >"$T/q.fsl"
-L="--neutral $T/quad.obj --landmarks $T/q.fsl -o $T/x.fau"
+N=data/ict/generic_neutral_mesh.obj.gz
+L="--neutral $T/quad.obj -o $T/x.fau"
 expect_exit unknown_au_name_is_usage 2 "'smile' is not an AU identifier" $FR au learn $L --shape "smile=$T/quad.obj"
 expect_exit au_number_out_of_range_is_usage 2 "'100' is not an AU identifier" $FR au learn $L --shape "100=$T/quad.obj"
 expect_exit shape_without_mesh_is_usage 2 "expected AU=MESH" $FR au learn $L --shape "12L="
 expect_exit same_au_twice_is_usage 2 "AU 12L is already given" $FR au learn $L --shape "12L=$T/quad.obj" --shape "12L=$T/quad.obj"
 expect_exit au_and_its_half_is_usage 2 "AU 12L is already given" $FR au learn $L --shape "12=$T/quad.obj" --shape "12L=$T/quad.obj"
-expect_exit missing_output_is_usage 2 "needs --neutral" $FR au learn --neutral "$T/quad.obj" --landmarks "$T/q.fsl" --shape "1=$T/quad.obj"
-expect_exit missing_landmarks_is_usage 2 "needs --landmarks" $FR au learn --neutral "$T/quad.obj" -o "$T/x.fau" --shape "1=$T/quad.obj"
+expect_exit missing_output_is_usage 2 "needs --neutral" $FR au learn --neutral "$T/quad.obj" --shape "1=$T/quad.obj"
+expect_exit missing_shape_is_usage 2 "needs --neutral" $FR au learn $L
 expect_exit bad_smooth_is_usage 2 "\\--smooth: 'x'" $FR au learn $L --shape "1=$T/quad.obj" --smooth x
-expect_exit missing_neutral_names_the_file 1 "nonexistent.obj" $FR au learn --neutral "$T/nonexistent.obj" --landmarks "$T/q.fsl" -o "$T/x.fau" --shape "1=$T/quad.obj"
-expect_exit missing_shape_names_the_file 1 "gone.obj" $FR au learn $L --shape "1=$T/gone.obj"
-expect_exit mismatched_vertex_counts_name_the_shape 1 "tri.obj: 3 vertices, the neutral .*quad.obj has 4" $FR au learn $L --shape "1=$T/tri.obj"
+expect_exit bad_sample_is_usage 2 "\\--sample: 'grid' is not rays or topology" $FR au learn $L --shape "1=$T/quad.obj" --sample grid
+expect_exit sample_without_value_is_usage 2 "missing value '--sample'" $FR au learn $L --shape "1=$T/quad.obj" --sample
+for v in 0 -0.1 x 101 nan; do
+  expect_exit "behind_${v}_is_usage" 2 "\\--behind: '$v' is not a number of eye distances in (0, 100]" $FR au learn $L --shape "1=$T/quad.obj" --behind "$v"
+done
+expect_exit axis_is_not_an_au_learn_option 2 "\\--axis is an import option au learn does not take" $FR au learn $L --shape "1=$T/quad.obj" --axis 0 0
+expect_exit texture_is_not_an_au_learn_option 2 "\\--texture is an import option au learn does not take" $FR au learn $L --shape "1=$T/quad.obj" --texture t.png
+expect_exit bad_region_is_usage 2 "\\--region: 'front' is not auto" $FR au learn $L --shape "1=$T/quad.obj" --region front
+expect_exit bad_rows_is_usage 2 "\\--rows: '1' is not an integer" $FR au learn $L --shape "1=$T/quad.obj" --rows 1
+expect_exit neutral_not_a_mesh_is_usage 2 "\\--neutral '.*q.fsl': not a mesh file" $FR au learn --neutral "$T/q.fsl" -o "$T/x.fau" --shape "1=$T/quad.obj"
+expect_exit output_over_the_neutral_is_usage 2 "quad.obj" $FR au learn --neutral "$T/quad.obj" -o "$T/quad.obj" --shape "1=$T/tri.obj"
+expect_exit output_over_a_shape_is_usage 2 "tri.obj" $FR au learn $L --shape "1=$T/tri.obj" -o "$T/tri.obj"
+expect_exit missing_neutral_names_the_file 1 "nonexistent.obj" $FR au learn --neutral "$T/nonexistent.obj" -o "$T/x.fau" --shape "1=$T/quad.obj"
+expect_exit neutral_that_is_no_head_names_the_file 1 "quad.obj" $FR au learn $L --shape "1=$T/quad.obj"
+expect_exit missing_shape_names_the_file 1 "gone.obj" $FR au learn --neutral $N -o "$T/x.fau" --shape "1=$T/gone.obj"
+expect_exit mismatched_vertex_counts_name_the_shape 1 "tri.obj: 3 vertices, the neutral .*generic_neutral_mesh.obj.gz has 26719" $FR au learn --neutral $N -o "$T/x.fau" --shape "1=$T/tri.obj"
 printf 'facespline-landmarks 1\nright_eye 60 80\n' >"$T/short.fsl"
-expect_exit incomplete_landmarks_name_the_file 1 "short.fsl" $FR au learn --neutral "$T/quad.obj" --landmarks "$T/short.fsl" -o "$T/x.fau" --shape "1=$T/quad.obj"
+expect_exit incomplete_landmarks_name_the_file 1 "short.fsl" $FR au learn --neutral $N --landmarks "$T/short.fsl" -o "$T/x.fau" --shape "1=$T/tri.obj"
+printf 'facespline-landmarks 1\nright_eye 80 60\nleft_eye 80 140\nright_mouth 140 70\nleft_mouth 140 330\n' >"$T/off.fsl"
+expect_exit landmarks_off_the_grid_name_the_file 1 "off.fsl" $FR au learn --neutral $N --landmarks "$T/off.fsl" -o "$T/x.fau" --shape "1=$T/tri.obj"
 [ ! -e "$T/x.fau" ] && ok failed_learn_leaves_no_output || no failed_learn_leaves_no_output
+
+# ---- a rigid translation is learned as itself (the shipped neutral) ----
+# The shape is the neutral moved 0.5 up its y axis: every skin point moves by (0, 0.5, 0),
+# every control point of the AU by that over the eye distance the run prints (face frame:
+# y up, so |d| = 0.5 / unit and d nearly along y), whatever the gaps: the fit reproduces a
+# constant exactly, with or without the smoothness term.
+gzip -dc $N | awk '$1 == "v" { $3 += 0.5 } { print }' >"$T/up.obj"
+for m in rays topology; do
+  if $FR au learn --neutral $N --shape "5=$T/up.obj" --sample $m -o "$T/up-$m.fau" >"$T/out" 2>"$T/err"; then
+    unit=$(sed -n 's/.*eye distance \([0-9.e+-]*\),.*/\1/p' "$T/out")
+    if awk -v unit="$unit" '$1 == "cp" { n++; m = sqrt($4^2 + $5^2 + $6^2); e = m * unit / 0.5 - 1
+                                         if (e < 0) e = -e; if (e > worst) worst = e; if ($5 / m < 0.99) bad = 1 }
+         END { printf "  %d control points, worst relative error %.5f\n", n, worst; exit !(n >= 90 && worst <= 0.01 && !bad && unit > 0) }' "$T/up-$m.fau"
+    then ok "translation_is_learned_as_itself_$m"; else no "translation_is_learned_as_itself_$m"; cat "$T/out"; fi
+  else
+    no "translation_is_learned_as_itself_$m"; sed 's/^/  /' "$T/err"
+  fi
+done
+grep -q 'gaps: ' "$T/out" && no topology_reports_no_gaps || ok topology_reports_no_gaps
 
 # ---- the ICT-FaceKit meshes ----
 D=${FSP_SHARED_DATA:-}
@@ -63,17 +100,21 @@ R=100 # a coarser grid than the default 200 x 200 keeps the test short
 SHAPES="12L=mouthSmile_L 1=browInnerUp_L 4R=browDown_R 26=jawOpen"
 # under the sanitizers one shape is enough to exercise the code
 [ -n "$FSP_SANITIZED" ] && SHAPES="12L=mouthSmile_L"
-learn() { # learn IDENTITY: expression meshes of IDENTITY, its landmarks, the learned table
+learn() { # learn IDENTITY: expression meshes of IDENTITY, its true points, the learned table
   id=$1 args=""
   for s in $SHAPES; do
     au=${s%%=*} f=${s#*=}
     sh tools/data/ict_expression.sh "$I/$id.obj" "$I/generic_neutral_mesh.obj" "$I/$f.obj" >"$T/$id-$f.obj" || return 1
     args="$args --shape $au=$T/$id-$f.obj"
   done
-  "$FR" import "$I/$id.obj" -o "$T/$id.fsg" --rows $R --cols $R --axis 0 0 >/dev/null || return 1
-  sh tools/data/ict_landmarks.sh "$I/$id.obj" "$I/vertex_indices.json" "$T/$id.fsg" >"$T/$id.fsl" || return 1
+  # The promise is about learning, not about finding the points: each identity gets the
+  # model's own landmarks (the 68-point vertices) on the grid au learn imports, by
+  # --landmarks. (With the points au learn finds, the detector's own differences between
+  # the two heads, about 0.05 eye distances, move the brows' fields: README.)
+  "$FR" import "$I/$id.obj" -o "$T/$id.fsg" --rows $R --cols $R >"$T/$id.rep" || return 1
+  sh tools/data/ict_landmarks.sh "$I/$id.obj" "$I/vertex_indices.json" "$T/$id.fsg" "$T/$id.rep" >"$T/$id.fsl" || return 1
   # shellcheck disable=SC2086
-  "$FR" au learn --neutral "$I/$id.obj" --landmarks "$T/$id.fsl" --rows $R --cols $R $args -o "$T/$id.fau"
+  "$FR" au learn --neutral "$I/$id.obj" --landmarks "$T/$id.fsl" --rows $R --cols $R $args -o "$T/$id.fau" ${SAMPLE:+--sample $SAMPLE}
 }
 check learn_on_identity000 learn identity000
 check learn_on_identity001 learn identity001

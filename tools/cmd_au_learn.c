@@ -1,23 +1,35 @@
 /* tools/cmd_au_learn.c — facerender au learn: action units measured from blend shapes.
  *
- * The neutral mesh is scanned on a full cylindrical grid about its own y axis (as
- * `facerender import --axis` does), its four characteristic points (a landmarks file on
- * that grid) set a face window (eyes at 40 % of its height, mouth
- * corners at 70 %, width 13/3 of the eye and mouth spacing: the canonical mask's
- * proportions), the window is scanned at R x C and fitted with pinned parameters. Every
- * blend shape is scanned with the neutral's scanner settings and fitted with the same
- * parameters; the AU is the difference of the two fits' control points in the neutral
- * mask's face frame.
+ * The neutral mesh is imported as `facerender import` does it (head frame, full turn, the
+ * face window from the characteristic points found on a coarse grid, scanned at R x C),
+ * its characteristic points are found on that grid (or read from --landmarks) and it is
+ * fitted with pinned parameters, without correction. Every blend shape is then measured
+ * on the neutral's grid, in one of two ways (--sample):
  *
- * A blend shape has the neutral's vertices, so "scanned" here means: every sample of the
- * neutral's scan is the point of a triangle at some barycentric coordinates, and the
- * shape's sample is the same point of the same triangle of the shape (the scanner
- * interpolates the vertex displacements as it interpolates texture coordinates). A sample
- * follows its skin point, not the scanner's ray: an opened mouth does not show the scanner
- * its inside, and a lip corner that slides along the skin moves its samples with it. The
- * fits use no parameter correction, so the difference of the two fits is the
- * least-squares fit of the displacement alone (the fit is linear in the data): an
- * expression carried by another identity gives the same AU up to the change of frame. */
+ *  - rays (the default): the shape is scanned with the neutral's scanner settings — the
+ *    same head frame and sample spacing, over the neutral's window and a margin round it —
+ *    as a second scan of the same head would be. Each hit is a skin point of the shape;
+ *    the same point of the neutral (the shapes share its vertices) is where that skin
+ *    was, and its place on the neutral's grid gives the sample its parameters. A ray that
+ *    passes between opened lips meets teeth, tongue or the inside of the lips, which the
+ *    neutral's scan never saw: such hits (their neutral point more than --behind eye
+ *    distances behind the neutral's surface) are gaps, not data.
+ *  - topology: every sample of the neutral is a point of some triangle at some barycentric
+ *    coordinates and the shape's sample is the same point of the same triangle of the
+ *    shape: the neutral's own samples, followed as they move.
+ *
+ * Either way a sample is a skin point's displacement (shape minus neutral) at the
+ * neutral's parameters of that skin point, and those displacements are fitted with the
+ * neutral's smoothness; the fit is linear in the data, so this is the difference of the
+ * shape's and the neutral's fits where the samples are the same, and where the shape has
+ * gaps the smoothness term carries the neighbours' displacement into them. The AU is that
+ * control-point displacement in the neutral mask's face frame: an expression carried by
+ * another identity gives the same AU. Rays see what a scanner sees of the expression (skin
+ * that an opened jaw pulls out of the window is still scanned in the margin, skin it
+ * uncovers is scanned at all); topology needs no second scan and sees only the neutral's
+ * samples. Both give a skin point's motion along the surface, which a plain re-scan with
+ * fixed parameters cannot (it would measure motion along the rays only: no brow would
+ * rise, no lid close). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -25,95 +37,74 @@
 
 #include "commands.h"
 #include "files.h"
+#include "import.h"
 #include "tool.h"
 
 #define LEARN_MAX_SHAPES 48
 /* A control point belongs to an AU when it moves at least this fraction of the AU's
  * largest displacement (at most FSP_AU_CP_MAX of them, the largest). */
 #define LEARN_KEEP_FRACTION 0.02
+/* --behind's default, in eye distances: how far behind the neutral's scanned surface the
+ * neutral's point of a hit may lie and still count as seen. On the ICT-FaceKit shapes a
+ * seen point lies on the scan to within 0.003 (99.9 % of them: the scan's interpolation),
+ * while the teeth, tongue and inner lips a ray meets between the opened lips of jawOpen
+ * lie 0.05 to 0.7 behind it, the lid skin folded into the crease that eyeBlink unfolds
+ * 0.02 to 0.3. */
+#define LEARN_BEHIND_DEFAULT 0.02
+
+typedef enum learn_sample { SAMPLE_RAYS, SAMPLE_TOPOLOGY } learn_sample;
 
 typedef struct learn_opts {
     const char *neutral, *out, *landmarks;
     const char *path[LEARN_MAX_SHAPES];
     char id[LEARN_MAX_SHAPES][FSP_AU_ID_MAX];
     int nshapes;
-    fsp_cylinder_desc cyl;  /* rows, cols, axis */
+    tool_import_opts import; /* --rows, --cols, --region */
     double smooth;
+    learn_sample sample;
+    double behind;           /* eye distances */
 } learn_opts;
 
 static int usage(FILE *f)
 {
-    fprintf(f, "usage: facerender au learn --neutral MESH --landmarks FILE.fsl --shape AU=MESH [--shape AU=MESH ...]\n"
-               "                           -o TABLE.fau [--rows R] [--cols C] [--axis X Z | --axis auto]\n"
-               "                           [--smooth LAMBDA]\n"
-               "Learns action units from blend shapes of a neutral mesh (same vertices). The landmarks\n"
-               "are the neutral's four characteristic points on the grid `facerender import MESH --axis`\n"
-               "makes with the same --rows, --cols and axis (default --axis 0 0). AU is a FACS\n"
-               "identifier: 1, 12L, 20R, ...\n");
+    fprintf(f, "usage: facerender au learn --neutral MESH --shape AU=MESH [--shape AU=MESH ...] -o TABLE.fau\n"
+               "                           [--landmarks FILE.fsl] [--rows R] [--cols C]\n"
+               "                           [--region auto|whole|R0:R1,C0:C1] [--smooth LAMBDA]\n"
+               "                           [--sample rays|topology] [--behind D]\n"
+               "Learns action units from blend shapes of a neutral mesh. The neutral is imported as\n"
+               "`facerender import` does it, its characteristic points are found (or read from\n"
+               "--landmarks: points on that grid) and it is fitted pinned. Each shape is scanned\n"
+               "with the neutral's scanner settings (--sample rays, the default; hits on points the\n"
+               "neutral's scan did not see, more than D eye distances behind it, default %g, are\n"
+               "gaps) or followed at the neutral's samples (--sample topology). Shapes share the\n"
+               "neutral's vertices.\n"
+               "AU is a FACS identifier: 1, 12L, 20R, ...\n",
+            LEARN_BEHIND_DEFAULT);
     return f == stdout ? TOOL_EXIT_OK : TOOL_EXIT_USAGE;
-}
-
-static int ends_with(const char *s, const char *suffix)
-{
-    size_t n = strlen(s), k = strlen(suffix);
-    return n >= k && !strcmp(s + n - k, suffix);
-}
-
-/* Positions and triangles of a mesh file, on the heap (count pass, then store pass). */
-static int load_mesh(fsp_mesh *m, const char *path)
-{
-    size_t len;
-    char *buf;
-    fsp_diag diag = { 0, 0, -1, "", "" };
-    fsp_result r;
-    int vtk = ends_with(path, ".vtk"), ply = ends_with(path, ".ply");
-    fsp_result (*read)(fsp_mesh *, const char *, size_t, fsp_diag *) =
-        vtk ? fsp_mesh_read_vtk : ply ? fsp_mesh_read_ply : fsp_mesh_read_obj;
-    memset(m, 0, sizeof *m);
-    if (!vtk && !ply && !ends_with(path, ".obj")) {
-        tool_error("%s: unknown mesh format (expected .obj, .ply or .vtk)", path);
-        return -1;
-    }
-    if (!(buf = tool_read_file(path, &len)))
-        return -1;
-    r = read(m, buf, len, &diag);
-    if (r == FSP_OK) {
-        m->max_vertices = m->nvertices;
-        m->max_triangles = m->ntriangles;
-        m->positions = malloc(sizeof *m->positions * (size_t)(m->nvertices + 1));
-        m->triangles = malloc(sizeof *m->triangles * (size_t)(m->ntriangles + 1));
-        if (!m->positions || !m->triangles) {
-            tool_error("%s: out of memory", path);
-            free(buf);
-            return -1;
-        }
-        r = read(m, buf, len, &diag);
-    }
-    free(buf);
-    if (r != FSP_OK) {
-        tool_report(path, r, &diag);
-        return -1;
-    }
-    return 0;
-}
-
-static void free_mesh(fsp_mesh *m)
-{
-    free(m->positions);
-    free(m->texcoords);
-    free(m->triangles);
-    memset(m, 0, sizeof *m);
 }
 
 static int parse_args(learn_opts *o, int argc, char **argv)
 {
     int i, k;
-    long n;
     memset(o, 0, sizeof *o);
+    o->behind = LEARN_BEHIND_DEFAULT;
     for (i = 1; i < argc; i++) {
         const char *a = argv[i];
+        int used;
         if (!strcmp(a, "--help"))
             return usage(stdout) + 100;
+        if (!strcmp(a, "--axis") || !strcmp(a, "--texture")) {
+            /* import's, but not au learn's: the shapes are scanned with the head scanner's
+             * frame and window, and colour plays no part in an AU */
+            tool_error("au learn: %s is an import option au learn does not take (it scans with the "
+                       "head scanner, as `facerender import` without --axis)", a);
+            return TOOL_EXIT_USAGE;
+        }
+        used = tool_import_option(&o->import, argc, argv, &i);
+        if (used < 0)
+            return TOOL_EXIT_USAGE;
+        if (used)
+            continue;
         if (i + 1 >= argc) {
             tool_error("au learn: unknown option or missing value '%s'", a);
             return TOOL_EXIT_USAGE;
@@ -155,26 +146,6 @@ static int parse_args(learn_opts *o, int argc, char **argv)
                 }
             }
             o->path[o->nshapes++] = eq + 1;
-        } else if (!strcmp(a, "--rows") || !strcmp(a, "--cols")) {
-            if (tool_parse_int(argv[i + 1], 8, FSP_SCAN_MAX_ROWS, &n) != 0) {
-                tool_error("%s: '%s' is not an integer in 8..%d", a, argv[i + 1], FSP_SCAN_MAX_ROWS);
-                return TOOL_EXIT_USAGE;
-            }
-            if (!strcmp(a, "--rows"))
-                o->cyl.rows = (int)n;
-            else
-                o->cyl.cols = (int)n;
-            i++;
-        } else if (!strcmp(a, "--axis") && !strcmp(argv[i + 1], "auto")) {
-            o->cyl.axis_auto = 1;
-            i++;
-        } else if (!strcmp(a, "--axis") && i + 2 < argc) {
-            if (tool_parse_real(argv[i + 1], &o->cyl.axis_x) != 0 ||
-                tool_parse_real(argv[i + 2], &o->cyl.axis_z) != 0) {
-                tool_error("--axis: expected two numbers X Z, or auto");
-                return TOOL_EXIT_USAGE;
-            }
-            i += 2;
         } else if (!strcmp(a, "--smooth")) {
             double x;
             if (tool_parse_real(argv[i + 1], &x) != 0 || !(x >= 0) || x > 1e6) {
@@ -182,6 +153,24 @@ static int parse_args(learn_opts *o, int argc, char **argv)
                 return TOOL_EXIT_USAGE;
             }
             o->smooth = x > 0 ? x : FSP_FIT_SMOOTH_NONE;
+            i++;
+        } else if (!strcmp(a, "--sample")) {
+            const char *v = argv[++i];
+            if (!strcmp(v, "rays")) {
+                o->sample = SAMPLE_RAYS;
+            } else if (!strcmp(v, "topology")) {
+                o->sample = SAMPLE_TOPOLOGY;
+            } else {
+                tool_error("--sample: '%s' is not rays or topology", v);
+                return TOOL_EXIT_USAGE;
+            }
+        } else if (!strcmp(a, "--behind")) {
+            double x;
+            if (tool_parse_real(argv[i + 1], &x) != 0 || !(x > 0) || x > 100) {
+                tool_error("--behind: '%s' is not a number of eye distances in (0, 100]", argv[i + 1]);
+                return TOOL_EXIT_USAGE;
+            }
+            o->behind = x;
             i++;
         } else {
             tool_error("au learn: unknown option '%s'", a);
@@ -192,55 +181,24 @@ static int parse_args(learn_opts *o, int argc, char **argv)
         tool_error("au learn needs --neutral MESH, at least one --shape AU=MESH and -o TABLE.fau");
         return TOOL_EXIT_USAGE;
     }
-    if (!o->landmarks) {
-        tool_error("au learn needs --landmarks FILE.fsl (the neutral's characteristic points on its "
-                   "`facerender import --axis` grid)");
+    if (!tool_is_mesh_path(o->neutral)) {
+        tool_error("--neutral '%s': not a mesh file (.obj, .ply or .vtk, optionally .gz)", o->neutral);
         return TOOL_EXIT_USAGE;
     }
-    return 0;
-}
-
-/* The face window of the neutral from its landmarks on the full grid, and the landmarks
- * in the window's grid coordinates. 0 on success. */
-static int face_window(fsp_cylinder_desc *win, fsp_landmarks *lm_win, const fsp_scan *full,
-                       const fsp_landmarks *lm, const learn_opts *o)
-{
-    fsp_real y[FSP_FEATURE_COUNT], th[FSP_FEATURE_COUNT], ye, ym, h, spacing, mid, half;
-    fsp_real ylo = full->cylinder[0] + (full->rows - 1) * full->cylinder[1];
-    fsp_real thlo = full->cylinder[2], thhi = full->cylinder[2] + (full->cols - 1) * full->cylinder[3];
-    fsp_real dy, dth;
-    int f;
-    for (f = 0; f < FSP_FEATURE_COUNT; f++) {
-        y[f] = full->cylinder[0] + lm->row[f] * full->cylinder[1];
-        th[f] = full->cylinder[2] + lm->col[f] * full->cylinder[3];
-    }
-    ye = 0.5 * (y[FSP_RIGHT_EYE] + y[FSP_LEFT_EYE]);
-    ym = 0.5 * (y[FSP_RIGHT_MOUTH] + y[FSP_LEFT_MOUTH]);
-    spacing = 0.5 * (th[FSP_LEFT_EYE] - th[FSP_RIGHT_EYE] + th[FSP_LEFT_MOUTH] - th[FSP_RIGHT_MOUTH]);
-    if (!(full->cylinder[1] < 0) || !(full->cylinder[3] > 0) || !(ye > ym) || !(spacing > 0)) {
-        tool_error("%s: the characteristic points span no face on the grid of %s", o->landmarks, o->neutral);
-        return -1;
-    }
-    h = (ye - ym) / 0.3;
-    *win = o->cyl;
-    win->range_given = 1;
-    win->y_top = fmin(ye + 0.4 * h, full->cylinder[0]);
-    win->y_bottom = fmax(ye + 0.4 * h - h, ylo);
-    mid = 0.25 * (th[0] + th[1] + th[2] + th[3]);
-    half = spacing * FSP_MASK_WMAX / 6;
-    win->theta0 = fmax(mid - half, thlo);
-    win->theta1 = fmin(mid + half, thhi);
-    win->rows = full->rows;
-    win->cols = full->cols;
-    dy = (win->y_bottom - win->y_top) / (win->rows - 1);
-    dth = (win->theta1 - win->theta0) / (win->cols - 1);
-    for (f = 0; f < FSP_FEATURE_COUNT; f++) {
-        lm_win->row[f] = (y[f] - win->y_top) / dy;
-        lm_win->col[f] = (th[f] - win->theta0) / dth;
+    {
+        const char *outs[1], *ins[LEARN_MAX_SHAPES + 2];
+        outs[0] = o->out;
+        ins[0] = o->neutral;
+        ins[1] = o->landmarks;
+        for (k = 0; k < o->nshapes; k++)
+            ins[k + 2] = o->path[k];
+        if (tool_check_files(outs, 1, ins, o->nshapes + 2) != 0)
+            return TOOL_EXIT_USAGE;
     }
     return 0;
 }
 
+/* Fits `scan` with `params` and the options' smoothness, no correction. */
 static int fit_mask(fsp_mask *mask, const fsp_scan *scan, const fsp_params *params, const learn_opts *o,
                     const char *what)
 {
@@ -266,37 +224,185 @@ static int fit_mask(fsp_mask *mask, const fsp_scan *scan, const fsp_params *para
     return 0;
 }
 
-/* The shape's grid: the neutral's samples moved by the shape's vertex displacements,
- * interpolated at each sample's point of the neutral's surface by the scanner (as texture
- * coordinates: x y, then z). `st` holds a grid of pairs; nm->texcoords nvertices pairs. */
-static int shape_scan(fsp_scan *shape, fsp_scan *tmp, const fsp_scan *neutral, fsp_mesh *nm,
-                      const fsp_mesh *sm, const fsp_cylinder_desc *win, fsp_real (*st)[2],
-                      const char *path)
+/* Why samples of a shape are no data (reported per shape). */
+typedef struct gap_count {
+    int missed;  /* beside a sample the neutral's scan missed */
+    int behind;  /* not seen by the neutral's scan: inside the mouth, in a crease */
+} gap_count;
+
+static fsp_real radius(const fsp_real p[3])
 {
-    fsp_diag diag = { 0, 0, -1, "", "" };
-    int pass, v, i, n = neutral->rows * neutral->cols;
-    if (fsp_scan_copy(shape, neutral) != FSP_OK) {
-        tool_error("%s: the shape's grid does not fit", path);
-        return -1;
+    return sqrt(p[0] * p[0] + p[2] * p[2]);
+}
+
+/* A mesh's vertex positions in the head frame, into its texture coordinates for the
+ * scanner to interpolate: x y (pass 0), then z (pass 1). */
+static void frame_positions_as_texcoords(fsp_mesh *m, const fsp_mesh *from, const fsp_head_frame *f, int pass)
+{
+    int v, k;
+    for (v = 0; v < m->nvertices; v++) {
+        fsp_real p[3];
+        for (k = 0; k < 3; k++)
+            p[k] = from->positions[v][k] - f->origin[k];
+        if (pass) {
+            m->texcoords[v][0] = p[0] * f->z[0] + p[1] * f->z[1] + p[2] * f->z[2];
+            m->texcoords[v][1] = 0;
+        } else {
+            m->texcoords[v][0] = p[0] * f->x[0] + p[1] * f->x[1] + p[2] * f->x[2];
+            m->texcoords[v][1] = p[0] * f->y[0] + p[1] * f->y[1] + p[2] * f->y[2];
+        }
     }
-    nm->has_texcoords = 1;
+    m->has_texcoords = 1;
+}
+
+/* The rays a shape is scanned on: the neutral's, continued beyond its window by a margin
+ * at the same spacing, so that skin which an expression moves out of the window (the chin
+ * of an opened jaw) is still seen and the border control points keep their data. */
+typedef struct ray_grid {
+    fsp_scan_window window;
+    int rows, cols;
+} ray_grid;
+
+#define LEARN_MARGIN 0.25 /* of the window's rows and columns, on each side */
+
+static void ray_grid_around(ray_grid *rg, const fsp_scan_window *w, int rows, int cols)
+{
+    int mr = (int)(LEARN_MARGIN * rows), mc = (int)(LEARN_MARGIN * cols);
+    if (rows + 2 * mr > FSP_SCAN_MAX_ROWS)
+        mr = (FSP_SCAN_MAX_ROWS - rows) / 2;
+    if (cols + 2 * mc > FSP_SCAN_MAX_COLS)
+        mc = (FSP_SCAN_MAX_COLS - cols) / 2;
+    rg->rows = rows + 2 * mr;
+    rg->cols = cols + 2 * mc;
+    fsp_scan_window_from_grid(w, rows, cols, -mr, -mc, &rg->window.y_top, &rg->window.theta0);
+    fsp_scan_window_from_grid(w, rows, cols, rows - 1 + mr, cols - 1 + mc, &rg->window.y_bottom,
+                              &rg->window.theta1);
+}
+
+/* --sample rays: the shape `sm` is scanned on the rays `rg`, and each hit is a point of
+ * some triangle of the shape at some barycentric coordinates: the same point of the
+ * neutral `nm` is where that skin point was (the scanner interpolates the neutral's
+ * vertex positions as texture coordinates). Its height and angle place it on the
+ * neutral's grid, whose parameters there (bilinear) are the sample's, and the sample is
+ * its displacement, shape minus neutral point. Skin from outside the neutral's window is
+ * left out; a hit is a gap when its neutral point lies beside a sample the neutral's scan
+ * missed, or when the neutral's scan did not see it — it lies more than `behind` (mesh
+ * units) behind the neutral's surface there: teeth, tongue, the inside of the lips and the
+ * mouth's socket, which a ray between opened lips meets, or skin folded into a crease.
+ * `disp` and `dparams` get the samples (rg's grid: the hits that are data) and their
+ * parameters; `shape`, `st` and `pn` are scratch of rg's size. */
+static int rays_displacement(fsp_scan *disp, fsp_params *dparams, fsp_scan *shape, fsp_real (*st)[2],
+                             fsp_real (*pn)[3], gap_count *gaps, const fsp_scan *neutral,
+                             const fsp_params *params, const fsp_mesh *nm, fsp_mesh *sm, const tool_import_info *info,
+                             const ray_grid *rg, fsp_real behind, const char *path)
+{
+    const fsp_scan_window *w = &info->window;
+    fsp_diag diag = { 0, 0, -1, "", "" };
+    int pass, i, k, rows = neutral->rows, cols = neutral->cols, n = rg->rows * rg->cols;
     for (pass = 0; pass < 2; pass++) {
         fsp_result r;
-        for (v = 0; v < nm->nvertices; v++) {
-            nm->texcoords[v][0] = sm->positions[v][pass ? 2 : 0] - nm->positions[v][pass ? 2 : 0];
-            nm->texcoords[v][1] = pass ? 0 : sm->positions[v][1] - nm->positions[v][1];
-        }
-        r = fsp_scan_from_mesh(tmp, st, nm, win, &diag);
+        frame_positions_as_texcoords(sm, nm, &info->frame, pass);
+        r = fsp_scanner_scan(shape, st, sm, &info->frame, &rg->window, rg->rows, rg->cols, &diag);
+        sm->has_texcoords = 0;
         if (r != FSP_OK) {
             tool_report(path, r, &diag);
             return -1;
         }
-        for (i = 0; i < n; i++)
-            if (shape->valid[i]) {
-                shape->xyz[i][pass ? 2 : 0] += st[i][0];
-                if (!pass)
-                    shape->xyz[i][1] += st[i][1];
+        for (i = 0; i < n; i++) {
+            if (pass) {
+                pn[i][2] = st[i][0];
+            } else {
+                pn[i][0] = st[i][0];
+                pn[i][1] = st[i][1];
             }
+        }
+    }
+    memset(gaps, 0, sizeof *gaps);
+    disp->rows = dparams->rows = rg->rows;
+    disp->cols = dparams->cols = rg->cols;
+    dparams->kind = params->kind;
+    dparams->separable = 0;
+    for (i = 0; i < n; i++) {
+        fsp_real row, col, fr, fc, rmin = HUGE_VAL, uw[2] = { 0, 0 };
+        int g, h, a, b, seen = 1;
+        disp->valid[i] = 0;
+        if (!shape->valid[i])
+            continue;
+        fsp_scan_window_to_grid(w, rows, cols, pn[i][1], atan2(pn[i][0], pn[i][2]), &row, &col);
+        if (!(row >= 0 && row <= rows - 1 && col >= 0 && col <= cols - 1))
+            continue; /* skin from outside the neutral's window */
+        g = (int)row < rows - 2 ? (int)row : rows - 2;
+        h = (int)col < cols - 2 ? (int)col : cols - 2;
+        fr = row - g;
+        fc = col - h;
+        for (a = 0; a < 2; a++)
+            for (b = 0; b < 2; b++) {
+                int j = (g + a) * cols + h + b;
+                fsp_real wt = (a ? fr : 1 - fr) * (b ? fc : 1 - fc);
+                if (!neutral->valid[j]) {
+                    seen = 0;
+                    continue;
+                }
+                rmin = fmin(rmin, radius(neutral->xyz[j]));
+                for (k = 0; k < 2; k++)
+                    uw[k] += wt * params->uw[j][k];
+            }
+        if (!seen) {
+            gaps->missed++;
+        } else if (radius(pn[i]) < rmin - behind) {
+            gaps->behind++;
+        } else {
+            disp->valid[i] = 1;
+            for (k = 0; k < 3; k++)
+                disp->xyz[i][k] = shape->xyz[i][k] - pn[i][k];
+            dparams->uw[i][0] = uw[0];
+            dparams->uw[i][1] = uw[1];
+        }
+    }
+    return 0;
+}
+
+/* --sample topology: `disp` gets the shape's vertex displacements (in the head frame)
+ * interpolated at each of the neutral's samples by the scanner, as it interpolates texture
+ * coordinates: x y, then z. `st` holds a grid of pairs; nm->texcoords nvertices pairs;
+ * `tmp` is scratch. */
+static int topology_displacement(fsp_scan *disp, fsp_scan *tmp, fsp_real (*st)[2], const fsp_scan *neutral,
+                                 fsp_mesh *nm, const fsp_mesh *sm, const tool_import_info *info,
+                                 const char *path)
+{
+    const fsp_head_frame *f = &info->frame;
+    fsp_diag diag = { 0, 0, -1, "", "" };
+    int pass, v, i, n = neutral->rows * neutral->cols;
+    nm->has_texcoords = 1;
+    for (pass = 0; pass < 2; pass++) {
+        fsp_result r;
+        for (v = 0; v < nm->nvertices; v++) {
+            fsp_real d[3];
+            for (i = 0; i < 3; i++)
+                d[i] = sm->positions[v][i] - nm->positions[v][i];
+            if (pass) {
+                nm->texcoords[v][0] = d[0] * f->z[0] + d[1] * f->z[1] + d[2] * f->z[2];
+                nm->texcoords[v][1] = 0;
+            } else {
+                nm->texcoords[v][0] = d[0] * f->x[0] + d[1] * f->x[1] + d[2] * f->x[2];
+                nm->texcoords[v][1] = d[0] * f->y[0] + d[1] * f->y[1] + d[2] * f->y[2];
+            }
+        }
+        r = fsp_scanner_scan(tmp, st, nm, f, &info->window, neutral->rows, neutral->cols, &diag);
+        if (r != FSP_OK) {
+            tool_report(path, r, &diag);
+            return -1;
+        }
+        for (i = 0; i < n; i++) {
+            if (!neutral->valid[i])
+                continue;
+            if (pass) {
+                disp->xyz[i][2] = st[i][0];
+            } else {
+                disp->xyz[i][0] = st[i][0];
+                disp->xyz[i][1] = st[i][1];
+            }
+        }
     }
     nm->has_texcoords = 0;
     return 0;
@@ -369,27 +475,6 @@ static int expr_resolves(const fsp_expr *e, const fsp_au_table *t)
     return 1;
 }
 
-typedef struct membuf {
-    char *data;
-    size_t len, cap;
-} membuf;
-
-static int mem_sink(void *user, const char *data, size_t len)
-{
-    membuf *m = user;
-    if (m->len + len > m->cap) {
-        size_t cap = 2 * (m->len + len) + 4096;
-        char *p = realloc(m->data, cap);
-        if (!p)
-            return -1;
-        m->data = p;
-        m->cap = cap;
-    }
-    memcpy(m->data + m->len, data, len);
-    m->len += len;
-    return 0;
-}
-
 static fsp_result write_table(const void *o, fsp_sink_fn s, void *u)
 {
     return fsp_au_table_write(o, s, u);
@@ -397,54 +482,52 @@ static fsp_result write_table(const void *o, fsp_sink_fn s, void *u)
 
 int cmd_au_learn(int argc, char **argv)
 {
-    fsp_scan *full = NULL, *neutral = NULL, *shape = NULL, *tmp = NULL;
-    fsp_params *params = NULL;
-    static fsp_mask mask_neutral, fit_s;
+    fsp_scan *neutral = NULL, *shape = NULL, *disp = NULL;
+    fsp_params *params = NULL, *dparams = NULL;
+    static fsp_mask mask_neutral, fit_d;
     static fsp_au_table table, defaults, check;
     static fsp_real d[FSP_MASK_ROWS][FSP_MASK_COLS][3];
     learn_opts o;
+    tool_import_info info;
     fsp_mesh nm, sm;
-    fsp_cylinder_desc win;
-    fsp_landmarks lm, lm_win;
+    fsp_landmarks lm;
     fsp_frame frame;
     fsp_diag diag = { 0, 0, -1, "", "" };
     fsp_result r;
-    fsp_real(*disp)[2] = NULL;
-    membuf text = { NULL, 0, 0 };
-    int st = parse_args(&o, argc, argv), k, i, rc = TOOL_EXIT_FAIL;
-    if (st >= 100)
-        return st - 100;
-    if (st)
+    fsp_real(*st)[2] = NULL, (*pn)[3] = NULL;
+    tool_membuf text = { NULL, 0, 0 };
+    ray_grid rg;
+    int st_ = parse_args(&o, argc, argv), k, i, rows, cols, rc = TOOL_EXIT_FAIL;
+    if (st_ >= 100)
+        return st_ - 100;
+    if (st_)
         return usage(stderr);
     memset(&sm, 0, sizeof sm);
-    if (fsp_au_table_default(&defaults) != FSP_OK || load_mesh(&nm, o.neutral) != 0)
+    memset(&nm, 0, sizeof nm);
+    if (fsp_au_table_default(&defaults) != FSP_OK)
         return TOOL_EXIT_FAIL;
-    {
-        int rows = o.cyl.rows ? o.cyl.rows : 200, cols = o.cyl.cols ? o.cyl.cols : 200;
-        if (!(full = tool_scan_new(rows, cols)) || !(neutral = tool_scan_new(rows, cols)) ||
-            !(shape = tool_scan_new(rows, cols)) || !(tmp = tool_scan_new(rows, cols)) ||
-            !(params = tool_params_new(rows, cols)))
+    if (!(neutral = tool_import(o.neutral, &o.import, &info)))
+        goto done;
+    rows = neutral->rows;
+    cols = neutral->cols;
+    ray_grid_around(&rg, &info.window, rows, cols);
+    if (!(shape = tool_scan_new(rg.rows, rg.cols)) || !(disp = tool_scan_new(rg.rows, rg.cols)) ||
+        !(params = tool_params_new(rows, cols)) || !(dparams = tool_params_new(rg.rows, rg.cols)))
+        goto done;
+    if (o.landmarks) {
+        if (tool_load_landmarks(&lm, o.landmarks) != 0)
             goto done;
-    }
-    r = fsp_scan_from_mesh(full, NULL, &nm, &o.cyl, &diag);
-    if (r != FSP_OK) {
-        tool_report(o.neutral, r, &diag);
+        r = fsp_landmarks_check(&lm, rows, cols, &diag);
+        if (r != FSP_OK) {
+            tool_report(o.landmarks, r, &diag);
+            goto done;
+        }
+    } else if (tool_detect_landmarks(&lm, neutral, o.neutral) != 0) {
         goto done;
     }
-    if (tool_load_landmarks(&lm, o.landmarks) != 0)
-        goto done;
-    r = fsp_landmarks_check(&lm, full->rows, full->cols, &diag);
+    r = fsp_param_pinned(params, neutral, &lm, &diag);
     if (r != FSP_OK) {
-        tool_report(o.landmarks, r, &diag);
-        goto done;
-    }
-    if (face_window(&win, &lm_win, full, &lm, &o) != 0)
-        goto done;
-    r = fsp_scan_from_mesh(neutral, NULL, &nm, &win, &diag);
-    if (r == FSP_OK)
-        r = fsp_param_pinned(params, neutral, &lm_win, &diag);
-    if (r != FSP_OK) {
-        tool_report(o.neutral, r, &diag);
+        tool_report(o.landmarks ? o.landmarks : o.neutral, r, &diag);
         goto done;
     }
     if (fit_mask(&mask_neutral, neutral, params, &o, o.neutral) != 0)
@@ -453,52 +536,62 @@ int cmd_au_learn(int argc, char **argv)
         tool_error("%s: the fitted mask's characteristic points span no face frame", o.neutral);
         goto done;
     }
-    disp = malloc(sizeof *disp * (size_t)(neutral->rows * neutral->cols));
-    nm.texcoords = malloc(sizeof *nm.texcoords * (size_t)nm.nvertices);
-    if (!disp || !nm.texcoords) {
+    /* the neutral's vertices: where each skin point of a shape was */
+    if (tool_load_mesh(&nm, o.neutral) != 0)
+        goto done;
+    st = malloc(sizeof *st * (size_t)rg.rows * (size_t)rg.cols);
+    pn = malloc(sizeof *pn * (size_t)rg.rows * (size_t)rg.cols);
+    if (!st || !pn) {
+        tool_error("out of memory");
+        goto done;
+    }
+    if (fsp_scan_copy(disp, neutral) != FSP_OK) {
         tool_error("out of memory");
         goto done;
     }
     memset(&table, 0, sizeof table);
-    printf("%s: %d x %d face window, %d valid samples, eye distance %.4g\n", o.neutral, neutral->rows,
-           neutral->cols, fsp_scan_count_valid(neutral), frame.unit);
+    printf("%s: %d x %d face window, %d valid samples, eye distance %.4g, %s sampling\n", o.neutral, rows,
+           cols, fsp_scan_count_valid(neutral), frame.unit,
+           o.sample == SAMPLE_RAYS ? "rays" : "topology");
     for (k = 0; k < o.nshapes; k++) {
         fsp_real mx = 0;
+        gap_count gaps = { 0, 0 };
         int r0, c0;
-        if (load_mesh(&sm, o.path[k]) != 0)
+        if (tool_load_mesh(&sm, o.path[k]) != 0)
             goto done;
         if (sm.nvertices != nm.nvertices) {
             tool_error("%s: %d vertices, the neutral %s has %d (a blend shape moves the neutral's vertices)",
                        o.path[k], sm.nvertices, o.neutral, nm.nvertices);
             goto done;
         }
-        if (shape_scan(shape, tmp, neutral, &nm, &sm, &win, disp, o.path[k]) != 0)
+        if (o.sample == SAMPLE_TOPOLOGY
+                ? topology_displacement(disp, shape, st, neutral, &nm, &sm, &info, o.path[k])
+                : rays_displacement(disp, dparams, shape, st, pn, &gaps, neutral, params, &nm, &sm, &info, &rg, o.behind * frame.unit, o.path[k]))
             goto done;
-        free_mesh(&sm);
-        if (fit_mask(&fit_s, shape, params, &o, o.path[k]) != 0)
+        tool_free_mesh(&sm);
+        if (fit_mask(&fit_d, disp, o.sample == SAMPLE_TOPOLOGY ? params : dparams, &o, o.path[k]) != 0)
             goto done;
         for (r0 = 0; r0 < FSP_MASK_ROWS; r0++)
-            for (c0 = 0; c0 < FSP_MASK_COLS; c0++) {
-                fsp_real world[3];
-                for (i = 0; i < 3; i++)
-                    world[i] = fit_s.cp[r0][c0][i] - mask_neutral.cp[r0][c0][i];
-                fsp_frame_vector_to_local(&frame, world, d[r0][c0]);
-            }
+            for (c0 = 0; c0 < FSP_MASK_COLS; c0++)
+                fsp_frame_vector_to_local(&frame, fit_d.cp[r0][c0], d[r0][c0]);
         make_au(&table.au[table.nau], o.id[k], d, &defaults);
         for (i = 0; i < table.au[table.nau].ncp; i++) {
             const fsp_real *v = table.au[table.nau].cp[i].d;
             fsp_real m = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
             mx = m > mx ? m : mx;
         }
-        printf("AU %-4s %-22s %3d control points, largest %.4f units, from %s\n", o.id[k],
+        printf("AU %-4s %-22s %3d control points, largest %.4f units, from %s", o.id[k],
                table.au[table.nau].name, table.au[table.nau].ncp, mx, o.path[k]);
+        if (o.sample == SAMPLE_RAYS)
+            printf(" (gaps: %d beside a missed sample, %d not seen by the neutral's scan)", gaps.missed, gaps.behind);
+        printf("\n");
         table.nau++;
     }
     for (k = 0; k < defaults.nexpr; k++)
         if (expr_resolves(&defaults.expr[k], &table))
             table.expr[table.nexpr++] = defaults.expr[k];
     /* The table must read back (sides, duplicates, sizes): check before writing it. */
-    if (fsp_au_table_write(&table, mem_sink, &text) != FSP_OK) {
+    if (fsp_au_table_write(&table, tool_membuf_sink, &text) != FSP_OK) {
         tool_error("out of memory");
         goto done;
     }
@@ -512,14 +605,15 @@ int cmd_au_learn(int argc, char **argv)
         goto done;
     rc = TOOL_EXIT_OK;
 done:
-    free(text.data);
-    free(disp);
-    free(full);
+    tool_membuf_free(&text);
+    free(st);
+    free(pn);
+    free(dparams);
     free(neutral);
     free(shape);
-    free(tmp);
+    free(disp);
     free(params);
-    free_mesh(&sm);
-    free_mesh(&nm);
+    tool_free_mesh(&sm);
+    tool_free_mesh(&nm);
     return rc;
 }

@@ -229,7 +229,7 @@ static int usage_au(FILE *f)
 {
     fprintf(f, "usage: facerender au --list [--au-table FILE.fau]\n"
                "       facerender au --print-default\n"
-               "       facerender au learn --neutral MESH --landmarks FILE.fsl --shape AU=MESH ... -o TABLE.fau\n"
+               "       facerender au learn --neutral MESH --shape AU=MESH ... -o TABLE.fau\n"
                "Lists the action units and expressions of an AU table, prints the built-in\n"
                "table (also installed as share/facespline/default.fau), or learns a table from\n"
                "blend shapes ('facerender au learn --help').\n");

@@ -4,21 +4,20 @@
 # neutral head (MIT licence), L and R apart:
 #   browInnerUp -> AU1, browOuterUp -> AU2, browDown -> AU4, cheekSquint -> AU6,
 #   mouthSmile -> AU12, mouthFrown -> AU15, jawOpen -> AU26, eyeBlink -> AU45.
-# Landmarks: tools/data/ict_landmarks.sh on the neutral's default 200 x 200 import grid.
+# Nothing picked by hand: au learn finds the neutral's characteristic points and scans
+# every shape along the neutral's rays (its defaults: 200 x 200, --sample rays).
 # Run from the top of the source tree after `make`:
 #     sh tools/data/learn_ict_au.sh ../shared/data/ict
 set -e
 I=${1:?usage: $0 ICT_DIR [FACERENDER]}
 FR=${2:-build/facerender}
 T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
-"$FR" import "$I/generic_neutral_mesh.obj" -o "$T/neutral.fsg" --axis 0 0 >/dev/null
-sh tools/data/ict_landmarks.sh "$I/generic_neutral_mesh.obj" "$I/vertex_indices.json" "$T/neutral.fsg" >"$T/neutral.fsl"
 args=""
 for s in browInnerUp:1 browOuterUp:2 browDown:4 cheekSquint:6 mouthSmile:12 mouthFrown:15 eyeBlink:45; do
   args="$args --shape ${s#*:}L=$I/${s%:*}_L.obj --shape ${s#*:}R=$I/${s%:*}_R.obj"
 done
 # shellcheck disable=SC2086
-"$FR" au learn --neutral "$I/generic_neutral_mesh.obj" --landmarks "$T/neutral.fsl" $args \
+"$FR" au learn --neutral "$I/generic_neutral_mesh.obj" $args \
     --shape "26=$I/jawOpen.obj" -o "$T/ict.fau" >&2
 {
   sed -n 1p "$T/ict.fau"
