@@ -38,6 +38,7 @@ v 1 -1 1
 f 1 2 3
 OBJ
 N=data/ict/generic_neutral_mesh.obj.gz
+S="--rows 100 --cols 100" # coarser than the default 200 x 200: shorter, enough here
 L="--neutral $T/quad.obj -o $T/x.fau"
 expect_exit unknown_au_name_is_usage 2 "'smile' is not an AU identifier" $FR au learn $L --shape "smile=$T/quad.obj"
 expect_exit au_number_out_of_range_is_usage 2 "'100' is not an AU identifier" $FR au learn $L --shape "100=$T/quad.obj"
@@ -61,12 +62,12 @@ expect_exit output_over_the_neutral_is_usage 2 "quad.obj" $FR au learn --neutral
 expect_exit output_over_a_shape_is_usage 2 "tri.obj" $FR au learn $L --shape "1=$T/tri.obj" -o "$T/tri.obj"
 expect_exit missing_neutral_names_the_file 1 "nonexistent.obj" $FR au learn --neutral "$T/nonexistent.obj" -o "$T/x.fau" --shape "1=$T/quad.obj"
 expect_exit neutral_that_is_no_head_names_the_file 1 "quad.obj" $FR au learn $L --shape "1=$T/quad.obj"
-expect_exit missing_shape_names_the_file 1 "gone.obj" $FR au learn --neutral $N -o "$T/x.fau" --shape "1=$T/gone.obj"
-expect_exit mismatched_vertex_counts_name_the_shape 1 "tri.obj: 3 vertices, the neutral .*generic_neutral_mesh.obj.gz has 26719" $FR au learn --neutral $N -o "$T/x.fau" --shape "1=$T/tri.obj"
+expect_exit missing_shape_names_the_file 1 "gone.obj" $FR au learn --neutral $N $S -o "$T/x.fau" --shape "1=$T/gone.obj"
+expect_exit mismatched_vertex_counts_name_the_shape 1 "tri.obj: 3 vertices, the neutral .*generic_neutral_mesh.obj.gz has 26719" $FR au learn --neutral $N $S -o "$T/x.fau" --shape "1=$T/tri.obj"
 printf 'facespline-landmarks 1\nright_eye 60 80\n' >"$T/short.fsl"
-expect_exit incomplete_landmarks_name_the_file 1 "short.fsl" $FR au learn --neutral $N --landmarks "$T/short.fsl" -o "$T/x.fau" --shape "1=$T/tri.obj"
-printf 'facespline-landmarks 1\nright_eye 80 60\nleft_eye 80 140\nright_mouth 140 70\nleft_mouth 140 330\n' >"$T/off.fsl"
-expect_exit landmarks_off_the_grid_name_the_file 1 "off.fsl" $FR au learn --neutral $N --landmarks "$T/off.fsl" -o "$T/x.fau" --shape "1=$T/tri.obj"
+expect_exit incomplete_landmarks_name_the_file 1 "short.fsl" $FR au learn --neutral $N $S --landmarks "$T/short.fsl" -o "$T/x.fau" --shape "1=$T/tri.obj"
+printf 'facespline-landmarks 1\nright_eye 40 30\nleft_eye 40 70\nright_mouth 70 35\nleft_mouth 70 130\n' >"$T/off.fsl"
+expect_exit landmarks_off_the_grid_name_the_file 1 "off.fsl" $FR au learn --neutral $N $S --landmarks "$T/off.fsl" -o "$T/x.fau" --shape "1=$T/tri.obj"
 [ ! -e "$T/x.fau" ] && ok failed_learn_leaves_no_output || no failed_learn_leaves_no_output
 
 # ---- a rigid translation is learned as itself (the shipped neutral) ----
@@ -76,7 +77,7 @@ expect_exit landmarks_off_the_grid_name_the_file 1 "off.fsl" $FR au learn --neut
 # constant exactly, with or without the smoothness term.
 gzip -dc $N | awk '$1 == "v" { $3 += 0.5 } { print }' >"$T/up.obj"
 for m in rays topology; do
-  if $FR au learn --neutral $N --shape "5=$T/up.obj" --sample $m -o "$T/up-$m.fau" >"$T/out" 2>"$T/err"; then
+  if $FR au learn --neutral $N $S --shape "5=$T/up.obj" --sample $m -o "$T/up-$m.fau" >"$T/out" 2>"$T/err"; then
     unit=$(sed -n 's/.*eye distance \([0-9.e+-]*\),.*/\1/p' "$T/out")
     if awk -v unit="$unit" '$1 == "cp" { n++; m = sqrt($4^2 + $5^2 + $6^2); e = m * unit / 0.5 - 1
                                          if (e < 0) e = -e; if (e > worst) worst = e; if ($5 / m < 0.99) bad = 1 }
