@@ -6,7 +6,8 @@
 # ICT-FaceKit meshes (skipped, saying so, when ../shared/data is absent) an AU learned on
 # one identity equals the AU learned on another identity carrying the same expression
 # deltas (relative difference of the control-point displacement fields, face-frame units,
-# <= 0.25; the issue's target).
+# <= 0.25; the issue's target), and the jaw drop learned along the rays stays within 0.2 of
+# the one learned by following the neutral's samples (the inside of the mouth left out).
 FR=${FACERENDER:-build/facerender}
 T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
 ok() { echo "ok $*"; }
@@ -145,4 +146,22 @@ END {
 st=$?
 sed 's/^/  /' "$T/rel"
 [ $st -eq 0 ] && ok aus_transfer_between_identities || no aus_transfer_between_identities
+# Rays that pass between jawOpen's lips meet the inside of the mouth: as gaps they leave
+# AU 26 close to what following the neutral's own samples gives (--sample topology, a
+# second way that never looks inside); as data they pulled it 0.25 away (0.16 with them
+# left out, identity000 at 100 x 100).
+if [ -z "$FSP_SANITIZED" ]; then
+  "$FR" au learn --neutral "$I/identity000.obj" --landmarks "$T/identity000.fsl" --rows $R --cols $R \
+      --shape "26=$T/identity000-jawOpen.obj" --sample topology -o "$T/topology.fau" >"$T/out" 2>"$T/err" || sed 's/^/  /' "$T/err"
+  awk '
+  FNR == 1 { file++ }
+  $1 == "au" { au = $2 }
+  $1 == "cp" && au == "26" { key = $2 SUBSEP $3; for (k = 1; k <= 3; k++) v[file, key, k] = $(k + 3); keys[key] = 1 }
+  END {
+      for (key in keys) for (k = 1; k <= 3; k++) { a = v[2, key, k] + 0; b = v[1, key, k] + 0; num += (a - b) ^ 2; den += a ^ 2 }
+      rel = den > 0 ? sqrt(num / den) : 1
+      printf "  AU 26 rays against topology: relative difference %.3f\n", rel
+      exit !(rel <= 0.2)
+  }' "$T/identity000.fau" "$T/topology.fau" && ok jaw_drop_by_rays_keeps_out_of_the_mouth || no jaw_drop_by_rays_keeps_out_of_the_mouth
+fi
 exit 0
