@@ -497,10 +497,10 @@ int cmd_au_learn(int argc, char **argv)
     fsp_real(*st)[2] = NULL, (*pn)[3] = NULL;
     tool_membuf text = { NULL, 0, 0 };
     ray_grid rg;
-    int st_ = parse_args(&o, argc, argv), k, i, rows, cols, rc = TOOL_EXIT_FAIL;
-    if (st_ >= 100)
-        return st_ - 100;
-    if (st_)
+    int parsed = parse_args(&o, argc, argv), k, i, rows, cols, rc = TOOL_EXIT_FAIL;
+    if (parsed >= 100)
+        return parsed - 100;
+    if (parsed)
         return usage(stderr);
     memset(&sm, 0, sizeof sm);
     memset(&nm, 0, sizeof nm);
