@@ -27,6 +27,8 @@ done
   echo "# intensity 1; x towards the subject's left, y up, z out of the face."
   echo "# browInnerUp -> 1L/1R, browOuterUp -> 2L/2R, browDown -> 4L/4R, cheekSquint -> 6L/6R,"
   echo "# mouthSmile -> 12L/12R, mouthFrown -> 15L/15R, jawOpen -> 26, eyeBlink -> 45L/45R."
+  echo "# Nothing picked by hand: the neutral's points found by the detector, every shape"
+  echo "# scanned along the neutral's rays (au learn's defaults: 200 x 200, --sample rays)."
   echo "# Expressions: those of default.fau whose AUs are all here."
   sed -n '2,$p' "$T/ict.fau"
 } >data/share/ict.fau
