@@ -8,6 +8,7 @@
 #include <zlib.h>
 
 #include "import.h"
+#include "lmtruth.h"
 #include "testutil.h"
 
 #define ICT_HEAD "data/ict/generic_neutral_mesh.obj.gz"
@@ -119,8 +120,9 @@ static void ict_head_fits_with_no_hand_work_within_the_targets(void **state)
     /* Issue 9's targets for `fit MESH` on an ICT head: rms_closest <= 0.02 eye distances,
      * the mask at the Greville values of (6,5), (9,5), (6,8), (9,8) within 0.10 eye
      * distances of the true points (the model's own landmarks, above). The model's eye
-     * landmark (the mean of the lid contour) lies about 4 mm behind the cornea, so the eye
-     * error is measured to that point and bounded by the target plus that depth. */
+     * landmark (the mean of the lid contour) lies about 4 mm behind the cornea, so, as the
+     * issue asks, each true point is taken to the scanned surface along the scanner's ray
+     * through it (as landmarkbench's truth is) and the error is measured there. */
     tool_import_opts o;
     tool_import_info info;
     fsp_mesh mesh;
@@ -159,8 +161,12 @@ static void ict_head_fits_with_no_hand_work_within_the_targets(void **state)
     tool_free_mesh(&mesh);
     for (f = 0; f < FSP_FEATURE_COUNT; f++) {
         fsp_real p[3];
+        double row, col, on[3];
         frame_point(&info.frame, truth[f], p);
-        memcpy(truth[f], p, sizeof p);
+        fsp_scan_window_to_grid(&info.window, scan->rows, scan->cols, p[1], atan2(p[0], p[2]), &row, &col);
+        assert_true(lmtruth_surface_point(scan, row, col, on)); /* the ray meets the scan there */
+        for (k = 0; k < 3; k++)
+            truth[f][k] = (fsp_real)on[k];
     }
     for (k = 0; k < 3; k++)
         eye += (truth[FSP_LEFT_EYE][k] - truth[FSP_RIGHT_EYE][k]) *
@@ -195,8 +201,84 @@ static void ict_head_fits_with_no_hand_work_within_the_targets(void **state)
             dd += (pt[k] - truth[f][k]) * (pt[k] - truth[f][k]);
         print_message("ict: %s: mask at its Greville values %.4f eye distances from the truth\n",
                       fsp_feature_name((fsp_feature)f), sqrt(dd) / eye);
-        /* + 0.4: the 4 mm of the eye landmark behind the cornea, in the model's centimetres */
-        assert_true(sqrt(dd) <= (f < 2 ? 0.10 * eye + 0.4 : 0.10 * eye));
+        assert_true(sqrt(dd) <= 0.10 * eye);
+    }
+    free(work);
+    free(pmem);
+    free(scan);
+}
+
+static void fran_fits_with_no_hand_work_within_the_targets(void **state)
+{
+    /* Issue 9's targets for `fit data/fran/fran_cut.vtk --texture ...` (the head scanner,
+     * points found from colour and geometry, pinned, three correction rounds):
+     * rms_closest <= 1.0 mm and the mask at the features' Greville values within 0.20 eye
+     * distances of her hand-picked points (data/fran/fran.fsl, picked on the 49 x 45 grid
+     * about her scanner's axis, whose samples lie on the mesh in its own coordinates). */
+    tool_import_opts o;
+    tool_import_info info;
+    lmtruth t;
+    fsp_scan *legacy, *scan;
+    fsp_params params;
+    fsp_landmarks lm;
+    fsp_mask mask;
+    fsp_fit_report rep;
+    fsp_fit_desc fd;
+    fsp_diag d;
+    fsp_real truth[FSP_FEATURE_COUNT][3], eye = 0;
+    void *pmem, *work;
+    size_t wsize;
+    int f, k;
+    (void)state;
+    legacy = lmtruth_fran(&t, "data/fran");
+    if (!legacy) {
+        print_message("skip: no data/fran (run from the source tree)\n");
+        skip();
+    }
+    memset(&o, 0, sizeof o);
+    o.texture = "data/fran/fran_cut.png";
+    scan = tool_import("data/fran/fran_cut.vtk", &o, &info);
+    assert_non_null(scan);
+    for (f = 0; f < FSP_FEATURE_COUNT; f++) {
+        double on[3];
+        fsp_real p[3];
+        assert_true(lmtruth_surface_point(legacy, t.lm.row[f], t.lm.col[f], on));
+        for (k = 0; k < 3; k++)
+            p[k] = (fsp_real)on[k];
+        frame_point(&info.frame, p, truth[f]);
+    }
+    free(legacy);
+    for (k = 0; k < 3; k++)
+        eye += (truth[FSP_LEFT_EYE][k] - truth[FSP_RIGHT_EYE][k]) *
+               (truth[FSP_LEFT_EYE][k] - truth[FSP_RIGHT_EYE][k]);
+    eye = sqrt(eye);
+    assert_int_equal(tool_detect_landmarks(&lm, scan, "fran_cut.vtk"), 0);
+    pmem = malloc(fsp_params_bytes(scan->rows, scan->cols));
+    assert_non_null(pmem);
+    assert_ok(fsp_params_init(&params, scan->rows, scan->cols, pmem,
+                              fsp_params_bytes(scan->rows, scan->cols)), NULL);
+    assert_ok(fsp_param_pinned(&params, scan, &lm, &d), &d);
+    wsize = fsp_fit_workspace_size(scan);
+    work = malloc(wsize);
+    assert_non_null(work);
+    fsp_mask_init(&mask);
+    fsp_mask_default_trims(&mask);
+    memset(&fd, 0, sizeof fd);
+    fd.corrections = 3;
+    assert_ok(fsp_fit_grid(&mask, scan, &params, &fd, work, wsize, &rep, &d), &d);
+    print_message("fran: rms_closest %.3f mm (eye distance %.1f mm)\n", rep.errors.rms_closest * 1000,
+                  eye * 1000);
+    assert_true(rep.errors.rms_closest <= 0.0010);
+    for (f = 0; f < FSP_FEATURE_COUNT; f++) {
+        int r, c;
+        fsp_real pt[FSP_MASK_DIM], dd = 0;
+        fsp_feature_cp((fsp_feature)f, &r, &c);
+        fsp_mask_eval(&mask, (fsp_real)(r - 1), (fsp_real)(c - 1), pt, NULL, NULL);
+        for (k = 0; k < 3; k++)
+            dd += (pt[k] - truth[f][k]) * (pt[k] - truth[f][k]);
+        print_message("fran: %s: mask at its Greville values %.4f eye distances from the hand-picked point\n",
+                      fsp_feature_name((fsp_feature)f), sqrt(dd) / eye);
+        assert_true(sqrt(dd) <= 0.20 * eye);
     }
     free(work);
     free(pmem);
@@ -209,6 +291,7 @@ int main(void)
         cmocka_unit_test(gzipped_obj_reads_as_the_plain_one),
         cmocka_unit_test(shipped_ict_head_faces_forward_in_its_whole_scan),
         cmocka_unit_test(ict_head_fits_with_no_hand_work_within_the_targets),
+        cmocka_unit_test(fran_fits_with_no_hand_work_within_the_targets),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
