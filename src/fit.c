@@ -302,6 +302,23 @@ static inline void axpy10(fsp_real *restrict acc, fsp_real f, const fsp_real *re
     acc[9] += f * q[9];
 }
 
+/* The NPAIR products f b_a b_c, a <= c, in pair_index order, written out (as loops
+ * they cost as much as the sums they feed). */
+static inline void pairs(fsp_real *restrict p, fsp_real f, const fsp_real *restrict b)
+{
+    fsp_real f0 = f * b[0], f1 = f * b[1], f2 = f * b[2], f3 = f * b[3];
+    p[0] = f0 * b[0];
+    p[1] = f0 * b[1];
+    p[2] = f0 * b[2];
+    p[3] = f0 * b[3];
+    p[4] = f1 * b[1];
+    p[5] = f1 * b[2];
+    p[6] = f1 * b[3];
+    p[7] = f2 * b[2];
+    p[8] = f2 * b[3];
+    p[9] = f3 * b[3];
+}
+
 /* Adds a cell's block and its 16 x DIM right side into the band. */
 static void flush_cell(const work *wk, int base, const fsp_real *acc)
 {
@@ -333,7 +350,7 @@ static fsp_result fit_general(fsp_real out[NCP * DIM], const fsp_scan *scan, con
     poly_init(&poly);
     for (g = 0; g < scan->rows; g += step)
         for (h = 0; h < scan->cols; h += step) {
-            int i = g * scan->cols + h, su, sw, a, b, c, np;
+            int i = g * scan->cols + h, su, sw, a, b;
             fsp_real bu[K], bw[K], pu[NPAIR], pw[NPAIR], e[K * DIM], d[DIM], *acc;
             fsp_real(*m)[NPAIR], (*lrhs)[DIM];
             fsp_real wt = weights ? (fsp_real)weights[i] : 1.0;
@@ -347,17 +364,18 @@ static fsp_result fit_general(fsp_real out[NCP * DIM], const fsp_scan *scan, con
             m = (fsp_real(*)[NPAIR])acc;
             lrhs = (fsp_real(*)[DIM])(acc + NPAIR * NPAIR);
             sample_data(scan, g, h, d);
-            for (a = 0, np = 0; a < K; a++)
-                for (c = a; c < K; c++, np++) {
-                    pu[np] = wt * bu[a] * bu[c];
-                    pw[np] = bw[a] * bw[c];
-                }
+            pairs(pu, wt, bu);
+            pairs(pw, 1.0, bw);
             for (a = 0; a < NPAIR; a++)
                 axpy10(m[a], pu[a], pw);
             /* the right side, row a of the cell: (wt bu_a) times e = bw ⊗ d, contiguous */
-            for (b = 0; b < K; b++)
-                for (k = 0; k < DIM; k++)
-                    e[b * DIM + k] = bw[b] * d[k];
+            for (b = 0; b < K; b++) {
+                e[b * DIM + 0] = bw[b] * d[0];
+                e[b * DIM + 1] = bw[b] * d[1];
+                e[b * DIM + 2] = bw[b] * d[2];
+                e[b * DIM + 3] = bw[b] * d[3];
+                e[b * DIM + 4] = bw[b] * d[4];
+            }
             for (a = 0; a < K; a++) {
                 axpy10(&lrhs[a * K][0], wt * bu[a], e);
                 axpy10(&lrhs[a * K][0] + 10, wt * bu[a], e + 10);
