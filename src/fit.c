@@ -36,6 +36,7 @@ typedef struct work {
     int *uspan, *wspan;    /* separable: spans per row and column */
     fsp_real *patch;       /* correction: SPANS_U x SPANS_W cells x 3 x K x K power coefficients */
     fsp_real *cellacc;     /* general: SPANS_U x SPANS_W cells x CELL_ACC sums */
+    fsp_real (*mv)[2];     /* coarse stage: each sample's last move */
 } work;
 
 static size_t align8(size_t n)
@@ -65,6 +66,7 @@ static size_t layout(work *w, unsigned char *base, int rows, int cols)
     TAKE(wspan, int, cols);
     TAKE(patch, fsp_real, SPANS_U * SPANS_W * 3 * K * K);
     TAKE(cellacc, fsp_real, SPANS_U * SPANS_W * CELL_ACC);
+    TAKE(mv, fsp_real[2], n);
 #undef TAKE
     return off;
 }
@@ -701,22 +703,34 @@ static int held(const fsp_real uw[2], fsp_real radius)
 
 /* One projection pass of correction over the samples of every `step`-th row and column
  * that are valid and not held, onto the surface whose patches wk->patch holds: each moves
- * FSP_FIT_CORRECT_RELAX times the step to its projection. Returns the sum of the squared
- * distances at the parameters the pass started from (the fit's error there). */
+ * FSP_FIT_CORRECT_RELAX times the step to its projection. With `mv` (the coarse stage)
+ * each also adds `beta` times its previous move mv[i] (not read when beta is 0) and mv[i]
+ * becomes this pass's move. Returns the sum of the squared distances at the parameters
+ * the pass started from (the fit's error there). */
 static fsp_real project_pass(const work *wk, const fsp_scan *scan, const fsp_params *params,
-                             fsp_real hold, int step)
+                             fsp_real hold, int step, fsp_real (*mv)[2], fsp_real beta)
 {
     fsp_real sse = 0;
     int g, h;
     for (g = 0; g < scan->rows; g += step)
         for (h = 0; h < scan->cols; h += step) {
             int i = g * scan->cols + h;
-            fsp_real u0 = wk->uw[i][0], w0 = wk->uw[i][1];
+            fsp_real u0 = wk->uw[i][0], w0 = wk->uw[i][1], du, dw;
             if (!scan->valid[i] || (hold >= 0 && held(params->uw[i], hold)))
                 continue;
             sse += project_fast(wk->patch, scan->xyz[i], &wk->uw[i][0], &wk->uw[i][1]);
-            wk->uw[i][0] = clampr(u0 + FSP_FIT_CORRECT_RELAX * (wk->uw[i][0] - u0), 0, FSP_MASK_UMAX);
-            wk->uw[i][1] = clampr(w0 + FSP_FIT_CORRECT_RELAX * (wk->uw[i][1] - w0), 0, FSP_MASK_WMAX);
+            du = FSP_FIT_CORRECT_RELAX * (wk->uw[i][0] - u0);
+            dw = FSP_FIT_CORRECT_RELAX * (wk->uw[i][1] - w0);
+            if (mv && beta > 0) {
+                du += beta * mv[i][0];
+                dw += beta * mv[i][1];
+            }
+            wk->uw[i][0] = clampr(u0 + du, 0, FSP_MASK_UMAX);
+            wk->uw[i][1] = clampr(w0 + dw, 0, FSP_MASK_WMAX);
+            if (mv) {
+                mv[i][0] = wk->uw[i][0] - u0;
+                mv[i][1] = wk->uw[i][1] - w0;
+            }
         }
     return sse;
 }
@@ -730,8 +744,9 @@ static int coarse_step(int rows, int cols)
     return shorter < 2 * FSP_FIT_COARSE_SAMPLES ? 1 : shorter / FSP_FIT_COARSE_SAMPLES;
 }
 
-/* The coarse stage of the first correction round (fit.h): rounds of projection and refit
- * on the samples of every step-th row and column, starting from the surface `cp`, until
+/* The coarse stage of the first correction round (fit.h): rounds of projection (with
+ * momentum after the first) and refit on the samples of every step-th row and column,
+ * starting from the surface `cp`, until
  * a round lowers their error by less than FSP_FIT_COARSE_GAIN (at most
  * FSP_FIT_COARSE_ROUNDS); then every other corrected sample moves by the bilinear blend
  * of the moves of the valid coarse samples around it. Returns the rounds done; on a
@@ -746,7 +761,7 @@ static int coarse_stage(const work *wk, const fsp_scan *scan, const fsp_params *
     for (round = 0; round < FSP_FIT_COARSE_ROUNDS; round++) {
         fsp_real sse;
         build_patches(wk->patch, ccp, poly);
-        sse = project_pass(wk, scan, params, hold, step);
+        sse = project_pass(wk, scan, params, hold, step, wk->mv, round == 0 ? 0 : FSP_FIT_COARSE_MOMENTUM);
         if (prev >= 0 && !(sse < (1 - FSP_FIT_COARSE_GAIN) * prev))
             break;
         prev = sse;
@@ -922,7 +937,7 @@ fsp_result fsp_fit_grid(fsp_mask *mask, const fsp_scan *scan, const fsp_params *
             (rep.coarse_rounds = coarse_stage(&wk, scan, params, &m.cp[0][0][0], &poly, d.weights,
                                               lambda, d.rel_tol, hold, step)) == 0) {
             build_patches(wk.patch, &m.cp[0][0][0], &poly);
-            project_pass(&wk, scan, params, hold, 1);
+            project_pass(&wk, scan, params, hold, 1, NULL, 0);
         }
         r = fit_general(cp, scan, &wk, d.weights, lambda, d.rel_tol, 1, &points, diag);
         if (r != FSP_OK)

@@ -810,15 +810,18 @@ static void the_coarse_stage_undoes_a_warped_parameterisation_faster_than_plain_
     free(work);
 }
 
-static void below_twice_the_coarse_size_the_stage_is_plain_rounds_until_one_gains_little(void **state)
+static void below_twice_the_coarse_size_the_stage_corrects_every_sample_faster_than_plain_rounds(void **state)
 {
     /* On a 60 x 60 grid (under 2 x FSP_FIT_COARSE_SAMPLES) the coarse grid is the grid: the
-     * stage's k rounds project and refit every sample, the one after them projects and
-     * finds the gain under FSP_FIT_COARSE_GAIN, and the round's refit follows. That is
-     * k + 1 plain rounds, bit for bit. (The 2 mm noise makes the gain small after a few
-     * rounds, so that k + 1 stays within FSP_FIT_MAX_CORRECTIONS.) */
+     * stage's k rounds project and refit every sample, with the momentum
+     * FSP_FIT_COARSE_MOMENTUM, the one after them projects and finds the gain under
+     * FSP_FIT_COARSE_GAIN, and the round's refit follows. That is k + 1 projections and
+     * refits of every sample, like k + 1 plain rounds, and the momentum must leave the
+     * samples no farther from the surface than those plain rounds do (the 2 mm noise
+     * makes the gain small after a few rounds, so that k + 1 stays within
+     * FSP_FIT_MAX_CORRECTIONS). */
     fsp_landmarks lm;
-    fsp_fit_report rep;
+    fsp_fit_report rep, plain;
     fsp_fit_desc desc;
     fsp_diag d;
     size_t size;
@@ -831,12 +834,14 @@ static void below_twice_the_coarse_size_the_stage_is_plain_rounds_until_one_gain
     memset(&desc, 0, sizeof desc);
     desc.corrections = 1;
     assert_ok(fsp_fit_grid(&fitted, &scan, &params, &desc, work, size, &rep, &d), &d);
-    print_message("60 x 60: the stage ran %d rounds\n", rep.coarse_rounds);
     assert_true(rep.coarse_rounds >= 1 && rep.coarse_rounds + 1 <= FSP_FIT_MAX_CORRECTIONS);
     desc.corrections = rep.coarse_rounds + 1;
     desc.coarse = -1;
-    assert_ok(fsp_fit_grid(&other, &scan, &params, &desc, work, size, NULL, &d), &d);
-    assert_true(memcmp(fitted.cp, other.cp, sizeof fitted.cp) == 0);
+    assert_ok(fsp_fit_grid(&other, &scan, &params, &desc, work, size, &plain, &d), &d);
+    print_message("60 x 60: the stage ran %d rounds: rms_closest %.5g mm; %d plain rounds %.5g mm\n",
+                  rep.coarse_rounds, rep.errors.rms_closest * 1000, desc.corrections,
+                  plain.errors.rms_closest * 1000);
+    assert_true(rep.errors.rms_closest <= plain.errors.rms_closest);
     free(work);
 }
 
@@ -865,7 +870,7 @@ int main(void)
         cmocka_unit_test(pinned_correction_keeps_the_features_and_lowers_the_closest_point_error),
         cmocka_unit_test(correction_leaves_held_samples_alone),
         cmocka_unit_test(the_coarse_stage_undoes_a_warped_parameterisation_faster_than_plain_rounds),
-        cmocka_unit_test(below_twice_the_coarse_size_the_stage_is_plain_rounds_until_one_gains_little),
+        cmocka_unit_test(below_twice_the_coarse_size_the_stage_corrects_every_sample_faster_than_plain_rounds),
     };
     test_scan_alloc(&scan, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
     test_params_alloc(&params, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);

@@ -45,13 +45,17 @@
  * The first round starts with a coarse stage (unless fsp_fit_desc.coarse < 0): the
  * samples of every step-th row and column (step = the shorter side / FSP_FIT_COARSE_SAMPLES,
  * 1 under twice that) are projected and refitted alone, round after round from the first
- * fit's surface, until a round lowers their summed squared distance by less than
- * FSP_FIT_COARSE_GAIN (at most FSP_FIT_COARSE_ROUNDS rounds); every other corrected sample
+ * fit's surface, each coarse sample after the first round adding FSP_FIT_COARSE_MOMENTUM
+ * times its previous round's move to the relaxed step (heavy-ball momentum: the rounds
+ * converge linearly and slowly, the moves keep their direction), until a round lowers
+ * their summed squared distance by less than FSP_FIT_COARSE_GAIN (at most
+ * FSP_FIT_COARSE_ROUNDS rounds); every other corrected sample
  * then moves by the bilinear blend of the moves of the valid coarse samples around it
  * (held ones move 0), and the round refits on all samples. Plain rounds converge slowly
  * where the samples have far to slide (a pinned window cut off round the features); the
  * coarse rounds cost a sixteenth of the assembly each on a 200 x 200 grid. With step 1
- * the first round is k + 1 plain rounds, k = report.coarse_rounds. */
+ * the first round is k + 1 projections and refits of every sample (k =
+ * report.coarse_rounds), the first k with the momentum. */
 #ifndef FACESPLINE_FIT_H
 #define FACESPLINE_FIT_H
 
@@ -84,10 +88,15 @@
  * FSP_FIT_COARSE_SAMPLES rows and columns, every step-th row and column (about
  * FSP_FIT_COARSE_SAMPLES along the shorter side) is corrected in rounds of its own until
  * a round lowers their error by less than the fraction FSP_FIT_COARSE_GAIN, at most
- * FSP_FIT_COARSE_ROUNDS rounds. */
+ * FSP_FIT_COARSE_ROUNDS rounds, each move after the first round adding
+ * FSP_FIT_COARSE_MOMENTUM times the sample's previous move. (Measured: without momentum
+ * a 1 % gain took 13 rounds on the 200 x 200 synthetic face and left Fran 0.774 mm
+ * rms_closest; momentum 0.5 with a 3 % gain takes 9 and leaves her 0.783 mm, with 2 %
+ * 10 and 0.757 mm; momentum 0.6 and more oscillates and stops early, 0.9 mm.) */
 #define FSP_FIT_COARSE_SAMPLES 50
-#define FSP_FIT_COARSE_GAIN 0.01
+#define FSP_FIT_COARSE_GAIN 0.03
 #define FSP_FIT_COARSE_ROUNDS 40
+#define FSP_FIT_COARSE_MOMENTUM 0.5
 
 typedef enum fsp_fit_path {
     FSP_FIT_AUTO,      /* separable when it applies, general otherwise (the default) */
