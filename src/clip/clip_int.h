@@ -142,6 +142,10 @@ int fspi_clip_cb_portable(fsp_clip_result *res, const fsp_clip_poly *P, const fs
 /* The AVX2 path, like the portable one. */
 int fspi_clip_cb_avx2(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L,
                       const fspi_clip_qbounds *q);
+/* The AVX2 path at up to 16 planes (nf8 <= 16): the whole query, the line's checks
+ * included. */
+int fspi_clip_cb_avx2_small(fsp_clip_result *res, const fsp_clip_poly *P,
+                            const fsp_clip_line *L);
 /* The AVX-512 path: the whole query, the line's checks included. */
 int fspi_clip_cb_avx512(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L);
 #endif

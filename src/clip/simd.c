@@ -18,6 +18,8 @@ int fsp_clip_cyrus_beck_simd(fsp_clip_result *res, const fsp_clip_poly *P,
 #if FSPI_CLIP_X86
     if (P->avx512)
         return fspi_clip_cb_avx512(res, P, L); /* checks the line itself */
+    if (P->avx2 && P->nf8 <= 16)
+        return fspi_clip_cb_avx2_small(res, P, L); /* so does this */
 #endif
     fspi_clip_check_line(L);
     if (fspi_clip_is_point(L))

@@ -186,19 +186,19 @@ __attribute__((target("avx512f"), always_inline)) static inline __m512d cb512_al
  * the interval is shorter than -gap (an infinite best entry or exit there is a plane the
  * line runs parallel to, outside); a hit needs finite parameters, accurate ones where a
  * plane decides them (acc_e, acc_x). Returns the hit, or -1 for the exact path. */
-__attribute__((target("avx512f"), always_inline)) static inline int
-cb512_finish(fsp_clip_result *res, const fsp_clip_line *L, const cb512_line *C, double e,
-             double x, int fe, int fx, int acc_e, int acc_x, int bad)
+__attribute__((always_inline)) static inline int
+cbx_finish(fsp_clip_result *res, const fsp_clip_line *L, double s1, double gaps, double e,
+           double x, int fe, int fx, int acc_e, int acc_x, int bad)
 {
     const __m128d ev = _mm_set_sd(e), xv = _mm_set_sd(x);
     const __m128d t0v = _mm_set_sd(L->t0), t1v = _mm_set_sd(L->t1);
     const __m128d lov = _mm_max_sd(t0v, ev), hiv = _mm_min_sd(t1v, xv);
     /* The interval's length times |s|_1 against the gap times |s|_1. */
-    const __m128d ds = _mm_mul_sd(_mm_sub_sd(hiv, lov), _mm_set_sd(C->s1));
+    const __m128d ds = _mm_mul_sd(_mm_sub_sd(hiv, lov), _mm_set_sd(s1));
     const __m128d sgn = _mm_set_pd(-0.0, 0.0);
     /* bit 0: the hit; bit 1: the miss. */
     const int hm = _mm_movemask_pd(
-        _mm_cmpgt_pd(_mm_xor_pd(_mm_unpacklo_pd(ds, ds), sgn), _mm_set1_pd(C->gaps)));
+        _mm_cmpgt_pd(_mm_xor_pd(_mm_unpacklo_pd(ds, ds), sgn), _mm_set1_pd(gaps)));
     /* bits 0, 1: e and x finite (e > -inf, -x > -inf). */
     const int fin = _mm_movemask_pd(
         _mm_cmpgt_pd(_mm_xor_pd(_mm_unpacklo_pd(ev, xv), sgn), _mm_set1_pd(-INFINITY)));
@@ -241,7 +241,7 @@ cb512_small(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L
     ok = _mm512_kunpackb(cb512_accurate(t1, b1, C.ea2, C.eb2),
                          cb512_accurate(t0, b0, C.ea2, C.eb2));
     /* No lane matches only when one is NaN (too close to call): any plane will do then. */
-    return cb512_finish(res, L, &C, _mm512_cvtsd_f64(te), _mm512_cvtsd_f64(tx),
+    return cbx_finish(res, L, C.s1, C.gaps, _mm512_cvtsd_f64(te), _mm512_cvtsd_f64(tx),
                         __builtin_ctz((unsigned)me | 0x8000u),
                         __builtin_ctz((unsigned)mx | 0x8000u),
                         _mm512_kortestz(_mm512_kandn(ok, me), _mm512_kandn(ok, me)),
@@ -282,14 +282,143 @@ cb512_large(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L
     X = cb512_allmin(tx);
     me = _mm512_cmp_pd_mask(te, E, _CMP_EQ_OQ);
     mx = _mm512_cmp_pd_mask(tx, X, _CMP_EQ_OQ);
-    return cb512_finish(
-        res, L, &C, _mm512_cvtsd_f64(E), _mm512_cvtsd_f64(X),
+    return cbx_finish(
+        res, L, C.s1, C.gaps, _mm512_cvtsd_f64(E), _mm512_cvtsd_f64(X),
         (int)_mm512_cvtsd_f64(_mm512_permutexvar_pd(
             _mm512_set1_epi64(__builtin_ctz((unsigned)me | 128u)), je)),
         (int)_mm512_cvtsd_f64(_mm512_permutexvar_pd(
             _mm512_set1_epi64(__builtin_ctz((unsigned)mx | 128u)), jx)),
         (me & ~cb512_accurate(te, be, C.ea2, C.eb2)) == 0,
         (mx & ~cb512_accurate(tx, bx, C.ea2, C.eb2)) == 0, bad);
+}
+
+/* The AVX2 path at up to 16 planes: cb512_small() in four blocks of four. No mask
+ * registers: the sign bit of b is blendv's mask, and the lanes of the four blocks are the
+ * bits of movemask. */
+/* cb512_setup() for the AVX2 path: the line's constants, or 0 when it is a point. r is
+ * ath / bth: a plane is too close to call where max(r |b|, |a|) < ath. */
+typedef struct cb256_line {
+    __m256d px, py, pz, sx, sy, sz, ath, r;
+    double s1, gaps, ea2, eb2;
+} cb256_line;
+
+__attribute__((target("avx2,fma"), always_inline)) static inline int
+cb256_setup(cb256_line *C, const fsp_clip_poly *P, const fsp_clip_line *L)
+{
+    const double p1 = fabs(L->p[0]) + fabs(L->p[1]) + fabs(L->p[2]);
+    const double c = 1.0 / (1e-12 - 2 * UNIT), ath = P->ath0 + P->ath1 * p1;
+    /* check_line() on p, s, t0, t1 as two vectors of four. */
+    const __m256d mag = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fffffffffffffffLL));
+    const __m256d big = _mm256_set1_pd(DBL_MAX);
+    const int finite =
+        _mm256_movemask_pd(_mm256_cmp_pd(_mm256_and_pd(_mm256_loadu_pd(L->p), mag), big,
+                                         _CMP_LE_OQ)) |
+        _mm256_movemask_pd(_mm256_cmp_pd(_mm256_and_pd(_mm256_loadu_pd(L->s + 1), mag), big,
+                                         _CMP_LE_OQ)) << 4;
+    assert((finite & 0x3f) == 0x3f && L->t0 <= L->t1);
+    (void)finite;
+    C->s1 = fabs(L->s[0]) + fabs(L->s[1]) + fabs(L->s[2]);
+    C->ea2 = 2 * c * 8 * UNIT * (P->dmax + p1);
+    C->eb2 = 2 * c * 8 * UNIT * C->s1;
+    C->gaps = P->gap0 + P->gap1 * p1 + 64 * DBL_MIN * C->s1;
+    C->px = _mm256_set1_pd(L->p[0]);
+    C->py = _mm256_set1_pd(L->p[1]);
+    C->pz = _mm256_set1_pd(L->p[2]);
+    C->sx = _mm256_set1_pd(L->s[0]);
+    C->sy = _mm256_set1_pd(L->s[1]);
+    C->sz = _mm256_set1_pd(L->s[2]);
+    C->ath = _mm256_set1_pd(ath);
+    /* s1 = 0 (a point) makes r infinite; the caller hands points to the exact path. */
+    C->r = _mm256_set1_pd(ath / (BETA * C->s1) * (1 - 1e-9)); /* rounds toward "near" */
+    return C->s1 != 0;
+}
+
+/* One block of four planes from j into the entries *e (t = a / b where the sign bit of b
+ * is set, else -inf) and exits *x (t elsewhere, else +inf); b stored at bs; *near takes
+ * the minimum of max(r |b|, |a|) (below ath: a plane too close to call). */
+__attribute__((target("avx2,fma"), always_inline)) static inline void
+cb256_block(__m256d *e, __m256d *x, __m256d *near, double *bs, const fsp_clip_poly *P,
+            const cb256_line *C, int j)
+{
+    const __m256d mag = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fffffffffffffffLL));
+    const __m256d nx = _mm256_load_pd(P->nx + j), ny = _mm256_load_pd(P->ny + j);
+    const __m256d nz = _mm256_load_pd(P->nz + j), nd = _mm256_load_pd(P->nd + j);
+    const __m256d a = _mm256_sub_pd(
+        nd, _mm256_fmadd_pd(nz, C->pz, _mm256_fmadd_pd(ny, C->py, _mm256_mul_pd(nx, C->px))));
+    const __m256d b =
+        _mm256_fmadd_pd(nz, C->sz, _mm256_fmadd_pd(ny, C->sy, _mm256_mul_pd(nx, C->sx)));
+    const __m256d t = _mm256_div_pd(a, b);
+    _mm256_store_pd(bs + j, b);
+    *near = _mm256_min_pd(*near, _mm256_max_pd(_mm256_mul_pd(_mm256_and_pd(b, mag), C->r),
+                                               _mm256_and_pd(a, mag)));
+    *e = _mm256_blendv_pd(_mm256_set1_pd(-INFINITY), t, b);
+    *x = _mm256_blendv_pd(t, _mm256_set1_pd(INFINITY), b);
+}
+
+__attribute__((target("avx2,fma"), always_inline)) static inline __m256d cb256_allmax(__m256d v)
+{
+    v = _mm256_max_pd(v, _mm256_permute2f128_pd(v, v, 1));
+    return _mm256_max_pd(v, _mm256_permute_pd(v, 5));
+}
+
+__attribute__((target("avx2,fma"), always_inline)) static inline __m256d cb256_allmin(__m256d v)
+{
+    v = _mm256_min_pd(v, _mm256_permute2f128_pd(v, v, 1));
+    return _mm256_min_pd(v, _mm256_permute_pd(v, 5));
+}
+
+/* The lanes of v equal to m, as a movemask. */
+__attribute__((target("avx2,fma"), always_inline)) static inline unsigned cb256_eq(__m256d v,
+                                                                                  __m256d m)
+{
+    return (unsigned)_mm256_movemask_pd(_mm256_cmp_pd(v, m, _CMP_EQ_OQ));
+}
+
+/* At most 16 planes: the four blocks' entries and exits, the maximum entry and minimum
+ * exit, the first plane at each (a finite te is no exit's -inf, a finite tx no entry's
+ * +inf; when one is infinite the answer is a miss or the exact path's, whatever plane is
+ * named), whether that plane's parameter is accurate (fspi_clip_finish() asks it of the
+ * one plane too; cb512_accurate()'s test), and cbx_finish(). Returns -1 for the exact
+ * path. */
+__attribute__((target("avx2,fma"), noinline)) static int
+cb256_small(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L)
+{
+    cb256_line C;
+    __m256d e0, e1, e2, e3, x0, x1, x2, x3, te, tx, near = _mm256_set1_pd(INFINITY);
+    double bs[16] __attribute__((aligned(32))), e, x, ae, ax;
+    unsigned me, mx;
+    int fe, fx;
+    if (!cb256_setup(&C, P, L))
+        return -1;
+    cb256_block(&e0, &x0, &near, bs, P, &C, 0);
+    cb256_block(&e1, &x1, &near, bs, P, &C, 4);
+    cb256_block(&e2, &x2, &near, bs, P, &C, 8);
+    cb256_block(&e3, &x3, &near, bs, P, &C, 12);
+    te = cb256_allmax(_mm256_max_pd(_mm256_max_pd(e0, e1), _mm256_max_pd(e2, e3)));
+    tx = cb256_allmin(_mm256_min_pd(_mm256_min_pd(x0, x1), _mm256_min_pd(x2, x3)));
+    near = cb256_allmin(near);
+    me = cb256_eq(e0, te) | cb256_eq(e1, te) << 4 | cb256_eq(e2, te) << 8 | cb256_eq(e3, te) << 12;
+    mx = cb256_eq(x0, tx) | cb256_eq(x1, tx) << 4 | cb256_eq(x2, tx) << 8 | cb256_eq(x3, tx) << 12;
+    /* No lane matches only when one is NaN (too close to call): any plane will do then. */
+    fe = __builtin_ctz(me | 0x8000u);
+    fx = __builtin_ctz(mx | 0x8000u);
+    e = _mm256_cvtsd_f64(te);
+    x = _mm256_cvtsd_f64(tx);
+    ae = fabs(e);
+    ax = fabs(x);
+    return cbx_finish(res, L, C.s1, C.gaps, e, x, fe, fx,
+                      fma(ae, C.eb2, C.ea2) <= fmax(ae, 1.0) * fabs(bs[fe]),
+                      fma(ax, C.eb2, C.ea2) <= fmax(ax, 1.0) * fabs(bs[fx]),
+                      _mm256_cvtsd_f64(near) < _mm256_cvtsd_f64(C.ath));
+}
+
+/* The AVX2 path for callers, the line's checks included (as fspi_clip_cb_avx512). */
+__attribute__((target("avx2,fma"))) int fspi_clip_cb_avx2_small(fsp_clip_result *res,
+                                                                 const fsp_clip_poly *P,
+                                                                 const fsp_clip_line *L)
+{
+    int r = cb256_small(res, P, L);
+    return r >= 0 ? r : fspi_clip_exact_query(res, P, L);
 }
 
 static int have_avx2(void)
