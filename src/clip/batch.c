@@ -12,6 +12,7 @@
  * (T 16: 95 ns a line with two lanes, 400 with four, against 48 ns one line at a time). */
 #if defined(__GNUC__) && !defined(FSP_NO_VECTOR_EXT) && FSPI_CLIP_X86
 #define HAVE_ACROSS 1
+#include <immintrin.h>
 /* The kernels below are compiled for their path's instructions: GCC's target pragmas, or
  * clang's equivalent (clang ignores the GCC ones, and the kernels would be plain SSE). */
 #define FSPI_BK_PRAGMA_(x) _Pragma(#x)

@@ -1,118 +1,287 @@
 /* src/clip/batch_across.h — Cyrus–Beck across lines, included by batch.c once per path with
- * BK_W (lanes: lines a vector) and BK_NAME (the function's name) defined, under the
- * path's target options. Each lane is one line; every plane is broadcast to all lanes once
- * per group. The decision is that of the AVX-512 one-line path (simd_x86.c): the interval
+ * BK_W (lanes: lines a vector, 4 for AVX2 or 8 for AVX-512) and BK_NAME (the function's
+ * name) defined, under the path's target options. Each lane is one line; every plane is
+ * broadcast to all lanes once per group.
+ *
+ * No division per plane: each lane keeps its best entry and exit as fractions a / b, and
+ * a plane replaces the entry (b < 0) when a·be > ae·b, the exit (b > 0) when a·bx < ax·b
+ * (both denominators of one sign, so the cross products compare the fractions); the
+ * planes alternate between two such sets, merged at the end, so that no chain of
+ * dependent operations runs through every plane. The sets start at 1 / -0 (-inf) and
+ * 1 / +0 (+inf), which the first plane of each kind replaces. Two divisions a group give
+ * the parameters.
+ *
+ * A lane is certified as the AVX-512 one-line path certifies (simd_x86.c): the interval
  * longer than the gap is a hit when its deciding parameters are finite and accurate,
- * shorter than minus the gap a miss; a lane with a plane too close to call, a point, or
- * anything else goes to the exact path on its own. Writes res[0..n-1] (n <= BK_W) and
- * returns the hits. */
+ * shorter than minus the gap a miss. Beyond that the cross products need every plane's
+ * |b| >= bth = BETA |s|_1 (so no b is zero and none near the line's direction: the
+ * planes too close to call are among those) and products far from overflow and
+ * underflow: |s|_1 > 1e-140 and (dmax + |p|_1) |s|_1 < 1e290; a product then errs by at
+ * most 2u relative and 2^-1074 absolute, and the plane chosen meets the line within 3u |t|
+ * plus 1e-300 of the best (the gap allows 4u T and more). A lane not so certified goes to
+ * fsp_clip_cyrus_beck_simd() on its own (points, lines near parallel to a facet, lines
+ * too close to call: that path hands those to the exact one). Writes res[0..n-1]
+ * (n <= BK_W) and returns the hits. */
 
-typedef double BK_CAT(BK_NAME, _vd) __attribute__((vector_size(8 * BK_W)));
-typedef long long BK_CAT(BK_NAME, _vl) __attribute__((vector_size(8 * BK_W)));
-#define VD BK_CAT(BK_NAME, _vd)
-#define VL BK_CAT(BK_NAME, _vl)
+#if BK_W == 4
+#define VD __m256d
+#define VM __m256d /* a lane's mask is the sign bit (blendv's), or all ones */
+#define V_SET1 _mm256_set1_pd
+#define V_MUL _mm256_mul_pd
+#define V_SUB _mm256_sub_pd
+#define V_DIV _mm256_div_pd
+#define V_MIN _mm256_min_pd
+#define V_MAX _mm256_max_pd
+#define V_FMA _mm256_fmadd_pd   /* a b + c */
+#define V_FNMA _mm256_fnmadd_pd /* c - a b */
+#define V_ABS(x) _mm256_and_pd(x, _mm256_castsi256_pd(_mm256_set1_epi64x(INT64_MAX)))
+#define M_CMP(a, b, op) _mm256_cmp_pd(a, b, op)
+#define M_SIGN(b) (b)                     /* the lanes with the sign bit of b set */
+#define M_AND(m, k) _mm256_and_pd(m, k)
+#define M_ANDNOT(k, m) _mm256_andnot_pd(k, m) /* m and not k */
+#define M_OR(m, k) _mm256_or_pd(m, k)
+#define M_BITS(m) (unsigned)_mm256_movemask_pd(m)
+#define V_BLEND(m, old, new) _mm256_blendv_pd(old, new, m)
+#else
+#define VD __m512d
+#define VM __mmask8
+#define V_SET1 _mm512_set1_pd
+#define V_MUL _mm512_mul_pd
+#define V_SUB _mm512_sub_pd
+#define V_DIV _mm512_div_pd
+#define V_MIN _mm512_min_pd
+#define V_MAX _mm512_max_pd
+#define V_FMA _mm512_fmadd_pd
+#define V_FNMA _mm512_fnmadd_pd
+#define V_ABS(x) _mm512_abs_pd(x)
+#define M_CMP(a, b, op) _mm512_cmp_pd_mask(a, b, op)
+#define M_SIGN(b) _mm512_test_epi64_mask(_mm512_castpd_si512(b), _mm512_set1_epi64(INT64_MIN))
+#define M_AND(m, k) ((VM)((m) & (k)))
+#define M_ANDNOT(k, m) ((VM)((m) & ~(k)))
+#define M_OR(m, k) ((VM)((m) | (k)))
+#define M_BITS(m) (unsigned)(m)
+#define V_BLEND(m, old, new) _mm512_mask_mov_pd(old, m, new)
+#endif
 
-/* The lanes whose parameter t (at = |t|, b its plane's n · s) is accurate: the one-line
- * paths' test 2 (ea + |t| eb) <= c max(1, |t|) |b|. Pointers, not vector values: a vector
- * argument's ABI differs between the paths. */
-static inline void BK_CAT(BK_NAME, _accurate)(VL *out, const VD *at, const VD *b, const VD *ea2,
-                                              const VD *eb2)
+/* A set of best entries (ae / be, plane je) and exits (ax / bx, plane jx), a lane each. */
+typedef struct BK_CAT(BK_NAME, _set) {
+    VD ae, be, je, ax, bx, jx;
+} BK_CAT(BK_NAME, _set);
+#define SET BK_CAT(BK_NAME, _set)
+
+/* Plane (a, b, index j) into S where it is a better entry or exit. */
+__attribute__((always_inline)) static inline void BK_CAT(BK_NAME, _plane)(SET *S, VD a, VD b,
+                                                                          VD j)
 {
-    const VD one = (VD){ 0 } + 1.0;
-    const VL small = *at < one;
-    const VD m = (VD)(((VL)one & small) | ((VL)*at & ~small));
-    const VD ab = (VD)((VL)*b & ((VL){ 0 } | INT64_MAX));
-    *out = *at * *eb2 + *ea2 <= m * ab;
+    const VM neg = M_SIGN(b);
+    const VM ge = M_AND(M_CMP(V_MUL(a, S->be), V_MUL(S->ae, b), _CMP_GT_OQ), neg);
+    const VM lx = M_ANDNOT(neg, M_CMP(V_MUL(a, S->bx), V_MUL(S->ax, b), _CMP_LT_OQ));
+    S->ae = V_BLEND(ge, S->ae, a);
+    S->be = V_BLEND(ge, S->be, b);
+    S->je = V_BLEND(ge, S->je, j);
+    S->ax = V_BLEND(lx, S->ax, a);
+    S->bx = V_BLEND(lx, S->bx, b);
+    S->jx = V_BLEND(lx, S->jx, j);
+}
+
+/* The lanes where parameter t of a plane with n · s = b is accurate: the one-line paths'
+ * 2 (ea + |t| eb) <= c max(1, |t|) |b| (ea2 = 2 ea / c, eb2 = 2 eb / c). */
+__attribute__((always_inline)) static inline VM BK_CAT(BK_NAME, _accurate)(VD t, VD b, VD ea2,
+                                                                           VD eb2)
+{
+    const VD at = V_ABS(t);
+    return M_CMP(V_FMA(at, eb2, ea2), V_MUL(V_MAX(at, V_SET1(1.0)), V_ABS(b)), _CMP_LE_OQ);
+}
+
+/* The lines L[0..BK_W-1] (the last one repeated past n) as p, s, t0, t1 a vector each. */
+__attribute__((always_inline)) static inline void BK_CAT(BK_NAME, _load)(VD v[8],
+                                                                         const fsp_clip_line *L,
+                                                                         int n)
+{
+    const double *q[BK_W];
+    int l;
+    for (l = 0; l < BK_W; l++)
+        q[l] = (const double *)(L + (l < n ? l : n - 1));
+#if BK_W == 4
+    {
+        /* two 4 x 4 transposes: p0 p1 p2 s0 and s1 s2 t0 t1 of each line */
+        int h;
+        for (h = 0; h < 2; h++) {
+            const __m256d r0 = _mm256_loadu_pd(q[0] + 4 * h), r1 = _mm256_loadu_pd(q[1] + 4 * h);
+            const __m256d r2 = _mm256_loadu_pd(q[2] + 4 * h), r3 = _mm256_loadu_pd(q[3] + 4 * h);
+            const __m256d u0 = _mm256_unpacklo_pd(r0, r1), u1 = _mm256_unpackhi_pd(r0, r1);
+            const __m256d u2 = _mm256_unpacklo_pd(r2, r3), u3 = _mm256_unpackhi_pd(r2, r3);
+            v[4 * h + 0] = _mm256_permute2f128_pd(u0, u2, 0x20);
+            v[4 * h + 1] = _mm256_permute2f128_pd(u1, u3, 0x20);
+            v[4 * h + 2] = _mm256_permute2f128_pd(u0, u2, 0x31);
+            v[4 * h + 3] = _mm256_permute2f128_pd(u1, u3, 0x31);
+        }
+    }
+#else
+    {
+        /* an 8 x 8 transpose: each line is one vector */
+        __m512d r[8], u[8], w[8];
+        for (l = 0; l < 8; l++)
+            r[l] = _mm512_loadu_pd(q[l]);
+        for (l = 0; l < 8; l += 2) {
+            u[l] = _mm512_unpacklo_pd(r[l], r[l + 1]);     /* a0 b0 a2 b2 a4 b4 a6 b6 */
+            u[l + 1] = _mm512_unpackhi_pd(r[l], r[l + 1]); /* a1 b1 a3 b3 ... */
+        }
+        for (l = 0; l < 2; l++) {
+            /* 128-bit lanes: (0, 2 of u[l]) (0, 2 of u[l + 2]) and (1, 3) (1, 3) */
+            w[l] = _mm512_shuffle_f64x2(u[l], u[l + 2], 0x88);
+            w[l + 2] = _mm512_shuffle_f64x2(u[l], u[l + 2], 0xdd);
+            w[l + 4] = _mm512_shuffle_f64x2(u[l + 4], u[l + 6], 0x88);
+            w[l + 6] = _mm512_shuffle_f64x2(u[l + 4], u[l + 6], 0xdd);
+        }
+        for (l = 0; l < 2; l++) {
+            v[l] = _mm512_shuffle_f64x2(w[l], w[l + 4], 0x88);
+            v[l + 4] = _mm512_shuffle_f64x2(w[l], w[l + 4], 0xdd);
+            v[l + 2] = _mm512_shuffle_f64x2(w[l + 2], w[l + 6], 0x88);
+            v[l + 6] = _mm512_shuffle_f64x2(w[l + 2], w[l + 6], 0xdd);
+        }
+    }
+#endif
 }
 
 static int BK_NAME(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L,
                    int n)
 {
     const double c = 1.0 / (1e-12 - 2 * FSPI_CLIP_UNIT); /* as the AVX-512 path's */
-    const VL sign = (VL){ 0 } | INT64_MIN, mag = (VL){ 0 } | INT64_MAX;
-    VD px, py, pz, sx, sy, sz, t0, t1, p1, s1, bth, ath, gaps, ea2, eb2;
-    VD te, tx, be, bx, lo, hi, ds, ate, atx;
-    VL je, jx, bad = { 0 }, in_e, in_x, acc_e, acc_x, ok;
-    double buf[8][BK_W] __attribute__((aligned(64)));
+    VD v[8], px, py, pz, sx, sy, sz, t0, t1, p1, s1, gaps, ea2, eb2, minb, te, tx, lo, hi, ds;
+    VM in_e, in_x, ok, hit;
+    SET A, B;
+    double out[5][BK_W] __attribute__((aligned(64)));
     int l, j, hits = 0;
-    for (l = 0; l < BK_W; l++) {
-        const fsp_clip_line *q = L + (l < n ? l : n - 1);
-        fspi_clip_check_line(q);
-        buf[0][l] = q->p[0];
-        buf[1][l] = q->p[1];
-        buf[2][l] = q->p[2];
-        buf[3][l] = q->s[0];
-        buf[4][l] = q->s[1];
-        buf[5][l] = q->s[2];
-        buf[6][l] = q->t0;
-        buf[7][l] = q->t1;
+    unsigned redo;
+    BK_CAT(BK_NAME, _load)(v, L, n);
+    px = v[0];
+    py = v[1];
+    pz = v[2];
+    sx = v[3];
+    sy = v[4];
+    sz = v[5];
+    t0 = v[6];
+    t1 = v[7];
+    /* check_line(): p and s finite, t0 <= t1 */
+    assert(M_BITS(M_AND(M_AND(M_CMP(V_MAX(V_MAX(V_ABS(px), V_ABS(py)),
+                                          V_MAX(V_ABS(pz), V_ABS(sx))),
+                                    V_SET1(DBL_MAX), _CMP_LE_OQ),
+                              M_CMP(V_MAX(V_ABS(sy), V_ABS(sz)), V_SET1(DBL_MAX), _CMP_LE_OQ)),
+                        M_CMP(t0, t1, _CMP_LE_OQ))) == (1u << BK_W) - 1);
+    A.ae = A.ax = V_SET1(1.0);
+    A.be = V_SET1(-0.0);
+    A.bx = V_SET1(0.0);
+    A.je = A.jx = V_SET1(-1.0);
+    B = A;
+    minb = V_SET1(INFINITY);
+    for (j = 0; j + 1 < P->nf; j += 2) {
+        const VD a0 = V_FNMA(V_SET1(P->nz[j]), pz,
+                             V_FNMA(V_SET1(P->ny[j]), py,
+                                    V_FNMA(V_SET1(P->nx[j]), px, V_SET1(P->nd[j]))));
+        const VD b0 = V_FMA(V_SET1(P->nz[j]), sz,
+                            V_FMA(V_SET1(P->ny[j]), sy, V_MUL(V_SET1(P->nx[j]), sx)));
+        const VD a1 = V_FNMA(V_SET1(P->nz[j + 1]), pz,
+                             V_FNMA(V_SET1(P->ny[j + 1]), py,
+                                    V_FNMA(V_SET1(P->nx[j + 1]), px, V_SET1(P->nd[j + 1]))));
+        const VD b1 = V_FMA(V_SET1(P->nz[j + 1]), sz,
+                            V_FMA(V_SET1(P->ny[j + 1]), sy, V_MUL(V_SET1(P->nx[j + 1]), sx)));
+        minb = V_MIN(minb, V_MIN(V_ABS(b0), V_ABS(b1)));
+        BK_CAT(BK_NAME, _plane)(&A, a0, b0, V_SET1((double)j));
+        BK_CAT(BK_NAME, _plane)(&B, a1, b1, V_SET1((double)(j + 1)));
     }
-    memcpy(&px, buf[0], sizeof px);
-    memcpy(&py, buf[1], sizeof py);
-    memcpy(&pz, buf[2], sizeof pz);
-    memcpy(&sx, buf[3], sizeof sx);
-    memcpy(&sy, buf[4], sizeof sy);
-    memcpy(&sz, buf[5], sizeof sz);
-    memcpy(&t0, buf[6], sizeof t0);
-    memcpy(&t1, buf[7], sizeof t1);
-    p1 = (VD)((VL)px & mag) + (VD)((VL)py & mag) + (VD)((VL)pz & mag);
-    s1 = (VD)((VL)sx & mag) + (VD)((VL)sy & mag) + (VD)((VL)sz & mag);
-    bth = FSPI_CLIP_BETA * s1;
-    ath = P->ath0 + P->ath1 * p1;
-    gaps = P->gap0 + P->gap1 * p1 + 64 * DBL_MIN * s1;
-    ea2 = 2 * c * 8 * FSPI_CLIP_UNIT * (P->dmax + p1);
-    eb2 = 2 * c * 8 * FSPI_CLIP_UNIT * s1;
-    te = (VD){ 0 } - INFINITY;
-    tx = (VD){ 0 } + INFINITY;
-    be = bx = (VD){ 0 };
-    je = jx = (VL){ 0 } - 1;
-    for (j = 0; j < P->nf; j++) {
-        const double nx = P->nx[j], ny = P->ny[j], nz = P->nz[j], nd = P->nd[j];
-        const VD a = nd - (nx * px + ny * py + nz * pz);
-        const VD b = nx * sx + ny * sy + nz * sz;
-        const VD t = a / b;
-        const VL neg = ((VL)b & sign) != 0; /* the sign bit: b may be -0 */
-        const VL ge = (t > te) & neg, lx = (t < tx) & ~neg;
-        bad |= ((VD)((VL)b & mag) < bth) & ((VD)((VL)a & mag) < ath);
-        te = (VD)(((VL)t & ge) | ((VL)te & ~ge));
-        be = (VD)(((VL)b & ge) | ((VL)be & ~ge));
-        je = (j & ge) | (je & ~ge);
-        tx = (VD)(((VL)t & lx) | ((VL)tx & ~lx));
-        bx = (VD)(((VL)b & lx) | ((VL)bx & ~lx));
-        jx = (j & lx) | (jx & ~lx);
+    if (j < P->nf) {
+        const VD a0 = V_FNMA(V_SET1(P->nz[j]), pz,
+                             V_FNMA(V_SET1(P->ny[j]), py,
+                                    V_FNMA(V_SET1(P->nx[j]), px, V_SET1(P->nd[j]))));
+        const VD b0 = V_FMA(V_SET1(P->nz[j]), sz,
+                            V_FMA(V_SET1(P->ny[j]), sy, V_MUL(V_SET1(P->nx[j]), sx)));
+        minb = V_MIN(minb, V_ABS(b0));
+        BK_CAT(BK_NAME, _plane)(&A, a0, b0, V_SET1((double)j));
     }
-    in_e = t0 >= te;
-    in_x = tx >= t1;
-    lo = (VD)(((VL)t0 & in_e) | ((VL)te & ~in_e));
-    hi = (VD)(((VL)t1 & in_x) | ((VL)tx & ~in_x));
-    ds = (hi - lo) * s1;
-    ate = (VD)((VL)te & mag);
-    atx = (VD)((VL)tx & mag);
-    /* A sure hit: longer than the gap, finite ends, each deciding parameter accurate (the
-     * AVX-512 path's test, 2 (ea + |t| eb) <= c max(1, |t|) |b|); a sure miss: shorter
-     * than minus the gap. Points (s = 0) and lanes with a plane too close go to exact. */
-    BK_CAT(BK_NAME, _accurate)(&acc_e, &ate, &be, &ea2, &eb2);
-    BK_CAT(BK_NAME, _accurate)(&acc_x, &atx, &bx, &ea2, &eb2);
-    ok = (ds > gaps) & (te > -INFINITY) & (tx < INFINITY) & (in_e | acc_e) & (in_x | acc_x);
-    ok |= -ds > gaps;
-    ok &= ~bad & (s1 > 0);
+    /* B's entry and exit into A's, by the same comparisons. */
+    {
+        const VM ge = M_CMP(V_MUL(B.ae, A.be), V_MUL(A.ae, B.be), _CMP_GT_OQ);
+        const VM lx = M_CMP(V_MUL(B.ax, A.bx), V_MUL(A.ax, B.bx), _CMP_LT_OQ);
+        A.ae = V_BLEND(ge, A.ae, B.ae);
+        A.be = V_BLEND(ge, A.be, B.be);
+        A.je = V_BLEND(ge, A.je, B.je);
+        A.ax = V_BLEND(lx, A.ax, B.ax);
+        A.bx = V_BLEND(lx, A.bx, B.bx);
+        A.jx = V_BLEND(lx, A.jx, B.jx);
+    }
+    te = V_DIV(A.ae, A.be);
+    tx = V_DIV(A.ax, A.bx);
+    p1 = V_ABS(px) + V_ABS(py) + V_ABS(pz);
+    s1 = V_ABS(sx) + V_ABS(sy) + V_ABS(sz);
+    gaps = V_FMA(V_SET1(P->gap1), p1, V_FMA(V_SET1(64 * DBL_MIN), s1, V_SET1(P->gap0)));
+    ea2 = V_MUL(V_SET1(2 * c * 8 * FSPI_CLIP_UNIT), p1 + P->dmax);
+    eb2 = V_MUL(V_SET1(2 * c * 8 * FSPI_CLIP_UNIT), s1);
+    in_e = M_CMP(t0, te, _CMP_GE_OQ);
+    in_x = M_CMP(tx, t1, _CMP_GE_OQ);
+    lo = V_BLEND(in_e, te, t0);
+    hi = V_BLEND(in_x, tx, t1);
+    ds = V_MUL(V_SUB(hi, lo), s1);
+    hit = M_CMP(ds, gaps, _CMP_GT_OQ);
+    /* A sure hit: longer than the gap, finite ends, each deciding parameter accurate; a
+     * sure miss: shorter than minus the gap. Then the conditions of the cross products. */
+    ok = M_AND(M_AND(hit, M_AND(M_CMP(te, V_SET1(-INFINITY), _CMP_GT_OQ),
+                                M_CMP(tx, V_SET1(INFINITY), _CMP_LT_OQ))),
+               M_AND(M_OR(in_e, BK_CAT(BK_NAME, _accurate)(te, A.be, ea2, eb2)),
+                     M_OR(in_x, BK_CAT(BK_NAME, _accurate)(tx, A.bx, ea2, eb2))));
+    ok = M_OR(ok, M_CMP(V_SUB(V_SET1(0.0), ds), gaps, _CMP_GT_OQ));
+    ok = M_AND(ok, M_AND(M_CMP(minb, V_MUL(V_SET1(FSPI_CLIP_BETA), s1), _CMP_GE_OQ),
+                         M_AND(M_CMP(s1, V_SET1(1e-140), _CMP_GT_OQ),
+                               M_CMP(V_MUL(p1 + P->dmax, s1), V_SET1(1e290), _CMP_LT_OQ))));
+    /* The answers, without a branch on the hit: t and facets of a miss are 0 and -1. */
+#if BK_W == 4
+    _mm256_store_pd(out[0], _mm256_and_pd(hit, V_SET1(1.0)));
+    _mm256_store_pd(out[1], _mm256_and_pd(hit, lo));
+    _mm256_store_pd(out[2], _mm256_and_pd(hit, hi));
+    _mm256_store_pd(out[3], _mm256_blendv_pd(V_SET1(-1.0), A.je, _mm256_andnot_pd(in_e, hit)));
+    _mm256_store_pd(out[4], _mm256_blendv_pd(V_SET1(-1.0), A.jx, _mm256_andnot_pd(in_x, hit)));
+#else
+    _mm512_store_pd(out[0], _mm512_maskz_mov_pd(hit, V_SET1(1.0)));
+    _mm512_store_pd(out[1], _mm512_maskz_mov_pd(hit, lo));
+    _mm512_store_pd(out[2], _mm512_maskz_mov_pd(hit, hi));
+    _mm512_store_pd(out[3], _mm512_mask_mov_pd(V_SET1(-1.0), (VM)(hit & ~in_e), A.je));
+    _mm512_store_pd(out[4], _mm512_mask_mov_pd(V_SET1(-1.0), (VM)(hit & ~in_x), A.jx));
+#endif
     for (l = 0; l < n; l++) {
         fsp_clip_result *r = res + l;
-        if (!ok[l]) {
-            hits += fspi_clip_exact_query(r, P, L + l);
-        } else if (ds[l] > 0) {
-            r->hit = 1;
-            r->t_in = lo[l];
-            r->t_out = hi[l];
-            r->facet_in = in_e[l] ? -1 : (int)je[l];
-            r->facet_out = in_x[l] ? -1 : (int)jx[l];
-            hits++;
-        } else {
-            fspi_clip_miss(r);
-        }
+        r->hit = (int)out[0][l];
+        r->t_in = out[1][l];
+        r->t_out = out[2][l];
+        r->facet_in = (int)out[3][l];
+        r->facet_out = (int)out[4][l];
+        hits += r->hit;
+    }
+    redo = ~M_BITS(ok) & ((1u << n) - 1);
+    while (redo) {
+        l = __builtin_ctz(redo);
+        redo &= redo - 1;
+        hits -= res[l].hit;
+        hits += fsp_clip_cyrus_beck_simd(res + l, P, L + l);
     }
     return hits;
 }
 
+#undef SET
 #undef VD
-#undef VL
+#undef VM
+#undef V_SET1
+#undef V_MUL
+#undef V_SUB
+#undef V_DIV
+#undef V_MIN
+#undef V_MAX
+#undef V_FMA
+#undef V_FNMA
+#undef V_ABS
+#undef M_CMP
+#undef M_SIGN
+#undef M_AND
+#undef M_ANDNOT
+#undef M_OR
+#undef M_BITS
+#undef V_BLEND
