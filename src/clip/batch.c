@@ -1,4 +1,5 @@
 /* src/clip/batch.c — many lines a call (fsp_clip_batch), and one query by method. */
+#include <stddef.h>
 #include <stdint.h>
 #include <string.h>
 

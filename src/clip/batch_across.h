@@ -84,6 +84,25 @@ __attribute__((always_inline)) static inline void BK_CAT(BK_NAME, _plane)(SET *S
     S->jx = V_BLEND(lx, S->jx, j);
 }
 
+/* Only the entry, and only the exit, of _plane(). */
+__attribute__((always_inline)) static inline void BK_CAT(BK_NAME, _entry)(SET *S, VD a, VD b,
+                                                                          VD j)
+{
+    const VM ge = M_AND(M_CMP(V_MUL(a, S->be), V_MUL(S->ae, b), _CMP_GT_OQ), M_SIGN(b));
+    S->ae = V_BLEND(ge, S->ae, a);
+    S->be = V_BLEND(ge, S->be, b);
+    S->je = V_BLEND(ge, S->je, j);
+}
+
+__attribute__((always_inline)) static inline void BK_CAT(BK_NAME, _exit)(SET *S, VD a, VD b,
+                                                                         VD j)
+{
+    const VM lx = M_ANDNOT(M_SIGN(b), M_CMP(V_MUL(a, S->bx), V_MUL(S->ax, b), _CMP_LT_OQ));
+    S->ax = V_BLEND(lx, S->ax, a);
+    S->bx = V_BLEND(lx, S->bx, b);
+    S->jx = V_BLEND(lx, S->jx, j);
+}
+
 /* The lanes where parameter t of a plane with n · s = b is accurate: the one-line paths'
  * 2 (ea + |t| eb) <= c max(1, |t|) |b| (ea2 = 2 ea / c, eb2 = 2 eb / c). */
 __attribute__((always_inline)) static inline VM BK_CAT(BK_NAME, _accurate)(VD t, VD b, VD ea2,
@@ -144,15 +163,45 @@ __attribute__((always_inline)) static inline void BK_CAT(BK_NAME, _load)(VD v[8]
 #endif
 }
 
+/* Four answers (hit as 0 or 1, t_in, t_out, facet_in and facet_out as doubles) into
+ * res[0..m-1], a 32-byte record each: int hit and its padding, t_in, t_out, the facets. */
+typedef char BK_CAT(BK_NAME, _record_is_32)[sizeof(fsp_clip_result) == 32 &&
+                                                    offsetof(fsp_clip_result, t_in) == 8 &&
+                                                    offsetof(fsp_clip_result, facet_in) == 24
+                                                ? 1
+                                                : -1];
+
+__attribute__((always_inline)) static inline void
+BK_CAT(BK_NAME, _store)(fsp_clip_result *res, int m, __m256d h, __m256d ti, __m256d to,
+                        __m256d fe, __m256d fx)
+{
+    const __m128i fe32 = _mm256_cvttpd_epi32(fe), fx32 = _mm256_cvttpd_epi32(fx);
+    const __m256d q0 = _mm256_castsi256_pd(_mm256_cvtepi32_epi64(_mm256_cvttpd_epi32(h)));
+    const __m256d q3 = _mm256_castsi256_pd(_mm256_insertf128_si256(
+        _mm256_castsi128_si256(_mm_unpacklo_epi32(fe32, fx32)), _mm_unpackhi_epi32(fe32, fx32),
+        1));
+    const __m256d u0 = _mm256_unpacklo_pd(q0, ti), u1 = _mm256_unpackhi_pd(q0, ti);
+    const __m256d u2 = _mm256_unpacklo_pd(to, q3), u3 = _mm256_unpackhi_pd(to, q3);
+    _mm256_storeu_pd((double *)res, _mm256_permute2f128_pd(u0, u2, 0x20));
+    if (m > 1)
+        _mm256_storeu_pd((double *)(res + 1), _mm256_permute2f128_pd(u1, u3, 0x20));
+    if (m > 2)
+        _mm256_storeu_pd((double *)(res + 2), _mm256_permute2f128_pd(u0, u2, 0x31));
+    if (m > 3)
+        _mm256_storeu_pd((double *)(res + 3), _mm256_permute2f128_pd(u1, u3, 0x31));
+}
+
 static int BK_NAME(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L,
                    int n)
 {
     const double c = 1.0 / (1e-12 - 2 * FSPI_CLIP_UNIT); /* as the AVX-512 path's */
     VD v[8], px, py, pz, sx, sy, sz, t0, t1, p1, s1, gaps, ea2, eb2, minb, te, tx, lo, hi, ds;
     VM in_e, in_x, ok, hit;
-    SET A, B;
-    double out[5][BK_W] __attribute__((aligned(64)));
-    int l, j, hits = 0;
+    SET A;
+#if BK_W != 4
+    SET B;
+#endif
+    int l, j, hits;
     unsigned redo;
     BK_CAT(BK_NAME, _load)(v, L, n);
     px = v[0];
@@ -173,8 +222,38 @@ static int BK_NAME(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_
     A.be = V_SET1(-0.0);
     A.bx = V_SET1(0.0);
     A.je = A.jx = V_SET1(-1.0);
+#if BK_W != 4
     B = A;
+#endif
     minb = V_SET1(INFINITY);
+#if BK_W == 4
+    /* AVX2 has 16 vector registers, too few for two sets: planes j and j + 1 are compared
+     * first (their cross products serve both kinds: with b of one sign, a1 b0 > a0 b1 is
+     * t1 > t0), and the better entry and exit of the two go into the one set. */
+    for (j = 0; j + 1 < P->nf; j += 2) {
+        const VD a0 = V_FNMA(V_SET1(P->nz[j]), pz,
+                             V_FNMA(V_SET1(P->ny[j]), py,
+                                    V_FNMA(V_SET1(P->nx[j]), px, V_SET1(P->nd[j]))));
+        const VD b0 = V_FMA(V_SET1(P->nz[j]), sz,
+                            V_FMA(V_SET1(P->ny[j]), sy, V_MUL(V_SET1(P->nx[j]), sx)));
+        const VD a1 = V_FNMA(V_SET1(P->nz[j + 1]), pz,
+                             V_FNMA(V_SET1(P->ny[j + 1]), py,
+                                    V_FNMA(V_SET1(P->nx[j + 1]), px, V_SET1(P->nd[j + 1]))));
+        const VD b1 = V_FMA(V_SET1(P->nz[j + 1]), sz,
+                            V_FMA(V_SET1(P->ny[j + 1]), sy, V_MUL(V_SET1(P->nx[j + 1]), sx)));
+        const VD p = V_MUL(a1, b0), q = V_MUL(a0, b1);
+        /* the entry is plane j + 1 where b1 < 0 and (b0 >= 0 or t1 > t0); the exit is
+         * plane j + 1 where b1 >= 0 and (b0 < 0 or t1 < t0) (sign bits as masks) */
+        const VM me = M_ANDNOT(M_ANDNOT(M_CMP(p, q, _CMP_GT_OQ), b0), b1);
+        const VM mx = M_ANDNOT(b1, M_OR(M_CMP(p, q, _CMP_LT_OQ), b0));
+        const VD j0 = V_SET1((double)j), j1 = V_SET1((double)(j + 1));
+        minb = V_MIN(minb, V_MIN(V_ABS(b0), V_ABS(b1)));
+        BK_CAT(BK_NAME, _entry)(&A, V_BLEND(me, a0, a1), V_BLEND(me, b0, b1),
+                                V_BLEND(me, j0, j1));
+        BK_CAT(BK_NAME, _exit)(&A, V_BLEND(mx, a0, a1), V_BLEND(mx, b0, b1),
+                               V_BLEND(mx, j0, j1));
+    }
+#else
     for (j = 0; j + 1 < P->nf; j += 2) {
         const VD a0 = V_FNMA(V_SET1(P->nz[j]), pz,
                              V_FNMA(V_SET1(P->ny[j]), py,
@@ -190,6 +269,7 @@ static int BK_NAME(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_
         BK_CAT(BK_NAME, _plane)(&A, a0, b0, V_SET1((double)j));
         BK_CAT(BK_NAME, _plane)(&B, a1, b1, V_SET1((double)(j + 1)));
     }
+#endif
     if (j < P->nf) {
         const VD a0 = V_FNMA(V_SET1(P->nz[j]), pz,
                              V_FNMA(V_SET1(P->ny[j]), py,
@@ -199,6 +279,7 @@ static int BK_NAME(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_
         minb = V_MIN(minb, V_ABS(b0));
         BK_CAT(BK_NAME, _plane)(&A, a0, b0, V_SET1((double)j));
     }
+#if BK_W != 4
     /* B's entry and exit into A's, by the same comparisons. */
     {
         const VM ge = M_CMP(V_MUL(B.ae, A.be), V_MUL(A.ae, B.be), _CMP_GT_OQ);
@@ -210,6 +291,7 @@ static int BK_NAME(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_
         A.bx = V_BLEND(lx, A.bx, B.bx);
         A.jx = V_BLEND(lx, A.jx, B.jx);
     }
+#endif
     te = V_DIV(A.ae, A.be);
     tx = V_DIV(A.ax, A.bx);
     p1 = V_ABS(px) + V_ABS(py) + V_ABS(pz);
@@ -235,27 +317,26 @@ static int BK_NAME(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_
                                M_CMP(V_MUL(p1 + P->dmax, s1), V_SET1(1e290), _CMP_LT_OQ))));
     /* The answers, without a branch on the hit: t and facets of a miss are 0 and -1. */
 #if BK_W == 4
-    _mm256_store_pd(out[0], _mm256_and_pd(hit, V_SET1(1.0)));
-    _mm256_store_pd(out[1], _mm256_and_pd(hit, lo));
-    _mm256_store_pd(out[2], _mm256_and_pd(hit, hi));
-    _mm256_store_pd(out[3], _mm256_blendv_pd(V_SET1(-1.0), A.je, _mm256_andnot_pd(in_e, hit)));
-    _mm256_store_pd(out[4], _mm256_blendv_pd(V_SET1(-1.0), A.jx, _mm256_andnot_pd(in_x, hit)));
+    BK_CAT(BK_NAME, _store)(res, n, _mm256_and_pd(hit, V_SET1(1.0)), _mm256_and_pd(hit, lo),
+                            _mm256_and_pd(hit, hi),
+                            _mm256_blendv_pd(V_SET1(-1.0), A.je, _mm256_andnot_pd(in_e, hit)),
+                            _mm256_blendv_pd(V_SET1(-1.0), A.jx, _mm256_andnot_pd(in_x, hit)));
 #else
-    _mm512_store_pd(out[0], _mm512_maskz_mov_pd(hit, V_SET1(1.0)));
-    _mm512_store_pd(out[1], _mm512_maskz_mov_pd(hit, lo));
-    _mm512_store_pd(out[2], _mm512_maskz_mov_pd(hit, hi));
-    _mm512_store_pd(out[3], _mm512_mask_mov_pd(V_SET1(-1.0), (VM)(hit & ~in_e), A.je));
-    _mm512_store_pd(out[4], _mm512_mask_mov_pd(V_SET1(-1.0), (VM)(hit & ~in_x), A.jx));
-#endif
-    for (l = 0; l < n; l++) {
-        fsp_clip_result *r = res + l;
-        r->hit = (int)out[0][l];
-        r->t_in = out[1][l];
-        r->t_out = out[2][l];
-        r->facet_in = (int)out[3][l];
-        r->facet_out = (int)out[4][l];
-        hits += r->hit;
+    {
+        const __m512d h = _mm512_maskz_mov_pd(hit, V_SET1(1.0)), i0 = _mm512_maskz_mov_pd(hit, lo);
+        const __m512d o0 = _mm512_maskz_mov_pd(hit, hi);
+        const __m512d fe = _mm512_mask_mov_pd(V_SET1(-1.0), (VM)(hit & ~in_e), A.je);
+        const __m512d fx = _mm512_mask_mov_pd(V_SET1(-1.0), (VM)(hit & ~in_x), A.jx);
+        BK_CAT(BK_NAME, _store)(res, n < 4 ? n : 4, _mm512_castpd512_pd256(h),
+                                _mm512_castpd512_pd256(i0), _mm512_castpd512_pd256(o0),
+                                _mm512_castpd512_pd256(fe), _mm512_castpd512_pd256(fx));
+        if (n > 4)
+            BK_CAT(BK_NAME, _store)(res + 4, n - 4, _mm512_extractf64x4_pd(h, 1),
+                                    _mm512_extractf64x4_pd(i0, 1), _mm512_extractf64x4_pd(o0, 1),
+                                    _mm512_extractf64x4_pd(fe, 1), _mm512_extractf64x4_pd(fx, 1));
     }
+#endif
+    hits = __builtin_popcount(M_BITS(hit) & ((1u << n) - 1));
     redo = ~M_BITS(ok) & ((1u << n) - 1);
     while (redo) {
         l = __builtin_ctz(redo);
