@@ -380,7 +380,7 @@ __attribute__((target("avx2,fma"), always_inline)) static inline unsigned cb256_
  * named), whether that plane's parameter is accurate (fspi_clip_finish() asks it of the
  * one plane too; cb512_accurate()'s test), and cbx_finish(). Returns -1 for the exact
  * path. */
-__attribute__((target("avx2,fma"), noinline)) static int
+__attribute__((target("avx2,fma"), always_inline)) static inline int
 cb256_small(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L)
 {
     cb256_line C;
@@ -396,7 +396,6 @@ cb256_small(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L
     cb256_block(&e3, &x3, &near, bs, P, &C, 12);
     te = cb256_allmax(_mm256_max_pd(_mm256_max_pd(e0, e1), _mm256_max_pd(e2, e3)));
     tx = cb256_allmin(_mm256_min_pd(_mm256_min_pd(x0, x1), _mm256_min_pd(x2, x3)));
-    near = cb256_allmin(near);
     me = cb256_eq(e0, te) | cb256_eq(e1, te) << 4 | cb256_eq(e2, te) << 8 | cb256_eq(e3, te) << 12;
     mx = cb256_eq(x0, tx) | cb256_eq(x1, tx) << 4 | cb256_eq(x2, tx) << 8 | cb256_eq(x3, tx) << 12;
     /* No lane matches only when one is NaN (too close to call): any plane will do then. */
@@ -407,9 +406,9 @@ cb256_small(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L
     ae = fabs(e);
     ax = fabs(x);
     return cbx_finish(res, L, C.s1, C.gaps, e, x, fe, fx,
-                      fma(ae, C.eb2, C.ea2) <= fmax(ae, 1.0) * fabs(bs[fe]),
-                      fma(ax, C.eb2, C.ea2) <= fmax(ax, 1.0) * fabs(bs[fx]),
-                      _mm256_cvtsd_f64(near) < _mm256_cvtsd_f64(C.ath));
+                      fma(ae, C.eb2, C.ea2) <= (ae > 1 ? ae : 1) * fabs(bs[fe]),
+                      fma(ax, C.eb2, C.ea2) <= (ax > 1 ? ax : 1) * fabs(bs[fx]),
+                      _mm256_movemask_pd(_mm256_cmp_pd(near, C.ath, _CMP_LT_OQ)) != 0);
 }
 
 /* The AVX2 path for callers, the line's checks included (as fspi_clip_cb_avx512). */
