@@ -4,10 +4,11 @@
  *   fsp_clip_cyrus_beck       Cyrus–Beck, the textbook loop over every facet plane (O(N)).
  *   fsp_clip_cyrus_beck_simd  Cyrus–Beck over a structure-of-arrays plane layout: with
  *                             AVX-512, eight planes a step in one branch-free pass (up to
- *                             16 planes held in registers); else four a step with AVX2, or
- *                             eight in portable code (compiler vector extensions, plain C
- *                             where there are none), stopping once the entry passes the
- *                             exit; the path is chosen at run time (O(N)).
+ *                             16 planes held in registers); with AVX2, up to 16 planes the
+ *                             same in four blocks of four, above four a step; else eight in
+ *                             portable code (compiler vector extensions, plain C where
+ *                             there are none); those last two stop once the entry passes
+ *                             the exit. The path is chosen at run time (O(N)).
  *   fsp_clip_dual_plane       the line as the intersection of two planes through it; the
  *                             vertices are classified by their two plane values and the
  *                             (at most two) facets whose projection contains the line are
@@ -89,7 +90,7 @@ typedef struct fsp_polyhedron {
 typedef enum fsp_clip_simd {
     FSP_CLIP_SIMD_AUTO,     /* (a request) the widest path the CPU has */
     FSP_CLIP_SIMD_PORTABLE, /* no intrinsics (two-lane vectors of GCC/Clang), any CPU */
-    FSP_CLIP_SIMD_AVX2,     /* AVX2 and FMA, four planes a step */
+    FSP_CLIP_SIMD_AVX2,     /* AVX2 and FMA, four planes a register */
     FSP_CLIP_SIMD_AVX512    /* AVX-512F, eight planes a step */
 } fsp_clip_simd;
 
@@ -199,10 +200,14 @@ int fsp_clip_run(fsp_clip_result *res, fsp_clip_method method, const fsp_clip_po
  * Two methods gain from the batch:
  *   FSP_CLIP_CYRUS_BECK_SIMD  up to FSP_CLIP_BATCH_ACROSS facets, SIMD across lines instead
  *                             of across planes: 8 lines a register with AVX-512, 4 with
- *                             AVX2, every plane once per group of lines, no horizontal
- *                             reduction; the lines a group cannot certify go one at a time
- *                             to the exact path. Above it, and on the portable path (where
- *                             it measured slower), the one-line method for each line.
+ *                             AVX2, every plane once per group of lines, no division per
+ *                             plane (fractions compared by cross products) and no
+ *                             horizontal reduction; a line the group cannot certify (a
+ *                             point, a facet near parallel to it, a decision too close to
+ *                             call) goes alone to the one-line method, which hands what it
+ *                             cannot decide to the exact path. Above it, and on the
+ *                             portable path (where it measured slower), the one-line
+ *                             method for each line.
  *   FSP_CLIP_WALK             the next lines' starts are fetched ahead while a walk runs
  *                             (their direction-map cells, vertices and half-edges), so the
  *                             cache misses of several walks overlap.
