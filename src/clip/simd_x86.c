@@ -190,11 +190,11 @@ __attribute__((always_inline)) static inline int
 cbx_finish(fsp_clip_result *res, const fsp_clip_line *L, double s1, double gaps, double e,
            double x, int fe, int fx, int acc_e, int acc_x, int bad)
 {
-    const __m128d ev = _mm_set_sd(e), xv = _mm_set_sd(x);
-    const __m128d t0v = _mm_set_sd(L->t0), t1v = _mm_set_sd(L->t1);
+    const __m128d ev = _mm_set1_pd(e), xv = _mm_set1_pd(x);
+    const __m128d t0v = _mm_set1_pd(L->t0), t1v = _mm_set1_pd(L->t1);
     const __m128d lov = _mm_max_sd(t0v, ev), hiv = _mm_min_sd(t1v, xv);
     /* The interval's length times |s|_1 against the gap times |s|_1. */
-    const __m128d ds = _mm_mul_sd(_mm_sub_sd(hiv, lov), _mm_set_sd(s1));
+    const __m128d ds = _mm_mul_sd(_mm_sub_sd(hiv, lov), _mm_set1_pd(s1));
     const __m128d sgn = _mm_set_pd(-0.0, 0.0);
     /* bit 0: the hit; bit 1: the miss. */
     const int hm = _mm_movemask_pd(
