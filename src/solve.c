@@ -60,11 +60,15 @@ fsp_result fsp_solve_cholesky(fsp_real *a, int n, fsp_real *b, int nrhs, fsp_rea
     return FSP_OK;
 }
 
+/* The reciprocals of the first INV_MAX pivots are kept: row i's entries of L follow each
+ * other, each waiting on the one before, and a multiplication waits less than a division. */
+#define INV_MAX 1024
+
 fsp_result fsp_solve_cholesky_banded(fsp_real *ab, int n, int bw, fsp_real *b, int nrhs,
                                      fsp_real rel_tol, int *bad_pivot, fsp_diag *diag)
 {
     int i, j, k, c;
-    fsp_real dmax = 0.0;
+    fsp_real dmax = 0.0, inv[INV_MAX];
     assert(ab && b && n > 0 && bw >= 0 && nrhs > 0);
     if (rel_tol <= 0.0)
         rel_tol = FSP_SOLVE_DEFAULT_TOL;
@@ -72,20 +76,34 @@ fsp_result fsp_solve_cholesky_banded(fsp_real *ab, int n, int bw, fsp_real *b, i
     for (i = 0; i < n; i++)
         if (fabs(AB(i, i)) > dmax)
             dmax = fabs(AB(i, i));
-    /* Row-oriented factorisation: for row i, L[i][j] for j in [i-bw, i]. */
+    /* Row-oriented factorisation: for row i, L[i][j] for j in [i-bw, i]. Row r of the
+     * band, indexed by column, is ab + r * bw (FSP_BAND_INDEX(r, c, bw) = r * bw + bw + c),
+     * so the inner product runs over two contiguous rows. */
     for (i = 0; i < n; i++) {
         int j0 = i - bw < 0 ? 0 : i - bw;
+        fsp_real *ri = ab + (size_t)i * (size_t)bw + (size_t)bw;
         for (j = j0; j <= i; j++) {
             int k0 = (j - bw > j0 ? j - bw : j0);
-            fsp_real s = AB(i, j);
-            for (k = k0; k < j; k++)
-                s -= AB(i, k) * AB(j, k);
+            const fsp_real *rj = ab + (size_t)j * (size_t)bw + (size_t)bw;
+            fsp_real s = ri[j], s1 = 0, s2 = 0, s3 = 0;
+            /* four partial sums: the products do not wait on each other */
+            for (k = k0; k + 3 < j; k += 4) {
+                s -= ri[k] * rj[k];
+                s1 += ri[k + 1] * rj[k + 1];
+                s2 += ri[k + 2] * rj[k + 2];
+                s3 += ri[k + 3] * rj[k + 3];
+            }
+            for (; k < j; k++)
+                s -= ri[k] * rj[k];
+            s -= s1 + s2 + s3;
             if (j < i) {
-                AB(i, j) = s / AB(j, j);
+                ri[j] = j < INV_MAX ? s * inv[j] : s / rj[j];
             } else {
                 if (!(s > rel_tol * dmax))
                     return singular(diag, bad_pivot, i, s);
-                AB(i, i) = sqrt(s);
+                ri[i] = sqrt(s);
+                if (i < INV_MAX)
+                    inv[i] = 1 / ri[i];
             }
         }
     }
