@@ -8,9 +8,10 @@
 #define BK_CAT_(a, b) a##b
 #define BK_CAT(a, b) BK_CAT_(a, b)
 
-/* Cyrus–Beck across lines on the AVX2 and AVX-512 paths. The portable path runs the
- * one-line method: the same kernel in vector extensions without AVX was slower than it
- * (T 16: 95 ns a line with two lanes, 400 with four, against 48 ns one line at a time). */
+/* Cyrus–Beck across lines on the AVX2 and AVX-512 paths (batch_across.h, intrinsics). The
+ * portable path runs the one-line method: an earlier kernel across lines (a division per
+ * plane) in vector extensions without AVX was slower than it (T 16: 95 ns a line with two
+ * lanes, 400 with four, against 48 ns one line at a time). */
 #if defined(__GNUC__) && !defined(FSP_NO_VECTOR_EXT) && FSPI_CLIP_X86
 #define HAVE_ACROSS 1
 #include <immintrin.h>
