@@ -135,11 +135,29 @@ expect_fail frames_past_the_end_are_rejected "frames" "$T/o/f_0.png" $FR animate
 if [ -n "$FSP_SANITIZED" ]; then
   echo "skip demo_writes_the_figures (sanitizer pass)"
 else
-  check demo_runs $FR demo -o "$T/demo"
+  # On a terminal (script(1) gives one) the demo draws a bar on stderr for the figures, the
+  # animation and the ICT head; --quiet draws none and still writes everything.
+  if command -v script >/dev/null 2>&1; then
+    script -qec "$FR demo -o '$T/demo'; echo exit=\$?" /dev/null >"$T/out" 2>&1
+    grep -q '^exit=0' "$T/out" && ok demo_runs || { no demo_runs; tr '\r' '\n' <"$T/out" | tail -n 5 | sed 's/^/  /'; }
+  else
+    check demo_runs $FR demo -o "$T/demo"
+  fi
   for f in net.png scan_vs_mask.png expressions.png neutral.png friendly.png angry.png sad.png anim/frame_0000.png anim/frame_0050.png; do
     [ -s "$T/demo/$f" ] || no "demo_writes_$f"
   done
   [ "$(u32 "$T/demo/expressions.png" 16)" = 2048 ] && ok demo_expressions_has_four_panels || no demo_expressions_has_four_panels
   grep -q "pinned" "$T/out" && grep -q "expressions.png" "$T/out" && ok demo_prints_the_fit_report_and_the_files || no demo_prints_the_fit_report_and_the_files
+  if command -v script >/dev/null 2>&1; then
+    grep -q 'figures \[#' "$T/out" && grep -q 'animate \[#' "$T/out" && grep -q '51/51' "$T/out" &&
+      { [ ! -f data/ict/generic_neutral_mesh.obj.gz ] || grep -q 'ict head \[#' "$T/out"; } &&
+      ok demo_shows_progress_on_a_terminal || no demo_shows_progress_on_a_terminal
+    script -qec "$FR demo -o '$T/demo_quiet' --quiet; echo exit=\$?" /dev/null >"$T/out" 2>&1
+    if grep -q '^exit=0' "$T/out" && ! grep -q '\[[#.]' "$T/out" && [ -s "$T/demo_quiet/anim/frame_0050.png" ]; then
+      ok demo_quiet_shows_no_progress_on_a_terminal
+    else no demo_quiet_shows_no_progress_on_a_terminal; tr '\r' '\n' <"$T/out" | tail -n 5 | sed 's/^/  /'; fi
+  else
+    echo "skip demo_shows_progress_on_a_terminal (no script(1))"
+  fi
 fi
 exit 0

@@ -89,8 +89,8 @@ static int write_text(const char *path, const char *text)
     return tool_out_commit(&o);
 }
 
-/* Renders the figures of the fitted `mask` into dir. */
-static int demo_render(const char *dir, const fsp_mask *mask, const fsp_scan *scan)
+/* Renders the figures of the fitted `mask` into dir; progress on a terminal unless quiet. */
+static int demo_render(const char *dir, const fsp_mask *mask, const fsp_scan *scan, int quiet)
 {
     static fsp_mask posed[64];
     static render_job j;
@@ -99,9 +99,10 @@ static int demo_render(const char *dir, const fsp_mask *mask, const fsp_scan *sc
     int nnames;
     render_opts o;
     render_seq *seq;
+    tool_progress prog;
     unsigned char *tex;
     char path[4096], anim[4096], seqpath[4096];
-    int k, rc = 0, nexpr = 4, nframes = 0;
+    int k, rc = 0, nexpr = 4, nframes = 0, done = 0;
     double t0 = tool_now();
 
     tex = tool_scan_texture(scan);
@@ -118,35 +119,18 @@ static int demo_render(const char *dir, const fsp_mask *mask, const fsp_scan *sc
     snprintf(path, sizeof path, "%s/net.png", dir);
     o.out = path;
     o.no_texture = 1;
-    if (render_job_init(&j, &o, mask, NULL)) {
-        free(tex);
-        return -1;
-    }
-    /* Fig. 1: the control net over the shaded mask. */
-    j.o.net = 1;
-    rc = render_job_still(&j);
-    j.o.net = 0;
-    /* Fig. 6: the scan as a shaded surface beside the fitted mask. */
-    if (rc == 0) {
-        strip[0] = NULL;
-        strip[1] = mask;
-        snprintf(path, sizeof path, "%s/scan_vs_mask.png", dir);
-        rc = demo_strip(&j, strip, 2, scan, path);
-    }
-    /* Fig. 7: the expressions, textured, with holes. */
-    if (rc == 0)
-        rc = render_job_set_texture(&j, tex, scan->cols, scan->rows);
     /* The paper's four, then every other expression of the AU table (the emotion
      * prototypes: happiness, sadness, anger, surprise, fear, disgust). */
-    names[0] = NULL;
     nnames = 0;
     for (k = 0; render_pose_emotions[k]; k++)
         names[nnames++] = render_pose_emotions[k];
     {
         const char *table[64];
         int n = render_pose_expressions(table, 64, NULL), a, b;
-        if (n < 0)
-            rc = -1;
+        if (n < 0) {
+            free(tex);
+            return -1;
+        }
         for (a = 0; a < n && nnames < 64; a++) {
             for (b = 0; b < nnames && strcmp(names[b], table[a]) != 0; b++)
                 ;
@@ -154,6 +138,29 @@ static int demo_render(const char *dir, const fsp_mask *mask, const fsp_scan *sc
                 names[nnames++] = table[a];
         }
     }
+    if (render_job_init(&j, &o, mask, NULL)) {
+        free(tex);
+        return -1;
+    }
+    /* The stills: the net, the scan beside the mask, the expressions' strip and one
+     * picture per expression; the animation's frames have animate's own bar. */
+    tool_progress_begin(&prog, 3 + nnames, quiet);
+    /* Fig. 1: the control net over the shaded mask. */
+    j.o.net = 1;
+    rc = render_job_still(&j);
+    j.o.net = 0;
+    tool_progress_step(&prog, ++done, "figures");
+    /* Fig. 6: the scan as a shaded surface beside the fitted mask. */
+    if (rc == 0) {
+        strip[0] = NULL;
+        strip[1] = mask;
+        snprintf(path, sizeof path, "%s/scan_vs_mask.png", dir);
+        rc = demo_strip(&j, strip, 2, scan, path);
+        tool_progress_step(&prog, ++done, "figures");
+    }
+    /* Fig. 7: the expressions, textured, with holes. */
+    if (rc == 0)
+        rc = render_job_set_texture(&j, tex, scan->cols, scan->rows);
     for (k = 0; rc == 0 && k < nnames; k++) {
         render_pose_spec spec = { NULL, NULL, NULL };
         spec.expr = names[k];
@@ -163,11 +170,14 @@ static int demo_render(const char *dir, const fsp_mask *mask, const fsp_scan *sc
     if (rc == 0) {
         snprintf(path, sizeof path, "%s/expressions.png", dir);
         rc = demo_strip(&j, pstrip, nexpr, scan, path);
+        tool_progress_step(&prog, ++done, "figures");
     }
     for (k = 0; rc == 0 && k < nnames; k++) {
         snprintf(path, sizeof path, "%s/%s.png", dir, names[k]);
         rc = demo_strip(&j, &pstrip[k], 1, scan, path);
+        tool_progress_step(&prog, ++done, "figures");
     }
+    tool_progress_end(&prog);
     /* The 2-second animation through the prototypes. */
     if (rc == 0) {
         snprintf(seqpath, sizeof seqpath, "%s/emotions.fsq", dir);
@@ -194,7 +204,7 @@ static int demo_render(const char *dir, const fsp_mask *mask, const fsp_scan *sc
         if (seq) {
             snprintf(anim, sizeof anim, "%s/anim/frame_%%04d.png", dir);
             j.o.out = anim;
-            j.o.quiet = 1;
+            j.o.quiet = quiet;
             nframes = render_seq_frames(seq);
             rc = render_job_animate(&j, seq, 0, nframes - 1);
             render_seq_close(seq);
@@ -218,9 +228,10 @@ static int demo_render(const char *dir, const fsp_mask *mask, const fsp_scan *sc
     return 0;
 }
 
-/* Fits `scan` with `params` (and `corrections` rounds) into mask; prints one report row. */
+/* Fits `scan` with `params` (and `corrections` rounds) into mask; puts its report row, a
+ * line, into row (printed by the caller, after any progress bar has ended). */
 static int demo_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params *params,
-                    int corrections, const char *label)
+                    int corrections, const char *label, char *row, size_t cap)
 {
     fsp_fit_desc desc;
     fsp_fit_report rep;
@@ -250,9 +261,20 @@ static int demo_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params *para
         tool_report("synthetic face", r, &diag);
         return -1;
     }
-    printf("  %-24s %-9s %8.3f %8.3f %12.3f %12.3f %8.2f\n", label,
+    snprintf(row, cap, "  %-24s %-9s %8.3f %8.3f %12.3f %12.3f %8.2f\n", label,
            rep.path == FSP_FIT_SEPARABLE ? "separable" : "general", 1e3 * rep.errors.rms,
            1e3 * rep.errors.max, 1e3 * rep.errors.rms_closest, 1e3 * rep.errors.max_closest, ms);
+    return 0;
+}
+
+/* demo_fit, its row printed at once (no progress bar is drawn while the fits run). */
+static int demo_fit_row(fsp_mask *mask, const fsp_scan *scan, const fsp_params *params,
+                        int corrections, const char *label)
+{
+    char row[256];
+    if (demo_fit(mask, scan, params, corrections, label, row, sizeof row) != 0)
+        return -1;
+    fputs(row, stdout);
     return 0;
 }
 
@@ -262,7 +284,7 @@ static int demo_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params *para
 /* The no-hand-work path on the shipped head: import it (head frame, face window from the
  * points found on a coarse grid), find the points on the face grid, fit pinned, pose and
  * render it; a build or checkout without what it needs skips it, saying why. */
-static int demo_ict(const char *dir)
+static int demo_ict(const char *dir, int quiet)
 {
     static fsp_mask mask, posed[2];
     static render_job j;
@@ -272,7 +294,8 @@ static int demo_ict(const char *dir)
     fsp_landmarks lm;
     render_opts o;
     const fsp_mask *strip[3];
-    char path[4096];
+    tool_progress prog;
+    char path[4096], row[256] = "";
     FILE *f = fopen(DEMO_ICT, "rb");
     int k, rc = -1;
     printf("\nno hand work: %s (ICT-FaceKit, MIT) imported, its points found, fitted pinned\n",
@@ -282,18 +305,25 @@ static int demo_ict(const char *dir)
         return 0;
     }
     fclose(f);
+    /* Four steps, the import the longest (the head scanner's turns and windows). */
+    tool_progress_begin(&prog, 4, quiet);
+    tool_progress_step(&prog, 0, "ict head");
     memset(&io, 0, sizeof io);
     scan = tool_import(DEMO_ICT, &io, NULL);
+    tool_progress_step(&prog, 1, "ict head");
     if (!scan || tool_detect_landmarks(&lm, scan, DEMO_ICT) != 0) {
+        tool_progress_end(&prog);
         printf("  skipped: see the message above\n");
         free(scan);
         return 0;
     }
     if (!(params = tool_params_new(scan->rows, scan->cols)) ||
         fsp_param_pinned(params, scan, &lm, NULL) != FSP_OK) {
+        tool_progress_end(&prog);
         tool_error("demo: the points found on %s do not pin", DEMO_ICT);
         goto done;
     }
+    tool_progress_step(&prog, 2, "ict head");
     fsp_mask_init(&mask);
     fsp_mask_default_trims(&mask);
     /* As fit MESH does: three rounds of correction. The model is in centimetres: the
@@ -304,8 +334,11 @@ static int demo_ict(const char *dir)
             scan->xyz[k][1] *= 0.01;
             scan->xyz[k][2] *= 0.01;
         }
-    if (demo_fit(&mask, scan, params, 3, "ICT head, pinned + 3") != 0)
+    rc = demo_fit(&mask, scan, params, 3, "ICT head, pinned + 3", row, sizeof row);
+    if (rc != 0)
         goto done;
+    tool_progress_step(&prog, 3, "ict head");
+    rc = -1;
     snprintf(path, sizeof path, "%s/ict_head.fsm", dir);
     if (tool_save_mask(&mask, path) != 0)
         goto done;
@@ -332,13 +365,22 @@ static int demo_ict(const char *dir)
     rc = demo_strip(&j, strip, 3, scan, path);
     render_job_free(&j);
     if (rc == 0)
+        tool_progress_step(&prog, 4, "ict head");
+done:
+    tool_progress_end(&prog);
+    fputs(row, stdout);
+    if (rc == 0)
         printf("  %s/ict_head.fsm, %s/ict_head.png (the scan, the mask neutral and friendly)\n",
                dir, dir);
-done:
     free(params);
     free(scan);
     return rc;
 }
+
+#define DEMO_USAGE                                                                         \
+    "usage: facerender demo [-o DIR] [--quiet]\n\n"                                          \
+    "  -o DIR      where the figures go (default: demo)\n"                                   \
+    "  --quiet     no progress bars (drawn on stderr when it is a terminal)\n"
 
 int cmd_demo(int argc, char **argv)
 {
@@ -350,16 +392,18 @@ int cmd_demo(int argc, char **argv)
     fsp_synth_desc sd = { 0, 0, 0, 0, 0 };
     const char *dir = "demo";
     char path[4096];
-    int i;
+    int i, quiet = 0;
     for (i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "-o") && i + 1 < argc) {
             dir = argv[++i];
+        } else if (!strcmp(argv[i], "--quiet") || !strcmp(argv[i], "-q")) {
+            quiet = 1;
         } else if (!strcmp(argv[i], "--help")) {
-            printf("usage: facerender demo [-o DIR]\n");
+            printf("%s", DEMO_USAGE);
             return TOOL_EXIT_OK;
         } else {
             tool_error("demo: unknown argument '%s'", argv[i]);
-            fprintf(stderr, "usage: facerender demo [-o DIR]\n");
+            fputs(DEMO_USAGE, stderr);
             return TOOL_EXIT_USAGE;
         }
     }
@@ -377,22 +421,22 @@ int cmd_demo(int argc, char **argv)
     fsp_mask_init(&mask);
     fsp_mask_default_trims(&mask);
     fsp_param_equidistant(params, scan);
-    if (demo_fit(&mask, scan, params, 0, "equidistant") != 0)
+    if (demo_fit_row(&mask, scan, params, 0, "equidistant") != 0)
         return TOOL_EXIT_FAIL;
     fsp_param_chord(params, scan);
-    if (demo_fit(&mask, scan, params, 0, "chord") != 0)
+    if (demo_fit_row(&mask, scan, params, 0, "chord") != 0)
         return TOOL_EXIT_FAIL;
     fsp_param_equidistant(params, scan);
-    if (demo_fit(&mask, scan, params, 2, "equidistant + 2 corr.") != 0)
+    if (demo_fit_row(&mask, scan, params, 2, "equidistant + 2 corr.") != 0)
         return TOOL_EXIT_FAIL;
     if (fsp_param_pinned(params, scan, &lm, NULL) != FSP_OK) {
         tool_error("demo: the synthetic landmarks do not pin");
         return TOOL_EXIT_FAIL;
     }
-    if (demo_fit(&mask, scan, params, 0, "pinned") != 0)
+    if (demo_fit_row(&mask, scan, params, 0, "pinned") != 0)
         return TOOL_EXIT_FAIL;
     /* what `facerender fit --landmarks` does by default: the mask the demo keeps */
-    if (demo_fit(&mask, scan, params, 3, "pinned + 3 corr.") != 0)
+    if (demo_fit_row(&mask, scan, params, 3, "pinned + 3 corr.") != 0)
         return TOOL_EXIT_FAIL;
     snprintf(path, sizeof path, "%s/face.fsg", dir);
     if (tool_save_scan(scan, path) != 0)
@@ -411,9 +455,9 @@ int cmd_demo(int argc, char **argv)
         return TOOL_EXIT_FAIL;
     printf("\nwrote %s/face.fsg (scan), %s/face.fsl (landmarks), %s/face.fsm (pinned mask, 3 corrections)\n",
            dir, dir, dir);
-    if (demo_render(dir, &mask, scan) != 0)
+    if (demo_render(dir, &mask, scan, quiet) != 0)
         return TOOL_EXIT_FAIL;
-    if (demo_ict(dir) != 0)
+    if (demo_ict(dir, quiet) != 0)
         return TOOL_EXIT_FAIL;
     return TOOL_EXIT_OK;
 }

@@ -423,6 +423,7 @@ void tool_progress_end(tool_progress *p)
 {
     if (p->enabled)
         fputc('\n', stderr);
+    p->enabled = 0;
 }
 
 int tool_parse_int(const char *s, long lo, long hi, long *out)

@@ -94,7 +94,8 @@ int tool_cmp_double(const void *a, const void *b);
 /* The median of v[0..n-1], n >= 1; sorts v. */
 double tool_median(double *v, int n);
 
-/* Progress on stderr when it is a terminal and not quiet. */
+/* Progress on stderr when it is a terminal and not quiet: a bar redrawn in place by each
+ * step; end finishes its line (once: later calls, and steps after it, print nothing). */
 typedef struct tool_progress {
     int enabled;
     int total;
