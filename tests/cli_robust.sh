@@ -118,6 +118,22 @@ grep -q '^texture t\.png$' "$T/src/n.fsm" && ok pose_back_gives_the_plain_name |
 FRA=$(cd "$(dirname "$FR")" && pwd)/$(basename "$FR")
 (cd "$T/src" && "$FRA" pose t.fsm --expr neutral -o ../other/c.fsm) >/dev/null 2>&1
 grep -q '^texture \.\./src/t\.png$' "$T/other/c.fsm" && ok pose_with_relative_paths_rewrites_the_texture || no pose_with_relative_paths_rewrites_the_texture
+# fit --texture names the image from the current folder, as every other file argument
+# does; the mask records it from its own folder, where render and export look for it.
+mkdir "$T/fx" "$T/fx/sub"
+cp "$T/src/t.png" "$T/fx/tex.png"
+(cd "$T/fx" && "$FRA" fit ../face.fsg -o sub/m.fsm --texture tex.png) >/dev/null 2>&1
+grep -q '^texture \.\./tex\.png$' "$T/fx/sub/m.fsm" && ok fit_records_the_texture_from_the_mask_folder \
+  || { no fit_records_the_texture_from_the_mask_folder; grep '^texture' "$T/fx/sub/m.fsm" | sed 's/^/  /'; }
+(cd "$T/fx" && "$FRA" render sub/m.fsm -o r.png --size 16x16) >/dev/null 2>"$T/err" && [ -s "$T/fx/r.png" ] &&
+  ok render_finds_the_texture_fit_recorded || { no render_finds_the_texture_fit_recorded; sed 's/^/  /' "$T/err"; }
+(cd "$T/fx/sub" && "$FRA" fit ../../face.fsg -o ../m.fsm --texture ../sub/../tex.png) >/dev/null 2>&1
+grep -q '^texture tex\.png$' "$T/fx/m.fsm" && ok fit_texture_beside_the_mask_is_its_plain_name || no fit_texture_beside_the_mask_is_its_plain_name
+(cd "$T/fx" && "$FRA" fit ../face.fsg -o sub/a.fsm --texture "$T/fx/tex.png") >/dev/null 2>&1
+grep -q "^texture $T/fx/tex\.png\$" "$T/fx/sub/a.fsm" && ok fit_keeps_an_absolute_texture || no fit_keeps_an_absolute_texture
+(cd "$T/fx" && "$FRA" fit ../face.fsg -o sub/n.fsm --texture nodir/tex.png) >/dev/null 2>"$T/err"; rc=$?
+[ $rc -eq 1 ] && grep -q 'nodir/tex.png cannot be located' "$T/err" && [ ! -e "$T/fx/sub/n.fsm" ] &&
+  ok fit_refuses_a_texture_in_no_folder || { no "fit_refuses_a_texture_in_no_folder (exit $rc)"; sed 's/^/  /' "$T/err"; }
 # A missing texture: render and export both refuse, both name --no-texture.
 sed 's/^texture .*/texture gone.png/' "$T/src/t.fsm" >"$T/src/gone.fsm"
 expect render_refuses_a_missing_mask_texture 1 "gone.png.*--no-texture" "$T/g.png" $FR render "$T/src/gone.fsm" -o "$T/g.png"

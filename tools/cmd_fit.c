@@ -484,7 +484,7 @@ int cmd_fit(int argc, char **argv)
     void *work;
     double t0, ms;
     tool_out mo;
-    char texpath[4096] = "";
+    char texpath[4096] = "", texture[FSP_PATH_MAX] = "";
     int st = parse_fit_args(&o, argc, argv, 0);
     if (st >= 100)
         return st - 100;
@@ -508,6 +508,9 @@ int cmd_fit(int argc, char **argv)
         if (tool_check_files(outs, 2, ins, 3) != 0)
             return TOOL_EXIT_USAGE;
     }
+    /* --texture names the image from here; the mask names it from its own folder. */
+    if (o.texture && tool_texture_from(texture, sizeof texture, o.texture, NULL, o.out) != 0)
+        return TOOL_EXIT_FAIL;
     g_scan = o.mesh ? tool_import(o.scan, &o.import, &g_import) : tool_load_scan(o.scan);
     g_imported = o.mesh && g_scan;
     if (!g_scan || make_params(&o) != 0)
@@ -521,7 +524,7 @@ int cmd_fit(int argc, char **argv)
     fsp_mask_init(&mask);
     fsp_mask_default_trims(&mask);
     if (o.texture)
-        snprintf(mask.texture, sizeof mask.texture, "%s", o.texture);
+        snprintf(mask.texture, sizeof mask.texture, "%s", texture);
     memset(&desc, 0, sizeof desc);
     desc.path = o.path;
     desc.corrections = o.corrections;

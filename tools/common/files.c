@@ -193,35 +193,49 @@ int tool_save_mask(const fsp_mask *mask, const char *path)
         return -1;
     return tool_save(path, write_mask, mask);
 }
+int tool_texture_from(char *out, size_t cap, const char *name, const char *from, const char *to)
+{
+    char src[8192], abs[8192], dir[8192], absdir[8192], rel[8192];
+    const char *slash;
+    if (name[0] == '/') {
+        if (strlen(name) >= cap) {
+            tool_error("%s: the texture's path %s is longer than %d bytes", to, name, (int)cap - 1);
+            return -1;
+        }
+        strcpy(out, name);
+        return 0;
+    }
+    slash = from ? strrchr(from, '/') : NULL;
+    snprintf(src, sizeof src, "%.*s%s", slash ? (int)(slash - from + 1) : 0, from ? from : "",
+             name);
+    slash = strrchr(to, '/');
+    if (!slash)
+        snprintf(dir, sizeof dir, ".");
+    else
+        snprintf(dir, sizeof dir, "%.*s", slash == to ? 1 : (int)(slash - to), to);
+    if (tool_resolve_name(src, abs, sizeof abs) != 0 ||
+        tool_resolve_name(dir, absdir, sizeof absdir) != 0) {
+        tool_error("%s: the texture %s cannot be located (its folder does not exist)",
+                   from ? from : to, src);
+        return -1;
+    }
+    tool_relative_path(abs, absdir, rel, sizeof rel);
+    if (strlen(rel) >= cap) {
+        tool_error("%s: the texture's path from here, %s, is longer than %d bytes", to, rel,
+                   (int)cap - 1);
+        return -1;
+    }
+    strcpy(out, rel);
+    return 0;
+}
+
 int tool_save_mask_from(const fsp_mask *mask, const char *path, const char *from)
 {
     static fsp_mask moved;
-    char src[8192], abs[8192], dir[8192], absdir[8192], rel[8192];
-    const char *slash;
     moved = *mask;
-    if (mask->texture[0] && mask->texture[0] != '/') {
-        slash = strrchr(from, '/');
-        snprintf(src, sizeof src, "%.*s%s", slash ? (int)(slash - from + 1) : 0, from,
-                 mask->texture);
-        slash = strrchr(path, '/');
-        if (!slash)
-            snprintf(dir, sizeof dir, ".");
-        else
-            snprintf(dir, sizeof dir, "%.*s", slash == path ? 1 : (int)(slash - path), path);
-        if (tool_resolve_name(src, abs, sizeof abs) != 0 ||
-            tool_resolve_name(dir, absdir, sizeof absdir) != 0) {
-            tool_error("%s: the texture %s cannot be located (its folder does not exist)", from,
-                       src);
-            return -1;
-        }
-        tool_relative_path(abs, absdir, rel, sizeof rel);
-        if (strlen(rel) >= sizeof moved.texture) {
-            tool_error("%s: the texture's path from here, %s, is longer than %d bytes", path, rel,
-                       (int)sizeof moved.texture - 1);
-            return -1;
-        }
-        strcpy(moved.texture, rel);
-    }
+    if (mask->texture[0] &&
+        tool_texture_from(moved.texture, sizeof moved.texture, mask->texture, from, path) != 0)
+        return -1;
     return tool_save_mask(&moved, path);
 }
 

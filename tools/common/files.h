@@ -3,6 +3,8 @@
 #ifndef FSP_TOOL_FILES_H
 #define FSP_TOOL_FILES_H
 
+#include <stddef.h>
+
 #include "facespline.h"
 
 /* A scan of rows x cols samples (or params for grids up to rows x cols) in one heap
@@ -22,6 +24,11 @@ int tool_load_landmarks(fsp_landmarks *lm, const char *path);
 int tool_save_scan(const fsp_scan *scan, const char *path);
 int tool_save_mask(const fsp_mask *mask, const char *path);
 int tool_save_landmarks(const fsp_landmarks *lm, const char *path);
+/* A texture's relative path `name`, which names the image from the folder of the file
+ * `from` (NULL: from the current folder), rewritten into out (cap bytes) to name the same
+ * image from the folder of the file `to` (a mask about to be written); an absolute name is
+ * copied. The image need not exist, its folder must. 0, or -1 with a message. */
+int tool_texture_from(char *out, size_t cap, const char *name, const char *from, const char *to);
 /* Saves a mask read from the file `from` as `path`: a relative texture path (relative to
  * the mask file) is rewritten to name the same image from path's folder. */
 int tool_save_mask_from(const fsp_mask *mask, const char *path, const char *from);
