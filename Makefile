@@ -137,19 +137,42 @@ tests: $(TESTS) $(FUZZERS) $(FACERENDER) $(BENCHES)
 # the man pages. The sanitizer build also
 # takes the plain-C fallback of the portable Cyrus-Beck path (-DFSP_NO_VECTOR_EXT), so
 # both versions of that path are tested.
+# The five parts below are independent targets, run side by side with JOBS jobs (config.mk:
+# the number of cores; `make -jN check` gives N instead), each part's output printed in
+# one piece when it ends (--output-sync) and kept in $(B)/check/PART.log; the last lines
+# are each part's result. tests/run.sh runs JOBS suites at a time within its part too, so
+# the cores stay busy when the sanitizer pass is the last part still running.
+CHECK_PARTS = check-tests check-clip-simd check-memcheck check-static check-san
 check:
+	@$(MAKE) $(if $(filter -j%,$(MAKEFLAGS)),,-j$(JOBS)) --output-sync=target $(CHECK_PARTS)
+	@echo "== make check: every part passed"
+	@for p in $(CHECK_PARTS); do printf '%-16s %s\n' "$$p" "$$(tail -n 1 $(B)/check/$$p.log)"; done
+
+# Runs a part's commands into $(B)/check/PART.log, then prints the log; fails as they do
+# (no comma in the commands: call would split them).
+check_log = mkdir -p $(B)/check && ( $(1) ) >$(B)/check/$@.log 2>&1; st=$$?; cat $(B)/check/$@.log; exit $$st
+
+check-build:
 	$(MAKE) WERROR=-Werror tests
-	sh tests/run.sh $(B)
-	sh tests/check_clip_simd.sh $(B)
-	sh tests/memcheck.sh $(B)
-	sh tests/check_headers.sh "$(CC) $(CPPFLAGS) $(WARN) -Werror" $(HEADERS)
-	sh tests/check_core_symbols.sh $(CORE_LIB)
-	sh tests/check_exports.sh "$(CC) $(CPPFLAGS)" $(CORE_LIB) $(RENDER_LIB)
-	sh tests/check_test_deps.sh "$(MAKE)"
-	sh tests/check_man.sh man/*.[0-9]
-	sh tests/check_install.sh "$(MAKE) WERROR=-Werror"
+check-tests: check-build
+	@$(call check_log,sh tests/run.sh $(B) $(JOBS))
+check-clip-simd: check-build
+	@$(call check_log,sh tests/check_clip_simd.sh $(B))
+check-memcheck: check-build
+	@$(call check_log,sh tests/memcheck.sh $(B))
+check-static: check-build
+	@$(call check_log,set -e; \
+	  sh tests/check_headers.sh "$(CC) $(CPPFLAGS) $(WARN) -Werror" $(HEADERS); \
+	  sh tests/check_core_symbols.sh $(CORE_LIB); \
+	  sh tests/check_exports.sh "$(CC) $(CPPFLAGS)" $(CORE_LIB) $(RENDER_LIB); \
+	  sh tests/check_test_deps.sh "$(MAKE)"; \
+	  sh tests/check_man.sh man/*.[0-9]; \
+	  sh tests/check_install.sh "$(MAKE) WERROR=-Werror"; \
+	  echo "static checks passed: headers; symbols; exports; test deps; man pages; install")
+# The sanitizer build is its own folder: it needs nothing of check-build.
+check-san:
 	$(MAKE) B=$(B)/san WERROR=-Werror EXTRA="$(SANFLAGS) -DFSP_NO_VECTOR_EXT" OPT="-O1 -g" tests
-	FSP_SANITIZED=1 sh tests/run.sh $(B)/san
+	@$(call check_log,FSP_SANITIZED=1 sh tests/run.sh $(B)/san $(JOBS))
 
 # `make core`: libfacespline.a alone (libc and libm only), e.g. with a cross compiler:
 #   make B=build/aarch64 CC=aarch64-linux-gnu-gcc AR=aarch64-linux-gnu-ar core
@@ -236,7 +259,8 @@ clean:
 	rm -rf $(B) demo
 
 FORCE:
-.PHONY: all core check-cross coverage memcheck tests check bench demo fuzz install uninstall options clean FORCE
+.PHONY: all core check-cross coverage memcheck tests check check-build $(CHECK_PARTS) bench demo fuzz install uninstall options clean FORCE
 .SECONDARY:
 
--include $(shell find $(B) -name '*.d' 2>/dev/null)
+# Only this build's dependency files: a nested build ($(B)/san) may be compiling meanwhile.
+-include $(shell find $(B)/obj -name '*.d' 2>/dev/null)

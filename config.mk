@@ -46,5 +46,8 @@ DEBS = build-essential pkg-config libcmocka-dev libpng-dev libosmesa6-dev libope
 # Embree (clipbench's embree rows), valgrind (make memcheck), lcov (make coverage), clang (make fuzz), the cross compilers.
 CI_DEBS = libembree-dev valgrind lcov clang gcc-aarch64-linux-gnu gcc-arm-linux-gnueabihf
 
+# Jobs `make check` runs its parts with (unless make was given -jN): the number of cores.
+JOBS = $$(nproc 2>/dev/null || echo 2)
+
 # Cross compilers of `make check-cross` (each TRIPLET-gcc, TRIPLET-ar, TRIPLET-nm).
 CROSS = aarch64-linux-gnu arm-linux-gnueabihf

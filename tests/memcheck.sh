@@ -3,7 +3,10 @@
 # synth, fit (pinned, --texture-out), eval, pose, export (OBJ, PLY, glTF with morph targets,
 # GLB), import (the shipped Fran scan), render (PNG and EXR), animate (three frames) and
 # clipbench --polyhedron, plus failing runs (a bad grid, an output that is an input). Small
-# sizes keep it to a minute or two. Fails on any memcheck error or definite leak; the only
+# sizes keep it to a minute or two. The drawing runs take Mesa's softpipe rasterizer
+# (GALLIUM_DRIVER=softpipe): facerender makes the same OpenGL 3.3 core context and calls
+# with it as with llvmpipe (--samples 1 on both), but nothing is JIT-compiled by LLVM,
+# which under valgrind took some 13 s of CPU a run (about half of each). Fails on any memcheck error or definite leak; the only
 # suppressions (tests/valgrind.supp) are for frames inside Mesa (libOSMesa, libgallium,
 # libLLVM). The last line: "memcheck: N runs, E errors, L bytes definitely lost".
 B=${1:-build}
@@ -42,11 +45,13 @@ vg export_glb 0 "$FR" export "$T/f.fsm" -o "$T/e.glb" --resolution 12 12
 vg import_fran 0 "$FR" import data/fran/fran_cut.vtk --axis 0 0 --texture data/fran/fran_cut.png --rows 49 --cols 45 -o "$T/fran.fsg"
 gzip -c data/fran/fran_cut.vtk >"$T/fran.vtk.gz"
 vg import_head_scanner_gz 0 "$FR" import "$T/fran.vtk.gz" --region whole --rows 40 --cols 40 -o "$T/head.fsg"
+export GALLIUM_DRIVER=softpipe
 vg render_png 0 "$FR" render "$T/f.fsm" -o "$T/r.png" --size 32x32 --samples 1
 vg render_exr_scan 0 "$FR" render "$T/f.fsm" -o "$T/r.exr" --size 32x32 --samples 1 --scan "$T/f.fsg"
 printf 'facespline-seq 1\nfps 10\nkey 0 neutral smooth\nkey 0.2 friendly\n' >"$T/s.fsq"
 mkdir "$T/a"
 vg animate 0 "$FR" animate "$T/f.fsm" "$T/s.fsq" -o "$T/a/f_%02d.png" --size 24x24 --samples 1 --quiet
+unset GALLIUM_DRIVER
 printf 'v -1 -1 -1\nv 1 -1 -1\nv 1 1 -1\nv -1 1 -1\nv -1 -1 1\nv 1 -1 1\nv 1 1 1\nv -1 1 1\nf 1 5 8 4\nf 2 3 7 6\nf 1 2 6 5\nf 4 8 7 3\nf 1 4 3 2\nf 5 6 7 8\n' >"$T/cube.obj"
 printf '%s\n' '-5 0.25 -0.5 1 0 0' '-5 3 0 1 0 0' '0 0 0 1 0 0 -0.5 0.5' >"$T/lines.txt"
 vg clipbench_polyhedron 0 "$B/clipbench" --polyhedron "$T/cube.obj" --lines "$T/lines.txt" --method all

@@ -1,15 +1,32 @@
 #!/bin/sh
-# tests/run.sh BUILD — runs every cmocka suite, fuzz driver and CLI script built in BUILD
-# and prints one closing line "check: N passed, N failed, N skipped".
+# tests/run.sh BUILD [JOBS] — runs every cmocka suite, fuzz driver and CLI script built in
+# BUILD, JOBS at a time (default 1; `make check` gives the number of cores), and prints
+# their outputs in a fixed order and one closing line "check: N passed, N failed, N skipped".
 B=${1:-build}
+J=${2:-1}
+# run.sh --one BUILD DIR KIND NAME: runs one item into DIR/N.log and its exit code into
+# DIR/N.rc, N the item's name with / as _ (what the parallel runs below call).
+if [ "$1" = --one ]; then
+  B=$2 dir=$3 kind=$4 name=$5
+  out="$dir/$(echo "$name" | tr / _)"
+  case $kind in
+    test) "$name" ;;
+    fuzz) "$name" "tests/fuzz/seeds/$(basename "$name")" ;;
+    cli) FACERENDER="$B/facerender" BUILD="$B" sh "$name" ;;
+  esac >"$out.log" 2>&1
+  echo $? >"$out.rc"
+  exit 0
+fi
+
 # LeakSanitizer (the sanitizer pass) ignores leaks allocated inside libOSMesa, and only
 # those: Mesa keeps a small framebuffer record per context after OSMesaDestroyContext.
 # tests/lsan.supp is the one place this is said.
 LSAN_OPTIONS="suppressions=$(pwd)/tests/lsan.supp:print_suppressions=0${LSAN_OPTIONS:+:$LSAN_OPTIONS}"
 export LSAN_OPTIONS
+
 pass=0 fail=0 skip=0 failed_names=""
-log=$(mktemp)
-trap 'rm -f "$log"' EXIT
+dir=$(mktemp -d)
+trap 'rm -rf "$dir"' EXIT
 
 count() { # count OUTPUT-FILE: adds cmocka's PASSED/FAILED/SKIPPED totals
   p=$(sed -n 's/^\[  PASSED  \] \([0-9]*\) test.*/\1/p' "$1" | tail -n 1)
@@ -18,40 +35,50 @@ count() { # count OUTPUT-FILE: adds cmocka's PASSED/FAILED/SKIPPED totals
   pass=$((pass + ${p:-0})); fail=$((fail + ${f:-0})); skip=$((skip + ${s:-0}))
 }
 
-# Only binaries whose sources exist: a stale build/ may hold tests that were removed.
-for src in tests/test_*.c; do
-  t="$B/$(basename "$src" .c)"
-  [ -x "$t" ] || { echo "== $t: not built"; fail=$((fail + 1)); failed_names="$failed_names $t"; continue; }
-  echo "== $t"
-  "$t" >"$log" 2>&1; rc=$?
-  cat "$log"
-  count "$log"
-  if [ $rc -ne 0 ] && ! grep -q '^\[  FAILED  \]' "$log"; then
-    fail=$((fail + 1)); failed_names="$failed_names $t"   # crashed before cmocka's summary
-  elif [ $rc -ne 0 ]; then
-    failed_names="$failed_names $t"
+# What there is to run: KIND NAME lines, in the order the outputs are printed. Only
+# binaries whose sources exist: a stale build/ may hold tests that were removed.
+list() {
+  for src in tests/test_*.c; do echo "test $B/$(basename "$src" .c)"; done
+  for src in tests/fuzz/fuzz_*.c; do echo "fuzz $B/$(basename "$src" .c)"; done
+  for s in tests/cli_*.sh; do [ -f "$s" ] && echo "cli $s"; done
+}
+# Run in an order that keeps the cores busy to the end: the CLI scripts (the longest) first.
+list | grep '^cli ' >"$dir/order"
+list | grep -v '^cli ' >>"$dir/order"
+while read -r kind name; do
+  [ "$kind" = cli ] || [ -x "$name" ] || continue
+  printf '%s\n%s\n' "$kind" "$name"
+done <"$dir/order" | tr '\n' '\0' | xargs -0 -n 2 -P "$J" sh tests/run.sh --one "$B" "$dir"
+
+list >"$dir/items"
+while read -r kind name; do
+  log="$dir/$(echo "$name" | tr / _).log"
+  rc=$(cat "$dir/$(echo "$name" | tr / _).rc" 2>/dev/null)
+  if [ "$kind" != cli ] && [ ! -x "$name" ]; then
+    echo "== $name: not built"; fail=$((fail + 1)); failed_names="$failed_names $name"; continue
   fi
-done
-
-for src in tests/fuzz/fuzz_*.c; do
-  n=$(basename "$src" .c)
-  z="$B/$n"
-  [ -x "$z" ] || { echo "== $z: not built"; fail=$((fail + 1)); failed_names="$failed_names $z"; continue; }
-  echo "== $z"
-  if "$z" "tests/fuzz/seeds/$n" >"$log" 2>&1; then pass=$((pass + 1)); tail -n 1 "$log"
-  else fail=$((fail + 1)); failed_names="$failed_names $z"; cat "$log"; fi
-done
-
-for s in tests/cli_*.sh; do
-  [ -f "$s" ] || continue
-  echo "== $s"
-  FACERENDER="$B/facerender" BUILD="$B" sh "$s" >"$log" 2>&1; rc=$?
-  cat "$log"
-  p=$(grep -c '^ok ' "$log"); f=$(grep -c '^not ok ' "$log"); s2=$(grep -c '^skip ' "$log")
-  pass=$((pass + p)); fail=$((fail + f)); skip=$((skip + s2))
-  if [ $rc -ne 0 ] && [ "$f" -eq 0 ]; then fail=$((fail + 1)); fi
-  [ $rc -ne 0 ] && failed_names="$failed_names $s"
-done
+  echo "== $name"
+  [ -n "$rc" ] || { echo "(no result: the run did not finish)"; fail=$((fail + 1)); failed_names="$failed_names $name"; continue; }
+  case $kind in
+  test)
+    cat "$log"
+    count "$log"
+    if [ "$rc" -ne 0 ] && ! grep -q '^\[  FAILED  \]' "$log"; then
+      fail=$((fail + 1)); failed_names="$failed_names $name"   # crashed before cmocka's summary
+    elif [ "$rc" -ne 0 ]; then
+      failed_names="$failed_names $name"
+    fi ;;
+  fuzz)
+    if [ "$rc" -eq 0 ]; then pass=$((pass + 1)); tail -n 1 "$log"
+    else fail=$((fail + 1)); failed_names="$failed_names $name"; cat "$log"; fi ;;
+  cli)
+    cat "$log"
+    p=$(grep -c '^ok ' "$log"); f=$(grep -c '^not ok ' "$log"); s2=$(grep -c '^skip ' "$log")
+    pass=$((pass + p)); fail=$((fail + f)); skip=$((skip + s2))
+    if [ "$rc" -ne 0 ] && [ "$f" -eq 0 ]; then fail=$((fail + 1)); fi
+    [ "$rc" -ne 0 ] && failed_names="$failed_names $name" ;;
+  esac
+done <"$dir/items"
 
 [ -n "$failed_names" ] && echo "failing:$failed_names"
 echo "check: $pass passed, $fail failed, $skip skipped"
