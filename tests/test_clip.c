@@ -498,6 +498,60 @@ static void batch_agrees_with_the_oracle_on_every_path_and_group(void **state)
     assert_int_equal(bad, 0);
 }
 
+/* fsp_clip_batch's walk from FSP_CLIP_BATCH_WALK_TURNS facets up keeps several walks in
+ * flight, a step of each in turn: every line's answer must still be the oracle's, in
+ * batches shorter and longer than the walks in flight, for random lines, segments and the
+ * degenerate set, on all three families (S: every vertex of degree three; E: long, the
+ * starts far from the surface), and the hits counted. */
+static void walk_batch_in_turns_agrees_with_the_oracle(void **state)
+{
+    static const int counts[] = { 1, 5, 8, 9, 17, 1500 };
+    const int n = FSP_CLIP_BATCH_WALK_TURNS, nmax = sanitized() ? 150 : 1500;
+    int fam, set, c, bad = 0, tested = 0;
+    (void)state;
+    for (fam = 0; fam < 3; fam++) {
+        kit_poly k;
+        fsp_diag d;
+        kit_rng r;
+        fsp_clip_line *lines = malloc(sizeof *lines * (size_t)nmax);
+        fsp_clip_result *g = malloc(sizeof *g * (size_t)nmax);
+        assert_int_equal(fam == 0   ? kit_family_t(&k, n, 801)
+                         : fam == 1 ? kit_family_s(&k, n, 802)
+                                    : kit_family_e(&k, n, 803),
+                         0);
+        assert_ok(kit_build(&k, &d), &d);
+        r.s = 2100 + (uint64_t)fam;
+        for (set = 0; set < 3; set++)
+            for (c = 0; c < (int)(sizeof counts / sizeof counts[0]); c++) {
+                int nl = counts[c] < nmax ? counts[c] : nmax, l;
+                size_t hits, want = 0;
+                if (set < 2)
+                    kit_lines(lines, nl, k.clip, &r, KIT_MIXED, set);
+                else
+                    nl = kit_degenerate_lines(lines, nl, &k, &r);
+                test_poison(g, sizeof *g * (size_t)nmax);
+                hits = fsp_clip_batch(g, FSP_CLIP_WALK, k.clip, lines, (size_t)nl, NULL);
+                for (l = 0; l < nl; l++) {
+                    fsp_clip_result o;
+                    kit_oracle(&o, k.clip, &lines[l]);
+                    want += (size_t)o.hit;
+                    tested++;
+                    if (kit_mismatch(&g[l], &o, k.clip, &lines[l]) && bad++ < 5)
+                        print_error("%c%d set %d line %d of %d: hit %d/%d t %.17g..%.17g "
+                                    "oracle %.17g..%.17g\n",
+                                    "TSE"[fam], k.nf, set, l, nl, g[l].hit, o.hit, g[l].t_in,
+                                    g[l].t_out, o.t_in, o.t_out);
+                }
+                assert_int_equal(hits, want);
+            }
+        free(lines);
+        free(g);
+        kit_free(&k);
+    }
+    assert_true(tested > 0);
+    assert_int_equal(bad, 0);
+}
+
 /* AUTO takes the widest path the CPU has, a request for a path the CPU lacks the widest
  * below it, and a value outside the enumeration is FSP_E_RANGE naming the field. */
 static void simd_path_is_the_widest_the_cpu_has_up_to_the_request(void **state)
@@ -707,6 +761,7 @@ int main(void)
         cmocka_unit_test(simd_treats_signed_zero_parallel_planes_like_the_oracle),
         cmocka_unit_test(simd_agrees_with_the_oracle_on_every_path_and_block_size),
         cmocka_unit_test(batch_agrees_with_the_oracle_on_every_path_and_group),
+        cmocka_unit_test(walk_batch_in_turns_agrees_with_the_oracle),
         cmocka_unit_test(simd_path_is_the_widest_the_cpu_has_up_to_the_request),
         cmocka_unit_test(qhull_merged_coplanar_facets_clip_like_the_cube),
         cmocka_unit_test(open_polyhedron_is_not_closed),

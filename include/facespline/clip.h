@@ -203,9 +203,10 @@ int fsp_clip_run(fsp_clip_result *res, fsp_clip_method method, const fsp_clip_po
  *                             reduction; the lines a group cannot certify go one at a time
  *                             to the exact path. Above it, and on the portable path (where
  *                             it measured slower), the one-line method for each line.
- *   FSP_CLIP_WALK             the next lines' starts are fetched ahead while a walk runs
- *                             (their direction-map cells, vertices and half-edges), so the
- *                             cache misses of several walks overlap.
+ *   FSP_CLIP_WALK             from FSP_CLIP_BATCH_WALK_TURNS facets up, eight walks in
+ *                             flight, a step of each in turn, what each reads next fetched
+ *                             while the others step, so the cache misses of several walks
+ *                             overlap. Below it, the one-line walk for each line.
  * The others run their one-line method for each line. The path (desc.simd) is the one
  * fsp_clip_simd_path() names. */
 size_t fsp_clip_batch(fsp_clip_result *res, fsp_clip_method method, const fsp_clip_poly *poly,
@@ -213,6 +214,10 @@ size_t fsp_clip_batch(fsp_clip_result *res, fsp_clip_method method, const fsp_cl
 
 /* The largest facet count at which fsp_clip_batch runs Cyrus–Beck across lines. */
 #define FSP_CLIP_BATCH_ACROSS 64
+
+/* The smallest facet count at which fsp_clip_batch's walk keeps several walks in flight
+ * (below it the walk's data stays in the cache, and the lines are walked in turn). */
+#define FSP_CLIP_BATCH_WALK_TURNS 4096
 
 /* The method's name as tools print it ("cyrus_beck_scalar", "cyrus_beck_simd",
  * "dual_plane", "dual_plane_cut", "walk", "exact"); NULL for a bad value. */

@@ -29,7 +29,7 @@ static int accurate(const fsp_clip_poly *P, const fsp_clip_line *L, int j, doubl
     double p1 = fabs(L->p[0]) + fabs(L->p[1]) + fabs(L->p[2]);
     double b = fabs(n[0] * L->s[0] + n[1] * L->s[1] + n[2] * L->s[2]), at = fabs(t);
     return 2 * (8 * UNIT * (P->dmax + p1) + at * 8 * UNIT * s1) + 2 * UNIT * at * b <=
-           1e-12 * fmax(1.0, at) * b;
+           1e-12 * (at > 1 ? at : 1) * b; /* not fmax(): a call into libm */
 }
 
 int fspi_clip_finish(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L,

@@ -16,7 +16,8 @@
 
 typedef struct layout {
     size_t off_poly, off_soa, off_pl, off_v, off_fstart, off_fv, off_twin, off_cfacet,
-        off_vcorner, off_cmap, off_va, off_next, off_prev, off_hash, off_he, off_hfacet, total;
+        off_vcorner, off_cmap, off_va, off_next, off_prev, off_hash, off_he, off_hfacet, off_fan,
+        total;
     int nf4, nsoa, hsize, cmk;
 } layout;
 
@@ -54,6 +55,7 @@ static void make_layout(layout *L, int nv, int nf, int ni)
     L->off_hash = o; o = up(o + (size_t)h * sizeof(int));
     L->off_he = o; o = up(o + (size_t)ni * sizeof(fspi_clip_hedge));
     L->off_hfacet = o; o = up(o + (size_t)ni * sizeof(int));
+    L->off_fan = o; o = up(o + 6 * (size_t)L->cmk * (size_t)L->cmk * sizeof(fspi_clip_fan));
     L->total = o + 64; /* room to align the base */
 }
 
@@ -142,8 +144,9 @@ int fspi_clip_cmap_cell(const fsp_clip_poly *P, const double d[3])
     }
     if (!(m > 0))
         return 0;
-    i = (int)((u / m + 1) * 0.5 * k);
-    j = (int)((v / m + 1) * 0.5 * k);
+    m = 0.5 * k / m;
+    i = (int)(u * m + 0.5 * k);
+    j = (int)(v * m + 0.5 * k);
     i = i < 0 ? 0 : i >= k ? k - 1 : i;
     j = j < 0 ? 0 : j >= k ? k - 1 : j;
     return (face * k + i) * k + j;
@@ -193,6 +196,28 @@ static void fill_cmap(fsp_clip_poly *P, const int *map)
     }
     for (c = 0; c < n; c++) /* the vertex's record: where the walk's descent starts */
         P->cmap[c] = map[P->vcorner[P->cmap[c]]];
+    for (c = 0; c < n; c++) { /* ... and its fan, the records leaving it in turn */
+        fspi_clip_fan *F = P->fan + c;
+        const int h0 = P->cmap[c];
+        int h = h0, m = 0;
+        F->v[0][0] = P->he[h0].x;
+        F->v[0][1] = P->he[h0].y;
+        F->v[0][2] = P->he[h0].z;
+        do {
+            const fspi_clip_hedge *u = P->he + P->he[h].next;
+            if (m == FSPI_CLIP_FAN) {
+                m = 0;
+                break;
+            }
+            F->v[m + 1][0] = u->x;
+            F->v[m + 1][1] = u->y;
+            F->v[m + 1][2] = u->z;
+            F->h[m++] = h;
+            h = P->he[P->he[h].twin].next;
+        } while (h != h0);
+        F->m = m;
+        F->pad = 0;
+    }
 }
 
 /* Step 1: the options, the counts and the loops' sizes. */
@@ -285,6 +310,7 @@ static fsp_clip_poly *place(const layout *L, const fsp_polyhedron *poly, char *b
     P->cprev = (int *)(void *)(base + L->off_prev);
     P->he = (fspi_clip_hedge *)(void *)(base + L->off_he);
     P->hfacet = (int *)(void *)(base + L->off_hfacet);
+    P->fan = (fspi_clip_fan *)(void *)(base + L->off_fan);
     for (v = 0; v < nv; v++) {
         P->vx[v] = poly->vertices[3 * v];
         P->vy[v] = poly->vertices[3 * v + 1];

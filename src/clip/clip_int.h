@@ -57,6 +57,18 @@ typedef struct fspi_clip_hedge {
     int next, twin;
 } fspi_clip_hedge;
 
+/* The start of a walk from a direction-map cell: the cell's vertex v[0], up to
+ * FSPI_CLIP_FAN of its neighbours v[1..m] and h[j], the record of the edge from v[0] to
+ * v[j + 1], all in one 256-byte block (four cache lines, fetched ahead by the batch), so
+ * finding an edge across ρ1 near the start reads no chain of records. m = 0 for a vertex
+ * of higher degree: the walk descends from cmap[cell] instead. */
+#define FSPI_CLIP_FAN 8
+typedef struct fspi_clip_fan {
+    fsp_real v[FSPI_CLIP_FAN + 1][3];
+    int h[FSPI_CLIP_FAN];
+    int m, pad;
+} fspi_clip_fan;
+
 struct fsp_clip_poly {
     int nv, nf, ni, nf4, cmk;
     fsp_real *nx, *ny, *nz, *nd; /* unit planes, structure of arrays, padded */
@@ -69,6 +81,7 @@ struct fsp_clip_poly {
     int *cmap;                   /* direction map: 6 cmk^2 cells, each a record leaving a
                                   * vertex whose direction falls in it: the walk's starts */
     fspi_clip_hedge *he;         /* the walk's half-edge records (ni) */
+    fspi_clip_fan *fan;          /* the start block of each direction-map cell */
     int *hfacet;                 /* the caller's facet of each record */
     fsp_real ninv[3];            /* 1 / the half extents of the box: the direction map's scale */
     fsp_real nradius;            /* the vertices' largest distance from c, so scaled */

@@ -14,43 +14,44 @@ static void cross(double r[3], const double a[3], const double b[3])
     r[2] = a[0] * b[1] - a[1] * b[0];
 }
 
-static double norm3(const double a[3])
-{
-    return sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
-}
-
 void fspi_clip_make_duals(fspi_clip_duals *D, const fsp_clip_poly *P, const fsp_clip_line *L)
 {
-    double e[3] = { 0, 0, 0 }, w[3], q[3], n, ss, tc, s1, p1;
+    double e[3] = { 0, 0, 0 }, w[3], n2, ss, inv, p1;
     int m = 0, i;
+    /* u1 = s x (g - p), the normal of the plane through the line and g (s x (g - q) for
+     * the point q of the line nearest g is the same vector); u2 = s x u1 / |s|, a unit
+     * vector since u1 is one and orthogonal to s. The planes pass through p itself, so no
+     * point of the line is computed: two square roots, two divisions. */
     ss = L->s[0] * L->s[0] + L->s[1] * L->s[1] + L->s[2] * L->s[2];
-    tc = ((P->g[0] - L->p[0]) * L->s[0] + (P->g[1] - L->p[1]) * L->s[1] +
-          (P->g[2] - L->p[2]) * L->s[2]) / ss;
-    for (i = 0; i < 3; i++) {
-        q[i] = L->p[i] + tc * L->s[i]; /* the point of the line nearest g */
-        w[i] = P->g[i] - q[i];
-    }
+    for (i = 0; i < 3; i++)
+        w[i] = P->g[i] - L->p[i];
     cross(D->u1, L->s, w);
-    n = norm3(D->u1);
-    if (!(n > 1e-3 * P->radius * sqrt(ss))) {
+    n2 = D->u1[0] * D->u1[0] + D->u1[1] * D->u1[1] + D->u1[2] * D->u1[2];
+    /* |u1| = |s| dist(g, line): the line passes within 1e-3 R of g (or NaN) */
+    if (!(n2 > 1e-6 * P->radius * P->radius * ss)) {
         for (i = 1; i < 3; i++)
             if (fabs(L->s[i]) < fabs(L->s[m]))
                 m = i;
         e[m] = 1;
         cross(D->u1, L->s, e);
-        n = norm3(D->u1);
+        n2 = D->u1[0] * D->u1[0] + D->u1[1] * D->u1[1] + D->u1[2] * D->u1[2];
     }
+    inv = 1 / sqrt(n2);
     for (i = 0; i < 3; i++)
-        D->u1[i] /= n;
+        D->u1[i] *= inv;
     cross(D->u2, L->s, D->u1);
-    n = norm3(D->u2);
+    inv = 1 / sqrt(ss);
     for (i = 0; i < 3; i++)
-        D->u2[i] /= n;
-    D->o1 = D->u1[0] * q[0] + D->u1[1] * q[1] + D->u1[2] * q[2];
-    D->o2 = D->u2[0] * q[0] + D->u2[1] * q[1] + D->u2[2] * q[2];
-    s1 = fabs(L->s[0]) + fabs(L->s[1]) + fabs(L->s[2]);
+        D->u2[i] *= inv;
+    D->o1 = D->u1[0] * L->p[0] + D->u1[1] * L->p[1] + D->u1[2] * L->p[2];
+    D->o2 = D->u2[0] * L->p[0] + D->u2[1] * L->p[1] + D->u2[2] * L->p[2];
     p1 = fabs(L->p[0]) + fabs(L->p[1]) + fabs(L->p[2]);
-    D->delta = P->delta + 64 * UNIT * (p1 + fabs(tc) * s1 + P->vmax1);
+    /* σ = u . x - o rounds by a few u (|x|_1 + |p|_1); u's own rounding (its length and
+     * its angle to s, a few u each) moves σ at the points of the line near the polyhedron,
+     * |t s| <= |p| + |x|, by as much again. 192u (|p|_1 + vmax1) covers both many times,
+     * and is at least the bound of the planes through the nearest point q that this
+     * replaces (64u (|p|_1 + |tc| |s|_1 + vmax1), |tc| |s|_1 <= sqrt 3 (|p|_1 + vmax1)). */
+    D->delta = P->delta + 192 * UNIT * (p1 + P->vmax1);
 }
 
 /* Ends a dual-plane search that found the facets fa, fb containing the line points

@@ -2,17 +2,45 @@
  * polyhedron by one plane through the line, from the starts the direction map gives. */
 #include "clip_int.h"
 
+/* The step of the walk, inlined into its two loops so the walker stays in registers
+ * (GCC would call it: 6 % more instructions a line). */
+#if defined(__GNUC__)
+#define ALWAYS_INLINE inline __attribute__((always_inline))
+#else
+#define ALWAYS_INLINE inline
+#endif
+
 /* The walk reads only the half-edge records P->he (build.c): each holds its origin's
  * coordinates with its next and twin, so a σ costs one load, mostly from the cache line
  * the previous one came from (a facet's records are adjacent, facets in Morton order).
  *
  * A walker on the section polygon P ∩ ρ1: the record h across ρ1 by which it enters the
  * facet hfacet[h], σ1 and σ2 at the edge's ends a = origin of h and b = origin of
- * he[h].next, and x = σ2 where the edge crosses ρ1. */
+ * he[h].next, and x = xn / xd, σ2 where the edge crosses ρ1 (kept as a fraction: the walk
+ * needs its sign, and its size only once). */
 typedef struct walker {
     int h;
-    double s1a, s2a, s1b, s2b, x;
+    double s1a, s2a, s1b, s2b, xn, xd;
 } walker;
+
+/* The crossing's fraction, xd = σ1b - σ1a != 0 (σ1 has a different sign at each end). */
+static inline void crossing(double *xn, double *xd, double s1a, double s2a, double s1b, double s2b)
+{
+    *xn = s2a * s1b - s2b * s1a;
+    *xd = s1b - s1a;
+}
+
+/* |x| < delta, the crossing too close to the line to call (|xn| < delta |xd| is that up to
+ * a rounding or two, far inside the margin delta holds). */
+static inline int too_close(double xn, double xd, double delta)
+{
+    return fabs(xn) < delta * fabs(xd);
+}
+
+static inline int positive(double xn, double xd)
+{
+    return (xn > 0) == (xd > 0);
+}
 
 /* σ of the origin of a record. */
 static inline double hsig(const double u[3], double o, const fspi_clip_hedge *e)
@@ -20,33 +48,32 @@ static inline double hsig(const double u[3], double o, const fspi_clip_hedge *e)
     return u[0] * e->x + u[1] * e->y + u[2] * e->z - o;
 }
 
-/* The walker on half-edge h (which crosses ρ1): its σ values, and x. Returns 0, or -2 when
- * an end lies on the line or the crossing is too close to the line to call. */
-static int walker_at(walker *w, const fsp_clip_poly *P, const fspi_clip_duals *D, int h)
+/* The walker on half-edge h, which crosses ρ1, from σ1 and σ2 at its ends. Returns 0, or
+ * -2 when an end lies on the line or the crossing is too close to the line to call. */
+static int walker_set(walker *w, const fspi_clip_duals *D, int h, double s1a, double s2a,
+                      double s1b, double s2b)
 {
     const double delta = D->delta;
-    const fspi_clip_hedge *a = P->he + h, *b = P->he + a->next;
     w->h = h;
-    w->s1a = hsig(D->u1, D->o1, a);
-    w->s2a = hsig(D->u2, D->o2, a);
-    w->s1b = hsig(D->u1, D->o1, b);
-    w->s2b = hsig(D->u2, D->o2, b);
-    if ((fabs(w->s1a) < delta && fabs(w->s2a) < delta) ||
-        (fabs(w->s1b) < delta && fabs(w->s2b) < delta))
+    w->s1a = s1a;
+    w->s2a = s2a;
+    w->s1b = s1b;
+    w->s2b = s2b;
+    if ((fabs(s1a) < delta && fabs(s2a) < delta) || (fabs(s1b) < delta && fabs(s2b) < delta))
         return -2; /* a vertex on the line */
-    w->x = fspi_clip_crossing(w->s1a, w->s2a, w->s1b, w->s2b);
-    return fabs(w->x) < delta ? -2 : 0;
+    crossing(&w->xn, &w->xd, s1a, s2a, s1b, s2b);
+    return too_close(w->xn, w->xd, delta) ? -2 : 0;
 }
 
 /* The walker's facet: its other edge across ρ1. Returns the facet when σ2 changes sign
  * between the two crossings (the line passes through the facet), -2 when a decision is
  * too close, else moves the walker through that edge into the next facet and returns -3.
  * The entering edge's σ values are reused, so a triangle costs two σ evaluations. */
-static int walk_step(walker *w, const fsp_clip_poly *P, const fspi_clip_duals *D)
+static ALWAYS_INLINE int walk_step(walker *w, const fsp_clip_poly *P, const fspi_clip_duals *D)
 {
     const double delta = D->delta;
     int g = P->he[w->h].next, first = 1, n;
-    double s1a = w->s1b, s2a = w->s2b, s1b, s2b = 0, xg;
+    double s1a = w->s1b, s2a = w->s2b, s1b, s2b = 0, xn, xd;
     for (;;) {
         n = P->he[g].next;
         if (n == w->h) { /* the closing edge ends where the entering edge starts */
@@ -69,10 +96,10 @@ static int walk_step(walker *w, const fsp_clip_poly *P, const fspi_clip_duals *D
         s2a = hsig(D->u2, D->o2, P->he + g);
     if ((fabs(s1a) < delta && fabs(s2a) < delta) || (fabs(s1b) < delta && fabs(s2b) < delta))
         return -2; /* a vertex on the line */
-    xg = fspi_clip_crossing(s1a, s2a, s1b, s2b);
-    if (fabs(xg) < delta)
+    crossing(&xn, &xd, s1a, s2a, s1b, s2b);
+    if (too_close(xn, xd, delta))
         return -2;
-    if ((w->x > 0) != (xg > 0))
+    if (positive(w->xn, w->xd) != positive(xn, xd))
         return P->hfacet[w->h];
     /* Into the next facet through the twin of g, which runs from n's origin to g's. */
     w->h = P->he[g].twin;
@@ -80,7 +107,8 @@ static int walk_step(walker *w, const fsp_clip_poly *P, const fspi_clip_duals *D
     w->s2a = s2b;
     w->s1b = s1a;
     w->s2b = s2a;
-    w->x = xg;
+    w->xn = xn;
+    w->xd = xd;
     return -3;
 }
 
@@ -93,58 +121,9 @@ static walker walker_back(const walker *w, const fsp_clip_poly *P)
     r.s2a = w->s2b;
     r.s1b = w->s1a;
     r.s2b = w->s2a;
-    r.x = w->x;
+    r.xn = w->xn;
+    r.xd = w->xd;
     return r;
-}
-
-/* Walks round the section from a crossing edge to the nearer facet the line passes
- * through: a facet each way, then on in the direction where σ2 came nearer 0 (on a convex
- * section σ2 runs monotonically between its maximum and its minimum, so that way leads
- * to a crossing of σ2 = 0 without turning back, when there is one). Returns the facet;
- * -1 when the walker reaches the other one with none (every facet of the section
- * examined: the line misses it); -2 when a decision is too close. On a return >= 0,
- * *other is a walker going on the other way from the start, towards the second facet. */
-static int walk_near(walker *other, const fsp_clip_poly *P, const fspi_clip_duals *D, const walker *w)
-{
-    walker ww[2];
-    int k, steps;
-    ww[0] = *w;
-    ww[1] = walker_back(w, P);
-    for (k = 0; k < 2; k++) {
-        int r = walk_step(&ww[k], P, D);
-        if (r >= 0) {
-            *other = ww[1 - k];
-            return r;
-        }
-        if (r == -2)
-            return -2;
-    }
-    k = fabs(ww[0].x) <= fabs(ww[1].x) ? 0 : 1;
-    *other = ww[1 - k];
-    for (steps = 0; steps <= P->ni; steps++) {
-        /* About to enter the facet the other walker would: the last one to examine. */
-        int last = P->hfacet[ww[k].h] == P->hfacet[other->h];
-        int r = walk_step(&ww[k], P, D);
-        if (r >= 0 || r == -2)
-            return r;
-        if (last)
-            return -1;
-    }
-    return -2;
-}
-
-/* Walks one walker on to the facet the line passes through other than `not`. */
-static int walk_on(walker *w, const fsp_clip_poly *P, const fspi_clip_duals *D, int not)
-{
-    int steps;
-    for (steps = 0; steps <= P->ni; steps++) {
-        int r = walk_step(w, P, D);
-        if (r >= 0 && r != not)
-            return r;
-        if (r != -3)
-            return -2; /* too close, or `not` again: inconsistent */
-    }
-    return -2;
 }
 
 /* Descends |σ1| over the vertex graph from the origin of record h0 until an edge crosses
@@ -163,7 +142,8 @@ static int descend(walker *w, const fsp_clip_poly *P, const fspi_clip_duals *D, 
             const int u = P->he[h].next;
             const double su = hsig(D->u1, D->o1, P->he + u);
             if ((su >= 0) != cls)
-                return walker_at(w, P, D, h);
+                return walker_set(w, D, h, sv, hsig(D->u2, D->o2, P->he + h), su,
+                                  hsig(D->u2, D->o2, P->he + u));
             if (fabs(su) < bs) {
                 bs = fabs(su);
                 best = u;
@@ -178,18 +158,40 @@ static int descend(walker *w, const fsp_clip_poly *P, const fspi_clip_duals *D, 
     return -2;
 }
 
-/* The part of the walk before the walk: the rejection tests and the two starts. Returns
- * 1 with start[] set, 0 for a certified miss, -1 for a point (the exact path's). */
+/* σ of a point of a fan block. */
+static inline double fsig(const double u[3], double o, const fsp_real *x)
+{
+    return u[0] * x[0] + u[1] * x[1] + u[2] * x[2] - o;
+}
+
+/* descend() from the vertex of direction-map cell c, its first round (the vertex's own
+ * edges, the usual case: the start lies near the line) read from the cell's fan block. */
+static int fan_start(walker *w, const fsp_clip_poly *P, const fspi_clip_duals *D, int c)
+{
+    const fspi_clip_fan *F = P->fan + c;
+    const double sv = fsig(D->u1, D->o1, F->v[0]);
+    const int cls = sv >= 0;
+    int j;
+    for (j = 0; j < F->m; j++) {
+        const double su = fsig(D->u1, D->o1, F->v[j + 1]);
+        if ((su >= 0) != cls)
+            return walker_set(w, D, F->h[j], sv, fsig(D->u2, D->o2, F->v[0]), su,
+                              fsig(D->u2, D->o2, F->v[j + 1]));
+    }
+    return descend(w, P, D, P->cmap[c]);
+}
+
+/* The part of the walk before the walk: the rejection tests and the two starts, cells of
+ * the direction map. Returns 1 with start[] set, 0 for a certified miss, -1 for a point
+ * (the exact path's). */
 static int walk_starts(int start[2], const fsp_clip_poly *P, const fsp_clip_line *L)
 {
-    double q[3], u[3], uu, qu, qq, tm, h2, h;
+    double q[3], u[3], uu, qu, qq, tm, h2, h, iu;
     int i, r;
     fspi_clip_check_line(L);
     if (fspi_clip_is_point(L))
         return -1;
-    if (fspi_clip_outside_sphere(P, L) || fspi_clip_outside_box(P, L))
-        return 0;
-    /* Two starts: the records the direction map gives where the line meets the bounding
+    /* Two starts: the cells of the direction map where the line meets the bounding
      * sphere of the polyhedron scaled to a unit box (so a long or flat polyhedron is as
      * round as a sphere there), near where it enters and where it leaves the polyhedron
      * when it hits. */
@@ -199,101 +201,285 @@ static int walk_starts(int start[2], const fsp_clip_poly *P, const fsp_clip_line
     }
     uu = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
     qu = q[0] * u[0] + q[1] * u[1] + q[2] * u[2];
-    tm = -qu / uu;
     qq = q[0] * q[0] + q[1] * q[1] + q[2] * q[2];
+    iu = 1 / uu;
+    tm = -qu * iu;
     /* The line passes outside that sphere, which holds every vertex (nradius is their
      * largest distance raised by 1e-6, far beyond the rounding of both sides here, which
      * 32u qq bounds): a miss. For a long or flat polyhedron this sphere (an ellipsoid)
      * is far tighter than the bounding sphere and box, and the lines it rejects are those
-     * that would walk a whole section to find nothing. */
+     * that would walk a whole section to find nothing. It stands in for the bounding
+     * sphere test of the other methods (a round polyhedron's is the same sphere); the
+     * box test, after it, also rejects segments that end before the polyhedron. */
     if (qq + qu * tm > P->nradius * P->nradius + 32 * FSPI_CLIP_UNIT * qq)
         return 0;
-    h2 = (P->nradius * P->nradius - (qq + qu * tm)) / uu;
+    if (fspi_clip_outside_box(P, L))
+        return 0;
+    h2 = (P->nradius * P->nradius - (qq + qu * tm)) * iu;
     h = h2 > 0 ? sqrt(h2) : 0;
     for (r = 0; r < 2; r++) {
         double t = r ? tm + h : tm - h, d[3];
         for (i = 0; i < 3; i++)
             d[i] = q[i] + t * u[i];
-        start[r] = P->cmap[fspi_clip_cmap_cell(P, d)];
+        start[r] = fspi_clip_cmap_cell(P, d);
     }
     return 1;
 }
 
-/* The walk from the two starts. */
-static int walk_from(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L,
-                     const int start[2])
-{
+/* A query under way: one line's walk as a state machine, so that fspi_clip_walk_batch()
+ * can keep several lines' walks in flight, each advanced a step at a time while the
+ * memory of the others' next steps is fetched. fsp_clip_walk() runs one to its end. */
+enum { Q_ENTRY, Q_TO_ENTRY, Q_EXIT, Q_TO_EXIT, Q_ON, Q_FINISH };
+
+typedef struct query {
     fspi_clip_duals D;
-    walker wa, wb, oa, ob;
-    int r, fa, fb;
-    fspi_clip_make_duals(&D, P, L);
-    /* From the first start, the nearer of the facets the line passes through. */
-    r = descend(&wa, P, &D, start[0]);
-    if (r != 0)
-        return r == 1 ? fspi_clip_miss(res) : fspi_clip_exact_query(res, P, L);
-    fa = walk_near(&oa, P, &D, &wa);
-    if (fa == -1)
-        return fspi_clip_miss(res);
-    if (fa < 0)
-        return fspi_clip_exact_query(res, P, L);
-    /* From the second, the nearer again. When that is the first one (or the second start
-     * is no help: a vertex near the line lies at one of the two facets, where the walk
-     * meets it too), the walker from the first start that went the other way goes on to
-     * the second. */
-    r = descend(&wb, P, &D, start[1]);
-    fb = r == 0 ? walk_near(&ob, P, &D, &wb) : -2;
-    if (fb < 0 || fb == fa)
-        fb = walk_on(&oa, P, &D, fa);
-    if (fb < 0)
-        return fspi_clip_exact_query(res, P, L);
-    return fspi_clip_dual_finish(res, P, L, fa, fb);
-}
+    walker a;        /* the walker under way */
+    walker other;    /* the one going the other way from its start */
+    walker back;     /* from the first start, the other way: walk_on()'s, when needed */
+    int start[2];    /* the direction map's cells */
+    int phase, stop, steps, fa, fb;
+} query;
 
-int fsp_clip_walk(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L)
+/* Starts the walk round the section from a crossing edge w to the facet through which the
+ * line enters (entry = 1) or leaves. Facet loops run counter-clockwise seen from outside,
+ * so a walker whose edge has σ1 rising (xd > 0) goes round the section counter-clockwise
+ * in the plane ρ1 with the frame (s, u2) (u2 = s x u1 / |s|, so s, u2, -u1 are
+ * right-handed). On the part of the section with σ2 > 0 that way runs towards smaller t,
+ * down to the entry; on the part with σ2 < 0, towards larger t, to the exit. So the
+ * walker with xn = x xd > 0 heads for the entry, its twin (xn of the other sign) for the
+ * exit, each without a step the wrong way (the facet it finds is checked all the same).
+ * The walk ends at the other walker's facet, the last one unexamined. */
+static void walk_begin(query *q, const fsp_clip_poly *P, const walker *w, int entry)
 {
-    int start[2], r;
-    assert(res && P);
-    r = walk_starts(start, P, L);
-    if (r <= 0)
-        return r < 0 ? fspi_clip_exact_query(res, P, L) : fspi_clip_miss(res);
-    return walk_from(res, P, L, start);
+    if ((w->xn > 0) == entry) {
+        q->a = *w;
+        q->other = walker_back(w, P);
+    } else {
+        q->a = walker_back(w, P);
+        q->other = *w;
+    }
+    q->stop = P->hfacet[q->other.h];
+    q->steps = 0;
 }
 
-/* The batch: the starts of the line AHEAD lines on are found (their direction-map cells
- * read) and their records fetched while this line walks, so the first cache misses of
- * later walks overlap the work of this one. */
-#define AHEAD 4
+/* One step of that walk: the facet the line passes through (>= 0); -1 when the walker has
+ * come round to the other one's facet with none (every facet of the section examined: the
+ * line misses it); -2 when a decision is too close; -3 when it walks on. */
+static ALWAYS_INLINE int walk_next(query *q, const fsp_clip_poly *P)
+{
+    /* About to enter the facet the other walker would: the last one to examine. */
+    const int last = P->hfacet[q->a.h] == q->stop;
+    const int r = walk_step(&q->a, P, &q->D);
+    if (r >= 0 || r == -2)
+        return r;
+    if (last || ++q->steps > P->ni)
+        return last ? -1 : -2;
+    return -3;
+}
+
+/* One step of the walker going on to the facet the line passes through other than fa. */
+static ALWAYS_INLINE int walk_on_next(query *q, const fsp_clip_poly *P)
+{
+    const int r = walk_step(&q->a, P, &q->D);
+    if (r >= 0 && r != q->fa)
+        return r;
+    if (r != -3 || ++q->steps > P->ni)
+        return -2; /* too close, or fa again: inconsistent */
+    return -3;
+}
+
+/* The second half: from the second start, the facet where the line leaves. When that
+ * start is no help (a vertex near the line lies at one of the two facets, where the walk
+ * meets it too) or the walk from it finds the first facet again, the walker from the
+ * first start that went the other way goes on to the second. */
+static void exit_or_on(query *q, const fsp_clip_poly *P)
+{
+    walker w;
+    if (fan_start(&w, P, &q->D, q->start[1]) == 0) {
+        walk_begin(q, P, &w, 0);
+        q->phase = Q_TO_EXIT;
+    } else {
+        q->a = q->back;
+        q->steps = 0;
+        q->phase = Q_ON;
+    }
+}
+
+/* Advances the query by one step (`batch`), or by a phase (a constant 0: the one-line
+ * walk, whose walks then run as loops): returns -1 while it goes on, else its result,
+ * written to *res. */
+static ALWAYS_INLINE int advance(fsp_clip_result *res, query *q, const fsp_clip_poly *P,
+                                 const fsp_clip_line *L, int batch)
+{
+    walker w;
+    int r;
+    switch (q->phase) {
+    case Q_ENTRY: /* from the first start, the facet where the line enters */
+        fspi_clip_make_duals(&q->D, P, L);
+        r = fan_start(&w, P, &q->D, q->start[0]);
+        if (r != 0)
+            return r == 1 ? fspi_clip_miss(res) : fspi_clip_exact_query(res, P, L);
+        walk_begin(q, P, &w, 1);
+        q->phase = Q_TO_ENTRY;
+        break;
+    case Q_TO_ENTRY:
+        do
+            r = walk_next(q, P);
+        while (!batch && r == -3);
+        if (r == -1)
+            return fspi_clip_miss(res);
+        if (r == -2)
+            return fspi_clip_exact_query(res, P, L);
+        if (r >= 0) {
+            q->fa = r;
+            q->back = q->other;
+            q->phase = Q_EXIT;
+            return -1;
+        }
+        break;
+    case Q_EXIT:
+        exit_or_on(q, P);
+        break;
+    case Q_TO_EXIT:
+        do
+            r = walk_next(q, P);
+        while (!batch && r == -3);
+        if (r >= 0 && r != q->fa) {
+            if (!batch)
+                return fspi_clip_dual_finish(res, P, L, q->fa, r);
+            q->fb = r;
+            q->phase = Q_FINISH;
+            return -1;
+        }
+        if (r != -3) {
+            q->a = q->back;
+            q->steps = 0;
+            q->phase = Q_ON;
+        }
+        break;
+    case Q_ON:
+        do
+            r = walk_on_next(q, P);
+        while (!batch && r == -3);
+        if (r >= 0) {
+            if (!batch)
+                return fspi_clip_dual_finish(res, P, L, q->fa, r);
+            q->fb = r;
+            q->phase = Q_FINISH;
+            return -1;
+        }
+        if (r == -2)
+            return fspi_clip_exact_query(res, P, L);
+        break;
+    default: /* Q_FINISH, the batch's: the planes fetched */
+        return fspi_clip_dual_finish(res, P, L, q->fa, q->fb);
+    }
+    return -1;
+}
+
 #if defined(__GNUC__)
 #define PREFETCH(p) __builtin_prefetch(p)
 #else
 #define PREFETCH(p) ((void)(p))
 #endif
 
+/* Fetches what the query's next step reads first. */
+static void prefetch_next(const query *q, const fsp_clip_poly *P)
+{
+    switch (q->phase) {
+    case Q_TO_ENTRY:
+    case Q_TO_EXIT:
+        PREFETCH(P->hfacet + q->other.h);
+        /* fall through */
+    case Q_ON:
+        PREFETCH(P->he + q->a.h);
+        PREFETCH(P->he + q->a.h + 2);
+        PREFETCH(P->hfacet + q->a.h);
+        break;
+    case Q_EXIT:
+        PREFETCH(P->pl + 4 * q->fa);
+        /* fall through */
+    case Q_ENTRY: {
+        const char *f = (const char *)(P->fan + q->start[q->phase == Q_EXIT]);
+        PREFETCH(f);
+        PREFETCH(f + 64);
+        PREFETCH(f + 128);
+        PREFETCH(f + 192);
+        break;
+    }
+    default:
+        PREFETCH(P->pl + 4 * q->fb);
+        break;
+    }
+}
+
+int fsp_clip_walk(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L)
+{
+    query q;
+    int r;
+    assert(res && P);
+    r = walk_starts(q.start, P, L);
+    if (r <= 0)
+        return r < 0 ? fspi_clip_exact_query(res, P, L) : fspi_clip_miss(res);
+    q.phase = Q_ENTRY;
+    while ((r = advance(res, &q, P, L, 0)) < 0)
+        continue;
+    return r;
+}
+
+/* The batch: IN_FLIGHT queries at once, each advanced a step in turn. After its step, what
+ * a query reads next (the facet's records and their entries in hfacet, the start's fan
+ * block, the planes of the end) is fetched, and IN_FLIGHT - 1 other steps run before it
+ * is read, so the cache misses of the walks, each walk a chain of dependent loads,
+ * overlap. */
+#define IN_FLIGHT 8
+/* Below FSP_CLIP_BATCH_WALK_TURNS facets the walk's data stays in the cache, where taking
+ * turns (an unpredictable branch a step) only costs: the lines are walked one after the
+ * other. */
+
 size_t fspi_clip_walk_batch(fsp_clip_result *res, const fsp_clip_poly *P,
                             const fsp_clip_line *L, size_t n)
 {
-    int start[AHEAD][2], state[AHEAD];
-    size_t i, hits = 0;
-    for (i = 0; i < n && i < AHEAD; i++)
-        state[i] = walk_starts(start[i], P, L + i);
-    for (i = 0; i < n; i++) {
-        const size_t k = i % AHEAD;
-        int st = state[k], s0 = start[k][0], s1 = start[k][1];
-        if (i + AHEAD < n) {
-            state[k] = walk_starts(start[k], P, L + i + AHEAD);
-            if (state[k] > 0) {
-                PREFETCH(P->he + start[k][0]);
-                PREFETCH(P->he + start[k][1]);
-            }
-        }
-        if (st > 0) {
-            const int s[2] = { s0, s1 };
-            hits += (size_t)walk_from(res + i, P, L + i, s);
-        } else if (st < 0) {
-            hits += (size_t)fspi_clip_exact_query(res + i, P, L + i);
-        } else {
-            fspi_clip_miss(res + i);
-        }
+    query q[IN_FLIGHT];
+    size_t line[IN_FLIGHT], i = 0, hits = 0;
+    int k, busy = 0;
+    if (P->nf < FSP_CLIP_BATCH_WALK_TURNS) {
+        for (i = 0; i < n; i++)
+            hits += (size_t)fsp_clip_walk(res + i, P, L + i);
+        return hits;
     }
-    return hits;
+    for (k = 0; k < IN_FLIGHT; k++)
+        line[k] = n;
+    for (;;) {
+        for (k = 0; k < IN_FLIGHT; k++) {
+            int r;
+            if (line[k] == n) { /* an empty slot: the next line that needs a walk */
+                while (i < n) {
+                    r = walk_starts(q[k].start, P, L + i);
+                    if (r > 0)
+                        break;
+                    hits += (size_t)(r < 0 ? fspi_clip_exact_query(res + i, P, L + i)
+                                           : fspi_clip_miss(res + i));
+                    i++;
+                }
+                if (i == n)
+                    continue;
+                line[k] = i++;
+                busy++;
+                q[k].phase = Q_ENTRY;
+                prefetch_next(q + k, P);
+                continue;
+            }
+            r = advance(res + line[k], q + k, P, L + line[k], 1);
+            if (r >= 0) {
+                hits += (size_t)r;
+                line[k] = n;
+                busy--;
+                continue;
+            }
+            prefetch_next(q + k, P);
+        }
+        if (busy == 0 && i == n)
+            return hits;
+    }
 }
