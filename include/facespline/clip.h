@@ -217,7 +217,7 @@ size_t fsp_clip_batch(fsp_clip_result *res, fsp_clip_method method, const fsp_cl
 
 /* The smallest facet count at which fsp_clip_batch's walk keeps several walks in flight
  * (below it the walk's data stays in the cache, and the lines are walked in turn). */
-#define FSP_CLIP_BATCH_WALK_TURNS 4096
+#define FSP_CLIP_BATCH_WALK_TURNS 8192
 
 /* The method's name as tools print it ("cyrus_beck_scalar", "cyrus_beck_simd",
  * "dual_plane", "dual_plane_cut", "walk", "exact"); NULL for a bad value. */

@@ -226,10 +226,12 @@ static int walk_starts(int start[2], const fsp_clip_poly *P, const fsp_clip_line
     return 1;
 }
 
-/* A query under way: one line's walk as a state machine, so that fspi_clip_walk_batch()
+/* A query under way: its planes, walkers and facets found, so that fspi_clip_walk_batch()
  * can keep several lines' walks in flight, each advanced a step at a time while the
- * memory of the others' next steps is fetched. fsp_clip_walk() runs one to its end. */
-enum { Q_ENTRY, Q_TO_ENTRY, Q_EXIT, Q_TO_EXIT, Q_ON, Q_FINISH };
+ * memory of the others' next steps is fetched; fsp_clip_walk() runs each walk to its end.
+ * phase: the second walk from the second start (Q_TO_EXIT) or the first walker's going
+ * on (Q_ON). */
+enum { Q_TO_EXIT, Q_ON };
 
 typedef struct query {
     fspi_clip_duals D;
@@ -305,181 +307,176 @@ static void exit_or_on(query *q, const fsp_clip_poly *P)
     }
 }
 
-/* Advances the query by one step (`batch`), or by a phase (a constant 0: the one-line
- * walk, whose walks then run as loops): returns -1 while it goes on, else its result,
- * written to *res. */
-static ALWAYS_INLINE int advance(fsp_clip_result *res, query *q, const fsp_clip_poly *P,
-                                 const fsp_clip_line *L, int batch)
-{
-    walker w;
-    int r;
-    switch (q->phase) {
-    case Q_ENTRY: /* from the first start, the facet where the line enters */
-        fspi_clip_make_duals(&q->D, P, L);
-        r = fan_start(&w, P, &q->D, q->start[0]);
-        if (r != 0)
-            return r == 1 ? fspi_clip_miss(res) : fspi_clip_exact_query(res, P, L);
-        walk_begin(q, P, &w, 1);
-        q->phase = Q_TO_ENTRY;
-        break;
-    case Q_TO_ENTRY:
-        do
-            r = walk_next(q, P);
-        while (!batch && r == -3);
-        if (r == -1)
-            return fspi_clip_miss(res);
-        if (r == -2)
-            return fspi_clip_exact_query(res, P, L);
-        if (r >= 0) {
-            q->fa = r;
-            q->back = q->other;
-            q->phase = Q_EXIT;
-            return -1;
-        }
-        break;
-    case Q_EXIT:
-        exit_or_on(q, P);
-        break;
-    case Q_TO_EXIT:
-        do
-            r = walk_next(q, P);
-        while (!batch && r == -3);
-        if (r >= 0 && r != q->fa) {
-            if (!batch)
-                return fspi_clip_dual_finish(res, P, L, q->fa, r);
-            q->fb = r;
-            q->phase = Q_FINISH;
-            return -1;
-        }
-        if (r != -3) {
-            q->a = q->back;
-            q->steps = 0;
-            q->phase = Q_ON;
-        }
-        break;
-    case Q_ON:
-        do
-            r = walk_on_next(q, P);
-        while (!batch && r == -3);
-        if (r >= 0) {
-            if (!batch)
-                return fspi_clip_dual_finish(res, P, L, q->fa, r);
-            q->fb = r;
-            q->phase = Q_FINISH;
-            return -1;
-        }
-        if (r == -2)
-            return fspi_clip_exact_query(res, P, L);
-        break;
-    default: /* Q_FINISH, the batch's: the planes fetched */
-        return fspi_clip_dual_finish(res, P, L, q->fa, q->fb);
-    }
-    return -1;
-}
-
-#if defined(__GNUC__)
-#define PREFETCH(p) __builtin_prefetch(p)
-#else
-#define PREFETCH(p) ((void)(p))
-#endif
-
-/* Fetches what the query's next step reads first. */
-static void prefetch_next(const query *q, const fsp_clip_poly *P)
-{
-    switch (q->phase) {
-    case Q_TO_ENTRY:
-    case Q_TO_EXIT:
-        PREFETCH(P->hfacet + q->other.h);
-        /* fall through */
-    case Q_ON:
-        PREFETCH(P->he + q->a.h);
-        PREFETCH(P->he + q->a.h + 2);
-        PREFETCH(P->hfacet + q->a.h);
-        break;
-    case Q_EXIT:
-        PREFETCH(P->pl + 4 * q->fa);
-        /* fall through */
-    case Q_ENTRY: {
-        const char *f = (const char *)(P->fan + q->start[q->phase == Q_EXIT]);
-        PREFETCH(f);
-        PREFETCH(f + 64);
-        PREFETCH(f + 128);
-        PREFETCH(f + 192);
-        break;
-    }
-    default:
-        PREFETCH(P->pl + 4 * q->fb);
-        break;
-    }
-}
-
 int fsp_clip_walk(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L)
 {
     query q;
+    walker w;
     int r;
     assert(res && P);
     r = walk_starts(q.start, P, L);
     if (r <= 0)
         return r < 0 ? fspi_clip_exact_query(res, P, L) : fspi_clip_miss(res);
-    q.phase = Q_ENTRY;
-    while ((r = advance(res, &q, P, L, 0)) < 0)
+    /* From the first start, the facet where the line enters. */
+    fspi_clip_make_duals(&q.D, P, L);
+    r = fan_start(&w, P, &q.D, q.start[0]);
+    if (r != 0)
+        return r == 1 ? fspi_clip_miss(res) : fspi_clip_exact_query(res, P, L);
+    walk_begin(&q, P, &w, 1);
+    while ((r = walk_next(&q, P)) == -3)
         continue;
-    return r;
+    if (r < 0)
+        return r == -1 ? fspi_clip_miss(res) : fspi_clip_exact_query(res, P, L);
+    q.fa = r;
+    q.back = q.other;
+    /* From the second, the facet where it leaves. */
+    exit_or_on(&q, P);
+    if (q.phase == Q_TO_EXIT) {
+        while ((r = walk_next(&q, P)) == -3)
+            continue;
+        if (r >= 0 && r != q.fa)
+            return fspi_clip_dual_finish(res, P, L, q.fa, r);
+        q.a = q.back;
+        q.steps = 0;
+    }
+    while ((r = walk_on_next(&q, P)) == -3)
+        continue;
+    if (r < 0)
+        return fspi_clip_exact_query(res, P, L);
+    return fspi_clip_dual_finish(res, P, L, q.fa, r);
 }
 
-/* The batch: IN_FLIGHT queries at once, each advanced a step in turn. After its step, what
- * a query reads next (the facet's records and their entries in hfacet, the start's fan
- * block, the planes of the end) is fetched, and IN_FLIGHT - 1 other steps run before it
- * is read, so the cache misses of the walks, each walk a chain of dependent loads,
- * overlap. */
-#define IN_FLIGHT 8
-/* Below FSP_CLIP_BATCH_WALK_TURNS facets the walk's data stays in the cache, where taking
- * turns (an unpredictable branch a step) only costs: the lines are walked one after the
- * other. */
+/* The batch, from FSP_CLIP_BATCH_WALK_TURNS facets: GROUP lines at a time, each part of the
+ * query for the whole group before the next part (the starts, the entry walks, the exit
+ * walks, the ends), the walks of a part a step of each in turn. After a line's step, what
+ * it reads next (the next facet's records and their entries in hfacet, the start's fan
+ * block, the planes at the end) is fetched while the other lines step, so the cache
+ * misses of the walks, each a chain of dependent loads, overlap. Below that size the
+ * walk's data stays in the cache, where taking turns only costs (the branches of the turns
+ * are not predicted), and the lines are walked one after the other. */
+#define GROUP 8
+
+#if defined(__GNUC__)
+#define FETCH(p) __builtin_prefetch(p)
+#else
+#define FETCH(p) ((void)(p))
+#endif
+
+static void fetch_fan(const fsp_clip_poly *P, int c)
+{
+    const char *f = (const char *)(P->fan + c);
+    FETCH(f);
+    FETCH(f + 64);
+    FETCH(f + 128);
+    FETCH(f + 192);
+}
+
+static void fetch_step(const query *q, const fsp_clip_poly *P)
+{
+    FETCH(P->he + q->a.h);
+    FETCH(P->he + q->a.h + 2);
+    FETCH(P->hfacet + q->a.h);
+}
+
+/* Lines L[0..n-1], n <= GROUP. */
+static size_t walk_group(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L,
+                         int n)
+{
+    query q[GROUP];
+    int live[GROUP], k, r, more;
+    size_t hits = 0;
+    for (k = 0; k < n; k++) { /* the starts */
+        r = walk_starts(q[k].start, P, L + k);
+        live[k] = r > 0;
+        if (r > 0) {
+            fetch_fan(P, q[k].start[0]);
+            fetch_fan(P, q[k].start[1]);
+        } else {
+            hits += (size_t)(r < 0 ? fspi_clip_exact_query(res + k, P, L + k)
+                                   : fspi_clip_miss(res + k));
+        }
+    }
+    for (k = 0; k < n; k++) { /* from the first start to a crossing edge */
+        walker w;
+        if (!live[k])
+            continue;
+        fspi_clip_make_duals(&q[k].D, P, L + k);
+        r = fan_start(&w, P, &q[k].D, q[k].start[0]);
+        if (r != 0) {
+            hits += (size_t)(r == 1 ? fspi_clip_miss(res + k)
+                                    : fspi_clip_exact_query(res + k, P, L + k));
+            live[k] = 0;
+            continue;
+        }
+        walk_begin(q + k, P, &w, 1);
+        fetch_step(q + k, P);
+    }
+    do { /* the entry walks */
+        more = 0;
+        for (k = 0; k < n; k++) {
+            if (live[k] != 1)
+                continue;
+            r = walk_next(q + k, P);
+            if (r == -3) {
+                fetch_step(q + k, P);
+                more = 1;
+            } else if (r >= 0) {
+                q[k].fa = r;
+                q[k].back = q[k].other;
+                live[k] = 2;
+                FETCH(P->pl + 4 * r);
+            } else {
+                hits += (size_t)(r == -1 ? fspi_clip_miss(res + k)
+                                         : fspi_clip_exact_query(res + k, P, L + k));
+                live[k] = 0;
+            }
+        }
+    } while (more);
+    for (k = 0; k < n; k++) /* from the second start */
+        if (live[k] == 2) {
+            exit_or_on(q + k, P);
+            fetch_step(q + k, P);
+        }
+    do { /* the exit walks (or the first walker's going on) */
+        more = 0;
+        for (k = 0; k < n; k++) {
+            if (live[k] != 2)
+                continue;
+            r = q[k].phase == Q_ON ? walk_on_next(q + k, P) : walk_next(q + k, P);
+            if (r == -3) {
+                fetch_step(q + k, P);
+                more = 1;
+            } else if (r >= 0 && r != q[k].fa) {
+                q[k].fb = r;
+                live[k] = 3;
+                FETCH(P->pl + 4 * r);
+            } else if (q[k].phase != Q_ON) { /* no help from the second start */
+                q[k].a = q[k].back;
+                q[k].steps = 0;
+                q[k].phase = Q_ON;
+                fetch_step(q + k, P);
+                more = 1;
+            } else {
+                hits += (size_t)fspi_clip_exact_query(res + k, P, L + k);
+                live[k] = 0;
+            }
+        }
+    } while (more);
+    for (k = 0; k < n; k++) /* the ends */
+        if (live[k] == 3)
+            hits += (size_t)fspi_clip_dual_finish(res + k, P, L + k, q[k].fa, q[k].fb);
+    return hits;
+}
 
 size_t fspi_clip_walk_batch(fsp_clip_result *res, const fsp_clip_poly *P,
                             const fsp_clip_line *L, size_t n)
 {
-    query q[IN_FLIGHT];
-    size_t line[IN_FLIGHT], i = 0, hits = 0;
-    int k, busy = 0;
+    size_t i, hits = 0;
     if (P->nf < FSP_CLIP_BATCH_WALK_TURNS) {
         for (i = 0; i < n; i++)
             hits += (size_t)fsp_clip_walk(res + i, P, L + i);
         return hits;
     }
-    for (k = 0; k < IN_FLIGHT; k++)
-        line[k] = n;
-    for (;;) {
-        for (k = 0; k < IN_FLIGHT; k++) {
-            int r;
-            if (line[k] == n) { /* an empty slot: the next line that needs a walk */
-                while (i < n) {
-                    r = walk_starts(q[k].start, P, L + i);
-                    if (r > 0)
-                        break;
-                    hits += (size_t)(r < 0 ? fspi_clip_exact_query(res + i, P, L + i)
-                                           : fspi_clip_miss(res + i));
-                    i++;
-                }
-                if (i == n)
-                    continue;
-                line[k] = i++;
-                busy++;
-                q[k].phase = Q_ENTRY;
-                prefetch_next(q + k, P);
-                continue;
-            }
-            r = advance(res + line[k], q + k, P, L + line[k], 1);
-            if (r >= 0) {
-                hits += (size_t)r;
-                line[k] = n;
-                busy--;
-                continue;
-            }
-            prefetch_next(q + k, P);
-        }
-        if (busy == 0 && i == n)
-            return hits;
-    }
+    for (i = 0; i < n; i += GROUP)
+        hits += walk_group(res + i, P, L + i, n - i < GROUP ? (int)(n - i) : GROUP);
+    return hits;
 }
