@@ -17,8 +17,8 @@
 #include "text_int.h"
 
 /* The height fields' scales in millimetres. */
-enum { H2, H5, H12, H20, NH };
-static const double h_scale_mm[NH] = { 2.0, 5.0, 12.0, 20.0 };
+enum { H5, H12, H20, NH };
+static const double h_scale_mm[NH] = { 5.0, 12.0, 20.0 };
 
 /* Doubles per sample of workspace: smoothed xyz + weight (4), blur scratch (4), blur
  * input (4), normal (3), heights (NH), colour luminance and redness (2), sort scratch (1),
@@ -416,10 +416,12 @@ static void find_eye(const det *d, const eye_guess canthus[2], int side, eye_gue
         refine(d, d->lum, rr, cc, &e->row, &e->col);
 }
 
-/* The crease measure of the lip line at (r, c): negative where concave (and dark). */
+/* The crease measure of the lip line at (r, c): negative where concave (and dark). The
+ * height at 5 mm on every grid: at 2 mm (which finer grids used) the lip line is deep only
+ * in the middle and fades to a trace towards the corners, so it broke off early. */
 static double crease(const det *d, int r, int c)
 {
-    double v = at(d, d->h[d->sr < 0.0015 && d->sc < 0.0015 ? H2 : H5], r, c);
+    double v = at(d, d->h[H5], r, c);
     if (d->color) {
         double l = at(d, d->lum, r, c);
         if (isfinite(l))
@@ -430,16 +432,21 @@ static double crease(const det *d, int r, int c)
 
 typedef struct mouth_guess {
     double row[2], col[2]; /* [0] the subject's right corner, [1] the left */
-    double strength;
+    double strength;       /* the lip line's depth in the middle, metres */
+    double lips;           /* the lower of the two lips' heights at 12 mm, metres */
 } mouth_guess;
 
-/* Traces the lip line from (r, c) towards side (-1, +1); returns the end's position. */
+/* Traces the lip line from (r, c) towards side (-1, +1) while it is at least 1 mm deep
+ * (half its depth in the middle when that is less), bridging gaps of up to 6 mm (a
+ * coarse or resampled scan's lip line comes and goes); returns the end's position. The
+ * threshold is a depth, not a fraction of the middle's: the middle of the lip line is
+ * several times deeper than its ends. */
 #define STAY 0.6
 static void trace_lip(const det *d, int r, int c, int side, double s0, double *er, double *ec)
 {
-    int step, gap = 0, maxgap = (int)ceil(mm_c(d, 3)), reach = (int)ceil(mm_c(d, 40));
+    int step, gap = 0, maxgap = (int)ceil(mm_c(d, 6)), reach = (int)ceil(mm_c(d, 40));
     int win = (int)ceil(mm_r(d, 1.5)), last_r = r, last_c = c;
-    double thr = fmax(0.2 * s0, fmin(0.0005, 0.5 * s0)), last_v = s0, next_v = NAN;
+    double thr = fmin(0.001, 0.5 * s0), last_v = s0, next_v = NAN;
     if (win < 1)
         win = 1;
     for (step = 1; step <= reach; step++) {
@@ -512,47 +519,79 @@ static double crease_mean(const det *d, int r, int cn, int half)
     return nk ? c / nk : NAN;
 }
 
+/* The convex lip at index i of the middle profile h (n entries) towards dir (-1 up, +1
+ * down): the highest local maximum of h within `reach` samples that stands above zero
+ * (convex at 12 mm) and is not at the end of the reach (a rising slope is no lip).
+ * Returns its height, 0 when there is none. `stop` bounds the search (exclusive). */
+static double lip_height(const double *h, int n, int i, int dir, int reach, int stop)
+{
+    double best = 0;
+    int k;
+    for (k = 1; k <= reach; k++) {
+        int j = i + dir * k;
+        if (j <= 0 || j + 1 >= n || (dir < 0 && j <= stop) || (dir > 0 && j >= stop))
+            break;
+        if (k == reach)
+            break;
+        if (isfinite(h[j]) && h[j] > best && isfinite(h[j - 1]) && isfinite(h[j + 1]) && h[j] >= h[j - 1] &&
+            h[j] >= h[j + 1])
+            best = h[j];
+    }
+    return best;
+}
+
 /* The mouth below a nose tip at (rn, cn). Down the middle are the crease under the nose,
- * the upper lip, the lip line, the lower lip, the crease above the chin. Each crease
- * below the one under the nose (a local minimum of the crease measure down the middle,
- * 0.2 mm deep or more) is traced to both sides; the lip line is the widest: the mouth
- * is wider than the nose, and the crease above the chin fades before it is as wide.
- * (The deepest crease is not the lip line on every face: it was the one under the lower
- * lip on some.) Its ends are the corners. */
+ * the upper lip, the lip line, the lower lip, the crease under it, the chin. The lip line
+ * is the crease that lies between the two convex lips: of the creases below the one under
+ * the nose (local minima of the crease measure down the middle, 0.2 mm deep or more), the
+ * one with the most of its depth plus the lower of the two lips beside it (the highest
+ * convex bump at 12 mm within 15 mm above and below, a local maximum, not a slope). The
+ * crease under the nose has only the small ridge of the nostril sill above it, the crease
+ * under the lower lip only the rising slope of the chin below it. (The widest crease,
+ * which the detector took before, traced the crease under the nose out along the
+ * nasolabial folds on some whole-head grids; the deepest was the one under the lower lip
+ * on some faces.) The line is then traced to both sides; its ends are the corners. */
 static int find_mouth(const det *d, int rn, int cn, mouth_guess *m)
 {
-    double *prof = d->scratch;
+    double *prof = d->scratch, *hp;
     int half = (int)floor(mm_c(d, 2)), n = (int)ceil(mm_r(d, 60)), i, sub = -1, found = 0;
-    double best_w = 0;
+    int reach = (int)ceil(mm_r(d, 15));
+    double best_score = 0;
     if (n > d->rows - rn)
         n = d->rows - rn;
     if (n < 4)
         return 0;
+    if (reach < 2)
+        reach = 2;
+    hp = prof + n;
     for (i = 0; i < n; i++)
-        prof[i] = row_mean(d, d->h[H12], rn + i, cn, half);
+        hp[i] = row_mean(d, d->h[H12], rn + i, cn, half);
     for (i = (int)ceil(mm_r(d, 3)); i < n && i <= (int)ceil(mm_r(d, 25)); i++)
-        if (isfinite(prof[i]) && (sub < 0 || prof[i] < prof[sub]))
+        if (isfinite(hp[i]) && (sub < 0 || hp[i] < hp[sub]))
             sub = i;
     if (sub < 0)
         return 0;
     for (i = 0; i < n; i++)
         prof[i] = crease_mean(d, rn + i, cn, half);
     for (i = sub + 1; i + 1 < n; i++) {
-        double s0 = -prof[i], r0, c0, r1, c1, w;
+        double s0 = -prof[i], up, down, score, r0, c0, r1, c1;
         if (!isfinite(prof[i]) || !(s0 >= 0.0002) || !(prof[i] <= prof[i - 1]) || !(prof[i] <= prof[i + 1]))
+            continue;
+        up = lip_height(hp, n, i, -1, reach, sub);
+        down = lip_height(hp, n, i, 1, reach, n);
+        score = s0 + fmin(up, down);
+        if (found && score <= best_score)
             continue;
         trace_lip(d, rn + i, cn, -1, s0, &r0, &c0);
         trace_lip(d, rn + i, cn, 1, s0, &r1, &c1);
-        w = c1 - c0;
-        if (!found || w > best_w) {
-            best_w = w;
-            m->row[0] = r0;
-            m->col[0] = c0;
-            m->row[1] = r1;
-            m->col[1] = c1;
-            m->strength = s0;
-            found = 1;
-        }
+        best_score = score;
+        m->row[0] = r0;
+        m->col[0] = c0;
+        m->row[1] = r1;
+        m->col[1] = c1;
+        m->strength = s0;
+        m->lips = fmin(up, down);
+        found = 1;
     }
     return found;
 }
@@ -739,7 +778,7 @@ fsp_result fsp_landmarks_detect(fsp_landmarks_found *found, const fsp_scan *scan
         res.confidence[FSP_RIGHT_EYE + k] = clamp01(best_eyes[k].depth / 0.006);
         res.lm.row[FSP_RIGHT_MOUTH + k] = mouth.row[k];
         res.lm.col[FSP_RIGHT_MOUTH + k] = mouth.col[k];
-        res.confidence[FSP_RIGHT_MOUTH + k] = clamp01(mouth.strength / 0.0015);
+        res.confidence[FSP_RIGHT_MOUTH + k] = fmin(clamp01(mouth.strength / 0.0015), clamp01(mouth.lips / 0.002));
     }
     for (f = 0; f < FSP_FEATURE_COUNT; f++)
         surface_point(scan, res.lm.row[f], res.lm.col[f], res.xyz[f]);

@@ -189,7 +189,10 @@ static void detect_on_a_mirrored_face_finds_the_mirrored_points(void **state)
     }
 }
 
-static void detect_finds_the_ict_heads_68_point_landmarks_within_the_targets(void **state)
+/* The six shared ICT heads imported as `facerender import --region REGION --rows R --cols C`
+ * does it: every point within 0.10 eye distances of the 68-point truth, the mean within
+ * 0.05 (the issue's targets), and each mouth corner found with confidence. */
+static void ict_heads_within_the_targets(tool_region region, int rows, int cols)
 {
     static const char *const faces[] = { "generic_neutral_mesh", "identity000", "identity001",
                                          "identity002", "identity003", "identity004" };
@@ -197,7 +200,6 @@ static void detect_finds_the_ict_heads_68_point_landmarks_within_the_targets(voi
     const char *dir = test_shared_data();
     double sum = 0, worst = 0;
     int i, n = 0;
-    (void)state;
     if (!dir) {
         print_message("skip: no shared data (../shared/data or FSP_SHARED_DATA) for the ICT heads\n");
         skip();
@@ -220,14 +222,19 @@ static void detect_finds_the_ict_heads_68_point_landmarks_within_the_targets(voi
             continue;
         }
         fclose(f);
-        memset(&o, 0, sizeof o); /* as `facerender import` does it: the face window, 200 x 200 */
+        memset(&o, 0, sizeof o);
+        o.region = region;
+        o.rows = rows;
+        o.cols = cols;
         s = lmtruth_ict(&t, mesh, json, &o);
         assert_non_null(s);
         detect(&found, s, NULL);
         measure(&e, s, &found.lm, &t.lm);
         free(s);
-        print_message("%s: %.3f %.3f %.3f %.3f\n", faces[i], e.point[0], e.point[1], e.point[2], e.point[3]);
+        print_message("%s: %.3f %.3f %.3f %.3f (mouth confidence %.2f %.2f)\n", faces[i], e.point[0], e.point[1],
+                      e.point[2], e.point[3], found.confidence[FSP_RIGHT_MOUTH], found.confidence[FSP_LEFT_MOUTH]);
         assert_true(e.worst <= 0.10);
+        assert_true(found.confidence[FSP_RIGHT_MOUTH] >= 0.5 && found.confidence[FSP_LEFT_MOUTH] >= 0.5);
         sum += e.mean;
         if (e.worst > worst)
             worst = e.worst;
@@ -236,6 +243,28 @@ static void detect_finds_the_ict_heads_68_point_landmarks_within_the_targets(voi
     if (!n)
         skip();
     assert_true(sum / n <= 0.05);
+}
+
+static void detect_finds_the_ict_heads_68_point_landmarks_within_the_targets(void **state)
+{
+    (void)state;
+    ict_heads_within_the_targets(TOOL_REGION_AUTO, 200, 200); /* as `facerender import` does it */
+}
+
+/* On the whole turn the crease under the nose of identity001, traced out along the
+ * nasolabial folds, was taken for the lip line (its mouth corners 0.37 eye distances off). */
+static void detect_finds_the_ict_heads_mouth_corners_on_the_whole_turn(void **state)
+{
+    (void)state;
+    ict_heads_within_the_targets(TOOL_REGION_WHOLE, 200, 200);
+}
+
+/* At 300 x 300 (0.8 mm a sample) the lip line of identity002 broke off a few millimetres
+ * from the middle (its mouth corners 0.36 off). */
+static void detect_finds_the_ict_heads_mouth_corners_on_a_fine_face_window(void **state)
+{
+    (void)state;
+    ict_heads_within_the_targets(TOOL_REGION_AUTO, 300, 300);
 }
 
 static void detect_finds_frans_hand_picked_points_within_the_targets(void **state)
@@ -401,6 +430,8 @@ int main(void)
         cmocka_unit_test(detect_finds_the_same_points_in_millimetres_as_in_metres),
         cmocka_unit_test(detect_on_a_mirrored_face_finds_the_mirrored_points),
         cmocka_unit_test(detect_finds_the_ict_heads_68_point_landmarks_within_the_targets),
+        cmocka_unit_test(detect_finds_the_ict_heads_mouth_corners_on_the_whole_turn),
+        cmocka_unit_test(detect_finds_the_ict_heads_mouth_corners_on_a_fine_face_window),
         cmocka_unit_test(detect_finds_frans_hand_picked_points_within_the_targets),
         cmocka_unit_test(detect_rejects_a_workspace_that_is_missing_small_or_unaligned),
         cmocka_unit_test(detect_work_size_grows_with_the_grid_and_is_zero_outside_the_limits),

@@ -99,11 +99,14 @@ size_t fsp_landmarks_detect_work_size(int rows, int cols);
  *   eyes      each inner corner is the deepest point at 12 mm beside the nasal bridge; the
  *             centre lies outward of it by 0.45 of the distance between the two corners
  *             (adult proportions), refined to the dark pupil where the scan has colour;
- *   mouth     the lip line: of the creases below the nose (at 2 mm on grids finer than
- *             1.5 mm, else 5 mm; darker counts as deeper where there is colour), the one
- *             that traces widest to both sides across gaps; its ends are the corners.
+ *   mouth     the lip line: of the creases below the nose (height at 5 mm; darker counts
+ *             as deeper where there is colour), the one between the two convex lips
+ *             (its depth plus the lower of the lips beside it, each the highest bump at
+ *             12 mm within 15 mm above and below), traced to both sides, bridging gaps
+ *             of up to 6 mm, until it is less than 1 mm deep; its ends are the corners.
  * Confidences: the nose's height at 12 mm over 12 mm, the inner corners' depth over 6 mm,
- * the lip line's depth over 1.5 mm, each clipped to [0, 1].
+ * the mouth's the lesser of the lip line's depth over 1.5 mm and its lips' height over
+ * 2 mm, each clipped to [0, 1].
  * `work` must hold fsp_landmarks_detect_work_size(rows, cols) bytes, 8-byte aligned.
  * Returns FSP_OK; FSP_E_RANGE for a grid smaller than 8 x 8 or a negative or non-finite
  * desc->unit; FSP_E_BUFFER when work is NULL, too small or unaligned; FSP_E_NOT_FINITE for
