@@ -2,11 +2,13 @@
  * how well a mask fits with them.
  *
  * Per face (the six shared ICT-FaceKit meshes through the head scanner, and Fran with her
- * hand-picked points on her native 49 x 45 grid):
+ * hand-picked points on her native 49 x 45 grid and through the head scanner):
  *  1. the distance between each detected point and the true one on the scanned surface, as
- *     a fraction of the true eye distance, on the ICT heads' whole turn (import --region
- *     whole, 200 x 200) and on their face window (import --region auto, 200 x 200, cut
- *     around the points found on the scanner's coarse grid), and on Fran's grid;
+ *     a fraction of the true eye distance, on the whole turn (import --region whole,
+ *     200 x 200 or --rows x --cols) and on the face window (import --region auto, cut
+ *     around the points found on the scanner's coarse grid), and on Fran's own grid (her
+ *     truth is picked on that grid; on the scanner's grids it is the sample nearest in
+ *     3-D to the point picked there, within half a sample);
  *  2. the fit's rms_closest over the eye distance on the face window (Fran: her grid) with
  *     equidistant parameters, pinned to the detected points, and pinned with three rounds
  *     of parameter correction.
@@ -99,10 +101,9 @@ static int measure(row *out, fsp_landmarks_found *found, const char *name, const
     return 0;
 }
 
-static void print_rows(const char *title, const row *rows, int n)
+static void print_rows(const row *rows, int n)
 {
     int i, f;
-    printf("\n%s\n", title);
     printf("| face | grid | mm/sample | right_eye | left_eye | right_mouth | left_mouth | nose_tip | mean | worst | ms |\n");
     printf("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for (i = 0; i < n; i++) {
@@ -153,12 +154,59 @@ static void fits(fitrow *out, const char *name, const fsp_landmarks *lm, double 
     free(params);
 }
 
+/* Fran through the head scanner with options o: her hand-picked points, which lie on her
+ * own 49 x 45 grid, moved to the nearest valid sample of the new grid in 3-D (the scanner
+ * puts the grid in its head frame). A new scan (free() it), NULL after printing why. */
+static fsp_scan *fran_scanned(lmtruth *t, const char *dir, const tool_import_opts *o)
+{
+    char vtk[4096], png[4096];
+    tool_import_opts oo = *o;
+    tool_import_info info;
+    fsp_scan *own = lmtruth_fran(t, dir), *s;
+    double p[FSP_FEATURE_COUNT][3];
+    int f, k, i;
+    if (!own)
+        return NULL;
+    for (f = 0; f < FSP_FEATURE_COUNT; f++)
+        if (!fsp_scan_point(own, t->lm.row[f], t->lm.col[f], p[f])) {
+            tool_error("fran: no scanned surface at her %s", fsp_feature_name((fsp_feature)f));
+            free(own);
+            return NULL;
+        }
+    free(own);
+    snprintf(vtk, sizeof vtk, "%s/fran_cut.vtk", dir);
+    snprintf(png, sizeof png, "%s/fran_cut.png", dir);
+    oo.texture = png;
+    if (!(s = tool_import(vtk, &oo, &info)))
+        return NULL;
+    for (f = 0; f < FSP_FEATURE_COUNT; f++) {
+        const fsp_real *axis[3] = { info.frame.x, info.frame.y, info.frame.z };
+        double q[3], e[3], best = HUGE_VAL;
+        for (k = 0; k < 3; k++)
+            e[k] = p[f][k] - info.frame.origin[k];
+        for (k = 0; k < 3; k++)
+            q[k] = e[0] * axis[k][0] + e[1] * axis[k][1] + e[2] * axis[k][2];
+        for (i = 0; i < s->rows * s->cols; i++)
+            if (s->valid[i]) {
+                double d2 = 0;
+                for (k = 0; k < 3; k++)
+                    d2 += (s->xyz[i][k] - q[k]) * (s->xyz[i][k] - q[k]);
+                if (d2 < best) {
+                    best = d2;
+                    t->lm.row[f] = i / s->cols;
+                    t->lm.col[f] = i % s->cols;
+                }
+            }
+    }
+    return s;
+}
+
 static int usage(FILE *f)
 {
     fprintf(f, "usage: landmarkbench [--data DIR] [--fran DIR] [--rows R] [--cols C]\n"
                "  DIR holds ict/ (default $FSP_SHARED_DATA, else ../../shared/data);\n"
                "  --fran DIR holds fran_cut.vtk, fran_cut.png and fran.fsl (default data/fran);\n"
-               "  --rows, --cols: the whole-head grid (default 200 x 200)\n");
+               "  --rows, --cols: the scanner's grids, whole turn and face window (default 200 x 200)\n");
     return f == stdout ? 0 : 2;
 }
 
@@ -166,11 +214,11 @@ int main(int argc, char **argv)
 {
     const char *data = getenv("FSP_SHARED_DATA"), *fran = "data/fran";
     char mesh[4096], json[4096], path[4096];
-    row whole[8], window[8];
+    row whole[10], window[10];
     fitrow fit[8];
     int nwhole = 0, nwin = 0, nfit = 0, i, k, failed = 0;
     long n;
-    stats ict = { 0, 0, 0 }, ictw = { 0, 0, 0 }, fr = { 0, 0, 0 };
+    stats ict = { 0, 0, 0 }, ictw = { 0, 0, 0 }, fr = { 0, 0, 0 }, frw = { 0, 0, 0 }, fra = { 0, 0, 0 };
     tool_import_opts whole_o, auto_o;
     tool_name = "landmarkbench";
     memset(&whole_o, 0, sizeof whole_o);
@@ -191,9 +239,9 @@ int main(int argc, char **argv)
         else if ((!strcmp(argv[i], "--rows") || !strcmp(argv[i], "--cols")) && i + 1 < argc &&
                  tool_parse_int(argv[i + 1], 8, 512, &n) == 0) {
             if (!strcmp(argv[i], "--rows"))
-                whole_o.rows = (int)n;
+                whole_o.rows = auto_o.rows = (int)n;
             else
-                whole_o.cols = (int)n;
+                whole_o.cols = auto_o.cols = (int)n;
             i++;
         } else
             return usage(stderr);
@@ -233,17 +281,31 @@ int main(int argc, char **argv)
         else
             fits(&fit[nfit++], "fran", &found.lm, lmtruth_eye_distance(scan, &t.lm));
         free(scan);
+        if (!(scan = fran_scanned(&t, fran, &whole_o)) ||
+            measure(&whole[nwhole++], &found, "fran (scanner)", &t, 0, &frw) != 0)
+            failed = 1;
+        free(scan);
+        if (!(scan = fran_scanned(&t, fran, &auto_o)) ||
+            measure(&window[nwin++], &found, "fran (scanner)", &t, 0, &fra) != 0)
+            failed = 1;
+        free(scan);
     }
     printf("landmarks: distance between the detected and the true point on the scanned surface / true eye distance\n");
-    print_rows("On the whole head (`facerender import --region whole`, 200 x 200, the head scanner's full turn) and Fran's 49 x 45 grid with colour:",
-               whole, nwhole);
-    if (nwin)
-        print_rows("On the face window of `facerender import` (--region auto, 200 x 200: cut around the points found on its coarse grid):", window, nwin);
+    printf("\nOn the whole head (`facerender import --region whole --rows %d --cols %d`, the head scanner's full turn; Fran: "
+           "what exists of it), and Fran's own 49 x 45 grid with colour:\n", whole_o.rows, whole_o.cols);
+    print_rows(whole, nwhole);
+    if (nwin) {
+        printf("\nOn the face window of `facerender import --region auto --rows %d --cols %d` (cut around the points found on "
+               "its coarse grid):\n", auto_o.rows, auto_o.cols);
+        print_rows(window, nwin);
+    }
     if (ict.n)
         printf("\nICT heads, whole head: mean %.3f, worst %.3f; face window: mean %.3f, worst %.3f (targets 0.05, 0.10)\n",
                ict.sum / ict.n, ict.worst, ictw.n ? ictw.sum / ictw.n : 0, ictw.worst);
     if (fr.n)
-        printf("Fran: mean %.3f, worst %.3f (targets 0.10, 0.20)\n", fr.sum / fr.n, fr.worst);
+        printf("Fran: her grid mean %.3f, worst %.3f; whole: mean %.3f, worst %.3f; face window: mean %.3f, worst %.3f "
+               "(targets 0.10, 0.20)\n",
+               fr.sum / fr.n, fr.worst, frw.n ? frw.sum / frw.n : 0, frw.worst, fra.n ? fra.sum / fra.n : 0, fra.worst);
     if (nfit) {
         printf("\nFit rms_closest / eye distance (ICT: the face window; Fran: her grid), pinned to the detected points:\n");
         printf("| face | eye distance | equidistant | pinned | pinned + 3 corrections |\n|---|---:|---:|---:|---:|\n");

@@ -596,41 +596,26 @@ static int find_mouth(const det *d, int rn, int cn, mouth_guess *m)
     return found;
 }
 
-/* The point of the scan at fractional (row, col): the bilinear mean of the valid corners. */
+/* The point of the scan at fractional (row, col): the bilinear mean of the valid corners
+ * (fsp_scan_point), else the nearest valid sample. */
 static void surface_point(const fsp_scan *s, double row, double col, double p[3])
 {
-    int r0 = (int)floor(row), c0 = (int)floor(col), dr, dc, k;
-    double w = 0, fr = row - r0, fc = col - c0;
+    int rn = (int)floor(row + 0.5), cn = (int)floor(col + 0.5), rad, best = -1, dr, dc, k;
+    if (fsp_scan_point(s, row, col, p))
+        return;
     p[0] = p[1] = p[2] = 0;
-    for (dr = 0; dr < 2; dr++)
-        for (dc = 0; dc < 2; dc++) {
-            int r = r0 + dr, c = c0 + dc, i;
-            double wk = (dr ? fr : 1 - fr) * (dc ? fc : 1 - fc);
-            if (r < 0 || r >= s->rows || c < 0 || c >= s->cols || !s->valid[i = r * s->cols + c])
-                continue;
-            for (k = 0; k < 3; k++)
-                p[k] += wk * s->xyz[i][k];
-            w += wk;
-        }
-    if (w > 0)
-        for (k = 0; k < 3; k++)
-            p[k] /= w;
-    else {
-        /* no valid corner: the nearest valid sample */
-        int rn = (int)floor(row + 0.5), cn = (int)floor(col + 0.5), rad, best = -1;
-        for (rad = 0; rad < s->rows + s->cols && best < 0; rad++)
-            for (dr = -rad; dr <= rad && best < 0; dr++)
-                for (dc = -rad; dc <= rad; dc++) {
-                    int r = rn + dr, c = cn + dc;
-                    if (r >= 0 && r < s->rows && c >= 0 && c < s->cols && s->valid[r * s->cols + c]) {
-                        best = r * s->cols + c;
-                        break;
-                    }
+    for (rad = 0; rad < s->rows + s->cols && best < 0; rad++)
+        for (dr = -rad; dr <= rad && best < 0; dr++)
+            for (dc = -rad; dc <= rad; dc++) {
+                int r = rn + dr, c = cn + dc;
+                if (r >= 0 && r < s->rows && c >= 0 && c < s->cols && s->valid[r * s->cols + c]) {
+                    best = r * s->cols + c;
+                    break;
                 }
-        if (best >= 0)
-            for (k = 0; k < 3; k++)
-                p[k] = s->xyz[best][k];
-    }
+            }
+    if (best >= 0)
+        for (k = 0; k < 3; k++)
+            p[k] = s->xyz[best][k];
 }
 
 static double clamp01(double x)

@@ -273,3 +273,26 @@ int fsp_scan_count_valid(const fsp_scan *scan)
         k += scan->valid[i] != 0;
     return k;
 }
+
+int fsp_scan_point(const fsp_scan *scan, fsp_real row, fsp_real col, fsp_real p[3])
+{
+    int r0 = (int)floor(row), c0 = (int)floor(col), dr, dc, k;
+    fsp_real w = 0, fr = row - r0, fc = col - c0, acc[3] = { 0, 0, 0 };
+    if (!isfinite(row) || !isfinite(col) || row < -1 || col < -1 || row > scan->rows || col > scan->cols)
+        return 0;
+    for (dr = 0; dr < 2; dr++)
+        for (dc = 0; dc < 2; dc++) {
+            int r = r0 + dr, c = c0 + dc, i;
+            fsp_real wk = (dr ? fr : 1 - fr) * (dc ? fc : 1 - fc);
+            if (r < 0 || r >= scan->rows || c < 0 || c >= scan->cols || wk <= 0 || !scan->valid[i = r * scan->cols + c])
+                continue;
+            for (k = 0; k < 3; k++)
+                acc[k] += wk * scan->xyz[i][k];
+            w += wk;
+        }
+    if (!(w > 0))
+        return 0;
+    for (k = 0; k < 3; k++)
+        p[k] = acc[k] / w;
+    return 1;
+}

@@ -92,7 +92,7 @@ static void detect_fills_every_field_with_points_on_the_scan(void **state)
     for (f = 0; f <= FSP_FEATURE_COUNT; f++) {
         double r = f < FSP_FEATURE_COUNT ? found.lm.row[f] : found.nose_row;
         double c = f < FSP_FEATURE_COUNT ? found.lm.col[f] : found.nose_col;
-        assert_true(lmtruth_surface_point(scan, r, c, p));
+        assert_true(fsp_scan_point(scan, r, c, p));
         for (k = 0; k < 3; k++)
             assert_near(found.xyz[f][k], p[k], 1e-12);
         assert_true(found.confidence[f] >= 0 && found.confidence[f] <= 1);

@@ -625,6 +625,59 @@ static void scan_write_reports_a_failing_sink_as_io(void **state)
     assert_int_equal(fsp_scan_write(&scan_a, failing_sink, NULL), FSP_E_IO);
 }
 
+/* A 2 x 2 grid whose x is the column, y the row and z their product: bilinear
+ * interpolation reproduces x and y exactly and z = row * col (bilinear in each). */
+static void fill_bilinear_square(fsp_scan *s)
+{
+    int r, c;
+    assert_ok(fsp_scan_reset(s, 2, 2), NULL);
+    for (r = 0; r < 2; r++)
+        for (c = 0; c < 2; c++) {
+            s->valid[2 * r + c] = 1;
+            s->xyz[2 * r + c][0] = c;
+            s->xyz[2 * r + c][1] = r;
+            s->xyz[2 * r + c][2] = r * c;
+        }
+}
+
+static void scan_point_interpolates_bilinearly_between_four_valid_samples(void **state)
+{
+    fsp_real p[3];
+    (void)state;
+    fill_bilinear_square(&scan_a);
+    assert_int_equal(fsp_scan_point(&scan_a, 0.25, 0.75, p), 1);
+    assert_near(p[0], 0.75, 1e-15);
+    assert_near(p[1], 0.25, 1e-15);
+    assert_near(p[2], 0.25 * 0.75, 1e-15);
+    assert_int_equal(fsp_scan_point(&scan_a, 1.0, 1.0, p), 1); /* the last sample itself */
+    assert_near(p[2], 1.0, 1e-15);
+}
+
+static void scan_point_renormalises_over_the_valid_corners(void **state)
+{
+    fsp_real p[3];
+    (void)state;
+    fill_bilinear_square(&scan_a);
+    scan_a.valid[3] = 0; /* (1, 1) missing: the point is the weighted mean of the other three */
+    assert_int_equal(fsp_scan_point(&scan_a, 0.5, 0.5, p), 1);
+    assert_near(p[0], 1.0 / 3.0, 1e-15);
+    assert_near(p[1], 1.0 / 3.0, 1e-15);
+    assert_near(p[2], 0.0, 1e-15);
+}
+
+static void scan_point_without_a_valid_corner_leaves_the_point_untouched(void **state)
+{
+    fsp_real p[3] = { 7, 8, 9 };
+    (void)state;
+    fill_bilinear_square(&scan_a);
+    scan_a.valid[0] = 0;
+    assert_int_equal(fsp_scan_point(&scan_a, 0.0, 0.0, p), 0); /* only (0, 0) has weight */
+    assert_int_equal(fsp_scan_point(&scan_a, 5.0, 0.0, p), 0);
+    assert_int_equal(fsp_scan_point(&scan_a, -3.0, 0.5, p), 0);
+    assert_int_equal(fsp_scan_point(&scan_a, NAN, 0.5, p), 0);
+    assert_true(p[0] == 7 && p[1] == 8 && p[2] == 9);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -648,6 +701,9 @@ int main(void)
         cmocka_unit_test(scan_write_then_read_gives_bit_identical_random_grids),
         cmocka_unit_test(scan_write_gives_the_documented_text),
         cmocka_unit_test(scan_write_reports_a_failing_sink_as_io),
+        cmocka_unit_test(scan_point_interpolates_bilinearly_between_four_valid_samples),
+        cmocka_unit_test(scan_point_renormalises_over_the_valid_corners),
+        cmocka_unit_test(scan_point_without_a_valid_corner_leaves_the_point_untouched),
     };
     test_scan_alloc(&scan_a, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
     test_scan_alloc(&scan_b, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);

@@ -394,37 +394,6 @@ static const char *mesh_texture_name(const char *out)
     return name;
 }
 
-/* The scan bilinearly at fractional grid (row, col), from the valid corners. */
-static void scan_at(const fsp_scan *s, fsp_real row, fsp_real col, fsp_real out[3])
-{
-    int g = (int)floor(row), h = (int)floor(col), a, b, k;
-    fsp_real wsum = 0, fr, fc;
-    if (g < 0)
-        g = 0;
-    if (h < 0)
-        h = 0;
-    if (g > s->rows - 2)
-        g = s->rows - 2;
-    if (h > s->cols - 2)
-        h = s->cols - 2;
-    fr = row - g;
-    fc = col - h;
-    out[0] = out[1] = out[2] = 0;
-    for (a = 0; a < 2; a++)
-        for (b = 0; b < 2; b++) {
-            int i = (g + a) * s->cols + h + b;
-            fsp_real wt = (a ? fr : 1 - fr) * (b ? fc : 1 - fc);
-            if (!s->valid[i] || wt <= 0)
-                continue;
-            for (k = 0; k < 3; k++)
-                out[k] += wt * s->xyz[i][k];
-            wsum += wt;
-        }
-    if (wsum > 0)
-        for (k = 0; k < 3; k++)
-            out[k] /= wsum;
-}
-
 /* The points on the scan, and the mask at their Greville values. */
 static void locate_points(fit_points *p, const fsp_mask *mask, const fsp_scan *scan)
 {
@@ -433,7 +402,8 @@ static void locate_points(fit_points *p, const fsp_mask *mask, const fsp_scan *s
         int r, c;
         fsp_real pt[FSP_MASK_DIM];
         fsp_feature_cp((fsp_feature)f, &r, &c);
-        scan_at(scan, p->lm.row[f], p->lm.col[f], p->scan_xyz[f]);
+        if (!fsp_scan_point(scan, p->lm.row[f], p->lm.col[f], p->scan_xyz[f]))
+            p->scan_xyz[f][0] = p->scan_xyz[f][1] = p->scan_xyz[f][2] = 0;
         /* control point (row r, col c) peaks at its Greville values u = r - 1, w = c - 1 */
         fsp_mask_eval(mask, (fsp_real)(r - 1), (fsp_real)(c - 1), pt, NULL, NULL);
         for (k = 0; k < 3; k++)

@@ -69,4 +69,11 @@ fsp_result fsp_scan_write(const fsp_scan *scan, fsp_sink_fn sink, void *user);
 /* The number of valid samples. */
 int fsp_scan_count_valid(const fsp_scan *scan);
 
+/* The point of the scan at fractional grid coordinates (row, col): the bilinear
+ * interpolation of the valid samples among the four around it, their weights
+ * renormalised (a missing corner does not pull the point towards the origin). Returns 1,
+ * or 0 with p untouched when no valid corner has a positive weight (all four missing,
+ * or (row, col) off the grid). */
+int fsp_scan_point(const fsp_scan *scan, fsp_real row, fsp_real col, fsp_real p[3]);
+
 #endif

@@ -109,40 +109,18 @@ fsp_scan *lmtruth_fran(lmtruth *truth, const char *dir)
     return tool_import(vtk, &o, NULL);
 }
 
-int lmtruth_surface_point(const fsp_scan *s, double row, double col, double p[3])
-{
-    int r0 = (int)floor(row), c0 = (int)floor(col), dr, dc, k;
-    double w = 0, fr = row - r0, fc = col - c0;
-    p[0] = p[1] = p[2] = 0;
-    for (dr = 0; dr < 2; dr++)
-        for (dc = 0; dc < 2; dc++) {
-            int r = r0 + dr, c = c0 + dc, i;
-            double wk = (dr ? fr : 1 - fr) * (dc ? fc : 1 - fc);
-            if (r < 0 || r >= s->rows || c < 0 || c >= s->cols || !s->valid[i = r * s->cols + c] || wk <= 0)
-                continue;
-            for (k = 0; k < 3; k++)
-                p[k] += wk * s->xyz[i][k];
-            w += wk;
-        }
-    if (!(w > 0))
-        return 0;
-    for (k = 0; k < 3; k++)
-        p[k] /= w;
-    return 1;
-}
-
 double lmtruth_surface_distance(const fsp_scan *s, double r0, double c0, double r1, double c1)
 {
     double steps = 8 * (fabs(r1 - r0) > fabs(c1 - c0) ? fabs(r1 - r0) : fabs(c1 - c0)) + 1, sum = 0;
     double prev[3] = { 0, 0, 0 }, chord_from[3] = { 0, 0, 0 };
     int n = (int)ceil(steps), k, have_prev, have_from;
-    have_prev = lmtruth_surface_point(s, r0, c0, prev);
+    have_prev = fsp_scan_point(s, r0, c0, prev);
     have_from = have_prev;
     if (have_from)
         memcpy(chord_from, prev, sizeof prev);
     for (k = 1; k <= n; k++) {
         double t = (double)k / n, p[3];
-        if (lmtruth_surface_point(s, r0 + t * (r1 - r0), c0 + t * (c1 - c0), p)) {
+        if (fsp_scan_point(s, r0 + t * (r1 - r0), c0 + t * (c1 - c0), p)) {
             if (have_prev)
                 sum += sqrt((p[0] - prev[0]) * (p[0] - prev[0]) + (p[1] - prev[1]) * (p[1] - prev[1]) +
                             (p[2] - prev[2]) * (p[2] - prev[2]));
@@ -163,7 +141,7 @@ double lmtruth_surface_distance(const fsp_scan *s, double r0, double c0, double 
 double lmtruth_point_distance(const fsp_scan *s, double r0, double c0, double r1, double c1)
 {
     double a[3], b[3];
-    if (!lmtruth_surface_point(s, r0, c0, a) || !lmtruth_surface_point(s, r1, c1, b))
+    if (!fsp_scan_point(s, r0, c0, a) || !fsp_scan_point(s, r1, c1, b))
         return lmtruth_surface_distance(s, r0, c0, r1, c1);
     return sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
 }
@@ -171,8 +149,8 @@ double lmtruth_point_distance(const fsp_scan *s, double r0, double c0, double r1
 double lmtruth_eye_distance(const fsp_scan *s, const fsp_landmarks *t)
 {
     double a[3], b[3];
-    if (!lmtruth_surface_point(s, t->row[FSP_RIGHT_EYE], t->col[FSP_RIGHT_EYE], a) ||
-        !lmtruth_surface_point(s, t->row[FSP_LEFT_EYE], t->col[FSP_LEFT_EYE], b))
+    if (!fsp_scan_point(s, t->row[FSP_RIGHT_EYE], t->col[FSP_RIGHT_EYE], a) ||
+        !fsp_scan_point(s, t->row[FSP_LEFT_EYE], t->col[FSP_LEFT_EYE], b))
         return 0;
     return sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
 }

@@ -28,9 +28,6 @@ fsp_scan *lmtruth_ict(lmtruth *truth, const char *mesh_path, const char *json_pa
  * truth DIR/fran.fsl (no nose tip: -1). A new scan (free() it), NULL after printing why. */
 fsp_scan *lmtruth_fran(lmtruth *truth, const char *dir);
 
-/* The point of the scan at fractional (row, col): bilinear over the valid corners. */
-int lmtruth_surface_point(const fsp_scan *scan, double row, double col, double p[3]);
-
 /* The length of the path on the scanned surface above the straight grid segment from
  * (r0, c0) to (r1, c1), in scan units (chords over missing samples). */
 double lmtruth_surface_distance(const fsp_scan *scan, double r0, double c0, double r1, double c1);
