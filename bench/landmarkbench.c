@@ -154,53 +154,6 @@ static void fits(fitrow *out, const char *name, const fsp_landmarks *lm, double 
     free(params);
 }
 
-/* Fran through the head scanner with options o: her hand-picked points, which lie on her
- * own 49 x 45 grid, moved to the nearest valid sample of the new grid in 3-D (the scanner
- * puts the grid in its head frame). A new scan (free() it), NULL after printing why. */
-static fsp_scan *fran_scanned(lmtruth *t, const char *dir, const tool_import_opts *o)
-{
-    char vtk[4096], png[4096];
-    tool_import_opts oo = *o;
-    tool_import_info info;
-    fsp_scan *own = lmtruth_fran(t, dir), *s;
-    double p[FSP_FEATURE_COUNT][3];
-    int f, k, i;
-    if (!own)
-        return NULL;
-    for (f = 0; f < FSP_FEATURE_COUNT; f++)
-        if (!fsp_scan_point(own, t->lm.row[f], t->lm.col[f], p[f])) {
-            tool_error("fran: no scanned surface at her %s", fsp_feature_name((fsp_feature)f));
-            free(own);
-            return NULL;
-        }
-    free(own);
-    snprintf(vtk, sizeof vtk, "%s/fran_cut.vtk", dir);
-    snprintf(png, sizeof png, "%s/fran_cut.png", dir);
-    oo.texture = png;
-    if (!(s = tool_import(vtk, &oo, &info)))
-        return NULL;
-    for (f = 0; f < FSP_FEATURE_COUNT; f++) {
-        const fsp_real *axis[3] = { info.frame.x, info.frame.y, info.frame.z };
-        double q[3], e[3], best = HUGE_VAL;
-        for (k = 0; k < 3; k++)
-            e[k] = p[f][k] - info.frame.origin[k];
-        for (k = 0; k < 3; k++)
-            q[k] = e[0] * axis[k][0] + e[1] * axis[k][1] + e[2] * axis[k][2];
-        for (i = 0; i < s->rows * s->cols; i++)
-            if (s->valid[i]) {
-                double d2 = 0;
-                for (k = 0; k < 3; k++)
-                    d2 += (s->xyz[i][k] - q[k]) * (s->xyz[i][k] - q[k]);
-                if (d2 < best) {
-                    best = d2;
-                    t->lm.row[f] = i / s->cols;
-                    t->lm.col[f] = i % s->cols;
-                }
-            }
-    }
-    return s;
-}
-
 static int usage(FILE *f)
 {
     fprintf(f, "usage: landmarkbench [--data DIR] [--fran DIR] [--rows R] [--cols C]\n"
@@ -281,11 +234,11 @@ int main(int argc, char **argv)
         else
             fits(&fit[nfit++], "fran", &found.lm, lmtruth_eye_distance(scan, &t.lm));
         free(scan);
-        if (!(scan = fran_scanned(&t, fran, &whole_o)) ||
+        if (!(scan = lmtruth_fran_scanned(&t, fran, &whole_o)) ||
             measure(&whole[nwhole++], &found, "fran (scanner)", &t, 0, &frw) != 0)
             failed = 1;
         free(scan);
-        if (!(scan = fran_scanned(&t, fran, &auto_o)) ||
+        if (!(scan = lmtruth_fran_scanned(&t, fran, &auto_o)) ||
             measure(&window[nwin++], &found, "fran (scanner)", &t, 0, &fra) != 0)
             failed = 1;
         free(scan);

@@ -629,7 +629,7 @@ fsp_result fsp_landmarks_detect(fsp_landmarks_found *found, const fsp_scan *scan
 {
     fsp_landmarks_detect_desc o;
     fsp_landmarks_found res;
-    det d, loc;
+    det d, loc, mouth_at;
     double *w = (double *)work, lo[3] = { 1e300, 1e300, 1e300 }, hi[3] = { -1e300, -1e300, -1e300 };
     double ext, best_score = 0;
     int i, k, f, nvalid = 0, best = -1, cand;
@@ -728,6 +728,11 @@ fsp_result fsp_landmarks_detect(fsp_landmarks_found *found, const fsp_scan *scan
             continue;
         loc = d;
         local_spacing(&loc, r, c);
+        /* The mouth's scales from the spacing where the mouth is, 30 mm below the tip: on
+         * a cylindrical grid a column is narrower there than at the nose, which stands
+         * further from the axis, and the nose's steep sides lengthen its steps. */
+        mouth_at = loc;
+        local_spacing(&mouth_at, r + (int)floor(mm_r(&loc, 30) + 0.5), c);
         if (!find_canthus(&loc, r, c, -1, &eyes[0]) || !find_canthus(&loc, r, c, 1, &eyes[1]))
             continue;
         score = v + sqrt(eyes[0].depth * eyes[1].depth);
@@ -735,7 +740,7 @@ fsp_result fsp_landmarks_detect(fsp_landmarks_found *found, const fsp_scan *scan
             continue;
         find_eye(&loc, eyes, -1, &e2[0]);
         find_eye(&loc, eyes, 1, &e2[1]);
-        if (!find_mouth(&loc, r, c, &mo))
+        if (!find_mouth(&mouth_at, r, c, &mo))
             continue;
         for (k = 0; k < 2; k++) {
             t.row[FSP_RIGHT_EYE + k] = e2[k].row;

@@ -291,6 +291,46 @@ static void detect_finds_frans_hand_picked_points_within_the_targets(void **stat
     assert_true(e.worst <= 0.20);
 }
 
+/* Fran through the head scanner as `facerender import` makes her grids (her mesh is
+ * pre-cut: the whole turn is what exists of it), at 200 x 200 (0.8 x 1.0 mm) and 300 x 300:
+ * her hand-picked points within the targets. (Her mouth corners were 0.10 and 0.12 off
+ * before the mouth's scales came from the spacing at the mouth.) */
+static void detect_finds_frans_points_on_the_head_scanners_grids(void **state)
+{
+    static const int sizes[] = { 200, 300 };
+    FILE *f = fopen("data/fran/fran_cut.vtk", "rb");
+    int i;
+    (void)state;
+    if (!f) {
+        print_message("skip: not run from the source tree (data/fran)\n");
+        skip();
+    }
+    fclose(f);
+    if (getenv("FSP_SANITIZED")) {
+        print_message("skipped: slow under the sanitizers\n");
+        skip();
+    }
+    for (i = 0; i < 2; i++) {
+        lmtruth t;
+        fsp_landmarks_found found;
+        errors e;
+        tool_import_opts o;
+        fsp_scan *s;
+        memset(&o, 0, sizeof o);
+        o.region = TOOL_REGION_WHOLE;
+        o.rows = o.cols = sizes[i];
+        s = lmtruth_fran_scanned(&t, "data/fran", &o);
+        assert_non_null(s);
+        detect(&found, s, NULL);
+        measure(&e, s, &found.lm, &t.lm);
+        free(s);
+        print_message("fran %d x %d: %.3f %.3f %.3f %.3f\n", sizes[i], sizes[i], e.point[0], e.point[1], e.point[2],
+                      e.point[3]);
+        assert_true(e.mean <= 0.10);
+        assert_true(e.worst <= 0.10);
+    }
+}
+
 static void detect_rejects_a_workspace_that_is_missing_small_or_unaligned(void **state)
 {
     fsp_landmarks truth;
@@ -433,6 +473,7 @@ int main(void)
         cmocka_unit_test(detect_finds_the_ict_heads_mouth_corners_on_the_whole_turn),
         cmocka_unit_test(detect_finds_the_ict_heads_mouth_corners_on_a_fine_face_window),
         cmocka_unit_test(detect_finds_frans_hand_picked_points_within_the_targets),
+        cmocka_unit_test(detect_finds_frans_points_on_the_head_scanners_grids),
         cmocka_unit_test(detect_rejects_a_workspace_that_is_missing_small_or_unaligned),
         cmocka_unit_test(detect_work_size_grows_with_the_grid_and_is_zero_outside_the_limits),
         cmocka_unit_test(detect_rejects_grids_smaller_than_8_by_8),

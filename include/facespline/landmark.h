@@ -91,8 +91,9 @@ size_t fsp_landmarks_detect_work_size(int rows, int cols);
 /* Finds the nose tip, the eye centres and the mouth corners on an upright face grid (row 0
  * at the top, column 0 on the subject's right; a face window or a whole-head cylindrical
  * grid). Every scale is a physical length turned into samples with the grid's own spacing
- * (the median step between valid neighbours near the nose); the grid is first despiked
- * (samples standing more than 2 mm out of their 4 mm neighbourhood's median). Then:
+ * (the median step between valid neighbours near the nose; for the mouth, near the
+ * mouth); the grid is first despiked (samples standing more than 2 mm out of their 4 mm
+ * neighbourhood's median). Then:
  *   nose tip  the strongest convex cap (height above the surface smoothed at 12 mm) with
  *             an inner eye corner on either side above it and a lip line below it, the
  *             points in a face's order;
@@ -103,7 +104,8 @@ size_t fsp_landmarks_detect_work_size(int rows, int cols);
  *             as deeper where there is colour), the one between the two convex lips
  *             (its depth plus the lower of the lips beside it, each the highest bump at
  *             12 mm within 15 mm above and below), traced to both sides, bridging gaps
- *             of up to 6 mm, until it is less than 1 mm deep; its ends are the corners.
+ *             of up to 6 mm, until it is less than 1 mm deep; its ends are the corners
+ *             (its scales from the spacing measured 30 mm below the nose tip).
  * Confidences: the nose's height at 12 mm over 12 mm, the inner corners' depth over 6 mm,
  * the mouth's the lesser of the lip line's depth over 1.5 mm and its lips' height over
  * 2 mm, each clipped to [0, 1].

@@ -109,6 +109,50 @@ fsp_scan *lmtruth_fran(lmtruth *truth, const char *dir)
     return tool_import(vtk, &o, NULL);
 }
 
+fsp_scan *lmtruth_fran_scanned(lmtruth *t, const char *dir, const tool_import_opts *o)
+{
+    char vtk[4096], png[4096];
+    tool_import_opts oo = *o;
+    tool_import_info info;
+    fsp_scan *own = lmtruth_fran(t, dir), *s;
+    double p[FSP_FEATURE_COUNT][3];
+    int f, k, i;
+    if (!own)
+        return NULL;
+    for (f = 0; f < FSP_FEATURE_COUNT; f++)
+        if (!fsp_scan_point(own, t->lm.row[f], t->lm.col[f], p[f])) {
+            tool_error("fran: no scanned surface at her %s", fsp_feature_name((fsp_feature)f));
+            free(own);
+            return NULL;
+        }
+    free(own);
+    snprintf(vtk, sizeof vtk, "%s/fran_cut.vtk", dir);
+    snprintf(png, sizeof png, "%s/fran_cut.png", dir);
+    oo.texture = png;
+    if (!(s = tool_import(vtk, &oo, &info)))
+        return NULL;
+    for (f = 0; f < FSP_FEATURE_COUNT; f++) {
+        const fsp_real *axis[3] = { info.frame.x, info.frame.y, info.frame.z };
+        double q[3], e[3], best = HUGE_VAL;
+        for (k = 0; k < 3; k++)
+            e[k] = p[f][k] - info.frame.origin[k];
+        for (k = 0; k < 3; k++)
+            q[k] = e[0] * axis[k][0] + e[1] * axis[k][1] + e[2] * axis[k][2];
+        for (i = 0; i < s->rows * s->cols; i++)
+            if (s->valid[i]) {
+                double d2 = 0;
+                for (k = 0; k < 3; k++)
+                    d2 += (s->xyz[i][k] - q[k]) * (s->xyz[i][k] - q[k]);
+                if (d2 < best) {
+                    best = d2;
+                    t->lm.row[f] = i / s->cols;
+                    t->lm.col[f] = i % s->cols;
+                }
+            }
+    }
+    return s;
+}
+
 double lmtruth_surface_distance(const fsp_scan *s, double r0, double c0, double r1, double c1)
 {
     double steps = 8 * (fabs(r1 - r0) > fabs(c1 - c0) ? fabs(r1 - r0) : fabs(c1 - c0)) + 1, sum = 0;

@@ -28,6 +28,13 @@ fsp_scan *lmtruth_ict(lmtruth *truth, const char *mesh_path, const char *json_pa
  * truth DIR/fran.fsl (no nose tip: -1). A new scan (free() it), NULL after printing why. */
 fsp_scan *lmtruth_fran(lmtruth *truth, const char *dir);
 
+/* Fran through the head scanner with the options `o` (`facerender import
+ * DIR/fran_cut.vtk --texture DIR/fran_cut.png` with o's region and size): her hand-picked
+ * points, which lie on her own 49 x 45 grid, moved to the valid sample of the new grid
+ * nearest in 3-D (within half a sample; the scanner puts the grid in its head frame). A
+ * new scan (free() it), NULL after printing why. */
+fsp_scan *lmtruth_fran_scanned(lmtruth *truth, const char *dir, const tool_import_opts *o);
+
 /* The length of the path on the scanned surface above the straight grid segment from
  * (r0, c0) to (r1, c1), in scan units (chords over missing samples). */
 double lmtruth_surface_distance(const fsp_scan *scan, double r0, double c0, double r1, double c1);
