@@ -41,7 +41,17 @@
  * (params->kind == FSP_PARAM_PINNED) the samples whose pinned (u, w) lie within
  * hold_radius knot spans (max norm) of the Greville values of the four characteristic
  * control points, (4, 5), (4, 8), (7, 5), (7, 8) — the features and the AU regions
- * around them — keep their pinned parameters; the others are corrected. */
+ * around them — keep their pinned parameters; the others are corrected.
+ * The first round starts with a coarse stage (unless fsp_fit_desc.coarse < 0): the
+ * samples of every step-th row and column (step = the shorter side / FSP_FIT_COARSE_SAMPLES,
+ * 1 under twice that) are projected and refitted alone, round after round from the first
+ * fit's surface, until a round lowers their summed squared distance by less than
+ * FSP_FIT_COARSE_GAIN (at most FSP_FIT_COARSE_ROUNDS rounds); every other corrected sample
+ * then moves by the bilinear blend of the moves of the valid coarse samples around it
+ * (held ones move 0), and the round refits on all samples. Plain rounds converge slowly
+ * where the samples have far to slide (a pinned window cut off round the features); the
+ * coarse rounds cost a sixteenth of the assembly each on a 200 x 200 grid. With step 1
+ * the first round is k + 1 plain rounds, k = report.coarse_rounds. */
 #ifndef FACESPLINE_FIT_H
 #define FACESPLINE_FIT_H
 
@@ -70,6 +80,14 @@
  * what plain correction, 1.0, reaches in five there). */
 #define FSP_FIT_PROJECT_STEPS 1
 #define FSP_FIT_CORRECT_RELAX 1.5
+/* The coarse stage of the first correction round: on grids of at least twice
+ * FSP_FIT_COARSE_SAMPLES rows and columns, every step-th row and column (about
+ * FSP_FIT_COARSE_SAMPLES along the shorter side) is corrected in rounds of its own until
+ * a round lowers their error by less than the fraction FSP_FIT_COARSE_GAIN, at most
+ * FSP_FIT_COARSE_ROUNDS rounds. */
+#define FSP_FIT_COARSE_SAMPLES 50
+#define FSP_FIT_COARSE_GAIN 0.01
+#define FSP_FIT_COARSE_ROUNDS 40
 
 typedef enum fsp_fit_path {
     FSP_FIT_AUTO,      /* separable when it applies, general otherwise (the default) */
@@ -87,6 +105,8 @@ typedef struct fsp_fit_desc {
                               * FSP_FIT_SMOOTH_NONE (any negative value): no term */
     fsp_real hold_radius;    /* pinned parameters: see above; 0: FSP_FIT_HOLD_DEFAULT;
                               * negative: correct every sample */
+    int coarse;              /* the first round's coarse stage: 0 where the grid is large
+                              * enough (see above); negative: never */
 } fsp_fit_desc;
 
 /* Error figures in the scan's units, over the valid samples (weight > 0). */
@@ -100,6 +120,7 @@ typedef struct fsp_fit_report {
     fsp_fit_path path;                 /* the path taken (the first solve) */
     fsp_fit_errors errors;             /* of the returned mask */
     int corrections;                   /* rounds done */
+    int coarse_rounds;                 /* rounds of the first round's coarse stage (0: none) */
     /* round[0] is the fit before any correction, round[k] after k corrections. */
     fsp_fit_errors round[FSP_FIT_MAX_CORRECTIONS + 1];
 } fsp_fit_report;
