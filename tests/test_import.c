@@ -164,7 +164,7 @@ static void ict_head_fits_with_no_hand_work_within_the_targets(void **state)
         double row, col, on[3];
         frame_point(&info.frame, truth[f], p);
         fsp_scan_window_to_grid(&info.window, scan->rows, scan->cols, p[1], atan2(p[0], p[2]), &row, &col);
-        assert_true(lmtruth_surface_point(scan, row, col, on)); /* the ray meets the scan there */
+        assert_true(fsp_scan_point(scan, row, col, on)); /* the ray meets the scan there */
         for (k = 0; k < 3; k++)
             truth[f][k] = (fsp_real)on[k];
     }
@@ -242,7 +242,7 @@ static void fran_fits_with_no_hand_work_within_the_targets(void **state)
     for (f = 0; f < FSP_FEATURE_COUNT; f++) {
         double on[3];
         fsp_real p[3];
-        assert_true(lmtruth_surface_point(legacy, t.lm.row[f], t.lm.col[f], on));
+        assert_true(fsp_scan_point(legacy, t.lm.row[f], t.lm.col[f], on));
         for (k = 0; k < 3; k++)
             p[k] = (fsp_real)on[k];
         frame_point(&info.frame, p, truth[f]);
