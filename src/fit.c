@@ -36,6 +36,7 @@ typedef struct work {
     int *uspan, *wspan;    /* separable: spans per row and column */
     fsp_real *patch;       /* correction: SPANS_U x SPANS_W cells x 3 x K x K power coefficients */
     fsp_real *cellacc;     /* general: SPANS_U x SPANS_W cells x CELL_ACC sums */
+    fsp_real (*mv)[2];     /* coarse stage: each sample's last move */
 } work;
 
 static size_t align8(size_t n)
@@ -65,6 +66,7 @@ static size_t layout(work *w, unsigned char *base, int rows, int cols)
     TAKE(wspan, int, cols);
     TAKE(patch, fsp_real, SPANS_U * SPANS_W * 3 * K * K);
     TAKE(cellacc, fsp_real, SPANS_U * SPANS_W * CELL_ACC);
+    TAKE(mv, fsp_real[2], n);
 #undef TAKE
     return off;
 }
@@ -302,6 +304,23 @@ static inline void axpy10(fsp_real *restrict acc, fsp_real f, const fsp_real *re
     acc[9] += f * q[9];
 }
 
+/* The NPAIR products f b_a b_c, a <= c, in pair_index order, written out (as loops
+ * they cost as much as the sums they feed). */
+static inline void pairs(fsp_real *restrict p, fsp_real f, const fsp_real *restrict b)
+{
+    fsp_real f0 = f * b[0], f1 = f * b[1], f2 = f * b[2], f3 = f * b[3];
+    p[0] = f0 * b[0];
+    p[1] = f0 * b[1];
+    p[2] = f0 * b[2];
+    p[3] = f0 * b[3];
+    p[4] = f1 * b[1];
+    p[5] = f1 * b[2];
+    p[6] = f1 * b[3];
+    p[7] = f2 * b[2];
+    p[8] = f2 * b[3];
+    p[9] = f3 * b[3];
+}
+
 /* Adds a cell's block and its 16 x DIM right side into the band. */
 static void flush_cell(const work *wk, int base, const fsp_real *acc)
 {
@@ -333,7 +352,7 @@ static fsp_result fit_general(fsp_real out[NCP * DIM], const fsp_scan *scan, con
     poly_init(&poly);
     for (g = 0; g < scan->rows; g += step)
         for (h = 0; h < scan->cols; h += step) {
-            int i = g * scan->cols + h, su, sw, a, b, c, np;
+            int i = g * scan->cols + h, su, sw, a, b;
             fsp_real bu[K], bw[K], pu[NPAIR], pw[NPAIR], e[K * DIM], d[DIM], *acc;
             fsp_real(*m)[NPAIR], (*lrhs)[DIM];
             fsp_real wt = weights ? (fsp_real)weights[i] : 1.0;
@@ -347,17 +366,18 @@ static fsp_result fit_general(fsp_real out[NCP * DIM], const fsp_scan *scan, con
             m = (fsp_real(*)[NPAIR])acc;
             lrhs = (fsp_real(*)[DIM])(acc + NPAIR * NPAIR);
             sample_data(scan, g, h, d);
-            for (a = 0, np = 0; a < K; a++)
-                for (c = a; c < K; c++, np++) {
-                    pu[np] = wt * bu[a] * bu[c];
-                    pw[np] = bw[a] * bw[c];
-                }
+            pairs(pu, wt, bu);
+            pairs(pw, 1.0, bw);
             for (a = 0; a < NPAIR; a++)
                 axpy10(m[a], pu[a], pw);
             /* the right side, row a of the cell: (wt bu_a) times e = bw ⊗ d, contiguous */
-            for (b = 0; b < K; b++)
-                for (k = 0; k < DIM; k++)
-                    e[b * DIM + k] = bw[b] * d[k];
+            for (b = 0; b < K; b++) {
+                e[b * DIM + 0] = bw[b] * d[0];
+                e[b * DIM + 1] = bw[b] * d[1];
+                e[b * DIM + 2] = bw[b] * d[2];
+                e[b * DIM + 3] = bw[b] * d[3];
+                e[b * DIM + 4] = bw[b] * d[4];
+            }
             for (a = 0; a < K; a++) {
                 axpy10(&lrhs[a * K][0], wt * bu[a], e);
                 axpy10(&lrhs[a * K][0] + 10, wt * bu[a], e + 10);
@@ -683,22 +703,34 @@ static int held(const fsp_real uw[2], fsp_real radius)
 
 /* One projection pass of correction over the samples of every `step`-th row and column
  * that are valid and not held, onto the surface whose patches wk->patch holds: each moves
- * FSP_FIT_CORRECT_RELAX times the step to its projection. Returns the sum of the squared
- * distances at the parameters the pass started from (the fit's error there). */
+ * FSP_FIT_CORRECT_RELAX times the step to its projection. With `mv` (the coarse stage)
+ * each also adds `beta` times its previous move mv[i] (not read when beta is 0) and mv[i]
+ * becomes this pass's move. Returns the sum of the squared distances at the parameters
+ * the pass started from (the fit's error there). */
 static fsp_real project_pass(const work *wk, const fsp_scan *scan, const fsp_params *params,
-                             fsp_real hold, int step)
+                             fsp_real hold, int step, fsp_real (*mv)[2], fsp_real beta)
 {
     fsp_real sse = 0;
     int g, h;
     for (g = 0; g < scan->rows; g += step)
         for (h = 0; h < scan->cols; h += step) {
             int i = g * scan->cols + h;
-            fsp_real u0 = wk->uw[i][0], w0 = wk->uw[i][1];
+            fsp_real u0 = wk->uw[i][0], w0 = wk->uw[i][1], du, dw;
             if (!scan->valid[i] || (hold >= 0 && held(params->uw[i], hold)))
                 continue;
             sse += project_fast(wk->patch, scan->xyz[i], &wk->uw[i][0], &wk->uw[i][1]);
-            wk->uw[i][0] = clampr(u0 + FSP_FIT_CORRECT_RELAX * (wk->uw[i][0] - u0), 0, FSP_MASK_UMAX);
-            wk->uw[i][1] = clampr(w0 + FSP_FIT_CORRECT_RELAX * (wk->uw[i][1] - w0), 0, FSP_MASK_WMAX);
+            du = FSP_FIT_CORRECT_RELAX * (wk->uw[i][0] - u0);
+            dw = FSP_FIT_CORRECT_RELAX * (wk->uw[i][1] - w0);
+            if (mv && beta > 0) {
+                du += beta * mv[i][0];
+                dw += beta * mv[i][1];
+            }
+            wk->uw[i][0] = clampr(u0 + du, 0, FSP_MASK_UMAX);
+            wk->uw[i][1] = clampr(w0 + dw, 0, FSP_MASK_WMAX);
+            if (mv) {
+                mv[i][0] = wk->uw[i][0] - u0;
+                mv[i][1] = wk->uw[i][1] - w0;
+            }
         }
     return sse;
 }
@@ -712,8 +744,9 @@ static int coarse_step(int rows, int cols)
     return shorter < 2 * FSP_FIT_COARSE_SAMPLES ? 1 : shorter / FSP_FIT_COARSE_SAMPLES;
 }
 
-/* The coarse stage of the first correction round (fit.h): rounds of projection and refit
- * on the samples of every step-th row and column, starting from the surface `cp`, until
+/* The coarse stage of the first correction round (fit.h): rounds of projection (with
+ * momentum after the first) and refit on the samples of every step-th row and column,
+ * starting from the surface `cp`, until
  * a round lowers their error by less than FSP_FIT_COARSE_GAIN (at most
  * FSP_FIT_COARSE_ROUNDS); then every other corrected sample moves by the bilinear blend
  * of the moves of the valid coarse samples around it. Returns the rounds done; on a
@@ -728,7 +761,7 @@ static int coarse_stage(const work *wk, const fsp_scan *scan, const fsp_params *
     for (round = 0; round < FSP_FIT_COARSE_ROUNDS; round++) {
         fsp_real sse;
         build_patches(wk->patch, ccp, poly);
-        sse = project_pass(wk, scan, params, hold, step);
+        sse = project_pass(wk, scan, params, hold, step, wk->mv, round == 0 ? 0 : FSP_FIT_COARSE_MOMENTUM);
         if (prev >= 0 && !(sse < (1 - FSP_FIT_COARSE_GAIN) * prev))
             break;
         prev = sse;
@@ -904,7 +937,7 @@ fsp_result fsp_fit_grid(fsp_mask *mask, const fsp_scan *scan, const fsp_params *
             (rep.coarse_rounds = coarse_stage(&wk, scan, params, &m.cp[0][0][0], &poly, d.weights,
                                               lambda, d.rel_tol, hold, step)) == 0) {
             build_patches(wk.patch, &m.cp[0][0][0], &poly);
-            project_pass(&wk, scan, params, hold, 1);
+            project_pass(&wk, scan, params, hold, 1, NULL, 0);
         }
         r = fit_general(cp, scan, &wk, d.weights, lambda, d.rel_tol, 1, &points, diag);
         if (r != FSP_OK)
