@@ -383,22 +383,30 @@ static void local_spacing(det *d, int r, int c)
 }
 
 /* The eye on one side (side -1: the subject's right, smaller columns) of a nose at (rn, cn).
- * The inner corner of the eye is the deepest point at 12 mm beside the nasal bridge (3 to
- * 25 mm to the side, 22 to 50 mm above the tip); the eye's centre lies outward of it by
- * EYE_FROM_CANTHUS times the distance between the two inner corners: the eye's opening is
- * about 28 mm long and the inner corners about 32 mm apart (adult averages), so its middle
- * is 0.45 of that distance out. Where there is colour the dark pupil (6 mm up or down, 12
- * mm to either side) refines
- * it. (The convex eyeball did not: the ICT meshes' eyelashes, scanned as spikes up to 8 mm
- * high round the lids, outweigh it.) */
-#define EYE_FROM_CANTHUS 0.45
+ * The inner corner of the eye: the deepest point at 12 mm beside the nasal bridge (3 to 25
+ * mm to the side, 22 to 50 mm above the tip) finds the hollow between the bridge and the
+ * eye, but that hollow runs up and in along the side of the bridge and its deepest point
+ * wanders along it from face to face (up to 4 mm on the ICT heads); the corner itself is
+ * the sharpest crease, the deepest point at 5 mm within 8 mm of it. The eye's centre lies
+ * EYE_FROM_CANTHUS_MM outward of the corner, in the columns' spacing near the nose (half
+ * the lid opening, about 28 to 30 mm along the curved surface: 17 mm in these columns, the
+ * mean of the ICT-FaceKit heads' lid contours). A fixed offset, not a fraction of the
+ * distance between the two corners: a fraction multiplies the corners' errors (0.45 of
+ * the corner distance gave eye distances 10 % too long on some heads and right on others),
+ * an offset only carries them. Where there is colour the dark pupil (6 mm up or down, 12
+ * mm to either side) refines it. (The convex eyeball did not: the ICT meshes' eyelashes,
+ * scanned as spikes up to 8 mm high round the lids, outweigh it.) */
+#define EYE_FROM_CANTHUS_MM 17.0
 static int find_canthus(const det *d, int rn, int cn, int side, eye_guess *e)
 {
-    double lo = side < 0 ? cn - mm_c(d, 25) : cn + mm_c(d, 3), hi = side < 0 ? cn - mm_c(d, 3) : cn + mm_c(d, 25), v;
-    int rr, cc;
+    double lo = side < 0 ? cn - mm_c(d, 25) : cn + mm_c(d, 3), hi = side < 0 ? cn - mm_c(d, 3) : cn + mm_c(d, 25), v, v5;
+    int rr, cc, r5, c5;
     if (!window_max(d, d->h[H12], -1.0, rn - mm_r(d, 50), rn - mm_r(d, 22), lo, hi, &rr, &cc, &v) || !(v > 0))
         return 0;
-    refine(d, d->h[H12], rr, cc, &e->row, &e->col);
+    if (window_max(d, d->h[H5], -1.0, rr - mm_r(d, 8), rr + mm_r(d, 8), cc - mm_c(d, 8), cc + mm_c(d, 8), &r5, &c5, &v5))
+        refine(d, d->h[H5], r5, c5, &e->row, &e->col);
+    else
+        refine(d, d->h[H12], rr, cc, &e->row, &e->col);
     e->depth = v;
     return 1;
 }
@@ -406,11 +414,11 @@ static int find_canthus(const det *d, int rn, int cn, int side, eye_guess *e)
 static void find_eye(const det *d, const eye_guess canthus[2], int side, eye_guess *e)
 {
     const eye_guess *k = &canthus[side < 0 ? 0 : 1];
-    double span = canthus[1].col - canthus[0].col, v;
+    double v;
     int rr, cc;
     e->depth = k->depth;
     e->row = k->row;
-    e->col = k->col + side * EYE_FROM_CANTHUS * span;
+    e->col = k->col + side * mm_c(d, EYE_FROM_CANTHUS_MM);
     if (d->color && window_max(d, d->lum, -1.0, e->row - mm_r(d, 6), e->row + mm_r(d, 6), e->col - mm_c(d, 12),
                                e->col + mm_c(d, 12), &rr, &cc, &v))
         refine(d, d->lum, rr, cc, &e->row, &e->col);

@@ -129,11 +129,14 @@ static void detect_finds_the_synthetic_points_by_geometry_alone(void **state)
     detect(&found, scan, &desc);
     measure(&e, scan, &found.lm, &truth);
     print_message("synthetic face, geometry: %.3f %.3f %.3f %.3f\n", e.point[0], e.point[1], e.point[2], e.point[3]);
-    /* The mouth corners are the lip line's ends. The eyes come from the inner corners by
-     * the human proportion (landmark_detect.c), which the synthetic face, with a round
-     * socket centred on each eye, follows only roughly: 0.08 and 0.13 measured. */
+    /* The mouth corners are the lip line's ends. The eyes lie a human half lid opening out
+     * of the inner corners (landmark_detect.c), and an inner corner is the sharpest crease
+     * near the hollow beside the bridge: the synthetic face has a round socket centred on
+     * each eye and no such crease, so the 5 mm minimum falls elsewhere in the socket:
+     * 0.139 and 0.165 measured (0.012 and 0.063 from the 12 mm hollow alone; the real
+     * faces need the crease, landmarkbench). */
     assert_true(e.point[FSP_RIGHT_MOUTH] <= 0.05 && e.point[FSP_LEFT_MOUTH] <= 0.05);
-    assert_true(e.point[FSP_RIGHT_EYE] <= 0.15 && e.point[FSP_LEFT_EYE] <= 0.15);
+    assert_true(e.point[FSP_RIGHT_EYE] <= 0.20 && e.point[FSP_LEFT_EYE] <= 0.20);
 }
 
 static void detect_finds_the_same_points_in_millimetres_as_in_metres(void **state)
