@@ -6,7 +6,8 @@
 # ICT-FaceKit meshes (skipped, saying so, when ../shared/data is absent) an AU learned on
 # one identity equals the AU learned on another identity carrying the same expression
 # deltas (relative difference of the control-point displacement fields, face-frame units,
-# <= 0.25; the issue's target), and the jaw drop learned along the rays stays within 0.2 of
+# <= 0.25; the issue's target; with the model's landmarks at 100 x 100, and with the points
+# au learn detects itself at the default 200 x 200), and the jaw drop learned along the rays stays within 0.2 of
 # the one learned by following the neutral's samples (the inside of the mouth left out).
 FR=${FACERENDER:-build/facerender}
 T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
@@ -146,6 +147,43 @@ END {
 st=$?
 sed 's/^/  /' "$T/rel"
 [ $st -eq 0 ] && ok aus_transfer_between_identities || no aus_transfer_between_identities
+# The same promise with the points au learn finds itself (no --landmarks: no hand work) on
+# the default 200 x 200 grid, for the two brow AUs, whose narrow fields are the most
+# sensitive to where the eyes fall (0.110 and 0.101 measured, identity002/003 0.233 and
+# 0.160; 0.215 and 0.346 when the eyes were placed at 0.45 of the inner corners' distance).
+if [ -n "$FSP_SANITIZED" ]; then
+  echo "skip aus_transfer_with_detected_points (under the sanitizers: two 200 x 200 learns are too slow)"
+else
+  detected() { # detected IDENTITY: AUs 1 and 4R learned with the points found on the default grid
+    id=$1 args=""
+    for s in 1=browInnerUp_L 4R=browDown_R; do
+      au=${s%%=*} f=${s#*=}
+      [ -f "$T/$id-$f.obj" ] || sh tools/data/ict_expression.sh "$I/$id.obj" "$I/generic_neutral_mesh.obj" "$I/$f.obj" >"$T/$id-$f.obj" || return 1
+      args="$args --shape $au=$T/$id-$f.obj"
+    done
+    # shellcheck disable=SC2086
+    "$FR" au learn --neutral "$I/$id.obj" $args -o "$T/$id-detected.fau"
+  }
+  check learn_with_detected_points_on_identity000 detected identity000
+  check learn_with_detected_points_on_identity001 detected identity001
+  awk '
+  FNR == 1 { file++ }
+  $1 == "au" { au = $2; aus[au] = 1 }
+  $1 == "cp" { key = au SUBSEP $2 SUBSEP $3; for (k = 1; k <= 3; k++) v[file, key, k] = $(k + 3); keys[key] = 1 }
+  END {
+      for (key in keys) {
+          split(key, p, SUBSEP)
+          for (k = 1; k <= 3; k++) { a = v[1, key, k] + 0; b = v[2, key, k] + 0; num[p[1]] += (a - b) ^ 2; den[p[1]] += a ^ 2 }
+      }
+      bad = n = 0
+      for (au in aus) {
+          n++; rel = den[au] > 0 ? sqrt(num[au] / den[au]) : 1
+          printf "  AU %s with detected points: relative difference %.3f\n", au, rel
+          if (!(rel <= 0.25)) bad = 1
+      }
+      exit bad || n != 2
+  }' "$T/identity000-detected.fau" "$T/identity001-detected.fau" && ok aus_transfer_with_detected_points || no aus_transfer_with_detected_points
+fi
 # Rays that pass between jawOpen's lips meet the inside of the mouth: as gaps they leave
 # AU 26 close to what following the neutral's own samples gives (--sample topology, a
 # second way that never looks inside); as data they pulled it 0.25 away (0.16 with them
