@@ -97,9 +97,10 @@ size_t fsp_landmarks_detect_work_size(int rows, int cols);
  *   nose tip  the strongest convex cap (height above the surface smoothed at 12 mm) with
  *             an inner eye corner on either side above it and a lip line below it, the
  *             points in a face's order;
- *   eyes      each inner corner is the deepest point at 12 mm beside the nasal bridge; the
- *             centre lies outward of it by 0.45 of the distance between the two corners
- *             (adult proportions), refined to the dark pupil where the scan has colour;
+ *   eyes      each inner corner is the deepest point at 5 mm within 8 mm of the deepest
+ *             point at 12 mm beside the nasal bridge; the centre lies 17 mm outward of it
+ *             (half the lid opening, a fixed length: a fraction of the corners' distance
+ *             multiplied their errors), refined to the dark pupil where the scan has colour;
  *   mouth     the lip line: of the creases below the nose (height at 5 mm; darker counts
  *             as deeper where there is colour), the one between the two convex lips
  *             (its depth plus the lower of the lips beside it, each the highest bump at
