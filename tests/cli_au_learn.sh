@@ -123,30 +123,29 @@ check learn_on_identity000 learn identity000
 check learn_on_identity001 learn identity001
 check learned_table_lists $FR au --list --au-table "$T/identity000.fau"
 grep -q '^12L ' "$T/out" && { [ -n "$FSP_SANITIZED" ] || grep -q '^26 ' "$T/out"; } && ok learned_table_has_the_aus || no learned_table_has_the_aus
-# Relative difference per AU: |D0 - D1| / |D0| over the control points of either table.
-awk '
-FNR == 1 { file++ }
-$1 == "au" { au = $2; aus[au] = 1 }
-$1 == "cp" { key = au SUBSEP $2 SUBSEP $3; for (k = 1; k <= 3; k++) v[file, key, k] = $(k + 3); keys[key] = 1 }
-END {
-    for (key in keys) {
-        split(key, p, SUBSEP)
-        for (k = 1; k <= 3; k++) {
-            a = v[1, key, k] + 0; b = v[2, key, k] + 0
-            num[p[1]] += (a - b) ^ 2; den[p[1]] += a ^ 2
-        }
-    }
-    bad = 0
-    for (au in aus) {
-        rel = sqrt(num[au] / den[au])
-        printf "AU %s: relative difference %.3f\n", au, rel
-        if (!(rel <= 0.25)) bad = 1
-    }
-    exit bad
-}' "$T/identity000.fau" "$T/identity001.fau" >"$T/rel" 2>&1
-st=$?
-sed 's/^/  /' "$T/rel"
-[ $st -eq 0 ] && ok aus_transfer_between_identities || no aus_transfer_between_identities
+# transfer TABLE0 TABLE1 N LABEL: the relative difference per AU, |D0 - D1| / |D0| over the
+# control points of either table, printed; fails unless the tables hold N AUs, each within 0.25.
+transfer() {
+  awk -v n_want="$3" -v label="$4" '
+  FNR == 1 { file++ }
+  $1 == "au" { au = $2; aus[au] = 1 }
+  $1 == "cp" { key = au SUBSEP $2 SUBSEP $3; for (k = 1; k <= 3; k++) v[file, key, k] = $(k + 3); keys[key] = 1 }
+  END {
+      for (key in keys) {
+          split(key, p, SUBSEP)
+          for (k = 1; k <= 3; k++) { a = v[1, key, k] + 0; b = v[2, key, k] + 0; num[p[1]] += (a - b) ^ 2; den[p[1]] += a ^ 2 }
+      }
+      bad = n = 0
+      for (au in aus) {
+          n++; rel = den[au] > 0 ? sqrt(num[au] / den[au]) : 1
+          printf "  AU %s%s: relative difference %.3f\n", au, label, rel
+          if (!(rel <= 0.25)) bad = 1
+      }
+      exit bad || n != n_want
+  }' "$1" "$2"
+}
+NAUS=$(echo $SHAPES | wc -w)
+transfer "$T/identity000.fau" "$T/identity001.fau" "$NAUS" "" && ok aus_transfer_between_identities || no aus_transfer_between_identities
 # The same promise with the points au learn finds itself (no --landmarks: no hand work) on
 # the default 200 x 200 grid, for the two brow AUs, whose narrow fields are the most
 # sensitive to where the eyes fall (0.110 and 0.101 measured, identity002/003 0.233 and
@@ -166,23 +165,7 @@ else
   }
   check learn_with_detected_points_on_identity000 detected identity000
   check learn_with_detected_points_on_identity001 detected identity001
-  awk '
-  FNR == 1 { file++ }
-  $1 == "au" { au = $2; aus[au] = 1 }
-  $1 == "cp" { key = au SUBSEP $2 SUBSEP $3; for (k = 1; k <= 3; k++) v[file, key, k] = $(k + 3); keys[key] = 1 }
-  END {
-      for (key in keys) {
-          split(key, p, SUBSEP)
-          for (k = 1; k <= 3; k++) { a = v[1, key, k] + 0; b = v[2, key, k] + 0; num[p[1]] += (a - b) ^ 2; den[p[1]] += a ^ 2 }
-      }
-      bad = n = 0
-      for (au in aus) {
-          n++; rel = den[au] > 0 ? sqrt(num[au] / den[au]) : 1
-          printf "  AU %s with detected points: relative difference %.3f\n", au, rel
-          if (!(rel <= 0.25)) bad = 1
-      }
-      exit bad || n != 2
-  }' "$T/identity000-detected.fau" "$T/identity001-detected.fau" && ok aus_transfer_with_detected_points || no aus_transfer_with_detected_points
+  transfer "$T/identity000-detected.fau" "$T/identity001-detected.fau" 2 " with detected points" && ok aus_transfer_with_detected_points || no aus_transfer_with_detected_points
 fi
 # Rays that pass between jawOpen's lips meet the inside of the mouth: as gaps they leave
 # AU 26 close to what following the neutral's own samples gives (--sample topology, a
