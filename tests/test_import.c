@@ -104,15 +104,55 @@ static void shipped_ict_head_faces_forward_in_its_whole_scan(void **state)
     free(scan);
 }
 
-static void frame_point(const fsp_head_frame *f, const fsp_real p[3], fsp_real out[3])
+/* The distance between the true eyes. */
+static fsp_real eye_distance(fsp_real truth[FSP_FEATURE_COUNT][3])
 {
-    fsp_real d[3];
+    fsp_real e = 0;
     int k;
     for (k = 0; k < 3; k++)
-        d[k] = p[k] - f->origin[k];
-    out[0] = d[0] * f->x[0] + d[1] * f->x[1] + d[2] * f->x[2];
-    out[1] = d[0] * f->y[0] + d[1] * f->y[1] + d[2] * f->y[2];
-    out[2] = d[0] * f->z[0] + d[1] * f->z[1] + d[2] * f->z[2];
+        e += (truth[FSP_LEFT_EYE][k] - truth[FSP_RIGHT_EYE][k]) *
+             (truth[FSP_LEFT_EYE][k] - truth[FSP_RIGHT_EYE][k]);
+    return sqrt(e);
+}
+
+/* Fits `scan` as `facerender fit MESH` does: pinned on lm, three rounds of correction. */
+static void fit_as_fit_mesh_does(fsp_mask *mask, fsp_fit_report *rep, const fsp_scan *scan,
+                                 const fsp_landmarks *lm)
+{
+    fsp_params params;
+    fsp_fit_desc fd;
+    fsp_diag d;
+    const size_t psize = fsp_params_bytes(scan->rows, scan->cols), wsize = fsp_fit_workspace_size(scan);
+    void *pmem = malloc(psize), *work = malloc(wsize);
+    assert_non_null(pmem);
+    assert_non_null(work);
+    assert_ok(fsp_params_init(&params, scan->rows, scan->cols, pmem, psize), NULL);
+    assert_ok(fsp_param_pinned(&params, scan, lm, &d), &d);
+    fsp_mask_init(mask);
+    fsp_mask_default_trims(mask);
+    memset(&fd, 0, sizeof fd);
+    fd.corrections = 3;
+    assert_ok(fsp_fit_grid(mask, scan, &params, &fd, work, wsize, rep, &d), &d);
+    free(work);
+    free(pmem);
+}
+
+/* The mask at the features' Greville values within bound eye distances of the truth. */
+static void features_within(const fsp_mask *mask, fsp_real truth[FSP_FEATURE_COUNT][3], fsp_real eye,
+                            double bound, const char *who)
+{
+    int f, k;
+    for (f = 0; f < FSP_FEATURE_COUNT; f++) {
+        int r, c;
+        fsp_real pt[FSP_MASK_DIM], dd = 0;
+        fsp_feature_cp((fsp_feature)f, &r, &c);
+        fsp_mask_eval(mask, (fsp_real)(r - 1), (fsp_real)(c - 1), pt, NULL, NULL);
+        for (k = 0; k < 3; k++)
+            dd += (pt[k] - truth[f][k]) * (pt[k] - truth[f][k]);
+        print_message("%s: %s: mask at its Greville values %.4f eye distances from the truth\n", who,
+                      fsp_feature_name((fsp_feature)f), sqrt(dd) / eye);
+        assert_true(sqrt(dd) <= bound * eye);
+    }
 }
 
 static void ict_head_fits_with_no_hand_work_within_the_targets(void **state)
@@ -127,14 +167,10 @@ static void ict_head_fits_with_no_hand_work_within_the_targets(void **state)
     tool_import_info info;
     fsp_mesh mesh;
     fsp_scan *scan;
-    fsp_params params;
     fsp_landmarks lm;
     fsp_mask mask;
     fsp_fit_report rep;
-    fsp_diag d;
-    fsp_real truth[FSP_FEATURE_COUNT][3], eye = 0;
-    void *pmem, *work;
-    size_t wsize;
+    fsp_real truth[FSP_FEATURE_COUNT][3], eye;
     int f, k;
     (void)state;
     if (!have_ict_head()) {
@@ -162,49 +198,18 @@ static void ict_head_fits_with_no_hand_work_within_the_targets(void **state)
     for (f = 0; f < FSP_FEATURE_COUNT; f++) {
         fsp_real p[3];
         double row, col, on[3];
-        frame_point(&info.frame, truth[f], p);
+        lmtruth_frame_point(&info.frame, truth[f], p);
         fsp_scan_window_to_grid(&info.window, scan->rows, scan->cols, p[1], atan2(p[0], p[2]), &row, &col);
         assert_true(fsp_scan_point(scan, row, col, on)); /* the ray meets the scan there */
         for (k = 0; k < 3; k++)
             truth[f][k] = (fsp_real)on[k];
     }
-    for (k = 0; k < 3; k++)
-        eye += (truth[FSP_LEFT_EYE][k] - truth[FSP_RIGHT_EYE][k]) *
-               (truth[FSP_LEFT_EYE][k] - truth[FSP_RIGHT_EYE][k]);
-    eye = sqrt(eye);
-    pmem = malloc(fsp_params_bytes(scan->rows, scan->cols));
-    assert_non_null(pmem);
-    assert_ok(fsp_params_init(&params, scan->rows, scan->cols, pmem,
-                              fsp_params_bytes(scan->rows, scan->cols)), NULL);
-    assert_ok(fsp_param_pinned(&params, scan, &lm, &d), &d);
-    wsize = fsp_fit_workspace_size(scan);
-    work = malloc(wsize);
-    assert_non_null(work);
-    fsp_mask_init(&mask);
-    fsp_mask_default_trims(&mask);
-    {
-        /* As `facerender fit MESH` does: pinned, three rounds of correction. */
-        fsp_fit_desc fd;
-        memset(&fd, 0, sizeof fd);
-        fd.corrections = 3;
-        assert_ok(fsp_fit_grid(&mask, scan, &params, &fd, work, wsize, &rep, &d), &d);
-    }
+    eye = eye_distance(truth);
+    fit_as_fit_mesh_does(&mask, &rep, scan, &lm);
     print_message("ict: rms_closest %.4f eye distances (eye distance %.3f)\n",
                   rep.errors.rms_closest / eye, eye);
     assert_true(rep.errors.rms_closest <= 0.02 * eye);
-    for (f = 0; f < FSP_FEATURE_COUNT; f++) {
-        int r, c;
-        fsp_real pt[FSP_MASK_DIM], dd = 0;
-        fsp_feature_cp((fsp_feature)f, &r, &c);
-        fsp_mask_eval(&mask, (fsp_real)(r - 1), (fsp_real)(c - 1), pt, NULL, NULL);
-        for (k = 0; k < 3; k++)
-            dd += (pt[k] - truth[f][k]) * (pt[k] - truth[f][k]);
-        print_message("ict: %s: mask at its Greville values %.4f eye distances from the truth\n",
-                      fsp_feature_name((fsp_feature)f), sqrt(dd) / eye);
-        assert_true(sqrt(dd) <= 0.10 * eye);
-    }
-    free(work);
-    free(pmem);
+    features_within(&mask, truth, eye, 0.10, "ict");
     free(scan);
 }
 
@@ -219,15 +224,10 @@ static void fran_fits_with_no_hand_work_within_the_targets(void **state)
     tool_import_info info;
     lmtruth t;
     fsp_scan *legacy, *scan;
-    fsp_params params;
     fsp_landmarks lm;
     fsp_mask mask;
     fsp_fit_report rep;
-    fsp_fit_desc fd;
-    fsp_diag d;
-    fsp_real truth[FSP_FEATURE_COUNT][3], eye = 0;
-    void *pmem, *work;
-    size_t wsize;
+    fsp_real truth[FSP_FEATURE_COUNT][3], eye;
     int f, k;
     (void)state;
     legacy = lmtruth_fran(&t, "data/fran");
@@ -245,43 +245,16 @@ static void fran_fits_with_no_hand_work_within_the_targets(void **state)
         assert_true(fsp_scan_point(legacy, t.lm.row[f], t.lm.col[f], on));
         for (k = 0; k < 3; k++)
             p[k] = (fsp_real)on[k];
-        frame_point(&info.frame, p, truth[f]);
+        lmtruth_frame_point(&info.frame, p, truth[f]);
     }
     free(legacy);
-    for (k = 0; k < 3; k++)
-        eye += (truth[FSP_LEFT_EYE][k] - truth[FSP_RIGHT_EYE][k]) *
-               (truth[FSP_LEFT_EYE][k] - truth[FSP_RIGHT_EYE][k]);
-    eye = sqrt(eye);
+    eye = eye_distance(truth);
     assert_int_equal(tool_detect_landmarks(&lm, scan, "fran_cut.vtk"), 0);
-    pmem = malloc(fsp_params_bytes(scan->rows, scan->cols));
-    assert_non_null(pmem);
-    assert_ok(fsp_params_init(&params, scan->rows, scan->cols, pmem,
-                              fsp_params_bytes(scan->rows, scan->cols)), NULL);
-    assert_ok(fsp_param_pinned(&params, scan, &lm, &d), &d);
-    wsize = fsp_fit_workspace_size(scan);
-    work = malloc(wsize);
-    assert_non_null(work);
-    fsp_mask_init(&mask);
-    fsp_mask_default_trims(&mask);
-    memset(&fd, 0, sizeof fd);
-    fd.corrections = 3;
-    assert_ok(fsp_fit_grid(&mask, scan, &params, &fd, work, wsize, &rep, &d), &d);
+    fit_as_fit_mesh_does(&mask, &rep, scan, &lm);
     print_message("fran: rms_closest %.3f mm (eye distance %.1f mm)\n", rep.errors.rms_closest * 1000,
                   eye * 1000);
     assert_true(rep.errors.rms_closest <= 0.0010);
-    for (f = 0; f < FSP_FEATURE_COUNT; f++) {
-        int r, c;
-        fsp_real pt[FSP_MASK_DIM], dd = 0;
-        fsp_feature_cp((fsp_feature)f, &r, &c);
-        fsp_mask_eval(&mask, (fsp_real)(r - 1), (fsp_real)(c - 1), pt, NULL, NULL);
-        for (k = 0; k < 3; k++)
-            dd += (pt[k] - truth[f][k]) * (pt[k] - truth[f][k]);
-        print_message("fran: %s: mask at its Greville values %.4f eye distances from the hand-picked point\n",
-                      fsp_feature_name((fsp_feature)f), sqrt(dd) / eye);
-        assert_true(sqrt(dd) <= 0.20 * eye);
-    }
-    free(work);
-    free(pmem);
+    features_within(&mask, truth, eye, 0.20, "fran");
     free(scan);
 }
 

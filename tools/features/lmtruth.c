@@ -38,8 +38,7 @@ static int read_indices(int idx[68], const char *path)
     return 0;
 }
 
-/* p in the head frame. */
-static void frame_point(const fsp_head_frame *f, const fsp_real p[3], fsp_real out[3])
+void lmtruth_frame_point(const fsp_head_frame *f, const fsp_real p[3], fsp_real out[3])
 {
     fsp_real d[3];
     int k;
@@ -77,7 +76,7 @@ fsp_scan *lmtruth_ict(lmtruth *truth, const char *mesh_path, const char *json_pa
                 p[j] += mesh.positions[idx[k]][j] / n;
         }
         /* Where the scanner's ray through the point lies: its height and angle. */
-        frame_point(&info.frame, p, q);
+        lmtruth_frame_point(&info.frame, p, q);
         fsp_scan_window_to_grid(&info.window, scan->rows, scan->cols, q[1], atan2(q[0], q[2]), &row, &col);
         if (g < 4) {
             truth->lm.row[g] = row;

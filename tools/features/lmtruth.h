@@ -35,6 +35,9 @@ fsp_scan *lmtruth_fran(lmtruth *truth, const char *dir);
  * new scan (free() it), NULL after printing why. */
 fsp_scan *lmtruth_fran_scanned(lmtruth *truth, const char *dir, const tool_import_opts *o);
 
+/* p (in the mesh's coordinates) in the head frame f, the frame of the head scanner's grids. */
+void lmtruth_frame_point(const fsp_head_frame *f, const fsp_real p[3], fsp_real out[3]);
+
 /* The length of the path on the scanned surface above the straight grid segment from
  * (r0, c0) to (r1, c1), in scan units (chords over missing samples). */
 double lmtruth_surface_distance(const fsp_scan *scan, double r0, double c0, double r1, double c1);
