@@ -225,22 +225,22 @@ static int BK_NAME(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_
 #if BK_W != 4
     B = A;
 #endif
+    /* A plane's a = d - n.p and b = n.s for the group's lines. */
+#define BK_PLANE_A(j) \
+    V_FNMA(V_SET1(P->nz[j]), pz, \
+           V_FNMA(V_SET1(P->ny[j]), py, V_FNMA(V_SET1(P->nx[j]), px, V_SET1(P->nd[j]))))
+#define BK_PLANE_B(j) \
+    V_FMA(V_SET1(P->nz[j]), sz, V_FMA(V_SET1(P->ny[j]), sy, V_MUL(V_SET1(P->nx[j]), sx)))
     minb = V_SET1(INFINITY);
 #if BK_W == 4
     /* AVX2 has 16 vector registers, too few for two sets: planes j and j + 1 are compared
      * first (their cross products serve both kinds: with b of one sign, a1 b0 > a0 b1 is
      * t1 > t0), and the better entry and exit of the two go into the one set. */
     for (j = 0; j + 1 < P->nf; j += 2) {
-        const VD a0 = V_FNMA(V_SET1(P->nz[j]), pz,
-                             V_FNMA(V_SET1(P->ny[j]), py,
-                                    V_FNMA(V_SET1(P->nx[j]), px, V_SET1(P->nd[j]))));
-        const VD b0 = V_FMA(V_SET1(P->nz[j]), sz,
-                            V_FMA(V_SET1(P->ny[j]), sy, V_MUL(V_SET1(P->nx[j]), sx)));
-        const VD a1 = V_FNMA(V_SET1(P->nz[j + 1]), pz,
-                             V_FNMA(V_SET1(P->ny[j + 1]), py,
-                                    V_FNMA(V_SET1(P->nx[j + 1]), px, V_SET1(P->nd[j + 1]))));
-        const VD b1 = V_FMA(V_SET1(P->nz[j + 1]), sz,
-                            V_FMA(V_SET1(P->ny[j + 1]), sy, V_MUL(V_SET1(P->nx[j + 1]), sx)));
+        const VD a0 = BK_PLANE_A(j);
+        const VD b0 = BK_PLANE_B(j);
+        const VD a1 = BK_PLANE_A(j + 1);
+        const VD b1 = BK_PLANE_B(j + 1);
         const VD p = V_MUL(a1, b0), q = V_MUL(a0, b1);
         /* the entry is plane j + 1 where b1 < 0 and (b0 >= 0 or t1 > t0); the exit is
          * plane j + 1 where b1 >= 0 and (b0 < 0 or t1 < t0) (sign bits as masks) */
@@ -255,27 +255,18 @@ static int BK_NAME(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_
     }
 #else
     for (j = 0; j + 1 < P->nf; j += 2) {
-        const VD a0 = V_FNMA(V_SET1(P->nz[j]), pz,
-                             V_FNMA(V_SET1(P->ny[j]), py,
-                                    V_FNMA(V_SET1(P->nx[j]), px, V_SET1(P->nd[j]))));
-        const VD b0 = V_FMA(V_SET1(P->nz[j]), sz,
-                            V_FMA(V_SET1(P->ny[j]), sy, V_MUL(V_SET1(P->nx[j]), sx)));
-        const VD a1 = V_FNMA(V_SET1(P->nz[j + 1]), pz,
-                             V_FNMA(V_SET1(P->ny[j + 1]), py,
-                                    V_FNMA(V_SET1(P->nx[j + 1]), px, V_SET1(P->nd[j + 1]))));
-        const VD b1 = V_FMA(V_SET1(P->nz[j + 1]), sz,
-                            V_FMA(V_SET1(P->ny[j + 1]), sy, V_MUL(V_SET1(P->nx[j + 1]), sx)));
+        const VD a0 = BK_PLANE_A(j);
+        const VD b0 = BK_PLANE_B(j);
+        const VD a1 = BK_PLANE_A(j + 1);
+        const VD b1 = BK_PLANE_B(j + 1);
         minb = V_MIN(minb, V_MIN(V_ABS(b0), V_ABS(b1)));
         BK_CAT(BK_NAME, _plane)(&A, a0, b0, V_SET1((double)j));
         BK_CAT(BK_NAME, _plane)(&B, a1, b1, V_SET1((double)(j + 1)));
     }
 #endif
     if (j < P->nf) {
-        const VD a0 = V_FNMA(V_SET1(P->nz[j]), pz,
-                             V_FNMA(V_SET1(P->ny[j]), py,
-                                    V_FNMA(V_SET1(P->nx[j]), px, V_SET1(P->nd[j]))));
-        const VD b0 = V_FMA(V_SET1(P->nz[j]), sz,
-                            V_FMA(V_SET1(P->ny[j]), sy, V_MUL(V_SET1(P->nx[j]), sx)));
+        const VD a0 = BK_PLANE_A(j);
+        const VD b0 = BK_PLANE_B(j);
         minb = V_MIN(minb, V_ABS(b0));
         BK_CAT(BK_NAME, _plane)(&A, a0, b0, V_SET1((double)j));
     }
@@ -292,6 +283,8 @@ static int BK_NAME(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_
         A.jx = V_BLEND(lx, A.jx, B.jx);
     }
 #endif
+#undef BK_PLANE_A
+#undef BK_PLANE_B
     te = V_DIV(A.ae, A.be);
     tx = V_DIV(A.ax, A.bx);
     p1 = V_ABS(px) + V_ABS(py) + V_ABS(pz);
