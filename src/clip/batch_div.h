@@ -71,8 +71,8 @@ __attribute__((always_inline)) static inline void div_plane(div_group *G, __m256
                                                             __m256d nz, __m256d nd, __m256d jv)
 {
     const __m256d mag = _mm256_castsi256_pd(_mm256_set1_epi64x(INT64_MAX));
-    const __m256d a = _mm256_sub_pd(
-        nd, _mm256_fmadd_pd(nz, G->pz, _mm256_fmadd_pd(ny, G->py, _mm256_mul_pd(nx, G->px))));
+    const __m256d a =
+        _mm256_fnmadd_pd(nz, G->pz, _mm256_fnmadd_pd(ny, G->py, _mm256_fnmadd_pd(nx, G->px, nd)));
     const __m256d b =
         _mm256_fmadd_pd(nz, G->sz, _mm256_fmadd_pd(ny, G->sy, _mm256_mul_pd(nx, G->sx)));
     const __m256d t = _mm256_div_pd(a, b);

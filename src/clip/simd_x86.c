@@ -343,8 +343,9 @@ cb256_block(__m256d *e, __m256d *x, __m256d *near, double *bs, const fsp_clip_po
     const __m256d mag = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fffffffffffffffLL));
     const __m256d nx = _mm256_load_pd(P->nx + j), ny = _mm256_load_pd(P->ny + j);
     const __m256d nz = _mm256_load_pd(P->nz + j), nd = _mm256_load_pd(P->nd + j);
-    const __m256d a = _mm256_sub_pd(
-        nd, _mm256_fmadd_pd(nz, C->pz, _mm256_fmadd_pd(ny, C->py, _mm256_mul_pd(nx, C->px))));
+    /* a as across_avx2() makes it (batch_across.h): one operation fewer than cb512_block()'s */
+    const __m256d a =
+        _mm256_fnmadd_pd(nz, C->pz, _mm256_fnmadd_pd(ny, C->py, _mm256_fnmadd_pd(nx, C->px, nd)));
     const __m256d b =
         _mm256_fmadd_pd(nz, C->sz, _mm256_fmadd_pd(ny, C->sy, _mm256_mul_pd(nx, C->sx)));
     const __m256d t = _mm256_div_pd(a, b);
