@@ -146,12 +146,11 @@ __attribute__((always_inline)) static inline int div_finish(fsp_clip_result *res
         _CMP_LE_OQ);
     const __m256d fin = _mm256_and_pd(_mm256_cmp_pd(G->te, _mm256_set1_pd(-INFINITY), _CMP_GT_OQ),
                                       _mm256_cmp_pd(G->tx, _mm256_set1_pd(INFINITY), _CMP_LT_OQ));
+    /* |s|_1 and dmax + |p|_1 in (1e-280, 1e300), every |a| >= ath */
     const __m256d line = _mm256_and_pd(
-        _mm256_and_pd(_mm256_cmp_pd(s1, _mm256_set1_pd(1e-290), _CMP_GT_OQ),
-                      _mm256_cmp_pd(s1, _mm256_set1_pd(1e300), _CMP_LT_OQ)),
-        _mm256_and_pd(_mm256_and_pd(_mm256_cmp_pd(dp, _mm256_set1_pd(1e-280), _CMP_GT_OQ),
-                                    _mm256_cmp_pd(dp, _mm256_set1_pd(1e300), _CMP_LT_OQ)),
-                      _mm256_cmp_pd(G->mina, ath, _CMP_GE_OQ)));
+        _mm256_and_pd(_mm256_cmp_pd(_mm256_min_pd(s1, dp), _mm256_set1_pd(1e-280), _CMP_GT_OQ),
+                      _mm256_cmp_pd(_mm256_max_pd(s1, dp), _mm256_set1_pd(1e300), _CMP_LT_OQ)),
+        _mm256_cmp_pd(G->mina, ath, _CMP_GE_OQ));
     const __m256d ok = _mm256_and_pd(
         _mm256_or_pd(_mm256_and_pd(_mm256_and_pd(hit, fin),
                                    _mm256_and_pd(_mm256_or_pd(in_e, acc_e),
@@ -178,14 +177,28 @@ __attribute__((always_inline)) static inline int div_finish(fsp_clip_result *res
 }
 
 /* Lines L[0..n-1], n <= 4. */
-__attribute__((always_inline)) static inline int div_avx2(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L, int n)
+/* Plane j of P into G. */
+__attribute__((always_inline)) static inline void div_plane_j(div_group *G, const fsp_clip_poly *P,
+                                                              int j)
+{
+    div_plane(G, _mm256_broadcast_sd(P->nx + j), _mm256_broadcast_sd(P->ny + j),
+              _mm256_broadcast_sd(P->nz + j), _mm256_broadcast_sd(P->nd + j),
+              _mm256_castsi256_pd(_mm256_set1_epi64x(div_index[j])));
+}
+
+/* Lines L[0..n-1], n <= 4; the planes two a turn (half the loop's own instructions). */
+__attribute__((always_inline)) static inline int div_avx2(fsp_clip_result *res,
+                                                          const fsp_clip_poly *P,
+                                                          const fsp_clip_line *L, int n)
 {
     div_group G;
     int j;
     div_load(&G, L, n);
-    for (j = 0; j < P->nf; j++)
-        div_plane(&G, _mm256_broadcast_sd(P->nx + j), _mm256_broadcast_sd(P->ny + j),
-                  _mm256_broadcast_sd(P->nz + j), _mm256_broadcast_sd(P->nd + j),
-                  _mm256_castsi256_pd(_mm256_set1_epi64x(div_index[j])));
+    for (j = 0; j + 1 < P->nf; j += 2) {
+        div_plane_j(&G, P, j);
+        div_plane_j(&G, P, j + 1);
+    }
+    if (j < P->nf)
+        div_plane_j(&G, P, j);
     return div_finish(res, P, L, n, &G);
 }
