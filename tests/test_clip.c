@@ -498,6 +498,129 @@ static void batch_agrees_with_the_oracle_on_every_path_and_group(void **state)
     assert_int_equal(bad, 0);
 }
 
+/* On the AVX2 path up to 16 facets, fsp_clip_batch's kernel across lines computes what the
+ * one-line kernel computes for each line (the same a, b and t of every plane, the same
+ * certificate), so its answers are the one-line method's bit for bit: random lines,
+ * segments and the degenerate set, batches that end in a partial group; both against the
+ * oracle too. */
+static void avx2_batch_gives_the_one_line_answers_bit_for_bit(void **state)
+{
+    static const int sizes[] = { 4, 6, 8, 12, 16 };
+    fsp_clip_desc desc = { 0, FSP_CLIP_SIMD_AVX2 };
+    int i, fam, set, bad = 0, tested = 0;
+    (void)state;
+    if (!cpu_has_path(FSP_CLIP_SIMD_AVX2))
+        return;
+    for (fam = 0; fam < 2; fam++)
+        for (i = 0; i < (int)(sizeof sizes / sizeof sizes[0]); i++) {
+            kit_poly k;
+            fsp_diag d;
+            kit_rng r;
+            const int nmax = sanitized() ? 203 : 2003;
+            fsp_clip_line *lines = malloc(sizeof *lines * (size_t)nmax);
+            fsp_clip_result *g = malloc(sizeof *g * (size_t)nmax);
+            if ((fam ? kit_family_s(&k, sizes[i], 300 + (uint64_t)i)
+                     : kit_family_t(&k, sizes[i], 300 + (uint64_t)i)) != 0) {
+                free(lines);
+                free(g);
+                continue;
+            }
+            assert_ok(kit_build_desc(&k, &desc, &d), &d);
+            assert_int_equal(fsp_clip_simd_path(k.clip), FSP_CLIP_SIMD_AVX2);
+            r.s = 2900 + (uint64_t)(i + 20 * fam);
+            for (set = 0; set < 3; set++) {
+                int nl = nmax, l;
+                if (set < 2)
+                    kit_lines(lines, nl, k.clip, &r, KIT_MIXED, set);
+                else
+                    nl = kit_degenerate_lines(lines, nl, &k, &r);
+                test_poison(g, sizeof *g * (size_t)nmax);
+                fsp_clip_batch(g, FSP_CLIP_CYRUS_BECK_SIMD, k.clip, lines, (size_t)nl, NULL);
+                for (l = 0; l < nl; l++) {
+                    fsp_clip_result one, o;
+                    test_poison(&one, sizeof one);
+                    fsp_clip_cyrus_beck_simd(&one, k.clip, &lines[l]);
+                    kit_oracle(&o, k.clip, &lines[l]);
+                    tested++;
+                    if ((g[l].hit != one.hit || memcmp(&g[l].t_in, &one.t_in, sizeof one.t_in) ||
+                         memcmp(&g[l].t_out, &one.t_out, sizeof one.t_out) ||
+                         g[l].facet_in != one.facet_in || g[l].facet_out != one.facet_out ||
+                         kit_mismatch(&g[l], &o, k.clip, &lines[l])) &&
+                        bad++ < 5)
+                        print_error("%c%d set %d line %d: batch %d %.17g..%.17g f %d %d, "
+                                    "one line %d %.17g..%.17g f %d %d\n",
+                                    fam ? 'S' : 'T', k.nf, set, l, g[l].hit, g[l].t_in,
+                                    g[l].t_out, g[l].facet_in, g[l].facet_out, one.hit,
+                                    one.t_in, one.t_out, one.facet_in, one.facet_out);
+                }
+            }
+            free(lines);
+            free(g);
+            kit_free(&k);
+        }
+    assert_true(tested > 0);
+    assert_int_equal(bad, 0);
+}
+
+/* A group of lanes where one line cannot be certified by the kernel across lines and goes
+ * alone to the one-line method (and from there, where needed, to the exact path) while the
+ * others keep the group's answers, on the cube and every path the CPU has. The others:
+ * axis lines through the cube (t in [4, 6], entering -x, leaving +x). The odd one, at every
+ * position of batches of 1 to 9 lines (so in full and partial groups, first and second):
+ * a line in the plane of facet +x (b = a = 0 there: too close to call; the cube is closed,
+ * so it hits, along the facet, for t in [4, 6]); a line starting on facet +x and going in
+ * (a = 0 with b = -1: t_in = 0 at +x, t_out = 2 at -x); and the point (0.5, 0, 0) (s = 0:
+ * inside, the whole of [t0, t1] = [-1, 3], facets -1). */
+static void batch_lane_the_group_cannot_certify_goes_alone_to_the_one_line_method(void **state)
+{
+    static const double odd_want[3][4] = { { 4, 6, 1, 1 }, { 0, 2, 1, 0 }, { -1, 3, -1, -1 } };
+    int path, odd, n, at, l, tested = 0;
+    (void)state;
+    for (path = FSP_CLIP_SIMD_PORTABLE; path <= FSP_CLIP_SIMD_AVX512; path++) {
+        fsp_clip_desc desc = { 0, (fsp_clip_simd)path };
+        kit_poly k;
+        fsp_diag d;
+        if (!cpu_has_path(path))
+            continue;
+        kit_from_arrays(&k, cube_v, 8, cube_fs, cube_fv, 6, NULL);
+        assert_ok(kit_build_desc(&k, &desc, &d), &d);
+        for (odd = 0; odd < 3; odd++)
+            for (n = 1; n <= 9; n++)
+                for (at = 0; at < n; at++) {
+                    fsp_clip_line L[9];
+                    fsp_clip_result g[9];
+                    size_t hits;
+                    for (l = 0; l < n; l++)
+                        L[l] = line_of(-5, 0.1 * l - 0.4, 0.3 - 0.05 * l, 1, 0, 0, -INFINITY,
+                                       INFINITY);
+                    L[at] = odd == 0   ? line_of(1, 0.5, -5, 0, 0, 1, -INFINITY, INFINITY)
+                            : odd == 1 ? line_of(1, 0.2, 0.3, -1, 0.1, 0.1, -INFINITY,
+                                                 INFINITY)
+                                       : line_of(0.5, 0, 0, 0, 0, 0, -1, 3);
+                    test_poison(g, sizeof g);
+                    hits = fsp_clip_batch(g, FSP_CLIP_CYRUS_BECK_SIMD, k.clip, L, (size_t)n,
+                                          NULL);
+                    assert_int_equal(hits, n);
+                    for (l = 0; l < n; l++) {
+                        const double *w = l == at ? odd_want[odd] : NULL;
+                        fsp_clip_result o;
+                        assert_int_equal(g[l].hit, 1);
+                        assert_near(g[l].t_in, w ? w[0] : 4, 1e-12);
+                        assert_near(g[l].t_out, w ? w[1] : 6, 1e-12);
+                        if (!w || odd > 0) { /* along facet +x either facet may enter */
+                            assert_int_equal(g[l].facet_in, w ? (int)w[2] : 0);
+                            assert_int_equal(g[l].facet_out, w ? (int)w[3] : 1);
+                        }
+                        kit_oracle(&o, k.clip, &L[l]);
+                        assert_int_equal(kit_mismatch(&g[l], &o, k.clip, &L[l]), 0);
+                        tested++;
+                    }
+                }
+        kit_free(&k);
+    }
+    assert_true(tested > 0);
+}
+
 /* fsp_clip_batch's walk from FSP_CLIP_BATCH_WALK_TURNS facets up keeps several walks in
  * flight, a step of each in turn: every line's answer must still be the oracle's, in
  * batches shorter and longer than the walks in flight, for random lines, segments and the
@@ -761,6 +884,8 @@ int main(void)
         cmocka_unit_test(simd_treats_signed_zero_parallel_planes_like_the_oracle),
         cmocka_unit_test(simd_agrees_with_the_oracle_on_every_path_and_block_size),
         cmocka_unit_test(batch_agrees_with_the_oracle_on_every_path_and_group),
+        cmocka_unit_test(avx2_batch_gives_the_one_line_answers_bit_for_bit),
+        cmocka_unit_test(batch_lane_the_group_cannot_certify_goes_alone_to_the_one_line_method),
         cmocka_unit_test(walk_batch_in_turns_agrees_with_the_oracle),
         cmocka_unit_test(simd_path_is_the_widest_the_cpu_has_up_to_the_request),
         cmocka_unit_test(qhull_merged_coplanar_facets_clip_like_the_cube),
