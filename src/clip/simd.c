@@ -10,17 +10,12 @@ fsp_clip_simd fsp_clip_simd_path(const fsp_clip_poly *poly)
                         : FSP_CLIP_SIMD_PORTABLE;
 }
 
-int fsp_clip_cyrus_beck_simd(fsp_clip_result *res, const fsp_clip_poly *P,
-                             const fsp_clip_line *L)
+/* The paths that take the whole query below, apart: the caller's call to the two that do
+ * not need them then costs no stack frame (measured 27 instructions a query before). */
+__attribute__((noinline)) static int cb_bounded(fsp_clip_result *res, const fsp_clip_poly *P,
+                                                const fsp_clip_line *L)
 {
     fspi_clip_qbounds q;
-    assert(res && P);
-#if FSPI_CLIP_X86
-    if (P->avx512)
-        return fspi_clip_cb_avx512(res, P, L); /* checks the line itself */
-    if (P->avx2 && P->nf8 <= 16)
-        return fspi_clip_cb_avx2_small(res, P, L); /* so does this */
-#endif
     fspi_clip_check_line(L);
     if (fspi_clip_is_point(L))
         return fspi_clip_exact_query(res, P, L);
@@ -32,4 +27,17 @@ int fsp_clip_cyrus_beck_simd(fsp_clip_result *res, const fsp_clip_poly *P,
         return fspi_clip_cb_avx2(res, P, L, &q);
 #endif
     return fspi_clip_cb_portable(res, P, L, &q);
+}
+
+int fsp_clip_cyrus_beck_simd(fsp_clip_result *res, const fsp_clip_poly *P,
+                             const fsp_clip_line *L)
+{
+    assert(res && P);
+#if FSPI_CLIP_X86
+    if (P->avx512)
+        return fspi_clip_cb_avx512(res, P, L); /* checks the line itself */
+    if (P->avx2 && P->nf8 <= 16)
+        return fspi_clip_cb_avx2_small(res, P, L); /* so does this */
+#endif
+    return cb_bounded(res, P, L);
 }

@@ -333,6 +333,17 @@ cb256_setup(cb256_line *C, const fsp_clip_poly *P, const fsp_clip_line *L)
     return C->s1 != 0;
 }
 
+/* blendv: new where the sign bit of m is set, else old. In assembly, since GCC rewrites
+ * the intrinsic as a comparison of m with zero, one more instruction a blend (as
+ * batch_div.h's blend256). */
+__attribute__((target("avx2,fma"), always_inline)) static inline __m256d
+cb256_blend(__m256d old, __m256d new_, __m256d m)
+{
+    __m256d r;
+    __asm__("vblendvpd %3, %2, %1, %0" : "=x"(r) : "x"(old), "x"(new_), "x"(m));
+    return r;
+}
+
 /* One block of four planes from j into the entries *e (t = a / b where the sign bit of b
  * is set, else -inf) and exits *x (t elsewhere, else +inf); b stored at bs; *near takes
  * the minimum of max(r |b|, |a|) (below ath: a plane too close to call). */
@@ -352,8 +363,8 @@ cb256_block(__m256d *e, __m256d *x, __m256d *near, double *bs, const fsp_clip_po
     _mm256_store_pd(bs + j, b);
     *near = _mm256_min_pd(*near, _mm256_max_pd(_mm256_mul_pd(_mm256_and_pd(b, mag), C->r),
                                                _mm256_and_pd(a, mag)));
-    *e = _mm256_blendv_pd(_mm256_set1_pd(-INFINITY), t, b);
-    *x = _mm256_blendv_pd(t, _mm256_set1_pd(INFINITY), b);
+    *e = cb256_blend(_mm256_set1_pd(-INFINITY), t, b);
+    *x = cb256_blend(t, _mm256_set1_pd(INFINITY), b);
 }
 
 __attribute__((target("avx2,fma"), always_inline)) static inline __m256d cb256_allmax(__m256d v)
