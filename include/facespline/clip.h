@@ -199,15 +199,18 @@ int fsp_clip_run(fsp_clip_result *res, fsp_clip_method method, const fsp_clip_po
  * batch may return another one). `scratch` as for fsp_clip_run. Returns the number of hits.
  * Two methods gain from the batch:
  *   FSP_CLIP_CYRUS_BECK_SIMD  up to FSP_CLIP_BATCH_ACROSS facets, SIMD across lines instead
- *                             of across planes: 8 lines a register with AVX-512, 4 with
- *                             AVX2, every plane once per group of lines, no division per
- *                             plane (fractions compared by cross products) and no
- *                             horizontal reduction; a line the group cannot certify (a
- *                             point, a facet near parallel to it, a decision too close to
- *                             call) goes alone to the one-line method, which hands what it
- *                             cannot decide to the exact path. Above it, and on the
- *                             portable path (where it measured slower), the one-line
- *                             method for each line.
+ *                             of across planes, every plane once per group of lines, no
+ *                             horizontal reduction: with AVX-512 8 lines a register, no
+ *                             division per plane (fractions compared by cross products);
+ *                             with AVX2 4 lines a register, each lane computing what the
+ *                             one-line AVX2 method computes (a division a plane), so up to
+ *                             16 facets its answers are the one-line method's bit for bit.
+ *                             A line the group cannot certify (a point, a facet near
+ *                             parallel to it, with AVX2 a start within rounding of a
+ *                             facet's plane, a decision too close to call) goes alone to
+ *                             the one-line method, which hands what it cannot decide to the
+ *                             exact path. Above it, and on the portable path (where it
+ *                             measured slower), the one-line method for each line.
  *   FSP_CLIP_WALK             from FSP_CLIP_BATCH_WALK_TURNS facets up, eight lines at a
  *                             time, their walks a step of each in turn, what each reads
  *                             next fetched while the others step, so the cache misses of

@@ -10,7 +10,8 @@
  *   simd_x86.c       its AVX2 and AVX-512 paths, and the CPU checks
  *   dual.c           the dual-plane methods, and the two planes through a line
  *   walk.c           the walk along the section
- *   batch.c          many lines a call, and dispatching by method
+ *   batch.c          many lines a call, and dispatching by method (batch_across.h and
+ *                    batch_div.h: its kernels across lines)
  *
  * Every fast method works in double precision and proves its answer with error bounds
  * (`fspi_clip_qbounds`); a query too close to call is handed to fspi_clip_exact_query(),
