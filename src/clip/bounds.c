@@ -21,19 +21,29 @@ void fspi_clip_make_bounds(fspi_clip_qbounds *q, const fsp_clip_poly *P, const f
     q->gap = 4 * (2 * (ea + 2 * T * eb) * inv / BETA + 4 * UNIT * T) + 64 * DBL_MIN;
 }
 
-/* The parameter t of plane j is accurate to 1e-12 (else the exact path recomputes it). */
-static int accurate(const fsp_clip_poly *P, const fsp_clip_line *L, int j, double t)
+/* The parameter t of a plane with |n · s| = b is accurate to 1e-12 (else the exact path
+ * recomputes it). */
+static int accurate_b(const fsp_clip_poly *P, const fsp_clip_line *L, double b, double t)
 {
-    const fsp_real *n = P->pl + 4 * j;
     double s1 = fabs(L->s[0]) + fabs(L->s[1]) + fabs(L->s[2]);
     double p1 = fabs(L->p[0]) + fabs(L->p[1]) + fabs(L->p[2]);
-    double b = fabs(n[0] * L->s[0] + n[1] * L->s[1] + n[2] * L->s[2]), at = fabs(t);
+    double at = fabs(t);
     return 2 * (8 * UNIT * (P->dmax + p1) + at * 8 * UNIT * s1) + 2 * UNIT * at * b <=
            1e-12 * (at > 1 ? at : 1) * b; /* not fmax(): a call into libm */
 }
 
-int fspi_clip_finish(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L,
-                     const fspi_clip_qbounds *q, double te, int je, double tx, int jx)
+/* The same for plane j. */
+static int accurate(const fsp_clip_poly *P, const fsp_clip_line *L, int j, double t)
+{
+    const fsp_real *n = P->pl + 4 * j;
+    return accurate_b(P, L, fabs(n[0] * L->s[0] + n[1] * L->s[1] + n[2] * L->s[2]), t);
+}
+
+/* fspi_clip_finish(), with |b| of the two planes given (be, bx) or, when b is NULL, taken
+ * from the planes. */
+static int finish_b(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L,
+                    const fspi_clip_qbounds *q, double te, int je, double tx, int jx,
+                    const double *b)
 {
     double lo = te, hi = tx;
     int flo = je, fhi = jx;
@@ -49,7 +59,8 @@ int fspi_clip_finish(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_cli
         return fspi_clip_exact_query(res, P, L);
     if (hi - lo > q->gap) {
         /* A hit: its parameters must be accurate too (a grazing entry is not). */
-        if ((flo >= 0 && !accurate(P, L, flo, lo)) || (fhi >= 0 && !accurate(P, L, fhi, hi)))
+        if (b ? (flo >= 0 && !accurate_b(P, L, b[0], lo)) || (fhi >= 0 && !accurate_b(P, L, b[1], hi))
+              : (flo >= 0 && !accurate(P, L, flo, lo)) || (fhi >= 0 && !accurate(P, L, fhi, hi)))
             return fspi_clip_exact_query(res, P, L);
         res->hit = 1;
         res->t_in = lo;
@@ -61,6 +72,20 @@ int fspi_clip_finish(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_cli
     if (lo - hi > q->gap)
         return fspi_clip_miss(res);
     return fspi_clip_exact_query(res, P, L);
+}
+
+int fspi_clip_finish(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L,
+                     const fspi_clip_qbounds *q, double te, int je, double tx, int jx)
+{
+    return finish_b(res, P, L, q, te, je, tx, jx, NULL);
+}
+
+int fspi_clip_finish_b(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L,
+                       const fspi_clip_qbounds *q, double te, int je, double be, double tx,
+                       int jx, double bx)
+{
+    const double b[2] = { be, bx };
+    return finish_b(res, P, L, q, te, je, tx, jx, b);
 }
 
 /* Certified miss when the query stays outside the bounding sphere. */

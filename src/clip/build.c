@@ -16,7 +16,8 @@
 
 typedef struct layout {
     size_t off_poly, off_soa, off_pl, off_v, off_fstart, off_fv, off_twin, off_cfacet,
-        off_vcorner, off_cmap, off_va, off_next, off_prev, off_hash, off_he, off_hfacet, off_fan,
+        off_vcorner, off_cmap, off_va, off_next, off_prev, off_hash, off_wpl, off_wstart, off_wadj,
+        off_wid,
         total;
     int nf4, nsoa, hsize, cmk;
 } layout;
@@ -35,9 +36,9 @@ static void make_layout(layout *L, int nv, int nf, int ni)
     while (h < 2 * ni)
         h *= 2;
     L->hsize = h;
-    /* The direction map: about two vertices a cell. */
+    /* The direction map: about a facet a cell. */
     L->cmk = 1;
-    while (12 * L->cmk * L->cmk < nv)
+    while (6 * L->cmk * L->cmk < nf)
         L->cmk++;
     L->off_poly = o; o = up(o + sizeof(fsp_clip_poly));
     L->off_soa = o; o = up(o + 4 * (size_t)L->nsoa * sizeof(fsp_real));
@@ -53,9 +54,10 @@ static void make_layout(layout *L, int nv, int nf, int ni)
     L->off_next = o; o = up(o + (size_t)ni * sizeof(int));
     L->off_prev = o; o = up(o + (size_t)ni * sizeof(int));
     L->off_hash = o; o = up(o + (size_t)h * sizeof(int));
-    L->off_he = o; o = up(o + (size_t)ni * sizeof(fspi_clip_hedge));
-    L->off_hfacet = o; o = up(o + (size_t)ni * sizeof(int));
-    L->off_fan = o; o = up(o + 6 * (size_t)L->cmk * (size_t)L->cmk * sizeof(fspi_clip_fan));
+    L->off_wpl = o; o = up(o + 4 * (size_t)nf * sizeof(fsp_real));
+    L->off_wstart = o; o = up(o + ((size_t)nf + 1) * sizeof(int));
+    L->off_wadj = o; o = up(o + (size_t)ni * sizeof(int));
+    L->off_wid = o; o = up(o + (size_t)nf * sizeof(int));
     L->total = o + 64; /* room to align the base */
 }
 
@@ -152,7 +154,7 @@ int fspi_clip_cmap_cell(const fsp_clip_poly *P, const double d[3])
     return (face * k + i) * k + j;
 }
 
-static void fill_cmap(fsp_clip_poly *P, const int *map)
+static void fill_cmap(fsp_clip_poly *P, const int *rank)
 {
     const int k = P->cmk, n = 6 * k * k;
     int v, c, any = -1, face, i, j;
@@ -194,29 +196,24 @@ static void fill_cmap(fsp_clip_poly *P, const int *map)
             if (m[c] < 0)
                 m[c] = any;
     }
-    for (c = 0; c < n; c++) /* the vertex's record: where the walk's descent starts */
-        P->cmap[c] = map[P->vcorner[P->cmap[c]]];
-    for (c = 0; c < n; c++) { /* ... and its fan, the records leaving it in turn */
-        fspi_clip_fan *F = P->fan + c;
-        const int h0 = P->cmap[c];
-        int h = h0, m = 0;
-        F->v[0][0] = P->he[h0].x;
-        F->v[0][1] = P->he[h0].y;
-        F->v[0][2] = P->he[h0].z;
-        do {
-            const fspi_clip_hedge *u = P->he + P->he[h].next;
-            if (m == FSPI_CLIP_FAN) {
-                m = 0;
-                break;
-            }
-            F->v[m + 1][0] = u->x;
-            F->v[m + 1][1] = u->y;
-            F->v[m + 1][2] = u->z;
-            F->h[m++] = h;
-            h = P->he[P->he[h].twin].next;
-        } while (h != h0);
-        F->m = m;
-        F->pad = 0;
+    for (c = 0; c < n; c++) { /* a facet at the vertex, in the walk's order ... */
+        double d[3], s[3];
+        int a, f;
+        P->cmap[c] = rank[P->cfacet[P->vcorner[P->cmap[c]]]];
+        /* ... then the one the ray from c through the cell's centre leaves by, walked to
+         * from it: the start of a line that meets the scaled sphere in this cell */
+        face = c / (k * k);
+        i = c / k % k;
+        j = c % k;
+        a = face / 2;
+        d[a] = face & 1 ? -1 : 1;
+        d[(a + 1) % 3] = (2.0 * i + 1 - k) / k;
+        d[(a + 2) % 3] = (2.0 * j + 1 - k) / k;
+        for (a = 0; a < 3; a++)
+            s[a] = d[a] / P->ninv[a];
+        f = fspi_clip_walk_exit(P, P->c, s, P->cmap[c]);
+        if (f >= 0)
+            P->cmap[c] = f;
     }
 }
 
@@ -308,9 +305,10 @@ static fsp_clip_poly *place(const layout *L, const fsp_polyhedron *poly, char *b
     P->va = (fsp_real *)(void *)(base + L->off_va);
     P->cnext = (int *)(void *)(base + L->off_next);
     P->cprev = (int *)(void *)(base + L->off_prev);
-    P->he = (fspi_clip_hedge *)(void *)(base + L->off_he);
-    P->hfacet = (int *)(void *)(base + L->off_hfacet);
-    P->fan = (fspi_clip_fan *)(void *)(base + L->off_fan);
+    P->wpl = (fsp_real *)(void *)(base + L->off_wpl);
+    P->wstart = (int *)(void *)(base + L->off_wstart);
+    P->wadj = (int *)(void *)(base + L->off_wadj);
+    P->wid = (int *)(void *)(base + L->off_wid);
     for (v = 0; v < nv; v++) {
         P->vx[v] = poly->vertices[3 * v];
         P->vy[v] = poly->vertices[3 * v + 1];
@@ -608,15 +606,18 @@ static void sort_keys(uint64_t *a, int n)
     }
 }
 
-/* Step 9: the walk's half-edge records, facets in Morton order of their centroids in the
- * box lo..hi, a facet's records adjacent in its loop's order. `scratch` (the hash table,
- * done with) holds 2 nf + ni ints: the sort keys, then map[corner] = its record, which
- * fill_cmap() uses too. Returns map. */
-static int *records(fsp_clip_poly *P, const fsp_real lo[3], const fsp_real hi[3], int *scratch)
+/* Step 9: the walk's facets, in Morton order of their centroids in the box lo..hi, so
+ * that neighbours lie near in memory: their planes (wpl), their neighbours across each
+ * edge in loop order (wadj[wstart[i] .. wstart[i + 1])), all as walk indices, and the
+ * caller's index of each (wid). `scratch` (the hash table, done with) holds 3 nf ints: the
+ * sort keys, then rank[caller's facet] = its walk index, which fill_cmap() uses too.
+ * Returns rank. */
+static int *walk_facets(fsp_clip_poly *P, const fsp_real lo[3], const fsp_real hi[3],
+                        int *scratch)
 {
     uint64_t *key = (uint64_t *)(void *)scratch;
-    int *map = scratch + 2 * P->nf;
-    int f, c, i, r = 0;
+    int *rank = scratch + 2 * P->nf;
+    int f, c, i, k = 0;
     for (f = 0; f < P->nf; f++) {
         double g[3] = { 0, 0, 0 };
         uint32_t q[3];
@@ -635,20 +636,19 @@ static int *records(fsp_clip_poly *P, const fsp_real lo[3], const fsp_real hi[3]
     sort_keys(key, P->nf);
     for (i = 0; i < P->nf; i++) {
         f = (int)(key[i] & 0xffffffffu);
+        P->wid[i] = f;
+        memcpy(P->wpl + 4 * i, P->pl + 4 * f, 4 * sizeof(fsp_real));
+    }
+    for (i = 0; i < P->nf; i++)
+        rank[P->wid[i]] = i;
+    for (i = 0; i < P->nf; i++) {
+        f = P->wid[i];
+        P->wstart[i] = k;
         for (c = P->fstart[f]; c < P->fstart[f + 1]; c++)
-            map[c] = r++;
+            P->wadj[k++] = rank[P->cfacet[P->twin[c]]];
     }
-    for (c = 0; c < P->ni; c++) {
-        fspi_clip_hedge *e = P->he + map[c];
-        const int v = P->fv[c];
-        e->x = P->vx[v];
-        e->y = P->vy[v];
-        e->z = P->vz[v];
-        e->next = map[P->cnext[c]];
-        e->twin = map[P->twin[c]];
-        P->hfacet[map[c]] = P->cfacet[c];
-    }
-    return map;
+    P->wstart[P->nf] = k;
+    return rank;
 }
 
 fsp_result fsp_clip_build(fsp_clip_poly **out, const fsp_polyhedron *poly,
@@ -682,7 +682,7 @@ fsp_result fsp_clip_build(fsp_clip_poly **out, const fsp_polyhedron *poly,
         (r = convexity(P, tol, &resid, diag)) != FSP_OK)
         return r;
     bounds(P, lo, hi, scale, resid);
-    fill_cmap(P, records(P, lo, hi, (int *)(void *)(base + L.off_hash)));
+    fill_cmap(P, walk_facets(P, lo, hi, (int *)(void *)(base + L.off_hash)));
     P->nf8 = (P->nf + 7) & ~7;
     {
         const fsp_clip_simd want = desc && desc->simd != FSP_CLIP_SIMD_AUTO ? desc->simd

@@ -9,7 +9,7 @@
  *   simd_portable.c  its portable path (vector extensions, or plain C)
  *   simd_x86.c       its AVX2 and AVX-512 paths, and the CPU checks
  *   dual.c           the dual-plane methods, and the two planes through a line
- *   walk.c           the walk along the section
+ *   walk.c           the walk over facet adjacency, entry and exit
  *   batch.c          many lines a call, and dispatching by method
  *
  * Every fast method works in double precision and proves its answer with error bounds
@@ -48,27 +48,6 @@
 #define FSPI_CLIP_BETA (1.0 / 1048576.0)
 #define FSPI_CLIP_UNIT (DBL_EPSILON * 0.5)
 
-/* A half-edge record of the walk: its origin's coordinates, the record of the next
- * half-edge in its facet's loop and that of its opposite. 32 bytes, so a record never
- * straddles two cache lines; a facet's records are adjacent, facets in Morton order of
- * their centroids (neighbours near in memory). */
-typedef struct fspi_clip_hedge {
-    fsp_real x, y, z;
-    int next, twin;
-} fspi_clip_hedge;
-
-/* The start of a walk from a direction-map cell: the cell's vertex v[0], up to
- * FSPI_CLIP_FAN of its neighbours v[1..m] and h[j], the record of the edge from v[0] to
- * v[j + 1], all in one 256-byte block (four cache lines, fetched ahead by the batch), so
- * finding an edge across ρ1 near the start reads no chain of records. m = 0 for a vertex
- * of higher degree: the walk descends from cmap[cell] instead. */
-#define FSPI_CLIP_FAN 8
-typedef struct fspi_clip_fan {
-    fsp_real v[FSPI_CLIP_FAN + 1][3];
-    int h[FSPI_CLIP_FAN];
-    int m, pad;
-} fspi_clip_fan;
-
 struct fsp_clip_poly {
     int nv, nf, ni, nf4, cmk;
     fsp_real *nx, *ny, *nz, *nd; /* unit planes, structure of arrays, padded */
@@ -78,11 +57,13 @@ struct fsp_clip_poly {
     int *twin;                   /* corner of the opposite half-edge */
     int *cfacet;                 /* facet of each corner */
     int *vcorner;                /* a corner leaving each vertex, -1 when unused */
-    int *cmap;                   /* direction map: 6 cmk^2 cells, each a record leaving a
-                                  * vertex whose direction falls in it: the walk's starts */
-    fspi_clip_hedge *he;         /* the walk's half-edge records (ni) */
-    fspi_clip_fan *fan;          /* the start block of each direction-map cell */
-    int *hfacet;                 /* the caller's facet of each record */
+    int *cmap;                   /* direction map: 6 cmk^2 cells, each a facet (walk index)
+                                  * at a vertex whose direction falls in it: the walk's starts */
+    fsp_real *wpl;               /* the planes again, in the walk's order (Morton order of
+                                  * the facets' centroids) */
+    int *wstart, *wadj;          /* each walk facet's neighbours across its edges, in loop
+                                  * order: wadj[wstart[i] .. wstart[i + 1]) */
+    int *wid;                    /* the caller's index of each walk facet */
     fsp_real ninv[3];            /* 1 / the half extents of the box: the direction map's scale */
     fsp_real nradius;            /* the vertices' largest distance from c, so scaled */
     fsp_real *va;                /* vertices again as x y z 0, for the walk's locality */
@@ -127,6 +108,11 @@ void fspi_clip_make_bounds(fspi_clip_qbounds *q, const fsp_clip_poly *P, const f
 int fspi_clip_finish(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L,
                      const fspi_clip_qbounds *q, double te, int je, double tx, int jx);
 
+/* The same, given |n · s| of the two planes (be, bx): no plane read again. */
+int fspi_clip_finish_b(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L,
+                       const fspi_clip_qbounds *q, double te, int je, double be, double tx,
+                       int jx, double bx);
+
 /* Certified misses: the query stays outside the bounding sphere / box. */
 int fspi_clip_outside_sphere(const fsp_clip_poly *P, const fsp_clip_line *L);
 int fspi_clip_outside_box(const fsp_clip_poly *P, const fsp_clip_line *L);
@@ -164,6 +150,10 @@ int fspi_clip_cb_avx512(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_
 #endif
 
 /* ---------------------------------------------------------------- walk.c */
+
+/* The walk facet through which the ray from p along s leaves the polyhedron, walked to
+ * from walk facet f; -1 when the walk cannot tell (fill_cmap()'s starts). */
+int fspi_clip_walk_exit(const fsp_clip_poly *P, const double p[3], const double s[3], int f);
 
 /* fsp_clip_batch's walk: lines[0..n-1], the next lines' starts fetched ahead. */
 size_t fspi_clip_walk_batch(fsp_clip_result *res, const fsp_clip_poly *P,
