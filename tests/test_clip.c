@@ -325,6 +325,47 @@ static void methods_agree_with_the_oracle_on_flat_and_long_hulls(void **state)
         }
 }
 
+/* A polyhedron need not hold the centre of its box, round which the walk's direction map
+ * is laid out: the corner tetrahedron (0,0,0), (1,0,0), (0,1,0), (0,0,1), whose box centre
+ * (1/2, 1/2, 1/2) lies outside it, and the hull of those corners and of points over its
+ * slanted face, raised along (1,1,1) by up to 0.2 (many facets, nearly the same box, the
+ * surface still below the box centre). The map's cells are then refined from rays that do not
+ * start inside, and the walk's starts may face away from the line; every method must
+ * still agree with the oracle. */
+static void methods_agree_with_the_oracle_where_the_box_centre_is_outside(void **state)
+{
+    double pts[3 * 400];
+    int shape, n;
+    (void)state;
+    for (shape = 0; shape < 2; shape++) {
+        kit_poly k;
+        fsp_diag d;
+        kit_rng r;
+        r.s = 9090 + (uint64_t)shape;
+        memset(pts, 0, sizeof pts);
+        pts[3] = pts[7] = pts[11] = 1; /* the origin and the three unit points */
+        n = 4;
+        if (shape)
+            for (; n < 400; n++) { /* over the face x + y + z = 1 */
+                double a = kit_uniform(&r, 0, 1), b = kit_uniform(&r, 0, 1), c, h;
+                if (a + b > 1) {
+                    a = 1 - a;
+                    b = 1 - b;
+                }
+                c = 1 - a - b;
+                h = 0.2 * 27 * a * b * c / sqrt(3.0);
+                pts[3 * n] = a + h;
+                pts[3 * n + 1] = b + h;
+                pts[3 * n + 2] = c + h;
+            }
+        assert_int_equal(kit_hull(&k, pts, n, 1), 0);
+        assert_ok(kit_build(&k, &d), &d);
+        check_family(&k, shape ? "corner hull" : "corner tetrahedron", sanitized() ? 150 : 1500,
+                     77 + (uint64_t)shape);
+        kit_free(&k);
+    }
+}
+
 /* The one-pass SIMD path (AVX-512 where the CPU has it) picks entry or exit by the sign
  * bit of b = n . s, so b = -0 and b = +0 must both act as a parallel plane: no
  * constraint when p is inside it, a miss when p is outside, the exact path when p lies in
@@ -498,15 +539,16 @@ static void batch_agrees_with_the_oracle_on_every_path_and_group(void **state)
     assert_int_equal(bad, 0);
 }
 
-/* fsp_clip_batch's walk from FSP_CLIP_BATCH_WALK_TURNS facets up keeps several walks in
- * flight, a step of each in turn: every line's answer must still be the oracle's, in
- * batches shorter and longer than the walks in flight, for random lines, segments and the
+/* fsp_clip_batch's walk from FSP_CLIP_BATCH_WALK_AHEAD facets up runs a pipeline over the
+ * lines, the starts of the line eight ahead found and fetched before a line is walked:
+ * every line's answer must still be the oracle's, in batches shorter and longer than each
+ * stage of the pipeline (2, 4 and 8 lines ahead), for random lines, segments and the
  * degenerate set, on all three families (S: every vertex of degree three; E: long, the
  * starts far from the surface), and the hits counted. */
-static void walk_batch_in_turns_agrees_with_the_oracle(void **state)
+static void walk_batch_ahead_agrees_with_the_oracle(void **state)
 {
-    static const int counts[] = { 1, 5, 8, 9, 17, 1500 };
-    const int n = FSP_CLIP_BATCH_WALK_TURNS, nmax = sanitized() ? 150 : 1500;
+    static const int counts[] = { 1, 2, 3, 4, 5, 8, 9, 17, 1500 };
+    const int n = FSP_CLIP_BATCH_WALK_AHEAD, nmax = sanitized() ? 150 : 1500;
     int fam, set, c, bad = 0, tested = 0;
     (void)state;
     for (fam = 0; fam < 3; fam++) {
@@ -761,7 +803,8 @@ int main(void)
         cmocka_unit_test(simd_treats_signed_zero_parallel_planes_like_the_oracle),
         cmocka_unit_test(simd_agrees_with_the_oracle_on_every_path_and_block_size),
         cmocka_unit_test(batch_agrees_with_the_oracle_on_every_path_and_group),
-        cmocka_unit_test(walk_batch_in_turns_agrees_with_the_oracle),
+        cmocka_unit_test(walk_batch_ahead_agrees_with_the_oracle),
+        cmocka_unit_test(methods_agree_with_the_oracle_where_the_box_centre_is_outside),
         cmocka_unit_test(simd_path_is_the_widest_the_cpu_has_up_to_the_request),
         cmocka_unit_test(qhull_merged_coplanar_facets_clip_like_the_cube),
         cmocka_unit_test(open_polyhedron_is_not_closed),

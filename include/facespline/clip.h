@@ -208,11 +208,12 @@ int fsp_clip_run(fsp_clip_result *res, fsp_clip_method method, const fsp_clip_po
  *                             cannot decide to the exact path. Above it, and on the
  *                             portable path (where it measured slower), the one-line
  *                             method for each line.
- *   FSP_CLIP_WALK             from FSP_CLIP_BATCH_WALK_TURNS facets up, eight lines at a
- *                             time, their walks a step of each in turn, what each reads
- *                             next fetched while the others step, so the cache misses of
- *                             several walks overlap. Below it, the one-line walk for each
- *                             line.
+ *   FSP_CLIP_WALK             from FSP_CLIP_BATCH_WALK_AHEAD facets up, a pipeline over
+ *                             the lines: the starts of the line eight ahead found and
+ *                             their planes fetched, the neighbour lists of the line four
+ *                             ahead and the neighbours' planes of the line two ahead
+ *                             fetched, then the line walked, so the walk finds its data
+ *                             in the cache. Below it, the one-line walk for each line.
  * The others run their one-line method for each line. The path (desc.simd) is the one
  * fsp_clip_simd_path() names. */
 size_t fsp_clip_batch(fsp_clip_result *res, fsp_clip_method method, const fsp_clip_poly *poly,
@@ -221,9 +222,12 @@ size_t fsp_clip_batch(fsp_clip_result *res, fsp_clip_method method, const fsp_cl
 /* The largest facet count at which fsp_clip_batch runs Cyrus–Beck across lines. */
 #define FSP_CLIP_BATCH_ACROSS 64
 
-/* The smallest facet count at which fsp_clip_batch's walk keeps several walks in flight
- * (below it the walk's data stays in the cache, and the lines are walked in turn). */
-#define FSP_CLIP_BATCH_WALK_TURNS 8192
+/* The smallest facet count at which fsp_clip_batch's walk fetches ahead (below it the
+ * walk's data stays in the cache, and the lines are walked one after the other). */
+#define FSP_CLIP_BATCH_WALK_AHEAD 8192
+
+/* The older name of FSP_CLIP_BATCH_WALK_AHEAD (the batch's walks once took turns). */
+#define FSP_CLIP_BATCH_WALK_TURNS FSP_CLIP_BATCH_WALK_AHEAD
 
 /* The method's name as tools print it ("cyrus_beck_scalar", "cyrus_beck_simd",
  * "dual_plane", "dual_plane_cut", "walk", "exact"); NULL for a bad value. */

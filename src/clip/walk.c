@@ -93,13 +93,17 @@ static int walk_to(double *af_out, double *bf_out, const fsp_clip_poly *P, const
         return -2;
     plane_ab(&af, &bf, P, w, f);
     for (steps = 0; steps <= P->nf; steps++) {
-        /* x_f inside neighbour g: dir (a_g b_f - a_f b_g) >= 0. Its rounding, with |a_g| <=
-         * amax and |b_g| <= s1, is below err. */
+        /* x_f inside neighbour g: dir (a_g b_f - a_f b_g) = |b_f| (a_g - t_f b_g) >= 0, the
+         * second factor x_f's distance from g's plane. Its rounding, with |a_g| <= amax
+         * and |b_g| <= s1, is below the first four terms of err; the fifth asks x_f to lie
+         * farther than the polyhedron's margin delta from g's plane (from the facet's
+         * edge), since the loops' adjacency holds for the planes only up to how far the
+         * vertices lie off them (the margin of the vertex-based methods). */
         const double abf = fabs(bf), aaf = fabs(af);
         const double err = 1.01 * ((abf + w->s1) * w->ea + (w->amax + aaf) * w->eb +
                                    2 * UNIT * (w->amax * abf + aaf * w->s1) +
                                    2 * w->ea * w->eb) +
-                           64 * DBL_MIN;
+                           P->delta * abf + 64 * DBL_MIN;
         int k, unsure = 0, next = -1;
         double an = 0, bn = 0;
         for (k = P->wstart[f]; k < P->wstart[f + 1]; k++) {
@@ -204,14 +208,14 @@ static int walk_starts(int start[2], const fsp_clip_poly *P, const fsp_clip_line
     return 1;
 }
 
-int fsp_clip_walk(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L)
+/* The walk after walk_starts() returned r with the starts start[]. */
+static int walk_query(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L,
+                      int r, const int start[2])
 {
-    int start[2], r, fa, fb;
+    int fa, fb;
     double aa, ba, ab, bb;
     wline w;
     fspi_clip_qbounds q;
-    assert(res && P);
-    r = walk_starts(start, P, L);
     if (r <= 0)
         return r < 0 ? fspi_clip_exact_query(res, P, L) : fspi_clip_miss(res);
     wline_set(&w, P, L);
@@ -228,11 +232,81 @@ int fsp_clip_walk(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_l
                               fabs(bb));
 }
 
+int fsp_clip_walk(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L)
+{
+    int start[2], r;
+    assert(res && P);
+    r = walk_starts(start, P, L);
+    return walk_query(res, P, L, r, start);
+}
+
+#if defined(__GNUC__)
+#define FETCH(p) __builtin_prefetch(p)
+#else
+#define FETCH(p) ((void)(p))
+#endif
+
+/* The batch, from FSP_CLIP_BATCH_WALK_AHEAD facets: a pipeline over the lines, so the walk
+ * of line i finds what it reads in the cache. The starts of line i + AHEAD are found and
+ * their facets' planes and neighbour counts fetched; the neighbour lists of line
+ * i + AHEAD / 2, read now from the cache, and the neighbours' planes of line
+ * i + AHEAD / 4 are fetched; then line i is walked. */
+#define AHEAD 8
+
+static void fetch_start(const fsp_clip_poly *P, int f)
+{
+    FETCH(P->wpl + 4 * f);
+    FETCH(P->wstart + f);
+}
+
+static void fetch_list(const fsp_clip_poly *P, int f)
+{
+    FETCH(P->wadj + P->wstart[f]);
+}
+
+static void fetch_near(const fsp_clip_poly *P, int f)
+{
+    int k;
+    for (k = P->wstart[f]; k < P->wstart[f + 1]; k++)
+        FETCH(P->wpl + 4 * P->wadj[k]);
+}
+
+typedef struct pending {
+    int r, start[2];
+} pending;
+
 size_t fspi_clip_walk_batch(fsp_clip_result *res, const fsp_clip_poly *P,
                             const fsp_clip_line *L, size_t n)
 {
+    pending q[AHEAD];
     size_t i, hits = 0;
-    for (i = 0; i < n; i++)
-        hits += (size_t)fsp_clip_walk(res + i, P, L + i);
+    if (P->nf < FSP_CLIP_BATCH_WALK_AHEAD) {
+        for (i = 0; i < n; i++)
+            hits += (size_t)fsp_clip_walk(res + i, P, L + i);
+        return hits;
+    }
+    for (i = 0; i < n && i < AHEAD; i++)
+        q[i].r = walk_starts(q[i].start, P, L + i);
+    for (i = 0; i < n; i++) {
+        const pending now = q[i % AHEAD];
+        pending *a = q + (i + AHEAD / 2) % AHEAD, *b = q + (i + AHEAD / 4) % AHEAD;
+        if (i + AHEAD < n) {
+            pending *z = q + i % AHEAD;
+            z->r = walk_starts(z->start, P, L + i + AHEAD);
+            if (z->r > 0) {
+                fetch_start(P, z->start[0]);
+                fetch_start(P, z->start[1]);
+            }
+        }
+        if (i + AHEAD / 2 < n && a->r > 0) {
+            fetch_list(P, a->start[0]);
+            fetch_list(P, a->start[1]);
+        }
+        if (i + AHEAD / 4 < n && b->r > 0) {
+            fetch_near(P, b->start[0]);
+            fetch_near(P, b->start[1]);
+        }
+        hits += (size_t)walk_query(res + i, P, L + i, now.r, now.start);
+    }
     return hits;
 }
