@@ -325,6 +325,32 @@ static void methods_agree_with_the_oracle_on_flat_and_long_hulls(void **state)
         }
 }
 
+/* Planes given by the caller are the polyhedron; its loops only say which facets meet.
+ * With every plane moved by up to 3e-10 (inside the build's tolerance of 1e-9 x size, so
+ * the vertices lie that far off their planes and the planes round a vertex no longer meet
+ * in one point), the methods that follow the loops' adjacency (dual-plane, walk) keep the
+ * polyhedron's margin and must agree with the oracle, which reads only the planes, on
+ * random and degenerate lines (through vertices, along edges). */
+static void methods_agree_with_the_oracle_when_vertices_lie_off_the_planes(void **state)
+{
+    int fam;
+    (void)state;
+    for (fam = 0; fam < 2; fam++) {
+        kit_poly k;
+        fsp_diag d;
+        kit_rng r;
+        int f;
+        r.s = 5150 + (uint64_t)fam;
+        assert_int_equal(fam ? kit_family_s(&k, 64, 515) : kit_family_t(&k, 256, 514), 0);
+        for (f = 0; f < k.nf; f++)
+            k.planes[4 * f + 3] += kit_uniform(&r, -3e-10, 3e-10);
+        assert_ok(kit_build(&k, &d), &d);
+        check_family(&k, fam ? "S64 moved planes" : "T256 moved planes",
+                     sanitized() ? 150 : 1500, 88 + (uint64_t)fam);
+        kit_free(&k);
+    }
+}
+
 /* A polyhedron need not hold the centre of its box, round which the walk's direction map
  * is laid out: the corner tetrahedron (0,0,0), (1,0,0), (0,1,0), (0,0,1), whose box centre
  * (1/2, 1/2, 1/2) lies outside it, and the hull of those corners and of points over its
@@ -805,6 +831,7 @@ int main(void)
         cmocka_unit_test(batch_agrees_with_the_oracle_on_every_path_and_group),
         cmocka_unit_test(walk_batch_ahead_agrees_with_the_oracle),
         cmocka_unit_test(methods_agree_with_the_oracle_where_the_box_centre_is_outside),
+        cmocka_unit_test(methods_agree_with_the_oracle_when_vertices_lie_off_the_planes),
         cmocka_unit_test(simd_path_is_the_widest_the_cpu_has_up_to_the_request),
         cmocka_unit_test(qhull_merged_coplanar_facets_clip_like_the_cube),
         cmocka_unit_test(open_polyhedron_is_not_closed),
