@@ -15,12 +15,17 @@
  *                             searched, stopping once both are found (O(N)).
  *   fsp_clip_dual_plane_cut   the same, computing the second plane value only at the ends
  *                             of the edges that cross the first plane (O(N)).
- *   fsp_clip_walk             a walk over facet adjacency along the section of the
- *                             polyhedron by one plane through the line, from vertices
- *                             near where the line meets the bounding sphere (a direction
- *                             map built once), after a bounding sphere and box test: a
- *                             few facets on round polyhedra, O(√N) when the starts are
- *                             far (elongated or flat polyhedra) or the line misses.
+ *   fsp_clip_walk             a walk over facet adjacency by the facets' planes, from
+ *                             the facets a direction map (built once) gives where the
+ *                             line meets the sphere about the polyhedron in its box
+ *                             scaled to a cube: the point where the line crosses a facing
+ *                             facet's plane lies inside the planes of its neighbours
+ *                             exactly at the entry; outside a facing neighbour, the walk
+ *                             moves there (the crossing only moves on along the line);
+ *                             outside one facing away, the line misses. The same for the
+ *                             exit. Under one step a walk on round, long or flat
+ *                             polyhedra, whatever N (measured); longer for starts far
+ *                             from the surface.
  *   fsp_clip_exact            the reference: Cyrus–Beck in exact arithmetic.
  *
  * THE POLYHEDRON is the intersection of the half-spaces n_j · x <= d_j of its facets, with
@@ -48,10 +53,12 @@
  * methods work in double precision with error bounds; when a decision is too close to
  * call (a line grazing a vertex or an edge, lying in a facet plane, a segment ending on
  * the surface) they hand the query to the exact path, so degenerate queries are slower,
- * not wrong. The Cyrus–Beck methods need only floating-point error bounds; the vertex-based
- * methods (dual-plane, walk) also rely on the vertices lying on their facets' planes, to
- * within a margin of max(1e-9 x the largest coordinate, 1000 x the residual fsp_clip_build
- * measures), and treat anything closer than that margin as too close to call.
+ * not wrong. The Cyrus–Beck methods need only floating-point error bounds; the methods
+ * that follow the facet loops (dual-plane by the vertices, walk by the adjacency) also rely
+ * on the vertices lying on their facets' planes, to within a margin of max(1e-9 x the
+ * largest coordinate, 1000 x the residual fsp_clip_build measures), and treat anything
+ * closer than that margin (to a vertex, or for the walk to a facet's edge) as too close to
+ * call.
  *
  * MEMORY. fsp_clip_build lays out everything the methods need (plane arrays for
  * vectorising, vertex arrays, facet adjacency, the walk's direction map) in a caller

@@ -119,9 +119,11 @@ static fsp_result at_facet(int f, fsp_diag *diag, fsp_result r)
     return fspi_diag_index(diag, f, r);
 }
 
-/* The walk's direction map: each cell holds (a record leaving) a vertex whose direction
- * from the centre c, in the box scaled to a cube (ninv), falls in it, or (a cell no vertex falls in) that of the nearest filled cell along its
- * row, else along its column, else of the first vertex. */
+/* The walk's direction map: each cell first holds a vertex whose direction from the centre
+ * c, in the box scaled to a cube (ninv), falls in it, or (a cell no vertex falls in) that
+ * of the nearest filled cell along its row, else along its column, else the first vertex;
+ * then a facet at that vertex; then, walked to from there, the facet through which the
+ * ray from c through the cell's centre leaves (when the walk can tell). */
 
 /* The cube face of d's largest component, then a cmk x cmk grid on the face. */
 int fspi_clip_cmap_cell(const fsp_clip_poly *P, const double d[3])

@@ -57,8 +57,9 @@ struct fsp_clip_poly {
     int *twin;                   /* corner of the opposite half-edge */
     int *cfacet;                 /* facet of each corner */
     int *vcorner;                /* a corner leaving each vertex, -1 when unused */
-    int *cmap;                   /* direction map: 6 cmk^2 cells, each a facet (walk index)
-                                  * at a vertex whose direction falls in it: the walk's starts */
+    int *cmap;                   /* direction map: 6 cmk^2 cells, each the facet (walk index)
+                                  * the ray from c through the cell's centre leaves by: the
+                                  * walk's starts */
     fsp_real *wpl;               /* the planes again, in the walk's order (Morton order of
                                   * the facets' centroids) */
     int *wstart, *wadj;          /* each walk facet's neighbours across its edges, in loop
@@ -66,7 +67,7 @@ struct fsp_clip_poly {
     int *wid;                    /* the caller's index of each walk facet */
     fsp_real ninv[3];            /* 1 / the half extents of the box: the direction map's scale */
     fsp_real nradius;            /* the vertices' largest distance from c, so scaled */
-    fsp_real *va;                /* vertices again as x y z 0, for the walk's locality */
+    fsp_real *va;                /* vertices again as x y z 0, for the dual-plane methods */
     int *cnext, *cprev;          /* the next and previous corner in the facet loop */
     fsp_real c[3], radius;       /* bounding sphere of the vertices */
     fsp_real blo[3], bhi[3];     /* their bounding box, widened like the sphere */
@@ -155,7 +156,7 @@ int fspi_clip_cb_avx512(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_
  * from walk facet f; -1 when the walk cannot tell (fill_cmap()'s starts). */
 int fspi_clip_walk_exit(const fsp_clip_poly *P, const double p[3], const double s[3], int f);
 
-/* fsp_clip_batch's walk: lines[0..n-1], the next lines' starts fetched ahead. */
+/* fsp_clip_batch's walk: lines[0..n-1], the starts of the lines ahead fetched. */
 size_t fspi_clip_walk_batch(fsp_clip_result *res, const fsp_clip_poly *P,
                             const fsp_clip_line *L, size_t n);
 

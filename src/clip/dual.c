@@ -1,6 +1,6 @@
 /* src/clip/dual.c — the dual-plane methods (the line as the intersection of two planes
  * through it; the vertices classified by their two plane values), and the two planes
- * themselves, which the walk uses too. */
+ * themselves. */
 #include <stdint.h>
 
 #include "clip_int.h"
