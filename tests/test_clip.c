@@ -210,6 +210,7 @@ static void dodecahedron_from_qhull_has_twelve_pentagons(void **state)
 static void check_family(kit_poly *k, const char *what, int nlines, uint64_t seed)
 {
     fsp_clip_line *lines = malloc(sizeof *lines * (size_t)nlines);
+    fsp_clip_result *want = malloc(sizeof *want * (size_t)nlines); /* the last set's oracle */
     int set, i, m, bad = 0;
     kit_rng r;
     r.s = seed;
@@ -221,6 +222,7 @@ static void check_family(kit_poly *k, const char *what, int nlines, uint64_t see
         for (i = 0; i < nlines; i++) {
             fsp_clip_result o, g;
             kit_oracle(&o, k->clip, &lines[i]);
+            want[i] = o;
             for (m = 0; m < FSP_CLIP_METHOD_COUNT; m++) {
                 int why;
                 fsp_clip_run(&g, (fsp_clip_method)m, k->clip, &lines[i], k->scratch);
@@ -237,22 +239,22 @@ static void check_family(kit_poly *k, const char *what, int nlines, uint64_t see
     {
         fsp_clip_result *g = malloc(sizeof *g * (size_t)nlines);
         for (m = 0; m < FSP_CLIP_METHOD_COUNT; m++) {
-            size_t hits, want = 0;
+            size_t hits, nhit = 0;
             test_poison(g, sizeof *g * (size_t)nlines);
             hits = fsp_clip_batch(g, (fsp_clip_method)m, k->clip, lines, (size_t)nlines,
                                   k->scratch);
             for (i = 0; i < nlines; i++) {
-                fsp_clip_result o;
-                kit_oracle(&o, k->clip, &lines[i]);
-                want += (size_t)o.hit;
-                if (kit_mismatch(&g[i], &o, k->clip, &lines[i]) && bad++ < 5)
+                nhit += (size_t)want[i].hit;
+                if (kit_mismatch(&g[i], &want[i], k->clip, &lines[i]) && bad++ < 5)
                     print_error("%s batch line %d: %s differs: hit %d/%d\n", what, i,
-                                fsp_clip_method_name((fsp_clip_method)m), g[i].hit, o.hit);
+                                fsp_clip_method_name((fsp_clip_method)m), g[i].hit,
+                                want[i].hit);
             }
-            assert_int_equal(hits, want);
+            assert_int_equal(hits, nhit);
         }
         free(g);
     }
+    free(want);
     free(lines);
     assert_int_equal(bad, 0);
 }
