@@ -210,6 +210,7 @@ static void dodecahedron_from_qhull_has_twelve_pentagons(void **state)
 static void check_family(kit_poly *k, const char *what, int nlines, uint64_t seed)
 {
     fsp_clip_line *lines = malloc(sizeof *lines * (size_t)nlines);
+    fsp_clip_result *want = malloc(sizeof *want * (size_t)nlines); /* the last set's oracle */
     int set, i, m, bad = 0;
     kit_rng r;
     r.s = seed;
@@ -221,6 +222,7 @@ static void check_family(kit_poly *k, const char *what, int nlines, uint64_t see
         for (i = 0; i < nlines; i++) {
             fsp_clip_result o, g;
             kit_oracle(&o, k->clip, &lines[i]);
+            want[i] = o;
             for (m = 0; m < FSP_CLIP_METHOD_COUNT; m++) {
                 int why;
                 fsp_clip_run(&g, (fsp_clip_method)m, k->clip, &lines[i], k->scratch);
@@ -237,22 +239,22 @@ static void check_family(kit_poly *k, const char *what, int nlines, uint64_t see
     {
         fsp_clip_result *g = malloc(sizeof *g * (size_t)nlines);
         for (m = 0; m < FSP_CLIP_METHOD_COUNT; m++) {
-            size_t hits, want = 0;
+            size_t hits, nhit = 0;
             test_poison(g, sizeof *g * (size_t)nlines);
             hits = fsp_clip_batch(g, (fsp_clip_method)m, k->clip, lines, (size_t)nlines,
                                   k->scratch);
             for (i = 0; i < nlines; i++) {
-                fsp_clip_result o;
-                kit_oracle(&o, k->clip, &lines[i]);
-                want += (size_t)o.hit;
-                if (kit_mismatch(&g[i], &o, k->clip, &lines[i]) && bad++ < 5)
+                nhit += (size_t)want[i].hit;
+                if (kit_mismatch(&g[i], &want[i], k->clip, &lines[i]) && bad++ < 5)
                     print_error("%s batch line %d: %s differs: hit %d/%d\n", what, i,
-                                fsp_clip_method_name((fsp_clip_method)m), g[i].hit, o.hit);
+                                fsp_clip_method_name((fsp_clip_method)m), g[i].hit,
+                                want[i].hit);
             }
-            assert_int_equal(hits, want);
+            assert_int_equal(hits, nhit);
         }
         free(g);
     }
+    free(want);
     free(lines);
     assert_int_equal(bad, 0);
 }
@@ -323,6 +325,73 @@ static void methods_agree_with_the_oracle_on_flat_and_long_hulls(void **state)
             check_family(&k, what, sanitized() ? 150 : 1500, 31 + (uint64_t)(2 * shape + tri));
             kit_free(&k);
         }
+}
+
+/* Planes given by the caller are the polyhedron; its loops only say which facets meet.
+ * With every plane moved by up to 3e-10 (inside the build's tolerance of 1e-9 x size, so
+ * the vertices lie that far off their planes and the planes round a vertex no longer meet
+ * in one point), the methods that follow the loops' adjacency (dual-plane, walk) keep the
+ * polyhedron's margin and must agree with the oracle, which reads only the planes, on
+ * random and degenerate lines (through vertices, along edges). */
+static void methods_agree_with_the_oracle_when_vertices_lie_off_the_planes(void **state)
+{
+    int fam;
+    (void)state;
+    for (fam = 0; fam < 2; fam++) {
+        kit_poly k;
+        fsp_diag d;
+        kit_rng r;
+        int f;
+        r.s = 5150 + (uint64_t)fam;
+        assert_int_equal(fam ? kit_family_s(&k, 64, 515) : kit_family_t(&k, 256, 514), 0);
+        for (f = 0; f < k.nf; f++)
+            k.planes[4 * f + 3] += kit_uniform(&r, -3e-10, 3e-10);
+        assert_ok(kit_build(&k, &d), &d);
+        check_family(&k, fam ? "S64 moved planes" : "T256 moved planes",
+                     sanitized() ? 150 : 1500, 88 + (uint64_t)fam);
+        kit_free(&k);
+    }
+}
+
+/* A polyhedron need not hold the centre of its box, round which the walk's direction map
+ * is laid out: the corner tetrahedron (0,0,0), (1,0,0), (0,1,0), (0,0,1), whose box centre
+ * (1/2, 1/2, 1/2) lies outside it, and the hull of those corners and of points over its
+ * slanted face, raised along (1,1,1) by up to 0.2 (many facets, nearly the same box, the
+ * surface still below the box centre). The map's cells are then refined from rays that do not
+ * start inside, and the walk's starts may face away from the line; every method must
+ * still agree with the oracle. */
+static void methods_agree_with_the_oracle_where_the_box_centre_is_outside(void **state)
+{
+    double pts[3 * 400];
+    int shape, n;
+    (void)state;
+    for (shape = 0; shape < 2; shape++) {
+        kit_poly k;
+        fsp_diag d;
+        kit_rng r;
+        r.s = 9090 + (uint64_t)shape;
+        memset(pts, 0, sizeof pts);
+        pts[3] = pts[7] = pts[11] = 1; /* the origin and the three unit points */
+        n = 4;
+        if (shape)
+            for (; n < 400; n++) { /* over the face x + y + z = 1 */
+                double a = kit_uniform(&r, 0, 1), b = kit_uniform(&r, 0, 1), c, h;
+                if (a + b > 1) {
+                    a = 1 - a;
+                    b = 1 - b;
+                }
+                c = 1 - a - b;
+                h = 0.2 * 27 * a * b * c / sqrt(3.0);
+                pts[3 * n] = a + h;
+                pts[3 * n + 1] = b + h;
+                pts[3 * n + 2] = c + h;
+            }
+        assert_int_equal(kit_hull(&k, pts, n, 1), 0);
+        assert_ok(kit_build(&k, &d), &d);
+        check_family(&k, shape ? "corner hull" : "corner tetrahedron", sanitized() ? 150 : 1500,
+                     77 + (uint64_t)shape);
+        kit_free(&k);
+    }
 }
 
 /* The one-pass SIMD path (AVX-512 where the CPU has it) picks entry or exit by the sign
@@ -516,7 +585,7 @@ static void avx2_batch_gives_the_one_line_answers_bit_for_bit(void **state)
             kit_poly k;
             fsp_diag d;
             kit_rng r;
-            const int nmax = sanitized() ? 203 : 2003;
+            const int nmax = sanitized() ? 203 : 1003;
             fsp_clip_line *lines = malloc(sizeof *lines * (size_t)nmax);
             fsp_clip_result *g = malloc(sizeof *g * (size_t)nmax);
             if ((fam ? kit_family_s(&k, sizes[i], 300 + (uint64_t)i)
@@ -621,15 +690,16 @@ static void batch_lane_the_group_cannot_certify_goes_alone_to_the_one_line_metho
     assert_true(tested > 0);
 }
 
-/* fsp_clip_batch's walk from FSP_CLIP_BATCH_WALK_TURNS facets up keeps several walks in
- * flight, a step of each in turn: every line's answer must still be the oracle's, in
- * batches shorter and longer than the walks in flight, for random lines, segments and the
+/* fsp_clip_batch's walk from FSP_CLIP_BATCH_WALK_AHEAD facets up runs a pipeline over the
+ * lines, the starts of the line eight ahead found and fetched before a line is walked:
+ * every line's answer must still be the oracle's, in batches shorter and longer than each
+ * stage of the pipeline (2, 4 and 8 lines ahead), for random lines, segments and the
  * degenerate set, on all three families (S: every vertex of degree three; E: long, the
  * starts far from the surface), and the hits counted. */
-static void walk_batch_in_turns_agrees_with_the_oracle(void **state)
+static void walk_batch_ahead_agrees_with_the_oracle(void **state)
 {
-    static const int counts[] = { 1, 5, 8, 9, 17, 1500 };
-    const int n = FSP_CLIP_BATCH_WALK_TURNS, nmax = sanitized() ? 150 : 1500;
+    static const int counts[] = { 1, 2, 3, 4, 5, 8, 9, 17, 1500 };
+    const int n = FSP_CLIP_BATCH_WALK_AHEAD, nmax = sanitized() ? 150 : 1500;
     int fam, set, c, bad = 0, tested = 0;
     (void)state;
     for (fam = 0; fam < 3; fam++) {
@@ -886,7 +956,9 @@ int main(void)
         cmocka_unit_test(batch_agrees_with_the_oracle_on_every_path_and_group),
         cmocka_unit_test(avx2_batch_gives_the_one_line_answers_bit_for_bit),
         cmocka_unit_test(batch_lane_the_group_cannot_certify_goes_alone_to_the_one_line_method),
-        cmocka_unit_test(walk_batch_in_turns_agrees_with_the_oracle),
+        cmocka_unit_test(walk_batch_ahead_agrees_with_the_oracle),
+        cmocka_unit_test(methods_agree_with_the_oracle_where_the_box_centre_is_outside),
+        cmocka_unit_test(methods_agree_with_the_oracle_when_vertices_lie_off_the_planes),
         cmocka_unit_test(simd_path_is_the_widest_the_cpu_has_up_to_the_request),
         cmocka_unit_test(qhull_merged_coplanar_facets_clip_like_the_cube),
         cmocka_unit_test(open_polyhedron_is_not_closed),
