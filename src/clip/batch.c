@@ -8,15 +8,22 @@
 #define BK_CAT_(a, b) a##b
 #define BK_CAT(a, b) BK_CAT_(a, b)
 
-/* Cyrus–Beck across lines on the AVX2 and AVX-512 paths (batch_across.h, intrinsics). The
- * portable path runs the one-line method: an earlier kernel across lines (a division per
+/* Cyrus–Beck across lines on the AVX2 and AVX-512 paths (batch_div.h and batch_across.h,
+ * intrinsics). The portable path runs the one-line method: an earlier kernel across lines (a division per
  * plane) in vector extensions without AVX was slower than it (T 16: 95 ns a line with two
  * lanes, 400 with four, against 48 ns one line at a time). */
 #if defined(__GNUC__) && !defined(FSP_NO_VECTOR_EXT) && FSPI_CLIP_X86
 #define HAVE_ACROSS 1
+/* The AVX2 path runs div_avx2() (batch_div.h) up to FSPI_BK_DIV_N facets and the
+ * cross-product kernel across_avx2() (batch_across.h) above. With the default, every
+ * facet count fsp_clip_batch runs across lines (FSP_CLIP_BATCH_ACROSS) takes div_avx2(),
+ * which measured faster at each of 4 to 64 (T 16: 12.7 against 17.6 ns a line);
+ * -DFSPI_BK_DIV_N=0 builds the cross products instead, to compare. At most 64: the
+ * plane's index rides in six bits. */
 #ifndef FSPI_BK_DIV_N
-#define FSPI_BK_DIV_N 64 /* div_avx2() up to this many facets, across_avx2() above */
+#define FSPI_BK_DIV_N FSP_CLIP_BATCH_ACROSS
 #endif
+typedef char fspi_bk_div_n_fits[FSPI_BK_DIV_N <= 64 && FSP_CLIP_BATCH_ACROSS <= 64 ? 1 : -1];
 #include <immintrin.h>
 /* The kernels below are compiled for their path's instructions: GCC's target pragmas, or
  * clang's equivalent (clang ignores the GCC ones, and the kernels would be plain SSE). */
