@@ -9,9 +9,9 @@
 #define BK_CAT(a, b) BK_CAT_(a, b)
 
 /* Cyrus–Beck across lines on the AVX2 and AVX-512 paths (batch_div.h and batch_across.h,
- * intrinsics). The portable path runs the one-line method: an earlier kernel across lines (a division per
- * plane) in vector extensions without AVX was slower than it (T 16: 95 ns a line with two
- * lanes, 400 with four, against 48 ns one line at a time). */
+ * intrinsics). The portable path runs the one-line method: an earlier kernel across lines
+ * (a division per plane) in vector extensions without AVX was slower than it (T 16: 95 ns
+ * a line with two lanes, 400 with four, against 48 ns one line at a time). */
 #if defined(__GNUC__) && !defined(FSP_NO_VECTOR_EXT) && FSPI_CLIP_X86
 #define HAVE_ACROSS 1
 /* The AVX2 path runs div_avx2() (batch_div.h) up to FSPI_BK_DIV_N facets and the
