@@ -76,11 +76,10 @@ __attribute__((always_inline)) static inline void div_plane(div_group *G, __m256
     const __m256d b =
         _mm256_fmadd_pd(nz, G->sz, _mm256_fmadd_pd(ny, G->sy, _mm256_mul_pd(nx, G->sx)));
     const __m256d t = _mm256_div_pd(a, b);
-    /* +inf where the sign bit of b is set, else -inf: min(t, w) is the entry (or -inf),
-     * max(t, w) the exit (or +inf), as cb256_block()'s blends make them */
-    const __m256d w = _mm256_xor_pd(_mm256_and_pd(b, _mm256_set1_pd(-0.0)),
-                                    _mm256_set1_pd(-INFINITY));
-    const __m256d e = _mm256_min_pd(t, w), x = _mm256_max_pd(t, w);
+    /* the entry where the sign bit of b is set (else -inf), the exit where it is clear
+     * (else +inf), as cb256_block()'s blends make them */
+    const __m256d e = blend256(_mm256_set1_pd(-INFINITY), t, b);
+    const __m256d x = blend256(t, _mm256_set1_pd(INFINITY), b);
     const __m256d bj =
         _mm256_or_pd(_mm256_and_pd(b, _mm256_castsi256_pd(_mm256_set1_epi64x(~63LL))), jv);
     const __m256d ge = _mm256_cmp_pd(e, G->te, _CMP_GT_OQ);
