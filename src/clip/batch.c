@@ -8,6 +8,21 @@
 #define BK_CAT_(a, b) a##b
 #define BK_CAT(a, b) BK_CAT_(a, b)
 
+/* The lanes of a group in the bit set redo, which the group could not certify, each alone
+ * through the one-line method: their answers replace the group's, and the hits count
+ * follows. Returns it. */
+static inline int bk_redo(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L,
+                          unsigned redo, int hits)
+{
+    while (redo) {
+        const int l = __builtin_ctz(redo);
+        redo &= redo - 1;
+        hits -= res[l].hit;
+        hits += fsp_clip_cyrus_beck_simd(res + l, P, L + l);
+    }
+    return hits;
+}
+
 /* Cyrus–Beck across lines on the AVX2 and AVX-512 paths (batch_div.h and batch_across.h,
  * intrinsics). The portable path runs the one-line method: an earlier kernel across lines
  * (a division per plane) in vector extensions without AVX was slower than it (T 16: 95 ns

@@ -201,7 +201,7 @@ static int BK_NAME(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_
 #if BK_W != 4
     SET B;
 #endif
-    int l, j, hits;
+    int j, hits;
     unsigned redo;
     BK_CAT(BK_NAME, _load)(v, L, n);
     px = v[0];
@@ -331,13 +331,7 @@ static int BK_NAME(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_
 #endif
     hits = __builtin_popcount(M_BITS(hit) & ((1u << n) - 1));
     redo = ~M_BITS(ok) & ((1u << n) - 1);
-    while (redo) {
-        l = __builtin_ctz(redo);
-        redo &= redo - 1;
-        hits -= res[l].hit;
-        hits += fsp_clip_cyrus_beck_simd(res + l, P, L + l);
-    }
-    return hits;
+    return bk_redo(res, P, L, redo, hits);
 }
 
 #undef SET

@@ -157,8 +157,8 @@ __attribute__((always_inline)) static inline int div_finish(fsp_clip_result *res
                      miss),
         line);
     const unsigned all = (1u << n) - 1;
-    unsigned redo = ~(unsigned)_mm256_movemask_pd(ok) & all;
-    int hits = __builtin_popcount((unsigned)_mm256_movemask_pd(hit) & all), l;
+    const unsigned redo = ~(unsigned)_mm256_movemask_pd(ok) & all;
+    const int hits = __builtin_popcount((unsigned)_mm256_movemask_pd(hit) & all);
     /* The answers, without a branch on the hit: t and facets of a miss are 0 and -1. */
     across_avx2_store(res, n, _mm256_and_pd(hit, one), _mm256_and_pd(hit, lo),
                       _mm256_and_pd(hit, hi),
@@ -166,13 +166,7 @@ __attribute__((always_inline)) static inline int div_finish(fsp_clip_result *res
                                        _mm256_andnot_pd(in_e, hit)),
                       _mm256_blendv_pd(_mm256_set1_pd(-1.0), div_index_of(G->bx),
                                        _mm256_andnot_pd(in_x, hit)));
-    while (redo) {
-        l = __builtin_ctz(redo);
-        redo &= redo - 1;
-        hits -= res[l].hit;
-        hits += fsp_clip_cyrus_beck_simd(res + l, P, L + l);
-    }
-    return hits;
+    return bk_redo(res, P, L, redo, hits);
 }
 
 /* Lines L[0..n-1], n <= 4. */
