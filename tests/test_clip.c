@@ -578,8 +578,10 @@ static void avx2_batch_gives_the_one_line_answers_bit_for_bit(void **state)
     fsp_clip_desc desc = { 0, FSP_CLIP_SIMD_AVX2 };
     int i, fam, set, bad = 0, tested = 0;
     (void)state;
-    if (!cpu_has_path(FSP_CLIP_SIMD_AVX2))
-        return;
+    if (!cpu_has_path(FSP_CLIP_SIMD_AVX2)) {
+        print_message("skip: this CPU (or build) has no AVX2 path\n");
+        skip();
+    }
     for (fam = 0; fam < 2; fam++)
         for (i = 0; i < (int)(sizeof sizes / sizeof sizes[0]); i++) {
             kit_poly k;
