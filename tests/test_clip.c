@@ -353,6 +353,58 @@ static void methods_agree_with_the_oracle_when_vertices_lie_off_the_planes(void 
     }
 }
 
+/* Neighbouring facets in one plane, as a mesh's triangles split a box's faces and a
+ * cylinder's sides and caps (qhull's triangulated hulls of the cube's corners and of 64
+ * points round each of two circles): the walk's plane tests cannot tell a shared edge of
+ * two coplanar facets, so where an eighth of the edges or more are such fsp_clip_walk runs
+ * the SIMD Cyrus–Beck, and where fewer the lines it cannot decide at one; every method,
+ * batches included, must agree with the oracle. */
+static void methods_agree_with_the_oracle_on_coplanar_neighbours(void **state)
+{
+    double pts[3 * 128];
+    int shape, i, n;
+    (void)state;
+    for (shape = 0; shape < 2; shape++) {
+        kit_poly k;
+        fsp_diag d;
+        if (shape == 0)
+            for (n = 0; n < 8; n++) {
+                pts[3 * n] = n & 1 ? 1 : -1;
+                pts[3 * n + 1] = n & 2 ? 1 : -1;
+                pts[3 * n + 2] = n & 4 ? 1 : -1;
+            }
+        else
+            for (n = 0, i = 0; i < 64; i++) {
+                const double a = 6.283185307179586 * i / 64;
+                int z;
+                for (z = 0; z < 2; z++, n++) {
+                    pts[3 * n] = cos(a);
+                    pts[3 * n + 1] = sin(a);
+                    pts[3 * n + 2] = z ? 1 : -1;
+                }
+            }
+        assert_int_equal(kit_hull(&k, pts, n, 1), 0);
+        assert_true(k.nf == (shape ? 252 : 12)); /* every face split into triangles */
+        assert_ok(kit_build(&k, &d), &d);
+        check_family(&k, shape ? "triangulated cylinder" : "triangulated cube",
+                     sanitized() ? 150 : 1500, 66 + (uint64_t)shape);
+        kit_free(&k);
+    }
+    /* A cube with one face split into two triangles: a single flat edge, so the walk runs
+     * and hands only the lines it cannot decide there to the SIMD Cyrus–Beck. */
+    {
+        static const int fs[8] = { 0, 4, 8, 12, 16, 20, 23, 26 };
+        static const int fv[26] = { 0, 4, 7, 3, 1, 2, 6, 5, 0, 1, 5, 4, 3,
+                                    7, 6, 2, 0, 3, 2, 1, 4, 5, 6, 4, 6, 7 };
+        kit_poly k;
+        fsp_diag d;
+        kit_from_arrays(&k, cube_v, 8, fs, fv, 7, NULL);
+        assert_ok(kit_build(&k, &d), &d);
+        check_family(&k, "cube with a face split", sanitized() ? 150 : 1500, 68);
+        kit_free(&k);
+    }
+}
+
 /* A polyhedron need not hold the centre of its box, round which the walk's direction map
  * is laid out: the corner tetrahedron (0,0,0), (1,0,0), (0,1,0), (0,0,1), whose box centre
  * (1/2, 1/2, 1/2) lies outside it, and the hull of those corners and of points over its
@@ -960,6 +1012,7 @@ int main(void)
         cmocka_unit_test(batch_lane_the_group_cannot_certify_goes_alone_to_the_one_line_method),
         cmocka_unit_test(walk_batch_ahead_agrees_with_the_oracle),
         cmocka_unit_test(methods_agree_with_the_oracle_where_the_box_centre_is_outside),
+        cmocka_unit_test(methods_agree_with_the_oracle_on_coplanar_neighbours),
         cmocka_unit_test(methods_agree_with_the_oracle_when_vertices_lie_off_the_planes),
         cmocka_unit_test(simd_path_is_the_widest_the_cpu_has_up_to_the_request),
         cmocka_unit_test(qhull_merged_coplanar_facets_clip_like_the_cube),

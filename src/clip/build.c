@@ -17,7 +17,7 @@
 typedef struct layout {
     size_t off_poly, off_soa, off_pl, off_v, off_fstart, off_fv, off_twin, off_cfacet,
         off_vcorner, off_cmap, off_va, off_next, off_prev, off_hash, off_wpl, off_wstart, off_wadj,
-        off_wid,
+        off_wid, off_wflat,
         total;
     int nf4, nsoa, hsize, cmk;
 } layout;
@@ -58,6 +58,7 @@ static void make_layout(layout *L, int nv, int nf, int ni)
     L->off_wstart = o; o = up(o + ((size_t)nf + 1) * sizeof(int));
     L->off_wadj = o; o = up(o + (size_t)ni * sizeof(int));
     L->off_wid = o; o = up(o + (size_t)nf * sizeof(int));
+    L->off_wflat = o; o = up(o + (size_t)ni);
     L->total = o + 64; /* room to align the base */
 }
 
@@ -311,6 +312,7 @@ static fsp_clip_poly *place(const layout *L, const fsp_polyhedron *poly, char *b
     P->wstart = (int *)(void *)(base + L->off_wstart);
     P->wadj = (int *)(void *)(base + L->off_wadj);
     P->wid = (int *)(void *)(base + L->off_wid);
+    P->wflat = (unsigned char *)(base + L->off_wflat);
     for (v = 0; v < nv; v++) {
         P->vx[v] = poly->vertices[3 * v];
         P->vy[v] = poly->vertices[3 * v + 1];
@@ -563,6 +565,24 @@ static void bounds(fsp_clip_poly *P, const fsp_real lo[3], const fsp_real hi[3],
     }
 }
 
+/* Whether the edge of corner c is flat: every vertex of its facet within 1000 delta of the
+ * plane of the facet across it (the walk's plane tests need the distance of the point
+ * where the line crosses a facet from a neighbour's plane above delta: near a flat edge
+ * nearly every test would be too close to call). */
+static int flat_edge(const fsp_clip_poly *P, int c)
+{
+    const int fa = P->cfacet[c], fb = P->cfacet[P->twin[c]];
+    const fsp_real *q = P->pl + 4 * fb;
+    fsp_real far = 0;
+    int k;
+    for (k = P->fstart[fa]; k < P->fstart[fa + 1]; k++) {
+        const int a = P->fv[k];
+        const fsp_real r = q[3] - (q[0] * P->vx[a] + q[1] * P->vy[a] + q[2] * P->vz[a]);
+        far = r > far ? r : far;
+    }
+    return far < 1e3 * P->delta;
+}
+
 /* Interleaves the low 10 bits of x, y, z: a Morton code of 30 bits. */
 static uint32_t morton3(uint32_t x, uint32_t y, uint32_t z)
 {
@@ -619,7 +639,7 @@ static int *walk_facets(fsp_clip_poly *P, const fsp_real lo[3], const fsp_real h
 {
     uint64_t *key = (uint64_t *)(void *)scratch;
     int *rank = scratch + 2 * P->nf;
-    int f, c, i, k = 0;
+    int f, c, i, k = 0, nflat = 0;
     for (f = 0; f < P->nf; f++) {
         double g[3] = { 0, 0, 0 };
         uint32_t q[3];
@@ -646,10 +666,14 @@ static int *walk_facets(fsp_clip_poly *P, const fsp_real lo[3], const fsp_real h
     for (i = 0; i < P->nf; i++) {
         f = P->wid[i];
         P->wstart[i] = k;
-        for (c = P->fstart[f]; c < P->fstart[f + 1]; c++)
-            P->wadj[k++] = rank[P->cfacet[P->twin[c]]];
+        for (c = P->fstart[f]; c < P->fstart[f + 1]; c++, k++) {
+            P->wadj[k] = rank[P->cfacet[P->twin[c]]];
+            P->wflat[k] = (unsigned char)flat_edge(P, c);
+            nflat += P->wflat[k];
+        }
     }
     P->wstart[P->nf] = k;
+    P->flat_many = 8 * nflat >= k;
     return rank;
 }
 

@@ -66,6 +66,13 @@ struct fsp_clip_poly {
     int *wstart, *wadj;          /* each walk facet's neighbours across its edges, in loop
                                   * order: wadj[wstart[i] .. wstart[i + 1]) */
     int *wid;                    /* the caller's index of each walk facet */
+    unsigned char *wflat;        /* 1 where the edge of wadj[k] is flat: the two facets
+                                  * (nearly) coplanar, which the plane tests cannot tell
+                                  * apart there (a line too close to call at such an edge
+                                  * goes to the SIMD Cyrus–Beck, not the exact path) */
+    int flat_many;               /* an eighth of the edges or more flat (a mesh's triangles
+                                  * in a box's or a cylinder's faces): fsp_clip_walk runs
+                                  * the SIMD Cyrus–Beck for every line */
     fsp_real ninv[3];            /* 1 / the half extents of the box: the direction map's scale */
     fsp_real nradius;            /* the vertices' largest distance from c, so scaled */
     fsp_real *va;                /* vertices again as x y z 0, for the dual-plane methods */
@@ -80,6 +87,7 @@ struct fsp_clip_poly {
     fsp_real gap0, gap1;         /* ... and gap |s|_1 <= gap0 + gap1 |p|_1 (AVX-512 path) */
     int nf8;                     /* nf rounded up to a multiple of 8: the AVX-512 blocks */
     int avx2, avx512;            /* the CPU's paths, checked once, at build */
+
 };
 
 /* ---------------------------------------------------------------- build.c */

@@ -82,7 +82,8 @@ static int turn_to(const fsp_clip_poly *P, const wline *w, int f, double dir)
 /* The walk from facet f to the facet where the line enters (dir = -1) or leaves (+1).
  * Returns that facet with its a and b, -1 for a proved miss, -2 when a decision is too
  * close to call (the line passes within the rounding of an edge, a plane nearly parallel
- * to it, or the step limit). */
+ * to it, or the step limit), -3 when it is too close at a flat edge (wflat: two facets in
+ * one plane, where the plane tests cannot tell the edge, whatever the line). */
 static int walk_to(double *af_out, double *bf_out, const fsp_clip_poly *P, const wline *w,
                    int f, double dir)
 {
@@ -104,7 +105,7 @@ static int walk_to(double *af_out, double *bf_out, const fsp_clip_poly *P, const
                                    2 * UNIT * (w->amax * abf + aaf * w->s1) +
                                    2 * w->ea * w->eb) +
                            P->delta * abf + 64 * DBL_MIN;
-        int k, unsure = 0, next = -1;
+        int k, unsure = 0, flat = 0, next = -1;
         double an = 0, bn = 0;
         for (k = P->wstart[f]; k < P->wstart[f + 1]; k++) {
             const int g = P->wadj[k];
@@ -117,6 +118,7 @@ static int walk_to(double *af_out, double *bf_out, const fsp_clip_poly *P, const
                 continue; /* inside g */
             if (e >= -err) {
                 unsure = 1; /* on g's plane, within the rounding */
+                flat |= P->wflat[k];
                 continue;
             }
             if (dir * bg < -w->eb)
@@ -130,7 +132,7 @@ static int walk_to(double *af_out, double *bf_out, const fsp_clip_poly *P, const
         }
         if (next < 0) {
             if (unsure)
-                return -2;
+                return flat ? -3 : -2;
             *af_out = af;
             *bf_out = bf;
             return f;
@@ -223,10 +225,10 @@ static int walk_query(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_cl
     if (fa == -1)
         return fspi_clip_miss(res);
     if (fa < 0)
-        return fspi_clip_exact_query(res, P, L);
+        return fa == -3 ? fsp_clip_cyrus_beck_simd(res, P, L) : fspi_clip_exact_query(res, P, L);
     fb = walk_to(&ab, &bb, P, &w, start[1], 1);
     if (fb < 0) /* a miss after an entry would contradict it: too close as well */
-        return fspi_clip_exact_query(res, P, L);
+        return fb == -3 ? fsp_clip_cyrus_beck_simd(res, P, L) : fspi_clip_exact_query(res, P, L);
     fspi_clip_make_bounds(&q, P, L);
     return fspi_clip_finish_b(res, P, L, &q, aa / ba, P->wid[fa], fabs(ba), ab / bb, P->wid[fb],
                               fabs(bb));
@@ -236,6 +238,8 @@ int fsp_clip_walk(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_l
 {
     int start[2], r;
     assert(res && P);
+    if (P->flat_many) /* see fsp_clip_poly.flat_many */
+        return fsp_clip_cyrus_beck_simd(res, P, L);
     r = walk_starts(start, P, L);
     return walk_query(res, P, L, r, start);
 }
@@ -280,7 +284,7 @@ size_t fspi_clip_walk_batch(fsp_clip_result *res, const fsp_clip_poly *P,
 {
     pending q[AHEAD];
     size_t i, hits = 0;
-    if (P->nf < FSP_CLIP_BATCH_WALK_AHEAD) {
+    if (P->nf < FSP_CLIP_BATCH_WALK_AHEAD || P->flat_many) {
         for (i = 0; i < n; i++)
             hits += (size_t)fsp_clip_walk(res + i, P, L + i);
         return hits;
