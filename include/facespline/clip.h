@@ -25,7 +25,11 @@
  *                             outside one facing away, the line misses. The same for the
  *                             exit. Under one step a walk on round, long or flat
  *                             polyhedra, whatever N (measured); longer for starts far
- *                             from the surface.
+ *                             from the surface. Two neighbouring facets in one plane (a
+ *                             mesh's triangles in a box's face) leave their shared edge
+ *                             to no plane test: a line too close to call there runs
+ *                             fsp_clip_cyrus_beck_simd, and where an eighth of the edges
+ *                             or more are such, every line does.
  *   fsp_clip_exact            the reference: Cyrus–Beck in exact arithmetic.
  *
  * THE POLYHEDRON is the intersection of the half-spaces n_j · x <= d_j of its facets, with
