@@ -16,7 +16,7 @@
 
 typedef struct layout {
     size_t off_poly, off_soa, off_pl, off_v, off_fstart, off_fv, off_twin, off_cfacet,
-        off_vcorner, off_cmap, off_va, off_next, off_prev, off_hash, off_wpl, off_wstart, off_wadj,
+        off_vcorner, off_cmap, off_va, off_next, off_hash, off_wpl, off_wstart, off_wadj,
         off_wid, off_wflat,
         total;
     int nf4, nsoa, hsize, cmk;
@@ -52,7 +52,6 @@ static void make_layout(layout *L, int nv, int nf, int ni)
     L->off_cmap = o; o = up(o + 6 * (size_t)L->cmk * (size_t)L->cmk * sizeof(int));
     L->off_va = o; o = up(o + 4 * (size_t)nv * sizeof(fsp_real));
     L->off_next = o; o = up(o + (size_t)ni * sizeof(int));
-    L->off_prev = o; o = up(o + (size_t)ni * sizeof(int));
     L->off_hash = o; o = up(o + (size_t)h * sizeof(int));
     L->off_wpl = o; o = up(o + 4 * (size_t)nf * sizeof(fsp_real));
     L->off_wstart = o; o = up(o + ((size_t)nf + 1) * sizeof(int));
@@ -307,7 +306,6 @@ static fsp_clip_poly *place(const layout *L, const fsp_polyhedron *poly, char *b
     P->cmk = L->cmk;
     P->va = (fsp_real *)(void *)(base + L->off_va);
     P->cnext = (int *)(void *)(base + L->off_next);
-    P->cprev = (int *)(void *)(base + L->off_prev);
     P->wpl = (fsp_real *)(void *)(base + L->off_wpl);
     P->wstart = (int *)(void *)(base + L->off_wstart);
     P->wadj = (int *)(void *)(base + L->off_wadj);
@@ -327,7 +325,6 @@ static fsp_clip_poly *place(const layout *L, const fsp_polyhedron *poly, char *b
         for (c = P->fstart[f]; c < P->fstart[f + 1]; c++) {
             P->cfacet[c] = f;
             P->cnext[c] = c + 1 == P->fstart[f + 1] ? P->fstart[f] : c + 1;
-            P->cprev[c] = c == P->fstart[f] ? P->fstart[f + 1] - 1 : c - 1;
         }
     return P;
 }

@@ -76,7 +76,7 @@ struct fsp_clip_poly {
     fsp_real ninv[3];            /* 1 / the half extents of the box: the direction map's scale */
     fsp_real nradius;            /* the vertices' largest distance from c, so scaled */
     fsp_real *va;                /* vertices again as x y z 0, for the dual-plane methods */
-    int *cnext, *cprev;          /* the next and previous corner in the facet loop */
+    int *cnext;                  /* the next corner in the facet loop */
     fsp_real c[3], radius;       /* bounding sphere of the vertices */
     fsp_real blo[3], bhi[3];     /* their bounding box, widened like the sphere */
     fsp_real g[3];               /* vertex centroid: strictly inside */

@@ -12,7 +12,8 @@
  * line has left g's half-space before t_f, while it enters the polyhedron no earlier than
  * t_f (t_in is the largest t of the facing planes): it misses. The exit is the same walk
  * with the signs turned. A walk reads the planes of a facet's neighbours and their
- * neighbour lists only (wpl, wstart, wadj: 48 bytes a triangle, facets in Morton order),
+ * neighbour lists only (wpl, wstart, wadj and the flat marks wflat: 51 bytes a triangle,
+ * facets in Morton order),
  * not the vertices. */
 #include "clip_int.h"
 
