@@ -9,13 +9,13 @@
 #define BK_CAT(a, b) BK_CAT_(a, b)
 
 /* The lanes of a group in the bit set redo, which the group could not certify, each alone
- * through the one-line method: their answers replace the group's, and the hits count
- * follows. Returns it. */
+ * through the one-line method: lane l is line L[ix[l]], its answer res[ix[l]]. The answers
+ * replace the group's, and the hits count follows. Returns it. */
 static inline int bk_redo(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L,
-                          unsigned redo, int hits)
+                          const unsigned char *ix, unsigned redo, int hits)
 {
     while (redo) {
-        const int l = __builtin_ctz(redo);
+        const int l = ix[__builtin_ctz(redo)];
         redo &= redo - 1;
         hits -= res[l].hit;
         hits += fsp_clip_cyrus_beck_simd(res + l, P, L + l);
@@ -60,28 +60,96 @@ FSPI_BK_TARGET_PUSH("avx2,fma")
 
 #include "batch_div.h"
 
+/* The batches across lines take BK_CHUNK lines at a time. Each line that stays outside the
+ * bounding sphere gets its miss at once, and the others, listed in ix, go through the
+ * kernel four or eight at a time. No branch on a line: every answer is first written as a
+ * miss, the sphere test runs on four lines a vector, and the lines inside are appended to
+ * ix by a table of the 16 masks. The test is fspi_clip_outside_sphere()'s for a segment
+ * (a whole line is the segment from -inf to +inf; a point's NaN fails it), so it certifies
+ * what that certifies. Returns how many lines are listed (ix has 3 bytes to spare). */
+#define BK_CHUNK 64
+typedef char fspi_bk_chunk_fits[BK_CHUNK <= 252 && BK_CHUNK % 4 == 0 ? 1 : -1];
+
+static const unsigned char bk_lane[8] = { 0, 1, 2, 3, 4, 5, 6, 7 };
+
+__attribute__((always_inline)) static inline int bk_cull(fsp_clip_result *res,
+                                                         unsigned char *ix,
+                                                         const fsp_clip_poly *P,
+                                                         const fsp_clip_line *L, int n)
+{
+    /* the lanes of each mask of lines inside, in order, a byte each */
+    static const uint32_t lanes[16] = {
+        0,          0,          1,          0x100,      2,          0x200,
+        0x201,      0x20100,    3,          0x300,      0x301,      0x30100,
+        0x302,      0x30200,    0x30201,    0x3020100
+    };
+    const __m256d cx = _mm256_set1_pd(P->c[0]), cy = _mm256_set1_pd(P->c[1]),
+                  cz = _mm256_set1_pd(P->c[2]);
+    const __m256d r2 = _mm256_set1_pd(P->radius * P->radius * (1 + 1e-6) * (1 + 1e-6));
+    const __m256d u16 = _mm256_set1_pd(16 * FSPI_CLIP_UNIT);
+    const __m256d miss = _mm256_castsi256_pd(_mm256_set_epi64x(-1, 0, 0, 0));
+    int i, k = 0;
+    for (i = 0; i < n; i += 4) {
+        const int m = n - i < 4 ? n - i : 4;
+        __m256d v[8], wx, wy, wz, ss, ws, tc, ex, ey, ez, d2, rhs;
+        unsigned in;
+        uint32_t add;
+        int l;
+        for (l = 0; l < m; l++)
+            _mm256_storeu_pd((double *)(res + i + l), miss);
+        across_avx2_load(v, L + i, bk_lane, m);
+        wx = _mm256_sub_pd(cx, v[0]);
+        wy = _mm256_sub_pd(cy, v[1]);
+        wz = _mm256_sub_pd(cz, v[2]);
+        ss = _mm256_fmadd_pd(v[5], v[5], _mm256_fmadd_pd(v[4], v[4], _mm256_mul_pd(v[3], v[3])));
+        ws = _mm256_fmadd_pd(wz, v[5], _mm256_fmadd_pd(wy, v[4], _mm256_mul_pd(wx, v[3])));
+        /* the clamp keeps a NaN (0 / 0, a point): max and min return their second operand
+         * when one is NaN */
+        tc = _mm256_min_pd(v[7], _mm256_max_pd(v[6], _mm256_div_pd(ws, ss)));
+        ex = _mm256_fmsub_pd(tc, v[3], wx);
+        ey = _mm256_fmsub_pd(tc, v[4], wy);
+        ez = _mm256_fmsub_pd(tc, v[5], wz);
+        d2 = _mm256_fmadd_pd(ez, ez, _mm256_fmadd_pd(ey, ey, _mm256_mul_pd(ex, ex)));
+        rhs = _mm256_fmadd_pd(
+            u16,
+            _mm256_fmadd_pd(_mm256_mul_pd(tc, tc), ss,
+                            _mm256_fmadd_pd(wz, wz, _mm256_fmadd_pd(wy, wy, _mm256_mul_pd(wx, wx)))),
+            r2);
+        in = (unsigned)_mm256_movemask_pd(_mm256_cmp_pd(d2, rhs, _CMP_NGT_UQ)) & ((1u << m) - 1);
+        add = lanes[in] + (uint32_t)i * 0x01010101u;
+        memcpy(ix + k, &add, 4);
+        k += __builtin_popcount(in);
+    }
+    return k;
+}
+
 /* All groups of the batch on the AVX2 path. Compiled for AVX2 (not in the AVX-512
  * section below: a kernel inlined there could use AVX-512 instructions). */
 __attribute__((noinline)) static size_t across_avx2_all(fsp_clip_result *res,
                                                         const fsp_clip_poly *P,
                                                         const fsp_clip_line *L, size_t n)
 {
-    size_t i, hits = 0;
-    if (P->nf <= FSPI_BK_DIV_N) {
-        /* full groups with n a constant, the loads and stores without their cases */
-        for (i = 0; i + 4 <= n; i += 4)
-            hits += (size_t)div_avx2(res + i, P, L + i, 4);
-        if (i < n)
-            hits += (size_t)div_avx2(res + i, P, L + i, (int)(n - i));
-        return hits;
+    size_t c, hits = 0;
+    for (c = 0; c < n; c += BK_CHUNK) {
+        unsigned char ix[BK_CHUNK + 4];
+        const int k = bk_cull(res + c, ix, P, L + c, n - c < BK_CHUNK ? (int)(n - c) : BK_CHUNK);
+        int i;
+        if (P->nf <= FSPI_BK_DIV_N) {
+            /* full groups with n a constant, the loads and stores without their cases */
+            for (i = 0; i + 4 <= k; i += 4)
+                hits += (size_t)div_avx2(res + c, P, L + c, ix + i, 4);
+            if (i < k)
+                hits += (size_t)div_avx2(res + c, P, L + c, ix + i, k - i);
+        } else {
+            for (i = 0; i < k; i += 4)
+                hits += (size_t)across_avx2(res + c, P, L + c, ix + i, k - i < 4 ? k - i : 4);
+        }
     }
-    for (i = 0; i < n; i += 4)
-        hits += (size_t)across_avx2(res + i, P, L + i, n - i < 4 ? (int)(n - i) : 4);
     return hits;
 }
 FSPI_BK_TARGET_POP
 
-FSPI_BK_TARGET_PUSH("avx512f")
+FSPI_BK_TARGET_PUSH("avx512f,avx2,fma")
 #define BK_W 8
 #define BK_NAME across_avx512
 #include "batch_across.h"
@@ -94,9 +162,14 @@ __attribute__((noinline)) static size_t across_avx512_all(fsp_clip_result *res,
                                                           const fsp_clip_poly *P,
                                                           const fsp_clip_line *L, size_t n)
 {
-    size_t i, hits = 0;
-    for (i = 0; i < n; i += 8)
-        hits += (size_t)across_avx512(res + i, P, L + i, n - i < 8 ? (int)(n - i) : 8);
+    size_t c, hits = 0;
+    for (c = 0; c < n; c += BK_CHUNK) {
+        unsigned char ix[BK_CHUNK + 4];
+        const int k = bk_cull(res + c, ix, P, L + c, n - c < BK_CHUNK ? (int)(n - c) : BK_CHUNK);
+        int i;
+        for (i = 0; i < k; i += 8)
+            hits += (size_t)across_avx512(res + c, P, L + c, ix + i, k - i < 8 ? k - i : 8);
+    }
     __asm__ volatile(FSPI_CLIP_ZMM_CLEAR_ASM ::: "memory");
     return hits;
 }

@@ -112,15 +112,14 @@ __attribute__((always_inline)) static inline VM BK_CAT(BK_NAME, _accurate)(VD t,
     return M_CMP(V_FMA(at, eb2, ea2), V_MUL(V_MAX(at, V_SET1(1.0)), V_ABS(b)), _CMP_LE_OQ);
 }
 
-/* The lines L[0..BK_W-1] (the last one repeated past n) as p, s, t0, t1 a vector each. */
-__attribute__((always_inline)) static inline void BK_CAT(BK_NAME, _load)(VD v[8],
-                                                                         const fsp_clip_line *L,
-                                                                         int n)
+/* The lines L[ix[0..BK_W-1]] (the last one repeated past n) as p, s, t0, t1 a vector each. */
+__attribute__((always_inline)) static inline void
+BK_CAT(BK_NAME, _load)(VD v[8], const fsp_clip_line *L, const unsigned char *ix, int n)
 {
     const double *q[BK_W];
     int l;
     for (l = 0; l < BK_W; l++)
-        q[l] = (const double *)(L + (l < n ? l : n - 1));
+        q[l] = (const double *)(L + ix[l < n ? l : n - 1]);
 #if BK_W == 4
     {
         /* two 4 x 4 transposes: p0 p1 p2 s0 and s1 s2 t0 t1 of each line */
@@ -164,35 +163,44 @@ __attribute__((always_inline)) static inline void BK_CAT(BK_NAME, _load)(VD v[8]
 }
 
 /* Four answers (hit as 0 or 1, t_in, t_out, facet_in and facet_out as doubles) into
- * res[0..m-1], a 32-byte record each: int hit and its padding, t_in, t_out, the facets. */
+ * res[ix[0..m-1]], a 32-byte record each: int hit and its padding, t_in, t_out, the facets. */
 typedef char BK_CAT(BK_NAME, _record_is_32)[sizeof(fsp_clip_result) == 32 &&
                                                     offsetof(fsp_clip_result, t_in) == 8 &&
                                                     offsetof(fsp_clip_result, facet_in) == 24
                                                 ? 1
                                                 : -1];
 
+/* The records' two integer halves as 64-bit lanes (q0: hit and its padding; q3: facet_in
+ * and facet_out) and the parameters, into res[ix[0..m-1]]. */
 __attribute__((always_inline)) static inline void
-BK_CAT(BK_NAME, _store)(fsp_clip_result *res, int m, __m256d h, __m256d ti, __m256d to,
-                        __m256d fe, __m256d fx)
+BK_CAT(BK_NAME, _store_rows)(fsp_clip_result *res, const unsigned char *ix, int m, __m256d q0,
+                             __m256d ti, __m256d to, __m256d q3)
+{
+    const __m256d u0 = _mm256_unpacklo_pd(q0, ti), u1 = _mm256_unpackhi_pd(q0, ti);
+    const __m256d u2 = _mm256_unpacklo_pd(to, q3), u3 = _mm256_unpackhi_pd(to, q3);
+    _mm256_storeu_pd((double *)(res + ix[0]), _mm256_permute2f128_pd(u0, u2, 0x20));
+    if (m > 1)
+        _mm256_storeu_pd((double *)(res + ix[1]), _mm256_permute2f128_pd(u1, u3, 0x20));
+    if (m > 2)
+        _mm256_storeu_pd((double *)(res + ix[2]), _mm256_permute2f128_pd(u0, u2, 0x31));
+    if (m > 3)
+        _mm256_storeu_pd((double *)(res + ix[3]), _mm256_permute2f128_pd(u1, u3, 0x31));
+}
+
+__attribute__((always_inline)) static inline void
+BK_CAT(BK_NAME, _store)(fsp_clip_result *res, const unsigned char *ix, int m, __m256d h,
+                        __m256d ti, __m256d to, __m256d fe, __m256d fx)
 {
     const __m128i fe32 = _mm256_cvttpd_epi32(fe), fx32 = _mm256_cvttpd_epi32(fx);
     const __m256d q0 = _mm256_castsi256_pd(_mm256_cvtepi32_epi64(_mm256_cvttpd_epi32(h)));
     const __m256d q3 = _mm256_castsi256_pd(_mm256_insertf128_si256(
         _mm256_castsi128_si256(_mm_unpacklo_epi32(fe32, fx32)), _mm_unpackhi_epi32(fe32, fx32),
         1));
-    const __m256d u0 = _mm256_unpacklo_pd(q0, ti), u1 = _mm256_unpackhi_pd(q0, ti);
-    const __m256d u2 = _mm256_unpacklo_pd(to, q3), u3 = _mm256_unpackhi_pd(to, q3);
-    _mm256_storeu_pd((double *)res, _mm256_permute2f128_pd(u0, u2, 0x20));
-    if (m > 1)
-        _mm256_storeu_pd((double *)(res + 1), _mm256_permute2f128_pd(u1, u3, 0x20));
-    if (m > 2)
-        _mm256_storeu_pd((double *)(res + 2), _mm256_permute2f128_pd(u0, u2, 0x31));
-    if (m > 3)
-        _mm256_storeu_pd((double *)(res + 3), _mm256_permute2f128_pd(u1, u3, 0x31));
+    BK_CAT(BK_NAME, _store_rows)(res, ix, m, q0, ti, to, q3);
 }
 
 static int BK_NAME(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L,
-                   int n)
+                   const unsigned char *ix, int n)
 {
     const double c = 1.0 / (1e-12 - 2 * FSPI_CLIP_UNIT); /* as the AVX-512 path's */
     VD v[8], px, py, pz, sx, sy, sz, t0, t1, p1, s1, gaps, ea2, eb2, minb, te, tx, lo, hi, ds;
@@ -203,7 +211,7 @@ static int BK_NAME(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_
 #endif
     int j, hits;
     unsigned redo;
-    BK_CAT(BK_NAME, _load)(v, L, n);
+    BK_CAT(BK_NAME, _load)(v, L, ix, n);
     px = v[0];
     py = v[1];
     pz = v[2];
@@ -310,7 +318,7 @@ static int BK_NAME(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_
                                M_CMP(V_MUL(p1 + P->dmax, s1), V_SET1(1e290), _CMP_LT_OQ))));
     /* The answers, without a branch on the hit: t and facets of a miss are 0 and -1. */
 #if BK_W == 4
-    BK_CAT(BK_NAME, _store)(res, n, _mm256_and_pd(hit, V_SET1(1.0)), _mm256_and_pd(hit, lo),
+    BK_CAT(BK_NAME, _store)(res, ix, n, _mm256_and_pd(hit, V_SET1(1.0)), _mm256_and_pd(hit, lo),
                             _mm256_and_pd(hit, hi),
                             _mm256_blendv_pd(V_SET1(-1.0), A.je, _mm256_andnot_pd(in_e, hit)),
                             _mm256_blendv_pd(V_SET1(-1.0), A.jx, _mm256_andnot_pd(in_x, hit)));
@@ -320,18 +328,18 @@ static int BK_NAME(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_
         const __m512d o0 = _mm512_maskz_mov_pd(hit, hi);
         const __m512d fe = _mm512_mask_mov_pd(V_SET1(-1.0), (VM)(hit & ~in_e), A.je);
         const __m512d fx = _mm512_mask_mov_pd(V_SET1(-1.0), (VM)(hit & ~in_x), A.jx);
-        BK_CAT(BK_NAME, _store)(res, n < 4 ? n : 4, _mm512_castpd512_pd256(h),
+        BK_CAT(BK_NAME, _store)(res, ix, n < 4 ? n : 4, _mm512_castpd512_pd256(h),
                                 _mm512_castpd512_pd256(i0), _mm512_castpd512_pd256(o0),
                                 _mm512_castpd512_pd256(fe), _mm512_castpd512_pd256(fx));
         if (n > 4)
-            BK_CAT(BK_NAME, _store)(res + 4, n - 4, _mm512_extractf64x4_pd(h, 1),
+            BK_CAT(BK_NAME, _store)(res, ix + 4, n - 4, _mm512_extractf64x4_pd(h, 1),
                                     _mm512_extractf64x4_pd(i0, 1), _mm512_extractf64x4_pd(o0, 1),
                                     _mm512_extractf64x4_pd(fe, 1), _mm512_extractf64x4_pd(fx, 1));
     }
 #endif
     hits = __builtin_popcount(M_BITS(hit) & ((1u << n) - 1));
     redo = ~M_BITS(ok) & ((1u << n) - 1);
-    return bk_redo(res, P, L, redo, hits);
+    return bk_redo(res, P, L, ix, redo, hits);
 }
 
 #undef SET

@@ -47,10 +47,10 @@ typedef struct div_group {
 } div_group;
 
 __attribute__((always_inline)) static inline void div_load(div_group *G, const fsp_clip_line *L,
-                                                           int n)
+                                                           const unsigned char *ix, int n)
 {
     __m256d v[8];
-    across_avx2_load(v, L, n);
+    across_avx2_load(v, L, ix, n);
     G->px = v[0];
     G->py = v[1];
     G->pz = v[2];
@@ -91,26 +91,19 @@ __attribute__((always_inline)) static inline void div_plane(div_group *G, __m256
     G->bx = blend256(G->bx, bj, lx);
 }
 
-/* The index in the six low bits of each lane, as a double. */
-__attribute__((always_inline)) static inline __m256d div_index_of(__m256d bj)
-{
-    const __m256d two52 = _mm256_set1_pd(4503599627370496.0);
-    const __m256d low6 = _mm256_castsi256_pd(_mm256_set1_epi64x(63));
-    return _mm256_sub_pd(_mm256_or_pd(_mm256_and_pd(bj, low6), two52), two52);
-}
-
-/* The answers of G's lines into res[0..n-1] (n <= 4), certified lanes as cbx_finish()
+/* The answers of G's lines into res[ix[0..n-1]] (n <= 4), certified lanes as cbx_finish()
  * certifies, the others from fsp_clip_cyrus_beck_simd(); returns the hits. */
-__attribute__((always_inline)) static inline int div_finish(fsp_clip_result *res,
-                                                            const fsp_clip_poly *P,
-                                                            const fsp_clip_line *L, int n,
-                                                            const div_group *G)
+__attribute__((always_inline)) static inline int
+div_finish(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L,
+           const unsigned char *ix, int n, const div_group *G)
 {
     const double c = 1.0 / (1e-12 - 2 * FSPI_CLIP_UNIT); /* as cb256_setup()'s */
     const __m256d mag = _mm256_castsi256_pd(_mm256_set1_epi64x(INT64_MAX));
     const __m256d one = _mm256_set1_pd(1.0);
-    /* |b| of the deciding plane is at least |bj| (1 - 2^-45): the index took 6 bits of 52 */
-    const __m256d low = _mm256_set1_pd(1 - 1.0 / 35184372088832.0);
+    /* |b| of the deciding plane is at least |bj| (1 - 2^-45): the index took 6 bits of 52.
+     * So ea2 and eb2 are taken 1 + 2^-44 times larger, which covers 1 / (1 - 2^-45) and the
+     * roundings this moves (a few units of 2^-53). */
+    const double k = 2 * c * 8 * FSPI_CLIP_UNIT * (1 + 1.0 / 17592186044416.0);
     /* cb256_setup()'s constants of each line, in its order of operations */
     const __m256d p1 = _mm256_add_pd(
         _mm256_add_pd(_mm256_and_pd(G->px, mag), _mm256_and_pd(G->py, mag)),
@@ -121,8 +114,8 @@ __attribute__((always_inline)) static inline int div_finish(fsp_clip_result *res
     const __m256d ath =
         _mm256_add_pd(_mm256_set1_pd(P->ath0), _mm256_mul_pd(_mm256_set1_pd(P->ath1), p1));
     const __m256d dp = _mm256_add_pd(_mm256_set1_pd(P->dmax), p1);
-    const __m256d ea2 = _mm256_mul_pd(_mm256_set1_pd(2 * c * 8 * FSPI_CLIP_UNIT), dp);
-    const __m256d eb2 = _mm256_mul_pd(_mm256_set1_pd(2 * c * 8 * FSPI_CLIP_UNIT), s1);
+    const __m256d ea2 = _mm256_mul_pd(_mm256_set1_pd(k), dp);
+    const __m256d eb2 = _mm256_mul_pd(_mm256_set1_pd(k), s1);
     const __m256d gaps = _mm256_add_pd(
         _mm256_add_pd(_mm256_set1_pd(P->gap0), _mm256_mul_pd(_mm256_set1_pd(P->gap1), p1)),
         _mm256_mul_pd(_mm256_set1_pd(64 * DBL_MIN), s1));
@@ -137,11 +130,11 @@ __attribute__((always_inline)) static inline int div_finish(fsp_clip_result *res
     const __m256d ae = _mm256_and_pd(G->te, mag), ax = _mm256_and_pd(G->tx, mag);
     const __m256d acc_e = _mm256_cmp_pd(
         _mm256_fmadd_pd(ae, eb2, ea2),
-        _mm256_mul_pd(_mm256_max_pd(ae, one), _mm256_mul_pd(_mm256_and_pd(G->be, mag), low)),
+        _mm256_mul_pd(_mm256_max_pd(ae, one), _mm256_and_pd(G->be, mag)),
         _CMP_LE_OQ);
     const __m256d acc_x = _mm256_cmp_pd(
         _mm256_fmadd_pd(ax, eb2, ea2),
-        _mm256_mul_pd(_mm256_max_pd(ax, one), _mm256_mul_pd(_mm256_and_pd(G->bx, mag), low)),
+        _mm256_mul_pd(_mm256_max_pd(ax, one), _mm256_and_pd(G->bx, mag)),
         _CMP_LE_OQ);
     const __m256d fin = _mm256_and_pd(_mm256_cmp_pd(G->te, _mm256_set1_pd(-INFINITY), _CMP_GT_OQ),
                                       _mm256_cmp_pd(G->tx, _mm256_set1_pd(INFINITY), _CMP_LT_OQ));
@@ -159,17 +152,26 @@ __attribute__((always_inline)) static inline int div_finish(fsp_clip_result *res
     const unsigned all = (1u << n) - 1;
     const unsigned redo = ~(unsigned)_mm256_movemask_pd(ok) & all;
     const int hits = __builtin_popcount((unsigned)_mm256_movemask_pd(hit) & all);
-    /* The answers, without a branch on the hit: t and facets of a miss are 0 and -1. */
-    across_avx2_store(res, n, _mm256_and_pd(hit, one), _mm256_and_pd(hit, lo),
-                      _mm256_and_pd(hit, hi),
-                      _mm256_blendv_pd(_mm256_set1_pd(-1.0), div_index_of(G->be),
-                                       _mm256_andnot_pd(in_e, hit)),
-                      _mm256_blendv_pd(_mm256_set1_pd(-1.0), div_index_of(G->bx),
-                                       _mm256_andnot_pd(in_x, hit)));
-    return bk_redo(res, P, L, redo, hits);
+    /* The answers, without a branch on the hit: t and facets of a miss are 0 and -1. The
+     * records' integers as 64-bit lanes: the hit as 0 or 1; a facet is its plane's index
+     * (b's six low bits) or all ones (-1) where the lane misses or starts (ends) inside. */
+    {
+        const __m256i low6 = _mm256_set1_epi64x(63);
+        const __m256d nhit = _mm256_cmp_pd(ds, gaps, _CMP_NGT_UQ);
+        const __m256i fe = _mm256_or_si256(
+            _mm256_and_si256(_mm256_castpd_si256(G->be), low6),
+            _mm256_castpd_si256(_mm256_or_pd(in_e, nhit)));
+        const __m256i fx = _mm256_or_si256(
+            _mm256_and_si256(_mm256_castpd_si256(G->bx), low6),
+            _mm256_castpd_si256(_mm256_or_pd(in_x, nhit)));
+        across_avx2_store_rows(
+            res, ix, n, _mm256_and_pd(hit, _mm256_castsi256_pd(_mm256_set1_epi64x(1))),
+            _mm256_and_pd(hit, lo), _mm256_and_pd(hit, hi),
+            _mm256_castsi256_pd(_mm256_blend_epi32(fe, _mm256_slli_epi64(fx, 32), 0xaa)));
+    }
+    return bk_redo(res, P, L, ix, redo, hits);
 }
 
-/* Lines L[0..n-1], n <= 4. */
 /* Plane j of P into G. */
 __attribute__((always_inline)) static inline void div_plane_j(div_group *G, const fsp_clip_poly *P,
                                                               int j)
@@ -179,19 +181,20 @@ __attribute__((always_inline)) static inline void div_plane_j(div_group *G, cons
               _mm256_castsi256_pd(_mm256_set1_epi64x(div_index[j])));
 }
 
-/* Lines L[0..n-1], n <= 4; the planes two a turn (half the loop's own instructions). */
+/* Lines L[ix[0..n-1]], n <= 4; the planes two a turn (half the loop's own instructions). */
 __attribute__((always_inline)) static inline int div_avx2(fsp_clip_result *res,
                                                           const fsp_clip_poly *P,
-                                                          const fsp_clip_line *L, int n)
+                                                          const fsp_clip_line *L,
+                                                          const unsigned char *ix, int n)
 {
     div_group G;
     int j;
-    div_load(&G, L, n);
+    div_load(&G, L, ix, n);
     for (j = 0; j + 1 < P->nf; j += 2) {
         div_plane_j(&G, P, j);
         div_plane_j(&G, P, j + 1);
     }
     if (j < P->nf)
         div_plane_j(&G, P, j);
-    return div_finish(res, P, L, n, &G);
+    return div_finish(res, P, L, ix, n, &G);
 }

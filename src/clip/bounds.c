@@ -88,33 +88,6 @@ int fspi_clip_finish_b(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_c
     return finish_b(res, P, L, q, te, je, tx, jx, b);
 }
 
-/* Certified miss when the query stays outside the bounding sphere. */
-int fspi_clip_outside_sphere(const fsp_clip_poly *P, const fsp_clip_line *L)
-{
-    double w[3], ss, ws, ww, r2;
-    int i;
-    ss = L->s[0] * L->s[0] + L->s[1] * L->s[1] + L->s[2] * L->s[2];
-    for (i = 0; i < 3; i++)
-        w[i] = P->c[i] - L->p[i];
-    ws = w[0] * L->s[0] + w[1] * L->s[1] + w[2] * L->s[2];
-    ww = w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
-    r2 = P->radius * P->radius * (1 + 1e-6);
-    if (L->t0 == -INFINITY && L->t1 == INFINITY) /* |w x s|^2 > r^2 |s|^2, no division */
-        return ww * ss - ws * ws > r2 * ss + 16 * UNIT * ww * ss;
-    {
-        double tc = ws / ss, d2 = 0;
-        if (tc < L->t0)
-            tc = L->t0;
-        if (tc > L->t1)
-            tc = L->t1;
-        for (i = 0; i < 3; i++) {
-            double e = L->p[i] + tc * L->s[i] - P->c[i];
-            d2 += e * e;
-        }
-        return d2 > r2 * (1 + 1e-6) + 16 * UNIT * (ww + tc * tc * ss);
-    }
-}
-
 /* Certified miss when the query stays outside the bounding box: the slab test, with the
  * box widened (at build, and by 1e-9 |p|_1 here) far beyond the rounding of the test. */
 int fspi_clip_outside_box(const fsp_clip_poly *P, const fsp_clip_line *L)
