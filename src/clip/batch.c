@@ -70,12 +70,24 @@ FSPI_BK_TARGET_PUSH("avx2,fma")
 #define BK_CHUNK 64
 typedef char fspi_bk_chunk_fits[BK_CHUNK <= 252 && BK_CHUNK % 4 == 0 ? 1 : -1];
 
-static const unsigned char bk_lane[8] = { 0, 1, 2, 3, 4, 5, 6, 7 };
+#ifndef BK_CULL_N
+#define BK_CULL_N 12
+#endif
 
-__attribute__((always_inline)) static inline int bk_cull(fsp_clip_result *res,
-                                                         unsigned char *ix,
-                                                         const fsp_clip_poly *P,
-                                                         const fsp_clip_line *L, int n)
+/* Every line of a chunk, in order (below BK_CULL_N facets, where nothing is culled). */
+static const unsigned char bk_all[BK_CHUNK] = {
+    0,  1,  2,  3,  4,  5,  6,  7,  8,  9,  10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21,
+    22, 23, 24, 25, 26, 27, 28, 29, 30, 31, 32, 33, 34, 35, 36, 37, 38, 39, 40, 41, 42, 43,
+    44, 45, 46, 47, 48, 49, 50, 51, 52, 53, 54, 55, 56, 57, 58, 59, 60, 61, 62, 63
+};
+#define bk_lane bk_all
+
+/* Lines L[i..i+m-1] (m <= 4) of the chunk: their misses written, those inside the sphere
+ * appended to ix at *k. */
+__attribute__((always_inline)) static inline void bk_cull4(fsp_clip_result *res,
+                                                           unsigned char *ix, int *k,
+                                                           const fsp_clip_poly *P,
+                                                           const fsp_clip_line *L, int i, int m)
 {
     /* the lanes of each mask of lines inside, in order, a byte each */
     static const uint32_t lanes[16] = {
@@ -83,43 +95,48 @@ __attribute__((always_inline)) static inline int bk_cull(fsp_clip_result *res,
         0x201,      0x20100,    3,          0x300,      0x301,      0x30100,
         0x302,      0x30200,    0x30201,    0x3020100
     };
-    const __m256d cx = _mm256_set1_pd(P->c[0]), cy = _mm256_set1_pd(P->c[1]),
-                  cz = _mm256_set1_pd(P->c[2]);
-    const __m256d r2 = _mm256_set1_pd(P->radius * P->radius * (1 + 1e-6) * (1 + 1e-6));
-    const __m256d u16 = _mm256_set1_pd(16 * FSPI_CLIP_UNIT);
     const __m256d miss = _mm256_castsi256_pd(_mm256_set_epi64x(-1, 0, 0, 0));
+    const __m256d r2 = _mm256_set1_pd(P->radius * P->radius * (1 + 1e-6) * (1 + 1e-6));
+    __m256d v[8], wx, wy, wz, ss, ws, tc, ex, ey, ez, d2, rhs;
+    unsigned in;
+    uint32_t add;
+    int l;
+    for (l = 0; l < m; l++)
+        _mm256_storeu_pd((double *)(res + i + l), miss);
+    across_avx2_load(v, L + i, bk_lane, m);
+    wx = _mm256_sub_pd(_mm256_set1_pd(P->c[0]), v[0]);
+    wy = _mm256_sub_pd(_mm256_set1_pd(P->c[1]), v[1]);
+    wz = _mm256_sub_pd(_mm256_set1_pd(P->c[2]), v[2]);
+    ss = _mm256_fmadd_pd(v[5], v[5], _mm256_fmadd_pd(v[4], v[4], _mm256_mul_pd(v[3], v[3])));
+    ws = _mm256_fmadd_pd(wz, v[5], _mm256_fmadd_pd(wy, v[4], _mm256_mul_pd(wx, v[3])));
+    /* the clamp keeps a NaN (0 / 0, a point): max and min return their second operand when
+     * one is NaN */
+    tc = _mm256_min_pd(v[7], _mm256_max_pd(v[6], _mm256_div_pd(ws, ss)));
+    ex = _mm256_fmsub_pd(tc, v[3], wx);
+    ey = _mm256_fmsub_pd(tc, v[4], wy);
+    ez = _mm256_fmsub_pd(tc, v[5], wz);
+    d2 = _mm256_fmadd_pd(ez, ez, _mm256_fmadd_pd(ey, ey, _mm256_mul_pd(ex, ex)));
+    rhs = _mm256_fmadd_pd(
+        _mm256_set1_pd(16 * FSPI_CLIP_UNIT),
+        _mm256_fmadd_pd(_mm256_mul_pd(tc, tc), ss,
+                        _mm256_fmadd_pd(wz, wz, _mm256_fmadd_pd(wy, wy, _mm256_mul_pd(wx, wx)))),
+        r2);
+    in = (unsigned)_mm256_movemask_pd(_mm256_cmp_pd(d2, rhs, _CMP_NGT_UQ)) & ((1u << m) - 1);
+    add = lanes[in] + (uint32_t)i * 0x01010101u;
+    memcpy(ix + *k, &add, 4);
+    *k += __builtin_popcount(in);
+}
+
+__attribute__((always_inline)) static inline int bk_cull(fsp_clip_result *res,
+                                                         unsigned char *ix,
+                                                         const fsp_clip_poly *P,
+                                                         const fsp_clip_line *L, int n)
+{
     int i, k = 0;
-    for (i = 0; i < n; i += 4) {
-        const int m = n - i < 4 ? n - i : 4;
-        __m256d v[8], wx, wy, wz, ss, ws, tc, ex, ey, ez, d2, rhs;
-        unsigned in;
-        uint32_t add;
-        int l;
-        for (l = 0; l < m; l++)
-            _mm256_storeu_pd((double *)(res + i + l), miss);
-        across_avx2_load(v, L + i, bk_lane, m);
-        wx = _mm256_sub_pd(cx, v[0]);
-        wy = _mm256_sub_pd(cy, v[1]);
-        wz = _mm256_sub_pd(cz, v[2]);
-        ss = _mm256_fmadd_pd(v[5], v[5], _mm256_fmadd_pd(v[4], v[4], _mm256_mul_pd(v[3], v[3])));
-        ws = _mm256_fmadd_pd(wz, v[5], _mm256_fmadd_pd(wy, v[4], _mm256_mul_pd(wx, v[3])));
-        /* the clamp keeps a NaN (0 / 0, a point): max and min return their second operand
-         * when one is NaN */
-        tc = _mm256_min_pd(v[7], _mm256_max_pd(v[6], _mm256_div_pd(ws, ss)));
-        ex = _mm256_fmsub_pd(tc, v[3], wx);
-        ey = _mm256_fmsub_pd(tc, v[4], wy);
-        ez = _mm256_fmsub_pd(tc, v[5], wz);
-        d2 = _mm256_fmadd_pd(ez, ez, _mm256_fmadd_pd(ey, ey, _mm256_mul_pd(ex, ex)));
-        rhs = _mm256_fmadd_pd(
-            u16,
-            _mm256_fmadd_pd(_mm256_mul_pd(tc, tc), ss,
-                            _mm256_fmadd_pd(wz, wz, _mm256_fmadd_pd(wy, wy, _mm256_mul_pd(wx, wx)))),
-            r2);
-        in = (unsigned)_mm256_movemask_pd(_mm256_cmp_pd(d2, rhs, _CMP_NGT_UQ)) & ((1u << m) - 1);
-        add = lanes[in] + (uint32_t)i * 0x01010101u;
-        memcpy(ix + k, &add, 4);
-        k += __builtin_popcount(in);
-    }
+    for (i = 0; i + 4 <= n; i += 4)
+        bk_cull4(res, ix, &k, P, L, i, 4);
+    if (i < n)
+        bk_cull4(res, ix, &k, P, L, i, n - i);
     return k;
 }
 
@@ -131,8 +148,11 @@ __attribute__((noinline)) static size_t across_avx2_all(fsp_clip_result *res,
 {
     size_t c, hits = 0;
     for (c = 0; c < n; c += BK_CHUNK) {
-        unsigned char ix[BK_CHUNK + 4];
-        const int k = bk_cull(res + c, ix, P, L + c, n - c < BK_CHUNK ? (int)(n - c) : BK_CHUNK);
+        unsigned char buf[BK_CHUNK + 4];
+        const int m = n - c < BK_CHUNK ? (int)(n - c) : BK_CHUNK;
+        const int cull = P->nf >= BK_CULL_N;
+        const int k = cull ? bk_cull(res + c, buf, P, L + c, m) : m;
+        const unsigned char *ix = cull ? buf : bk_all;
         int i;
         if (P->nf <= FSPI_BK_DIV_N) {
             /* full groups with n a constant, the loads and stores without their cases */
@@ -164,8 +184,11 @@ __attribute__((noinline)) static size_t across_avx512_all(fsp_clip_result *res,
 {
     size_t c, hits = 0;
     for (c = 0; c < n; c += BK_CHUNK) {
-        unsigned char ix[BK_CHUNK + 4];
-        const int k = bk_cull(res + c, ix, P, L + c, n - c < BK_CHUNK ? (int)(n - c) : BK_CHUNK);
+        unsigned char buf[BK_CHUNK + 4];
+        const int m = n - c < BK_CHUNK ? (int)(n - c) : BK_CHUNK;
+        const int cull = P->nf >= BK_CULL_N;
+        const int k = cull ? bk_cull(res + c, buf, P, L + c, m) : m;
+        const unsigned char *ix = cull ? buf : bk_all;
         int i;
         for (i = 0; i < k; i += 8)
             hits += (size_t)across_avx512(res + c, P, L + c, ix + i, k - i < 8 ? k - i : 8);

@@ -116,26 +116,32 @@ __attribute__((always_inline)) static inline VM BK_CAT(BK_NAME, _accurate)(VD t,
 __attribute__((always_inline)) static inline void
 BK_CAT(BK_NAME, _load)(VD v[8], const fsp_clip_line *L, const unsigned char *ix, int n)
 {
+#if BK_W == 4
+    /* two 4 x 4 transposes: p0 p1 p2 s0 and s1 s2 t0 t1 of each line (the four lines'
+     * addresses written out: as an array GCC keeps them on the stack) */
+    const double *q0 = (const double *)(L + ix[0]);
+    const double *q1 = (const double *)(L + ix[n > 1 ? 1 : 0]);
+    const double *q2 = (const double *)(L + ix[n > 2 ? 2 : n - 1]);
+    const double *q3 = (const double *)(L + ix[n > 3 ? 3 : n - 1]);
+#define BK_T4(h)                                                                               \
+    do {                                                                                       \
+        const __m256d r0 = _mm256_loadu_pd(q0 + 4 * (h)), r1 = _mm256_loadu_pd(q1 + 4 * (h)); \
+        const __m256d r2 = _mm256_loadu_pd(q2 + 4 * (h)), r3 = _mm256_loadu_pd(q3 + 4 * (h)); \
+        const __m256d u0 = _mm256_unpacklo_pd(r0, r1), u1 = _mm256_unpackhi_pd(r0, r1);       \
+        const __m256d u2 = _mm256_unpacklo_pd(r2, r3), u3 = _mm256_unpackhi_pd(r2, r3);       \
+        v[4 * (h) + 0] = _mm256_permute2f128_pd(u0, u2, 0x20);                                 \
+        v[4 * (h) + 1] = _mm256_permute2f128_pd(u1, u3, 0x20);                                 \
+        v[4 * (h) + 2] = _mm256_permute2f128_pd(u0, u2, 0x31);                                 \
+        v[4 * (h) + 3] = _mm256_permute2f128_pd(u1, u3, 0x31);                                 \
+    } while (0)
+    BK_T4(0);
+    BK_T4(1);
+#undef BK_T4
+#else
     const double *q[BK_W];
     int l;
     for (l = 0; l < BK_W; l++)
         q[l] = (const double *)(L + ix[l < n ? l : n - 1]);
-#if BK_W == 4
-    {
-        /* two 4 x 4 transposes: p0 p1 p2 s0 and s1 s2 t0 t1 of each line */
-        int h;
-        for (h = 0; h < 2; h++) {
-            const __m256d r0 = _mm256_loadu_pd(q[0] + 4 * h), r1 = _mm256_loadu_pd(q[1] + 4 * h);
-            const __m256d r2 = _mm256_loadu_pd(q[2] + 4 * h), r3 = _mm256_loadu_pd(q[3] + 4 * h);
-            const __m256d u0 = _mm256_unpacklo_pd(r0, r1), u1 = _mm256_unpackhi_pd(r0, r1);
-            const __m256d u2 = _mm256_unpacklo_pd(r2, r3), u3 = _mm256_unpackhi_pd(r2, r3);
-            v[4 * h + 0] = _mm256_permute2f128_pd(u0, u2, 0x20);
-            v[4 * h + 1] = _mm256_permute2f128_pd(u1, u3, 0x20);
-            v[4 * h + 2] = _mm256_permute2f128_pd(u0, u2, 0x31);
-            v[4 * h + 3] = _mm256_permute2f128_pd(u1, u3, 0x31);
-        }
-    }
-#else
     {
         /* an 8 x 8 transpose: each line is one vector */
         __m512d r[8], u[8], w[8];

@@ -428,7 +428,12 @@ __attribute__((target("avx2,fma"))) int fspi_clip_cb_avx2_small(fsp_clip_result 
                                                                  const fsp_clip_poly *P,
                                                                  const fsp_clip_line *L)
 {
-    int r = cb256_small(res, P, L);
+    int r;
+#ifdef EXP_SPH1
+    if (fspi_clip_outside_sphere(P, L))
+        return fspi_clip_miss(res);
+#endif
+    r = cb256_small(res, P, L);
     return r >= 0 ? r : fspi_clip_exact_query(res, P, L);
 }
 
