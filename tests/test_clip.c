@@ -744,6 +744,104 @@ static void batch_lane_the_group_cannot_certify_goes_alone_to_the_one_line_metho
     assert_true(tested > 0);
 }
 
+/* fsp_clip_batch's kernels across lines first cull, four lines at a time, the lines that
+ * stay outside the bounding sphere: their answers are written as misses at once and the
+ * others are listed for the kernel. Batches of 1 to 9 lines and across the 64-line chunks,
+ * every line one of six kinds in an order that gives each group every one of its 16 masks:
+ * a whole line far from the polyhedron and a segment of a line through its centre whose
+ * ends both lie beyond the sphere (sure misses, culled: exactly the miss record), a whole
+ * line and a segment through the centre, the point at the centre (s = 0: never culled; it
+ * hits) and a point far away (a miss). Every answer agrees with the oracle, on every path
+ * the CPU has, and the hits are counted. */
+static void batch_culls_only_what_misses_the_bounding_sphere(void **state)
+{
+    static const int counts[] = { 1, 2, 3, 4, 5, 6, 7, 8, 9, 63, 64, 65, 67, 131 };
+    int path, c, l, culled = 0, hits_seen = 0, tested = 0;
+    (void)state;
+    for (path = FSP_CLIP_SIMD_PORTABLE; path <= FSP_CLIP_SIMD_AVX512; path++) {
+        fsp_clip_desc desc = { 0, (fsp_clip_simd)path };
+        kit_poly k;
+        fsp_diag d;
+        kit_rng r;
+        double o3[3];
+        if (!cpu_has_path(path))
+            continue;
+        assert_int_equal(kit_family_t(&k, 16, 41), 0);
+        assert_ok(kit_build_desc(&k, &desc, &d), &d);
+        /* a point well inside: the vertex centroid */
+        o3[0] = o3[1] = o3[2] = 0;
+        for (l = 0; l < k.nv; l++) {
+            o3[0] += k.v[3 * l] / k.nv;
+            o3[1] += k.v[3 * l + 1] / k.nv;
+            o3[2] += k.v[3 * l + 2] / k.nv;
+        }
+        r.s = 77;
+        for (c = 0; c < (int)(sizeof counts / sizeof counts[0]); c++) {
+            const int n = counts[c];
+            fsp_clip_line L[131];
+            fsp_clip_result g[131];
+            size_t hits, want = 0;
+            for (l = 0; l < n; l++) {
+                /* group l / 4 takes mask (l / 4 + c) mod 16 over "culled" kinds, the rest
+                 * picked from the others */
+                const int sure_miss = ((l / 4 + c) >> (l % 4)) & 1;
+                const int kind = sure_miss ? (int)(kit_next(&r) % 2) : 2 + (int)(kit_next(&r) % 4);
+                double u[3];
+                kit_sphere(&r, u);
+                switch (kind) {
+                case 0: { /* passes 10 from the centre: p - o = 10 w, w a unit vector normal to u */
+                    const int z = fabs(u[2]) < 0.9;
+                    double w[3], m;
+                    w[0] = z ? u[1] : 0; /* u x e_z or u x e_x */
+                    w[1] = z ? -u[0] : u[2];
+                    w[2] = z ? 0 : -u[1];
+                    m = 10 / sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+                    L[l] = line_of(o3[0] + m * w[0], o3[1] + m * w[1], o3[2] + m * w[2], u[0],
+                                   u[1], u[2], -INFINITY, INFINITY);
+                    break;
+                }
+                case 1: /* through the centre, the segment from 20 to 30 */
+                    L[l] = line_of(o3[0], o3[1], o3[2], u[0], u[1], u[2], 20, 30);
+                    break;
+                case 2:
+                    L[l] = line_of(o3[0], o3[1], o3[2], u[0], u[1], u[2], -INFINITY, INFINITY);
+                    break;
+                case 3:
+                    L[l] = line_of(o3[0] - 3 * u[0], o3[1] - 3 * u[1], o3[2] - 3 * u[2], u[0],
+                                   u[1], u[2], 0, 6);
+                    break;
+                case 4:
+                    L[l] = line_of(o3[0], o3[1], o3[2], 0, 0, 0, -1, 2);
+                    break;
+                default:
+                    L[l] = line_of(o3[0] + 10, o3[1], o3[2], 0, 0, 0, -1, 2);
+                }
+            }
+            test_poison(g, sizeof g);
+            hits = fsp_clip_batch(g, FSP_CLIP_CYRUS_BECK_SIMD, k.clip, L, (size_t)n, NULL);
+            for (l = 0; l < n; l++) {
+                fsp_clip_result o;
+                const int sure_miss = ((l / 4 + c) >> (l % 4)) & 1;
+                kit_oracle(&o, k.clip, &L[l]);
+                want += (size_t)o.hit;
+                hits_seen += o.hit;
+                assert_int_equal(kit_mismatch(&g[l], &o, k.clip, &L[l]), 0);
+                if (sure_miss) {
+                    assert_int_equal(g[l].hit, 0);
+                    assert_true(g[l].t_in == 0 && g[l].t_out == 0);
+                    assert_int_equal(g[l].facet_in, -1);
+                    assert_int_equal(g[l].facet_out, -1);
+                    culled++;
+                }
+                tested++;
+            }
+            assert_int_equal(hits, want);
+        }
+        kit_free(&k);
+    }
+    assert_true(tested > 0 && culled > 0 && hits_seen > 0);
+}
+
 /* fsp_clip_batch's walk from FSP_CLIP_BATCH_WALK_AHEAD facets up runs a pipeline over the
  * lines, the starts of the line eight ahead found and fetched before a line is walked:
  * every line's answer must still be the oracle's, in batches shorter and longer than each
@@ -1010,6 +1108,7 @@ int main(void)
         cmocka_unit_test(batch_agrees_with_the_oracle_on_every_path_and_group),
         cmocka_unit_test(avx2_batch_gives_the_one_line_answers_bit_for_bit),
         cmocka_unit_test(batch_lane_the_group_cannot_certify_goes_alone_to_the_one_line_method),
+        cmocka_unit_test(batch_culls_only_what_misses_the_bounding_sphere),
         cmocka_unit_test(walk_batch_ahead_agrees_with_the_oracle),
         cmocka_unit_test(methods_agree_with_the_oracle_where_the_box_centre_is_outside),
         cmocka_unit_test(methods_agree_with_the_oracle_on_coplanar_neighbours),
