@@ -397,9 +397,10 @@ cb256_small(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L
 {
     cb256_line C;
     __m256d e0, e1, e2, e3, x0, x1, x2, x3, te, tx, near = _mm256_set1_pd(INFINITY);
-    double bs[16] __attribute__((aligned(32))), e, x, ae, ax;
+    double bs[16] __attribute__((aligned(32)));
     unsigned me, mx;
-    int fe, fx;
+    int fe, fx, acc;
+    __m128d ex, aex;
     if (!cb256_setup(&C, P, L))
         return -1;
     cb256_block(&e0, &x0, &near, bs, P, &C, 0);
@@ -413,13 +414,16 @@ cb256_small(fsp_clip_result *res, const fsp_clip_poly *P, const fsp_clip_line *L
     /* No lane matches only when one is NaN (too close to call): any plane will do then. */
     fe = __builtin_ctz(me | 0x8000u);
     fx = __builtin_ctz(mx | 0x8000u);
-    e = _mm256_cvtsd_f64(te);
-    x = _mm256_cvtsd_f64(tx);
-    ae = fabs(e);
-    ax = fabs(x);
-    return cbx_finish(res, L, C.s1, C.gaps, e, x, fe, fx,
-                      fma(ae, C.eb2, C.ea2) <= (ae > 1 ? ae : 1) * fabs(bs[fe]),
-                      fma(ax, C.eb2, C.ea2) <= (ax > 1 ? ax : 1) * fabs(bs[fx]),
+    /* both planes' accuracy tests in one vector: fma(|t|, eb2, ea2) <= max(|t|, 1) |b| */
+    ex = _mm_unpacklo_pd(_mm256_castpd256_pd128(te), _mm256_castpd256_pd128(tx));
+    aex = _mm_and_pd(ex, _mm_castsi128_pd(_mm_set1_epi64x(0x7fffffffffffffffLL)));
+    acc = _mm_movemask_pd(_mm_cmple_pd(
+        _mm_fmadd_pd(aex, _mm_set1_pd(C.eb2), _mm_set1_pd(C.ea2)),
+        _mm_mul_pd(_mm_max_pd(aex, _mm_set1_pd(1.0)),
+                   _mm_and_pd(_mm_set_pd(bs[fx], bs[fe]),
+                              _mm_castsi128_pd(_mm_set1_epi64x(0x7fffffffffffffffLL))))));
+    return cbx_finish(res, L, C.s1, C.gaps, _mm_cvtsd_f64(ex), _mm_cvtsd_f64(_mm_unpackhi_pd(ex, ex)),
+                      fe, fx, acc & 1, acc >> 1,
                       _mm256_movemask_pd(_mm256_cmp_pd(near, C.ath, _CMP_LT_OQ)) != 0);
 }
 
