@@ -746,8 +746,11 @@ static void batch_lane_the_group_cannot_certify_goes_alone_to_the_one_line_metho
 
 /* fsp_clip_batch's kernels across lines first cull, four lines at a time, the lines that
  * stay outside the bounding sphere: their answers are written as misses at once and the
- * others are listed for the kernel. Batches of 1 to 9 lines and across the 64-line chunks,
- * every line one of six kinds in an order that gives each group every one of its 16 masks:
+ * others are listed for the kernel; a chunk of 64 lines that culls too few stops the cull
+ * for the next chunks, until one tried again culls enough. Batches of 1 to 9 lines and
+ * across the chunks, and one of 1300 lines whose first 640 have no sure miss (the cull
+ * stops after the first chunk and resumes when a later try culls enough), every line one
+ * of six kinds in an order that gives each group every one of its 16 masks:
  * a whole line far from the polyhedron and a segment of a line through its centre whose
  * ends both lie beyond the sphere (sure misses, culled: exactly the miss record), a whole
  * line and a segment through the centre, the point at the centre (s = 0: never culled; it
@@ -755,9 +758,12 @@ static void batch_lane_the_group_cannot_certify_goes_alone_to_the_one_line_metho
  * the CPU has, and the hits are counted. */
 static void batch_culls_only_what_misses_the_bounding_sphere(void **state)
 {
-    static const int counts[] = { 1, 2, 3, 4, 5, 6, 7, 8, 9, 63, 64, 65, 67, 131 };
+    static const int counts[] = { 1, 2, 3, 4, 5, 6, 7, 8, 9, 63, 64, 65, 67, 131, 1300 };
+    fsp_clip_line *L = malloc(sizeof *L * 1300);
+    fsp_clip_result *g = malloc(sizeof *g * 1300);
     int path, c, l, culled = 0, hits_seen = 0, tested = 0;
     (void)state;
+    assert_true(L && g);
     for (path = FSP_CLIP_SIMD_PORTABLE; path <= FSP_CLIP_SIMD_AVX512; path++) {
         fsp_clip_desc desc = { 0, (fsp_clip_simd)path };
         kit_poly k;
@@ -778,13 +784,11 @@ static void batch_culls_only_what_misses_the_bounding_sphere(void **state)
         r.s = 77;
         for (c = 0; c < (int)(sizeof counts / sizeof counts[0]); c++) {
             const int n = counts[c];
-            fsp_clip_line L[131];
-            fsp_clip_result g[131];
             size_t hits, want = 0;
             for (l = 0; l < n; l++) {
                 /* group l / 4 takes mask (l / 4 + c) mod 16 over "culled" kinds, the rest
                  * picked from the others */
-                const int sure_miss = ((l / 4 + c) >> (l % 4)) & 1;
+                const int sure_miss = (n < 1300 || l >= 640) && ((l / 4 + c) >> (l % 4)) & 1;
                 const int kind = sure_miss ? (int)(kit_next(&r) % 2) : 2 + (int)(kit_next(&r) % 4);
                 double u[3];
                 kit_sphere(&r, u);
@@ -817,11 +821,11 @@ static void batch_culls_only_what_misses_the_bounding_sphere(void **state)
                     L[l] = line_of(o3[0] + 10, o3[1], o3[2], 0, 0, 0, -1, 2);
                 }
             }
-            test_poison(g, sizeof g);
+            test_poison(g, sizeof *g * (size_t)n);
             hits = fsp_clip_batch(g, FSP_CLIP_CYRUS_BECK_SIMD, k.clip, L, (size_t)n, NULL);
             for (l = 0; l < n; l++) {
                 fsp_clip_result o;
-                const int sure_miss = ((l / 4 + c) >> (l % 4)) & 1;
+                const int sure_miss = (n < 1300 || l >= 640) && ((l / 4 + c) >> (l % 4)) & 1;
                 kit_oracle(&o, k.clip, &L[l]);
                 want += (size_t)o.hit;
                 hits_seen += o.hit;
@@ -839,6 +843,8 @@ static void batch_culls_only_what_misses_the_bounding_sphere(void **state)
         }
         kit_free(&k);
     }
+    free(L);
+    free(g);
     assert_true(tested > 0 && culled > 0 && hits_seen > 0);
 }
 

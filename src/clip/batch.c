@@ -70,11 +70,7 @@ FSPI_BK_TARGET_PUSH("avx2,fma")
 #define BK_CHUNK 64
 typedef char fspi_bk_chunk_fits[BK_CHUNK <= 252 && BK_CHUNK % 4 == 0 ? 1 : -1];
 
-#ifndef BK_CULL_N
-#define BK_CULL_N 12
-#endif
-
-/* Every line of a chunk, in order (below BK_CULL_N facets, where nothing is culled). */
+/* Every line of a chunk, in order (a chunk not culled). */
 static const unsigned char bk_all[BK_CHUNK] = {
     0,  1,  2,  3,  4,  5,  6,  7,  8,  9,  10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21,
     22, 23, 24, 25, 26, 27, 28, 29, 30, 31, 32, 33, 34, 35, 36, 37, 38, 39, 40, 41, 42, 43,
@@ -140,6 +136,49 @@ __attribute__((always_inline)) static inline int bk_cull(fsp_clip_result *res,
     return k;
 }
 
+/* The lines of the next chunk to give the kernel: all m of them in order (bk_all), or
+ * those bk_cull() leaves (in buf), while culling pays. A culled line saves the kernel's
+ * work on it, about 3 + 0.55 nf ns a line on the AVX2 path here, and the test costs every
+ * line about 1.5 ns (AVX-512 2): so the cull pays where the share of lines it removes
+ * exceeds about 3 / (nf + 5). It runs on a chunk while the last chunk it ran on removed
+ * more than BK_CULL_A / (nf + BK_CULL_B) of its lines; after one that removed less, the
+ * next BK_PROBE - 1 chunks go uncut, then one is tried again (lines that all hit pay the
+ * test on one chunk in 16). -DBK_CULL_FORCE=0 or 1 never or always culls, to measure.
+ * Returns the count. */
+#ifndef BK_CULL_A
+#define BK_CULL_A 3
+#endif
+#ifndef BK_CULL_B
+#define BK_CULL_B 4
+#endif
+#define BK_PROBE 16
+__attribute__((always_inline)) static inline int bk_list(fsp_clip_result *res,
+                                                         unsigned char *buf,
+                                                         const unsigned char **ix,
+                                                         const fsp_clip_poly *P,
+                                                         const fsp_clip_line *L, int m,
+                                                         int *skip)
+{
+    int k;
+#if defined(BK_CULL_FORCE)
+    *skip = !BK_CULL_FORCE;
+#endif
+    if (*skip > 0) {
+#if !defined(BK_CULL_FORCE)
+        (*skip)--;
+#endif
+        *ix = bk_all;
+        return m;
+    }
+    k = bk_cull(res, buf, P, L, m);
+    *ix = buf;
+#if !defined(BK_CULL_FORCE)
+    if ((m - k) * (P->nf + BK_CULL_B) <= BK_CULL_A * m)
+        *skip = BK_PROBE - 1;
+#endif
+    return k;
+}
+
 /* All groups of the batch on the AVX2 path. Compiled for AVX2 (not in the AVX-512
  * section below: a kernel inlined there could use AVX-512 instructions). */
 __attribute__((noinline)) static size_t across_avx2_all(fsp_clip_result *res,
@@ -147,12 +186,12 @@ __attribute__((noinline)) static size_t across_avx2_all(fsp_clip_result *res,
                                                         const fsp_clip_line *L, size_t n)
 {
     size_t c, hits = 0;
+    int skip = 0;
     for (c = 0; c < n; c += BK_CHUNK) {
         unsigned char buf[BK_CHUNK + 4];
-        const int m = n - c < BK_CHUNK ? (int)(n - c) : BK_CHUNK;
-        const int cull = P->nf >= BK_CULL_N;
-        const int k = cull ? bk_cull(res + c, buf, P, L + c, m) : m;
-        const unsigned char *ix = cull ? buf : bk_all;
+        const unsigned char *ix;
+        const int k = bk_list(res + c, buf, &ix, P, L + c,
+                              n - c < BK_CHUNK ? (int)(n - c) : BK_CHUNK, &skip);
         int i;
         if (P->nf <= FSPI_BK_DIV_N) {
             /* full groups with n a constant, the loads and stores without their cases */
@@ -183,12 +222,12 @@ __attribute__((noinline)) static size_t across_avx512_all(fsp_clip_result *res,
                                                           const fsp_clip_line *L, size_t n)
 {
     size_t c, hits = 0;
+    int skip = 0;
     for (c = 0; c < n; c += BK_CHUNK) {
         unsigned char buf[BK_CHUNK + 4];
-        const int m = n - c < BK_CHUNK ? (int)(n - c) : BK_CHUNK;
-        const int cull = P->nf >= BK_CULL_N;
-        const int k = cull ? bk_cull(res + c, buf, P, L + c, m) : m;
-        const unsigned char *ix = cull ? buf : bk_all;
+        const unsigned char *ix;
+        const int k = bk_list(res + c, buf, &ix, P, L + c,
+                              n - c < BK_CHUNK ? (int)(n - c) : BK_CHUNK, &skip);
         int i;
         for (i = 0; i < k; i += 8)
             hits += (size_t)across_avx512(res + c, P, L + c, ix + i, k - i < 8 ? k - i : 8);
