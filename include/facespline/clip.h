@@ -211,10 +211,12 @@ int fsp_clip_run(fsp_clip_result *res, fsp_clip_method method, const fsp_clip_po
  * Two methods gain from the batch:
  *   FSP_CLIP_CYRUS_BECK_SIMD  up to FSP_CLIP_BATCH_ACROSS facets, SIMD across lines instead
  *                             of across planes, every plane once per group of lines, no
- *                             horizontal reduction. From 12 facets the lines that stay
- *                             outside the polyhedron's bounding sphere are answered first,
- *                             four a vector and without a branch, and the groups are made
- *                             of the others. With AVX-512 8 lines a register, no
+ *                             horizontal reduction. The lines that stay outside the
+ *                             polyhedron's bounding sphere are answered first, four a
+ *                             vector and without a branch, and the groups are made of the
+ *                             others, while that culls enough lines to pay for the test
+ *                             (it is tried again now and then when it stops). With
+ *                             AVX-512 8 lines a register, no
  *                             division per plane (fractions compared by cross products);
  *                             with AVX2 4 lines a register, each lane computing what the
  *                             one-line AVX2 method computes (a division a plane), so up to
