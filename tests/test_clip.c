@@ -206,6 +206,17 @@ static void dodecahedron_from_qhull_has_twelve_pentagons(void **state)
     kit_free(&k);
 }
 
+/* Line set `set` of the tests on k into lines[0..n-1]: 0 random lines, 1 random segments
+ * (kit_lines, the mixed hits), 2 the degenerate set (up to n lines). Returns the count. */
+static int line_set(fsp_clip_line *lines, int n, const kit_poly *k, kit_rng *r, int set)
+{
+    if (set < 2) {
+        kit_lines(lines, n, k->clip, r, KIT_MIXED, set);
+        return n;
+    }
+    return kit_degenerate_lines(lines, n, k, r);
+}
+
 /* All methods, many random lines and the degenerate set, against the oracle. */
 static void check_family(kit_poly *k, const char *what, int nlines, uint64_t seed)
 {
@@ -531,10 +542,7 @@ static void simd_agrees_with_the_oracle_on_every_path_and_block_size(void **stat
                 assert_int_equal(fsp_clip_simd_path(k.clip), path);
                 r.s = 900 + (uint64_t)(i + 20 * fam);
                 for (set = 0; set < 3; set++) {
-                    if (set < 2)
-                        kit_lines(lines, nl, k.clip, &r, KIT_MIXED, set);
-                    else
-                        nl = kit_degenerate_lines(lines, nl, &k, &r);
+                    nl = line_set(lines, nl, &k, &r, set);
                     for (l = 0; l < nl; l++) {
                         fsp_clip_result g, o;
                         test_poison(&g, sizeof g);
@@ -590,10 +598,7 @@ static void batch_agrees_with_the_oracle_on_every_path_and_group(void **state)
                     for (c = 0; c < 4; c++) {
                         int nl = counts[c] < nmax ? counts[c] : nmax, l;
                         size_t hits, want = 0;
-                        if (set < 2)
-                            kit_lines(lines, nl, k.clip, &r, KIT_MIXED, set);
-                        else
-                            nl = kit_degenerate_lines(lines, nl, &k, &r);
+                        nl = line_set(lines, nl, &k, &r, set);
                         test_poison(g, sizeof *g * (size_t)nmax);
                         hits = fsp_clip_batch(g, FSP_CLIP_CYRUS_BECK_SIMD, k.clip, lines,
                                               (size_t)nl, k.scratch);
@@ -653,10 +658,7 @@ static void avx2_batch_gives_the_one_line_answers_bit_for_bit(void **state)
             r.s = 2900 + (uint64_t)(i + 20 * fam);
             for (set = 0; set < 3; set++) {
                 int nl = nmax, l;
-                if (set < 2)
-                    kit_lines(lines, nl, k.clip, &r, KIT_MIXED, set);
-                else
-                    nl = kit_degenerate_lines(lines, nl, &k, &r);
+                nl = line_set(lines, nl, &k, &r, set);
                 test_poison(g, sizeof *g * (size_t)nmax);
                 fsp_clip_batch(g, FSP_CLIP_CYRUS_BECK_SIMD, k.clip, lines, (size_t)nl, NULL);
                 for (l = 0; l < nl; l++) {
@@ -876,10 +878,7 @@ static void walk_batch_ahead_agrees_with_the_oracle(void **state)
             for (c = 0; c < (int)(sizeof counts / sizeof counts[0]); c++) {
                 int nl = counts[c] < nmax ? counts[c] : nmax, l;
                 size_t hits, want = 0;
-                if (set < 2)
-                    kit_lines(lines, nl, k.clip, &r, KIT_MIXED, set);
-                else
-                    nl = kit_degenerate_lines(lines, nl, &k, &r);
+                nl = line_set(lines, nl, &k, &r, set);
                 test_poison(g, sizeof *g * (size_t)nmax);
                 hits = fsp_clip_batch(g, FSP_CLIP_WALK, k.clip, lines, (size_t)nl, NULL);
                 for (l = 0; l < nl; l++) {
