@@ -76,7 +76,6 @@ static const unsigned char bk_all[BK_CHUNK] = {
     22, 23, 24, 25, 26, 27, 28, 29, 30, 31, 32, 33, 34, 35, 36, 37, 38, 39, 40, 41, 42, 43,
     44, 45, 46, 47, 48, 49, 50, 51, 52, 53, 54, 55, 56, 57, 58, 59, 60, 61, 62, 63
 };
-#define bk_lane bk_all
 
 /* Lines L[i..i+m-1] (m <= 4) of the chunk: their misses written, those inside the sphere
  * appended to ix at *k. */
@@ -99,7 +98,7 @@ __attribute__((always_inline)) static inline void bk_cull4(fsp_clip_result *res,
     int l;
     for (l = 0; l < m; l++)
         _mm256_storeu_pd((double *)(res + i + l), miss);
-    across_avx2_load(v, L + i, bk_lane, m);
+    across_avx2_load(v, L + i, bk_all, m);
     wx = _mm256_sub_pd(_mm256_set1_pd(P->c[0]), v[0]);
     wy = _mm256_sub_pd(_mm256_set1_pd(P->c[1]), v[1]);
     wz = _mm256_sub_pd(_mm256_set1_pd(P->c[2]), v[2]);
