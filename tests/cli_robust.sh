@@ -101,7 +101,7 @@ expect export_refuses_its_input_as_output 2 "is the input" "$T/none" $FR export 
 same export_leaves_its_input_intact "$T/a.fsm" "$T/face.fsm"
 # A non-regular output is never replaced by a file.
 mkdir "$T/dir.fsg"
-expect fit_refuses_to_replace_a_directory 1 "not a regular file" "$T/none" $FR fit "$T/a.fsg" -o "$T/dir.fsg"
+expect fit_refuses_to_replace_a_directory 2 "not a regular file" "$T/none" $FR fit "$T/a.fsg" -o "$T/dir.fsg"
 [ -d "$T/dir.fsg" ] && ok fit_leaves_the_directory || no fit_leaves_the_directory
 
 # ---- 4. a mask moved or written elsewhere keeps its texture ----------------------------------
@@ -153,7 +153,7 @@ check synth_through_a_symlink $FR synth -o "$T/link.fsg" --rows 9 --cols 9
 [ -L "$T/link.fsg" ] && grep -q '^size 9 9$' "$T/real/r.fsg" && ok overwriting_writes_through_the_link || no overwriting_writes_through_the_link
 no_temp symlink_write_leaves_no_temporary "$T/real"
 ln -s nowhere/x.fsg "$T/dangling.fsg"
-expect a_dangling_link_into_a_missing_folder_fails 1 "dangling.fsg" "$T/nowhere" $FR synth -o "$T/dangling.fsg" --rows 8 --cols 8
+expect a_dangling_link_into_a_missing_folder_fails 2 "dangling.fsg" "$T/nowhere" $FR synth -o "$T/dangling.fsg" --rows 8 --cols 8
 # A write that fails carries the system's reason (a file size limit gives EFBIG).
 ( trap '' XFSZ; ulimit -f 8; exec "$FR" synth -o "$T/big.fsg" --rows 200 --cols 200 ) >"$T/out" 2>"$T/err"; rc=$?
 [ $rc -eq 1 ] && grep -q 'File too large' "$T/err" && [ ! -e "$T/big.fsg" ] && ok a_failed_write_names_the_system_error \
@@ -167,7 +167,7 @@ rm -f "$T/huge_sparse.obj"
 expect a_directory_is_no_input 1 "is a directory" "$T/x.fsm" $FR fit "$T/real" -o "$T/x.fsm"
 # fit --texture-out: when the mask cannot be written, its texture is not left behind either.
 mkdir "$T/tx" "$T/tx/m.fsm"
-expect fit_texture_out_writes_nothing_when_the_mask_fails 1 "m.fsm" "$T/tx/t.png" \
+expect fit_texture_out_writes_nothing_when_the_mask_fails 2 "m.fsm" "$T/tx/t.png" \
   $FR fit "$T/face.fsg" -o "$T/tx/m.fsm" --texture-out t.png
 no_temp fit_texture_out_leaves_no_temporary "$T/tx"
 exit 0

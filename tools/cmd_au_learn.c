@@ -185,16 +185,6 @@ static int parse_args(learn_opts *o, int argc, char **argv)
         tool_error("--neutral '%s': not a mesh file (.obj, .ply or .vtk, optionally .gz)", o->neutral);
         return TOOL_EXIT_USAGE;
     }
-    {
-        const char *outs[1], *ins[LEARN_MAX_SHAPES + 2];
-        outs[0] = o->out;
-        ins[0] = o->neutral;
-        ins[1] = o->landmarks;
-        for (k = 0; k < o->nshapes; k++)
-            ins[k + 2] = o->path[k];
-        if (tool_check_files(outs, 1, ins, o->nshapes + 2) != 0)
-            return TOOL_EXIT_USAGE;
-    }
     return 0;
 }
 
@@ -502,6 +492,17 @@ int cmd_au_learn(int argc, char **argv)
         return parsed - 100;
     if (parsed)
         return usage(stderr);
+    {
+        /* every file, before the neutral is imported */
+        const char *outs[1], *ins[LEARN_MAX_SHAPES + 2];
+        outs[0] = o.out;
+        ins[0] = o.neutral;
+        ins[1] = o.landmarks;
+        for (k = 0; k < o.nshapes; k++)
+            ins[k + 2] = o.path[k];
+        if ((k = tool_check_files(outs, 1, ins, o.nshapes + 2)) != 0)
+            return k;
+    }
     memset(&sm, 0, sizeof sm);
     memset(&nm, 0, sizeof nm);
     if (fsp_au_table_default(&defaults) != FSP_OK)

@@ -207,8 +207,8 @@ int cmd_pose(int argc, char **argv)
         ins[0] = in;
         ins[1] = o.table;
         ins[2] = o.seq;
-        if (tool_check_files(outs, 1, ins, 3) != 0)
-            return TOOL_EXIT_USAGE;
+        if ((k = tool_check_files(outs, 1, ins, 3)) != 0)
+            return k;
     }
     if (load_table(&table, o.table) != 0 || tool_load_mask(&mask, in) != 0)
         return TOOL_EXIT_FAIL;
@@ -336,20 +336,21 @@ static int texture_path(const fsp_mask *mask, const char *mask_path, char *out, 
     return 1;
 }
 
-static int write_obj_mtl(const char *out, const char *texture_uri)
+/* Writes the material library beside the OBJ into o (not committed: it is committed with
+ * the OBJ). */
+static int write_obj_mtl(tool_out *o, const char *out, const char *texture_uri)
 {
     char mtl[4096];
     const char *ext = extension(out);
-    tool_out o;
     snprintf(mtl, sizeof mtl, "%.*smtl", (int)(ext - out), out);
-    if (tool_out_open(&o, mtl) != 0)
+    if (tool_out_open(o, mtl) != 0)
         return -1;
-    if (tool_write_mtl(o.f, texture_uri) != 0) {
-        tool_out_abort(&o);
+    if (tool_write_mtl(o->f, texture_uri) != 0) {
+        tool_out_abort(o);
         tool_error("%s: write failed", mtl);
         return -1;
     }
-    return tool_out_commit(&o);
+    return 0;
 }
 
 int cmd_export(int argc, char **argv)
@@ -360,7 +361,7 @@ int cmd_export(int argc, char **argv)
     fsp_au_weights w;
     tool_mesh mesh;
     tool_morphs morphs;
-    tool_out of;
+    tool_out of, mtlo, *group[2];
     const char *in = NULL, *out = NULL, *ext;
     int i, k, morph = 0, arkit = 0, nu = 0, nw = 0, rc = -1, kind, no_texture = 0;
     char tex[4096], uri[4096];
@@ -440,8 +441,8 @@ int cmd_export(int argc, char **argv)
         ins[0] = in;
         ins[1] = o.table;
         ins[2] = o.seq;
-        if (tool_check_files(outs, 2, ins, 3) != 0)
-            return TOOL_EXIT_USAGE;
+        if ((k = tool_check_files(outs, 2, ins, 3)) != 0)
+            return k;
     }
     if (load_table(&table, o.table) != 0 || tool_load_mask(&mask, in) != 0)
         return TOOL_EXIT_FAIL;
@@ -494,6 +495,9 @@ int cmd_export(int argc, char **argv)
 
     if (tool_out_open(&of, out) != 0)
         goto done;
+    group[0] = &of;
+    mtlo.f = NULL;
+    mtlo.tmp[0] = '\0';
     if (kind == 0) {
         /* the material library goes beside the output, named after it */
         char mtlname[4096];
@@ -501,7 +505,7 @@ int cmd_export(int argc, char **argv)
         base = base ? base + 1 : out;
         snprintf(mtlname, sizeof mtlname, "%.*smtl", (int)(strlen(base) - 3), base);
         k = tool_write_obj(of.f, &mesh, have_tex ? mtlname : NULL);
-        if (k == 0 && have_tex && write_obj_mtl(out, uri) != 0) {
+        if (k == 0 && have_tex && write_obj_mtl(&mtlo, out, uri) != 0) {
             tool_out_abort(&of);
             goto done;
         }
@@ -521,9 +525,12 @@ int cmd_export(int argc, char **argv)
     if (k != 0) {
         tool_error("%s: write failed", out);
         tool_out_abort(&of);
+        if (mtlo.f || mtlo.tmp[0])
+            tool_out_abort(&mtlo);
         goto done;
     }
-    if (tool_out_commit(&of) != 0)
+    group[1] = &mtlo;
+    if (tool_out_commit_all(group, kind == 0 && have_tex ? 2 : 1) != 0)
         goto done;
     rc = 0;
 done:

@@ -94,8 +94,8 @@ int cmd_synth(int argc, char **argv)
         const char *outs[2];
         outs[0] = out;
         outs[1] = lmout;
-        if (tool_check_files(outs, 2, NULL, 0) != 0)
-            return TOOL_EXIT_USAGE;
+        if ((rc = tool_check_files(outs, 2, NULL, 0)) != 0)
+            return rc;
     }
     if (!(scan = tool_scan_new(d.rows ? d.rows : 200, d.cols ? d.cols : 200)))
         return TOOL_EXIT_FAIL;
@@ -480,8 +480,8 @@ int cmd_fit(int argc, char **argv)
         ins[0] = o.scan;
         ins[1] = o.landmarks;
         ins[2] = o.import.texture;
-        if (tool_check_files(outs, 2, ins, 3) != 0)
-            return TOOL_EXIT_USAGE;
+        if ((st = tool_check_files(outs, 2, ins, 3)) != 0)
+            return st;
     }
     /* --texture names the image from here; the mask names it from its own folder. */
     if (o.texture && tool_texture_from(texture, sizeof texture, o.texture, NULL, o.out) != 0)
@@ -526,8 +526,8 @@ int cmd_fit(int argc, char **argv)
         return TOOL_EXIT_FAIL;
     if (o.texture_out)
         snprintf(mask.texture, sizeof mask.texture, "%s", o.texture_out);
-    /* The mask is written in full first; the texture is committed only once it has been,
-     * and the mask renamed into place last, so a failed write leaves neither behind. */
+    /* The mask and its texture are written in full to temporaries and committed as one:
+     * a failed write or rename of either leaves neither behind. */
     if (tool_out_open(&mo, o.out) != 0)
         return TOOL_EXIT_FAIL;
     r = fsp_mask_write(&mask, tool_out_sink, &mo);
@@ -541,6 +541,8 @@ int cmd_fit(int argc, char **argv)
     if (o.texture_out) {
         /* The scan's colours, laid out as the fitted (s, t) address them, beside the mask. */
         fsp_image img;
+        tool_membuf png = { NULL, 0, 0 };
+        tool_out to, *both[2];
         int rc;
         img.width = g_scan->cols;
         img.height = g_scan->rows;
@@ -552,15 +554,23 @@ int cmd_fit(int argc, char **argv)
             tool_out_abort(&mo);
             return TOOL_EXIT_FAIL;
         }
-        rc = render_write_image(texpath, &img, 6);
+        rc = render_encode(&png, &img, 6, texpath);
         free(img.rgba);
-        if (rc != 0) {
+        if (rc == 0 && (rc = tool_out_open(&to, texpath)) == 0 &&
+            (rc = tool_out_sink(&to, png.data, png.len)) != 0) {
+            tool_error("%s: write failed: %s", texpath, tool_out_error(&to));
+            tool_out_abort(&to);
+        }
+        tool_membuf_free(&png);
+        both[0] = &to;
+        both[1] = &mo;
+        if (rc != 0 || tool_out_commit_all(both, 2) != 0) {
             tool_out_abort(&mo);
             return TOOL_EXIT_FAIL;
         }
-    }
-    if (tool_out_commit(&mo) != 0)
+    } else if (tool_out_commit(&mo) != 0) {
         return TOOL_EXIT_FAIL;
+    }
     if (g_points.have)
         locate_points(&g_points, &mask, g_scan);
     print_report(&o, &rep, ms, 1);
@@ -577,6 +587,14 @@ int cmd_eval(int argc, char **argv)
         return st - 100;
     if (st)
         return usage_fit(stderr, 1);
+    {
+        const char *ins[3];
+        ins[0] = o.mask;
+        ins[1] = o.scan;
+        ins[2] = o.landmarks;
+        if ((st = tool_check_files(NULL, 0, ins, 3)) != 0)
+            return st;
+    }
     if (tool_load_mask(&mask, o.mask) != 0 || !(g_scan = tool_load_scan(o.scan)) ||
         make_params(&o) != 0)
         return TOOL_EXIT_FAIL;

@@ -65,8 +65,8 @@ int cmd_import(int argc, char **argv)
     ins[0] = in;
     ins[1] = o.texture;
     outs[0] = out;
-    if (tool_check_files(outs, 1, ins, 2) != 0)
-        return TOOL_EXIT_USAGE;
+    if ((rc = tool_check_files(outs, 1, ins, 2)) != 0)
+        return rc;
     scan = tool_import(in, &o, &info);
     if (!scan)
         return TOOL_EXIT_FAIL;

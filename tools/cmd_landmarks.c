@@ -62,6 +62,13 @@ int cmd_landmarks(int argc, char **argv)
         tool_error("landmarks: SCAN.fsg is required");
         return usage(stderr);
     }
+    {
+        const char *outs[1], *ins[1];
+        outs[0] = out;
+        ins[0] = in;
+        if ((f = tool_check_files(outs, 1, ins, 1)) != 0)
+            return f;
+    }
     if (!(scan = tool_load_scan(in)))
         return TOOL_EXIT_FAIL;
     size = fsp_landmarks_detect_work_size(scan->rows, scan->cols);

@@ -90,8 +90,8 @@ int cmd_render(int argc, char **argv)
         ins[1] = o.texture;
         ins[2] = o.scan;
         ins[3] = o.pose.table;
-        if (tool_check_files(outs, 1, ins, 4))
-            return TOOL_EXIT_USAGE;
+        if ((rc = tool_check_files(outs, 1, ins, 4)) != 0)
+            return rc;
     }
     base = malloc(sizeof *base);
     j = malloc(sizeof *j);
@@ -162,6 +162,20 @@ int cmd_animate(int argc, char **argv)
     o.out = pattern;
     if (render_pattern_check(pattern) || render_out_kind(pattern, o.depth, NULL))
         return TOOL_EXIT_USAGE;
+    {
+        /* The frames' folder, when the pattern does not number it, and every input. */
+        const char *ins[5], *slash = strrchr(pattern, '/');
+        ins[0] = mask_path;
+        ins[1] = seq_path;
+        ins[2] = o.texture;
+        ins[3] = o.scan;
+        ins[4] = o.pose.table;
+        if ((rc = tool_check_files(NULL, 0, ins, 5)) != 0)
+            return rc;
+        if ((!slash || !memchr(pattern, '%', (size_t)(slash - pattern))) &&
+            (rc = tool_check_output(pattern)) != 0)
+            return rc;
+    }
     if (o.frames) {
         char buf[64], *colon;
         long a, b;

@@ -1,6 +1,9 @@
 /* tools/common/tool.c — files, diagnostics, timing and progress for the tools. */
 #define _XOPEN_SOURCE 700 /* realpath */
 #include <errno.h>
+#include <fcntl.h>
+#include <pthread.h>
+#include <signal.h>
 #include <limits.h>
 #include <math.h>
 #include <stdarg.h>
@@ -37,14 +40,99 @@ static void note_input(const struct stat *st, const char *path)
     ninputs++;
 }
 
+/* Copies s into out (cap bytes, NUL-terminated), each byte that could act on a terminal as
+ * a \xNN escape: C0 controls, DEL, the C1 controls (U+0080..U+009F) and bytes that are
+ * not part of well-formed UTF-8. Printable ASCII and well-formed UTF-8 pass unchanged. */
+static void escape_into(char *out, size_t cap, const char *s)
+{
+    static const char hex[] = "0123456789abcdef";
+    const unsigned char *p = (const unsigned char *)s;
+    size_t n = 0;
+    if (cap == 0)
+        return;
+    while (*p) {
+        unsigned c = *p;
+        int len = 0, k;
+        unsigned long cp = 0;
+        if (c >= 0x20 && c < 0x7f) {
+            len = 1;
+        } else if (c >= 0xc2 && c <= 0xf4) {
+            len = c < 0xe0 ? 2 : c < 0xf0 ? 3 : 4;
+            cp = c & (0x3fu >> (len - 1));
+            for (k = 1; k < len; k++) {
+                if ((p[k] & 0xc0) != 0x80) {
+                    len = 0;
+                    break;
+                }
+                cp = cp << 6 | (p[k] & 0x3fu);
+            }
+            /* overlong forms, surrogates, beyond U+10FFFF and the C1 controls */
+            if (len && ((len == 3 && cp < 0x800) || (len == 4 && (cp < 0x10000 || cp > 0x10ffff)) ||
+                        (cp >= 0xd800 && cp <= 0xdfff) || (cp >= 0x80 && cp <= 0x9f)))
+                len = 0;
+        }
+        if (len == 0) {
+            if (n + 4 >= cap)
+                break;
+            out[n++] = '\\';
+            out[n++] = 'x';
+            out[n++] = hex[c >> 4];
+            out[n++] = hex[c & 15];
+            p++;
+            continue;
+        }
+        if (n + (size_t)len >= cap)
+            break;
+        memcpy(out + n, p, (size_t)len);
+        n += (size_t)len;
+        p += len;
+    }
+    out[n] = '\0';
+}
+
+/* Prints one message line to stderr: "NAME: " and the text, escaped. */
+static void put_message(const char *text)
+{
+    size_t cap = 4 * strlen(text) + 1;
+    char small[4096], *e = cap <= sizeof small ? small : malloc(cap);
+    if (!e) {
+        e = small;
+        cap = sizeof small;
+    }
+    escape_into(e, cap, text);
+    fprintf(stderr, "%s: %s\n", tool_name, e);
+    if (e != small)
+        free(e);
+}
+
+const char *tool_esc(const char *s)
+{
+    static char buf[4][4 * 4096 + 1];
+    static int next;
+    char *b = buf[next];
+    next = (next + 1) % 4;
+    escape_into(b, sizeof buf[0], s ? s : "(null)");
+    return b;
+}
+
 void tool_error(const char *fmt, ...)
 {
     va_list ap;
-    fprintf(stderr, "%s: ", tool_name);
+    char small[2048], *text = small;
+    int n;
     va_start(ap, fmt);
-    vfprintf(stderr, fmt, ap);
+    n = vsnprintf(small, sizeof small, fmt, ap);
     va_end(ap);
-    fputc('\n', stderr);
+    if (n >= (int)sizeof small && (text = malloc((size_t)n + 1)) != NULL) {
+        va_start(ap, fmt);
+        vsnprintf(text, (size_t)n + 1, fmt, ap);
+        va_end(ap);
+    } else if (n >= (int)sizeof small) {
+        text = small;
+    }
+    put_message(n < 0 ? "(a message that could not be formatted)" : text);
+    if (text != small)
+        free(text);
 }
 
 char *tool_read_file_max(const char *path, size_t *len, size_t max)
@@ -140,16 +228,15 @@ char *tool_read_file(const char *path, size_t *len)
 void tool_report(const char *path, fsp_result r, const fsp_diag *diag)
 {
     if (diag && diag->line > 0 && diag->field[0])
-        fprintf(stderr, "%s: %s:%d: %s: %s (%s)\n", tool_name, path, diag->line, diag->field,
-                diag->message, fsp_result_string(r));
+        tool_error("%s:%d: %s: %s (%s)", path, diag->line, diag->field, diag->message,
+                   fsp_result_string(r));
     else if (diag && diag->line > 0)
-        fprintf(stderr, "%s: %s:%d: %s (%s)\n", tool_name, path, diag->line, diag->message,
-                fsp_result_string(r));
+        tool_error("%s:%d: %s (%s)", path, diag->line, diag->message, fsp_result_string(r));
     else if (diag && diag->message[0])
-        fprintf(stderr, "%s: %s: %s%s%s (%s)\n", tool_name, path, diag->field,
-                diag->field[0] ? ": " : "", diag->message, fsp_result_string(r));
+        tool_error("%s: %s%s%s (%s)", path, diag->field, diag->field[0] ? ": " : "",
+                   diag->message, fsp_result_string(r));
     else
-        fprintf(stderr, "%s: %s: %s\n", tool_name, path, fsp_result_string(r));
+        tool_error("%s: %s", path, fsp_result_string(r));
 }
 
 /* The file a write to path lands on: path itself, or the end of its chain of symbolic links
@@ -250,9 +337,94 @@ int tool_same_file(const char *a, const char *b)
     return !strcmp(ra, rb);
 }
 
+/* The folder part of path ("." for none, "/" for the root) into out; -1 when too long. */
+static int folder_of(const char *path, char *out, size_t cap)
+{
+    const char *slash = strrchr(path, '/');
+    size_t n = slash ? (size_t)(slash - path) : 0;
+    if (!slash)
+        return snprintf(out, cap, ".") < (int)cap ? 0 : -1;
+    if (n == 0)
+        n = 1;
+    if (n >= cap)
+        return -1;
+    memcpy(out, path, n);
+    out[n] = '\0';
+    return 0;
+}
+
+/* The longest file name the folder takes (NAME_MAX when the system does not say). */
+static long name_max(const char *dir)
+{
+    long m = pathconf(dir, _PC_NAME_MAX);
+#ifdef NAME_MAX
+    return m > 0 ? m : NAME_MAX;
+#else
+    return m > 0 ? m : 255;
+#endif
+}
+
+int tool_check_output(const char *path)
+{
+    char target[4096], dir[4096];
+    const char *slash, *base;
+    struct stat st;
+    if (strlen(path) + 16 >= sizeof target) {
+        tool_error("%s: path too long", path);
+        return TOOL_EXIT_USAGE;
+    }
+    if (resolve_links(path, target, sizeof target - 16) != 0) {
+        tool_error("%s: too many levels of symbolic links, or a link too long", path);
+        return TOOL_EXIT_USAGE;
+    }
+    if (stat(target, &st) == 0 && !S_ISREG(st.st_mode)) {
+        tool_error("%s: exists and is not a regular file; refusing to replace it", path);
+        return TOOL_EXIT_USAGE;
+    }
+    slash = strrchr(target, '/');
+    base = slash ? slash + 1 : target;
+    if (!*base) {
+        tool_error("%s: names a folder, not a file", path);
+        return TOOL_EXIT_USAGE;
+    }
+    folder_of(target, dir, sizeof dir);
+    if (stat(dir, &st) != 0) {
+        tool_error("%s: the folder %s: %s", path, dir, strerror(errno));
+        return TOOL_EXIT_USAGE;
+    }
+    if (!S_ISDIR(st.st_mode)) {
+        tool_error("%s: %s is not a folder", path, dir);
+        return TOOL_EXIT_USAGE;
+    }
+    if (access(dir, W_OK | X_OK) != 0) {
+        tool_error("%s: the folder %s is not writable: %s", path, dir, strerror(errno));
+        return TOOL_EXIT_USAGE;
+    }
+    if ((long)strlen(base) > name_max(dir)) {
+        tool_error("%s: the name is %zu bytes, longer than the %ld its folder takes", path,
+                   strlen(base), name_max(dir));
+        return TOOL_EXIT_USAGE;
+    }
+    return 0;
+}
+
+int tool_check_input(const char *path)
+{
+    struct stat st;
+    if (stat(path, &st) != 0 || access(path, R_OK) != 0) {
+        tool_error("%s: %s", path, strerror(errno));
+        return TOOL_EXIT_FAIL;
+    }
+    if (S_ISDIR(st.st_mode)) {
+        tool_error("%s: is a directory", path);
+        return TOOL_EXIT_FAIL;
+    }
+    return 0;
+}
+
 int tool_check_files(const char *const *outs, int nout, const char *const *ins, int nin)
 {
-    int i, k;
+    int i, k, rc;
     for (i = 0; i < nout; i++) {
         if (!outs[i])
             continue;
@@ -260,25 +432,105 @@ int tool_check_files(const char *const *outs, int nout, const char *const *ins, 
             if (ins[k] && tool_same_file(outs[i], ins[k])) {
                 tool_error("%s: the output is the input %s; refusing to overwrite it", outs[i],
                            ins[k]);
-                return -1;
+                return TOOL_EXIT_USAGE;
             }
         for (k = 0; k < i; k++)
             if (outs[k] && tool_same_file(outs[i], outs[k])) {
                 tool_error("%s: two outputs are the same file (%s); give each its own name",
                            outs[i], outs[k]);
-                return -1;
+                return TOOL_EXIT_USAGE;
             }
+        if ((rc = tool_check_output(outs[i])) != 0)
+            return rc;
     }
+    for (k = 0; k < nin; k++)
+        if (ins[k] && (rc = tool_check_input(ins[k])) != 0)
+            return rc;
     return 0;
+}
+
+/* ---- temporaries: registered while they exist, removed by a signal that ends the run ---- */
+
+/* A slot holds a temporary file's name (or, during a group commit, an output renamed into
+ * place by it) while `used` is set; the handler reads only these, with unlink(2). */
+#define TOOL_MAX_TEMPS 32
+static char temp_name[TOOL_MAX_TEMPS][4096];
+static volatile sig_atomic_t temp_used[TOOL_MAX_TEMPS];
+static pthread_mutex_t temp_lock = PTHREAD_MUTEX_INITIALIZER;
+static int handlers_set;
+
+static void on_fatal_signal(int sig)
+{
+    int k;
+    for (k = 0; k < TOOL_MAX_TEMPS; k++)
+        if (temp_used[k])
+            unlink(temp_name[k]);
+    signal(sig, SIG_DFL);
+    raise(sig);
+}
+
+/* Installs the handler for the signals that end a run (once; a signal the run was started
+ * ignoring stays ignored, as nohup wants). */
+static void set_handlers(void)
+{
+    static const int sigs[] = { SIGINT, SIGTERM, SIGHUP, SIGPIPE, SIGQUIT };
+    size_t k;
+    if (handlers_set)
+        return;
+    handlers_set = 1;
+    for (k = 0; k < sizeof sigs / sizeof sigs[0]; k++) {
+        struct sigaction sa, old;
+        if (sigaction(sigs[k], NULL, &old) != 0 || old.sa_handler == SIG_IGN)
+            continue;
+        memset(&sa, 0, sizeof sa);
+        sa.sa_handler = on_fatal_signal;
+        sigemptyset(&sa.sa_mask);
+        sigaction(sigs[k], &sa, NULL);
+    }
+}
+
+/* The slot of a new temporary (-1 when all are taken: it is then not removed by a signal). */
+static int temp_register(const char *name)
+{
+    int k, got = -1;
+    pthread_mutex_lock(&temp_lock);
+    set_handlers();
+    for (k = 0; k < TOOL_MAX_TEMPS && got < 0; k++)
+        if (!temp_used[k]) {
+            snprintf(temp_name[k], sizeof temp_name[k], "%s", name);
+            temp_used[k] = 1;
+            got = k;
+        }
+    pthread_mutex_unlock(&temp_lock);
+    return got;
+}
+
+static void temp_release(int slot)
+{
+    if (slot >= 0 && slot < TOOL_MAX_TEMPS)
+        temp_used[slot] = 0;
+}
+
+/* Points the slot at another name (an output just renamed into place): cleared first so
+ * the handler never reads a name half written. */
+static void temp_rename(int slot, const char *name)
+{
+    if (slot < 0 || slot >= TOOL_MAX_TEMPS)
+        return;
+    temp_used[slot] = 0;
+    snprintf(temp_name[slot], sizeof temp_name[slot], "%s", name);
+    temp_used[slot] = 1;
 }
 
 int tool_out_open(tool_out *o, const char *path)
 {
-    const char *slash;
+    const char *slash, *base;
     size_t dirlen;
     int fd, k;
     struct stat st;
+    char dir[4096];
     memset(o, 0, sizeof *o);
+    o->slot = -1;
     if (strlen(path) + 16 >= sizeof o->tmp) {
         tool_error("%s: path too long", path);
         return -1;
@@ -305,9 +557,25 @@ int tool_out_open(tool_out *o, const char *path)
     }
     slash = strrchr(o->target, '/');
     dirlen = slash ? (size_t)(slash - o->target + 1) : 0;
+    base = o->target + dirlen;
     memcpy(o->tmp, o->target, dirlen);
-    snprintf(o->tmp + dirlen, sizeof o->tmp - dirlen, ".%s.XXXXXX", o->target + dirlen);
-    fd = mkstemp(o->tmp);
+    /* ".NAME.XXXXXX" beside the target; a name too long for that gets a short one, so any
+     * name the folder takes can be written. */
+    folder_of(o->target, dir, sizeof dir);
+    if ((long)strlen(base) + 8 <= name_max(dir))
+        snprintf(o->tmp + dirlen, sizeof o->tmp - dirlen, ".%s.XXXXXX", base);
+    else
+        snprintf(o->tmp + dirlen, sizeof o->tmp - dirlen, ".fsp.XXXXXX");
+    /* Signals are held while the file is made and registered: none leaves it unnamed. */
+    {
+        sigset_t all, old;
+        sigfillset(&all);
+        pthread_sigmask(SIG_BLOCK, &all, &old);
+        fd = mkstemp(o->tmp);
+        if (fd >= 0)
+            o->slot = temp_register(o->tmp);
+        pthread_sigmask(SIG_SETMASK, &old, NULL);
+    }
     if (fd < 0) {
         tool_error("%s: cannot create a temporary file beside it: %s", path, strerror(errno));
         o->tmp[0] = '\0';
@@ -317,10 +585,22 @@ int tool_out_open(tool_out *o, const char *path)
     if (!o->f) {
         close(fd);
         unlink(o->tmp);
+        temp_release(o->slot);
+        o->slot = -1;
         tool_error("%s: %s", path, strerror(errno));
         return -1;
     }
     return 0;
+}
+
+/* Removes the temporary file and forgets it. */
+static void drop_temp(tool_out *o)
+{
+    if (o->tmp[0])
+        unlink(o->tmp);
+    o->tmp[0] = '\0';
+    temp_release(o->slot);
+    o->slot = -1;
 }
 
 int tool_out_close(tool_out *o)
@@ -337,33 +617,64 @@ int tool_out_close(tool_out *o)
     o->f = NULL;
     if (bad) {
         tool_error("%s: write failed: %s", o->path, strerror(err ? err : EIO));
-        unlink(o->tmp);
-        o->tmp[0] = '\0';
+        drop_temp(o);
         return -1;
+    }
+    return 0;
+}
+
+int tool_out_commit_all(tool_out *const *outs, int n)
+{
+    mode_t m;
+    int i, k, bad = 0;
+    sigset_t all, old;
+    for (i = 0; i < n; i++)
+        if (outs[i]->f && tool_out_close(outs[i]) != 0)
+            bad = 1;
+    if (!bad)
+        for (i = 0; i < n; i++)
+            if (!outs[i]->tmp[0])
+                bad = 1; /* closed, and failed, before */
+    if (bad) {
+        for (i = 0; i < n; i++)
+            tool_out_abort(outs[i]);
+        return -1;
+    }
+    /* mkstemp makes the file 0600: an output that replaces a file keeps that file's mode,
+     * a new one is an ordinary file (0666 less the umask). */
+    m = umask(0);
+    umask(m);
+    for (i = 0; i < n; i++)
+        chmod(outs[i]->tmp, outs[i]->mode >= 0 ? (mode_t)outs[i]->mode : 0666 & ~m);
+    for (i = 0; i < n; i++) {
+        if (rename(outs[i]->tmp, outs[i]->target) != 0) {
+            tool_error("%s: %s%s", outs[i]->path, strerror(errno),
+                       i > 0 ? "; the outputs written with it are removed" : "");
+            break;
+        }
+        /* Until the group is in place, a signal removes what is already renamed too. */
+        sigfillset(&all);
+        pthread_sigmask(SIG_BLOCK, &all, &old);
+        temp_rename(outs[i]->slot, outs[i]->target);
+        snprintf(outs[i]->tmp, sizeof outs[i]->tmp, "%s", outs[i]->target);
+        pthread_sigmask(SIG_SETMASK, &old, NULL);
+    }
+    if (i < n) {
+        for (k = 0; k < n; k++)
+            drop_temp(outs[k]); /* before i: the renamed output; from i: its temporary */
+        return -1;
+    }
+    for (k = 0; k < n; k++) {
+        temp_release(outs[k]->slot);
+        outs[k]->slot = -1;
+        outs[k]->tmp[0] = '\0';
     }
     return 0;
 }
 
 int tool_out_commit(tool_out *o)
 {
-    mode_t m;
-    if (o->f && tool_out_close(o) != 0)
-        return -1;
-    /* mkstemp makes the file 0600: an output that replaces a file keeps that file's mode,
-     * a new one is an ordinary file (0666 less the umask). */
-    if (o->mode >= 0) {
-        chmod(o->tmp, (mode_t)o->mode);
-    } else {
-        m = umask(0);
-        umask(m);
-        chmod(o->tmp, 0666 & ~m);
-    }
-    if (rename(o->tmp, o->target) != 0) {
-        tool_error("%s: %s", o->path, strerror(errno));
-        unlink(o->tmp);
-        return -1;
-    }
-    return 0;
+    return tool_out_commit_all(&o, 1);
 }
 
 void tool_out_abort(tool_out *o)
@@ -371,8 +682,7 @@ void tool_out_abort(tool_out *o)
     if (o->f)
         fclose(o->f);
     o->f = NULL;
-    if (o->tmp[0])
-        unlink(o->tmp);
+    drop_temp(o);
 }
 
 int tool_out_sink(void *user, const char *data, size_t len)

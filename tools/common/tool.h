@@ -29,12 +29,19 @@ char *tool_read_file_max(const char *path, size_t *len, size_t max);
 /* Prints "NAME: PATH:LINE: FIELD: message (result text)" for a failed parse. */
 void tool_report(const char *path, fsp_result r, const fsp_diag *diag);
 
-/* Prints "NAME: message" to stderr. */
+/* Prints "NAME: message" to stderr. Every message (tool_report's too) goes out escaped:
+ * a byte that could act on a terminal — a C0 or C1 control, DEL, a byte that is not part
+ * of well-formed UTF-8 — is written as \xNN, so input files and file names quoted in a
+ * message cannot move the cursor, set a title or the like. */
 void tool_error(const char *fmt, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 1, 2)))
 #endif
     ;
+
+/* s escaped as messages are, for quoting an input's text or a file name on stdout: one of
+ * four static buffers, reused in turn (up to 4096 bytes of s). */
+const char *tool_esc(const char *s);
 
 /* An output file written to a temporary file in the same folder and renamed over PATH
  * on commit, so a failed run never leaves a half-written file. When PATH is a symbolic
@@ -46,10 +53,16 @@ typedef struct tool_out {
     char tmp[4096];
     int mode;          /* the replaced file's mode, or -1 for a new file */
     int err;           /* errno of the first failed write */
+    int slot;          /* its place among the temporaries a signal removes, or -1 */
 } tool_out;
 
 /* Refuses (prints, returns -1) a path that is one of the files this run has read with
- * tool_read_file, or an existing file that is not a regular file. */
+ * tool_read_file, or an existing file that is not a regular file. The temporary file is
+ * ".NAME.XXXXXX" beside the target, or ".fsp.XXXXXX" when that would be longer than the
+ * folder's longest name (pathconf _PC_NAME_MAX): any name the folder takes can be written.
+ * Until it is committed or aborted, SIGINT, SIGTERM, SIGHUP, SIGPIPE and SIGQUIT remove it
+ * (a handler, installed on the first open, unlinks every registered temporary and
+ * re-raises the signal; a signal the program was started ignoring stays ignored). */
 int tool_out_open(tool_out *o, const char *path);
 /* Closes the temporary file, checking that every byte was written; returns 0, or -1 with
  * the reason printed and the temporary file removed. */
@@ -59,6 +72,11 @@ int tool_out_close(tool_out *o);
 int tool_out_commit(tool_out *o);
 /* Closes and removes the temporary file. */
 void tool_out_abort(tool_out *o);
+/* Commits n outputs as one: closes them all, then renames each into place. When a close or
+ * a rename fails, every temporary and every output this call has renamed is removed (an
+ * older file one of those replaced is gone too), and -1 is returned (printed). A signal
+ * during the renames removes the renamed ones as well. */
+int tool_out_commit_all(tool_out *const *outs, int n);
 /* An fsp_sink_fn writing to a tool_out (user is the tool_out). */
 int tool_out_sink(void *user, const char *data, size_t len);
 /* The system's reason for the first failed write to o. */
@@ -73,9 +91,16 @@ int tool_resolve_name(const char *path, char *out, size_t cap);
 /* 1 when a and b name the same file: by device and inode when both exist, by their
  * resolved folder and name when neither does. */
 int tool_same_file(const char *a, const char *b);
-/* Checks before any work that no output (NULL entries skipped) is one of the inputs or
- * another output; prints which and returns -1 (a usage error) otherwise. */
+/* Checks before any work that every output (NULL entries skipped) can be written and every
+ * input read, and returns the exit code for what is wrong (printed), or 0:
+ *  - TOOL_EXIT_USAGE: an output is one of the inputs or another output, exists and is not a
+ *    regular file (a folder), lies in a folder that does not exist or cannot be written,
+ *    or has a name longer than its folder takes;
+ *  - TOOL_EXIT_FAIL: an input does not exist, cannot be read or is a folder. */
 int tool_check_files(const char *const *outs, int nout, const char *const *ins, int nin);
+/* The checks of one output, and of one input, alone (the same codes). */
+int tool_check_output(const char *path);
+int tool_check_input(const char *path);
 
 /* A growable buffer in malloc'ed memory, zero-initialised to start. tool_membuf_sink, an
  * fsp_sink_fn whose user is the tool_membuf, appends and keeps a NUL after the data (not
