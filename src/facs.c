@@ -150,9 +150,17 @@ static fsp_result parse_cp(fspi_text *t, au_state *st, fsp_au_table *out, fsp_di
                              "cp col: column %d is not on the %s side of a unilateral AU", col,
                              st->side == 'L' ? "left (8..15)" : "right (0..7)");
     }
-    for (k = 0; k < 3; k++)
+    for (k = 0; k < 3; k++) {
+        at = t->lp;
         if ((res = fspi_text_real(t, &d[k], axes[k], diag)) != FSP_OK)
             return res;
+        if (fabs(d[k]) > FSP_AU_MAX_DISPLACEMENT) {
+            t->lp = at;
+            return fspi_text_fail(t, diag, FSP_E_RANGE, axes[k],
+                                 "%s: %g is more than %d face-frame units (eye distances)",
+                                 axes[k], d[k], FSP_AU_MAX_DISPLACEMENT);
+        }
+    }
     if ((res = fspi_text_line_end(t, "cp", diag)) != FSP_OK)
         return res;
     if (st->seen[row][col])

@@ -51,6 +51,19 @@
  * lie 0.05 to 0.7 behind it, the lid skin folded into the crease that eyeBlink unfolds
  * 0.02 to 0.3. */
 #define LEARN_BEHIND_DEFAULT 0.02
+/* What a blend shape may do to the neutral, or it is refused, naming the shape:
+ *  - keep its faces: the same triangles with the same vertex numbers (the same vertex
+ *    count is not enough: a mesh renumbered or re-triangulated moves "vertices" across the
+ *    head);
+ *  - move some vertex: a shape equal to the neutral, or one that moves nothing the face
+ *    window sees (the learned AU's largest displacement below LEARN_MIN_AU eye distances,
+ *    the fit's rounding), is no AU;
+ *  - move no vertex by more than LEARN_MAX_MOVE times the head's size, the diagonal of the
+ *    neutral's bounding box. The ICT-FaceKit's largest expression motion, jawOpen's chin,
+ *    is 0.088 of it (4.2 of 47.5 units); a vertex moved further is a stray or a shape of
+ *    another mesh. The bound scales with the head: it holds in any unit. */
+#define LEARN_MAX_MOVE 0.25
+#define LEARN_MIN_AU 1e-6
 
 typedef enum learn_sample { SAMPLE_RAYS, SAMPLE_TOPOLOGY } learn_sample;
 
@@ -452,6 +465,73 @@ static void make_au(fsp_au *au, const char *id, fsp_real d[FSP_MASK_ROWS][FSP_MA
     }
 }
 
+/* The diagonal of the mesh's bounding box: the head's size for the bounds above. */
+static fsp_real mesh_size(const fsp_mesh *m)
+{
+    fsp_real lo[3], hi[3], d = 0;
+    int v, k;
+    for (k = 0; k < 3; k++)
+        lo[k] = hi[k] = m->nvertices ? m->positions[0][k] : 0;
+    for (v = 1; v < m->nvertices; v++)
+        for (k = 0; k < 3; k++) {
+            lo[k] = fmin(lo[k], m->positions[v][k]);
+            hi[k] = fmax(hi[k], m->positions[v][k]);
+        }
+    for (k = 0; k < 3; k++)
+        d += (hi[k] - lo[k]) * (hi[k] - lo[k]);
+    return sqrt(d);
+}
+
+/* Checks that the shape `sm` (path) is a blend shape of the neutral `nm` (npath): the same
+ * vertices and faces, some vertex moved, none beyond LEARN_MAX_MOVE * size. 0, or -1
+ * after a message naming the shape. */
+static int check_shape(const fsp_mesh *sm, const fsp_mesh *nm, fsp_real size, const char *path,
+                       const char *npath)
+{
+    fsp_real most = 0;
+    int v, t, k, far = -1;
+    if (sm->nvertices != nm->nvertices) {
+        tool_error("%s: %d vertices, the neutral %s has %d (a blend shape moves the neutral's vertices)",
+                   path, sm->nvertices, npath, nm->nvertices);
+        return -1;
+    }
+    if (sm->ntriangles != nm->ntriangles) {
+        tool_error("%s: %d triangles, the neutral %s has %d (a blend shape keeps the neutral's faces)",
+                   path, sm->ntriangles, npath, nm->ntriangles);
+        return -1;
+    }
+    for (t = 0; t < nm->ntriangles; t++)
+        if (memcmp(sm->triangles[t], nm->triangles[t], sizeof nm->triangles[t]) != 0) {
+            tool_error("%s: triangle %d joins vertices %u %u %u, the neutral's %u %u %u (a blend "
+                       "shape keeps the neutral's faces and vertex numbers)",
+                       path, t, sm->triangles[t][0], sm->triangles[t][1], sm->triangles[t][2],
+                       nm->triangles[t][0], nm->triangles[t][1], nm->triangles[t][2]);
+            return -1;
+        }
+    for (v = 0; v < nm->nvertices; v++) {
+        fsp_real d = 0;
+        for (k = 0; k < 3; k++)
+            d += (sm->positions[v][k] - nm->positions[v][k]) * (sm->positions[v][k] - nm->positions[v][k]);
+        d = sqrt(d);
+        if (!(d <= most)) {
+            most = d;
+            far = v;
+        }
+    }
+    if (far < 0 || most == 0) {
+        tool_error("%s: moves no vertex of the neutral %s: a shape equal to the neutral is no AU", path,
+                   npath);
+        return -1;
+    }
+    if (!(most <= LEARN_MAX_MOVE * size)) {
+        tool_error("%s: vertex %d moves %.4g, more than %g of the head's size %.4g (the diagonal of "
+                   "the neutral's bounding box): a stray vertex, or a shape of another mesh",
+                   path, far, most, LEARN_MAX_MOVE, size);
+        return -1;
+    }
+    return 0;
+}
+
 /* 1 when every AU an expression of `from` uses exists in `t` (directly or by halves). */
 static int expr_resolves(const fsp_expr *e, const fsp_au_table *t)
 {
@@ -484,7 +564,7 @@ int cmd_au_learn(int argc, char **argv)
     fsp_frame frame;
     fsp_diag diag = { 0, 0, -1, "", "" };
     fsp_result r;
-    fsp_real(*st)[2] = NULL, (*pn)[3] = NULL;
+    fsp_real(*st)[2] = NULL, (*pn)[3] = NULL, size;
     tool_membuf text = { NULL, 0, 0 };
     ray_grid rg;
     int parsed = parse_args(&o, argc, argv), k, i, rows, cols, rc = TOOL_EXIT_FAIL;
@@ -540,6 +620,7 @@ int cmd_au_learn(int argc, char **argv)
     /* the neutral's vertices: where each skin point of a shape was */
     if (tool_load_mesh(&nm, o.neutral) != 0)
         goto done;
+    size = mesh_size(&nm);
     st = malloc(sizeof *st * (size_t)rg.rows * (size_t)rg.cols);
     pn = malloc(sizeof *pn * (size_t)rg.rows * (size_t)rg.cols);
     if (!st || !pn) {
@@ -558,13 +639,8 @@ int cmd_au_learn(int argc, char **argv)
         fsp_real mx = 0;
         gap_count gaps = { 0, 0 };
         int r0, c0;
-        if (tool_load_mesh(&sm, o.path[k]) != 0)
+        if (tool_load_mesh(&sm, o.path[k]) != 0 || check_shape(&sm, &nm, size, o.path[k], o.neutral) != 0)
             goto done;
-        if (sm.nvertices != nm.nvertices) {
-            tool_error("%s: %d vertices, the neutral %s has %d (a blend shape moves the neutral's vertices)",
-                       o.path[k], sm.nvertices, o.neutral, nm.nvertices);
-            goto done;
-        }
         if (o.sample == SAMPLE_TOPOLOGY
                 ? topology_displacement(disp, shape, st, neutral, &nm, &sm, &info, o.path[k])
                 : rays_displacement(disp, dparams, shape, st, pn, &gaps, neutral, params, &nm, &sm, &info, &rg, o.behind * frame.unit, o.path[k]))
@@ -580,6 +656,16 @@ int cmd_au_learn(int argc, char **argv)
             const fsp_real *v = table.au[table.nau].cp[i].d;
             fsp_real m = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
             mx = m > mx ? m : mx;
+        }
+        if (!(mx >= LEARN_MIN_AU)) {
+            tool_error("%s: moves nothing the neutral's face window sees (the AU's largest control-point "
+                       "displacement is %.3g eye distances)", o.path[k], mx);
+            goto done;
+        }
+        if (!(mx <= FSP_AU_MAX_DISPLACEMENT)) {
+            tool_error("%s: the AU moves a control point by %.4g eye distances, more than the %d an AU "
+                       "table takes", o.path[k], mx, FSP_AU_MAX_DISPLACEMENT);
+            goto done;
         }
         printf("AU %-4s %-22s %3d control points, largest %.4f units, from %s", o.id[k],
                table.au[table.nau].name, table.au[table.nau].ncp, mx, o.path[k]);

@@ -76,6 +76,13 @@ typedef struct fsp_au_weights {
     fsp_real w[FSP_AU_MAX];
 } fsp_au_weights;
 
+/* The largest displacement, in face-frame units (eye distances), a table may give one
+ * control point: an expression moves skin by a fraction of an eye distance (the learned
+ * ICT-FaceKit jaw opening, the largest, by under one), and the bound keeps every posed
+ * control point, at FSP_AU_MAX_INTENSITY for every AU, finite as a float, which export
+ * needs. */
+#define FSP_AU_MAX_DISPLACEMENT 100
+
 /* Reads `facespline-au 1`:
  *     au ID NAME             starts an action unit
  *     cp ROW COL DX DY DZ    a displacement of the current AU (face-frame units)
@@ -84,7 +91,8 @@ typedef struct fsp_au_weights {
  * Errors (diag names the line and field): FSP_E_MAGIC / FSP_E_VERSION for the first line,
  * FSP_E_SYNTAX (unknown keyword, `cp` before any `au`, a malformed ID, a weight that is
  * not a number, trailing words), FSP_E_NOT_FINITE (NaN, Inf), FSP_E_RANGE (control point
- * outside the mask, a unilateral control point on the wrong side), FSP_E_DUPLICATE (an AU,
+ * outside the mask, a unilateral control point on the wrong side, a displacement component
+ * above FSP_AU_MAX_DISPLACEMENT in magnitude), FSP_E_DUPLICATE (an AU,
  * an expression or a control point of one AU given twice; a bilateral AU and one of its
  * halves), FSP_E_TOO_LARGE (more than the FSP_*_MAX entries), FSP_E_UNKNOWN_NAME (`use` of
  * an AU the table does not define). On failure `table` is left as it was. */
