@@ -731,8 +731,22 @@ typedef struct ply_cursor {
     const ply_header *h;
     fspi_text t;
     const unsigned char *p, *end;
-    long item; /* for messages: the element item being read */
+    long item;          /* for messages: the element item being read */
+    const char *elname; /* and its element: "vertex", "face" or "element" */
 } ply_cursor;
+
+/* The line a fault is on: the text's in ascii; binary data has none (0), its messages name
+ * the element and item instead, and diag->index is the item. */
+static int ply_line(const ply_cursor *c)
+{
+    return c->h->format == 0 ? c->t.line : 0;
+}
+
+/* A fault at the item being read: its line (ascii) and index. */
+static fsp_result ply_fail_at(const ply_cursor *c, fsp_diag *diag, fsp_result r)
+{
+    return fspi_diag_index(diag, (int)c->item, r);
+}
 
 static fsp_result ply_value(ply_cursor *c, ply_type type, fsp_real *v, const char *field, fsp_diag *diag)
 {
@@ -748,7 +762,9 @@ static fsp_result ply_value(ply_cursor *c, ply_type type, fsp_real *v, const cha
         return r;
     }
     if (c->end - c->p < n)
-        return fspi_diag_fail(diag, FSP_E_TRUNCATED, 0, field, "%s: binary data ends early (item %ld)", field, c->item);
+        return ply_fail_at(c, diag, fspi_diag_fail(diag, FSP_E_TRUNCATED, 0, c->elname,
+                                                   "%s %ld: the binary data ends early in its %s",
+                                                   c->elname, c->item, field));
     for (k = 0; k < n; k++)
         b[k] = c->h->format == 1 ? c->p[k] : c->p[n - 1 - k]; /* to little endian */
     c->p += n;
@@ -783,7 +799,9 @@ static fsp_result ply_value(ply_cursor *c, ply_type type, fsp_real *v, const cha
     }
     }
     if (!isfinite(*v))
-        return fspi_diag_fail(diag, FSP_E_NOT_FINITE, 0, field, "%s: not finite (item %ld)", field, c->item);
+        return ply_fail_at(c, diag, fspi_diag_fail(diag, FSP_E_NOT_FINITE, 0, c->elname,
+                                                   "%s %ld: a %s that is not finite", c->elname,
+                                                   c->item, field));
     return FSP_OK;
 }
 
@@ -821,6 +839,7 @@ static fsp_result ply_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
             fsp_real xyz[3] = { 0, 0, 0 }, rgb[3] = { 0, 0, 0 }, st[2] = { 0, 0 };
             long first = -1, prev = -1;
             c.item = i;
+            c.elname = el->kind == 1 ? "vertex" : el->kind == 2 ? "face" : "element";
             for (k = 0; k < el->nprops; k++) {
                 const ply_prop *p = &el->props[k];
                 fsp_real v;
@@ -830,10 +849,11 @@ static fsp_result ply_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
                     if ((r = ply_value(&c, p->count_type, &cnt, "list", diag)) != FSP_OK)
                         return r;
                     if (cnt < 0 || cnt > 1 << 20)
-                        return fspi_diag_fail(diag, FSP_E_RANGE, c.t.line, "list", "a list of %g items (item %ld)", cnt, i);
+                        return ply_fail_at(&c, diag, fspi_diag_fail(diag, FSP_E_RANGE, ply_line(&c), c.elname,
+                                                                    "%s %ld: a list of %g items", c.elname, i, cnt));
                     m = (long)cnt;
                     if (p->role == ROLE_FACE && m < 3)
-                        return fspi_diag_index(diag, (int)i, fspi_diag_fail(diag, FSP_E_SYNTAX, c.t.line, "face",
+                        return fspi_diag_index(diag, (int)i, fspi_diag_fail(diag, FSP_E_SYNTAX, ply_line(&c), "face",
                                                                           "face %ld has %ld corners", i, m));
                     for (j = 0; j < m; j++) {
                         if ((r = ply_value(&c, p->type, &v, "list", diag)) != FSP_OK)
@@ -842,7 +862,7 @@ static fsp_result ply_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
                             continue;
                         if (v < 0 || v >= rd->nv || v != floor(v))
                             return fspi_diag_index(diag, (int)i,
-                                                   fspi_diag_fail(diag, FSP_E_RANGE, c.t.line, "face",
+                                                   fspi_diag_fail(diag, FSP_E_RANGE, ply_line(&c), "face",
                                                                   "face %ld: vertex index %g is outside 0..%d",
                                                                   i, v, rd->nv - 1));
                         if (j == 0)
@@ -866,7 +886,7 @@ static fsp_result ply_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
                     fsp_real x = p->type == PLY_F32 || p->type == PLY_F64 ? v : v / 255.0;
                     if (x < 0 || x > 1)
                         return fspi_diag_index(diag, (int)i,
-                                               fspi_diag_fail(diag, FSP_E_RANGE, c.t.line, "colour",
+                                               fspi_diag_fail(diag, FSP_E_RANGE, ply_line(&c), "colour",
                                                               "vertex %ld: colour %g is outside its range",
                                                               i, v));
                     rgb[p->role - ROLE_R] = x;
@@ -890,9 +910,12 @@ static fsp_result ply_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
         }
     }
     if (h.format == 0 ? vtk_more(&c.t) : c.p != c.end)
-        return fspi_diag_fail(diag, FSP_E_SYNTAX, c.t.line, "data", "data after the last element");
+        return h.format == 0
+                   ? fspi_diag_fail(diag, FSP_E_SYNTAX, c.t.line, "data", "data after the last element")
+                   : fspi_diag_fail(diag, FSP_E_SYNTAX, 0, "data", "%ld bytes after the last element",
+                                    (long)(c.end - c.p));
     if (rd->nv == 0 || rd->nt == 0)
-        return fspi_diag_fail(diag, FSP_E_MISSING, c.t.line, rd->nv ? "face" : "vertex",
+        return fspi_diag_fail(diag, FSP_E_MISSING, ply_line(&c), rd->nv ? "face" : "vertex",
                              "the file has no %s", rd->nv ? "face" : "vertex");
     return FSP_OK;
 }

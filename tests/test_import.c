@@ -180,7 +180,7 @@ static void ict_head_fits_with_no_hand_work_within_the_targets(void **state)
     memset(&o, 0, sizeof o);
     scan = tool_import(ICT_HEAD, &o, &info);
     assert_non_null(scan);
-    assert_int_equal(tool_detect_landmarks(&lm, scan, ICT_HEAD), 0); /* a miss fails, never skips */
+    assert_int_equal(tool_detect_landmarks(&lm, scan, ICT_HEAD, NULL), 0); /* a miss fails, never skips */
     assert_int_equal(tool_load_mesh(&mesh, ICT_HEAD), 0);
     for (k = 0; k < 3; k++) {
         fsp_real re = 0, le = 0;
@@ -249,7 +249,7 @@ static void fran_fits_with_no_hand_work_within_the_targets(void **state)
     }
     free(legacy);
     eye = eye_distance(truth);
-    assert_int_equal(tool_detect_landmarks(&lm, scan, "fran_cut.vtk"), 0);
+    assert_int_equal(tool_detect_landmarks(&lm, scan, "fran_cut.vtk", NULL), 0);
     fit_as_fit_mesh_does(&mask, &rep, scan, &lm);
     print_message("fran: rms_closest %.3f mm (eye distance %.1f mm)\n", rep.errors.rms_closest * 1000,
                   eye * 1000);

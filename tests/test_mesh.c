@@ -410,6 +410,45 @@ static void ply_ascii_and_both_binary_orders_read_the_same_square(void **state)
     free_mesh(&a);
 }
 
+/* A fault deep in binary data is placed by its element and index, not by a line: the only
+ * line there is, end_header's, says nothing about where the fault is. 3 vertices, 2000
+ * triangles, face 1234 naming vertex 99999. */
+static void ply_binary_fault_names_its_element_and_index(void **state)
+{
+    static char bin[512 + 2000 * 13];
+    const char *hdr = "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty int x\n"
+                      "property int y\nproperty int z\nelement face 2000\n"
+                      "property list uchar int vertex_indices\nend_header\n";
+    size_t n = strlen(hdr);
+    int v, f, k, b;
+    fsp_mesh m;
+    fsp_diag d;
+    fsp_result r;
+    (void)state;
+    memcpy(bin, hdr, n);
+    for (v = 0; v < 3; v++)
+        for (k = 0; k < 3; k++)
+            for (b = 0; b < 4; b++)
+                bin[n++] = (char)(b == 0 && k == v); /* int32 little endian: 1 or 0 */
+    for (f = 0; f < 2000; f++) {
+        bin[n++] = 3;
+        for (k = 0; k < 3; k++) {
+            long i = f == 1234 && k == 1 ? 99999 : k;
+            for (b = 0; b < 4; b++)
+                bin[n++] = (char)((i >> (8 * b)) & 0xff);
+        }
+    }
+    memset(&m, 0, sizeof m);
+    memset(&d, 0x55, sizeof d);
+    d.message[sizeof d.message - 1] = '\0';
+    r = read_exact(fsp_mesh_read_ply, &m, bin, n, &d);
+    assert_int_equal(r, FSP_E_RANGE);
+    assert_int_equal(d.line, 0);
+    assert_int_equal(d.index, 1234);
+    assert_string_equal(d.field, "face");
+    assert_non_null(strstr(d.message, "face 1234: vertex index 99999 is outside 0..2"));
+}
+
 static void ply_bad_input_gives_its_code_and_line(void **state)
 {
     static const struct {
@@ -656,6 +695,7 @@ int main(void)
         cmocka_unit_test(vtk_truncated_before_its_polygons_end_fails_and_crlf_reads_the_same),
         cmocka_unit_test(ply_ascii_and_both_binary_orders_read_the_same_square),
         cmocka_unit_test(ply_bad_input_gives_its_code_and_line),
+        cmocka_unit_test(ply_binary_fault_names_its_element_and_index),
         cmocka_unit_test(polygons_are_kept_as_the_file_gives_them),
         cmocka_unit_test(scanner_samples_a_cylinder_at_its_radius_keeping_the_outermost),
         cmocka_unit_test(scanner_without_triangles_is_degenerate),

@@ -603,7 +603,7 @@ int cmd_au_learn(int argc, char **argv)
             tool_report(o.landmarks, r, &diag);
             goto done;
         }
-    } else if (tool_detect_landmarks(&lm, neutral, o.neutral) != 0) {
+    } else if (tool_detect_landmarks(&lm, neutral, o.neutral, tool_import_hint(&o.import, 1)) != 0) {
         goto done;
     }
     r = fsp_param_pinned(params, neutral, &lm, &diag);

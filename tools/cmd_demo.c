@@ -311,7 +311,7 @@ static int demo_ict(const char *dir, int quiet)
     memset(&io, 0, sizeof io);
     scan = tool_import(DEMO_ICT, &io, NULL);
     tool_progress_step(&prog, 1, "ict head");
-    if (!scan || tool_detect_landmarks(&lm, scan, DEMO_ICT) != 0) {
+    if (!scan || tool_detect_landmarks(&lm, scan, DEMO_ICT, NULL) != 0) {
         tool_progress_end(&prog);
         printf("  skipped: see the message above\n");
         free(scan);

@@ -425,7 +425,7 @@ static int make_params(const fit_opts *o)
     if (!(g_params = tool_params_new(g_scan->rows, g_scan->cols)))
         return -1;
     if (o->param == FSP_PARAM_PINNED) {
-        if (o->detect ? tool_detect_landmarks(&lm, g_scan, o->scan) != 0
+        if (o->detect ? tool_detect_landmarks(&lm, g_scan, o->scan, tool_import_hint(&o->import, o->mesh)) != 0
                       : tool_load_landmarks(&lm, o->landmarks) != 0)
             return -1;
         r = fsp_param_pinned(g_params, g_scan, &lm, &diag);

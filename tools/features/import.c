@@ -232,7 +232,23 @@ int tool_import_option(tool_import_opts *o, int argc, char **argv, int *i)
     return 0;
 }
 
-int tool_detect_landmarks(fsp_landmarks *lm, const fsp_scan *scan, const char *what)
+const char *tool_import_hint(const tool_import_opts *o, int mesh)
+{
+    if (!mesh || o->legacy)
+        return "give --landmarks FILE.fsl with the points on the grid";
+    switch (o->region) {
+    case TOOL_REGION_AUTO:
+        return "give --region R0:R1,C0:C1 around the face, or --landmarks FILE.fsl";
+    case TOOL_REGION_WHOLE:
+        return "give --region R0:R1,C0:C1 around the face, or --landmarks FILE.fsl with the "
+               "points on the whole grid";
+    default:
+        return "give another --region R0:R1,C0:C1 around the face, or --landmarks FILE.fsl";
+    }
+}
+
+int tool_detect_landmarks(fsp_landmarks *lm, const fsp_scan *scan, const char *what,
+                          const char *hint)
 {
     fsp_landmarks_found found;
     fsp_diag diag = { 0, 0, -1, "", "" };
@@ -246,9 +262,8 @@ int tool_detect_landmarks(fsp_landmarks *lm, const fsp_scan *scan, const char *w
     r = fsp_landmarks_detect(&found, scan, NULL, work, size, &diag);
     free(work);
     if (r != FSP_OK) {
-        tool_error("%s: the characteristic points were not found: %s: %s (%s); give --region whole or "
-                   "R0:R1,C0:C1 (import) or --landmarks (fit)",
-                   what, diag.field, diag.message, fsp_result_string(r));
+        tool_error("%s: the characteristic points were not found: %s: %s (%s)%s%s", what, diag.field,
+                   diag.message, fsp_result_string(r), hint ? "; " : "", hint ? hint : "");
         return -1;
     }
     *lm = found.lm;
@@ -397,7 +412,9 @@ static int find_window(tool_import_info *info, const fsp_mesh *mesh, const tool_
         if (!(coarse = tool_scan_new(COARSE_ROWS, COARSE_COLS)) ||
             scan_or_report(coarse, NULL, mesh, &info->frame, &front, COARSE_ROWS, COARSE_COLS,
                            path) != 0 ||
-            tool_detect_landmarks(&info->coarse_lm, coarse, path) != 0)
+            tool_detect_landmarks(&info->coarse_lm, coarse, path,
+                                  "give --region whole or R0:R1,C0:C1 to choose the window "
+                                  "(fit and au learn: and --landmarks FILE.fsl)") != 0)
             goto done;
         info->have_landmarks = 1;
         r = fsp_scan_window_from_landmarks(&w, &front, COARSE_ROWS, COARSE_COLS, &info->coarse_lm,

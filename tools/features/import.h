@@ -49,6 +49,10 @@ fsp_scan *tool_import(const char *path, const tool_import_opts *o, tool_import_i
 
 /* The characteristic points of a grid, found automatically; 0 on success, -1 with a
  * message (naming `what`) otherwise. */
-int tool_detect_landmarks(fsp_landmarks *lm, const fsp_scan *scan, const char *what);
+int tool_detect_landmarks(fsp_landmarks *lm, const fsp_scan *scan, const char *what,
+                          const char *hint);
+/* The hint for points not found on a grid made with these options (mesh: 1 when the grid
+ * is a mesh imported with them, 0 for a grid file): what the user has not tried yet. */
+const char *tool_import_hint(const tool_import_opts *o, int mesh);
 
 #endif
