@@ -237,6 +237,21 @@ static int usage_fit(FILE *f, int eval)
     return f == stdout ? TOOL_EXIT_OK : TOOL_EXIT_USAGE;
 }
 
+/* 1 when the relative path p has a ".." component: it would name a file outside the
+ * folder it is taken from. */
+static int leaves_folder(const char *p)
+{
+    while (*p) {
+        size_t n = strcspn(p, "/");
+        if (n == 2 && p[0] == '.' && p[1] == '.')
+            return 1;
+        p += n;
+        while (*p == '/')
+            p++;
+    }
+    return 0;
+}
+
 static int parse_fit_args(fit_opts *o, int argc, char **argv, int eval)
 {
     int i, pos = 0;
@@ -270,6 +285,11 @@ static int parse_fit_args(fit_opts *o, int argc, char **argv, int eval)
                 strlen(o->texture_out) < 5 || strcmp(o->texture_out + strlen(o->texture_out) - 4, ".png")) {
                 tool_error("--texture-out: '%s' must be a relative .png path (it is written beside the mask)",
                            o->texture_out);
+                return TOOL_EXIT_USAGE;
+            }
+            if (leaves_folder(o->texture_out)) {
+                tool_error("--texture-out: '%s' leaves the mask's folder: the image is named from the "
+                           "mask's folder and stays in it or below (no '..')", o->texture_out);
                 return TOOL_EXIT_USAGE;
             }
         } else if (!strcmp(a, "--param")) {

@@ -1,5 +1,6 @@
 /* tools/common/tool.c — files, diagnostics, timing and progress for the tools. */
 #define _XOPEN_SOURCE 700 /* realpath */
+#include <ctype.h>
 #include <errno.h>
 #include <fcntl.h>
 #include <pthread.h>
@@ -742,7 +743,8 @@ int tool_parse_int(const char *s, long lo, long hi, long *out)
     long v;
     errno = 0;
     v = strtol(s, &e, 10);
-    if (!*s || *e || errno || v < lo || v > hi)
+    /* taken as written: strtol's leading blanks are refused as its trailing ones are */
+    if (!*s || isspace((unsigned char)*s) || *e || errno || v < lo || v > hi)
         return -1;
     *out = v;
     return 0;
@@ -754,7 +756,7 @@ int tool_parse_real(const char *s, double *out)
     double v;
     errno = 0;
     v = strtod(s, &e);
-    if (!*s || *e || errno || !isfinite(v))
+    if (!*s || isspace((unsigned char)*s) || *e || errno || !isfinite(v))
         return -1;
     *out = v;
     return 0;

@@ -130,7 +130,9 @@ void tool_progress_begin(tool_progress *p, int total, int quiet);
 void tool_progress_step(tool_progress *p, int done, const char *what);
 void tool_progress_end(tool_progress *p);
 
-/* Strict number parsing of command-line values: 0 on success. */
+/* Strict number parsing of command-line values: 0 on success. A value is taken as written:
+ * a blank before or after the number is refused (as every option value's is, except the
+ * AU lists of --au, whose format allows blanks around its commas). */
 int tool_parse_int(const char *s, long lo, long hi, long *out);
 int tool_parse_real(const char *s, double *out);
 

@@ -52,12 +52,20 @@ static char *read_gz(const char *path, size_t *len)
         rc = inflate(&s, Z_NO_FLUSH);
         n = cap - s.avail_out;
         if (rc == Z_STREAM_END) {
-            /* A concatenated member follows: go on with it, as gzip -d does. */
-            if (s.avail_in > 0) {
-                inflateReset(&s);
-                continue;
+            /* What follows a member is, as gzip -d takes it, another member (go on with it)
+             * or zero bytes of padding (ignored); anything else is refused. */
+            size_t k, left = s.avail_in;
+            for (k = 0; k < left && s.next_in[k] == 0; k++)
+                ;
+            if (k == left)
+                break;
+            if (k > 0 || left < 2 || s.next_in[0] != 0x1f || s.next_in[1] != 0x8b) {
+                tool_error("%s: byte %zu, after the gzip data, is neither another gzip member nor "
+                           "zero padding", path, zlen - left + k);
+                goto fail;
             }
-            break;
+            inflateReset(&s);
+            continue;
         }
         if (rc != Z_OK && rc != Z_BUF_ERROR) {
             tool_error("%s: not a valid gzip file (%s)", path, s.msg ? s.msg : "zlib error");
@@ -158,10 +166,28 @@ void tool_free_mesh(fsp_mesh *m)
 }
 
 /* "R0:R1,C0:C1" with 0 <= R0 < R1 < rows, 0 <= C0 < C1 < cols. */
+/* A decimal number at *p, digits only (no sign, no blank), then the character `end`. */
+static int cell_number(const char **p, char end, int *out)
+{
+    long v = 0;
+    const char *q = *p;
+    if (*q < '0' || *q > '9')
+        return -1;
+    while (*q >= '0' && *q <= '9' && v < 100000)
+        v = 10 * v + (*q++ - '0');
+    if (*q != end)
+        return -1;
+    *out = (int)v;
+    *p = end ? q + 1 : q;
+    return 0;
+}
+
+/* R0:R1,C0:C1 exactly: digits and the two separators, no blanks anywhere. */
 static int parse_cells(const char *s, tool_import_opts *o)
 {
-    int r0, r1, c0, c1, used = -1;
-    if (sscanf(s, "%d:%d,%d:%d%n", &r0, &r1, &c0, &c1, &used) != 4 || used < 0 || s[used] != '\0')
+    int r0, r1, c0, c1;
+    if (cell_number(&s, ':', &r0) || cell_number(&s, ',', &r1) || cell_number(&s, ':', &c0) ||
+        cell_number(&s, '\0', &c1))
         return -1;
     if (r0 < 0 || r1 <= r0 || r1 >= TOOL_FULL_ROWS || c0 < 0 || c1 <= c0 || c1 >= TOOL_FULL_COLS)
         return -1;
