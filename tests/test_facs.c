@@ -520,6 +520,10 @@ static void bad_au_tables_give_their_code_and_line(void **state)
         { "facespline-au 1\nau 12L s\ncp 8 9 nan 0 0\n", FSP_E_NOT_FINITE, 3 },
         { "facespline-au 1\nau 12L s\ncp 8 9 inf 0 0\n", FSP_E_NOT_FINITE, 3 },
         { "facespline-au 1\nau 12L s\ncp 8 9 0 0\n", FSP_E_SYNTAX, 3 },
+        /* |d| <= FSP_AU_MAX_DISPLACEMENT (100) in each component, signed either way */
+        { "facespline-au 1\nau 12L s\ncp 8 9 100.000001 0 0\n", FSP_E_RANGE, 3 },
+        { "facespline-au 1\nau 12L s\ncp 8 9 0 -101 0\n", FSP_E_RANGE, 3 },
+        { "facespline-au 1\nau 12L s\ncp 8 9 0 0 1e97\n", FSP_E_RANGE, 3 },
         { "facespline-au 1\nau 12L s\ncp 8 9 0 0 0 7\n", FSP_E_SYNTAX, 3 },
         { "facespline-au 1\nau 12L s\ncp 13 9 0 0 0\n", FSP_E_RANGE, 3 },
         { "facespline-au 1\nau 12L s\ncp 8 16 0 0 0\n", FSP_E_RANGE, 3 },
@@ -564,6 +568,19 @@ static void bad_au_tables_give_their_code_and_line(void **state)
         assert_true(d.field[0] != '\0');
         assert_memory_equal(&t, &before, sizeof t);
     }
+}
+
+/* The bound is inclusive: a displacement of exactly 100 eye distances, either sign, reads. */
+static void au_displacement_at_the_bound_reads(void **state)
+{
+    static fsp_au_table t;
+    const char *text = "facespline-au 1\nau 12L s\ncp 8 9 100 -100 0\n";
+    fsp_diag d;
+    (void)state;
+    memset(&d, 0, sizeof d);
+    assert_ok(fsp_au_table_read(&t, text, strlen(text), &d), &d);
+    assert_int_equal(t.au[0].ncp, 1);
+    assert_true(t.au[0].cp[0].d[0] == 100 && t.au[0].cp[0].d[1] == -100);
 }
 
 static void too_many_aus_is_too_large_at_its_line(void **state)
@@ -962,6 +979,7 @@ int main(void)
         cmocka_unit_test(table_round_trips_through_write_and_read),
         cmocka_unit_test(crlf_and_comments_read_like_lf),
         cmocka_unit_test(bad_au_tables_give_their_code_and_line),
+        cmocka_unit_test(au_displacement_at_the_bound_reads),
         cmocka_unit_test(too_many_aus_is_too_large_at_its_line),
         cmocka_unit_test(truncation_at_every_line),
         cmocka_unit_test(weight_lists_parse_and_fail_with_column),

@@ -632,7 +632,7 @@ int cmd_au_learn(int argc, char **argv)
         goto done;
     }
     memset(&table, 0, sizeof table);
-    printf("%s: %d x %d face window, %d valid samples, eye distance %.4g, %s sampling\n", o.neutral, rows,
+    printf("%s: %d x %d face window, %d valid samples, eye distance %.4g, %s sampling\n", tool_esc(o.neutral), rows,
            cols, fsp_scan_count_valid(neutral), frame.unit,
            o.sample == SAMPLE_RAYS ? "rays" : "topology");
     for (k = 0; k < o.nshapes; k++) {
@@ -668,7 +668,7 @@ int cmd_au_learn(int argc, char **argv)
             goto done;
         }
         printf("AU %-4s %-22s %3d control points, largest %.4f units, from %s", o.id[k],
-               table.au[table.nau].name, table.au[table.nau].ncp, mx, o.path[k]);
+               table.au[table.nau].name, table.au[table.nau].ncp, mx, tool_esc(o.path[k]));
         if (o.sample == SAMPLE_RAYS)
             printf(" (gaps: %d beside a missed sample, %d not seen by the neutral's scan)", gaps.missed, gaps.behind);
         printf("\n");

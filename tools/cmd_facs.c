@@ -140,7 +140,7 @@ static int pose_weights(fsp_au_weights *w, const fsp_au_table *t, const pose_opt
                        fsp_result_string(r));
             fprintf(stderr, "expressions:");
             for (e = 0; e < t->nexpr; e++)
-                fprintf(stderr, " %s", t->expr[e].name);
+                fprintf(stderr, " %s", tool_esc(t->expr[e].name));
             fprintf(stderr, "\n");
             return -1;
         }
@@ -273,11 +273,11 @@ int cmd_au(int argc, char **argv)
     printf("%-5s %-22s %4s  %s\n", "AU", "name", "cps", "ARKit");
     for (a = 0; a < t.nau; a++) {
         const char *ark = fsp_au_arkit_name(t.au[a].id);
-        printf("%-5s %-22s %4d  %s\n", t.au[a].id, t.au[a].name, t.au[a].ncp, ark ? ark : "-");
+        printf("%-5s %-22s %4d  %s\n", t.au[a].id, tool_esc(t.au[a].name), t.au[a].ncp, ark ? ark : "-");
     }
     printf("\nexpressions:\n");
     for (a = 0; a < t.nexpr; a++) {
-        printf("%-12s", t.expr[a].name);
+        printf("%-12s", tool_esc(t.expr[a].name));
         if (t.expr[a].nuse == 0)
             printf(" (no AU)");
         for (j = 0; j < t.expr[a].nuse; j++)

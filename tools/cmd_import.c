@@ -72,8 +72,8 @@ int cmd_import(int argc, char **argv)
         return TOOL_EXIT_FAIL;
     rc = tool_save_scan(scan, out);
     if (rc == 0) {
-        printf("%s: %d vertices, %d triangles -> %s: %d x %d grid, %d valid samples%s\n", in,
-               info.nvertices, info.ntriangles, out, scan->rows, scan->cols,
+        printf("%s: %d vertices, %d triangles -> %s: %d x %d grid, %d valid samples%s\n", tool_esc(in),
+               info.nvertices, info.ntriangles, tool_esc(out), scan->rows, scan->cols,
                fsp_scan_count_valid(scan), scan->has_color ? ", with colour" : "");
         if (!info.legacy) {
             const fsp_head_frame *f = &info.frame;

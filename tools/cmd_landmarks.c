@@ -96,12 +96,12 @@ int cmd_landmarks(int argc, char **argv)
                     found.confidence[FSP_FEATURE_NOSE_TIP], 1);
         printf("}\n");
     } else if (out) {
-        printf("%s: the eyes, mouth corners and nose tip -> %s (confidence", in, out);
+        printf("%s: the eyes, mouth corners and nose tip -> %s (confidence", tool_esc(in), tool_esc(out));
         for (f = 0; f <= FSP_FEATURE_COUNT; f++)
             printf(" %.2f", found.confidence[f]);
         printf(")\n");
     } else {
-        printf("facespline-landmarks 1\n# detected on %s: NAME ROW COL, then the confidence\n", in);
+        printf("facespline-landmarks 1\n# detected on %s: NAME ROW COL, then the confidence\n", tool_esc(in));
         for (f = 0; f < FSP_FEATURE_COUNT; f++)
             printf("%s %.6g %.6g # %.2f\n", fsp_feature_name((fsp_feature)f), found.lm.row[f], found.lm.col[f],
                    found.confidence[f]);
