@@ -122,6 +122,9 @@ if $CCX -shared -fPIC -o "$SHIM" tests/tools/renameshim.c 2>"$T/err"; then
   expect export_obj_rename_failure_leaves_no_mtl 1 "x.obj: Input/output error" "$T/g/x.mtl" \
     env $SHIMENV SHIM_RENAME_FAIL=x.obj $FR export "$T/g/tex.fsm" -o "$T/g/x.obj"
   no_temp export_obj_rename_failure_leaves_no_temporary "$T/g"
+  expect synth_landmarks_rename_failure_leaves_no_grid 1 "s.fsl: Input/output error" "$T/g/s.fsg" \
+    env $SHIMENV SHIM_RENAME_FAIL=s.fsl $FR synth -o "$T/g/s.fsg" --landmarks "$T/g/s.fsl" --rows 8 --cols 8
+  no_temp synth_rename_failure_leaves_no_temporary "$T/g"
   # A signal while the mask is being renamed, its texture already in place: neither stays.
   for sig in TERM INT HUP; do
     [ $sig = INT ] && [ -z "$DEF" ] && { skip "a_SIGINT_during_the_commit (env has no --default-signal)"; continue; }

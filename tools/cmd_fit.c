@@ -28,6 +28,15 @@ static int usage_synth(FILE *f)
     return f == stdout ? TOOL_EXIT_OK : TOOL_EXIT_USAGE;
 }
 
+static fsp_result write_scan(const void *o, fsp_sink_fn s, void *u)
+{
+    return fsp_scan_write(o, s, u);
+}
+static fsp_result write_landmarks(const void *o, fsp_sink_fn s, void *u)
+{
+    return fsp_landmarks_write(o, s, u);
+}
+
 int cmd_synth(int argc, char **argv)
 {
     fsp_scan *scan;
@@ -104,7 +113,18 @@ int cmd_synth(int argc, char **argv)
         free(scan);
         return TOOL_EXIT_USAGE;
     }
-    rc = tool_save_scan(scan, out) != 0 || (lmout && tool_save_landmarks(&lm, lmout) != 0);
+    {
+        /* the grid and its landmarks as one: neither is left without the other */
+        tool_out so, lo, *both[2];
+        rc = tool_check_scan_finite(scan, out) != 0 || tool_save_begin(&so, out, write_scan, scan) != 0;
+        if (!rc && lmout && tool_save_begin(&lo, lmout, write_landmarks, &lm) != 0) {
+            tool_out_abort(&so);
+            rc = 1;
+        }
+        both[0] = &so;
+        both[1] = &lo;
+        rc = rc || tool_out_commit_all(both, lmout ? 2 : 1) != 0;
+    }
     free(scan);
     return rc ? TOOL_EXIT_FAIL : TOOL_EXIT_OK;
 }

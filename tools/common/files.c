@@ -109,21 +109,28 @@ int tool_load_landmarks(fsp_landmarks *lm, const char *path)
     return load(lm, path, read_landmarks, TOOL_MAX_SMALL_FILE);
 }
 
+int tool_save_begin(tool_out *o, const char *path, tool_writer_fn write, const void *obj)
+{
+    fsp_result r;
+    if (tool_out_open(o, path) != 0)
+        return -1;
+    r = write(obj, tool_out_sink, o);
+    if (r != FSP_OK) {
+        if (r == FSP_E_IO)
+            tool_error("%s: write failed: %s", path, tool_out_error(o));
+        else
+            tool_error("%s: %s", path, fsp_result_string(r));
+        tool_out_abort(o);
+        return -1;
+    }
+    return 0;
+}
+
 int tool_save(const char *path, tool_writer_fn write, const void *obj)
 {
     tool_out o;
-    fsp_result r;
-    if (tool_out_open(&o, path) != 0)
+    if (tool_save_begin(&o, path, write, obj) != 0)
         return -1;
-    r = write(obj, tool_out_sink, &o);
-    if (r != FSP_OK) {
-        if (r == FSP_E_IO)
-            tool_error("%s: write failed: %s", path, tool_out_error(&o));
-        else
-            tool_error("%s: %s", path, fsp_result_string(r));
-        tool_out_abort(&o);
-        return -1;
-    }
     return tool_out_commit(&o);
 }
 

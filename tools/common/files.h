@@ -6,6 +6,7 @@
 #include <stddef.h>
 
 #include "facespline.h"
+#include "tool.h"
 
 /* A scan of rows x cols samples (or params for grids up to rows x cols) in one heap
  * block with its memory: release it with free(). NULL, with a message, when the size is
@@ -40,6 +41,9 @@ int tool_check_mask_finite(const fsp_mask *mask, const char *path);
 /* Writes through `write` into a temporary file beside `path` and renames it. */
 typedef fsp_result (*tool_writer_fn)(const void *obj, fsp_sink_fn sink, void *user);
 int tool_save(const char *path, tool_writer_fn write, const void *obj);
+/* The same, up to the commit: the temporary is written and left open in o, for
+ * tool_out_commit_all with the run's other outputs (0, or -1 with o aborted). */
+int tool_save_begin(tool_out *o, const char *path, tool_writer_fn write, const void *obj);
 
 /* The built-in synthetic face (200 x 200) fitted pinned with the default trims and no
  * error figures: the mask the benchmarks time. 0, or -1 after a message. */
