@@ -167,8 +167,9 @@ check-static: check-build
 	  sh tests/check_exports.sh "$(CC) $(CPPFLAGS)" $(CORE_LIB) $(RENDER_LIB); \
 	  sh tests/check_test_deps.sh "$(MAKE)"; \
 	  sh tests/check_man.sh man/*.[0-9]; \
+	  sh tests/check_links.sh README.md docs/*.md; \
 	  sh tests/check_install.sh "$(MAKE) WERROR=-Werror"; \
-	  echo "static checks passed: headers; symbols; exports; test deps; man pages; install")
+	  echo "static checks passed: headers; symbols; exports; test deps; man pages; links; install")
 # The sanitizer build is its own folder: it needs nothing of check-build.
 check-san:
 	$(MAKE) B=$(B)/san WERROR=-Werror EXTRA="$(SANFLAGS) -DFSP_NO_VECTOR_EXT" OPT="-O1 -g" tests
