@@ -6,7 +6,7 @@
 # ICT-FaceKit meshes (skipped, saying so, when ../shared/data is absent) an AU learned on
 # one identity equals the AU learned on another identity carrying the same expression
 # deltas (relative difference of the control-point displacement fields, face-frame units,
-# <= 0.25; the issue's target; with the model's landmarks at 100 x 100, and with the points
+# <= 0.25, the documented transfer; with the model's landmarks at 100 x 100, and with the points
 # au learn detects itself at the default 200 x 200), and the jaw drop learned along the rays stays within 0.2 of
 # the one learned by following the neutral's samples (the inside of the mouth left out).
 FR=${FACERENDER:-build/facerender}
@@ -113,7 +113,7 @@ learn() { # learn IDENTITY: expression meshes of IDENTITY, its true points, the 
   # The promise is about learning, not about finding the points: each identity gets the
   # model's own landmarks (the 68-point vertices) on the grid au learn imports, by
   # --landmarks. (With the points au learn finds, the detector's own differences between
-  # the two heads, about 0.05 eye distances, move the brows' fields: README.)
+  # the two heads, about 0.05 eye distances, move the brows' fields: docs/facs.md.)
   "$FR" import "$I/$id.obj" -o "$T/$id.fsg" --rows $R --cols $R >"$T/$id.rep" || return 1
   sh tools/data/ict_landmarks.sh "$I/$id.obj" "$I/vertex_indices.json" "$T/$id.fsg" "$T/$id.rep" >"$T/$id.fsl" || return 1
   # shellcheck disable=SC2086

@@ -121,7 +121,7 @@ expect_exit fit_mesh_region_and_axis_conflict 2 "give one of them" $FR fit data/
 expect_exit fit_mesh_bad_region_is_usage 2 "--region" $FR fit data/fran/fran_cut.vtk --region 3:2,0:1 -o "$T/x.fsm"
 $FR fit data/ict/generic_neutral_mesh.obj.gz -o "$T/head.fsm" --json >"$T/out" 2>"$T/err" && grep -q '"source": "detected"' "$T/out" \
   && ok fit_mesh_finds_the_points || no fit_mesh_finds_the_points
-# The issue's targets (issue 9), with points found, pinned, three corrections by default:
+# The documented accuracy of `fit MESH` (points found, pinned, three corrections by default):
 # the ICT head within 0.02 eye distances rms_closest and the mask at the four features'
 # Greville values within 0.10 of the points; Fran with her texture within 1.0 mm and 0.20.
 worst_feature() { grep -o '"mask_error": [-0-9.e+]*' "$1" | awk '{ if ($2 > m) m = $2 } END { print m + 0 }'; }

@@ -65,7 +65,7 @@ else
 fi
 
 # ---- 3. no command destroys its own input --------------------------------------------------
-# Two new outputs named without a folder are two files (the README's first command): the
+# Two new outputs named without a folder are two files (the first command of docs/fitting.md): the
 # same-file check once compared garbled names and refused them.
 case $FR in /*) FRA=$FR ;; *) FRA=$PWD/$FR ;; esac
 mkdir "$T/cwd"

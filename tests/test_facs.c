@@ -85,12 +85,12 @@ static void default_table_defines_the_required_aus(void **state)
         if (moved == 0)
             fail_msg("AU %s moves no control point", ids[i]);
     }
-    /* the unilateral ones of the issue */
+    /* the unilateral ones: left and right halves */
     assert_true(fsp_au_find(t, "12L") >= 0 && fsp_au_find(t, "12R") >= 0);
     assert_int_equal(fsp_au_find(t, "12"), -1);
 }
 
-/* The issue's prototypes, written out independently of the table. */
+/* The emotion prototypes (Ekman's), written out independently of the table. */
 static void default_expressions_use_the_prototype_aus(void **state)
 {
     static const struct { const char *name, *aus; } want[] = {

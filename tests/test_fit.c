@@ -706,7 +706,7 @@ static void bad_smoothing_and_hold_values_are_refused_by_name(void **state)
 
 static void pinned_correction_keeps_the_features_and_lowers_the_closest_point_error(void **state)
 {
-    /* The issue's target: pinned with three corrections, the surface at the Greville
+    /* The documented accuracy: pinned with three corrections, the surface at the Greville
      * values of the four characteristic control points stays within 0.03 eye distances
      * of the analytic face's features, and rms_closest is at least 15 % lower than the
      * pinned fit's without correction. */

@@ -157,12 +157,12 @@ static void features_within(const fsp_mask *mask, fsp_real truth[FSP_FEATURE_COU
 
 static void ict_head_fits_with_no_hand_work_within_the_targets(void **state)
 {
-    /* Issue 9's targets for `fit MESH` on an ICT head: rms_closest <= 0.02 eye distances,
+    /* The documented accuracy of `fit MESH` on an ICT head: rms_closest <= 0.02 eye distances,
      * the mask at the Greville values of (6,5), (9,5), (6,8), (9,8) within 0.10 eye
      * distances of the true points (the model's own landmarks, above). The model's eye
-     * landmark (the mean of the lid contour) lies about 4 mm behind the cornea, so, as the
-     * issue asks, each true point is taken to the scanned surface along the scanner's ray
-     * through it (as landmarkbench's truth is) and the error is measured there. */
+     * landmark (the mean of the lid contour) lies about 4 mm behind the cornea, so each true
+     * point is taken to the scanned surface along the scanner's ray through it (as
+     * landmarkbench's truth is) and the error is measured there. */
     tool_import_opts o;
     tool_import_info info;
     fsp_mesh mesh;
@@ -215,7 +215,7 @@ static void ict_head_fits_with_no_hand_work_within_the_targets(void **state)
 
 static void fran_fits_with_no_hand_work_within_the_targets(void **state)
 {
-    /* Issue 9's targets for `fit data/fran/fran_cut.vtk --texture ...` (the head scanner,
+    /* The documented accuracy of `fit data/fran/fran_cut.vtk --texture ...` (the head scanner,
      * points found from colour and geometry, pinned, three correction rounds):
      * rms_closest <= 1.0 mm and the mask at the features' Greville values within 0.20 eye
      * distances of her hand-picked points (data/fran/fran.fsl, picked on the 49 x 45 grid

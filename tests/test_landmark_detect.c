@@ -194,7 +194,7 @@ static void detect_on_a_mirrored_face_finds_the_mirrored_points(void **state)
 
 /* The six shared ICT heads imported as `facerender import --region REGION --rows R --cols C`
  * does it: every point within 0.10 eye distances of the 68-point truth, the mean within
- * 0.05 (the issue's targets), and each mouth corner found with confidence. */
+ * 0.05 (the documented accuracy), and each mouth corner found with confidence. */
 static void ict_heads_within_the_targets(tool_region region, int rows, int cols)
 {
     static const char *const faces[] = { "generic_neutral_mesh", "identity000", "identity001",

@@ -10,7 +10,7 @@
  *
  * Per frame, use a plan: the basis values of the nu + nw parameter values computed once,
  * in caller memory, then fsp_tess_run for each posed mask (about 0.03 ms at the default
- * grid, a hundred times faster than fsp_mask_tessellate; see enginebench in README.md).
+ * grid, a hundred times faster than fsp_mask_tessellate; see enginebench in docs/engine.md).
  * Nothing here allocates. */
 #ifndef FACESPLINE_TESS_H
 #define FACESPLINE_TESS_H
