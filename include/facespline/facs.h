@@ -76,11 +76,11 @@ typedef struct fsp_au_weights {
     fsp_real w[FSP_AU_MAX];
 } fsp_au_weights;
 
-/* The largest displacement, in face-frame units (eye distances), a table may give one
- * control point: an expression moves skin by a fraction of an eye distance (the learned
- * ICT-FaceKit jaw opening, the largest, by under one), and the bound keeps every posed
- * control point, at FSP_AU_MAX_INTENSITY for every AU, finite as a float, which export
- * needs. */
+/* The largest displacement component, in face-frame units (eye distances), a table may
+ * give one control point: an expression moves skin by a fraction of an eye distance (the
+ * largest component of the shipped tables is 0.77 in default.fau, 0.48 in the learned
+ * ict.fau), and the bound keeps every posed control point, at FSP_AU_MAX_INTENSITY for
+ * every AU, finite as a float, which export needs. */
 #define FSP_AU_MAX_DISPLACEMENT 100
 
 /* Reads `facespline-au 1`:
