@@ -24,10 +24,27 @@
  * K*K x DIM right side. */
 #define CELL_ACC (NPAIR * NPAIR + K * K * DIM)
 
+/* How a solve chooses its smoothness term (fit.h). */
+typedef enum smooth_mode { SMOOTH_NONE, SMOOTH_FIXED, SMOOTH_AUTO } smooth_mode;
+
+typedef struct smoothing {
+    smooth_mode mode;
+    fsp_real lambda; /* SMOOTH_FIXED: λ; SMOOTH_AUTO: the λ where the data do not decide */
+} smoothing;
+
+/* What one solve decided. */
+typedef struct solve_info {
+    fsp_real lambda;    /* λ used */
+    int undetermined;   /* control points the data alone do not decide */
+    int first;          /* the first of them (row * NW + col), -1 for none */
+    fsp_real min_pivot; /* the smallest pivot over the mean diagonal */
+} solve_info;
+
 /* The workspace, carved from the caller's bytes. */
 typedef struct work {
     fsp_real (*uw)[2];     /* current parameters, one pair per sample */
     fsp_real *band;        /* NCP x (BAND + 1) lower band of the normal matrix */
+    fsp_real *band2;       /* a copy of it: the auto rule factorises it more than once */
     fsp_real *rhs;         /* NCP x DIM */
     fsp_real *t;           /* separable: rows x NW x DIM */
     fsp_real *nu, *nw;     /* separable: NU x NU and NW x NW normal matrices */
@@ -55,6 +72,7 @@ static size_t layout(work *w, unsigned char *base, int rows, int cols)
     } while (0)
     TAKE(uw, fsp_real[2], n);
     TAKE(band, fsp_real, NCP * (BAND + 1));
+    TAKE(band2, fsp_real, NCP * (BAND + 1));
     TAKE(rhs, fsp_real, NCP * DIM);
     TAKE(t, fsp_real, (size_t)rows * NW * DIM);
     TAKE(nu, fsp_real, NU * NU);
@@ -259,21 +277,104 @@ static fsp_real penalty(fsp_real *band, fsp_real scale)
     return tr;
 }
 
-/* Adds λ σ S to the assembled band and solves it into `out`. */
-static fsp_result solve_band(fsp_real out[NCP * DIM], const work *wk, fsp_real lambda,
-                             fsp_real tol, fsp_diag *diag)
+/* The Cholesky factorisation of the n x n band `ab` (half-bandwidth bw, FSP_BAND_INDEX
+ * layout; overwritten) in which every pivot at most `floor` is dropped: that row and
+ * column of the factor become 0, so every later pivot is that of the matrix without the
+ * dropped indices (fit.h, "Which control points the data decide"). Returns how many were
+ * dropped; *first is the first of them (-1: none), *min the smallest pivot, and piv[i]
+ * (when piv is not NULL) pivot i. */
+static int band_pivots(fsp_real *ab, int n, int bw, fsp_real floor, fsp_real *piv, int *first,
+                       fsp_real *min)
 {
+    int i, j, k, dropped = 0;
+    *first = -1;
+    *min = HUGE_VAL;
+    for (i = 0; i < n; i++) {
+        int j0 = i - bw < 0 ? 0 : i - bw;
+        fsp_real *ri = ab + (size_t)i * (size_t)bw + (size_t)bw; /* ri[j] = A[i][j] */
+        for (j = j0; j <= i; j++) {
+            const fsp_real *rj = ab + (size_t)j * (size_t)bw + (size_t)bw;
+            fsp_real s = ri[j];
+            for (k = (j - bw > j0 ? j - bw : j0); k < j; k++)
+                s -= ri[k] * rj[k];
+            if (j < i) {
+                ri[j] = rj[j] > 0 ? s / rj[j] : 0;
+                continue;
+            }
+            if (piv)
+                piv[i] = s;
+            if (s < *min)
+                *min = s;
+            if (s > floor && s > 0) {
+                ri[i] = sqrt(s);
+            } else {
+                ri[i] = 0;
+                if (dropped++ == 0)
+                    *first = i;
+            }
+        }
+    }
+    return dropped;
+}
+
+static void band_trace(const fsp_real *band, fsp_real *trace)
+{
+    int i;
+    *trace = 0;
+    for (i = 0; i < NCP; i++)
+        *trace += band[FSP_BAND_INDEX(i, i, BAND)];
+}
+
+/* Solves the assembled band (A = CᵀWC and its right side) into `out` with the smoothness
+ * `sm` (fit.h): auto and none first try the plain factorisation with the auto rule's
+ * floor as tolerance, which, when it succeeds, has decided every control point at the
+ * cost of the solve; otherwise (and always for a fixed λ) the pivots are counted on a
+ * copy (unless `decided` says the caller knows every control point is decided), and
+ * λ σ S is added for auto and a fixed λ. */
+static fsp_result solve_band(fsp_real out[NCP * DIM], const work *wk, smoothing sm, int decided,
+                             fsp_real tol, solve_info *info, fsp_diag *diag)
+{
+    const size_t bytes = sizeof(fsp_real) * NCP * (BAND + 1);
+    fsp_real trd, floor, dmax = 0, lambda = 0;
     int i, pivot = -1;
     fsp_result r;
-    if (lambda > 0) {
-        fsp_real trd = 0;
-        for (i = 0; i < NCP; i++)
-            trd += wk->band[FSP_BAND_INDEX(i, i, BAND)];
-        penalty(wk->band, lambda * trd / penalty(NULL, 0));
+    band_trace(wk->band, &trd);
+    floor = FSP_FIT_AUTO_PIVOT * trd / NCP;
+    for (i = 0; i < NCP; i++)
+        if (wk->band[FSP_BAND_INDEX(i, i, BAND)] > dmax)
+            dmax = wk->band[FSP_BAND_INDEX(i, i, BAND)];
+    info->lambda = 0;
+    info->undetermined = 0;
+    info->first = -1;
+    if (!decided)
+        info->min_pivot = 0;
+    memcpy(wk->band2, wk->band, bytes);
+    if (sm.mode != SMOOTH_FIXED && dmax > 0 &&
+        fsp_solve_cholesky_banded(wk->band, NCP, BAND, wk->rhs, DIM, floor / dmax, &pivot, NULL) == FSP_OK) {
+        fsp_real mn = HUGE_VAL;
+        for (i = 0; i < NCP; i++) {
+            fsp_real l = wk->band[FSP_BAND_INDEX(i, i, BAND)];
+            if (l * l < mn)
+                mn = l * l;
+        }
+        info->min_pivot = mn / (trd / NCP);
+        memcpy(out, wk->rhs, sizeof(fsp_real) * NCP * DIM);
+        return FSP_OK;
     }
+    memcpy(wk->band, wk->band2, bytes);
+    if (!decided) {
+        fsp_real mn;
+        info->undetermined = band_pivots(wk->band2, NCP, BAND, floor, NULL, &info->first, &mn);
+        info->min_pivot = trd > 0 ? mn / (trd / NCP) : 0;
+    }
+    if (sm.mode != SMOOTH_NONE)
+        lambda = sm.lambda;
+    if (lambda > 0)
+        penalty(wk->band, lambda * trd / penalty(NULL, 0));
     r = fsp_solve_cholesky_banded(wk->band, NCP, BAND, wk->rhs, DIM, tol, &pivot, NULL);
     if (r != FSP_OK)
         return pivot_fail(diag, pivot, 0);
+    info->lambda = lambda;
     memcpy(out, wk->rhs, sizeof(fsp_real) * NCP * DIM);
     return FSP_OK;
 }
@@ -339,8 +440,8 @@ static void flush_cell(const work *wk, int base, const fsp_real *acc)
 
 /* The fit to the samples of every `step`-th row and column (step 1: all of them). */
 static fsp_result fit_general(fsp_real out[NCP * DIM], const fsp_scan *scan, const work *wk,
-                              const float *weights, fsp_real lambda, fsp_real tol, int step,
-                              int *points, fsp_diag *diag)
+                              const float *weights, smoothing sm, fsp_real tol, int step,
+                              int *points, solve_info *info, fsp_diag *diag)
 {
     int ucount[SPANS_U] = { 0 }, wcount[SPANS_W] = { 0 };
     span_poly poly;
@@ -389,15 +490,15 @@ static fsp_result fit_general(fsp_real out[NCP * DIM], const fsp_scan *scan, con
     for (g = 0; g < SPANS_U; g++)
         for (h = 0; h < SPANS_W; h++)
             flush_cell(wk, g * NW + h, wk->cellacc + (size_t)(g * SPANS_W + h) * CELL_ACC);
-    for (k = 0; k < SPANS_U && !(lambda > 0); k++)
+    for (k = 0; k < SPANS_U && sm.mode == SMOOTH_NONE; k++)
         if (!ucount[k])
             return span_fail(diag, 'u', k);
-    for (k = 0; k < SPANS_W && !(lambda > 0); k++)
+    for (k = 0; k < SPANS_W && sm.mode == SMOOTH_NONE; k++)
         if (!wcount[k])
             return span_fail(diag, 'w', k);
     if (used == 0)
         return fspi_diag_fail(diag, FSP_E_TOO_FEW_POINTS, 0, "points", "the grid holds no valid sample");
-    r = solve_band(out, wk, lambda, tol, diag);
+    r = solve_band(out, wk, sm, 0, tol, info, diag);
     if (r != FSP_OK)
         return r;
     *points = used;
@@ -406,14 +507,47 @@ static fsp_result fit_general(fsp_real out[NCP * DIM], const fsp_scan *scan, con
 
 /* ---- separable path: C = Bu ⊗ Bw ---- */
 
+/* The band of Nu ⊗ Nw, from the two small matrices (Nu ⊗ Nw + λ σ S does not split). */
+static void kron_band(const work *wk)
+{
+    int i, j;
+    for (i = 0; i < NCP; i++) {
+        int ra = i / NW, ca = i % NW;
+        fsp_real *row = wk->band + (size_t)i * (BAND + 1);
+        for (j = 0; j <= BAND; j++) {
+            int jj = i - BAND + j, rb = jj / NW, cb = jj % NW;
+            row[j] = jj >= 0 && ra - rb < K && (ca - cb < K && cb - ca < K)
+                         ? wk->nu[ra * NU + rb] * wk->nw[ca * NW + cb]
+                         : 0.0;
+        }
+    }
+}
+
+/* The pivots of the n x n matrix `m` (half-bandwidth K - 1, dense row-major), none dropped;
+ * returns its trace. */
+static fsp_real small_pivots(const fsp_real *m, int n, fsp_real *piv)
+{
+    fsp_real b[NW * K], tr = 0, mn;
+    int i, j, first;
+    for (i = 0; i < n; i++) {
+        tr += m[i * n + i];
+        for (j = i - K + 1; j <= i; j++)
+            b[FSP_BAND_INDEX(i, j, K - 1)] = j >= 0 ? m[i * n + j] : 0.0;
+    }
+    band_pivots(b, n, K - 1, 0, piv, &first, &mn);
+    return tr;
+}
+
 static fsp_result fit_separable(fsp_real out[NCP * DIM], const fsp_scan *scan,
-                                const fsp_params *params, const work *wk, fsp_real lambda,
-                                fsp_real tol, int *points, fsp_diag *diag)
+                                const fsp_params *params, const work *wk, smoothing sm,
+                                fsp_real tol, int *points, solve_info *info, fsp_diag *diag)
 {
     const fsp_real *ku = fsp_mask_knots_u(), *kw = fsp_mask_knots_w();
     int rows = scan->rows, cols = scan->cols, g, h, a, b, c, k, pivot = -1;
     int ucount[SPANS_U] = { 0 }, wcount[SPANS_W] = { 0 };
     fsp_real *t = wk->t, *y = wk->y, *yt = wk->y + NU * NW * DIM;
+    fsp_real pu[NU], pw[NW], mean, kmin = HUGE_VAL;
+    int decided = 1;
     fsp_result r;
 
     for (g = 0; g < rows; g++) {
@@ -426,10 +560,10 @@ static fsp_result fit_separable(fsp_real out[NCP * DIM], const fsp_scan *scan,
         fsp_bspline_basis(kw, K, wk->wspan[h], params->w_col[h], 0, wk->wb + h * K);
         wcount[wk->wspan[h] - K + 1]++;
     }
-    for (k = 0; k < SPANS_U && !(lambda > 0); k++)
+    for (k = 0; k < SPANS_U && sm.mode == SMOOTH_NONE; k++)
         if (!ucount[k])
             return span_fail(diag, 'u', k);
-    for (k = 0; k < SPANS_W && !(lambda > 0); k++)
+    for (k = 0; k < SPANS_W && sm.mode == SMOOTH_NONE; k++)
         if (!wcount[k])
             return span_fail(diag, 'w', k);
 
@@ -474,25 +608,33 @@ static fsp_result fit_separable(fsp_real out[NCP * DIM], const fsp_scan *scan,
             for (b = 0; b < K; b++)
                 wk->nw[(c0 + a) * NW + c0 + b] += bw[a] * bw[b];
     }
-    if (lambda > 0) {
-        /* Nu ⊗ Nw + λ σ S does not split: the band, from the two small matrices. */
-        int i, j;
-        for (i = 0; i < NCP; i++) {
-            int ra = i / NW, ca = i % NW;
-            fsp_real *row = wk->band + (size_t)i * (BAND + 1);
-            for (j = 0; j <= BAND; j++) {
-                int jj = i - BAND + j, rb = jj / NW, cb = jj % NW;
-                row[j] = jj >= 0 && ra - rb < K && (ca - cb < K && cb - ca < K)
-                             ? wk->nu[ra * NU + rb] * wk->nw[ca * NW + cb]
-                             : 0.0;
-            }
+    /* The auto rule on Nu ⊗ Nw: its pivot (a, c) is pu[a] pw[c] while none is dropped. */
+    mean = small_pivots(wk->nu, NU, pu) * small_pivots(wk->nw, NW, pw) / NCP;
+    for (a = 0; a < NU; a++)
+        for (c = 0; c < NW; c++) {
+            fsp_real p = pu[a] > 0 && pw[c] > 0 ? pu[a] * pw[c] : 0;
+            if (!(p > FSP_FIT_AUTO_PIVOT * mean))
+                decided = 0;
+            if (p < kmin)
+                kmin = p;
         }
+    info->lambda = 0;
+    info->undetermined = 0;
+    info->first = -1;
+    info->min_pivot = mean > 0 ? kmin / mean : 0;
+    *points = rows * cols;
+    if (sm.mode == SMOOTH_FIXED || (sm.mode == SMOOTH_AUTO && !decided)) {
+        kron_band(wk);
         memcpy(wk->rhs, y, sizeof(fsp_real) * NCP * DIM);
-        r = solve_band(out, wk, lambda, tol, diag);
-        if (r != FSP_OK)
-            return r;
-        *points = rows * cols;
-        return FSP_OK;
+        return solve_band(out, wk, sm, decided, tol, info, diag);
+    }
+    if (!decided) {
+        /* no term: the count as on the band, then the plain separable solve */
+        fsp_real mn, trd;
+        kron_band(wk);
+        band_trace(wk->band, &trd);
+        info->undetermined = band_pivots(wk->band, NCP, BAND, FSP_FIT_AUTO_PIVOT * trd / NCP, NULL,
+                                         &info->first, &mn);
     }
     /* X = Nu⁻¹ Y (13 x 80), then P = X Nw⁻¹: solve Nw Pᵀ = Xᵀ. */
     r = fsp_solve_cholesky(wk->nu, NU, y, NW * DIM, tol, &pivot, NULL);
@@ -509,7 +651,6 @@ static fsp_result fit_separable(fsp_real out[NCP * DIM], const fsp_scan *scan,
         for (c = 0; c < NW; c++)
             for (k = 0; k < DIM; k++)
                 out[(a * NW + c) * DIM + k] = yt[(c * NU + a) * DIM + k];
-    *points = rows * cols;
     return FSP_OK;
 }
 
@@ -753,8 +894,9 @@ static int coarse_step(int rows, int cols)
  * failed coarse solve the parameters are put back and it returns 0. */
 static int coarse_stage(const work *wk, const fsp_scan *scan, const fsp_params *params,
                         const fsp_real *cp, const span_poly *poly, const float *weights,
-                        fsp_real lambda, fsp_real tol, fsp_real hold, int step)
+                        smoothing sm, fsp_real tol, fsp_real hold, int step)
 {
+    solve_info info;
     fsp_real ccp[NCP * DIM], prev = -1;
     int round, points, g, h, rows = scan->rows, cols = scan->cols;
     memcpy(ccp, cp, sizeof ccp);
@@ -765,7 +907,7 @@ static int coarse_stage(const work *wk, const fsp_scan *scan, const fsp_params *
         if (prev >= 0 && !(sse < (1 - FSP_FIT_COARSE_GAIN) * prev))
             break;
         prev = sse;
-        if (fit_general(ccp, scan, wk, weights, lambda, tol, step, &points, NULL) != FSP_OK) {
+        if (fit_general(ccp, scan, wk, weights, sm, tol, step, &points, &info, NULL) != FSP_OK) {
             memcpy(wk->uw, params->uw, sizeof(fsp_real[2]) * (size_t)rows * (size_t)cols);
             return 0;
         }
@@ -857,6 +999,25 @@ void fsp_fit_errors_compute(fsp_fit_errors *errors, const fsp_mask *mask, const 
 
 /* ---- the fit ---- */
 
+/* The auto rule's refusals (fit.h). */
+static fsp_result refuse_points(fsp_diag *diag, int valid)
+{
+    return fspi_diag_fail(diag, FSP_E_TOO_FEW_POINTS, 0, "points",
+                          "%d valid samples cannot decide the %d control points", valid, NCP);
+}
+
+static fsp_result refuse_undetermined(fsp_diag *diag, const solve_info *info)
+{
+    return fspi_diag_index(diag, info->first,
+                           fspi_diag_fail(diag, FSP_E_TOO_FEW_POINTS, 0, "cp",
+                                          "%d of the %d control points (%.0f %%) are not decided by the "
+                                          "data, the first (%d, %d); the smoothness term alone would shape "
+                                          "them (at most %d are left to it)",
+                                          info->undetermined, NCP, 100.0 * info->undetermined / NCP,
+                                          info->first / NW, info->first % NW,
+                                          FSP_FIT_AUTO_MAX_UNDETERMINED));
+}
+
 fsp_result fsp_fit_grid(fsp_mask *mask, const fsp_scan *scan, const fsp_params *params,
                         const fsp_fit_desc *desc, void *work_bytes, size_t work_size,
                         fsp_fit_report *report, fsp_diag *diag)
@@ -866,8 +1027,10 @@ fsp_result fsp_fit_grid(fsp_mask *mask, const fsp_scan *scan, const fsp_params *
     fsp_mask m;
     work wk;
     span_poly poly;
-    fsp_real cp[NCP * DIM], lambda, hold;
-    int i, n, round, step, complete = 1, points = 0;
+    fsp_real cp[NCP * DIM], hold;
+    smoothing sm;
+    solve_info info;
+    int i, n, round, step, complete = 1, points = 0, valid = 0;
     fsp_result r;
     assert(mask && scan && params && work_bytes);
     memset(&d, 0, sizeof d);
@@ -890,7 +1053,8 @@ fsp_result fsp_fit_grid(fsp_mask *mask, const fsp_scan *scan, const fsp_params *
         return fspi_diag_fail(diag, FSP_E_RANGE, 0, !(d.smooth <= 1e6) ? "smooth" : "hold_radius",
                              "%s is %g: allowed up to %g", !(d.smooth <= 1e6) ? "smooth" : "hold_radius",
                              !(d.smooth <= 1e6) ? d.smooth : d.hold_radius, !(d.smooth <= 1e6) ? 1e6 : 20.0);
-    lambda = d.smooth == 0 ? FSP_FIT_SMOOTH_DEFAULT : d.smooth < 0 ? 0 : d.smooth;
+    sm.mode = d.smooth == 0 ? SMOOTH_AUTO : d.smooth < 0 ? SMOOTH_NONE : SMOOTH_FIXED;
+    sm.lambda = d.smooth > 0 ? d.smooth : FSP_FIT_SMOOTH_DEFAULT;
     hold = params->kind != FSP_PARAM_PINNED || d.hold_radius < 0 ? -1
            : d.hold_radius == 0                                  ? FSP_FIT_HOLD_DEFAULT
                                                                  : d.hold_radius;
@@ -910,7 +1074,11 @@ fsp_result fsp_fit_grid(fsp_mask *mask, const fsp_scan *scan, const fsp_params *
                                                   "the parameter of sample %d is not finite", i));
         wk.uw[i][0] = params->uw[i][0];
         wk.uw[i][1] = params->uw[i][1];
+        if (scan->valid[i] && (!d.weights || d.weights[i] > 0.0f))
+            valid++;
     }
+    if (sm.mode == SMOOTH_AUTO && valid < NCP)
+        return refuse_points(diag, valid);
     {
         int separable_ok = params->separable && complete && !d.weights;
         if (d.path == FSP_FIT_SEPARABLE && !separable_ok)
@@ -919,11 +1087,14 @@ fsp_result fsp_fit_grid(fsp_mask *mask, const fsp_scan *scan, const fsp_params *
         rep.path = d.path == FSP_FIT_GENERAL || !separable_ok ? FSP_FIT_GENERAL : FSP_FIT_SEPARABLE;
     }
     if (rep.path == FSP_FIT_SEPARABLE)
-        r = fit_separable(cp, scan, params, &wk, lambda, d.rel_tol, &points, diag);
+        r = fit_separable(cp, scan, params, &wk, sm, d.rel_tol, &points, &info, diag);
     else
-        r = fit_general(cp, scan, &wk, d.weights, lambda, d.rel_tol, 1, &points, diag);
+        r = fit_general(cp, scan, &wk, d.weights, sm, d.rel_tol, 1, &points, &info, diag);
     if (r != FSP_OK)
         return r;
+    rep.auto_refuses = valid < NCP || info.undetermined > FSP_FIT_AUTO_MAX_UNDETERMINED;
+    if (sm.mode == SMOOTH_AUTO && rep.auto_refuses)
+        return refuse_undetermined(diag, &info);
 
     m = *mask;
     memcpy(&m.cp[0][0][0], cp, sizeof cp);
@@ -935,11 +1106,11 @@ fsp_result fsp_fit_grid(fsp_mask *mask, const fsp_scan *scan, const fsp_params *
         /* The first round's projection is the coarse stage unless it is turned off. */
         if (round > 1 || d.coarse < 0 ||
             (rep.coarse_rounds = coarse_stage(&wk, scan, params, &m.cp[0][0][0], &poly, d.weights,
-                                              lambda, d.rel_tol, hold, step)) == 0) {
+                                              sm, d.rel_tol, hold, step)) == 0) {
             build_patches(wk.patch, &m.cp[0][0][0], &poly);
             project_pass(&wk, scan, params, hold, 1, NULL, 0);
         }
-        r = fit_general(cp, scan, &wk, d.weights, lambda, d.rel_tol, 1, &points, diag);
+        r = fit_general(cp, scan, &wk, d.weights, sm, d.rel_tol, 1, &points, &info, diag);
         if (r != FSP_OK)
             return r;
         memcpy(&m.cp[0][0][0], cp, sizeof cp);
@@ -948,6 +1119,9 @@ fsp_result fsp_fit_grid(fsp_mask *mask, const fsp_scan *scan, const fsp_params *
     }
     rep.corrections = d.corrections;
     rep.points = points;
+    rep.smooth = info.lambda;
+    rep.undetermined = info.undetermined;
+    rep.min_pivot = info.min_pivot;
     rep.errors = rep.round[d.corrections];
     *mask = m;
     if (report)

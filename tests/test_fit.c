@@ -524,8 +524,10 @@ static fsp_real surface_rms_difference(const fsp_mask *a, const fsp_mask *b, con
     return sqrt(sum / n);
 }
 
-static void default_smoothing_changes_the_complete_synthetic_face_far_less_than_its_rms(void **state)
+static void auto_smoothing_s_lambda_changes_the_complete_synthetic_face_far_less_than_its_rms(void **state)
 {
+    /* The λ auto uses where the data do not decide, given on a grid where they do: the
+     * surface moves, but by far less than the fit's own error. */
     fsp_fit_report rep;
     fsp_diag d;
     fsp_real change;
@@ -533,11 +535,11 @@ static void default_smoothing_changes_the_complete_synthetic_face_far_less_than_
     assert_ok(fsp_synth_face(&scan, NULL, NULL), NULL);
     assert_ok(fsp_param_equidistant(&params, &scan), NULL);
     assert_ok(fit_plain(&other, &scan, &params, FSP_FIT_AUTO, 0, &rep, &d), &d);
-    assert_ok(fit(&fitted, &scan, &params, FSP_FIT_AUTO, 0, NULL, &d), &d);
+    assert_ok(fit_smooth(&fitted, &scan, &params, FSP_FIT_AUTO, FSP_FIT_SMOOTH_DEFAULT, 0, NULL, &d), &d);
     change = surface_rms_difference(&fitted, &other, &params);
     print_message("lambda %g: the surface moves by %.3g mm rms; the fit's rms is %.3g mm\n",
                   FSP_FIT_SMOOTH_DEFAULT, 1e3 * change, 1e3 * rep.errors.rms);
-    assert_true(change > 0);                      /* the term is on by default */
+    assert_true(change > 0); /* the term is on */
     assert_true(change < 0.02 * rep.errors.rms);
 }
 
@@ -861,7 +863,7 @@ int main(void)
         cmocka_unit_test(a_small_or_misaligned_workspace_is_refused),
         cmocka_unit_test(errors_of_a_mask_against_its_own_samples_are_zero),
         cmocka_unit_test(pinned_fit_of_fran_puts_the_control_points_on_her_features),
-        cmocka_unit_test(default_smoothing_changes_the_complete_synthetic_face_far_less_than_its_rms),
+        cmocka_unit_test(auto_smoothing_s_lambda_changes_the_complete_synthetic_face_far_less_than_its_rms),
         cmocka_unit_test(separable_and_general_paths_agree_with_smoothing),
         cmocka_unit_test(a_hole_over_a_control_points_support_fits_with_smoothing_and_fails_without),
         cmocka_unit_test(a_plane_with_a_hole_is_filled_by_the_plane),

@@ -23,7 +23,7 @@
     X(FSP_E_UNSUPPORTED, "unsupported feature") \
     X(FSP_E_BUFFER, "a caller buffer is too small") \
     X(FSP_E_SINGULAR, "the system is singular or ill-conditioned") \
-    X(FSP_E_TOO_FEW_POINTS, "a knot span holds too few data points") \
+    X(FSP_E_TOO_FEW_POINTS, "too few data points decide the fit") \
     X(FSP_E_NOT_CONVERGED, "an iteration did not converge") \
     X(FSP_E_LANDMARKS, "the characteristic points are inconsistent") \
     X(FSP_E_NOT_CLOSED, "the polyhedron is not closed") \

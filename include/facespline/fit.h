@@ -11,8 +11,8 @@
  *   general    per-sample parameters, weights and missing samples: the 208 x 208 normal
  *              matrix is banded (half-bandwidth 3 * 16 + 3 = 51) and solved by banded
  *              Cholesky.
- * Smoothness term (gaps never fail the fit). The normal equations get a small
- * thin-plate penalty on the control net,
+ * Smoothness term. The normal equations can get a small thin-plate penalty on the
+ * control net,
  *     (CᵀWC + λ σ S) B = CᵀWD,   S = Σ_k a_k a_kᵀ,   σ = tr(CᵀWC) / tr(S),
  * where the stencils a_k are the second divided differences of the net over the
  * Greville abscissae of its rows (u: 0, 1/3, 1, 2, ..., 9, 29/3, 10) and columns
@@ -25,13 +25,44 @@
  * control points are an affine function of their Greville abscissae (planes: a plane's
  * data are fitted exactly, holes or not), so a control point without data takes the
  * smooth continuation of its neighbours, and with λ > 0 an empty knot span is no error.
- * The default λ = FSP_FIT_SMOOTH_DEFAULT changes the fit of the complete 200 x 200
- * synthetic face by far less than its rms (tests/test_fit.c measures it). λ = 0
- * (FSP_FIT_SMOOTH_NONE in the descriptor) is the plain least-squares fit, which fails
- * with FSP_E_SINGULAR / FSP_E_TOO_FEW_POINTS on gaps. With λ > 0 the separable path
- * keeps its O(R C) separable assembly (Cᵀ D = Buᵀ D Bw, CᵀC = Nu ⊗ Nw), puts Nu ⊗ Nw
- * and λ σ S into the 208 x 208 band and solves that by banded Cholesky (the sum of
- * Kronecker products does not split); both paths still give the same control points.
+ *
+ * Which control points the data decide. Let A = CᵀWC (over the valid samples of weight
+ * > 0) and m = tr(A) / 208 its mean diagonal. A is factorised by Cholesky in the order of
+ * the control points, (row, col) at row * 16 + col; pivot i is the part of A[i][i] that
+ * the control points before i do not explain, a control point whose pivot is at most
+ * FSP_FIT_AUTO_PIVOT m is dropped (its row and column of the factor are zero), and the
+ * later pivots are those of A without the dropped points. A dropped control point is one
+ * the data alone do not decide: a control point with no valid sample in its support (the
+ * 4 x 4 knot cells where its basis function is not zero, fewer at the border) has
+ * A[i][i] = 0 and is always one; so is one whose samples all lie where its basis is
+ * nearly zero, or that only the data of its neighbours pin down. (With
+ * FSP_FIT_AUTO_PIVOT = FSP_FIT_SMOOTH_DEFAULT a dropped point is one for which the
+ * default smoothness term would weigh about as much as its data.) On the separable path
+ * A = Nu ⊗ Nw and the pivots are the products of the pivots of the two small matrices,
+ * so the test costs nothing there when no point is dropped.
+ *
+ * The smoothness of a fit (fsp_fit_desc.smooth):
+ *   auto (0, the default)  λ = 0, the plain least-squares fit B = (CᵀWC)⁻¹ CᵀWD, when the
+ *              data decide every control point; a complete grid with separable parameters
+ *              then takes the separable path (two small systems). Otherwise
+ *              λ = FSP_FIT_SMOOTH_DEFAULT on the whole net, on the band. The fit is
+ *              refused with FSP_E_TOO_FEW_POINTS, the mask left as it was, when the grid
+ *              holds fewer valid samples than the 208 control points (diag field
+ *              "points") or when more than FSP_FIT_AUTO_MAX_UNDETERMINED control points
+ *              are not decided by the data (field "cp", index the first of them): the
+ *              smoothness term alone would shape them. The counts are decided on the
+ *              fit before parameter correction; the correction rounds decide λ each anew
+ *              and never refuse.
+ *   λ > 0      the term with that λ in every solve, whatever the data decide; the report
+ *              still counts the undetermined control points and says when auto would
+ *              have refused (auto_refuses), so that a caller can warn.
+ *   FSP_FIT_SMOOTH_NONE (negative)  no term: the plain fit, which fails with
+ *              FSP_E_TOO_FEW_POINTS when a knot span holds no data and FSP_E_SINGULAR
+ *              when a control point's pivot falls below the solver's tolerance.
+ * With λ > 0 the separable path keeps its O(R C) separable assembly (Cᵀ D = Buᵀ D Bw,
+ * CᵀC = Nu ⊗ Nw), puts Nu ⊗ Nw and λ σ S into the 208 x 208 band and solves that by
+ * banded Cholesky (the sum of Kronecker products does not split); both paths still give
+ * the same control points.
  *
  * Optional parameter correction: each round moves the samples' parameters towards their
  * closest surface points (FSP_FIT_PROJECT_STEPS Gauss–Newton steps on u, w from the
@@ -69,10 +100,17 @@
 
 #define FSP_FIT_MAX_CORRECTIONS 16
 
-/* λ of the smoothness term when fsp_fit_desc.smooth is 0, and the value that turns the
- * term off. */
-#define FSP_FIT_SMOOTH_DEFAULT 1e-4
+/* fsp_fit_desc.smooth: automatic (the default), none; the λ auto uses where the data do
+ * not decide every control point (see above). */
+#define FSP_FIT_SMOOTH_AUTO 0.0
 #define FSP_FIT_SMOOTH_NONE (-1.0)
+#define FSP_FIT_SMOOTH_DEFAULT 1e-4
+/* The auto rule (see above): a control point whose pivot of CᵀWC is at most
+ * FSP_FIT_AUTO_PIVOT times the mean diagonal is not decided by the data, and auto refuses
+ * a fit with more than FSP_FIT_AUTO_MAX_UNDETERMINED such control points (of 208: about a
+ * tenth of the net, the 4 x 5 block of control points behind a hole of 2 x 3 knot spans). */
+#define FSP_FIT_AUTO_PIVOT 1e-4
+#define FSP_FIT_AUTO_MAX_UNDETERMINED 20
 /* Half-width (knot spans, max norm in (u, w)) of the region around each pinned feature
  * that parameter correction leaves alone, when fsp_fit_desc.hold_radius is 0: the square
  * of one knot span centred on each feature. */
@@ -110,7 +148,7 @@ typedef struct fsp_fit_desc {
     const float *weights;    /* one per sample (r * cols + c), >= 0; NULL: all 1 */
     fsp_real rel_tol;        /* Cholesky pivot tolerance; 0: FSP_SOLVE_DEFAULT_TOL */
     int skip_errors;         /* compute no error figures (report.errors and rounds stay 0): for timing */
-    fsp_real smooth;         /* λ of the smoothness term, >= 0; 0: FSP_FIT_SMOOTH_DEFAULT;
+    fsp_real smooth;         /* λ of the smoothness term, > 0; 0: auto (see above);
                               * FSP_FIT_SMOOTH_NONE (any negative value): no term */
     fsp_real hold_radius;    /* pinned parameters: see above; 0: FSP_FIT_HOLD_DEFAULT;
                               * negative: correct every sample */
@@ -130,6 +168,14 @@ typedef struct fsp_fit_report {
     fsp_fit_errors errors;             /* of the returned mask */
     int corrections;                   /* rounds done */
     int coarse_rounds;                 /* rounds of the first round's coarse stage (0: none) */
+    /* What the data decided, in the solve that gave the returned mask (see above): */
+    fsp_real smooth;                   /* λ used: 0 for the plain least-squares fit */
+    int undetermined;                  /* control points the data alone do not decide */
+    fsp_real min_pivot;                /* the smallest pivot of CᵀWC over its mean diagonal */
+    /* 1 when the fit before correction holds fewer valid samples than control points or
+     * more than FSP_FIT_AUTO_MAX_UNDETERMINED undetermined ones: auto refuses such a fit;
+     * with an explicit λ it is done and this says so. */
+    int auto_refuses;
     /* round[0] is the fit before any correction, round[k] after k corrections. */
     fsp_fit_errors round[FSP_FIT_MAX_CORRECTIONS + 1];
 } fsp_fit_report;
@@ -140,11 +186,13 @@ size_t fsp_fit_workspace_size(const fsp_scan *scan);
 /* Fits the control points (x y z s t) of `mask` to the valid samples of `scan` with the
  * parameters `params` (made for this grid). Trims and texture of `mask` are kept.
  * `work` must hold fsp_fit_workspace_size(scan) bytes, 8-byte aligned. `desc` and
- * `report` may be NULL. Returns FSP_OK; without the smoothness term, FSP_E_TOO_FEW_POINTS
- * when a knot span holds no data (diag names the span) and FSP_E_SINGULAR when a control
- * point is not determined by the data (diag names it; with the term only for data that
- * do not even fix a plane, as all samples on one line); FSP_E_RANGE for bad weights or sizes; FSP_E_UNSUPPORTED for
- * a forced separable path that does not apply. On failure `mask` is left as it was. */
+ * `report` may be NULL. Returns FSP_OK; with auto smoothing FSP_E_TOO_FEW_POINTS when the
+ * data decide too little (see above; diag field "points" or "cp"); without the smoothness
+ * term FSP_E_TOO_FEW_POINTS when a knot span holds no data (diag names the span) and
+ * FSP_E_SINGULAR when a control point is not determined by the data (diag names it; with
+ * the term only for data that do not even fix a plane, as all samples on one line);
+ * FSP_E_RANGE for bad weights or sizes; FSP_E_UNSUPPORTED for a forced separable path
+ * that does not apply. On failure `mask` is left as it was. */
 fsp_result fsp_fit_grid(fsp_mask *mask, const fsp_scan *scan, const fsp_params *params,
                         const fsp_fit_desc *desc, void *work, size_t work_size,
                         fsp_fit_report *report, fsp_diag *diag);
