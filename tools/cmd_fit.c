@@ -146,6 +146,11 @@ static void print_errors_json(const fsp_fit_errors *e)
            e->max, e->rms_closest, e->max_closest);
 }
 
+static const char *smooth_mode(const fit_opts *o)
+{
+    return o->smooth == FSP_FIT_SMOOTH_AUTO ? "auto" : o->smooth < 0 ? "none" : "fixed";
+}
+
 static void print_report(const fit_opts *o, const fsp_fit_report *rep, double ms, int fit)
 {
     int k;
@@ -153,7 +158,9 @@ static void print_report(const fit_opts *o, const fsp_fit_report *rep, double ms
     if (o->json) {
         printf("{\"points\": %d, \"param\": \"%s\", ", rep->points, fsp_param_kind_name(o->param));
         if (fit)
-            printf("\"path\": \"%s\", ", path);
+            printf("\"path\": \"%s\", \"smooth_mode\": \"%s\", \"smooth\": %.9g, \"undetermined\": %d, "
+                   "\"min_pivot\": %.9g, ",
+                   path, smooth_mode(o), rep->smooth, rep->undetermined, rep->min_pivot);
         print_errors_json(&rep->errors);
         printf(", \"corrections\": %d", rep->corrections);
         if (fit)
@@ -204,8 +211,15 @@ static void print_report(const fit_opts *o, const fsp_fit_report *rep, double ms
         return;
     }
     printf("points       %d\nparam        %s\n", rep->points, fsp_param_kind_name(o->param));
-    if (fit)
+    if (fit) {
         printf("path         %s\n", path);
+        printf("smooth       %g   (%s: ", rep->smooth, smooth_mode(o));
+        if (rep->undetermined)
+            printf("%d of the %d control points not decided by the data)\n", rep->undetermined,
+                   FSP_MASK_CPS);
+        else
+            printf("the data decide every control point)\n");
+    }
     printf("rms          %.6g\nmax          %.6g\nrms_closest  %.6g\nmax_closest  %.6g\n",
            rep->errors.rms, rep->errors.max, rep->errors.rms_closest, rep->errors.max_closest);
     if (fit) {
@@ -228,12 +242,15 @@ static int usage_fit(FILE *f, int eval)
     else
         fprintf(f, "usage: facerender fit SCAN.fsg|MESH -o MASK.fsm [--param equidistant|chord|pinned]\n"
                    "                      [--landmarks FILE.fsl] [--correct N] [--path auto|separable|general]\n"
-                   "                      [--smooth LAMBDA] [--hold RADIUS]\n"
+                   "                      [--smooth auto|LAMBDA] [--hold RADIUS]\n"
                    "                      [--texture IMAGE | --texture-out IMAGE.png] [--json]\n"
                    "                      [--region auto|whole|R0:R1,C0:C1] [--rows R] [--cols C]\n"
                    "                      [--axis X Z | --axis auto]   (MESH: .obj .ply .vtk [.gz])\n"
                    "Pinned fits (--landmarks, or a mesh) do 3 rounds of parameter correction unless\n"
-                   "--correct says otherwise; --smooth 0 turns the smoothness term off (gaps then fail).\n");
+                   "--correct says otherwise. --smooth auto (the default) fits without the smoothness\n"
+                   "term when the data decide every control point, with lambda %g where they do not,\n"
+                   "and refuses a fit the data decide too little; --smooth LAMBDA insists, --smooth 0\n"
+                   "turns the term off (gaps then fail).\n", FSP_FIT_SMOOTH_DEFAULT);
     return f == stdout ? TOOL_EXIT_OK : TOOL_EXIT_USAGE;
 }
 
@@ -294,11 +311,16 @@ static int parse_fit_args(fit_opts *o, int argc, char **argv, int eval)
             double x;
             if (!(v = value(argc, argv, &i)))
                 return TOOL_EXIT_USAGE;
+            if (smooth && !strcmp(v, "auto")) {
+                o->smooth = FSP_FIT_SMOOTH_AUTO;
+                continue;
+            }
             if (tool_parse_real(v, &x) != 0 || !(x >= 0) || x > (smooth ? 1e6 : 20)) {
-                tool_error("%s: '%s' is not a number in [0, %s]", a, v, smooth ? "1e6" : "20");
+                tool_error("%s: '%s' is not %sa number in [0, %s]", a, v, smooth ? "auto or " : "",
+                           smooth ? "1e6" : "20");
                 return TOOL_EXIT_USAGE;
             }
-            /* 0 means none here; the library reads 0 as its default */
+            /* 0 means none here; the library reads 0 as auto (smooth) or its default (hold) */
             if (smooth)
                 o->smooth = x > 0 ? x : FSP_FIT_SMOOTH_NONE;
             else
@@ -520,7 +542,18 @@ int cmd_fit(int argc, char **argv)
     free(work);
     if (r != FSP_OK) {
         tool_report(o.scan, r, &diag);
+        if (r == FSP_E_TOO_FEW_POINTS && o.smooth == FSP_FIT_SMOOTH_AUTO)
+            tool_error("%s: nothing written; --smooth LAMBDA (auto's is %g) insists, the smoothness "
+                       "term then shaping what the data do not decide", o.scan, FSP_FIT_SMOOTH_DEFAULT);
         return TOOL_EXIT_FAIL;
+    }
+    if (o.smooth > 0 && rep.auto_refuses) {
+        if (rep.points < FSP_MASK_CPS)
+            tool_error("warning: %s: %d valid samples for the %d control points: --smooth %g shapes "
+                       "the rest", o.scan, rep.points, FSP_MASK_CPS, o.smooth);
+        else
+            tool_error("warning: %s: %d of the %d control points are not decided by the data: "
+                       "--smooth %g alone shapes them", o.scan, rep.undetermined, FSP_MASK_CPS, o.smooth);
     }
     if (tool_check_mask_finite(&mask, o.out) || errors_finite(&rep, o.scan))
         return TOOL_EXIT_FAIL;
