@@ -3,9 +3,13 @@
 
 Writes the synthetic face (200 x 200) and the same grid with 10 % of the samples missing
 as grid files, times `fitbench --grid` on them (separable path, general path, general
-path with missing samples), times scipy's LSQBivariateSpline (one call per coordinate
-x y z s t, the same knots and parameters) and numpy least-squares solutions, checks that
-all agree to 1e-9, and prints the ratios.
+path with missing samples; the fit's default smoothing, --smooth auto, unless --smooth
+says otherwise), times scipy's LSQBivariateSpline (one call per coordinate x y z s t,
+the same knots and parameters) and numpy least-squares solutions, checks that all agree
+to 1e-9, and prints the ratios. Then it samples an exact 13 x 16 bicubic B-spline surface
+(a random net) on a 200 x 200 grid, fits it with `facerender fit --param equidistant`
+and no other option, and prints how far the fitted control points are from the net and
+from LSQBivariateSpline's (relative to the largest control point).
 
 Times are CPU time by default (the process's, which counts every thread numpy's BLAS
 starts, and fitbench's thread CPU time), so that other jobs on a shared machine do not
@@ -13,6 +17,7 @@ charge their time to the longer cases; --clock wall measures elapsed time for bo
 
 Needs Debian's python3-numpy and python3-scipy; not part of `make check`.
 Usage: bench/compare_scipy.py [--build DIR] [--repeats N] [--scipy-repeats M] [--clock cpu|wall]
+                              [--smooth auto|none|LAMBDA]
 """
 import argparse
 import os
@@ -83,6 +88,7 @@ def main():
     ap.add_argument('--repeats', type=int, default=51)
     ap.add_argument('--scipy-repeats', type=int, default=5)
     ap.add_argument('--clock', choices=['cpu', 'wall'], default='cpu')
+    ap.add_argument('--smooth', default='auto', help="fitbench's --smooth (default auto, the fit's default)")
     a = ap.parse_args()
     global CLOCK
     CLOCK = time.process_time if a.clock == 'cpu' else time.perf_counter
@@ -116,7 +122,7 @@ def main():
         csv = os.path.join(tmp, name + '.csv')
         out = os.path.join(tmp, name + '.fsm')
         # the same clock as the Python timings
-        subprocess.run([fb, '--grid', grid, '--path', path, '--repeats', str(a.repeats),
+        subprocess.run([fb, '--grid', grid, '--path', path, '--smooth', a.smooth, '--repeats', str(a.repeats),
                         '--clock', a.clock, '--mask-out', out, '--csv', csv], check=True)
         with open(csv) as f:
             hdr, row = f.read().split('\n')[:2]
@@ -160,6 +166,37 @@ def main():
     print('target general >= 50x LSQBivariateSpline: %.0fx %s' % (gen[6], 'met' if gen[6] >= 50 else 'NOT met'))
     print('target general_missing10 >= 50x LSQBivariateSpline: %.0fx %s' % (rows_out[2][6], 'met' if rows_out[2][6] >= 50 else 'NOT met'))
     print('agreement to 1e-9 (all control points, x y z s t): %s' % ('yes' if ok else 'NO'))
+
+    # An exact bicubic surface: a random net (x y z in [-1, 1]; s t the Greville abscissae
+    # over the domain, which reproduce the grid's texture coordinates exactly), sampled at
+    # the equidistant parameters, fitted by `facerender fit` with its defaults.
+    gu = np.array([KU[i + 1:i + 4].mean() for i in range(13)])
+    gw = np.array([KW[i + 1:i + 4].mean() for i in range(16)])
+    truth = np.zeros((13, 16, 5))
+    truth[..., :3] = np.random.default_rng(2024).uniform(-1, 1, (13, 16, 3))
+    truth[..., 3] = (gw / 13.0)[None, :]
+    truth[..., 4] = (gu / 10.0)[:, None]
+    exact = np.einsum('ga,abk,hb->ghk', Bu, truth[..., :3], Bw).reshape(rows * cols, 3)
+    exact_grid = os.path.join(tmp, 'exact.fsg')
+    exact_mask = os.path.join(tmp, 'exact.fsm')
+    write_grid(exact_grid, rows, cols, exact)
+    fit = subprocess.run([fr, 'fit', exact_grid, '-o', exact_mask, '--param', 'equidistant', '--json'],
+                         check=True, capture_output=True, text=True).stdout
+    cp = read_mask(exact_mask)
+    rec = np.abs(cp - truth).max()
+    data = np.c_[exact, st]
+    sp_cp = np.stack([LSQBivariateSpline(u, w, data[:, k], KU[4:-4], KW[4:-4], kx=3, ky=3,
+                                         bbox=[0, 10, 0, 13]).get_coeffs().reshape(13, 16)
+                      for k in range(5)], axis=-1)
+    agree = np.abs(cp - sp_cp).max() / np.abs(sp_cp).max()
+    print()
+    print('exact surface, facerender fit --param equidistant (defaults): %s' %
+          fit.split('"path": ')[1].split(', "rms"')[0] if '"path": ' in fit else fit.strip())
+    print('target exact surface recovery <= 1e-8 (max |cp - net|, x y z s t): %.2g %s' %
+          (rec, 'met' if rec <= 1e-8 else 'NOT met'))
+    print('target scipy agreement <= 1e-8 (max |cp - LSQBivariateSpline| / max |cp|): %.2g %s' %
+          (agree, 'met' if agree <= 1e-8 else 'NOT met'))
+    ok = ok and rec <= 1e-8 and agree <= 1e-8
     return 0 if ok else 1
 
 

@@ -1,16 +1,19 @@
 /* bench/fitbench.c — times the least-squares fit of the 13 x 16 mask.
  *
  * Default: the built-in synthetic face on a 200 x 200 grid, x y z s t, one CSV row per
- * case (separable and general without and with the smoothness term, general with 10 %
- * missing, chord, pinned, pinned with one and three correction rounds) and three derived
+ * case (separable and general without the smoothness term, with auto smoothing (the
+ * library's default, which on this complete grid is none) and with λ =
+ * FSP_FIT_SMOOTH_DEFAULT, general with 10 % missing, chord, pinned, pinned with one and
+ * three correction rounds; auto unless named) and three derived
  * rows (the first correction round with its coarse stage, a later round, the mean round
  * of three), each the median of repeated runs, the cases interleaved. Every repeat takes
  * both the thread's CPU time and the elapsed time: `median_ms`, `min_ms`, `p90_ms` and
  * `ratio` (each case's median over the separable case's, in the same run) are by the
  * clock --clock names (cpu, the default, or wall), `wall_median_ms` and `wall_ratio` by
  * elapsed time always.
- * With --grid FILE it times one case on that grid (what bench/compare_scipy.py uses)
- * and can write the fitted mask with --mask-out. */
+ * With --grid FILE it times one case on that grid (what bench/compare_scipy.py uses),
+ * with --smooth auto (the default), none or a λ, and can write the fitted mask with
+ * --mask-out. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -149,7 +152,7 @@ static int usage(FILE *f)
 {
     fprintf(f, "usage: fitbench [--repeats N] [--rows R] [--cols C] [--csv FILE] [--svg FILE] [--clock cpu|wall]\n"
                "       fitbench --grid SCAN.fsg [--param equidistant|chord] [--path auto|separable|general]\n"
-               "                [--repeats N] [--mask-out MASK.fsm] [--csv FILE]\n");
+               "                [--smooth auto|none|LAMBDA] [--repeats N] [--mask-out MASK.fsm] [--csv FILE]\n");
     return f == stdout ? 0 : 2;
 }
 
@@ -158,6 +161,7 @@ int main(int argc, char **argv)
     const char *csv = NULL, *svg = NULL, *grid = NULL, *mask_out = NULL, *v;
     fsp_param_kind kind = FSP_PARAM_EQUIDISTANT;
     fsp_fit_path path = FSP_FIT_AUTO;
+    double smooth = FSP_FIT_SMOOTH_AUTO;
     fsp_synth_desc sd = { 200, 200, 0, 0, 0 };
     fsp_landmarks lm;
     result rs[16];
@@ -190,6 +194,9 @@ int main(int argc, char **argv)
             grid = v;
         else if (!strcmp(a, "--mask-out"))
             mask_out = v;
+        else if (!strcmp(a, "--smooth") && (!strcmp(v, "auto") || !strcmp(v, "none") ||
+                                            (tool_parse_real(v, &smooth) == 0 && smooth > 0 && smooth <= 1e6)))
+            smooth = !strcmp(v, "auto") ? FSP_FIT_SMOOTH_AUTO : !strcmp(v, "none") ? FSP_FIT_SMOOTH_NONE : smooth;
         else if (!strcmp(a, "--param") && fsp_param_kind_parse(v, &kind) == FSP_OK && kind != FSP_PARAM_PINNED)
             ;
         else if (!strcmp(a, "--path") && (!strcmp(v, "auto") || !strcmp(v, "separable") || !strcmp(v, "general")))
@@ -215,7 +222,7 @@ int main(int argc, char **argv)
         fsp_mask_init(&mask);
         rs[0].name = "grid";
         rs[0].param = fsp_param_kind_name(kind);
-        if (time_case(&rs[0], scan, params, path, FSP_FIT_SMOOTH_NONE, 0, repeats, mask_out) != 0)
+        if (time_case(&rs[0], scan, params, path, smooth, 0, repeats, mask_out) != 0)
             return 1;
         print_row(out, &rs[0], 0, 0);
         return out != stdout && fclose(out) != 0;
@@ -259,16 +266,18 @@ int main(int argc, char **argv)
             int corrections;
         } cases[] = {
             { "separable", 0, 0, FSP_FIT_SEPARABLE, NONE, 0 },
-            { "separable_smooth", 0, 0, FSP_FIT_SEPARABLE, 0, 0 },
+            { "separable_auto", 0, 0, FSP_FIT_SEPARABLE, 0, 0 },
+            { "separable_smooth", 0, 0, FSP_FIT_SEPARABLE, FSP_FIT_SMOOTH_DEFAULT, 0 },
             { "general", 0, 0, FSP_FIT_GENERAL, NONE, 0 },
-            { "general_smooth", 0, 0, FSP_FIT_GENERAL, 0, 0 },
+            { "general_auto", 0, 0, FSP_FIT_GENERAL, 0, 0 },
+            { "general_smooth", 0, 0, FSP_FIT_GENERAL, FSP_FIT_SMOOTH_DEFAULT, 0 },
             { "general_missing10", 1, 0, FSP_FIT_GENERAL, 0, 0 },
             { "separable_chord", 0, 1, FSP_FIT_SEPARABLE, NONE, 0 },
             { "general_pinned", 0, 2, FSP_FIT_AUTO, 0, 0 },
             { "pinned_correct1", 0, 2, FSP_FIT_AUTO, 0, 1 },
             { "pinned_correct3", 0, 2, FSP_FIT_AUTO, 0, 3 },
         };
-        enum { NCASE = sizeof cases / sizeof cases[0], NROW = NCASE + 3, PIN = 6, C1 = 7, C3 = 8 };
+        enum { NCASE = sizeof cases / sizeof cases[0], NROW = NCASE + 3, PIN = 8, C1 = 9, C3 = 10 };
         static const char *const param_names[] = { "equidistant", "chord", "pinned" };
         static const char *const derived[] = { "first_round", "correction_round", "mean_round" };
         const fsp_params *ps[3];
