@@ -114,6 +114,20 @@ fsp_result fsp_landmarks_check(const fsp_landmarks *lm, int rows, int cols, fsp_
         !(lm->col[FSP_RIGHT_MOUTH] < lm->col[FSP_LEFT_EYE]))
         return fspi_diag_index(diag, FSP_LEFT_EYE, fspi_diag_fail(diag, FSP_E_LANDMARKS, 0, "left_eye",
                              "the right features must have smaller columns than the left ones"));
+    for (f = 0; f < FSP_FEATURE_COUNT; f++) {
+        int g;
+        for (g = f + 1; g < FSP_FEATURE_COUNT; g++) {
+            fsp_real dr = lm->row[g] - lm->row[f], dc = lm->col[g] - lm->col[f];
+            fsp_real dist = sqrt(dr * dr + dc * dc);
+            if (!(dist >= FSP_LANDMARK_MIN_SPACING))
+                return fspi_diag_index(diag, g,
+                                       fspi_diag_fail(diag, FSP_E_LANDMARKS, 0, feature_names[g],
+                                                      "%s and %s are %.3g samples apart: the points must be "
+                                                      "at least %g samples apart",
+                                                      feature_names[f], feature_names[g], dist,
+                                                      FSP_LANDMARK_MIN_SPACING));
+        }
+    }
     return FSP_OK;
 }
 

@@ -38,9 +38,16 @@ typedef struct fsp_landmarks {
 fsp_result fsp_landmarks_read(fsp_landmarks *lm, const char *buf, size_t len, fsp_diag *diag);
 fsp_result fsp_landmarks_write(const fsp_landmarks *lm, fsp_sink_fn sink, void *user);
 
+/* The least distance, in samples (Euclidean in (row, col)), between any two of the four
+ * points: the pinned parameters put three knot spans between the eyes and three between
+ * eyes and mouth, and closer points would squeeze each of those spans into less than a
+ * sample (four points within 1e-6 samples would make an eye distance of nanometres). */
+#define FSP_LANDMARK_MIN_SPACING 3.0
+
 /* Checks the four are a face within a rows x cols grid: inside it, the right eye left of
  * the left eye (smaller column), each mouth corner below its eye, the eyes above the
- * mouth. FSP_E_LANDMARKS (diag names the feature) otherwise. */
+ * mouth, every two of them at least FSP_LANDMARK_MIN_SPACING samples apart.
+ * FSP_E_LANDMARKS (diag names the feature) otherwise. */
 fsp_result fsp_landmarks_check(const fsp_landmarks *lm, int rows, int cols, fsp_diag *diag);
 
 /* The face frame: origin the centroid of the four characteristic points; x from the right
