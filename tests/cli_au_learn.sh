@@ -70,6 +70,9 @@ printf 'facespline-landmarks 1\nright_eye 60 80\n' >"$T/short.fsl"
 expect_exit incomplete_landmarks_name_the_file 1 "short.fsl" $FR au learn --neutral $N $S --landmarks "$T/short.fsl" -o "$T/x.fau" --shape "1=$T/tri.obj"
 printf 'facespline-landmarks 1\nright_eye 40 30\nleft_eye 40 70\nright_mouth 70 35\nleft_mouth 70 130\n' >"$T/off.fsl"
 expect_exit landmarks_off_the_grid_name_the_file 1 "off.fsl" $FR au learn --neutral $N $S --landmarks "$T/off.fsl" -o "$T/x.fau" --shape "1=$T/tri.obj"
+printf 'facespline-landmarks 1\nright_eye 40 40\nleft_eye 40 40.000001\nright_mouth 40.000001 40\nleft_mouth 40.000001 40.000001\n' >"$T/close.fsl"
+expect_exit landmarks_within_a_millionth_of_a_sample_are_refused 1 "close.fsl: left_eye: right_eye and left_eye are 1e-06 samples apart: the points must be at least 3 samples apart" \
+  $FR au learn --neutral $N $S --landmarks "$T/close.fsl" -o "$T/x.fau" --shape "1=$T/tri.obj"
 [ ! -e "$T/x.fau" ] && ok failed_learn_leaves_no_output || no failed_learn_leaves_no_output
 
 # ---- a rigid translation is learned as itself (the shipped neutral) ----

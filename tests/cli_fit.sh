@@ -94,6 +94,79 @@ for bad in -1 nan 1e7 x; do
 done
 expect_exit bad_hold_is_usage 2 "\--hold: '30'" $FR fit "$T/face.fsg" -o "$T/x.fsm" --hold 30
 
+# ---- smoothing auto (the default): what the data decide ----
+# A complete grid: every control point decided, the plain least-squares fit on the
+# separable path; the report and --json say so.
+$FR fit "$T/face.fsg" -o "$T/a.fsm" --json >"$T/a.json" 2>"$T/err"
+grep -q '"path": "separable", "smooth_mode": "auto", "smooth": 0, "undetermined": 0, ' "$T/a.json" &&
+  ok auto_fits_a_complete_grid_without_the_term_on_the_separable_path || no "auto_fits_a_complete_grid_without_the_term_on_the_separable_path ($(cut -c1-160 "$T/a.json"))"
+$FR fit "$T/face.fsg" -o "$T/a.fsm" --smooth auto >"$T/out" 2>"$T/err" &&
+  grep -q '^smooth       0   (auto: the data decide every control point)$' "$T/out" &&
+  ok smooth_auto_is_accepted_and_reported || { no smooth_auto_is_accepted_and_reported; sed 's/^/  /' "$T/out" "$T/err"; }
+# The hole above empties the support of control point (6, 8) and of no other (its rows
+# cover u in (3, 7), its columns w in (5, 9), the support of (6, 8) alone): auto counts one
+# control point the data do not decide and fills it with the default λ.
+$FR fit "$T/hole.fsg" -o "$T/hole.fsm" --json >"$T/out" 2>"$T/err"
+grep -q '"smooth_mode": "auto", "smooth": 0.0001, "undetermined": 1, ' "$T/out" &&
+  ok auto_smooths_where_a_hole_empties_one_support || { no auto_smooths_where_a_hole_empties_one_support; cut -c1-200 "$T/out"; }
+# grid R C FILE [HOLE]: a smooth surface on R x C samples; HOLE "G0 G1 H0 H1" leaves rows
+# G0..G1, columns H0..H1 out.
+grid() {
+  awk -v R="$1" -v C="$2" -v hole="${4:-}" 'BEGIN {
+    n = split(hole, b, " "); printf "facespline-grid 1\nsize %d %d\n", R, C
+    for (g = 0; g < R; g++) for (h = 0; h < C; h++) {
+      if (n == 4 && g >= b[1] && g <= b[2] && h >= b[3] && h <= b[4]) { print "nan"; continue }
+      th = (h / (C - 1) - 0.5) * 2; y = 0.1 - 0.2 * g / (R - 1)
+      printf "%.17g %.17g %.17g\n", 0.1 * sin(th), y, 0.1 * cos(th) + 0.01 * sin(5 * y) } }' >"$3"
+}
+# A hole over rows 24..71 and columns 35..75 of 80 x 90 (u in (3, 9), w in (5, 11): the
+# supports of rows 6..8 and columns 8..10 of the net, 9 control points) is filled; one over
+# rows 24..79, columns 21..89 (u in (3, 10], w in (3, 13]: rows 6..12, columns 6..15, 70
+# control points) is refused: more than the 20 auto leaves to the smoothness term.
+grid 80 90 "$T/h9.fsg" "24 71 35 75"
+$FR fit "$T/h9.fsg" -o "$T/h9.fsm" --json >"$T/out" 2>"$T/err"
+grep -q '"smooth": 0.0001, "undetermined": 9, ' "$T/out" && ok auto_counts_nine_emptied_supports || { no auto_counts_nine_emptied_supports; cut -c1-200 "$T/out" "$T/err"; }
+grid 80 90 "$T/h70.fsg" "24 79 21 89"
+expect_exit auto_refuses_a_hole_over_70_supports 1 "cp: 70 of the 208 control points (34 %) are not decided by the data, the first (6, 6)" \
+  $FR fit "$T/h70.fsg" -o "$T/h70.fsm"
+grep -q -- "--smooth LAMBDA .* insists" "$T/err" && ok auto_refusal_says_smooth_insists || no auto_refusal_says_smooth_insists
+[ ! -e "$T/h70.fsm" ] && ! ls -a "$T" | grep -q '^\.h70' && ok auto_refusal_writes_nothing || no auto_refusal_writes_nothing
+$FR fit "$T/h70.fsg" -o "$T/h70.fsm" --smooth 1e-4 >"$T/out" 2>"$T/err"; rc=$?
+[ $rc -eq 0 ] && [ -s "$T/h70.fsm" ] && grep -q "warning: .*h70.fsg: 70 of the 208 control points are not decided by the data: --smooth 0.0001 alone shapes them" "$T/err" &&
+  ok explicit_smooth_fits_the_hole_with_a_warning || { no "explicit_smooth_fits_the_hole_with_a_warning (exit $rc)"; sed 's/^/  /' "$T/err"; }
+# Fewer valid samples than the 208 control points: an error naming the count, nothing
+# written; --smooth LAMBDA insists, with a warning.
+grid 2 2 "$T/g2.fsg"
+grid 13 13 "$T/g13.fsg"
+expect_exit auto_refuses_a_2x2_grid 1 "points: 4 valid samples cannot decide the 208 control points" $FR fit "$T/g2.fsg" -o "$T/g2.fsm"
+expect_exit auto_refuses_a_13x13_grid 1 "points: 169 valid samples cannot decide the 208 control points" $FR fit "$T/g13.fsg" -o "$T/g13.fsm"
+[ ! -e "$T/g2.fsm" ] && [ ! -e "$T/g13.fsm" ] && ! ls -a "$T" | grep -q '^\.g' && ok small_grid_refusals_write_nothing || no small_grid_refusals_write_nothing
+$FR fit "$T/g2.fsg" -o "$T/g2.fsm" --smooth 1e-4 >"$T/out" 2>"$T/err"; rc=$?
+[ $rc -eq 0 ] && [ -s "$T/g2.fsm" ] && grep -q "warning: .*g2.fsg: 4 valid samples for the 208 control points" "$T/err" &&
+  ok explicit_smooth_fits_a_2x2_grid_with_a_warning || { no "explicit_smooth_fits_a_2x2_grid_with_a_warning (exit $rc)"; sed 's/^/  /' "$T/err"; }
+# A 16 x 16 grid decides every control point (16 columns for the 16 of the net): no term.
+grid 16 16 "$T/g16.fsg"
+$FR fit "$T/g16.fsg" -o "$T/g16.fsm" --json >"$T/out" 2>"$T/err" && grep -q '"smooth": 0, "undetermined": 0, ' "$T/out" &&
+  ok auto_fits_16x16_without_the_term || { no auto_fits_16x16_without_the_term; cut -c1-200 "$T/out" "$T/err"; }
+# Pinned: a 12 x 12 grid with points 5 samples apart (144 samples) is refused by the count;
+# a 3 x 3 grid leaves no room for four points 3 samples apart and is refused for them.
+grid 12 12 "$T/g12.fsg"
+printf 'facespline-landmarks 1\nright_eye 3 3\nleft_eye 3 8\nright_mouth 8 3\nleft_mouth 8 8\n' >"$T/g12.fsl"
+expect_exit auto_refuses_a_pinned_12x12_grid 1 "points: 144 valid samples cannot decide" $FR fit "$T/g12.fsg" -o "$T/g12.fsm" --landmarks "$T/g12.fsl"
+grid 3 3 "$T/g3.fsg"
+printf 'facespline-landmarks 1\nright_eye 0.5 0.5\nleft_eye 0.5 1.5\nright_mouth 1.5 0.5\nleft_mouth 1.5 1.5\n' >"$T/g3.fsl"
+expect_exit pinned_3x3_is_refused 1 "g3.fsl: left_eye: right_eye and left_eye are 1 samples apart" $FR fit "$T/g3.fsg" -o "$T/g3.fsm" --landmarks "$T/g3.fsl"
+[ ! -e "$T/g12.fsm" ] && [ ! -e "$T/g3.fsm" ] && ok pinned_refusals_write_nothing || no pinned_refusals_write_nothing
+
+# ---- landmarks closer than a few samples ----
+printf 'facespline-landmarks 1\nright_eye 40 45\nleft_eye 40 45.000001\nright_mouth 40.000001 45\nleft_mouth 40.000001 45.000001\n' >"$T/close.fsl"
+expect_exit fit_refuses_landmarks_within_a_millionth_of_a_sample 1 "close.fsl: left_eye: right_eye and left_eye are 1e-06 samples apart: the points must be at least 3 samples apart" \
+  $FR fit "$T/face.fsg" -o "$T/close.fsm" --landmarks "$T/close.fsl"
+printf 'facespline-landmarks 1\nright_eye 30 30\nleft_eye 30 60\nright_mouth 55 58\nleft_mouth 55 60\n' >"$T/close2.fsl"
+expect_exit fit_refuses_mouth_corners_two_samples_apart 1 "close2.fsl: left_mouth: right_mouth and left_mouth are 2 samples apart" \
+  $FR fit "$T/face.fsg" -o "$T/close.fsm" --landmarks "$T/close2.fsl"
+[ ! -e "$T/close.fsm" ] && ok landmark_refusals_write_nothing || no landmark_refusals_write_nothing
+
 # A previous output survives a failed run untouched.
 cp "$T/face.fsm" "$T/keep.fsm"
 $FR fit "$T/bad.fsg" -o "$T/keep.fsm" >/dev/null 2>&1

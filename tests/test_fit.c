@@ -669,7 +669,8 @@ static void an_empty_knot_span_is_filled_with_smoothing(void **state)
         if (params.uw[i][0] >= 2 && params.uw[i][0] < 3)
             scan.valid[i] = 0;
     assert_result(fit_plain(&fitted, &scan, &params, FSP_FIT_AUTO, 0, NULL, &d), FSP_E_TOO_FEW_POINTS, &d);
-    assert_ok(fit(&fitted, &scan, &params, FSP_FIT_AUTO, 0, NULL, &d), &d);
+    /* (auto fits it without the term: the spans beside it decide every control point) */
+    assert_ok(fit_smooth(&fitted, &scan, &params, FSP_FIT_AUTO, FSP_FIT_SMOOTH_DEFAULT, 0, NULL, &d), &d);
     print_message("empty span: cp (4, 8) %.2f mm from the complete fit's\n",
                   1e3 * dist3(fitted.cp[4][8], complete.cp[4][8]));
     assert_true(dist3(fitted.cp[4][8], complete.cp[4][8]) < 0.005);
@@ -847,6 +848,256 @@ static void below_twice_the_coarse_size_the_stage_corrects_every_sample_faster_t
     free(work);
 }
 
+
+/* ---- smoothing auto (the default): what the data decide ---- */
+
+static void the_default_fit_recovers_an_exact_bicubic_surface_on_both_paths(void **state)
+{
+    /* A random net sampled on 200 x 200 at the equidistant parameters is a surface the
+     * plain least-squares fit reproduces exactly: with no descriptor at all (the
+     * defaults) the fit is that plain one, on the separable path, to 1e-8. */
+    test_rng rng = { 31 };
+    fsp_fit_desc desc;
+    fsp_fit_report rep;
+    fsp_diag d;
+    size_t size;
+    void *work;
+    (void)state;
+    random_truth(&truth, &rng);
+    fsp_scan_reset(&scan, 200, 200);
+    fsp_param_equidistant(&params, &scan);
+    sample(&scan, &truth, &params, 200, 200);
+    work = workspace(&scan, &size);
+    test_poison(&fitted.cp, sizeof fitted.cp);
+    test_poison(&rep, sizeof rep);
+    assert_ok(fsp_fit_grid(&fitted, &scan, &params, NULL, work, size, &rep, &d), &d);
+    print_message("default: path %s, lambda %g, %d undetermined, smallest pivot %.3g of the mean; "
+                  "control points within %.3g\n", rep.path == FSP_FIT_SEPARABLE ? "separable" : "general",
+                  rep.smooth, rep.undetermined, rep.min_pivot, max_cp_difference(&fitted, &truth));
+    assert_int_equal(rep.path, FSP_FIT_SEPARABLE);
+    assert_near(rep.smooth, 0, 0);
+    assert_int_equal(rep.undetermined, 0);
+    assert_int_equal(rep.auto_refuses, 0);
+    assert_true(rep.min_pivot > FSP_FIT_AUTO_PIVOT && rep.min_pivot <= 1);
+    assert_true(max_cp_difference(&fitted, &truth) <= 1e-8);
+    memset(&desc, 0, sizeof desc);
+    desc.path = FSP_FIT_GENERAL;
+    test_poison(&fitted.cp, sizeof fitted.cp);
+    assert_ok(fsp_fit_grid(&fitted, &scan, &params, &desc, work, size, &rep, &d), &d);
+    assert_int_equal(rep.path, FSP_FIT_GENERAL);
+    assert_near(rep.smooth, 0, 0);
+    assert_true(max_cp_difference(&fitted, &truth) <= 1e-8);
+    free(work);
+}
+
+/* How many valid samples lie in the support of control point (r, c): u strictly between
+ * knots r and r + 4 of the u knots (w likewise), the ends of the domain included. */
+static int support_samples(const fsp_scan *s, const fsp_params *p, int r, int c)
+{
+    const fsp_real *ku = fsp_mask_knots_u(), *kw = fsp_mask_knots_w();
+    int i, n = 0;
+    for (i = 0; i < s->rows * s->cols; i++) {
+        fsp_real u = p->uw[i][0], w = p->uw[i][1];
+        int in_u = (u > ku[r] && u < ku[r + 4]) || (r == 0 && u == 0) ||
+                   (r == FSP_MASK_ROWS - 1 && u == FSP_MASK_UMAX);
+        int in_w = (w > kw[c] && w < kw[c + 4]) || (c == 0 && w == 0) ||
+                   (c == FSP_MASK_COLS - 1 && w == FSP_MASK_WMAX);
+        n += s->valid[i] && in_u && in_w;
+    }
+    return n;
+}
+
+static int empty_supports(const fsp_scan *s, const fsp_params *p)
+{
+    int r, c, n = 0;
+    for (r = 0; r < FSP_MASK_ROWS; r++)
+        for (c = 0; c < FSP_MASK_COLS; c++)
+            n += support_samples(s, p, r, c) == 0;
+    return n;
+}
+
+static void auto_smooths_exactly_where_a_hole_empties_control_point_supports(void **state)
+{
+    /* Square holes u, w in (3, 3 + k) in the synthetic face. A control point whose
+     * support the hole empties has no data at all; the others keep a part of their
+     * support, which here still decides them: auto's count of undetermined control
+     * points is the count of emptied supports (0, 0, 1, 4, 9 for k = 2..6), and λ is the
+     * default exactly when it is not 0. The complete grid decides everything. */
+    fsp_fit_report rep;
+    fsp_diag d;
+    int k, i;
+    (void)state;
+    if (sanitized())
+        skip();
+    assert_ok(fsp_synth_face(&scan, NULL, NULL), NULL);
+    assert_ok(fsp_param_equidistant(&params, &scan), NULL);
+    test_poison(&rep, sizeof rep);
+    assert_ok(fit(&fitted, &scan, &params, FSP_FIT_AUTO, 0, &rep, &d), &d);
+    assert_int_equal(empty_supports(&scan, &params), 0);
+    assert_int_equal(rep.undetermined, 0);
+    assert_near(rep.smooth, 0, 0);
+    assert_int_equal(rep.path, FSP_FIT_SEPARABLE);
+    for (k = 2; k <= 6; k++) {
+        int want;
+        assert_ok(fsp_synth_face(&scan, NULL, NULL), NULL);
+        for (i = 0; i < scan.rows * scan.cols; i++)
+            if (params.uw[i][0] > 3 && params.uw[i][0] < 3 + k && params.uw[i][1] > 3 && params.uw[i][1] < 3 + k)
+                scan.valid[i] = 0;
+        want = empty_supports(&scan, &params);
+        test_poison(&rep, sizeof rep);
+        assert_ok(fit(&fitted, &scan, &params, FSP_FIT_AUTO, 0, &rep, &d), &d);
+        print_message("hole (3, %d)^2: %d emptied supports, %d undetermined, lambda %g\n", 3 + k, want,
+                      rep.undetermined, rep.smooth);
+        assert_int_equal(want, k <= 3 ? 0 : (k - 3) * (k - 3));
+        assert_int_equal(rep.undetermined, want);
+        assert_near(rep.smooth, want ? FSP_FIT_SMOOTH_DEFAULT : 0, 0);
+        assert_int_equal(rep.path, FSP_FIT_GENERAL);
+        assert_int_equal(rep.auto_refuses, 0);
+    }
+}
+
+static void auto_counts_a_support_with_data_only_at_its_edge_as_undetermined(void **state)
+{
+    /* A hole u in (3, 8), w in (3.1, 8): the supports of control points (6, 7) and (7, 7)
+     * are empty, those of (6, 6) and (7, 6) keep only samples with w in (3, 3.1), where
+     * their basis function is below 0.1³/6. Their diagonals of CᵀC, summed here from the
+     * basis independently, are far below FSP_FIT_AUTO_PIVOT times the mean diagonal, so
+     * their pivots are too: four control points the data do not decide, two more than
+     * the empty supports. */
+    const fsp_real *ku = fsp_mask_knots_u(), *kw = fsp_mask_knots_w();
+    static fsp_real diag_a[FSP_MASK_ROWS][FSP_MASK_COLS];
+    fsp_fit_report rep;
+    fsp_diag d;
+    fsp_real trace = 0;
+    int i, r, c, small = 0;
+    (void)state;
+    assert_ok(fsp_synth_face(&scan, NULL, NULL), NULL);
+    assert_ok(fsp_param_equidistant(&params, &scan), NULL);
+    for (i = 0; i < scan.rows * scan.cols; i++)
+        if (params.uw[i][0] > 3 && params.uw[i][0] < 8 && params.uw[i][1] > 3.1 && params.uw[i][1] < 8)
+            scan.valid[i] = 0;
+    memset(diag_a, 0, sizeof diag_a);
+    for (i = 0; i < scan.rows * scan.cols; i++) {
+        fsp_real bu[4], bw[4], u = params.uw[i][0], w = params.uw[i][1];
+        int su, sw, a, b;
+        if (!scan.valid[i])
+            continue;
+        su = fsp_bspline_span(ku, FSP_MASK_ROWS, 4, u);
+        sw = fsp_bspline_span(kw, FSP_MASK_COLS, 4, w);
+        fsp_bspline_basis(ku, 4, su, u, 0, bu);
+        fsp_bspline_basis(kw, 4, sw, w, 0, bw);
+        for (a = 0; a < 4; a++)
+            for (b = 0; b < 4; b++)
+                diag_a[su - 3 + a][sw - 3 + b] += bu[a] * bu[a] * bw[b] * bw[b];
+    }
+    for (r = 0; r < FSP_MASK_ROWS; r++)
+        for (c = 0; c < FSP_MASK_COLS; c++)
+            trace += diag_a[r][c];
+    for (r = 0; r < FSP_MASK_ROWS; r++)
+        for (c = 0; c < FSP_MASK_COLS; c++)
+            small += diag_a[r][c] <= FSP_FIT_AUTO_PIVOT * trace / FSP_MASK_CPS;
+    assert_int_equal(empty_supports(&scan, &params), 2);
+    assert_int_equal(small, 4);
+    assert_true(diag_a[6][6] > 0 && diag_a[7][6] > 0);
+    test_poison(&rep, sizeof rep);
+    assert_ok(fit(&fitted, &scan, &params, FSP_FIT_AUTO, 0, &rep, &d), &d);
+    assert_int_equal(rep.undetermined, small);
+    assert_near(rep.smooth, FSP_FIT_SMOOTH_DEFAULT, 0);
+}
+
+/* A grid of rows x cols samples of the synthetic face's shape (any size, even 2 x 2). */
+static void small_grid(fsp_scan *s, int rows, int cols)
+{
+    int g, h;
+    fsp_scan_reset(s, rows, cols);
+    for (g = 0; g < rows; g++)
+        for (h = 0; h < cols; h++) {
+            fsp_real th = 2.0 * ((fsp_real)h / (cols - 1) - 0.5), y = 0.1 - 0.2 * g / (rows - 1);
+            s->xyz[g * cols + h][0] = 0.1 * sin(th);
+            s->xyz[g * cols + h][1] = y;
+            s->xyz[g * cols + h][2] = 0.1 * cos(th);
+            s->valid[g * cols + h] = 1;
+        }
+}
+
+static void auto_refuses_what_the_data_decide_too_little_and_an_explicit_lambda_insists(void **state)
+{
+    /* 2 x 2, 13 x 13 and a pinned 12 x 12 grid hold fewer samples than the 208 control
+     * points; a hole over u in (3, 10], w in (3, 13] empties the supports of rows 6..12,
+     * columns 6..15 of the net, 70 control points, more than auto leaves to the term.
+     * Each is refused, naming the count, the mask left as it was; with an explicit λ
+     * each fits, and the report says auto would have refused. */
+    static const int sizes[][2] = { { 2, 2 }, { 13, 13 }, { 12, 12 } };
+    fsp_landmarks lm = { { 3, 3, 8, 8 }, { 3, 8, 3, 8 } };
+    fsp_fit_report rep;
+    fsp_diag d;
+    char want[64];
+    size_t k;
+    int i;
+    (void)state;
+    for (k = 0; k < sizeof sizes / sizeof sizes[0]; k++) {
+        small_grid(&scan, sizes[k][0], sizes[k][1]);
+        if (k == 2)
+            assert_ok(fsp_param_pinned(&params, &scan, &lm, &d), &d);
+        else
+            assert_ok(fsp_param_equidistant(&params, &scan), NULL);
+        fsp_mask_init(&fitted);
+        fitted.cp[0][0][0] = 42;
+        assert_result(fit(&fitted, &scan, &params, FSP_FIT_AUTO, 0, NULL, &d), FSP_E_TOO_FEW_POINTS, &d);
+        assert_string_equal(d.field, "points");
+        snprintf(want, sizeof want, "%d valid samples cannot decide the 208", sizes[k][0] * sizes[k][1]);
+        assert_non_null(strstr(d.message, want));
+        assert_near(fitted.cp[0][0][0], 42, 0);
+        test_poison(&rep, sizeof rep);
+        assert_ok(fit_smooth(&fitted, &scan, &params, FSP_FIT_AUTO, FSP_FIT_SMOOTH_DEFAULT, 0, &rep, &d), &d);
+        assert_int_equal(rep.auto_refuses, 1);
+        assert_int_equal(rep.points, sizes[k][0] * sizes[k][1]);
+        assert_near(rep.smooth, FSP_FIT_SMOOTH_DEFAULT, 0);
+    }
+    assert_ok(fsp_synth_face(&scan, NULL, NULL), NULL);
+    assert_ok(fsp_param_equidistant(&params, &scan), NULL);
+    for (i = 0; i < scan.rows * scan.cols; i++)
+        if (params.uw[i][0] > 3 && params.uw[i][1] > 3)
+            scan.valid[i] = 0;
+    assert_int_equal(empty_supports(&scan, &params), 70);
+    fitted.cp[0][0][0] = 42;
+    assert_result(fit(&fitted, &scan, &params, FSP_FIT_AUTO, 0, NULL, &d), FSP_E_TOO_FEW_POINTS, &d);
+    assert_string_equal(d.field, "cp");
+    assert_int_equal(d.index, 6 * FSP_MASK_COLS + 6);
+    assert_non_null(strstr(d.message, "70 of the 208 control points"));
+    assert_near(fitted.cp[0][0][0], 42, 0);
+    test_poison(&rep, sizeof rep);
+    assert_ok(fit_smooth(&fitted, &scan, &params, FSP_FIT_AUTO, FSP_FIT_SMOOTH_DEFAULT, 0, &rep, &d), &d);
+    assert_int_equal(rep.auto_refuses, 1);
+    assert_int_equal(rep.undetermined, 70);
+}
+
+static void auto_on_a_complete_grid_of_15_columns_smooths_one_control_point_a_row(void **state)
+{
+    /* 15 columns cannot decide the 16 control points of a row of the net (BwᵀBw has rank
+     * 15 at most), 17 rows decide the 13 of a column: on the separable path the
+     * Kronecker pivots find one undetermined control point in each of the 13 rows, and
+     * the term fills them. */
+    fsp_fit_report rep;
+    fsp_diag d;
+    (void)state;
+    small_grid(&scan, 17, 15);
+    assert_ok(fsp_param_equidistant(&params, &scan), NULL);
+    test_poison(&rep, sizeof rep);
+    test_poison(&fitted.cp, sizeof fitted.cp);
+    assert_ok(fit(&fitted, &scan, &params, FSP_FIT_AUTO, 0, &rep, &d), &d);
+    assert_int_equal(rep.path, FSP_FIT_SEPARABLE);
+    assert_int_equal(rep.undetermined, FSP_MASK_ROWS);
+    assert_near(rep.smooth, FSP_FIT_SMOOTH_DEFAULT, 0);
+    assert_true(rep.errors.rms < 1e-6);
+    /* one more column decides them all */
+    small_grid(&scan, 17, 16);
+    assert_ok(fsp_param_equidistant(&params, &scan), NULL);
+    assert_ok(fit(&fitted, &scan, &params, FSP_FIT_AUTO, 0, &rep, &d), &d);
+    assert_int_equal(rep.undetermined, 0);
+    assert_near(rep.smooth, 0, 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -873,6 +1124,11 @@ int main(void)
         cmocka_unit_test(correction_leaves_held_samples_alone),
         cmocka_unit_test(the_coarse_stage_undoes_a_warped_parameterisation_faster_than_plain_rounds),
         cmocka_unit_test(below_twice_the_coarse_size_the_stage_corrects_every_sample_faster_than_plain_rounds),
+        cmocka_unit_test(the_default_fit_recovers_an_exact_bicubic_surface_on_both_paths),
+        cmocka_unit_test(auto_smooths_exactly_where_a_hole_empties_control_point_supports),
+        cmocka_unit_test(auto_counts_a_support_with_data_only_at_its_edge_as_undetermined),
+        cmocka_unit_test(auto_refuses_what_the_data_decide_too_little_and_an_explicit_lambda_insists),
+        cmocka_unit_test(auto_on_a_complete_grid_of_15_columns_smooths_one_control_point_a_row),
     };
     test_scan_alloc(&scan, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
     test_params_alloc(&params, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);

@@ -518,6 +518,31 @@ static void frame_rejects_coinciding_eyes_and_a_mouth_on_the_eye_line(void **sta
     assert_memory_equal(&f, &ref, sizeof f); /* untouched */
 }
 
+static void landmarks_check_rejects_two_points_closer_than_the_minimum_spacing(void **state)
+{
+    /* Mouth corners at columns 50 and 50 + x on row 70: apart by x samples. Exactly the
+     * minimum passes; a hair less, or four points within a millionth of a sample (which
+     * pass every ordering test), is refused naming the second point and the distance. */
+    fsp_landmarks lm = face();
+    fsp_diag d;
+    int f;
+    (void)state;
+    lm.col[FSP_RIGHT_MOUTH] = 50;
+    lm.col[FSP_LEFT_MOUTH] = 50 + FSP_LANDMARK_MIN_SPACING;
+    assert_ok(fsp_landmarks_check(&lm, 100, 100, &d), &d);
+    lm.col[FSP_LEFT_MOUTH] = 50 + 0.999 * FSP_LANDMARK_MIN_SPACING;
+    expect_rejected(&lm, "left_mouth");
+    assert_result(fsp_landmarks_check(&lm, 100, 100, &d), FSP_E_LANDMARKS, &d);
+    assert_non_null(strstr(d.message, "right_mouth and left_mouth are 2.997 samples apart"));
+    for (f = 0; f < FSP_FEATURE_COUNT; f++) {
+        lm.row[f] = 40 + 1e-6 * (f / 2);
+        lm.col[f] = 45 + 1e-6 * (f % 2);
+    }
+    assert_result(fsp_landmarks_check(&lm, 100, 100, &d), FSP_E_LANDMARKS, &d);
+    assert_string_equal(d.field, "left_eye");
+    assert_non_null(strstr(d.message, "right_eye and left_eye are 1e-06 samples apart"));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -538,6 +563,7 @@ int main(void)
         cmocka_unit_test(landmarks_check_rejects_the_left_mouth_corner_above_the_left_eye),
         cmocka_unit_test(landmarks_check_rejects_an_eye_below_the_other_sides_mouth_corner),
         cmocka_unit_test(landmarks_check_rejects_a_right_feature_right_of_a_left_one),
+        cmocka_unit_test(landmarks_check_rejects_two_points_closer_than_the_minimum_spacing),
         cmocka_unit_test(frame_of_a_front_facing_face_is_the_world_axes_with_the_eye_distance),
         cmocka_unit_test(frame_follows_a_rotated_scaled_and_moved_face),
         cmocka_unit_test(frame_orthogonalises_y_against_the_eye_line),

@@ -148,11 +148,14 @@ static int parse_args(learn_opts *o, int argc, char **argv)
             o->path[o->nshapes++] = eq + 1;
         } else if (!strcmp(a, "--smooth")) {
             double x;
-            if (tool_parse_real(argv[i + 1], &x) != 0 || !(x >= 0) || x > 1e6) {
-                tool_error("--smooth: '%s' is not a number in [0, 1e6]", argv[i + 1]);
+            if (!strcmp(argv[i + 1], "auto")) {
+                o->smooth = FSP_FIT_SMOOTH_AUTO;
+            } else if (tool_parse_real(argv[i + 1], &x) != 0 || !(x >= 0) || x > 1e6) {
+                tool_error("--smooth: '%s' is not auto or a number in [0, 1e6]", argv[i + 1]);
                 return TOOL_EXIT_USAGE;
+            } else {
+                o->smooth = x > 0 ? x : FSP_FIT_SMOOTH_NONE;
             }
-            o->smooth = x > 0 ? x : FSP_FIT_SMOOTH_NONE;
             i++;
         } else if (!strcmp(a, "--sample")) {
             const char *v = argv[++i];
@@ -219,6 +222,9 @@ static int fit_mask(fsp_mask *mask, const fsp_scan *scan, const fsp_params *para
     free(work);
     if (r != FSP_OK) {
         tool_report(what, r, &diag);
+        if (r == FSP_E_TOO_FEW_POINTS && o->smooth == FSP_FIT_SMOOTH_AUTO)
+            tool_error("%s: nothing written; --smooth LAMBDA (auto's is %g) insists, the smoothness "
+                       "term then shaping what the data do not decide", what, FSP_FIT_SMOOTH_DEFAULT);
         return -1;
     }
     return 0;
