@@ -122,7 +122,7 @@ fsp_result fsp_landmarks_check(const fsp_landmarks *lm, int rows, int cols, fsp_
             if (!(dist >= FSP_LANDMARK_MIN_SPACING))
                 return fspi_diag_index(diag, g,
                                        fspi_diag_fail(diag, FSP_E_LANDMARKS, 0, feature_names[g],
-                                                      "%s and %s are %.3g samples apart: the points must be "
+                                                      "%s and %s are %.4g samples apart: the points must be "
                                                       "at least %g samples apart",
                                                       feature_names[f], feature_names[g], dist,
                                                       FSP_LANDMARK_MIN_SPACING));

@@ -122,18 +122,22 @@ grid() {
 # A hole over rows 24..71 and columns 35..75 of 80 x 90 (u in (3, 9), w in (5, 11): the
 # supports of rows 6..8 and columns 8..10 of the net, 9 control points) is filled; one over
 # rows 24..79, columns 21..89 (u in (3, 10], w in (3, 13]: rows 6..12, columns 6..15, 70
-# control points) is refused: more than the 20 auto leaves to the smoothness term.
+# control points, and the few beside it whose data lie only at their support's edge) is
+# refused: more than the 20 auto leaves to the smoothness term.
 grid 80 90 "$T/h9.fsg" "24 71 35 75"
 $FR fit "$T/h9.fsg" -o "$T/h9.fsm" --json >"$T/out" 2>"$T/err"
 grep -q '"smooth": 0.0001, "undetermined": 9, ' "$T/out" && ok auto_counts_nine_emptied_supports || { no auto_counts_nine_emptied_supports; cut -c1-200 "$T/out" "$T/err"; }
 grid 80 90 "$T/h70.fsg" "24 79 21 89"
-expect_exit auto_refuses_a_hole_over_70_supports 1 "cp: 70 of the 208 control points (34 %) are not decided by the data, the first (6, 6)" \
+$FR fit "$T/h70.fsg" -o "$T/h70.fsm" --smooth 1e-4 --json >"$T/out" 2>"$T/err"; rc=$?
+n70=$(json_field "$T/out" undetermined)
+[ $rc -eq 0 ] && [ -s "$T/h70.fsm" ] && [ "$n70" -ge 70 ] &&
+  grep -q "warning: .*h70.fsg: $n70 of the 208 control points are not decided by the data: --smooth 0.0001 alone shapes them" "$T/err" &&
+  ok explicit_smooth_fits_the_hole_with_a_warning || { no "explicit_smooth_fits_the_hole_with_a_warning (exit $rc, $n70 undetermined)"; sed 's/^/  /' "$T/err"; }
+rm -f "$T/h70.fsm"
+expect_exit auto_refuses_a_hole_over_70_supports 1 "cp: $n70 of the 208 control points ([0-9]* %) are not decided by the data, the first (" \
   $FR fit "$T/h70.fsg" -o "$T/h70.fsm"
 grep -q -- "--smooth LAMBDA .* insists" "$T/err" && ok auto_refusal_says_smooth_insists || no auto_refusal_says_smooth_insists
 [ ! -e "$T/h70.fsm" ] && ! ls -a "$T" | grep -q '^\.h70' && ok auto_refusal_writes_nothing || no auto_refusal_writes_nothing
-$FR fit "$T/h70.fsg" -o "$T/h70.fsm" --smooth 1e-4 >"$T/out" 2>"$T/err"; rc=$?
-[ $rc -eq 0 ] && [ -s "$T/h70.fsm" ] && grep -q "warning: .*h70.fsg: 70 of the 208 control points are not decided by the data: --smooth 0.0001 alone shapes them" "$T/err" &&
-  ok explicit_smooth_fits_the_hole_with_a_warning || { no "explicit_smooth_fits_the_hole_with_a_warning (exit $rc)"; sed 's/^/  /' "$T/err"; }
 # Fewer valid samples than the 208 control points: an error naming the count, nothing
 # written; --smooth LAMBDA insists, with a warning.
 grid 2 2 "$T/g2.fsg"
@@ -205,4 +209,9 @@ $FR fit data/fran/fran_cut.vtk --texture data/fran/fran_cut.png -o "$T/fran.fsm"
 rms=$(json_field "$T/out" rms_closest) wf=$(worst_feature "$T/out")
 [ $rc -eq 0 ] && awk -v r="$rms" -v f="$wf" 'BEGIN { exit !(r > 0 && r <= 0.001 && f <= 0.20) }' &&
   ok fit_fran_meets_the_targets || no "fit_fran_meets_the_targets (exit $rc, rms_closest $rms m, worst feature $wf)"
+# ... and no sample of hers lies farther than 1 cm from the corrected surface (a control
+# point her data barely decide, fitted without the smoothness term, threw one 45 mm off).
+mc=$(sed -n 's/.*"rms_closest": [-0-9.e+]*, "max_closest": \([-0-9.e+]*\).*/\1/p' "$T/out" | head -n 1)
+[ $rc -eq 0 ] && awk -v m="$mc" 'BEGIN { exit !(m > 0 && m <= 0.01) }' && ok fit_fran_has_no_sample_a_centimetre_off ||
+  no "fit_fran_has_no_sample_a_centimetre_off (max_closest $mc m)"
 exit 0

@@ -35,9 +35,14 @@
  * the data alone do not decide: a control point with no valid sample in its support (the
  * 4 x 4 knot cells where its basis function is not zero, fewer at the border) has
  * A[i][i] = 0 and is always one; so is one whose samples all lie where its basis is
- * nearly zero, or that only the data of its neighbours pin down. (With
- * FSP_FIT_AUTO_PIVOT = FSP_FIT_SMOOTH_DEFAULT a dropped point is one for which the
- * default smoothness term would weigh about as much as its data.) On the separable path
+ * nearly zero, or that only the data of its neighbours pin down. The pivot is the
+ * precision the data give the control point: noise in the samples reaches a control point
+ * with pivot p about √(m / p) times as strongly as one with pivot m, so the floor 1e-3
+ * drops the points the data would move some 30 times more than an average one. (Measured:
+ * the complete 200 x 200 synthetic face's smallest pivot is 0.11 m, a 16 x 16 grid's
+ * 0.0017 m; at a floor of 1e-4 the pinned, corrected fit of Fran's scan kept a control
+ * point of pivot 6e-4 m without the term and threw a sample 45 mm off the surface.) On
+ * the separable path
  * A = Nu ⊗ Nw and the pivots are the products of the pivots of the two small matrices,
  * so the test costs nothing there when no point is dropped.
  *
@@ -108,8 +113,9 @@
 /* The auto rule (see above): a control point whose pivot of CᵀWC is at most
  * FSP_FIT_AUTO_PIVOT times the mean diagonal is not decided by the data, and auto refuses
  * a fit with more than FSP_FIT_AUTO_MAX_UNDETERMINED such control points (of 208: about a
- * tenth of the net, the 4 x 5 block of control points behind a hole of 2 x 3 knot spans). */
-#define FSP_FIT_AUTO_PIVOT 1e-4
+ * tenth of the net; a hole over 7 x 8 of the 10 x 13 knot cells empties the supports of
+ * 4 x 5 control points). */
+#define FSP_FIT_AUTO_PIVOT 1e-3
 #define FSP_FIT_AUTO_MAX_UNDETERMINED 20
 /* Half-width (knot spans, max norm in (u, w)) of the region around each pinned feature
  * that parameter correction leaves alone, when fsp_fit_desc.hold_radius is 0: the square
