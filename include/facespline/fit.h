@@ -42,9 +42,8 @@
  * the complete 200 x 200 synthetic face's smallest pivot is 0.11 m, a 16 x 16 grid's
  * 0.0017 m; at a floor of 1e-4 the pinned, corrected fit of Fran's scan kept a control
  * point of pivot 6e-4 m without the term and threw a sample 45 mm off the surface.) On
- * the separable path
- * A = Nu ⊗ Nw and the pivots are the products of the pivots of the two small matrices,
- * so the test costs nothing there when no point is dropped.
+ * the separable path A = Nu ⊗ Nw and the pivots are the products of the pivots of the
+ * two small matrices, so the test costs nothing there when no point is dropped.
  *
  * The smoothness of a fit (fsp_fit_desc.smooth):
  *   auto (0, the default)  λ = 0, the plain least-squares fit B = (CᵀWC)⁻¹ CᵀWD, when the
