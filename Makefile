@@ -32,6 +32,8 @@ RENDER_LIB = $(B)/libfacespline-render.a
 TOOLC_LIB  = $(B)/libfsptool.a
 # facerender's features (export, import, images), which need the renderer's libraries.
 FEAT_LIB   = $(B)/libfacerender.a
+# What the features link beyond the renderer: libjpeg-turbo (JPEG textures).
+FEAT_LIBS  = $(FEAT_LIB) $(JPEG_LIBS)
 # clipkit: the polyhedra, line sets and oracle clipbench and tests/test_clip.c share.
 KIT_LIB    = $(B)/libclipkit.a
 FACERENDER = $(B)/facerender
@@ -43,7 +45,7 @@ ALL_CFLAGS = $(CFLAGS) $(WERROR) $(EXTRA) $(CPPFLAGS) -MMD -MP
 # Tools, benchmarks and tests may use POSIX (clock_gettime, rename, isatty); the core may not.
 POSIX = -D_POSIX_C_SOURCE=200809L
 TOOL_CFLAGS = $(POSIX) -Itools/common -Itools/features
-OUT_CFLAGS = $(TOOL_CFLAGS) $(PNG_CFLAGS) $(OSMESA_CFLAGS) $(EXR_CFLAGS) $(ZLIB_CFLAGS)
+OUT_CFLAGS = $(TOOL_CFLAGS) $(PNG_CFLAGS) $(OSMESA_CFLAGS) $(EXR_CFLAGS) $(ZLIB_CFLAGS) $(JPEG_CFLAGS)
 # The renderer and what it links; OUT_LIBS adds the core.
 RENDER_LIBS = $(RENDER_LIB) $(OSMESA_LIBS) $(EXR_LIBS) $(PNG_LIBS) $(ZLIB_LIBS)
 OUT_LIBS = $(RENDER_LIBS) $(CORE_LIB) -lm -lpthread
@@ -94,7 +96,7 @@ $(KIT_LIB): $(call obj,$(KIT_SRC))
 	$(AR) rcs $@ $^
 
 $(FACERENDER): $(call obj,$(TOOL_SRC)) $(FEAT_LIB) $(TOOLC_LIB) $(RENDER_LIB) $(CORE_LIB)
-	$(CC) $(EXTRA) $(LDFLAGS) -o $@ $(call obj,$(TOOL_SRC)) $(FEAT_LIB) $(TOOLC_LIB) $(OUT_LIBS)
+	$(CC) $(EXTRA) $(LDFLAGS) -o $@ $(call obj,$(TOOL_SRC)) $(FEAT_LIBS) $(TOOLC_LIB) $(OUT_LIBS)
 
 # Each benchmark and test links what it uses: the core, program support (and, for tests,
 # tests/util and cmocka) by default; USES adds libraries. A test of the core alone, such
@@ -102,7 +104,7 @@ $(FACERENDER): $(call obj,$(TOOL_SRC)) $(FEAT_LIB) $(TOOLC_LIB) $(RENDER_LIB) $(
 # (tests/check_test_deps.sh keeps it so).
 $(B)/renderbench: USES = $(RENDER_LIBS)
 $(B)/renderbench: $(RENDER_LIB)
-$(B)/landmarkbench: USES = $(FEAT_LIB) $(RENDER_LIBS)
+$(B)/landmarkbench: USES = $(FEAT_LIBS) $(RENDER_LIBS)
 $(B)/landmarkbench: $(FEAT_LIB) $(RENDER_LIB)
 $(B)/clipbench: USES = $(KIT_LIB) $(QHULL_LIBS) $(EMBREE_LIBS)
 $(B)/clipbench: $(KIT_LIB)
@@ -112,12 +114,13 @@ $(BENCHES): $(B)/%: $(B)/obj/bench/%.o $(TOOLC_LIB) $(CORE_LIB)
 
 $(B)/obj/tests/test_render.o: TOOL_CFLAGS += $(PNG_CFLAGS) $(EXR_CFLAGS)
 $(B)/obj/tests/test_import.o: TOOL_CFLAGS += $(ZLIB_CFLAGS)
+$(B)/obj/tests/test_image.o: TOOL_CFLAGS += $(ZLIB_CFLAGS) $(JPEG_CFLAGS)
 $(B)/test_render: USES = $(RENDER_LIBS)
 $(B)/test_render: $(RENDER_LIB)
-$(B)/test_export: USES = $(FEAT_LIB)
+$(B)/test_export: USES = $(FEAT_LIBS)
 $(B)/test_export: $(FEAT_LIB)
-$(B)/test_scanner $(B)/test_import $(B)/test_landmark_detect: USES = $(FEAT_LIB) $(RENDER_LIBS)
-$(B)/test_scanner $(B)/test_import $(B)/test_landmark_detect: $(FEAT_LIB) $(RENDER_LIB)
+$(B)/test_scanner $(B)/test_import $(B)/test_image $(B)/test_landmark_detect: USES = $(FEAT_LIBS) $(RENDER_LIBS)
+$(B)/test_scanner $(B)/test_import $(B)/test_image $(B)/test_landmark_detect: $(FEAT_LIB) $(RENDER_LIB)
 $(B)/test_clip $(B)/test_clip_counts: USES = $(KIT_LIB) $(QHULL_LIBS)
 $(B)/test_clip $(B)/test_clip_counts: $(KIT_LIB)
 $(B)/test_%: $(B)/obj/tests/test_%.o $(call obj,$(TUTIL_SRC)) $(TOOLC_LIB) $(CORE_LIB)

@@ -38,10 +38,13 @@ EMBREE_LIBS := $(if $(EMBREE_CFLAGS),-lembree3)
 # zlib: the tools read .obj.gz, .ply.gz and .vtk.gz (libpng needs it anyway).
 ZLIB_CFLAGS = $$($(PKG_CONFIG) --cflags zlib)
 ZLIB_LIBS = $$($(PKG_CONFIG) --libs zlib)
+# libjpeg-turbo's TurboJPEG API: the tools read JPEG textures (tools/features/image.c).
+JPEG_CFLAGS = $$($(PKG_CONFIG) --cflags libturbojpeg)
+JPEG_LIBS = $$($(PKG_CONFIG) --libs libturbojpeg)
 
 # Debian packages `make demo` and `.ci/run` install when they are missing.
 # (one line: .ci/run reads it with sed before make is known to be installed)
-DEBS = build-essential pkg-config libcmocka-dev libpng-dev libosmesa6-dev libopenexr-dev libqhull-dev zlib1g-dev groff-base
+DEBS = build-essential pkg-config libcmocka-dev libpng-dev libosmesa6-dev libopenexr-dev libqhull-dev zlib1g-dev libturbojpeg0-dev groff-base
 # What only CI and the extra checks need, on top of DEBS (.ci/run installs these too):
 # Embree (clipbench's embree rows), valgrind (make memcheck), lcov (make coverage), clang (make fuzz), the cross compilers.
 CI_DEBS = libembree-dev valgrind lcov clang gcc-aarch64-linux-gnu gcc-arm-linux-gnueabihf

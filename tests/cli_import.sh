@@ -67,6 +67,13 @@ ICT=data/ict/generic_neutral_mesh.obj.gz
 if [ -r "$ICT" ]; then
   gzip -dc "$ICT" | awk '/^v /{ printf "v %s %s %s\n", $4, $3, -$2; next } { print }' >"$T/ict_x.obj"
   expect_exit ict_facing_x_is_found 0 "face toward (1.0000, [-]*0.0000, [-]*0.0000)" $FR import "$T/ict_x.obj" --region whole -o "$T/ict.fsg"
+  # Texture coordinates of 1.8e308 interpolate to inf (NaN on a 1 x 1 image: inf * 0):
+  # every sample still takes the image's one colour (200, 100, 50), none reads outside it.
+  echo iVBORw0KGgoAAAANSUhEUgAAAAEAAAABCAIAAACQd1PeAAAADElEQVR4nGM4kWIEAANWAV/oF4RSAAAAAElFTkSuQmCC | base64 -d >"$T/one.png"
+  gzip -dc "$ICT" | sed 's/^vt .*/vt 1.7976931348623157e308 1.7976931348623157e308/' >"$T/vt_huge.obj"
+  expect_exit huge_texcoords_import 0 "with colour" $FR import "$T/vt_huge.obj" --texture "$T/one.png" --region whole --rows 40 --cols 40 -o "$T/vt.fsg"
+  other=$(awk 'NF == 6 && ($4 != "0.784313738" || $5 != "0.392156869" || $6 != "0.196078435")' "$T/vt.fsg" | wc -l)
+  [ "$other" -eq 0 ] && ok huge_texcoords_sample_the_image || no "huge_texcoords_sample_the_image ($other samples of another colour)"
 else
   echo "skip ict_facing_x_is_found: no ICT-FaceKit mesh at $ICT"
 fi

@@ -62,7 +62,7 @@ expect_usage bad_view_is_rejected "unknown view 'side'" "$T/o/x.png" $FR render 
 expect_usage size_zero_is_rejected "size" "$T/o/x.png" $FR render "$T/face.fsm" -o "$T/o/x.png" --size 0x64
 expect_usage size_above_16384_is_rejected "size" "$T/o/x.png" $FR render "$T/face.fsm" -o "$T/o/x.png" --size 16385x64
 expect_fail missing_texture_is_rejected "nope.png" "$T/o/x.png" $FR render "$T/face.fsm" -o "$T/o/x.png" --texture "$T/nope.png"
-expect_fail unreadable_texture_is_rejected "not a readable PNG" "$T/o/x.png" $FR render "$T/face.fsm" -o "$T/o/x.png" --texture "$T/face.fsl"
+expect_fail unreadable_texture_is_rejected "not a PNG or JPEG image" "$T/o/x.png" $FR render "$T/face.fsm" -o "$T/o/x.png" --texture "$T/face.fsl"
 expect_usage unknown_format_is_rejected ".png or .exr" "$T/o/x.tif" $FR render "$T/face.fsm" -o "$T/o/x.tif"
 expect_usage bad_background_is_rejected "RRGGBBAA" "$T/o/x.png" $FR render "$T/face.fsm" -o "$T/o/x.png" --background 12345
 expect_fail missing_mask_is_rejected "nomask.fsm" "$T/o/x.png" $FR render "$T/nomask.fsm" -o "$T/o/x.png"

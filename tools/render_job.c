@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "files.h"
+#include "image.h"
 #include "render_job.h"
 #include "tool.h"
 
@@ -35,7 +36,7 @@ void render_opts_help(FILE *f)
             "  --samples N           samples per pixel, 1..16 (default 4; at most what the driver\n"
             "                        offers; 1 turns anti-aliasing off)\n"
             "  --tess NUxNW          tessellation of the mask (default 61x79)\n"
-            "  --texture IMG         PNG colour texture (default: the mask's own, if any)\n"
+            "  --texture IMG         PNG or JPEG colour texture (default: the mask's own, if any)\n"
             "  --no-texture          plain skin colour\n"
             "  --no-holes            do not cut eyes and mouth out\n"
             "  --net                 overlay the control net\n"
@@ -204,27 +205,20 @@ int render_ends_with(const char *s, const char *suffix)
     return a >= b && !strcmp(s + a - b, suffix);
 }
 
-/* Loads a PNG texture; of_mask says the path came from the mask file, not --texture. A
- * texture that cannot be read is an error either way (export does the same). */
+/* Loads a PNG or JPEG texture; of_mask says the path came from the mask file, not
+ * --texture. A texture that cannot be read is an error either way (export does the same). */
 static int load_texture(render_job *j, const char *path, int of_mask)
 {
-    size_t len;
-    char *buf = tool_read_file_max(path, &len, TOOL_MAX_SMALL_FILE);
-    fsp_diag diag;
-    fsp_result r;
-    if (!buf) {
+    tool_image img;
+    if (tool_image_read(&img, path) != 0) {
         if (of_mask)
             tool_error("%s: the mask's texture cannot be read; give --no-texture to render "
                        "without it", path);
         return -1;
     }
-    memset(&diag, 0, sizeof diag);
-    r = fsp_png_decode(&j->tex, &j->tex_w, &j->tex_h, buf, len, &diag);
-    free(buf);
-    if (r != FSP_OK) {
-        tool_error("%s: not a readable PNG texture: %s", path, diag.message);
-        return -1;
-    }
+    j->tex = img.rgba;
+    j->tex_w = img.width;
+    j->tex_h = img.height;
     return 0;
 }
 

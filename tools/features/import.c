@@ -441,7 +441,7 @@ fsp_scan *tool_import(const char *path, const tool_import_opts *o, tool_import_i
         tool_free_mesh(&mesh);
         return NULL;
     }
-    if (o->texture && tool_image_read_png(&tex, o->texture) != 0) {
+    if (o->texture && tool_image_read(&tex, o->texture) != 0) {
         tool_free_mesh(&mesh);
         return NULL;
     }
