@@ -67,6 +67,9 @@ awk '$1 == "f" { for (i = 2; i <= 4; i++) { split($i, a, "/"); if (a[1] < 1 || a
 bounds() { awk '$1 == "v" { for (k = 1; k <= 3; k++) { x = $(k + 1) + 0; if (n == 0 || x < lo[k]) lo[k] = x; if (n == 0 || x > hi[k]) hi[k] = x } n++ }
   END { printf "%.5g %.5g %.5g %.5g %.5g %.5g\n", lo[1], lo[2], lo[3], hi[1], hi[2], hi[3] }' "$1"; }
 objb=$(bounds "$T/face.obj")
+# the extension whatever its case: the same OBJ
+check export_upper_case_obj $FR export "$T/face.fsm" -o "$T/FACE.OBJ" --resolution 31 41
+cmp -s "$T/face.obj" "$T/FACE.OBJ" && ok upper_case_obj_is_the_obj || no upper_case_obj_is_the_obj
 check export_ply $FR export "$T/face.fsm" -o "$T/face.ply" --resolution 31 41
 grep -a -q '^element vertex 1271$' "$T/face.ply" && grep -a -q "^element face $nf\$" "$T/face.ply" \
   && ok ply_counts_match_the_obj || no ply_counts_match_the_obj

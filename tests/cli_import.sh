@@ -33,6 +33,16 @@ expect_exit unknown_extension 1 "unknown mesh format" $FR import "$T/plain.stl" 
 expect_exit unreadable_texture 1 "nothere.png" $FR import data/fran/fran_cut.vtk --texture "$T/nothere.png" -o "$T/x.fsg"
 expect_exit bad_rows_is_usage 2 "--rows" $FR import data/fran/fran_cut.vtk --rows 1 -o "$T/x.fsg"
 
+# Extensions are read whatever their case, gzipped or not.
+cp data/fran/fran_cut.vtk "$T/FRAN.VTK"
+expect_exit upper_case_vtk_imports 0 "2205 valid samples" $FR import "$T/FRAN.VTK" --axis 0 0 --rows 49 --cols 45 -o "$T/upper.fsg"
+cp "$T/plain.obj" "$T/plain.OBJ"
+gzip -9 -c "$T/plain.obj" >"$T/plain.Obj.GZ"
+printf 'ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n' >"$T/plain.PLY"
+for m in plain.OBJ plain.Obj.GZ plain.PLY; do
+  expect_exit "mixed_case_${m#plain.}_imports" 0 "3 vertices, 1 triangles" $FR import "$T/$m" --axis 0 0 --rows 4 --cols 4 -o "$T/m.fsg"
+done
+
 # The head scanner: region options, bad values, gzip input.
 expect_exit region_and_axis_conflict 2 "give one of them" $FR import data/fran/fran_cut.vtk --axis 0 0 --region whole -o "$T/x.fsg"
 for bad in nope 5:3,0:10 0:512,0:10 0:10,0:512 -1:10,0:10 0:10,3:3 0:10,0:20x 0:10 ""; do

@@ -6,6 +6,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 
 #include "commands.h"
 #include "export.h"
@@ -415,13 +416,13 @@ int cmd_export(int argc, char **argv)
         return usage_export(stderr);
     }
     ext = extension(out);
-    if (!strcmp(ext, "obj"))
+    if (!strcasecmp(ext, "obj"))
         kind = 0;
-    else if (!strcmp(ext, "ply"))
+    else if (!strcasecmp(ext, "ply"))
         kind = 1;
-    else if (!strcmp(ext, "gltf"))
+    else if (!strcasecmp(ext, "gltf"))
         kind = 2;
-    else if (!strcmp(ext, "glb"))
+    else if (!strcasecmp(ext, "glb"))
         kind = 3;
     else {
         tool_error("%s: the output must end in .obj, .ply, .gltf or .glb", out);

@@ -3,6 +3,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 
 #include "commands.h"
 #include "files.h"
@@ -267,7 +268,7 @@ static int parse_fit_args(fit_opts *o, int argc, char **argv, int eval)
             if (!(o->texture_out = value(argc, argv, &i)))
                 return TOOL_EXIT_USAGE;
             if (o->texture_out[0] == '/' || strlen(o->texture_out) >= FSP_PATH_MAX ||
-                strlen(o->texture_out) < 5 || strcmp(o->texture_out + strlen(o->texture_out) - 4, ".png")) {
+                strlen(o->texture_out) < 5 || strcasecmp(o->texture_out + strlen(o->texture_out) - 4, ".png")) {
                 tool_error("--texture-out: '%s' must be a relative .png path (it is written beside the mask)",
                            o->texture_out);
                 return TOOL_EXIT_USAGE;
@@ -391,7 +392,7 @@ static const char *mesh_texture_name(const char *out)
     static char name[FSP_PATH_MAX];
     const char *slash = strrchr(out, '/'), *base = slash ? slash + 1 : out;
     size_t n = strlen(base);
-    if (n > 4 && !strcmp(base + n - 4, ".fsm"))
+    if (n > 4 && !strcasecmp(base + n - 4, ".fsm"))
         n -= 4;
     if (n > sizeof name - 13)
         n = sizeof name - 13;

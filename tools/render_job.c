@@ -6,6 +6,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 
 #include "files.h"
 #include "image.h"
@@ -202,7 +203,7 @@ int render_opts_parse(render_opts *o, int argc, char **argv, int *i)
 int render_ends_with(const char *s, const char *suffix)
 {
     size_t a = strlen(s), b = strlen(suffix);
-    return a >= b && !strcmp(s + a - b, suffix);
+    return a >= b && !strcasecmp(s + a - b, suffix);
 }
 
 /* Loads a PNG or JPEG texture; of_mask says the path came from the mask file, not
@@ -227,9 +228,9 @@ static int load_texture(render_job *j, const char *path, int of_mask)
 int render_out_kind(const char *out, int depth, fsp_pixel_kind *kind)
 {
     fsp_pixel_kind k;
-    if (render_ends_with(out, ".exr") || render_ends_with(out, ".EXR"))
+    if (render_ends_with(out, ".exr"))
         k = FSP_PIXEL_F32;
-    else if (render_ends_with(out, ".png") || render_ends_with(out, ".PNG"))
+    else if (render_ends_with(out, ".png"))
         k = depth == 16 ? FSP_PIXEL_U16 : FSP_PIXEL_U8;
     else {
         tool_error("%s: the output name must end in .png or .exr", out);

@@ -70,7 +70,7 @@ int render_job_animate(render_job *j, const render_seq *seq, int first, int last
 
 /* ---- between render_job.c, render_frames.c and cmd_render.c ---- */
 
-/* 1 when s ends in suffix. */
+/* 1 when s ends in suffix, whatever the case (.PNG, .Exr). */
 int render_ends_with(const char *s, const char *suffix);
 /* The pixel kind an output name asks for (.png: U8, or U16 with depth 16; .exr: F32);
  * kind may be NULL. 0, or -1 (printed) for another name. */

@@ -3,6 +3,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 
 #include <zlib.h>
 
@@ -11,10 +12,11 @@
 #include "import.h"
 #include "tool.h"
 
+/* Extensions are compared whatever their case (.OBJ, .Ply.GZ). */
 static int ends_with(const char *s, const char *suffix)
 {
     size_t n = strlen(s), k = strlen(suffix);
-    return n >= k && !strcmp(s + n - k, suffix);
+    return n >= k && !strcasecmp(s + n - k, suffix);
 }
 
 int tool_is_mesh_path(const char *p)
