@@ -2,6 +2,7 @@
  * that turns a mesh into a range grid is src/scanner.c). */
 #include <assert.h>
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "facespline/mesh.h"
@@ -283,6 +284,192 @@ static fsp_result obj_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
 fsp_result fsp_mesh_read_obj(fsp_mesh *mesh, const char *buf, size_t len, fsp_diag *diag)
 {
     return read_two_pass(mesh, buf, len, diag, obj_pass);
+}
+
+/* ---- OBJ materials and MTL ---- */
+
+/* The rest of the current line as a name span of buf (quotes removed); 0 when empty. */
+static int rest_name(fspi_text *t, const char *buf, fsp_text_span *s)
+{
+    const char *a = t->lp, *b = t->lend;
+    while (a < b && (*a == ' ' || *a == '\t'))
+        a++;
+    if (b - a >= 2 && a[0] == '"' && b[-1] == '"') {
+        a++;
+        b--;
+    }
+    t->lp = t->lend;
+    s->off = (size_t)(a - buf);
+    s->len = (size_t)(b - a);
+    s->line = t->line;
+    return b > a;
+}
+
+fsp_result fsp_obj_read_materials(fsp_obj_materials *out, const char *buf, size_t len,
+                                  fsp_diag *diag)
+{
+    fsp_obj_materials m;
+    fspi_text t;
+    int cur = -1, k;
+    assert(out && (buf || !len));
+    memset(&m, 0, sizeof m);
+    m.most = -1;
+    fspi_text_init(&t, buf, len);
+    while (fspi_text_next_line(&t)) {
+        const char *w;
+        size_t n;
+        fsp_text_span s;
+        fspi_text_word(&t, &w, &n);
+        if (word_is(w, n, "f")) {
+            if (cur >= 0)
+                m.faces[cur]++;
+        } else if (word_is(w, n, "mtllib")) {
+            if (!rest_name(&t, buf, &s))
+                return fspi_text_fail(&t, diag, FSP_E_SYNTAX, "mtllib", "mtllib: expected a file name");
+            if (m.nlibs < FSP_OBJ_MAX_LIBS)
+                m.lib[m.nlibs] = s;
+            m.nlibs++;
+        } else if (word_is(w, n, "usemtl")) {
+            if (!rest_name(&t, buf, &s))
+                return fspi_text_fail(&t, diag, FSP_E_SYNTAX, "usemtl", "usemtl: expected a material name");
+            cur = -1;
+            for (k = 0; k < m.nmaterials && k < FSP_OBJ_MAX_MATERIALS; k++)
+                if (m.material[k].len == s.len && !memcmp(buf + m.material[k].off, buf + s.off, s.len))
+                    cur = k;
+            if (cur < 0 && m.nmaterials < FSP_OBJ_MAX_MATERIALS) {
+                cur = m.nmaterials;
+                m.material[cur] = s;
+            }
+            if (cur < 0 || cur == m.nmaterials)
+                m.nmaterials++;
+        }
+    }
+    for (k = 0; k < m.nmaterials && k < FSP_OBJ_MAX_MATERIALS; k++)
+        if (m.most < 0 || m.faces[k] > m.faces[m.most])
+            m.most = k;
+    *out = m;
+    return FSP_OK;
+}
+
+/* 1 when w (n bytes) is a whole number as strtod reads it. */
+static int is_number(const char *w, size_t n)
+{
+    char tmp[64], *e;
+    if (n == 0 || n >= sizeof tmp)
+        return 0;
+    memcpy(tmp, w, n);
+    tmp[n] = '\0';
+    (void)strtod(tmp, &e);
+    return *e == '\0';
+}
+
+/* Skips the options of a map statement (-o u [v [w]], -s, -t, -mm base gain, -bm, ...)
+ * and leaves the file name in s; FSP_E_SYNTAX for an option without its values, an unknown
+ * option or no name. */
+static fsp_result map_name(fspi_text *t, const char *buf, fsp_text_span *s, const char *field,
+                           fsp_diag *diag)
+{
+    static const char *const one[] = { "-blendu", "-blendv", "-boost", "-cc", "-clamp",
+                                       "-texres", "-bm", "-imfchan", "-type" };
+    for (;;) {
+        const char *save = t->lp, *w;
+        size_t n, k;
+        int args = -1, upto = 0;
+        if (!fspi_text_word(t, &w, &n))
+            break;
+        if (n < 2 || w[0] != '-' || is_number(w, n)) {
+            t->lp = save;
+            break;
+        }
+        for (k = 0; k < sizeof one / sizeof one[0]; k++)
+            if (word_is(w, n, one[k]))
+                args = 1;
+        if (word_is(w, n, "-mm"))
+            args = 2;
+        if (word_is(w, n, "-o") || word_is(w, n, "-s") || word_is(w, n, "-t")) {
+            args = 1;
+            upto = 3;
+        }
+        if (args < 0) {
+            t->lp = w;
+            return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: unknown option '%.*s'", field,
+                                  (int)(n < 40 ? n : 40), w);
+        }
+        for (k = 0; k < (size_t)(upto ? upto : args); k++) {
+            const char *v, *before = t->lp;
+            size_t vn;
+            int numeric = upto || word_is(w, n, "-mm") || word_is(w, n, "-boost") ||
+                          word_is(w, n, "-texres") || word_is(w, n, "-bm");
+            if (!fspi_text_word(t, &v, &vn) || (numeric && !is_number(v, vn))) {
+                if (k >= (size_t)args) { /* -o, -s, -t: the second and third are optional */
+                    t->lp = before;
+                    break;
+                }
+                return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: option '%.*s' needs %s",
+                                      field, (int)n, w, numeric ? "a number" : "a value");
+            }
+        }
+    }
+    if (!rest_name(t, buf, s))
+        return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: expected an image file name", field);
+    return FSP_OK;
+}
+
+fsp_result fsp_mtl_find_texture(fsp_mtl_texture *out, const char *buf, size_t len,
+                                const char *name, size_t name_len, fsp_diag *diag)
+{
+    /* Statements of the MTL format and its common extensions (PBR, Blender, 3ds Max). */
+    static const char *const known[] = {
+        "Ka", "Kd", "Ks", "Ke", "Kt", "Tf", "Ns", "Ni", "Nr", "d", "Tr", "illum", "sharpness",
+        "Pr", "Pm", "Ps", "Pc", "Pcr", "aniso", "anisor", "map_Ka", "map_Ks", "map_Ke",
+        "map_Ns", "map_d", "map_Tr", "map_bump", "map_Bump", "bump", "disp", "decal", "refl",
+        "norm", "map_Pr", "map_Pm", "map_Ps", "map_refl", "map_Disp", "map_Norm"
+    };
+    fsp_mtl_texture m;
+    fspi_text t;
+    fsp_result r;
+    int in = 0;
+    assert(out && (buf || !len));
+    memset(&m, 0, sizeof m);
+    fspi_text_init(&t, buf, len);
+    while (fspi_text_next_line(&t)) {
+        const char *w;
+        size_t n, k;
+        fsp_text_span s;
+        int is_known = 0;
+        fspi_text_word(&t, &w, &n);
+        if (word_is(w, n, "newmtl")) {
+            if (!rest_name(&t, buf, &s))
+                return fspi_text_fail(&t, diag, FSP_E_SYNTAX, "newmtl", "newmtl: expected a material name");
+            if (name) /* the first of that name */
+                in = !m.material_line && s.len == name_len && !memcmp(buf + s.off, name, name_len);
+            else      /* each in turn until one has an image */
+                in = !m.map.len;
+            if (in)
+                m.material_line = s.line;
+            continue;
+        }
+        if (word_is(w, n, "map_Kd")) {
+            if ((r = map_name(&t, buf, &s, "map_Kd", diag)) != FSP_OK)
+                return r;
+            if (in && !m.map.len)
+                m.map = s;
+            continue;
+        }
+        for (k = 0; k < sizeof known / sizeof known[0]; k++)
+            is_known |= word_is(w, n, known[k]);
+        if (!is_known) {
+            if (!m.unknown)
+                m.unknown_line = t.line;
+            m.unknown++;
+        }
+        t.lp = t.lend;
+    }
+    /* NULL asks for the first material with an image: one without is not it. */
+    if (!name && !m.map.len)
+        m.material_line = 0;
+    *out = m;
+    return FSP_OK;
 }
 
 /* ---- VTK legacy ASCII ---- */

@@ -90,6 +90,18 @@ for m in rays topology; do
   fi
 done
 grep -q 'gaps: ' "$T/out" && no topology_reports_no_gaps || ok topology_reports_no_gaps
+# A stage bar on a terminal (script(1) gives the run one); --quiet takes it away and
+# leaves the table as it was.
+if command -v script >/dev/null 2>&1; then
+  script -qc "$FR au learn --neutral $N $S --shape 5=$T/up.obj --sample topology -o $T/up-tty.fau" /dev/null >"$T/tty" 2>&1
+  grep -q 'au learn: shapes .*8/8' "$T/tty" && cmp -s "$T/up-tty.fau" "$T/up-topology.fau" \
+    && ok au_learn_draws_a_bar_on_a_terminal || no au_learn_draws_a_bar_on_a_terminal
+  script -qc "$FR au learn --neutral $N $S --shape 5=$T/up.obj --sample topology --quiet -o $T/up-q.fau" /dev/null >"$T/tty" 2>&1
+  ! grep -q '\[#' "$T/tty" && cmp -s "$T/up-q.fau" "$T/up-topology.fau" \
+    && ok quiet_au_learn_draws_no_bar || no quiet_au_learn_draws_no_bar
+else
+  echo "skip au_learn_draws_a_bar_on_a_terminal: no script(1)"
+fi
 
 # ---- the ICT-FaceKit meshes ----
 D=${FSP_SHARED_DATA:-}

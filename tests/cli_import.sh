@@ -71,6 +71,73 @@ expect_exit gz_errors_name_the_line 1 "bad.obj.gz:4: face" $FR import "$T/bad.ob
 cp "$T/plain.obj" "$T/plain.stl.gz"
 expect_exit unknown_gz_extension 1 "unknown mesh format" $FR import "$T/plain.stl.gz" -o "$T/x.fsg"
 
+# The OBJ's own material: Fran as an OBJ (awk from her VTK: the same vertices, texture
+# coordinates and faces) whose MTL names her image, in a folder whose name has a space,
+# behind map_Kd options. The grid is the one --texture gives.
+mkdir -p "$T/mtl/tex"
+awk '{ for (i = 1; i <= NF; i++) tok[n++] = $i }
+  END { for (i = 0; i < n; i++) {
+    if (tok[i] == "POINTS") { np = tok[i + 1]; i += 3; for (k = 0; k < np; k++) { printf "v %s %s %s\n", tok[i], tok[i + 1], tok[i + 2]; i += 3 } i-- }
+    else if (tok[i] == "POLYGONS") { nc = tok[i + 1]; i += 3; for (k = 0; k < nc; k++) { c = tok[i]; f[k] = "f"; for (j = 1; j <= c; j++) f[k] = f[k] " " (tok[i + j] + 1) "/" (tok[i + j] + 1); i += c + 1 } i-- }
+    else if (tok[i] == "TEXTURE_COORDINATES") { i += 4; for (k = 0; k < np; k++) { printf "vt %s %s\n", tok[i], tok[i + 1]; i += 2 } i-- } }
+    print "mtllib fran.mtl"; print "usemtl other"; print f[0]; print "usemtl skin"
+    for (k = 1; k < nc; k++) print f[k] }' data/fran/fran_cut.vtk >"$T/mtl/fran.obj"
+cp data/fran/fran_cut.png "$T/mtl/tex/fran skin.png"
+printf 'newmtl other\nKd 1 0 0\nnewmtl skin\nKd 1 1 1\nmap_Kd -s 1 1 1 -bm 0.5 -clamp on tex/fran skin.png\n' >"$T/mtl/fran.mtl"
+A="--axis 0 0 --rows 49 --cols 45"
+expect_exit mtl_texture_is_followed 0 "colour from .*fran skin.png (map_Kd of material 'skin' in" $FR import "$T/mtl/fran.obj" $A -o "$T/mtl.fsg"
+$FR import data/fran/fran_cut.vtk $A --texture data/fran/fran_cut.png -o "$T/tex.fsg" >/dev/null 2>&1
+cmp -s "$T/mtl.fsg" "$T/tex.fsg" && ok mtl_texture_gives_the_texture_grid || no mtl_texture_gives_the_texture_grid
+gzip -9 -c "$T/mtl/fran.obj" >"$T/mtl/franz.obj.gz"
+expect_exit mtl_texture_of_obj_gz 0 "colour from" $FR import "$T/mtl/franz.obj.gz" $A -o "$T/mtlz.fsg"
+cmp -s "$T/mtlz.fsg" "$T/tex.fsg" && ok obj_gz_mtl_gives_the_texture_grid || no obj_gz_mtl_gives_the_texture_grid
+expect_exit quiet_import_has_no_note 0 "" $FR import "$T/mtl/fran.obj" $A --quiet -o "$T/q.fsg"
+[ ! -s "$T/err" ] && ok quiet_import_prints_nothing_on_stderr || no quiet_import_prints_nothing_on_stderr
+# --texture overrides the material (whose image is then not even looked for).
+sed 's/fran skin.png/gone.png/' "$T/mtl/fran.mtl" >"$T/mtl/gone.mtl"
+sed 's/^mtllib fran.mtl/mtllib gone.mtl/' "$T/mtl/fran.obj" >"$T/mtl/gone.obj"
+expect_exit texture_overrides_the_material 0 "with colour" $FR import "$T/mtl/gone.obj" $A --texture data/fran/fran_cut.png -o "$T/ov.fsg"
+! grep -q "gone.png" "$T/err" && cmp -s "$T/ov.fsg" "$T/tex.fsg" && ok texture_option_wins || no texture_option_wins
+expect_exit missing_image_is_a_warning 0 "warning: .*gone.mtl:5: map_Kd: cannot read 'tex/gone.png'" $FR import "$T/mtl/gone.obj" $A -o "$T/g.fsg"
+! grep -q "with colour" "$T/out" && ok missing_image_imports_without_colour || no missing_image_imports_without_colour
+expect_exit no_material_skips_it 0 "" $FR import "$T/mtl/gone.obj" $A --no-material -o "$T/g.fsg"
+[ ! -s "$T/err" ] && ok no_material_warns_of_nothing || no no_material_warns_of_nothing
+sed 's/^mtllib fran.mtl/mtllib "no such.mtl"/' "$T/mtl/fran.obj" >"$T/mtl/nomtl.obj"
+line=$(grep -n '^mtllib' "$T/mtl/nomtl.obj" | cut -d: -f1)
+expect_exit missing_mtl_is_a_warning 0 "warning: .*nomtl.obj:$line: mtllib: cannot read 'no such.mtl'" $FR import "$T/mtl/nomtl.obj" $A -o "$T/g.fsg"
+sed 's/^usemtl skin/usemtl nothere/' "$T/mtl/fran.obj" >"$T/mtl/nomat.obj"
+expect_exit missing_material_is_a_warning 0 "usemtl: no material 'nothere'" $FR import "$T/mtl/nomat.obj" $A -o "$T/g.fsg"
+printf 'newmtl skin\nfrobnicate 3\nmap_Kd tex/fran skin.png\n' >"$T/mtl/odd.mtl"
+sed 's/^mtllib fran.mtl/mtllib odd.mtl/' "$T/mtl/fran.obj" >"$T/mtl/odd.obj"
+expect_exit unknown_mtl_statement_is_a_warning 0 "warning: .*odd.mtl:2: an unknown MTL statement" $FR import "$T/mtl/odd.obj" $A -o "$T/g.fsg"
+for bad in 'map_Kd -s tex/x.png' 'map_Kd -zz 1 tex/x.png' 'map_Kd -o 1 2 3' 'newmtl'; do
+  printf 'newmtl skin\nKd 1 1 1\n%s\n' "$bad" >"$T/mtl/bad.mtl"
+  sed 's/^mtllib fran.mtl/mtllib bad.mtl/' "$T/mtl/fran.obj" >"$T/mtl/bad.obj"
+  expect_exit "bad_mtl_${bad%% *}_${bad#* }_names_its_line" 1 "bad.mtl:3: " $FR import "$T/mtl/bad.obj" $A -o "$T/x.fsg"
+done
+[ ! -e "$T/x.fsg" ] && ok bad_mtl_leaves_no_output || no bad_mtl_leaves_no_output
+printf 'P6\n1 1\n255\nabc' >"$T/mtl/tex/fran skin.png"
+expect_exit unreadable_material_image_fails 1 "fran skin.png: not a PNG or JPEG" $FR import "$T/mtl/fran.obj" $A -o "$T/x.fsg"
+cp data/fran/fran_cut.png "$T/mtl/tex/fran skin.png"
+# fit MESH: the material's colours go beside the mask, and --json says where they came from.
+expect_exit fit_mesh_follows_the_material 0 '"source": "material"' $FR fit "$T/mtl/fran.obj" $A --landmarks data/fran/fran.fsl -o "$T/fm.fsm" --json
+[ -s "$T/fm_texture.png" ] && grep -q '^texture fm_texture.png$' "$T/fm.fsm" && ok fit_mesh_writes_the_material_colours || no fit_mesh_writes_the_material_colours
+
+# Progress: a stage bar on a terminal (script(1) gives the run one), none with --quiet,
+# none when stderr is not a terminal.
+if command -v script >/dev/null 2>&1; then
+  script -qc "$FR import data/fran/fran_cut.vtk --region whole --rows 40 --cols 40 -o $T/p.fsg" /dev/null >"$T/tty" 2>&1
+  grep -q 'import: done .*6/6' "$T/tty" && ok import_draws_a_bar_on_a_terminal || no import_draws_a_bar_on_a_terminal
+  script -qc "$FR import data/fran/fran_cut.vtk --region whole --rows 40 --cols 40 --quiet -o $T/p.fsg" /dev/null >"$T/tty" 2>&1
+  ! grep -q '\[#' "$T/tty" && grep -q "40 x 40 grid" "$T/tty" && ok quiet_import_draws_no_bar || no quiet_import_draws_no_bar
+  script -qc "$FR fit $T/mtl/fran.obj $A --landmarks data/fran/fran.fsl -o $T/fq.fsm" /dev/null >"$T/tty" 2>&1
+  grep -q 'fit: done .*8/8' "$T/tty" && ok fit_mesh_draws_a_bar_on_a_terminal || no fit_mesh_draws_a_bar_on_a_terminal
+else
+  echo "skip import_draws_a_bar_on_a_terminal: no script(1)"
+fi
+$FR import data/fran/fran_cut.vtk --region whole --rows 40 --cols 40 -o "$T/p.fsg" >/dev/null 2>"$T/err"
+! grep -q '\[' "$T/err" && ok no_bar_when_stderr_is_not_a_terminal || no no_bar_when_stderr_is_not_a_terminal
+
 # The shipped ICT-FaceKit head (data/ict), turned to face +x (x' = z, z' = -x): the
 # scanner finds the face looking along +x.
 ICT=data/ict/generic_neutral_mesh.obj.gz

@@ -70,14 +70,14 @@ static int usage(FILE *f)
     fprintf(f, "usage: facerender au learn --neutral MESH --shape AU=MESH [--shape AU=MESH ...] -o TABLE.fau\n"
                "                           [--landmarks FILE.fsl] [--rows R] [--cols C]\n"
                "                           [--region auto|whole|R0:R1,C0:C1] [--smooth LAMBDA]\n"
-               "                           [--sample rays|topology] [--behind D]\n"
+               "                           [--sample rays|topology] [--behind D] [--quiet]\n"
                "Learns action units from blend shapes of a neutral mesh. The neutral is imported as\n"
                "`facerender import` does it, its characteristic points are found (or read from\n"
                "--landmarks: points on that grid) and it is fitted pinned. Each shape is scanned\n"
                "with the neutral's scanner settings (--sample rays, the default; hits on points the\n"
                "neutral's scan did not see, more than D eye distances behind it, default %g, are\n"
                "gaps) or followed at the neutral's samples (--sample topology). Shapes share the\n"
-               "neutral's vertices.\n"
+               "neutral's vertices. A stage bar goes to stderr when it is a terminal (not with --quiet).\n"
                "AU is a FACS identifier: 1, 12L, 20R, ...\n",
             LEARN_BEHIND_DEFAULT);
     return f == stdout ? TOOL_EXIT_OK : TOOL_EXIT_USAGE;
@@ -88,6 +88,7 @@ static int parse_args(learn_opts *o, int argc, char **argv)
     int i, k;
     memset(o, 0, sizeof *o);
     o->behind = LEARN_BEHIND_DEFAULT;
+    o->import.no_material = 1; /* colour plays no part in an AU */
     for (i = 1; i < argc; i++) {
         const char *a = argv[i];
         int used;
@@ -99,6 +100,10 @@ static int parse_args(learn_opts *o, int argc, char **argv)
             tool_error("au learn: %s is an import option au learn does not take (it scans with the "
                        "head scanner, as `facerender import` without --axis)", a);
             return TOOL_EXIT_USAGE;
+        }
+        if (!strcmp(a, "--quiet")) {
+            o->import.quiet = 1;
+            continue;
         }
         used = tool_import_option(&o->import, argc, argv, &i);
         if (used < 0)
@@ -497,11 +502,15 @@ int cmd_au_learn(int argc, char **argv)
     fsp_real(*st)[2] = NULL, (*pn)[3] = NULL;
     tool_membuf text = { NULL, 0, 0 };
     ray_grid rg;
+    tool_progress prog;
     int parsed = parse_args(&o, argc, argv), k, i, rows, cols, rc = TOOL_EXIT_FAIL;
     if (parsed >= 100)
         return parsed - 100;
     if (parsed)
         return usage(stderr);
+    /* A stage bar: the neutral's import and fit, then one step a shape. */
+    tool_progress_begin(&prog, TOOL_IMPORT_STAGES + 1 + o.nshapes, o.import.quiet);
+    o.import.progress = &prog;
     memset(&sm, 0, sizeof sm);
     memset(&nm, 0, sizeof nm);
     if (fsp_au_table_default(&defaults) != FSP_OK)
@@ -532,6 +541,7 @@ int cmd_au_learn(int argc, char **argv)
     }
     if (fit_mask(&mask_neutral, neutral, params, &o, o.neutral) != 0)
         goto done;
+    tool_progress_step(&prog, TOOL_IMPORT_STAGES + 1, "au learn: neutral    ");
     if (fsp_facs_frame(&frame, &mask_neutral) != FSP_OK) {
         tool_error("%s: the fitted mask's characteristic points span no face frame", o.neutral);
         goto done;
@@ -550,9 +560,11 @@ int cmd_au_learn(int argc, char **argv)
         goto done;
     }
     memset(&table, 0, sizeof table);
+    tool_progress_clear(&prog);
     printf("%s: %d x %d face window, %d valid samples, eye distance %.4g, %s sampling\n", o.neutral, rows,
            cols, fsp_scan_count_valid(neutral), frame.unit,
            o.sample == SAMPLE_RAYS ? "rays" : "topology");
+    fflush(stdout);
     for (k = 0; k < o.nshapes; k++) {
         fsp_real mx = 0;
         gap_count gaps = { 0, 0 };
@@ -580,12 +592,15 @@ int cmd_au_learn(int argc, char **argv)
             fsp_real m = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
             mx = m > mx ? m : mx;
         }
+        tool_progress_clear(&prog);
         printf("AU %-4s %-22s %3d control points, largest %.4f units, from %s", o.id[k],
                table.au[table.nau].name, table.au[table.nau].ncp, mx, o.path[k]);
         if (o.sample == SAMPLE_RAYS)
             printf(" (gaps: %d beside a missed sample, %d not seen by the neutral's scan)", gaps.missed, gaps.behind);
         printf("\n");
+        fflush(stdout);
         table.nau++;
+        tool_progress_step(&prog, TOOL_IMPORT_STAGES + 2 + k, "au learn: shapes     ");
     }
     for (k = 0; k < defaults.nexpr; k++)
         if (expr_resolves(&defaults.expr[k], &table))
@@ -605,6 +620,7 @@ int cmd_au_learn(int argc, char **argv)
         goto done;
     rc = TOOL_EXIT_OK;
 done:
+    tool_progress_end(&prog);
     tool_membuf_free(&text);
     free(st);
     free(pn);

@@ -118,7 +118,7 @@ int cmd_synth(int argc, char **argv)
 typedef struct fit_opts {
     const char *scan, *mask, *out, *landmarks, *texture, *texture_out;
     fsp_param_kind param;
-    int param_given, corrections, corrections_given, json;
+    int param_given, corrections, corrections_given, json, quiet;
     double smooth, hold;
     fsp_fit_path path;
     int mesh;                 /* the input is a mesh: import it first */
@@ -141,6 +141,22 @@ static fit_points g_points;
 static tool_import_info g_import;
 static int g_imported;
 
+/* s as a JSON string: quotes, backslashes and control bytes escaped. */
+static void json_string(FILE *f, const char *s)
+{
+    fputc('"', f);
+    for (; *s; s++) {
+        unsigned char c = (unsigned char)*s;
+        if (c == '"' || c == '\\')
+            fprintf(f, "\\%c", c);
+        else if (c < 0x20 || c == 0x7f)
+            fprintf(f, "\\u%04x", c);
+        else
+            fputc(c, f);
+    }
+    fputc('"', f);
+}
+
 static void print_errors_json(const fsp_fit_errors *e)
 {
     printf("\"rms\": %.9g, \"max\": %.9g, \"rms_closest\": %.9g, \"max_closest\": %.9g", e->rms,
@@ -159,6 +175,26 @@ static void print_report(const fit_opts *o, const fsp_fit_report *rep, double ms
         printf(", \"corrections\": %d", rep->corrections);
         if (fit)
             printf(", \"coarse_rounds\": %d", rep->coarse_rounds);
+        if (g_imported) {
+            printf(", \"texture\": ");
+            if (g_import.texture_source == TOOL_TEXTURE_NONE) {
+                printf("null");
+            } else {
+                printf("{\"image\": ");
+                json_string(stdout, g_import.texture);
+                printf(", \"source\": \"%s\"", g_import.texture_source == TOOL_TEXTURE_OPTION
+                                                     ? "option" : "material");
+                if (g_import.texture_source == TOOL_TEXTURE_MATERIAL) {
+                    printf(", \"mtl\": ");
+                    json_string(stdout, g_import.mtl);
+                    printf(", \"material\": ");
+                    json_string(stdout, g_import.material);
+                }
+                printf(", \"size\": [%d, %d], \"file_size\": [%d, %d]}", g_import.texture_width,
+                       g_import.texture_height, g_import.texture_file_width,
+                       g_import.texture_file_height);
+            }
+        }
         if (g_imported && !g_import.legacy) {
             const fsp_head_frame *f = &g_import.frame;
             printf(", \"frame\": {\"origin\": [%.9g, %.9g, %.9g], \"x\": [%.9g, %.9g, %.9g], "
@@ -232,7 +268,8 @@ static int usage_fit(FILE *f, int eval)
                    "                      [--smooth LAMBDA] [--hold RADIUS]\n"
                    "                      [--texture IMAGE | --texture-out IMAGE.png] [--json]\n"
                    "                      [--region auto|whole|R0:R1,C0:C1] [--rows R] [--cols C]\n"
-                   "                      [--axis X Z | --axis auto]   (MESH: .obj .ply .vtk [.gz])\n"
+                   "                      [--axis X Z | --axis auto] [--no-material] [--quiet]\n"
+                   "                      (MESH: .obj .ply .vtk [.gz]; a stage bar on a terminal)\n"
                    "Pinned fits (--landmarks, or a mesh) do 3 rounds of parameter correction unless\n"
                    "--correct says otherwise; --smooth 0 turns the smoothness term off (gaps then fail).\n");
     return f == stdout ? TOOL_EXIT_OK : TOOL_EXIT_USAGE;
@@ -249,12 +286,14 @@ static int parse_fit_args(fit_opts *o, int argc, char **argv, int eval)
         if (!strcmp(a, "--help"))
             return usage_fit(stdout, eval) + 100;
         if (!eval && (!strcmp(a, "--region") || !strcmp(a, "--rows") || !strcmp(a, "--cols") ||
-                      !strcmp(a, "--axis"))) {
+                      !strcmp(a, "--axis") || !strcmp(a, "--no-material"))) {
             if (tool_import_option(&o->import, argc, argv, &i) < 0)
                 return TOOL_EXIT_USAGE;
             o->import_given = 1;
         } else if (!strcmp(a, "--json")) {
             o->json = 1;
+        } else if (!strcmp(a, "--quiet")) {
+            o->quiet = 1;
         } else if (!strcmp(a, "-o") && !eval) {
             if (!(o->out = value(argc, argv, &i)))
                 return TOOL_EXIT_USAGE;
@@ -460,6 +499,7 @@ int cmd_fit(int argc, char **argv)
     void *work;
     double t0, ms;
     tool_out mo;
+    tool_progress prog;
     char texpath[4096] = "", texture[FSP_PATH_MAX] = "";
     int st = parse_fit_args(&o, argc, argv, 0);
     if (st >= 100)
@@ -487,13 +527,39 @@ int cmd_fit(int argc, char **argv)
     /* --texture names the image from here; the mask names it from its own folder. */
     if (o.texture && tool_texture_from(texture, sizeof texture, o.texture, NULL, o.out) != 0)
         return TOOL_EXIT_FAIL;
+    /* A mesh: a stage bar through the import, the points and the fit. */
+    tool_progress_begin(&prog, o.mesh ? TOOL_IMPORT_STAGES + 2 : 0, o.quiet || !o.mesh);
+    o.import.progress = &prog;
+    o.import.quiet = o.quiet;
     g_scan = o.mesh ? tool_import(o.scan, &o.import, &g_import) : tool_load_scan(o.scan);
     g_imported = o.mesh && g_scan;
-    if (!g_scan || make_params(&o) != 0)
+    if (g_imported && g_import.texture_source == TOOL_TEXTURE_MATERIAL && !o.texture_out) {
+        /* The OBJ's material coloured the scan: the colours go beside the mask, as with
+         * --texture, under a name checked now that it is known. */
+        const char *outs[2], *ins[2];
+        const char *slash = strrchr(o.out, '/');
+        o.texture_out = mesh_texture_name(o.out);
+        snprintf(texpath, sizeof texpath, "%.*s%s", slash ? (int)(slash - o.out + 1) : 0, o.out,
+                 o.texture_out);
+        outs[0] = o.out;
+        outs[1] = texpath;
+        ins[0] = o.scan;
+        ins[1] = g_import.texture;
+        if (tool_check_files(outs, 2, ins, 2) != 0) {
+            tool_progress_end(&prog);
+            return TOOL_EXIT_USAGE;
+        }
+    }
+    tool_progress_step(&prog, TOOL_IMPORT_STAGES, "fit: points          ");
+    if (!g_scan || make_params(&o) != 0) {
+        tool_progress_end(&prog);
         return TOOL_EXIT_FAIL;
+    }
+    tool_progress_step(&prog, TOOL_IMPORT_STAGES + 1, "fit: fitting         ");
     wsize = fsp_fit_workspace_size(g_scan);
     work = malloc(wsize);
     if (!work) {
+        tool_progress_end(&prog);
         tool_error("out of memory");
         return TOOL_EXIT_FAIL;
     }
@@ -519,6 +585,8 @@ int cmd_fit(int argc, char **argv)
         r = fsp_fit_grid(&mask, g_scan, g_params, &desc, work, wsize, &rep, &diag);
     }
     free(work);
+    tool_progress_step(&prog, TOOL_IMPORT_STAGES + 2, "fit: done            ");
+    tool_progress_end(&prog);
     if (r != FSP_OK) {
         tool_report(o.scan, r, &diag);
         return TOOL_EXIT_FAIL;

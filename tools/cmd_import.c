@@ -15,7 +15,11 @@ static int usage(FILE *f)
 {
     fprintf(f, "usage: facerender import MESH.{obj,ply,vtk}[.gz] -o SCAN.fsg\n"
                "                         [--region auto|whole|R0:R1,C0:C1] [--rows R] [--cols C]\n"
-               "                         [--texture IMAGE.png] [--axis X Z | --axis auto]\n");
+               "                         [--texture IMAGE.png|.jpg] [--no-material] [--axis X Z | --axis auto]\n"
+               "                         [--quiet]\n"
+               "Colour: --texture, else an OBJ's own material (mtllib, usemtl, map_Kd). A stage\n"
+               "bar goes to stderr when it is a terminal; --quiet turns it and the note of the\n"
+               "image used off.\n");
     return f == stdout ? TOOL_EXIT_OK : TOOL_EXIT_USAGE;
 }
 
@@ -26,6 +30,7 @@ int cmd_import(int argc, char **argv)
     const char *in = NULL, *out = NULL;
     const char *ins[2], *outs[1];
     fsp_scan *scan;
+    tool_progress prog;
     int i, region_given = 0, rc;
     memset(&o, 0, sizeof o);
     for (i = 1; i < argc; i++) {
@@ -35,6 +40,10 @@ int cmd_import(int argc, char **argv)
             return usage(stdout);
         if (!strcmp(a, "-o") && i + 1 < argc) {
             out = argv[++i];
+            continue;
+        }
+        if (!strcmp(a, "--quiet")) {
+            o.quiet = 1;
             continue;
         }
         region_given |= !strcmp(a, "--region");
@@ -67,7 +76,10 @@ int cmd_import(int argc, char **argv)
     outs[0] = out;
     if (tool_check_files(outs, 1, ins, 2) != 0)
         return TOOL_EXIT_USAGE;
+    tool_progress_begin(&prog, TOOL_IMPORT_STAGES, o.quiet);
+    o.progress = &prog;
     scan = tool_import(in, &o, &info);
+    tool_progress_end(&prog);
     if (!scan)
         return TOOL_EXIT_FAIL;
     rc = tool_save_scan(scan, out);

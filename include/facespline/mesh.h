@@ -45,7 +45,8 @@ typedef struct fsp_mesh {
 /* Wavefront OBJ: `v X Y Z [R G B]`, `vt U V`, `f A B C ...` with `A`, `A/T`, `A//N` or
  * `A/T/N` corners (1-based, or negative: relative to the end). A vertex takes the texture
  * coordinate of the last face corner that names one for it. Other statements (vn, o, g,
- * s, usemtl, mtllib, l) are accepted and ignored. */
+ * s, usemtl, mtllib, l) are accepted and ignored here (fsp_obj_read_materials reads
+ * usemtl and mtllib). */
 fsp_result fsp_mesh_read_obj(fsp_mesh *mesh, const char *buf, size_t len, fsp_diag *diag);
 
 /* VTK legacy ASCII POLYDATA (versions 1.0 to 5.1): POINTS, POLYGONS (and VERTICES and
@@ -61,5 +62,51 @@ fsp_result fsp_mesh_read_vtk(fsp_mesh *mesh, const char *buf, size_t len, fsp_di
  * texture_s texture_t), and the `face` element's vertex_indices (or vertex_index) list,
  * split into fans. Other properties and elements are read and skipped. */
 fsp_result fsp_mesh_read_ply(fsp_mesh *mesh, const char *buf, size_t len, fsp_diag *diag);
+
+/* ---- materials: what an OBJ's faces are painted with (Wavefront MTL) ----
+ * The core only reads buffers: the caller opens the material libraries an OBJ names and
+ * the image a material names. Names are spans of the caller's buffer (off, len), the rest
+ * of their statement's line: leading and trailing blanks and a '#' comment dropped, and
+ * one pair of enclosing double quotes removed, so a name may hold spaces. */
+typedef struct fsp_text_span {
+    size_t off, len;
+    int line; /* the statement's line (1-based) */
+} fsp_text_span;
+
+#define FSP_OBJ_MAX_LIBS 8
+#define FSP_OBJ_MAX_MATERIALS 64
+
+typedef struct fsp_obj_materials {
+    int nlibs;                                  /* `mtllib` statements, the first 8 kept */
+    fsp_text_span lib[FSP_OBJ_MAX_LIBS];
+    int nmaterials;                             /* distinct `usemtl` names, the first 64 kept */
+    fsp_text_span material[FSP_OBJ_MAX_MATERIALS]; /* the first `usemtl` of each */
+    long faces[FSP_OBJ_MAX_MATERIALS];          /* `f` statements while each was in use */
+    int most;                                   /* the material with the most faces; -1: none */
+} fsp_obj_materials;
+
+/* The `mtllib` and `usemtl` statements of an OBJ (every other statement is left to
+ * fsp_mesh_read_obj). FSP_E_SYNTAX (with the line) for an `mtllib` or `usemtl` without a
+ * name; FSP_OK otherwise, `out` filled. */
+fsp_result fsp_obj_read_materials(fsp_obj_materials *out, const char *buf, size_t len,
+                                  fsp_diag *diag);
+
+/* What an MTL file says of one material. */
+typedef struct fsp_mtl_texture {
+    int material_line;  /* its `newmtl` line; 0: the file has no such material */
+    fsp_text_span map;  /* its `map_Kd` image (len 0: none), options such as -s, -o, -bm,
+                         * -blendu, -clamp, -mm skipped */
+    int unknown;        /* statements this reader does not know, skipped */
+    int unknown_line;   /* the first of them (0: none) */
+} fsp_mtl_texture;
+
+/* Finds material `name` (name_len bytes; NULL: the first material with a `map_Kd`) in an
+ * MTL buffer and its diffuse texture. Every statement of the file is checked: FSP_E_SYNTAX
+ * (line, field) for a `newmtl` or `map_Kd` without a name, a map option without its
+ * values or an unknown map option; unknown statements are counted, not refused. The first
+ * `newmtl` of a name wins. FSP_OK otherwise, `out` filled (material_line 0 when the
+ * material is not there). */
+fsp_result fsp_mtl_find_texture(fsp_mtl_texture *out, const char *buf, size_t len,
+                                const char *name, size_t name_len, fsp_diag *diag);
 
 #endif

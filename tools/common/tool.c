@@ -426,6 +426,14 @@ void tool_progress_end(tool_progress *p)
     p->enabled = 0;
 }
 
+void tool_progress_clear(tool_progress *p)
+{
+    if (p && p->enabled) {
+        fputs("\r\033[K", stderr);
+        fflush(stderr);
+    }
+}
+
 int tool_parse_int(const char *s, long lo, long hi, long *out)
 {
     char *e;

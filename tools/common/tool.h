@@ -104,6 +104,9 @@ typedef struct tool_progress {
 void tool_progress_begin(tool_progress *p, int total, int quiet);
 void tool_progress_step(tool_progress *p, int done, const char *what);
 void tool_progress_end(tool_progress *p);
+/* Clears the bar's line, when one is drawn, so that a message printed next starts on a
+ * clean line; the next step draws the bar again. */
+void tool_progress_clear(tool_progress *p);
 
 /* Strict number parsing of command-line values: 0 on success. */
 int tool_parse_int(const char *s, long lo, long hi, long *out);

@@ -4,6 +4,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <unistd.h>
 
 #include <zlib.h>
 
@@ -95,7 +96,9 @@ fail:
     return NULL;
 }
 
-int tool_load_mesh(fsp_mesh *m, const char *path)
+/* Reads a mesh; with keep, its text stays in *keep (*keep_len bytes) for the caller to
+ * free (the OBJ's material statements are read from it). */
+static int load_mesh(fsp_mesh *m, const char *path, char **keep, size_t *keep_len)
 {
     size_t len;
     int gz = ends_with(path, ".gz");
@@ -110,6 +113,8 @@ int tool_load_mesh(fsp_mesh *m, const char *path)
     ply = ends_with(base, ".ply");
     read = vtk ? fsp_mesh_read_vtk : ply ? fsp_mesh_read_ply : fsp_mesh_read_obj;
     memset(m, 0, sizeof *m);
+    if (keep)
+        *keep = NULL;
     if (!vtk && !ply && !ends_with(base, ".obj")) {
         tool_error("%s: unknown mesh format (expected .obj, .ply or .vtk, optionally .gz)", path);
         return -1;
@@ -136,13 +141,24 @@ int tool_load_mesh(fsp_mesh *m, const char *path)
         }
         r = read(m, buf, len, &diag);
     }
-    free(buf);
     if (r != FSP_OK) {
+        free(buf);
         tool_report(path, r, &diag);
         tool_free_mesh(m);
         return -1;
     }
+    if (keep && !vtk && !ply) {
+        *keep = buf;
+        *keep_len = len;
+    } else {
+        free(buf);
+    }
     return 0;
+}
+
+int tool_load_mesh(fsp_mesh *m, const char *path)
+{
+    return load_mesh(m, path, NULL, NULL);
 }
 
 void tool_free_mesh(fsp_mesh *m)
@@ -188,6 +204,10 @@ int tool_import_option(tool_import_opts *o, int argc, char **argv, int *i)
         else
             o->cols = (int)n;
         ++*i;
+        return 1;
+    }
+    if (!strcmp(a, "--no-material")) {
+        o->no_material = 1;
         return 1;
     }
     if (!strcmp(a, "--texture")) {
@@ -355,6 +375,13 @@ static void shrink_to_filled_border(fsp_scan_window *w, const fsp_scan *full,
     fsp_scan_window_from_grid(grid, full->rows, full->cols, r1, c1, &w->y_bottom, &w->theta1);
 }
 
+/* Steps the caller's bar to stage k of the import. */
+static void stage(const tool_import_opts *o, int k, const char *what)
+{
+    if (o->progress)
+        tool_progress_step(o->progress, o->progress_at + k, what);
+}
+
 /* The head frame, the full window, and the window the options ask for. */
 static int find_window(tool_import_info *info, const fsp_mesh *mesh, const tool_import_opts *o,
                        const char *path)
@@ -370,6 +397,7 @@ static int find_window(tool_import_info *info, const fsp_mesh *mesh, const tool_
         tool_error("out of memory");
         return -1;
     }
+    stage(o, 1, "import: head frame   ");
     r = fsp_head_frame_find(&info->frame, mesh, NULL, work, wsize, &diag);
     free(work);
     if (r != FSP_OK) {
@@ -380,6 +408,7 @@ static int find_window(tool_import_info *info, const fsp_mesh *mesh, const tool_
         tool_error("%s: the mesh has no height along its axis", path);
         return -1;
     }
+    stage(o, 2, "import: full turn    ");
     if (!(full = tool_scan_new(TOOL_FULL_ROWS, TOOL_FULL_COLS)) ||
         scan_or_report(full, NULL, mesh, &info->frame, &info->full, TOOL_FULL_ROWS,
                        TOOL_FULL_COLS, path) != 0)
@@ -390,6 +419,7 @@ static int find_window(tool_import_info *info, const fsp_mesh *mesh, const tool_
                               o->c0, o->c1);
     } else if (o->region == TOOL_REGION_AUTO) {
         fsp_scan_window front = info->full;
+        stage(o, 3, "import: face region  ");
         front.theta0 = -1.5707963267948966;
         front.theta1 = 1.5707963267948966;
         if (fsp_scan_window_clip(&front, full, &info->full) != FSP_OK) {
@@ -423,6 +453,125 @@ done:
     return rc;
 }
 
+/* ---- the OBJ's own material ---- */
+
+/* "dir/" of path (empty for none) into out. */
+static void folder_of(const char *path, char *out, size_t cap)
+{
+    const char *slash = strrchr(path, '/');
+    snprintf(out, cap, "%.*s", slash ? (int)(slash - path + 1) : 0, path);
+}
+
+/* name (n bytes) relative to folder `dir` ("" or ending in '/'), or as given when absolute;
+ * backslashes (a Windows exporter's) read as slashes. 0 when it exists as a readable file. */
+static int locate(char *out, size_t cap, const char *dir, const char *name, size_t n)
+{
+    size_t k, at;
+    int w = snprintf(out, cap, "%s", name[0] == '/' ? "" : dir);
+    if (w < 0 || (size_t)w + n >= cap)
+        return -1;
+    at = (size_t)w;
+    for (k = 0; k < n; k++)
+        out[at + k] = name[k] == '\\' ? '/' : name[k];
+    out[at + n] = '\0';
+    return access(out, R_OK) == 0 ? 0 : -1;
+}
+
+/* The bar of the import in progress, cleared before a message. */
+static struct tool_progress *g_bar;
+
+/* Prints "NAME: warning: PATH:LINE: what". */
+static void warn_at(const char *path, int line, const char *what)
+{
+    tool_progress_clear(g_bar);
+    tool_error("warning: %s:%d: %s", path, line, what);
+}
+
+/* The image of the OBJ's material (see tool_import): 1 with info's texture, material and
+ * mtl set; 0 when there is none (a warning printed for what is missing); -1 after an error
+ * message. */
+static int material_texture(tool_import_info *info, const char *obj, const char *buf, size_t len)
+{
+    fsp_diag diag = { 0, 0, -1, "", "" };
+    fsp_obj_materials om;
+    fsp_mtl_texture mt;
+    fsp_result r;
+    char objdir[4096], mtldir[4096], mtl[4096], what[4400], *text = NULL;
+    const char *want = NULL;
+    size_t want_len = 0, tlen = 0;
+    int k, want_line = 0, read_any = 0;
+    r = fsp_obj_read_materials(&om, buf, len, &diag);
+    if (r != FSP_OK) {
+        tool_report(obj, r, &diag);
+        return -1;
+    }
+    if (om.nlibs == 0)
+        return 0;
+    if (om.most >= 0) {
+        want = buf + om.material[om.most].off;
+        want_len = om.material[om.most].len;
+        want_line = om.material[om.most].line;
+    }
+    folder_of(obj, objdir, sizeof objdir);
+    for (k = 0; k < om.nlibs && k < FSP_OBJ_MAX_LIBS; k++) {
+        const fsp_text_span *lib = &om.lib[k];
+        if (locate(mtl, sizeof mtl, objdir, buf + lib->off, lib->len) != 0) {
+            snprintf(what, sizeof what, "mtllib: cannot read '%.*s' beside the OBJ; imported "
+                     "without its material (give --texture IMAGE for colour)",
+                     (int)(lib->len < 1000 ? lib->len : 1000), buf + lib->off);
+            warn_at(obj, lib->line, what);
+            continue;
+        }
+        if (!(text = tool_read_file_max(mtl, &tlen, TOOL_MAX_SMALL_FILE)))
+            return -1;
+        read_any = 1;
+        r = fsp_mtl_find_texture(&mt, text, tlen, want, want_len, &diag);
+        if (r != FSP_OK) {
+            tool_report(mtl, r, &diag);
+            free(text);
+            return -1;
+        }
+        if (mt.unknown) {
+            snprintf(what, sizeof what, "an unknown MTL statement, skipped (%d in all)", mt.unknown);
+            warn_at(mtl, mt.unknown_line, what);
+        }
+        if (mt.material_line)
+            break;
+        free(text);
+        text = NULL;
+    }
+    if (!text) {
+        if (want && read_any) {
+            snprintf(what, sizeof what, "usemtl: no material '%.*s' in its mtllib files; "
+                     "imported without its colour", (int)(want_len < 200 ? want_len : 200), want);
+            warn_at(obj, want_line, what);
+        }
+        return 0;
+    }
+    if (!mt.map.len) { /* a material without an image: nothing to colour with */
+        free(text);
+        return 0;
+    }
+    folder_of(mtl, mtldir, sizeof mtldir);
+    if (locate(info->texture, sizeof info->texture, objdir, text + mt.map.off, mt.map.len) != 0 &&
+        locate(info->texture, sizeof info->texture, mtldir, text + mt.map.off, mt.map.len) != 0) {
+        snprintf(what, sizeof what, "map_Kd: cannot read '%.*s' beside the OBJ or the MTL; "
+                 "imported without its colour (give --texture IMAGE)",
+                 (int)(mt.map.len < 1000 ? mt.map.len : 1000), text + mt.map.off);
+        warn_at(mtl, mt.map.line, what);
+        info->texture[0] = '\0';
+        free(text);
+        return 0;
+    }
+    if (want)
+        snprintf(info->material, sizeof info->material, "%.*s", (int)want_len, want);
+    else
+        info->material[0] = '\0';
+    snprintf(info->mtl, sizeof info->mtl, "%s", mtl);
+    free(text);
+    return 1;
+}
+
 fsp_scan *tool_import(const char *path, const tool_import_opts *o, tool_import_info *info_out)
 {
     tool_import_info info;
@@ -431,21 +580,49 @@ fsp_scan *tool_import(const char *path, const tool_import_opts *o, tool_import_i
     tool_image tex;
     fsp_scan *scan = NULL;
     fsp_real (*st)[2] = NULL;
-    int rows = o->rows ? o->rows : 200, cols = o->cols ? o->cols : 200, i, ok = 0;
+    char *text = NULL;
+    size_t tlen = 0;
+    int rows = o->rows ? o->rows : 200, cols = o->cols ? o->cols : 200, i, ok = 0, have_tex = 0;
     memset(&info, 0, sizeof info);
-    if (tool_load_mesh(&mesh, path) != 0)
+    memset(&tex, 0, sizeof tex);
+    g_bar = o->progress;
+    stage(o, 0, "import: reading      ");
+    if (load_mesh(&mesh, path, o->texture || o->no_material ? NULL : &text, &tlen) != 0)
         return NULL;
     info.nvertices = mesh.nvertices;
     info.ntriangles = mesh.ntriangles;
     info.legacy = o->legacy;
     if (o->texture && !mesh.has_texcoords) {
         tool_error("%s: the mesh has no texture coordinates for --texture", path);
-        tool_free_mesh(&mesh);
-        return NULL;
+        goto done;
     }
-    if (o->texture && tool_image_read(&tex, o->texture) != 0) {
-        tool_free_mesh(&mesh);
-        return NULL;
+    if (o->texture) {
+        snprintf(info.texture, sizeof info.texture, "%s", o->texture);
+        info.texture_source = TOOL_TEXTURE_OPTION;
+    } else if (text) {
+        int k = material_texture(&info, path, text, tlen);
+        free(text);
+        text = NULL;
+        if (k < 0)
+            goto done;
+        if (k > 0 && !mesh.has_texcoords) {
+            char what[4200];
+            snprintf(what, sizeof what, "the material's image %s is not used: the mesh has no "
+                     "texture coordinates", info.texture);
+            warn_at(path, 1, what);
+            k = 0;
+        }
+        if (k > 0)
+            info.texture_source = TOOL_TEXTURE_MATERIAL;
+    }
+    if (info.texture_source != TOOL_TEXTURE_NONE) {
+        if (tool_image_read(&tex, info.texture) != 0)
+            goto done;
+        have_tex = 1;
+        info.texture_width = tex.width;
+        info.texture_height = tex.height;
+        info.texture_file_width = tex.file_width;
+        info.texture_file_height = tex.file_height;
     }
     scan = tool_scan_new(rows, cols);
     st = malloc(sizeof *st * (size_t)rows * (size_t)cols);
@@ -458,24 +635,40 @@ fsp_scan *tool_import(const char *path, const tool_import_opts *o, tool_import_i
         fsp_result r;
         d.rows = rows;
         d.cols = cols;
+        stage(o, 4, "import: grid         ");
         r = fsp_scan_from_mesh(scan, st, &mesh, &d, &diag);
         if (r != FSP_OK) {
             tool_report(path, r, &diag);
             goto done;
         }
-    } else if (find_window(&info, &mesh, o, path) != 0 ||
-               scan_or_report(scan, st, &mesh, &info.frame, &info.window, rows, cols, path) != 0) {
-        goto done;
+    } else {
+        if (find_window(&info, &mesh, o, path) != 0)
+            goto done;
+        stage(o, 4, "import: grid         ");
+        if (scan_or_report(scan, st, &mesh, &info.frame, &info.window, rows, cols, path) != 0)
+            goto done;
     }
-    if (o->texture) {
+    stage(o, 5, "import: colour       ");
+    if (have_tex) {
         for (i = 0; i < scan->rows * scan->cols; i++)
             if (scan->valid[i])
                 tool_image_sample(&tex, st[i][0], st[i][1], scan->rgb[i]);
         scan->has_color = 1;
     }
+    stage(o, 6, "import: done         ");
+    if (info.texture_source == TOOL_TEXTURE_MATERIAL && !o->quiet) {
+        tool_progress_clear(o->progress);
+        if (info.material[0])
+            tool_error("%s: colour from %s (map_Kd of material '%s' in %s)", path, info.texture,
+                       info.material, info.mtl);
+        else
+            tool_error("%s: colour from %s (map_Kd of %s)", path, info.texture, info.mtl);
+    }
     ok = 1;
 done:
-    if (o->texture)
+    g_bar = NULL;
+    free(text);
+    if (have_tex)
         tool_image_free(&tex);
     free(st);
     tool_free_mesh(&mesh);

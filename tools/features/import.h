@@ -19,8 +19,26 @@ typedef struct tool_import_opts {
     int r0, r1, c0, c1;      /* TOOL_REGION_CELLS: cells of the full grid, ends included */
     int legacy;              /* --axis given: scan about the mesh's y axis (as before) */
     fsp_cylinder_desc cyl;   /* legacy: the axis */
-    const char *texture;     /* colour from this PNG through the mesh's texture coordinates */
+    const char *texture;     /* colour from this PNG or JPEG through the mesh's texture
+                              * coordinates; NULL: the image of the OBJ's own material */
+    int no_material;         /* do not follow an OBJ's mtllib / usemtl / map_Kd */
+    int quiet;               /* no note of the image used */
+    /* A stage bar the caller has begun (NULL: none): the import steps it from
+     * progress_at through progress_at + TOOL_IMPORT_STAGES. */
+    struct tool_progress *progress;
+    int progress_at;
 } tool_import_opts;
+
+/* The stages an import steps a progress bar through: reading, the head frame, the full
+ * turn, the face region, the grid, the colour. */
+#define TOOL_IMPORT_STAGES 6
+
+/* Where the colour of an import came from. */
+typedef enum tool_texture_source {
+    TOOL_TEXTURE_NONE,     /* no image (the mesh's own vertex colours, if any) */
+    TOOL_TEXTURE_OPTION,   /* --texture */
+    TOOL_TEXTURE_MATERIAL  /* the OBJ's material: mtllib, usemtl, map_Kd */
+} tool_texture_source;
 
 /* What the import found, for reports. */
 typedef struct tool_import_info {
@@ -30,6 +48,12 @@ typedef struct tool_import_info {
     fsp_scan_window full, window;
     int have_landmarks;            /* the auto region's points on the coarse grid */
     fsp_landmarks coarse_lm;
+    tool_texture_source texture_source;
+    char texture[4096];            /* the image read (as opened), when there is one */
+    char material[256];            /* TOOL_TEXTURE_MATERIAL: the material's name */
+    char mtl[4096];                /* TOOL_TEXTURE_MATERIAL: its MTL file (as opened) */
+    int texture_width, texture_height; /* as kept (TOOL_IMAGE_MAX_SIDE), and in the file */
+    int texture_file_width, texture_file_height;
 } tool_import_info;
 
 /* 1 when argv[*i] is an import option (its values consumed, *i advanced to the last one),
@@ -44,7 +68,13 @@ void tool_free_mesh(fsp_mesh *mesh);
 int tool_is_mesh_path(const char *path);
 
 /* The grid of `path` as the options say (a heap scan: free()), NULL with a message on
- * failure. `info` may be NULL. */
+ * failure. `info` may be NULL. Colour comes from --texture when given; else, for an OBJ,
+ * from the image of its material: the `mtllib` files (relative to the OBJ's folder), the
+ * material of `usemtl` that most faces use (or, with no `usemtl`, the first material
+ * with a `map_Kd`), its `map_Kd` image (relative to the OBJ's folder, then to the MTL's).
+ * A library or image that is not there is a warning (the mesh is imported without that
+ * colour); one that is there but cannot be read is an error. The image used is noted on
+ * stderr unless quiet, and told in info. */
 fsp_scan *tool_import(const char *path, const tool_import_opts *o, tool_import_info *info);
 
 /* The characteristic points of a grid, found automatically; 0 on success, -1 with a
