@@ -516,6 +516,145 @@ static void cylinder(fsp_mesh *m, int base_v, int base_t, double r, int n)
         }
 }
 
+/* ---- OBJ materials and MTL ---- */
+
+static int span_is(const char *buf, const fsp_text_span *sp, const char *want)
+{
+    return sp->len == strlen(want) && !memcmp(buf + sp->off, want, sp->len);
+}
+
+/* usemtl x before 2 faces and again before 1, y before 4: y is used most. Names are the
+ * rest of their line: quotes dropped, spaces kept, a comment and CR cut off. */
+static void obj_materials_name_the_libraries_and_the_most_used_material(void **state)
+{
+    const char *src = "v 0 0 0\nv 1 0 0\nv 0 1 0\nmtllib \"my lib.mtl\"\r\nmtllib b.mtl # second\n"
+                      "usemtl x\nf 1 2 3\nf 1 2 3\nusemtl  y z \nf 1 2 3\nf 1 2 3\nf 1 2 3\nf 1 2 3\n"
+                      "usemtl x\nf 1 2 3\n";
+    char *buf = test_exact_copy(src, strlen(src));
+    fsp_obj_materials m;
+    fsp_diag d;
+    (void)state;
+    test_poison(&m, sizeof m);
+    assert_ok(fsp_obj_read_materials(&m, buf, strlen(src), &d), &d);
+    assert_int_equal(m.nlibs, 2);
+    assert_true(span_is(buf, &m.lib[0], "my lib.mtl"));
+    assert_int_equal(m.lib[0].line, 4);
+    assert_true(span_is(buf, &m.lib[1], "b.mtl"));
+    assert_int_equal(m.nmaterials, 2);
+    assert_true(span_is(buf, &m.material[0], "x"));
+    assert_true(span_is(buf, &m.material[1], "y z"));
+    assert_int_equal(m.material[1].line, 9);
+    assert_int_equal(m.faces[0], 3);
+    assert_int_equal(m.faces[1], 4);
+    assert_int_equal(m.most, 1);
+    free(buf);
+    /* none at all */
+    assert_ok(fsp_obj_read_materials(&m, "v 0 0 0\n", 8, &d), &d);
+    assert_int_equal(m.nlibs, 0);
+    assert_int_equal(m.most, -1);
+}
+
+static void obj_materials_without_a_name_give_their_line(void **state)
+{
+    fsp_obj_materials m;
+    fsp_diag d;
+    (void)state;
+    assert_result(fsp_obj_read_materials(&m, "v 0 0 0\nmtllib   # x\n", 20, &d), FSP_E_SYNTAX, &d);
+    assert_int_equal(d.line, 2);
+    assert_string_equal(d.field, "mtllib");
+    assert_result(fsp_obj_read_materials(&m, "usemtl a\nf 1 2 3\nusemtl\n", 24, &d), FSP_E_SYNTAX, &d);
+    assert_int_equal(d.line, 3);
+    assert_string_equal(d.field, "usemtl");
+}
+
+/* The map of the named material, its options skipped whatever their number of values;
+ * the first material of a name wins; NULL asks for the first material with a map. */
+static void mtl_finds_the_map_of_its_material_past_its_options(void **state)
+{
+    const char *src = "# made by hand\nnewmtl plain\nKd 1 0 0\nillum 2\n"
+                      "newmtl skin\nKa 0 0 0\nmap_Kd -o 0.5 0.5 -s 2 -bm 1 -clamp on -imfchan r -mm 0 1 tex/a b.png\n"
+                      "map_Ks spec.png\nPr 0.5\nnewmtl skin\nmap_Kd other.png\n"
+                      "newmtl eyes\r\nmap_Kd \"eye s.jpg\"\r\n";
+    char *buf = test_exact_copy(src, strlen(src));
+    fsp_mtl_texture t;
+    fsp_diag d;
+    (void)state;
+    test_poison(&t, sizeof t);
+    assert_ok(fsp_mtl_find_texture(&t, buf, strlen(src), "skin", 4, &d), &d);
+    assert_int_equal(t.material_line, 5);
+    assert_true(span_is(buf, &t.map, "tex/a b.png"));
+    assert_int_equal(t.map.line, 7);
+    assert_int_equal(t.unknown, 0);
+    assert_ok(fsp_mtl_find_texture(&t, buf, strlen(src), "eyes", 4, &d), &d);
+    assert_true(span_is(buf, &t.map, "eye s.jpg"));
+    assert_ok(fsp_mtl_find_texture(&t, buf, strlen(src), "plain", 5, &d), &d);
+    assert_int_equal(t.material_line, 2);
+    assert_int_equal(t.map.len, 0);
+    assert_ok(fsp_mtl_find_texture(&t, buf, strlen(src), "skinny", 6, &d), &d);
+    assert_int_equal(t.material_line, 0);
+    assert_ok(fsp_mtl_find_texture(&t, buf, strlen(src), NULL, 0, &d), &d);
+    assert_int_equal(t.material_line, 5);
+    assert_true(span_is(buf, &t.map, "tex/a b.png"));
+    free(buf);
+    /* -s with one value, then a name that looks like neither option nor number */
+    assert_ok(fsp_mtl_find_texture(&t, "newmtl a\nmap_Kd -s 2 x.png\n", 27, "a", 1, &d), &d);
+    assert_int_equal(t.map.len, 5);
+}
+
+/* The bad-input table: each row replaces the map line of a good file. */
+static void mtl_bad_input_gives_its_code_line_and_field(void **state)
+{
+    struct row {
+        const char *line, *field;
+    } rows[] = {
+        { "map_Kd", "map_Kd" },            { "map_Kd -s", "map_Kd" },
+        { "map_Kd -s x.png", "map_Kd" },   { "map_Kd -mm 1 x.png", "map_Kd" },
+        { "map_Kd -zz 1 a.png", "map_Kd" }, { "map_Kd -clamp", "map_Kd" },
+        { "map_Kd -o 1 2 3", "map_Kd" },   { "newmtl", "newmtl" },
+        { "newmtl \"\"", "newmtl" },
+    };
+    size_t i;
+    (void)state;
+    for (i = 0; i < sizeof rows / sizeof rows[0]; i++) {
+        char src[128], *buf;
+        fsp_mtl_texture t;
+        fsp_diag d;
+        fsp_result r;
+        size_t n = (size_t)snprintf(src, sizeof src, "newmtl a\r\nKd 1 1 1\r\n%s\r\nKs 0 0 0\r\n", rows[i].line);
+        buf = test_exact_copy(src, n);
+        memset(&d, 0, sizeof d);
+        r = fsp_mtl_find_texture(&t, buf, n, "a", 1, &d);
+        if (r != FSP_E_SYNTAX || d.line != 3 || strcmp(d.field, rows[i].field))
+            fail_msg("row %zu '%s': got %s line %d field %s (%s)", i, rows[i].line, fsp_result_name(r),
+                     d.line, d.field, d.message);
+        free(buf);
+    }
+}
+
+/* Statements the reader does not know are counted, the first one's line kept; the file
+ * truncated anywhere reads, or (cut inside a name-less `newmtl` or `map_Kd`) gives its
+ * line, never reading past the end. */
+static void mtl_counts_unknown_statements_and_reads_any_prefix(void **state)
+{
+    const char *src = "newmtl a\nKd 1 1 1\nfrobnicate 1\nmap_Kd a.png\nzork\n";
+    fsp_mtl_texture t;
+    fsp_diag d;
+    size_t n;
+    (void)state;
+    assert_ok(fsp_mtl_find_texture(&t, src, strlen(src), "a", 1, &d), &d);
+    assert_int_equal(t.unknown, 2);
+    assert_int_equal(t.unknown_line, 3);
+    for (n = 0; n <= strlen(src); n++) {
+        char *buf = test_exact_copy(src, n);
+        fsp_result r = fsp_mtl_find_texture(&t, buf, n, "a", 1, &d);
+        if (r == FSP_OK)
+            assert_true(t.map.off + t.map.len <= n);
+        else if (r != FSP_E_SYNTAX || d.line < 1)
+            fail_msg("prefix %zu: %s line %d", n, fsp_result_name(r), d.line);
+        free(buf);
+    }
+}
+
 static void scanner_samples_a_cylinder_at_its_radius_keeping_the_outermost(void **state)
 {
     fsp_mesh m;
@@ -657,6 +796,11 @@ int main(void)
         cmocka_unit_test(ply_ascii_and_both_binary_orders_read_the_same_square),
         cmocka_unit_test(ply_bad_input_gives_its_code_and_line),
         cmocka_unit_test(polygons_are_kept_as_the_file_gives_them),
+        cmocka_unit_test(obj_materials_name_the_libraries_and_the_most_used_material),
+        cmocka_unit_test(obj_materials_without_a_name_give_their_line),
+        cmocka_unit_test(mtl_finds_the_map_of_its_material_past_its_options),
+        cmocka_unit_test(mtl_bad_input_gives_its_code_line_and_field),
+        cmocka_unit_test(mtl_counts_unknown_statements_and_reads_any_prefix),
         cmocka_unit_test(scanner_samples_a_cylinder_at_its_radius_keeping_the_outermost),
         cmocka_unit_test(scanner_without_triangles_is_degenerate),
         cmocka_unit_test(fran_imports_with_grid_nodes_on_the_scan_points),
