@@ -74,11 +74,15 @@ typedef struct raster_grid {
 enum { OUT_FRAME, OUT_MESH, OUT_RADIUS };
 
 /* Rasterises every triangle in (angle, height) about f's axis into the scan, already
- * reset to g's size, keeping the outermost hit per sample. */
-static void raster(fsp_scan *scan, fsp_real (*st)[2], const fsp_mesh *mesh,
-                   const fsp_head_frame *f, const raster_grid *gr, int out)
+ * reset to g's size, keeping the outermost hit per sample. FSP_E_TOO_LARGE (diag filled)
+ * as soon as the samples tested would pass the work limit: the scan is then reset. */
+static fsp_result raster(fsp_scan *scan, fsp_real (*st)[2], const fsp_mesh *mesh,
+                         const fsp_head_frame *f, const raster_grid *gr, int out,
+                         fsp_diag *diag)
 {
     int rows = gr->rows, cols = gr->cols, i, tri;
+    double work = 0, budget = (double)FSP_SCANNER_MAX_OVERDRAW * rows * cols +
+                              4.0 * mesh->ntriangles;
     scan->has_cylinder = 1;
     scan->cylinder[0] = gr->ytop;
     scan->cylinder[1] = gr->dy;
@@ -114,6 +118,15 @@ static void raster(fsp_scan *scan, fsp_real (*st)[2], const fsp_mesh *mesh,
         g1 = (int)floor(fmin(gmax, (fsp_real)(rows - 1)) + EDGE_EPS);
         h0 = (int)ceil(fmax(hmin, 0.0) - EDGE_EPS);
         h1 = (int)floor(fmin(hmax, (fsp_real)(cols - 1)) + EDGE_EPS);
+        if (g1 >= g0 && h1 >= h0)
+            work += (double)(g1 - g0 + 1) * (double)(h1 - h0 + 1);
+        if (work > budget) {
+            fsp_scan_reset(scan, rows, cols);
+            return fspi_diag_index(diag, tri, fspi_diag_fail(diag, FSP_E_TOO_LARGE, 0, "triangles",
+                "up to triangle %d they cover the %d x %d scan over %d times (large overlapping "
+                "triangles?): the scanner's work limit", tri + 1, rows, cols,
+                FSP_SCANNER_MAX_OVERDRAW));
+        }
         for (g = g0; g <= g1; g++)
             for (h = h0; h <= h1; h++) {
                 fsp_real l0 = ((y[1] - y[2]) * (h - a[2]) + (a[2] - a[1]) * (g - y[2])) / den;
@@ -140,7 +153,7 @@ static void raster(fsp_scan *scan, fsp_real (*st)[2], const fsp_mesh *mesh,
             }
     }
     if (out == OUT_RADIUS)
-        return;
+        return FSP_OK;
     for (i = 0; i < rows * cols; i++) {
         fsp_real rr = scan->xyz[i][0], th = gr->th0 + gr->dth * (i % cols);
         fsp_real l[3];
@@ -157,6 +170,7 @@ static void raster(fsp_scan *scan, fsp_real (*st)[2], const fsp_mesh *mesh,
                 scan->xyz[i][k] = f->origin[k] + l[0] * f->x[k] + l[1] * f->y[k] + l[2] * f->z[k];
         }
     }
+    return FSP_OK;
 }
 
 /* Least-squares circle through the vertices' (x, z) in frame f (whose origin is
@@ -224,6 +238,7 @@ fsp_result fsp_scan_from_mesh(fsp_scan *scan, fsp_real (*st)[2], const fsp_mesh 
     fsp_head_frame f;
     fsp_real ax, az, mid, ytop, ybot, th0, th1;
     raster_grid gr;
+    fsp_result res;
     int rows, cols, i;
     assert(scan && mesh && mesh->positions);
     memset(&d, 0, sizeof d);
@@ -293,7 +308,8 @@ fsp_result fsp_scan_from_mesh(fsp_scan *scan, fsp_real (*st)[2], const fsp_mesh 
     gr.th0 = th0;
     gr.dth = (th1 - th0) / (cols - 1);
     fsp_scan_reset(scan, rows, cols);
-    raster(scan, st, mesh, &f, &gr, OUT_MESH);
+    if ((res = raster(scan, st, mesh, &f, &gr, OUT_MESH, diag)) != FSP_OK)
+        return res;
     /* The metadata gives the angles about the mesh's own z direction, as before. */
     scan->cylinder[2] = wrap_angle(th0 + mid);
     return FSP_OK;
@@ -366,7 +382,7 @@ static fsp_result make_frame(fsp_head_frame *f, const fsp_mesh *mesh, const fsp_
 
 /* The full-turn coarse scan of radii about f. */
 static fsp_result radius_scan(fsp_scan *s, const fsp_mesh *mesh, const fsp_head_frame *f,
-                              int rows, int cols)
+                              int rows, int cols, fsp_diag *diag)
 {
     fsp_scan_window w;
     raster_grid gr;
@@ -379,8 +395,7 @@ static fsp_result radius_scan(fsp_scan *s, const fsp_mesh *mesh, const fsp_head_
     gr.dy = (w.y_bottom - w.y_top) / (rows - 1);
     gr.th0 = w.theta0;
     gr.dth = (w.theta1 - w.theta0) / (cols - 1);
-    raster(s, NULL, mesh, f, &gr, OUT_RADIUS);
-    return FSP_OK;
+    return raster(s, NULL, mesh, f, &gr, OUT_RADIUS, diag);
 }
 
 /* Mirror asymmetry of a full-turn radius grid about the vertical plane through the
@@ -514,7 +529,7 @@ static fsp_result find_facing(fsp_real *phi, fsp_real *value, fsp_scan *s, const
     fsp_head_frame f;
     fsp_real v[FSP_SCAN_MAX_COLS], sum, front, dth = TWO_PI / cols;
     int c0, c1;
-    if (make_frame(&f, mesh, up, 0) != FSP_OK || radius_scan(s, mesh, &f, rows, cols) != FSP_OK)
+    if (make_frame(&f, mesh, up, 0) != FSP_OK || radius_scan(s, mesh, &f, rows, cols, NULL) != FSP_OK)
         return FSP_E_DEGENERATE;
     if (fsp_scan_count_valid(s) < 3 * rows)
         return FSP_E_DEGENERATE;
@@ -584,6 +599,7 @@ fsp_result fsp_head_frame_find(fsp_head_frame *frame, const fsp_mesh *mesh,
     fsp_head_frame f;
     fsp_real up[3], best_up[3], best_phi = 0, best_value = 1e300, cand[3], v[FSP_SCAN_MAX_COLS];
     size_t need;
+    fsp_result r;
     int k, n;
     assert(frame && mesh);
     head_defaults(&d, desc);
@@ -614,8 +630,10 @@ fsp_result fsp_head_frame_find(fsp_head_frame *frame, const fsp_mesh *mesh,
      * head leaning sideways can look more symmetric about its coronal plane than about
      * its sagittal one until the lean is undone, so each candidate gets its lean searched
      * and the most symmetric result wins. */
-    if (make_frame(&f, mesh, up, 0) != FSP_OK || radius_scan(&s, mesh, &f, d.rows, d.cols) != FSP_OK ||
-        fsp_scan_count_valid(&s) < 3 * d.rows)
+    r = make_frame(&f, mesh, up, 0);
+    if (r == FSP_OK && (r = radius_scan(&s, mesh, &f, d.rows, d.cols, diag)) == FSP_E_TOO_LARGE)
+        return r;
+    if (r != FSP_OK || fsp_scan_count_valid(&s) < 3 * d.rows)
         return fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "axis",
                              "no vertical axis and facing direction fit the mesh");
     mirror_profile(&s, v);
@@ -694,8 +712,7 @@ fsp_result fsp_scanner_scan(fsp_scan *scan, fsp_real (*st)[2], const fsp_mesh *m
     gr.th0 = win->theta0;
     gr.dth = (win->theta1 - win->theta0) / (cols - 1);
     fsp_scan_reset(scan, rows, cols);
-    raster(scan, st, mesh, frame, &gr, OUT_FRAME);
-    return FSP_OK;
+    return raster(scan, st, mesh, frame, &gr, OUT_FRAME, diag);
 }
 
 void fsp_scan_window_to_grid(const fsp_scan_window *g, int rows, int cols, fsp_real y,

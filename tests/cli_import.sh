@@ -151,6 +151,12 @@ if [ -r "$ICT" ]; then
   expect_exit huge_texcoords_import 0 "with colour" $FR import "$T/vt_huge.obj" --texture "$T/one.png" --region whole --rows 40 --cols 40 -o "$T/vt.fsg"
   other=$(awk 'NF == 6 && ($4 != "0.784313738" || $5 != "0.392156869" || $6 != "0.196078435")' "$T/vt.fsg" | wc -l)
   [ "$other" -eq 0 ] && ok huge_texcoords_sample_the_image || no "huge_texcoords_sample_the_image ($other samples of another colour)"
+  # The head with 1000 copies of one large triangle in front: refused at once by the
+  # scanner's work limit (the copies would be rasterised one after another), not after
+  # seconds of scanning.
+  { gzip -dc "$ICT"; echo "v -30 -30 15"; echo "v 30 -30 15"; echo "v 0 30 15"
+    awk 'BEGIN { for (i = 0; i < 1000; i++) print "f -3 -2 -1" }'; } >"$T/copies.obj"
+  expect_exit overlapping_copies_hit_the_work_limit 1 "copies.obj: triangles: up to triangle .* over 64 times .*work limit" $FR import "$T/copies.obj" --no-material -o "$T/x.fsg"
 else
   echo "skip ict_facing_x_is_found: no ICT-FaceKit mesh at $ICT"
 fi

@@ -231,6 +231,50 @@ static void scanner_keeps_the_outermost_surface(void **state)
     built_free(&b);
 }
 
+/* The work limit: K copies of one triangle that covers the whole window test K samples
+ * per sample, and the limit is FSP_SCANNER_MAX_OVERDRAW per sample plus 4 per triangle:
+ * 64 copies are scanned (to what one copy gives), 65 are refused at once. */
+static void scanner_refuses_more_overlap_than_its_work_limit(void **state)
+{
+    fsp_real pos[3][3] = { { -10, -10, 1 }, { 10, -10, 1 }, { 0, 10, 1 } };
+    uint32_t (*tri)[3] = malloc(sizeof *tri * 65);
+    fsp_scan_window w = { 0.5, -0.5, -0.5, 0.5 };
+    static fsp_real one[20 * 30][3];
+    fsp_head_frame f;
+    fsp_mesh m;
+    fsp_diag d;
+    int i, k, rows = 20, cols = 30;
+    (void)state;
+    assert_non_null(tri);
+    for (i = 0; i < 65; i++)
+        for (k = 0; k < 3; k++)
+            tri[i][k] = (uint32_t)k;
+    memset(&m, 0, sizeof m);
+    m.positions = pos;
+    m.triangles = tri;
+    m.nvertices = m.max_vertices = 3;
+    m.ntriangles = m.max_triangles = FSP_SCANNER_MAX_OVERDRAW;
+    identity_frame(&f);
+    m.ntriangles = m.max_triangles = 1;
+    assert_ok(fsp_scanner_scan(&scan, NULL, &m, &f, &w, rows, cols, &d), &d);
+    assert_int_equal(fsp_scan_count_valid(&scan), rows * cols);
+    for (i = 0; i < rows * cols; i++)
+        memcpy(one[i], scan.xyz[i], sizeof one[i]);
+    m.ntriangles = m.max_triangles = FSP_SCANNER_MAX_OVERDRAW;
+    assert_ok(fsp_scanner_scan(&scan, NULL, &m, &f, &w, rows, cols, &d), &d);
+    assert_int_equal(fsp_scan_count_valid(&scan), rows * cols);
+    for (i = 0; i < rows * cols; i++)
+        for (k = 0; k < 3; k++)
+            assert_near(scan.xyz[i][k], one[i][k], 0.0);
+    m.ntriangles = m.max_triangles = FSP_SCANNER_MAX_OVERDRAW + 1;
+    memset(&d, 0, sizeof d);
+    assert_result(fsp_scanner_scan(&scan, NULL, &m, &f, &w, rows, cols, &d), FSP_E_TOO_LARGE, &d);
+    assert_string_equal(d.field, "triangles");
+    assert_int_equal(d.index, FSP_SCANNER_MAX_OVERDRAW);
+    assert_int_equal(fsp_scan_count_valid(&scan), 0);
+    free(tri);
+}
+
 /* ---- the head frame ---- */
 
 /* A head-like closed-around surface: an egg-shaped section (half-width 0.075 across x,
@@ -583,6 +627,7 @@ int main(void)
         cmocka_unit_test(scanner_samples_a_sphere_within_its_interpolation_bound),
         cmocka_unit_test(scanner_leaves_the_samples_of_a_hole_invalid),
         cmocka_unit_test(scanner_keeps_the_outermost_surface),
+        cmocka_unit_test(scanner_refuses_more_overlap_than_its_work_limit),
         cmocka_unit_test(head_frame_finds_a_head_facing_any_direction),
         cmocka_unit_test(head_frame_undoes_a_sideways_lean),
         cmocka_unit_test(head_frame_finds_the_ict_head_turned_and_leant),

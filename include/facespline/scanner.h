@@ -29,6 +29,16 @@
 
 /* ---- scanning about the mesh's own axis ---- */
 
+/* The work limit of every scan: the samples tested against triangles' bounding boxes in
+ * one scan may be at most FSP_SCANNER_MAX_OVERDRAW per grid sample plus 4 per triangle
+ * (a triangle smaller than the sample spacing tests at most 2 x 2). A scan's cost is
+ * then linear in the triangles and the grid, whatever the mesh: a mesh of many large
+ * overlapping triangles (copies of one triangle in front of a head) is refused with
+ * FSP_E_TOO_LARGE at once instead of being rasterised copy after copy. Real heads stay far
+ * below it: the ICT-FaceKit head tests 5.4 samples per sample of its 200 x 200 face grid
+ * (teeth, eyes and mouth inside included), Fran's Cyberware scan 2.0. */
+#define FSP_SCANNER_MAX_OVERDRAW 64
+
 /* A cylinder around a vertical (y) axis through (axis_x, axis_z) samples the mesh on
  * `rows` heights (row 0 at the top) and `cols` angles (column 0 on the subject's right),
  * keeping the outermost surface hit. */
@@ -53,7 +63,8 @@ typedef struct fsp_cylinder_desc {
  * The radius is interpolated linearly over each triangle in (angle, height): exact at
  * the vertices. Triangles that straddle the angle seam opposite the face are skipped.
  * FSP_E_DEGENERATE when the mesh has no triangle or the axis cannot be found; FSP_E_RANGE
- * for bad sizes; FSP_E_BUFFER when rows x cols exceeds the scan's capacity. */
+ * for bad sizes; FSP_E_BUFFER when rows x cols exceeds the scan's capacity;
+ * FSP_E_TOO_LARGE beyond the work limit (FSP_SCANNER_MAX_OVERDRAW). */
 fsp_result fsp_scan_from_mesh(fsp_scan *scan, fsp_real (*st)[2], const fsp_mesh *mesh,
                               const fsp_cylinder_desc *desc, fsp_diag *diag);
 
@@ -86,7 +97,9 @@ size_t fsp_head_frame_work_size(const fsp_head_desc *desc);
  * FSP_E_DEGENERATE (diag says why) when the mesh has no triangle, no axis, or nothing to
  * be symmetric about; FSP_E_NOT_FINITE for a vertex coordinate of magnitude 1e150 or
  * more (its square would overflow); FSP_E_BUFFER when work_size is too small; FSP_E_RANGE
- * for bad desc values. On failure `frame` is untouched. */
+ * for bad desc values; FSP_E_TOO_LARGE when its first full-turn scan is beyond the work
+ * limit (FSP_SCANNER_MAX_OVERDRAW; a later one that is counts as a failed candidate). On
+ * failure `frame` is untouched. */
 fsp_result fsp_head_frame_find(fsp_head_frame *frame, const fsp_mesh *mesh,
                                const fsp_head_desc *desc, void *work, size_t work_size,
                                fsp_diag *diag);
@@ -110,7 +123,8 @@ fsp_result fsp_scanner_full_window(fsp_scan_window *win, const fsp_mesh *mesh,
  * head frame, the cylinder metadata (y_top, dy, theta0, dtheta), colours when the mesh
  * has them, st as for fsp_scan_from_mesh. FSP_E_RANGE for sizes outside
  * 2..FSP_SCAN_MAX_* or an empty window, FSP_E_BUFFER when the scan's capacity is short,
- * FSP_E_DEGENERATE for a mesh without triangles. */
+ * FSP_E_DEGENERATE for a mesh without triangles, FSP_E_TOO_LARGE beyond the work limit
+ * (FSP_SCANNER_MAX_OVERDRAW; the scan is then left reset, without samples). */
 fsp_result fsp_scanner_scan(fsp_scan *scan, fsp_real (*st)[2], const fsp_mesh *mesh,
                             const fsp_head_frame *frame, const fsp_scan_window *win,
                             int rows, int cols, fsp_diag *diag);
