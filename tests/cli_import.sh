@@ -68,6 +68,13 @@ cp "$T/plain.obj" "$T/notgz.obj.gz"
 expect_exit not_gzip_fails 1 "not a valid gzip" $FR import "$T/notgz.obj.gz" -o "$T/x.fsg"
 gzip -9 -c "$T/bad.obj" >"$T/bad.obj.gz"
 expect_exit gz_errors_name_the_line 1 "bad.obj.gz:4: face" $FR import "$T/bad.obj.gz" -o "$T/x.fsg"
+# The limits that bound memory whatever a small .gz inflates to: 256 MiB of text, 2097152
+# vertices.
+head -c 270000000 /dev/zero | tr '\0' '#' | gzip -1 >"$T/text.obj.gz"
+expect_exit gz_over_the_text_limit_fails 1 "text.obj.gz: inflates to more than the 256 MiB" $FR import "$T/text.obj.gz" -o "$T/x.fsg"
+awk 'BEGIN { for (i = 0; i < 2097153; i++) print "v 0 0 0"; print "f 1 2 3" }' | gzip -1 >"$T/verts.obj.gz"
+expect_exit mesh_over_the_vertex_limit_fails 1 "verts.obj.gz: 2097153 vertices, .*more than the 2097152" $FR import "$T/verts.obj.gz" -o "$T/x.fsg"
+rm -f "$T/text.obj.gz" "$T/verts.obj.gz"
 cp "$T/plain.obj" "$T/plain.stl.gz"
 expect_exit unknown_gz_extension 1 "unknown mesh format" $FR import "$T/plain.stl.gz" -o "$T/x.fsg"
 

@@ -13,7 +13,7 @@ enum { TOOL_EXIT_OK = 0, TOOL_EXIT_FAIL = 1, TOOL_EXIT_USAGE = 2 };
 /* The program name for messages ("facerender"). */
 extern const char *tool_name;
 
-/* The largest input tool_read_file takes (meshes, grids, polyhedra: 1 GiB), and the largest
+/* The largest input tool_read_file takes (grids, polyhedra: 1 GiB; meshes: import.h), and the largest
  * of the small kinds (PNG textures, masks, AU tables, sequences, landmarks: 64 MiB). */
 #define TOOL_MAX_FILE ((size_t)1 << 30)
 #define TOOL_MAX_SMALL_FILE ((size_t)64 << 20)

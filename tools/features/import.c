@@ -26,8 +26,8 @@ int tool_is_mesh_path(const char *p)
            ends_with(p, ".obj.gz") || ends_with(p, ".ply.gz") || ends_with(p, ".vtk.gz");
 }
 
-/* Inflates a gzip file read whole into a buffer, growing it up to TOOL_MAX_FILE bytes of
- * output: a small file that inflates to more (a zip bomb) is refused when it gets there. */
+/* Inflates a gzip file read whole into a buffer, growing it up to TOOL_MAX_MESH_TEXT bytes
+ * of output: a small file that inflates to more (a zip bomb) is refused when it gets there. */
 static char *read_gz(const char *path, size_t *len)
 {
     size_t zlen, cap = 1 << 20, n = 0;
@@ -72,12 +72,12 @@ static char *read_gz(const char *path, size_t *len)
         }
         if (s.avail_out == 0) {
             char *nb;
-            if (cap >= TOOL_MAX_FILE) {
-                tool_error("%s: inflates to more than the limit of %zu bytes", path,
-                           (size_t)TOOL_MAX_FILE);
+            if (cap >= TOOL_MAX_MESH_TEXT) {
+                tool_error("%s: inflates to more than the %zu MiB of text a mesh may hold", path,
+                           TOOL_MAX_MESH_TEXT >> 20);
                 goto fail;
             }
-            cap = cap * 2 > TOOL_MAX_FILE ? TOOL_MAX_FILE : cap * 2;
+            cap = cap * 2 > TOOL_MAX_MESH_TEXT ? TOOL_MAX_MESH_TEXT : cap * 2;
             nb = realloc(out, cap + 1);
             if (!nb)
                 free(out);
@@ -119,10 +119,20 @@ static int load_mesh(fsp_mesh *m, const char *path, char **keep, size_t *keep_le
         tool_error("%s: unknown mesh format (expected .obj, .ply or .vtk, optionally .gz)", path);
         return -1;
     }
-    buf = gz ? read_gz(path, &len) : tool_read_file(path, &len);
+    buf = gz ? read_gz(path, &len) : tool_read_file_max(path, &len, TOOL_MAX_MESH_TEXT);
     if (!buf)
         return -1;
     r = read(m, buf, len, &diag);
+    if (r == FSP_OK && (m->nvertices > TOOL_MAX_MESH_VERTICES || m->nvt > TOOL_MAX_MESH_VERTICES ||
+                        m->ntriangles > TOOL_MAX_MESH_TRIANGLES)) {
+        tool_error("%s: %d vertices, %d texture coordinates, %d triangles: more than the %d "
+                   "vertices (or texture coordinates) and %d triangles the tools read; "
+                   "decimate the mesh", path, m->nvertices, m->nvt, m->ntriangles,
+                   TOOL_MAX_MESH_VERTICES, TOOL_MAX_MESH_TRIANGLES);
+        free(buf);
+        memset(m, 0, sizeof *m);
+        return -1;
+    }
     if (r == FSP_OK) {
         int nv = m->nvertices, nt = m->ntriangles, nvt = m->nvt;
         m->max_vertices = nv;

@@ -56,11 +56,20 @@ typedef struct tool_import_info {
     int texture_file_width, texture_file_height;
 } tool_import_info;
 
+/* What the tools read of a mesh, so that memory stays bounded whatever a small file
+ * inflates to: at most 256 MiB of text (a file, or a .gz once inflated), 2 097 152
+ * vertices and 4 194 304 triangles. Held at once: the text, 68 bytes a vertex (position,
+ * texture coordinate, colour, the OBJ's vt) and 12 a triangle: at most about 440 MiB. */
+#define TOOL_MAX_MESH_TEXT ((size_t)256 << 20)
+#define TOOL_MAX_MESH_VERTICES (1 << 21)
+#define TOOL_MAX_MESH_TRIANGLES (1 << 22)
+
 /* 1 when argv[*i] is an import option (its values consumed, *i advanced to the last one),
  * 0 when it is not, -1 after printing a usage error. */
 int tool_import_option(tool_import_opts *o, int argc, char **argv, int *i);
 
-/* Reads a mesh into heap buffers; 0 on success. tool_free_mesh releases them. */
+/* Reads a mesh into heap buffers, within the limits above; 0 on success, else a message
+ * naming the file (and the line, for a syntax error). tool_free_mesh releases them. */
 int tool_load_mesh(fsp_mesh *mesh, const char *path);
 void tool_free_mesh(fsp_mesh *mesh);
 
