@@ -309,6 +309,7 @@ static int demo_ict(const char *dir, int quiet)
     tool_progress_begin(&prog, 4, quiet);
     tool_progress_step(&prog, 0, "ict head");
     memset(&io, 0, sizeof io);
+    io.no_material = 1; /* shown untextured: its MTL is not shipped */
     scan = tool_import(DEMO_ICT, &io, NULL);
     tool_progress_step(&prog, 1, "ict head");
     if (!scan || tool_detect_landmarks(&lm, scan, DEMO_ICT) != 0) {

@@ -53,12 +53,14 @@ fsp_scan *lmtruth_ict(lmtruth *truth, const char *mesh_path, const char *json_pa
 {
     static const int groups[5][2] = { { 36, 41 }, { 42, 47 }, { 48, 48 }, { 54, 54 }, { 30, 30 } };
     tool_import_info info;
+    tool_import_opts oo = *o;
     fsp_mesh mesh;
     fsp_scan *scan;
     int idx[68], g, k, j;
+    oo.no_material = 1; /* geometry only: the ICT meshes name an MTL that is not shipped */
     if (read_indices(idx, json_path) != 0 || tool_load_mesh(&mesh, mesh_path) != 0)
         return NULL;
-    if (!(scan = tool_import(mesh_path, o, &info))) {
+    if (!(scan = tool_import(mesh_path, &oo, &info))) {
         tool_free_mesh(&mesh);
         return NULL;
     }
