@@ -159,9 +159,10 @@ expect a_dangling_link_into_a_missing_folder_fails 1 "dangling.fsg" "$T/nowhere"
 [ $rc -eq 1 ] && grep -q 'File too large' "$T/err" && [ ! -e "$T/big.fsg" ] && ok a_failed_write_names_the_system_error \
   || { no "a_failed_write_names_the_system_error (exit $rc)"; sed 's/^/  /' "$T/err"; }
 no_temp a_failed_write_leaves_no_temporary "$T"
-# Inputs: a regular file above the limit is refused before it is read (a sparse file).
-truncate -s 1073741825 "$T/huge_sparse.obj"
-expect a_file_above_the_limit_is_refused_by_its_size 1 "1073741825 bytes, larger than the limit of 1073741824 bytes" "$T/x.fsg" \
+# Inputs: a regular file above the limit is refused before it is read (a sparse file;
+# a mesh's limit is 256 MiB of text).
+truncate -s 268435457 "$T/huge_sparse.obj"
+expect a_file_above_the_limit_is_refused_by_its_size 1 "268435457 bytes, larger than the limit of 268435456 bytes" "$T/x.fsg" \
   $FR import "$T/huge_sparse.obj" -o "$T/x.fsg"
 rm -f "$T/huge_sparse.obj"
 expect a_directory_is_no_input 1 "is a directory" "$T/x.fsm" $FR fit "$T/real" -o "$T/x.fsm"
