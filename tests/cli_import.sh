@@ -112,6 +112,10 @@ expect_exit no_material_skips_it 0 "" $FR import "$T/mtl/gone.obj" $A --no-mater
 sed 's/^mtllib fran.mtl/mtllib "no such.mtl"/' "$T/mtl/fran.obj" >"$T/mtl/nomtl.obj"
 line=$(grep -n '^mtllib' "$T/mtl/nomtl.obj" | cut -d: -f1)
 expect_exit missing_mtl_is_a_warning 0 "warning: .*nomtl.obj:$line: mtllib: cannot read 'no such.mtl'" $FR import "$T/mtl/nomtl.obj" $A -o "$T/g.fsg"
+# mtllib may name several files: the one that is there and has the material serves.
+sed 's/^mtllib fran.mtl/mtllib no_such.mtl fran.mtl/' "$T/mtl/fran.obj" >"$T/mtl/two.obj"
+expect_exit mtllib_of_two_names_finds_the_second 0 "colour from .*fran skin.png" $FR import "$T/mtl/two.obj" $A -o "$T/two.fsg"
+cmp -s "$T/two.fsg" "$T/tex.fsg" && grep -q "cannot read 'no_such.mtl'" "$T/err" && ok mtllib_names_are_tried_in_turn || no mtllib_names_are_tried_in_turn
 sed 's/^usemtl skin/usemtl nothere/' "$T/mtl/fran.obj" >"$T/mtl/nomat.obj"
 expect_exit missing_material_is_a_warning 0 "usemtl: no material 'nothere'" $FR import "$T/mtl/nomat.obj" $A -o "$T/g.fsg"
 printf 'newmtl skin\nfrobnicate 3\nmap_Kd tex/fran skin.png\n' >"$T/mtl/odd.mtl"

@@ -497,6 +497,9 @@ static void warn_at(const char *path, int line, const char *what)
     tool_error("warning: %s:%d: %s", path, line, what);
 }
 
+/* The most MTL names looked at (mtllib lines, or their words). */
+#define MAX_LIB_NAMES 16
+
 /* The image of the OBJ's material (see tool_import): 1 with info's texture, material and
  * mtl set; 0 when there is none (a warning printed for what is missing); -1 after an error
  * message. */
@@ -509,7 +512,8 @@ static int material_texture(tool_import_info *info, const char *obj, const char 
     char objdir[4096], mtldir[4096], mtl[4096], what[4400], *text = NULL;
     const char *want = NULL;
     size_t want_len = 0, tlen = 0;
-    int k, want_line = 0, read_any = 0;
+    fsp_text_span libs[MAX_LIB_NAMES];
+    int k, want_line = 0, read_any = 0, nlib = 0;
     r = fsp_obj_read_materials(&om, buf, len, &diag);
     if (r != FSP_OK) {
         tool_report(obj, r, &diag);
@@ -523,11 +527,36 @@ static int material_texture(tool_import_info *info, const char *obj, const char 
         want_line = om.material[om.most].line;
     }
     folder_of(obj, objdir, sizeof objdir);
-    for (k = 0; k < om.nlibs && k < FSP_OBJ_MAX_LIBS; k++) {
-        const fsp_text_span *lib = &om.lib[k];
+    /* Each mtllib's rest of line is one name (which may hold spaces); when no such file
+     * exists and it has spaces, unquoted, its words are the names (the format allows
+     * several). */
+    for (k = 0; k < om.nlibs && k < FSP_OBJ_MAX_LIBS && nlib < MAX_LIB_NAMES; k++) {
+        const fsp_text_span *l = &om.lib[k];
+        const char *p = buf + l->off, *e = p + l->len;
+        int quoted = l->off > 0 && buf[l->off - 1] == '"'; /* one name, as written */
+        if (quoted || locate(mtl, sizeof mtl, objdir, p, l->len) == 0 || !memchr(p, ' ', l->len)) {
+            libs[nlib++] = *l;
+            continue;
+        }
+        while (p < e && nlib < MAX_LIB_NAMES) {
+            const char *q;
+            while (p < e && (*p == ' ' || *p == '\t'))
+                p++;
+            for (q = p; q < e && *q != ' ' && *q != '\t'; q++)
+                ;
+            if (q > p) {
+                libs[nlib].off = (size_t)(p - buf);
+                libs[nlib].len = (size_t)(q - p);
+                libs[nlib++].line = l->line;
+            }
+            p = q;
+        }
+    }
+    for (k = 0; k < nlib; k++) {
+        const fsp_text_span *lib = &libs[k];
         if (locate(mtl, sizeof mtl, objdir, buf + lib->off, lib->len) != 0) {
-            snprintf(what, sizeof what, "mtllib: cannot read '%.*s' beside the OBJ; imported "
-                     "without its material (give --texture IMAGE for colour)",
+            snprintf(what, sizeof what, "mtllib: cannot read '%.*s' beside the OBJ; its "
+                     "materials are not used (--texture IMAGE gives a colour)",
                      (int)(lib->len < 1000 ? lib->len : 1000), buf + lib->off);
             warn_at(obj, lib->line, what);
             continue;
@@ -616,10 +645,9 @@ fsp_scan *tool_import(const char *path, const tool_import_opts *o, tool_import_i
         if (k < 0)
             goto done;
         if (k > 0 && !mesh.has_texcoords) {
-            char what[4200];
-            snprintf(what, sizeof what, "the material's image %s is not used: the mesh has no "
-                     "texture coordinates", info.texture);
-            warn_at(path, 1, what);
+            tool_progress_clear(g_bar);
+            tool_error("warning: %s: the material's image %s is not used: the mesh has no "
+                       "texture coordinates", path, info.texture);
             k = 0;
         }
         if (k > 0)
