@@ -5,6 +5,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include <turbojpeg.h>
 #include <zlib.h>
@@ -333,6 +334,73 @@ static void fran_imports_with_a_jpeg_texture_as_with_its_png(void **state)
     tool_image_free(&png);
 }
 
+/* Fran again, as an OBJ whose MTL names her image as a JPEG (in a folder with a space,
+ * behind map_Kd options): the import follows the material to the colours that
+ * --texture of the same JPEG gives, and says where they came from. */
+static void fran_obj_follows_its_material_to_a_jpeg(void **state)
+{
+    tool_image png;
+    tool_import_opts o;
+    tool_import_info info;
+    fsp_mesh m;
+    fsp_scan *a, *b;
+    char path[160], obj[128], jpg[160];
+    FILE *f;
+    int i, k;
+    (void)state;
+    if (tool_image_read(&png, "data/fran/fran_cut.png") != 0 ||
+        tool_load_mesh(&m, "data/fran/fran_cut.vtk") != 0) {
+        skip();
+        return;
+    }
+    snprintf(path, sizeof path, "%s/tex dir", g_dir);
+    assert_int_equal(mkdir(path, 0700), 0);
+    snprintf(jpg, sizeof jpg, "%s/tex dir/fran.jpg", g_dir);
+    write_jpeg(jpg, png.rgba, png.width, png.height, 92);
+    path_in(path, sizeof path, "fran.mtl");
+    f = fopen(path, "w");
+    assert_non_null(f);
+    fprintf(f, "# Fran\nnewmtl plain\nKd 1 0 0\nnewmtl skin\nKd 1 1 1\nmap_Kd -s 1 1 -bm 1 tex dir/fran.jpg\n");
+    assert_int_equal(fclose(f), 0);
+    path_in(obj, sizeof obj, "fran.obj");
+    f = fopen(obj, "w");
+    assert_non_null(f);
+    fprintf(f, "mtllib fran.mtl\n");
+    for (i = 0; i < m.nvertices; i++)
+        fprintf(f, "v %.17g %.17g %.17g\nvt %.17g %.17g\n", m.positions[i][0], m.positions[i][1],
+                m.positions[i][2], m.texcoords[i][0], m.texcoords[i][1]);
+    fprintf(f, "usemtl skin\n");
+    for (i = 0; i < m.ntriangles; i++)
+        fprintf(f, "f %u/%u %u/%u %u/%u\n", m.triangles[i][0] + 1, m.triangles[i][0] + 1,
+                m.triangles[i][1] + 1, m.triangles[i][1] + 1, m.triangles[i][2] + 1, m.triangles[i][2] + 1);
+    assert_int_equal(fclose(f), 0);
+    memset(&o, 0, sizeof o);
+    o.legacy = 1;
+    o.rows = 49;
+    o.cols = 45;
+    o.quiet = 1;
+    a = tool_import(obj, &o, &info);
+    assert_non_null(a);
+    assert_int_equal(info.texture_source, TOOL_TEXTURE_MATERIAL);
+    assert_string_equal(info.material, "skin");
+    assert_string_equal(info.texture, jpg);
+    assert_int_equal(info.texture_width, png.width);
+    o.texture = jpg;
+    b = tool_import("data/fran/fran_cut.vtk", &o, &info);
+    assert_non_null(b);
+    assert_int_equal(info.texture_source, TOOL_TEXTURE_OPTION);
+    assert_true(a->has_color && b->has_color);
+    for (i = 0; i < a->rows * a->cols; i++) {
+        assert_int_equal(a->valid[i], b->valid[i]);
+        for (k = 0; a->valid[i] && k < 3; k++)
+            assert_near(a->rgb[i][k], b->rgb[i][k], 1e-6);
+    }
+    free(a);
+    free(b);
+    tool_free_mesh(&m);
+    tool_image_free(&png);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -343,6 +411,7 @@ int main(void)
         cmocka_unit_test(large_jpeg_is_scaled_on_read),
         cmocka_unit_test(sampling_at_non_finite_coordinates_stays_in_the_image),
         cmocka_unit_test(fran_imports_with_a_jpeg_texture_as_with_its_png),
+        cmocka_unit_test(fran_obj_follows_its_material_to_a_jpeg),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
