@@ -13,7 +13,7 @@ enum { TOOL_EXIT_OK = 0, TOOL_EXIT_FAIL = 1, TOOL_EXIT_USAGE = 2 };
 /* The program name for messages ("facerender"). */
 extern const char *tool_name;
 
-/* The largest input tool_read_file takes (meshes, grids, polyhedra: 1 GiB), and the largest
+/* The largest input tool_read_file takes (grids, polyhedra: 1 GiB; meshes: import.h), and the largest
  * of the small kinds (PNG textures, masks, AU tables, sequences, landmarks: 64 MiB). */
 #define TOOL_MAX_FILE ((size_t)1 << 30)
 #define TOOL_MAX_SMALL_FILE ((size_t)64 << 20)
@@ -129,6 +129,9 @@ typedef struct tool_progress {
 void tool_progress_begin(tool_progress *p, int total, int quiet);
 void tool_progress_step(tool_progress *p, int done, const char *what);
 void tool_progress_end(tool_progress *p);
+/* Clears the bar's line, when one is drawn, so that a message printed next starts on a
+ * clean line; the next step draws the bar again. */
+void tool_progress_clear(tool_progress *p);
 
 /* Strict number parsing of command-line values: 0 on success. A value is taken as written:
  * a blank before or after the number is refused (as every option value's is, except the
