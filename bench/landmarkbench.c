@@ -154,12 +154,78 @@ static void fits(fitrow *out, const char *name, const fsp_landmarks *lm, double 
     free(params);
 }
 
+/* The held-out random ICT-FaceKit identities (DIR/ict-random/trainNN.obj.gz, the
+ * generic mesh's topology, so DIR/ict/vertex_indices.json maps their landmarks): the
+ * geometric detector on the whole turn and on the auto face window, per point, the mean,
+ * the worst and the share of points beyond 0.10 eye distances. A head whose import or
+ * detection fails counts as failed (its points are not in the means). Returns the number
+ * of heads that failed. */
+static int ict_random(const char *data, const tool_import_opts *whole_o, const tool_import_opts *auto_o)
+{
+    static row rows_[2][20];
+    const tool_import_opts *opts[2] = { whole_o, auto_o };
+    static const char *const what[2] = { "whole turn (`--region whole`)", "face window (`--region auto`)" };
+    char mesh[4096], json[4096];
+    int g, i, f, n[2] = { 0, 0 }, failed[2] = { 0, 0 }, beyond[2] = { 0, 0 }, count[2] = { 0, 0 };
+    double per[2][5], per_n[2][5];
+    stats st[2] = { { 0, 0, 0 }, { 0, 0, 0 } };
+    memset(per, 0, sizeof per);
+    memset(per_n, 0, sizeof per_n);
+    snprintf(json, sizeof json, "%s/ict/vertex_indices.json", data);
+    snprintf(mesh, sizeof mesh, "%s/ict-random/train00.obj.gz", data);
+    if (!file_exists(mesh) || !file_exists(json)) {
+        printf("ict-random: skipped, %s or %s is absent\n", mesh, json);
+        return 0;
+    }
+    for (i = 0; i < 20; i++) {
+        char name[32];
+        snprintf(name, sizeof name, "train%02d", i);
+        snprintf(mesh, sizeof mesh, "%s/ict-random/%s.obj.gz", data, name);
+        for (g = 0; g < 2; g++) {
+            lmtruth t;
+            fsp_landmarks_found found;
+            row *r = &rows_[g][n[g]++];
+            if (!(scan = lmtruth_ict(&t, mesh, json, opts[g]))) {
+                memset(r, 0, sizeof *r);
+                snprintf(r->name, sizeof r->name, "%s", name);
+                snprintf(r->why, sizeof r->why, "import failed");
+                failed[g]++;
+                continue;
+            }
+            if (measure(r, &found, name, &t, 1, &st[g]) != 0) {
+                failed[g]++;
+            } else {
+                for (f = 0; f < 5; f++) {
+                    per[g][f] += r->err[f];
+                    per_n[g][f]++;
+                    beyond[g] += f < 4 && r->err[f] > 0.10;
+                }
+                count[g] += 4;
+            }
+            free(scan);
+        }
+    }
+    for (g = 0; g < 2; g++) {
+        printf("\nHeld-out random ICT identities (ict-random), geometric detector, %s:\n", what[g]);
+        print_rows(rows_[g], n[g]);
+        printf("ict-random %s: %d of %d heads failed; mean %.3f, worst %.3f, %d of %d points beyond 0.10; per point "
+               "mean:", g ? "window" : "whole", failed[g], n[g], st[g].n ? st[g].sum / st[g].n : 0, st[g].worst,
+               beyond[g], count[g]);
+        for (f = 0; f < 5; f++)
+            printf(" %s %.3f", f < 4 ? fsp_feature_name((fsp_feature)f) : "nose_tip",
+                   per_n[g][f] ? per[g][f] / per_n[g][f] : 0);
+        printf(" (targets: none fails, mean 0.06, worst 0.20)\n");
+    }
+    return failed[0] + failed[1];
+}
+
 static int usage(FILE *f)
 {
-    fprintf(f, "usage: landmarkbench [--data DIR] [--fran DIR] [--rows R] [--cols C]\n"
+    fprintf(f, "usage: landmarkbench [--data DIR] [--fran DIR] [--rows R] [--cols C] [--only ict-random]\n"
                "  DIR holds ict/ (default $FSP_SHARED_DATA, else ../../shared/data);\n"
                "  --fran DIR holds fran_cut.vtk, fran_cut.png and fran.fsl (default data/fran);\n"
-               "  --rows, --cols: the scanner's grids, whole turn and face window (default 200 x 200)\n");
+               "  --rows, --cols: the scanner's grids, whole turn and face window (default 200 x 200)\n"
+               "  --only ict-random: only the held-out random identities (DIR/ict-random)\n");
     return f == stdout ? 0 : 2;
 }
 
@@ -169,7 +235,7 @@ int main(int argc, char **argv)
     char mesh[4096], json[4096], path[4096];
     row whole[10], window[10];
     fitrow fit[8];
-    int nwhole = 0, nwin = 0, nfit = 0, i, k, failed = 0;
+    int nwhole = 0, nwin = 0, nfit = 0, i, k, failed = 0, only_random = 0;
     long n;
     stats ict = { 0, 0, 0 }, ictw = { 0, 0, 0 }, fr = { 0, 0, 0 }, frw = { 0, 0, 0 }, fra = { 0, 0, 0 };
     tool_import_opts whole_o, auto_o;
@@ -185,7 +251,9 @@ int main(int argc, char **argv)
     for (i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--help"))
             return usage(stdout);
-        if (!strcmp(argv[i], "--data") && i + 1 < argc)
+        if (!strcmp(argv[i], "--only") && i + 1 < argc && !strcmp(argv[i + 1], "ict-random"))
+            only_random = 1, i++;
+        else if (!strcmp(argv[i], "--data") && i + 1 < argc)
             data = argv[++i];
         else if (!strcmp(argv[i], "--fran") && i + 1 < argc)
             fran = argv[++i];
@@ -199,6 +267,8 @@ int main(int argc, char **argv)
         } else
             return usage(stderr);
     }
+    if (only_random)
+        return ict_random(data, &whole_o, &auto_o) != 0;
     snprintf(json, sizeof json, "%s/ict/vertex_indices.json", data);
     for (i = 0; i < (int)(sizeof ict_faces / sizeof ict_faces[0]); i++) {
         lmtruth t;
@@ -273,5 +343,7 @@ int main(int argc, char **argv)
         }
         printf("(eye distance in the scan's units: ICT centimetres, Fran metres)\n");
     }
+    if (ict_random(data, &whole_o, &auto_o) != 0)
+        failed = 1;
     return failed;
 }

@@ -29,7 +29,8 @@ static const double h_scale_mm[NH] = { 5.0, 12.0, 20.0 };
 typedef struct det {
     const fsp_scan *scan;
     int rows, cols, n, color;
-    double unit;     /* metres per scan unit */
+    double unit;     /* metres per scan unit: the head's eye distance over EYE_MM */
+    double step_r, step_c; /* median steps between valid neighbours, scan units */
     double sr, sc;   /* metres per sample down the rows and across the columns */
     double *sm, *tmp, *in, *nrm, *h[NH], *lum, *red, *scratch, *base;
 } det;
@@ -40,6 +41,17 @@ size_t fsp_landmarks_detect_work_size(int rows, int cols)
         return 0;
     return sizeof(double) * PER_SAMPLE * (size_t)rows * (size_t)cols;
 }
+
+/* A sample count from a length in samples, clamped so that no conversion overflows an int
+ * (a grid is at most FSP_SCAN_MAX_* samples wide: anything beyond SAMP_MAX is "all of it";
+ * NAN counts as the lower end). */
+#define SAMP_MAX 1e7
+static double samp_clamp(double x)
+{
+    return !(x > -SAMP_MAX) ? -SAMP_MAX : x > SAMP_MAX ? SAMP_MAX : x;
+}
+static int ceil_i(double x) { return (int)ceil(samp_clamp(x)); }
+static int floor_i(double x) { return (int)floor(samp_clamp(x)); }
 
 /* Samples for a length in millimetres down the rows / across the columns. */
 static double mm_r(const det *d, double mm) { return mm * 1e-3 / d->sr; }
@@ -98,7 +110,7 @@ static double median_step(det *d, int dr, int dc)
 static void blur_pass(const det *d, const double *src, double *dst, double sigma, int along_rows)
 {
     double g[KMAX + 1];
-    int k, K = (int)ceil(3.0 * sigma), r, c, len = along_rows ? d->rows : d->cols;
+    int k, K = ceil_i(3.0 * sigma), r, c, len = along_rows ? d->rows : d->cols;
     if (K > KMAX)
         K = KMAX;
     if (sigma < 0.3)
@@ -141,7 +153,7 @@ static double dist2(const double a[3], const double b[3])
  * wide, the features several millimetres. */
 static void despike(det *d)
 {
-    int hr = (int)floor(mm_r(d, 4.0) + 0.5), hc = (int)floor(mm_c(d, 4.0) + 0.5), r, c, k;
+    int hr = floor_i(mm_r(d, 4.0) + 0.5), hc = floor_i(mm_c(d, 4.0) + 0.5), r, c, k;
     double v[3][81], cen[3] = { 0, 0, 0 };
     int m0 = 0;
     for (r = 0; r < d->n; r++)
@@ -324,7 +336,7 @@ static void refine(const det *d, const double *f, int r, int c, double *fr, doub
 static int window_max(const det *d, const double *f, double sign, double r0, double r1, double c0,
                       double c1, int *br, int *bc, double *best)
 {
-    int r, c, ra = (int)ceil(r0), rb = (int)floor(r1), ca = (int)ceil(c0), cb = (int)floor(c1), found = 0;
+    int r, c, ra = ceil_i(r0), rb = floor_i(r1), ca = ceil_i(c0), cb = floor_i(c1), found = 0;
     if (ra < 0)
         ra = 0;
     if (ca < 0)
@@ -356,11 +368,11 @@ typedef struct eye_guess {
  * sides of the nose are steep and their steps long. */
 static void local_spacing(det *d, int r, int c)
 {
-    int hr = (int)ceil(mm_r(d, 25)), hc = (int)ceil(mm_c(d, 25)), a, b, k, dir;
+    int hr = ceil_i(mm_r(d, 25)), hc = ceil_i(mm_c(d, 25)), a, b, k, dir;
     for (dir = 0; dir < 2; dir++) {
         int m = 0, step = dir ? 1 : d->cols;
-        for (a = r - hr; a <= r + hr; a++)
-            for (b = c - hc; b <= c + hc; b++) {
+        for (a = r - hr < 0 ? 0 : r - hr; a <= r + hr && a < d->rows; a++)
+            for (b = c - hc < 0 ? 0 : c - hc; b <= c + hc && b < d->cols; b++) {
                 int i = a * d->cols + b;
                 double e = 0;
                 if (a < 0 || a + 1 >= d->rows || b < 0 || b + 1 >= d->cols || !d->scan->valid[i] ||
@@ -452,8 +464,8 @@ typedef struct mouth_guess {
 #define STAY 0.6
 static void trace_lip(const det *d, int r, int c, int side, double s0, double *er, double *ec)
 {
-    int step, gap = 0, maxgap = (int)ceil(mm_c(d, 6)), reach = (int)ceil(mm_c(d, 40));
-    int win = (int)ceil(mm_r(d, 1.5)), last_r = r, last_c = c;
+    int step, gap = 0, maxgap = ceil_i(mm_c(d, 6)), reach = ceil_i(mm_c(d, 40));
+    int win = ceil_i(mm_r(d, 1.5)), last_r = r, last_c = c;
     double thr = fmin(0.001, 0.5 * s0), last_v = s0, next_v = NAN;
     if (win < 1)
         win = 1;
@@ -562,8 +574,8 @@ static double lip_height(const double *h, int n, int i, int dir, int reach, int 
 static int find_mouth(const det *d, int rn, int cn, mouth_guess *m)
 {
     double *prof = d->scratch, *hp;
-    int half = (int)floor(mm_c(d, 2)), n = (int)ceil(mm_r(d, 60)), i, sub = -1, found = 0;
-    int reach = (int)ceil(mm_r(d, 15));
+    int half = floor_i(mm_c(d, 2)), n = ceil_i(mm_r(d, 60)), i, sub = -1, found = 0;
+    int reach = ceil_i(mm_r(d, 15));
     double best_score = 0;
     if (n > d->rows - rn)
         n = d->rows - rn;
@@ -574,7 +586,7 @@ static int find_mouth(const det *d, int rn, int cn, mouth_guess *m)
     hp = prof + n;
     for (i = 0; i < n; i++)
         hp[i] = row_mean(d, d->h[H12], rn + i, cn, half);
-    for (i = (int)ceil(mm_r(d, 3)); i < n && i <= (int)ceil(mm_r(d, 25)); i++)
+    for (i = ceil_i(mm_r(d, 3)); i < n && i <= ceil_i(mm_r(d, 25)); i++)
         if (isfinite(hp[i]) && (sub < 0 || hp[i] < hp[sub]))
             sub = i;
     if (sub < 0)
@@ -631,116 +643,129 @@ static double clamp01(double x)
     return x < 0 ? 0 : x > 1 ? 1 : x;
 }
 
-fsp_result fsp_landmarks_detect(fsp_landmarks_found *found, const fsp_scan *scan,
-                                const fsp_landmarks_detect_desc *desc, void *work,
-                                size_t work_size, fsp_diag *diag)
+/* A head's eye distance in the detector's millimetres: every length below is a fraction of
+ * the head's own eye distance (measured on the found or the given eyes), written as the
+ * millimetres it is on a head whose eyes are EYE_MM apart (an adult's are 55 to 70 mm). */
+#define EYE_MM 63.0
+/* An eye distance this many samples or fewer resolves no eye. */
+#define MIN_EYE_SAMPLES 6.0
+
+/* Checks the input and lays the workspace out; d->step_* get the median steps in scan
+ * units and *extent the robust size of the samples (the 2nd to the 98th percentile along
+ * each axis, so a stray sample does not count). */
+static fsp_result setup(det *d, const fsp_scan *scan, const fsp_landmarks_detect_desc *o, void *work,
+                        size_t work_size, double *extent, fsp_diag *diag)
 {
-    fsp_landmarks_detect_desc o;
-    fsp_landmarks_found res;
-    det d, loc, mouth_at;
-    double *w = (double *)work, lo[3] = { 1e300, 1e300, 1e300 }, hi[3] = { -1e300, -1e300, -1e300 };
-    double ext, best_score = 0;
-    int i, k, f, nvalid = 0, best = -1, cand;
-    eye_guess eyes[2], best_eyes[2];
-    mouth_guess mouth;
-    fsp_result rc;
-    assert(found && scan);
-    memset(&o, 0, sizeof o);
-    if (desc)
-        o = *desc;
+    double *w = (double *)work, ext2 = 0;
+    int i, k, f, nvalid = 0;
     if (scan->rows < 8 || scan->cols < 8 || scan->rows > FSP_SCAN_MAX_ROWS || scan->cols > FSP_SCAN_MAX_COLS)
         return fspi_diag_fail(diag, FSP_E_RANGE, 0, "size",
                              "a %d x %d grid is too small to find a face in (at least 8 x 8)", scan->rows,
                              scan->cols);
-    if (!(o.unit >= 0) || !isfinite(o.unit))
+    if (!(o->unit >= 0) || !isfinite(o->unit))
         return fspi_diag_fail(diag, FSP_E_RANGE, 0, "unit", "the unit must be a positive number of metres");
     if (!work || work_size < fsp_landmarks_detect_work_size(scan->rows, scan->cols) ||
         ((uintptr_t)work % sizeof(double)) != 0)
         return fspi_diag_fail(diag, FSP_E_BUFFER, 0, "work", "the workspace needs %lu bytes, 8-byte aligned",
                              (unsigned long)fsp_landmarks_detect_work_size(scan->rows, scan->cols));
-    memset(&d, 0, sizeof d);
-    d.scan = scan;
-    d.rows = scan->rows;
-    d.cols = scan->cols;
-    d.n = d.rows * d.cols;
-    d.color = scan->has_color && !o.no_color;
-    d.sm = w;
-    d.tmp = w + 4 * d.n;
-    d.in = w + 8 * d.n;
-    d.nrm = w + 12 * d.n;
+    memset(d, 0, sizeof *d);
+    d->scan = scan;
+    d->rows = scan->rows;
+    d->cols = scan->cols;
+    d->n = d->rows * d->cols;
+    d->color = scan->has_color && !o->no_color;
+    d->sm = w;
+    d->tmp = w + 4 * d->n;
+    d->in = w + 8 * d->n;
+    d->nrm = w + 12 * d->n;
     for (f = 0; f < NH; f++)
-        d.h[f] = w + (size_t)(15 + f) * (size_t)d.n;
-    d.lum = w + (15 + NH) * (size_t)d.n;
-    d.red = w + (16 + NH) * (size_t)d.n;
-    d.scratch = w + (17 + NH) * (size_t)d.n;
-    d.base = w + (18 + NH) * (size_t)d.n;
-    for (i = 0; i < d.n; i++)
+        d->h[f] = w + (size_t)(15 + f) * (size_t)d->n;
+    d->lum = w + (15 + NH) * (size_t)d->n;
+    d->red = w + (16 + NH) * (size_t)d->n;
+    d->scratch = w + (17 + NH) * (size_t)d->n;
+    d->base = w + (18 + NH) * (size_t)d->n;
+    for (i = 0; i < d->n; i++)
         if (scan->valid[i]) {
-            for (k = 0; k < 3; k++) {
+            for (k = 0; k < 3; k++)
                 if (!isfinite(scan->xyz[i][k]))
                     return fspi_diag_fail(diag, FSP_E_NOT_FINITE, 0, "xyz", "sample %d is not finite", i);
-                if (scan->xyz[i][k] < lo[k])
-                    lo[k] = scan->xyz[i][k];
-                if (scan->xyz[i][k] > hi[k])
-                    hi[k] = scan->xyz[i][k];
-            }
             nvalid++;
         }
     if (nvalid < 16)
         return fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "valid", "the grid has %d valid samples", nvalid);
-    ext = sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
-               (hi[2] - lo[2]) * (hi[2] - lo[2]));
-    if (o.unit > 0) {
-        d.unit = o.unit;
-    } else {
-        /* A head or face is 0.1 to 0.5 m across: take the metric unit that makes it so. */
-        static const double units[3] = { 1.0, 0.01, 0.001 };
-        double bestd = 1e300;
-        d.unit = 1.0;
-        for (k = 0; k < 3; k++) {
-            double dd = fabs(log(ext * units[k] / 0.3));
-            if (dd < bestd) {
-                bestd = dd;
-                d.unit = units[k];
-            }
-        }
+    for (k = 0; k < 3; k++) {
+        double lo, hi;
+        int m = 0;
+        for (i = 0; i < d->n; i++)
+            if (scan->valid[i])
+                d->scratch[m++] = scan->xyz[i][k];
+        lo = select_kth(d->scratch, m, m / 50);
+        hi = select_kth(d->scratch, m, m - 1 - m / 50);
+        ext2 += (hi - lo) * (hi - lo);
     }
-    d.sr = median_step(&d, 1, 0) * d.unit;
-    d.sc = median_step(&d, 0, 1) * d.unit;
-    if (!(d.sr > 0) || !(d.sc > 0))
+    *extent = sqrt(ext2);
+    /* Beyond these the squares of lengths leave the doubles' range. */
+    if (*extent > 0 && !(*extent >= 1e-100 && *extent <= 1e100))
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "xyz",
+                             "the samples span %g scan units: the detector measures 1e-100 to 1e100", *extent);
+    d->step_r = median_step(d, 1, 0);
+    d->step_c = median_step(d, 0, 1);
+    if (!(d->step_r > 0) || !(d->step_c > 0))
         return fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "spacing", "no two neighbouring samples are apart");
-    /* The fields. */
-    despike(&d);
-    load_xyz(&d);
-    blur(&d, h_scale_mm[H20]);
-    normals(&d);
+    return FSP_OK;
+}
+
+/* The fields at `unit` metres per scan unit. */
+static void fields(det *d, double unit)
+{
+    int f;
+    d->unit = unit;
+    d->sr = d->step_r * unit;
+    d->sc = d->step_c * unit;
+    despike(d);
+    load_xyz(d);
+    blur(d, h_scale_mm[H20]);
+    normals(d);
     for (f = 0; f < NH; f++) {
-        load_xyz(&d);
-        height_field(&d, f);
+        load_xyz(d);
+        height_field(d, f);
     }
-    if (d.color)
-        color_fields(&d);
+    if (d->color)
+        color_fields(d);
+}
+
+/* The face on fields made at some unit: res's points and confidences, *score the nose's
+ * height plus the inner corners' depth, in metres at that unit. 0 when none is found. */
+static int search(det *d, fsp_landmarks_found *res, double *score_out)
+{
+    det loc, mouth_at;
+    double best_score = 0;
+    int k, best = -1, cand;
+    eye_guess eyes[2], best_eyes[2];
+    mouth_guess mouth;
+    memset(&mouth, 0, sizeof mouth);
+    memset(best_eyes, 0, sizeof best_eyes);
     /* Nose candidates: local maxima of h_12 over 10 mm; the face is the strongest that
      * has an inner eye corner on either side above it and a lip line below it, all in the
      * order of a face. (On a whole head the ears are caps too.) */
-    for (cand = 0; cand < d.n; cand++) {
-        int r = cand / d.cols, c = cand % d.cols, rr, cc;
-        double v = d.h[H12][cand], m, score;
+    for (cand = 0; cand < d->n; cand++) {
+        int r = cand / d->cols, c = cand % d->cols, rr, cc;
+        double v = d->h[H12][cand], m, score;
         eye_guess e2[2];
         mouth_guess mo;
         fsp_landmarks t;
         if (!isfinite(v) || v < 0.003)
             continue;
-        if (!window_max(&d, d.h[H12], 1.0, r - mm_r(&d, 10), r + mm_r(&d, 10), c - mm_c(&d, 10),
-                        c + mm_c(&d, 10), &rr, &cc, &m) || rr != r || cc != c)
+        if (!window_max(d, d->h[H12], 1.0, r - mm_r(d, 10), r + mm_r(d, 10), c - mm_c(d, 10), c + mm_c(d, 10),
+                        &rr, &cc, &m) || rr != r || cc != c)
             continue;
-        loc = d;
+        loc = *d;
         local_spacing(&loc, r, c);
         /* The mouth's scales from the spacing where the mouth is, 30 mm below the tip: on
          * a cylindrical grid a column is narrower there than at the nose, which stands
          * further from the axis, and the nose's steep sides lengthen its steps. */
         mouth_at = loc;
-        local_spacing(&mouth_at, r + (int)floor(mm_r(&loc, 30) + 0.5), c);
+        local_spacing(&mouth_at, r + floor_i(mm_r(&loc, 30) + 0.5), c);
         if (!find_canthus(&loc, r, c, -1, &eyes[0]) || !find_canthus(&loc, r, c, 1, &eyes[1]))
             continue;
         score = v + sqrt(eyes[0].depth * eyes[1].depth);
@@ -756,7 +781,7 @@ fsp_result fsp_landmarks_detect(fsp_landmarks_found *found, const fsp_scan *scan
             t.row[FSP_RIGHT_MOUTH + k] = mo.row[k];
             t.col[FSP_RIGHT_MOUTH + k] = mo.col[k];
         }
-        if (fsp_landmarks_check(&t, d.rows, d.cols, NULL) != FSP_OK)
+        if (fsp_landmarks_check(&t, d->rows, d->cols, NULL) != FSP_OK)
             continue;
         best_score = score;
         best = cand;
@@ -765,24 +790,247 @@ fsp_result fsp_landmarks_detect(fsp_landmarks_found *found, const fsp_scan *scan
         mouth = mo;
     }
     if (best < 0)
+        return 0;
+    memset(res, 0, sizeof *res);
+    refine(d, d->h[H12], best / d->cols, best % d->cols, &res->nose_row, &res->nose_col);
+    res->confidence[FSP_FEATURE_NOSE_TIP] = clamp01(d->h[H12][best] / 0.012);
+    for (k = 0; k < 2; k++) {
+        res->lm.row[FSP_RIGHT_EYE + k] = best_eyes[k].row;
+        res->lm.col[FSP_RIGHT_EYE + k] = best_eyes[k].col;
+        res->confidence[FSP_RIGHT_EYE + k] = clamp01(best_eyes[k].depth / 0.006);
+        res->lm.row[FSP_RIGHT_MOUTH + k] = mouth.row[k];
+        res->lm.col[FSP_RIGHT_MOUTH + k] = mouth.col[k];
+        res->confidence[FSP_RIGHT_MOUTH + k] = fmin(clamp01(mouth.strength / 0.0015), clamp01(mouth.lips / 0.002));
+    }
+    *score_out = best_score;
+    return 1;
+}
+
+/* The 3-D distance between the surface points at two grid positions, in scan units. */
+static double surface_distance(const fsp_scan *s, double r0, double c0, double r1, double c1)
+{
+    double a[3], b[3];
+    surface_point(s, r0, c0, a);
+    surface_point(s, r1, c1, b);
+    return sqrt(dist2(a, b));
+}
+
+/* The points on the scan and the spacing (scan units). */
+static void finish(const det *d, fsp_landmarks_found *res)
+{
+    int f;
+    for (f = 0; f < FSP_FEATURE_COUNT; f++)
+        surface_point(d->scan, res->lm.row[f], res->lm.col[f], res->xyz[f]);
+    surface_point(d->scan, res->nose_row, res->nose_col, res->xyz[FSP_FEATURE_NOSE_TIP]);
+    res->spacing[0] = d->sr;
+    res->spacing[1] = d->sc;
+}
+
+fsp_result fsp_landmarks_detect(fsp_landmarks_found *found, const fsp_scan *scan,
+                                const fsp_landmarks_detect_desc *desc, void *work,
+                                size_t work_size, fsp_diag *diag)
+{
+    fsp_landmarks_detect_desc o;
+    fsp_landmarks_found res;
+    det d;
+    double ext = 0, score, best_score = -1;
+    int k;
+    fsp_result rc;
+    assert(found && scan);
+    memset(&o, 0, sizeof o);
+    if (desc)
+        o = *desc;
+    if ((rc = setup(&d, scan, &o, work, work_size, &ext, diag)) != FSP_OK)
+        return rc;
+    memset(&res, 0, sizeof res);
+    if (o.unit > 0) {
+        fields(&d, o.unit);
+        if (search(&d, &res, &score))
+            best_score = score;
+    } else {
+        /* A head or face is 0.1 to 0.5 m across: take the metric unit that makes it so. */
+        static const double units[3] = { 1.0, 0.01, 0.001 };
+        double bestd = 1e300, unit = 1.0;
+        for (k = 0; k < 3; k++) {
+            double dd = fabs(log(ext * units[k] / 0.3));
+            if (dd < bestd) {
+                bestd = dd;
+                unit = units[k];
+            }
+        }
+        fields(&d, unit);
+        if (search(&d, &res, &score))
+            best_score = score;
+    }
+    if (best_score < 0)
         return fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "nose_tip",
                              "no convex cap with the eyes above it and a mouth below it: is this an upright face?");
-    memset(&res, 0, sizeof res);
-    refine(&d, d.h[H12], best / d.cols, best % d.cols, &res.nose_row, &res.nose_col);
-    res.confidence[FSP_FEATURE_NOSE_TIP] = clamp01(d.h[H12][best] / 0.012);
-    for (k = 0; k < 2; k++) {
-        res.lm.row[FSP_RIGHT_EYE + k] = best_eyes[k].row;
-        res.lm.col[FSP_RIGHT_EYE + k] = best_eyes[k].col;
-        res.confidence[FSP_RIGHT_EYE + k] = clamp01(best_eyes[k].depth / 0.006);
-        res.lm.row[FSP_RIGHT_MOUTH + k] = mouth.row[k];
-        res.lm.col[FSP_RIGHT_MOUTH + k] = mouth.col[k];
-        res.confidence[FSP_RIGHT_MOUTH + k] = fmin(clamp01(mouth.strength / 0.0015), clamp01(mouth.lips / 0.002));
+    finish(&d, &res);
+    if ((rc = fsp_landmarks_check(&res.lm, d.rows, d.cols, diag)) != FSP_OK)
+        return rc;
+    *found = res;
+    return FSP_OK;
+}
+
+/* Refinement near given points (fsp_landmarks_refine). */
+
+/* The mean shift of the weight max(0, sign * f) over the disc of radius `rad_mm` about
+ * (*r, *c), moved to the weighted centroid until it moves less than a tenth of a sample
+ * (at most 20 times); returns the total weight at the end (0: none, the point kept). */
+static double mean_shift(const det *d, const double *f, double sign, double rad_mm, double *r, double *c)
+{
+    double wsum = 0;
+    int it;
+    for (it = 0; it < 20; it++) {
+        double sr = 0, sc = 0, rr = mm_r(d, rad_mm), rc = mm_c(d, rad_mm), nr, nc;
+        int a, b, a0 = ceil_i(*r - rr), a1 = floor_i(*r + rr), b0 = ceil_i(*c - rc), b1 = floor_i(*c + rc);
+        wsum = 0;
+        for (a = a0 < 0 ? 0 : a0; a <= a1 && a < d->rows; a++)
+            for (b = b0 < 0 ? 0 : b0; b <= b1 && b < d->cols; b++) {
+                double u = (a - *r) / rr, v = (b - *c) / rc, w = sign * f[a * d->cols + b];
+                if (u * u + v * v > 1 || !(w > 0))
+                    continue;
+                wsum += w;
+                sr += w * a;
+                sc += w * b;
+            }
+        if (!(wsum > 0))
+            return 0;
+        nr = sr / wsum;
+        nc = sc / wsum;
+        if (fabs(nr - *r) < 0.1 && fabs(nc - *c) < 0.1) {
+            *r = nr;
+            *c = nc;
+            break;
+        }
+        *r = nr;
+        *c = nc;
     }
-    for (f = 0; f < FSP_FEATURE_COUNT; f++)
-        surface_point(scan, res.lm.row[f], res.lm.col[f], res.xyz[f]);
-    surface_point(scan, res.nose_row, res.nose_col, res.xyz[FSP_FEATURE_NOSE_TIP]);
-    res.spacing[0] = d.sr;
-    res.spacing[1] = d.sc;
+    return wsum;
+}
+
+/* The eye near (r, c): the centre of its socket, the mean shift of the depth below the
+ * surface smoothed at 20 mm over a disc of EYE_SOCKET_MM (the lid opening is some 30 mm
+ * wide, the socket round it wider), so the point settles where the socket is deepest on
+ * average, not at its deepest sample (the inner corner). Returns the depth there. */
+#define EYE_SOCKET_MM 14.0
+static double socket_centre(const det *d, double *r, double *c)
+{
+    double v;
+    if (!(mean_shift(d, d->h[H20], -1.0, EYE_SOCKET_MM, r, c) > 0))
+        return 0;
+    v = at(d, d->h[H20], floor_i(*r + 0.5), floor_i(*c + 0.5));
+    return isfinite(v) && v < 0 ? -v : 0;
+}
+
+/* The lip line near the mouth seeds: of the creases down the column between them within
+ * `rad` mm of their mean row, the deepest, traced to both sides; its ends are the corners.
+ * An end more than twice `rad` mm from its seed is not that corner: the seed stays. */
+static void refine_mouth(const det *d, const fsp_landmarks_seed *seed, double rad, fsp_landmarks_found *res)
+{
+    double rm = 0.5 * (seed->row[FSP_RIGHT_MOUTH] + seed->row[FSP_LEFT_MOUTH]);
+    double cm = 0.5 * (seed->col[FSP_RIGHT_MOUTH] + seed->col[FSP_LEFT_MOUTH]), best = 0, end[2][2];
+    int half = floor_i(mm_c(d, 2)), c0 = floor_i(cm + 0.5), r, br = -1, k;
+    int ra = ceil_i(rm - mm_r(d, rad)), rb = floor_i(rm + mm_r(d, rad));
+    for (k = 0; k < 2; k++) {
+        res->lm.row[FSP_RIGHT_MOUTH + k] = seed->row[FSP_RIGHT_MOUTH + k];
+        res->lm.col[FSP_RIGHT_MOUTH + k] = seed->col[FSP_RIGHT_MOUTH + k];
+        res->confidence[FSP_RIGHT_MOUTH + k] = 0;
+    }
+    for (r = ra < 1 ? 1 : ra; r <= rb && r + 1 < d->rows; r++) {
+        double v = crease_mean(d, r, c0, half), up = crease_mean(d, r - 1, c0, half), dn = crease_mean(d, r + 1, c0, half);
+        if (isfinite(v) && v <= up && v <= dn && -v > best) {
+            best = -v;
+            br = r;
+        }
+    }
+    if (br < 0)
+        return;
+    trace_lip(d, br, c0, -1, best, &end[0][0], &end[0][1]);
+    trace_lip(d, br, c0, 1, best, &end[1][0], &end[1][1]);
+    for (k = 0; k < 2; k++) {
+        double dr = (end[k][0] - seed->row[FSP_RIGHT_MOUTH + k]) * d->sr * 1e3;
+        double dc = (end[k][1] - seed->col[FSP_RIGHT_MOUTH + k]) * d->sc * 1e3;
+        if (dr * dr + dc * dc > 4 * rad * rad)
+            continue;
+        res->lm.row[FSP_RIGHT_MOUTH + k] = end[k][0];
+        res->lm.col[FSP_RIGHT_MOUTH + k] = end[k][1];
+        res->confidence[FSP_RIGHT_MOUTH + k] = clamp01(best / 0.0015);
+    }
+}
+
+fsp_result fsp_landmarks_refine(fsp_landmarks_found *found, const fsp_scan *scan, const fsp_landmarks_seed *seed,
+                                const fsp_landmarks_detect_desc *desc, void *work, size_t work_size,
+                                fsp_diag *diag)
+{
+    fsp_landmarks_detect_desc o;
+    fsp_landmarks_found res;
+    fsp_landmarks lm;
+    det d;
+    double ext = 0, eye, rad, rr, cc, v;
+    int f, k;
+    fsp_result rc;
+    assert(found && scan && seed);
+    memset(&o, 0, sizeof o);
+    if (desc)
+        o = *desc;
+    if ((rc = setup(&d, scan, &o, work, work_size, &ext, diag)) != FSP_OK)
+        return rc;
+    for (f = 0; f <= FSP_FEATURE_COUNT; f++)
+        if (!(seed->row[f] >= 0 && seed->row[f] <= d.rows - 1 && seed->col[f] >= 0 && seed->col[f] <= d.cols - 1))
+            return fspi_diag_fail(diag, FSP_E_RANGE, 0, f < FSP_FEATURE_COUNT ? fsp_feature_name((fsp_feature)f) : "nose_tip",
+                                 "the seed (%g, %g) is not inside the %d x %d grid", seed->row[f], seed->col[f], d.rows,
+                                 d.cols);
+    if (!(seed->radius >= 0 && seed->radius <= 1))
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "radius", "the radius is %g eye distances: allowed 0 to 1",
+                             seed->radius);
+    for (f = 0; f < FSP_FEATURE_COUNT; f++) {
+        lm.row[f] = seed->row[f];
+        lm.col[f] = seed->col[f];
+    }
+    if ((rc = fsp_landmarks_check(&lm, d.rows, d.cols, diag)) != FSP_OK)
+        return rc;
+    eye = surface_distance(scan, seed->row[FSP_RIGHT_EYE], seed->col[FSP_RIGHT_EYE], seed->row[FSP_LEFT_EYE],
+                           seed->col[FSP_LEFT_EYE]);
+    if (!(eye > 0))
+        return fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "left_eye", "the eye seeds lie on the same point of the scan");
+    if (eye / fmax(d.step_r, d.step_c) < MIN_EYE_SAMPLES)
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "spacing",
+                             "the eye seeds are %g samples apart: at least %g resolve an eye",
+                             eye / fmax(d.step_r, d.step_c), MIN_EYE_SAMPLES);
+    fields(&d, o.unit > 0 ? o.unit : EYE_MM * 1e-3 / eye);
+    rad = (seed->radius > 0 ? seed->radius : FSP_LANDMARKS_SEED_RADIUS) * eye * d.unit * 1e3;
+    memset(&res, 0, sizeof res);
+    /* The nose tip: the highest cap at 12 mm within the radius. */
+    res.nose_row = seed->row[FSP_FEATURE_NOSE_TIP];
+    res.nose_col = seed->col[FSP_FEATURE_NOSE_TIP];
+    {
+        int br, bc;
+        if (window_max(&d, d.h[H12], 1.0, res.nose_row - mm_r(&d, rad), res.nose_row + mm_r(&d, rad),
+                       res.nose_col - mm_c(&d, rad), res.nose_col + mm_c(&d, rad), &br, &bc, &v) && v > 0) {
+            refine(&d, d.h[H12], br, bc, &res.nose_row, &res.nose_col);
+            res.confidence[FSP_FEATURE_NOSE_TIP] = clamp01(v / 0.012);
+        }
+    }
+    /* The eyes: the centre of each socket, when it lies within the radius. */
+    for (k = 0; k < 2; k++) {
+        double dr, dc;
+        rr = seed->row[FSP_RIGHT_EYE + k];
+        cc = seed->col[FSP_RIGHT_EYE + k];
+        v = socket_centre(&d, &rr, &cc);
+        dr = (rr - seed->row[FSP_RIGHT_EYE + k]) * d.sr * 1e3;
+        dc = (cc - seed->col[FSP_RIGHT_EYE + k]) * d.sc * 1e3;
+        if (v > 0 && dr * dr + dc * dc <= rad * rad) {
+            res.lm.row[FSP_RIGHT_EYE + k] = rr;
+            res.lm.col[FSP_RIGHT_EYE + k] = cc;
+            res.confidence[FSP_RIGHT_EYE + k] = clamp01(v / 0.006);
+        } else {
+            res.lm.row[FSP_RIGHT_EYE + k] = seed->row[FSP_RIGHT_EYE + k];
+            res.lm.col[FSP_RIGHT_EYE + k] = seed->col[FSP_RIGHT_EYE + k];
+        }
+    }
+    refine_mouth(&d, seed, rad, &res);
+    finish(&d, &res);
     if ((rc = fsp_landmarks_check(&res.lm, d.rows, d.cols, diag)) != FSP_OK)
         return rc;
     *found = res;

@@ -8,6 +8,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "files.h"
 #include "lmtruth.h"
@@ -334,6 +335,119 @@ static void detect_finds_frans_points_on_the_head_scanners_grids(void **state)
     }
 }
 
+/* The shipped ICT head (data/ict) with the model's own 68 landmark vertices
+ * (ICT-FaceKit vertex_indices.json, idx_to_landmark_verts, written here so the test needs
+ * no shared data), imported as `facerender import --region auto` does it. */
+static const int ict_landmark_verts[68] = {
+    1225, 1888, 1052, 367,  1719, 1722, 2199, 1447, 966,  3661, 4390, 3927, 3924, 2608,
+    3272, 4088, 3443, 268,  493,  1914, 2044, 1401, 3615, 4240, 4114, 2734, 2509, 978,
+    4527, 4942, 4857, 1140, 2075, 1147, 4269, 3360, 1507, 1542, 1537, 1528, 1518, 1511,
+    3742, 3751, 3756, 3721, 3725, 3732, 5708, 5695, 2081, 0,    4275, 6200, 6213, 6346,
+    6461, 5518, 5957, 5841, 5702, 5711, 5533, 6216, 6207, 6470, 5517, 5966
+};
+
+static fsp_scan *shipped_ict(lmtruth *t, const tool_import_opts *o)
+{
+    char dir[] = "/tmp/fsp_lmd_XXXXXX", json[256];
+    FILE *f;
+    fsp_scan *s;
+    int k;
+    assert_non_null(mkdtemp(dir));
+    snprintf(json, sizeof json, "%s/v.json", dir);
+    f = fopen(json, "w");
+    assert_non_null(f);
+    fprintf(f, "{\"idx_to_landmark_verts\": [");
+    for (k = 0; k < 68; k++)
+        fprintf(f, "%d%s", ict_landmark_verts[k], k < 67 ? ", " : "]}\n");
+    fclose(f);
+    s = lmtruth_ict(t, "data/ict/generic_neutral_mesh.obj.gz", json, o);
+    remove(json);
+    rmdir(dir);
+    assert_non_null(s);
+    return s;
+}
+
+static void refine_points(fsp_landmarks_found *found, const fsp_scan *s, const fsp_landmarks_seed *seed,
+                          const fsp_landmarks_detect_desc *desc)
+{
+    size_t size = fsp_landmarks_detect_work_size(s->rows, s->cols);
+    void *work = malloc(size);
+    fsp_diag d;
+    assert_non_null(work);
+    assert_ok(fsp_landmarks_refine(found, s, seed, desc, work, size, &d), &d);
+    free(work);
+}
+
+/* The five errors / true eye distance of (row, col) points p against the truth. */
+static void errors5(double e[5], const fsp_scan *s, const fsp_real *rows, const fsp_real *cols, const lmtruth *t)
+{
+    double eye = lmtruth_eye_distance(s, &t->lm);
+    int f;
+    for (f = 0; f < 5; f++)
+        e[f] = lmtruth_point_distance(s, rows[f], cols[f], f < 4 ? t->lm.row[f] : t->nose_row,
+                                      f < 4 ? t->lm.col[f] : t->nose_col) / eye;
+}
+
+/* Seeds moved 0.08 eye distances from the truth in each of eight directions (every point
+ * the same way, as a view detector's error is) come back to it: the refined points are
+ * nearer the truth than the seeds. */
+static void refine_recovers_the_shipped_ict_heads_points_from_perturbed_seeds(void **state)
+{
+    tool_import_opts o;
+    lmtruth t;
+    fsp_scan *s;
+    double worst[5] = { 0, 0, 0, 0, 0 }, seed_worst = 0, iod_cols;
+    int dir, f;
+    (void)state;
+    if (getenv("FSP_SANITIZED")) {
+        print_message("skipped: slow under the sanitizers\n");
+        skip();
+    }
+    memset(&o, 0, sizeof o);
+    o.region = TOOL_REGION_AUTO;
+    o.rows = o.cols = 200;
+    s = shipped_ict(&t, &o);
+    iod_cols = t.lm.col[FSP_LEFT_EYE] - t.lm.col[FSP_RIGHT_EYE];
+    for (dir = 0; dir < 8; dir++) {
+        fsp_landmarks_seed seed;
+        fsp_landmarks_found found;
+        double a = dir * 0.7853981633974483, e[5], es[5];
+        fsp_real rr[5], cc[5];
+        memset(&seed, 0, sizeof seed);
+        for (f = 0; f < 5; f++) {
+            seed.row[f] = (f < 4 ? t.lm.row[f] : t.nose_row) + 0.08 * iod_cols * sin(a);
+            seed.col[f] = (f < 4 ? t.lm.col[f] : t.nose_col) + 0.08 * iod_cols * cos(a);
+        }
+        test_poison(&found, sizeof found);
+        refine_points(&found, s, &seed, NULL);
+        for (f = 0; f < 5; f++) {
+            rr[f] = f < 4 ? found.lm.row[f] : found.nose_row;
+            cc[f] = f < 4 ? found.lm.col[f] : found.nose_col;
+        }
+        errors5(e, s, rr, cc, &t);
+        errors5(es, s, seed.row, seed.col, &t);
+        print_message("direction %d: refined %.3f %.3f %.3f %.3f %.3f (seeds %.3f .. %.3f)\n", dir, e[0], e[1], e[2],
+                      e[3], e[4], es[0], es[4]);
+        /* No point ends further from the truth than its seed was. */
+        for (f = 0; f < 5; f++)
+            assert_true(e[f] <= es[f] + 1e-9 || e[f] <= 0.02);
+        for (f = 0; f < 5; f++) {
+            if (e[f] > worst[f])
+                worst[f] = e[f];
+            if (es[f] > seed_worst)
+                seed_worst = es[f];
+        }
+    }
+    free(s);
+    print_message("worst refined: %.3f %.3f %.3f %.3f %.3f; worst seed %.3f\n", worst[0], worst[1], worst[2],
+                  worst[3], worst[4], seed_worst);
+    /* Measured: mouth corners 0.014 and 0.015, nose tip 0.036 (seeds up to 0.14): about
+     * twice that. The eyes keep their seeds (the socket's centre lies beyond the radius on
+     * this head), which the first check holds to. */
+    assert_true(worst[FSP_RIGHT_MOUTH] <= 0.03 && worst[FSP_LEFT_MOUTH] <= 0.03);
+    assert_true(worst[FSP_FEATURE_NOSE_TIP] <= 0.07);
+}
+
 static void detect_rejects_a_workspace_that_is_missing_small_or_unaligned(void **state)
 {
     fsp_landmarks truth;
@@ -477,6 +591,7 @@ int main(void)
         cmocka_unit_test(detect_finds_the_ict_heads_mouth_corners_on_a_fine_face_window),
         cmocka_unit_test(detect_finds_frans_hand_picked_points_within_the_targets),
         cmocka_unit_test(detect_finds_frans_points_on_the_head_scanners_grids),
+        cmocka_unit_test(refine_recovers_the_shipped_ict_heads_points_from_perturbed_seeds),
         cmocka_unit_test(detect_rejects_a_workspace_that_is_missing_small_or_unaligned),
         cmocka_unit_test(detect_work_size_grows_with_the_grid_and_is_zero_outside_the_limits),
         cmocka_unit_test(detect_rejects_grids_smaller_than_8_by_8),

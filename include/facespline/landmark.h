@@ -120,4 +120,43 @@ fsp_result fsp_landmarks_detect(fsp_landmarks_found *found, const fsp_scan *scan
                                 const fsp_landmarks_detect_desc *desc, void *work,
                                 size_t work_size, fsp_diag *diag);
 
+/* Points to refine (fsp_landmarks_refine): each feature's seed (row, col) on the grid,
+ * indexed by fsp_feature, then FSP_FEATURE_NOSE_TIP, as a detector on a rendered view put
+ * them (a 68-point detector: the eye centre the mean of its lid contour, the mouth corners,
+ * the nose tip). */
+typedef struct fsp_landmarks_seed {
+    fsp_real row[FSP_FEATURE_COUNT + 1], col[FSP_FEATURE_COUNT + 1];
+    fsp_real radius;  /* how far a point may move, in eye distances (the seeds' eyes);
+                       * 0: FSP_LANDMARKS_SEED_RADIUS; at most 1 */
+} fsp_landmarks_seed;
+
+#define FSP_LANDMARKS_SEED_RADIUS 0.15
+
+/* Refines each point near its seed on the surface, with no unit needed: every length is a
+ * fraction of the seeds' eye distance (the 3-D distance between the scan's points at the
+ * two eye seeds), unless desc->unit gives metres per scan unit. With `rad` the radius:
+ *   nose tip  the highest cap (height above the surface smoothed at 12 mm, the lengths
+ *             in millimetres of a head whose eyes are 63 mm apart) within rad (a box) of
+ *             its seed;
+ *   eyes      the centre of the eye's socket: from the seed, the mean shift of the depth
+ *             below the surface smoothed at 20 mm over a disc of radius 14 mm (where the
+ *             socket is deepest on average; on the ICT heads that is near the inner
+ *             corner, beyond rad, so there the seed stays);
+ *   mouth     the lip line: the deepest crease down the column between the two mouth
+ *             seeds within rad of their mean row, traced to both sides as
+ *             fsp_landmarks_detect traces it; its ends are the corners.
+ * A point whose refinement lands further than rad from its seed (2 rad for a mouth corner)
+ * or finds nothing keeps its seed, with confidence 0; the others' confidences are as
+ * fsp_landmarks_detect's. The scale is the seeds' own, so the same head in any units gives
+ * the same (row, col). `work` as for fsp_landmarks_detect (the same size).
+ * Returns FSP_OK; FSP_E_RANGE (diag names the field) for a seed outside the grid or not
+ * finite, a radius outside [0, 1], eye seeds fewer than 6 samples apart, samples spanning
+ * less than 1e-100 or more than 1e100 scan units, or a grid smaller than 8 x 8;
+ * FSP_E_LANDMARKS when the seeds are not in a face's order (fsp_landmarks_check);
+ * FSP_E_DEGENERATE when both eye seeds fall on one point of the scan; FSP_E_BUFFER,
+ * FSP_E_NOT_FINITE as fsp_landmarks_detect. On failure `found` is left as it was. */
+fsp_result fsp_landmarks_refine(fsp_landmarks_found *found, const fsp_scan *scan, const fsp_landmarks_seed *seed,
+                                const fsp_landmarks_detect_desc *desc, void *work, size_t work_size,
+                                fsp_diag *diag);
+
 #endif
