@@ -104,7 +104,7 @@ static int measure(row *out, fsp_landmarks_found *found, const char *name, const
 static void print_rows(const row *rows, int n)
 {
     int i, f;
-    printf("| face | grid | mm/sample | right_eye | left_eye | right_mouth | left_mouth | nose_tip | mean | worst | ms |\n");
+    printf("| face | grid | spacing | right_eye | left_eye | right_mouth | left_mouth | nose_tip | mean | worst | ms |\n");
     printf("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for (i = 0; i < n; i++) {
         const row *r = &rows[i];
@@ -112,7 +112,7 @@ static void print_rows(const row *rows, int n)
             printf("| %s | %dx%d | %s |\n", r->name, r->rows, r->cols, r->why);
             continue;
         }
-        printf("| %s | %dx%d | %.1f x %.1f |", r->name, r->rows, r->cols, 1e3 * r->spacing[0], 1e3 * r->spacing[1]);
+        printf("| %s | %dx%d | %.3g x %.3g |", r->name, r->rows, r->cols, r->spacing[0], r->spacing[1]);
         for (f = 0; f < 5; f++)
             if (r->err[f] >= 0)
                 printf(" %.3f |", r->err[f]);
@@ -192,9 +192,28 @@ static int ict_random(const char *data, const tool_import_opts *whole_o, const t
                 failed[g]++;
                 continue;
             }
-            if (measure(r, &found, name, &t, 1, &st[g]) != 0) {
-                failed[g]++;
-            } else {
+            {
+                stats one = { 0, 0, 0 };
+                int rc = measure(r, &found, name, &t, 1, &one);
+                if (rc == 0 && !isfinite(r->mean)) {
+                    /* A true point on no scanned sample: the window missed the face. */
+                    r->ok = 0;
+                    snprintf(r->why, sizeof r->why, "the face window missed the face (a true point outside it)");
+                    rc = -1;
+                }
+                if (rc == 0) {
+                    st[g].sum += one.sum;
+                    st[g].n += one.n;
+                    if (one.worst > st[g].worst)
+                        st[g].worst = one.worst;
+                }
+                if (rc != 0) {
+                    failed[g]++;
+                    free(scan);
+                    continue;
+                }
+            }
+            {
                 for (f = 0; f < 5; f++) {
                     per[g][f] += r->err[f];
                     per_n[g][f]++;
@@ -313,7 +332,8 @@ int main(int argc, char **argv)
             failed = 1;
         free(scan);
     }
-    printf("landmarks: distance between the detected and the true point on the scanned surface / true eye distance\n");
+    printf("landmarks: distance between the detected and the true point on the scanned surface / true eye distance; "
+           "spacing: the grid's median steps in the scan's units (ICT centimetres, Fran metres)\n");
     printf("\nOn the whole head (`facerender import --region whole --rows %d --cols %d`, the head scanner's full turn; Fran: "
            "what exists of it), and Fran's own 49 x 45 grid with colour:\n", whole_o.rows, whole_o.cols);
     print_rows(whole, nwhole);

@@ -423,6 +423,100 @@ static int find_canthus(const det *d, int rn, int cn, int side, eye_guess *e)
     return 1;
 }
 
+/* The lid opening: the lids' margins stand out of the eyeball, so at 5 mm an open eye is a
+ * convex ring (an almond LID_ASPECT as high as it is wide) round a flatter or hollow
+ * inside. Its score at centre (r, c) and half width a mm: the mean height at 5 mm on the
+ * ring (0.85 to 1.25 of the almond's size) less the mean inside (within 0.7; 0 when less
+ * than a third of the inside was scanned: an opening modelled as a hole). NAN when the
+ * ring holds too few samples. */
+#define LID_ASPECT 0.4
+static double lid_ring(const det *d, int r, int c, double a)
+{
+    double ra = mm_r(d, a * LID_ASPECT * 1.25), ca = mm_c(d, a * 1.25), ring = 0, in = 0;
+    double ia = mm_r(d, a * LID_ASPECT), ic = mm_c(d, a);
+    int x, y, nr = 0, ni = 0, tr = 0, ti = 0, r0 = ceil_i(r - ra), r1 = floor_i(r + ra), c0 = ceil_i(c - ca),
+                                          c1 = floor_i(c + ca);
+    for (y = r0 < 0 ? 0 : r0; y <= r1 && y < d->rows; y++)
+        for (x = c0 < 0 ? 0 : c0; x <= c1 && x < d->cols; x++) {
+            double u = (y - r) / ia, v = (x - c) / ic, rho2 = u * u + v * v, h = d->h[H5][y * d->cols + x];
+            if (rho2 < 0.49) {
+                ti++;
+                if (isfinite(h)) {
+                    in += h;
+                    ni++;
+                }
+            } else if (rho2 >= 0.7225 && rho2 <= 1.5625) {
+                tr++;
+                if (isfinite(h)) {
+                    ring += h;
+                    nr++;
+                }
+            }
+        }
+    if (nr < 8 || 2 * nr < tr)
+        return NAN;
+    return ring / nr - (3 * ni >= ti && ni ? in / ni : 0);
+}
+
+/* The best lid opening with its centre in rows [ra, rb] x columns [ca, cb], half widths
+ * 11 to 17 mm (the opening of an adult eye is 25 to 35 mm wide); the centre refined
+ * between samples. Returns the score (metres), NAN when none could be measured. */
+static double find_lid_opening(const det *d, double ra, double rb, double ca, double cb, double *row, double *col)
+{
+    static const double half[] = { 11.0, 13.0, 15.0, 17.0 };
+    double best = NAN, ba = 0;
+    int r, c, k, br = 0, bc = 0, a0 = ceil_i(ra), a1 = floor_i(rb), b0 = ceil_i(ca), b1 = floor_i(cb);
+    for (r = a0 < 0 ? 0 : a0; r <= a1 && r < d->rows; r++)
+        for (c = b0 < 0 ? 0 : b0; c <= b1 && c < d->cols; c++)
+            for (k = 0; k < 4; k++) {
+                double v = lid_ring(d, r, c, half[k]);
+                if (isfinite(v) && !(v <= best)) {
+                    best = v;
+                    br = r;
+                    bc = c;
+                    ba = half[k];
+                }
+            }
+    if (!isfinite(best))
+        return NAN;
+    *row = br + parabola(lid_ring(d, br - 1, bc, ba), best, lid_ring(d, br + 1, bc, ba));
+    *col = bc + parabola(lid_ring(d, br, bc - 1, ba), best, lid_ring(d, br, bc + 1, ba));
+    {
+        /* The inside of the opening: the centroid of how far each sample within the almond
+         * lies below the ring's mean (the eyeball, away from the lashes and the lids). */
+        double ia = mm_r(d, ba * LID_ASPECT), ic = mm_c(d, ba), sw = 0, sr = 0, sc = 0, ring = 0;
+        int x, y, nr = 0;
+        for (y = ceil_i(*row - 1.25 * ia); y <= floor_i(*row + 1.25 * ia); y++)
+            for (x = ceil_i(*col - 1.25 * ic); x <= floor_i(*col + 1.25 * ic); x++) {
+                double u = (y - *row) / ia, v = (x - *col) / ic, rho2 = u * u + v * v, h = at(d, d->h[H5], y, x);
+                if (rho2 >= 0.7225 && rho2 <= 1.5625 && isfinite(h)) {
+                    ring += h;
+                    nr++;
+                }
+            }
+        ring /= nr ? nr : 1;
+        for (y = ceil_i(*row - ia); y <= floor_i(*row + ia); y++)
+            for (x = ceil_i(*col - ic); x <= floor_i(*col + ic); x++) {
+                double u = (y - *row) / ia, v = (x - *col) / ic, h = at(d, d->h[H5], y, x), w;
+                if (u * u + v * v > 1 || !isfinite(h) || !((w = ring - h) > 0))
+                    continue;
+                sw += w;
+                sr += w * y;
+                sc += w * x;
+            }
+        if (sw > 0) {
+            *row = sr / sw;
+            *col = sc / sw;
+        }
+    }
+    return best;
+}
+
+/* A lid ring this much (metres at 5 mm) higher than its inside is an open eye's. */
+#define LID_RING_MIN 0.0003
+
+/* The eye on one side, EYE_FROM_CANTHUS_MM out of its inner corner; where the scan has
+ * colour, the dark pupil 5 to 29 mm out of the corner and up to 6 mm above or below it. */
 static void find_eye(const det *d, const eye_guess canthus[2], int side, eye_guess *e)
 {
     const eye_guess *k = &canthus[side < 0 ? 0 : 1];
@@ -647,6 +741,14 @@ static double clamp01(double x)
  * the head's own eye distance (measured on the found or the given eyes), written as the
  * millimetres it is on a head whose eyes are EYE_MM apart (an adult's are 55 to 70 mm). */
 #define EYE_MM 63.0
+/* Before the eye centres are found, the fraction is of the distance between the inner
+ * corners of the eyes, the sharpest creases beside the nasal bridge, which do not move
+ * with the size they are searched at (the eye centres, found in boxes of that size, do):
+ * CANTHI_MM on a head whose eyes are EYE_MM apart (an adult's inner corners are 28 to 35
+ * mm apart, about half the eye distance). */
+#define CANTHI_MM 32.0
+/* The radius of a head's rows (an adult head is 140 to 160 mm wide, 180 to 200 deep). */
+#define HEAD_RADIUS_MM 70.0
 /* An eye distance this many samples or fewer resolves no eye. */
 #define MIN_EYE_SAMPLES 6.0
 
@@ -715,6 +817,101 @@ static fsp_result setup(det *d, const fsp_scan *scan, const fsp_landmarks_detect
     return FSP_OK;
 }
 
+/* The radius of the circle through the valid samples of row r (a least-squares circle in
+ * the plane that best holds them); 0 when fewer than 8 are valid or they lie on a line.
+ * On a head the rows run round it: their radius is the head's, whatever the scan's unit,
+ * and it does not grow with shoulders below or with how much of the turn the grid
+ * holds, as the extent does. */
+static double row_radius(const det *d, int r)
+{
+    double cen[3] = { 0, 0, 0 }, m[3][3] = { { 0 } }, e1[3], e2[3], len, a[3][3] = { { 0 } }, b[3] = { 0, 0, 0 };
+    double u, v, det3, sol[3];
+    int c, k, j, n = 0, it;
+    for (c = 0; c < d->cols; c++)
+        if (d->scan->valid[r * d->cols + c]) {
+            for (k = 0; k < 3; k++)
+                cen[k] += d->scan->xyz[r * d->cols + c][k];
+            n++;
+        }
+    if (n < 8)
+        return 0;
+    for (k = 0; k < 3; k++)
+        cen[k] /= n;
+    for (c = 0; c < d->cols; c++)
+        if (d->scan->valid[r * d->cols + c])
+            for (k = 0; k < 3; k++)
+                for (j = 0; j < 3; j++)
+                    m[k][j] += (d->scan->xyz[r * d->cols + c][k] - cen[k]) * (d->scan->xyz[r * d->cols + c][j] - cen[j]);
+    /* The plane's two axes: the largest eigenvectors by power iteration (the first, then
+     * the second orthogonal to it). */
+    e1[0] = 1, e1[1] = 0.3, e1[2] = 0.1;
+    for (it = 0; it < 60; it++) {
+        double t[3];
+        for (k = 0; k < 3; k++)
+            t[k] = m[k][0] * e1[0] + m[k][1] * e1[1] + m[k][2] * e1[2];
+        len = sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
+        if (!(len > 0))
+            return 0;
+        for (k = 0; k < 3; k++)
+            e1[k] = t[k] / len;
+    }
+    e2[0] = 0.2, e2[1] = 1, e2[2] = 0.4;
+    for (it = 0; it < 60; it++) {
+        double t[3], p;
+        for (k = 0; k < 3; k++)
+            t[k] = m[k][0] * e2[0] + m[k][1] * e2[1] + m[k][2] * e2[2];
+        p = t[0] * e1[0] + t[1] * e1[1] + t[2] * e1[2];
+        for (k = 0; k < 3; k++)
+            t[k] -= p * e1[k];
+        len = sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
+        if (!(len > 0))
+            return 0;
+        for (k = 0; k < 3; k++)
+            e2[k] = t[k] / len;
+    }
+    /* Kasa's fit: u^2 + v^2 = A u + B v + C in the plane, least squares. */
+    for (c = 0; c < d->cols; c++)
+        if (d->scan->valid[r * d->cols + c]) {
+            const double *x = d->scan->xyz[r * d->cols + c];
+            double q[3], z;
+            u = (x[0] - cen[0]) * e1[0] + (x[1] - cen[1]) * e1[1] + (x[2] - cen[2]) * e1[2];
+            v = (x[0] - cen[0]) * e2[0] + (x[1] - cen[1]) * e2[1] + (x[2] - cen[2]) * e2[2];
+            q[0] = u, q[1] = v, q[2] = 1, z = u * u + v * v;
+            for (k = 0; k < 3; k++) {
+                for (j = 0; j < 3; j++)
+                    a[k][j] += q[k] * q[j];
+                b[k] += q[k] * z;
+            }
+        }
+    det3 = a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
+           a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
+    if (!(fabs(det3) > 0) || !isfinite(det3))
+        return 0;
+    for (k = 0; k < 3; k++) {
+        double t[3][3];
+        memcpy(t, a, sizeof t);
+        for (j = 0; j < 3; j++)
+            t[j][k] = b[j];
+        sol[k] = (t[0][0] * (t[1][1] * t[2][2] - t[1][2] * t[2][1]) - t[0][1] * (t[1][0] * t[2][2] - t[1][2] * t[2][0]) +
+                  t[0][2] * (t[1][0] * t[2][1] - t[1][1] * t[2][0])) / det3;
+    }
+    u = sol[2] + 0.25 * (sol[0] * sol[0] + sol[1] * sol[1]);
+    return u > 0 && isfinite(u) ? sqrt(u) : 0;
+}
+
+/* The head's radius: the median of the rows' radii. */
+static double head_radius(det *d)
+{
+    double *rad = d->scratch;
+    int r, m = 0;
+    for (r = 0; r < d->rows; r++) {
+        double v = row_radius(d, r);
+        if (v > 0)
+            rad[m++] = v;
+    }
+    return m ? select_kth(rad, m, m / 2) : 0;
+}
+
 /* The fields at `unit` metres per scan unit. */
 static void fields(det *d, double unit)
 {
@@ -734,16 +931,63 @@ static void fields(det *d, double unit)
         color_fields(d);
 }
 
+/* The 3-D distance between the surface points at two grid positions, in scan units. */
+static double surface_distance(const fsp_scan *s, double r0, double c0, double r1, double c1)
+{
+    double a[3], b[3];
+    surface_point(s, r0, c0, a);
+    surface_point(s, r1, c1, b);
+    return sqrt(dist2(a, b));
+}
+
+/* The points on the scan and the spacing (scan units). */
+static void finish(const det *d, fsp_landmarks_found *res)
+{
+    int f;
+    for (f = 0; f < FSP_FEATURE_COUNT; f++)
+        surface_point(d->scan, res->lm.row[f], res->lm.col[f], res->xyz[f]);
+    surface_point(d->scan, res->nose_row, res->nose_col, res->xyz[FSP_FEATURE_NOSE_TIP]);
+    res->spacing[0] = d->step_r;
+    res->spacing[1] = d->step_c;
+}
+
+/* Whether points t and a nose tip at (rn, cn) have a face's proportions (an adult's mouth
+ * is 0.7 to 0.9 of the eye distance wide, the mouth 1.0 to 1.3 of it below the eyes, the
+ * nose tip 0.6 to 0.9 of it below them; the bounds here are twice as loose): a cap with
+ * two hollows above and a crease below found at the wrong size, or made of an ear, the
+ * chin and the lips, has not. */
+static int face_proportions(const det *d, const fsp_landmarks *t, double rn, double cn)
+{
+    double p[FSP_FEATURE_COUNT + 1][3], eye, em[3], mm[3], nose[3], mouth, down, tip;
+    int f, k;
+    for (f = 0; f < FSP_FEATURE_COUNT; f++)
+        surface_point(d->scan, t->row[f], t->col[f], p[f]);
+    surface_point(d->scan, rn, cn, p[FSP_FEATURE_COUNT]);
+    for (k = 0; k < 3; k++) {
+        em[k] = 0.5 * (p[FSP_RIGHT_EYE][k] + p[FSP_LEFT_EYE][k]);
+        mm[k] = 0.5 * (p[FSP_RIGHT_MOUTH][k] + p[FSP_LEFT_MOUTH][k]);
+        nose[k] = p[FSP_FEATURE_COUNT][k];
+    }
+    eye = sqrt(dist2(p[FSP_RIGHT_EYE], p[FSP_LEFT_EYE]));
+    if (!(eye > 0))
+        return 0;
+    mouth = sqrt(dist2(p[FSP_RIGHT_MOUTH], p[FSP_LEFT_MOUTH])) / eye;
+    down = sqrt(dist2(em, mm)) / eye;
+    tip = sqrt(dist2(em, nose)) / eye;
+    return mouth >= 0.35 && mouth <= 1.8 && down >= 0.5 && down <= 2.6 && tip >= 0.3 && tip <= 1.8;
+}
+
 /* The face on fields made at some unit: res's points and confidences, *score the nose's
  * height plus the inner corners' depth, in metres at that unit. 0 when none is found. */
-static int search(det *d, fsp_landmarks_found *res, double *score_out)
+static int search(det *d, fsp_landmarks_found *res, double *score_out, double *canthi)
 {
     det loc, mouth_at;
     double best_score = 0;
     int k, best = -1, cand;
-    eye_guess eyes[2], best_eyes[2];
+    eye_guess eyes[2], best_eyes[2], best_canthi[2];
     mouth_guess mouth;
     memset(&mouth, 0, sizeof mouth);
+    memset(best_canthi, 0, sizeof best_canthi);
     memset(best_eyes, 0, sizeof best_eyes);
     /* Nose candidates: local maxima of h_12 over 10 mm; the face is the strongest that
      * has an inner eye corner on either side above it and a lip line below it, all in the
@@ -781,12 +1025,14 @@ static int search(det *d, fsp_landmarks_found *res, double *score_out)
             t.row[FSP_RIGHT_MOUTH + k] = mo.row[k];
             t.col[FSP_RIGHT_MOUTH + k] = mo.col[k];
         }
-        if (fsp_landmarks_check(&t, d->rows, d->cols, NULL) != FSP_OK)
+        if (fsp_landmarks_check(&t, d->rows, d->cols, NULL) != FSP_OK || !face_proportions(d, &t, r, c))
             continue;
         best_score = score;
         best = cand;
         best_eyes[0] = e2[0];
         best_eyes[1] = e2[1];
+        best_canthi[0] = eyes[0];
+        best_canthi[1] = eyes[1];
         mouth = mo;
     }
     if (best < 0)
@@ -803,38 +1049,31 @@ static int search(det *d, fsp_landmarks_found *res, double *score_out)
         res->confidence[FSP_RIGHT_MOUTH + k] = fmin(clamp01(mouth.strength / 0.0015), clamp01(mouth.lips / 0.002));
     }
     *score_out = best_score;
+    if (canthi)
+        *canthi = surface_distance(d->scan, best_canthi[0].row, best_canthi[0].col, best_canthi[1].row,
+                                   best_canthi[1].col);
     return 1;
 }
 
-/* The 3-D distance between the surface points at two grid positions, in scan units. */
-static double surface_distance(const fsp_scan *s, double r0, double c0, double r1, double c1)
+static double found_eye_distance(const det *d, const fsp_landmarks_found *res)
 {
-    double a[3], b[3];
-    surface_point(s, r0, c0, a);
-    surface_point(s, r1, c1, b);
-    return sqrt(dist2(a, b));
+    return surface_distance(d->scan, res->lm.row[FSP_RIGHT_EYE], res->lm.col[FSP_RIGHT_EYE],
+                            res->lm.row[FSP_LEFT_EYE], res->lm.col[FSP_LEFT_EYE]);
 }
 
-/* The points on the scan and the spacing (scan units). */
-static void finish(const det *d, fsp_landmarks_found *res)
-{
-    int f;
-    for (f = 0; f < FSP_FEATURE_COUNT; f++)
-        surface_point(d->scan, res->lm.row[f], res->lm.col[f], res->xyz[f]);
-    surface_point(d->scan, res->nose_row, res->nose_col, res->xyz[FSP_FEATURE_NOSE_TIP]);
-    res->spacing[0] = d->sr;
-    res->spacing[1] = d->sc;
-}
+/* A face found at an assumed size is the face when its eyes lie within this factor of the
+ * size assumed. */
+#define SELF_CONSISTENT 1.5
 
 fsp_result fsp_landmarks_detect(fsp_landmarks_found *found, const fsp_scan *scan,
                                 const fsp_landmarks_detect_desc *desc, void *work,
                                 size_t work_size, fsp_diag *diag)
 {
     fsp_landmarks_detect_desc o;
-    fsp_landmarks_found res;
+    fsp_landmarks_found res, cand;
     det d;
     double ext = 0, score, best_score = -1;
-    int k;
+    int k, tried = 0;
     fsp_result rc;
     assert(found && scan);
     memset(&o, 0, sizeof o);
@@ -845,22 +1084,37 @@ fsp_result fsp_landmarks_detect(fsp_landmarks_found *found, const fsp_scan *scan
     memset(&res, 0, sizeof res);
     if (o.unit > 0) {
         fields(&d, o.unit);
-        if (search(&d, &res, &score))
+        if (search(&d, &res, &score, NULL))
             best_score = score;
     } else {
-        /* A head or face is 0.1 to 0.5 m across: take the metric unit that makes it so. */
-        static const double units[3] = { 1.0, 0.01, 0.001 };
-        double bestd = 1e300, unit = 1.0;
-        for (k = 0; k < 3; k++) {
-            double dd = fabs(log(ext * units[k] / 0.3));
-            if (dd < bestd) {
-                bestd = dd;
-                unit = units[k];
-            }
-        }
-        fields(&d, unit);
-        if (search(&d, &res, &score))
+        /* The head's own size first: its rows' radius (HEAD_RADIUS_MM on a head whose
+         * eyes are EYE_MM apart); where no face is found at it, sizes sqrt 2 and 2 times
+         * smaller and larger (a face window's rows, or a bust's, are rounder or flatter
+         * than a head's). A face whose eyes lie more than SELF_CONSISTENT from the size
+         * searched at is none. Then once more at the size of the eyes found. */
+        static const double factor[] = { 1.0, 1 / 1.41421356, 1.41421356, 0.5, 2.0 };
+        double radius = head_radius(&d);
+        if (!(radius > 0))
+            return fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "rows", "no row of the grid curves round a head");
+        for (k = 0; k < 5 && best_score < 0; k++) {
+            double eye = radius * factor[k] * (EYE_MM / HEAD_RADIUS_MM), q;
+            if (eye / fmax(d.step_r, d.step_c) < MIN_EYE_SAMPLES)
+                continue;
+            tried++;
+            fields(&d, EYE_MM * 1e-3 / eye);
+            if (!search(&d, &cand, &score, NULL))
+                continue;
+            q = found_eye_distance(&d, &cand) / eye;
+            if (!(q > 1 / SELF_CONSISTENT && q < SELF_CONSISTENT))
+                continue;
+            res = cand;
             best_score = score;
+        }
+        if (!tried)
+            return fspi_diag_fail(diag, FSP_E_RANGE, 0, "spacing",
+                                 "the samples are %g x %g apart in a grid %g across: a face would span fewer than "
+                                 "%g samples between the eyes",
+                                 d.step_r, d.step_c, ext, MIN_EYE_SAMPLES);
     }
     if (best_score < 0)
         return fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "nose_tip",
@@ -873,55 +1127,6 @@ fsp_result fsp_landmarks_detect(fsp_landmarks_found *found, const fsp_scan *scan
 }
 
 /* Refinement near given points (fsp_landmarks_refine). */
-
-/* The mean shift of the weight max(0, sign * f) over the disc of radius `rad_mm` about
- * (*r, *c), moved to the weighted centroid until it moves less than a tenth of a sample
- * (at most 20 times); returns the total weight at the end (0: none, the point kept). */
-static double mean_shift(const det *d, const double *f, double sign, double rad_mm, double *r, double *c)
-{
-    double wsum = 0;
-    int it;
-    for (it = 0; it < 20; it++) {
-        double sr = 0, sc = 0, rr = mm_r(d, rad_mm), rc = mm_c(d, rad_mm), nr, nc;
-        int a, b, a0 = ceil_i(*r - rr), a1 = floor_i(*r + rr), b0 = ceil_i(*c - rc), b1 = floor_i(*c + rc);
-        wsum = 0;
-        for (a = a0 < 0 ? 0 : a0; a <= a1 && a < d->rows; a++)
-            for (b = b0 < 0 ? 0 : b0; b <= b1 && b < d->cols; b++) {
-                double u = (a - *r) / rr, v = (b - *c) / rc, w = sign * f[a * d->cols + b];
-                if (u * u + v * v > 1 || !(w > 0))
-                    continue;
-                wsum += w;
-                sr += w * a;
-                sc += w * b;
-            }
-        if (!(wsum > 0))
-            return 0;
-        nr = sr / wsum;
-        nc = sc / wsum;
-        if (fabs(nr - *r) < 0.1 && fabs(nc - *c) < 0.1) {
-            *r = nr;
-            *c = nc;
-            break;
-        }
-        *r = nr;
-        *c = nc;
-    }
-    return wsum;
-}
-
-/* The eye near (r, c): the centre of its socket, the mean shift of the depth below the
- * surface smoothed at 20 mm over a disc of EYE_SOCKET_MM (the lid opening is some 30 mm
- * wide, the socket round it wider), so the point settles where the socket is deepest on
- * average, not at its deepest sample (the inner corner). Returns the depth there. */
-#define EYE_SOCKET_MM 14.0
-static double socket_centre(const det *d, double *r, double *c)
-{
-    double v;
-    if (!(mean_shift(d, d->h[H20], -1.0, EYE_SOCKET_MM, r, c) > 0))
-        return 0;
-    v = at(d, d->h[H20], floor_i(*r + 0.5), floor_i(*c + 0.5));
-    return isfinite(v) && v < 0 ? -v : 0;
-}
 
 /* The lip line near the mouth seeds: of the creases down the column between them within
  * `rad` mm of their mean row, the deepest, traced to both sides; its ends are the corners.
@@ -1012,21 +1217,19 @@ fsp_result fsp_landmarks_refine(fsp_landmarks_found *found, const fsp_scan *scan
             res.confidence[FSP_FEATURE_NOSE_TIP] = clamp01(v / 0.012);
         }
     }
-    /* The eyes: the centre of each socket, when it lies within the radius. */
+    /* The eyes: the centre of the lid opening whose centre lies within the radius. */
     for (k = 0; k < 2; k++) {
-        double dr, dc;
-        rr = seed->row[FSP_RIGHT_EYE + k];
-        cc = seed->col[FSP_RIGHT_EYE + k];
-        v = socket_centre(&d, &rr, &cc);
-        dr = (rr - seed->row[FSP_RIGHT_EYE + k]) * d.sr * 1e3;
-        dc = (cc - seed->col[FSP_RIGHT_EYE + k]) * d.sc * 1e3;
-        if (v > 0 && dr * dr + dc * dc <= rad * rad) {
+        double dr, dc, r0 = seed->row[FSP_RIGHT_EYE + k], c0 = seed->col[FSP_RIGHT_EYE + k];
+        res.lm.row[FSP_RIGHT_EYE + k] = r0;
+        res.lm.col[FSP_RIGHT_EYE + k] = c0;
+        v = find_lid_opening(&d, r0 - mm_r(&d, rad), r0 + mm_r(&d, rad), c0 - mm_c(&d, rad), c0 + mm_c(&d, rad), &rr,
+                             &cc);
+        dr = (rr - r0) * d.sr * 1e3;
+        dc = (cc - c0) * d.sc * 1e3;
+        if (v > LID_RING_MIN && dr * dr + dc * dc <= rad * rad) {
             res.lm.row[FSP_RIGHT_EYE + k] = rr;
             res.lm.col[FSP_RIGHT_EYE + k] = cc;
-            res.confidence[FSP_RIGHT_EYE + k] = clamp01(v / 0.006);
-        } else {
-            res.lm.row[FSP_RIGHT_EYE + k] = seed->row[FSP_RIGHT_EYE + k];
-            res.lm.col[FSP_RIGHT_EYE + k] = seed->col[FSP_RIGHT_EYE + k];
+            res.confidence[FSP_RIGHT_EYE + k] = clamp01(v / (4 * LID_RING_MIN));
         }
     }
     refine_mouth(&d, seed, rad, &res);

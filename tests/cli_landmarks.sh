@@ -14,7 +14,10 @@ expect_exit() { # NAME CODE PATTERN COMMAND...
 
 $FR synth -o "$T/face.fsg" --landmarks "$T/true.fsl" >/dev/null || no synth
 expect_exit prints_a_landmarks_file 0 '^nose_tip ' $FR landmarks "$T/face.fsg"
-expect_exit writes_a_landmarks_file 0 'found.fsl (confidence' $FR landmarks "$T/face.fsg" -o "$T/found.fsl"
+# The synthetic face is in metres with a face's proportions on a flatter cylinder than a
+# head's rows: given its unit (without one every length is a fraction of the head's own
+# size, measured on a real head's round rows).
+expect_exit writes_a_landmarks_file 0 'found.fsl (confidence' $FR landmarks "$T/face.fsg" -o "$T/found.fsl" --unit 1
 head -n 1 "$T/found.fsl" | grep -q '^facespline-landmarks 1$' && ok file_has_the_header || no file_has_the_header
 # The synthetic face's true points (synth --landmarks) are within a sample or two.
 awk 'NR == FNR { if ($1 ~ /_(eye|mouth)$/) { r[$1] = $2; c[$1] = $3 } next }
@@ -39,6 +42,29 @@ fi
 $FR import data/fran/fran_cut.vtk --axis 0 0 --texture data/fran/fran_cut.png --rows 49 --cols 45 -o "$T/fran.fsg" >/dev/null
 expect_exit fran_with_colour 0 '"left_mouth"' $FR landmarks "$T/fran.fsg" --json
 expect_exit fran_given_her_unit 0 'right_eye' $FR landmarks "$T/fran.fsg" --unit 1
+
+# The same head in any unit: Fran's grid (metres) scaled by 1e-12 (a width in samples
+# overflowed an int there and the detector crashed) and by 1e6 gives the same points;
+# spans beyond 1e-100 .. 1e100 scan units are a clear error.
+scale_grid() { # IN OUT FACTOR: the samples' x y z times FACTOR
+  awk -v k="$3" 'NR <= 3 || NF < 3 { print; next } { $1 *= k; $2 *= k; $3 *= k; print }' OFMT='%.17g' CONVFMT='%.17g' "$1" >"$2"
+}
+$FR landmarks "$T/fran.fsg" >"$T/fran.lm" 2>&1
+for k in 1e-12 1e6; do
+  scale_grid "$T/fran.fsg" "$T/fran_$k.fsg" "$k"
+  if $FR landmarks "$T/fran_$k.fsg" >"$T/fran_$k.lm" 2>"$T/err"; then
+    # The points, to the printed 6 digits (the scaled samples differ in their last bits).
+    if awk 'NR == FNR { if ($1 ~ /_(eye|mouth|tip)$/) { r[$1] = $2; c[$1] = $3 } next }
+         $1 in r { d = ($2 - r[$1]) ^ 2 + ($3 - c[$1]) ^ 2; if (d > 1e-4) bad = 1; n++ }
+         END { exit !(n == 5 && !bad) }' "$T/fran.lm" "$T/fran_$k.lm"; then ok "same_points_times_$k"
+    else no "same_points_times_$k"; diff "$T/fran.lm" "$T/fran_$k.lm" | sed 's/^/  /'; fi
+  else no "same_points_times_$k (exit $?)"; sed 's/^/  /' "$T/err"; fi
+done
+scale_grid "$T/fran.fsg" "$T/fran_tiny.fsg" 1e-150
+expect_exit units_out_of_range_is_an_error 1 "xyz.*1e-100 to 1e100" $FR landmarks "$T/fran_tiny.fsg"
+awk 'BEGIN { print "facespline-grid 1"; print "size 10 10";
+             for (r = 0; r < 10; r++) for (c = 0; c < 10; c++) print 0.1 * sin(c / 3), -0.03 * r, 0.1 * cos(c / 3) }' >"$T/coarse.fsg"
+expect_exit too_coarse_spacing_is_an_error 1 "spacing" $FR landmarks "$T/coarse.fsg"
 
 # Bad input: a flat plane has no face, an unreadable file, bad options.
 awk 'BEGIN { print "facespline-grid 1"; print "size 40 40";

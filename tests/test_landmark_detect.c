@@ -17,6 +17,11 @@
 /* Grids of up to 512 x 512 samples, made in main. */
 static fsp_scan *scan, *other;
 
+/* The synthetic face is in metres, drawn with a human's proportions but not a human's
+ * round head (its rows are a flatter cylinder): the tests of its points give the unit, as
+ * `landmarks --unit 1` does; the head's own scale is tested on the ICT heads. */
+static const fsp_landmarks_detect_desc metres = { 1.0, 0 };
+
 typedef struct errors {
     double point[FSP_FEATURE_COUNT], mean, worst;
 } errors;
@@ -71,7 +76,7 @@ static void detect_finds_the_synthetic_faces_analytic_points(void **state)
     (void)state;
     synth(scan, &truth, 200, 200);
     test_poison(&found, sizeof found);
-    detect(&found, scan, NULL);
+    detect(&found, scan, &metres);
     measure(&e, scan, &found.lm, &truth);
     print_message("synthetic face: %.3f %.3f %.3f %.3f\n", e.point[0], e.point[1], e.point[2], e.point[3]);
     assert_true(e.worst <= 0.05);
@@ -111,7 +116,7 @@ static void detect_finds_the_synthetic_points_through_noise_and_holes(void **sta
     errors e;
     (void)state;
     synth_noisy(scan, &truth, 200, 200, 0.0003, 0.05); /* 0.3 mm noise, 5 % missing */
-    detect(&found, scan, NULL);
+    detect(&found, scan, &metres);
     measure(&e, scan, &found.lm, &truth);
     print_message("noisy synthetic face: %.3f %.3f %.3f %.3f\n", e.point[0], e.point[1], e.point[2], e.point[3]);
     assert_true(e.worst <= 0.05);
@@ -126,6 +131,7 @@ static void detect_finds_the_synthetic_points_by_geometry_alone(void **state)
     (void)state;
     memset(&desc, 0, sizeof desc);
     desc.no_color = 1; /* the dark irises would give the eyes away */
+    desc.unit = 1;
     synth(scan, &truth, 200, 200);
     detect(&found, scan, &desc);
     measure(&e, scan, &found.lm, &truth);
@@ -152,6 +158,7 @@ static void detect_finds_the_same_points_in_millimetres_as_in_metres(void **stat
     for (i = 0; i < other->rows * other->cols; i++)
         for (k = 0; k < 3; k++)
             other->xyz[i][k] *= 1000.0;
+    /* Without a unit every length is the head's own: the same points. */
     detect(&m, scan, NULL);
     detect(&mm, other, NULL);
     memset(&desc, 0, sizeof desc);
@@ -160,10 +167,15 @@ static void detect_finds_the_same_points_in_millimetres_as_in_metres(void **stat
     for (f = 0; f < FSP_FEATURE_COUNT; f++) {
         assert_near(mm.lm.row[f], m.lm.row[f], 1e-6);
         assert_near(mm.lm.col[f], m.lm.col[f], 1e-6);
+    }
+    /* Given its unit, millimetres as metres. */
+    detect(&m, scan, &metres);
+    for (f = 0; f < FSP_FEATURE_COUNT; f++) {
         assert_near(given.lm.row[f], m.lm.row[f], 1e-6);
         assert_near(given.lm.col[f], m.lm.col[f], 1e-6);
     }
-    assert_near(mm.spacing[0], m.spacing[0], 1e-9);
+    /* The spacing is in the scan's units. */
+    assert_near(mm.spacing[0], 1000.0 * m.spacing[0], 1e-6);
 }
 
 static void detect_on_a_mirrored_face_finds_the_mirrored_points(void **state)
@@ -448,6 +460,129 @@ static void refine_recovers_the_shipped_ict_heads_points_from_perturbed_seeds(vo
     assert_true(worst[FSP_FEATURE_NOSE_TIP] <= 0.07);
 }
 
+/* The shipped ICT head (centimetres) scaled by 1e-6, 1 and 1e6 (micrometres of a head to
+ * kilometres), and by 1e-12 (what crashed the detector: a width in samples overflowed an
+ * int): the same (row, col) points. The scales are powers of ten, not of two, so the
+ * samples differ in their last bits: measured 0 (the points identical) on this head;
+ * allowed 0.01 samples. */
+static void detect_finds_the_same_points_on_a_head_in_any_units(void **state)
+{
+    static const double scales[] = { 1e-6, 1e6, 1e-12, 1e12 };
+    tool_import_opts o;
+    lmtruth t;
+    fsp_scan *s;
+    fsp_landmarks_found ref, got;
+    errors e;
+    int i, k, f, j;
+    (void)state;
+    memset(&o, 0, sizeof o);
+    o.region = TOOL_REGION_AUTO;
+    o.rows = o.cols = 200;
+    s = shipped_ict(&t, &o);
+    detect(&ref, s, NULL);
+    measure(&e, s, &ref.lm, &t.lm);
+    print_message("shipped ICT head: %.3f %.3f %.3f %.3f\n", e.point[0], e.point[1], e.point[2], e.point[3]);
+    /* Measured 0.022 worst: the targets' 0.10. */
+    assert_true(e.worst <= 0.10);
+    for (j = 0; j < 4; j++) {
+        assert_int_equal(fsp_scan_copy(other, s), FSP_OK);
+        for (i = 0; i < other->rows * other->cols; i++)
+            for (k = 0; k < 3; k++)
+                other->xyz[i][k] *= scales[j];
+        detect(&got, other, NULL);
+        for (f = 0; f < FSP_FEATURE_COUNT; f++) {
+            assert_near(got.lm.row[f], ref.lm.row[f], 0.01);
+            assert_near(got.lm.col[f], ref.lm.col[f], 0.01);
+        }
+        assert_near(got.nose_row, ref.nose_row, 0.01);
+        assert_near(got.nose_col, ref.nose_col, 0.01);
+    }
+    free(s);
+}
+
+/* A bust: the shipped head with a wide block below its chin (shoulders 3.2 head widths
+ * across, as deep as the head, down to twice the head's height below), scanned by the
+ * head scanner's whole turn: the rows through the shoulders are wider than the head's,
+ * the extent twice the head's; the points are the head's. */
+static void detect_finds_the_face_of_a_bust_with_shoulders(void **state)
+{
+    tool_import_opts o;
+    fsp_mesh head, bust;
+    fsp_scan *s;
+    lmtruth t;
+    fsp_landmarks_found found;
+    errors e;
+    char dir[] = "/tmp/fsp_bust_XXXXXX", path[256];
+    double lo[3] = { 1e300, 1e300, 1e300 }, hi[3] = { -1e300, -1e300, -1e300 };
+    int i, k;
+    FILE *f;
+    (void)state;
+    if (getenv("FSP_SANITIZED")) {
+        print_message("skipped: slow under the sanitizers\n");
+        skip();
+    }
+    assert_int_equal(tool_load_mesh(&head, "data/ict/generic_neutral_mesh.obj.gz"), 0);
+    for (i = 0; i < head.nvertices; i++)
+        for (k = 0; k < 3; k++) {
+            lo[k] = fmin(lo[k], head.positions[i][k]);
+            hi[k] = fmax(hi[k], head.positions[i][k]);
+        }
+    assert_non_null(mkdtemp(dir));
+    snprintf(path, sizeof path, "%s/bust.obj", dir);
+    f = fopen(path, "w");
+    assert_non_null(f);
+    for (i = 0; i < head.nvertices; i++)
+        fprintf(f, "v %.9g %.9g %.9g\n", head.positions[i][0], head.positions[i][1], head.positions[i][2]);
+    {
+        /* The block: x over 3.2 widths, y from the head's lowest point to twice its
+         * height below, z over its depth (its 8 corners after the head's vertices). */
+        double w = 1.6 * (hi[0] - lo[0]), cx = 0.5 * (lo[0] + hi[0]), y0 = lo[1] + 0.02 * (hi[1] - lo[1]);
+        double y1 = lo[1] - 1.0 * (hi[1] - lo[1]);
+        int c;
+        static const int quads[6][4] = { { 0, 1, 3, 2 }, { 4, 6, 7, 5 }, { 0, 4, 5, 1 },
+                                         { 2, 3, 7, 6 }, { 0, 2, 6, 4 }, { 1, 5, 7, 3 } };
+        for (c = 0; c < 8; c++)
+            fprintf(f, "v %.9g %.9g %.9g\n", cx + (c & 1 ? w : -w), c & 2 ? y0 : y1, c & 4 ? hi[2] : lo[2]);
+        for (i = 0; i < head.ntriangles; i++)
+            fprintf(f, "f %d %d %d\n", head.triangles[i][0] + 1, head.triangles[i][1] + 1, head.triangles[i][2] + 1);
+        for (c = 0; c < 6; c++)
+            fprintf(f, "f %d %d %d %d\n", head.nvertices + quads[c][0] + 1, head.nvertices + quads[c][1] + 1,
+                    head.nvertices + quads[c][2] + 1, head.nvertices + quads[c][3] + 1);
+    }
+    fclose(f);
+    assert_int_equal(tool_load_mesh(&bust, path), 0);
+    assert_int_equal(bust.nvertices, head.nvertices + 8);
+    tool_free_mesh(&bust);
+    tool_free_mesh(&head);
+    memset(&o, 0, sizeof o);
+    o.region = TOOL_REGION_WHOLE;
+    o.rows = o.cols = 200;
+    {
+        /* The truth: the model's vertices, as for the head (lmtruth maps them in the
+         * bust's grid). */
+        char json[256];
+        FILE *jf;
+        snprintf(json, sizeof json, "%s/v.json", dir);
+        jf = fopen(json, "w");
+        assert_non_null(jf);
+        fprintf(jf, "{\"idx_to_landmark_verts\": [");
+        for (k = 0; k < 68; k++)
+            fprintf(jf, "%d%s", ict_landmark_verts[k], k < 67 ? ", " : "]}\n");
+        fclose(jf);
+        s = lmtruth_ict(&t, path, json, &o);
+        remove(json);
+    }
+    remove(path);
+    rmdir(dir);
+    assert_non_null(s);
+    detect(&found, s, NULL);
+    measure(&e, s, &found.lm, &t.lm);
+    print_message("bust: %.3f %.3f %.3f %.3f\n", e.point[0], e.point[1], e.point[2], e.point[3]);
+    /* Measured 0.039 worst: the targets' 0.10. */
+    assert_true(e.worst <= 0.10);
+    free(s);
+}
+
 static void detect_rejects_a_workspace_that_is_missing_small_or_unaligned(void **state)
 {
     fsp_landmarks truth;
@@ -577,6 +712,85 @@ static void detect_rejects_a_negative_or_non_finite_unit(void **state)
     }
 }
 
+/* Samples spanning beyond 1e-100 .. 1e100 scan units (their squared lengths leave the
+ * doubles' range) and a grid too coarse to hold an eye are clear errors, not a crash or
+ * a wrong face. */
+static void detect_rejects_units_and_spacing_out_of_range(void **state)
+{
+    static const double scale[] = { 1e-150, 1e150 };
+    fsp_landmarks truth;
+    int i, k, j;
+    (void)state;
+    for (j = 0; j < 2; j++) {
+        synth(scan, &truth, 64, 64);
+        for (i = 0; i < scan->rows * scan->cols; i++)
+            for (k = 0; k < 3; k++)
+                scan->xyz[i][k] *= scale[j];
+        expect_failure(scan, NULL, FSP_E_RANGE, "xyz");
+    }
+    /* 10 x 10 samples over the synthetic head: some 25 mm apart, fewer than 3 between
+     * the eyes at any size tried. */
+    synth(scan, &truth, 10, 10);
+    expect_failure(scan, NULL, FSP_E_RANGE, "spacing");
+}
+
+static void expect_refine_failure(const fsp_scan *s, const fsp_landmarks_seed *seed, fsp_result want,
+                                  const char *field)
+{
+    size_t size = fsp_landmarks_detect_work_size(s->rows, s->cols);
+    void *work = malloc(size);
+    fsp_landmarks_found found, before;
+    fsp_diag d;
+    assert_non_null(work);
+    test_poison(&found, sizeof found);
+    before = found;
+    memset(&d, 0, sizeof d);
+    assert_result(fsp_landmarks_refine(&found, s, seed, NULL, work, size, &d), want, &d);
+    if (field)
+        assert_string_equal(d.field, field);
+    assert_true(d.message[0] != '\0');
+    assert_memory_equal(&found, &before, sizeof found);
+    free(work);
+}
+
+/* Seeds outside the grid or not finite, a radius outside [0, 1], seeds not in a face's
+ * order, and two eyes on one point are errors that leave the output alone. */
+static void refine_rejects_bad_seeds(void **state)
+{
+    fsp_landmarks truth;
+    fsp_landmarks_seed seed, bad;
+    int f;
+    (void)state;
+    synth(scan, &truth, 120, 120);
+    memset(&seed, 0, sizeof seed);
+    for (f = 0; f < FSP_FEATURE_COUNT; f++) {
+        seed.row[f] = truth.row[f];
+        seed.col[f] = truth.col[f];
+    }
+    seed.row[FSP_FEATURE_NOSE_TIP] = 0.5 * (truth.row[FSP_RIGHT_EYE] + truth.row[FSP_RIGHT_MOUTH]);
+    seed.col[FSP_FEATURE_NOSE_TIP] = 59.5;
+    bad = seed;
+    bad.col[FSP_LEFT_EYE] = 120;
+    expect_refine_failure(scan, &bad, FSP_E_RANGE, "left_eye");
+    bad = seed;
+    bad.row[FSP_FEATURE_NOSE_TIP] = NAN;
+    expect_refine_failure(scan, &bad, FSP_E_RANGE, "nose_tip");
+    bad = seed;
+    bad.radius = 1.5;
+    expect_refine_failure(scan, &bad, FSP_E_RANGE, "radius");
+    bad = seed;
+    bad.radius = -0.1;
+    expect_refine_failure(scan, &bad, FSP_E_RANGE, "radius");
+    bad = seed;
+    bad.col[FSP_RIGHT_EYE] = seed.col[FSP_LEFT_EYE] + 1; /* the eyes swapped */
+    expect_refine_failure(scan, &bad, FSP_E_LANDMARKS, NULL);
+    {
+        /* Good seeds pass (the bad ones above failed for their own reason). */
+        fsp_landmarks_found found;
+        refine_points(&found, scan, &seed, NULL);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -592,6 +806,8 @@ int main(void)
         cmocka_unit_test(detect_finds_frans_hand_picked_points_within_the_targets),
         cmocka_unit_test(detect_finds_frans_points_on_the_head_scanners_grids),
         cmocka_unit_test(refine_recovers_the_shipped_ict_heads_points_from_perturbed_seeds),
+        cmocka_unit_test(detect_finds_the_same_points_on_a_head_in_any_units),
+        cmocka_unit_test(detect_finds_the_face_of_a_bust_with_shoulders),
         cmocka_unit_test(detect_rejects_a_workspace_that_is_missing_small_or_unaligned),
         cmocka_unit_test(detect_work_size_grows_with_the_grid_and_is_zero_outside_the_limits),
         cmocka_unit_test(detect_rejects_grids_smaller_than_8_by_8),
@@ -600,6 +816,8 @@ int main(void)
         cmocka_unit_test(detect_rejects_a_grid_whose_samples_all_coincide),
         cmocka_unit_test(detect_rejects_a_non_finite_valid_sample),
         cmocka_unit_test(detect_rejects_a_negative_or_non_finite_unit),
+        cmocka_unit_test(detect_rejects_units_and_spacing_out_of_range),
+        cmocka_unit_test(refine_rejects_bad_seeds),
     };
     int rc;
     scan = tool_scan_new(FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);

@@ -65,8 +65,8 @@ void fsp_frame_vector_to_local(const fsp_frame *frame, const fsp_real world[3], 
 
 /* Options of fsp_landmarks_detect; all zero means the defaults. */
 typedef struct fsp_landmarks_detect_desc {
-    fsp_real unit;   /* metres per scan unit; 0: guessed from the grid's size (a head is
-                      * 0.1 to 0.5 m across: metres, centimetres or millimetres) */
+    fsp_real unit;   /* metres per scan unit; 0: none needed, every length is a fraction of
+                      * the head's own size (fsp_landmarks_detect) */
     int no_color;    /* nonzero: geometry only, even when the scan has colour */
 } fsp_landmarks_detect_desc;
 
@@ -81,7 +81,7 @@ typedef struct fsp_landmarks_found {
     fsp_real xyz[FSP_FEATURE_COUNT + 1][3];
     fsp_real confidence[FSP_FEATURE_COUNT + 1];
     fsp_real spacing[2];  /* the grid's median sample spacing down the rows and across the
-                           * columns over all valid neighbours, in metres */
+                           * columns over all valid neighbours, in the scan's units */
 } fsp_landmarks_found;
 
 /* Bytes of workspace fsp_landmarks_detect needs for a rows x cols grid (0 when the size is
@@ -90,17 +90,27 @@ size_t fsp_landmarks_detect_work_size(int rows, int cols);
 
 /* Finds the nose tip, the eye centres and the mouth corners on an upright face grid (row 0
  * at the top, column 0 on the subject's right; a face window or a whole-head cylindrical
- * grid). Every scale is a physical length turned into samples with the grid's own spacing
- * (the median step between valid neighbours near the nose; for the mouth, near the
- * mouth); the grid is first despiked (samples standing more than 2 mm out of their 4 mm
- * neighbourhood's median). Then:
+ * grid, in any unit). No unit is needed: the lengths below are the millimetres of a head
+ * whose rows are 70 mm in radius (an adult head is 140 to 160 mm wide and 180 to 200
+ * deep), scaled to the head's own rows: the median over the grid's rows of the radius of
+ * the circle through each row's samples (least squares), which a bust's shoulders below
+ * the head or a face window's part of the turn hardly change, as they change the grid's
+ * extent. Where no face is found at that size, sizes sqrt 2 and 2 times smaller and larger
+ * are tried; a face whose eyes are more than 1.5 times nearer or further apart than 63 mm
+ * at the size tried is none. desc->unit, when given, sets metres per scan unit instead.
+ * Scaling a grid's xyz by any factor in 1e-100 .. 1e100 leaves the (row, col) found alone
+ * (up to the rounding of the scaled samples). Each physical scale is turned into samples
+ * with the grid's own spacing (the median step between valid neighbours near the nose; for
+ * the mouth, near the mouth); the grid is first despiked (samples standing more than 2 mm
+ * out of their 4 mm neighbourhood's median). Then:
  *   nose tip  the strongest convex cap (height above the surface smoothed at 12 mm) with
  *             an inner eye corner on either side above it and a lip line below it, the
- *             points in a face's order;
+ *             points in a face's order and proportions (the mouth 0.35 to 1.8 eye
+ *             distances wide, 0.5 to 2.6 below the eyes, the nose tip 0.3 to 1.8 below
+ *             them);
  *   eyes      each inner corner is the deepest point at 5 mm within 8 mm of the deepest
- *             point at 12 mm beside the nasal bridge; the centre lies 17 mm outward of it
- *             (half the lid opening, a fixed length: a fraction of the corners' distance
- *             multiplied their errors), refined to the dark pupil where the scan has colour;
+ *             point at 12 mm beside the nasal bridge; the centre lies 17 mm outward of it,
+ *             refined to the dark pupil where the scan has colour;
  *   mouth     the lip line: of the creases below the nose (height at 5 mm; darker counts
  *             as deeper where there is colour), the one between the two convex lips
  *             (its depth plus the lower of the lips beside it, each the highest bump at
@@ -111,11 +121,14 @@ size_t fsp_landmarks_detect_work_size(int rows, int cols);
  * the mouth's the lesser of the lip line's depth over 1.5 mm and its lips' height over
  * 2 mm, each clipped to [0, 1].
  * `work` must hold fsp_landmarks_detect_work_size(rows, cols) bytes, 8-byte aligned.
- * Returns FSP_OK; FSP_E_RANGE for a grid smaller than 8 x 8 or a negative or non-finite
- * desc->unit; FSP_E_BUFFER when work is NULL, too small or unaligned; FSP_E_NOT_FINITE for
- * a valid sample that is not finite; FSP_E_DEGENERATE (diag names the field or feature)
- * when the grid has fewer than 16 valid samples, no measurable spacing, or no face (a flat
- * plane). On failure `found` is left as it was. */
+ * Returns FSP_OK; FSP_E_RANGE for a grid smaller than 8 x 8, a negative or non-finite
+ * desc->unit, valid samples spanning less than 1e-100 or more than 1e100 scan units
+ * (diag field "xyz"), or samples so far apart that no size tried puts 6 samples between
+ * the eyes (field "spacing"); FSP_E_BUFFER when work is NULL, too small or unaligned;
+ * FSP_E_NOT_FINITE for a valid sample that is not finite; FSP_E_DEGENERATE (diag names
+ * the field or feature) when the grid has fewer than 16 valid samples, no measurable
+ * spacing, no row that curves, or no face (a flat plane). On failure `found` is left as
+ * it was. */
 fsp_result fsp_landmarks_detect(fsp_landmarks_found *found, const fsp_scan *scan,
                                 const fsp_landmarks_detect_desc *desc, void *work,
                                 size_t work_size, fsp_diag *diag);
@@ -138,16 +151,20 @@ typedef struct fsp_landmarks_seed {
  *   nose tip  the highest cap (height above the surface smoothed at 12 mm, the lengths
  *             in millimetres of a head whose eyes are 63 mm apart) within rad (a box) of
  *             its seed;
- *   eyes      the centre of the eye's socket: from the seed, the mean shift of the depth
- *             below the surface smoothed at 20 mm over a disc of radius 14 mm (where the
- *             socket is deepest on average; on the ICT heads that is near the inner
- *             corner, beyond rad, so there the seed stays);
+ *   eyes      the centre of the lid opening whose centre lies within rad (a box) of the
+ *             seed: the lids' margins stand out of the eyeball, so at 5 mm an open eye
+ *             is a convex ring round a flatter or hollow inside; the opening is the
+ *             almond 0.4 as high as wide, 22 to 34 mm wide, whose ring (0.85 to 1.25 of
+ *             its size) stands highest above its inside (within 0.7; an inside not
+ *             scanned, an opening modelled as a hole, counts as 0), at least 0.3 mm;
+ *             its centre the centroid of how far each sample inside lies below the
+ *             ring. A closed eye has no ring: its seed stays;
  *   mouth     the lip line: the deepest crease down the column between the two mouth
  *             seeds within rad of their mean row, traced to both sides as
  *             fsp_landmarks_detect traces it; its ends are the corners.
  * A point whose refinement lands further than rad from its seed (2 rad for a mouth corner)
  * or finds nothing keeps its seed, with confidence 0; the others' confidences are as
- * fsp_landmarks_detect's. The scale is the seeds' own, so the same head in any units gives
+ * fsp_landmarks_detect's (an eye's: its ring's height over 1.2 mm). The scale is the seeds' own, so the same head in any units gives
  * the same (row, col). `work` as for fsp_landmarks_detect (the same size).
  * Returns FSP_OK; FSP_E_RANGE (diag names the field) for a seed outside the grid or not
  * finite, a radius outside [0, 1], eye seeds fewer than 6 samples apart, samples spanning
