@@ -463,8 +463,8 @@ static void refine_recovers_the_shipped_ict_heads_points_from_perturbed_seeds(vo
 /* The shipped ICT head (centimetres) scaled by 1e-6, 1 and 1e6 (micrometres of a head to
  * kilometres), and by 1e-12 (what crashed the detector: a width in samples overflowed an
  * int): the same (row, col) points. The scales are powers of ten, not of two, so the
- * samples differ in their last bits: measured 0 (the points identical) on this head;
- * allowed 0.01 samples. */
+ * samples differ in their last bits, which moves a point only through the sub-sample
+ * refinements: measured 6e-14 samples at most; allowed 1e-6. */
 static void detect_finds_the_same_points_on_a_head_in_any_units(void **state)
 {
     static const double scales[] = { 1e-6, 1e6, 1e-12, 1e12 };
@@ -482,28 +482,32 @@ static void detect_finds_the_same_points_on_a_head_in_any_units(void **state)
     detect(&ref, s, NULL);
     measure(&e, s, &ref.lm, &t.lm);
     print_message("shipped ICT head: %.3f %.3f %.3f %.3f\n", e.point[0], e.point[1], e.point[2], e.point[3]);
-    /* Measured 0.022 worst: the targets' 0.10. */
-    assert_true(e.worst <= 0.10);
+    /* Measured 0.012 worst: about twice that. */
+    assert_true(e.worst <= 0.025);
     for (j = 0; j < 4; j++) {
+        double most = 0;
         assert_int_equal(fsp_scan_copy(other, s), FSP_OK);
         for (i = 0; i < other->rows * other->cols; i++)
             for (k = 0; k < 3; k++)
                 other->xyz[i][k] *= scales[j];
         detect(&got, other, NULL);
         for (f = 0; f < FSP_FEATURE_COUNT; f++) {
-            assert_near(got.lm.row[f], ref.lm.row[f], 0.01);
-            assert_near(got.lm.col[f], ref.lm.col[f], 0.01);
+            most = fmax(most, fmax(fabs(got.lm.row[f] - ref.lm.row[f]), fabs(got.lm.col[f] - ref.lm.col[f])));
+            assert_near(got.lm.row[f], ref.lm.row[f], 1e-6);
+            assert_near(got.lm.col[f], ref.lm.col[f], 1e-6);
         }
-        assert_near(got.nose_row, ref.nose_row, 0.01);
-        assert_near(got.nose_col, ref.nose_col, 0.01);
+        print_message("x %g: the points move by %g samples at most\n", scales[j], most);
+        assert_near(got.nose_row, ref.nose_row, 1e-6);
+        assert_near(got.nose_col, ref.nose_col, 1e-6);
     }
     free(s);
 }
 
-/* A bust: the shipped head with a wide block below its chin (shoulders 3.2 head widths
- * across, as deep as the head, down to twice the head's height below), scanned by the
- * head scanner's whole turn: the rows through the shoulders are wider than the head's,
- * the extent twice the head's; the points are the head's. */
+/* A bust in inches: the shipped head (centimetres) with a wide block below its chin
+ * (shoulders 3.2 head widths across, as deep as the head, down to twice the head's height
+ * below), all divided by 2.54, scanned by the head scanner's whole turn: the rows through
+ * the shoulders are wider than the head's, the extent twice the head's, the unit none of
+ * metres, centimetres or millimetres; the points are the head's. */
 static void detect_finds_the_face_of_a_bust_with_shoulders(void **state)
 {
     tool_import_opts o;
@@ -532,7 +536,8 @@ static void detect_finds_the_face_of_a_bust_with_shoulders(void **state)
     f = fopen(path, "w");
     assert_non_null(f);
     for (i = 0; i < head.nvertices; i++)
-        fprintf(f, "v %.9g %.9g %.9g\n", head.positions[i][0], head.positions[i][1], head.positions[i][2]);
+        fprintf(f, "v %.9g %.9g %.9g\n", head.positions[i][0] / 2.54, head.positions[i][1] / 2.54,
+                head.positions[i][2] / 2.54);
     {
         /* The block: x over 3.2 widths, y from the head's lowest point to twice its
          * height below, z over its depth (its 8 corners after the head's vertices). */
@@ -542,7 +547,8 @@ static void detect_finds_the_face_of_a_bust_with_shoulders(void **state)
         static const int quads[6][4] = { { 0, 1, 3, 2 }, { 4, 6, 7, 5 }, { 0, 4, 5, 1 },
                                          { 2, 3, 7, 6 }, { 0, 2, 6, 4 }, { 1, 5, 7, 3 } };
         for (c = 0; c < 8; c++)
-            fprintf(f, "v %.9g %.9g %.9g\n", cx + (c & 1 ? w : -w), c & 2 ? y0 : y1, c & 4 ? hi[2] : lo[2]);
+            fprintf(f, "v %.9g %.9g %.9g\n", (cx + (c & 1 ? w : -w)) / 2.54, (c & 2 ? y0 : y1) / 2.54,
+                    (c & 4 ? hi[2] : lo[2]) / 2.54);
         for (i = 0; i < head.ntriangles; i++)
             fprintf(f, "f %d %d %d\n", head.triangles[i][0] + 1, head.triangles[i][1] + 1, head.triangles[i][2] + 1);
         for (c = 0; c < 6; c++)
@@ -578,7 +584,7 @@ static void detect_finds_the_face_of_a_bust_with_shoulders(void **state)
     detect(&found, s, NULL);
     measure(&e, s, &found.lm, &t.lm);
     print_message("bust: %.3f %.3f %.3f %.3f\n", e.point[0], e.point[1], e.point[2], e.point[3]);
-    /* Measured 0.039 worst: the targets' 0.10. */
+    /* Measured 0.052 worst: about twice that. */
     assert_true(e.worst <= 0.10);
     free(s);
 }
