@@ -28,6 +28,15 @@ static int usage_synth(FILE *f)
     return f == stdout ? TOOL_EXIT_OK : TOOL_EXIT_USAGE;
 }
 
+static fsp_result write_scan(const void *o, fsp_sink_fn s, void *u)
+{
+    return fsp_scan_write(o, s, u);
+}
+static fsp_result write_landmarks(const void *o, fsp_sink_fn s, void *u)
+{
+    return fsp_landmarks_write(o, s, u);
+}
+
 int cmd_synth(int argc, char **argv)
 {
     fsp_scan *scan;
@@ -94,8 +103,8 @@ int cmd_synth(int argc, char **argv)
         const char *outs[2];
         outs[0] = out;
         outs[1] = lmout;
-        if (tool_check_files(outs, 2, NULL, 0) != 0)
-            return TOOL_EXIT_USAGE;
+        if ((rc = tool_check_files(outs, 2, NULL, 0)) != 0)
+            return rc;
     }
     if (!(scan = tool_scan_new(d.rows ? d.rows : 200, d.cols ? d.cols : 200)))
         return TOOL_EXIT_FAIL;
@@ -104,7 +113,18 @@ int cmd_synth(int argc, char **argv)
         free(scan);
         return TOOL_EXIT_USAGE;
     }
-    rc = tool_save_scan(scan, out) != 0 || (lmout && tool_save_landmarks(&lm, lmout) != 0);
+    {
+        /* the grid and its landmarks as one: neither is left without the other */
+        tool_out so, lo, *both[2];
+        rc = tool_check_scan_finite(scan, out) != 0 || tool_save_begin(&so, out, write_scan, scan) != 0;
+        if (!rc && lmout && tool_save_begin(&lo, lmout, write_landmarks, &lm) != 0) {
+            tool_out_abort(&so);
+            rc = 1;
+        }
+        both[0] = &so;
+        both[1] = &lo;
+        rc = rc || tool_out_commit_all(both, lmout ? 2 : 1) != 0;
+    }
     free(scan);
     return rc ? TOOL_EXIT_FAIL : TOOL_EXIT_OK;
 }
@@ -237,6 +257,21 @@ static int usage_fit(FILE *f, int eval)
     return f == stdout ? TOOL_EXIT_OK : TOOL_EXIT_USAGE;
 }
 
+/* 1 when the relative path p has a ".." component: it would name a file outside the
+ * folder it is taken from. */
+static int leaves_folder(const char *p)
+{
+    while (*p) {
+        size_t n = strcspn(p, "/");
+        if (n == 2 && p[0] == '.' && p[1] == '.')
+            return 1;
+        p += n;
+        while (*p == '/')
+            p++;
+    }
+    return 0;
+}
+
 static int parse_fit_args(fit_opts *o, int argc, char **argv, int eval)
 {
     int i, pos = 0;
@@ -270,6 +305,11 @@ static int parse_fit_args(fit_opts *o, int argc, char **argv, int eval)
                 strlen(o->texture_out) < 5 || strcmp(o->texture_out + strlen(o->texture_out) - 4, ".png")) {
                 tool_error("--texture-out: '%s' must be a relative .png path (it is written beside the mask)",
                            o->texture_out);
+                return TOOL_EXIT_USAGE;
+            }
+            if (leaves_folder(o->texture_out)) {
+                tool_error("--texture-out: '%s' leaves the mask's folder: the image is named from the "
+                           "mask's folder and stays in it or below (no '..')", o->texture_out);
                 return TOOL_EXIT_USAGE;
             }
         } else if (!strcmp(a, "--param")) {
@@ -425,7 +465,7 @@ static int make_params(const fit_opts *o)
     if (!(g_params = tool_params_new(g_scan->rows, g_scan->cols)))
         return -1;
     if (o->param == FSP_PARAM_PINNED) {
-        if (o->detect ? tool_detect_landmarks(&lm, g_scan, o->scan) != 0
+        if (o->detect ? tool_detect_landmarks(&lm, g_scan, o->scan, tool_import_hint(&o->import, o->mesh)) != 0
                       : tool_load_landmarks(&lm, o->landmarks) != 0)
             return -1;
         r = fsp_param_pinned(g_params, g_scan, &lm, &diag);
@@ -480,8 +520,8 @@ int cmd_fit(int argc, char **argv)
         ins[0] = o.scan;
         ins[1] = o.landmarks;
         ins[2] = o.import.texture;
-        if (tool_check_files(outs, 2, ins, 3) != 0)
-            return TOOL_EXIT_USAGE;
+        if ((st = tool_check_files(outs, 2, ins, 3)) != 0)
+            return st;
     }
     /* --texture names the image from here; the mask names it from its own folder. */
     if (o.texture && tool_texture_from(texture, sizeof texture, o.texture, NULL, o.out) != 0)
@@ -526,8 +566,8 @@ int cmd_fit(int argc, char **argv)
         return TOOL_EXIT_FAIL;
     if (o.texture_out)
         snprintf(mask.texture, sizeof mask.texture, "%s", o.texture_out);
-    /* The mask is written in full first; the texture is committed only once it has been,
-     * and the mask renamed into place last, so a failed write leaves neither behind. */
+    /* The mask and its texture are written in full to temporaries and committed as one:
+     * a failed write or rename of either leaves neither behind. */
     if (tool_out_open(&mo, o.out) != 0)
         return TOOL_EXIT_FAIL;
     r = fsp_mask_write(&mask, tool_out_sink, &mo);
@@ -541,6 +581,8 @@ int cmd_fit(int argc, char **argv)
     if (o.texture_out) {
         /* The scan's colours, laid out as the fitted (s, t) address them, beside the mask. */
         fsp_image img;
+        tool_membuf png = { NULL, 0, 0 };
+        tool_out to, *both[2];
         int rc;
         img.width = g_scan->cols;
         img.height = g_scan->rows;
@@ -552,15 +594,23 @@ int cmd_fit(int argc, char **argv)
             tool_out_abort(&mo);
             return TOOL_EXIT_FAIL;
         }
-        rc = render_write_image(texpath, &img, 6);
+        rc = render_encode(&png, &img, 6, texpath);
         free(img.rgba);
-        if (rc != 0) {
+        if (rc == 0 && (rc = tool_out_open(&to, texpath)) == 0 &&
+            (rc = tool_out_sink(&to, png.data, png.len)) != 0) {
+            tool_error("%s: write failed: %s", texpath, tool_out_error(&to));
+            tool_out_abort(&to);
+        }
+        tool_membuf_free(&png);
+        both[0] = &to;
+        both[1] = &mo;
+        if (rc != 0 || tool_out_commit_all(both, 2) != 0) {
             tool_out_abort(&mo);
             return TOOL_EXIT_FAIL;
         }
-    }
-    if (tool_out_commit(&mo) != 0)
+    } else if (tool_out_commit(&mo) != 0) {
         return TOOL_EXIT_FAIL;
+    }
     if (g_points.have)
         locate_points(&g_points, &mask, g_scan);
     print_report(&o, &rep, ms, 1);
@@ -577,6 +627,14 @@ int cmd_eval(int argc, char **argv)
         return st - 100;
     if (st)
         return usage_fit(stderr, 1);
+    {
+        const char *ins[3];
+        ins[0] = o.mask;
+        ins[1] = o.scan;
+        ins[2] = o.landmarks;
+        if ((st = tool_check_files(NULL, 0, ins, 3)) != 0)
+            return st;
+    }
     if (tool_load_mask(&mask, o.mask) != 0 || !(g_scan = tool_load_scan(o.scan)) ||
         make_params(&o) != 0)
         return TOOL_EXIT_FAIL;
