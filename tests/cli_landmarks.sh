@@ -60,6 +60,15 @@ for k in 1e-12 1e6; do
     else no "same_points_times_$k"; diff "$T/fran.lm" "$T/fran_$k.lm" | sed 's/^/  /'; fi
   else no "same_points_times_$k (exit $?)"; sed 's/^/  /' "$T/err"; fi
 done
+# A mesh in units of 1e-10 of the shipped head's centimetres (it crashed `landmarks`),
+# imported: the same points as the head itself.
+gzip -dc data/ict/generic_neutral_mesh.obj.gz |
+  awk '$1 == "v" { printf "v %.9g %.9g %.9g\n", $2 * 1e-10, $3 * 1e-10, $4 * 1e-10; next } { print }' >"$T/tiny.obj"
+if $FR import data/ict/generic_neutral_mesh.obj.gz -o "$T/head.fsg" >/dev/null 2>&1 &&
+   $FR import "$T/tiny.obj" -o "$T/tiny.fsg" >/dev/null 2>&1 &&
+   $FR landmarks "$T/head.fsg" >"$T/head.lm" 2>&1 && $FR landmarks "$T/tiny.fsg" >"$T/tiny.lm" 2>&1 &&
+   [ "$(grep -v '^#' "$T/head.lm")" = "$(grep -v '^#' "$T/tiny.lm")" ]; then ok same_points_on_a_mesh_in_units_of_1e-10
+else no same_points_on_a_mesh_in_units_of_1e-10; diff "$T/head.lm" "$T/tiny.lm" | sed 's/^/  /'; fi
 scale_grid "$T/fran.fsg" "$T/fran_tiny.fsg" 1e-150
 expect_exit units_out_of_range_is_an_error 1 "xyz.*1e-100 to 1e100" $FR landmarks "$T/fran_tiny.fsg"
 awk 'BEGIN { print "facespline-grid 1"; print "size 10 10";
