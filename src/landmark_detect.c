@@ -29,7 +29,8 @@ static const double h_scale_mm[NH] = { 5.0, 12.0, 20.0 };
 typedef struct det {
     const fsp_scan *scan;
     int rows, cols, n, color;
-    double unit;     /* metres per scan unit */
+    double unit;     /* metres per scan unit: the head's eye distance over EYE_MM */
+    double step_r, step_c; /* median steps between valid neighbours, scan units */
     double sr, sc;   /* metres per sample down the rows and across the columns */
     double *sm, *tmp, *in, *nrm, *h[NH], *lum, *red, *scratch, *base;
 } det;
@@ -40,6 +41,17 @@ size_t fsp_landmarks_detect_work_size(int rows, int cols)
         return 0;
     return sizeof(double) * PER_SAMPLE * (size_t)rows * (size_t)cols;
 }
+
+/* A sample count from a length in samples, clamped so that no conversion overflows an int
+ * (a grid is at most FSP_SCAN_MAX_* samples wide: anything beyond SAMP_MAX is "all of it";
+ * NAN counts as the lower end). */
+#define SAMP_MAX 1e7
+static double samp_clamp(double x)
+{
+    return !(x > -SAMP_MAX) ? -SAMP_MAX : x > SAMP_MAX ? SAMP_MAX : x;
+}
+static int ceil_i(double x) { return (int)ceil(samp_clamp(x)); }
+static int floor_i(double x) { return (int)floor(samp_clamp(x)); }
 
 /* Samples for a length in millimetres down the rows / across the columns. */
 static double mm_r(const det *d, double mm) { return mm * 1e-3 / d->sr; }
@@ -98,7 +110,7 @@ static double median_step(det *d, int dr, int dc)
 static void blur_pass(const det *d, const double *src, double *dst, double sigma, int along_rows)
 {
     double g[KMAX + 1];
-    int k, K = (int)ceil(3.0 * sigma), r, c, len = along_rows ? d->rows : d->cols;
+    int k, K = ceil_i(3.0 * sigma), r, c, len = along_rows ? d->rows : d->cols;
     if (K > KMAX)
         K = KMAX;
     if (sigma < 0.3)
@@ -141,7 +153,7 @@ static double dist2(const double a[3], const double b[3])
  * wide, the features several millimetres. */
 static void despike(det *d)
 {
-    int hr = (int)floor(mm_r(d, 4.0) + 0.5), hc = (int)floor(mm_c(d, 4.0) + 0.5), r, c, k;
+    int hr = floor_i(mm_r(d, 4.0) + 0.5), hc = floor_i(mm_c(d, 4.0) + 0.5), r, c, k;
     double v[3][81], cen[3] = { 0, 0, 0 };
     int m0 = 0;
     for (r = 0; r < d->n; r++)
@@ -324,7 +336,7 @@ static void refine(const det *d, const double *f, int r, int c, double *fr, doub
 static int window_max(const det *d, const double *f, double sign, double r0, double r1, double c0,
                       double c1, int *br, int *bc, double *best)
 {
-    int r, c, ra = (int)ceil(r0), rb = (int)floor(r1), ca = (int)ceil(c0), cb = (int)floor(c1), found = 0;
+    int r, c, ra = ceil_i(r0), rb = floor_i(r1), ca = ceil_i(c0), cb = floor_i(c1), found = 0;
     if (ra < 0)
         ra = 0;
     if (ca < 0)
@@ -356,11 +368,11 @@ typedef struct eye_guess {
  * sides of the nose are steep and their steps long. */
 static void local_spacing(det *d, int r, int c)
 {
-    int hr = (int)ceil(mm_r(d, 25)), hc = (int)ceil(mm_c(d, 25)), a, b, k, dir;
+    int hr = ceil_i(mm_r(d, 25)), hc = ceil_i(mm_c(d, 25)), a, b, k, dir;
     for (dir = 0; dir < 2; dir++) {
         int m = 0, step = dir ? 1 : d->cols;
-        for (a = r - hr; a <= r + hr; a++)
-            for (b = c - hc; b <= c + hc; b++) {
+        for (a = r - hr < 0 ? 0 : r - hr; a <= r + hr && a < d->rows; a++)
+            for (b = c - hc < 0 ? 0 : c - hc; b <= c + hc && b < d->cols; b++) {
                 int i = a * d->cols + b;
                 double e = 0;
                 if (a < 0 || a + 1 >= d->rows || b < 0 || b + 1 >= d->cols || !d->scan->valid[i] ||
@@ -411,6 +423,100 @@ static int find_canthus(const det *d, int rn, int cn, int side, eye_guess *e)
     return 1;
 }
 
+/* The lid opening: the lids' margins stand out of the eyeball, so at 5 mm an open eye is a
+ * convex ring (an almond LID_ASPECT as high as it is wide) round a flatter or hollow
+ * inside. Its score at centre (r, c) and half width a mm: the mean height at 5 mm on the
+ * ring (0.85 to 1.25 of the almond's size) less the mean inside (within 0.7; 0 when less
+ * than a third of the inside was scanned: an opening modelled as a hole). NAN when the
+ * ring holds too few samples. */
+#define LID_ASPECT 0.4
+static double lid_ring(const det *d, int r, int c, double a)
+{
+    double ra = mm_r(d, a * LID_ASPECT * 1.25), ca = mm_c(d, a * 1.25), ring = 0, in = 0;
+    double ia = mm_r(d, a * LID_ASPECT), ic = mm_c(d, a);
+    int x, y, nr = 0, ni = 0, tr = 0, ti = 0, r0 = ceil_i(r - ra), r1 = floor_i(r + ra), c0 = ceil_i(c - ca),
+                                          c1 = floor_i(c + ca);
+    for (y = r0 < 0 ? 0 : r0; y <= r1 && y < d->rows; y++)
+        for (x = c0 < 0 ? 0 : c0; x <= c1 && x < d->cols; x++) {
+            double u = (y - r) / ia, v = (x - c) / ic, rho2 = u * u + v * v, h = d->h[H5][y * d->cols + x];
+            if (rho2 < 0.49) {
+                ti++;
+                if (isfinite(h)) {
+                    in += h;
+                    ni++;
+                }
+            } else if (rho2 >= 0.7225 && rho2 <= 1.5625) {
+                tr++;
+                if (isfinite(h)) {
+                    ring += h;
+                    nr++;
+                }
+            }
+        }
+    if (nr < 8 || 2 * nr < tr)
+        return NAN;
+    return ring / nr - (3 * ni >= ti && ni ? in / ni : 0);
+}
+
+/* The best lid opening with its centre in rows [ra, rb] x columns [ca, cb], half widths
+ * 11 to 17 mm (the opening of an adult eye is 25 to 35 mm wide); the centre refined
+ * between samples. Returns the score (metres), NAN when none could be measured. */
+static double find_lid_opening(const det *d, double ra, double rb, double ca, double cb, double *row, double *col)
+{
+    static const double half[] = { 11.0, 13.0, 15.0, 17.0 };
+    double best = NAN, ba = 0;
+    int r, c, k, br = 0, bc = 0, a0 = ceil_i(ra), a1 = floor_i(rb), b0 = ceil_i(ca), b1 = floor_i(cb);
+    for (r = a0 < 0 ? 0 : a0; r <= a1 && r < d->rows; r++)
+        for (c = b0 < 0 ? 0 : b0; c <= b1 && c < d->cols; c++)
+            for (k = 0; k < 4; k++) {
+                double v = lid_ring(d, r, c, half[k]);
+                if (isfinite(v) && !(v <= best)) {
+                    best = v;
+                    br = r;
+                    bc = c;
+                    ba = half[k];
+                }
+            }
+    if (!isfinite(best))
+        return NAN;
+    *row = br + parabola(lid_ring(d, br - 1, bc, ba), best, lid_ring(d, br + 1, bc, ba));
+    *col = bc + parabola(lid_ring(d, br, bc - 1, ba), best, lid_ring(d, br, bc + 1, ba));
+    {
+        /* The inside of the opening: the centroid of how far each sample within the almond
+         * lies below the ring's mean (the eyeball, away from the lashes and the lids). */
+        double ia = mm_r(d, ba * LID_ASPECT), ic = mm_c(d, ba), sw = 0, sr = 0, sc = 0, ring = 0;
+        int x, y, nr = 0;
+        for (y = ceil_i(*row - 1.25 * ia); y <= floor_i(*row + 1.25 * ia); y++)
+            for (x = ceil_i(*col - 1.25 * ic); x <= floor_i(*col + 1.25 * ic); x++) {
+                double u = (y - *row) / ia, v = (x - *col) / ic, rho2 = u * u + v * v, h = at(d, d->h[H5], y, x);
+                if (rho2 >= 0.7225 && rho2 <= 1.5625 && isfinite(h)) {
+                    ring += h;
+                    nr++;
+                }
+            }
+        ring /= nr ? nr : 1;
+        for (y = ceil_i(*row - ia); y <= floor_i(*row + ia); y++)
+            for (x = ceil_i(*col - ic); x <= floor_i(*col + ic); x++) {
+                double u = (y - *row) / ia, v = (x - *col) / ic, h = at(d, d->h[H5], y, x), w;
+                if (u * u + v * v > 1 || !isfinite(h) || !((w = ring - h) > 0))
+                    continue;
+                sw += w;
+                sr += w * y;
+                sc += w * x;
+            }
+        if (sw > 0) {
+            *row = sr / sw;
+            *col = sc / sw;
+        }
+    }
+    return best;
+}
+
+/* A lid ring this much (metres at 5 mm) higher than its inside is an open eye's. */
+#define LID_RING_MIN 0.0003
+
+/* The eye on one side, EYE_FROM_CANTHUS_MM out of its inner corner; where the scan has
+ * colour, the dark pupil 5 to 29 mm out of the corner and up to 6 mm above or below it. */
 static void find_eye(const det *d, const eye_guess canthus[2], int side, eye_guess *e)
 {
     const eye_guess *k = &canthus[side < 0 ? 0 : 1];
@@ -452,8 +558,8 @@ typedef struct mouth_guess {
 #define STAY 0.6
 static void trace_lip(const det *d, int r, int c, int side, double s0, double *er, double *ec)
 {
-    int step, gap = 0, maxgap = (int)ceil(mm_c(d, 6)), reach = (int)ceil(mm_c(d, 40));
-    int win = (int)ceil(mm_r(d, 1.5)), last_r = r, last_c = c;
+    int step, gap = 0, maxgap = ceil_i(mm_c(d, 6)), reach = ceil_i(mm_c(d, 40));
+    int win = ceil_i(mm_r(d, 1.5)), last_r = r, last_c = c;
     double thr = fmin(0.001, 0.5 * s0), last_v = s0, next_v = NAN;
     if (win < 1)
         win = 1;
@@ -562,8 +668,8 @@ static double lip_height(const double *h, int n, int i, int dir, int reach, int 
 static int find_mouth(const det *d, int rn, int cn, mouth_guess *m)
 {
     double *prof = d->scratch, *hp;
-    int half = (int)floor(mm_c(d, 2)), n = (int)ceil(mm_r(d, 60)), i, sub = -1, found = 0;
-    int reach = (int)ceil(mm_r(d, 15));
+    int half = floor_i(mm_c(d, 2)), n = ceil_i(mm_r(d, 60)), i, sub = -1, found = 0;
+    int reach = ceil_i(mm_r(d, 15));
     double best_score = 0;
     if (n > d->rows - rn)
         n = d->rows - rn;
@@ -574,7 +680,7 @@ static int find_mouth(const det *d, int rn, int cn, mouth_guess *m)
     hp = prof + n;
     for (i = 0; i < n; i++)
         hp[i] = row_mean(d, d->h[H12], rn + i, cn, half);
-    for (i = (int)ceil(mm_r(d, 3)); i < n && i <= (int)ceil(mm_r(d, 25)); i++)
+    for (i = ceil_i(mm_r(d, 3)); i < n && i <= ceil_i(mm_r(d, 25)); i++)
         if (isfinite(hp[i]) && (sub < 0 || hp[i] < hp[sub]))
             sub = i;
     if (sub < 0)
@@ -631,116 +737,279 @@ static double clamp01(double x)
     return x < 0 ? 0 : x > 1 ? 1 : x;
 }
 
-fsp_result fsp_landmarks_detect(fsp_landmarks_found *found, const fsp_scan *scan,
-                                const fsp_landmarks_detect_desc *desc, void *work,
-                                size_t work_size, fsp_diag *diag)
+/* A head's eye distance in the detector's millimetres: every length below is a fraction of
+ * the head's own eye distance (measured on the found or the given eyes), written as the
+ * millimetres it is on a head whose eyes are EYE_MM apart (an adult's are 55 to 70 mm). */
+#define EYE_MM 63.0
+/* Before the eye centres are found, the fraction is of the distance between the inner
+ * corners of the eyes, the sharpest creases beside the nasal bridge, which do not move
+ * with the size they are searched at (the eye centres, found in boxes of that size, do):
+ * CANTHI_MM on a head whose eyes are EYE_MM apart (an adult's inner corners are 28 to 35
+ * mm apart, about half the eye distance). */
+#define CANTHI_MM 32.0
+/* The radius of a head's rows (an adult head is 140 to 160 mm wide, 180 to 200 deep). */
+#define HEAD_RADIUS_MM 70.0
+/* An eye distance this many samples or fewer resolves no eye. */
+#define MIN_EYE_SAMPLES 6.0
+
+/* Checks the input and lays the workspace out; d->step_* get the median steps in scan
+ * units and *extent the robust size of the samples (the 2nd to the 98th percentile along
+ * each axis, so a stray sample does not count). */
+static fsp_result setup(det *d, const fsp_scan *scan, const fsp_landmarks_detect_desc *o, void *work,
+                        size_t work_size, double *extent, fsp_diag *diag)
 {
-    fsp_landmarks_detect_desc o;
-    fsp_landmarks_found res;
-    det d, loc, mouth_at;
-    double *w = (double *)work, lo[3] = { 1e300, 1e300, 1e300 }, hi[3] = { -1e300, -1e300, -1e300 };
-    double ext, best_score = 0;
-    int i, k, f, nvalid = 0, best = -1, cand;
-    eye_guess eyes[2], best_eyes[2];
-    mouth_guess mouth;
-    fsp_result rc;
-    assert(found && scan);
-    memset(&o, 0, sizeof o);
-    if (desc)
-        o = *desc;
+    double *w = (double *)work, ext2 = 0;
+    int i, k, f, nvalid = 0;
     if (scan->rows < 8 || scan->cols < 8 || scan->rows > FSP_SCAN_MAX_ROWS || scan->cols > FSP_SCAN_MAX_COLS)
         return fspi_diag_fail(diag, FSP_E_RANGE, 0, "size",
                              "a %d x %d grid is too small to find a face in (at least 8 x 8)", scan->rows,
                              scan->cols);
-    if (!(o.unit >= 0) || !isfinite(o.unit))
+    if (!(o->unit >= 0) || !isfinite(o->unit))
         return fspi_diag_fail(diag, FSP_E_RANGE, 0, "unit", "the unit must be a positive number of metres");
     if (!work || work_size < fsp_landmarks_detect_work_size(scan->rows, scan->cols) ||
         ((uintptr_t)work % sizeof(double)) != 0)
         return fspi_diag_fail(diag, FSP_E_BUFFER, 0, "work", "the workspace needs %lu bytes, 8-byte aligned",
                              (unsigned long)fsp_landmarks_detect_work_size(scan->rows, scan->cols));
-    memset(&d, 0, sizeof d);
-    d.scan = scan;
-    d.rows = scan->rows;
-    d.cols = scan->cols;
-    d.n = d.rows * d.cols;
-    d.color = scan->has_color && !o.no_color;
-    d.sm = w;
-    d.tmp = w + 4 * d.n;
-    d.in = w + 8 * d.n;
-    d.nrm = w + 12 * d.n;
+    memset(d, 0, sizeof *d);
+    d->scan = scan;
+    d->rows = scan->rows;
+    d->cols = scan->cols;
+    d->n = d->rows * d->cols;
+    d->color = scan->has_color && !o->no_color;
+    d->sm = w;
+    d->tmp = w + 4 * d->n;
+    d->in = w + 8 * d->n;
+    d->nrm = w + 12 * d->n;
     for (f = 0; f < NH; f++)
-        d.h[f] = w + (size_t)(15 + f) * (size_t)d.n;
-    d.lum = w + (15 + NH) * (size_t)d.n;
-    d.red = w + (16 + NH) * (size_t)d.n;
-    d.scratch = w + (17 + NH) * (size_t)d.n;
-    d.base = w + (18 + NH) * (size_t)d.n;
-    for (i = 0; i < d.n; i++)
+        d->h[f] = w + (size_t)(15 + f) * (size_t)d->n;
+    d->lum = w + (15 + NH) * (size_t)d->n;
+    d->red = w + (16 + NH) * (size_t)d->n;
+    d->scratch = w + (17 + NH) * (size_t)d->n;
+    d->base = w + (18 + NH) * (size_t)d->n;
+    for (i = 0; i < d->n; i++)
         if (scan->valid[i]) {
-            for (k = 0; k < 3; k++) {
+            for (k = 0; k < 3; k++)
                 if (!isfinite(scan->xyz[i][k]))
                     return fspi_diag_fail(diag, FSP_E_NOT_FINITE, 0, "xyz", "sample %d is not finite", i);
-                if (scan->xyz[i][k] < lo[k])
-                    lo[k] = scan->xyz[i][k];
-                if (scan->xyz[i][k] > hi[k])
-                    hi[k] = scan->xyz[i][k];
-            }
             nvalid++;
         }
     if (nvalid < 16)
         return fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "valid", "the grid has %d valid samples", nvalid);
-    ext = sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
-               (hi[2] - lo[2]) * (hi[2] - lo[2]));
-    if (o.unit > 0) {
-        d.unit = o.unit;
-    } else {
-        /* A head or face is 0.1 to 0.5 m across: take the metric unit that makes it so. */
-        static const double units[3] = { 1.0, 0.01, 0.001 };
-        double bestd = 1e300;
-        d.unit = 1.0;
-        for (k = 0; k < 3; k++) {
-            double dd = fabs(log(ext * units[k] / 0.3));
-            if (dd < bestd) {
-                bestd = dd;
-                d.unit = units[k];
+    for (k = 0; k < 3; k++) {
+        double lo, hi;
+        int m = 0;
+        for (i = 0; i < d->n; i++)
+            if (scan->valid[i])
+                d->scratch[m++] = scan->xyz[i][k];
+        lo = select_kth(d->scratch, m, m / 50);
+        hi = select_kth(d->scratch, m, m - 1 - m / 50);
+        ext2 += (hi - lo) * (hi - lo);
+    }
+    *extent = sqrt(ext2);
+    /* Beyond these the squares of lengths leave the doubles' range. */
+    if (*extent > 0 && !(*extent >= 1e-100 && *extent <= 1e100))
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "xyz",
+                             "the samples span %g scan units: the detector measures 1e-100 to 1e100", *extent);
+    d->step_r = median_step(d, 1, 0);
+    d->step_c = median_step(d, 0, 1);
+    if (!(d->step_r > 0) || !(d->step_c > 0))
+        return fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "spacing", "no two neighbouring samples are apart");
+    return FSP_OK;
+}
+
+/* The radius of the circle through the valid samples of row r (a least-squares circle in
+ * the plane that best holds them); 0 when fewer than 8 are valid or they lie on a line.
+ * On a head the rows run round it: their radius is the head's, whatever the scan's unit,
+ * and it does not grow with shoulders below or with how much of the turn the grid
+ * holds, as the extent does. */
+static double row_radius(const det *d, int r)
+{
+    double cen[3] = { 0, 0, 0 }, m[3][3] = { { 0 } }, e1[3], e2[3], len, a[3][3] = { { 0 } }, b[3] = { 0, 0, 0 };
+    double u, v, det3, sol[3];
+    int c, k, j, n = 0, it;
+    for (c = 0; c < d->cols; c++)
+        if (d->scan->valid[r * d->cols + c]) {
+            for (k = 0; k < 3; k++)
+                cen[k] += d->scan->xyz[r * d->cols + c][k];
+            n++;
+        }
+    if (n < 8)
+        return 0;
+    for (k = 0; k < 3; k++)
+        cen[k] /= n;
+    for (c = 0; c < d->cols; c++)
+        if (d->scan->valid[r * d->cols + c])
+            for (k = 0; k < 3; k++)
+                for (j = 0; j < 3; j++)
+                    m[k][j] += (d->scan->xyz[r * d->cols + c][k] - cen[k]) * (d->scan->xyz[r * d->cols + c][j] - cen[j]);
+    /* The plane's two axes: the largest eigenvectors by power iteration (the first, then
+     * the second orthogonal to it). */
+    e1[0] = 1, e1[1] = 0.3, e1[2] = 0.1;
+    for (it = 0; it < 60; it++) {
+        double t[3];
+        for (k = 0; k < 3; k++)
+            t[k] = m[k][0] * e1[0] + m[k][1] * e1[1] + m[k][2] * e1[2];
+        len = sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
+        if (!(len > 0))
+            return 0;
+        for (k = 0; k < 3; k++)
+            e1[k] = t[k] / len;
+    }
+    e2[0] = 0.2, e2[1] = 1, e2[2] = 0.4;
+    for (it = 0; it < 60; it++) {
+        double t[3], p;
+        for (k = 0; k < 3; k++)
+            t[k] = m[k][0] * e2[0] + m[k][1] * e2[1] + m[k][2] * e2[2];
+        p = t[0] * e1[0] + t[1] * e1[1] + t[2] * e1[2];
+        for (k = 0; k < 3; k++)
+            t[k] -= p * e1[k];
+        len = sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
+        if (!(len > 0))
+            return 0;
+        for (k = 0; k < 3; k++)
+            e2[k] = t[k] / len;
+    }
+    /* Kasa's fit: u^2 + v^2 = A u + B v + C in the plane, least squares. */
+    for (c = 0; c < d->cols; c++)
+        if (d->scan->valid[r * d->cols + c]) {
+            const double *x = d->scan->xyz[r * d->cols + c];
+            double q[3], z;
+            u = (x[0] - cen[0]) * e1[0] + (x[1] - cen[1]) * e1[1] + (x[2] - cen[2]) * e1[2];
+            v = (x[0] - cen[0]) * e2[0] + (x[1] - cen[1]) * e2[1] + (x[2] - cen[2]) * e2[2];
+            q[0] = u, q[1] = v, q[2] = 1, z = u * u + v * v;
+            for (k = 0; k < 3; k++) {
+                for (j = 0; j < 3; j++)
+                    a[k][j] += q[k] * q[j];
+                b[k] += q[k] * z;
             }
         }
+    det3 = a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
+           a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
+    if (!(fabs(det3) > 0) || !isfinite(det3))
+        return 0;
+    for (k = 0; k < 3; k++) {
+        double t[3][3];
+        memcpy(t, a, sizeof t);
+        for (j = 0; j < 3; j++)
+            t[j][k] = b[j];
+        sol[k] = (t[0][0] * (t[1][1] * t[2][2] - t[1][2] * t[2][1]) - t[0][1] * (t[1][0] * t[2][2] - t[1][2] * t[2][0]) +
+                  t[0][2] * (t[1][0] * t[2][1] - t[1][1] * t[2][0])) / det3;
     }
-    d.sr = median_step(&d, 1, 0) * d.unit;
-    d.sc = median_step(&d, 0, 1) * d.unit;
-    if (!(d.sr > 0) || !(d.sc > 0))
-        return fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "spacing", "no two neighbouring samples are apart");
-    /* The fields. */
-    despike(&d);
-    load_xyz(&d);
-    blur(&d, h_scale_mm[H20]);
-    normals(&d);
+    u = sol[2] + 0.25 * (sol[0] * sol[0] + sol[1] * sol[1]);
+    return u > 0 && isfinite(u) ? sqrt(u) : 0;
+}
+
+/* The head's radius: the median of the rows' radii. */
+static double head_radius(det *d)
+{
+    double *rad = d->scratch;
+    int r, m = 0;
+    for (r = 0; r < d->rows; r++) {
+        double v = row_radius(d, r);
+        if (v > 0)
+            rad[m++] = v;
+    }
+    return m ? select_kth(rad, m, m / 2) : 0;
+}
+
+/* The fields at `unit` metres per scan unit. */
+static void fields(det *d, double unit)
+{
+    int f;
+    d->unit = unit;
+    d->sr = d->step_r * unit;
+    d->sc = d->step_c * unit;
+    despike(d);
+    load_xyz(d);
+    blur(d, h_scale_mm[H20]);
+    normals(d);
     for (f = 0; f < NH; f++) {
-        load_xyz(&d);
-        height_field(&d, f);
+        load_xyz(d);
+        height_field(d, f);
     }
-    if (d.color)
-        color_fields(&d);
+    if (d->color)
+        color_fields(d);
+}
+
+/* The 3-D distance between the surface points at two grid positions, in scan units. */
+static double surface_distance(const fsp_scan *s, double r0, double c0, double r1, double c1)
+{
+    double a[3], b[3];
+    surface_point(s, r0, c0, a);
+    surface_point(s, r1, c1, b);
+    return sqrt(dist2(a, b));
+}
+
+/* The points on the scan and the spacing (scan units). */
+static void finish(const det *d, fsp_landmarks_found *res)
+{
+    int f;
+    for (f = 0; f < FSP_FEATURE_COUNT; f++)
+        surface_point(d->scan, res->lm.row[f], res->lm.col[f], res->xyz[f]);
+    surface_point(d->scan, res->nose_row, res->nose_col, res->xyz[FSP_FEATURE_NOSE_TIP]);
+    res->spacing[0] = d->step_r;
+    res->spacing[1] = d->step_c;
+}
+
+/* Whether points t and a nose tip at (rn, cn) have a face's proportions (an adult's mouth
+ * is 0.7 to 0.9 of the eye distance wide, the mouth 1.0 to 1.3 of it below the eyes, the
+ * nose tip 0.6 to 0.9 of it below them; the bounds here are twice as loose): a cap with
+ * two hollows above and a crease below found at the wrong size, or made of an ear, the
+ * chin and the lips, has not. */
+static int face_proportions(const det *d, const fsp_landmarks *t, double rn, double cn)
+{
+    double p[FSP_FEATURE_COUNT + 1][3], eye, em[3], mm[3], nose[3], mouth, down, tip;
+    int f, k;
+    for (f = 0; f < FSP_FEATURE_COUNT; f++)
+        surface_point(d->scan, t->row[f], t->col[f], p[f]);
+    surface_point(d->scan, rn, cn, p[FSP_FEATURE_COUNT]);
+    for (k = 0; k < 3; k++) {
+        em[k] = 0.5 * (p[FSP_RIGHT_EYE][k] + p[FSP_LEFT_EYE][k]);
+        mm[k] = 0.5 * (p[FSP_RIGHT_MOUTH][k] + p[FSP_LEFT_MOUTH][k]);
+        nose[k] = p[FSP_FEATURE_COUNT][k];
+    }
+    eye = sqrt(dist2(p[FSP_RIGHT_EYE], p[FSP_LEFT_EYE]));
+    if (!(eye > 0))
+        return 0;
+    mouth = sqrt(dist2(p[FSP_RIGHT_MOUTH], p[FSP_LEFT_MOUTH])) / eye;
+    down = sqrt(dist2(em, mm)) / eye;
+    tip = sqrt(dist2(em, nose)) / eye;
+    return mouth >= 0.35 && mouth <= 1.8 && down >= 0.5 && down <= 2.6 && tip >= 0.3 && tip <= 1.8;
+}
+
+/* The face on fields made at some unit: res's points and confidences, *score the nose's
+ * height plus the inner corners' depth, in metres at that unit. 0 when none is found. */
+static int search(det *d, fsp_landmarks_found *res, double *score_out, double *canthi)
+{
+    det loc, mouth_at;
+    double best_score = 0;
+    int k, best = -1, cand;
+    eye_guess eyes[2], best_eyes[2], best_canthi[2];
+    mouth_guess mouth;
+    memset(&mouth, 0, sizeof mouth);
+    memset(best_canthi, 0, sizeof best_canthi);
+    memset(best_eyes, 0, sizeof best_eyes);
     /* Nose candidates: local maxima of h_12 over 10 mm; the face is the strongest that
      * has an inner eye corner on either side above it and a lip line below it, all in the
      * order of a face. (On a whole head the ears are caps too.) */
-    for (cand = 0; cand < d.n; cand++) {
-        int r = cand / d.cols, c = cand % d.cols, rr, cc;
-        double v = d.h[H12][cand], m, score;
+    for (cand = 0; cand < d->n; cand++) {
+        int r = cand / d->cols, c = cand % d->cols, rr, cc;
+        double v = d->h[H12][cand], m, score;
         eye_guess e2[2];
         mouth_guess mo;
         fsp_landmarks t;
         if (!isfinite(v) || v < 0.003)
             continue;
-        if (!window_max(&d, d.h[H12], 1.0, r - mm_r(&d, 10), r + mm_r(&d, 10), c - mm_c(&d, 10),
-                        c + mm_c(&d, 10), &rr, &cc, &m) || rr != r || cc != c)
+        if (!window_max(d, d->h[H12], 1.0, r - mm_r(d, 10), r + mm_r(d, 10), c - mm_c(d, 10), c + mm_c(d, 10),
+                        &rr, &cc, &m) || rr != r || cc != c)
             continue;
-        loc = d;
+        loc = *d;
         local_spacing(&loc, r, c);
         /* The mouth's scales from the spacing where the mouth is, 30 mm below the tip: on
          * a cylindrical grid a column is narrower there than at the nose, which stands
          * further from the axis, and the nose's steep sides lengthen its steps. */
         mouth_at = loc;
-        local_spacing(&mouth_at, r + (int)floor(mm_r(&loc, 30) + 0.5), c);
+        local_spacing(&mouth_at, r + floor_i(mm_r(&loc, 30) + 0.5), c);
         if (!find_canthus(&loc, r, c, -1, &eyes[0]) || !find_canthus(&loc, r, c, 1, &eyes[1]))
             continue;
         score = v + sqrt(eyes[0].depth * eyes[1].depth);
@@ -756,33 +1025,215 @@ fsp_result fsp_landmarks_detect(fsp_landmarks_found *found, const fsp_scan *scan
             t.row[FSP_RIGHT_MOUTH + k] = mo.row[k];
             t.col[FSP_RIGHT_MOUTH + k] = mo.col[k];
         }
-        if (fsp_landmarks_check(&t, d.rows, d.cols, NULL) != FSP_OK)
+        if (fsp_landmarks_check(&t, d->rows, d->cols, NULL) != FSP_OK || !face_proportions(d, &t, r, c))
             continue;
         best_score = score;
         best = cand;
         best_eyes[0] = e2[0];
         best_eyes[1] = e2[1];
+        best_canthi[0] = eyes[0];
+        best_canthi[1] = eyes[1];
         mouth = mo;
     }
     if (best < 0)
+        return 0;
+    memset(res, 0, sizeof *res);
+    refine(d, d->h[H12], best / d->cols, best % d->cols, &res->nose_row, &res->nose_col);
+    res->confidence[FSP_FEATURE_NOSE_TIP] = clamp01(d->h[H12][best] / 0.012);
+    for (k = 0; k < 2; k++) {
+        res->lm.row[FSP_RIGHT_EYE + k] = best_eyes[k].row;
+        res->lm.col[FSP_RIGHT_EYE + k] = best_eyes[k].col;
+        res->confidence[FSP_RIGHT_EYE + k] = clamp01(best_eyes[k].depth / 0.006);
+        res->lm.row[FSP_RIGHT_MOUTH + k] = mouth.row[k];
+        res->lm.col[FSP_RIGHT_MOUTH + k] = mouth.col[k];
+        res->confidence[FSP_RIGHT_MOUTH + k] = fmin(clamp01(mouth.strength / 0.0015), clamp01(mouth.lips / 0.002));
+    }
+    *score_out = best_score;
+    if (canthi)
+        *canthi = surface_distance(d->scan, best_canthi[0].row, best_canthi[0].col, best_canthi[1].row,
+                                   best_canthi[1].col);
+    return 1;
+}
+
+static double found_eye_distance(const det *d, const fsp_landmarks_found *res)
+{
+    return surface_distance(d->scan, res->lm.row[FSP_RIGHT_EYE], res->lm.col[FSP_RIGHT_EYE],
+                            res->lm.row[FSP_LEFT_EYE], res->lm.col[FSP_LEFT_EYE]);
+}
+
+/* A face found at an assumed size is the face when its eyes lie within this factor of the
+ * size assumed. */
+#define SELF_CONSISTENT 1.5
+
+fsp_result fsp_landmarks_detect(fsp_landmarks_found *found, const fsp_scan *scan,
+                                const fsp_landmarks_detect_desc *desc, void *work,
+                                size_t work_size, fsp_diag *diag)
+{
+    fsp_landmarks_detect_desc o;
+    fsp_landmarks_found res, cand;
+    det d;
+    double ext = 0, score, best_score = -1;
+    int k, tried = 0;
+    fsp_result rc;
+    assert(found && scan);
+    memset(&o, 0, sizeof o);
+    if (desc)
+        o = *desc;
+    if ((rc = setup(&d, scan, &o, work, work_size, &ext, diag)) != FSP_OK)
+        return rc;
+    memset(&res, 0, sizeof res);
+    if (o.unit > 0) {
+        fields(&d, o.unit);
+        if (search(&d, &res, &score, NULL))
+            best_score = score;
+    } else {
+        /* The head's own size first: its rows' radius (HEAD_RADIUS_MM on a head whose
+         * eyes are EYE_MM apart); where no face is found at it, sizes sqrt 2 and 2 times
+         * smaller and larger (a face window's rows, or a bust's, are rounder or flatter
+         * than a head's). A face whose eyes lie more than SELF_CONSISTENT from the size
+         * searched at is none. Then once more at the size of the eyes found. */
+        static const double factor[] = { 1.0, 1 / 1.41421356, 1.41421356, 0.5, 2.0 };
+        double radius = head_radius(&d);
+        if (!(radius > 0))
+            return fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "rows", "no row of the grid curves round a head");
+        for (k = 0; k < 5 && best_score < 0; k++) {
+            double eye = radius * factor[k] * (EYE_MM / HEAD_RADIUS_MM), q;
+            if (eye / fmax(d.step_r, d.step_c) < MIN_EYE_SAMPLES)
+                continue;
+            tried++;
+            fields(&d, EYE_MM * 1e-3 / eye);
+            if (!search(&d, &cand, &score, NULL))
+                continue;
+            q = found_eye_distance(&d, &cand) / eye;
+            if (!(q > 1 / SELF_CONSISTENT && q < SELF_CONSISTENT))
+                continue;
+            res = cand;
+            best_score = score;
+        }
+        if (!tried)
+            return fspi_diag_fail(diag, FSP_E_RANGE, 0, "spacing",
+                                 "the samples are %g x %g apart in a grid %g across: a face would span fewer than "
+                                 "%g samples between the eyes",
+                                 d.step_r, d.step_c, ext, MIN_EYE_SAMPLES);
+    }
+    if (best_score < 0)
         return fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "nose_tip",
                              "no convex cap with the eyes above it and a mouth below it: is this an upright face?");
-    memset(&res, 0, sizeof res);
-    refine(&d, d.h[H12], best / d.cols, best % d.cols, &res.nose_row, &res.nose_col);
-    res.confidence[FSP_FEATURE_NOSE_TIP] = clamp01(d.h[H12][best] / 0.012);
+    finish(&d, &res);
+    if ((rc = fsp_landmarks_check(&res.lm, d.rows, d.cols, diag)) != FSP_OK)
+        return rc;
+    *found = res;
+    return FSP_OK;
+}
+
+/* Refinement near given points (fsp_landmarks_refine). */
+
+/* The lip line near the mouth seeds: of the creases down the column between them within
+ * `rad` mm of their mean row, the deepest, traced to both sides; its ends are the corners.
+ * An end more than twice `rad` mm from its seed is not that corner: the seed stays. */
+static void refine_mouth(const det *d, const fsp_landmarks_seed *seed, double rad, fsp_landmarks_found *res)
+{
+    double rm = 0.5 * (seed->row[FSP_RIGHT_MOUTH] + seed->row[FSP_LEFT_MOUTH]);
+    double cm = 0.5 * (seed->col[FSP_RIGHT_MOUTH] + seed->col[FSP_LEFT_MOUTH]), best = 0, end[2][2];
+    int half = floor_i(mm_c(d, 2)), c0 = floor_i(cm + 0.5), r, br = -1, k;
+    int ra = ceil_i(rm - mm_r(d, rad)), rb = floor_i(rm + mm_r(d, rad));
     for (k = 0; k < 2; k++) {
-        res.lm.row[FSP_RIGHT_EYE + k] = best_eyes[k].row;
-        res.lm.col[FSP_RIGHT_EYE + k] = best_eyes[k].col;
-        res.confidence[FSP_RIGHT_EYE + k] = clamp01(best_eyes[k].depth / 0.006);
-        res.lm.row[FSP_RIGHT_MOUTH + k] = mouth.row[k];
-        res.lm.col[FSP_RIGHT_MOUTH + k] = mouth.col[k];
-        res.confidence[FSP_RIGHT_MOUTH + k] = fmin(clamp01(mouth.strength / 0.0015), clamp01(mouth.lips / 0.002));
+        res->lm.row[FSP_RIGHT_MOUTH + k] = seed->row[FSP_RIGHT_MOUTH + k];
+        res->lm.col[FSP_RIGHT_MOUTH + k] = seed->col[FSP_RIGHT_MOUTH + k];
+        res->confidence[FSP_RIGHT_MOUTH + k] = 0;
     }
-    for (f = 0; f < FSP_FEATURE_COUNT; f++)
-        surface_point(scan, res.lm.row[f], res.lm.col[f], res.xyz[f]);
-    surface_point(scan, res.nose_row, res.nose_col, res.xyz[FSP_FEATURE_NOSE_TIP]);
-    res.spacing[0] = d.sr;
-    res.spacing[1] = d.sc;
+    for (r = ra < 1 ? 1 : ra; r <= rb && r + 1 < d->rows; r++) {
+        double v = crease_mean(d, r, c0, half), up = crease_mean(d, r - 1, c0, half), dn = crease_mean(d, r + 1, c0, half);
+        if (isfinite(v) && v <= up && v <= dn && -v > best) {
+            best = -v;
+            br = r;
+        }
+    }
+    if (br < 0)
+        return;
+    trace_lip(d, br, c0, -1, best, &end[0][0], &end[0][1]);
+    trace_lip(d, br, c0, 1, best, &end[1][0], &end[1][1]);
+    for (k = 0; k < 2; k++) {
+        double dr = (end[k][0] - seed->row[FSP_RIGHT_MOUTH + k]) * d->sr * 1e3;
+        double dc = (end[k][1] - seed->col[FSP_RIGHT_MOUTH + k]) * d->sc * 1e3;
+        if (dr * dr + dc * dc > 4 * rad * rad)
+            continue;
+        res->lm.row[FSP_RIGHT_MOUTH + k] = end[k][0];
+        res->lm.col[FSP_RIGHT_MOUTH + k] = end[k][1];
+        res->confidence[FSP_RIGHT_MOUTH + k] = clamp01(best / 0.0015);
+    }
+}
+
+fsp_result fsp_landmarks_refine(fsp_landmarks_found *found, const fsp_scan *scan, const fsp_landmarks_seed *seed,
+                                const fsp_landmarks_detect_desc *desc, void *work, size_t work_size,
+                                fsp_diag *diag)
+{
+    fsp_landmarks_detect_desc o;
+    fsp_landmarks_found res;
+    fsp_landmarks lm;
+    det d;
+    double ext = 0, eye, rad, rr, cc, v;
+    int f, k;
+    fsp_result rc;
+    assert(found && scan && seed);
+    memset(&o, 0, sizeof o);
+    if (desc)
+        o = *desc;
+    if ((rc = setup(&d, scan, &o, work, work_size, &ext, diag)) != FSP_OK)
+        return rc;
+    for (f = 0; f <= FSP_FEATURE_COUNT; f++)
+        if (!(seed->row[f] >= 0 && seed->row[f] <= d.rows - 1 && seed->col[f] >= 0 && seed->col[f] <= d.cols - 1))
+            return fspi_diag_fail(diag, FSP_E_RANGE, 0, f < FSP_FEATURE_COUNT ? fsp_feature_name((fsp_feature)f) : "nose_tip",
+                                 "the seed (%g, %g) is not inside the %d x %d grid", seed->row[f], seed->col[f], d.rows,
+                                 d.cols);
+    if (!(seed->radius >= 0 && seed->radius <= 1))
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "radius", "the radius is %g eye distances: allowed 0 to 1",
+                             seed->radius);
+    for (f = 0; f < FSP_FEATURE_COUNT; f++) {
+        lm.row[f] = seed->row[f];
+        lm.col[f] = seed->col[f];
+    }
+    if ((rc = fsp_landmarks_check(&lm, d.rows, d.cols, diag)) != FSP_OK)
+        return rc;
+    eye = surface_distance(scan, seed->row[FSP_RIGHT_EYE], seed->col[FSP_RIGHT_EYE], seed->row[FSP_LEFT_EYE],
+                           seed->col[FSP_LEFT_EYE]);
+    if (!(eye > 0))
+        return fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "left_eye", "the eye seeds lie on the same point of the scan");
+    if (eye / fmax(d.step_r, d.step_c) < MIN_EYE_SAMPLES)
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "spacing",
+                             "the eye seeds are %g samples apart: at least %g resolve an eye",
+                             eye / fmax(d.step_r, d.step_c), MIN_EYE_SAMPLES);
+    fields(&d, o.unit > 0 ? o.unit : EYE_MM * 1e-3 / eye);
+    rad = (seed->radius > 0 ? seed->radius : FSP_LANDMARKS_SEED_RADIUS) * eye * d.unit * 1e3;
+    memset(&res, 0, sizeof res);
+    /* The nose tip: the highest cap at 12 mm within the radius. */
+    res.nose_row = seed->row[FSP_FEATURE_NOSE_TIP];
+    res.nose_col = seed->col[FSP_FEATURE_NOSE_TIP];
+    {
+        int br, bc;
+        if (window_max(&d, d.h[H12], 1.0, res.nose_row - mm_r(&d, rad), res.nose_row + mm_r(&d, rad),
+                       res.nose_col - mm_c(&d, rad), res.nose_col + mm_c(&d, rad), &br, &bc, &v) && v > 0) {
+            refine(&d, d.h[H12], br, bc, &res.nose_row, &res.nose_col);
+            res.confidence[FSP_FEATURE_NOSE_TIP] = clamp01(v / 0.012);
+        }
+    }
+    /* The eyes: the centre of the lid opening whose centre lies within the radius. */
+    for (k = 0; k < 2; k++) {
+        double dr, dc, r0 = seed->row[FSP_RIGHT_EYE + k], c0 = seed->col[FSP_RIGHT_EYE + k];
+        res.lm.row[FSP_RIGHT_EYE + k] = r0;
+        res.lm.col[FSP_RIGHT_EYE + k] = c0;
+        v = find_lid_opening(&d, r0 - mm_r(&d, rad), r0 + mm_r(&d, rad), c0 - mm_c(&d, rad), c0 + mm_c(&d, rad), &rr,
+                             &cc);
+        dr = (rr - r0) * d.sr * 1e3;
+        dc = (cc - c0) * d.sc * 1e3;
+        if (v > LID_RING_MIN && dr * dr + dc * dc <= rad * rad) {
+            res.lm.row[FSP_RIGHT_EYE + k] = rr;
+            res.lm.col[FSP_RIGHT_EYE + k] = cc;
+            res.confidence[FSP_RIGHT_EYE + k] = clamp01(v / (4 * LID_RING_MIN));
+        }
+    }
+    refine_mouth(&d, seed, rad, &res);
+    finish(&d, &res);
     if ((rc = fsp_landmarks_check(&res.lm, d.rows, d.cols, diag)) != FSP_OK)
         return rc;
     *found = res;
