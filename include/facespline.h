@@ -9,6 +9,7 @@
 #include "facespline/scan.h"
 #include "facespline/landmark.h"
 #include "facespline/mask.h"
+#include "facespline/refine.h"
 #include "facespline/tess.h"
 #include "facespline/param.h"
 #include "facespline/fit.h"

@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "facespline/mask.h"
+#include "facespline/refine.h"
 #include "text_int.h"
 
 static const fsp_real knots_u[FSP_MASK_KNOTS_U] = { 0, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9,
@@ -68,12 +69,36 @@ void fsp_mask_default_trims(fsp_mask *mask)
     add_trim(mask, "mouth", 7.0, 6.5, 0.28, 1.45, 1);
 }
 
+void fsp_mask_eval2(const fsp_mask *mask, fsp_real u, fsp_real w, fsp_real point[FSP_MASK_DIM],
+                    fsp_real du[FSP_MASK_DIM], fsp_real dw[FSP_MASK_DIM],
+                    fsp_real duu[FSP_MASK_DIM], fsp_real duw[FSP_MASK_DIM],
+                    fsp_real dww[FSP_MASK_DIM])
+{
+    fsp_surface s;
+    fsp_real *out[6];
+    fsp_real off[6][3];
+    int k, c;
+    fsp_mask_surface(mask, &s);
+    fsp_surface_eval2(&s, u, w, point, du, dw, duu, duw, dww);
+    if (mask->noverlays == 0)
+        return;
+    fsp_refine_offset(mask, NULL, u, w, off);
+    out[0] = point;
+    out[1] = du;
+    out[2] = dw;
+    out[3] = duu;
+    out[4] = duw;
+    out[5] = dww;
+    for (k = 0; k < 6; k++)
+        if (out[k])
+            for (c = 0; c < 3; c++)
+                out[k][c] += off[k][c];
+}
+
 void fsp_mask_eval(const fsp_mask *mask, fsp_real u, fsp_real w, fsp_real point[FSP_MASK_DIM],
                    fsp_real du[FSP_MASK_DIM], fsp_real dw[FSP_MASK_DIM])
 {
-    fsp_surface s;
-    fsp_mask_surface(mask, &s);
-    fsp_surface_eval(&s, u, w, point, du, dw);
+    fsp_mask_eval2(mask, u, w, point, du, dw, NULL, NULL, NULL);
 }
 
 int fsp_mask_trim_at(const fsp_mask *mask, fsp_real u, fsp_real w)

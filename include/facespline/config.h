@@ -24,6 +24,14 @@ typedef double fsp_real;
 /* Values fitted per control point: x y z (geometry) and s t (texture coordinates). */
 #define FSP_MASK_DIM 5
 
+/* Refinement overlays (facespline/refine.h): at most FSP_REFINE_MAX overlays on one mask,
+ * each subdivided 2^level times with 1 <= level <= FSP_REFINE_MAX_LEVEL, and at most
+ * FSP_REFINE_MAX_CPS free control points in all overlays of a mask together (24 KB of
+ * offsets inside fsp_mask; the shipped regions at two levels use 280). */
+#define FSP_REFINE_MAX 4
+#define FSP_REFINE_MAX_LEVEL 2
+#define FSP_REFINE_MAX_CPS 1024
+
 /* The highest B-spline order the general basis code supports (order = degree + 1). */
 #define FSP_ORDER_MAX 6
 

@@ -27,11 +27,27 @@ typedef struct fsp_trim {
     fsp_real uw[FSP_TRIM_MAX_POINTS][2];  /* (u, w) of each vertex */
 } fsp_trim;
 
+/* A refinement overlay (facespline/refine.h has the model): a bicubic B-spline over the
+ * base knot spans [u0, u1] x [w0, w1] with knot spacing 2^-level whose control points
+ * are offsets in the base surface's local frame. Only the free control points are
+ * stored: rows = 2^level (u1 - u0) - 3 by cols = 2^level (w1 - w0) - 3, row-major, at
+ * fsp_mask.ocp[first ..]; the three outer rings of the full net are zero by construction. */
+typedef struct fsp_overlay {
+    char name[FSP_NAME_MAX];
+    int level;                            /* 1..FSP_REFINE_MAX_LEVEL */
+    int u0, u1, w0, w1;                   /* base knot spans, 0 <= u0 < u1 <= 10, 0 <= w0 < w1 <= 13 */
+    int rows, cols;                       /* free control points (>= 1 each) */
+    int first;                            /* index of control point (0, 0) in fsp_mask.ocp */
+} fsp_overlay;
+
 typedef struct fsp_mask {
     fsp_real cp[FSP_MASK_ROWS][FSP_MASK_COLS][FSP_MASK_DIM];
     int ntrims;
     fsp_trim trims[FSP_TRIM_MAX];
     char texture[FSP_PATH_MAX];           /* relative to the mask file; "" for none */
+    int noverlays;                        /* 0: the plain mask */
+    fsp_overlay overlays[FSP_REFINE_MAX];
+    fsp_real ocp[FSP_REFINE_MAX_CPS][3];  /* overlay offsets (e1, e2, n), see refine.h */
 } fsp_mask;
 
 /* The knot vectors of the canonical mask: u 0 0 0 0 1 .. 9 10 10 10 10 (17 values),
@@ -39,7 +55,8 @@ typedef struct fsp_mask {
 const fsp_real *fsp_mask_knots_u(void);
 const fsp_real *fsp_mask_knots_w(void);
 
-/* A surface descriptor over the mask's control points (all FSP_MASK_DIM values). */
+/* A surface descriptor over the mask's base control points (all FSP_MASK_DIM values);
+ * it does not see the overlays. */
 void fsp_mask_surface(const fsp_mask *mask, fsp_surface *surface);
 
 /* Zero control points, no trims, no texture. */
@@ -49,9 +66,17 @@ void fsp_mask_init(fsp_mask *mask);
  * (u, w) = (4, 5) and (4, 8), and one around the mouth between (7, 5) and (7, 8). */
 void fsp_mask_default_trims(fsp_mask *mask);
 
-/* Point (x y z s t) and first partials at (u, w); du/dw may be NULL. */
+/* Point (x y z s t) and first partials at (u, w) of the refined surface: the base plus
+ * the offsets of every overlay (facespline/refine.h; x y z only, s t are the base's).
+ * du/dw may be NULL. Without overlays this is the base surface, bit for bit. */
 void fsp_mask_eval(const fsp_mask *mask, fsp_real u, fsp_real w, fsp_real point[FSP_MASK_DIM],
                    fsp_real du[FSP_MASK_DIM], fsp_real dw[FSP_MASK_DIM]);
+
+/* The same with second partials (each output may be NULL). */
+void fsp_mask_eval2(const fsp_mask *mask, fsp_real u, fsp_real w, fsp_real point[FSP_MASK_DIM],
+                    fsp_real du[FSP_MASK_DIM], fsp_real dw[FSP_MASK_DIM],
+                    fsp_real duu[FSP_MASK_DIM], fsp_real duw[FSP_MASK_DIM],
+                    fsp_real dww[FSP_MASK_DIM]);
 
 /* The index of the trim polygon containing (u, w) (even-odd rule), or -1. */
 int fsp_mask_trim_at(const fsp_mask *mask, fsp_real u, fsp_real w);

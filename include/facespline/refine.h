@@ -1,0 +1,127 @@
+/* include/facespline/refine.h — hierarchical refinement of the mask (Forsey & Bartels
+ * 1988): local overlays over the mouth and the eyes whose control points are offsets in
+ * the frame of the base surface, so an overlay rides on the base when the base moves.
+ *
+ * The model. An overlay (fsp_overlay in mask.h) covers the base knot spans
+ * [u0, u1] x [w0, w1] with a uniform bicubic B-spline of knot spacing h = 2^-level:
+ * knots u0 - 3h, ..., u1 + 3h along u (likewise along w), K = (u1 - u0) / h + 3 control
+ * points per row. The three outer rings of that net are zero, so the overlay and its
+ * first two derivatives vanish on the rectangle's border and outside it; the free control
+ * points, rows = (u1 - u0) / h - 3 by cols = (w1 - w0) / h - 3, are the only ones stored.
+ * Free control point (i, j) has the B-spline N_i(u) M_j(w) supported on
+ * [u0 + i h, u0 + (i + 4) h] x [w0 + j h, w0 + (j + 4) h] and its Greville point
+ * g_ij = (u0 + (i + 2) h, w0 + (j + 2) h). It holds an offset o = (o1, o2, o3) in the
+ * orthonormal frame of the base surface S at g_ij:
+ *     e1 = S_u / |S_u|,  n = (S_u x S_w) / |S_u x S_w|,  e2 = n x e1
+ * (the identity frame where S_u or the normal vanishes), so its control point in model
+ * space is D_ij = o1 e1 + o2 e2 + o3 n, and the refined surface is
+ *     R(u, w) = S(u, w) + sum over overlays of sum_ij N_i(u) M_j(w) D_ij
+ * (x y z; the texture coordinates s t are the base's). R is a sum of tensor-product
+ * B-splines, so it is C2 wherever the base is, across every overlay border too. When an
+ * action unit moves base control points the frames move with the surface and the offsets
+ * stay: the overlays ride along with no data of their own.
+ *
+ * The regions. `mouth` and `eyes` (one overlay for both eyes and the bridge of the nose
+ * between them, so the pair stays symmetric and the nose's root is refined with them) at
+ * level 1 and, with two levels, a level-2 overlay over a smaller rectangle inside:
+ *     mouth  level 1: u [5, 9] w [3, 10]  5 x 11 = 55    level 2: u [6, 8] w [4, 9]  5 x 17 = 85
+ *     eyes   level 1: u [2, 6] w [3, 10]  5 x 11 = 55    level 2: u [3, 5] w [3, 10] 5 x 25 = 125
+ * (the eye centres are at (4, 5) and (4, 8), the mouth corners at (7, 5) and (7, 8)). */
+#ifndef FACESPLINE_REFINE_H
+#define FACESPLINE_REFINE_H
+
+#include <stddef.h>
+
+#include "facespline/config.h"
+#include "facespline/diag.h"
+#include "facespline/mask.h"
+#include "facespline/param.h"
+#include "facespline/scan.h"
+
+/* Region bits of fsp_refine_desc.regions. */
+#define FSP_REFINE_MOUTH 1
+#define FSP_REFINE_EYES 2
+/* λ of the overlays' smoothness term when fsp_refine_desc.smooth is 0 (see fsp_refine_fit). */
+#define FSP_REFINE_SMOOTH_DEFAULT 1e-4
+
+/* The shipped rectangle {u0, u1, w0, w1} of region `name` ("mouth", "eyes") at `level`.
+ * Returns 1, or 0 (rect untouched) for an unknown name or level. */
+int fsp_refine_region_rect(const char *name, int level, int rect[4]);
+
+/* Appends an overlay `name` of `level` over the base spans rect = {u0, u1, w0, w1} with
+ * zero offsets. Returns FSP_OK; FSP_E_RANGE for a level outside 1..FSP_REFINE_MAX_LEVEL,
+ * a rectangle outside the domain or with fewer than one free control point a side;
+ * FSP_E_TOO_LARGE past FSP_REFINE_MAX overlays or FSP_REFINE_MAX_CPS control points;
+ * FSP_E_DUPLICATE when the mask has an overlay of that name and level already; FSP_E_SYNTAX
+ * for a name that is empty, too long or holds other than [A-Za-z0-9_-]. On failure the
+ * mask is left as it was. */
+fsp_result fsp_refine_add(fsp_mask *mask, const char *name, int level, const int rect[4],
+                          fsp_diag *diag);
+
+/* Removes every overlay. */
+void fsp_refine_clear(fsp_mask *mask);
+
+/* The number of free control points of all overlays. */
+int fsp_refine_cp_count(const fsp_mask *mask);
+
+/* The Greville point of free control point (i, j) of overlay `o`. */
+void fsp_refine_greville(const fsp_overlay *o, int i, int j, fsp_real *u, fsp_real *w);
+
+/* The local frame of the base surface at (u, w): rows e1, e2, n (see above). */
+void fsp_refine_frame(const fsp_mask *mask, fsp_real u, fsp_real w, fsp_real frame[3][3]);
+
+/* Every overlay control point in model space: D_ij at world[3 (o->first + i o->cols + j)],
+ * 3 * fsp_refine_cp_count(mask) values (at most 3 * FSP_REFINE_MAX_CPS). */
+void fsp_refine_resolve(const fsp_mask *mask, fsp_real *world);
+
+/* The sum of the overlays at (u, w) and its partials: out[0] the offset, then d/du,
+ * d/dw, d2/du2, d2/dudw, d2/dw2 (x y z each). `world` is fsp_refine_resolve's output for
+ * this mask, or NULL to compute the frames needed here (16 per overlay at most). */
+void fsp_refine_offset(const fsp_mask *mask, const fsp_real *world, fsp_real u, fsp_real w,
+                       fsp_real out[6][3]);
+
+/* ---- fitting the overlays ---- */
+
+typedef struct fsp_refine_desc {
+    int regions;         /* FSP_REFINE_MOUTH | FSP_REFINE_EYES; 0: none (nothing is done) */
+    int levels;          /* 1..FSP_REFINE_MAX_LEVEL; 0: 1 */
+    fsp_real smooth;     /* λ >= 0; 0: FSP_REFINE_SMOOTH_DEFAULT; negative: no term */
+    int keep_params;     /* nonzero: fit at params->uw as given instead of projecting
+                          * each sample onto the base surface first */
+} fsp_refine_desc;
+
+typedef struct fsp_refine_overlay_report {
+    char name[FSP_NAME_MAX];
+    int level;
+    int cps;             /* free control points */
+    int samples;         /* samples in its rectangle outside the trims */
+    fsp_real rms_before; /* |R(u, w) - p| over those samples before this overlay ... */
+    fsp_real rms_after;  /* ... and after it, at the samples' (projected) parameters */
+} fsp_refine_overlay_report;
+
+typedef struct fsp_refine_report {
+    int noverlays;
+    fsp_refine_overlay_report overlay[FSP_REFINE_MAX];
+} fsp_refine_report;
+
+/* Scratch bytes fsp_refine_fit needs for this scan and these regions and levels. */
+size_t fsp_refine_workspace_size(const fsp_scan *scan, const fsp_refine_desc *desc);
+
+/* Replaces the overlays of `mask` by the regions of `desc` at levels 1..levels (mouth
+ * then eyes, level by level) and fits each by least squares to the residual of the valid
+ * samples in its rectangle that lie outside every trim: the residual from the refined
+ * surface so far, at each sample's parameters (params->uw, projected onto the base surface
+ * by fsp_fit_project unless keep_params). The base control points are not changed. The
+ * normal equations are banded (half-bandwidth 3 cols + 3) and solved by banded Cholesky,
+ * with the thin-plate term of fit.h on the overlay's full net (its zero rings included,
+ * so where there are no data the offsets fade smoothly to zero), weighted λ σ with
+ * σ = tr(CᵀC) / tr(S). `work` holds fsp_refine_workspace_size bytes, 8-byte aligned;
+ * `report` may be NULL. Returns FSP_OK; FSP_E_RANGE for bad levels or regions;
+ * FSP_E_BUFFER for too little work memory; FSP_E_TOO_FEW_POINTS when an overlay has no
+ * samples (diag names it); FSP_E_SINGULAR without the smoothness term when the samples do
+ * not fix every control point. On failure `mask` is left as it was. */
+fsp_result fsp_refine_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params *params,
+                          const fsp_refine_desc *desc, void *work, size_t work_size,
+                          fsp_refine_report *report, fsp_diag *diag);
+
+#endif

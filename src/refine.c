@@ -1,0 +1,537 @@
+/* src/refine.c — refinement overlays of the mask (include/facespline/refine.h): layout,
+ * local frames, evaluation of the overlays' sum, and their least-squares fit. */
+#include <assert.h>
+#include <math.h>
+#include <string.h>
+
+#include "facespline/fit.h"
+#include "facespline/refine.h"
+#include "facespline/solve.h"
+#include "text_int.h"
+
+static const struct {
+    const char *name;
+    int level;
+    int rect[4];
+} regions[] = {
+    { "mouth", 1, { 5, 9, 3, 10 } },
+    { "mouth", 2, { 6, 8, 4, 9 } },
+    { "eyes", 1, { 2, 6, 3, 10 } },
+    { "eyes", 2, { 3, 5, 3, 10 } },
+};
+
+int fsp_refine_region_rect(const char *name, int level, int rect[4])
+{
+    size_t k;
+    for (k = 0; k < sizeof regions / sizeof regions[0]; k++)
+        if (!strcmp(regions[k].name, name) && regions[k].level == level) {
+            memcpy(rect, regions[k].rect, sizeof regions[k].rect);
+            return 1;
+        }
+    return 0;
+}
+
+static int name_ok(const char *name)
+{
+    size_t i, n = strlen(name);
+    if (n == 0 || n >= FSP_NAME_MAX)
+        return 0;
+    for (i = 0; i < n; i++) {
+        char c = name[i];
+        if (!((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+              c == '_' || c == '-'))
+            return 0;
+    }
+    return 1;
+}
+
+int fsp_refine_cp_count(const fsp_mask *mask)
+{
+    int k, n = 0;
+    for (k = 0; k < mask->noverlays; k++)
+        n += mask->overlays[k].rows * mask->overlays[k].cols;
+    return n;
+}
+
+fsp_result fsp_refine_add(fsp_mask *mask, const char *name, int level, const int rect[4],
+                          fsp_diag *diag)
+{
+    fsp_overlay o;
+    int k, used = fsp_refine_cp_count(mask);
+    if (!name_ok(name))
+        return fspi_diag_fail(diag, FSP_E_SYNTAX, 0, "overlay",
+                              "overlay name must be 1..%d characters of [A-Za-z0-9_-]",
+                              FSP_NAME_MAX - 1);
+    if (level < 1 || level > FSP_REFINE_MAX_LEVEL)
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "overlay", "overlay '%s': level %d is outside 1..%d",
+                              name, level, FSP_REFINE_MAX_LEVEL);
+    memset(&o, 0, sizeof o);
+    strcpy(o.name, name);
+    o.level = level;
+    o.u0 = rect[0];
+    o.u1 = rect[1];
+    o.w0 = rect[2];
+    o.w1 = rect[3];
+    if (o.u0 < 0 || o.u1 > (int)FSP_MASK_UMAX || o.w0 < 0 || o.w1 > (int)FSP_MASK_WMAX ||
+        o.u0 >= o.u1 || o.w0 >= o.w1)
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "overlay",
+                              "overlay '%s': spans u [%d, %d] w [%d, %d] are not inside [0, 10] x [0, 13]",
+                              name, o.u0, o.u1, o.w0, o.w1);
+    o.rows = ((o.u1 - o.u0) << level) - 3;
+    o.cols = ((o.w1 - o.w0) << level) - 3;
+    if (o.rows < 1 || o.cols < 1)
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "overlay",
+                              "overlay '%s': spans u [%d, %d] w [%d, %d] at level %d leave no free control point",
+                              name, o.u0, o.u1, o.w0, o.w1, level);
+    if (mask->noverlays >= FSP_REFINE_MAX)
+        return fspi_diag_fail(diag, FSP_E_TOO_LARGE, 0, "overlay", "more than %d overlays",
+                              FSP_REFINE_MAX);
+    if (used + o.rows * o.cols > FSP_REFINE_MAX_CPS)
+        return fspi_diag_fail(diag, FSP_E_TOO_LARGE, 0, "overlay",
+                              "overlay '%s': %d control points, more than the %d left of %d",
+                              name, o.rows * o.cols, FSP_REFINE_MAX_CPS - used, FSP_REFINE_MAX_CPS);
+    for (k = 0; k < mask->noverlays; k++)
+        if (!strcmp(mask->overlays[k].name, name) && mask->overlays[k].level == level)
+            return fspi_diag_fail(diag, FSP_E_DUPLICATE, 0, "overlay",
+                                  "overlay '%s' level %d given twice", name, level);
+    o.first = used;
+    memset(mask->ocp[used], 0, sizeof mask->ocp[0] * (size_t)(o.rows * o.cols));
+    mask->overlays[mask->noverlays++] = o;
+    return FSP_OK;
+}
+
+void fsp_refine_clear(fsp_mask *mask)
+{
+    mask->noverlays = 0;
+    memset(mask->overlays, 0, sizeof mask->overlays);
+    memset(mask->ocp, 0, sizeof mask->ocp);
+}
+
+static fsp_real step(const fsp_overlay *o)
+{
+    return 1.0 / (fsp_real)(1 << o->level);
+}
+
+void fsp_refine_greville(const fsp_overlay *o, int i, int j, fsp_real *u, fsp_real *w)
+{
+    fsp_real h = step(o);
+    *u = (fsp_real)o->u0 + (fsp_real)(i + 2) * h;
+    *w = (fsp_real)o->w0 + (fsp_real)(j + 2) * h;
+}
+
+static void cross(const fsp_real a[3], const fsp_real b[3], fsp_real c[3])
+{
+    c[0] = a[1] * b[2] - a[2] * b[1];
+    c[1] = a[2] * b[0] - a[0] * b[2];
+    c[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+static fsp_real norm3(const fsp_real a[3])
+{
+    return sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+}
+
+void fsp_refine_frame(const fsp_mask *mask, fsp_real u, fsp_real w, fsp_real f[3][3])
+{
+    fsp_surface s;
+    fsp_real du[FSP_MASK_DIM], dw[FSP_MASK_DIM], n[3], lu, ln;
+    int i;
+    fsp_mask_surface(mask, &s);
+    fsp_surface_eval(&s, u, w, NULL, du, dw);
+    cross(du, dw, n);
+    lu = norm3(du);
+    ln = norm3(n);
+    if (!(lu > 0.0) || !(ln > 0.0)) {
+        memset(f, 0, sizeof(fsp_real) * 9);
+        f[0][0] = f[1][1] = f[2][2] = 1.0;
+        return;
+    }
+    for (i = 0; i < 3; i++) {
+        f[0][i] = du[i] / lu;
+        f[2][i] = n[i] / ln;
+    }
+    cross(f[2], f[0], f[1]);
+}
+
+static void to_world(fsp_real f[3][3], const fsp_real o[3], fsp_real d[3])
+{
+    int c;
+    for (c = 0; c < 3; c++)
+        d[c] = o[0] * f[0][c] + o[1] * f[1][c] + o[2] * f[2][c];
+}
+
+static void resolve_one(const fsp_mask *mask, const fsp_overlay *o, int i, int j, fsp_real d[3])
+{
+    fsp_real u, w, f[3][3];
+    fsp_refine_greville(o, i, j, &u, &w);
+    fsp_refine_frame(mask, u, w, f);
+    to_world(f, mask->ocp[o->first + i * o->cols + j], d);
+}
+
+void fsp_refine_resolve(const fsp_mask *mask, fsp_real *world)
+{
+    int k, i, j;
+    for (k = 0; k < mask->noverlays; k++) {
+        const fsp_overlay *o = &mask->overlays[k];
+        for (i = 0; i < o->rows; i++)
+            for (j = 0; j < o->cols; j++)
+                resolve_one(mask, o, i, j, world + 3 * (o->first + i * o->cols + j));
+    }
+}
+
+/* The uniform cubic B-splines of spacing h over [a, a + K h] with the first three and last
+ * three of the extended net left out: at t, the span s (0..K-1) and the values and first
+ * two derivatives b[d][m] of the functions of free index s - 3 + m, m = 0..3. Returns 0
+ * when t is outside [a, a + K h]. */
+static int uniform_basis(fsp_real a, fsp_real h, int K, fsp_real t, int *span, fsp_real b[3][4])
+{
+    fsp_real x = (t - a) / h, f, g;
+    int s;
+    if (!(x >= 0.0) || !(x <= (fsp_real)K))
+        return 0;
+    s = (int)floor(x);
+    if (s > K - 1)
+        s = K - 1;
+    f = x - (fsp_real)s;
+    g = 1.0 - f;
+    b[0][0] = g * g * g / 6.0;
+    b[0][1] = (3.0 * f * f * f - 6.0 * f * f + 4.0) / 6.0;
+    b[0][2] = (-3.0 * f * f * f + 3.0 * f * f + 3.0 * f + 1.0) / 6.0;
+    b[0][3] = f * f * f / 6.0;
+    b[1][0] = -g * g / 2.0 / h;
+    b[1][1] = (3.0 * f * f - 4.0 * f) / 2.0 / h;
+    b[1][2] = (-3.0 * f * f + 2.0 * f + 1.0) / 2.0 / h;
+    b[1][3] = f * f / 2.0 / h;
+    b[2][0] = g / (h * h);
+    b[2][1] = (3.0 * f - 2.0) / (h * h);
+    b[2][2] = (-3.0 * f + 1.0) / (h * h);
+    b[2][3] = f / (h * h);
+    *span = s;
+    return 1;
+}
+
+void fsp_refine_offset(const fsp_mask *mask, const fsp_real *world, fsp_real u, fsp_real w,
+                       fsp_real out[6][3])
+{
+    int k;
+    memset(out, 0, sizeof(fsp_real) * 18);
+    for (k = 0; k < mask->noverlays; k++) {
+        const fsp_overlay *o = &mask->overlays[k];
+        fsp_real h = step(o), bu[3][4], bw[3][4];
+        int su, sw, a, b, c;
+        if (!uniform_basis((fsp_real)o->u0, h, o->rows + 3, u, &su, bu) ||
+            !uniform_basis((fsp_real)o->w0, h, o->cols + 3, w, &sw, bw))
+            continue;
+        for (a = 0; a < 4; a++) {
+            int i = su - 3 + a;
+            if (i < 0 || i >= o->rows)
+                continue;
+            for (b = 0; b < 4; b++) {
+                int j = sw - 3 + b;
+                fsp_real d[3];
+                const fsp_real *dp;
+                if (j < 0 || j >= o->cols)
+                    continue;
+                if (world) {
+                    dp = world + 3 * (o->first + i * o->cols + j);
+                } else {
+                    resolve_one(mask, o, i, j, d);
+                    dp = d;
+                }
+                for (c = 0; c < 3; c++) {
+                    out[0][c] += bu[0][a] * bw[0][b] * dp[c];
+                    out[1][c] += bu[1][a] * bw[0][b] * dp[c];
+                    out[2][c] += bu[0][a] * bw[1][b] * dp[c];
+                    out[3][c] += bu[2][a] * bw[0][b] * dp[c];
+                    out[4][c] += bu[1][a] * bw[1][b] * dp[c];
+                    out[5][c] += bu[0][a] * bw[2][b] * dp[c];
+                }
+            }
+        }
+    }
+}
+
+/* ---- the fit ---- */
+
+typedef struct overlay_plan {
+    const char *name;
+    int level;
+    int rect[4];
+    int rows, cols;
+} overlay_plan;
+
+static int plan_overlays(overlay_plan *p, const fsp_refine_desc *d)
+{
+    int n = 0, level, r;
+    static const char *const names[2] = { "mouth", "eyes" };
+    int levels = d->levels ? d->levels : 1;
+    for (level = 1; level <= levels; level++)
+        for (r = 0; r < 2; r++)
+            if (d->regions & (1 << r)) {
+                p[n].name = names[r];
+                p[n].level = level;
+                fsp_refine_region_rect(names[r], level, p[n].rect);
+                p[n].rows = ((p[n].rect[1] - p[n].rect[0]) << level) - 3;
+                p[n].cols = ((p[n].rect[3] - p[n].rect[2]) << level) - 3;
+                n++;
+            }
+    return n;
+}
+
+static size_t align8(size_t n)
+{
+    return (n + 7) & ~(size_t)7;
+}
+
+static fsp_result check_desc(const fsp_refine_desc *d, fsp_diag *diag)
+{
+    if (d->regions & ~(FSP_REFINE_MOUTH | FSP_REFINE_EYES))
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "regions", "unknown region bits 0x%x",
+                              (unsigned)d->regions);
+    if (d->levels < 0 || d->levels > FSP_REFINE_MAX_LEVEL)
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "levels", "levels %d is outside 1..%d",
+                              d->levels, FSP_REFINE_MAX_LEVEL);
+    if (!isfinite(d->smooth))
+        return fspi_diag_fail(diag, FSP_E_NOT_FINITE, 0, "smooth", "smooth is not finite");
+    return FSP_OK;
+}
+
+size_t fsp_refine_workspace_size(const fsp_scan *scan, const fsp_refine_desc *desc)
+{
+    overlay_plan p[FSP_REFINE_MAX];
+    size_t band = 0, n = 0;
+    int k, np;
+    if (check_desc(desc, NULL) != FSP_OK)
+        return 0;
+    np = plan_overlays(p, desc);
+    for (k = 0; k < np; k++) {
+        size_t m = (size_t)(p[k].rows * p[k].cols), bw = (size_t)(3 * p[k].cols + 3);
+        if (m * (bw + 1) > band)
+            band = m * (bw + 1);
+        if (m > n)
+            n = m;
+    }
+    /* band, rhs (n x 3), the new offsets (FSP_REFINE_MAX_CPS x 3), sample parameters. */
+    return align8(band * sizeof(fsp_real)) + align8(n * 3 * sizeof(fsp_real)) +
+           align8((size_t)FSP_REFINE_MAX_CPS * 3 * sizeof(fsp_real)) +
+           align8((size_t)scan->rows * (size_t)scan->cols * 2 * sizeof(fsp_real));
+}
+
+/* Adds scale a a^T of a stencil over the full net to the band (NULL: only measures);
+ * entries outside the free net are the zero rings and drop out. Returns the stencil's
+ * squared norm over the free entries, its share of tr(S). */
+static fsp_real stencil(fsp_real *band, int bw, int rows, int cols, const int (*ij)[2],
+                        const fsp_real *a, int n, fsp_real scale)
+{
+    int p, q, idx[4];
+    fsp_real tr = 0.0;
+    for (p = 0; p < n; p++)
+        idx[p] = ij[p][0] < 0 || ij[p][0] >= rows || ij[p][1] < 0 || ij[p][1] >= cols
+                     ? -1
+                     : ij[p][0] * cols + ij[p][1];
+    for (p = 0; p < n; p++) {
+        if (idx[p] < 0)
+            continue;
+        tr += a[p] * a[p];
+        if (!band)
+            continue;
+        for (q = 0; q < n; q++)
+            if (idx[q] >= 0 && idx[q] <= idx[p])
+                band[FSP_BAND_INDEX(idx[p], idx[q], bw)] += scale * a[p] * a[q];
+    }
+    return tr;
+}
+
+/* The thin-plate term of fit.h on the overlay's uniform net: second differences along
+ * u and along w centred on every free control point and on the zero ring around them,
+ * and the twist of every cell touching the free net, weighted √2 (counted twice). The
+ * spacing is uniform, so its power drops out in σ. Adds scale S to the band (band NULL:
+ * nothing) and returns tr(S). */
+static fsp_real smoothing(fsp_real *band, int bw, int rows, int cols, fsp_real scale)
+{
+    static const fsp_real d2[3] = { 1.0, -2.0, 1.0 };
+    const fsp_real r2 = 1.4142135623730951;
+    const fsp_real tw[4] = { r2, -r2, -r2, r2 };
+    fsp_real tr = 0.0;
+    int i, j;
+    for (i = -1; i <= rows; i++)
+        for (j = -1; j <= cols; j++) {
+            const int su[3][2] = { { i - 1, j }, { i, j }, { i + 1, j } };
+            const int sw[3][2] = { { i, j - 1 }, { i, j }, { i, j + 1 } };
+            const int st[4][2] = { { i, j }, { i, j + 1 }, { i + 1, j }, { i + 1, j + 1 } };
+            if (i >= 0 && i < rows)
+                tr += stencil(band, bw, rows, cols, sw, d2, 3, scale);
+            if (j >= 0 && j < cols)
+                tr += stencil(band, bw, rows, cols, su, d2, 3, scale);
+            tr += stencil(band, bw, rows, cols, st, tw, 4, scale);
+        }
+    return tr;
+}
+
+/* The refined surface's x y z at (u, w). */
+static void refined_xyz(const fsp_mask *m, fsp_real u, fsp_real w, fsp_real p[3])
+{
+    fsp_real pt[FSP_MASK_DIM];
+    fsp_mask_eval(m, u, w, pt, NULL, NULL);
+    p[0] = pt[0];
+    p[1] = pt[1];
+    p[2] = pt[2];
+}
+
+static int in_rect(const int rect[4], const fsp_real uw[2])
+{
+    return uw[0] >= (fsp_real)rect[0] && uw[0] <= (fsp_real)rect[1] && uw[1] >= (fsp_real)rect[2] &&
+           uw[1] <= (fsp_real)rect[3];
+}
+
+fsp_result fsp_refine_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params *params,
+                          const fsp_refine_desc *desc, void *work, size_t work_size,
+                          fsp_refine_report *report, fsp_diag *diag)
+{
+    overlay_plan p[FSP_REFINE_MAX];
+    fsp_refine_desc d;
+    fsp_refine_report rep;
+    fsp_mask m;
+    fsp_result r;
+    size_t need, nband = 0, nmax = 0;
+    fsp_real *band, *rhs, (*uw)[2];
+    fsp_real lambda;
+    int np, k, s, ns = scan->rows * scan->cols;
+    unsigned char *base = work;
+
+    memset(&d, 0, sizeof d);
+    if (desc)
+        d = *desc;
+    if ((r = check_desc(&d, diag)) != FSP_OK)
+        return r;
+    if (params->rows != scan->rows || params->cols != scan->cols)
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "params",
+                              "parameters for %d x %d samples, scan of %d x %d", params->rows,
+                              params->cols, scan->rows, scan->cols);
+    need = fsp_refine_workspace_size(scan, &d);
+    if (work_size < need || ((uintptr_t)work & 7u))
+        return fspi_diag_fail(diag, FSP_E_BUFFER, 0, "work",
+                              "work memory of %zu bytes, %zu needed (8-byte aligned)", work_size, need);
+    lambda = d.smooth == 0.0 ? FSP_REFINE_SMOOTH_DEFAULT : d.smooth;
+    np = plan_overlays(p, &d);
+    for (k = 0; k < np; k++) {
+        size_t mm = (size_t)(p[k].rows * p[k].cols), bw = (size_t)(3 * p[k].cols + 3);
+        if (mm * (bw + 1) > nband)
+            nband = mm * (bw + 1);
+        if (mm > nmax)
+            nmax = mm;
+    }
+    band = (fsp_real *)base;
+    rhs = (fsp_real *)(base + align8(nband * sizeof(fsp_real)));
+    uw = (fsp_real(*)[2])(base + align8(nband * sizeof(fsp_real)) + align8(nmax * 3 * sizeof(fsp_real)) +
+                           align8((size_t)FSP_REFINE_MAX_CPS * 3 * sizeof(fsp_real)));
+
+    m = *mask;
+    fsp_refine_clear(&m);
+    memset(&rep, 0, sizeof rep);
+
+    /* The samples' parameters on the base surface, once for all overlays. */
+    for (s = 0; s < ns; s++) {
+        uw[s][0] = params->uw[s][0];
+        uw[s][1] = params->uw[s][1];
+        if (!scan->valid[s] || d.keep_params)
+            continue;
+        for (k = 0; k < np; k++)
+            if (in_rect(p[k].rect, uw[s]))
+                break;
+        if (k < np)
+            fsp_fit_project(&m, scan->xyz[s], &uw[s][0], &uw[s][1]);
+    }
+
+    for (k = 0; k < np; k++) {
+        const overlay_plan *q = &p[k];
+        fsp_overlay *o;
+        int n = q->rows * q->cols, bw = 3 * q->cols + 3, cnt = 0, i, j;
+        fsp_real h = 1.0 / (fsp_real)(1 << q->level), trc = 0.0, sse = 0.0, sse2 = 0.0;
+        fsp_refine_overlay_report *orep = &rep.overlay[k];
+        if ((r = fsp_refine_add(&m, q->name, q->level, q->rect, diag)) != FSP_OK)
+            return r;
+        o = &m.overlays[m.noverlays - 1];
+        memset(band, 0, (size_t)n * (size_t)(bw + 1) * sizeof(fsp_real));
+        memset(rhs, 0, (size_t)n * 3 * sizeof(fsp_real));
+        for (s = 0; s < ns; s++) {
+            fsp_real bu[3][4], bv[3][4], res[3], sp[3], prod[16];
+            int su, sw, idx[16], a, b, c, nb = 0;
+            if (!scan->valid[s] || !in_rect(q->rect, uw[s]) ||
+                fsp_mask_trim_at(&m, uw[s][0], uw[s][1]) >= 0)
+                continue;
+            if (!uniform_basis((fsp_real)q->rect[0], h, q->rows + 3, uw[s][0], &su, bu) ||
+                !uniform_basis((fsp_real)q->rect[2], h, q->cols + 3, uw[s][1], &sw, bv))
+                continue;
+            refined_xyz(&m, uw[s][0], uw[s][1], sp);
+            for (c = 0; c < 3; c++)
+                res[c] = scan->xyz[s][c] - sp[c];
+            sse += res[0] * res[0] + res[1] * res[1] + res[2] * res[2];
+            cnt++;
+            for (a = 0; a < 4; a++) {
+                int ii = su - 3 + a;
+                if (ii < 0 || ii >= q->rows)
+                    continue;
+                for (b = 0; b < 4; b++) {
+                    int jj = sw - 3 + b;
+                    if (jj < 0 || jj >= q->cols)
+                        continue;
+                    idx[nb] = ii * q->cols + jj;
+                    prod[nb++] = bu[0][a] * bv[0][b];
+                }
+            }
+            for (a = 0; a < nb; a++) {
+                for (b = 0; b <= a; b++)
+                    band[FSP_BAND_INDEX(idx[a], idx[b], bw)] += prod[a] * prod[b];
+                trc += prod[a] * prod[a];
+                for (c = 0; c < 3; c++)
+                    rhs[idx[a] * 3 + c] += prod[a] * res[c];
+            }
+        }
+        if (cnt == 0)
+            return fspi_diag_fail(diag, FSP_E_TOO_FEW_POINTS, 0, "overlay",
+                                  "overlay '%s' level %d: no samples in u [%d, %d] w [%d, %d] outside the trims",
+                                  q->name, q->level, q->rect[0], q->rect[1], q->rect[2], q->rect[3]);
+        if (lambda > 0.0) {
+            fsp_real trs = smoothing(NULL, bw, q->rows, q->cols, 0.0);
+            smoothing(band, bw, q->rows, q->cols, lambda * trc / trs);
+        }
+        if ((r = fsp_solve_cholesky_banded(band, n, bw, rhs, 3, 0.0, NULL, diag)) != FSP_OK)
+            return fspi_diag_fail(diag, r, 0, "overlay",
+                                  "overlay '%s' level %d: the samples do not fix its control points",
+                                  q->name, q->level);
+        /* Model-space control points to offsets in the frames at the Greville points. */
+        for (i = 0; i < q->rows; i++)
+            for (j = 0; j < q->cols; j++) {
+                fsp_real gu, gw, f[3][3], *dst = m.ocp[o->first + i * q->cols + j];
+                const fsp_real *dw = rhs + (i * q->cols + j) * 3;
+                int e;
+                fsp_refine_greville(o, i, j, &gu, &gw);
+                fsp_refine_frame(&m, gu, gw, f);
+                for (e = 0; e < 3; e++)
+                    dst[e] = f[e][0] * dw[0] + f[e][1] * dw[1] + f[e][2] * dw[2];
+            }
+        for (s = 0; s < ns; s++) {
+            fsp_real sp[3], e0, e1, e2;
+            if (!scan->valid[s] || !in_rect(q->rect, uw[s]) ||
+                fsp_mask_trim_at(&m, uw[s][0], uw[s][1]) >= 0)
+                continue;
+            refined_xyz(&m, uw[s][0], uw[s][1], sp);
+            e0 = scan->xyz[s][0] - sp[0];
+            e1 = scan->xyz[s][1] - sp[1];
+            e2 = scan->xyz[s][2] - sp[2];
+            sse2 += e0 * e0 + e1 * e1 + e2 * e2;
+        }
+        strcpy(orep->name, q->name);
+        orep->level = q->level;
+        orep->cps = n;
+        orep->samples = cnt;
+        orep->rms_before = sqrt(sse / (fsp_real)cnt);
+        orep->rms_after = sqrt(sse2 / (fsp_real)cnt);
+        rep.noverlays = k + 1;
+    }
+    *mask = m;
+    if (report)
+        *report = rep;
+    return FSP_OK;
+}

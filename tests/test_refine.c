@@ -1,0 +1,617 @@
+/* tests/test_refine.c — refinement overlays (src/refine.c): layout, frames, evaluation
+ * against a direct tensor-product sum, C2 continuity across the border, riding along with
+ * the base, and the least-squares fit of the overlays. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "testutil.h"
+
+static fsp_mask base, refined;
+
+/* A smooth, curved base net (never degenerate): x across, y down, z a dome with noise. */
+static void curved_base(fsp_mask *m, test_rng *rng)
+{
+    const fsp_real *ku = fsp_mask_knots_u(), *kw = fsp_mask_knots_w();
+    int r, c;
+    fsp_mask_init(m);
+    for (r = 0; r < FSP_MASK_ROWS; r++)
+        for (c = 0; c < FSP_MASK_COLS; c++) {
+            fsp_real u = fsp_bspline_greville(ku, 4, r), w = fsp_bspline_greville(kw, 4, c);
+            m->cp[r][c][0] = w - 6.5 + test_rng_uniform(rng, -0.1, 0.1);
+            m->cp[r][c][1] = 5.0 - u + test_rng_uniform(rng, -0.1, 0.1);
+            m->cp[r][c][2] = 3.0 - 0.05 * ((u - 5) * (u - 5) + (w - 6.5) * (w - 6.5)) +
+                             test_rng_uniform(rng, -0.2, 0.2);
+            m->cp[r][c][3] = w / FSP_MASK_WMAX;
+            m->cp[r][c][4] = u / FSP_MASK_UMAX;
+        }
+}
+
+static void add_regions(fsp_mask *m, int levels)
+{
+    static const char *const names[2] = { "mouth", "eyes" };
+    int level, k, rect[4];
+    fsp_diag d;
+    for (level = 1; level <= levels; level++)
+        for (k = 0; k < 2; k++) {
+            assert_true(fsp_refine_region_rect(names[k], level, rect));
+            assert_ok(fsp_refine_add(m, names[k], level, rect, &d), &d);
+        }
+}
+
+static void random_offsets(fsp_mask *m, test_rng *rng, double size)
+{
+    int i, k, n = fsp_refine_cp_count(m);
+    for (i = 0; i < n; i++)
+        for (k = 0; k < 3; k++)
+            m->ocp[i][k] = test_rng_uniform(rng, -size, size);
+}
+
+static void refine_add_lays_out_the_shipped_regions(void **state)
+{
+    static const int want[4] = { 55, 55, 85, 125 };
+    int k;
+    (void)state;
+    fsp_mask_init(&refined);
+    add_regions(&refined, 2);
+    assert_int_equal(refined.noverlays, 4);
+    for (k = 0; k < 4; k++) {
+        const fsp_overlay *o = &refined.overlays[k];
+        /* (spans * 2^level - 3) free control points each way */
+        assert_int_equal(o->rows, ((o->u1 - o->u0) << o->level) - 3);
+        assert_int_equal(o->cols, ((o->w1 - o->w0) << o->level) - 3);
+        assert_int_equal(o->rows * o->cols, want[k]);
+        assert_int_equal(o->first, k == 0 ? 0 : refined.overlays[k - 1].first + want[k - 1]);
+    }
+    assert_int_equal(fsp_refine_cp_count(&refined), 320);
+}
+
+#define ACCEPT_ONE_ROW FSP_RESULT_COUNT /* not a result: the case that must succeed */
+
+static void refine_add_rejects_bad_overlays_and_leaves_the_mask(void **state)
+{
+    static const struct {
+        const char *name;
+        int level, rect[4];
+        int want;
+    } cases[] = {
+        { "x", 0, { 5, 9, 3, 10 }, FSP_E_RANGE },
+        { "x", 3, { 5, 9, 3, 10 }, FSP_E_RANGE },
+        { "x", 1, { -1, 9, 3, 10 }, FSP_E_RANGE },
+        { "x", 1, { 5, 11, 3, 10 }, FSP_E_RANGE },
+        { "x", 1, { 5, 9, 3, 14 }, FSP_E_RANGE },
+        { "x", 1, { 5, 5, 3, 10 }, FSP_E_RANGE },
+        { "x", 1, { 5, 6, 3, 10 }, FSP_E_RANGE },  /* 2 - 3 free rows */
+        { "x", 1, { 5, 7, 3, 10 }, ACCEPT_ONE_ROW }, /* 1 free row: fine */
+        { "mouth", 1, { 5, 9, 3, 10 }, FSP_E_DUPLICATE },
+        { "mouth", 2, { 5, 9, 3, 10 }, FSP_OK },
+        { "", 1, { 5, 9, 3, 10 }, FSP_E_SYNTAX },
+        { "a b", 1, { 5, 9, 3, 10 }, FSP_E_SYNTAX },
+        { "y", 2, { 0, 10, 0, 13 }, FSP_E_TOO_LARGE }, /* 37 x 49 control points */
+    };
+    size_t k;
+    fsp_diag d;
+    (void)state;
+    for (k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        fsp_mask before;
+        int rect[4];
+        fsp_mask_init(&refined);
+        assert_true(fsp_refine_region_rect("mouth", 1, rect));
+        assert_ok(fsp_refine_add(&refined, "mouth", 1, rect, &d), &d);
+        before = refined;
+        if (cases[k].want == ACCEPT_ONE_ROW) {
+            assert_ok(fsp_refine_add(&refined, cases[k].name, cases[k].level, cases[k].rect, &d), &d);
+            assert_int_equal(refined.overlays[1].rows, 1);
+            continue;
+        }
+        assert_result(fsp_refine_add(&refined, cases[k].name, cases[k].level, cases[k].rect, &d),
+                      (fsp_result)cases[k].want, &d);
+        if (cases[k].want != FSP_OK)
+            assert_memory_equal(&refined, &before, sizeof before);
+    }
+    /* More than FSP_REFINE_MAX overlays. */
+    fsp_mask_init(&refined);
+    for (k = 0; k < FSP_REFINE_MAX; k++) {
+        char name[8];
+        const int rect[4] = { 0, 2, 0, 2 };
+        snprintf(name, sizeof name, "o%d", (int)k);
+        assert_ok(fsp_refine_add(&refined, name, 1, rect, &d), &d);
+    }
+    {
+        const int rect[4] = { 0, 2, 0, 2 };
+        assert_result(fsp_refine_add(&refined, "one_more", 1, rect, &d), FSP_E_TOO_LARGE, &d);
+    }
+}
+
+static void frame_is_orthonormal_along_the_surface(void **state)
+{
+    test_rng rng = { 7 };
+    fsp_surface s;
+    int k, a, b;
+    (void)state;
+    curved_base(&base, &rng);
+    fsp_mask_surface(&base, &s);
+    for (k = 0; k < 50; k++) {
+        fsp_real u = test_rng_uniform(&rng, 0.5, 9.5), w = test_rng_uniform(&rng, 0.5, 12.5);
+        fsp_real f[3][3], du[5], dw[5], lu = 0, c = 0, det;
+        fsp_refine_frame(&base, u, w, f);
+        fsp_surface_eval(&s, u, w, NULL, du, dw);
+        for (a = 0; a < 3; a++)
+            for (b = 0; b < 3; b++)
+                assert_near(f[a][0] * f[b][0] + f[a][1] * f[b][1] + f[a][2] * f[b][2], a == b, 1e-12);
+        for (a = 0; a < 3; a++)
+            lu += du[a] * du[a];
+        lu = sqrt(lu);
+        for (a = 0; a < 3; a++) {
+            assert_near(f[0][a], du[a] / lu, 1e-12);         /* e1 along S_u */
+            c += f[2][a] * dw[a];
+        }
+        assert_near(c, 0.0, 1e-12);                           /* n normal to S_w too */
+        det = f[0][0] * (f[1][1] * f[2][2] - f[1][2] * f[2][1]) -
+              f[0][1] * (f[1][0] * f[2][2] - f[1][2] * f[2][0]) +
+              f[0][2] * (f[1][0] * f[2][1] - f[1][1] * f[2][0]);
+        assert_near(det, 1.0, 1e-12);                         /* right-handed */
+        assert_true(f[2][0] * (du[1] * dw[2] - du[2] * dw[1]) + f[2][1] * (du[2] * dw[0] - du[0] * dw[2]) +
+                        f[2][2] * (du[0] * dw[1] - du[1] * dw[0]) > 0);
+    }
+}
+
+/* The reference: each overlay as a plain tensor-product B-spline over its full net (the
+ * three zero rings included) on the extended uniform knots, evaluated by Cox–de Boor
+ * (fsp_surface_eval2), its control points D = frame at the Greville point times offset. */
+static fsp_real full_net[40 * 52 * 3];
+
+static void direct_sum(const fsp_mask *m, fsp_real u, fsp_real w, fsp_real out[6][3])
+{
+    int k, i, j, c, e;
+    memset(out, 0, sizeof(fsp_real) * 18);
+    for (k = 0; k < m->noverlays; k++) {
+        const fsp_overlay *o = &m->overlays[k];
+        fsp_real h = 1.0 / (1 << o->level), ku[64], kw[64], v[6][3];
+        int nr = o->rows + 6, nc = o->cols + 6;
+        fsp_surface s;
+        if (u < o->u0 || u > o->u1 || w < o->w0 || w > o->w1)
+            continue;  /* outside its domain the overlay is zero (tested separately) */
+        /* full control point m = free i + 3 has support [ku[m], ku[m + 4]] */
+        for (i = 0; i < nr + 4; i++)
+            ku[i] = o->u0 + (i - 3) * h;
+        for (j = 0; j < nc + 4; j++)
+            kw[j] = o->w0 + (j - 3) * h;
+        memset(full_net, 0, sizeof full_net);
+        for (i = 0; i < o->rows; i++)
+            for (j = 0; j < o->cols; j++) {
+                fsp_real f[3][3], gu = o->u0 + (i + 2) * h, gw = o->w0 + (j + 2) * h;
+                fsp_refine_frame(m, gu, gw, f);
+                for (c = 0; c < 3; c++) {
+                    fsp_real dsum = 0;
+                    for (e = 0; e < 3; e++)
+                        dsum += m->ocp[o->first + i * o->cols + j][e] * f[e][c];
+                    full_net[((i + 3) * nc + (j + 3)) * 3 + c] = dsum;
+                }
+            }
+        /* The full net has rows + 6 control points on rows + 10 knots; its domain
+         * [ku[3], ku[nr]] is the overlay's rectangle. */
+        s.cp = full_net;
+        s.rows = nr;
+        s.cols = nc;
+        s.dim = 3;
+        s.knots_u = ku;
+        s.knots_w = kw;
+        s.order_u = s.order_w = 4;
+        fsp_surface_eval2(&s, u, w, v[0], v[1], v[2], v[3], v[4], v[5]);
+        for (i = 0; i < 6; i++)
+            for (c = 0; c < 3; c++)
+                out[i][c] += v[i][c];
+    }
+}
+
+static void overlays_equal_a_direct_sum_of_tensor_product_bsplines(void **state)
+{
+    test_rng rng = { 11 };
+    fsp_real world[FSP_REFINE_MAX_CPS * 3];
+    int k, d, c;
+    (void)state;
+    curved_base(&base, &rng);
+    refined = base;
+    add_regions(&refined, 2);
+    random_offsets(&refined, &rng, 0.3);
+    fsp_refine_resolve(&refined, world);
+    for (k = 0; k < 400; k++) {
+        fsp_real u = k < 4 ? (k & 1 ? 5.0 : 9.0) : test_rng_uniform(&rng, 0, 10);
+        fsp_real w = k < 4 ? (k & 2 ? 3.0 : 10.0) : test_rng_uniform(&rng, 0, 13);
+        fsp_real want[6][3], got[6][3], fast[6][3], p[6][5], b[6][5];
+        fsp_surface s;
+        direct_sum(&refined, u, w, want);
+        fsp_refine_offset(&refined, NULL, u, w, got);
+        fsp_refine_offset(&refined, world, u, w, fast);
+        /* and through the one evaluation everything uses */
+        fsp_mask_eval2(&refined, u, w, p[0], p[1], p[2], p[3], p[4], p[5]);
+        fsp_mask_surface(&base, &s);
+        fsp_surface_eval2(&s, u, w, b[0], b[1], b[2], b[3], b[4], b[5]);
+        for (d = 0; d < 6; d++)
+            for (c = 0; c < 3; c++) {
+                double tol = 1e-11 * (d == 0 ? 1 : d < 3 ? 10 : 100);
+                assert_near(got[d][c], want[d][c], tol);
+                assert_near(fast[d][c], want[d][c], tol);
+                assert_near(p[d][c] - b[d][c], want[d][c], tol);
+            }
+        assert_near(p[0][3], b[0][3], 0); /* texture coordinates are the base's */
+        assert_near(p[0][4], b[0][4], 0);
+    }
+}
+
+/* The other overlays' sum (all but overlay k) at (u, w): component c of derivative d. */
+static fsp_real offs_other(const fsp_mask *m, int k, fsp_real u, fsp_real w, int d, int c)
+{
+    static fsp_mask rest;
+    fsp_real off[6][3];
+    int j, n = 0;
+    rest = *m;
+    for (j = 0; j < m->noverlays; j++)
+        if (j != k)
+            rest.overlays[n++] = m->overlays[j];
+    rest.noverlays = n;
+    fsp_refine_offset(&rest, NULL, u, w, off);
+    return off[d][c];
+}
+
+static void refined_surface_is_c2_across_each_overlay_border(void **state)
+{
+    test_rng rng = { 13 };
+    int k, side, t, d, c;
+    const double eps = 1e-6;
+    fsp_surface s;
+    (void)state;
+    curved_base(&base, &rng);
+    fsp_mask_surface(&base, &s);
+    refined = base;
+    add_regions(&refined, 2);
+    random_offsets(&refined, &rng, 0.3);
+    for (k = 0; k < refined.noverlays; k++) {
+        const fsp_overlay *o = &refined.overlays[k];
+        for (side = 0; side < 4; side++)
+            for (t = 1; t < 10; t++) {
+                /* a point on the border, then one just outside and one just inside */
+                fsp_real a = t / 10.0, u, w, du = 0, dw = 0, in[6][5], out[6][5], off[6][3];
+                fsp_real bi[6][5], bo[6][5];
+                switch (side) {
+                case 0: u = o->u0; w = o->w0 + a * (o->w1 - o->w0); du = eps; break;
+                case 1: u = o->u1; w = o->w0 + a * (o->w1 - o->w0); du = -eps; break;
+                case 2: w = o->w0; u = o->u0 + a * (o->u1 - o->u0); dw = eps; break;
+                default: w = o->w1; u = o->u0 + a * (o->u1 - o->u0); dw = -eps; break;
+                }
+                /* the refined surface minus the base (a polynomial, C2 everywhere) on
+                 * either side of the border: zero outside, and inside it and its first two
+                 * derivatives go to zero as eps^3, eps^2, eps (a jump of any of them would
+                 * show as a value of order |D| / h^d) */
+                fsp_mask_eval2(&refined, u + du, w + dw, in[0], in[1], in[2], in[3], in[4], in[5]);
+                fsp_mask_eval2(&refined, u - du, w - dw, out[0], out[1], out[2], out[3], out[4], out[5]);
+                fsp_surface_eval2(&s, u + du, w + dw, bi[0], bi[1], bi[2], bi[3], bi[4], bi[5]);
+                fsp_surface_eval2(&s, u - du, w - dw, bo[0], bo[1], bo[2], bo[3], bo[4], bo[5]);
+                for (d = 0; d < 6; d++)
+                    for (c = 0; c < 3; c++) {
+                        double tol = d == 0 ? 1e-12 : d < 3 ? 1e-9 : 1e-3;
+                        assert_near(in[d][c] - bi[d][c], offs_other(&refined, k, u + du, w + dw, d, c), tol);
+                        assert_near(out[d][c] - bo[d][c], offs_other(&refined, k, u - du, w - dw, d, c), tol);
+                    }
+                /* this overlay alone: it and its two derivatives vanish on the border */
+                {
+                    fsp_mask one = refined;
+                    one.noverlays = 1;
+                    one.overlays[0] = *o;
+                    fsp_refine_offset(&one, NULL, u, w, off);
+                    for (d = 0; d < 6; d++)
+                        for (c = 0; c < 3; c++)
+                            assert_near(off[d][c], 0.0, 1e-12);
+                    /* and a little way inside it is not zero: the test above can fail */
+                    fsp_refine_offset(&one, NULL, u + 2e5 * du, w + 2e5 * dw, off);
+                    assert_true(fabs(off[0][0]) + fabs(off[0][1]) + fabs(off[0][2]) > 1e-6);
+                }
+            }
+    }
+}
+
+/* The offset of a single non-zero overlay control point at its own Greville point is
+ * N_i M_j D_ij; seen in the frame there it is N_i M_j o_ij however the base moves. */
+static void single_offset_in_local_frame(const fsp_mask *m, int k, int i, int j, fsp_real got[3])
+{
+    const fsp_overlay *o = &m->overlays[k];
+    fsp_real gu, gw, f[3][3], p[5], b[5];
+    fsp_surface s;
+    int e;
+    fsp_refine_greville(o, i, j, &gu, &gw);
+    fsp_refine_frame(m, gu, gw, f);
+    fsp_mask_eval(m, gu, gw, p, NULL, NULL);
+    fsp_mask_surface(m, &s);
+    fsp_surface_eval(&s, gu, gw, b, NULL, NULL);
+    for (e = 0; e < 3; e++)
+        got[e] = f[e][0] * (p[0] - b[0]) + f[e][1] * (p[1] - b[1]) + f[e][2] * (p[2] - b[2]);
+}
+
+static void overlays_ride_along_with_action_units(void **state)
+{
+    static fsp_au_table table;
+    static fsp_mask posed_base, posed;
+    fsp_au_weights wts;
+    test_rng rng = { 17 };
+    fsp_diag d;
+    fsp_real before[3], after[3], moved = 0;
+    int k, r, c, e;
+    (void)state;
+    curved_base(&base, &rng);
+    fsp_mask_default_trims(&base);
+    assert_ok(fsp_au_table_default(&table), NULL);
+    fsp_au_weights_clear(&wts);
+    assert_ok(fsp_au_weights_add_expr(&wts, &table, "friendly", 1.0), NULL);
+    for (k = 0; k < 2; k++) {
+        const int cpi[2][2] = { { 2, 5 }, { 1, 4 } }; /* mouth: near (6.5, 6); eyes: (3, 6.5) */
+        int rect[4];
+        fsp_mask_init(&refined);
+        refined = base;
+        assert_true(fsp_refine_region_rect(k == 0 ? "mouth" : "eyes", 1, rect));
+        assert_ok(fsp_refine_add(&refined, k == 0 ? "mouth" : "eyes", 1, rect, &d), &d);
+        refined.ocp[cpi[k][0] * refined.overlays[0].cols + cpi[k][1]][0] = 0.05;
+        refined.ocp[cpi[k][0] * refined.overlays[0].cols + cpi[k][1]][1] = -0.03;
+        refined.ocp[cpi[k][0] * refined.overlays[0].cols + cpi[k][1]][2] = 0.2;
+        assert_ok(fsp_facs_pose(&posed, &refined, &table, &wts), NULL);
+        assert_ok(fsp_facs_pose(&posed_base, &base, &table, &wts), NULL);
+        /* the posed refined mask has the posed base's control points and the same offsets */
+        assert_memory_equal(posed.cp, posed_base.cp, sizeof posed.cp);
+        assert_memory_equal(posed.ocp, refined.ocp, sizeof posed.ocp);
+        for (r = 0; r < FSP_MASK_ROWS; r++)
+            for (c = 0; c < FSP_MASK_COLS; c++)
+                for (e = 0; e < 3; e++)
+                    moved += fabs(posed.cp[r][c][e] - base.cp[r][c][e]);
+        single_offset_in_local_frame(&refined, 0, cpi[k][0], cpi[k][1], before);
+        single_offset_in_local_frame(&posed, 0, cpi[k][0], cpi[k][1], after);
+        /* N_i M_j at the Greville point of a uniform cubic B-spline: (2/3)^2 */
+        assert_near(before[0], 0.05 * 4.0 / 9.0, 1e-12);
+        assert_near(before[2], 0.2 * 4.0 / 9.0, 1e-12);
+        for (e = 0; e < 3; e++)
+            assert_near(after[e], before[e], 1e-12);
+    }
+    assert_true(moved > 1e-3); /* the expression did move the base */
+}
+
+static void a_rigid_motion_of_the_base_moves_the_refined_surface_rigidly(void **state)
+{
+    test_rng rng = { 19 };
+    const double ca = cos(0.7), sa = sin(0.7), t[3] = { 0.3, -2.0, 5.0 };
+    static fsp_mask moved;
+    int r, c, k;
+    (void)state;
+    curved_base(&base, &rng);
+    refined = base;
+    add_regions(&refined, 2);
+    random_offsets(&refined, &rng, 0.2);
+    moved = refined;
+    for (r = 0; r < FSP_MASK_ROWS; r++)
+        for (c = 0; c < FSP_MASK_COLS; c++) {
+            fsp_real *p = moved.cp[r][c], x = p[0], z = p[2];
+            p[0] = ca * x + sa * z + t[0];
+            p[1] += t[1];
+            p[2] = -sa * x + ca * z + t[2];
+        }
+    for (k = 0; k < 200; k++) {
+        fsp_real u = test_rng_uniform(&rng, 0, 10), w = test_rng_uniform(&rng, 0, 13), a[5], b[5];
+        fsp_mask_eval(&refined, u, w, a, NULL, NULL);
+        fsp_mask_eval(&moved, u, w, b, NULL, NULL);
+        assert_near(b[0], ca * a[0] + sa * a[2] + t[0], 1e-12);
+        assert_near(b[1], a[1] + t[1], 1e-12);
+        assert_near(b[2], -sa * a[0] + ca * a[2] + t[2], 1e-12);
+    }
+}
+
+/* ---- the fit ---- */
+
+static fsp_scan scan;
+static fsp_params params;
+
+/* Samples of `m`'s refined surface at a regular grid of parameters (kept in params). */
+static void sample_surface(const fsp_mask *m, int rows, int cols)
+{
+    int g, h;
+    test_scan_alloc(&scan, rows, cols);
+    test_params_alloc(&params, rows, cols);
+    assert_ok(fsp_scan_reset(&scan, rows, cols), NULL);
+    params.rows = rows;
+    params.cols = cols;
+    params.separable = 0;
+    for (g = 0; g < rows; g++)
+        for (h = 0; h < cols; h++) {
+            int s = g * cols + h;
+            fsp_real p[5], u = 10.0 * g / (rows - 1), w = 13.0 * h / (cols - 1);
+            fsp_mask_eval(m, u, w, p, NULL, NULL);
+            memcpy(scan.xyz[s], p, sizeof scan.xyz[s]);
+            scan.valid[s] = 1;
+            params.uw[s][0] = u;
+            params.uw[s][1] = w;
+        }
+}
+
+static void *refine_work(const fsp_refine_desc *desc, size_t *size)
+{
+    *size = fsp_refine_workspace_size(&scan, desc);
+    return malloc(*size);
+}
+
+static void fit_recovers_a_bump_the_overlay_space_holds(void **state)
+{
+    test_rng rng = { 23 };
+    static fsp_mask truth, fitted;
+    fsp_refine_desc desc = { FSP_REFINE_MOUTH | FSP_REFINE_EYES, 2, -1.0, 1 };
+    fsp_refine_report rep;
+    fsp_diag d;
+    size_t wsize;
+    void *work;
+    int k, i, j;
+    (void)state;
+    curved_base(&base, &rng);
+    /* The truth: a bump in the level-1 mouth space (control points of rows 2..4, clear of
+     * the band u in [5, 6] the eyes' overlay shares) and one in the level-1 eye space
+     * (rows 0..1); every other offset zero. */
+    truth = base;
+    add_regions(&truth, 1);
+    for (i = 2; i < 5; i++)
+        for (j = 2; j < 9; j++)
+            for (k = 0; k < 3; k++)
+                truth.ocp[truth.overlays[0].first + i * 11 + j][k] = test_rng_uniform(&rng, -0.2, 0.2);
+    for (i = 0; i < 2; i++)
+        for (j = 1; j < 10; j++)
+            for (k = 0; k < 3; k++)
+                truth.ocp[truth.overlays[1].first + i * 11 + j][k] = test_rng_uniform(&rng, -0.2, 0.2);
+    sample_surface(&truth, 121, 157);
+    fitted = base;
+    work = refine_work(&desc, &wsize);
+    assert_ok(fsp_refine_fit(&fitted, &scan, &params, &desc, work, wsize, &rep, &d), &d);
+    free(work);
+    assert_int_equal(rep.noverlays, 4);
+    assert_int_equal(fitted.noverlays, 4);
+    assert_memory_equal(fitted.cp, base.cp, sizeof base.cp); /* the base is not touched */
+    for (k = 0; k < 4; k++) {
+        assert_int_equal(rep.overlay[k].cps, fitted.overlays[k].rows * fitted.overlays[k].cols);
+        assert_true(rep.overlay[k].samples > 0);
+        assert_true(rep.overlay[k].rms_after < 1e-8);
+    }
+    assert_true(rep.overlay[0].rms_before > 1e-2);
+    /* the level-1 offsets are the truth's, the level-2 ones zero */
+    for (i = 0; i < 110; i++)
+        for (k = 0; k < 3; k++)
+            assert_near(fitted.ocp[i][k], truth.ocp[i][k], 1e-8);
+    for (i = 110; i < fsp_refine_cp_count(&fitted); i++)
+        for (k = 0; k < 3; k++)
+            assert_near(fitted.ocp[i][k], 0.0, 1e-8);
+    for (k = 0; k < 500; k++) {
+        fsp_real u = test_rng_uniform(&rng, 0, 10), w = test_rng_uniform(&rng, 0, 13), a[5], b[5];
+        fsp_mask_eval(&truth, u, w, a, NULL, NULL);
+        fsp_mask_eval(&fitted, u, w, b, NULL, NULL);
+        for (i = 0; i < 3; i++)
+            assert_near(b[i], a[i], 1e-8);
+    }
+}
+
+static void fit_leaves_out_the_samples_inside_the_trims(void **state)
+{
+    test_rng rng = { 29 };
+    static fsp_mask truth, a, b;
+    fsp_refine_desc desc = { FSP_REFINE_MOUTH | FSP_REFINE_EYES, 1, 0.0, 1 };
+    fsp_refine_report ra, rb;
+    size_t wsize;
+    void *work;
+    int s, hits = 0;
+    (void)state;
+    curved_base(&base, &rng);
+    fsp_mask_default_trims(&base);
+    truth = base;
+    add_regions(&truth, 1);
+    random_offsets(&truth, &rng, 0.1);
+    sample_surface(&truth, 101, 131);
+    a = b = base;
+    work = refine_work(&desc, &wsize);
+    assert_ok(fsp_refine_fit(&a, &scan, &params, &desc, work, wsize, &ra, NULL), NULL);
+    /* samples inside a hole moved far away change nothing */
+    for (s = 0; s < scan.rows * scan.cols; s++)
+        if (fsp_mask_trim_at(&base, params.uw[s][0], params.uw[s][1]) >= 0) {
+            scan.xyz[s][2] += 100.0;
+            hits++;
+        }
+    assert_true(hits > 50);
+    assert_ok(fsp_refine_fit(&b, &scan, &params, &desc, work, wsize, &rb, NULL), NULL);
+    free(work);
+    assert_memory_equal(a.ocp, b.ocp, sizeof a.ocp);
+    assert_int_equal(ra.overlay[0].samples, rb.overlay[0].samples);
+}
+
+static void fit_lowers_the_region_error_on_the_synthetic_face(void **state)
+{
+    static fsp_mask mask, before;
+    fsp_synth_desc sd;
+    fsp_refine_desc desc = { FSP_REFINE_MOUTH | FSP_REFINE_EYES, 2, 0.0, 0 };
+    fsp_refine_report rep;
+    fsp_diag d;
+    size_t wsize;
+    void *work;
+    int k;
+    (void)state;
+    memset(&sd, 0, sizeof sd);
+    sd.rows = sd.cols = 120;
+    test_scan_alloc(&scan, 120, 120);
+    test_params_alloc(&params, 120, 120);
+    assert_ok(fsp_synth_face(&scan, NULL, &sd), NULL);
+    assert_ok(fsp_param_equidistant(&params, &scan), NULL);
+    fsp_mask_init(&mask);
+    fsp_mask_default_trims(&mask);
+    wsize = fsp_fit_workspace_size(&scan);
+    work = malloc(wsize);
+    assert_ok(fsp_fit_grid(&mask, &scan, &params, NULL, work, wsize, NULL, &d), &d);
+    free(work);
+    before = mask;
+    work = refine_work(&desc, &wsize);
+    assert_ok(fsp_refine_fit(&mask, &scan, &params, &desc, work, wsize, &rep, &d), &d);
+    free(work);
+    for (k = 0; k < rep.noverlays; k++)
+        assert_true(rep.overlay[k].rms_after < rep.overlay[k].rms_before);
+    /* the mouth's level-1 overlay takes a good part of the error */
+    assert_true(rep.overlay[0].rms_after < 0.8 * rep.overlay[0].rms_before);
+    assert_memory_equal(mask.cp, before.cp, sizeof mask.cp);
+}
+
+static void fit_rejects_bad_descriptors_and_small_work(void **state)
+{
+    static fsp_mask m;
+    fsp_refine_desc desc = { FSP_REFINE_MOUTH, 1, 0.0, 1 };
+    char small[64];
+    fsp_diag d;
+    size_t wsize;
+    void *work;
+    test_rng rng = { 31 };
+    (void)state;
+    curved_base(&base, &rng);
+    sample_surface(&base, 41, 53);
+    m = base;
+    assert_result(fsp_refine_fit(&m, &scan, &params, &desc, (void *)((uintptr_t)(small + 8) & ~(uintptr_t)7),
+                                 48, NULL, &d),
+                  FSP_E_BUFFER, &d);
+    desc.levels = 3;
+    assert_result(fsp_refine_fit(&m, &scan, &params, &desc, NULL, 0, NULL, &d), FSP_E_RANGE, &d);
+    desc.levels = -1;
+    assert_result(fsp_refine_fit(&m, &scan, &params, &desc, NULL, 0, NULL, &d), FSP_E_RANGE, &d);
+    desc.levels = 1;
+    desc.regions = 4;
+    assert_result(fsp_refine_fit(&m, &scan, &params, &desc, NULL, 0, NULL, &d), FSP_E_RANGE, &d);
+    desc.regions = FSP_REFINE_MOUTH;
+    desc.smooth = NAN;
+    assert_result(fsp_refine_fit(&m, &scan, &params, &desc, NULL, 0, NULL, &d), FSP_E_NOT_FINITE, &d);
+    desc.smooth = 0;
+    /* no samples in the rectangle */
+    {
+        int s;
+        for (s = 0; s < scan.rows * scan.cols; s++)
+            if (params.uw[s][0] >= 5 && params.uw[s][0] <= 9)
+                scan.valid[s] = 0;
+    }
+    work = refine_work(&desc, &wsize);
+    assert_result(fsp_refine_fit(&m, &scan, &params, &desc, work, wsize, NULL, &d),
+                  FSP_E_TOO_FEW_POINTS, &d);
+    free(work);
+    assert_memory_equal(&m, &base, sizeof m);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(refine_add_lays_out_the_shipped_regions),
+        cmocka_unit_test(refine_add_rejects_bad_overlays_and_leaves_the_mask),
+        cmocka_unit_test(frame_is_orthonormal_along_the_surface),
+        cmocka_unit_test(overlays_equal_a_direct_sum_of_tensor_product_bsplines),
+        cmocka_unit_test(refined_surface_is_c2_across_each_overlay_border),
+        cmocka_unit_test(overlays_ride_along_with_action_units),
+        cmocka_unit_test(a_rigid_motion_of_the_base_moves_the_refined_surface_rigidly),
+        cmocka_unit_test(fit_recovers_a_bump_the_overlay_space_holds),
+        cmocka_unit_test(fit_leaves_out_the_samples_inside_the_trims),
+        cmocka_unit_test(fit_lowers_the_region_error_on_the_synthetic_face),
+        cmocka_unit_test(fit_rejects_bad_descriptors_and_small_work),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
