@@ -148,6 +148,53 @@ static fsp_result read_knots(fspi_text *t, const fsp_real *want, int n, const ch
     return fspi_text_line_end(t, field, diag);
 }
 
+/* "overlay NAME LEVEL U0 U1 W0 W1", then one line "I J O1 O2 O3" per free control point
+ * in row-major order. */
+static fsp_result read_overlay(fsp_mask *m, fspi_text *t, fsp_diag *diag)
+{
+    char name[FSP_NAME_MAX];
+    int level, rect[4], k, i, j, n, line = t->line;
+    fsp_result r;
+    fsp_overlay *o;
+    if ((r = fspi_text_name(t, name, sizeof name, "overlay", diag)) != FSP_OK ||
+        (r = fspi_text_int(t, 1, FSP_REFINE_MAX_LEVEL, &level, "overlay level", diag)) != FSP_OK)
+        return r;
+    for (k = 0; k < 4; k++)
+        if ((r = fspi_text_int(t, 0, k < 2 ? (long)FSP_MASK_UMAX : (long)FSP_MASK_WMAX, &rect[k],
+                               "overlay spans", diag)) != FSP_OK)
+            return r;
+    if ((r = fspi_text_line_end(t, "overlay", diag)) != FSP_OK)
+        return r;
+    if ((r = fsp_refine_add(m, name, level, rect, diag)) != FSP_OK) {
+        if (diag) {
+            diag->line = line;
+            diag->column = 1;
+        }
+        return r;
+    }
+    o = &m->overlays[m->noverlays - 1];
+    n = o->rows * o->cols;
+    for (k = 0; k < n; k++) {
+        fsp_real *v = m->ocp[o->first + k];
+        if (!fspi_text_next_line(t))
+            return fspi_diag_fail(diag, FSP_E_TRUNCATED, t->line + 1, "overlay",
+                                 "overlay '%s' ends after %d of %d control points", name, k, n);
+        if ((r = fspi_text_int(t, 0, o->rows - 1, &i, "overlay row", diag)) != FSP_OK ||
+            (r = fspi_text_int(t, 0, o->cols - 1, &j, "overlay column", diag)) != FSP_OK)
+            return r;
+        if (i * o->cols + j != k)
+            return fspi_text_fail(t, diag, FSP_E_ORDER, "overlay",
+                                 "overlay '%s': control point (%d, %d) where (%d, %d) was due (row-major order)",
+                                 name, i, j, k / o->cols, k % o->cols);
+        for (i = 0; i < 3; i++)
+            if ((r = fspi_text_real(t, &v[i], "overlay offset", diag)) != FSP_OK)
+                return r;
+        if ((r = fspi_text_line_end(t, "overlay", diag)) != FSP_OK)
+            return r;
+    }
+    return FSP_OK;
+}
+
 fsp_result fsp_mask_read(fsp_mask *mask, const char *buf, size_t len, fsp_diag *diag)
 {
     /* Parsed into a local copy and stored only when the whole file is good. */
@@ -155,13 +202,13 @@ fsp_result fsp_mask_read(fsp_mask *mask, const char *buf, size_t len, fsp_diag *
     fsp_mask m;
     fspi_text t;
     fsp_result r;
-    int seen[4] = { 0 }, cps = 0, i;
+    int seen[4] = { 0 }, cps = 0, i, version = 1;
     unsigned char have[FSP_MASK_ROWS][FSP_MASK_COLS];
     assert(mask && (buf || len == 0));
     memset(have, 0, sizeof have);
     fsp_mask_init(&m);
     fspi_text_init(&t, buf, len);
-    if ((r = fspi_text_header(&t, "facespline-mask", 1, diag)) != FSP_OK)
+    if ((r = fspi_text_header_versions(&t, "facespline-mask", 1, 2, &version, diag)) != FSP_OK)
         return r;
     while (fspi_text_next_line(&t)) {
         const char *w;
@@ -249,6 +296,14 @@ fsp_result fsp_mask_read(fsp_mask *mask, const char *buf, size_t len, fsp_diag *
             }
             tr->n = np;
             m.ntrims++;
+        } else if (!strcmp(kw, "overlay")) {
+            if (version < 2) {
+                t.lp = w;
+                return fspi_text_fail(&t, diag, FSP_E_VERSION, "overlay",
+                                     "overlays need 'facespline-mask 2' (this file says 1)");
+            }
+            if ((r = read_overlay(&m, &t, diag)) != FSP_OK)
+                return r;
         } else if (!strcmp(kw, "texture")) {
             if (m.texture[0])
                 return fspi_text_fail(&t, diag, FSP_E_DUPLICATE, "texture", "texture given twice");
@@ -283,8 +338,9 @@ fsp_result fsp_mask_write(const fsp_mask *mask, fsp_sink_fn sink, void *user)
     fspi_out o;
     int r, c, i, k;
     fspi_out_init(&o, sink, user);
-    fspi_out_printf(&o, "facespline-mask 1\norder %d %d\nsize %d %d            # rows, columns\nknots-u",
-                   FSP_MASK_ORDER, FSP_MASK_ORDER, FSP_MASK_ROWS, FSP_MASK_COLS);
+    /* Version 1 unless there are overlays: a plain mask reads in every reader. */
+    fspi_out_printf(&o, "facespline-mask %d\norder %d %d\nsize %d %d            # rows, columns\nknots-u",
+                   mask->noverlays ? 2 : 1, FSP_MASK_ORDER, FSP_MASK_ORDER, FSP_MASK_ROWS, FSP_MASK_COLS);
     for (i = 0; i < FSP_MASK_KNOTS_U; i++)
         fspi_out_printf(&o, " %g", knots_u[i]);
     fspi_out_printf(&o, "\nknots-w");
@@ -306,6 +362,18 @@ fsp_result fsp_mask_write(const fsp_mask *mask, fsp_sink_fn sink, void *user)
             fspi_out_real(&o, t->uw[i][1]);
             fspi_out_printf(&o, "\n");
         }
+    }
+    for (k = 0; k < mask->noverlays; k++) {
+        const fsp_overlay *ov = &mask->overlays[k];
+        fspi_out_printf(&o, "overlay %s %d %d %d %d %d    # %d x %d offsets: I J E1 E2 N\n", ov->name,
+                       ov->level, ov->u0, ov->u1, ov->w0, ov->w1, ov->rows, ov->cols);
+        for (r = 0; r < ov->rows; r++)
+            for (c = 0; c < ov->cols; c++) {
+                fspi_out_printf(&o, "%d %d", r, c);
+                for (i = 0; i < 3; i++)
+                    fspi_out_real(&o, mask->ocp[ov->first + r * ov->cols + c][i]);
+                fspi_out_printf(&o, "\n");
+            }
     }
     if (mask->texture[0])
         fspi_out_printf(&o, "texture %s\n", mask->texture);

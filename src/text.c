@@ -139,7 +139,8 @@ fsp_result fspi_diag_index(fsp_diag *diag, int index, fsp_result r)
     return r;
 }
 
-fsp_result fspi_text_header(fspi_text *t, const char *magic, int version, fsp_diag *diag)
+fsp_result fspi_text_header_versions(fspi_text *t, const char *magic, int lo, int hi,
+                                    int *version, fsp_diag *diag)
 {
     const char *w, *at;
     size_t n = 0;
@@ -147,7 +148,7 @@ fsp_result fspi_text_header(fspi_text *t, const char *magic, int version, fsp_di
     fsp_result r;
     if (!raw_line(t))
         return fspi_diag_fail(diag, FSP_E_TRUNCATED, 1, "magic", "empty input, expected '%s %d'",
-                             magic, version);
+                             magic, hi);
     if (!fspi_text_word(t, &w, &n) || n != strlen(magic) || memcmp(w, magic, n) != 0)
         return fspi_text_fail(t, diag, FSP_E_MAGIC, "magic", "expected '%s', got '%s'", magic,
                              n ? t->word : "");
@@ -161,12 +162,22 @@ fsp_result fspi_text_header(fspi_text *t, const char *magic, int version, fsp_di
                              t->word);
     if (r != FSP_OK)
         return r;
-    if (v != version) {
+    if (v < lo || v > hi) {
         t->lp = at;
+        if (lo == hi)
+            return fspi_text_fail(t, diag, FSP_E_VERSION, "version",
+                                 "version %d is not supported (this reader knows %d)", v, lo);
         return fspi_text_fail(t, diag, FSP_E_VERSION, "version",
-                             "version %d is not supported (this reader knows %d)", v, version);
+                             "version %d is not supported (this reader knows %d..%d)", v, lo, hi);
     }
+    if (version)
+        *version = v;
     return fspi_text_line_end(t, "version", diag);
+}
+
+fsp_result fspi_text_header(fspi_text *t, const char *magic, int version, fsp_diag *diag)
+{
+    return fspi_text_header_versions(t, magic, version, version, NULL, diag);
 }
 
 fsp_result fspi_text_real(fspi_text *t, fsp_real *v, const char *field, fsp_diag *diag)

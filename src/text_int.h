@@ -31,6 +31,9 @@ int fspi_text_next_line(fspi_text *t);
 
 /* Reads the first line and checks it is exactly "MAGIC VERSION". */
 fsp_result fspi_text_header(fspi_text *t, const char *magic, int version, fsp_diag *diag);
+/* The same for a reader of versions lo..hi; *version (may be NULL) gets the file's. */
+fsp_result fspi_text_header_versions(fspi_text *t, const char *magic, int lo, int hi,
+                                    int *version, fsp_diag *diag);
 
 /* The next word of the current line into *w / *n; returns 0 when the line has no more. */
 int fspi_text_word(fspi_text *t, const char **w, size_t *n);

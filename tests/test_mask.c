@@ -208,7 +208,8 @@ typedef struct bad_row {
 static const bad_row bad_rows[] = {
     /* magic and version */
     { SET, 0, "facespline-grid 1", FSP_E_MAGIC, 1, "magic", NULL },
-    { SET, 0, "facespline-mask 2", FSP_E_VERSION, 1, "version", NULL },
+    { SET, 0, "facespline-mask 3", FSP_E_VERSION, 1, "version", NULL },
+    { SET, 0, "facespline-mask 2147483648", FSP_E_VERSION, 1, "version", NULL },
     { SET, 0, "facespline-mask 0", FSP_E_VERSION, 1, "version", NULL },
     { SET, 0, "facespline-mask", FSP_E_SYNTAX, 1, "version", NULL },
     /* NaN and Inf */
@@ -280,6 +281,47 @@ static const bad_row bad_rows[] = {
     { APPEND, 0, "trim a 4|0 0|1 1", FSP_E_TRUNCATED, 217, "trim", "2 of 4" },
 };
 
+/* The overlay section, on a version-2 file (line 1 set to "facespline-mask 2"; the
+ * appended lines start at 214). "overlay m 1 5 7 3 6" has 1 x 3 free control points. */
+#define OV3 "overlay m 1 5 7 3 6|0 0 1 2 3|0 1 4 5 6|0 2 7 8 9"
+static const bad_row bad_overlay_rows[] = {
+    /* NaN and Inf */
+    { APPEND, 0, "overlay m 1 5 7 3 6|0 0 nan 2 3", FSP_E_NOT_FINITE, 215, "overlay offset", NULL },
+    { APPEND, 0, "overlay m 1 5 7 3 6|0 0 1 2 3|0 1 4 -inf 6", FSP_E_NOT_FINITE, 216, "overlay offset", NULL },
+    { APPEND, 0, "overlay m 1 5 7 3 6|0 0 1 2 1e999", FSP_E_NOT_FINITE, 215, "overlay offset", NULL },
+    /* huge counts and out of range */
+    { APPEND, 0, "overlay m 2 0 10 0 13", FSP_E_TOO_LARGE, 214, "overlay", "1813" },
+    { APPEND, 0, "overlay m 99999999999999999999 5 7 3 6", FSP_E_RANGE, 214, "overlay level", NULL },
+    { APPEND, 0, "overlay m 3 5 7 3 6", FSP_E_RANGE, 214, "overlay level", NULL },
+    { APPEND, 0, "overlay m 0 5 7 3 6", FSP_E_RANGE, 214, "overlay level", NULL },
+    { APPEND, 0, "overlay m 1 5 11 3 6", FSP_E_RANGE, 214, "overlay spans", NULL },
+    { APPEND, 0, "overlay m 1 5 7 3 14", FSP_E_RANGE, 214, "overlay spans", NULL },
+    { APPEND, 0, "overlay m 1 -1 7 3 6", FSP_E_RANGE, 214, "overlay spans", NULL },
+    { APPEND, 0, "overlay m 1 7 5 3 6", FSP_E_RANGE, 214, "overlay", NULL },
+    { APPEND, 0, "overlay m 1 5 6 3 6", FSP_E_RANGE, 214, "overlay", "no free control point" },
+    { APPEND, 0, "overlay m 1 5 7 3 6|0 3 1 2 3", FSP_E_RANGE, 215, "overlay column", NULL },
+    { APPEND, 0, "overlay m 1 5 7 3 6|1 0 1 2 3", FSP_E_RANGE, 215, "overlay row", NULL },
+    { APPEND, 0, "overlay a 1 0 2 0 2|0 0 0 0 0|overlay b 1 0 2 0 2|0 0 0 0 0|"
+                 "overlay c 1 0 2 0 2|0 0 0 0 0|overlay d 1 0 2 0 2|0 0 0 0 0|overlay e 1 0 2 0 2",
+      FSP_E_TOO_LARGE, 222, "overlay", NULL },
+    /* order, duplicates, truncation */
+    { APPEND, 0, "overlay m 1 5 7 3 6|0 1 1 2 3", FSP_E_ORDER, 215, "overlay", "(0, 0) was due" },
+    { APPEND, 0, "overlay m 1 5 7 3 6|0 0 1 2 3|0 0 1 2 3", FSP_E_ORDER, 216, "overlay", NULL },
+    { APPEND, 0, OV3 "|" OV3, FSP_E_DUPLICATE, 218, "overlay", "'m' level 1" },
+    { APPEND, 0, "overlay m 1 5 7 3 6|0 0 1 2 3", FSP_E_TRUNCATED, 216, "overlay", "1 of 3" },
+    { APPEND, 0, "overlay m 1 5 7 3 6|0 0 1 2 3|texture a.png", FSP_E_SYNTAX, 216, "overlay row", NULL },
+    /* trailing garbage and malformed entries */
+    { APPEND, 0, "overlay m 1 5 7 3 6 7", FSP_E_SYNTAX, 214, "overlay", NULL },
+    { APPEND, 0, "overlay m 1 5 7 3", FSP_E_SYNTAX, 214, "overlay spans", NULL },
+    { APPEND, 0, "overlay m 1 5 7 3 6|0 0 1 2 3 4", FSP_E_SYNTAX, 215, "overlay", NULL },
+    { APPEND, 0, "overlay m 1 5 7 3 6|0 0 1 2", FSP_E_SYNTAX, 215, "overlay offset", NULL },
+    { APPEND, 0, "overlay m 1 5 7 3 6|0 0 1 2 x", FSP_E_SYNTAX, 215, "overlay offset", NULL },
+    { APPEND, 0, "overlay m.x 1 5 7 3 6|0 0 1 2 3", FSP_E_SYNTAX, 214, "overlay", NULL },
+    { APPEND, 0, "overlay", FSP_E_SYNTAX, 214, "overlay", NULL },
+    /* in a version-1 file overlays are refused, naming the version they need */
+    { SET, 0, "facespline-mask 1", FSP_E_VERSION, 214, "overlay", "facespline-mask 2" },
+};
+
 static void apply_row(test_lines *l, const bad_row *b)
 {
     char tmp[1024], *p, *bar;
@@ -326,6 +368,68 @@ static void mask_read_rejects_each_row_of_the_bad_input_table_with_its_code_and_
     }
 }
 
+static void mask_read_rejects_each_row_of_the_overlay_table_with_its_code_and_line(void **state)
+{
+    static fsp_mask m, ref;
+    size_t i;
+    (void)state;
+    for (i = 0; i < sizeof bad_overlay_rows / sizeof bad_overlay_rows[0]; i++) {
+        const bad_row *b = &bad_overlay_rows[i];
+        fsp_diag d;
+        fsp_result r;
+        make_mask(&test_file_lines);
+        test_lines_set(&test_file_lines, 0, "facespline-mask 2");
+        if (b->op == SET) { /* the version-1 row: an overlay that is good in version 2 */
+            apply_row(&test_file_lines, &(bad_row){ APPEND, 0, OV3, FSP_OK, 0, "", NULL });
+            apply_row(&test_file_lines, b);
+        } else {
+            apply_row(&test_file_lines, b);
+        }
+        memset(&d, 0x5a, sizeof d);
+        test_poison(&m, sizeof m);
+        test_poison(&ref, sizeof ref);
+        r = read_lines(&m, &test_file_lines, i % 2 ? "\r\n" : "\n", &d);
+        if (r != b->want || d.line != b->line || strcmp(d.field, b->field) != 0 ||
+            (b->in_message && !strstr(d.message, b->in_message)))
+            print_error("row %zu (%s): got %s line %d field '%s' (%s), want %s line %d field '%s'\n",
+                        i, b->text, fsp_result_name(r), d.line, d.field, d.message,
+                        fsp_result_name(b->want), b->line, b->field);
+        assert_result(r, b->want, &d);
+        assert_int_equal(d.line, b->line);
+        assert_string_equal(d.field, b->field);
+        if (b->in_message)
+            assert_non_null(strstr(d.message, b->in_message));
+        assert_memory_equal(&m, &ref, sizeof m);
+    }
+}
+
+static void mask_read_gives_overlays_of_a_hand_made_version_2_file(void **state)
+{
+    static fsp_mask m;
+    fsp_diag d;
+    (void)state;
+    make_mask(&test_file_lines);
+    test_lines_set(&test_file_lines, 0, "facespline-mask 2");
+    apply_row(&test_file_lines, &(bad_row){ APPEND, 0, OV3 "|overlay m 2 5 6 3 5|0 0 -1 -2 -3|0 1 0 0 0.5|"
+                                                          "0 2 0 0 0|0 3 0 0 0|0 4 0 0 0",
+                                            FSP_OK, 0, "", NULL });
+    assert_ok(read_lines(&m, &test_file_lines, "\r\n", &d), &d);
+    expect_hand_made_cps(&m);
+    assert_int_equal(m.noverlays, 2);
+    assert_string_equal(m.overlays[0].name, "m");
+    assert_int_equal(m.overlays[0].level, 1);
+    assert_int_equal(m.overlays[0].rows, 1);
+    assert_int_equal(m.overlays[0].cols, 3);
+    assert_int_equal(m.overlays[1].level, 2);
+    assert_int_equal(m.overlays[1].rows, 1);  /* 1 span * 4 - 3 */
+    assert_int_equal(m.overlays[1].cols, 5);  /* 2 spans * 4 - 3 */
+    assert_int_equal(m.overlays[1].first, 3);
+    assert_near(m.ocp[1][1], 5.0, 0);
+    assert_near(m.ocp[2][2], 9.0, 0);
+    assert_near(m.ocp[3][2], -3.0, 0);
+    assert_near(m.ocp[4][2], 0.5, 0);
+}
+
 static void mask_read_gives_the_index_of_a_duplicated_or_missing_control_point(void **state)
 {
     static fsp_mask m;
@@ -342,7 +446,7 @@ static void mask_read_gives_the_index_of_a_duplicated_or_missing_control_point(v
     assert_string_equal(d.field, "cp");
     assert_int_equal(d.index, 2 * 16 + 3);
     make_mask(&test_file_lines);
-    test_lines_set(&test_file_lines, 0, "facespline-mask 2");
+    test_lines_set(&test_file_lines, 0, "facespline-mask 3");
     assert_result(read_lines(&m, &test_file_lines, "\n", &d), FSP_E_VERSION, &d);
     assert_int_equal(d.index, -1);
 }
@@ -447,6 +551,53 @@ static void mask_read_rejects_every_truncation_at_a_line_end_before_a_complete_f
     free(full);
 }
 
+static void mask_read_rejects_every_truncation_inside_an_overlay(void **state)
+{
+    /* Header and cps (lines 1..213), an overlay of 3 control points (214..217), a
+     * texture (218): a prefix ending on 214..216 is truncated at the next line. */
+    static fsp_mask m;
+    size_t len, i;
+    char *full;
+    int k = 0;
+    (void)state;
+    make_mask(&test_file_lines);
+    test_lines_set(&test_file_lines, 0, "facespline-mask 2");
+    apply_row(&test_file_lines, &(bad_row){ APPEND, 0, OV3 "|texture face.png", FSP_OK, 0, "", NULL });
+    full = test_lines_join(&test_file_lines, "\n", &len);
+    for (i = 0; i < len; i++) {
+        char *prefix;
+        fsp_diag d;
+        fsp_result r;
+        if (full[i] != '\n')
+            continue;
+        k++;
+        if (k < 213)
+            continue; /* the plain mask's prefixes: the test above */
+        prefix = test_exact_copy(full, i + 1);
+        memset(&d, 0, sizeof d);
+        test_poison(&m, sizeof m);
+        r = fsp_mask_read(&m, prefix, i + 1, &d);
+        if (k == 213) {
+            assert_ok(r, &d);
+            assert_int_equal(m.noverlays, 0);
+        } else if (k <= 216) {
+            char want[32];
+            snprintf(want, sizeof want, "%d of 3", k - 214);
+            assert_result(r, FSP_E_TRUNCATED, &d);
+            assert_int_equal(d.line, k + 1);
+            assert_string_equal(d.field, "overlay");
+            assert_non_null(strstr(d.message, want));
+        } else {
+            assert_ok(r, &d);
+            assert_int_equal(m.noverlays, 1);
+            assert_string_equal(m.texture, k == 218 ? "face.png" : "");
+        }
+        free(prefix);
+    }
+    assert_int_equal(k, 218);
+    free(full);
+}
+
 /* ---- writing ---- */
 
 static void mask_write_gives_the_documented_header(void **state)
@@ -506,7 +657,19 @@ static void mask_write_then_read_gives_bit_identical_random_masks(void **state)
         }
         if (trial % 2)
             snprintf(a.texture, sizeof a.texture, "textures/face-%d.png", trial);
+        if (trial % 3) { /* overlays on two of three: the file becomes version 2 */
+            int rect[4], level, n;
+            for (level = 1; level <= 2; level++) {
+                assert_true(fsp_refine_region_rect(trial % 2 ? "mouth" : "eyes", level, rect));
+                assert_ok(fsp_refine_add(&a, trial % 2 ? "mouth" : "eyes", level, rect, &d), &d);
+            }
+            n = fsp_refine_cp_count(&a);
+            for (i = 0; i < n; i++)
+                for (k = 0; k < 3; k++)
+                    a.ocp[i][k] = wide_random(&rng);
+        }
         assert_ok(fsp_mask_write(&a, tool_membuf_sink, &out), NULL);
+        assert_memory_equal(out.data, trial % 3 ? "facespline-mask 2\n" : "facespline-mask 1\n", 18);
         buf = test_exact_copy(out.data, out.len);
         test_poison(&b, sizeof b);
         assert_ok(fsp_mask_read(&b, buf, out.len, &d), &d);
@@ -518,6 +681,9 @@ static void mask_write_then_read_gives_bit_identical_random_masks(void **state)
             assert_memory_equal(b.trims[k].uw, a.trims[k].uw, sizeof a.trims[k].uw[0] * (size_t)a.trims[k].n);
         }
         assert_string_equal(b.texture, a.texture);
+        assert_int_equal(b.noverlays, a.noverlays);
+        assert_memory_equal(b.overlays, a.overlays, sizeof a.overlays);
+        assert_memory_equal(b.ocp, a.ocp, sizeof a.ocp);
         free(buf);
         tool_membuf_free(&out);
     }
@@ -640,6 +806,9 @@ int main(void)
         cmocka_unit_test(mask_read_gives_identical_results_for_crlf_and_lf),
         cmocka_unit_test(mask_read_never_reads_past_an_unterminated_buffer),
         cmocka_unit_test(mask_read_rejects_each_row_of_the_bad_input_table_with_its_code_and_line),
+        cmocka_unit_test(mask_read_rejects_each_row_of_the_overlay_table_with_its_code_and_line),
+        cmocka_unit_test(mask_read_gives_overlays_of_a_hand_made_version_2_file),
+        cmocka_unit_test(mask_read_rejects_every_truncation_inside_an_overlay),
         cmocka_unit_test(mask_read_gives_the_index_of_a_duplicated_or_missing_control_point),
         cmocka_unit_test(mask_read_rejects_empty_input_and_nul_bytes_in_names),
         cmocka_unit_test(mask_read_rejects_every_truncation_at_a_line_end_before_a_complete_file),

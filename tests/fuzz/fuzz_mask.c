@@ -1,12 +1,14 @@
 /* tests/fuzz/fuzz_mask.c — fsp_mask_read on arbitrary bytes; a mask it accepts must write
- * and read back to the identical mask. */
+ * and read back to the identical mask, its overlays included. */
 #include "fuzz_util.h"
 
 static int same_mask(const fsp_mask *a, const fsp_mask *b)
 {
     int k;
     if (memcmp(a->cp, b->cp, sizeof a->cp) != 0 || a->ntrims != b->ntrims ||
-        strcmp(a->texture, b->texture) != 0)
+        strcmp(a->texture, b->texture) != 0 || a->noverlays != b->noverlays ||
+        memcmp(a->overlays, b->overlays, sizeof a->overlays) != 0 ||
+        memcmp(a->ocp, b->ocp, sizeof a->ocp[0] * (size_t)fsp_refine_cp_count(a)) != 0)
         return 0;
     for (k = 0; k < a->ntrims; k++) {
         const fsp_trim *s = &a->trims[k], *t = &b->trims[k];
