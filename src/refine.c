@@ -296,14 +296,12 @@ static fsp_result check_desc(const fsp_refine_desc *d, fsp_diag *diag)
     return FSP_OK;
 }
 
-size_t fsp_refine_workspace_size(const fsp_scan *scan, const fsp_refine_desc *desc)
+/* The work memory: the band, the right-hand sides (n x 3), per sample its parameters
+ * (2), residual (3), weight (1), and a scratch value for the median (1). */
+static size_t layout(const fsp_scan *scan, const overlay_plan *p, int np, size_t off[6])
 {
-    overlay_plan p[FSP_REFINE_MAX];
-    size_t band = 0, n = 0;
-    int k, np;
-    if (check_desc(desc, NULL) != FSP_OK)
-        return 0;
-    np = plan_overlays(p, desc);
+    size_t band = 0, n = 0, ns = (size_t)scan->rows * (size_t)scan->cols;
+    int k;
     for (k = 0; k < np; k++) {
         size_t m = (size_t)(p[k].rows * p[k].cols), bw = (size_t)(3 * p[k].cols + 3);
         if (m * (bw + 1) > band)
@@ -311,10 +309,22 @@ size_t fsp_refine_workspace_size(const fsp_scan *scan, const fsp_refine_desc *de
         if (m > n)
             n = m;
     }
-    /* band, rhs (n x 3), the new offsets (FSP_REFINE_MAX_CPS x 3), sample parameters. */
-    return align8(band * sizeof(fsp_real)) + align8(n * 3 * sizeof(fsp_real)) +
-           align8((size_t)FSP_REFINE_MAX_CPS * 3 * sizeof(fsp_real)) +
-           align8((size_t)scan->rows * (size_t)scan->cols * 2 * sizeof(fsp_real));
+    off[0] = 0;
+    off[1] = off[0] + align8(band * sizeof(fsp_real));
+    off[2] = off[1] + align8(n * 3 * sizeof(fsp_real));
+    off[3] = off[2] + align8(ns * 2 * sizeof(fsp_real));
+    off[4] = off[3] + align8(ns * 3 * sizeof(fsp_real));
+    off[5] = off[4] + align8(ns * sizeof(fsp_real));
+    return off[5] + align8(ns * sizeof(fsp_real));
+}
+
+size_t fsp_refine_workspace_size(const fsp_scan *scan, const fsp_refine_desc *desc)
+{
+    overlay_plan p[FSP_REFINE_MAX];
+    size_t off[6];
+    if (check_desc(desc, NULL) != FSP_OK)
+        return 0;
+    return layout(scan, p, plan_overlays(p, desc), off);
 }
 
 /* Adds scale a a^T of a stencil over the full net to the band (NULL: only measures);
@@ -384,6 +394,124 @@ static int in_rect(const int rect[4], const fsp_real uw[2])
            uw[1] <= (fsp_real)rect[3];
 }
 
+/* The free basis functions of overlay plan q at (u, w): their indices into the net and
+ * values; returns how many (0 outside the rectangle). */
+static int free_basis(const overlay_plan *q, fsp_real u, fsp_real w, int idx[16], fsp_real val[16])
+{
+    fsp_real h = 1.0 / (fsp_real)(1 << q->level), bu[3][4], bv[3][4];
+    int su, sw, a, b, nb = 0;
+    if (!uniform_basis((fsp_real)q->rect[0], h, q->rows + 3, u, &su, bu) ||
+        !uniform_basis((fsp_real)q->rect[2], h, q->cols + 3, w, &sw, bv))
+        return 0;
+    for (a = 0; a < 4; a++) {
+        int i = su - 3 + a;
+        if (i < 0 || i >= q->rows)
+            continue;
+        for (b = 0; b < 4; b++) {
+            int j = sw - 3 + b;
+            if (j < 0 || j >= q->cols)
+                continue;
+            idx[nb] = i * q->cols + j;
+            val[nb++] = bu[0][a] * bv[0][b];
+        }
+    }
+    return nb;
+}
+
+/* The k-th smallest of v[0..n) (v is reordered): Hoare's selection. */
+static fsp_real select_kth(fsp_real *v, int n, int k)
+{
+    int lo = 0, hi = n - 1;
+    while (lo < hi) {
+        fsp_real pivot = v[(lo + hi) / 2];
+        int i = lo, j = hi;
+        while (i <= j) {
+            while (v[i] < pivot)
+                i++;
+            while (v[j] > pivot)
+                j--;
+            if (i <= j) {
+                fsp_real t = v[i];
+                v[i] = v[j];
+                v[j] = t;
+                i++;
+                j--;
+            }
+        }
+        if (k <= j)
+            hi = j;
+        else if (k >= i)
+            lo = i;
+        else
+            break;
+    }
+    return v[k];
+}
+
+typedef struct fit_work {
+    fsp_real *band, *rhs, (*uw)[2], (*res)[3], *wt, *tmp;
+} fit_work;
+
+/* Solves for the model-space control points D (in wk->rhs) of overlay q from the residuals
+ * and weights of the samples listed as wt > 0, with the feature holds and the thin-plate
+ * term. */
+static fsp_result solve_overlay(const overlay_plan *q, const fit_work *wk, int ns,
+                                fsp_real lambda, fsp_diag *diag)
+{
+    int n = q->rows * q->cols, bw = 3 * q->cols + 3, s, a, b, c, f;
+    fsp_real trc = 0.0, wsum = 0.0;
+    memset(wk->band, 0, (size_t)n * (size_t)(bw + 1) * sizeof(fsp_real));
+    memset(wk->rhs, 0, (size_t)n * 3 * sizeof(fsp_real));
+    for (s = 0; s < ns; s++) {
+        int idx[16], nb;
+        fsp_real val[16];
+        if (!(wk->wt[s] > 0.0))
+            continue;
+        nb = free_basis(q, wk->uw[s][0], wk->uw[s][1], idx, val);
+        for (a = 0; a < nb; a++) {
+            fsp_real wa = wk->wt[s] * val[a];
+            for (b = 0; b < nb; b++)
+                if (idx[b] <= idx[a])
+                    wk->band[FSP_BAND_INDEX(idx[a], idx[b], bw)] += wa * val[b];
+            trc += wa * val[a];
+            for (c = 0; c < 3; c++)
+                wk->rhs[idx[a] * 3 + c] += wa * wk->res[s][c];
+        }
+        wsum += wk->wt[s];
+    }
+    /* The holds: the overlay adds nothing at the characteristic control points' Greville
+     * values, so the features land where the base put them. */
+    for (f = 0; f < FSP_FEATURE_COUNT; f++) {
+        int r, cc, idx[16], nb;
+        fsp_real val[16], hw = FSP_REFINE_HOLD_WEIGHT * wsum / (fsp_real)n;
+        fsp_feature_cp((fsp_feature)f, &r, &cc);
+        nb = free_basis(q, (fsp_real)(r - 1), (fsp_real)(cc - 1), idx, val);
+        for (a = 0; a < nb; a++)
+            for (b = 0; b < nb; b++)
+                if (idx[b] <= idx[a])
+                    wk->band[FSP_BAND_INDEX(idx[a], idx[b], bw)] += hw * val[a] * val[b];
+    }
+    if (lambda > 0.0) {
+        fsp_real trs = smoothing(NULL, bw, q->rows, q->cols, 0.0);
+        smoothing(wk->band, bw, q->rows, q->cols, lambda * trc / trs);
+    }
+    return fsp_solve_cholesky_banded(wk->band, n, bw, wk->rhs, 3, 0.0, NULL, diag);
+}
+
+/* |residual| of sample s after overlay q with model-space control points D = wk->rhs. */
+static fsp_real residual_after(const overlay_plan *q, const fit_work *wk, int s)
+{
+    int idx[16], nb, a, c;
+    fsp_real val[16], e[3];
+    nb = free_basis(q, wk->uw[s][0], wk->uw[s][1], idx, val);
+    for (c = 0; c < 3; c++) {
+        e[c] = wk->res[s][c];
+        for (a = 0; a < nb; a++)
+            e[c] -= val[a] * wk->rhs[idx[a] * 3 + c];
+    }
+    return sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
+}
+
 fsp_result fsp_refine_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params *params,
                           const fsp_refine_desc *desc, void *work, size_t work_size,
                           fsp_refine_report *report, fsp_diag *diag)
@@ -393,10 +521,10 @@ fsp_result fsp_refine_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params
     fsp_refine_report rep;
     fsp_mask m;
     fsp_result r;
-    size_t need, nband = 0, nmax = 0;
-    fsp_real *band, *rhs, (*uw)[2];
-    fsp_real lambda;
-    int np, k, s, ns = scan->rows * scan->cols;
+    size_t need, off[6];
+    fit_work wk;
+    fsp_real lambda, size;
+    int np, k, s, ns = scan->rows * scan->cols, rounds;
     unsigned char *base = work;
 
     memset(&d, 0, sizeof d);
@@ -408,103 +536,110 @@ fsp_result fsp_refine_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params
         return fspi_diag_fail(diag, FSP_E_RANGE, 0, "params",
                               "parameters for %d x %d samples, scan of %d x %d", params->rows,
                               params->cols, scan->rows, scan->cols);
-    need = fsp_refine_workspace_size(scan, &d);
+    np = plan_overlays(p, &d);
+    need = layout(scan, p, np, off);
     if (work_size < need || ((uintptr_t)work & 7u))
         return fspi_diag_fail(diag, FSP_E_BUFFER, 0, "work",
                               "work memory of %zu bytes, %zu needed (8-byte aligned)", work_size, need);
     lambda = d.smooth == 0.0 ? FSP_REFINE_SMOOTH_DEFAULT : d.smooth;
-    np = plan_overlays(p, &d);
-    for (k = 0; k < np; k++) {
-        size_t mm = (size_t)(p[k].rows * p[k].cols), bw = (size_t)(3 * p[k].cols + 3);
-        if (mm * (bw + 1) > nband)
-            nband = mm * (bw + 1);
-        if (mm > nmax)
-            nmax = mm;
-    }
-    band = (fsp_real *)base;
-    rhs = (fsp_real *)(base + align8(nband * sizeof(fsp_real)));
-    uw = (fsp_real(*)[2])(base + align8(nband * sizeof(fsp_real)) + align8(nmax * 3 * sizeof(fsp_real)) +
-                           align8((size_t)FSP_REFINE_MAX_CPS * 3 * sizeof(fsp_real)));
+    rounds = d.robust < 0 ? 0 : d.robust == 0 ? FSP_REFINE_ROBUST_ROUNDS : d.robust;
+    wk.band = (fsp_real *)(base + off[0]);
+    wk.rhs = (fsp_real *)(base + off[1]);
+    wk.uw = (fsp_real(*)[2])(base + off[2]);
+    wk.res = (fsp_real(*)[3])(base + off[3]);
+    wk.wt = (fsp_real *)(base + off[4]);
+    wk.tmp = (fsp_real *)(base + off[5]);
 
     m = *mask;
     fsp_refine_clear(&m);
     memset(&rep, 0, sizeof rep);
+    {   /* the size of the base net, for telling rounding from residuals */
+        fsp_real lo[3] = { INFINITY, INFINITY, INFINITY }, hi[3] = { -INFINITY, -INFINITY, -INFINITY };
+        int rr, cc, e;
+        for (rr = 0; rr < FSP_MASK_ROWS; rr++)
+            for (cc = 0; cc < FSP_MASK_COLS; cc++)
+                for (e = 0; e < 3; e++) {
+                    lo[e] = fmin(lo[e], m.cp[rr][cc][e]);
+                    hi[e] = fmax(hi[e], m.cp[rr][cc][e]);
+                }
+        size = sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                    (hi[2] - lo[2]) * (hi[2] - lo[2]));
+    }
 
     /* The samples' parameters on the base surface, once for all overlays. */
     for (s = 0; s < ns; s++) {
-        uw[s][0] = params->uw[s][0];
-        uw[s][1] = params->uw[s][1];
+        wk.uw[s][0] = params->uw[s][0];
+        wk.uw[s][1] = params->uw[s][1];
         if (!scan->valid[s] || d.keep_params)
             continue;
         for (k = 0; k < np; k++)
-            if (in_rect(p[k].rect, uw[s]))
+            if (in_rect(p[k].rect, wk.uw[s]))
                 break;
         if (k < np)
-            fsp_fit_project(&m, scan->xyz[s], &uw[s][0], &uw[s][1]);
+            fsp_fit_project(&m, scan->xyz[s], &wk.uw[s][0], &wk.uw[s][1]);
     }
 
     for (k = 0; k < np; k++) {
         const overlay_plan *q = &p[k];
         fsp_overlay *o;
-        int n = q->rows * q->cols, bw = 3 * q->cols + 3, cnt = 0, i, j;
-        fsp_real h = 1.0 / (fsp_real)(1 << q->level), trc = 0.0, sse = 0.0, sse2 = 0.0;
+        int cnt = 0, i, j, round;
+        fsp_real sse = 0.0, sse2 = 0.0;
         fsp_refine_overlay_report *orep = &rep.overlay[k];
         if ((r = fsp_refine_add(&m, q->name, q->level, q->rect, diag)) != FSP_OK)
             return r;
         o = &m.overlays[m.noverlays - 1];
-        memset(band, 0, (size_t)n * (size_t)(bw + 1) * sizeof(fsp_real));
-        memset(rhs, 0, (size_t)n * 3 * sizeof(fsp_real));
         for (s = 0; s < ns; s++) {
-            fsp_real bu[3][4], bv[3][4], res[3], sp[3], prod[16];
-            int su, sw, idx[16], a, b, c, nb = 0;
-            if (!scan->valid[s] || !in_rect(q->rect, uw[s]) ||
-                fsp_mask_trim_at(&m, uw[s][0], uw[s][1]) >= 0)
+            fsp_real sp[3];
+            int c;
+            wk.wt[s] = 0.0;
+            if (!scan->valid[s] || !in_rect(q->rect, wk.uw[s]) ||
+                fsp_mask_trim_at(&m, wk.uw[s][0], wk.uw[s][1]) >= 0)
                 continue;
-            if (!uniform_basis((fsp_real)q->rect[0], h, q->rows + 3, uw[s][0], &su, bu) ||
-                !uniform_basis((fsp_real)q->rect[2], h, q->cols + 3, uw[s][1], &sw, bv))
-                continue;
-            refined_xyz(&m, uw[s][0], uw[s][1], sp);
+            refined_xyz(&m, wk.uw[s][0], wk.uw[s][1], sp);
             for (c = 0; c < 3; c++)
-                res[c] = scan->xyz[s][c] - sp[c];
-            sse += res[0] * res[0] + res[1] * res[1] + res[2] * res[2];
+                wk.res[s][c] = scan->xyz[s][c] - sp[c];
+            sse += wk.res[s][0] * wk.res[s][0] + wk.res[s][1] * wk.res[s][1] + wk.res[s][2] * wk.res[s][2];
+            wk.wt[s] = 1.0;
             cnt++;
-            for (a = 0; a < 4; a++) {
-                int ii = su - 3 + a;
-                if (ii < 0 || ii >= q->rows)
-                    continue;
-                for (b = 0; b < 4; b++) {
-                    int jj = sw - 3 + b;
-                    if (jj < 0 || jj >= q->cols)
-                        continue;
-                    idx[nb] = ii * q->cols + jj;
-                    prod[nb++] = bu[0][a] * bv[0][b];
-                }
-            }
-            for (a = 0; a < nb; a++) {
-                for (b = 0; b <= a; b++)
-                    band[FSP_BAND_INDEX(idx[a], idx[b], bw)] += prod[a] * prod[b];
-                trc += prod[a] * prod[a];
-                for (c = 0; c < 3; c++)
-                    rhs[idx[a] * 3 + c] += prod[a] * res[c];
-            }
         }
         if (cnt == 0)
             return fspi_diag_fail(diag, FSP_E_TOO_FEW_POINTS, 0, "overlay",
                                   "overlay '%s' level %d: no samples in u [%d, %d] w [%d, %d] outside the trims",
                                   q->name, q->level, q->rect[0], q->rect[1], q->rect[2], q->rect[3]);
-        if (lambda > 0.0) {
-            fsp_real trs = smoothing(NULL, bw, q->rows, q->cols, 0.0);
-            smoothing(band, bw, q->rows, q->cols, lambda * trc / trs);
+        for (round = 0;; round++) {
+            fsp_real scale;
+            int nt = 0;
+            if ((r = solve_overlay(q, &wk, ns, lambda, diag)) != FSP_OK)
+                return fspi_diag_fail(diag, r, 0, "overlay",
+                                      "overlay '%s' level %d: the samples do not fix its control points",
+                                      q->name, q->level);
+            if (round == rounds)
+                break;
+            /* Tukey's biweight on the residuals after this solve, scaled by their median
+             * absolute value: the samples that no smooth offset reaches (a lid's edge
+             * against the eyeball, the lashes, the lips' inner rim) stop pulling. */
+            for (s = 0; s < ns; s++)
+                if (scan->valid[s] && in_rect(q->rect, wk.uw[s]) &&
+                    fsp_mask_trim_at(&m, wk.uw[s][0], wk.uw[s][1]) < 0)
+                    wk.tmp[nt++] = residual_after(q, &wk, s);
+            scale = FSP_REFINE_ROBUST_C * 1.4826 * select_kth(wk.tmp, nt, nt / 2);
+            if (!(scale > 1e-10 * size))
+                break; /* the data are fitted to rounding already: nothing to weigh */
+            for (s = 0; s < ns; s++) {
+                fsp_real e, t;
+                if (!scan->valid[s] || !in_rect(q->rect, wk.uw[s]) ||
+                    fsp_mask_trim_at(&m, wk.uw[s][0], wk.uw[s][1]) >= 0)
+                    continue;
+                e = residual_after(q, &wk, s);
+                t = e / scale;
+                wk.wt[s] = t < 1.0 ? (1.0 - t * t) * (1.0 - t * t) : 0.0;
+            }
         }
-        if ((r = fsp_solve_cholesky_banded(band, n, bw, rhs, 3, 0.0, NULL, diag)) != FSP_OK)
-            return fspi_diag_fail(diag, r, 0, "overlay",
-                                  "overlay '%s' level %d: the samples do not fix its control points",
-                                  q->name, q->level);
         /* Model-space control points to offsets in the frames at the Greville points. */
         for (i = 0; i < q->rows; i++)
             for (j = 0; j < q->cols; j++) {
                 fsp_real gu, gw, f[3][3], *dst = m.ocp[o->first + i * q->cols + j];
-                const fsp_real *dw = rhs + (i * q->cols + j) * 3;
+                const fsp_real *dw = wk.rhs + (i * q->cols + j) * 3;
                 int e;
                 fsp_refine_greville(o, i, j, &gu, &gw);
                 fsp_refine_frame(&m, gu, gw, f);
@@ -513,10 +648,10 @@ fsp_result fsp_refine_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params
             }
         for (s = 0; s < ns; s++) {
             fsp_real sp[3], e0, e1, e2;
-            if (!scan->valid[s] || !in_rect(q->rect, uw[s]) ||
-                fsp_mask_trim_at(&m, uw[s][0], uw[s][1]) >= 0)
+            if (!scan->valid[s] || !in_rect(q->rect, wk.uw[s]) ||
+                fsp_mask_trim_at(&m, wk.uw[s][0], wk.uw[s][1]) >= 0)
                 continue;
-            refined_xyz(&m, uw[s][0], uw[s][1], sp);
+            refined_xyz(&m, wk.uw[s][0], wk.uw[s][1], sp);
             e0 = scan->xyz[s][0] - sp[0];
             e1 = scan->xyz[s][1] - sp[1];
             e2 = scan->xyz[s][2] - sp[2];
@@ -524,7 +659,7 @@ fsp_result fsp_refine_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params
         }
         strcpy(orep->name, q->name);
         orep->level = q->level;
-        orep->cps = n;
+        orep->cps = q->rows * q->cols;
         orep->samples = cnt;
         orep->rms_before = sqrt(sse / (fsp_real)cnt);
         orep->rms_after = sqrt(sse2 / (fsp_real)cnt);

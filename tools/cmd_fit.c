@@ -6,6 +6,7 @@
 
 #include "commands.h"
 #include "files.h"
+#include "fit_refine.h"
 #include "image.h"
 #include "import.h"
 #include "render_job.h"
@@ -124,6 +125,7 @@ typedef struct fit_opts {
     int detect;               /* pinned with automatically found points */
     tool_import_opts import;  /* the import's options (mesh input) */
     int import_given;         /* an import option was given */
+    fit_refine_opts refine;   /* --refine, --levels */
 } fit_opts;
 
 /* The points the pinned fit used, and where the mask put them (for --json). */
@@ -199,6 +201,7 @@ static void print_report(const fit_opts *o, const fsp_fit_report *rep, double ms
                 printf("}");
             }
             printf("], \"ms\": %.4f", ms);
+            fit_refine_print(1);
         }
         printf("}\n");
         return;
@@ -217,6 +220,7 @@ static void print_report(const fit_opts *o, const fsp_fit_report *rep, double ms
             printf("  round %d    rms %.6g  rms_closest %.6g  max_closest %.6g\n", k,
                    rep->round[k].rms, rep->round[k].rms_closest, rep->round[k].max_closest);
         printf("ms           %.3f   (assembling and solving, corrections included)\n", ms);
+        fit_refine_print(0);
     }
 }
 
@@ -232,6 +236,7 @@ static int usage_fit(FILE *f, int eval)
                    "                      [--texture IMAGE | --texture-out IMAGE.png] [--json]\n"
                    "                      [--region auto|whole|R0:R1,C0:C1] [--rows R] [--cols C]\n"
                    "                      [--axis X Z | --axis auto]   (MESH: .obj .ply .vtk [.gz])\n"
+                   "                      [--refine none|mouth|eyes|mouth,eyes] [--levels 1|2]\n"
                    "Pinned fits (--landmarks, or a mesh) do 3 rounds of parameter correction unless\n"
                    "--correct says otherwise; --smooth 0 turns the smoothness term off (gaps then fail).\n");
     return f == stdout ? TOOL_EXIT_OK : TOOL_EXIT_USAGE;
@@ -252,6 +257,9 @@ static int parse_fit_args(fit_opts *o, int argc, char **argv, int eval)
             if (tool_import_option(&o->import, argc, argv, &i) < 0)
                 return TOOL_EXIT_USAGE;
             o->import_given = 1;
+        } else if (!eval && (n = fit_refine_option(&o->refine, argc, argv, &i)) != 0) {
+            if (n < 0)
+                return TOOL_EXIT_USAGE;
         } else if (!strcmp(a, "--json")) {
             o->json = 1;
         } else if (!strcmp(a, "-o") && !eval) {
@@ -336,6 +344,8 @@ static int parse_fit_args(fit_opts *o, int argc, char **argv, int eval)
         return TOOL_EXIT_USAGE;
     }
     o->mesh = !eval && tool_is_mesh_path(o->scan);
+    if (!eval && fit_refine_defaults(&o->refine, o->mesh) != 0)
+        return TOOL_EXIT_USAGE;
     if (o->import_given && !o->mesh) {
         tool_error("fit: --region, --rows, --cols and --axis import a mesh; '%s' is a grid", o->scan);
         return TOOL_EXIT_USAGE;
@@ -522,6 +532,8 @@ int cmd_fit(int argc, char **argv)
         tool_report(o.scan, r, &diag);
         return TOOL_EXIT_FAIL;
     }
+    if (fit_refine_run(&o.refine, &mask, g_scan, g_params, o.scan) != 0)
+        return TOOL_EXIT_FAIL;
     if (tool_check_mask_finite(&mask, o.out) || errors_finite(&rep, o.scan))
         return TOOL_EXIT_FAIL;
     if (o.texture_out)

@@ -43,6 +43,13 @@
 #define FSP_REFINE_EYES 2
 /* λ of the overlays' smoothness term when fsp_refine_desc.smooth is 0 (see fsp_refine_fit). */
 #define FSP_REFINE_SMOOTH_DEFAULT 1e-4
+/* Robust reweighting (fsp_refine_fit): FSP_REFINE_ROBUST_ROUNDS rounds when
+ * fsp_refine_desc.robust is 0, Tukey's biweight with its cut at FSP_REFINE_ROBUST_C times
+ * the residuals' robust standard deviation (1.4826 times their median). */
+#define FSP_REFINE_ROBUST_ROUNDS 3
+#define FSP_REFINE_ROBUST_C 4.685
+/* The weight of a feature hold: this many times the mean data weight per control point. */
+#define FSP_REFINE_HOLD_WEIGHT 10.0
 
 /* The shipped rectangle {u0, u1, w0, w1} of region `name` ("mouth", "eyes") at `level`.
  * Returns 1, or 0 (rect untouched) for an unknown name or level. */
@@ -88,6 +95,8 @@ typedef struct fsp_refine_desc {
     fsp_real smooth;     /* λ >= 0; 0: FSP_REFINE_SMOOTH_DEFAULT; negative: no term */
     int keep_params;     /* nonzero: fit at params->uw as given instead of projecting
                           * each sample onto the base surface first */
+    int robust;          /* rounds of robust reweighting; 0: FSP_REFINE_ROBUST_ROUNDS;
+                          * negative: none (the plain least-squares fit) */
 } fsp_refine_desc;
 
 typedef struct fsp_refine_overlay_report {
@@ -115,7 +124,13 @@ size_t fsp_refine_workspace_size(const fsp_scan *scan, const fsp_refine_desc *de
  * normal equations are banded (half-bandwidth 3 cols + 3) and solved by banded Cholesky,
  * with the thin-plate term of fit.h on the overlay's full net (its zero rings included,
  * so where there are no data the offsets fade smoothly to zero), weighted λ σ with
- * σ = tr(CᵀC) / tr(S). `work` holds fsp_refine_workspace_size bytes, 8-byte aligned;
+ * σ = tr(CᵀWC) / tr(S), and a hold at the Greville values of each characteristic control
+ * point inside the rectangle: a zero offset there with FSP_REFINE_HOLD_WEIGHT times the
+ * mean weight per control point, so the features stay where the base fit put them. Then
+ * `robust` rounds of iteratively reweighted least squares: each sample weighted by
+ * Tukey's biweight of its residual after the last solve (see FSP_REFINE_ROBUST_C), so the
+ * samples no smooth offset can reach (where lids meet the eyeballs, lashes, the rim of
+ * the lips) stop pulling the surface. `work` holds fsp_refine_workspace_size bytes, 8-byte aligned;
  * `report` may be NULL. Returns FSP_OK; FSP_E_RANGE for bad levels or regions;
  * FSP_E_BUFFER for too little work memory; FSP_E_TOO_FEW_POINTS when an overlay has no
  * samples (diag names it); FSP_E_SINGULAR without the smoothness term when the samples do

@@ -1,0 +1,63 @@
+#!/bin/sh
+# tests/cli_refine.sh — facerender fit --refine / --levels: the refined mask (version 2),
+# the report and JSON, the defaults for grids and meshes, and bad options.
+FR=${FACERENDER:-build/facerender}
+T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
+ok() { echo "ok $*"; }
+no() { echo "not ok $*"; }
+check() { # check NAME COMMAND...: passes when the command succeeds
+  name=$1; shift
+  if "$@" >"$T/out" 2>"$T/err"; then ok "$name"; else no "$name"; sed 's/^/  /' "$T/err"; fi
+}
+expect_exit() { # expect_exit NAME CODE PATTERN COMMAND...: exit code and a stderr pattern
+  name=$1 code=$2 pat=$3; shift 3
+  "$@" >"$T/out" 2>"$T/err"; rc=$?
+  if [ $rc -eq "$code" ] && grep -q -- "$pat" "$T/err"; then ok "$name"
+  else no "$name (exit $rc, want $code; stderr:)"; sed 's/^/  /' "$T/err"; fi
+}
+
+check synth_grid $FR synth -o "$T/face.fsg" --rows 100 --cols 100 --landmarks "$T/face.fsl"
+
+# A grid is not refined unless asked: the plain mask, version 1.
+check fit_grid_default $FR fit "$T/face.fsg" -o "$T/plain.fsm" --landmarks "$T/face.fsl" --json
+head -n 1 "$T/plain.fsm" | grep -q '^facespline-mask 1$' && ok grid_default_is_unrefined || no grid_default_is_unrefined
+grep -q '"refine"' "$T/out" && no grid_default_reports_no_overlays || ok grid_default_reports_no_overlays
+
+check fit_grid_refined $FR fit "$T/face.fsg" -o "$T/ref.fsm" --landmarks "$T/face.fsl" --refine mouth,eyes --levels 2 --json
+head -n 1 "$T/ref.fsm" | grep -q '^facespline-mask 2$' && ok refined_mask_is_version_2 || no refined_mask_is_version_2
+[ "$(grep -c '^overlay ' "$T/ref.fsm")" = 4 ] && ok refined_mask_has_four_overlays || no refined_mask_has_four_overlays
+grep -q '"refine": {"control_points": 320, "overlays": \[{"name": "mouth", "level": 1, "control_points": 55' "$T/out" \
+  && ok json_gives_the_overlay_counts || no json_gives_the_overlay_counts
+# every overlay lowers the rms of its samples
+n=$(grep -o '"rms_before": [0-9.e+-]*, "rms_after": [0-9.e+-]*' "$T/out" | awk -F'[:,]' '$4 < $2 { n++ } END { print n + 0 }')
+[ "$n" = 4 ] && ok json_region_rms_drops || no "json_region_rms_drops ($n of 4)"
+# the base is the same as the unrefined fit's
+grep '^cp ' "$T/plain.fsm" >"$T/a"; grep '^cp ' "$T/ref.fsm" >"$T/b"
+cmp -s "$T/a" "$T/b" && ok refine_keeps_the_base || no refine_keeps_the_base
+check fit_text_report $FR fit "$T/face.fsg" -o "$T/m1.fsm" --landmarks "$T/face.fsl" --refine mouth
+grep -q '^refine  *55 overlay control points' "$T/out" && grep -q '^  mouth  1  ' "$T/out" \
+  && ok text_report_gives_the_overlays || no text_report_gives_the_overlays
+[ "$(grep -c '^overlay ' "$T/m1.fsm")" = 1 ] && ok refine_mouth_is_one_overlay || no refine_mouth_is_one_overlay
+# the refined mask reads, evaluates and renders
+check eval_reads_refined $FR eval "$T/ref.fsm" "$T/face.fsg" --landmarks "$T/face.fsl"
+check fit_refine_none $FR fit "$T/face.fsg" -o "$T/none.fsm" --refine none
+head -n 1 "$T/none.fsm" | grep -q '^facespline-mask 1$' && ok refine_none_is_plain || no refine_none_is_plain
+
+# bad options: usage errors, nothing written
+for bad in foo mouth, mouth,mouth ,eyes "" MOUTH eyes,nose; do
+  expect_exit "refine_rejects_'$bad'" 2 "--refine" $FR fit "$T/face.fsg" -o "$T/bad.fsm" --refine "$bad"
+done
+for bad in 0 3 x -1 1.5; do
+  expect_exit "levels_rejects_'$bad'" 2 "--levels" $FR fit "$T/face.fsg" -o "$T/bad.fsm" --refine mouth --levels "$bad"
+done
+expect_exit levels_needs_regions 2 "refine none" $FR fit "$T/face.fsg" -o "$T/bad.fsm" --refine none --levels 2
+expect_exit refine_needs_a_value 2 "needs a value" $FR fit "$T/face.fsg" -o "$T/bad.fsm" --refine
+[ -e "$T/bad.fsm" ] && no bad_options_write_nothing || ok bad_options_write_nothing
+
+# A mesh is refined by default (mouth and eyes, two levels), and the features still land.
+$FR fit data/ict/generic_neutral_mesh.obj.gz -o "$T/head.fsm" --json >"$T/out" 2>"$T/err" \
+  && ok fit_mesh_default || { no fit_mesh_default; sed 's/^/  /' "$T/err"; }
+[ "$(grep -c '^overlay ' "$T/head.fsm")" = 4 ] && ok mesh_default_is_refined || no mesh_default_is_refined
+wf=$(grep -o '"mask_error": [-0-9.e+]*' "$T/out" | awk '{ if ($2 > m) m = $2 } END { print m + 0 }')
+awk -v f="$wf" 'BEGIN { exit !(f > 0 && f <= 0.10) }' && ok refined_features_land || no "refined_features_land (worst $wf)"
+exit 0
