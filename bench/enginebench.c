@@ -7,9 +7,14 @@
  *   pose             fsp_seq_sample and fsp_facs_pose
  *   tessellate       fsp_tess_run into the interleaved buffer (a fixed posed mask)
  *   pose_tessellate  both, what an engine does every frame
+ *   pose_tessellate_refined  the same for the mask with its refinement overlays (mouth
+ *                    and eyes at two levels, fitted to the same samples: 320 control
+ *                    points; with --mask FILE the file's overlays, and the other cases
+ *                    take its base without them)
  * The mask is the built-in synthetic face fitted with pinned parameters (or --mask FILE),
- * the AU table the built-in one, the grid the default 61 x 79. The target, measured in
- * the same run: pose_tessellate <= 20 x copy. */
+ * the AU table the built-in one, the grid the default 61 x 79. The targets, measured in
+ * the same run: pose_tessellate <= 20 x copy, pose_tessellate_refined <= 1.5 x
+ * pose_tessellate. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -17,8 +22,49 @@
 #include "files.h"
 #include "tool.h"
 
-enum { CASE_COPY, CASE_POSE, CASE_TESS, CASE_BOTH, CASES };
-static const char *const case_names[CASES] = { "copy", "pose", "tessellate", "pose_tessellate" };
+enum { CASE_COPY, CASE_POSE, CASE_TESS, CASE_BOTH, CASE_REFINED, CASES };
+static const char *const case_names[CASES] = { "copy", "pose", "tessellate", "pose_tessellate",
+                                               "pose_tessellate_refined" };
+
+/* The built-in synthetic face fitted as tool_synth_mask does, then refined (mouth and
+ * eyes, two levels): `base` without the overlays, `refined` with them. */
+static int synth_masks(fsp_mask *base, fsp_mask *refined)
+{
+    fsp_scan *scan = tool_scan_new(200, 200);
+    fsp_params *params = tool_params_new(200, 200);
+    fsp_landmarks lm;
+    fsp_fit_desc fd;
+    fsp_refine_desc rd;
+    size_t ws, rs;
+    void *work = NULL;
+    fsp_result r = FSP_E_BUFFER;
+    memset(&rd, 0, sizeof rd);
+    rd.regions = FSP_REFINE_MOUTH | FSP_REFINE_EYES;
+    rd.levels = 2;
+    if (!scan || !params || fsp_synth_face(scan, &lm, NULL) != FSP_OK ||
+        fsp_param_pinned(params, scan, &lm, NULL) != FSP_OK)
+        goto done;
+    ws = fsp_fit_workspace_size(scan);
+    rs = fsp_refine_workspace_size(scan, &rd);
+    work = malloc(ws > rs ? ws : rs);
+    if (!work)
+        goto done;
+    memset(&fd, 0, sizeof fd);
+    fd.skip_errors = 1;
+    fsp_mask_init(base);
+    fsp_mask_default_trims(base);
+    r = fsp_fit_grid(base, scan, params, &fd, work, ws, NULL, NULL);
+    *refined = *base;
+    if (r == FSP_OK)
+        r = fsp_refine_fit(refined, scan, params, &rd, work, rs, NULL, NULL);
+done:
+    free(work);
+    free(params);
+    free(scan);
+    if (r != FSP_OK)
+        tool_error("the synthetic face did not fit: %s", fsp_result_string(r));
+    return r == FSP_OK ? 0 : -1;
+}
 
 /* Four seconds at 25 fps through the emotions of the built-in table and single AUs. */
 static const char sequence[] = "facespline-seq 1\n"
@@ -39,7 +85,7 @@ static int usage(FILE *f)
 
 int main(int argc, char **argv)
 {
-    static fsp_mask neutral, posed;
+    static fsp_mask neutral, posed, refined, posed_refined;
     static fsp_au_table table;
     static fsp_seq seq;
     const char *mask_path = NULL;
@@ -72,8 +118,14 @@ int main(int argc, char **argv)
             return usage(stderr);
         }
     }
-    if (mask_path ? tool_load_mask(&neutral, mask_path) != 0 : tool_synth_mask(&neutral) != 0)
+    if (mask_path) {
+        if (tool_load_mask(&refined, mask_path) != 0)
+            return TOOL_EXIT_FAIL;
+        neutral = refined;
+        fsp_refine_clear(&neutral);
+    } else if (synth_masks(&neutral, &refined) != 0) {
         return TOOL_EXIT_FAIL;
+    }
     if ((r = fsp_au_table_default(&table)) != FSP_OK ||
         (r = fsp_seq_read(&seq, sequence, sizeof sequence - 1, &table, &diag)) != FSP_OK) {
         tool_report("built-in sequence", r, &diag);
@@ -94,7 +146,7 @@ int main(int argc, char **argv)
     copy = malloc(vbytes);
     for (c = 0; c < CASES; c++)
         t[c] = malloc((size_t)frames * sizeof(double));
-    if (!vertices || !copy || !t[0] || !t[1] || !t[2] || !t[3]) {
+    if (!vertices || !copy || !t[0] || !t[1] || !t[2] || !t[3] || !t[4]) {
         tool_error("out of memory");
         return TOOL_EXIT_FAIL;
     }
@@ -145,6 +197,19 @@ int main(int argc, char **argv)
             return TOOL_EXIT_FAIL;
         }
         sink += vertices[(size_t)(f + 1) % ((size_t)nv * FSP_TESS_VERTEX_FLOATS)];
+
+        t0 = tool_now();
+        fsp_seq_sample(&w, &seq, (fr + 1) % nframes);
+        r = fsp_facs_pose(&posed_refined, &refined, &table, &w);
+        if (r == FSP_OK)
+            r = fsp_tess_run(plan, &posed_refined, &out);
+        t1 = tool_now();
+        t[CASE_REFINED][f] = t1 - t0;
+        if (r != FSP_OK) {
+            tool_error("pose or tessellation of the refined mask failed: %s", fsp_result_string(r));
+            return TOOL_EXIT_FAIL;
+        }
+        sink += vertices[(size_t)(f + 2) % ((size_t)nv * FSP_TESS_VERTEX_FLOATS)];
     }
     for (c = 0; c < CASES; c++)
         med[c] = tool_median(t[c], frames);
@@ -154,13 +219,15 @@ int main(int argc, char **argv)
         for (c = 0; c < CASES; c++)
             printf("%s,%d,%.0f\n", case_names[c], nv, 1e9 * med[c]);
     } else {
-        printf("%-16s %8s %14s\n", "case", "vertices", "ns_per_frame");
+        printf("%-24s %8s %14s\n", "case", "vertices", "ns_per_frame");
         for (c = 0; c < CASES; c++)
-            printf("%-16s %8d %14.0f\n", case_names[c], nv, 1e9 * med[c]);
+            printf("%-24s %8d %14.0f\n", case_names[c], nv, 1e9 * med[c]);
     }
     printf("# median of %d frames, %d x %d grid, %zu bytes a frame; pose_tessellate / copy = %.1f"
            " (target <= 20)%s\n",
            frames, nu, nw, vbytes, med[CASE_BOTH] / med[CASE_COPY], sink == 12345.678 ? " " : "");
+    printf("# pose_tessellate_refined / pose_tessellate = %.2f (target <= 1.5), %d overlay control points\n",
+           med[CASE_REFINED] / med[CASE_BOTH], fsp_refine_cp_count(&refined));
     for (c = 0; c < CASES; c++)
         free(t[c]);
     free(vertices);

@@ -131,26 +131,15 @@ static fsp_real norm3(const fsp_real a[3])
     return sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
 }
 
+static void frame_from(const fsp_real du[3], const fsp_real dw[3], fsp_real f[3][3]);
+
 void fsp_refine_frame(const fsp_mask *mask, fsp_real u, fsp_real w, fsp_real f[3][3])
 {
     fsp_surface s;
-    fsp_real du[FSP_MASK_DIM], dw[FSP_MASK_DIM], n[3], lu, ln;
-    int i;
+    fsp_real du[FSP_MASK_DIM], dw[FSP_MASK_DIM];
     fsp_mask_surface(mask, &s);
     fsp_surface_eval(&s, u, w, NULL, du, dw);
-    cross(du, dw, n);
-    lu = norm3(du);
-    ln = norm3(n);
-    if (!(lu > 0.0) || !(ln > 0.0)) {
-        memset(f, 0, sizeof(fsp_real) * 9);
-        f[0][0] = f[1][1] = f[2][2] = 1.0;
-        return;
-    }
-    for (i = 0; i < 3; i++) {
-        f[0][i] = du[i] / lu;
-        f[2][i] = n[i] / ln;
-    }
-    cross(f[2], f[0], f[1]);
+    frame_from(du, dw, f);
 }
 
 static void to_world(fsp_real f[3][3], const fsp_real o[3], fsp_real d[3])
@@ -168,14 +157,72 @@ static void resolve_one(const fsp_mask *mask, const fsp_overlay *o, int i, int j
     to_world(f, mask->ocp[o->first + i * o->cols + j], d);
 }
 
+/* Frame rows e1, e2, n from the base's partials; the identity where they collapse. */
+static void frame_from(const fsp_real du[3], const fsp_real dw[3], fsp_real f[3][3])
+{
+    fsp_real n[3], lu, ln;
+    int i;
+    cross(du, dw, n);
+    lu = norm3(du);
+    ln = norm3(n);
+    if (!(lu > 0.0) || !(ln > 0.0)) {
+        memset(f, 0, sizeof(fsp_real) * 9);
+        f[0][0] = f[1][1] = f[2][2] = 1.0;
+        return;
+    }
+    for (i = 0; i < 3; i++) {
+        f[0][i] = du[i] / lu;
+        f[2][i] = n[i] / ln;
+    }
+    cross(f[2], f[0], f[1]);
+}
+
 void fsp_refine_resolve(const fsp_mask *mask, fsp_real *world)
 {
-    int k, i, j;
+    /* Separably, as a tessellator does: the base's basis at the overlay's Greville values
+     * once per row and column, the net contracted along u once per row. */
+    const fsp_real *ku = fsp_mask_knots_u(), *kw = fsp_mask_knots_w();
+    int k, i, j, a, c;
     for (k = 0; k < mask->noverlays; k++) {
         const fsp_overlay *o = &mask->overlays[k];
-        for (i = 0; i < o->rows; i++)
-            for (j = 0; j < o->cols; j++)
-                resolve_one(mask, o, i, j, world + 3 * (o->first + i * o->cols + j));
+        fsp_real h = step(o), bw[2 * FSP_MASK_ORDER * (4 * 13 + 1)];
+        int sw[4 * 13 + 1];
+        assert(o->cols <= 4 * 13 + 1);
+        for (j = 0; j < o->cols; j++) {
+            fsp_real w = (fsp_real)o->w0 + (fsp_real)(j + 2) * h;
+            sw[j] = fsp_bspline_span(kw, FSP_MASK_COLS, FSP_MASK_ORDER, w);
+            fsp_bspline_basis(kw, FSP_MASK_ORDER, sw[j], w, 1, bw + 2 * FSP_MASK_ORDER * j);
+        }
+        for (i = 0; i < o->rows; i++) {
+            fsp_real u = (fsp_real)o->u0 + (fsp_real)(i + 2) * h, bu[2 * FSP_MASK_ORDER];
+            fsp_real A[FSP_MASK_COLS][3], Au[FSP_MASK_COLS][3];
+            int su = fsp_bspline_span(ku, FSP_MASK_ROWS, FSP_MASK_ORDER, u), r0 = su - FSP_MASK_ORDER + 1;
+            fsp_bspline_basis(ku, FSP_MASK_ORDER, su, u, 1, bu);
+            for (c = 0; c < FSP_MASK_COLS; c++) {
+                int e;
+                for (e = 0; e < 3; e++) {
+                    fsp_real s0 = 0.0, s1 = 0.0;
+                    for (a = 0; a < FSP_MASK_ORDER; a++) {
+                        s0 += bu[a] * mask->cp[r0 + a][c][e];
+                        s1 += bu[FSP_MASK_ORDER + a] * mask->cp[r0 + a][c][e];
+                    }
+                    A[c][e] = s0;
+                    Au[c][e] = s1;
+                }
+            }
+            for (j = 0; j < o->cols; j++) {
+                const fsp_real *b = bw + 2 * FSP_MASK_ORDER * j;
+                fsp_real du[3] = { 0, 0, 0 }, dw[3] = { 0, 0, 0 }, f[3][3];
+                int c0 = sw[j] - FSP_MASK_ORDER + 1, e;
+                for (a = 0; a < FSP_MASK_ORDER; a++)
+                    for (e = 0; e < 3; e++) {
+                        du[e] += b[a] * Au[c0 + a][e];
+                        dw[e] += b[FSP_MASK_ORDER + a] * A[c0 + a][e];
+                    }
+                frame_from(du, dw, f);
+                to_world(f, mask->ocp[o->first + i * o->cols + j], world + 3 * (o->first + i * o->cols + j));
+            }
+        }
     }
 }
 

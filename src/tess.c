@@ -18,6 +18,7 @@
 #include <xmmintrin.h>
 #endif
 
+#include "facespline/refine.h"
 #include "facespline/tess.h"
 
 #define K FSP_MASK_ORDER
@@ -60,6 +61,24 @@ static void collapsed_normal(const fsp_surface *s, fsp_real u, fsp_real w, fsp_r
     }
 }
 
+/* The unit normal du x dw of the refined surface; 0 where it vanishes. */
+static int refined_normal(const fsp_real *du, const fsp_real *dw, fsp_real n[3])
+{
+    fsp_real len;
+    n[0] = du[1] * dw[2] - du[2] * dw[1];
+    n[1] = du[2] * dw[0] - du[0] * dw[2];
+    n[2] = du[0] * dw[1] - du[1] * dw[0];
+    len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    if (!(len > 0.0)) {
+        n[0] = n[1] = n[2] = 0.0;
+        return 0;
+    }
+    n[0] /= len;
+    n[1] /= len;
+    n[2] /= len;
+    return 1;
+}
+
 int fsp_tess_vertex_count(int nu, int nw)
 {
     return side_u(nu) * side_w(nw);
@@ -97,13 +116,13 @@ int fsp_mask_tessellate(const fsp_mask *mask, const fsp_tess *tess)
             fsp_real w = param_w(j, nw);
             fsp_real p[FSP_MASK_DIM], du[FSP_MASK_DIM], dw[FSP_MASK_DIM];
             size_t v = (size_t)i * (size_t)nw + (size_t)j;
-            fsp_surface_eval(&s, u, w, p, du, dw);
+            fsp_mask_eval(mask, u, w, p, du, dw);
             tess->positions[3 * v + 0] = (float)p[0];
             tess->positions[3 * v + 1] = (float)p[1];
             tess->positions[3 * v + 2] = (float)p[2];
             if (tess->normals) {
                 fsp_real n[3];
-                if (!fsp_surface_normal(&s, u, w, n))
+                if (!(mask->noverlays ? refined_normal(du, dw, n) : fsp_surface_normal(&s, u, w, n)))
                     collapsed_normal(&s, u, w, n);
                 tess->normals[3 * v + 0] = (float)n[0];
                 tess->normals[3 * v + 1] = (float)n[1];
@@ -148,6 +167,36 @@ int fsp_tess_indices(uint32_t *indices, int nu, int nw)
     return tris;
 }
 
+/* ---- the overlays of a refined mask ---- */
+
+/* The overlays of one level summed on the global uniform lattice of that level: function
+ * m along u has support [m h, (m + 4) h], m = 0 .. 10 2^L - 4 (13 2^L - 4 along w). An
+ * overlay's free control point (i, j) is lattice function (u0 2^L + i, w0 2^L + j), so
+ * the overlays of a level add up to one spline there, evaluated separably as the base. */
+#define LAT_U ((10 << FSP_REFINE_MAX_LEVEL) - 3)
+#define LAT_W ((13 << FSP_REFINE_MAX_LEVEL) - 3)
+
+/* The uniform cubic B-splines g - 3 .. g at t (span g of spacing 1 / inv_h, clamped to
+ * the lattice's spans), values b and derivatives db; returns g. */
+static int ov_basis(float t, float inv_h, int spans, float b[4], float db[4])
+{
+    const float sixth = 1.0f / 6.0f;
+    float x = t * inv_h, f, gg;
+    int g = (int)floorf(x);
+    g = g < 0 ? 0 : g > spans - 1 ? spans - 1 : g;
+    f = x - (float)g;
+    gg = 1.0f - f;
+    b[0] = gg * gg * gg * sixth;
+    b[1] = (3.0f * f * f * f - 6.0f * f * f + 4.0f) * sixth;
+    b[2] = (-3.0f * f * f * f + 3.0f * f * f + 3.0f * f + 1.0f) * sixth;
+    b[3] = f * f * f * sixth;
+    db[0] = -0.5f * gg * gg * inv_h;
+    db[1] = 0.5f * (3.0f * f * f - 4.0f * f) * inv_h;
+    db[2] = 0.5f * (-3.0f * f * f + 2.0f * f + 1.0f) * inv_h;
+    db[3] = 0.5f * f * f * inv_h;
+    return g;
+}
+
 /* ---- the plan ---- */
 
 /* Along u, per grid row: the first control row of its span (span - K + 1), the K basis
@@ -167,8 +216,22 @@ typedef struct tess_block {
     float c[FSP_MASK_COLS][LANES], dc[FSP_MASK_COLS][LANES];
 } tess_block;
 
-/* The plan is this header, nu tess_row, then the blocks. Offsets, not pointers, so it may
- * be copied. */
+/* For the overlays of a refined mask (see "the overlays" below), per level L: along u per
+ * grid row the span g of the level's uniform lattice and the values and derivatives of
+ * its functions g - 3 .. g; along w per block the window of lattice functions its lanes
+ * use (width 0: wider than OV_WINDOW, evaluated lane by lane). */
+#define OV_WINDOW 8
+typedef struct ov_urow {
+    int g;
+    float b[4], db[4];
+} ov_urow;
+typedef struct ov_wblock {
+    int first, width;
+    float c[OV_WINDOW][LANES], dc[OV_WINDOW][LANES];
+} ov_wblock;
+
+/* The plan is this header, nu tess_row, the blocks, then per level nu ov_urow and the
+ * blocks' ov_wblock. Offsets, not pointers, so it may be copied. */
 struct fsp_tess_plan {
     int nu, nw;
 };
@@ -183,10 +246,32 @@ static int block_count(int nw)
     return (nw + LANES - 1) / LANES;
 }
 
-static size_t plan_bytes(int nu, int nw)
+static size_t base_bytes(int nu, int nw)
 {
     return align8(sizeof(fsp_tess_plan)) + align8((size_t)nu * sizeof(tess_row)) +
-           (size_t)block_count(nw) * sizeof(tess_block);
+           align8((size_t)block_count(nw) * sizeof(tess_block));
+}
+
+static size_t ov_level_bytes(int nu, int nw)
+{
+    return align8((size_t)nu * sizeof(ov_urow)) + align8((size_t)block_count(nw) * sizeof(ov_wblock));
+}
+
+static size_t plan_bytes(int nu, int nw)
+{
+    return base_bytes(nu, nw) + (size_t)FSP_REFINE_MAX_LEVEL * ov_level_bytes(nu, nw);
+}
+
+static const ov_urow *plan_ov_rows(const fsp_tess_plan *p, int level)
+{
+    return (const ov_urow *)(const void *)((const char *)p + base_bytes(p->nu, p->nw) +
+                                           (size_t)(level - 1) * ov_level_bytes(p->nu, p->nw));
+}
+
+static const ov_wblock *plan_ov_blocks(const fsp_tess_plan *p, int level)
+{
+    return (const ov_wblock *)(const void *)((const char *)plan_ov_rows(p, level) +
+                                             align8((size_t)p->nu * sizeof(ov_urow)));
 }
 
 static const tess_row *plan_rows(const fsp_tess_plan *p)
@@ -256,6 +341,32 @@ fsp_result fsp_tess_plan_init(fsp_tess_plan **plan, int nu, int nw, void *mem, s
                 B->c[first[l] - B->first + k][l] = (float)b[l][k];
                 B->dc[first[l] - B->first + k][l] = (float)b[l][K + k];
             }
+    }
+    for (k = 1; k <= FSP_REFINE_MAX_LEVEL; k++) {
+        ov_urow *orow = (ov_urow *)(void *)plan_ov_rows(p, k);
+        ov_wblock *ob = (ov_wblock *)(void *)plan_ov_blocks(p, k);
+        float inv_h = (float)(1 << k);
+        for (i = 0; i < nu; i++)
+            orow[i].g = ov_basis((float)param_u(i, nu), inv_h, 10 << k, orow[i].b, orow[i].db);
+        for (g = 0; g < block_count(nw); g++) {
+            ov_wblock *W = &ob[g];
+            const tess_block *B = &blocks[g];
+            float bb[LANES][4], dbb[LANES][4];
+            int gl[LANES] = { 0, 0, 0, 0 }, j;
+            for (l = 0; l < B->lanes; l++)
+                gl[l] = ov_basis(B->w[l], inv_h, 13 << k, bb[l], dbb[l]);
+            W->first = gl[0] - 3;
+            W->width = gl[B->lanes - 1] - gl[0] + 4;
+            if (W->width > OV_WINDOW) {
+                W->width = 0;
+                continue;
+            }
+            for (l = 0; l < B->lanes; l++)
+                for (j = 0; j < 4; j++) {
+                    W->c[gl[l] - 3 - W->first + j][l] = bb[l][j];
+                    W->dc[gl[l] - 3 - W->first + j][l] = dbb[l][j];
+                }
+        }
     }
     *plan = p;
     return FSP_OK;
@@ -393,6 +504,117 @@ static f4 f4_madd(f4 acc, f4 a, f4 b)
 
 /* ---- the per-frame tessellator ---- */
 
+/* ---- the overlays, per frame ---- */
+
+/* One level's lattice (x y z of the summed model-space control points), the functions in
+ * use and where they are non-zero, and the current grid row's u-contraction: for lattice
+ * column m at index m + 3, the value R0 and the u-derivative R1, x y z each, splatted to
+ * all lanes (zero outside the columns in use). */
+#define OV_R ((13 << FSP_REFINE_MAX_LEVEL) + 3)
+typedef struct ov_frame {
+    int on, mu0, mu1, mw0, mw1, row_on;
+    float lo_u, hi_u, lo_w, hi_w;
+    f4 d[LAT_U][LAT_W]; /* x y z 0 */
+    f4 r[OV_R][6];
+    float rs[OV_R][6];
+} ov_frame;
+
+/* The cubic B-spline of spacing 2h as five of spacing h (the two-scale relation):
+ * N_{2h, m}(t) = sum_k TWO_SCALE[k] N_{h, 2m + k}(t). */
+static const float two_scale[5] = { 0.125f, 0.5f, 0.75f, 0.5f, 0.125f };
+/* ov_setup refines level 1 to level 2 only. */
+typedef char ov_levels_are_1_or_2[FSP_REFINE_MAX_LEVEL == 2 ? 1 : -1];
+
+
+/* Resolves the overlays (their frames at the Greville points) and sums them on the lattice
+ * of the finest level any of them has (coarser ones refined by the two-scale relation:
+ * one pass per row and block however many overlays and levels). Returns that level. */
+static int ov_setup(ov_frame *v, const fsp_mask *mask)
+{
+    fsp_real world[3 * FSP_REFINE_MAX_CPS];
+    int L = 1, k, i, j, a, b;
+    fsp_refine_resolve(mask, world);
+    for (k = 0; k < mask->noverlays; k++)
+        L = mask->overlays[k].level > L ? mask->overlays[k].level : L;
+    v->on = 1;
+    v->row_on = 0;
+    v->mu0 = v->mw0 = 1 << 30;
+    v->mu1 = v->mw1 = -1;
+    for (k = 0; k < mask->noverlays; k++) {
+        const fsp_overlay *o = &mask->overlays[k];
+        int sh = L - o->level, span = (1 << sh) - 1;
+        int mu = (o->u0 << L), mw = (o->w0 << L);
+        int ru = ((o->u1 - o->u0) << L) - 3, rw = ((o->w1 - o->w0) << L) - 3;
+        (void)span;
+        v->mu0 = mu < v->mu0 ? mu : v->mu0;
+        v->mw0 = mw < v->mw0 ? mw : v->mw0;
+        v->mu1 = mu + ru - 1 > v->mu1 ? mu + ru - 1 : v->mu1;
+        v->mw1 = mw + rw - 1 > v->mw1 ? mw + rw - 1 : v->mw1;
+    }
+    for (i = v->mu0; i <= v->mu1; i++)
+        memset(v->d[i] + v->mw0, 0, sizeof(f4) * (size_t)(v->mw1 - v->mw0 + 1));
+    memset(v->r, 0, sizeof v->r);
+    memset(v->rs, 0, sizeof v->rs);
+    {
+        float h = 1.0f / (float)(1 << L);
+        v->lo_u = (float)v->mu0 * h;
+        v->hi_u = (float)(v->mu1 + 4) * h;
+        v->lo_w = (float)v->mw0 * h;
+        v->hi_w = (float)(v->mw1 + 4) * h;
+    }
+    for (k = 0; k < mask->noverlays; k++) {
+        const fsp_overlay *o = &mask->overlays[k];
+        int mu = o->u0 << o->level, mw = o->w0 << o->level;
+        for (i = 0; i < o->rows; i++)
+            for (j = 0; j < o->cols; j++) {
+                const fsp_real *q = world + 3 * (o->first + i * o->cols + j);
+                f4 dq = f4_set((float)q[0], (float)q[1], (float)q[2], 0.0f);
+                if (o->level == L) {
+                    v->d[mu + i][mw + j] = f4_add(v->d[mu + i][mw + j], dq);
+                    continue;
+                }
+                /* a level-1 function on the level-2 lattice (FSP_REFINE_MAX_LEVEL is 2) */
+                for (a = 0; a < 5; a++)
+                    for (b = 0; b < 5; b++) {
+                        int iu = 2 * (mu + i) + a, iw = 2 * (mw + j) + b;
+                        v->d[iu][iw] = f4_madd(v->d[iu][iw], f4_splat(two_scale[a] * two_scale[b]), dq);
+                    }
+            }
+    }
+    return L;
+}
+
+/* The u-contraction of the lattice at grid row R (u). */
+static void ov_row_setup(ov_frame *v, const ov_urow *R, float u)
+{
+    int a0, a1, a, m;
+    f4 b[4], db[4];
+    v->row_on = u >= v->lo_u && u <= v->hi_u;
+    if (!v->row_on)
+        return;
+    a0 = v->mu0 - (R->g - 3) > 0 ? v->mu0 - (R->g - 3) : 0;
+    a1 = v->mu1 - (R->g - 3) < 3 ? v->mu1 - (R->g - 3) : 3;
+    for (a = 0; a < 4; a++) {
+        b[a] = f4_splat(R->b[a]);
+        db[a] = f4_splat(R->db[a]);
+    }
+    for (m = v->mw0; m <= v->mw1; m++) {
+        f4 s0 = f4_splat(0.0f), s1 = s0;
+        int c;
+        for (a = a0; a <= a1; a++) {
+            f4 q = v->d[R->g - 3 + a][m];
+            s0 = f4_madd(s0, b[a], q);
+            s1 = f4_madd(s1, db[a], q);
+        }
+        for (c = 0; c < 3; c++) {
+            v->rs[m + 3][c] = F4(s0, c);
+            v->rs[m + 3][3 + c] = F4(s1, c);
+            v->r[m + 3][c] = f4_splat(F4(s0, c));
+            v->r[m + 3][3 + c] = f4_splat(F4(s1, c));
+        }
+    }
+}
+
 /* What one grid row gives each control column, each value in all four lanes:
  * x y z s t, then dx/du dy/du dz/du. */
 #define ROW_VALUES 8
@@ -407,10 +629,12 @@ fsp_result fsp_tess_run(const fsp_tess_plan *plan, const fsp_mask *mask,
     f4 p0[FSP_MASK_ROWS][FSP_MASK_COLS], p1[FSP_MASK_ROWS][FSP_MASK_COLS];
     const tess_row *rows;
     const tess_block *blocks;
-    int i, c, k, r, l, g, g0, nw;
+    int i, c, k, r, l, g, g0, nw, L;
     fsp_real size2 = 0;
     float tiny;
     fsp_surface s;
+    ov_frame ov;
+    int ovl = 0; /* the overlays' lattice level; 0: none */
     assert(plan && mask && out);
     for (r = 0; r < FSP_MASK_ROWS; r++)
         for (c = 0; c < FSP_MASK_COLS; c++) {
@@ -428,6 +652,11 @@ fsp_result fsp_tess_run(const fsp_tess_plan *plan, const fsp_mask *mask,
      * zero: a collapsed row or column, where float rounding alone (about 1e-7 of the
      * coordinates) would set the direction. */
     tiny = (float)(1e-10 * size2);
+    for (k = 0; k < 3 * fsp_refine_cp_count(mask); k++)
+        if (!isfinite(mask->ocp[k / 3][k % 3]))
+            return FSP_E_NOT_FINITE;
+    if (mask->noverlays)
+        ovl = ov_setup(&ov, mask);
     nw = plan->nw;
     rows = plan_rows(plan);
     blocks = plan_blocks(plan);
@@ -443,6 +672,8 @@ fsp_result fsp_tess_run(const fsp_tess_plan *plan, const fsp_mask *mask,
             b0[k] = f4_splat(R->b[k]);
             b1[k] = f4_set(R->b[k], R->db[k], R->db[k], R->db[k]);
         }
+        if (ovl)
+            ov_row_setup(&ov, &plan_ov_rows(plan, ovl)[i], u);
         for (c = 0; c < FSP_MASK_COLS; c++) {
             const int r0 = R->first;
             f4 a0 = f4_mul(b0[0], p0[r0][c]), a1 = f4_mul(b1[0], p1[r0][c]);
@@ -494,6 +725,48 @@ fsp_result fsp_tess_run(const fsp_tess_plan *plan, const fsp_mask *mask,
                 if (k < B->width)
                     TAP(k);
 #undef TAP
+                for (L = ovl; L; L = 0) {
+                    const ov_frame *o = &ov;
+                    const ov_wblock *W = &plan_ov_blocks(plan, ovl)[g0 + g];
+                    if (!o->row_on || B->w[B->lanes - 1] < o->lo_w || B->w[0] > o->hi_w)
+                        continue;
+                    if (W->width) {
+                        for (k = 0; k < W->width; k++) {
+                            const f4 *q = o->r[W->first + k + 3], e = f4_load(W->c[k]),
+                                     de = f4_load(W->dc[k]);
+                            x = f4_madd(x, e, q[0]);
+                            y = f4_madd(y, e, q[1]);
+                            z = f4_madd(z, e, q[2]);
+                            ux = f4_madd(ux, e, q[3]);
+                            uy = f4_madd(uy, e, q[4]);
+                            uz = f4_madd(uz, e, q[5]);
+                            wx = f4_madd(wx, de, q[0]);
+                            wy = f4_madd(wy, de, q[1]);
+                            wz = f4_madd(wz, de, q[2]);
+                        }
+                        continue;
+                    }
+                    /* a window wider than the plan keeps (a coarse grid): lane by lane */
+                    for (l = 0; l < B->lanes; l++) {
+                        float bb[4], dbb[4], o9[9] = { 0, 0, 0, 0, 0, 0, 0, 0, 0 };
+                        int gw = ov_basis(B->w[l], (float)(1 << L), 13 << L, bb, dbb), a, e;
+                        for (a = 0; a < 4; a++)
+                            for (e = 0; e < 3; e++) {
+                                o9[e] += bb[a] * o->rs[gw + a][e];
+                                o9[3 + e] += bb[a] * o->rs[gw + a][3 + e];
+                                o9[6 + e] += dbb[a] * o->rs[gw + a][e];
+                            }
+                        F4(x, l) += o9[0];
+                        F4(y, l) += o9[1];
+                        F4(z, l) += o9[2];
+                        F4(ux, l) += o9[3];
+                        F4(uy, l) += o9[4];
+                        F4(uz, l) += o9[5];
+                        F4(wx, l) += o9[6];
+                        F4(wy, l) += o9[7];
+                        F4(wz, l) += o9[8];
+                    }
+                }
                 v[g][V_X] = x;
                 v[g][V_Y] = y;
                 v[g][V_Z] = z;
@@ -555,7 +828,15 @@ fsp_result fsp_tess_run(const fsp_tess_plan *plan, const fsp_mask *mask,
                     } else {
                         fsp_real nd[3], ud = param_u(i, plan->nu),
                                     wd = param_w(LANES * (g0 + g) + l, nw);
-                        if (!fsp_surface_normal(&s, ud, wd, nd))
+                        int good;
+                        if (mask->noverlays) {
+                            fsp_real pp[FSP_MASK_DIM], du[FSP_MASK_DIM], dw[FSP_MASK_DIM];
+                            fsp_mask_eval(mask, ud, wd, pp, du, dw);
+                            good = refined_normal(du, dw, nd);
+                        } else {
+                            good = fsp_surface_normal(&s, ud, wd, nd);
+                        }
+                        if (!good)
                             collapsed_normal(&s, ud, wd, nd);
                         n[0] = (float)nd[0];
                         n[1] = (float)nd[1];

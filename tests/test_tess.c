@@ -271,6 +271,10 @@ static void make_test_mask(fsp_mask *m, uint64_t seed, int collapsed)
                 m->cp[0][c][d] = m->cp[0][7][d];
 }
 
+/* Normals agree to this (1e-5; a refined mask's steep random offsets, 0.3 on a knot
+ * spacing of 1/4, lose about a digit more in float). */
+static double normal_tol = 1e-5;
+
 static void compare_with_reference(const fsp_mask *m, int nu, int nw)
 {
     fsp_tess_plan *plan;
@@ -300,7 +304,7 @@ static void compare_with_reference(const fsp_mask *m, int nu, int nw)
         const float *o = inter + (size_t)FSP_TESS_VERTEX_FLOATS * (size_t)v;
         for (k = 0; k < 3; k++) {
             assert_near(fast.pos[3 * v + k], ref.pos[3 * v + k], 1e-5);
-            assert_near(fast.nrm[3 * v + k], ref.nrm[3 * v + k], 1e-5);
+            assert_near(fast.nrm[3 * v + k], ref.nrm[3 * v + k], normal_tol);
             /* the interleaved buffer holds the very same floats */
             assert_true(o[k] == fast.pos[3 * v + k]);
             assert_true(o[3 + k] == fast.nrm[3 * v + k]);
@@ -339,6 +343,72 @@ static void run_matches_the_reference_on_small_odd_and_large_grids(void **state)
     for (i = 0; i < sizeof sizes / sizeof sizes[0]; i++) {
         make_test_mask(&m, 1 + i, 0);
         compare_with_reference(&m, sizes[i][0], sizes[i][1]);
+    }
+}
+
+/* The mask with overlays: levels 1 and 2 of the shipped regions, or one of them, with
+ * random offsets (sizeable next to the plane's spacing of 1). */
+static void make_refined_mask(fsp_mask *m, uint64_t seed, int which)
+{
+    static const char *const names[2] = { "mouth", "eyes" };
+    test_rng rng;
+    int level, k, i, e, rect[4];
+    make_test_mask(m, seed, 0);
+    rng.s = seed + 99;
+    for (level = 1; level <= 2; level++)
+        for (k = 0; k < 2; k++) {
+            if ((which == 1 && level != 1) || (which == 2 && (level != 2 || k != 0)))
+                continue;
+            assert_true(fsp_refine_region_rect(names[k], level, rect));
+            assert_ok(fsp_refine_add(m, names[k], level, rect, NULL), NULL);
+        }
+    for (i = 0; i < fsp_refine_cp_count(m); i++)
+        for (e = 0; e < 3; e++)
+            m->ocp[i][e] = test_rng_uniform(&rng, -0.3, 0.3);
+}
+
+static void run_matches_the_reference_on_refined_masks(void **state)
+{
+    static const int sizes[][2] = { { 0, 0 }, { 2, 2 }, { 2, 9 }, { 17, 33 }, { 200, 3 }, { 1024, 40 }, { 61, 200 } };
+    static fsp_mask m, base;
+    size_t i;
+    int which;
+    (void)state;
+    normal_tol = 1e-4;
+    for (which = 0; which < 3; which++)
+        for (i = 0; i < sizeof sizes / sizeof sizes[0]; i++) {
+            make_refined_mask(&m, 7 + i, which);
+            compare_with_reference(&m, sizes[i][0], sizes[i][1]);
+        }
+    normal_tol = 1e-5;
+    {   /* a non-finite offset is refused before anything is written */
+        fsp_tess_plan *plan;
+        void *mem = plan_memory(0, 0, &plan);
+        float *v = malloc((size_t)fsp_tess_vertex_count(0, 0) * FSP_TESS_VERTEX_FLOATS * sizeof(float));
+        fsp_tess_buffers out = { v, NULL, NULL, NULL, NULL };
+        size_t bytes = (size_t)fsp_tess_vertex_count(0, 0) * FSP_TESS_VERTEX_FLOATS * sizeof(float);
+        unsigned char *before = malloc(bytes);
+        assert_non_null(v);
+        assert_non_null(before);
+        make_refined_mask(&m, 3, 0);
+        m.ocp[fsp_refine_cp_count(&m) - 1][1] = NAN;
+        test_poison(v, bytes);
+        memcpy(before, v, bytes);
+        assert_result(fsp_tess_run(plan, &m, &out), FSP_E_NOT_FINITE, NULL);
+        assert_memory_equal(v, before, bytes);
+        free(before);
+        free(v);
+        free(mem);
+    }
+    /* and the overlays do move the surface: the reference is not the base */
+    make_refined_mask(&m, 7, 0);
+    base = m;
+    fsp_refine_clear(&base);
+    {
+        fsp_real a[5], b[5];
+        fsp_mask_eval(&m, 7.0, 6.5, a, NULL, NULL);
+        fsp_mask_eval(&base, 7.0, 6.5, b, NULL, NULL);
+        assert_true(fabs(a[0] - b[0]) + fabs(a[1] - b[1]) + fabs(a[2] - b[2]) > 1e-2);
     }
 }
 
@@ -476,6 +546,7 @@ int main(void)
         cmocka_unit_test(plan_of_zero_sides_is_the_default_61_by_79_grid),
         cmocka_unit_test(run_matches_the_reference_on_the_default_grid),
         cmocka_unit_test(run_matches_the_reference_on_small_odd_and_large_grids),
+        cmocka_unit_test(run_matches_the_reference_on_refined_masks),
         cmocka_unit_test(run_matches_the_reference_where_a_boundary_row_collapses),
         cmocka_unit_test(run_refuses_a_non_finite_control_point_and_writes_nothing),
         cmocka_unit_test(a_plan_copied_bytewise_tessellates_alike),

@@ -30,7 +30,8 @@
 /* Floats per vertex of the interleaved buffer: x y z, nx ny nz, s t. */
 #define FSP_TESS_VERTEX_FLOATS 8
 
-/* Point-by-point tessellation (the reference). Buffers are the caller's; any of normals,
+/* Point-by-point tessellation (the reference), of the refined surface (fsp_mask_eval:
+ * the base plus its overlays). Buffers are the caller's; any of normals,
  * texcoords, params may be NULL:
  *   positions nu*nw*3, normals nu*nw*3, texcoords nu*nw*2 (s t), params nu*nw*2 (u w),
  *   indices 2*(nu-1)*(nw-1)*3.
@@ -55,7 +56,8 @@ int fsp_tess_index_count(int nu, int nw);
 typedef struct fsp_tess_plan fsp_tess_plan;
 
 /* Bytes of the plan for nu x nw (0: the defaults); 0 when a side is outside
- * 2..FSP_TESS_MAX. 13 KB for the default grid, 172 KB at most. */
+ * 2..FSP_TESS_MAX. 28 KB for the default grid, 377 KB at most (about half of it for
+ * the overlays of refined masks). */
 size_t fsp_tess_plan_size(int nu, int nw);
 
 /* Lays out a plan for nu x nw (0: the defaults) in `mem` (8-byte aligned, `size` bytes)
@@ -82,8 +84,13 @@ typedef struct fsp_tess_buffers {
  * origin (model space; normals lose precision as the distance from the origin grows past
  * the mask's size). Where dS/du and dS/dw are near zero or near parallel the normal is
  * computed in double as fsp_mask_tessellate does. A vertex depends on its 4 x 4 control
- * points only, bit for bit. Returns FSP_OK, or FSP_E_NOT_FINITE (nothing written) when a
- * control point is not finite. */
+ * points only, bit for bit (on a refined mask, and on the overlay control points whose
+ * support holds it). A refined mask's overlays (facespline/refine.h) are resolved in
+ * their frames once per call and summed on the uniform lattice of the finest level (a
+ * level-1 overlay refined to level 2 by the two-scale relation), then added to the
+ * positions and partials separably as the base is; the grid stays the plan's. Returns
+ * FSP_OK, or FSP_E_NOT_FINITE (nothing written) when a control point or an overlay
+ * offset is not finite. */
 fsp_result fsp_tess_run(const fsp_tess_plan *plan, const fsp_mask *mask,
                         const fsp_tess_buffers *out);
 
