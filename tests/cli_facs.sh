@@ -60,15 +60,19 @@ expect_exit bad_table_names_file_line_and_field 1 "bad.fau:3: cp col" $FR pose "
 # export: counts and bounds of the OBJ (read by awk) are the tessellation's; PLY and glTF agree
 check export_obj $FR export "$T/face.fsm" -o "$T/face.obj" --resolution 31 41
 nv=$(grep -c '^v ' "$T/face.obj") nvt=$(grep -c '^vt ' "$T/face.obj") nvn=$(grep -c '^vn ' "$T/face.obj") nf=$(grep -c '^f ' "$T/face.obj")
-[ "$nv" = 1271 ] && [ "$nvt" = 1271 ] && [ "$nvn" = 1271 ] && ok obj_has_31x41_vertices || no "obj_has_31x41_vertices ($nv $nvt $nvn)"
-[ "$nf" -gt 2000 ] && [ "$nf" -lt 2400 ] && ok obj_has_the_triangles_outside_the_holes || no "obj_has_the_triangles_outside_the_holes ($nf)"
-awk '$1 == "f" { for (i = 2; i <= 4; i++) { split($i, a, "/"); if (a[1] < 1 || a[1] > 1271) bad = 1 } } END { exit bad }' "$T/face.obj" \
+# the 31 x 41 grid's vertices and those where its edges cross the trim curves
+[ "$nv" -gt 1271 ] && [ "$nv" -lt 1500 ] && [ "$nvt" = "$nv" ] && [ "$nvn" = "$nv" ] && ok obj_has_31x41_vertices_and_the_cuts || no "obj_has_31x41_vertices_and_the_cuts ($nv $nvt $nvn)"
+[ "$nf" -gt 2000 ] && [ "$nf" -lt 2600 ] && ok obj_has_the_triangles_outside_the_holes || no "obj_has_the_triangles_outside_the_holes ($nf)"
+awk -v n="$nv" '$1 == "f" { for (i = 2; i <= 4; i++) { split($i, a, "/"); if (a[1] < 1 || a[1] > n) bad = 1 } } END { exit bad }' "$T/face.obj" \
   && ok obj_faces_index_its_vertices || no obj_faces_index_its_vertices
+check export_no_trims $FR export "$T/face.fsm" -o "$T/whole.obj" --resolution 31 41 --no-trims
+[ "$(grep -c '^v ' "$T/whole.obj")" = 1271 ] && [ "$(grep -c '^f ' "$T/whole.obj")" = 2400 ] \
+  && ok no_trims_exports_the_whole_grid || no no_trims_exports_the_whole_grid
 bounds() { awk '$1 == "v" { for (k = 1; k <= 3; k++) { x = $(k + 1) + 0; if (n == 0 || x < lo[k]) lo[k] = x; if (n == 0 || x > hi[k]) hi[k] = x } n++ }
   END { printf "%.5g %.5g %.5g %.5g %.5g %.5g\n", lo[1], lo[2], lo[3], hi[1], hi[2], hi[3] }' "$1"; }
 objb=$(bounds "$T/face.obj")
 check export_ply $FR export "$T/face.fsm" -o "$T/face.ply" --resolution 31 41
-grep -a -q '^element vertex 1271$' "$T/face.ply" && grep -a -q "^element face $nf\$" "$T/face.ply" \
+grep -a -q "^element vertex $nv\$" "$T/face.ply" && grep -a -q "^element face $nf\$" "$T/face.ply" \
   && ok ply_counts_match_the_obj || no ply_counts_match_the_obj
 check export_posed_obj $FR export "$T/face.fsm" -o "$T/smile.obj" --resolution 31 41 --au 12=1
 [ "$(bounds "$T/smile.obj")" != "$objb" ] && ok posed_export_differs || no posed_export_differs
@@ -82,7 +86,7 @@ if command -v node >/dev/null 2>&1; then
   for f in face.glb face.gltf; do
     if node tests/tools/gltf_check.js "$T/$f" >"$T/rd" 2>"$T/err"; then
       set -- $(cat "$T/rd")
-      [ "$2" = 1271 ] && [ "$4" = "$nf" ] && ok "${f}_reread_has_the_obj_counts" || no "${f}_reread_has_the_obj_counts ($2 $4)"
+      [ "$2" = "$nv" ] && [ "$4" = "$nf" ] && ok "${f}_reread_has_the_obj_counts" || no "${f}_reread_has_the_obj_counts ($2 $4)"
       [ "$6" = 27 ] && ok "${f}_has_one_target_per_au" || no "${f}_has_one_target_per_au ($6)"
       gb=$(awk -v a="$8" -v b="$9" -v c="${10}" -v d="${12}" -v e="${13}" -v f="${14}" 'BEGIN { printf "%.5g %.5g %.5g %.5g %.5g %.5g\n", a, b, c, d, e, f }')
       [ "$gb" = "$objb" ] && ok "${f}_bounds_are_the_obj_bounds" || no "${f}_bounds_are_the_obj_bounds ($gb vs $objb)"

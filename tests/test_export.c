@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "export.h"
+#include "files.h"
 #include "testutil.h"
 
 #define NU 9
@@ -27,7 +28,8 @@ static void cylinder_mask(fsp_mask *m)
     fsp_mask_default_trims(m);
 }
 
-/* The reference: the core's tessellation with trimmed cells left out. */
+/* The reference: the core's tessellation of the whole grid (the writers are tested on
+ * the mesh without holes; the holes cut along the trims are tested below). */
 typedef struct ref_mesh {
     float pos[NU * NW * 3], nrm[NU * NW * 3], tex[NU * NW * 2];
     uint32_t idx[6 * (NU - 1) * (NW - 1)];
@@ -42,13 +44,13 @@ static void reference(ref_mesh *r, const fsp_mask *m)
     memset(&t, 0, sizeof t);
     t.nu = NU;
     t.nw = NW;
-    t.skip_trimmed = 1;
+    t.skip_trimmed = 0;
     t.positions = r->pos;
     t.normals = r->nrm;
     t.texcoords = r->tex;
     t.indices = r->idx;
     r->ntris = fsp_mask_tessellate(m, &t);
-    assert_true(r->ntris > 0 && r->ntris < 2 * (NU - 1) * (NW - 1)); /* the holes are cut */
+    assert_int_equal(r->ntris, 2 * (NU - 1) * (NW - 1));
     for (k = 0; k < 3; k++) {
         r->lo[k] = 1e30f;
         r->hi[k] = -1e30f;
@@ -89,7 +91,7 @@ static void obj_reread_gives_the_tessellation(void **state)
     (void)state;
     cylinder_mask(&m);
     reference(&ref, &m);
-    assert_int_equal(tool_mesh_build(&mesh, &m, NU, NW), 0);
+    assert_int_equal(tool_mesh_build_trims(&mesh, &m, NU, NW, 0), 0);
     text = capture(&len, 0, &mesh, NULL);
     for (line = strtok_r(text, "\n", &save); line; line = strtok_r(NULL, "\n", &save)) {
         if (!strncmp(line, "v ", 2)) {
@@ -153,7 +155,7 @@ static void obj_reads_back_with_the_core_mesh_reader(void **state)
     (void)state;
     cylinder_mask(&m);
     reference(&ref, &m);
-    assert_int_equal(tool_mesh_build(&mesh, &m, NU, NW), 0);
+    assert_int_equal(tool_mesh_build_trims(&mesh, &m, NU, NW, 0), 0);
     text = capture(&len, 0, &mesh, NULL);
     memset(&rd, 0, sizeof rd);
     assert_ok(fsp_mesh_read_obj(&rd, text, len, &d), &d);
@@ -199,7 +201,7 @@ static void ply_reread_gives_the_tessellation(void **state)
     (void)state;
     cylinder_mask(&m);
     reference(&ref, &m);
-    assert_int_equal(tool_mesh_build(&mesh, &m, NU, NW), 0);
+    assert_int_equal(tool_mesh_build_trims(&mesh, &m, NU, NW, 0), 0);
     data = capture(&len, 1, &mesh, NULL);
     assert_memory_equal(data, "ply\nformat binary_little_endian 1.0\n", 36);
     end = strstr(data, "end_header\n");
@@ -262,7 +264,7 @@ static void glb_container_is_well_formed(void **state)
     char want[64];
     (void)state;
     cylinder_mask(&m);
-    assert_int_equal(tool_mesh_build(&mesh, &m, NU, NW), 0);
+    assert_int_equal(tool_mesh_build_trims(&mesh, &m, NU, NW, 0), 0);
     memset(&d, 0, sizeof d);
     d.binary = 1;
     b = (unsigned char *)capture(&len, 2, &mesh, &d);
@@ -293,14 +295,25 @@ static void morph_targets_equal_posed_minus_neutral(void **state)
     static ref_mesh neutral, posed;
     static fsp_au_table table;
     static tool_morphs mo;
-    fsp_mask m, p;
+    static fsp_mask m, p;
     tool_mesh mesh;
-    int a, i;
+    int a, i, pass;
     (void)state;
     assert_ok(fsp_au_table_default(&table), NULL);
+    for (pass = 0; pass < 2; pass++) {
     cylinder_mask(&m);
+    if (pass) { /* a refined mask: its overlays ride along, the morphs hold their move */
+        test_rng rng = { 5 };
+        int k, rect[4];
+        for (k = 0; k < 2; k++) {
+            assert_true(fsp_refine_region_rect(k ? "eyes" : "mouth", 1, rect));
+            assert_ok(fsp_refine_add(&m, k ? "eyes" : "mouth", 1, rect, NULL), NULL);
+        }
+        for (k = 0; k < 3 * fsp_refine_cp_count(&m); k++)
+            m.ocp[k / 3][k % 3] = test_rng_uniform(&rng, -0.05, 0.05);
+    }
     reference(&neutral, &m);
-    assert_int_equal(tool_mesh_build(&mesh, &m, NU, NW), 0);
+    assert_int_equal(tool_mesh_build_trims(&mesh, &m, NU, NW, 0), 0);
     assert_int_equal(tool_morphs_build(&mo, &mesh, &m, &table, NULL, 0), 0);
     assert_int_equal(mo.n, table.nau);
     for (a = 0; a < table.nau; a++) {
@@ -335,6 +348,7 @@ static void morph_targets_equal_posed_minus_neutral(void **state)
     assert_string_equal(mo.names[fsp_au_find(&table, "23")], "AU23");
     tool_morphs_free(&mo);
     tool_mesh_free(&mesh);
+    }
 }
 
 static void arkit_names_follow_the_documented_table(void **state)
@@ -356,6 +370,183 @@ static void arkit_names_follow_the_documented_table(void **state)
     assert_null(fsp_au_arkit_name("12"));
 }
 
+/* ---- the holes cut along the trim curves ---- */
+
+typedef struct uedge {
+    uint32_t a, b;
+} uedge;
+
+static int uedge_cmp(const void *x, const void *y)
+{
+    const uedge *p = x, *q = y;
+    if (p->a != q->a)
+        return p->a < q->a ? -1 : 1;
+    return p->b < q->b ? -1 : p->b > q->b;
+}
+
+static double seg_dist(double pu, double pw, const double a[2], const double b[2])
+{
+    double du = b[0] - a[0], dw = b[1] - a[1], t = ((pu - a[0]) * du + (pw - a[1]) * dw) / (du * du + dw * dw);
+    t = t < 0 ? 0 : t > 1 ? 1 : t;
+    du = a[0] + t * du - pu;
+    dw = a[1] + t * dw - pw;
+    return sqrt(du * du + dw * dw);
+}
+
+/* The hole outline of a mesh (positions, params, triangles): the edges one triangle uses
+ * away from the domain's border. Returns the share of its vertices whose outline turns by
+ * more than 45 degrees in 3-D; *on_curve gets the largest (u, w) distance of an outline
+ * vertex from the trim polygons, *nverts their number. */
+static double outline_sharp_share(const fsp_mask *mask, const float *pos, const float *par,
+                                  int nv, const uint32_t *idx, int ntris, double *on_curve,
+                                  int *nverts)
+{
+    uedge *e = malloc(sizeof(uedge) * 3 * (size_t)ntris);
+    int *nb = malloc(sizeof(int) * 2 * (size_t)nv), *deg = calloc((size_t)nv, sizeof(int));
+    int i, k, ne = 0, sharp = 0, count = 0;
+    assert_non_null(e);
+    assert_non_null(nb);
+    assert_non_null(deg);
+    for (i = 0; i < ntris; i++)
+        for (k = 0; k < 3; k++) {
+            uint32_t a = idx[3 * i + k], b = idx[3 * i + (k + 1) % 3];
+            e[ne].a = a < b ? a : b;
+            e[ne++].b = a < b ? b : a;
+        }
+    qsort(e, (size_t)ne, sizeof *e, uedge_cmp);
+    *on_curve = 0;
+    for (i = 0; i < ne;) {
+        int j = i;
+        while (j < ne && e[j].a == e[i].a && e[j].b == e[i].b)
+            j++;
+        if (j - i == 1) {
+            uint32_t v[2] = { e[i].a, e[i].b };
+            int interior = 1;
+            for (k = 0; k < 2; k++) {
+                double u = par[2 * v[k]], w = par[2 * v[k] + 1];
+                if (u < 1e-6 || u > 10 - 1e-6 || w < 1e-6 || w > 13 - 1e-6)
+                    interior = 0;
+            }
+            if (interior)
+                for (k = 0; k < 2; k++) {
+                    assert_true(deg[v[k]] < 2); /* a vertex of the outline has two outline edges */
+                    nb[2 * (int)v[k] + deg[v[k]]++] = (int)v[1 - k];
+                }
+        }
+        i = j;
+    }
+    for (i = 0; i < nv; i++) {
+        double d1[3], d2[3], c, l1 = 0, l2 = 0, best = 1e30;
+        int t;
+        if (!deg[i])
+            continue;
+        assert_int_equal(deg[i], 2);
+        for (k = 0; k < 3; k++) {
+            d1[k] = pos[3 * i + k] - pos[3 * nb[2 * i] + k];
+            d2[k] = pos[3 * nb[2 * i + 1] + k] - pos[3 * i + k];
+            l1 += d1[k] * d1[k];
+            l2 += d2[k] * d2[k];
+        }
+        /* the turn: the angle between the edges followed through the vertex (the same
+         * whichever neighbour comes first) */
+        c = (d1[0] * d2[0] + d1[1] * d2[1] + d1[2] * d2[2]) / sqrt(l1 * l2);
+        if (c < 0.70710678118654752)
+            sharp++;
+        count++;
+        for (t = 0; t < mask->ntrims; t++) {
+            const fsp_trim *tr = &mask->trims[t];
+            int q;
+            for (q = 0; q < tr->n; q++) {
+                double a[2] = { tr->uw[q][0], tr->uw[q][1] };
+                double b[2] = { tr->uw[(q + 1) % tr->n][0], tr->uw[(q + 1) % tr->n][1] };
+                double dd = seg_dist(par[2 * i], par[2 * i + 1], a, b);
+                best = dd < best ? dd : best;
+            }
+        }
+        *on_curve = best > *on_curve ? best : *on_curve;
+    }
+    *nverts = count;
+    free(e);
+    free(nb);
+    free(deg);
+    return count ? (double)sharp / count : 0.0;
+}
+
+static void hole_outlines_follow_the_trim_curves_at_every_resolution(void **state)
+{
+    static const int res[][2] = { { 11, 14 }, { 21, 27 }, { 31, 41 }, { 61, 79 }, { 90, 120 },
+                                  { 121, 157 }, { 241, 313 }, { 400, 100 } };
+    static fsp_mask face, refined;
+    size_t r;
+    int pass;
+    (void)state;
+    assert_int_equal(tool_synth_mask(&face), 0);
+    refined = face;
+    {   /* and on a refined mask: the shipped regions with small random offsets */
+        test_rng rng = { 77 };
+        int level, k, i, e, rect[4];
+        for (level = 1; level <= 2; level++)
+            for (k = 0; k < 2; k++) {
+                assert_true(fsp_refine_region_rect(k ? "eyes" : "mouth", level, rect));
+                assert_ok(fsp_refine_add(&refined, k ? "eyes" : "mouth", level, rect, NULL), NULL);
+            }
+        for (i = 0; i < fsp_refine_cp_count(&refined); i++)
+            for (e = 0; e < 3; e++)
+                refined.ocp[i][e] = test_rng_uniform(&rng, -0.002, 0.002);
+    }
+    for (pass = 0; pass < 2; pass++)
+        for (r = 0; r < sizeof res / sizeof res[0]; r++) {
+            const fsp_mask *m = pass ? &refined : &face;
+            tool_mesh mesh;
+            double on_curve, share;
+            int n, i, bad_centroids = 0;
+            assert_int_equal(tool_mesh_build(&mesh, m, res[r][0], res[r][1]), 0);
+            share = outline_sharp_share(m, mesh.positions, mesh.params, mesh.nverts, mesh.indices,
+                                        mesh.ntris, &on_curve, &n);
+            print_message("%s %d x %d: %d outline vertices, %.1f %% turn > 45 deg, %.2g off the curve\n",
+                          pass ? "refined" : "plain", res[r][0], res[r][1], n, 100 * share, on_curve);
+            assert_true(n >= 3 * m->ntrims);
+            /* the target, 5 %, once a hole spans a few cells; at 11 x 14 the eyes' holes are
+             * about one cell across (measured 7.8 %) */
+            assert_true(share <= (res[r][0] >= 21 ? 0.05 : 0.10));
+            assert_true(on_curve < 1e-5);
+            /* nothing kept inside a hole but slivers over the lens tips */
+            for (i = 0; i < mesh.ntris; i++) {
+                const uint32_t *t = mesh.indices + 3 * i;
+                double u = (mesh.params[2 * t[0]] + mesh.params[2 * t[1]] + mesh.params[2 * t[2]]) / 3;
+                double w = (mesh.params[2 * t[0] + 1] + mesh.params[2 * t[1] + 1] + mesh.params[2 * t[2] + 1]) / 3;
+                if (fsp_mask_trim_at(m, u, w) >= 0) {
+                    /* only where a trim is thinner than a cell: the mouth's corners, the
+                     * tips of its lens at (7, 5.05) and (7, 7.95) */
+                    double d0 = hypot(u - 7.0, w - 5.05), d1 = hypot(u - 7.0, w - 7.95);
+                    assert_true(d0 < 0.3 || d1 < 0.3);
+                }
+                bad_centroids += fsp_mask_trim_at(m, u, w) >= 0;
+            }
+            print_message("  %d triangles with their centroid in a hole (at the mouth's corners)\n", bad_centroids);
+            assert_true(bad_centroids <= 8);
+            tool_mesh_free(&mesh);
+        }
+    {   /* the measure sees the steps of whole cells left out */
+        static float pos[61 * 79 * 3], par[61 * 79 * 2];
+        static uint32_t idx[6 * 60 * 78];
+        fsp_tess t;
+        double on_curve, share;
+        int n, tris;
+        memset(&t, 0, sizeof t);
+        t.nu = 61;
+        t.nw = 79;
+        t.skip_trimmed = 1;
+        t.positions = pos;
+        t.params = par;
+        t.indices = idx;
+        tris = fsp_mask_tessellate(&face, &t);
+        share = outline_sharp_share(&face, pos, par, 61 * 79, idx, tris, &on_curve, &n);
+        print_message("cells left out, 61 x 79: %.1f %% turn > 45 deg\n", 100 * share);
+        assert_true(share > 0.25);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -365,6 +556,7 @@ int main(void)
         cmocka_unit_test(glb_container_is_well_formed),
         cmocka_unit_test(morph_targets_equal_posed_minus_neutral),
         cmocka_unit_test(arkit_names_follow_the_documented_table),
+        cmocka_unit_test(hole_outlines_follow_the_trim_curves_at_every_resolution),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

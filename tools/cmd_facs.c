@@ -294,8 +294,9 @@ static int usage_export(FILE *f)
     fprintf(f, "usage: facerender export MASK.fsm -o FILE.{obj,ply,gltf,glb} [--resolution U W]\n"
                "                         [--expr NAME | --au ID=W,... | --seq FILE.fsq --frame N]\n"
                "                         [--au-table FILE.fau]\n"
-               "                         [--morph-targets] [--names au|arkit] [--no-texture]\n"
+               "                         [--morph-targets] [--names au|arkit] [--no-texture] [--no-trims]\n"
                "Writes the tessellated mask (normals, texture coordinates, the texture referenced)\n"
+               "with the trim holes cut along the trim curves (--no-trims: the whole surface)\n"
                "posed by --expr / --au. With --morph-targets (glTF only) the mesh stays neutral and\n"
                "gets one morph target per AU of the table, its weights set by --expr / --au.\n");
     return f == stdout ? TOOL_EXIT_OK : TOOL_EXIT_USAGE;
@@ -362,7 +363,7 @@ int cmd_export(int argc, char **argv)
     tool_morphs morphs;
     tool_out of;
     const char *in = NULL, *out = NULL, *ext;
-    int i, k, morph = 0, arkit = 0, nu = 0, nw = 0, rc = -1, kind, no_texture = 0;
+    int i, k, morph = 0, arkit = 0, nu = 0, nw = 0, rc = -1, kind, no_texture = 0, no_trims = 0;
     char tex[4096], uri[4096];
     unsigned char *image = NULL;
     size_t image_len = 0;
@@ -384,6 +385,8 @@ int cmd_export(int argc, char **argv)
             morph = 1;
         } else if (!strcmp(argv[i], "--no-texture")) {
             no_texture = 1;
+        } else if (!strcmp(argv[i], "--no-trims")) {
+            no_trims = 1;
         } else if (!strcmp(argv[i], "--names")) {
             const char *v = value(argc, argv, &i);
             if (!v)
@@ -455,7 +458,7 @@ int cmd_export(int argc, char **argv)
             return TOOL_EXIT_FAIL;
         }
     }
-    if (tool_mesh_build(&mesh, &posed, nu, nw) != 0)
+    if (tool_mesh_build_trims(&mesh, &posed, nu, nw, !no_trims) != 0)
         return TOOL_EXIT_FAIL;
     if (morph && tool_morphs_build(&morphs, &mesh, &mask, &table, &w, arkit) != 0)
         goto done;

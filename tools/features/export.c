@@ -7,10 +7,216 @@
 #include "export.h"
 #include "tool.h"
 
-int tool_mesh_build(tool_mesh *m, const fsp_mask *mask, int nu, int nw)
+/* The refined surface at (u, w) with its overlays resolved once in `world` (NULL for a
+ * plain mask): point x y z s t and the unit normal. */
+static void surface_at(const fsp_mask *mask, const fsp_real *world, fsp_real u, fsp_real w,
+                       fsp_real p[FSP_MASK_DIM], fsp_real n[3])
 {
+    fsp_surface s;
+    fsp_real du[FSP_MASK_DIM], dw[FSP_MASK_DIM], off[6][3], len;
+    int c;
+    fsp_mask_surface(mask, &s);
+    fsp_surface_eval(&s, u, w, p, du, dw);
+    if (world) {
+        fsp_refine_offset(mask, world, u, w, off);
+        for (c = 0; c < 3; c++) {
+            p[c] += off[0][c];
+            du[c] += off[1][c];
+            dw[c] += off[2][c];
+        }
+    }
+    n[0] = du[1] * dw[2] - du[2] * dw[1];
+    n[1] = du[2] * dw[0] - du[0] * dw[2];
+    n[2] = du[0] * dw[1] - du[1] * dw[0];
+    len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    if (len > 0) {
+        n[0] /= len;
+        n[1] /= len;
+        n[2] /= len;
+    } else if (!fsp_surface_normal(&s, u < 5 ? u + 1e-4 : u - 1e-4, w < 6.5 ? w + 1e-4 : w - 1e-4, n)) {
+        n[0] = n[1] = 0;
+        n[2] = 1;
+    }
+}
+
+/* The crossing vertices, one per grid edge that a trim curve crosses: an open-addressing
+ * table from the edge's vertex pair to the new vertex. */
+typedef struct edge_map {
+    size_t cap;
+    uint64_t *key;
+    uint32_t *val;
+} edge_map;
+
+static uint32_t *edge_slot(edge_map *e, uint32_t a, uint32_t b, int *fresh)
+{
+    uint64_t k = a < b ? ((uint64_t)a << 32 | b) : ((uint64_t)b << 32 | a);
+    size_t i = (size_t)((k * 0x9e3779b97f4a7c15ull) >> 20) & (e->cap - 1);
+    while (e->key[i] != UINT64_MAX && e->key[i] != k)
+        i = (i + 1) & (e->cap - 1);
+    *fresh = e->key[i] == UINT64_MAX;
+    e->key[i] = k;
+    return &e->val[i];
+}
+
+/* Grows the vertex arrays to hold `need` vertices. */
+static int reserve(tool_mesh *m, int *cap, int need)
+{
+    float *p, *n, *t, *q;
+    int c = *cap;
+    if (need <= c)
+        return 0;
+    while (c < need)
+        c *= 2;
+    p = realloc(m->positions, sizeof(float) * 3 * (size_t)c);
+    if (p)
+        m->positions = p;
+    n = realloc(m->normals, sizeof(float) * 3 * (size_t)c);
+    if (n)
+        m->normals = n;
+    t = realloc(m->texcoords, sizeof(float) * 2 * (size_t)c);
+    if (t)
+        m->texcoords = t;
+    q = realloc(m->params, sizeof(float) * 2 * (size_t)c);
+    if (q)
+        m->params = q;
+    if (!p || !n || !t || !q)
+        return -1;
+    *cap = c;
+    return 0;
+}
+
+/* Appends the surface's vertex at (u, w); its index, or -1 when memory runs out. */
+static int add_vertex(tool_mesh *m, int *cap, const fsp_mask *mask, const fsp_real *world,
+                      fsp_real u, fsp_real w)
+{
+    fsp_real pt[FSP_MASK_DIM], nr[3];
+    int v = m->nverts, i;
+    if (reserve(m, cap, v + 1) != 0)
+        return -1;
+    surface_at(mask, mask->noverlays ? world : NULL, u, w, pt, nr);
+    for (i = 0; i < 3; i++) {
+        m->positions[3 * v + i] = (float)pt[i];
+        m->normals[3 * v + i] = (float)nr[i];
+    }
+    m->texcoords[2 * v] = (float)pt[3];
+    m->texcoords[2 * v + 1] = (float)pt[4];
+    m->params[2 * v] = (float)u;
+    m->params[2 * v + 1] = (float)w;
+    m->nverts++;
+    return v;
+}
+
+/* The trim segment (q to q + 1) nearest to (u, w). */
+static int nearest_segment(const fsp_trim *t, const float *uw)
+{
+    double best = 1e300;
+    int q, bq = 0;
+    for (q = 0; q < t->n; q++) {
+        const fsp_real *a = t->uw[q], *b = t->uw[(q + 1) % t->n];
+        double du = b[0] - a[0], dw = b[1] - a[1], l2 = du * du + dw * dw;
+        double s = l2 > 0 ? ((uw[0] - a[0]) * du + (uw[1] - a[1]) * dw) / l2 : 0, eu, ew;
+        s = s < 0 ? 0 : s > 1 ? 1 : s;
+        eu = a[0] + s * du - uw[0];
+        ew = a[1] + s * dw - uw[1];
+        if (eu * eu + ew * ew < best) {
+            best = eu * eu + ew * ew;
+            bq = q;
+        }
+    }
+    return bq;
+}
+
+static double orient(const double a[2], const double b[2], const double c[2])
+{
+    return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
+}
+
+/* 1 when (u, w) lies strictly inside the grid triangle tri (parameters par). */
+static int in_triangle(const fsp_real p[2], const float *par, const uint32_t *tri)
+{
+    double a[2] = { par[2 * tri[0]], par[2 * tri[0] + 1] }, b[2] = { par[2 * tri[1]], par[2 * tri[1] + 1] },
+           c[2] = { par[2 * tri[2]], par[2 * tri[2] + 1] }, q[2] = { p[0], p[1] };
+    double s = orient(a, b, c), d0 = orient(a, b, q) * s, d1 = orient(b, c, q) * s, d2 = orient(c, a, q) * s;
+    return d0 > 0 && d1 > 0 && d2 > 0;
+}
+
+static int grow_indices(tool_mesh *m, int *icap, int more)
+{
+    uint32_t *p;
+    int c = *icap;
+    if (m->ntris + more <= c)
+        return 0;
+    while (c < m->ntris + more)
+        c *= 2;
+    if (!(p = realloc(m->indices, sizeof(uint32_t) * 3 * (size_t)c)))
+        return -1;
+    m->indices = p;
+    *icap = c;
+    return 0;
+}
+
+/* Triangulates the simple polygon poly[0..n) (in the winding of the grid's triangles, in
+ * (u, w)) by ear clipping; a fan where no ear is found (a degenerate polygon). */
+static int emit_polygon(tool_mesh *m, int *icap, const uint32_t *poly, int n)
+{
+    uint32_t v[3 + 2 + 2 * FSP_TRIM_MAX_POINTS];
+    double area = 0;
+    int i, left = n;
+    if (grow_indices(m, icap, n - 2) != 0)
+        return -1;
+    memcpy(v, poly, sizeof(uint32_t) * (size_t)n);
+    for (i = 0; i < n; i++) {
+        const float *a = m->params + 2 * v[i], *b = m->params + 2 * v[(i + 1) % n];
+        area += (double)a[0] * b[1] - (double)b[0] * a[1];
+    }
+    while (left > 3) {
+        int found = 0;
+        for (i = 0; i < left && !found; i++) {
+            int ia = (i + left - 1) % left, ib = i, ic = (i + 1) % left, j;
+            double pa[2] = { m->params[2 * v[ia]], m->params[2 * v[ia] + 1] };
+            double pb[2] = { m->params[2 * v[ib]], m->params[2 * v[ib] + 1] };
+            double pc[2] = { m->params[2 * v[ic]], m->params[2 * v[ic] + 1] };
+            double o = orient(pa, pb, pc);
+            if (!(o * area > 0))
+                continue; /* a reflex or flat corner */
+            for (j = 0; j < left; j++) {
+                double q[2] = { m->params[2 * v[j]], m->params[2 * v[j] + 1] };
+                if (j == ia || j == ib || j == ic)
+                    continue;
+                if (orient(pa, pb, q) * area >= 0 && orient(pb, pc, q) * area >= 0 &&
+                    orient(pc, pa, q) * area >= 0)
+                    break;
+            }
+            if (j < left)
+                continue;
+            m->indices[3 * m->ntris] = v[ia];
+            m->indices[3 * m->ntris + 1] = v[ib];
+            m->indices[3 * m->ntris + 2] = v[ic];
+            m->ntris++;
+            memmove(v + ib, v + ib + 1, sizeof(uint32_t) * (size_t)(left - ib - 1));
+            left--;
+            found = 1;
+        }
+        if (!found)
+            break;
+    }
+    for (i = 1; i + 1 < left; i++) {
+        m->indices[3 * m->ntris] = v[0];
+        m->indices[3 * m->ntris + 1] = v[i];
+        m->indices[3 * m->ntris + 2] = v[i + 1];
+        m->ntris++;
+    }
+    return 0;
+}
+
+int tool_mesh_build_trims(tool_mesh *m, const fsp_mask *mask, int nu, int nw, int trims)
+{
+    static fsp_real world[3 * FSP_REFINE_MAX_CPS];
     fsp_tess t;
-    int nv, ni, tris;
+    edge_map em = { 0, NULL, NULL };
+    unsigned char *inside = NULL;
+    uint32_t *grid_idx = NULL;
+    int nv, ni, tris, cap, icap, k, i;
     memset(m, 0, sizeof *m);
     if (nu == 0)
         nu = FSP_TESS_DEFAULT_NU;
@@ -22,34 +228,172 @@ int tool_mesh_build(tool_mesh *m, const fsp_mask *mask, int nu, int nw)
     }
     nv = fsp_tess_vertex_count(nu, nw);
     ni = fsp_tess_index_count(nu, nw);
+    cap = nv;
     m->positions = malloc(sizeof(float) * 3 * (size_t)nv);
     m->normals = malloc(sizeof(float) * 3 * (size_t)nv);
     m->texcoords = malloc(sizeof(float) * 2 * (size_t)nv);
-    m->indices = malloc(sizeof(uint32_t) * (size_t)ni);
-    if (!m->positions || !m->normals || !m->texcoords || !m->indices) {
-        tool_error("out of memory");
-        tool_mesh_free(m);
-        return -1;
-    }
+    m->params = malloc(sizeof(float) * 2 * (size_t)nv);
+    /* a cut triangle gives at most two: twice the grid's triangles at most */
+    m->indices = malloc(sizeof(uint32_t) * 2 * (size_t)ni);
+    grid_idx = malloc(sizeof(uint32_t) * (size_t)ni);
+    inside = malloc((size_t)nv);
+    if (!m->positions || !m->normals || !m->texcoords || !m->params || !m->indices || !grid_idx ||
+        !inside)
+        goto oom;
     memset(&t, 0, sizeof t);
     t.nu = nu;
     t.nw = nw;
-    t.skip_trimmed = 1;
     t.positions = m->positions;
     t.normals = m->normals;
     t.texcoords = m->texcoords;
-    t.indices = m->indices;
+    t.params = m->params;
+    t.indices = grid_idx;
     tris = fsp_mask_tessellate(mask, &t);
     if (tris < 0) {
         tool_error("tessellation failed");
-        tool_mesh_free(m);
-        return -1;
+        goto fail;
     }
     m->nu = nu;
     m->nw = nw;
     m->nverts = nv;
-    m->ntris = tris;
+    if (!trims || mask->ntrims == 0) {
+        memcpy(m->indices, grid_idx, sizeof(uint32_t) * (size_t)ni);
+        m->ntris = tris;
+        free(grid_idx);
+        free(inside);
+        return 0;
+    }
+    if (mask->noverlays)
+        fsp_refine_resolve(mask, world);
+    for (i = 0; i < nv; i++)
+        inside[i] = fsp_mask_trim_at(mask, m->params[2 * i], m->params[2 * i + 1]) >= 0;
+    {   /* room for twice the crossings there can be: two per triangle a curve crosses */
+        size_t mixed = 0;
+        for (k = 0; k < tris; k++) {
+            int nin = inside[grid_idx[3 * k]] + inside[grid_idx[3 * k + 1]] + inside[grid_idx[3 * k + 2]];
+            mixed += nin == 1 || nin == 2;
+        }
+        em.cap = 64;
+        while (em.cap < 4 * mixed)
+            em.cap *= 2;
+    }
+    em.key = malloc(sizeof(uint64_t) * em.cap);
+    em.val = malloc(sizeof(uint32_t) * em.cap);
+    if (!em.key || !em.val)
+        goto oom;
+    memset(em.key, 0xff, sizeof(uint64_t) * em.cap);
+    m->ntris = 0;
+    icap = 2 * ni;
+    for (k = 0; k < tris; k++) {
+        const uint32_t *tri = grid_idx + 3 * k;
+        uint32_t poly[3 + 2 + 2 * FSP_TRIM_MAX_POINTS];
+        int np = 0, nin = inside[tri[0]] + inside[tri[1]] + inside[tri[2]], e, enter = -1, exit_ = -1;
+        int trim = -1, simple = 1;
+        if (nin == 3)
+            continue;
+        if (nin == 0) {
+            if (grow_indices(m, &icap, 1) != 0)
+                goto oom;
+            memcpy(m->indices + 3 * m->ntris++, tri, sizeof(uint32_t) * 3);
+            continue;
+        }
+        for (e = 0; e < 3; e++)
+            if (inside[tri[e]]) {
+                int tt = fsp_mask_trim_at(mask, m->params[2 * tri[e]], m->params[2 * tri[e] + 1]);
+                simple = simple && (trim < 0 || tt == trim);
+                trim = tt;
+            }
+        for (e = 0; e < 3; e++) {
+            uint32_t a = tri[e], b = tri[(e + 1) % 3];
+            if (!inside[a])
+                poly[np++] = a;
+            if (inside[a] != inside[b]) {
+                int fresh;
+                uint32_t *slot = edge_slot(&em, a, b, &fresh);
+                if (fresh) {
+                    /* bisection along the edge from its outside end o to its inside end n */
+                    uint32_t o = inside[a] ? b : a, n = inside[a] ? a : b;
+                    fsp_real uo = m->params[2 * o], wo = m->params[2 * o + 1];
+                    fsp_real un = m->params[2 * n], wn = m->params[2 * n + 1];
+                    fsp_real lo = 0, hi = 1;
+                    int it, v;
+                    for (it = 0; it < 32; it++) {
+                        fsp_real mid = 0.5 * (lo + hi);
+                        if (fsp_mask_trim_at(mask, uo + mid * (un - uo), wo + mid * (wn - wo)) >= 0)
+                            hi = mid;
+                        else
+                            lo = mid;
+                    }
+                    if ((v = add_vertex(m, &cap, mask, world, uo + lo * (un - uo), wo + lo * (wn - wo))) < 0)
+                        goto oom;
+                    *slot = (uint32_t)v;
+                }
+                if (!inside[a])
+                    enter = np; /* the outline enters the hole here ... */
+                else
+                    exit_ = np; /* ... and leaves it here */
+                poly[np++] = *slot;
+            }
+        }
+        /* Between entering and leaving, the kept part's outline is the trim curve: its
+         * vertices inside this triangle, in the direction that stays inside it. */
+        if (simple && trim >= 0 && enter >= 0 && exit_ >= 0) {
+            const fsp_trim *tr = &mask->trims[trim];
+            int qa = nearest_segment(tr, m->params + 2 * poly[enter]);
+            int qb = nearest_segment(tr, m->params + 2 * poly[exit_]);
+            int dir, best = -1, cnt[2] = { 0, 0 }, ok[2] = { 1, 1 };
+            for (dir = 0; dir < 2; dir++) {
+                /* forward: vertices qa + 1 .. qb; backward: qa .. qb + 1 */
+                int q = dir == 0 ? (qa + 1) % tr->n : qa, stop = dir == 0 ? (qb + 1) % tr->n : qb;
+                while (q != stop && cnt[dir] <= tr->n) {
+                    if (!in_triangle(tr->uw[q], m->params, tri))
+                        ok[dir] = 0;
+                    cnt[dir]++;
+                    q = dir == 0 ? (q + 1) % tr->n : (q + tr->n - 1) % tr->n;
+                }
+            }
+            if (ok[0] && (!ok[1] || cnt[0] <= cnt[1]))
+                best = 0;
+            else if (ok[1])
+                best = 1;
+            if (best >= 0 && cnt[best] > 0) {
+                uint32_t tail[3 + 2 + 2 * FSP_TRIM_MAX_POINTS];
+                int nt = np - enter - 1, q = best == 0 ? (qa + 1) % tr->n : qa, j;
+                memcpy(tail, poly + enter + 1, sizeof(uint32_t) * (size_t)nt);
+                np = enter + 1;
+                for (j = 0; j < cnt[best]; j++) {
+                    int v = add_vertex(m, &cap, mask, world, tr->uw[q][0], tr->uw[q][1]);
+                    if (v < 0)
+                        goto oom;
+                    poly[np++] = (uint32_t)v;
+                    q = best == 0 ? (q + 1) % tr->n : (q + tr->n - 1) % tr->n;
+                }
+                memcpy(poly + np, tail, sizeof(uint32_t) * (size_t)nt);
+                np += nt;
+            }
+        }
+        if (emit_polygon(m, &icap, poly, np) != 0)
+            goto oom;
+    }
+    free(em.key);
+    free(em.val);
+    free(grid_idx);
+    free(inside);
     return 0;
+oom:
+    tool_error("out of memory");
+fail:
+    free(em.key);
+    free(em.val);
+    free(grid_idx);
+    free(inside);
+    tool_mesh_free(m);
+    return -1;
+}
+
+int tool_mesh_build(tool_mesh *m, const fsp_mask *mask, int nu, int nw)
+{
+    return tool_mesh_build_trims(m, mask, nu, nw, 1);
 }
 
 void tool_mesh_free(tool_mesh *m)
@@ -57,6 +401,7 @@ void tool_mesh_free(tool_mesh *m)
     free(m->positions);
     free(m->normals);
     free(m->texcoords);
+    free(m->params);
     free(m->indices);
     memset(m, 0, sizeof *m);
 }
@@ -64,22 +409,16 @@ void tool_mesh_free(tool_mesh *m)
 int tool_morphs_build(tool_morphs *t, const tool_mesh *m, const fsp_mask *neutral,
                       const fsp_au_table *table, const fsp_au_weights *weights, int arkit)
 {
-    static fsp_mask dmask;
+    static fsp_mask dmask, posed;
     static fsp_real delta[FSP_MASK_ROWS][FSP_MASK_COLS][3];
-    static fsp_mask posed;
-    uint32_t *idx = malloc(sizeof(uint32_t) * (size_t)fsp_tess_index_count(m->nu, m->nw));
-    float *scratch = malloc(sizeof(float) * 3 * (size_t)m->nverts);
-    int a, r, c, i;
+    static fsp_real wn[3 * FSP_REFINE_MAX_CPS], wp[3 * FSP_REFINE_MAX_CPS];
+    int a, r, c, i, k;
     memset(t, 0, sizeof *t);
-    if (!idx || !scratch) {
-        tool_error("out of memory");
-        free(idx);
-        free(scratch);
-        return -1;
-    }
+    if (neutral->noverlays)
+        fsp_refine_resolve(neutral, wn);
     for (a = 0; a < table->nau; a++) {
         fsp_au_weights one;
-        fsp_tess ts;
+        fsp_surface ds;
         const char *ark = arkit ? fsp_au_arkit_name(table->au[a].id) : NULL;
         fsp_result res;
         fsp_au_weights_clear(&one);
@@ -93,6 +432,10 @@ int tool_morphs_build(tool_morphs *t, const tool_mesh *m, const fsp_mask *neutra
         for (r = 0; r < FSP_MASK_ROWS; r++)
             for (c = 0; c < FSP_MASK_COLS; c++)
                 memcpy(dmask.cp[r][c], delta[r][c], sizeof delta[r][c]);
+        fsp_mask_surface(&dmask, &ds);
+        fsp_facs_pose(&posed, neutral, table, &one);
+        if (posed.noverlays)
+            fsp_refine_resolve(&posed, wp);
         t->deltas[a] = malloc(sizeof(float) * 3 * (size_t)m->nverts);
         t->ndeltas[a] = malloc(sizeof(float) * 3 * (size_t)m->nverts);
         t->n = a + 1;
@@ -100,32 +443,33 @@ int tool_morphs_build(tool_morphs *t, const tool_mesh *m, const fsp_mask *neutra
             tool_error("out of memory");
             goto fail;
         }
-        /* positions: the displacement field itself, free of cancellation */
-        memset(&ts, 0, sizeof ts);
-        ts.nu = m->nu;
-        ts.nw = m->nw;
-        ts.positions = t->deltas[a];
-        ts.indices = idx;
-        fsp_mask_tessellate(&dmask, &ts);
-        /* normals: those of the mask posed at intensity 1 minus the neutral ones */
-        fsp_facs_pose(&posed, neutral, table, &one);
-        ts.positions = scratch;
-        ts.normals = t->ndeltas[a];
-        fsp_mask_tessellate(&posed, &ts);
-        for (i = 0; i < 3 * m->nverts; i++)
-            t->ndeltas[a][i] -= m->normals[i];
+        for (i = 0; i < m->nverts; i++) {
+            fsp_real u = m->params[2 * i], w = m->params[2 * i + 1], d[FSP_MASK_DIM], p[FSP_MASK_DIM], n[3];
+            /* positions: the base's displacement field itself, free of cancellation, and
+             * the overlays' move (their offsets in the posed frames minus the neutral) */
+            fsp_surface_eval(&ds, u, w, d, NULL, NULL);
+            if (neutral->noverlays) {
+                fsp_real on[6][3], op[6][3];
+                fsp_refine_offset(neutral, wn, u, w, on);
+                fsp_refine_offset(&posed, wp, u, w, op);
+                for (k = 0; k < 3; k++)
+                    d[k] += op[0][k] - on[0][k];
+            }
+            /* normals: those of the mask posed at intensity 1 minus the neutral ones */
+            surface_at(&posed, posed.noverlays ? wp : NULL, u, w, p, n);
+            for (k = 0; k < 3; k++) {
+                t->deltas[a][3 * i + k] = (float)d[k];
+                t->ndeltas[a][3 * i + k] = (float)n[k] - m->normals[3 * i + k];
+            }
+        }
         if (ark)
             snprintf(t->names[a], sizeof t->names[a], "%s", ark);
         else
             snprintf(t->names[a], sizeof t->names[a], "AU%s", table->au[a].id);
         t->weights[a] = weights ? (float)weights->w[a] : 0.0f;
     }
-    free(idx);
-    free(scratch);
     return 0;
 fail:
-    free(idx);
-    free(scratch);
     tool_morphs_free(t);
     return -1;
 }

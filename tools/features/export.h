@@ -8,19 +8,28 @@
 
 #include "facespline.h"
 
-/* A tessellation (fsp_mask_tessellate with trimmed cells left out) in malloc'ed arrays. */
+/* A tessellation of the (refined) surface in malloc'ed arrays: the nu x nw grid's vertices
+ * (fsp_mask_tessellate), then the vertices where grid edges cross a trim curve. */
 typedef struct tool_mesh {
     int nu, nw, nverts, ntris;
     float *positions, *normals, *texcoords; /* nverts * 3, * 3, * 2 */
+    float *params;                         /* nverts * 2: (u, w) of each vertex */
     uint32_t *indices;                     /* ntris * 3 */
 } tool_mesh;
 
-/* Tessellates `mask` on nu x nw (0: defaults). Returns 0, or -1 with a message. */
+/* Tessellates `mask` on nu x nw (0: defaults) with the trim holes cut out along the trim
+ * curves: a triangle wholly inside a trim is left out, one that a trim curve crosses is
+ * cut where its edges meet the curve (found by bisection along the edge in (u, w), to
+ * 1e-9 of a cell), the part outside kept as one or two triangles, each crossing vertex
+ * shared by the triangles on both sides of its edge. Returns 0, or -1 with a message. */
 int tool_mesh_build(tool_mesh *m, const fsp_mask *mask, int nu, int nw);
+/* The same with the holes (trims 1) or without them (trims 0: the whole surface). */
+int tool_mesh_build_trims(tool_mesh *m, const fsp_mask *mask, int nu, int nw, int trims);
 void tool_mesh_free(tool_mesh *m);
 
-/* One morph target per AU: the surface displacement of each vertex at intensity 1, which is
- * the tessellation of the control-point displacements (the surface is linear in them). */
+/* One morph target per AU: the surface displacement of each vertex at intensity 1: the
+ * base's is the surface of the control-point displacements (the base is linear in them);
+ * a refined mask's overlays add their own move, the offsets carried by the posed frames. */
 typedef struct tool_morphs {
     int n;
     char names[FSP_AU_MAX][FSP_NAME_MAX + 8];
