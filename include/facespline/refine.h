@@ -42,7 +42,7 @@
 #define FSP_REFINE_MOUTH 1
 #define FSP_REFINE_EYES 2
 /* λ of the overlays' smoothness term when fsp_refine_desc.smooth is 0 (see fsp_refine_fit). */
-#define FSP_REFINE_SMOOTH_DEFAULT 1e-4
+#define FSP_REFINE_SMOOTH_DEFAULT 1e-2
 /* Robust reweighting (fsp_refine_fit): FSP_REFINE_ROBUST_ROUNDS rounds when
  * fsp_refine_desc.robust is 0, Tukey's biweight with its cut at FSP_REFINE_ROBUST_C times
  * the residuals' robust standard deviation (1.4826 times their median). */

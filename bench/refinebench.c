@@ -1,0 +1,553 @@
+/* bench/refinebench.c — what the refinement overlays buy: the distance from the exported
+ * surface of a fitted mask (trim holes cut, as `facerender export` writes it) to the
+ * scanned skin, unrefined and refined, over the mouth, the eyes and the whole mask.
+ *
+ * Each head is fitted as `facerender fit MESH` does it (the head scanner's face window at
+ * 200 x 200, points found, pinned, three corrections), then refined as `fit --refine
+ * mouth,eyes --levels 1` and `--levels 2` do it. Each mask is exported at --resolution
+ * (default 121 x 157); every exported triangle's centroid is a sample weighted by the
+ * triangle's area, and its distance is to the closest point of the mesh's triangles (the
+ * skin), in the head scanner's frame. The regions: samples within 0.40 eye distances of
+ * the mouth corners' midpoint, within 0.25 of either eye centre, and all of them; the
+ * points and the eye distance are the heads' true ones (ict-random/landmarks_truth.json;
+ * Fran's fran.fsl). The features: the refined surface at the characteristic control
+ * points' Greville values against the true points where the scanner's ray through them
+ * meets the surface, as a fraction of the eye distance.
+ *
+ * usage: refinebench [--data DIR] [--fran DIR] [--heads N] [--resolution U W]
+ *                    [--smooth LAMBDA] [--robust ROUNDS]   (fsp_refine_desc's; 0: defaults)
+ *                    [--calibration N]
+ *   --calibration N measures ict/identity000..N-1 instead (their landmark vertices from
+ *   ict/vertex_indices.json): the heads the refinement's constants were chosen on.
+ *   DIR holds ict-random/ (default $FSP_SHARED_DATA, else ../../shared/data); the first N
+ *   (default 4) of its 20 heads are measured, then Fran (--fran DIR, default data/fran). */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "export.h"
+#include "files.h"
+#include "import.h"
+#include "lmtruth.h"
+#include "tool.h"
+
+/* ---- closest points on a triangle mesh, through a uniform grid of cells ---- */
+
+typedef struct skin {
+    int ntris;
+    double (*v)[3][3];           /* the triangles' corners */
+    double lo[3], cell;
+    int n[3];
+    int *start, *list;           /* cell c holds list[start[c] .. start[c + 1]) */
+} skin;
+
+static double tri_dist2(const double p[3], double t[3][3])
+{
+    /* Ericson, Real-Time Collision Detection, 5.1.5 */
+    double ab[3], ac[3], ap[3], bp[3], cp[3], d1, d2, d3, d4, d5, d6, va, vb, vc, v, w, q[3], den;
+    int k;
+    for (k = 0; k < 3; k++) {
+        ab[k] = t[1][k] - t[0][k];
+        ac[k] = t[2][k] - t[0][k];
+        ap[k] = p[k] - t[0][k];
+    }
+#define DOT(a, b) ((a)[0] * (b)[0] + (a)[1] * (b)[1] + (a)[2] * (b)[2])
+    d1 = DOT(ab, ap);
+    d2 = DOT(ac, ap);
+    if (d1 <= 0 && d2 <= 0) {
+        for (k = 0; k < 3; k++)
+            q[k] = t[0][k];
+        goto done;
+    }
+    for (k = 0; k < 3; k++)
+        bp[k] = p[k] - t[1][k];
+    d3 = DOT(ab, bp);
+    d4 = DOT(ac, bp);
+    if (d3 >= 0 && d4 <= d3) {
+        for (k = 0; k < 3; k++)
+            q[k] = t[1][k];
+        goto done;
+    }
+    vc = d1 * d4 - d3 * d2;
+    if (vc <= 0 && d1 >= 0 && d3 <= 0) {
+        v = d1 / (d1 - d3);
+        for (k = 0; k < 3; k++)
+            q[k] = t[0][k] + v * ab[k];
+        goto done;
+    }
+    for (k = 0; k < 3; k++)
+        cp[k] = p[k] - t[2][k];
+    d5 = DOT(ab, cp);
+    d6 = DOT(ac, cp);
+    if (d6 >= 0 && d5 <= d6) {
+        for (k = 0; k < 3; k++)
+            q[k] = t[2][k];
+        goto done;
+    }
+    vb = d5 * d2 - d1 * d6;
+    if (vb <= 0 && d2 >= 0 && d6 <= 0) {
+        w = d2 / (d2 - d6);
+        for (k = 0; k < 3; k++)
+            q[k] = t[0][k] + w * ac[k];
+        goto done;
+    }
+    va = d3 * d6 - d5 * d4;
+    if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
+        w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        for (k = 0; k < 3; k++)
+            q[k] = t[1][k] + w * (t[2][k] - t[1][k]);
+        goto done;
+    }
+    den = 1.0 / (va + vb + vc);
+    v = vb * den;
+    w = vc * den;
+    for (k = 0; k < 3; k++)
+        q[k] = t[0][k] + ab[k] * v + ac[k] * w;
+done:
+    for (k = 0; k < 3; k++)
+        q[k] -= p[k];
+    return DOT(q, q);
+#undef DOT
+}
+
+static int cell_of(const skin *s, int k, double x)
+{
+    int c = (int)floor((x - s->lo[k]) / s->cell);
+    return c < 0 ? 0 : c >= s->n[k] ? s->n[k] - 1 : c;
+}
+
+/* The skin: mesh triangles in the head frame f, in cells of side `cell`. 0 on success. */
+static int skin_build(skin *s, const fsp_mesh *m, const fsp_head_frame *f, double cell)
+{
+    double hi[3];
+    int i, k, c, total = 0, pass, *fill = NULL;
+    memset(s, 0, sizeof *s);
+    s->ntris = m->ntriangles;
+    s->v = malloc(sizeof *s->v * (size_t)m->ntriangles);
+    if (!s->v)
+        return -1;
+    for (k = 0; k < 3; k++) {
+        s->lo[k] = 1e300;
+        hi[k] = -1e300;
+    }
+    for (i = 0; i < m->ntriangles; i++)
+        for (c = 0; c < 3; c++) {
+            lmtruth_frame_point(f, m->positions[m->triangles[i][c]], s->v[i][c]);
+            for (k = 0; k < 3; k++) {
+                s->lo[k] = fmin(s->lo[k], s->v[i][c][k]);
+                hi[k] = fmax(hi[k], s->v[i][c][k]);
+            }
+        }
+    s->cell = cell;
+    for (k = 0; k < 3; k++)
+        s->n[k] = (int)((hi[k] - s->lo[k]) / cell) + 1;
+    s->start = calloc((size_t)s->n[0] * (size_t)s->n[1] * (size_t)s->n[2] + 1, sizeof(int));
+    if (!s->start)
+        return -1;
+    /* two passes: count the cells each triangle's box covers, then fill */
+    for (pass = 0; pass < 2; pass++) {
+        for (i = 0; i < s->ntris; i++) {
+            int a[3], b[3], x, y, z;
+            for (k = 0; k < 3; k++) {
+                double l = fmin(fmin(s->v[i][0][k], s->v[i][1][k]), s->v[i][2][k]);
+                double h = fmax(fmax(s->v[i][0][k], s->v[i][1][k]), s->v[i][2][k]);
+                a[k] = cell_of(s, k, l);
+                b[k] = cell_of(s, k, h);
+            }
+            for (x = a[0]; x <= b[0]; x++)
+                for (y = a[1]; y <= b[1]; y++)
+                    for (z = a[2]; z <= b[2]; z++) {
+                        int id = (x * s->n[1] + y) * s->n[2] + z;
+                        if (pass == 0)
+                            s->start[id + 1]++;
+                        else
+                            s->list[fill[id]++] = i;
+                    }
+        }
+        if (pass == 0) {
+            int ncell = s->n[0] * s->n[1] * s->n[2];
+            for (c = 0; c < ncell; c++)
+                s->start[c + 1] += s->start[c];
+            total = s->start[ncell];
+            s->list = malloc(sizeof(int) * (size_t)(total ? total : 1));
+            fill = malloc(sizeof(int) * (size_t)ncell);
+            if (!s->list || !fill)
+                return -1;
+            memcpy(fill, s->start, sizeof(int) * (size_t)ncell);
+        }
+    }
+    free(fill);
+    return 0;
+}
+
+static double skin_distance(const skin *s, const double p[3])
+{
+    int c[3], r, k;
+    double best = 1e300;
+    for (k = 0; k < 3; k++)
+        c[k] = cell_of(s, k, p[k]);
+    for (r = 0; r < 64; r++) {
+        int x, y, z;
+        for (x = c[0] - r; x <= c[0] + r; x++)
+            for (y = c[1] - r; y <= c[1] + r; y++)
+                for (z = c[2] - r; z <= c[2] + r; z++) {
+                    int id, j;
+                    if (x < 0 || y < 0 || z < 0 || x >= s->n[0] || y >= s->n[1] || z >= s->n[2])
+                        continue;
+                    if (abs(x - c[0]) != r && abs(y - c[1]) != r && abs(z - c[2]) != r)
+                        continue; /* only the shell of ring r */
+                    id = (x * s->n[1] + y) * s->n[2] + z;
+                    for (j = s->start[id]; j < s->start[id + 1]; j++) {
+                        double d = tri_dist2(p, s->v[s->list[j]]);
+                        best = d < best ? d : best;
+                    }
+                }
+        /* every point in rings beyond r is at least r cells away */
+        if (best < 1e300 && sqrt(best) <= (double)r * s->cell)
+            break;
+    }
+    return sqrt(best);
+}
+
+static void skin_free(skin *s)
+{
+    free(s->v);
+    free(s->start);
+    free(s->list);
+}
+
+static int file_exists(const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    if (f)
+        fclose(f);
+    return f != NULL;
+}
+
+/* ---- one head ---- */
+
+enum { R_MOUTH, R_EYES, R_WHOLE, REGIONS };
+static const char *const region_names[REGIONS] = { "mouth", "eyes", "whole" };
+
+typedef struct measure {
+    double rms[REGIONS];
+    double feature;  /* worst feature, in eye distances */
+    int cps;
+} measure;
+
+static int nu_out = 121, nw_out = 157;
+static double g_smooth, g_robust;
+
+/* The region rms of `mask` against the skin; truth points p (head frame), eye distance. */
+static int measure_mask(measure *out, const fsp_mask *mask, const skin *s, double p[4][3],
+                        double eye, double surf[4][3])
+{
+    tool_mesh mesh;
+    double sum[REGIONS] = { 0, 0, 0 }, area[REGIONS] = { 0, 0, 0 }, mouth[3];
+    int i, k, f;
+    if (tool_mesh_build(&mesh, mask, nu_out, nw_out) != 0)
+        return -1;
+    for (k = 0; k < 3; k++)
+        mouth[k] = 0.5 * (p[FSP_RIGHT_MOUTH][k] + p[FSP_LEFT_MOUTH][k]);
+    for (i = 0; i < mesh.ntris; i++) {
+        const uint32_t *tt = mesh.indices + 3 * i;
+        size_t t[3] = { tt[0], tt[1], tt[2] };
+        double c[3], e1[3], e2[3], n[3], a, d, dm = 0, de0 = 0, de1 = 0;
+        for (k = 0; k < 3; k++) {
+            c[k] = (mesh.positions[3 * t[0] + (size_t)k] + mesh.positions[3 * t[1] + (size_t)k] + mesh.positions[3 * t[2] + (size_t)k]) / 3;
+            e1[k] = mesh.positions[3 * t[1] + (size_t)k] - mesh.positions[3 * t[0] + (size_t)k];
+            e2[k] = mesh.positions[3 * t[2] + (size_t)k] - mesh.positions[3 * t[0] + (size_t)k];
+        }
+        n[0] = e1[1] * e2[2] - e1[2] * e2[1];
+        n[1] = e1[2] * e2[0] - e1[0] * e2[2];
+        n[2] = e1[0] * e2[1] - e1[1] * e2[0];
+        a = 0.5 * sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+        if (!(a > 0))
+            continue;
+        for (k = 0; k < 3; k++) {
+            dm += (c[k] - mouth[k]) * (c[k] - mouth[k]);
+            de0 += (c[k] - p[FSP_RIGHT_EYE][k]) * (c[k] - p[FSP_RIGHT_EYE][k]);
+            de1 += (c[k] - p[FSP_LEFT_EYE][k]) * (c[k] - p[FSP_LEFT_EYE][k]);
+        }
+        d = skin_distance(s, c);
+        sum[R_WHOLE] += a * d * d;
+        area[R_WHOLE] += a;
+        if (sqrt(dm) <= 0.40 * eye) {
+            sum[R_MOUTH] += a * d * d;
+            area[R_MOUTH] += a;
+        }
+        if (sqrt(de0) <= 0.25 * eye || sqrt(de1) <= 0.25 * eye) {
+            sum[R_EYES] += a * d * d;
+            area[R_EYES] += a;
+        }
+    }
+    for (k = 0; k < REGIONS; k++)
+        out->rms[k] = area[k] > 0 ? sqrt(sum[k] / area[k]) : NAN;
+    out->feature = 0;
+    for (f = 0; f < FSP_FEATURE_COUNT; f++) {
+        int r, c;
+        fsp_real pt[FSP_MASK_DIM], dd = 0;
+        fsp_feature_cp((fsp_feature)f, &r, &c);
+        fsp_mask_eval(mask, (fsp_real)(r - 1), (fsp_real)(c - 1), pt, NULL, NULL);
+        for (k = 0; k < 3; k++)
+            dd += (pt[k] - surf[f][k]) * (pt[k] - surf[f][k]);
+        out->feature = fmax(out->feature, sqrt(dd) / eye);
+    }
+    out->cps = fsp_refine_cp_count(mask);
+    tool_mesh_free(&mesh);
+    return 0;
+}
+
+/* Fits the scan as `fit MESH` does, and the refined copies at levels 1 and 2. */
+static int fit_masks(fsp_mask masks[3], const fsp_scan *scan, const char *name)
+{
+    fsp_params *params = tool_params_new(scan->rows, scan->cols);
+    fsp_landmarks lm;
+    fsp_fit_desc fd;
+    fsp_refine_desc rd;
+    fsp_diag d = { 0, 0, -1, "", "" };
+    size_t ws, rs;
+    void *work = NULL;
+    fsp_result r = FSP_E_BUFFER;
+    int L;
+    memset(&rd, 0, sizeof rd);
+    rd.regions = FSP_REFINE_MOUTH | FSP_REFINE_EYES;
+    rd.levels = 2;
+    rd.smooth = g_smooth;
+    rd.robust = (int)g_robust;
+    if (!params || tool_detect_landmarks(&lm, scan, name) != 0)
+        goto done;
+    if ((r = fsp_param_pinned(params, scan, &lm, &d)) != FSP_OK)
+        goto done;
+    ws = fsp_fit_workspace_size(scan);
+    rs = fsp_refine_workspace_size(scan, &rd);
+    if (!(work = malloc(ws > rs ? ws : rs)))
+        goto done;
+    memset(&fd, 0, sizeof fd);
+    fd.corrections = 3; /* as fit does for a pinned fit */
+    fsp_mask_init(&masks[0]);
+    fsp_mask_default_trims(&masks[0]);
+    if ((r = fsp_fit_grid(&masks[0], scan, params, &fd, work, ws, NULL, &d)) != FSP_OK)
+        goto done;
+    for (L = 1; L <= 2; L++) {
+        rd.levels = L;
+        masks[L] = masks[0];
+        if ((r = fsp_refine_fit(&masks[L], scan, params, &rd, work, rs, NULL, &d)) != FSP_OK)
+            goto done;
+    }
+done:
+    if (r != FSP_OK)
+        tool_report(name, r, &d);
+    free(work);
+    free(params);
+    return r == FSP_OK ? 0 : -1;
+}
+
+/* Reads the four true points of head `name` from landmarks_truth.json (mesh coordinates). */
+static int ict_truth(double p[4][3], const char *json, const char *name)
+{
+    static const char *const keys[4] = { "\"right_eye\"", "\"left_eye\"", "\"right_mouth\"", "\"left_mouth\"" };
+    size_t len;
+    char *text = tool_read_file(json, &len), key[64], *at;
+    int f;
+    if (!text)
+        return -1;
+    snprintf(key, sizeof key, "\"%s\"", name);
+    if (!(at = strstr(text, key))) {
+        tool_error("%s: no head '%s'", json, name);
+        free(text);
+        return -1;
+    }
+    for (f = 0; f < 4; f++) {
+        char *q = strstr(at, keys[f]);
+        if (!q || sscanf(strchr(q, '[') + 1, "%lf , %lf , %lf", &p[f][0], &p[f][1], &p[f][2]) != 3) {
+            tool_error("%s: %s of '%s' unreadable", json, keys[f], name);
+            free(text);
+            return -1;
+        }
+    }
+    free(text);
+    return 0;
+}
+
+typedef struct headrow {
+    char name[32];
+    measure m[3];
+} headrow;
+
+static int measure_head(headrow *row, const char *name, const char *mesh_path, double truth_mesh[4][3],
+                        const char *fran_dir, const char *ict_json)
+{
+    static fsp_mask masks[3];
+    tool_import_opts o;
+    tool_import_info info;
+    fsp_mesh mesh;
+    fsp_scan *scan;
+    skin s;
+    double p[4][3], surf[4][3], eye = 0;
+    int f, k, L, rc = -1;
+    memset(&o, 0, sizeof o);
+    if (tool_load_mesh(&mesh, mesh_path) != 0)
+        return -1;
+    if (!(scan = tool_import(mesh_path, &o, &info))) {
+        tool_free_mesh(&mesh);
+        return -1;
+    }
+    if (fran_dir || ict_json) {
+        /* Fran's hand-picked points moved onto this grid; an ICT head's landmark vertices
+         * (vertex_indices.json) where the scanner's rays through them meet the surface */
+        lmtruth t;
+        fsp_scan *s2 = fran_dir ? lmtruth_fran_scanned(&t, fran_dir, &o) : lmtruth_ict(&t, mesh_path, ict_json, &o);
+        if (!s2)
+            goto done;
+        for (f = 0; f < 4; f++)
+            if (!fsp_scan_point(s2, t.lm.row[f], t.lm.col[f], p[f]))
+                goto done;
+        free(s2);
+        memcpy(surf, p, sizeof p);
+    } else {
+        for (f = 0; f < 4; f++) {
+            double row_, col_;
+            lmtruth_frame_point(&info.frame, truth_mesh[f], p[f]);
+            /* where the scanner's ray through the point meets the surface */
+            fsp_scan_window_to_grid(&info.window, scan->rows, scan->cols, p[f][1], atan2(p[f][0], p[f][2]),
+                                    &row_, &col_);
+            if (!fsp_scan_point(scan, row_, col_, surf[f]))
+                memcpy(surf[f], p[f], sizeof p[f]);
+        }
+    }
+    for (k = 0; k < 3; k++)
+        eye += (p[FSP_LEFT_EYE][k] - p[FSP_RIGHT_EYE][k]) * (p[FSP_LEFT_EYE][k] - p[FSP_RIGHT_EYE][k]);
+    eye = sqrt(eye);
+    if (fit_masks(masks, scan, name) != 0 || skin_build(&s, &mesh, &info.frame, eye / 12) != 0)
+        goto done;
+    snprintf(row->name, sizeof row->name, "%s", name);
+    for (L = 0; L < 3; L++)
+        if (measure_mask(&row->m[L], &masks[L], &s, p, eye, surf) != 0) {
+            skin_free(&s);
+            goto done;
+        }
+    skin_free(&s);
+    rc = 0;
+done:
+    free(scan);
+    tool_free_mesh(&mesh);
+    return rc;
+}
+
+static int usage(FILE *f)
+{
+    fprintf(f, "usage: refinebench [--data DIR] [--fran DIR] [--heads N] [--resolution U W]\n"
+               "                   [--smooth LAMBDA] [--robust ROUNDS]\n");
+    return f == stdout ? 0 : 2;
+}
+
+int main(int argc, char **argv)
+{
+    const char *data = getenv("FSP_SHARED_DATA"), *fran = "data/fran";
+    headrow rows[24];
+    int nrow = 0, heads = 4, calib = 0, i, L, k;
+    double sum[3][REGIONS], worst_feature[3] = { 0, 0, 0 };
+    long n, n2;
+    tool_name = "refinebench";
+    if (!data)
+        data = "../../shared/data";
+    for (i = 1; i < argc; i++) {
+        if (!strcmp(argv[i], "--help"))
+            return usage(stdout);
+        if (!strcmp(argv[i], "--data") && i + 1 < argc)
+            data = argv[++i];
+        else if (!strcmp(argv[i], "--fran") && i + 1 < argc)
+            fran = argv[++i];
+        else if (!strcmp(argv[i], "--heads") && i + 1 < argc && tool_parse_int(argv[i + 1], 0, 20, &n) == 0) {
+            heads = (int)n;
+            i++;
+        } else if (!strcmp(argv[i], "--calibration") && i + 1 < argc && tool_parse_int(argv[i + 1], 0, 5, &n) == 0) {
+            calib = (int)n;
+            heads = 0;
+            fran = "";
+            i++;
+        } else if (!strcmp(argv[i], "--smooth") && i + 1 < argc && tool_parse_real(argv[i + 1], &g_smooth) == 0) {
+            i++;
+        } else if (!strcmp(argv[i], "--robust") && i + 1 < argc && tool_parse_real(argv[i + 1], &g_robust) == 0) {
+            i++;
+        } else if (!strcmp(argv[i], "--resolution") && i + 2 < argc &&
+                   tool_parse_int(argv[i + 1], 2, 1024, &n) == 0 && tool_parse_int(argv[i + 2], 2, 1024, &n2) == 0) {
+            nu_out = (int)n;
+            nw_out = (int)n2;
+            i += 2;
+        } else
+            return usage(stderr);
+    }
+    for (i = 0; i < calib; i++) {
+        /* the heads the constants were chosen on, kept apart from those measured */
+        char name[16], mesh[4096], json[4096];
+        snprintf(name, sizeof name, "id%03d", i);
+        snprintf(mesh, sizeof mesh, "%s/ict/identity%03d.obj", data, i);
+        snprintf(json, sizeof json, "%s/ict/vertex_indices.json", data);
+        if (!file_exists(mesh) || !file_exists(json)) {
+            printf("%s: skipped, %s or %s is absent\n", name, mesh, json);
+            continue;
+        }
+        if (measure_head(&rows[nrow], name, mesh, NULL, NULL, json) != 0)
+            return 1;
+        nrow++;
+    }
+    for (i = 0; i < heads; i++) {
+        char name[16], mesh[4096], json[4096];
+        double truth[4][3];
+        snprintf(name, sizeof name, "train%02d", i);
+        snprintf(mesh, sizeof mesh, "%s/ict-random/%s.obj.gz", data, name);
+        snprintf(json, sizeof json, "%s/ict-random/landmarks_truth.json", data);
+        if (!file_exists(mesh) || !file_exists(json)) {
+            printf("%s: skipped, %s or %s is absent\n", name, mesh, json);
+            continue;
+        }
+        if (ict_truth(truth, json, name) != 0 || measure_head(&rows[nrow], name, mesh, truth, NULL, NULL) != 0)
+            return 1;
+        nrow++;
+    }
+    {
+        char vtk[4096];
+        snprintf(vtk, sizeof vtk, "%s/fran_cut.vtk", fran);
+        if (!*fran)
+            ;
+        else if (!file_exists(vtk))
+            printf("fran: skipped, %s is absent\n", vtk);
+        else if (measure_head(&rows[nrow], "fran", vtk, NULL, fran, NULL) != 0)
+            return 1;
+        else
+            nrow++;
+    }
+    printf("# distance from the exported surface (%d x %d, holes cut) to the skin, rms per region;\n"
+           "# ratio = refined / unrefined; levels 1 and 2 of fit --refine mouth,eyes\n",
+           nu_out, nw_out);
+    printf("%-8s %-6s %12s %12s %12s %8s %8s\n", "head", "region", "unrefined", "level1", "level2", "ratio1",
+           "ratio2");
+    memset(sum, 0, sizeof sum);
+    for (i = 0; i < nrow; i++) {
+        for (k = 0; k < REGIONS; k++) {
+            const measure *m = rows[i].m;
+            printf("%-8s %-6s %12.5g %12.5g %12.5g %8.3f %8.3f\n", rows[i].name, region_names[k], m[0].rms[k],
+                   m[1].rms[k], m[2].rms[k], m[1].rms[k] / m[0].rms[k], m[2].rms[k] / m[0].rms[k]);
+            for (L = 1; L < 3; L++)
+                sum[L][k] += m[L].rms[k] / m[0].rms[k];
+        }
+        for (L = 0; L < 3; L++)
+            worst_feature[L] = fmax(worst_feature[L], rows[i].m[L].feature);
+    }
+    if (nrow) {
+        printf("# mean ratio over %d heads: ", nrow);
+        for (k = 0; k < REGIONS; k++)
+            printf("%s %.3f / %.3f%s", region_names[k], sum[1][k] / nrow, sum[2][k] / nrow,
+                   k + 1 < REGIONS ? ", " : "\n");
+        printf("# targets: mouth <= 0.5, eyes <= 0.8, whole <= 1.05; overlay control points: level1 %d, "
+               "level2 %d (target <= 500)\n",
+               rows[0].m[1].cps, rows[0].m[2].cps);
+        printf("# worst feature (Greville-value point to the true point, eye distances): unrefined %.3f, "
+               "level1 %.3f, level2 %.3f (target <= 0.10)\n",
+               worst_feature[0], worst_feature[1], worst_feature[2]);
+    }
+    return 0;
+}
