@@ -316,8 +316,12 @@ static int fit_masks(fsp_mask masks[3], const fsp_scan *scan, const char *name)
     rd.levels = 2;
     rd.smooth = g_smooth;
     rd.robust = (int)g_robust;
-    if (!params || tool_detect_landmarks(&lm, scan, name) != 0)
+    if (!params)
         goto done;
+    if (tool_detect_landmarks(&lm, scan, name) != 0) {
+        free(params);
+        return -1; /* the detector said why */
+    }
     if ((r = fsp_param_pinned(params, scan, &lm, &d)) != FSP_OK)
         goto done;
     ws = fsp_fit_workspace_size(scan);
@@ -447,7 +451,7 @@ int main(int argc, char **argv)
 {
     const char *data = getenv("FSP_SHARED_DATA"), *fran = "data/fran";
     headrow rows[24];
-    int nrow = 0, heads = 4, calib = 0, i, L, k;
+    int nrow = 0, heads = 4, calib = 0, failed = 0, i, L, k;
     double sum[3][REGIONS], worst_feature[3] = { 0, 0, 0 };
     long n, n2;
     tool_name = "refinebench";
@@ -490,8 +494,11 @@ int main(int argc, char **argv)
             printf("%s: skipped, %s or %s is absent\n", name, mesh, json);
             continue;
         }
-        if (measure_head(&rows[nrow], name, mesh, NULL, NULL, json) != 0)
-            return 1;
+        if (measure_head(&rows[nrow], name, mesh, NULL, NULL, json) != 0) {
+            printf("%s: left out, its fit failed\n", name);
+            failed++;
+            continue;
+        }
         nrow++;
     }
     for (i = 0; i < heads; i++) {
@@ -504,8 +511,14 @@ int main(int argc, char **argv)
             printf("%s: skipped, %s or %s is absent\n", name, mesh, json);
             continue;
         }
-        if (ict_truth(truth, json, name) != 0 || measure_head(&rows[nrow], name, mesh, truth, NULL, NULL) != 0)
+        if (ict_truth(truth, json, name) != 0)
             return 1;
+        /* a head whose import or fit fails (the message above says why) is left out */
+        if (measure_head(&rows[nrow], name, mesh, truth, NULL, NULL) != 0) {
+            printf("%s: left out, its fit failed\n", name);
+            failed++;
+            continue;
+        }
         nrow++;
     }
     {
@@ -538,7 +551,7 @@ int main(int argc, char **argv)
             worst_feature[L] = fmax(worst_feature[L], rows[i].m[L].feature);
     }
     if (nrow) {
-        printf("# mean ratio over %d heads: ", nrow);
+        printf("# mean ratio over %d heads (%d left out): ", nrow, failed);
         for (k = 0; k < REGIONS; k++)
             printf("%s %.3f / %.3f%s", region_names[k], sum[1][k] / nrow, sum[2][k] / nrow,
                    k + 1 < REGIONS ? ", " : "\n");

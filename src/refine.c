@@ -177,6 +177,28 @@ static void frame_from(const fsp_real du[3], const fsp_real dw[3], fsp_real f[3]
     cross(f[2], f[0], f[1]);
 }
 
+/* The base's cubic basis and its derivative at t in span `span`: the closed form where
+ * the span's six knots are equally spaced (the interior, as at most Greville values),
+ * Cox-de Boor otherwise. */
+static void base_basis(const fsp_real *knots, int span, fsp_real t, fsp_real out[8])
+{
+    const fsp_real *k = knots + span - 2;
+    fsp_real h = k[3] - k[2];
+    if (h > 0 && k[1] - k[0] == h && k[2] - k[1] == h && k[4] - k[3] == h && k[5] - k[4] == h) {
+        fsp_real f = (t - k[2]) / h, g = 1.0 - f;
+        out[0] = g * g * g / 6.0;
+        out[1] = (3.0 * f * f * f - 6.0 * f * f + 4.0) / 6.0;
+        out[2] = (-3.0 * f * f * f + 3.0 * f * f + 3.0 * f + 1.0) / 6.0;
+        out[3] = f * f * f / 6.0;
+        out[4] = -0.5 * g * g / h;
+        out[5] = 0.5 * (3.0 * f * f - 4.0 * f) / h;
+        out[6] = 0.5 * (-3.0 * f * f + 2.0 * f + 1.0) / h;
+        out[7] = 0.5 * f * f / h;
+        return;
+    }
+    fsp_bspline_basis(knots, FSP_MASK_ORDER, span, t, 1, out);
+}
+
 void fsp_refine_resolve(const fsp_mask *mask, fsp_real *world)
 {
     /* Separably, as a tessellator does: the base's basis at the overlay's Greville values
@@ -191,13 +213,13 @@ void fsp_refine_resolve(const fsp_mask *mask, fsp_real *world)
         for (j = 0; j < o->cols; j++) {
             fsp_real w = (fsp_real)o->w0 + (fsp_real)(j + 2) * h;
             sw[j] = fsp_bspline_span(kw, FSP_MASK_COLS, FSP_MASK_ORDER, w);
-            fsp_bspline_basis(kw, FSP_MASK_ORDER, sw[j], w, 1, bw + 2 * FSP_MASK_ORDER * j);
+            base_basis(kw, sw[j], w, bw + 2 * FSP_MASK_ORDER * j);
         }
         for (i = 0; i < o->rows; i++) {
             fsp_real u = (fsp_real)o->u0 + (fsp_real)(i + 2) * h, bu[2 * FSP_MASK_ORDER];
             fsp_real A[FSP_MASK_COLS][3], Au[FSP_MASK_COLS][3];
             int su = fsp_bspline_span(ku, FSP_MASK_ROWS, FSP_MASK_ORDER, u), r0 = su - FSP_MASK_ORDER + 1;
-            fsp_bspline_basis(ku, FSP_MASK_ORDER, su, u, 1, bu);
+            base_basis(ku, su, u, bu);
             for (c = 0; c < FSP_MASK_COLS; c++) {
                 int e;
                 for (e = 0; e < 3; e++) {

@@ -615,6 +615,45 @@ static void ov_row_setup(ov_frame *v, const ov_urow *R, float u)
     }
 }
 
+/* Adds the overlays' offset and partials to a block's accumulators acc (x y z, d/du,
+ * d/dw): through the plan's window of lattice columns, or lane by lane where the window
+ * is wider than the plan keeps. Out of line, so the plain mask's loop keeps its
+ * registers. */
+#if defined(__GNUC__)
+__attribute__((noinline))
+#endif
+static void ov_block(f4 acc[9], const ov_frame *o, const ov_wblock *W, const tess_block *B, int L)
+{
+    int k, l;
+    if (W->width) {
+        for (k = 0; k < W->width; k++) {
+            const f4 *q = o->r[W->first + k + 3], e = f4_load(W->c[k]), de = f4_load(W->dc[k]);
+            acc[0] = f4_madd(acc[0], e, q[0]);
+            acc[1] = f4_madd(acc[1], e, q[1]);
+            acc[2] = f4_madd(acc[2], e, q[2]);
+            acc[3] = f4_madd(acc[3], e, q[3]);
+            acc[4] = f4_madd(acc[4], e, q[4]);
+            acc[5] = f4_madd(acc[5], e, q[5]);
+            acc[6] = f4_madd(acc[6], de, q[0]);
+            acc[7] = f4_madd(acc[7], de, q[1]);
+            acc[8] = f4_madd(acc[8], de, q[2]);
+        }
+        return;
+    }
+    for (l = 0; l < B->lanes; l++) {
+        float bb[4], dbb[4], o9[9] = { 0, 0, 0, 0, 0, 0, 0, 0, 0 };
+        int gw = ov_basis(B->w[l], (float)(1 << L), 13 << L, bb, dbb), a, e;
+        for (a = 0; a < 4; a++)
+            for (e = 0; e < 3; e++) {
+                o9[e] += bb[a] * o->rs[gw + a][e];
+                o9[3 + e] += bb[a] * o->rs[gw + a][3 + e];
+                o9[6 + e] += dbb[a] * o->rs[gw + a][e];
+            }
+        for (e = 0; e < 9; e++)
+            F4(acc[e], l) += o9[e];
+    }
+}
+
 /* What one grid row gives each control column, each value in all four lanes:
  * x y z s t, then dx/du dy/du dz/du. */
 #define ROW_VALUES 8
@@ -629,7 +668,7 @@ fsp_result fsp_tess_run(const fsp_tess_plan *plan, const fsp_mask *mask,
     f4 p0[FSP_MASK_ROWS][FSP_MASK_COLS], p1[FSP_MASK_ROWS][FSP_MASK_COLS];
     const tess_row *rows;
     const tess_block *blocks;
-    int i, c, k, r, l, g, g0, nw, L;
+    int i, c, k, r, l, g, g0, nw;
     fsp_real size2 = 0;
     float tiny;
     fsp_surface s;
@@ -725,47 +764,27 @@ fsp_result fsp_tess_run(const fsp_tess_plan *plan, const fsp_mask *mask,
                 if (k < B->width)
                     TAP(k);
 #undef TAP
-                for (L = ovl; L; L = 0) {
-                    const ov_frame *o = &ov;
-                    const ov_wblock *W = &plan_ov_blocks(plan, ovl)[g0 + g];
-                    if (!o->row_on || B->w[B->lanes - 1] < o->lo_w || B->w[0] > o->hi_w)
-                        continue;
-                    if (W->width) {
-                        for (k = 0; k < W->width; k++) {
-                            const f4 *q = o->r[W->first + k + 3], e = f4_load(W->c[k]),
-                                     de = f4_load(W->dc[k]);
-                            x = f4_madd(x, e, q[0]);
-                            y = f4_madd(y, e, q[1]);
-                            z = f4_madd(z, e, q[2]);
-                            ux = f4_madd(ux, e, q[3]);
-                            uy = f4_madd(uy, e, q[4]);
-                            uz = f4_madd(uz, e, q[5]);
-                            wx = f4_madd(wx, de, q[0]);
-                            wy = f4_madd(wy, de, q[1]);
-                            wz = f4_madd(wz, de, q[2]);
-                        }
-                        continue;
-                    }
-                    /* a window wider than the plan keeps (a coarse grid): lane by lane */
-                    for (l = 0; l < B->lanes; l++) {
-                        float bb[4], dbb[4], o9[9] = { 0, 0, 0, 0, 0, 0, 0, 0, 0 };
-                        int gw = ov_basis(B->w[l], (float)(1 << L), 13 << L, bb, dbb), a, e;
-                        for (a = 0; a < 4; a++)
-                            for (e = 0; e < 3; e++) {
-                                o9[e] += bb[a] * o->rs[gw + a][e];
-                                o9[3 + e] += bb[a] * o->rs[gw + a][3 + e];
-                                o9[6 + e] += dbb[a] * o->rs[gw + a][e];
-                            }
-                        F4(x, l) += o9[0];
-                        F4(y, l) += o9[1];
-                        F4(z, l) += o9[2];
-                        F4(ux, l) += o9[3];
-                        F4(uy, l) += o9[4];
-                        F4(uz, l) += o9[5];
-                        F4(wx, l) += o9[6];
-                        F4(wy, l) += o9[7];
-                        F4(wz, l) += o9[8];
-                    }
+                if (ovl && ov.row_on && B->w[B->lanes - 1] >= ov.lo_w && B->w[0] <= ov.hi_w) {
+                    f4 acc[9];
+                    acc[0] = x;
+                    acc[1] = y;
+                    acc[2] = z;
+                    acc[3] = ux;
+                    acc[4] = uy;
+                    acc[5] = uz;
+                    acc[6] = wx;
+                    acc[7] = wy;
+                    acc[8] = wz;
+                    ov_block(acc, &ov, &plan_ov_blocks(plan, ovl)[g0 + g], B, ovl);
+                    x = acc[0];
+                    y = acc[1];
+                    z = acc[2];
+                    ux = acc[3];
+                    uy = acc[4];
+                    uz = acc[5];
+                    wx = acc[6];
+                    wy = acc[7];
+                    wz = acc[8];
                 }
                 v[g][V_X] = x;
                 v[g][V_Y] = y;
