@@ -452,7 +452,8 @@ int main(int argc, char **argv)
     const char *data = getenv("FSP_SHARED_DATA"), *fran = "data/fran";
     headrow rows[24];
     int nrow = 0, heads = 4, calib = 0, failed = 0, i, L, k;
-    double sum[3][REGIONS], worst_feature[3] = { 0, 0, 0 };
+    double sum[3][REGIONS], worst_feature[3] = { 0, 0, 0 }, moved = 0;
+    int good = 0;
     long n, n2;
     tool_name = "refinebench";
     if (!data)
@@ -547,8 +548,11 @@ int main(int argc, char **argv)
             for (L = 1; L < 3; L++)
                 sum[L][k] += m[L].rms[k] / m[0].rms[k];
         }
-        for (L = 0; L < 3; L++)
+        for (L = 0; L < 3; L++) {
             worst_feature[L] = fmax(worst_feature[L], rows[i].m[L].feature);
+            moved = fmax(moved, fabs(rows[i].m[L].feature - rows[i].m[0].feature));
+        }
+        good += rows[i].m[2].feature <= 0.10;
     }
     if (nrow) {
         printf("# mean ratio over %d heads (%d left out): ", nrow, failed);
@@ -559,8 +563,9 @@ int main(int argc, char **argv)
                "level2 %d (target <= 500)\n",
                rows[0].m[1].cps, rows[0].m[2].cps);
         printf("# worst feature (Greville-value point to the true point, eye distances): unrefined %.3f, "
-               "level1 %.3f, level2 %.3f (target <= 0.10)\n",
-               worst_feature[0], worst_feature[1], worst_feature[2]);
+               "level1 %.3f, level2 %.3f (target <= 0.10); within 0.10 on %d of %d heads refined; "
+               "refining moved a feature's error by %.4f at most\n",
+               worst_feature[0], worst_feature[1], worst_feature[2], good, nrow, moved);
     }
     return 0;
 }
