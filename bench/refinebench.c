@@ -487,7 +487,7 @@ int main(int argc, char **argv)
     }
     for (i = 0; i < calib; i++) {
         /* the heads the constants were chosen on, kept apart from those measured */
-        char name[16], mesh[4096], json[4096];
+        char name[32], mesh[4096], json[4096];
         snprintf(name, sizeof name, "id%03d", i);
         snprintf(mesh, sizeof mesh, "%s/ict/identity%03d.obj", data, i);
         snprintf(json, sizeof json, "%s/ict/vertex_indices.json", data);
@@ -503,7 +503,7 @@ int main(int argc, char **argv)
         nrow++;
     }
     for (i = 0; i < heads; i++) {
-        char name[16], mesh[4096], json[4096];
+        char name[32], mesh[4096], json[4096];
         double truth[4][3];
         snprintf(name, sizeof name, "train%02d", i);
         snprintf(mesh, sizeof mesh, "%s/ict-random/%s.obj.gz", data, name);
