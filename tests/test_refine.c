@@ -412,8 +412,6 @@ static fsp_params params;
 static void sample_surface(const fsp_mask *m, int rows, int cols)
 {
     int g, h;
-    test_scan_alloc(&scan, rows, cols);
-    test_params_alloc(&params, rows, cols);
     assert_ok(fsp_scan_reset(&scan, rows, cols), NULL);
     params.rows = rows;
     params.cols = cols;
@@ -538,8 +536,6 @@ static void fit_lowers_the_region_error_on_the_synthetic_face(void **state)
     (void)state;
     memset(&sd, 0, sizeof sd);
     sd.rows = sd.cols = 120;
-    test_scan_alloc(&scan, 120, 120);
-    test_params_alloc(&params, 120, 120);
     assert_ok(fsp_synth_face(&scan, NULL, &sd), NULL);
     assert_ok(fsp_param_equidistant(&params, &scan), NULL);
     fsp_mask_init(&mask);
@@ -633,5 +629,9 @@ int main(void)
         cmocka_unit_test(fit_lowers_the_region_error_on_the_synthetic_face),
         cmocka_unit_test(fit_rejects_bad_descriptors_and_small_work),
     };
+    /* one grid and its parameters for every test, as large as the largest (121 x 157),
+     * reachable until exit as in test_fit */
+    test_scan_alloc(&scan, 160, 160);
+    test_params_alloc(&params, 160, 160);
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
