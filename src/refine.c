@@ -1,0 +1,741 @@
+/* src/refine.c — refinement overlays of the mask (include/facespline/refine.h): layout,
+ * local frames, evaluation of the overlays' sum, and their least-squares fit. */
+#include <assert.h>
+#include <math.h>
+#include <string.h>
+
+#include "facespline/fit.h"
+#include "facespline/refine.h"
+#include "facespline/solve.h"
+#include "text_int.h"
+
+static const struct {
+    const char *name;
+    int level;
+    int rect[4];
+} regions[] = {
+    { "mouth", 1, { 5, 9, 3, 10 } },
+    { "mouth", 2, { 6, 8, 4, 9 } },
+    { "eyes", 1, { 2, 6, 3, 10 } },
+    { "eyes", 2, { 3, 5, 3, 10 } },
+};
+
+int fsp_refine_region_rect(const char *name, int level, int rect[4])
+{
+    size_t k;
+    for (k = 0; k < sizeof regions / sizeof regions[0]; k++)
+        if (!strcmp(regions[k].name, name) && regions[k].level == level) {
+            memcpy(rect, regions[k].rect, sizeof regions[k].rect);
+            return 1;
+        }
+    return 0;
+}
+
+static int name_ok(const char *name)
+{
+    size_t i, n = strlen(name);
+    if (n == 0 || n >= FSP_NAME_MAX)
+        return 0;
+    for (i = 0; i < n; i++) {
+        char c = name[i];
+        if (!((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+              c == '_' || c == '-'))
+            return 0;
+    }
+    return 1;
+}
+
+int fsp_refine_cp_count(const fsp_mask *mask)
+{
+    int k, n = 0;
+    for (k = 0; k < mask->noverlays; k++)
+        n += mask->overlays[k].rows * mask->overlays[k].cols;
+    return n;
+}
+
+fsp_result fsp_refine_add(fsp_mask *mask, const char *name, int level, const int rect[4],
+                          fsp_diag *diag)
+{
+    fsp_overlay o;
+    int k, used = fsp_refine_cp_count(mask);
+    if (!name_ok(name))
+        return fspi_diag_fail(diag, FSP_E_SYNTAX, 0, "overlay",
+                              "overlay name must be 1..%d characters of [A-Za-z0-9_-]",
+                              FSP_NAME_MAX - 1);
+    if (level < 1 || level > FSP_REFINE_MAX_LEVEL)
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "overlay", "overlay '%s': level %d is outside 1..%d",
+                              name, level, FSP_REFINE_MAX_LEVEL);
+    memset(&o, 0, sizeof o);
+    strcpy(o.name, name);
+    o.level = level;
+    o.u0 = rect[0];
+    o.u1 = rect[1];
+    o.w0 = rect[2];
+    o.w1 = rect[3];
+    if (o.u0 < 0 || o.u1 > (int)FSP_MASK_UMAX || o.w0 < 0 || o.w1 > (int)FSP_MASK_WMAX ||
+        o.u0 >= o.u1 || o.w0 >= o.w1)
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "overlay",
+                              "overlay '%s': spans u [%d, %d] w [%d, %d] are not inside [0, 10] x [0, 13]",
+                              name, o.u0, o.u1, o.w0, o.w1);
+    o.rows = ((o.u1 - o.u0) << level) - 3;
+    o.cols = ((o.w1 - o.w0) << level) - 3;
+    if (o.rows < 1 || o.cols < 1)
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "overlay",
+                              "overlay '%s': spans u [%d, %d] w [%d, %d] at level %d leave no free control point",
+                              name, o.u0, o.u1, o.w0, o.w1, level);
+    if (mask->noverlays >= FSP_REFINE_MAX)
+        return fspi_diag_fail(diag, FSP_E_TOO_LARGE, 0, "overlay", "more than %d overlays",
+                              FSP_REFINE_MAX);
+    if (used + o.rows * o.cols > FSP_REFINE_MAX_CPS)
+        return fspi_diag_fail(diag, FSP_E_TOO_LARGE, 0, "overlay",
+                              "overlay '%s': %d control points, more than the %d left of %d",
+                              name, o.rows * o.cols, FSP_REFINE_MAX_CPS - used, FSP_REFINE_MAX_CPS);
+    for (k = 0; k < mask->noverlays; k++)
+        if (!strcmp(mask->overlays[k].name, name) && mask->overlays[k].level == level)
+            return fspi_diag_fail(diag, FSP_E_DUPLICATE, 0, "overlay",
+                                  "overlay '%s' level %d given twice", name, level);
+    o.first = used;
+    memset(mask->ocp[used], 0, sizeof mask->ocp[0] * (size_t)(o.rows * o.cols));
+    mask->overlays[mask->noverlays++] = o;
+    return FSP_OK;
+}
+
+void fsp_refine_clear(fsp_mask *mask)
+{
+    mask->noverlays = 0;
+    memset(mask->overlays, 0, sizeof mask->overlays);
+    memset(mask->ocp, 0, sizeof mask->ocp);
+}
+
+static fsp_real step(const fsp_overlay *o)
+{
+    return 1.0 / (fsp_real)(1 << o->level);
+}
+
+void fsp_refine_greville(const fsp_overlay *o, int i, int j, fsp_real *u, fsp_real *w)
+{
+    fsp_real h = step(o);
+    *u = (fsp_real)o->u0 + (fsp_real)(i + 2) * h;
+    *w = (fsp_real)o->w0 + (fsp_real)(j + 2) * h;
+}
+
+static void cross(const fsp_real a[3], const fsp_real b[3], fsp_real c[3])
+{
+    c[0] = a[1] * b[2] - a[2] * b[1];
+    c[1] = a[2] * b[0] - a[0] * b[2];
+    c[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+static fsp_real norm3(const fsp_real a[3])
+{
+    return sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+}
+
+static void frame_from(const fsp_real du[3], const fsp_real dw[3], fsp_real f[3][3]);
+
+void fsp_refine_frame(const fsp_mask *mask, fsp_real u, fsp_real w, fsp_real f[3][3])
+{
+    fsp_surface s;
+    fsp_real du[FSP_MASK_DIM], dw[FSP_MASK_DIM];
+    fsp_mask_surface(mask, &s);
+    fsp_surface_eval(&s, u, w, NULL, du, dw);
+    frame_from(du, dw, f);
+}
+
+static void to_world(fsp_real f[3][3], const fsp_real o[3], fsp_real d[3])
+{
+    int c;
+    for (c = 0; c < 3; c++)
+        d[c] = o[0] * f[0][c] + o[1] * f[1][c] + o[2] * f[2][c];
+}
+
+static void resolve_one(const fsp_mask *mask, const fsp_overlay *o, int i, int j, fsp_real d[3])
+{
+    fsp_real u, w, f[3][3];
+    fsp_refine_greville(o, i, j, &u, &w);
+    fsp_refine_frame(mask, u, w, f);
+    to_world(f, mask->ocp[o->first + i * o->cols + j], d);
+}
+
+/* Frame rows e1, e2, n from the base's partials; the identity where they collapse. */
+static void frame_from(const fsp_real du[3], const fsp_real dw[3], fsp_real f[3][3])
+{
+    fsp_real n[3], lu, ln;
+    int i;
+    cross(du, dw, n);
+    lu = norm3(du);
+    ln = norm3(n);
+    if (!(lu > 0.0) || !(ln > 0.0)) {
+        memset(f, 0, sizeof(fsp_real) * 9);
+        f[0][0] = f[1][1] = f[2][2] = 1.0;
+        return;
+    }
+    for (i = 0; i < 3; i++) {
+        f[0][i] = du[i] / lu;
+        f[2][i] = n[i] / ln;
+    }
+    cross(f[2], f[0], f[1]);
+}
+
+/* The base's cubic basis and its derivative at t in span `span`: the closed form where
+ * the span's six knots are equally spaced (the interior, as at most Greville values),
+ * Cox-de Boor otherwise. */
+static void base_basis(const fsp_real *knots, int span, fsp_real t, fsp_real out[8])
+{
+    const fsp_real *k = knots + span - 2;
+    fsp_real h = k[3] - k[2];
+    if (h > 0 && k[1] - k[0] == h && k[2] - k[1] == h && k[4] - k[3] == h && k[5] - k[4] == h) {
+        fsp_real f = (t - k[2]) / h, g = 1.0 - f;
+        out[0] = g * g * g / 6.0;
+        out[1] = (3.0 * f * f * f - 6.0 * f * f + 4.0) / 6.0;
+        out[2] = (-3.0 * f * f * f + 3.0 * f * f + 3.0 * f + 1.0) / 6.0;
+        out[3] = f * f * f / 6.0;
+        out[4] = -0.5 * g * g / h;
+        out[5] = 0.5 * (3.0 * f * f - 4.0 * f) / h;
+        out[6] = 0.5 * (-3.0 * f * f + 2.0 * f + 1.0) / h;
+        out[7] = 0.5 * f * f / h;
+        return;
+    }
+    fsp_bspline_basis(knots, FSP_MASK_ORDER, span, t, 1, out);
+}
+
+void fsp_refine_resolve(const fsp_mask *mask, fsp_real *world)
+{
+    /* Separably, as a tessellator does: the base's basis at the overlay's Greville values
+     * once per row and column, the net contracted along u once per row. */
+    const fsp_real *ku = fsp_mask_knots_u(), *kw = fsp_mask_knots_w();
+    int k, i, j, a, c;
+    for (k = 0; k < mask->noverlays; k++) {
+        const fsp_overlay *o = &mask->overlays[k];
+        fsp_real h = step(o), bw[2 * FSP_MASK_ORDER * (4 * 13 + 1)];
+        int sw[4 * 13 + 1];
+        assert(o->cols <= 4 * 13 + 1);
+        for (j = 0; j < o->cols; j++) {
+            fsp_real w = (fsp_real)o->w0 + (fsp_real)(j + 2) * h;
+            sw[j] = fsp_bspline_span(kw, FSP_MASK_COLS, FSP_MASK_ORDER, w);
+            base_basis(kw, sw[j], w, bw + 2 * FSP_MASK_ORDER * j);
+        }
+        for (i = 0; i < o->rows; i++) {
+            fsp_real u = (fsp_real)o->u0 + (fsp_real)(i + 2) * h, bu[2 * FSP_MASK_ORDER];
+            fsp_real A[FSP_MASK_COLS][3], Au[FSP_MASK_COLS][3];
+            int su = fsp_bspline_span(ku, FSP_MASK_ROWS, FSP_MASK_ORDER, u), r0 = su - FSP_MASK_ORDER + 1;
+            base_basis(ku, su, u, bu);
+            for (c = 0; c < FSP_MASK_COLS; c++) {
+                int e;
+                for (e = 0; e < 3; e++) {
+                    fsp_real s0 = 0.0, s1 = 0.0;
+                    for (a = 0; a < FSP_MASK_ORDER; a++) {
+                        s0 += bu[a] * mask->cp[r0 + a][c][e];
+                        s1 += bu[FSP_MASK_ORDER + a] * mask->cp[r0 + a][c][e];
+                    }
+                    A[c][e] = s0;
+                    Au[c][e] = s1;
+                }
+            }
+            for (j = 0; j < o->cols; j++) {
+                const fsp_real *b = bw + 2 * FSP_MASK_ORDER * j;
+                fsp_real du[3] = { 0, 0, 0 }, dw[3] = { 0, 0, 0 }, f[3][3];
+                int c0 = sw[j] - FSP_MASK_ORDER + 1, e;
+                for (a = 0; a < FSP_MASK_ORDER; a++)
+                    for (e = 0; e < 3; e++) {
+                        du[e] += b[a] * Au[c0 + a][e];
+                        dw[e] += b[FSP_MASK_ORDER + a] * A[c0 + a][e];
+                    }
+                frame_from(du, dw, f);
+                to_world(f, mask->ocp[o->first + i * o->cols + j], world + 3 * (o->first + i * o->cols + j));
+            }
+        }
+    }
+}
+
+/* The uniform cubic B-splines of spacing h over [a, a + K h] with the first three and last
+ * three of the extended net left out: at t, the span s (0..K-1) and the values and first
+ * two derivatives b[d][m] of the functions of free index s - 3 + m, m = 0..3. Returns 0
+ * when t is outside [a, a + K h]. */
+static int uniform_basis(fsp_real a, fsp_real h, int K, fsp_real t, int *span, fsp_real b[3][4])
+{
+    fsp_real x = (t - a) / h, f, g;
+    int s;
+    if (!(x >= 0.0) || !(x <= (fsp_real)K))
+        return 0;
+    s = (int)floor(x);
+    if (s > K - 1)
+        s = K - 1;
+    f = x - (fsp_real)s;
+    g = 1.0 - f;
+    b[0][0] = g * g * g / 6.0;
+    b[0][1] = (3.0 * f * f * f - 6.0 * f * f + 4.0) / 6.0;
+    b[0][2] = (-3.0 * f * f * f + 3.0 * f * f + 3.0 * f + 1.0) / 6.0;
+    b[0][3] = f * f * f / 6.0;
+    b[1][0] = -g * g / 2.0 / h;
+    b[1][1] = (3.0 * f * f - 4.0 * f) / 2.0 / h;
+    b[1][2] = (-3.0 * f * f + 2.0 * f + 1.0) / 2.0 / h;
+    b[1][3] = f * f / 2.0 / h;
+    b[2][0] = g / (h * h);
+    b[2][1] = (3.0 * f - 2.0) / (h * h);
+    b[2][2] = (-3.0 * f + 1.0) / (h * h);
+    b[2][3] = f / (h * h);
+    *span = s;
+    return 1;
+}
+
+void fsp_refine_offset(const fsp_mask *mask, const fsp_real *world, fsp_real u, fsp_real w,
+                       fsp_real out[6][3])
+{
+    int k;
+    memset(out, 0, sizeof(fsp_real) * 18);
+    for (k = 0; k < mask->noverlays; k++) {
+        const fsp_overlay *o = &mask->overlays[k];
+        fsp_real h = step(o), bu[3][4], bw[3][4];
+        int su, sw, a, b, c;
+        if (!uniform_basis((fsp_real)o->u0, h, o->rows + 3, u, &su, bu) ||
+            !uniform_basis((fsp_real)o->w0, h, o->cols + 3, w, &sw, bw))
+            continue;
+        for (a = 0; a < 4; a++) {
+            int i = su - 3 + a;
+            if (i < 0 || i >= o->rows)
+                continue;
+            for (b = 0; b < 4; b++) {
+                int j = sw - 3 + b;
+                fsp_real d[3];
+                const fsp_real *dp;
+                if (j < 0 || j >= o->cols)
+                    continue;
+                if (world) {
+                    dp = world + 3 * (o->first + i * o->cols + j);
+                } else {
+                    resolve_one(mask, o, i, j, d);
+                    dp = d;
+                }
+                for (c = 0; c < 3; c++) {
+                    out[0][c] += bu[0][a] * bw[0][b] * dp[c];
+                    out[1][c] += bu[1][a] * bw[0][b] * dp[c];
+                    out[2][c] += bu[0][a] * bw[1][b] * dp[c];
+                    out[3][c] += bu[2][a] * bw[0][b] * dp[c];
+                    out[4][c] += bu[1][a] * bw[1][b] * dp[c];
+                    out[5][c] += bu[0][a] * bw[2][b] * dp[c];
+                }
+            }
+        }
+    }
+}
+
+/* ---- the fit ---- */
+
+typedef struct overlay_plan {
+    const char *name;
+    int level;
+    int rect[4];
+    int rows, cols;
+} overlay_plan;
+
+static int plan_overlays(overlay_plan *p, const fsp_refine_desc *d)
+{
+    int n = 0, level, r;
+    static const char *const names[2] = { "mouth", "eyes" };
+    int levels = d->levels ? d->levels : 1;
+    for (level = 1; level <= levels; level++)
+        for (r = 0; r < 2; r++)
+            if (d->regions & (1 << r)) {
+                p[n].name = names[r];
+                p[n].level = level;
+                fsp_refine_region_rect(names[r], level, p[n].rect);
+                p[n].rows = ((p[n].rect[1] - p[n].rect[0]) << level) - 3;
+                p[n].cols = ((p[n].rect[3] - p[n].rect[2]) << level) - 3;
+                n++;
+            }
+    return n;
+}
+
+static size_t align8(size_t n)
+{
+    return (n + 7) & ~(size_t)7;
+}
+
+static fsp_result check_desc(const fsp_refine_desc *d, fsp_diag *diag)
+{
+    if (d->regions & ~(FSP_REFINE_MOUTH | FSP_REFINE_EYES))
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "regions", "unknown region bits 0x%x",
+                              (unsigned)d->regions);
+    if (d->levels < 0 || d->levels > FSP_REFINE_MAX_LEVEL)
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "levels", "levels %d is outside 1..%d",
+                              d->levels, FSP_REFINE_MAX_LEVEL);
+    if (!isfinite(d->smooth))
+        return fspi_diag_fail(diag, FSP_E_NOT_FINITE, 0, "smooth", "smooth is not finite");
+    return FSP_OK;
+}
+
+/* The work memory: the band, the right-hand sides (n x 3), per sample its parameters
+ * (2), residual (3), weight (1), and a scratch value for the median (1). */
+static size_t layout(const fsp_scan *scan, const overlay_plan *p, int np, size_t off[6])
+{
+    size_t band = 0, n = 0, ns = (size_t)scan->rows * (size_t)scan->cols;
+    int k;
+    for (k = 0; k < np; k++) {
+        size_t m = (size_t)(p[k].rows * p[k].cols), bw = (size_t)(3 * p[k].cols + 3);
+        if (m * (bw + 1) > band)
+            band = m * (bw + 1);
+        if (m > n)
+            n = m;
+    }
+    off[0] = 0;
+    off[1] = off[0] + align8(band * sizeof(fsp_real));
+    off[2] = off[1] + align8(n * 3 * sizeof(fsp_real));
+    off[3] = off[2] + align8(ns * 2 * sizeof(fsp_real));
+    off[4] = off[3] + align8(ns * 3 * sizeof(fsp_real));
+    off[5] = off[4] + align8(ns * sizeof(fsp_real));
+    return off[5] + align8(ns * sizeof(fsp_real));
+}
+
+size_t fsp_refine_workspace_size(const fsp_scan *scan, const fsp_refine_desc *desc)
+{
+    overlay_plan p[FSP_REFINE_MAX];
+    size_t off[6];
+    if (check_desc(desc, NULL) != FSP_OK)
+        return 0;
+    return layout(scan, p, plan_overlays(p, desc), off);
+}
+
+/* Adds scale a a^T of a stencil over the full net to the band (NULL: only measures);
+ * entries outside the free net are the zero rings and drop out. Returns the stencil's
+ * squared norm over the free entries, its share of tr(S). */
+static fsp_real stencil(fsp_real *band, int bw, int rows, int cols, const int (*ij)[2],
+                        const fsp_real *a, int n, fsp_real scale)
+{
+    int p, q, idx[4];
+    fsp_real tr = 0.0;
+    for (p = 0; p < n; p++)
+        idx[p] = ij[p][0] < 0 || ij[p][0] >= rows || ij[p][1] < 0 || ij[p][1] >= cols
+                     ? -1
+                     : ij[p][0] * cols + ij[p][1];
+    for (p = 0; p < n; p++) {
+        if (idx[p] < 0)
+            continue;
+        tr += a[p] * a[p];
+        if (!band)
+            continue;
+        for (q = 0; q < n; q++)
+            if (idx[q] >= 0 && idx[q] <= idx[p])
+                band[FSP_BAND_INDEX(idx[p], idx[q], bw)] += scale * a[p] * a[q];
+    }
+    return tr;
+}
+
+/* The thin-plate term of fit.h on the overlay's uniform net: second differences along
+ * u and along w centred on every free control point and on the zero ring around them,
+ * and the twist of every cell touching the free net, weighted √2 (counted twice). The
+ * spacing is uniform, so its power drops out in σ. Adds scale S to the band (band NULL:
+ * nothing) and returns tr(S). */
+static fsp_real smoothing(fsp_real *band, int bw, int rows, int cols, fsp_real scale)
+{
+    static const fsp_real d2[3] = { 1.0, -2.0, 1.0 };
+    const fsp_real r2 = 1.4142135623730951;
+    const fsp_real tw[4] = { r2, -r2, -r2, r2 };
+    fsp_real tr = 0.0;
+    int i, j;
+    for (i = -1; i <= rows; i++)
+        for (j = -1; j <= cols; j++) {
+            const int su[3][2] = { { i - 1, j }, { i, j }, { i + 1, j } };
+            const int sw[3][2] = { { i, j - 1 }, { i, j }, { i, j + 1 } };
+            const int st[4][2] = { { i, j }, { i, j + 1 }, { i + 1, j }, { i + 1, j + 1 } };
+            if (i >= 0 && i < rows)
+                tr += stencil(band, bw, rows, cols, sw, d2, 3, scale);
+            if (j >= 0 && j < cols)
+                tr += stencil(band, bw, rows, cols, su, d2, 3, scale);
+            tr += stencil(band, bw, rows, cols, st, tw, 4, scale);
+        }
+    return tr;
+}
+
+/* The refined surface's x y z at (u, w). */
+static void refined_xyz(const fsp_mask *m, fsp_real u, fsp_real w, fsp_real p[3])
+{
+    fsp_real pt[FSP_MASK_DIM];
+    fsp_mask_eval(m, u, w, pt, NULL, NULL);
+    p[0] = pt[0];
+    p[1] = pt[1];
+    p[2] = pt[2];
+}
+
+static int in_rect(const int rect[4], const fsp_real uw[2])
+{
+    return uw[0] >= (fsp_real)rect[0] && uw[0] <= (fsp_real)rect[1] && uw[1] >= (fsp_real)rect[2] &&
+           uw[1] <= (fsp_real)rect[3];
+}
+
+/* The free basis functions of overlay plan q at (u, w): their indices into the net and
+ * values; returns how many (0 outside the rectangle). */
+static int free_basis(const overlay_plan *q, fsp_real u, fsp_real w, int idx[16], fsp_real val[16])
+{
+    fsp_real h = 1.0 / (fsp_real)(1 << q->level), bu[3][4], bv[3][4];
+    int su, sw, a, b, nb = 0;
+    if (!uniform_basis((fsp_real)q->rect[0], h, q->rows + 3, u, &su, bu) ||
+        !uniform_basis((fsp_real)q->rect[2], h, q->cols + 3, w, &sw, bv))
+        return 0;
+    for (a = 0; a < 4; a++) {
+        int i = su - 3 + a;
+        if (i < 0 || i >= q->rows)
+            continue;
+        for (b = 0; b < 4; b++) {
+            int j = sw - 3 + b;
+            if (j < 0 || j >= q->cols)
+                continue;
+            idx[nb] = i * q->cols + j;
+            val[nb++] = bu[0][a] * bv[0][b];
+        }
+    }
+    return nb;
+}
+
+/* The k-th smallest of v[0..n) (v is reordered): Hoare's selection. */
+static fsp_real select_kth(fsp_real *v, int n, int k)
+{
+    int lo = 0, hi = n - 1;
+    while (lo < hi) {
+        fsp_real pivot = v[(lo + hi) / 2];
+        int i = lo, j = hi;
+        while (i <= j) {
+            while (v[i] < pivot)
+                i++;
+            while (v[j] > pivot)
+                j--;
+            if (i <= j) {
+                fsp_real t = v[i];
+                v[i] = v[j];
+                v[j] = t;
+                i++;
+                j--;
+            }
+        }
+        if (k <= j)
+            hi = j;
+        else if (k >= i)
+            lo = i;
+        else
+            break;
+    }
+    return v[k];
+}
+
+typedef struct fit_work {
+    fsp_real *band, *rhs, (*uw)[2], (*res)[3], *wt, *tmp;
+} fit_work;
+
+/* Solves for the model-space control points D (in wk->rhs) of overlay q from the residuals
+ * and weights of the samples listed as wt > 0, with the feature holds and the thin-plate
+ * term. */
+static fsp_result solve_overlay(const overlay_plan *q, const fit_work *wk, int ns,
+                                fsp_real lambda, fsp_diag *diag)
+{
+    int n = q->rows * q->cols, bw = 3 * q->cols + 3, s, a, b, c, f;
+    fsp_real trc = 0.0, wsum = 0.0;
+    memset(wk->band, 0, (size_t)n * (size_t)(bw + 1) * sizeof(fsp_real));
+    memset(wk->rhs, 0, (size_t)n * 3 * sizeof(fsp_real));
+    for (s = 0; s < ns; s++) {
+        int idx[16], nb;
+        fsp_real val[16];
+        if (!(wk->wt[s] > 0.0))
+            continue;
+        nb = free_basis(q, wk->uw[s][0], wk->uw[s][1], idx, val);
+        for (a = 0; a < nb; a++) {
+            fsp_real wa = wk->wt[s] * val[a];
+            for (b = 0; b < nb; b++)
+                if (idx[b] <= idx[a])
+                    wk->band[FSP_BAND_INDEX(idx[a], idx[b], bw)] += wa * val[b];
+            trc += wa * val[a];
+            for (c = 0; c < 3; c++)
+                wk->rhs[idx[a] * 3 + c] += wa * wk->res[s][c];
+        }
+        wsum += wk->wt[s];
+    }
+    /* The holds: the overlay adds nothing at the characteristic control points' Greville
+     * values, so the features land where the base put them. */
+    for (f = 0; f < FSP_FEATURE_COUNT; f++) {
+        int r, cc, idx[16], nb;
+        fsp_real val[16], hw = FSP_REFINE_HOLD_WEIGHT * wsum / (fsp_real)n;
+        fsp_feature_cp((fsp_feature)f, &r, &cc);
+        nb = free_basis(q, (fsp_real)(r - 1), (fsp_real)(cc - 1), idx, val);
+        for (a = 0; a < nb; a++)
+            for (b = 0; b < nb; b++)
+                if (idx[b] <= idx[a])
+                    wk->band[FSP_BAND_INDEX(idx[a], idx[b], bw)] += hw * val[a] * val[b];
+    }
+    if (lambda > 0.0) {
+        fsp_real trs = smoothing(NULL, bw, q->rows, q->cols, 0.0);
+        smoothing(wk->band, bw, q->rows, q->cols, lambda * trc / trs);
+    }
+    return fsp_solve_cholesky_banded(wk->band, n, bw, wk->rhs, 3, 0.0, NULL, diag);
+}
+
+/* |residual| of sample s after overlay q with model-space control points D = wk->rhs. */
+static fsp_real residual_after(const overlay_plan *q, const fit_work *wk, int s)
+{
+    int idx[16], nb, a, c;
+    fsp_real val[16], e[3];
+    nb = free_basis(q, wk->uw[s][0], wk->uw[s][1], idx, val);
+    for (c = 0; c < 3; c++) {
+        e[c] = wk->res[s][c];
+        for (a = 0; a < nb; a++)
+            e[c] -= val[a] * wk->rhs[idx[a] * 3 + c];
+    }
+    return sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
+}
+
+fsp_result fsp_refine_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params *params,
+                          const fsp_refine_desc *desc, void *work, size_t work_size,
+                          fsp_refine_report *report, fsp_diag *diag)
+{
+    overlay_plan p[FSP_REFINE_MAX];
+    fsp_refine_desc d;
+    fsp_refine_report rep;
+    fsp_mask m;
+    fsp_result r;
+    size_t need, off[6];
+    fit_work wk;
+    fsp_real lambda, size;
+    int np, k, s, ns = scan->rows * scan->cols, rounds;
+    unsigned char *base = work;
+
+    memset(&d, 0, sizeof d);
+    if (desc)
+        d = *desc;
+    if ((r = check_desc(&d, diag)) != FSP_OK)
+        return r;
+    if (params->rows != scan->rows || params->cols != scan->cols)
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "params",
+                              "parameters for %d x %d samples, scan of %d x %d", params->rows,
+                              params->cols, scan->rows, scan->cols);
+    np = plan_overlays(p, &d);
+    need = layout(scan, p, np, off);
+    if (work_size < need || ((uintptr_t)work & 7u))
+        return fspi_diag_fail(diag, FSP_E_BUFFER, 0, "work",
+                              "work memory of %zu bytes, %zu needed (8-byte aligned)", work_size, need);
+    lambda = d.smooth == 0.0 ? FSP_REFINE_SMOOTH_DEFAULT : d.smooth;
+    rounds = d.robust < 0 ? 0 : d.robust == 0 ? FSP_REFINE_ROBUST_ROUNDS : d.robust;
+    wk.band = (fsp_real *)(base + off[0]);
+    wk.rhs = (fsp_real *)(base + off[1]);
+    wk.uw = (fsp_real(*)[2])(base + off[2]);
+    wk.res = (fsp_real(*)[3])(base + off[3]);
+    wk.wt = (fsp_real *)(base + off[4]);
+    wk.tmp = (fsp_real *)(base + off[5]);
+
+    m = *mask;
+    fsp_refine_clear(&m);
+    memset(&rep, 0, sizeof rep);
+    {   /* the size of the base net, for telling rounding from residuals */
+        fsp_real lo[3] = { INFINITY, INFINITY, INFINITY }, hi[3] = { -INFINITY, -INFINITY, -INFINITY };
+        int rr, cc, e;
+        for (rr = 0; rr < FSP_MASK_ROWS; rr++)
+            for (cc = 0; cc < FSP_MASK_COLS; cc++)
+                for (e = 0; e < 3; e++) {
+                    lo[e] = fmin(lo[e], m.cp[rr][cc][e]);
+                    hi[e] = fmax(hi[e], m.cp[rr][cc][e]);
+                }
+        size = sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                    (hi[2] - lo[2]) * (hi[2] - lo[2]));
+    }
+
+    /* The samples' parameters on the base surface, once for all overlays. */
+    for (s = 0; s < ns; s++) {
+        wk.uw[s][0] = params->uw[s][0];
+        wk.uw[s][1] = params->uw[s][1];
+        if (!scan->valid[s] || d.keep_params)
+            continue;
+        for (k = 0; k < np; k++)
+            if (in_rect(p[k].rect, wk.uw[s]))
+                break;
+        if (k < np)
+            fsp_fit_project(&m, scan->xyz[s], &wk.uw[s][0], &wk.uw[s][1]);
+    }
+
+    for (k = 0; k < np; k++) {
+        const overlay_plan *q = &p[k];
+        fsp_overlay *o;
+        int cnt = 0, i, j, round;
+        fsp_real sse = 0.0, sse2 = 0.0;
+        fsp_refine_overlay_report *orep = &rep.overlay[k];
+        if ((r = fsp_refine_add(&m, q->name, q->level, q->rect, diag)) != FSP_OK)
+            return r;
+        o = &m.overlays[m.noverlays - 1];
+        for (s = 0; s < ns; s++) {
+            fsp_real sp[3];
+            int c;
+            wk.wt[s] = 0.0;
+            if (!scan->valid[s] || !in_rect(q->rect, wk.uw[s]) ||
+                fsp_mask_trim_at(&m, wk.uw[s][0], wk.uw[s][1]) >= 0)
+                continue;
+            refined_xyz(&m, wk.uw[s][0], wk.uw[s][1], sp);
+            for (c = 0; c < 3; c++)
+                wk.res[s][c] = scan->xyz[s][c] - sp[c];
+            sse += wk.res[s][0] * wk.res[s][0] + wk.res[s][1] * wk.res[s][1] + wk.res[s][2] * wk.res[s][2];
+            wk.wt[s] = 1.0;
+            cnt++;
+        }
+        if (cnt == 0)
+            return fspi_diag_fail(diag, FSP_E_TOO_FEW_POINTS, 0, "overlay",
+                                  "overlay '%s' level %d: no samples in u [%d, %d] w [%d, %d] outside the trims",
+                                  q->name, q->level, q->rect[0], q->rect[1], q->rect[2], q->rect[3]);
+        for (round = 0;; round++) {
+            fsp_real scale;
+            int nt = 0;
+            if ((r = solve_overlay(q, &wk, ns, lambda, diag)) != FSP_OK)
+                return fspi_diag_fail(diag, r, 0, "overlay",
+                                      "overlay '%s' level %d: the samples do not fix its control points",
+                                      q->name, q->level);
+            if (round == rounds)
+                break;
+            /* Tukey's biweight on the residuals after this solve, scaled by their median
+             * absolute value: the samples that no smooth offset reaches (a lid's edge
+             * against the eyeball, the lashes, the lips' inner rim) stop pulling. */
+            for (s = 0; s < ns; s++)
+                if (scan->valid[s] && in_rect(q->rect, wk.uw[s]) &&
+                    fsp_mask_trim_at(&m, wk.uw[s][0], wk.uw[s][1]) < 0)
+                    wk.tmp[nt++] = residual_after(q, &wk, s);
+            scale = FSP_REFINE_ROBUST_C * 1.4826 * select_kth(wk.tmp, nt, nt / 2);
+            if (!(scale > 1e-10 * size))
+                break; /* the data are fitted to rounding already: nothing to weigh */
+            for (s = 0; s < ns; s++) {
+                fsp_real e, t;
+                if (!scan->valid[s] || !in_rect(q->rect, wk.uw[s]) ||
+                    fsp_mask_trim_at(&m, wk.uw[s][0], wk.uw[s][1]) >= 0)
+                    continue;
+                e = residual_after(q, &wk, s);
+                t = e / scale;
+                wk.wt[s] = t < 1.0 ? (1.0 - t * t) * (1.0 - t * t) : 0.0;
+            }
+        }
+        /* Model-space control points to offsets in the frames at the Greville points. */
+        for (i = 0; i < q->rows; i++)
+            for (j = 0; j < q->cols; j++) {
+                fsp_real gu, gw, f[3][3], *dst = m.ocp[o->first + i * q->cols + j];
+                const fsp_real *dw = wk.rhs + (i * q->cols + j) * 3;
+                int e;
+                fsp_refine_greville(o, i, j, &gu, &gw);
+                fsp_refine_frame(&m, gu, gw, f);
+                for (e = 0; e < 3; e++)
+                    dst[e] = f[e][0] * dw[0] + f[e][1] * dw[1] + f[e][2] * dw[2];
+            }
+        for (s = 0; s < ns; s++) {
+            fsp_real sp[3], e0, e1, e2;
+            if (!scan->valid[s] || !in_rect(q->rect, wk.uw[s]) ||
+                fsp_mask_trim_at(&m, wk.uw[s][0], wk.uw[s][1]) >= 0)
+                continue;
+            refined_xyz(&m, wk.uw[s][0], wk.uw[s][1], sp);
+            e0 = scan->xyz[s][0] - sp[0];
+            e1 = scan->xyz[s][1] - sp[1];
+            e2 = scan->xyz[s][2] - sp[2];
+            sse2 += e0 * e0 + e1 * e1 + e2 * e2;
+        }
+        strcpy(orep->name, q->name);
+        orep->level = q->level;
+        orep->cps = q->rows * q->cols;
+        orep->samples = cnt;
+        orep->rms_before = sqrt(sse / (fsp_real)cnt);
+        orep->rms_after = sqrt(sse2 / (fsp_real)cnt);
+        rep.noverlays = k + 1;
+    }
+    *mask = m;
+    if (report)
+        *report = rep;
+    return FSP_OK;
+}
