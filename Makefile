@@ -204,6 +204,14 @@ check-cross:
 	  NM=$$t-nm sh tests/check_core_symbols.sh $(B)/$$t/libfacespline.a || exit 1; \
 	done
 
+# `make mutate`: each mutation of tests/mutations.txt applied alone to a scratch copy of
+# the tree ($(B)/mutate/tree), the suites it names built and run there; prints
+# "mutate: N of M caught" and the mutations missed or whose search string no longer
+# matches. MUTATE=PATTERN runs only the mutations whose name contains it. Slow: not part
+# of `make check`.
+mutate:
+	JOBS=$(JOBS) sh tests/mutate.sh $(B) tests/mutations.txt
+
 bench: $(BENCHES)
 	@for b in $(BENCHES); do echo "== $$b"; $$b || exit 1; done
 
@@ -259,7 +267,7 @@ clean:
 	rm -rf $(B) demo
 
 FORCE:
-.PHONY: all core check-cross coverage memcheck tests check check-build $(CHECK_PARTS) bench demo fuzz install uninstall options clean FORCE
+.PHONY: all core check-cross coverage memcheck mutate tests check check-build $(CHECK_PARTS) bench demo fuzz install uninstall options clean FORCE
 .SECONDARY:
 
 # Only this build's dependency files: a nested build ($(B)/san) may be compiling meanwhile.

@@ -6,18 +6,28 @@
 
 #include "testutil.h"
 #include "../bench/kit/clipkit.h"
+#include "../src/clip/clip_int.h"
 
 static int sanitized(void)
 {
     return getenv("FSP_SANITIZED") != NULL;
 }
 
+/* The SIMD paths a test of each path is run on (its cmocka state), as PER_PATH(f) lists
+ * it: f_portable, f_avx2, f_avx512; a path the CPU lacks is a cmocka skip. */
+static const int path_portable = FSP_CLIP_SIMD_PORTABLE, path_avx2 = FSP_CLIP_SIMD_AVX2,
+                 path_avx512 = FSP_CLIP_SIMD_AVX512;
+#define PER_PATH(f) \
+    { #f "_portable", f, NULL, NULL, (void *)&path_portable }, \
+    { #f "_avx2", f, NULL, NULL, (void *)&path_avx2 }, \
+    { #f "_avx512", f, NULL, NULL, (void *)&path_avx512 }
+
 /* Whether this CPU runs the SIMD path `path`; says so when it does not. */
 static int cpu_has_path(int path)
 {
     if ((path == FSP_CLIP_SIMD_AVX2 && !fsp_clip_simd_avx2()) ||
         (path == FSP_CLIP_SIMD_AVX512 && !fsp_clip_simd_avx512())) {
-        print_message("[ SKIP     ] the SIMD path %d: this CPU does not have it\n", path);
+        print_message("the SIMD path %d: this CPU does not have it\n", path);
         return 0;
     }
     return 1;
@@ -521,11 +531,11 @@ static void simd_agrees_with_the_oracle_on_every_path_and_block_size(void **stat
 {
     static const int sizes[] = { 4, 6, 8, 10, 14, 16, 18, 24, 30, 32, 40 };
     int i, fam, set, path, bad = 0, tested = 0;
-    (void)state;
-    for (path = FSP_CLIP_SIMD_PORTABLE; path <= FSP_CLIP_SIMD_AVX512; path++) {
+    path = *(const int *)*state;
+    if (!cpu_has_path(path))
+        skip();
+    {
         fsp_clip_desc desc = { 0, (fsp_clip_simd)path };
-        if (!cpu_has_path(path))
-            continue;
         for (fam = 0; fam < 2; fam++)
             for (i = 0; i < (int)(sizeof sizes / sizeof sizes[0]); i++) {
                 kit_poly k;
@@ -573,11 +583,11 @@ static void batch_agrees_with_the_oracle_on_every_path_and_group(void **state)
     static const int sizes[] = { 4, 8, 16, 30, 64, 66 };
     static const int counts[] = { 0, 1, 7, 2003 };
     int i, fam, set, path, c, bad = 0, tested = 0;
-    (void)state;
-    for (path = FSP_CLIP_SIMD_PORTABLE; path <= FSP_CLIP_SIMD_AVX512; path++) {
+    path = *(const int *)*state;
+    if (!cpu_has_path(path))
+        skip();
+    {
         fsp_clip_desc desc = { 0, (fsp_clip_simd)path };
-        if (!cpu_has_path(path))
-            continue;
         for (fam = 0; fam < 2; fam++)
             for (i = 0; i < (int)(sizeof sizes / sizeof sizes[0]); i++) {
                 kit_poly k;
@@ -700,13 +710,13 @@ static void batch_lane_the_group_cannot_certify_goes_alone_to_the_one_line_metho
 {
     static const double odd_want[3][4] = { { 4, 6, 1, 1 }, { 0, 2, 1, 0 }, { -1, 3, -1, -1 } };
     int path, odd, n, at, l, tested = 0;
-    (void)state;
-    for (path = FSP_CLIP_SIMD_PORTABLE; path <= FSP_CLIP_SIMD_AVX512; path++) {
+    path = *(const int *)*state;
+    if (!cpu_has_path(path))
+        skip();
+    {
         fsp_clip_desc desc = { 0, (fsp_clip_simd)path };
         kit_poly k;
         fsp_diag d;
-        if (!cpu_has_path(path))
-            continue;
         kit_from_arrays(&k, cube_v, 8, cube_fs, cube_fv, 6, NULL);
         assert_ok(kit_build_desc(&k, &desc, &d), &d);
         for (odd = 0; odd < 3; odd++)
@@ -761,19 +771,20 @@ static void batch_lane_the_group_cannot_certify_goes_alone_to_the_one_line_metho
 static void batch_culls_only_what_misses_the_bounding_sphere(void **state)
 {
     static const int counts[] = { 1, 2, 3, 4, 5, 6, 7, 8, 9, 63, 64, 65, 67, 131, 1300 };
-    fsp_clip_line *L = malloc(sizeof *L * 1300);
-    fsp_clip_result *g = malloc(sizeof *g * 1300);
-    int path, c, l, culled = 0, hits_seen = 0, tested = 0;
-    (void)state;
+    fsp_clip_line *L;
+    fsp_clip_result *g;
+    int path = *(const int *)*state, c, l, culled = 0, hits_seen = 0, tested = 0;
+    if (!cpu_has_path(path))
+        skip();
+    L = malloc(sizeof *L * 1300);
+    g = malloc(sizeof *g * 1300);
     assert_true(L && g);
-    for (path = FSP_CLIP_SIMD_PORTABLE; path <= FSP_CLIP_SIMD_AVX512; path++) {
+    {
         fsp_clip_desc desc = { 0, (fsp_clip_simd)path };
         kit_poly k;
         fsp_diag d;
         kit_rng r;
         double o3[3];
-        if (!cpu_has_path(path))
-            continue;
         assert_int_equal(kit_family_t(&k, 16, 41), 0);
         assert_ok(kit_build_desc(&k, &desc, &d), &d);
         /* a point well inside: the vertex centroid */
@@ -848,6 +859,114 @@ static void batch_culls_only_what_misses_the_bounding_sphere(void **state)
     free(L);
     free(g);
     assert_true(tested > 0 && culled > 0 && hits_seen > 0);
+}
+
+/* n lines at distance `dist` from the centre c of P's bounding sphere, each a whole line
+ * whose closest point to c is at parameter `along` (its base point that far back along
+ * the unit direction). */
+static void lines_at_distance(fsp_clip_line *L, int n, const fsp_clip_poly *P, double dist,
+                              double along, kit_rng *r)
+{
+    int l;
+    for (l = 0; l < n; l++) {
+        double u[3], w[3], m;
+        kit_sphere(r, u);
+        w[0] = fabs(u[2]) < 0.9 ? u[1] : 0;
+        w[1] = fabs(u[2]) < 0.9 ? -u[0] : u[2];
+        w[2] = fabs(u[2]) < 0.9 ? 0 : -u[1];
+        m = dist / sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+        L[l] = line_of(P->c[0] + m * w[0] - along * u[0], P->c[1] + m * w[1] - along * u[1],
+                       P->c[2] + m * w[2] - along * u[2], u[0], u[1], u[2], -INFINITY, INFINITY);
+    }
+}
+
+/* The sphere cull of fsp_clip_batch's kernels across lines (batch.c), watched through its
+ * counters (fspi_clip_batch_across): its adaptive rule as batch.c states it — the cull
+ * runs on a chunk of 64 lines while the last chunk it ran on removed more than
+ * 3 / (nf + 4) of its lines, and after one that removed less the next 15 chunks go uncut
+ * — and its slack, which keeps a line the rounding of the test could push out of the
+ * sphere in: a relative 1e-6 on the radius and 16 units of rounding of |w|² + tc²|s|², w
+ * the base point's offset from the centre and tc the closest point's parameter. Every
+ * answer is the oracle's too. */
+static void batch_cull_follows_its_rule_and_keeps_its_rounding_slack(void **state)
+{
+    enum { N = 64 * 33 };
+    const int path = *(const int *)*state;
+    fsp_clip_desc desc = { 0, (fsp_clip_simd)0 };
+    kit_poly k;
+    fsp_diag d;
+    kit_rng r = { 2022 };
+    fsp_clip_line *L;
+    fsp_clip_result *g;
+    fspi_clip_batch_stats st;
+    double rad;
+    int l, c;
+    if (!cpu_has_path(path))
+        skip();
+    desc.simd = (fsp_clip_simd)path;
+    L = malloc(sizeof *L * N);
+    g = malloc(sizeof *g * N);
+    assert_true(L && g);
+    assert_int_equal(kit_family_t(&k, 16, 41), 0);
+    assert_ok(kit_build_desc(&k, &desc, &d), &d);
+    assert_int_equal(k.clip->nf, 16);
+    rad = k.clip->radius;
+#define RUN(n)                                                                              \
+    do {                                                                                    \
+        memset(&st, 0, sizeof st);                                                          \
+        (void)fspi_clip_batch_across(g, k.clip, L, (size_t)(n), &st);                       \
+        for (l = 0; l < (n); l++) {                                                         \
+            fsp_clip_result o;                                                              \
+            kit_oracle(&o, k.clip, &L[l]);                                                  \
+            assert_int_equal(kit_mismatch(&g[l], &o, k.clip, &L[l]), 0);                    \
+        }                                                                                   \
+    } while (0)
+    /* every line a sure miss: every chunk culled, every line by the cull */
+    lines_at_distance(L, N, k.clip, 3 * rad, 0, &r);
+    RUN(N);
+    assert_int_equal(st.chunks, 33);
+    assert_int_equal(st.culled_chunks, 33);
+    assert_int_equal(st.culled_lines, N);
+    /* every line through the sphere: the cull runs on chunks 0, 16 and 32 only */
+    lines_at_distance(L, N, k.clip, 0.3 * rad, 0, &r);
+    RUN(N);
+    assert_int_equal(st.chunks, 33);
+    assert_int_equal(st.culled_chunks, 3);
+    assert_int_equal(st.culled_lines, 0);
+    /* 10 sure misses a chunk remove 10 / 64 > 3 / 20: every chunk culled; 9 do not */
+    for (c = 9; c <= 10; c++) {
+        for (l = 0; l < N; l += 64) {
+            lines_at_distance(L + l, c, k.clip, 3 * rad, 0, &r);
+            lines_at_distance(L + l + c, 64 - c, k.clip, 0.3 * rad, 0, &r);
+        }
+        RUN(N);
+        assert_int_equal(st.culled_chunks, c == 10 ? 33 : 3);
+        assert_int_equal(st.culled_lines, (size_t)(c == 10 ? 33 * 10 : 3 * 9));
+    }
+    /* Lines outside the sphere by less than the slack stay in (they miss: the oracle says
+     * so), beyond it they go: 1e-7 of the radius near the centre (the 1e-6 on the radius),
+     * and 1e-4 of it with the closest point 1e6 radii from the base point (the rounding
+     * term: 16 units of 1e12 r² is 3.6e-3 r²); lines of the first 64 all sure misses, so
+     * the cull runs on every chunk of each test. */
+    {
+        static const double out[4][3] = { /* distance / r, base point back / r, culled */
+            { 1 + 1e-7, 0, 0 }, { 1 + 1e-5, 0, 1 }, { 1 + 1e-4, 1e6, 0 }, { 1 + 1e-2, 1e6, 1 }
+        };
+        int t;
+        for (t = 0; t < 4; t++) {
+            lines_at_distance(L, 64, k.clip, 3 * rad, 0, &r);
+            lines_at_distance(L + 64, 64, k.clip, out[t][0] * rad, out[t][1] * rad, &r);
+            RUN(128);
+            print_message("lines %.0e r outside the sphere, %.0e r along: %d of 64 culled\n",
+                          out[t][0] - 1, out[t][1], (int)st.culled_lines - 64);
+            assert_int_equal(st.culled_chunks, 2);
+            assert_int_equal(st.culled_lines, out[t][2] > 0 ? 128 : 64);
+        }
+    }
+#undef RUN
+    kit_free(&k);
+    free(L);
+    free(g);
 }
 
 /* fsp_clip_batch's walk from FSP_CLIP_BATCH_WALK_AHEAD facets up runs a pipeline over the
@@ -1109,11 +1228,15 @@ int main(void)
         cmocka_unit_test(methods_agree_with_the_oracle_on_every_family),
         cmocka_unit_test(methods_agree_with_the_oracle_on_flat_and_long_hulls),
         cmocka_unit_test(simd_treats_signed_zero_parallel_planes_like_the_oracle),
-        cmocka_unit_test(simd_agrees_with_the_oracle_on_every_path_and_block_size),
-        cmocka_unit_test(batch_agrees_with_the_oracle_on_every_path_and_group),
+        PER_PATH(simd_agrees_with_the_oracle_on_every_path_and_block_size),
+        PER_PATH(batch_agrees_with_the_oracle_on_every_path_and_group),
         cmocka_unit_test(avx2_batch_gives_the_one_line_answers_bit_for_bit),
-        cmocka_unit_test(batch_lane_the_group_cannot_certify_goes_alone_to_the_one_line_method),
-        cmocka_unit_test(batch_culls_only_what_misses_the_bounding_sphere),
+        PER_PATH(batch_lane_the_group_cannot_certify_goes_alone_to_the_one_line_method),
+        PER_PATH(batch_culls_only_what_misses_the_bounding_sphere),
+        { "batch_cull_follows_its_rule_and_keeps_its_rounding_slack_avx2",
+          batch_cull_follows_its_rule_and_keeps_its_rounding_slack, NULL, NULL, (void *)&path_avx2 },
+        { "batch_cull_follows_its_rule_and_keeps_its_rounding_slack_avx512",
+          batch_cull_follows_its_rule_and_keeps_its_rounding_slack, NULL, NULL, (void *)&path_avx512 },
         cmocka_unit_test(walk_batch_ahead_agrees_with_the_oracle),
         cmocka_unit_test(methods_agree_with_the_oracle_where_the_box_centre_is_outside),
         cmocka_unit_test(methods_agree_with_the_oracle_on_coplanar_neighbours),

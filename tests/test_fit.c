@@ -819,7 +819,10 @@ static void below_twice_the_coarse_size_the_stage_corrects_every_sample_faster_t
      * refits of every sample, like k + 1 plain rounds, and the momentum must leave the
      * samples no farther from the surface than those plain rounds do (the 2 mm noise
      * makes the gain small after a few rounds, so that k + 1 stays within
-     * FSP_FIT_MAX_CORRECTIONS). */
+     * FSP_FIT_MAX_CORRECTIONS). Without the momentum the stage is those plain rounds, bit
+     * for bit, so the gain is asked strictly: measured (this code, synthetic 60 x 60 face,
+     * 2 mm noise) 4 stage rounds 1.9239 mm against 5 plain rounds 1.9484 mm, 1.3 % lower;
+     * the bound asks for half of that. */
     fsp_landmarks lm;
     fsp_fit_report rep, plain;
     fsp_fit_desc desc;
@@ -841,8 +844,143 @@ static void below_twice_the_coarse_size_the_stage_corrects_every_sample_faster_t
     print_message("60 x 60: the stage ran %d rounds: rms_closest %.5g mm; %d plain rounds %.5g mm\n",
                   rep.coarse_rounds, rep.errors.rms_closest * 1000, desc.corrections,
                   plain.errors.rms_closest * 1000);
-    assert_true(rep.errors.rms_closest <= plain.errors.rms_closest);
+    assert_true(rep.errors.rms_closest < (1 - 0.0065) * plain.errors.rms_closest);
     free(work);
+}
+
+/* ---- the smoothness term against the normal equations solved densely ---- */
+
+/* The thin-plate penalty S of fit.h, written out from its definition there: second divided
+ * differences of the net over the Greville abscissae (listed here, not computed), along
+ * columns, along rows, and the twist √2 (…) / (hu hw) of every cell. Adds the stencils'
+ * outer products into the dense 208 x 208 `s` and returns tr(S). */
+static fsp_real dense_penalty(fsp_real *s)
+{
+    enum { NR = FSP_MASK_ROWS, NC = FSP_MASK_COLS, N = FSP_MASK_CPS };
+    fsp_real gu[NR], gw[NC], tr = 0;
+    int r, c, p;
+    for (r = 0; r < NR; r++)
+        gu[r] = r == 0 ? 0 : r == 1 ? 1.0 / 3 : r == NR - 2 ? 29.0 / 3 : r == NR - 1 ? 10 : r - 1;
+    for (c = 0; c < NC; c++)
+        gw[c] = c == 0 ? 0 : c == 1 ? 1.0 / 3 : c == NC - 2 ? 38.0 / 3 : c == NC - 1 ? 13 : c - 1;
+    memset(s, 0, sizeof(fsp_real) * N * N);
+    for (p = 0; p < 3; p++) { /* 0: along columns (u), 1: along rows (w), 2: twists */
+        int rn = p == 0 ? NR - 1 : NR, cn = p == 1 ? NC - 1 : NC;
+        for (r = p == 0 ? 1 : 0; r < (p == 2 ? NR - 1 : rn); r++)
+            for (c = p == 1 ? 1 : 0; c < (p == 2 ? NC - 1 : cn); c++) {
+                int idx[4], n, a, b;
+                fsp_real v[4];
+                if (p < 2) {
+                    const fsp_real *g = p == 0 ? gu : gw;
+                    int k = p == 0 ? r : c, stride = p == 0 ? NC : 1;
+                    fsp_real h0 = g[k] - g[k - 1], h1 = g[k + 1] - g[k], f = 2 / (h0 + h1);
+                    n = 3;
+                    idx[0] = r * NC + c - stride, idx[1] = r * NC + c, idx[2] = r * NC + c + stride;
+                    v[0] = f / h0, v[1] = -f / h0 - f / h1, v[2] = f / h1;
+                } else {
+                    fsp_real f = sqrt(2.0) / ((gu[r + 1] - gu[r]) * (gw[c + 1] - gw[c]));
+                    n = 4;
+                    idx[0] = r * NC + c, idx[1] = r * NC + c + 1, idx[2] = (r + 1) * NC + c,
+                    idx[3] = (r + 1) * NC + c + 1;
+                    v[0] = f, v[1] = -f, v[2] = -f, v[3] = f;
+                }
+                for (a = 0; a < n; a++) {
+                    tr += v[a] * v[a];
+                    for (b = 0; b < n; b++)
+                        s[idx[a] * N + idx[b]] += v[a] * v[b];
+                }
+            }
+    }
+    return tr;
+}
+
+/* The fit of fit.h solved densely: (CᵀWC + λ σ S) B = CᵀWD with σ = tr(CᵀWC) / tr(S), C
+ * from the B-spline basis at each valid sample's parameters, by dense Cholesky. */
+static void dense_smooth_fit(fsp_mask *m, const fsp_scan *s, const fsp_params *p, fsp_real lambda)
+{
+    enum { N = FSP_MASK_CPS, D = FSP_MASK_DIM };
+    const fsp_real *ku = fsp_mask_knots_u(), *kw = fsp_mask_knots_w();
+    fsp_real *a = calloc((size_t)N * N, sizeof *a), *pen = calloc((size_t)N * N, sizeof *pen);
+    fsp_real b[N * D] = { 0 }, tra = 0, trs;
+    int i, j, k, pivot;
+    assert_non_null(a);
+    assert_non_null(pen);
+    for (i = 0; i < s->rows * s->cols; i++) {
+        fsp_real bu[4], bw[4], d[D];
+        int su, sw, x, y, idx[16];
+        fsp_real val[16];
+        if (!s->valid[i])
+            continue;
+        su = fsp_bspline_span(ku, FSP_MASK_ROWS, 4, p->uw[i][0]);
+        sw = fsp_bspline_span(kw, FSP_MASK_COLS, 4, p->uw[i][1]);
+        fsp_bspline_basis(ku, 4, su, p->uw[i][0], 0, bu);
+        fsp_bspline_basis(kw, 4, sw, p->uw[i][1], 0, bw);
+        d[0] = s->xyz[i][0], d[1] = s->xyz[i][1], d[2] = s->xyz[i][2];
+        d[3] = (fsp_real)(i % s->cols) / (s->cols - 1), d[4] = (fsp_real)(i / s->cols) / (s->rows - 1);
+        for (x = 0; x < 4; x++)
+            for (y = 0; y < 4; y++) {
+                idx[x * 4 + y] = (su - 3 + x) * FSP_MASK_COLS + sw - 3 + y;
+                val[x * 4 + y] = bu[x] * bw[y];
+            }
+        for (x = 0; x < 16; x++) {
+            for (y = 0; y < 16; y++)
+                a[idx[x] * N + idx[y]] += val[x] * val[y];
+            for (k = 0; k < D; k++)
+                b[idx[x] * D + k] += val[x] * d[k];
+        }
+    }
+    for (i = 0; i < N; i++)
+        tra += a[i * N + i];
+    trs = dense_penalty(pen);
+    for (i = 0; i < N; i++)
+        for (j = 0; j < N; j++)
+            a[i * N + j] += lambda * tra / trs * pen[i * N + j];
+    assert_ok(fsp_solve_cholesky(a, N, b, D, 1e-14, &pivot, NULL), NULL);
+    fsp_mask_init(m);
+    for (i = 0; i < N; i++)
+        for (k = 0; k < D; k++)
+            m->cp[i / FSP_MASK_COLS][i % FSP_MASK_COLS][k] = b[i * D + k];
+    free(a);
+    free(pen);
+}
+
+static void smoothing_solves_the_penalised_normal_equations_of_fit_h_on_both_paths(void **state)
+{
+    /* A random net sampled with 5 % noise on a 40 x 48 grid: with λ = 0.05 the fit must be
+     * the dense solution of (CᵀC + λ σ S) B = CᵀD built here from fit.h's definition; a
+     * weight of S off by any factor moves the control points far more than 1e-9. The grid
+     * once complete (separable path), once with a hole (general path). */
+    const fsp_real lambda = 0.05;
+    fsp_fit_report rep;
+    fsp_diag d;
+    test_rng rng = { 22 };
+    fsp_real plain_move;
+    int i, rows = 40, cols = 48;
+    (void)state;
+    random_truth(&truth, &rng);
+    fsp_scan_reset(&scan, rows, cols);
+    assert_ok(fsp_param_equidistant(&params, &scan), NULL);
+    sample(&scan, &truth, &params, rows, cols);
+    for (i = 0; i < rows * cols; i++)
+        scan.xyz[i][i % 3] += 0.05 * test_rng_normal(&rng);
+    dense_smooth_fit(&other, &scan, &params, lambda);
+    assert_ok(fit_smooth(&fitted, &scan, &params, FSP_FIT_AUTO, lambda, 0, &rep, &d), &d);
+    assert_int_equal(rep.path, FSP_FIT_SEPARABLE);
+    print_message("complete: the fit within %.3g of the dense solution\n", max_cp_difference(&fitted, &other));
+    assert_true(max_cp_difference(&fitted, &other) < 1e-9);
+    /* the term matters here: the plain fit is far from the smoothed one */
+    assert_ok(fit_plain(&fitted, &scan, &params, FSP_FIT_AUTO, 0, NULL, &d), &d);
+    plain_move = max_cp_difference(&fitted, &other);
+    print_message("complete: the plain fit %.3g from it\n", plain_move);
+    assert_true(plain_move > 1e-2);
+    for (i = 0; i < rows * cols; i++)
+        if (params.uw[i][0] > 3 && params.uw[i][0] < 6 && params.uw[i][1] > 4 && params.uw[i][1] < 8)
+            scan.valid[i] = 0;
+    dense_smooth_fit(&other, &scan, &params, lambda);
+    assert_ok(fit_smooth(&fitted, &scan, &params, FSP_FIT_AUTO, lambda, 0, &rep, &d), &d);
+    assert_int_equal(rep.path, FSP_FIT_GENERAL);
+    print_message("with a hole: the fit within %.3g of the dense solution\n", max_cp_difference(&fitted, &other));
+    assert_true(max_cp_difference(&fitted, &other) < 1e-9);
 }
 
 int main(void)
@@ -871,6 +1009,7 @@ int main(void)
         cmocka_unit_test(correction_leaves_held_samples_alone),
         cmocka_unit_test(the_coarse_stage_undoes_a_warped_parameterisation_faster_than_plain_rounds),
         cmocka_unit_test(below_twice_the_coarse_size_the_stage_corrects_every_sample_faster_than_plain_rounds),
+        cmocka_unit_test(smoothing_solves_the_penalised_normal_equations_of_fit_h_on_both_paths),
     };
     test_scan_alloc(&scan, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
     test_params_alloc(&params, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);

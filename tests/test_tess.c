@@ -364,6 +364,54 @@ static void run_matches_the_reference_where_a_boundary_row_collapses(void **stat
     free(mem);
 }
 
+static void normals_of_a_tilted_plane_with_a_collapsed_row_are_its_analytic_normal(void **state)
+{
+    /* Every control point on the plane z = 0.3 x + 0.2 y, x growing with w and y falling
+     * with u (the front faces +z, tess.h), and row 0 collapsed to one of its points, which
+     * is on the plane too: the surface is that plane, so every normal, the collapsed row's
+     * included, is (-0.3, -0.2, 1) / |.| — its direction and its orientation. Both the
+     * reference and the per-frame tessellator. The row collapses to the origin, so that
+     * dS/dw is exactly 0 along it (collapsed to another point, rounding leaves dS/dw about
+     * 1e-17 long there and the cross product gives a direction of noise, not the rule). */
+    static fsp_mask m;
+    const fsp_real *ku = fsp_mask_knots_u(), *kw = fsp_mask_knots_w();
+    const int nu = 9, nw = 11;
+    const double len = sqrt(0.09 + 0.04 + 1), want[3] = { -0.3 / len, -0.2 / len, 1 / len };
+    fsp_tess_plan *plan;
+    void *mem = plan_memory(nu, nw, &plan);
+    tess_bufs ref;
+    fsp_tess t = tess_alloc(&ref, nu, nw);
+    float nrm[9 * 11 * 3];
+    fsp_tess_buffers out;
+    int r, c, v, pass;
+    (void)state;
+    fsp_mask_init(&m);
+    for (r = 0; r < FSP_MASK_ROWS; r++)
+        for (c = 0; c < FSP_MASK_COLS; c++) {
+            fsp_real x = r == 0 ? 0 : 0.01 * (fsp_bspline_greville(kw, 4, c) - 6.5);
+            fsp_real y = -0.01 * fsp_bspline_greville(ku, 4, r);
+            m.cp[r][c][0] = x;
+            m.cp[r][c][1] = y;
+            m.cp[r][c][2] = 0.3 * x + 0.2 * y;
+        }
+    assert_int_equal(fsp_mask_tessellate(&m, &t), 2 * (nu - 1) * (nw - 1));
+    memset(&out, 0, sizeof out);
+    out.normals = nrm;
+    assert_ok(fsp_tess_run(plan, &m, &out), NULL);
+    for (pass = 0; pass < 2; pass++) {
+        const float *n = pass == 0 ? ref.nrm : nrm;
+        for (v = 0; v < nu * nw; v++) {
+            double dot = n[3 * v] * want[0] + n[3 * v + 1] * want[1] + n[3 * v + 2] * want[2];
+            if (!(dot > 1 - 1e-6))
+                fail_msg("%s: vertex (%d, %d): normal (%g, %g, %g), n . expected = %g",
+                         pass == 0 ? "reference" : "per-frame", v / nw, v % nw, n[3 * v],
+                         n[3 * v + 1], n[3 * v + 2], dot);
+        }
+    }
+    tess_free(&ref);
+    free(mem);
+}
+
 static void run_refuses_a_non_finite_control_point_and_writes_nothing(void **state)
 {
     static fsp_mask m;
@@ -477,6 +525,7 @@ int main(void)
         cmocka_unit_test(run_matches_the_reference_on_the_default_grid),
         cmocka_unit_test(run_matches_the_reference_on_small_odd_and_large_grids),
         cmocka_unit_test(run_matches_the_reference_where_a_boundary_row_collapses),
+        cmocka_unit_test(normals_of_a_tilted_plane_with_a_collapsed_row_are_its_analytic_normal),
         cmocka_unit_test(run_refuses_a_non_finite_control_point_and_writes_nothing),
         cmocka_unit_test(a_plan_copied_bytewise_tessellates_alike),
         cmocka_unit_test(moving_a_control_point_leaves_vertices_outside_its_support_bit_for_bit),

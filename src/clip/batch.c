@@ -156,9 +156,11 @@ __attribute__((always_inline)) static inline int bk_list(fsp_clip_result *res,
                                                          const unsigned char **ix,
                                                          const fsp_clip_poly *P,
                                                          const fsp_clip_line *L, int m,
-                                                         int *skip)
+                                                         int *skip, fspi_clip_batch_stats *st)
 {
     int k;
+    if (st)
+        st->chunks++;
 #if defined(BK_CULL_FORCE)
     *skip = !BK_CULL_FORCE;
 #endif
@@ -171,6 +173,10 @@ __attribute__((always_inline)) static inline int bk_list(fsp_clip_result *res,
     }
     k = bk_cull(res, buf, P, L, m);
     *ix = buf;
+    if (st) {
+        st->culled_chunks++;
+        st->culled_lines += (size_t)(m - k);
+    }
 #if !defined(BK_CULL_FORCE)
     if ((m - k) * (P->nf + BK_CULL_B) <= BK_CULL_A * m)
         *skip = BK_PROBE - 1;
@@ -182,7 +188,8 @@ __attribute__((always_inline)) static inline int bk_list(fsp_clip_result *res,
  * section below: a kernel inlined there could use AVX-512 instructions). */
 __attribute__((noinline)) static size_t across_avx2_all(fsp_clip_result *res,
                                                         const fsp_clip_poly *P,
-                                                        const fsp_clip_line *L, size_t n)
+                                                        const fsp_clip_line *L, size_t n,
+                                                        fspi_clip_batch_stats *st)
 {
     size_t c, hits = 0;
     int skip = 0;
@@ -190,7 +197,7 @@ __attribute__((noinline)) static size_t across_avx2_all(fsp_clip_result *res,
         unsigned char buf[BK_CHUNK + 4];
         const unsigned char *ix;
         const int k = bk_list(res + c, buf, &ix, P, L + c,
-                              n - c < BK_CHUNK ? (int)(n - c) : BK_CHUNK, &skip);
+                              n - c < BK_CHUNK ? (int)(n - c) : BK_CHUNK, &skip, st);
         int i;
         if (P->nf <= FSPI_BK_DIV_N) {
             /* full groups with n a constant, the loads and stores without their cases */
@@ -218,7 +225,8 @@ FSPI_BK_TARGET_PUSH("avx512f,avx2,fma")
  * the one-line path does (simd_x86.c: dirty upper state slows the caller's SSE code). */
 __attribute__((noinline)) static size_t across_avx512_all(fsp_clip_result *res,
                                                           const fsp_clip_poly *P,
-                                                          const fsp_clip_line *L, size_t n)
+                                                          const fsp_clip_line *L, size_t n,
+                                                          fspi_clip_batch_stats *st)
 {
     size_t c, hits = 0;
     int skip = 0;
@@ -226,7 +234,7 @@ __attribute__((noinline)) static size_t across_avx512_all(fsp_clip_result *res,
         unsigned char buf[BK_CHUNK + 4];
         const unsigned char *ix;
         const int k = bk_list(res + c, buf, &ix, P, L + c,
-                              n - c < BK_CHUNK ? (int)(n - c) : BK_CHUNK, &skip);
+                              n - c < BK_CHUNK ? (int)(n - c) : BK_CHUNK, &skip, st);
         int i;
         for (i = 0; i < k; i += 8)
             hits += (size_t)across_avx512(res + c, P, L + c, ix + i, k - i < 8 ? k - i : 8);
@@ -240,17 +248,18 @@ FSPI_BK_TARGET_POP
 #define HAVE_ACROSS 0
 #endif
 
-/* Cyrus–Beck across lines on the polyhedron's path. */
-static size_t batch_across(fsp_clip_result *res, const fsp_clip_poly *P,
-                           const fsp_clip_line *L, size_t n)
+/* Cyrus–Beck across lines on the polyhedron's path (clip_int.h). */
+size_t fspi_clip_batch_across(fsp_clip_result *res, const fsp_clip_poly *P,
+                              const fsp_clip_line *L, size_t n, fspi_clip_batch_stats *st)
 {
     size_t i, hits = 0;
 #if HAVE_ACROSS
     if (P->avx512)
-        return across_avx512_all(res, P, L, n);
+        return across_avx512_all(res, P, L, n, st);
     if (P->avx2)
-        return across_avx2_all(res, P, L, n);
+        return across_avx2_all(res, P, L, n, st);
 #endif
+    (void)st;
     for (i = 0; i < n; i++)
         hits += (size_t)fsp_clip_cyrus_beck_simd(res + i, P, L + i);
     return hits;
@@ -262,7 +271,7 @@ size_t fsp_clip_batch(fsp_clip_result *res, fsp_clip_method method, const fsp_cl
     size_t i, hits = 0;
     assert(res && poly && (lines || n == 0));
     if (method == FSP_CLIP_CYRUS_BECK_SIMD && poly->nf <= FSP_CLIP_BATCH_ACROSS)
-        return batch_across(res, poly, lines, n);
+        return fspi_clip_batch_across(res, poly, lines, n, NULL);
     if (method == FSP_CLIP_WALK)
         return fspi_clip_walk_batch(res, poly, lines, n);
     for (i = 0; i < n; i++)

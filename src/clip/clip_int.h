@@ -196,6 +196,20 @@ int fspi_clip_walk_exit(const fsp_clip_poly *P, const double p[3], const double 
 size_t fspi_clip_walk_batch(fsp_clip_result *res, const fsp_clip_poly *P,
                             const fsp_clip_line *L, size_t n);
 
+/* ---------------------------------------------------------------- batch.c */
+
+/* What the sphere cull of fsp_clip_batch's kernels across lines did (the AVX2 and AVX-512
+ * paths; the portable path has no cull and counts nothing): chunks of up to 64 lines
+ * seen, chunks the cull ran on, lines it answered as misses. */
+typedef struct fspi_clip_batch_stats {
+    size_t chunks, culled_chunks, culled_lines;
+} fspi_clip_batch_stats;
+
+/* fsp_clip_batch's Cyrus–Beck across lines, adding to *st when it is not NULL (the tests
+ * watch the cull with it; fsp_clip_batch passes NULL). */
+size_t fspi_clip_batch_across(fsp_clip_result *res, const fsp_clip_poly *P,
+                              const fsp_clip_line *L, size_t n, fspi_clip_batch_stats *st);
+
 /* ---------------------------------------------------------------- dual.c */
 
 /* Two unit normals u1, u2 with s, u1, u2 orthogonal: the line is {σ1 = 0} ∩ {σ2 = 0},
