@@ -49,11 +49,26 @@ for f in obj ply gltf glb; do
     $FR export "$T/huge.fsm" -o "$T/h.$f"
 done
 no_temp export_leaves_no_temporary "$T"
-# A grid of samples at +-1e308: the fit overflows; no mask of nan, no rms of nan.
-awk 'NR <= 3 && !/^[-0-9n]/ { print; next } /^[-0-9]/ { $1 = ($1 < 0 ? -1e308 : 1e308); $2 = ($2 < 0 ? -1e308 : 1e308) } { print }' \
+# Grids whose samples are at +-1e308 in one coordinate, x, y or z in turn: the fit
+# overflows in that coordinate alone; no mask of nan, and the message names it.
+for c in 1 2 3; do
+  axis=$(echo xyz | cut -c $c)
+  awk -v c=$c 'NR <= 3 && !/^[-0-9n]/ { print; next } /^[-0-9]/ { $c = ($c < 0 ? -1e308 : 1e308) } { print }' \
+    "$T/face.fsg" >"$T/huge.fsg"
+  expect "fit_refuses_a_result_that_is_not_finite_in_$axis" 1 "control point [0-9]* [0-9]*: $axis = " "$T/h.fsm" \
+    $FR fit "$T/huge.fsg" -o "$T/h.fsm"
+done
+# Samples at 1e160 fit, but the squares of the errors overflow: refused, nothing printed.
+awk 'NR <= 3 && !/^[-0-9n]/ { print; next } /^[-0-9]/ { $1 *= 1e160; $2 *= 1e160; $3 *= 1e160 } { print }' \
   "$T/face.fsg" >"$T/huge.fsg"
-expect fit_refuses_a_result_that_is_not_finite 1 "control point" "$T/h.fsm" $FR fit "$T/huge.fsg" -o "$T/h.fsm"
-grep -q 'nan' "$T/out" && no fit_prints_no_nan || ok fit_prints_no_nan
+expect fit_refuses_errors_that_are_not_finite 1 "errors are not finite" "$T/h.fsm" $FR fit "$T/huge.fsg" -o "$T/h.fsm"
+[ -s "$T/out" ] && no "fit_prints_nothing_when_it_refuses ($(head -n 1 "$T/out"))" || ok fit_prints_nothing_when_it_refuses
+# At 1e100 the fit succeeds and prints its report: finite numbers, no nan or inf.
+awk 'NR <= 3 && !/^[-0-9n]/ { print; next } /^[-0-9]/ { $1 *= 1e100; $2 *= 1e100; $3 *= 1e100 } { print }' \
+  "$T/face.fsg" >"$T/e100.fsg"
+if $FR fit "$T/e100.fsg" -o "$T/e100.fsm" >"$T/out" 2>"$T/err" && grep -q '^rms_closest  *[0-9]' "$T/out" &&
+   ! grep -qi 'nan\|inf' "$T/out" "$T/e100.fsm"; then ok fit_prints_no_nan
+else no fit_prints_no_nan; sed 's/^/  /' "$T/out" "$T/err"; fi
 expect synth_refuses_noise_that_overflows 1 "not finite" "$T/n.fsg" $FR synth -o "$T/n.fsg" --noise 1e308
 printf 'v 1e308 0 0\nv -1e308 1e308 0\nv 0 -1e308 1e308\nv 1e308 1e308 -1e308\nf 1 2 3\nf 1 3 4\nf 2 3 4\n' >"$T/huge.obj"
 "$FR" import "$T/huge.obj" -o "$T/hi.fsg" >"$T/out" 2>"$T/err"; rc=$?
