@@ -91,6 +91,38 @@ for m in rays topology; do
 done
 grep -q 'gaps: ' "$T/out" && no topology_reports_no_gaps || ok topology_reports_no_gaps
 
+# ---- a known field that is not constant is learned as itself (the shipped neutral) ----
+# The shape is the neutral with every vertex moved up by 0.25 + 0.05 y (mesh units, y the
+# head frame's up, which is the mesh's: fit --json's frame). A skin point of the neutral's
+# mask at control point p moves by (0, 0.25 + 0.05 p_y, 0), and the fit, linear in its data
+# and exact on data that are an affine function of the neutral's surface, puts the AU's
+# control point displacement there: its length times the printed eye distance is
+# |0.25 + 0.05 p_y|, p the neutral's control point as `fit --correct 0` gives it on the same
+# grid (the mask au learn fits; λ given to both). Unlike a constant, this field is
+# reproduced only at the right parameters: each sample's, blended from the neutral grid's
+# around the skin point. Measured (this code, 100 x 100): the worst control point 3.2e-4
+# (rays) and 1.9e-4 (topology) of the largest displacement, 0.87; with the blend's weights
+# swapped 0.029. Bounds: twice those.
+gzip -dc $N | awk '$1 == "v" { $3 += 0.25 + 0.05 * $3 } { print }' >"$T/lin.obj"
+$FR fit $N $S --correct 0 --smooth 0.0001 -o "$T/neutral.fsm" >/dev/null 2>"$T/err" || sed 's/^/  /' "$T/err"
+for m in rays:0.00065 topology:0.0004; do
+  bound=${m#*:} m=${m%%:*}
+  if $FR au learn --neutral $N $S --smooth 0.0001 --shape "5=$T/lin.obj" --sample $m -o "$T/lin-$m.fau" >"$T/out" 2>"$T/err"; then
+    unit=$(sed -n 's/.*eye distance \([0-9.e+-]*\),.*/\1/p' "$T/out")
+    if awk -v unit="$unit" -v bound="$bound" '
+         FNR == 1 { file++ }
+         file == 1 && $1 == "cp" { y[$2 " " $3] = $5; e = 0.25 + 0.05 * $5; if (e < 0) e = -e; if (e > big) big = e }
+         file == 2 && $1 == "cp" { n++; m = sqrt($4^2 + $5^2 + $6^2); want = 0.25 + 0.05 * y[$2 " " $3]
+                                   if (want < 0) want = -want; e = (m * unit - want) / big; if (e < 0) e = -e
+                                   if (e > worst) worst = e; if ((($5 < 0) ? -$5 : $5) / m < 0.99) bad = 1 }
+         END { printf "  %d control points, worst error %.5f of the largest displacement (%.3f)\n", n, worst, big
+               exit !(n >= 90 && worst <= bound && !bad && unit > 0) }' "$T/neutral.fsm" "$T/lin-$m.fau"
+    then ok "affine_field_is_learned_as_itself_$m"; else no "affine_field_is_learned_as_itself_$m"; cat "$T/out"; fi
+  else
+    no "affine_field_is_learned_as_itself_$m"; sed 's/^/  /' "$T/err"
+  fi
+done
+
 # ---- the ICT-FaceKit meshes ----
 D=${FSP_SHARED_DATA:-}
 [ -n "$D" ] || for c in ../shared/data ../../shared/data; do [ -d "$c/ict" ] && { D=$c; break; }; done
@@ -170,7 +202,8 @@ fi
 # Rays that pass between jawOpen's lips meet the inside of the mouth: as gaps they leave
 # AU 26 close to what following the neutral's own samples gives (--sample topology, a
 # second way that never looks inside); as data they pulled it 0.25 away (0.16 with them
-# left out, identity000 at 100 x 100).
+# left out, identity000 at 100 x 100; 0.121 on the code of 24 December 2026). The bound,
+# 0.2, is not twice the measured value: twice would pass the regression it guards (0.25).
 if [ -z "$FSP_SANITIZED" ]; then
   "$FR" au learn --neutral "$I/identity000.obj" --landmarks "$T/identity000.fsl" --rows $R --cols $R \
       --shape "26=$T/identity000-jawOpen.obj" --sample topology -o "$T/topology.fau" >"$T/out" 2>"$T/err" || sed 's/^/  /' "$T/err"

@@ -121,15 +121,86 @@ expect_exit fit_mesh_region_and_axis_conflict 2 "give one of them" $FR fit data/
 expect_exit fit_mesh_bad_region_is_usage 2 "--region" $FR fit data/fran/fran_cut.vtk --region 3:2,0:1 -o "$T/x.fsm"
 $FR fit data/ict/generic_neutral_mesh.obj.gz -o "$T/head.fsm" --json >"$T/out" 2>"$T/err" && grep -q '"source": "detected"' "$T/out" \
   && ok fit_mesh_finds_the_points || no fit_mesh_finds_the_points
-# The issue's targets (issue 9), with points found, pinned, three corrections by default:
-# the ICT head within 0.02 eye distances rms_closest and the mask at the four features'
-# Greville values within 0.10 of the points; Fran with her texture within 1.0 mm and 0.20.
-worst_feature() { grep -o '"mask_error": [-0-9.e+]*' "$1" | awk '{ if ($2 > m) m = $2 } END { print m + 0 }'; }
-eye=$(json_field "$T/out" eye_distance) rms=$(json_field "$T/out" rms_closest) wf=$(worst_feature "$T/out")
-awk -v r="$rms" -v e="$eye" -v f="$wf" 'BEGIN { exit !(e > 0 && r / e <= 0.02 && f <= 0.10) }' &&
-  ok fit_ict_head_meets_the_targets || no "fit_ict_head_meets_the_targets (rms_closest $rms, eye distance $eye, worst feature $wf)"
+# ict_errors JSON: the lateral errors (in the head frame's x y plane, over the true eye
+# distance) of the detected points and of the mask at the four features' Greville values
+# against the ICT head's true points, the model's own landmark vertices (the 68-point
+# layout's vertex_indices.json: the eye centre the mean of points 36-41 and 42-47, the
+# mouth corners points 48 and 54; test_import.c uses the same), taken into the head frame
+# `fit --json` reports. Lateral, since the model's eye landmark (the lid contour's mean)
+# lies about 4 mm behind the cornea the scan sees. Prints "DETECTED_WORST MASK_WORST".
+ict_errors() {
+  js=$1
+  arr() { sed -n "s/.*\"$1\": \[\([^]]*\)\].*/\1/p" "$js" | head -n 1 | tr -d ','; }
+  feat() { sed -n "s/.*\"$1\": {[^}]*\"xyz\": \[\([^]]*\)\], \"mask_xyz\": \[\([^]]*\)\].*/\1 \2/p" "$js" | tr -d ','; }
+  gzip -dc data/ict/generic_neutral_mesh.obj.gz | awk -v o="$(arr origin)" -v fx="$(arr x)" -v fy="$(arr y)" \
+    -v re="$(feat right_eye)" -v le="$(feat left_eye)" -v rm="$(feat right_mouth)" -v lm="$(feat left_mouth)" '
+    BEGIN { split("1507 1542 1537 1528 1518 1511", r); split("3742 3751 3756 3721 3725 3732", l)
+            for (i = 1; i <= 6; i++) { want[r[i]] = 1; want[l[i]] = 2 } want[5708] = 3; want[6213] = 4
+            split(o, O); split(fx, X); split(fy, Y) }
+    /^v / { k = nv++; if (k in want) { f = want[k]; w = (f <= 2) ? 1 / 6 : 1
+            for (c = 1; c <= 3; c++) t[f, c] += w * $(c + 1) } }
+    END {
+      split(re " " le " " rm " " lm, Q)
+      for (f = 1; f <= 4; f++) { tx[f] = ty[f] = 0
+        for (c = 1; c <= 3; c++) { tx[f] += X[c] * (t[f, c] - O[c]); ty[f] += Y[c] * (t[f, c] - O[c]) } }
+      eye = sqrt((tx[1] - tx[2]) ^ 2 + (ty[1] - ty[2]) ^ 2)
+      for (f = 1; f <= 4; f++) {
+        b = 6 * (f - 1); d = sqrt((Q[b + 1] - tx[f]) ^ 2 + (Q[b + 2] - ty[f]) ^ 2) / eye
+        m = sqrt((Q[b + 4] - tx[f]) ^ 2 + (Q[b + 5] - ty[f]) ^ 2) / eye
+        if (d > dw) dw = d; if (m > mw) mw = m }
+      printf "%.4f %.4f\n", dw, mw }'
+}
+# fran_errors JSON GRID: the same for Fran against her hand-picked points (data/fran/fran.fsl,
+# picked on GRID, her mesh imported at 49 x 45 about her scanner's axis, whose nodes are
+# her mesh's points): each point the bilinear blend of the four samples around it.
+fran_errors() {
+  js=$1 grid=$2
+  arr() { sed -n "s/.*\"$1\": \[\([^]]*\)\].*/\1/p" "$js" | head -n 1 | tr -d ','; }
+  feat() { sed -n "s/.*\"$1\": {[^}]*\"xyz\": \[\([^]]*\)\], \"mask_xyz\": \[\([^]]*\)\].*/\1 \2/p" "$js" | tr -d ','; }
+  awk -v o="$(arr origin)" -v fx="$(arr x)" -v fy="$(arr y)" \
+    -v q="$(feat right_eye) $(feat left_eye) $(feat right_mouth) $(feat left_mouth)" '
+    BEGIN { split(o, O); split(fx, X); split(fy, Y); split(q, Q) }
+    FILENAME != ARGV[1] && /^(right|left)_(eye|mouth) / { n++; name[n] = $1; pr[n] = $2; pc[n] = $3; next }
+    FILENAME == ARGV[1] && FNR == 2 { cols = $3 }
+    FILENAME == ARGV[1] && FNR > 3 { k = FNR - 4; for (c = 1; c <= 3; c++) s[k, c] = $c; ok[k] = ($1 != "nan") }
+    END {
+      for (f = 1; f <= 4; f++) {
+        g = int(pr[f]); h = int(pc[f]); a = pr[f] - g; b = pc[f] - h
+        for (c = 1; c <= 3; c++) {
+          i = g * cols + h
+          t[c] = (1 - a) * ((1 - b) * s[i, c] + b * s[i + 1, c]) + a * ((1 - b) * s[i + cols, c] + b * s[i + cols + 1, c])
+        }
+        tx[f] = ty[f] = 0
+        for (c = 1; c <= 3; c++) { tx[f] += X[c] * (t[c] - O[c]); ty[f] += Y[c] * (t[c] - O[c]) }
+      }
+      eye = sqrt((tx[1] - tx[2]) ^ 2 + (ty[1] - ty[2]) ^ 2)
+      for (f = 1; f <= 4; f++) {
+        b = 6 * (f - 1); d = sqrt((Q[b + 1] - tx[f]) ^ 2 + (Q[b + 2] - ty[f]) ^ 2) / eye
+        m = sqrt((Q[b + 4] - tx[f]) ^ 2 + (Q[b + 5] - ty[f]) ^ 2) / eye
+        if (d > dw) dw = d; if (m > mw) mw = m }
+      printf "%.4f %.4f\n", dw, mw }' "$grid" data/fran/fran.fsl
+}
+
+# With points found, pinned, three corrections by default, against the true points (the
+# JSON's mask_error is measured against the detected points: it cannot tell a detector
+# that is off). Bounds at about twice what was measured, so that noise passes and a
+# regression by half fails (measured on the code of 24 December 2026, before the detector's
+# unit-free and dlib changes and the default λ's: re-measure when they change, with
+# `sh tests/cli_fit.sh` and the numbers a failure prints):
+#   ICT head: rms_closest 0.0109 eye distances (bound 0.02); points found 0.034 eye
+#   distances from the true points, laterally (bound 0.07); the mask 0.069 (bound 0.14).
+#   Fran: rms_closest 0.793 mm (bound 1.6 mm); points found 0.059 (bound 0.12); the mask
+#   0.054 (bound 0.11).
+eye=$(json_field "$T/out" eye_distance) rms=$(json_field "$T/out" rms_closest)
+set -- $(ict_errors "$T/out")
+awk -v r="$rms" -v e="$eye" -v d="$1" -v m="$2" 'BEGIN { exit !(e > 0 && r / e <= 0.02 && d <= 0.07 && m <= 0.14) }' &&
+  ok fit_ict_head_meets_the_targets ||
+  no "fit_ict_head_meets_the_targets (rms_closest $rms, eye distance $eye; from the true points: found $1, mask $2)"
 $FR fit data/fran/fran_cut.vtk --texture data/fran/fran_cut.png -o "$T/fran.fsm" --json >"$T/out" 2>"$T/err"; rc=$?
-rms=$(json_field "$T/out" rms_closest) wf=$(worst_feature "$T/out")
-[ $rc -eq 0 ] && awk -v r="$rms" -v f="$wf" 'BEGIN { exit !(r > 0 && r <= 0.001 && f <= 0.20) }' &&
-  ok fit_fran_meets_the_targets || no "fit_fran_meets_the_targets (exit $rc, rms_closest $rms m, worst feature $wf)"
+$FR import data/fran/fran_cut.vtk --axis 0 0 --rows 49 --cols 45 -o "$T/fran49.fsg" >/dev/null 2>&1
+rms=$(json_field "$T/out" rms_closest)
+set -- $(fran_errors "$T/out" "$T/fran49.fsg")
+[ $rc -eq 0 ] && awk -v r="$rms" -v d="$1" -v m="$2" 'BEGIN { exit !(r > 0 && r <= 0.0016 && d <= 0.12 && m <= 0.11) }' &&
+  ok fit_fran_meets_the_targets ||
+  no "fit_fran_meets_the_targets (exit $rc, rms_closest $rms m; from her hand-picked points: found $1, mask $2)"
 exit 0

@@ -68,6 +68,6 @@ if [ -r "$ICT" ]; then
   gzip -dc "$ICT" | awk '/^v /{ printf "v %s %s %s\n", $4, $3, -$2; next } { print }' >"$T/ict_x.obj"
   expect_exit ict_facing_x_is_found 0 "face toward (1.0000, [-]*0.0000, [-]*0.0000)" $FR import "$T/ict_x.obj" --region whole -o "$T/ict.fsg"
 else
-  echo "skip ict_facing_x_is_found: no ICT-FaceKit mesh at $ICT"
+  no "ict_facing_x_is_found: no ICT-FaceKit mesh at $ICT (the project's own data)"
 fi
 exit 0

@@ -60,8 +60,8 @@ static void default_table_text_equals_the_installed_file(void **state)
     const char *text = fsp_au_default_text(&len);
     char *file = test_read_file("data/share/default.fau", &flen);
     (void)state;
-    if (!file)
-        skip(); /* not run from the source tree */
+    if (!file) /* the project's own data: its absence is a failure */
+        fail_msg("no data/share/default.fau (run the tests from the top of the tree)");
     assert_int_equal(len, flen);
     assert_memory_equal(text, file, len);
     free(file);

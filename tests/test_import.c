@@ -83,10 +83,8 @@ static void shipped_ict_head_faces_forward_in_its_whole_scan(void **state)
     tool_import_info info;
     fsp_scan *scan;
     (void)state;
-    if (!have_ict_head()) {
-        print_message("skip: no %s (run from the source tree)\n", ICT_HEAD);
-        skip();
-    }
+    if (!have_ict_head()) /* the project's own data: its absence is a failure */
+        fail_msg("no %s: the project's data (run the tests from the top of the tree)", ICT_HEAD);
     memset(&o, 0, sizeof o);
     o.region = TOOL_REGION_WHOLE;
     o.rows = 120;
@@ -173,10 +171,8 @@ static void ict_head_fits_with_no_hand_work_within_the_targets(void **state)
     fsp_real truth[FSP_FEATURE_COUNT][3], eye;
     int f, k;
     (void)state;
-    if (!have_ict_head()) {
-        print_message("skip: no %s (run from the source tree)\n", ICT_HEAD);
-        skip();
-    }
+    if (!have_ict_head()) /* the project's own data: its absence is a failure */
+        fail_msg("no %s: the project's data (run the tests from the top of the tree)", ICT_HEAD);
     memset(&o, 0, sizeof o);
     scan = tool_import(ICT_HEAD, &o, &info);
     assert_non_null(scan);
@@ -231,10 +227,8 @@ static void fran_fits_with_no_hand_work_within_the_targets(void **state)
     int f, k;
     (void)state;
     legacy = lmtruth_fran(&t, "data/fran");
-    if (!legacy) {
-        print_message("skip: no data/fran (run from the source tree)\n");
-        skip();
-    }
+    if (!legacy) /* the project's own data: a failed import is a failure, never a skip */
+        fail_msg("data/fran: the grid of her hand-picked points could not be made");
     memset(&o, 0, sizeof o);
     o.texture = "data/fran/fran_cut.png";
     scan = tool_import("data/fran/fran_cut.vtk", &o, &info);

@@ -278,10 +278,8 @@ static void detect_finds_frans_hand_picked_points_within_the_targets(void **stat
     fsp_scan *s;
     FILE *f = fopen("data/fran/fran_cut.vtk", "rb");
     (void)state;
-    if (!f) {
-        print_message("skip: not run from the source tree (data/fran)\n");
-        skip();
-    }
+    if (!f) /* the project's own data: its absence is a failure */
+        fail_msg("no data/fran/fran_cut.vtk (run the tests from the top of the tree)");
     fclose(f);
     s = lmtruth_fran(&t, "data/fran");
     assert_non_null(s);
@@ -304,10 +302,8 @@ static void detect_finds_frans_points_on_the_head_scanners_grids(void **state)
     FILE *f = fopen("data/fran/fran_cut.vtk", "rb");
     int i;
     (void)state;
-    if (!f) {
-        print_message("skip: not run from the source tree (data/fran)\n");
-        skip();
-    }
+    if (!f) /* the project's own data: its absence is a failure */
+        fail_msg("no data/fran/fran_cut.vtk (run the tests from the top of the tree)");
     fclose(f);
     if (getenv("FSP_SANITIZED")) {
         print_message("skipped: slow under the sanitizers\n");
