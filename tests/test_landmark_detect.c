@@ -73,7 +73,9 @@ static void detect_finds_the_synthetic_faces_analytic_points(void **state)
     detect(&found, scan, NULL);
     measure(&e, scan, &found.lm, &truth);
     print_message("synthetic face: %.3f %.3f %.3f %.3f\n", e.point[0], e.point[1], e.point[2], e.point[3]);
-    assert_true(e.worst <= 0.05);
+    /* Bound: twice the worst measured, 0.017 (the code of 24 December 2026, before the
+     * detector was made unit-free: re-measure when the detector changes). */
+    assert_true(e.worst <= 0.035);
     /* The nose tip is the front of the nose: on the middle column, between eyes and mouth. */
     assert_near(found.nose_col, 99.5, 1.0);
     assert_true(found.nose_row > truth.row[FSP_RIGHT_EYE] && found.nose_row < truth.row[FSP_RIGHT_MOUTH]);
@@ -113,6 +115,7 @@ static void detect_finds_the_synthetic_points_through_noise_and_holes(void **sta
     detect(&found, scan, NULL);
     measure(&e, scan, &found.lm, &truth);
     print_message("noisy synthetic face: %.3f %.3f %.3f %.3f\n", e.point[0], e.point[1], e.point[2], e.point[3]);
+    /* Bound: twice the worst measured, 0.024 (the code of 24 December 2026). */
     assert_true(e.worst <= 0.05);
 }
 
@@ -134,9 +137,11 @@ static void detect_finds_the_synthetic_points_by_geometry_alone(void **state)
      * near the hollow beside the bridge: the synthetic face has a round socket centred on
      * each eye and no such crease, so the 5 mm minimum falls elsewhere in the socket:
      * 0.139 and 0.165 measured (0.012 and 0.063 from the 12 mm hollow alone; the real
-     * faces need the crease, landmarkbench). */
-    assert_true(e.point[FSP_RIGHT_MOUTH] <= 0.05 && e.point[FSP_LEFT_MOUTH] <= 0.05);
-    assert_true(e.point[FSP_RIGHT_EYE] <= 0.20 && e.point[FSP_LEFT_EYE] <= 0.20);
+     * faces need the crease, landmarkbench), the mouth corners 0.010 (the code of 24
+     * December 2026, before the detector was made unit-free: re-measure when it changes).
+     * Bounds: twice those. */
+    assert_true(e.point[FSP_RIGHT_MOUTH] <= 0.02 && e.point[FSP_LEFT_MOUTH] <= 0.02);
+    assert_true(e.point[FSP_RIGHT_EYE] <= 0.33 && e.point[FSP_LEFT_EYE] <= 0.33);
 }
 
 static void detect_finds_the_same_points_in_millimetres_as_in_metres(void **state)
@@ -193,8 +198,12 @@ static void detect_on_a_mirrored_face_finds_the_mirrored_points(void **state)
 }
 
 /* The six shared ICT heads imported as `facerender import --region REGION --rows R --cols C`
- * does it: every point within 0.10 eye distances of the 68-point truth, the mean within
- * 0.05 (the issue's targets), and each mouth corner found with confidence. */
+ * does it: every point within 0.08 eye distances of the 68-point truth, the mean within
+ * 0.04, and each mouth corner found with confidence. The bounds are twice what was
+ * measured over the three grids below (the worst point 0.042, identity002 on the whole
+ * turn; the largest mean over the six heads of one grid 0.021; the code of 24 December
+ * 2026, before the detector was made unit-free: re-measure when it changes); the targets,
+ * 0.10 and 0.05, were 3 to 5 times the errors and let an eye 5 mm off pass. */
 static void ict_heads_within_the_targets(tool_region region, int rows, int cols)
 {
     static const char *const faces[] = { "generic_neutral_mesh", "identity000", "identity001",
@@ -236,7 +245,7 @@ static void ict_heads_within_the_targets(tool_region region, int rows, int cols)
         free(s);
         print_message("%s: %.3f %.3f %.3f %.3f (mouth confidence %.2f %.2f)\n", faces[i], e.point[0], e.point[1],
                       e.point[2], e.point[3], found.confidence[FSP_RIGHT_MOUTH], found.confidence[FSP_LEFT_MOUTH]);
-        assert_true(e.worst <= 0.10);
+        assert_true(e.worst <= 0.08);
         assert_true(found.confidence[FSP_RIGHT_MOUTH] >= 0.5 && found.confidence[FSP_LEFT_MOUTH] >= 0.5);
         sum += e.mean;
         if (e.worst > worst)
@@ -245,7 +254,7 @@ static void ict_heads_within_the_targets(tool_region region, int rows, int cols)
     }
     if (!n)
         skip();
-    assert_true(sum / n <= 0.05);
+    assert_true(sum / n <= 0.04);
 }
 
 static void detect_finds_the_ict_heads_68_point_landmarks_within_the_targets(void **state)
@@ -288,8 +297,10 @@ static void detect_finds_frans_hand_picked_points_within_the_targets(void **stat
     measure(&e, s, &found.lm, &t.lm);
     free(s);
     print_message("fran: %.3f %.3f %.3f %.3f\n", e.point[0], e.point[1], e.point[2], e.point[3]);
+    /* Bounds: twice what was measured, the mean 0.047 and the worst 0.084 (the code of 24
+     * December 2026, before the detector was made unit-free: re-measure when it changes). */
     assert_true(e.mean <= 0.10);
-    assert_true(e.worst <= 0.20);
+    assert_true(e.worst <= 0.17);
 }
 
 /* Fran through the head scanner as `facerender import` makes her grids (her mesh is
@@ -325,8 +336,10 @@ static void detect_finds_frans_points_on_the_head_scanners_grids(void **state)
         free(s);
         print_message("fran %d x %d: %.3f %.3f %.3f %.3f\n", sizes[i], sizes[i], e.point[0], e.point[1], e.point[2],
                       e.point[3]);
-        assert_true(e.mean <= 0.10);
-        assert_true(e.worst <= 0.10);
+        /* Bounds: twice what was measured, the mean 0.040 and the worst 0.069 (300 x 300;
+         * the code of 24 December 2026, before the detector was made unit-free). */
+        assert_true(e.mean <= 0.08);
+        assert_true(e.worst <= 0.14);
     }
 }
 
