@@ -133,8 +133,8 @@ tests: $(TESTS) $(FUZZERS) $(FACERENDER) $(BENCHES)
 # `make check`: -Werror build, every suite, the clip suites with the SIMD path capped at
 # AVX2 and at portable (FSP_CLIP_SIMD), the suites again under ASan + UBSan,
 # headers on their own, the core's symbols, the libraries' exports (public or fspi_), the
-# core's tests building without the renderer's packages, and
-# the man pages. The sanitizer build also
+# core's tests building without the renderer's packages, the man pages, and the core's
+# suites on the generic vector-extension code aarch64 runs (check-vecext). The sanitizer build also
 # takes the plain-C fallback of the portable Cyrus-Beck path (-DFSP_NO_VECTOR_EXT), so
 # both versions of that path are tested.
 # The five parts below are independent targets, run side by side with JOBS jobs (config.mk:
@@ -142,7 +142,7 @@ tests: $(TESTS) $(FUZZERS) $(FACERENDER) $(BENCHES)
 # one piece when it ends (--output-sync) and kept in $(B)/check/PART.log; the last lines
 # are each part's result. tests/run.sh runs JOBS suites at a time within its part too, so
 # the cores stay busy when the sanitizer pass is the last part still running.
-CHECK_PARTS = check-tests check-clip-simd check-memcheck check-static check-san
+CHECK_PARTS = check-tests check-clip-simd check-memcheck check-static check-san check-vecext
 check:
 	@$(MAKE) $(if $(filter -j%,$(MAKEFLAGS)),,-j$(JOBS)) --output-sync=target $(CHECK_PARTS)
 	@echo "== make check: every part passed"
@@ -174,6 +174,15 @@ check-san:
 	$(MAKE) B=$(B)/san WERROR=-Werror EXTRA="$(SANFLAGS) -DFSP_NO_VECTOR_EXT" OPT="-O1 -g" tests
 	@$(call check_log,FSP_SANITIZED=1 sh tests/run.sh $(B)/san $(JOBS))
 
+# The core's suites of the code aarch64 runs, on this machine: the vector extensions'
+# generic code without SSE intrinsics in the tessellator (-DFSP_NO_SSE) and the clip
+# module without its x86 paths (-DFSP_NO_AVX2: the portable path in vector extensions
+# only), in its own folder.
+VECEXT_TESTS = test_tess test_mask test_bspline test_clip test_clip_counts test_facs test_anim
+check-vecext:
+	$(MAKE) B=$(B)/vecext WERROR=-Werror EXTRA="-DFSP_NO_SSE -DFSP_NO_AVX2" $(VECEXT_TESTS:%=$(B)/vecext/%)
+	@$(call check_log,RUN_ONLY="$(VECEXT_TESTS)" sh tests/run.sh $(B)/vecext $(JOBS))
+
 # `make core`: libfacespline.a alone (libc and libm only), e.g. with a cross compiler:
 #   make B=build/aarch64 CC=aarch64-linux-gnu-gcc AR=aarch64-linux-gnu-ar core
 core: $(CORE_LIB)
@@ -196,12 +205,25 @@ coverage:
 	@lcov --summary $(B)/cov/src.info 2>&1 | sed -n 's/^ *lines\.*: \([0-9.]*%\) (\([0-9]*\) of \([0-9]*\) lines)/coverage: src\/ lines \1 (\2 of \3)/p'
 
 # `make check-cross`: the core with each cross compiler of CROSS (config.mk), -Werror, in
-# its own build folder, and its symbols checked with that target's nm.
+# its own build folder, and its symbols checked with that target's nm; then, where
+# qemu-user has the target (qemu-aarch64, qemu-arm), the core's suites CROSS_TESTS built
+# with that compiler, linked statically, and run under it. Debian has no cmocka for those
+# targets without multiarch: they build against tests/cross/cmocka.h, a runner with
+# cmocka's calls and summary lines.
+CROSS_TESTS = test_bspline test_solve test_mask test_tess test_fit test_facs test_anim \
+              test_text test_param test_scan test_synth test_landmark test_mesh test_clip_counts
 check-cross:
 	@for t in $(CROSS); do \
 	  echo "== $$t"; \
-	  $(MAKE) B=$(B)/$$t CC=$$t-gcc AR=$$t-ar WERROR=-Werror core || exit 1; \
+	  $(MAKE) B=$(B)/$$t CC=$$t-gcc AR=$$t-ar WERROR=-Werror LDFLAGS=-static core || exit 1; \
 	  NM=$$t-nm sh tests/check_core_symbols.sh $(B)/$$t/libfacespline.a || exit 1; \
+	  q=qemu-$${t%%-*}; \
+	  if ! command -v $$q >/dev/null 2>&1; then echo "skip: the core's suites on $$t ($$q is not installed)"; continue; fi; \
+	  $(MAKE) B=$(B)/$$t CC=$$t-gcc AR=$$t-ar WERROR=-Werror CMOCKA_CFLAGS=-Itests/cross CMOCKA_LIBS= QHULL_LIBS= \
+	    LDFLAGS=-static $(CROSS_TESTS:%=$(B)/$$t/%) || exit 1; \
+	  RUN_ONLY="$(CROSS_TESTS)" RUN_WRAP=$$q FSP_SANITIZED=1 sh tests/run.sh $(B)/$$t $(JOBS) >$(B)/$$t/check.log 2>&1; st=$$?; \
+	  grep -E '^(==|\[  (FAILED|SKIPPED) \]|failing:)' $(B)/$$t/check.log; tail -n 1 $(B)/$$t/check.log; \
+	  [ $$st -eq 0 ] || exit 1; \
 	done
 
 # `make mutate`: each mutation of tests/mutations.txt applied alone to a scratch copy of

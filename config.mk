@@ -43,8 +43,8 @@ ZLIB_LIBS = $$($(PKG_CONFIG) --libs zlib)
 # (one line: .ci/run reads it with sed before make is known to be installed)
 DEBS = build-essential pkg-config libcmocka-dev libpng-dev libosmesa6-dev libopenexr-dev libqhull-dev zlib1g-dev groff-base
 # What only CI and the extra checks need, on top of DEBS (.ci/run installs these too):
-# Embree (clipbench's embree rows), valgrind (make memcheck), lcov (make coverage), clang (make fuzz), the cross compilers.
-CI_DEBS = libembree-dev valgrind lcov clang gcc-aarch64-linux-gnu gcc-arm-linux-gnueabihf
+# Embree (clipbench's embree rows), valgrind (make memcheck), lcov (make coverage), clang (make fuzz), the cross compilers and qemu-user (make check-cross runs the core's suites under it).
+CI_DEBS = libembree-dev valgrind lcov clang gcc-aarch64-linux-gnu gcc-arm-linux-gnueabihf qemu-user
 
 # Jobs `make check` runs its parts with (unless make was given -jN): the number of cores.
 JOBS = $$(nproc 2>/dev/null || echo 2)

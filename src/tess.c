@@ -5,7 +5,9 @@
  * (the plan), then per frame contracts the control net along u for each grid row and
  * along w for each vertex of the row: 4 terms per value instead of 16, and no knot
  * search. Its output is float, and so is its arithmetic: four vertices a step in GCC/Clang
- * vector extensions (SSE, NEON), plain C otherwise (and with -DFSP_NO_VECTOR_EXT). As in
+ * vector extensions (SSE, NEON), plain C otherwise (and with -DFSP_NO_VECTOR_EXT). Where
+ * SSE is there a few steps use its intrinsics; -DFSP_NO_SSE builds the extensions' generic
+ * code instead, what aarch64 runs, so that x86 tests it too (make check-vecext). As in
  * fsp_mask_tessellate, a vertex's values depend on its 4 x 4 control points only, bit for
  * bit, so moving some control points leaves the rest of the surface exactly as it was.
  * Where dS/du and dS/dw are near parallel or near zero, float cannot give the normal's
@@ -14,8 +16,11 @@
 #include <math.h>
 #include <string.h>
 
-#if defined(__GNUC__) && !defined(FSP_NO_VECTOR_EXT) && defined(__SSE__)
+#if defined(__GNUC__) && !defined(FSP_NO_VECTOR_EXT) && defined(__SSE__) && !defined(FSP_NO_SSE)
+#define TESS_SSE 1
 #include <xmmintrin.h>
+#else
+#define TESS_SSE 0
 #endif
 
 #include "facespline/tess.h"
@@ -281,7 +286,7 @@ static f4 f4_add(f4 a, f4 b) { return a + b; }
 static f4 f4_sub(f4 a, f4 b) { return a - b; }
 static f4 f4_mul(f4 a, f4 b) { return a * b; }
 static f4 f4_div(f4 a, f4 b) { return a / b; }
-#if defined(__SSE__)
+#if TESS_SSE
 static f4 f4_sqrt(f4 a) { return (f4)_mm_sqrt_ps((__m128)a); }
 #else
 static f4 f4_sqrt(f4 a)
@@ -344,7 +349,7 @@ static int f4_any_bad(f4 pu2, f4 pw2, f4 len2, float tiny, int lanes)
     typedef int i4 __attribute__((vector_size(16)));
     f4 t = f4_splat(tiny);
     i4 g = (pu2 > t) & (pw2 > t) & (len2 > f4_splat(1e-4f) * pu2 * pw2);
-#if defined(__SSE__)
+#if TESS_SSE
     (void)l;
     good = (_mm_movemask_ps((__m128)g) | (0xf & ~((1 << lanes) - 1))) == 0xf ? -1 : 0;
 #else
@@ -362,7 +367,7 @@ static int f4_any_bad(f4 pu2, f4 pw2, f4 len2, float tiny, int lanes)
 /* Four interleaved vertices from a[0..3] (x y z nx of the four) and b[0..3] (ny nz s t). */
 static inline void f4_store_vertices(float *o, const f4 a[4], const f4 b[4])
 {
-#if defined(__GNUC__) && !defined(FSP_NO_VECTOR_EXT) && defined(__SSE__)
+#if TESS_SSE
     __m128 a0 = (__m128)a[0], a1 = (__m128)a[1], a2 = (__m128)a[2], a3 = (__m128)a[3];
     __m128 b0 = (__m128)b[0], b1 = (__m128)b[1], b2 = (__m128)b[2], b3 = (__m128)b[3];
     _MM_TRANSPOSE4_PS(a0, a1, a2, a3);

@@ -23,9 +23,16 @@ fi
 export FSP_SHARED_DATA
 
 # The scratch copy: the working tree (with its uncommitted changes) without build folders.
-mkdir -p "$T"
+# A file is copied only when it differs from the copy's, and then with a fresh time, so
+# that make rebuilds what a mutation of an earlier run left compiled.
 here=$(pwd)
-tar --exclude=./build --exclude=./.git -cf - . | (cd "$T" && tar xf -) || exit 2
+rm -rf "$B/mutate/stage"
+mkdir -p "$T" "$B/mutate/stage"
+tar --exclude=./build --exclude=./.git -cf - . | (cd "$B/mutate/stage" && tar xf -) || exit 2
+(cd "$B/mutate/stage" && find . -type f) | while read -r f; do
+  cmp -s "$B/mutate/stage/$f" "$T/$f" || { mkdir -p "$(dirname "$T/$f")"; cp "$B/mutate/stage/$f" "$T/$f"; }
+done
+rm -rf "$B/mutate/stage"
 cd "$T" || exit 2
 echo "mutate: building the unmutated tree in $T"
 make -s -j"$J" WERROR=-Werror tests >../build.log 2>&1 </dev/null || { tail -n 20 ../build.log; echo "mutate: the unmutated tree does not build"; exit 2; }

@@ -1,7 +1,10 @@
 #!/bin/sh
 # tests/run.sh BUILD [JOBS] — runs every cmocka suite, fuzz driver and CLI script built in
 # BUILD, JOBS at a time (default 1; `make check` gives the number of cores), and prints
-# their outputs in a fixed order and one closing line "check: N passed, N failed, N skipped".
+# their outputs in a fixed order and one closing line "check: N passed, N failed, N skipped"
+# (cmocka's skips and the CLI scripts' "skip NAME" lines: a skip is never a pass).
+# RUN_ONLY="test_a test_b ..." runs those suites alone (a build of a few of them);
+# RUN_WRAP="qemu-aarch64" runs each suite through that command (make check-cross).
 B=${1:-build}
 J=${2:-1}
 # run.sh --one BUILD DIR KIND NAME: runs one item into DIR/N.log and its exit code into
@@ -10,7 +13,7 @@ if [ "$1" = --one ]; then
   B=$2 dir=$3 kind=$4 name=$5
   out="$dir/$(echo "$name" | tr / _)"
   case $kind in
-    test) "$name" ;;
+    test) ${RUN_WRAP:-} "$name" ;;
     fuzz) "$name" "tests/fuzz/seeds/$(basename "$name")" ;;
     cli) FACERENDER="$B/facerender" BUILD="$B" sh "$name" ;;
   esac >"$out.log" 2>&1
@@ -38,6 +41,10 @@ count() { # count OUTPUT-FILE: adds cmocka's PASSED/FAILED/SKIPPED totals
 # What there is to run: KIND NAME lines, in the order the outputs are printed. Only
 # binaries whose sources exist: a stale build/ may hold tests that were removed.
 list() {
+  if [ -n "${RUN_ONLY:-}" ]; then
+    for t in $RUN_ONLY; do echo "test $B/$t"; done
+    return
+  fi
   for src in tests/test_*.c; do echo "test $B/$(basename "$src" .c)"; done
   for src in tests/fuzz/fuzz_*.c; do echo "fuzz $B/$(basename "$src" .c)"; done
   for s in tests/cli_*.sh; do [ -f "$s" ] && echo "cli $s"; done

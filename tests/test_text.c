@@ -71,6 +71,12 @@ static void text_next_line_treats_crlf_like_lf(void **state)
     free(buf);
 }
 
+/* A buffer of no bytes is never read, which aarch64's gcc 12 cannot see (it warns that
+ * its bytes are uninitialised, with -Werror an error in make check-cross). */
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 static void text_next_line_returns_nothing_for_empty_input(void **state)
 {
     fspi_text t;
@@ -81,6 +87,9 @@ static void text_next_line_returns_nothing_for_empty_input(void **state)
     assert_int_equal(t.line, 0);
     free(buf);
 }
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
 
 static void text_accept_consumes_only_an_exact_match(void **state)
 {
