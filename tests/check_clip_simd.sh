@@ -10,7 +10,8 @@ for p in avx2 portable; do
   if FSP_CLIP_SIMD=$p "$B/test_clip" >"$log" 2>&1 &&
      FSP_CLIP_SIMD=$p BUILD="$B" sh tests/cli_clipbench.sh >>"$log" 2>&1 &&
      ! grep -q '^not ok ' "$log"; then
-    echo "clip with FSP_CLIP_SIMD=$p: $(grep -c '^ok ' "$log") CLI tests and $(sed -n 's/^\[  PASSED  \] \([0-9]*\) test.*/\1/p' "$log") unit tests passed"
+    skipped=$(sed -n 's/^\[  SKIPPED \] \([0-9]*\) test.*/\1/p' "$log")
+    echo "clip with FSP_CLIP_SIMD=$p: $(grep -c '^ok ' "$log") CLI tests and $(sed -n 's/^\[  PASSED  \] \([0-9]*\) test.*/\1/p' "$log") unit tests passed, $((${skipped:-0} + $(grep -c '^skip ' "$log"))) skipped"
   else
     cat "$log"
     echo "clip with FSP_CLIP_SIMD=$p: FAILED"

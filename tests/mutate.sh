@@ -6,7 +6,7 @@
 # crash or a timeout). A mutation that still passes is "missed". A search string that no
 # longer matches its file exactly once, or a mutated tree that does not build, is an error,
 # never counted as caught. The last line is "mutate: N of M caught".
-#   MUTATE=PATTERN  runs only the mutations whose name contains PATTERN.
+#   MUTATE="P1 P2"  runs only the mutations whose name contains one of the words.
 #   MUTATE_TIMEOUT  seconds a suite may run (default 600).
 B=${1:-build}
 LIST=${2:-tests/mutations.txt}
@@ -81,16 +81,22 @@ target_of() { # the binaries a suite needs
   esac
 }
 
+selected() { # selected NAME: whether MUTATE (words; empty: all) picks it
+  [ -z "${MUTATE:-}" ] && return 0
+  for p in $MUTATE; do case $1 in *"$p"*) return 0 ;; esac; done
+  return 1
+}
+
 parse >../list.tsv
 # The suites must pass on the unmutated tree, or every mutation would look caught.
 mkdir -p ../logs
 for s in $(while IFS='	' read -r name file suites; do
-             case $name in *"${MUTATE:-}"*) echo "$suites" ;; esac
+             selected "$name" && echo "$suites"
            done <../list.tsv | tr ' ' '\n' | sort -u); do
   run_suite "$s" || { cat ../suite.log; echo "mutate: $s fails on the unmutated tree"; exit 2; }
 done
 while IFS='	' read -r name file suites; do
-  case $name in *"${MUTATE:-}"*) ;; *) continue ;; esac
+  selected "$name" || continue
   total=$((total + 1))
   find=$(field "$name" find) repl=$(field "$name" replace)
   if [ ! -f "$here/$file" ]; then

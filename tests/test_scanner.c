@@ -407,6 +407,18 @@ static void head_frame_rejects_bad_input_and_leaves_the_frame(void **state)
     empty = b.m;
     empty.ntriangles = 0;
     assert_result(fsp_head_frame_find(&f, &empty, NULL, g_work, g_work_size, &d), FSP_E_DEGENERATE, &d);
+    /* A coordinate whose square overflows, in x, y and z in turn: refused, naming the vertex. */
+    {
+        int j;
+        for (j = 0; j < 3; j++) {
+            fsp_real keep = b.m.positions[3][j];
+            b.m.positions[3][j] = j == 1 ? -1e200 : j == 2 ? NAN : 1e200;
+            assert_result(fsp_head_frame_find(&f, &b.m, NULL, g_work, g_work_size, &d), FSP_E_NOT_FINITE, &d);
+            assert_string_equal(d.field, "vertex");
+            assert_non_null(strstr(d.message, "vertex 4:"));
+            b.m.positions[3][j] = keep;
+        }
+    }
     /* All vertices on one vertical line: no circle, no axis. */
     {
         int i;
