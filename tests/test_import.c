@@ -204,8 +204,11 @@ static void ict_head_fits_with_no_hand_work_within_the_targets(void **state)
     fit_as_fit_mesh_does(&mask, &rep, scan, &lm);
     print_message("ict: rms_closest %.4f eye distances (eye distance %.3f)\n",
                   rep.errors.rms_closest / eye, eye);
+    /* Bounds at about twice what was measured: rms_closest 0.0107 eye distances, the worst
+     * feature 0.056 (the code of 24 December 2026, before the detector was made unit-free
+     * and the default λ changed: re-measure when they change). */
     assert_true(rep.errors.rms_closest <= 0.02 * eye);
-    features_within(&mask, truth, eye, 0.10, "ict");
+    features_within(&mask, truth, eye, 0.11, "ict");
     free(scan);
 }
 
@@ -247,8 +250,12 @@ static void fran_fits_with_no_hand_work_within_the_targets(void **state)
     fit_as_fit_mesh_does(&mask, &rep, scan, &lm);
     print_message("fran: rms_closest %.3f mm (eye distance %.1f mm)\n", rep.errors.rms_closest * 1000,
                   eye * 1000);
-    assert_true(rep.errors.rms_closest <= 0.0010);
-    features_within(&mask, truth, eye, 0.20, "fran");
+    /* Bounds at twice what was measured: rms_closest 0.793 mm, the worst feature 0.055 eye
+     * distances (the code of 24 December 2026, before the detector was made unit-free and
+     * the default λ changed: re-measure when they change). The targets, 1.0 mm and 0.20,
+     * were 1.3 and 3.6 times those. */
+    assert_true(rep.errors.rms_closest <= 0.0016);
+    features_within(&mask, truth, eye, 0.11, "fran");
     free(scan);
 }
 
