@@ -8,6 +8,7 @@
 # never counted as caught. The last line is "mutate: N of M caught".
 #   MUTATE="P1 P2"  runs only the mutations whose name contains one of the words.
 #   MUTATE_TIMEOUT  seconds a suite may run (default 600).
+#   MUTATE_CHECK=1  checks only that every search string still matches once (no build).
 B=${1:-build}
 LIST=${2:-tests/mutations.txt}
 T=$B/mutate/tree
@@ -22,6 +23,20 @@ if [ -z "${FSP_SHARED_DATA:-}" ]; then
 fi
 export FSP_SHARED_DATA
 
+here=$(pwd)
+# MUTATE_CHECK=1: only whether every search string still matches its file once.
+if [ -n "${MUTATE_CHECK:-}" ]; then
+  bad=0 n=0
+  awk '/^name: /{ n = substr($0, 7) } /^file: /{ f = substr($0, 7) } /^find: /{ print n "\t" f "\t" substr($0, 7) }' "$here/$LIST" |
+  { while IFS='	' read -r name file find; do
+      n=$((n + 1))
+      c=$(FIND="$find" perl -0777 -ne '$f = $ENV{FIND}; $f =~ s/\\n/\n/g; $f =~ s/\\t/\t/g;
+            my $c = 0; my $i = 0; while (($i = index($_, $f, $i)) >= 0) { $c++; $i += length($f) } print $c' "$here/$file" 2>/dev/null)
+      [ "$c" = 1 ] || { printf 'ERROR %s: the search string matches %s %s times (must be once): %s\n' "$name" "$file" "${c:-0}" "$find"; bad=$((bad + 1)); }
+    done
+    echo "mutate: $((n - bad)) of $n search strings match"; [ $bad -eq 0 ]; }
+  exit
+fi
 # The scratch copy: the working tree (with its uncommitted changes) without build folders.
 # A file is copied only when it differs from the copy's, and then with a fresh time, so
 # that make rebuilds what a mutation of an earlier run left compiled.
@@ -105,7 +120,7 @@ while IFS='	' read -r name file suites; do
   n=$(FIND="$find" perl -0777 -ne '$f = $ENV{FIND}; $f =~ s/\\n/\n/g; $f =~ s/\\t/\t/g;
         my $c = 0; my $i = 0; while (($i = index($_, $f, $i)) >= 0) { $c++; $i += length($f) } print $c' "$here/$file")
   if [ "$n" != 1 ]; then
-    echo "ERROR $name: the search string matches $file $n times (must be once): $find"
+    printf 'ERROR %s: the search string matches %s %s times (must be once): %s\n' "$name" "$file" "$n" "$find"
     errors="$errors $name"; nomatch="$nomatch $name"; continue
   fi
   FIND="$find" REPL="$repl" perl -0777 -pe 'BEGIN { $f = $ENV{FIND}; $r = $ENV{REPL};

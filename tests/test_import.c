@@ -155,12 +155,12 @@ static void features_within(const fsp_mask *mask, fsp_real truth[FSP_FEATURE_COU
 
 static void ict_head_fits_with_no_hand_work_within_the_targets(void **state)
 {
-    /* Issue 9's targets for `fit MESH` on an ICT head: rms_closest <= 0.02 eye distances,
+    /* The documented accuracy of `fit MESH` on an ICT head: rms_closest <= 0.02 eye distances,
      * the mask at the Greville values of (6,5), (9,5), (6,8), (9,8) within 0.10 eye
      * distances of the true points (the model's own landmarks, above). The model's eye
-     * landmark (the mean of the lid contour) lies about 4 mm behind the cornea, so, as the
-     * issue asks, each true point is taken to the scanned surface along the scanner's ray
-     * through it (as landmarkbench's truth is) and the error is measured there. */
+     * landmark (the mean of the lid contour) lies about 4 mm behind the cornea, so each true
+     * point is taken to the scanned surface along the scanner's ray through it (as
+     * landmarkbench's truth is) and the error is measured there. */
     tool_import_opts o;
     tool_import_info info;
     fsp_mesh mesh;
@@ -176,7 +176,7 @@ static void ict_head_fits_with_no_hand_work_within_the_targets(void **state)
     memset(&o, 0, sizeof o);
     scan = tool_import(ICT_HEAD, &o, &info);
     assert_non_null(scan);
-    assert_int_equal(tool_detect_landmarks(&lm, scan, ICT_HEAD), 0); /* a miss fails, never skips */
+    assert_int_equal(tool_detect_landmarks(&lm, scan, ICT_HEAD, NULL), 0); /* a miss fails, never skips */
     assert_int_equal(tool_load_mesh(&mesh, ICT_HEAD), 0);
     for (k = 0; k < 3; k++) {
         fsp_real re = 0, le = 0;
@@ -214,7 +214,7 @@ static void ict_head_fits_with_no_hand_work_within_the_targets(void **state)
 
 static void fran_fits_with_no_hand_work_within_the_targets(void **state)
 {
-    /* Issue 9's targets for `fit data/fran/fran_cut.vtk --texture ...` (the head scanner,
+    /* The documented accuracy of `fit data/fran/fran_cut.vtk --texture ...` (the head scanner,
      * points found from colour and geometry, pinned, three correction rounds):
      * rms_closest <= 1.0 mm and the mask at the features' Greville values within 0.20 eye
      * distances of her hand-picked points (data/fran/fran.fsl, picked on the 49 x 45 grid
@@ -246,7 +246,7 @@ static void fran_fits_with_no_hand_work_within_the_targets(void **state)
     }
     free(legacy);
     eye = eye_distance(truth);
-    assert_int_equal(tool_detect_landmarks(&lm, scan, "fran_cut.vtk"), 0);
+    assert_int_equal(tool_detect_landmarks(&lm, scan, "fran_cut.vtk", NULL), 0);
     fit_as_fit_mesh_does(&mask, &rep, scan, &lm);
     print_message("fran: rms_closest %.3f mm (eye distance %.1f mm)\n", rep.errors.rms_closest * 1000,
                   eye * 1000);

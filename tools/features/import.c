@@ -52,12 +52,20 @@ static char *read_gz(const char *path, size_t *len)
         rc = inflate(&s, Z_NO_FLUSH);
         n = cap - s.avail_out;
         if (rc == Z_STREAM_END) {
-            /* A concatenated member follows: go on with it, as gzip -d does. */
-            if (s.avail_in > 0) {
-                inflateReset(&s);
-                continue;
+            /* What follows a member is, as gzip -d takes it, another member (go on with it)
+             * or zero bytes of padding (ignored); anything else is refused. */
+            size_t k, left = s.avail_in;
+            for (k = 0; k < left && s.next_in[k] == 0; k++)
+                ;
+            if (k == left)
+                break;
+            if (k > 0 || left < 2 || s.next_in[0] != 0x1f || s.next_in[1] != 0x8b) {
+                tool_error("%s: byte %zu, after the gzip data, is neither another gzip member nor "
+                           "zero padding", path, zlen - left + k);
+                goto fail;
             }
-            break;
+            inflateReset(&s);
+            continue;
         }
         if (rc != Z_OK && rc != Z_BUF_ERROR) {
             tool_error("%s: not a valid gzip file (%s)", path, s.msg ? s.msg : "zlib error");
@@ -158,10 +166,28 @@ void tool_free_mesh(fsp_mesh *m)
 }
 
 /* "R0:R1,C0:C1" with 0 <= R0 < R1 < rows, 0 <= C0 < C1 < cols. */
+/* A decimal number at *p, digits only (no sign, no blank), then the character `end`. */
+static int cell_number(const char **p, char end, int *out)
+{
+    long v = 0;
+    const char *q = *p;
+    if (*q < '0' || *q > '9')
+        return -1;
+    while (*q >= '0' && *q <= '9' && v < 100000)
+        v = 10 * v + (*q++ - '0');
+    if (*q != end)
+        return -1;
+    *out = (int)v;
+    *p = end ? q + 1 : q;
+    return 0;
+}
+
+/* R0:R1,C0:C1 exactly: digits and the two separators, no blanks anywhere. */
 static int parse_cells(const char *s, tool_import_opts *o)
 {
-    int r0, r1, c0, c1, used = -1;
-    if (sscanf(s, "%d:%d,%d:%d%n", &r0, &r1, &c0, &c1, &used) != 4 || used < 0 || s[used] != '\0')
+    int r0, r1, c0, c1;
+    if (cell_number(&s, ':', &r0) || cell_number(&s, ',', &r1) || cell_number(&s, ':', &c0) ||
+        cell_number(&s, '\0', &c1))
         return -1;
     if (r0 < 0 || r1 <= r0 || r1 >= TOOL_FULL_ROWS || c0 < 0 || c1 <= c0 || c1 >= TOOL_FULL_COLS)
         return -1;
@@ -232,7 +258,23 @@ int tool_import_option(tool_import_opts *o, int argc, char **argv, int *i)
     return 0;
 }
 
-int tool_detect_landmarks(fsp_landmarks *lm, const fsp_scan *scan, const char *what)
+const char *tool_import_hint(const tool_import_opts *o, int mesh)
+{
+    if (!mesh || o->legacy)
+        return "give --landmarks FILE.fsl with the points on the grid";
+    switch (o->region) {
+    case TOOL_REGION_AUTO:
+        return "give --region R0:R1,C0:C1 around the face, or --landmarks FILE.fsl";
+    case TOOL_REGION_WHOLE:
+        return "give --region R0:R1,C0:C1 around the face, or --landmarks FILE.fsl with the "
+               "points on the whole grid";
+    default:
+        return "give another --region R0:R1,C0:C1 around the face, or --landmarks FILE.fsl";
+    }
+}
+
+int tool_detect_landmarks(fsp_landmarks *lm, const fsp_scan *scan, const char *what,
+                          const char *hint)
 {
     fsp_landmarks_found found;
     fsp_diag diag = { 0, 0, -1, "", "" };
@@ -246,9 +288,8 @@ int tool_detect_landmarks(fsp_landmarks *lm, const fsp_scan *scan, const char *w
     r = fsp_landmarks_detect(&found, scan, NULL, work, size, &diag);
     free(work);
     if (r != FSP_OK) {
-        tool_error("%s: the characteristic points were not found: %s: %s (%s); give --region whole or "
-                   "R0:R1,C0:C1 (import) or --landmarks (fit)",
-                   what, diag.field, diag.message, fsp_result_string(r));
+        tool_error("%s: the characteristic points were not found: %s: %s (%s)%s%s", what, diag.field,
+                   diag.message, fsp_result_string(r), hint ? "; " : "", hint ? hint : "");
         return -1;
     }
     *lm = found.lm;
@@ -397,7 +438,9 @@ static int find_window(tool_import_info *info, const fsp_mesh *mesh, const tool_
         if (!(coarse = tool_scan_new(COARSE_ROWS, COARSE_COLS)) ||
             scan_or_report(coarse, NULL, mesh, &info->frame, &front, COARSE_ROWS, COARSE_COLS,
                            path) != 0 ||
-            tool_detect_landmarks(&info->coarse_lm, coarse, path) != 0)
+            tool_detect_landmarks(&info->coarse_lm, coarse, path,
+                                  "give --region whole or R0:R1,C0:C1 to choose the window "
+                                  "(fit and au learn: and --landmarks FILE.fsl)") != 0)
             goto done;
         info->have_landmarks = 1;
         r = fsp_scan_window_from_landmarks(&w, &front, COARSE_ROWS, COARSE_COLS, &info->coarse_lm,
