@@ -924,6 +924,13 @@ static void batch_cull_follows_its_rule_and_keeps_its_rounding_slack(void **stat
     /* every line a sure miss: every chunk culled, every line by the cull */
     lines_at_distance(L, N, k.clip, 3 * rad, 0, &r);
     RUN(N);
+    if (st.chunks == 0) { /* a build without the kernels across lines (-DFSP_NO_VECTOR_EXT) */
+        print_message("this build has no batch kernels across lines: no cull to watch\n");
+        kit_free(&k);
+        free(L);
+        free(g);
+        skip();
+    }
     assert_int_equal(st.chunks, 33);
     assert_int_equal(st.culled_chunks, 33);
     assert_int_equal(st.culled_lines, N);
