@@ -134,10 +134,10 @@ tests: $(TESTS) $(FUZZERS) $(FACERENDER) $(BENCHES)
 # AVX2 and at portable (FSP_CLIP_SIMD), the suites again under ASan + UBSan,
 # headers on their own, the core's symbols, the libraries' exports (public or fspi_), the
 # core's tests building without the renderer's packages, the man pages, and the core's
-# suites on the generic vector-extension code aarch64 runs (check-vecext). The sanitizer build also
-# takes the plain-C fallback of the portable Cyrus-Beck path (-DFSP_NO_VECTOR_EXT), so
-# both versions of that path are tested.
-# The five parts below are independent targets, run side by side with JOBS jobs (config.mk:
+# suites on the generic vector-extension code aarch64 runs (check-vecext). The sanitizer
+# build also takes the plain-C fallback of the portable Cyrus-Beck path
+# (-DFSP_NO_VECTOR_EXT), so every version of that path is tested.
+# The six parts below are independent targets, run side by side with JOBS jobs (config.mk:
 # the number of cores; `make -jN check` gives N instead), each part's output printed in
 # one piece when it ends (--output-sync) and kept in $(B)/check/PART.log; the last lines
 # are each part's result. tests/run.sh runs JOBS suites at a time within its part too, so
