@@ -169,6 +169,6 @@ if [ -r "$ICT" ]; then
     awk 'BEGIN { for (i = 0; i < 1000; i++) print "f -3 -2 -1" }'; } >"$T/copies.obj"
   expect_exit overlapping_copies_hit_the_work_limit 1 "copies.obj: triangles: up to triangle .* over 64 times .*work limit" $FR import "$T/copies.obj" --no-material -o "$T/x.fsg"
 else
-  echo "skip ict_facing_x_is_found: no ICT-FaceKit mesh at $ICT"
+  no "ict_facing_x_is_found: no ICT-FaceKit mesh at $ICT (the project's own data)"
 fi
 exit 0

@@ -83,10 +83,8 @@ static void shipped_ict_head_faces_forward_in_its_whole_scan(void **state)
     tool_import_info info;
     fsp_scan *scan;
     (void)state;
-    if (!have_ict_head()) {
-        print_message("skip: no %s (run from the source tree)\n", ICT_HEAD);
-        skip();
-    }
+    if (!have_ict_head()) /* the project's own data: its absence is a failure */
+        fail_msg("no %s: the project's data (run the tests from the top of the tree)", ICT_HEAD);
     memset(&o, 0, sizeof o);
     o.region = TOOL_REGION_WHOLE;
     o.rows = 120;
@@ -173,10 +171,8 @@ static void ict_head_fits_with_no_hand_work_within_the_targets(void **state)
     fsp_real truth[FSP_FEATURE_COUNT][3], eye;
     int f, k;
     (void)state;
-    if (!have_ict_head()) {
-        print_message("skip: no %s (run from the source tree)\n", ICT_HEAD);
-        skip();
-    }
+    if (!have_ict_head()) /* the project's own data: its absence is a failure */
+        fail_msg("no %s: the project's data (run the tests from the top of the tree)", ICT_HEAD);
     memset(&o, 0, sizeof o);
     scan = tool_import(ICT_HEAD, &o, &info);
     assert_non_null(scan);
@@ -208,8 +204,11 @@ static void ict_head_fits_with_no_hand_work_within_the_targets(void **state)
     fit_as_fit_mesh_does(&mask, &rep, scan, &lm);
     print_message("ict: rms_closest %.4f eye distances (eye distance %.3f)\n",
                   rep.errors.rms_closest / eye, eye);
+    /* Bounds at about twice what was measured: rms_closest 0.0107 eye distances, the worst
+     * feature 0.056 (the code of 24 December 2026, before the detector was made unit-free
+     * and the default λ changed: re-measure when they change). */
     assert_true(rep.errors.rms_closest <= 0.02 * eye);
-    features_within(&mask, truth, eye, 0.10, "ict");
+    features_within(&mask, truth, eye, 0.11, "ict");
     free(scan);
 }
 
@@ -231,10 +230,8 @@ static void fran_fits_with_no_hand_work_within_the_targets(void **state)
     int f, k;
     (void)state;
     legacy = lmtruth_fran(&t, "data/fran");
-    if (!legacy) {
-        print_message("skip: no data/fran (run from the source tree)\n");
-        skip();
-    }
+    if (!legacy) /* the project's own data: a failed import is a failure, never a skip */
+        fail_msg("data/fran: the grid of her hand-picked points could not be made");
     memset(&o, 0, sizeof o);
     o.texture = "data/fran/fran_cut.png";
     scan = tool_import("data/fran/fran_cut.vtk", &o, &info);
@@ -253,8 +250,12 @@ static void fran_fits_with_no_hand_work_within_the_targets(void **state)
     fit_as_fit_mesh_does(&mask, &rep, scan, &lm);
     print_message("fran: rms_closest %.3f mm (eye distance %.1f mm)\n", rep.errors.rms_closest * 1000,
                   eye * 1000);
-    assert_true(rep.errors.rms_closest <= 0.0010);
-    features_within(&mask, truth, eye, 0.20, "fran");
+    /* Bounds at twice what was measured: rms_closest 0.793 mm, the worst feature 0.055 eye
+     * distances (the code of 24 December 2026, before the detector was made unit-free and
+     * the default λ changed: re-measure when they change). The targets, 1.0 mm and 0.20,
+     * were 1.3 and 3.6 times those. */
+    assert_true(rep.errors.rms_closest <= 0.0016);
+    features_within(&mask, truth, eye, 0.11, "fran");
     free(scan);
 }
 
