@@ -128,7 +128,12 @@ $(B)/test_%: $(B)/obj/tests/test_%.o $(call obj,$(TUTIL_SRC)) $(TOOLC_LIB) $(COR
 $(B)/fuzz_%: $(B)/obj/tests/fuzz/fuzz_%.o $(B)/obj/tests/fuzz/driver.o $(CORE_LIB)
 	$(CC) $(EXTRA) $(LDFLAGS) -o $@ $^ -lm
 
-tests: $(TESTS) $(FUZZERS) $(FACERENDER) $(BENCHES)
+# pngpix: the pixels of a PNG as text, for the CLI tests (tests/cli_heatmap.sh).
+PNGPIX = $(B)/pngpix
+$(PNGPIX): $(B)/obj/tests/tools/pngpix.o $(RENDER_LIB) $(CORE_LIB)
+	$(CC) $(EXTRA) $(LDFLAGS) -o $@ $< $(RENDER_LIBS) $(CORE_LIB) -lm
+
+tests: $(TESTS) $(FUZZERS) $(FACERENDER) $(BENCHES) $(PNGPIX)
 
 # `make check`: -Werror build, every suite, the clip suites with the SIMD path capped at
 # AVX2 and at portable (FSP_CLIP_SIMD), the suites again under ASan + UBSan,

@@ -1,6 +1,6 @@
 #!/bin/sh
 # tests/memcheck.sh BUILD — a subset of the command-line tests under valgrind memcheck:
-# synth, fit (pinned, --texture-out), eval, pose, export (OBJ, PLY, glTF with morph targets,
+# synth, fit (pinned, --texture-out), eval (and its --heatmap), pose, export (OBJ, PLY, glTF with morph targets,
 # GLB), import (the shipped Fran scan), render (PNG and EXR), animate (three frames) and
 # clipbench --polyhedron, plus failing runs (a bad grid, an output that is an input). Small
 # sizes keep it to a minute or two. The drawing runs take Mesa's softpipe rasterizer
@@ -37,6 +37,7 @@ vg() { # vg NAME EXPECTED-EXIT COMMAND...: one run under memcheck
 vg synth 0 "$FR" synth -o "$T/f.fsg" --rows 40 --cols 40 --landmarks "$T/f.fsl"
 vg fit_pinned_texture_out 0 "$FR" fit "$T/f.fsg" -o "$T/f.fsm" --landmarks "$T/f.fsl" --texture-out f.png --correct 1
 vg eval 0 "$FR" eval "$T/f.fsm" "$T/f.fsg" --json
+vg eval_heatmap 0 "$FR" eval "$T/f.fsm" "$T/f.fsg" --heatmap "$T/h.png" --quiet
 vg pose 0 "$FR" pose "$T/f.fsm" --expr happiness -o "$T/p.fsm"
 vg export_obj 0 "$FR" export "$T/f.fsm" -o "$T/e.obj" --resolution 20 20
 vg export_ply 0 "$FR" export "$T/f.fsm" -o "$T/e.ply" --resolution 20 20 --au 12=1

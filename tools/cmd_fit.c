@@ -6,6 +6,7 @@
 
 #include "commands.h"
 #include "files.h"
+#include "heatmap.h"
 #include "image.h"
 #include "import.h"
 #include "render_job.h"
@@ -124,6 +125,9 @@ typedef struct fit_opts {
     int detect;               /* pinned with automatically found points */
     tool_import_opts import;  /* the import's options (mesh input) */
     int import_given;         /* an import option was given */
+    const char *heatmap;      /* eval: the distances as a picture */
+    double heatmap_max;       /* its scale's top; 0: the default */
+    int quiet;                /* eval: no progress, no note of the scale */
 } fit_opts;
 
 /* The points the pinned fit used, and where the mask put them (for --json). */
@@ -224,7 +228,10 @@ static int usage_fit(FILE *f, int eval)
 {
     if (eval)
         fprintf(f, "usage: facerender eval MASK.fsm SCAN.fsg [--param equidistant|chord|pinned]\n"
-                   "                       [--landmarks FILE.fsl] [--json]\n");
+                   "                       [--landmarks FILE.fsl] [--json]\n"
+                   "                       [--heatmap OUT.png [--heatmap-max D]] [--quiet]\n"
+                   "--heatmap draws each sample's distance to the mask on the scan, 0 (violet) to D\n"
+                   "(yellow) in the scan's units; D defaults to the 99th percentile of the distances.\n");
     else
         fprintf(f, "usage: facerender fit SCAN.fsg|MESH -o MASK.fsm [--param equidistant|chord|pinned]\n"
                    "                      [--landmarks FILE.fsl] [--correct N] [--path auto|separable|general]\n"
@@ -254,6 +261,20 @@ static int parse_fit_args(fit_opts *o, int argc, char **argv, int eval)
             o->import_given = 1;
         } else if (!strcmp(a, "--json")) {
             o->json = 1;
+        } else if (!strcmp(a, "--heatmap") && eval) {
+            if (!(o->heatmap = value(argc, argv, &i)))
+                return TOOL_EXIT_USAGE;
+        } else if (!strcmp(a, "--heatmap-max") && eval) {
+            double x;
+            if (!(v = value(argc, argv, &i)))
+                return TOOL_EXIT_USAGE;
+            if (tool_parse_real(v, &x) != 0 || !(x > 0) || !isfinite(x)) {
+                tool_error("--heatmap-max: '%s' is not a positive number", v);
+                return TOOL_EXIT_USAGE;
+            }
+            o->heatmap_max = x;
+        } else if ((!strcmp(a, "--quiet") || !strcmp(a, "-q")) && eval) {
+            o->quiet = 1;
         } else if (!strcmp(a, "-o") && !eval) {
             if (!(o->out = value(argc, argv, &i)))
                 return TOOL_EXIT_USAGE;
@@ -329,6 +350,10 @@ static int parse_fit_args(fit_opts *o, int argc, char **argv, int eval)
             tool_error("%s: unexpected argument '%s'", eval ? "eval" : "fit", a);
             return TOOL_EXIT_USAGE;
         }
+    }
+    if (o->heatmap_max > 0 && !o->heatmap) {
+        tool_error("eval: --heatmap-max sets the scale of --heatmap OUT.png");
+        return TOOL_EXIT_USAGE;
     }
     if (!o->scan || (eval && !o->mask) || (!eval && !o->out)) {
         tool_error(eval ? "eval: MASK.fsm and SCAN.fsg are required"
@@ -577,12 +602,23 @@ int cmd_eval(int argc, char **argv)
         return st - 100;
     if (st)
         return usage_fit(stderr, 1);
+    if (o.heatmap) {
+        const char *ins[3];
+        ins[0] = o.mask;
+        ins[1] = o.scan;
+        ins[2] = o.landmarks;
+        if (tool_check_files(&o.heatmap, 1, ins, 3) != 0)
+            return TOOL_EXIT_USAGE;
+    }
     if (tool_load_mask(&mask, o.mask) != 0 || !(g_scan = tool_load_scan(o.scan)) ||
         make_params(&o) != 0)
         return TOOL_EXIT_FAIL;
     memset(&rep, 0, sizeof rep);
     rep.points = fsp_scan_count_valid(g_scan);
     fsp_fit_errors_compute(&rep.errors, &mask, g_scan, g_params, 0);
+    if (o.heatmap && tool_heatmap_write(o.heatmap, &mask, o.mask, g_scan, o.scan, g_params,
+                                        o.heatmap_max, o.quiet) != 0)
+        return TOOL_EXIT_FAIL;
     print_report(&o, &rep, 0, 0);
     return TOOL_EXIT_OK;
 }
