@@ -223,7 +223,7 @@ typedef struct vert {
 static void draw_triangle(float *rgb, double *zbuf, int side, const vert *a, const vert *b,
                           const vert *c, double max)
 {
-    static const double light[3] = { -0.35, 0.45, 0.82 };
+    static const double light[3] = { -0.45, 0.50, 0.74 };
     double area = (b->x - a->x) * (c->y - a->y) - (c->x - a->x) * (b->y - a->y), ll;
     int x0, x1, y0, y1, x, y, k;
     if (area == 0 || !isfinite(area))
@@ -254,7 +254,7 @@ static void draw_triangle(float *rgb, double *zbuf, int side, const vert *a, con
                 n[k] = l0 * a->n[k] + l1 * b->n[k] + l2 * c->n[k];
             nl = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
             shade = nl > 0 ? (n[0] * light[0] + n[1] * light[1] + n[2] * light[2]) / (nl * ll) : 1;
-            shade = 0.30 + 0.70 * (shade > 0 ? shade : 0);
+            shade = 0.22 + 0.78 * (shade > 0 ? shade : 0);
             d = l0 * a->d + l1 * b->d + l2 * c->d;
             tool_heatmap_colour(d / max, col);
             for (k = 0; k < 3; k++)
