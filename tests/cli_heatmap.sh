@@ -95,6 +95,16 @@ $FR fit "$T/face.fsg" -o "$T/face.fsm" >/dev/null 2>&1
 check heatmap_of_a_face $FR eval "$T/face.fsm" "$T/face.fsg" --heatmap "$T/face.png"
 cmp -s "$T/face.png" "$T/exact.png" && no face_draws_another_picture || ok face_draws_another_picture
 
+# Missing samples are left out (the background shows through): the picture differs from the
+# full grid's, and a grid with no sample at all is refused.
+$FR synth -o "$T/holes.fsg" --rows 60 --cols 70 --missing 0.3 2>/dev/null
+check heatmap_with_missing_samples $FR eval "$T/face.fsm" "$T/holes.fsg" --heatmap "$T/holes.png"
+[ "$("$PIX" "$T/holes.png" 0 0 512 512 0 | wc -l)" -lt "$("$PIX" "$T/face.png" 0 0 512 512 0 | wc -l)" ] &&
+  ok missing_samples_leave_holes || no missing_samples_leave_holes
+awk 'BEGIN { print "facespline-grid 1"; print "size 10 10"; for (i = 0; i < 100; i++) print "nan" }' >"$T/empty.fsg"
+expect_exit scan_without_samples_is_refused 1 "no valid sample" "$T/x.png" \
+  $FR eval "$T/plane.fsm" "$T/empty.fsg" --heatmap "$T/x.png"
+
 # Bad input: usage errors exit 2, failures 1; the output is never left behind.
 expect_exit heatmap_needs_a_value 2 "needs a value" "$T/none" $FR eval "$T/plane.fsm" "$T/plane.fsg" --heatmap
 expect_exit heatmap_max_must_be_positive 2 "not a positive number" "$T/x.png" \
