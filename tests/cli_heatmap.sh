@@ -123,7 +123,7 @@ expect_exit missing_mask_is_named 1 "nomask.fsm" "$T/x.png" \
 printf 'facespline-grid 1\nsize 2 2\n0 0 0\n' >"$T/short.fsg"
 expect_exit truncated_scan_is_named 1 "short.fsg" "$T/x.png" \
   $FR eval "$T/plane.fsm" "$T/short.fsg" --heatmap "$T/x.png"
-expect_exit missing_folder_is_a_failure 1 "x.png" "$T/no/x.png" \
+expect_exit missing_folder_is_refused_before_the_work 2 "no/x.png" "$T/no/x.png" \
   $FR eval "$T/plane.fsm" "$T/plane.fsg" --heatmap "$T/no/x.png"
 # A mask 1 away from the plane (several times its size): fitted to another scan, or in other units.
 awk '$1 == "cp" { $6 = $6 + 1 } { print }' "$T/plane.fsm" >"$T/far.fsm"

@@ -476,7 +476,7 @@ int tool_heatmap_write(const char *out, const fsp_mask *mask, const char *mask_p
         goto fail;
     free(rgba);
     if (!quiet)
-        fprintf(stderr, "%s: %s: distance 0 (violet) to %g (yellow)%s\n", tool_name, out, max,
+        fprintf(stderr, "%s: %s: distance 0 (violet) to %g (yellow)%s\n", tool_name, tool_esc(out), max,
                 given ? "" : ", the 99th percentile");
     return 0;
 fail:
