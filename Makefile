@@ -12,6 +12,8 @@ CORE_SRC   = $(wildcard src/*.c) $(wildcard src/clip/*.c)
 RENDER_SRC = $(wildcard src/render/*.c)
 TOOLC_SRC  = $(wildcard tools/common/*.c)
 FEAT_SRC   = $(wildcard tools/features/*.c)
+# The C++ of the tools: only the dlib wrapper, when config.mk finds dlib.
+FEATXX_SRC = $(if $(DLIB_CFLAGS),tools/features/dlib_detect.cc)
 TOOL_SRC   = $(wildcard tools/*.c)
 BENCH_SRC  = $(wildcard bench/*.c)
 KIT_SRC    = $(wildcard bench/kit/*.c)
@@ -77,6 +79,11 @@ $(B)/obj/%.o: %.c $(B)/flags
 	@mkdir -p $(@D)
 	$(CC) $(ALL_CFLAGS) $(OUT_CFLAGS) -c $< -o $@
 
+$(B)/obj/%.o: %.cc $(B)/flags
+	@mkdir -p $(@D)
+	$(CXX) $(CXXFLAGS) $(WERROR) $(EXTRA) -MMD -MP -Itools/features $(DLIB_PKG_CFLAGS) -c $< -o $@
+$(B)/obj/tools/features/detect.o: OUT_CFLAGS += $(DLIB_CFLAGS)
+
 $(CORE_LIB): $(call obj,$(CORE_SRC))
 	@rm -f $@
 	$(AR) rcs $@ $^
@@ -86,7 +93,7 @@ $(RENDER_LIB): $(call obj,$(RENDER_SRC))
 $(TOOLC_LIB): $(call obj,$(TOOLC_SRC))
 	@rm -f $@
 	$(AR) rcs $@ $^
-$(FEAT_LIB): $(call obj,$(FEAT_SRC))
+$(FEAT_LIB): $(call obj,$(FEAT_SRC)) $(patsubst %.cc,$(B)/obj/%.o,$(FEATXX_SRC))
 	@rm -f $@
 	$(AR) rcs $@ $^
 $(KIT_LIB): $(call obj,$(KIT_SRC))
@@ -94,7 +101,7 @@ $(KIT_LIB): $(call obj,$(KIT_SRC))
 	$(AR) rcs $@ $^
 
 $(FACERENDER): $(call obj,$(TOOL_SRC)) $(FEAT_LIB) $(TOOLC_LIB) $(RENDER_LIB) $(CORE_LIB)
-	$(CC) $(EXTRA) $(LDFLAGS) -o $@ $(call obj,$(TOOL_SRC)) $(FEAT_LIB) $(TOOLC_LIB) $(OUT_LIBS)
+	$(CC) $(EXTRA) $(LDFLAGS) -o $@ $(call obj,$(TOOL_SRC)) $(FEAT_LIB) $(TOOLC_LIB) $(OUT_LIBS) $(DLIB_LIBS)
 
 # Each benchmark and test links what it uses: the core, program support (and, for tests,
 # tests/util and cmocka) by default; USES adds libraries. A test of the core alone, such
@@ -102,7 +109,7 @@ $(FACERENDER): $(call obj,$(TOOL_SRC)) $(FEAT_LIB) $(TOOLC_LIB) $(RENDER_LIB) $(
 # (tests/check_test_deps.sh keeps it so).
 $(B)/renderbench: USES = $(RENDER_LIBS)
 $(B)/renderbench: $(RENDER_LIB)
-$(B)/landmarkbench: USES = $(FEAT_LIB) $(RENDER_LIBS)
+$(B)/landmarkbench: USES = $(FEAT_LIB) $(RENDER_LIBS) $(DLIB_LIBS)
 $(B)/landmarkbench: $(FEAT_LIB) $(RENDER_LIB)
 $(B)/clipbench: USES = $(KIT_LIB) $(QHULL_LIBS) $(EMBREE_LIBS)
 $(B)/clipbench: $(KIT_LIB)
@@ -116,8 +123,8 @@ $(B)/test_render: USES = $(RENDER_LIBS)
 $(B)/test_render: $(RENDER_LIB)
 $(B)/test_export: USES = $(FEAT_LIB)
 $(B)/test_export: $(FEAT_LIB)
-$(B)/test_scanner $(B)/test_import $(B)/test_landmark_detect: USES = $(FEAT_LIB) $(RENDER_LIBS)
-$(B)/test_scanner $(B)/test_import $(B)/test_landmark_detect: $(FEAT_LIB) $(RENDER_LIB)
+$(B)/test_scanner $(B)/test_import $(B)/test_landmark_detect $(B)/test_detect: USES = $(FEAT_LIB) $(RENDER_LIBS) $(DLIB_LIBS)
+$(B)/test_scanner $(B)/test_import $(B)/test_landmark_detect $(B)/test_detect: $(FEAT_LIB) $(RENDER_LIB)
 $(B)/test_clip $(B)/test_clip_counts: USES = $(KIT_LIB) $(QHULL_LIBS)
 $(B)/test_clip $(B)/test_clip_counts: $(KIT_LIB)
 $(B)/test_%: $(B)/obj/tests/test_%.o $(call obj,$(TUTIL_SRC)) $(TOOLC_LIB) $(CORE_LIB)
@@ -253,6 +260,7 @@ options:
 	@echo "PREFIX    = $(PREFIX)"
 	@echo "SANFLAGS  = $(SANFLAGS)"
 	@echo "libs      = $(OSMESA_LIBS) $(EXR_LIBS) $(PNG_LIBS) (renderer, tools); $(QHULL_LIBS) $(CMOCKA_LIBS) (tests, benchmarks)"
+	@echo "dlib      = $(if $(DLIB_CFLAGS),$(DLIB_LIBS) (the 68-point landmark detector),not found or DLIB=no: the geometric landmark detector alone)"
 	@echo "embree    = $(if $(EMBREE_LIBS),$(EMBREE_LIBS) (clipbench rows embree, embree_robust),not found: clipbench without its rows)"
 
 clean:

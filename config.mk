@@ -35,13 +35,22 @@ QHULL_LIBS = -lqhull_r
 # without those rows and says so.
 EMBREE_CFLAGS := $(shell $(CC) -E -include embree3/rtcore.h -x c /dev/null >/dev/null 2>&1 && echo -DFSP_HAVE_EMBREE)
 EMBREE_LIBS := $(if $(EMBREE_CFLAGS),-lembree3)
+# dlib: the trained 68-point landmark detector of the tools (tools/features/dlib_detect.cc,
+# C++), found by pkg-config. `make DLIB=no` (or no libdlib-dev) builds without it: the tools
+# keep the geometric detector and say so. Its model comes with libdlib-data.
+DLIB =
+CXX = g++
+CXXFLAGS = $(OPT) -Wall -Wextra
+DLIB_CFLAGS := $(if $(filter no,$(DLIB)),,$(shell $(PKG_CONFIG) --exists dlib-1 2>/dev/null && echo -DFSP_HAVE_DLIB))
+DLIB_PKG_CFLAGS := $(if $(DLIB_CFLAGS),$(shell $(PKG_CONFIG) --cflags dlib-1))
+DLIB_LIBS := $(if $(DLIB_CFLAGS),$(shell $(PKG_CONFIG) --libs dlib-1) -lstdc++)
 # zlib: the tools read .obj.gz, .ply.gz and .vtk.gz (libpng needs it anyway).
 ZLIB_CFLAGS = $$($(PKG_CONFIG) --cflags zlib)
 ZLIB_LIBS = $$($(PKG_CONFIG) --libs zlib)
 
 # Debian packages `make demo` and `.ci/run` install when they are missing.
 # (one line: .ci/run reads it with sed before make is known to be installed)
-DEBS = build-essential pkg-config libcmocka-dev libpng-dev libosmesa6-dev libopenexr-dev libqhull-dev zlib1g-dev groff-base
+DEBS = build-essential pkg-config libcmocka-dev libpng-dev libosmesa6-dev libopenexr-dev libqhull-dev zlib1g-dev groff-base libdlib-dev libdlib-data
 # What only CI and the extra checks need, on top of DEBS (.ci/run installs these too):
 # Embree (clipbench's embree rows), valgrind (make memcheck), lcov (make coverage), clang (make fuzz), the cross compilers.
 CI_DEBS = libembree-dev valgrind lcov clang gcc-aarch64-linux-gnu gcc-arm-linux-gnueabihf

@@ -1,50 +1,50 @@
-/* bench/landmarkbench.c — how well the automatic characteristic points find the truth, and
- * how well a mask fits with them.
+/* bench/landmarkbench.c — how well the automatic characteristic points find the truth, per
+ * detector (dlib's 68-point model on rendered views where built, and the geometric one),
+ * and how well a mask fits with them.
  *
- * Per face (the six shared ICT-FaceKit meshes through the head scanner, and Fran with her
- * hand-picked points on her native 49 x 45 grid and through the head scanner):
- *  1. the distance between each detected point and the true one on the scanned surface, as
- *     a fraction of the true eye distance, on the whole turn (import --region whole,
- *     200 x 200 or --rows x --cols) and on the face window (import --region auto, cut
- *     around the points found on the scanner's coarse grid), and on Fran's own grid (her
- *     truth is picked on that grid; on the scanner's grids it is the sample nearest in
- *     3-D to the point picked there, within half a sample);
- *  2. the fit's rms_closest over the eye distance on the face window (Fran: her grid) with
- *     equidistant parameters, pinned to the detected points, and pinned with three rounds
- *     of parameter correction.
- * Faces whose data are absent are skipped, saying so. */
+ * Faces: the 20 random ICT-FaceKit identities of DATA/ict-random (all 100 identity modes
+ * drawn at once; their truth is the model's own 68 landmark vertices), the six shared ICT
+ * meshes of DATA/ict, and Fran (her hand-picked points on her own 49 x 45 grid, with and
+ * without her colour, and through the head scanner). Each ICT head goes through the head
+ * scanner as `facerender fit MESH` takes it: the face window of `import --region auto`
+ * (200 x 200), cut around the points the same detector found on the coarse grid.
+ * Errors: the distance between the found and the true point on the scanned surface over
+ * the true eye distance. Then, for the default detector: the same head in other units
+ * (x1e-6 .. x1e6), turned and pitched (the meshes rotated here), and the fits pinned to
+ * the points. With --overlays DIR, the views dlib saw with its 68 points are written as
+ * PNG files there. Faces whose data are absent are skipped, saying so. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
+#include "detect.h"
 #include "files.h"
 #include "import.h"
 #include "lmtruth.h"
 #include "tool.h"
 
-static fsp_scan *scan;
+#define MAXROWS 64
 
 static const char *const ict_faces[] = { "generic_neutral_mesh", "identity000", "identity001",
                                          "identity002", "identity003", "identity004" };
 
-typedef struct stats {
-    double sum, worst;
-    int n;
-} stats;
-
 typedef struct row {
-    char name[64];
-    int ok, rows, cols;
-    double spacing[2], err[5], mean, worst, ms;
-    char why[400];
+    char name[64], set[16];
+    int ok;
+    double err[5], mean, worst, ms, score;
+    double e68[68];
+    int has68;
+    char why[300];
 } row;
 
-typedef struct fitrow {
-    char name[64];
-    double eye_mm, rms[3]; /* rms_closest / eye distance; < 0: the fit failed */
-    char why[3][120];
-} fitrow;
+typedef struct stats {
+    double sum, worst;
+    int n, beyond;
+    double sum68[68], worst68[68];
+    int n68;
+} stats;
 
 static int file_exists(const char *path)
 {
@@ -54,38 +54,49 @@ static int file_exists(const char *path)
     return f != NULL;
 }
 
-/* Detects on `scan`, fills `found` and the row of errors / eye distance; adds to st. */
-static int measure(row *out, fsp_landmarks_found *found, const char *name, const lmtruth *t, int has_nose,
-                   stats *st)
+static void stats_add(stats *st, const row *r)
 {
-    fsp_diag diag = { 0, 0, -1, "", "" };
-    size_t size = fsp_landmarks_detect_work_size(scan->rows, scan->cols);
-    void *work = malloc(size);
+    int f;
+    for (f = 0; f < 4; f++) {
+        st->sum += r->err[f];
+        st->n++;
+        st->beyond += r->err[f] > 0.10;
+        if (r->err[f] > st->worst)
+            st->worst = r->err[f];
+    }
+    if (r->has68) {
+        for (f = 0; f < 68; f++) {
+            st->sum68[f] += r->e68[f];
+            if (r->e68[f] > st->worst68[f])
+                st->worst68[f] = r->e68[f];
+        }
+        st->n68++;
+    }
+}
+
+/* Detects on `scan` against truth t (nose: has_nose), fills the row. */
+static int measure(row *out, tool_detection *det, const fsp_scan *scan, const char *name, const char *set,
+                   const lmtruth *t, int has_nose, const char *overlay)
+{
     double eye = lmtruth_eye_distance(scan, &t->lm), t0;
-    fsp_result r;
     int f;
     memset(out, 0, sizeof *out);
     snprintf(out->name, sizeof out->name, "%s", name);
-    out->rows = scan->rows;
-    out->cols = scan->cols;
-    if (!work) {
-        tool_error("out of memory");
-        return -1;
-    }
+    snprintf(out->set, sizeof out->set, "%s", set);
+    tool_detect_options.overlay = overlay;
     t0 = tool_now();
-    r = fsp_landmarks_detect(found, scan, NULL, work, size, &diag);
-    out->ms = 1e3 * (tool_now() - t0);
-    free(work);
-    if (r != FSP_OK) {
-        snprintf(out->why, sizeof out->why, "detection failed: %s (%s: %s)", fsp_result_string(r), diag.field,
-                 diag.message);
+    if (tool_detect(det, scan, &tool_detect_options, name) != 0) {
+        tool_detect_options.overlay = NULL;
+        snprintf(out->why, sizeof out->why, "not found (the message above)");
         return -1;
     }
+    tool_detect_options.overlay = NULL;
+    out->ms = 1e3 * (tool_now() - t0);
     out->ok = 1;
-    out->spacing[0] = found->spacing[0];
-    out->spacing[1] = found->spacing[1];
+    out->score = det->has68 ? det->score : -1;
     for (f = 0; f < 5; f++) {
-        double rr = f < 4 ? found->lm.row[f] : found->nose_row, cc = f < 4 ? found->lm.col[f] : found->nose_col;
+        double rr = f < 4 ? det->found.lm.row[f] : det->found.nose_row;
+        double cc = f < 4 ? det->found.lm.col[f] : det->found.nose_col;
         double tr = f < 4 ? t->lm.row[f] : t->nose_row, tc = f < 4 ? t->lm.col[f] : t->nose_col;
         out->err[f] = f < 4 || has_nose ? lmtruth_point_distance(scan, rr, cc, tr, tc) / eye : -1;
     }
@@ -93,10 +104,12 @@ static int measure(row *out, fsp_landmarks_found *found, const char *name, const
         out->mean += 0.25 * out->err[f];
         if (out->err[f] > out->worst)
             out->worst = out->err[f];
-        st->sum += out->err[f];
-        st->n++;
-        if (out->err[f] > st->worst)
-            st->worst = out->err[f];
+    }
+    if (det->has68 && t->has68) {
+        out->has68 = 1;
+        for (f = 0; f < 68; f++)
+            out->e68[f] =
+                lmtruth_point_distance(scan, det->p68[f][0], det->p68[f][1], t->p68[f][0], t->p68[f][1]) / eye;
     }
     return 0;
 }
@@ -104,79 +117,79 @@ static int measure(row *out, fsp_landmarks_found *found, const char *name, const
 static void print_rows(const row *rows, int n)
 {
     int i, f;
-    printf("| face | grid | mm/sample | right_eye | left_eye | right_mouth | left_mouth | nose_tip | mean | worst | ms |\n");
-    printf("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    printf("| face | right_eye | left_eye | right_mouth | left_mouth | nose_tip | mean | worst | score | ms |\n");
+    printf("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for (i = 0; i < n; i++) {
         const row *r = &rows[i];
         if (!r->ok) {
-            printf("| %s | %dx%d | %s |\n", r->name, r->rows, r->cols, r->why);
+            printf("| %s | %s |\n", r->name, r->why);
             continue;
         }
-        printf("| %s | %dx%d | %.1f x %.1f |", r->name, r->rows, r->cols, 1e3 * r->spacing[0], 1e3 * r->spacing[1]);
+        printf("| %s |", r->name);
         for (f = 0; f < 5; f++)
             if (r->err[f] >= 0)
                 printf(" %.3f |", r->err[f]);
             else
                 printf(" — |");
-        printf(" %.3f | %.3f | %.0f |\n", r->mean, r->worst, r->ms);
+        printf(" %.3f | %.3f |", r->mean, r->worst);
+        if (r->score >= 0)
+            printf(" %.2f |", r->score);
+        else
+            printf(" — |");
+        printf(" %.0f |\n", r->ms);
     }
 }
 
-/* The three fits of `scan` with the detected points `lm`; rms_closest / eye. */
-static void fits(fitrow *out, const char *name, const fsp_landmarks *lm, double eye)
+static int usage(FILE *f)
+{
+    fprintf(f, "usage: landmarkbench [--data DIR] [--fran DIR] [--detector dlib|geometric|all] [--overlays DIR]\n"
+               "                     [--no-variants] [--no-fits]\n"
+               "  DIR holds ict/ and ict-random/ (default $FSP_SHARED_DATA, else ../../shared/data);\n"
+               "  --fran DIR holds fran_cut.vtk, fran_cut.png and fran.fsl (default data/fran);\n"
+               "  --overlays DIR: the views dlib saw, with its 68 points, as landmarks-NAME.png there;\n"
+               "  --no-variants: skip the scaled and rotated heads; --no-fits: skip the fits\n");
+    return f == stdout ? 0 : 2;
+}
+
+static const char *g_overlays;
+
+static const char *overlay_name(char *buf, size_t n, const char *name, int first)
+{
+    if (!g_overlays || !first || tool_detect_options.detector != TOOL_DETECTOR_DLIB)
+        return NULL;
+    snprintf(buf, n, "%s/landmarks-%s.png", g_overlays, name);
+    return buf;
+}
+
+/* The fit pinned to the points found on the face window (rms_closest / eye). */
+static double fit_rms(const fsp_scan *scan, const fsp_landmarks *lm, double eye)
 {
     static fsp_mask mask;
     size_t size = fsp_fit_workspace_size(scan);
     void *work = malloc(size);
     fsp_params *params = tool_params_new(scan->rows, scan->cols);
-    int k;
-    memset(out, 0, sizeof *out);
-    snprintf(out->name, sizeof out->name, "%s", name);
-    out->eye_mm = eye;
-    for (k = 0; k < 3; k++) {
-        fsp_fit_desc desc;
-        fsp_fit_report rep;
-        fsp_diag diag = { 0, 0, -1, "", "" };
-        fsp_result r;
-        memset(&desc, 0, sizeof desc);
-        desc.corrections = k == 2 ? 3 : 0;
-        r = !params ? FSP_E_BUFFER : k == 0 ? fsp_param_equidistant(params, scan) : fsp_param_pinned(params, scan, lm, &diag);
-        if (r == FSP_OK)
-            r = work ? fsp_fit_grid(&mask, scan, params, &desc, work, size, &rep, &diag) : FSP_E_BUFFER;
-        if (r != FSP_OK) {
-            out->rms[k] = -1;
-            snprintf(out->why[k], sizeof out->why[k], "fails: %s (%s)", fsp_result_name(r), diag.field);
-        } else {
-            out->rms[k] = rep.errors.rms_closest / eye;
-        }
-    }
+    fsp_fit_desc desc;
+    fsp_fit_report rep;
+    fsp_diag diag = { 0, 0, -1, "", "" };
+    fsp_result r = FSP_E_BUFFER;
+    memset(&desc, 0, sizeof desc);
+    if (work && params && fsp_param_pinned(params, scan, lm, &diag) == FSP_OK)
+        r = fsp_fit_grid(&mask, scan, params, &desc, work, size, &rep, &diag);
     free(work);
     free(params);
-}
-
-static int usage(FILE *f)
-{
-    fprintf(f, "usage: landmarkbench [--data DIR] [--fran DIR] [--rows R] [--cols C]\n"
-               "  DIR holds ict/ (default $FSP_SHARED_DATA, else ../../shared/data);\n"
-               "  --fran DIR holds fran_cut.vtk, fran_cut.png and fran.fsl (default data/fran);\n"
-               "  --rows, --cols: the scanner's grids, whole turn and face window (default 200 x 200)\n");
-    return f == stdout ? 0 : 2;
+    return r == FSP_OK ? rep.errors.rms_closest / eye : -1;
 }
 
 int main(int argc, char **argv)
 {
-    const char *data = getenv("FSP_SHARED_DATA"), *fran = "data/fran";
-    char mesh[4096], json[4096], path[4096];
-    row whole[10], window[10];
-    fitrow fit[8];
-    int nwhole = 0, nwin = 0, nfit = 0, i, k, failed = 0;
-    long n;
-    stats ict = { 0, 0, 0 }, ictw = { 0, 0, 0 }, fr = { 0, 0, 0 }, frw = { 0, 0, 0 }, fra = { 0, 0, 0 };
-    tool_import_opts whole_o, auto_o;
+    const char *data = getenv("FSP_SHARED_DATA"), *fran = "data/fran", *which = "all";
+    char mesh[4096], json[4096], path[4096], ov[4096];
+    static row rows[2][MAXROWS];
+    int nrows[2] = { 0, 0 }, i, k, d, failed = 0, variants = 1, fits = 1;
+    tool_detector dets[2];
+    int ndet = 0;
+    tool_import_opts auto_o;
     tool_name = "landmarkbench";
-    memset(&whole_o, 0, sizeof whole_o);
-    whole_o.region = TOOL_REGION_WHOLE;
-    whole_o.rows = whole_o.cols = 200;
     memset(&auto_o, 0, sizeof auto_o);
     auto_o.region = TOOL_REGION_AUTO;
     auto_o.rows = auto_o.cols = 200;
@@ -189,89 +202,249 @@ int main(int argc, char **argv)
             data = argv[++i];
         else if (!strcmp(argv[i], "--fran") && i + 1 < argc)
             fran = argv[++i];
-        else if ((!strcmp(argv[i], "--rows") || !strcmp(argv[i], "--cols")) && i + 1 < argc &&
-                 tool_parse_int(argv[i + 1], 8, 512, &n) == 0) {
-            if (!strcmp(argv[i], "--rows"))
-                whole_o.rows = auto_o.rows = (int)n;
-            else
-                whole_o.cols = auto_o.cols = (int)n;
-            i++;
-        } else
+        else if (!strcmp(argv[i], "--detector") && i + 1 < argc)
+            which = argv[++i];
+        else if (!strcmp(argv[i], "--overlays") && i + 1 < argc)
+            g_overlays = argv[++i];
+        else if (!strcmp(argv[i], "--no-variants"))
+            variants = 0;
+        else if (!strcmp(argv[i], "--no-fits"))
+            fits = 0;
+        else
             return usage(stderr);
     }
+    if (strcmp(which, "all") && strcmp(which, "dlib") && strcmp(which, "geometric"))
+        return usage(stderr);
+    if (strcmp(which, "geometric")) {
+        if (tool_detector_have_dlib())
+            dets[ndet++] = TOOL_DETECTOR_DLIB;
+        else
+            printf("dlib: skipped, this build has no dlib\n");
+    }
+    if (strcmp(which, "dlib"))
+        dets[ndet++] = TOOL_DETECTOR_GEOMETRIC;
     snprintf(json, sizeof json, "%s/ict/vertex_indices.json", data);
-    for (i = 0; i < (int)(sizeof ict_faces / sizeof ict_faces[0]); i++) {
-        lmtruth t;
-        fsp_landmarks_found found;
-        snprintf(mesh, sizeof mesh, "%s/ict/%s.obj", data, ict_faces[i]);
-        if (!file_exists(mesh) || !file_exists(json)) {
-            printf("%s: skipped, %s or %s is absent\n", ict_faces[i], mesh, json);
-            continue;
+    if (!file_exists(json))
+        printf("ICT: skipped, %s is absent\n", json);
+    for (d = 0; d < ndet; d++) {
+        stats st[3];
+        static const char *const set_names[3] = { "ict-random", "ict", "fran" };
+        row *R = rows[d];
+        int *n = &nrows[d], s;
+        memset(st, 0, sizeof st);
+        tool_detect_options.detector = dets[d];
+        printf("\n## detector %s\n\n", tool_detector_name(dets[d]));
+        fflush(stdout);
+        for (i = 0; i < 20 && file_exists(json); i++) {
+            lmtruth t;
+            tool_detection det;
+            fsp_scan *scan;
+            char name[32];
+            snprintf(name, sizeof name, "train%02d", i);
+            snprintf(mesh, sizeof mesh, "%s/ict-random/%s.obj.gz", data, name);
+            if (!file_exists(mesh)) {
+                printf("%s: skipped, %s is absent\n", name, mesh);
+                continue;
+            }
+            if (!(scan = lmtruth_ict(&t, mesh, json, &auto_o))) {
+                memset(&R[*n], 0, sizeof R[*n]);
+                snprintf(R[*n].name, sizeof R[*n].name, "%s", name);
+                snprintf(R[*n].why, sizeof R[*n].why, "import --region auto failed (the message above)");
+                snprintf(R[*n].set, sizeof R[*n].set, "ict-random");
+                st[0].n += 4;
+                st[0].beyond += 4;
+                st[0].worst = HUGE_VAL;
+                (*n)++;
+                continue;
+            }
+            if (measure(&R[*n], &det, scan, name, "ict-random", &t, 1, overlay_name(ov, sizeof ov, name, i < 4)) == 0)
+                stats_add(&st[0], &R[*n]);
+            else {
+                st[0].n += 4;
+                st[0].beyond += 4;
+                st[0].worst = HUGE_VAL;
+            }
+            (*n)++;
+            free(scan);
         }
-        if (!(scan = lmtruth_ict(&t, mesh, json, &whole_o)) ||
-            measure(&whole[nwhole++], &found, ict_faces[i], &t, 1, &ict) != 0)
-            failed = 1;
-        free(scan);
-        if (!(scan = lmtruth_ict(&t, mesh, json, &auto_o))) {
-            failed = 1;
-            continue;
+        for (i = 0; i < (int)(sizeof ict_faces / sizeof ict_faces[0]) && file_exists(json); i++) {
+            lmtruth t;
+            tool_detection det;
+            fsp_scan *scan;
+            snprintf(mesh, sizeof mesh, "%s/ict/%s.obj", data, ict_faces[i]);
+            if (!file_exists(mesh)) {
+                printf("%s: skipped, %s is absent\n", ict_faces[i], mesh);
+                continue;
+            }
+            if (!(scan = lmtruth_ict(&t, mesh, json, &auto_o))) {
+                failed = 1;
+                continue;
+            }
+            if (measure(&R[*n], &det, scan, ict_faces[i], "ict", &t, 1, overlay_name(ov, sizeof ov, ict_faces[i], i == 0)) == 0)
+                stats_add(&st[1], &R[*n]);
+            else
+                st[1].worst = HUGE_VAL;
+            (*n)++;
+            free(scan);
         }
-        if (measure(&window[nwin++], &found, ict_faces[i], &t, 1, &ictw) != 0)
-            failed = 1;
-        else
-            fits(&fit[nfit++], ict_faces[i], &found.lm, lmtruth_eye_distance(scan, &t.lm));
-        free(scan);
-    }
-    snprintf(path, sizeof path, "%s/fran.fsl", fran);
-    snprintf(mesh, sizeof mesh, "%s/fran_cut.vtk", fran);
-    if (!file_exists(path) || !file_exists(mesh)) {
-        printf("fran: skipped, %s or %s is absent\n", mesh, path);
-    } else {
-        lmtruth t;
-        fsp_landmarks_found found;
-        if (!(scan = lmtruth_fran(&t, fran)) || measure(&whole[nwhole++], &found, "fran", &t, 0, &fr) != 0)
-            failed = 1;
-        else
-            fits(&fit[nfit++], "fran", &found.lm, lmtruth_eye_distance(scan, &t.lm));
-        free(scan);
-        if (!(scan = lmtruth_fran_scanned(&t, fran, &whole_o)) ||
-            measure(&whole[nwhole++], &found, "fran (scanner)", &t, 0, &frw) != 0)
-            failed = 1;
-        free(scan);
-        if (!(scan = lmtruth_fran_scanned(&t, fran, &auto_o)) ||
-            measure(&window[nwin++], &found, "fran (scanner)", &t, 0, &fra) != 0)
-            failed = 1;
-        free(scan);
-    }
-    printf("landmarks: distance between the detected and the true point on the scanned surface / true eye distance\n");
-    printf("\nOn the whole head (`facerender import --region whole --rows %d --cols %d`, the head scanner's full turn; Fran: "
-           "what exists of it), and Fran's own 49 x 45 grid with colour:\n", whole_o.rows, whole_o.cols);
-    print_rows(whole, nwhole);
-    if (nwin) {
-        printf("\nOn the face window of `facerender import --region auto --rows %d --cols %d` (cut around the points found on "
-               "its coarse grid):\n", auto_o.rows, auto_o.cols);
-        print_rows(window, nwin);
-    }
-    if (ict.n)
-        printf("\nICT heads, whole head: mean %.3f, worst %.3f; face window: mean %.3f, worst %.3f (targets 0.05, 0.10)\n",
-               ict.sum / ict.n, ict.worst, ictw.n ? ictw.sum / ictw.n : 0, ictw.worst);
-    if (fr.n)
-        printf("Fran: her grid mean %.3f, worst %.3f; whole: mean %.3f, worst %.3f; face window: mean %.3f, worst %.3f "
-               "(targets 0.10, 0.20)\n",
-               fr.sum / fr.n, fr.worst, frw.n ? frw.sum / frw.n : 0, frw.worst, fra.n ? fra.sum / fra.n : 0, fra.worst);
-    if (nfit) {
-        printf("\nFit rms_closest / eye distance (ICT: the face window; Fran: her grid), pinned to the detected points:\n");
-        printf("| face | eye distance | equidistant | pinned | pinned + 3 corrections |\n|---|---:|---:|---:|---:|\n");
-        for (i = 0; i < nfit; i++) {
-            printf("| %s | %.4g |", fit[i].name, fit[i].eye_mm);
-            for (k = 0; k < 3; k++)
-                if (fit[i].rms[k] >= 0)
-                    printf(" %.4f |", fit[i].rms[k]);
+        snprintf(path, sizeof path, "%s/fran.fsl", fran);
+        snprintf(mesh, sizeof mesh, "%s/fran_cut.vtk", fran);
+        if (!file_exists(path) || !file_exists(mesh)) {
+            printf("fran: skipped, %s or %s is absent\n", mesh, path);
+        } else {
+            lmtruth t;
+            tool_detection det;
+            fsp_scan *scan;
+            static const char *const fran_rows[3] = { "fran (her grid, colour)", "fran (her grid, no colour)",
+                                                      "fran (head scanner)" };
+            static const char *const fran_ov[3] = { "fran", "fran-grey", "fran-scanner" };
+            for (k = 0; k < 3; k++) {
+                scan = k < 2 ? lmtruth_fran(&t, fran) : lmtruth_fran_scanned(&t, fran, &auto_o);
+                if (!scan) {
+                    failed = 1;
+                    continue;
+                }
+                tool_detect_options.no_color = k == 1;
+                if (measure(&R[*n], &det, scan, fran_rows[k], "fran", &t, 0, overlay_name(ov, sizeof ov, fran_ov[k], 1)) == 0)
+                    stats_add(&st[2], &R[*n]);
                 else
-                    printf(" %s |", fit[i].why[k]);
-            printf("\n");
+                    st[2].worst = HUGE_VAL;
+                tool_detect_options.no_color = 0;
+                (*n)++;
+                free(scan);
+            }
         }
-        printf("(eye distance in the scan's units: ICT centimetres, Fran metres)\n");
+        print_rows(R, *n);
+        printf("\n| set | points | mean | worst | beyond 0.10 |\n|---|---:|---:|---:|---:|\n");
+        for (s = 0; s < 3; s++)
+            if (st[s].n)
+                printf("| %s | %d | %.3f | %.3f | %d (%.0f %%) |\n", set_names[s], st[s].n, st[s].sum / st[s].n,
+                       st[s].worst, st[s].beyond, 100.0 * st[s].beyond / st[s].n);
+        if (st[0].n68) {
+            static const struct { const char *name; int a, b; } groups[] = {
+                { "jaw 0-16", 0, 16 }, { "brows 17-26", 17, 26 }, { "nose 27-35", 27, 35 },
+                { "right eye 36-41", 36, 41 }, { "left eye 42-47", 42, 47 }, { "mouth 48-67", 48, 67 } };
+            printf("\nThe 68 points on ict-random (%d heads), mean and worst / eye distance by point:\n\n", st[0].n68);
+            printf("| points | mean | worst | per point (mean) |\n|---|---:|---:|---|\n");
+            for (s = 0; s < 6; s++) {
+                double m = 0, w = 0;
+                int q;
+                for (q = groups[s].a; q <= groups[s].b; q++) {
+                    m += st[0].sum68[q] / st[0].n68 / (groups[s].b - groups[s].a + 1);
+                    if (st[0].worst68[q] > w)
+                        w = st[0].worst68[q];
+                }
+                printf("| %s | %.3f | %.3f |", groups[s].name, m, w);
+                for (q = groups[s].a; q <= groups[s].b; q++)
+                    printf(" %.3f", st[0].sum68[q] / st[0].n68);
+                printf(" |\n");
+            }
+        }
+        fflush(stdout);
     }
+    tool_detect_options.detector = TOOL_DETECTOR_AUTO;
+    if (variants && file_exists(json)) {
+        /* The same heads scaled, turned and pitched: meshes written to a temporary folder. */
+        static const char *const heads[] = { "ict/generic_neutral_mesh.obj", "ict-random/train03.obj.gz",
+                                             "ict-random/train11.obj.gz" };
+        static const double scales[] = { 1e-6, 1e-3, 1e3, 1e6 };
+        static const double poses[][2] = { { 25, 10 }, { -25, -10 }, { 35, 0 }, { -35, 0 }, { 0, 15 }, { 0, -15 } };
+        char dir[] = "/tmp/landmarkbench.XXXXXX", tmp[4200];
+        int h;
+        printf("\n## the same heads in other units and poses (detector auto)\n\n");
+        if (!mkdtemp(dir)) {
+            tool_error("cannot make a temporary folder");
+            return 1;
+        }
+        snprintf(tmp, sizeof tmp, "%s/head.obj", dir);
+        printf("| head | variant | largest move of a point / eye distance, against x1 | worst error / eye distance |\n");
+        printf("|---|---|---:|---:|\n");
+        for (h = 0; h < 3; h++) {
+            fsp_mesh m;
+            lmtruth t0;
+            tool_detection det0;
+            fsp_scan *s0;
+            snprintf(mesh, sizeof mesh, "%s/%s", data, heads[h]);
+            if (!file_exists(mesh) || tool_load_mesh(&m, mesh) != 0) {
+                printf("%s: skipped, %s is absent\n", heads[h], mesh);
+                continue;
+            }
+            if (!(s0 = lmtruth_ict(&t0, mesh, json, &auto_o)) ||
+                tool_detect(&det0, s0, &tool_detect_options, heads[h]) != 0) {
+                failed = 1;
+                free(s0);
+                tool_free_mesh(&m);
+                continue;
+            }
+            for (k = 0; k < 4 + 6; k++) {
+                lmtruth t;
+                tool_detection det;
+                row r;
+                fsp_scan *s;
+                double sc = k < 4 ? scales[k] : 1, yaw = k < 4 ? 0 : poses[k - 4][0], pitch = k < 4 ? 0 : poses[k - 4][1];
+                char label[64];
+                if (k < 4)
+                    snprintf(label, sizeof label, "x%g", sc);
+                else
+                    snprintf(label, sizeof label, "turned %g, pitched %g", yaw, pitch);
+                if (lmtruth_write_transformed(tmp, &m, sc, yaw, pitch) != 0 || !(s = lmtruth_ict(&t, tmp, json, &auto_o))) {
+                    printf("| %s | %s | import failed (the message above) | |\n", heads[h], label);
+                    failed = 1;
+                    continue;
+                }
+                if (measure(&r, &det, s, label, "variant", &t, 1,
+                            k == 4 && h == 0 && g_overlays && tool_detector_have_dlib()
+                                ? (snprintf(ov, sizeof ov, "%s/landmarks-turned.png", g_overlays), ov)
+                                : NULL) != 0) {
+                    printf("| %s | %s | not found (the message above) | |\n", heads[h], label);
+                    free(s);
+                    continue;
+                }
+                {
+                    double worst5 = 0, move = 0, eye = lmtruth_eye_distance(s, &t.lm);
+                    int f;
+                    for (f = 0; f < 5; f++)
+                        if (r.err[f] > worst5)
+                            worst5 = r.err[f];
+                    if (k < 4) {
+                        /* the grids of the scaled heads have the same layout as x1's */
+                        for (f = 0; f < 5; f++) {
+                            double a = f < 4 ? det.found.lm.row[f] : det.found.nose_row;
+                            double b = f < 4 ? det.found.lm.col[f] : det.found.nose_col;
+                            double a0 = f < 4 ? det0.found.lm.row[f] : det0.found.nose_row;
+                            double b0 = f < 4 ? det0.found.lm.col[f] : det0.found.nose_col;
+                            double mv = lmtruth_point_distance(s, a, b, a0, b0) / eye;
+                            if (mv > move)
+                                move = mv;
+                        }
+                        printf("| %s | %s | %.4f | %.3f |\n", heads[h], label, move, worst5);
+                    } else {
+                        printf("| %s | %s | — | %.3f |\n", heads[h], label, worst5);
+                    }
+                }
+                free(s);
+            }
+            free(s0);
+            tool_free_mesh(&m);
+        }
+        unlink(tmp);
+        rmdir(dir);
+    }
+    if (fits && file_exists(json)) {
+        printf("\n## fits pinned to the points (detector auto), rms_closest / eye distance, face window 200 x 200\n\n");
+        printf("| head | rms_closest |\n|---|---:|\n");
+        for (i = 0; i < 20; i += 4) {
+            lmtruth t;
+            tool_detection det;
+            fsp_scan *scan;
+            snprintf(mesh, sizeof mesh, "%s/ict-random/train%02d.obj.gz", data, i);
+            if (!file_exists(mesh) || !(scan = lmtruth_ict(&t, mesh, json, &auto_o)))
+                continue;
+            if (tool_detect(&det, scan, &tool_detect_options, mesh) == 0)
+                printf("| train%02d | %.4f |\n", i, fit_rms(scan, &det.found.lm, lmtruth_eye_distance(scan, &t.lm)));
+            free(scan);
+        }
+    }
+    (void)nrows;
     return failed;
 }

@@ -14,7 +14,8 @@ expect_exit() { # NAME CODE PATTERN COMMAND...
 
 $FR synth -o "$T/face.fsg" --landmarks "$T/true.fsl" >/dev/null || no synth
 expect_exit prints_a_landmarks_file 0 '^nose_tip ' $FR landmarks "$T/face.fsg"
-expect_exit writes_a_landmarks_file 0 'found.fsl (confidence' $FR landmarks "$T/face.fsg" -o "$T/found.fsl"
+# The geometric detector on the synthetic face, whose points are analytic.
+expect_exit writes_a_landmarks_file 0 'found.fsl (confidence' $FR landmarks "$T/face.fsg" -o "$T/found.fsl" --detector geometric
 head -n 1 "$T/found.fsl" | grep -q '^facespline-landmarks 1$' && ok file_has_the_header || no file_has_the_header
 # The synthetic face's true points (synth --landmarks) are within a sample or two.
 awk 'NR == FNR { if ($1 ~ /_(eye|mouth)$/) { r[$1] = $2; c[$1] = $3 } next }
@@ -24,13 +25,13 @@ awk 'NR == FNR { if ($1 ~ /_(eye|mouth)$/) { r[$1] = $2; c[$1] = $3 } next }
 expect_exit fit_reads_the_found_points 0 '"param": "pinned"' \
   $FR fit "$T/face.fsg" -o "$T/face.fsm" --landmarks "$T/found.fsl" --json
 
-expect_exit json_has_every_member 0 '"nose_tip": {"row"' $FR landmarks "$T/face.fsg" --json
+expect_exit json_has_every_member 0 '"nose_tip": {"row"' $FR landmarks "$T/face.fsg" --json --detector geometric
 for m in right_eye left_eye right_mouth left_mouth; do
   grep -q "\"$m\": {\"row\": [-0-9.e+]*, \"col\": [-0-9.e+]*, \"xyz\": \[[^]]*\], \"confidence\": [0-9.e+-]*}" "$T/out" \
     && ok "json_member_$m" || no "json_member_$m"
 done
 if command -v python3 >/dev/null 2>&1; then
-  python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); assert sorted(d) == sorted(["right_eye","left_eye","right_mouth","left_mouth","nose_tip"]); assert all(len(v["xyz"]) == 3 for v in d.values())' "$T/out" \
+  python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); p=["right_eye","left_eye","right_mouth","left_mouth","nose_tip"]; assert d["detector"] == "geometric" and "points68" not in d; assert all(len(d[k]["xyz"]) == 3 for k in p)' "$T/out" \
     && ok json_parses || no json_parses
 else
   echo "skip json_parses (no python3)"
@@ -43,7 +44,8 @@ expect_exit fran_given_her_unit 0 'right_eye' $FR landmarks "$T/fran.fsg" --unit
 # Bad input: a flat plane has no face, an unreadable file, bad options.
 awk 'BEGIN { print "facespline-grid 1"; print "size 40 40";
              for (r = 0; r < 40; r++) for (c = 0; c < 40; c++) print 0.002 * c, -0.002 * r, 0.1 }' >"$T/flat.fsg"
-expect_exit flat_plane_is_no_face 1 "nose_tip" $FR landmarks "$T/flat.fsg" -o "$T/x.fsl"
+expect_exit flat_plane_is_no_face 1 "nose_tip" $FR landmarks "$T/flat.fsg" -o "$T/x.fsl" --detector geometric
+expect_exit flat_plane_is_no_face_to_any_detector 1 "--landmarks" $FR landmarks "$T/flat.fsg" -o "$T/x.fsl"
 [ ! -e "$T/x.fsl" ] && ok failed_run_leaves_no_output || no failed_run_leaves_no_output
 awk 'BEGIN { print "facespline-grid 1"; print "size 6 6"; for (i = 0; i < 36; i++) print i, i % 6, 0 }' >"$T/tiny.fsg"
 expect_exit tiny_grid_is_too_small 1 "too small" $FR landmarks "$T/tiny.fsg"
@@ -53,4 +55,38 @@ expect_exit unknown_option_is_usage 2 "unknown option" $FR landmarks "$T/face.fs
 expect_exit bad_unit_is_usage 2 "--unit" $FR landmarks "$T/face.fsg" --unit -3
 expect_exit two_scans_is_usage 2 "unexpected" $FR landmarks "$T/face.fsg" "$T/face.fsg"
 expect_exit help 0 "usage: facerender landmarks" $FR landmarks --help
+expect_exit help_names_the_detectors 0 "--detector" $FR landmarks --help
+expect_exit bad_detector_is_usage 2 "not dlib, geometric or auto" $FR landmarks "$T/face.fsg" --detector magic
+
+# ---- the trained detector (dlib) ----
+if ! $FR landmarks --help | grep -q 'dlib when its model is installed'; then
+  echo "skip dlib_json (this facerender has no dlib)"
+  $FR landmarks "$T/face.fsg" --json >"$T/j" 2>"$T/e" && grep -q '"detector": "geometric"' "$T/j" \
+    && ok no_dlib_json_says_geometric || no no_dlib_json_says_geometric
+  expect_exit no_dlib_refuses_dlib 1 "built without dlib" $FR landmarks "$T/face.fsg" --detector dlib
+  exit 0
+fi
+if [ ! -r "${FSP_DLIB_MODEL:-/usr/share/dlib/shape_predictor_68_face_landmarks.dat}" ]; then
+  echo "skip dlib_json (libdlib-data: the 68-point model is not installed)"
+  exit 0
+fi
+$FR import data/ict/generic_neutral_mesh.obj.gz -o "$T/ict.fsg" --rows 120 --cols 120 >/dev/null || no import_ict
+expect_exit dlib_json 0 '"detector": "dlib"' $FR landmarks "$T/ict.fsg" --json --overlay "$T/ov.png"
+if command -v python3 >/dev/null 2>&1; then
+  python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); p=d["points68"]; assert len(p) == 68 and all(len(q) == 5 for q in p); assert len(d["confidence68"]) == 68 and all(0 <= c <= 1 for c in d["confidence68"]); assert d["score"] >= 0.4; assert abs(d["right_mouth"]["row"] - p[48][0]) < 1e-4 and abs(d["left_mouth"]["col"] - p[54][1]) < 1e-4; assert d["right_eye"]["col"] < d["left_eye"]["col"]' "$T/out" \
+    && ok dlib_json_has_68_points_in_ibug_order || no dlib_json_has_68_points_in_ibug_order
+fi
+head -c 8 "$T/ov.png" | od -An -c | grep -q 'P   N   G' && ok overlay_is_a_png || no overlay_is_a_png
+# The flat plane, told to use dlib: refused, naming what was tried and --landmarks.
+expect_exit dlib_refuses_a_plane 1 "detector dlib: dlib found no face" $FR landmarks "$T/flat.fsg" --detector dlib -o "$T/y.fsl"
+[ ! -e "$T/y.fsl" ] && ok dlib_refusal_leaves_no_output || no dlib_refusal_leaves_no_output
+# A model file that is missing or not a model: named, exit 1.
+expect_exit missing_model_is_named 1 "none.dat: the 68-point shape model cannot be opened" env FSP_DLIB_MODEL="$T/none.dat" \
+  $FR landmarks "$T/ict.fsg" --detector dlib
+printf 'not a model' >"$T/bad.dat"
+expect_exit corrupt_model_is_named 1 "bad.dat: not a dlib shape predictor model" env FSP_DLIB_MODEL="$T/bad.dat" \
+  $FR landmarks "$T/ict.fsg" --detector dlib
+# auto without a usable model: the geometric detector, and the JSON says why
+FSP_DLIB_MODEL=$T/none.dat $FR landmarks "$T/ict.fsg" --json >"$T/j" 2>/dev/null && grep -q '"detector": "geometric"' "$T/j" \
+  && grep -q '"note": "auto: dlib' "$T/j" && ok auto_without_model_is_geometric_and_says_so || no auto_without_model_is_geometric_and_says_so
 exit 0

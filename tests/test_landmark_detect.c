@@ -9,6 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "detect.h"
 #include "files.h"
 #include "lmtruth.h"
 #include "testutil.h"
@@ -487,6 +488,8 @@ int main(void)
         cmocka_unit_test(detect_rejects_a_negative_or_non_finite_unit),
     };
     int rc;
+    /* the geometric detector's own path: its coarse grid cuts the windows too */
+    tool_detect_options.detector = TOOL_DETECTOR_GEOMETRIC;
     scan = tool_scan_new(FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
     other = tool_scan_new(FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
     if (!scan || !other)

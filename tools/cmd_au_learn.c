@@ -326,6 +326,8 @@ static int rays_displacement(fsp_scan *disp, fsp_params *dparams, fsp_scan *shap
         fsp_real row, col, fr, fc, rmin = HUGE_VAL, uw[2] = { 0, 0 };
         int g, h, a, b, seen = 1;
         disp->valid[i] = 0;
+        /* a sample left out still has its parameter read (the fit checks every one) */
+        dparams->uw[i][0] = dparams->uw[i][1] = 0;
         if (!shape->valid[i])
             continue;
         fsp_scan_window_to_grid(w, rows, cols, pn[i][1], atan2(pn[i][0], pn[i][2]), &row, &col);

@@ -5,12 +5,18 @@
 #include <string.h>
 
 #include "commands.h"
+#include "detect.h"
 #include "files.h"
 #include "tool.h"
 
 static int usage(FILE *f)
 {
-    fprintf(f, "usage: facerender landmarks SCAN.fsg [-o FILE.fsl] [--json] [--no-color] [--unit METRES]\n");
+    fprintf(f, "usage: facerender landmarks SCAN.fsg [-o FILE.fsl] [--json] [--detector dlib|geometric|auto]\n"
+               "                           [--overlay FILE.png] [--no-color] [--unit METRES]\n"
+               "  %s\n"
+               "  --overlay: the view dlib saw, with its 68 points drawn (dlib only)\n"
+               "  --unit: the geometric detector's metres per scan unit (default: guessed)\n",
+            tool_detector_help());
     return f == stdout ? TOOL_EXIT_OK : TOOL_EXIT_USAGE;
 }
 
@@ -20,30 +26,74 @@ static void print_point(const char *name, double row, double col, const double x
            row, col, xyz[0], xyz[1], xyz[2], conf, last ? "" : ",");
 }
 
+/* "NAME": "TEXT", with TEXT escaped for JSON. */
+static void print_string_field(const char *name, const char *text)
+{
+    const unsigned char *p;
+    printf("  \"%s\": \"", name);
+    for (p = (const unsigned char *)text; *p; p++) {
+        if (*p == '"' || *p == '\\')
+            printf("\\%c", *p);
+        else if (*p < 0x20)
+            printf("\\u%04x", *p);
+        else
+            putchar(*p);
+    }
+    printf("\",\n");
+}
+
+/* The JSON fields of a detection after the five points: detector, note, points68. */
+static void print_json(const tool_detection *d)
+{
+    const fsp_landmarks_found *found = &d->found;
+    int f, k;
+    printf("{\n  \"detector\": \"%s\",\n", tool_detector_name(d->used));
+    if (d->note[0])
+        print_string_field("note", d->note);
+    for (f = 0; f < FSP_FEATURE_COUNT; f++)
+        print_point(fsp_feature_name((fsp_feature)f), found->lm.row[f], found->lm.col[f], found->xyz[f],
+                    found->confidence[f], 0);
+    print_point("nose_tip", found->nose_row, found->nose_col, found->xyz[FSP_FEATURE_NOSE_TIP],
+                found->confidence[FSP_FEATURE_NOSE_TIP], !d->has68);
+    if (d->has68) {
+        printf("  \"score\": %.3g,\n  \"views\": %d,\n  \"view\": {\"yaw\": %.2f, \"pitch\": %.2f},\n", d->score,
+               d->views, d->yaw, d->pitch);
+        printf("  \"points68\": [\n");
+        for (k = 0; k < 68; k++)
+            printf("    [%.6g, %.6g, %.9g, %.9g, %.9g]%s\n", d->p68[k][0], d->p68[k][1], d->p68[k][2], d->p68[k][3],
+                   d->p68[k][4], k < 67 ? "," : "");
+        printf("  ],\n  \"confidence68\": [");
+        for (k = 0; k < 68; k++)
+            printf("%.3g%s", d->conf68[k], k < 67 ? ", " : "");
+        printf("]\n");
+    }
+    printf("}\n");
+}
+
 int cmd_landmarks(int argc, char **argv)
 {
     fsp_scan *scan;
-    fsp_landmarks_detect_desc desc;
-    fsp_landmarks_found found;
-    fsp_diag diag = { 0, 0, -1, "", "" };
-    fsp_result r;
+    tool_detection det;
+    tool_detect_opts *opt = &tool_detect_options;
     const char *in = NULL, *out = NULL;
-    int i, json = 0, f;
-    size_t size;
-    void *work;
-    memset(&desc, 0, sizeof desc);
+    int i, json = 0, f, k;
     for (i = 1; i < argc; i++) {
         const char *a = argv[i];
         if (!strcmp(a, "--help"))
             return usage(stdout);
-        if (!strcmp(a, "-o") && i + 1 < argc) {
+        if ((k = tool_detect_option(argc, argv, &i)) != 0) {
+            if (k < 0)
+                return TOOL_EXIT_USAGE;
+        } else if (!strcmp(a, "-o") && i + 1 < argc) {
             out = argv[++i];
+        } else if (!strcmp(a, "--overlay") && i + 1 < argc) {
+            opt->overlay = argv[++i];
         } else if (!strcmp(a, "--json")) {
             json = 1;
         } else if (!strcmp(a, "--no-color")) {
-            desc.no_color = 1;
+            opt->no_color = 1;
         } else if (!strcmp(a, "--unit") && i + 1 < argc) {
-            if (tool_parse_real(argv[i + 1], &desc.unit) != 0 || !(desc.unit > 0)) {
+            if (tool_parse_real(argv[i + 1], &opt->unit) != 0 || !(opt->unit > 0)) {
                 tool_error("--unit: '%s' is not a positive number of metres", argv[i + 1]);
                 return TOOL_EXIT_USAGE;
             }
@@ -62,43 +112,40 @@ int cmd_landmarks(int argc, char **argv)
         tool_error("landmarks: SCAN.fsg is required");
         return usage(stderr);
     }
+    {
+        const char *outs[2], *ins[1];
+        outs[0] = out;
+        outs[1] = opt->overlay;
+        ins[0] = in;
+        if (tool_check_files(outs, 2, ins, 1) != 0)
+            return TOOL_EXIT_USAGE;
+    }
+    tool_detect_preload(opt);
     if (!(scan = tool_load_scan(in)))
         return TOOL_EXIT_FAIL;
-    size = fsp_landmarks_detect_work_size(scan->rows, scan->cols);
-    work = malloc(size ? size : 1);
-    if (!work) {
-        tool_error("out of memory");
+    if (tool_detect(&det, scan, opt, in) != 0) {
         free(scan);
         return TOOL_EXIT_FAIL;
     }
-    r = fsp_landmarks_detect(&found, scan, &desc, work, size, &diag);
-    free(work);
     free(scan);
-    if (r != FSP_OK) {
-        tool_report(in, r, &diag);
-        return TOOL_EXIT_FAIL;
-    }
-    if (out && tool_save_landmarks(&found.lm, out) != 0)
+    if (out && tool_save_landmarks(&det.found.lm, out) != 0)
         return TOOL_EXIT_FAIL;
     if (json) {
-        printf("{\n");
-        for (f = 0; f < FSP_FEATURE_COUNT; f++)
-            print_point(fsp_feature_name((fsp_feature)f), found.lm.row[f], found.lm.col[f], found.xyz[f],
-                        found.confidence[f], 0);
-        print_point("nose_tip", found.nose_row, found.nose_col, found.xyz[FSP_FEATURE_NOSE_TIP],
-                    found.confidence[FSP_FEATURE_NOSE_TIP], 1);
-        printf("}\n");
+        print_json(&det);
     } else if (out) {
-        printf("%s: the eyes, mouth corners and nose tip -> %s (confidence", in, out);
+        printf("%s: the eyes, mouth corners and nose tip (detector %s) -> %s (confidence", in,
+               tool_detector_name(det.used), out);
         for (f = 0; f <= FSP_FEATURE_COUNT; f++)
-            printf(" %.2f", found.confidence[f]);
+            printf(" %.2f", det.found.confidence[f]);
         printf(")\n");
     } else {
-        printf("facespline-landmarks 1\n# detected on %s: NAME ROW COL, then the confidence\n", in);
+        printf("facespline-landmarks 1\n# detected on %s by the %s detector: NAME ROW COL, then the confidence\n", in,
+               tool_detector_name(det.used));
         for (f = 0; f < FSP_FEATURE_COUNT; f++)
-            printf("%s %.6g %.6g # %.2f\n", fsp_feature_name((fsp_feature)f), found.lm.row[f], found.lm.col[f],
-                   found.confidence[f]);
-        printf("nose_tip %.6g %.6g # %.2f\n", found.nose_row, found.nose_col, found.confidence[FSP_FEATURE_NOSE_TIP]);
+            printf("%s %.6g %.6g # %.2f\n", fsp_feature_name((fsp_feature)f), det.found.lm.row[f],
+                   det.found.lm.col[f], det.found.confidence[f]);
+        printf("nose_tip %.6g %.6g # %.2f\n", det.found.nose_row, det.found.nose_col,
+               det.found.confidence[FSP_FEATURE_NOSE_TIP]);
     }
     return TOOL_EXIT_OK;
 }

@@ -81,6 +81,11 @@ typedef struct fsp_camera {
     fsp_real radius;              /* what must fit in the frame around target */
     fsp_real yaw, pitch;          /* degrees */
     fsp_real fov;                 /* degrees across the shorter image side; 0: 20 */
+    int ortho;                    /* nonzero: orthographic, `radius` the half-extent of
+                                   * the shorter image side; the eye stands at
+                                   * target + 4 radius * back, back the unit vector from
+                                   * target towards the camera (z for zero yaw and pitch),
+                                   * and sees from 1 to 7 radii away */
 } fsp_camera;
 
 /* Frames `mask`: x from the right to the left eye centre (control points (5, 6) and
@@ -102,8 +107,15 @@ typedef struct fsp_scene {
     int no_holes;             /* draw through the trims */
     int textured;             /* use the texture set with fsp_renderer_set_texture */
     int net;                  /* overlay the control net of `mask` (the paper's Fig. 1) */
-    const fsp_scan *scan;     /* also draw this range grid as a shaded surface */
+    const fsp_scan *scan;     /* also draw this range grid as a shaded surface (a cell with
+                               * four valid corners as two triangles, with three as one) */
     int scan_only;            /* draw the scan and not the mask surface (Fig. 6, left) */
+    int scan_color;           /* the scan's albedo is its own colour where it has one */
+    int lambert;              /* one light, diffuse only (no fill, no highlight):
+                               * albedo * (0.15 + 0.85 max(n . l, 0)), the light from
+                               * `light` (in the camera's right, up, back axes; all 0:
+                               * 40 degrees above the view direction) */
+    fsp_real light[3];
     float skin[3];            /* untextured albedo; all 0: a skin tone */
     float background[4];      /* RGBA 0..1 */
     fsp_camera camera;

@@ -188,7 +188,7 @@ void fspi_render_camera_matrices(const fsp_camera *cam, int width, int height, f
         back[k] = cos(pitch) * sin(yaw) * cam->x[k] + sin(pitch) * cam->y[k] +
                   cos(pitch) * cos(yaw) * cam->z[k];
     norm3(back);
-    dist = cam->radius / sin(0.5 * fov) * 1.02;
+    dist = cam->ortho ? 4.0 * cam->radius : cam->radius / sin(0.5 * fov) * 1.02;
     for (k = 0; k < 3; k++)
         eye[k] = cam->target[k] + dist * back[k];
     cross3(right, cam->y, back);
@@ -214,7 +214,7 @@ void fspi_render_camera_matrices(const fsp_camera *cam, int width, int height, f
     if (n < 0.05 * dist)
         n = 0.05 * dist;
     f = dist + 3.0 * cam->radius;
-    th = tan(0.5 * fov);
+    th = cam->ortho ? cam->radius : tan(0.5 * fov);
     if (width >= height) {
         sy = 1.0 / th;
         sx = sy * height / width;
@@ -227,9 +227,15 @@ void fspi_render_camera_matrices(const fsp_camera *cam, int width, int height, f
     /* Negative: GL's first row is the bottom one; flipping y makes glReadPixels return the
      * top row first, as images are stored. The winding flips with it (see render.c). */
     proj[5] = (float)-sy;
-    proj[10] = (float)(-(f + n) / (f - n));
-    proj[11] = -1.0f;
-    proj[14] = (float)(-2.0 * f * n / (f - n));
+    if (cam->ortho) {
+        proj[10] = (float)(-2.0 / (f - n));
+        proj[14] = (float)(-(f + n) / (f - n));
+        proj[15] = 1.0f;
+    } else {
+        proj[10] = (float)(-(f + n) / (f - n));
+        proj[11] = -1.0f;
+        proj[14] = (float)(-2.0 * f * n / (f - n));
+    }
     *znear = n;
     *zfar = f;
 }

@@ -32,11 +32,11 @@ struct fsp_renderer {
      * with a trim variant. */
     struct skin_prog {
         GLuint p;
-        GLint view, proj, mode, albedo, key, fill, tex, trim;
+        GLint view, proj, mode, albedo, key, fill, tex, trim, lambert;
     } skin[4]; /* index: trim + 2 * textured */
     GLuint flat;
     GLuint vao, vbo[4], ibo, net_vao, net_vbo;
-    GLuint tex_skin, tex_trim;
+    GLuint tex_skin, tex_trim, tex_scan;
     int has_texture;
     int trims_valid, ntrims;
     fsp_trim trims[FSP_TRIM_MAX];
@@ -111,6 +111,7 @@ static const char *fs_src =
     "uniform sampler2D u_tex;\n"
     "uniform sampler2D u_trim;\n"
     "uniform int u_mode;\n"
+    "uniform int u_lambert;\n"
     "uniform vec3 u_albedo;\n"
     "uniform vec3 u_key;\n"
     "uniform vec3 u_fill;\n"
@@ -134,6 +135,7 @@ static const char *fs_src =
     "  vec3 albedo = u_albedo;\n"
     "#endif\n"
     "  float dk = max(dot(n, u_key), 0.0);\n"
+    "  if (u_lambert != 0) { o_color = vec4(albedo * (0.15 + 0.85 * dk), 1.0); return; }\n"
     "  float df = max(dot(n, u_fill), 0.0);\n"
     "  float sk = spec40(max(dot(n, normalize(u_key + v)), 0.0)) * step(0.0, dk);\n"
     "  float sf = spec40(max(dot(n, normalize(u_fill + v)), 0.0)) * step(0.0, df);\n"
@@ -227,6 +229,7 @@ static int skin_prog_get(fsp_renderer *r, int k, fsp_diag *diag)
     sp->fill = glGetUniformLocation(sp->p, "u_fill");
     sp->tex = glGetUniformLocation(sp->p, "u_tex");
     sp->trim = glGetUniformLocation(sp->p, "u_trim");
+    sp->lambert = glGetUniformLocation(sp->p, "u_lambert");
     return 0;
 }
 
@@ -367,6 +370,7 @@ fsp_result fsp_renderer_create(fsp_renderer **out, const fsp_renderer_desc *desc
     glGenBuffers(1, &r->net_vbo);
     glGenTextures(1, &r->tex_skin);
     glGenTextures(1, &r->tex_trim);
+    glGenTextures(1, &r->tex_scan);
     glBindTexture(GL_TEXTURE_2D, r->tex_trim);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
@@ -412,6 +416,7 @@ void fsp_renderer_destroy(fsp_renderer *r)
         glDeleteVertexArrays(1, &r->net_vao);
         glDeleteTextures(1, &r->tex_skin);
         glDeleteTextures(1, &r->tex_trim);
+        glDeleteTextures(1, &r->tex_scan);
         {
             int k;
             for (k = 0; k < 4; k++)
@@ -531,7 +536,12 @@ static int scan_mesh(fsp_renderer *r, const fsp_scan *s, int *ntri)
             r->pos[3 * i + k] = (float)s->xyz[i][k];
             r->nrm[3 * i + k] = 0.0f;
         }
-    memset(r->tex, 0, (size_t)rows * (size_t)cols * 2 * sizeof(float));
+    /* (s, t) at the sample's texel of the scan's colour texture (scan_upload_colors). */
+    for (i = 0; i < rows; i++)
+        for (j = 0; j < cols; j++) {
+            r->tex[2 * (i * cols + j)] = ((float)j + 0.5f) / (float)cols;
+            r->tex[2 * (i * cols + j) + 1] = ((float)i + 0.5f) / (float)rows;
+        }
     memset(r->uw, 0, (size_t)rows * (size_t)cols * 2 * sizeof(float));
     for (i = 0; i + 1 < rows; i++)
         for (j = 0; j + 1 < cols; j++) {
@@ -578,6 +588,33 @@ static int scan_mesh(fsp_renderer *r, const fsp_scan *s, int *ntri)
             }
         }
     *ntri = n;
+    return 0;
+}
+
+/* The scan's colours as an RGBA8 texture of one texel per sample (row 0 first). 0, or -1
+ * out of memory. */
+static int scan_upload_colors(fsp_renderer *r, const fsp_scan *s)
+{
+    size_t n = (size_t)s->rows * (size_t)s->cols, i;
+    unsigned char *img = malloc(4 * n);
+    int k;
+    if (!img)
+        return -1;
+    for (i = 0; i < n; i++) {
+        for (k = 0; k < 3; k++) {
+            float v = s->rgb[i][k];
+            v = v > 0.0f ? (v < 1.0f ? v : 1.0f) : 0.0f; /* also NaN to 0 */
+            img[4 * i + (size_t)k] = (unsigned char)(v * 255.0f + 0.5f);
+        }
+        img[4 * i + 3] = 255;
+    }
+    glBindTexture(GL_TEXTURE_2D, r->tex_scan);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, s->cols, s->rows, 0, GL_RGBA, GL_UNSIGNED_BYTE, img);
+    free(img);
     return 0;
 }
 
@@ -641,10 +678,11 @@ static int net_mesh(fsp_renderer *r, const fsp_mask *m, float *buf, int cap)
 /* Draws triangles [first, first + count) of the bound index buffer with skin program
  * `trim` (1: with the hole test). */
 static int draw_geometry(fsp_renderer *r, const fsp_scene *sc, int first, int count, int trim,
-                         int mode, fsp_diag *diag)
+                         int mode, int scan_tex, fsp_diag *diag)
 {
-    static const float key[3] = { -0.42f, 0.52f, 0.74f }, fill[3] = { 0.78f, 0.05f, 0.62f };
-    int variant = trim + 2 * (sc->textured && r->has_texture);
+    static const float fill[3] = { 0.78f, 0.05f, 0.62f };
+    float key[3] = { -0.42f, 0.52f, 0.74f };
+    int variant = trim + 2 * (scan_tex || (sc->textured && r->has_texture));
     const struct skin_prog *sp = &r->skin[variant];
     float kn[3], fn[3], l1 = 0, l2 = 0, a[3];
     int k;
@@ -652,10 +690,22 @@ static int draw_geometry(fsp_renderer *r, const fsp_scene *sc, int first, int co
         return 0;
     if (skin_prog_get(r, variant, diag))
         return -1;
+    if (sc->lambert) {
+        if (sc->light[0] == 0 && sc->light[1] == 0 && sc->light[2] == 0) {
+            key[0] = 0.0f;
+            key[1] = 0.64278761f; /* sin 40 degrees */
+            key[2] = 0.76604444f;
+        } else {
+            for (k = 0; k < 3; k++)
+                key[k] = (float)sc->light[k];
+        }
+    }
     for (k = 0; k < 3; k++) {
         l1 += key[k] * key[k];
         l2 += fill[k] * fill[k];
     }
+    if (!(l1 > 0))
+        l1 = 1;
     for (k = 0; k < 3; k++) {
         kn[k] = key[k] / sqrtf(l1);
         fn[k] = fill[k] / sqrtf(l2);
@@ -671,13 +721,14 @@ static int draw_geometry(fsp_renderer *r, const fsp_scene *sc, int first, int co
     glUniformMatrix4fv(sp->view, 1, GL_FALSE, r->view);
     glUniformMatrix4fv(sp->proj, 1, GL_FALSE, r->proj);
     glUniform1i(sp->mode, mode);
+    glUniform1i(sp->lambert, sc->lambert != 0);
     glUniform3fv(sp->key, 1, kn);
     glUniform3fv(sp->fill, 1, fn);
     glUniform1i(sp->tex, 0);
     glUniform1i(sp->trim, 1);
     glUniform3fv(sp->albedo, 1, a);
     glActiveTexture(GL_TEXTURE0);
-    glBindTexture(GL_TEXTURE_2D, r->tex_skin);
+    glBindTexture(GL_TEXTURE_2D, scan_tex ? r->tex_scan : r->tex_skin);
     glActiveTexture(GL_TEXTURE1);
     glBindTexture(GL_TEXTURE_2D, r->tex_trim);
     glActiveTexture(GL_TEXTURE0);
@@ -692,10 +743,10 @@ static int draw_geometry(fsp_renderer *r, const fsp_scene *sc, int first, int co
 static int draw_mask(fsp_renderer *r, const fsp_scene *sc, int holes, int mode, fsp_diag *diag)
 {
     if (!holes)
-        return draw_geometry(r, sc, 0, r->n_plain + r->n_edge + r->n_inside, 0, mode, diag);
-    if (draw_geometry(r, sc, 0, r->n_plain, 0, mode, diag))
+        return draw_geometry(r, sc, 0, r->n_plain + r->n_edge + r->n_inside, 0, mode, 0, diag);
+    if (draw_geometry(r, sc, 0, r->n_plain, 0, mode, 0, diag))
         return -1;
-    return draw_geometry(r, sc, r->n_plain, r->n_edge, 1, mode, diag);
+    return draw_geometry(r, sc, r->n_plain, r->n_edge, 1, mode, 0, diag);
 }
 
 /* Sorts the cells of the nu x nw grid by what the hole texture holds over them (with one
@@ -860,6 +911,7 @@ fsp_result fsp_renderer_draw(fsp_renderer *r, const fsp_scene *sc, fsp_render_ti
     }
     if (sc->scan) {
         int ntri = 0, nv = sc->scan->rows * sc->scan->cols;
+        int scan_tex = sc->scan_color && sc->scan->has_color;
         fsp_scene plain = *sc;
         if (scan_mesh(r, sc->scan, &ntri)) {
             fspi_render_diag(diag, "scan", "out of memory");
@@ -879,11 +931,15 @@ fsp_result fsp_renderer_draw(fsp_renderer *r, const fsp_scene *sc, fsp_render_ti
             static fsp_mask none; /* no trims: draw_geometry reads ntrims */
             plain.mask = &none;
         }
-        if (draw_geometry(r, &plain, 0, ntri, 0, 0, diag))
+        if (scan_tex && scan_upload_colors(r, sc->scan)) {
+            fspi_render_diag(diag, "scan", "out of memory");
+            return FSP_E_NOMEM;
+        }
+        if (draw_geometry(r, &plain, 0, ntri, 0, 0, scan_tex, diag))
             return FSP_E_UNSUPPORTED;
         if (r->kind == FSP_PIXEL_F32) {
             glBindFramebuffer(GL_FRAMEBUFFER, r->z_fbo);
-            if (draw_geometry(r, &plain, 0, ntri, 0, 1, diag))
+            if (draw_geometry(r, &plain, 0, ntri, 0, 1, scan_tex, diag))
                 return FSP_E_UNSUPPORTED;
             glBindFramebuffer(GL_FRAMEBUFFER, r->ms_fbo);
         }

@@ -9,6 +9,7 @@
 #include "files.h"
 #include "image.h"
 #include "import.h"
+#include "detect.h"
 #include "tool.h"
 
 static int ends_with(const char *s, const char *suffix)
@@ -176,6 +177,9 @@ int tool_import_option(tool_import_opts *o, int argc, char **argv, int *i)
 {
     const char *a = argv[*i], *v = *i + 1 < argc ? argv[*i + 1] : NULL;
     long n;
+    int d = tool_detect_option(argc, argv, i);
+    if (d != 0)
+        return d;
     if (!strcmp(a, "--rows") || !strcmp(a, "--cols")) {
         if (!v || tool_parse_int(v, 2, FSP_SCAN_MAX_ROWS, &n) != 0) {
             tool_error("%s: '%s' is not an integer in 2..%d", a, v ? v : "", FSP_SCAN_MAX_ROWS);
@@ -234,24 +238,10 @@ int tool_import_option(tool_import_opts *o, int argc, char **argv, int *i)
 
 int tool_detect_landmarks(fsp_landmarks *lm, const fsp_scan *scan, const char *what)
 {
-    fsp_landmarks_found found;
-    fsp_diag diag = { 0, 0, -1, "", "" };
-    size_t size = fsp_landmarks_detect_work_size(scan->rows, scan->cols);
-    void *work = size ? malloc(size) : NULL;
-    fsp_result r;
-    if (size && !work) {
-        tool_error("out of memory");
+    tool_detection d;
+    if (tool_detect(&d, scan, &tool_detect_options, what) != 0)
         return -1;
-    }
-    r = fsp_landmarks_detect(&found, scan, NULL, work, size, &diag);
-    free(work);
-    if (r != FSP_OK) {
-        tool_error("%s: the characteristic points were not found: %s: %s (%s); give --region whole or "
-                   "R0:R1,C0:C1 (import) or --landmarks (fit)",
-                   what, diag.field, diag.message, fsp_result_string(r));
-        return -1;
-    }
-    *lm = found.lm;
+    *lm = d.found.lm;
     return 0;
 }
 
@@ -353,6 +343,43 @@ static void shrink_to_filled_border(fsp_scan_window *w, const fsp_scan *full,
     fsp_scan_window_from_grid(grid, full->rows, full->cols, r1, c1, &w->y_bottom, &w->theta1);
 }
 
+/* Turns the head frame about its axis by yaw degrees towards its x (the subject's left). */
+static void frame_turn(fsp_head_frame *f, double yaw)
+{
+    double a = yaw * 3.14159265358979323846 / 180, z[3], x[3];
+    int k;
+    for (k = 0; k < 3; k++)
+        z[k] = cos(a) * f->z[k] + sin(a) * f->x[k];
+    x[0] = f->y[1] * z[2] - f->y[2] * z[1];
+    x[1] = f->y[2] * z[0] - f->y[0] * z[2];
+    x[2] = f->y[0] * z[1] - f->y[1] * z[0];
+    for (k = 0; k < 3; k++) {
+        f->z[k] = z[k];
+        f->x[k] = x[k];
+    }
+}
+
+/* Where the face detector finds the face turned from the frame's z (dlib's points'
+ * mirror plane; the symmetry of the head's outline can put z behind the head), the frame
+ * is turned to face it and the full turn scanned again. Turns of less than 3 degrees
+ * stay. 0, or -1 after a message. */
+static int face_the_face(tool_import_info *info, tool_detection *det, fsp_scan *full, const fsp_mesh *mesh,
+                         const char *path)
+{
+    int pass;
+    for (pass = 0;; pass++) {
+        if (tool_detect(det, full, &tool_detect_options, path) != 0)
+            return -1;
+        if (det->used != TOOL_DETECTOR_DLIB || fabs(det->yaw) < 3 || pass == 2)
+            return 0;
+        frame_turn(&info->frame, det->yaw);
+        if (fsp_scanner_full_window(&info->full, mesh, &info->frame, TOOL_FULL_COLS) != FSP_OK ||
+            scan_or_report(full, NULL, mesh, &info->frame, &info->full, TOOL_FULL_ROWS, TOOL_FULL_COLS,
+                           path) != 0)
+            return -1;
+    }
+}
+
 /* The head frame, the full window, and the window the options ask for. */
 static int find_window(tool_import_info *info, const fsp_mesh *mesh, const tool_import_opts *o,
                        const char *path)
@@ -386,6 +413,20 @@ static int find_window(tool_import_info *info, const fsp_mesh *mesh, const tool_
     if (o->region == TOOL_REGION_CELLS) {
         fsp_scan_window_cells(&w, &info->full, TOOL_FULL_ROWS, TOOL_FULL_COLS, o->r0, o->r1,
                               o->c0, o->c1);
+    } else if (o->region == TOOL_REGION_AUTO && tool_detect_would_use_dlib(&tool_detect_options)) {
+        /* dlib sees the whole turn from any side: the points on the full grid, the frame
+         * turned to face them */
+        tool_detection det;
+        if (face_the_face(info, &det, full, mesh, path) != 0)
+            goto done;
+        info->coarse_lm = det.found.lm;
+        info->have_landmarks = 1;
+        r = fsp_scan_window_from_landmarks(&w, &info->full, TOOL_FULL_ROWS, TOOL_FULL_COLS, &info->coarse_lm,
+                                           &diag);
+        if (r != FSP_OK) {
+            tool_report(path, r, &diag);
+            goto done;
+        }
     } else if (o->region == TOOL_REGION_AUTO) {
         fsp_scan_window front = info->full;
         front.theta0 = -1.5707963267948966;
@@ -431,6 +472,8 @@ fsp_scan *tool_import(const char *path, const tool_import_opts *o, tool_import_i
     fsp_real (*st)[2] = NULL;
     int rows = o->rows ? o->rows : 200, cols = o->cols ? o->cols : 200, i, ok = 0;
     memset(&info, 0, sizeof info);
+    if (!o->legacy && o->region == TOOL_REGION_AUTO)
+        tool_detect_preload(&tool_detect_options);
     if (tool_load_mesh(&mesh, path) != 0)
         return NULL;
     info.nvertices = mesh.nvertices;

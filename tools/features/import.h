@@ -28,7 +28,8 @@ typedef struct tool_import_info {
     int legacy;
     fsp_head_frame frame;
     fsp_scan_window full, window;
-    int have_landmarks;            /* the auto region's points on the coarse grid */
+    int have_landmarks;            /* the auto region's points (dlib: on the full turn; geometric:
+                                    * on the coarse grid) */
     fsp_landmarks coarse_lm;
 } tool_import_info;
 

@@ -86,6 +86,13 @@ fsp_scan *lmtruth_ict(lmtruth *truth, const char *mesh_path, const char *json_pa
             truth->nose_col = col;
         }
     }
+    for (k = 0; k < 68; k++) {
+        double q[3];
+        lmtruth_frame_point(&info.frame, mesh.positions[idx[k]], q);
+        fsp_scan_window_to_grid(&info.window, scan->rows, scan->cols, q[1], atan2(q[0], q[2]), &truth->p68[k][0],
+                                &truth->p68[k][1]);
+    }
+    truth->has68 = 1;
     tool_free_mesh(&mesh);
     return scan;
 }
@@ -100,6 +107,7 @@ fsp_scan *lmtruth_fran(lmtruth *truth, const char *dir)
     if (tool_load_landmarks(&truth->lm, fsl) != 0)
         return NULL;
     truth->nose_row = truth->nose_col = -1;
+    truth->has68 = 0;
     memset(&o, 0, sizeof o);
     o.rows = 49;
     o.cols = 45;
@@ -197,3 +205,35 @@ double lmtruth_eye_distance(const fsp_scan *s, const fsp_landmarks *t)
         return 0;
     return sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
 }
+
+/* Writes `m` with its positions p -> s R (p - c) + c as an OBJ file (triangles, no
+ * texture): R turns by yaw about y (towards +x) and then pitch about x (the face up). */
+int lmtruth_write_transformed(const char *path, const fsp_mesh *m, double s, double yaw, double pitch)
+{
+    FILE *f = fopen(path, "w");
+    double c[3] = { 0, 0, 0 }, a = yaw * 3.14159265358979323846 / 180, b = pitch * 3.14159265358979323846 / 180;
+    int i, k;
+    if (!f) {
+        tool_error("%s: cannot write", path);
+        return -1;
+    }
+    for (i = 0; i < m->nvertices; i++)
+        for (k = 0; k < 3; k++)
+            c[k] += m->positions[i][k] / m->nvertices;
+    for (i = 0; i < m->nvertices; i++) {
+        double p[3], q[3];
+        for (k = 0; k < 3; k++)
+            p[k] = m->positions[i][k] - c[k];
+        q[0] = cos(a) * p[0] + sin(a) * p[2];
+        q[1] = p[1];
+        q[2] = -sin(a) * p[0] + cos(a) * p[2];
+        p[0] = q[0];
+        p[1] = cos(b) * q[1] - sin(b) * q[2];
+        p[2] = sin(b) * q[1] + cos(b) * q[2];
+        fprintf(f, "v %.17g %.17g %.17g\n", s * (p[0] + c[0]), s * (p[1] + c[1]), s * (p[2] + c[2]));
+    }
+    for (i = 0; i < m->ntriangles; i++)
+        fprintf(f, "f %u %u %u\n", m->triangles[i][0] + 1, m->triangles[i][1] + 1, m->triangles[i][2] + 1);
+    return fclose(f) == 0 ? 0 : -1;
+}
+

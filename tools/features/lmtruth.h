@@ -12,6 +12,8 @@
 typedef struct lmtruth {
     fsp_landmarks lm;
     double nose_row, nose_col;
+    int has68;             /* p68 holds the 68 points (ICT only) */
+    double p68[68][2];     /* row, col of each of the model's 68 landmark vertices */
 } lmtruth;
 
 /* Imports MESH (an ICT-FaceKit OBJ) as `facerender import` does with the options `o`
@@ -19,7 +21,7 @@ typedef struct lmtruth {
  * landmarks from JSON (vertex_indices.json, idx_to_landmark_verts, 0-based vertex indices
  * of the 68 points) into the grid, each where the scanner's ray through it lies: eye
  * centre = mean of points 36-41 (the subject's right) and 42-47, mouth corners 48 (right)
- * and 54, nose tip 30. NULL after printing why. */
+ * and 54, nose tip 30; and each of the 68 in p68. NULL after printing why. */
 fsp_scan *lmtruth_ict(lmtruth *truth, const char *mesh_path, const char *json_path, const tool_import_opts *o);
 
 /* Fran as the shipped landmarks were picked on: DIR/fran_cut.vtk imported at 49 x 45
@@ -52,5 +54,11 @@ double lmtruth_point_distance(const fsp_scan *scan, double r0, double c0, double
 
 /* The 3-D distance between the surface points at the true eye centres. */
 double lmtruth_eye_distance(const fsp_scan *scan, const fsp_landmarks *truth);
+
+/* Writes `m` as an OBJ file of triangles (no texture) with each position p moved to
+ * s R (p - c) + c, c the vertices' centroid: R turns by yaw degrees about y (towards +x)
+ * and then by pitch degrees about x (the face up). The same head in other units and
+ * poses, for the detector's tests and landmarkbench. 0, or -1 after a message. */
+int lmtruth_write_transformed(const char *path, const fsp_mesh *m, double s, double yaw, double pitch);
 
 #endif

@@ -1,0 +1,456 @@
+/* tests/test_detect.c — the characteristic points by dlib on rendered views
+ * (tools/features/detect.c, dlib_detect.cc): against truth from independent sources (the
+ * ICT-FaceKit model's own 68 landmark vertices, tests/data/ict_landmark_vertices.json, on
+ * the shipped head; Fran's hand-picked points), in other units and poses (the mesh scaled
+ * and rotated here), with eye openings as holes, on non-faces, and the wrapper's errors.
+ * Errors are the distance between the found and the true point on the scanned surface
+ * over the true eye distance (tools/features/lmtruth.c, as landmarkbench reports them).
+ * Every dlib test skips, saying so, where this build has no dlib or the model
+ * (libdlib-data) is not installed. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "detect.h"
+#include "dlib_detect.h"
+#include "files.h"
+#include "import.h"
+#include "lmtruth.h"
+#include "testutil.h"
+
+#define ICT_HEAD "data/ict/generic_neutral_mesh.obj.gz"
+#define ICT_VERTICES "tests/data/ict_landmark_vertices.json"
+
+static char g_dir[] = "/tmp/test_detect.XXXXXX";
+
+static int have_dlib(void)
+{
+    FILE *f;
+    if (!tool_detector_have_dlib()) {
+        print_message("skip: this build has no dlib (config.mk found no libdlib-dev)\n");
+        return 0;
+    }
+    if (!(f = fopen(tool_dlib_model_path(), "rb"))) {
+        print_message("skip: %s is not installed (libdlib-data)\n", tool_dlib_model_path());
+        return 0;
+    }
+    fclose(f);
+    return 1;
+}
+
+static int have_file(const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) {
+        print_message("skip: %s is absent (run from the source tree)\n", path);
+        return 0;
+    }
+    fclose(f);
+    return 1;
+}
+
+static int sanitized(void)
+{
+    return getenv("FSP_SANITIZED") != NULL;
+}
+
+static tool_import_opts auto_window(void)
+{
+    tool_import_opts o;
+    memset(&o, 0, sizeof o);
+    o.region = TOOL_REGION_AUTO;
+    o.rows = o.cols = 200;
+    return o;
+}
+
+static tool_detect_opts dlib_opts(void)
+{
+    tool_detect_opts o;
+    memset(&o, 0, sizeof o);
+    o.detector = TOOL_DETECTOR_DLIB;
+    return o;
+}
+
+/* Each point's error (4 points, then the nose tip when has_nose) / the true eye distance. */
+static double errors(double e[5], const fsp_scan *s, const tool_detection *d, const lmtruth *t, int has_nose)
+{
+    double eye = lmtruth_eye_distance(s, &t->lm), worst = 0;
+    int f;
+    assert_true(eye > 0);
+    for (f = 0; f < 5; f++) {
+        double r = f < 4 ? d->found.lm.row[f] : d->found.nose_row, c = f < 4 ? d->found.lm.col[f] : d->found.nose_col;
+        double tr = f < 4 ? t->lm.row[f] : t->nose_row, tc = f < 4 ? t->lm.col[f] : t->nose_col;
+        e[f] = f < 4 || has_nose ? lmtruth_point_distance(s, r, c, tr, tc) / eye : 0;
+        if (e[f] > worst)
+            worst = e[f];
+    }
+    print_message("errors / eye distance: %.3f %.3f %.3f %.3f nose %.3f (score %.2f, %d views)\n", e[0], e[1], e[2],
+                  e[3], e[4], d->score, d->views);
+    return worst;
+}
+
+/* The shipped head, through the head scanner as `fit MESH` takes it, and its truth. */
+static fsp_scan *ict_head(lmtruth *t, const char *mesh)
+{
+    tool_import_opts o = auto_window();
+    fsp_scan *s;
+    tool_detect_options = dlib_opts();
+    s = lmtruth_ict(t, mesh, ICT_VERTICES, &o);
+    assert_non_null(s);
+    return s;
+}
+
+static void dlib_finds_the_shipped_ict_heads_points_within_the_targets(void **state)
+{
+    lmtruth t;
+    tool_detection d;
+    tool_detect_opts o = dlib_opts();
+    fsp_scan *s;
+    double e[5], mean68 = 0, eye;
+    int k, q;
+    (void)state;
+    if (!have_dlib() || !have_file(ICT_HEAD))
+        skip();
+    s = ict_head(&t, ICT_HEAD);
+    test_poison(&d, sizeof d);
+    assert_int_equal(tool_detect(&d, s, &o, ICT_HEAD), 0);
+    assert_int_equal(d.used, TOOL_DETECTOR_DLIB);
+    assert_true(errors(e, s, &d, &t, 1) <= 0.08);
+    assert_true(0.25 * (e[0] + e[1] + e[2] + e[3]) <= 0.04);
+    assert_true(d.score >= TOOL_DLIB_MIN_SCORE);
+    /* the 68 points: on the grid, on its surface, in the markup's order (the model's
+     * vertices say where each should be: all but the jaw's silhouette within 0.15) */
+    assert_int_equal(d.has68, 1);
+    eye = lmtruth_eye_distance(s, &t.lm);
+    for (k = 0; k < 68; k++) {
+        double p[3], err;
+        assert_true(d.p68[k][0] >= 0 && d.p68[k][0] <= s->rows - 1);
+        assert_true(d.p68[k][1] >= 0 && d.p68[k][1] <= s->cols - 1);
+        assert_int_equal(fsp_scan_point(s, d.p68[k][0], d.p68[k][1], p), 1);
+        for (q = 0; q < 3 && !d.filled68[k]; q++)
+            assert_near(d.p68[k][2 + q], p[q], 0.02 * eye);
+        assert_true(d.conf68[k] >= 0 && d.conf68[k] <= 1);
+        err = lmtruth_point_distance(s, d.p68[k][0], d.p68[k][1], t.p68[k][0], t.p68[k][1]) / eye;
+        mean68 += err / 68;
+        if (err > 0.10)
+            print_message("point %d: %.3f\n", k, err);
+        /* nose, eyes and outer lips; the jaw's silhouette and the brows are marked where
+         * they look in a picture, the model's vertices where the skin is, and the inner
+         * lip vertices of a closed mouth lie inside it, out of the scanner's sight */
+        if (k >= 27 && k < 60)
+            assert_true(err <= 0.15);
+    }
+    print_message("68 points: mean %.3f\n", mean68);
+    for (k = 0; k < 5; k++)
+        assert_true(d.found.confidence[k] >= 0.5 && d.found.confidence[k] <= 1);
+    free(s);
+}
+
+/* The same head in millimetres' and kilometres' worth of units: the grids have the same
+ * layout, so the points must not move (by more than 0.01 eye distances). */
+static void dlib_finds_the_same_points_in_any_units(void **state)
+{
+    static const double scales[] = { 1e-6, 1e-3, 1e3, 1e6 };
+    fsp_mesh m;
+    lmtruth t0;
+    tool_detection d0;
+    tool_detect_opts o = dlib_opts();
+    fsp_scan *s0;
+    char path[128];
+    int k, f;
+    (void)state;
+    if (!have_dlib() || !have_file(ICT_HEAD))
+        skip();
+    s0 = ict_head(&t0, ICT_HEAD);
+    assert_int_equal(tool_detect(&d0, s0, &o, ICT_HEAD), 0);
+    assert_int_equal(tool_load_mesh(&m, ICT_HEAD), 0);
+    snprintf(path, sizeof path, "%s/scaled.obj", g_dir);
+    for (k = sanitized() ? 1 : 0; k < (sanitized() ? 3 : 4); k++) {
+        lmtruth t;
+        tool_detection d;
+        fsp_scan *s;
+        double eye, worst = 0;
+        assert_int_equal(lmtruth_write_transformed(path, &m, scales[k], 0, 0), 0);
+        s = ict_head(&t, path);
+        assert_int_equal(tool_detect(&d, s, &o, path), 0);
+        eye = lmtruth_eye_distance(s, &t.lm);
+        for (f = 0; f < 5; f++) {
+            double r = f < 4 ? d.found.lm.row[f] : d.found.nose_row, c = f < 4 ? d.found.lm.col[f] : d.found.nose_col;
+            double r0 = f < 4 ? d0.found.lm.row[f] : d0.found.nose_row;
+            double c0 = f < 4 ? d0.found.lm.col[f] : d0.found.nose_col;
+            double mv = lmtruth_point_distance(s, r, c, r0, c0) / eye;
+            worst = mv > worst ? mv : worst;
+        }
+        print_message("x%g: the points moved by at most %.4f eye distances\n", scales[k], worst);
+        assert_true(worst <= 0.01);
+        free(s);
+    }
+    unlink(path);
+    tool_free_mesh(&m);
+    free(s0);
+}
+
+/* Turned 25 degrees and pitched 10: the scanner's frame takes the turn, the views the
+ * rest; every point within 0.08 eye distances. */
+static void dlib_finds_a_turned_and_pitched_head(void **state)
+{
+    static const double poses[][2] = { { 25, 10 }, { -25, -10 } };
+    fsp_mesh m;
+    tool_detect_opts o = dlib_opts();
+    char path[128];
+    int k;
+    (void)state;
+    if (!have_dlib() || !have_file(ICT_HEAD))
+        skip();
+    assert_int_equal(tool_load_mesh(&m, ICT_HEAD), 0);
+    snprintf(path, sizeof path, "%s/turned.obj", g_dir);
+    for (k = 0; k < (sanitized() ? 1 : 2); k++) {
+        lmtruth t;
+        tool_detection d;
+        fsp_scan *s;
+        double e[5];
+        assert_int_equal(lmtruth_write_transformed(path, &m, 1, poses[k][0], poses[k][1]), 0);
+        s = ict_head(&t, path);
+        assert_int_equal(tool_detect(&d, s, &o, path), 0);
+        print_message("turned %g, pitched %g: ", poses[k][0], poses[k][1]);
+        assert_true(errors(e, s, &d, &t, 1) <= 0.08);
+        free(s);
+    }
+    unlink(path);
+    tool_free_mesh(&m);
+}
+
+/* Fran on her own 49 x 45 grid: with her colour within the target (0.10); grey, where
+ * the shading alone shows her eyes, within 0.20. */
+static void dlib_finds_frans_points_with_and_without_colour(void **state)
+{
+    lmtruth t;
+    tool_detection d;
+    tool_detect_opts o = dlib_opts();
+    fsp_scan *s;
+    double e[5];
+    (void)state;
+    if (!have_dlib() || !have_file("data/fran/fran.fsl"))
+        skip();
+    s = lmtruth_fran(&t, "data/fran");
+    assert_non_null(s);
+    assert_int_equal(s->has_color, 1);
+    assert_int_equal(tool_detect(&d, s, &o, "fran"), 0);
+    assert_true(errors(e, s, &d, &t, 0) <= 0.10);
+    o.no_color = 1;
+    assert_int_equal(tool_detect(&d, s, &o, "fran"), 0);
+    assert_true(errors(e, s, &d, &t, 0) <= 0.20);
+    free(s);
+}
+
+/* Eye openings as holes: the scanner's rays there reach deep inside the head. The view
+ * looks into them; the lid points must stay on the surface around the opening. */
+static void dlib_keeps_the_points_of_eyes_modelled_as_holes_on_the_surface(void **state)
+{
+    lmtruth t;
+    tool_detection d;
+    tool_detect_opts o = dlib_opts();
+    fsp_scan *s, *orig;
+    double eye, e[5], centre[2][3];
+    int i, k, q, side, moved = 0;
+    (void)state;
+    if (!have_dlib() || !have_file(ICT_HEAD))
+        skip();
+    s = ict_head(&t, ICT_HEAD);
+    orig = tool_scan_new(s->rows, s->cols);
+    assert_non_null(orig);
+    assert_ok(fsp_scan_copy(orig, s), NULL);
+    eye = lmtruth_eye_distance(s, &t.lm);
+    for (side = 0; side < 2; side++)
+        assert_int_equal(fsp_scan_point(s, t.lm.row[side], t.lm.col[side], centre[side]), 1);
+    /* an opening 0.5 x 0.16 eye distances around each true eye centre (in the head frame:
+     * x across, y up), pushed 0.6 eye distances towards the axis */
+    for (i = 0; i < s->rows * s->cols; i++) {
+        double *p = s->xyz[i], r = sqrt(p[0] * p[0] + p[2] * p[2]);
+        if (!s->valid[i] || r <= 0)
+            continue;
+        for (side = 0; side < 2; side++)
+            if (fabs(p[0] - centre[side][0]) < 0.25 * eye && fabs(p[1] - centre[side][1]) < 0.08 * eye &&
+                p[2] > centre[side][2] - 0.2 * eye) {
+                double f = (r - 0.6 * eye) / r;
+                p[0] *= f;
+                p[2] *= f;
+                moved++;
+                break;
+            }
+    }
+    assert_true(moved > 50);
+    assert_int_equal(tool_detect(&d, s, &o, "holes"), 0);
+    assert_true(errors(e, orig, &d, &t, 1) <= 0.10); /* measured on the surface before the holes */
+    /* the eye contour (36-47): at the depth of the rim round the opening (within 0.25 eye
+     * distances of the surface before), not on its
+     * floor 0.6 behind */
+    for (k = 36; k < 48; k++) {
+        double p[3], dist = 0;
+        assert_int_equal(fsp_scan_point(orig, d.p68[k][0], d.p68[k][1], p), 1);
+        for (q = 0; q < 3; q++)
+            dist += (d.p68[k][2 + q] - p[q]) * (d.p68[k][2 + q] - p[q]);
+        assert_true(sqrt(dist) <= 0.25 * eye);
+    }
+    free(orig);
+    free(s);
+}
+
+/* A mesh written in the test folder from an awk-free generator: NAME.obj. */
+static void write_nonface(const char *path, int kind)
+{
+    FILE *f = fopen(path, "w");
+    int i, j, n = 48;
+    assert_non_null(f);
+    if (kind == 2) { /* a cube */
+        fprintf(f, "v -1 -1 -1\nv 1 -1 -1\nv 1 1 -1\nv -1 1 -1\nv -1 -1 1\nv 1 -1 1\nv 1 1 1\nv -1 1 1\n");
+        fprintf(f, "f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n");
+    } else {
+        test_rng rng = { 12345 };
+        double bump[6][4];
+        for (i = 0; i < 6; i++) {
+            for (j = 0; j < 3; j++)
+                bump[i][j] = test_rng_uniform(&rng, -1, 1);
+            bump[i][3] = test_rng_uniform(&rng, 0.1, 0.3);
+        }
+        for (i = 0; i <= n; i++)
+            for (j = 0; j < n; j++) {
+                double u = 3.14159265358979 * i / n, v = 2 * 3.14159265358979 * j / n, p[3];
+                if (kind == 0) { /* a blob: a sphere with six bumps */
+                    double r = 1;
+                    int b;
+                    p[0] = sin(u) * cos(v);
+                    p[1] = cos(u);
+                    p[2] = sin(u) * sin(v);
+                    for (b = 0; b < 6; b++) {
+                        double dd = (p[0] - bump[b][0]) * (p[0] - bump[b][0]) + (p[1] - bump[b][1]) * (p[1] - bump[b][1]) +
+                                    (p[2] - bump[b][2]) * (p[2] - bump[b][2]);
+                        r += bump[b][3] * exp(-dd / 0.2);
+                    }
+                    fprintf(f, "v %.9g %.9g %.9g\n", r * p[0], r * p[1], r * p[2]);
+                } else { /* a torus standing upright */
+                    double a = 2 * u;
+                    fprintf(f, "v %.9g %.9g %.9g\n", (1 + 0.4 * cos(a)) * cos(v), 0.4 * sin(a) + 0 * (1 + 0.4 * cos(a)),
+                            (1 + 0.4 * cos(a)) * sin(v));
+                }
+            }
+        for (i = 0; i < n; i++)
+            for (j = 0; j < n; j++) {
+                int a = i * n + j + 1, b = i * n + (j + 1) % n + 1, c = (i + 1) * n + j + 1, d = (i + 1) * n + (j + 1) % n + 1;
+                fprintf(f, "f %d %d %d\nf %d %d %d\n", a, c, b, b, c, d);
+            }
+    }
+    assert_int_equal(fclose(f), 0);
+}
+
+/* A blob, a torus, a cube: no face, so no points (import --region auto fails too). */
+static void dlib_refuses_non_faces(void **state)
+{
+    static const char *const names[] = { "blob", "torus", "cube" };
+    int k;
+    (void)state;
+    if (!have_dlib())
+        skip();
+    for (k = 0; k < 3; k++) {
+        char path[128];
+        tool_import_opts o;
+        tool_detection d;
+        tool_detect_opts dop = dlib_opts();
+        fsp_scan *s;
+        snprintf(path, sizeof path, "%s/%s.obj", g_dir, names[k]);
+        write_nonface(path, k);
+        memset(&o, 0, sizeof o);
+        o.region = TOOL_REGION_WHOLE;
+        tool_detect_options = dlib_opts();
+        s = tool_import(path, &o, NULL);
+        if (s) {
+            assert_int_equal(tool_detect(&d, s, &dop, path), -1);
+            free(s);
+        } else {
+            print_message("%s: the head scanner refuses it already\n", names[k]);
+        }
+        o.region = TOOL_REGION_AUTO;
+        s = tool_import(path, &o, NULL);
+        assert_null(s);
+        unlink(path);
+    }
+}
+
+/* The wrapper's errors: a missing model, and a file that is not one. */
+static void dlib_wrapper_names_a_missing_or_corrupt_model(void **state)
+{
+    char err[600], path[128];
+    FILE *f;
+    int i;
+    (void)state;
+    if (!tool_detector_have_dlib()) {
+        print_message("skip: this build has no dlib\n");
+        skip();
+    }
+    err[0] = 0;
+    assert_null(tool_dlib_open("/nonexistent/shape_predictor.dat", err, sizeof err));
+    assert_non_null(strstr(err, "/nonexistent/shape_predictor.dat"));
+    assert_non_null(strstr(err, "cannot be opened"));
+    snprintf(path, sizeof path, "%s/corrupt.dat", g_dir);
+    f = fopen(path, "wb");
+    assert_non_null(f);
+    for (i = 0; i < 4096; i++)
+        fputc((i * 131 + 7) & 0xff, f);
+    assert_int_equal(fclose(f), 0);
+    err[0] = 0;
+    assert_null(tool_dlib_open(path, err, sizeof err));
+    assert_non_null(strstr(err, path));
+    assert_non_null(strstr(err, "not a dlib shape predictor model"));
+    f = fopen(path, "wb"); /* empty */
+    assert_non_null(f);
+    assert_int_equal(fclose(f), 0);
+    err[0] = 0;
+    assert_null(tool_dlib_open(path, err, sizeof err));
+    assert_non_null(strstr(err, "not a dlib shape predictor model"));
+    unlink(path);
+}
+
+/* --detector geometric is the core's detector, and says so. */
+static void geometric_detector_is_the_cores(void **state)
+{
+    fsp_scan *s;
+    fsp_landmarks truth;
+    tool_detection d;
+    tool_detect_opts o;
+    fsp_synth_desc sd;
+    (void)state;
+    s = tool_scan_new(200, 200);
+    assert_non_null(s);
+    memset(&sd, 0, sizeof sd);
+    assert_int_equal(fsp_synth_face(s, &truth, &sd), FSP_OK);
+    memset(&o, 0, sizeof o);
+    o.detector = TOOL_DETECTOR_GEOMETRIC;
+    assert_int_equal(tool_detect(&d, s, &o, "synth"), 0);
+    assert_int_equal(d.used, TOOL_DETECTOR_GEOMETRIC);
+    assert_int_equal(d.has68, 0);
+    assert_near(d.found.lm.row[FSP_RIGHT_EYE], truth.row[FSP_RIGHT_EYE], 2);
+    assert_near(d.found.lm.col[FSP_LEFT_MOUTH], truth.col[FSP_LEFT_MOUTH], 2);
+    free(s);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(dlib_finds_the_shipped_ict_heads_points_within_the_targets),
+        cmocka_unit_test(dlib_finds_the_same_points_in_any_units),
+        cmocka_unit_test(dlib_finds_a_turned_and_pitched_head),
+        cmocka_unit_test(dlib_finds_frans_points_with_and_without_colour),
+        cmocka_unit_test(dlib_keeps_the_points_of_eyes_modelled_as_holes_on_the_surface),
+        cmocka_unit_test(dlib_refuses_non_faces),
+        cmocka_unit_test(dlib_wrapper_names_a_missing_or_corrupt_model),
+        cmocka_unit_test(geometric_detector_is_the_cores),
+    };
+    int rc;
+    if (!mkdtemp(g_dir))
+        return 1;
+    rc = cmocka_run_group_tests(tests, NULL, NULL);
+    rmdir(g_dir);
+    return rc;
+}

@@ -1,0 +1,1029 @@
+/* tools/features/detect.c — the characteristic points by dlib on rendered views, or by
+ * the core's geometric detector (detect.h). */
+#include <math.h>
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "detect.h"
+#include "dlib_detect.h"
+#include "facespline/render.h"
+#include "tool.h"
+
+#define VIEW_SIZE 512
+#define PI 3.14159265358979323846
+
+const char *tool_detector_name(tool_detector d)
+{
+    return d == TOOL_DETECTOR_DLIB ? "dlib" : d == TOOL_DETECTOR_GEOMETRIC ? "geometric" : "auto";
+}
+
+int tool_detector_parse(const char *s, tool_detector *d)
+{
+    if (!strcmp(s, "auto"))
+        *d = TOOL_DETECTOR_AUTO;
+    else if (!strcmp(s, "dlib"))
+        *d = TOOL_DETECTOR_DLIB;
+    else if (!strcmp(s, "geometric"))
+        *d = TOOL_DETECTOR_GEOMETRIC;
+    else
+        return -1;
+    return 0;
+}
+
+int tool_detector_have_dlib(void)
+{
+#ifdef FSP_HAVE_DLIB
+    return 1;
+#else
+    return 0;
+#endif
+}
+
+const char *tool_detector_help(void)
+{
+#ifdef FSP_HAVE_DLIB
+    return "--detector dlib|geometric|auto: the characteristic points by dlib's 68-point model on rendered "
+           "views, or by the surface's shape alone; auto (the default): dlib when its model is installed";
+#else
+    return "--detector geometric|auto: this build has no dlib, so the characteristic points come from the "
+           "surface's shape alone (the geometric detector); dlib is refused";
+#endif
+}
+
+static int geometric(tool_detection *out, const fsp_scan *scan, const tool_detect_opts *o, char *why,
+                     size_t whylen)
+{
+    fsp_landmarks_detect_desc desc;
+    fsp_diag diag = { 0, 0, -1, "", "" };
+    size_t size = fsp_landmarks_detect_work_size(scan->rows, scan->cols);
+    void *work = size ? malloc(size) : NULL;
+    fsp_result r;
+    memset(&desc, 0, sizeof desc);
+    desc.unit = o->unit;
+    desc.no_color = o->no_color;
+    if (size && !work) {
+        snprintf(why, whylen, "out of memory");
+        return -1;
+    }
+    r = fsp_landmarks_detect(&out->found, scan, &desc, work, size, &diag);
+    free(work);
+    if (r != FSP_OK) {
+        snprintf(why, whylen, "%s: %s (%s)", diag.field, diag.message, fsp_result_string(r));
+        return -1;
+    }
+    out->used = TOOL_DETECTOR_GEOMETRIC;
+    return 0;
+}
+
+#ifdef FSP_HAVE_DLIB
+
+static double dot3(const double a[3], const double b[3])
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+static void cross3(double o[3], const double a[3], const double b[3])
+{
+    o[0] = a[1] * b[2] - a[2] * b[1];
+    o[1] = a[2] * b[0] - a[0] * b[2];
+    o[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+static double norm3(double a[3])
+{
+    double l = sqrt(dot3(a, a));
+    if (l > 0) {
+        a[0] /= l;
+        a[1] /= l;
+        a[2] /= l;
+    }
+    return l;
+}
+
+/* An orthographic view: image right R (the subject's left), up U, B out of the screen
+ * towards the viewer; `target` at the image centre, `radius` half the image side. */
+typedef struct view {
+    double R[3], U[3], B[3];
+    double target[3], radius;
+} view;
+
+/* What one drawing gave: the grey picture, the depth of every pixel along -B from the
+ * eye (+inf off the surface), and the colour picture for overlays. */
+typedef struct shot {
+    unsigned char grey[VIEW_SIZE * VIEW_SIZE];
+    unsigned char rgb[VIEW_SIZE * VIEW_SIZE * 3];
+    float z[VIEW_SIZE * VIEW_SIZE];
+    float rgba[VIEW_SIZE * VIEW_SIZE * 4];
+} shot;
+
+static fsp_renderer *g_renderer;
+static tool_dlib *g_dlib;
+static char g_dlib_err[600];
+static int g_dlib_tried;
+
+static pthread_t g_loader;
+static int g_loading;
+
+static void *loader(void *unused)
+{
+    (void)unused;
+    g_dlib = tool_dlib_open(NULL, g_dlib_err, sizeof g_dlib_err);
+    return NULL;
+}
+
+/* The process's detector: opened on first use, or waited for when tool_detect_preload
+ * started it. NULL with g_dlib_err set. */
+static tool_dlib *dlib_get(void)
+{
+    if (g_loading) {
+        pthread_join(g_loader, NULL);
+        g_loading = 0;
+    }
+    if (!g_dlib && !g_dlib_tried) {
+        g_dlib_tried = 1;
+        g_dlib = tool_dlib_open(NULL, g_dlib_err, sizeof g_dlib_err);
+    }
+    return g_dlib;
+}
+
+static fsp_renderer *renderer_get(char *why, size_t whylen)
+{
+    if (!g_renderer) {
+        fsp_renderer_desc d;
+        fsp_diag diag = { 0, 0, -1, "", "" };
+        fsp_result r;
+        memset(&d, 0, sizeof d);
+        d.width = d.height = VIEW_SIZE;
+        d.pixels = FSP_PIXEL_F32;
+        r = fsp_renderer_create(&g_renderer, &d, &diag);
+        if (r != FSP_OK) {
+            snprintf(why, whylen, "the renderer: %s: %s (%s)", diag.field, diag.message, fsp_result_string(r));
+            g_renderer = NULL;
+        }
+    }
+    return g_renderer;
+}
+
+/* The grid's own front: about its cylinder's axis (y) towards the middle column where it
+ * has one, else from the mean directions of its rows and columns. -1 when neither gives
+ * a direction. */
+static int front_view(view *v, const fsp_scan *s)
+{
+    int k;
+    memset(v, 0, sizeof *v);
+    if (s->has_cylinder) {
+        double th = s->cylinder[2] + s->cylinder[3] * 0.5 * (s->cols - 1);
+        v->U[1] = 1;
+        v->B[0] = sin(th);
+        v->B[2] = cos(th);
+    } else {
+        double down[3] = { 0, 0, 0 }, left[3] = { 0, 0, 0 };
+        int r, c, R = s->rows, C = s->cols;
+        for (r = R / 4; r < R - R / 4; r++)
+            for (c = C / 4; c < C - C / 4; c++) {
+                int i = r * C + c;
+                if (r + 1 < R && s->valid[i] && s->valid[i + C])
+                    for (k = 0; k < 3; k++)
+                        down[k] += s->xyz[i + C][k] - s->xyz[i][k];
+                if (c + 1 < C && s->valid[i] && s->valid[i + 1])
+                    for (k = 0; k < 3; k++)
+                        left[k] += s->xyz[i + 1][k] - s->xyz[i][k];
+            }
+        for (k = 0; k < 3; k++)
+            v->U[k] = -down[k];
+        if (norm3(v->U) <= 0 || norm3(left) <= 0)
+            return -1;
+        cross3(v->B, left, v->U);
+        if (norm3(v->B) <= 0)
+            return -1;
+    }
+    cross3(v->R, v->U, v->B);
+    return 0;
+}
+
+/* Turns view v by yaw (towards the subject's left) and pitch (up), degrees. */
+static void turn_view(view *v, double yaw, double pitch)
+{
+    double a = yaw * PI / 180, b = pitch * PI / 180, B[3], U[3];
+    int k;
+    for (k = 0; k < 3; k++)
+        B[k] = cos(b) * (cos(a) * v->B[k] + sin(a) * v->R[k]) + sin(b) * v->U[k];
+    norm3(B);
+    for (k = 0; k < 3; k++)
+        U[k] = v->U[k] - dot3(v->U, B) * B[k];
+    norm3(U);
+    memcpy(v->B, B, sizeof B);
+    memcpy(v->U, U, sizeof U);
+    cross3(v->R, v->U, v->B);
+}
+
+/* Centres v on the valid samples and sizes it so they fill 90 % of the picture. */
+static int frame_all(view *v, const fsp_scan *s)
+{
+    double lo[3] = { HUGE_VAL, HUGE_VAL, HUGE_VAL }, hi[3] = { -HUGE_VAL, -HUGE_VAL, -HUGE_VAL };
+    int i, k;
+    for (i = 0; i < s->rows * s->cols; i++) {
+        double p[3], q[3];
+        if (!s->valid[i])
+            continue;
+        for (k = 0; k < 3; k++)
+            p[k] = s->xyz[i][k];
+        q[0] = dot3(p, v->R);
+        q[1] = dot3(p, v->U);
+        q[2] = dot3(p, v->B);
+        for (k = 0; k < 3; k++) {
+            lo[k] = q[k] < lo[k] ? q[k] : lo[k];
+            hi[k] = q[k] > hi[k] ? q[k] : hi[k];
+        }
+    }
+    if (!(hi[0] > lo[0]) || !(hi[1] > lo[1]))
+        return -1;
+    v->radius = 0.5 * (hi[0] - lo[0] > hi[1] - lo[1] ? hi[0] - lo[0] : hi[1] - lo[1]) / 0.9;
+    if (0.5 * (hi[2] - lo[2]) > 2.5 * v->radius) /* the depth must fit 1..7 radii */
+        v->radius = 0.5 * (hi[2] - lo[2]) / 2.5;
+    for (k = 0; k < 3; k++)
+        v->target[k] = 0.5 * (lo[0] + hi[0]) * v->R[k] + 0.5 * (lo[1] + hi[1]) * v->U[k] +
+                       0.5 * (lo[2] + hi[2]) * v->B[k];
+    return isfinite(v->radius) && v->radius > 0 ? 0 : -1;
+}
+
+/* Draws the scan seen by v into sh. 0, or -1 with why. */
+static int draw(shot *sh, const fsp_scan *s, const view *v, int color, char *why, size_t whylen)
+{
+    fsp_renderer *r = renderer_get(why, whylen);
+    fsp_scene sc;
+    fsp_image img;
+    fsp_diag diag = { 0, 0, -1, "", "" };
+    fsp_result res;
+    int i, k;
+    if (!r)
+        return -1;
+    memset(&sc, 0, sizeof sc);
+    sc.scan = s;
+    sc.scan_only = 1;
+    sc.scan_color = color;
+    sc.lambert = 1;
+    sc.skin[0] = sc.skin[1] = sc.skin[2] = 0.8f;
+    for (k = 0; k < 3; k++) {
+        sc.camera.target[k] = v->target[k];
+        sc.camera.x[k] = v->R[k];
+        sc.camera.y[k] = v->U[k];
+        sc.camera.z[k] = v->B[k];
+    }
+    sc.camera.radius = v->radius;
+    sc.camera.ortho = 1;
+    res = fsp_renderer_draw(r, &sc, NULL, &diag);
+    if (res == FSP_OK) {
+        img.width = img.height = VIEW_SIZE;
+        img.kind = FSP_PIXEL_F32;
+        img.rgba = sh->rgba;
+        img.z = sh->z;
+        res = fsp_renderer_read(r, &img, NULL);
+    }
+    if (res != FSP_OK) {
+        snprintf(why, whylen, "drawing the view: %s: %s (%s)", diag.field, diag.message, fsp_result_string(res));
+        return -1;
+    }
+    for (i = 0; i < VIEW_SIZE * VIEW_SIZE; i++) {
+        double g = 0;
+        for (k = 0; k < 3; k++) {
+            double c = sh->rgba[4 * i + k];
+            c = c > 0 ? (c < 1 ? c : 1) : 0;
+            sh->rgb[3 * i + k] = (unsigned char)(255 * c + 0.5);
+        }
+        g = 0.299 * sh->rgb[3 * i] + 0.587 * sh->rgb[3 * i + 1] + 0.114 * sh->rgb[3 * i + 2];
+        sh->grey[i] = (unsigned char)(g + 0.5);
+    }
+    return 0;
+}
+
+/* The samples seen by a view: image position (x, y in pixels) and depth from the eye; and
+ * the grid's cells binned by the pixels they cover (BIN x BIN pixels a bin): cells of
+ * bin b are cell[start[b] .. start[b + 1]). */
+#define BIN 8
+#define NBIN (VIEW_SIZE / BIN)
+typedef struct projected {
+    float *x, *y, *d;
+    int *start, *cell;
+    size_t ncap;
+} projected;
+
+static double px_of(const view *v, const double p[3], double *x, double *y)
+{
+    double q[3];
+    int k;
+    for (k = 0; k < 3; k++)
+        q[k] = p[k] - v->target[k];
+    *x = (1 + dot3(q, v->R) / v->radius) * 0.5 * VIEW_SIZE;
+    *y = (1 - dot3(q, v->U) / v->radius) * 0.5 * VIEW_SIZE;
+    return 4 * v->radius - dot3(q, v->B);
+}
+
+/* The bins a cell's corners span (clipped to the picture); 0 when it has no valid
+ * triangle or lies outside. */
+static int cell_bins(const fsp_scan *s, const projected *pr, int i, int b[4])
+{
+    int C = s->cols, idx[4] = { i, i + 1, i + C, i + C + 1 }, k, n = 0;
+    float lx = 1e30f, hx = -1e30f, ly = 1e30f, hy = -1e30f;
+    for (k = 0; k < 4; k++) {
+        if (!s->valid[idx[k]])
+            continue;
+        n++;
+        lx = pr->x[idx[k]] < lx ? pr->x[idx[k]] : lx;
+        hx = pr->x[idx[k]] > hx ? pr->x[idx[k]] : hx;
+        ly = pr->y[idx[k]] < ly ? pr->y[idx[k]] : ly;
+        hy = pr->y[idx[k]] > hy ? pr->y[idx[k]] : hy;
+    }
+    if (n < 3 || hx < 0 || hy < 0 || lx >= VIEW_SIZE || ly >= VIEW_SIZE)
+        return 0;
+    b[0] = lx < 0 ? 0 : (int)(lx / BIN);
+    b[1] = hx >= VIEW_SIZE ? NBIN - 1 : (int)(hx / BIN);
+    b[2] = ly < 0 ? 0 : (int)(ly / BIN);
+    b[3] = hy >= VIEW_SIZE ? NBIN - 1 : (int)(hy / BIN);
+    return 1;
+}
+
+/* Projects the samples and bins the cells. 0, or -1 out of memory. */
+static int project_all(projected *pr, const fsp_scan *s, const view *v)
+{
+    int i, k, R = s->rows, C = s->cols, pass;
+    size_t total = 0;
+    for (i = 0; i < R * C; i++) {
+        double p[3], x, y;
+        if (!s->valid[i])
+            continue;
+        for (k = 0; k < 3; k++)
+            p[k] = s->xyz[i][k];
+        pr->d[i] = (float)px_of(v, p, &x, &y);
+        pr->x[i] = (float)x;
+        pr->y[i] = (float)y;
+    }
+    memset(pr->start, 0, (NBIN * NBIN + 1) * sizeof *pr->start);
+    for (pass = 0; pass < 2; pass++) {
+        for (i = 0; i < R * C; i++) {
+            int b[4], bx, by;
+            if (i / C + 1 >= R || i % C + 1 >= C || !cell_bins(s, pr, i, b))
+                continue;
+            /* a cell spanning more than a quarter of the picture is a seam or a spike */
+            if (b[1] - b[0] > NBIN / 4 || b[3] - b[2] > NBIN / 4)
+                continue;
+            for (by = b[2]; by <= b[3]; by++)
+                for (bx = b[0]; bx <= b[1]; bx++) {
+                    if (pass == 0)
+                        pr->start[by * NBIN + bx + 1]++;
+                    else
+                        pr->cell[pr->start[by * NBIN + bx]++] = i;
+                }
+        }
+        if (pass == 0) {
+            for (k = 0; k < NBIN * NBIN; k++)
+                pr->start[k + 1] += pr->start[k];
+            total = (size_t)pr->start[NBIN * NBIN];
+            if (total > pr->ncap) {
+                int *c = realloc(pr->cell, total * sizeof *c);
+                if (!c)
+                    return -1;
+                pr->cell = c;
+                pr->ncap = total;
+            }
+        }
+    }
+    /* the fill advanced each start to the next bin's: shift back */
+    for (k = NBIN * NBIN; k > 0; k--)
+        pr->start[k] = pr->start[k - 1];
+    pr->start[0] = 0;
+    return 0;
+}
+
+/* The depth at pixel position (x, y), bilinear over finite pixels; +inf when none. */
+static double depth_at(const shot *sh, double x, double y)
+{
+    double fx = x - 0.5, fy = y - 0.5, sum = 0, wsum = 0;
+    int x0 = (int)floor(fx), y0 = (int)floor(fy), i, j;
+    for (j = 0; j < 2; j++)
+        for (i = 0; i < 2; i++) {
+            int xi = x0 + i, yj = y0 + j;
+            double w = (i ? fx - x0 : 1 - (fx - x0)) * (j ? fy - y0 : 1 - (fy - y0));
+            float z;
+            if (xi < 0 || yj < 0 || xi >= VIEW_SIZE || yj >= VIEW_SIZE)
+                continue;
+            z = sh->z[yj * VIEW_SIZE + xi];
+            if (!isfinite(z) || w <= 0)
+                continue;
+            sum += w * z;
+            wsum += w;
+        }
+    return wsum > 0 ? sum / wsum : HUGE_VAL;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+/* Where an opening in the surface (an eye modelled as a hole) lets the view see deep
+ * inside: walking out from the point in 24 directions, up to `reach` pixels, the first
+ * pixel whose depth is more than `deep` in front of the point's, and on from there while
+ * the depth keeps coming nearer, is the opening's rim in that direction. A point missing from the view, or whose rim is found in 16 directions
+ * or more (the surface closes round it on two thirds of its sides), takes the median depth of its rim. The rim's
+ * pixels and depths go to rx, ry, rz (24 each), their count to *nrim. 1 when it did. */
+static int fill_hole(const shot *sh, double x, double y, double reach, double deep, double *z, double rx[24],
+                     double ry[24], double rz[24], int *nrim)
+{
+    double d[24];
+    int k, n = 0;
+    for (k = 0; k < 24; k++) {
+        double a = 2 * PI * k / 24, t;
+        for (t = 1; t <= reach; t += 1) {
+            double xx = x + t * cos(a), yy = y + t * sin(a), zz = depth_at(sh, xx, yy);
+            if (isfinite(zz) && (!isfinite(*z) || zz < *z - deep)) {
+                /* up the wall a grid draws from the rim down into the opening, to its top */
+                double z2;
+                while (t + 1 <= reach && isfinite(z2 = depth_at(sh, x + (t + 1) * cos(a), y + (t + 1) * sin(a))) &&
+                       z2 < zz) {
+                    zz = z2;
+                    t += 1;
+                }
+                rx[n] = x + t * cos(a);
+                ry[n] = y + t * sin(a);
+                rz[n] = zz;
+                d[n++] = zz;
+                break;
+            }
+        }
+    }
+    *nrim = n;
+    if (n < 16)
+        return 0;
+    qsort(d, (size_t)n, sizeof d[0], cmp_double);
+    *z = d[n / 2];
+    return 1;
+}
+
+/* The grid position (row, col) the view sees at pixel (x, y) at depth z: of the grid's
+ * triangles that cover the pixel, the one whose depth there is nearest z; where none
+ * covers it, the valid sample nearest the pixel. 0, or -1 when the grid shows nothing. */
+static int grid_at(const fsp_scan *s, const projected *pr, double x, double y, double z, double *row, double *col)
+{
+    int R = s->rows, C = s->cols, r, best = 0, bx = (int)floor(x / BIN), by = (int)floor(y / BIN), j;
+    double bestdz = HUGE_VAL, bestd2 = HUGE_VAL;
+    if (bx >= 0 && by >= 0 && bx < NBIN && by < NBIN)
+        for (j = pr->start[by * NBIN + bx]; j < pr->start[by * NBIN + bx + 1]; j++) {
+            int i0 = pr->cell[j], idx[4] = { i0, i0 + 1, i0 + C, i0 + C + 1 };
+            int tri[2][3] = { { 0, 2, 1 }, { 1, 2, 3 } }, t;
+            for (t = 0; t < 2; t++) {
+                int a = idx[tri[t][0]], b = idx[tri[t][1]], e = idx[tri[t][2]];
+                double x0, y0, det, l1, l2, l0, dz;
+                if (!s->valid[a] || !s->valid[b] || !s->valid[e])
+                    continue;
+                x0 = pr->x[a];
+                y0 = pr->y[a];
+                det = (pr->x[b] - x0) * (pr->y[e] - y0) - (pr->x[e] - x0) * (pr->y[b] - y0);
+                if (det == 0)
+                    continue;
+                l1 = ((x - x0) * (pr->y[e] - y0) - (pr->x[e] - x0) * (y - y0)) / det;
+                l2 = ((pr->x[b] - x0) * (y - y0) - (x - x0) * (pr->y[b] - y0)) / det;
+                l0 = 1 - l1 - l2;
+                if (l0 < -1e-9 || l1 < -1e-9 || l2 < -1e-9)
+                    continue;
+                dz = isfinite(z) ? fabs(l0 * pr->d[a] + l1 * pr->d[b] + l2 * pr->d[e] - z) : 0;
+                if (dz < bestdz) {
+                    int ra = a / C, ca = a % C, rb = b / C, cb = b % C, re = e / C, ce = e % C;
+                    bestdz = dz;
+                    *row = l0 * ra + l1 * rb + l2 * re;
+                    *col = l0 * ca + l1 * cb + l2 * ce;
+                    best = 1;
+                }
+            }
+        }
+    if (best)
+        return 0;
+    for (r = 0; r < R * C; r++) {
+        double d2;
+        if (!s->valid[r])
+            continue;
+        d2 = (pr->x[r] - x) * (pr->x[r] - x) + (pr->y[r] - y) * (pr->y[r] - y);
+        if (d2 < bestd2) {
+            bestd2 = d2;
+            *row = r / C;
+            *col = r % C;
+            best = 1;
+        }
+    }
+    return best ? 0 : -1;
+}
+
+/* The grid position under pixel (x, y) from the rim of an opening around it (n pixels
+ * rx, ry at depths rz): the least-squares affine map from the rim's pixels to their grid
+ * positions, at the centre. 0, or -1 when fewer than 6 rim pixels lie on the grid. */
+static int grid_from_rim(const fsp_scan *s, const projected *pr, double x, double y, const double *rx,
+                         const double *ry, const double *rz, int nrim, double *row, double *col)
+{
+    double m[3][3] = { { 0 } }, br[3] = { 0 }, bc[3] = { 0 }, det;
+    int k, n = 0, i, j;
+    for (k = 0; k < nrim; k++) {
+        double r, c, v[3];
+        if (grid_at(s, pr, rx[k], ry[k], rz[k], &r, &c) != 0)
+            continue;
+        v[0] = rx[k] - x;
+        v[1] = ry[k] - y;
+        v[2] = 1;
+        for (i = 0; i < 3; i++) {
+            for (j = 0; j < 3; j++)
+                m[i][j] += v[i] * v[j];
+            br[i] += v[i] * r;
+            bc[i] += v[i] * c;
+        }
+        n++;
+    }
+    if (n < 6)
+        return -1;
+    det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+          m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+    if (!(fabs(det) > 0))
+        return -1;
+    /* the constant term by Cramer's rule: the third column replaced */
+    *row = (m[0][0] * (m[1][1] * br[2] - br[1] * m[2][1]) - m[0][1] * (m[1][0] * br[2] - br[1] * m[2][0]) +
+            br[0] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])) / det;
+    *col = (m[0][0] * (m[1][1] * bc[2] - bc[1] * m[2][1]) - m[0][1] * (m[1][0] * bc[2] - bc[1] * m[2][0]) +
+            bc[0] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])) / det;
+    return isfinite(*row) && isfinite(*col) ? 0 : -1;
+}
+
+/* One view's 68 points on the surface. */
+typedef struct pass {
+    tool_dlib_face face;
+    double p[68][5];  /* row, col, x, y, z */
+    int filled[68];
+} pass;
+
+/* Carries the 2-D points of `ps->face` seen in v (shot sh) to the grid and the surface. */
+static int to_surface(pass *ps, const fsp_scan *s, const view *v, const shot *sh, projected *pr)
+{
+    double box = ps->face.box[2] - ps->face.box[0], px = 2 * v->radius / VIEW_SIZE;
+    int k, q;
+    if (project_all(pr, s, v) != 0)
+        return -1;
+    for (k = 0; k < 68; k++) {
+        double x = ps->face.pts[k][0] + 0.5, y = ps->face.pts[k][1] + 0.5, z = depth_at(sh, x, y), z0 = z;
+        double row = 0, col = 0, pt[3];
+        /* dlib's points are whole pixels: the centre of pixel (i, j) is at i + 0.5 */
+        double rx[24], ry[24], rz[24];
+        int nrim = 0;
+        /* an opening reaches 0.3 of the face box from the point (an eye's length); "deep":
+         * a tenth of the box, in scan units */
+        ps->filled[k] = fill_hole(sh, x, y, 0.3 * box, 0.1 * box * px, &z, rx, ry, rz, &nrim);
+        /* in an opening the grid's rays meet the inside away from where the view sees it:
+         * the grid position from the surface round it */
+        if (ps->filled[k] && grid_from_rim(s, pr, x, y, rx, ry, rz, nrim, &row, &col) == 0) {
+            if (!fsp_scan_point(s, row, col, pt))
+                return -1;
+            for (q = 0; q < 3; q++)
+                pt[q] = v->target[q] + (4 * v->radius - z) * v->B[q] + (x / VIEW_SIZE * 2 - 1) * v->radius * v->R[q] +
+                        (1 - y / VIEW_SIZE * 2) * v->radius * v->U[q];
+            goto store;
+        }
+        if (!isfinite(z)) {
+            /* off the surface (a jaw point on the silhouette): the nearest sample */
+            if (grid_at(s, pr, x, y, HUGE_VAL, &row, &col) != 0)
+                return -1;
+            if (!fsp_scan_point(s, row, col, pt))
+                return -1;
+        } else {
+            /* the grid position of what the view saw there (the floor of an opening) */
+            if (grid_at(s, pr, x, y, isfinite(z0) ? z0 : z, &row, &col) != 0)
+                return -1;
+            if (ps->filled[k] || !fsp_scan_point(s, row, col, pt)) {
+                for (q = 0; q < 3; q++)
+                    pt[q] = v->target[q] + (4 * v->radius - z) * v->B[q] +
+                            (x / VIEW_SIZE * 2 - 1) * v->radius * v->R[q] +
+                            (1 - y / VIEW_SIZE * 2) * v->radius * v->U[q];
+            }
+        }
+    store:
+        ps->p[k][0] = row;
+        ps->p[k][1] = col;
+        for (q = 0; q < 3; q++)
+            ps->p[k][2 + q] = pt[q];
+    }
+    return 0;
+}
+
+/* The mirror plane of the 68 points (pairs of the iBUG markup that mirror each other):
+ * its normal x (from the subject's right to the left) and the view turned so that it
+ * looks along the plane. */
+static const int mirror_pairs[][2] = {
+    { 0, 16 }, { 1, 15 }, { 2, 14 }, { 3, 13 }, { 4, 12 }, { 5, 11 }, { 6, 10 }, { 7, 9 },
+    { 17, 26 }, { 18, 25 }, { 19, 24 }, { 20, 23 }, { 21, 22 }, { 31, 35 }, { 32, 34 },
+    { 36, 45 }, { 37, 44 }, { 38, 43 }, { 39, 42 }, { 40, 47 }, { 41, 46 }, { 48, 54 },
+    { 49, 53 }, { 50, 52 }, { 60, 64 }, { 61, 63 }, { 67, 65 }, { 59, 55 }, { 58, 56 }
+};
+
+static int mirror_view(view *out, const view *v, const pass *ps)
+{
+    double x[3] = { 0, 0, 0 }, B[3];
+    int i, k;
+    for (i = 0; i < (int)(sizeof mirror_pairs / sizeof mirror_pairs[0]); i++) {
+        double d[3];
+        for (k = 0; k < 3; k++)
+            d[k] = ps->p[mirror_pairs[i][1]][2 + k] - ps->p[mirror_pairs[i][0]][2 + k];
+        if (i < 8) /* the jaw's silhouette points are the least sure */
+            continue;
+        norm3(d);
+        for (k = 0; k < 3; k++)
+            x[k] += d[k];
+    }
+    if (norm3(x) <= 0)
+        return -1;
+    *out = *v;
+    for (k = 0; k < 3; k++)
+        B[k] = v->B[k] - dot3(v->B, x) * x[k];
+    if (norm3(B) <= 0)
+        return -1;
+    memcpy(out->B, B, sizeof B);
+    memcpy(out->R, x, sizeof x);
+    cross3(out->U, out->B, out->R);
+    norm3(out->U);
+    return 0;
+}
+
+/* Frames v on the 68 points: their extent fills 60 % of the picture (the head about 90 %). */
+static void frame_points(view *v, const pass *ps)
+{
+    double lo[2] = { HUGE_VAL, HUGE_VAL }, hi[2] = { -HUGE_VAL, -HUGE_VAL }, c[3] = { 0, 0, 0 }, ext;
+    int k, q;
+    for (k = 0; k < 68; k++) {
+        double p[3] = { ps->p[k][2], ps->p[k][3], ps->p[k][4] }, a = dot3(p, v->R), b = dot3(p, v->U);
+        lo[0] = a < lo[0] ? a : lo[0];
+        hi[0] = a > hi[0] ? a : hi[0];
+        lo[1] = b < lo[1] ? b : lo[1];
+        hi[1] = b > hi[1] ? b : hi[1];
+        for (q = 0; q < 3; q++)
+            c[q] += p[q] / 68;
+    }
+    ext = hi[0] - lo[0] > hi[1] - lo[1] ? hi[0] - lo[0] : hi[1] - lo[1];
+    v->radius = 0.5 * ext / 0.6;
+    {
+        double cb = dot3(c, v->B);
+        for (q = 0; q < 3; q++)
+            v->target[q] = 0.5 * (lo[0] + hi[0]) * v->R[q] + 0.5 * (lo[1] + hi[1]) * v->U[q] + cb * v->B[q];
+    }
+}
+
+/* One view: draw, find the face, carry it to the surface. 1 found, 0 none, -1 error. */
+static int look(pass *ps, const fsp_scan *s, const view *v, int color, shot *sh, projected *pr, char *why,
+                size_t whylen)
+{
+    tool_dlib *d = dlib_get();
+    int f;
+    if (!d) {
+        snprintf(why, whylen, "%s", g_dlib_err);
+        return -1;
+    }
+    if (draw(sh, s, v, color, why, whylen) != 0)
+        return -1;
+    f = tool_dlib_find(d, sh->grey, VIEW_SIZE, VIEW_SIZE, &ps->face, why, whylen);
+    if (f <= 0)
+        return f;
+    if (to_surface(ps, s, v, sh, pr) != 0) {
+        snprintf(why, whylen, "the face found in the view lies off the grid");
+        return -1;
+    }
+    return 1;
+}
+
+/* The seam where the five points could be refined on the surface near the 68 points'
+ * positions; today the 68 points' positions are kept as they are. */
+static void refine_five(fsp_landmarks_found *found, const fsp_scan *scan)
+{
+    (void)found;
+    (void)scan;
+}
+
+static void mean_rc(const pass *ps, int a, int b, double *row, double *col)
+{
+    int k;
+    *row = *col = 0;
+    for (k = a; k <= b; k++) {
+        *row += ps->p[k][0] / (b - a + 1);
+        *col += ps->p[k][1] / (b - a + 1);
+    }
+}
+
+static double clamp01(double x)
+{
+    return x < 0 ? 0 : x > 1 ? 1 : x;
+}
+
+/* Draws the overlay: the last view with the 68 points as small discs (eyes, mouth corners
+ * and nose tip red, the others yellow). */
+static int write_overlay(const char *path, const shot *sh, const pass *ps)
+{
+    unsigned char *img = malloc((size_t)VIEW_SIZE * VIEW_SIZE * 4);
+    fsp_image im;
+    tool_out out;
+    fsp_diag diag = { 0, 0, -1, "", "" };
+    fsp_result r;
+    int i, k;
+    if (!img) {
+        tool_error("out of memory");
+        return -1;
+    }
+    for (i = 0; i < VIEW_SIZE * VIEW_SIZE; i++) {
+        for (k = 0; k < 3; k++)
+            img[4 * i + k] = sh->rgb[3 * i + k];
+        img[4 * i + 3] = 255;
+    }
+    for (k = 0; k < 68; k++) {
+        int cx = (int)ps->face.pts[k][0], cy = (int)ps->face.pts[k][1], dx, dy;
+        int key = k == 30 || k == 48 || k == 54 || (k >= 36 && k <= 47);
+        for (dy = -3; dy <= 3; dy++)
+            for (dx = -3; dx <= 3; dx++) {
+                int x = cx + dx, y = cy + dy;
+                unsigned char *p;
+                if (dx * dx + dy * dy > 9 || x < 0 || y < 0 || x >= VIEW_SIZE || y >= VIEW_SIZE)
+                    continue;
+                p = img + 4 * ((size_t)y * VIEW_SIZE + (size_t)x);
+                if (dx * dx + dy * dy > 4) {
+                    p[0] = p[1] = p[2] = 0;
+                } else {
+                    p[0] = 255;
+                    p[1] = key ? 30 : 220;
+                    p[2] = key ? 30 : 0;
+                }
+            }
+    }
+    im.width = im.height = VIEW_SIZE;
+    im.kind = FSP_PIXEL_U8;
+    im.rgba = img;
+    im.z = NULL;
+    if (tool_out_open(&out, path) != 0) {
+        free(img);
+        return -1;
+    }
+    r = fsp_png_encode(&im, NULL, tool_out_sink, &out, &diag);
+    free(img);
+    if (r != FSP_OK) {
+        tool_out_abort(&out);
+        tool_report(path, r, &diag);
+        return -1;
+    }
+    return tool_out_commit(&out);
+}
+
+/* The dlib pipeline. 0 found, 1 no face (why says what was tried), -1 error. */
+static int dlib_points(tool_detection *out, const fsp_scan *s, const tool_detect_opts *o, char *why, size_t whylen)
+{
+    static shot sh;
+    static const double tries[][2] = { { 0, 0 }, { -30, 0 }, { 30, 0 }, { 0, -15 }, { 0, 15 },
+                                       { 180, 0 }, { 90, 0 }, { -90, 0 } };
+    projected pr;
+    pass *p1 = NULL, *p2 = NULL;
+    view front, v1, v2;
+    int color = s->has_color && !o->no_color, k, t, f = 0, rc = -1;
+    double iod, best = -HUGE_VAL;
+    size_t n = (size_t)s->rows * (size_t)s->cols;
+    memset(&pr, 0, sizeof pr);
+    pr.x = malloc(n * sizeof *pr.x);
+    pr.y = malloc(n * sizeof *pr.y);
+    pr.d = malloc(n * sizeof *pr.d);
+    pr.start = malloc((NBIN * NBIN + 1) * sizeof *pr.start);
+    p1 = calloc(1, sizeof *p1);
+    p2 = calloc(1, sizeof *p2);
+    if (!pr.x || !pr.y || !pr.d || !pr.start || !p1 || !p2) {
+        snprintf(why, whylen, "out of memory");
+        goto done;
+    }
+    if (s->rows < 8 || s->cols < 8 || fsp_scan_count_valid(s) < 16) {
+        snprintf(why, whylen, "the grid is too small (%d x %d, %d valid samples: at least 8 x 8 and 16)", s->rows,
+                 s->cols, fsp_scan_count_valid(s));
+        goto done;
+    }
+    for (k = 0; k < s->rows * s->cols; k++)
+        if (s->valid[k] && !(isfinite(s->xyz[k][0]) && isfinite(s->xyz[k][1]) && isfinite(s->xyz[k][2]))) {
+            snprintf(why, whylen, "sample (%d, %d) is not finite", k / s->cols, k % s->cols);
+            goto done;
+        }
+    if (front_view(&front, s) != 0) {
+        snprintf(why, whylen, "the grid has no direction to look at it from (too few valid samples)");
+        goto done;
+    }
+    out->views = 0;
+    /* The grid's front first; where it shows no face, turned and tilted views. */
+    for (t = 0; t < (int)(sizeof tries / sizeof tries[0]) && f == 0; t++) {
+        v1 = front;
+        turn_view(&v1, tries[t][0], tries[t][1]);
+        if (frame_all(&v1, s) != 0)
+            continue; /* seen edge-on: nothing to draw from there */
+        out->views++;
+        f = look(p1, s, &v1, color, &sh, &pr, why, whylen);
+        if (f < 0)
+            goto done;
+    }
+    if (f == 0) {
+        snprintf(why, whylen, "dlib found no face in %d views (front, turned 30 degrees either way, tilted 15 "
+                              "degrees up and down, from behind and from either side)", out->views);
+        rc = 1;
+        goto done;
+    }
+    /* Again from the direction the points' mirror plane gives, framed on the face. */
+    if (mirror_view(&v2, &v1, p1) != 0)
+        v2 = v1;
+    frame_points(&v2, p1);
+    out->views++;
+    f = look(p2, s, &v2, color, &sh, &pr, why, whylen);
+    if (f < 0)
+        goto done;
+    if (f == 0) { /* the first view's points stand */
+        *p2 = *p1;
+        v2 = v1;
+        if (draw(&sh, s, &v1, color, why, whylen) != 0)
+            goto done;
+    }
+    best = p2->face.score;
+    out->score = best;
+    {
+        double eye1[3] = { 0, 0, 0 }, eye2[3] = { 0, 0, 0 }, d[3];
+        for (k = 36; k < 42; k++)
+            for (t = 0; t < 3; t++) {
+                eye1[t] += p2->p[k][2 + t] / 6;
+                eye2[t] += p2->p[k + 6][2 + t] / 6;
+            }
+        for (t = 0; t < 3; t++)
+            d[t] = eye2[t] - eye1[t];
+        iod = sqrt(dot3(d, d));
+    }
+    out->has68 = 1;
+    for (k = 0; k < 68; k++) {
+        double d = 0;
+        for (t = 0; t < 3; t++)
+            d += (p2->p[k][2 + t] - p1->p[k][2 + t]) * (p2->p[k][2 + t] - p1->p[k][2 + t]);
+        memcpy(out->p68[k], p2->p[k], sizeof out->p68[k]);
+        out->filled68[k] = (unsigned char)p2->filled[k];
+        /* dlib's score (0.8 and more: sure) times how well the two views agree (a fifth
+         * of the eye distance apart: none) */
+        out->conf68[k] = clamp01(best / 0.8) * clamp01(1 - sqrt(d) / (0.2 * iod));
+    }
+    {
+        fsp_landmarks_found *fd = &out->found;
+        static const int lo[5] = { 36, 42, 48, 54, 30 }, hi[5] = { 41, 47, 48, 54, 30 };
+        memset(fd, 0, sizeof *fd);
+        for (k = 0; k < 5; k++) {
+            double row, col, c = 0;
+            int q;
+            mean_rc(p2, lo[k], hi[k], &row, &col);
+            for (q = lo[k]; q <= hi[k]; q++)
+                c += out->conf68[q] / (hi[k] - lo[k] + 1);
+            if (k < 4) {
+                fd->lm.row[k] = row;
+                fd->lm.col[k] = col;
+            } else {
+                fd->nose_row = row;
+                fd->nose_col = col;
+            }
+            fd->confidence[k] = c;
+            if (!fsp_scan_point(s, row, col, fd->xyz[k]))
+                for (q = 0; q < 3; q++) {
+                    int a;
+                    fd->xyz[k][q] = 0;
+                    for (a = lo[k]; a <= hi[k]; a++)
+                        fd->xyz[k][q] += p2->p[a][2 + q] / (hi[k] - lo[k] + 1);
+                }
+        }
+        refine_five(fd, s);
+    }
+    {
+        double b = dot3(v2.B, front.B), r = dot3(v2.B, front.R), u = dot3(v2.B, front.U);
+        out->yaw = atan2(r, b) * 180 / PI;
+        out->pitch = atan2(u, sqrt(r * r + b * b)) * 180 / PI;
+        memcpy(out->view_dir, v2.B, sizeof v2.B);
+    }
+    out->used = TOOL_DETECTOR_DLIB;
+    if (o->overlay && write_overlay(o->overlay, &sh, p2) != 0) {
+        snprintf(why, whylen, "the overlay was not written");
+        goto done;
+    }
+    rc = 0;
+done:
+    free(pr.x);
+    free(pr.y);
+    free(pr.d);
+    free(pr.start);
+    free(pr.cell);
+    free(p1);
+    free(p2);
+    return rc;
+}
+#endif
+
+tool_detect_opts tool_detect_options;
+static tool_detection g_last;
+static int g_have_last;
+
+int tool_detect_would_use_dlib(const tool_detect_opts *o)
+{
+#ifdef FSP_HAVE_DLIB
+    tool_detector d = o ? o->detector : TOOL_DETECTOR_AUTO;
+    FILE *f;
+    if (d == TOOL_DETECTOR_DLIB)
+        return 1;
+    if (d != TOOL_DETECTOR_AUTO)
+        return 0;
+    if (g_dlib_tried && !g_loading)
+        return g_dlib != NULL;
+    if (!(f = fopen(tool_dlib_model_path(), "rb")))
+        return 0;
+    fclose(f);
+    return 1;
+#else
+    (void)o;
+    return 0;
+#endif
+}
+
+void tool_detect_preload(const tool_detect_opts *o)
+{
+#ifdef FSP_HAVE_DLIB
+    if (g_dlib_tried || !tool_detect_would_use_dlib(o))
+        return;
+    g_dlib_tried = 1;
+    if (pthread_create(&g_loader, NULL, loader, NULL) == 0)
+        g_loading = 1;
+    else
+        g_dlib_tried = 0; /* loaded when first needed instead */
+#else
+    (void)o;
+#endif
+}
+
+int tool_detect_option(int argc, char **argv, int *i)
+{
+    if (strcmp(argv[*i], "--detector"))
+        return 0;
+    if (*i + 1 >= argc || tool_detector_parse(argv[*i + 1], &tool_detect_options.detector) != 0) {
+        tool_error("--detector: '%s' is not dlib, geometric or auto", *i + 1 < argc ? argv[*i + 1] : "");
+        return -1;
+    }
+    ++*i;
+    return 1;
+}
+
+const tool_detection *tool_detect_last(void)
+{
+    return g_have_last ? &g_last : NULL;
+}
+
+int tool_detect(tool_detection *out, const fsp_scan *scan, const tool_detect_opts *o, const char *what)
+{
+    char why[700] = "";
+    tool_detection d;
+    tool_detector want = o ? o->detector : TOOL_DETECTOR_AUTO;
+    tool_detect_opts none;
+    memset(&d, 0, sizeof d);
+    if (!o) {
+        memset(&none, 0, sizeof none);
+        o = &none;
+    }
+#ifdef FSP_HAVE_DLIB
+    if (want == TOOL_DETECTOR_AUTO && !dlib_get()) {
+        snprintf(d.note, sizeof d.note, "auto: dlib's model is not available (%.200s)", g_dlib_err);
+        want = TOOL_DETECTOR_GEOMETRIC;
+    }
+    if (want != TOOL_DETECTOR_GEOMETRIC) {
+        int r = dlib_points(&d, scan, o, why, sizeof why);
+        if (r == 0 && d.score < TOOL_DLIB_MIN_SCORE) {
+            snprintf(why, sizeof why, "dlib's best face scores %.2f, under the %.2f it takes", d.score,
+                     TOOL_DLIB_MIN_SCORE);
+            r = 1;
+        }
+        if (r != 0) {
+            tool_error("%s: the characteristic points were not found: detector dlib: %s; give them with "
+                       "--landmarks FILE.fsl (fit, au learn), or --region whole or R0:R1,C0:C1 (import)",
+                       what, why);
+            return -1;
+        }
+        *out = g_last = d;
+        g_have_last = 1;
+        return 0;
+    }
+#else
+    if (want == TOOL_DETECTOR_DLIB) {
+        tool_error("%s: --detector dlib: this facerender was built without dlib (config.mk found no "
+                   "libdlib-dev); use --detector geometric or --landmarks FILE.fsl", what);
+        return -1;
+    }
+    snprintf(d.note, sizeof d.note, "this build has no dlib");
+#endif
+    if (geometric(&d, scan, o, why, sizeof why) != 0) {
+        tool_error("%s: the characteristic points were not found: detector geometric: %s; give them with "
+                   "--landmarks FILE.fsl (fit, au learn), or --region whole or R0:R1,C0:C1 (import)",
+                   what, why);
+        return -1;
+    }
+    *out = g_last = d;
+    g_have_last = 1;
+    return 0;
+}

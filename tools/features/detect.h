@@ -1,0 +1,84 @@
+/* tools/features/detect.h — the characteristic points of a range grid, by either detector:
+ *  - dlib: the grid drawn by the project's renderer (an orthographic view, grey Lambert
+ *    shading lit from 40 degrees above the view, times the scan's colour where it has
+ *    one), dlib's frontal face detector and 68-point shape predictor on the picture, each
+ *    point carried back to the surface by the depth buffer; a second view from the
+ *    direction the points' mirror plane gives, framed on the face;
+ *  - geometric: fsp_landmarks_detect of the core (no trained model).
+ * The five points come from the 68 (iBUG 300-W order): eye centre = mean of 36-41 (the
+ * subject's right) and 42-47, mouth corners 48 and 54, nose tip 30.
+ * Not thread-safe: the renderer and the dlib detector are kept for the process. */
+#ifndef FSP_TOOL_DETECT_H
+#define FSP_TOOL_DETECT_H
+
+#include "facespline.h"
+
+typedef enum tool_detector {
+    TOOL_DETECTOR_AUTO,      /* dlib where it is built and its model is installed */
+    TOOL_DETECTOR_DLIB,
+    TOOL_DETECTOR_GEOMETRIC
+} tool_detector;
+
+/* "auto", "dlib", "geometric". */
+const char *tool_detector_name(tool_detector d);
+/* 0 with *d set, -1 for another word. */
+int tool_detector_parse(const char *s, tool_detector *d);
+/* 1 when this build has the dlib detector. */
+int tool_detector_have_dlib(void);
+/* One line for --help: which detectors this build has and what auto means. */
+const char *tool_detector_help(void);
+
+/* A dlib detection below this score is refused (dlib's own detection confidence of the
+ * final view). */
+#define TOOL_DLIB_MIN_SCORE 0.4
+
+typedef struct tool_detect_opts {
+    tool_detector detector;
+    int no_color;            /* geometry only (dlib: grey shading without the colour) */
+    fsp_real unit;           /* the geometric detector's metres per unit; 0: its guess */
+    const char *overlay;     /* dlib: write the last view with its 68 points (PNG) here */
+} tool_detect_opts;
+
+typedef struct tool_detection {
+    fsp_landmarks_found found;   /* the five points (row, col, xyz, confidence); spacing
+                                  * only from the geometric detector */
+    tool_detector used;          /* TOOL_DETECTOR_DLIB or TOOL_DETECTOR_GEOMETRIC */
+    int has68;
+    double p68[68][5];           /* row, col, x, y, z of each of the 68 points */
+    double conf68[68];
+    unsigned char filled68[68];  /* 1 where the view saw deep into an opening (an eye
+                                  * modelled as a hole, parted lips): xyz is then at the
+                                  * depth of the surface round it, (row, col) where the
+                                  * grid's ray meets the inside */
+    double score;                /* dlib's score of the last view */
+    int views;                   /* views drawn */
+    double yaw, pitch;           /* degrees: the last view's direction from the grid's front
+                                  * (positive yaw towards the subject's left) */
+    double view_dir[3];          /* the last view's direction out of the face, grid units */
+    char note[256];              /* why auto used the geometric detector, or "" */
+} tool_detection;
+
+/* The options every detection of this run takes (set by --detector and kin; zero: auto). */
+extern tool_detect_opts tool_detect_options;
+
+/* 1 when argv[*i] is --detector NAME (tool_detect_options.detector set, *i advanced to
+ * NAME), 0 when it is not, -1 after printing a usage error. */
+int tool_detect_option(int argc, char **argv, int *i);
+
+/* 1 when a detection with `o` would try dlib: it is built, and asked for, or auto with its
+ * model file readable (and not found unloadable already). */
+int tool_detect_would_use_dlib(const tool_detect_opts *o);
+
+/* Starts loading dlib's model in a thread when a detection with `o` would use it, so the
+ * load overlaps the caller's other work (reading and scanning a mesh); the first
+ * detection waits for it. */
+void tool_detect_preload(const tool_detect_opts *o);
+
+/* The last successful detection of this run (for reports), or NULL. */
+const tool_detection *tool_detect_last(void);
+
+/* The points of `scan`; 0, or -1 after printing an error that names `what`, the detectors
+ * tried and --landmarks. */
+int tool_detect(tool_detection *out, const fsp_scan *scan, const tool_detect_opts *o, const char *what);
+
+#endif

@@ -1,0 +1,159 @@
+// tools/features/dlib_detect.cc — the C interface of dlib_detect.h over dlib's HOG frontal
+// face detector and 68-point shape predictor. Nothing leaves this file as an exception.
+#include "dlib_detect.h"
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <exception>
+#include <fstream>
+#include <mutex>
+#include <new>
+#include <string>
+
+#include <dlib/image_processing.h>
+#include <dlib/image_processing/frontal_face_detector.h>
+
+namespace {
+
+// The model, loaded once: the predictor is only read after loading, so threads share it.
+struct model_store {
+    std::mutex lock;
+    std::string path;
+    dlib::shape_predictor *sp = nullptr;
+    double seconds = 0;
+};
+
+model_store &store()
+{
+    static model_store s;
+    return s;
+}
+
+void set_err(char *err, size_t n, const std::string &msg)
+{
+    if (err && n)
+        std::snprintf(err, n, "%s", msg.c_str());
+}
+
+} // namespace
+
+struct tool_dlib {
+    dlib::frontal_face_detector detector;
+    const dlib::shape_predictor *sp;
+};
+
+extern "C" const char *tool_dlib_model_path(void)
+{
+    const char *e = std::getenv("FSP_DLIB_MODEL");
+    return e && *e ? e : TOOL_DLIB_MODEL_DEFAULT;
+}
+
+extern "C" double tool_dlib_load_seconds(void)
+{
+    try {
+        std::lock_guard<std::mutex> g(store().lock);
+        return store().seconds;
+    } catch (...) {
+        return 0;
+    }
+}
+
+extern "C" tool_dlib *tool_dlib_open(const char *model, char *err, size_t errlen)
+{
+    tool_dlib *d = nullptr;
+    try {
+        model_store &s = store();
+        std::string path = model ? model : tool_dlib_model_path();
+        {
+            std::lock_guard<std::mutex> g(s.lock);
+            if (!s.sp || s.path != path) {
+                auto t0 = std::chrono::steady_clock::now();
+                std::ifstream probe(path, std::ios::binary);
+                if (!probe) {
+                    set_err(err, errlen, path + ": the 68-point shape model cannot be opened (Debian's "
+                                                "libdlib-data installs it; FSP_DLIB_MODEL names another)");
+                    return nullptr;
+                }
+                probe.close();
+                dlib::shape_predictor *sp = new dlib::shape_predictor;
+                try {
+                    dlib::deserialize(path) >> *sp;
+                } catch (const std::exception &e) {
+                    delete sp;
+                    set_err(err, errlen, path + ": not a dlib shape predictor model (" + e.what() + ")");
+                    return nullptr;
+                }
+                if (sp->num_parts() != 68) {
+                    std::string n = std::to_string(sp->num_parts());
+                    delete sp;
+                    set_err(err, errlen, path + ": a shape model of " + n + " points, not 68");
+                    return nullptr;
+                }
+                delete s.sp; // a model for another path (only when a caller switches paths)
+                s.sp = sp;
+                s.path = path;
+                s.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+            }
+            d = new tool_dlib;
+            d->sp = s.sp;
+        }
+        d->detector = dlib::get_frontal_face_detector();
+        return d;
+    } catch (const std::exception &e) {
+        delete d;
+        set_err(err, errlen, std::string("dlib: ") + e.what());
+    } catch (...) {
+        delete d;
+        set_err(err, errlen, "dlib: an unknown error");
+    }
+    return nullptr;
+}
+
+extern "C" void tool_dlib_close(tool_dlib *d)
+{
+    try {
+        delete d;
+    } catch (...) {
+    }
+}
+
+extern "C" int tool_dlib_find(tool_dlib *d, const unsigned char *grey, int w, int h, tool_dlib_face *face,
+                              char *err, size_t errlen)
+{
+    try {
+        if (!d || !grey || w < 1 || h < 1) {
+            set_err(err, errlen, "dlib: no detector or an empty image");
+            return -1;
+        }
+        dlib::array2d<unsigned char> img(h, w);
+        for (int y = 0; y < h; y++)
+            std::memcpy(&img[y][0], grey + (size_t)y * (size_t)w, (size_t)w);
+        std::vector<dlib::rect_detection> dets;
+        d->detector(img, dets, 0.0);
+        if (dets.empty())
+            return 0;
+        size_t best = 0;
+        for (size_t i = 1; i < dets.size(); i++)
+            if (dets[i].detection_confidence > dets[best].detection_confidence)
+                best = i;
+        const dlib::rectangle &b = dets[best].rect;
+        dlib::full_object_detection shape = (*d->sp)(img, b);
+        face->box[0] = (double)b.left();
+        face->box[1] = (double)b.top();
+        face->box[2] = (double)b.right();
+        face->box[3] = (double)b.bottom();
+        face->score = dets[best].detection_confidence;
+        for (unsigned long k = 0; k < 68; k++) {
+            face->pts[k][0] = (double)shape.part(k).x();
+            face->pts[k][1] = (double)shape.part(k).y();
+        }
+        return 1;
+    } catch (const std::exception &e) {
+        set_err(err, errlen, std::string("dlib: ") + e.what());
+    } catch (...) {
+        set_err(err, errlen, "dlib: an unknown error");
+    }
+    return -1;
+}

@@ -1,0 +1,52 @@
+/* tools/features/dlib_detect.h — dlib's HOG frontal face detector and its 68-point shape
+ * predictor (iBUG 300-W markup) behind a C interface. The implementation
+ * (dlib_detect.cc, C++) catches every exception; it is built only when config.mk finds
+ * dlib (FSP_HAVE_DLIB). The shape model is loaded once per process and shared (it is
+ * read-only); each tool_dlib holds its own face detector, which dlib does not let threads
+ * share: one tool_dlib per thread. */
+#ifndef FSP_TOOL_DLIB_DETECT_H
+#define FSP_TOOL_DLIB_DETECT_H
+
+#include <stddef.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Where Debian's libdlib-data puts the model; $FSP_DLIB_MODEL overrides it. */
+#define TOOL_DLIB_MODEL_DEFAULT "/usr/share/dlib/shape_predictor_68_face_landmarks.dat"
+
+typedef struct tool_dlib tool_dlib;
+
+/* One face: the detector's box (left, top, right, bottom in pixels), its score (dlib's
+ * detection confidence: above 0 is a detection, about 0.5 and more a clear one) and the
+ * 68 points (x, y in pixels, the image's top-left corner at 0, 0). */
+typedef struct tool_dlib_face {
+    double box[4];
+    double score;
+    double pts[68][2];
+} tool_dlib_face;
+
+/* The model path in use: $FSP_DLIB_MODEL when set and not empty, else the default. */
+const char *tool_dlib_model_path(void);
+
+/* A detector with the shape model of `model` (NULL: tool_dlib_model_path()), loading the
+ * model the first time a path is asked for (later calls with the same path share it).
+ * NULL with a message in err[0..errlen) when the file is missing or not a shape model. */
+tool_dlib *tool_dlib_open(const char *model, char *err, size_t errlen);
+void tool_dlib_close(tool_dlib *d);
+
+/* Seconds the process spent loading the model (0 before it is loaded). */
+double tool_dlib_load_seconds(void);
+
+/* Finds the face of the highest score in the grey image grey[0..w*h) (row 0 at the top)
+ * and its 68 points. Returns 1 with *face filled, 0 when no face was found, -1 with a
+ * message in err on an error (dlib threw). */
+int tool_dlib_find(tool_dlib *d, const unsigned char *grey, int w, int h, tool_dlib_face *face,
+                   char *err, size_t errlen);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif
