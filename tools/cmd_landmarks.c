@@ -117,8 +117,8 @@ int cmd_landmarks(int argc, char **argv)
         outs[0] = out;
         outs[1] = opt->overlay;
         ins[0] = in;
-        if (tool_check_files(outs, 2, ins, 1) != 0)
-            return TOOL_EXIT_USAGE;
+        if ((f = tool_check_files(outs, 2, ins, 1)) != 0)
+            return f;
     }
     tool_detect_preload(opt);
     if (!(scan = tool_load_scan(in)))
@@ -133,14 +133,14 @@ int cmd_landmarks(int argc, char **argv)
     if (json) {
         print_json(&det);
     } else if (out) {
-        printf("%s: the eyes, mouth corners and nose tip (detector %s) -> %s (confidence", in,
-               tool_detector_name(det.used), out);
+        printf("%s: the eyes, mouth corners and nose tip (detector %s) -> %s (confidence", tool_esc(in),
+               tool_detector_name(det.used), tool_esc(out));
         for (f = 0; f <= FSP_FEATURE_COUNT; f++)
             printf(" %.2f", det.found.confidence[f]);
         printf(")\n");
     } else {
-        printf("facespline-landmarks 1\n# detected on %s by the %s detector: NAME ROW COL, then the confidence\n", in,
-               tool_detector_name(det.used));
+        printf("facespline-landmarks 1\n# detected on %s by the %s detector: NAME ROW COL, then the confidence\n",
+               tool_esc(in), tool_detector_name(det.used));
         for (f = 0; f < FSP_FEATURE_COUNT; f++)
             printf("%s %.6g %.6g # %.2f\n", fsp_feature_name((fsp_feature)f), det.found.lm.row[f],
                    det.found.lm.col[f], det.found.confidence[f]);

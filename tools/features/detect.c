@@ -978,6 +978,12 @@ const tool_detection *tool_detect_last(void)
 
 int tool_detect(tool_detection *out, const fsp_scan *scan, const tool_detect_opts *o, const char *what)
 {
+    return tool_detect_hinted(out, scan, o, what, NULL);
+}
+
+int tool_detect_hinted(tool_detection *out, const fsp_scan *scan, const tool_detect_opts *o, const char *what,
+                       const char *hint)
+{
     char why[700] = "";
     tool_detection d;
     tool_detector want = o ? o->detector : TOOL_DETECTOR_AUTO;
@@ -1000,9 +1006,8 @@ int tool_detect(tool_detection *out, const fsp_scan *scan, const tool_detect_opt
             r = 1;
         }
         if (r != 0) {
-            tool_error("%s: the characteristic points were not found: detector dlib: %s; give them with "
-                       "--landmarks FILE.fsl (fit, au learn), or --region whole or R0:R1,C0:C1 (import)",
-                       what, why);
+            tool_error("%s: the characteristic points were not found: detector dlib: %s; %s", what, why,
+                       hint ? hint : "give them with --landmarks FILE.fsl, or try --detector geometric");
             return -1;
         }
         *out = g_last = d;
@@ -1018,9 +1023,8 @@ int tool_detect(tool_detection *out, const fsp_scan *scan, const tool_detect_opt
     snprintf(d.note, sizeof d.note, "this build has no dlib");
 #endif
     if (geometric(&d, scan, o, why, sizeof why) != 0) {
-        tool_error("%s: the characteristic points were not found: detector geometric: %s; give them with "
-                   "--landmarks FILE.fsl (fit, au learn), or --region whole or R0:R1,C0:C1 (import)",
-                   what, why);
+        tool_error("%s: the characteristic points were not found: detector geometric: %s; %s", what, why,
+                   hint ? hint : "give them with --landmarks FILE.fsl");
         return -1;
     }
     *out = g_last = d;

@@ -80,5 +80,9 @@ const tool_detection *tool_detect_last(void);
 /* The points of `scan`; 0, or -1 after printing an error that names `what`, the detectors
  * tried and --landmarks. */
 int tool_detect(tool_detection *out, const fsp_scan *scan, const tool_detect_opts *o, const char *what);
+/* The same with `hint` (what the user may give instead, e.g. "give --landmarks
+ * FILE.fsl") ending the error; NULL: a hint naming --landmarks. */
+int tool_detect_hinted(tool_detection *out, const fsp_scan *scan, const tool_detect_opts *o, const char *what,
+                       const char *hint);
 
 #endif
