@@ -176,7 +176,8 @@ check-static: check-build
 	  sh tests/check_man.sh man/*.[0-9]; \
 	  sh tests/check_links.sh README.md docs/*.md; \
 	  sh tests/check_install.sh "$(MAKE) WERROR=-Werror"; \
-	  echo "static checks passed: headers; symbols; exports; test deps; man pages; links; install")
+	  sh tests/check_nodlib.sh "$(MAKE) WERROR=-Werror" $(B); \
+	  echo "static checks passed: headers; symbols; exports; test deps; man pages; links; install; no-dlib build")
 # The sanitizer build is its own folder: it needs nothing of check-build.
 check-san:
 	$(MAKE) B=$(B)/san WERROR=-Werror EXTRA="$(SANFLAGS) -DFSP_NO_VECTOR_EXT" OPT="-O1 -g" tests

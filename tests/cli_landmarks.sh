@@ -76,6 +76,9 @@ if command -v python3 >/dev/null 2>&1; then
   python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); p=d["points68"]; assert len(p) == 68 and all(len(q) == 5 for q in p); assert len(d["confidence68"]) == 68 and all(0 <= c <= 1 for c in d["confidence68"]); assert d["score"] >= 0.4; assert abs(d["right_mouth"]["row"] - p[48][0]) < 1e-4 and abs(d["left_mouth"]["col"] - p[54][1]) < 1e-4; assert d["right_eye"]["col"] < d["left_eye"]["col"]' "$T/out" \
     && ok dlib_json_has_68_points_in_ibug_order || no dlib_json_has_68_points_in_ibug_order
 fi
+$FR fit "$T/ict.fsg" -o "$T/ict.fsm" --param pinned --json >"$T/fit.json" 2>"$T/err" || no fit_pinned_on_found_points
+grep -q '"detector": "dlib", "confidence": \[' "$T/fit.json" && grep -q '"points68": \[\[' "$T/fit.json" \
+  && ok fit_json_reports_the_detector_and_68_points || no fit_json_reports_the_detector_and_68_points
 head -c 8 "$T/ov.png" | od -An -c | grep -q 'P   N   G' && ok overlay_is_a_png || no overlay_is_a_png
 # The flat plane, told to use dlib: refused, naming what was tried and --landmarks.
 expect_exit dlib_refuses_a_plane 1 "detector dlib: dlib found no face" $FR landmarks "$T/flat.fsg" --detector dlib -o "$T/y.fsl"

@@ -36,6 +36,7 @@
 #include <string.h>
 
 #include "commands.h"
+#include "detect.h"
 #include "files.h"
 #include "import.h"
 #include "tool.h"
@@ -84,6 +85,7 @@ static int usage(FILE *f)
                "                           [--landmarks FILE.fsl] [--rows R] [--cols C]\n"
                "                           [--region auto|whole|R0:R1,C0:C1] [--smooth LAMBDA]\n"
                "                           [--sample rays|topology] [--behind D]\n"
+               "                           [--detector dlib|geometric|auto]\n"
                "Learns action units from blend shapes of a neutral mesh. The neutral is imported as\n"
                "`facerender import` does it, its characteristic points are found (or read from\n"
                "--landmarks: points on that grid) and it is fitted pinned. Each shape is scanned\n"
@@ -91,8 +93,8 @@ static int usage(FILE *f)
                "neutral's scan did not see, more than D eye distances behind it, default %g, are\n"
                "gaps) or followed at the neutral's samples (--sample topology). Shapes share the\n"
                "neutral's vertices.\n"
-               "AU is a FACS identifier: 1, 12L, 20R, ...\n",
-            LEARN_BEHIND_DEFAULT);
+               "AU is a FACS identifier: 1, 12L, 20R, ...\n%s\n",
+            LEARN_BEHIND_DEFAULT, tool_detector_help());
     return f == stdout ? TOOL_EXIT_OK : TOOL_EXIT_USAGE;
 }
 

@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "commands.h"
+#include "detect.h"
 #include "files.h"
 #include "image.h"
 #include "import.h"
@@ -209,6 +210,23 @@ static void print_report(const fit_opts *o, const fsp_fit_report *rep, double ms
                        p->scan_xyz[f][1], p->scan_xyz[f][2], p->mask_xyz[f][0], p->mask_xyz[f][1],
                        p->mask_xyz[f][2], eye > 0 ? sqrt(dd) / eye : 0.0);
             }
+            if (o->detect && tool_detect_last()) {
+                const tool_detection *d = tool_detect_last();
+                printf(", \"detector\": \"%s\"", tool_detector_name(d->used));
+                for (f = 0; f <= FSP_FEATURE_COUNT; f++)
+                    printf("%s%.3g", f ? ", " : ", \"confidence\": [", d->found.confidence[f]);
+                printf("]");
+                if (d->has68) {
+                    printf(", \"score\": %.3g, \"points68\": [", d->score);
+                    for (j = 0; j < 68; j++)
+                        printf("%s[%.6g, %.6g, %.9g, %.9g, %.9g]", j ? ", " : "", d->p68[j][0], d->p68[j][1],
+                               d->p68[j][2], d->p68[j][3], d->p68[j][4]);
+                    printf("], \"confidence68\": [");
+                    for (j = 0; j < 68; j++)
+                        printf("%s%.3g", j ? ", " : "", d->conf68[j]);
+                    printf("]");
+                }
+            }
             printf("}");
         }
         if (fit) {
@@ -252,8 +270,11 @@ static int usage_fit(FILE *f, int eval)
                    "                      [--texture IMAGE | --texture-out IMAGE.png] [--json]\n"
                    "                      [--region auto|whole|R0:R1,C0:C1] [--rows R] [--cols C]\n"
                    "                      [--axis X Z | --axis auto]   (MESH: .obj .ply .vtk [.gz])\n"
+                   "                      [--detector dlib|geometric|auto]\n"
                    "Pinned fits (--landmarks, or a mesh) do 3 rounds of parameter correction unless\n"
-                   "--correct says otherwise; --smooth 0 turns the smoothness term off (gaps then fail).\n");
+                   "--correct says otherwise; --smooth 0 turns the smoothness term off (gaps then fail).\n"
+                   "%s\n",
+                tool_detector_help());
     return f == stdout ? TOOL_EXIT_OK : TOOL_EXIT_USAGE;
 }
 
@@ -287,6 +308,9 @@ static int parse_fit_args(fit_opts *o, int argc, char **argv, int eval)
             if (tool_import_option(&o->import, argc, argv, &i) < 0)
                 return TOOL_EXIT_USAGE;
             o->import_given = 1;
+        } else if (!eval && !strcmp(a, "--detector")) {
+            if (tool_detect_option(argc, argv, &i) < 0)
+                return TOOL_EXIT_USAGE;
         } else if (!strcmp(a, "--json")) {
             o->json = 1;
         } else if (!strcmp(a, "-o") && !eval) {

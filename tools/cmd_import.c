@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "commands.h"
+#include "detect.h"
 #include "files.h"
 #include "import.h"
 #include "tool.h"
@@ -15,7 +16,10 @@ static int usage(FILE *f)
 {
     fprintf(f, "usage: facerender import MESH.{obj,ply,vtk}[.gz] -o SCAN.fsg\n"
                "                         [--region auto|whole|R0:R1,C0:C1] [--rows R] [--cols C]\n"
-               "                         [--texture IMAGE.png] [--axis X Z | --axis auto]\n");
+               "                         [--texture IMAGE.png] [--axis X Z | --axis auto]\n"
+               "                         [--detector dlib|geometric|auto]   (--region auto)\n"
+               "  %s\n",
+            tool_detector_help());
     return f == stdout ? TOOL_EXIT_OK : TOOL_EXIT_USAGE;
 }
 
