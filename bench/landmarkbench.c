@@ -143,11 +143,12 @@ static void print_rows(const row *rows, int n)
 static int usage(FILE *f)
 {
     fprintf(f, "usage: landmarkbench [--data DIR] [--fran DIR] [--detector dlib|geometric|all] [--overlays DIR]\n"
-               "                     [--no-variants] [--no-fits]\n"
+               "                     [--no-variants] [--no-fits] [--rows R] [--cols C]\n"
                "  DIR holds ict/ and ict-random/ (default $FSP_SHARED_DATA, else ../../shared/data);\n"
                "  --fran DIR holds fran_cut.vtk, fran_cut.png and fran.fsl (default data/fran);\n"
                "  --overlays DIR: the views dlib saw, with its 68 points, as landmarks-NAME.png there;\n"
-               "  --no-variants: skip the scaled and rotated heads; --no-fits: skip the fits\n");
+               "  --no-variants: skip the scaled and rotated heads; --no-fits: skip the fits;\n"
+               "  --rows, --cols: the face window's grid (default 200 x 200)\n");
     return f == stdout ? 0 : 2;
 }
 
@@ -188,6 +189,7 @@ int main(int argc, char **argv)
     int nrows[2] = { 0, 0 }, i, k, d, failed = 0, variants = 1, fits = 1;
     tool_detector dets[2];
     int ndet = 0;
+    long lv;
     tool_import_opts auto_o;
     tool_name = "landmarkbench";
     memset(&auto_o, 0, sizeof auto_o);
@@ -210,6 +212,14 @@ int main(int argc, char **argv)
             variants = 0;
         else if (!strcmp(argv[i], "--no-fits"))
             fits = 0;
+        else if ((!strcmp(argv[i], "--rows") || !strcmp(argv[i], "--cols")) && i + 1 < argc &&
+                 tool_parse_int(argv[i + 1], 8, 512, &lv) == 0) {
+            if (!strcmp(argv[i], "--rows"))
+                auto_o.rows = (int)lv;
+            else
+                auto_o.cols = (int)lv;
+            i++;
+        }
         else
             return usage(stderr);
     }
