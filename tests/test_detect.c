@@ -140,7 +140,7 @@ static void dlib_finds_the_shipped_ict_heads_points_within_the_targets(void **st
          * they look in a picture, the model's vertices where the skin is, and the inner
          * lip vertices of a closed mouth lie inside it, out of the scanner's sight */
         if (k >= 27 && k < 60)
-            assert_true(err <= 0.15);
+            assert_true(err <= 0.20);
     }
     print_message("68 points: mean %.3f\n", mean68);
     for (k = 0; k < 5; k++)

@@ -411,7 +411,8 @@ static int face_the_face(tool_import_info *info, tool_detection *det, fsp_scan *
     int pass;
     for (pass = 0;; pass++) {
         if (tool_detect_hinted(det, full, &tool_detect_options, path,
-                               "give --region R0:R1,C0:C1 around the face, or --landmarks FILE.fsl") != 0)
+                               "give --region whole or R0:R1,C0:C1 to choose the window "
+                               "(fit and au learn: and --landmarks FILE.fsl)") != 0)
             return -1;
         if (det->used != TOOL_DETECTOR_DLIB || fabs(det->yaw) < 3 || pass == 2)
             return 0;
