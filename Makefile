@@ -12,6 +12,8 @@ CORE_SRC   = $(wildcard src/*.c) $(wildcard src/clip/*.c)
 RENDER_SRC = $(wildcard src/render/*.c)
 TOOLC_SRC  = $(wildcard tools/common/*.c)
 FEAT_SRC   = $(wildcard tools/features/*.c)
+# The C++ of the tools: only the dlib wrapper, when config.mk finds dlib.
+FEATXX_SRC = $(if $(DLIB_CFLAGS),tools/features/dlib_detect.cc)
 TOOL_SRC   = $(wildcard tools/*.c)
 BENCH_SRC  = $(wildcard bench/*.c)
 KIT_SRC    = $(wildcard bench/kit/*.c)
@@ -33,7 +35,7 @@ TOOLC_LIB  = $(B)/libfsptool.a
 # facerender's features (export, import, images), which need the renderer's libraries.
 FEAT_LIB   = $(B)/libfacerender.a
 # What the features link beyond the renderer: libjpeg-turbo (JPEG textures).
-FEAT_LIBS  = $(FEAT_LIB) $(JPEG_LIBS)
+FEAT_LIBS  = $(FEAT_LIB) $(JPEG_LIBS) $(DLIB_LIBS)
 # clipkit: the polyhedra, line sets and oracle clipbench and tests/test_clip.c share.
 KIT_LIB    = $(B)/libclipkit.a
 FACERENDER = $(B)/facerender
@@ -79,6 +81,11 @@ $(B)/obj/%.o: %.c $(B)/flags
 	@mkdir -p $(@D)
 	$(CC) $(ALL_CFLAGS) $(OUT_CFLAGS) -c $< -o $@
 
+$(B)/obj/%.o: %.cc $(B)/flags
+	@mkdir -p $(@D)
+	$(CXX) $(CXXFLAGS) $(WERROR) $(EXTRA) -MMD -MP -Itools/features $(DLIB_PKG_CFLAGS) -c $< -o $@
+$(B)/obj/tools/features/detect.o: OUT_CFLAGS += $(DLIB_CFLAGS)
+
 $(CORE_LIB): $(call obj,$(CORE_SRC))
 	@rm -f $@
 	$(AR) rcs $@ $^
@@ -88,7 +95,7 @@ $(RENDER_LIB): $(call obj,$(RENDER_SRC))
 $(TOOLC_LIB): $(call obj,$(TOOLC_SRC))
 	@rm -f $@
 	$(AR) rcs $@ $^
-$(FEAT_LIB): $(call obj,$(FEAT_SRC))
+$(FEAT_LIB): $(call obj,$(FEAT_SRC)) $(patsubst %.cc,$(B)/obj/%.o,$(FEATXX_SRC))
 	@rm -f $@
 	$(AR) rcs $@ $^
 $(KIT_LIB): $(call obj,$(KIT_SRC))
@@ -121,8 +128,8 @@ $(B)/test_render: USES = $(RENDER_LIBS)
 $(B)/test_render: $(RENDER_LIB)
 $(B)/test_export: USES = $(FEAT_LIBS)
 $(B)/test_export: $(FEAT_LIB)
-$(B)/test_scanner $(B)/test_import $(B)/test_image $(B)/test_landmark_detect: USES = $(FEAT_LIBS) $(RENDER_LIBS)
-$(B)/test_scanner $(B)/test_import $(B)/test_image $(B)/test_landmark_detect: $(FEAT_LIB) $(RENDER_LIB)
+$(B)/test_scanner $(B)/test_import $(B)/test_image $(B)/test_landmark_detect $(B)/test_detect: USES = $(FEAT_LIBS) $(RENDER_LIBS)
+$(B)/test_scanner $(B)/test_import $(B)/test_image $(B)/test_landmark_detect $(B)/test_detect: $(FEAT_LIB) $(RENDER_LIB)
 $(B)/test_clip $(B)/test_clip_counts: USES = $(KIT_LIB) $(QHULL_LIBS)
 $(B)/test_clip $(B)/test_clip_counts: $(KIT_LIB)
 $(B)/test_%: $(B)/obj/tests/test_%.o $(call obj,$(TUTIL_SRC)) $(TOOLC_LIB) $(CORE_LIB)
@@ -179,7 +186,8 @@ check-static: check-build
 	  sh tests/check_man.sh man/*.[0-9]; \
 	  sh tests/check_links.sh README.md docs/*.md; \
 	  sh tests/check_install.sh "$(MAKE) WERROR=-Werror"; \
-	  echo "static checks passed: headers; symbols; exports; test deps; man pages; links; install")
+	  sh tests/check_nodlib.sh "$(MAKE) WERROR=-Werror" $(B); \
+	  echo "static checks passed: headers; symbols; exports; test deps; man pages; links; install; no-dlib build")
 # The sanitizer build is its own folder: it needs nothing of check-build.
 check-san:
 	$(MAKE) B=$(B)/san WERROR=-Werror EXTRA="$(SANFLAGS) -DFSP_NO_VECTOR_EXT" OPT="-O1 -g" tests
@@ -294,6 +302,7 @@ options:
 	@echo "PREFIX    = $(PREFIX)"
 	@echo "SANFLAGS  = $(SANFLAGS)"
 	@echo "libs      = $(OSMESA_LIBS) $(EXR_LIBS) $(PNG_LIBS) (renderer, tools); $(QHULL_LIBS) $(CMOCKA_LIBS) (tests, benchmarks)"
+	@echo "dlib      = $(if $(DLIB_CFLAGS),$(DLIB_LIBS) (the 68-point landmark detector),not found or DLIB=no: the geometric landmark detector alone)"
 	@echo "embree    = $(if $(EMBREE_LIBS),$(EMBREE_LIBS) (clipbench rows embree, embree_robust),not found: clipbench without its rows)"
 
 clean:

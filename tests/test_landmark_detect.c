@@ -10,6 +10,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "detect.h"
 #include "files.h"
 #include "lmtruth.h"
 #include "testutil.h"
@@ -835,6 +836,8 @@ int main(void)
         cmocka_unit_test(refine_rejects_bad_seeds),
     };
     int rc;
+    /* the geometric detector's own path: its coarse grid cuts the windows too */
+    tool_detect_options.detector = TOOL_DETECTOR_GEOMETRIC;
     scan = tool_scan_new(FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
     other = tool_scan_new(FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
     if (!scan || !other)

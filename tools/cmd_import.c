@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "commands.h"
+#include "detect.h"
 #include "files.h"
 #include "import.h"
 #include "tool.h"
@@ -16,10 +17,10 @@ static int usage(FILE *f)
     fprintf(f, "usage: facerender import MESH.{obj,ply,vtk}[.gz] -o SCAN.fsg\n"
                "                         [--region auto|whole|R0:R1,C0:C1] [--rows R] [--cols C]\n"
                "                         [--texture IMAGE.png|.jpg] [--no-material] [--axis X Z | --axis auto]\n"
-               "                         [--quiet]\n"
+               "                         [--detector dlib|geometric|auto]   (--region auto) [--quiet]\n"
                "Colour: --texture, else an OBJ's own material (mtllib, usemtl, map_Kd). A stage\n"
                "bar goes to stderr when it is a terminal; --quiet turns it and the note of the\n"
-               "image used off.\n");
+               "image used off.\n  %s\n", tool_detector_help());
     return f == stdout ? TOOL_EXIT_OK : TOOL_EXIT_USAGE;
 }
 
