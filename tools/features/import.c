@@ -498,22 +498,17 @@ static int find_window(tool_import_info *info, const fsp_mesh *mesh, const tool_
     if (o->region == TOOL_REGION_CELLS) {
         fsp_scan_window_cells(&w, &info->full, TOOL_FULL_ROWS, TOOL_FULL_COLS, o->r0, o->r1,
                               o->c0, o->c1);
-    } else if (o->region == TOOL_REGION_AUTO && tool_detect_would_use_dlib(&tool_detect_options)) {
-        /* dlib sees the whole turn from any side: the points on the full grid, the frame
-         * turned to face them */
-        tool_detection det;
-        if (face_the_face(info, &det, full, mesh, path) != 0)
-            goto done;
-        info->coarse_lm = det.found.lm;
-        info->have_landmarks = 1;
-        r = fsp_scan_window_from_landmarks(&w, &info->full, TOOL_FULL_ROWS, TOOL_FULL_COLS, &info->coarse_lm,
-                                           &diag);
-        if (r != FSP_OK) {
-            tool_report(path, r, &diag);
-            goto done;
-        }
     } else if (o->region == TOOL_REGION_AUTO) {
-        fsp_scan_window front = info->full;
+        fsp_scan_window front;
+        if (tool_detect_would_use_dlib(&tool_detect_options)) {
+            /* dlib sees the whole turn from any side: the frame is first turned to face
+             * the points it finds there; the window then comes from the points found on
+             * the front half at the coarse grid's finer spacing, as without dlib */
+            tool_detection det;
+            if (face_the_face(info, &det, full, mesh, path) != 0)
+                goto done;
+        }
+        front = info->full;
         stage(o, 3, "import: face region  ");
         front.theta0 = -1.5707963267948966;
         front.theta1 = 1.5707963267948966;
