@@ -14,6 +14,7 @@
 #include <string.h>
 
 #include "facespline/landmark.h"
+#include "solve_int.h"
 #include "text_int.h"
 
 /* The height fields' scales in millimetres. */
@@ -57,36 +58,6 @@ static int floor_i(double x) { return (int)floor(samp_clamp(x)); }
 static double mm_r(const det *d, double mm) { return mm * 1e-3 / d->sr; }
 static double mm_c(const det *d, double mm) { return mm * 1e-3 / d->sc; }
 
-/* The k-th smallest of a[0..n) (a is reordered). */
-static double select_kth(double *a, int n, int k)
-{
-    int lo = 0, hi = n - 1;
-    while (lo < hi) {
-        double pivot = a[(lo + hi) / 2];
-        int i = lo, j = hi;
-        while (i <= j) {
-            while (a[i] < pivot)
-                i++;
-            while (a[j] > pivot)
-                j--;
-            if (i <= j) {
-                double t = a[i];
-                a[i] = a[j];
-                a[j] = t;
-                i++;
-                j--;
-            }
-        }
-        if (k <= j)
-            hi = j;
-        else if (k >= i)
-            lo = i;
-        else
-            break;
-    }
-    return a[k];
-}
-
 /* The median distance between valid neighbours along rows (dr = 1) or columns (dc = 1). */
 static double median_step(det *d, int dr, int dc)
 {
@@ -102,7 +73,7 @@ static double median_step(det *d, int dr, int dc)
                     d->scratch[m++] = len;
             }
         }
-    return m ? select_kth(d->scratch, m, m / 2) : 0.0;
+    return m ? fspi_select_kth(d->scratch, m, m / 2) : 0.0;
 }
 
 /* One pass of a normalised Gaussian (sigma in samples) along rows (step = cols) or columns
@@ -187,7 +158,7 @@ static void despike(det *d)
                     m++;
                 }
             for (k = 0; k < 3; k++)
-                d->base[3 * i + k] = select_kth(v[k], m, m / 2);
+                d->base[3 * i + k] = fspi_select_kth(v[k], m, m / 2);
             /* Only what sticks out by more than 2 mm is a spike; creases (the lip line) stay. */
             if (sqrt(dist2(d->scan->xyz[i], cen)) <= sqrt(dist2(d->base + 3 * i, cen)) + 0.002 / d->unit)
                 for (k = 0; k < 3; k++)
@@ -385,7 +356,7 @@ static void local_spacing(det *d, int r, int c)
                     d->scratch[m++] = sqrt(e);
             }
         if (m) {
-            double s = d->unit * select_kth(d->scratch, m, m / 2);
+            double s = d->unit * fspi_select_kth(d->scratch, m, m / 2);
             if (dir)
                 d->sc = s;
             else
@@ -801,8 +772,8 @@ static fsp_result setup(det *d, const fsp_scan *scan, const fsp_landmarks_detect
         for (i = 0; i < d->n; i++)
             if (scan->valid[i])
                 d->scratch[m++] = scan->xyz[i][k];
-        lo = select_kth(d->scratch, m, m / 50);
-        hi = select_kth(d->scratch, m, m - 1 - m / 50);
+        lo = fspi_select_kth(d->scratch, m, m / 50);
+        hi = fspi_select_kth(d->scratch, m, m - 1 - m / 50);
         ext2 += (hi - lo) * (hi - lo);
     }
     *extent = sqrt(ext2);
@@ -909,7 +880,7 @@ static double head_radius(det *d)
         if (v > 0)
             rad[m++] = v;
     }
-    return m ? select_kth(rad, m, m / 2) : 0;
+    return m ? fspi_select_kth(rad, m, m / 2) : 0;
 }
 
 /* The fields at `unit` metres per scan unit. */

@@ -7,6 +7,7 @@
 #include "facespline/fit.h"
 #include "facespline/refine.h"
 #include "facespline/solve.h"
+#include "solve_int.h"
 #include "text_int.h"
 
 static const struct {
@@ -487,36 +488,6 @@ static int free_basis(const overlay_plan *q, fsp_real u, fsp_real w, int idx[16]
     return nb;
 }
 
-/* The k-th smallest of v[0..n) (v is reordered): Hoare's selection. */
-static fsp_real select_kth(fsp_real *v, int n, int k)
-{
-    int lo = 0, hi = n - 1;
-    while (lo < hi) {
-        fsp_real pivot = v[(lo + hi) / 2];
-        int i = lo, j = hi;
-        while (i <= j) {
-            while (v[i] < pivot)
-                i++;
-            while (v[j] > pivot)
-                j--;
-            if (i <= j) {
-                fsp_real t = v[i];
-                v[i] = v[j];
-                v[j] = t;
-                i++;
-                j--;
-            }
-        }
-        if (k <= j)
-            hi = j;
-        else if (k >= i)
-            lo = i;
-        else
-            break;
-    }
-    return v[k];
-}
-
 typedef struct fit_work {
     fsp_real *band, *rhs, (*uw)[2], (*res)[3], *wt, *tmp;
 } fit_work;
@@ -691,7 +662,7 @@ fsp_result fsp_refine_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params
                 if (scan->valid[s] && in_rect(q->rect, wk.uw[s]) &&
                     fsp_mask_trim_at(&m, wk.uw[s][0], wk.uw[s][1]) < 0)
                     wk.tmp[nt++] = residual_after(q, &wk, s);
-            scale = FSP_REFINE_ROBUST_C * 1.4826 * select_kth(wk.tmp, nt, nt / 2);
+            scale = FSP_REFINE_ROBUST_C * 1.4826 * fspi_select_kth(wk.tmp, nt, nt / 2);
             if (!(scale > 1e-10 * size))
                 break; /* the data are fitted to rounding already: nothing to weigh */
             for (s = 0; s < ns; s++) {

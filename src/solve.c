@@ -3,6 +3,7 @@
 #include <math.h>
 
 #include "facespline/solve.h"
+#include "solve_int.h"
 #include "text_int.h"
 
 static fsp_result singular(fsp_diag *diag, int *bad_pivot, int k, fsp_real pivot)
@@ -127,4 +128,33 @@ fsp_result fsp_solve_cholesky_banded(fsp_real *ab, int n, int bw, fsp_real *b, i
     }
 #undef AB
     return FSP_OK;
+}
+
+fsp_real fspi_select_kth(fsp_real *v, int n, int k)
+{
+    int lo = 0, hi = n - 1;
+    while (lo < hi) {
+        fsp_real pivot = v[(lo + hi) / 2];
+        int i = lo, j = hi;
+        while (i <= j) {
+            while (v[i] < pivot)
+                i++;
+            while (v[j] > pivot)
+                j--;
+            if (i <= j) {
+                fsp_real t = v[i];
+                v[i] = v[j];
+                v[j] = t;
+                i++;
+                j--;
+            }
+        }
+        if (k <= j)
+            hi = j;
+        else if (k >= i)
+            lo = i;
+        else
+            break;
+    }
+    return v[k];
 }
