@@ -264,15 +264,25 @@ fran_errors() {
 # regression by half fails (measured on the code of 24 December 2026, before the detector's
 # unit-free and dlib changes and the default λ's: re-measure when they change, with
 # `sh tests/cli_fit.sh` and the numbers a failure prints):
-#   ICT head: rms_closest 0.0109 eye distances (bound 0.02); points found 0.034 eye
-#   distances from the true points, laterally (bound 0.07); the mask 0.069 (bound 0.14).
+#   ICT head: rms_closest 0.0109 eye distances (bound 0.02); on the merged code with dlib's
+#   points (the default): found 0.028 eye distances from the true points, laterally (bound
+#   0.06), the mask 0.042 (bound 0.09); rms_closest 0.0111.
 #   Fran: rms_closest 0.793 mm (bound 1.6 mm); points found 0.059 (bound 0.12); the mask
 #   0.054 (bound 0.11).
 eye=$(json_field "$T/out" eye_distance) rms=$(json_field "$T/out" rms_closest)
 set -- $(ict_errors "$T/out")
-awk -v r="$rms" -v e="$eye" -v d="$1" -v m="$2" 'BEGIN { exit !(e > 0 && r / e <= 0.02 && d <= 0.07 && m <= 0.14) }' &&
+awk -v r="$rms" -v e="$eye" -v d="$1" -v m="$2" 'BEGIN { exit !(e > 0 && r / e <= 0.02 && d <= 0.06 && m <= 0.09) }' &&
   ok fit_ict_head_meets_the_targets ||
   no "fit_ict_head_meets_the_targets (rms_closest $rms, eye distance $eye; from the true points: found $1, mask $2)"
+# The same with the core's geometric detector, the one libfacespline.a carries (the default
+# above is dlib's where it is built). Measured on the merged code of 24 December 2026:
+# points found 0.037 eye distances from the true points (bound 0.074), the mask 0.069
+# (bound 0.14); with dlib, above: found 0.028 (bound 0.06), mask 0.042 (bound 0.09).
+$FR fit data/ict/generic_neutral_mesh.obj.gz --detector geometric -o "$T/head_geo.fsm" --json >"$T/out" 2>"$T/err"; rc=$?
+set -- $(ict_errors "$T/out")
+[ $rc -eq 0 ] && awk -v d="$1" -v m="$2" 'BEGIN { exit !(d > 0 && d <= 0.074 && m <= 0.14) }' &&
+  ok fit_ict_head_with_the_geometric_detector_meets_the_targets ||
+  no "fit_ict_head_with_the_geometric_detector_meets_the_targets (exit $rc; from the true points: found $1, mask $2)"
 $FR fit data/fran/fran_cut.vtk --texture data/fran/fran_cut.png -o "$T/fran.fsm" --json >"$T/out" 2>"$T/err"; rc=$?
 $FR import data/fran/fran_cut.vtk --axis 0 0 --rows 49 --cols 45 -o "$T/fran49.fsg" >/dev/null 2>&1
 rms=$(json_field "$T/out" rms_closest)
