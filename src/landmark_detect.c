@@ -949,7 +949,7 @@ static int face_proportions(const det *d, const fsp_landmarks *t, double rn, dou
 }
 
 /* The face on fields made at some unit: res's points and confidences, *score the nose's
- * height plus the inner corners' depth, in metres at that unit. 0 when none is found. */
+ * height at 12 mm plus its height at 20 mm, in metres at that unit. 0 when none is found. */
 static int search(det *d, fsp_landmarks_found *res, double *score_out, double *canthi)
 {
     det loc, mouth_at;
@@ -983,7 +983,12 @@ static int search(det *d, fsp_landmarks_found *res, double *score_out, double *c
         local_spacing(&mouth_at, r + floor_i(mm_r(&loc, 30) + 0.5), c);
         if (!find_canthus(&loc, r, c, -1, &eyes[0]) || !find_canthus(&loc, r, c, 1, &eyes[1]))
             continue;
-        score = v + sqrt(eyes[0].depth * eyes[1].depth);
+        /* The cap's height at 12 and at 20 mm, not the hollows beside it: the creases
+         * beside the nostrils are deeper than the inner eye corners, and with their depth
+         * in the score the upper lip (the nostrils' creases as its "eyes") outscored the
+         * nose on some faces. The nose is the face's cap that stands highest at the
+         * face's scale; the hollows and the lip line only have to be there. */
+        score = v + d->h[H20][cand];
         if (best >= 0 && score <= best_score)
             continue;
         find_eye(&loc, eyes, -1, &e2[0]);

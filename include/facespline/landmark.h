@@ -110,7 +110,8 @@ size_t fsp_landmarks_detect_work_size(int rows, int cols);
  * with the grid's own spacing (the median step between valid neighbours near the nose; for
  * the mouth, near the mouth); the grid is first despiked (samples standing more than 2 mm
  * out of their 4 mm neighbourhood's median). Then:
- *   nose tip  the strongest convex cap (height above the surface smoothed at 12 mm) with
+ *   nose tip  the strongest convex cap (its height above the surface smoothed at 12 mm
+ *             plus its height at 20 mm; a candidate is a local maximum at 12 mm) with
  *             an inner eye corner on either side above it and a lip line below it, the
  *             points in a face's order and proportions (the mouth 0.35 to 1.8 eye
  *             distances wide, 0.5 to 2.6 below the eyes, the nose tip 0.3 to 1.8 below
