@@ -410,6 +410,62 @@ static void errors5(double e[5], const fsp_scan *s, const fsp_real *rows, const 
                                       f < 4 ? t->lm.col[f] : t->nose_col) / eye;
 }
 
+/* Two random ICT identities (ict-random train00 and train06: every identity mode drawn
+ * at once) whose creases beside the nostrils are deeper than their inner eye corners:
+ * taken as "eyes", they made the upper lip a face with a stronger score than the nose
+ * (every point 0.5 to 1.0 eye distances off) while the nose's cap was the higher one at
+ * 12 and at 20 mm. Through `import --region auto` as fit MESH takes them, against the
+ * model's own landmark vertices; the ICT heads' bound (0.08) with the random identities'
+ * margin: 0.10. */
+static void detect_finds_the_nose_not_the_upper_lip_on_random_identities(void **state)
+{
+    static const char *const heads[] = { "train00", "train06" };
+    char mesh[1024], json[1024];
+    const char *dir = test_shared_data();
+    int i;
+    (void)state;
+    if (!dir) {
+        print_message("skip: no shared data (../shared/data or FSP_SHARED_DATA) for ict-random\n");
+        skip();
+    }
+    if (getenv("FSP_SANITIZED")) {
+        print_message("skipped: slow under the sanitizers\n");
+        skip();
+    }
+    snprintf(json, sizeof json, "%s/ict/vertex_indices.json", dir);
+    for (i = 0; i < 2; i++) {
+        lmtruth t;
+        fsp_landmarks_found found;
+        tool_import_opts o;
+        fsp_scan *s;
+        double e[5];
+        fsp_real rr[5], cc[5];
+        FILE *f;
+        int k;
+        snprintf(mesh, sizeof mesh, "%s/ict-random/%s.obj.gz", dir, heads[i]);
+        if (!(f = fopen(mesh, "rb"))) {
+            print_message("skip: %s is absent\n", mesh);
+            continue;
+        }
+        fclose(f);
+        memset(&o, 0, sizeof o);
+        o.region = TOOL_REGION_AUTO;
+        o.rows = o.cols = 200;
+        s = lmtruth_ict(&t, mesh, json, &o);
+        assert_non_null(s);
+        detect(&found, s, NULL);
+        for (k = 0; k < 5; k++) {
+            rr[k] = k < 4 ? found.lm.row[k] : found.nose_row;
+            cc[k] = k < 4 ? found.lm.col[k] : found.nose_col;
+        }
+        errors5(e, s, rr, cc, &t);
+        free(s);
+        print_message("%s: %.3f %.3f %.3f %.3f nose %.3f\n", heads[i], e[0], e[1], e[2], e[3], e[4]);
+        for (k = 0; k < 5; k++)
+            assert_true(e[k] <= 0.10);
+    }
+}
+
 /* Seeds moved 0.08 eye distances from the truth in each of eight directions (every point
  * the same way, as a view detector's error is) come back to it: the refined points are
  * nearer the truth than the seeds. */
@@ -821,6 +877,7 @@ int main(void)
         cmocka_unit_test(detect_finds_the_ict_heads_mouth_corners_on_a_fine_face_window),
         cmocka_unit_test(detect_finds_frans_hand_picked_points_within_the_targets),
         cmocka_unit_test(detect_finds_frans_points_on_the_head_scanners_grids),
+        cmocka_unit_test(detect_finds_the_nose_not_the_upper_lip_on_random_identities),
         cmocka_unit_test(refine_recovers_the_shipped_ict_heads_points_from_perturbed_seeds),
         cmocka_unit_test(detect_finds_the_same_points_on_a_head_in_any_units),
         cmocka_unit_test(detect_finds_the_face_of_a_bust_with_shoulders),
