@@ -498,7 +498,11 @@ static int mirror_candidates(const fsp_real *v, int cols, fsp_real apart, fsp_re
 }
 
 /* How far the profile at column c sticks out of the chord between columns c - k and
- * c + k, the most over the rows where all three are valid (the nose, in front). */
+ * c + k over the rows where all three are valid (the nose, in front): the third most, so
+ * that one or two rows do not decide it (a stray sliver of a mesh behind the head stood
+ * out 5 cm in a single row of a random ICT identity, beyond its nose's 1.4 cm, and turned
+ * its frame to face backwards); the nose spans more rows than that at any grid the search
+ * uses (16 rows and more). */
 static fsp_real protrusion(const fsp_scan *s, int c)
 {
     int cols = s->cols, g, kk;
@@ -506,15 +510,25 @@ static fsp_real protrusion(const fsp_scan *s, int c)
     for (kk = 1; kk <= 3; kk++) {
         int k = kk * cols / 36; /* 10, 20 and 30 degrees */
         int a = ((c - k) % cols + cols) % cols, b = (c + k) % cols;
+        fsp_real top[3] = { -1e300, -1e300, -1e300 };
         for (g = 0; g < s->rows; g++) {
             int i = g * cols;
             fsp_real p;
             if (!s->valid[i + c] || !s->valid[i + a] || !s->valid[i + b])
                 continue;
             p = s->xyz[i + c][0] - 0.5 * (s->xyz[i + a][0] + s->xyz[i + b][0]);
-            if (p > best)
-                best = p;
+            if (p > top[0]) {
+                top[2] = top[1];
+                top[1] = top[0];
+                top[0] = p;
+            } else if (p > top[1]) {
+                top[2] = top[1];
+                top[1] = p;
+            } else if (p > top[2])
+                top[2] = p;
         }
+        if (top[2] > best)
+            best = top[2];
     }
     return best;
 }

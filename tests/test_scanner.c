@@ -353,6 +353,41 @@ static void head_frame_finds_a_head_facing_any_direction(void **state)
     }
 }
 
+/* The head above with a sliver behind it: two rings of vertices at the back (rows of a
+ * finer mesh, 2.5 mm apart) stand 12 cm out over a few degrees, far beyond the nose's
+ * 2.5 cm, as a stray piece of a mesh behind a head can (a random ICT identity had one, 5
+ * cm out in one row of the search's grid). The nose spans many rows of that grid, the
+ * sliver one or two: the frame faces the nose. (Turned by 2 radians the old maximum over
+ * the rows faced the sliver.) */
+static void head_with_sliver_point(int r, int k, int na, int nt, fsp_real p[3])
+{
+    fsp_real th = 2 * PI * k / na - PI, back = fabs(fabs(th) - PI);
+    head_point(r, k, na, nt, p);
+    if ((r == nt / 2 + 3 || r == nt / 2 + 4) && back < 0.04) {
+        fsp_real len = sqrt(p[0] * p[0] + p[2] * p[2]);
+        p[0] *= (len + 0.12) / len;
+        p[2] *= (len + 0.12) / len;
+    }
+}
+
+static void head_frame_faces_the_nose_not_a_sliver_behind_the_head(void **state)
+{
+    const fsp_real yaws[] = { 0.0, 2.0 };
+    size_t i;
+    fsp_diag d;
+    (void)state;
+    for (i = 0; i < sizeof yaws / sizeof yaws[0]; i++) {
+        built b;
+        fsp_head_frame f;
+        g_yaw = yaws[i];
+        g_roll = 0;
+        build(&b, 97, 181, head_with_sliver_point, NULL);
+        assert_ok(fsp_head_frame_find(&f, &b.m, NULL, g_work, g_work_size, &d), &d);
+        check_frame(&f, g_yaw, 0, 1.0 * PI / 180);
+        built_free(&b);
+    }
+}
+
 static void head_frame_undoes_a_sideways_lean(void **state)
 {
     const fsp_real rolls[] = { 0.14, -0.1 };
@@ -641,6 +676,7 @@ int main(void)
         cmocka_unit_test(scanner_keeps_the_outermost_surface),
         cmocka_unit_test(scanner_refuses_more_overlap_than_its_work_limit),
         cmocka_unit_test(head_frame_finds_a_head_facing_any_direction),
+        cmocka_unit_test(head_frame_faces_the_nose_not_a_sliver_behind_the_head),
         cmocka_unit_test(head_frame_undoes_a_sideways_lean),
         cmocka_unit_test(head_frame_finds_the_ict_head_turned_and_leant),
         cmocka_unit_test(head_frame_rejects_bad_input_and_leaves_the_frame),
