@@ -235,8 +235,16 @@ typedef struct ov_wblock {
     float c[OV_WINDOW][LANES], dc[OV_WINDOW][LANES];
 } ov_wblock;
 
+/* The base's basis at the points of the finest overlay lattice, t = m 2^-FSP_REFINE_MAX_LEVEL
+ * along u (m = 0 .. Q_U - 1) and along w (0 .. Q_W - 1): every Greville point of every
+ * overlay is one of them, so the frames of a refined mask need no knot search or basis
+ * per frame. The first control row (column) and the K values and derivatives. */
+#define Q_U ((10 << FSP_REFINE_MAX_LEVEL) + 1)
+#define Q_W ((13 << FSP_REFINE_MAX_LEVEL) + 1)
+typedef tess_row tess_q;
+
 /* The plan is this header, nu tess_row, the blocks, then per level nu ov_urow and the
- * blocks' ov_wblock. Offsets, not pointers, so it may be copied. */
+ * blocks' ov_wblock, then Q_U and Q_W tess_q. Offsets, not pointers, so it may be copied. */
 struct fsp_tess_plan {
     int nu, nw;
 };
@@ -262,9 +270,20 @@ static size_t ov_level_bytes(int nu, int nw)
     return align8((size_t)nu * sizeof(ov_urow)) + align8((size_t)block_count(nw) * sizeof(ov_wblock));
 }
 
+static size_t q_bytes(void)
+{
+    return align8((size_t)(Q_U + Q_W) * sizeof(tess_q));
+}
+
 static size_t plan_bytes(int nu, int nw)
 {
-    return base_bytes(nu, nw) + (size_t)FSP_REFINE_MAX_LEVEL * ov_level_bytes(nu, nw);
+    return base_bytes(nu, nw) + (size_t)FSP_REFINE_MAX_LEVEL * ov_level_bytes(nu, nw) + q_bytes();
+}
+
+/* The base basis at the lattice points: Q_U along u, then Q_W along w. */
+static const tess_q *plan_q(const fsp_tess_plan *p)
+{
+    return (const tess_q *)(const void *)((const char *)p + plan_bytes(p->nu, p->nw) - q_bytes());
 }
 
 static const ov_urow *plan_ov_rows(const fsp_tess_plan *p, int level)
@@ -346,6 +365,18 @@ fsp_result fsp_tess_plan_init(fsp_tess_plan **plan, int nu, int nw, void *mem, s
                 B->c[first[l] - B->first + k][l] = (float)b[l][k];
                 B->dc[first[l] - B->first + k][l] = (float)b[l][K + k];
             }
+    }
+    for (i = 0; i < Q_U + Q_W; i++) {
+        tess_q *q = (tess_q *)(void *)plan_q(p) + i;
+        int along_u = i < Q_U, span;
+        fsp_real t = (fsp_real)(along_u ? i : i - Q_U) / (fsp_real)(1 << FSP_REFINE_MAX_LEVEL), b[2 * K];
+        span = along_u ? fsp_bspline_span(ku, FSP_MASK_ROWS, K, t) : fsp_bspline_span(kw, FSP_MASK_COLS, K, t);
+        fsp_bspline_basis(along_u ? ku : kw, K, span, t, 1, b);
+        q->first = span - K + 1;
+        for (k = 0; k < K; k++) {
+            q->b[k] = (float)b[k];
+            q->db[k] = (float)b[K + k];
+        }
     }
     for (k = 1; k <= FSP_REFINE_MAX_LEVEL; k++) {
         ov_urow *orow = (ov_urow *)(void *)plan_ov_rows(p, k);
@@ -521,24 +552,76 @@ typedef struct ov_frame {
     float lo_u, hi_u, lo_w, hi_w;
     f4 d[LAT_U][LAT_W]; /* x y z 0 */
     f4 r[OV_R][6];
-    float rs[OV_R][6];
 } ov_frame;
 
 /* The cubic B-spline of spacing 2h as five of spacing h (the two-scale relation):
  * N_{2h, m}(t) = sum_k TWO_SCALE[k] N_{h, 2m + k}(t). */
 static const float two_scale[5] = { 0.125f, 0.5f, 0.75f, 0.5f, 0.125f };
+/* A level-1 row refined: 2 (13 2 - 3) + 3 functions at most. */
+#define LIFT_W (2 * ((13 << 1) - 3) + 3)
 /* ov_setup refines level 1 to level 2 only. */
 typedef char ov_levels_are_1_or_2[FSP_REFINE_MAX_LEVEL == 2 ? 1 : -1];
 
 
-/* Resolves the overlays (their frames at the Greville points) and sums them on the lattice
- * of the finest level any of them has (coarser ones refined by the two-scale relation:
- * one pass per row and block however many overlays and levels). Returns that level. */
-static int ov_setup(ov_frame *v, const fsp_mask *mask)
+/* Most free control points in one row of an overlay, and that rounded up to lanes. */
+#define OV_COLS ((13 << FSP_REFINE_MAX_LEVEL) - 3)
+#define OV_COLS4 ((OV_COLS + LANES - 1) / LANES * LANES)
+
+/* One control row of an overlay, struct of arrays: the base's partials su and sw at the
+ * Greville points and the offsets o (e1 e2 n) in; the model-space points d out. */
+typedef struct ov_points {
+    float su[3][OV_COLS4], sw[3][OV_COLS4], o[3][OV_COLS4], d[3][OV_COLS4];
+} ov_points;
+
+/* The model-space control points D = o1 e1 + o2 e2 + o3 n of points 0 .. n - 1 of P, in
+ * float, four at a time (refine.h's frame: e1 = su / |su|, n = su x sw / |su x sw|,
+ * e2 = n x e1). Returns 1 when some point's frame has a direction float cannot give (a
+ * partial below `tiny` squared, or su and sw within sin 1e-2 of parallel: the rule of
+ * the vertices' normals), for the caller to find and resolve in double. */
+static int ov_world(ov_points *P, int n, float tiny)
 {
-    fsp_real world[3 * FSP_REFINE_MAX_CPS];
-    int L = 1, k, i, j, a, b;
-    fsp_refine_resolve(mask, world);
+    int j, bad = 0;
+    for (j = 0; j < n; j += LANES) {
+        f4 ux = f4_load(P->su[0] + j), uy = f4_load(P->su[1] + j), uz = f4_load(P->su[2] + j);
+        f4 wx = f4_load(P->sw[0] + j), wy = f4_load(P->sw[1] + j), wz = f4_load(P->sw[2] + j);
+        f4 nx = f4_sub(f4_mul(uy, wz), f4_mul(uz, wy));
+        f4 ny = f4_sub(f4_mul(uz, wx), f4_mul(ux, wz));
+        f4 nz = f4_sub(f4_mul(ux, wy), f4_mul(uy, wx));
+        f4 su2 = f4_madd(f4_madd(f4_mul(ux, ux), uy, uy), uz, uz);
+        f4 sw2 = f4_madd(f4_madd(f4_mul(wx, wx), wy, wy), wz, wz);
+        f4 n2 = f4_madd(f4_madd(f4_mul(nx, nx), ny, ny), nz, nz);
+        f4 one = f4_splat(1.0f), iu = f4_div(one, f4_sqrt(su2)), in = f4_div(one, f4_sqrt(n2));
+        /* e1 = su iu, n = (nx ny nz) in, e2 = n x e1 = (n x su) in iu */
+        f4 o1 = f4_mul(f4_load(P->o[0] + j), iu), o2 = f4_mul(f4_mul(f4_load(P->o[1] + j), iu), in);
+        f4 o3 = f4_mul(f4_load(P->o[2] + j), in);
+        f4 d;
+        bad |= f4_any_bad(su2, sw2, n2, tiny, n - j < LANES ? n - j : LANES);
+        d = f4_madd(f4_madd(f4_mul(o1, ux), o2, f4_sub(f4_mul(ny, uz), f4_mul(nz, uy))), o3, nx);
+        memcpy(P->d[0] + j, &d, sizeof d);
+        d = f4_madd(f4_madd(f4_mul(o1, uy), o2, f4_sub(f4_mul(nz, ux), f4_mul(nx, uz))), o3, ny);
+        memcpy(P->d[1] + j, &d, sizeof d);
+        d = f4_madd(f4_madd(f4_mul(o1, uz), o2, f4_sub(f4_mul(nx, uy), f4_mul(ny, ux))), o3, nz);
+        memcpy(P->d[2] + j, &d, sizeof d);
+    }
+    return bad;
+}
+
+/* Resolves the overlays and sums them on the lattice of the finest level any of them has
+ * (coarser ones refined by the two-scale relation: one pass per row and block however
+ * many overlays and levels). The frames come separably from the float net p0 (x y z s of
+ * each control point) and the plan's base basis at the lattice points q: per control row
+ * of an overlay the net contracted along u once, per control point 4 taps along w; in
+ * float, as the vertices are, and in double (fsp_refine_frame) where float cannot give
+ * the frame. Returns that level. */
+static int ov_setup(ov_frame *v, const fsp_mask *mask, const tess_q *q,
+                    const f4 p0[FSP_MASK_ROWS][FSP_MASK_COLS], float tiny)
+{
+    const int ML = FSP_REFINE_MAX_LEVEL;
+    const tess_q *qu = q, *qw = q + Q_U;
+    /* a level-1 overlay's control points refined along w to level 2 */
+    f4 lift[(10 << 1) - 3][LIFT_W];
+    ov_points P;
+    int L = 1, k, i, j, a, b, c, bad;
     for (k = 0; k < mask->noverlays; k++)
         L = mask->overlays[k].level > L ? mask->overlays[k].level : L;
     v->on = 1;
@@ -559,7 +642,6 @@ static int ov_setup(ov_frame *v, const fsp_mask *mask)
     for (i = v->mu0; i <= v->mu1; i++)
         memset(v->d[i] + v->mw0, 0, sizeof(f4) * (size_t)(v->mw1 - v->mw0 + 1));
     memset(v->r, 0, sizeof v->r);
-    memset(v->rs, 0, sizeof v->rs);
     {
         float h = 1.0f / (float)(1 << L);
         v->lo_u = (float)v->mu0 * h;
@@ -569,30 +651,92 @@ static int ov_setup(ov_frame *v, const fsp_mask *mask)
     }
     for (k = 0; k < mask->noverlays; k++) {
         const fsp_overlay *o = &mask->overlays[k];
-        int mu = o->u0 << o->level, mw = o->w0 << o->level;
-        for (i = 0; i < o->rows; i++)
-            for (j = 0; j < o->cols; j++) {
-                const fsp_real *q = world + 3 * (o->first + i * o->cols + j);
-                f4 dq = f4_set((float)q[0], (float)q[1], (float)q[2], 0.0f);
-                if (o->level == L) {
-                    v->d[mu + i][mw + j] = f4_add(v->d[mu + i][mw + j], dq);
-                    continue;
+        int mu = o->u0 << o->level, mw = o->w0 << o->level, sh = ML - o->level;
+        const tess_q *w_first = qw + (o->w0 << ML) + (2 << sh), *w_last = w_first + ((o->cols - 1) << sh);
+        int c0 = w_first->first, c1 = w_last->first + K - 1;
+        if (o->level != L)
+            for (i = 0; i < o->rows; i++)
+                memset(lift[i], 0, sizeof(f4) * (size_t)(2 * o->cols + 3));
+        for (i = 0; i < o->rows; i++) {
+            /* the net along u at the row's Greville value: A values, Au u-derivatives */
+            const tess_q *R = qu + (o->u0 << ML) + ((i + 2) << sh);
+            f4 A[FSP_MASK_COLS], Au[FSP_MASK_COLS];
+            for (c = c0; c <= c1; c++) {
+                f4 s0 = f4_mul(f4_splat(R->b[0]), p0[R->first][c]);
+                f4 s1 = f4_mul(f4_splat(R->db[0]), p0[R->first][c]);
+                for (a = 1; a < K; a++) {
+                    s0 = f4_madd(s0, f4_splat(R->b[a]), p0[R->first + a][c]);
+                    s1 = f4_madd(s1, f4_splat(R->db[a]), p0[R->first + a][c]);
                 }
-                /* a level-1 function on the level-2 lattice (FSP_REFINE_MAX_LEVEL is 2) */
-                for (a = 0; a < 5; a++)
-                    for (b = 0; b < 5; b++) {
-                        int iu = 2 * (mu + i) + a, iw = 2 * (mw + j) + b;
-                        v->d[iu][iw] = f4_madd(v->d[iu][iw], f4_splat(two_scale[a] * two_scale[b]), dq);
-                    }
+                A[c] = s0;
+                Au[c] = s1;
             }
+            for (j = 0; j < o->cols; j++) {
+                const tess_q *W = w_first + (j << sh);
+                const fsp_real *oo = mask->ocp[o->first + i * o->cols + j];
+                f4 su = f4_mul(f4_splat(W->b[0]), Au[W->first]), sw = f4_mul(f4_splat(W->db[0]), A[W->first]);
+                for (b = 1; b < K; b++) {
+                    su = f4_madd(su, f4_splat(W->b[b]), Au[W->first + b]);
+                    sw = f4_madd(sw, f4_splat(W->db[b]), A[W->first + b]);
+                }
+                for (c = 0; c < 3; c++) {
+                    P.su[c][j] = F4(su, c);
+                    P.sw[c][j] = F4(sw, c);
+                    P.o[c][j] = (float)oo[c];
+                }
+            }
+            for (j = o->cols; j % LANES; j++) /* a benign frame in the lanes past the row */
+                for (c = 0; c < 3; c++) {
+                    P.su[c][j] = c == 0 ? 1.0f : 0.0f;
+                    P.sw[c][j] = c == 1 ? 1.0f : 0.0f;
+                    P.o[c][j] = 0.0f;
+                }
+            bad = ov_world(&P, o->cols, tiny);
+            for (j = 0; j < o->cols; j++) {
+                f4 dq = f4_set(P.d[0][j], P.d[1][j], P.d[2][j], 0.0f);
+                if (bad) {
+                    float su2 = 0, sw2 = 0, n2, n[3];
+                    for (c = 0; c < 3; c++) {
+                        su2 += P.su[c][j] * P.su[c][j];
+                        sw2 += P.sw[c][j] * P.sw[c][j];
+                    }
+                    n[0] = P.su[1][j] * P.sw[2][j] - P.su[2][j] * P.sw[1][j];
+                    n[1] = P.su[2][j] * P.sw[0][j] - P.su[0][j] * P.sw[2][j];
+                    n[2] = P.su[0][j] * P.sw[1][j] - P.su[1][j] * P.sw[0][j];
+                    n2 = n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
+                    if (!(su2 > tiny && sw2 > tiny && n2 > 1e-4f * su2 * sw2)) {
+                        const fsp_real *oo = mask->ocp[o->first + i * o->cols + j];
+                        fsp_real gu, gw, f[3][3];
+                        fsp_refine_greville(o, i, j, &gu, &gw);
+                        fsp_refine_frame(mask, gu, gw, f);
+                        dq = f4_set((float)(oo[0] * f[0][0] + oo[1] * f[1][0] + oo[2] * f[2][0]),
+                                    (float)(oo[0] * f[0][1] + oo[1] * f[1][1] + oo[2] * f[2][1]),
+                                    (float)(oo[0] * f[0][2] + oo[1] * f[1][2] + oo[2] * f[2][2]), 0.0f);
+                    }
+                }
+                if (o->level == L)
+                    v->d[mu + i][mw + j] = f4_add(v->d[mu + i][mw + j], dq);
+                else /* refined along w now, along u below */
+                    for (b = 0; b < 5; b++)
+                        lift[i][2 * j + b] = f4_madd(lift[i][2 * j + b], f4_splat(two_scale[b]), dq);
+            }
+        }
+        if (o->level != L) /* a level-1 overlay on the level-2 lattice (FSP_REFINE_MAX_LEVEL is 2) */
+            for (i = 0; i < o->rows; i++)
+                for (a = 0; a < 5; a++) {
+                    f4 t = f4_splat(two_scale[a]), *row = v->d[2 * (mu + i) + a] + 2 * mw;
+                    for (j = 0; j < 2 * o->cols + 3; j++)
+                        row[j] = f4_madd(row[j], t, lift[i][j]);
+                }
     }
     return L;
 }
 
-/* The u-contraction of the lattice at grid row R (u). */
+/* The u-contraction of the lattice at grid row R (u): r[m + 3] of each lattice column m
+ * in use, splatted. */
 static void ov_row_setup(ov_frame *v, const ov_urow *R, float u)
 {
-    int a0, a1, a, m;
+    int a0, a1, a, m, c;
     f4 b[4], db[4];
     v->row_on = u >= v->lo_u && u <= v->hi_u;
     if (!v->row_on)
@@ -600,20 +744,29 @@ static void ov_row_setup(ov_frame *v, const ov_urow *R, float u)
     a0 = v->mu0 - (R->g - 3) > 0 ? v->mu0 - (R->g - 3) : 0;
     a1 = v->mu1 - (R->g - 3) < 3 ? v->mu1 - (R->g - 3) : 3;
     for (a = 0; a < 4; a++) {
-        b[a] = f4_splat(R->b[a]);
-        db[a] = f4_splat(R->db[a]);
+        b[a] = f4_splat(a >= a0 && a <= a1 ? R->b[a] : 0.0f);
+        db[a] = f4_splat(a >= a0 && a <= a1 ? R->db[a] : 0.0f);
+    }
+    if (a0 == 0 && a1 == 3) {
+        const f4 *q0 = v->d[R->g - 3], *q1 = v->d[R->g - 2], *q2 = v->d[R->g - 1], *q3 = v->d[R->g];
+        for (m = v->mw0; m <= v->mw1; m++) {
+            f4 s0 = f4_madd(f4_madd(f4_madd(f4_mul(b[0], q0[m]), b[1], q1[m]), b[2], q2[m]), b[3], q3[m]);
+            f4 s1 = f4_madd(f4_madd(f4_madd(f4_mul(db[0], q0[m]), db[1], q1[m]), db[2], q2[m]), db[3], q3[m]);
+            for (c = 0; c < 3; c++) {
+                v->r[m + 3][c] = f4_splat(F4(s0, c));
+                v->r[m + 3][3 + c] = f4_splat(F4(s1, c));
+            }
+        }
+        return;
     }
     for (m = v->mw0; m <= v->mw1; m++) {
         f4 s0 = f4_splat(0.0f), s1 = s0;
-        int c;
         for (a = a0; a <= a1; a++) {
             f4 q = v->d[R->g - 3 + a][m];
             s0 = f4_madd(s0, b[a], q);
             s1 = f4_madd(s1, db[a], q);
         }
         for (c = 0; c < 3; c++) {
-            v->rs[m + 3][c] = F4(s0, c);
-            v->rs[m + 3][3 + c] = F4(s1, c);
             v->r[m + 3][c] = f4_splat(F4(s0, c));
             v->r[m + 3][3 + c] = f4_splat(F4(s1, c));
         }
@@ -621,38 +774,24 @@ static void ov_row_setup(ov_frame *v, const ov_urow *R, float u)
 }
 
 /* Adds the overlays' offset and partials to a block's accumulators acc (x y z, d/du,
- * d/dw): through the plan's window of lattice columns, or lane by lane where the window
- * is wider than the plan keeps. Out of line, so the plain mask's loop keeps its
- * registers. */
+ * d/dw) lane by lane, where the block's window of lattice columns is wider than the plan
+ * keeps (OV_WINDOW: only on coarse grids). Out of line, so the plain mask's loop keeps
+ * its registers. */
 #if defined(__GNUC__)
 __attribute__((noinline))
 #endif
-static void ov_block(f4 acc[9], const ov_frame *o, const ov_wblock *W, const tess_block *B, int L)
+static void ov_block_lanes(f4 acc[9], const ov_frame *o, const tess_block *B, int L)
 {
-    int k, l;
-    if (W->width) {
-        for (k = 0; k < W->width; k++) {
-            const f4 *q = o->r[W->first + k + 3], e = f4_load(W->c[k]), de = f4_load(W->dc[k]);
-            acc[0] = f4_madd(acc[0], e, q[0]);
-            acc[1] = f4_madd(acc[1], e, q[1]);
-            acc[2] = f4_madd(acc[2], e, q[2]);
-            acc[3] = f4_madd(acc[3], e, q[3]);
-            acc[4] = f4_madd(acc[4], e, q[4]);
-            acc[5] = f4_madd(acc[5], e, q[5]);
-            acc[6] = f4_madd(acc[6], de, q[0]);
-            acc[7] = f4_madd(acc[7], de, q[1]);
-            acc[8] = f4_madd(acc[8], de, q[2]);
-        }
-        return;
-    }
+    int l;
     for (l = 0; l < B->lanes; l++) {
         float bb[4], dbb[4], o9[9] = { 0, 0, 0, 0, 0, 0, 0, 0, 0 };
         int gw = ov_basis(B->w[l], (float)(1 << L), 13 << L, bb, dbb), a, e;
         for (a = 0; a < 4; a++)
             for (e = 0; e < 3; e++) {
-                o9[e] += bb[a] * o->rs[gw + a][e];
-                o9[3 + e] += bb[a] * o->rs[gw + a][3 + e];
-                o9[6 + e] += dbb[a] * o->rs[gw + a][e];
+                const f4 *q = o->r[gw + a];
+                o9[e] += bb[a] * F4(q[e], 0);
+                o9[3 + e] += bb[a] * F4(q[3 + e], 0);
+                o9[6 + e] += dbb[a] * F4(q[e], 0);
             }
         for (e = 0; e < 9; e++)
             F4(acc[e], l) += o9[e];
@@ -679,6 +818,9 @@ fsp_result fsp_tess_run(const fsp_tess_plan *plan, const fsp_mask *mask,
     fsp_surface s;
     ov_frame ov;
     int ovl = 0; /* the overlays' lattice level; 0: none */
+    const ov_urow *ov_rows = NULL;
+    int ov_g0 = -1, ov_g1 = -2;
+    const ov_wblock *ov_blocks = NULL;
     assert(plan && mask && out);
     for (r = 0; r < FSP_MASK_ROWS; r++)
         for (c = 0; c < FSP_MASK_COLS; c++) {
@@ -696,11 +838,23 @@ fsp_result fsp_tess_run(const fsp_tess_plan *plan, const fsp_mask *mask,
      * zero: a collapsed row or column, where float rounding alone (about 1e-7 of the
      * coordinates) would set the direction. */
     tiny = (float)(1e-10 * size2);
-    for (k = 0; k < 3 * fsp_refine_cp_count(mask); k++)
-        if (!isfinite(mask->ocp[k / 3][k % 3]))
+    for (k = 0, c = fsp_refine_cp_count(mask); k < c; k++)
+        if (!isfinite(mask->ocp[k][0]) || !isfinite(mask->ocp[k][1]) || !isfinite(mask->ocp[k][2]))
             return FSP_E_NOT_FINITE;
-    if (mask->noverlays)
-        ovl = ov_setup(&ov, mask);
+    ov.row_on = 0;
+    if (mask->noverlays) {
+        ovl = ov_setup(&ov, mask, plan_q(plan), (const f4(*)[FSP_MASK_COLS])p0, tiny);
+        ov_rows = plan_ov_rows(plan, ovl);
+        ov_blocks = plan_ov_blocks(plan, ovl);
+        /* the blocks with a lane inside the overlays' columns: ov_g0 .. ov_g1 */
+        for (g = 0; g < block_count(plan->nw); g++) {
+            const tess_block *B = &plan_blocks(plan)[g];
+            if (B->w[B->lanes - 1] >= ov.lo_w && B->w[0] <= ov.hi_w) {
+                ov_g0 = ov_g0 < 0 ? g : ov_g0;
+                ov_g1 = g;
+            }
+        }
+    }
     nw = plan->nw;
     rows = plan_rows(plan);
     blocks = plan_blocks(plan);
@@ -717,7 +871,7 @@ fsp_result fsp_tess_run(const fsp_tess_plan *plan, const fsp_mask *mask,
             b1[k] = f4_set(R->b[k], R->db[k], R->db[k], R->db[k]);
         }
         if (ovl)
-            ov_row_setup(&ov, &plan_ov_rows(plan, ovl)[i], u);
+            ov_row_setup(&ov, &ov_rows[i], u);
         for (c = 0; c < FSP_MASK_COLS; c++) {
             const int r0 = R->first;
             f4 a0 = f4_mul(b0[0], p0[r0][c]), a1 = f4_mul(b1[0], p1[r0][c]);
@@ -769,27 +923,53 @@ fsp_result fsp_tess_run(const fsp_tess_plan *plan, const fsp_mask *mask,
                 if (k < B->width)
                     TAP(k);
 #undef TAP
-                if (ovl && ov.row_on && B->w[B->lanes - 1] >= ov.lo_w && B->w[0] <= ov.hi_w) {
-                    f4 acc[9];
-                    acc[0] = x;
-                    acc[1] = y;
-                    acc[2] = z;
-                    acc[3] = ux;
-                    acc[4] = uy;
-                    acc[5] = uz;
-                    acc[6] = wx;
-                    acc[7] = wy;
-                    acc[8] = wz;
-                    ov_block(acc, &ov, &plan_ov_blocks(plan, ovl)[g0 + g], B, ovl);
-                    x = acc[0];
-                    y = acc[1];
-                    z = acc[2];
-                    ux = acc[3];
-                    uy = acc[4];
-                    uz = acc[5];
-                    wx = acc[6];
-                    wy = acc[7];
-                    wz = acc[8];
+                if (ov.row_on && g0 + g >= ov_g0 && g0 + g <= ov_g1) {
+                    const ov_wblock *W = &ov_blocks[g0 + g];
+                    if (W->width) {
+                        /* the overlays through the block's window of lattice columns */
+#define OV_TAP(k)                                                             \
+    do {                                                                      \
+        const f4 *q = ov.r[W->first + (k) + 3], e = f4_load(W->c[k]),         \
+                 de = f4_load(W->dc[k]);                                      \
+        x = f4_madd(x, e, q[0]);                                              \
+        y = f4_madd(y, e, q[1]);                                              \
+        z = f4_madd(z, e, q[2]);                                              \
+        ux = f4_madd(ux, e, q[3]);                                            \
+        uy = f4_madd(uy, e, q[4]);                                            \
+        uz = f4_madd(uz, e, q[5]);                                            \
+        wx = f4_madd(wx, de, q[0]);                                           \
+        wy = f4_madd(wy, de, q[1]);                                           \
+        wz = f4_madd(wz, de, q[2]);                                           \
+    } while (0)
+                        for (k = 0; k + 1 < W->width; k += 2) {
+                            OV_TAP(k);
+                            OV_TAP(k + 1);
+                        }
+                        if (k < W->width)
+                            OV_TAP(k);
+#undef OV_TAP
+                    } else {
+                        f4 acc[9];
+                        acc[0] = x;
+                        acc[1] = y;
+                        acc[2] = z;
+                        acc[3] = ux;
+                        acc[4] = uy;
+                        acc[5] = uz;
+                        acc[6] = wx;
+                        acc[7] = wy;
+                        acc[8] = wz;
+                        ov_block_lanes(acc, &ov, B, ovl);
+                        x = acc[0];
+                        y = acc[1];
+                        z = acc[2];
+                        ux = acc[3];
+                        uy = acc[4];
+                        uz = acc[5];
+                        wx = acc[6];
+                        wy = acc[7];
+                        wz = acc[8];
+                    }
                 }
                 v[g][V_X] = x;
                 v[g][V_Y] = y;
