@@ -9,6 +9,7 @@
 #include "facespline/solve.h"
 #include "solve_int.h"
 #include "text_int.h"
+#include "vec_int.h"
 
 static const struct {
     const char *name;
@@ -120,18 +121,6 @@ void fsp_refine_greville(const fsp_overlay *o, int i, int j, fsp_real *u, fsp_re
     *w = (fsp_real)o->w0 + (fsp_real)(j + 2) * h;
 }
 
-static void cross(const fsp_real a[3], const fsp_real b[3], fsp_real c[3])
-{
-    c[0] = a[1] * b[2] - a[2] * b[1];
-    c[1] = a[2] * b[0] - a[0] * b[2];
-    c[2] = a[0] * b[1] - a[1] * b[0];
-}
-
-static fsp_real norm3(const fsp_real a[3])
-{
-    return sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
-}
-
 static void frame_from(const fsp_real du[3], const fsp_real dw[3], fsp_real f[3][3]);
 
 void fsp_refine_frame(const fsp_mask *mask, fsp_real u, fsp_real w, fsp_real f[3][3])
@@ -163,9 +152,9 @@ static void frame_from(const fsp_real du[3], const fsp_real dw[3], fsp_real f[3]
 {
     fsp_real n[3], lu, ln;
     int i;
-    cross(du, dw, n);
-    lu = norm3(du);
-    ln = norm3(n);
+    fspi_cross3(n, du, dw);
+    lu = fspi_norm3(du);
+    ln = fspi_norm3(n);
     if (!(lu > 0.0) || !(ln > 0.0)) {
         memset(f, 0, sizeof(fsp_real) * 9);
         f[0][0] = f[1][1] = f[2][2] = 1.0;
@@ -175,7 +164,7 @@ static void frame_from(const fsp_real du[3], const fsp_real dw[3], fsp_real f[3]
         f[0][i] = du[i] / lu;
         f[2][i] = n[i] / ln;
     }
-    cross(f[2], f[0], f[1]);
+    fspi_cross3(f[1], f[2], f[0]);
 }
 
 /* The base's cubic basis and its derivative at t in span `span`: the closed form where

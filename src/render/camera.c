@@ -5,35 +5,13 @@
 
 #include "facespline/render.h"
 #include "render_int.h"
+#include "../vec_int.h"
 
 static void sub3(fsp_real o[3], const fsp_real a[3], const fsp_real b[3])
 {
     o[0] = a[0] - b[0];
     o[1] = a[1] - b[1];
     o[2] = a[2] - b[2];
-}
-
-static fsp_real dot3(const fsp_real a[3], const fsp_real b[3])
-{
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
-
-static void cross3(fsp_real o[3], const fsp_real a[3], const fsp_real b[3])
-{
-    o[0] = a[1] * b[2] - a[2] * b[1];
-    o[1] = a[2] * b[0] - a[0] * b[2];
-    o[2] = a[0] * b[1] - a[1] * b[0];
-}
-
-static fsp_real norm3(fsp_real a[3])
-{
-    fsp_real l = sqrt(dot3(a, a));
-    if (l > 0) {
-        a[0] /= l;
-        a[1] /= l;
-        a[2] /= l;
-    }
-    return l;
 }
 
 fsp_result fsp_camera_frame_mask(fsp_camera *cam, const fsp_mask *mask)
@@ -53,7 +31,7 @@ fsp_result fsp_camera_frame_mask(fsp_camera *cam, const fsp_mask *mask)
     fsp_mask_eval(mask, 4.0, 5.0, re, NULL, NULL);
     fsp_mask_eval(mask, 4.0, 8.0, le, NULL, NULL);
     sub3(x, le, re);
-    if (norm3(x) <= 0)
+    if (fspi_normalize3(x) <= 0)
         return FSP_E_DEGENERATE;
     /* Up is the mask's own vertical, the centroid of the top row minus that of the bottom
      * row, square to the eye line: upright heads stay upright in every view. (The face
@@ -68,12 +46,12 @@ fsp_result fsp_camera_frame_mask(fsp_camera *cam, const fsp_mask *mask)
         }
     }
     sub3(y, top, bottom);
-    t = dot3(y, x);
+    t = fspi_dot3(y, x);
     for (k = 0; k < 3; k++)
         y[k] -= t * x[k];
-    if (norm3(y) <= 1e-12 * (1.0 + sqrt(dot3(top, top))))
+    if (fspi_normalize3(y) <= 1e-12 * (1.0 + sqrt(fspi_dot3(top, top))))
         return FSP_E_DEGENERATE;
-    cross3(z, x, y);
+    fspi_cross3(z, x, y);
     /* The bounding box of the surface in this frame, from a 41 x 53 grid of its points.
      * (The control points' box can be much larger than the surface: border control
      * points that few samples constrain stand off it, and framing on them pushed real
@@ -86,9 +64,9 @@ fsp_result fsp_camera_frame_mask(fsp_camera *cam, const fsp_mask *mask)
         for (c = 0; c <= 52; c++) {
             fsp_real p[FSP_MASK_DIM], l[3];
             fsp_mask_eval(mask, FSP_MASK_UMAX * r / 40.0, FSP_MASK_WMAX * c / 52.0, p, NULL, NULL);
-            l[0] = dot3(p, x);
-            l[1] = dot3(p, y);
-            l[2] = dot3(p, z);
+            l[0] = fspi_dot3(p, x);
+            l[1] = fspi_dot3(p, y);
+            l[2] = fspi_dot3(p, z);
             for (k = 0; k < 3; k++) {
                 lo[k] = l[k] < lo[k] ? l[k] : lo[k];
                 hi[k] = l[k] > hi[k] ? l[k] : hi[k];
@@ -110,7 +88,7 @@ fsp_result fsp_camera_frame_mask(fsp_camera *cam, const fsp_mask *mask)
     for (k = 0; k < 3; k++)
         out.target[k] = 0.5 * (lo[0] + hi[0]) * x[k] + 0.5 * (lo[1] + hi[1]) * y[k] +
                         0.5 * (lo[2] + hi[2]) * z[k];
-    out.radius = sqrt(dot3(d, d));
+    out.radius = sqrt(fspi_dot3(d, d));
     if (!(out.radius > 0))
         return FSP_E_DEGENERATE;
     *cam = out;
@@ -187,17 +165,17 @@ void fspi_render_camera_matrices(const fsp_camera *cam, int width, int height, f
     for (k = 0; k < 3; k++)
         back[k] = cos(pitch) * sin(yaw) * cam->x[k] + sin(pitch) * cam->y[k] +
                   cos(pitch) * cos(yaw) * cam->z[k];
-    norm3(back);
+    fspi_normalize3(back);
     dist = cam->ortho ? 4.0 * cam->radius : cam->radius / sin(0.5 * fov) * 1.02;
     for (k = 0; k < 3; k++)
         eye[k] = cam->target[k] + dist * back[k];
-    cross3(right, cam->y, back);
-    if (norm3(right) <= 0) { /* looking straight down the face's y axis */
+    fspi_cross3(right, cam->y, back);
+    if (fspi_normalize3(right) <= 0) { /* looking straight down the face's y axis */
         for (k = 0; k < 3; k++)
             right[k] = cam->x[k];
     }
-    cross3(up, back, right);
-    norm3(up);
+    fspi_cross3(up, back, right);
+    fspi_normalize3(up);
     /* The view matrix (column-major): rows right, up, back; translation -R eye. */
     memset(view, 0, 16 * sizeof *view);
     for (k = 0; k < 3; k++) {
@@ -205,9 +183,9 @@ void fspi_render_camera_matrices(const fsp_camera *cam, int width, int height, f
         view[4 * k + 1] = (float)up[k];
         view[4 * k + 2] = (float)back[k];
     }
-    view[12] = (float)-dot3(right, eye);
-    view[13] = (float)-dot3(up, eye);
-    view[14] = (float)-dot3(back, eye);
+    view[12] = (float)-fspi_dot3(right, eye);
+    view[13] = (float)-fspi_dot3(up, eye);
+    view[14] = (float)-fspi_dot3(back, eye);
     view[15] = 1.0f;
     /* Near and far keep a scan that reaches past the mask (ears, neck) inside. */
     n = dist - 3.0 * cam->radius;
