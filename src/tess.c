@@ -25,6 +25,7 @@
 
 #include "facespline/refine.h"
 #include "facespline/tess.h"
+#include "vec_int.h"
 
 #define K FSP_MASK_ORDER
 /* The per-frame tessellator writes out the four terms of the cubic basis. */
@@ -55,26 +56,35 @@ static fsp_real param_w(int j, int nw)
     return FSP_MASK_WMAX * (fsp_real)j / (fsp_real)(nw - 1);
 }
 
-/* The normal where dS/du x dS/dw vanishes (a collapsed boundary row or column): the
- * normal a step inside the domain, else (0, 0, 1). The one place this rule lives. */
-static void collapsed_normal(const fsp_surface *s, fsp_real u, fsp_real w, fsp_real n[3])
+/* A partial derivative of the surface at most TESS_COLLAPSED times the largest
+ * control point coordinate long (per parameter unit) is zero: a collapsed row or column.
+ * Rounding alone leaves a collapsed row's dS/dw about 1e-16 of the coordinates long, and
+ * away from the origin its cross product with dS/du would give a normal of noise. */
+#define TESS_COLLAPSED 1e-12
+
+/* The largest squared length of a control point's x y z. */
+static fsp_real net_size2(const fsp_mask *mask)
 {
-    fsp_real ui = u < 5 ? u + 1e-4 : u - 1e-4, wi = w < 6.5 ? w + 1e-4 : w - 1e-4;
-    if (!fsp_surface_normal(s, ui, wi, n)) {
-        n[0] = n[1] = 0;
-        n[2] = 1;
-    }
+    fsp_real size2 = 0;
+    int r, c;
+    for (r = 0; r < FSP_MASK_ROWS; r++)
+        for (c = 0; c < FSP_MASK_COLS; c++) {
+            const fsp_real *q = mask->cp[r][c];
+            fsp_real q2 = fspi_dot3(q, q);
+            size2 = q2 > size2 ? q2 : size2;
+        }
+    return size2;
 }
 
-/* The unit normal du x dw of the refined surface; 0 where it vanishes. */
-static int refined_normal(const fsp_real *du, const fsp_real *dw, fsp_real n[3])
+/* The unit normal du x dw of the surface from its partials; 0 where it vanishes or a
+ * partial is collapsed (TESS_COLLAPSED; size2 from net_size2). */
+static int partials_normal(const fsp_real *du, const fsp_real *dw, fsp_real size2, fsp_real n[3])
 {
+    const fsp_real tiny = TESS_COLLAPSED * TESS_COLLAPSED * size2;
     fsp_real len;
-    n[0] = du[1] * dw[2] - du[2] * dw[1];
-    n[1] = du[2] * dw[0] - du[0] * dw[2];
-    n[2] = du[0] * dw[1] - du[1] * dw[0];
-    len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-    if (!(len > 0.0)) {
+    fspi_cross3(n, du, dw);
+    len = fspi_norm3(n);
+    if (!(fspi_dot3(du, du) > tiny) || !(fspi_dot3(dw, dw) > tiny) || !(len > 0.0)) {
         n[0] = n[1] = n[2] = 0.0;
         return 0;
     }
@@ -82,6 +92,28 @@ static int refined_normal(const fsp_real *du, const fsp_real *dw, fsp_real n[3])
     n[1] /= len;
     n[2] /= len;
     return 1;
+}
+
+/* The unit normal of the (refined) mask at (u, w), in double. Where it collapses (a
+ * collapsed boundary row or column) the normal a step inside the domain, else (0, 0, 1).
+ * The one place this rule lives. */
+static void mask_normal(const fsp_mask *mask, fsp_real size2, fsp_real u, fsp_real w,
+                        const fsp_real *du, const fsp_real *dw, fsp_real n[3])
+{
+    fsp_real p[FSP_MASK_DIM], di[FSP_MASK_DIM], wi[FSP_MASK_DIM];
+    fsp_real ui = u < 5 ? u + 1e-4 : u - 1e-4, wn = w < 6.5 ? w + 1e-4 : w - 1e-4;
+    if (!du || !dw) {
+        fsp_mask_eval(mask, u, w, p, di, wi);
+        du = di;
+        dw = wi;
+    }
+    if (partials_normal(du, dw, size2, n))
+        return;
+    fsp_mask_eval(mask, ui, wn, p, di, wi);
+    if (!partials_normal(di, wi, size2, n)) {
+        n[0] = n[1] = 0;
+        n[2] = 1;
+    }
 }
 
 int fsp_tess_vertex_count(int nu, int nw)
@@ -109,12 +141,12 @@ static void cell_triangles(uint32_t *idx, int i, int j, int nw)
 
 int fsp_mask_tessellate(const fsp_mask *mask, const fsp_tess *tess)
 {
-    fsp_surface s;
+    fsp_real size2;
     int nu = side_u(tess->nu), nw = side_w(tess->nw), i, j, tris = 0;
     assert(mask && tess && tess->positions && tess->indices);
     if (!grid_ok(nu, nw))
         return -1;
-    fsp_mask_surface(mask, &s);
+    size2 = net_size2(mask);
     for (i = 0; i < nu; i++) {
         fsp_real u = param_u(i, nu);
         for (j = 0; j < nw; j++) {
@@ -127,8 +159,7 @@ int fsp_mask_tessellate(const fsp_mask *mask, const fsp_tess *tess)
             tess->positions[3 * v + 2] = (float)p[2];
             if (tess->normals) {
                 fsp_real n[3];
-                if (!(mask->noverlays ? refined_normal(du, dw, n) : fsp_surface_normal(&s, u, w, n)))
-                    collapsed_normal(&s, u, w, n);
+                mask_normal(mask, size2, u, w, du, dw, n);
                 tess->normals[3 * v + 0] = (float)n[0];
                 tess->normals[3 * v + 1] = (float)n[1];
                 tess->normals[3 * v + 2] = (float)n[2];
@@ -815,7 +846,6 @@ fsp_result fsp_tess_run(const fsp_tess_plan *plan, const fsp_mask *mask,
     int i, c, k, r, l, g, g0, nw;
     fsp_real size2 = 0;
     float tiny;
-    fsp_surface s;
     ov_frame ov;
     int ovl = 0; /* the overlays' lattice level; 0: none */
     const ov_urow *ov_rows = NULL;
@@ -858,7 +888,6 @@ fsp_result fsp_tess_run(const fsp_tess_plan *plan, const fsp_mask *mask,
     nw = plan->nw;
     rows = plan_rows(plan);
     blocks = plan_blocks(plan);
-    fsp_mask_surface(mask, &s);
     for (i = 0; i < plan->nu; i++) {
         /* Contract along u: rs[d][c] holds value d of column c at u_i in all lanes. */
         f4 rs[ROW_VALUES * FSP_MASK_COLS];
@@ -1032,16 +1061,7 @@ fsp_result fsp_tess_run(const fsp_tess_plan *plan, const fsp_mask *mask,
                     } else {
                         fsp_real nd[3], ud = param_u(i, plan->nu),
                                     wd = param_w(LANES * (g0 + g) + l, nw);
-                        int good;
-                        if (mask->noverlays) {
-                            fsp_real pp[FSP_MASK_DIM], du[FSP_MASK_DIM], dw[FSP_MASK_DIM];
-                            fsp_mask_eval(mask, ud, wd, pp, du, dw);
-                            good = refined_normal(du, dw, nd);
-                        } else {
-                            good = fsp_surface_normal(&s, ud, wd, nd);
-                        }
-                        if (!good)
-                            collapsed_normal(&s, ud, wd, nd);
+                        mask_normal(mask, size2, ud, wd, NULL, NULL, nd);
                         n[0] = (float)nd[0];
                         n[1] = (float)nd[1];
                         n[2] = (float)nd[2];

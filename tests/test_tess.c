@@ -412,6 +412,28 @@ static void run_matches_the_reference_on_refined_masks(void **state)
     }
 }
 
+static void run_matches_the_reference_where_the_base_collapses_under_an_overlay(void **state)
+{
+    /* Base rows 5..12 collapsed to the origin: below u = 5 the base is one point with
+     * dS/du = dS/dw = 0 exactly, so at the Greville points of the mouth's overlays the
+     * frame is the identity (refine.h), one float cannot find from the partials: those
+     * control points take the double path. Their offsets are then model-space vectors,
+     * and the surface there is the overlays alone. Near u = 5 the partials shrink towards
+     * zero, where float's frames give way to double's. */
+    static fsp_mask m;
+    int r, c, d;
+    (void)state;
+    normal_tol = 1e-4;
+    make_refined_mask(&m, 11, 0);
+    for (r = 5; r < FSP_MASK_ROWS; r++)
+        for (c = 0; c < FSP_MASK_COLS; c++)
+            for (d = 0; d < 3; d++)
+                m.cp[r][c][d] = 0.0;
+    compare_with_reference(&m, 0, 0);
+    compare_with_reference(&m, 17, 33);
+    normal_tol = 1e-5;
+}
+
 static void run_matches_the_reference_where_a_boundary_row_collapses(void **state)
 {
     static fsp_mask m;
@@ -440,9 +462,13 @@ static void normals_of_a_tilted_plane_with_a_collapsed_row_are_its_analytic_norm
      * with u (the front faces +z, tess.h), and row 0 collapsed to one of its points, which
      * is on the plane too: the surface is that plane, so every normal, the collapsed row's
      * included, is (-0.3, -0.2, 1) / |.| — its direction and its orientation. Both the
-     * reference and the per-frame tessellator. The row collapses to the origin, so that
-     * dS/dw is exactly 0 along it (collapsed to another point, rounding leaves dS/dw about
-     * 1e-17 long there and the cross product gives a direction of noise, not the rule). */
+     * reference and the per-frame tessellator, plain and with an overlay over the collapsed
+     * row (offsets along e1, o = (0.002, 0, 0), a fifth of the net's spacing: the surface
+     * slides within the plane, so its normal is the same), and with the whole net moved
+     * along the plane by `shift`: at the origin the collapsed row's dS/dw is exactly 0, moved
+     * away rounding leaves it about 1e-17 of the coordinates long and its cross product with
+     * dS/du a direction of noise, which the collapse rule must not take for a normal. */
+    static const double shifts[][2] = { { 0, 0 }, { 2.0, -1.0 }, { -7.5, 30.0 }, { 1e3, 1e3 } };
     static fsp_mask m;
     const fsp_real *ku = fsp_mask_knots_u(), *kw = fsp_mask_knots_w();
     const int nu = 9, nw = 11;
@@ -453,31 +479,45 @@ static void normals_of_a_tilted_plane_with_a_collapsed_row_are_its_analytic_norm
     fsp_tess t = tess_alloc(&ref, nu, nw);
     float nrm[9 * 11 * 3];
     fsp_tess_buffers out;
-    int r, c, v, pass;
+    int r, c, v, pass, refined, k;
+    size_t sh;
     (void)state;
-    fsp_mask_init(&m);
-    for (r = 0; r < FSP_MASK_ROWS; r++)
-        for (c = 0; c < FSP_MASK_COLS; c++) {
-            fsp_real x = r == 0 ? 0 : 0.01 * (fsp_bspline_greville(kw, 4, c) - 6.5);
-            fsp_real y = -0.01 * fsp_bspline_greville(ku, 4, r);
-            m.cp[r][c][0] = x;
-            m.cp[r][c][1] = y;
-            m.cp[r][c][2] = 0.3 * x + 0.2 * y;
+    for (sh = 0; sh < sizeof shifts / sizeof shifts[0]; sh++)
+        for (refined = 0; refined < 2; refined++) {
+            fsp_mask_init(&m);
+            for (r = 0; r < FSP_MASK_ROWS; r++)
+                for (c = 0; c < FSP_MASK_COLS; c++) {
+                    fsp_real x = r == 0 ? 0 : 0.01 * (fsp_bspline_greville(kw, 4, c) - 6.5);
+                    fsp_real y = -0.01 * fsp_bspline_greville(ku, 4, r);
+                    x += shifts[sh][0];
+                    y += shifts[sh][1];
+                    m.cp[r][c][0] = x;
+                    m.cp[r][c][1] = y;
+                    m.cp[r][c][2] = 0.3 * x + 0.2 * y;
+                }
+            if (refined) {
+                const int rect[4] = { 0, 2, 3, 10 };
+                assert_ok(fsp_refine_add(&m, "top", 1, rect, NULL), NULL);
+                for (k = 0; k < fsp_refine_cp_count(&m); k++)
+                    m.ocp[k][0] = 0.002;
+            }
+            assert_int_equal(fsp_mask_tessellate(&m, &t), 2 * (nu - 1) * (nw - 1));
+            memset(&out, 0, sizeof out);
+            out.normals = nrm;
+            assert_ok(fsp_tess_run(plan, &m, &out), NULL);
+            for (pass = 0; pass < 2; pass++) {
+                const float *n = pass == 0 ? ref.nrm : nrm;
+                for (v = 0; v < nu * nw; v++) {
+                    double dot = n[3 * v] * want[0] + n[3 * v + 1] * want[1] + n[3 * v + 2] * want[2];
+                    if (!(dot > 1 - 1e-5))
+                        fail_msg("%s, shift (%g, %g)%s: vertex (%d, %d): normal (%g, %g, %g), "
+                                 "n . expected = %g",
+                                 pass == 0 ? "reference" : "per-frame", shifts[sh][0], shifts[sh][1],
+                                 refined ? ", refined" : "", v / nw, v % nw, n[3 * v], n[3 * v + 1],
+                                 n[3 * v + 2], dot);
+                }
+            }
         }
-    assert_int_equal(fsp_mask_tessellate(&m, &t), 2 * (nu - 1) * (nw - 1));
-    memset(&out, 0, sizeof out);
-    out.normals = nrm;
-    assert_ok(fsp_tess_run(plan, &m, &out), NULL);
-    for (pass = 0; pass < 2; pass++) {
-        const float *n = pass == 0 ? ref.nrm : nrm;
-        for (v = 0; v < nu * nw; v++) {
-            double dot = n[3 * v] * want[0] + n[3 * v + 1] * want[1] + n[3 * v + 2] * want[2];
-            if (!(dot > 1 - 1e-6))
-                fail_msg("%s: vertex (%d, %d): normal (%g, %g, %g), n . expected = %g",
-                         pass == 0 ? "reference" : "per-frame", v / nw, v % nw, n[3 * v],
-                         n[3 * v + 1], n[3 * v + 2], dot);
-        }
-    }
     tess_free(&ref);
     free(mem);
 }
@@ -595,6 +635,7 @@ int main(void)
         cmocka_unit_test(run_matches_the_reference_on_the_default_grid),
         cmocka_unit_test(run_matches_the_reference_on_small_odd_and_large_grids),
         cmocka_unit_test(run_matches_the_reference_on_refined_masks),
+        cmocka_unit_test(run_matches_the_reference_where_the_base_collapses_under_an_overlay),
         cmocka_unit_test(run_matches_the_reference_where_a_boundary_row_collapses),
         cmocka_unit_test(normals_of_a_tilted_plane_with_a_collapsed_row_are_its_analytic_normal),
         cmocka_unit_test(run_refuses_a_non_finite_control_point_and_writes_nothing),

@@ -5,8 +5,10 @@
  * (i, j) (row i along u, column j along w) at u = 10 i / (nu - 1), w = 13 j / (nw - 1),
  * stored at index v = i * nw + j. Two triangles per cell, counter-clockwise seen from the
  * front (+z side of the face frame for a fitted face). Where the surface collapses (a
- * zero cross product dS/du x dS/dw) the normal is taken a step inside the domain, and
- * (0, 0, 1) when that collapses too.
+ * zero cross product dS/du x dS/dw, or dS/du or dS/dw at most 1e-12 of the largest
+ * control point coordinate long: a row or column collapsed to one point, wherever that
+ * point lies) the normal is taken a step inside the domain, and (0, 0, 1) when that
+ * collapses too.
  *
  * Per frame, use a plan: the basis values of the nu + nw parameter values computed once,
  * in caller memory, then fsp_tess_run for each posed mask (about 0.03 ms at the default
