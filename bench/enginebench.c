@@ -26,44 +26,15 @@ enum { CASE_COPY, CASE_POSE, CASE_TESS, CASE_BOTH, CASE_REFINED, CASES };
 static const char *const case_names[CASES] = { "copy", "pose", "tessellate", "pose_tessellate",
                                                "pose_tessellate_refined" };
 
-/* The built-in synthetic face fitted as tool_synth_mask does, then refined (mouth and
- * eyes, two levels): `base` without the overlays, `refined` with them. */
+/* The built-in synthetic face (tool_synth_mask), and the same refined (mouth and eyes,
+ * two levels): `base` without the overlays, `refined` with them. */
 static int synth_masks(fsp_mask *base, fsp_mask *refined)
 {
-    fsp_scan *scan = tool_scan_new(200, 200);
-    fsp_params *params = tool_params_new(200, 200);
-    fsp_landmarks lm;
-    fsp_fit_desc fd;
     fsp_refine_desc rd;
-    size_t ws, rs;
-    void *work = NULL;
-    fsp_result r = FSP_E_BUFFER;
     memset(&rd, 0, sizeof rd);
     rd.regions = FSP_REFINE_MOUTH | FSP_REFINE_EYES;
     rd.levels = 2;
-    if (!scan || !params || fsp_synth_face(scan, &lm, NULL) != FSP_OK ||
-        fsp_param_pinned(params, scan, &lm, NULL) != FSP_OK)
-        goto done;
-    ws = fsp_fit_workspace_size(scan);
-    rs = fsp_refine_workspace_size(scan, &rd);
-    work = malloc(ws > rs ? ws : rs);
-    if (!work)
-        goto done;
-    memset(&fd, 0, sizeof fd);
-    fd.skip_errors = 1;
-    fsp_mask_init(base);
-    fsp_mask_default_trims(base);
-    r = fsp_fit_grid(base, scan, params, &fd, work, ws, NULL, NULL);
-    *refined = *base;
-    if (r == FSP_OK)
-        r = fsp_refine_fit(refined, scan, params, &rd, work, rs, NULL, NULL);
-done:
-    free(work);
-    free(params);
-    free(scan);
-    if (r != FSP_OK)
-        tool_error("the synthetic face did not fit: %s", fsp_result_string(r));
-    return r == FSP_OK ? 0 : -1;
+    return tool_synth_mask_refined(base, refined, &rd);
 }
 
 /* Four seconds at 25 fps through the emotions of the built-in table and single AUs. */

@@ -58,7 +58,7 @@ int fsp_tess_index_count(int nu, int nw);
 typedef struct fsp_tess_plan fsp_tess_plan;
 
 /* Bytes of the plan for nu x nw (0: the defaults); 0 when a side is outside
- * 2..FSP_TESS_MAX. 28 KB for the default grid, 377 KB at most (about half of it for
+ * 2..FSP_TESS_MAX. 31 KB for the default grid, 380 KB at most (about half of it for
  * the overlays of refined masks). */
 size_t fsp_tess_plan_size(int nu, int nw);
 
@@ -88,9 +88,12 @@ typedef struct fsp_tess_buffers {
  * computed in double as fsp_mask_tessellate does. A vertex depends on its 4 x 4 control
  * points only, bit for bit (on a refined mask, and on the overlay control points whose
  * support holds it). A refined mask's overlays (facespline/refine.h) are resolved in
- * their frames once per call and summed on the uniform lattice of the finest level (a
- * level-1 overlay refined to level 2 by the two-scale relation), then added to the
- * positions and partials separably as the base is; the grid stays the plan's. Returns
+ * their frames once per call, in float from the plan's base basis at the overlay
+ * lattice's points (in double where float cannot give a frame's direction, as for the
+ * normals), and summed on the uniform lattice of the finest level (a level-1 overlay
+ * refined to level 2 by the two-scale relation), then added to the positions and
+ * partials separably as the base is, only on the grid rows and blocks of vertices their
+ * rectangles reach; the grid stays the plan's. Returns
  * FSP_OK, or FSP_E_NOT_FINITE (nothing written) when a control point or an overlay
  * offset is not finite. */
 fsp_result fsp_tess_run(const fsp_tess_plan *plan, const fsp_mask *mask,

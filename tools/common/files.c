@@ -251,27 +251,34 @@ int tool_save_landmarks(const fsp_landmarks *lm, const char *path)
     return tool_save(path, write_landmarks, lm);
 }
 
-int tool_synth_mask(fsp_mask *mask)
+/* The synthetic face fitted into *base and, with `refine`, refined into *refined. */
+static int synth_fit(fsp_mask *base, fsp_mask *refined, const fsp_refine_desc *refine)
 {
     fsp_scan *scan = tool_scan_new(200, 200);
     fsp_params *params = tool_params_new(200, 200);
     fsp_landmarks lm;
     fsp_fit_desc fd;
-    size_t ws;
+    size_t ws, rs = 0;
     void *work = NULL;
     fsp_result r = FSP_E_BUFFER;
     if (!scan || !params || fsp_synth_face(scan, &lm, NULL) != FSP_OK ||
         fsp_param_pinned(params, scan, &lm, NULL) != FSP_OK)
         goto done;
     ws = fsp_fit_workspace_size(scan);
-    work = malloc(ws);
+    if (refine)
+        rs = fsp_refine_workspace_size(scan, refine);
+    work = malloc(ws > rs ? ws : rs);
     if (!work)
         goto done;
     memset(&fd, 0, sizeof fd);
     fd.skip_errors = 1;
-    fsp_mask_init(mask);
-    fsp_mask_default_trims(mask);
-    r = fsp_fit_grid(mask, scan, params, &fd, work, ws, NULL, NULL);
+    fsp_mask_init(base);
+    fsp_mask_default_trims(base);
+    r = fsp_fit_grid(base, scan, params, &fd, work, ws, NULL, NULL);
+    if (r == FSP_OK && refine) {
+        *refined = *base;
+        r = fsp_refine_fit(refined, scan, params, refine, work, rs, NULL, NULL);
+    }
 done:
     free(work);
     free(params);
@@ -279,4 +286,15 @@ done:
     if (r != FSP_OK)
         tool_error("the synthetic face did not fit: %s", fsp_result_string(r));
     return r == FSP_OK ? 0 : -1;
+}
+
+int tool_synth_mask(fsp_mask *mask)
+{
+    return synth_fit(mask, NULL, NULL);
+}
+
+int tool_synth_mask_refined(fsp_mask *mask, fsp_mask *refined, const fsp_refine_desc *refine)
+{
+    static fsp_mask scratch;
+    return synth_fit(mask ? mask : &scratch, refined, refine);
 }

@@ -48,5 +48,8 @@ int tool_save_begin(tool_out *o, const char *path, tool_writer_fn write, const v
 /* The built-in synthetic face (200 x 200) fitted pinned with the default trims and no
  * error figures: the mask the benchmarks time. 0, or -1 after a message. */
 int tool_synth_mask(fsp_mask *mask);
+/* The same, then `refined` = that mask with the overlays of `refine` fitted to the same
+ * samples (fsp_refine_fit); `mask` may be NULL. 0, or -1 after a message. */
+int tool_synth_mask_refined(fsp_mask *mask, fsp_mask *refined, const fsp_refine_desc *refine);
 
 #endif
