@@ -594,6 +594,18 @@ static const float two_scale[5] = { 0.125f, 0.5f, 0.75f, 0.5f, 0.125f };
 typedef char ov_levels_are_1_or_2[FSP_REFINE_MAX_LEVEL == 2 ? 1 : -1];
 
 
+/* 1 / sqrt(a) to about 1e-7: SSE's estimate and a Newton step (x (1.5 - a x^2 / 2)),
+ * the division and square root elsewhere. Infinite or NaN where a is 0. */
+static f4 f4_rsqrt(f4 a)
+{
+#if TESS_SSE
+    f4 x = (f4)_mm_rsqrt_ps((__m128)a);
+    return f4_mul(x, f4_sub(f4_splat(1.5f), f4_mul(f4_mul(f4_splat(0.5f), a), f4_mul(x, x))));
+#else
+    return f4_div(f4_splat(1.0f), f4_sqrt(a));
+#endif
+}
+
 /* Most free control points in one row of an overlay, and that rounded up to lanes. */
 #define OV_COLS ((13 << FSP_REFINE_MAX_LEVEL) - 3)
 #define OV_COLS4 ((OV_COLS + LANES - 1) / LANES * LANES)
@@ -621,7 +633,7 @@ static int ov_world(ov_points *P, int n, float tiny)
         f4 su2 = f4_madd(f4_madd(f4_mul(ux, ux), uy, uy), uz, uz);
         f4 sw2 = f4_madd(f4_madd(f4_mul(wx, wx), wy, wy), wz, wz);
         f4 n2 = f4_madd(f4_madd(f4_mul(nx, nx), ny, ny), nz, nz);
-        f4 one = f4_splat(1.0f), iu = f4_div(one, f4_sqrt(su2)), in = f4_div(one, f4_sqrt(n2));
+        f4 iu = f4_rsqrt(su2), in = f4_rsqrt(n2);
         /* e1 = su iu, n = (nx ny nz) in, e2 = n x e1 = (n x su) in iu */
         f4 o1 = f4_mul(f4_load(P->o[0] + j), iu), o2 = f4_mul(f4_mul(f4_load(P->o[1] + j), iu), in);
         f4 o3 = f4_mul(f4_load(P->o[2] + j), in);
@@ -849,7 +861,7 @@ fsp_result fsp_tess_run(const fsp_tess_plan *plan, const fsp_mask *mask,
     ov_frame ov;
     int ovl = 0; /* the overlays' lattice level; 0: none */
     const ov_urow *ov_rows = NULL;
-    int ov_g0 = -1, ov_g1 = -2;
+    int ov_g0 = -1, ov_g1 = -2, ov_row = 0;
     const ov_wblock *ov_blocks = NULL;
     assert(plan && mask && out);
     for (r = 0; r < FSP_MASK_ROWS; r++)
@@ -899,8 +911,10 @@ fsp_result fsp_tess_run(const fsp_tess_plan *plan, const fsp_mask *mask,
             b0[k] = f4_splat(R->b[k]);
             b1[k] = f4_set(R->b[k], R->db[k], R->db[k], R->db[k]);
         }
-        if (ovl)
+        if (ovl) {
             ov_row_setup(&ov, &ov_rows[i], u);
+            ov_row = ov.row_on;
+        }
         for (c = 0; c < FSP_MASK_COLS; c++) {
             const int r0 = R->first;
             f4 a0 = f4_mul(b0[0], p0[r0][c]), a1 = f4_mul(b1[0], p1[r0][c]);
@@ -952,7 +966,7 @@ fsp_result fsp_tess_run(const fsp_tess_plan *plan, const fsp_mask *mask,
                 if (k < B->width)
                     TAP(k);
 #undef TAP
-                if (ov.row_on && g0 + g >= ov_g0 && g0 + g <= ov_g1) {
+                if (ov_row && g0 + g >= ov_g0 && g0 + g <= ov_g1) {
                     const ov_wblock *W = &ov_blocks[g0 + g];
                     if (W->width) {
                         /* the overlays through the block's window of lattice columns */
