@@ -9,6 +9,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "files.h"
 #include "testutil.h"
 
 static void escapes_are(const char *in, const char *want)
@@ -188,6 +189,33 @@ static void a_group_whose_last_rename_fails_leaves_nothing(void **state)
     unlink(b);
 }
 
+static void the_refined_synthetic_face_is_the_plain_one_with_its_overlays(void **state)
+{
+    /* tool_synth_mask_refined's base is tool_synth_mask's mask bit for bit, and its refined
+     * mask that base with the overlays asked for, fitted (non-zero offsets): mouth and eyes
+     * at two levels are four overlays of 55 + 85 + 55 + 125 control points (refine.h). */
+    static fsp_mask plain, base, refined;
+    fsp_refine_desc rd;
+    int k, moved = 0;
+    (void)state;
+    memset(&rd, 0, sizeof rd);
+    rd.regions = FSP_REFINE_MOUTH | FSP_REFINE_EYES;
+    rd.levels = 2;
+    assert_int_equal(tool_synth_mask(&plain), 0);
+    assert_int_equal(tool_synth_mask_refined(&base, &refined, &rd), 0);
+    assert_memory_equal(&base, &plain, sizeof plain);
+    assert_int_equal(plain.noverlays, 0);
+    assert_int_equal(refined.noverlays, 4);
+    assert_int_equal(fsp_refine_cp_count(&refined), 55 + 85 + 55 + 125);
+    assert_memory_equal(refined.cp, plain.cp, sizeof plain.cp);
+    for (k = 0; k < fsp_refine_cp_count(&refined); k++)
+        moved += refined.ocp[k][0] != 0 || refined.ocp[k][1] != 0 || refined.ocp[k][2] != 0;
+    assert_true(moved > fsp_refine_cp_count(&refined) / 2);
+    /* the base may be left out */
+    assert_int_equal(tool_synth_mask_refined(NULL, &base, &rd), 0);
+    assert_memory_equal(&base, &refined, sizeof refined);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -196,6 +224,7 @@ int main(void)
         cmocka_unit_test(outputs_and_inputs_are_checked_before_the_work),
         cmocka_unit_test(a_name_at_the_folder_limit_is_written),
         cmocka_unit_test(a_group_whose_last_rename_fails_leaves_nothing),
+        cmocka_unit_test(the_refined_synthetic_face_is_the_plain_one_with_its_overlays),
     };
     return cmocka_run_group_tests(tests, setup_dir, remove_dir);
 }
