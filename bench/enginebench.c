@@ -14,7 +14,10 @@
  * The mask is the built-in synthetic face fitted with pinned parameters (or --mask FILE),
  * the AU table the built-in one, the grid the default 61 x 79. The targets, measured in
  * the same run: pose_tessellate <= 20 x copy, pose_tessellate_refined <= 1.5 x
- * pose_tessellate. */
+ * pose_tessellate. --case NAME runs that case alone (the others' rows and the ratios
+ * they take part in are left out), for instruction counts under callgrind:
+ *   valgrind --tool=callgrind --toggle-collect=fsp_seq_sample --toggle-collect=fsp_facs_pose
+ *            --toggle-collect=fsp_tess_run build/enginebench --frames 100 --case NAME */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -50,7 +53,7 @@ static const char sequence[] = "facespline-seq 1\n"
 
 static int usage(FILE *f)
 {
-    fprintf(f, "usage: enginebench [--csv] [--frames N] [--mask MASK.fsm]\n");
+    fprintf(f, "usage: enginebench [--csv] [--frames N] [--mask MASK.fsm] [--case NAME]\n");
     return f == stdout ? TOOL_EXIT_OK : TOOL_EXIT_USAGE;
 }
 
@@ -60,7 +63,7 @@ int main(int argc, char **argv)
     static fsp_au_table table;
     static fsp_seq seq;
     const char *mask_path = NULL;
-    int frames = 5000, csv = 0, i, c, f, nu, nw, nv, nframes;
+    int frames = 5000, csv = 0, only = -1, i, c, f, nu, nw, nv, nframes;
     size_t plan_size, vbytes;
     void *plan_mem;
     fsp_tess_plan *plan;
@@ -81,6 +84,15 @@ int main(int argc, char **argv)
             i++;
         } else if (!strcmp(a, "--mask") && *val) {
             mask_path = val;
+            i++;
+        } else if (!strcmp(a, "--case") && *val) {
+            for (c = 0; c < CASES && strcmp(val, case_names[c]); c++)
+                ;
+            if (c == CASES) {
+                tool_error("unknown case '%s'", val);
+                return usage(stderr);
+            }
+            only = c;
             i++;
         } else if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
             return usage(stdout);
@@ -134,71 +146,87 @@ int main(int argc, char **argv)
     for (f = 0; f < frames; f++) {
         double t0, t1;
         int fr = f % nframes;
-        t0 = tool_now();
-        memcpy(copy, vertices, vbytes);
-        t1 = tool_now();
-        t[CASE_COPY][f] = t1 - t0;
-        sink += copy[(size_t)f % ((size_t)nv * FSP_TESS_VERTEX_FLOATS)];
-
-        t0 = tool_now();
-        fsp_seq_sample(&w, &seq, fr);
-        r = fsp_facs_pose(&posed, &neutral, &table, &w);
-        t1 = tool_now();
-        t[CASE_POSE][f] = t1 - t0;
-        if (r != FSP_OK) {
-            tool_error("pose failed: %s", fsp_result_string(r));
-            return TOOL_EXIT_FAIL;
+        if (only < 0 || only == CASE_COPY) {
+            t0 = tool_now();
+            memcpy(copy, vertices, vbytes);
+            t1 = tool_now();
+            t[CASE_COPY][f] = t1 - t0;
+            sink += copy[(size_t)f % ((size_t)nv * FSP_TESS_VERTEX_FLOATS)];
         }
 
-        t0 = tool_now();
-        r = fsp_tess_run(plan, &posed, &out);
-        t1 = tool_now();
-        t[CASE_TESS][f] = t1 - t0;
-        sink += vertices[(size_t)f % ((size_t)nv * FSP_TESS_VERTEX_FLOATS)];
+        if (only < 0 || only == CASE_POSE) {
+            t0 = tool_now();
+            fsp_seq_sample(&w, &seq, fr);
+            r = fsp_facs_pose(&posed, &neutral, &table, &w);
+            t1 = tool_now();
+            t[CASE_POSE][f] = t1 - t0;
+            if (r != FSP_OK) {
+                tool_error("pose failed: %s", fsp_result_string(r));
+                return TOOL_EXIT_FAIL;
+            }
+        }
 
-        t0 = tool_now();
-        fsp_seq_sample(&w, &seq, (fr + 1) % nframes);
-        r = fsp_facs_pose(&posed, &neutral, &table, &w);
-        if (r == FSP_OK)
+        if (only < 0 || only == CASE_TESS) {
+            t0 = tool_now();
             r = fsp_tess_run(plan, &posed, &out);
-        t1 = tool_now();
-        t[CASE_BOTH][f] = t1 - t0;
-        if (r != FSP_OK) {
-            tool_error("pose or tessellation failed: %s", fsp_result_string(r));
-            return TOOL_EXIT_FAIL;
+            t1 = tool_now();
+            t[CASE_TESS][f] = t1 - t0;
+            sink += vertices[(size_t)f % ((size_t)nv * FSP_TESS_VERTEX_FLOATS)];
         }
-        sink += vertices[(size_t)(f + 1) % ((size_t)nv * FSP_TESS_VERTEX_FLOATS)];
 
-        t0 = tool_now();
-        fsp_seq_sample(&w, &seq, (fr + 1) % nframes);
-        r = fsp_facs_pose(&posed_refined, &refined, &table, &w);
-        if (r == FSP_OK)
-            r = fsp_tess_run(plan, &posed_refined, &out);
-        t1 = tool_now();
-        t[CASE_REFINED][f] = t1 - t0;
-        if (r != FSP_OK) {
-            tool_error("pose or tessellation of the refined mask failed: %s", fsp_result_string(r));
-            return TOOL_EXIT_FAIL;
+        if (only < 0 || only == CASE_BOTH) {
+            t0 = tool_now();
+            fsp_seq_sample(&w, &seq, (fr + 1) % nframes);
+            r = fsp_facs_pose(&posed, &neutral, &table, &w);
+            if (r == FSP_OK)
+                r = fsp_tess_run(plan, &posed, &out);
+            t1 = tool_now();
+            t[CASE_BOTH][f] = t1 - t0;
+            if (r != FSP_OK) {
+                tool_error("pose or tessellation failed: %s", fsp_result_string(r));
+                return TOOL_EXIT_FAIL;
+            }
+            sink += vertices[(size_t)(f + 1) % ((size_t)nv * FSP_TESS_VERTEX_FLOATS)];
         }
-        sink += vertices[(size_t)(f + 2) % ((size_t)nv * FSP_TESS_VERTEX_FLOATS)];
+
+        if (only < 0 || only == CASE_REFINED) {
+            t0 = tool_now();
+            fsp_seq_sample(&w, &seq, (fr + 1) % nframes);
+            r = fsp_facs_pose(&posed_refined, &refined, &table, &w);
+            if (r == FSP_OK)
+                r = fsp_tess_run(plan, &posed_refined, &out);
+            t1 = tool_now();
+            t[CASE_REFINED][f] = t1 - t0;
+            if (r != FSP_OK) {
+                tool_error("pose or tessellation of the refined mask failed: %s", fsp_result_string(r));
+                return TOOL_EXIT_FAIL;
+            }
+            sink += vertices[(size_t)(f + 2) % ((size_t)nv * FSP_TESS_VERTEX_FLOATS)];
+        }
     }
     for (c = 0; c < CASES; c++)
-        med[c] = tool_median(t[c], frames);
+        med[c] = only < 0 || only == c ? tool_median(t[c], frames) : 0;
 
     if (csv) {
         printf("case,vertices,ns_per_frame\n");
         for (c = 0; c < CASES; c++)
-            printf("%s,%d,%.0f\n", case_names[c], nv, 1e9 * med[c]);
+            if (only < 0 || only == c)
+                printf("%s,%d,%.0f\n", case_names[c], nv, 1e9 * med[c]);
     } else {
         printf("%-24s %8s %14s\n", "case", "vertices", "ns_per_frame");
         for (c = 0; c < CASES; c++)
-            printf("%-24s %8d %14.0f\n", case_names[c], nv, 1e9 * med[c]);
+            if (only < 0 || only == c)
+                printf("%-24s %8d %14.0f\n", case_names[c], nv, 1e9 * med[c]);
     }
-    printf("# median of %d frames, %d x %d grid, %zu bytes a frame; pose_tessellate / copy = %.1f"
-           " (target <= 20)%s\n",
-           frames, nu, nw, vbytes, med[CASE_BOTH] / med[CASE_COPY], sink == 12345.678 ? " " : "");
-    printf("# pose_tessellate_refined / pose_tessellate = %.2f (target <= 1.5), %d overlay control points\n",
-           med[CASE_REFINED] / med[CASE_BOTH], fsp_refine_cp_count(&refined));
+    printf("# median of %d frames, %d x %d grid, %zu bytes a frame%s", frames, nu, nw, vbytes,
+           sink == 12345.678 ? " " : "");
+    if (only < 0)
+        printf("; pose_tessellate / copy = %.1f (target <= 20)\n"
+               "# pose_tessellate_refined / pose_tessellate = %.2f (target <= 1.5), %d overlay control points\n",
+               med[CASE_BOTH] / med[CASE_COPY], med[CASE_REFINED] / med[CASE_BOTH],
+               fsp_refine_cp_count(&refined));
+    else
+        printf("\n");
     for (c = 0; c < CASES; c++)
         free(t[c]);
     free(vertices);
