@@ -17,12 +17,15 @@ $FR synth -o "$T/face.fsg" --rows 90 --cols 90 --landmarks "$T/face.fsl" >/dev/n
 /usr/bin/printf '\211\120\116\107\015\012\032\012\000\000\000\015\111\110\104\122\000\000\000\002\000\000\000\002\010\002\000\000\000\375\324\232\163\000\000\000\026\111\104\101\124\170\234\143\370\337\340\160\140\101\002\203\202\103\102\303\202\003\000\054\341\006\040\226\175\101\145\000\000\000\000\111\105\116\104\256\102\140\202' >"$T/skin.png"
 $FR fit "$T/face.fsg" -o "$T/face.fsm" --landmarks "$T/face.fsl" --texture "$T/skin.png" >/dev/null 2>&1 || { echo "not ok gltf_validator_fit"; exit 1; }
 # The sanitizer pass of `make check` runs the first case only: the format is the same.
-cases="face.glb:--morph-targets arkit.gltf:--morph-targets:--names:arkit:--expr:fear plain.glb:--au:12=1"
+$FR fit "$T/face.fsg" -o "$T/refined.fsm" --landmarks "$T/face.fsl" --refine mouth,eyes >/dev/null 2>&1 || { echo "not ok gltf_validator_fit_refined"; exit 1; }
+# coarse grids too, where the holes are cut inside a cell or two (2 x 2: each hole inside one triangle)
+cases="face.glb:--morph-targets arkit.gltf:--morph-targets:--names:arkit:--expr:fear plain.glb:--au:12=1 coarse.glb:--morph-targets:--resolution:11:14 tiny.glb:--resolution:2:2"
 [ -n "$FSP_SANITIZED" ] && cases="face.glb:--morph-targets"
 for c in $cases; do
   args=$(echo "$c" | tr ':' ' ')
   set -- $args; f=$1; shift
-  if ! $FR export "$T/face.fsm" -o "$T/$f" "$@" 2>"$T/err"; then echo "not ok gltf_validator_export_$f"; cat "$T/err"; continue; fi
+  m=face.fsm; case $f in coarse.glb) m=refined.fsm ;; esac
+  if ! $FR export "$T/$m" -o "$T/$f" "$@" 2>"$T/err"; then echo "not ok gltf_validator_export_$f"; cat "$T/err"; continue; fi
   if node tests/tools/gltf_check.js "$T/$f" "$V" >"$T/rep" 2>&1; then
     echo "ok gltf_validator_passes_$f ($(grep '^validator' "$T/rep"))"
   else

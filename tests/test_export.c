@@ -472,19 +472,96 @@ static double outline_sharp_share(const fsp_mask *mask, const float *pos, const 
     return count ? (double)sharp / count : 0.0;
 }
 
+/* Checks one export of m at nu x nw against the trim curves; returns the share of the
+ * outline's vertices turning by more than 45 degrees. */
+static double check_holes_at(const fsp_mask *m, int nu, int nw, double hole_area, int verbose)
+{
+    tool_mesh mesh;
+    double on_curve, share, area = 0;
+    int n, i;
+    assert_int_equal(tool_mesh_build(&mesh, m, nu, nw), 0);
+    /* every crossed triangle cut exactly, none the simple way */
+    if (mesh.fallbacks)
+        print_message("%d x %d: %d triangles cut the simple way\n", nu, nw, mesh.fallbacks);
+    assert_int_equal(mesh.fallbacks, 0);
+    share = outline_sharp_share(m, mesh.positions, mesh.params, mesh.nverts, mesh.indices,
+                                mesh.ntris, &on_curve, &n);
+    if (verbose)
+        print_message("%d x %d: %d outline vertices, %.1f %% turn > 45 deg, %.2g off the curve\n",
+                      nu, nw, n, 100 * share, on_curve);
+    assert_true(n >= 3 * m->ntrims);
+    assert_true(on_curve < 1e-5);
+    for (i = 0; i < mesh.ntris; i++) {
+        const uint32_t *t = mesh.indices + 3 * i;
+        const float *a = mesh.params + 2 * t[0], *b = mesh.params + 2 * t[1], *c = mesh.params + 2 * t[2];
+        double u = ((double)a[0] + b[0] + c[0]) / 3, w = ((double)a[1] + b[1] + c[1]) / 3;
+        area += fabs(((double)b[0] - a[0]) * ((double)c[1] - a[1]) - ((double)b[1] - a[1]) * ((double)c[0] - a[0])) / 2;
+        /* nothing kept inside a hole (a sliver's centroid may sit on the curve) */
+        assert_true(fsp_mask_trim_at(m, u, w) < 0 ||
+                    fabs(((double)b[0] - a[0]) * ((double)c[1] - a[1]) - ((double)b[1] - a[1]) * ((double)c[0] - a[0])) < 1e-9);
+    }
+    /* the triangles cover the domain less the trim polygons' areas (the shoelace formula),
+     * each once */
+    assert_near(area, 10.0 * 13.0 - hole_area, 2e-5);
+    tool_mesh_free(&mesh);
+    return share;
+}
+
+/* The share at every resolution up to 40 x 40 (where a hole is a few cells or less) and
+ * a sample of the rest of export's range 2..1024, odd shapes included; the worst. */
+static double sweep_holes(const fsp_mask *m, const char *name)
+{
+    static const int res[][2] = { { 61, 79 }, { 90, 120 }, { 121, 157 }, { 241, 313 }, { 400, 100 },
+                                  { 2, 1024 }, { 1024, 2 }, { 17, 1000 }, { 997, 31 }, { 512, 663 },
+                                  { 1024, 1024 } };
+    double hole_area = 0, worst = 0, share;
+    size_t r;
+    int nu, nw, k, wu = 0, ww = 0;
+    for (k = 0; k < m->ntrims; k++) {
+        const fsp_trim *tr = &m->trims[k];
+        double a = 0;
+        int q;
+        for (q = 0; q < tr->n; q++) {
+            a += tr->uw[q][0] * tr->uw[(q + 1) % tr->n][1] - tr->uw[(q + 1) % tr->n][0] * tr->uw[q][1];
+            assert_true(tr->uw[q][0] > 0 && tr->uw[q][0] < 10 && tr->uw[q][1] > 0 && tr->uw[q][1] < 13);
+        }
+        hole_area += fabs(a) / 2;
+    }
+    for (nu = 2; nu <= 40; nu++)
+        for (nw = 2; nw <= 40; nw++) {
+            share = check_holes_at(m, nu, nw, hole_area, nu == 11 && nw == 14);
+            if (share > worst) {
+                worst = share;
+                wu = nu;
+                ww = nw;
+            }
+        }
+    for (r = 0; r < sizeof res / sizeof res[0]; r++) {
+        if (getenv("FSP_SANITIZED") && res[r][0] * res[r][1] > 300000) {
+            print_message("%d x %d: skipped, slow under the sanitizers\n", res[r][0], res[r][1]);
+            continue;
+        }
+        share = check_holes_at(m, res[r][0], res[r][1], hole_area, 1);
+        if (share > worst) {
+            worst = share;
+            wu = res[r][0];
+            ww = res[r][1];
+        }
+    }
+    print_message("%s: worst %.1f %% turn > 45 deg, at %d x %d\n", name, 100 * worst, wu, ww);
+    return worst;
+}
+
 static void hole_outlines_follow_the_trim_curves_at_every_resolution(void **state)
 {
-    static const int res[][2] = { { 11, 14 }, { 21, 27 }, { 31, 41 }, { 61, 79 }, { 90, 120 },
-                                  { 121, 157 }, { 241, 313 }, { 400, 100 } };
     static fsp_mask face, refined;
-    size_t r;
-    int pass;
+    int k;
     (void)state;
     assert_int_equal(tool_synth_mask(&face), 0);
     refined = face;
     {   /* and on a refined mask: the shipped regions with small random offsets */
         test_rng rng = { 77 };
-        int level, k, i, e, rect[4];
+        int level, i, e, rect[4];
         for (level = 1; level <= 2; level++)
             for (k = 0; k < 2; k++) {
                 assert_true(fsp_refine_region_rect(k ? "eyes" : "mouth", level, rect));
@@ -494,39 +571,8 @@ static void hole_outlines_follow_the_trim_curves_at_every_resolution(void **stat
             for (e = 0; e < 3; e++)
                 refined.ocp[i][e] = test_rng_uniform(&rng, -0.002, 0.002);
     }
-    for (pass = 0; pass < 2; pass++)
-        for (r = 0; r < sizeof res / sizeof res[0]; r++) {
-            const fsp_mask *m = pass ? &refined : &face;
-            tool_mesh mesh;
-            double on_curve, share;
-            int n, i, bad_centroids = 0;
-            assert_int_equal(tool_mesh_build(&mesh, m, res[r][0], res[r][1]), 0);
-            share = outline_sharp_share(m, mesh.positions, mesh.params, mesh.nverts, mesh.indices,
-                                        mesh.ntris, &on_curve, &n);
-            print_message("%s %d x %d: %d outline vertices, %.1f %% turn > 45 deg, %.2g off the curve\n",
-                          pass ? "refined" : "plain", res[r][0], res[r][1], n, 100 * share, on_curve);
-            assert_true(n >= 3 * m->ntrims);
-            /* the target, 5 %, once a hole spans a few cells; at 11 x 14 the eyes' holes are
-             * about one cell across (measured 7.8 %) */
-            assert_true(share <= (res[r][0] >= 21 ? 0.05 : 0.10));
-            assert_true(on_curve < 1e-5);
-            /* nothing kept inside a hole but slivers over the lens tips */
-            for (i = 0; i < mesh.ntris; i++) {
-                const uint32_t *t = mesh.indices + 3 * i;
-                double u = (mesh.params[2 * t[0]] + mesh.params[2 * t[1]] + mesh.params[2 * t[2]]) / 3;
-                double w = (mesh.params[2 * t[0] + 1] + mesh.params[2 * t[1] + 1] + mesh.params[2 * t[2] + 1]) / 3;
-                if (fsp_mask_trim_at(m, u, w) >= 0) {
-                    /* only where a trim is thinner than a cell: the mouth's corners, the
-                     * tips of its lens at (7, 5.05) and (7, 7.95) */
-                    double d0 = hypot(u - 7.0, w - 5.05), d1 = hypot(u - 7.0, w - 7.95);
-                    assert_true(d0 < 0.3 || d1 < 0.3);
-                }
-                bad_centroids += fsp_mask_trim_at(m, u, w) >= 0;
-            }
-            print_message("  %d triangles with their centroid in a hole (at the mouth's corners)\n", bad_centroids);
-            assert_true(bad_centroids <= 8);
-            tool_mesh_free(&mesh);
-        }
+    assert_true(sweep_holes(&face, "synthetic face") <= 0.05);
+    assert_true(sweep_holes(&refined, "synthetic face refined") <= 0.05);
     {   /* the measure sees the steps of whole cells left out */
         static float pos[61 * 79 * 3], par[61 * 79 * 2];
         static uint32_t idx[6 * 60 * 78];
@@ -547,7 +593,23 @@ static void hole_outlines_follow_the_trim_curves_at_every_resolution(void **stat
     }
 }
 
-int main(void)
+/* Masks fitted to real heads, named on the command line: `test_export --holes MASK...`
+ * (tests/cli_export_holes.sh fits the ICT head and Fran, plain and refined, and runs it). */
+static char **hole_masks;
+
+static void hole_outlines_follow_the_trim_curves_of_fitted_masks(void **state)
+{
+    static fsp_mask m;
+    int i;
+    (void)state;
+    for (i = 0; hole_masks[i]; i++) {
+        assert_int_equal(tool_load_mask(&m, hole_masks[i]), 0);
+        assert_true(m.ntrims > 0);
+        assert_true(sweep_holes(&m, hole_masks[i]) <= 0.05);
+    }
+}
+
+int main(int argc, char **argv)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(obj_reread_gives_the_tessellation),
@@ -558,5 +620,12 @@ int main(void)
         cmocka_unit_test(arkit_names_follow_the_documented_table),
         cmocka_unit_test(hole_outlines_follow_the_trim_curves_at_every_resolution),
     };
+    const struct CMUnitTest fitted[] = {
+        cmocka_unit_test(hole_outlines_follow_the_trim_curves_of_fitted_masks),
+    };
+    if (argc > 2 && !strcmp(argv[1], "--holes")) {
+        hole_masks = argv + 2;
+        return cmocka_run_group_tests(fitted, NULL, NULL);
+    }
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -155,11 +155,15 @@ static int grow_indices(tool_mesh *m, int *icap, int more)
     return 0;
 }
 
+/* Longest polygon a cut can make: the triangle's corners, and per trim its vertices, two
+ * crossings per segment (a segment meets a triangle's boundary at most twice) and a bridge. */
+#define CUT_POLY_MAX (3 + FSP_TRIM_MAX * (3 * FSP_TRIM_MAX_POINTS + 4))
+
 /* Triangulates the simple polygon poly[0..n) (in the winding of the grid's triangles, in
  * (u, w)) by ear clipping; a fan where no ear is found (a degenerate polygon). */
 static int emit_polygon(tool_mesh *m, int *icap, const uint32_t *poly, int n)
 {
-    uint32_t v[3 + 2 + 2 * FSP_TRIM_MAX_POINTS];
+    uint32_t v[CUT_POLY_MAX];
     double area = 0;
     int i, left = n;
     if (grow_indices(m, icap, n - 2) != 0)
@@ -181,7 +185,8 @@ static int emit_polygon(tool_mesh *m, int *icap, const uint32_t *poly, int n)
                 continue; /* a reflex or flat corner */
             for (j = 0; j < left; j++) {
                 double q[2] = { m->params[2 * v[j]], m->params[2 * v[j] + 1] };
-                if (j == ia || j == ib || j == ic)
+                /* a bridge repeats vertices: a repeat of a corner is no obstacle */
+                if (j == ia || j == ib || j == ic || v[j] == v[ia] || v[j] == v[ib] || v[j] == v[ic])
                     continue;
                 if (orient(pa, pb, q) * area >= 0 && orient(pb, pc, q) * area >= 0 &&
                     orient(pc, pa, q) * area >= 0)
@@ -209,11 +214,451 @@ static int emit_polygon(tool_mesh *m, int *icap, const uint32_t *poly, int n)
     return 0;
 }
 
+/* ---- a grid triangle minus the trim polygons (Weiler-Atherton on one triangle) ---- */
+
+#define CUT_XING_MAX (2 * FSP_TRIM_MAX * FSP_TRIM_MAX_POINTS)
+
+/* Where a trim segment crosses the triangle's boundary. */
+typedef struct xing {
+    double key;      /* along the boundary, corner k at k: edge k + lambda */
+    double pk;       /* along the trim: segment j + mu */
+    int trim, enter; /* enter: the boundary, walked counter-clockwise, goes into the trim */
+    int used;
+    uint32_t v;      /* the crossing's vertex */
+    double uw[2];
+} xing;
+
+/* The crossing vertices, one per (grid edge, trim segment) that cross, shared by the two
+ * triangles of the edge: an open-addressing table that grows. */
+typedef struct xmap {
+    size_t cap, n;
+    uint64_t *edge;
+    uint32_t *seg, *val;
+} xmap;
+
+static size_t xmap_find(const xmap *x, uint64_t edge, uint32_t seg)
+{
+    size_t i = (size_t)(((edge ^ (uint64_t)seg * 0xff51afd7ed558ccdull) * 0x9e3779b97f4a7c15ull) >> 20) &
+               (x->cap - 1);
+    while (x->edge[i] != UINT64_MAX && (x->edge[i] != edge || x->seg[i] != seg))
+        i = (i + 1) & (x->cap - 1);
+    return i;
+}
+
+static int xmap_grow(xmap *x)
+{
+    xmap g;
+    size_t i;
+    g.cap = x->cap ? 2 * x->cap : 1024;
+    g.n = x->n;
+    g.edge = malloc(sizeof(uint64_t) * g.cap);
+    g.seg = malloc(sizeof(uint32_t) * g.cap);
+    g.val = malloc(sizeof(uint32_t) * g.cap);
+    if (!g.edge || !g.seg || !g.val) {
+        free(g.edge);
+        free(g.seg);
+        free(g.val);
+        return -1;
+    }
+    memset(g.edge, 0xff, sizeof(uint64_t) * g.cap);
+    for (i = 0; i < x->cap; i++)
+        if (x->edge[i] != UINT64_MAX) {
+            size_t j = xmap_find(&g, x->edge[i], x->seg[i]);
+            g.edge[j] = x->edge[i];
+            g.seg[j] = x->seg[i];
+            g.val[j] = x->val[i];
+        }
+    free(x->edge);
+    free(x->seg);
+    free(x->val);
+    *x = g;
+    return 0;
+}
+
+static double orient2(const double a[2], const double b[2], double cu, double cw)
+{
+    return (b[0] - a[0]) * (cw - a[1]) - (b[1] - a[1]) * (cu - a[0]);
+}
+
+/* 1 when segments p-q and r-s cross at a point inside both. */
+static int segments_cross(const double p[2], const double q[2], const double r[2], const double s[2])
+{
+    double d1 = orient2(p, q, r[0], r[1]), d2 = orient2(p, q, s[0], s[1]);
+    double d3 = orient2(r, s, p[0], p[1]), d4 = orient2(r, s, q[0], q[1]);
+    return ((d1 > 0 && d2 < 0) || (d1 < 0 && d2 > 0)) && ((d3 > 0 && d4 < 0) || (d3 < 0 && d4 > 0));
+}
+
+static int point_in_poly(double (*p)[2], int n, double u, double w)
+{
+    int i, j, in = 0;
+    for (i = 0, j = n - 1; i < n; j = i++)
+        if ((p[i][1] > w) != (p[j][1] > w) &&
+            u < (p[j][0] - p[i][0]) * (w - p[i][1]) / (p[j][1] - p[i][1]) + p[i][0])
+            in = !in;
+    return in;
+}
+
+typedef struct cutter {
+    tool_mesh *m;
+    int *cap, *icap;
+    const fsp_mask *mask;
+    const fsp_real *world;
+    xmap map;
+    xing x[CUT_XING_MAX];
+    int order[CUT_XING_MAX];
+    uint32_t poly[CUT_POLY_MAX];
+    double puw[CUT_POLY_MAX][2];
+    int start[CUT_POLY_MAX / 3 + 1], len[CUT_POLY_MAX / 3 + 1];
+    double bbox[FSP_TRIM_MAX][4];
+    int sigma[FSP_TRIM_MAX];
+} cutter;
+
+/* 1 when the trims' bounding boxes miss the triangle: it is kept whole. */
+static int cut_misses(const cutter *c, double t[3][2])
+{
+    int k;
+    double lo[2], hi[2];
+    lo[0] = fmin(t[0][0], fmin(t[1][0], t[2][0]));
+    hi[0] = fmax(t[0][0], fmax(t[1][0], t[2][0]));
+    lo[1] = fmin(t[0][1], fmin(t[1][1], t[2][1]));
+    hi[1] = fmax(t[0][1], fmax(t[1][1], t[2][1]));
+    for (k = 0; k < c->mask->ntrims; k++)
+        if (!(hi[0] < c->bbox[k][0] || lo[0] > c->bbox[k][2] || hi[1] < c->bbox[k][1] || lo[1] > c->bbox[k][3]))
+            return 0;
+    return 1;
+}
+
+/* Appends vertex id v at (u, w) to the polygon being built (np), skipping a repeat. */
+static int cut_push(cutter *c, int *np, int first, uint32_t v, double u, double w)
+{
+    if (*np >= CUT_POLY_MAX)
+        return -1;
+    if (*np > first && c->poly[*np - 1] == v)
+        return 0;
+    c->poly[*np] = v;
+    c->puw[*np][0] = u;
+    c->puw[*np][1] = w;
+    (*np)++;
+    return 0;
+}
+
+static int cmp_key(const void *a, const void *b, const xing *x)
+{
+    double ka = x[*(const int *)a].key, kb = x[*(const int *)b].key;
+    return ka < kb ? -1 : ka > kb;
+}
+
+static void sort_by_key(int *o, int n, const xing *x)
+{
+    int i, j;
+    for (i = 1; i < n; i++) /* insertion sort: a handful of crossings */
+        for (j = i; j > 0 && cmp_key(&o[j - 1], &o[j], x) > 0; j--) {
+            int t = o[j];
+            o[j] = o[j - 1];
+            o[j - 1] = t;
+        }
+}
+
+/* The next crossing of trim k after crossing y along the trim, walked in direction d
+ * (+1 forward, -1 backward), or -1. */
+static int next_on_trim(const cutter *c, int nx, int y, int d)
+{
+    int i, best = -1, wrap = -1;
+    for (i = 0; i < nx; i++) {
+        if (i == y || c->x[i].trim != c->x[y].trim)
+            continue;
+        if (d > 0) {
+            if (c->x[i].pk > c->x[y].pk && (best < 0 || c->x[i].pk < c->x[best].pk))
+                best = i;
+            if (wrap < 0 || c->x[i].pk < c->x[wrap].pk)
+                wrap = i;
+        } else {
+            if (c->x[i].pk < c->x[y].pk && (best < 0 || c->x[i].pk > c->x[best].pk))
+                best = i;
+            if (wrap < 0 || c->x[i].pk > c->x[wrap].pk)
+                wrap = i;
+        }
+    }
+    return best >= 0 ? best : wrap;
+}
+
+/* Appends the trim's vertices strictly between positions a and b along it (direction d),
+ * leaving out one within 1e-9 of either end (it would make an edge of no length). */
+static int cut_trim_run(cutter *c, int *np, int first, int k, double a, double b, int d,
+                        const double ea[2], const double eb[2])
+{
+    const fsp_trim *tr = &c->mask->trims[k];
+    int n = tr->n, i;
+    if (d > 0) {
+        if (b <= a)
+            b += n;
+        for (i = (int)floor(a) + 1; i < b; i++) {
+            const fsp_real *q = tr->uw[i % n];
+            int v;
+            if (hypot(q[0] - ea[0], q[1] - ea[1]) < 1e-9 || hypot(q[0] - eb[0], q[1] - eb[1]) < 1e-9)
+                continue;
+            if ((v = add_vertex(c->m, c->cap, c->mask, c->world, q[0], q[1])) < 0 ||
+                cut_push(c, np, first, (uint32_t)v, q[0], q[1]) != 0)
+                return -1;
+        }
+    } else {
+        if (b >= a)
+            b -= n;
+        for (i = (int)ceil(a) - 1; i > b; i--) {
+            const fsp_real *q = tr->uw[((i % n) + n) % n];
+            int v;
+            if (hypot(q[0] - ea[0], q[1] - ea[1]) < 1e-9 || hypot(q[0] - eb[0], q[1] - eb[1]) < 1e-9)
+                continue;
+            if ((v = add_vertex(c->m, c->cap, c->mask, c->world, q[0], q[1])) < 0 ||
+                cut_push(c, np, first, (uint32_t)v, q[0], q[1]) != 0)
+                return -1;
+        }
+    }
+    return 0;
+}
+
+/* Cuts grid triangle tri (vertex ids, in the grid's winding) by the trims and appends the
+ * part outside them. Returns 0, 1 when the cut met a case it does not handle (two
+ * crossings at one point: the caller cuts the simple way), or -1 (out of memory). */
+static int cut_triangle(cutter *c, const uint32_t *tri)
+{
+    const float *par = c->m->params;
+    uint32_t tv[3];
+    double t[3][2];
+    int nx = 0, k, e, j, i, np = 0, npoly = 0, flip, holes[FSP_TRIM_MAX], nholes = 0, drop = 0;
+    int count[FSP_TRIM_MAX];
+    for (e = 0; e < 3; e++) {
+        tv[e] = tri[e];
+        t[e][0] = par[2 * tri[e]];
+        t[e][1] = par[2 * tri[e] + 1];
+    }
+    if (cut_misses(c, t))
+        return emit_polygon(c->m, c->icap, tri, 3);
+    /* counter-clockwise in (u, w) */
+    flip = orient2(t[0], t[1], t[2][0], t[2][1]) < 0;
+    if (flip) {
+        double s0 = t[1][0], s1 = t[1][1];
+        uint32_t sv = tv[1];
+        t[1][0] = t[2][0];
+        t[1][1] = t[2][1];
+        t[2][0] = s0;
+        t[2][1] = s1;
+        tv[1] = tv[2];
+        tv[2] = sv;
+    }
+    for (k = 0; k < c->mask->ntrims; k++) {
+        const fsp_trim *tr = &c->mask->trims[k];
+        count[k] = 0;
+        for (e = 0; e < 3; e++) {
+            /* the edge in a fixed order (lower vertex id first), so that the triangles on
+             * both sides of it find the same crossings at the same points */
+            int ea = e, eb = (e + 1) % 3, lo = tv[ea] < tv[eb] ? ea : eb, hi = lo == ea ? eb : ea;
+            const double *A = t[lo], *B = t[hi];
+            for (j = 0; j < tr->n; j++) {
+                double P[2] = { tr->uw[j][0], tr->uw[j][1] };
+                double Q[2] = { tr->uw[(j + 1) % tr->n][0], tr->uw[(j + 1) % tr->n][1] };
+                double oa = orient2(P, Q, A[0], A[1]), ob = orient2(P, Q, B[0], B[1]);
+                double op = orient2(A, B, P[0], P[1]), oq = orient2(A, B, Q[0], Q[1]), lam, os;
+                uint64_t key;
+                size_t slot;
+                xing *x;
+                /* a point on a line counts as on its right: crossings agree with sides */
+                if ((oa > 0) == (ob > 0) || (op > 0) == (oq > 0))
+                    continue;
+                if (nx >= CUT_XING_MAX)
+                    return 1;
+                x = &c->x[nx++];
+                lam = oa / (oa - ob);
+                x->trim = k;
+                x->pk = j + op / (op - oq);
+                if (x->pk >= j + 1)
+                    x->pk = nextafter((double)(j + 1), 0.0);
+                x->used = 0;
+                os = lo == ea ? oa : ob;
+                /* the trim's inside is on its left when it runs counter-clockwise */
+                x->enter = (os > 0) == (c->sigma[k] < 0);
+                x->key = e + (lo == ea ? lam : 1 - lam);
+                x->uw[0] = A[0] + lam * (B[0] - A[0]);
+                x->uw[1] = A[1] + lam * (B[1] - A[1]);
+                key = (uint64_t)tv[lo] << 32 | tv[hi];
+                if (2 * (c->map.n + 1) > c->map.cap && xmap_grow(&c->map) != 0)
+                    return -1;
+                slot = xmap_find(&c->map, key, (uint32_t)(k * FSP_TRIM_MAX_POINTS + j));
+                if (c->map.edge[slot] == UINT64_MAX) {
+                    int v;
+                    if (lam < 1e-9)
+                        v = (int)tv[lo];
+                    else if (lam > 1 - 1e-9)
+                        v = (int)tv[hi];
+                    else if ((v = add_vertex(c->m, c->cap, c->mask, c->world, x->uw[0], x->uw[1])) < 0)
+                        return -1;
+                    c->map.edge[slot] = key;
+                    c->map.seg[slot] = (uint32_t)(k * FSP_TRIM_MAX_POINTS + j);
+                    c->map.val[slot] = (uint32_t)v;
+                    c->map.n++;
+                }
+                x->v = c->map.val[slot];
+                count[k]++;
+            }
+        }
+        if (count[k] % 2)
+            return 1;
+        if (count[k] == 0) {
+            double c0[2] = { tr->uw[0][0], tr->uw[0][1] };
+            if (orient2(t[0], t[1], c0[0], c0[1]) > 0 && orient2(t[1], t[2], c0[0], c0[1]) > 0 &&
+                orient2(t[2], t[0], c0[0], c0[1]) > 0)
+                holes[nholes++] = k; /* the whole trim inside the triangle */
+            else if (fsp_mask_trim_at(c->mask, t[0][0], t[0][1]) == k)
+                drop = 1; /* the triangle inside the trim */
+        }
+    }
+    if (drop && nx == 0)
+        return 0;
+    /* the outlines: from each crossing where the boundary leaves a trim, along the
+     * boundary to where it enters one, then back along that trim's curve (its inside
+     * on the right) to where it leaves the triangle */
+    for (i = 0; i < nx; i++)
+        c->order[i] = i;
+    sort_by_key(c->order, nx, c->x);
+    for (i = 1; i < nx; i++)
+        if (c->x[c->order[i]].key == c->x[c->order[i - 1]].key)
+            return 1;
+    for (i = 0; i < nx; i++) {
+        int s = c->order[i], cur = s, pos = i, guard = 0;
+        if (c->x[s].used || c->x[s].enter)
+            continue;
+        c->start[npoly] = np;
+        c->x[s].used = 1;
+        for (;;) {
+            int y, z, d, cc;
+            double ky;
+            if (cut_push(c, &np, c->start[npoly], c->x[cur].v, c->x[cur].uw[0], c->x[cur].uw[1]) != 0 ||
+                ++guard > nx)
+                return 1;
+            y = c->order[(pos + 1) % nx];
+            ky = c->x[y].key <= c->x[cur].key ? c->x[y].key + 3 : c->x[y].key;
+            for (cc = (int)floor(c->x[cur].key) + 1; cc < ky; cc++)
+                if (cut_push(c, &np, c->start[npoly], tv[cc % 3], t[cc % 3][0], t[cc % 3][1]) != 0)
+                    return 1;
+            if (!c->x[y].enter || c->x[y].used)
+                return 1;
+            c->x[y].used = 1;
+            if (cut_push(c, &np, c->start[npoly], c->x[y].v, c->x[y].uw[0], c->x[y].uw[1]) != 0)
+                return 1;
+            d = -c->sigma[c->x[y].trim];
+            if ((z = next_on_trim(c, nx, y, d)) < 0 || c->x[z].enter)
+                return 1;
+            if (cut_trim_run(c, &np, c->start[npoly], c->x[y].trim, c->x[y].pk, c->x[z].pk, d,
+                             c->x[y].uw, c->x[z].uw) != 0)
+                return -1;
+            if (z == s)
+                break;
+            if (c->x[z].used)
+                return 1;
+            c->x[z].used = 1;
+            cur = z;
+            for (pos = 0; c->order[pos] != z; pos++)
+                ;
+        }
+        if (np - c->start[npoly] > 1 && c->poly[np - 1] == c->poly[c->start[npoly]])
+            np--;
+        c->len[npoly] = np - c->start[npoly];
+        if (c->len[npoly] >= 3)
+            npoly++;
+        else
+            np = c->start[npoly];
+    }
+    for (i = 0; i < nx; i++)
+        if (!c->x[i].used)
+            return 1;
+    if (nx == 0) {
+        c->start[0] = 0;
+        for (e = 0; e < 3; e++)
+            cut_push(c, &np, 0, tv[e], t[e][0], t[e][1]);
+        c->len[0] = 3;
+        npoly = 1;
+    }
+    /* a trim inside the triangle: a hole, joined to the polygon around it by a bridge
+     * (a vertex pair whose segment crosses no edge), walked with its inside on the right */
+    for (j = 0; j < nholes; j++) {
+        const fsp_trim *tr = &c->mask->trims[holes[j]];
+        int p, bo = -1, bh = -1, o, h, d = -c->sigma[holes[j]], q, first;
+        double best = 1e300;
+        for (p = 0; p < npoly; p++)
+            if (point_in_poly(c->puw + c->start[p], c->len[p], tr->uw[0][0], tr->uw[0][1]))
+                break;
+        if (p == npoly || np + tr->n + 2 > CUT_POLY_MAX)
+            return 1;
+        for (o = 0; o < c->len[p]; o++)
+            for (h = 0; h < tr->n; h++) {
+                const double *po = c->puw[c->start[p] + o];
+                double ph[2] = { tr->uw[h][0], tr->uw[h][1] }, l = hypot(po[0] - ph[0], po[1] - ph[1]);
+                int ok = l < best, a, b2, hh;
+                for (a = 0; ok && a < c->len[p]; a++) {
+                    b2 = (a + 1) % c->len[p];
+                    if (a != o && b2 != o)
+                        ok = !segments_cross(po, ph, c->puw[c->start[p] + a], c->puw[c->start[p] + b2]);
+                }
+                for (hh = 0; ok && hh < nholes; hh++) {
+                    const fsp_trim *th = &c->mask->trims[holes[hh]];
+                    for (a = 0; ok && a < th->n; a++) {
+                        double ra[2] = { th->uw[a][0], th->uw[a][1] };
+                        double rb[2] = { th->uw[(a + 1) % th->n][0], th->uw[(a + 1) % th->n][1] };
+                        b2 = (a + 1) % th->n;
+                        if (hh != j || (a != h && b2 != h))
+                            ok = !segments_cross(po, ph, ra, rb);
+                    }
+                }
+                if (ok) {
+                    best = l;
+                    bo = o;
+                    bh = h;
+                }
+            }
+        if (bo < 0)
+            return 1;
+        /* open room after the bridge vertex and splice the hole in: o, h ... h, o */
+        first = c->start[p] + bo + 1;
+        memmove(c->poly + first + tr->n + 2, c->poly + first, sizeof(uint32_t) * (size_t)(np - first));
+        memmove(c->puw + first + tr->n + 2, c->puw + first, sizeof(double) * 2 * (size_t)(np - first));
+        for (q = 0; q <= tr->n; q++) {
+            int hv = ((bh + d * q) % tr->n + tr->n) % tr->n, v;
+            if (q == tr->n)
+                v = (int)c->poly[first];
+            else if ((v = add_vertex(c->m, c->cap, c->mask, c->world, tr->uw[hv][0], tr->uw[hv][1])) < 0)
+                return -1;
+            c->poly[first + q] = (uint32_t)v;
+            c->puw[first + q][0] = tr->uw[hv][0];
+            c->puw[first + q][1] = tr->uw[hv][1];
+        }
+        c->poly[first + tr->n + 1] = c->poly[first - 1];
+        c->puw[first + tr->n + 1][0] = c->puw[first - 1][0];
+        c->puw[first + tr->n + 1][1] = c->puw[first - 1][1];
+        np += tr->n + 2;
+        c->len[p] += tr->n + 2;
+        for (q = p + 1; q < npoly; q++)
+            c->start[q] += tr->n + 2;
+    }
+    for (i = 0; i < npoly; i++) {
+        uint32_t *pl = c->poly + c->start[i];
+        if (flip) /* back to the grid's winding */
+            for (j = 0; j < c->len[i] / 2; j++) {
+                uint32_t s = pl[j];
+                pl[j] = pl[c->len[i] - 1 - j];
+                pl[c->len[i] - 1 - j] = s;
+            }
+        if (emit_polygon(c->m, c->icap, pl, c->len[i]) != 0)
+            return -1;
+    }
+    return 0;
+}
+
 int tool_mesh_build_trims(tool_mesh *m, const fsp_mask *mask, int nu, int nw, int trims)
 {
     static fsp_real world[3 * FSP_REFINE_MAX_CPS];
     fsp_tess t;
     edge_map em = { 0, NULL, NULL };
+    cutter *cut = NULL;
     unsigned char *inside = NULL;
     uint32_t *grid_idx = NULL;
     int nv, ni, tris, cap, icap, k, i;
@@ -283,12 +728,43 @@ int tool_mesh_build_trims(tool_mesh *m, const fsp_mask *mask, int nu, int nw, in
         goto oom;
     memset(em.key, 0xff, sizeof(uint64_t) * em.cap);
     m->ntris = 0;
-    icap = 2 * ni;
+    icap = 2 * ni / 3; /* triangles the indices hold */
+    if (!(cut = calloc(1, sizeof *cut)))
+        goto oom;
+    cut->m = m;
+    cut->cap = &cap;
+    cut->icap = &icap;
+    cut->mask = mask;
+    cut->world = world;
+    if (xmap_grow(&cut->map) != 0)
+        goto oom;
+    for (k = 0; k < mask->ntrims; k++) {
+        const fsp_trim *tr = &mask->trims[k];
+        double area = 0;
+        int q;
+        cut->bbox[k][0] = cut->bbox[k][1] = 1e300;
+        cut->bbox[k][2] = cut->bbox[k][3] = -1e300;
+        for (q = 0; q < tr->n; q++) {
+            const fsp_real *a = tr->uw[q], *b = tr->uw[(q + 1) % tr->n];
+            area += a[0] * b[1] - b[0] * a[1];
+            cut->bbox[k][0] = fmin(cut->bbox[k][0], a[0]);
+            cut->bbox[k][1] = fmin(cut->bbox[k][1], a[1]);
+            cut->bbox[k][2] = fmax(cut->bbox[k][2], a[0]);
+            cut->bbox[k][3] = fmax(cut->bbox[k][3], a[1]);
+        }
+        cut->sigma[k] = area >= 0 ? 1 : -1;
+    }
     for (k = 0; k < tris; k++) {
         const uint32_t *tri = grid_idx + 3 * k;
         uint32_t poly[3 + 2 + 2 * FSP_TRIM_MAX_POINTS];
         int np = 0, nin = inside[tri[0]] + inside[tri[1]] + inside[tri[2]], e, enter = -1, exit_ = -1;
-        int trim = -1, simple = 1;
+        int trim = -1, simple = 1, rc = cut_triangle(cut, tri);
+        if (rc < 0)
+            goto oom;
+        if (rc == 0)
+            continue;
+        /* a case the cut does not handle: triangles whole or cut at one crossing per edge */
+        m->fallbacks++;
         if (nin == 3)
             continue;
         if (nin == 0) {
@@ -379,10 +855,22 @@ int tool_mesh_build_trims(tool_mesh *m, const fsp_mask *mask, int nu, int nw, in
     free(em.val);
     free(grid_idx);
     free(inside);
+    if (cut) {
+        free(cut->map.edge);
+        free(cut->map.seg);
+        free(cut->map.val);
+        free(cut);
+    }
     return 0;
 oom:
     tool_error("out of memory");
 fail:
+    if (cut) {
+        free(cut->map.edge);
+        free(cut->map.seg);
+        free(cut->map.val);
+        free(cut);
+    }
     free(em.key);
     free(em.val);
     free(grid_idx);

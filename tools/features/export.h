@@ -15,13 +15,18 @@ typedef struct tool_mesh {
     float *positions, *normals, *texcoords; /* nverts * 3, * 3, * 2 */
     float *params;                         /* nverts * 2: (u, w) of each vertex */
     uint32_t *indices;                     /* ntris * 3 */
+    int fallbacks;                         /* triangles cut the simple way (see below) */
 } tool_mesh;
 
 /* Tessellates `mask` on nu x nw (0: defaults) with the trim holes cut out along the trim
- * curves: a triangle wholly inside a trim is left out, one that a trim curve crosses is
- * cut where its edges meet the curve (found by bisection along the edge in (u, w), to
- * 1e-9 of a cell), the part outside kept as one or two triangles, each crossing vertex
- * shared by the triangles on both sides of its edge. Returns 0, or -1 with a message. */
+ * curves: each grid triangle is cut to the part outside the trim polygons (Weiler-Atherton
+ * on the triangle), so the hole's outline is the trim polygon itself, its vertices and the
+ * points where its segments cross grid edges (each such point shared by the triangles on
+ * both sides of the edge), at any resolution: a trim that crosses a triangle several times,
+ * one whose tip pokes through an edge, one wholly inside a triangle (joined to it by a
+ * bridge). A cut part is triangulated by ear clipping. A case the cut does not handle (two
+ * crossings at one point of a triangle's boundary) is cut the simple way, at one crossing
+ * per edge found by bisection, and counted in m->fallbacks. Returns 0, or -1 with a message. */
 int tool_mesh_build(tool_mesh *m, const fsp_mask *mask, int nu, int nw);
 /* The same with the holes (trims 1) or without them (trims 0: the whole surface). */
 int tool_mesh_build_trims(tool_mesh *m, const fsp_mask *mask, int nu, int nw, int trims);
