@@ -593,6 +593,146 @@ static void hole_outlines_follow_the_trim_curves_at_every_resolution(void **stat
     }
 }
 
+/* How far triangles (positions, params, idx) are from the surface they stand for: at the
+ * centroid and the edge midpoints of every triangle, the distance from the linear
+ * interpolation of the vertices to fsp_mask_eval there; max and rms over the samples in
+ * the overlays' rectangles of `regions` (in[]) and over the rest (out[]). */
+static void chord_deviation_of(const fsp_mask *m, const fsp_mask *regions, const float *pos, const float *par,
+                               const uint32_t *idx, int ntris, double in[2], double out[2])
+{
+    static const double bary[4][3] = { { 1.0 / 3, 1.0 / 3, 1.0 / 3 }, { 0.5, 0.5, 0 }, { 0, 0.5, 0.5 }, { 0.5, 0, 0.5 } };
+    double sum[2] = { 0, 0 };
+    long cnt[2] = { 0, 0 };
+    int i, s, k, o;
+    in[0] = out[0] = 0;
+    for (i = 0; i < ntris; i++) {
+        const uint32_t *t = idx + 3 * i;
+        for (s = 0; s < 4; s++) {
+            double u = 0, w = 0, lin[3] = { 0, 0, 0 }, d2 = 0;
+            fsp_real pt[FSP_MASK_DIM];
+            int inside = 0;
+            for (k = 0; k < 3; k++) {
+                u += bary[s][k] * par[2 * t[k]];
+                w += bary[s][k] * par[2 * t[k] + 1];
+                for (o = 0; o < 3; o++)
+                    lin[o] += bary[s][k] * pos[3 * (size_t)t[k] + (size_t)o];
+            }
+            fsp_mask_eval(m, u, w, pt, NULL, NULL);
+            for (o = 0; o < 3; o++)
+                d2 += (pt[o] - lin[o]) * (pt[o] - lin[o]);
+            for (o = 0; o < regions->noverlays; o++)
+                inside |= u >= regions->overlays[o].u0 && u <= regions->overlays[o].u1 &&
+                          w >= regions->overlays[o].w0 && w <= regions->overlays[o].w1;
+            sum[inside] += d2;
+            cnt[inside]++;
+            if (inside)
+                in[0] = sqrt(d2) > in[0] ? sqrt(d2) : in[0];
+            else
+                out[0] = sqrt(d2) > out[0] ? sqrt(d2) : out[0];
+        }
+    }
+    out[1] = cnt[0] ? sqrt(sum[0] / (double)cnt[0]) : 0;
+    in[1] = cnt[1] ? sqrt(sum[1] / (double)cnt[1]) : 0;
+}
+
+/* The same for the export of m (no holes) at nu x nw. */
+static void chord_deviation(const fsp_mask *m, const fsp_mask *regions, int nu, int nw, double in[2], double out[2])
+{
+    tool_mesh mesh;
+    assert_int_equal(tool_mesh_build_trims(&mesh, m, nu, nw, 0), 0);
+    chord_deviation_of(m, regions, mesh.positions, mesh.params, mesh.indices, mesh.ntris, in, out);
+    tool_mesh_free(&mesh);
+}
+
+/* The same for the uniform grid (fsp_mask_tessellate), no holes. */
+static void chord_deviation_uniform(const fsp_mask *m, int nu, int nw, double in[2], double out[2])
+{
+    float *pos = malloc(sizeof(float) * 3 * (size_t)(nu * nw)), *par = malloc(sizeof(float) * 2 * (size_t)(nu * nw));
+    uint32_t *idx = malloc(sizeof(uint32_t) * 6 * (size_t)((nu - 1) * (nw - 1)));
+    fsp_tess t;
+    int tris;
+    assert_non_null(pos);
+    assert_non_null(par);
+    assert_non_null(idx);
+    memset(&t, 0, sizeof t);
+    t.nu = nu;
+    t.nw = nw;
+    t.positions = pos;
+    t.params = par;
+    t.indices = idx;
+    tris = fsp_mask_tessellate(m, &t);
+    assert_int_equal(tris, 2 * (nu - 1) * (nw - 1));
+    chord_deviation_of(m, m, pos, par, idx, tris, in, out);
+    free(pos);
+    free(par);
+    free(idx);
+}
+
+/* A refined mask's export is finer over its overlays: there the cells are split in four,
+ * so the chord error of a smooth surface falls about fourfold (second order in the
+ * spacing), the rest stays the uniform grid's; the triangles still meet edge to edge. */
+static void export_is_finer_where_the_overlays_are(void **state)
+{
+    static fsp_mask face, refined;
+    test_rng rng = { 31 };
+    tool_mesh mesh, plain;
+    double in[2], out[2], uin[2], uout[2];
+    int level, k, i, e, rect[4], ne = 0, border = 0;
+    uedge *edges;
+    (void)state;
+    assert_int_equal(tool_synth_mask(&face), 0);
+    refined = face;
+    for (level = 1; level <= 2; level++)
+        for (k = 0; k < 2; k++) {
+            assert_true(fsp_refine_region_rect(k ? "eyes" : "mouth", level, rect));
+            assert_ok(fsp_refine_add(&refined, k ? "eyes" : "mouth", level, rect, NULL), NULL);
+        }
+    for (i = 0; i < fsp_refine_cp_count(&refined); i++)
+        for (e = 0; e < 3; e++)
+            refined.ocp[i][e] = test_rng_uniform(&rng, -0.01, 0.01);
+    /* a plain mask keeps the uniform grid */
+    assert_int_equal(tool_mesh_build_trims(&plain, &face, 61, 79, 0), 0);
+    assert_int_equal(plain.nverts, 61 * 79);
+    assert_int_equal(plain.ntris, 2 * 60 * 78);
+    tool_mesh_free(&plain);
+    assert_int_equal(tool_mesh_build_trims(&mesh, &refined, 61, 79, 0), 0);
+    assert_true(mesh.nverts > 61 * 79);
+    /* edge to edge: every edge inside the domain is used by two triangles, once each way */
+    edges = malloc(sizeof(uedge) * 3 * (size_t)mesh.ntris);
+    assert_non_null(edges);
+    for (i = 0; i < mesh.ntris; i++)
+        for (k = 0; k < 3; k++) {
+            uint32_t a = mesh.indices[3 * i + k], b = mesh.indices[3 * i + (k + 1) % 3];
+            edges[ne].a = a < b ? a : b;
+            edges[ne++].b = a < b ? b : a;
+        }
+    qsort(edges, (size_t)ne, sizeof *edges, uedge_cmp);
+    for (i = 0; i < ne;) {
+        int j = i;
+        while (j < ne && edges[j].a == edges[i].a && edges[j].b == edges[i].b)
+            j++;
+        if (j - i == 1) {
+            const float *pa = mesh.params + 2 * edges[i].a, *pb = mesh.params + 2 * edges[i].b;
+            int on_border = (pa[0] == 0 && pb[0] == 0) || (pa[0] == 10 && pb[0] == 10) ||
+                            (pa[1] == 0 && pb[1] == 0) || (pa[1] == 13 && pb[1] == 13);
+            assert_true(on_border);
+            border++;
+        } else
+            assert_int_equal(j - i, 2);
+        i = j;
+    }
+    assert_int_equal(border, 2 * 60 + 2 * 78);
+    free(edges);
+    chord_deviation_of(&refined, &refined, mesh.positions, mesh.params, mesh.indices, mesh.ntris, in, out);
+    chord_deviation_uniform(&refined, 61, 79, uin, uout);
+    print_message("61 x 79: %d vertices (uniform %d); chord rms in the overlays %.3g (uniform %.3g), "
+                  "elsewhere %.3g (uniform %.3g)\n", mesh.nverts, 61 * 79, in[1], uin[1], out[1], uout[1]);
+    assert_true(in[1] < 0.35 * uin[1]);
+    assert_true(in[0] < 0.5 * uin[0]);
+    assert_true(out[1] < 1.05 * uout[1]);
+    tool_mesh_free(&mesh);
+}
+
 /* Masks fitted to real heads, named on the command line: `test_export --holes MASK...`
  * (tests/cli_export_holes.sh fits the ICT head and Fran, plain and refined, and runs it). */
 static char **hole_masks;
@@ -606,6 +746,20 @@ static void hole_outlines_follow_the_trim_curves_of_fitted_masks(void **state)
         assert_int_equal(tool_load_mask(&m, hole_masks[i]), 0);
         assert_true(m.ntrims > 0);
         assert_true(sweep_holes(&m, hole_masks[i]) <= 0.05);
+        {
+            static const int res[][2] = { { 11, 14 }, { 31, 41 }, { 61, 79 }, { 121, 157 } };
+            size_t r;
+            for (r = 0; r < sizeof res / sizeof res[0]; r++) {
+                double in[2], out[2], uin[2], uout[2];
+                if (!m.noverlays)
+                    break;
+                chord_deviation(&m, &m, res[r][0], res[r][1], in, out);
+                chord_deviation_uniform(&m, res[r][0], res[r][1], uin, uout);
+                print_message("  chord %d x %d: in the overlays max %.3g rms %.3g (uniform grid: max %.3g rms %.3g); "
+                              "elsewhere max %.3g rms %.3g (uniform: max %.3g rms %.3g)\n", res[r][0], res[r][1],
+                              in[0], in[1], uin[0], uin[1], out[0], out[1], uout[0], uout[1]);
+            }
+        }
     }
 }
 
@@ -619,6 +773,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(morph_targets_equal_posed_minus_neutral),
         cmocka_unit_test(arkit_names_follow_the_documented_table),
         cmocka_unit_test(hole_outlines_follow_the_trim_curves_at_every_resolution),
+        cmocka_unit_test(export_is_finer_where_the_overlays_are),
     };
     const struct CMUnitTest fitted[] = {
         cmocka_unit_test(hole_outlines_follow_the_trim_curves_of_fitted_masks),

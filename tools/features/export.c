@@ -342,17 +342,20 @@ static int cut_push(cutter *c, int *np, int first, uint32_t v, double u, double 
     return 0;
 }
 
-static int cmp_key(const void *a, const void *b, const xing *x)
+static int cmp_key(const xing *p, const xing *q, int tie)
 {
-    double ka = x[*(const int *)a].key, kb = x[*(const int *)b].key;
-    return ka < kb ? -1 : ka > kb;
+    if (p->key != q->key)
+        return p->key < q->key ? -1 : 1;
+    if (p->trim != q->trim)
+        return p->trim < q->trim ? -1 : 1;
+    return (p->pk < q->pk ? -1 : p->pk > q->pk) * (tie ? -1 : 1);
 }
 
-static void sort_by_key(int *o, int n, const xing *x)
+static void sort_by_key(int *o, int n, const xing *x, int tie)
 {
     int i, j;
     for (i = 1; i < n; i++) /* insertion sort: a handful of crossings */
-        for (j = i; j > 0 && cmp_key(&o[j - 1], &o[j], x) > 0; j--) {
+        for (j = i; j > 0 && cmp_key(&x[o[j - 1]], &x[o[j]], tie) > 0; j--) {
             int t = o[j];
             o[j] = o[j - 1];
             o[j - 1] = t;
@@ -414,6 +417,72 @@ static int cut_trim_run(cutter *c, int *np, int first, int k, double a, double b
                 return -1;
         }
     }
+    return 0;
+}
+
+/* The outlines of the part of triangle (tv, t) outside the trims, from the crossings
+ * c->x[0..nx): from each crossing where the boundary leaves a trim, along the boundary to
+ * where it enters one, then back along that trim's curve (its inside on the right) to
+ * where it leaves the triangle. Crossings at one point are taken in the order of their
+ * place along the trim, ascending (tie 0) or descending (tie 1). Returns 0, 1 when the
+ * crossings do not close into outlines, or -1 (out of memory). */
+static int cut_walk(cutter *c, int nx, const uint32_t tv[3], double t[3][2], int tie, int *np, int *npoly)
+{
+    int i;
+    *np = *npoly = 0;
+    for (i = 0; i < nx; i++) {
+        c->order[i] = i;
+        c->x[i].used = 0;
+    }
+    sort_by_key(c->order, nx, c->x, tie);
+    for (i = 0; i < nx; i++) {
+        int s = c->order[i], cur = s, pos = i, guard = 0;
+        if (c->x[s].used || c->x[s].enter)
+            continue;
+        c->start[*npoly] = *np;
+        c->x[s].used = 1;
+        for (;;) {
+            int y, z, d, cc;
+            double ky;
+            if (cut_push(c, np, c->start[*npoly], c->x[cur].v, c->x[cur].uw[0], c->x[cur].uw[1]) != 0 ||
+                ++guard > nx)
+                return 1;
+            y = c->order[(pos + 1) % nx];
+            ky = c->x[y].key <= c->x[cur].key ? c->x[y].key + 3 : c->x[y].key;
+            for (cc = (int)floor(c->x[cur].key) + 1; cc < ky; cc++)
+                if (cut_push(c, np, c->start[*npoly], tv[cc % 3], t[cc % 3][0], t[cc % 3][1]) != 0)
+                    return 1;
+            if (!c->x[y].enter || c->x[y].used)
+                return 1;
+            c->x[y].used = 1;
+            if (cut_push(c, np, c->start[*npoly], c->x[y].v, c->x[y].uw[0], c->x[y].uw[1]) != 0)
+                return 1;
+            d = -c->sigma[c->x[y].trim];
+            if ((z = next_on_trim(c, nx, y, d)) < 0 || c->x[z].enter)
+                return 1;
+            if (cut_trim_run(c, np, c->start[*npoly], c->x[y].trim, c->x[y].pk, c->x[z].pk, d,
+                             c->x[y].uw, c->x[z].uw) != 0)
+                return -1;
+            if (z == s)
+                break;
+            if (c->x[z].used)
+                return 1;
+            c->x[z].used = 1;
+            cur = z;
+            for (pos = 0; c->order[pos] != z; pos++)
+                ;
+        }
+        if (*np - c->start[*npoly] > 1 && c->poly[*np - 1] == c->poly[c->start[*npoly]])
+            (*np)--;
+        c->len[*npoly] = *np - c->start[*npoly];
+        if (c->len[*npoly] >= 3)
+            (*npoly)++;
+        else
+            *np = c->start[*npoly];
+    }
+    for (i = 0; i < nx; i++)
+        if (!c->x[i].used)
+            return 1;
     return 0;
 }
 
@@ -516,61 +585,12 @@ static int cut_triangle(cutter *c, const uint32_t *tri)
         return 0;
     /* the outlines: from each crossing where the boundary leaves a trim, along the
      * boundary to where it enters one, then back along that trim's curve (its inside
-     * on the right) to where it leaves the triangle */
-    for (i = 0; i < nx; i++)
-        c->order[i] = i;
-    sort_by_key(c->order, nx, c->x);
-    for (i = 1; i < nx; i++)
-        if (c->x[c->order[i]].key == c->x[c->order[i - 1]].key)
-            return 1;
-    for (i = 0; i < nx; i++) {
-        int s = c->order[i], cur = s, pos = i, guard = 0;
-        if (c->x[s].used || c->x[s].enter)
-            continue;
-        c->start[npoly] = np;
-        c->x[s].used = 1;
-        for (;;) {
-            int y, z, d, cc;
-            double ky;
-            if (cut_push(c, &np, c->start[npoly], c->x[cur].v, c->x[cur].uw[0], c->x[cur].uw[1]) != 0 ||
-                ++guard > nx)
-                return 1;
-            y = c->order[(pos + 1) % nx];
-            ky = c->x[y].key <= c->x[cur].key ? c->x[y].key + 3 : c->x[y].key;
-            for (cc = (int)floor(c->x[cur].key) + 1; cc < ky; cc++)
-                if (cut_push(c, &np, c->start[npoly], tv[cc % 3], t[cc % 3][0], t[cc % 3][1]) != 0)
-                    return 1;
-            if (!c->x[y].enter || c->x[y].used)
-                return 1;
-            c->x[y].used = 1;
-            if (cut_push(c, &np, c->start[npoly], c->x[y].v, c->x[y].uw[0], c->x[y].uw[1]) != 0)
-                return 1;
-            d = -c->sigma[c->x[y].trim];
-            if ((z = next_on_trim(c, nx, y, d)) < 0 || c->x[z].enter)
-                return 1;
-            if (cut_trim_run(c, &np, c->start[npoly], c->x[y].trim, c->x[y].pk, c->x[z].pk, d,
-                             c->x[y].uw, c->x[z].uw) != 0)
-                return -1;
-            if (z == s)
-                break;
-            if (c->x[z].used)
-                return 1;
-            c->x[z].used = 1;
-            cur = z;
-            for (pos = 0; c->order[pos] != z; pos++)
-                ;
-        }
-        if (np - c->start[npoly] > 1 && c->poly[np - 1] == c->poly[c->start[npoly]])
-            np--;
-        c->len[npoly] = np - c->start[npoly];
-        if (c->len[npoly] >= 3)
-            npoly++;
-        else
-            np = c->start[npoly];
-    }
-    for (i = 0; i < nx; i++)
-        if (!c->x[i].used)
-            return 1;
+     * on the right) to where it leaves the triangle; two crossings at one point (a trim
+     * vertex on an edge, the trim turning back there) close one way or the other */
+    if ((i = cut_walk(c, nx, tv, t, 0, &np, &npoly)) == 1)
+        i = cut_walk(c, nx, tv, t, 1, &np, &npoly);
+    if (i != 0)
+        return i;
     if (nx == 0) {
         c->start[0] = 0;
         for (e = 0; e < 3; e++)
@@ -653,6 +673,117 @@ static int cut_triangle(cutter *c, const uint32_t *tri)
     return 0;
 }
 
+/* ---- finer where the overlays are ---- */
+
+/* A refined mask's grid, finer over its overlays: a cell whose centre lies in an overlay's
+ * rectangle is split in four (vertices at half the grid's spacing, on the lattice of
+ * (2 nu - 1) x (2 nw - 1) points), a cell beside such a cell is fanned from its centre to
+ * the midpoints of the edges it shares with them, so that no vertex lies on another
+ * triangle's edge. The grid's vertices keep their indices; the new ones follow them.
+ * *tri_idx gets the triangles (malloc'ed), in the winding of fsp_mask_tessellate's. Returns
+ * the number of triangles, or -1 when memory runs out. */
+static int dense_triangles(tool_mesh *m, int *cap, const fsp_mask *mask, const fsp_real *world,
+                           uint32_t **tri_idx)
+{
+    int nu = m->nu, nw = m->nw, fu = 2 * nu - 1, fw = 2 * nw - 1, i, j, k, o, tris = 0;
+    int *fine = malloc(sizeof(int) * (size_t)fu * (size_t)fw);
+    unsigned char *fin = malloc((size_t)(nu - 1) * (size_t)(nw - 1));
+    uint32_t *idx = malloc(sizeof(uint32_t) * 3 * 8 * (size_t)(nu - 1) * (size_t)(nw - 1));
+    if (!fine || !fin || !idx)
+        goto oom;
+    for (k = 0; k < fu * fw; k++)
+        fine[k] = -1;
+    for (i = 0; i < nu; i++)
+        for (j = 0; j < nw; j++)
+            fine[2 * i * fw + 2 * j] = i * nw + j;
+    for (i = 0; i + 1 < nu; i++)
+        for (j = 0; j + 1 < nw; j++) {
+            fsp_real uc = FSP_MASK_UMAX * ((fsp_real)i + 0.5) / (fsp_real)(nu - 1);
+            fsp_real wc = FSP_MASK_WMAX * ((fsp_real)j + 0.5) / (fsp_real)(nw - 1);
+            fin[i * (nw - 1) + j] = 0;
+            for (o = 0; o < mask->noverlays; o++)
+                if (uc > mask->overlays[o].u0 && uc < mask->overlays[o].u1 && wc > mask->overlays[o].w0 &&
+                    wc < mask->overlays[o].w1)
+                    fin[i * (nw - 1) + j] = 1;
+        }
+#define FINE(I, J) (fine[(I) * fw + (J)] >= 0 ? fine[(I) * fw + (J)] : \
+                    (fine[(I) * fw + (J)] = add_vertex(m, cap, mask, world, \
+                        FSP_MASK_UMAX * (fsp_real)(I) / (fsp_real)(fu - 1), FSP_MASK_WMAX * (fsp_real)(J) / (fsp_real)(fw - 1))))
+    for (i = 0; i + 1 < nu; i++)
+        for (j = 0; j + 1 < nw; j++) {
+            int I = 2 * i, J = 2 * j;
+            if (fin[i * (nw - 1) + j]) {
+                int di, dj;
+                for (di = 0; di < 2; di++)
+                    for (dj = 0; dj < 2; dj++) {
+                        int a = FINE(I + di, J + dj), b = FINE(I + di + 1, J + dj), c = FINE(I + di, J + dj + 1),
+                            d = FINE(I + di + 1, J + dj + 1);
+                        if (a < 0 || b < 0 || c < 0 || d < 0)
+                            goto oom;
+                        idx[3 * tris] = (uint32_t)a;
+                        idx[3 * tris + 1] = (uint32_t)b;
+                        idx[3 * tris + 2] = (uint32_t)c;
+                        idx[3 * tris + 3] = (uint32_t)b;
+                        idx[3 * tris + 4] = (uint32_t)d;
+                        idx[3 * tris + 5] = (uint32_t)c;
+                        tris += 2;
+                    }
+            } else {
+                /* the edges shared with split cells: w = j (below), u = i + 1, w = j + 1, u = i */
+                int split[4], ring[8][2], n = 0, q, ctr;
+                split[0] = j > 0 && fin[i * (nw - 1) + j - 1];
+                split[1] = i + 2 < nu && fin[(i + 1) * (nw - 1) + j];
+                split[2] = j + 2 < nw && fin[i * (nw - 1) + j + 1];
+                split[3] = i > 0 && fin[(i - 1) * (nw - 1) + j];
+                if (!split[0] && !split[1] && !split[2] && !split[3]) {
+                    uint32_t a = (uint32_t)(i * nw + j), b = a + (uint32_t)nw, c = a + 1, d = b + 1;
+                    idx[3 * tris] = a;
+                    idx[3 * tris + 1] = b;
+                    idx[3 * tris + 2] = c;
+                    idx[3 * tris + 3] = b;
+                    idx[3 * tris + 4] = d;
+                    idx[3 * tris + 5] = c;
+                    tris += 2;
+                    continue;
+                }
+                /* counter-clockwise in (i, j), as the grid's (a, b, c) */
+                ring[n][0] = I, ring[n++][1] = J;
+                if (split[0])
+                    ring[n][0] = I + 1, ring[n++][1] = J;
+                ring[n][0] = I + 2, ring[n++][1] = J;
+                if (split[1])
+                    ring[n][0] = I + 2, ring[n++][1] = J + 1;
+                ring[n][0] = I + 2, ring[n++][1] = J + 2;
+                if (split[2])
+                    ring[n][0] = I + 1, ring[n++][1] = J + 2;
+                ring[n][0] = I, ring[n++][1] = J + 2;
+                if (split[3])
+                    ring[n][0] = I, ring[n++][1] = J + 1;
+                if ((ctr = FINE(I + 1, J + 1)) < 0)
+                    goto oom;
+                for (q = 0; q < n; q++) {
+                    int a = FINE(ring[q][0], ring[q][1]), b = FINE(ring[(q + 1) % n][0], ring[(q + 1) % n][1]);
+                    if (a < 0 || b < 0)
+                        goto oom;
+                    idx[3 * tris] = (uint32_t)ctr;
+                    idx[3 * tris + 1] = (uint32_t)a;
+                    idx[3 * tris + 2] = (uint32_t)b;
+                    tris++;
+                }
+            }
+        }
+#undef FINE
+    free(fine);
+    free(fin);
+    *tri_idx = idx;
+    return tris;
+oom:
+    free(fine);
+    free(fin);
+    free(idx);
+    return -1;
+}
+
 int tool_mesh_build_trims(tool_mesh *m, const fsp_mask *mask, int nu, int nw, int trims)
 {
     static fsp_real world[3 * FSP_REFINE_MAX_CPS];
@@ -661,7 +792,7 @@ int tool_mesh_build_trims(tool_mesh *m, const fsp_mask *mask, int nu, int nw, in
     cutter *cut = NULL;
     unsigned char *inside = NULL;
     uint32_t *grid_idx = NULL;
-    int nv, ni, tris, cap, icap, k, i;
+    int nv, ni, tris, cap, icap, icap0, k, i;
     memset(m, 0, sizeof *m);
     if (nu == 0)
         nu = FSP_TESS_DEFAULT_NU;
@@ -685,6 +816,7 @@ int tool_mesh_build_trims(tool_mesh *m, const fsp_mask *mask, int nu, int nw, in
     if (!m->positions || !m->normals || !m->texcoords || !m->params || !m->indices || !grid_idx ||
         !inside)
         goto oom;
+    icap0 = 2 * ni / 3;
     memset(&t, 0, sizeof t);
     t.nu = nu;
     t.nw = nw;
@@ -701,15 +833,29 @@ int tool_mesh_build_trims(tool_mesh *m, const fsp_mask *mask, int nu, int nw, in
     m->nu = nu;
     m->nw = nw;
     m->nverts = nv;
+    if (mask->noverlays) {
+        uint32_t *fine_idx = NULL;
+        unsigned char *in2;
+        fsp_refine_resolve(mask, world);
+        if ((tris = dense_triangles(m, &cap, mask, world, &fine_idx)) < 0)
+            goto oom;
+        free(grid_idx);
+        grid_idx = fine_idx;
+        ni = 3 * tris;
+        nv = m->nverts;
+        if (!(in2 = realloc(inside, (size_t)nv)))
+            goto oom;
+        inside = in2;
+        if (grow_indices(m, &icap0, tris) != 0)
+            goto oom;
+    }
     if (!trims || mask->ntrims == 0) {
-        memcpy(m->indices, grid_idx, sizeof(uint32_t) * (size_t)ni);
+        memcpy(m->indices, grid_idx, sizeof(uint32_t) * 3 * (size_t)tris);
         m->ntris = tris;
         free(grid_idx);
         free(inside);
         return 0;
     }
-    if (mask->noverlays)
-        fsp_refine_resolve(mask, world);
     for (i = 0; i < nv; i++)
         inside[i] = fsp_mask_trim_at(mask, m->params[2 * i], m->params[2 * i + 1]) >= 0;
     {   /* room for twice the crossings there can be: two per triangle a curve crosses */
@@ -728,7 +874,7 @@ int tool_mesh_build_trims(tool_mesh *m, const fsp_mask *mask, int nu, int nw, in
         goto oom;
     memset(em.key, 0xff, sizeof(uint64_t) * em.cap);
     m->ntris = 0;
-    icap = 2 * ni / 3; /* triangles the indices hold */
+    icap = icap0; /* triangles the indices hold */
     if (!(cut = calloc(1, sizeof *cut)))
         goto oom;
     cut->m = m;

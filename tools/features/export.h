@@ -9,7 +9,8 @@
 #include "facespline.h"
 
 /* A tessellation of the (refined) surface in malloc'ed arrays: the nu x nw grid's vertices
- * (fsp_mask_tessellate), then the vertices where grid edges cross a trim curve. */
+ * (fsp_mask_tessellate), then, for a refined mask, those of the finer cells over its
+ * overlays, then the vertices of the cuts along the trim curves. */
 typedef struct tool_mesh {
     int nu, nw, nverts, ntris;
     float *positions, *normals, *texcoords; /* nverts * 3, * 3, * 2 */
@@ -19,7 +20,10 @@ typedef struct tool_mesh {
 } tool_mesh;
 
 /* Tessellates `mask` on nu x nw (0: defaults) with the trim holes cut out along the trim
- * curves: each grid triangle is cut to the part outside the trim polygons (Weiler-Atherton
+ * curves. A refined mask's grid is finer over its overlays: a cell whose centre lies in an
+ * overlay's rectangle is split in four (half the spacing), a cell beside one is fanned from
+ * its centre to the shared edges' midpoints, so the triangles still meet edge to edge.
+ * Each triangle is cut to the part outside the trim polygons (Weiler-Atherton
  * on the triangle), so the hole's outline is the trim polygon itself, its vertices and the
  * points where its segments cross grid edges (each such point shared by the triangles on
  * both sides of the edge), at any resolution: a trim that crosses a triangle several times,
