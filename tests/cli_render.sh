@@ -131,6 +131,12 @@ check animate_pattern_width_64_is_accepted $FR animate "$T/face.fsm" "$T/seq.fsq
 [ -s "$T/w/f_$(printf '%064d' 3).png" ] && ok animate_pattern_width_pads_the_frame_number || no animate_pattern_width_pads_the_frame_number
 expect_fail frames_past_the_end_are_rejected "frames" "$T/o/f_0.png" $FR animate "$T/face.fsm" "$T/seq.fsq" -o "$T/o/f_%d.png" --frames 40:50
 
+# ---- demo: its folder checked before any work, as every command's outputs ------------------
+: >"$T/afile"
+expect_usage demo_folder_that_is_a_file_is_refused "afile" "$T/afile/face.fsg" $FR demo -o "$T/afile" --quiet
+mkdir -p "$T/dd/face.fsm"
+expect_usage demo_output_that_is_a_folder_is_refused "face.fsm" "$T/dd/face.fsg" $FR demo -o "$T/dd" --quiet
+
 # ---- demo (skipped under the sanitizers: it renders some sixty 512 x 512 pictures) ----------
 if [ -n "$FSP_SANITIZED" ]; then
   echo "skip demo_writes_the_figures (sanitizer pass)"
@@ -148,6 +154,14 @@ else
   done
   [ "$(u32 "$T/demo/expressions.png" 16)" = 2048 ] && ok demo_expressions_has_four_panels || no demo_expressions_has_four_panels
   grep -q "pinned" "$T/out" && grep -q "expressions.png" "$T/out" && ok demo_prints_the_fit_report_and_the_files || no demo_prints_the_fit_report_and_the_files
+  # the shipped ICT head plain and refined, a close-up of mouth and eyes side by side
+  if [ -f data/ict/generic_neutral_mesh.obj.gz ]; then
+    [ "$(u32 "$T/demo/ict_refine.png" 16)" = 1024 ] && [ "$(u32 "$T/demo/ict_refine.png" 20)" = 512 ] &&
+      grep -q '^overlay mouth 2' "$T/demo/ict_refined.fsm" && ! grep -q '^overlay' "$T/demo/ict_head.fsm" &&
+      ok demo_shows_the_ict_head_refined_beside_plain || no demo_shows_the_ict_head_refined_beside_plain
+  else
+    echo "skip demo_shows_the_ict_head_refined_beside_plain (no data/ict)"
+  fi
   if command -v script >/dev/null 2>&1; then
     grep -q 'figures \[#' "$T/out" && grep -q 'animate \[#' "$T/out" && grep -q '51/51' "$T/out" &&
       { [ ! -f data/ict/generic_neutral_mesh.obj.gz ] || grep -q 'ict head \[#' "$T/out"; } &&

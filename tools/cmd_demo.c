@@ -4,6 +4,7 @@
  * sad side by side with the scan's colours texture-mapped and eyes and mouth cut out
  * (Fig. 7), one image per emotion prototype, and a 2-second animation through them. */
 #include <errno.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -11,6 +12,7 @@
 
 #include "commands.h"
 #include "files.h"
+#include "fit_refine.h"
 #include "import.h"
 #include "render_job.h"
 #include "image.h"
@@ -278,6 +280,47 @@ static int demo_fit_row(fsp_mask *mask, const fsp_scan *scan, const fsp_params *
     return 0;
 }
 
+/* The close-up of mouth and eyes: plain[k] beside refined[k], the camera aimed at the
+ * middle of the four characteristic points of the plain mask and closed in to them. */
+static int demo_closeup(const fsp_mask *plain, const fsp_mask *refined, const char *path)
+{
+    static render_job j;
+    render_opts o;
+    const fsp_mask *strip[2];
+    fsp_real p[FSP_FEATURE_COUNT][3], span = 0;
+    int f, c, rc;
+    render_opts_init(&o);
+    o.width = o.height = DEMO_SIZE;
+    o.background[0] = 0.875f;
+    o.background[1] = 0.89f;
+    o.background[2] = 0.918f;
+    o.background[3] = 1.0f;
+    o.no_texture = 1;
+    o.out = path;
+    if (render_job_init(&j, &o, plain, NULL))
+        return -1;
+    fsp_mask_feature_points(plain, p);
+    for (c = 0; c < 3; c++) {
+        j.camera.target[c] = 0;
+        for (f = 0; f < FSP_FEATURE_COUNT; f++)
+            j.camera.target[c] += p[f][c] / FSP_FEATURE_COUNT;
+    }
+    /* eyes and mouth corners fill the frame with a margin: the radius is the farthest
+     * point's distance from the middle, and a third more */
+    for (f = 0; f < FSP_FEATURE_COUNT; f++) {
+        fsp_real d = 0;
+        for (c = 0; c < 3; c++)
+            d += (p[f][c] - j.camera.target[c]) * (p[f][c] - j.camera.target[c]);
+        span = sqrt(d) > span ? sqrt(d) : span;
+    }
+    j.camera.radius = 1.35 * span;
+    strip[0] = plain;
+    strip[1] = refined;
+    rc = demo_strip(&j, strip, 2, NULL, path);
+    render_job_free(&j);
+    return rc;
+}
+
 /* The ICT-FaceKit head shipped in data/, found from the working directory. */
 #define DEMO_ICT "data/ict/generic_neutral_mesh.obj.gz"
 
@@ -286,7 +329,8 @@ static int demo_fit_row(fsp_mask *mask, const fsp_scan *scan, const fsp_params *
  * render it; a build or checkout without what it needs skips it, saying why. */
 static int demo_ict(const char *dir, int quiet)
 {
-    static fsp_mask mask, posed[2];
+    static fsp_mask mask, posed[2], refined, closeup[2];
+    fit_refine_opts ro;
     static render_job j;
     tool_import_opts io;
     fsp_scan *scan;
@@ -306,7 +350,7 @@ static int demo_ict(const char *dir, int quiet)
     }
     fclose(f);
     /* Four steps, the import the longest (the head scanner's turns and windows). */
-    tool_progress_begin(&prog, 4, quiet);
+    tool_progress_begin(&prog, 5, quiet);
     tool_progress_step(&prog, 0, "ict head");
     memset(&io, 0, sizeof io);
     io.no_material = 1; /* shown untextured: its MTL is not shipped */
@@ -343,6 +387,24 @@ static int demo_ict(const char *dir, int quiet)
     snprintf(path, sizeof path, "%s/ict_head.fsm", dir);
     if (tool_save_mask(&mask, path) != 0)
         goto done;
+    /* and refined as fit MESH does by default: mouth and eyes, two levels */
+    refined = mask;
+    memset(&ro, 0, sizeof ro);
+    if (fit_refine_defaults(&ro, 1) != 0 || fit_refine_run(&ro, &refined, scan, params, DEMO_ICT) != 0)
+        goto done;
+    snprintf(path, sizeof path, "%s/ict_refined.fsm", dir);
+    if (tool_save_mask(&refined, path) != 0)
+        goto done;
+    for (k = 0; k < 2; k++) {
+        render_pose_spec spec = { NULL, NULL, NULL };
+        spec.expr = "friendly";
+        if (render_pose_apply(&closeup[k], k ? &refined : &mask, &spec) != 0)
+            goto done;
+    }
+    snprintf(path, sizeof path, "%s/ict_refine.png", dir);
+    if (demo_closeup(&closeup[0], &closeup[1], path) != 0)
+        goto done;
+    tool_progress_step(&prog, 4, "ict head");
     for (k = 0; k < 2; k++) {
         render_pose_spec spec = { NULL, NULL, NULL };
         spec.expr = k ? "friendly" : "neutral";
@@ -366,13 +428,17 @@ static int demo_ict(const char *dir, int quiet)
     rc = demo_strip(&j, strip, 3, scan, path);
     render_job_free(&j);
     if (rc == 0)
-        tool_progress_step(&prog, 4, "ict head");
+        tool_progress_step(&prog, 5, "ict head");
 done:
     tool_progress_end(&prog);
     fputs(row, stdout);
-    if (rc == 0)
+    if (rc == 0) {
+        fit_refine_print(0);
         printf("  %s/ict_head.fsm, %s/ict_head.png (the scan, the mask neutral and friendly)\n",
                dir, dir);
+        printf("  %s/ict_refined.fsm, %s/ict_refine.png (mouth and eyes, friendly: plain, refined)\n",
+               dir, dir);
+    }
     free(params);
     free(scan);
     return rc;
@@ -411,6 +477,23 @@ int cmd_demo(int argc, char **argv)
     if (mkdir(dir, 0777) != 0 && errno != EEXIST) {
         tool_error("%s: %s", dir, strerror(errno));
         return TOOL_EXIT_FAIL;
+    }
+    {   /* what it writes, checked before any work as every command's outputs are: a
+         * folder that is a file or cannot be written, an output that is a folder */
+        static const char *const names[] = { "face.fsg", "face.fsl", "face.fsm", "face_texture.png",
+                                             "net.png", "scan_vs_mask.png", "expressions.png",
+                                             "emotions.fsq", "ict_head.fsm", "ict_head.png",
+                                             "ict_refined.fsm", "ict_refine.png" };
+        static char outs[sizeof names / sizeof names[0]][4096];
+        const char *o[sizeof names / sizeof names[0]];
+        size_t n;
+        int st;
+        for (n = 0; n < sizeof names / sizeof names[0]; n++) {
+            snprintf(outs[n], sizeof outs[n], "%s/%s", dir, names[n]);
+            o[n] = outs[n];
+        }
+        if ((st = tool_check_files(o, (int)n, NULL, 0)) != 0)
+            return st;
     }
     if (!(scan = tool_scan_new(200, 200)) || !(params = tool_params_new(200, 200)))
         return TOOL_EXIT_FAIL;
