@@ -4,8 +4,8 @@
 # as colour maps (facerender eval --heatmap, into docs/fit/), and the ICT head fitted and
 # posed neutral, friendly, angry and sad (docs/ict/), and the demo's close-up of its mouth
 # and eyes fitted plain beside refined (docs/refine.png: demo's ict_refine.png). Nothing is
-# picked by hand: each mesh is scanned by the head scanner, the points are found on its grid and the fit is pinned
-# on them. Prints each fit's error figures and the top of each colour scale.
+# picked by hand: each mesh is scanned by the head scanner, the points are found on its
+# grid and the fit is pinned on them. Prints each fit's error figures and the top of each colour scale.
 # (The clipbench plot, bench/results/clipbench.svg, is clipbench's own --svg output of the
 # measured run whose command docs/clipping.md gives.)
 set -e
