@@ -20,7 +20,7 @@ for c in "ict:data/ict/generic_neutral_mesh.obj.gz" "fran:data/fran/fran_cut.vtk
 done
 grep -q '^overlay' "$T/ict-default.fsm" && ! grep -q '^overlay' "$T/ict-none.fsm" && echo "ok export_holes_masks_refined_and_plain" || echo "not ok export_holes_masks_refined_and_plain"
 if "$B/test_export" --holes $masks >"$T/out" 2>&1; then
-  echo "ok export_holes_fitted_follow_the_curves"; grep 'worst' "$T/out" | sed "s|$T/||; s/^/  /"
+  echo "ok export_holes_fitted_follow_the_curves"; grep -E 'worst|^(11 x 14|61 x 79|1024 x 1024):|chord' "$T/out" | sed "s|$T/||; s/^/  /"
 else
   echo "not ok export_holes_fitted_follow_the_curves"; sed 's/^/  /' "$T/out" | tail -n 20
 fi
