@@ -527,8 +527,9 @@ static double sweep_holes(const fsp_mask *m, const char *name)
         }
         hole_area += fabs(a) / 2;
     }
-    for (nu = 2; nu <= 40; nu++)
-        for (nw = 2; nw <= 40; nw++) {
+    /* under the sanitizers every third (their pass checks the code, not the figures) */
+    for (nu = 2; nu <= 40; nu += getenv("FSP_SANITIZED") ? 3 : 1)
+        for (nw = 2; nw <= 40; nw += getenv("FSP_SANITIZED") ? 3 : 1) {
             share = check_holes_at(m, nu, nw, hole_area, nu == 11 && nw == 14);
             if (share > worst) {
                 worst = share;
@@ -550,6 +551,76 @@ static double sweep_holes(const fsp_mask *m, const char *name)
     }
     print_message("%s: worst %.1f %% turn > 45 deg, at %d x %d\n", name, 100 * worst, wu, ww);
     return worst;
+}
+
+/* Trims of any shape: star-shaped polygons (simple, each its own hole) of random radii
+ * around random centres, a few to a mask, cut exactly at every resolution up to 24 x 24
+ * (area, outline on the curves, no fallback); then self-crossing scribbles, which may
+ * fall back but must give a well-formed mesh. */
+static void holes_of_any_simple_trim_are_cut_exactly(void **state)
+{
+    static fsp_mask m;
+    test_rng rng = { 2024 };
+    int trial, nu, nw, k, q, i;
+    (void)state;
+    for (trial = 0; trial < 12; trial++) {
+        double hole_area = 0;
+        assert_int_equal(tool_synth_mask(&m), 0);
+        m.ntrims = 1 + trial % 3;
+        for (k = 0; k < m.ntrims; k++) {
+            fsp_trim *t = &m.trims[k];
+            /* centres in their own third of the domain, so the trims never overlap */
+            double cu = 1.7 + 3.2 * k + test_rng_uniform(&rng, 0, 0.6), cw = test_rng_uniform(&rng, 3, 10);
+            double r0 = test_rng_uniform(&rng, 0.05, 1.2), a = 0;
+            t->n = 3 + (int)test_rng_uniform(&rng, 0, 60);
+            snprintf(t->name, sizeof t->name, "t%d", k);
+            for (q = 0; q < t->n; q++) {
+                double ang = 6.283185307179586 * q / t->n * (trial % 2 ? -1 : 1), r = r0 * test_rng_uniform(&rng, 0.3, 1.0);
+                t->uw[q][0] = cu + r * cos(ang);
+                t->uw[q][1] = cw + 1.3 * r * sin(ang);
+            }
+            for (q = 0; q < t->n; q++)
+                a += t->uw[q][0] * t->uw[(q + 1) % t->n][1] - t->uw[(q + 1) % t->n][0] * t->uw[q][1];
+            hole_area += fabs(a) / 2;
+        }
+        for (nu = 2; nu <= 24; nu += 1 + trial % 2)
+            for (nw = 2; nw <= 24; nw += 1 + (trial + 1) % 2) {
+                tool_mesh mesh;
+                double on_curve, area = 0;
+                int n;
+                assert_int_equal(tool_mesh_build(&mesh, &m, nu, nw), 0);
+                assert_int_equal(mesh.fallbacks, 0);
+                (void)outline_sharp_share(&m, mesh.positions, mesh.params, mesh.nverts, mesh.indices,
+                                          mesh.ntris, &on_curve, &n);
+                assert_true(on_curve < 1e-5);
+                for (i = 0; i < mesh.ntris; i++) {
+                    const float *p0 = mesh.params + 2 * mesh.indices[3 * i], *p1 = mesh.params + 2 * mesh.indices[3 * i + 1],
+                                *p2 = mesh.params + 2 * mesh.indices[3 * i + 2];
+                    area += fabs(((double)p1[0] - p0[0]) * ((double)p2[1] - p0[1]) -
+                                 ((double)p1[1] - p0[1]) * ((double)p2[0] - p0[0])) / 2;
+                }
+                assert_near(area, 130.0 - hole_area, 2e-5);
+                tool_mesh_free(&mesh);
+            }
+    }
+    for (trial = 0; trial < 6; trial++) { /* scribbles: any points, the polygon crossing itself */
+        assert_int_equal(tool_synth_mask(&m), 0);
+        m.ntrims = 2;
+        for (k = 0; k < 2; k++) {
+            m.trims[k].n = 3 + (int)test_rng_uniform(&rng, 0, 40);
+            for (q = 0; q < m.trims[k].n; q++) {
+                m.trims[k].uw[q][0] = test_rng_uniform(&rng, 0.2, 9.8);
+                m.trims[k].uw[q][1] = test_rng_uniform(&rng, 0.2, 12.8);
+            }
+        }
+        for (nu = 2; nu <= 32; nu += 5) {
+            tool_mesh mesh;
+            assert_int_equal(tool_mesh_build(&mesh, &m, nu, nu + 3), 0);
+            for (i = 0; i < 3 * mesh.ntris; i++)
+                assert_true(mesh.indices[i] < (uint32_t)mesh.nverts);
+            tool_mesh_free(&mesh);
+        }
+    }
 }
 
 static void hole_outlines_follow_the_trim_curves_at_every_resolution(void **state)
@@ -774,6 +845,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(arkit_names_follow_the_documented_table),
         cmocka_unit_test(hole_outlines_follow_the_trim_curves_at_every_resolution),
         cmocka_unit_test(export_is_finer_where_the_overlays_are),
+        cmocka_unit_test(holes_of_any_simple_trim_are_cut_exactly),
     };
     const struct CMUnitTest fitted[] = {
         cmocka_unit_test(hole_outlines_follow_the_trim_curves_of_fitted_masks),

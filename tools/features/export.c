@@ -386,7 +386,8 @@ static int next_on_trim(const cutter *c, int nx, int y, int d)
 }
 
 /* Appends the trim's vertices strictly between positions a and b along it (direction d),
- * leaving out one within 1e-9 of either end (it would make an edge of no length). */
+ * leaving out one within 1e-9 of either end (it would make an edge of no length). 0, 1
+ * when the polygon is full, -1 when memory runs out. */
 static int cut_trim_run(cutter *c, int *np, int first, int k, double a, double b, int d,
                         const double ea[2], const double eb[2])
 {
@@ -400,9 +401,10 @@ static int cut_trim_run(cutter *c, int *np, int first, int k, double a, double b
             int v;
             if (hypot(q[0] - ea[0], q[1] - ea[1]) < 1e-9 || hypot(q[0] - eb[0], q[1] - eb[1]) < 1e-9)
                 continue;
-            if ((v = add_vertex(c->m, c->cap, c->mask, c->world, q[0], q[1])) < 0 ||
-                cut_push(c, np, first, (uint32_t)v, q[0], q[1]) != 0)
+            if ((v = add_vertex(c->m, c->cap, c->mask, c->world, q[0], q[1])) < 0)
                 return -1;
+            if (cut_push(c, np, first, (uint32_t)v, q[0], q[1]) != 0)
+                return 1;
         }
     } else {
         if (b >= a)
@@ -412,9 +414,10 @@ static int cut_trim_run(cutter *c, int *np, int first, int k, double a, double b
             int v;
             if (hypot(q[0] - ea[0], q[1] - ea[1]) < 1e-9 || hypot(q[0] - eb[0], q[1] - eb[1]) < 1e-9)
                 continue;
-            if ((v = add_vertex(c->m, c->cap, c->mask, c->world, q[0], q[1])) < 0 ||
-                cut_push(c, np, first, (uint32_t)v, q[0], q[1]) != 0)
+            if ((v = add_vertex(c->m, c->cap, c->mask, c->world, q[0], q[1])) < 0)
                 return -1;
+            if (cut_push(c, np, first, (uint32_t)v, q[0], q[1]) != 0)
+                return 1;
         }
     }
     return 0;
@@ -460,9 +463,9 @@ static int cut_walk(cutter *c, int nx, const uint32_t tv[3], double t[3][2], int
             d = -c->sigma[c->x[y].trim];
             if ((z = next_on_trim(c, nx, y, d)) < 0 || c->x[z].enter)
                 return 1;
-            if (cut_trim_run(c, np, c->start[*npoly], c->x[y].trim, c->x[y].pk, c->x[z].pk, d,
-                             c->x[y].uw, c->x[z].uw) != 0)
-                return -1;
+            if ((cc = cut_trim_run(c, np, c->start[*npoly], c->x[y].trim, c->x[y].pk, c->x[z].pk, d,
+                                   c->x[y].uw, c->x[z].uw)) != 0)
+                return cc;
             if (z == s)
                 break;
             if (c->x[z].used)
