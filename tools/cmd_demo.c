@@ -2,7 +2,9 @@
  * fits it (printing the fit report), then renders the paper's figures: the control net
  * (Fig. 1), the shaded scan beside the fitted mask (Fig. 6), neutral / friendly / angry /
  * sad side by side with the scan's colours texture-mapped and eyes and mouth cut out
- * (Fig. 7), one image per emotion prototype, and a 2-second animation through them. */
+ * (Fig. 7), one image per emotion prototype, and a 2-second animation through them; then
+ * the shipped ICT head fitted, and refined, with a close-up of its mouth and eyes plain
+ * beside refined. */
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
@@ -433,7 +435,8 @@ done:
     tool_progress_end(&prog);
     fputs(row, stdout);
     if (rc == 0) {
-        fit_refine_print(0);
+        printf("  refined: mouth and eyes, %d levels, %d overlay control points\n", ro.levels,
+               fsp_refine_cp_count(&refined));
         printf("  %s/ict_head.fsm, %s/ict_head.png (the scan, the mask neutral and friendly)\n",
                dir, dir);
         printf("  %s/ict_refined.fsm, %s/ict_refine.png (mouth and eyes, friendly: plain, refined)\n",
