@@ -472,19 +472,167 @@ static double outline_sharp_share(const fsp_mask *mask, const float *pos, const 
     return count ? (double)sharp / count : 0.0;
 }
 
+/* Checks one export of m at nu x nw against the trim curves; returns the share of the
+ * outline's vertices turning by more than 45 degrees. */
+static double check_holes_at(const fsp_mask *m, int nu, int nw, double hole_area, int verbose)
+{
+    tool_mesh mesh;
+    double on_curve, share, area = 0;
+    int n, i;
+    assert_int_equal(tool_mesh_build(&mesh, m, nu, nw), 0);
+    /* every crossed triangle cut exactly, none the simple way */
+    if (mesh.fallbacks)
+        print_message("%d x %d: %d triangles cut the simple way\n", nu, nw, mesh.fallbacks);
+    assert_int_equal(mesh.fallbacks, 0);
+    share = outline_sharp_share(m, mesh.positions, mesh.params, mesh.nverts, mesh.indices,
+                                mesh.ntris, &on_curve, &n);
+    if (verbose)
+        print_message("%d x %d: %d outline vertices, %.1f %% turn > 45 deg, %.2g off the curve\n",
+                      nu, nw, n, 100 * share, on_curve);
+    assert_true(n >= 3 * m->ntrims);
+    assert_true(on_curve < 1e-5);
+    for (i = 0; i < mesh.ntris; i++) {
+        const uint32_t *t = mesh.indices + 3 * i;
+        const float *a = mesh.params + 2 * t[0], *b = mesh.params + 2 * t[1], *c = mesh.params + 2 * t[2];
+        double u = ((double)a[0] + b[0] + c[0]) / 3, w = ((double)a[1] + b[1] + c[1]) / 3;
+        area += fabs(((double)b[0] - a[0]) * ((double)c[1] - a[1]) - ((double)b[1] - a[1]) * ((double)c[0] - a[0])) / 2;
+        /* nothing kept inside a hole (a sliver's centroid may sit on the curve) */
+        assert_true(fsp_mask_trim_at(m, u, w) < 0 ||
+                    fabs(((double)b[0] - a[0]) * ((double)c[1] - a[1]) - ((double)b[1] - a[1]) * ((double)c[0] - a[0])) < 1e-9);
+    }
+    /* the triangles cover the domain less the trim polygons' areas (the shoelace formula),
+     * each once */
+    assert_near(area, 10.0 * 13.0 - hole_area, 2e-5);
+    tool_mesh_free(&mesh);
+    return share;
+}
+
+/* The share at every resolution up to 40 x 40 (where a hole is a few cells or less) and
+ * a sample of the rest of export's range 2..1024, odd shapes included; the worst. */
+static double sweep_holes(const fsp_mask *m, const char *name)
+{
+    static const int res[][2] = { { 61, 79 }, { 90, 120 }, { 121, 157 }, { 241, 313 }, { 400, 100 },
+                                  { 2, 1024 }, { 1024, 2 }, { 17, 1000 }, { 997, 31 }, { 512, 663 },
+                                  { 1024, 1024 } };
+    double hole_area = 0, worst = 0, share;
+    size_t r;
+    int nu, nw, k, wu = 0, ww = 0;
+    for (k = 0; k < m->ntrims; k++) {
+        const fsp_trim *tr = &m->trims[k];
+        double a = 0;
+        int q;
+        for (q = 0; q < tr->n; q++) {
+            a += tr->uw[q][0] * tr->uw[(q + 1) % tr->n][1] - tr->uw[(q + 1) % tr->n][0] * tr->uw[q][1];
+            assert_true(tr->uw[q][0] > 0 && tr->uw[q][0] < 10 && tr->uw[q][1] > 0 && tr->uw[q][1] < 13);
+        }
+        hole_area += fabs(a) / 2;
+    }
+    /* under the sanitizers every third (their pass checks the code, not the figures) */
+    for (nu = 2; nu <= 40; nu += getenv("FSP_SANITIZED") ? 3 : 1)
+        for (nw = 2; nw <= 40; nw += getenv("FSP_SANITIZED") ? 3 : 1) {
+            share = check_holes_at(m, nu, nw, hole_area, nu == 11 && nw == 14);
+            if (share > worst) {
+                worst = share;
+                wu = nu;
+                ww = nw;
+            }
+        }
+    for (r = 0; r < sizeof res / sizeof res[0]; r++) {
+        if (getenv("FSP_SANITIZED") && res[r][0] * res[r][1] > 300000) {
+            print_message("%d x %d: skipped, slow under the sanitizers\n", res[r][0], res[r][1]);
+            continue;
+        }
+        share = check_holes_at(m, res[r][0], res[r][1], hole_area, 1);
+        if (share > worst) {
+            worst = share;
+            wu = res[r][0];
+            ww = res[r][1];
+        }
+    }
+    print_message("%s: worst %.1f %% turn > 45 deg, at %d x %d\n", name, 100 * worst, wu, ww);
+    return worst;
+}
+
+/* Trims of any shape: star-shaped polygons (simple, each its own hole) of random radii
+ * around random centres, a few to a mask, cut exactly at every resolution up to 24 x 24
+ * (area, outline on the curves, no fallback); then self-crossing scribbles, which may
+ * fall back but must give a well-formed mesh. */
+static void holes_of_any_simple_trim_are_cut_exactly(void **state)
+{
+    static fsp_mask m;
+    test_rng rng = { 2024 };
+    int trial, nu, nw, k, q, i;
+    (void)state;
+    for (trial = 0; trial < 12; trial++) {
+        double hole_area = 0;
+        assert_int_equal(tool_synth_mask(&m), 0);
+        m.ntrims = 1 + trial % 3;
+        for (k = 0; k < m.ntrims; k++) {
+            fsp_trim *t = &m.trims[k];
+            /* centres in their own third of the domain, so the trims never overlap */
+            double cu = 1.7 + 3.2 * k + test_rng_uniform(&rng, 0, 0.6), cw = test_rng_uniform(&rng, 3, 10);
+            double r0 = test_rng_uniform(&rng, 0.05, 1.2), a = 0;
+            t->n = 3 + (int)test_rng_uniform(&rng, 0, 60);
+            snprintf(t->name, sizeof t->name, "t%d", k);
+            for (q = 0; q < t->n; q++) {
+                double ang = 6.283185307179586 * q / t->n * (trial % 2 ? -1 : 1), r = r0 * test_rng_uniform(&rng, 0.3, 1.0);
+                t->uw[q][0] = cu + r * cos(ang);
+                t->uw[q][1] = cw + 1.3 * r * sin(ang);
+            }
+            for (q = 0; q < t->n; q++)
+                a += t->uw[q][0] * t->uw[(q + 1) % t->n][1] - t->uw[(q + 1) % t->n][0] * t->uw[q][1];
+            hole_area += fabs(a) / 2;
+        }
+        for (nu = 2; nu <= 24; nu += 1 + trial % 2)
+            for (nw = 2; nw <= 24; nw += 1 + (trial + 1) % 2) {
+                tool_mesh mesh;
+                double on_curve, area = 0;
+                int n;
+                assert_int_equal(tool_mesh_build(&mesh, &m, nu, nw), 0);
+                assert_int_equal(mesh.fallbacks, 0);
+                (void)outline_sharp_share(&m, mesh.positions, mesh.params, mesh.nverts, mesh.indices,
+                                          mesh.ntris, &on_curve, &n);
+                assert_true(on_curve < 1e-5);
+                for (i = 0; i < mesh.ntris; i++) {
+                    const float *p0 = mesh.params + 2 * mesh.indices[3 * i], *p1 = mesh.params + 2 * mesh.indices[3 * i + 1],
+                                *p2 = mesh.params + 2 * mesh.indices[3 * i + 2];
+                    area += fabs(((double)p1[0] - p0[0]) * ((double)p2[1] - p0[1]) -
+                                 ((double)p1[1] - p0[1]) * ((double)p2[0] - p0[0])) / 2;
+                }
+                assert_near(area, 130.0 - hole_area, 2e-5);
+                tool_mesh_free(&mesh);
+            }
+    }
+    for (trial = 0; trial < 6; trial++) { /* scribbles: any points, the polygon crossing itself */
+        assert_int_equal(tool_synth_mask(&m), 0);
+        m.ntrims = 2;
+        for (k = 0; k < 2; k++) {
+            m.trims[k].n = 3 + (int)test_rng_uniform(&rng, 0, 40);
+            for (q = 0; q < m.trims[k].n; q++) {
+                m.trims[k].uw[q][0] = test_rng_uniform(&rng, 0.2, 9.8);
+                m.trims[k].uw[q][1] = test_rng_uniform(&rng, 0.2, 12.8);
+            }
+        }
+        for (nu = 2; nu <= 32; nu += 5) {
+            tool_mesh mesh;
+            assert_int_equal(tool_mesh_build(&mesh, &m, nu, nu + 3), 0);
+            for (i = 0; i < 3 * mesh.ntris; i++)
+                assert_true(mesh.indices[i] < (uint32_t)mesh.nverts);
+            tool_mesh_free(&mesh);
+        }
+    }
+}
+
 static void hole_outlines_follow_the_trim_curves_at_every_resolution(void **state)
 {
-    static const int res[][2] = { { 11, 14 }, { 21, 27 }, { 31, 41 }, { 61, 79 }, { 90, 120 },
-                                  { 121, 157 }, { 241, 313 }, { 400, 100 } };
     static fsp_mask face, refined;
-    size_t r;
-    int pass;
+    int k;
     (void)state;
     assert_int_equal(tool_synth_mask(&face), 0);
     refined = face;
     {   /* and on a refined mask: the shipped regions with small random offsets */
         test_rng rng = { 77 };
-        int level, k, i, e, rect[4];
+        int level, i, e, rect[4];
         for (level = 1; level <= 2; level++)
             for (k = 0; k < 2; k++) {
                 assert_true(fsp_refine_region_rect(k ? "eyes" : "mouth", level, rect));
@@ -494,39 +642,8 @@ static void hole_outlines_follow_the_trim_curves_at_every_resolution(void **stat
             for (e = 0; e < 3; e++)
                 refined.ocp[i][e] = test_rng_uniform(&rng, -0.002, 0.002);
     }
-    for (pass = 0; pass < 2; pass++)
-        for (r = 0; r < sizeof res / sizeof res[0]; r++) {
-            const fsp_mask *m = pass ? &refined : &face;
-            tool_mesh mesh;
-            double on_curve, share;
-            int n, i, bad_centroids = 0;
-            assert_int_equal(tool_mesh_build(&mesh, m, res[r][0], res[r][1]), 0);
-            share = outline_sharp_share(m, mesh.positions, mesh.params, mesh.nverts, mesh.indices,
-                                        mesh.ntris, &on_curve, &n);
-            print_message("%s %d x %d: %d outline vertices, %.1f %% turn > 45 deg, %.2g off the curve\n",
-                          pass ? "refined" : "plain", res[r][0], res[r][1], n, 100 * share, on_curve);
-            assert_true(n >= 3 * m->ntrims);
-            /* the target, 5 %, once a hole spans a few cells; at 11 x 14 the eyes' holes are
-             * about one cell across (measured 7.8 %) */
-            assert_true(share <= (res[r][0] >= 21 ? 0.05 : 0.10));
-            assert_true(on_curve < 1e-5);
-            /* nothing kept inside a hole but slivers over the lens tips */
-            for (i = 0; i < mesh.ntris; i++) {
-                const uint32_t *t = mesh.indices + 3 * i;
-                double u = (mesh.params[2 * t[0]] + mesh.params[2 * t[1]] + mesh.params[2 * t[2]]) / 3;
-                double w = (mesh.params[2 * t[0] + 1] + mesh.params[2 * t[1] + 1] + mesh.params[2 * t[2] + 1]) / 3;
-                if (fsp_mask_trim_at(m, u, w) >= 0) {
-                    /* only where a trim is thinner than a cell: the mouth's corners, the
-                     * tips of its lens at (7, 5.05) and (7, 7.95) */
-                    double d0 = hypot(u - 7.0, w - 5.05), d1 = hypot(u - 7.0, w - 7.95);
-                    assert_true(d0 < 0.3 || d1 < 0.3);
-                }
-                bad_centroids += fsp_mask_trim_at(m, u, w) >= 0;
-            }
-            print_message("  %d triangles with their centroid in a hole (at the mouth's corners)\n", bad_centroids);
-            assert_true(bad_centroids <= 8);
-            tool_mesh_free(&mesh);
-        }
+    assert_true(sweep_holes(&face, "synthetic face") <= 0.05);
+    assert_true(sweep_holes(&refined, "synthetic face refined") <= 0.05);
     {   /* the measure sees the steps of whole cells left out */
         static float pos[61 * 79 * 3], par[61 * 79 * 2];
         static uint32_t idx[6 * 60 * 78];
@@ -547,7 +664,177 @@ static void hole_outlines_follow_the_trim_curves_at_every_resolution(void **stat
     }
 }
 
-int main(void)
+/* How far triangles (positions, params, idx) are from the surface they stand for: at the
+ * centroid and the edge midpoints of every triangle, the distance from the linear
+ * interpolation of the vertices to fsp_mask_eval there; max and rms over the samples in
+ * the overlays' rectangles of `regions` (in[]) and over the rest (out[]). */
+static void chord_deviation_of(const fsp_mask *m, const fsp_mask *regions, const float *pos, const float *par,
+                               const uint32_t *idx, int ntris, double in[2], double out[2])
+{
+    static const double bary[4][3] = { { 1.0 / 3, 1.0 / 3, 1.0 / 3 }, { 0.5, 0.5, 0 }, { 0, 0.5, 0.5 }, { 0.5, 0, 0.5 } };
+    double sum[2] = { 0, 0 };
+    long cnt[2] = { 0, 0 };
+    int i, s, k, o;
+    in[0] = out[0] = 0;
+    for (i = 0; i < ntris; i++) {
+        const uint32_t *t = idx + 3 * i;
+        for (s = 0; s < 4; s++) {
+            double u = 0, w = 0, lin[3] = { 0, 0, 0 }, d2 = 0;
+            fsp_real pt[FSP_MASK_DIM];
+            int inside = 0;
+            for (k = 0; k < 3; k++) {
+                u += bary[s][k] * par[2 * t[k]];
+                w += bary[s][k] * par[2 * t[k] + 1];
+                for (o = 0; o < 3; o++)
+                    lin[o] += bary[s][k] * pos[3 * (size_t)t[k] + (size_t)o];
+            }
+            fsp_mask_eval(m, u, w, pt, NULL, NULL);
+            for (o = 0; o < 3; o++)
+                d2 += (pt[o] - lin[o]) * (pt[o] - lin[o]);
+            for (o = 0; o < regions->noverlays; o++)
+                inside |= u >= regions->overlays[o].u0 && u <= regions->overlays[o].u1 &&
+                          w >= regions->overlays[o].w0 && w <= regions->overlays[o].w1;
+            sum[inside] += d2;
+            cnt[inside]++;
+            if (inside)
+                in[0] = sqrt(d2) > in[0] ? sqrt(d2) : in[0];
+            else
+                out[0] = sqrt(d2) > out[0] ? sqrt(d2) : out[0];
+        }
+    }
+    out[1] = cnt[0] ? sqrt(sum[0] / (double)cnt[0]) : 0;
+    in[1] = cnt[1] ? sqrt(sum[1] / (double)cnt[1]) : 0;
+}
+
+/* The same for the export of m (no holes) at nu x nw. */
+static void chord_deviation(const fsp_mask *m, const fsp_mask *regions, int nu, int nw, double in[2], double out[2])
+{
+    tool_mesh mesh;
+    assert_int_equal(tool_mesh_build_trims(&mesh, m, nu, nw, 0), 0);
+    chord_deviation_of(m, regions, mesh.positions, mesh.params, mesh.indices, mesh.ntris, in, out);
+    tool_mesh_free(&mesh);
+}
+
+/* The same for the uniform grid (fsp_mask_tessellate), no holes. */
+static void chord_deviation_uniform(const fsp_mask *m, int nu, int nw, double in[2], double out[2])
+{
+    float *pos = malloc(sizeof(float) * 3 * (size_t)(nu * nw)), *par = malloc(sizeof(float) * 2 * (size_t)(nu * nw));
+    uint32_t *idx = malloc(sizeof(uint32_t) * 6 * (size_t)((nu - 1) * (nw - 1)));
+    fsp_tess t;
+    int tris;
+    assert_non_null(pos);
+    assert_non_null(par);
+    assert_non_null(idx);
+    memset(&t, 0, sizeof t);
+    t.nu = nu;
+    t.nw = nw;
+    t.positions = pos;
+    t.params = par;
+    t.indices = idx;
+    tris = fsp_mask_tessellate(m, &t);
+    assert_int_equal(tris, 2 * (nu - 1) * (nw - 1));
+    chord_deviation_of(m, m, pos, par, idx, tris, in, out);
+    free(pos);
+    free(par);
+    free(idx);
+}
+
+/* A refined mask's export is finer over its overlays: there the cells are split in four,
+ * so the chord error of a smooth surface falls about fourfold (second order in the
+ * spacing), the rest stays the uniform grid's; the triangles still meet edge to edge. */
+static void export_is_finer_where_the_overlays_are(void **state)
+{
+    static fsp_mask face, refined;
+    test_rng rng = { 31 };
+    tool_mesh mesh, plain;
+    double in[2], out[2], uin[2], uout[2];
+    int level, k, i, e, rect[4], ne = 0, border = 0;
+    uedge *edges;
+    (void)state;
+    assert_int_equal(tool_synth_mask(&face), 0);
+    refined = face;
+    for (level = 1; level <= 2; level++)
+        for (k = 0; k < 2; k++) {
+            assert_true(fsp_refine_region_rect(k ? "eyes" : "mouth", level, rect));
+            assert_ok(fsp_refine_add(&refined, k ? "eyes" : "mouth", level, rect, NULL), NULL);
+        }
+    for (i = 0; i < fsp_refine_cp_count(&refined); i++)
+        for (e = 0; e < 3; e++)
+            refined.ocp[i][e] = test_rng_uniform(&rng, -0.01, 0.01);
+    /* a plain mask keeps the uniform grid */
+    assert_int_equal(tool_mesh_build_trims(&plain, &face, 61, 79, 0), 0);
+    assert_int_equal(plain.nverts, 61 * 79);
+    assert_int_equal(plain.ntris, 2 * 60 * 78);
+    tool_mesh_free(&plain);
+    assert_int_equal(tool_mesh_build_trims(&mesh, &refined, 61, 79, 0), 0);
+    assert_true(mesh.nverts > 61 * 79);
+    /* edge to edge: every edge inside the domain is used by two triangles, once each way */
+    edges = malloc(sizeof(uedge) * 3 * (size_t)mesh.ntris);
+    assert_non_null(edges);
+    for (i = 0; i < mesh.ntris; i++)
+        for (k = 0; k < 3; k++) {
+            uint32_t a = mesh.indices[3 * i + k], b = mesh.indices[3 * i + (k + 1) % 3];
+            edges[ne].a = a < b ? a : b;
+            edges[ne++].b = a < b ? b : a;
+        }
+    qsort(edges, (size_t)ne, sizeof *edges, uedge_cmp);
+    for (i = 0; i < ne;) {
+        int j = i;
+        while (j < ne && edges[j].a == edges[i].a && edges[j].b == edges[i].b)
+            j++;
+        if (j - i == 1) {
+            const float *pa = mesh.params + 2 * edges[i].a, *pb = mesh.params + 2 * edges[i].b;
+            int on_border = (pa[0] == 0 && pb[0] == 0) || (pa[0] == 10 && pb[0] == 10) ||
+                            (pa[1] == 0 && pb[1] == 0) || (pa[1] == 13 && pb[1] == 13);
+            assert_true(on_border);
+            border++;
+        } else
+            assert_int_equal(j - i, 2);
+        i = j;
+    }
+    assert_int_equal(border, 2 * 60 + 2 * 78);
+    free(edges);
+    chord_deviation_of(&refined, &refined, mesh.positions, mesh.params, mesh.indices, mesh.ntris, in, out);
+    chord_deviation_uniform(&refined, 61, 79, uin, uout);
+    print_message("61 x 79: %d vertices (uniform %d); chord rms in the overlays %.3g (uniform %.3g), "
+                  "elsewhere %.3g (uniform %.3g)\n", mesh.nverts, 61 * 79, in[1], uin[1], out[1], uout[1]);
+    assert_true(in[1] < 0.35 * uin[1]);
+    assert_true(in[0] < 0.5 * uin[0]);
+    assert_true(out[1] < 1.05 * uout[1]);
+    tool_mesh_free(&mesh);
+}
+
+/* Masks fitted to real heads, named on the command line: `test_export --holes MASK...`
+ * (tests/cli_export_holes.sh fits the ICT head and Fran, plain and refined, and runs it). */
+static char **hole_masks;
+
+static void hole_outlines_follow_the_trim_curves_of_fitted_masks(void **state)
+{
+    static fsp_mask m;
+    int i;
+    (void)state;
+    for (i = 0; hole_masks[i]; i++) {
+        assert_int_equal(tool_load_mask(&m, hole_masks[i]), 0);
+        assert_true(m.ntrims > 0);
+        assert_true(sweep_holes(&m, hole_masks[i]) <= 0.05);
+        {
+            static const int res[][2] = { { 11, 14 }, { 31, 41 }, { 61, 79 }, { 121, 157 } };
+            size_t r;
+            for (r = 0; r < sizeof res / sizeof res[0]; r++) {
+                double in[2], out[2], uin[2], uout[2];
+                if (!m.noverlays)
+                    break;
+                chord_deviation(&m, &m, res[r][0], res[r][1], in, out);
+                chord_deviation_uniform(&m, res[r][0], res[r][1], uin, uout);
+                print_message("  chord %d x %d: in the overlays max %.3g rms %.3g (uniform grid: max %.3g rms %.3g); "
+                              "elsewhere max %.3g rms %.3g (uniform: max %.3g rms %.3g)\n", res[r][0], res[r][1],
+                              in[0], in[1], uin[0], uin[1], out[0], out[1], uout[0], uout[1]);
+            }
+        }
+    }
+}
+
+int main(int argc, char **argv)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(obj_reread_gives_the_tessellation),
@@ -557,6 +844,15 @@ int main(void)
         cmocka_unit_test(morph_targets_equal_posed_minus_neutral),
         cmocka_unit_test(arkit_names_follow_the_documented_table),
         cmocka_unit_test(hole_outlines_follow_the_trim_curves_at_every_resolution),
+        cmocka_unit_test(export_is_finer_where_the_overlays_are),
+        cmocka_unit_test(holes_of_any_simple_trim_are_cut_exactly),
     };
+    const struct CMUnitTest fitted[] = {
+        cmocka_unit_test(hole_outlines_follow_the_trim_curves_of_fitted_masks),
+    };
+    if (argc > 2 && !strcmp(argv[1], "--holes")) {
+        hole_masks = argv + 2;
+        return cmocka_run_group_tests(fitted, NULL, NULL);
+    }
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
