@@ -348,39 +348,12 @@ done:
     return r == FSP_OK ? 0 : -1;
 }
 
-/* Reads the four true points of head `name` from landmarks_truth.json (mesh coordinates). */
-static int ict_truth(double p[4][3], const char *json, const char *name)
-{
-    static const char *const keys[4] = { "\"right_eye\"", "\"left_eye\"", "\"right_mouth\"", "\"left_mouth\"" };
-    size_t len;
-    char *text = tool_read_file(json, &len), key[64], *at;
-    int f;
-    if (!text)
-        return -1;
-    snprintf(key, sizeof key, "\"%s\"", name);
-    if (!(at = strstr(text, key))) {
-        tool_error("%s: no head '%s'", json, name);
-        free(text);
-        return -1;
-    }
-    for (f = 0; f < 4; f++) {
-        char *q = strstr(at, keys[f]);
-        if (!q || sscanf(strchr(q, '[') + 1, "%lf , %lf , %lf", &p[f][0], &p[f][1], &p[f][2]) != 3) {
-            tool_error("%s: %s of '%s' unreadable", json, keys[f], name);
-            free(text);
-            return -1;
-        }
-    }
-    free(text);
-    return 0;
-}
-
 typedef struct headrow {
     char name[32];
     measure m[3];
 } headrow;
 
-static int measure_head(headrow *row, const char *name, const char *mesh_path, double truth_mesh[4][3],
+static int measure_head(headrow *row, const char *name, const char *mesh_path, double truth_mesh[5][3],
                         const char *fran_dir, const char *ict_json)
 {
     static fsp_mask masks[3];
@@ -390,7 +363,7 @@ static int measure_head(headrow *row, const char *name, const char *mesh_path, d
     fsp_scan *scan;
     skin s;
     double p[4][3], surf[4][3], eye = 0;
-    int f, k, L, rc = -1;
+    int k, L, rc = -1;
     memset(&o, 0, sizeof o);
     if (tool_load_mesh(&mesh, mesh_path) != 0)
         return -1;
@@ -398,27 +371,25 @@ static int measure_head(headrow *row, const char *name, const char *mesh_path, d
         tool_free_mesh(&mesh);
         return -1;
     }
-    if (fran_dir || ict_json) {
+    {
         /* Fran's hand-picked points moved onto this grid; an ICT head's landmark vertices
-         * (vertex_indices.json) where the scanner's rays through them meet the surface */
+         * (vertex_indices.json) or its five points (landmarks_truth.json) where the
+         * scanner's rays through them meet the surface */
         lmtruth t;
-        fsp_scan *s2 = fran_dir ? lmtruth_fran_scanned(&t, fran_dir, &o) : lmtruth_ict(&t, mesh_path, ict_json, &o);
-        if (!s2)
-            goto done;
-        for (f = 0; f < 4; f++)
-            if (!fsp_scan_point(s2, t.lm.row[f], t.lm.col[f], p[f]))
+        fsp_scan *s2 = NULL;
+        if (fran_dir || ict_json) {
+            if (!(s2 = fran_dir ? lmtruth_fran_scanned(&t, fran_dir, &o) : lmtruth_ict(&t, mesh_path, ict_json, &o)))
                 goto done;
-        free(s2);
-        memcpy(surf, p, sizeof p);
-    } else {
-        for (f = 0; f < 4; f++) {
-            double row_, col_;
-            lmtruth_frame_point(&info.frame, truth_mesh[f], p[f]);
-            /* where the scanner's ray through the point meets the surface */
-            fsp_scan_window_to_grid(&info.window, scan->rows, scan->cols, p[f][1], atan2(p[f][0], p[f][2]),
-                                    &row_, &col_);
-            if (!fsp_scan_point(scan, row_, col_, surf[f]))
-                memcpy(surf[f], p[f], sizeof p[f]);
+            if (lmtruth_surface_points(p, s2, &t) != 4) {
+                free(s2);
+                goto done;
+            }
+            free(s2);
+            memcpy(surf, p, sizeof p);
+        } else {
+            lmtruth_from_points(&t, p, (const double(*)[3])truth_mesh, scan, &info);
+            memcpy(surf, p, sizeof p); /* off the surface where no sample lies under a point */
+            lmtruth_surface_points(surf, scan, &t);
         }
     }
     for (k = 0; k < 3; k++)
@@ -504,7 +475,7 @@ int main(int argc, char **argv)
     }
     for (i = 0; i < heads; i++) {
         char name[32], mesh[4096], json[4096];
-        double truth[4][3];
+        double truth[5][3];
         snprintf(name, sizeof name, "train%02d", i);
         snprintf(mesh, sizeof mesh, "%s/ict-random/%s.obj.gz", data, name);
         snprintf(json, sizeof json, "%s/ict-random/landmarks_truth.json", data);
@@ -512,7 +483,7 @@ int main(int argc, char **argv)
             printf("%s: skipped, %s or %s is absent\n", name, mesh, json);
             continue;
         }
-        if (ict_truth(truth, json, name) != 0)
+        if (lmtruth_read_json(truth, json, name) != 0)
             return 1;
         /* a head whose import or fit fails (the message above says why) is left out */
         if (measure_head(&rows[nrow], name, mesh, truth, NULL, NULL) != 0) {

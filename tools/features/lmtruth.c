@@ -49,6 +49,85 @@ void lmtruth_frame_point(const fsp_head_frame *f, const fsp_real p[3], fsp_real 
     out[2] = d[0] * f->z[0] + d[1] * f->z[1] + d[2] * f->z[2];
 }
 
+void lmtruth_grid_of(const tool_import_info *info, int rows, int cols, const fsp_real p[3], double *row, double *col)
+{
+    fsp_real q[3];
+    /* where the scanner's ray through the point lies: its height and angle */
+    lmtruth_frame_point(&info->frame, p, q);
+    fsp_scan_window_to_grid(&info->window, rows, cols, q[1], atan2(q[0], q[2]), row, col);
+}
+
+int lmtruth_read_json(double p[5][3], const char *json, const char *name)
+{
+    static const char *const keys[5] = { "\"right_eye\"", "\"left_eye\"", "\"right_mouth\"", "\"left_mouth\"",
+                                         "\"nose_tip\"" };
+    size_t len;
+    char *text = tool_read_file(json, &len), key[80], *at, *end;
+    int f;
+    if (!text)
+        return -1;
+    snprintf(key, sizeof key, "\"%s\"", name);
+    if (!(at = strstr(text, key))) {
+        tool_error("%s: no head '%s'", json, name);
+        free(text);
+        return -1;
+    }
+    /* the head's object ends where the next head's name begins (or the text ends) */
+    end = strstr(at + strlen(key), "\"iod\"");
+    for (f = 0; f < 5; f++) {
+        char *q = strstr(at, keys[f]), *b = q ? strchr(q, '[') : NULL;
+        if (!b || (end && q > end) || sscanf(b + 1, "%lf , %lf , %lf", &p[f][0], &p[f][1], &p[f][2]) != 3 ||
+            !isfinite(p[f][0]) || !isfinite(p[f][1]) || !isfinite(p[f][2])) {
+            tool_error("%s: head '%s': %s is missing or not three numbers", json, name, keys[f]);
+            free(text);
+            return -1;
+        }
+    }
+    free(text);
+    return 0;
+}
+
+void lmtruth_from_points(lmtruth *t, double in_frame[4][3], const double p[5][3], const fsp_scan *scan,
+                         const tool_import_info *info)
+{
+    int f;
+    memset(t, 0, sizeof *t);
+    for (f = 0; f < 5; f++) {
+        fsp_real q[3] = { p[f][0], p[f][1], p[f][2] };
+        double row, col;
+        lmtruth_grid_of(info, scan->rows, scan->cols, q, &row, &col);
+        if (f < 4) {
+            t->lm.row[f] = row;
+            t->lm.col[f] = col;
+            if (in_frame) {
+                fsp_real e[3];
+                lmtruth_frame_point(&info->frame, q, e);
+                in_frame[f][0] = e[0];
+                in_frame[f][1] = e[1];
+                in_frame[f][2] = e[2];
+            }
+        } else {
+            t->nose_row = row;
+            t->nose_col = col;
+        }
+    }
+}
+
+int lmtruth_surface_points(double out[4][3], const fsp_scan *scan, const lmtruth *t)
+{
+    int f, n = 0;
+    for (f = 0; f < 4; f++) {
+        fsp_real q[3];
+        if (fsp_scan_point(scan, t->lm.row[f], t->lm.col[f], q)) {
+            out[f][0] = q[0];
+            out[f][1] = q[1];
+            out[f][2] = q[2];
+            n++;
+        }
+    }
+    return n;
+}
+
 fsp_scan *lmtruth_ict(lmtruth *truth, const char *mesh_path, const char *json_path, const tool_import_opts *o)
 {
     static const int groups[5][2] = { { 36, 41 }, { 42, 47 }, { 48, 48 }, { 54, 54 }, { 30, 30 } };
@@ -65,7 +144,7 @@ fsp_scan *lmtruth_ict(lmtruth *truth, const char *mesh_path, const char *json_pa
         return NULL;
     }
     for (g = 0; g < 5; g++) {
-        double p[3] = { 0, 0, 0 }, q[3], row, col;
+        double p[3] = { 0, 0, 0 }, row, col;
         int n = groups[g][1] - groups[g][0] + 1;
         for (k = groups[g][0]; k <= groups[g][1]; k++) {
             if (idx[k] >= mesh.nvertices) {
@@ -77,9 +156,7 @@ fsp_scan *lmtruth_ict(lmtruth *truth, const char *mesh_path, const char *json_pa
             for (j = 0; j < 3; j++)
                 p[j] += mesh.positions[idx[k]][j] / n;
         }
-        /* Where the scanner's ray through the point lies: its height and angle. */
-        lmtruth_frame_point(&info.frame, p, q);
-        fsp_scan_window_to_grid(&info.window, scan->rows, scan->cols, q[1], atan2(q[0], q[2]), &row, &col);
+        lmtruth_grid_of(&info, scan->rows, scan->cols, p, &row, &col);
         if (g < 4) {
             truth->lm.row[g] = row;
             truth->lm.col[g] = col;
@@ -88,12 +165,8 @@ fsp_scan *lmtruth_ict(lmtruth *truth, const char *mesh_path, const char *json_pa
             truth->nose_col = col;
         }
     }
-    for (k = 0; k < 68; k++) {
-        double q[3];
-        lmtruth_frame_point(&info.frame, mesh.positions[idx[k]], q);
-        fsp_scan_window_to_grid(&info.window, scan->rows, scan->cols, q[1], atan2(q[0], q[2]), &truth->p68[k][0],
-                                &truth->p68[k][1]);
-    }
+    for (k = 0; k < 68; k++)
+        lmtruth_grid_of(&info, scan->rows, scan->cols, mesh.positions[idx[k]], &truth->p68[k][0], &truth->p68[k][1]);
     truth->has68 = 1;
     tool_free_mesh(&mesh);
     return scan;

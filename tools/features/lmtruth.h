@@ -40,6 +40,26 @@ fsp_scan *lmtruth_fran_scanned(lmtruth *truth, const char *dir, const tool_impor
 /* p (in the mesh's coordinates) in the head frame f, the frame of the head scanner's grids. */
 void lmtruth_frame_point(const fsp_head_frame *f, const fsp_real p[3], fsp_real out[3]);
 
+/* The grid position (row, col) of the head scanner's ray through p (mesh coordinates) on
+ * a grid of `rows` x `cols` imported with `info` (its frame and window). */
+void lmtruth_grid_of(const tool_import_info *info, int rows, int cols, const fsp_real p[3], double *row, double *col);
+
+/* The five true points of head NAME in JSON (the ict-random landmarks_truth.json: its
+ * right_eye, left_eye, right_mouth, left_mouth and nose_tip, mesh coordinates) into p, in
+ * that order. 0, or -1 after a message naming the file, the head and the field. */
+int lmtruth_read_json(double p[5][3], const char *json, const char *name);
+
+/* The truth t from the five points p (mesh coordinates, as lmtruth_read_json gives them)
+ * on `scan`, imported with `info`: each where the scanner's ray through it lies (no 68
+ * points); in_frame (if not NULL) gets the four in the head frame, off the surface where
+ * they lie off it. */
+void lmtruth_from_points(lmtruth *t, double in_frame[4][3], const double p[5][3], const fsp_scan *scan,
+                         const tool_import_info *info);
+
+/* The points of the scanned surface at t's four points into out (a point with no surface
+ * under it is left as it was). The number found, 4 when all are. */
+int lmtruth_surface_points(double out[4][3], const fsp_scan *scan, const lmtruth *t);
+
 /* The length of the path on the scanned surface above the straight grid segment from
  * (r0, c0) to (r1, c1), in scan units (chords over missing samples). */
 double lmtruth_surface_distance(const fsp_scan *scan, double r0, double c0, double r1, double c1);
