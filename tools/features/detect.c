@@ -580,7 +580,9 @@ static int to_surface(pass *ps, const fsp_scan *s, const view *v, const shot *sh
         /* in an opening the grid's rays meet the inside away from where the view sees it:
          * the grid position from the surface round it */
         if (ps->filled[k] && grid_from_rim(s, pr, x, y, rx, ry, rz, nrim, &row, &col) == 0) {
-            if (!fsp_scan_point(s, row, col, pt))
+            /* an opening modelled as a hole has no sample there (the scanner's ray passes
+             * through it): the point is the rim's surface spanned across it, on the grid */
+            if (!(row >= 0 && row <= s->rows - 1 && col >= 0 && col <= s->cols - 1))
                 return -1;
             for (q = 0; q < 3; q++)
                 pt[q] = v->target[q] + (4 * v->radius - z) * v->B[q] + (x / VIEW_SIZE * 2 - 1) * v->radius * v->R[q] +
