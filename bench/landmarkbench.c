@@ -143,12 +143,18 @@ static void print_rows(const row *rows, int n)
 static int usage(FILE *f)
 {
     fprintf(f, "usage: landmarkbench [--data DIR] [--fran DIR] [--detector dlib|geometric|all] [--overlays DIR]\n"
-               "                     [--no-variants] [--no-fits] [--rows R] [--cols C]\n"
+               "                     [--no-variants] [--no-fits] [--rows R] [--cols C] [--heads N]\n"
+               "                     [--no-detectors] [--no-fit-mesh] [--facerender FR] [--head MESH ...]\n"
                "  DIR holds ict/ and ict-random/ (default $FSP_SHARED_DATA, else ../../shared/data);\n"
                "  --fran DIR holds fran_cut.vtk, fran_cut.png and fran.fsl (default data/fran);\n"
                "  --overlays DIR: the views dlib saw, with its 68 points, as landmarks-NAME.png there;\n"
                "  --no-variants: skip the scaled and rotated heads; --no-fits: skip the fits;\n"
-               "  --rows, --cols: the face window's grid (default 200 x 200)\n");
+               "  --rows, --cols: the face window's grid (default 200 x 200);\n"
+               "  --heads N: the first N of ict-random's 20 heads (default 20);\n"
+               "  --no-detectors: only the fit MESH rows; --no-fit-mesh: no fit MESH rows;\n"
+               "  --facerender FR: the facerender the fit MESH rows run (default $FACERENDER, else\n"
+               "    build/facerender); --head MESH (up to 64): a head made by tools/data/make_testhead.py\n"
+               "    fitted too, its truth in MESH's folder as NAME.json (NAME: MESH's name to the first '.')\n");
     return f == stdout ? 0 : 2;
 }
 
@@ -181,12 +187,216 @@ static double fit_rms(const fsp_scan *scan, const fsp_landmarks *lm, double eye)
     return r == FSP_OK ? rep.errors.rms_closest / eye : -1;
 }
 
+
+/* ---- `facerender fit MESH` as a user runs it, against the true points ---- */
+
+typedef struct fitrow {
+    char name[64];
+    int ok;
+    double rms, feat[4], found[4], worst_feat, worst_found;
+    int unmeasured; /* points found in an opening: no sample of the grid under them */
+    char why[160];
+} fitrow;
+
+static const char *g_facerender = "build/facerender";
+static int g_fits_run, g_fits_failed;
+
+/* The number after "KEY": in text (the first one), or NAN. */
+static double json_number(const char *text, const char *key)
+{
+    char k[80];
+    const char *at;
+    snprintf(k, sizeof k, "\"%s\": ", key);
+    at = strstr(text, k);
+    return at ? strtod(at + strlen(k), NULL) : NAN;
+}
+
+/* Runs `facerender fit MESH EXTRA -o FSM --json --quiet`: its stdout in buf (NUL-ended),
+ * 0 when it exits 0. Its stderr goes to errpath. */
+static int run_fit(char *buf, size_t n, const char *mesh, const char *extra, const char *fsm, const char *errpath)
+{
+    char cmd[16384];
+    size_t len = 0, got;
+    FILE *p;
+    int rc;
+    snprintf(cmd, sizeof cmd, "'%s' fit '%s' %s -o '%s' --json --quiet 2>'%s'", g_facerender, mesh, extra, fsm,
+             errpath);
+    if (!(p = popen(cmd, "r")))
+        return -1;
+    while (len + 1 < n && (got = fread(buf + len, 1, n - 1 - len, p)) > 0)
+        len += got;
+    buf[len] = '\0';
+    rc = pclose(p);
+    return rc == 0 ? 0 : -1;
+}
+
+/* The detected point F's row and col in the fit's JSON; 0 when both were read. */
+static int json_point(const char *text, const char *feature, double *prow, double *pcol)
+{
+    char k[80];
+    const char *at;
+    snprintf(k, sizeof k, "\"%s\": {\"row\": ", feature);
+    if (!(at = strstr(text, k)))
+        return -1;
+    *prow = strtod(at + strlen(k), NULL);
+    at = strstr(at, "\"col\": ");
+    if (!at)
+        return -1;
+    *pcol = strtod(at + 7, NULL);
+    return isfinite(*prow) && isfinite(*pcol) ? 0 : -1;
+}
+
+/* Fits MESH with `fit` (EXTRA: options a user would give, "" for none) and measures the
+ * mask against the truth: `scan` is the grid fit MESH imports (the same options: the
+ * head scanner's defaults), t its true points; in_frame, when not NULL, the true points
+ * in the head frame (off the surface where they lie off it). The target of each point is
+ * the surface under it where there is surface within 0.15 eye distances (the ICT eye
+ * centre, the lid contour's mean, lies some 4 mm behind the cornea the scan sees), else
+ * the point itself (an eye opening modelled as a hole). */
+static void fit_row(fitrow *out, const char *name, const char *mesh, const char *extra, const fsp_scan *scan,
+                    const lmtruth *t, double in_frame[4][3], const char *tmpdir)
+{
+    static fsp_mask mask;
+    static char json[1 << 16];
+    char fsm[4200], err[4200];
+    double target[4][3], eye = 0;
+    int f, k;
+    memset(out, 0, sizeof *out);
+    snprintf(out->name, sizeof out->name, "%s", name);
+    snprintf(fsm, sizeof fsm, "%s/fit.fsm", tmpdir);
+    snprintf(err, sizeof err, "%s/fit.err", tmpdir);
+    g_fits_run++;
+    for (f = 0; f < 4; f++) {
+        fsp_real sp[3];
+        int have = fsp_scan_point(scan, t->lm.row[f], t->lm.col[f], sp);
+        if (in_frame && have) {
+            double d = 0, iod = 0;
+            for (k = 0; k < 3; k++) {
+                d += (sp[k] - in_frame[f][k]) * (sp[k] - in_frame[f][k]);
+                iod += (in_frame[1][k] - in_frame[0][k]) * (in_frame[1][k] - in_frame[0][k]);
+            }
+            have = sqrt(d) <= 0.15 * sqrt(iod);
+        }
+        if (!have && !in_frame) {
+            snprintf(out->why, sizeof out->why, "no scanned surface under the true %s", fsp_feature_name((fsp_feature)f));
+            g_fits_failed++;
+            return;
+        }
+        for (k = 0; k < 3; k++)
+            target[f][k] = have ? sp[k] : in_frame[f][k];
+    }
+    for (k = 0; k < 3; k++)
+        eye += (target[1][k] - target[0][k]) * (target[1][k] - target[0][k]);
+    eye = sqrt(eye);
+    if (run_fit(json, sizeof json, mesh, extra, fsm, err) != 0) {
+        size_t len;
+        char *e = tool_read_file(err, &len), *nl;
+        const char *msg = e ? e : "";
+        if (!strncmp(msg, "facerender: ", 12))
+            msg += 12;
+        if (e && (nl = strchr(e, '\n')))
+            *nl = '\0';
+        snprintf(out->why, sizeof out->why, "fit failed: %.140s", msg);
+        free(e);
+        g_fits_failed++;
+        return;
+    }
+    if (tool_load_mask(&mask, fsm) != 0) {
+        snprintf(out->why, sizeof out->why, "the fitted mask is unreadable");
+        g_fits_failed++;
+        return;
+    }
+    out->rms = json_number(json, "rms_closest") / eye;
+    for (f = 0; f < 4; f++) {
+        int r, c;
+        fsp_real pt[FSP_MASK_DIM], fp[3];
+        double fr, fc, d = 0, df = 0;
+        /* control point (row r, col c) peaks at its Greville values u = r - 1, w = c - 1 */
+        fsp_feature_cp((fsp_feature)f, &r, &c);
+        fsp_mask_eval(&mask, (fsp_real)(r - 1), (fsp_real)(c - 1), pt, NULL, NULL);
+        for (k = 0; k < 3; k++)
+            d += (pt[k] - target[f][k]) * (pt[k] - target[f][k]);
+        out->feat[f] = sqrt(d) / eye;
+        /* the points fit found: on this grid, the one the fit imported */
+        if (json_point(json, fsp_feature_name((fsp_feature)f), &fr, &fc) != 0 || !fsp_scan_point(scan, fr, fc, fp)) {
+            out->found[f] = NAN;
+        } else {
+            for (k = 0; k < 3; k++)
+                df += (fp[k] - target[f][k]) * (fp[k] - target[f][k]);
+            out->found[f] = sqrt(df) / eye;
+        }
+        out->worst_feat = fmax(out->worst_feat, out->feat[f]);
+        if (isfinite(out->found[f]))
+            out->worst_found = fmax(out->worst_found, out->found[f]);
+        else
+            out->unmeasured++;
+    }
+    out->ok = isfinite(out->rms);
+    if (!out->ok)
+        snprintf(out->why, sizeof out->why, "no rms_closest in fit's JSON");
+}
+
+static void fit_print(const fitrow *r)
+{
+    int f;
+    if (!r->ok) {
+        printf("| %s | %s | | | | | | | fails |\n", r->name, r->why);
+        return;
+    }
+    printf("| %s | %.4f |", r->name, r->rms);
+    for (f = 0; f < 4; f++)
+        printf(" %.3f |", r->feat[f]);
+    printf(" %.3f | %.3f", r->worst_feat, r->worst_found);
+    if (r->unmeasured)
+        printf(" (%d in an opening: not measured)", r->unmeasured);
+    printf(" | %s |\n", r->rms <= 0.02 && r->worst_feat <= 0.10 ? "meets" : "fails");
+}
+
+typedef struct fitstats {
+    int n, fail, failed_fit;
+    double sum_rms, worst_rms, sum_feat, worst_feat;
+} fitstats;
+
+static void fit_add(fitstats *st, const fitrow *r)
+{
+    int f;
+    st->n++;
+    if (!r->ok) {
+        st->fail++;
+        st->failed_fit++;
+        return;
+    }
+    st->sum_rms += r->rms;
+    st->worst_rms = fmax(st->worst_rms, r->rms);
+    for (f = 0; f < 4; f++)
+        st->sum_feat += r->feat[f] / 4;
+    st->worst_feat = fmax(st->worst_feat, r->worst_feat);
+    st->fail += !(r->rms <= 0.02 && r->worst_feat <= 0.10);
+}
+
+static void fit_summary(const char *set, const fitstats *st)
+{
+    int good = st->n - st->failed_fit;
+    if (!st->n)
+        return;
+    printf("| %s | %d | %.4f | %.4f | %.3f | %.3f | %d (%d fit failed) |\n", set, st->n,
+           good ? st->sum_rms / good : NAN, st->worst_rms, good ? st->sum_feat / good : NAN, st->worst_feat, st->fail,
+           st->failed_fit);
+}
+
+static const char *const fit_header =
+    "| head | rms_closest | right_eye | left_eye | right_mouth | left_mouth | worst | points found, worst | targets |\n"
+    "|---|---:|---:|---:|---:|---:|---:|---:|---|\n";
+
 int main(int argc, char **argv)
 {
     const char *data = getenv("FSP_SHARED_DATA"), *fran = "data/fran", *which = "all";
+    const char *fr_env = getenv("FACERENDER");
     char mesh[4096], json[4096], path[4096], ov[4096];
     static row rows[2][MAXROWS];
-    int nrows[2] = { 0, 0 }, i, k, d, failed = 0, variants = 1, fits = 1;
+    int nrows[2] = { 0, 0 }, i, k, d, failed = 0, variants = 1, fits = 1, heads = 20, detectors = 1, fit_mesh = 1;
+    const char *extra_heads[64];
+    int nextra = 0;
     tool_detector dets[2];
     int ndet = 0;
     long lv;
@@ -197,6 +407,8 @@ int main(int argc, char **argv)
     auto_o.rows = auto_o.cols = 200;
     if (!data)
         data = "../../shared/data";
+    if (fr_env && *fr_env)
+        g_facerender = fr_env;
     for (i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--help"))
             return usage(stdout);
@@ -212,6 +424,18 @@ int main(int argc, char **argv)
             variants = 0;
         else if (!strcmp(argv[i], "--no-fits"))
             fits = 0;
+        else if (!strcmp(argv[i], "--no-detectors"))
+            detectors = 0;
+        else if (!strcmp(argv[i], "--no-fit-mesh"))
+            fit_mesh = 0;
+        else if (!strcmp(argv[i], "--facerender") && i + 1 < argc)
+            g_facerender = argv[++i];
+        else if (!strcmp(argv[i], "--head") && i + 1 < argc && nextra < 64)
+            extra_heads[nextra++] = argv[++i];
+        else if (!strcmp(argv[i], "--heads") && i + 1 < argc && tool_parse_int(argv[i + 1], 0, 20, &lv) == 0) {
+            heads = (int)lv;
+            i++;
+        }
         else if ((!strcmp(argv[i], "--rows") || !strcmp(argv[i], "--cols")) && i + 1 < argc &&
                  tool_parse_int(argv[i + 1], 8, 512, &lv) == 0) {
             if (!strcmp(argv[i], "--rows"))
@@ -236,7 +460,7 @@ int main(int argc, char **argv)
     snprintf(json, sizeof json, "%s/ict/vertex_indices.json", data);
     if (!file_exists(json))
         printf("ICT: skipped, %s is absent\n", json);
-    for (d = 0; d < ndet; d++) {
+    for (d = 0; d < ndet && detectors; d++) {
         stats st[3];
         static const char *const set_names[3] = { "ict-random", "ict", "fran" };
         row *R = rows[d];
@@ -245,7 +469,7 @@ int main(int argc, char **argv)
         tool_detect_options.detector = dets[d];
         printf("\n## detector %s\n\n", tool_detector_name(dets[d]));
         fflush(stdout);
-        for (i = 0; i < 20 && file_exists(json); i++) {
+        for (i = 0; i < heads && file_exists(json); i++) {
             lmtruth t;
             tool_detection det;
             fsp_scan *scan;
@@ -353,10 +577,10 @@ int main(int argc, char **argv)
         fflush(stdout);
     }
     tool_detect_options.detector = TOOL_DETECTOR_AUTO;
-    if (variants && file_exists(json)) {
+    if (variants && detectors && file_exists(json)) {
         /* The same heads scaled, turned and pitched: meshes written to a temporary folder. */
-        static const char *const heads[] = { "ict/generic_neutral_mesh.obj", "ict-random/train03.obj.gz",
-                                             "ict-random/train11.obj.gz" };
+        static const char *const vheads[] = { "ict/generic_neutral_mesh.obj", "ict-random/train03.obj.gz",
+                                              "ict-random/train11.obj.gz" };
         static const double scales[] = { 1e-6, 1e-3, 1e3, 1e6 };
         static const double poses[][2] = { { 25, 10 }, { -25, -10 }, { 35, 0 }, { -35, 0 }, { 0, 15 }, { 0, -15 } };
         char dir[] = "/tmp/landmarkbench.XXXXXX", tmp[4200];
@@ -374,13 +598,13 @@ int main(int argc, char **argv)
             lmtruth t0;
             tool_detection det0;
             fsp_scan *s0;
-            snprintf(mesh, sizeof mesh, "%s/%s", data, heads[h]);
+            snprintf(mesh, sizeof mesh, "%s/%s", data, vheads[h]);
             if (!file_exists(mesh) || tool_load_mesh(&m, mesh) != 0) {
-                printf("%s: skipped, %s is absent\n", heads[h], mesh);
+                printf("%s: skipped, %s is absent\n", vheads[h], mesh);
                 continue;
             }
             if (!(s0 = lmtruth_ict(&t0, mesh, json, &auto_o)) ||
-                tool_detect(&det0, s0, &tool_detect_options, heads[h]) != 0) {
+                tool_detect(&det0, s0, &tool_detect_options, vheads[h]) != 0) {
                 failed = 1;
                 free(s0);
                 tool_free_mesh(&m);
@@ -398,7 +622,7 @@ int main(int argc, char **argv)
                 else
                     snprintf(label, sizeof label, "turned %g, pitched %g", yaw, pitch);
                 if (lmtruth_write_transformed(tmp, &m, sc, yaw, pitch) != 0 || !(s = lmtruth_ict(&t, tmp, json, &auto_o))) {
-                    printf("| %s | %s | import failed (the message above) | |\n", heads[h], label);
+                    printf("| %s | %s | import failed (the message above) | |\n", vheads[h], label);
                     failed = 1;
                     continue;
                 }
@@ -406,7 +630,7 @@ int main(int argc, char **argv)
                             k == 4 && h == 0 && g_overlays && tool_detector_have_dlib()
                                 ? (snprintf(ov, sizeof ov, "%s/landmarks-turned.png", g_overlays), ov)
                                 : NULL) != 0) {
-                    printf("| %s | %s | not found (the message above) | |\n", heads[h], label);
+                    printf("| %s | %s | not found (the message above) | |\n", vheads[h], label);
                     free(s);
                     continue;
                 }
@@ -427,9 +651,9 @@ int main(int argc, char **argv)
                             if (mv > move)
                                 move = mv;
                         }
-                        printf("| %s | %s | %.4f | %.3f |\n", heads[h], label, move, worst5);
+                        printf("| %s | %s | %.4f | %.3f |\n", vheads[h], label, move, worst5);
                     } else {
-                        printf("| %s | %s | — | %.3f |\n", heads[h], label, worst5);
+                        printf("| %s | %s | — | %.3f |\n", vheads[h], label, worst5);
                     }
                 }
                 free(s);
@@ -440,7 +664,7 @@ int main(int argc, char **argv)
         unlink(tmp);
         rmdir(dir);
     }
-    if (fits && file_exists(json)) {
+    if (fits && detectors && file_exists(json)) {
         printf("\n## fits pinned to the points (detector auto), rms_closest / eye distance, face window 200 x 200\n\n");
         printf("| head | rms_closest |\n|---|---:|\n");
         for (i = 0; i < 20; i += 4) {
@@ -454,6 +678,109 @@ int main(int argc, char **argv)
                 printf("| train%02d | %.4f |\n", i, fit_rms(scan, &det.found.lm, lmtruth_eye_distance(scan, &t.lm)));
             free(scan);
         }
+    }
+    if (fit_mesh) {
+        /* `facerender fit MESH` run as a user runs it; the truth on the grid it imports */
+        static const char *const sets[4] = { "ict-random", "ict", "fran", "made heads" };
+        char dir[] = "/tmp/landmarkbench-fit.XXXXXX", extra[4200];
+        fitstats fs[4];
+        tool_import_opts o;
+        fitrow r;
+        int s;
+        memset(fs, 0, sizeof fs);
+        memset(&o, 0, sizeof o);
+        if (!mkdtemp(dir)) {
+            tool_error("cannot make a temporary folder");
+            return 1;
+        }
+        printf("\n## fit MESH: `%s fit MESH -o head.fsm` (the default pipeline and detector)\n\n", g_facerender);
+        printf("rms_closest over the eye distance (target <= 0.02); the mask's surface at the Greville values of "
+               "the four control points the points are pinned to, (row, col) = (5, 6), (5, 9), (8, 6), (8, 9) "
+               "(column, row: (6, 5), (9, 5), (6, 8), (9, 8)), its distance to the true point over the eye "
+               "distance (target <= 0.10); the worst of the four points fit found. True points on the grid fit "
+               "imports, where the scanner's ray through each meets the surface (the point itself where no "
+               "surface lies within 0.15 eye distances: an opening).\n\n%s",
+               fit_header);
+        fflush(stdout);
+        for (i = 0; i < heads && file_exists(json); i++) {
+            lmtruth t;
+            fsp_scan *scan;
+            char name[32];
+            snprintf(name, sizeof name, "train%02d", i);
+            snprintf(mesh, sizeof mesh, "%s/ict-random/%s.obj.gz", data, name);
+            if (!file_exists(mesh) || !(scan = lmtruth_ict(&t, mesh, json, &o))) {
+                printf("| %s | skipped: %s is absent or does not import |\n", name, mesh);
+                continue;
+            }
+            fit_row(&r, name, mesh, "", scan, &t, NULL, dir);
+            fit_print(&r);
+            fit_add(&fs[0], &r);
+            fflush(stdout);
+            free(scan);
+        }
+        for (i = 0; i < (int)(sizeof ict_faces / sizeof ict_faces[0]) && file_exists(json); i++) {
+            lmtruth t;
+            fsp_scan *scan;
+            snprintf(mesh, sizeof mesh, "%s/ict/%s.obj", data, ict_faces[i]);
+            if (!file_exists(mesh) || !(scan = lmtruth_ict(&t, mesh, json, &o))) {
+                printf("| %s | skipped: %s is absent or does not import |\n", ict_faces[i], mesh);
+                continue;
+            }
+            fit_row(&r, ict_faces[i], mesh, "", scan, &t, NULL, dir);
+            fit_print(&r);
+            fit_add(&fs[1], &r);
+            fflush(stdout);
+            free(scan);
+        }
+        snprintf(mesh, sizeof mesh, "%s/fran_cut.vtk", fran);
+        snprintf(path, sizeof path, "%s/fran.fsl", fran);
+        if (file_exists(mesh) && file_exists(path)) {
+            lmtruth t;
+            fsp_scan *scan = lmtruth_fran_scanned(&t, fran, &o);
+            if (scan) {
+                /* with her colour, as a user would give it */
+                snprintf(extra, sizeof extra, "--texture '%s/fran_cut.png'", fran);
+                fit_row(&r, "fran (colour)", mesh, extra, scan, &t, NULL, dir);
+                fit_print(&r);
+                fit_add(&fs[2], &r);
+                free(scan);
+            }
+        }
+        for (k = 0; k < nextra; k++) {
+            /* a head made by tools/data/make_testhead.py: its truth beside it, NAME.json */
+            lmtruth t;
+            tool_import_info info;
+            fsp_scan *scan;
+            double p[5][3], inf[4][3];
+            char name[64], truth[4200];
+            const char *base = strrchr(extra_heads[k], '/');
+            size_t n;
+            base = base ? base + 1 : extra_heads[k];
+            n = strcspn(base, ".");
+            snprintf(name, sizeof name, "%.*s", (int)(n < 63 ? n : 63), base);
+            snprintf(truth, sizeof truth, "%.*s.json", (int)(strlen(extra_heads[k]) - strlen(base) + n), extra_heads[k]);
+            if (lmtruth_read_json(p, truth, name) != 0 || !(scan = tool_import(extra_heads[k], &o, &info))) {
+                failed = 1;
+                continue;
+            }
+            lmtruth_from_points(&t, inf, (const double(*)[3])p, scan, &info);
+            fit_row(&r, name, extra_heads[k], "", scan, &t, inf, dir);
+            fit_print(&r);
+            fit_add(&fs[3], &r);
+            fflush(stdout);
+            free(scan);
+        }
+        printf("\n| set | heads | rms_closest mean | worst | Greville points mean | worst | fail a target |\n"
+               "|---|---:|---:|---:|---:|---:|---:|\n");
+        for (s = 0; s < 4; s++)
+            fit_summary(sets[s], &fs[s]);
+        snprintf(path, sizeof path, "%s/fit.fsm", dir);
+        unlink(path);
+        snprintf(path, sizeof path, "%s/fit_texture.png", dir);
+        unlink(path);
+        snprintf(path, sizeof path, "%s/fit.err", dir);
+        unlink(path);
+        rmdir(dir);
     }
     (void)nrows;
     return failed;

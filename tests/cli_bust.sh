@@ -1,0 +1,63 @@
+#!/bin/sh
+# tests/cli_bust.sh — `facerender fit MESH` on a head as users bring them: a sculpted bust
+# (tests/data/sculpted_bust.obj.gz: shoulders below the neck, so the mesh's extent is the
+# shoulders'; eye openings that are holes; smiling; no texture; units of 1/2.54 cm), made
+# from an ICT-FaceKit random identity by tools/data/make_testhead.py. The truth is the
+# source head's own landmark vertices carried with the mesh (tests/data/sculpted_bust.json,
+# mesh coordinates): the mask's surface at the Greville values of the four control points
+# the points are pinned to, taken back to the mesh's coordinates by the frame `fit --json`
+# reports, lies within 0.10 eye distances of each true point (the target users are
+# promised), and rms_closest within 0.02 eye distances.
+FR=${FACERENDER:-build/facerender}
+T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
+ok() { echo "ok $*"; }
+no() { echo "not ok $*"; }
+if ! $FR landmarks --help | grep -q 'dlib when its model is installed'; then
+  echo "skip fit_sculpted_bust (this facerender has no dlib; the geometric detector is not promised on busts)"
+  exit 0
+fi
+if [ ! -r "${FSP_DLIB_MODEL:-/usr/share/dlib/shape_predictor_68_face_landmarks.dat}" ]; then
+  echo "skip fit_sculpted_bust (libdlib-data: the 68-point model is not installed)"
+  exit 0
+fi
+if [ -n "$FSP_SANITIZED" ]; then
+  echo "skip fit_sculpted_bust (under the sanitizers: a 200 x 200 fit of a 14 000-vertex mesh is too slow)"
+  exit 0
+fi
+gzip -dc tests/data/sculpted_bust.obj.gz >"$T/bust.obj"
+$FR fit "$T/bust.obj" -o "$T/bust.fsm" --json --quiet >"$T/out" 2>"$T/err"; rc=$?
+[ $rc -eq 0 ] && ok fit_sculpted_bust || { no "fit_sculpted_bust (exit $rc)"; sed 's/^/  /' "$T/err"; exit 0; }
+# bust_errors JSON TRUTH: "RMS WORST ERRORS..." — rms_closest and the four mask points'
+# 3-D distances to the true points, over the true eye distance
+bust_errors() {
+  awk '
+  function vec(key,   at, s) { s = substr(js, index(js, "\"frame\": {")); at = index(s, "\"" key "\": [")
+                               s = substr(s, at + length(key) + 5); return substr(s, 1, index(s, "]") - 1) }
+  function mask(f,   at, s) { at = index(js, "\"" f "\": {"); s = substr(js, at)
+                               at = index(s, "\"mask_xyz\": ["); s = substr(s, at + 13); return substr(s, 1, index(s, "]") - 1) }
+  FNR == NR { js = js $0; next }
+  /"(right|left)_(eye|mouth)": \[/ { key = $1; gsub(/[":\[ ]/, "", key); want = key; k = 0; next }
+  want != "" && /^ *-?[0-9]/ { v = $1; gsub(/,/, "", v); t[want, ++k] = v + 0; if (k == 3) want = ""; next }
+  /"iod":/ { v = $2; gsub(/,/, "", v); iod = v + 0 }
+  END {
+      n = split(vec("origin"), O, ", "); split(vec("x"), X, ", "); split(vec("y"), Y, ", "); split(vec("z"), Z, ", ")
+      rms = substr(js, index(js, "\"rms_closest\": ") + 15) + 0
+      split("right_eye left_eye right_mouth left_mouth", F, " ")
+      out = sprintf("%.4f", rms / iod); worst = 0
+      for (f = 1; f <= 4; f++) {
+          split(mask(F[f]), M, ", "); d = 0
+          for (c = 1; c <= 3; c++) { p = O[c] + M[1] * X[c] + M[2] * Y[c] + M[3] * Z[c]; d += (p - t[F[f], c]) ^ 2 }
+          e = sqrt(d) / iod; if (e > worst) worst = e; out = out sprintf(" %.3f", e)
+      }
+      if (n != 3 || !(iod > 0)) { print "unreadable"; exit }
+      printf "%s %.3f\n", out, worst
+  }' "$1" "$2"
+}
+set -- $(bust_errors "$T/out" tests/data/sculpted_bust.json)
+# measured on the code of 24 December 2026 (dlib's points, the defaults): rms_closest 0.0095,
+# the mask's points 0.068 0.073 0.027 0.027 eye distances; the bounds are the targets
+echo "  rms_closest $1, the mask points $2 $3 $4 $5 (eye distances)"
+awk -v r="$1" -v w="$6" 'BEGIN { exit !(r > 0 && r <= 0.02 && w > 0 && w <= 0.10) }' &&
+  ok fit_sculpted_bust_puts_the_features_on_the_true_points ||
+  no "fit_sculpted_bust_puts_the_features_on_the_true_points (rms_closest $1 eye distances; the mask's points $2 $3 $4 $5: worst $6, want <= 0.10)"
+exit 0
