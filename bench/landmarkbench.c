@@ -144,7 +144,8 @@ static int usage(FILE *f)
 {
     fprintf(f, "usage: landmarkbench [--data DIR] [--fran DIR] [--detector dlib|geometric|all] [--overlays DIR]\n"
                "                     [--no-variants] [--no-fits] [--rows R] [--cols C] [--heads N]\n"
-               "                     [--no-detectors] [--no-fit-mesh] [--facerender FR] [--head MESH ...]\n"
+               "                     [--no-detectors] [--no-fit-mesh] [--made-only] [--facerender FR]\n"
+               "                     [--head MESH ...]\n"
                "  DIR holds ict/ and ict-random/ (default $FSP_SHARED_DATA, else ../../shared/data);\n"
                "  --fran DIR holds fran_cut.vtk, fran_cut.png and fran.fsl (default data/fran);\n"
                "  --overlays DIR: the views dlib saw, with its 68 points, as landmarks-NAME.png there;\n"
@@ -152,9 +153,11 @@ static int usage(FILE *f)
                "  --rows, --cols: the face window's grid (default 200 x 200);\n"
                "  --heads N: the first N of ict-random's 20 heads (default 20);\n"
                "  --no-detectors: only the fit MESH rows; --no-fit-mesh: no fit MESH rows;\n"
+               "  --made-only: of the fit MESH rows, only those of the --head meshes;\n"
                "  --facerender FR: the facerender the fit MESH rows run (default $FACERENDER, else\n"
                "    build/facerender); --head MESH (up to 64): a head made by tools/data/make_testhead.py\n"
-               "    fitted too, its truth in MESH's folder as NAME.json (NAME: MESH's name to the first '.')\n");
+               "    fitted too, its truth in MESH's folder as NAME.json (NAME: MESH's name to the first '.';\n"
+               "    bench/make_testheads.sh makes a set)\n");
     return f == stdout ? 0 : 2;
 }
 
@@ -395,6 +398,7 @@ int main(int argc, char **argv)
     char mesh[4096], json[4096], path[4096], ov[4096];
     static row rows[2][MAXROWS];
     int nrows[2] = { 0, 0 }, i, k, d, failed = 0, variants = 1, fits = 1, heads = 20, detectors = 1, fit_mesh = 1;
+    int made_only = 0;
     const char *extra_heads[64];
     int nextra = 0;
     tool_detector dets[2];
@@ -428,6 +432,8 @@ int main(int argc, char **argv)
             detectors = 0;
         else if (!strcmp(argv[i], "--no-fit-mesh"))
             fit_mesh = 0;
+        else if (!strcmp(argv[i], "--made-only"))
+            made_only = 1;
         else if (!strcmp(argv[i], "--facerender") && i + 1 < argc)
             g_facerender = argv[++i];
         else if (!strcmp(argv[i], "--head") && i + 1 < argc && nextra < 64)
@@ -702,7 +708,7 @@ int main(int argc, char **argv)
                "surface lies within 0.15 eye distances: an opening).\n\n%s",
                fit_header);
         fflush(stdout);
-        for (i = 0; i < heads && file_exists(json); i++) {
+        for (i = 0; i < heads && !made_only && file_exists(json); i++) {
             lmtruth t;
             fsp_scan *scan;
             char name[32];
@@ -718,7 +724,7 @@ int main(int argc, char **argv)
             fflush(stdout);
             free(scan);
         }
-        for (i = 0; i < (int)(sizeof ict_faces / sizeof ict_faces[0]) && file_exists(json); i++) {
+        for (i = 0; i < (int)(sizeof ict_faces / sizeof ict_faces[0]) && !made_only && file_exists(json); i++) {
             lmtruth t;
             fsp_scan *scan;
             snprintf(mesh, sizeof mesh, "%s/ict/%s.obj", data, ict_faces[i]);
@@ -734,7 +740,7 @@ int main(int argc, char **argv)
         }
         snprintf(mesh, sizeof mesh, "%s/fran_cut.vtk", fran);
         snprintf(path, sizeof path, "%s/fran.fsl", fran);
-        if (file_exists(mesh) && file_exists(path)) {
+        if (!made_only && file_exists(mesh) && file_exists(path)) {
             lmtruth t;
             fsp_scan *scan = lmtruth_fran_scanned(&t, fran, &o);
             if (scan) {

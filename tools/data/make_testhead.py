@@ -6,8 +6,8 @@ usage: make_testhead.py KIND SOURCE.obj[.gz] VERTEX_INDICES.json OUT.obj TRUTH.j
            [--neutral NEUTRAL.obj]
 
 KIND:
-  bust      the head's skin (what a scanner sees: no eyeballs, lashes or mouth interior,
-            the eye sockets' skin kept) with a torso and shoulders joined below the neck
+  bust      the head's skin and eyeballs (what a scanner sees: no lashes, lacrimal
+            fluid or mouth interior) with a torso and shoulders joined below the neck
             (the neck's open boundary carried out to a chest 40 cm across and 50 cm down,
             closed at the bottom): the mesh's extent is the shoulders', not the head's.
   sculpted  a modelled head and neck: the skin alone with the eye sockets cut away
@@ -159,7 +159,8 @@ def main(argv):
     if kind == "head":
         keep = faces
     elif kind == "bust":
-        keep = list(skin)
+        eyes = ("M_ScleraLeft", "M_IrisLeft", "M_ScleraRight", "M_IrisRight")
+        keep = [f for f, m in zip(faces, mats) if m in SKIN or m in eyes]
     else:
         # no eyeballs, lacrimal fluid, lashes, teeth or tongue; the skin of the eye
         # sockets behind the lids cut away: inside each eyeball's box and behind its front
