@@ -31,6 +31,7 @@ for src in train05 train16; do
   # shellcheck disable=SC2086
   mk sculpted-bust "$S" "$V" "$G/sbust-$src.obj" "$G/sbust-$src.json" --scale 2.54 $smile
   for p in "25 10" "-25 -10" "35 0" "0 15"; do
+    # shellcheck disable=SC2086
     set -- $p
     tag=y$1p$2
     # shellcheck disable=SC2086

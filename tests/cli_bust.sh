@@ -53,6 +53,7 @@ bust_errors() {
       printf "%s %.3f\n", out, worst
   }' "$1" "$2"
 }
+# shellcheck disable=SC2046
 set -- $(bust_errors "$T/out" tests/data/sculpted_bust.json)
 # measured on the code of 24 December 2026 (dlib's points, the defaults): rms_closest 0.0095,
 # the mask's points 0.068 0.073 0.027 0.027 eye distances; the bounds are the targets
