@@ -222,6 +222,137 @@ static void dlib_finds_a_turned_and_pitched_head(void **state)
     tool_free_mesh(&m);
 }
 
+/* The head frame faces the face: the import turns and tilts it to the direction the
+ * points give (their mirror plane, and the pitch their lines up the face show), so a head
+ * pitched 15 degrees, or turned 25 and pitched -10, gets a frame whose z is within 5
+ * degrees of the mesh's own facing (+z turned and pitched as the test turned the mesh),
+ * where the head frame alone keeps the mesh's pitch; an upright head's frame keeps +z
+ * within 2 degrees. */
+static void dlib_import_faces_the_frame_to_a_pitched_head(void **state)
+{
+    static const double poses[][2] = { { 0, 15 }, { 25, -10 }, { 0, 0 } };
+    fsp_mesh m;
+    char path[128];
+    int k, q;
+    (void)state;
+    if (!have_dlib() || !have_file(ICT_HEAD))
+        skip();
+    assert_int_equal(tool_load_mesh(&m, ICT_HEAD), 0);
+    snprintf(path, sizeof path, "%s/pitched.obj", g_dir);
+    tool_detect_options = dlib_opts();
+    for (k = 0; k < (sanitized() ? 1 : 3); k++) {
+        tool_import_opts io = auto_window();
+        tool_import_info info;
+        fsp_scan *s;
+        double a = poses[k][0] * 3.14159265358979323846 / 180, b = poses[k][1] * 3.14159265358979323846 / 180;
+        double truth[3], c = 0, deg;
+        truth[0] = sin(a);
+        truth[1] = -sin(b) * cos(a);
+        truth[2] = cos(b) * cos(a);
+        assert_int_equal(lmtruth_write_transformed(path, &m, 1, poses[k][0], poses[k][1]), 0);
+        io.quiet = 1;
+        assert_non_null(s = tool_import(path, &io, &info));
+        for (q = 0; q < 3; q++)
+            c += info.frame.z[q] * truth[q];
+        deg = acos(c > 1 ? 1 : c) * 180 / 3.14159265358979323846;
+        print_message("turned %g, pitched %g: the frame's z %.1f degrees from the facing\n", poses[k][0],
+                      poses[k][1], deg);
+        assert_true(deg <= (k < 2 ? 5 : 2));
+        free(s);
+    }
+    unlink(path);
+    tool_free_mesh(&m);
+}
+
+/* The grid an import made starts from the view its coarse grid's points gave: one view
+ * drawn where the detection without that guide draws two or more, the points within the
+ * targets and within 0.05 eye distances of the unguided ones (two views' scatter of
+ * dlib's points); a grid changed after the import (one sample moved) is not taken for the
+ * guide's. */
+static void dlib_follows_the_imports_guide_only_on_its_grid(void **state)
+{
+    lmtruth t;
+    tool_detection g, u, c;
+    tool_detect_opts o = dlib_opts();
+    fsp_scan *s;
+    double e[5], eye, worst = 0, keep;
+    int f, i = 0;
+    (void)state;
+    if (!have_dlib() || !have_file(ICT_HEAD))
+        skip();
+    s = ict_head(&t, ICT_HEAD);
+    assert_int_equal(tool_detect(&g, s, &o, ICT_HEAD), 0);
+    assert_int_equal(g.views, 1);
+    assert_true(errors(e, s, &g, &t, 1) <= 0.08);
+    eye = lmtruth_eye_distance(s, &t.lm);
+    while (!s->valid[i])
+        i++;
+    keep = s->xyz[i][0];
+    s->xyz[i][0] += 1e-6 * eye;
+    assert_int_equal(tool_detect(&c, s, &o, ICT_HEAD), 0);
+    assert_true(c.views >= 2);
+    s->xyz[i][0] = keep;
+    tool_detect_guide(NULL, NULL);
+    assert_int_equal(tool_detect(&u, s, &o, ICT_HEAD), 0);
+    assert_true(u.views >= 2);
+    for (f = 0; f < 5; f++) {
+        double r = f < 4 ? g.found.lm.row[f] : g.found.nose_row, cc = f < 4 ? g.found.lm.col[f] : g.found.nose_col;
+        double r0 = f < 4 ? u.found.lm.row[f] : u.found.nose_row, c0 = f < 4 ? u.found.lm.col[f] : u.found.nose_col;
+        double mv = lmtruth_point_distance(s, r, cc, r0, c0) / eye;
+        worst = mv > worst ? mv : worst;
+    }
+    print_message("guided against unguided: at most %.3f eye distances apart\n", worst);
+    assert_true(worst <= 0.05);
+    free(s);
+}
+
+/* quick: the face's direction from the first view alone. A head turned 25 degrees,
+ * imported as a whole turn about the head frame the mesh gives: the direction is within 5
+ * degrees of the mesh's own facing (+z turned by 25 degrees) and within 2 of the full
+ * detection's, with one view fewer (the one from that direction). */
+static void dlib_quick_gives_the_faces_direction_from_one_view(void **state)
+{
+    tool_import_opts io;
+    tool_detection q, d;
+    tool_detect_opts o = dlib_opts();
+    fsp_mesh m;
+    fsp_scan *s;
+    double a = 25 * 3.14159265358979323846 / 180, truth[3], cq, cd;
+    char path[128];
+    int k;
+    (void)state;
+    if (!have_dlib() || !have_file(ICT_HEAD))
+        skip();
+    assert_int_equal(tool_load_mesh(&m, ICT_HEAD), 0);
+    snprintf(path, sizeof path, "%s/quick.obj", g_dir);
+    assert_int_equal(lmtruth_write_transformed(path, &m, 1, 25, 0), 0);
+    tool_free_mesh(&m);
+    memset(&io, 0, sizeof io);
+    io.region = TOOL_REGION_WHOLE;
+    io.rows = io.cols = 200;
+    io.quiet = 1;
+    assert_non_null(s = tool_import(path, &io, NULL));
+    truth[0] = sin(a);
+    truth[1] = 0;
+    truth[2] = cos(a);
+    o.quick = 1;
+    assert_int_equal(tool_detect(&q, s, &o, path), 0);
+    o.quick = 0;
+    assert_int_equal(tool_detect(&d, s, &o, path), 0);
+    print_message("views: quick %d, full %d\n", q.views, d.views);
+    assert_int_equal(q.views + 1, d.views);
+    for (cq = cd = k = 0; k < 3; k++) {
+        cq += q.view_dir[k] * truth[k];
+        cd += q.view_dir[k] * d.view_dir[k];
+    }
+    print_message("quick: %.1f degrees from the facing, %.1f from the full detection's\n",
+                  acos(cq > 1 ? 1 : cq) * 180 / 3.14159265358979323846, acos(cd > 1 ? 1 : cd) * 180 / 3.14159265358979323846);
+    assert_true(cq >= cos(5 * 3.14159265358979323846 / 180));
+    assert_true(cd >= cos(2 * 3.14159265358979323846 / 180));
+    unlink(path);
+    free(s);
+}
+
 /* Fran on her own 49 x 45 grid: with her colour within the target (0.10); grey, where
  * the shading alone shows her eyes, within 0.20. */
 static void dlib_finds_frans_points_with_and_without_colour(void **state)
@@ -445,6 +576,9 @@ int main(void)
         cmocka_unit_test(dlib_finds_the_shipped_ict_heads_points_within_the_targets),
         cmocka_unit_test(dlib_finds_the_same_points_in_any_units),
         cmocka_unit_test(dlib_finds_a_turned_and_pitched_head),
+        cmocka_unit_test(dlib_import_faces_the_frame_to_a_pitched_head),
+        cmocka_unit_test(dlib_follows_the_imports_guide_only_on_its_grid),
+        cmocka_unit_test(dlib_quick_gives_the_faces_direction_from_one_view),
         cmocka_unit_test(dlib_finds_frans_points_with_and_without_colour),
         cmocka_unit_test(dlib_keeps_the_points_of_eyes_modelled_as_holes_on_the_surface),
         cmocka_unit_test(dlib_refuses_non_faces),

@@ -158,6 +158,7 @@ static fsp_renderer *renderer_get(char *why, size_t whylen)
         memset(&d, 0, sizeof d);
         d.width = d.height = VIEW_SIZE;
         d.pixels = FSP_PIXEL_F32;
+        d.samples = 1; /* dlib looks at edges a pixel wide: multisampling only costs */
         r = fsp_renderer_create(&g_renderer, &d, &diag);
         if (r != FSP_OK) {
             snprintf(why, whylen, "the renderer: %s: %s (%s)", diag.field, diag.message, fsp_result_string(r));
@@ -623,6 +624,8 @@ static const int mirror_pairs[][2] = {
     { 49, 53 }, { 50, 52 }, { 60, 64 }, { 61, 63 }, { 67, 65 }, { 59, 55 }, { 58, 56 }
 };
 
+static void frame_points(view *v, const pass *ps);
+
 static int mirror_view(view *out, const view *v, const pass *ps)
 {
     double x[3] = { 0, 0, 0 }, B[3];
@@ -649,6 +652,65 @@ static int mirror_view(view *out, const view *v, const pass *ps)
     cross3(out->U, out->B, out->R);
     norm3(out->U);
     return 0;
+}
+
+/* How far three lines up the face lean towards the viewer on an upright head, in the
+ * points' mirror plane, degrees: mouth centre (48-67) to eye centre (36-47), nose base (33)
+ * to bridge (27), chin (8) to bridge. The means over dlib's points on ICT-FaceKit random
+ * identities train00-09, upright in their mesh's axes (docs/landmarks.md: held out on
+ * train10-19 and the shared ICT heads). */
+#define LEAN_MOUTH_EYES (-11.5)
+#define LEAN_NOSE (-13.4)
+#define LEAN_CHIN 3.9
+/* A face pitched less than this from the view is left as it is (the estimate's scatter
+ * on upright heads is about a degree). */
+#define PITCH_MIN 4.0
+
+static double lean(const double d[3], const view *v)
+{
+    return atan2(dot3(d, v->B), dot3(d, v->U)) * 180 / PI;
+}
+
+/* The face's pitch in view v (degrees; positive: its top leans towards the viewer, the
+ * face looks down): the mean of the three lines' leans beyond an upright head's. */
+static double face_pitch(const pass *ps, const view *v)
+{
+    double eye[3] = { 0, 0, 0 }, mouth[3] = { 0, 0, 0 }, a[3], b[3], c[3];
+    int k, q;
+    for (k = 36; k < 48; k++)
+        for (q = 0; q < 3; q++)
+            eye[q] += ps->p[k][2 + q] / 12;
+    for (k = 48; k < 68; k++)
+        for (q = 0; q < 3; q++)
+            mouth[q] += ps->p[k][2 + q] / 20;
+    for (q = 0; q < 3; q++) {
+        a[q] = eye[q] - mouth[q];
+        b[q] = ps->p[27][2 + q] - ps->p[33][2 + q];
+        c[q] = ps->p[27][2 + q] - ps->p[8][2 + q];
+    }
+    return ((lean(a, v) - LEAN_MOUTH_EYES) + (lean(b, v) - LEAN_NOSE) + (lean(c, v) - LEAN_CHIN)) / 3;
+}
+
+/* The view of the face from its front: v turned to look along the points' mirror plane
+ * (mirror_view), then tilted by the face's pitch where it is PITCH_MIN or more, framed on
+ * the points. */
+static void face_view(view *out, const view *v, const pass *ps)
+{
+    double t, U[3], B[3];
+    int k;
+    if (mirror_view(out, v, ps) != 0)
+        *out = *v;
+    t = face_pitch(ps, out);
+    if (fabs(t) >= PITCH_MIN && fabs(t) <= 45) {
+        double ct = cos(t * PI / 180), st = sin(t * PI / 180);
+        for (k = 0; k < 3; k++) {
+            U[k] = ct * out->U[k] + st * out->B[k];
+            B[k] = ct * out->B[k] - st * out->U[k];
+        }
+        memcpy(out->U, U, sizeof U);
+        memcpy(out->B, B, sizeof B);
+    }
+    frame_points(out, ps);
 }
 
 /* Frames v on the 68 points: their extent fills 60 % of the picture (the head about 90 %). */
@@ -696,12 +758,47 @@ static int look(pass *ps, const fsp_scan *s, const view *v, int color, shot *sh,
     return 1;
 }
 
-/* The seam where the five points could be refined on the surface near the 68 points'
- * positions; today the 68 points' positions are kept as they are. */
-static void refine_five(fsp_landmarks_found *found, const fsp_scan *scan)
+/* The five points refined on the surface near where the 68 points put them
+ * (fsp_landmarks_refine), for the features `which` names (TOOL_REFINE_*): a refined point
+ * replaces dlib's only where the refinement found one (confidence above 0); dlib's
+ * confidence stands. A refinement that fails leaves the points as they were. */
+static void refine_five(fsp_landmarks_found *found, const fsp_scan *scan, int which, int no_color)
 {
-    (void)found;
-    (void)scan;
+    static const int bit[5] = { TOOL_REFINE_EYES, TOOL_REFINE_EYES, TOOL_REFINE_MOUTH, TOOL_REFINE_MOUTH,
+                                TOOL_REFINE_NOSE };
+    fsp_landmarks_seed seed;
+    fsp_landmarks_detect_desc desc;
+    fsp_landmarks_found got;
+    fsp_diag diag = { 0, 0, -1, "", "" };
+    size_t size = fsp_landmarks_detect_work_size(scan->rows, scan->cols);
+    void *work;
+    int k, q;
+    if (!(which & (TOOL_REFINE_EYES | TOOL_REFINE_MOUTH | TOOL_REFINE_NOSE)) || !(work = malloc(size)))
+        return;
+    memset(&seed, 0, sizeof seed);
+    memset(&desc, 0, sizeof desc);
+    desc.no_color = no_color;
+    for (k = 0; k < FSP_FEATURE_COUNT; k++) {
+        seed.row[k] = found->lm.row[k];
+        seed.col[k] = found->lm.col[k];
+    }
+    seed.row[FSP_FEATURE_COUNT] = found->nose_row;
+    seed.col[FSP_FEATURE_COUNT] = found->nose_col;
+    if (fsp_landmarks_refine(&got, scan, &seed, &desc, work, size, &diag) == FSP_OK)
+        for (k = 0; k < 5; k++) {
+            if (!(which & bit[k]) || !(got.confidence[k] > 0))
+                continue;
+            if (k < 4) {
+                found->lm.row[k] = got.lm.row[k];
+                found->lm.col[k] = got.lm.col[k];
+            } else {
+                found->nose_row = got.nose_row;
+                found->nose_col = got.nose_col;
+            }
+            for (q = 0; q < 3; q++)
+                found->xyz[k][q] = got.xyz[k][q];
+        }
+    free(work);
 }
 
 static void mean_rc(const pass *ps, int a, int b, double *row, double *col)
@@ -776,7 +873,8 @@ static int write_overlay(const char *path, const shot *sh, const pass *ps)
 }
 
 /* The dlib pipeline. 0 found, 1 no face (why says what was tried), -1 error. */
-static int dlib_points(tool_detection *out, const fsp_scan *s, const tool_detect_opts *o, char *why, size_t whylen)
+static int dlib_points(tool_detection *out, const fsp_scan *s, const tool_detect_opts *o, const tool_detection *guide,
+                       const double gc[3], double gk, char *why, size_t whylen)
 {
     static shot sh;
     static const double tries[][2] = { { 0, 0 }, { -30, 0 }, { 30, 0 }, { 0, -15 }, { 0, 15 },
@@ -813,6 +911,30 @@ static int dlib_points(tool_detection *out, const fsp_scan *s, const tool_detect
         goto done;
     }
     out->views = 0;
+    if (guide) {
+        /* The guide's points (another grid of this surface, in the scan's units) stand in
+         * for the first view: the view they give is drawn, and their agreement with it
+         * feeds the confidence. Where it shows no sure face, the views below as without. */
+        v1 = front;
+        {
+            {
+                for (k = 0; k < 68; k++) {
+                    p1->p[k][0] = p1->p[k][1] = -1;
+                    for (t = 0; t < 3; t++)
+                        p1->p[k][2 + t] = (guide->p68[k][2 + t] - gc[t]) * gk;
+                }
+                p1->face.score = guide->score;
+                face_view(&v2, &v1, p1);
+                out->views++;
+                f = look(p2, s, &v2, color, &sh, &pr, why, whylen);
+                if (f < 0)
+                    goto done;
+                if (f > 0 && p2->face.score >= TOOL_DLIB_MIN_SCORE)
+                    goto found;
+                f = 0;
+            }
+        }
+    }
     /* The grid's front first; where it shows no face, turned and tilted views. */
     for (t = 0; t < (int)(sizeof tries / sizeof tries[0]) && f == 0; t++) {
         v1 = front;
@@ -831,9 +953,11 @@ static int dlib_points(tool_detection *out, const fsp_scan *s, const tool_detect
         goto done;
     }
     /* Again from the direction the points' mirror plane gives, framed on the face. */
-    if (mirror_view(&v2, &v1, p1) != 0)
-        v2 = v1;
-    frame_points(&v2, p1);
+    face_view(&v2, &v1, p1);
+    if (o->quick) { /* the direction alone: the first view's points stand */
+        *p2 = *p1;
+        goto found;
+    }
     out->views++;
     f = look(p2, s, &v2, color, &sh, &pr, why, whylen);
     if (f < 0)
@@ -844,6 +968,7 @@ static int dlib_points(tool_detection *out, const fsp_scan *s, const tool_detect
         if (draw(&sh, s, &v1, color, why, whylen) != 0)
             goto done;
     }
+found:
     best = p2->face.score;
     out->score = best;
     {
@@ -862,11 +987,12 @@ static int dlib_points(tool_detection *out, const fsp_scan *s, const tool_detect
         double d = 0;
         for (t = 0; t < 3; t++)
             d += (p2->p[k][2 + t] - p1->p[k][2 + t]) * (p2->p[k][2 + t] - p1->p[k][2 + t]);
+        d = sqrt(d);
         memcpy(out->p68[k], p2->p[k], sizeof out->p68[k]);
         out->filled68[k] = (unsigned char)p2->filled[k];
         /* dlib's score (0.8 and more: sure) times how well the two views agree (a fifth
          * of the eye distance apart: none) */
-        out->conf68[k] = clamp01(best / 0.8) * clamp01(1 - sqrt(d) / (0.2 * iod));
+        out->conf68[k] = clamp01(best / 0.8) * clamp01(1 - d / (0.2 * iod));
     }
     {
         fsp_landmarks_found *fd = &out->found;
@@ -894,7 +1020,7 @@ static int dlib_points(tool_detection *out, const fsp_scan *s, const tool_detect
                         fd->xyz[k][q] += p2->p[a][2 + q] / (hi[k] - lo[k] + 1);
                 }
         }
-        refine_five(fd, s);
+        refine_five(fd, s, o->refine, color == 0);
     }
     {
         double b = dot3(v2.B, front.B), r = dot3(v2.B, front.R), u = dot3(v2.B, front.U);
@@ -988,6 +1114,51 @@ tool_detect_opts tool_detect_options;
 static tool_detection g_last;
 static int g_have_last;
 
+/* The guide of tool_detect_guide and the grid it is for: its address and a hash of its
+ * samples, so that another grid at a reused address is not taken for it. */
+static tool_detection g_guide;
+static const fsp_scan *g_guide_scan;
+static unsigned long g_guide_hash;
+
+/* FNV-1a over the grid's size, validity and positions. */
+static unsigned long scan_hash(const fsp_scan *s)
+{
+    unsigned long h = 2166136261UL;
+    long i, n = (long)s->rows * s->cols;
+    size_t b;
+    const unsigned char *p;
+    h = (h ^ (unsigned long)s->rows) * 16777619UL;
+    h = (h ^ (unsigned long)s->cols) * 16777619UL;
+    for (i = 0; i < n; i++) {
+        h = (h ^ (unsigned long)(s->valid[i] != 0)) * 16777619UL;
+        if (!s->valid[i])
+            continue;
+        p = (const unsigned char *)s->xyz[i];
+        for (b = 0; b < sizeof s->xyz[i]; b++)
+            h = ((h ^ p[b]) * 16777619UL) & 0xffffffffUL;
+    }
+    return h;
+}
+
+void tool_detect_guide(const tool_detection *d, const fsp_scan *scan)
+{
+    g_guide_scan = NULL;
+    if (!d || !scan || d->used != TOOL_DETECTOR_DLIB || !d->has68)
+        return;
+    g_guide = *d;
+    g_guide_scan = scan;
+    g_guide_hash = scan_hash(scan);
+}
+
+#ifdef FSP_HAVE_DLIB
+static const tool_detection *guide_for(const fsp_scan *scan)
+{
+    if (!g_guide_scan || g_guide_scan != scan || scan_hash(scan) != g_guide_hash)
+        return NULL;
+    return &g_guide;
+}
+#endif
+
 int tool_detect_would_use_dlib(const tool_detect_opts *o)
 {
 #ifdef FSP_HAVE_DLIB
@@ -1066,7 +1237,7 @@ int tool_detect_hinted(tool_detection *out, const fsp_scan *scan, const tool_det
     if (want != TOOL_DETECTOR_GEOMETRIC) {
         double c[3], k = 1;
         fsp_scan *unit = normalised(scan, c, &k, why, sizeof why);
-        int r = unit ? dlib_points(&d, unit, o, why, sizeof why) : 1;
+        int r = unit ? dlib_points(&d, unit, o, guide_for(scan), c, k, why, sizeof why) : 1;
         free(unit);
         if (r == 0)
             denormalise(&d, c, k);

@@ -37,7 +37,16 @@ typedef struct tool_detect_opts {
     int no_color;            /* geometry only (dlib: grey shading without the colour) */
     fsp_real unit;           /* the geometric detector's metres per unit; 0: its guess */
     const char *overlay;     /* dlib: write the last view with its 68 points (PNG) here */
+    int quick;               /* dlib: the first view that shows a face, and the direction
+                              * its points' mirror plane gives (yaw, pitch, view_dir) not
+                              * drawn again: for the face's direction alone */
+    int refine;              /* dlib: the features fsp_landmarks_refine moves on the
+                              * surface near dlib's points, TOOL_REFINE_* (0: none) */
 } tool_detect_opts;
+
+#define TOOL_REFINE_EYES 1
+#define TOOL_REFINE_MOUTH 2
+#define TOOL_REFINE_NOSE 4
 
 typedef struct tool_detection {
     fsp_landmarks_found found;   /* the five points (row, col, xyz, confidence); spacing
@@ -76,6 +85,15 @@ void tool_detect_preload(const tool_detect_opts *o);
 
 /* The last successful detection of this run (for reports), or NULL. */
 const tool_detection *tool_detect_last(void);
+
+/* Makes `d`, a dlib detection on another grid of the same surface (xyz in the same
+ * units: e.g. the coarser grid an import found the face on), the guide of the next
+ * detections of `scan` while its samples stay as they are: their first view is the one
+ * d's points give (their mirror plane, framed on them), and d's points stand in for the
+ * first view's in the confidence. Where that view shows no face scoring
+ * TOOL_DLIB_MIN_SCORE, the usual views follow. NULL d, or a d without 68 points, forgets
+ * the guide. */
+void tool_detect_guide(const tool_detection *d, const fsp_scan *scan);
 
 /* The points of `scan`; 0, or -1 after printing an error that names `what`, the detectors
  * tried and --landmarks. */

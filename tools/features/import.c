@@ -440,26 +440,76 @@ static void frame_turn(fsp_head_frame *f, double yaw)
     }
 }
 
+/* Tilts the head frame about its x by pitch degrees, z towards its y (the face looking up). */
+static void frame_tilt(fsp_head_frame *f, double pitch)
+{
+    double a = pitch * 3.14159265358979323846 / 180, z[3], y[3];
+    int k;
+    for (k = 0; k < 3; k++) {
+        z[k] = cos(a) * f->z[k] + sin(a) * f->y[k];
+        y[k] = cos(a) * f->y[k] - sin(a) * f->z[k];
+    }
+    for (k = 0; k < 3; k++) {
+        f->z[k] = z[k];
+        f->y[k] = y[k];
+    }
+}
+
 /* Where the face detector finds the face turned from the frame's z (dlib's points'
- * mirror plane; the symmetry of the head's outline can put z behind the head), the frame
- * is turned to face it and the full turn scanned again. Turns of less than 3 degrees
- * stay. 0, or -1 after a message. */
+ * mirror plane; the symmetry of the head's outline can put z behind the head) or pitched
+ * (the points' lines up the face), the frame is turned and tilted to face it and the full
+ * turn scanned again. Turns of less than 3 degrees and tilts of less than 4 stay. 0, or
+ * -1 after a message. */
 static int face_the_face(tool_import_info *info, tool_detection *det, fsp_scan *full, const fsp_mesh *mesh,
                          const char *path)
 {
-    int pass;
+    tool_detect_opts quick = tool_detect_options;
+    int pass, rc;
+    /* the direction alone: one view, of every other sample (a quarter of the triangles) */
+    fsp_scan *half = tool_scan_new(TOOL_FULL_ROWS / 2, TOOL_FULL_COLS / 2);
+    if (!half) {
+        tool_error("out of memory");
+        return -1;
+    }
+    quick.quick = 1;
+    quick.overlay = NULL;
     for (pass = 0;; pass++) {
-        if (tool_detect_hinted(det, full, &tool_detect_options, path,
-                               "give --region whole or R0:R1,C0:C1 to choose the window "
-                               "(fit and au learn: and --landmarks FILE.fsl)") != 0)
-            return -1;
-        if (det->used != TOOL_DETECTOR_DLIB || fabs(det->yaw) < 3 || pass == 2)
-            return 0;
-        frame_turn(&info->frame, det->yaw);
+        double yaw = 0, pitch = 0;
+        int r, c, q;
+        for (r = 0; r < half->rows; r++)
+            for (c = 0; c < half->cols; c++) {
+                int i = r * half->cols + c, j = 2 * r * full->cols + 2 * c;
+                half->valid[i] = full->valid[j];
+                for (q = 0; q < 3; q++)
+                    half->xyz[i][q] = full->xyz[j][q];
+            }
+        rc = tool_detect_hinted(det, half, &quick, path,
+                                "give --region whole or R0:R1,C0:C1 to choose the window "
+                                "(fit and au learn: and --landmarks FILE.fsl)");
+        if (rc == 0 && det->used == TOOL_DETECTOR_DLIB) {
+            /* the turn from the grid's front; once the face is in front, the pitch of the
+             * view the points gave (tilted to the face's) against the frame's axis */
+            const double *d = det->view_dir;
+            yaw = det->yaw;
+            if (fabs(yaw) < 3)
+                pitch = asin(fmax(-1, fmin(1, d[0] * info->frame.y[0] + d[1] * info->frame.y[1] +
+                                                 d[2] * info->frame.y[2]))) *
+                        180 / 3.14159265358979323846;
+        }
+        if (rc != 0 || det->used != TOOL_DETECTOR_DLIB || (fabs(yaw) < 3 && fabs(pitch) < 4) || pass == 2) {
+            free(half);
+            return rc;
+        }
+        if (fabs(yaw) >= 3)
+            frame_turn(&info->frame, yaw);
+        else
+            frame_tilt(&info->frame, pitch);
         if (fsp_scanner_full_window(&info->full, mesh, &info->frame, TOOL_FULL_COLS) != FSP_OK ||
             scan_or_report(full, NULL, mesh, &info->frame, &info->full, TOOL_FULL_ROWS, TOOL_FULL_COLS,
-                           path) != 0)
+                           path) != 0) {
+            free(half);
             return -1;
+        }
     }
 }
 
@@ -500,13 +550,16 @@ static int find_window(tool_import_info *info, const fsp_mesh *mesh, const tool_
                               o->c0, o->c1);
     } else if (o->region == TOOL_REGION_AUTO) {
         fsp_scan_window front;
+        tool_detection det, cdet;
+        int guided = 0;
         if (tool_detect_would_use_dlib(&tool_detect_options)) {
             /* dlib sees the whole turn from any side: the frame is first turned to face
              * the points it finds there; the window then comes from the points found on
-             * the front half at the coarse grid's finer spacing, as without dlib */
-            tool_detection det;
+             * the front half at the coarse grid's finer spacing, as without dlib (their
+             * view the one the whole turn's points give) */
             if (face_the_face(info, &det, full, mesh, path) != 0)
                 goto done;
+            guided = 1;
         }
         front = info->full;
         stage(o, 3, "import: face region  ");
@@ -518,12 +571,16 @@ static int find_window(tool_import_info *info, const fsp_mesh *mesh, const tool_
         }
         if (!(coarse = tool_scan_new(COARSE_ROWS, COARSE_COLS)) ||
             scan_or_report(coarse, NULL, mesh, &info->frame, &front, COARSE_ROWS, COARSE_COLS,
-                           path) != 0 ||
-            tool_detect_landmarks(&info->coarse_lm, coarse, path,
-                                  "give --region whole or R0:R1,C0:C1 to choose the window "
-                                  "(fit and au learn: and --landmarks FILE.fsl)") != 0)
+                           path) != 0)
             goto done;
+        tool_detect_guide(guided ? &det : NULL, coarse);
+        if (tool_detect_hinted(&cdet, coarse, &tool_detect_options, path,
+                               "give --region whole or R0:R1,C0:C1 to choose the window "
+                               "(fit and au learn: and --landmarks FILE.fsl)") != 0)
+            goto done;
+        info->coarse_lm = cdet.found.lm;
         info->have_landmarks = 1;
+        info->coarse_det = cdet;
         r = fsp_scan_window_from_landmarks(&w, &front, COARSE_ROWS, COARSE_COLS, &info->coarse_lm,
                                            &diag);
         if (r != FSP_OK) {
@@ -706,6 +763,7 @@ fsp_scan *tool_import(const char *path, const tool_import_opts *o, tool_import_i
     int rows = o->rows ? o->rows : 200, cols = o->cols ? o->cols : 200, i, ok = 0, have_tex = 0;
     memset(&info, 0, sizeof info);
     memset(&tex, 0, sizeof tex);
+    tool_detect_guide(NULL, NULL);
     g_bar = o->progress;
     stage(o, 0, "import: reading      ");
     if (!o->legacy && o->region == TOOL_REGION_AUTO)
@@ -798,6 +856,9 @@ done:
         free(scan);
         return NULL;
     }
+    /* the grid's own detection starts from the view the coarse grid's points gave */
+    if (info.have_landmarks)
+        tool_detect_guide(&info.coarse_det, scan);
     if (info_out)
         *info_out = info;
     return scan;

@@ -6,6 +6,7 @@
 #define FSP_TOOL_IMPORT_H
 
 #include "facespline.h"
+#include "detect.h"
 
 /* The full cylindrical grid the region's cells refer to (the Cyberware's 512 x 512). */
 #define TOOL_FULL_ROWS 512
@@ -49,6 +50,7 @@ typedef struct tool_import_info {
     int have_landmarks;            /* the auto region's points (dlib: on the full turn; geometric:
                                     * on the coarse grid) */
     fsp_landmarks coarse_lm;
+    tool_detection coarse_det;     /* and the whole detection there (the next detection's guide) */
     tool_texture_source texture_source;
     char texture[4096];            /* the image read (as opened), when there is one */
     char material[256];            /* TOOL_TEXTURE_MATERIAL: the material's name */
