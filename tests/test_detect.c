@@ -222,6 +222,187 @@ static void dlib_finds_a_turned_and_pitched_head(void **state)
     tool_free_mesh(&m);
 }
 
+/* The head frame faces the face: the import turns and tilts it to the direction the
+ * points give (their mirror plane, and the pitch their lines up the face show), so a head
+ * pitched 15 degrees, or turned 25 and pitched -10, gets a frame whose z is within 5
+ * degrees of the mesh's own facing (+z turned and pitched as the test turned the mesh),
+ * where the head frame alone keeps the mesh's pitch; an upright head's frame keeps +z
+ * within 2 degrees. */
+static void dlib_import_faces_the_frame_to_a_pitched_head(void **state)
+{
+    static const double poses[][2] = { { 0, 15 }, { 25, -10 }, { 0, 0 } };
+    fsp_mesh m;
+    char path[128];
+    int k, q;
+    (void)state;
+    if (!have_dlib() || !have_file(ICT_HEAD))
+        skip();
+    assert_int_equal(tool_load_mesh(&m, ICT_HEAD), 0);
+    snprintf(path, sizeof path, "%s/pitched.obj", g_dir);
+    tool_detect_options = dlib_opts();
+    for (k = 0; k < (sanitized() ? 1 : 3); k++) {
+        tool_import_opts io = auto_window();
+        tool_import_info info;
+        fsp_scan *s;
+        double a = poses[k][0] * 3.14159265358979323846 / 180, b = poses[k][1] * 3.14159265358979323846 / 180;
+        double truth[3], c = 0, deg;
+        truth[0] = sin(a);
+        truth[1] = -sin(b) * cos(a);
+        truth[2] = cos(b) * cos(a);
+        assert_int_equal(lmtruth_write_transformed(path, &m, 1, poses[k][0], poses[k][1]), 0);
+        io.quiet = 1;
+        assert_non_null(s = tool_import(path, &io, &info));
+        for (q = 0; q < 3; q++)
+            c += info.frame.z[q] * truth[q];
+        deg = acos(c > 1 ? 1 : c) * 180 / 3.14159265358979323846;
+        print_message("turned %g, pitched %g: the frame's z %.1f degrees from the facing\n", poses[k][0],
+                      poses[k][1], deg);
+        assert_true(deg <= (k < 2 ? 5 : 2));
+        free(s);
+    }
+    unlink(path);
+    tool_free_mesh(&m);
+}
+
+/* The grid an import made starts from the view its coarse grid's points gave: one view
+ * drawn where the detection without that guide draws two or more, the points within the
+ * targets and within 0.05 eye distances of the unguided ones (two views' scatter of
+ * dlib's points); a grid changed after the import (one sample moved) is not taken for the
+ * guide's. */
+static void dlib_follows_the_imports_guide_only_on_its_grid(void **state)
+{
+    lmtruth t;
+    tool_detection g, u, c;
+    tool_detect_opts o = dlib_opts();
+    fsp_scan *s;
+    double e[5], eye, worst = 0, keep;
+    int f, i = 0;
+    (void)state;
+    if (!have_dlib() || !have_file(ICT_HEAD))
+        skip();
+    s = ict_head(&t, ICT_HEAD);
+    assert_int_equal(tool_detect(&g, s, &o, ICT_HEAD), 0);
+    assert_int_equal(g.views, 1);
+    assert_true(errors(e, s, &g, &t, 1) <= 0.08);
+    eye = lmtruth_eye_distance(s, &t.lm);
+    while (!s->valid[i])
+        i++;
+    keep = s->xyz[i][0];
+    s->xyz[i][0] += 1e-6 * eye;
+    assert_int_equal(tool_detect(&c, s, &o, ICT_HEAD), 0);
+    assert_true(c.views >= 2);
+    s->xyz[i][0] = keep;
+    tool_detect_guide(NULL, NULL);
+    assert_int_equal(tool_detect(&u, s, &o, ICT_HEAD), 0);
+    assert_true(u.views >= 2);
+    for (f = 0; f < 5; f++) {
+        double r = f < 4 ? g.found.lm.row[f] : g.found.nose_row, cc = f < 4 ? g.found.lm.col[f] : g.found.nose_col;
+        double r0 = f < 4 ? u.found.lm.row[f] : u.found.nose_row, c0 = f < 4 ? u.found.lm.col[f] : u.found.nose_col;
+        double mv = lmtruth_point_distance(s, r, cc, r0, c0) / eye;
+        worst = mv > worst ? mv : worst;
+    }
+    print_message("guided against unguided: at most %.3f eye distances apart\n", worst);
+    assert_true(worst <= 0.05);
+    free(s);
+}
+
+/* quick: the face's direction from the first view that shows a face alone, one view fewer
+ * than the full detection: on the upright head imported as a whole turn (the grid's own
+ * front, from its rows and columns, looks 4.7 degrees down on it) within 3 degrees of the
+ * mesh's facing (+z). */
+static void dlib_quick_gives_the_full_detections_direction_from_one_view_fewer(void **state)
+{
+    tool_import_opts io;
+    tool_detection q, d;
+    tool_detect_opts o = dlib_opts();
+    fsp_mesh m;
+    fsp_scan *s;
+    double cd = 0, cz;
+    char path[128];
+    int k;
+    (void)state;
+    if (!have_dlib() || !have_file(ICT_HEAD))
+        skip();
+    assert_int_equal(tool_load_mesh(&m, ICT_HEAD), 0);
+    snprintf(path, sizeof path, "%s/quick.obj", g_dir);
+    assert_int_equal(lmtruth_write_transformed(path, &m, 1, 0, 0), 0);
+    tool_free_mesh(&m);
+    memset(&io, 0, sizeof io);
+    io.region = TOOL_REGION_WHOLE;
+    io.rows = io.cols = 200;
+    io.quiet = 1;
+    assert_non_null(s = tool_import(path, &io, NULL));
+    o.quick = 1;
+    assert_int_equal(tool_detect(&q, s, &o, path), 0);
+    o.quick = 0;
+    assert_int_equal(tool_detect(&d, s, &o, path), 0);
+    for (k = 0; k < 3; k++)
+        cd += q.view_dir[k] * d.view_dir[k];
+    cz = q.view_dir[2];
+    print_message("views: quick %d, full %d; %.1f degrees from +z, %.1f from the full detection's\n", q.views,
+                  d.views, acos(cz > 1 ? 1 : cz) * 180 / 3.14159265358979323846,
+                  acos(cd > 1 ? 1 : cd) * 180 / 3.14159265358979323846);
+    assert_int_equal(q.views + 1, d.views);
+    assert_true(cz >= cos(3 * 3.14159265358979323846 / 180));
+    unlink(path);
+    free(s);
+}
+
+/* refine: the core's refinement moves only the features asked for. With the mouth named,
+ * the eyes and the nose tip stay exactly where dlib put them, the mouth corners are the
+ * refinement's own points (fsp_landmarks_refine from the same seeds), and they stay within
+ * the targets against the model's vertices. */
+static void dlib_refines_only_the_features_named(void **state)
+{
+    lmtruth t;
+    tool_detection d0, d1;
+    tool_detect_opts o = dlib_opts();
+    fsp_scan *s;
+    double e[5];
+    int f;
+    (void)state;
+    if (!have_dlib() || !have_file(ICT_HEAD))
+        skip();
+    s = ict_head(&t, ICT_HEAD);
+    tool_detect_guide(NULL, NULL);
+    assert_int_equal(tool_detect(&d0, s, &o, ICT_HEAD), 0);
+    o.refine = TOOL_REFINE_MOUTH;
+    assert_int_equal(tool_detect(&d1, s, &o, ICT_HEAD), 0);
+    for (f = 0; f < 2; f++) {
+        assert_true(d1.found.lm.row[f] == d0.found.lm.row[f]);
+        assert_true(d1.found.lm.col[f] == d0.found.lm.col[f]);
+    }
+    assert_true(d1.found.nose_row == d0.found.nose_row && d1.found.nose_col == d0.found.nose_col);
+    {
+        fsp_landmarks_seed seed;
+        fsp_landmarks_detect_desc desc;
+        fsp_landmarks_found got;
+        fsp_diag diag = { 0, 0, -1, "", "" };
+        size_t size = fsp_landmarks_detect_work_size(s->rows, s->cols);
+        void *work = malloc(size);
+        assert_non_null(work);
+        memset(&seed, 0, sizeof seed);
+        memset(&desc, 0, sizeof desc);
+        for (f = 0; f < FSP_FEATURE_COUNT; f++) {
+            seed.row[f] = d0.found.lm.row[f];
+            seed.col[f] = d0.found.lm.col[f];
+        }
+        seed.row[FSP_FEATURE_COUNT] = d0.found.nose_row;
+        seed.col[FSP_FEATURE_COUNT] = d0.found.nose_col;
+        assert_int_equal(fsp_landmarks_refine(&got, s, &seed, &desc, work, size, &diag), FSP_OK);
+        free(work);
+        for (f = 2; f < 4; f++) {
+            double r = got.confidence[f] > 0 ? got.lm.row[f] : d0.found.lm.row[f];
+            double c = got.confidence[f] > 0 ? got.lm.col[f] : d0.found.lm.col[f];
+            assert_near(d1.found.lm.row[f], r, 1e-3);
+            assert_near(d1.found.lm.col[f], c, 1e-3);
+        }
+    }
+    print_message("mouth refined: ");
+    assert_true(errors(e, s, &d1, &t, 1) <= 0.08);
+    free(s);
+}
+
 /* Fran on her own 49 x 45 grid: with her colour within the target (0.10); grey, where
  * the shading alone shows her eyes, within 0.20. */
 static void dlib_finds_frans_points_with_and_without_colour(void **state)
@@ -445,6 +626,10 @@ int main(void)
         cmocka_unit_test(dlib_finds_the_shipped_ict_heads_points_within_the_targets),
         cmocka_unit_test(dlib_finds_the_same_points_in_any_units),
         cmocka_unit_test(dlib_finds_a_turned_and_pitched_head),
+        cmocka_unit_test(dlib_import_faces_the_frame_to_a_pitched_head),
+        cmocka_unit_test(dlib_follows_the_imports_guide_only_on_its_grid),
+        cmocka_unit_test(dlib_quick_gives_the_full_detections_direction_from_one_view_fewer),
+        cmocka_unit_test(dlib_refines_only_the_features_named),
         cmocka_unit_test(dlib_finds_frans_points_with_and_without_colour),
         cmocka_unit_test(dlib_keeps_the_points_of_eyes_modelled_as_holes_on_the_surface),
         cmocka_unit_test(dlib_refuses_non_faces),
