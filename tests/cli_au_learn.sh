@@ -9,20 +9,7 @@
 # <= 0.25, the documented transfer; with the model's landmarks at 100 x 100, and with the points
 # au learn detects itself at the default 200 x 200), and the jaw drop learned along the rays stays within 0.2 of
 # the one learned by following the neutral's samples (the inside of the mouth left out).
-FR=${FACERENDER:-build/facerender}
-T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
-ok() { echo "ok $*"; }
-no() { echo "not ok $*"; }
-check() {
-  name=$1; shift
-  if "$@" >"$T/out" 2>"$T/err"; then ok "$name"; else no "$name"; sed 's/^/  /' "$T/err"; fi
-}
-expect_exit() { # expect_exit NAME CODE PATTERN COMMAND...
-  name=$1 code=$2 pat=$3; shift 3
-  "$@" >"$T/out" 2>"$T/err"; rc=$?
-  if [ $rc -eq "$code" ] && grep -q -- "$pat" "$T/err"; then ok "$name"
-  else no "$name (exit $rc, want $code; stderr:)"; sed 's/^/  /' "$T/err"; fi
-}
+. "$(dirname "$0")/cli_lib.sh"
 
 # ---- bad input (small meshes made here; the shipped neutral where it must get far) ----
 cat >"$T/quad.obj" <<'OBJ'

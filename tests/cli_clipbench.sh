@@ -3,11 +3,8 @@
 # hand-computed answers, and the refusal (exit 1, file and line named) of bad OBJ files.
 B=${BUILD:-build}
 CB="$B/clipbench"
-t=$(mktemp -d)
-trap 'rm -rf "$t"' EXIT
-st=0
-ok() { echo "ok $1"; }
-bad() { echo "not ok $1${2:+: $2}"; st=1; }
+. "$(dirname "$0")/cli_lib.sh"
+t=$T
 
 if [ ! -x "$CB" ]; then echo "skip clipbench (not built)"; exit 0; fi
 

@@ -3,9 +3,7 @@
 # 61 x 79 grid with a positive time, and refuses a bad option as a usage error.
 B=${BUILD:-build}
 EB="$B/enginebench"
-st=0
-ok() { echo "ok $1"; }
-bad() { echo "not ok $1${2:+: $2}"; st=1; }
+. "$(dirname "$0")/cli_lib.sh"
 if [ ! -x "$EB" ]; then echo "skip enginebench (not built)"; exit 0; fi
 
 out=$("$EB" --csv --frames 20) || bad enginebench_runs "exit $?"

@@ -2,20 +2,7 @@
 # tests/cli_facs.sh — facerender pose, au, export on a mask fitted by `facerender fit`:
 # outputs, the default table, exports re-read independently (awk for OBJ, the PLY header,
 # tests/tools/gltf_check.js for glTF where node is present), exit codes and messages.
-FR=${FACERENDER:-build/facerender}
-T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
-ok() { echo "ok $*"; }
-no() { echo "not ok $*"; }
-check() { # check NAME COMMAND...: passes when the command succeeds
-  name=$1; shift
-  if "$@" >"$T/out" 2>"$T/err"; then ok "$name"; else no "$name"; sed 's/^/  /' "$T/err"; fi
-}
-expect_exit() { # expect_exit NAME CODE PATTERN COMMAND...
-  name=$1 code=$2 pat=$3; shift 3
-  "$@" >"$T/out" 2>"$T/err"; rc=$?
-  if [ $rc -eq "$code" ] && grep -q -- "$pat" "$T/err"; then ok "$name"
-  else no "$name (exit $rc, want $code; stderr:)"; sed 's/^/  /' "$T/err"; fi
-}
+. "$(dirname "$0")/cli_lib.sh"
 
 $FR synth -o "$T/face.fsg" --rows 90 --cols 90 --landmarks "$T/face.fsl" >/dev/null 2>&1
 check fit_for_the_facs_tests $FR fit "$T/face.fsg" -o "$T/face.fsm" --landmarks "$T/face.fsl"

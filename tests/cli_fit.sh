@@ -1,21 +1,8 @@
 #!/bin/sh
 # tests/cli_fit.sh — facerender synth, fit, eval end to end: outputs, JSON, exit codes,
 # error messages naming file, line and field, and no output left behind on failure.
-FR=${FACERENDER:-build/facerender}
-T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
+. "$(dirname "$0")/cli_lib.sh"
 n=0
-ok() { echo "ok $*"; }
-no() { echo "not ok $*"; }
-check() { # check NAME COMMAND...: passes when the command succeeds
-  name=$1; shift
-  if "$@" >"$T/out" 2>"$T/err"; then ok "$name"; else no "$name"; sed 's/^/  /' "$T/err"; fi
-}
-expect_exit() { # expect_exit NAME CODE PATTERN COMMAND...: exit code and a stderr pattern
-  name=$1 code=$2 pat=$3; shift 3
-  "$@" >"$T/out" 2>"$T/err"; rc=$?
-  if [ $rc -eq "$code" ] && grep -q -- "$pat" "$T/err"; then ok "$name"
-  else no "$name (exit $rc, want $code; stderr:)"; sed 's/^/  /' "$T/err"; fi
-}
 json_field() { # json_field FILE KEY: the number after "KEY":
   sed -n "s/.*\"$2\": \([-0-9.e+]*\).*/\1/p" "$1"
 }

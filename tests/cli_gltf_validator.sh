@@ -4,7 +4,7 @@
 # is present: the gltf-validator package is taken from GLTF_VALIDATOR, or from
 # build/node/node_modules, where the test installs it with npm when it is missing
 # (npm install --prefix build/node gltf-validator); prints `skip` when neither works.
-FR=${FACERENDER:-build/facerender}
+. "$(dirname "$0")/cli_lib.sh"
 V=${GLTF_VALIDATOR:-build/node/node_modules/gltf-validator}
 if ! command -v node >/dev/null 2>&1; then echo "skip gltf_validator (node is not installed)"; exit 0; fi
 if [ ! -f "$V/package.json" ] && [ -z "$GLTF_VALIDATOR" ] && command -v npm >/dev/null 2>&1; then
@@ -12,7 +12,6 @@ if [ ! -f "$V/package.json" ] && [ -z "$GLTF_VALIDATOR" ] && command -v npm >/de
   timeout 180 npm install --prefix build/node --no-audit --no-fund --silent gltf-validator >/dev/null 2>&1 || true
 fi
 if [ ! -f "$V/package.json" ]; then echo "skip gltf_validator (no $V: npm install --prefix build/node gltf-validator)"; exit 0; fi
-T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
 $FR synth -o "$T/face.fsg" --rows 90 --cols 90 --landmarks "$T/face.fsl" >/dev/null 2>&1
 /usr/bin/printf '\211\120\116\107\015\012\032\012\000\000\000\015\111\110\104\122\000\000\000\002\000\000\000\002\010\002\000\000\000\375\324\232\163\000\000\000\026\111\104\101\124\170\234\143\370\337\340\160\140\101\002\203\202\103\102\303\202\003\000\054\341\006\040\226\175\101\145\000\000\000\000\111\105\116\104\256\102\140\202' >"$T/skin.png"
 $FR fit "$T/face.fsg" -o "$T/face.fsm" --landmarks "$T/face.fsl" --texture "$T/skin.png" >/dev/null 2>&1 || { echo "not ok gltf_validator_fit"; exit 1; }

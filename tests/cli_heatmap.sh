@@ -2,22 +2,10 @@
 # tests/cli_heatmap.sh — facerender eval --heatmap: the picture's size, its colours against
 # the colour map for analytic distances (a plane fitted exactly, then moved along its
 # normal), the scale bar, and bad input (exit codes, messages, nothing left behind).
-FR=${FACERENDER:-build/facerender}
+. "$(dirname "$0")/cli_lib.sh"
 PIX=${BUILD:-build}/pngpix
-T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
-ok() { echo "ok $*"; }
-no() { echo "not ok $*"; }
-check() { # check NAME COMMAND...: passes when the command succeeds
-  name=$1; shift
-  if "$@" >"$T/out" 2>"$T/err"; then ok "$name"; else no "$name"; sed 's/^/  /' "$T/err"; fi
-}
-expect_exit() { # expect_exit NAME CODE PATTERN OUTPUT COMMAND...: code, stderr, no OUTPUT
-  name=$1 code=$2 pat=$3 out=$4; shift 4
-  "$@" >"$T/out" 2>"$T/err"; rc=$?
-  if [ $rc -eq "$code" ] && grep -q -- "$pat" "$T/err" && [ ! -e "$out" ]; then ok "$name"
-  else no "$name (exit $rc, want $code; stderr:)"; sed 's/^/  /' "$T/err"; fi
-}
-if [ ! -x "$PIX" ]; then echo "ok # SKIP $PIX is not built"; exit 0; fi
+expect_exit() { expect "$@"; } # expect_exit NAME CODE PATTERN OUTPUT COMMAND...: code, stderr, no OUTPUT
+if [ ! -x "$PIX" ]; then skip "heatmap ($PIX is not built)"; exit 0; fi
 
 # viridis (matplotlib's table) at t = 0, 1/8, ..., 1: the colour a distance t * max must get.
 viridis() { # viridis T: "R G B" in 0..255

@@ -4,24 +4,7 @@
 # the middle of a write (no partial file, no temporary left), long names, escape sequences
 # in input files and names, faults deep in binary data, and one rule each for gzip padding,
 # blanks in option values and where --texture-out may write.
-FR=${FACERENDER:-build/facerender}
-T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
-ok() { echo "ok $*"; }
-no() { echo "not ok $*"; }
-skip() { echo "skip $*"; }
-expect() { # expect NAME CODE PATTERN OUTPUT COMMAND...: exit CODE, stderr PATTERN, no OUTPUT
-  name=$1 code=$2 pat=$3 outp=$4; shift 4
-  "$@" >"$T/out" 2>"$T/err"; rc=$?
-  if [ $rc -eq "$code" ] && grep -q -- "$pat" "$T/err" && [ ! -e "$outp" ]; then ok "$name"
-  else no "$name (exit $rc, want $code; stderr:)"; sed 's/^/  /' "$T/err"; fi
-}
-check() { # check NAME COMMAND...: passes when the command succeeds
-  name=$1; shift
-  if "$@" >"$T/out" 2>"$T/err"; then ok "$name"; else no "$name"; sed 's/^/  /' "$T/err"; fi
-}
-no_temp() { # no_temp NAME DIR: no temporary file (a name starting with '.') left in DIR
-  [ -z "$(ls -A "$2" | grep '^\.')" ] && ok "$1" || no "$1 ($(ls -A "$2" | grep '^\.'))"
-}
+. "$(dirname "$0")/cli_lib.sh"
 case $FR in /*) FRA=$FR ;; *) FRA=$PWD/$FR ;; esac
 
 $FR synth -o "$T/face.fsg" --rows 40 --cols 40 --landmarks "$T/face.fsl" >/dev/null 2>&1

@@ -1,15 +1,7 @@
 #!/bin/sh
 # tests/cli_import.sh — facerender import on the shipped Fran scan and on bad meshes.
-FR=${FACERENDER:-build/facerender}
-T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
-ok() { echo "ok $*"; }
-no() { echo "not ok $*"; }
-expect_exit() { # NAME CODE PATTERN COMMAND...
-  name=$1 code=$2 pat=$3; shift 3
-  "$@" >"$T/out" 2>"$T/err"; rc=$?
-  if [ $rc -eq "$code" ] && grep -q -- "$pat" "$T/err" "$T/out"; then ok "$name"
-  else no "$name (exit $rc, want $code)"; sed 's/^/  /' "$T/err"; fi
-}
+. "$(dirname "$0")/cli_lib.sh"
+expect_exit() { expect_exit_out "$@"; } # NAME CODE PATTERN COMMAND...: the pattern in stderr or stdout
 
 expect_exit fran_imports 0 "2205 valid samples, with colour" \
   $FR import data/fran/fran_cut.vtk --axis 0 0 --texture data/fran/fran_cut.png --rows 49 --cols 45 -o "$T/fran.fsg"

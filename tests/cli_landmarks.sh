@@ -1,16 +1,8 @@
 #!/bin/sh
 # tests/cli_landmarks.sh — facerender landmarks on the synthetic face and Fran, its outputs
 # (landmarks file, JSON), and bad input.
-FR=${FACERENDER:-build/facerender}
-T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
-ok() { echo "ok $*"; }
-no() { echo "not ok $*"; }
-expect_exit() { # NAME CODE PATTERN COMMAND...
-  name=$1 code=$2 pat=$3; shift 3
-  "$@" >"$T/out" 2>"$T/err"; rc=$?
-  if [ $rc -eq "$code" ] && grep -q -- "$pat" "$T/err" "$T/out"; then ok "$name"
-  else no "$name (exit $rc, want $code)"; sed 's/^/  /' "$T/err"; fi
-}
+. "$(dirname "$0")/cli_lib.sh"
+expect_exit() { expect_exit_out "$@"; } # NAME CODE PATTERN COMMAND...: the pattern in stderr or stdout
 
 $FR synth -o "$T/face.fsg" --landmarks "$T/true.fsl" >/dev/null || no synth
 expect_exit prints_a_landmarks_file 0 '^nose_tip ' $FR landmarks "$T/face.fsg"

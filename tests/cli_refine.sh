@@ -1,20 +1,7 @@
 #!/bin/sh
 # tests/cli_refine.sh — facerender fit --refine / --levels: the refined mask (version 2),
 # the report and JSON, the defaults for grids and meshes, and bad options.
-FR=${FACERENDER:-build/facerender}
-T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
-ok() { echo "ok $*"; }
-no() { echo "not ok $*"; }
-check() { # check NAME COMMAND...: passes when the command succeeds
-  name=$1; shift
-  if "$@" >"$T/out" 2>"$T/err"; then ok "$name"; else no "$name"; sed 's/^/  /' "$T/err"; fi
-}
-expect_exit() { # expect_exit NAME CODE PATTERN COMMAND...: exit code and a stderr pattern
-  name=$1 code=$2 pat=$3; shift 3
-  "$@" >"$T/out" 2>"$T/err"; rc=$?
-  if [ $rc -eq "$code" ] && grep -q -- "$pat" "$T/err"; then ok "$name"
-  else no "$name (exit $rc, want $code; stderr:)"; sed 's/^/  /' "$T/err"; fi
-}
+. "$(dirname "$0")/cli_lib.sh"
 
 check synth_grid $FR synth -o "$T/face.fsg" --rows 100 --cols 100 --landmarks "$T/face.fsl"
 

@@ -2,14 +2,7 @@
 # tests/cli_render.sh — facerender render, animate and demo end to end: files and their
 # headers, formats by extension, split runs byte-identical to one run, determinism, and bad
 # input (clear error, exit 1 — or 2 for a usage error —, nothing left behind). Pictures are small (48..96 pixels).
-FR=${FACERENDER:-build/facerender}
-T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
-ok() { echo "ok $*"; }
-no() { echo "not ok $*"; }
-check() { # check NAME COMMAND...: passes when the command succeeds
-  name=$1; shift
-  if "$@" >"$T/out" 2>"$T/err"; then ok "$name"; else no "$name"; sed 's/^/  /' "$T/err"; fi
-}
+. "$(dirname "$0")/cli_lib.sh"
 expect_fail() { # expect_fail NAME PATTERN OUTPUT COMMAND...: exit 1, stderr pattern, no OUTPUT
   name=$1 pat=$2 outp=$3; shift 3
   "$@" >"$T/out" 2>"$T/err"; rc=$?

@@ -2,25 +2,9 @@
 # tests/cli_robust.sh — absurd inputs against every command: no output that its reader would
 # refuse (inf, nan), no command that replaces one of its own inputs, a moved mask that keeps
 # its texture, and how outputs replace files (mode, symbolic links, write errors, size limits).
-FR=${FACERENDER:-build/facerender}
-T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
-ok() { echo "ok $*"; }
-no() { echo "not ok $*"; }
-check() { # check NAME COMMAND...: passes when the command succeeds
-  name=$1; shift
-  if "$@" >"$T/out" 2>"$T/err"; then ok "$name"; else no "$name"; sed 's/^/  /' "$T/err"; fi
-}
-expect() { # expect NAME CODE PATTERN OUTPUT COMMAND...: exit CODE, stderr PATTERN, no OUTPUT
-  name=$1 code=$2 pat=$3 outp=$4; shift 4
-  "$@" >"$T/out" 2>"$T/err"; rc=$?
-  if [ $rc -eq "$code" ] && grep -q -- "$pat" "$T/err" && [ ! -e "$outp" ]; then ok "$name"
-  else no "$name (exit $rc, want $code; stderr:)"; sed 's/^/  /' "$T/err"; fi
-}
+. "$(dirname "$0")/cli_lib.sh"
 same() { # same NAME FILE COPY: FILE still has the bytes of COPY
   cmp -s "$2" "$3" && ok "$1" || no "$1"
-}
-no_temp() { # no_temp NAME DIR: no temporary file (.NAME.XXXXXX) left in DIR
-  [ -z "$(ls -A "$2" | grep '^\.')" ] && ok "$1" || no "$1 ($(ls -A "$2" | grep '^\.'))"
 }
 
 $FR synth -o "$T/face.fsg" --rows 40 --cols 40 --landmarks "$T/face.fsl" >/dev/null 2>&1

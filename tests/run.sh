@@ -47,7 +47,8 @@ list() {
   fi
   for src in tests/test_*.c; do echo "test $B/$(basename "$src" .c)"; done
   for src in tests/fuzz/fuzz_*.c; do echo "fuzz $B/$(basename "$src" .c)"; done
-  for s in tests/cli_*.sh; do [ -f "$s" ] && echo "cli $s"; done
+  # (tests/cli_lib.sh is the prologue the scripts source, not a script)
+  for s in tests/cli_*.sh; do [ -f "$s" ] && [ "$s" != tests/cli_lib.sh ] && echo "cli $s"; done
 }
 # Run in an order that keeps the cores busy to the end: the CLI scripts (the longest) first.
 list | grep '^cli ' >"$dir/order"

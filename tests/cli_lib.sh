@@ -1,0 +1,39 @@
+# tests/cli_lib.sh — the prologue every tests/cli_*.sh sources (`. "$(dirname "$0")/cli_lib.sh"`):
+# FR (the facerender under test), a temporary folder T removed on exit, and the result
+# lines tests/run.sh counts: "ok NAME", "not ok NAME" (a failure) and "skip NAME (why)"
+# (neither a pass nor a failure). Helpers only one script uses stay in that script.
+FR=${FACERENDER:-build/facerender}
+T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
+# st: 1 once bad() reported a failure, for the scripts that exit with it.
+st=0
+
+ok() { echo "ok $*"; }
+no() { echo "not ok $*"; }
+bad() { echo "not ok $1${2:+: $2}"; st=1; } # bad NAME [DETAIL]: a failure, and st=1
+skip() { echo "skip $*"; }
+
+check() { # check NAME COMMAND...: passes when the command succeeds
+  name=$1; shift
+  if "$@" >"$T/out" 2>"$T/err"; then ok "$name"; else no "$name"; sed 's/^/  /' "$T/err"; fi
+}
+expect_exit() { # expect_exit NAME CODE PATTERN COMMAND...: exit code and a stderr pattern
+  name=$1 code=$2 pat=$3; shift 3
+  "$@" >"$T/out" 2>"$T/err"; rc=$?
+  if [ $rc -eq "$code" ] && grep -q -- "$pat" "$T/err"; then ok "$name"
+  else no "$name (exit $rc, want $code; stderr:)"; sed 's/^/  /' "$T/err"; fi
+}
+expect_exit_out() { # expect_exit_out NAME CODE PATTERN COMMAND...: as expect_exit, the pattern in stderr or stdout
+  name=$1 code=$2 pat=$3; shift 3
+  "$@" >"$T/out" 2>"$T/err"; rc=$?
+  if [ $rc -eq "$code" ] && grep -q -- "$pat" "$T/err" "$T/out"; then ok "$name"
+  else no "$name (exit $rc, want $code)"; sed 's/^/  /' "$T/err"; fi
+}
+expect() { # expect NAME CODE PATTERN OUTPUT COMMAND...: exit CODE, stderr PATTERN, no OUTPUT
+  name=$1 code=$2 pat=$3 outp=$4; shift 4
+  "$@" >"$T/out" 2>"$T/err"; rc=$?
+  if [ $rc -eq "$code" ] && grep -q -- "$pat" "$T/err" && [ ! -e "$outp" ]; then ok "$name"
+  else no "$name (exit $rc, want $code; stderr:)"; sed 's/^/  /' "$T/err"; fi
+}
+no_temp() { # no_temp NAME DIR: no temporary file (a name starting with '.') left in DIR
+  [ -z "$(ls -A "$2" | grep '^\.')" ] && ok "$1" || no "$1 ($(ls -A "$2" | grep '^\.'))"
+}
