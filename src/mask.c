@@ -1,5 +1,6 @@
 /* src/mask.c — the canonical mask: knots, evaluation, trims, file format. */
 #include <assert.h>
+#include <float.h>
 #include <math.h>
 #include <string.h>
 
@@ -148,9 +149,24 @@ static fsp_result read_knots(fspi_text *t, const fsp_real *want, int n, const ch
     return fspi_text_line_end(t, field, diag);
 }
 
+/* Reads a real into *v (a syntax error names `field`) and refuses one above bound in
+ * magnitude, naming `value` (the coordinate) and the value's column. */
+static fsp_result read_bounded(fspi_text *t, fsp_real *v, fsp_real bound, const char *field,
+                               const char *value, fsp_diag *diag)
+{
+    fsp_result r = fspi_text_real(t, v, field, diag);
+    if (r == FSP_OK && fabs(*v) > bound) {
+        while (t->lp > t->line_start && !strchr(" \t\r\f\v", t->lp[-1]))
+            t->lp--; /* back to the value's first character */
+        return fspi_text_fail(t, diag, FSP_E_RANGE, value, "%g is more than %g in magnitude", *v,
+                              bound);
+    }
+    return r;
+}
+
 /* "overlay NAME LEVEL U0 U1 W0 W1", then one line "I J O1 O2 O3" per free control point
  * in row-major order. */
-static fsp_result read_overlay(fsp_mask *m, fspi_text *t, fsp_diag *diag)
+static fsp_result read_overlay(fsp_mask *m, fspi_text *t, fsp_real bound, fsp_diag *diag)
 {
     char name[FSP_NAME_MAX];
     int level, rect[4], k, i, j, n, line = t->line;
@@ -187,7 +203,7 @@ static fsp_result read_overlay(fsp_mask *m, fspi_text *t, fsp_diag *diag)
                                  "overlay '%s': control point (%d, %d) where (%d, %d) was due (row-major order)",
                                  name, i, j, k / o->cols, k % o->cols);
         for (i = 0; i < 3; i++)
-            if ((r = fspi_text_real(t, &v[i], "overlay offset", diag)) != FSP_OK)
+            if ((r = read_bounded(t, &v[i], bound, "overlay offset", "overlay offset", diag)) != FSP_OK)
                 return r;
         if ((r = fspi_text_line_end(t, "overlay", diag)) != FSP_OK)
             return r;
@@ -197,14 +213,21 @@ static fsp_result read_overlay(fsp_mask *m, fspi_text *t, fsp_diag *diag)
 
 fsp_result fsp_mask_read(fsp_mask *mask, const char *buf, size_t len, fsp_diag *diag)
 {
+    return fsp_mask_read_within(mask, buf, len, DBL_MAX, diag);
+}
+
+fsp_result fsp_mask_read_within(fsp_mask *mask, const char *buf, size_t len, fsp_real bound,
+                                fsp_diag *diag)
+{
     /* Parsed into a local copy and stored only when the whole file is good. */
     static const char *const required[4] = { "order", "size", "knots-u", "knots-w" };
+    static const char *const cp_field[FSP_MASK_DIM] = { "cp x", "cp y", "cp z", "cp s", "cp t" };
     fsp_mask m;
     fspi_text t;
     fsp_result r;
     int seen[4] = { 0 }, cps = 0, i, version = 1;
     unsigned char have[FSP_MASK_ROWS][FSP_MASK_COLS];
-    assert(mask && (buf || len == 0));
+    assert(mask && (buf || len == 0) && bound > 0);
     memset(have, 0, sizeof have);
     fsp_mask_init(&m);
     fspi_text_init(&t, buf, len);
@@ -252,7 +275,7 @@ fsp_result fsp_mask_read(fsp_mask *mask, const char *buf, size_t len, fsp_diag *
                 (r = fspi_text_int(&t, 0, FSP_MASK_COLS - 1, &col, "cp", diag)) != FSP_OK)
                 return r;
             for (i = 0; i < FSP_MASK_DIM; i++)
-                if ((r = fspi_text_real(&t, &v[i], "cp", diag)) != FSP_OK)
+                if ((r = read_bounded(&t, &v[i], bound, "cp", cp_field[i], diag)) != FSP_OK)
                     return r;
             if ((r = fspi_text_line_end(&t, "cp", diag)) != FSP_OK)
                 return r;
@@ -302,7 +325,7 @@ fsp_result fsp_mask_read(fsp_mask *mask, const char *buf, size_t len, fsp_diag *
                 return fspi_text_fail(&t, diag, FSP_E_VERSION, "overlay",
                                      "overlays need 'facespline-mask 2' (this file says 1)");
             }
-            if ((r = read_overlay(&m, &t, diag)) != FSP_OK)
+            if ((r = read_overlay(&m, &t, bound, diag)) != FSP_OK)
                 return r;
         } else if (!strcmp(kw, "texture")) {
             if (m.texture[0])

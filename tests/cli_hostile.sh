@@ -188,6 +188,34 @@ expect fit_of_a_grid_suggests_landmarks 1 "give --landmarks FILE.fsl with the po
 expect import_auto_failing_suggests_the_region 1 "give --region whole or R0:R1,C0:C1" "$T/b.fsg" \
   $FR import "$T/ball.obj" -o "$T/b.fsg"
 
+# ---- a mask beyond a 32-bit float's range (pose) ------------------------------------------
+# pose writes masks for export and render, which work in floats: a control point value or
+# overlay offset above FLT_MAX (3.40282e+38) in magnitude is refused where the mask is read,
+# naming the file, the line and the coordinate; nothing is written. 3e38 is within range.
+big_cp() { # big_cp IN OUT ROW COL FIELD VALUE: cp ROW COL with its FIELD-th value (1 = x) set
+  awk -v r="$3" -v c="$4" -v f="$5" -v v="$6" '$1 == "cp" && $2 == r && $3 == c { $(3 + f) = v } { print }' "$1" >"$2"
+}
+big_cp "$T/face.fsm" "$T/bigy.fsm" 5 7 2 1e39
+line=$(grep -n '^cp 5 7 ' "$T/bigy.fsm" | cut -d: -f1)
+expect pose_refuses_a_control_point_beyond_float_range 1 "bigy.fsm:$line: cp y: 1e+39 is more than 3.40282e+38 in magnitude" \
+  "$T/bigy_posed.fsm" $FR pose "$T/bigy.fsm" --au 12=1 -o "$T/bigy_posed.fsm"
+big_cp "$T/face.fsm" "$T/bigt.fsm" 0 15 5 -4e38
+line=$(grep -n '^cp 0 15 ' "$T/bigt.fsm" | cut -d: -f1)
+expect pose_refuses_a_texture_coordinate_beyond_float_range 1 "bigt.fsm:$line: cp t: -4e+38 is more than" \
+  "$T/bigt_posed.fsm" $FR pose "$T/bigt.fsm" --au 12=1 -o "$T/bigt_posed.fsm"
+big_cp "$T/face.fsm" "$T/in_range.fsm" 5 7 2 3e38
+check pose_takes_a_control_point_within_float_range $FR pose "$T/in_range.fsm" --au 12=1 -o "$T/in_range_posed.fsm"
+# A refined mask: its first overlay's first offset line, the normal offset set to 1e300.
+if $FR fit "$T/face.fsg" -o "$T/ref.fsm" --landmarks "$T/face.fsl" --refine mouth >/dev/null 2>&1; then
+  line=$(awk '$1 == "overlay" { getline; print NR; exit }' "$T/ref.fsm")
+  awk -v l="$line" 'NR == l { $5 = 1e300 } { print }' "$T/ref.fsm" >"$T/bigo.fsm"
+  expect pose_refuses_an_overlay_offset_beyond_float_range 1 "bigo.fsm:$line: overlay offset: 1e+300 is more than" \
+    "$T/bigo_posed.fsm" $FR pose "$T/bigo.fsm" --au 12=1 -o "$T/bigo_posed.fsm"
+  check pose_takes_the_refined_mask $FR pose "$T/ref.fsm" --au 12=1 -o "$T/ref_posed.fsm"
+else
+  no "pose_refuses_an_overlay_offset_beyond_float_range (fit --refine mouth failed)"
+fi
+
 # ---- one rule each: gzip padding, blanks in values, --texture-out -----------------------
 # A gzip member padded with zeros reads as gzip -d reads it; other trailing bytes are an error.
 awk 'BEGIN { print "v 0 0 0"; print "v 1 0 0"; print "v 0 1 0"; print "f 1 2 3" }' >"$T/tri.obj"

@@ -1,5 +1,6 @@
 /* tests/test_mask.c — the canonical mask: knots, trims, evaluation, `facespline-mask 1`
  * (src/mask.c). Tessellation is tests/test_tess.c. */
+#include <float.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -430,6 +431,63 @@ static void mask_read_gives_overlays_of_a_hand_made_version_2_file(void **state)
     assert_near(m.ocp[4][2], 0.5, 0);
 }
 
+/* fsp_mask_read_within at FLT_MAX: a value above it in magnitude, in any of x y z s t of a
+ * control point or in an overlay offset, is refused at its line, column and coordinate, the
+ * mask untouched; FLT_MAX itself is taken, and fsp_mask_read takes the same files. */
+static fsp_result read_lines_within(fsp_mask *m, const test_lines *l, fsp_diag *d)
+{
+    size_t len;
+    char *buf = test_lines_join(l, "\n", &len);
+    fsp_result r = fsp_mask_read_within(m, buf, len, FLT_MAX, d);
+    free(buf);
+    return r;
+}
+
+static void mask_read_within_refuses_values_beyond_the_bound_naming_line_and_coordinate(void **state)
+{
+    static fsp_mask m, before;
+    static const char *const field[5] = { "cp x", "cp y", "cp z", "cp s", "cp t" };
+    char line[128];
+    fsp_diag d;
+    int k;
+    (void)state;
+    for (k = 0; k < 5; k++) {
+        make_mask(&test_file_lines);
+        int i;
+        strcpy(line, "cp 4 9");
+        for (i = 0; i < 5; i++) /* value k at column 8 + 2k: "cp 4 9 " and k values "0 " */
+            strcat(line, i != k ? " 0" : k % 2 ? " -3.5e38" : " 3.5e38");
+        test_lines_set(&test_file_lines, CP_LINE(4, 9), line);
+        memset(&m, 0x5a, sizeof m);
+        before = m;
+        assert_result(read_lines_within(&m, &test_file_lines, &d), FSP_E_RANGE, &d);
+        assert_int_equal(d.line, CP_LINE(4, 9) + 1);
+        assert_int_equal(d.column, 8 + 2 * k);
+        assert_string_equal(d.field, field[k]);
+        assert_non_null(strstr(d.message, "3.40282e+38"));
+        assert_memory_equal(&m, &before, sizeof m);
+        assert_ok(read_lines(&m, &test_file_lines, "\n", &d), &d);
+        assert_near(m.cp[4][9][k], k % 2 ? -3.5e38 : 3.5e38, 0);
+    }
+    make_mask(&test_file_lines);
+    test_lines_set(&test_file_lines, CP_LINE(4, 9), "cp 4 9 3.4028234663852886e+38 0 0 0 -3.4028234663852886e+38");
+    assert_ok(read_lines_within(&m, &test_file_lines, &d), &d);
+    assert_near(m.cp[4][9][0], FLT_MAX, 0);
+    /* the second offset line of overlay m (line 216), its third value */
+    make_mask(&test_file_lines);
+    test_lines_set(&test_file_lines, 0, "facespline-mask 2");
+    apply_row(&test_file_lines, &(bad_row){ APPEND, 0, "overlay m 1 5 7 3 6|0 0 1 2 3|0 1 4 5 -1e39|0 2 7 8 9",
+                                            FSP_OK, 0, "", NULL });
+    memset(&m, 0x5a, sizeof m);
+    before = m;
+    assert_result(read_lines_within(&m, &test_file_lines, &d), FSP_E_RANGE, &d);
+    assert_int_equal(d.line, 216);
+    assert_int_equal(d.column, 9);
+    assert_string_equal(d.field, "overlay offset");
+    assert_memory_equal(&m, &before, sizeof m);
+    assert_ok(read_lines(&m, &test_file_lines, "\n", &d), &d);
+}
+
 static void mask_read_gives_the_index_of_a_duplicated_or_missing_control_point(void **state)
 {
     static fsp_mask m;
@@ -819,6 +877,7 @@ int main(void)
         cmocka_unit_test(mask_trim_at_uses_the_even_odd_rule_on_a_hand_made_polygon),
         cmocka_unit_test(mask_eval_interpolates_the_corner_control_points),
         cmocka_unit_test(mask_feature_points_are_the_pinned_control_points),
+        cmocka_unit_test(mask_read_within_refuses_values_beyond_the_bound_naming_line_and_coordinate),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -211,7 +211,8 @@ int cmd_pose(int argc, char **argv)
         if ((k = tool_check_files(outs, 1, ins, 3)) != 0)
             return k;
     }
-    if (load_table(&table, o.table) != 0 || tool_load_mask(&mask, in) != 0)
+    /* The posed mask is for export and render, which work in 32-bit floats. */
+    if (load_table(&table, o.table) != 0 || tool_load_mask_float(&mask, in) != 0)
         return TOOL_EXIT_FAIL;
     if ((k = pose_weights(&w, &table, &o)) != 0)
         return k == -2 ? TOOL_EXIT_FAIL : TOOL_EXIT_USAGE;

@@ -88,6 +88,12 @@ void fsp_mask_feature_points(const fsp_mask *mask, fsp_real p[FSP_FEATURE_COUNT]
  * every control point must be given exactly once. On failure `mask` is left as it was. */
 fsp_result fsp_mask_read(fsp_mask *mask, const char *buf, size_t len, fsp_diag *diag);
 
+/* fsp_mask_read, refusing (FSP_E_RANGE, the line and field "cp x" .. "cp t" or "overlay
+ * offset" named) a control point value or overlay offset above `bound` (> 0) in magnitude:
+ * FLT_MAX keeps a mask whose tessellation and exports, in 32-bit floats, can be finite. */
+fsp_result fsp_mask_read_within(fsp_mask *mask, const char *buf, size_t len, fsp_real bound,
+                                fsp_diag *diag);
+
 /* Writes `facespline-mask 1`: knots, 208 cp lines, trims, texture. */
 fsp_result fsp_mask_write(const fsp_mask *mask, fsp_sink_fn sink, void *user);
 

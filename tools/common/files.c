@@ -1,4 +1,5 @@
 /* tools/common/files.c — the formats from and to files. */
+#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -28,6 +29,11 @@ static int load(void *obj, const char *path, reader_fn read, size_t max)
 static fsp_result read_mask(void *o, const char *b, size_t n, fsp_diag *d)
 {
     return fsp_mask_read(o, b, n, d);
+}
+/* The mask's values within a 32-bit float's range (tool_load_mask_float). */
+static fsp_result read_mask_float(void *o, const char *b, size_t n, fsp_diag *d)
+{
+    return fsp_mask_read_within(o, b, n, FLT_MAX, d);
 }
 static fsp_result read_landmarks(void *o, const char *b, size_t n, fsp_diag *d)
 {
@@ -103,6 +109,10 @@ fsp_scan *tool_load_scan(const char *path)
 int tool_load_mask(fsp_mask *mask, const char *path)
 {
     return load(mask, path, read_mask, TOOL_MAX_SMALL_FILE);
+}
+int tool_load_mask_float(fsp_mask *mask, const char *path)
+{
+    return load(mask, path, read_mask_float, TOOL_MAX_SMALL_FILE);
 }
 int tool_load_landmarks(fsp_landmarks *lm, const char *path)
 {

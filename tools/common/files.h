@@ -18,6 +18,10 @@ fsp_params *tool_params_new(int rows, int cols);
  * message naming the file, line and field, on failure. */
 fsp_scan *tool_load_scan(const char *path);
 int tool_load_mask(fsp_mask *mask, const char *path);
+/* tool_load_mask, refusing a control point value or overlay offset beyond a 32-bit float's
+ * range (the file, line and field named): a mask made from it could be neither exported
+ * nor drawn. */
+int tool_load_mask_float(fsp_mask *mask, const char *path);
 int tool_load_landmarks(fsp_landmarks *lm, const char *path);
 
 /* Each save checks first that every value is finite (readers refuse inf and nan): an error
