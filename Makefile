@@ -146,6 +146,21 @@ $(PNGPIX): $(B)/obj/tests/tools/pngpix.o $(RENDER_LIB) $(CORE_LIB)
 	$(CC) $(EXTRA) $(LDFLAGS) -o $@ $< $(RENDER_LIBS) $(CORE_LIB) -lm
 
 tests: $(TESTS) $(FUZZERS) $(FACERENDER) $(BENCHES) $(PNGPIX)
+# What tests/run.sh runs: the suites, fuzz drivers, facerender and the two benchmarks the
+# CLI scripts call (the sanitizer pass builds only these; check-build builds them all).
+run-progs: $(TESTS) $(FUZZERS) $(FACERENDER) $(PNGPIX) $(B)/clipbench $(B)/enginebench
+
+# The facerender of a build without dlib (tests/check_nodlib.sh): this build's objects, but
+# detect.c compiled again without FSP_HAVE_DLIB and no dlib wrapper, so it costs one compile
+# and a link rather than a second build (only detect.c reads FSP_HAVE_DLIB; check_nodlib.sh
+# checks with a dry run that `make DLIB=no` gives the same commands' dlib-free shape).
+NODLIB_FEAT = $(filter-out $(B)/obj/tools/features/detect.o,$(call obj,$(FEAT_SRC))) $(B)/obj/nodlib/detect.o
+$(B)/obj/nodlib/detect.o: tools/features/detect.c $(B)/flags
+	@mkdir -p $(@D)
+	$(CC) $(ALL_CFLAGS) $(OUT_CFLAGS) -c $< -o $@
+$(B)/nodlib/facerender: $(call obj,$(TOOL_SRC)) $(NODLIB_FEAT) $(TOOLC_LIB) $(RENDER_LIB) $(CORE_LIB)
+	@mkdir -p $(@D)
+	$(CC) $(EXTRA) $(LDFLAGS) -o $@ $(call obj,$(TOOL_SRC)) $(NODLIB_FEAT) $(JPEG_LIBS) $(TOOLC_LIB) $(OUT_LIBS)
 
 # `make check`: -Werror build, every suite, the clip suites with the SIMD path capped at
 # AVX2 and at portable (FSP_CLIP_SIMD), the suites again under ASan + UBSan,
@@ -157,17 +172,26 @@ tests: $(TESTS) $(FUZZERS) $(FACERENDER) $(BENCHES) $(PNGPIX)
 # The six parts below are independent targets, run side by side with JOBS jobs (config.mk:
 # the number of cores; `make -jN check` gives N instead), each part's output printed in
 # one piece when it ends (--output-sync) and kept in $(B)/check/PART.log; the last lines
-# are each part's result. tests/run.sh runs JOBS suites at a time within its part too, so
-# the cores stay busy when the sanitizer pass is the last part still running.
+# are each part's result, with its wall seconds. tests/run.sh runs JOBS suites at a time
+# within its part too, so the cores stay busy when the sanitizer pass is the last part
+# still running, and starts the slowest suites first (RUN_FIRST in tests/run.sh).
+# What keeps it short without losing what a part is for (docs/testing.md, "Where the time
+# goes"): the sanitizer pass builds only what tests/run.sh runs (run-progs: no benchmark
+# but the two the CLI scripts call); check-clip-simd runs test_clip at AVX2 only, since
+# check-vecext runs it on the portable path (its build has no other) and clipbench at both
+# caps; the no-dlib facerender of check-static reuses this build's objects (one compile
+# of detect.c); the CLI scripts source one prologue (tests/cli_lib.sh).
 CHECK_PARTS = check-tests check-clip-simd check-memcheck check-static check-san check-vecext
 check:
 	@$(MAKE) $(if $(filter -j%,$(MAKEFLAGS)),,-j$(JOBS)) --output-sync=target $(CHECK_PARTS)
 	@echo "== make check: every part passed"
-	@for p in $(CHECK_PARTS); do printf '%-16s %s\n' "$$p" "$$(tail -n 1 $(B)/check/$$p.log)"; done
+	@for p in $(CHECK_PARTS); do printf '%-16s %5s s  %s\n' "$$p" "$$(cat $(B)/check/$$p.time)" "$$(tail -n 1 $(B)/check/$$p.log)"; done
 
 # Runs a part's commands into $(B)/check/PART.log, then prints the log; fails as they do
-# (no comma in the commands: call would split them).
-check_log = mkdir -p $(B)/check && ( $(1) ) >$(B)/check/$@.log 2>&1; st=$$?; cat $(B)/check/$@.log; exit $$st
+# (no comma in the commands: call would split them). $(B)/check/PART.time gets their wall
+# seconds (the part's own build, for check-san and check-vecext, not counted).
+check_log = mkdir -p $(B)/check && t0=$$(date +%s) && ( $(1) ) >$(B)/check/$@.log 2>&1; st=$$?; \
+  echo $$(( $$(date +%s) - t0 )) >$(B)/check/$@.time; cat $(B)/check/$@.log; exit $$st
 
 check-build:
 	$(MAKE) WERROR=-Werror tests
@@ -190,7 +214,7 @@ check-static: check-build
 	  echo "static checks passed: headers; symbols; exports; test deps; man pages; links; install; no-dlib build")
 # The sanitizer build is its own folder: it needs nothing of check-build.
 check-san:
-	$(MAKE) B=$(B)/san WERROR=-Werror EXTRA="$(SANFLAGS) -DFSP_NO_VECTOR_EXT" OPT="-O1 -g" tests
+	$(MAKE) B=$(B)/san WERROR=-Werror EXTRA="$(SANFLAGS) -DFSP_NO_VECTOR_EXT" OPT="-O1 -g" run-progs
 	@$(call check_log,FSP_SANITIZED=1 sh tests/run.sh $(B)/san $(JOBS))
 
 # The core's suites of the code aarch64 runs, on this machine: the vector extensions'
@@ -309,7 +333,7 @@ clean:
 	rm -rf $(B) demo
 
 FORCE:
-.PHONY: all core check-cross coverage memcheck mutate tests check check-build $(CHECK_PARTS) bench demo fuzz install uninstall options clean FORCE
+.PHONY: all core check-cross coverage memcheck mutate tests run-progs check check-build $(CHECK_PARTS) bench demo fuzz install uninstall options clean FORCE
 .SECONDARY:
 
 # Only this build's dependency files: a nested build ($(B)/san) may be compiling meanwhile.

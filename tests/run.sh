@@ -5,6 +5,8 @@
 # (cmocka's skips and the CLI scripts' "skip NAME" lines: a skip is never a pass).
 # RUN_ONLY="test_a test_b ..." runs those suites alone (a build of a few of them);
 # RUN_WRAP="qemu-aarch64" runs each suite through that command (make check-cross).
+# Each item's header gives its wall time, "== NAME (S s)", and a line "slowest: ..." before
+# the closing line names the six slowest.
 B=${1:-build}
 J=${2:-1}
 # run.sh --one BUILD DIR KIND NAME: runs one item into DIR/N.log and its exit code into
@@ -12,12 +14,16 @@ J=${2:-1}
 if [ "$1" = --one ]; then
   B=$2 dir=$3 kind=$4 name=$5
   out="$dir/$(echo "$name" | tr / _)"
+  t0=$(date +%s.%N)
   case $kind in
     test) ${RUN_WRAP:-} "$name" ;;
     fuzz) "$name" "tests/fuzz/seeds/$(basename "$name")" ;;
     cli) FACERENDER="$B/facerender" BUILD="$B" sh "$name" ;;
   esac >"$out.log" 2>&1
-  echo $? >"$out.rc"
+  rc=$?
+  # wall seconds (GNU date's %N; a date without it gives whole seconds or none)
+  echo "$t0 $(date +%s.%N)" | awk '{ d = $2 - $1; if (d == d + 0 && d >= 0) printf "%.1f\n", d }' >"$out.time"
+  echo $rc >"$out.rc"
   exit 0
 fi
 
@@ -50,9 +56,14 @@ list() {
   # (tests/cli_lib.sh is the prologue the scripts source, not a script)
   for s in tests/cli_*.sh; do [ -f "$s" ] && [ "$s" != tests/cli_lib.sh ] && echo "cli $s"; done
 }
-# Run in an order that keeps the cores busy to the end: the CLI scripts (the longest) first.
-list | grep '^cli ' >"$dir/order"
-list | grep -v '^cli ' >>"$dir/order"
+# Run in an order that keeps the cores busy to the end: the longest items first (RUN_FIRST,
+# in that order: the slowest of `make check`'s check-tests part, as its "slowest:" line and
+# docs/testing.md give them), then the other CLI scripts, then the rest.
+RUN_FIRST=${RUN_FIRST-test_detect cli_landmarks.sh test_landmark_detect cli_au_learn.sh cli_hostile.sh test_clip cli_render.sh}
+list >"$dir/all"
+for f in $RUN_FIRST; do grep " \(.*/\)\{0,1\}$f\$" "$dir/all"; done >"$dir/order"
+grep '^cli ' "$dir/all" | grep -v -x -F -f "$dir/order" >>"$dir/order"
+grep -v -x -F -f "$dir/order" "$dir/all" >>"$dir/order"
 while read -r kind name; do
   [ "$kind" = cli ] || [ -x "$name" ] || continue
   printf '%s\n%s\n' "$kind" "$name"
@@ -65,7 +76,9 @@ while read -r kind name; do
   if [ "$kind" != cli ] && [ ! -x "$name" ]; then
     echo "== $name: not built"; fail=$((fail + 1)); failed_names="$failed_names $name"; continue
   fi
-  echo "== $name"
+  secs=$(cat "$dir/$(echo "$name" | tr / _).time" 2>/dev/null)
+  echo "== $name${secs:+ ($secs s)}"
+  [ -n "$secs" ] && echo "$secs $name" >>"$dir/times"
   [ -n "$rc" ] || { echo "(no result: the run did not finish)"; fail=$((fail + 1)); failed_names="$failed_names $name"; continue; }
   case $kind in
   test)
@@ -88,6 +101,8 @@ while read -r kind name; do
   esac
 done <"$dir/items"
 
+# The slowest items, for whoever shortens the run (docs/testing.md, "Where the time goes").
+[ -s "$dir/times" ] && echo "slowest: $(sort -rn "$dir/times" | head -n 6 | awk '{ printf "%s%s %s s", (NR > 1 ? ", " : ""), $2, $1 }')"
 [ -n "$failed_names" ] && echo "failing:$failed_names"
 echo "check: $pass passed, $fail failed, $skip skipped"
 [ "$fail" -eq 0 ] && [ -z "$failed_names" ]
