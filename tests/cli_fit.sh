@@ -265,11 +265,17 @@ awk -v r="$rms" -v e="$eye" -v d="$1" -v m="$2" 'BEGIN { exit !(e > 0 && r / e <
 # above is dlib's where it is built). Measured on the merged code of 24 December 2026:
 # points found 0.037 eye distances from the true points (bound 0.074), the mask 0.069
 # (bound 0.14); with dlib, above: found 0.028 (bound 0.06), mask 0.042 (bound 0.09).
+# (An accuracy bound: the sanitizer pass, which runs the geometric detector in
+# test_landmark_detect and cli_landmarks, leaves this repetition of the fit to the plain pass.)
+if [ -n "$FSP_SANITIZED" ]; then
+  skip "fit_ict_head_with_the_geometric_detector_meets_the_targets (sanitizer pass: the plain pass's accuracy check)"
+else
 $FR fit data/ict/generic_neutral_mesh.obj.gz --detector geometric -o "$T/head_geo.fsm" --json >"$T/out" 2>"$T/err"; rc=$?
 set -- $(ict_errors "$T/out")
 [ $rc -eq 0 ] && awk -v d="$1" -v m="$2" 'BEGIN { exit !(d > 0 && d <= 0.074 && m <= 0.14) }' &&
   ok fit_ict_head_with_the_geometric_detector_meets_the_targets ||
   no "fit_ict_head_with_the_geometric_detector_meets_the_targets (exit $rc; from the true points: found $1, mask $2)"
+fi
 $FR fit data/fran/fran_cut.vtk --texture data/fran/fran_cut.png -o "$T/fran.fsm" --json >"$T/out" 2>"$T/err"; rc=$?
 $FR import data/fran/fran_cut.vtk --axis 0 0 --rows 49 --cols 45 -o "$T/fran49.fsg" >/dev/null 2>&1
 rms=$(json_field "$T/out" rms_closest)

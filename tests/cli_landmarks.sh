@@ -42,7 +42,9 @@ scale_grid() { # IN OUT FACTOR: the samples' x y z times FACTOR
   awk -v k="$3" 'NR <= 3 || NF < 3 { print; next } { $1 *= k; $2 *= k; $3 *= k; print }' OFMT='%.17g' CONVFMT='%.17g' "$1" >"$2"
 }
 $FR landmarks "$T/fran.fsg" >"$T/fran.lm" 2>&1
-for k in 1e-12 1e6; do
+# (The sanitizer pass runs 1e-12, the scale that overflowed; 1e6 is the same path again.)
+scales="1e-12 1e6"; [ -n "$FSP_SANITIZED" ] && scales=1e-12
+for k in $scales; do
   scale_grid "$T/fran.fsg" "$T/fran_$k.fsg" "$k"
   if $FR landmarks "$T/fran_$k.fsg" >"$T/fran_$k.lm" 2>"$T/err"; then
     # The points, to the printed 6 digits (the scaled samples differ in their last bits).
