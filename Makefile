@@ -250,11 +250,18 @@ coverage:
 # `make check-cross`: the core with each cross compiler of CROSS (config.mk), -Werror, in
 # its own build folder, and its symbols checked with that target's nm; then, where
 # qemu-user has the target (qemu-aarch64, qemu-arm), the core's suites CROSS_TESTS built
-# with that compiler, linked statically, and run under it. Debian has no cmocka for those
-# targets without multiarch: they build against tests/cross/cmocka.h, a runner with
-# cmocka's calls and summary lines.
+# with that compiler, linked statically, and CROSS_RUN of them run under it. Debian has no
+# cmocka for those targets without multiarch: they build against tests/cross/cmocka.h, a
+# runner with cmocka's calls and summary lines. Under qemu a suite runs about 12 to 14
+# times slower than here (test_tess 0.29 -> 3.5 s of CPU, test_mask 0.04 -> 0.55 s), so
+# CROSS_RUN is the numerics (bspline, solve, mask, tess, fit, clip_counts), the pose
+# (facs, anim) and the text parsers (text: char is unsigned on arm); param, scan, synth,
+# landmark and mesh are built for each target (-Werror) but run here only, where their
+# plain double arithmetic is the same IEEE arithmetic (-std=c99: no fma contraction).
 CROSS_TESTS = test_bspline test_solve test_mask test_tess test_fit test_facs test_anim \
               test_text test_param test_scan test_synth test_landmark test_mesh test_clip_counts
+CROSS_RUN = test_bspline test_solve test_mask test_tess test_fit test_clip_counts test_facs \
+            test_anim test_text
 check-cross:
 	@for t in $(CROSS); do \
 	  echo "== $$t"; \
@@ -264,7 +271,7 @@ check-cross:
 	  if ! command -v $$q >/dev/null 2>&1; then echo "skip: the core's suites on $$t ($$q is not installed)"; continue; fi; \
 	  $(MAKE) B=$(B)/$$t CC=$$t-gcc AR=$$t-ar WERROR=-Werror CMOCKA_CFLAGS=-Itests/cross CMOCKA_LIBS= QHULL_LIBS= \
 	    LDFLAGS=-static $(CROSS_TESTS:%=$(B)/$$t/%) || exit 1; \
-	  RUN_ONLY="$(CROSS_TESTS)" RUN_WRAP=$$q FSP_SANITIZED=1 sh tests/run.sh $(B)/$$t $(JOBS) >$(B)/$$t/check.log 2>&1; st=$$?; \
+	  RUN_ONLY="$(CROSS_RUN)" RUN_WRAP=$$q FSP_SANITIZED=1 sh tests/run.sh $(B)/$$t $(JOBS) >$(B)/$$t/check.log 2>&1; st=$$?; \
 	  grep -E '^(==|\[  (FAILED|SKIPPED) \]|failing:)' $(B)/$$t/check.log; tail -n 1 $(B)/$$t/check.log; \
 	  [ $$st -eq 0 ] || exit 1; \
 	done
