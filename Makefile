@@ -252,16 +252,14 @@ coverage:
 # qemu-user has the target (qemu-aarch64, qemu-arm), the core's suites CROSS_TESTS built
 # with that compiler, linked statically, and CROSS_RUN of them run under it. Debian has no
 # cmocka for those targets without multiarch: they build against tests/cross/cmocka.h, a
-# runner with cmocka's calls and summary lines. Under qemu a suite runs about 12 to 14
-# times slower than here (test_tess 0.29 -> 3.5 s of CPU, test_mask 0.04 -> 0.55 s), so
-# CROSS_RUN is the numerics (bspline, solve, mask, tess, fit, clip_counts), the pose
-# (facs, anim) and the text parsers (text: char is unsigned on arm); param, scan, synth,
-# landmark and mesh are built for each target (-Werror) but run here only, where their
-# plain double arithmetic is the same IEEE arithmetic (-std=c99: no fma contraction).
+# runner with cmocka's calls and summary lines. CROSS_RUN is all of them: measured under
+# qemu-aarch64 (CPU seconds, FSP_SANITIZED=1), test_fit takes 32.1 of the 40.6 (1.4 here),
+# test_tess 3.5, test_facs 1.4, every other below 0.7; leaving out the suites outside the
+# numerics (param, scan, synth, landmark, mesh: 1.4 s) would save 3 % and lose the only
+# run of their code on these CPUs, and test_fit is numerics.
 CROSS_TESTS = test_bspline test_solve test_mask test_tess test_fit test_facs test_anim \
               test_text test_param test_scan test_synth test_landmark test_mesh test_clip_counts
-CROSS_RUN = test_bspline test_solve test_mask test_tess test_fit test_clip_counts test_facs \
-            test_anim test_text
+CROSS_RUN = $(CROSS_TESTS)
 check-cross:
 	@for t in $(CROSS); do \
 	  echo "== $$t"; \
