@@ -1,21 +1,8 @@
 #!/bin/sh
 # tests/cli_fit.sh — facerender synth, fit, eval end to end: outputs, JSON, exit codes,
 # error messages naming file, line and field, and no output left behind on failure.
-FR=${FACERENDER:-build/facerender}
-T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
+. "$(dirname "$0")/cli_lib.sh"
 n=0
-ok() { echo "ok $*"; }
-no() { echo "not ok $*"; }
-check() { # check NAME COMMAND...: passes when the command succeeds
-  name=$1; shift
-  if "$@" >"$T/out" 2>"$T/err"; then ok "$name"; else no "$name"; sed 's/^/  /' "$T/err"; fi
-}
-expect_exit() { # expect_exit NAME CODE PATTERN COMMAND...: exit code and a stderr pattern
-  name=$1 code=$2 pat=$3; shift 3
-  "$@" >"$T/out" 2>"$T/err"; rc=$?
-  if [ $rc -eq "$code" ] && grep -q -- "$pat" "$T/err"; then ok "$name"
-  else no "$name (exit $rc, want $code; stderr:)"; sed 's/^/  /' "$T/err"; fi
-}
 json_field() { # json_field FILE KEY: the number after "KEY":
   sed -n "s/.*\"$2\": \([-0-9.e+]*\).*/\1/p" "$1"
 }
@@ -278,11 +265,17 @@ awk -v r="$rms" -v e="$eye" -v d="$1" -v m="$2" 'BEGIN { exit !(e > 0 && r / e <
 # above is dlib's where it is built). Measured on the merged code of 24 December 2026:
 # points found 0.037 eye distances from the true points (bound 0.074), the mask 0.069
 # (bound 0.14); with dlib, above: found 0.028 (bound 0.06), mask 0.042 (bound 0.09).
+# (An accuracy bound: the sanitizer pass, which runs the geometric detector in
+# test_landmark_detect and cli_landmarks, leaves this repetition of the fit to the plain pass.)
+if [ -n "$FSP_SANITIZED" ]; then
+  skip "fit_ict_head_with_the_geometric_detector_meets_the_targets (sanitizer pass: the plain pass's accuracy check)"
+else
 $FR fit data/ict/generic_neutral_mesh.obj.gz --detector geometric -o "$T/head_geo.fsm" --json >"$T/out" 2>"$T/err"; rc=$?
 set -- $(ict_errors "$T/out")
 [ $rc -eq 0 ] && awk -v d="$1" -v m="$2" 'BEGIN { exit !(d > 0 && d <= 0.074 && m <= 0.14) }' &&
   ok fit_ict_head_with_the_geometric_detector_meets_the_targets ||
   no "fit_ict_head_with_the_geometric_detector_meets_the_targets (exit $rc; from the true points: found $1, mask $2)"
+fi
 $FR fit data/fran/fran_cut.vtk --texture data/fran/fran_cut.png -o "$T/fran.fsm" --json >"$T/out" 2>"$T/err"; rc=$?
 $FR import data/fran/fran_cut.vtk --axis 0 0 --rows 49 --cols 45 -o "$T/fran49.fsg" >/dev/null 2>&1
 rms=$(json_field "$T/out" rms_closest)

@@ -1,16 +1,8 @@
 #!/bin/sh
 # tests/cli_landmarks.sh — facerender landmarks on the synthetic face and Fran, its outputs
 # (landmarks file, JSON), and bad input.
-FR=${FACERENDER:-build/facerender}
-T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
-ok() { echo "ok $*"; }
-no() { echo "not ok $*"; }
-expect_exit() { # NAME CODE PATTERN COMMAND...
-  name=$1 code=$2 pat=$3; shift 3
-  "$@" >"$T/out" 2>"$T/err"; rc=$?
-  if [ $rc -eq "$code" ] && grep -q -- "$pat" "$T/err" "$T/out"; then ok "$name"
-  else no "$name (exit $rc, want $code)"; sed 's/^/  /' "$T/err"; fi
-}
+. "$(dirname "$0")/cli_lib.sh"
+expect_exit() { expect_exit_out "$@"; } # NAME CODE PATTERN COMMAND...: the pattern in stderr or stdout
 
 $FR synth -o "$T/face.fsg" --landmarks "$T/true.fsl" >/dev/null || no synth
 expect_exit prints_a_landmarks_file 0 '^nose_tip ' $FR landmarks "$T/face.fsg"
@@ -50,7 +42,9 @@ scale_grid() { # IN OUT FACTOR: the samples' x y z times FACTOR
   awk -v k="$3" 'NR <= 3 || NF < 3 { print; next } { $1 *= k; $2 *= k; $3 *= k; print }' OFMT='%.17g' CONVFMT='%.17g' "$1" >"$2"
 }
 $FR landmarks "$T/fran.fsg" >"$T/fran.lm" 2>&1
-for k in 1e-12 1e6; do
+# (The sanitizer pass runs 1e-12, the scale that overflowed; 1e6 is the same path again.)
+scales="1e-12 1e6"; [ -n "$FSP_SANITIZED" ] && scales=1e-12
+for k in $scales; do
   scale_grid "$T/fran.fsg" "$T/fran_$k.fsg" "$k"
   if $FR landmarks "$T/fran_$k.fsg" >"$T/fran_$k.lm" 2>"$T/err"; then
     # The points, to the printed 6 digits (the scaled samples differ in their last bits).
