@@ -8,10 +8,7 @@
 # the points are pinned to, taken back to the mesh's coordinates by the frame `fit --json`
 # reports, lies within 0.10 eye distances of each true point (the target users are
 # promised), and rms_closest within 0.02 eye distances.
-FR=${FACERENDER:-build/facerender}
-T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
-ok() { echo "ok $*"; }
-no() { echo "not ok $*"; }
+. "$(dirname "$0")/cli_lib.sh"
 if ! $FR landmarks --help | grep -q 'dlib when its model is installed'; then
   echo "skip fit_sculpted_bust (this facerender has no dlib; the geometric detector is not promised on busts)"
   exit 0

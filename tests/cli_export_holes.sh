@@ -5,9 +5,8 @@
 # resolution up to 40 x 40 and a sample of the rest of export's range (at most 5 % of the
 # outline's vertices turning by more than 45 degrees, every crossed triangle cut exactly,
 # the triangles' area the domain's less the holes').
-FR=${FACERENDER:-build/facerender}
+. "$(dirname "$0")/cli_lib.sh"
 B=${BUILD:-build}
-T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
 if [ -n "$FSP_SANITIZED" ]; then echo "skip export_holes_fitted (slow under the sanitizers: test_export checks the synthetic face)"; exit 0; fi
 masks=""
 for c in "ict:data/ict/generic_neutral_mesh.obj.gz" "fran:data/fran/fran_cut.vtk"; do
