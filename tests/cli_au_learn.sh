@@ -115,9 +115,10 @@ fi
 # |0.25 + 0.05 p_y|, p the neutral's control point as `fit --correct 0` gives it on the same
 # grid (the mask au learn fits; λ given to both). Unlike a constant, this field is
 # reproduced only at the right parameters: each sample's, blended from the neutral grid's
-# around the skin point. Measured (this code, 100 x 100): the worst control point 3.2e-4
-# (rays) and 1.9e-4 (topology) of the largest displacement, 0.87; with the blend's weights
-# swapped 0.029. Bounds: twice those.
+# around the skin point. Measured (100 x 100): the worst control point 3.2e-4 (rays, when a
+# ray's displacement was its hit minus the neutral point; 1.8e-4 with the displacement
+# interpolated) and 1.9e-4 (topology) of the largest displacement, 0.86; with the blend's
+# weights swapped 0.029. Bounds: twice the first figures.
 gzip -dc $N | awk '$1 == "v" { $3 += 0.25 + 0.05 * $3 } { print }' >"$T/lin.obj"
 $FR fit $N $S --correct 0 --smooth 0.0001 -o "$T/neutral.fsm" >/dev/null 2>"$T/err" || sed 's/^/  /' "$T/err"
 for m in rays:0.00065 topology:0.0004; do
@@ -232,5 +233,28 @@ if [ -z "$FSP_SANITIZED" ]; then
       printf "  AU 26 rays against topology: relative difference %.3f\n", rel
       exit !(rel <= 0.2)
   }' "$T/identity000.fau" "$T/topology.fau" && ok jaw_drop_by_rays_keeps_out_of_the_mouth || no jaw_drop_by_rays_keeps_out_of_the_mouth
+fi
+# ---- a random identity (../shared/data/ict-random) ----
+# train03 carrying the generic head's brow raise (AU 1L: the same deltas, vertex by vertex),
+# learned along the rays with the points au learn finds, at 100 x 100. The window's last
+# rows on train03 reach the end of the neck, near the scanner's axis, where a ray's hit
+# (placed by the radius interpolated in angle and height) and the neutral point of the
+# same triangle (interpolated linearly) lie apart: a displacement taken as their
+# difference learned the still chin as motion. Interpolated like the neutral point, skin
+# that does not move gives nothing. Measured (100 x 100): the chin's row of control points
+# (the last, row 12) moves 0.041 of the AU's largest displacement and the field differs
+# from the generic's by 0.166 (topology: 0.023 and 0.149); with the hit's difference 0.630
+# and 0.721. Bounds: 0.1 for the chin row, the documented 0.25 for the transfer.
+if [ -n "$FSP_SANITIZED" ] || [ ! -f "$D/ict-random/train03.obj.gz" ]; then
+  echo "skip au_learn_on_a_random_identity (under the sanitizers, or no $D/ict-random/train03.obj.gz)"
+else
+  gzip -dc "$D/ict-random/train03.obj.gz" >"$T/train03.obj"
+  sh tools/data/ict_expression.sh "$T/train03.obj" "$I/generic_neutral_mesh.obj" "$I/browInnerUp_L.obj" >"$T/train03-1L.obj"
+  check learn_on_a_random_identity $FR au learn --neutral "$T/train03.obj" --rows $R --cols $R --shape "1L=$T/train03-1L.obj" -o "$T/train03.fau"
+  check learn_on_the_generic_head $FR au learn --neutral "$I/generic_neutral_mesh.obj" --rows $R --cols $R --shape "1L=$I/browInnerUp_L.obj" -o "$T/generic.fau"
+  awk '$1 == "cp" { m = sqrt($4^2 + $5^2 + $6^2); if (m > big) big = m; if ($2 == 12 && m > last) last = m }
+       END { printf "  AU 1L on train03: the chin row moves %.3f of the largest displacement\n", last / big; exit !(big > 0 && last <= 0.1 * big) }' \
+    "$T/train03.fau" && ok still_chin_is_not_learned_as_motion || no still_chin_is_not_learned_as_motion
+  transfer "$T/generic.fau" "$T/train03.fau" 1 " generic against train03" && ok au_transfers_to_a_random_identity || no au_transfers_to_a_random_identity
 fi
 exit 0

@@ -10,7 +10,8 @@
  *    same head frame and sample spacing, over the neutral's window and a margin round it —
  *    as a second scan of the same head would be. Each hit is a skin point of the shape;
  *    the same point of the neutral (the shapes share its vertices) is where that skin
- *    was, and its place on the neutral's grid gives the sample its parameters. A ray that
+ *    was, and its place on the neutral's grid gives the sample its parameters; the sample
+ *    is the vertices' displacement at that point of the triangle. A ray that
  *    passes between opened lips meets teeth, tongue or the inside of the lips, which the
  *    neutral's scan never saw: such hits (their neutral point more than --behind eye
  *    distances behind the neutral's surface) are gaps, not data.
@@ -251,22 +252,31 @@ static fsp_real radius(const fsp_real p[3])
     return sqrt(p[0] * p[0] + p[2] * p[2]);
 }
 
-/* A mesh's vertex positions in the head frame, into its texture coordinates for the
- * scanner to interpolate: x y (pass 0), then z (pass 1). */
-static void frame_positions_as_texcoords(fsp_mesh *m, const fsp_mesh *from, const fsp_head_frame *f, int pass)
+/* What the scanner interpolates for --sample rays, two values a vertex per pass: each
+ * vertex's neutral position and its displacement (shape minus neutral), in the head frame,
+ * into the texture coordinates of the shape `m`: x y of the position (pass 0), z of the
+ * position and x of the displacement (pass 1), y z of the displacement (pass 2). The
+ * displacement is interpolated, not taken as the hit minus the neutral point: the scanner
+ * places a hit by the radius interpolated in angle and height, which is not the linear
+ * point of the triangle the neutral point is; near the axis (a window's lower rows that
+ * reach the end of the neck) the two differ by a large part of the radius, and skin that
+ * does not move would be learned as motion. */
+static void frame_values_as_texcoords(fsp_mesh *m, const fsp_mesh *from, const fsp_head_frame *f, int pass)
 {
     int v, k;
     for (v = 0; v < m->nvertices; v++) {
-        fsp_real p[3];
-        for (k = 0; k < 3; k++)
+        fsp_real p[3], d[3], q[3], e[3];
+        for (k = 0; k < 3; k++) {
             p[k] = from->positions[v][k] - f->origin[k];
-        if (pass) {
-            m->texcoords[v][0] = p[0] * f->z[0] + p[1] * f->z[1] + p[2] * f->z[2];
-            m->texcoords[v][1] = 0;
-        } else {
-            m->texcoords[v][0] = p[0] * f->x[0] + p[1] * f->x[1] + p[2] * f->x[2];
-            m->texcoords[v][1] = p[0] * f->y[0] + p[1] * f->y[1] + p[2] * f->y[2];
+            d[k] = m->positions[v][k] - from->positions[v][k];
         }
+        for (k = 0; k < 3; k++) {
+            const fsp_real *ax = k == 0 ? f->x : k == 1 ? f->y : f->z;
+            q[k] = p[0] * ax[0] + p[1] * ax[1] + p[2] * ax[2];
+            e[k] = d[0] * ax[0] + d[1] * ax[1] + d[2] * ax[2];
+        }
+        m->texcoords[v][0] = pass == 0 ? q[0] : pass == 1 ? q[2] : e[1];
+        m->texcoords[v][1] = pass == 0 ? q[1] : pass == 1 ? e[0] : e[2];
     }
     m->has_texcoords = 1;
 }
@@ -300,7 +310,8 @@ static void ray_grid_around(ray_grid *rg, const fsp_scan_window *w, int rows, in
  * neutral `nm` is where that skin point was (the scanner interpolates the neutral's
  * vertex positions as texture coordinates). Its height and angle place it on the
  * neutral's grid, whose parameters there (bilinear) are the sample's, and the sample is
- * its displacement, shape minus neutral point. Skin from outside the neutral's window is
+ * the vertices' displacement interpolated at the same point (frame_values_as_texcoords:
+ * still skin gives exactly nothing). Skin from outside the neutral's window is
  * left out; a hit is a gap when its neutral point lies beside a sample the neutral's scan
  * missed, or when the neutral's scan did not see it — it lies more than `behind` (mesh
  * units) behind the neutral's surface there: teeth, tongue, the inside of the lips and the
@@ -315,9 +326,9 @@ static int rays_displacement(fsp_scan *disp, fsp_params *dparams, fsp_scan *shap
     const fsp_scan_window *w = &info->window;
     fsp_diag diag = { 0, 0, -1, "", "" };
     int pass, i, k, rows = neutral->rows, cols = neutral->cols, n = rg->rows * rg->cols;
-    for (pass = 0; pass < 2; pass++) {
+    for (pass = 0; pass < 3; pass++) {
         fsp_result r;
-        frame_positions_as_texcoords(sm, nm, &info->frame, pass);
+        frame_values_as_texcoords(sm, nm, &info->frame, pass);
         r = fsp_scanner_scan(shape, st, sm, &info->frame, &rg->window, rg->rows, rg->cols, &diag);
         sm->has_texcoords = 0;
         if (r != FSP_OK) {
@@ -325,11 +336,15 @@ static int rays_displacement(fsp_scan *disp, fsp_params *dparams, fsp_scan *shap
             return -1;
         }
         for (i = 0; i < n; i++) {
-            if (pass) {
-                pn[i][2] = st[i][0];
-            } else {
+            if (pass == 0) {
                 pn[i][0] = st[i][0];
                 pn[i][1] = st[i][1];
+            } else if (pass == 1) {
+                pn[i][2] = st[i][0];
+                disp->xyz[i][0] = st[i][1];
+            } else {
+                disp->xyz[i][1] = st[i][0];
+                disp->xyz[i][2] = st[i][1];
             }
         }
     }
@@ -371,8 +386,6 @@ static int rays_displacement(fsp_scan *disp, fsp_params *dparams, fsp_scan *shap
             gaps->behind++;
         } else {
             disp->valid[i] = 1;
-            for (k = 0; k < 3; k++)
-                disp->xyz[i][k] = shape->xyz[i][k] - pn[i][k];
             dparams->uw[i][0] = uw[0];
             dparams->uw[i][1] = uw[1];
         }
