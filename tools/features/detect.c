@@ -658,7 +658,7 @@ static int mirror_view(view *out, const view *v, const pass *ps)
  * points' mirror plane, degrees: mouth centre (48-67) to eye centre (36-47), nose base (33)
  * to bridge (27), chin (8) to bridge. The means over dlib's points on ICT-FaceKit random
  * identities train00-09, upright in their mesh's axes (docs/landmarks.md: held out on
- * train10-19 and the shared ICT heads). */
+ * train10-17 and the six shared ICT heads). */
 #define LEAN_MOUTH_EYES (-11.5)
 #define LEAN_NOSE (-13.4)
 #define LEAN_CHIN 3.9
