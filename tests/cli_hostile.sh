@@ -114,8 +114,10 @@ if $CCX -shared -fPIC -o "$SHIM" tests/tools/renameshim.c 2>"$T/err"; then
     mkdir "$T/s$sig"
     env $SHIMENV SHIM_RENAME_HANG=m.fsm SHIM_READY="$T/s$sig.ready" $DEF \
       "$FRA" fit "$T/face.fsg" -o "$T/s$sig/m.fsm" --texture-out t.png >/dev/null 2>&1 &
-    pid=$!; kill_in 60 $pid
-    n=0; while [ ! -e "$T/s$sig.ready" ] && [ $n -lt 600 ]; do sleep 0.05; n=$((n + 1)); done
+    # (the fit reaches the rename in about a second; on a loaded machine, or under the
+    # sanitizers, it took more than 30: wait up to 240 s, kill after 300)
+    pid=$!; kill_in 300 $pid
+    n=0; while [ ! -e "$T/s$sig.ready" ] && [ $n -lt 4800 ]; do sleep 0.05; n=$((n + 1)); done
     kill -$sig $pid; wait $pid 2>/dev/null; rc=$?; done_with
     if [ $rc -gt 128 ] && [ -z "$(ls -A "$T/s$sig")" ]; then ok "a_SIG${sig}_during_the_commit_leaves_nothing"
     else no "a_SIG${sig}_during_the_commit_leaves_nothing (exit $rc: $(ls -A "$T/s$sig" | tr '\n' ' '))"; fi
