@@ -224,13 +224,16 @@ static void dlib_finds_a_turned_and_pitched_head(void **state)
 
 /* The head frame faces the face: the import turns and tilts it to the direction the
  * points give (their mirror plane, and the pitch their lines up the face show), so a head
- * pitched 15 degrees, or turned 25 and pitched -10, gets a frame whose z is within 5
- * degrees of the mesh's own facing (+z turned and pitched as the test turned the mesh),
- * where the head frame alone keeps the mesh's pitch; an upright head's frame keeps +z
- * within 2 degrees. */
+ * pitched 15 degrees down or up, or turned 25 and pitched -10, gets a frame whose z is
+ * within 5 degrees of the mesh's own facing (+z turned and pitched as the test turned the
+ * mesh), where the head frame alone keeps the mesh's pitch; an upright head's frame keeps
+ * +z within 2 degrees. The head frame of both pitched heads already faces the face, so
+ * the second look after the first tilt must find little left to tilt: measured from the
+ * mesh's up instead of the tilted frame's axis, it undid the tilt (15 and 18 degrees
+ * off). */
 static void dlib_import_faces_the_frame_to_a_pitched_head(void **state)
 {
-    static const double poses[][2] = { { 0, 15 }, { 25, -10 }, { 0, 0 } };
+    static const double poses[][2] = { { 0, 15 }, { 0, -15 }, { 25, -10 }, { 0, 0 } };
     fsp_mesh m;
     char path[128];
     int k, q;
@@ -240,7 +243,7 @@ static void dlib_import_faces_the_frame_to_a_pitched_head(void **state)
     assert_int_equal(tool_load_mesh(&m, ICT_HEAD), 0);
     snprintf(path, sizeof path, "%s/pitched.obj", g_dir);
     tool_detect_options = dlib_opts();
-    for (k = 0; k < (sanitized() ? 1 : 3); k++) {
+    for (k = 0; k < (sanitized() ? 1 : 4); k++) {
         tool_import_opts io = auto_window();
         tool_import_info info;
         fsp_scan *s;
@@ -257,7 +260,7 @@ static void dlib_import_faces_the_frame_to_a_pitched_head(void **state)
         deg = acos(c > 1 ? 1 : c) * 180 / 3.14159265358979323846;
         print_message("turned %g, pitched %g: the frame's z %.1f degrees from the facing\n", poses[k][0],
                       poses[k][1], deg);
-        assert_true(deg <= (k < 2 ? 5 : 2));
+        assert_true(deg <= (k < 3 ? 5 : 2));
         free(s);
     }
     unlink(path);

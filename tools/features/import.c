@@ -488,13 +488,15 @@ static int face_the_face(tool_import_info *info, tool_detection *det, fsp_scan *
                                 "(fit and au learn: and --landmarks FILE.fsl)");
         if (rc == 0 && det->used == TOOL_DETECTOR_DLIB) {
             /* the turn from the grid's front; once the face is in front, the pitch of the
-             * view the points gave (tilted to the face's) against the frame's axis */
+             * view the points gave (tilted to the face's) against the frame's axis. The
+             * grid is scanned in the head frame, so the view's direction is in the
+             * frame's own (x, y, z) and its rise along the axis is d[1]: the tilt still
+             * to go from the frame as it now stands (not from the mesh's up, which a
+             * frame tilted in an earlier pass no longer has) */
             const double *d = det->view_dir;
             yaw = det->yaw;
             if (fabs(yaw) < 3)
-                pitch = asin(fmax(-1, fmin(1, d[0] * info->frame.y[0] + d[1] * info->frame.y[1] +
-                                                 d[2] * info->frame.y[2]))) *
-                        180 / 3.14159265358979323846;
+                pitch = asin(fmax(-1, fmin(1, d[1]))) * 180 / 3.14159265358979323846;
         }
         if (rc != 0 || det->used != TOOL_DETECTOR_DLIB || (fabs(yaw) < 3 && fabs(pitch) < 4) || pass == 2) {
             free(half);
