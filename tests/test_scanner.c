@@ -335,22 +335,30 @@ static void check_frame(const fsp_head_frame *f, fsp_real yaw, fsp_real roll, fs
 static void *g_work;
 static size_t g_work_size;
 
-static void head_frame_finds_a_head_facing_any_direction(void **state)
+/* Builds the head of POINT (RINGS rings) turned by each of YAWS and checks that the frame
+ * found faces it to within a degree. */
+static void check_frames_at_yaws(const fsp_real *yaws, size_t n, int rings,
+                                 void (*point)(int, int, int, int, fsp_real[3]))
 {
-    const fsp_real yaws[] = { 0.0, 0.6, 2.8, -2.0 };
     size_t i;
     fsp_diag d;
-    (void)state;
-    for (i = 0; i < sizeof yaws / sizeof yaws[0]; i++) {
+    for (i = 0; i < n; i++) {
         built b;
         fsp_head_frame f;
         g_yaw = yaws[i];
         g_roll = 0;
-        build(&b, 49, 181, head_point, NULL);
+        build(&b, rings, 181, point, NULL);
         assert_ok(fsp_head_frame_find(&f, &b.m, NULL, g_work, g_work_size, &d), &d);
         check_frame(&f, g_yaw, 0, 1.0 * PI / 180);
         built_free(&b);
     }
+}
+
+static void head_frame_finds_a_head_facing_any_direction(void **state)
+{
+    const fsp_real yaws[] = { 0.0, 0.6, 2.8, -2.0 };
+    (void)state;
+    check_frames_at_yaws(yaws, sizeof yaws / sizeof yaws[0], 49, head_point);
 }
 
 /* The head above with a sliver behind it: two rings of vertices at the back (rows of a
@@ -373,19 +381,8 @@ static void head_with_sliver_point(int r, int k, int na, int nt, fsp_real p[3])
 static void head_frame_faces_the_nose_not_a_sliver_behind_the_head(void **state)
 {
     const fsp_real yaws[] = { 0.0, 2.0 };
-    size_t i;
-    fsp_diag d;
     (void)state;
-    for (i = 0; i < sizeof yaws / sizeof yaws[0]; i++) {
-        built b;
-        fsp_head_frame f;
-        g_yaw = yaws[i];
-        g_roll = 0;
-        build(&b, 97, 181, head_with_sliver_point, NULL);
-        assert_ok(fsp_head_frame_find(&f, &b.m, NULL, g_work, g_work_size, &d), &d);
-        check_frame(&f, g_yaw, 0, 1.0 * PI / 180);
-        built_free(&b);
-    }
+    check_frames_at_yaws(yaws, sizeof yaws / sizeof yaws[0], 97, head_with_sliver_point);
 }
 
 static void head_frame_undoes_a_sideways_lean(void **state)

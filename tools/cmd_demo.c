@@ -284,6 +284,19 @@ static int demo_fit_row(fsp_mask *mask, const fsp_scan *scan, const fsp_params *
 
 /* The close-up of mouth and eyes: plain[k] beside refined[k], the camera aimed at the
  * middle of the four characteristic points of the plain mask and closed in to them. */
+/* The ICT pictures' settings: DEMO_SIZE square, the page's grey-blue background, the
+ * surface untextured (the shipped ICT head has no colour). */
+static void demo_ict_opts(render_opts *o)
+{
+    render_opts_init(o);
+    o->width = o->height = DEMO_SIZE;
+    o->background[0] = 0.875f;
+    o->background[1] = 0.89f;
+    o->background[2] = 0.918f;
+    o->background[3] = 1.0f;
+    o->no_texture = 1;
+}
+
 static int demo_closeup(const fsp_mask *plain, const fsp_mask *refined, const char *path)
 {
     static render_job j;
@@ -291,13 +304,7 @@ static int demo_closeup(const fsp_mask *plain, const fsp_mask *refined, const ch
     const fsp_mask *strip[2];
     fsp_real p[FSP_FEATURE_COUNT][3], span = 0;
     int f, c, rc;
-    render_opts_init(&o);
-    o.width = o.height = DEMO_SIZE;
-    o.background[0] = 0.875f;
-    o.background[1] = 0.89f;
-    o.background[2] = 0.918f;
-    o.background[3] = 1.0f;
-    o.no_texture = 1;
+    demo_ict_opts(&o);
     o.out = path;
     if (render_job_init(&j, &o, plain, NULL))
         return -1;
@@ -413,13 +420,7 @@ static int demo_ict(const char *dir, int quiet)
         if (render_pose_apply(&posed[k], &mask, &spec) != 0)
             goto done;
     }
-    render_opts_init(&o);
-    o.width = o.height = DEMO_SIZE;
-    o.background[0] = 0.875f;
-    o.background[1] = 0.89f;
-    o.background[2] = 0.918f;
-    o.background[3] = 1.0f;
-    o.no_texture = 1;
+    demo_ict_opts(&o);
     snprintf(path, sizeof path, "%s/ict_head.png", dir);
     o.out = path;
     if (render_job_init(&j, &o, &mask, NULL))

@@ -392,33 +392,25 @@ static int cut_trim_run(cutter *c, int *np, int first, int k, double a, double b
                         const double ea[2], const double eb[2])
 {
     const fsp_trim *tr = &c->mask->trims[k];
-    int n = tr->n, i;
+    int n = tr->n, i, step = d > 0 ? 1 : -1;
     if (d > 0) {
         if (b <= a)
             b += n;
-        for (i = (int)floor(a) + 1; i < b; i++) {
-            const fsp_real *q = tr->uw[i % n];
-            int v;
-            if (hypot(q[0] - ea[0], q[1] - ea[1]) < 1e-9 || hypot(q[0] - eb[0], q[1] - eb[1]) < 1e-9)
-                continue;
-            if ((v = add_vertex(c->m, c->cap, c->mask, c->world, q[0], q[1])) < 0)
-                return -1;
-            if (cut_push(c, np, first, (uint32_t)v, q[0], q[1]) != 0)
-                return 1;
-        }
+        i = (int)floor(a) + 1;
     } else {
         if (b >= a)
             b -= n;
-        for (i = (int)ceil(a) - 1; i > b; i--) {
-            const fsp_real *q = tr->uw[((i % n) + n) % n];
-            int v;
-            if (hypot(q[0] - ea[0], q[1] - ea[1]) < 1e-9 || hypot(q[0] - eb[0], q[1] - eb[1]) < 1e-9)
-                continue;
-            if ((v = add_vertex(c->m, c->cap, c->mask, c->world, q[0], q[1])) < 0)
-                return -1;
-            if (cut_push(c, np, first, (uint32_t)v, q[0], q[1]) != 0)
-                return 1;
-        }
+        i = (int)ceil(a) - 1;
+    }
+    for (; d > 0 ? i < b : i > b; i += step) {
+        const fsp_real *q = tr->uw[((i % n) + n) % n];
+        int v;
+        if (hypot(q[0] - ea[0], q[1] - ea[1]) < 1e-9 || hypot(q[0] - eb[0], q[1] - eb[1]) < 1e-9)
+            continue;
+        if ((v = add_vertex(c->m, c->cap, c->mask, c->world, q[0], q[1])) < 0)
+            return -1;
+        if (cut_push(c, np, first, (uint32_t)v, q[0], q[1]) != 0)
+            return 1;
     }
     return 0;
 }
