@@ -1,7 +1,7 @@
 #!/bin/sh
 # tests/check_install.sh MAKE — installs into a temporary DESTDIR, builds the examples
 # against the installed headers, library and pkg-config file, and runs them: fit_synth,
-# and engine on a mask the installed facerender fits to its synthetic face.
+# and engine on a mask the installed facerender fits to its synthetic face, plain and refined.
 make=${1:-make}
 T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
 $make -s install PREFIX=/usr DESTDIR="$T" >/dev/null || { echo "install failed"; exit 1; }
@@ -20,4 +20,11 @@ cc -std=c99 -Wall -Werror examples/engine.c $flags -o "$T/engine" || { echo "ins
   "$T/usr/bin/facerender" fit "$T/face.fsg" -o "$T/face.fsm" >/dev/null || { echo "install: facerender cannot make a mask"; exit 1; }
 out=$("$T/engine" "$T/face.fsm" "$T/usr/share/facespline/default.fau") || { echo "install: the engine example failed"; exit 1; }
 echo "install: $out"
+echo "$out" | grep -q '^engine: 300 frames of 4819 vertices (61 x 79), 9360 triangles' || exit 1
+# The same engine on a refined mask (overlays over mouth and eyes): the same buffers, the
+# overlays riding in fsp_tess_run.
+"$T/usr/bin/facerender" fit "$T/face.fsg" --refine mouth,eyes -o "$T/refined.fsm" >/dev/null &&
+  grep -q '^overlay' "$T/refined.fsm" || { echo "install: facerender cannot make a refined mask"; exit 1; }
+out=$("$T/engine" "$T/refined.fsm" "$T/usr/share/facespline/default.fau") || { echo "install: the engine example failed on a refined mask"; exit 1; }
+echo "install: refined: $out"
 echo "$out" | grep -q '^engine: 300 frames of 4819 vertices (61 x 79), 9360 triangles' || exit 1
