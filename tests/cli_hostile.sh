@@ -84,8 +84,9 @@ check synth_writes_a_255_byte_name $FR synth -o "$T/$L255.fsg" --rows 8 --cols 8
 expect synth_refuses_a_256_byte_name 2 "longer than the 255 its folder takes" "$T/${L255}x.fsg" \
   $FR synth -o "$T/${L255}x.fsg" --rows 8 --cols 8
 no_temp long_names_leave_no_temporary "$T"
-# A shell starts a background job with SIGINT ignored; env --default-signal undoes that.
-if env --default-signal=INT true 2>/dev/null; then DEF="env --default-signal=INT"; else DEF=""; fi
+# A shell starts a background job with SIGINT ignored, and nohup or setsid leave SIGHUP
+# ignored for every child; env --default-signal undoes both.
+if env --default-signal=INT,HUP true 2>/dev/null; then DEF="env --default-signal=INT,HUP"; else DEF=""; fi
 # kill_in SECONDS PID: a watchdog (its pid in $wd, stopped by done_with), so that a signal
 # that is not acted on fails the test rather than hanging it.
 kill_in() { ( sleep "$1"; kill -9 "$2" 2>/dev/null ) >/dev/null 2>&1 & wd=$!; }
