@@ -341,43 +341,48 @@ static void apply_row(test_lines *l, const bad_row *b)
     }
 }
 
-static void mask_read_rejects_each_row_of_the_bad_input_table_with_its_code_and_line(void **state)
+/* Reads LINES (row I of a bad-input table: CRLF on odd rows) and asserts row B's code, line,
+ * field and message text, and that the failing read left the (poisoned) mask as it was. */
+static void expect_bad_read(test_lines *lines, const bad_row *b, size_t i)
 {
     static fsp_mask m, ref;
+    fsp_diag d;
+    fsp_result r;
+    memset(&d, 0x5a, sizeof d);
+    test_poison(&m, sizeof m);
+    test_poison(&ref, sizeof ref);
+    r = read_lines(&m, lines, i % 2 ? "\r\n" : "\n", &d);
+    if (r != b->want || d.line != b->line || strcmp(d.field, b->field) != 0 ||
+        (b->in_message && !strstr(d.message, b->in_message)))
+        print_error("row %zu (%s): got %s line %d field '%s' (%s), want %s line %d field '%s'\n",
+                    i, b->text ? b->text : "delete", fsp_result_name(r), d.line, d.field, d.message,
+                    fsp_result_name(b->want), b->line, b->field);
+    assert_result(r, b->want, &d);
+    assert_int_equal(d.line, b->line);
+    assert_string_equal(d.field, b->field);
+    if (b->in_message)
+        assert_non_null(strstr(d.message, b->in_message));
+    assert_memory_equal(&m, &ref, sizeof m); /* a failing read leaves the mask */
+}
+
+static void mask_read_rejects_each_row_of_the_bad_input_table_with_its_code_and_line(void **state)
+{
     size_t i;
     (void)state;
     for (i = 0; i < sizeof bad_rows / sizeof bad_rows[0]; i++) {
         const bad_row *b = &bad_rows[i];
-        fsp_diag d;
-        fsp_result r;
         make_mask(&test_file_lines);
         apply_row(&test_file_lines, b);
-        memset(&d, 0x5a, sizeof d);
-        test_poison(&m, sizeof m);
-        test_poison(&ref, sizeof ref);
-        r = read_lines(&m, &test_file_lines, i % 2 ? "\r\n" : "\n", &d);
-        if (r != b->want || d.line != b->line || strcmp(d.field, b->field) != 0)
-            print_error("row %zu (%s): got %s line %d field '%s' (%s), want %s line %d field '%s'\n",
-                        i, b->text ? b->text : "delete", fsp_result_name(r), d.line, d.field,
-                        d.message, fsp_result_name(b->want), b->line, b->field);
-        assert_result(r, b->want, &d);
-        assert_int_equal(d.line, b->line);
-        assert_string_equal(d.field, b->field);
-        if (b->in_message)
-            assert_non_null(strstr(d.message, b->in_message));
-        assert_memory_equal(&m, &ref, sizeof m); /* a failing read leaves the mask */
+        expect_bad_read(&test_file_lines, b, i);
     }
 }
 
 static void mask_read_rejects_each_row_of_the_overlay_table_with_its_code_and_line(void **state)
 {
-    static fsp_mask m, ref;
     size_t i;
     (void)state;
     for (i = 0; i < sizeof bad_overlay_rows / sizeof bad_overlay_rows[0]; i++) {
         const bad_row *b = &bad_overlay_rows[i];
-        fsp_diag d;
-        fsp_result r;
         make_mask(&test_file_lines);
         test_lines_set(&test_file_lines, 0, "facespline-mask 2");
         if (b->op == SET) { /* the version-1 row: an overlay that is good in version 2 */
@@ -386,21 +391,7 @@ static void mask_read_rejects_each_row_of_the_overlay_table_with_its_code_and_li
         } else {
             apply_row(&test_file_lines, b);
         }
-        memset(&d, 0x5a, sizeof d);
-        test_poison(&m, sizeof m);
-        test_poison(&ref, sizeof ref);
-        r = read_lines(&m, &test_file_lines, i % 2 ? "\r\n" : "\n", &d);
-        if (r != b->want || d.line != b->line || strcmp(d.field, b->field) != 0 ||
-            (b->in_message && !strstr(d.message, b->in_message)))
-            print_error("row %zu (%s): got %s line %d field '%s' (%s), want %s line %d field '%s'\n",
-                        i, b->text, fsp_result_name(r), d.line, d.field, d.message,
-                        fsp_result_name(b->want), b->line, b->field);
-        assert_result(r, b->want, &d);
-        assert_int_equal(d.line, b->line);
-        assert_string_equal(d.field, b->field);
-        if (b->in_message)
-            assert_non_null(strstr(d.message, b->in_message));
-        assert_memory_equal(&m, &ref, sizeof m);
+        expect_bad_read(&test_file_lines, b, i);
     }
 }
 
