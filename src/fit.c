@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "facespline/fit.h"
+#include "facespline/refine.h"
 #include "facespline/solve.h"
 #include "text_int.h"
 
@@ -666,14 +667,45 @@ static fsp_real clampr(fsp_real v, fsp_real lo, fsp_real hi)
     return v < lo ? lo : v > hi ? hi : v;
 }
 
+/* The surface the error figures and fsp_fit_project measure: the base net of `cp` plus,
+ * when `mask` is not NULL, the overlays' offsets (`world` as fsp_refine_offset takes it).
+ * Without overlays it is eval_xyz bit for bit. */
+typedef struct refined {
+    const fsp_real *cp;
+    span_poly poly;
+    const fsp_mask *mask;  /* NULL: no overlays */
+    const fsp_real *world; /* fsp_refine_resolve's output, or NULL */
+} refined;
+
+static void refined_init(refined *sf, const fsp_mask *mask, const fsp_real *world)
+{
+    sf->cp = &mask->cp[0][0][0];
+    poly_init(&sf->poly);
+    sf->mask = mask->noverlays > 0 ? mask : NULL;
+    sf->world = world;
+}
+
+/* x y z at (u, w) and, when `second`, the partials u, w, uu, uw, ww (eval_xyz's layout). */
+static void refined_eval(const refined *sf, fsp_real u, fsp_real w, int second, fsp_real out[6][3])
+{
+    fsp_real off[6][3];
+    int d, k;
+    eval_xyz(sf->cp, &sf->poly, u, w, second, out);
+    if (!sf->mask)
+        return;
+    fsp_refine_offset(sf->mask, sf->world, u, w, off);
+    for (d = 0; d < (second ? 6 : 1); d++)
+        for (k = 0; k < 3; k++)
+            out[d][k] += off[d][k];
+}
+
 /* The closest point by damped Newton from (*u, *w); see fsp_fit_project. */
-static fsp_real project(const fsp_real *cp, const span_poly *poly, const fsp_real p[3],
-                        fsp_real *u, fsp_real *w)
+static fsp_real project(const refined *sf, const fsp_real p[3], fsp_real *u, fsp_real *w)
 {
     fsp_real uu = clampr(*u, 0, FSP_MASK_UMAX), ww = clampr(*w, 0, FSP_MASK_WMAX);
     fsp_real s[6][3], e[3], f;
     int it, k;
-    eval_xyz(cp, poly, uu, ww, 1, s);
+    refined_eval(sf, uu, ww, 1, s);
     for (k = 0; k < 3; k++)
         e[k] = s[0][k] - p[k];
     f = dot3(e, e);
@@ -697,7 +729,7 @@ static fsp_real project(const fsp_real *cp, const span_poly *poly, const fsp_rea
         for (tries = 0; tries < 12; tries++, step *= 0.5) {
             fsp_real nu = clampr(uu + step * su, 0, FSP_MASK_UMAX);
             fsp_real nw = clampr(ww + step * sw, 0, FSP_MASK_WMAX), ne[3], nf, np[6][3];
-            eval_xyz(cp, poly, nu, nw, 0, np);
+            refined_eval(sf, nu, nw, 0, np);
             for (k = 0; k < 3; k++)
                 ne[k] = np[0][k] - p[k];
             nf = dot3(ne, ne);
@@ -713,7 +745,7 @@ static fsp_real project(const fsp_real *cp, const span_poly *poly, const fsp_rea
         }
         if (tries == 12 || tries == -1)
             break;
-        eval_xyz(cp, poly, uu, ww, 1, s);
+        refined_eval(sf, uu, ww, 1, s);
         for (k = 0; k < 3; k++)
             e[k] = s[0][k] - p[k];
         f = dot3(e, e);
@@ -943,32 +975,40 @@ static int coarse_stage(const work *wk, const fsp_scan *scan, const fsp_params *
     return round;
 }
 
-fsp_real fsp_fit_project(const fsp_mask *mask, const fsp_real p[3], fsp_real *u, fsp_real *w)
+fsp_real fsp_fit_project_world(const fsp_mask *mask, const fsp_real *world, const fsp_real p[3],
+                               fsp_real *u, fsp_real *w)
 {
-    span_poly poly;
-    poly_init(&poly);
-    return project(&mask->cp[0][0][0], &poly, p, u, w);
+    refined sf;
+    refined_init(&sf, mask, world);
+    return project(&sf, p, u, w);
 }
 
-/* Errors of `mask` at parameters uw (one pair per sample). */
+fsp_real fsp_fit_project(const fsp_mask *mask, const fsp_real p[3], fsp_real *u, fsp_real *w)
+{
+    return fsp_fit_project_world(mask, NULL, p, u, w);
+}
+
+/* Errors of `mask` (its overlays too) at parameters uw (one pair per sample). */
 static void errors_at(fsp_fit_errors *er, const fsp_mask *mask, const fsp_scan *scan,
                       const fsp_real (*uw)[2], const float *weights)
 {
-    span_poly poly;
-    const fsp_real *cp = &mask->cp[0][0][0];
+    refined sf;
+    fsp_real world[3 * FSP_REFINE_MAX_CPS];
     int i, n = scan->rows * scan->cols, used = 0;
     fsp_real sum = 0, sumc = 0, mx = 0, mxc = 0;
-    poly_init(&poly);
+    if (mask->noverlays > 0)
+        fsp_refine_resolve(mask, world);
+    refined_init(&sf, mask, world);
     for (i = 0; i < n; i++) {
         fsp_real pt[6][3], e[3], d, dc, u = uw[i][0], w = uw[i][1];
         if (!scan->valid[i] || (weights && !(weights[i] > 0.0f)))
             continue;
-        eval_xyz(cp, &poly, u, w, 0, pt);
+        refined_eval(&sf, u, w, 0, pt);
         e[0] = pt[0][0] - scan->xyz[i][0];
         e[1] = pt[0][1] - scan->xyz[i][1];
         e[2] = pt[0][2] - scan->xyz[i][2];
         d = sqrt(dot3(e, e));
-        dc = project(cp, &poly, scan->xyz[i], &u, &w);
+        dc = project(&sf, scan->xyz[i], &u, &w);
         if (dc > d)
             dc = d;
         sum += d * d;

@@ -27,6 +27,14 @@ grep -q '^refine  *55 overlay control points' "$T/out" && grep -q '^  mouth  1  
 [ "$(grep -c '^overlay ' "$T/m1.fsm")" = 1 ] && ok refine_mouth_is_one_overlay || no refine_mouth_is_one_overlay
 # the refined mask reads, evaluates and renders
 check eval_reads_refined $FR eval "$T/ref.fsm" "$T/face.fsg" --landmarks "$T/face.fsl"
+# eval measures the refined surface: the same base with its overlays lies closer to the
+# samples than the plain fit (the overlays were fitted to its residual)
+$FR eval "$T/ref.fsm" "$T/face.fsg" --landmarks "$T/face.fsl" --json >"$T/e_ref" 2>/dev/null
+$FR eval "$T/plain.fsm" "$T/face.fsg" --landmarks "$T/face.fsl" --json >"$T/e_plain" 2>/dev/null
+cr=$(grep -o '"rms_closest": [-0-9.e+]*' "$T/e_ref" | awk '{ print $2 }')
+cp=$(grep -o '"rms_closest": [-0-9.e+]*' "$T/e_plain" | awk '{ print $2 }')
+awk -v r="$cr" -v p="$cp" 'BEGIN { exit !(r > 0 && p > 0 && r < 0.95 * p) }' \
+  && ok eval_of_the_refined_mask_reads_below_its_base || no "eval_of_the_refined_mask_reads_below_its_base ($cr vs $cp)"
 check fit_refine_none $FR fit "$T/face.fsg" -o "$T/none.fsm" --refine none
 head -n 1 "$T/none.fsm" | grep -q '^facespline-mask 1$' && ok refine_none_is_plain || no refine_none_is_plain
 

@@ -408,6 +408,169 @@ static void errors_of_a_mask_against_its_own_samples_are_zero(void **state)
 }
 
 
+/* The centred uniform cubic B-spline of unit knot spacing (support [-2, 2]), from its
+ * closed form rather than Cox–de Boor. */
+static fsp_real cubic_bspline(fsp_real t)
+{
+    t = fabs(t);
+    if (t < 1)
+        return 2.0 / 3.0 - t * t + t * t * t / 2;
+    if (t < 2)
+        return (2 - t) * (2 - t) * (2 - t) / 6;
+    return 0;
+}
+
+/* The distance of q to the mask's refined surface over the parameter box `box`
+ * {u0, u1, w0, w1}, by brute force: fsp_mask_eval on a grid of step 0.01, then grids of
+ * 21 x 21 around the best point, each a tenth as wide as the last. No Newton steps. */
+static fsp_real brute_distance(const fsp_mask *m, const fsp_real q[3], const fsp_real box[4])
+{
+    fsp_real best = HUGE_VAL, bu = box[0], bw = box[2], half = 0.01;
+    fsp_real u, w;
+    int level, a, b;
+    for (u = box[0]; u <= box[1] + 1e-9; u += 0.01)
+        for (w = box[2]; w <= box[3] + 1e-9; w += 0.01) {
+            fsp_real pt[FSP_MASK_DIM], d;
+            fsp_mask_eval(m, u, w, pt, NULL, NULL);
+            d = (pt[0] - q[0]) * (pt[0] - q[0]) + (pt[1] - q[1]) * (pt[1] - q[1]) +
+                (pt[2] - q[2]) * (pt[2] - q[2]);
+            if (d < best) {
+                best = d;
+                bu = u;
+                bw = w;
+            }
+        }
+    for (level = 0; level < 5; level++, half /= 10) {
+        fsp_real cu = bu, cw = bw;
+        for (a = -10; a <= 10; a++)
+            for (b = -10; b <= 10; b++) {
+                fsp_real pt[FSP_MASK_DIM], d;
+                u = cu + a * half / 10;
+                w = cw + b * half / 10;
+                fsp_mask_eval(m, u, w, pt, NULL, NULL);
+                d = (pt[0] - q[0]) * (pt[0] - q[0]) + (pt[1] - q[1]) * (pt[1] - q[1]) +
+                    (pt[2] - q[2]) * (pt[2] - q[2]);
+                if (d < best) {
+                    best = d;
+                    bu = u;
+                    bw = w;
+                }
+            }
+    }
+    return sqrt(best);
+}
+
+static void errors_of_a_refined_mask_measure_an_overlay_bump_on_a_plane(void **state)
+{
+    /* The base is the plane z = 0 with x = w, y = -u (linear precision), so the frame of
+     * refine.h is e1 = -y, e2 = x, n = z everywhere. The mouth overlay (level 1, knot
+     * spacing h = 1/2) gets one offset: 0.3 along n at free control point (2, 7), Greville
+     * point (7, 7.5). The refined surface is then z = 0.3 B((u - 7) / h) B((w - 7.5) / h)
+     * with B the unit cubic B-spline. The samples lie on the plane at their parameters, so
+     * the error there is that bump's height; the closest-point figures are checked
+     * against a brute-force search of fsp_mask_eval. */
+    const fsp_real *ku = fsp_mask_knots_u(), *kw = fsp_mask_knots_w();
+    const fsp_real box[4] = { 5.5, 8.5, 6.0, 9.0 };
+    int rect[4], r, c, i, rows = 9, cols = 9;
+    fsp_real sum = 0, mx = 0, sumb = 0, mxb = 0;
+    fsp_fit_errors e, base;
+    fsp_mask plain;
+    fsp_diag d;
+    (void)state;
+    fsp_mask_init(&truth);
+    for (r = 0; r < FSP_MASK_ROWS; r++)
+        for (c = 0; c < FSP_MASK_COLS; c++) {
+            truth.cp[r][c][0] = fsp_bspline_greville(kw, 4, c);
+            truth.cp[r][c][1] = -fsp_bspline_greville(ku, 4, r);
+        }
+    plain = truth;
+    assert_true(fsp_refine_region_rect("mouth", 1, rect));
+    assert_ok(fsp_refine_add(&truth, "mouth", 1, rect, &d), &d);
+    assert_int_equal(truth.overlays[0].cols, 11);
+    truth.ocp[2 * 11 + 7][2] = 0.3;
+    fsp_scan_reset(&scan, rows, cols);
+    params.rows = rows;
+    params.cols = cols;
+    for (r = 0; r < rows; r++)
+        for (c = 0; c < cols; c++) {
+            fsp_real u = 6.2 + 1.6 * r / (rows - 1), w = 6.7 + 1.6 * c / (cols - 1), h;
+            fsp_real q[3], dist;
+            i = r * cols + c;
+            params.uw[i][0] = u;
+            params.uw[i][1] = w;
+            q[0] = w;
+            q[1] = -u;
+            q[2] = 0;
+            memcpy(scan.xyz[i], q, sizeof q);
+            scan.valid[i] = 1;
+            h = 0.3 * cubic_bspline((u - 7) / 0.5) * cubic_bspline((w - 7.5) / 0.5);
+            sum += h * h;
+            mx = h > mx ? h : mx;
+            dist = brute_distance(&truth, q, box);
+            sumb += dist * dist;
+            mxb = dist > mxb ? dist : mxb;
+        }
+    fsp_fit_errors_compute(&e, &truth, &scan, &params, 0);
+    assert_near(mx, 0.3 * (2.0 / 3.0) * (2.0 / 3.0), 1e-15); /* the sample at the Greville point */
+    assert_near(e.rms, sqrt(sum / (rows * cols)), 1e-12);
+    assert_near(e.max, mx, 1e-12);
+    assert_true(e.rms_closest < e.rms);
+    assert_near(e.rms_closest, sqrt(sumb / (rows * cols)), 1e-8);
+    assert_near(e.max_closest, mxb, 1e-8);
+    /* the base alone: the samples lie on it */
+    fsp_fit_errors_compute(&base, &plain, &scan, &params, 0);
+    assert_near(base.rms, 0, 1e-13);
+    assert_near(base.max_closest, 0, 1e-13);
+}
+
+static void errors_of_a_refined_mask_against_its_own_samples_are_zero_and_its_bases_are_not(void **state)
+{
+    /* A curved random base with random offsets on all four shipped overlays, sampled
+     * through fsp_mask_eval (the refined surface) at a 60 x 70 grid of parameters. */
+    static const char *const names[2] = { "mouth", "eyes" };
+    test_rng rng = { 31 };
+    fsp_fit_errors e, base;
+    fsp_mask plain;
+    fsp_diag d;
+    int level, k, rect[4], i;
+    fsp_real q[FSP_MASK_DIM], u, w, dist, box[4];
+    (void)state;
+    random_truth(&truth, &rng);
+    for (level = 1; level <= 2; level++)
+        for (k = 0; k < 2; k++) {
+            assert_true(fsp_refine_region_rect(names[k], level, rect));
+            assert_ok(fsp_refine_add(&truth, names[k], level, rect, &d), &d);
+        }
+    for (i = 0; i < fsp_refine_cp_count(&truth); i++)
+        for (k = 0; k < 3; k++)
+            truth.ocp[i][k] = test_rng_uniform(&rng, -0.1, 0.1);
+    plain = truth;
+    fsp_refine_clear(&plain);
+    fsp_scan_reset(&scan, 60, 70);
+    fsp_param_equidistant(&params, &scan);
+    sample(&scan, &truth, &params, 60, 70);
+    fsp_fit_errors_compute(&e, &truth, &scan, &params, 0);
+    assert_near(e.rms, 0, 1e-14);
+    assert_near(e.max_closest, 0, 1e-14);
+    fsp_fit_errors_compute(&base, &plain, &scan, &params, 0);
+    assert_true(base.rms > 0.01);
+    assert_true(base.rms_closest > 0.001);
+    /* fsp_fit_project finds the refined surface too: a point 0.001 off it, inside the
+     * mouth's level-2 overlay, started 0.2 away in parameters. */
+    fsp_mask_eval(&truth, 7.1, 6.3, q, NULL, NULL);
+    q[2] += 0.001;
+    box[0] = 6.6;
+    box[1] = 7.6;
+    box[2] = 5.8;
+    box[3] = 6.8;
+    u = 7.3;
+    w = 6.1;
+    dist = fsp_fit_project(&truth, q, &u, &w);
+    assert_near(dist, brute_distance(&truth, q, box), 1e-9);
+    assert_true(dist < 0.001 + 1e-12);
+}
+
+
 /* Bilinear interpolation of the grid's samples at fractional (row, col). */
 static void grid_point(const fsp_scan *s, fsp_real row, fsp_real col, fsp_real out[3])
 {
@@ -1255,6 +1418,8 @@ int main(void)
         cmocka_unit_test(weights_of_zero_act_as_missing_samples),
         cmocka_unit_test(a_small_or_misaligned_workspace_is_refused),
         cmocka_unit_test(errors_of_a_mask_against_its_own_samples_are_zero),
+        cmocka_unit_test(errors_of_a_refined_mask_measure_an_overlay_bump_on_a_plane),
+        cmocka_unit_test(errors_of_a_refined_mask_against_its_own_samples_are_zero_and_its_bases_are_not),
         cmocka_unit_test(pinned_fit_of_fran_puts_the_control_points_on_her_features),
         cmocka_unit_test(auto_smoothing_s_lambda_changes_the_complete_synthetic_face_far_less_than_its_rms),
         cmocka_unit_test(separable_and_general_paths_agree_with_smoothing),

@@ -203,12 +203,21 @@ fsp_result fsp_fit_grid(fsp_mask *mask, const fsp_scan *scan, const fsp_params *
                         fsp_fit_report *report, fsp_diag *diag);
 
 /* The error figures of any mask against the valid samples of a scan, with the samples'
- * assigned parameters `params` as the starting points of the closest-point search. */
+ * assigned parameters `params` as the starting points of the closest-point search. The
+ * surface measured is the refined one, base plus overlays (fsp_mask_eval), when the mask
+ * has overlays. */
 void fsp_fit_errors_compute(fsp_fit_errors *errors, const fsp_mask *mask, const fsp_scan *scan,
                             const fsp_params *params, int skip_closest);
 
-/* The closest point of the mask's surface (x y z) to `p`, by damped Newton on (u, w)
- * from (*u, *w), kept in the domain; updates (*u, *w) and returns the distance. */
+/* The closest point of the mask's surface (x y z; with overlays the refined surface of
+ * fsp_mask_eval) to `p`, by damped Newton on (u, w) from (*u, *w), kept in the domain;
+ * updates (*u, *w) and returns the distance. */
 fsp_real fsp_fit_project(const fsp_mask *mask, const fsp_real p[3], fsp_real *u, fsp_real *w);
+
+/* The same with `world`, fsp_refine_resolve's output for this mask (refine.h), so the
+ * overlays' frames are not computed again at every step; NULL computes them as needed
+ * (what fsp_fit_project does). Ignored for a mask without overlays. */
+fsp_real fsp_fit_project_world(const fsp_mask *mask, const fsp_real *world, const fsp_real p[3],
+                               fsp_real *u, fsp_real *w);
 
 #endif

@@ -39,7 +39,10 @@ void tool_heatmap_colour(double t, double rgb[3])
 void tool_heatmap_distances(double *dist, const fsp_mask *mask, const fsp_scan *scan,
                             const fsp_params *params, tool_progress *prog)
 {
+    fsp_real world[3 * FSP_REFINE_MAX_CPS];
     int r, c;
+    if (mask->noverlays > 0)
+        fsp_refine_resolve(mask, world);
     for (r = 0; r < scan->rows; r++) {
         for (c = 0; c < scan->cols; c++) {
             int i = r * scan->cols + c, k;
@@ -52,7 +55,7 @@ void tool_heatmap_distances(double *dist, const fsp_mask *mask, const fsp_scan *
             for (k = 0; k < 3; k++)
                 d += (pt[k] - scan->xyz[i][k]) * (pt[k] - scan->xyz[i][k]);
             d = sqrt(d);
-            dc = fsp_fit_project(mask, scan->xyz[i], &u, &w);
+            dc = fsp_fit_project_world(mask, world, scan->xyz[i], &u, &w);
             dist[i] = dc < d ? dc : d;
         }
         if (prog)

@@ -17,8 +17,9 @@
  * dark violet at 0, yellow at 1) at t = 0, 1/8, ..., 1, linear between; rgb in 0..1. */
 void tool_heatmap_colour(double t, double rgb[3]);
 
-/* The distance of each valid sample to the surface of `mask`: the closest point found by
- * fsp_fit_project from the sample's parameters, capped by the distance at the parameters
+/* The distance of each valid sample to the surface of `mask` (with overlays the refined
+ * surface): the closest point found by fsp_fit_project from the sample's parameters,
+ * capped by the distance at the parameters
  * themselves (what fsp_fit_errors_compute's rms_closest and max_closest are made of).
  * dist[i] is -1 for a missing sample. `prog` (may be NULL) steps once per grid row. */
 void tool_heatmap_distances(double *dist, const fsp_mask *mask, const fsp_scan *scan,
