@@ -50,12 +50,12 @@ static fsp_result parse_key(fspi_text *t, fsp_key *key, const fsp_au_table *tabl
     if (time < 0 || time > FSP_SEQ_TIME_MAX) {
         t->lp = at;
         return fspi_text_fail(t, diag, FSP_E_RANGE, "key time",
-                             "key time: %g is outside 0..%g seconds", time, FSP_SEQ_TIME_MAX);
+                             "%g is outside 0..%g seconds", time, FSP_SEQ_TIME_MAX);
     }
     key->time = time;
     at = t->lp;
     if (!fspi_text_word(t, &w, &n))
-        return fspi_text_fail(t, diag, FSP_E_SYNTAX, "key", "key: expected an expression or 'au'");
+        return fspi_text_fail(t, diag, FSP_E_SYNTAX, "key", "expected an expression or 'au'");
     if (word_is(w, n, "au")) {
         int nlists = 0;
         for (;;) {
@@ -76,12 +76,12 @@ static fsp_result parse_key(fspi_text *t, fsp_key *key, const fsp_au_table *tabl
             res = fsp_au_weights_parse(&key->weights, table, lw, ln, &d2);
             if (res != FSP_OK) {
                 t->lp = lw + (d2.column > 0 ? d2.column - 1 : 0);
-                return fspi_text_fail(t, diag, res, "key au", "key au: %s", d2.message);
+                return fspi_text_fail(t, diag, res, "key au", "%s", d2.message);
             }
             nlists++;
         }
         if (!nlists)
-            return fspi_text_fail(t, diag, FSP_E_SYNTAX, "key au", "key au: expected ID=W,ID=W");
+            return fspi_text_fail(t, diag, FSP_E_SYNTAX, "key au", "expected ID=W,ID=W");
     } else {
         char name[FSP_NAME_MAX];
         if (n >= sizeof name || (memcpy(name, w, n), name[n] = '\0',
@@ -102,7 +102,7 @@ static fsp_result parse_key(fspi_text *t, fsp_key *key, const fsp_au_table *tabl
         else {
             t->lp = at;
             return fspi_text_fail(t, diag, FSP_E_SYNTAX, "key ease",
-                                 "key ease: '%s' is not linear, smooth or hold", t->word);
+                                 "'%s' is not linear, smooth or hold", t->word);
         }
     }
     return fspi_text_line_end(t, "key", diag);
@@ -125,9 +125,9 @@ static fsp_result parse(fsp_seq *out, const char *buf, size_t len, const fsp_au_
         if (fspi_text_accept(&t, "fps")) {
             if (fps)
                 return fspi_text_fail(&t, diag, FSP_E_DUPLICATE, "fps",
-                                     "fps: given twice (first on line %d)", fps_line);
+                                     "given twice (first on line %d)", fps_line);
             if (nkeys)
-                return fspi_text_fail(&t, diag, FSP_E_ORDER, "fps", "fps: must come before the keys");
+                return fspi_text_fail(&t, diag, FSP_E_ORDER, "fps", "must come before the keys");
             if ((res = fspi_text_int(&t, 1, FSP_SEQ_FPS_MAX, &fps, "fps", diag)) != FSP_OK)
                 return res;
             if ((res = fspi_text_line_end(&t, "fps", diag)) != FSP_OK)
@@ -135,17 +135,17 @@ static fsp_result parse(fsp_seq *out, const char *buf, size_t len, const fsp_au_
             fps_line = t.line;
         } else if (fspi_text_accept(&t, "key")) {
             if (!fps)
-                return fspi_text_fail(&t, diag, FSP_E_MISSING, "fps", "fps: must come before the keys");
+                return fspi_text_fail(&t, diag, FSP_E_MISSING, "fps", "must come before the keys");
             if ((res = parse_key(&t, &key, table, diag)) != FSP_OK)
                 return res;
             if (nkeys > 0 && !(key.time > last)) {
                 t.lp = t.line_start;
                 return fspi_text_fail(&t, diag, FSP_E_ORDER, "key time",
-                                     "key time: %g is not later than the key before (%g)",
+                                     "%g is not later than the key before (%g)",
                                      key.time, last);
             }
             if (nkeys >= FSP_SEQ_KEYS_MAX)
-                return fspi_text_fail(&t, diag, FSP_E_TOO_LARGE, "key", "key: more than %d keys",
+                return fspi_text_fail(&t, diag, FSP_E_TOO_LARGE, "key", "more than %d keys",
                                      FSP_SEQ_KEYS_MAX);
             if (out)
                 out->key[nkeys] = key;
@@ -161,9 +161,9 @@ static fsp_result parse(fsp_seq *out, const char *buf, size_t len, const fsp_au_
         }
     }
     if (!fps)
-        return fspi_diag_fail(diag, FSP_E_MISSING, t.line, "fps", "fps: the sequence has no fps line");
+        return fspi_diag_fail(diag, FSP_E_MISSING, t.line, "fps", "the sequence has no fps line");
     if (!nkeys)
-        return fspi_diag_fail(diag, FSP_E_MISSING, t.line, "key", "key: the sequence has no key");
+        return fspi_diag_fail(diag, FSP_E_MISSING, t.line, "key", "the sequence has no key");
     if (out) {
         out->fps = fps;
         out->nkeys = nkeys;

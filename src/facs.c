@@ -66,20 +66,29 @@ static int find_id(const au_state *st, const char *w, size_t len)
     return -1;
 }
 
+/* Where the next word of the line starts (past blanks), so that a message about it gives
+ * the word's own column. */
+static const char *next_word(const fspi_text *t)
+{
+    const char *p = t->lp;
+    while (p < t->lend && (*p == ' ' || *p == '\t' || *p == '\r' || *p == '\f' || *p == '\v'))
+        p++;
+    return p;
+}
+
 static fsp_result read_id(fspi_text *t, char out[FSP_AU_ID_MAX], int *side, const char *field,
                           fsp_diag *diag)
 {
     const char *w;
     size_t n;
-    const char *at = t->lp;
+    const char *at = next_word(t);
     if (!fspi_text_word(t, &w, &n))
-        return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: expected an AU identifier, line ends",
-                             field);
+        return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "expected an AU identifier, line ends");
     *side = n < FSP_AU_ID_MAX ? fsp_au_id_side(w, n) : 0;
     if (!*side) {
         t->lp = at;
         return fspi_text_fail(t, diag, FSP_E_SYNTAX, field,
-                             "%s: '%s' is not an AU identifier (1..%d, optionally L or R)", field,
+                             "'%s' is not an AU identifier (1..%d, optionally L or R)",
                              t->word, FSP_AU_NUMBER_MAX);
     }
     memcpy(out, w, n);
@@ -97,22 +106,22 @@ static fsp_result parse_au(fspi_text *t, au_state *st, fsp_au_table *out, fsp_di
         return res;
     n = strlen(id);
     if (find_id(st, id, n) >= 0)
-        return fspi_text_fail(t, diag, FSP_E_DUPLICATE, "au", "au: AU %s is defined twice", id);
+        return fspi_text_fail(t, diag, FSP_E_DUPLICATE, "au", "AU %s is defined twice", id);
     if (side == 'B') {
         halves(id, n, l, r);
         if (find_id(st, l, n + 1) >= 0 || find_id(st, r, n + 1) >= 0)
             return fspi_text_fail(t, diag, FSP_E_DUPLICATE, "au",
-                                 "au: AU %s is already defined by its halves %s and %s", id, l, r);
+                                 "AU %s is already defined by its halves %s and %s", id, l, r);
     } else if (find_id(st, id, n - 1) >= 0) {
         return fspi_text_fail(t, diag, FSP_E_DUPLICATE, "au",
-                             "au: AU %.*s is already defined as bilateral", (int)(n - 1), id);
+                             "AU %.*s is already defined as bilateral", (int)(n - 1), id);
     }
     if ((res = fspi_text_name(t, name, sizeof name, "au name", diag)) != FSP_OK)
         return res;
     if ((res = fspi_text_line_end(t, "au", diag)) != FSP_OK)
         return res;
     if (st->nau >= FSP_AU_MAX)
-        return fspi_text_fail(t, diag, FSP_E_TOO_LARGE, "au", "au: more than %d action units",
+        return fspi_text_fail(t, diag, FSP_E_TOO_LARGE, "au", "more than %d action units",
                              FSP_AU_MAX);
     memcpy(st->ids[st->nau], id, sizeof id);
     if (out) {
@@ -137,28 +146,28 @@ static fsp_result parse_cp(fspi_text *t, au_state *st, fsp_au_table *out, fsp_di
     const char *at;
     static const char *const axes[3] = { "cp dx", "cp dy", "cp dz" };
     if (st->mode != 1)
-        return fspi_text_fail(t, diag, FSP_E_SYNTAX, "cp", "cp: outside an action unit");
+        return fspi_text_fail(t, diag, FSP_E_SYNTAX, "cp", "outside an action unit");
     if ((res = fspi_text_int(t, 0, FSP_MASK_ROWS - 1, &row, "cp row", diag)) != FSP_OK)
         return res;
-    at = t->lp;
+    at = next_word(t);
     if ((res = fspi_text_int(t, 0, FSP_MASK_COLS - 1, &col, "cp col", diag)) != FSP_OK)
         return res;
     if ((st->side == 'L' && col < FSP_MASK_COLS / 2) ||
         (st->side == 'R' && col >= FSP_MASK_COLS / 2)) {
         t->lp = at;
         return fspi_text_fail(t, diag, FSP_E_RANGE, "cp col",
-                             "cp col: column %d is not on the %s side of a unilateral AU", col,
+                             "column %d is not on the %s side of a unilateral AU", col,
                              st->side == 'L' ? "left (8..15)" : "right (0..7)");
     }
     for (k = 0; k < 3; k++) {
-        at = t->lp;
+        at = next_word(t);
         if ((res = fspi_text_real(t, &d[k], axes[k], diag)) != FSP_OK)
             return res;
         if (fabs(d[k]) > FSP_AU_MAX_DISPLACEMENT) {
             t->lp = at;
             return fspi_text_fail(t, diag, FSP_E_RANGE, axes[k],
-                                 "%s: %g is more than %d face-frame units (eye distances)",
-                                 axes[k], d[k], FSP_AU_MAX_DISPLACEMENT);
+                                 "%g is more than %d face-frame units (eye distances)",
+                                 d[k], FSP_AU_MAX_DISPLACEMENT);
         }
     }
     if ((res = fspi_text_line_end(t, "cp", diag)) != FSP_OK)
@@ -166,11 +175,11 @@ static fsp_result parse_cp(fspi_text *t, au_state *st, fsp_au_table *out, fsp_di
     if (st->seen[row][col])
         return fspi_diag_index(diag, row * FSP_MASK_COLS + col,
                                fspi_text_fail(t, diag, FSP_E_DUPLICATE, "cp",
-                                              "cp: control point (%d, %d) is given twice in AU %s",
+                                              "control point (%d, %d) is given twice in AU %s",
                                               row, col, st->ids[st->nau - 1]));
     if (st->ncp >= FSP_AU_CP_MAX)
         return fspi_text_fail(t, diag, FSP_E_TOO_LARGE, "cp",
-                             "cp: more than %d control points in one AU", FSP_AU_CP_MAX);
+                             "more than %d control points in one AU", FSP_AU_CP_MAX);
     st->seen[row][col] = 1;
     if (out) {
         fsp_au_cp *p = &out->au[st->nau - 1].cp[st->ncp];
@@ -195,9 +204,9 @@ static fsp_result parse_expr(fspi_text *t, au_state *st, fsp_au_table *out, fsp_
     for (i = 0; i < st->nexpr; i++)
         if (!strcmp(st->exprs[i], name))
             return fspi_text_fail(t, diag, FSP_E_DUPLICATE, "expr",
-                                 "expr: expression '%s' is defined twice", name);
+                                 "expression '%s' is defined twice", name);
     if (st->nexpr >= FSP_EXPR_MAX)
-        return fspi_text_fail(t, diag, FSP_E_TOO_LARGE, "expr", "expr: more than %d expressions",
+        return fspi_text_fail(t, diag, FSP_E_TOO_LARGE, "expr", "more than %d expressions",
                              FSP_EXPR_MAX);
     memcpy(st->exprs[st->nexpr], name, sizeof name);
     if (out) {
@@ -220,8 +229,8 @@ static fsp_result parse_use(fspi_text *t, au_state *st, fsp_au_table *out, fsp_d
     fsp_result res;
     const char *at;
     if (st->mode != 2)
-        return fspi_text_fail(t, diag, FSP_E_SYNTAX, "use", "use: outside an expression");
-    at = t->lp;
+        return fspi_text_fail(t, diag, FSP_E_SYNTAX, "use", "outside an expression");
+    at = next_word(t);
     if ((res = read_id(t, id, &side, "use", diag)) != FSP_OK)
         return res;
     n = strlen(id);
@@ -235,25 +244,28 @@ static fsp_result parse_use(fspi_text *t, au_state *st, fsp_au_table *out, fsp_d
         if (!defined) {
             t->lp = at;
             return fspi_text_fail(t, diag, FSP_E_UNKNOWN_NAME, "use",
-                                 "use: AU %s is not defined (before this line)", id);
+                                 "AU %s is not defined (before this line)", id);
         }
     }
+    at = next_word(t);
     if ((res = fspi_text_real(t, &weight, "use weight", diag)) != FSP_OK)
         return res;
-    if (fabs(weight) > FSP_AU_MAX_INTENSITY)
+    if (fabs(weight) > FSP_AU_MAX_INTENSITY) {
+        t->lp = at;
         return fspi_text_fail(t, diag, FSP_E_RANGE, "use weight",
-                             "use weight: %g is outside -%d..%d", weight, FSP_AU_MAX_INTENSITY,
-                             FSP_AU_MAX_INTENSITY);
+                              "%g is outside -%d..%d", weight, FSP_AU_MAX_INTENSITY,
+                              FSP_AU_MAX_INTENSITY);
+    }
     if ((res = fspi_text_line_end(t, "use", diag)) != FSP_OK)
         return res;
     for (i = 0; i < st->nuse; i++)
         if (!strcmp(st->uses[i], id))
             return fspi_text_fail(t, diag, FSP_E_DUPLICATE, "use",
-                                 "use: AU %s is used twice in expression '%s'", id,
+                                 "AU %s is used twice in expression '%s'", id,
                                  st->exprs[st->nexpr - 1]);
     if (st->nuse >= FSP_EXPR_USE_MAX)
         return fspi_text_fail(t, diag, FSP_E_TOO_LARGE, "use",
-                             "use: more than %d AUs in one expression", FSP_EXPR_USE_MAX);
+                             "more than %d AUs in one expression", FSP_EXPR_USE_MAX);
     memcpy(st->uses[st->nuse], id, sizeof id);
     if (out) {
         fsp_expr *e = &out->expr[st->nexpr - 1];

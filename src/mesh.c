@@ -198,16 +198,16 @@ static fsp_result obj_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
                 return r;
             if (k != 3 && k != 4 && k != 6)
                 return fspi_text_fail(&t, diag, FSP_E_SYNTAX, "v",
-                                     "v: expected x y z [w] or x y z r g b, got %d values", k);
+                                     "expected x y z [w] or x y z r g b, got %d values", k);
             if (k == 6) {
                 int c;
                 for (c = 3; c < 6; c++)
                     if (p[c] < 0 || p[c] > 1)
                         return fspi_text_fail(&t, diag, FSP_E_RANGE, "v",
-                                             "v: colour %g is outside 0..1", p[c]);
+                                             "colour %g is outside 0..1", p[c]);
                 if (rd->nv > 0 && !rd->has_col)
                     return fspi_text_fail(&t, diag, FSP_E_SYNTAX, "v",
-                                         "v: a colour where earlier vertices have none");
+                                         "a colour where earlier vertices have none");
                 rd->has_col = 1;
                 if (rd->store && rd->m->colors && rd->nv < rd->m->max_vertices) {
                     rd->m->colors[rd->nv][0] = (float)p[3];
@@ -216,7 +216,7 @@ static fsp_result obj_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
                 }
             } else if (rd->has_col) {
                 return fspi_text_fail(&t, diag, FSP_E_SYNTAX, "v",
-                                     "v: no colour where earlier vertices have one");
+                                     "no colour where earlier vertices have one");
             }
             if (rd->store && rd->m->texcoords && rd->nv < rd->m->max_vertices)
                 rd->m->texcoords[rd->nv][0] = rd->m->texcoords[rd->nv][1] = 0;
@@ -229,7 +229,7 @@ static fsp_result obj_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
                 if ((r = fspi_text_real(&t, &p[k++], "vt", diag)) != FSP_OK)
                     return r;
             if (k == 0)
-                return fspi_text_fail(&t, diag, FSP_E_SYNTAX, "vt", "vt: expected u [v [w]]");
+                return fspi_text_fail(&t, diag, FSP_E_SYNTAX, "vt", "expected u [v [w]]");
             if ((r = fspi_text_line_end(&t, "vt", diag)) != FSP_OK)
                 return r;
             if (rd->nvt >= FSP_MESH_MAX_VERTICES ||
@@ -325,13 +325,13 @@ fsp_result fsp_obj_read_materials(fsp_obj_materials *out, const char *buf, size_
                 m.faces[cur]++;
         } else if (word_is(w, n, "mtllib")) {
             if (!rest_name(&t, buf, &s))
-                return fspi_text_fail(&t, diag, FSP_E_SYNTAX, "mtllib", "mtllib: expected a file name");
+                return fspi_text_fail(&t, diag, FSP_E_SYNTAX, "mtllib", "expected a file name");
             if (m.nlibs < FSP_OBJ_MAX_LIBS)
                 m.lib[m.nlibs] = s;
             m.nlibs++;
         } else if (word_is(w, n, "usemtl")) {
             if (!rest_name(&t, buf, &s))
-                return fspi_text_fail(&t, diag, FSP_E_SYNTAX, "usemtl", "usemtl: expected a material name");
+                return fspi_text_fail(&t, diag, FSP_E_SYNTAX, "usemtl", "expected a material name");
             cur = -1;
             for (k = 0; k < m.nmaterials && k < FSP_OBJ_MAX_MATERIALS; k++)
                 if (m.material[k].len == s.len && !memcmp(buf + m.material[k].off, buf + s.off, s.len))
@@ -392,7 +392,7 @@ static fsp_result map_name(fspi_text *t, const char *buf, fsp_text_span *s, cons
         }
         if (args < 0) {
             t->lp = w;
-            return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: unknown option '%.*s'", field,
+            return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "unknown option '%.*s'",
                                   (int)(n < 40 ? n : 40), w);
         }
         for (k = 0; k < (size_t)(upto ? upto : args); k++) {
@@ -405,13 +405,13 @@ static fsp_result map_name(fspi_text *t, const char *buf, fsp_text_span *s, cons
                     t->lp = before;
                     break;
                 }
-                return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: option '%.*s' needs %s",
-                                      field, (int)n, w, numeric ? "a number" : "a value");
+                return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "option '%.*s' needs %s",
+                                      (int)n, w, numeric ? "a number" : "a value");
             }
         }
     }
     if (!rest_name(t, buf, s))
-        return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: expected an image file name", field);
+        return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "expected an image file name");
     return FSP_OK;
 }
 
@@ -440,7 +440,7 @@ fsp_result fsp_mtl_find_texture(fsp_mtl_texture *out, const char *buf, size_t le
         fspi_text_word(&t, &w, &n);
         if (word_is(w, n, "newmtl")) {
             if (!rest_name(&t, buf, &s))
-                return fspi_text_fail(&t, diag, FSP_E_SYNTAX, "newmtl", "newmtl: expected a material name");
+                return fspi_text_fail(&t, diag, FSP_E_SYNTAX, "newmtl", "expected a material name");
             if (name) /* the first of that name */
                 in = !m.material_line && s.len == name_len && !memcmp(buf + s.off, name, name_len);
             else      /* each in turn until one has an image */
@@ -486,21 +486,21 @@ static int vtk_more(fspi_text *t)
 static fsp_result vtk_real(fspi_text *t, fsp_real *v, const char *field, fsp_diag *diag)
 {
     if (!vtk_more(t))
-        return fspi_diag_fail(diag, FSP_E_TRUNCATED, t->line, field, "%s: input ends early", field);
+        return fspi_diag_fail(diag, FSP_E_TRUNCATED, t->line, field, "input ends early");
     return fspi_text_real(t, v, field, diag);
 }
 
 static fsp_result vtk_int(fspi_text *t, long hi, int *v, const char *field, fsp_diag *diag)
 {
     if (!vtk_more(t))
-        return fspi_diag_fail(diag, FSP_E_TRUNCATED, t->line, field, "%s: input ends early", field);
+        return fspi_diag_fail(diag, FSP_E_TRUNCATED, t->line, field, "input ends early");
     return fspi_text_int(t, 0, hi, v, field, diag);
 }
 
 static fsp_result vtk_word(fspi_text *t, const char **w, size_t *n, const char *field, fsp_diag *diag)
 {
     if (!vtk_more(t))
-        return fspi_diag_fail(diag, FSP_E_TRUNCATED, t->line, field, "%s: input ends early", field);
+        return fspi_diag_fail(diag, FSP_E_TRUNCATED, t->line, field, "input ends early");
     fspi_text_word(t, w, n);
     return FSP_OK;
 }
@@ -612,7 +612,7 @@ static fsp_result vtk_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
                 used += cnt + 1;
                 if (used > size)
                     return fspi_text_fail(&t, diag, FSP_E_SYNTAX, kw,
-                                         "%s: cells use more than the %d values given", kw, size);
+                                         "cells use more than the %d values given", size);
                 if (polys && cnt < 3)
                     return fspi_text_fail(&t, diag, FSP_E_SYNTAX, kw, "a polygon needs 3 points, got %d", cnt);
                 for (j = 0; j < cnt; j++) {
@@ -638,7 +638,7 @@ static fsp_result vtk_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
             }
             if (used != size)
                 return fspi_text_fail(&t, diag, FSP_E_SYNTAX, kw,
-                                     "%s: cells use %d values, the header says %d", kw, used, size);
+                                     "cells use %d values, the header says %d", used, size);
             ncells += cells;
         } else if (word_is(w, n, "TRIANGLE_STRIPS") || word_is(w, n, "FIELD") || word_is(w, n, "METADATA")) {
             return fspi_text_fail(&t, diag, FSP_E_UNSUPPORTED, "section", "'%s' is not supported", t.word);
@@ -686,12 +686,12 @@ static fsp_result vtk_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
                     t = save;
                 }
                 if (!vtk_more(&t) || !fspi_text_accept(&t, "LOOKUP_TABLE"))
-                    return fspi_text_fail(&t, diag, FSP_E_SYNTAX, kw, "SCALARS: expected LOOKUP_TABLE");
+                    return fspi_text_fail(&t, diag, FSP_E_SYNTAX, kw, "expected LOOKUP_TABLE");
                 if ((r = vtk_word(&t, &w, &n, kw, diag)) != FSP_OK)
                     return r;
             }
             if (comps < 1)
-                return fspi_text_fail(&t, diag, FSP_E_RANGE, kw, "%s: %d components", kw, comps);
+                return fspi_text_fail(&t, diag, FSP_E_RANGE, kw, "%d components", comps);
             if (in_points && tc && comps >= 2) {
                 rd->has_tc = 1;
                 if (rd->store && rd->m->texcoords) {
@@ -942,10 +942,11 @@ static fsp_result ply_value(ply_cursor *c, ply_type type, fsp_real *v, const cha
     if (c->h->format == 0) {
         fsp_result r;
         if (!vtk_more(&c->t))
-            return fspi_diag_fail(diag, FSP_E_TRUNCATED, c->t.line, field, "%s: input ends early", field);
+            return fspi_diag_fail(diag, FSP_E_TRUNCATED, c->t.line, field, "input ends early");
         r = fspi_text_real(&c->t, v, field, diag);
         if (r == FSP_OK && type != PLY_F32 && type != PLY_F64 && *v != floor(*v))
-            return fspi_text_fail(&c->t, diag, FSP_E_SYNTAX, field, "%s: an integer property holds %g", field, *v);
+            return fspi_text_fail(&c->t, diag, FSP_E_SYNTAX, field, "an integer property holds %g",
+                                  *v);
         return r;
     }
     if (c->end - c->p < n)

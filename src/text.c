@@ -187,11 +187,10 @@ fsp_result fspi_text_real(fspi_text *t, fsp_real *v, const char *field, fsp_diag
     char tmp[64], *endp;
     double d;
     if (!fspi_text_word(t, &w, &n))
-        return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: expected a number, line ends",
-                             field);
+        return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "expected a number, line ends");
     if (n >= sizeof tmp) {
         t->lp = w;
-        return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: number too long", field);
+        return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "number too long");
     }
     memcpy(tmp, w, n);
     tmp[n] = '\0';
@@ -199,12 +198,12 @@ fsp_result fspi_text_real(fspi_text *t, fsp_real *v, const char *field, fsp_diag
     d = strtod(tmp, &endp);
     if (endp != tmp + n || n == 0) {
         t->lp = w;
-        return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: '%s' is not a number", field,
+        return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "'%s' is not a number",
                              tmp);
     }
     if (!isfinite(d) || (errno == ERANGE && fabs(d) > 1.0)) {
         t->lp = w;
-        return fspi_text_fail(t, diag, FSP_E_NOT_FINITE, field, "%s: '%s' is not finite", field,
+        return fspi_text_fail(t, diag, FSP_E_NOT_FINITE, field, "'%s' is not finite",
                              tmp);
     }
     *v = d;
@@ -218,8 +217,7 @@ fsp_result fspi_text_int(fspi_text *t, long lo, long hi, int *v, const char *fie
     char tmp[32], *endp;
     long x;
     if (!fspi_text_word(t, &w, &n))
-        return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: expected an integer, line ends",
-                             field);
+        return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "expected an integer, line ends");
     if (n >= sizeof tmp) {
         /* Too many digits for any long: out of range; anything else is not an integer. */
         size_t i = (w[0] == '-' || w[0] == '+') ? 1 : 0;
@@ -227,9 +225,9 @@ fsp_result fspi_text_int(fspi_text *t, long lo, long hi, int *v, const char *fie
             i++;
         t->lp = w;
         if (i < n)
-            return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: '%s' is not an integer",
-                                 field, t->word);
-        return fspi_text_fail(t, diag, FSP_E_RANGE, field, "%s: '%s' is too long", field,
+            return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "'%s' is not an integer",
+                                 t->word);
+        return fspi_text_fail(t, diag, FSP_E_RANGE, field, "'%s' is too long",
                              t->word);
     }
     memcpy(tmp, w, n);
@@ -238,12 +236,12 @@ fsp_result fspi_text_int(fspi_text *t, long lo, long hi, int *v, const char *fie
     x = strtol(tmp, &endp, 10);
     if (endp != tmp + n) {
         t->lp = w;
-        return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: '%s' is not an integer", field,
+        return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "'%s' is not an integer",
                              tmp);
     }
     if (errno == ERANGE || x < lo || x > hi) {
         t->lp = w;
-        return fspi_text_fail(t, diag, FSP_E_RANGE, field, "%s: %s is outside %ld..%ld", field,
+        return fspi_text_fail(t, diag, FSP_E_RANGE, field, "%s is outside %ld..%ld",
                              tmp, lo, hi);
     }
     *v = (int)x;
@@ -256,8 +254,8 @@ fsp_result fspi_text_count(fspi_text *t, long lo, long hi, int *v, const char *f
     fsp_result r = fspi_text_int(t, lo, hi, v, field, diag);
     /* The integer reader leaves the offending word in t->word; it is all digits here. */
     if (r == FSP_E_RANGE && t->word[0] != '-' && strtod(t->word, NULL) > (double)hi)
-        return fspi_text_fail(t, diag, FSP_E_TOO_LARGE, field, "%s: %s exceeds the maximum %ld",
-                             field, t->word, hi);
+        return fspi_text_fail(t, diag, FSP_E_TOO_LARGE, field, "%s exceeds the maximum %ld",
+                             t->word, hi);
     return r;
 }
 
@@ -266,18 +264,16 @@ fsp_result fspi_text_name(fspi_text *t, char *out, size_t cap, const char *field
     const char *w;
     size_t n;
     if (!fspi_text_word(t, &w, &n))
-        return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: expected a name, line ends",
-                             field);
+        return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "expected a name, line ends");
     if (n >= cap) {
         t->lp = w;
-        return fspi_text_fail(t, diag, FSP_E_TOO_LARGE, field, "%s: name longer than %zu bytes",
-                             field, cap - 1);
+        return fspi_text_fail(t, diag, FSP_E_TOO_LARGE, field, "name longer than %zu bytes",
+                             cap - 1);
     }
     if (memchr(w, '\0', n)) {
         /* A NUL would silently shorten the name (to "" even), which then reads differently. */
         t->lp = w;
-        return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: the name holds a NUL byte",
-                             field);
+        return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "the name holds a NUL byte");
     }
     memcpy(out, w, n);
     out[n] = '\0';
@@ -288,11 +284,10 @@ fsp_result fspi_text_line_end(fspi_text *t, const char *field, fsp_diag *diag)
 {
     const char *w;
     size_t n;
-    const char *at = t->lp;
     if (fspi_text_word(t, &w, &n)) {
-        t->lp = at;
-        return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "%s: unexpected '%s' after the entry",
-                             field, t->word);
+        t->lp = w; /* the column of the unexpected word itself */
+        return fspi_text_fail(t, diag, FSP_E_SYNTAX, field, "unexpected '%s' after the entry",
+                             t->word);
     }
     return FSP_OK;
 }

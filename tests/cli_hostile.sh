@@ -46,8 +46,18 @@ fi
 # An AU table may not move a control point by more than 100 eye distances: pose then takes
 # only what export can write.
 printf 'facespline-au 1\nau 12L smile\ncp 8 12 1e97 0 0\n' >"$T/huge.fau"
-expect pose_refuses_a_table_with_a_huge_displacement 1 "huge.fau:3: cp dx: cp dx: 1e+97 is more than 100" "$T/p.fsm" \
+expect pose_refuses_a_table_with_a_huge_displacement 1 "huge.fau:3: cp dx: 1e+97 is more than 100 face-frame units (eye distances) (value out of range)$" "$T/p.fsm" \
   $FR pose "$T/face.fsm" --au-table "$T/huge.fau" --au 12L=1 -o "$T/p.fsm"
+# Each refusal of a table names its file, line and field once, then what is wrong.
+au_bad() { # au_bad NAME TABLE-LINE-3 MESSAGE: the whole line pose prints for it
+  printf 'facespline-au 1\nau 1 inner\n%s\n' "$2" >"$T/$1.fau"
+  expect "pose_names_the_field_once_$1" 1 "^facerender: $T/$1.fau:3: $3\$" "$T/p.fsm" \
+    $FR pose "$T/face.fsm" --au-table "$T/$1.fau" --au 1=1 -o "$T/p.fsm"
+}
+au_bad number 'cp 0 0 abc 0 0' "cp dx: 'abc' is not a number (syntax error)"
+au_bad trailing 'cp 0 0 1 0 0 7' "cp: unexpected '7' after the entry (syntax error)"
+au_bad column 'cp 0 99 1 0 0' "cp col: 99 is outside 0..15 (value out of range)"
+au_bad twice 'au 1 again' "au: AU 1 is defined twice (duplicate definition)"
 printf 'facespline-au 1\nau 12L smile\ncp 8 12 100 0 0\n' >"$T/big.fau"
 check pose_takes_a_displacement_at_the_bound $FR pose "$T/face.fsm" --au-table "$T/big.fau" --au 12L=10 -o "$T/p.fsm"
 check export_writes_what_pose_took $FR export "$T/p.fsm" -o "$T/p.gltf"

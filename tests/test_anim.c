@@ -194,6 +194,7 @@ static void bad_sequences_give_their_code_and_line(void **state)
             fail_msg("case %zu: got %s line %d (%s), want %s line %d", i, fsp_result_name(r),
                      d.line, d.message, fsp_result_name(cases[i].code), cases[i].line);
         assert_true(d.field[0] != '\0');
+        assert_field_once(&d);
         assert_memory_equal(&s, &before, sizeof s);
     }
 }

@@ -566,7 +566,42 @@ static void bad_au_tables_give_their_code_and_line(void **state)
             fail_msg("case %zu: got %s line %d (%s), want %s line %d", i, fsp_result_name(r),
                      d.line, d.message, fsp_result_name(cases[i].code), cases[i].line);
         assert_true(d.field[0] != '\0');
+        assert_field_once(&d);
         assert_memory_equal(&t, &before, sizeof t);
+    }
+}
+
+/* The reader's field and message, exactly: the tools print "PATH:LINE: FIELD: MESSAGE", so
+ * the field is named once, by diag.field, and the message says what is wrong with it. */
+static void au_table_errors_name_the_field_once(void **state)
+{
+    static const struct {
+        const char *text, *field, *message;
+        int line, column;
+    } cases[] = {
+        { "facespline-au 1\nau 12L s\ncp 8 12 1e97 0 0\n", "cp dx",
+          "1e+97 is more than 100 face-frame units (eye distances)", 3, 9 },
+        { "facespline-au 1\nau 1 s\ncp 1 1 0 abc 0\n", "cp dy", "'abc' is not a number", 3, 10 },
+        { "facespline-au 1\nau 1 s\ncp 1 99 0 0 0\n", "cp col", "99 is outside 0..15", 3, 6 },
+        { "facespline-au 1\nau 1 s\ncp 1 1 0 0 0 7\n", "cp", "unexpected '7' after the entry", 3, 14 },
+        { "facespline-au 1\nau 1 s\nau 1 t\n", "au", "AU 1 is defined twice", 3, 0 },
+        { "facespline-au 1\nau 12L s\ncp 1 2 0 0 0\n", "cp col",
+          "column 2 is not on the left (8..15) side of a unilateral AU", 3, 6 },
+        { "facespline-au 1\nau 1 s\nexpr e\nuse 1 99\n", "use weight", "99 is outside -10..10", 4, 7 },
+        { "facespline-au 1\nau x s\n", "au", "'x' is not an AU identifier (1..99, optionally L or R)", 2, 4 },
+    };
+    size_t i;
+    (void)state;
+    for (i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        static fsp_au_table t;
+        fsp_diag d;
+        memset(&d, 0, sizeof d);
+        assert_int_not_equal(fsp_au_table_read(&t, cases[i].text, strlen(cases[i].text), &d), FSP_OK);
+        if (d.line != cases[i].line || strcmp(d.field, cases[i].field) != 0 ||
+            strcmp(d.message, cases[i].message) != 0 || (cases[i].column && d.column != cases[i].column))
+            fail_msg("case %zu: line %d column %d field '%s' message '%s', want line %d column %d field '%s' "
+                     "message '%s'", i, d.line, d.column, d.field, d.message, cases[i].line,
+                     cases[i].column, cases[i].field, cases[i].message);
     }
 }
 
@@ -979,6 +1014,7 @@ int main(void)
         cmocka_unit_test(table_round_trips_through_write_and_read),
         cmocka_unit_test(crlf_and_comments_read_like_lf),
         cmocka_unit_test(bad_au_tables_give_their_code_and_line),
+        cmocka_unit_test(au_table_errors_name_the_field_once),
         cmocka_unit_test(au_displacement_at_the_bound_reads),
         cmocka_unit_test(too_many_aus_is_too_large_at_its_line),
         cmocka_unit_test(truncation_at_every_line),

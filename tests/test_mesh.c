@@ -141,6 +141,7 @@ static void obj_bad_input_gives_its_code_and_line(void **state)
         if (r != rows[i].want || (rows[i].line && line != rows[i].line))
             fail_msg("row %zu: got %s line %d (%s), want %s line %d", i, fsp_result_name(r), line,
                      d.message, fsp_result_name(rows[i].want), rows[i].line);
+        assert_field_once(&d);
     }
 }
 
@@ -270,6 +271,7 @@ static void vtk_bad_input_gives_its_code_and_line(void **state)
         if (r != rows[i].want || (rows[i].line && line != rows[i].line))
             fail_msg("row %zu: got %s line %d (%s), want %s line %d", i, fsp_result_name(r), line,
                      d.message, fsp_result_name(rows[i].want), rows[i].line);
+        assert_field_once(&d);
     }
     {
         fsp_mesh m;
@@ -490,6 +492,7 @@ static void ply_bad_input_gives_its_code_and_line(void **state)
         if (r != rows[i].want || (rows[i].line && line != rows[i].line))
             fail_msg("row %zu: got %s line %d (%s), want %s line %d", i, fsp_result_name(r), line,
                      d.message, fsp_result_name(rows[i].want), rows[i].line);
+        assert_field_once(&d);
     }
 }
 

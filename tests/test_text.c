@@ -152,7 +152,8 @@ static void text_header_rejects_each_bad_first_line_with_its_code(void **state)
     expect_header("facespline-grid 99999999999999999999\n", FSP_E_VERSION, 1, 17, "version");
     expect_header("facespline-grid 1.0\n", FSP_E_SYNTAX, 1, 17, "version");
     expect_header("facespline-grid\n", FSP_E_SYNTAX, 1, -1, "version");
-    expect_header("facespline-grid 1 extra\n", FSP_E_SYNTAX, 1, 18, "version");
+    /* trailing garbage at its own first character: "facespline-grid 1 " is 18 characters */
+    expect_header("facespline-grid 1 extra\n", FSP_E_SYNTAX, 1, 19, "version");
 }
 
 static fsp_result real_of(const char *s, fsp_real *v, fsp_diag *d)

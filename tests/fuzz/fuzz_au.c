@@ -1,5 +1,7 @@
 /* tests/fuzz/fuzz_au.c — the AU table reader on arbitrary input: no crash, no read past the
- * buffer, and a table that reads back writes and reads again to the same table. */
+ * buffer, a refusal that names its line and field (once: the message does not start with
+ * the field again, since the tools print both), and a table that reads back writes and
+ * reads again to the same table. */
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
@@ -26,8 +28,13 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     static out_buf o;
     fsp_diag d;
     fsp_au_weights w;
-    if (fsp_au_table_read(&t, (const char *)data, size, &d) != FSP_OK)
+    memset(&d, 0, sizeof d);
+    if (fsp_au_table_read(&t, (const char *)data, size, &d) != FSP_OK) {
+        size_t n = strlen(d.field);
+        if (n == 0 || d.line < 1 || (strncmp(d.message, d.field, n) == 0 && d.message[n] == ':'))
+            abort();
         return 0;
+    }
     o.len = 0;
     if (fsp_au_table_write(&t, sink, &o) != FSP_OK)
         abort();

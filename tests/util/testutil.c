@@ -17,6 +17,15 @@ void test_assert_near(double got, double want, double tol, const char *expr, con
     }
 }
 
+void test_assert_field_once(const fsp_diag *diag, const char *file, int line)
+{
+    size_t n = strlen(diag->field);
+    if (n > 0 && strncmp(diag->message, diag->field, n) == 0 && diag->message[n] == ':') {
+        print_error("field '%s' named again in the message: '%s'\n", diag->field, diag->message);
+        _fail(file, line);
+    }
+}
+
 void test_assert_result(fsp_result got, fsp_result want, const fsp_diag *diag, const char *expr,
                         const char *file, int line)
 {

@@ -24,6 +24,12 @@ void test_assert_near(double got, double want, double tol, const char *expr, con
 void test_assert_result(fsp_result got, fsp_result want, const fsp_diag *diag, const char *expr,
                         const char *file, int line);
 
+/* Fails when a diagnostic's message begins with its own field: the tools print
+ * "PATH:LINE: FIELD: MESSAGE" (tool_report), so the field must be named by diag.field
+ * alone, not again at the start of the message. */
+#define assert_field_once(diag) test_assert_field_once((diag), __FILE__, __LINE__)
+void test_assert_field_once(const fsp_diag *diag, const char *file, int line);
+
 /* A value no computation produces, to fill outputs before a call. */
 #define TEST_POISON (-7.77e300)
 void test_poison(void *p, size_t bytes);
