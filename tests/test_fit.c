@@ -423,39 +423,33 @@ static fsp_real cubic_bspline(fsp_real t)
 /* The distance of q to the mask's refined surface over the parameter box `box`
  * {u0, u1, w0, w1}, by brute force: fsp_mask_eval on a grid of step 0.01, then grids of
  * 21 x 21 around the best point, each a tenth as wide as the last. No Newton steps. */
+/* Keeps (u, w) in (*bu, *bw) when the refined surface there is nearer q than *best. */
+static void nearer(const fsp_mask *m, const fsp_real q[3], fsp_real u, fsp_real w, fsp_real *best,
+                   fsp_real *bu, fsp_real *bw)
+{
+    fsp_real pt[FSP_MASK_DIM], d;
+    fsp_mask_eval(m, u, w, pt, NULL, NULL);
+    d = (pt[0] - q[0]) * (pt[0] - q[0]) + (pt[1] - q[1]) * (pt[1] - q[1]) + (pt[2] - q[2]) * (pt[2] - q[2]);
+    if (d < *best) {
+        *best = d;
+        *bu = u;
+        *bw = w;
+    }
+}
+
 static fsp_real brute_distance(const fsp_mask *m, const fsp_real q[3], const fsp_real box[4])
 {
     fsp_real best = HUGE_VAL, bu = box[0], bw = box[2], half = 0.01;
     fsp_real u, w;
     int level, a, b;
     for (u = box[0]; u <= box[1] + 1e-9; u += 0.01)
-        for (w = box[2]; w <= box[3] + 1e-9; w += 0.01) {
-            fsp_real pt[FSP_MASK_DIM], d;
-            fsp_mask_eval(m, u, w, pt, NULL, NULL);
-            d = (pt[0] - q[0]) * (pt[0] - q[0]) + (pt[1] - q[1]) * (pt[1] - q[1]) +
-                (pt[2] - q[2]) * (pt[2] - q[2]);
-            if (d < best) {
-                best = d;
-                bu = u;
-                bw = w;
-            }
-        }
+        for (w = box[2]; w <= box[3] + 1e-9; w += 0.01)
+            nearer(m, q, u, w, &best, &bu, &bw);
     for (level = 0; level < 5; level++, half /= 10) {
         fsp_real cu = bu, cw = bw;
         for (a = -10; a <= 10; a++)
-            for (b = -10; b <= 10; b++) {
-                fsp_real pt[FSP_MASK_DIM], d;
-                u = cu + a * half / 10;
-                w = cw + b * half / 10;
-                fsp_mask_eval(m, u, w, pt, NULL, NULL);
-                d = (pt[0] - q[0]) * (pt[0] - q[0]) + (pt[1] - q[1]) * (pt[1] - q[1]) +
-                    (pt[2] - q[2]) * (pt[2] - q[2]);
-                if (d < best) {
-                    best = d;
-                    bu = u;
-                    bw = w;
-                }
-            }
+            for (b = -10; b <= 10; b++)
+                nearer(m, q, cu + a * half / 10, cw + b * half / 10, &best, &bu, &bw);
     }
     return sqrt(best);
 }
