@@ -180,7 +180,9 @@ $(B)/nodlib/facerender: $(call obj,$(TOOL_SRC)) $(NODLIB_FEAT) $(TOOLC_LIB) $(RE
 # but the two the CLI scripts call); check-clip-simd runs test_clip at AVX2 only, since
 # check-vecext runs it on the portable path (its build has no other) and clipbench at both
 # caps; the no-dlib facerender of check-static reuses this build's objects (one compile
-# of detect.c); the CLI scripts source one prologue (tests/cli_lib.sh).
+# of detect.c); the CLI scripts source one prologue (tests/cli_lib.sh); dlib's accuracy
+# cases run in the plain pass, the sanitizer pass keeps one small case (Fran's grid) and
+# the error paths (docs/testing.md, "What runs where").
 CHECK_PARTS = check-tests check-clip-simd check-memcheck check-static check-san check-vecext
 check:
 	@$(MAKE) $(if $(filter -j%,$(MAKEFLAGS)),,-j$(JOBS)) --output-sync=target $(CHECK_PARTS)

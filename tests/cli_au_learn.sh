@@ -27,7 +27,10 @@ v 1 -1 1
 f 1 2 3
 OBJ
 N=data/ict/generic_neutral_mesh.obj.gz
-S="--rows 100 --cols 100" # coarser than the default 200 x 200: shorter, enough here
+# coarser than the default 200 x 200 and the geometric detector (dlib's views cost 10 s and
+# more a run under the sanitizers): shorter, and enough here, where every expected value is
+# independent of where the points fall (the neutral's fit below takes the same options)
+S="--rows 100 --cols 100 --detector geometric"
 L="--neutral $T/quad.obj -o $T/x.fau"
 expect_exit unknown_au_name_is_usage 2 "'smile' is not an AU identifier" $FR au learn $L --shape "smile=$T/quad.obj"
 expect_exit au_number_out_of_range_is_usage 2 "'100' is not an AU identifier" $FR au learn $L --shape "100=$T/quad.obj"
@@ -136,8 +139,11 @@ fi
 I=$D/ict
 R=100 # a coarser grid than the default 200 x 200 keeps the test short
 SHAPES="12L=mouthSmile_L 1=browInnerUp_L 4R=browDown_R 26=jawOpen"
-# under the sanitizers one shape is enough to exercise the code
-[ -n "$FSP_SANITIZED" ] && SHAPES="12L=mouthSmile_L"
+# under the sanitizers one shape is enough to exercise the code, and the imports turn the
+# head frame by the geometric detector's points instead of dlib's views (4 s of CPU an
+# import there; the transfer is a property of the learning, not of the frame)
+GEO=""
+[ -n "$FSP_SANITIZED" ] && SHAPES="12L=mouthSmile_L" GEO="--detector geometric"
 learn() { # learn IDENTITY: expression meshes of IDENTITY, its true points, the learned table
   id=$1 args=""
   for s in $SHAPES; do
@@ -149,10 +155,10 @@ learn() { # learn IDENTITY: expression meshes of IDENTITY, its true points, the 
   # model's own landmarks (the 68-point vertices) on the grid au learn imports, by
   # --landmarks. (With the points au learn finds, the detector's own differences between
   # the two heads, about 0.05 eye distances, move the brows' fields: docs/facs.md.)
-  "$FR" import "$I/$id.obj" -o "$T/$id.fsg" --rows $R --cols $R >"$T/$id.rep" || return 1
+  "$FR" import "$I/$id.obj" -o "$T/$id.fsg" --rows $R --cols $R $GEO >"$T/$id.rep" || return 1
   sh tools/data/ict_landmarks.sh "$I/$id.obj" "$I/vertex_indices.json" "$T/$id.fsg" "$T/$id.rep" >"$T/$id.fsl" || return 1
   # shellcheck disable=SC2086
-  "$FR" au learn --neutral "$I/$id.obj" --landmarks "$T/$id.fsl" --rows $R --cols $R $args -o "$T/$id.fau" ${SAMPLE:+--sample $SAMPLE}
+  "$FR" au learn --neutral "$I/$id.obj" --landmarks "$T/$id.fsl" --rows $R --cols $R $GEO $args -o "$T/$id.fau" ${SAMPLE:+--sample $SAMPLE}
 }
 check learn_on_identity000 learn identity000
 check learn_on_identity001 learn identity001

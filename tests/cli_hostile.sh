@@ -14,6 +14,10 @@ $FR fit "$T/face.fsg" -o "$T/face.fsm" --landmarks "$T/face.fsl" >/dev/null 2>&1
 # ---- blend shapes that are none (au learn) ----------------------------------------------
 # The shipped ICT-FaceKit neutral; each bad shape is refused with exit 1, naming the shape.
 N=data/ict/generic_neutral_mesh.obj.gz
+# Each refusal is a rule about the shape, checked after the neutral's import and fit: the
+# neutral is imported at 100 x 100 with the geometric detector (dlib's views, 10 s and more
+# a run under the sanitizers, find the points in cli_landmarks and test_detect).
+A="--detector geometric --rows 100 --cols 100"
 if [ -f "$N" ]; then
   gzip -dc "$N" >"$T/same.obj"
   # one stray vertex moved by 1e100
@@ -27,15 +31,15 @@ if [ -f "$N" ]; then
   back=$(awk '/^v / { n++; if (n == 1 || $4 < z) { z = $4; b = n } } END { print b }' "$T/same.obj")
   awk -v b="$back" '/^v / { n++; if (n == b) $4 = $4 - 0.5 } { print }' "$T/same.obj" >"$T/back.obj"
   expect au_learn_refuses_a_shape_equal_to_the_neutral 1 "same.obj: moves no vertex" "$T/x.fau" \
-    $FR au learn --neutral $N --shape "1=$T/same.obj" -o "$T/x.fau"
+    $FR au learn --neutral $N $A --shape "1=$T/same.obj" -o "$T/x.fau"
   expect au_learn_refuses_a_stray_vertex 1 "stray.obj: vertex 0 moves 1e+100, more than 0.25 of the head's size" "$T/x.fau" \
-    $FR au learn --neutral $N --shape "1=$T/stray.obj" -o "$T/x.fau"
+    $FR au learn --neutral $N $A --shape "1=$T/stray.obj" -o "$T/x.fau"
   expect au_learn_refuses_permuted_vertices 1 "perm.obj: vertex [0-9]* moves .*more than 0.25 of the head's size" "$T/x.fau" \
-    $FR au learn --neutral $N --shape "1=$T/perm.obj" -o "$T/x.fau"
+    $FR au learn --neutral $N $A --shape "1=$T/perm.obj" -o "$T/x.fau"
   expect au_learn_refuses_other_faces 1 "turned.obj: triangle 0 joins vertices" "$T/x.fau" \
-    $FR au learn --neutral $N --shape "1=$T/turned.obj" -o "$T/x.fau"
+    $FR au learn --neutral $N $A --shape "1=$T/turned.obj" -o "$T/x.fau"
   expect au_learn_refuses_a_shape_the_face_does_not_see 1 "back.obj: moves nothing the neutral's face window sees" "$T/x.fau" \
-    $FR au learn --neutral $N --shape "1=$T/back.obj" --sample topology -o "$T/x.fau"
+    $FR au learn --neutral $N $A --shape "1=$T/back.obj" --sample topology -o "$T/x.fau"
   # A missing shape is found before the neutral is imported: nothing on stdout.
   "$FR" au learn --neutral $N --shape "1=$T/gone.obj" -o "$T/x.fau" >"$T/out" 2>"$T/err"; rc=$?
   [ $rc -eq 1 ] && grep -q 'gone.obj: No such file' "$T/err" && [ ! -s "$T/out" ] && ok au_learn_finds_a_missing_shape_before_any_work \

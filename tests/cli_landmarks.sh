@@ -55,12 +55,15 @@ for k in $scales; do
   else no "same_points_times_$k (exit $?)"; sed 's/^/  /' "$T/err"; fi
 done
 # A mesh in units of 1e-10 of the shipped head's centimetres (it crashed `landmarks`),
-# imported: the same points as the head itself.
+# imported: the same points as the head itself. The sanitizer pass takes the geometric
+# detector, whose lengths are the ones in scan units (dlib's views are framed on the
+# mask, and the plain pass and test_detect run them at every scale).
+D1=""; [ -n "$FSP_SANITIZED" ] && D1="--detector geometric"
 gzip -dc data/ict/generic_neutral_mesh.obj.gz |
   awk '$1 == "v" { printf "v %.9g %.9g %.9g\n", $2 * 1e-10, $3 * 1e-10, $4 * 1e-10; next } { print }' >"$T/tiny.obj"
-if $FR import data/ict/generic_neutral_mesh.obj.gz -o "$T/head.fsg" >/dev/null 2>&1 &&
-   $FR import "$T/tiny.obj" -o "$T/tiny.fsg" >/dev/null 2>&1 &&
-   $FR landmarks "$T/head.fsg" >"$T/head.lm" 2>&1 && $FR landmarks "$T/tiny.fsg" >"$T/tiny.lm" 2>&1 &&
+if $FR import data/ict/generic_neutral_mesh.obj.gz $D1 -o "$T/head.fsg" >/dev/null 2>&1 &&
+   $FR import "$T/tiny.obj" $D1 -o "$T/tiny.fsg" >/dev/null 2>&1 &&
+   $FR landmarks "$T/head.fsg" $D1 >"$T/head.lm" 2>&1 && $FR landmarks "$T/tiny.fsg" $D1 >"$T/tiny.lm" 2>&1 &&
    [ "$(grep -v '^#' "$T/head.lm")" = "$(grep -v '^#' "$T/tiny.lm")" ]; then ok same_points_on_a_mesh_in_units_of_1e-10
 else no same_points_on_a_mesh_in_units_of_1e-10; diff "$T/head.lm" "$T/tiny.lm" | sed 's/^/  /'; fi
 scale_grid "$T/fran.fsg" "$T/fran_tiny.fsg" 1e-150
@@ -98,13 +101,19 @@ if [ ! -r "${FSP_DLIB_MODEL:-/usr/share/dlib/shape_predictor_68_face_landmarks.d
   echo "skip dlib_json (libdlib-data: the 68-point model is not installed)"
   exit 0
 fi
-$FR import data/ict/generic_neutral_mesh.obj.gz -o "$T/ict.fsg" --rows 120 --cols 120 >/dev/null || no import_ict
-expect_exit dlib_json 0 '"detector": "dlib"' $FR landmarks "$T/ict.fsg" --json --overlay "$T/ov.png"
+# The sanitizer pass runs these on Fran's 49 x 45 grid, imported above: the same dlib path
+# without the ICT head's import (the plain pass runs them on the ICT head).
+G=$T/fran.fsg
+if [ -z "$FSP_SANITIZED" ]; then
+  G=$T/ict.fsg
+  $FR import data/ict/generic_neutral_mesh.obj.gz -o "$G" --rows 120 --cols 120 >/dev/null || no import_ict
+fi
+expect_exit dlib_json 0 '"detector": "dlib"' $FR landmarks "$G" --json --overlay "$T/ov.png"
 if command -v python3 >/dev/null 2>&1; then
   python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); p=d["points68"]; assert len(p) == 68 and all(len(q) == 5 for q in p); assert len(d["confidence68"]) == 68 and all(0 <= c <= 1 for c in d["confidence68"]); assert d["score"] >= 0.4; assert abs(d["right_mouth"]["row"] - p[48][0]) < 1e-4 and abs(d["left_mouth"]["col"] - p[54][1]) < 1e-4; assert d["right_eye"]["col"] < d["left_eye"]["col"]' "$T/out" \
     && ok dlib_json_has_68_points_in_ibug_order || no dlib_json_has_68_points_in_ibug_order
 fi
-$FR fit "$T/ict.fsg" -o "$T/ict.fsm" --param pinned --json >"$T/fit.json" 2>"$T/err" || no fit_pinned_on_found_points
+$FR fit "$G" -o "$T/ict.fsm" --param pinned --json >"$T/fit.json" 2>"$T/err" || no fit_pinned_on_found_points
 grep -q '"detector": "dlib", "confidence": \[' "$T/fit.json" && grep -q '"points68": \[\[' "$T/fit.json" \
   && ok fit_json_reports_the_detector_and_68_points || no fit_json_reports_the_detector_and_68_points
 head -c 8 "$T/ov.png" | od -An -c | grep -q 'P   N   G' && ok overlay_is_a_png || no overlay_is_a_png
@@ -113,11 +122,11 @@ expect_exit dlib_refuses_a_plane 1 "detector dlib: dlib found no face" $FR landm
 [ ! -e "$T/y.fsl" ] && ok dlib_refusal_leaves_no_output || no dlib_refusal_leaves_no_output
 # A model file that is missing or not a model: named, exit 1.
 expect_exit missing_model_is_named 1 "none.dat: the 68-point shape model cannot be opened" env FSP_DLIB_MODEL="$T/none.dat" \
-  $FR landmarks "$T/ict.fsg" --detector dlib
+  $FR landmarks "$G" --detector dlib
 printf 'not a model' >"$T/bad.dat"
 expect_exit corrupt_model_is_named 1 "bad.dat: not a dlib shape predictor model" env FSP_DLIB_MODEL="$T/bad.dat" \
-  $FR landmarks "$T/ict.fsg" --detector dlib
+  $FR landmarks "$G" --detector dlib
 # auto without a usable model: the geometric detector, and the JSON says why
-FSP_DLIB_MODEL=$T/none.dat $FR landmarks "$T/ict.fsg" --json >"$T/j" 2>/dev/null && grep -q '"detector": "geometric"' "$T/j" \
+FSP_DLIB_MODEL=$T/none.dat $FR landmarks "$G" --json >"$T/j" 2>/dev/null && grep -q '"detector": "geometric"' "$T/j" \
   && grep -q '"note": "auto: dlib' "$T/j" && ok auto_without_model_is_geometric_and_says_so || no auto_without_model_is_geometric_and_says_so
 exit 0

@@ -56,6 +56,18 @@ static int sanitized(void)
     return getenv("FSP_SANITIZED") != NULL;
 }
 
+/* The ICT head's cases measure accuracy and behaviour on 200 x 200 grids, each an import
+ * and detections of 10 to 30 s under ASan + UBSan: they run in the plain pass only. The
+ * sanitizer pass keeps the detection path itself on Fran's 49 x 45 grid, the refusal of a
+ * non-face and the wrapper's errors (docs/testing.md, "What runs where"). */
+static int plain_pass_only(void)
+{
+    if (!sanitized())
+        return 0;
+    print_message("skip: an accuracy case of the plain pass (FSP_SANITIZED is set)\n");
+    return 1;
+}
+
 static tool_import_opts auto_window(void)
 {
     tool_import_opts o;
@@ -111,7 +123,7 @@ static void dlib_finds_the_shipped_ict_heads_points_within_the_targets(void **st
     double e[5], mean68 = 0, eye;
     int k, q;
     (void)state;
-    if (!have_dlib() || !have_file(ICT_HEAD))
+    if (!have_dlib() || !have_file(ICT_HEAD) || plain_pass_only())
         skip();
     s = ict_head(&t, ICT_HEAD);
     test_poison(&d, sizeof d);
@@ -161,13 +173,13 @@ static void dlib_finds_the_same_points_in_any_units(void **state)
     char path[128];
     int k, f;
     (void)state;
-    if (!have_dlib() || !have_file(ICT_HEAD))
+    if (!have_dlib() || !have_file(ICT_HEAD) || plain_pass_only())
         skip();
     s0 = ict_head(&t0, ICT_HEAD);
     assert_int_equal(tool_detect(&d0, s0, &o, ICT_HEAD), 0);
     assert_int_equal(tool_load_mesh(&m, ICT_HEAD), 0);
     snprintf(path, sizeof path, "%s/scaled.obj", g_dir);
-    for (k = sanitized() ? 1 : 0; k < (sanitized() ? 3 : 4); k++) {
+    for (k = 0; k < 4; k++) {
         lmtruth t;
         tool_detection d;
         fsp_scan *s;
@@ -202,11 +214,11 @@ static void dlib_finds_a_turned_and_pitched_head(void **state)
     char path[128];
     int k;
     (void)state;
-    if (!have_dlib() || !have_file(ICT_HEAD))
+    if (!have_dlib() || !have_file(ICT_HEAD) || plain_pass_only())
         skip();
     assert_int_equal(tool_load_mesh(&m, ICT_HEAD), 0);
     snprintf(path, sizeof path, "%s/turned.obj", g_dir);
-    for (k = 0; k < (sanitized() ? 1 : 2); k++) {
+    for (k = 0; k < 2; k++) {
         lmtruth t;
         tool_detection d;
         fsp_scan *s;
@@ -238,12 +250,12 @@ static void dlib_import_faces_the_frame_to_a_pitched_head(void **state)
     char path[128];
     int k, q;
     (void)state;
-    if (!have_dlib() || !have_file(ICT_HEAD))
+    if (!have_dlib() || !have_file(ICT_HEAD) || plain_pass_only())
         skip();
     assert_int_equal(tool_load_mesh(&m, ICT_HEAD), 0);
     snprintf(path, sizeof path, "%s/pitched.obj", g_dir);
     tool_detect_options = dlib_opts();
-    for (k = 0; k < (sanitized() ? 1 : 4); k++) {
+    for (k = 0; k < 4; k++) {
         tool_import_opts io = auto_window();
         tool_import_info info;
         fsp_scan *s;
@@ -281,7 +293,7 @@ static void dlib_follows_the_imports_guide_only_on_its_grid(void **state)
     double e[5], eye, worst = 0, keep;
     int f, i = 0;
     (void)state;
-    if (!have_dlib() || !have_file(ICT_HEAD))
+    if (!have_dlib() || !have_file(ICT_HEAD) || plain_pass_only())
         skip();
     s = ict_head(&t, ICT_HEAD);
     assert_int_equal(tool_detect(&g, s, &o, ICT_HEAD), 0);
@@ -324,7 +336,7 @@ static void dlib_quick_gives_the_full_detections_direction_from_one_view_fewer(v
     char path[128];
     int k;
     (void)state;
-    if (!have_dlib() || !have_file(ICT_HEAD))
+    if (!have_dlib() || !have_file(ICT_HEAD) || plain_pass_only())
         skip();
     assert_int_equal(tool_load_mesh(&m, ICT_HEAD), 0);
     snprintf(path, sizeof path, "%s/quick.obj", g_dir);
@@ -364,7 +376,7 @@ static void dlib_refines_only_the_features_named(void **state)
     double e[5];
     int f;
     (void)state;
-    if (!have_dlib() || !have_file(ICT_HEAD))
+    if (!have_dlib() || !have_file(ICT_HEAD) || plain_pass_only())
         skip();
     s = ict_head(&t, ICT_HEAD);
     tool_detect_guide(NULL, NULL);
@@ -440,7 +452,7 @@ static void dlib_keeps_the_points_of_eyes_modelled_as_holes_on_the_surface(void 
     double eye, e[5], centre[2][3];
     int i, k, q, side, moved = 0;
     (void)state;
-    if (!have_dlib() || !have_file(ICT_HEAD))
+    if (!have_dlib() || !have_file(ICT_HEAD) || plain_pass_only())
         skip();
     s = ict_head(&t, ICT_HEAD);
     orig = tool_scan_new(s->rows, s->cols);
@@ -537,7 +549,8 @@ static void dlib_refuses_non_faces(void **state)
     (void)state;
     if (!have_dlib())
         skip();
-    for (k = 0; k < 3; k++) {
+    /* under the sanitizers the blob alone: the torus and the cube take the same path */
+    for (k = 0; k < (sanitized() ? 1 : 3); k++) {
         char path[128];
         tool_import_opts o;
         tool_detection d;
