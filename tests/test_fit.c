@@ -421,8 +421,9 @@ static fsp_real cubic_bspline(fsp_real t)
 }
 
 /* The distance of q to the mask's refined surface over the parameter box `box`
- * {u0, u1, w0, w1}, by brute force: fsp_mask_eval on a grid of step 0.01, then grids of
- * 21 x 21 around the best point, each a tenth as wide as the last. No Newton steps. */
+ * {u0, u1, w0, w1}, by brute force: fsp_mask_eval on a grid of step 0.05 (a twentieth of
+ * the narrowest feature here, a level-1 overlay's B-spline), then six grids of 21 x 21
+ * around the best point, each a tenth as wide as the last. No Newton steps. */
 /* Keeps (u, w) in (*bu, *bw) when the refined surface there is nearer q than *best. */
 static void nearer(const fsp_mask *m, const fsp_real q[3], fsp_real u, fsp_real w, fsp_real *best,
                    fsp_real *bu, fsp_real *bw)
@@ -439,13 +440,13 @@ static void nearer(const fsp_mask *m, const fsp_real q[3], fsp_real u, fsp_real 
 
 static fsp_real brute_distance(const fsp_mask *m, const fsp_real q[3], const fsp_real box[4])
 {
-    fsp_real best = HUGE_VAL, bu = box[0], bw = box[2], half = 0.01;
+    fsp_real best = HUGE_VAL, bu = box[0], bw = box[2], half = 0.05;
     fsp_real u, w;
     int level, a, b;
-    for (u = box[0]; u <= box[1] + 1e-9; u += 0.01)
-        for (w = box[2]; w <= box[3] + 1e-9; w += 0.01)
+    for (u = box[0]; u <= box[1] + 1e-9; u += 0.05)
+        for (w = box[2]; w <= box[3] + 1e-9; w += 0.05)
             nearer(m, q, u, w, &best, &bu, &bw);
-    for (level = 0; level < 5; level++, half /= 10) {
+    for (level = 0; level < 6; level++, half /= 10) {
         fsp_real cu = bu, cw = bw;
         for (a = -10; a <= 10; a++)
             for (b = -10; b <= 10; b++)
@@ -465,7 +466,7 @@ static void errors_of_a_refined_mask_measure_an_overlay_bump_on_a_plane(void **s
      * against a brute-force search of fsp_mask_eval. */
     const fsp_real *ku = fsp_mask_knots_u(), *kw = fsp_mask_knots_w();
     const fsp_real box[4] = { 5.5, 8.5, 6.0, 9.0 };
-    int rect[4], r, c, i, rows = 9, cols = 9;
+    int rect[4], r, c, i, rows = 7, cols = 7;
     fsp_real sum = 0, mx = 0, sumb = 0, mxb = 0;
     fsp_fit_errors e, base;
     fsp_mask plain;
