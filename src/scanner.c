@@ -7,6 +7,7 @@
 
 #include "facespline/scanner.h"
 #include "facespline/solve.h"
+#include "solve_int.h"
 #include "text_int.h"
 
 #define PI 3.141592653589793
@@ -757,24 +758,121 @@ fsp_result fsp_scan_window_cells(fsp_scan_window *win, const fsp_scan_window *gr
     return FSP_OK;
 }
 
-fsp_result fsp_scan_window_from_landmarks(fsp_scan_window *win, const fsp_scan_window *grid,
-                                          int rows, int cols, const fsp_landmarks *lm,
+/* The 3-D point of grid position (row, col) of `scan` (in `grid`): the scan's own point
+ * there, or where its four samples are missing (an eye opening modelled as a hole) the
+ * point at that height and angle at the radius of the nearest valid sample of its row. */
+static int window_point(const fsp_scan *scan, const fsp_scan_window *grid, fsp_real row,
+                        fsp_real col, fsp_real p[3])
+{
+    fsp_real y, th;
+    int g = (int)floor(row + 0.5), k;
+    if (fsp_scan_point(scan, row, col, p))
+        return 1;
+    if (g < 0 || g >= scan->rows)
+        return 0;
+    fsp_scan_window_from_grid(grid, scan->rows, scan->cols, row, col, &y, &th);
+    for (k = 1; k < scan->cols; k++) {
+        int side;
+        for (side = -1; side <= 1; side += 2) {
+            int h = (int)floor(col + 0.5) + side * k;
+            const fsp_real *q;
+            fsp_real r;
+            if (h < 0 || h >= scan->cols || !scan->valid[g * scan->cols + h])
+                continue;
+            q = scan->xyz[g * scan->cols + h];
+            r = sqrt(q[0] * q[0] + q[2] * q[2]);
+            p[0] = r * sin(th);
+            p[1] = y;
+            p[2] = r * cos(th);
+            return 1;
+        }
+    }
+    return 0;
+}
+
+/* The lowest height (in the direction from the eyes to the mouth) to which the head's
+ * surface reaches below the mouth: going down the scan's rows from one cell below the
+ * mouth corners, the last row before the first one where fewer than half of the columns
+ * between the mouth corners hold a sample at least half as far from the axis as the
+ * mouth's row does: the end of a neck cut short, where rays meet nothing or the mesh's
+ * inside near the axis (teeth, tongue, a throat). `from` when the surface goes on to the
+ * scan's last row. */
+static fsp_real surface_end(const fsp_scan *scan, const fsp_scan_window *grid, fsp_real mouth_row,
+                            fsp_real start_row, int c0, int c1, fsp_real from)
+{
+    fsp_real rad[FSP_SCAN_MAX_COLS], ref, y, th;
+    int g, h, n = 0, gm = (int)floor(mouth_row + 0.5), g0 = (int)ceil(start_row);
+    if (c0 < 0)
+        c0 = 0;
+    if (c1 > scan->cols - 1)
+        c1 = scan->cols - 1;
+    if (gm < 0 || gm >= scan->rows || c1 < c0)
+        return from;
+    for (h = c0; h <= c1; h++)
+        if (scan->valid[gm * scan->cols + h]) {
+            const fsp_real *q = scan->xyz[gm * scan->cols + h];
+            rad[n++] = sqrt(q[0] * q[0] + q[2] * q[2]);
+        }
+    if (n == 0)
+        return from;
+    ref = fspi_select_kth(rad, n, n / 2);
+    for (g = g0 < 0 ? 0 : g0; g < scan->rows; g++) {
+        int on = 0;
+        for (h = c0; h <= c1; h++)
+            if (scan->valid[g * scan->cols + h]) {
+                const fsp_real *q = scan->xyz[g * scan->cols + h];
+                on += sqrt(q[0] * q[0] + q[2] * q[2]) >= 0.5 * ref;
+            }
+        if (2 * on < c1 - c0 + 1) {
+            if (g == 0)
+                return from;
+            fsp_scan_window_from_grid(grid, scan->rows, scan->cols, g - 1, 0, &y, &th);
+            return y;
+        }
+    }
+    return from;
+}
+
+fsp_result fsp_scan_window_from_landmarks(fsp_scan_window *win, const fsp_scan *scan,
+                                          const fsp_scan_window *grid, const fsp_landmarks *lm,
                                           fsp_diag *diag)
 {
-    fsp_real y[FSP_FEATURE_COUNT], th[FSP_FEATURE_COUNT], eye, mouth, centre, spacing, width;
+    fsp_real y[FSP_FEATURE_COUNT], th[FSP_FEATURE_COUNT], pe[2][3], eye, mouth, unit, down,
+        centre, spacing, width;
     fsp_scan_window w;
     fsp_result r;
-    int f;
-    assert(win && grid && lm);
+    int f, rows, cols;
+    assert(win && scan && grid && lm);
+    rows = scan->rows;
+    cols = scan->cols;
     if ((r = fsp_landmarks_check(lm, rows, cols, diag)) != FSP_OK)
         return r;
     for (f = 0; f < FSP_FEATURE_COUNT; f++)
         fsp_scan_window_from_grid(grid, rows, cols, lm->row[f], lm->col[f], &y[f], &th[f]);
+    if (!window_point(scan, grid, lm->row[FSP_RIGHT_EYE], lm->col[FSP_RIGHT_EYE], pe[0]) ||
+        !window_point(scan, grid, lm->row[FSP_LEFT_EYE], lm->col[FSP_LEFT_EYE], pe[1]))
+        return fspi_diag_fail(diag, FSP_E_LANDMARKS, 0, "window",
+                             "no scanned surface in the eyes' rows to measure the eye distance on");
+    /* One row of the canonical mask's parameter cells, a third of the eye distance: the
+     * eyes are 3 columns apart (w = 5, 8 of 13), and the cells are square. */
+    unit = sqrt((pe[1][0] - pe[0][0]) * (pe[1][0] - pe[0][0]) +
+                (pe[1][1] - pe[0][1]) * (pe[1][1] - pe[0][1]) +
+                (pe[1][2] - pe[0][2]) * (pe[1][2] - pe[0][2])) / 3.0;
     eye = 0.5 * (y[FSP_RIGHT_EYE] + y[FSP_LEFT_EYE]);
     mouth = 0.5 * (y[FSP_RIGHT_MOUTH] + y[FSP_LEFT_MOUTH]);
-    /* eye = top + 0.4 (bottom - top), mouth = top + 0.7 (bottom - top) */
-    w.y_top = eye - (mouth - eye) * 4.0 / 3.0;
-    w.y_bottom = w.y_top + (mouth - eye) / 0.3;
+    down = eye > mouth ? -1 : 1; /* the sign of the heights from the eyes to the mouth */
+    w.y_top = eye - down * 4 * unit;
+    w.y_bottom = mouth + down * 3 * unit;
+    {
+        /* a neck cut short ends the window where the surface ends */
+        fsp_real rm = 0.5 * (lm->row[FSP_RIGHT_MOUTH] + lm->row[FSP_LEFT_MOUTH]), rs, cs, end;
+        int c0 = (int)ceil(fmin(lm->col[FSP_RIGHT_MOUTH], lm->col[FSP_LEFT_MOUTH]));
+        int c1 = (int)floor(fmax(lm->col[FSP_RIGHT_MOUTH], lm->col[FSP_LEFT_MOUTH]));
+        fsp_scan_window_to_grid(grid, rows, cols, mouth + down * unit, 0, &rs, &cs);
+        end = surface_end(scan, grid, rm, rs, c0, c1, w.y_bottom);
+        if (down * (end - w.y_bottom) < 0)
+            w.y_bottom = end;
+    }
     centre = 0.25 * (th[0] + th[1] + th[2] + th[3]);
     spacing = 0.5 * ((th[FSP_LEFT_EYE] - th[FSP_RIGHT_EYE]) + (th[FSP_LEFT_MOUTH] - th[FSP_RIGHT_MOUTH]));
     width = spacing * 13.0 / 3.0;

@@ -519,34 +519,116 @@ static void window_cells_are_the_heights_and_angles_of_those_cells(void **state)
     assert_near(w.theta1, -PI + 356 * 2 * PI / 512, 1e-14);
 }
 
-static void window_from_landmarks_puts_eyes_at_40_and_mouth_at_70_percent(void **state)
+/* A 240 x 240 scan of the cylinder of radius `radius` about the axis over `grid`, every
+ * sample valid; rows from `end_row` on hold points near the axis (a neck cut short: the
+ * mesh's inside) when end_row < 240. */
+static void cylinder_scan(const fsp_scan_window *grid, fsp_real radius, int end_row)
 {
-    /* On the new window's grid the eyes land on row 0.4 (R - 1), the mouth corners on
-     * 0.7 (R - 1), and the columns of aligned features at 5/13 and 8/13 of C - 1: the
-     * Greville values u = 4, 7 of 10 and w = 5, 8 of 13 of the pinned control points. */
+    int g, h;
+    fsp_scan_reset(&scan, 240, 240);
+    for (g = 0; g < 240; g++)
+        for (h = 0; h < 240; h++) {
+            fsp_real y, t, r = g < end_row ? radius : 0.05 * radius;
+            fsp_scan_window_from_grid(grid, 240, 240, g, h, &y, &t);
+            scan.xyz[g * 240 + h][0] = r * sin(t);
+            scan.xyz[g * 240 + h][1] = y;
+            scan.xyz[g * 240 + h][2] = r * cos(t);
+            scan.valid[g * 240 + h] = 1;
+        }
+}
+
+static void window_from_landmarks_spans_4_and_3_thirds_of_the_eye_distance(void **state)
+{
+    /* The eyes on a cylinder of radius 0.1, 50 columns (0.6276 rad) apart: their distance
+     * is the chord 2 r sin(0.3138), and a third of it is one row of parameter cells. The
+     * window's top lies 4 of them above the eyes, its bottom 3 below the mouth corners,
+     * whatever the eye-to-mouth distance; the columns of aligned features fall at 5/13
+     * and 8/13 of C - 1 (the Greville values w = 5, 8 of 13). */
     fsp_scan_window grid = { 0.15, -0.15, -1.5, 1.5 }, w;
     fsp_landmarks lm;
-    fsp_real row, col;
-    const int R = 200, C = 180;
+    fsp_real row, col, ed = 2 * 0.1 * sin(0.5 * 3.0 * 50 / 239.0), eye_y = 0.15 - 0.3 * 80 / 239.0;
+    const int C = 180;
+    int mouth;
     (void)state;
+    cylinder_scan(&grid, 0.1, 240);
     lm.row[FSP_RIGHT_EYE] = lm.row[FSP_LEFT_EYE] = 80;
-    lm.row[FSP_RIGHT_MOUTH] = lm.row[FSP_LEFT_MOUTH] = 130;
     lm.col[FSP_RIGHT_EYE] = lm.col[FSP_RIGHT_MOUTH] = 90;
     lm.col[FSP_LEFT_EYE] = lm.col[FSP_LEFT_MOUTH] = 140;
-    assert_ok(fsp_scan_window_from_landmarks(&w, &grid, 240, 240, &lm, NULL), NULL);
-    fsp_scan_window_to_grid(&w, R, C, 0.15 - 0.3 * 80 / 239.0, -1.5 + 3.0 * 90 / 239.0, &row, &col);
-    assert_near(row, 0.4 * (R - 1), 1e-9);
-    assert_near(col, 5.0 / 13 * (C - 1), 1e-9);
-    fsp_scan_window_to_grid(&w, R, C, 0.15 - 0.3 * 130 / 239.0, -1.5 + 3.0 * 140 / 239.0, &row, &col);
-    assert_near(row, 0.7 * (R - 1), 1e-9);
-    assert_near(col, 8.0 / 13 * (C - 1), 1e-9);
+    for (mouth = 120; mouth <= 140; mouth += 20) {
+        fsp_real mouth_y = 0.15 - 0.3 * mouth / 239.0;
+        lm.row[FSP_RIGHT_MOUTH] = lm.row[FSP_LEFT_MOUTH] = mouth;
+        assert_ok(fsp_scan_window_from_landmarks(&w, &scan, &grid, &lm, NULL), NULL);
+        assert_near(w.y_top, eye_y + 4 * ed / 3, 1e-12);
+        assert_near(w.y_bottom, mouth_y - ed, 1e-12);
+        fsp_scan_window_to_grid(&w, 200, C, eye_y, -1.5 + 3.0 * 90 / 239.0, &row, &col);
+        assert_near(col, 5.0 / 13 * (C - 1), 1e-9);
+        fsp_scan_window_to_grid(&w, 200, C, mouth_y, -1.5 + 3.0 * 140 / 239.0, &row, &col);
+        assert_near(col, 8.0 / 13 * (C - 1), 1e-9);
+    }
+    /* The same head twice the size in every direction: the same rows and columns. */
+    {
+        fsp_scan_window big = { 0.3, -0.3, -1.5, 1.5 }, wb;
+        fsp_real r0, c0, r1, c1;
+        cylinder_scan(&big, 0.2, 240);
+        assert_ok(fsp_scan_window_from_landmarks(&wb, &scan, &big, &lm, NULL), NULL);
+        assert_near(wb.y_top, 2 * w.y_top, 1e-12);
+        assert_near(wb.y_bottom, 2 * w.y_bottom, 1e-12);
+        fsp_scan_window_to_grid(&w, 200, C, eye_y, 0, &r0, &c0);
+        fsp_scan_window_to_grid(&wb, 200, C, 2 * eye_y, 0, &r1, &c1);
+        assert_near(r1, r0, 1e-9);
+    }
     /* Crossed eyes are not a face. */
+    cylinder_scan(&grid, 0.1, 240);
     lm.col[FSP_RIGHT_EYE] = 150;
     test_poison(&w, sizeof w);
     {
         fsp_scan_window before = w;
         fsp_diag d;
-        assert_result(fsp_scan_window_from_landmarks(&w, &grid, 240, 240, &lm, &d), FSP_E_LANDMARKS, &d);
+        assert_result(fsp_scan_window_from_landmarks(&w, &scan, &grid, &lm, &d), FSP_E_LANDMARKS, &d);
+        assert_memory_equal(&w, &before, sizeof w);
+    }
+}
+
+static void window_from_landmarks_ends_where_a_short_neck_ends(void **state)
+{
+    /* Below row 200 the rays meet the mesh's inside near the axis: the window ends on row
+     * 199, above the 3 cells below the mouth (row 130 plus ed / dy = 0.0617 / 0.001255
+     * = 49.2 rows, about row 179) only when that end is higher. */
+    fsp_scan_window grid = { 0.15, -0.15, -1.5, 1.5 }, w;
+    fsp_landmarks lm;
+    fsp_real ed = 2 * 0.1 * sin(0.5 * 3.0 * 50 / 239.0), mouth_y = 0.15 - 0.3 * 130 / 239.0;
+    (void)state;
+    lm.row[FSP_RIGHT_EYE] = lm.row[FSP_LEFT_EYE] = 80;
+    lm.row[FSP_RIGHT_MOUTH] = lm.row[FSP_LEFT_MOUTH] = 130;
+    lm.col[FSP_RIGHT_EYE] = lm.col[FSP_RIGHT_MOUTH] = 90;
+    lm.col[FSP_LEFT_EYE] = lm.col[FSP_LEFT_MOUTH] = 140;
+    cylinder_scan(&grid, 0.1, 200);
+    assert_ok(fsp_scan_window_from_landmarks(&w, &scan, &grid, &lm, NULL), NULL);
+    assert_near(w.y_bottom, mouth_y - ed, 1e-12);
+    cylinder_scan(&grid, 0.1, 170);
+    assert_ok(fsp_scan_window_from_landmarks(&w, &scan, &grid, &lm, NULL), NULL);
+    assert_near(w.y_bottom, 0.15 - 0.3 * 169 / 239.0, 1e-12);
+    /* missing samples end it too */
+    cylinder_scan(&grid, 0.1, 240);
+    memset(scan.valid + 165 * 240, 0, 75 * 240);
+    assert_ok(fsp_scan_window_from_landmarks(&w, &scan, &grid, &lm, NULL), NULL);
+    assert_near(w.y_bottom, 0.15 - 0.3 * 164 / 239.0, 1e-12);
+    /* an eye opening modelled as a hole: the eye's depth from its row's nearest sample */
+    cylinder_scan(&grid, 0.1, 240);
+    {
+        int g, h;
+        for (g = 75; g <= 85; g++)
+            for (h = 130; h <= 150; h++)
+                scan.valid[g * 240 + h] = 0;
+    }
+    assert_ok(fsp_scan_window_from_landmarks(&w, &scan, &grid, &lm, NULL), NULL);
+    assert_near(w.y_bottom, mouth_y - ed, 1e-12);
+    /* no sample in the eyes' row at all: no eye distance, an error */
+    memset(scan.valid + 80 * 240, 0, 240);
+    {
+        fsp_diag d;
+        fsp_scan_window before = w;
+        assert_result(fsp_scan_window_from_landmarks(&w, &scan, &grid, &lm, &d), FSP_E_LANDMARKS, &d);
         assert_memory_equal(&w, &before, sizeof w);
     }
 }
@@ -678,7 +760,8 @@ int main(void)
         cmocka_unit_test(head_frame_finds_the_ict_head_turned_and_leant),
         cmocka_unit_test(head_frame_rejects_bad_input_and_leaves_the_frame),
         cmocka_unit_test(window_cells_are_the_heights_and_angles_of_those_cells),
-        cmocka_unit_test(window_from_landmarks_puts_eyes_at_40_and_mouth_at_70_percent),
+        cmocka_unit_test(window_from_landmarks_spans_4_and_3_thirds_of_the_eye_distance),
+        cmocka_unit_test(window_from_landmarks_ends_where_a_short_neck_ends),
         cmocka_unit_test(window_clip_keeps_the_part_that_was_scanned),
         cmocka_unit_test(scanner_rejects_bad_sizes_windows_and_short_memory),
         cmocka_unit_test(legacy_scan_about_the_mesh_axis_matches_the_head_scanner_on_that_axis),

@@ -134,14 +134,22 @@ fsp_result fsp_scanner_scan(fsp_scan *scan, fsp_real (*st)[2], const fsp_mesh *m
 fsp_result fsp_scan_window_cells(fsp_scan_window *win, const fsp_scan_window *grid, int rows,
                                  int cols, int r0, int r1, int c0, int c1);
 
-/* The face window from the characteristic points `lm` found on a rows x cols grid
- * scanned in `grid`: the eyes fall at 40 % of its height and the mouth corners at 70 %,
- * and its width is 13/3 of the mean of the eye and the mouth-corner spacing, centred on
- * the four points — the canonical mask's proportions (Greville values u = 4, 7 of 10 and
- * w = 5, 8 of 13), so the pinned warp is close to the identity. FSP_E_LANDMARKS when
- * fsp_landmarks_check fails. */
-fsp_result fsp_scan_window_from_landmarks(fsp_scan_window *win, const fsp_scan_window *grid,
-                                          int rows, int cols, const fsp_landmarks *lm,
+/* The face window from the characteristic points `lm` found on `scan` (scanned in
+ * `grid`), in the canonical mask's proportions with square parameter cells: a cell is a
+ * third of the eye distance (the eyes' 3-D points on the scan; where an eye is a hole,
+ * the nearest sample of its row gives the depth), since the eyes lie 3 cells apart
+ * (Greville values w = 5, 8 of 13). The window's top is 4 cells above the eyes and its
+ * bottom 3 cells below the mouth corners (u = 4 and 7 of 10 are the pinned rows: between
+ * them the pinned warp takes whatever eye-to-mouth distance the head has), so the
+ * forehead and the chin land on the same rows on every head in the face frame's unit.
+ * Where the surface ends sooner below the mouth (a neck cut short: the first row, from
+ * a cell below the mouth corners down, where fewer than half of the columns between
+ * them hold a sample at least half as far from the axis as the mouth's row does), the
+ * window ends on the row above it. Its width is 13/3 of the mean of the eye and the mouth-corner spacing, centred on the
+ * four points. FSP_E_LANDMARKS when fsp_landmarks_check fails or no sample lies in the
+ * eyes' rows. */
+fsp_result fsp_scan_window_from_landmarks(fsp_scan_window *win, const fsp_scan *scan,
+                                          const fsp_scan_window *grid, const fsp_landmarks *lm,
                                           fsp_diag *diag);
 
 /* Clips `win` to the heights and angles where `scan` (scanned in `grid`) holds valid

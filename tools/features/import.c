@@ -583,8 +583,7 @@ static int find_window(tool_import_info *info, const fsp_mesh *mesh, const tool_
         info->coarse_lm = cdet.found.lm;
         info->have_landmarks = 1;
         info->coarse_det = cdet;
-        r = fsp_scan_window_from_landmarks(&w, &front, COARSE_ROWS, COARSE_COLS, &info->coarse_lm,
-                                           &diag);
+        r = fsp_scan_window_from_landmarks(&w, coarse, &front, &info->coarse_lm, &diag);
         if (r != FSP_OK) {
             tool_report(path, r, &diag);
             goto done;
