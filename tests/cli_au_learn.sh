@@ -223,16 +223,17 @@ if [ -z "$FSP_SANITIZED" ]; then
 fi
 # ---- a random identity (../shared/data/ict-random) ----
 # train03 carrying the generic head's brow raise (AU 1L: the same deltas, vertex by vertex),
-# learned along the rays with the points au learn finds, at 100 x 100. The window's last
-# rows on train03 reach the end of the neck, near the scanner's axis, where a ray's hit
-# (placed by the radius interpolated in angle and height) and the neutral point of the
-# same triangle (interpolated linearly) lie apart: a displacement taken as their
-# difference learned the still chin as motion. Interpolated like the neutral point, skin
-# that does not move gives nothing. Measured (100 x 100): the chin's row of control points
-# (the last, row 12) moves 0.060 of the AU's largest displacement; with the hit's
-# difference 0.630 (on the code before main's latest window change, where the rule gave
-# 0.041). Bound 0.1. The transfer is printed, not checked: 0.253, against the target 0.25,
-# which random identities do not yet meet (docs/facs.md).
+# learned along the rays with the points au learn finds, at 100 x 100. train03's neck is
+# cut short: below it the rays meet the mesh's inside near the scanner's axis, where a
+# ray's hit (placed by the radius interpolated in angle and height) and the neutral point
+# of the same triangle (interpolated linearly) lie apart, so a displacement taken as their
+# difference learns still skin as motion. The face window ends where the surface ends
+# (fsp_scan_window_from_landmarks), and the rays' margin below it is skin from outside the
+# window: the chin's row of control points (the last, row 12) moves nothing (0.000 of the
+# AU's largest displacement measured; 0.060 when the window reached the neck's end, 0.630
+# with the hit's difference there). Bound 0.1. The transfer is printed, not checked:
+# 0.287 at 100 x 100 (0.230 at the default 200 x 200, bench/autransfer.sh), against the
+# target 0.25, which random identities do not all meet (docs/facs.md).
 if [ -n "$FSP_SANITIZED" ] || [ ! -f "$D/ict-random/train03.obj.gz" ]; then
   echo "skip au_learn_on_a_random_identity (under the sanitizers, or no $D/ict-random/train03.obj.gz)"
 else
