@@ -519,22 +519,30 @@ static void window_cells_are_the_heights_and_angles_of_those_cells(void **state)
     assert_near(w.theta1, -PI + 356 * 2 * PI / 512, 1e-14);
 }
 
-/* A 240 x 240 scan of the cylinder of radius `radius` about the axis over `grid`, every
- * sample valid; rows from `end_row` on hold points near the axis (a neck cut short: the
- * mesh's inside) when end_row < 240. */
-static void cylinder_scan(const fsp_scan_window *grid, fsp_real radius, int end_row)
+/* A 240 x 240 scan over `grid`, every sample valid: the cylinder of radius `radius` about
+ * the axis above row `neck_row`, a neck `neck` times as far out from there, and from row
+ * `end_row` on points near the axis (a neck cut short: the mesh's inside, 0.03 of the
+ * radius). */
+static void cylinder_scan_neck(const fsp_scan_window *grid, fsp_real radius, int end_row, int neck_row,
+                               fsp_real neck)
 {
     int g, h;
     fsp_scan_reset(&scan, 240, 240);
     for (g = 0; g < 240; g++)
         for (h = 0; h < 240; h++) {
-            fsp_real y, t, r = g < end_row ? radius : 0.05 * radius;
+            fsp_real y, t, r = g >= end_row ? 0.03 * radius : g >= neck_row ? neck * radius : radius;
             fsp_scan_window_from_grid(grid, 240, 240, g, h, &y, &t);
             scan.xyz[g * 240 + h][0] = r * sin(t);
             scan.xyz[g * 240 + h][1] = y;
             scan.xyz[g * 240 + h][2] = r * cos(t);
             scan.valid[g * 240 + h] = 1;
         }
+}
+
+/* The same without a neck; rows from `end_row` on near the axis when end_row < 240. */
+static void cylinder_scan(const fsp_scan_window *grid, fsp_real radius, int end_row)
+{
+    cylinder_scan_neck(grid, radius, end_row, 240, 0.3);
 }
 
 static void window_from_landmarks_spans_4_and_3_thirds_of_the_eye_distance(void **state)
@@ -608,6 +616,11 @@ static void window_from_landmarks_ends_where_a_short_neck_ends(void **state)
     cylinder_scan(&grid, 0.1, 170);
     assert_ok(fsp_scan_window_from_landmarks(&w, &scan, &grid, &lm, NULL), NULL);
     assert_near(w.y_bottom, 0.15 - 0.3 * 169 / 239.0, 1e-12);
+    /* a neck under the chin at 0.3 of the face's distance from the axis is surface (the
+     * ICT-FaceKit heads' necks lie there): the window goes on below it */
+    cylinder_scan_neck(&grid, 0.1, 240, 160, 0.3);
+    assert_ok(fsp_scan_window_from_landmarks(&w, &scan, &grid, &lm, NULL), NULL);
+    assert_near(w.y_bottom, mouth_y - ed, 1e-12);
     /* missing samples end it too */
     cylinder_scan(&grid, 0.1, 240);
     memset(scan.valid + 165 * 240, 0, 75 * 240);
