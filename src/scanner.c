@@ -790,14 +790,14 @@ static int window_point(const fsp_scan *scan, const fsp_scan_window *grid, fsp_r
     return 0;
 }
 
-/* The lowest height (in the direction from the eyes to the mouth) to which the head's
- * surface reaches below the mouth: going down the scan's rows from one cell below the
+/* The lowest height (in the direction from the eyes to the mouth) to which the face's
+ * front reaches below the mouth: going down the scan's rows from one cell below the
  * mouth corners, the last row before the first one where fewer than half of the columns
- * between the mouth corners hold a sample at least a tenth as far from the axis as the
- * mouth's row does: the end of a neck cut short, where rays meet nothing or the mesh's
- * inside near the axis (teeth, tongue, a throat). The neck's own front, under the chin,
- * lies further out (on the ICT-FaceKit heads about 0.3 of the mouth's distance, the
- * inside of a cut neck 0.02–0.03). `from` when the surface goes on to the scan's last row. */
+ * between the mouth corners hold a sample at least half as far from the axis as the
+ * mouth's row does. That is the chin's underside, where the rays pass under the chin to
+ * the neck (on the ICT-FaceKit heads its front lies about 0.3 of the mouth's distance from
+ * the axis), or the end of a neck cut short, where they meet nothing or the mesh's inside
+ * near the axis (0.02-0.03 of it). `from` when the front goes on to the scan's last row. */
 static fsp_real surface_end(const fsp_scan *scan, const fsp_scan_window *grid, fsp_real mouth_row,
                             fsp_real start_row, int c0, int c1, fsp_real from)
 {
@@ -822,7 +822,7 @@ static fsp_real surface_end(const fsp_scan *scan, const fsp_scan_window *grid, f
         for (h = c0; h <= c1; h++)
             if (scan->valid[g * scan->cols + h]) {
                 const fsp_real *q = scan->xyz[g * scan->cols + h];
-                on += sqrt(q[0] * q[0] + q[2] * q[2]) >= 0.1 * ref;
+                on += sqrt(q[0] * q[0] + q[2] * q[2]) >= 0.5 * ref;
             }
         if (2 * on < c1 - c0 + 1) {
             if (g == 0)
@@ -865,7 +865,7 @@ fsp_result fsp_scan_window_from_landmarks(fsp_scan_window *win, const fsp_scan *
     w.y_top = eye - down * 4 * unit;
     w.y_bottom = mouth + down * 3 * unit;
     {
-        /* a neck cut short ends the window where the surface ends */
+        /* the window ends at the chin where the face's front ends sooner */
         fsp_real rm = 0.5 * (lm->row[FSP_RIGHT_MOUTH] + lm->row[FSP_LEFT_MOUTH]), rs, cs, end;
         int c0 = (int)ceil(fmin(lm->col[FSP_RIGHT_MOUTH], lm->col[FSP_LEFT_MOUTH]));
         int c1 = (int)floor(fmax(lm->col[FSP_RIGHT_MOUTH], lm->col[FSP_LEFT_MOUTH]));

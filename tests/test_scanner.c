@@ -597,7 +597,7 @@ static void window_from_landmarks_spans_4_and_3_thirds_of_the_eye_distance(void 
     }
 }
 
-static void window_from_landmarks_ends_where_a_short_neck_ends(void **state)
+static void window_from_landmarks_ends_at_the_chin_or_a_short_neck(void **state)
 {
     /* Below row 200 the rays meet the mesh's inside near the axis: the window ends on row
      * 199, above the 3 cells below the mouth (row 130 plus ed / dy = 0.0617 / 0.001255
@@ -616,9 +616,13 @@ static void window_from_landmarks_ends_where_a_short_neck_ends(void **state)
     cylinder_scan(&grid, 0.1, 170);
     assert_ok(fsp_scan_window_from_landmarks(&w, &scan, &grid, &lm, NULL), NULL);
     assert_near(w.y_bottom, 0.15 - 0.3 * 169 / 239.0, 1e-12);
-    /* a neck under the chin at 0.3 of the face's distance from the axis is surface (the
-     * ICT-FaceKit heads' necks lie there): the window goes on below it */
+    /* a neck under the chin at 0.3 of the face's distance from the axis (the ICT-FaceKit
+     * heads' necks lie there) ends it at the chin, the row above the neck; a front that
+     * comes in to 0.6 of it (a receding chin) does not */
     cylinder_scan_neck(&grid, 0.1, 240, 160, 0.3);
+    assert_ok(fsp_scan_window_from_landmarks(&w, &scan, &grid, &lm, NULL), NULL);
+    assert_near(w.y_bottom, 0.15 - 0.3 * 159 / 239.0, 1e-12);
+    cylinder_scan_neck(&grid, 0.1, 240, 160, 0.6);
     assert_ok(fsp_scan_window_from_landmarks(&w, &scan, &grid, &lm, NULL), NULL);
     assert_near(w.y_bottom, mouth_y - ed, 1e-12);
     /* missing samples end it too */
@@ -774,7 +778,7 @@ int main(void)
         cmocka_unit_test(head_frame_rejects_bad_input_and_leaves_the_frame),
         cmocka_unit_test(window_cells_are_the_heights_and_angles_of_those_cells),
         cmocka_unit_test(window_from_landmarks_spans_4_and_3_thirds_of_the_eye_distance),
-        cmocka_unit_test(window_from_landmarks_ends_where_a_short_neck_ends),
+        cmocka_unit_test(window_from_landmarks_ends_at_the_chin_or_a_short_neck),
         cmocka_unit_test(window_clip_keeps_the_part_that_was_scanned),
         cmocka_unit_test(scanner_rejects_bad_sizes_windows_and_short_memory),
         cmocka_unit_test(legacy_scan_about_the_mesh_axis_matches_the_head_scanner_on_that_axis),

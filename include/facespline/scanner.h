@@ -142,10 +142,11 @@ fsp_result fsp_scan_window_cells(fsp_scan_window *win, const fsp_scan_window *gr
  * bottom 3 cells below the mouth corners (u = 4 and 7 of 10 are the pinned rows: between
  * them the pinned warp takes whatever eye-to-mouth distance the head has), so the
  * forehead and the chin land on the same rows on every head in the face frame's unit.
- * Where the surface ends sooner below the mouth (a neck cut short: the first row, from
- * a cell below the mouth corners down, where fewer than half of the columns between
- * them hold a sample at least a tenth as far from the axis as the mouth's row does), the
- * window ends on the row above it. Its width is 13/3 of the mean of the eye and the mouth-corner spacing, centred on the
+ * Where the face's front ends sooner below the mouth — the chin's underside, or a neck
+ * cut short: the first row, from a cell below the mouth corners down, where fewer than
+ * half of the columns between them hold a sample at least half as far from the axis as
+ * the mouth's row does — the window ends on the row above it, so on every head it ends
+ * at the chin or above it, never on a neck some heads have and others lack. Its width is 13/3 of the mean of the eye and the mouth-corner spacing, centred on the
  * four points. FSP_E_LANDMARKS when fsp_landmarks_check fails or no sample lies in the
  * eyes' rows. */
 fsp_result fsp_scan_window_from_landmarks(fsp_scan_window *win, const fsp_scan *scan,
