@@ -231,7 +231,9 @@ fi
 # (fsp_scan_window_from_landmarks), and the rays' margin below it is skin from outside the
 # window: the chin's row of control points (the last, row 12) moves nothing (0.000 of the
 # AU's largest displacement measured; 0.060 when the window reached the neck's end, 0.630
-# with the hit's difference there). Bound 0.1. The transfer is printed, not checked:
+# with the hit's difference there, 0.052 with it in today's window). Bound 0.02, au learn's
+# keep fraction (LEARN_KEEP_FRACTION): the AU keeps no control point on the chin's row.
+# The transfer is printed, not checked:
 # 0.287 at 100 x 100 (0.230 at the default 200 x 200, bench/autransfer.sh), against the
 # target 0.25, which random identities do not all meet (docs/facs.md).
 if [ -n "$FSP_SANITIZED" ] || [ ! -f "$D/ict-random/train03.obj.gz" ]; then
@@ -242,7 +244,7 @@ else
   check learn_on_a_random_identity $FR au learn --neutral "$T/train03.obj" --rows $R --cols $R --shape "1L=$T/train03-1L.obj" -o "$T/train03.fau"
   check learn_on_the_generic_head $FR au learn --neutral "$I/generic_neutral_mesh.obj" --rows $R --cols $R --shape "1L=$I/browInnerUp_L.obj" -o "$T/generic.fau"
   awk '$1 == "cp" { m = sqrt($4^2 + $5^2 + $6^2); if (m > big) big = m; if ($2 == 12 && m > last) last = m }
-       END { printf "  AU 1L on train03: the chin row moves %.3f of the largest displacement\n", last / big; exit !(big > 0 && last <= 0.1 * big) }' \
+       END { printf "  AU 1L on train03: the chin row moves %.3f of the largest displacement\n", last / big; exit !(big > 0 && last <= 0.02 * big) }' \
     "$T/train03.fau" && ok still_chin_is_not_learned_as_motion || no still_chin_is_not_learned_as_motion
   transfer "$T/generic.fau" "$T/train03.fau" 1 " generic against train03 (printed, not checked)" || :
 fi
