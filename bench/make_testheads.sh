@@ -7,7 +7,7 @@
 #   bustopen-SRC    the same with the eyes open
 #   sculpted-SRC    skin only, eye openings as holes, smiling (mouthSmile_L + _R), no
 #                   shoulders, in units of 1/0.0123 cm
-#   sbust-SRC       the sculpted head on shoulders, in inches
+#   sbust-SRC       the sculpted head on shoulders, in units of 1/2.54 cm
 #   bust-SRC-yYpP, sculpted-SRC-yYpP   turned Y degrees and pitched P degrees:
 #                   (25, 10), (-25, -10), (35, 0), (0, 15)
 # Then: build/landmarkbench --no-detectors --heads 0 --data DATA $(for f in OUT_DIR/*.obj;

@@ -22,9 +22,9 @@
 # three side by side, labelled). DIR/gallery.tsv: one line a head (exit codes, detector,
 # its score and lowest confidence; rms_closest, max_closest and the mask's feature points
 # against the found ones, in eye distances; the grid's valid samples of 40000; the fit's
-# wall seconds); DIR/sheet.png every strip. The pictures are what to look at: rms_closest
-# does not see a tangled mouth (max_closest does, or a mask over no data at all), and
-# landmarkbench --head measures the made heads against their truth. --docs FILE writes a
+# wall seconds); DIR/sheet.png every strip. The pictures are what to look at: no figure
+# here sees a tangled mouth or a mask hanging over no data, and landmarkbench --head
+# measures the made heads against their truth. --docs FILE writes a
 # compact sheet of the friendly faces alone (a few hundred KB) for the README. --only WORD
 # keeps the heads whose name holds WORD.
 # Needs ImageMagick's montage and composite (a bench-time tool; nothing make check runs
