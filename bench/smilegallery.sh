@@ -18,8 +18,8 @@
 # Per head, in DIR (default /tmp/smilegallery): NAME.fsm, NAME.json (fit --json),
 # NAME.fit.err, NAME-neutral.png, NAME-friendly.png, NAME-overlay.png (the neutral mask
 # drawn half transparent over the imported scan, in the same camera: the eye and mouth
-# holes over the scan's eyes and mouth say the mask sits right) and NAME-strip.png (the
-# three side by side, labelled). DIR/gallery.tsv: one line a head (exit codes, detector,
+# holes over the scan's eyes and mouth say the mask sits right), NAME-34.png (friendly,
+# seen three-quarter) and NAME-strip.png (the four side by side, labelled). DIR/gallery.tsv: one line a head (exit codes, detector,
 # its score and lowest confidence; rms_closest, max_closest and the mask's feature points
 # against the found ones, in eye distances; the grid's valid samples of 40000; the fit's
 # wall seconds); DIR/sheet.png every strip. The pictures are what to look at: no figure
@@ -124,7 +124,7 @@ N=$(wc -l <"$LIST") k=0
 while IFS="$(printf '\t')" read -r n m opts; do
   k=$((k + 1))
   o=$OUT/$n
-  rm -f "$o.fsm" "$o.json" "$o-friendly.png" "$o-neutral.png" "$o-overlay.png" "$o-strip.png"
+  rm -f "$o.fsm" "$o.json" "$o-friendly.png" "$o-neutral.png" "$o-overlay.png" "$o-34.png" "$o-strip.png"
   t0=$(date +%s.%N)
   # shellcheck disable=SC2086
   "$FR" fit "$m" -o "$o.fsm" $opts --json --quiet >"$o.json" 2>"$o.fit.err" </dev/null
@@ -134,6 +134,7 @@ while IFS="$(printf '\t')" read -r n m opts; do
   rr=$?
   "$FR" render "$o.fsm" --expr neutral -o "$o-neutral.png" --quiet </dev/null 2>>"$o.fit.err"
   rn=$?
+  "$FR" render "$o.fsm" --expr friendly --view three-quarter -o "$o-34.png" --quiet </dev/null 2>/dev/null
   # shellcheck disable=SC2086
   if "$FR" import "$m" -o "$o.fsg" $opts --quiet </dev/null >/dev/null 2>&1 &&
      "$FR" render "$o.fsm" --scan "$o.fsg" -o "$o-scan.png" --quiet </dev/null 2>/dev/null; then
@@ -146,11 +147,12 @@ while IFS="$(printf '\t')" read -r n m opts; do
   printf '%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$n" $rf $rr $rn "$1" "$2" "$3" "$4" "$5" "$6" "$7" "$s" >>"$TSV"
   echo "smilegallery: $k/$N $n: fit $rf, friendly $rr, neutral $rn, $1 score $2, rms_closest $4, max_closest $5, mask vs found $6 eye distances, $7 samples, ${s} s" >&2
   a=
-  for v in overlay neutral friendly; do
-    if [ -f "$o-$v.png" ]; then a="$a -label $v $o-$v.png"; else a="$a -label $v-failed null:"; fi
+  for v in overlay neutral friendly 34; do
+    l=$v; [ "$v" = 34 ] && l=three-quarter
+    if [ -f "$o-$v.png" ]; then a="$a -label $l $o-$v.png"; else a="$a -label $l-failed null:"; fi
   done
   # shellcheck disable=SC2086
-  montage $a -tile 3x1 -geometry 200x200+2+2 -background white -pointsize 12 \
+  montage $a -tile 4x1 -geometry 200x200+2+2 -background white -pointsize 12 \
       -title "$n  fit $rf  rms $4  max $5" "$o-strip.png"
 done <"$LIST"
 
