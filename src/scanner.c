@@ -173,23 +173,36 @@ static fsp_result raster(fsp_scan *scan, fsp_real (*st)[2], const fsp_mesh *mesh
     return FSP_OK;
 }
 
-/* Least-squares circle through the vertices' (x, z) in frame f (whose origin is
- * ignored): x² + z² + D x + E z + F = 0. The centre in f's (x, z). */
-static fsp_result circle_centre(const fsp_mesh *m, const fsp_head_frame *f, fsp_real *cx,
-                                fsp_real *cz)
+/* 1 when vertex i of m lies at a height along f's y within [lo, hi] (f's origin ignored). */
+static int in_band(const fsp_mesh *m, const fsp_head_frame *f, int i, fsp_real lo, fsp_real hi)
+{
+    fsp_real h = dot3(m->positions[i], f->y);
+    return !(h < lo) && !(h > hi); /* a NaN is kept, for the caller's finiteness checks */
+}
+
+/* Least-squares circle through the (x, z) in frame f (whose origin is ignored) of the
+ * vertices at heights lo..hi along f's y: x² + z² + D x + E z + F = 0. The centre in f's
+ * (x, z). */
+static fsp_result circle_centre(const fsp_mesh *m, const fsp_head_frame *f, fsp_real lo,
+                                fsp_real hi, fsp_real *cx, fsp_real *cz)
 {
     fsp_real a[9] = { 0 }, b[3] = { 0 }, sx = 0, sz = 0, scale = 0;
-    int i;
-    if (m->nvertices < 3)
-        return FSP_E_DEGENERATE;
+    int i, n = 0;
     for (i = 0; i < m->nvertices; i++) {
+        if (!in_band(m, f, i, lo, hi))
+            continue;
         sx += dot3(m->positions[i], f->x);
         sz += dot3(m->positions[i], f->z);
+        n++;
     }
-    sx /= m->nvertices;
-    sz /= m->nvertices;
+    if (n < 3)
+        return FSP_E_DEGENERATE;
+    sx /= n;
+    sz /= n;
     for (i = 0; i < m->nvertices; i++) {
         fsp_real x = dot3(m->positions[i], f->x) - sx, z = dot3(m->positions[i], f->z) - sz;
+        if (!in_band(m, f, i, lo, hi))
+            continue;
         if (fabs(x) > scale)
             scale = fabs(x);
         if (fabs(z) > scale)
@@ -202,6 +215,8 @@ static fsp_result circle_centre(const fsp_mesh *m, const fsp_head_frame *f, fsp_
         fsp_real z = (dot3(m->positions[i], f->z) - sz) / scale;
         fsp_real row[3], rhs = -(x * x + z * z);
         int j, k;
+        if (!in_band(m, f, i, lo, hi))
+            continue;
         row[0] = x;
         row[1] = z;
         row[2] = 1;
@@ -257,7 +272,7 @@ fsp_result fsp_scan_from_mesh(fsp_scan *scan, fsp_real (*st)[2], const fsp_mesh 
     ax = d.axis_x;
     az = d.axis_z;
     y_frame(&f, 0, 0, 0);
-    if (d.axis_auto && circle_centre(mesh, &f, &ax, &az) != FSP_OK)
+    if (d.axis_auto && circle_centre(mesh, &f, -HUGE_VAL, HUGE_VAL, &ax, &az) != FSP_OK)
         return fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "axis", "no cylinder axis fits the vertices");
     if (d.range_given) {
         mid = 0.5 * (d.theta0 + d.theta1);
@@ -346,6 +361,20 @@ size_t fsp_head_frame_work_size(const fsp_head_desc *desc)
     return n ? n + 16 : 0;
 }
 
+/* Squares of the coordinates must stay finite (radii, the circle fit): FSP_E_NOT_FINITE
+ * naming the first vertex with a coordinate of magnitude 1e150 or more (or NaN). */
+static fsp_result coordinates_ok(const fsp_mesh *mesh, fsp_diag *diag)
+{
+    int k, j;
+    for (k = 0; k < mesh->nvertices; k++)
+        for (j = 0; j < 3; j++)
+            if (!(fabs(mesh->positions[k][j]) < 1e150))
+                return fspi_diag_fail(diag, FSP_E_NOT_FINITE, 0, "vertex",
+                                      "vertex %d: coordinate %g is not finite in the scanner's "
+                                      "arithmetic (|x| < 1e150)", k + 1, mesh->positions[k][j]);
+    return FSP_OK;
+}
+
 /* A frame with unit `up` whose z is the horizontal direction at angle `phi` (measured
  * from a fixed horizontal reference, so phi turns the frame about up), origin on the
  * circle-fit axis. */
@@ -373,7 +402,7 @@ static fsp_result make_frame(fsp_head_frame *f, const fsp_mesh *mesh, const fsp_
     for (k = 0; k < 3; k++)
         f->z[k] = cos(phi) * ref[k] + sin(phi) * side[k];
     cross3(f->x, f->y, f->z);
-    if (circle_centre(mesh, f, &cx, &cz) != FSP_OK)
+    if (circle_centre(mesh, f, -HUGE_VAL, HUGE_VAL, &cx, &cz) != FSP_OK)
         return FSP_E_DEGENERATE;
     for (k = 0; k < 3; k++)
         f->origin[k] = cx * f->x[k] + cz * f->z[k];
@@ -629,15 +658,8 @@ fsp_result fsp_head_frame_find(fsp_head_frame *frame, const fsp_mesh *mesh,
     memcpy(up, d.up, sizeof up);
     if (normalize3(up) != 0)
         return fspi_diag_fail(diag, FSP_E_RANGE, 0, "up", "the up direction is zero");
-    /* Squares of the coordinates must stay finite (radii, the circle fit). */
-    for (k = 0; k < mesh->nvertices; k++) {
-        int j;
-        for (j = 0; j < 3; j++)
-            if (!(fabs(mesh->positions[k][j]) < 1e150))
-                return fspi_diag_fail(diag, FSP_E_NOT_FINITE, 0, "vertex",
-                                      "vertex %d: coordinate %g is not finite in the scanner's "
-                                      "arithmetic (|x| < 1e150)", k + 1, mesh->positions[k][j]);
-    }
+    if ((r = coordinates_ok(mesh, diag)) != FSP_OK)
+        return r;
     fsp_scan_init(&s, d.rows, d.cols, work, work_size);
     memcpy(best_up, up, sizeof up);
     /* Candidate planes: the best local minima of the asymmetry with the mesh's own up. A
@@ -665,6 +687,32 @@ fsp_result fsp_head_frame_find(fsp_head_frame *frame, const fsp_mesh *mesh,
         return fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "axis",
                              "no vertical axis and facing direction fit the mesh");
     *frame = f;
+    return FSP_OK;
+}
+
+fsp_result fsp_head_frame_centre(fsp_head_frame *frame, const fsp_mesh *mesh, fsp_real y_low,
+                                 fsp_real y_high, fsp_diag *diag)
+{
+    fsp_real cx, cz, o[3];
+    fsp_result r;
+    int k, n = 0;
+    assert(frame && mesh);
+    if (!(y_low < y_high))
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "band", "heights %g .. %g are not a band",
+                             y_low, y_high);
+    if (!mesh->positions)
+        return fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "mesh", "the mesh has no vertex");
+    if ((r = coordinates_ok(mesh, diag)) != FSP_OK)
+        return r;
+    for (k = 0; k < mesh->nvertices; k++)
+        n += in_band(mesh, frame, k, y_low, y_high);
+    if (n < 3 || circle_centre(mesh, frame, y_low, y_high, &cx, &cz) != FSP_OK)
+        return fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "band",
+                             "%d vertices at heights %g .. %g: no circle fits them", n, y_low,
+                             y_high);
+    for (k = 0; k < 3; k++)
+        o[k] = cx * frame->x[k] + cz * frame->z[k];
+    memcpy(frame->origin, o, sizeof o);
     return FSP_OK;
 }
 

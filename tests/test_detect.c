@@ -267,6 +267,104 @@ static void dlib_import_faces_the_frame_to_a_pitched_head(void **state)
     tool_free_mesh(&m);
 }
 
+/* Writes `m` as an OBJ at `path` with, when `torso`, a bust's shoulders and chest below
+ * it: an elliptic tube 40 x 24 cm (the head's units are cm) from 2 to 30 cm below the
+ * head's lowest vertex, its centre 6 cm behind the head's axis (ax, az), 128 angles x 15
+ * rows, as many vertices as a scanned torso carries. The head's own vertices are kept. */
+static void write_bust(const char *path, const fsp_mesh *m, int torso, double ax, double az)
+{
+    FILE *f = fopen(path, "w");
+    double low = HUGE_VAL;
+    int i, r, k;
+    assert_non_null(f);
+    for (i = 0; i < m->nvertices; i++) {
+        fprintf(f, "v %.9g %.9g %.9g\n", m->positions[i][0], m->positions[i][1], m->positions[i][2]);
+        low = m->positions[i][1] < low ? m->positions[i][1] : low;
+    }
+    for (i = 0; i < m->ntriangles; i++)
+        fprintf(f, "f %u %u %u\n", m->triangles[i][0] + 1, m->triangles[i][1] + 1, m->triangles[i][2] + 1);
+    if (torso) {
+        for (r = 0; r < 15; r++)
+            for (k = 0; k < 128; k++) {
+                double th = 2 * 3.14159265358979323846 * k / 128;
+                fprintf(f, "v %.9g %.9g %.9g\n", ax + 20 * sin(th), low - 2 - 2 * r, az - 6 + 12 * cos(th));
+            }
+        for (r = 0; r + 1 < 15; r++)
+            for (k = 0; k < 128; k++) {
+                int a = m->nvertices + 1 + r * 128 + k, b = m->nvertices + 1 + r * 128 + (k + 1) % 128;
+                fprintf(f, "f %d %d %d\nf %d %d %d\n", a, a + 128, b, b, a + 128, b + 128);
+            }
+    }
+    assert_int_equal(fclose(f), 0);
+}
+
+/* The distance between two frames' axes, across the first's y. */
+static double axis_apart(const fsp_head_frame *a, const fsp_head_frame *b)
+{
+    double d[3], along = 0, sq = 0;
+    int q;
+    for (q = 0; q < 3; q++) {
+        d[q] = b->origin[q] - a->origin[q];
+        along += d[q] * a->y[q];
+    }
+    for (q = 0; q < 3; q++)
+        sq += (d[q] - along * a->y[q]) * (d[q] - along * a->y[q]);
+    return sqrt(sq);
+}
+
+/* A bust's shoulders and chest, far out from the head, pull a circle fit of every vertex
+ * off the head's axis (here 0.3 eye distances back); the import takes the axis from the
+ * head once the points show where it is: within 0.05 eye distances (3 mm) of the axis the
+ * same head gets without the torso, facing the same way within 3 degrees. */
+static void dlib_import_takes_the_axis_from_the_head_not_the_shoulders(void **state)
+{
+    tool_import_info head, bust;
+    tool_import_opts io = auto_window();
+    fsp_head_frame all;
+    fsp_mesh m, b;
+    fsp_scan *s;
+    size_t wsize = fsp_head_frame_work_size(NULL);
+    void *work;
+    double eye = 0, pulled, apart, c = 0;
+    char path[128];
+    int q;
+    (void)state;
+    if (!have_dlib() || !have_file(ICT_HEAD))
+        skip();
+    assert_int_equal(tool_load_mesh(&m, ICT_HEAD), 0);
+    snprintf(path, sizeof path, "%s/bust.obj", g_dir);
+    tool_detect_options = dlib_opts();
+    io.quiet = 1;
+    write_bust(path, &m, 0, 0, 0);
+    assert_non_null(s = tool_import(path, &io, &head));
+    free(s);
+    for (q = 0; q < 3; q++)
+        eye += (head.coarse_det.found.xyz[1][q] - head.coarse_det.found.xyz[0][q]) *
+               (head.coarse_det.found.xyz[1][q] - head.coarse_det.found.xyz[0][q]);
+    eye = sqrt(eye);
+    assert_true(eye > 5 && eye < 8); /* cm */
+    write_bust(path, &m, 1, head.frame.origin[0], head.frame.origin[2]);
+    assert_int_equal(tool_load_mesh(&b, path), 0);
+    assert_non_null(work = malloc(wsize));
+    assert_int_equal(fsp_head_frame_find(&all, &b, NULL, work, wsize, NULL), FSP_OK);
+    free(work);
+    tool_free_mesh(&b);
+    pulled = axis_apart(&head.frame, &all) / eye;
+    assert_non_null(s = tool_import(path, &io, &bust));
+    free(s);
+    apart = axis_apart(&head.frame, &bust.frame) / eye;
+    for (q = 0; q < 3; q++)
+        c += head.frame.z[q] * bust.frame.z[q];
+    print_message("the torso pulls a fit of every vertex %.3f eye distances off the head's axis; the import's "
+                  "axis is %.3f from it, its z %.1f degrees from the head's\n", pulled, apart,
+                  acos(c > 1 ? 1 : c) * 180 / 3.14159265358979323846);
+    assert_true(pulled >= 0.15); /* the case guards something */
+    assert_true(apart <= 0.05);
+    assert_true(c >= cos(3 * 3.14159265358979323846 / 180));
+    unlink(path);
+    tool_free_mesh(&m);
+}
+
 /* The grid an import made starts from the view its coarse grid's points gave: one view
  * drawn where the detection without that guide draws two or more, the points within the
  * targets and within 0.05 eye distances of the unguided ones (two views' scatter of
@@ -306,6 +404,42 @@ static void dlib_follows_the_imports_guide_only_on_its_grid(void **state)
     }
     print_message("guided against unguided: at most %.3f eye distances apart\n", worst);
     assert_true(worst <= 0.05);
+    free(s);
+}
+
+/* The view's direction comes from the points' mirror plane: two of its 21 pairs wrong by
+ * tens of degrees (the inner lips 61 and 67 carried an eye distance deep, as the depth
+ * buffer does when it sees between closed lips into a mouth) leave its turn where the
+ * right points put it, within half a degree (the guide's points give the view, so the
+ * same grid with and without the two wrong points compares the two directions). */
+static void dlib_view_direction_ignores_two_points_carried_into_the_mouth(void **state)
+{
+    lmtruth t;
+    tool_detection d, g, w;
+    tool_detect_opts o = dlib_opts();
+    fsp_scan *s;
+    double eye, yg, yw;
+    (void)state;
+    if (!have_dlib() || !have_file(ICT_HEAD))
+        skip();
+    s = ict_head(&t, ICT_HEAD);
+    tool_detect_guide(NULL, NULL);
+    assert_int_equal(tool_detect(&d, s, &o, ICT_HEAD), 0);
+    eye = lmtruth_eye_distance(s, &t.lm);
+    tool_detect_guide(&d, s);
+    assert_int_equal(tool_detect(&g, s, &o, ICT_HEAD), 0);
+    d.p68[61][4] -= eye;
+    d.p68[67][4] -= eye;
+    tool_detect_guide(&d, s);
+    assert_int_equal(tool_detect(&w, s, &o, ICT_HEAD), 0);
+    tool_detect_guide(NULL, NULL);
+    assert_int_equal(g.views, 1);
+    assert_int_equal(w.views, 1);
+    yg = atan2(g.view_dir[0], g.view_dir[2]) * 180 / 3.14159265358979323846;
+    yw = atan2(w.view_dir[0], w.view_dir[2]) * 180 / 3.14159265358979323846;
+    print_message("the view's turn: %.2f degrees from the right points, %.2f with two carried into the mouth\n", yg,
+                  yw);
+    assert_true(fabs(yw - yg) <= 0.5);
     free(s);
 }
 
@@ -630,8 +764,10 @@ int main(void)
         cmocka_unit_test(dlib_finds_the_same_points_in_any_units),
         cmocka_unit_test(dlib_finds_a_turned_and_pitched_head),
         cmocka_unit_test(dlib_import_faces_the_frame_to_a_pitched_head),
+        cmocka_unit_test(dlib_import_takes_the_axis_from_the_head_not_the_shoulders),
         cmocka_unit_test(dlib_follows_the_imports_guide_only_on_its_grid),
         cmocka_unit_test(dlib_quick_gives_the_full_detections_direction_from_one_view_fewer),
+        cmocka_unit_test(dlib_view_direction_ignores_two_points_carried_into_the_mouth),
         cmocka_unit_test(dlib_refines_only_the_features_named),
         cmocka_unit_test(dlib_finds_frans_points_with_and_without_colour),
         cmocka_unit_test(dlib_keeps_the_points_of_eyes_modelled_as_holes_on_the_surface),

@@ -506,6 +506,92 @@ static void head_frame_rejects_bad_input_and_leaves_the_frame(void **state)
     built_free(&b);
 }
 
+/* A bust: rows 0..5 a torso, an elliptic tube 0.4 x 0.24 across centred 0.06 behind the
+ * head, heights -0.40 .. -0.15; rows 6..14 the head, a circle of radius 0.08 about
+ * (0.01, 0.03), heights 0 .. 0.2. */
+static void bust_point(int r, int k, int na, int nt, fsp_real p[3])
+{
+    fsp_real th = 2 * PI * k / na;
+    (void)nt;
+    if (r < 6) {
+        p[0] = 0.01 + 0.2 * sin(th);
+        p[1] = -0.40 + 0.05 * r;
+        p[2] = 0.03 - 0.06 + 0.12 * cos(th);
+    } else {
+        p[0] = 0.01 + 0.08 * sin(th);
+        p[1] = 0.025 * (r - 6);
+        p[2] = 0.03 + 0.08 * cos(th);
+    }
+}
+
+/* The axis of the vertices in a band of heights is their circle's centre: exactly the
+ * head's (the vertices lie on its circle) from a band that holds the head alone, in a
+ * frame turned about y too, the directions kept; every vertex, the torso's too, puts it
+ * elsewhere. */
+static void head_frame_centre_takes_the_axis_of_the_band_alone(void **state)
+{
+    built b;
+    fsp_head_frame f, g;
+    fsp_diag d;
+    int k;
+    (void)state;
+    build(&b, 15, 48, bust_point, NULL);
+    identity_frame(&f);
+    f.origin[0] = 5; /* moved across y: replaced; along y: not kept either */
+    f.origin[1] = 7;
+    assert_ok(fsp_head_frame_centre(&f, &b.m, -0.01, 1e300, &d), &d);
+    assert_near(f.origin[0], 0.01, 1e-12);
+    assert_near(f.origin[1], 0, 1e-12);
+    assert_near(f.origin[2], 0.03, 1e-12);
+    assert_near(f.z[2], 1, 0);
+    /* turned 40 degrees about y: the same axis, its own directions */
+    identity_frame(&g);
+    g.z[0] = sin(0.7);
+    g.z[2] = cos(0.7);
+    g.x[0] = cos(0.7);
+    g.x[2] = -sin(0.7);
+    assert_ok(fsp_head_frame_centre(&g, &b.m, -0.01, 0.3, &d), &d);
+    for (k = 0; k < 3; k++)
+        assert_near(g.origin[k], f.origin[k], 1e-12);
+    assert_near(g.z[0], sin(0.7), 0);
+    /* every vertex: the torso pulls it back */
+    assert_ok(fsp_head_frame_centre(&g, &b.m, -1e300, 1e300, &d), &d);
+    assert_true(g.origin[2] < 0.03 - 0.01);
+    built_free(&b);
+}
+
+static void head_frame_centre_rejects_bad_bands_and_leaves_the_frame(void **state)
+{
+    built b;
+    fsp_head_frame f, before;
+    fsp_diag d;
+    (void)state;
+    build(&b, 15, 48, bust_point, NULL);
+    test_poison(&f, sizeof f);
+    before = f;
+    assert_result(fsp_head_frame_centre(&f, &b.m, 0.2, 0.1, &d), FSP_E_RANGE, &d);
+    assert_result(fsp_head_frame_centre(&f, &b.m, NAN, 0.1, &d), FSP_E_RANGE, &d);
+    assert_memory_equal(&f, &before, sizeof f);
+    identity_frame(&f);
+    before = f;
+    /* heights 0.26 .. 1: no vertex; 0.01 .. 0.02: none either (rows at 0.025 steps) */
+    assert_result(fsp_head_frame_centre(&f, &b.m, 0.26, 1, &d), FSP_E_DEGENERATE, &d);
+    assert_non_null(strstr(d.message, "0 vertices"));
+    assert_result(fsp_head_frame_centre(&f, &b.m, 0.01, 0.02, &d), FSP_E_DEGENERATE, &d);
+    /* one ring, all on one point across y: no circle */
+    {
+        int k;
+        for (k = 0; k < 48; k++)
+            b.m.positions[14 * 48 + k][0] = b.m.positions[14 * 48 + k][2] = 0.5;
+    }
+    assert_result(fsp_head_frame_centre(&f, &b.m, 0.19, 0.21, &d), FSP_E_DEGENERATE, &d);
+    b.m.positions[3][2] = 1e200;
+    assert_result(fsp_head_frame_centre(&f, &b.m, -1, 1, &d), FSP_E_NOT_FINITE, &d);
+    assert_non_null(strstr(d.message, "vertex 4:"));
+    assert_memory_equal(&f, &before, sizeof f);
+    built_free(&b);
+}
+
 /* ---- windows ---- */
 
 static void window_cells_are_the_heights_and_angles_of_those_cells(void **state)
@@ -677,6 +763,8 @@ int main(void)
         cmocka_unit_test(head_frame_undoes_a_sideways_lean),
         cmocka_unit_test(head_frame_finds_the_ict_head_turned_and_leant),
         cmocka_unit_test(head_frame_rejects_bad_input_and_leaves_the_frame),
+        cmocka_unit_test(head_frame_centre_takes_the_axis_of_the_band_alone),
+        cmocka_unit_test(head_frame_centre_rejects_bad_bands_and_leaves_the_frame),
         cmocka_unit_test(window_cells_are_the_heights_and_angles_of_those_cells),
         cmocka_unit_test(window_from_landmarks_puts_eyes_at_40_and_mouth_at_70_percent),
         cmocka_unit_test(window_clip_keeps_the_part_that_was_scanned),

@@ -104,6 +104,19 @@ fsp_result fsp_head_frame_find(fsp_head_frame *frame, const fsp_mesh *mesh,
                                const fsp_head_desc *desc, void *work, size_t work_size,
                                fsp_diag *diag);
 
+/* Moves `frame`'s axis, its directions kept, to the least-squares circle centre (across
+ * the frame's y) of the vertices p of `mesh` with y_low <= p . y <= y_high (heights along
+ * the frame's y from the mesh's own origin); the new origin is at height 0 along the
+ * axis, as fsp_head_frame_find puts it. The caller
+ * chooses the band: fsp_head_frame_find fits every vertex, so a bust's shoulders and
+ * chest pull the axis away from the head's own; given where the head is (the
+ * characteristic points), a band of the head alone gives the head's axis.
+ * FSP_E_RANGE unless y_low < y_high; FSP_E_NOT_FINITE for a vertex coordinate of
+ * magnitude 1e150 or more; FSP_E_DEGENERATE (diag gives the count) when fewer than 3
+ * vertices lie in the band or no circle fits them. On failure `frame` is untouched. */
+fsp_result fsp_head_frame_centre(fsp_head_frame *frame, const fsp_mesh *mesh, fsp_real y_low,
+                                 fsp_real y_high, fsp_diag *diag);
+
 /* A window of the cylinder about a head frame's axis: rows from height y_top down to
  * y_bottom, columns from angle theta0 to theta1 (radians, theta0 < theta1), both ends
  * sampled. */

@@ -625,24 +625,52 @@ static const int mirror_pairs[][2] = {
     { 36, 45 }, { 37, 44 }, { 38, 43 }, { 39, 42 }, { 40, 47 }, { 41, 46 }, { 48, 54 },
     { 49, 53 }, { 50, 52 }, { 60, 64 }, { 61, 63 }, { 67, 65 }, { 59, 55 }, { 58, 56 }
 };
+#define NPAIRS ((int)(sizeof mirror_pairs / sizeof mirror_pairs[0]))
+/* A pair whose direction is further than this from the pairs' median is left out of the
+ * mean: a point the depth buffer carried into an opening (the inner lips of a closed
+ * mouth seen between them) makes its pair's direction tens of degrees wrong, where the
+ * others agree within a few, and one such pair turned a bust's frame 5 degrees. */
+#define MIRROR_OUTLIER_DEG 15.0
 
 static void frame_points(view *v, const pass *ps);
 
+/* The normal of the points' mirror plane in x (unit): the mean direction of the pairs
+ * within MIRROR_OUTLIER_DEG of their component-wise median. -1 when there is none. */
+static int mirror_normal(double x[3], const pass *ps)
+{
+    double n[NPAIRS][3], med[3], col[NPAIRS];
+    int i, k, m = 0;
+    for (i = 8; i < NPAIRS; i++) { /* the jaw's silhouette points are the least sure */
+        for (k = 0; k < 3; k++)
+            n[m][k] = ps->p[mirror_pairs[i][1]][2 + k] - ps->p[mirror_pairs[i][0]][2 + k];
+        if (norm3(n[m]) > 0)
+            m++;
+    }
+    if (m == 0)
+        return -1;
+    for (k = 0; k < 3; k++) {
+        for (i = 0; i < m; i++)
+            col[i] = n[i][k];
+        qsort(col, (size_t)m, sizeof col[0], cmp_double);
+        med[k] = m % 2 ? col[m / 2] : 0.5 * (col[m / 2 - 1] + col[m / 2]);
+    }
+    if (norm3(med) <= 0)
+        return -1;
+    x[0] = x[1] = x[2] = 0;
+    for (i = 0; i < m; i++)
+        if (dot3(n[i], med) >= cos(MIRROR_OUTLIER_DEG * PI / 180))
+            for (k = 0; k < 3; k++)
+                x[k] += n[i][k];
+    if (norm3(x) <= 0)
+        memcpy(x, med, sizeof med);
+    return 0;
+}
+
 static int mirror_view(view *out, const view *v, const pass *ps)
 {
-    double x[3] = { 0, 0, 0 }, B[3];
-    int i, k;
-    for (i = 0; i < (int)(sizeof mirror_pairs / sizeof mirror_pairs[0]); i++) {
-        double d[3];
-        for (k = 0; k < 3; k++)
-            d[k] = ps->p[mirror_pairs[i][1]][2 + k] - ps->p[mirror_pairs[i][0]][2 + k];
-        if (i < 8) /* the jaw's silhouette points are the least sure */
-            continue;
-        norm3(d);
-        for (k = 0; k < 3; k++)
-            x[k] += d[k];
-    }
-    if (norm3(x) <= 0)
+    double x[3], B[3];
+    int k;
+    if (mirror_normal(x, ps) != 0)
         return -1;
     *out = *v;
     for (k = 0; k < 3; k++)

@@ -455,11 +455,60 @@ static void frame_tilt(fsp_head_frame *f, double pitch)
     }
 }
 
+/* The head's own axis, below which a bust's shoulders and chest begin: the vertices from
+ * half an eye distance below the chin (the 68 points' 8) up. A neck is longer than that,
+ * so the band holds the head and the top of the neck and none of the shoulders, whose
+ * vertices, far out from the head, would pull a circle fit of every vertex away from the
+ * head (a bust's axis by 0.26 eye distances, behind the head's). */
+#define HEAD_BAND_BELOW_CHIN 0.5
+/* An axis moved less than this (eye distances, 3 mm on an adult) is left where it is. */
+#define AXIS_MOVE_MIN 0.05
+
+/* 1 when the head band of dlib's points `det` (on a grid scanned in frame f) puts the
+ * head's axis more than AXIS_MOVE_MIN from f's, with that frame in *out; else 0. */
+static int head_axis(fsp_head_frame *out, const tool_detection *det, const fsp_head_frame *f,
+                     const fsp_mesh *mesh)
+{
+    double er[3] = { 0, 0, 0 }, el[3] = { 0, 0, 0 }, iod = 0, lift = 0, move = 0, d;
+    fsp_head_frame g = *f;
+    int k, j;
+    if (!det->has68)
+        return 0;
+    for (k = 0; k < 6; k++)
+        for (j = 0; j < 3; j++) {
+            er[j] += det->p68[36 + k][2 + j] / 6;
+            el[j] += det->p68[42 + k][2 + j] / 6;
+        }
+    for (j = 0; j < 3; j++) {
+        iod += (el[j] - er[j]) * (el[j] - er[j]);
+        lift += f->origin[j] * f->y[j];
+    }
+    iod = sqrt(iod);
+    /* the grid's heights are from the origin; the band's along y from the mesh's zero */
+    if (!(iod > 0) || fsp_head_frame_centre(&g, mesh, det->p68[8][3] - HEAD_BAND_BELOW_CHIN * iod + lift,
+                                            HUGE_VAL, NULL) != FSP_OK)
+        return 0;
+    for (j = 0; j < 3; j++) {
+        d = g.origin[j] - f->origin[j];
+        move += d * d;
+    }
+    d = 0;
+    for (j = 0; j < 3; j++)
+        d += (g.origin[j] - f->origin[j]) * f->y[j];
+    move = sqrt(fmax(0, move - d * d));
+    if (!(move > AXIS_MOVE_MIN * iod))
+        return 0;
+    *out = g;
+    return 1;
+}
+
 /* Where the face detector finds the face turned from the frame's z (dlib's points'
  * mirror plane; the symmetry of the head's outline can put z behind the head) or pitched
- * (the points' lines up the face), the frame is turned and tilted to face it and the full
- * turn scanned again. Turns of less than 3 degrees and tilts of less than 4 stay. 0, or
- * -1 after a message. */
+ * (the points' lines up the face), the frame is turned and tilted to face it; where the
+ * points show the head's own axis away from the frame's (a bust's shoulders pulled it:
+ * head_axis), the axis is moved there; and the full turn is scanned again. Turns of less
+ * than 3 degrees, tilts of less than 4 and moves of less than AXIS_MOVE_MIN stay; at most
+ * two scans again. 0, or -1 after a message. */
 static int face_the_face(tool_import_info *info, tool_detection *det, fsp_scan *full, const fsp_mesh *mesh,
                          const char *path)
 {
@@ -475,7 +524,8 @@ static int face_the_face(tool_import_info *info, tool_detection *det, fsp_scan *
     quick.overlay = NULL;
     for (pass = 0;; pass++) {
         double yaw = 0, pitch = 0;
-        int r, c, q;
+        fsp_head_frame moved;
+        int r, c, q, recentre = 0;
         for (r = 0; r < half->rows; r++)
             for (c = 0; c < half->cols; c++) {
                 int i = r * half->cols + c, j = 2 * r * full->cols + 2 * c;
@@ -497,14 +547,19 @@ static int face_the_face(tool_import_info *info, tool_detection *det, fsp_scan *
             yaw = det->yaw;
             if (fabs(yaw) < 3)
                 pitch = asin(fmax(-1, fmin(1, d[1]))) * 180 / 3.14159265358979323846;
+            recentre = head_axis(&moved, det, &info->frame, mesh);
         }
-        if (rc != 0 || det->used != TOOL_DETECTOR_DLIB || (fabs(yaw) < 3 && fabs(pitch) < 4) || pass == 2) {
+        if (rc != 0 || det->used != TOOL_DETECTOR_DLIB || pass == 2 ||
+            (!recentre && fabs(yaw) < 3 && fabs(pitch) < 4)) {
             free(half);
             return rc;
         }
+        /* the head's own axis first: the turn and the tilt keep the origin */
+        if (recentre)
+            info->frame = moved;
         if (fabs(yaw) >= 3)
             frame_turn(&info->frame, yaw);
-        else
+        else if (fabs(pitch) >= 4)
             frame_tilt(&info->frame, pitch);
         if (fsp_scanner_full_window(&info->full, mesh, &info->frame, TOOL_FULL_COLS) != FSP_OK ||
             scan_or_report(full, NULL, mesh, &info->frame, &info->full, TOOL_FULL_ROWS, TOOL_FULL_COLS,
