@@ -486,16 +486,154 @@ static double find_lid_opening(const det *d, double ra, double rb, double ca, do
 /* A lid ring this much (metres at 5 mm) higher than its inside is an open eye's. */
 #define LID_RING_MIN 0.0003
 
-/* The eye on one side, EYE_FROM_CANTHUS_MM out of its inner corner; where the scan has
- * colour, the dark pupil 5 to 29 mm out of the corner and up to 6 mm above or below it. */
+/* The lid opening round a guess (r0, c0) of its centre, by columns. At 5 mm the lid
+ * margins of an open eye stand out of the eyeball and the skin round it as a convex almond
+ * (the ICT meshes' margins stand 1 to 3 mm out): in the band of rows within LID_BAND_MM
+ * of r0 (an opening is 10 to 16 mm high) every column between the two corners holds a
+ * margin, and beyond the corners the skin is flat or concave (the hollow beside the nasal
+ * bridge inside, the temple outside). A column is "lid" when its highest sample in the
+ * band stands above LID_FRACTION of the high heights (the 95th percentile) of the box
+ * LID_REACH_MM either side of the guess; the lid run is the run of lid columns through the
+ * guess (or within 3 mm of it), gaps of up to 1.5 mm bridged. Its open columns hold a
+ * margin above and one below a stretch of samples at or under the threshold (the eyeball
+ * between the lids; beyond the outer corner the lower margin runs on alone): the opening
+ * spans the first to the last of them, and must be an eye's width (18 to 45 mm; an adult's
+ * is 25 to 35 mm). The centre's column is the middle of that span (the eye centre is the
+ * mean of the lid contour, half way between the corners), its row the median of the
+ * stretches' middles (the lids' edges, where the contour runs). Returns 0 (the guess
+ * stands) when the lid run reaches the box's edge (other convex skin joins it: no corner)
+ * or is wider than an eye, the opening is not an eye's width, or the samples are coarser than LID_SAMPLE_MM (a
+ * margin is 1 to 3 mm wide: on a whole turn of 200 columns, 2 mm a sample, the run's ends
+ * came out a sample or two off); else the margins' height (the 95th percentile, metres at
+ * 5 mm). Every length is in the detector's millimetres, a fraction of the head's own eye
+ * distance. */
+#define LID_BAND_MM 8.0
+#define LID_REACH_MM 50.0
+#define LID_FRACTION 0.35
+#define LID_SAMPLE_MM 1.8
+static double find_lid_columns(const det *d, double r0, double c0, double *row, double *col)
+{
+    double hr = mm_r(d, LID_BAND_MM), hc = mm_c(d, LID_REACH_MM), thr, *hv = d->scratch, *cm = d->tmp;
+    int ra = ceil_i(r0 - hr), rb = floor_i(r0 + hr), ca = ceil_i(c0 - hc), cb = floor_i(c0 + hc), r, c, m = 0;
+    int cs = floor_i(c0 + 0.5), lo, hi, gap, maxgap = ceil_i(mm_c(d, 1.5)), nm = 0;
+    if (ra < 0)
+        ra = 0;
+    if (ca < 0)
+        ca = 0;
+    if (rb > d->rows - 1)
+        rb = d->rows - 1;
+    if (cb > d->cols - 1)
+        cb = d->cols - 1;
+    if (!(d->sr * 1e3 <= LID_SAMPLE_MM && d->sc * 1e3 <= LID_SAMPLE_MM) || cb - ca < 4 || rb - ra < 2 || cs < ca ||
+        cs > cb)
+        return 0;
+    for (r = ra; r <= rb; r++)
+        for (c = ca; c <= cb; c++) {
+            double v = d->h[H5][r * d->cols + c];
+            if (isfinite(v))
+                hv[m++] = v;
+        }
+    if (m < 16)
+        return 0;
+    thr = LID_FRACTION * fspi_select_kth(hv, m, (int)(0.95 * m));
+    if (!(thr > 0))
+        return 0;
+    for (c = ca; c <= cb; c++) {
+        double best = -HUGE_VAL;
+        for (r = ra; r <= rb; r++) {
+            double v = d->h[H5][r * d->cols + c];
+            if (isfinite(v) && v > best)
+                best = v;
+        }
+        cm[c - ca] = best;
+    }
+    if (!(cm[cs - ca] > thr)) {
+        int k, w = ceil_i(mm_c(d, 3)), f = -1;
+        for (k = 1; k <= w && f < 0; k++) {
+            if (cs - k >= ca && cm[cs - k - ca] > thr)
+                f = cs - k;
+            else if (cs + k <= cb && cm[cs + k - ca] > thr)
+                f = cs + k;
+        }
+        if (f < 0)
+            return 0;
+        cs = f;
+    }
+    for (lo = cs, gap = 0, c = cs - 1; c >= ca; c--) {
+        if (cm[c - ca] > thr) {
+            lo = c;
+            gap = 0;
+        } else if (++gap > maxgap)
+            break;
+    }
+    if (c < ca)
+        return 0;
+    for (hi = cs, gap = 0, c = cs + 1; c <= cb; c++) {
+        if (cm[c - ca] > thr) {
+            hi = c;
+            gap = 0;
+        } else if (++gap > maxgap)
+            break;
+    }
+    if (c > cb || !((hi - lo) * d->sc * 1e3 <= 45.0))
+        return 0;
+    {
+        int o0 = -1, o1 = -1;
+        for (c = lo; c <= hi; c++) {
+            int top = -1, bot = -1, i0 = -1, i1 = -1, s0 = -1, len = 0;
+            for (r = ra; r <= rb; r++)
+                if (d->h[H5][r * d->cols + c] > thr) {
+                    if (top < 0)
+                        top = r;
+                    bot = r;
+                }
+            for (r = top + 1; top >= 0 && r < bot; r++) {
+                double v = d->h[H5][r * d->cols + c];
+                if (!(v > thr)) {
+                    if (s0 < 0)
+                        s0 = r;
+                    if (r - s0 + 1 > len) {
+                        len = r - s0 + 1;
+                        i0 = s0;
+                        i1 = r;
+                    }
+                } else
+                    s0 = -1;
+            }
+            if (i0 < 0)
+                continue;
+            if (o0 < 0)
+                o0 = c;
+            o1 = c;
+            cm[nm++] = 0.5 * (i0 + i1);
+        }
+        if (nm < 1 || !((o1 - o0) * d->sc * 1e3 >= 18.0 && (o1 - o0) * d->sc * 1e3 <= 45.0))
+            return 0;
+        lo = o0;
+        hi = o1;
+    }
+    *row = fspi_select_kth(cm, nm, nm / 2);
+    *col = 0.5 * (lo + hi);
+    return thr / LID_FRACTION;
+}
+
+/* The eye on one side: the centre of the lid opening (find_lid_columns) round the point
+ * EYE_FROM_CANTHUS_MM out of its inner corner, or that point where the opening is not
+ * found (closed eyes, an opening modelled as a hole, a grid too coarse for the lids);
+ * where the scan has colour, then the dark pupil up to 12 mm to either side and 6 mm
+ * above or below it. */
 static void find_eye(const det *d, const eye_guess canthus[2], int side, eye_guess *e)
 {
     const eye_guess *k = &canthus[side < 0 ? 0 : 1];
-    double v;
+    double v, rr2, cc2;
     int rr, cc;
     e->depth = k->depth;
     e->row = k->row;
     e->col = k->col + side * mm_c(d, EYE_FROM_CANTHUS_MM);
+    if (find_lid_columns(d, e->row, e->col, &rr2, &cc2) > 0) {
+        e->row = rr2;
+        e->col = cc2;
+    }
     if (d->color && window_max(d, d->lum, -1.0, e->row - mm_r(d, 6), e->row + mm_r(d, 6), e->col - mm_c(d, 12),
                                e->col + mm_c(d, 12), &rr, &cc, &v))
         refine(d, d->lum, rr, cc, &e->row, &e->col);

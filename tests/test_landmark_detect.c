@@ -466,6 +466,62 @@ static void detect_finds_the_nose_not_the_upper_lip_on_random_identities(void **
     }
 }
 
+/* Two random ICT identities (ict-random train04 and train05) whose hollow beside the nasal
+ * bridge lies 5 to 10 mm nearer the nose than the lid opening's inner corner: an eye put a
+ * fixed distance out of that hollow was 0.12 to 0.19 eye distances off, inside the opening's
+ * inner end. The eye centre is the middle of the lid opening itself (the lid margins at
+ * 5 mm). Through `import --region auto` as fit MESH takes them, against the model's own
+ * landmark vertices (the mean of its six lid contour points); measured 0.021 to 0.045,
+ * allowed the ICT heads' bound, 0.08. */
+static void detect_finds_the_eye_centre_in_the_lid_opening_on_random_identities(void **state)
+{
+    static const char *const heads[] = { "train04", "train05" };
+    char mesh[1024], json[1024];
+    const char *dir = test_shared_data();
+    int i;
+    (void)state;
+    if (!dir) {
+        print_message("skip: no shared data (../shared/data or FSP_SHARED_DATA) for ict-random\n");
+        skip();
+    }
+    if (getenv("FSP_SANITIZED")) {
+        print_message("skipped: slow under the sanitizers\n");
+        skip();
+    }
+    snprintf(json, sizeof json, "%s/ict/vertex_indices.json", dir);
+    for (i = 0; i < 2; i++) {
+        lmtruth t;
+        fsp_landmarks_found found;
+        tool_import_opts o;
+        fsp_scan *s;
+        double e[5];
+        fsp_real rr[5], cc[5];
+        FILE *f;
+        int k;
+        snprintf(mesh, sizeof mesh, "%s/ict-random/%s.obj.gz", dir, heads[i]);
+        if (!(f = fopen(mesh, "rb"))) {
+            print_message("skip: %s is absent\n", mesh);
+            continue;
+        }
+        fclose(f);
+        memset(&o, 0, sizeof o);
+        o.region = TOOL_REGION_AUTO;
+        o.rows = o.cols = 200;
+        s = lmtruth_ict(&t, mesh, json, &o);
+        assert_non_null(s);
+        detect(&found, s, NULL);
+        for (k = 0; k < 5; k++) {
+            rr[k] = k < 4 ? found.lm.row[k] : found.nose_row;
+            cc[k] = k < 4 ? found.lm.col[k] : found.nose_col;
+        }
+        errors5(e, s, rr, cc, &t);
+        free(s);
+        print_message("%s: eyes %.3f %.3f\n", heads[i], e[FSP_RIGHT_EYE], e[FSP_LEFT_EYE]);
+        assert_true(e[FSP_RIGHT_EYE] <= 0.08);
+        assert_true(e[FSP_LEFT_EYE] <= 0.08);
+    }
+}
+
 /* Seeds moved 0.08 eye distances from the truth in each of eight directions (every point
  * the same way, as a view detector's error is) come back to it: the refined points are
  * nearer the truth than the seeds. */
@@ -548,8 +604,10 @@ static void detect_finds_the_same_points_on_a_head_in_any_units(void **state)
     detect(&ref, s, NULL);
     measure(&e, s, &ref.lm, &t.lm);
     print_message("shipped ICT head: %.3f %.3f %.3f %.3f\n", e.point[0], e.point[1], e.point[2], e.point[3]);
-    /* Measured 0.012 worst: about twice that. */
-    assert_true(e.worst <= 0.025);
+    /* Measured 0.043 worst (the eyes: the middle of the lid opening lies a sample or two
+     * below and outward of the mean of the model's lid contour on this head): about one
+     * and a half times that. */
+    assert_true(e.worst <= 0.065);
     for (j = 0; j < 4; j++) {
         double most = 0;
         assert_int_equal(fsp_scan_copy(other, s), FSP_OK);
@@ -878,6 +936,7 @@ int main(void)
         cmocka_unit_test(detect_finds_frans_hand_picked_points_within_the_targets),
         cmocka_unit_test(detect_finds_frans_points_on_the_head_scanners_grids),
         cmocka_unit_test(detect_finds_the_nose_not_the_upper_lip_on_random_identities),
+        cmocka_unit_test(detect_finds_the_eye_centre_in_the_lid_opening_on_random_identities),
         cmocka_unit_test(refine_recovers_the_shipped_ict_heads_points_from_perturbed_seeds),
         cmocka_unit_test(detect_finds_the_same_points_on_a_head_in_any_units),
         cmocka_unit_test(detect_finds_the_face_of_a_bust_with_shoulders),
