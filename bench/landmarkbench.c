@@ -145,7 +145,7 @@ static int usage(FILE *f)
     fprintf(f, "usage: landmarkbench [--data DIR] [--fran DIR] [--detector dlib|geometric|all] [--overlays DIR]\n"
                "                     [--no-variants] [--no-fits] [--rows R] [--cols C] [--heads N]\n"
                "                     [--no-detectors] [--no-fit-mesh] [--made-only] [--facerender FR]\n"
-               "                     [--head MESH ...]\n"
+               "                     [--head MESH ...] [--refine none|eyes|mouth|nose|all]\n"
                "  DIR holds ict/ and ict-random/ (default $FSP_SHARED_DATA, else ../../shared/data);\n"
                "  --fran DIR holds fran_cut.vtk, fran_cut.png and fran.fsl (default data/fran);\n"
                "  --overlays DIR: the views dlib saw, with its 68 points, as landmarks-NAME.png there;\n"
@@ -157,7 +157,9 @@ static int usage(FILE *f)
                "  --facerender FR: the facerender the fit MESH rows run (default $FACERENDER, else\n"
                "    build/facerender); --head MESH (up to 64): a head made by tools/data/make_testhead.py\n"
                "    fitted too, its truth in MESH's folder as NAME.json (NAME: MESH's name to the first '.';\n"
-               "    bench/make_testheads.sh makes a set)\n");
+               "    bench/make_testheads.sh makes a set);\n"
+               "  --refine: dlib's points of these features moved on the surface (fsp_landmarks_refine),\n"
+               "    instead of detect's default\n");
     return f == stdout ? 0 : 2;
 }
 
@@ -436,6 +438,18 @@ int main(int argc, char **argv)
             made_only = 1;
         else if (!strcmp(argv[i], "--facerender") && i + 1 < argc)
             g_facerender = argv[++i];
+        else if (!strcmp(argv[i], "--refine") && i + 1 < argc) {
+            static const char *const rn[] = { "none", "eyes", "mouth", "nose", "all" };
+            static const int rb[] = { 0, TOOL_REFINE_EYES, TOOL_REFINE_MOUTH, TOOL_REFINE_NOSE,
+                                      TOOL_REFINE_EYES | TOOL_REFINE_MOUTH | TOOL_REFINE_NOSE };
+            int q;
+            for (q = 0; q < 5 && strcmp(argv[i + 1], rn[q]); q++)
+                ;
+            if (q == 5)
+                return usage(stderr);
+            tool_detect_options.refine = rb[q];
+            i++;
+        }
         else if (!strcmp(argv[i], "--head") && i + 1 < argc && nextra < 64)
             extra_heads[nextra++] = argv[++i];
         else if (!strcmp(argv[i], "--heads") && i + 1 < argc && tool_parse_int(argv[i + 1], 0, 20, &lv) == 0) {
