@@ -117,8 +117,11 @@ size_t fsp_landmarks_detect_work_size(int rows, int cols);
  *             distances wide, 0.5 to 2.6 below the eyes, the nose tip 0.3 to 1.8 below
  *             them);
  *   eyes      each inner corner is the deepest point at 5 mm within 8 mm of the deepest
- *             point at 12 mm beside the nasal bridge; the centre lies 17 mm outward of it,
- *             refined to the dark pupil where the scan has colour;
+ *             point at 12 mm beside the nasal bridge; the centre is the middle of the lid
+ *             opening (the lid margins, convex at 5 mm, round the lower eyeball) found
+ *             round the point 17 mm outward of it, or that point where no opening is
+ *             resolved (closed eyes, samples coarser than 1.8 mm), refined to the dark
+ *             pupil where the scan has colour;
  *   mouth     the lip line: of the creases below the nose (height at 5 mm; darker counts
  *             as deeper where there is colour), the one between the two convex lips
  *             (its depth plus the lower of the lips beside it, each the highest bump at
