@@ -118,7 +118,7 @@ size_t fsp_landmarks_detect_work_size(int rows, int cols);
  *             them);
  *   eyes      each inner corner is the deepest point at 5 mm within 8 mm of the deepest
  *             point at 12 mm beside the nasal bridge; the centre is the middle of the lid
- *             opening (the lid margins, convex at 5 mm, round the lower eyeball) found
+ *             opening (the lid margins, convex at 5 mm, with the eyeball between them) found
  *             round the point 17 mm outward of it, or that point where no opening is
  *             resolved (closed eyes, samples coarser than 1.8 mm), refined to the dark
  *             pupil where the scan has colour;
