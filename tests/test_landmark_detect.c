@@ -471,7 +471,7 @@ static void detect_finds_the_nose_not_the_upper_lip_on_random_identities(void **
  * fixed distance out of that hollow was 0.12 to 0.19 eye distances off, inside the opening's
  * inner end. The eye centre is the middle of the lid opening itself (the lid margins at
  * 5 mm). Through `import --region auto` as fit MESH takes them, against the model's own
- * landmark vertices (the mean of its six lid contour points); measured 0.021 to 0.045,
+ * landmark vertices (the mean of its six lid contour points); measured 0.022 to 0.026,
  * allowed the ICT heads' bound, 0.08. */
 static void detect_finds_the_eye_centre_in_the_lid_opening_on_random_identities(void **state)
 {
