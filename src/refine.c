@@ -4,7 +4,6 @@
 #include <math.h>
 #include <string.h>
 
-#include "facespline/fit.h"
 #include "facespline/refine.h"
 #include "facespline/solve.h"
 #include "solve_int.h"
@@ -356,8 +355,9 @@ static fsp_result check_desc(const fsp_refine_desc *d, fsp_diag *diag)
 }
 
 /* The work memory: the band, the right-hand sides (n x 3), per sample its parameters
- * (2), residual (3), weight (1), and a scratch value for the median (1). */
-static size_t layout(const fsp_scan *scan, const overlay_plan *p, int np, size_t off[6])
+ * (2), residual (3), weight (1), a scratch value for the median (1), and the overlays'
+ * model-space control points (fsp_refine_resolve's) for the projections. */
+static size_t layout(const fsp_scan *scan, const overlay_plan *p, int np, size_t off[7])
 {
     size_t band = 0, n = 0, ns = (size_t)scan->rows * (size_t)scan->cols;
     int k;
@@ -374,13 +374,14 @@ static size_t layout(const fsp_scan *scan, const overlay_plan *p, int np, size_t
     off[3] = off[2] + align8(ns * 2 * sizeof(fsp_real));
     off[4] = off[3] + align8(ns * 3 * sizeof(fsp_real));
     off[5] = off[4] + align8(ns * sizeof(fsp_real));
-    return off[5] + align8(ns * sizeof(fsp_real));
+    off[6] = off[5] + align8(ns * sizeof(fsp_real));
+    return off[6] + align8((size_t)FSP_REFINE_MAX_CPS * 3 * sizeof(fsp_real));
 }
 
 size_t fsp_refine_workspace_size(const fsp_scan *scan, const fsp_refine_desc *desc)
 {
     overlay_plan p[FSP_REFINE_MAX];
-    size_t off[6];
+    size_t off[7];
     if (check_desc(desc, NULL) != FSP_OK)
         return 0;
     return layout(scan, p, plan_overlays(p, desc), off);
@@ -478,8 +479,113 @@ static int free_basis(const overlay_plan *q, fsp_real u, fsp_real w, int idx[16]
 }
 
 typedef struct fit_work {
-    fsp_real *band, *rhs, (*uw)[2], (*res)[3], *wt, *tmp;
+    fsp_real *band, *rhs, (*uw)[2], (*res)[3], *wt, *tmp, *world;
 } fit_work;
+
+/* Sample s takes part in overlay q's fit: valid, its parameters in the rectangle and
+ * outside every trim. */
+static int fit_sample(const overlay_plan *q, const fsp_mask *m, const fsp_scan *scan,
+                      const fit_work *wk, int s)
+{
+    return scan->valid[s] && in_rect(q->rect, wk->uw[s]) &&
+           fsp_mask_trim_at(m, wk->uw[s][0], wk->uw[s][1]) < 0;
+}
+
+/* Overlay o's model-space control points D (n x 3) as offsets in the frames at their
+ * Greville points. */
+static void store_offsets(fsp_mask *m, const fsp_overlay *o, const fsp_real *D)
+{
+    int i, j, e;
+    for (i = 0; i < o->rows; i++)
+        for (j = 0; j < o->cols; j++) {
+            fsp_real gu, gw, f[3][3], *dst = m->ocp[o->first + i * o->cols + j];
+            const fsp_real *dw = D + (i * o->cols + j) * 3;
+            fsp_refine_greville(o, i, j, &gu, &gw);
+            fsp_refine_frame(m, gu, gw, f);
+            for (e = 0; e < 3; e++)
+                dst[e] = f[e][0] * dw[0] + f[e][1] * dw[1] + f[e][2] * dw[2];
+        }
+}
+
+static fsp_real clamp(fsp_real v, fsp_real lo, fsp_real hi)
+{
+    return v < lo ? lo : v > hi ? hi : v;
+}
+
+/* The refined surface's x y z and partials (d/du, d/dw, d2/du2, d2/dudw, d2/dw2) at
+ * (u, w), with the overlays' model-space control points `world`. */
+static void refined_eval2(const fsp_mask *m, const fsp_real *world, fsp_real u, fsp_real w,
+                          int deriv, fsp_real out[6][3])
+{
+    fsp_surface sf;
+    fsp_real b[6][FSP_MASK_DIM], off[6][3];
+    int k, c;
+    fsp_mask_surface(m, &sf);
+    if (deriv)
+        fsp_surface_eval2(&sf, u, w, b[0], b[1], b[2], b[3], b[4], b[5]);
+    else
+        fsp_surface_eval2(&sf, u, w, b[0], NULL, NULL, NULL, NULL, NULL);
+    fsp_refine_offset(m, world, u, w, off);
+    for (k = 0; k < (deriv ? 6 : 1); k++)
+        for (c = 0; c < 3; c++)
+            out[k][c] = b[k][c] + off[k][c];
+}
+
+/* The closest point of the refined surface to p by damped Newton from (*u, *w), as
+ * fsp_fit_project does it on the base; updates (*u, *w). */
+static void project_refined(const fsp_mask *m, const fsp_real *world, const fsp_real p[3],
+                            fsp_real *u, fsp_real *w)
+{
+    fsp_real uu = clamp(*u, 0, FSP_MASK_UMAX), ww = clamp(*w, 0, FSP_MASK_WMAX);
+    fsp_real s[6][3], e[3], f;
+    int it, k;
+    refined_eval2(m, world, uu, ww, 1, s);
+    for (k = 0; k < 3; k++)
+        e[k] = s[0][k] - p[k];
+    f = fspi_dot3(e, e);
+    for (it = 0; it < 20; it++) {
+        const fsp_real *du = s[1], *dw = s[2];
+        fsp_real gu = fspi_dot3(du, e), gw = fspi_dot3(dw, e);
+        fsp_real a = fspi_dot3(du, du) + fspi_dot3(s[3], e), b = fspi_dot3(du, dw) + fspi_dot3(s[4], e),
+                 c = fspi_dot3(dw, dw) + fspi_dot3(s[5], e), det = a * c - b * b, su, sw, st = 1.0;
+        int tries;
+        if (!(a > 0 && det > 1e-14 * (a * c + 1e-300))) {
+            a = fspi_dot3(du, du);
+            b = fspi_dot3(du, dw);
+            c = fspi_dot3(dw, dw);
+            det = a * c - b * b;
+            if (!(det > 0))
+                break;
+        }
+        su = -(c * gu - b * gw) / det;
+        sw = -(a * gw - b * gu) / det;
+        for (tries = 0; tries < 12; tries++, st *= 0.5) {
+            fsp_real nu = clamp(uu + st * su, 0, FSP_MASK_UMAX), nw = clamp(ww + st * sw, 0, FSP_MASK_WMAX);
+            fsp_real np[6][3], ne[3], nf;
+            refined_eval2(m, world, nu, nw, 0, np);
+            for (k = 0; k < 3; k++)
+                ne[k] = np[0][k] - p[k];
+            nf = fspi_dot3(ne, ne);
+            if (nf < f) {
+                fsp_real moved = fabs(nu - uu) + fabs(nw - ww);
+                uu = nu;
+                ww = nw;
+                f = nf;
+                if (moved < 1e-13)
+                    tries = -1;
+                break;
+            }
+        }
+        if (tries == 12 || tries == -1)
+            break;
+        refined_eval2(m, world, uu, ww, 1, s);
+        for (k = 0; k < 3; k++)
+            e[k] = s[0][k] - p[k];
+        f = fspi_dot3(e, e);
+    }
+    *u = uu;
+    *w = ww;
+}
 
 /* Solves for the model-space control points D (in wk->rhs) of overlay q from the residuals
  * and weights of the samples listed as wt > 0, with the feature holds and the thin-plate
@@ -550,10 +656,10 @@ fsp_result fsp_refine_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params
     fsp_refine_report rep;
     fsp_mask m;
     fsp_result r;
-    size_t need, off[6];
+    size_t need, off[7];
     fit_work wk;
     fsp_real lambda, size;
-    int np, k, s, ns = scan->rows * scan->cols, rounds;
+    int np, k, s, ns = scan->rows * scan->cols, rounds, corrections;
     unsigned char *base = work;
 
     memset(&d, 0, sizeof d);
@@ -572,12 +678,15 @@ fsp_result fsp_refine_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params
                               "work memory of %zu bytes, %zu needed (8-byte aligned)", work_size, need);
     lambda = d.smooth == 0.0 ? FSP_REFINE_SMOOTH_DEFAULT : d.smooth;
     rounds = d.robust < 0 ? 0 : d.robust == 0 ? FSP_REFINE_ROBUST_ROUNDS : d.robust;
+    corrections = d.keep_params || d.corrections < 0 ? 0
+                  : d.corrections == 0 ? FSP_REFINE_CORRECTIONS : d.corrections;
     wk.band = (fsp_real *)(base + off[0]);
     wk.rhs = (fsp_real *)(base + off[1]);
     wk.uw = (fsp_real(*)[2])(base + off[2]);
     wk.res = (fsp_real(*)[3])(base + off[3]);
     wk.wt = (fsp_real *)(base + off[4]);
     wk.tmp = (fsp_real *)(base + off[5]);
+    wk.world = (fsp_real *)(base + off[6]);
 
     m = *mask;
     fsp_refine_clear(&m);
@@ -595,103 +704,103 @@ fsp_result fsp_refine_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params
                     (hi[2] - lo[2]) * (hi[2] - lo[2]));
     }
 
-    /* The samples' parameters on the base surface, once for all overlays. */
+    /* The samples' first parameters are the given ones, not their closest points on the
+     * base: where the base lies about as far from the skin as its own radius of curvature
+     * (the nasion's valley, ~0.5 cm behind the skin and as tightly curved on ICT heads)
+     * the closest point jumps between the valley's sides from one sample to the next, and
+     * an overlay fitted at such parameters folds. The corrections below project onto the
+     * refined surface, which lies close to the skin. */
     for (s = 0; s < ns; s++) {
         wk.uw[s][0] = params->uw[s][0];
         wk.uw[s][1] = params->uw[s][1];
-        if (!scan->valid[s] || d.keep_params)
-            continue;
-        for (k = 0; k < np; k++)
-            if (in_rect(p[k].rect, wk.uw[s]))
-                break;
-        if (k < np)
-            fsp_fit_project(&m, scan->xyz[s], &wk.uw[s][0], &wk.uw[s][1]);
     }
 
     for (k = 0; k < np; k++) {
         const overlay_plan *q = &p[k];
         fsp_overlay *o;
-        int cnt = 0, i, j, round;
+        int cnt = 0, round, corr;
         fsp_real sse = 0.0, sse2 = 0.0;
         fsp_refine_overlay_report *orep = &rep.overlay[k];
         if ((r = fsp_refine_add(&m, q->name, q->level, q->rect, diag)) != FSP_OK)
             return r;
         o = &m.overlays[m.noverlays - 1];
-        for (s = 0; s < ns; s++) {
-            fsp_real sp[3];
-            int c;
-            wk.wt[s] = 0.0;
-            if (!scan->valid[s] || !in_rect(q->rect, wk.uw[s]) ||
-                fsp_mask_trim_at(&m, wk.uw[s][0], wk.uw[s][1]) >= 0)
-                continue;
-            refined_xyz(&m, wk.uw[s][0], wk.uw[s][1], sp);
-            for (c = 0; c < 3; c++)
-                wk.res[s][c] = scan->xyz[s][c] - sp[c];
-            sse += wk.res[s][0] * wk.res[s][0] + wk.res[s][1] * wk.res[s][1] + wk.res[s][2] * wk.res[s][2];
-            wk.wt[s] = 1.0;
-            cnt++;
-        }
-        if (cnt == 0)
-            return fspi_diag_fail(diag, FSP_E_TOO_FEW_POINTS, 0, "overlay",
-                                  "overlay '%s' level %d: no samples in u [%d, %d] w [%d, %d] outside the trims",
-                                  q->name, q->level, q->rect[0], q->rect[1], q->rect[2], q->rect[3]);
-        for (round = 0;; round++) {
-            fsp_real scale;
-            int nt = 0;
-            if ((r = solve_overlay(q, &wk, ns, lambda, diag)) != FSP_OK)
-                return fspi_diag_fail(diag, r, 0, "overlay",
-                                      "overlay '%s' level %d: the samples do not fix its control points",
-                                      q->name, q->level);
-            if (round == rounds)
-                break;
-            /* Tukey's biweight on the residuals after this solve, scaled by their median
-             * absolute value: the samples that no smooth offset reaches (a lid's edge
-             * against the eyeball, the lashes, the lips' inner rim) stop pulling. */
-            for (s = 0; s < ns; s++)
-                if (scan->valid[s] && in_rect(q->rect, wk.uw[s]) &&
-                    fsp_mask_trim_at(&m, wk.uw[s][0], wk.uw[s][1]) < 0)
-                    wk.tmp[nt++] = residual_after(q, &wk, s);
-            scale = FSP_REFINE_ROBUST_C * 1.4826 * fspi_select_kth(wk.tmp, nt, nt / 2);
-            if (!(scale > 1e-10 * size))
-                break; /* the data are fitted to rounding already: nothing to weigh */
+        for (corr = 0;; corr++) {
+            /* The residuals from the surface so far (this overlay's offsets zero). */
+            memset(m.ocp[o->first], 0, sizeof m.ocp[0] * (size_t)(q->rows * q->cols));
+            cnt = 0;
+            sse = 0.0;
             for (s = 0; s < ns; s++) {
-                fsp_real e, t;
-                if (!scan->valid[s] || !in_rect(q->rect, wk.uw[s]) ||
-                    fsp_mask_trim_at(&m, wk.uw[s][0], wk.uw[s][1]) >= 0)
+                fsp_real sp[3];
+                int c;
+                wk.wt[s] = 0.0;
+                if (!fit_sample(q, &m, scan, &wk, s))
                     continue;
-                e = residual_after(q, &wk, s);
-                t = e / scale;
-                wk.wt[s] = t < 1.0 ? (1.0 - t * t) * (1.0 - t * t) : 0.0;
+                refined_xyz(&m, wk.uw[s][0], wk.uw[s][1], sp);
+                for (c = 0; c < 3; c++)
+                    wk.res[s][c] = scan->xyz[s][c] - sp[c];
+                sse += wk.res[s][0] * wk.res[s][0] + wk.res[s][1] * wk.res[s][1] + wk.res[s][2] * wk.res[s][2];
+                wk.wt[s] = 1.0;
+                cnt++;
             }
+            if (cnt == 0)
+                return fspi_diag_fail(diag, FSP_E_TOO_FEW_POINTS, 0, "overlay",
+                                      "overlay '%s' level %d: no samples in u [%d, %d] w [%d, %d] outside the trims",
+                                      q->name, q->level, q->rect[0], q->rect[1], q->rect[2], q->rect[3]);
+            orep->rms_before = sqrt(sse / (fsp_real)cnt); /* at the last parameters */
+            for (round = 0;; round++) {
+                fsp_real scale;
+                int nt = 0;
+                if ((r = solve_overlay(q, &wk, ns, lambda, diag)) != FSP_OK)
+                    return fspi_diag_fail(diag, r, 0, "overlay",
+                                          "overlay '%s' level %d: the samples do not fix its control points",
+                                          q->name, q->level);
+                if (round == rounds)
+                    break;
+                /* Tukey's biweight on the residuals after this solve, scaled by their median
+                 * absolute value: the samples that no smooth offset reaches (a lid's edge
+                 * against the eyeball, the lashes, the lips' inner rim) stop pulling. */
+                for (s = 0; s < ns; s++)
+                    if (fit_sample(q, &m, scan, &wk, s))
+                        wk.tmp[nt++] = residual_after(q, &wk, s);
+                scale = FSP_REFINE_ROBUST_C * 1.4826 * fspi_select_kth(wk.tmp, nt, nt / 2);
+                if (!(scale > 1e-10 * size))
+                    break; /* the data are fitted to rounding already: nothing to weigh */
+                for (s = 0; s < ns; s++) {
+                    fsp_real e, t;
+                    if (!fit_sample(q, &m, scan, &wk, s))
+                        continue;
+                    e = residual_after(q, &wk, s);
+                    t = e / scale;
+                    wk.wt[s] = t < 1.0 ? (1.0 - t * t) * (1.0 - t * t) : 0.0;
+                }
+            }
+            store_offsets(&m, o, wk.rhs);
+            if (corr == corrections)
+                break;
+            /* Parameter correction: each sample of the rectangle to its closest point on
+             * the refined surface, this overlay included. */
+            fsp_refine_resolve(&m, wk.world);
+            for (s = 0; s < ns; s++)
+                if (scan->valid[s] && in_rect(q->rect, wk.uw[s]))
+                    project_refined(&m, wk.world, scan->xyz[s], &wk.uw[s][0], &wk.uw[s][1]);
         }
-        /* Model-space control points to offsets in the frames at the Greville points. */
-        for (i = 0; i < q->rows; i++)
-            for (j = 0; j < q->cols; j++) {
-                fsp_real gu, gw, f[3][3], *dst = m.ocp[o->first + i * q->cols + j];
-                const fsp_real *dw = wk.rhs + (i * q->cols + j) * 3;
-                int e;
-                fsp_refine_greville(o, i, j, &gu, &gw);
-                fsp_refine_frame(&m, gu, gw, f);
-                for (e = 0; e < 3; e++)
-                    dst[e] = f[e][0] * dw[0] + f[e][1] * dw[1] + f[e][2] * dw[2];
-            }
+        cnt = 0;
         for (s = 0; s < ns; s++) {
             fsp_real sp[3], e0, e1, e2;
-            if (!scan->valid[s] || !in_rect(q->rect, wk.uw[s]) ||
-                fsp_mask_trim_at(&m, wk.uw[s][0], wk.uw[s][1]) >= 0)
+            if (!fit_sample(q, &m, scan, &wk, s))
                 continue;
             refined_xyz(&m, wk.uw[s][0], wk.uw[s][1], sp);
             e0 = scan->xyz[s][0] - sp[0];
             e1 = scan->xyz[s][1] - sp[1];
             e2 = scan->xyz[s][2] - sp[2];
             sse2 += e0 * e0 + e1 * e1 + e2 * e2;
+            cnt++;
         }
         strcpy(orep->name, q->name);
         orep->level = q->level;
         orep->cps = q->rows * q->cols;
         orep->samples = cnt;
-        orep->rms_before = sqrt(sse / (fsp_real)cnt);
-        orep->rms_after = sqrt(sse2 / (fsp_real)cnt);
+        orep->rms_after = cnt ? sqrt(sse2 / (fsp_real)cnt) : 0.0;
         rep.noverlays = k + 1;
     }
     *mask = m;

@@ -438,7 +438,7 @@ static void fit_recovers_a_bump_the_overlay_space_holds(void **state)
 {
     test_rng rng = { 23 };
     static fsp_mask truth, fitted;
-    fsp_refine_desc desc = { FSP_REFINE_MOUTH | FSP_REFINE_EYES, 2, -1.0, 1, 0 };
+    fsp_refine_desc desc = { FSP_REFINE_MOUTH | FSP_REFINE_EYES, 2, -1.0, 1, 0, 0 };
     fsp_refine_report rep;
     fsp_diag d;
     size_t wsize;
@@ -495,7 +495,7 @@ static void fit_leaves_out_the_samples_inside_the_trims(void **state)
 {
     test_rng rng = { 29 };
     static fsp_mask truth, a, b;
-    fsp_refine_desc desc = { FSP_REFINE_MOUTH | FSP_REFINE_EYES, 1, 0.0, 1, 0 };
+    fsp_refine_desc desc = { FSP_REFINE_MOUTH | FSP_REFINE_EYES, 1, 0.0, 1, 0, 0 };
     fsp_refine_report ra, rb;
     size_t wsize;
     void *work;
@@ -527,7 +527,7 @@ static void fit_lowers_the_region_error_on_the_synthetic_face(void **state)
 {
     static fsp_mask mask, before;
     fsp_synth_desc sd;
-    fsp_refine_desc desc = { FSP_REFINE_MOUTH | FSP_REFINE_EYES, 2, 0.0, 0, 0 };
+    fsp_refine_desc desc = { FSP_REFINE_MOUTH | FSP_REFINE_EYES, 2, 0.0, 0, 0, 0 };
     fsp_refine_report rep;
     fsp_diag d;
     size_t wsize;
@@ -573,10 +573,95 @@ static void fit_lowers_the_region_error_on_the_synthetic_face(void **state)
     }
 }
 
+/* The largest angle (radians) between the unit normals of points `step` apart in u or w
+ * over the rectangle rect, outside the trims: a smooth surface turns little between
+ * neighbours; a fold, where it doubles back, close to pi. */
+static double max_normal_turn(const fsp_mask *m, const int rect[4], double step)
+{
+    int nu = (int)((rect[1] - rect[0]) / step + 0.5), nw = (int)((rect[3] - rect[2]) / step + 0.5);
+    int i, j, k;
+    double worst = 0;
+    for (i = 0; i <= nu; i++)
+        for (j = 0; j <= nw; j++) {
+            double u = rect[0] + i * step, w = rect[2] + j * step, n[3][3];
+            const double at[3][2] = { { u, w }, { u + step, w }, { u, w + step } };
+            if (fsp_mask_trim_at(m, u, w) >= 0)
+                continue;
+            for (k = 0; k < 3; k++) {
+                fsp_real p[5], du[5], dw[5], l;
+                fsp_mask_eval(m, at[k][0], at[k][1], p, du, dw);
+                n[k][0] = du[1] * dw[2] - du[2] * dw[1];
+                n[k][1] = du[2] * dw[0] - du[0] * dw[2];
+                n[k][2] = du[0] * dw[1] - du[1] * dw[0];
+                l = sqrt(n[k][0] * n[k][0] + n[k][1] * n[k][1] + n[k][2] * n[k][2]);
+                assert_true(l > 0);
+                n[k][0] /= l;
+                n[k][1] /= l;
+                n[k][2] /= l;
+            }
+            for (k = 1; k < 3; k++) {
+                double c = n[0][0] * n[k][0] + n[0][1] * n[k][1] + n[0][2] * n[k][2];
+                if ((k == 1 && i == nu) || (k == 2 && j == nw) ||
+                    fsp_mask_trim_at(m, at[k][0], at[k][1]) >= 0)
+                    continue;
+                worst = fmax(worst, acos(fmax(-1.0, fmin(1.0, c))));
+            }
+        }
+    return worst;
+}
+
+static void fit_does_not_fold_where_the_base_lies_beyond_its_curvature_radius(void **state)
+{
+    /* The nasion of a fitted head in miniature: the skin is a flat sheet, the base dips
+     * behind it in a pit between the eye holes (control points (5, 7) and (5, 8), u = 4,
+     * w = 6 and 7, pushed back by D), whose radius of curvature along u at the bottom,
+     * 1 / (2 D (N(1/2) + N(1/2))) = 0.43, is less than its depth below the skin,
+     * D (2/3) (23/24) = 0.77: beyond the pit's centre of curvature each skin sample's
+     * closest point on the base is on one wall or the other, so neighbours land on
+     * opposite walls, in reverse order. Overlays fitted at such parameters fold. The
+     * skin's parameters are given (the sheet's own, as a pinned fit's are), and a fit
+     * that follows the skin turns less than the base does: the bound is the base's own
+     * largest turn over the same points. */
+    static fsp_mask flat;
+    const fsp_real D = 1.2;
+    fsp_refine_desc desc = { FSP_REFINE_EYES, 2, 0.0, 0, 0, 0 };
+    fsp_refine_report rep;
+    fsp_diag d;
+    size_t wsize;
+    void *work;
+    int r, c, rect[4];
+    double turn_base, turn;
+    (void)state;
+    fsp_mask_init(&flat);
+    for (r = 0; r < FSP_MASK_ROWS; r++)
+        for (c = 0; c < FSP_MASK_COLS; c++) {
+            flat.cp[r][c][0] = fsp_bspline_greville(fsp_mask_knots_w(), 4, c) - 6.5;
+            flat.cp[r][c][1] = 5.0 - fsp_bspline_greville(fsp_mask_knots_u(), 4, r);
+            flat.cp[r][c][2] = 3.0;
+        }
+    fsp_mask_default_trims(&flat);
+    sample_surface(&flat, 121, 157);
+    base = flat;
+    base.cp[5][7][2] -= D;
+    base.cp[5][8][2] -= D;
+    assert_true(fsp_refine_region_rect("eyes", 1, rect));
+    turn_base = max_normal_turn(&base, rect, 1.0 / 32);
+    refined = base;
+    work = refine_work(&desc, &wsize);
+    assert_ok(fsp_refine_fit(&refined, &scan, &params, &desc, work, wsize, &rep, &d), &d);
+    free(work);
+    turn = max_normal_turn(&refined, rect, 1.0 / 32);
+    print_message("largest normal turn 1/32 apart: base %.4f, refined %.4f rad\n", turn_base, turn);
+    assert_true(turn_base > 0.05 && turn_base < 0.5); /* the pit is smooth, and there */
+    assert_true(turn < turn_base);
+    /* and the fit reaches the skin: the pit, 0.77 deep, is taken out */
+    assert_true(rep.overlay[1].rms_after < 0.1 * rep.overlay[0].rms_before);
+}
+
 static void fit_rejects_bad_descriptors_and_small_work(void **state)
 {
     static fsp_mask m;
-    fsp_refine_desc desc = { FSP_REFINE_MOUTH, 1, 0.0, 1, 0 };
+    fsp_refine_desc desc = { FSP_REFINE_MOUTH, 1, 0.0, 1, 0, 0 };
     char small[64];
     fsp_diag d;
     size_t wsize;
@@ -627,6 +712,7 @@ int main(void)
         cmocka_unit_test(fit_recovers_a_bump_the_overlay_space_holds),
         cmocka_unit_test(fit_leaves_out_the_samples_inside_the_trims),
         cmocka_unit_test(fit_lowers_the_region_error_on_the_synthetic_face),
+        cmocka_unit_test(fit_does_not_fold_where_the_base_lies_beyond_its_curvature_radius),
         cmocka_unit_test(fit_rejects_bad_descriptors_and_small_work),
     };
     /* one grid and its parameters for every test, as large as the largest (121 x 157),

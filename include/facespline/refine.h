@@ -48,6 +48,8 @@
  * the residuals' robust standard deviation (1.4826 times their median). */
 #define FSP_REFINE_ROBUST_ROUNDS 3
 #define FSP_REFINE_ROBUST_C 4.685
+/* Rounds of parameter correction per overlay when fsp_refine_desc.corrections is 0. */
+#define FSP_REFINE_CORRECTIONS 1
 /* The weight of a feature hold: this many times the mean data weight per control point. */
 #define FSP_REFINE_HOLD_WEIGHT 10.0
 
@@ -93,10 +95,11 @@ typedef struct fsp_refine_desc {
     int regions;         /* FSP_REFINE_MOUTH | FSP_REFINE_EYES; 0: none (nothing is done) */
     int levels;          /* 1..FSP_REFINE_MAX_LEVEL; 0: 1 */
     fsp_real smooth;     /* λ >= 0; 0: FSP_REFINE_SMOOTH_DEFAULT; negative: no term */
-    int keep_params;     /* nonzero: fit at params->uw as given instead of projecting
-                          * each sample onto the base surface first */
+    int keep_params;     /* nonzero: fit at params->uw as given, no parameter correction */
     int robust;          /* rounds of robust reweighting; 0: FSP_REFINE_ROBUST_ROUNDS;
                           * negative: none (the plain least-squares fit) */
+    int corrections;     /* rounds of parameter correction onto the refined surface per
+                          * overlay; 0: FSP_REFINE_CORRECTIONS; negative: none */
 } fsp_refine_desc;
 
 typedef struct fsp_refine_overlay_report {
@@ -105,7 +108,7 @@ typedef struct fsp_refine_overlay_report {
     int cps;             /* free control points */
     int samples;         /* samples in its rectangle outside the trims */
     fsp_real rms_before; /* |R(u, w) - p| over those samples before this overlay ... */
-    fsp_real rms_after;  /* ... and after it, at the samples' (projected) parameters */
+    fsp_real rms_after;  /* ... and after it, at the samples' (corrected) parameters */
 } fsp_refine_overlay_report;
 
 typedef struct fsp_refine_report {
@@ -119,8 +122,15 @@ size_t fsp_refine_workspace_size(const fsp_scan *scan, const fsp_refine_desc *de
 /* Replaces the overlays of `mask` by the regions of `desc` at levels 1..levels (mouth
  * then eyes, level by level) and fits each by least squares to the residual of the valid
  * samples in its rectangle that lie outside every trim: the residual from the refined
- * surface so far, at each sample's parameters (params->uw, projected onto the base surface
- * by fsp_fit_project unless keep_params). The base control points are not changed. The
+ * surface so far, at each sample's parameters. Those start as params->uw (not as the
+ * closest points on the base: where the base lies farther behind the skin than its own
+ * radius of curvature, as at the nasion of a head, the closest point jumps from one side
+ * of the base's valley to the other between neighbouring samples, and an overlay fitted
+ * there folds); after each overlay's solve, `corrections` rounds of parameter correction
+ * move every sample of its rectangle to its closest point on the refined surface (this
+ * overlay included, which lies close to the skin) and solve again; later overlays start
+ * from the corrected parameters. keep_params: no correction, the fit at params->uw as
+ * given. The base control points are not changed. The
  * normal equations are banded (half-bandwidth 3 cols + 3) and solved by banded Cholesky,
  * with the thin-plate term of fit.h on the overlay's full net (its zero rings included,
  * so where there are no data the offsets fade smoothly to zero), weighted λ σ with
@@ -131,7 +141,7 @@ size_t fsp_refine_workspace_size(const fsp_scan *scan, const fsp_refine_desc *de
  * Tukey's biweight of its residual after the last solve (see FSP_REFINE_ROBUST_C), so the
  * samples no smooth offset can reach (where lids meet the eyeballs, lashes, the rim of
  * the lips) stop pulling the surface. `work` holds fsp_refine_workspace_size bytes, 8-byte aligned;
- * `report` may be NULL. Returns FSP_OK; FSP_E_RANGE for bad levels or regions;
+ * `report` may be NULL (its figures at each overlay's last, corrected, parameters). Returns FSP_OK; FSP_E_RANGE for bad levels or regions;
  * FSP_E_BUFFER for too little work memory; FSP_E_TOO_FEW_POINTS when an overlay has no
  * samples (diag names it); FSP_E_SINGULAR without the smoothness term when the samples do
  * not fix every control point. On failure `mask` is left as it was. */
