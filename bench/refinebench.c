@@ -15,7 +15,8 @@
  * meets the surface, as a fraction of the eye distance.
  *
  * usage: refinebench [--data DIR] [--fran DIR] [--heads N] [--resolution U W]
- *                    [--smooth LAMBDA] [--robust ROUNDS]   (fsp_refine_desc's; 0: defaults)
+ *                    [--smooth LAMBDA] [--robust ROUNDS] [--corrections ROUNDS]
+ *                    (fsp_refine_desc's; 0: defaults)
  *                    [--calibration N]
  *   --calibration N measures ict/identity000..N-1 instead (their landmark vertices from
  *   ict/vertex_indices.json): the heads the refinement's constants were chosen on.
@@ -233,11 +234,70 @@ static const char *const region_names[REGIONS] = { "mouth", "eyes", "whole" };
 typedef struct measure {
     double rms[REGIONS];
     double feature;  /* worst feature, in eye distances */
+    double turn;     /* the largest turn of the normal between neighbours, degrees */
     int cps;
 } measure;
 
 static int nu_out = 121, nw_out = 157;
-static double g_smooth, g_robust;
+static double g_smooth, g_robust, g_corrections;
+
+/* The surface's unit normal at (u, w) from fsp_mask_eval's partials. */
+static void unit_normal(const fsp_mask *mask, double u, double w, double n[3])
+{
+    fsp_real pt[FSP_MASK_DIM], du[FSP_MASK_DIM], dw[FSP_MASK_DIM], l;
+    fsp_mask_eval(mask, u, w, pt, du, dw);
+    n[0] = du[1] * dw[2] - du[2] * dw[1];
+    n[1] = du[2] * dw[0] - du[0] * dw[2];
+    n[2] = du[0] * dw[1] - du[1] * dw[0];
+    l = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    if (l > 0) {
+        n[0] /= l;
+        n[1] /= l;
+        n[2] /= l;
+    }
+}
+
+/* A turn above this many degrees between points 1/64 apart is counted as a fold. */
+#define FOLD_TURN 45
+
+/* Folds: the largest angle (degrees) between the normals of neighbouring points 1/64
+ * apart in u or w over the level-1 rectangles of both regions, outside the trims. A
+ * smooth surface turns a few degrees there; a fold, where the surface doubles back,
+ * close to 180. */
+static double max_turn(const fsp_mask *mask)
+{
+    enum { STEPS = 64 };
+    static double nrm[10 * STEPS + 1][13 * STEPS + 1][3];
+    static unsigned char out[10 * STEPS + 1][13 * STEPS + 1];
+    const char *const names[2] = { "mouth", "eyes" };
+    double worst = 0;
+    int rg, i, j, k;
+    for (rg = 0; rg < 2; rg++) {
+        int rect[4];
+        fsp_refine_region_rect(names[rg], 1, rect);
+        for (i = rect[0] * STEPS; i <= rect[1] * STEPS; i++)
+            for (j = rect[2] * STEPS; j <= rect[3] * STEPS; j++) {
+                out[i][j] = fsp_mask_trim_at(mask, (double)i / STEPS, (double)j / STEPS) >= 0;
+                if (!out[i][j])
+                    unit_normal(mask, (double)i / STEPS, (double)j / STEPS, nrm[i][j]);
+            }
+        for (i = rect[0] * STEPS; i <= rect[1] * STEPS; i++)
+            for (j = rect[2] * STEPS; j <= rect[3] * STEPS; j++) {
+                const int nb[2][2] = { { i + 1, j }, { i, j + 1 } };
+                if (out[i][j])
+                    continue;
+                for (k = 0; k < 2; k++) {
+                    int a = nb[k][0], b = nb[k][1];
+                    double c;
+                    if (a > rect[1] * STEPS || b > rect[3] * STEPS || out[a][b])
+                        continue;
+                    c = nrm[i][j][0] * nrm[a][b][0] + nrm[i][j][1] * nrm[a][b][1] + nrm[i][j][2] * nrm[a][b][2];
+                    worst = fmax(worst, acos(fmax(-1.0, fmin(1.0, c))) * (180 / 3.14159265358979323846));
+                }
+            }
+    }
+    return worst;
+}
 
 /* The region rms of `mask` against the skin; truth points p (head frame), eye distance. */
 static int measure_mask(measure *out, const fsp_mask *mask, const skin *s, double p[4][3],
@@ -295,6 +355,7 @@ static int measure_mask(measure *out, const fsp_mask *mask, const skin *s, doubl
         out->feature = fmax(out->feature, sqrt(dd) / eye);
     }
     out->cps = fsp_refine_cp_count(mask);
+    out->turn = max_turn(mask);
     tool_mesh_free(&mesh);
     return 0;
 }
@@ -316,6 +377,7 @@ static int fit_masks(fsp_mask masks[3], const fsp_scan *scan, const char *name)
     rd.levels = 2;
     rd.smooth = g_smooth;
     rd.robust = (int)g_robust;
+    rd.corrections = (int)g_corrections;
     if (!params)
         goto done;
     if (tool_detect_landmarks(&lm, scan, name, NULL) != 0) {
@@ -414,7 +476,7 @@ done:
 static int usage(FILE *f)
 {
     fprintf(f, "usage: refinebench [--data DIR] [--fran DIR] [--heads N] [--resolution U W]\n"
-               "                   [--smooth LAMBDA] [--robust ROUNDS]\n");
+               "                   [--smooth LAMBDA] [--robust ROUNDS] [--corrections ROUNDS]\n");
     return f == stdout ? 0 : 2;
 }
 
@@ -423,7 +485,8 @@ int main(int argc, char **argv)
     const char *data = getenv("FSP_SHARED_DATA"), *fran = "data/fran";
     headrow rows[24];
     int nrow = 0, heads = 4, calib = 0, failed = 0, i, L, k;
-    double sum[3][REGIONS], worst_feature[3] = { 0, 0, 0 }, moved = 0;
+    double sum[3][REGIONS], worst_feature[3] = { 0, 0, 0 }, moved = 0, turn[3] = { 0, 0, 0 };
+    int folded[3] = { 0, 0, 0 };
     int good = 0;
     long n, n2;
     tool_name = "refinebench";
@@ -447,6 +510,9 @@ int main(int argc, char **argv)
         } else if (!strcmp(argv[i], "--smooth") && i + 1 < argc && tool_parse_real(argv[i + 1], &g_smooth) == 0) {
             i++;
         } else if (!strcmp(argv[i], "--robust") && i + 1 < argc && tool_parse_real(argv[i + 1], &g_robust) == 0) {
+            i++;
+        } else if (!strcmp(argv[i], "--corrections") && i + 1 < argc &&
+                   tool_parse_real(argv[i + 1], &g_corrections) == 0) {
             i++;
         } else if (!strcmp(argv[i], "--resolution") && i + 2 < argc &&
                    tool_parse_int(argv[i + 1], 2, 1024, &n) == 0 && tool_parse_int(argv[i + 2], 2, 1024, &n2) == 0) {
@@ -524,6 +590,12 @@ int main(int argc, char **argv)
             moved = fmax(moved, fabs(rows[i].m[L].feature - rows[i].m[0].feature));
         }
         good += rows[i].m[2].feature <= 0.10;
+        printf("%-8s %-6s %12.1f %12.1f %12.1f\n", rows[i].name, "turn", rows[i].m[0].turn, rows[i].m[1].turn,
+               rows[i].m[2].turn);
+        for (L = 0; L < 3; L++) {
+            turn[L] = fmax(turn[L], rows[i].m[L].turn);
+            folded[L] += rows[i].m[L].turn > FOLD_TURN;
+        }
     }
     if (nrow) {
         printf("# mean ratio over %d heads (%d left out): ", nrow, failed);
@@ -537,6 +609,10 @@ int main(int argc, char **argv)
                "level1 %.3f, level2 %.3f (target <= 0.10); within 0.10 on %d of %d heads refined; "
                "refining moved a feature's error by %.4f at most\n",
                worst_feature[0], worst_feature[1], worst_feature[2], good, nrow, moved);
+        printf("# turn: the largest angle between normals 1/64 apart over the overlays (degrees; a fold "
+               "is near 180): unrefined %.1f, level1 %.1f, level2 %.1f at most; above %d on %d, %d, %d "
+               "heads\n",
+               turn[0], turn[1], turn[2], FOLD_TURN, folded[0], folded[1], folded[2]);
     }
     return 0;
 }
