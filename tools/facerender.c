@@ -36,6 +36,7 @@ int main(int argc, char **argv)
 {
     size_t i;
     tool_name = "facerender";
+    tool_time_mark("start");
     if (argc < 2) {
         usage(stderr);
         return TOOL_EXIT_USAGE;

@@ -707,6 +707,41 @@ double tool_now(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
+static double clock_ms(clockid_t id)
+{
+    struct timespec ts;
+    if (clock_gettime(id, &ts) != 0)
+        return 0;
+    return 1e3 * (double)ts.tv_sec + 1e-6 * (double)ts.tv_nsec;
+}
+
+static int g_times = -1;
+static double g_times_start;
+
+int tool_times_on(void)
+{
+    if (g_times < 0) {
+        const char *e = getenv("FACERENDER_TIMES");
+        g_times = e && *e;
+    }
+    return g_times;
+}
+
+void tool_time_mark(const char *what)
+{
+    static pthread_mutex_t lock = PTHREAD_MUTEX_INITIALIZER;
+    double now;
+    if (!tool_times_on())
+        return;
+    now = 1e3 * tool_now();
+    pthread_mutex_lock(&lock);
+    if (g_times_start == 0)
+        g_times_start = now;
+    fprintf(stderr, "time: %-26s wall %8.1f ms  cpu %8.1f ms  thread %8.1f ms\n", what, now - g_times_start,
+            clock_ms(CLOCK_PROCESS_CPUTIME_ID), clock_ms(CLOCK_THREAD_CPUTIME_ID));
+    pthread_mutex_unlock(&lock);
+}
+
 void tool_progress_begin(tool_progress *p, int total, int quiet)
 {
     p->enabled = !quiet && isatty(2);

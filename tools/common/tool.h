@@ -114,6 +114,12 @@ void tool_membuf_free(tool_membuf *m);
 
 /* Monotonic time in seconds. */
 double tool_now(void);
+/* Stage times for benchmarks: when $FACERENDER_TIMES is set (and not empty), prints
+ * "time: WHAT  wall MS  cpu MS  thread MS" on stderr, the wall time since the first mark
+ * (facerender's main makes it), the process's CPU time (every thread) and the calling
+ * thread's, both since the process started. Silent otherwise; safe from any thread. */
+void tool_time_mark(const char *what);
+int tool_times_on(void);
 /* qsort's comparison of doubles, ascending. */
 int tool_cmp_double(const void *a, const void *b);
 /* The median of v[0..n-1], n >= 1; sorts v. */

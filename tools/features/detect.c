@@ -130,7 +130,9 @@ static int g_loading;
 static void *loader(void *unused)
 {
     (void)unused;
+    tool_time_mark("model: load starts");
     g_dlib = tool_dlib_open(NULL, g_dlib_err, sizeof g_dlib_err);
+    tool_time_mark("model: loaded");
     return NULL;
 }
 
@@ -139,7 +141,9 @@ static void *loader(void *unused)
 static tool_dlib *dlib_get(void)
 {
     if (g_loading) {
+        tool_time_mark("model: waited for");
         pthread_join(g_loader, NULL);
+        tool_time_mark("model: wait over");
         g_loading = 0;
     }
     if (!g_dlib && !g_dlib_tried) {
@@ -750,7 +754,9 @@ static int look(pass *ps, const fsp_scan *s, const view *v, int color, shot *sh,
     }
     if (draw(sh, s, v, color, why, whylen) != 0)
         return -1;
+    tool_time_mark("detect: view drawn");
     f = tool_dlib_find(d, sh->grey, VIEW_SIZE, VIEW_SIZE, &ps->face, why, whylen);
+    tool_time_mark("detect: dlib found");
     if (f <= 0)
         return f;
     if (to_surface(ps, s, v, sh, pr) != 0) {
@@ -1023,6 +1029,7 @@ found:
                 }
         }
         refine_five(fd, s, o->refine, color == 0);
+        tool_time_mark("detect: refined");
     }
     {
         double b = dot3(v2.B, front.B), r = dot3(v2.B, front.R), u = dot3(v2.B, front.U);

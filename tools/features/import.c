@@ -533,6 +533,7 @@ static int find_window(tool_import_info *info, const fsp_mesh *mesh, const tool_
     stage(o, 1, "import: head frame   ");
     r = fsp_head_frame_find(&info->frame, mesh, NULL, work, wsize, &diag);
     free(work);
+    tool_time_mark("import: head frame");
     if (r != FSP_OK) {
         tool_report(path, r, &diag);
         return -1;
@@ -546,6 +547,7 @@ static int find_window(tool_import_info *info, const fsp_mesh *mesh, const tool_
         scan_or_report(full, NULL, mesh, &info->frame, &info->full, TOOL_FULL_ROWS,
                        TOOL_FULL_COLS, path) != 0)
         goto done;
+    tool_time_mark("import: full turn");
     w = info->full;
     if (o->region == TOOL_REGION_CELLS) {
         fsp_scan_window_cells(&w, &info->full, TOOL_FULL_ROWS, TOOL_FULL_COLS, o->r0, o->r1,
@@ -562,6 +564,7 @@ static int find_window(tool_import_info *info, const fsp_mesh *mesh, const tool_
             if (face_the_face(info, &det, full, mesh, path) != 0)
                 goto done;
             guided = 1;
+            tool_time_mark("import: faced");
         }
         front = info->full;
         stage(o, 3, "import: face region  ");
@@ -575,11 +578,13 @@ static int find_window(tool_import_info *info, const fsp_mesh *mesh, const tool_
             scan_or_report(coarse, NULL, mesh, &info->frame, &front, COARSE_ROWS, COARSE_COLS,
                            path) != 0)
             goto done;
+        tool_time_mark("import: coarse grid");
         tool_detect_guide(guided ? &det : NULL, coarse);
         if (tool_detect_hinted(&cdet, coarse, &tool_detect_options, path,
                                "give --region whole or R0:R1,C0:C1 to choose the window "
                                "(fit and au learn: and --landmarks FILE.fsl)") != 0)
             goto done;
+        tool_time_mark("import: coarse points");
         info->coarse_lm = cdet.found.lm;
         info->have_landmarks = 1;
         info->coarse_det = cdet;
@@ -772,6 +777,7 @@ fsp_scan *tool_import(const char *path, const tool_import_opts *o, tool_import_i
         tool_detect_preload(&tool_detect_options);
     if (load_mesh(&mesh, path, o->texture || o->no_material ? NULL : &text, &tlen) != 0)
         return NULL;
+    tool_time_mark("import: mesh read");
     info.nvertices = mesh.nvertices;
     info.ntriangles = mesh.ntriangles;
     info.legacy = o->legacy;
@@ -830,6 +836,7 @@ fsp_scan *tool_import(const char *path, const tool_import_opts *o, tool_import_i
         if (scan_or_report(scan, st, &mesh, &info.frame, &info.window, rows, cols, path) != 0)
             goto done;
     }
+    tool_time_mark("import: grid");
     stage(o, 5, "import: colour       ");
     if (have_tex) {
         for (i = 0; i < scan->rows * scan->cols; i++)
