@@ -1,5 +1,6 @@
 /* tools/cmd_fit.c — facerender synth, fit, eval: the scan-to-mask part of the CLI. */
 #include <math.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -603,6 +604,31 @@ static int make_params(const fit_opts *o)
     return 0;
 }
 
+/* The fit again with its error figures (report.errors and the rounds), beside the
+ * refinement: the error run is the same fit from the same inputs, so its mask is the one
+ * refined, and on two cores its cost leaves the path to the written mask. */
+typedef struct error_run {
+    fsp_mask mask;
+    const fsp_scan *scan;
+    const fsp_params *params;
+    fsp_fit_desc desc;
+    fsp_fit_report rep;
+    fsp_diag diag;
+    fsp_result r;
+} error_run;
+
+static void *error_run_main(void *arg)
+{
+    error_run *e = arg;
+    size_t wsize = fsp_fit_workspace_size(e->scan);
+    void *work = malloc(wsize);
+    e->r = FSP_E_BUFFER;
+    if (work)
+        e->r = fsp_fit_grid(&e->mask, e->scan, e->params, &e->desc, work, wsize, &e->rep, &e->diag);
+    free(work);
+    return NULL;
+}
+
 int cmd_fit(int argc, char **argv)
 {
     static fsp_mask mask;
@@ -614,6 +640,9 @@ int cmd_fit(int argc, char **argv)
     size_t wsize;
     void *work;
     double t0, ms;
+    error_run *er;
+    pthread_t er_thread;
+    int er_threaded = 0;
     tool_out mo;
     tool_progress prog;
     char texpath[4096] = "", texture[FSP_PATH_MAX] = "";
@@ -671,6 +700,7 @@ int cmd_fit(int argc, char **argv)
         tool_progress_end(&prog);
         return TOOL_EXIT_FAIL;
     }
+    tool_time_mark("fit: points");
     tool_progress_step(&prog, TOOL_IMPORT_STAGES + 1, "fit: fitting         ");
     wsize = fsp_fit_workspace_size(g_scan);
     work = malloc(wsize);
@@ -688,22 +718,36 @@ int cmd_fit(int argc, char **argv)
     desc.corrections = o.corrections;
     desc.smooth = o.smooth;
     desc.hold_radius = o.hold;
-    /* Timed without the error figures, after a first run has mapped the workspace and
-     * filled the caches: `ms` is the fit alone. */
-    desc.skip_errors = 1;
-    r = fsp_fit_grid(&mask, g_scan, g_params, &desc, work, wsize, &rep, &diag);
-    t0 = tool_now();
-    if (r == FSP_OK)
-        r = fsp_fit_grid(&mask, g_scan, g_params, &desc, work, wsize, &rep, &diag);
-    ms = 1e3 * (tool_now() - t0);
-    if (r == FSP_OK) {
-        desc.skip_errors = 0;
-        r = fsp_fit_grid(&mask, g_scan, g_params, &desc, work, wsize, &rep, &diag);
+    if (!(er = malloc(sizeof *er))) {
+        free(work);
+        tool_progress_end(&prog);
+        tool_error("out of memory");
+        return TOOL_EXIT_FAIL;
     }
+    er->mask = mask;
+    /* Timed without the error figures, the workspace's pages mapped first: `ms` is the
+     * fit alone. */
+    memset(work, 0, wsize);
+    desc.skip_errors = 1;
+    t0 = tool_now();
+    r = fsp_fit_grid(&mask, g_scan, g_params, &desc, work, wsize, &rep, &diag);
+    ms = 1e3 * (tool_now() - t0);
     free(work);
+    tool_time_mark("fit: fitted");
+    if (r == FSP_OK) {
+        er->scan = g_scan;
+        er->params = g_params;
+        er->desc = desc;
+        er->desc.skip_errors = 0;
+        memset(&er->diag, 0, sizeof er->diag);
+        er->diag.index = -1;
+        /* one core or no thread: the error run after the refinement instead */
+        er_threaded = pthread_create(&er_thread, NULL, error_run_main, er) == 0;
+    }
     tool_progress_step(&prog, TOOL_IMPORT_STAGES + 2, "fit: done            ");
     tool_progress_end(&prog);
     if (r != FSP_OK) {
+        free(er);
         tool_report(o.scan, r, &diag);
         if (r == FSP_E_TOO_FEW_POINTS && o.smooth == FSP_FIT_SMOOTH_AUTO)
             tool_error("%s: nothing written; --smooth LAMBDA (auto's is %g) insists, the smoothness "
@@ -718,8 +762,23 @@ int cmd_fit(int argc, char **argv)
             tool_error("warning: %s: %d of the %d control points are not decided by the data: "
                        "--smooth %g alone shapes them", o.scan, rep.undetermined, FSP_MASK_CPS, o.smooth);
     }
-    if (fit_refine_run(&o.refine, &mask, g_scan, g_params, o.scan) != 0)
+    st = fit_refine_run(&o.refine, &mask, g_scan, g_params, o.scan);
+    tool_time_mark("fit: refined");
+    if (er_threaded)
+        pthread_join(er_thread, NULL);
+    else
+        error_run_main(er);
+    tool_time_mark("fit: errors");
+    r = er->r;
+    rep = er->rep;
+    diag = er->diag;
+    free(er);
+    if (st != 0)
         return TOOL_EXIT_FAIL;
+    if (r != FSP_OK) {
+        tool_report(o.scan, r, &diag);
+        return TOOL_EXIT_FAIL;
+    }
     if (tool_check_mask_finite(&mask, o.out) || errors_finite(&rep, o.scan))
         return TOOL_EXIT_FAIL;
     if (o.texture_out)
@@ -772,6 +831,7 @@ int cmd_fit(int argc, char **argv)
     if (g_points.have)
         locate_points(&g_points, &mask, g_scan);
     print_report(&o, &rep, ms, 1);
+    tool_time_mark("fit: written");
     return TOOL_EXIT_OK;
 }
 
