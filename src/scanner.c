@@ -403,17 +403,30 @@ static fsp_result radius_scan(fsp_scan *s, const fsp_mesh *mesh, const fsp_head_
  * both are valid, divided by the mean radius; *pairs counts them. */
 static fsp_real asymmetry(const fsp_scan *s, int sum, long *pairs)
 {
-    int g, c, cols = s->cols;
+    int g, c, cols = s->cols, m0 = (sum % cols + cols) % cols;
     fsp_real acc = 0, racc = 0;
     long n = 0;
+    /* The partner m = (sum - c) mod cols falls by one as c rises: m0 - c up to c = m0,
+     * m0 + cols - c after. The pairs with m > c are c < m0 - c and m0 < c < m0 + cols - c,
+     * taken in rising c as before (the same sums in the same order). */
     for (g = 0; g < s->rows; g++) {
         const int base = g * cols;
-        for (c = 0; c < cols; c++) {
-            int m = ((sum - c) % cols + cols) % cols;
-            if (m <= c || !s->valid[base + c] || !s->valid[base + m])
+        const unsigned char *val = s->valid + base;
+        fsp_real(*x)[3] = s->xyz + base;
+        for (c = 0; 2 * c < m0; c++) {
+            int m = m0 - c;
+            if (!val[c] || !val[m])
                 continue;
-            acc += fabs(s->xyz[base + c][0] - s->xyz[base + m][0]);
-            racc += s->xyz[base + c][0] + s->xyz[base + m][0];
+            acc += fabs(x[c][0] - x[m][0]);
+            racc += x[c][0] + x[m][0];
+            n++;
+        }
+        for (c = m0 + 1; 2 * c < m0 + cols; c++) {
+            int m = m0 + cols - c;
+            if (!val[c] || !val[m])
+                continue;
+            acc += fabs(x[c][0] - x[m][0]);
+            racc += x[c][0] + x[m][0];
             n++;
         }
     }
