@@ -11,6 +11,7 @@
 #include <mutex>
 #include <new>
 #include <string>
+#include <thread>
 
 #include <dlib/image_processing.h>
 #include <dlib/image_processing/frontal_face_detector.h>
@@ -18,12 +19,29 @@
 namespace {
 
 // The model, loaded once: the predictor is only read after loading, so threads share it.
+// The face detector is decoded once too (dlib decompresses it from a string compiled into
+// the library, a third of a second): each tool_dlib gets a copy, as a detector object is
+// not shared between threads.
 struct model_store {
     std::mutex lock;
     std::string path;
     dlib::shape_predictor *sp = nullptr;
+    dlib::frontal_face_detector *detector = nullptr;
     double seconds = 0;
 };
+
+// Decodes the store's detector unless it is there; a failure leaves it NULL and says why.
+void decode_detector(model_store &s, std::string &why)
+{
+    try {
+        if (!s.detector)
+            s.detector = new dlib::frontal_face_detector(dlib::get_frontal_face_detector());
+    } catch (const std::exception &e) {
+        why = e.what();
+    } catch (...) {
+        why = "an unknown error";
+    }
+}
 
 model_store &store()
 {
@@ -68,6 +86,7 @@ extern "C" tool_dlib *tool_dlib_open(const char *model, char *err, size_t errlen
         std::string path = model ? model : tool_dlib_model_path();
         {
             std::lock_guard<std::mutex> g(s.lock);
+            std::string why;
             if (!s.sp || s.path != path) {
                 auto t0 = std::chrono::steady_clock::now();
                 std::ifstream probe(path, std::ios::binary);
@@ -77,12 +96,28 @@ extern "C" tool_dlib *tool_dlib_open(const char *model, char *err, size_t errlen
                     return nullptr;
                 }
                 probe.close();
-                dlib::shape_predictor *sp = new dlib::shape_predictor;
+                // The detector is decoded beside the model's reading (both are about the
+                // CPU, neither needs the other); where no thread starts, after it.
+                std::thread decoder;
                 try {
+                    decoder = std::thread(decode_detector, std::ref(s), std::ref(why));
+                } catch (...) {
+                }
+                dlib::shape_predictor *sp = nullptr;
+                std::string bad;
+                try { // nothing may leave before the join (a joinable thread would abort)
+                    sp = new dlib::shape_predictor;
                     dlib::deserialize(path) >> *sp;
                 } catch (const std::exception &e) {
+                    bad = e.what();
+                } catch (...) {
+                    bad = "an unknown error";
+                }
+                if (decoder.joinable())
+                    decoder.join();
+                if (!bad.empty()) {
                     delete sp;
-                    set_err(err, errlen, path + ": not a dlib shape predictor model (" + e.what() + ")");
+                    set_err(err, errlen, path + ": not a dlib shape predictor model (" + bad + ")");
                     return nullptr;
                 }
                 if (sp->num_parts() != 68) {
@@ -96,10 +131,15 @@ extern "C" tool_dlib *tool_dlib_open(const char *model, char *err, size_t errlen
                 s.path = path;
                 s.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
             }
+            decode_detector(s, why);
+            if (!s.detector) {
+                set_err(err, errlen, "dlib: the face detector: " + why);
+                return nullptr;
+            }
             d = new tool_dlib;
             d->sp = s.sp;
+            d->detector = *s.detector;
         }
-        d->detector = dlib::get_frontal_face_detector();
         return d;
     } catch (const std::exception &e) {
         delete d;
