@@ -123,6 +123,7 @@ int cmd_landmarks(int argc, char **argv)
     tool_detect_preload(opt);
     if (!(scan = tool_load_scan(in)))
         return TOOL_EXIT_FAIL;
+    tool_detect_warm(opt, scan->has_color); /* beside the model's load */
     if (tool_detect(&det, scan, opt, in) != 0) {
         free(scan);
         return TOOL_EXIT_FAIL;

@@ -60,6 +60,11 @@ typedef struct fsp_renderer fsp_renderer;
  * context or framebuffer can be made (diag holds the GL reason), or FSP_E_NOMEM. */
 fsp_result fsp_renderer_create(fsp_renderer **out, const fsp_renderer_desc *desc, fsp_diag *diag);
 void fsp_renderer_destroy(fsp_renderer *r);
+/* A renderer draws in one thread at a time: creating, drawing and reading make its context
+ * current in the calling thread, and it stays so. Release ends that in the calling thread,
+ * so that another thread may take the renderer next (e.g. one that set it up while the
+ * other did other work). A later call from this thread makes it current again. */
+void fsp_renderer_release(fsp_renderer *r);
 
 /* "OpenGL 4.5 (Core Profile) Mesa 22.3.6, llvmpipe ..., 4x MSAA" — for logs. */
 const char *fsp_renderer_info(const fsp_renderer *r);

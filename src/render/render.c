@@ -68,6 +68,12 @@ void fspi_render_diag(fsp_diag *diag, const char *field, const char *fmt, ...)
     va_end(ap);
 }
 
+void fsp_renderer_release(fsp_renderer *r)
+{
+    if (r && OSMesaGetCurrentContext() == r->ctx)
+        OSMesaMakeCurrent(NULL, NULL, 0, 0, 0);
+}
+
 /* Makes r's context current only when it is not: each OSMesaMakeCurrent call allocates. */
 static void make_current(fsp_renderer *r)
 {

@@ -125,7 +125,8 @@ static char g_dlib_err[600];
 static int g_dlib_tried;
 
 static pthread_t g_loader;
-static int g_loading;
+static int g_loading, g_loaded, g_predrawn;
+static pthread_mutex_t g_load_lock = PTHREAD_MUTEX_INITIALIZER;
 
 static void *loader(void *unused)
 {
@@ -133,7 +134,22 @@ static void *loader(void *unused)
     tool_time_mark("model: load starts");
     g_dlib = tool_dlib_open(NULL, g_dlib_err, sizeof g_dlib_err);
     tool_time_mark("model: loaded");
+    pthread_mutex_lock(&g_load_lock);
+    g_loaded = 1;
+    pthread_mutex_unlock(&g_load_lock);
     return NULL;
+}
+
+/* 1 while the loader thread still reads the model. */
+static int still_loading(void)
+{
+    int busy;
+    if (!g_loading)
+        return 0;
+    pthread_mutex_lock(&g_load_lock);
+    busy = !g_loaded;
+    pthread_mutex_unlock(&g_load_lock);
+    return busy;
 }
 
 /* The process's detector: opened on first use, or waited for when tool_detect_preload
@@ -153,8 +169,17 @@ static tool_dlib *dlib_get(void)
     return g_dlib;
 }
 
+static pthread_t g_warmer;
+static int g_warming;
+
 static fsp_renderer *renderer_get(char *why, size_t whylen)
 {
+    if (g_warming && !pthread_equal(pthread_self(), g_warmer)) {
+        tool_time_mark("render: waited for");
+        pthread_join(g_warmer, NULL);
+        tool_time_mark("render: wait over");
+        g_warming = 0;
+    }
     if (!g_renderer) {
         fsp_renderer_desc d;
         fsp_diag diag = { 0, 0, -1, "", "" };
@@ -303,6 +328,58 @@ static int draw(shot *sh, const fsp_scan *s, const view *v, int color, char *why
         sh->grey[i] = (unsigned char)(g + 0.5);
     }
     return 0;
+}
+
+/* The views' renderer made ready beside other work, in two parts, neither of which
+ * changes a picture:
+ *  - warmer (a thread started by tool_detect_warm): the renderer created and a small grid
+ *    drawn and read the way the views are, with the colour or without (the context, the
+ *    shaders and their compiled variants, a fifth of a second of CPU); then released to
+ *    the thread that draws the views;
+ *  - warm_draw in that thread, while it would wait for the model anyway: a grid of the
+ *    size of the grid about to be detected on, drawn once. A thread's first draw of a
+ *    large grid costs 0.2 s of CPU (256 x 256; a later one 15 ms: llvmpipe's buffers
+ *    taken fresh from the heap of the thread that draws), whichever thread drew before.
+ * A failure here is met again, and reported, by the views. */
+static int g_warm_color;
+
+static void warm_draw(int rows, int cols, int color)
+{
+    char why[300];
+    fsp_scan *s = tool_scan_new(rows, cols);
+    shot *sh = malloc(sizeof *sh);
+    view v;
+    int r, c, k;
+    if (s && sh) {
+        memset(&v, 0, sizeof v);
+        v.U[1] = v.B[2] = v.R[0] = 1;
+        s->has_color = color;
+        for (r = 0; r < rows; r++)
+            for (c = 0; c < cols; c++) {
+                int i = r * cols + c;
+                s->valid[i] = 1;
+                s->xyz[i][0] = c;
+                s->xyz[i][1] = -r;
+                s->xyz[i][2] = 0.1 * ((r + c) % 2);
+                for (k = 0; k < 3; k++)
+                    s->rgb[i][k] = 0.5f;
+            }
+        if (frame_all(&v, s) == 0)
+            (void)draw(sh, s, &v, color, why, sizeof why);
+    }
+    free(s);
+    free(sh);
+}
+
+static void *warmer(void *unused)
+{
+    (void)unused;
+    tool_time_mark("render: warm-up starts");
+    warm_draw(8, 8, g_warm_color);
+    if (g_renderer)
+        fsp_renderer_release(g_renderer);
+    tool_time_mark("render: warmed");
+    return NULL;
 }
 
 /* The samples seen by a view: image position (x, y in pixels) and depth from the eye; and
@@ -1204,6 +1281,20 @@ void tool_detect_preload(const tool_detect_opts *o)
 #endif
 }
 
+void tool_detect_warm(const tool_detect_opts *o, int color)
+{
+#ifdef FSP_HAVE_DLIB
+    if (g_warming || g_renderer || !tool_detect_would_use_dlib(o))
+        return;
+    g_warm_color = color && !(o && o->no_color);
+    if (pthread_create(&g_warmer, NULL, warmer, NULL) == 0)
+        g_warming = 1;
+#else
+    (void)o;
+    (void)color;
+#endif
+}
+
 int tool_detect_option(int argc, char **argv, int *i)
 {
     if (strcmp(argv[*i], "--detector"))
@@ -1239,6 +1330,17 @@ int tool_detect_hinted(tool_detection *out, const fsp_scan *scan, const tool_det
         o = &none;
     }
 #ifdef FSP_HAVE_DLIB
+    /* The first detection of the run, while the model still loads: this thread's first
+     * large draw now, instead of after the wait (see warm_draw). */
+    if (want != TOOL_DETECTOR_GEOMETRIC && !g_predrawn && still_loading()) {
+        char tmp[300];
+        g_predrawn = 1;
+        if (renderer_get(tmp, sizeof tmp)) {
+            tool_time_mark("render: first draw");
+            warm_draw(scan->rows, scan->cols, scan->has_color && !o->no_color);
+            tool_time_mark("render: first draw done");
+        }
+    }
     if (want == TOOL_DETECTOR_AUTO && !dlib_get()) {
         snprintf(d.note, sizeof d.note, "auto: dlib's model is not available (%.200s)", g_dlib_err);
         want = TOOL_DETECTOR_GEOMETRIC;

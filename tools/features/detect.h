@@ -83,6 +83,12 @@ int tool_detect_would_use_dlib(const tool_detect_opts *o);
  * detection waits for it. */
 void tool_detect_preload(const tool_detect_opts *o);
 
+/* Starts the views' renderer in a thread when a detection with `o` would use dlib, and
+ * draws a small grid with it the way the views of a grid with colour (`color`) or
+ * without will be drawn, so that the renderer's set-up and its shader compiles overlap
+ * the caller's work; the first view waits for it. The points found do not change. */
+void tool_detect_warm(const tool_detect_opts *o, int color);
+
 /* The last successful detection of this run (for reports), or NULL. */
 const tool_detection *tool_detect_last(void);
 

@@ -803,6 +803,9 @@ fsp_scan *tool_import(const char *path, const tool_import_opts *o, tool_import_i
         if (k > 0)
             info.texture_source = TOOL_TEXTURE_MATERIAL;
     }
+    /* the views of the auto region are drawn with the colour where the mesh has one */
+    if (!o->legacy && o->region == TOOL_REGION_AUTO)
+        tool_detect_warm(&tool_detect_options, info.texture_source != TOOL_TEXTURE_NONE);
     if (info.texture_source != TOOL_TEXTURE_NONE) {
         if (tool_image_read(&tex, info.texture) != 0)
             goto done;
