@@ -343,11 +343,10 @@ static int draw(shot *sh, const fsp_scan *s, const view *v, int color, char *why
  * A failure here is met again, and reported, by the views. */
 static int g_warm_color;
 
-static void warm_draw(int rows, int cols, int color)
+static void warm_draw(int rows, int cols, int color, shot *sh)
 {
     char why[300];
     fsp_scan *s = tool_scan_new(rows, cols);
-    shot *sh = malloc(sizeof *sh);
     view v;
     int r, c, k;
     if (s && sh) {
@@ -368,14 +367,19 @@ static void warm_draw(int rows, int cols, int color)
             (void)draw(sh, s, &v, color, why, sizeof why);
     }
     free(s);
-    free(sh);
 }
+
+/* The views' pictures (the drawing thread's; warm_draw's first large draw maps it too). */
+static shot g_shot;
 
 static void *warmer(void *unused)
 {
     (void)unused;
+    shot *sh = malloc(sizeof *sh);
     tool_time_mark("render: warm-up starts");
-    warm_draw(8, 8, g_warm_color);
+    if (sh)
+        warm_draw(8, 8, g_warm_color, sh);
+    free(sh);
     if (g_renderer)
         fsp_renderer_release(g_renderer);
     tool_time_mark("render: warmed");
@@ -961,7 +965,7 @@ static int write_overlay(const char *path, const shot *sh, const pass *ps)
 static int dlib_points(tool_detection *out, const fsp_scan *s, const tool_detect_opts *o, const tool_detection *guide,
                        const double gc[3], double gk, char *why, size_t whylen)
 {
-    static shot sh;
+    shot *const sh = &g_shot;
     static const double tries[][2] = { { 0, 0 }, { -30, 0 }, { 30, 0 }, { 0, -15 }, { 0, 15 },
                                        { 180, 0 }, { 90, 0 }, { -90, 0 } };
     projected pr;
@@ -1011,7 +1015,7 @@ static int dlib_points(tool_detection *out, const fsp_scan *s, const tool_detect
                 p1->face.score = guide->score;
                 face_view(&v2, &v1, p1);
                 out->views++;
-                f = look(p2, s, &v2, color, &sh, &pr, why, whylen);
+                f = look(p2, s, &v2, color, sh, &pr, why, whylen);
                 if (f < 0)
                     goto done;
                 if (f > 0 && p2->face.score >= TOOL_DLIB_MIN_SCORE)
@@ -1027,7 +1031,7 @@ static int dlib_points(tool_detection *out, const fsp_scan *s, const tool_detect
         if (frame_all(&v1, s) != 0)
             continue; /* seen edge-on: nothing to draw from there */
         out->views++;
-        f = look(p1, s, &v1, color, &sh, &pr, why, whylen);
+        f = look(p1, s, &v1, color, sh, &pr, why, whylen);
         if (f < 0)
             goto done;
     }
@@ -1044,13 +1048,13 @@ static int dlib_points(tool_detection *out, const fsp_scan *s, const tool_detect
         goto found;
     }
     out->views++;
-    f = look(p2, s, &v2, color, &sh, &pr, why, whylen);
+    f = look(p2, s, &v2, color, sh, &pr, why, whylen);
     if (f < 0)
         goto done;
     if (f == 0) { /* the first view's points stand */
         *p2 = *p1;
         v2 = v1;
-        if (draw(&sh, s, &v1, color, why, whylen) != 0)
+        if (draw(sh, s, &v1, color, why, whylen) != 0)
             goto done;
     }
 found:
@@ -1115,7 +1119,7 @@ found:
         memcpy(out->view_dir, v2.B, sizeof v2.B);
     }
     out->used = TOOL_DETECTOR_DLIB;
-    if (o->overlay && write_overlay(o->overlay, &sh, p2) != 0) {
+    if (o->overlay && write_overlay(o->overlay, sh, p2) != 0) {
         snprintf(why, whylen, "the overlay was not written");
         goto done;
     }
@@ -1337,7 +1341,7 @@ int tool_detect_hinted(tool_detection *out, const fsp_scan *scan, const tool_det
         g_predrawn = 1;
         if (renderer_get(tmp, sizeof tmp)) {
             tool_time_mark("render: first draw");
-            warm_draw(scan->rows, scan->cols, scan->has_color && !o->no_color);
+            warm_draw(scan->rows, scan->cols, scan->has_color && !o->no_color, &g_shot);
             tool_time_mark("render: first draw done");
         }
     }
