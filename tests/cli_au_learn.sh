@@ -157,6 +157,22 @@ learn() { # learn IDENTITY: expression meshes of IDENTITY, its true points, the 
 check learn_on_identity000 learn identity000
 check learn_on_identity001 learn identity001
 check learned_table_lists $FR au --list --au-table "$T/identity000.fau"
+# au learn finds the points on the neutral and reads dlib's model once, however many
+# shapes it learns (the stage times count the reads).
+if $FR landmarks --help | grep -q 'dlib when its model is installed' &&
+  [ -r "${FSP_DLIB_MODEL:-/usr/share/dlib/shape_predictor_68_face_landmarks.dat}" ]; then
+  [ -f "$T/identity000-browInnerUp_L.obj" ] || sh tools/data/ict_expression.sh "$I/identity000.obj" \
+    "$I/generic_neutral_mesh.obj" "$I/browInnerUp_L.obj" >"$T/identity000-browInnerUp_L.obj"
+  if FACERENDER_TIMES=1 "$FR" au learn --neutral "$I/identity000.obj" --rows $R --cols $R -o "$T/once.fau" \
+    --shape "12L=$T/identity000-mouthSmile_L.obj" --shape "1=$T/identity000-browInnerUp_L.obj" >/dev/null 2>"$T/once.err"; then
+    [ "$(grep -c '^time: model: reading the file' "$T/once.err")" = 1 ] && ok au_learn_reads_the_model_once \
+      || { no au_learn_reads_the_model_once; grep '^time: model' "$T/once.err" | sed 's/^/  /'; }
+  else
+    no au_learn_reads_the_model_once; sed 's/^/  /' "$T/once.err"
+  fi
+else
+  echo "skip au_learn_reads_the_model_once (no dlib or no 68-point model)"
+fi
 grep -q '^12L ' "$T/out" && { [ -n "$FSP_SANITIZED" ] || grep -q '^26 ' "$T/out"; } && ok learned_table_has_the_aus || no learned_table_has_the_aus
 # transfer TABLE0 TABLE1 N LABEL: the relative difference per AU, |D0 - D1| / |D0| over the
 # control points of either table, printed; fails unless the tables hold N AUs, each within 0.25.

@@ -120,4 +120,35 @@ expect_exit corrupt_model_is_named 1 "bad.dat: not a dlib shape predictor model"
 # auto without a usable model: the geometric detector, and the JSON says why
 FSP_DLIB_MODEL=$T/none.dat $FR landmarks "$T/ict.fsg" --json >"$T/j" 2>/dev/null && grep -q '"detector": "geometric"' "$T/j" \
   && grep -q '"note": "auto: dlib' "$T/j" && ok auto_without_model_is_geometric_and_says_so || no auto_without_model_is_geometric_and_says_so
+
+# ---- fit MESH's threads ----
+# The model's load, the views' renderer and the fit's error run work on threads of their
+# own beside the main one; held to one core (every thread's work in turn, in another
+# order) the mask and the report are the same (the fit's ms aside).
+M=data/ict/generic_neutral_mesh.obj.gz
+FIT="fit $M --rows 100 --cols 100"
+$FR $FIT -o "$T/m2.fsm" >"$T/m2.txt" 2>"$T/m2.err" || no fit_mesh_runs
+if command -v taskset >/dev/null 2>&1; then
+  if taskset -c 0 $FR $FIT -o "$T/m1.fsm" >"$T/m1.txt" 2>"$T/m1.err"; then
+    grep -v '^ms ' "$T/m1.txt" >"$T/m1.rep"
+    grep -v '^ms ' "$T/m2.txt" >"$T/m2.rep"
+    cmp -s "$T/m1.fsm" "$T/m2.fsm" && cmp -s "$T/m1.rep" "$T/m2.rep" && grep -q '^rms_closest' "$T/m1.rep" \
+      && ok fit_mesh_on_one_core_gives_the_same_mask_and_report || no fit_mesh_on_one_core_gives_the_same_mask_and_report
+  else
+    no fit_mesh_on_one_core_runs; sed 's/^/  /' "$T/m1.err"
+  fi
+else
+  skip fit_mesh_on_one_core_gives_the_same_mask_and_report "(no taskset)"
+fi
+# The stage times only when asked for: each stage once, the model read once.
+! grep -q '^time: ' "$T/m2.err" && ok stage_times_only_when_asked || no stage_times_only_when_asked
+FACERENDER_TIMES=1 $FR $FIT -o "$T/m3.fsm" >/dev/null 2>"$T/m3.err"
+[ "$(grep -c '^time: model: reading the file' "$T/m3.err")" = 1 ] && grep -q '^time: import: head frame ' "$T/m3.err" \
+  && grep -q '^time: fit: written ' "$T/m3.err" && cmp -s "$T/m2.fsm" "$T/m3.fsm" \
+  && ok stage_times_name_the_stages || no stage_times_name_the_stages
+# A missing or broken model while the mesh is read and scanned: named, exit 1, no mask.
+expect fit_mesh_missing_model_is_named 1 "none.dat: the 68-point shape model cannot be opened" "$T/n.fsm" \
+  env FSP_DLIB_MODEL="$T/none.dat" $FR $FIT -o "$T/n.fsm" --detector dlib
+expect fit_mesh_corrupt_model_is_named 1 "bad.dat: not a dlib shape predictor model" "$T/c.fsm" \
+  env FSP_DLIB_MODEL="$T/bad.dat" $FR $FIT -o "$T/c.fsm" --detector dlib
 exit 0

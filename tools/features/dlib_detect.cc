@@ -16,6 +16,8 @@
 #include <dlib/image_processing.h>
 #include <dlib/image_processing/frontal_face_detector.h>
 
+extern "C" void tool_time_mark(const char *what); // tools/common/tool.h (C, never throws)
+
 namespace {
 
 // The model, loaded once: the predictor is only read after loading, so threads share it.
@@ -34,8 +36,10 @@ struct model_store {
 void decode_detector(model_store &s, std::string &why)
 {
     try {
-        if (!s.detector)
+        if (!s.detector) {
             s.detector = new dlib::frontal_face_detector(dlib::get_frontal_face_detector());
+            tool_time_mark("model: face detector decoded");
+        }
     } catch (const std::exception &e) {
         why = e.what();
     } catch (...) {
@@ -107,6 +111,7 @@ extern "C" tool_dlib *tool_dlib_open(const char *model, char *err, size_t errlen
                 std::string bad;
                 try { // nothing may leave before the join (a joinable thread would abort)
                     sp = new dlib::shape_predictor;
+                    tool_time_mark("model: reading the file");
                     dlib::deserialize(path) >> *sp;
                 } catch (const std::exception &e) {
                     bad = e.what();
