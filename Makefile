@@ -85,6 +85,14 @@ $(B)/obj/%.o: %.cc $(B)/flags
 	@mkdir -p $(@D)
 	$(CXX) $(CXXFLAGS) $(WERROR) $(EXTRA) -MMD -MP -Itools/features $(DLIB_PKG_CFLAGS) -c $< -o $@
 $(B)/obj/tools/features/detect.o: OUT_CFLAGS += $(DLIB_CFLAGS)
+# dlib's face detector serialised once here (tools/data/gen_face_detector.cc): reading the
+# bytes takes milliseconds where dlib's own decompression takes 0.3 s of CPU at each start.
+$(B)/gen/face_detector.inc: tools/data/gen_face_detector.cc $(B)/flags
+	@mkdir -p $(@D)
+	$(CXX) $(CXXFLAGS) $(DLIB_PKG_CFLAGS) $< -o $(B)/gen/gen_face_detector $(DLIB_LIBS)
+	$(B)/gen/gen_face_detector >$@.tmp && mv $@.tmp $@
+$(B)/obj/tools/features/dlib_detect.o: $(B)/gen/face_detector.inc
+$(B)/obj/tools/features/dlib_detect.o: CXXFLAGS += -I$(B)/gen
 
 $(CORE_LIB): $(call obj,$(CORE_SRC))
 	@rm -f $@

@@ -10,20 +10,23 @@
 #include <fstream>
 #include <mutex>
 #include <new>
+#include <sstream>
 #include <string>
-#include <thread>
 
 #include <dlib/image_processing.h>
 #include <dlib/image_processing/frontal_face_detector.h>
 
 extern "C" void tool_time_mark(const char *what); // tools/common/tool.h (C, never throws)
 
+#include "face_detector.inc" // face_detector_bytes, face_detector_size: made by the build
+
 namespace {
 
 // The model, loaded once: the predictor is only read after loading, so threads share it.
-// The face detector is decoded once too (dlib decompresses it from a string compiled into
-// the library, a third of a second): each tool_dlib gets a copy, as a detector object is
-// not shared between threads.
+// The face detector is read once too, from the bytes the build serialised it to
+// (tools/data/gen_face_detector.cc; dlib's own get_frontal_face_detector decompresses a
+// copy compiled into the library, a third of a second, and stands in should the bytes not
+// read): each tool_dlib gets a copy, as a detector object is not shared between threads.
 struct model_store {
     std::mutex lock;
     std::string path;
@@ -32,13 +35,26 @@ struct model_store {
     double seconds = 0;
 };
 
-// Decodes the store's detector unless it is there; a failure leaves it NULL and says why.
+// Reads the store's detector unless it is there; a failure leaves it NULL and says why.
 void decode_detector(model_store &s, std::string &why)
 {
     try {
         if (!s.detector) {
-            s.detector = new dlib::frontal_face_detector(dlib::get_frontal_face_detector());
-            tool_time_mark("model: face detector decoded");
+            dlib::frontal_face_detector *d = new dlib::frontal_face_detector;
+            try {
+                std::istringstream in(std::string(reinterpret_cast<const char *>(face_detector_bytes),
+                                                  face_detector_size));
+                dlib::deserialize(*d, in);
+            } catch (...) {
+                try {
+                    *d = dlib::get_frontal_face_detector();
+                } catch (...) {
+                    delete d;
+                    throw;
+                }
+            }
+            s.detector = d;
+            tool_time_mark("model: face detector read");
         }
     } catch (const std::exception &e) {
         why = e.what();
@@ -100,16 +116,9 @@ extern "C" tool_dlib *tool_dlib_open(const char *model, char *err, size_t errlen
                     return nullptr;
                 }
                 probe.close();
-                // The detector is decoded beside the model's reading (both are about the
-                // CPU, neither needs the other); where no thread starts, after it.
-                std::thread decoder;
-                try {
-                    decoder = std::thread(decode_detector, std::ref(s), std::ref(why));
-                } catch (...) {
-                }
                 dlib::shape_predictor *sp = nullptr;
                 std::string bad;
-                try { // nothing may leave before the join (a joinable thread would abort)
+                try {
                     sp = new dlib::shape_predictor;
                     tool_time_mark("model: reading the file");
                     dlib::deserialize(path) >> *sp;
@@ -118,8 +127,6 @@ extern "C" tool_dlib *tool_dlib_open(const char *model, char *err, size_t errlen
                 } catch (...) {
                     bad = "an unknown error";
                 }
-                if (decoder.joinable())
-                    decoder.join();
                 if (!bad.empty()) {
                     delete sp;
                     set_err(err, errlen, path + ": not a dlib shape predictor model (" + bad + ")");
