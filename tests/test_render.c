@@ -1,6 +1,7 @@
 /* tests/test_render.c — librender: the OSMesa renderer, the hole texture, PNG and OpenEXR.
  * Images are small (64 x 64 .. 96 x 80) so the suite stays fast under llvmpipe and ASan. */
 #include <math.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -15,6 +16,8 @@
 #if defined(__GNUC__)
 #pragma GCC diagnostic pop
 #endif
+
+#include <GL/osmesa.h>
 
 #include "facespline/facs.h"
 #include "facespline/render.h"
@@ -486,6 +489,65 @@ static void rendering_is_deterministic_across_renderers_and_profiles(void **stat
     fsp_renderer_destroy(r2);
 }
 
+/* What a second thread draws with a renderer handed to it. */
+typedef struct handed {
+    fsp_renderer *r;
+    const fsp_scene *sc;
+    unsigned char *rgba;
+    fsp_result draw, read;
+    int current_before, current_after; /* a context current in the thread before, after */
+} handed;
+
+static void *draw_in_thread(void *arg)
+{
+    handed *h = arg;
+    fsp_image img;
+    h->current_before = OSMesaGetCurrentContext() != NULL;
+    img.width = img.height = 64;
+    img.kind = FSP_PIXEL_U8;
+    img.rgba = h->rgba;
+    img.z = NULL;
+    h->draw = fsp_renderer_draw(h->r, h->sc, NULL, NULL);
+    h->read = fsp_renderer_read(h->r, &img, NULL);
+    fsp_renderer_release(h->r);
+    h->current_after = OSMesaGetCurrentContext() != NULL;
+    return NULL;
+}
+
+static void a_released_renderer_draws_the_same_in_another_thread(void **state)
+{
+    fsp_renderer *r = make(64, 64, FSP_PIXEL_U8, 0);
+    fsp_scene sc;
+    handed h;
+    pthread_t t;
+    unsigned char *a1, *a3;
+    (void)state;
+    scene_of(&sc, &face);
+    a1 = draw8(r, &sc, 64, 64);
+    assert_true(OSMesaGetCurrentContext() != NULL);
+    fsp_renderer_release(r);
+    assert_true(OSMesaGetCurrentContext() == NULL); /* nothing current here: free to hand on */
+    memset(&h, 0, sizeof h);
+    h.r = r;
+    h.sc = &sc;
+    h.rgba = calloc(1, fsp_image_bytes(64, 64, FSP_PIXEL_U8));
+    assert_non_null(h.rgba);
+    h.draw = h.read = FSP_E_UNSUPPORTED;
+    assert_int_equal(pthread_create(&t, NULL, draw_in_thread, &h), 0);
+    assert_int_equal(pthread_join(t, NULL), 0);
+    assert_int_equal(h.draw, FSP_OK);
+    assert_int_equal(h.read, FSP_OK);
+    assert_false(h.current_before);
+    assert_false(h.current_after);
+    assert_memory_equal(a1, h.rgba, 64 * 64 * 4);
+    a3 = draw8(r, &sc, 64, 64); /* and back: current here again on the next draw */
+    assert_memory_equal(a1, a3, 64 * 64 * 4);
+    free(a1);
+    free(a3);
+    free(h.rgba);
+    fsp_renderer_destroy(r);
+}
+
 static void transparent_background_gives_straight_alpha_edges(void **state)
 {
     fsp_renderer *r = make(64, 64, FSP_PIXEL_U8, 0);
@@ -766,6 +828,7 @@ int main(void)
         cmocka_unit_test(exr_read_back_has_rgbaz_with_finite_z_on_the_face),
         cmocka_unit_test(png_16_bit_keeps_the_background_exact),
         cmocka_unit_test(rendering_is_deterministic_across_renderers_and_profiles),
+        cmocka_unit_test(a_released_renderer_draws_the_same_in_another_thread),
         cmocka_unit_test(transparent_background_gives_straight_alpha_edges),
         cmocka_unit_test(bad_sizes_and_names_are_rejected),
         cmocka_unit_test(camera_frames_the_face_frame_of_the_mask),
