@@ -334,7 +334,7 @@ static int draw(shot *sh, const fsp_scan *s, const view *v, int color, char *why
  * changes a picture:
  *  - warmer (a thread started by tool_detect_warm): the renderer created and a small grid
  *    drawn and read the way the views are, with the colour or without (the context, the
- *    shaders and their compiled variants, a fifth of a second of CPU); then released to
+ *    shaders and their compiled variants, an eighth of a second of CPU); then released to
  *    the thread that draws the views;
  *  - warm_draw in that thread, while it would wait for the model anyway: a grid of the
  *    size of the grid about to be detected on, drawn once. A thread's first draw of a
@@ -374,8 +374,8 @@ static shot g_shot;
 
 static void *warmer(void *unused)
 {
-    (void)unused;
     shot *sh = malloc(sizeof *sh);
+    (void)unused;
     tool_time_mark("render: warm-up starts");
     if (sh)
         warm_draw(8, 8, g_warm_color, sh);
