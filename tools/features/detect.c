@@ -125,13 +125,31 @@ static char g_dlib_err[600];
 static int g_dlib_tried;
 
 static pthread_t g_loader;
-static int g_loading;
+static int g_loading, g_loaded, g_predrawn;
+static pthread_mutex_t g_load_lock = PTHREAD_MUTEX_INITIALIZER;
 
 static void *loader(void *unused)
 {
     (void)unused;
+    tool_time_mark("model: load starts");
     g_dlib = tool_dlib_open(NULL, g_dlib_err, sizeof g_dlib_err);
+    tool_time_mark("model: loaded");
+    pthread_mutex_lock(&g_load_lock);
+    g_loaded = 1;
+    pthread_mutex_unlock(&g_load_lock);
     return NULL;
+}
+
+/* 1 while the loader thread still reads the model. */
+static int still_loading(void)
+{
+    int busy;
+    if (!g_loading)
+        return 0;
+    pthread_mutex_lock(&g_load_lock);
+    busy = !g_loaded;
+    pthread_mutex_unlock(&g_load_lock);
+    return busy;
 }
 
 /* The process's detector: opened on first use, or waited for when tool_detect_preload
@@ -139,7 +157,9 @@ static void *loader(void *unused)
 static tool_dlib *dlib_get(void)
 {
     if (g_loading) {
+        tool_time_mark("model: waited for");
         pthread_join(g_loader, NULL);
+        tool_time_mark("model: wait over");
         g_loading = 0;
     }
     if (!g_dlib && !g_dlib_tried) {
@@ -149,8 +169,17 @@ static tool_dlib *dlib_get(void)
     return g_dlib;
 }
 
+static pthread_t g_warmer;
+static int g_warming;
+
 static fsp_renderer *renderer_get(char *why, size_t whylen)
 {
+    if (g_warming && !pthread_equal(pthread_self(), g_warmer)) {
+        tool_time_mark("render: waited for");
+        pthread_join(g_warmer, NULL);
+        tool_time_mark("render: wait over");
+        g_warming = 0;
+    }
     if (!g_renderer) {
         fsp_renderer_desc d;
         fsp_diag diag = { 0, 0, -1, "", "" };
@@ -299,6 +328,62 @@ static int draw(shot *sh, const fsp_scan *s, const view *v, int color, char *why
         sh->grey[i] = (unsigned char)(g + 0.5);
     }
     return 0;
+}
+
+/* The views' renderer made ready beside other work, in two parts, neither of which
+ * changes a picture:
+ *  - warmer (a thread started by tool_detect_warm): the renderer created and a small grid
+ *    drawn and read the way the views are, with the colour or without (the context, the
+ *    shaders and their compiled variants, an eighth of a second of CPU); then released to
+ *    the thread that draws the views;
+ *  - warm_draw in that thread, while it would wait for the model anyway: a grid of the
+ *    size of the grid about to be detected on, drawn once. A thread's first draw of a
+ *    large grid costs 0.2 s of CPU (256 x 256; a later one 15 ms: llvmpipe's buffers
+ *    taken fresh from the heap of the thread that draws), whichever thread drew before.
+ * A failure here is met again, and reported, by the views. */
+static int g_warm_color;
+
+static void warm_draw(int rows, int cols, int color, shot *sh)
+{
+    char why[300];
+    fsp_scan *s = tool_scan_new(rows, cols);
+    view v;
+    int r, c, k;
+    if (s && sh) {
+        memset(&v, 0, sizeof v);
+        v.U[1] = v.B[2] = v.R[0] = 1;
+        s->has_color = color;
+        for (r = 0; r < rows; r++)
+            for (c = 0; c < cols; c++) {
+                int i = r * cols + c;
+                s->valid[i] = 1;
+                s->xyz[i][0] = c;
+                s->xyz[i][1] = -r;
+                s->xyz[i][2] = 0.1 * ((r + c) % 2);
+                for (k = 0; k < 3; k++)
+                    s->rgb[i][k] = 0.5f;
+            }
+        if (frame_all(&v, s) == 0)
+            (void)draw(sh, s, &v, color, why, sizeof why);
+    }
+    free(s);
+}
+
+/* The views' pictures (the drawing thread's; warm_draw's first large draw maps it too). */
+static shot g_shot;
+
+static void *warmer(void *unused)
+{
+    shot *sh = malloc(sizeof *sh);
+    (void)unused;
+    tool_time_mark("render: warm-up starts");
+    if (sh)
+        warm_draw(8, 8, g_warm_color, sh);
+    free(sh);
+    if (g_renderer)
+        fsp_renderer_release(g_renderer);
+    tool_time_mark("render: warmed");
+    return NULL;
 }
 
 /* The samples seen by a view: image position (x, y in pixels) and depth from the eye; and
@@ -778,7 +863,9 @@ static int look(pass *ps, const fsp_scan *s, const view *v, int color, shot *sh,
     }
     if (draw(sh, s, v, color, why, whylen) != 0)
         return -1;
+    tool_time_mark("detect: view drawn");
     f = tool_dlib_find(d, sh->grey, VIEW_SIZE, VIEW_SIZE, &ps->face, why, whylen);
+    tool_time_mark("detect: dlib found");
     if (f <= 0)
         return f;
     if (to_surface(ps, s, v, sh, pr) != 0) {
@@ -906,7 +993,7 @@ static int write_overlay(const char *path, const shot *sh, const pass *ps)
 static int dlib_points(tool_detection *out, const fsp_scan *s, const tool_detect_opts *o, const tool_detection *guide,
                        const double gc[3], double gk, char *why, size_t whylen)
 {
-    static shot sh;
+    shot *const sh = &g_shot;
     static const double tries[][2] = { { 0, 0 }, { -30, 0 }, { 30, 0 }, { 0, -15 }, { 0, 15 },
                                        { 180, 0 }, { 90, 0 }, { -90, 0 } };
     projected pr;
@@ -956,7 +1043,7 @@ static int dlib_points(tool_detection *out, const fsp_scan *s, const tool_detect
                 p1->face.score = guide->score;
                 face_view(&v2, &v1, p1);
                 out->views++;
-                f = look(p2, s, &v2, color, &sh, &pr, why, whylen);
+                f = look(p2, s, &v2, color, sh, &pr, why, whylen);
                 if (f < 0)
                     goto done;
                 if (f > 0 && p2->face.score >= TOOL_DLIB_MIN_SCORE)
@@ -972,7 +1059,7 @@ static int dlib_points(tool_detection *out, const fsp_scan *s, const tool_detect
         if (frame_all(&v1, s) != 0)
             continue; /* seen edge-on: nothing to draw from there */
         out->views++;
-        f = look(p1, s, &v1, color, &sh, &pr, why, whylen);
+        f = look(p1, s, &v1, color, sh, &pr, why, whylen);
         if (f < 0)
             goto done;
     }
@@ -989,13 +1076,13 @@ static int dlib_points(tool_detection *out, const fsp_scan *s, const tool_detect
         goto found;
     }
     out->views++;
-    f = look(p2, s, &v2, color, &sh, &pr, why, whylen);
+    f = look(p2, s, &v2, color, sh, &pr, why, whylen);
     if (f < 0)
         goto done;
     if (f == 0) { /* the first view's points stand */
         *p2 = *p1;
         v2 = v1;
-        if (draw(&sh, s, &v1, color, why, whylen) != 0)
+        if (draw(sh, s, &v1, color, why, whylen) != 0)
             goto done;
     }
 found:
@@ -1051,6 +1138,7 @@ found:
                 }
         }
         refine_five(fd, s, o->refine, color == 0);
+        tool_time_mark("detect: refined");
     }
     {
         double b = dot3(v2.B, front.B), r = dot3(v2.B, front.R), u = dot3(v2.B, front.U);
@@ -1059,7 +1147,7 @@ found:
         memcpy(out->view_dir, v2.B, sizeof v2.B);
     }
     out->used = TOOL_DETECTOR_DLIB;
-    if (o->overlay && write_overlay(o->overlay, &sh, p2) != 0) {
+    if (o->overlay && write_overlay(o->overlay, sh, p2) != 0) {
         snprintf(why, whylen, "the overlay was not written");
         goto done;
     }
@@ -1225,6 +1313,20 @@ void tool_detect_preload(const tool_detect_opts *o)
 #endif
 }
 
+void tool_detect_warm(const tool_detect_opts *o, int color)
+{
+#ifdef FSP_HAVE_DLIB
+    if (g_warming || g_renderer || !tool_detect_would_use_dlib(o))
+        return;
+    g_warm_color = color && !(o && o->no_color);
+    if (pthread_create(&g_warmer, NULL, warmer, NULL) == 0)
+        g_warming = 1;
+#else
+    (void)o;
+    (void)color;
+#endif
+}
+
 int tool_detect_option(int argc, char **argv, int *i)
 {
     if (strcmp(argv[*i], "--detector"))
@@ -1260,6 +1362,17 @@ int tool_detect_hinted(tool_detection *out, const fsp_scan *scan, const tool_det
         o = &none;
     }
 #ifdef FSP_HAVE_DLIB
+    /* The first detection of the run, while the model still loads: this thread's first
+     * large draw now, instead of after the wait (see warm_draw). */
+    if (want != TOOL_DETECTOR_GEOMETRIC && !g_predrawn && still_loading()) {
+        char tmp[300];
+        g_predrawn = 1;
+        if (renderer_get(tmp, sizeof tmp)) {
+            tool_time_mark("render: first draw");
+            warm_draw(scan->rows, scan->cols, scan->has_color && !o->no_color, &g_shot);
+            tool_time_mark("render: first draw done");
+        }
+    }
     if (want == TOOL_DETECTOR_AUTO && !dlib_get()) {
         snprintf(d.note, sizeof d.note, "auto: dlib's model is not available (%.200s)", g_dlib_err);
         want = TOOL_DETECTOR_GEOMETRIC;

@@ -10,20 +10,58 @@
 #include <fstream>
 #include <mutex>
 #include <new>
+#include <sstream>
 #include <string>
 
 #include <dlib/image_processing.h>
 #include <dlib/image_processing/frontal_face_detector.h>
 
+extern "C" void tool_time_mark(const char *what); // tools/common/tool.h (C, never throws)
+
+#include "face_detector.inc" // face_detector_bytes, face_detector_size: made by the build
+
 namespace {
 
 // The model, loaded once: the predictor is only read after loading, so threads share it.
+// The face detector is read once too, from the bytes the build serialised it to
+// (tools/data/gen_face_detector.cc; dlib's own get_frontal_face_detector decompresses a
+// copy compiled into the library, a third of a second, and stands in should the bytes not
+// read): each tool_dlib gets a copy, as a detector object is not shared between threads.
 struct model_store {
     std::mutex lock;
     std::string path;
     dlib::shape_predictor *sp = nullptr;
+    dlib::frontal_face_detector *detector = nullptr;
     double seconds = 0;
 };
+
+// Reads the store's detector unless it is there; a failure leaves it NULL and says why.
+void decode_detector(model_store &s, std::string &why)
+{
+    try {
+        if (!s.detector) {
+            dlib::frontal_face_detector *d = new dlib::frontal_face_detector;
+            try {
+                std::istringstream in(std::string(reinterpret_cast<const char *>(face_detector_bytes),
+                                                  face_detector_size));
+                dlib::deserialize(*d, in);
+            } catch (...) {
+                try {
+                    *d = dlib::get_frontal_face_detector();
+                } catch (...) {
+                    delete d;
+                    throw;
+                }
+            }
+            s.detector = d;
+            tool_time_mark("model: face detector read");
+        }
+    } catch (const std::exception &e) {
+        why = e.what();
+    } catch (...) {
+        why = "an unknown error";
+    }
+}
 
 model_store &store()
 {
@@ -68,6 +106,7 @@ extern "C" tool_dlib *tool_dlib_open(const char *model, char *err, size_t errlen
         std::string path = model ? model : tool_dlib_model_path();
         {
             std::lock_guard<std::mutex> g(s.lock);
+            std::string why;
             if (!s.sp || s.path != path) {
                 auto t0 = std::chrono::steady_clock::now();
                 std::ifstream probe(path, std::ios::binary);
@@ -77,12 +116,20 @@ extern "C" tool_dlib *tool_dlib_open(const char *model, char *err, size_t errlen
                     return nullptr;
                 }
                 probe.close();
-                dlib::shape_predictor *sp = new dlib::shape_predictor;
+                dlib::shape_predictor *sp = nullptr;
+                std::string bad;
                 try {
+                    sp = new dlib::shape_predictor;
+                    tool_time_mark("model: reading the file");
                     dlib::deserialize(path) >> *sp;
                 } catch (const std::exception &e) {
+                    bad = e.what();
+                } catch (...) {
+                    bad = "an unknown error";
+                }
+                if (!bad.empty()) {
                     delete sp;
-                    set_err(err, errlen, path + ": not a dlib shape predictor model (" + e.what() + ")");
+                    set_err(err, errlen, path + ": not a dlib shape predictor model (" + bad + ")");
                     return nullptr;
                 }
                 if (sp->num_parts() != 68) {
@@ -96,10 +143,15 @@ extern "C" tool_dlib *tool_dlib_open(const char *model, char *err, size_t errlen
                 s.path = path;
                 s.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
             }
+            decode_detector(s, why);
+            if (!s.detector) {
+                set_err(err, errlen, "dlib: the face detector: " + why);
+                return nullptr;
+            }
             d = new tool_dlib;
             d->sp = s.sp;
+            d->detector = *s.detector;
         }
-        d->detector = dlib::get_frontal_face_detector();
         return d;
     } catch (const std::exception &e) {
         delete d;
