@@ -103,10 +103,11 @@ try:
     j = json.load(open(sys.argv[1]))
     lm = j["landmarks"]
     e = lm["eye_distance"]
-    worst = "%.3f" % max(lm[k]["mask_error"] for k in ("right_eye", "left_eye", "right_mouth", "left_mouth"))
-    if not e > 0:
-        # The found eyes lie in openings (no surface there): fit --json says 0 for the eye
-        # distance and the errors; take the mask's eye points' distance for rms_closest.
+    errs = [lm[k]["mask_error"] for k in ("right_eye", "left_eye", "right_mouth", "left_mouth")]
+    worst = "%.3f" % max(errs) if None not in errs else "n/a"
+    if not e:
+        # The found eyes lie in openings (no surface there): fit --json gives null for the
+        # eye distance and the errors; take the mask's eye points' distance for rms_closest.
         a, b = lm["right_eye"]["mask_xyz"], lm["left_eye"]["mask_xyz"]
         e = sum((p - q) ** 2 for p, q in zip(a, b)) ** 0.5
         worst = "n/a"

@@ -24,6 +24,14 @@ fi
 gzip -dc tests/data/sculpted_bust.obj.gz >"$T/bust.obj"
 $FR fit "$T/bust.obj" -o "$T/bust.fsm" --json --quiet >"$T/out" 2>"$T/err"; rc=$?
 [ $rc -eq 0 ] && ok fit_sculpted_bust || { no "fit_sculpted_bust (exit $rc)"; sed 's/^/  /' "$T/err"; exit 0; }
+# Its found eyes lie in the eye openings, where no scan sample is: the JSON says their scan
+# position, the eye distance and the errors are not known (null), never 0; the mouth
+# corners, on the skin, keep their scan position.
+grep -q '"eye_distance": null' "$T/out" &&
+  grep -q '"right_eye": {"row": [-0-9.e+]*, "col": [-0-9.e+]*, "xyz": null, "mask_xyz": \[[^]]*\], "mask_error": null}' "$T/out" &&
+  grep -q '"right_mouth": {"row": [-0-9.e+]*, "col": [-0-9.e+]*, "xyz": \[[-0-9.e+]*, [-0-9.e+]*, [-0-9.e+]*\], "mask_xyz": \[[^]]*\], "mask_error": null}' "$T/out" &&
+  ok fit_json_says_null_for_points_over_an_opening ||
+  no "fit_json_says_null_for_points_over_an_opening ($(grep -o '"eye_distance": [^,]*' "$T/out"))"
 # bust_errors JSON TRUTH: "RMS WORST ERRORS..." — rms_closest and the four mask points'
 # 3-D distances to the true points, over the true eye distance
 bust_errors() {

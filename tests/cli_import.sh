@@ -160,6 +160,16 @@ if [ -r "$ICT" ]; then
   { gzip -dc "$ICT"; echo "v -30 -30 15"; echo "v 30 -30 15"; echo "v 0 30 15"
     awk 'BEGIN { for (i = 0; i < 1000; i++) print "f -3 -2 -1" }'; } >"$T/copies.obj"
   expect_exit overlapping_copies_hit_the_work_limit 1 "copies.obj: triangles: up to triangle .* over 64 times .*work limit" $FR import "$T/copies.obj" --no-material -o "$T/x.fsg"
+  # The refusal comes while the model and the views' renderer are still being made on their
+  # threads: the exit waits for them (an exit under a thread creating its renderer crashed
+  # about one run in two). Eight more runs, each must exit 1, not by a signal.
+  crashes=0
+  for i in 1 2 3 4 5 6 7 8; do
+    $FR import "$T/copies.obj" --no-material -o "$T/x.fsg" >/dev/null 2>&1; rc=$?
+    [ $rc -eq 1 ] || crashes=$((crashes + 1))
+  done
+  [ $crashes -eq 0 ] && ok an_early_refusal_exits_cleanly_beside_the_detector_threads ||
+    no "an_early_refusal_exits_cleanly_beside_the_detector_threads ($crashes of 8 runs did not exit 1)"
 else
   no "ict_facing_x_is_found: no ICT-FaceKit mesh at $ICT (the project's own data)"
 fi

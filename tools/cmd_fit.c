@@ -159,6 +159,8 @@ typedef struct fit_points {
     int have;
     fsp_landmarks lm;
     fsp_real scan_xyz[FSP_FEATURE_COUNT][3]; /* the scan at the points (bilinear) */
+    int on_scan[FSP_FEATURE_COUNT];          /* 0: no sample under the point (an eye modelled
+                                              * as a hole): scan_xyz and its error unknown */
     fsp_real mask_xyz[FSP_FEATURE_COUNT][3]; /* the mask at the Greville values */
 } fit_points;
 
@@ -167,6 +169,15 @@ static fit_points g_points;
 /* What the import of a mesh found (for --json). */
 static tool_import_info g_import;
 static int g_imported;
+
+/* v as a JSON number when known, else null. */
+static void json_number_or_null(int known, double v)
+{
+    if (known)
+        printf("%.9g", v);
+    else
+        printf("null");
+}
 
 /* s as a JSON string: quotes, backslashes and control bytes escaped. */
 static void json_string(FILE *f, const char *s)
@@ -243,22 +254,30 @@ static void print_report(const fit_opts *o, const fsp_fit_report *rep, double ms
         if (g_points.have) {
             const fit_points *p = &g_points;
             fsp_real eye = 0;
-            int f, j;
+            int f, j, eyes = p->on_scan[FSP_LEFT_EYE] && p->on_scan[FSP_RIGHT_EYE];
             for (j = 0; j < 3; j++)
                 eye += (p->scan_xyz[FSP_LEFT_EYE][j] - p->scan_xyz[FSP_RIGHT_EYE][j]) *
                        (p->scan_xyz[FSP_LEFT_EYE][j] - p->scan_xyz[FSP_RIGHT_EYE][j]);
             eye = sqrt(eye);
-            printf(", \"landmarks\": {\"source\": \"%s\", \"eye_distance\": %.9g",
-                   o->detect ? "detected" : "file", eye);
+            /* a point with no scan under it has no scan position and no error: null, not 0;
+             * without both eyes on the scan, no eye distance to measure errors in */
+            printf(", \"landmarks\": {\"source\": \"%s\", \"eye_distance\": ",
+                   o->detect ? "detected" : "file");
+            json_number_or_null(eyes && eye > 0, eye);
             for (f = 0; f < FSP_FEATURE_COUNT; f++) {
                 fsp_real dd = 0;
                 for (j = 0; j < 3; j++)
                     dd += (p->mask_xyz[f][j] - p->scan_xyz[f][j]) * (p->mask_xyz[f][j] - p->scan_xyz[f][j]);
-                printf(", \"%s\": {\"row\": %.9g, \"col\": %.9g, \"xyz\": [%.9g, %.9g, %.9g], "
-                       "\"mask_xyz\": [%.9g, %.9g, %.9g], \"mask_error\": %.9g}",
-                       fsp_feature_name((fsp_feature)f), p->lm.row[f], p->lm.col[f], p->scan_xyz[f][0],
-                       p->scan_xyz[f][1], p->scan_xyz[f][2], p->mask_xyz[f][0], p->mask_xyz[f][1],
-                       p->mask_xyz[f][2], eye > 0 ? sqrt(dd) / eye : 0.0);
+                printf(", \"%s\": {\"row\": %.9g, \"col\": %.9g, \"xyz\": ",
+                       fsp_feature_name((fsp_feature)f), p->lm.row[f], p->lm.col[f]);
+                if (p->on_scan[f])
+                    printf("[%.9g, %.9g, %.9g]", p->scan_xyz[f][0], p->scan_xyz[f][1], p->scan_xyz[f][2]);
+                else
+                    printf("null");
+                printf(", \"mask_xyz\": [%.9g, %.9g, %.9g], \"mask_error\": ", p->mask_xyz[f][0],
+                       p->mask_xyz[f][1], p->mask_xyz[f][2]);
+                json_number_or_null(p->on_scan[f] && eyes && eye > 0, eyes && eye > 0 ? sqrt(dd) / eye : 0);
+                printf("}");
             }
             if (o->detect && tool_detect_last()) {
                 const tool_detection *d = tool_detect_last();
@@ -564,8 +583,7 @@ static void locate_points(fit_points *p, const fsp_mask *mask, const fsp_scan *s
         int r, c;
         fsp_real pt[FSP_MASK_DIM];
         fsp_feature_cp((fsp_feature)f, &r, &c);
-        if (!fsp_scan_point(scan, p->lm.row[f], p->lm.col[f], p->scan_xyz[f]))
-            p->scan_xyz[f][0] = p->scan_xyz[f][1] = p->scan_xyz[f][2] = 0;
+        p->on_scan[f] = fsp_scan_point(scan, p->lm.row[f], p->lm.col[f], p->scan_xyz[f]);
         /* control point (row r, col c) peaks at its Greville values u = r - 1, w = c - 1 */
         fsp_mask_eval(mask, (fsp_real)(r - 1), (fsp_real)(c - 1), pt, NULL, NULL);
         for (k = 0; k < 3; k++)

@@ -3,6 +3,7 @@
 #include <string.h>
 
 #include "commands.h"
+#include "detect.h"
 #include "tool.h"
 
 static const struct {
@@ -50,8 +51,11 @@ int main(int argc, char **argv)
         return TOOL_EXIT_OK;
     }
     for (i = 0; i < sizeof commands / sizeof commands[0]; i++)
-        if (!strcmp(argv[1], commands[i].name))
-            return commands[i].fn(argc - 1, argv + 1);
+        if (!strcmp(argv[1], commands[i].name)) {
+            int rc = commands[i].fn(argc - 1, argv + 1);
+            tool_detect_finish();
+            return rc;
+        }
     tool_error("unknown command '%s'", argv[1]);
     usage(stderr);
     return TOOL_EXIT_USAGE;

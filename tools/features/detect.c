@@ -1298,6 +1298,18 @@ int tool_detect_would_use_dlib(const tool_detect_opts *o)
 #endif
 }
 
+void tool_detect_finish(void)
+{
+    if (g_loading) {
+        pthread_join(g_loader, NULL);
+        g_loading = 0;
+    }
+    if (g_warming) {
+        pthread_join(g_warmer, NULL);
+        g_warming = 0;
+    }
+}
+
 void tool_detect_preload(const tool_detect_opts *o)
 {
 #ifdef FSP_HAVE_DLIB

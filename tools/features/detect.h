@@ -89,6 +89,11 @@ void tool_detect_preload(const tool_detect_opts *o);
  * the caller's work; the first view waits for it. The points found do not change. */
 void tool_detect_warm(const tool_detect_opts *o, int color);
 
+/* Waits for the threads tool_detect_preload and tool_detect_warm started. A process calls
+ * it before it exits, after an error too: exit tears down Mesa's and dlib's state, and a
+ * thread still creating its renderer or reading the model then crashes the exit. */
+void tool_detect_finish(void);
+
 /* The last successful detection of this run (for reports), or NULL. */
 const tool_detection *tool_detect_last(void);
 
