@@ -162,14 +162,16 @@ if [ -r "$ICT" ]; then
   expect_exit overlapping_copies_hit_the_work_limit 1 "copies.obj: triangles: up to triangle .* over 64 times .*work limit" $FR import "$T/copies.obj" --no-material -o "$T/x.fsg"
   # The refusal comes while the model and the views' renderer are still being made on their
   # threads: the exit waits for them (an exit under a thread creating its renderer crashed
-  # about one run in two). Eight more runs, each must exit 1, not by a signal.
-  crashes=0
-  for i in 1 2 3 4 5 6 7 8; do
+  # about one run in two). Eight more runs, each must exit 1, not by a signal (two under
+  # the sanitizers, where a run takes ten times as long).
+  crashes=0 runs="1 2 3 4 5 6 7 8"
+  [ -z "$FSP_SANITIZED" ] || runs="1 2"
+  for i in $runs; do
     $FR import "$T/copies.obj" --no-material -o "$T/x.fsg" >/dev/null 2>&1; rc=$?
     [ $rc -eq 1 ] || crashes=$((crashes + 1))
   done
   [ $crashes -eq 0 ] && ok an_early_refusal_exits_cleanly_beside_the_detector_threads ||
-    no "an_early_refusal_exits_cleanly_beside_the_detector_threads ($crashes of 8 runs did not exit 1)"
+    no "an_early_refusal_exits_cleanly_beside_the_detector_threads ($crashes of the runs did not exit 1)"
 else
   no "ict_facing_x_is_found: no ICT-FaceKit mesh at $ICT (the project's own data)"
 fi

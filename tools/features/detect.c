@@ -1300,6 +1300,7 @@ int tool_detect_would_use_dlib(const tool_detect_opts *o)
 
 void tool_detect_finish(void)
 {
+#ifdef FSP_HAVE_DLIB
     if (g_loading) {
         pthread_join(g_loader, NULL);
         g_loading = 0;
@@ -1308,6 +1309,7 @@ void tool_detect_finish(void)
         pthread_join(g_warmer, NULL);
         g_warming = 0;
     }
+#endif
 }
 
 void tool_detect_preload(const tool_detect_opts *o)
