@@ -8,6 +8,7 @@
 #include "facespline/fit.h"
 #include "facespline/refine.h"
 #include "facespline/solve.h"
+#include "closest_int.h"
 #include "text_int.h"
 
 #define NU FSP_MASK_ROWS
@@ -699,13 +700,13 @@ static void refined_eval(const refined *sf, fsp_real u, fsp_real w, int second, 
             out[d][k] += off[d][k];
 }
 
-/* The closest point by damped Newton from (*u, *w); see fsp_fit_project. */
-static fsp_real project(const refined *sf, const fsp_real p[3], fsp_real *u, fsp_real *w)
+fsp_real fspi_closest_newton(fspi_surface_eval eval, const void *ctx, const fsp_real p[3],
+                             fsp_real umax, fsp_real wmax, fsp_real *u, fsp_real *w)
 {
-    fsp_real uu = clampr(*u, 0, FSP_MASK_UMAX), ww = clampr(*w, 0, FSP_MASK_WMAX);
+    fsp_real uu = clampr(*u, 0, umax), ww = clampr(*w, 0, wmax);
     fsp_real s[6][3], e[3], f;
     int it, k;
-    refined_eval(sf, uu, ww, 1, s);
+    eval(ctx, uu, ww, 1, s);
     for (k = 0; k < 3; k++)
         e[k] = s[0][k] - p[k];
     f = dot3(e, e);
@@ -727,9 +728,9 @@ static fsp_real project(const refined *sf, const fsp_real p[3], fsp_real *u, fsp
         su = -(c * gu - b * gw) / det;
         sw = -(a * gw - b * gu) / det;
         for (tries = 0; tries < 12; tries++, step *= 0.5) {
-            fsp_real nu = clampr(uu + step * su, 0, FSP_MASK_UMAX);
-            fsp_real nw = clampr(ww + step * sw, 0, FSP_MASK_WMAX), ne[3], nf, np[6][3];
-            refined_eval(sf, nu, nw, 0, np);
+            fsp_real nu = clampr(uu + step * su, 0, umax);
+            fsp_real nw = clampr(ww + step * sw, 0, wmax), ne[3], nf, np[6][3];
+            eval(ctx, nu, nw, 0, np);
             for (k = 0; k < 3; k++)
                 ne[k] = np[0][k] - p[k];
             nf = dot3(ne, ne);
@@ -745,7 +746,7 @@ static fsp_real project(const refined *sf, const fsp_real p[3], fsp_real *u, fsp
         }
         if (tries == 12 || tries == -1)
             break;
-        refined_eval(sf, uu, ww, 1, s);
+        eval(ctx, uu, ww, 1, s);
         for (k = 0; k < 3; k++)
             e[k] = s[0][k] - p[k];
         f = dot3(e, e);
@@ -753,6 +754,17 @@ static fsp_real project(const refined *sf, const fsp_real p[3], fsp_real *u, fsp
     *u = uu;
     *w = ww;
     return sqrt(f);
+}
+
+static void refined_eval_cb(const void *ctx, fsp_real u, fsp_real w, int second, fsp_real out[6][3])
+{
+    refined_eval((const refined *)ctx, u, w, second, out);
+}
+
+/* The closest point by damped Newton from (*u, *w); see fsp_fit_project. */
+static fsp_real project(const refined *sf, const fsp_real p[3], fsp_real *u, fsp_real *w)
+{
+    return fspi_closest_newton(refined_eval_cb, sf, p, FSP_MASK_UMAX, FSP_MASK_WMAX, u, w);
 }
 
 /* ---- correction: projection on the knot cells' polynomials ---- */

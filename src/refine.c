@@ -6,6 +6,7 @@
 
 #include "facespline/refine.h"
 #include "facespline/solve.h"
+#include "closest_int.h"
 #include "solve_int.h"
 #include "text_int.h"
 #include "vec_int.h"
@@ -507,11 +508,6 @@ static void store_offsets(fsp_mask *m, const fsp_overlay *o, const fsp_real *D)
         }
 }
 
-static fsp_real clamp(fsp_real v, fsp_real lo, fsp_real hi)
-{
-    return v < lo ? lo : v > hi ? hi : v;
-}
-
 /* The refined surface's x y z and partials (d/du, d/dw, d2/du2, d2/dudw, d2/dw2) at
  * (u, w), with the overlays' model-space control points `world`. */
 static void refined_eval2(const fsp_mask *m, const fsp_real *world, fsp_real u, fsp_real w,
@@ -533,58 +529,24 @@ static void refined_eval2(const fsp_mask *m, const fsp_real *world, fsp_real u, 
 
 /* The closest point of the refined surface to p by damped Newton from (*u, *w), as
  * fsp_fit_project does it on the base; updates (*u, *w). */
+typedef struct refined_ctx {
+    const fsp_mask *m;
+    const fsp_real *world;
+} refined_ctx;
+
+static void refined_eval_cb(const void *ctx, fsp_real u, fsp_real w, int second, fsp_real s[6][3])
+{
+    const refined_ctx *c = ctx;
+    refined_eval2(c->m, c->world, u, w, second, s);
+}
+
 static void project_refined(const fsp_mask *m, const fsp_real *world, const fsp_real p[3],
                             fsp_real *u, fsp_real *w)
 {
-    fsp_real uu = clamp(*u, 0, FSP_MASK_UMAX), ww = clamp(*w, 0, FSP_MASK_WMAX);
-    fsp_real s[6][3], e[3], f;
-    int it, k;
-    refined_eval2(m, world, uu, ww, 1, s);
-    for (k = 0; k < 3; k++)
-        e[k] = s[0][k] - p[k];
-    f = fspi_dot3(e, e);
-    for (it = 0; it < 20; it++) {
-        const fsp_real *du = s[1], *dw = s[2];
-        fsp_real gu = fspi_dot3(du, e), gw = fspi_dot3(dw, e);
-        fsp_real a = fspi_dot3(du, du) + fspi_dot3(s[3], e), b = fspi_dot3(du, dw) + fspi_dot3(s[4], e),
-                 c = fspi_dot3(dw, dw) + fspi_dot3(s[5], e), det = a * c - b * b, su, sw, st = 1.0;
-        int tries;
-        if (!(a > 0 && det > 1e-14 * (a * c + 1e-300))) {
-            a = fspi_dot3(du, du);
-            b = fspi_dot3(du, dw);
-            c = fspi_dot3(dw, dw);
-            det = a * c - b * b;
-            if (!(det > 0))
-                break;
-        }
-        su = -(c * gu - b * gw) / det;
-        sw = -(a * gw - b * gu) / det;
-        for (tries = 0; tries < 12; tries++, st *= 0.5) {
-            fsp_real nu = clamp(uu + st * su, 0, FSP_MASK_UMAX), nw = clamp(ww + st * sw, 0, FSP_MASK_WMAX);
-            fsp_real np[6][3], ne[3], nf;
-            refined_eval2(m, world, nu, nw, 0, np);
-            for (k = 0; k < 3; k++)
-                ne[k] = np[0][k] - p[k];
-            nf = fspi_dot3(ne, ne);
-            if (nf < f) {
-                fsp_real moved = fabs(nu - uu) + fabs(nw - ww);
-                uu = nu;
-                ww = nw;
-                f = nf;
-                if (moved < 1e-13)
-                    tries = -1;
-                break;
-            }
-        }
-        if (tries == 12 || tries == -1)
-            break;
-        refined_eval2(m, world, uu, ww, 1, s);
-        for (k = 0; k < 3; k++)
-            e[k] = s[0][k] - p[k];
-        f = fspi_dot3(e, e);
-    }
-    *u = uu;
-    *w = ww;
+    refined_ctx c;
+    c.m = m;
+    c.world = world;
+    (void)fspi_closest_newton(refined_eval_cb, &c, p, FSP_MASK_UMAX, FSP_MASK_WMAX, u, w);
 }
 
 /* Solves for the model-space control points D (in wk->rhs) of overlay q from the residuals

@@ -410,6 +410,55 @@ static void errors5(double e[5], const fsp_scan *s, const fsp_real *rows, const 
                                       f < 4 ? t->lm.col[f] : t->nose_col) / eye;
 }
 
+/* The five points found on ict-random HEAD through `import --region auto` as fit MESH
+ * takes it, each one's error against the model's own landmark vertices into e (eye
+ * distances); 0, or -1 (said so) where the head is absent. */
+static int random_head_errors(const char *dir, const char *head, double e[5])
+{
+    char mesh[1024], json[1024];
+    lmtruth t;
+    fsp_landmarks_found found;
+    tool_import_opts o;
+    fsp_scan *s;
+    fsp_real rr[5], cc[5];
+    FILE *f;
+    int k;
+    snprintf(json, sizeof json, "%s/ict/vertex_indices.json", dir);
+    snprintf(mesh, sizeof mesh, "%s/ict-random/%s.obj.gz", dir, head);
+    if (!(f = fopen(mesh, "rb"))) {
+        print_message("skip: %s is absent\n", mesh);
+        return -1;
+    }
+    fclose(f);
+    memset(&o, 0, sizeof o);
+    o.region = TOOL_REGION_AUTO;
+    o.rows = o.cols = 200;
+    s = lmtruth_ict(&t, mesh, json, &o);
+    assert_non_null(s);
+    detect(&found, s, NULL);
+    for (k = 0; k < 5; k++) {
+        rr[k] = k < 4 ? found.lm.row[k] : found.nose_row;
+        cc[k] = k < 4 ? found.lm.col[k] : found.nose_col;
+    }
+    errors5(e, s, rr, cc, &t);
+    free(s);
+    return 0;
+}
+
+/* 1 where the random identities' tests cannot run (said so). */
+static int random_heads_unavailable(const char *dir)
+{
+    if (!dir) {
+        print_message("skip: no shared data (../shared/data or FSP_SHARED_DATA) for ict-random\n");
+        return 1;
+    }
+    if (getenv("FSP_SANITIZED")) {
+        print_message("skipped: slow under the sanitizers\n");
+        return 1;
+    }
+    return 0;
+}
+
 /* Two random ICT identities (ict-random train00 and train06: every identity mode drawn
  * at once) whose creases beside the nostrils are deeper than their inner eye corners:
  * taken as "eyes", they made the upper lip a face with a stronger score than the nose
@@ -420,46 +469,15 @@ static void errors5(double e[5], const fsp_scan *s, const fsp_real *rows, const 
 static void detect_finds_the_nose_not_the_upper_lip_on_random_identities(void **state)
 {
     static const char *const heads[] = { "train00", "train06" };
-    char mesh[1024], json[1024];
     const char *dir = test_shared_data();
-    int i;
+    int i, k;
     (void)state;
-    if (!dir) {
-        print_message("skip: no shared data (../shared/data or FSP_SHARED_DATA) for ict-random\n");
+    if (random_heads_unavailable(dir))
         skip();
-    }
-    if (getenv("FSP_SANITIZED")) {
-        print_message("skipped: slow under the sanitizers\n");
-        skip();
-    }
-    snprintf(json, sizeof json, "%s/ict/vertex_indices.json", dir);
     for (i = 0; i < 2; i++) {
-        lmtruth t;
-        fsp_landmarks_found found;
-        tool_import_opts o;
-        fsp_scan *s;
         double e[5];
-        fsp_real rr[5], cc[5];
-        FILE *f;
-        int k;
-        snprintf(mesh, sizeof mesh, "%s/ict-random/%s.obj.gz", dir, heads[i]);
-        if (!(f = fopen(mesh, "rb"))) {
-            print_message("skip: %s is absent\n", mesh);
+        if (random_head_errors(dir, heads[i], e) != 0)
             continue;
-        }
-        fclose(f);
-        memset(&o, 0, sizeof o);
-        o.region = TOOL_REGION_AUTO;
-        o.rows = o.cols = 200;
-        s = lmtruth_ict(&t, mesh, json, &o);
-        assert_non_null(s);
-        detect(&found, s, NULL);
-        for (k = 0; k < 5; k++) {
-            rr[k] = k < 4 ? found.lm.row[k] : found.nose_row;
-            cc[k] = k < 4 ? found.lm.col[k] : found.nose_col;
-        }
-        errors5(e, s, rr, cc, &t);
-        free(s);
         print_message("%s: %.3f %.3f %.3f %.3f nose %.3f\n", heads[i], e[0], e[1], e[2], e[3], e[4]);
         for (k = 0; k < 5; k++)
             assert_true(e[k] <= 0.10);
@@ -476,46 +494,15 @@ static void detect_finds_the_nose_not_the_upper_lip_on_random_identities(void **
 static void detect_finds_the_eye_centre_in_the_lid_opening_on_random_identities(void **state)
 {
     static const char *const heads[] = { "train04", "train05" };
-    char mesh[1024], json[1024];
     const char *dir = test_shared_data();
     int i;
     (void)state;
-    if (!dir) {
-        print_message("skip: no shared data (../shared/data or FSP_SHARED_DATA) for ict-random\n");
+    if (random_heads_unavailable(dir))
         skip();
-    }
-    if (getenv("FSP_SANITIZED")) {
-        print_message("skipped: slow under the sanitizers\n");
-        skip();
-    }
-    snprintf(json, sizeof json, "%s/ict/vertex_indices.json", dir);
     for (i = 0; i < 2; i++) {
-        lmtruth t;
-        fsp_landmarks_found found;
-        tool_import_opts o;
-        fsp_scan *s;
         double e[5];
-        fsp_real rr[5], cc[5];
-        FILE *f;
-        int k;
-        snprintf(mesh, sizeof mesh, "%s/ict-random/%s.obj.gz", dir, heads[i]);
-        if (!(f = fopen(mesh, "rb"))) {
-            print_message("skip: %s is absent\n", mesh);
+        if (random_head_errors(dir, heads[i], e) != 0)
             continue;
-        }
-        fclose(f);
-        memset(&o, 0, sizeof o);
-        o.region = TOOL_REGION_AUTO;
-        o.rows = o.cols = 200;
-        s = lmtruth_ict(&t, mesh, json, &o);
-        assert_non_null(s);
-        detect(&found, s, NULL);
-        for (k = 0; k < 5; k++) {
-            rr[k] = k < 4 ? found.lm.row[k] : found.nose_row;
-            cc[k] = k < 4 ? found.lm.col[k] : found.nose_col;
-        }
-        errors5(e, s, rr, cc, &t);
-        free(s);
         print_message("%s: eyes %.3f %.3f\n", heads[i], e[FSP_RIGHT_EYE], e[FSP_LEFT_EYE]);
         assert_true(e[FSP_RIGHT_EYE] <= 0.08);
         assert_true(e[FSP_LEFT_EYE] <= 0.08);
