@@ -302,20 +302,26 @@ static void refine(const det *d, const double *f, int r, int c, double *fr, doub
     *fc = c + (isfinite(a) && isfinite(b) ? parabola(a, v, b) : 0);
 }
 
+/* Clips the rows [*ra, *rb] and columns [*ca, *cb] to the grid. */
+static void clip_to_grid(const det *d, int *ra, int *rb, int *ca, int *cb)
+{
+    if (*ra < 0)
+        *ra = 0;
+    if (*ca < 0)
+        *ca = 0;
+    if (*rb > d->rows - 1)
+        *rb = d->rows - 1;
+    if (*cb > d->cols - 1)
+        *cb = d->cols - 1;
+}
+
 /* The largest of sign * f over rows [r0, r1] and columns [c0, c1] (clipped to the grid);
  * returns 0 when the window holds no defined value. */
 static int window_max(const det *d, const double *f, double sign, double r0, double r1, double c0,
                       double c1, int *br, int *bc, double *best)
 {
     int r, c, ra = ceil_i(r0), rb = floor_i(r1), ca = ceil_i(c0), cb = floor_i(c1), found = 0;
-    if (ra < 0)
-        ra = 0;
-    if (ca < 0)
-        ca = 0;
-    if (rb > d->rows - 1)
-        rb = d->rows - 1;
-    if (cb > d->cols - 1)
-        cb = d->cols - 1;
+    clip_to_grid(d, &ra, &rb, &ca, &cb);
     for (r = ra; r <= rb; r++)
         for (c = ca; c <= cb; c++) {
             double v = sign * f[r * d->cols + c];
@@ -516,14 +522,7 @@ static double find_lid_columns(const det *d, double r0, double c0, double *row, 
     double hr = mm_r(d, LID_BAND_MM), hc = mm_c(d, LID_REACH_MM), thr, *hv = d->scratch, *cm = d->tmp;
     int ra = ceil_i(r0 - hr), rb = floor_i(r0 + hr), ca = ceil_i(c0 - hc), cb = floor_i(c0 + hc), r, c, m = 0;
     int cs = floor_i(c0 + 0.5), lo, hi, gap, maxgap = ceil_i(mm_c(d, 1.5)), nm = 0;
-    if (ra < 0)
-        ra = 0;
-    if (ca < 0)
-        ca = 0;
-    if (rb > d->rows - 1)
-        rb = d->rows - 1;
-    if (cb > d->cols - 1)
-        cb = d->cols - 1;
+    clip_to_grid(d, &ra, &rb, &ca, &cb);
     if (!(d->sr * 1e3 <= LID_SAMPLE_MM && d->sc * 1e3 <= LID_SAMPLE_MM) || cb - ca < 4 || rb - ra < 2 || cs < ca ||
         cs > cb)
         return 0;
