@@ -377,8 +377,9 @@ static void dlib_import_takes_the_axis_from_the_head_not_the_shoulders(void **st
     tool_free_mesh(&m);
 }
 
-/* The grid an import made starts from the view its coarse grid's points gave: one view
- * drawn where the detection without that guide draws two or more, the points within the
+/* The grid an import made starts from the view its coarse grid's points gave: one
+ * direction drawn (the final view and its companions) where the detection without that
+ * guide draws two or more, the points within the
  * targets and within 0.05 eye distances of the unguided ones (two views' scatter of
  * dlib's points); a grid changed after the import (one sample moved) is not taken for the
  * guide's. */
@@ -395,7 +396,7 @@ static void dlib_follows_the_imports_guide_only_on_its_grid(void **state)
         skip();
     s = ict_head(&t, ICT_HEAD);
     assert_int_equal(tool_detect(&g, s, &o, ICT_HEAD), 0);
-    assert_int_equal(g.views, 1);
+    assert_int_equal(g.views, TOOL_DLIB_VIEWS); /* one direction: the view and its companions */
     assert_true(errors(e, s, &g, &t, 1) <= 0.08);
     eye = lmtruth_eye_distance(s, &t.lm);
     while (!s->valid[i])
@@ -416,6 +417,64 @@ static void dlib_follows_the_imports_guide_only_on_its_grid(void **state)
     }
     print_message("guided against unguided: at most %.3f eye distances apart\n", worst);
     assert_true(worst <= 0.05);
+    free(s);
+}
+
+/* The final points are the per-point median of the final view and its companions (two
+ * lights x two sizes): on the shipped head every companion shows the face; the first view
+ * is the picture a one-view detection sees (the same points, exactly); each reported point
+ * is the median of the views' points, computed here by sorting; the smaller pictures'
+ * points, mapped to the final view's picture, land on the same face (within 3 pixels on
+ * average: a wrong scale about the centre would put them tens of pixels off); and the
+ * companions are other pictures (their points are not all the first view's). */
+static void dlib_final_points_are_the_median_of_the_views(void **state)
+{
+    lmtruth t;
+    tool_detection d, one;
+    tool_detect_opts o = dlib_opts();
+    fsp_scan *s;
+    double moved = 0, mapped = 0;
+    int k, q, v, n = 0;
+    (void)state;
+    if (!have_dlib() || !have_file(ICT_HEAD) || plain_pass_only())
+        skip();
+    s = ict_head(&t, ICT_HEAD);
+    test_poison(&d, sizeof d);
+    test_poison(&one, sizeof one);
+    assert_int_equal(tool_detect(&d, s, &o, ICT_HEAD), 0);
+    o.one_view = 1;
+    assert_int_equal(tool_detect(&one, s, &o, ICT_HEAD), 0);
+    print_message("views: %d (median of %d), one view: %d (median of %d)\n", d.views, d.median_of, one.views,
+                  one.median_of);
+    assert_int_equal(d.median_of, TOOL_DLIB_VIEWS);
+    assert_int_equal(one.median_of, 1);
+    assert_int_equal(d.views, one.views + TOOL_DLIB_VIEWS - 1);
+    for (k = 0; k < 68; k++)
+        for (q = 0; q < 2; q++) {
+            double x[TOOL_DLIB_VIEWS], m;
+            int a, b;
+            assert_near(d.views68[0][k][q], one.px68[k][q], 1e-9);
+            for (v = 0; v < TOOL_DLIB_VIEWS; v++)
+                x[v] = d.views68[v][k][q];
+            for (a = 0; a < TOOL_DLIB_VIEWS; a++) /* insertion sort */
+                for (b = a; b > 0 && x[b - 1] > x[b]; b--) {
+                    m = x[b];
+                    x[b] = x[b - 1];
+                    x[b - 1] = m;
+                }
+            m = TOOL_DLIB_VIEWS % 2 ? x[TOOL_DLIB_VIEWS / 2] : 0.5 * (x[TOOL_DLIB_VIEWS / 2 - 1] + x[TOOL_DLIB_VIEWS / 2]);
+            assert_near(d.px68[k][q], m, 1e-9);
+            for (v = 1; v < TOOL_DLIB_VIEWS; v++) {
+                double dv = fabs(d.views68[v][k][q] - d.views68[0][k][q]);
+                moved = dv > moved ? dv : moved;
+                mapped += dv;
+                n++;
+            }
+        }
+    mapped /= n;
+    print_message("companions against the first view: mean %.2f px, largest %.2f px\n", mapped, moved);
+    assert_true(mapped <= 3);
+    assert_true(moved >= 0.5);
     free(s);
 }
 
@@ -445,8 +504,8 @@ static void dlib_view_direction_ignores_two_points_carried_into_the_mouth(void *
     tool_detect_guide(&d, s);
     assert_int_equal(tool_detect(&w, s, &o, ICT_HEAD), 0);
     tool_detect_guide(NULL, NULL);
-    assert_int_equal(g.views, 1);
-    assert_int_equal(w.views, 1);
+    assert_int_equal(g.views, TOOL_DLIB_VIEWS);
+    assert_int_equal(w.views, TOOL_DLIB_VIEWS);
     yg = atan2(g.view_dir[0], g.view_dir[2]) * 180 / 3.14159265358979323846;
     yw = atan2(w.view_dir[0], w.view_dir[2]) * 180 / 3.14159265358979323846;
     print_message("the view's turn: %.2f degrees from the right points, %.2f with two carried into the mouth\n", yg,
@@ -455,8 +514,8 @@ static void dlib_view_direction_ignores_two_points_carried_into_the_mouth(void *
     free(s);
 }
 
-/* quick: the face's direction from the first view that shows a face alone, one view fewer
- * than the full detection: on the upright head imported as a whole turn (the grid's own
+/* quick: the face's direction from the first view that shows a face alone, without the
+ * full detection's final view and its companions: on the upright head imported as a whole turn (the grid's own
  * front, from its rows and columns, looks 4.7 degrees down on it) within 3 degrees of the
  * mesh's facing (+z). */
 static void dlib_quick_gives_the_full_detections_direction_from_one_view_fewer(void **state)
@@ -491,7 +550,7 @@ static void dlib_quick_gives_the_full_detections_direction_from_one_view_fewer(v
     print_message("views: quick %d, full %d; %.1f degrees from +z, %.1f from the full detection's\n", q.views,
                   d.views, acos(cz > 1 ? 1 : cz) * 180 / 3.14159265358979323846,
                   acos(cd > 1 ? 1 : cd) * 180 / 3.14159265358979323846);
-    assert_int_equal(q.views + 1, d.views);
+    assert_int_equal(q.views + TOOL_DLIB_VIEWS, d.views); /* the final view and its companions */
     assert_true(cz >= cos(3 * 3.14159265358979323846 / 180));
     unlink(path);
     free(s);
@@ -779,6 +838,7 @@ int main(void)
         cmocka_unit_test(dlib_import_faces_the_frame_to_a_pitched_head),
         cmocka_unit_test(dlib_import_takes_the_axis_from_the_head_not_the_shoulders),
         cmocka_unit_test(dlib_follows_the_imports_guide_only_on_its_grid),
+        cmocka_unit_test(dlib_final_points_are_the_median_of_the_views),
         cmocka_unit_test(dlib_quick_gives_the_full_detections_direction_from_one_view_fewer),
         cmocka_unit_test(dlib_view_direction_ignores_two_points_carried_into_the_mouth),
         cmocka_unit_test(dlib_refines_only_the_features_named),

@@ -108,6 +108,7 @@ static double norm3(double a[3])
 typedef struct view {
     double R[3], U[3], B[3];
     double target[3], radius;
+    double light[3]; /* in R, U, B; all 0: the renderer's, 40 degrees above B */
 } view;
 
 /* What one drawing gave: the grey picture, the depth of every pixel along -B from the
@@ -303,6 +304,8 @@ static int draw(shot *sh, const fsp_scan *s, const view *v, int color, char *why
         sc.camera.y[k] = v->U[k];
         sc.camera.z[k] = v->B[k];
     }
+    for (k = 0; k < 3; k++)
+        sc.light[k] = (fsp_real)v->light[k];
     sc.camera.radius = v->radius;
     sc.camera.ortho = 1;
     res = fsp_renderer_draw(r, &sc, NULL, &diag);
@@ -875,6 +878,107 @@ static int look(pass *ps, const fsp_scan *s, const view *v, int color, shot *sh,
     return 1;
 }
 
+/* The final view's points are the per-point median over companions of that view: the same
+ * direction and centre, lit from LIGHT_UP_2 degrees above the view direction as well as
+ * from the renderer's 40, and with the face COMPANION_SMALLER times smaller in the picture
+ * as well as at its own size (two lights x two sizes, the first the view itself). dlib's
+ * points on one picture move by a few pixels with the shading and the pixel grid; their
+ * median over pictures that differ in both is steadier. The second light was chosen on
+ * ICT-FaceKit random identities train00-09 and the six shared ICT heads (55 degrees made
+ * the points worse there, 25 better; docs/landmarks.md: held out on train10-19 and Fran). */
+#define LIGHT_UP_2 25.0
+#define COMPANION_SMALLER 1.25
+#define NCOMPANION TOOL_DLIB_VIEWS
+
+static shot g_companion;
+
+/* The median of x[0..n), n <= NCOMPANION, in place (sorted). */
+static double median_in_place(double *x, int n)
+{
+    qsort(x, (size_t)n, sizeof x[0], cmp_double);
+    return n % 2 ? x[n / 2] : 0.5 * (x[n / 2 - 1] + x[n / 2]);
+}
+
+/* Draws v's companions, takes each of the 68 points' median in v's picture over the views
+ * where dlib found a sure face (ps, found in v and drawn in sh, among them), and carries
+ * the median to the surface in sh. The views share direction and centre, so a companion's
+ * pixel maps to v's by the ratio of their half sides about the picture's centre; the
+ * median is taken there, in the picture, before depth: each point is then carried once by
+ * to_surface's rules (openings, the silhouette), and stays on the surface, where a
+ * component-wise median of 3-D points on a curved face need not. spread[k] gets the rms
+ * distance of the views' point k from the median, in scan units. Returns the number of
+ * views in the median (1: ps as it was, spread 0), -1 on an error (why). *drawn counts the
+ * companions drawn. */
+static int median_of_views(pass *ps, const fsp_scan *s, const view *v, const shot *sh, projected *pr, int color,
+                           double spread[68], double views[NCOMPANION][68][2], int *drawn, char *why, size_t whylen)
+{
+    static const double light_up[NCOMPANION] = { 40, 40, LIGHT_UP_2, LIGHT_UP_2 };
+    static const double smaller[NCOMPANION] = { 1, COMPANION_SMALLER, 1, COMPANION_SMALLER };
+    double pts[NCOMPANION][68][2], col[NCOMPANION], px = 2 * v->radius / VIEW_SIZE;
+    tool_dlib *d = dlib_get();
+    pass keep = *ps;
+    int n = 1, i, k, q;
+    for (k = 0; k < 68; k++) {
+        spread[k] = 0;
+        for (q = 0; q < 2; q++)
+            pts[0][k][q] = ps->face.pts[k][q];
+    }
+    if (!d)
+        return 1;
+    for (i = 1; i < NCOMPANION; i++) {
+        view w = *v;
+        tool_dlib_face face;
+        double a = light_up[i] * PI / 180, cx, cy;
+        int f;
+        w.radius = v->radius * smaller[i];
+        w.light[0] = 0;
+        w.light[1] = sin(a);
+        w.light[2] = cos(a);
+        if (draw(&g_companion, s, &w, color, why, whylen) != 0)
+            return -1;
+        (*drawn)++;
+        f = tool_dlib_find(d, g_companion.grey, VIEW_SIZE, VIEW_SIZE, &face, why, whylen);
+        tool_time_mark("detect: companion found");
+        if (f < 0)
+            return -1;
+        if (f == 0 || face.score < TOOL_DLIB_MIN_SCORE)
+            continue;
+        /* the same face: its box's centre, in v's picture, inside the view's own box */
+        cx = 0.5 * VIEW_SIZE + (0.5 * (face.box[0] + face.box[2]) - 0.5 * VIEW_SIZE) * smaller[i];
+        cy = 0.5 * VIEW_SIZE + (0.5 * (face.box[1] + face.box[3]) - 0.5 * VIEW_SIZE) * smaller[i];
+        if (!(cx > ps->face.box[0] && cx < ps->face.box[2] && cy > ps->face.box[1] && cy < ps->face.box[3]))
+            continue;
+        /* pixel centres at i + 0.5 in both pictures */
+        for (k = 0; k < 68; k++)
+            for (q = 0; q < 2; q++)
+                pts[n][k][q] = 0.5 * VIEW_SIZE + (face.pts[k][q] + 0.5 - 0.5 * VIEW_SIZE) * smaller[i] - 0.5;
+        n++;
+    }
+    memcpy(views, pts, (size_t)n * sizeof pts[0]);
+    if (n == 1)
+        return 1;
+    for (k = 0; k < 68; k++) {
+        double m[2], ss = 0;
+        for (q = 0; q < 2; q++) {
+            for (i = 0; i < n; i++)
+                col[i] = pts[i][k][q];
+            m[q] = median_in_place(col, n);
+            ps->face.pts[k][q] = m[q];
+        }
+        for (i = 0; i < n; i++)
+            ss += (pts[i][k][0] - m[0]) * (pts[i][k][0] - m[0]) + (pts[i][k][1] - m[1]) * (pts[i][k][1] - m[1]);
+        spread[k] = sqrt(ss / n) * px;
+    }
+    if (to_surface(ps, s, v, sh, pr) != 0) { /* a median off the grid: the view's own points */
+        *ps = keep;
+        memcpy(views, pts, sizeof pts[0]);
+        for (k = 0; k < 68; k++)
+            spread[k] = 0;
+        return 1;
+    }
+    return n;
+}
+
 /* The five points refined on the surface near where the 68 points put them
  * (fsp_landmarks_refine), for the features `which` names (TOOL_REFINE_*): a refined point
  * replaces dlib's only where the refinement found one (confidence above 0); dlib's
@@ -999,8 +1103,8 @@ static int dlib_points(tool_detection *out, const fsp_scan *s, const tool_detect
     projected pr;
     pass *p1 = NULL, *p2 = NULL;
     view front, v1, v2;
-    int color = s->has_color && !o->no_color, k, t, f = 0, rc = -1;
-    double iod, best = -HUGE_VAL;
+    int color = s->has_color && !o->no_color, k, t, f = 0, rc = -1, final = 0;
+    double iod, best = -HUGE_VAL, spread[68];
     size_t n = (size_t)s->rows * (size_t)s->cols;
     memset(&pr, 0, sizeof pr);
     pr.x = malloc(n * sizeof *pr.x);
@@ -1046,8 +1150,10 @@ static int dlib_points(tool_detection *out, const fsp_scan *s, const tool_detect
                 f = look(p2, s, &v2, color, sh, &pr, why, whylen);
                 if (f < 0)
                     goto done;
-                if (f > 0 && p2->face.score >= TOOL_DLIB_MIN_SCORE)
+                if (f > 0 && p2->face.score >= TOOL_DLIB_MIN_SCORE) {
+                    final = 1;
                     goto found;
+                }
                 f = 0;
             }
         }
@@ -1084,9 +1190,20 @@ static int dlib_points(tool_detection *out, const fsp_scan *s, const tool_detect
         v2 = v1;
         if (draw(sh, s, &v1, color, why, whylen) != 0)
             goto done;
+    } else {
+        final = 1;
     }
 found:
     best = p2->face.score;
+    for (k = 0; k < 68; k++)
+        spread[k] = 0;
+    out->median_of = 1;
+    memcpy(out->views68[0], p2->face.pts, sizeof out->views68[0]);
+    if (final && !o->quick && !o->one_view &&
+        (out->median_of = median_of_views(p2, s, &v2, sh, &pr, color, spread, out->views68, &out->views, why,
+                                          whylen)) < 0)
+        goto done;
+    memcpy(out->px68, p2->face.pts, sizeof out->px68);
     out->score = best;
     {
         double eye1[3] = { 0, 0, 0 }, eye2[3] = { 0, 0, 0 }, d[3];
@@ -1107,9 +1224,10 @@ found:
         d = sqrt(d);
         memcpy(out->p68[k], p2->p[k], sizeof out->p68[k]);
         out->filled68[k] = (unsigned char)p2->filled[k];
-        /* dlib's score (0.8 and more: sure) times how well the two views agree (a fifth
-         * of the eye distance apart: none) */
-        out->conf68[k] = clamp01(best / 0.8) * clamp01(1 - d / (0.2 * iod));
+        /* dlib's score (0.8 and more: sure) times how well the two directions' views
+         * agree and how well the final view's companions agree (each: a fifth of the eye
+         * distance apart, none) */
+        out->conf68[k] = clamp01(best / 0.8) * clamp01(1 - d / (0.2 * iod)) * clamp01(1 - spread[k] / (0.2 * iod));
     }
     {
         fsp_landmarks_found *fd = &out->found;

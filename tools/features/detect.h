@@ -32,6 +32,10 @@ const char *tool_detector_help(void);
  * final view). */
 #define TOOL_DLIB_MIN_SCORE 0.4
 
+/* The most views the final points are the median of (the final view and its companions:
+ * two lights x two sizes). */
+#define TOOL_DLIB_VIEWS 4
+
 typedef struct tool_detect_opts {
     tool_detector detector;
     int no_color;            /* geometry only (dlib: grey shading without the colour) */
@@ -40,6 +44,9 @@ typedef struct tool_detect_opts {
     int quick;               /* dlib: the first view that shows a face, and the direction
                               * its points' mirror plane gives (yaw, pitch, view_dir) not
                               * drawn again: for the face's direction alone */
+    int one_view;            /* dlib: the final view's points from that view alone, not
+                              * the median over it and its companions (other lights and
+                              * sizes) */
     int refine;              /* dlib: the features fsp_landmarks_refine moves on the
                               * surface near dlib's points, TOOL_REFINE_* (0: none) */
 } tool_detect_opts;
@@ -61,6 +68,13 @@ typedef struct tool_detection {
                                   * grid's ray meets the inside */
     double score;                /* dlib's score of the last view */
     int views;                   /* views drawn */
+    int median_of;               /* dlib: the views whose per-point median the 68 points
+                                  * are (the final view and its companions that showed the
+                                  * face; 1: one view's points) */
+    double px68[68][2];          /* dlib: the 68 points in the final view's picture (x, y,
+                                  * pixels, as dlib gives them): the median of views68 */
+    double views68[TOOL_DLIB_VIEWS][68][2]; /* the first median_of: each view's points in
+                                  * the final view's picture, the final view's first */
     double yaw, pitch;           /* degrees: the last view's direction from the grid's front
                                   * (positive yaw towards the subject's left) */
     double view_dir[3];          /* the last view's direction out of the face, grid units */

@@ -610,6 +610,7 @@ static int find_window(tool_import_info *info, const fsp_mesh *mesh, const tool_
     } else if (o->region == TOOL_REGION_AUTO) {
         fsp_scan_window front;
         tool_detection det, cdet;
+        tool_detect_opts coarse_opts;
         int guided = 0;
         if (tool_detect_would_use_dlib(&tool_detect_options)) {
             /* dlib sees the whole turn from any side: the frame is first turned to face
@@ -635,7 +636,11 @@ static int find_window(tool_import_info *info, const fsp_mesh *mesh, const tool_
             goto done;
         tool_time_mark("import: coarse grid");
         tool_detect_guide(guided ? &det : NULL, coarse);
-        if (tool_detect_hinted(&cdet, coarse, &tool_detect_options, path,
+        /* the coarse points place the window and guide the final grid's view: one
+         * picture is enough (the median of several is taken on the final grid) */
+        coarse_opts = tool_detect_options;
+        coarse_opts.one_view = 1;
+        if (tool_detect_hinted(&cdet, coarse, &coarse_opts, path,
                                "give --region whole or R0:R1,C0:C1 to choose the window "
                                "(fit and au learn: and --landmarks FILE.fsl)") != 0)
             goto done;
