@@ -660,9 +660,12 @@ typedef struct mouth_guess {
 
 /* Traces the lip line from (r, c) towards side (-1, +1) while it is at least 1 mm deep
  * (half its depth in the middle when that is less), bridging gaps of up to 6 mm (a
- * coarse or resampled scan's lip line comes and goes); returns the end's position. The
- * threshold is a depth, not a fraction of the middle's: the middle of the lip line is
- * several times deeper than its ends. */
+ * coarse or resampled scan's lip line comes and goes), 12 mm where the line stays at
+ * least half that deep (beside the middle the upper lip's tubercle presses on the lower
+ * lip and the line fades for 6 to 8 mm on some faces before it deepens towards the
+ * corner: a resampling of the same head then broke the trace off there); returns the
+ * end's position. The threshold is a depth, not a fraction of the middle's: the middle of
+ * the lip line is several times deeper than its ends. */
 #define STAY 0.6
 static void trace_lip(const det *d, int r, int c, int side, double s0, double *er, double *ec)
 {
@@ -699,7 +702,8 @@ static void trace_lip(const det *d, int r, int c, int side, double s0, double *e
         } else {
             if (gap == 0)
                 next_v = isfinite(best) ? -best : NAN;
-            if (++gap > maxgap)
+            gap += isfinite(best) && -best > 0.5 * thr ? 1 : 2; /* in half steps */
+            if (gap > 2 * maxgap)
                 break;
         }
     }

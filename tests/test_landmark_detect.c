@@ -410,12 +410,13 @@ static void errors5(double e[5], const fsp_scan *s, const fsp_real *rows, const 
                                       f < 4 ? t->lm.col[f] : t->nose_col) / eye;
 }
 
-/* The five points found on ict-random HEAD through `import --region auto` as fit MESH
+/* The five points found on ict-random HEAD, turned `yaw` degrees about the vertical
+ * (lmtruth_write_transformed; 0: as it is), through `import --region auto` as fit MESH
  * takes it, each one's error against the model's own landmark vertices into e (eye
  * distances); 0, or -1 (said so) where the head is absent. */
-static int random_head_errors(const char *dir, const char *head, double e[5])
+static int random_head_errors(const char *dir, const char *head, double yaw, double e[5])
 {
-    char mesh[1024], json[1024];
+    char mesh[1024], json[1024], tmp[] = "/tmp/fsp_turned_XXXXXX", turned[64];
     lmtruth t;
     fsp_landmarks_found found;
     tool_import_opts o;
@@ -433,7 +434,18 @@ static int random_head_errors(const char *dir, const char *head, double e[5])
     memset(&o, 0, sizeof o);
     o.region = TOOL_REGION_AUTO;
     o.rows = o.cols = 200;
-    s = lmtruth_ict(&t, mesh, json, &o);
+    if (yaw != 0) {
+        fsp_mesh m;
+        assert_int_equal(tool_load_mesh(&m, mesh), 0);
+        assert_non_null(mkdtemp(tmp));
+        snprintf(turned, sizeof turned, "%s/head.obj", tmp);
+        assert_int_equal(lmtruth_write_transformed(turned, &m, 1, yaw, 0), 0);
+        tool_free_mesh(&m);
+        s = lmtruth_ict(&t, turned, json, &o);
+        remove(turned);
+        rmdir(tmp);
+    } else
+        s = lmtruth_ict(&t, mesh, json, &o);
     assert_non_null(s);
     detect(&found, s, NULL);
     for (k = 0; k < 5; k++) {
@@ -476,7 +488,7 @@ static void detect_finds_the_nose_not_the_upper_lip_on_random_identities(void **
         skip();
     for (i = 0; i < 2; i++) {
         double e[5];
-        if (random_head_errors(dir, heads[i], e) != 0)
+        if (random_head_errors(dir, heads[i], 0, e) != 0)
             continue;
         print_message("%s: %.3f %.3f %.3f %.3f nose %.3f\n", heads[i], e[0], e[1], e[2], e[3], e[4]);
         for (k = 0; k < 5; k++)
@@ -501,11 +513,36 @@ static void detect_finds_the_eye_centre_in_the_lid_opening_on_random_identities(
         skip();
     for (i = 0; i < 2; i++) {
         double e[5];
-        if (random_head_errors(dir, heads[i], e) != 0)
+        if (random_head_errors(dir, heads[i], 0, e) != 0)
             continue;
         print_message("%s: eyes %.3f %.3f\n", heads[i], e[FSP_RIGHT_EYE], e[FSP_LEFT_EYE]);
         assert_true(e[FSP_RIGHT_EYE] <= 0.08);
         assert_true(e[FSP_LEFT_EYE] <= 0.08);
+    }
+}
+
+/* A random ICT identity (ict-random train16) turned 20 degrees to its right: the head
+ * frame turns it back, and on that grid the lip line fades to 0.6 to 0.85 mm, under the
+ * 0.9 mm the trace needs, for 7 to 8 mm beside the middle (where the upper lip's
+ * tubercle presses on the lower lip) and deepens to 3 mm towards the corner; a trace
+ * that bridged no more than 6 mm of it put the left corner 0.35 eye distances short of
+ * the truth. Turned either way, as it is unturned, every point lies within the random
+ * identities' bound (0.10) of the model's own landmark vertices. */
+static void detect_traces_the_lip_line_past_a_faded_stretch_on_a_turned_random_identity(void **state)
+{
+    static const double yaw[] = { -20, 20 };
+    const char *dir = test_shared_data();
+    int i, k;
+    (void)state;
+    if (random_heads_unavailable(dir))
+        skip();
+    for (i = 0; i < 2; i++) {
+        double e[5];
+        if (random_head_errors(dir, "train16", yaw[i], e) != 0)
+            continue;
+        print_message("train16 turned %g: %.3f %.3f %.3f %.3f nose %.3f\n", yaw[i], e[0], e[1], e[2], e[3], e[4]);
+        for (k = 0; k < 5; k++)
+            assert_true(e[k] <= 0.10);
     }
 }
 
@@ -924,6 +961,7 @@ int main(void)
         cmocka_unit_test(detect_finds_frans_points_on_the_head_scanners_grids),
         cmocka_unit_test(detect_finds_the_nose_not_the_upper_lip_on_random_identities),
         cmocka_unit_test(detect_finds_the_eye_centre_in_the_lid_opening_on_random_identities),
+        cmocka_unit_test(detect_traces_the_lip_line_past_a_faded_stretch_on_a_turned_random_identity),
         cmocka_unit_test(refine_recovers_the_shipped_ict_heads_points_from_perturbed_seeds),
         cmocka_unit_test(detect_finds_the_same_points_on_a_head_in_any_units),
         cmocka_unit_test(detect_finds_the_face_of_a_bust_with_shoulders),

@@ -126,7 +126,8 @@ size_t fsp_landmarks_detect_work_size(int rows, int cols);
  *             as deeper where there is colour), the one between the two convex lips
  *             (its depth plus the lower of the lips beside it, each the highest bump at
  *             12 mm within 15 mm above and below), traced to both sides, bridging gaps
- *             of up to 6 mm, until it is less than 1 mm deep; its ends are the corners
+ *             of up to 6 mm (12 mm where it stays at least half as deep), until it is
+ *             less than 1 mm deep; its ends are the corners
  *             (its scales from the spacing measured 30 mm below the nose tip).
  * Confidences: the nose's height at 12 mm over 12 mm, the inner corners' depth over 6 mm,
  * the mouth's the lesser of the lip line's depth over 1.5 mm and its lips' height over
