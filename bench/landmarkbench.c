@@ -9,9 +9,9 @@
  * scanner as `facerender fit MESH` takes it: the face window of `import --region auto`
  * (200 x 200), cut around the points the same detector found on the coarse grid.
  * Errors: the distance between the found and the true point on the scanned surface over
- * the true eye distance. Then, for the default detector: the same head in other units
- * (x1e-6 .. x1e6), turned and pitched (the meshes rotated here), and the fits pinned to
- * the points. With --overlays DIR, the views dlib saw with its 68 points are written as
+ * the true eye distance. Then, for the default detector (the geometric one with
+ * --detector geometric): the same head in other units (x1e-6 .. x1e6), turned and pitched
+ * (the meshes rotated here); and the fits pinned to the points. With --overlays DIR, the views dlib saw with its 68 points are written as
  * PNG files there. Faces whose data are absent are skipped, saying so. */
 #include <math.h>
 #include <stdio.h>
@@ -596,16 +596,17 @@ int main(int argc, char **argv)
         }
         fflush(stdout);
     }
-    tool_detect_options.detector = TOOL_DETECTOR_AUTO;
+    tool_detect_options.detector = strcmp(which, "geometric") ? TOOL_DETECTOR_AUTO : TOOL_DETECTOR_GEOMETRIC;
     if (variants && detectors && file_exists(json)) {
         /* The same heads scaled, turned and pitched: meshes written to a temporary folder. */
         static const char *const vheads[] = { "ict/generic_neutral_mesh.obj", "ict-random/train03.obj.gz",
-                                              "ict-random/train11.obj.gz" };
+                                              "ict-random/train11.obj.gz", "ict-random/train16.obj.gz" };
         static const double scales[] = { 1e-6, 1e-3, 1e3, 1e6 };
         static const double poses[][2] = { { 25, 10 }, { -25, -10 }, { 35, 0 }, { -35, 0 }, { 0, 15 }, { 0, -15 } };
         char dir[] = "/tmp/landmarkbench.XXXXXX", tmp[4200];
         int h;
-        printf("\n## the same heads in other units and poses (detector auto)\n\n");
+        printf("\n## the same heads in other units and poses (detector %s)\n\n",
+               tool_detector_name(tool_detect_options.detector));
         if (!mkdtemp(dir)) {
             tool_error("cannot make a temporary folder");
             return 1;
@@ -613,7 +614,7 @@ int main(int argc, char **argv)
         snprintf(tmp, sizeof tmp, "%s/head.obj", dir);
         printf("| head | variant | largest move of a point / eye distance, against x1 | worst error / eye distance |\n");
         printf("|---|---|---:|---:|\n");
-        for (h = 0; h < 3; h++) {
+        for (h = 0; h < (int)(sizeof vheads / sizeof vheads[0]); h++) {
             fsp_mesh m;
             lmtruth t0;
             tool_detection det0;
@@ -684,6 +685,7 @@ int main(int argc, char **argv)
         unlink(tmp);
         rmdir(dir);
     }
+    tool_detect_options.detector = TOOL_DETECTOR_AUTO;
     if (fits && detectors && file_exists(json)) {
         printf("\n## fits pinned to the points (detector auto), rms_closest / eye distance, face window 200 x 200\n\n");
         printf("| head | rms_closest |\n|---|---:|\n");
