@@ -1208,7 +1208,7 @@ fsp_result fsp_landmarks_detect(fsp_landmarks_found *found, const fsp_scan *scan
          * eyes are EYE_MM apart); where no face is found at it, sizes sqrt 2 and 2 times
          * smaller and larger (a face window's rows, or a bust's, are rounder or flatter
          * than a head's). A face whose eyes lie more than SELF_CONSISTENT from the size
-         * searched at is none. Then once more at the size of the eyes found. */
+         * searched at is none. */
         static const double factor[] = { 1.0, 1 / 1.41421356, 1.41421356, 0.5, 2.0 };
         double radius = head_radius(&d);
         if (!(radius > 0))
