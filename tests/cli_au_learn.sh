@@ -9,6 +9,7 @@
 # <= 0.25, the documented transfer; with the model's landmarks at 100 x 100, and with the points
 # au learn detects itself at the default 200 x 200), and the jaw drop learned along the rays stays within 0.2 of
 # the one learned by following the neutral's samples (the inside of the mouth left out).
+# Following the neutral's samples (--sample topology) is the default.
 . "$(dirname "$0")/cli_lib.sh"
 
 # ---- bad input (small meshes made here; the shipped neutral where it must get far) ----
@@ -45,6 +46,10 @@ expect_exit sample_without_value_is_usage 2 "missing value '--sample'" $FR au le
 for v in 0 -0.1 x 101 nan; do
   expect_exit "behind_${v}_is_usage" 2 "\\--behind: '$v' is not a number of eye distances in (0, 100]" $FR au learn $L --shape "1=$T/quad.obj" --behind "$v"
 done
+# --behind is the rays' gap rule: under the default (topology) it would pass unused
+expect_exit behind_without_rays_is_usage 2 "\\--behind: applies to --sample rays only" $FR au learn $L --shape "1=$T/quad.obj" --behind 0.05
+expect_exit behind_with_topology_is_usage 2 "\\--behind: applies to --sample rays only" $FR au learn $L --shape "1=$T/quad.obj" --behind 0.05 --sample topology
+expect_exit behind_with_rays_gets_to_the_neutral 1 "quad.obj" $FR au learn $L --shape "1=$T/quad.obj" --sample rays --behind 0.05
 expect_exit axis_is_not_an_au_learn_option 2 "\\--axis is an import option au learn does not take" $FR au learn $L --shape "1=$T/quad.obj" --axis 0 0
 expect_exit texture_is_not_an_au_learn_option 2 "\\--texture is an import option au learn does not take" $FR au learn $L --shape "1=$T/quad.obj" --texture t.png
 expect_exit bad_region_is_usage 2 "\\--region: 'front' is not auto" $FR au learn $L --shape "1=$T/quad.obj" --region front
@@ -83,6 +88,15 @@ for m in rays topology; do
   fi
 done
 grep -q 'gaps: ' "$T/out" && no topology_reports_no_gaps || ok topology_reports_no_gaps
+# No --sample: the default is topology, the table byte for byte the one --sample topology
+# writes (and not the rays' table, which differs in its low digits: checked, so the
+# comparison can tell the two apart).
+if $FR au learn --neutral $N $S --shape "5=$T/up.obj" -o "$T/up-default.fau" >"$T/out" 2>"$T/err"; then
+  grep -q ', topology sampling$' "$T/out" && cmp -s "$T/up-default.fau" "$T/up-topology.fau" &&
+    ! cmp -s "$T/up-rays.fau" "$T/up-topology.fau" && ok default_sampling_is_topology || { no default_sampling_is_topology; cat "$T/out"; }
+else
+  no default_sampling_is_topology; sed 's/^/  /' "$T/err"
+fi
 # A stage bar on a terminal (script(1) gives the run one); --quiet takes it away and
 # leaves the table as it was.
 if command -v script >/dev/null 2>&1; then
@@ -224,14 +238,16 @@ else
   check learn_with_detected_points_on_identity001 detected identity001
   transfer "$T/identity000-detected.fau" "$T/identity001-detected.fau" 2 " with detected points" && ok aus_transfer_with_detected_points || no aus_transfer_with_detected_points
 fi
-# Rays that pass between jawOpen's lips meet the inside of the mouth: as gaps they leave
+# Rays (--sample rays) that pass between jawOpen's lips meet the inside of the mouth: as gaps they leave
 # AU 26 close to what following the neutral's own samples gives (--sample topology, a
 # second way that never looks inside); as data they pulled it 0.25 away (0.16 with them
 # left out, identity000 at 100 x 100; 0.121 on the code of 24 December 2026). The bound,
 # 0.2, is not twice the measured value: twice would pass the regression it guards (0.25).
 if [ -z "$FSP_SANITIZED" ]; then
-  "$FR" au learn --neutral "$I/identity000.obj" --landmarks "$T/identity000.fsl" --rows $R --cols $R \
-      --shape "26=$T/identity000-jawOpen.obj" --sample topology -o "$T/topology.fau" >"$T/out" 2>"$T/err" || sed 's/^/  /' "$T/err"
+  for m in rays topology; do
+    "$FR" au learn --neutral "$I/identity000.obj" --landmarks "$T/identity000.fsl" --rows $R --cols $R \
+        --shape "26=$T/identity000-jawOpen.obj" --sample $m -o "$T/jaw-$m.fau" >"$T/out" 2>"$T/err" || sed 's/^/  /' "$T/err"
+  done
   awk '
   FNR == 1 { file++ }
   $1 == "au" { au = $2 }
@@ -241,11 +257,11 @@ if [ -z "$FSP_SANITIZED" ]; then
       rel = den > 0 ? sqrt(num / den) : 1
       printf "  AU 26 rays against topology: relative difference %.3f\n", rel
       exit !(rel <= 0.2)
-  }' "$T/identity000.fau" "$T/topology.fau" && ok jaw_drop_by_rays_keeps_out_of_the_mouth || no jaw_drop_by_rays_keeps_out_of_the_mouth
+  }' "$T/jaw-rays.fau" "$T/jaw-topology.fau" && ok jaw_drop_by_rays_keeps_out_of_the_mouth || no jaw_drop_by_rays_keeps_out_of_the_mouth
 fi
 # ---- a random identity (../shared/data/ict-random) ----
 # train03 carrying the generic head's brow raise (AU 1L: the same deltas, vertex by vertex),
-# learned along the rays with the points au learn finds, at 100 x 100. train03's neck is
+# learned along the rays (--sample rays) with the points au learn finds, at 100 x 100. train03's neck is
 # cut short: below it the rays meet the mesh's inside near the scanner's axis, where a
 # ray's hit (placed by the radius interpolated in angle and height) and the neutral point
 # of the same triangle (interpolated linearly) lie apart, so a displacement taken as their
@@ -263,8 +279,8 @@ if [ -n "$FSP_SANITIZED" ] || [ ! -f "$D/ict-random/train03.obj.gz" ]; then
 else
   gzip -dc "$D/ict-random/train03.obj.gz" >"$T/train03.obj"
   sh tools/data/ict_expression.sh "$T/train03.obj" "$I/generic_neutral_mesh.obj" "$I/browInnerUp_L.obj" >"$T/train03-1L.obj"
-  check learn_on_a_random_identity $FR au learn --neutral "$T/train03.obj" --rows $R --cols $R --shape "1L=$T/train03-1L.obj" -o "$T/train03.fau"
-  check learn_on_the_generic_head $FR au learn --neutral "$I/generic_neutral_mesh.obj" --rows $R --cols $R --shape "1L=$I/browInnerUp_L.obj" -o "$T/generic.fau"
+  check learn_on_a_random_identity $FR au learn --neutral "$T/train03.obj" --rows $R --cols $R --sample rays --shape "1L=$T/train03-1L.obj" -o "$T/train03.fau"
+  check learn_on_the_generic_head $FR au learn --neutral "$I/generic_neutral_mesh.obj" --rows $R --cols $R --sample rays --shape "1L=$I/browInnerUp_L.obj" -o "$T/generic.fau"
   awk '$1 == "cp" { m = sqrt($4^2 + $5^2 + $6^2); if (m > big) big = m; if ($2 == 12 && m > last) last = m }
        END { printf "  AU 1L on train03: the chin row moves %.3f of the largest displacement\n", last / big; exit !(big > 0 && last <= 0.02 * big) }' \
     "$T/train03.fau" && ok still_chin_is_not_learned_as_motion || no still_chin_is_not_learned_as_motion

@@ -6,7 +6,11 @@
  * fitted with pinned parameters, without correction. Every blend shape is then measured
  * on the neutral's grid, in one of two ways (--sample):
  *
- *  - rays (the default): the shape is scanned with the neutral's scanner settings — the
+ *  - topology (the default): every sample of the neutral is a point of some triangle at
+ *    some barycentric coordinates and the shape's sample is the same point of the same
+ *    triangle of the shape: the neutral's own samples, followed as they move. A blend
+ *    shape keeps the neutral's faces (checked), so this is the skin point's own motion.
+ *  - rays: the shape is scanned with the neutral's scanner settings — the
  *    same head frame and sample spacing, over the neutral's window and a margin round it —
  *    as a second scan of the same head would be. Each hit is a skin point of the shape;
  *    the same point of the neutral (the shapes share its vertices) is where that skin
@@ -15,9 +19,6 @@
  *    passes between opened lips meets teeth, tongue or the inside of the lips, which the
  *    neutral's scan never saw: such hits (their neutral point more than --behind eye
  *    distances behind the neutral's surface) are gaps, not data.
- *  - topology: every sample of the neutral is a point of some triangle at some barycentric
- *    coordinates and the shape's sample is the same point of the same triangle of the
- *    shape: the neutral's own samples, followed as they move.
  *
  * Either way a sample is a skin point's displacement (shape minus neutral) at the
  * neutral's parameters of that skin point, and those displacements are fitted with the
@@ -25,10 +26,12 @@
  * shape's and the neutral's fits where the samples are the same, and where the shape has
  * gaps the smoothness term carries the neighbours' displacement into them. The AU is that
  * control-point displacement in the neutral mask's face frame: an expression carried by
- * another identity gives the same AU. Rays see what a scanner sees of the expression (skin
- * that an opened jaw pulls out of the window is still scanned in the margin, skin it
- * uncovers is scanned at all); topology needs no second scan and sees only the neutral's
- * samples. Both give a skin point's motion along the surface, which a plain re-scan with
+ * another identity gives the same AU. Topology needs no second scan and sees exactly the
+ * skin the neutral's fit saw, wherever it moves; rays see what a scanner sees of the
+ * expression (skin that an opened jaw pulls out of the window is still scanned in the
+ * margin, skin it uncovers is scanned at all, and is data only where the neutral saw it).
+ * Topology is the default: on ICT-FaceKit expressions carried by random identities its
+ * AUs transfer closer (bench/autransfer.sh, docs/facs.md). Both give a skin point's motion along the surface, which a plain re-scan with
  * fixed parameters cannot (it would measure motion along the rays only: no brow would
  * rise, no lid close). */
 #include <math.h>
@@ -67,7 +70,7 @@
 #define LEARN_MAX_MOVE 0.25
 #define LEARN_MIN_AU 1e-6
 
-typedef enum learn_sample { SAMPLE_RAYS, SAMPLE_TOPOLOGY } learn_sample;
+typedef enum learn_sample { SAMPLE_TOPOLOGY, SAMPLE_RAYS } learn_sample;
 
 typedef struct learn_opts {
     const char *neutral, *out, *landmarks;
@@ -77,7 +80,8 @@ typedef struct learn_opts {
     tool_import_opts import; /* --rows, --cols, --region */
     double smooth;
     learn_sample sample;
-    double behind;           /* eye distances */
+    double behind;           /* eye distances, --sample rays only */
+    int behind_given;
 } learn_opts;
 
 static int usage(FILE *f)
@@ -85,15 +89,15 @@ static int usage(FILE *f)
     fprintf(f, "usage: facerender au learn --neutral MESH --shape AU=MESH [--shape AU=MESH ...] -o TABLE.fau\n"
                "                           [--landmarks FILE.fsl] [--rows R] [--cols C]\n"
                "                           [--region auto|whole|R0:R1,C0:C1] [--smooth LAMBDA]\n"
-               "                           [--sample rays|topology] [--behind D] [--quiet]\n"
+               "                           [--sample topology|rays] [--behind D] [--quiet]\n"
                "                           [--detector dlib|geometric|auto]\n"
                "Learns action units from blend shapes of a neutral mesh. The neutral is imported as\n"
                "`facerender import` does it, its characteristic points are found (or read from\n"
-               "--landmarks: points on that grid) and it is fitted pinned. Each shape is scanned\n"
-               "with the neutral's scanner settings (--sample rays, the default; hits on points the\n"
-               "neutral's scan did not see, more than D eye distances behind it, default %g, are\n"
-               "gaps) or followed at the neutral's samples (--sample topology). Shapes share the\n"
-               "neutral's vertices. A stage bar goes to stderr when it is a terminal (not with --quiet).\n"
+               "--landmarks: points on that grid) and it is fitted pinned. Each shape is followed at\n"
+               "the neutral's samples (--sample topology, the default) or scanned with the neutral's\n"
+               "scanner settings (--sample rays; hits on points the neutral's scan did not see, more\n"
+               "than D eye distances behind it, default %g, are gaps). Shapes share the neutral's\n"
+               "vertices and faces. A stage bar goes to stderr when it is a terminal (not with --quiet).\n"
                "AU is a FACS identifier: 1, 12L, 20R, ...\n%s\n",
             LEARN_BEHIND_DEFAULT, tool_detector_help());
     return f == stdout ? TOOL_EXIT_OK : TOOL_EXIT_USAGE;
@@ -103,6 +107,7 @@ static int parse_args(learn_opts *o, int argc, char **argv)
 {
     int i, k;
     memset(o, 0, sizeof *o);
+    o->sample = SAMPLE_TOPOLOGY;
     o->behind = LEARN_BEHIND_DEFAULT;
     o->import.no_material = 1; /* colour plays no part in an AU */
     for (i = 1; i < argc; i++) {
@@ -195,6 +200,7 @@ static int parse_args(learn_opts *o, int argc, char **argv)
                 return TOOL_EXIT_USAGE;
             }
             o->behind = x;
+            o->behind_given = 1;
             i++;
         } else {
             tool_error("au learn: unknown option '%s'", a);
@@ -203,6 +209,12 @@ static int parse_args(learn_opts *o, int argc, char **argv)
     }
     if (!o->neutral || !o->out || !o->nshapes) {
         tool_error("au learn needs --neutral MESH, at least one --shape AU=MESH and -o TABLE.fau");
+        return TOOL_EXIT_USAGE;
+    }
+    if (o->behind_given && o->sample != SAMPLE_RAYS) {
+        /* a --behind meant for rays must not pass unused under the default */
+        tool_error("--behind: applies to --sample rays only (the default is --sample topology, "
+                   "which scans no second time and has no gaps)");
         return TOOL_EXIT_USAGE;
     }
     if (!tool_is_mesh_path(o->neutral)) {
