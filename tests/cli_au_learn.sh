@@ -143,6 +143,17 @@ for m in rays:0.00065 topology:0.0004; do
   fi
 done
 
+# No --smooth: every fit takes the thin-plate term at au learn's default weight, 0.01 (not
+# fit's auto): the table byte for byte the one --smooth 0.01 writes, and not auto's, which
+# differs on this field (checked, so the comparison can tell the two apart).
+for v in default 0.01 auto; do
+  a=""; [ "$v" = default ] || a="--smooth $v"
+  # shellcheck disable=SC2086
+  $FR au learn --neutral $N $S $a --shape "5=$T/lin.obj" -o "$T/lin-s$v.fau" >/dev/null 2>"$T/err" || sed 's/^/  /' "$T/err"
+done
+[ -s "$T/lin-sdefault.fau" ] && cmp -s "$T/lin-sdefault.fau" "$T/lin-s0.01.fau" && [ -s "$T/lin-sauto.fau" ] &&
+  ! cmp -s "$T/lin-s0.01.fau" "$T/lin-sauto.fau" && ok default_smoothness_is_0.01 || no default_smoothness_is_0.01
+
 # ---- the ICT-FaceKit meshes ----
 D=${FSP_SHARED_DATA:-}
 [ -n "$D" ] || for c in ../shared/data ../../shared/data; do [ -d "$c/ict" ] && { D=$c; break; }; done
@@ -272,8 +283,9 @@ fi
 # with the hit's difference there, 0.052 with it in today's window). Bound 0.02, au learn's
 # keep fraction (LEARN_KEEP_FRACTION): the AU keeps no control point on the chin's row.
 # The transfer is printed, not checked:
-# 0.287 at 100 x 100 (0.230 at the default 200 x 200, bench/autransfer.sh), against the
-# target 0.25, which random identities do not all meet (docs/facs.md).
+# 0.259 at 100 x 100 (0.281 with --smooth auto; 0.260 at 200 x 200 in bench/autransfer.sh
+# with --sample rays --smooth auto), against the target 0.25, which random identities do
+# not all meet (docs/facs.md).
 if [ -n "$FSP_SANITIZED" ] || [ ! -f "$D/ict-random/train03.obj.gz" ]; then
   echo "skip au_learn_on_a_random_identity (under the sanitizers, or no $D/ict-random/train03.obj.gz)"
 else

@@ -56,6 +56,16 @@
  * lie 0.05 to 0.7 behind it, the lid skin folded into the crease that eyeBlink unfolds
  * 0.02 to 0.3. */
 #define LEARN_BEHIND_DEFAULT 0.02
+/* --smooth's default for au learn: the thin-plate term on every solve (the neutral's and
+ * each shape's), relative to the data term. Least squares alone fits a narrow field (a
+ * brow, a lid) by a peak with control points of the opposite sign beside it, and where the
+ * field sits a fraction of a knot span elsewhere on another head, weight moves between
+ * them; the term damps them. On the ICT-FaceKit generic head it changes the learned AUs by
+ * at most 4 % in norm (cosine >= 0.991 to the fit without it, smiles and brows 0.999); on
+ * random identities carrying the same deltas (train00-09, where it was chosen) the
+ * transfer's mean difference falls 0.222 -> 0.212 (bench/autransfer.sh, docs/facs.md).
+ * `fit`'s own default (auto: only where the data decide no control point) is --smooth auto. */
+#define LEARN_SMOOTH_DEFAULT 1e-2
 /* What a blend shape may do to the neutral, or it is refused, naming the shape:
  *  - keep its faces: the same triangles with the same vertex numbers (the same vertex
  *    count is not enough: a mesh renumbered or re-triangulated moves "vertices" across the
@@ -88,7 +98,7 @@ static int usage(FILE *f)
 {
     fprintf(f, "usage: facerender au learn --neutral MESH --shape AU=MESH [--shape AU=MESH ...] -o TABLE.fau\n"
                "                           [--landmarks FILE.fsl] [--rows R] [--cols C]\n"
-               "                           [--region auto|whole|R0:R1,C0:C1] [--smooth LAMBDA]\n"
+               "                           [--region auto|whole|R0:R1,C0:C1] [--smooth auto|LAMBDA]\n"
                "                           [--sample topology|rays] [--behind D] [--quiet]\n"
                "                           [--detector dlib|geometric|auto]\n"
                "Learns action units from blend shapes of a neutral mesh. The neutral is imported as\n"
@@ -97,9 +107,11 @@ static int usage(FILE *f)
                "the neutral's samples (--sample topology, the default) or scanned with the neutral's\n"
                "scanner settings (--sample rays; hits on points the neutral's scan did not see, more\n"
                "than D eye distances behind it, default %g, are gaps). Shapes share the neutral's\n"
-               "vertices and faces. A stage bar goes to stderr when it is a terminal (not with --quiet).\n"
+               "vertices and faces. Every fit takes a smoothness term of weight LAMBDA (default %g;\n"
+               "auto: only where the data decide no control point, as fit's default).\n"
+               "A stage bar goes to stderr when it is a terminal (not with --quiet).\n"
                "AU is a FACS identifier: 1, 12L, 20R, ...\n%s\n",
-            LEARN_BEHIND_DEFAULT, tool_detector_help());
+            LEARN_BEHIND_DEFAULT, LEARN_SMOOTH_DEFAULT, tool_detector_help());
     return f == stdout ? TOOL_EXIT_OK : TOOL_EXIT_USAGE;
 }
 
@@ -108,6 +120,7 @@ static int parse_args(learn_opts *o, int argc, char **argv)
     int i, k;
     memset(o, 0, sizeof *o);
     o->sample = SAMPLE_TOPOLOGY;
+    o->smooth = LEARN_SMOOTH_DEFAULT;
     o->behind = LEARN_BEHIND_DEFAULT;
     o->import.no_material = 1; /* colour plays no part in an AU */
     for (i = 1; i < argc; i++) {
