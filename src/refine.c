@@ -357,17 +357,21 @@ static fsp_result check_desc(const fsp_refine_desc *d, fsp_diag *diag)
 
 /* The work memory: the band, the right-hand sides (n x 3), per sample its parameters
  * (2), residual (3), weight (1), a scratch value for the median (1), and the overlays'
- * model-space control points (fsp_refine_resolve's) for the projections. */
-static size_t layout(const fsp_scan *scan, const overlay_plan *p, int np, size_t off[7])
+ * model-space control points (fsp_refine_resolve's) for the projections, and per stencil
+ * centre of the smoothness term its stiffening and the fold guard's mark. */
+static size_t layout(const fsp_scan *scan, const overlay_plan *p, int np, size_t off[9])
 {
-    size_t band = 0, n = 0, ns = (size_t)scan->rows * (size_t)scan->cols;
+    size_t band = 0, n = 0, nst = 0, ns = (size_t)scan->rows * (size_t)scan->cols;
     int k;
     for (k = 0; k < np; k++) {
         size_t m = (size_t)(p[k].rows * p[k].cols), bw = (size_t)(3 * p[k].cols + 3);
+        size_t st = (size_t)((p[k].rows + 2) * (p[k].cols + 2));
         if (m * (bw + 1) > band)
             band = m * (bw + 1);
         if (m > n)
             n = m;
+        if (st > nst)
+            nst = st;
     }
     off[0] = 0;
     off[1] = off[0] + align8(band * sizeof(fsp_real));
@@ -376,13 +380,15 @@ static size_t layout(const fsp_scan *scan, const overlay_plan *p, int np, size_t
     off[4] = off[3] + align8(ns * 3 * sizeof(fsp_real));
     off[5] = off[4] + align8(ns * sizeof(fsp_real));
     off[6] = off[5] + align8(ns * sizeof(fsp_real));
-    return off[6] + align8((size_t)FSP_REFINE_MAX_CPS * 3 * sizeof(fsp_real));
+    off[7] = off[6] + align8((size_t)FSP_REFINE_MAX_CPS * 3 * sizeof(fsp_real));
+    off[8] = off[7] + align8(nst * sizeof(fsp_real));
+    return off[8] + align8(nst);
 }
 
 size_t fsp_refine_workspace_size(const fsp_scan *scan, const fsp_refine_desc *desc)
 {
     overlay_plan p[FSP_REFINE_MAX];
-    size_t off[7];
+    size_t off[9];
     if (check_desc(desc, NULL) != FSP_OK)
         return 0;
     return layout(scan, p, plan_overlays(p, desc), off);
@@ -417,8 +423,11 @@ static fsp_real stencil(fsp_real *band, int bw, int rows, int cols, const int (*
  * u and along w centred on every free control point and on the zero ring around them,
  * and the twist of every cell touching the free net, weighted √2 (counted twice). The
  * spacing is uniform, so its power drops out in σ. Adds scale S to the band (band NULL:
- * nothing) and returns tr(S). */
-static fsp_real smoothing(fsp_real *band, int bw, int rows, int cols, fsp_real scale)
+ * nothing) and returns tr(S). stiff (NULL: all 1) multiplies the stencils centred on
+ * (i, j), i = -1..rows, j = -1..cols, by stiff[(i + 1) (cols + 2) + j + 1]: the fold
+ * guard's local stiffening. */
+static fsp_real smoothing(fsp_real *band, int bw, int rows, int cols, fsp_real scale,
+                          const fsp_real *stiff)
 {
     static const fsp_real d2[3] = { 1.0, -2.0, 1.0 };
     const fsp_real r2 = 1.4142135623730951;
@@ -430,11 +439,12 @@ static fsp_real smoothing(fsp_real *band, int bw, int rows, int cols, fsp_real s
             const int su[3][2] = { { i - 1, j }, { i, j }, { i + 1, j } };
             const int sw[3][2] = { { i, j - 1 }, { i, j }, { i, j + 1 } };
             const int st[4][2] = { { i, j }, { i, j + 1 }, { i + 1, j }, { i + 1, j + 1 } };
+            fsp_real sc = stiff ? scale * stiff[(i + 1) * (cols + 2) + j + 1] : scale;
             if (i >= 0 && i < rows)
-                tr += stencil(band, bw, rows, cols, sw, d2, 3, scale);
+                tr += stencil(band, bw, rows, cols, sw, d2, 3, sc);
             if (j >= 0 && j < cols)
-                tr += stencil(band, bw, rows, cols, su, d2, 3, scale);
-            tr += stencil(band, bw, rows, cols, st, tw, 4, scale);
+                tr += stencil(band, bw, rows, cols, su, d2, 3, sc);
+            tr += stencil(band, bw, rows, cols, st, tw, 4, sc);
         }
     return tr;
 }
@@ -480,7 +490,8 @@ static int free_basis(const overlay_plan *q, fsp_real u, fsp_real w, int idx[16]
 }
 
 typedef struct fit_work {
-    fsp_real *band, *rhs, (*uw)[2], (*res)[3], *wt, *tmp, *world;
+    fsp_real *band, *rhs, (*uw)[2], (*res)[3], *wt, *tmp, *world, *stiff;
+    unsigned char *hit;
 } fit_work;
 
 /* Sample s takes part in overlay q's fit: valid, its parameters in the rectangle and
@@ -589,8 +600,8 @@ static fsp_result solve_overlay(const overlay_plan *q, const fit_work *wk, int n
                     wk->band[FSP_BAND_INDEX(idx[a], idx[b], bw)] += hw * val[a] * val[b];
     }
     if (lambda > 0.0) {
-        fsp_real trs = smoothing(NULL, bw, q->rows, q->cols, 0.0);
-        smoothing(wk->band, bw, q->rows, q->cols, lambda * trc / trs);
+        fsp_real trs = smoothing(NULL, bw, q->rows, q->cols, 0.0, NULL);
+        smoothing(wk->band, bw, q->rows, q->cols, lambda * trc / trs, wk->stiff);
     }
     return fsp_solve_cholesky_banded(wk->band, n, bw, wk->rhs, 3, 0.0, NULL, diag);
 }
@@ -609,6 +620,119 @@ static fsp_real residual_after(const overlay_plan *q, const fit_work *wk, int s)
     return sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
 }
 
+/* The unit normals of the refined surface (world: fsp_refine_resolve's), nr, and of the
+ * base, nb, at (u, w); 0 where either surface's partials are parallel. */
+static int normals(const fsp_mask *m, const fsp_real *world, fsp_real u, fsp_real w,
+                   fsp_real nr[3], fsp_real nb[3])
+{
+    fsp_surface sf;
+    fsp_real b[3][FSP_MASK_DIM], off[6][3], ru[3], rw[3], lr, lb;
+    int c;
+    fsp_mask_surface(m, &sf);
+    fsp_surface_eval(&sf, u, w, b[0], b[1], b[2]);
+    fsp_refine_offset(m, world, u, w, off);
+    for (c = 0; c < 3; c++) {
+        ru[c] = b[1][c] + off[1][c];
+        rw[c] = b[2][c] + off[2][c];
+    }
+    fspi_cross3(nr, ru, rw);
+    fspi_cross3(nb, b[1], b[2]);
+    lr = fspi_norm3(nr);
+    lb = fspi_norm3(nb);
+    if (!(lr > 0.0) || !(lb > 0.0))
+        return 0;
+    for (c = 0; c < 3; c++) {
+        nr[c] /= lr;
+        nb[c] /= lb;
+    }
+    return 1;
+}
+
+/* Where the refined surface folds and the base does not, over overlay q's rectangle
+ * outside the trims: on the lattice of FSP_REFINE_FOLD_STEPS points a knot span, a pair
+ * of neighbours (in u or in w) whose refined normals turn by more than
+ * FSP_REFINE_FOLD_TURN degrees while the base's turn by at most that. A smooth surface
+ * turns a few degrees between such neighbours; across a fold, where the surface doubles
+ * back, close to 180. Marks in hit (as stiff is indexed, see smoothing) the stencil
+ * centres whose stencils reach a control point whose support holds such a pair, and
+ * returns how many pairs there are. */
+static int folds(const overlay_plan *q, const fsp_mask *m, const fsp_real *world, unsigned char *hit)
+{
+    enum { STEPS = FSP_REFINE_FOLD_STEPS, MAXW = 13 * FSP_REFINE_FOLD_STEPS + 1 };
+    static const fsp_real deg = 3.14159265358979323846 / 180.0;
+    fsp_real nr[2][MAXW][3], nb[2][MAXW][3], lim = cos(FSP_REFINE_FOLD_TURN * deg);
+    fsp_real h = 1.0 / (fsp_real)(1 << q->level);
+    unsigned char ok[2][MAXW];
+    const int *rect = q->rect;
+    int nu = (rect[1] - rect[0]) * STEPS, nw = (rect[3] - rect[2]) * STEPS, i, j, n = 0;
+    memset(hit, 0, (size_t)((q->rows + 2) * (q->cols + 2)));
+    for (i = 0; i <= nu; i++) {
+        int cur = i & 1, prev = cur ^ 1;
+        fsp_real u = (fsp_real)rect[0] + (fsp_real)i / STEPS;
+        for (j = 0; j <= nw; j++) {
+            fsp_real w = (fsp_real)rect[2] + (fsp_real)j / STEPS;
+            int a, b, su, sw;
+            ok[cur][j] = fsp_mask_trim_at(m, u, w) < 0 && normals(m, world, u, w, nr[cur][j], nb[cur][j]);
+            if (!ok[cur][j])
+                continue;
+            if (!(j > 0 && ok[cur][j - 1] && fspi_dot3(nr[cur][j], nr[cur][j - 1]) < lim &&
+                  fspi_dot3(nb[cur][j], nb[cur][j - 1]) >= lim) &&
+                !(i > 0 && ok[prev][j] && fspi_dot3(nr[cur][j], nr[prev][j]) < lim &&
+                  fspi_dot3(nb[cur][j], nb[prev][j]) >= lim))
+                continue;
+            n++;
+            /* the free control points over (u, w) are su - 3 .. su (likewise along w); the
+             * stencils touching them are centred one further out */
+            su = (int)floor(((fsp_real)i / STEPS) / h);
+            sw = (int)floor(((fsp_real)j / STEPS) / h);
+            for (a = su - 4; a <= su + 1; a++)
+                for (b = sw - 4; b <= sw + 1; b++)
+                    if (a >= -1 && a <= q->rows && b >= -1 && b <= q->cols)
+                        hit[(a + 1) * (q->cols + 2) + b + 1] = 1;
+        }
+    }
+    return n;
+}
+
+/* Overlay q's solve with `rounds` of robust reweighting from unit weights on the samples
+ * that take part (wk->res holds their residuals); the control points in wk->rhs. */
+static fsp_result solve_robust(const overlay_plan *q, const fsp_mask *m, const fsp_scan *scan,
+                               const fit_work *wk, int ns, fsp_real lambda, int rounds,
+                               fsp_real size, fsp_diag *diag)
+{
+    fsp_result r;
+    int s, round;
+    for (s = 0; s < ns; s++)
+        wk->wt[s] = fit_sample(q, m, scan, wk, s) ? 1.0 : 0.0;
+    for (round = 0;; round++) {
+        fsp_real scale;
+        int nt = 0;
+        if ((r = solve_overlay(q, wk, ns, lambda, diag)) != FSP_OK)
+            return fspi_diag_fail(diag, r, 0, "overlay",
+                                  "overlay '%s' level %d: the samples do not fix its control points",
+                                  q->name, q->level);
+        if (round == rounds)
+            return FSP_OK;
+        /* Tukey's biweight on the residuals after this solve, scaled by their median
+         * absolute value: the samples that no smooth offset reaches (a lid's edge
+         * against the eyeball, the lashes, the lips' inner rim) stop pulling. */
+        for (s = 0; s < ns; s++)
+            if (fit_sample(q, m, scan, wk, s))
+                wk->tmp[nt++] = residual_after(q, wk, s);
+        scale = FSP_REFINE_ROBUST_C * 1.4826 * fspi_select_kth(wk->tmp, nt, nt / 2);
+        if (!(scale > 1e-10 * size))
+            return FSP_OK; /* the data are fitted to rounding already: nothing to weigh */
+        for (s = 0; s < ns; s++) {
+            fsp_real e, t;
+            if (!fit_sample(q, m, scan, wk, s))
+                continue;
+            e = residual_after(q, wk, s);
+            t = e / scale;
+            wk->wt[s] = t < 1.0 ? (1.0 - t * t) * (1.0 - t * t) : 0.0;
+        }
+    }
+}
+
 fsp_result fsp_refine_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params *params,
                           const fsp_refine_desc *desc, void *work, size_t work_size,
                           fsp_refine_report *report, fsp_diag *diag)
@@ -618,10 +742,10 @@ fsp_result fsp_refine_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params
     fsp_refine_report rep;
     fsp_mask m;
     fsp_result r;
-    size_t need, off[7];
+    size_t need, off[9];
     fit_work wk;
     fsp_real lambda, size;
-    int np, k, s, ns = scan->rows * scan->cols, rounds, corrections;
+    int np, k, s, ns = scan->rows * scan->cols, rounds, corrections, guard;
     unsigned char *base = work;
 
     memset(&d, 0, sizeof d);
@@ -640,6 +764,7 @@ fsp_result fsp_refine_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params
                               "work memory of %zu bytes, %zu needed (8-byte aligned)", work_size, need);
     lambda = d.smooth == 0.0 ? FSP_REFINE_SMOOTH_DEFAULT : d.smooth;
     rounds = d.robust < 0 ? 0 : d.robust == 0 ? FSP_REFINE_ROBUST_ROUNDS : d.robust;
+    guard = d.unfold >= 0;
     corrections = d.keep_params || d.corrections < 0 ? 0
                   : d.corrections == 0 ? FSP_REFINE_CORRECTIONS : d.corrections;
     wk.band = (fsp_real *)(base + off[0]);
@@ -649,6 +774,8 @@ fsp_result fsp_refine_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params
     wk.wt = (fsp_real *)(base + off[4]);
     wk.tmp = (fsp_real *)(base + off[5]);
     wk.world = (fsp_real *)(base + off[6]);
+    wk.stiff = (fsp_real *)(base + off[7]);
+    wk.hit = base + off[8];
 
     m = *mask;
     fsp_refine_clear(&m);
@@ -680,13 +807,16 @@ fsp_result fsp_refine_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params
     for (k = 0; k < np; k++) {
         const overlay_plan *q = &p[k];
         fsp_overlay *o;
-        int cnt = 0, round, corr;
-        fsp_real sse = 0.0, sse2 = 0.0;
+        int cnt = 0, corr, stiffer = 0, dropped;
+        fsp_real sse = 0.0, sse2 = 0.0, lam;
         fsp_refine_overlay_report *orep = &rep.overlay[k];
         if ((r = fsp_refine_add(&m, q->name, q->level, q->rect, diag)) != FSP_OK)
             return r;
         o = &m.overlays[m.noverlays - 1];
         for (corr = 0;; corr++) {
+            lam = lambda;
+            for (s = 0; s < (q->rows + 2) * (q->cols + 2); s++)
+                wk.stiff[s] = 1.0;
             /* The residuals from the surface so far (this overlay's offsets zero). */
             memset(m.ocp[o->first], 0, sizeof m.ocp[0] * (size_t)(q->rows * q->cols));
             cnt = 0;
@@ -709,39 +839,39 @@ fsp_result fsp_refine_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params
                                       "overlay '%s' level %d: no samples in u [%d, %d] w [%d, %d] outside the trims",
                                       q->name, q->level, q->rect[0], q->rect[1], q->rect[2], q->rect[3]);
             orep->rms_before = sqrt(sse / (fsp_real)cnt); /* at the last parameters */
-            for (round = 0;; round++) {
-                fsp_real scale;
-                int nt = 0;
-                if ((r = solve_overlay(q, &wk, ns, lambda, diag)) != FSP_OK)
-                    return fspi_diag_fail(diag, r, 0, "overlay",
-                                          "overlay '%s' level %d: the samples do not fix its control points",
-                                          q->name, q->level);
-                if (round == rounds)
+            /* A fold where the base has none: the residuals ask for more than a smooth
+             * overlay that vanishes at its border can give without doubling back (a
+             * tangential part, where the given parameters lag the skin up to the
+             * border). The smoothness term is made stiffer where the surface folds, until
+             * it does not, so that the correction below projects onto a surface without
+             * the fold; the overlay is left out when even the stiffest folds. Each solve
+             * after a correction, at parameters whose residuals lie along the normals,
+             * starts from the plain term again. */
+            for (dropped = 0;;) {
+                int c, nst = (q->rows + 2) * (q->cols + 2);
+                if ((r = solve_robust(q, &m, scan, &wk, ns, lam, rounds, size, diag)) != FSP_OK)
+                    return r;
+                store_offsets(&m, o, wk.rhs);
+                fsp_refine_resolve(&m, wk.world);
+                if (!guard || !folds(q, &m, wk.world, wk.hit))
                     break;
-                /* Tukey's biweight on the residuals after this solve, scaled by their median
-                 * absolute value: the samples that no smooth offset reaches (a lid's edge
-                 * against the eyeball, the lashes, the lips' inner rim) stop pulling. */
-                for (s = 0; s < ns; s++)
-                    if (fit_sample(q, &m, scan, &wk, s))
-                        wk.tmp[nt++] = residual_after(q, &wk, s);
-                scale = FSP_REFINE_ROBUST_C * 1.4826 * fspi_select_kth(wk.tmp, nt, nt / 2);
-                if (!(scale > 1e-10 * size))
-                    break; /* the data are fitted to rounding already: nothing to weigh */
-                for (s = 0; s < ns; s++) {
-                    fsp_real e, t;
-                    if (!fit_sample(q, &m, scan, &wk, s))
-                        continue;
-                    e = residual_after(q, &wk, s);
-                    t = e / scale;
-                    wk.wt[s] = t < 1.0 ? (1.0 - t * t) * (1.0 - t * t) : 0.0;
+                if (stiffer == FSP_REFINE_FOLD_STIFFEN_MAX) {
+                    dropped = 1;
+                    memset(m.ocp[o->first], 0, sizeof m.ocp[0] * (size_t)(q->rows * q->cols));
+                    fsp_refine_resolve(&m, wk.world);
+                    break;
                 }
+                if (!(lam > 0.0))
+                    lam = FSP_REFINE_SMOOTH_DEFAULT; /* no term asked for: the default's */
+                for (c = 0; c < nst; c++)
+                    if (wk.hit[c])
+                        wk.stiff[c] *= FSP_REFINE_FOLD_STIFFEN;
+                stiffer++;
             }
-            store_offsets(&m, o, wk.rhs);
             if (corr == corrections)
                 break;
             /* Parameter correction: each sample of the rectangle to its closest point on
              * the refined surface, this overlay included. */
-            fsp_refine_resolve(&m, wk.world);
             for (s = 0; s < ns; s++)
                 if (scan->valid[s] && in_rect(q->rect, wk.uw[s]))
                     project_refined(&m, wk.world, scan->xyz[s], &wk.uw[s][0], &wk.uw[s][1]);
@@ -763,6 +893,8 @@ fsp_result fsp_refine_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params
         orep->cps = q->rows * q->cols;
         orep->samples = cnt;
         orep->rms_after = cnt ? sqrt(sse2 / (fsp_real)cnt) : 0.0;
+        orep->stiffened = stiffer;
+        orep->dropped = dropped;
         rep.noverlays = k + 1;
     }
     *mask = m;

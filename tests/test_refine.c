@@ -438,7 +438,7 @@ static void fit_recovers_a_bump_the_overlay_space_holds(void **state)
 {
     test_rng rng = { 23 };
     static fsp_mask truth, fitted;
-    fsp_refine_desc desc = { FSP_REFINE_MOUTH | FSP_REFINE_EYES, 2, -1.0, 1, 0, 0 };
+    fsp_refine_desc desc = { FSP_REFINE_MOUTH | FSP_REFINE_EYES, 2, -1.0, 1, 0, 0, 0 };
     fsp_refine_report rep;
     fsp_diag d;
     size_t wsize;
@@ -495,7 +495,7 @@ static void fit_leaves_out_the_samples_inside_the_trims(void **state)
 {
     test_rng rng = { 29 };
     static fsp_mask truth, a, b;
-    fsp_refine_desc desc = { FSP_REFINE_MOUTH | FSP_REFINE_EYES, 1, 0.0, 1, 0, 0 };
+    fsp_refine_desc desc = { FSP_REFINE_MOUTH | FSP_REFINE_EYES, 1, 0.0, 1, 0, 0, 0 };
     fsp_refine_report ra, rb;
     size_t wsize;
     void *work;
@@ -527,7 +527,7 @@ static void fit_lowers_the_region_error_on_the_synthetic_face(void **state)
 {
     static fsp_mask mask, before;
     fsp_synth_desc sd;
-    fsp_refine_desc desc = { FSP_REFINE_MOUTH | FSP_REFINE_EYES, 2, 0.0, 0, 0, 0 };
+    fsp_refine_desc desc = { FSP_REFINE_MOUTH | FSP_REFINE_EYES, 2, 0.0, 0, 0, 0, 0 };
     fsp_refine_report rep;
     fsp_diag d;
     size_t wsize;
@@ -624,7 +624,7 @@ static void fit_does_not_fold_where_the_base_lies_beyond_its_curvature_radius(vo
      * largest turn over the same points. */
     static fsp_mask flat;
     const fsp_real D = 1.2;
-    fsp_refine_desc desc = { FSP_REFINE_EYES, 2, 0.0, 0, 0, 0 };
+    fsp_refine_desc desc = { FSP_REFINE_EYES, 2, 0.0, 0, 0, 0, 0 };
     fsp_refine_report rep;
     fsp_diag d;
     size_t wsize;
@@ -658,10 +658,96 @@ static void fit_does_not_fold_where_the_base_lies_beyond_its_curvature_radius(vo
     assert_true(rep.overlay[1].rms_after < 0.1 * rep.overlay[0].rms_before);
 }
 
+/* The smallest cosine between the refined surface's unit normal and the base's over rect
+ * (points `step` apart, outside the trims): 1 where the refined surface lies in the base's
+ * plane facing the same way; -1 where it has doubled back. */
+static double min_normal_agreement(const fsp_mask *r, const fsp_mask *b, const int rect[4], double step)
+{
+    int nu = (int)((rect[1] - rect[0]) / step + 0.5), nw = (int)((rect[3] - rect[2]) / step + 0.5);
+    int i, j, k;
+    double worst = 1.0;
+    for (i = 0; i <= nu; i++)
+        for (j = 0; j <= nw; j++) {
+            double u = rect[0] + i * step, w = rect[2] + j * step, n[2][3], l[2];
+            const fsp_mask *m[2] = { r, b };
+            if (fsp_mask_trim_at(b, u, w) >= 0)
+                continue;
+            for (k = 0; k < 2; k++) {
+                fsp_real p[5], du[5], dw[5];
+                fsp_mask_eval(m[k], u, w, p, du, dw);
+                n[k][0] = du[1] * dw[2] - du[2] * dw[1];
+                n[k][1] = du[2] * dw[0] - du[0] * dw[2];
+                n[k][2] = du[0] * dw[1] - du[1] * dw[0];
+                l[k] = sqrt(n[k][0] * n[k][0] + n[k][1] * n[k][1] + n[k][2] * n[k][2]);
+            }
+            if (!(l[0] > 0))
+                return -1.0; /* a cusp: the surface has no tangent plane */
+            worst = fmin(worst, (n[0][0] * n[1][0] + n[0][1] * n[1][1] + n[0][2] * n[1][2]) / (l[0] * l[1]));
+        }
+    return worst;
+}
+
+static void fit_does_not_fold_where_the_samples_lag_the_base_up_to_the_border(void **state)
+{
+    /* Below the mouth of a fitted head in miniature: base and skin are the same plane, but
+     * every sample's parameters lag its point by half a knot span along u (the skin point
+     * at (u, w) is the plane's at (u + 1/2, w)), as a pinned fit's given parameters lag the
+     * skin where the base fit's correction moved them. The residuals are then all
+     * tangential, and the mouth overlay, which must vanish at its lower border u = 9,
+     * can take them out only by compressing the plane faster than it advances: near the
+     * border the samples at u in [8.5, 9] ask for points beyond R(9) = S(9), and a
+     * least-squares fit doubles back. Every offset lies in the plane, so the refined
+     * surface lies in it too and its normal is the base's or the opposite: the test is
+     * that it never is the opposite (a fold), and that the overlay still takes most of
+     * the lag out. */
+    static fsp_mask flat;
+    const fsp_real lag = 0.5;
+    fsp_refine_desc desc = { FSP_REFINE_MOUTH, 1, 0.0, 0, 0, 0, 0 };
+    fsp_refine_report rep;
+    fsp_diag d;
+    size_t wsize;
+    void *work;
+    int r, c, s, rect[4];
+    double agree, agree_off;
+    (void)state;
+    fsp_mask_init(&flat);
+    for (r = 0; r < FSP_MASK_ROWS; r++)
+        for (c = 0; c < FSP_MASK_COLS; c++) {
+            flat.cp[r][c][0] = fsp_bspline_greville(fsp_mask_knots_w(), 4, c) - 6.5;
+            flat.cp[r][c][1] = 5.0 - fsp_bspline_greville(fsp_mask_knots_u(), 4, r);
+            flat.cp[r][c][2] = 3.0;
+        }
+    fsp_mask_default_trims(&flat);
+    sample_surface(&flat, 121, 157);
+    for (s = 0; s < scan.rows * scan.cols; s++)
+        scan.xyz[s][1] -= lag; /* y = 5 - u: the point half a span further along u */
+    assert_true(fsp_refine_region_rect("mouth", 1, rect));
+    work = refine_work(&desc, &wsize);
+    /* without the guard the fit folds (the mechanism is there) ... */
+    desc.unfold = -1;
+    refined = flat;
+    assert_ok(fsp_refine_fit(&refined, &scan, &params, &desc, work, wsize, &rep, &d), &d);
+    agree_off = min_normal_agreement(&refined, &flat, rect, 1.0 / 64);
+    /* ... with it, not */
+    desc.unfold = 0;
+    refined = flat;
+    assert_ok(fsp_refine_fit(&refined, &scan, &params, &desc, work, wsize, &rep, &d), &d);
+    free(work);
+    agree = min_normal_agreement(&refined, &flat, rect, 1.0 / 64);
+    print_message("normals' smallest agreement with the base: guard off %.4f, on %.4f; "
+                  "rms %.4f -> %.4f (stiffened %d, dropped %d)\n",
+                  agree_off, agree, rep.overlay[0].rms_before, rep.overlay[0].rms_after,
+                  rep.overlay[0].stiffened, rep.overlay[0].dropped);
+    assert_true(agree_off < 0.0);
+    assert_true(agree > 0.999); /* in the plane: 1 up to rounding */
+    assert_int_equal(rep.overlay[0].dropped, 0);
+    assert_true(rep.overlay[0].rms_after < 0.5 * rep.overlay[0].rms_before);
+}
+
 static void fit_rejects_bad_descriptors_and_small_work(void **state)
 {
     static fsp_mask m;
-    fsp_refine_desc desc = { FSP_REFINE_MOUTH, 1, 0.0, 1, 0, 0 };
+    fsp_refine_desc desc = { FSP_REFINE_MOUTH, 1, 0.0, 1, 0, 0, 0 };
     char small[64];
     fsp_diag d;
     size_t wsize;
@@ -713,6 +799,7 @@ int main(void)
         cmocka_unit_test(fit_leaves_out_the_samples_inside_the_trims),
         cmocka_unit_test(fit_lowers_the_region_error_on_the_synthetic_face),
         cmocka_unit_test(fit_does_not_fold_where_the_base_lies_beyond_its_curvature_radius),
+        cmocka_unit_test(fit_does_not_fold_where_the_samples_lag_the_base_up_to_the_border),
         cmocka_unit_test(fit_rejects_bad_descriptors_and_small_work),
     };
     /* one grid and its parameters for every test, as large as the largest (121 x 157),

@@ -50,6 +50,15 @@
 #define FSP_REFINE_ROBUST_C 4.685
 /* Rounds of parameter correction per overlay when fsp_refine_desc.corrections is 0. */
 #define FSP_REFINE_CORRECTIONS 1
+/* The fold guard (fsp_refine_fit): an overlay whose refined surface turns its normal by
+ * more than FSP_REFINE_FOLD_TURN degrees between neighbours FSP_REFINE_FOLD_STEPS to a knot
+ * span apart where the base turns less is solved again with its smoothness term
+ * FSP_REFINE_FOLD_STIFFEN times stiffer over the control points under the fold, at most
+ * FSP_REFINE_FOLD_STIFFEN_MAX times; if it still folds then, its offsets are zero. */
+#define FSP_REFINE_FOLD_TURN 45.0
+#define FSP_REFINE_FOLD_STEPS 32
+#define FSP_REFINE_FOLD_STIFFEN 4.0
+#define FSP_REFINE_FOLD_STIFFEN_MAX 10
 /* The weight of a feature hold: this many times the mean data weight per control point. */
 #define FSP_REFINE_HOLD_WEIGHT 10.0
 
@@ -100,6 +109,7 @@ typedef struct fsp_refine_desc {
                           * negative: none (the plain least-squares fit) */
     int corrections;     /* rounds of parameter correction onto the refined surface per
                           * overlay; 0: FSP_REFINE_CORRECTIONS; negative: none */
+    int unfold;          /* the fold guard (see fsp_refine_fit): 0 on; negative: off */
 } fsp_refine_desc;
 
 typedef struct fsp_refine_overlay_report {
@@ -109,6 +119,8 @@ typedef struct fsp_refine_overlay_report {
     int samples;         /* samples in its rectangle outside the trims */
     fsp_real rms_before; /* |R(u, w) - p| over those samples before this overlay ... */
     fsp_real rms_after;  /* ... and after it, at the samples' (corrected) parameters */
+    int stiffened;       /* times the fold guard stiffened it (0: the fit did not fold) */
+    int dropped;         /* 1: it folded at the stiffest term too, and its offsets are zero */
 } fsp_refine_overlay_report;
 
 typedef struct fsp_refine_report {
@@ -140,7 +152,21 @@ size_t fsp_refine_workspace_size(const fsp_scan *scan, const fsp_refine_desc *de
  * `robust` rounds of iteratively reweighted least squares: each sample weighted by
  * Tukey's biweight of its residual after the last solve (see FSP_REFINE_ROBUST_C), so the
  * samples no smooth offset can reach (where lids meet the eyeballs, lashes, the rim of
- * the lips) stop pulling the surface. `work` holds fsp_refine_workspace_size bytes, 8-byte aligned;
+ * the lips) stop pulling the surface. The fold guard (unless desc->unfold < 0): after each
+ * solve the refined surface is checked for folds where the base has none (normals turning
+ * by more than FSP_REFINE_FOLD_TURN between lattice neighbours 1 / FSP_REFINE_FOLD_STEPS
+ * apart where the base's turn less); the thin-plate stencils over the control points
+ * under such a fold are made FSP_REFINE_FOLD_STIFFEN times stiffer and the overlay solved
+ * again, at most FSP_REFINE_FOLD_STIFFEN_MAX times, and an overlay that still folds then
+ * is left at zero (report: stiffened, dropped); each solve after a correction starts from
+ * the plain term again (where no term was asked for, smooth < 0, the stiffening starts
+ * from FSP_REFINE_SMOOTH_DEFAULT's). Such folds come from residuals with a tangential part near the
+ * rectangle's border, where the overlay must vanish: given parameters that lag the skin
+ * (a pinned fit's below the mouth, where the base fit's own correction moved the samples
+ * along) ask the overlay to compress the surface faster than it advances, and the
+ * least-squares fit doubles back; after the correction the residuals lie along the
+ * normals and the cause is gone, but a correction onto a folded surface keeps the fold.
+ * `work` holds fsp_refine_workspace_size bytes, 8-byte aligned;
  * `report` may be NULL (its figures at each overlay's last, corrected, parameters). Returns FSP_OK; FSP_E_RANGE for bad levels or regions;
  * FSP_E_BUFFER for too little work memory; FSP_E_TOO_FEW_POINTS when an overlay has no
  * samples (diag names it); FSP_E_SINGULAR without the smoothness term when the samples do
