@@ -16,7 +16,7 @@
  *
  * usage: refinebench [--data DIR] [--fran DIR] [--heads N] [--resolution U W]
  *                    [--smooth LAMBDA] [--robust ROUNDS] [--corrections ROUNDS]
- *                    (fsp_refine_desc's; 0: defaults)
+ *                    [--unfold N] (fsp_refine_desc's; 0: defaults)
  *                    [--calibration N]
  *   --calibration N measures ict/identity000..N-1 instead (their landmark vertices from
  *   ict/vertex_indices.json): the heads the refinement's constants were chosen on.
@@ -239,7 +239,10 @@ typedef struct measure {
 } measure;
 
 static int nu_out = 121, nw_out = 157;
-static double g_smooth, g_robust, g_corrections;
+static double g_smooth, g_robust, g_corrections, g_unfold;
+/* the fold guard's work at level 2 (fsp_refine_overlay_report): overlays stiffened and
+ * left out, heads with any */
+static int g_stiffened, g_dropped, g_guarded_heads;
 
 /* The surface's unit normal at (u, w) from fsp_mask_eval's partials. */
 static void unit_normal(const fsp_mask *mask, double u, double w, double n[3])
@@ -378,6 +381,7 @@ static int fit_masks(fsp_mask masks[3], const fsp_scan *scan, const char *name)
     rd.smooth = g_smooth;
     rd.robust = (int)g_robust;
     rd.corrections = (int)g_corrections;
+    rd.unfold = (int)g_unfold;
     if (!params)
         goto done;
     if (tool_detect_landmarks(&lm, scan, name, NULL) != 0) {
@@ -397,10 +401,18 @@ static int fit_masks(fsp_mask masks[3], const fsp_scan *scan, const char *name)
     if ((r = fsp_fit_grid(&masks[0], scan, params, &fd, work, ws, NULL, &d)) != FSP_OK)
         goto done;
     for (L = 1; L <= 2; L++) {
+        fsp_refine_report rep;
+        int k, any = 0;
         rd.levels = L;
         masks[L] = masks[0];
-        if ((r = fsp_refine_fit(&masks[L], scan, params, &rd, work, rs, NULL, &d)) != FSP_OK)
+        if ((r = fsp_refine_fit(&masks[L], scan, params, &rd, work, rs, &rep, &d)) != FSP_OK)
             goto done;
+        for (k = 0; L == 2 && k < rep.noverlays; k++) {
+            g_stiffened += rep.overlay[k].stiffened > 0;
+            g_dropped += rep.overlay[k].dropped;
+            any |= rep.overlay[k].stiffened > 0;
+        }
+        g_guarded_heads += any;
     }
 done:
     if (r != FSP_OK)
@@ -476,7 +488,8 @@ done:
 static int usage(FILE *f)
 {
     fprintf(f, "usage: refinebench [--data DIR] [--fran DIR] [--heads N] [--resolution U W]\n"
-               "                   [--smooth LAMBDA] [--robust ROUNDS] [--corrections ROUNDS]\n");
+               "                   [--smooth LAMBDA] [--robust ROUNDS] [--corrections ROUNDS]\n"
+               "                   [--unfold N] (negative: the fold guard off)\n");
     return f == stdout ? 0 : 2;
 }
 
@@ -513,6 +526,8 @@ int main(int argc, char **argv)
             i++;
         } else if (!strcmp(argv[i], "--corrections") && i + 1 < argc &&
                    tool_parse_real(argv[i + 1], &g_corrections) == 0) {
+            i++;
+        } else if (!strcmp(argv[i], "--unfold") && i + 1 < argc && tool_parse_real(argv[i + 1], &g_unfold) == 0) {
             i++;
         } else if (!strcmp(argv[i], "--resolution") && i + 2 < argc &&
                    tool_parse_int(argv[i + 1], 2, 1024, &n) == 0 && tool_parse_int(argv[i + 2], 2, 1024, &n2) == 0) {
@@ -613,6 +628,8 @@ int main(int argc, char **argv)
                "is near 180): unrefined %.1f, level1 %.1f, level2 %.1f at most; above %d on %d, %d, %d "
                "heads\n",
                turn[0], turn[1], turn[2], FOLD_TURN, folded[0], folded[1], folded[2]);
+        printf("# fold guard at level 2: %d overlays stiffened on %d heads, %d left out\n", g_stiffened,
+               g_guarded_heads, g_dropped);
     }
     return 0;
 }
