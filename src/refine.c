@@ -439,11 +439,36 @@ static fsp_real smoothing(fsp_real *band, int bw, int rows, int cols, fsp_real s
     return tr;
 }
 
-/* The refined surface's x y z at (u, w). */
-static void refined_xyz(const fsp_mask *m, fsp_real u, fsp_real w, fsp_real p[3])
+/* Every overlay control point in model space as fsp_mask_eval computes it (resolve_one,
+ * not fsp_refine_resolve's shared rows), so that refined_xyz with this `world` gives
+ * fsp_mask_eval's values to the bit with one frame per control point, not up to 16 per
+ * overlay at every sample. */
+static void resolve_exact(const fsp_mask *m, fsp_real *world)
 {
-    fsp_real pt[FSP_MASK_DIM];
-    fsp_mask_eval(m, u, w, pt, NULL, NULL);
+    int k, i, j;
+    for (k = 0; k < m->noverlays; k++) {
+        const fsp_overlay *o = &m->overlays[k];
+        for (i = 0; i < o->rows; i++)
+            for (j = 0; j < o->cols; j++)
+                resolve_one(m, o, i, j, world + 3 * (o->first + i * o->cols + j));
+    }
+}
+
+/* The refined surface's x y z at (u, w): fsp_mask_eval's sum, with `world` from
+ * resolve_exact for this mask. */
+static void refined_xyz(const fsp_mask *m, const fsp_real *world, fsp_real u, fsp_real w,
+                        fsp_real p[3])
+{
+    fsp_surface sf;
+    fsp_real pt[FSP_MASK_DIM], off[6][3];
+    fsp_mask_surface(m, &sf);
+    fsp_surface_eval2(&sf, u, w, pt, NULL, NULL, NULL, NULL, NULL);
+    if (m->noverlays > 0) {
+        fsp_refine_offset(m, world, u, w, off);
+        pt[0] += off[0][0];
+        pt[1] += off[0][1];
+        pt[2] += off[0][2];
+    }
     p[0] = pt[0];
     p[1] = pt[1];
     p[2] = pt[2];
@@ -691,13 +716,14 @@ fsp_result fsp_refine_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params
             memset(m.ocp[o->first], 0, sizeof m.ocp[0] * (size_t)(q->rows * q->cols));
             cnt = 0;
             sse = 0.0;
+            resolve_exact(&m, wk.world);
             for (s = 0; s < ns; s++) {
                 fsp_real sp[3];
                 int c;
                 wk.wt[s] = 0.0;
                 if (!fit_sample(q, &m, scan, &wk, s))
                     continue;
-                refined_xyz(&m, wk.uw[s][0], wk.uw[s][1], sp);
+                refined_xyz(&m, wk.world, wk.uw[s][0], wk.uw[s][1], sp);
                 for (c = 0; c < 3; c++)
                     wk.res[s][c] = scan->xyz[s][c] - sp[c];
                 sse += wk.res[s][0] * wk.res[s][0] + wk.res[s][1] * wk.res[s][1] + wk.res[s][2] * wk.res[s][2];
@@ -747,11 +773,12 @@ fsp_result fsp_refine_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params
                     project_refined(&m, wk.world, scan->xyz[s], &wk.uw[s][0], &wk.uw[s][1]);
         }
         cnt = 0;
+        resolve_exact(&m, wk.world);
         for (s = 0; s < ns; s++) {
             fsp_real sp[3], e0, e1, e2;
             if (!fit_sample(q, &m, scan, &wk, s))
                 continue;
-            refined_xyz(&m, wk.uw[s][0], wk.uw[s][1], sp);
+            refined_xyz(&m, wk.world, wk.uw[s][0], wk.uw[s][1], sp);
             e0 = scan->xyz[s][0] - sp[0];
             e1 = scan->xyz[s][1] - sp[1];
             e2 = scan->xyz[s][2] - sp[2];
