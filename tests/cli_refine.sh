@@ -7,10 +7,12 @@ check synth_grid $FR synth -o "$T/face.fsg" --rows 100 --cols 100 --landmarks "$
 
 # A grid is not refined unless asked: the plain mask, version 1.
 check fit_grid_default $FR fit "$T/face.fsg" -o "$T/plain.fsm" --landmarks "$T/face.fsl" --json
+cp "$T/out" "$T/fit_plain"
 head -n 1 "$T/plain.fsm" | grep -q '^facespline-mask 1$' && ok grid_default_is_unrefined || no grid_default_is_unrefined
 grep -q '"refine"' "$T/out" && no grid_default_reports_no_overlays || ok grid_default_reports_no_overlays
 
 check fit_grid_refined $FR fit "$T/face.fsg" -o "$T/ref.fsm" --landmarks "$T/face.fsl" --refine mouth,eyes --levels 2 --json
+cp "$T/out" "$T/fit_ref"
 head -n 1 "$T/ref.fsm" | grep -q '^facespline-mask 2$' && ok refined_mask_is_version_2 || no refined_mask_is_version_2
 [ "$(grep -c '^overlay ' "$T/ref.fsm")" = 4 ] && ok refined_mask_has_four_overlays || no refined_mask_has_four_overlays
 grep -q '"refine": {"control_points": 320, "overlays": \[{"name": "mouth", "level": 1, "control_points": 55' "$T/out" \
@@ -35,6 +37,25 @@ cr=$(grep -o '"rms_closest": [-0-9.e+]*' "$T/e_ref" | awk '{ print $2 }')
 cp=$(grep -o '"rms_closest": [-0-9.e+]*' "$T/e_plain" | awk '{ print $2 }')
 awk -v r="$cr" -v p="$cp" 'BEGIN { exit !(r > 0 && p > 0 && r < 0.95 * p) }' \
   && ok eval_of_the_refined_mask_reads_below_its_base || no "eval_of_the_refined_mask_reads_below_its_base ($cr vs $cp)"
+# The report's figures are those of the mask written: eval, reading that mask back from
+# its file, measures the same (the fit sums two halves of the grid, so the last digits
+# may differ: 1e-7 relative); the base fit's go in "refine"'s "base", and they are the
+# plain fit's own, from a run without overlays.
+num() { grep -o "\"$2\": [-0-9.e+]*" "$1" | head -n 1 | awk '{ print $2 }'; }
+for key in rms max rms_closest max_closest; do
+  a=$(num "$T/fit_ref" $key) b=$(num "$T/e_ref" $key)
+  awk -v a="$a" -v b="$b" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(b > 0 && d <= 1e-7 * b) }' \
+    && ok "fit_reports_the_refined_mask_$key" || no "fit_reports_the_refined_mask_$key (fit $a, eval $b)"
+  a=$(sed 's/.*"base": {//' "$T/fit_ref" | grep -o "\"$key\": [-0-9.e+]*" | head -n 1 | awk '{ print $2 }')
+  b=$(num "$T/fit_plain" $key)
+  [ -n "$a" ] && [ "$a" = "$b" ] && ok "fit_reports_the_base_fit_$key" || no "fit_reports_the_base_fit_$key (base $a, plain fit $b)"
+done
+b=$(num "$T/fit_plain" rms_closest)
+$FR fit "$T/face.fsg" -o "$T/ref2.fsm" --landmarks "$T/face.fsl" --refine mouth,eyes --levels 2 >"$T/out" 2>/dev/null
+a=$(awk '$1 == "rms_closest" { print $2 }' "$T/out") c=$(awk '$1 == "base" { print $7 }' "$T/out")
+awk -v a="$a" -v e="$(num "$T/e_ref" rms_closest)" -v c="$c" -v b="$b" \
+  'BEGIN { d = a - e; if (d < 0) d = -d; g = c - b; if (g < 0) g = -g; exit !(e > 0 && d <= 1e-5 * e && b > 0 && g <= 1e-5 * b) }' \
+  && ok text_report_gives_the_refined_and_the_base_figures || { no "text_report_gives_the_refined_and_the_base_figures ($a, base $c)"; sed 's/^/  /' "$T/out"; }
 check fit_refine_none $FR fit "$T/face.fsg" -o "$T/none.fsm" --refine none
 head -n 1 "$T/none.fsm" | grep -q '^facespline-mask 1$' && ok refine_none_is_plain || no refine_none_is_plain
 
@@ -55,4 +76,8 @@ $FR fit data/ict/generic_neutral_mesh.obj.gz -o "$T/head.fsm" --json >"$T/out" 2
 [ "$(grep -c '^overlay ' "$T/head.fsm")" = 4 ] && ok mesh_default_is_refined || no mesh_default_is_refined
 wf=$(grep -o '"mask_error": [-0-9.e+]*' "$T/out" | awk '{ if ($2 > m) m = $2 } END { print m + 0 }')
 awk -v f="$wf" 'BEGIN { exit !(f > 0 && f <= 0.10) }' && ok refined_features_land || no "refined_features_land (worst $wf)"
+# the head's report: the refined surface lies closer to the mesh's samples than the base
+a=$(num "$T/out" rms_closest) b=$(sed 's/.*"base": {//' "$T/out" | grep -o '"rms_closest": [-0-9.e+]*' | head -n 1 | awk '{ print $2 }')
+awk -v a="$a" -v b="$b" 'BEGIN { exit !(a > 0 && b > 0 && a < b) }' \
+  && ok mesh_report_gives_the_refined_rms_below_the_base || no "mesh_report_gives_the_refined_rms_below_the_base ($a vs base $b)"
 exit 0

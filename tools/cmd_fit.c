@@ -195,6 +195,9 @@ static void json_string(FILE *f, const char *s)
     fputc('"', f);
 }
 
+/* The base fit's figures when the written mask is refined (its own are rep.errors). */
+static const fsp_fit_errors *g_base_errors;
+
 static void print_errors_json(const fsp_fit_errors *e)
 {
     printf("\"rms\": %.9g, \"max\": %.9g, \"rms_closest\": %.9g, \"max_closest\": %.9g", e->rms,
@@ -306,7 +309,7 @@ static void print_report(const fit_opts *o, const fsp_fit_report *rep, double ms
                 printf("}");
             }
             printf("], \"ms\": %.4f", ms);
-            fit_refine_print(1);
+            fit_refine_print(1, g_base_errors);
         }
         printf("}\n");
         return;
@@ -332,7 +335,7 @@ static void print_report(const fit_opts *o, const fsp_fit_report *rep, double ms
             printf("  round %d    rms %.6g  rms_closest %.6g  max_closest %.6g\n", k,
                    rep->round[k].rms, rep->round[k].rms_closest, rep->round[k].max_closest);
         printf("ms           %.3f   (assembling and solving, corrections included)\n", ms);
-        fit_refine_print(0);
+        fit_refine_print(0, g_base_errors);
     }
 }
 
@@ -647,12 +650,89 @@ static void *error_run_main(void *arg)
     return NULL;
 }
 
+/* One half of the rows for refined_errors: views into the scan and the parameters. */
+typedef struct half_errors {
+    const fsp_mask *mask;
+    fsp_scan scan;
+    fsp_params params;
+    fsp_fit_errors e;
+} half_errors;
+
+static void *half_errors_main(void *arg)
+{
+    half_errors *h = arg;
+    fsp_fit_errors_compute(&h->e, h->mask, &h->scan, &h->params, 0);
+    return NULL;
+}
+
+static void half_view(half_errors *h, const fsp_mask *mask, const fsp_scan *scan,
+                      const fsp_params *params, int r0, int r1)
+{
+    size_t off = (size_t)r0 * (size_t)scan->cols;
+    h->mask = mask;
+    h->scan = *scan;
+    h->scan.rows = r1 - r0;
+    h->scan.capacity = (r1 - r0) * scan->cols;
+    h->scan.xyz = scan->xyz + off;
+    h->scan.rgb = scan->rgb ? scan->rgb + off : NULL;
+    h->scan.valid = scan->valid + off;
+    h->params = *params;
+    h->params.rows = r1 - r0;
+    h->params.uw = params->uw + off;
+    if (params->separable && params->u_row)
+        h->params.u_row = params->u_row + r0;
+}
+
+/* The error figures of the mask as written, overlays included: fsp_fit_errors_compute's
+ * (what `eval` gives for this mask, scan and parameters), its rows split where half the
+ * valid samples lie above, the upper half on a thread beside the lower. The rms of the
+ * two halves combine by their sample counts; the sums run in another order, so the last
+ * digits can differ from one pass over the grid. */
+static void refined_errors(fsp_fit_errors *e, const fsp_mask *mask, const fsp_scan *scan,
+                           const fsp_params *params)
+{
+    half_errors h[2];
+    pthread_t th;
+    int r, n[2], threaded, total = fsp_scan_count_valid(scan), seen = 0, split = scan->rows;
+    for (r = 0; r < scan->rows; r++) {
+        int c;
+        for (c = 0; c < scan->cols; c++)
+            seen += scan->valid[(size_t)r * (size_t)scan->cols + (size_t)c] != 0;
+        if (2 * seen >= total) {
+            split = r + 1;
+            break;
+        }
+    }
+    half_view(&h[0], mask, scan, params, 0, split);
+    half_view(&h[1], mask, scan, params, split, scan->rows);
+    n[0] = seen;
+    n[1] = total - seen;
+    threaded = n[1] > 0 && pthread_create(&th, NULL, half_errors_main, &h[1]) == 0;
+    half_errors_main(&h[0]);
+    if (threaded)
+        pthread_join(th, NULL);
+    else if (n[1] > 0)
+        half_errors_main(&h[1]);
+    else
+        memset(&h[1].e, 0, sizeof h[1].e);
+    e->rms = total ? sqrt(((double)n[0] * h[0].e.rms * h[0].e.rms + (double)n[1] * h[1].e.rms * h[1].e.rms) /
+                          (double)total)
+                   : 0;
+    e->rms_closest = total ? sqrt(((double)n[0] * h[0].e.rms_closest * h[0].e.rms_closest +
+                                   (double)n[1] * h[1].e.rms_closest * h[1].e.rms_closest) /
+                                  (double)total)
+                           : 0;
+    e->max = fmax(h[0].e.max, h[1].e.max);
+    e->max_closest = fmax(h[0].e.max_closest, h[1].e.max_closest);
+}
+
 int cmd_fit(int argc, char **argv)
 {
     static fsp_mask mask;
     fit_opts o;
     fsp_fit_desc desc;
     fsp_fit_report rep;
+    fsp_fit_errors base_errors;
     fsp_diag diag = { 0, 0, -1, "", "" };
     fsp_result r;
     size_t wsize;
@@ -799,6 +879,15 @@ int cmd_fit(int argc, char **argv)
     }
     if (tool_check_mask_finite(&mask, o.out) || errors_finite(&rep, o.scan))
         return TOOL_EXIT_FAIL;
+    /* The report's figures are the written mask's: with overlays, the refined surface's;
+     * the base fit's go beside the overlays' lines. */
+    base_errors = rep.errors;
+    if (mask.noverlays > 0) {
+        refined_errors(&rep.errors, &mask, g_scan, g_params);
+        tool_time_mark("fit: refined errors");
+        if (errors_finite(&rep, o.scan))
+            return TOOL_EXIT_FAIL;
+    }
     if (o.texture_out)
         snprintf(mask.texture, sizeof mask.texture, "%s", o.texture_out);
     /* The mask and its texture are written in full to temporaries and committed as one:
@@ -848,6 +937,7 @@ int cmd_fit(int argc, char **argv)
     }
     if (g_points.have)
         locate_points(&g_points, &mask, g_scan);
+    g_base_errors = &base_errors;
     print_report(&o, &rep, ms, 1);
     tool_time_mark("fit: written");
     return TOOL_EXIT_OK;

@@ -114,7 +114,7 @@ int fit_refine_run(const fit_refine_opts *o, fsp_mask *mask, const fsp_scan *sca
     return 0;
 }
 
-void fit_refine_print(int json)
+void fit_refine_print(int json, const fsp_fit_errors *base)
 {
     int k, cps = 0;
     if (!g_have)
@@ -129,7 +129,12 @@ void fit_refine_print(int json)
                    "\"rms_before\": %.9g, \"rms_after\": %.9g}",
                    k ? ", " : "", r->name, r->level, r->cps, r->samples, r->rms_before, r->rms_after);
         }
-        printf("]}");
+        printf("]");
+        if (base)
+            printf(", \"base\": {\"rms\": %.9g, \"max\": %.9g, \"rms_closest\": %.9g, "
+                   "\"max_closest\": %.9g}",
+                   base->rms, base->max, base->rms_closest, base->max_closest);
+        printf("}");
         return;
     }
     printf("refine       %d overlay control points (region rms at the samples' parameters)\n", cps);
@@ -138,4 +143,8 @@ void fit_refine_print(int json)
         printf("  %-6s %d   %4d cps  %6d samples  rms %.6g -> %.6g\n", r->name, r->level, r->cps,
                r->samples, r->rms_before, r->rms_after);
     }
+    if (base)
+        printf("  base     rms %.6g  max %.6g  rms_closest %.6g  max_closest %.6g   (the base fit "
+               "alone; rms to max_closest above are the refined mask's)\n",
+               base->rms, base->max, base->rms_closest, base->max_closest);
 }

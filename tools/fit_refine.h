@@ -25,8 +25,9 @@ int fit_refine_defaults(fit_refine_opts *o, int mesh);
 int fit_refine_run(const fit_refine_opts *o, fsp_mask *mask, const fsp_scan *scan,
                    const fsp_params *params, const char *name);
 
-/* The report's refine lines: JSON (", \"refine\": {...}") or text. Nothing when no
- * overlays were fitted. */
-void fit_refine_print(int json);
+/* The report's refine lines: JSON (", \"refine\": {...}") or text, with `base`, the
+ * base fit's error figures before the overlays (NULL: none). Nothing when no overlays
+ * were fitted. */
+void fit_refine_print(int json, const fsp_fit_errors *base);
 
 #endif
