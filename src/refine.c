@@ -720,7 +720,7 @@ fsp_result fsp_refine_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params
             for (s = 0; s < ns; s++) {
                 fsp_real sp[3];
                 int c;
-                wk.wt[s] = 0.0;
+                wk.wt[s] = -1.0; /* not in this fit: the rounds below skip it by this mark */
                 if (!fit_sample(q, &m, scan, &wk, s))
                     continue;
                 refined_xyz(&m, wk.world, wk.uw[s][0], wk.uw[s][1], sp);
@@ -748,14 +748,14 @@ fsp_result fsp_refine_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params
                  * absolute value: the samples that no smooth offset reaches (a lid's edge
                  * against the eyeball, the lashes, the lips' inner rim) stop pulling. */
                 for (s = 0; s < ns; s++)
-                    if (fit_sample(q, &m, scan, &wk, s))
+                    if (!(wk.wt[s] < 0.0))
                         wk.tmp[nt++] = residual_after(q, &wk, s);
                 scale = FSP_REFINE_ROBUST_C * 1.4826 * fspi_select_kth(wk.tmp, nt, nt / 2);
                 if (!(scale > 1e-10 * size))
                     break; /* the data are fitted to rounding already: nothing to weigh */
                 for (s = 0; s < ns; s++) {
                     fsp_real e, t;
-                    if (!fit_sample(q, &m, scan, &wk, s))
+                    if (wk.wt[s] < 0.0)
                         continue;
                     e = residual_after(q, &wk, s);
                     t = e / scale;
