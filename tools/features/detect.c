@@ -1333,8 +1333,9 @@ void tool_detect_warm(const tool_detect_opts *o, int color)
     if (g_warming || g_renderer || !tool_detect_would_use_dlib(o))
         return;
     g_warm_color = color && !(o && o->no_color);
-    if (pthread_create(&g_warmer, NULL, warmer, NULL) == 0)
-        g_warming = 1;
+    g_warming = 1; /* before the thread starts: its renderer_get reads it */
+    if (pthread_create(&g_warmer, NULL, warmer, NULL) != 0)
+        g_warming = 0;
 #else
     (void)o;
     (void)color;
