@@ -625,9 +625,120 @@ static int make_params(const fit_opts *o)
     return 0;
 }
 
+/* The written mask's error figures when it is refined: fsp_fit_errors_compute's (what
+ * `eval` gives for this mask, scan and parameters) over ERR_CHUNKS bands of rows with
+ * equal numbers of valid samples. The main thread takes bands once the refinement is
+ * done, and the error run below joins it when its own fit is: whoever is free first
+ * works, and the bands' figures combine in band order, so the figures do not depend on
+ * which thread measured what (the sums run in another order than one pass over the grid:
+ * the last digits can differ from eval's). */
+#define ERR_CHUNKS 16
+
+typedef struct refined_share {
+    pthread_mutex_t lock;
+    pthread_cond_t ready_cv;
+    int ready;                  /* the mask is final: bands may be taken (under lock) */
+    int next, nchunks;          /* the next band to take, how many (0: none to measure) */
+    const fsp_mask *mask;
+    const fsp_scan *scan;
+    const fsp_params *params;
+    int row[ERR_CHUNKS + 1];    /* band k is rows row[k] .. row[k + 1] - 1 */
+    fsp_fit_errors e[ERR_CHUNKS];
+} refined_share;
+
+/* Splits the rows into bands of about equal valid samples. */
+static void share_init(refined_share *sh, const fsp_scan *scan, const fsp_params *params)
+{
+    int r, k = 0, seen = 0, total = fsp_scan_count_valid(scan);
+    memset(sh, 0, sizeof *sh);
+    pthread_mutex_init(&sh->lock, NULL);
+    pthread_cond_init(&sh->ready_cv, NULL);
+    sh->scan = scan;
+    sh->params = params;
+    sh->row[0] = 0;
+    for (r = 0; r < scan->rows && k < ERR_CHUNKS - 1; r++) {
+        int c;
+        for (c = 0; c < scan->cols; c++)
+            seen += scan->valid[(size_t)r * (size_t)scan->cols + (size_t)c] != 0;
+        if ((double)seen * ERR_CHUNKS >= (double)total * (k + 1))
+            sh->row[++k] = r + 1;
+    }
+    while (k < ERR_CHUNKS)
+        sh->row[++k] = scan->rows; /* the last band takes the rest; empty bands are rows r .. r - 1 */
+}
+
+/* Publishes the final mask (NULL: nothing to measure) to whoever waits for bands. */
+static void share_publish(refined_share *sh, const fsp_mask *mask)
+{
+    pthread_mutex_lock(&sh->lock);
+    sh->mask = mask;
+    sh->nchunks = mask ? ERR_CHUNKS : 0;
+    sh->ready = 1;
+    pthread_cond_broadcast(&sh->ready_cv);
+    pthread_mutex_unlock(&sh->lock);
+}
+
+/* Measures bands until none is left (waiting for the mask first). */
+static void share_work(refined_share *sh)
+{
+    for (;;) {
+        int k;
+        fsp_scan sc;
+        fsp_params pa;
+        size_t off;
+        fsp_fit_errors e;
+        pthread_mutex_lock(&sh->lock);
+        while (!sh->ready)
+            pthread_cond_wait(&sh->ready_cv, &sh->lock);
+        k = sh->next < sh->nchunks ? sh->next++ : -1;
+        pthread_mutex_unlock(&sh->lock);
+        if (k < 0)
+            return;
+        memset(&e, 0, sizeof e);
+        if (sh->row[k + 1] > sh->row[k]) {
+            off = (size_t)sh->row[k] * (size_t)sh->scan->cols;
+            sc = *sh->scan;
+            sc.rows = sh->row[k + 1] - sh->row[k];
+            sc.capacity = sc.rows * sc.cols;
+            sc.xyz = sh->scan->xyz + off;
+            sc.rgb = sh->scan->rgb ? sh->scan->rgb + off : NULL;
+            sc.valid = sh->scan->valid + off;
+            pa = *sh->params;
+            pa.rows = sc.rows;
+            pa.uw = sh->params->uw + off;
+            if (pa.separable && pa.u_row)
+                pa.u_row = sh->params->u_row + sh->row[k];
+            fsp_fit_errors_compute(&e, sh->mask, &sc, &pa, 0);
+        }
+        sh->e[k] = e; /* band k is this thread's alone */
+    }
+}
+
+/* The bands' figures as one (after every band is measured and the threads joined). */
+static void share_combine(fsp_fit_errors *e, refined_share *sh)
+{
+    double sum = 0, sumc = 0;
+    int k, n = 0;
+    memset(e, 0, sizeof *e);
+    for (k = 0; k < ERR_CHUNKS; k++) {
+        int nk = 0, r, c;
+        for (r = sh->row[k]; r < sh->row[k + 1]; r++)
+            for (c = 0; c < sh->scan->cols; c++)
+                nk += sh->scan->valid[(size_t)r * (size_t)sh->scan->cols + (size_t)c] != 0;
+        sum += (double)nk * sh->e[k].rms * sh->e[k].rms;
+        sumc += (double)nk * sh->e[k].rms_closest * sh->e[k].rms_closest;
+        e->max = fmax(e->max, sh->e[k].max);
+        e->max_closest = fmax(e->max_closest, sh->e[k].max_closest);
+        n += nk;
+    }
+    e->rms = n ? sqrt(sum / n) : 0;
+    e->rms_closest = n ? sqrt(sumc / n) : 0;
+}
+
 /* The fit again with its error figures (report.errors and the rounds), beside the
  * refinement: the error run is the same fit from the same inputs, so its mask is the one
- * refined, and on two cores its cost leaves the path to the written mask. */
+ * refined, and on two cores its cost leaves the path to the written mask. Then it helps
+ * measure the written mask (share_work). */
 typedef struct error_run {
     fsp_mask mask;
     const fsp_scan *scan;
@@ -636,6 +747,7 @@ typedef struct error_run {
     fsp_fit_report rep;
     fsp_diag diag;
     fsp_result r;
+    refined_share share;
 } error_run;
 
 static void *error_run_main(void *arg)
@@ -647,83 +759,8 @@ static void *error_run_main(void *arg)
     if (work)
         e->r = fsp_fit_grid(&e->mask, e->scan, e->params, &e->desc, work, wsize, &e->rep, &e->diag);
     free(work);
+    share_work(&e->share);
     return NULL;
-}
-
-/* One half of the rows for refined_errors: views into the scan and the parameters. */
-typedef struct half_errors {
-    const fsp_mask *mask;
-    fsp_scan scan;
-    fsp_params params;
-    fsp_fit_errors e;
-} half_errors;
-
-static void *half_errors_main(void *arg)
-{
-    half_errors *h = arg;
-    fsp_fit_errors_compute(&h->e, h->mask, &h->scan, &h->params, 0);
-    return NULL;
-}
-
-static void half_view(half_errors *h, const fsp_mask *mask, const fsp_scan *scan,
-                      const fsp_params *params, int r0, int r1)
-{
-    size_t off = (size_t)r0 * (size_t)scan->cols;
-    h->mask = mask;
-    h->scan = *scan;
-    h->scan.rows = r1 - r0;
-    h->scan.capacity = (r1 - r0) * scan->cols;
-    h->scan.xyz = scan->xyz + off;
-    h->scan.rgb = scan->rgb ? scan->rgb + off : NULL;
-    h->scan.valid = scan->valid + off;
-    h->params = *params;
-    h->params.rows = r1 - r0;
-    h->params.uw = params->uw + off;
-    if (params->separable && params->u_row)
-        h->params.u_row = params->u_row + r0;
-}
-
-/* The error figures of the mask as written, overlays included: fsp_fit_errors_compute's
- * (what `eval` gives for this mask, scan and parameters), its rows split where half the
- * valid samples lie above, the upper half on a thread beside the lower. The rms of the
- * two halves combine by their sample counts; the sums run in another order, so the last
- * digits can differ from one pass over the grid. */
-static void refined_errors(fsp_fit_errors *e, const fsp_mask *mask, const fsp_scan *scan,
-                           const fsp_params *params)
-{
-    half_errors h[2];
-    pthread_t th;
-    int r, n[2], threaded, total = fsp_scan_count_valid(scan), seen = 0, split = scan->rows;
-    for (r = 0; r < scan->rows; r++) {
-        int c;
-        for (c = 0; c < scan->cols; c++)
-            seen += scan->valid[(size_t)r * (size_t)scan->cols + (size_t)c] != 0;
-        if (2 * seen >= total) {
-            split = r + 1;
-            break;
-        }
-    }
-    half_view(&h[0], mask, scan, params, 0, split);
-    half_view(&h[1], mask, scan, params, split, scan->rows);
-    n[0] = seen;
-    n[1] = total - seen;
-    threaded = n[1] > 0 && pthread_create(&th, NULL, half_errors_main, &h[1]) == 0;
-    half_errors_main(&h[0]);
-    if (threaded)
-        pthread_join(th, NULL);
-    else if (n[1] > 0)
-        half_errors_main(&h[1]);
-    else
-        memset(&h[1].e, 0, sizeof h[1].e);
-    e->rms = total ? sqrt(((double)n[0] * h[0].e.rms * h[0].e.rms + (double)n[1] * h[1].e.rms * h[1].e.rms) /
-                          (double)total)
-                   : 0;
-    e->rms_closest = total ? sqrt(((double)n[0] * h[0].e.rms_closest * h[0].e.rms_closest +
-                                   (double)n[1] * h[1].e.rms_closest * h[1].e.rms_closest) /
-                                  (double)total)
-                           : 0;
-    e->max = fmax(h[0].e.max, h[1].e.max);
-    e->max_closest = fmax(h[0].e.max_closest, h[1].e.max_closest);
 }
 
 int cmd_fit(int argc, char **argv)
@@ -732,7 +769,7 @@ int cmd_fit(int argc, char **argv)
     fit_opts o;
     fsp_fit_desc desc;
     fsp_fit_report rep;
-    fsp_fit_errors base_errors;
+    fsp_fit_errors base_errors, refined = { 0, 0, 0, 0 };
     fsp_diag diag = { 0, 0, -1, "", "" };
     fsp_result r;
     size_t wsize;
@@ -839,6 +876,7 @@ int cmd_fit(int argc, char **argv)
         er->desc.skip_errors = 0;
         memset(&er->diag, 0, sizeof er->diag);
         er->diag.index = -1;
+        share_init(&er->share, g_scan, g_params);
         /* one core or no thread: the error run after the refinement instead */
         er_threaded = pthread_create(&er_thread, NULL, error_run_main, er) == 0;
     }
@@ -862,6 +900,10 @@ int cmd_fit(int argc, char **argv)
     }
     st = fit_refine_run(&o.refine, &mask, g_scan, g_params, o.scan);
     tool_time_mark("fit: refined");
+    /* The refined mask's figures (the report's, see below), with the error run's help
+     * once its fit is done; `mask` is not written again until the join. */
+    share_publish(&er->share, st == 0 && mask.noverlays > 0 ? &mask : NULL);
+    share_work(&er->share);
     if (er_threaded)
         pthread_join(er_thread, NULL);
     else
@@ -870,6 +912,11 @@ int cmd_fit(int argc, char **argv)
     r = er->r;
     rep = er->rep;
     diag = er->diag;
+    base_errors = rep.errors;
+    if (er->share.nchunks)
+        share_combine(&refined, &er->share);
+    pthread_mutex_destroy(&er->share.lock);
+    pthread_cond_destroy(&er->share.ready_cv);
     free(er);
     if (st != 0)
         return TOOL_EXIT_FAIL;
@@ -881,10 +928,8 @@ int cmd_fit(int argc, char **argv)
         return TOOL_EXIT_FAIL;
     /* The report's figures are the written mask's: with overlays, the refined surface's;
      * the base fit's go beside the overlays' lines. */
-    base_errors = rep.errors;
     if (mask.noverlays > 0) {
-        refined_errors(&rep.errors, &mask, g_scan, g_params);
-        tool_time_mark("fit: refined errors");
+        rep.errors = refined;
         if (errors_finite(&rep, o.scan))
             return TOOL_EXIT_FAIL;
     }
