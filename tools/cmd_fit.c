@@ -664,7 +664,7 @@ static void share_init(refined_share *sh, const fsp_scan *scan, const fsp_params
             sh->row[++k] = r + 1;
     }
     while (k < ERR_CHUNKS)
-        sh->row[++k] = scan->rows; /* the last band takes the rest; empty bands are rows r .. r - 1 */
+        sh->row[++k] = scan->rows; /* the last band ends at the last row; bands past it are empty */
 }
 
 /* Publishes the final mask (NULL: nothing to measure) to whoever waits for bands. */
