@@ -610,6 +610,23 @@ static double max_normal_turn(const fsp_mask *m, const int rect[4], double step)
     return worst;
 }
 
+/* The plane z = 3 with x = w - 6.5 and y = 5 - u at the Greville values (control points
+ * on the plane, so the surface is the plane itself), the default trims, sampled on a
+ * 121 x 157 grid at its own parameters (the scan and params of this file). */
+static void flat_sheet(fsp_mask *flat)
+{
+    int r, c;
+    fsp_mask_init(flat);
+    for (r = 0; r < FSP_MASK_ROWS; r++)
+        for (c = 0; c < FSP_MASK_COLS; c++) {
+            flat->cp[r][c][0] = fsp_bspline_greville(fsp_mask_knots_w(), 4, c) - 6.5;
+            flat->cp[r][c][1] = 5.0 - fsp_bspline_greville(fsp_mask_knots_u(), 4, r);
+            flat->cp[r][c][2] = 3.0;
+        }
+    fsp_mask_default_trims(flat);
+    sample_surface(flat, 121, 157);
+}
+
 static void fit_does_not_fold_where_the_base_lies_beyond_its_curvature_radius(void **state)
 {
     /* The nasion of a fitted head in miniature: the skin is a flat sheet, the base dips
@@ -629,18 +646,10 @@ static void fit_does_not_fold_where_the_base_lies_beyond_its_curvature_radius(vo
     fsp_diag d;
     size_t wsize;
     void *work;
-    int r, c, rect[4];
+    int rect[4];
     double turn_base, turn;
     (void)state;
-    fsp_mask_init(&flat);
-    for (r = 0; r < FSP_MASK_ROWS; r++)
-        for (c = 0; c < FSP_MASK_COLS; c++) {
-            flat.cp[r][c][0] = fsp_bspline_greville(fsp_mask_knots_w(), 4, c) - 6.5;
-            flat.cp[r][c][1] = 5.0 - fsp_bspline_greville(fsp_mask_knots_u(), 4, r);
-            flat.cp[r][c][2] = 3.0;
-        }
-    fsp_mask_default_trims(&flat);
-    sample_surface(&flat, 121, 157);
+    flat_sheet(&flat);
     base = flat;
     base.cp[5][7][2] -= D;
     base.cp[5][8][2] -= D;
@@ -707,18 +716,10 @@ static void fit_does_not_fold_where_the_samples_lag_the_base_up_to_the_border(vo
     fsp_diag d;
     size_t wsize;
     void *work;
-    int r, c, s, rect[4];
+    int s, rect[4];
     double agree, agree_off;
     (void)state;
-    fsp_mask_init(&flat);
-    for (r = 0; r < FSP_MASK_ROWS; r++)
-        for (c = 0; c < FSP_MASK_COLS; c++) {
-            flat.cp[r][c][0] = fsp_bspline_greville(fsp_mask_knots_w(), 4, c) - 6.5;
-            flat.cp[r][c][1] = 5.0 - fsp_bspline_greville(fsp_mask_knots_u(), 4, r);
-            flat.cp[r][c][2] = 3.0;
-        }
-    fsp_mask_default_trims(&flat);
-    sample_surface(&flat, 121, 157);
+    flat_sheet(&flat);
     for (s = 0; s < scan.rows * scan.cols; s++)
         scan.xyz[s][1] -= lag; /* y = 5 - u: the point half a span further along u */
     assert_true(fsp_refine_region_rect("mouth", 1, rect));
