@@ -471,6 +471,26 @@ static int random_heads_unavailable(const char *dir)
     return 0;
 }
 
+/* Points k0 .. k1 - 1 of each head (turned by yaw[i] degrees) within bound of the
+ * model's own landmark vertices, through random_head_errors; skipped without the data. */
+static void random_heads_within(const char *const *heads, const double *yaw, int n, int k0, int k1,
+                                double bound)
+{
+    const char *dir = test_shared_data();
+    int i, k;
+    if (random_heads_unavailable(dir))
+        skip();
+    for (i = 0; i < n; i++) {
+        double e[5];
+        if (random_head_errors(dir, heads[i], yaw[i], e) != 0)
+            continue;
+        print_message("%s turned %g: eyes %.3f %.3f, mouth %.3f %.3f, nose %.3f\n", heads[i], yaw[i], e[0],
+                      e[1], e[2], e[3], e[4]);
+        for (k = k0; k < k1; k++)
+            assert_true(e[k] <= bound);
+    }
+}
+
 /* Two random ICT identities (ict-random train00 and train06: every identity mode drawn
  * at once) whose creases beside the nostrils are deeper than their inner eye corners:
  * taken as "eyes", they made the upper lip a face with a stronger score than the nose
@@ -481,19 +501,9 @@ static int random_heads_unavailable(const char *dir)
 static void detect_finds_the_nose_not_the_upper_lip_on_random_identities(void **state)
 {
     static const char *const heads[] = { "train00", "train06" };
-    const char *dir = test_shared_data();
-    int i, k;
+    static const double yaw[] = { 0, 0 };
     (void)state;
-    if (random_heads_unavailable(dir))
-        skip();
-    for (i = 0; i < 2; i++) {
-        double e[5];
-        if (random_head_errors(dir, heads[i], 0, e) != 0)
-            continue;
-        print_message("%s: %.3f %.3f %.3f %.3f nose %.3f\n", heads[i], e[0], e[1], e[2], e[3], e[4]);
-        for (k = 0; k < 5; k++)
-            assert_true(e[k] <= 0.10);
-    }
+    random_heads_within(heads, yaw, 2, 0, 5, 0.10);
 }
 
 /* Two random ICT identities (ict-random train04 and train05) whose hollow beside the nasal
@@ -506,19 +516,9 @@ static void detect_finds_the_nose_not_the_upper_lip_on_random_identities(void **
 static void detect_finds_the_eye_centre_in_the_lid_opening_on_random_identities(void **state)
 {
     static const char *const heads[] = { "train04", "train05" };
-    const char *dir = test_shared_data();
-    int i;
+    static const double yaw[] = { 0, 0 };
     (void)state;
-    if (random_heads_unavailable(dir))
-        skip();
-    for (i = 0; i < 2; i++) {
-        double e[5];
-        if (random_head_errors(dir, heads[i], 0, e) != 0)
-            continue;
-        print_message("%s: eyes %.3f %.3f\n", heads[i], e[FSP_RIGHT_EYE], e[FSP_LEFT_EYE]);
-        assert_true(e[FSP_RIGHT_EYE] <= 0.08);
-        assert_true(e[FSP_LEFT_EYE] <= 0.08);
-    }
+    random_heads_within(heads, yaw, 2, FSP_RIGHT_EYE, FSP_LEFT_EYE + 1, 0.08);
 }
 
 /* A random ICT identity (ict-random train16) turned 20 degrees to its right: the head
@@ -530,20 +530,10 @@ static void detect_finds_the_eye_centre_in_the_lid_opening_on_random_identities(
  * identities' bound (0.10) of the model's own landmark vertices. */
 static void detect_traces_the_lip_line_past_a_faded_stretch_on_a_turned_random_identity(void **state)
 {
+    static const char *const heads[] = { "train16", "train16" };
     static const double yaw[] = { -20, 20 };
-    const char *dir = test_shared_data();
-    int i, k;
     (void)state;
-    if (random_heads_unavailable(dir))
-        skip();
-    for (i = 0; i < 2; i++) {
-        double e[5];
-        if (random_head_errors(dir, "train16", yaw[i], e) != 0)
-            continue;
-        print_message("train16 turned %g: %.3f %.3f %.3f %.3f nose %.3f\n", yaw[i], e[0], e[1], e[2], e[3], e[4]);
-        for (k = 0; k < 5; k++)
-            assert_true(e[k] <= 0.10);
-    }
+    random_heads_within(heads, yaw, 2, 0, 5, 0.10);
 }
 
 /* Seeds moved 0.08 eye distances from the truth in each of eight directions (every point
