@@ -66,4 +66,24 @@ echo "  rms_closest $1, the mask points $2 $3 $4 $5 (eye distances)"
 awk -v r="$1" -v w="$6" 'BEGIN { exit !(r > 0 && r <= 0.02 && w > 0 && w <= 0.10) }' &&
   ok fit_sculpted_bust_puts_the_features_on_the_true_points ||
   no "fit_sculpted_bust_puts_the_features_on_the_true_points (rms_closest $1 eye distances; the mask's points $2 $3 $4 $5: worst $6, want <= 0.10)"
+# The same bust pitched about the mesh's x axis (a scan taken looking down at the face, or
+# up): the head frame's z follows the face, its rise within 3 degrees of the pitch given
+# (the rotation below; the import's pitch estimate spreads about 2 degrees over upright
+# identities). Pitched 12 degrees face down the old estimate, whose mouth-to-eyes line
+# took the eyes' depth from the openings, rose -5.2 degrees.
+for b in 12 -12; do
+  awk -v b="$b" 'BEGIN { a = b * 3.14159265358979 / 180; c = cos(a); s = sin(a) }
+    /^v / { printf "v %.6f %.6f %.6f\n", $2, c * $3 - s * $4, s * $3 + c * $4; next } { print }' \
+    "$T/bust.obj" >"$T/pitched.obj"
+  if $FR fit "$T/pitched.obj" -o "$T/pitched.fsm" --json --quiet >"$T/pout" 2>"$T/err"; then
+    rise=$(awk '{ js = js $0 } END { s = substr(js, index(js, "\"frame\": {")); s = substr(s, index(s, "\"z\": [") + 6)
+                 split(substr(s, 1, index(s, "]") - 1), Z, ", "); z = Z[2] + 0
+                 printf "%.2f", atan2(z, sqrt(1 - z * z)) * 180 / 3.14159265358979 }' "$T/pout")
+    awk -v r="$rise" -v b="$b" 'BEGIN { d = r + b; exit !(d >= -3 && d <= 3) }' &&
+      ok "fit_pitched_bust_frame_follows_the_face ($b degrees: rises $rise)" ||
+      no "fit_pitched_bust_frame_follows_the_face (pitched $b degrees face down: the frame's z rises $rise degrees, want $((-b)) +- 3)"
+  else
+    no "fit_pitched_bust_frame_follows_the_face (pitched $b: exit $?)"; sed 's/^/  /' "$T/err"
+  fi
+done
 exit 0

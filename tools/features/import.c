@@ -502,13 +502,75 @@ static int head_axis(fsp_head_frame *out, const tool_detection *det, const fsp_h
     return 1;
 }
 
+/* Lines up the face whose lean in the frame's (y, z) plane gives the face's pitch: from
+ * the mean of the 68 points first..last to the mean of first2..last2, and the lean of
+ * that line on an upright head (degrees, atan2(dz, dy): positive when its top is further
+ * in front). The leans are the means of dlib's points on 14 ICT-FaceKit random
+ * identities upright in their mesh's axes (train00, 01, 03, 04, 06, 07, 09, 10, 11, 12,
+ * 14, 15, 18, 19, the import's first quick view of each), whose spread is 1.9 to 4.0
+ * degrees a line. Mouth to eyes, nose base to bridge, chin to bridge, nose tip to
+ * bridge, nostrils to eyes. */
+static const struct {
+    int first, last, first2, last2;
+    double upright;
+} pitch_lines[] = {
+    { 48, 67, 36, 47, -11.61 }, { 33, 33, 27, 27, -11.39 }, { 8, 8, 27, 27, 4.94 },
+    { 30, 30, 27, 27, -34.43 }, { 31, 35, 36, 47, -22.08 },
+};
+#define PITCH_LINES ((int)(sizeof pitch_lines / sizeof pitch_lines[0]))
+/* A pitch of less than this (degrees) is the frame's to keep: twice the spread of the
+ * estimate over the upright identities above (1.95 degrees), so that an upright head's
+ * own build does not tilt its frame. */
+#define PITCH_MIN 4.0
+
+/* The face's pitch from dlib's points in the grid's frame (degrees; positive: the face
+ * looks up from the frame's z, the sense of frame_tilt): the median, over the lines of
+ * pitch_lines whose points the view saw on the surface, of how far each leans back from
+ * an upright head's. A line with a point in an opening (an eye modelled as a hole: its
+ * depth is the rim's, spanned across) is left out, and the median outvotes one line an
+ * expression moves (a smile takes the mouth back, an open jaw the chin). 0 when no line
+ * is left. */
+static double points_pitch(const tool_detection *det)
+{
+    double lean[PITCH_LINES], t;
+    int n = 0, k, a, j, q, m;
+    for (k = 0; k < PITCH_LINES; k++) {
+        double lo[3] = { 0, 0, 0 }, hi[3] = { 0, 0, 0 };
+        int bad = 0, na = pitch_lines[k].last - pitch_lines[k].first + 1;
+        int nb = pitch_lines[k].last2 - pitch_lines[k].first2 + 1;
+        for (a = pitch_lines[k].first; a <= pitch_lines[k].last; a++) {
+            bad |= det->filled68[a];
+            for (q = 0; q < 3; q++)
+                lo[q] += det->p68[a][2 + q] / na;
+        }
+        for (a = pitch_lines[k].first2; a <= pitch_lines[k].last2; a++) {
+            bad |= det->filled68[a];
+            for (q = 0; q < 3; q++)
+                hi[q] += det->p68[a][2 + q] / nb;
+        }
+        if (bad || !(hi[1] - lo[1] > 0))
+            continue;
+        t = atan2(hi[2] - lo[2], hi[1] - lo[1]) * 180 / 3.14159265358979323846;
+        t -= pitch_lines[k].upright;
+        for (j = n; j > 0 && lean[j - 1] > t; j--) /* insertion: a handful of values */
+            lean[j] = lean[j - 1];
+        lean[j] = t;
+        n++;
+    }
+    if (n == 0)
+        return 0;
+    m = n / 2;
+    /* leaning forward is looking down: the tilt's opposite sense */
+    return -(n % 2 ? lean[m] : 0.5 * (lean[m - 1] + lean[m]));
+}
+
 /* Where the face detector finds the face turned from the frame's z (dlib's points'
  * mirror plane; the symmetry of the head's outline can put z behind the head) or pitched
  * (the points' lines up the face), the frame is turned and tilted to face it; where the
  * points show the head's own axis away from the frame's (a bust's shoulders pulled it:
  * head_axis), the axis is moved there; and the full turn is scanned again. Turns of less
- * than 3 degrees, tilts of less than 4 and moves of less than AXIS_MOVE_MIN stay; at most
- * two scans again. 0, or -1 after a message. */
+ * than 3 degrees, tilts of less than PITCH_MIN and moves of less than AXIS_MOVE_MIN stay;
+ * at most two scans again. 0, or -1 after a message. */
 static int face_the_face(tool_import_info *info, tool_detection *det, fsp_scan *full, const fsp_mesh *mesh,
                          const char *path)
 {
@@ -537,20 +599,18 @@ static int face_the_face(tool_import_info *info, tool_detection *det, fsp_scan *
                                 "give --region whole or R0:R1,C0:C1 to choose the window "
                                 "(fit and au learn: and --landmarks FILE.fsl)");
         if (rc == 0 && det->used == TOOL_DETECTOR_DLIB) {
-            /* the turn from the grid's front; once the face is in front, the pitch of the
-             * view the points gave (tilted to the face's) against the frame's axis. The
-             * grid is scanned in the head frame, so the view's direction is in the
-             * frame's own (x, y, z) and its rise along the axis is d[1]: the tilt still
-             * to go from the frame as it now stands (not from the mesh's up, which a
-             * frame tilted in an earlier pass no longer has) */
-            const double *d = det->view_dir;
+            /* the turn from the grid's front; once the face is in front, its pitch from
+             * the points' lines up the face. The grid is scanned in the head frame, so
+             * the points are in the frame's own (x, y, z): the tilt still to go from the
+             * frame as it now stands (not from the mesh's up, which a frame tilted in an
+             * earlier pass no longer has) */
             yaw = det->yaw;
             if (fabs(yaw) < 3)
-                pitch = asin(fmax(-1, fmin(1, d[1]))) * 180 / 3.14159265358979323846;
+                pitch = points_pitch(det);
             recentre = head_axis(&moved, det, &info->frame, mesh);
         }
         if (rc != 0 || det->used != TOOL_DETECTOR_DLIB || pass == 2 ||
-            (!recentre && fabs(yaw) < 3 && fabs(pitch) < 4)) {
+            (!recentre && fabs(yaw) < 3 && fabs(pitch) < PITCH_MIN)) {
             free(half);
             return rc;
         }
@@ -559,7 +619,7 @@ static int face_the_face(tool_import_info *info, tool_detection *det, fsp_scan *
             info->frame = moved;
         if (fabs(yaw) >= 3)
             frame_turn(&info->frame, yaw);
-        else if (fabs(pitch) >= 4)
+        else if (fabs(pitch) >= PITCH_MIN)
             frame_tilt(&info->frame, pitch);
         if (fsp_scanner_full_window(&info->full, mesh, &info->frame, TOOL_FULL_COLS) != FSP_OK ||
             scan_or_report(full, NULL, mesh, &info->frame, &info->full, TOOL_FULL_ROWS, TOOL_FULL_COLS,
