@@ -530,24 +530,28 @@ static const struct {
  * depth is the rim's, spanned across) is left out, and the median outvotes one line an
  * expression moves (a smile takes the mouth back, an open jaw the chin). 0 when no line
  * is left. */
+/* The mean xyz of the 68 points first..last into p; nonzero when one of them saw into an
+ * opening (filled68). */
+static int points_mean(const tool_detection *det, int first, int last, double p[3])
+{
+    int a, q, bad = 0;
+    p[0] = p[1] = p[2] = 0;
+    for (a = first; a <= last; a++) {
+        bad |= det->filled68[a];
+        for (q = 0; q < 3; q++)
+            p[q] += det->p68[a][2 + q] / (last - first + 1);
+    }
+    return bad;
+}
+
 static double points_pitch(const tool_detection *det)
 {
     double lean[PITCH_LINES], t;
-    int n = 0, k, a, j, q, m;
+    int n = 0, k, j, m;
     for (k = 0; k < PITCH_LINES; k++) {
-        double lo[3] = { 0, 0, 0 }, hi[3] = { 0, 0, 0 };
-        int bad = 0, na = pitch_lines[k].last - pitch_lines[k].first + 1;
-        int nb = pitch_lines[k].last2 - pitch_lines[k].first2 + 1;
-        for (a = pitch_lines[k].first; a <= pitch_lines[k].last; a++) {
-            bad |= det->filled68[a];
-            for (q = 0; q < 3; q++)
-                lo[q] += det->p68[a][2 + q] / na;
-        }
-        for (a = pitch_lines[k].first2; a <= pitch_lines[k].last2; a++) {
-            bad |= det->filled68[a];
-            for (q = 0; q < 3; q++)
-                hi[q] += det->p68[a][2 + q] / nb;
-        }
+        double lo[3], hi[3];
+        int bad = points_mean(det, pitch_lines[k].first, pitch_lines[k].last, lo);
+        bad |= points_mean(det, pitch_lines[k].first2, pitch_lines[k].last2, hi);
         if (bad || !(hi[1] - lo[1] > 0))
             continue;
         t = atan2(hi[2] - lo[2], hi[1] - lo[1]) * 180 / 3.14159265358979323846;
