@@ -14,6 +14,7 @@
 #include <unistd.h>
 
 #include "detect.h"
+#include "facespline/render.h"
 #include "dlib_detect.h"
 #include "files.h"
 #include "import.h"
@@ -396,7 +397,7 @@ static void dlib_follows_the_imports_guide_only_on_its_grid(void **state)
         skip();
     s = ict_head(&t, ICT_HEAD);
     assert_int_equal(tool_detect(&g, s, &o, ICT_HEAD), 0);
-    assert_int_equal(g.views, TOOL_DLIB_VIEWS); /* one direction: the view and its companions */
+    assert_int_equal(g.views, TOOL_DLIB_PICTURES); /* one direction: the view and its companion */
     assert_true(errors(e, s, &g, &t, 1) <= 0.08);
     eye = lmtruth_eye_distance(s, &t.lm);
     while (!s->valid[i])
@@ -420,13 +421,14 @@ static void dlib_follows_the_imports_guide_only_on_its_grid(void **state)
     free(s);
 }
 
-/* The final points are the per-point median of the final view and its companions (two
- * lights x two sizes): on the shipped head every companion shows the face; the first view
- * is the picture a one-view detection sees (the same points, exactly); each reported point
- * is the median of the views' points, computed here by sorting; the smaller pictures'
- * points, mapped to the final view's picture, land on the same face (within 3 pixels on
- * average: a wrong scale about the centre would put them tens of pixels off); and the
- * companions are other pictures (their points are not all the first view's). */
+/* The final points are the per-point median of the searches of the final view, its
+ * companion (another light, the face smaller) and their mirrors: on the shipped head every
+ * search shows the face; the first is the picture a one-view detection sees (the same
+ * points, exactly); each reported point is the median of the searches' points, computed
+ * here by sorting; the smaller picture's and the mirrors' points, mapped to the final
+ * view's picture, land on the same face (within 3 pixels on average: a wrong scale about
+ * the centre, or a mirror's point not mapped back, would put them tens of pixels off); and
+ * the others are other searches (their points are not all the first view's). */
 static void dlib_final_points_are_the_median_of_the_views(void **state)
 {
     lmtruth t;
@@ -448,7 +450,7 @@ static void dlib_final_points_are_the_median_of_the_views(void **state)
                   one.median_of);
     assert_int_equal(d.median_of, TOOL_DLIB_VIEWS);
     assert_int_equal(one.median_of, 1);
-    assert_int_equal(d.views, one.views + TOOL_DLIB_VIEWS - 1);
+    assert_int_equal(d.views, one.views + TOOL_DLIB_PICTURES - 1);
     for (k = 0; k < 68; k++)
         for (q = 0; q < 2; q++) {
             double x[TOOL_DLIB_VIEWS], m;
@@ -478,6 +480,145 @@ static void dlib_final_points_are_the_median_of_the_views(void **state)
     free(s);
 }
 
+/* A grey picture of `s` as the detector's views see it (orthographic from +z, the mesh's
+ * facing; Lambert shading, the light 40 degrees above the view direction; the valid
+ * samples' extent 90 % of the side), drawn here with a renderer of its own. 0 or -1. */
+static int front_picture(unsigned char *grey, int side, const fsp_scan *s)
+{
+    fsp_renderer *r = NULL;
+    fsp_renderer_desc rd;
+    fsp_scene sc;
+    fsp_image img;
+    fsp_diag diag = { 0, 0, -1, "", "" };
+    float *rgba = malloc((size_t)side * (size_t)side * 4 * sizeof *rgba);
+    float *z = malloc((size_t)side * (size_t)side * sizeof *z);
+    double lo[3] = { HUGE_VAL, HUGE_VAL, HUGE_VAL }, hi[3] = { -HUGE_VAL, -HUGE_VAL, -HUGE_VAL };
+    int i, k, rc = -1;
+    memset(&rd, 0, sizeof rd);
+    rd.width = rd.height = side;
+    rd.pixels = FSP_PIXEL_F32;
+    if (!rgba || !z || fsp_renderer_create(&r, &rd, &diag) != FSP_OK)
+        goto done;
+    for (i = 0; i < s->rows * s->cols; i++)
+        for (k = 0; s->valid[i] && k < 3; k++) {
+            lo[k] = s->xyz[i][k] < lo[k] ? s->xyz[i][k] : lo[k];
+            hi[k] = s->xyz[i][k] > hi[k] ? s->xyz[i][k] : hi[k];
+        }
+    memset(&sc, 0, sizeof sc);
+    sc.scan = s;
+    sc.scan_only = 1;
+    sc.lambert = 1;
+    sc.skin[0] = sc.skin[1] = sc.skin[2] = 0.8f;
+    for (k = 0; k < 3; k++)
+        sc.camera.target[k] = 0.5 * (lo[k] + hi[k]);
+    sc.camera.x[0] = sc.camera.y[1] = sc.camera.z[2] = 1;
+    sc.camera.radius = 0.5 * (hi[0] - lo[0] > hi[1] - lo[1] ? hi[0] - lo[0] : hi[1] - lo[1]) / 0.9;
+    sc.camera.ortho = 1;
+    img.width = img.height = side;
+    img.kind = FSP_PIXEL_F32;
+    img.rgba = rgba;
+    img.z = z;
+    if (fsp_renderer_draw(r, &sc, NULL, &diag) != FSP_OK || fsp_renderer_read(r, &img, NULL) != FSP_OK)
+        goto done;
+    for (i = 0; i < side * side; i++) {
+        double g = 0;
+        for (k = 0; k < 3; k++) {
+            double c = rgba[4 * i + k] < 0 ? 0 : rgba[4 * i + k] > 1 ? 1 : rgba[4 * i + k];
+            g += (k == 0 ? 0.299 : k == 1 ? 0.587 : 0.114) * (double)(unsigned char)(255 * c + 0.5);
+        }
+        grey[i] = (unsigned char)(g + 0.5);
+    }
+    rc = 0;
+done:
+    if (r)
+        fsp_renderer_destroy(r);
+    free(rgba);
+    free(z);
+    return rc;
+}
+
+/* The iBUG 300-W markup's mirror partner of point k, from the markup's runs (each run goes
+ * the other way on the other side): jaw 0-16 ear to ear; brows 17-21 / 22-26 from outside
+ * in / inside out; nose 27-30 the bridge, 31-35 the base from right to left; eyes 36-41 /
+ * 42-47 from the outer / inner corner over the upper lid (36 mirrors 45, 39 mirrors 42),
+ * lower lids 40, 41 / 47, 46; lips 48-54 corner to corner over the top, 55-59 back along
+ * the bottom, 60-64 and 65-67 the same inside. */
+static int ibug_partner(int k)
+{
+    if (k <= 16)
+        return 16 - k;
+    if (k <= 26)
+        return 43 - k;
+    if (k <= 30)
+        return k;
+    if (k <= 35)
+        return 66 - k;
+    if (k <= 39)
+        return 81 - k;
+    if (k <= 41)
+        return 87 - k;
+    if (k <= 45)
+        return 81 - k;
+    if (k <= 47)
+        return 87 - k;
+    if (k <= 54)
+        return 102 - k;
+    if (k <= 59)
+        return 114 - k;
+    if (k <= 64)
+        return 124 - k;
+    return 132 - k;
+}
+
+/* tool_dlib_find_mirrored: on a front picture of the shipped head, exactly dlib's search of
+ * the picture mirrored here (x -> side - 1 - x) with each point relabelled by the markup's
+ * partner (ibug_partner, from the markup's runs, not the wrapper's table): the box and
+ * the score too; and the face is the picture's own: its points within 3 pixels of the
+ * unmirrored search's on average, the subject's right eye (36) at the picture's left. */
+static void dlib_mirrored_search_is_the_flipped_pictures_relabelled(void **state)
+{
+    enum { SIDE = 512 };
+    static unsigned char grey[SIDE * SIDE], flip[SIDE * SIDE];
+    tool_dlib_face plain, flipped, mirrored;
+    tool_dlib *d;
+    lmtruth t;
+    fsp_scan *s;
+    char err[600];
+    double mean = 0;
+    int x, y, k;
+    (void)state;
+    if (!have_dlib() || !have_file(ICT_HEAD) || plain_pass_only())
+        skip();
+    s = ict_head(&t, ICT_HEAD);
+    assert_int_equal(front_picture(grey, SIDE, s), 0);
+    for (y = 0; y < SIDE; y++)
+        for (x = 0; x < SIDE; x++)
+            flip[y * SIDE + x] = grey[y * SIDE + SIDE - 1 - x];
+    assert_non_null(d = tool_dlib_open(NULL, err, sizeof err));
+    test_poison(&mirrored, sizeof mirrored);
+    assert_int_equal(tool_dlib_find(d, grey, SIDE, SIDE, &plain, err, sizeof err), 1);
+    assert_int_equal(tool_dlib_find(d, flip, SIDE, SIDE, &flipped, err, sizeof err), 1);
+    assert_int_equal(tool_dlib_find_mirrored(d, grey, SIDE, SIDE, &mirrored, err, sizeof err), 1);
+    assert_near(mirrored.score, flipped.score, 0);
+    assert_near(mirrored.box[0], SIDE - 1 - flipped.box[2], 0);
+    assert_near(mirrored.box[2], SIDE - 1 - flipped.box[0], 0);
+    assert_near(mirrored.box[1], flipped.box[1], 0);
+    assert_near(mirrored.box[3], flipped.box[3], 0);
+    for (k = 0; k < 68; k++) {
+        int m = ibug_partner(k);
+        assert_int_equal(ibug_partner(m), k);
+        assert_near(mirrored.pts[m][0], SIDE - 1 - flipped.pts[k][0], 0);
+        assert_near(mirrored.pts[m][1], flipped.pts[k][1], 0);
+        mean += hypot(mirrored.pts[k][0] - plain.pts[k][0], mirrored.pts[k][1] - plain.pts[k][1]) / 68;
+    }
+    print_message("score %.2f, mirrored %.2f; the mirrored search's points %.2f px from the picture's on average\n",
+                  plain.score, mirrored.score, mean);
+    assert_true(mean <= 3);
+    assert_true(mirrored.pts[36][0] < mirrored.pts[45][0] && plain.pts[36][0] < plain.pts[45][0]);
+    tool_dlib_close(d);
+    free(s);
+}
+
 /* The view's direction comes from the points' mirror plane: two of its 21 pairs wrong by
  * tens of degrees (the inner lips 61 and 67 carried an eye distance deep, as the depth
  * buffer does when it sees between closed lips into a mouth) leave its turn where the
@@ -504,8 +645,8 @@ static void dlib_view_direction_ignores_two_points_carried_into_the_mouth(void *
     tool_detect_guide(&d, s);
     assert_int_equal(tool_detect(&w, s, &o, ICT_HEAD), 0);
     tool_detect_guide(NULL, NULL);
-    assert_int_equal(g.views, TOOL_DLIB_VIEWS);
-    assert_int_equal(w.views, TOOL_DLIB_VIEWS);
+    assert_int_equal(g.views, TOOL_DLIB_PICTURES);
+    assert_int_equal(w.views, TOOL_DLIB_PICTURES);
     yg = atan2(g.view_dir[0], g.view_dir[2]) * 180 / 3.14159265358979323846;
     yw = atan2(w.view_dir[0], w.view_dir[2]) * 180 / 3.14159265358979323846;
     print_message("the view's turn: %.2f degrees from the right points, %.2f with two carried into the mouth\n", yg,
@@ -550,7 +691,7 @@ static void dlib_quick_gives_the_full_detections_direction_from_one_view_fewer(v
     print_message("views: quick %d, full %d; %.1f degrees from +z, %.1f from the full detection's\n", q.views,
                   d.views, acos(cz > 1 ? 1 : cz) * 180 / 3.14159265358979323846,
                   acos(cd > 1 ? 1 : cd) * 180 / 3.14159265358979323846);
-    assert_int_equal(q.views + TOOL_DLIB_VIEWS, d.views); /* the final view and its companions */
+    assert_int_equal(q.views + TOOL_DLIB_PICTURES, d.views); /* the final view and its companion */
     assert_true(cz >= cos(3 * 3.14159265358979323846 / 180));
     unlink(path);
     free(s);
@@ -839,6 +980,7 @@ int main(void)
         cmocka_unit_test(dlib_import_takes_the_axis_from_the_head_not_the_shoulders),
         cmocka_unit_test(dlib_follows_the_imports_guide_only_on_its_grid),
         cmocka_unit_test(dlib_final_points_are_the_median_of_the_views),
+        cmocka_unit_test(dlib_mirrored_search_is_the_flipped_pictures_relabelled),
         cmocka_unit_test(dlib_quick_gives_the_full_detections_direction_from_one_view_fewer),
         cmocka_unit_test(dlib_view_direction_ignores_two_points_carried_into_the_mouth),
         cmocka_unit_test(dlib_refines_only_the_features_named),

@@ -878,17 +878,33 @@ static int look(pass *ps, const fsp_scan *s, const view *v, int color, shot *sh,
     return 1;
 }
 
-/* The final view's points are the per-point median over companions of that view: the same
- * direction and centre, lit from LIGHT_UP_2 degrees above the view direction as well as
- * from the renderer's 40, and with the face COMPANION_SMALLER times smaller in the picture
- * as well as at its own size (two lights x two sizes, the first the view itself). dlib's
- * points on one picture move by a few pixels with the shading and the pixel grid; their
- * median over pictures that differ in both is steadier. The second light was chosen on
- * ICT-FaceKit random identities train00-09 and the six shared ICT heads (55 degrees made
- * the points worse there, 25 better; docs/landmarks.md: held out on train10-19 and Fran). */
+/* The final view's points are the per-point median over pictures of that view, each
+ * searched by dlib as it is and left-right mirrored (tool_dlib_find_mirrored): the view
+ * itself, lit from the renderer's 40 degrees above the view direction at its own size, and
+ * one companion of the same direction and centre lit from LIGHT_UP_2 degrees with the face
+ * COMPANION_SMALLER times smaller. dlib's points on one picture move by a few pixels with
+ * the shading and the pixel grid, and lean to one side in the mirror the way they lean to
+ * the other in the picture (its cascade is not left-right symmetric); the median over
+ * pictures and their mirrors is steadier, and a mirror costs a search, not a drawing.
+ * The set was chosen on ICT-FaceKit random identities train00-09 and the six shared ICT
+ * heads (docs/landmarks.md: held out on train10-19 and Fran); the light and the size were
+ * chosen there before the mirrors. */
 #define LIGHT_UP_2 25.0
 #define COMPANION_SMALLER 1.25
 #define NCOMPANION TOOL_DLIB_VIEWS
+
+/* The pictures of the final view in the median, the view first (drawn and searched as it
+ * is already), each with the searches it gets; TOOL_DLIB_PICTURES of them, TOOL_DLIB_VIEWS
+ * searches in all. */
+typedef struct picture_in_median {
+    double light_up, smaller; /* degrees above the view direction; the face this much smaller */
+    int plain, mirrored;      /* searched as drawn, searched mirrored */
+} picture_in_median;
+
+static const picture_in_median in_median[TOOL_DLIB_PICTURES] = {
+    { 40, 1, 0, 1 }, /* the view: its own search is the median's first */
+    { LIGHT_UP_2, COMPANION_SMALLER, 1, 1 },
+};
 
 static shot g_companion;
 
@@ -899,21 +915,51 @@ static double median_in_place(double *x, int n)
     return n % 2 ? x[n / 2] : 0.5 * (x[n / 2 - 1] + x[n / 2]);
 }
 
-/* Draws v's companions, takes each of the 68 points' median in v's picture over the views
- * where dlib found a sure face (ps, found in v and drawn in sh, among them), and carries
- * the median to the surface in sh. The views share direction and centre, so a companion's
- * pixel maps to v's by the ratio of their half sides about the picture's centre; the
- * median is taken there, in the picture, before depth: each point is then carried once by
- * to_surface's rules (openings, the silhouette), and stays on the surface, where a
- * component-wise median of 3-D points on a curved face need not. spread[k] gets the rms
- * distance of the views' point k from the median, in scan units. Returns the number of
- * views in the median (1: ps as it was, spread 0), -1 on an error (why). *drawn counts the
- * companions drawn. */
+/* Searches `grey`, a picture of the final view (ps: found in the view) with the face
+ * `smaller` times smaller, as it is or mirrored; a sure face there whose box's centre,
+ * mapped to the view's picture, lies in the view's own box gets its points, mapped there,
+ * into pts[*n] and *n counted. 0, or -1 on an error (why). */
+static int search_picture(double pts[NCOMPANION][68][2], int *n, tool_dlib *d, const unsigned char *grey,
+                          double smaller, int mirrored, const pass *ps, char *why, size_t whylen)
+{
+    tool_dlib_face face;
+    double cx, cy;
+    int f, k, q;
+    if (mirrored)
+        f = tool_dlib_find_mirrored(d, grey, VIEW_SIZE, VIEW_SIZE, &face, why, whylen);
+    else
+        f = tool_dlib_find(d, grey, VIEW_SIZE, VIEW_SIZE, &face, why, whylen);
+    tool_time_mark(mirrored ? "detect: mirror found" : "detect: companion found");
+    if (f < 0)
+        return -1;
+    if (f == 0 || face.score < TOOL_DLIB_MIN_SCORE || *n >= NCOMPANION)
+        return 0;
+    /* the same face: its box's centre, in v's picture, inside the view's own box */
+    cx = 0.5 * VIEW_SIZE + (0.5 * (face.box[0] + face.box[2]) - 0.5 * VIEW_SIZE) * smaller;
+    cy = 0.5 * VIEW_SIZE + (0.5 * (face.box[1] + face.box[3]) - 0.5 * VIEW_SIZE) * smaller;
+    if (!(cx > ps->face.box[0] && cx < ps->face.box[2] && cy > ps->face.box[1] && cy < ps->face.box[3]))
+        return 0;
+    /* pixel centres at i + 0.5 in both pictures */
+    for (k = 0; k < 68; k++)
+        for (q = 0; q < 2; q++)
+            pts[*n][k][q] = 0.5 * VIEW_SIZE + (face.pts[k][q] + 0.5 - 0.5 * VIEW_SIZE) * smaller - 0.5;
+    (*n)++;
+    return 0;
+}
+
+/* Draws v's companions, searches them and the mirrors in_median names, takes each of the
+ * 68 points' median in v's picture over the searches where dlib found a sure face (ps,
+ * found in v and drawn in sh, among them), and carries the median to the surface in sh.
+ * The pictures share direction and centre, so a companion's pixel maps to v's by the ratio
+ * of their half sides about the picture's centre; the median is taken there, in the
+ * picture, before depth: each point is then carried once by to_surface's rules (openings,
+ * the silhouette), and stays on the surface, where a component-wise median of 3-D points
+ * on a curved face need not. spread[k] gets the rms distance of the searches' point k from
+ * the median, in scan units. Returns the number of searches in the median (1: ps as it
+ * was, spread 0), -1 on an error (why). *drawn counts the companions drawn. */
 static int median_of_views(pass *ps, const fsp_scan *s, const view *v, const shot *sh, projected *pr, int color,
                            double spread[68], double views[NCOMPANION][68][2], int *drawn, char *why, size_t whylen)
 {
-    static const double light_up[NCOMPANION] = { 40, 40, LIGHT_UP_2, LIGHT_UP_2 };
-    static const double smaller[NCOMPANION] = { 1, COMPANION_SMALLER, 1, COMPANION_SMALLER };
     double pts[NCOMPANION][68][2], col[NCOMPANION], px = 2 * v->radius / VIEW_SIZE;
     tool_dlib *d = dlib_get();
     pass keep = *ps;
@@ -925,34 +971,25 @@ static int median_of_views(pass *ps, const fsp_scan *s, const view *v, const sho
     }
     if (!d)
         return 1;
-    for (i = 1; i < NCOMPANION; i++) {
-        view w = *v;
-        tool_dlib_face face;
-        double a = light_up[i] * PI / 180, cx, cy;
-        int f;
-        w.radius = v->radius * smaller[i];
-        w.light[0] = 0;
-        w.light[1] = sin(a);
-        w.light[2] = cos(a);
-        if (draw(&g_companion, s, &w, color, why, whylen) != 0)
+    for (i = 0; i < TOOL_DLIB_PICTURES; i++) {
+        const picture_in_median *c = &in_median[i];
+        const unsigned char *grey = sh->grey;
+        if (i > 0) {
+            view w = *v;
+            double a = c->light_up * PI / 180;
+            w.radius = v->radius * c->smaller;
+            w.light[0] = 0;
+            w.light[1] = sin(a);
+            w.light[2] = cos(a);
+            if (draw(&g_companion, s, &w, color, why, whylen) != 0)
+                return -1;
+            (*drawn)++;
+            grey = g_companion.grey;
+        }
+        if (c->plain && search_picture(pts, &n, d, grey, c->smaller, 0, ps, why, whylen) != 0)
             return -1;
-        (*drawn)++;
-        f = tool_dlib_find(d, g_companion.grey, VIEW_SIZE, VIEW_SIZE, &face, why, whylen);
-        tool_time_mark("detect: companion found");
-        if (f < 0)
+        if (c->mirrored && search_picture(pts, &n, d, grey, c->smaller, 1, ps, why, whylen) != 0)
             return -1;
-        if (f == 0 || face.score < TOOL_DLIB_MIN_SCORE)
-            continue;
-        /* the same face: its box's centre, in v's picture, inside the view's own box */
-        cx = 0.5 * VIEW_SIZE + (0.5 * (face.box[0] + face.box[2]) - 0.5 * VIEW_SIZE) * smaller[i];
-        cy = 0.5 * VIEW_SIZE + (0.5 * (face.box[1] + face.box[3]) - 0.5 * VIEW_SIZE) * smaller[i];
-        if (!(cx > ps->face.box[0] && cx < ps->face.box[2] && cy > ps->face.box[1] && cy < ps->face.box[3]))
-            continue;
-        /* pixel centres at i + 0.5 in both pictures */
-        for (k = 0; k < 68; k++)
-            for (q = 0; q < 2; q++)
-                pts[n][k][q] = 0.5 * VIEW_SIZE + (face.pts[k][q] + 0.5 - 0.5 * VIEW_SIZE) * smaller[i] - 0.5;
-        n++;
     }
     memcpy(views, pts, (size_t)n * sizeof pts[0]);
     if (n == 1)

@@ -32,8 +32,10 @@ const char *tool_detector_help(void);
  * final view). */
 #define TOOL_DLIB_MIN_SCORE 0.4
 
-/* The most views the final points are the median of (the final view and its companions:
- * two lights x two sizes). */
+/* The pictures of the final view drawn for its points (the view and a companion lit and
+ * sized otherwise), and the most searches the final points are the median of (each
+ * picture as drawn and left-right mirrored). */
+#define TOOL_DLIB_PICTURES 2
 #define TOOL_DLIB_VIEWS 4
 
 typedef struct tool_detect_opts {
@@ -68,13 +70,14 @@ typedef struct tool_detection {
                                   * grid's ray meets the inside */
     double score;                /* dlib's score of the last view */
     int views;                   /* views drawn */
-    int median_of;               /* dlib: the views whose per-point median the 68 points
-                                  * are (the final view and its companions that showed the
-                                  * face; 1: one view's points) */
+    int median_of;               /* dlib: the searches whose per-point median the 68 points
+                                  * are (the final view, its companion and their mirrors
+                                  * that showed the face; 1: one view's points) */
     double px68[68][2];          /* dlib: the 68 points in the final view's picture (x, y,
                                   * pixels, as dlib gives them): the median of views68 */
-    double views68[TOOL_DLIB_VIEWS][68][2]; /* the first median_of: each view's points in
-                                  * the final view's picture, the final view's first */
+    double views68[TOOL_DLIB_VIEWS][68][2]; /* the first median_of: each search's points in
+                                  * the final view's picture and labels, the final view's
+                                  * own search first */
     double yaw, pitch;           /* degrees: the last view's direction from the grid's front
                                   * (positive yaw towards the subject's left) */
     double view_dir[3];          /* the last view's direction out of the face, grid units */

@@ -171,8 +171,21 @@ extern "C" void tool_dlib_close(tool_dlib *d)
     }
 }
 
-extern "C" int tool_dlib_find(tool_dlib *d, const unsigned char *grey, int w, int h, tool_dlib_face *face,
-                              char *err, size_t errlen)
+namespace {
+
+// The iBUG 300-W markup's left-right pairs: the point a mirror image of the face puts at
+// each index (the jaw 0-16 runs from the subject's right ear to the left; brows 17-21 right,
+// 22-26 left; nose bridge 27-30 and 33, chin 8, the lips' middle 51, 57, 62, 66 on the
+// midline; eyes 36-41 right, 42-47 left, each from its outer corner over the lid; mouth
+// corners 48 / 54, inner 60 / 64).
+const int ibug_pairs[][2] = { { 0, 16 },  { 1, 15 },  { 2, 14 },  { 3, 13 },  { 4, 12 },  { 5, 11 },
+                              { 6, 10 },  { 7, 9 },   { 17, 26 }, { 18, 25 }, { 19, 24 }, { 20, 23 },
+                              { 21, 22 }, { 31, 35 }, { 32, 34 }, { 36, 45 }, { 37, 44 }, { 38, 43 },
+                              { 39, 42 }, { 40, 47 }, { 41, 46 }, { 48, 54 }, { 49, 53 }, { 50, 52 },
+                              { 55, 59 }, { 56, 58 }, { 60, 64 }, { 61, 63 }, { 65, 67 } };
+
+int find(tool_dlib *d, const unsigned char *grey, int w, int h, int mirror, tool_dlib_face *face, char *err,
+         size_t errlen)
 {
     try {
         if (!d || !grey || w < 1 || h < 1) {
@@ -180,8 +193,14 @@ extern "C" int tool_dlib_find(tool_dlib *d, const unsigned char *grey, int w, in
             return -1;
         }
         dlib::array2d<unsigned char> img(h, w);
-        for (int y = 0; y < h; y++)
-            std::memcpy(&img[y][0], grey + (size_t)y * (size_t)w, (size_t)w);
+        for (int y = 0; y < h; y++) {
+            const unsigned char *row = grey + (size_t)y * (size_t)w;
+            if (mirror)
+                for (int x = 0; x < w; x++)
+                    img[y][x] = row[w - 1 - x];
+            else
+                std::memcpy(&img[y][0], row, (size_t)w);
+        }
         std::vector<dlib::rect_detection> dets;
         d->detector(img, dets, 0.0);
         if (dets.empty())
@@ -192,14 +211,24 @@ extern "C" int tool_dlib_find(tool_dlib *d, const unsigned char *grey, int w, in
                 best = i;
         const dlib::rectangle &b = dets[best].rect;
         dlib::full_object_detection shape = (*d->sp)(img, b);
-        face->box[0] = (double)b.left();
+        int to[68];
+        for (int k = 0; k < 68; k++)
+            to[k] = k;
+        if (mirror)
+            for (const auto &p : ibug_pairs) {
+                to[p[0]] = p[1];
+                to[p[1]] = p[0];
+            }
+        // pixel x of the mirror is w - 1 - x here (pixel centres at x + 0.5 about w / 2)
+        face->box[0] = mirror ? (double)(w - 1 - b.right()) : (double)b.left();
         face->box[1] = (double)b.top();
-        face->box[2] = (double)b.right();
+        face->box[2] = mirror ? (double)(w - 1 - b.left()) : (double)b.right();
         face->box[3] = (double)b.bottom();
         face->score = dets[best].detection_confidence;
         for (unsigned long k = 0; k < 68; k++) {
-            face->pts[k][0] = (double)shape.part(k).x();
-            face->pts[k][1] = (double)shape.part(k).y();
+            double x = (double)shape.part(k).x();
+            face->pts[to[k]][0] = mirror ? (double)(w - 1) - x : x;
+            face->pts[to[k]][1] = (double)shape.part(k).y();
         }
         return 1;
     } catch (const std::exception &e) {
@@ -208,4 +237,18 @@ extern "C" int tool_dlib_find(tool_dlib *d, const unsigned char *grey, int w, in
         set_err(err, errlen, "dlib: an unknown error");
     }
     return -1;
+}
+
+} // namespace
+
+extern "C" int tool_dlib_find(tool_dlib *d, const unsigned char *grey, int w, int h, tool_dlib_face *face,
+                              char *err, size_t errlen)
+{
+    return find(d, grey, w, h, 0, face, err, errlen);
+}
+
+extern "C" int tool_dlib_find_mirrored(tool_dlib *d, const unsigned char *grey, int w, int h,
+                                       tool_dlib_face *face, char *err, size_t errlen)
+{
+    return find(d, grey, w, h, 1, face, err, errlen);
 }

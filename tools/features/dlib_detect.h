@@ -45,6 +45,14 @@ double tool_dlib_load_seconds(void);
 int tool_dlib_find(tool_dlib *d, const unsigned char *grey, int w, int h, tool_dlib_face *face,
                    char *err, size_t errlen);
 
+/* tool_dlib_find on the left-right mirror image of grey (test-time augmentation: dlib's
+ * own left-right biases change sign in the mirror), with the face given back in grey's
+ * own pixels and labels: x is w - 1 - x of the mirror's, and each point takes the index of
+ * its iBUG mirror partner (36, the subject's right eye's outer corner in the mirror, is
+ * 45 in grey), the box the mirror's box mirrored. The same returns as tool_dlib_find. */
+int tool_dlib_find_mirrored(tool_dlib *d, const unsigned char *grey, int w, int h, tool_dlib_face *face,
+                            char *err, size_t errlen);
+
 #ifdef __cplusplus
 }
 #endif
