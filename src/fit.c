@@ -1152,6 +1152,8 @@ fsp_result fsp_fit_grid(fsp_mask *mask, const fsp_scan *scan, const fsp_params *
     memcpy(&m.cp[0][0][0], cp, sizeof cp);
     if (!d.skip_errors)
         errors_at(&rep.round[0], &m, scan, (const fsp_real(*)[2])wk.uw, d.weights);
+    if (d.round_fn)
+        d.round_fn(d.round_user, 0, &m, (const fsp_real(*)[2])wk.uw);
     poly_init(&poly);
     step = coarse_step(scan->rows, scan->cols);
     for (round = 1; round <= d.corrections; round++) {
@@ -1168,6 +1170,8 @@ fsp_result fsp_fit_grid(fsp_mask *mask, const fsp_scan *scan, const fsp_params *
         memcpy(&m.cp[0][0][0], cp, sizeof cp);
         if (!d.skip_errors)
             errors_at(&rep.round[round], &m, scan, (const fsp_real(*)[2])wk.uw, d.weights);
+        if (d.round_fn)
+            d.round_fn(d.round_user, round, &m, (const fsp_real(*)[2])wk.uw);
     }
     rep.corrections = d.corrections;
     rep.points = points;
@@ -1175,6 +1179,8 @@ fsp_result fsp_fit_grid(fsp_mask *mask, const fsp_scan *scan, const fsp_params *
     rep.undetermined = info.undetermined;
     rep.min_pivot = info.min_pivot;
     rep.errors = rep.round[d.corrections];
+    if (d.uw_out)
+        memcpy(d.uw_out, wk.uw, sizeof(fsp_real[2]) * (size_t)n);
     *mask = m;
     if (report)
         *report = rep;

@@ -921,6 +921,114 @@ static void correction_leaves_held_samples_alone(void **state)
     free(work);
 }
 
+/* What round_fn saw: each round's control points, a copy of its parameters, its errors
+ * measured by fsp_fit_errors_compute at those parameters. */
+typedef struct rounds_seen {
+    int calls, last;
+    const fsp_scan *scan;
+    fsp_params *uw; /* the last round's parameters */
+    fsp_fit_errors e[FSP_FIT_MAX_CORRECTIONS + 1];
+    fsp_real cp[FSP_MASK_ROWS][FSP_MASK_COLS][FSP_MASK_DIM];
+} rounds_seen;
+
+static void see_round(void *user, int round, const fsp_mask *mask, const fsp_real (*uw)[2])
+{
+    rounds_seen *rs = user;
+    fsp_params pa = *rs->uw;
+    pa.rows = rs->scan->rows;
+    pa.cols = rs->scan->cols;
+    assert_int_equal(round, rs->calls);
+    rs->calls++;
+    rs->last = round;
+    memcpy(rs->uw->uw, uw, sizeof(fsp_real[2]) * (size_t)(rs->scan->rows * rs->scan->cols));
+    memcpy(rs->cp, mask->cp, sizeof rs->cp);
+    pa.uw = rs->uw->uw;
+    fsp_fit_errors_compute(&rs->e[round], mask, rs->scan, &pa, 0);
+}
+
+static void the_fit_hands_back_the_parameters_its_mask_was_fitted_at(void **state)
+{
+    /* A pinned fit with three corrections on the synthetic face: the plain least-squares
+     * fit at the handed-back parameters, with no correction, is the returned mask (the
+     * normal equations at those parameters have one solution); at the pinned ones it is
+     * not. Held samples keep their pinned values, the others moved; without correction the
+     * handed-back values are the given ones. */
+    static fsp_params back, seen_uw;
+    fsp_real(*mem)[2];
+    fsp_landmarks lm;
+    fsp_fit_desc desc;
+    fsp_fit_report rep;
+    rounds_seen rs;
+    fsp_diag d;
+    size_t size, n;
+    void *work;
+    int i, moved = 0, held_moved = 0;
+    fsp_synth_desc sd = { 60, 60, 1, 0, 0 };
+    (void)state;
+    assert_ok(fsp_synth_face(&scan, &lm, &sd), NULL);
+    assert_ok(fsp_param_pinned(&params, &scan, &lm, &d), &d);
+    n = (size_t)(scan.rows * scan.cols);
+    test_params_alloc(&seen_uw, scan.rows, scan.cols);
+    back = params;
+    mem = malloc(sizeof(fsp_real[2]) * n);
+    assert_non_null(mem);
+    back.uw = mem;
+    back.separable = 0;
+    test_poison(mem, sizeof(fsp_real[2]) * n);
+    work = workspace(&scan, &size);
+    memset(&desc, 0, sizeof desc);
+    desc.corrections = 3;
+    desc.uw_out = mem;
+    memset(&rs, 0, sizeof rs);
+    rs.scan = &scan;
+    rs.uw = &seen_uw;
+    desc.round_fn = see_round;
+    desc.round_user = &rs;
+    assert_ok(fsp_fit_grid(&fitted, &scan, &params, &desc, work, size, &rep, &d), &d);
+    for (i = 0; i < (int)n; i++) {
+        fsp_real mv = fabs(mem[i][0] - params.uw[i][0]) + fabs(mem[i][1] - params.uw[i][1]);
+        int h = (fabs(params.uw[i][0] - 4) <= FSP_FIT_HOLD_DEFAULT ||
+                 fabs(params.uw[i][0] - 7) <= FSP_FIT_HOLD_DEFAULT) &&
+                (fabs(params.uw[i][1] - 5) <= FSP_FIT_HOLD_DEFAULT ||
+                 fabs(params.uw[i][1] - 8) <= FSP_FIT_HOLD_DEFAULT);
+        assert_true(isfinite(mem[i][0]) && isfinite(mem[i][1]));
+        moved += !h && mv > 1e-6;
+        held_moved += h && mv != 0;
+    }
+    print_message("handed back: %d of %d samples moved, %d held ones\n", moved, (int)n, held_moved);
+    assert_true(moved > (int)n / 2);
+    assert_int_equal(held_moved, 0);
+    /* round_fn saw every round; the last is the returned mask at the handed-back values,
+     * and its figures are the report's */
+    assert_int_equal(rs.calls, 4);
+    assert_true(memcmp(rs.cp, fitted.cp, sizeof rs.cp) == 0);
+    assert_true(memcmp(seen_uw.uw, mem, sizeof(fsp_real[2]) * n) == 0);
+    for (i = 0; i <= 3; i++) {
+        assert_near(rs.e[i].rms, rep.round[i].rms, 0);
+        assert_near(rs.e[i].max_closest, rep.round[i].max_closest, 0);
+        assert_near(rs.e[i].rms_closest, rep.round[i].rms_closest, 0);
+    }
+    desc.corrections = 0;
+    desc.uw_out = NULL;
+    desc.round_fn = NULL;
+    assert_ok(fsp_fit_grid(&other, &scan, &back, &desc, work, size, NULL, &d), &d);
+    print_message("refit at the handed-back parameters: within %.3g\n", max_cp_difference(&other, &fitted));
+    assert_true(max_cp_difference(&other, &fitted) < 1e-9);
+    assert_ok(fsp_fit_grid(&other, &scan, &params, &desc, work, size, NULL, &d), &d);
+    assert_true(max_cp_difference(&other, &fitted) > 1e-4);
+    /* no correction: the given values; a failed fit leaves the array alone */
+    desc.uw_out = mem;
+    assert_ok(fsp_fit_grid(&other, &scan, &params, &desc, work, size, NULL, &d), &d);
+    assert_true(memcmp(mem, params.uw, sizeof(fsp_real[2]) * n) == 0);
+    test_poison(mem, sizeof(fsp_real[2]) * n);
+    memcpy(seen_uw.uw, mem, sizeof(fsp_real[2]) * n);
+    desc.corrections = FSP_FIT_MAX_CORRECTIONS + 1;
+    assert_int_equal(fsp_fit_grid(&other, &scan, &params, &desc, work, size, NULL, &d), FSP_E_RANGE);
+    assert_true(memcmp(mem, seen_uw.uw, sizeof(fsp_real[2]) * n) == 0);
+    free(work);
+    free(mem);
+}
+
 static void the_coarse_stage_undoes_a_warped_parameterisation_faster_than_plain_rounds(void **state)
 {
     /* A mask sampled at equidistant parameters on a 200 x 200 grid is a surface the net
@@ -1424,6 +1532,7 @@ int main(void)
         cmocka_unit_test(bad_smoothing_and_hold_values_are_refused_by_name),
         cmocka_unit_test(pinned_correction_keeps_the_features_and_lowers_the_closest_point_error),
         cmocka_unit_test(correction_leaves_held_samples_alone),
+        cmocka_unit_test(the_fit_hands_back_the_parameters_its_mask_was_fitted_at),
         cmocka_unit_test(the_coarse_stage_undoes_a_warped_parameterisation_faster_than_plain_rounds),
         cmocka_unit_test(below_twice_the_coarse_size_the_stage_corrects_every_sample_faster_than_plain_rounds),
         cmocka_unit_test(the_default_fit_recovers_an_exact_bicubic_surface_on_both_paths),

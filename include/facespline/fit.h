@@ -147,6 +147,18 @@ typedef enum fsp_fit_path {
     FSP_FIT_GENERAL
 } fsp_fit_path;
 
+/* fsp_fit_desc.round_fn: called by fsp_fit_grid after the fit before correction
+ * (round 0) and after each correction round k, with that round's surface (`mask`: the
+ * output's trims and texture, the round's control points) and the samples' parameters it
+ * was fitted at (`uw`, one (u, w) pair per sample, r * cols + c). Both are valid only
+ * during the call and must not be changed; the fit goes on when it returns. It sees what
+ * report.round[k] measures (fsp_fit_errors_compute on `mask` with `uw` gives those
+ * figures), so a caller can measure the rounds elsewhere, e.g. on another thread, and
+ * run the fit itself with skip_errors. A fit that fails after some rounds has called it
+ * for those rounds. */
+typedef void (*fsp_fit_round_fn)(void *user, int round, const fsp_mask *mask,
+                                 const fsp_real (*uw)[2]);
+
 typedef struct fsp_fit_desc {
     fsp_fit_path path;
     int corrections;         /* rounds of parameter correction, 0..FSP_FIT_MAX_CORRECTIONS */
@@ -159,6 +171,12 @@ typedef struct fsp_fit_desc {
                               * negative: correct every sample */
     int coarse;              /* the first round's coarse stage: 0 where the grid is large
                               * enough (see above); negative: never */
+    fsp_real (*uw_out)[2];   /* NULL, or rows * cols (u, w) pairs (r * cols + c) that get,
+                              * on success only, the parameters the returned mask was
+                              * fitted at: the corrected ones after the last correction
+                              * round (held and invalid samples keep the given ones) */
+    fsp_fit_round_fn round_fn; /* NULL, or called after every round (see above) */
+    void *round_user;          /* round_fn's first argument */
 } fsp_fit_desc;
 
 /* Error figures in the scan's units, over the valid samples (weight > 0). */
