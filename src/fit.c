@@ -32,6 +32,7 @@ typedef enum smooth_mode { SMOOTH_NONE, SMOOTH_FIXED, SMOOTH_AUTO } smooth_mode;
 typedef struct smoothing {
     smooth_mode mode;
     fsp_real lambda; /* SMOOTH_FIXED: λ; SMOOTH_AUTO: the λ where the data do not decide */
+    fsp_real floor_cov; /* SMOOTH_AUTO: the floor's coverage (fit.h); 0: no floor */
 } smoothing;
 
 /* What one solve decided. */
@@ -40,6 +41,8 @@ typedef struct solve_info {
     int undetermined;   /* control points the data alone do not decide */
     int first;          /* the first of them (row * NW + col), -1 for none */
     fsp_real min_pivot; /* the smallest pivot over the mean diagonal */
+    int floored;        /* control points the floor smoothed (fit.h) */
+    fsp_real min_coverage; /* the smallest coverage of a control point's support */
 } solve_info;
 
 /* The workspace, carved from the caller's bytes. */
@@ -230,7 +233,7 @@ static fsp_real add_stencil(fsp_real *band, fsp_real scale, const int *idx, cons
     int p, q;
     for (p = 0; p < n; p++) {
         sq += a[p] * a[p];
-        if (band)
+        if (band && scale != 0)
             for (q = 0; q < n; q++)
                 if (idx[q] <= idx[p])
                     band[FSP_BAND_INDEX(idx[p], idx[q], BAND)] += scale * a[p] * a[q];
@@ -238,8 +241,29 @@ static fsp_real add_stencil(fsp_real *band, fsp_real scale, const int *idx, cons
     return sq;
 }
 
-/* Adds scale * S to the band (band may be NULL) and returns tr(S). */
+/* Adds scale * S to the band (band may be NULL) and returns tr(S); with `pw` (one weight
+ * per control point) each stencil counts with the largest weight of its control points,
+ * and stencils of weight 0 are left out (the floor, fit.h). */
+static fsp_real penalty_weighted(fsp_real *band, fsp_real scale, const fsp_real *pw);
+
 static fsp_real penalty(fsp_real *band, fsp_real scale)
+{
+    return penalty_weighted(band, scale, NULL);
+}
+
+static fsp_real stencil_weight(const fsp_real *pw, const int *idx, int n)
+{
+    fsp_real mx = 0;
+    int p;
+    if (!pw)
+        return 1;
+    for (p = 0; p < n; p++)
+        if (pw[idx[p]] > mx)
+            mx = pw[idx[p]];
+    return mx;
+}
+
+static fsp_real penalty_weighted(fsp_real *band, fsp_real scale, const fsp_real *pw)
 {
     const fsp_real *ku = fsp_mask_knots_u(), *kw = fsp_mask_knots_w();
     fsp_real gu[NU], gw[NW], tr = 0;
@@ -255,7 +279,7 @@ static fsp_real penalty(fsp_real *band, fsp_real scale)
             fsp_real a[3];
             idx[0] = (r - 1) * NW + c, idx[1] = r * NW + c, idx[2] = (r + 1) * NW + c;
             a[0] = f / h0, a[1] = -f * (1 / h0 + 1 / h1), a[2] = f / h1;
-            tr += add_stencil(band, scale, idx, a, 3);
+            tr += add_stencil(band, scale * stencil_weight(pw, idx, 3), idx, a, 3);
         }
     for (r = 0; r < NU; r++)
         for (c = 1; c < NW - 1; c++) {
@@ -264,7 +288,7 @@ static fsp_real penalty(fsp_real *band, fsp_real scale)
             fsp_real a[3];
             idx[0] = r * NW + c - 1, idx[1] = r * NW + c, idx[2] = r * NW + c + 1;
             a[0] = f / h0, a[1] = -f * (1 / h0 + 1 / h1), a[2] = f / h1;
-            tr += add_stencil(band, scale, idx, a, 3);
+            tr += add_stencil(band, scale * stencil_weight(pw, idx, 3), idx, a, 3);
         }
     for (r = 0; r < NU - 1; r++)
         for (c = 0; c < NW - 1; c++) {
@@ -274,7 +298,7 @@ static fsp_real penalty(fsp_real *band, fsp_real scale)
             idx[0] = r * NW + c, idx[1] = r * NW + c + 1, idx[2] = (r + 1) * NW + c,
             idx[3] = (r + 1) * NW + c + 1;
             a[0] = f, a[1] = -f, a[2] = -f, a[3] = f;
-            tr += add_stencil(band, scale, idx, a, 4);
+            tr += add_stencil(band, scale * stencil_weight(pw, idx, 4), idx, a, 4);
         }
     return tr;
 }
@@ -327,6 +351,49 @@ static void band_trace(const fsp_real *band, fsp_real *trace)
         *trace += band[FSP_BAND_INDEX(i, i, BAND)];
 }
 
+/* ∫ B_j² over the domain for each basis function j of one axis, exactly, from the span
+ * polynomials (the basis of span s is j = s .. s + K - 1). */
+static void basis_square_integrals(const fsp_real (*c)[K][K], int spans, fsp_real *out, int n)
+{
+    int s, j, k, l;
+    for (j = 0; j < n; j++)
+        out[j] = 0;
+    for (s = 0; s < spans; s++)
+        for (j = 0; j < K; j++)
+            for (k = 0; k < K; k++)
+                for (l = 0; l < K; l++)
+                    out[s + j] += c[s][j][k] * c[s][j][l] / (fsp_real)(k + l + 1);
+}
+
+/* The floor's weights (fit.h): from the diagonal `dg` of A (NCP values, trace `trd`), the
+ * coverage of each control point's support, A[i][i] / tr(A) against the same share for
+ * samples spread evenly over the domain, ∫B_r² ∫B_c² / (Σ∫B_u² Σ∫B_w²); weight
+ * (1 - coverage / FSP_FIT_FLOOR_COVERAGE) below it, else 0. Returns how many weights are
+ * not 0; *min_cov is the smallest coverage. */
+static int floor_weights(const fsp_real *dg, fsp_real trd, fsp_real cov0, fsp_real pw[NCP],
+                         fsp_real *min_cov)
+{
+    span_poly poly;
+    fsp_real iu[NU], iw[NW], su = 0, sw = 0;
+    int i, n = 0;
+    poly_init(&poly);
+    basis_square_integrals((const fsp_real(*)[K][K])poly.u, SPANS_U, iu, NU);
+    basis_square_integrals((const fsp_real(*)[K][K])poly.w, SPANS_W, iw, NW);
+    for (i = 0; i < NU; i++)
+        su += iu[i];
+    for (i = 0; i < NW; i++)
+        sw += iw[i];
+    *min_cov = HUGE_VAL;
+    for (i = 0; i < NCP; i++) {
+        fsp_real cov = trd > 0 ? dg[i] * su * sw / (trd * iu[i / NW] * iw[i % NW]) : 0;
+        if (cov < *min_cov)
+            *min_cov = cov;
+        pw[i] = cov < cov0 ? 1 - cov / cov0 : 0;
+        n += pw[i] > 0;
+    }
+    return n;
+}
+
 /* Solves the assembled band (A = CᵀWC and its right side) into `out` with the smoothness
  * `sm` (fit.h): auto and none first try the plain factorisation with the auto rule's
  * floor as tolerance, which, when it succeeds, has decided every control point at the
@@ -337,21 +404,25 @@ static fsp_result solve_band(fsp_real out[NCP * DIM], const work *wk, smoothing 
                              fsp_real tol, solve_info *info, fsp_diag *diag)
 {
     const size_t bytes = sizeof(fsp_real) * NCP * (BAND + 1);
-    fsp_real trd, floor, dmax = 0, lambda = 0;
-    int i, pivot = -1;
+    fsp_real trd, floor, dmax = 0, lambda = 0, dg[NCP], pw[NCP];
+    int i, pivot = -1, floored;
     fsp_result r;
     band_trace(wk->band, &trd);
     floor = FSP_FIT_AUTO_PIVOT * trd / NCP;
-    for (i = 0; i < NCP; i++)
-        if (wk->band[FSP_BAND_INDEX(i, i, BAND)] > dmax)
-            dmax = wk->band[FSP_BAND_INDEX(i, i, BAND)];
+    for (i = 0; i < NCP; i++) {
+        dg[i] = wk->band[FSP_BAND_INDEX(i, i, BAND)];
+        if (dg[i] > dmax)
+            dmax = dg[i];
+    }
     info->lambda = 0;
     info->undetermined = 0;
     info->first = -1;
+    floored = floor_weights(dg, trd, sm.mode == SMOOTH_AUTO ? sm.floor_cov : 0, pw, &info->min_coverage);
+    info->floored = floored;
     if (!decided)
         info->min_pivot = 0;
     memcpy(wk->band2, wk->band, bytes);
-    if (sm.mode != SMOOTH_FIXED && dmax > 0 &&
+    if (sm.mode != SMOOTH_FIXED && !floored && dmax > 0 &&
         fsp_solve_cholesky_banded(wk->band, NCP, BAND, wk->rhs, DIM, floor / dmax, &pivot, NULL) == FSP_OK) {
         fsp_real mn = HUGE_VAL;
         for (i = 0; i < NCP; i++) {
@@ -369,10 +440,13 @@ static fsp_result solve_band(fsp_real out[NCP * DIM], const work *wk, smoothing 
         info->undetermined = band_pivots(wk->band2, NCP, BAND, floor, NULL, &info->first, &mn);
         info->min_pivot = trd > 0 ? mn / (trd / NCP) : 0;
     }
-    if (sm.mode != SMOOTH_NONE)
+    if (sm.mode == SMOOTH_FIXED || (sm.mode == SMOOTH_AUTO && info->undetermined > 0) ||
+        (sm.mode == SMOOTH_AUTO && !floored))
         lambda = sm.lambda;
     if (lambda > 0)
         penalty(wk->band, lambda * trd / penalty(NULL, 0));
+    if (floored)
+        penalty_weighted(wk->band, FSP_FIT_FLOOR_LAMBDA * trd / penalty(NULL, 0), pw);
     r = fsp_solve_cholesky_banded(wk->band, NCP, BAND, wk->rhs, DIM, tol, &pivot, NULL);
     if (r != FSP_OK)
         return pivot_fail(diag, pivot, 0);
@@ -549,7 +623,7 @@ static fsp_result fit_separable(fsp_real out[NCP * DIM], const fsp_scan *scan,
     int ucount[SPANS_U] = { 0 }, wcount[SPANS_W] = { 0 };
     fsp_real *t = wk->t, *y = wk->y, *yt = wk->y + NU * NW * DIM;
     fsp_real pu[NU], pw[NW], mean, kmin = HUGE_VAL;
-    int decided = 1;
+    int decided = 1, floored;
     fsp_result r;
 
     for (g = 0; g < rows; g++) {
@@ -624,8 +698,16 @@ static fsp_result fit_separable(fsp_real out[NCP * DIM], const fsp_scan *scan,
     info->undetermined = 0;
     info->first = -1;
     info->min_pivot = mean > 0 ? kmin / mean : 0;
+    info->floored = 0;
+    {   /* the floor's coverage from the diagonal of Nu ⊗ Nw */
+        fsp_real dg[NCP], fw[NCP], trd = 0;
+        for (a = 0; a < NU; a++)
+            for (c = 0; c < NW; c++)
+                trd += dg[a * NW + c] = wk->nu[a * NU + a] * wk->nw[c * NW + c];
+        floored = floor_weights(dg, trd, sm.mode == SMOOTH_AUTO ? sm.floor_cov : 0, fw, &info->min_coverage);
+    }
     *points = rows * cols;
-    if (sm.mode == SMOOTH_FIXED || (sm.mode == SMOOTH_AUTO && !decided)) {
+    if (sm.mode == SMOOTH_FIXED || (sm.mode == SMOOTH_AUTO && (!decided || floored))) {
         kron_band(wk);
         memcpy(wk->rhs, y, sizeof(fsp_real) * NCP * DIM);
         return solve_band(out, wk, sm, decided, tol, info, diag);
@@ -1101,12 +1183,16 @@ fsp_result fsp_fit_grid(fsp_mask *mask, const fsp_scan *scan, const fsp_params *
         return fspi_diag_fail(diag, FSP_E_RANGE, 0, "corrections",
                              "%d correction rounds: allowed 0..%d", d.corrections,
                              FSP_FIT_MAX_CORRECTIONS);
+    if (!(d.floor_coverage <= 1))
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "floor_coverage",
+                              "floor_coverage is %g: allowed up to 1", d.floor_coverage);
     if (!(d.smooth <= 1e6) || !(d.hold_radius <= 20))
         return fspi_diag_fail(diag, FSP_E_RANGE, 0, !(d.smooth <= 1e6) ? "smooth" : "hold_radius",
                              "%s is %g: allowed up to %g", !(d.smooth <= 1e6) ? "smooth" : "hold_radius",
                              !(d.smooth <= 1e6) ? d.smooth : d.hold_radius, !(d.smooth <= 1e6) ? 1e6 : 20.0);
     sm.mode = d.smooth == 0 ? SMOOTH_AUTO : d.smooth < 0 ? SMOOTH_NONE : SMOOTH_FIXED;
     sm.lambda = d.smooth > 0 ? d.smooth : FSP_FIT_SMOOTH_DEFAULT;
+    sm.floor_cov = d.floor_coverage < 0 ? 0 : d.floor_coverage == 0 ? FSP_FIT_FLOOR_COVERAGE : d.floor_coverage;
     hold = params->kind != FSP_PARAM_PINNED || d.hold_radius < 0 ? -1
            : d.hold_radius == 0                                  ? FSP_FIT_HOLD_DEFAULT
                                                                  : d.hold_radius;
@@ -1178,6 +1264,8 @@ fsp_result fsp_fit_grid(fsp_mask *mask, const fsp_scan *scan, const fsp_params *
     rep.smooth = info.lambda;
     rep.undetermined = info.undetermined;
     rep.min_pivot = info.min_pivot;
+    rep.floored = info.floored;
+    rep.min_coverage = info.min_coverage;
     rep.errors = rep.round[d.corrections];
     if (d.uw_out)
         memcpy(d.uw_out, wk.uw, sizeof(fsp_real[2]) * (size_t)n);

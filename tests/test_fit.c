@@ -1029,6 +1029,131 @@ static void the_fit_hands_back_the_parameters_its_mask_was_fitted_at(void **stat
     free(mem);
 }
 
+/* A noisy cylinder of radius `radius` about the y axis over the whole domain (u down y,
+ * w across the angle), equidistant parameters; rows with u in [u0, u1] lose every sample
+ * with w below `wcut`, but one sample in `keep` of them: a sparse cut border. */
+static void cut_cylinder(fsp_scan *s, fsp_params *p, int n, fsp_real radius, fsp_real noise,
+                         fsp_real u0, fsp_real u1, fsp_real wcut, int keep, uint64_t seed)
+{
+    test_rng rng;
+    int g, h;
+    rng.s = seed;
+    fsp_scan_reset(s, n, n);
+    for (g = 0; g < n; g++)
+        for (h = 0; h < n; h++) {
+            int i = g * n + h;
+            fsp_real th = -1.2 + 2.4 * h / (n - 1), y = radius * (1 - 2.0 * g / (n - 1));
+            s->xyz[i][0] = radius * sin(th) + test_rng_uniform(&rng, -noise, noise);
+            s->xyz[i][1] = y + test_rng_uniform(&rng, -noise, noise);
+            s->xyz[i][2] = radius * cos(th) + test_rng_uniform(&rng, -noise, noise);
+            s->valid[i] = 1;
+        }
+    assert_ok(fsp_param_equidistant(p, s), NULL);
+    for (g = 0; g < n; g++)
+        for (h = 0; h < n; h++) {
+            int i = g * n + h;
+            if (p->uw[i][0] >= u0 && p->uw[i][0] <= u1 && p->uw[i][1] < wcut && (keep <= 0 || (g * 7 + h) % keep))
+                s->valid[i] = 0;
+        }
+}
+
+/* The largest distance of the surface from the cylinder (| radius of the point - radius |,
+ * exact) over a lattice of u in [u0, u1], w in [w0, w1]. */
+static fsp_real cylinder_deviation(const fsp_mask *m, fsp_real radius, fsp_real u0, fsp_real u1,
+                                   fsp_real w0, fsp_real w1)
+{
+    fsp_real mx = 0;
+    int a, b;
+    for (a = 0; a <= 40; a++)
+        for (b = 0; b <= 40; b++) {
+            fsp_real pt[FSP_MASK_DIM], dv;
+            fsp_mask_eval(m, u0 + (u1 - u0) * a / 40, w0 + (w1 - w0) * b / 40, pt, NULL, NULL);
+            dv = fabs(sqrt(pt[0] * pt[0] + pt[2] * pt[2]) - radius);
+            if (dv > mx)
+                mx = dv;
+        }
+    return mx;
+}
+
+static void the_floor_keeps_a_sparse_cut_border_on_the_true_surface(void **state)
+{
+    /* A cylinder of radius 0.1 with uniform noise of ±0.2 mm, cut at its border: rows
+     * u in [3, 8] keep one sample in 47 below w = 1.5 (Fran's scan ends so at her right at
+     * eye level). The border column's pivots stay above the auto rule's floor, so without
+     * the floor the plain fit follows the few samples there and the surface leaves the
+     * cylinder by more than ten times the noise; with it (the default) the thinly covered
+     * control points take the smooth continuation, within five times the noise, and the
+     * samples stay within that of the surface. The cylinder uncut is floored nowhere and
+     * fitted bit for bit as without the floor. */
+    const fsp_real radius = 0.1, noise = 2e-4;
+    fsp_fit_desc desc;
+    fsp_fit_report rep, rep_off;
+    fsp_diag d;
+    size_t size;
+    void *work;
+    fsp_real dev_off, dev_on;
+    (void)state;
+    cut_cylinder(&scan, &params, 100, radius, noise, 3, 8, 1.5, 47, 7);
+    work = workspace(&scan, &size);
+    memset(&desc, 0, sizeof desc);
+    desc.corrections = 3;
+    desc.floor_coverage = -1;
+    assert_ok(fsp_fit_grid(&other, &scan, &params, &desc, work, size, &rep_off, &d), &d);
+    desc.floor_coverage = 0;
+    test_poison(&rep, sizeof rep);
+    assert_ok(fsp_fit_grid(&fitted, &scan, &params, &desc, work, size, &rep, &d), &d);
+    dev_off = cylinder_deviation(&other, radius, 0, 10, 0, 13);
+    dev_on = cylinder_deviation(&fitted, radius, 0, 10, 0, 13);
+    print_message("sparse cut border: min_pivot %.3g, coverage %.3g; off the cylinder by %.3g mm "
+                  "without the floor, %.3g mm with it (%d control points floored); max_closest %.3g mm\n",
+                  rep_off.min_pivot, rep.min_coverage, 1e3 * dev_off, 1e3 * dev_on, rep.floored,
+                  1e3 * rep.errors.max_closest);
+    assert_true(rep_off.min_pivot > FSP_FIT_AUTO_PIVOT);
+    assert_int_equal(rep_off.floored, 0);
+    assert_true(dev_off > 10 * noise);
+    assert_true(rep.floored > 0 && rep.min_coverage < FSP_FIT_FLOOR_COVERAGE);
+    assert_true(dev_on < 5 * noise);
+    assert_true(rep.errors.max_closest < 5 * noise);
+    /* uncut: no floor, the same bits */
+    cut_cylinder(&scan, &params, 100, radius, noise, 3, 8, -1, 0, 7);
+    desc.floor_coverage = -1;
+    assert_ok(fsp_fit_grid(&other, &scan, &params, &desc, work, size, &rep_off, &d), &d);
+    desc.floor_coverage = 0;
+    assert_ok(fsp_fit_grid(&fitted, &scan, &params, &desc, work, size, &rep, &d), &d);
+    print_message("uncut: coverage %.3g, %d floored, off the cylinder by %.3g mm\n", rep.min_coverage,
+                  rep.floored, 1e3 * cylinder_deviation(&fitted, radius, 0, 10, 0, 13));
+    assert_int_equal(rep.floored, 0);
+    assert_true(rep.min_coverage > FSP_FIT_FLOOR_COVERAGE);
+    assert_true(memcmp(fitted.cp, other.cp, sizeof fitted.cp) == 0);
+    free(work);
+}
+
+static void the_floor_weighs_a_control_point_by_its_support_s_coverage(void **state)
+{
+    /* Coverage is A[i][i] / tr(A) against ∫B_r² ∫B_c² / (Σ∫B_u² Σ∫B_w²): for samples
+     * spread evenly over the whole domain it is near 1 for every control point (the sums
+     * approach the integrals; 1 within 10 % on a 200 x 200 grid), whatever the scan's
+     * units; an empty support gives 0. */
+    fsp_fit_report rep;
+    fsp_diag d;
+    int i;
+    (void)state;
+    cut_cylinder(&scan, &params, 200, 1e3, 0, 3, 8, -1, 0, 1);
+    assert_ok(fit(&fitted, &scan, &params, FSP_FIT_AUTO, 0, &rep, &d), &d);
+    print_message("even samples: the smallest coverage %.4f\n", rep.min_coverage);
+    assert_near(rep.min_coverage, 1, 0.1);
+    assert_int_equal(rep.floored, 0);
+    /* the hole of fit's "a hole over a control point's support" tests: coverage 0 there */
+    for (i = 0; i < scan.rows * scan.cols; i++)
+        if (params.uw[i][0] > 3 && params.uw[i][0] < 7 && params.uw[i][1] > 3 && params.uw[i][1] < 7)
+            scan.valid[i] = 0;
+    assert_ok(fit(&fitted, &scan, &params, FSP_FIT_AUTO, 0, &rep, &d), &d);
+    print_message("hole: coverage %.4f, %d floored, %d undetermined\n", rep.min_coverage, rep.floored,
+                  rep.undetermined);
+    assert_near(rep.min_coverage, 0, 0);
+    assert_true(rep.floored >= rep.undetermined && rep.undetermined > 0);
+}
+
 static void the_coarse_stage_undoes_a_warped_parameterisation_faster_than_plain_rounds(void **state)
 {
     /* A mask sampled at equidistant parameters on a 200 x 200 grid is a surface the net
@@ -1533,6 +1658,8 @@ int main(void)
         cmocka_unit_test(pinned_correction_keeps_the_features_and_lowers_the_closest_point_error),
         cmocka_unit_test(correction_leaves_held_samples_alone),
         cmocka_unit_test(the_fit_hands_back_the_parameters_its_mask_was_fitted_at),
+        cmocka_unit_test(the_floor_keeps_a_sparse_cut_border_on_the_true_surface),
+        cmocka_unit_test(the_floor_weighs_a_control_point_by_its_support_s_coverage),
         cmocka_unit_test(the_coarse_stage_undoes_a_warped_parameterisation_faster_than_plain_rounds),
         cmocka_unit_test(below_twice_the_coarse_size_the_stage_corrects_every_sample_faster_than_plain_rounds),
         cmocka_unit_test(the_default_fit_recovers_an_exact_bicubic_surface_on_both_paths),

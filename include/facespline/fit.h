@@ -116,6 +116,12 @@
  * 4 x 5 control points). */
 #define FSP_FIT_AUTO_PIVOT 1e-3
 #define FSP_FIT_AUTO_MAX_UNDETERMINED 20
+/* The floor (see above): auto smooths, locally, the control points whose support holds
+ * less than FSP_FIT_FLOOR_COVERAGE of the data that samples spread evenly over the domain
+ * would give it, with the thin-plate stencils that touch them at λ up to
+ * FSP_FIT_FLOOR_LAMBDA (weighing the term like the data on the average control point). */
+#define FSP_FIT_FLOOR_COVERAGE 0.1
+#define FSP_FIT_FLOOR_LAMBDA 1.0
 /* Half-width (knot spans, max norm in (u, w)) of the region around each pinned feature
  * that parameter correction leaves alone, when fsp_fit_desc.hold_radius is 0: the square
  * of one knot span centred on each feature. */
@@ -177,6 +183,8 @@ typedef struct fsp_fit_desc {
                               * round (held and invalid samples keep the given ones) */
     fsp_fit_round_fn round_fn; /* NULL, or called after every round (see above) */
     void *round_user;          /* round_fn's first argument */
+    fsp_real floor_coverage;   /* auto's floor (see above): 0: FSP_FIT_FLOOR_COVERAGE;
+                                * negative: no floor; at most 1 */
 } fsp_fit_desc;
 
 /* Error figures in the scan's units, over the valid samples (weight > 0). */
@@ -201,6 +209,10 @@ typedef struct fsp_fit_report {
     int auto_refuses;
     /* round[0] is the fit before any correction, round[k] after k corrections. */
     fsp_fit_errors round[FSP_FIT_MAX_CORRECTIONS + 1];
+    /* The floor (see above), in the solve that gave the returned mask: */
+    int floored;                       /* control points of coverage below FSP_FIT_FLOOR_COVERAGE
+                                        * (auto only; 0 for an explicit λ or none) */
+    fsp_real min_coverage;             /* the smallest coverage of a control point's support */
 } fsp_fit_report;
 
 /* Scratch bytes fsp_fit_grid needs for a grid of scan->rows x scan->cols. */
