@@ -16,7 +16,9 @@
  *
  * usage: refinebench [--data DIR] [--fran DIR] [--heads N] [--resolution U W]
  *                    [--smooth LAMBDA] [--robust ROUNDS] [--corrections ROUNDS]
- *                    [--unfold N] (fsp_refine_desc's; 0: defaults)
+ *                    [--unfold N] (fsp_refine_desc's; 0: defaults) [--corrected]
+ *   --corrected refines from the parameters the base fit ends at (fsp_fit_desc.uw_out)
+ *   instead of the pinned ones fit gives the refinement.
  *                    [--calibration N]
  *   --calibration N measures ict/identity000..N-1 instead (their landmark vertices from
  *   ict/vertex_indices.json): the heads the refinement's constants were chosen on.
@@ -240,6 +242,7 @@ typedef struct measure {
 
 static int nu_out = 121, nw_out = 157;
 static double g_smooth, g_robust, g_corrections, g_unfold;
+static int g_corrected;
 /* the fold guard's work at level 2 (fsp_refine_overlay_report): overlays stiffened and
  * left out, heads with any */
 static int g_stiffened, g_dropped, g_guarded_heads;
@@ -367,6 +370,7 @@ static int measure_mask(measure *out, const fsp_mask *mask, const skin *s, doubl
 static int fit_masks(fsp_mask masks[3], const fsp_scan *scan, const char *name)
 {
     fsp_params *params = tool_params_new(scan->rows, scan->cols);
+    fsp_params *fitted = tool_params_new(scan->rows, scan->cols);
     fsp_landmarks lm;
     fsp_fit_desc fd;
     fsp_refine_desc rd;
@@ -382,10 +386,11 @@ static int fit_masks(fsp_mask masks[3], const fsp_scan *scan, const char *name)
     rd.robust = (int)g_robust;
     rd.corrections = (int)g_corrections;
     rd.unfold = (int)g_unfold;
-    if (!params)
+    if (!params || !fitted)
         goto done;
     if (tool_detect_landmarks(&lm, scan, name, NULL) != 0) {
         free(params);
+        free(fitted);
         return -1; /* the detector said why */
     }
     if ((r = fsp_param_pinned(params, scan, &lm, &d)) != FSP_OK)
@@ -396,16 +401,22 @@ static int fit_masks(fsp_mask masks[3], const fsp_scan *scan, const char *name)
         goto done;
     memset(&fd, 0, sizeof fd);
     fd.corrections = 3; /* as fit does for a pinned fit */
+    fd.uw_out = fitted->uw;
     fsp_mask_init(&masks[0]);
     fsp_mask_default_trims(&masks[0]);
     if ((r = fsp_fit_grid(&masks[0], scan, params, &fd, work, ws, NULL, &d)) != FSP_OK)
         goto done;
+    fitted->rows = params->rows;
+    fitted->cols = params->cols;
+    fitted->kind = params->kind;
+    fitted->separable = 0;
     for (L = 1; L <= 2; L++) {
         fsp_refine_report rep;
         int k, any = 0;
         rd.levels = L;
         masks[L] = masks[0];
-        if ((r = fsp_refine_fit(&masks[L], scan, params, &rd, work, rs, &rep, &d)) != FSP_OK)
+        if ((r = fsp_refine_fit(&masks[L], scan, g_corrected ? fitted : params, &rd, work, rs, &rep, &d)) !=
+            FSP_OK)
             goto done;
         for (k = 0; L == 2 && k < rep.noverlays; k++) {
             g_stiffened += rep.overlay[k].stiffened > 0;
@@ -419,6 +430,7 @@ done:
         tool_report(name, r, &d);
     free(work);
     free(params);
+    free(fitted);
     return r == FSP_OK ? 0 : -1;
 }
 
@@ -489,7 +501,7 @@ static int usage(FILE *f)
 {
     fprintf(f, "usage: refinebench [--data DIR] [--fran DIR] [--heads N] [--resolution U W]\n"
                "                   [--smooth LAMBDA] [--robust ROUNDS] [--corrections ROUNDS]\n"
-               "                   [--unfold N] (negative: the fold guard off)\n");
+               "                   [--unfold N] (negative: the fold guard off) [--corrected]\n");
     return f == stdout ? 0 : 2;
 }
 
@@ -527,6 +539,8 @@ int main(int argc, char **argv)
         } else if (!strcmp(argv[i], "--corrections") && i + 1 < argc &&
                    tool_parse_real(argv[i + 1], &g_corrections) == 0) {
             i++;
+        } else if (!strcmp(argv[i], "--corrected")) {
+            g_corrected = 1;
         } else if (!strcmp(argv[i], "--unfold") && i + 1 < argc && tool_parse_real(argv[i + 1], &g_unfold) == 0) {
             i++;
         } else if (!strcmp(argv[i], "--resolution") && i + 2 < argc &&

@@ -217,8 +217,9 @@ static void print_report(const fit_opts *o, const fsp_fit_report *rep, double ms
         printf("{\"points\": %d, \"param\": \"%s\", ", rep->points, fsp_param_kind_name(o->param));
         if (fit)
             printf("\"path\": \"%s\", \"smooth_mode\": \"%s\", \"smooth\": %.9g, \"undetermined\": %d, "
-                   "\"min_pivot\": %.9g, ",
-                   path, smooth_mode(o), rep->smooth, rep->undetermined, rep->min_pivot);
+                   "\"min_pivot\": %.9g, \"floored\": %d, \"min_coverage\": %.9g, ",
+                   path, smooth_mode(o), rep->smooth, rep->undetermined, rep->min_pivot, rep->floored,
+                   rep->min_coverage);
         print_errors_json(&rep->errors);
         printf(", \"corrections\": %d", rep->corrections);
         if (fit)
@@ -319,10 +320,13 @@ static void print_report(const fit_opts *o, const fsp_fit_report *rep, double ms
         printf("path         %s\n", path);
         printf("smooth       %g   (%s: ", rep->smooth, smooth_mode(o));
         if (rep->undetermined)
-            printf("%d of the %d control points not decided by the data)\n", rep->undetermined,
+            printf("%d of the %d control points not decided by the data", rep->undetermined,
                    FSP_MASK_CPS);
         else
-            printf("the data decide every control point)\n");
+            printf("the data decide every control point");
+        if (rep->floored)
+            printf("; the floor holds the %d whose supports the data barely cover smooth", rep->floored);
+        printf(")\n");
     }
     printf("rms          %.6g\nmax          %.6g\nrms_closest  %.6g\nmax_closest  %.6g\n",
            rep->errors.rms, rep->errors.max, rep->errors.rms_closest, rep->errors.max_closest);
@@ -735,30 +739,77 @@ static void share_combine(fsp_fit_errors *e, refined_share *sh)
     e->rms_closest = n ? sqrt(sumc / n) : 0;
 }
 
-/* The fit again with its error figures (report.errors and the rounds), beside the
- * refinement: the error run is the same fit from the same inputs, so its mask is the one
- * refined, and on two cores its cost leaves the path to the written mask. Then it helps
- * measure the written mask (share_work). */
+/* The base fit's error figures (report.errors and the rounds), measured beside the fit
+ * and the refinement: the fit hands each round's surface and parameters to round_post
+ * (fsp_fit_desc.round_fn), which copies them, and a thread measures the rounds in order
+ * as fsp_fit_grid would (fsp_fit_errors_compute at the round's parameters), while the
+ * main thread fits on and refines. Then it helps measure the written mask (share_work). */
 typedef struct error_run {
-    fsp_mask mask;
+    fsp_mask mask; /* the fit's mask; the thread puts each round's control points in it */
     const fsp_scan *scan;
     const fsp_params *params;
-    fsp_fit_desc desc;
-    fsp_fit_report rep;
-    fsp_diag diag;
-    fsp_result r;
+    pthread_mutex_t lock;
+    pthread_cond_t cv;
+    int posted;    /* rounds handed over (under lock) */
+    int closed;    /* the fit has returned: no more rounds (under lock) */
+    int failed;    /* a round could not be copied: out of memory */
+    fsp_real cp[FSP_FIT_MAX_CORRECTIONS + 1][FSP_MASK_ROWS][FSP_MASK_COLS][FSP_MASK_DIM];
+    fsp_real (*uw[FSP_FIT_MAX_CORRECTIONS + 1])[2];
+    fsp_fit_errors round[FSP_FIT_MAX_CORRECTIONS + 1];
     refined_share share;
 } error_run;
+
+/* fsp_fit_desc.round_fn: copies round k's control points and parameters. */
+static void round_post(void *user, int k, const fsp_mask *mask, const fsp_real (*uw)[2])
+{
+    error_run *e = user;
+    size_t bytes = sizeof(fsp_real[2]) * (size_t)e->scan->rows * (size_t)e->scan->cols;
+    fsp_real(*copy)[2] = k <= FSP_FIT_MAX_CORRECTIONS ? malloc(bytes) : NULL;
+    if (copy) {
+        memcpy(copy, uw, bytes);
+        memcpy(e->cp[k], mask->cp, sizeof e->cp[k]);
+        e->uw[k] = copy;
+    }
+    pthread_mutex_lock(&e->lock);
+    if (copy && !e->failed && e->posted == k)
+        e->posted = k + 1;
+    else
+        e->failed = 1;
+    pthread_cond_broadcast(&e->cv);
+    pthread_mutex_unlock(&e->lock);
+}
+
+/* No more rounds will come. */
+static void round_close(error_run *e)
+{
+    pthread_mutex_lock(&e->lock);
+    e->closed = 1;
+    pthread_cond_broadcast(&e->cv);
+    pthread_mutex_unlock(&e->lock);
+}
 
 static void *error_run_main(void *arg)
 {
     error_run *e = arg;
-    size_t wsize = fsp_fit_workspace_size(e->scan);
-    void *work = malloc(wsize);
-    e->r = FSP_E_BUFFER;
-    if (work)
-        e->r = fsp_fit_grid(&e->mask, e->scan, e->params, &e->desc, work, wsize, &e->rep, &e->diag);
-    free(work);
+    int k;
+    for (k = 0;; k++) {
+        fsp_params pa;
+        pthread_mutex_lock(&e->lock);
+        while (e->posted <= k && !e->closed)
+            pthread_cond_wait(&e->cv, &e->lock);
+        if (e->posted <= k) {
+            pthread_mutex_unlock(&e->lock);
+            break;
+        }
+        pthread_mutex_unlock(&e->lock);
+        memcpy(e->mask.cp, e->cp[k], sizeof e->mask.cp);
+        pa = *e->params;
+        pa.uw = e->uw[k];
+        pa.separable = 0;
+        fsp_fit_errors_compute(&e->round[k], &e->mask, e->scan, &pa, 0);
+        free(e->uw[k]);
+        e->uw[k] = NULL;
+    }
     share_work(&e->share);
     return NULL;
 }
@@ -775,9 +826,9 @@ int cmd_fit(int argc, char **argv)
     size_t wsize;
     void *work;
     double t0, ms;
-    error_run *er;
+    error_run *er = NULL;
     pthread_t er_thread;
-    int er_threaded = 0;
+    int er_threaded = 0, failed, k;
     tool_out mo;
     tool_progress prog;
     char texpath[4096] = "", texture[FSP_PATH_MAX] = "";
@@ -853,44 +904,35 @@ int cmd_fit(int argc, char **argv)
     desc.corrections = o.corrections;
     desc.smooth = o.smooth;
     desc.hold_radius = o.hold;
-    if (!(er = malloc(sizeof *er))) {
+    if (!(er = calloc(1, sizeof *er))) {
         free(work);
         tool_progress_end(&prog);
         tool_error("out of memory");
         return TOOL_EXIT_FAIL;
     }
     er->mask = mask;
+    er->scan = g_scan;
+    er->params = g_params;
+    pthread_mutex_init(&er->lock, NULL);
+    pthread_cond_init(&er->cv, NULL);
+    share_init(&er->share, g_scan, g_params);
+    desc.round_fn = round_post;
+    desc.round_user = er;
+    /* one core or no thread: the rounds are measured after the refinement instead */
+    er_threaded = pthread_create(&er_thread, NULL, error_run_main, er) == 0;
     /* Timed without the error figures, the workspace's pages mapped first: `ms` is the
-     * fit alone. */
+     * fit alone (and the copies of its rounds for the error run). */
     memset(work, 0, wsize);
     desc.skip_errors = 1;
     t0 = tool_now();
     r = fsp_fit_grid(&mask, g_scan, g_params, &desc, work, wsize, &rep, &diag);
     ms = 1e3 * (tool_now() - t0);
+    round_close(er);
     free(work);
     tool_time_mark("fit: fitted");
-    if (r == FSP_OK) {
-        er->scan = g_scan;
-        er->params = g_params;
-        er->desc = desc;
-        er->desc.skip_errors = 0;
-        memset(&er->diag, 0, sizeof er->diag);
-        er->diag.index = -1;
-        share_init(&er->share, g_scan, g_params);
-        /* one core or no thread: the error run after the refinement instead */
-        er_threaded = pthread_create(&er_thread, NULL, error_run_main, er) == 0;
-    }
     tool_progress_step(&prog, TOOL_IMPORT_STAGES + 2, "fit: done            ");
     tool_progress_end(&prog);
-    if (r != FSP_OK) {
-        free(er);
-        tool_report(o.scan, r, &diag);
-        if (r == FSP_E_TOO_FEW_POINTS && o.smooth == FSP_FIT_SMOOTH_AUTO)
-            tool_error("%s: nothing written; --smooth LAMBDA (auto's is %g) insists, the smoothness "
-                       "term then shaping what the data do not decide", o.scan, FSP_FIT_SMOOTH_DEFAULT);
-        return TOOL_EXIT_FAIL;
-    }
-    if (o.smooth > 0 && rep.auto_refuses) {
+    if (r == FSP_OK && o.smooth > 0 && rep.auto_refuses) {
         if (rep.points < FSP_MASK_CPS)
             tool_error("warning: %s: %d valid samples for the %d control points: --smooth %g shapes "
                        "the rest", o.scan, rep.points, FSP_MASK_CPS, o.smooth);
@@ -898,30 +940,49 @@ int cmd_fit(int argc, char **argv)
             tool_error("warning: %s: %d of the %d control points are not decided by the data: "
                        "--smooth %g alone shapes them", o.scan, rep.undetermined, FSP_MASK_CPS, o.smooth);
     }
-    st = fit_refine_run(&o.refine, &mask, g_scan, g_params, o.scan);
-    tool_time_mark("fit: refined");
+    /* The refinement starts from the given (pinned) parameters, not the corrected ones
+     * (fsp_fit_desc.uw_out): where the base lies far from the skin, in the nasion's valley,
+     * the corrected ones jump between the valley's sides and the overlays fold (measured
+     * with refinebench --corrected: eyes 0.51 -> 0.76 of the unrefined error, 26 overlays
+     * left folded on 21 heads). */
+    st = r == FSP_OK ? fit_refine_run(&o.refine, &mask, g_scan, g_params, o.scan) : -1;
+    if (r == FSP_OK)
+        tool_time_mark("fit: refined");
     /* The refined mask's figures (the report's, see below), with the error run's help
-     * once its fit is done; `mask` is not written again until the join. */
+     * once the rounds are measured; `mask` is not written again until the join. */
     share_publish(&er->share, st == 0 && mask.noverlays > 0 ? &mask : NULL);
     share_work(&er->share);
     if (er_threaded)
         pthread_join(er_thread, NULL);
     else
         error_run_main(er);
-    tool_time_mark("fit: errors");
-    r = er->r;
-    rep = er->rep;
-    diag = er->diag;
+    if (r == FSP_OK)
+        tool_time_mark("fit: errors");
+    failed = er->failed || er->posted != rep.corrections + 1;
+    for (k = 0; r == FSP_OK && !failed && k <= rep.corrections; k++)
+        rep.round[k] = er->round[k];
+    rep.errors = rep.round[rep.corrections];
     base_errors = rep.errors;
     if (er->share.nchunks)
         share_combine(&refined, &er->share);
+    for (k = 0; k <= FSP_FIT_MAX_CORRECTIONS; k++)
+        free(er->uw[k]);
     pthread_mutex_destroy(&er->share.lock);
     pthread_cond_destroy(&er->share.ready_cv);
+    pthread_mutex_destroy(&er->lock);
+    pthread_cond_destroy(&er->cv);
     free(er);
-    if (st != 0)
-        return TOOL_EXIT_FAIL;
     if (r != FSP_OK) {
         tool_report(o.scan, r, &diag);
+        if (r == FSP_E_TOO_FEW_POINTS && o.smooth == FSP_FIT_SMOOTH_AUTO)
+            tool_error("%s: nothing written; --smooth LAMBDA (auto's is %g) insists, the smoothness "
+                       "term then shaping what the data do not decide", o.scan, FSP_FIT_SMOOTH_DEFAULT);
+        return TOOL_EXIT_FAIL;
+    }
+    if (st != 0)
+        return TOOL_EXIT_FAIL;
+    if (failed) {
+        tool_error("out of memory");
         return TOOL_EXIT_FAIL;
     }
     if (tool_check_mask_finite(&mask, o.out) || errors_finite(&rep, o.scan))
