@@ -739,11 +739,12 @@ static void share_combine(fsp_fit_errors *e, refined_share *sh)
     e->rms_closest = n ? sqrt(sumc / n) : 0;
 }
 
-/* The base fit's error figures (report.errors and the rounds), measured beside the fit
- * and the refinement: the fit hands each round's surface and parameters to round_post
- * (fsp_fit_desc.round_fn), which copies them, and a thread measures the rounds in order
- * as fsp_fit_grid would (fsp_fit_errors_compute at the round's parameters), while the
- * main thread fits on and refines. Then it helps measure the written mask (share_work). */
+/* The base fit's error figures (report.errors and the rounds), measured beside the
+ * refinement: the fit hands each round's surface and parameters to round_post
+ * (fsp_fit_desc.round_fn), which copies them, and once the fit has returned a thread
+ * measures the rounds in order as fsp_fit_grid would (fsp_fit_errors_compute at the
+ * round's parameters), while the main thread refines. Then it helps measure the written
+ * mask (share_work). */
 typedef struct error_run {
     fsp_mask mask; /* the fit's mask; the thread puts each round's control points in it */
     const fsp_scan *scan;
@@ -794,8 +795,10 @@ static void *error_run_main(void *arg)
     int k;
     for (k = 0;; k++) {
         fsp_params pa;
+        /* The rounds are measured once the fit has returned: `ms` stays the fit's own
+         * time, and the refinement after it is the longer work beside them. */
         pthread_mutex_lock(&e->lock);
-        while (e->posted <= k && !e->closed)
+        while (!e->closed)
             pthread_cond_wait(&e->cv, &e->lock);
         if (e->posted <= k) {
             pthread_mutex_unlock(&e->lock);
