@@ -45,9 +45,23 @@
  * the separable path A = Nu ⊗ Nw and the pivots are the products of the pivots of the
  * two small matrices, so the test costs nothing there when no point is dropped.
  *
+ * The floor: control points the data barely cover. A control point can pass the pivot
+ * test and still rest on a few samples at the far edge of its support (a scan cut inside
+ * the mask's outer knot span); least squares then follows those samples and the surface
+ * beyond them swings out. Its coverage is A[i][i] / tr(A) against the share samples
+ * spread evenly over the domain would give it, ∫B_r² ∫B_c² / (Σ_r' ∫B_r'² Σ_c' ∫B_c'²)
+ * over u in [0, 10] and w in [0, 13] (1 for even samples, 0 for an empty support). With
+ * auto, every stencil a_k of S that touches a control point of coverage below
+ * c0 = FSP_FIT_FLOOR_COVERAGE (fsp_fit_desc.floor_coverage) is added as
+ * FSP_FIT_FLOOR_LAMBDA σ ω_k a_k a_kᵀ, ω_k the largest (1 - coverage / c0) of its control
+ * points; where every coverage is at least c0 nothing is added and the fit is the one
+ * described below, bit for bit. The pivots, the counts and the refusals are those of A
+ * alone.
+ *
  * The smoothness of a fit (fsp_fit_desc.smooth):
- *   auto (0, the default)  λ = 0, the plain least-squares fit B = (CᵀWC)⁻¹ CᵀWD, when the
- *              data decide every control point; a complete grid with separable parameters
+ *   auto (0, the default)  λ = 0, the plain least-squares fit B = (CᵀWC)⁻¹ CᵀWD (with the
+ *              floor above where it applies), when the data decide every control
+ *              point; a complete grid with separable parameters
  *              then takes the separable path (two small systems). Otherwise
  *              λ = FSP_FIT_SMOOTH_DEFAULT on the whole net, on the band. The fit is
  *              refused with FSP_E_TOO_FEW_POINTS, the mask left as it was, when the grid
