@@ -88,6 +88,15 @@ for m in rays topology; do
   fi
 done
 grep -q 'gaps: ' "$T/out" && no topology_reports_no_gaps || ok topology_reports_no_gaps
+# The residual each AU's line gives: the fit's reproduces the constant motion exactly (0 to
+# the printed digits, both samplings); the AU as written keeps 96 of the 208 equal control
+# points (FSP_AU_CP_MAX), so its surface leaves most of the motion where the cut ones carried
+# it: a residual far from 0.
+for m in rays topology; do
+  $FR au learn --neutral $N $S --shape "5=$T/up.obj" --sample $m -o "$T/up-r.fau" >"$T/out" 2>&1
+  if grep -q ' 96 control points, .*, residual 0\.[1-9][0-9]* (fit 0\.000), ' "$T/out"; then ok "translation_residual_of_the_fit_is_0_$m"
+  else no "translation_residual_of_the_fit_is_0_$m"; cat "$T/out"; fi
+done
 # No --sample: the default is topology, the table byte for byte the one --sample topology
 # writes (and not the rays' table, which differs in its low digits: checked, so the
 # comparison can tell the two apart).
@@ -138,6 +147,9 @@ for m in rays:0.00065 topology:0.0004; do
          END { printf "  %d control points, worst error %.5f of the largest displacement (%.3f)\n", n, worst, big
                exit !(n >= 90 && worst <= bound && !bad && unit > 0) }' "$T/neutral.fsm" "$T/lin-$m.fau"
     then ok "affine_field_is_learned_as_itself_$m"; else no "affine_field_is_learned_as_itself_$m"; cat "$T/out"; fi
+    # the fit reproduces the field, so its residual (at each sample's own parameters) is 0
+    grep -q ', residual [0-9.]* (fit 0\.000), ' "$T/out" && ok "affine_field_residual_of_the_fit_is_0_$m" ||
+      { no "affine_field_residual_of_the_fit_is_0_$m"; cat "$T/out"; }
   else
     no "affine_field_is_learned_as_itself_$m"; sed 's/^/  /' "$T/err"
   fi

@@ -33,7 +33,13 @@
  * Topology is the default: on ICT-FaceKit expressions carried by random identities its
  * AUs transfer closer (bench/autransfer.sh, docs/facs.md). Both give a skin point's motion along the surface, which a plain re-scan with
  * fixed parameters cannot (it would measure motion along the rays only: no brow would
- * rise, no lid close). */
+ * rise, no lid close).
+ *
+ * Each AU's line reports how faithfully it reproduces the shape: its residual, the rms of
+ * the AU's surface displacement at every sample's parameters minus the sample's own
+ * displacement, relative to the rms of the latter (0: the shape's motion exactly, 1: none
+ * of it), for the AU as written (the control points make_au keeps) and for the fit before
+ * that cut (what the smoothness term costs). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -108,7 +114,10 @@ static int usage(FILE *f)
                "scanner settings (--sample rays; hits on points the neutral's scan did not see, more\n"
                "than D eye distances behind it, default %g, are gaps). Shapes share the neutral's\n"
                "vertices and faces. Every fit takes a smoothness term of weight LAMBDA (default %g;\n"
-               "auto: only where the data decide no control point, as fit's default).\n"
+               "auto: only where the data decide no control point, as fit's default). Each AU's line\n"
+               "gives its residual: the rms of its surface displacement at the neutral's samples minus\n"
+               "the shape's own motion there, relative to that motion (0: exact; in brackets the fit's,\n"
+               "before the table keeps its largest control points).\n"
                "A stage bar goes to stderr when it is a terminal (not with --quiet).\n"
                "AU is a FACS identifier: 1, 12L, 20R, ...\n%s\n",
             LEARN_BEHIND_DEFAULT, LEARN_SMOOTH_DEFAULT, tool_detector_help());
@@ -518,6 +527,37 @@ static void make_au(fsp_au *au, const char *id, fsp_real d[FSP_MASK_ROWS][FSP_MA
     }
 }
 
+/* The surface displacement net of the AU `au` (frame units, the control points make_au
+ * kept) in the head frame: the net whose surface is the AU's displacement field. */
+static void au_net(fsp_mask *net, const fsp_au *au, const fsp_frame *frame)
+{
+    int i;
+    fsp_mask_init(net);
+    for (i = 0; i < au->ncp; i++)
+        fsp_frame_vector_to_world(frame, au->cp[i].d, net->cp[au->cp[i].row][au->cp[i].col]);
+}
+
+/* How faithfully the displacement net `net` (au_net) reproduces the motion it was learned
+ * from: the rms over the valid samples of `disp` of its surface displacement at each
+ * sample's parameters minus the sample's own displacement (the shape's skin motion
+ * there), relative to the rms of the latter; 0 is the shape's motion exactly, 1 no motion
+ * at all. */
+static fsp_real au_residual(const fsp_mask *net, const fsp_scan *disp, const fsp_params *params)
+{
+    fsp_real num = 0, den = 0, p[FSP_MASK_DIM];
+    int i, k, n = disp->rows * disp->cols;
+    for (i = 0; i < n; i++) {
+        if (!disp->valid[i])
+            continue;
+        fsp_mask_eval(net, params->uw[i][0], params->uw[i][1], p, NULL, NULL);
+        for (k = 0; k < 3; k++) {
+            num += (p[k] - disp->xyz[i][k]) * (p[k] - disp->xyz[i][k]);
+            den += disp->xyz[i][k] * disp->xyz[i][k];
+        }
+    }
+    return den > 0 ? sqrt(num / den) : 1;
+}
+
 /* The diagonal of the mesh's bounding box: the head's size for the bounds above. */
 static fsp_real mesh_size(const fsp_mesh *m)
 {
@@ -696,7 +736,7 @@ int cmd_au_learn(int argc, char **argv)
            o.sample == SAMPLE_RAYS ? "rays" : "topology");
     fflush(stdout);
     for (k = 0; k < o.nshapes; k++) {
-        fsp_real mx = 0;
+        fsp_real mx = 0, resid, fresid;
         gap_count gaps = { 0, 0 };
         int r0, c0;
         if (tool_load_mesh(&sm, o.path[k]) != 0 || check_shape(&sm, &nm, size, o.path[k], o.neutral) != 0)
@@ -727,9 +767,14 @@ int cmd_au_learn(int argc, char **argv)
                        "table takes", o.path[k], mx, FSP_AU_MAX_DISPLACEMENT);
             goto done;
         }
+        /* the fit's own residual (what the smoothness costs), then the AU's (the cut too) */
+        fresid = au_residual(&fit_d, disp, o.sample == SAMPLE_TOPOLOGY ? params : dparams);
+        au_net(&fit_d, &table.au[table.nau], &frame);
+        resid = au_residual(&fit_d, disp, o.sample == SAMPLE_TOPOLOGY ? params : dparams);
         tool_progress_clear(&prog);
-        printf("AU %-4s %-22s %3d control points, largest %.4f units, from %s", o.id[k],
-               table.au[table.nau].name, table.au[table.nau].ncp, mx, tool_esc(o.path[k]));
+        printf("AU %-4s %-22s %3d control points, largest %.4f units, residual %.3f (fit %.3f), from %s",
+               o.id[k], table.au[table.nau].name, table.au[table.nau].ncp, mx, resid, fresid,
+               tool_esc(o.path[k]));
         if (o.sample == SAMPLE_RAYS)
             printf(" (gaps: %d beside a missed sample, %d not seen by the neutral's scan)", gaps.missed, gaps.behind);
         printf("\n");
