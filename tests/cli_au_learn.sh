@@ -155,16 +155,25 @@ for m in rays:0.00065 topology:0.0004; do
   fi
 done
 
-# No --smooth: every fit takes the thin-plate term at au learn's default weight, 0.01 (not
-# fit's auto): the table byte for byte the one --smooth 0.01 writes, and not auto's, which
-# differs on this field (checked, so the comparison can tell the two apart).
-for v in default 0.01 auto; do
+# No --smooth: every shape's fit takes the thin-plate term at au learn's default weight, 0.1
+# (not fit's auto, nor the 0.01 of before): the table byte for byte the one --smooth 0.1 writes,
+# and not auto's or 0.01's, which differ on this field (checked, so the comparison can tell
+# them apart).
+for v in default 0.1 0.01 auto; do
   a=""; [ "$v" = default ] || a="--smooth $v"
   # shellcheck disable=SC2086
   $FR au learn --neutral $N $S $a --shape "5=$T/lin.obj" -o "$T/lin-s$v.fau" >/dev/null 2>"$T/err" || sed 's/^/  /' "$T/err"
 done
-[ -s "$T/lin-sdefault.fau" ] && cmp -s "$T/lin-sdefault.fau" "$T/lin-s0.01.fau" && [ -s "$T/lin-sauto.fau" ] &&
-  ! cmp -s "$T/lin-s0.01.fau" "$T/lin-sauto.fau" && ok default_smoothness_is_0.01 || no default_smoothness_is_0.01
+[ -s "$T/lin-sdefault.fau" ] && cmp -s "$T/lin-sdefault.fau" "$T/lin-s0.1.fau" && [ -s "$T/lin-sauto.fau" ] &&
+  [ -s "$T/lin-s0.01.fau" ] && ! cmp -s "$T/lin-s0.1.fau" "$T/lin-sauto.fau" && ! cmp -s "$T/lin-s0.1.fau" "$T/lin-s0.01.fau" &&
+  ok default_smoothness_is_0.1 || no default_smoothness_is_0.1
+# The neutral's fit gives only the face frame and takes its light term (0.01) whatever
+# --smooth says: the eye distance each run prints (the frame's unit) is the same with a
+# heavy term (a neutral fitted at 10 would print a shorter one: the surface at the eye
+# centres pulled off the skin).
+e1=$($FR au learn --neutral $N $S --smooth 0.01 --shape "5=$T/lin.obj" -o "$T/e1.fau" 2>&1 | sed -n 's/.*eye distance \([0-9.e+-]*\),.*/\1/p')
+e2=$($FR au learn --neutral $N $S --smooth 10 --shape "5=$T/lin.obj" -o "$T/e2.fau" 2>&1 | sed -n 's/.*eye distance \([0-9.e+-]*\),.*/\1/p')
+[ -n "$e1" ] && [ "$e1" = "$e2" ] && ok neutral_frame_does_not_follow_smooth || { no neutral_frame_does_not_follow_smooth; echo "  eye distance $e1 at 0.01, $e2 at 10"; }
 
 # ---- the ICT-FaceKit meshes ----
 D=${FSP_SHARED_DATA:-}

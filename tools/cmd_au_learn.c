@@ -22,9 +22,11 @@
  *
  * Either way a sample is a skin point's displacement (shape minus neutral) at the
  * neutral's parameters of that skin point, and those displacements are fitted with the
- * neutral's smoothness; the fit is linear in the data, so this is the difference of the
- * shape's and the neutral's fits where the samples are the same, and where the shape has
- * gaps the smoothness term carries the neighbours' displacement into them. The AU is that
+ * neutral's parameters and --smooth's term; the fit is linear in the data, so this is the
+ * difference of the shape's and the neutral's fits (both at that term) where the samples
+ * are the same, and where the shape has gaps the smoothness term carries the neighbours'
+ * displacement into them. The neutral's own fit, which gives only the face frame, takes a
+ * light term (LEARN_NEUTRAL_SMOOTH). The AU is that
  * control-point displacement in the neutral mask's face frame: an expression carried by
  * another identity gives the same AU. Topology needs no second scan and sees exactly the
  * skin the neutral's fit saw, wherever it moves; rays see what a scanner sees of the
@@ -62,16 +64,25 @@
  * lie 0.05 to 0.7 behind it, the lid skin folded into the crease that eyeBlink unfolds
  * 0.02 to 0.3. */
 #define LEARN_BEHIND_DEFAULT 0.02
-/* --smooth's default for au learn: the thin-plate term on every solve (the neutral's and
- * each shape's), relative to the data term. Least squares alone fits a narrow field (a
+/* --smooth's default for au learn: the thin-plate term on each shape's solve, relative to
+ * the data term. Least squares alone fits a narrow field (a
  * brow, a lid) by a peak with control points of the opposite sign beside it, and where the
  * field sits a fraction of a knot span elsewhere on another head, weight moves between
- * them; the term damps them. On the ICT-FaceKit generic head it changes the learned AUs by
- * at most 4 % in norm (cosine >= 0.991 to the fit without it, smiles and brows 0.999); on
- * random identities carrying the same deltas (train00-09, where it was chosen) the
- * transfer's mean difference falls 0.222 -> 0.212 (bench/autransfer.sh, docs/facs.md).
- * `fit`'s own default (auto: only where the data decide no control point) is --smooth auto. */
-#define LEARN_SMOOTH_DEFAULT 1e-2
+ * them; the term damps them, at the cost of reproducing the shape's motion less exactly
+ * (the residual each AU reports). Chosen on random identities carrying the generic head's
+ * deltas (train00-09, bench/autransfer.sh, the neutral at LEARN_NEUTRAL_SMOOTH): at 0.01,
+ * 0.1 and 0.3 the surface fields' transfer difference is 0.171, 0.168, 0.167 (the
+ * control points' 0.218, 0.205, 0.198) and the generic head's mean residual 0.220, 0.222,
+ * 0.227: 0.1 is the last step whose gain in transfer exceeds its loss in fidelity (0.01 ->
+ * 0.1: -0.003 against +0.002; 0.1 -> 0.3: -0.001 against +0.005). `fit`'s own default
+ * (auto: only where the data decide no control point) is --smooth auto. */
+#define LEARN_SMOOTH_DEFAULT 0.1
+/* The neutral's fit, whose only use is the face frame (its characteristic points, the eye
+ * distance the AUs are measured in), takes a light term whatever --smooth says: a heavy
+ * one pulls the surface at the eye centres off the skin (the generic ICT head's eye
+ * distance 6.773 at 0.01, 6.403 at 0.3), and the AUs, in that unit, would then move a mask
+ * fitted by `fit` by 6 % more than the shape did. */
+#define LEARN_NEUTRAL_SMOOTH 1e-2
 /* What a blend shape may do to the neutral, or it is refused, naming the shape:
  *  - keep its faces: the same triangles with the same vertex numbers (the same vertex
  *    count is not enough: a mesh renumbered or re-triangulated moves "vertices" across the
@@ -113,14 +124,15 @@ static int usage(FILE *f)
                "the neutral's samples (--sample topology, the default) or scanned with the neutral's\n"
                "scanner settings (--sample rays; hits on points the neutral's scan did not see, more\n"
                "than D eye distances behind it, default %g, are gaps). Shapes share the neutral's\n"
-               "vertices and faces. Every fit takes a smoothness term of weight LAMBDA (default %g;\n"
-               "auto: only where the data decide no control point, as fit's default). Each AU's line\n"
-               "gives its residual: the rms of its surface displacement at the neutral's samples minus\n"
-               "the shape's own motion there, relative to that motion (0: exact; in brackets the fit's,\n"
-               "before the table keeps its largest control points).\n"
+               "vertices and faces. Each shape's fit takes a smoothness term of weight LAMBDA (default\n"
+               "%g; auto: only where the data decide no control point, as fit's default; the neutral's\n"
+               "fit, which gives the face frame, always %g). Each AU's line gives its residual: the\n"
+               "rms of its surface displacement at the neutral's samples minus the shape's own motion\n"
+               "there, relative to that motion (0: exact; in brackets the fit's, before the table\n"
+               "keeps the largest control points).\n"
                "A stage bar goes to stderr when it is a terminal (not with --quiet).\n"
                "AU is a FACS identifier: 1, 12L, 20R, ...\n%s\n",
-            LEARN_BEHIND_DEFAULT, LEARN_SMOOTH_DEFAULT, tool_detector_help());
+            LEARN_BEHIND_DEFAULT, LEARN_SMOOTH_DEFAULT, LEARN_NEUTRAL_SMOOTH, tool_detector_help());
     return f == stdout ? TOOL_EXIT_OK : TOOL_EXIT_USAGE;
 }
 
@@ -246,8 +258,8 @@ static int parse_args(learn_opts *o, int argc, char **argv)
     return 0;
 }
 
-/* Fits `scan` with `params` and the options' smoothness, no correction. */
-static int fit_mask(fsp_mask *mask, const fsp_scan *scan, const fsp_params *params, const learn_opts *o,
+/* Fits `scan` with `params` and the smoothness `smooth` (fsp_fit_desc.smooth), no correction. */
+static int fit_mask(fsp_mask *mask, const fsp_scan *scan, const fsp_params *params, fsp_real smooth,
                     const char *what)
 {
     fsp_fit_desc desc;
@@ -260,14 +272,14 @@ static int fit_mask(fsp_mask *mask, const fsp_scan *scan, const fsp_params *para
         return -1;
     }
     memset(&desc, 0, sizeof desc);
-    desc.smooth = o->smooth;
+    desc.smooth = smooth;
     fsp_mask_init(mask);
     fsp_mask_default_trims(mask);
     r = fsp_fit_grid(mask, scan, params, &desc, work, size, NULL, &diag);
     free(work);
     if (r != FSP_OK) {
         tool_report(what, r, &diag);
-        if (r == FSP_E_TOO_FEW_POINTS && o->smooth == FSP_FIT_SMOOTH_AUTO)
+        if (r == FSP_E_TOO_FEW_POINTS && smooth == FSP_FIT_SMOOTH_AUTO)
             tool_error("%s: nothing written; --smooth LAMBDA (auto's is %g) insists, the smoothness "
                        "term then shaping what the data do not decide", what, FSP_FIT_SMOOTH_DEFAULT);
         return -1;
@@ -708,7 +720,7 @@ int cmd_au_learn(int argc, char **argv)
         tool_report(o.landmarks ? o.landmarks : o.neutral, r, &diag);
         goto done;
     }
-    if (fit_mask(&mask_neutral, neutral, params, &o, o.neutral) != 0)
+    if (fit_mask(&mask_neutral, neutral, params, LEARN_NEUTRAL_SMOOTH, o.neutral) != 0)
         goto done;
     tool_progress_step(&prog, TOOL_IMPORT_STAGES + 1, "au learn: neutral    ");
     if (fsp_facs_frame(&frame, &mask_neutral) != FSP_OK) {
@@ -746,7 +758,7 @@ int cmd_au_learn(int argc, char **argv)
                 : rays_displacement(disp, dparams, shape, st, pn, &gaps, neutral, params, &nm, &sm, &info, &rg, o.behind * frame.unit, o.path[k]))
             goto done;
         tool_free_mesh(&sm);
-        if (fit_mask(&fit_d, disp, o.sample == SAMPLE_TOPOLOGY ? params : dparams, &o, o.path[k]) != 0)
+        if (fit_mask(&fit_d, disp, o.sample == SAMPLE_TOPOLOGY ? params : dparams, o.smooth, o.path[k]) != 0)
             goto done;
         for (r0 = 0; r0 < FSP_MASK_ROWS; r0++)
             for (c0 = 0; c0 < FSP_MASK_COLS; c0++)

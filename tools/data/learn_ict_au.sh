@@ -5,7 +5,7 @@
 #   browInnerUp -> AU1, browOuterUp -> AU2, browDown -> AU4, cheekSquint -> AU6,
 #   mouthSmile -> AU12, mouthFrown -> AU15, jawOpen -> AU26, eyeBlink -> AU45.
 # Nothing picked by hand: au learn finds the neutral's characteristic points and measures
-# every shape by following the neutral's samples (its defaults: 200 x 200, --sample topology, --smooth 0.01).
+# every shape by following the neutral's samples (its defaults: 200 x 200, --sample topology, --smooth 0.1).
 # Run from the top of the source tree after `make`:
 #     sh tools/data/learn_ict_au.sh ../shared/data/ict
 set -e
@@ -28,7 +28,7 @@ done
   echo "# browInnerUp -> 1L/1R, browOuterUp -> 2L/2R, browDown -> 4L/4R, cheekSquint -> 6L/6R,"
   echo "# mouthSmile -> 12L/12R, mouthFrown -> 15L/15R, jawOpen -> 26, eyeBlink -> 45L/45R."
   echo "# Nothing picked by hand: the neutral's points found by the detector, every shape"
-  echo "# followed at the neutral's samples (au learn's defaults: 200 x 200, --sample topology, --smooth 0.01)."
+  echo "# followed at the neutral's samples (au learn's defaults: 200 x 200, --sample topology, --smooth 0.1)."
   echo "# Expressions: those of default.fau whose AUs are all here."
   sed -n '2,$p' "$T/ict.fau"
 } >data/share/ict.fau
