@@ -79,9 +79,9 @@
 #define LEARN_SMOOTH_DEFAULT 0.1
 /* The neutral's fit, whose only use is the face frame (its characteristic points, the eye
  * distance the AUs are measured in), takes a light term whatever --smooth says: a heavy
- * one pulls the surface at the eye centres off the skin (the generic ICT head's eye
- * distance 6.773 at 0.01, 6.403 at 0.3), and the AUs, in that unit, would then move a mask
- * fitted by `fit` by 6 % more than the shape did. */
+ * one pulls the surface at the eye centres inwards (the generic ICT head's eye distance
+ * 6.773 at 0.01, 6.403 at 0.3, where the mask `fit` makes of it has 6.695), and the AUs, in
+ * that unit, would then move a mask fitted by `fit` by 5 % more than the shape did. */
 #define LEARN_NEUTRAL_SMOOTH 1e-2
 /* What a blend shape may do to the neutral, or it is refused, naming the shape:
  *  - keep its faces: the same triangles with the same vertex numbers (the same vertex
