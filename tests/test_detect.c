@@ -719,7 +719,7 @@ static void write_nonface(const char *path, int kind)
                         r += bump[b][3] * exp(-dd / 0.2);
                     }
                     fprintf(f, "v %.9g %.9g %.9g\n", r * p[0], r * p[1], r * p[2]);
-                } else { /* a torus standing upright */
+                } else { /* a torus lying flat: its axis along y, the mesh's up */
                     double a = 2 * u;
                     fprintf(f, "v %.9g %.9g %.9g\n", (1 + 0.4 * cos(a)) * cos(v), 0.4 * sin(a) + 0 * (1 + 0.4 * cos(a)),
                             (1 + 0.4 * cos(a)) * sin(v));

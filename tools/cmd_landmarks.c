@@ -15,7 +15,8 @@ static int usage(FILE *f)
                "                           [--overlay FILE.png] [--no-color] [--unit METRES]\n"
                "  %s\n"
                "  --overlay: the view dlib saw, with its 68 points drawn (dlib only)\n"
-               "  --unit: the geometric detector's metres per scan unit (default: guessed)\n",
+               "  --unit: the geometric detector's metres per scan unit (default: none needed, its lengths\n"
+               "    come from the head's own size)\n",
             tool_detector_help());
     return f == stdout ? TOOL_EXIT_OK : TOOL_EXIT_USAGE;
 }

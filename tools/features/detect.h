@@ -39,7 +39,8 @@ const char *tool_detector_help(void);
 typedef struct tool_detect_opts {
     tool_detector detector;
     int no_color;            /* geometry only (dlib: grey shading without the colour) */
-    fsp_real unit;           /* the geometric detector's metres per unit; 0: its guess */
+    fsp_real unit;           /* the geometric detector's metres per unit; 0: none needed,
+                              * its lengths from the head's own size (landmark.h) */
     const char *overlay;     /* dlib: write the last view with its 68 points (PNG) here */
     int quick;               /* dlib: the first view that shows a face, and the direction
                               * its points' mirror plane gives (yaw, pitch, view_dir) not

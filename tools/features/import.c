@@ -523,13 +523,6 @@ static const struct {
  * own build does not tilt its frame. */
 #define PITCH_MIN 4.0
 
-/* The face's pitch from dlib's points in the grid's frame (degrees; positive: the face
- * looks up from the frame's z, the sense of frame_tilt): the median, over the lines of
- * pitch_lines whose points the view saw on the surface, of how far each leans back from
- * an upright head's. A line with a point in an opening (an eye modelled as a hole: its
- * depth is the rim's, spanned across) is left out, and the median outvotes one line an
- * expression moves (a smile takes the mouth back, an open jaw the chin). 0 when no line
- * is left. */
 /* The mean xyz of the 68 points first..last into p; nonzero when one of them saw into an
  * opening (filled68). */
 static int points_mean(const tool_detection *det, int first, int last, double p[3])
@@ -544,6 +537,13 @@ static int points_mean(const tool_detection *det, int first, int last, double p[
     return bad;
 }
 
+/* The face's pitch from dlib's points in the grid's frame (degrees; positive: the face
+ * looks up from the frame's z, the sense of frame_tilt): the median, over the lines of
+ * pitch_lines whose points the view saw on the surface, of how far each leans back from
+ * an upright head's. A line with a point in an opening (an eye modelled as a hole: its
+ * depth is the rim's, spanned across) is left out, and the median outvotes one line an
+ * expression moves (a smile takes the mouth back, an open jaw the chin). 0 when no line
+ * is left. */
 static double points_pitch(const tool_detection *det)
 {
     double lean[PITCH_LINES], t;
