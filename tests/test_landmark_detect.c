@@ -472,22 +472,32 @@ static int random_heads_unavailable(const char *dir)
 }
 
 /* Points k0 .. k1 - 1 of each head (turned by yaw[i] degrees) within bound of the
- * model's own landmark vertices, through random_head_errors; skipped without the data. */
+ * model's own landmark vertices, through random_head_errors; skipped without the data,
+ * and skipped (not passed) when none of the heads' files is there. */
 static void random_heads_within(const char *const *heads, const double *yaw, int n, int k0, int k1,
                                 double bound)
 {
     const char *dir = test_shared_data();
-    int i, k;
+    char absent[256] = "";
+    int i, k, ran = 0;
     if (random_heads_unavailable(dir))
         skip();
     for (i = 0; i < n; i++) {
         double e[5];
-        if (random_head_errors(dir, heads[i], yaw[i], e) != 0)
+        if (random_head_errors(dir, heads[i], yaw[i], e) != 0) {
+            size_t used = strlen(absent);
+            snprintf(absent + used, sizeof absent - used, "%s%s", used ? ", " : "", heads[i]);
             continue;
+        }
+        ran++;
         print_message("%s turned %g: eyes %.3f %.3f, mouth %.3f %.3f, nose %.3f\n", heads[i], yaw[i], e[0],
                       e[1], e[2], e[3], e[4]);
         for (k = k0; k < k1; k++)
             assert_true(e[k] <= bound);
+    }
+    if (ran == 0) {
+        print_message("skip: none of the %d heads ran (absent from %s/ict-random: %s)\n", n, dir, absent);
+        skip();
     }
 }
 
