@@ -870,7 +870,7 @@ static double clamp01(double x)
 static fsp_result setup(det *d, const fsp_scan *scan, const fsp_landmarks_detect_desc *o, void *work,
                         size_t work_size, double *extent, fsp_diag *diag)
 {
-    double *w = (double *)work, ext2 = 0;
+    double *w = (double *)work, ext2 = 0, span;
     int i, k, f, nvalid = 0;
     if (scan->rows < 8 || scan->cols < 8 || scan->rows > FSP_SCAN_MAX_ROWS || scan->cols > FSP_SCAN_MAX_COLS)
         return fspi_diag_fail(diag, FSP_E_RANGE, 0, "size",
@@ -918,10 +918,10 @@ static fsp_result setup(det *d, const fsp_scan *scan, const fsp_landmarks_detect
         ext2 += (hi - lo) * (hi - lo);
     }
     *extent = sqrt(ext2);
-    /* Beyond these the squares of lengths leave the doubles' range. */
-    if (*extent > 0 && !(*extent >= 1e-100 && *extent <= 1e100))
-        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "xyz",
-                             "the samples span %g scan units: the detector measures 1e-100 to 1e100", *extent);
+    span = fsp_points_span((const fsp_real(*)[3])scan->xyz, scan->valid, d->n);
+    if (span > 0 && !(span >= FSP_SPAN_MIN && span <= FSP_SPAN_MAX))
+        return fspi_diag_fail(diag, FSP_E_RANGE, 0, "xyz", "the samples span %g scan units, outside %g to %g", span,
+                             FSP_SPAN_MIN, FSP_SPAN_MAX);
     d->step_r = median_step(d, 1, 0);
     d->step_c = median_step(d, 0, 1);
     if (!(d->step_r > 0) || !(d->step_c > 0))

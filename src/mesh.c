@@ -190,7 +190,7 @@ static fsp_result obj_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
         fspi_text_word(&t, &w, &n);
         if (word_is(w, n, "v")) {
             fsp_real p[6];
-            int k = 0;
+            int k = 0, c;
             while (k < 6 && !fspi_text_line_done(&t))
                 if ((r = fspi_text_real(&t, &p[k++], "v", diag)) != FSP_OK)
                     return r;
@@ -199,8 +199,12 @@ static fsp_result obj_pass(reader *rd, const char *buf, size_t len, fsp_diag *di
             if (k != 3 && k != 4 && k != 6)
                 return fspi_text_fail(&t, diag, FSP_E_SYNTAX, "v",
                                      "expected x y z [w] or x y z r g b, got %d values", k);
+            for (c = 0; c < 3; c++)
+                if (!(fabs(p[c]) < FSP_MESH_MAX_COORD))
+                    return fspi_text_fail(&t, diag, FSP_E_RANGE, "v",
+                                         "coordinate %g is beyond the scanner's range (|x| < %g)", p[c],
+                                         FSP_MESH_MAX_COORD);
             if (k == 6) {
-                int c;
                 for (c = 3; c < 6; c++)
                     if (p[c] < 0 || p[c] > 1)
                         return fspi_text_fail(&t, diag, FSP_E_RANGE, "v",

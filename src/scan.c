@@ -274,6 +274,46 @@ int fsp_scan_count_valid(const fsp_scan *scan)
     return k;
 }
 
+fsp_real fsp_points_span(const fsp_real (*xyz)[3], const unsigned char *valid, long n)
+{
+    fsp_real c[3] = { 0, 0, 0 }, big = 0, sum = 0;
+    long i, m = 0;
+    int k;
+    /* Sums of coordinates over the largest one and of distances over the largest one, so
+     * that neither the sums nor the squares leave the doubles' range. */
+    for (i = 0; i < n; i++)
+        if (!valid || valid[i])
+            for (k = 0; k < 3; k++) {
+                if (!isfinite(xyz[i][k]))
+                    return NAN;
+                big = fmax(big, fabs(xyz[i][k]));
+            }
+    if (!(big > 0))
+        return 0;
+    for (i = 0; i < n; i++)
+        if (!valid || valid[i]) {
+            for (k = 0; k < 3; k++)
+                c[k] += xyz[i][k] / big;
+            m++;
+        }
+    for (k = 0; k < 3; k++)
+        c[k] = c[k] / (fsp_real)m * big;
+    big = 0;
+    for (i = 0; i < n; i++)
+        if (!valid || valid[i])
+            for (k = 0; k < 3; k++)
+                big = fmax(big, fabs(xyz[i][k] - c[k]));
+    if (!(big > 0))
+        return 0;
+    for (i = 0; i < n; i++)
+        if (!valid || valid[i])
+            for (k = 0; k < 3; k++) {
+                fsp_real d = (xyz[i][k] - c[k]) / big;
+                sum += d * d;
+            }
+    return big * sqrt(sum / (fsp_real)m);
+}
+
 int fsp_scan_point(const fsp_scan *scan, fsp_real row, fsp_real col, fsp_real p[3])
 {
     int r0 = (int)floor(row), c0 = (int)floor(col), dr, dc, k;

@@ -369,10 +369,10 @@ static fsp_result coordinates_ok(const fsp_mesh *mesh, fsp_diag *diag)
     int k, j;
     for (k = 0; k < mesh->nvertices; k++)
         for (j = 0; j < 3; j++)
-            if (!(fabs(mesh->positions[k][j]) < 1e150))
+            if (!(fabs(mesh->positions[k][j]) < FSP_MESH_MAX_COORD))
                 return fspi_diag_fail(diag, FSP_E_NOT_FINITE, 0, "vertex",
                                       "vertex %d: coordinate %g is not finite in the scanner's "
-                                      "arithmetic (|x| < 1e150)", k + 1, mesh->positions[k][j]);
+                                      "arithmetic (|x| < %g)", k + 1, mesh->positions[k][j], FSP_MESH_MAX_COORD);
     return FSP_OK;
 }
 
@@ -674,6 +674,12 @@ fsp_result fsp_head_frame_find(fsp_head_frame *frame, const fsp_mesh *mesh,
         return fspi_diag_fail(diag, FSP_E_RANGE, 0, "up", "the up direction is zero");
     if ((r = coordinates_ok(mesh, diag)) != FSP_OK)
         return r;
+    {
+        fsp_real span = fsp_points_span((const fsp_real(*)[3])mesh->positions, NULL, mesh->nvertices);
+        if (!(span >= FSP_SPAN_MIN && span <= FSP_SPAN_MAX))
+            return fspi_diag_fail(diag, FSP_E_RANGE, 0, "xyz", "the vertices span %g mesh units, outside %g to %g",
+                                 span, FSP_SPAN_MIN, FSP_SPAN_MAX);
+    }
     fsp_scan_init(&s, d.rows, d.cols, work, work_size);
     memcpy(best_up, up, sizeof up);
     /* Candidate planes: the best local minima of the asymmetry with the mesh's own up. A

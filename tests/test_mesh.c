@@ -125,6 +125,7 @@ static void obj_bad_input_gives_its_code_and_line(void **state)
         { "v 0 0\n", FSP_E_SYNTAX, 1 },
         { "v 0 nan 0\n", FSP_E_NOT_FINITE, 1 },
         { "v 0 0 1e999\n", FSP_E_NOT_FINITE, 1 },
+        { "v 0 0 0\nv 0 -1e150 0\n", FSP_E_RANGE, 2 }, /* the scanner would square it */
         { "v 0 0 0 2 0 0\n", FSP_E_RANGE, 1 },
         { "v 0 0 0\nv 1 0 0 1 1 1\n", FSP_E_SYNTAX, 2 },
         { "v 0 0 0\nbogus 1\n", FSP_E_SYNTAX, 2 },

@@ -134,8 +134,8 @@ size_t fsp_landmarks_detect_work_size(int rows, int cols);
  * 2 mm, each clipped to [0, 1].
  * `work` must hold fsp_landmarks_detect_work_size(rows, cols) bytes, 8-byte aligned.
  * Returns FSP_OK; FSP_E_RANGE for a grid smaller than 8 x 8, a negative or non-finite
- * desc->unit, valid samples spanning less than 1e-100 or more than 1e100 scan units
- * (diag field "xyz"), or samples so far apart that no size tried puts 6 samples between
+ * desc->unit, valid samples spanning (fsp_points_span) less than FSP_SPAN_MIN or more
+ * than FSP_SPAN_MAX scan units (diag field "xyz"), or samples so far apart that no size tried puts 6 samples between
  * the eyes (field "spacing"); FSP_E_BUFFER when work is NULL, too small or unaligned;
  * FSP_E_NOT_FINITE for a valid sample that is not finite; FSP_E_DEGENERATE (diag names
  * the field or feature) when the grid has fewer than 16 valid samples, no measurable

@@ -41,12 +41,15 @@ typedef struct fsp_mesh {
 #define FSP_MESH_MAX_VERTICES (1 << 24)
 #define FSP_MESH_MAX_TRIANGLES (1 << 25)
 #define FSP_MESH_MAX_INDICES (1 << 26)
+/* Coordinates of this magnitude or more are refused: the head scanner squares them. */
+#define FSP_MESH_MAX_COORD 1e150
 
 /* Wavefront OBJ: `v X Y Z [R G B]`, `vt U V`, `f A B C ...` with `A`, `A/T`, `A//N` or
  * `A/T/N` corners (1-based, or negative: relative to the end). A vertex takes the texture
  * coordinate of the last face corner that names one for it. Other statements (vn, o, g,
  * s, usemtl, mtllib, l) are accepted and ignored here (fsp_obj_read_materials reads
- * usemtl and mtllib). */
+ * usemtl and mtllib). A vertex coordinate of magnitude FSP_MESH_MAX_COORD or more is
+ * FSP_E_RANGE at its line (field "v"). */
 fsp_result fsp_mesh_read_obj(fsp_mesh *mesh, const char *buf, size_t len, fsp_diag *diag);
 
 /* VTK legacy ASCII POLYDATA (versions 1.0 to 5.1): POINTS, POLYGONS (and VERTICES and

@@ -69,6 +69,18 @@ fsp_result fsp_scan_write(const fsp_scan *scan, fsp_sink_fn sink, void *user);
 /* The number of valid samples. */
 int fsp_scan_count_valid(const fsp_scan *scan);
 
+/* The sizes the head scanner and the characteristic-point detectors measure: points whose
+ * span (fsp_points_span) lies outside FSP_SPAN_MIN .. FSP_SPAN_MAX units are refused, for
+ * beyond them the squares of lengths leave the doubles' range. */
+#define FSP_SPAN_MIN 1e-100
+#define FSP_SPAN_MAX 1e100
+
+/* The span of the points xyz[0 .. n-1] whose valid[i] is nonzero (valid NULL: all of
+ * them): their rms distance from their centroid, in their units, computed without
+ * overflow or underflow for coordinates of magnitude below 1e300. 0 when there is no such
+ * point or all coincide; NaN when a coordinate is not finite. */
+fsp_real fsp_points_span(const fsp_real (*xyz)[3], const unsigned char *valid, long n);
+
 /* The point of the scan at fractional grid coordinates (row, col): the bilinear
  * interpolation of the valid samples among the four around it, their weights
  * renormalised (a missing corner does not pull the point towards the origin). Returns 1,

@@ -97,7 +97,8 @@ size_t fsp_head_frame_work_size(const fsp_head_desc *desc);
  * FSP_E_DEGENERATE (diag says why) when the mesh has no triangle, no axis, or nothing to
  * be symmetric about; FSP_E_NOT_FINITE for a vertex coordinate of magnitude 1e150 or
  * more (its square would overflow); FSP_E_BUFFER when work_size is too small; FSP_E_RANGE
- * for bad desc values; FSP_E_TOO_LARGE when its first full-turn scan is beyond the work
+ * for bad desc values or vertices spanning (fsp_points_span) less than FSP_SPAN_MIN or
+ * more than FSP_SPAN_MAX (field "xyz"); FSP_E_TOO_LARGE when its first full-turn scan is beyond the work
  * limit (FSP_SCANNER_MAX_OVERDRAW; a later one that is counts as a failed candidate). On
  * failure `frame` is untouched. */
 fsp_result fsp_head_frame_find(fsp_head_frame *frame, const fsp_mesh *mesh,
