@@ -67,7 +67,32 @@ if $FR import data/ict/generic_neutral_mesh.obj.gz $D1 -o "$T/head.fsg" >/dev/nu
    [ "$(grep -v '^#' "$T/head.lm")" = "$(grep -v '^#' "$T/tiny.lm")" ]; then ok same_points_on_a_mesh_in_units_of_1e-10
 else no same_points_on_a_mesh_in_units_of_1e-10; diff "$T/head.lm" "$T/tiny.lm" | sed 's/^/  /'; fi
 scale_grid "$T/fran.fsg" "$T/fran_tiny.fsg" 1e-150
-expect_exit units_out_of_range_is_an_error 1 "xyz.*1e-100 to 1e100" $FR landmarks "$T/fran_tiny.fsg"
+expect_exit units_out_of_range_is_an_error 1 "xyz: the samples span .* outside 1e-100 to 1e+100" $FR landmarks "$T/fran_tiny.fsg"
+# The span is the samples' rms distance from their centroid, the same for either detector:
+# the printed figure against the same measure taken here from the file.
+want=$(awk 'BEGIN { n = 0 } NR <= 3 || NF < 3 || $1 == "nan" { next } { x[n] = $1; y[n] = $2; z[n] = $3; cx += $1; cy += $2; cz += $3; n++ }
+  END { cx /= n; cy /= n; cz /= n; for (i = 0; i < n; i++) s += (x[i] - cx) ^ 2 + (y[i] - cy) ^ 2 + (z[i] - cz) ^ 2
+        printf "%.5g", sqrt(s / n) }' "$T/fran.fsg")
+got=$($FR landmarks "$T/fran_tiny.fsg" --detector geometric 2>&1 | sed -n 's/.*the samples span \([^ ]*\) scan units.*/\1/p')
+awk -v g="$got" -v w="$want" 'BEGIN { exit !(g != "" && g / 1e-150 / w > 0.9999 && g / 1e-150 / w < 1.0001) }' \
+  && ok span_is_the_rms_distance_from_the_centroid || no "span_is_the_rms_distance_from_the_centroid (printed $got, want $want e-150)"
+# A mesh in units of 1e-300 is refused for its size before the head frame is looked for
+# (a cube of half-side 1e-300: rms distance sqrt 3 e-300), and an OBJ coordinate beyond the
+# scanner's range names its line.
+printf 'v -1 -1 -1\nv 1 -1 -1\nv 1 1 -1\nv -1 1 -1\nv -1 -1 1\nv 1 -1 1\nv 1 1 1\nv -1 1 1\n' >"$T/cube.obj"
+printf 'f 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\nf 4 7 3\nf 4 8 7\nf 1 5 8\nf 1 8 4\nf 2 3 7\nf 2 7 6\n' >>"$T/cube.obj"
+awk '$1 == "v" { printf "v %.9g %.9g %.9g\n", $2 * 1e-300, $3 * 1e-300, $4 * 1e-300; next } { print }' "$T/cube.obj" >"$T/cube300.obj"
+expect_exit mesh_units_out_of_range_is_an_error 1 "cube300.obj: xyz: the vertices span 1.73205e-300 mesh units, outside 1e-100 to 1e+100" \
+  $FR import "$T/cube300.obj" -o "$T/cube300.fsg"
+# fit MESH on a non-face: refused by the detector, naming --landmarks, no mask and no
+# temporary file left
+mkdir "$T/cubefit" && cp "$T/cube.obj" "$T/cubefit/"
+expect fit_mesh_refuses_a_cube 1 "the characteristic points were not found.*--landmarks" "$T/cubefit/cube.fsm" \
+  $FR fit "$T/cubefit/cube.obj" -o "$T/cubefit/cube.fsm"
+no_temp fit_mesh_refusal_leaves_no_temporary "$T/cubefit"
+awk 'NR == 3 { $3 = "2e150" } { print }' "$T/cube.obj" >"$T/cube150.obj"
+expect_exit obj_coordinate_out_of_range_names_its_line 1 "cube150.obj:3: v: coordinate 2e+150 is beyond the scanner's range" \
+  $FR import "$T/cube150.obj" -o "$T/cube150.fsg"
 awk 'BEGIN { print "facespline-grid 1"; print "size 10 10";
              for (r = 0; r < 10; r++) for (c = 0; c < 10; c++) print 0.1 * sin(c / 3), -0.03 * r, 0.1 * cos(c / 3) }' >"$T/coarse.fsg"
 expect_exit too_coarse_spacing_is_an_error 1 "spacing" $FR landmarks "$T/coarse.fsg" --detector geometric
@@ -76,7 +101,9 @@ expect_exit too_coarse_spacing_is_an_error 1 "spacing" $FR landmarks "$T/coarse.
 awk 'BEGIN { print "facespline-grid 1"; print "size 40 40";
              for (r = 0; r < 40; r++) for (c = 0; c < 40; c++) print 0.002 * c, -0.002 * r, 0.1 }' >"$T/flat.fsg"
 expect_exit flat_plane_is_no_face 1 "nose_tip" $FR landmarks "$T/flat.fsg" -o "$T/x.fsl" --detector geometric
-expect_exit flat_plane_is_no_face_to_any_detector 1 "--landmarks" $FR landmarks "$T/flat.fsg" -o "$T/x.fsl"
+expect_exit flat_plane_is_no_face_to_any_detector 1 "for fit --landmarks FILE.fsl" $FR landmarks "$T/flat.fsg" -o "$T/x.fsl"
+# landmarks has no --landmarks: the hint names fit's, never "give them with --landmarks"
+! grep -q 'give them with --landmarks' "$T/err" && ok no_face_hint_names_an_option_of_fit || no no_face_hint_names_an_option_of_fit
 [ ! -e "$T/x.fsl" ] && ok failed_run_leaves_no_output || no failed_run_leaves_no_output
 awk 'BEGIN { print "facespline-grid 1"; print "size 6 6"; for (i = 0; i < 36; i++) print i, i % 6, 0 }' >"$T/tiny.fsg"
 expect_exit tiny_grid_is_too_small 1 "too small" $FR landmarks "$T/tiny.fsg"
@@ -120,6 +147,21 @@ head -c 8 "$T/ov.png" | od -An -c | grep -q 'P   N   G' && ok overlay_is_a_png |
 # The flat plane, told to use dlib: refused, naming what was tried and --landmarks.
 expect_exit dlib_refuses_a_plane 1 "detector dlib: dlib found no face" $FR landmarks "$T/flat.fsg" --detector dlib -o "$T/y.fsl"
 [ ! -e "$T/y.fsl" ] && ok dlib_refusal_leaves_no_output || no dlib_refusal_leaves_no_output
+# A face dlib finds but scores under TOOL_DLIB_MIN_SCORE (0.4): the ICT head's grid with the
+# subject's left half of the face missing scores about 0.24 (0.49 with 2 more columns
+# kept, 0.02 with the top half missing instead): refused, naming dlib, the score and
+# --landmarks, nothing written.
+if [ -z "$FSP_SANITIZED" ]; then
+  awk 'NR == 2 { cols = $3 } NR <= 3 { print; next } { i = NR - 4; if (i % cols >= cols / 2) print "nan"; else print }' \
+    "$G" >"$T/half.fsg"
+  expect dlib_refuses_a_low_score 1 "detector dlib: dlib's best face in [0-9]* views scores 0\\.[0-3][0-9], under the 0\\.40 it takes.*--landmarks" \
+    "$T/half.fsl" $FR landmarks "$T/half.fsg" --detector dlib -o "$T/half.fsl"
+  sc=$(sed -n "s/.*views scores \([0-9.]*\),.*/\1/p" "$T/err")
+  awk -v s="$sc" 'BEGIN { exit !(s > 0 && s < 0.4) }' && ok low_score_lies_between_0_and_the_threshold \
+    || no "low_score_lies_between_0_and_the_threshold (score '$sc')"
+else
+  skip dlib_refuses_a_low_score "(the sanitizer pass has no ICT grid)"
+fi
 # A model file that is missing or not a model: named, exit 1.
 expect_exit missing_model_is_named 1 "none.dat: the 68-point shape model cannot be opened" env FSP_DLIB_MODEL="$T/none.dat" \
   $FR landmarks "$G" --detector dlib

@@ -125,7 +125,12 @@ int cmd_landmarks(int argc, char **argv)
     if (!(scan = tool_load_scan(in)))
         return TOOL_EXIT_FAIL;
     tool_detect_warm(opt, scan->has_color); /* beside the model's load */
-    if (tool_detect(&det, scan, opt, in) != 0) {
+    /* landmarks has no --landmarks: the hint names the command that has */
+    if (tool_detect_hinted(&det, scan, opt, in,
+                           tool_detect_would_use_dlib(opt)
+                               ? "try --detector geometric, or write the points in a landmarks file for fit "
+                                 "--landmarks FILE.fsl"
+                               : "write the points in a landmarks file for fit --landmarks FILE.fsl") != 0) {
         free(scan);
         return TOOL_EXIT_FAIL;
     }

@@ -1291,7 +1291,7 @@ done:
 static fsp_scan *normalised(const fsp_scan *s, double c[3], double *k, char *why, size_t whylen)
 {
     fsp_scan *t;
-    double r2 = 0;
+    double r2 = 0, span;
     long n = 0, i, total = (long)s->rows * s->cols;
     int q;
     c[0] = c[1] = c[2] = 0;
@@ -1312,8 +1312,12 @@ static fsp_scan *normalised(const fsp_scan *s, double c[3], double *k, char *why
             for (q = 0; q < 3; q++)
                 r2 += (s->xyz[i][q] - c[q]) * (s->xyz[i][q] - c[q]);
     r2 = sqrt(r2 / (double)n);
-    if (!(r2 > 1e-100 && r2 < 1e100)) {
-        snprintf(why, whylen, "xyz: the samples span %g scan units, outside 1e-100 to 1e100", r2);
+    /* the geometric detector's test (the same span, the same range), and r2, the same
+     * rms distance, divides the samples only within it */
+    span = fsp_points_span((const fsp_real(*)[3])s->xyz, s->valid, total);
+    if (!(span >= FSP_SPAN_MIN && span <= FSP_SPAN_MAX)) {
+        snprintf(why, whylen, "xyz: the samples span %g scan units, outside %g to %g", span, FSP_SPAN_MIN,
+                 FSP_SPAN_MAX);
         return NULL;
     }
     if (!(t = tool_scan_new(s->rows, s->cols))) {
@@ -1518,8 +1522,8 @@ int tool_detect_hinted(tool_detection *out, const fsp_scan *scan, const tool_det
         if (r == 0)
             denormalise(&d, c, k);
         if (r == 0 && d.score < TOOL_DLIB_MIN_SCORE) {
-            snprintf(why, sizeof why, "dlib's best face scores %.2f, under the %.2f it takes", d.score,
-                     TOOL_DLIB_MIN_SCORE);
+            snprintf(why, sizeof why, "dlib's best face in %d views scores %.2f, under the %.2f it takes", d.views,
+                     d.score, TOOL_DLIB_MIN_SCORE);
             r = 1;
         }
         if (r != 0) {
