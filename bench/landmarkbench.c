@@ -439,15 +439,8 @@ int main(int argc, char **argv)
         else if (!strcmp(argv[i], "--facerender") && i + 1 < argc)
             g_facerender = argv[++i];
         else if (!strcmp(argv[i], "--refine") && i + 1 < argc) {
-            static const char *const rn[] = { "none", "eyes", "mouth", "nose", "all" };
-            static const int rb[] = { 0, TOOL_REFINE_EYES, TOOL_REFINE_MOUTH, TOOL_REFINE_NOSE,
-                                      TOOL_REFINE_EYES | TOOL_REFINE_MOUTH | TOOL_REFINE_NOSE };
-            int q;
-            for (q = 0; q < 5 && strcmp(argv[i + 1], rn[q]); q++)
-                ;
-            if (q == 5)
+            if (tool_refine_parse(argv[i + 1], &tool_detect_options.refine) != 0)
                 return usage(stderr);
-            tool_detect_options.refine = rb[q];
             i++;
         }
         else if (!strcmp(argv[i], "--head") && i + 1 < argc && nextra < 64)

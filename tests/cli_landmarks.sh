@@ -131,6 +131,7 @@ fi
 # The sanitizer pass runs these on Fran's 49 x 45 grid, imported above: the same dlib path
 # without the ICT head's import (the plain pass runs them on the ICT head).
 G=$T/fran.fsg
+M=data/ict/generic_neutral_mesh.obj.gz
 if [ -z "$FSP_SANITIZED" ]; then
   G=$T/ict.fsg
   $FR import data/ict/generic_neutral_mesh.obj.gz -o "$G" --rows 120 --cols 120 >/dev/null || no import_ict
@@ -159,9 +160,33 @@ if [ -z "$FSP_SANITIZED" ]; then
   sc=$(sed -n "s/.*views scores \([0-9.]*\),.*/\1/p" "$T/err")
   awk -v s="$sc" 'BEGIN { exit !(s > 0 && s < 0.4) }' && ok low_score_lies_between_0_and_the_threshold \
     || no "low_score_lies_between_0_and_the_threshold (score '$sc')"
+  # --refine-points moves the points of the features it names on the surface
+  # (fsp_landmarks_refine) and only those: against the default run, the named ones
+  # moved, every other point and the 68 as they were.
+  $FR landmarks "$G" --json >"$T/r_default.json" 2>/dev/null
+  for r in eyes mouth nose all; do
+    if $FR landmarks "$G" --json --refine-points $r >"$T/r_$r.json" 2>"$T/err" && command -v python3 >/dev/null 2>&1; then
+      python3 -c 'import json,sys
+a = json.load(open(sys.argv[1])); b = json.load(open(sys.argv[2])); which = sys.argv[3]
+names = {"eyes": ["right_eye", "left_eye"], "mouth": ["right_mouth", "left_mouth"], "nose": ["nose_tip"]}
+moved = sum(names.values(), []) if which == "all" else names[which]
+for k in ["right_eye", "left_eye", "right_mouth", "left_mouth", "nose_tip"]:
+    same = (a[k]["row"], a[k]["col"]) == (b[k]["row"], b[k]["col"])
+    assert same != (k in moved), k
+assert a["points68"] == b["points68"]' "$T/r_default.json" "$T/r_$r.json" $r \
+        && ok "refine_points_${r}_moves_those_points_only" || no "refine_points_${r}_moves_those_points_only"
+    else
+      no "refine_points_${r}_runs"; sed 's/^/  /' "$T/err"
+    fi
+  done
 else
   skip dlib_refuses_a_low_score "(the sanitizer pass has no ICT grid)"
+  skip refine_points_moves_those_points_only "(the sanitizer pass has no ICT grid)"
 fi
+for c in "landmarks $G" "import $M -o $T/r.fsg" "fit $M -o $T/r.fsm" "au learn --neutral $M --shape 1=$M -o $T/r.fau"; do
+  expect_exit "refine_points_bad_word_is_usage_for_${c%% *}" 2 "--refine-points: 'ear' is not none, eyes, mouth, nose or all" \
+    $FR $c --refine-points ear
+done
 # A model file that is missing or not a model: named, exit 1.
 expect_exit missing_model_is_named 1 "none.dat: the 68-point shape model cannot be opened" env FSP_DLIB_MODEL="$T/none.dat" \
   $FR landmarks "$G" --detector dlib
@@ -197,6 +222,19 @@ FACERENDER_TIMES=1 $FR $FIT -o "$T/m3.fsm" >/dev/null 2>"$T/m3.err"
 [ "$(grep -c '^time: model: reading the file' "$T/m3.err")" = 1 ] && grep -q '^time: import: head frame ' "$T/m3.err" \
   && grep -q '^time: fit: written ' "$T/m3.err" && cmp -s "$T/m2.fsm" "$T/m3.fsm" \
   && ok stage_times_name_the_stages || no stage_times_name_the_stages
+# fit MESH --refine-points eyes: the eyes it pins moved, the mouth corners (and so the face
+# window, placed from dlib's own points) as they were.
+if command -v python3 >/dev/null 2>&1 && $FR $FIT -o "$T/r0.fsm" --json >"$T/r0.json" 2>/dev/null &&
+   $FR $FIT -o "$T/r1.fsm" --json --refine-points eyes >"$T/r1.json" 2>/dev/null; then
+  python3 -c 'import json,sys
+a = json.load(open(sys.argv[1]))["landmarks"]; b = json.load(open(sys.argv[2]))["landmarks"]
+rc = lambda d, k: (d[k]["row"], d[k]["col"])
+assert rc(a, "right_eye") != rc(b, "right_eye") and rc(a, "left_eye") != rc(b, "left_eye")
+assert rc(a, "right_mouth") == rc(b, "right_mouth") and rc(a, "left_mouth") == rc(b, "left_mouth")' "$T/r0.json" "$T/r1.json" \
+    && ok fit_mesh_refine_points_eyes_moves_the_eyes_only || no fit_mesh_refine_points_eyes_moves_the_eyes_only
+else
+  no fit_mesh_refine_points_runs
+fi
 # A missing or broken model while the mesh is read and scanned: named, exit 1, no mask.
 expect fit_mesh_missing_model_is_named 1 "none.dat: the 68-point shape model cannot be opened" "$T/n.fsm" \
   env FSP_DLIB_MODEL="$T/none.dat" $FR $FIT -o "$T/n.fsm" --detector dlib

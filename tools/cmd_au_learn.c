@@ -100,7 +100,7 @@ static int usage(FILE *f)
                "                           [--landmarks FILE.fsl] [--rows R] [--cols C]\n"
                "                           [--region auto|whole|R0:R1,C0:C1] [--smooth auto|LAMBDA]\n"
                "                           [--sample topology|rays] [--behind D] [--quiet]\n"
-               "                           [--detector dlib|geometric|auto]\n"
+               "                           [--detector dlib|geometric|auto] [--refine-points none|eyes|mouth|nose|all]\n"
                "Learns action units from blend shapes of a neutral mesh. The neutral is imported as\n"
                "`facerender import` does it, its characteristic points are found (or read from\n"
                "--landmarks: points on that grid) and it is fitted pinned. Each shape is followed at\n"

@@ -355,7 +355,7 @@ static int usage_fit(FILE *f, int eval)
                    "                      [--region auto|whole|R0:R1,C0:C1] [--rows R] [--cols C]\n"
                    "                      [--axis X Z | --axis auto] [--no-material] [--quiet]\n"
                    "                      [--refine none|mouth|eyes|mouth,eyes] [--levels 1|2]\n"
-                   "                      [--detector dlib|geometric|auto]\n"
+                   "                      [--detector dlib|geometric|auto] [--refine-points none|eyes|mouth|nose|all]\n"
                    "                      (MESH: .obj .ply .vtk [.gz]; a stage bar on a terminal)\n"
                    "Pinned fits (--landmarks, or a mesh) do 3 rounds of parameter correction unless\n"
                    "--correct says otherwise. --smooth auto (the default) fits without the smoothness\n"
@@ -398,7 +398,7 @@ static int parse_fit_args(fit_opts *o, int argc, char **argv, int eval)
         } else if (!eval && (n = fit_refine_option(&o->refine, argc, argv, &i)) != 0) {
             if (n < 0)
                 return TOOL_EXIT_USAGE;
-        } else if (!eval && !strcmp(a, "--detector")) {
+        } else if (!eval && (!strcmp(a, "--detector") || !strcmp(a, "--refine-points"))) {
             if (tool_detect_option(argc, argv, &i) < 0)
                 return TOOL_EXIT_USAGE;
         } else if (!strcmp(a, "--json")) {

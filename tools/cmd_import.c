@@ -18,6 +18,7 @@ static int usage(FILE *f)
                "                         [--region auto|whole|R0:R1,C0:C1] [--rows R] [--cols C]\n"
                "                         [--texture IMAGE.png|.jpg] [--no-material] [--axis X Z | --axis auto]\n"
                "                         [--detector dlib|geometric|auto]   (--region auto) [--quiet]\n"
+               "                         [--refine-points none|eyes|mouth|nose|all]   (--region auto)\n"
                "Colour: --texture, else an OBJ's own material (mtllib, usemtl, map_Kd). A stage\n"
                "bar goes to stderr when it is a terminal; --quiet turns it and the note of the\n"
                "image used off.\n  %s\n", tool_detector_help());

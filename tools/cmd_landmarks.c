@@ -13,6 +13,7 @@ static int usage(FILE *f)
 {
     fprintf(f, "usage: facerender landmarks SCAN.fsg [-o FILE.fsl] [--json] [--detector dlib|geometric|auto]\n"
                "                           [--overlay FILE.png] [--no-color] [--unit METRES]\n"
+               "                           [--refine-points none|eyes|mouth|nose|all]\n"
                "  %s\n"
                "  --overlay: the view dlib saw, with its 68 points drawn (dlib only)\n"
                "  --unit: the geometric detector's metres per scan unit (default: none needed, its lengths\n"

@@ -42,15 +42,35 @@ int tool_detector_have_dlib(void)
 #endif
 }
 
+#define REFINE_HELP                                                                                         \
+    "\n  --refine-points none|eyes|mouth|nose|all: dlib's points of these features moved on the surface "      \
+    "near where dlib put them, as the geometric detector finds them (default none: better means, worse "    \
+    "worsts)"
+
 const char *tool_detector_help(void)
 {
 #ifdef FSP_HAVE_DLIB
     return "--detector dlib|geometric|auto: the characteristic points by dlib's 68-point model on rendered "
-           "views, or by the surface's shape alone; auto (the default): dlib when its model is installed";
+           "views, or by the surface's shape alone; auto (the default): dlib when its model is installed"
+           REFINE_HELP;
 #else
     return "--detector geometric|auto: this build has no dlib, so the characteristic points come from the "
-           "surface's shape alone (the geometric detector); dlib is refused";
+           "surface's shape alone (the geometric detector); dlib is refused" REFINE_HELP " (no effect here)";
 #endif
+}
+
+int tool_refine_parse(const char *s, int *which)
+{
+    static const char *const name[] = { "none", "eyes", "mouth", "nose", "all" };
+    static const int set[] = { 0, TOOL_REFINE_EYES, TOOL_REFINE_MOUTH, TOOL_REFINE_NOSE,
+                               TOOL_REFINE_EYES | TOOL_REFINE_MOUTH | TOOL_REFINE_NOSE };
+    int k;
+    for (k = 0; k < 5; k++)
+        if (!strcmp(s, name[k])) {
+            *which = set[k];
+            return 0;
+        }
+    return -1;
 }
 
 static int geometric(tool_detection *out, const fsp_scan *scan, const tool_detect_opts *o, char *why,
@@ -1466,6 +1486,14 @@ void tool_detect_warm(const tool_detect_opts *o, int color)
 
 int tool_detect_option(int argc, char **argv, int *i)
 {
+    if (!strcmp(argv[*i], "--refine-points")) {
+        if (*i + 1 >= argc || tool_refine_parse(argv[*i + 1], &tool_detect_options.refine) != 0) {
+            tool_error("--refine-points: '%s' is not none, eyes, mouth, nose or all", *i + 1 < argc ? argv[*i + 1] : "");
+            return -1;
+        }
+        ++*i;
+        return 1;
+    }
     if (strcmp(argv[*i], "--detector"))
         return 0;
     if (*i + 1 >= argc || tool_detector_parse(argv[*i + 1], &tool_detect_options.detector) != 0) {

@@ -25,8 +25,12 @@ const char *tool_detector_name(tool_detector d);
 int tool_detector_parse(const char *s, tool_detector *d);
 /* 1 when this build has the dlib detector. */
 int tool_detector_have_dlib(void);
-/* One line for --help: which detectors this build has and what auto means. */
+/* Two lines for --help: which detectors this build has and what auto means; what
+ * --refine-points does. */
 const char *tool_detector_help(void);
+/* 0 with *which set to the TOOL_REFINE_* of "none", "eyes", "mouth", "nose" or "all" (the
+ * words of --refine-points and landmarkbench's --refine), -1 for another word. */
+int tool_refine_parse(const char *s, int *which);
 
 /* A dlib detection below this score is refused (dlib's own detection confidence of the
  * final view). */
@@ -85,8 +89,9 @@ typedef struct tool_detection {
 /* The options every detection of this run takes (set by --detector and kin; zero: auto). */
 extern tool_detect_opts tool_detect_options;
 
-/* 1 when argv[*i] is --detector NAME (tool_detect_options.detector set, *i advanced to
- * NAME), 0 when it is not, -1 after printing a usage error. */
+/* 1 when argv[*i] is --detector NAME or --refine-points WHICH (tool_detect_options'
+ * detector or refine set, *i advanced to the value), 0 when it is neither, -1 after
+ * printing a usage error. */
 int tool_detect_option(int argc, char **argv, int *i);
 
 /* 1 when a detection with `o` would try dlib: it is built, and asked for, or auto with its

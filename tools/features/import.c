@@ -588,6 +588,7 @@ static int face_the_face(tool_import_info *info, tool_detection *det, fsp_scan *
     }
     quick.quick = 1;
     quick.overlay = NULL;
+    quick.refine = 0;
     for (pass = 0;; pass++) {
         double yaw = 0, pitch = 0;
         fsp_head_frame moved;
@@ -704,6 +705,7 @@ static int find_window(tool_import_info *info, const fsp_mesh *mesh, const tool_
          * picture is enough (the median of several is taken on the final grid) */
         coarse_opts = tool_detect_options;
         coarse_opts.one_view = 1;
+        coarse_opts.refine = 0; /* the window from dlib's own points; --refine-points: the final grid's */
         if (tool_detect_hinted(&cdet, coarse, &coarse_opts, path,
                                "give --region whole or R0:R1,C0:C1 to choose the window "
                                "(fit and au learn: and --landmarks FILE.fsl)") != 0)
