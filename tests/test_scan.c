@@ -678,6 +678,35 @@ static void scan_point_without_a_valid_corner_leaves_the_point_untouched(void **
     assert_true(p[0] == 7 && p[1] == 8 && p[2] == 9);
 }
 
+/* The span is the rms distance from the centroid: the 8 corners of a cube of half-side h
+ * about any centre are each sqrt(3) h from it, at h = 1e-300 and 1e290 too (where the
+ * squares leave the doubles' range); invalid points do not count; a point that is not
+ * finite gives NaN, no point 0. */
+static void points_span_is_the_rms_distance_from_the_centroid_at_any_scale(void **state)
+{
+    static const double h[] = { 1.0, 1e-300, 1e290 };
+    fsp_real p[9][3];
+    unsigned char valid[9];
+    int i, k, q;
+    (void)state;
+    for (i = 0; i < 3; i++) {
+        for (k = 0; k < 8; k++) {
+            p[k][0] = 5 * h[i] + ((k & 1) ? h[i] : -h[i]);
+            p[k][1] = -3 * h[i] + ((k & 2) ? h[i] : -h[i]);
+            p[k][2] = 2 * h[i] + ((k & 4) ? h[i] : -h[i]);
+            valid[k] = 1;
+        }
+        for (q = 0; q < 3; q++)
+            p[8][q] = 1e6 * h[i]; /* far off, and not valid */
+        valid[8] = 0;
+        assert_near(fsp_points_span((const fsp_real(*)[3])p, valid, 9) / h[i], sqrt(3.0), 1e-12);
+        assert_near(fsp_points_span((const fsp_real(*)[3])p, NULL, 8) / h[i], sqrt(3.0), 1e-12);
+    }
+    assert_near(fsp_points_span((const fsp_real(*)[3])p, valid, 0), 0, 0);
+    p[3][1] = NAN;
+    assert_true(isnan(fsp_points_span((const fsp_real(*)[3])p, valid, 9)));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -704,6 +733,7 @@ int main(void)
         cmocka_unit_test(scan_point_interpolates_bilinearly_between_four_valid_samples),
         cmocka_unit_test(scan_point_renormalises_over_the_valid_corners),
         cmocka_unit_test(scan_point_without_a_valid_corner_leaves_the_point_untouched),
+        cmocka_unit_test(points_span_is_the_rms_distance_from_the_centroid_at_any_scale),
     };
     test_scan_alloc(&scan_a, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
     test_scan_alloc(&scan_b, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
