@@ -13,9 +13,11 @@ static int usage(FILE *f)
 {
     fprintf(f, "usage: facerender landmarks SCAN.fsg [-o FILE.fsl] [--json] [--detector dlib|geometric|auto]\n"
                "                           [--overlay FILE.png] [--no-color] [--unit METRES]\n"
+               "                           [--refine-points none|eyes|mouth|nose|all]\n"
                "  %s\n"
                "  --overlay: the view dlib saw, with its 68 points drawn (dlib only)\n"
-               "  --unit: the geometric detector's metres per scan unit (default: guessed)\n",
+               "  --unit: the geometric detector's metres per scan unit (default: none needed, its lengths\n"
+               "    come from the head's own size)\n",
             tool_detector_help());
     return f == stdout ? TOOL_EXIT_OK : TOOL_EXIT_USAGE;
 }
@@ -124,7 +126,12 @@ int cmd_landmarks(int argc, char **argv)
     if (!(scan = tool_load_scan(in)))
         return TOOL_EXIT_FAIL;
     tool_detect_warm(opt, scan->has_color); /* beside the model's load */
-    if (tool_detect(&det, scan, opt, in) != 0) {
+    /* landmarks has no --landmarks: the hint names the command that has */
+    if (tool_detect_hinted(&det, scan, opt, in,
+                           tool_detect_would_use_dlib(opt)
+                               ? "try --detector geometric, or write the points in a landmarks file for fit "
+                                 "--landmarks FILE.fsl"
+                               : "write the points in a landmarks file for fit --landmarks FILE.fsl") != 0) {
         free(scan);
         return TOOL_EXIT_FAIL;
     }

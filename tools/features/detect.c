@@ -42,15 +42,35 @@ int tool_detector_have_dlib(void)
 #endif
 }
 
+#define REFINE_HELP                                                                                         \
+    "\n  --refine-points none|eyes|mouth|nose|all: dlib's points of these features moved on the surface "      \
+    "near where dlib put them, as the geometric detector finds them (default none: better means, worse "    \
+    "worsts)"
+
 const char *tool_detector_help(void)
 {
 #ifdef FSP_HAVE_DLIB
     return "--detector dlib|geometric|auto: the characteristic points by dlib's 68-point model on rendered "
-           "views, or by the surface's shape alone; auto (the default): dlib when its model is installed";
+           "views, or by the surface's shape alone; auto (the default): dlib when its model is installed"
+           REFINE_HELP;
 #else
     return "--detector geometric|auto: this build has no dlib, so the characteristic points come from the "
-           "surface's shape alone (the geometric detector); dlib is refused";
+           "surface's shape alone (the geometric detector); dlib is refused" REFINE_HELP " (no effect here)";
 #endif
+}
+
+int tool_refine_parse(const char *s, int *which)
+{
+    static const char *const name[] = { "none", "eyes", "mouth", "nose", "all" };
+    static const int set[] = { 0, TOOL_REFINE_EYES, TOOL_REFINE_MOUTH, TOOL_REFINE_NOSE,
+                               TOOL_REFINE_EYES | TOOL_REFINE_MOUTH | TOOL_REFINE_NOSE };
+    int k;
+    for (k = 0; k < 5; k++)
+        if (!strcmp(s, name[k])) {
+            *which = set[k];
+            return 0;
+        }
+    return -1;
 }
 
 static int geometric(tool_detection *out, const fsp_scan *scan, const tool_detect_opts *o, char *why,
@@ -1328,7 +1348,7 @@ done:
 static fsp_scan *normalised(const fsp_scan *s, double c[3], double *k, char *why, size_t whylen)
 {
     fsp_scan *t;
-    double r2 = 0;
+    double r2 = 0, span;
     long n = 0, i, total = (long)s->rows * s->cols;
     int q;
     c[0] = c[1] = c[2] = 0;
@@ -1349,8 +1369,12 @@ static fsp_scan *normalised(const fsp_scan *s, double c[3], double *k, char *why
             for (q = 0; q < 3; q++)
                 r2 += (s->xyz[i][q] - c[q]) * (s->xyz[i][q] - c[q]);
     r2 = sqrt(r2 / (double)n);
-    if (!(r2 > 1e-100 && r2 < 1e100)) {
-        snprintf(why, whylen, "xyz: the samples span %g scan units, outside 1e-100 to 1e100", r2);
+    /* the geometric detector's test (the same span, the same range), and r2, the same
+     * rms distance, divides the samples only within it */
+    span = fsp_points_span((const fsp_real(*)[3])s->xyz, s->valid, total);
+    if (!(span >= FSP_SPAN_MIN && span <= FSP_SPAN_MAX)) {
+        snprintf(why, whylen, "xyz: the samples span %g scan units, outside %g to %g", span, FSP_SPAN_MIN,
+                 FSP_SPAN_MAX);
         return NULL;
     }
     if (!(t = tool_scan_new(s->rows, s->cols))) {
@@ -1499,6 +1523,14 @@ void tool_detect_warm(const tool_detect_opts *o, int color)
 
 int tool_detect_option(int argc, char **argv, int *i)
 {
+    if (!strcmp(argv[*i], "--refine-points")) {
+        if (*i + 1 >= argc || tool_refine_parse(argv[*i + 1], &tool_detect_options.refine) != 0) {
+            tool_error("--refine-points: '%s' is not none, eyes, mouth, nose or all", *i + 1 < argc ? argv[*i + 1] : "");
+            return -1;
+        }
+        ++*i;
+        return 1;
+    }
     if (strcmp(argv[*i], "--detector"))
         return 0;
     if (*i + 1 >= argc || tool_detector_parse(argv[*i + 1], &tool_detect_options.detector) != 0) {
@@ -1555,8 +1587,8 @@ int tool_detect_hinted(tool_detection *out, const fsp_scan *scan, const tool_det
         if (r == 0)
             denormalise(&d, c, k);
         if (r == 0 && d.score < TOOL_DLIB_MIN_SCORE) {
-            snprintf(why, sizeof why, "dlib's best face scores %.2f, under the %.2f it takes", d.score,
-                     TOOL_DLIB_MIN_SCORE);
+            snprintf(why, sizeof why, "dlib's best face in %d views scores %.2f, under the %.2f it takes", d.views,
+                     d.score, TOOL_DLIB_MIN_SCORE);
             r = 1;
         }
         if (r != 0) {
