@@ -438,7 +438,7 @@ static void fit_recovers_a_bump_the_overlay_space_holds(void **state)
 {
     test_rng rng = { 23 };
     static fsp_mask truth, fitted;
-    fsp_refine_desc desc = { FSP_REFINE_MOUTH | FSP_REFINE_EYES, 2, -1.0, 1, 0, 0, 0 };
+    fsp_refine_desc desc = { FSP_REFINE_MOUTH | FSP_REFINE_EYES, 2, -1.0, 1, 0, 0, 0, 0 };
     fsp_refine_report rep;
     fsp_diag d;
     size_t wsize;
@@ -495,7 +495,7 @@ static void fit_leaves_out_the_samples_inside_the_trims(void **state)
 {
     test_rng rng = { 29 };
     static fsp_mask truth, a, b;
-    fsp_refine_desc desc = { FSP_REFINE_MOUTH | FSP_REFINE_EYES, 1, 0.0, 1, 0, 0, 0 };
+    fsp_refine_desc desc = { FSP_REFINE_MOUTH | FSP_REFINE_EYES, 1, 0.0, 1, 0, 0, 0, 0 };
     fsp_refine_report ra, rb;
     size_t wsize;
     void *work;
@@ -527,7 +527,7 @@ static void fit_lowers_the_region_error_on_the_synthetic_face(void **state)
 {
     static fsp_mask mask, before;
     fsp_synth_desc sd;
-    fsp_refine_desc desc = { FSP_REFINE_MOUTH | FSP_REFINE_EYES, 2, 0.0, 0, 0, 0, 0 };
+    fsp_refine_desc desc = { FSP_REFINE_MOUTH | FSP_REFINE_EYES, 2, 0.0, 0, 0, 0, 0, 0 };
     fsp_refine_report rep;
     fsp_diag d;
     size_t wsize;
@@ -549,8 +549,9 @@ static void fit_lowers_the_region_error_on_the_synthetic_face(void **state)
     assert_ok(fsp_refine_fit(&mask, &scan, &params, &desc, work, wsize, &rep, &d), &d);
     free(work);
     for (k = 0; k < rep.noverlays; k++) {
-        print_message("%s %d: rms %g -> %g\n", rep.overlay[k].name, rep.overlay[k].level,
-                      rep.overlay[k].rms_before, rep.overlay[k].rms_after);
+        print_message("%s %d: rms %g -> %g (closest %g -> %g, worse %d)\n", rep.overlay[k].name,
+                      rep.overlay[k].level, rep.overlay[k].rms_before, rep.overlay[k].rms_after,
+                      rep.overlay[k].closest_without, rep.overlay[k].closest_with, rep.overlay[k].worse);
         assert_true(rep.overlay[k].rms_after < rep.overlay[k].rms_before);
     }
     /* the mouth's level-1 overlay takes a good part of the error (measured: 0.80x) */
@@ -641,7 +642,7 @@ static void fit_does_not_fold_where_the_base_lies_beyond_its_curvature_radius(vo
      * largest turn over the same points. */
     static fsp_mask flat;
     const fsp_real D = 1.2;
-    fsp_refine_desc desc = { FSP_REFINE_EYES, 2, 0.0, 0, 0, 0, 0 };
+    fsp_refine_desc desc = { FSP_REFINE_EYES, 2, 0.0, 0, 0, 0, 0, 0 };
     fsp_refine_report rep;
     fsp_diag d;
     size_t wsize;
@@ -711,7 +712,7 @@ static void fit_does_not_fold_where_the_samples_lag_the_base_up_to_the_border(vo
      * the lag out. */
     static fsp_mask flat;
     const fsp_real lag = 0.5;
-    fsp_refine_desc desc = { FSP_REFINE_MOUTH, 1, 0.0, 0, 0, 0, 0 };
+    fsp_refine_desc desc = { FSP_REFINE_MOUTH, 1, 0.0, 0, 0, 0, 0, 0 };
     fsp_refine_report rep;
     fsp_diag d;
     size_t wsize;
@@ -724,13 +725,16 @@ static void fit_does_not_fold_where_the_samples_lag_the_base_up_to_the_border(vo
         scan.xyz[s][1] -= lag; /* y = 5 - u: the point half a span further along u */
     assert_true(fsp_refine_region_rect("mouth", 1, rect));
     work = refine_work(&desc, &wsize);
-    /* without the guard the fit folds (the mechanism is there) ... */
+    /* without the guards the fit folds (the mechanism is there; the closest-point guard
+     * alone would leave the folded overlay out, farther from the plane than the plane) ... */
     desc.unfold = -1;
+    desc.keep_worse = 1;
     refined = flat;
     assert_ok(fsp_refine_fit(&refined, &scan, &params, &desc, work, wsize, &rep, &d), &d);
     agree_off = min_normal_agreement(&refined, &flat, rect, 1.0 / 64);
-    /* ... with it, not */
+    /* ... with the fold guard, not */
     desc.unfold = 0;
+    desc.keep_worse = 0;
     refined = flat;
     assert_ok(fsp_refine_fit(&refined, &scan, &params, &desc, work, wsize, &rep, &d), &d);
     free(work);
@@ -745,10 +749,111 @@ static void fit_does_not_fold_where_the_samples_lag_the_base_up_to_the_border(vo
     assert_true(rep.overlay[0].rms_after < 0.5 * rep.overlay[0].rms_before);
 }
 
+/* The rms distance from the valid samples with parameters in rect outside m's trims to
+ * their closest points on m (fsp_fit_project, fit.c's Newton, from their parameters; the
+ * distance at the parameters where that is smaller), as a fit reports rms_closest. */
+static double rect_closest_rms(const fsp_mask *m, const int rect[4])
+{
+    double sse = 0.0;
+    int s, n = 0;
+    for (s = 0; s < scan.rows * scan.cols; s++) {
+        fsp_real u = params.uw[s][0], w = params.uw[s][1], p[5], d, dc;
+        if (!scan.valid[s] || u < rect[0] || u > rect[1] || w < rect[2] || w > rect[3] ||
+            fsp_mask_trim_at(m, u, w) >= 0)
+            continue;
+        fsp_mask_eval(m, u, w, p, NULL, NULL);
+        d = sqrt((p[0] - scan.xyz[s][0]) * (p[0] - scan.xyz[s][0]) +
+                 (p[1] - scan.xyz[s][1]) * (p[1] - scan.xyz[s][1]) +
+                 (p[2] - scan.xyz[s][2]) * (p[2] - scan.xyz[s][2]));
+        dc = fsp_fit_project(m, scan.xyz[s], &u, &w);
+        sse += dc < d ? dc * dc : d * d;
+        n++;
+    }
+    return sqrt(sse / n);
+}
+
+static void fit_leaves_out_an_overlay_that_pulls_the_surface_off_a_cavity(void **state)
+{
+    /* An open mouth modelled as a hole, in miniature: the skin is a flat sheet, and
+     * through the mouth the grid sees the inside of the head, a cavity far behind the
+     * lips. The base reached for it: a pit behind the mouth's trim (control points (8, 7)
+     * and (8, 8), at u = 7, w = 6 and 7, pushed back by D), and the cavity's samples,
+     * given parameters in a band just below the trim (u in (7.3, 7.8), as the lower lip's
+     * rows of a pinned fit), lie on the pit, 0.4 spans up from their parameters. The
+     * overlay fit lets them go (the robust rounds: they lie D deep from where their
+     * parameters put them) and flattens the pit's flanks towards the skin, lifting the
+     * pit off the cavity: its samples end farther from the surface than the lips get
+     * closer. The figures are fit.c's closest points (rect_closest_rms), not the guard's
+     * own. Without the band the overlay stays. */
+    static fsp_mask flat, kept, guarded, plain;
+    const fsp_real D = 2.0;
+    fsp_refine_desc desc = { FSP_REFINE_MOUTH, 1, 0.0, 0, 0, 0, 0, 1 };
+    fsp_refine_report rep;
+    fsp_diag d;
+    size_t wsize;
+    void *work;
+    int s, k, rect[4], cavity = 0;
+    double base_rms, kept_rms;
+    test_rng rng = { 37 };
+    (void)state;
+    flat_sheet(&flat);
+    base = flat;
+    base.cp[8][7][2] -= D;
+    base.cp[8][8][2] -= D;
+    assert_true(fsp_refine_region_rect("mouth", 1, rect));
+    work = refine_work(&desc, &wsize);
+    /* the control: the lips alone, the overlay kept and the same with the guard or not */
+    kept = guarded = base;
+    assert_ok(fsp_refine_fit(&kept, &scan, &params, &desc, work, wsize, &rep, &d), &d);
+    desc.keep_worse = 0;
+    assert_ok(fsp_refine_fit(&guarded, &scan, &params, &desc, work, wsize, &rep, &d), &d);
+    assert_int_equal(rep.overlay[0].worse, 0);
+    assert_memory_equal(guarded.ocp, kept.ocp, sizeof kept.ocp);
+    assert_true(rect_closest_rms(&kept, rect) < rect_closest_rms(&base, rect));
+    /* the cavity */
+    for (s = 0; s < scan.rows * scan.cols; s++) {
+        fsp_real u = params.uw[s][0], w = params.uw[s][1], p[5];
+        if (u > 7.3 && u < 7.8 && w > 5.5 && w < 7.5) {
+            fsp_mask_eval(&base, u - 0.4, w, p, NULL, NULL);
+            memcpy(scan.xyz[s], p, sizeof scan.xyz[s]);
+            cavity++;
+        }
+    }
+    assert_true(cavity > 100);
+    base_rms = rect_closest_rms(&base, rect);
+    /* without the guard the overlay leaves the mask worse than its base (the mechanism) */
+    desc.keep_worse = 1;
+    plain = base;
+    assert_ok(fsp_refine_fit(&plain, &scan, &params, &desc, work, wsize, &rep, &d), &d);
+    kept_rms = rect_closest_rms(&plain, rect);
+    /* with it, the overlay is left out */
+    desc.keep_worse = 0;
+    guarded = base;
+    assert_ok(fsp_refine_fit(&guarded, &scan, &params, &desc, work, wsize, &rep, &d), &d);
+    free(work);
+    print_message("rms to the closest points over the mouth's samples: base %.5f, overlay kept "
+                  "%.5f; guard's figures %.5f -> %.5f, worse %d\n", base_rms, kept_rms,
+                  rep.overlay[0].closest_without, rep.overlay[0].closest_with, rep.overlay[0].worse);
+    assert_true(kept_rms > 1.1 * base_rms);
+    assert_int_equal(rep.overlay[0].worse, 1);
+    assert_near(rep.overlay[0].closest_without, base_rms, 1e-6 * base_rms);
+    assert_near(rep.overlay[0].closest_with, kept_rms, 1e-6 * kept_rms);
+    for (k = 0; k < guarded.overlays[0].rows * guarded.overlays[0].cols; k++)
+        for (s = 0; s < 3; s++)
+            assert_true(guarded.ocp[k][s] == 0.0);
+    for (k = 0; k < 200; k++) {
+        fsp_real u = test_rng_uniform(&rng, 0, 10), w = test_rng_uniform(&rng, 0, 13), a[5], b[5];
+        fsp_mask_eval(&base, u, w, a, NULL, NULL);
+        fsp_mask_eval(&guarded, u, w, b, NULL, NULL);
+        for (s = 0; s < 3; s++)
+            assert_near(b[s], a[s], 1e-12);
+    }
+}
+
 static void fit_rejects_bad_descriptors_and_small_work(void **state)
 {
     static fsp_mask m;
-    fsp_refine_desc desc = { FSP_REFINE_MOUTH, 1, 0.0, 1, 0, 0, 0 };
+    fsp_refine_desc desc = { FSP_REFINE_MOUTH, 1, 0.0, 1, 0, 0, 0, 0 };
     char small[64];
     fsp_diag d;
     size_t wsize;
@@ -801,6 +906,7 @@ int main(void)
         cmocka_unit_test(fit_lowers_the_region_error_on_the_synthetic_face),
         cmocka_unit_test(fit_does_not_fold_where_the_base_lies_beyond_its_curvature_radius),
         cmocka_unit_test(fit_does_not_fold_where_the_samples_lag_the_base_up_to_the_border),
+        cmocka_unit_test(fit_leaves_out_an_overlay_that_pulls_the_surface_off_a_cavity),
         cmocka_unit_test(fit_rejects_bad_descriptors_and_small_work),
     };
     /* one grid and its parameters for every test, as large as the largest (121 x 157),
