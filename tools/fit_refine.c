@@ -126,8 +126,10 @@ void fit_refine_print(int json, const fsp_fit_errors *base)
         for (k = 0; k < g_rep.noverlays; k++) {
             const fsp_refine_overlay_report *r = &g_rep.overlay[k];
             printf("%s{\"name\": \"%s\", \"level\": %d, \"control_points\": %d, \"samples\": %d, "
-                   "\"rms_before\": %.9g, \"rms_after\": %.9g}",
-                   k ? ", " : "", r->name, r->level, r->cps, r->samples, r->rms_before, r->rms_after);
+                   "\"rms_before\": %.9g, \"rms_after\": %.9g, \"closest_without\": %.9g, "
+                   "\"closest_with\": %.9g, \"left_out\": %s}",
+                   k ? ", " : "", r->name, r->level, r->cps, r->samples, r->rms_before, r->rms_after,
+                   r->closest_without, r->closest_with, r->worse ? "true" : "false");
         }
         printf("]");
         if (base)
@@ -140,8 +142,9 @@ void fit_refine_print(int json, const fsp_fit_errors *base)
     printf("refine       %d overlay control points (region rms at the samples' parameters)\n", cps);
     for (k = 0; k < g_rep.noverlays; k++) {
         const fsp_refine_overlay_report *r = &g_rep.overlay[k];
-        printf("  %-6s %d   %4d cps  %6d samples  rms %.6g -> %.6g\n", r->name, r->level, r->cps,
-               r->samples, r->rms_before, r->rms_after);
+        printf("  %-6s %d   %4d cps  %6d samples  rms %.6g -> %.6g  closest %.6g -> %.6g%s\n", r->name,
+               r->level, r->cps, r->samples, r->rms_before, r->rms_after, r->closest_without,
+               r->closest_with, r->worse ? "  left out: farther than without it" : "");
     }
     if (base)
         printf("  base     rms %.6g  max %.6g  rms_closest %.6g  max_closest %.6g   (the base fit "
