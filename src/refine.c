@@ -357,10 +357,9 @@ static fsp_result check_desc(const fsp_refine_desc *d, fsp_diag *diag)
 
 /* The work memory: the band, the right-hand sides (n x 3), per sample its parameters
  * (2), residual (3), weight (1), a scratch value for the median (1), and the overlays'
- * model-space control points (fsp_refine_resolve's) for the projections, per stencil
- * centre of the smoothness term its stiffening and the fold guard's mark, and per sample
- * its parameters when the overlay began (2, the closest-point guard's). */
-static size_t layout(const fsp_scan *scan, const overlay_plan *p, int np, size_t off[10])
+ * model-space control points (fsp_refine_resolve's) for the projections, and per stencil
+ * centre of the smoothness term its stiffening and the fold guard's mark. */
+static size_t layout(const fsp_scan *scan, const overlay_plan *p, int np, size_t off[9])
 {
     size_t band = 0, n = 0, nst = 0, ns = (size_t)scan->rows * (size_t)scan->cols;
     int k;
@@ -383,14 +382,13 @@ static size_t layout(const fsp_scan *scan, const overlay_plan *p, int np, size_t
     off[6] = off[5] + align8(ns * sizeof(fsp_real));
     off[7] = off[6] + align8((size_t)FSP_REFINE_MAX_CPS * 3 * sizeof(fsp_real));
     off[8] = off[7] + align8(nst * sizeof(fsp_real));
-    off[9] = off[8] + align8(nst);
-    return off[9] + align8(ns * 2 * sizeof(fsp_real));
+    return off[8] + align8(nst);
 }
 
 size_t fsp_refine_workspace_size(const fsp_scan *scan, const fsp_refine_desc *desc)
 {
     overlay_plan p[FSP_REFINE_MAX];
-    size_t off[10];
+    size_t off[9];
     if (check_desc(desc, NULL) != FSP_OK)
         return 0;
     return layout(scan, p, plan_overlays(p, desc), off);
@@ -517,7 +515,7 @@ static int free_basis(const overlay_plan *q, fsp_real u, fsp_real w, int idx[16]
 }
 
 typedef struct fit_work {
-    fsp_real *band, *rhs, (*uw)[2], (*res)[3], *wt, *tmp, *world, *stiff, (*uw0)[2];
+    fsp_real *band, *rhs, (*uw)[2], (*res)[3], *wt, *tmp, *world, *stiff;
     unsigned char *hit;
 } fit_work;
 
@@ -760,30 +758,27 @@ static fsp_result solve_robust(const overlay_plan *q, const fsp_mask *m, const f
     }
 }
 
-/* The sum of squared distances from the samples the overlay began with (valid, their
- * parameters wk->uw0 in q's rectangle and outside the trims) to the surface of m, each
- * the smaller of the distance at its parameters uw and that to its closest point from
- * there (wk->world: fsp_refine_resolve's for m); n: how many. */
-static fsp_real closest_sse(const overlay_plan *q, const fsp_mask *m, const fsp_scan *scan,
-                            const fit_work *wk, const fsp_real (*uw)[2], int ns, int *n)
+/* The sum of squared distances from the valid samples whose given parameters uw lie in
+ * rect outside the trims to the surface of m, each the smaller of the distance at uw and
+ * that to its closest point from there (world: fsp_refine_resolve's for m), as a fit's
+ * rms_closest measures them; n: how many. */
+static fsp_real closest_sse(const int rect[4], const fsp_mask *m, const fsp_real *world,
+                            const fsp_scan *scan, const fsp_real (*uw)[2], int ns, int *n)
 {
     fsp_real sse = 0.0;
     int s;
     *n = 0;
     for (s = 0; s < ns; s++) {
-        fsp_real u, w, sp[6][3], e[3], d, dc;
+        fsp_real u = uw[s][0], w = uw[s][1], sp[6][3], e[3], d, dc;
         int c;
-        if (!scan->valid[s] || !in_rect(q->rect, wk->uw0[s]) ||
-            fsp_mask_trim_at(m, wk->uw0[s][0], wk->uw0[s][1]) >= 0)
+        if (!scan->valid[s] || !in_rect(rect, uw[s]) || fsp_mask_trim_at(m, u, w) >= 0)
             continue;
-        u = uw[s][0];
-        w = uw[s][1];
-        refined_eval2(m, wk->world, u, w, 0, sp);
+        refined_eval2(m, world, u, w, 0, sp);
         for (c = 0; c < 3; c++)
             e[c] = scan->xyz[s][c] - sp[0][c];
         d = sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
-        project_refined(m, wk->world, scan->xyz[s], &u, &w);
-        refined_eval2(m, wk->world, u, w, 0, sp);
+        project_refined(m, world, scan->xyz[s], &u, &w);
+        refined_eval2(m, world, u, w, 0, sp);
         for (c = 0; c < 3; c++)
             e[c] = scan->xyz[s][c] - sp[0][c];
         dc = sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
@@ -793,33 +788,51 @@ static fsp_real closest_sse(const overlay_plan *q, const fsp_mask *m, const fsp_
     return sse;
 }
 
-/* The closest-point guard: 1 when overlay o (plan q) of m leaves the samples of its
- * rectangle (closest_sse's) farther from the surface than the surface without it, from
- * their parameters before it (without) and after it (with); the figures go to orep. m's
- * offsets are as they came on return, and wk->world is fsp_refine_resolve's for m. The
- * fit leaves out what lies inside the trims and what the robust rounds let go: samples
- * the base reached for and the overlay pulls the surface away from (a cavity seen through
- * an open mouth) count here too. */
-static int closer_without(const overlay_plan *q, fsp_mask *m, const fsp_overlay *o,
-                          const fsp_scan *scan, const fit_work *wk, int ns, fsp_real size,
-                          fsp_refine_overlay_report *orep)
+/* The closest-point guard of region `name` (its overlays at every level of m, the
+ * samples of its level-1 rectangle): the rms distance of closest_sse with them and with
+ * their offsets zero into rep's overlays of that name; when with them is larger than
+ * FSP_REFINE_WORSE times without (and by more than rounding, 1e-10 size), their offsets
+ * stay zero and the reports say so
+ * (`worse`). `save` holds the region's offsets meanwhile (3 reals a control point: the
+ * band, spent, holds at least 3 cols + 4 reals for each control point of the region's
+ * largest overlay, and a region has one overlay a level); `world` is scratch. Returns 1 when it left the region out. */
+static int guard_region(const char *name, fsp_mask *m, fsp_real *world, fsp_real *save,
+                        const fsp_scan *scan, const fsp_params *params, fsp_real size,
+                        fsp_refine_report *rep)
 {
-    size_t bytes = sizeof m->ocp[0] * (size_t)(q->rows * q->cols);
     fsp_real with, without;
-    int n;
-    fsp_refine_resolve(m, wk->world);
-    with = closest_sse(q, m, scan, wk, (const fsp_real(*)[2])wk->uw, ns, &n);
-    memcpy(wk->rhs, m->ocp[o->first], bytes); /* the solve's right-hand sides are spent */
-    memset(m->ocp[o->first], 0, bytes);
-    fsp_refine_resolve(m, wk->world);
-    without = closest_sse(q, m, scan, wk, (const fsp_real(*)[2])wk->uw0, ns, &n);
-    memcpy(m->ocp[o->first], wk->rhs, bytes);
-    fsp_refine_resolve(m, wk->world);
-    orep->closest_with = n ? sqrt(with / (fsp_real)n) : 0.0;
-    orep->closest_without = n ? sqrt(without / (fsp_real)n) : 0.0;
-    /* farther by more than rounding: where both reach the samples, the overlay's own
-     * gain (parameters that follow the skin, as R(u, w) - p shows) decides */
-    return orep->closest_with > orep->closest_without + 1e-10 * size;
+    int rect[4], k, n, worse, used = 0;
+    if (!fsp_refine_region_rect(name, 1, rect))
+        return 0;
+    fsp_refine_resolve(m, world);
+    with = closest_sse(rect, m, world, scan, (const fsp_real(*)[2])params->uw, scan->rows * scan->cols, &n);
+    for (k = 0; k < m->noverlays; k++) {
+        const fsp_overlay *o = &m->overlays[k];
+        size_t bytes = sizeof m->ocp[0] * (size_t)(o->rows * o->cols);
+        if (strcmp(o->name, name))
+            continue;
+        memcpy(save + 3 * used, m->ocp[o->first], bytes);
+        memset(m->ocp[o->first], 0, bytes);
+        used += o->rows * o->cols;
+    }
+    fsp_refine_resolve(m, world);
+    without = closest_sse(rect, m, world, scan, (const fsp_real(*)[2])params->uw, scan->rows * scan->cols, &n);
+    with = n ? sqrt(with / (fsp_real)n) : 0.0;
+    without = n ? sqrt(without / (fsp_real)n) : 0.0;
+    worse = with > FSP_REFINE_WORSE * without + 1e-10 * size;
+    used = 0;
+    for (k = 0; k < m->noverlays; k++) {
+        const fsp_overlay *o = &m->overlays[k];
+        if (strcmp(o->name, name))
+            continue;
+        if (!worse)
+            memcpy(m->ocp[o->first], save + 3 * used, sizeof m->ocp[0] * (size_t)(o->rows * o->cols));
+        used += o->rows * o->cols;
+        rep->overlay[k].closest_with = with;
+        rep->overlay[k].closest_without = without;
+        rep->overlay[k].worse = worse;
+    }
+    return worse;
 }
 
 fsp_result fsp_refine_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params *params,
@@ -831,7 +844,7 @@ fsp_result fsp_refine_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params
     fsp_refine_report rep;
     fsp_mask m;
     fsp_result r;
-    size_t need, off[10];
+    size_t need, off[9];
     fit_work wk;
     fsp_real lambda, size;
     int np, k, s, ns = scan->rows * scan->cols, rounds, corrections, guard, compare;
@@ -866,7 +879,6 @@ fsp_result fsp_refine_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params
     wk.world = (fsp_real *)(base + off[6]);
     wk.stiff = (fsp_real *)(base + off[7]);
     wk.hit = base + off[8];
-    wk.uw0 = (fsp_real(*)[2])(base + off[9]);
 
     m = *mask;
     fsp_refine_clear(&m);
@@ -904,7 +916,6 @@ fsp_result fsp_refine_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params
         if ((r = fsp_refine_add(&m, q->name, q->level, q->rect, diag)) != FSP_OK)
             return r;
         o = &m.overlays[m.noverlays - 1];
-        memcpy(wk.uw0, wk.uw, (size_t)ns * sizeof wk.uw[0]);
         for (corr = 0;; corr++) {
             lam = lambda;
             for (s = 0; s < (q->rows + 2) * (q->cols + 2); s++)
@@ -969,14 +980,6 @@ fsp_result fsp_refine_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params
                 if (scan->valid[s] && in_rect(q->rect, wk.uw[s]))
                     project_refined(&m, wk.world, scan->xyz[s], &wk.uw[s][0], &wk.uw[s][1]);
         }
-        orep->worse = 0;
-        orep->closest_without = orep->closest_with = 0.0;
-        if (compare && !dropped && closer_without(q, &m, o, scan, &wk, ns, size, orep)) {
-            /* left out: the surface and the parameters as they were before it */
-            orep->worse = 1;
-            memset(m.ocp[o->first], 0, sizeof m.ocp[0] * (size_t)(q->rows * q->cols));
-            memcpy(wk.uw, wk.uw0, (size_t)ns * sizeof wk.uw[0]);
-        }
         cnt = 0;
         resolve_exact(&m, wk.world);
         for (s = 0; s < ns; s++) {
@@ -995,11 +998,41 @@ fsp_result fsp_refine_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params
         orep->cps = q->rows * q->cols;
         orep->samples = cnt;
         orep->rms_after = cnt ? sqrt(sse2 / (fsp_real)cnt) : 0.0;
-        if (orep->worse)
-            orep->rms_before = orep->rms_after; /* left out: nothing changed */
         orep->stiffened = stiffer;
         orep->dropped = dropped;
         rep.noverlays = k + 1;
+    }
+    /* The closest-point guard, region by region, once all its levels are fitted: a region
+     * whose overlays leave its samples farther from the surface than the surface without
+     * them (a fit's rms_closest, from the given parameters) is left out. The figures of a
+     * region left out are then those of the surface without it. */
+    if (compare) {
+        static const char *const names[2] = { "mouth", "eyes" };
+        int left = 0;
+        for (k = 0; k < 2; k++)
+            if (d.regions & (1 << k))
+                left |= guard_region(names[k], &m, wk.world, wk.band, scan, params, size, &rep);
+        if (left) {
+            resolve_exact(&m, wk.world);
+            for (k = 0; k < rep.noverlays; k++) {
+                fsp_real sse2 = 0.0;
+                int cnt = 0;
+                if (!rep.overlay[k].worse)
+                    continue;
+                for (s = 0; s < ns; s++) {
+                    fsp_real sp[3], e0, e1, e2;
+                    if (!fit_sample(&p[k], &m, scan, &wk, s))
+                        continue;
+                    refined_xyz(&m, wk.world, wk.uw[s][0], wk.uw[s][1], sp);
+                    e0 = scan->xyz[s][0] - sp[0];
+                    e1 = scan->xyz[s][1] - sp[1];
+                    e2 = scan->xyz[s][2] - sp[2];
+                    sse2 += e0 * e0 + e1 * e1 + e2 * e2;
+                    cnt++;
+                }
+                rep.overlay[k].rms_before = rep.overlay[k].rms_after = cnt ? sqrt(sse2 / (fsp_real)cnt) : 0.0;
+            }
+        }
     }
     *mask = m;
     if (report)

@@ -778,15 +778,17 @@ static void fit_leaves_out_an_overlay_that_pulls_the_surface_off_a_cavity(void *
      * through the mouth the grid sees the inside of the head, a cavity far behind the
      * lips. The base reached for it: a pit behind the mouth's trim (control points (8, 7)
      * and (8, 8), at u = 7, w = 6 and 7, pushed back by D), and the cavity's samples,
-     * given parameters in a band just below the trim (u in (7.3, 7.8), as the lower lip's
-     * rows of a pinned fit), lie on the pit, 0.4 spans up from their parameters. The
+     * given parameters in a band just below the trim (u in (7.3, 8), as the lower lip's
+     * rows of a pinned fit; w in (5, 8)), lie on the pit, 0.4 spans up from their
+     * parameters. The
      * overlay fit lets them go (the robust rounds: they lie D deep from where their
      * parameters put them) and flattens the pit's flanks towards the skin, lifting the
      * pit off the cavity: its samples end farther from the surface than the lips get
-     * closer. The figures are fit.c's closest points (rect_closest_rms), not the guard's
-     * own. Without the band the overlay stays. */
+     * closer, by more than FSP_REFINE_WORSE times (a deeper pit, D = 4, gives a surface
+     * that reaches the cavity again). The figures are fit.c's closest points
+     * (rect_closest_rms), not the guard's own. Without the band the overlay stays. */
     static fsp_mask flat, kept, guarded, plain;
-    const fsp_real D = 2.0;
+    const fsp_real D = 3.0;
     fsp_refine_desc desc = { FSP_REFINE_MOUTH, 1, 0.0, 0, 0, 0, 0, 1 };
     fsp_refine_report rep;
     fsp_diag d;
@@ -813,7 +815,7 @@ static void fit_leaves_out_an_overlay_that_pulls_the_surface_off_a_cavity(void *
     /* the cavity */
     for (s = 0; s < scan.rows * scan.cols; s++) {
         fsp_real u = params.uw[s][0], w = params.uw[s][1], p[5];
-        if (u > 7.3 && u < 7.8 && w > 5.5 && w < 7.5) {
+        if (u > 7.3 && u < 8.0 && w > 5.0 && w < 8.0) {
             fsp_mask_eval(&base, u - 0.4, w, p, NULL, NULL);
             memcpy(scan.xyz[s], p, sizeof scan.xyz[s]);
             cavity++;
@@ -834,7 +836,7 @@ static void fit_leaves_out_an_overlay_that_pulls_the_surface_off_a_cavity(void *
     print_message("rms to the closest points over the mouth's samples: base %.5f, overlay kept "
                   "%.5f; guard's figures %.5f -> %.5f, worse %d\n", base_rms, kept_rms,
                   rep.overlay[0].closest_without, rep.overlay[0].closest_with, rep.overlay[0].worse);
-    assert_true(kept_rms > 1.1 * base_rms);
+    assert_true(kept_rms > FSP_REFINE_WORSE * base_rms);
     assert_int_equal(rep.overlay[0].worse, 1);
     assert_near(rep.overlay[0].closest_without, base_rms, 1e-6 * base_rms);
     assert_near(rep.overlay[0].closest_with, kept_rms, 1e-6 * kept_rms);

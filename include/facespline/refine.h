@@ -59,6 +59,12 @@
 #define FSP_REFINE_FOLD_STEPS 32
 #define FSP_REFINE_FOLD_STIFFEN 4.0
 #define FSP_REFINE_FOLD_STIFFEN_MAX 10
+/* The closest-point guard (fsp_refine_fit): a region whose overlays leave the samples of
+ * its level-1 rectangle farther from the surface than this many times the surface without
+ * them (rms of the distances to the closest points) is left out. A safety net for a
+ * refinement that fails, not a judge of small trades: the overlays let go of the samples
+ * no smooth offset reaches, and on a closed mouth that costs the rms a few per cent. */
+#define FSP_REFINE_WORSE 1.25
 /* The weight of a feature hold: this many times the mean data weight per control point. */
 #define FSP_REFINE_HOLD_WEIGHT 10.0
 
@@ -110,9 +116,9 @@ typedef struct fsp_refine_desc {
     int corrections;     /* rounds of parameter correction onto the refined surface per
                           * overlay; 0: FSP_REFINE_CORRECTIONS; negative: none */
     int unfold;          /* the fold guard (see fsp_refine_fit): 0 on; negative: off */
-    int keep_worse;      /* the closest-point guard (see fsp_refine_fit): 0 on, an overlay
-                          * that leaves its samples farther from the surface is left out;
-                          * nonzero: kept */
+    int keep_worse;      /* the closest-point guard (see fsp_refine_fit): 0 on, a region
+                          * whose overlays leave its samples farther from the surface is
+                          * left out; nonzero: kept */
 } fsp_refine_desc;
 
 typedef struct fsp_refine_overlay_report {
@@ -125,11 +131,11 @@ typedef struct fsp_refine_overlay_report {
                           * at the parameters as they were before it when it is left out) */
     int stiffened;       /* times the fold guard stiffened it (0: the fit did not fold) */
     int dropped;         /* 1: it folded at the stiffest term too, and its offsets are zero */
-    /* The closest-point guard: rms distance from the samples it began with (valid, their
-     * parameters then in its rectangle and outside the trims) to their closest points on
-     * the surface without this overlay and with it, and 1 in `worse` when with is the
-     * larger by more than rounding, so that it was left out (offsets zero, the samples'
-     * parameters as they were). */
+    /* The closest-point guard, for its region (its overlays at every level together): rms
+     * distance from the samples of the region's level-1 rectangle to their closest points
+     * on the surface without the region's overlays and with them, and 1 in `worse` when
+     * with them was more than FSP_REFINE_WORSE times without, so that they were left out
+     * (offsets zero). */
     fsp_real closest_without, closest_with;
     int worse;
 } fsp_refine_overlay_report;
@@ -177,18 +183,20 @@ size_t fsp_refine_workspace_size(const fsp_scan *scan, const fsp_refine_desc *de
  * along) ask the overlay to compress the surface faster than it advances, and the
  * least-squares fit doubles back; after the correction the residuals lie along the
  * normals and the cause is gone, but a correction onto a folded surface keeps the fold.
- * The closest-point guard (unless desc->keep_worse): after its last solve each overlay is
- * measured by the rms distance from the samples it began with (valid, their parameters
- * then in its rectangle and outside the trims) to their closest points on the surface (by
- * damped Newton from their parameters, or the distance at them where that is smaller)
- * without it and with it; where with it is the larger, by more than 1e-10 times the base
- * net's diagonal, the overlay is left out, its offsets zero and the samples' parameters as
- * they were before it (report: closest_without, closest_with, worse). The fit weighs the
- * samples at their given parameters and lets the robust rounds drop those no smooth offset
- * reaches; where many such samples lie in a cavity the base reached for, as through a mouth
- * modelled open with nothing inside it, where the range grid sees past the lips into the
- * head, the overlay pulls the surface off them by more than it brings the lips closer, and
- * the mask would measure worse than its own base.
+ * The closest-point guard (unless desc->keep_worse): once every level is fitted, each
+ * region (mouth, eyes: its overlays at every level together) is measured by the rms
+ * distance from the valid samples whose given parameters lie in its level-1 rectangle
+ * outside the trims to their closest points on the surface (by damped Newton from the
+ * given parameters, or the distance at them where that is smaller: a fit's rms_closest)
+ * with its overlays and with their offsets zero; where with them is larger than
+ * FSP_REFINE_WORSE times without, its offsets are left zero (report: closest_without,
+ * closest_with, worse; rms_before and rms_after of its overlays then both the surface's
+ * without them). The fit weighs the samples at their given parameters and lets the robust
+ * rounds drop those no smooth offset reaches; where many such samples lie in a cavity the
+ * base reached for, as through a mouth modelled open with nothing inside it, where the
+ * range grid sees past the lips into the head, the overlays pull the surface off them by
+ * far more than they bring the lips closer, and the mask would measure worse than its
+ * own base.
  * `work` holds fsp_refine_workspace_size bytes, 8-byte aligned;
  * `report` may be NULL (its figures at each overlay's last, corrected, parameters). Returns FSP_OK; FSP_E_RANGE for bad levels or regions;
  * FSP_E_BUFFER for too little work memory; FSP_E_TOO_FEW_POINTS when an overlay has no
