@@ -12,6 +12,11 @@
 #   bust-SRC-yYpP   the closed-eyed bust in mm, and sbust-SRC-yYpP the sculpted bust in
 #                   units of 1/1000 cm, turned Y degrees and pitched P degrees: (25, 10),
 #                   (-25, -10), (35, 0), (-35, 0), (0, 15), (0, -15), (-30, 12)
+#   head-SRC-jaw    the whole head with its mouth open (ICT jawOpen: teeth and tongue
+#                   inside), in units of 1/3.3 cm; sculpted-SRC-jaw the same mouth open
+#                   as a hole into the skull (nothing inside), in units of 1/0.05 cm
+#   head-SRC-jawsmile, sculpted-SRC-jawsmile  an open smile (jawOpen at 0.6 with
+#                   mouthSmile_L + _R), in cm and in units of 1/25.4 cm
 # Then: build/landmarkbench --no-detectors --made-only --data DATA $(for f in OUT_DIR/*.obj;
 # do printf ' --head %s' "$f"; done). OUT_DIR defaults to /tmp/testheads, DATA to
 # ../shared/data. Run from the top of the source tree.
@@ -23,6 +28,8 @@ I=$D/ict V=$I/vertex_indices.json
 mkdir -p "$G"
 blink="--shape $I/eyeBlink_L.obj --shape $I/eyeBlink_R.obj"
 smile="--shape $I/mouthSmile_L.obj --shape $I/mouthSmile_R.obj"
+jaw="--shape $I/jawOpen.obj"
+jawsmile="--shape $I/jawOpen.obj:0.6 $smile"
 mk() { python3 tools/data/make_testhead.py "$@" --neutral "$I/generic_neutral_mesh.obj"; }
 for src in "$@"; do
   S=$D/ict-random/$src.obj.gz
@@ -33,6 +40,14 @@ for src in "$@"; do
   mk sculpted "$S" "$V" "$G/sculpted-$src.obj" "$G/sculpted-$src.json" --scale 0.0123 $smile
   # shellcheck disable=SC2086
   mk sculpted-bust "$S" "$V" "$G/sbust-$src.obj" "$G/sbust-$src.json" --scale 2.54 $smile
+  # shellcheck disable=SC2086
+  mk head "$S" "$V" "$G/head-$src-jaw.obj" "$G/head-$src-jaw.json" --scale 3.3 $jaw
+  # shellcheck disable=SC2086
+  mk sculpted "$S" "$V" "$G/sculpted-$src-jaw.obj" "$G/sculpted-$src-jaw.json" --scale 0.05 $jaw
+  # shellcheck disable=SC2086
+  mk head "$S" "$V" "$G/head-$src-jawsmile.obj" "$G/head-$src-jawsmile.json" $jawsmile
+  # shellcheck disable=SC2086
+  mk sculpted "$S" "$V" "$G/sculpted-$src-jawsmile.obj" "$G/sculpted-$src-jawsmile.json" --scale 25.4 $jawsmile
   for p in "25 10" "-25 -10" "35 0" "-35 0" "0 15" "0 -15" "-30 12"; do
     y=${p% *} q=${p#* }
     tag=y${y}p$q

@@ -10,7 +10,8 @@
 # contrast) on: the random ICT identities (DATA/ict-random), the shared ICT heads (DATA/ict),
 # Fran (DATA/fran and the shipped data/fran; once more with her colour by --texture), the
 # shipped sculpted bust (tests/data), the made heads of bench/make_testheads.sh (busts,
-# sculpted heads with eye holes, turned and pitched, closed eyes, smiling) and a few more
+# sculpted heads with eye holes, turned and pitched, closed eyes, smiling, mouths open
+# wide and in an open smile, with teeth and tongue or as a hole) and a few more
 # made here by tools/data/make_testhead.py: the plain head turned -35 and pitched -15
 # degrees, with its eyes closed, smiling, and scaled by 1e-3, by 100 and into inches. A
 # head whose data are absent is skipped, saying so. Paths without spaces.
@@ -72,7 +73,7 @@ add sculpted_bust-shipped tests/data/sculpted_bust.obj.gz
 
 I=$D/ict H=$OUT/heads
 if [ "$MADE" = 1 ] && [ -f "$I/vertex_indices.json" ] && [ -f "$D/ict-random/train05.obj.gz" ]; then
-  [ -f "$H/sculpted-train16-y0p15.obj" ] || sh bench/make_testheads.sh "$H" "$D" >/dev/null || exit 1
+  [ -f "$H/sculpted-train16-jawsmile.obj" ] || sh bench/make_testheads.sh "$H" "$D" >/dev/null || exit 1
   # mk NAME KIND SOURCE [make_testhead.py options]: a head made here, once.
   mk() {
     n=$1 k=$2 s=$3; shift 3
