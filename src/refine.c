@@ -759,7 +759,8 @@ static fsp_result solve_robust(const overlay_plan *q, const fsp_mask *m, const f
 }
 
 /* The sum of squared distances from the valid samples whose given parameters uw lie in
- * rect outside the trims to the surface of m, each the smaller of the distance at uw and
+ * rect (the trims' too: a fit's rms_closest counts them, and the overlays move the surface
+ * over the holes as well) to the surface of m, each the smaller of the distance at uw and
  * that to its closest point from there (world: fsp_refine_resolve's for m), as a fit's
  * rms_closest measures them; n: how many. */
 static fsp_real closest_sse(const int rect[4], const fsp_mask *m, const fsp_real *world,
@@ -771,7 +772,7 @@ static fsp_real closest_sse(const int rect[4], const fsp_mask *m, const fsp_real
     for (s = 0; s < ns; s++) {
         fsp_real u = uw[s][0], w = uw[s][1], sp[6][3], e[3], d, dc;
         int c;
-        if (!scan->valid[s] || !in_rect(rect, uw[s]) || fsp_mask_trim_at(m, u, w) >= 0)
+        if (!scan->valid[s] || !in_rect(rect, uw[s]))
             continue;
         refined_eval2(m, world, u, w, 0, sp);
         for (c = 0; c < 3; c++)

@@ -749,7 +749,7 @@ static void fit_does_not_fold_where_the_samples_lag_the_base_up_to_the_border(vo
     assert_true(rep.overlay[0].rms_after < 0.5 * rep.overlay[0].rms_before);
 }
 
-/* The rms distance from the valid samples with parameters in rect outside m's trims to
+/* The rms distance from the valid samples with parameters in rect (the trims' too) to
  * their closest points on m (fsp_fit_project, fit.c's Newton, from their parameters; the
  * distance at the parameters where that is smaller), as a fit reports rms_closest. */
 static double rect_closest_rms(const fsp_mask *m, const int rect[4])
@@ -758,8 +758,7 @@ static double rect_closest_rms(const fsp_mask *m, const int rect[4])
     int s, n = 0;
     for (s = 0; s < scan.rows * scan.cols; s++) {
         fsp_real u = params.uw[s][0], w = params.uw[s][1], p[5], d, dc;
-        if (!scan.valid[s] || u < rect[0] || u > rect[1] || w < rect[2] || w > rect[3] ||
-            fsp_mask_trim_at(m, u, w) >= 0)
+        if (!scan.valid[s] || u < rect[0] || u > rect[1] || w < rect[2] || w > rect[3])
             continue;
         fsp_mask_eval(m, u, w, p, NULL, NULL);
         d = sqrt((p[0] - scan.xyz[s][0]) * (p[0] - scan.xyz[s][0]) +
@@ -780,7 +779,7 @@ static void fit_leaves_out_an_overlay_that_pulls_the_surface_off_a_cavity(void *
      * and (8, 8), at u = 7, w = 6 and 7, pushed back by D), and the cavity's samples,
      * given parameters in a band just below the trim (u in (7.3, 8), as the lower lip's
      * rows of a pinned fit; w in (5, 8)), lie on the pit, 0.4 spans up from their
-     * parameters. The
+     * parameters, and those inside the trim on the pit at theirs. The
      * overlay fit lets them go (the robust rounds: they lie D deep from where their
      * parameters put them) and flattens the pit's flanks towards the skin, lifting the
      * pit off the cavity: its samples end farther from the surface than the lips get
@@ -819,6 +818,9 @@ static void fit_leaves_out_an_overlay_that_pulls_the_surface_off_a_cavity(void *
             fsp_mask_eval(&base, u - 0.4, w, p, NULL, NULL);
             memcpy(scan.xyz[s], p, sizeof scan.xyz[s]);
             cavity++;
+        } else if (fsp_mask_trim_at(&base, u, w) >= 0) {
+            fsp_mask_eval(&base, u, w, p, NULL, NULL); /* inside the hole: the pit too */
+            memcpy(scan.xyz[s], p, sizeof scan.xyz[s]);
         }
     }
     assert_true(cavity > 100);

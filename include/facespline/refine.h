@@ -132,10 +132,10 @@ typedef struct fsp_refine_overlay_report {
     int stiffened;       /* times the fold guard stiffened it (0: the fit did not fold) */
     int dropped;         /* 1: it folded at the stiffest term too, and its offsets are zero */
     /* The closest-point guard, for its region (its overlays at every level together): rms
-     * distance from the samples of the region's level-1 rectangle to their closest points
-     * on the surface without the region's overlays and with them, and 1 in `worse` when
-     * with them was more than FSP_REFINE_WORSE times without, so that they were left out
-     * (offsets zero). */
+     * distance from the samples of the region's level-1 rectangle (the trims' too) to
+     * their closest points on the surface without the region's overlays and with them,
+     * and 1 in `worse` when with them was more than FSP_REFINE_WORSE times without, so
+     * that they were left out (offsets zero). */
     fsp_real closest_without, closest_with;
     int worse;
 } fsp_refine_overlay_report;
@@ -185,16 +185,17 @@ size_t fsp_refine_workspace_size(const fsp_scan *scan, const fsp_refine_desc *de
  * normals and the cause is gone, but a correction onto a folded surface keeps the fold.
  * The closest-point guard (unless desc->keep_worse): once every level is fitted, each
  * region (mouth, eyes: its overlays at every level together) is measured by the rms
- * distance from the valid samples whose given parameters lie in its level-1 rectangle
- * outside the trims to their closest points on the surface (by damped Newton from the
- * given parameters, or the distance at them where that is smaller: a fit's rms_closest)
+ * distance from the valid samples whose given parameters lie in its level-1 rectangle,
+ * the trims' too (the overlays change the surface there as well), to their closest points
+ * on the surface (by damped Newton from the given parameters, or the distance at them
+ * where that is smaller: a fit's rms_closest)
  * with its overlays and with their offsets zero; where with them is larger than
  * FSP_REFINE_WORSE times without, its offsets are left zero (report: closest_without,
  * closest_with, worse; rms_before and rms_after of its overlays then both the surface's
  * without them). The fit weighs the samples at their given parameters and lets the robust
  * rounds drop those no smooth offset reaches; where many such samples lie in a cavity the
- * base reached for, as through a mouth modelled open with nothing inside it, where the
- * range grid sees past the lips into the head, the overlays pull the surface off them by
+ * base reached for, as through an open mouth, where the range grid sees past the lips
+ * into the mouth (teeth, tongue) or an empty head, the overlays pull the surface off them by
  * far more than they bring the lips closer, and the mask would measure worse than its
  * own base.
  * `work` holds fsp_refine_workspace_size bytes, 8-byte aligned;
