@@ -758,6 +758,84 @@ static fsp_result solve_robust(const overlay_plan *q, const fsp_mask *m, const f
     }
 }
 
+/* The sum of squared distances from the valid samples whose given parameters uw lie in
+ * rect (the trims' too: a fit's rms_closest counts them, and the overlays move the surface
+ * over the holes as well) to the surface of m, each the smaller of the distance at uw and
+ * that to its closest point from there (world: fsp_refine_resolve's for m), as a fit's
+ * rms_closest measures them; n: how many. */
+static fsp_real closest_sse(const int rect[4], const fsp_mask *m, const fsp_real *world,
+                            const fsp_scan *scan, const fsp_real (*uw)[2], int ns, int *n)
+{
+    fsp_real sse = 0.0;
+    int s;
+    *n = 0;
+    for (s = 0; s < ns; s++) {
+        fsp_real u = uw[s][0], w = uw[s][1], sp[6][3], e[3], d, dc;
+        int c;
+        if (!scan->valid[s] || !in_rect(rect, uw[s]))
+            continue;
+        refined_eval2(m, world, u, w, 0, sp);
+        for (c = 0; c < 3; c++)
+            e[c] = scan->xyz[s][c] - sp[0][c];
+        d = sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
+        project_refined(m, world, scan->xyz[s], &u, &w);
+        refined_eval2(m, world, u, w, 0, sp);
+        for (c = 0; c < 3; c++)
+            e[c] = scan->xyz[s][c] - sp[0][c];
+        dc = sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
+        sse += dc < d ? dc * dc : d * d;
+        ++*n;
+    }
+    return sse;
+}
+
+/* The closest-point guard of region `name` (its overlays at every level of m, the
+ * samples of its level-1 rectangle): the rms distance of closest_sse with them and with
+ * their offsets zero into rep's overlays of that name; when with them is larger than
+ * FSP_REFINE_WORSE times without (and by more than rounding, 1e-10 size), their offsets
+ * stay zero and the reports say so
+ * (`worse`). `save` holds the region's offsets meanwhile (3 reals a control point: the
+ * band, spent, holds at least 3 cols + 4 reals for each control point of the region's
+ * largest overlay, and a region has one overlay a level); `world` is scratch. Returns 1 when it left the region out. */
+static int guard_region(const char *name, fsp_mask *m, fsp_real *world, fsp_real *save,
+                        const fsp_scan *scan, const fsp_params *params, fsp_real size,
+                        fsp_refine_report *rep)
+{
+    fsp_real with, without;
+    int rect[4], k, n, worse, used = 0;
+    if (!fsp_refine_region_rect(name, 1, rect))
+        return 0;
+    fsp_refine_resolve(m, world);
+    with = closest_sse(rect, m, world, scan, (const fsp_real(*)[2])params->uw, scan->rows * scan->cols, &n);
+    for (k = 0; k < m->noverlays; k++) {
+        const fsp_overlay *o = &m->overlays[k];
+        size_t bytes = sizeof m->ocp[0] * (size_t)(o->rows * o->cols);
+        if (strcmp(o->name, name))
+            continue;
+        memcpy(save + 3 * used, m->ocp[o->first], bytes);
+        memset(m->ocp[o->first], 0, bytes);
+        used += o->rows * o->cols;
+    }
+    fsp_refine_resolve(m, world);
+    without = closest_sse(rect, m, world, scan, (const fsp_real(*)[2])params->uw, scan->rows * scan->cols, &n);
+    with = n ? sqrt(with / (fsp_real)n) : 0.0;
+    without = n ? sqrt(without / (fsp_real)n) : 0.0;
+    worse = with > FSP_REFINE_WORSE * without + 1e-10 * size;
+    used = 0;
+    for (k = 0; k < m->noverlays; k++) {
+        const fsp_overlay *o = &m->overlays[k];
+        if (strcmp(o->name, name))
+            continue;
+        if (!worse)
+            memcpy(m->ocp[o->first], save + 3 * used, sizeof m->ocp[0] * (size_t)(o->rows * o->cols));
+        used += o->rows * o->cols;
+        rep->overlay[k].closest_with = with;
+        rep->overlay[k].closest_without = without;
+        rep->overlay[k].worse = worse;
+    }
+    return worse;
+}
+
 fsp_result fsp_refine_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params *params,
                           const fsp_refine_desc *desc, void *work, size_t work_size,
                           fsp_refine_report *report, fsp_diag *diag)
@@ -770,7 +848,7 @@ fsp_result fsp_refine_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params
     size_t need, off[9];
     fit_work wk;
     fsp_real lambda, size;
-    int np, k, s, ns = scan->rows * scan->cols, rounds, corrections, guard;
+    int np, k, s, ns = scan->rows * scan->cols, rounds, corrections, guard, compare;
     unsigned char *base = work;
 
     memset(&d, 0, sizeof d);
@@ -790,6 +868,7 @@ fsp_result fsp_refine_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params
     lambda = d.smooth == 0.0 ? FSP_REFINE_SMOOTH_DEFAULT : d.smooth;
     rounds = d.robust < 0 ? 0 : d.robust == 0 ? FSP_REFINE_ROBUST_ROUNDS : d.robust;
     guard = d.unfold >= 0;
+    compare = !d.keep_worse;
     corrections = d.keep_params || d.corrections < 0 ? 0
                   : d.corrections == 0 ? FSP_REFINE_CORRECTIONS : d.corrections;
     wk.band = (fsp_real *)(base + off[0]);
@@ -923,6 +1002,38 @@ fsp_result fsp_refine_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params
         orep->stiffened = stiffer;
         orep->dropped = dropped;
         rep.noverlays = k + 1;
+    }
+    /* The closest-point guard, region by region, once all its levels are fitted: a region
+     * whose overlays leave its samples farther from the surface than the surface without
+     * them (a fit's rms_closest, from the given parameters) is left out. The figures of a
+     * region left out are then those of the surface without it. */
+    if (compare) {
+        static const char *const names[2] = { "mouth", "eyes" };
+        int left = 0;
+        for (k = 0; k < 2; k++)
+            if (d.regions & (1 << k))
+                left |= guard_region(names[k], &m, wk.world, wk.band, scan, params, size, &rep);
+        if (left) {
+            resolve_exact(&m, wk.world);
+            for (k = 0; k < rep.noverlays; k++) {
+                fsp_real sse2 = 0.0;
+                int cnt = 0;
+                if (!rep.overlay[k].worse)
+                    continue;
+                for (s = 0; s < ns; s++) {
+                    fsp_real sp[3], e0, e1, e2;
+                    if (!fit_sample(&p[k], &m, scan, &wk, s))
+                        continue;
+                    refined_xyz(&m, wk.world, wk.uw[s][0], wk.uw[s][1], sp);
+                    e0 = scan->xyz[s][0] - sp[0];
+                    e1 = scan->xyz[s][1] - sp[1];
+                    e2 = scan->xyz[s][2] - sp[2];
+                    sse2 += e0 * e0 + e1 * e1 + e2 * e2;
+                    cnt++;
+                }
+                rep.overlay[k].rms_before = rep.overlay[k].rms_after = cnt ? sqrt(sse2 / (fsp_real)cnt) : 0.0;
+            }
+        }
     }
     *mask = m;
     if (report)
