@@ -509,7 +509,13 @@ static int head_axis(fsp_head_frame *out, const tool_detection *det, const fsp_h
  * identities upright in their mesh's axes (train00, 01, 03, 04, 06, 07, 09, 10, 11, 12,
  * 14, 15, 18, 19, the import's first quick view of each), whose spread is 1.9 to 4.0
  * degrees a line. Mouth to eyes, nose base to bridge, chin to bridge, nose tip to
- * bridge, nostrils to eyes. */
+ * bridge, nostrils to eyes. Those heads are among the twenty the benchmarks report, so
+ * they were measured again on 24 heads drawn afresh from the model's five shared modes
+ * (`sh tools/data/pitch_leans.sh ../shared/data 24 20261225`): -12.42, -10.85, 4.12,
+ * -34.14, -22.36, PITCH_MIN 3.33. With those, every one of the twenty random identities'
+ * rows but train07's comes out the same to the digit (docs/landmarks.md), and the pitched
+ * bust at +12 degrees stops 4.5 degrees short (its second pass reads 1.8 degrees, under
+ * 3.33), so these stay. */
 static const struct {
     int first, last, first2, last2;
     double upright;
@@ -543,24 +549,37 @@ static int points_mean(const tool_detection *det, int first, int last, double p[
  * an upright head's. A line with a point in an opening (an eye modelled as a hole: its
  * depth is the rim's, spanned across) is left out, and the median outvotes one line an
  * expression moves (a smile takes the mouth back, an open jaw the chin). 0 when no line
- * is left. */
+ * is left. With $FACERENDER_PITCH set and not empty, each line's lean before the upright
+ * one is taken off goes to stderr ("pitch: leans" and five values, "-" for a line left
+ * out): what tools/data/pitch_leans.sh measures the table with. */
 static double points_pitch(const tool_detection *det)
 {
     double lean[PITCH_LINES], t;
     int n = 0, k, j, m;
+    const char *env = getenv("FACERENDER_PITCH");
+    int trace = env && *env;
+    if (trace)
+        fputs("pitch: leans", stderr);
     for (k = 0; k < PITCH_LINES; k++) {
         double lo[3], hi[3];
         int bad = points_mean(det, pitch_lines[k].first, pitch_lines[k].last, lo);
         bad |= points_mean(det, pitch_lines[k].first2, pitch_lines[k].last2, hi);
-        if (bad || !(hi[1] - lo[1] > 0))
+        if (bad || !(hi[1] - lo[1] > 0)) {
+            if (trace)
+                fputs(" -", stderr);
             continue;
+        }
         t = atan2(hi[2] - lo[2], hi[1] - lo[1]) * 180 / 3.14159265358979323846;
+        if (trace)
+            fprintf(stderr, " %.3f", t);
         t -= pitch_lines[k].upright;
         for (j = n; j > 0 && lean[j - 1] > t; j--) /* insertion: a handful of values */
             lean[j] = lean[j - 1];
         lean[j] = t;
         n++;
     }
+    if (trace)
+        fputc('\n', stderr);
     if (n == 0)
         return 0;
     m = n / 2;
