@@ -281,8 +281,11 @@ static int frame_all(view *v, const fsp_scan *s)
     return isfinite(v->radius) && v->radius > 0 ? 0 : -1;
 }
 
-/* Draws the scan seen by v into sh. 0, or -1 with why. */
-static int draw(shot *sh, const fsp_scan *s, const view *v, int color, char *why, size_t whylen)
+/* Draws the scan seen by v: the grey picture into grey, and where they are not NULL the
+ * colour picture into rgb and the depths into z; rgba is the read-back's scratch. 0, or -1
+ * with why. */
+static int draw_to(unsigned char *grey, unsigned char *rgb, float *rgba, float *z, const fsp_scan *s,
+                   const view *v, int color, char *why, size_t whylen)
 {
     fsp_renderer *r = renderer_get(why, whylen);
     fsp_scene sc;
@@ -312,8 +315,8 @@ static int draw(shot *sh, const fsp_scan *s, const view *v, int color, char *why
     if (res == FSP_OK) {
         img.width = img.height = VIEW_SIZE;
         img.kind = FSP_PIXEL_F32;
-        img.rgba = sh->rgba;
-        img.z = sh->z;
+        img.rgba = rgba;
+        img.z = z;
         res = fsp_renderer_read(r, &img, NULL);
     }
     if (res != FSP_OK) {
@@ -321,16 +324,25 @@ static int draw(shot *sh, const fsp_scan *s, const view *v, int color, char *why
         return -1;
     }
     for (i = 0; i < VIEW_SIZE * VIEW_SIZE; i++) {
+        unsigned char b[3];
         double g = 0;
         for (k = 0; k < 3; k++) {
-            double c = sh->rgba[4 * i + k];
+            double c = rgba[4 * i + k];
             c = c > 0 ? (c < 1 ? c : 1) : 0;
-            sh->rgb[3 * i + k] = (unsigned char)(255 * c + 0.5);
+            b[k] = (unsigned char)(255 * c + 0.5);
         }
-        g = 0.299 * sh->rgb[3 * i] + 0.587 * sh->rgb[3 * i + 1] + 0.114 * sh->rgb[3 * i + 2];
-        sh->grey[i] = (unsigned char)(g + 0.5);
+        if (rgb)
+            memcpy(rgb + 3 * i, b, sizeof b);
+        g = 0.299 * b[0] + 0.587 * b[1] + 0.114 * b[2];
+        grey[i] = (unsigned char)(g + 0.5);
     }
     return 0;
+}
+
+/* Draws the scan seen by v into sh (grey, colour and depth). 0, or -1 with why. */
+static int draw(shot *sh, const fsp_scan *s, const view *v, int color, char *why, size_t whylen)
+{
+    return draw_to(sh->grey, sh->rgb, sh->rgba, sh->z, s, v, color, why, whylen);
 }
 
 /* The views' renderer made ready beside other work, in two parts, neither of which
@@ -890,7 +902,128 @@ static int look(pass *ps, const fsp_scan *s, const view *v, int color, shot *sh,
 #define COMPANION_SMALLER 1.25
 #define NCOMPANION TOOL_DLIB_VIEWS
 
-static shot g_companion;
+/* The view v with companion light `up` (degrees above the view direction) and the face
+ * `smaller` times smaller in the picture. */
+static void companion_view(view *w, const view *v, double up, double smaller)
+{
+    double a = up * PI / 180;
+    *w = *v;
+    w->radius = v->radius * smaller;
+    w->light[0] = 0;
+    w->light[1] = sin(a);
+    w->light[2] = cos(a);
+}
+
+/* The companions' pictures and what dlib found in them. The drawing thread draws them all
+ * first, with the views' renderer (it stays on that thread, which has drawn at this size
+ * before: see warm_draw), the grey picture alone; a second thread with a face detector of
+ * its own (dlib's is not shared between threads; the shape model is) searches them as
+ * they are drawn, and the drawing thread, done drawing, searches what is left. Each
+ * picture's answer goes to its own slot, so the median sees the same faces in the same
+ * order whichever thread searched which picture. On one core, without the second thread
+ * (its start or its detector failed) or when asked for (`serial`), the drawing thread
+ * searches them all, with the same answers. Slots 1 .. NCOMPANION - 1 (0 is the view). */
+typedef struct companions {
+    view w[NCOMPANION];
+    unsigned char grey[NCOMPANION][VIEW_SIZE * VIEW_SIZE];
+    float rgba[VIEW_SIZE * VIEW_SIZE * 4]; /* the read-back's scratch */
+    tool_dlib_face face[NCOMPANION];
+    int drawn[NCOMPANION];                 /* 1 drawn; 0 not (why[i] says why) */
+    int found[NCOMPANION];                 /* tool_dlib_find's answer: 1, 0, -1 (why[i]) */
+    char why[NCOMPANION][300];
+    /* under lock: pictures [1, ready) are drawn; [1, next) taken by a searcher; closed:
+     * no more will be drawn */
+    pthread_mutex_t lock;
+    pthread_cond_t more;
+    int ready, next, closed;
+} companions;
+
+static companions g_companions;
+/* The second thread's face detector, opened by it the first time (kept for the process,
+ * as g_dlib is: `au learn` detects on many grids). */
+static tool_dlib *g_dlib_side;
+
+/* The next drawn picture no searcher took, waiting for one while more may come (wait) or
+ * not; -1 when none is left. */
+static int companion_take(companions *cs, int wait)
+{
+    int i = -1;
+    pthread_mutex_lock(&cs->lock);
+    while (wait && cs->next >= cs->ready && !cs->closed)
+        pthread_cond_wait(&cs->more, &cs->lock);
+    if (cs->next < cs->ready)
+        i = cs->next++;
+    pthread_mutex_unlock(&cs->lock);
+    return i;
+}
+
+static void companion_search(companions *cs, tool_dlib *d, int i)
+{
+    cs->found[i] = tool_dlib_find(d, cs->grey[i], VIEW_SIZE, VIEW_SIZE, &cs->face[i], cs->why[i], sizeof cs->why[i]);
+    tool_time_mark("detect: companion found");
+}
+
+static void *companion_searcher(void *arg)
+{
+    companions *cs = arg;
+    char err[600];
+    int i;
+    if (!g_dlib_side && !(g_dlib_side = tool_dlib_open(NULL, err, sizeof err)))
+        return NULL; /* the drawing thread searches them all */
+    while ((i = companion_take(cs, 1)) >= 0)
+        companion_search(cs, g_dlib_side, i);
+    return NULL;
+}
+
+/* Draws the companions cs->w[1 ..] of the scan and searches them (d: the drawing thread's
+ * detector): on return every slot's drawn, found, face and why are set, up to the first
+ * picture that could not be drawn (the slots after it are left undrawn). */
+static void companions_run(companions *cs, tool_dlib *d, const fsp_scan *s, int color, int serial)
+{
+    pthread_t side;
+    int i, threaded = 0;
+    cs->ready = cs->next = 1;
+    cs->closed = 0;
+    for (i = 0; i < NCOMPANION; i++) {
+        cs->drawn[i] = 0;
+        cs->found[i] = -1;
+        snprintf(cs->why[i], sizeof cs->why[i], "not drawn");
+    }
+    if (!serial && pthread_mutex_init(&cs->lock, NULL) == 0) {
+        if (pthread_cond_init(&cs->more, NULL) == 0) {
+            if (pthread_create(&side, NULL, companion_searcher, cs) == 0)
+                threaded = 1;
+            else
+                pthread_cond_destroy(&cs->more);
+        }
+        if (!threaded)
+            pthread_mutex_destroy(&cs->lock);
+    }
+    for (i = 1; i < NCOMPANION; i++) {
+        int ok = draw_to(cs->grey[i], NULL, cs->rgba, NULL, s, &cs->w[i], color, cs->why[i], sizeof cs->why[i]) == 0;
+        tool_time_mark("detect: companion drawn");
+        cs->drawn[i] = ok;
+        if (threaded) {
+            pthread_mutex_lock(&cs->lock);
+            if (ok)
+                cs->ready = i + 1;
+            cs->closed = !ok || i + 1 == NCOMPANION;
+            pthread_cond_signal(&cs->more);
+            pthread_mutex_unlock(&cs->lock);
+        } else if (ok) {
+            companion_search(cs, d, i);
+        }
+        if (!ok)
+            break;
+    }
+    if (threaded) {
+        while ((i = companion_take(cs, 0)) >= 0)
+            companion_search(cs, d, i);
+        pthread_join(side, NULL);
+        pthread_cond_destroy(&cs->more);
+        pthread_mutex_destroy(&cs->lock);
+    }
+}
 
 /* The median of x[0..n), n <= NCOMPANION, in place (sorted). */
 static double median_in_place(double *x, int n)
@@ -910,12 +1043,14 @@ static double median_in_place(double *x, int n)
  * views in the median (1: ps as it was, spread 0), -1 on an error (why). *drawn counts the
  * companions drawn. */
 static int median_of_views(pass *ps, const fsp_scan *s, const view *v, const shot *sh, projected *pr, int color,
-                           double spread[68], double views[NCOMPANION][68][2], int *drawn, char *why, size_t whylen)
+                           int serial, double spread[68], double views[NCOMPANION][68][2], int *drawn, char *why,
+                           size_t whylen)
 {
     static const double light_up[NCOMPANION] = { 40, 40, LIGHT_UP_2, LIGHT_UP_2 };
     static const double smaller[NCOMPANION] = { 1, COMPANION_SMALLER, 1, COMPANION_SMALLER };
     double pts[NCOMPANION][68][2], col[NCOMPANION], px = 2 * v->radius / VIEW_SIZE;
     tool_dlib *d = dlib_get();
+    companions *cs = &g_companions;
     pass keep = *ps;
     int n = 1, i, k, q;
     for (k = 0; k < 68; k++) {
@@ -925,22 +1060,22 @@ static int median_of_views(pass *ps, const fsp_scan *s, const view *v, const sho
     }
     if (!d)
         return 1;
+    for (i = 1; i < NCOMPANION; i++)
+        companion_view(&cs->w[i], v, light_up[i], smaller[i]);
+    companions_run(cs, d, s, color, serial);
     for (i = 1; i < NCOMPANION; i++) {
-        view w = *v;
-        tool_dlib_face face;
-        double a = light_up[i] * PI / 180, cx, cy;
-        int f;
-        w.radius = v->radius * smaller[i];
-        w.light[0] = 0;
-        w.light[1] = sin(a);
-        w.light[2] = cos(a);
-        if (draw(&g_companion, s, &w, color, why, whylen) != 0)
+        const tool_dlib_face face = cs->face[i];
+        double cx, cy;
+        int f = cs->found[i];
+        if (!cs->drawn[i]) {
+            snprintf(why, whylen, "%s", cs->why[i]);
             return -1;
+        }
         (*drawn)++;
-        f = tool_dlib_find(d, g_companion.grey, VIEW_SIZE, VIEW_SIZE, &face, why, whylen);
-        tool_time_mark("detect: companion found");
-        if (f < 0)
+        if (f < 0) {
+            snprintf(why, whylen, "%s", cs->why[i]);
             return -1;
+        }
         if (f == 0 || face.score < TOOL_DLIB_MIN_SCORE)
             continue;
         /* the same face: its box's centre, in v's picture, inside the view's own box */
@@ -1200,8 +1335,8 @@ found:
     out->median_of = 1;
     memcpy(out->views68[0], p2->face.pts, sizeof out->views68[0]);
     if (final && !o->quick && !o->one_view &&
-        (out->median_of = median_of_views(p2, s, &v2, sh, &pr, color, spread, out->views68, &out->views, why,
-                                          whylen)) < 0)
+        (out->median_of = median_of_views(p2, s, &v2, sh, &pr, color, o->serial, spread, out->views68, &out->views,
+                                          why, whylen)) < 0)
         goto done;
     memcpy(out->px68, p2->face.pts, sizeof out->px68);
     out->score = best;

@@ -47,6 +47,9 @@ typedef struct tool_detect_opts {
     int one_view;            /* dlib: the final view's points from that view alone, not
                               * the median over it and its companions (other lights and
                               * sizes) */
+    int serial;              /* dlib: the final view's companions searched on the calling
+                              * thread alone, as where a second thread cannot start (the
+                              * same points; for tests) */
     int refine;              /* dlib: the features fsp_landmarks_refine moves on the
                               * surface near dlib's points, TOOL_REFINE_* (0: none) */
 } tool_detect_opts;
