@@ -419,6 +419,55 @@ static void exr_read_back_has_rgbaz_with_finite_z_on_the_face(void **state)
     fsp_renderer_destroy(r);
 }
 
+/* no_depth leaves the depth picture undrawn and the colours as they are: the range grid
+ * drawn the way the landmark views draw it (one light, F32), with and without its depths,
+ * gives the same colour bytes, and those show the grid (pixels off the background where
+ * the depth pass saw it). */
+static void a_scan_drawn_without_depth_has_the_same_colours(void **state)
+{
+    fsp_renderer *r = make(64, 64, FSP_PIXEL_F32, 0);
+    fsp_scene sc;
+    fsp_image img;
+    fsp_diag diag;
+    size_t bytes = fsp_image_bytes(64, 64, FSP_PIXEL_F32);
+    float *with = malloc(bytes), *without = malloc(bytes), *z = malloc(64 * 64 * sizeof(float));
+    int i, seen = 0, differ = 0;
+    (void)state;
+    assert_non_null(with);
+    assert_non_null(without);
+    assert_non_null(z);
+    scene_of(&sc, &face);
+    sc.scan = &scan;
+    sc.scan_only = 1;
+    sc.lambert = 1;
+    img.width = img.height = 64;
+    img.kind = FSP_PIXEL_F32;
+    img.rgba = with;
+    img.z = z;
+    assert_ok(fsp_renderer_draw(r, &sc, NULL, &diag), &diag);
+    assert_ok(fsp_renderer_read(r, &img, NULL), NULL);
+    sc.no_depth = 1;
+    test_poison(without, bytes);
+    img.rgba = without;
+    img.z = NULL;
+    assert_ok(fsp_renderer_draw(r, &sc, NULL, &diag), &diag);
+    assert_ok(fsp_renderer_read(r, &img, NULL), NULL);
+    for (i = 0; i < 64 * 64; i++) {
+        if (isfinite(z[i])) {
+            seen++;
+            differ += fabsf(with[4 * i] - BG[0]) > 0.01f;
+        }
+    }
+    print_message("%d pixels see the grid, %d of them off the background\n", seen, differ);
+    assert_true(seen > 64 * 64 / 8);
+    assert_true(differ > seen / 2);
+    assert_memory_equal(with, without, bytes);
+    free(with);
+    free(without);
+    free(z);
+    fsp_renderer_destroy(r);
+}
+
 static void png_16_bit_keeps_the_background_exact(void **state)
 {
     fsp_renderer *r = make(64, 64, FSP_PIXEL_U16, 0);
@@ -827,6 +876,7 @@ int main(void)
         cmocka_unit_test(trim_raster_agrees_with_the_core_point_in_polygon_test),
         cmocka_unit_test(exr_read_back_has_rgbaz_with_finite_z_on_the_face),
         cmocka_unit_test(png_16_bit_keeps_the_background_exact),
+        cmocka_unit_test(a_scan_drawn_without_depth_has_the_same_colours),
         cmocka_unit_test(rendering_is_deterministic_across_renderers_and_profiles),
         cmocka_unit_test(a_released_renderer_draws_the_same_in_another_thread),
         cmocka_unit_test(transparent_background_gives_straight_alpha_edges),

@@ -116,6 +116,8 @@ typedef struct fsp_scene {
                                * four valid corners as two triangles, with three as one) */
     int scan_only;            /* draw the scan and not the mask surface (Fig. 6, left) */
     int scan_color;           /* the scan's albedo is its own colour where it has one */
+    int no_depth;             /* FSP_PIXEL_F32: the colours alone; the depths are not drawn
+                               * (fsp_renderer_read then needs img->z NULL) */
     int lambert;              /* one light, diffuse only (no fill, no highlight):
                                * albedo * (0.15 + 0.85 max(n . l, 0)), the light from
                                * `light` (in the camera's right, up, back axes; all 0:

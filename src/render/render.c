@@ -943,7 +943,7 @@ fsp_result fsp_renderer_draw(fsp_renderer *r, const fsp_scene *sc, fsp_render_ti
         }
         if (draw_geometry(r, &plain, 0, ntri, 0, 0, scan_tex, diag))
             return FSP_E_UNSUPPORTED;
-        if (r->kind == FSP_PIXEL_F32) {
+        if (r->kind == FSP_PIXEL_F32 && !sc->no_depth) {
             glBindFramebuffer(GL_FRAMEBUFFER, r->z_fbo);
             if (draw_geometry(r, &plain, 0, ntri, 0, 1, scan_tex, diag))
                 return FSP_E_UNSUPPORTED;

@@ -299,6 +299,7 @@ static int draw_to(unsigned char *grey, unsigned char *rgb, float *rgba, float *
     sc.scan = s;
     sc.scan_only = 1;
     sc.scan_color = color;
+    sc.no_depth = !z;
     sc.lambert = 1;
     sc.skin[0] = sc.skin[1] = sc.skin[2] = 0.8f;
     for (k = 0; k < 3; k++) {
@@ -926,7 +927,6 @@ static void companion_view(view *w, const view *v, double up, double smaller)
 typedef struct companions {
     view w[NCOMPANION];
     unsigned char grey[NCOMPANION][VIEW_SIZE * VIEW_SIZE];
-    float rgba[VIEW_SIZE * VIEW_SIZE * 4]; /* the read-back's scratch */
     tool_dlib_face face[NCOMPANION];
     int drawn[NCOMPANION];                 /* 1 drawn; 0 not (why[i] says why) */
     int found[NCOMPANION];                 /* tool_dlib_find's answer: 1, 0, -1 (why[i]) */
@@ -1000,7 +1000,9 @@ static void companions_run(companions *cs, tool_dlib *d, const fsp_scan *s, int 
             pthread_mutex_destroy(&cs->lock);
     }
     for (i = 1; i < NCOMPANION; i++) {
-        int ok = draw_to(cs->grey[i], NULL, cs->rgba, NULL, s, &cs->w[i], color, cs->why[i], sizeof cs->why[i]) == 0;
+        /* the read-back's scratch: the views' own (their pictures are converted; its pages
+         * are mapped already, where fresh ones cost a page fault each) */
+        int ok = draw_to(cs->grey[i], NULL, g_shot.rgba, NULL, s, &cs->w[i], color, cs->why[i], sizeof cs->why[i]) == 0;
         tool_time_mark("detect: companion drawn");
         cs->drawn[i] = ok;
         if (threaded) {
