@@ -634,6 +634,61 @@ static void dlib_finds_frans_points_with_and_without_colour(void **state)
     free(s);
 }
 
+/* The companions' pictures are searched on a second thread beside the drawing one; the
+ * serial path (where the thread cannot start) searches them on the drawing thread. Both
+ * give the same detection, byte for byte: the points, each view's points in the final
+ * picture, the confidences, the score and the views counted. On Fran (her 49 x 45 grid,
+ * with colour and grey: the sanitizer pass runs these too) and on the shipped ICT head,
+ * whose every companion shows the face (so the threads' answers all reach the median). */
+static void same_detection(const tool_detection *a, const tool_detection *b)
+{
+    assert_int_equal(a->median_of, b->median_of);
+    assert_int_equal(a->views, b->views);
+    assert_memory_equal(a->views68, b->views68, (size_t)a->median_of * sizeof a->views68[0]);
+    assert_memory_equal(a->px68, b->px68, sizeof a->px68);
+    assert_memory_equal(a->p68, b->p68, sizeof a->p68);
+    assert_memory_equal(a->conf68, b->conf68, sizeof a->conf68);
+    assert_memory_equal(&a->found, &b->found, sizeof a->found);
+    assert_memory_equal(&a->score, &b->score, sizeof a->score);
+}
+
+static void dlib_companions_on_a_second_thread_give_the_serial_points(void **state)
+{
+    lmtruth t;
+    tool_detection par, ser;
+    tool_detect_opts o = dlib_opts();
+    fsp_scan *s;
+    int grey;
+    (void)state;
+    if (!have_dlib() || !have_file("data/fran/fran.fsl"))
+        skip();
+    s = lmtruth_fran(&t, "data/fran");
+    assert_non_null(s);
+    for (grey = 0; grey < 2; grey++) {
+        o.no_color = grey;
+        o.serial = 0;
+        test_poison(&par, sizeof par);
+        test_poison(&ser, sizeof ser);
+        assert_int_equal(tool_detect(&par, s, &o, "fran"), 0);
+        o.serial = 1;
+        assert_int_equal(tool_detect(&ser, s, &o, "fran"), 0);
+        print_message("fran%s: median of %d views, %d drawn\n", grey ? " (grey)" : "", par.median_of, par.views);
+        assert_true(par.median_of >= 2);
+        same_detection(&par, &ser);
+    }
+    free(s);
+    if (!have_file(ICT_HEAD) || plain_pass_only())
+        return;
+    s = ict_head(&t, ICT_HEAD);
+    o = dlib_opts();
+    assert_int_equal(tool_detect(&par, s, &o, ICT_HEAD), 0);
+    o.serial = 1;
+    assert_int_equal(tool_detect(&ser, s, &o, ICT_HEAD), 0);
+    assert_int_equal(par.median_of, TOOL_DLIB_VIEWS);
+    same_detection(&par, &ser);
+    free(s);
+}
+
 /* Eye openings as holes: the scanner's rays there reach deep inside the head. The view
  * looks into them; the lid points must stay on the surface around the opening. */
 static void dlib_keeps_the_points_of_eyes_modelled_as_holes_on_the_surface(void **state)
@@ -843,6 +898,7 @@ int main(void)
         cmocka_unit_test(dlib_view_direction_ignores_two_points_carried_into_the_mouth),
         cmocka_unit_test(dlib_refines_only_the_features_named),
         cmocka_unit_test(dlib_finds_frans_points_with_and_without_colour),
+        cmocka_unit_test(dlib_companions_on_a_second_thread_give_the_serial_points),
         cmocka_unit_test(dlib_keeps_the_points_of_eyes_modelled_as_holes_on_the_surface),
         cmocka_unit_test(dlib_refuses_non_faces),
         cmocka_unit_test(dlib_wrapper_names_a_missing_or_corrupt_model),

@@ -987,7 +987,7 @@ static void companions_run(companions *cs, tool_dlib *d, const fsp_scan *s, int 
     for (i = 0; i < NCOMPANION; i++) {
         cs->drawn[i] = 0;
         cs->found[i] = -1;
-        snprintf(cs->why[i], sizeof cs->why[i], "not drawn");
+        snprintf(cs->why[i], sizeof cs->why[i], "a companion picture was not searched");
     }
     if (!serial && pthread_mutex_init(&cs->lock, NULL) == 0) {
         if (pthread_cond_init(&cs->more, NULL) == 0) {
