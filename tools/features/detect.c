@@ -867,9 +867,15 @@ static void frame_points(view *v, const pass *ps)
     }
 }
 
-/* One view: draw, find the face, carry it to the surface. 1 found, 0 none, -1 error. */
-static int look(pass *ps, const fsp_scan *s, const view *v, int color, shot *sh, projected *pr, char *why,
-                size_t whylen)
+static void companions_begin(const fsp_scan *s, const view *v, int color, int serial);
+static void companions_drop(void);
+
+/* One view: draw, find the face, carry it to the surface. 1 found, 0 none, -1 error. With
+ * `final` (the final view), its companions are drawn as soon as it is, and searched beside
+ * its own search (companions_begin; median_of_views takes them, companions_drop drops
+ * them). */
+static int look(pass *ps, const fsp_scan *s, const view *v, int color, shot *sh, projected *pr,
+                const tool_detect_opts *final, char *why, size_t whylen)
 {
     tool_dlib *d = dlib_get();
     int f;
@@ -880,6 +886,8 @@ static int look(pass *ps, const fsp_scan *s, const view *v, int color, shot *sh,
     if (draw(sh, s, v, color, why, whylen) != 0)
         return -1;
     tool_time_mark("detect: view drawn");
+    if (final)
+        companions_begin(s, v, color, final->serial);
     f = tool_dlib_find(d, sh->grey, VIEW_SIZE, VIEW_SIZE, &ps->face, why, whylen);
     tool_time_mark("detect: dlib found");
     if (f <= 0)
@@ -903,13 +911,18 @@ static int look(pass *ps, const fsp_scan *s, const view *v, int color, shot *sh,
 #define COMPANION_SMALLER 1.25
 #define NCOMPANION TOOL_DLIB_VIEWS
 
+/* The companions, in the order the median takes them (0 is the view itself): the light's
+ * degrees above the view direction and how many times smaller the face is. */
+static const double light_up[NCOMPANION] = { 40, 40, LIGHT_UP_2, LIGHT_UP_2 };
+static const double smaller[NCOMPANION] = { 1, COMPANION_SMALLER, 1, COMPANION_SMALLER };
+
 /* The view v with companion light `up` (degrees above the view direction) and the face
- * `smaller` times smaller in the picture. */
-static void companion_view(view *w, const view *v, double up, double smaller)
+ * `times` times smaller in the picture. */
+static void companion_view(view *w, const view *v, double up, double times)
 {
     double a = up * PI / 180;
     *w = *v;
-    w->radius = v->radius * smaller;
+    w->radius = v->radius * times;
     w->light[0] = 0;
     w->light[1] = sin(a);
     w->light[2] = cos(a);
@@ -936,6 +949,9 @@ typedef struct companions {
     pthread_mutex_t lock;
     pthread_cond_t more;
     int ready, next, closed;
+    view v;                                /* the view they are companions of */
+    int started, threaded;                 /* companions_start ran; with the thread side */
+    pthread_t side;
 } companions;
 
 static companions g_companions;
@@ -975,28 +991,33 @@ static void *companion_searcher(void *arg)
     return NULL;
 }
 
-/* Draws the companions cs->w[1 ..] of the scan and searches them (d: the drawing thread's
- * detector): on return every slot's drawn, found, face and why are set, up to the first
- * picture that could not be drawn (the slots after it are left undrawn). */
-static void companions_run(companions *cs, tool_dlib *d, const fsp_scan *s, int color, int serial)
+/* Starts v's companions (the views light_up[i], smaller[i] of v, i = 1 ..): the second
+ * thread started unless serial, then every picture drawn, handed to it as it is drawn.
+ * Without the thread the pictures are searched by companions_end. A picture that could not
+ * be drawn ends the drawing (its slot says why; those after it stay undrawn). */
+static void companions_start(companions *cs, const fsp_scan *s, const view *v, int color, int serial)
 {
-    pthread_t side;
-    int i, threaded = 0;
+    int i;
+    cs->v = *v;
+    cs->started = 1;
+    cs->threaded = 0;
     cs->ready = cs->next = 1;
     cs->closed = 0;
     for (i = 0; i < NCOMPANION; i++) {
         cs->drawn[i] = 0;
         cs->found[i] = -1;
         snprintf(cs->why[i], sizeof cs->why[i], "a companion picture was not searched");
+        if (i > 0)
+            companion_view(&cs->w[i], v, light_up[i], smaller[i]);
     }
     if (!serial && pthread_mutex_init(&cs->lock, NULL) == 0) {
         if (pthread_cond_init(&cs->more, NULL) == 0) {
-            if (pthread_create(&side, NULL, companion_searcher, cs) == 0)
-                threaded = 1;
+            if (pthread_create(&cs->side, NULL, companion_searcher, cs) == 0)
+                cs->threaded = 1;
             else
                 pthread_cond_destroy(&cs->more);
         }
-        if (!threaded)
+        if (!cs->threaded)
             pthread_mutex_destroy(&cs->lock);
     }
     for (i = 1; i < NCOMPANION; i++) {
@@ -1005,26 +1026,56 @@ static void companions_run(companions *cs, tool_dlib *d, const fsp_scan *s, int 
         int ok = draw_to(cs->grey[i], NULL, g_shot.rgba, NULL, s, &cs->w[i], color, cs->why[i], sizeof cs->why[i]) == 0;
         tool_time_mark("detect: companion drawn");
         cs->drawn[i] = ok;
-        if (threaded) {
+        if (cs->threaded) {
             pthread_mutex_lock(&cs->lock);
             if (ok)
                 cs->ready = i + 1;
             cs->closed = !ok || i + 1 == NCOMPANION;
             pthread_cond_signal(&cs->more);
             pthread_mutex_unlock(&cs->lock);
-        } else if (ok) {
-            companion_search(cs, d, i);
         }
         if (!ok)
             break;
     }
-    if (threaded) {
-        while ((i = companion_take(cs, 0)) >= 0)
+}
+
+/* Ends what companions_start began: the pictures no thread took searched here with d, the
+ * drawing thread's detector, and the second thread joined; on return every drawn slot's
+ * found, face and why are set. d NULL: the pictures are not wanted (the view showed no
+ * sure face): no more are searched, the thread is joined. Nothing when none started. */
+static void companions_end(companions *cs, tool_dlib *d)
+{
+    int i;
+    if (!cs->started)
+        return;
+    cs->started = 0;
+    if (!cs->threaded) {
+        for (i = 1; d && i < NCOMPANION && cs->drawn[i]; i++)
             companion_search(cs, d, i);
-        pthread_join(side, NULL);
-        pthread_cond_destroy(&cs->more);
-        pthread_mutex_destroy(&cs->lock);
+        return;
     }
+    if (!d) {
+        pthread_mutex_lock(&cs->lock);
+        cs->next = cs->ready;
+        cs->closed = 1;
+        pthread_mutex_unlock(&cs->lock);
+    }
+    while (d && (i = companion_take(cs, 0)) >= 0)
+        companion_search(cs, d, i);
+    pthread_join(cs->side, NULL);
+    pthread_cond_destroy(&cs->more);
+    pthread_mutex_destroy(&cs->lock);
+}
+
+static void companions_begin(const fsp_scan *s, const view *v, int color, int serial)
+{
+    companions_end(&g_companions, NULL);
+    companions_start(&g_companions, s, v, color, serial);
+}
+
+static void companions_drop(void)
+{
+    companions_end(&g_companions, NULL);
 }
 
 /* The median of x[0..n), n <= NCOMPANION, in place (sorted). */
@@ -1048,8 +1099,6 @@ static int median_of_views(pass *ps, const fsp_scan *s, const view *v, const sho
                            int serial, double spread[68], double views[NCOMPANION][68][2], int *drawn, char *why,
                            size_t whylen)
 {
-    static const double light_up[NCOMPANION] = { 40, 40, LIGHT_UP_2, LIGHT_UP_2 };
-    static const double smaller[NCOMPANION] = { 1, COMPANION_SMALLER, 1, COMPANION_SMALLER };
     double pts[NCOMPANION][68][2], col[NCOMPANION], px = 2 * v->radius / VIEW_SIZE;
     tool_dlib *d = dlib_get();
     companions *cs = &g_companions;
@@ -1062,9 +1111,11 @@ static int median_of_views(pass *ps, const fsp_scan *s, const view *v, const sho
     }
     if (!d)
         return 1;
-    for (i = 1; i < NCOMPANION; i++)
-        companion_view(&cs->w[i], v, light_up[i], smaller[i]);
-    companions_run(cs, d, s, color, serial);
+    if (!cs->started || memcmp(&cs->v, v, sizeof *v) != 0) { /* not started with the view's search */
+        companions_end(cs, NULL);
+        companions_start(cs, s, v, color, serial);
+    }
+    companions_end(cs, d);
     for (i = 1; i < NCOMPANION; i++) {
         const tool_dlib_face face = cs->face[i];
         double cx, cy;
@@ -1241,6 +1292,8 @@ static int dlib_points(tool_detection *out, const fsp_scan *s, const tool_detect
     pass *p1 = NULL, *p2 = NULL;
     view front, v1, v2;
     int color = s->has_color && !o->no_color, k, t, f = 0, rc = -1, final = 0;
+    /* the final view's companions, for the median (median_of_views) */
+    const tool_detect_opts *with = o->quick || o->one_view ? NULL : o;
     double iod, best = -HUGE_VAL, spread[68];
     size_t n = (size_t)s->rows * (size_t)s->cols;
     memset(&pr, 0, sizeof pr);
@@ -1284,13 +1337,14 @@ static int dlib_points(tool_detection *out, const fsp_scan *s, const tool_detect
                 p1->face.score = guide->score;
                 face_view(&v2, &v1, p1);
                 out->views++;
-                f = look(p2, s, &v2, color, sh, &pr, why, whylen);
+                f = look(p2, s, &v2, color, sh, &pr, with, why, whylen);
                 if (f < 0)
                     goto done;
                 if (f > 0 && p2->face.score >= TOOL_DLIB_MIN_SCORE) {
                     final = 1;
                     goto found;
                 }
+                companions_drop();
                 f = 0;
             }
         }
@@ -1302,7 +1356,7 @@ static int dlib_points(tool_detection *out, const fsp_scan *s, const tool_detect
         if (frame_all(&v1, s) != 0)
             continue; /* seen edge-on: nothing to draw from there */
         out->views++;
-        f = look(p1, s, &v1, color, sh, &pr, why, whylen);
+        f = look(p1, s, &v1, color, sh, &pr, NULL, why, whylen);
         if (f < 0)
             goto done;
     }
@@ -1319,10 +1373,11 @@ static int dlib_points(tool_detection *out, const fsp_scan *s, const tool_detect
         goto found;
     }
     out->views++;
-    f = look(p2, s, &v2, color, sh, &pr, why, whylen);
+    f = look(p2, s, &v2, color, sh, &pr, with, why, whylen);
     if (f < 0)
         goto done;
     if (f == 0) { /* the first view's points stand */
+        companions_drop();
         *p2 = *p1;
         v2 = v1;
         if (draw(sh, s, &v1, color, why, whylen) != 0)
@@ -1408,6 +1463,7 @@ found:
     }
     rc = 0;
 done:
+    companions_drop(); /* started for a view whose median was not taken */
     free(pr.x);
     free(pr.y);
     free(pr.d);
