@@ -122,6 +122,7 @@ extern "C" tool_dlib *tool_dlib_open(const char *model, char *err, size_t errlen
                     sp = new dlib::shape_predictor;
                     tool_time_mark("model: reading the file");
                     dlib::deserialize(path) >> *sp;
+                    tool_time_mark("model: shape model read");
                 } catch (const std::exception &e) {
                     bad = e.what();
                 } catch (...) {
