@@ -45,9 +45,23 @@
  * the separable path A = Nu ⊗ Nw and the pivots are the products of the pivots of the
  * two small matrices, so the test costs nothing there when no point is dropped.
  *
+ * The floor: control points the data barely cover. A control point can pass the pivot
+ * test and still rest on a few samples at the far edge of its support (a scan cut inside
+ * the mask's outer knot span); least squares then follows those samples and the surface
+ * beyond them swings out. Its coverage is A[i][i] / tr(A) against the share samples
+ * spread evenly over the domain would give it, ∫B_r² ∫B_c² / (Σ_r' ∫B_r'² Σ_c' ∫B_c'²)
+ * over u in [0, 10] and w in [0, 13] (1 for even samples, 0 for an empty support). With
+ * auto, every stencil a_k of S that touches a control point of coverage below
+ * c0 = FSP_FIT_FLOOR_COVERAGE (fsp_fit_desc.floor_coverage) is added as
+ * FSP_FIT_FLOOR_LAMBDA σ ω_k a_k a_kᵀ, ω_k the largest (1 - coverage / c0) of its control
+ * points; where every coverage is at least c0 nothing is added and the fit is the one
+ * described below, bit for bit. The pivots, the counts and the refusals are those of A
+ * alone.
+ *
  * The smoothness of a fit (fsp_fit_desc.smooth):
- *   auto (0, the default)  λ = 0, the plain least-squares fit B = (CᵀWC)⁻¹ CᵀWD, when the
- *              data decide every control point; a complete grid with separable parameters
+ *   auto (0, the default)  λ = 0, the plain least-squares fit B = (CᵀWC)⁻¹ CᵀWD (with the
+ *              floor above where it applies), when the data decide every control
+ *              point; a complete grid with separable parameters
  *              then takes the separable path (two small systems). Otherwise
  *              λ = FSP_FIT_SMOOTH_DEFAULT on the whole net, on the band. The fit is
  *              refused with FSP_E_TOO_FEW_POINTS, the mask left as it was, when the grid
@@ -116,6 +130,12 @@
  * 4 x 5 control points). */
 #define FSP_FIT_AUTO_PIVOT 1e-3
 #define FSP_FIT_AUTO_MAX_UNDETERMINED 20
+/* The floor (see above): auto smooths, locally, the control points whose support holds
+ * less than FSP_FIT_FLOOR_COVERAGE of the data that samples spread evenly over the domain
+ * would give it, with the thin-plate stencils that touch them at λ up to
+ * FSP_FIT_FLOOR_LAMBDA (weighing the term like the data on the average control point). */
+#define FSP_FIT_FLOOR_COVERAGE 0.1
+#define FSP_FIT_FLOOR_LAMBDA 1.0
 /* Half-width (knot spans, max norm in (u, w)) of the region around each pinned feature
  * that parameter correction leaves alone, when fsp_fit_desc.hold_radius is 0: the square
  * of one knot span centred on each feature. */
@@ -147,6 +167,18 @@ typedef enum fsp_fit_path {
     FSP_FIT_GENERAL
 } fsp_fit_path;
 
+/* fsp_fit_desc.round_fn: called by fsp_fit_grid after the fit before correction
+ * (round 0) and after each correction round k, with that round's surface (`mask`: the
+ * output's trims and texture, the round's control points) and the samples' parameters it
+ * was fitted at (`uw`, one (u, w) pair per sample, r * cols + c). Both are valid only
+ * during the call and must not be changed; the fit goes on when it returns. It sees what
+ * report.round[k] measures (fsp_fit_errors_compute on `mask` with `uw` gives those
+ * figures), so a caller can measure the rounds elsewhere, e.g. on another thread, and
+ * run the fit itself with skip_errors. A fit that fails after some rounds has called it
+ * for those rounds. */
+typedef void (*fsp_fit_round_fn)(void *user, int round, const fsp_mask *mask,
+                                 const fsp_real (*uw)[2]);
+
 typedef struct fsp_fit_desc {
     fsp_fit_path path;
     int corrections;         /* rounds of parameter correction, 0..FSP_FIT_MAX_CORRECTIONS */
@@ -159,6 +191,14 @@ typedef struct fsp_fit_desc {
                               * negative: correct every sample */
     int coarse;              /* the first round's coarse stage: 0 where the grid is large
                               * enough (see above); negative: never */
+    fsp_real (*uw_out)[2];   /* NULL, or rows * cols (u, w) pairs (r * cols + c) that get,
+                              * on success only, the parameters the returned mask was
+                              * fitted at: the corrected ones after the last correction
+                              * round (held and invalid samples keep the given ones) */
+    fsp_fit_round_fn round_fn; /* NULL, or called after every round (see above) */
+    void *round_user;          /* round_fn's first argument */
+    fsp_real floor_coverage;   /* auto's floor (see above): 0: FSP_FIT_FLOOR_COVERAGE;
+                                * negative: no floor; at most 1 */
 } fsp_fit_desc;
 
 /* Error figures in the scan's units, over the valid samples (weight > 0). */
@@ -183,6 +223,10 @@ typedef struct fsp_fit_report {
     int auto_refuses;
     /* round[0] is the fit before any correction, round[k] after k corrections. */
     fsp_fit_errors round[FSP_FIT_MAX_CORRECTIONS + 1];
+    /* The floor (see above), in the solve that gave the returned mask: */
+    int floored;                       /* control points of coverage below FSP_FIT_FLOOR_COVERAGE
+                                        * (auto only; 0 for an explicit λ or none) */
+    fsp_real min_coverage;             /* the smallest coverage of a control point's support */
 } fsp_fit_report;
 
 /* Scratch bytes fsp_fit_grid needs for a grid of scan->rows x scan->cols. */
