@@ -301,8 +301,11 @@ static int frame_all(view *v, const fsp_scan *s)
     return isfinite(v->radius) && v->radius > 0 ? 0 : -1;
 }
 
-/* Draws the scan seen by v into sh. 0, or -1 with why. */
-static int draw(shot *sh, const fsp_scan *s, const view *v, int color, char *why, size_t whylen)
+/* Draws the scan seen by v: the grey picture into grey, and where they are not NULL the
+ * colour picture into rgb and the depths into z; rgba is the read-back's scratch. 0, or -1
+ * with why. */
+static int draw_to(unsigned char *grey, unsigned char *rgb, float *rgba, float *z, const fsp_scan *s,
+                   const view *v, int color, char *why, size_t whylen)
 {
     fsp_renderer *r = renderer_get(why, whylen);
     fsp_scene sc;
@@ -316,6 +319,7 @@ static int draw(shot *sh, const fsp_scan *s, const view *v, int color, char *why
     sc.scan = s;
     sc.scan_only = 1;
     sc.scan_color = color;
+    sc.no_depth = !z;
     sc.lambert = 1;
     sc.skin[0] = sc.skin[1] = sc.skin[2] = 0.8f;
     for (k = 0; k < 3; k++) {
@@ -332,8 +336,8 @@ static int draw(shot *sh, const fsp_scan *s, const view *v, int color, char *why
     if (res == FSP_OK) {
         img.width = img.height = VIEW_SIZE;
         img.kind = FSP_PIXEL_F32;
-        img.rgba = sh->rgba;
-        img.z = sh->z;
+        img.rgba = rgba;
+        img.z = z;
         res = fsp_renderer_read(r, &img, NULL);
     }
     if (res != FSP_OK) {
@@ -341,16 +345,25 @@ static int draw(shot *sh, const fsp_scan *s, const view *v, int color, char *why
         return -1;
     }
     for (i = 0; i < VIEW_SIZE * VIEW_SIZE; i++) {
+        unsigned char b[3];
         double g = 0;
         for (k = 0; k < 3; k++) {
-            double c = sh->rgba[4 * i + k];
+            double c = rgba[4 * i + k];
             c = c > 0 ? (c < 1 ? c : 1) : 0;
-            sh->rgb[3 * i + k] = (unsigned char)(255 * c + 0.5);
+            b[k] = (unsigned char)(255 * c + 0.5);
         }
-        g = 0.299 * sh->rgb[3 * i] + 0.587 * sh->rgb[3 * i + 1] + 0.114 * sh->rgb[3 * i + 2];
-        sh->grey[i] = (unsigned char)(g + 0.5);
+        if (rgb)
+            memcpy(rgb + 3 * i, b, sizeof b);
+        g = 0.299 * b[0] + 0.587 * b[1] + 0.114 * b[2];
+        grey[i] = (unsigned char)(g + 0.5);
     }
     return 0;
+}
+
+/* Draws the scan seen by v into sh (grey, colour and depth). 0, or -1 with why. */
+static int draw(shot *sh, const fsp_scan *s, const view *v, int color, char *why, size_t whylen)
+{
+    return draw_to(sh->grey, sh->rgb, sh->rgba, sh->z, s, v, color, why, whylen);
 }
 
 /* The views' renderer made ready beside other work, in two parts, neither of which
@@ -874,9 +887,15 @@ static void frame_points(view *v, const pass *ps)
     }
 }
 
-/* One view: draw, find the face, carry it to the surface. 1 found, 0 none, -1 error. */
-static int look(pass *ps, const fsp_scan *s, const view *v, int color, shot *sh, projected *pr, char *why,
-                size_t whylen)
+static void companions_begin(const fsp_scan *s, const view *v, const unsigned char *grey, int color, int serial);
+static void companions_drop(void);
+
+/* One view: draw, find the face, carry it to the surface. 1 found, 0 none, -1 error. With
+ * `final` (the final view), its other searches for the median start as soon as it is
+ * drawn, and its companion is drawn, beside its own search (companions_begin;
+ * median_of_views takes them, companions_drop drops them). */
+static int look(pass *ps, const fsp_scan *s, const view *v, int color, shot *sh, projected *pr,
+                const tool_detect_opts *final, char *why, size_t whylen)
 {
     tool_dlib *d = dlib_get();
     int f;
@@ -887,6 +906,8 @@ static int look(pass *ps, const fsp_scan *s, const view *v, int color, shot *sh,
     if (draw(sh, s, v, color, why, whylen) != 0)
         return -1;
     tool_time_mark("detect: view drawn");
+    if (final)
+        companions_begin(s, v, sh->grey, color, final->serial);
     f = tool_dlib_find(d, sh->grey, VIEW_SIZE, VIEW_SIZE, &ps->face, why, whylen);
     tool_time_mark("detect: dlib found");
     if (f <= 0)
@@ -926,7 +947,210 @@ static const picture_in_median in_median[TOOL_DLIB_PICTURES] = {
     { LIGHT_UP_2, COMPANION_SMALLER, 1, 1 },
 };
 
-static shot g_companion;
+/* The searches in_median names beside the view's own. */
+#define NSEARCH (TOOL_DLIB_VIEWS - 1)
+
+/* The view v with companion light `up` (degrees above the view direction) and the face
+ * `times` times smaller in the picture. */
+static void companion_view(view *w, const view *v, double up, double times)
+{
+    double a = up * PI / 180;
+    *w = *v;
+    w->radius = v->radius * times;
+    w->light[0] = 0;
+    w->light[1] = sin(a);
+    w->light[2] = cos(a);
+}
+
+/* The final view's other searches (in_median's, but the view's own) and the companion
+ * pictures they search. The view's picture is there as soon as it is drawn; the drawing
+ * thread then draws the companions, with the views' renderer (it stays on that thread,
+ * which has drawn at this size before: see warm_draw), the grey picture alone. A second
+ * thread with a face detector of its own (dlib's is not shared between threads; the shape
+ * model is) takes the searches as their pictures are there, beside the drawing thread's
+ * drawing and its search of the view; the drawing thread, done with those, takes what is
+ * left. Each search's answer goes to its own slot, in in_median's order, so the median
+ * sees the same faces in the same order whichever thread made which search. On one core,
+ * without the second thread (its start or its detector failed) or when asked for
+ * (`serial`), the drawing thread makes them all, with the same answers. */
+typedef struct companions {
+    view w[TOOL_DLIB_PICTURES];            /* picture i's view (0: the view itself) */
+    unsigned char grey[TOOL_DLIB_PICTURES][VIEW_SIZE * VIEW_SIZE]; /* the companions' (from 1) */
+    const unsigned char *pic[TOOL_DLIB_PICTURES]; /* picture i: 0 the view's own (the shot's,
+                                            * not written while started), then grey[i] */
+    int drawn[TOOL_DLIB_PICTURES];         /* 1 drawn; 0 not (draw_why[i] says why) */
+    char draw_why[TOOL_DLIB_PICTURES][300];
+    int nsearch;                           /* the searches, in the median's order: */
+    int picture[NSEARCH], mirrored[NSEARCH]; /* which picture, searched mirrored or not */
+    tool_dlib_face face[NSEARCH];
+    int found[NSEARCH];                    /* tool_dlib_find's answer: 1, 0, -1 (why[j]) */
+    char why[NSEARCH][300];
+    /* under lock: searches [0, ready) have their pictures; [0, next) taken by a searcher;
+     * closed: no more pictures will be drawn */
+    pthread_mutex_t lock;
+    pthread_cond_t more;
+    int ready, next, closed;
+    view v;                                /* the view they are companions of */
+    int started, threaded;                 /* companions_start ran; with the thread side */
+    pthread_t side;
+} companions;
+
+static companions g_companions;
+/* The second thread's face detector, opened by it the first time (kept for the process,
+ * as g_dlib is: `au learn` detects on many grids). */
+static tool_dlib *g_dlib_side;
+
+/* The next search whose picture is there and which no searcher took, waiting for one while
+ * more pictures may come (wait) or not; -1 when none is left. */
+static int companion_take(companions *cs, int wait)
+{
+    int j = -1;
+    pthread_mutex_lock(&cs->lock);
+    while (wait && cs->next >= cs->ready && !cs->closed)
+        pthread_cond_wait(&cs->more, &cs->lock);
+    if (cs->next < cs->ready)
+        j = cs->next++;
+    pthread_mutex_unlock(&cs->lock);
+    return j;
+}
+
+static void companion_search(companions *cs, tool_dlib *d, int j)
+{
+    const unsigned char *grey = cs->pic[cs->picture[j]];
+    if (cs->mirrored[j])
+        cs->found[j] = tool_dlib_find_mirrored(d, grey, VIEW_SIZE, VIEW_SIZE, &cs->face[j], cs->why[j],
+                                               sizeof cs->why[j]);
+    else
+        cs->found[j] = tool_dlib_find(d, grey, VIEW_SIZE, VIEW_SIZE, &cs->face[j], cs->why[j], sizeof cs->why[j]);
+    tool_time_mark(cs->mirrored[j] ? "detect: mirror found" : "detect: companion found");
+}
+
+static void *companion_searcher(void *arg)
+{
+    companions *cs = arg;
+    char err[600];
+    int j;
+    if (!g_dlib_side && !(g_dlib_side = tool_dlib_open(NULL, err, sizeof err)))
+        return NULL; /* the drawing thread makes them all */
+    while ((j = companion_take(cs, 1)) >= 0)
+        companion_search(cs, g_dlib_side, j);
+    return NULL;
+}
+
+/* The searches [0, n) whose pictures are 0 .. i. */
+static int searches_up_to(const companions *cs, int i)
+{
+    int j = 0;
+    while (j < cs->nsearch && cs->picture[j] <= i)
+        j++;
+    return j;
+}
+
+/* Starts the searches of v, whose picture `grey` is drawn (the view's shot: not written
+ * again until companions_end): the second thread started unless serial and handed the
+ * view's own searches, then every companion drawn (in_median's from 1) and handed to it as
+ * it is drawn. Without the thread the searches are made by companions_end. A picture that
+ * could not be drawn ends the drawing (its draw_why says why; those after it stay
+ * undrawn). */
+static void companions_start(companions *cs, const fsp_scan *s, const view *v, const unsigned char *grey, int color,
+                             int serial)
+{
+    int i, j;
+    cs->v = *v;
+    cs->started = 1;
+    cs->threaded = 0;
+    cs->nsearch = 0;
+    for (i = 0; i < TOOL_DLIB_PICTURES; i++) {
+        const picture_in_median *c = &in_median[i];
+        cs->drawn[i] = i == 0;
+        cs->pic[i] = i == 0 ? grey : cs->grey[i];
+        snprintf(cs->draw_why[i], sizeof cs->draw_why[i], "a picture of the final view was not drawn");
+        companion_view(&cs->w[i], v, c->light_up, c->smaller);
+        if (c->plain && cs->nsearch < NSEARCH) {
+            cs->picture[cs->nsearch] = i;
+            cs->mirrored[cs->nsearch++] = 0;
+        }
+        if (c->mirrored && cs->nsearch < NSEARCH) {
+            cs->picture[cs->nsearch] = i;
+            cs->mirrored[cs->nsearch++] = 1;
+        }
+    }
+    for (j = 0; j < cs->nsearch; j++) {
+        cs->found[j] = -1;
+        snprintf(cs->why[j], sizeof cs->why[j], "a picture of the final view was not searched");
+    }
+    cs->next = 0;
+    cs->ready = searches_up_to(cs, 0);
+    cs->closed = TOOL_DLIB_PICTURES < 2;
+    if (!serial && pthread_mutex_init(&cs->lock, NULL) == 0) {
+        if (pthread_cond_init(&cs->more, NULL) == 0) {
+            if (pthread_create(&cs->side, NULL, companion_searcher, cs) == 0)
+                cs->threaded = 1;
+            else
+                pthread_cond_destroy(&cs->more);
+        }
+        if (!cs->threaded)
+            pthread_mutex_destroy(&cs->lock);
+    }
+    for (i = 1; i < TOOL_DLIB_PICTURES; i++) {
+        /* the read-back's scratch: the views' own (their pictures are converted; its pages
+         * are mapped already, where fresh ones cost a page fault each) */
+        int ok = draw_to(cs->grey[i], NULL, g_shot.rgba, NULL, s, &cs->w[i], color, cs->draw_why[i],
+                         sizeof cs->draw_why[i]) == 0;
+        tool_time_mark("detect: companion drawn");
+        cs->drawn[i] = ok;
+        if (cs->threaded) {
+            pthread_mutex_lock(&cs->lock);
+            if (ok)
+                cs->ready = searches_up_to(cs, i);
+            cs->closed = !ok || i + 1 == TOOL_DLIB_PICTURES;
+            pthread_cond_signal(&cs->more);
+            pthread_mutex_unlock(&cs->lock);
+        }
+        if (!ok)
+            break;
+    }
+}
+
+/* Ends what companions_start began: the searches no thread took made here with d, the
+ * drawing thread's detector, and the second thread joined; on return every search of a
+ * drawn picture has its found, face and why set. d NULL: the searches are not wanted (the
+ * view showed no sure face): no more are made, the thread is joined. Nothing when none
+ * started. */
+static void companions_end(companions *cs, tool_dlib *d)
+{
+    int j;
+    if (!cs->started)
+        return;
+    cs->started = 0;
+    if (!cs->threaded) {
+        for (j = 0; d && j < cs->nsearch && cs->drawn[cs->picture[j]]; j++)
+            companion_search(cs, d, j);
+        return;
+    }
+    if (!d) {
+        pthread_mutex_lock(&cs->lock);
+        cs->next = cs->ready;
+        cs->closed = 1;
+        pthread_mutex_unlock(&cs->lock);
+    }
+    while (d && (j = companion_take(cs, 0)) >= 0)
+        companion_search(cs, d, j);
+    pthread_join(cs->side, NULL);
+    pthread_cond_destroy(&cs->more);
+    pthread_mutex_destroy(&cs->lock);
+}
+
+static void companions_begin(const fsp_scan *s, const view *v, const unsigned char *grey, int color, int serial)
+{
+    companions_end(&g_companions, NULL);
+    companions_start(&g_companions, s, v, grey, color, serial);
+}
+
+static void companions_drop(void)
+{
+    companions_end(&g_companions, NULL);
+}
 
 /* The median of x[0..n), n <= NCOMPANION, in place (sorted). */
 static double median_in_place(double *x, int n)
@@ -935,55 +1159,50 @@ static double median_in_place(double *x, int n)
     return n % 2 ? x[n / 2] : 0.5 * (x[n / 2 - 1] + x[n / 2]);
 }
 
-/* Searches `grey`, a picture of the final view (ps: found in the view) with the face
- * `smaller` times smaller, as it is or mirrored; a sure face there whose box's centre,
+/* A search's answer (found: tool_dlib_find's, 1 or 0) in a picture of the final view (ps:
+ * found in the view) with the face `smaller` times smaller: a sure face whose box's centre,
  * mapped to the view's picture, lies in the view's own box gets its points, mapped there,
- * into pts[*n] and *n counted. 0, or -1 on an error (why). */
-static int search_picture(double pts[NCOMPANION][68][2], int *n, tool_dlib *d, const unsigned char *grey,
-                          double smaller, int mirrored, const pass *ps, char *why, size_t whylen)
+ * into pts[*n] and *n counted. */
+static void add_search(double pts[NCOMPANION][68][2], int *n, const tool_dlib_face *face, int found, double smaller,
+                       const pass *ps)
 {
-    tool_dlib_face face;
     double cx, cy;
-    int f, k, q;
-    if (mirrored)
-        f = tool_dlib_find_mirrored(d, grey, VIEW_SIZE, VIEW_SIZE, &face, why, whylen);
-    else
-        f = tool_dlib_find(d, grey, VIEW_SIZE, VIEW_SIZE, &face, why, whylen);
-    tool_time_mark(mirrored ? "detect: mirror found" : "detect: companion found");
-    if (f < 0)
-        return -1;
-    if (f == 0 || face.score < TOOL_DLIB_MIN_SCORE || *n >= NCOMPANION)
-        return 0;
+    int k, q;
+    if (found <= 0 || face->score < TOOL_DLIB_MIN_SCORE || *n >= NCOMPANION)
+        return;
     /* the same face: its box's centre, in v's picture, inside the view's own box */
-    cx = 0.5 * VIEW_SIZE + (0.5 * (face.box[0] + face.box[2]) - 0.5 * VIEW_SIZE) * smaller;
-    cy = 0.5 * VIEW_SIZE + (0.5 * (face.box[1] + face.box[3]) - 0.5 * VIEW_SIZE) * smaller;
+    cx = 0.5 * VIEW_SIZE + (0.5 * (face->box[0] + face->box[2]) - 0.5 * VIEW_SIZE) * smaller;
+    cy = 0.5 * VIEW_SIZE + (0.5 * (face->box[1] + face->box[3]) - 0.5 * VIEW_SIZE) * smaller;
     if (!(cx > ps->face.box[0] && cx < ps->face.box[2] && cy > ps->face.box[1] && cy < ps->face.box[3]))
-        return 0;
+        return;
     /* pixel centres at i + 0.5 in both pictures */
     for (k = 0; k < 68; k++)
         for (q = 0; q < 2; q++)
-            pts[*n][k][q] = 0.5 * VIEW_SIZE + (face.pts[k][q] + 0.5 - 0.5 * VIEW_SIZE) * smaller - 0.5;
+            pts[*n][k][q] = 0.5 * VIEW_SIZE + (face->pts[k][q] + 0.5 - 0.5 * VIEW_SIZE) * smaller - 0.5;
     (*n)++;
-    return 0;
 }
 
-/* Draws v's companions, searches them and the mirrors in_median names, takes each of the
- * 68 points' median in v's picture over the searches where dlib found a sure face (ps,
- * found in v and drawn in sh, among them), and carries the median to the surface in sh.
- * The pictures share direction and centre, so a companion's pixel maps to v's by the ratio
- * of their half sides about the picture's centre; the median is taken there, in the
- * picture, before depth: each point is then carried once by to_surface's rules (openings,
- * the silhouette), and stays on the surface, where a component-wise median of 3-D points
- * on a curved face need not. spread[k] gets the rms distance of the searches' point k from
- * the median, in scan units. Returns the number of searches in the median (1: ps as it
- * was, spread 0), -1 on an error (why). *drawn counts the companions drawn. */
+/* Takes v's searches that in_median names beside its own (started with the view's search
+ * by companions_begin, or here: the companion drawn, the searches made on either thread,
+ * their answers in in_median's order), takes each of the 68 points' median in v's picture
+ * over the searches where dlib found a sure face (ps, found in v and drawn in sh, among
+ * them), and carries the median to the surface in sh. The pictures share direction and
+ * centre, so a companion's pixel maps to v's by the ratio of their half sides about the
+ * picture's centre; the median is taken there, in the picture, before depth: each point is
+ * then carried once by to_surface's rules (openings, the silhouette), and stays on the
+ * surface, where a component-wise median of 3-D points on a curved face need not.
+ * spread[k] gets the rms distance of the searches' point k from the median, in scan units.
+ * Returns the number of searches in the median (1: ps as it was, spread 0), -1 on an error
+ * (why). *drawn counts the companions drawn. */
 static int median_of_views(pass *ps, const fsp_scan *s, const view *v, const shot *sh, projected *pr, int color,
-                           double spread[68], double views[NCOMPANION][68][2], int *drawn, char *why, size_t whylen)
+                           int serial, double spread[68], double views[NCOMPANION][68][2], int *drawn, char *why,
+                           size_t whylen)
 {
     double pts[NCOMPANION][68][2], col[NCOMPANION], px = 2 * v->radius / VIEW_SIZE;
     tool_dlib *d = dlib_get();
+    companions *cs = &g_companions;
     pass keep = *ps;
-    int n = 1, i, k, q;
+    int n = 1, i, j, k, q;
     for (k = 0; k < 68; k++) {
         spread[k] = 0;
         for (q = 0; q < 2; q++)
@@ -991,25 +1210,24 @@ static int median_of_views(pass *ps, const fsp_scan *s, const view *v, const sho
     }
     if (!d)
         return 1;
-    for (i = 0; i < TOOL_DLIB_PICTURES; i++) {
-        const picture_in_median *c = &in_median[i];
-        const unsigned char *grey = sh->grey;
-        if (i > 0) {
-            view w = *v;
-            double a = c->light_up * PI / 180;
-            w.radius = v->radius * c->smaller;
-            w.light[0] = 0;
-            w.light[1] = sin(a);
-            w.light[2] = cos(a);
-            if (draw(&g_companion, s, &w, color, why, whylen) != 0)
-                return -1;
-            (*drawn)++;
-            grey = g_companion.grey;
+    if (!cs->started || memcmp(&cs->v, v, sizeof *v) != 0) { /* not started with the view's search */
+        companions_end(cs, NULL);
+        companions_start(cs, s, v, sh->grey, color, serial);
+    }
+    companions_end(cs, d);
+    for (i = 1; i < TOOL_DLIB_PICTURES; i++)
+        *drawn += cs->drawn[i];
+    for (j = 0; j < cs->nsearch; j++) {
+        int at = cs->picture[j];
+        if (!cs->drawn[at]) {
+            snprintf(why, whylen, "%s", cs->draw_why[at]);
+            return -1;
         }
-        if (c->plain && search_picture(pts, &n, d, grey, c->smaller, 0, ps, why, whylen) != 0)
+        if (cs->found[j] < 0) {
+            snprintf(why, whylen, "%s", cs->why[j]);
             return -1;
-        if (c->mirrored && search_picture(pts, &n, d, grey, c->smaller, 1, ps, why, whylen) != 0)
-            return -1;
+        }
+        add_search(pts, &n, &cs->face[j], cs->found[j], in_median[at].smaller, ps);
     }
     memcpy(views, pts, (size_t)n * sizeof pts[0]);
     if (n == 1)
@@ -1161,6 +1379,8 @@ static int dlib_points(tool_detection *out, const fsp_scan *s, const tool_detect
     pass *p1 = NULL, *p2 = NULL;
     view front, v1, v2;
     int color = s->has_color && !o->no_color, k, t, f = 0, rc = -1, final = 0;
+    /* the final view's companions, for the median (median_of_views) */
+    const tool_detect_opts *with = o->quick || o->one_view ? NULL : o;
     double iod, best = -HUGE_VAL, spread[68];
     size_t n = (size_t)s->rows * (size_t)s->cols;
     memset(&pr, 0, sizeof pr);
@@ -1204,13 +1424,14 @@ static int dlib_points(tool_detection *out, const fsp_scan *s, const tool_detect
                 p1->face.score = guide->score;
                 face_view(&v2, &v1, p1);
                 out->views++;
-                f = look(p2, s, &v2, color, sh, &pr, why, whylen);
+                f = look(p2, s, &v2, color, sh, &pr, with, why, whylen);
                 if (f < 0)
                     goto done;
                 if (f > 0 && p2->face.score >= TOOL_DLIB_MIN_SCORE) {
                     final = 1;
                     goto found;
                 }
+                companions_drop();
                 f = 0;
             }
         }
@@ -1222,7 +1443,7 @@ static int dlib_points(tool_detection *out, const fsp_scan *s, const tool_detect
         if (frame_all(&v1, s) != 0)
             continue; /* seen edge-on: nothing to draw from there */
         out->views++;
-        f = look(p1, s, &v1, color, sh, &pr, why, whylen);
+        f = look(p1, s, &v1, color, sh, &pr, NULL, why, whylen);
         if (f < 0)
             goto done;
     }
@@ -1239,10 +1460,11 @@ static int dlib_points(tool_detection *out, const fsp_scan *s, const tool_detect
         goto found;
     }
     out->views++;
-    f = look(p2, s, &v2, color, sh, &pr, why, whylen);
+    f = look(p2, s, &v2, color, sh, &pr, with, why, whylen);
     if (f < 0)
         goto done;
     if (f == 0) { /* the first view's points stand */
+        companions_drop();
         *p2 = *p1;
         v2 = v1;
         if (draw(sh, s, &v1, color, why, whylen) != 0)
@@ -1257,8 +1479,8 @@ found:
     out->median_of = 1;
     memcpy(out->views68[0], p2->face.pts, sizeof out->views68[0]);
     if (final && !o->quick && !o->one_view &&
-        (out->median_of = median_of_views(p2, s, &v2, sh, &pr, color, spread, out->views68, &out->views, why,
-                                          whylen)) < 0)
+        (out->median_of = median_of_views(p2, s, &v2, sh, &pr, color, o->serial, spread, out->views68, &out->views,
+                                          why, whylen)) < 0)
         goto done;
     memcpy(out->px68, p2->face.pts, sizeof out->px68);
     out->score = best;
@@ -1328,6 +1550,7 @@ found:
     }
     rc = 0;
 done:
+    companions_drop(); /* started for a view whose median was not taken */
     free(pr.x);
     free(pr.y);
     free(pr.d);
