@@ -809,6 +809,8 @@ fsp_real fspi_closest_newton(fspi_surface_eval eval, const void *ctx, const fsp_
         }
         su = -(c * gu - b * gw) / det;
         sw = -(a * gw - b * gu) / det;
+        if (fabs(su) + fabs(sw) < 1e-13)
+            break; /* converged: the whole step moves it less than the test below */
         for (tries = 0; tries < 12; tries++, step *= 0.5) {
             fsp_real nu = clampr(uu + step * su, 0, umax);
             fsp_real nw = clampr(ww + step * sw, 0, wmax), ne[3], nf, np[6][3];

@@ -761,23 +761,30 @@ static fsp_result solve_robust(const overlay_plan *q, const fsp_mask *m, const f
 /* The sum of squared distances from the valid samples whose given parameters uw lie in
  * rect (the trims' too: a fit's rms_closest counts them, and the overlays move the surface
  * over the holes as well) to the surface of m, each the smaller of the distance at uw and
- * that to its closest point from there (world: fsp_refine_resolve's for m), as a fit's
- * rms_closest measures them; n: how many. */
+ * that to its closest point (world: fsp_refine_resolve's for m), as a fit's rms_closest
+ * measures them; n: how many. The closest point's search starts from `from`, the
+ * refinement's last parameters of each sample (its closest points on the refined surface
+ * as the last correction left them): a few Newton steps from there, where the given
+ * parameters lag the skin by up to half a knot span. Every FSP_REFINE_GUARD_EVERY-th of
+ * those samples in grid order is measured: the rms is a guard's estimate, not a report's. */
 static fsp_real closest_sse(const int rect[4], const fsp_mask *m, const fsp_real *world,
-                            const fsp_scan *scan, const fsp_real (*uw)[2], int ns, int *n)
+                            const fsp_scan *scan, const fsp_real (*uw)[2], const fsp_real (*from)[2],
+                            int ns, int *n)
 {
     fsp_real sse = 0.0;
-    int s;
+    int s, seen = 0;
     *n = 0;
     for (s = 0; s < ns; s++) {
         fsp_real u = uw[s][0], w = uw[s][1], sp[6][3], e[3], d, dc;
         int c;
-        if (!scan->valid[s] || !in_rect(rect, uw[s]))
+        if (!scan->valid[s] || !in_rect(rect, uw[s]) || seen++ % FSP_REFINE_GUARD_EVERY)
             continue;
         refined_eval2(m, world, u, w, 0, sp);
         for (c = 0; c < 3; c++)
             e[c] = scan->xyz[s][c] - sp[0][c];
         d = sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
+        u = from[s][0];
+        w = from[s][1];
         project_refined(m, world, scan->xyz[s], &u, &w);
         refined_eval2(m, world, u, w, 0, sp);
         for (c = 0; c < 3; c++)
@@ -798,15 +805,15 @@ static fsp_real closest_sse(const int rect[4], const fsp_mask *m, const fsp_real
  * band, spent, holds at least 3 cols + 4 reals for each control point of the region's
  * largest overlay, and a region has one overlay a level); `world` is scratch. Returns 1 when it left the region out. */
 static int guard_region(const char *name, fsp_mask *m, fsp_real *world, fsp_real *save,
-                        const fsp_scan *scan, const fsp_params *params, fsp_real size,
-                        fsp_refine_report *rep)
+                        const fsp_scan *scan, const fsp_params *params, const fsp_real (*from)[2],
+                        fsp_real size, fsp_refine_report *rep)
 {
     fsp_real with, without;
     int rect[4], k, n, worse, used = 0;
     if (!fsp_refine_region_rect(name, 1, rect))
         return 0;
     fsp_refine_resolve(m, world);
-    with = closest_sse(rect, m, world, scan, (const fsp_real(*)[2])params->uw, scan->rows * scan->cols, &n);
+    with = closest_sse(rect, m, world, scan, (const fsp_real(*)[2])params->uw, from, scan->rows * scan->cols, &n);
     for (k = 0; k < m->noverlays; k++) {
         const fsp_overlay *o = &m->overlays[k];
         size_t bytes = sizeof m->ocp[0] * (size_t)(o->rows * o->cols);
@@ -817,7 +824,7 @@ static int guard_region(const char *name, fsp_mask *m, fsp_real *world, fsp_real
         used += o->rows * o->cols;
     }
     fsp_refine_resolve(m, world);
-    without = closest_sse(rect, m, world, scan, (const fsp_real(*)[2])params->uw, scan->rows * scan->cols, &n);
+    without = closest_sse(rect, m, world, scan, (const fsp_real(*)[2])params->uw, from, scan->rows * scan->cols, &n);
     with = n ? sqrt(with / (fsp_real)n) : 0.0;
     without = n ? sqrt(without / (fsp_real)n) : 0.0;
     worse = with > FSP_REFINE_WORSE * without + 1e-10 * size;
@@ -1012,7 +1019,8 @@ fsp_result fsp_refine_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params
         int left = 0;
         for (k = 0; k < 2; k++)
             if (d.regions & (1 << k))
-                left |= guard_region(names[k], &m, wk.world, wk.band, scan, params, size, &rep);
+                left |= guard_region(names[k], &m, wk.world, wk.band, scan, params,
+                                     (const fsp_real(*)[2])wk.uw, size, &rep);
         if (left) {
             resolve_exact(&m, wk.world);
             for (k = 0; k < rep.noverlays; k++) {

@@ -749,16 +749,18 @@ static void fit_does_not_fold_where_the_samples_lag_the_base_up_to_the_border(vo
     assert_true(rep.overlay[0].rms_after < 0.5 * rep.overlay[0].rms_before);
 }
 
-/* The rms distance from the valid samples with parameters in rect (the trims' too) to
- * their closest points on m (fsp_fit_project, fit.c's Newton, from their parameters; the
- * distance at the parameters where that is smaller), as a fit reports rms_closest. */
-static double rect_closest_rms(const fsp_mask *m, const int rect[4])
+/* The rms distance from the valid samples with parameters in rect (the trims' too; with
+ * `every` > 0 every every-th of them in grid order) to their closest points on m
+ * (fsp_fit_project, fit.c's Newton, from their parameters; the distance at the parameters
+ * where that is smaller), as a fit reports rms_closest. */
+static double rect_closest_rms(const fsp_mask *m, const int rect[4], int every)
 {
     double sse = 0.0;
-    int s, n = 0;
+    int s, n = 0, seen = 0;
     for (s = 0; s < scan.rows * scan.cols; s++) {
         fsp_real u = params.uw[s][0], w = params.uw[s][1], p[5], d, dc;
-        if (!scan.valid[s] || u < rect[0] || u > rect[1] || w < rect[2] || w > rect[3])
+        if (!scan.valid[s] || u < rect[0] || u > rect[1] || w < rect[2] || w > rect[3] ||
+            (every && seen++ % every))
             continue;
         fsp_mask_eval(m, u, w, p, NULL, NULL);
         d = sqrt((p[0] - scan.xyz[s][0]) * (p[0] - scan.xyz[s][0]) +
@@ -810,7 +812,7 @@ static void fit_leaves_out_an_overlay_that_pulls_the_surface_off_a_cavity(void *
     assert_ok(fsp_refine_fit(&guarded, &scan, &params, &desc, work, wsize, &rep, &d), &d);
     assert_int_equal(rep.overlay[0].worse, 0);
     assert_memory_equal(guarded.ocp, kept.ocp, sizeof kept.ocp);
-    assert_true(rect_closest_rms(&kept, rect) < rect_closest_rms(&base, rect));
+    assert_true(rect_closest_rms(&kept, rect, 0) < rect_closest_rms(&base, rect, 0));
     /* the cavity */
     for (s = 0; s < scan.rows * scan.cols; s++) {
         fsp_real u = params.uw[s][0], w = params.uw[s][1], p[5];
@@ -824,12 +826,12 @@ static void fit_leaves_out_an_overlay_that_pulls_the_surface_off_a_cavity(void *
         }
     }
     assert_true(cavity > 100);
-    base_rms = rect_closest_rms(&base, rect);
+    base_rms = rect_closest_rms(&base, rect, 0);
     /* without the guard the overlay leaves the mask worse than its base (the mechanism) */
     desc.keep_worse = 1;
     plain = base;
     assert_ok(fsp_refine_fit(&plain, &scan, &params, &desc, work, wsize, &rep, &d), &d);
-    kept_rms = rect_closest_rms(&plain, rect);
+    kept_rms = rect_closest_rms(&plain, rect, 0);
     /* with it, the overlay is left out */
     desc.keep_worse = 0;
     guarded = base;
@@ -840,8 +842,13 @@ static void fit_leaves_out_an_overlay_that_pulls_the_surface_off_a_cavity(void *
                   rep.overlay[0].closest_without, rep.overlay[0].closest_with, rep.overlay[0].worse);
     assert_true(kept_rms > FSP_REFINE_WORSE * base_rms);
     assert_int_equal(rep.overlay[0].worse, 1);
-    assert_near(rep.overlay[0].closest_without, base_rms, 1e-6 * base_rms);
-    assert_near(rep.overlay[0].closest_with, kept_rms, 1e-6 * kept_rms);
+    /* the guard's own figures: the same rms over its share of the samples (every
+     * FSP_REFINE_GUARD_EVERY-th), its closest points searched from the refinement's last
+     * parameters rather than the given ones (a few samples settle elsewhere: 0.2 % here) */
+    assert_near(rep.overlay[0].closest_without, rect_closest_rms(&base, rect, FSP_REFINE_GUARD_EVERY),
+                1e-2 * base_rms);
+    assert_near(rep.overlay[0].closest_with, rect_closest_rms(&plain, rect, FSP_REFINE_GUARD_EVERY),
+                1e-2 * kept_rms);
     for (k = 0; k < guarded.overlays[0].rows * guarded.overlays[0].cols; k++)
         for (s = 0; s < 3; s++)
             assert_true(guarded.ocp[k][s] == 0.0);

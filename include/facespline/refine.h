@@ -65,6 +65,10 @@
  * refinement that fails, not a judge of small trades: the overlays let go of the samples
  * no smooth offset reaches, and on a closed mouth that costs the rms a few per cent. */
 #define FSP_REFINE_WORSE 1.25
+/* The guard measures every this-many-th sample of the rectangle in grid order (the rms is
+ * an estimate that decides, not a figure reported as the fit's) from the refinement's last
+ * parameters of each: a tenth of a refinement's time. */
+#define FSP_REFINE_GUARD_EVERY 4
 /* The weight of a feature hold: this many times the mean data weight per control point. */
 #define FSP_REFINE_HOLD_WEIGHT 10.0
 
@@ -132,7 +136,8 @@ typedef struct fsp_refine_overlay_report {
     int stiffened;       /* times the fold guard stiffened it (0: the fit did not fold) */
     int dropped;         /* 1: it folded at the stiffest term too, and its offsets are zero */
     /* The closest-point guard, for its region (its overlays at every level together): rms
-     * distance from the samples of the region's level-1 rectangle (the trims' too) to
+     * distance from the samples of the region's level-1 rectangle (the trims' too; every
+     * FSP_REFINE_GUARD_EVERY-th in grid order) to
      * their closest points on the surface without the region's overlays and with them,
      * and 1 in `worse` when with them was more than FSP_REFINE_WORSE times without, so
      * that they were left out (offsets zero). */
