@@ -59,7 +59,8 @@ printf 'v 1e308 0 0\nv -1e308 1e308 0\nv 0 -1e308 1e308\nv 1e308 1e308 -1e308\nf
 if [ $rc -eq 0 ]; then
   grep -v '^nan$' "$T/hi.fsg" | grep -q 'inf\|nan' && no import_writes_only_finite_samples || ok import_writes_only_finite_samples
 else
-  [ $rc -eq 1 ] && grep -q 'not finite' "$T/err" && [ ! -e "$T/hi.fsg" ] && ok import_writes_only_finite_samples \
+  [ $rc -eq 1 ] && grep -q "not finite\|beyond the scanner's range" "$T/err" && [ ! -e "$T/hi.fsg" ] &&
+    ok import_writes_only_finite_samples \
     || { no "import_writes_only_finite_samples (exit $rc)"; sed 's/^/  /' "$T/err"; }
 fi
 
