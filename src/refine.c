@@ -758,6 +758,28 @@ static fsp_result solve_robust(const overlay_plan *q, const fsp_mask *m, const f
     }
 }
 
+/* The sum of squared distances from overlay q's samples (fit_sample) to the surface of m
+ * at their parameters wk->uw (wk->world: resolve_exact's for m); *cnt: how many. */
+static fsp_real fit_sse(const overlay_plan *q, const fsp_mask *m, const fsp_scan *scan, const fit_work *wk,
+                        int ns, int *cnt)
+{
+    fsp_real sse = 0.0;
+    int s;
+    *cnt = 0;
+    for (s = 0; s < ns; s++) {
+        fsp_real sp[3], e0, e1, e2;
+        if (!fit_sample(q, m, scan, wk, s))
+            continue;
+        refined_xyz(m, wk->world, wk->uw[s][0], wk->uw[s][1], sp);
+        e0 = scan->xyz[s][0] - sp[0];
+        e1 = scan->xyz[s][1] - sp[1];
+        e2 = scan->xyz[s][2] - sp[2];
+        sse += e0 * e0 + e1 * e1 + e2 * e2;
+        ++*cnt;
+    }
+    return sse;
+}
+
 /* The sum of squared distances from the valid samples whose given parameters uw lie in
  * rect (the trims' too: a fit's rms_closest counts them, and the overlays move the surface
  * over the holes as well) to the surface of m, each the smaller of the distance at uw and
@@ -988,19 +1010,8 @@ fsp_result fsp_refine_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params
                 if (scan->valid[s] && in_rect(q->rect, wk.uw[s]))
                     project_refined(&m, wk.world, scan->xyz[s], &wk.uw[s][0], &wk.uw[s][1]);
         }
-        cnt = 0;
         resolve_exact(&m, wk.world);
-        for (s = 0; s < ns; s++) {
-            fsp_real sp[3], e0, e1, e2;
-            if (!fit_sample(q, &m, scan, &wk, s))
-                continue;
-            refined_xyz(&m, wk.world, wk.uw[s][0], wk.uw[s][1], sp);
-            e0 = scan->xyz[s][0] - sp[0];
-            e1 = scan->xyz[s][1] - sp[1];
-            e2 = scan->xyz[s][2] - sp[2];
-            sse2 += e0 * e0 + e1 * e1 + e2 * e2;
-            cnt++;
-        }
+        sse2 = fit_sse(q, &m, scan, &wk, ns, &cnt);
         strcpy(orep->name, q->name);
         orep->level = q->level;
         orep->cps = q->rows * q->cols;
@@ -1024,21 +1035,11 @@ fsp_result fsp_refine_fit(fsp_mask *mask, const fsp_scan *scan, const fsp_params
         if (left) {
             resolve_exact(&m, wk.world);
             for (k = 0; k < rep.noverlays; k++) {
-                fsp_real sse2 = 0.0;
-                int cnt = 0;
+                fsp_real sse2;
+                int cnt;
                 if (!rep.overlay[k].worse)
                     continue;
-                for (s = 0; s < ns; s++) {
-                    fsp_real sp[3], e0, e1, e2;
-                    if (!fit_sample(&p[k], &m, scan, &wk, s))
-                        continue;
-                    refined_xyz(&m, wk.world, wk.uw[s][0], wk.uw[s][1], sp);
-                    e0 = scan->xyz[s][0] - sp[0];
-                    e1 = scan->xyz[s][1] - sp[1];
-                    e2 = scan->xyz[s][2] - sp[2];
-                    sse2 += e0 * e0 + e1 * e1 + e2 * e2;
-                    cnt++;
-                }
+                sse2 = fit_sse(&p[k], &m, scan, &wk, ns, &cnt);
                 rep.overlay[k].rms_before = rep.overlay[k].rms_after = cnt ? sqrt(sse2 / (fsp_real)cnt) : 0.0;
             }
         }
