@@ -434,15 +434,22 @@ static void *refine_work(const fsp_refine_desc *desc, size_t *size)
     return malloc(*size);
 }
 
+/* m refined by fsp_refine_fit on the shared scan and parameters, which must succeed. */
+static void refit(fsp_mask *m, const fsp_refine_desc *desc, fsp_refine_report *rep)
+{
+    size_t wsize;
+    void *work = refine_work(desc, &wsize);
+    fsp_diag d;
+    assert_ok(fsp_refine_fit(m, &scan, &params, desc, work, wsize, rep, &d), &d);
+    free(work);
+}
+
 static void fit_recovers_a_bump_the_overlay_space_holds(void **state)
 {
     test_rng rng = { 23 };
     static fsp_mask truth, fitted;
     fsp_refine_desc desc = { FSP_REFINE_MOUTH | FSP_REFINE_EYES, 2, -1.0, 1, 0, 0, 0, 0 };
     fsp_refine_report rep;
-    fsp_diag d;
-    size_t wsize;
-    void *work;
     int k, i, j;
     (void)state;
     curved_base(&base, &rng);
@@ -463,9 +470,7 @@ static void fit_recovers_a_bump_the_overlay_space_holds(void **state)
                 truth.ocp[truth.overlays[1].first + i * 11 + j][k] = test_rng_uniform(&rng, -0.2, 0.2);
     sample_surface(&truth, 121, 157);
     fitted = base;
-    work = refine_work(&desc, &wsize);
-    assert_ok(fsp_refine_fit(&fitted, &scan, &params, &desc, work, wsize, &rep, &d), &d);
-    free(work);
+    refit(&fitted, &desc, &rep);
     assert_int_equal(rep.noverlays, 4);
     assert_int_equal(fitted.noverlays, 4);
     assert_memory_equal(fitted.cp, base.cp, sizeof base.cp); /* the base is not touched */
@@ -545,9 +550,7 @@ static void fit_lowers_the_region_error_on_the_synthetic_face(void **state)
     assert_ok(fsp_fit_grid(&mask, &scan, &params, NULL, work, wsize, NULL, &d), &d);
     free(work);
     before = mask;
-    work = refine_work(&desc, &wsize);
-    assert_ok(fsp_refine_fit(&mask, &scan, &params, &desc, work, wsize, &rep, &d), &d);
-    free(work);
+    refit(&mask, &desc, &rep);
     for (k = 0; k < rep.noverlays; k++) {
         print_message("%s %d: rms %g -> %g (closest %g -> %g, worse %d)\n", rep.overlay[k].name,
                       rep.overlay[k].level, rep.overlay[k].rms_before, rep.overlay[k].rms_after,
@@ -644,9 +647,6 @@ static void fit_does_not_fold_where_the_base_lies_beyond_its_curvature_radius(vo
     const fsp_real D = 1.2;
     fsp_refine_desc desc = { FSP_REFINE_EYES, 2, 0.0, 0, 0, 0, 0, 0 };
     fsp_refine_report rep;
-    fsp_diag d;
-    size_t wsize;
-    void *work;
     int rect[4];
     double turn_base, turn;
     (void)state;
@@ -657,9 +657,7 @@ static void fit_does_not_fold_where_the_base_lies_beyond_its_curvature_radius(vo
     assert_true(fsp_refine_region_rect("eyes", 1, rect));
     turn_base = max_normal_turn(&base, rect, 1.0 / 32);
     refined = base;
-    work = refine_work(&desc, &wsize);
-    assert_ok(fsp_refine_fit(&refined, &scan, &params, &desc, work, wsize, &rep, &d), &d);
-    free(work);
+    refit(&refined, &desc, &rep);
     turn = max_normal_turn(&refined, rect, 1.0 / 32);
     print_message("largest normal turn 1/32 apart: base %.4f, refined %.4f rad\n", turn_base, turn);
     assert_true(turn_base > 0.05 && turn_base < 0.5); /* the pit is smooth, and there */
