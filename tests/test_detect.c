@@ -780,7 +780,12 @@ static void dlib_finds_frans_points_with_and_without_colour(void **state)
  * give the same detection, byte for byte: the points, each view's points in the final
  * picture, the confidences, the score and the views counted. On Fran (her 49 x 45 grid,
  * with colour and grey: the sanitizer pass runs these too) and on the shipped ICT head,
- * whose every companion shows the face (so the threads' answers all reach the median). */
+ * whose every companion shows the face (so the threads' answers all reach the median).
+ * Left to itself the drawing thread takes every search the second thread has not begun,
+ * so a search still running on the second thread when the answers are read is rare: a
+ * missing join passed here. A third run sets FSP_TEST_SIDE_SEARCHES (detect.c's hook: the
+ * drawing thread takes none), so every search is the second thread's, and answers read
+ * before its join are "not searched" on every run. */
 static void same_detection(const tool_detection *a, const tool_detection *b)
 {
     assert_int_equal(a->median_of, b->median_of);
@@ -793,10 +798,20 @@ static void same_detection(const tool_detection *a, const tool_detection *b)
     assert_memory_equal(&a->score, &b->score, sizeof a->score);
 }
 
+/* tool_detect with the second thread taking every search (FSP_TEST_SIDE_SEARCHES). */
+static int detect_on_the_side(tool_detection *d, const fsp_scan *s, const tool_detect_opts *o, const char *what)
+{
+    int r;
+    assert_int_equal(setenv("FSP_TEST_SIDE_SEARCHES", "1", 1), 0);
+    r = tool_detect(d, s, o, what);
+    assert_int_equal(unsetenv("FSP_TEST_SIDE_SEARCHES"), 0);
+    return r;
+}
+
 static void dlib_companions_on_a_second_thread_give_the_serial_points(void **state)
 {
     lmtruth t;
-    tool_detection par, ser;
+    tool_detection par, ser, side;
     tool_detect_opts o = dlib_opts();
     fsp_scan *s;
     int grey;
@@ -810,12 +825,15 @@ static void dlib_companions_on_a_second_thread_give_the_serial_points(void **sta
         o.serial = 0;
         test_poison(&par, sizeof par);
         test_poison(&ser, sizeof ser);
+        test_poison(&side, sizeof side);
         assert_int_equal(tool_detect(&par, s, &o, "fran"), 0);
+        assert_int_equal(detect_on_the_side(&side, s, &o, "fran"), 0);
         o.serial = 1;
         assert_int_equal(tool_detect(&ser, s, &o, "fran"), 0);
         print_message("fran%s: median of %d views, %d drawn\n", grey ? " (grey)" : "", par.median_of, par.views);
         assert_true(par.median_of >= 2);
         same_detection(&par, &ser);
+        same_detection(&side, &ser);
     }
     free(s);
     if (!have_file(ICT_HEAD) || plain_pass_only())
@@ -823,10 +841,12 @@ static void dlib_companions_on_a_second_thread_give_the_serial_points(void **sta
     s = ict_head(&t, ICT_HEAD);
     o = dlib_opts();
     assert_int_equal(tool_detect(&par, s, &o, ICT_HEAD), 0);
+    assert_int_equal(detect_on_the_side(&side, s, &o, ICT_HEAD), 0);
     o.serial = 1;
     assert_int_equal(tool_detect(&ser, s, &o, ICT_HEAD), 0);
     assert_int_equal(par.median_of, TOOL_DLIB_VIEWS);
     same_detection(&par, &ser);
+    same_detection(&side, &ser);
     free(s);
 }
 

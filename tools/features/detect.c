@@ -1134,7 +1134,9 @@ static void companions_end(companions *cs, tool_dlib *d)
         cs->closed = 1;
         pthread_mutex_unlock(&cs->lock);
     }
-    while (d && (j = companion_take(cs, 0)) >= 0)
+    /* FSP_TEST_SIDE_SEARCHES, a test's hook (tests/test_detect.c): the drawing thread
+     * takes none, so every search is the second thread's and a missing join shows */
+    while (d && !getenv("FSP_TEST_SIDE_SEARCHES") && (j = companion_take(cs, 0)) >= 0)
         companion_search(cs, d, j);
     pthread_join(cs->side, NULL);
     pthread_cond_destroy(&cs->more);
