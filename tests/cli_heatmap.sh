@@ -117,4 +117,5 @@ expect_exit missing_folder_is_refused_before_the_work 2 "no/x.png" "$T/no/x.png"
 awk '$1 == "cp" { $6 = $6 + 1 } { print }' "$T/plane.fsm" >"$T/far.fsm"
 expect_exit mask_of_another_scan_is_refused 1 "does not lie on" "$T/x.png" \
   $FR eval "$T/far.fsm" "$T/plane.fsg" --heatmap "$T/x.png"
-ls "$T" | grep -q '\.tmp' && no no_temporary_file_is_left || ok no_temporary_file_is_left
+# Every heatmap above, written or refused, left no temporary (.NAME.XXXXXX) in the folder.
+no_temp no_temporary_file_is_left "$T"
