@@ -85,7 +85,8 @@ awk '$1 == "v" { printf "v %.9g %.9g %.9g\n", $2 * 1e-300, $3 * 1e-300, $4 * 1e-
 expect_exit mesh_units_out_of_range_is_an_error 1 "cube300.obj: xyz: the vertices span 1.73205e-300 mesh units, outside 1e-100 to 1e+100" \
   $FR import "$T/cube300.obj" -o "$T/cube300.fsg"
 # fit MESH on a non-face: refused by the detector, naming --landmarks, no mask and no
-# temporary file left
+# temporary file left (fit opens its output only after the points and the fit, so the
+# check fails only if that order changes: mutation fit-opens-the-mask-before-the-points)
 mkdir "$T/cubefit" && cp "$T/cube.obj" "$T/cubefit/"
 expect fit_mesh_refuses_a_cube 1 "the characteristic points were not found.*--landmarks" "$T/cubefit/cube.fsm" \
   $FR fit "$T/cubefit/cube.obj" -o "$T/cubefit/cube.fsm"
