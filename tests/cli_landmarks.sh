@@ -34,15 +34,21 @@ fi
 $FR import data/fran/fran_cut.vtk --axis 0 0 --texture data/fran/fran_cut.png --rows 49 --cols 45 -o "$T/fran.fsg" >/dev/null
 expect_exit fran_with_colour 0 '"left_mouth"' $FR landmarks "$T/fran.fsg" --json
 expect_exit fran_given_her_unit 0 'right_eye' $FR landmarks "$T/fran.fsg" --unit 1
+# A width in samples beyond an int (it crashed the geometric detector, SIGSEGV): with its
+# lengths taken from the head itself no scale reaches it now, a given unit far from the
+# grid's does. The synthetic face is in metres; told 1e-12 m a unit, 4 mm is 3e12 of its
+# samples: no face, said so, not a crash.
+expect_exit unit_making_widths_beyond_an_int_is_an_error 1 "nose_tip: no convex cap" \
+  $FR landmarks "$T/face.fsg" --detector geometric --unit 1e-12 -o "$T/x.fsl"
 
-# The same head in any unit: Fran's grid (metres) scaled by 1e-12 (a width in samples
-# overflowed an int there and the detector crashed) and by 1e6 gives the same points;
-# spans beyond 1e-100 .. 1e100 scan units are a clear error.
+# The same head in any unit: Fran's grid (metres) scaled by 1e-12 (the scale that once
+# overflowed; the default detector, dlib, normalises the grid first) and by 1e6 gives the
+# same points; spans beyond 1e-100 .. 1e100 scan units are a clear error.
 scale_grid() { # IN OUT FACTOR: the samples' x y z times FACTOR
   awk -v k="$3" 'NR <= 3 || NF < 3 { print; next } { $1 *= k; $2 *= k; $3 *= k; print }' OFMT='%.17g' CONVFMT='%.17g' "$1" >"$2"
 }
 $FR landmarks "$T/fran.fsg" >"$T/fran.lm" 2>&1
-# (The sanitizer pass runs 1e-12, the scale that overflowed; 1e6 is the same path again.)
+# (The sanitizer pass runs 1e-12; 1e6 is the same path again.)
 scales="1e-12 1e6"; [ -n "$FSP_SANITIZED" ] && scales=1e-12
 for k in $scales; do
   scale_grid "$T/fran.fsg" "$T/fran_$k.fsg" "$k"

@@ -607,8 +607,9 @@ static void refine_recovers_the_shipped_ict_heads_points_from_perturbed_seeds(vo
 }
 
 /* The shipped ICT head (centimetres) scaled by 1e-6, 1 and 1e6 (micrometres of a head to
- * kilometres), and by 1e-12 (what crashed the detector: a width in samples overflowed an
- * int): the same (row, col) points. The scales are powers of ten, not of two, so the
+ * kilometres), and by 1e-12 (the scale that once crashed the detector; its lengths come
+ * from the head now, so the overflow is reached only through a given unit:
+ * detect_survives_a_unit_that_makes_lengths_wider_than_an_int): the same (row, col) points. The scales are powers of ten, not of two, so the
  * samples differ in their last bits, which moves a point only through the sub-sample
  * refinements: measured 6e-14 samples at most; allowed 1e-6. */
 static void detect_finds_the_same_points_on_a_head_in_any_units(void **state)
@@ -888,6 +889,22 @@ static void detect_rejects_units_and_spacing_out_of_range(void **state)
     expect_failure(scan, NULL, FSP_E_RANGE, "spacing");
 }
 
+/* A given unit far from the grid's own: the synthetic head is in metres, told 1e-12 m a
+ * scan unit its samples are 1.3e-15 m apart, so 4 mm is 3e12 samples, beyond an int (the
+ * overflow that crashed the detector, now reached only through a unit given). Every
+ * length is then wider than the grid and no cap has a face round it: a clear error and
+ * the outputs untouched, not a crash. */
+static void detect_survives_a_unit_that_makes_lengths_wider_than_an_int(void **state)
+{
+    fsp_landmarks truth;
+    fsp_landmarks_detect_desc desc;
+    (void)state;
+    synth(scan, &truth, 64, 64);
+    memset(&desc, 0, sizeof desc);
+    desc.unit = 1e-12;
+    expect_failure(scan, &desc, FSP_E_DEGENERATE, "nose_tip");
+}
+
 static void expect_refine_failure(const fsp_scan *s, const fsp_landmarks_seed *seed, fsp_result want,
                                   const char *field)
 {
@@ -974,6 +991,7 @@ int main(void)
         cmocka_unit_test(detect_rejects_a_non_finite_valid_sample),
         cmocka_unit_test(detect_rejects_a_negative_or_non_finite_unit),
         cmocka_unit_test(detect_rejects_units_and_spacing_out_of_range),
+        cmocka_unit_test(detect_survives_a_unit_that_makes_lengths_wider_than_an_int),
         cmocka_unit_test(refine_rejects_bad_seeds),
     };
     int rc;
