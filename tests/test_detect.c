@@ -161,6 +161,55 @@ static void dlib_finds_the_shipped_ict_heads_points_within_the_targets(void **st
     free(s);
 }
 
+/* Random ICT-FaceKit identities (../shared/data/ict-random: every identity mode drawn at
+ * once, the generic head's topology) and a shared identity, through the head scanner as
+ * `fit MESH` takes them, against the model's own 68 landmark vertices carried by that
+ * topology (tests/data/ict_landmark_vertices.json): each within the issue's targets for the
+ * random identities, every point <= 0.08 eye distances and the mean of the four <= 0.04.
+ * train12 and train15 are the two held-out heads (train10-19 took no part in choosing the
+ * final view's searches) with the largest means in landmarkbench's table (0.039, 0.038);
+ * identity003 varies one mode. Skipped, saying so, without the shared data. */
+static void dlib_finds_random_identities_points_within_the_targets(void **state)
+{
+    static const char *const heads[] = { "ict-random/train12.obj.gz", "ict-random/train15.obj.gz",
+                                         "ict/identity003.obj" };
+    const char *dir = test_shared_data();
+    tool_detect_opts o = dlib_opts();
+    int k, ran = 0;
+    (void)state;
+    if (!have_dlib() || plain_pass_only())
+        skip();
+    if (!dir) {
+        print_message("skip: no shared data (../shared/data or FSP_SHARED_DATA) for ict-random\n");
+        skip();
+    }
+    for (k = 0; k < 3; k++) {
+        char mesh[1024];
+        lmtruth t;
+        tool_detection d;
+        fsp_scan *s;
+        double e[5];
+        snprintf(mesh, sizeof mesh, "%s/%s", dir, heads[k]);
+        if (access(mesh, R_OK) != 0) {
+            print_message("skip: %s is absent\n", mesh);
+            continue;
+        }
+        s = ict_head(&t, mesh);
+        test_poison(&d, sizeof d);
+        assert_int_equal(tool_detect(&d, s, &o, mesh), 0);
+        assert_int_equal(d.used, TOOL_DETECTOR_DLIB);
+        print_message("%s: ", heads[k]);
+        assert_true(errors(e, s, &d, &t, 1) <= 0.08);
+        assert_true(0.25 * (e[0] + e[1] + e[2] + e[3]) <= 0.04);
+        free(s);
+        ran++;
+    }
+    if (!ran) {
+        print_message("skip: none of the heads is in %s\n", dir);
+        skip();
+    }
+}
+
 /* The same head in millimetres' and kilometres' worth of units: the grids have the same
  * layout, so the points must not move (by more than 0.01 eye distances). */
 static void dlib_finds_the_same_points_in_any_units(void **state)
@@ -1049,6 +1098,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(dlib_finds_the_shipped_ict_heads_points_within_the_targets),
+        cmocka_unit_test(dlib_finds_random_identities_points_within_the_targets),
         cmocka_unit_test(dlib_finds_the_same_points_in_any_units),
         cmocka_unit_test(dlib_finds_a_turned_and_pitched_head),
         cmocka_unit_test(dlib_import_faces_the_frame_to_a_pitched_head),
