@@ -147,6 +147,16 @@ expect_exit dlib_json 0 '"detector": "dlib"' $FR landmarks "$G" --json --overlay
 if command -v python3 >/dev/null 2>&1; then
   python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); p=d["points68"]; assert len(p) == 68 and all(len(q) == 5 for q in p); assert len(d["confidence68"]) == 68 and all(0 <= c <= 1 for c in d["confidence68"]); assert d["score"] >= 0.4; assert abs(d["right_mouth"]["row"] - p[48][0]) < 1e-4 and abs(d["left_mouth"]["col"] - p[54][1]) < 1e-4; assert d["right_eye"]["col"] < d["left_eye"]["col"]' "$T/out" \
     && ok dlib_json_has_68_points_in_ibug_order || no dlib_json_has_68_points_in_ibug_order
+  # The five points from the 68 as the markup defines them: each eye centre the mean of its
+  # six lid points (36-41 the subject's right, 42-47), the mouth corners 48 and 54, the nose
+  # tip 30, in (row, col), to the printed digits.
+  python3 -c 'import json,sys
+d = json.load(open(sys.argv[1])); p = d["points68"]
+mean = lambda a, b, i: sum(q[i] for q in p[a:b + 1]) / (b - a + 1)
+for k, (a, b) in {"right_eye": (36, 41), "left_eye": (42, 47), "right_mouth": (48, 48), "left_mouth": (54, 54), "nose_tip": (30, 30)}.items():
+    for i, rc in enumerate(("row", "col")):
+        assert abs(d[k][rc] - mean(a, b, i)) < 1e-3, (k, rc, d[k][rc], mean(a, b, i))' "$T/out" \
+    && ok dlib_five_points_are_the_markups_means || no dlib_five_points_are_the_markups_means
 fi
 $FR fit "$G" -o "$T/ict.fsm" --param pinned --json >"$T/fit.json" 2>"$T/err" || no fit_pinned_on_found_points
 grep -q '"detector": "dlib", "confidence": \[' "$T/fit.json" && grep -q '"points68": \[\[' "$T/fit.json" \
