@@ -501,7 +501,8 @@ static int usage(FILE *f)
 {
     fprintf(f, "usage: refinebench [--data DIR] [--fran DIR] [--heads N] [--resolution U W]\n"
                "                   [--smooth LAMBDA] [--robust ROUNDS] [--corrections ROUNDS]\n"
-               "                   [--unfold N] (negative: the fold guard off) [--corrected]\n");
+               "                   [--unfold N] (negative: the fold guard off) [--corrected]\n"
+               "                   [--calibration N] (ict/identity000..N-1 instead, N 0..5)\n");
     return f == stdout ? 0 : 2;
 }
 

@@ -1,8 +1,9 @@
 /* src/landmark_detect.c — automatic characteristic points on a range grid.
  *
- * Everything is measured in metres on the scan: the grid's median sample spacing turns
- * each physical scale (a nose is about 20 mm high, an eye socket 30 mm wide, a lip 8 mm)
- * into samples, so the same code serves Fran's 3 x 4 mm samples and a 1 mm head.
+ * No metric unit is assumed: every length is a share of the head's own eye distance,
+ * written in nominal millimetres against EYE_MM (a nose about 20 "mm" high, an eye socket
+ * 30, a lip 8), and the grid's median sample spacing turns each into samples, so the same
+ * code serves Fran's 3 x 4 mm samples, a 1 mm head and a head in any other unit.
  *
  * The fields: the surface smoothed by a Gaussian of scale s (missing samples carry no
  * weight), and the height h_s of each sample above it along the surface normal (the

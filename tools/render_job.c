@@ -45,8 +45,8 @@ void render_opts_help(FILE *f)
             "  --background RRGGBBAA background colour (default 00000000, transparent)\n"
             "  --depth 8|16          PNG bits per channel (default 8)\n"
             "  --compression N       PNG zlib level 0..9 (default 1: fast)\n"
-            "  --quiet               no progress bar\n"
-            "  --timing              print the time per stage on stderr\n"
+            "  --quiet               (animate) no progress bar\n"
+            "  --timing              (animate) print the time per stage on stderr\n"
             "  --no-overlap          (animate) encode each frame before drawing the next\n");
 }
 
