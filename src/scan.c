@@ -336,3 +336,77 @@ int fsp_scan_point(const fsp_scan *scan, fsp_real row, fsp_real col, fsp_real p[
         p[k] = acc[k] / w;
     return 1;
 }
+
+/* One crossing of a grid column by an edge of a rim: its row and its depth. */
+typedef struct rim_cross {
+    fsp_real row, depth;
+} rim_cross;
+
+fsp_result fsp_scan_cut_cavity(fsp_scan *scan, int *dropped, const fsp_real (*rim)[5], int n,
+                               const fsp_real dir[3], fsp_real behind)
+{
+    rim_cross x[FSP_CAVITY_RIM_MAX];
+    fsp_real depth[FSP_CAVITY_RIM_MAX], d[3], len, cmin = HUGE_VAL, cmax = -HUGE_VAL;
+    int a, k, c, c0, c1, count = 0;
+    assert(scan && rim && dir);
+    if (n < 3 || n > FSP_CAVITY_RIM_MAX || !isfinite(behind) || behind < 0)
+        return FSP_E_RANGE;
+    len = sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
+    if (!isfinite(len) || !(len > 0))
+        return FSP_E_RANGE;
+    for (k = 0; k < 3; k++)
+        d[k] = dir[k] / len;
+    for (a = 0; a < n; a++) {
+        for (k = 0; k < 5; k++)
+            if (!isfinite(rim[a][k]))
+                return FSP_E_RANGE;
+        depth[a] = rim[a][2] * d[0] + rim[a][3] * d[1] + rim[a][4] * d[2];
+        cmin = fmin(cmin, rim[a][1]);
+        cmax = fmax(cmax, rim[a][1]);
+    }
+    /* the grid's columns the polygon spans, within the grid */
+    c0 = cmin < 0 ? 0 : (int)ceil(cmin);
+    c1 = cmax > scan->cols - 1 ? scan->cols - 1 : (int)floor(cmax);
+    for (c = c0; c <= c1; c++) {
+        int nx = 0, r, next = 0;
+        /* the edges that cross column c, half-open at their ends so that a vertex on the
+         * column is crossed once */
+        for (a = 0; a < n; a++) {
+            int b = (a + 1) % n;
+            fsp_real ca = rim[a][1], cb = rim[b][1], t;
+            if ((ca > c) == (cb > c))
+                continue;
+            t = ((fsp_real)c - ca) / (cb - ca);
+            x[nx].row = rim[a][0] + t * (rim[b][0] - rim[a][0]);
+            x[nx].depth = depth[a] + t * (depth[b] - depth[a]);
+            nx++;
+        }
+        /* by row (insertion sort: a few crossings) */
+        for (a = 1; a < nx; a++) {
+            rim_cross v = x[a];
+            for (k = a; k > 0 && x[k - 1].row > v.row; k--)
+                x[k] = x[k - 1];
+            x[k] = v;
+        }
+        if (nx < 2)
+            continue;
+        for (r = x[0].row < 0 ? 0 : (int)ceil(x[0].row); r < scan->rows && r <= x[nx - 1].row; r++) {
+            size_t i = (size_t)r * (size_t)scan->cols + (size_t)c;
+            fsp_real s, ref;
+            /* next: the crossings above row r (row < r) */
+            while (next < nx && x[next].row < r)
+                next++;
+            if (next % 2 == 0 || next == nx || !scan->valid[i])
+                continue;
+            ref = fmin(x[next - 1].depth, x[next].depth);
+            s = scan->xyz[i][0] * d[0] + scan->xyz[i][1] * d[1] + scan->xyz[i][2] * d[2];
+            if (s < ref - behind) {
+                scan->valid[i] = 0;
+                count++;
+            }
+        }
+    }
+    if (dropped)
+        *dropped = count;
+    return FSP_OK;
+}

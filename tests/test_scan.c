@@ -707,6 +707,251 @@ static void points_span_is_the_rms_distance_from_the_centroid_at_any_scale(void 
     assert_true(isnan(fsp_points_span((const fsp_real(*)[3])p, valid, 9)));
 }
 
+/* ---- samples seen through an opening (fsp_scan_cut_cavity) ---- */
+
+/* A face on a 60 x 80 grid, built in a local frame (X right, Y up, Z out of the face:
+ * the depth) and carried into the scan's frame by a rotation and a scale, so that the
+ * depth the function measures along `dir` is the local Z times the scale. The lips'
+ * outline is a 12-gon on the ellipse of semi-axes 12 rows and 20 columns about
+ * (30, 40); every sample lies on the plane Z = 0.05 (c - 40) + lip_z (the lips, a face
+ * turned a little), and the samples strictly inside the ellipse of semi-axes 7 and 13
+ * (well inside the 12-gon) are a pit: Z = the plane minus pit_depth. The 12-gon's points
+ * lie on the plane too, so the rim's depth at every column is the plane's (linear along
+ * each edge): a sample is behind the rim by exactly pit_depth - lip_z. */
+#define CAV_ROWS 60
+#define CAV_COLS 80
+static const double cav_rot[3][3] = { { 0.8, 0.0, 0.6 }, { -0.36, 0.8, 0.48 }, { -0.48, -0.6, 0.64 } };
+
+static int cav_in_pit(int r, int c)
+{
+    double a = (r - 30) / 7.0, b = (c - 40) / 13.0;
+    return a * a + b * b < 1;
+}
+
+static double cav_plane(double col)
+{
+    return 0.05 * (col - 40);
+}
+
+/* The scan's point of local (X, Y, Z) at `scale`. */
+static void cav_point(double out[3], double x, double y, double z, double scale)
+{
+    int k;
+    for (k = 0; k < 3; k++)
+        out[k] = scale * (cav_rot[k][0] * x + cav_rot[k][1] * y + cav_rot[k][2] * z);
+}
+
+static void cav_face(fsp_scan *s, double (*rim)[5], double scale, double lip_z, double pit_depth)
+{
+    int r, c, k;
+    assert_ok(fsp_scan_reset(s, CAV_ROWS, CAV_COLS), NULL);
+    for (r = 0; r < CAV_ROWS; r++)
+        for (c = 0; c < CAV_COLS; c++) {
+            double z = cav_plane(c) + lip_z - (cav_in_pit(r, c) ? pit_depth : 0);
+            cav_point(s->xyz[r * CAV_COLS + c], 0.5 * c, -0.5 * r, z, scale);
+            s->valid[r * CAV_COLS + c] = 1;
+        }
+    for (k = 0; k < 12; k++) {
+        double t = 2 * 3.14159265358979 * k / 12, row = 30 + 12 * sin(t), col = 40 + 20 * cos(t);
+        rim[k][0] = row;
+        rim[k][1] = col;
+        cav_point(&rim[k][2], 0.5 * col, -0.5 * row, cav_plane(col), scale);
+    }
+}
+
+/* The scan's out-of-the-face direction at length 3 (any length but zero will do). */
+static void cav_dir(double dir[3])
+{
+    int k;
+    for (k = 0; k < 3; k++)
+        dir[k] = 3 * cav_rot[k][2];
+}
+
+/* An open mouth: the pit 1.0 behind the rim (local units) with behind = 0.3 is dropped,
+ * sample for sample, and nothing else is, at the scales 1e-3, 1 and 1e4; a pit sample
+ * already missing stays missing and is not counted. */
+static void cut_cavity_drops_exactly_the_samples_behind_the_lips(void **state)
+{
+    static const double scales[] = { 1e-3, 1.0, 1e4 };
+    double rim[12][5], dir[3];
+    int i, r, c, dropped, want = 0;
+    (void)state;
+    cav_dir(dir);
+    for (r = 0; r < CAV_ROWS; r++)
+        for (c = 0; c < CAV_COLS; c++)
+            want += cav_in_pit(r, c);
+    want -= 1; /* (30, 40), the pit's centre, is made missing below */
+    assert_true(want > 200);
+    for (i = 0; i < 3; i++) {
+        cav_face(&scan_a, rim, scales[i], 0.0, 1.0);
+        scan_a.valid[30 * CAV_COLS + 40] = 0;
+        dropped = -77;
+        assert_ok(fsp_scan_cut_cavity(&scan_a, &dropped, (const fsp_real(*)[5])rim, 12, dir,
+                                      0.3 * scales[i]), NULL);
+        assert_int_equal(dropped, want);
+        for (r = 0; r < CAV_ROWS; r++)
+            for (c = 0; c < CAV_COLS; c++)
+                if (scan_a.valid[r * CAV_COLS + c] != !cav_in_pit(r, c))
+                    fail_msg("scale %g: sample (%d, %d) valid %d, in the pit %d", scales[i], r, c,
+                             scan_a.valid[r * CAV_COLS + c], cav_in_pit(r, c));
+    }
+}
+
+/* The depth rule on its own: the pit 0.29 behind the rim is kept with behind = 0.3, and
+ * 0.31 behind it is dropped (the rim's depth is the plane's at every column: the turned
+ * face's corners lie deeper than its middle); a sample deep behind the face but outside
+ * the lips' outline (the region beyond the rim, here the pit moved off it) is kept. */
+static void cut_cavity_measures_depth_against_the_rim_at_the_samples_column(void **state)
+{
+    double rim[12][5], dir[3];
+    int dropped, r, c, n;
+    (void)state;
+    cav_dir(dir);
+    cav_face(&scan_a, rim, 2.0, 0.0, 0.29);
+    assert_ok(fsp_scan_cut_cavity(&scan_a, &dropped, (const fsp_real(*)[5])rim, 12, dir, 0.3 * 2.0), NULL);
+    assert_int_equal(dropped, 0);
+    cav_face(&scan_a, rim, 2.0, 0.0, 0.31);
+    assert_ok(fsp_scan_cut_cavity(&scan_a, &dropped, (const fsp_real(*)[5])rim, 12, dir, 0.3 * 2.0), NULL);
+    assert_true(dropped > 200);
+    /* every sample 5 behind the face; the rim 30 columns to the right, half off the grid */
+    cav_face(&scan_a, rim, 1.0, -5.0, 0.0);
+    for (n = 0; n < 12; n++) {
+        rim[n][1] += 30;
+        cav_point(&rim[n][2], 0.5 * rim[n][1], -0.5 * rim[n][0], cav_plane(rim[n][1]), 1.0);
+    }
+    /* the samples inside the moved outline are dropped (all lie 5 behind), none outside */
+    assert_ok(fsp_scan_cut_cavity(&scan_a, &dropped, (const fsp_real(*)[5])rim, 12, dir, 0.3), NULL);
+    n = 0;
+    for (r = 0; r < CAV_ROWS; r++)
+        for (c = 0; c < 50; c++)
+            n += !scan_a.valid[r * CAV_COLS + c];
+    assert_int_equal(n, 0); /* left of the outline's leftmost column (50): every sample kept */
+    assert_true(dropped > 200);
+}
+
+/* The deeper lip decides: an open jaw's lower lip lies behind the upper one, and its own
+ * inner side, seen between them, is kept. The rim's lower half (and its corners) lies 1
+ * behind its upper half; every sample inside lies at the lower lip's depth, 1.29 or
+ * 1.31 behind the upper lip: with behind = 0.3 the first are kept, the second dropped. */
+static void cut_cavity_measures_depth_against_the_deeper_lip(void **state)
+{
+    double rim[12][5], dir[3];
+    int dropped, k, r, c, inside = 0;
+    (void)state;
+    cav_dir(dir);
+    for (k = 0; k < 2; k++) {
+        cav_face(&scan_a, rim, 1.0, 0.0, 0.0);
+        for (r = 0; r < CAV_ROWS; r++)
+            for (c = 0; c < CAV_COLS; c++)
+                if (cav_in_pit(r, c))
+                    cav_point(scan_a.xyz[r * CAV_COLS + c], 0.5 * c, -0.5 * r,
+                              cav_plane(c) - (k ? 1.31 : 1.29), 1.0);
+        for (r = 0; r < 12; r++)
+            if (rim[r][0] >= 30 - 1e-9)
+                cav_point(&rim[r][2], 0.5 * rim[r][1], -0.5 * rim[r][0], cav_plane(rim[r][1]) - 1, 1.0);
+        assert_ok(fsp_scan_cut_cavity(&scan_a, &dropped, (const fsp_real(*)[5])rim, 12, dir, 0.3), NULL);
+        if (k == 0) {
+            assert_int_equal(dropped, 0);
+        } else {
+            for (r = 0; r < CAV_ROWS; r++)
+                for (c = 0; c < CAV_COLS; c++)
+                    inside += cav_in_pit(r, c);
+            assert_int_equal(dropped, inside);
+        }
+    }
+}
+
+/* Inside by the even-odd rule: a rim that a column crosses four times (a C open to the
+ * subject's left: rows 10-20 and 30-40 inside between columns 20 and 50, the notch
+ * between them outside), every sample 5 behind it: the samples of the two bars are
+ * dropped, the notch's and those beyond the rim kept. */
+static void cut_cavity_keeps_the_notch_of_a_rim_that_is_not_convex(void **state)
+{
+    static const double rc[8][2] = { { 10, 10 }, { 10, 50 }, { 20, 50 }, { 20, 20 },
+                                     { 30, 20 }, { 30, 50 }, { 40, 50 }, { 40, 10 } };
+    double rim[12][5], dir[3];
+    int dropped, k, r, c, want = 0;
+    (void)state;
+    cav_dir(dir);
+    cav_face(&scan_a, rim, 1.0, -5.0, 0.0);
+    for (k = 0; k < 8; k++) {
+        rim[k][0] = rc[k][0] + 0.5; /* off the rows: no sample on a horizontal edge */
+        rim[k][1] = rc[k][1] + 0.5;
+        cav_point(&rim[k][2], 0.5 * rim[k][1], -0.5 * rim[k][0], cav_plane(rim[k][1]), 1.0);
+    }
+    assert_ok(fsp_scan_cut_cavity(&scan_a, &dropped, (const fsp_real(*)[5])rim, 8, dir, 0.3), NULL);
+    for (r = 0; r < CAV_ROWS; r++)
+        for (c = 0; c < CAV_COLS; c++) {
+            int bar = (r >= 11 && r <= 20 && c >= 11 && c <= 50) || (r >= 31 && r <= 40 && c >= 11 && c <= 50) ||
+                      (r >= 11 && r <= 40 && c >= 11 && c <= 20);
+            want += bar;
+            if (scan_a.valid[r * CAV_COLS + c] != !bar)
+                fail_msg("sample (%d, %d) valid %d, inside %d", r, c, scan_a.valid[r * CAV_COLS + c], bar);
+        }
+    assert_int_equal(dropped, want);
+}
+
+/* A closed mouth: the lips' outline as a closed mouth gives it (the upper and lower lip
+ * 1.5 rows apart at the middle), the lips bulging up to 0.4 in front of the rim and their
+ * line of contact a groove 0.05 behind it: nothing is dropped, every flag as it was. */
+static void cut_cavity_drops_nothing_from_a_closed_mouth(void **state)
+{
+    double rim[12][5], dir[3];
+    int dropped = -77, r, c, k;
+    (void)state;
+    cav_dir(dir);
+    cav_face(&scan_a, rim, 1.0, 0.0, 0.0);
+    for (k = 0; k < 12; k++) {
+        double t = 2 * 3.14159265358979 * k / 12, row = 30 + 1.5 * sin(t), col = 40 + 20 * cos(t);
+        rim[k][0] = row;
+        rim[k][1] = col;
+        cav_point(&rim[k][2], 0.5 * col, -0.5 * row, cav_plane(col), 1.0);
+    }
+    for (r = 27; r <= 33; r++)
+        for (c = 20; c <= 60; c++) {
+            double bulge = r == 30 ? -0.05 : 0.4 * (1 - abs(c - 40) / 20.0);
+            cav_point(scan_a.xyz[r * CAV_COLS + c], 0.5 * c, -0.5 * r, cav_plane(c) + bulge, 1.0);
+        }
+    memcpy(scan_b.valid, scan_a.valid, CAV_ROWS * CAV_COLS);
+    assert_ok(fsp_scan_cut_cavity(&scan_a, &dropped, (const fsp_real(*)[5])rim, 12, dir, 0.3), NULL);
+    assert_int_equal(dropped, 0);
+    assert_memory_equal(scan_a.valid, scan_b.valid, CAV_ROWS * CAV_COLS);
+}
+
+/* Rims of 2 or 65 points, a rim value or a direction that is not finite, a zero
+ * direction, a negative or NaN `behind`: FSP_E_RANGE, the flags and *dropped as they were. */
+static void cut_cavity_rejects_bad_rims_leaving_the_scan(void **state)
+{
+    static double rim[FSP_CAVITY_RIM_MAX + 1][5];
+    double dir[3], zero[3] = { 0, 0, 0 }, nan3[3] = { 0, NAN, 1 };
+    int dropped = -77, k;
+    (void)state;
+    cav_dir(dir);
+    cav_face(&scan_a, rim, 1.0, 0.0, 1.0);
+    for (k = 12; k <= FSP_CAVITY_RIM_MAX; k++)
+        memcpy(rim[k], rim[k % 12], sizeof rim[k]);
+    memcpy(scan_b.valid, scan_a.valid, CAV_ROWS * CAV_COLS);
+#define BAD(call) do { assert_int_equal((call), FSP_E_RANGE); assert_int_equal(dropped, -77); \
+                       assert_memory_equal(scan_a.valid, scan_b.valid, CAV_ROWS * CAV_COLS); } while (0)
+    BAD(fsp_scan_cut_cavity(&scan_a, &dropped, (const fsp_real(*)[5])rim, 2, dir, 0.3));
+    BAD(fsp_scan_cut_cavity(&scan_a, &dropped, (const fsp_real(*)[5])rim, FSP_CAVITY_RIM_MAX + 1, dir, 0.3));
+    BAD(fsp_scan_cut_cavity(&scan_a, &dropped, (const fsp_real(*)[5])rim, 12, zero, 0.3));
+    BAD(fsp_scan_cut_cavity(&scan_a, &dropped, (const fsp_real(*)[5])rim, 12, nan3, 0.3));
+    BAD(fsp_scan_cut_cavity(&scan_a, &dropped, (const fsp_real(*)[5])rim, 12, dir, -0.1));
+    BAD(fsp_scan_cut_cavity(&scan_a, &dropped, (const fsp_real(*)[5])rim, 12, dir, NAN));
+    for (k = 0; k < 5; k++) {
+        double keep = rim[7][k];
+        rim[7][k] = k % 2 ? INFINITY : NAN;
+        BAD(fsp_scan_cut_cavity(&scan_a, &dropped, (const fsp_real(*)[5])rim, 12, dir, 0.3));
+        rim[7][k] = keep;
+    }
+#undef BAD
+    /* the same rim well formed: the pit goes (the table above left it only for its inputs) */
+    assert_ok(fsp_scan_cut_cavity(&scan_a, &dropped, (const fsp_real(*)[5])rim, FSP_CAVITY_RIM_MAX, dir, 0.3),
+              NULL);
+    assert_true(dropped > 200);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -734,6 +979,12 @@ int main(void)
         cmocka_unit_test(scan_point_renormalises_over_the_valid_corners),
         cmocka_unit_test(scan_point_without_a_valid_corner_leaves_the_point_untouched),
         cmocka_unit_test(points_span_is_the_rms_distance_from_the_centroid_at_any_scale),
+        cmocka_unit_test(cut_cavity_drops_exactly_the_samples_behind_the_lips),
+        cmocka_unit_test(cut_cavity_measures_depth_against_the_rim_at_the_samples_column),
+        cmocka_unit_test(cut_cavity_measures_depth_against_the_deeper_lip),
+        cmocka_unit_test(cut_cavity_keeps_the_notch_of_a_rim_that_is_not_convex),
+        cmocka_unit_test(cut_cavity_drops_nothing_from_a_closed_mouth),
+        cmocka_unit_test(cut_cavity_rejects_bad_rims_leaving_the_scan),
     };
     test_scan_alloc(&scan_a, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
     test_scan_alloc(&scan_b, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);

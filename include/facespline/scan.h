@@ -69,6 +69,26 @@ fsp_result fsp_scan_write(const fsp_scan *scan, fsp_sink_fn sink, void *user);
 /* The number of valid samples. */
 int fsp_scan_count_valid(const fsp_scan *scan);
 
+/* The most points of a rim (fsp_scan_cut_cavity). */
+#define FSP_CAVITY_RIM_MAX 64
+
+/* Leaves out of `scan` the samples seen through an opening of the surface (an open mouth:
+ * the teeth, the tongue, the inside of the head behind the lips), which are not skin of
+ * the surface round the opening. `rim` holds n points (row, col, x, y, z): a closed
+ * polygon on the grid (the lips' outline) and the surface point of each, in the scan's
+ * units. A valid sample is a cavity sample when its (row, col) lies inside the polygon
+ * (even-odd rule along the sample's column) and it lies more than `behind` units behind
+ * the rim: its depth along `dir` (out of the surface, towards the viewer; any length but
+ * zero) is below the rim's depth there minus `behind`, the rim's depth there being that
+ * of the deeper of the rim's two crossings of the sample's column nearest above and
+ * below it (each linear along its edge of the rim). A sample at the rim's own depth, such
+ * as a closed mouth's lips, is kept whatever the polygon. Each cavity sample's valid flag
+ * is cleared; *dropped (may be NULL) gets their number. FSP_E_RANGE, with `scan` and
+ * *dropped untouched, for n outside 3 .. FSP_CAVITY_RIM_MAX, a rim value or dir not
+ * finite, a zero dir, or `behind` negative or not finite. */
+fsp_result fsp_scan_cut_cavity(fsp_scan *scan, int *dropped, const fsp_real (*rim)[5], int n,
+                               const fsp_real dir[3], fsp_real behind);
+
 /* The sizes the head scanner and the characteristic-point detectors measure: points whose
  * span (fsp_points_span) lies outside FSP_SPAN_MIN .. FSP_SPAN_MAX units are refused, for
  * beyond them the squares of lengths leave the doubles' range. */
