@@ -86,4 +86,39 @@ for b in 12 -12; do
     no "fit_pitched_bust_frame_follows_the_face (pitched $b: exit $?)"; sed 's/^/  /' "$T/err"
   fi
 done
+# ---- open mouths ----
+# The bust's mouth is closed (it smiles): its import left no sample out.
+grep -q '"cavity": 0' "$T/out" && ok fit_closed_mouth_leaves_no_sample_out ||
+  no "fit_closed_mouth_leaves_no_sample_out ($(grep -o '"cavity": [0-9]*' "$T/out"))"
+# On the shared ICT-FaceKit meshes (skipped, saying so, when ../shared/data is absent): a
+# random identity as it comes, whose neutral lips are parted by a slit that shows its teeth
+# in a few samples, is a closed mouth too; the same identity with its jaw open (jawOpen)
+# and its mouth a hole into the skull (nothing inside: the grid sees the back of the head
+# about an eye distance behind the lips) leaves those samples out, and its fit meets the
+# targets: rms_closest <= 0.02, the mask's points within 0.10 of the true ones.
+D=${FSP_SHARED_DATA:-}
+[ -n "$D" ] || for c in ../shared/data ../../shared/data; do [ -d "$c/ict" ] && { D=$c; break; }; done
+if [ -z "$D" ] || [ ! -f "$D/ict-random/train03.obj.gz" ] || ! command -v python3 >/dev/null; then
+  echo "skip open_mouth (no ../shared/data/ict-random or no python3)"
+  exit 0
+fi
+$FR import "$D/ict-random/train07.obj.gz" -o "$T/slit.fsg" --quiet >"$T/iout" 2>"$T/err" && ! grep -q "open mouth" "$T/iout" &&
+  ok import_lips_parted_by_a_slit_leave_no_sample_out ||
+  no "import_lips_parted_by_a_slit_leave_no_sample_out ($(grep "open mouth" "$T/iout"))"
+if python3 tools/data/make_testhead.py sculpted "$D/ict-random/train03.obj.gz" "$D/ict/vertex_indices.json" \
+     "$T/jaw.obj" "$T/jaw.json" --scale 0.05 --shape "$D/ict/jawOpen.obj" \
+     --neutral "$D/ict/generic_neutral_mesh.obj" 2>"$T/err"; then
+  $FR fit "$T/jaw.obj" -o "$T/jaw.fsm" --json --quiet >"$T/jout" 2>"$T/err"; rc=$?
+  n=$(sed -n 's/.*"cavity": \([0-9]*\).*/\1/p' "$T/jout")
+  [ $rc -eq 0 ] && [ "${n:-0}" -gt 20 ] && ok "fit_open_mouth_leaves_the_samples_behind_the_lips_out ($n)" ||
+    no "fit_open_mouth_leaves_the_samples_behind_the_lips_out (exit $rc, cavity ${n:-none})"
+  # shellcheck disable=SC2046
+  set -- $(bust_errors "$T/jout" "$T/jaw.json")
+  echo "  open mouth: rms_closest $1, the mask points $2 $3 $4 $5 (eye distances)"
+  awk -v r="$1" -v w="$6" 'BEGIN { exit !(r > 0 && r <= 0.02 && w > 0 && w <= 0.10) }' &&
+    ok fit_open_mouth_meets_the_targets ||
+    no "fit_open_mouth_meets_the_targets (rms_closest $1 eye distances; the mask's points $2 $3 $4 $5: worst $6)"
+else
+  no "open_mouth: make_testhead.py failed"; sed 's/^/  /' "$T/err"
+fi
 exit 0

@@ -254,6 +254,7 @@ static void print_report(const fit_opts *o, const fsp_fit_report *rep, double ms
                    "\"theta1\": %.9g}",
                    g_import.window.y_top, g_import.window.y_bottom, g_import.window.theta0,
                    g_import.window.theta1);
+            printf(", \"cavity\": %d", g_import.cavity);
         }
         if (g_points.have) {
             const fit_points *p = &g_points;

@@ -99,6 +99,9 @@ int cmd_import(int argc, char **argv)
             printf("  window: heights %.4g .. %.4g, angles %.1f .. %.1f degrees\n",
                    info.window.y_top, info.window.y_bottom, deg * info.window.theta0,
                    deg * info.window.theta1);
+            if (info.cavity)
+                printf("  open mouth: %d samples seen through it (behind the lips) left out\n",
+                       info.cavity);
         }
     }
     free(scan);

@@ -733,6 +733,9 @@ static int find_window(tool_import_info *info, const fsp_mesh *mesh, const tool_
         info->coarse_lm = cdet.found.lm;
         info->have_landmarks = 1;
         info->coarse_det = cdet;
+        info->coarse_window = front;
+        info->coarse_rows = COARSE_ROWS;
+        info->coarse_cols = COARSE_COLS;
         r = fsp_scan_window_from_landmarks(&w, coarse, &front, &info->coarse_lm, &diag);
         if (r != FSP_OK) {
             tool_report(path, r, &diag);
@@ -751,6 +754,68 @@ done:
     free(full);
     free(coarse);
     return rc;
+}
+
+/* Leaves out of the final grid `scan` (rows x cols over info->window) the samples seen
+ * through an open mouth (fsp_scan_cut_cavity): inside the outline of the lips, the 68
+ * points 48-59 the coarse grid's detection found (carried to this grid by their height
+ * and angle: both grids are scanned in the same head frame, so their points' xyz hold
+ * here), and more than TOOL_CAVITY_BEHIND eye distances behind it along the direction
+ * the points were seen from. The outer outline, not the inner lips 60-67: the depth tells
+ * the lips from what lies behind them, the outline only bounds where to look, and an
+ * open mouth's inner lip points are the 68 points' least sure (they can lie on the
+ * teeth). A mouth whose inner lips (61-63 against 67-65) lie less than TOOL_MOUTH_OPEN
+ * apart across the view is closed and keeps every sample. Without dlib's points (the geometric detector)
+ * nothing is left out. */
+static void cut_cavity(fsp_scan *scan, tool_import_info *info)
+{
+    const tool_detection *d = &info->coarse_det;
+    fsp_real rim[12][5], eye = 0, gap = 0, dn = 0;
+    int k, q;
+    info->cavity = 0;
+    if (!info->have_landmarks || !d->has68 || d->used != TOOL_DETECTOR_DLIB)
+        return;
+    for (q = 0; q < 3; q++) {
+        fsp_real a = 0, b = 0;
+        for (k = 0; k < 6; k++) {
+            a += d->p68[36 + k][2 + q] / 6;
+            b += d->p68[42 + k][2 + q] / 6;
+        }
+        eye += (a - b) * (a - b);
+    }
+    eye = sqrt(eye);
+    /* How far apart the inner lips are across the view (not along it: an inner lip point
+     * on a slit between closed lips can take the depth of the teeth behind it); a closed
+     * mouth leaves nothing out. */
+    for (q = 0; q < 3; q++)
+        dn += d->view_dir[q] * d->view_dir[q];
+    dn = sqrt(dn);
+    if (!(dn > 0))
+        return;
+    for (k = 0; k < 3; k++) {
+        fsp_real v[3], along = 0, g2 = 0;
+        for (q = 0; q < 3; q++) {
+            v[q] = d->p68[61 + k][2 + q] - d->p68[67 - k][2 + q];
+            along += v[q] * d->view_dir[q] / dn;
+        }
+        for (q = 0; q < 3; q++)
+            g2 += (v[q] - along * d->view_dir[q] / dn) * (v[q] - along * d->view_dir[q] / dn);
+        gap += sqrt(g2) / 3;
+    }
+    if (!(gap >= TOOL_MOUTH_OPEN * eye))
+        return;
+    for (k = 0; k < 12; k++) {
+        fsp_real y, theta;
+        fsp_scan_window_from_grid(&info->coarse_window, info->coarse_rows, info->coarse_cols,
+                                  d->p68[48 + k][0], d->p68[48 + k][1], &y, &theta);
+        fsp_scan_window_to_grid(&info->window, scan->rows, scan->cols, y, theta, &rim[k][0], &rim[k][1]);
+        for (q = 0; q < 3; q++)
+            rim[k][2 + q] = d->p68[48 + k][2 + q];
+    }
+    /* a rim or direction that is not finite (no view direction): nothing left out */
+    if (fsp_scan_cut_cavity(scan, &info->cavity, (const fsp_real(*)[5])rim, 12, d->view_dir,
+                            TOOL_CAVITY_BEHIND * eye) != FSP_OK)
+        info->cavity = 0;
 }
 
 /* ---- the OBJ's own material ---- */
@@ -982,6 +1047,7 @@ fsp_scan *tool_import(const char *path, const tool_import_opts *o, tool_import_i
         stage(o, 4, "import: grid         ");
         if (scan_or_report(scan, st, &mesh, &info.frame, &info.window, rows, cols, path) != 0)
             goto done;
+        cut_cavity(scan, &info);
     }
     tool_time_mark("import: grid");
     stage(o, 5, "import: colour       ");

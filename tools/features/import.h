@@ -57,7 +57,26 @@ typedef struct tool_import_info {
     char mtl[4096];                /* TOOL_TEXTURE_MATERIAL: its MTL file (as opened) */
     int texture_width, texture_height; /* as kept (TOOL_IMAGE_MAX_SIDE), and in the file */
     int texture_file_width, texture_file_height;
+    fsp_scan_window coarse_window; /* have_landmarks: the coarse grid's window */
+    int coarse_rows, coarse_cols;  /* and its size */
+    int cavity;                    /* samples seen through an open mouth left out of the grid
+                                    * (tool_import) */
 } tool_import_info;
+
+/* How far behind the lips, in eye distances, a sample seen inside the lips' outline is a
+ * cavity sample (tool_import, fsp_scan_cut_cavity): the teeth, the tongue or the inside
+ * of the head an open mouth shows, not skin of the face. A lip is about 0.1 eye distances
+ * thick from front to back (6 mm of an adult's 63): a sample farther than that behind the
+ * lip line is not the lips' front. */
+#define TOOL_CAVITY_BEHIND 0.1
+/* A mouth is open, and its cavity samples are left out, when its inner lips (the 68
+ * points 61-63 and 67-65) lie at least this far apart across the view, in eye distances,
+ * on average: a lip's thickness again. Lips closed, or parted by less, show a slit at
+ * most, whose few samples lie under the mouth trim (the ICT-FaceKit random identities'
+ * neutral lips, 0.007-0.015 apart, show the teeth in up to 28 samples of 40 000; jawOpen
+ * parts them by 0.44-0.48, at 0.6 with a smile by 0.30); they are kept, so a closed mouth
+ * is fitted as it always was. */
+#define TOOL_MOUTH_OPEN 0.1
 
 /* What the tools read of a mesh, so that memory stays bounded whatever a small file
  * inflates to: at most 256 MiB of text (a file, or a .gz once inflated), 2 097 152
@@ -80,7 +99,12 @@ void tool_free_mesh(fsp_mesh *mesh);
 int tool_is_mesh_path(const char *path);
 
 /* The grid of `path` as the options say (a heap scan: free()), NULL with a message on
- * failure. `info` may be NULL. Colour comes from --texture when given; else, for an OBJ,
+ * failure. `info` may be NULL. With --region auto and the dlib detector, the samples seen
+ * through an open mouth are left out (missing, as samples the scanner did not see): those
+ * inside the outline of the lips (the 68 points 48-59 found on the coarse grid) and more
+ * than TOOL_CAVITY_BEHIND eye distances behind it, along the view the points were found
+ * in, when the mouth is open (TOOL_MOUTH_OPEN); info->cavity counts them (0 for a
+ * closed mouth). Colour comes from --texture when given; else, for an OBJ,
  * from the image of its material: the `mtllib` files (relative to the OBJ's folder), the
  * material of `usemtl` that most faces use (or, with no `usemtl`, the first material
  * with a `map_Kd`), its `map_Kd` image (relative to the OBJ's folder, then to the MTL's).
