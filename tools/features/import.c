@@ -765,8 +765,8 @@ done:
  * the lips from what lies behind them, the outline only bounds where to look, and an
  * open mouth's inner lip points are the 68 points' least sure (they can lie on the
  * teeth). A mouth whose inner lips (61-63 against 67-65) lie less than TOOL_MOUTH_OPEN
- * apart across the view is closed and keeps every sample. Without dlib's points (the geometric detector)
- * nothing is left out. */
+ * apart across the view is closed and keeps every sample. Without dlib's points (the
+ * geometric detector) nothing is left out. */
 static void cut_cavity(fsp_scan *scan, tool_import_info *info)
 {
     const tool_detection *d = &info->coarse_det;
