@@ -1,6 +1,6 @@
 #!/bin/sh
 # bench/smilegallery.sh [--out DIR] [--data DIR] [--facerender FR] [--only WORD]
-#                       [--no-made] [--docs FILE]
+#                       [--no-made] [--heads DIR] [--docs FILE]
 # A user's two commands on every kind of head, and a contact sheet to look at:
 #
 #     facerender fit HEAD -o head.fsm
@@ -27,11 +27,12 @@
 # here sees a tangled mouth or a mask hanging over no data, and landmarkbench --head
 # measures the made heads against their truth. --docs FILE writes a
 # compact sheet of the friendly faces alone (a few hundred KB) for the README. --only WORD
-# keeps the heads whose name holds WORD.
+# keeps the heads whose name holds WORD. --heads DIR takes the made heads from DIR (default
+# DIR/heads of --out), making there only those it lacks: another run's made heads re-used.
 # Needs ImageMagick's montage and composite (a bench-time tool; nothing make check runs
 # uses it) and python3 (the JSON figures, make_testhead.py). Run from the top of the tree.
 set -u
-OUT=/tmp/smilegallery D=../shared/data FR=build/facerender ONLY='' MADE=1 DOCS=''
+OUT=/tmp/smilegallery D=../shared/data FR=build/facerender ONLY='' MADE=1 DOCS='' H=''
 while [ $# -gt 0 ]; do
   case $1 in
     --out) OUT=$2; shift 2 ;;
@@ -39,8 +40,9 @@ while [ $# -gt 0 ]; do
     --facerender) FR=$2; shift 2 ;;
     --only) ONLY=$2; shift 2 ;;
     --no-made) MADE=0; shift ;;
+    --heads) H=$2; shift 2 ;;
     --docs) DOCS=$2; shift 2 ;;
-    *) echo "usage: bench/smilegallery.sh [--out DIR] [--data DIR] [--facerender FR] [--only WORD] [--no-made] [--docs FILE]" >&2
+    *) echo "usage: bench/smilegallery.sh [--out DIR] [--data DIR] [--facerender FR] [--only WORD] [--no-made] [--heads DIR] [--docs FILE]" >&2
        exit 2 ;;
   esac
 done
@@ -48,7 +50,8 @@ done
 for t in montage composite python3; do
   command -v $t >/dev/null 2>&1 || { echo "smilegallery: $t is not installed" >&2; exit 1; }
 done
-mkdir -p "$OUT/heads" || exit 1
+H=${H:-$OUT/heads}
+mkdir -p "$OUT" "$H" || exit 1
 LIST=$OUT/heads.list
 : >"$LIST"
 
@@ -71,7 +74,7 @@ add fran-shipped data/fran/fran_cut.vtk
 add ict-shipped data/ict/generic_neutral_mesh.obj.gz
 add sculpted_bust-shipped tests/data/sculpted_bust.obj.gz
 
-I=$D/ict H=$OUT/heads
+I=$D/ict
 if [ "$MADE" = 1 ] && [ -f "$I/vertex_indices.json" ] && [ -f "$D/ict-random/train05.obj.gz" ]; then
   [ -f "$H/sculpted-train16-jawsmile.obj" ] || sh bench/make_testheads.sh "$H" "$D" >/dev/null || exit 1
   # mk NAME KIND SOURCE [make_testhead.py options]: a head made here, once.
