@@ -360,6 +360,8 @@ fsp_result fsp_scan_cut_cavity(fsp_scan *scan, int *dropped, const fsp_real (*ri
         for (k = 0; k < 5; k++)
             if (!isfinite(rim[a][k]))
                 return FSP_E_RANGE;
+        if (fabs(rim[a][0]) > FSP_CAVITY_RIM_SPAN || fabs(rim[a][1]) > FSP_CAVITY_RIM_SPAN)
+            return FSP_E_RANGE;
         depth[a] = rim[a][2] * d[0] + rim[a][3] * d[1] + rim[a][4] * d[2];
         cmin = fmin(cmin, rim[a][1]);
         cmax = fmax(cmax, rim[a][1]);
@@ -367,6 +369,8 @@ fsp_result fsp_scan_cut_cavity(fsp_scan *scan, int *dropped, const fsp_real (*ri
     /* the grid's columns the polygon spans, within the grid */
     c0 = cmin < 0 ? 0 : (int)ceil(cmin);
     c1 = cmax > scan->cols - 1 ? scan->cols - 1 : (int)floor(cmax);
+    /* (the rim's rows and columns within +-FSP_CAVITY_RIM_SPAN: every conversion to int
+     * and every crossing below is in range) */
     for (c = c0; c <= c1; c++) {
         int nx = 0, r, next = 0;
         /* the edges that cross column c, half-open at their ends so that a vertex on the

@@ -918,8 +918,9 @@ static void cut_cavity_drops_nothing_from_a_closed_mouth(void **state)
     assert_memory_equal(scan_a.valid, scan_b.valid, CAV_ROWS * CAV_COLS);
 }
 
-/* Rims of 2 or 65 points, a rim value or a direction that is not finite, a zero
- * direction, a negative or NaN `behind`: FSP_E_RANGE, the flags and *dropped as they were. */
+/* Rims of 2 or 65 points, a rim value or a direction that is not finite, a rim row or
+ * column 2e6 off the grid, a zero direction, a negative or NaN `behind`: FSP_E_RANGE, the
+ * flags and *dropped as they were. */
 static void cut_cavity_rejects_bad_rims_leaving_the_scan(void **state)
 {
     static double rim[FSP_CAVITY_RIM_MAX + 1][5];
@@ -943,6 +944,9 @@ static void cut_cavity_rejects_bad_rims_leaving_the_scan(void **state)
         double keep = rim[7][k];
         rim[7][k] = k % 2 ? INFINITY : NAN;
         BAD(fsp_scan_cut_cavity(&scan_a, &dropped, (const fsp_real(*)[5])rim, 12, dir, 0.3));
+        rim[7][k] = k == 0 ? 2e6 : -2e6; /* finite, but far off any grid */
+        if (k < 2)
+            BAD(fsp_scan_cut_cavity(&scan_a, &dropped, (const fsp_real(*)[5])rim, 12, dir, 0.3));
         rim[7][k] = keep;
     }
 #undef BAD

@@ -69,8 +69,10 @@ fsp_result fsp_scan_write(const fsp_scan *scan, fsp_sink_fn sink, void *user);
 /* The number of valid samples. */
 int fsp_scan_count_valid(const fsp_scan *scan);
 
-/* The most points of a rim (fsp_scan_cut_cavity). */
+/* The most points of a rim (fsp_scan_cut_cavity), and how far off the grid its rows and
+ * columns may lie. */
 #define FSP_CAVITY_RIM_MAX 64
+#define FSP_CAVITY_RIM_SPAN 1e6
 
 /* Leaves out of `scan` the samples seen through an opening of the surface (an open mouth:
  * the teeth, the tongue, the inside of the head behind the lips), which are not skin of
@@ -85,7 +87,8 @@ int fsp_scan_count_valid(const fsp_scan *scan);
  * as a closed mouth's lips, is kept whatever the polygon. Each cavity sample's valid flag
  * is cleared; *dropped (may be NULL) gets their number. FSP_E_RANGE, with `scan` and
  * *dropped untouched, for n outside 3 .. FSP_CAVITY_RIM_MAX, a rim value or dir not
- * finite, a zero dir, or `behind` negative or not finite. */
+ * finite, a rim row or column beyond +-FSP_CAVITY_RIM_SPAN, a zero dir, or `behind`
+ * negative or not finite. */
 fsp_result fsp_scan_cut_cavity(fsp_scan *scan, int *dropped, const fsp_real (*rim)[5], int n,
                                const fsp_real dir[3], fsp_real behind);
 
