@@ -95,8 +95,10 @@ const char *test_shared_data(void)
     struct stat st;
     const char *env = getenv("FSP_SHARED_DATA");
     size_t i;
-    if (env && stat(env, &st) == 0)
-        return env;
+    /* Set, it is the only place looked at: FSP_SHARED_DATA=/nonexistent hides the data as a
+     * fresh CI machine lacks it. */
+    if (env && *env)
+        return stat(env, &st) == 0 && S_ISDIR(st.st_mode) ? env : NULL;
     for (i = 0; i < sizeof candidates / sizeof candidates[0]; i++)
         if (stat(candidates[i], &st) == 0 && S_ISDIR(st.st_mode))
             return candidates[i];

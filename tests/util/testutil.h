@@ -80,8 +80,9 @@ void test_plane_mask(fsp_mask *m, int bumpy);
 void test_scan_alloc(fsp_scan *scan, int rows, int cols);
 void test_params_alloc(fsp_params *params, int rows, int cols);
 
-/* Where the shared development data is ("../shared/data"), or NULL when absent; a test
- * that needs it calls skip() with a message when NULL. */
+/* Where the shared development data is: $FSP_SHARED_DATA when set (NULL when that is no
+ * folder), else "../shared/data" or "../../shared/data", or NULL when absent; a test that
+ * needs it calls skip() with a message when NULL. */
 const char *test_shared_data(void);
 
 #endif
