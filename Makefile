@@ -91,8 +91,12 @@ $(B)/gen/face_detector.inc: tools/data/gen_face_detector.cc $(B)/flags
 	@mkdir -p $(@D)
 	$(CXX) $(CXXFLAGS) $(DLIB_PKG_CFLAGS) $< -o $(B)/gen/gen_face_detector $(DLIB_LIBS)
 	$(B)/gen/gen_face_detector >$@.tmp && mv $@.tmp $@
-$(B)/obj/tools/features/dlib_detect.o: $(B)/gen/face_detector.inc
-$(B)/obj/tools/features/dlib_detect.o: CXXFLAGS += -I$(B)/gen
+# FACE_INC is where dlib_detect.cc finds it: the sanitizer pass takes check-build's (the
+# same bytes: the detector's data, whatever the flags) rather than compiling the generator
+# again (10 s of CPU).
+FACE_INC = $(B)/gen/face_detector.inc
+$(B)/obj/tools/features/dlib_detect.o: $(FACE_INC)
+$(B)/obj/tools/features/dlib_detect.o: CXXFLAGS += -I$(dir $(FACE_INC))
 
 $(CORE_LIB): $(call obj,$(CORE_SRC))
 	@rm -f $@
@@ -188,7 +192,9 @@ $(B)/nodlib/facerender: $(call obj,$(TOOL_SRC)) $(NODLIB_FEAT) $(TOOLC_LIB) $(RE
 # but the two the CLI scripts call); check-clip-simd runs test_clip at AVX2 only, since
 # check-vecext runs it on the portable path (its build has no other) and clipbench at both
 # caps; the no-dlib facerender of check-static reuses this build's objects (one compile
-# of detect.c); the CLI scripts source one prologue (tests/cli_lib.sh); dlib's accuracy
+# of detect.c); the sanitizer build reuses its serialised dlib detector (FACE_INC); the
+# CLI scripts source one prologue (tests/cli_lib.sh), which makes a run several scripts
+# check once (shared); dlib's accuracy
 # cases run in the plain pass, the sanitizer pass keeps one small case (Fran's grid) and
 # the error paths (docs/testing.md, "What runs where").
 CHECK_PARTS = check-tests check-clip-simd check-memcheck check-static check-san check-vecext
@@ -222,9 +228,11 @@ check-static: check-build
 	  sh tests/check_install.sh "$(MAKE) WERROR=-Werror"; \
 	  sh tests/check_nodlib.sh "$(MAKE) WERROR=-Werror" $(B); \
 	  echo "static checks passed: headers; symbols; exports; test deps; man pages; links; install; no-dlib build")
-# The sanitizer build is its own folder: it needs nothing of check-build.
-check-san:
-	$(MAKE) B=$(B)/san WERROR=-Werror EXTRA="$(SANFLAGS) -DFSP_NO_VECTOR_EXT" OPT="-O1 -g" run-progs
+# The sanitizer build is its own folder; it takes only dlib's serialised detector from
+# check-build's (FACE_INC above).
+check-san: check-build
+	$(MAKE) B=$(B)/san WERROR=-Werror EXTRA="$(SANFLAGS) -DFSP_NO_VECTOR_EXT" OPT="-O1 -g" \
+	  $(if $(FEATXX_SRC),FACE_INC=$(B)/gen/face_detector.inc) run-progs
 	@$(call check_log,FSP_SANITIZED=1 sh tests/run.sh $(B)/san $(JOBS))
 
 # The core's suites of the code aarch64 runs, on this machine: the vector extensions'
@@ -270,19 +278,21 @@ coverage:
 CROSS_TESTS = test_bspline test_solve test_mask test_tess test_fit test_facs test_anim \
               test_text test_param test_scan test_synth test_landmark test_mesh test_clip_counts
 CROSS_RUN = $(CROSS_TESTS)
+# The targets side by side (JOBS of them, or make's -jN), each one's output in one piece:
+# one after the other, one core idled while the other ran each target's test_fit.
 check-cross:
-	@for t in $(CROSS); do \
-	  echo "== $$t"; \
+	@$(MAKE) $(if $(filter -j%,$(MAKEFLAGS)),,-j$(JOBS)) --output-sync=target $(CROSS:%=check-cross-%)
+$(CROSS:%=check-cross-%): check-cross-%:
+	@t=$*; echo "== $$t"; \
 	  $(MAKE) B=$(B)/$$t CC=$$t-gcc AR=$$t-ar WERROR=-Werror LDFLAGS=-static core || exit 1; \
 	  NM=$$t-nm sh tests/check_core_symbols.sh $(B)/$$t/libfacespline.a || exit 1; \
 	  q=qemu-$${t%%-*}; \
-	  if ! command -v $$q >/dev/null 2>&1; then echo "skip: the core's suites on $$t ($$q is not installed)"; continue; fi; \
+	  if ! command -v $$q >/dev/null 2>&1; then echo "skip: the core's suites on $$t ($$q is not installed)"; exit 0; fi; \
 	  $(MAKE) B=$(B)/$$t CC=$$t-gcc AR=$$t-ar WERROR=-Werror CMOCKA_CFLAGS=-Itests/cross CMOCKA_LIBS= QHULL_LIBS= \
 	    LDFLAGS=-static $(CROSS_TESTS:%=$(B)/$$t/%) || exit 1; \
 	  RUN_ONLY="$(CROSS_RUN)" RUN_WRAP=$$q FSP_SANITIZED=1 sh tests/run.sh $(B)/$$t $(JOBS) >$(B)/$$t/check.log 2>&1; st=$$?; \
-	  grep -E '^(==|\[  (FAILED|SKIPPED) \]|failing:)' $(B)/$$t/check.log; tail -n 1 $(B)/$$t/check.log; \
-	  [ $$st -eq 0 ] || exit 1; \
-	done
+	  grep -E '^(==|\[  (FAILED|SKIPPED) \]|failing:|slowest:)' $(B)/$$t/check.log; tail -n 1 $(B)/$$t/check.log; \
+	  [ $$st -eq 0 ]
 
 # `make mutate`: each mutation of tests/mutations.txt applied alone to a scratch copy of
 # the tree ($(B)/mutate/tree), the suites it names built and run there; prints
@@ -348,7 +358,7 @@ clean:
 	rm -rf $(B) demo
 
 FORCE:
-.PHONY: all core check-cross coverage memcheck mutate tests run-progs check check-build $(CHECK_PARTS) bench demo fuzz install uninstall options clean FORCE
+.PHONY: all core check-cross $(CROSS:%=check-cross-%) coverage memcheck mutate tests run-progs check check-build $(CHECK_PARTS) bench demo fuzz install uninstall options clean FORCE
 .SECONDARY:
 
 # Only this build's dependency files: a nested build ($(B)/san) may be compiling meanwhile.
