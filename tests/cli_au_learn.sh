@@ -77,7 +77,8 @@ expect_exit landmarks_within_a_millionth_of_a_sample_are_refused 1 "close.fsl: l
 # constant exactly, with or without the smoothness term.
 gzip -dc $N | awk '$1 == "v" { $3 += 0.5 } { print }' >"$T/up.obj"
 for m in rays topology; do
-  if $FR au learn --neutral $N $S --shape "5=$T/up.obj" --sample $m -o "$T/up-$m.fau" >"$T/out" 2>"$T/err"; then
+  if $FR au learn --neutral $N $S --shape "5=$T/up.obj" --sample $m -o "$T/up-$m.fau" >"$T/up-$m.out" 2>"$T/err"; then
+    cp "$T/up-$m.out" "$T/out"
     unit=$(sed -n 's/.*eye distance \([0-9.e+-]*\),.*/\1/p' "$T/out")
     if awk -v unit="$unit" '$1 == "cp" { n++; m = sqrt($4^2 + $5^2 + $6^2); e = m * unit / 0.5 - 1
                                          if (e < 0) e = -e; if (e > worst) worst = e; if ($5 / m < 0.99) bad = 1 }
@@ -91,11 +92,10 @@ grep -q 'gaps: ' "$T/out" && no topology_reports_no_gaps || ok topology_reports_
 # The residual each AU's line gives: the fit's reproduces the constant motion exactly (0 to
 # the printed digits, both samplings); the AU as written keeps 96 of the 208 equal control
 # points (FSP_AU_CP_MAX), so its surface leaves most of the motion where the cut ones carried
-# it: a residual far from 0.
+# it: a residual far from 0. (The lines of the runs above.)
 for m in rays topology; do
-  $FR au learn --neutral $N $S --shape "5=$T/up.obj" --sample $m -o "$T/up-r.fau" >"$T/out" 2>&1
-  if grep -q ' 96 control points, .*, residual 0\.[1-9][0-9]* (fit 0\.000), ' "$T/out"; then ok "translation_residual_of_the_fit_is_0_$m"
-  else no "translation_residual_of_the_fit_is_0_$m"; cat "$T/out"; fi
+  if grep -q ' 96 control points, .*, residual 0\.[1-9][0-9]* (fit 0\.000), ' "$T/up-$m.out"; then ok "translation_residual_of_the_fit_is_0_$m"
+  else no "translation_residual_of_the_fit_is_0_$m"; cat "$T/up-$m.out"; fi
 done
 # No --sample: the default is topology, the table byte for byte the one --sample topology
 # writes (and not the rays' table, which differs in its low digits: checked, so the
@@ -162,7 +162,7 @@ done
 for v in default 0.1 0.01 auto; do
   a=""; [ "$v" = default ] || a="--smooth $v"
   # shellcheck disable=SC2086
-  $FR au learn --neutral $N $S $a --shape "5=$T/lin.obj" -o "$T/lin-s$v.fau" >/dev/null 2>"$T/err" || sed 's/^/  /' "$T/err"
+  $FR au learn --neutral $N $S $a --shape "5=$T/lin.obj" -o "$T/lin-s$v.fau" >"$T/lin-s$v.out" 2>"$T/err" || sed 's/^/  /' "$T/err"
 done
 [ -s "$T/lin-sdefault.fau" ] && cmp -s "$T/lin-sdefault.fau" "$T/lin-s0.1.fau" && [ -s "$T/lin-sauto.fau" ] &&
   [ -s "$T/lin-s0.01.fau" ] && ! cmp -s "$T/lin-s0.1.fau" "$T/lin-sauto.fau" && ! cmp -s "$T/lin-s0.1.fau" "$T/lin-s0.01.fau" &&
@@ -171,7 +171,8 @@ done
 # --smooth says: the eye distance each run prints (the frame's unit) is the same with a
 # heavy term (a neutral fitted at 10 would print a shorter one: the surface at the eye
 # centres pulled off the skin).
-e1=$($FR au learn --neutral $N $S --smooth 0.01 --shape "5=$T/lin.obj" -o "$T/e1.fau" 2>&1 | sed -n 's/.*eye distance \([0-9.e+-]*\),.*/\1/p')
+# (0.01: the run above)
+e1=$(sed -n 's/.*eye distance \([0-9.e+-]*\),.*/\1/p' "$T/lin-s0.01.out")
 e2=$($FR au learn --neutral $N $S --smooth 10 --shape "5=$T/lin.obj" -o "$T/e2.fau" 2>&1 | sed -n 's/.*eye distance \([0-9.e+-]*\),.*/\1/p')
 [ -n "$e1" ] && [ "$e1" = "$e2" ] && ok neutral_frame_does_not_follow_smooth || { no neutral_frame_does_not_follow_smooth; echo "  eye distance $e1 at 0.01, $e2 at 10"; }
 

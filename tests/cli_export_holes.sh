@@ -12,6 +12,13 @@ masks=""
 for c in "ict:data/ict/generic_neutral_mesh.obj.gz" "fran:data/fran/fran_cut.vtk"; do
   n=${c%%:*} f=${c#*:}
   for r in none default; do
+    if [ "$n-$r" = ict-default ]; then
+      # the ICT head's default fit: the run cli_fit.sh and cli_refine.sh check, made once
+      shared ict_head fit data/ict/generic_neutral_mesh.obj.gz --json
+      if [ "$(cat "$SR.rc")" = 0 ]; then cp "$SR.fsm" "$T/$n-$r.fsm"; masks="$masks $T/$n-$r.fsm"
+      else echo "not ok export_holes_fit_$n-$r"; sed 's/^/  /' "$SR.err"; fi
+      continue
+    fi
     if [ "$r" = none ]; then set -- --refine none; else set --; fi
     if $FR fit "$f" -o "$T/$n-$r.fsm" --quiet "$@" >"$T/out" 2>"$T/err"; then masks="$masks $T/$n-$r.fsm"
     else echo "not ok export_holes_fit_$n-$r"; sed 's/^/  /' "$T/err"; fi

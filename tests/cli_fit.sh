@@ -183,7 +183,10 @@ $FR fit data/fran/fran_cut.vtk --region 150:380,200:310 --landmarks "$T/m.fsl" -
 expect_exit fit_grid_refuses_import_options 2 "import a mesh" $FR fit "$T/face.fsg" -o "$T/x.fsm" --region whole
 expect_exit fit_mesh_region_and_axis_conflict 2 "give one of them" $FR fit data/fran/fran_cut.vtk --axis 0 0 --region whole -o "$T/x.fsm"
 expect_exit fit_mesh_bad_region_is_usage 2 "--region" $FR fit data/fran/fran_cut.vtk --region 3:2,0:1 -o "$T/x.fsm"
-$FR fit data/ict/generic_neutral_mesh.obj.gz -o "$T/head.fsm" --json >"$T/out" 2>"$T/err" && grep -q '"source": "detected"' "$T/out" \
+# (the run cli_refine.sh and cli_export_holes.sh check too: made once, tests/cli_lib.sh)
+shared ict_head fit data/ict/generic_neutral_mesh.obj.gz --json
+cp "$SR.fsm" "$T/head.fsm"; cp "$SR.out" "$T/out"; cp "$SR.err" "$T/err"
+[ "$(cat "$SR.rc")" = 0 ] && grep -q '"source": "detected"' "$T/out" \
   && ok fit_mesh_finds_the_points || no fit_mesh_finds_the_points
 # ict_errors JSON: the lateral errors (in the head frame's x y plane, over the true eye
 # distance) of the detected points and of the mask at the four features' Greville values
@@ -275,6 +278,13 @@ set -- $(ict_errors "$T/out")
 [ $rc -eq 0 ] && awk -v d="$1" -v m="$2" 'BEGIN { exit !(d > 0 && d <= 0.074 && m <= 0.14) }' &&
   ok fit_ict_head_with_the_geometric_detector_meets_the_targets ||
   no "fit_ict_head_with_the_geometric_detector_meets_the_targets (exit $rc; from the true points: found $1, mask $2)"
+fi
+# Fran's targets too are the plain pass's accuracy check: under the sanitizers `fit MESH`
+# runs on the ICT head above, with a texture on Fran's region fits, and dlib on her grid in
+# cli_landmarks and test_detect (this fit is 11 s of CPU there).
+if [ -n "$FSP_SANITIZED" ]; then
+  skip "fit_fran_meets_the_targets (sanitizer pass: the plain pass's accuracy check)"
+  exit 0
 fi
 $FR fit data/fran/fran_cut.vtk --texture data/fran/fran_cut.png -o "$T/fran.fsm" --json >"$T/out" 2>"$T/err"; rc=$?
 $FR import data/fran/fran_cut.vtk --axis 0 0 --rows 49 --cols 45 -o "$T/fran49.fsg" >/dev/null 2>&1

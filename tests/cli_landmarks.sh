@@ -200,31 +200,36 @@ FSP_DLIB_MODEL=$T/none.dat $FR landmarks "$G" --json >"$T/j" 2>/dev/null && grep
 # ---- fit MESH's threads ----
 # The model's load, the views' renderer and the fit's error run work on threads of their
 # own beside the main one; held to one core (every thread's work in turn, in another
-# order) the mask and the report are the same (the fit's ms aside).
+# order) the mask and the report are the same (the fit's ms aside). The run on one core
+# prints the stage times too (they go to stderr: the report is the same without them).
 M=data/ict/generic_neutral_mesh.obj.gz
 FIT="fit $M --rows 100 --cols 100"
 $FR $FIT -o "$T/m2.fsm" >"$T/m2.txt" 2>"$T/m2.err" || no fit_mesh_runs
-if command -v taskset >/dev/null 2>&1; then
-  if taskset -c 0 $FR $FIT -o "$T/m1.fsm" >"$T/m1.txt" 2>"$T/m1.err"; then
+ONE=""; command -v taskset >/dev/null 2>&1 && ONE="taskset -c 0"
+if FACERENDER_TIMES=1 $ONE $FR $FIT -o "$T/m1.fsm" >"$T/m1.txt" 2>"$T/m1.err"; then
+  if [ -n "$ONE" ]; then
     grep -v '^ms ' "$T/m1.txt" >"$T/m1.rep"
     grep -v '^ms ' "$T/m2.txt" >"$T/m2.rep"
     cmp -s "$T/m1.fsm" "$T/m2.fsm" && cmp -s "$T/m1.rep" "$T/m2.rep" && grep -q '^rms_closest' "$T/m1.rep" \
       && ok fit_mesh_on_one_core_gives_the_same_mask_and_report || no fit_mesh_on_one_core_gives_the_same_mask_and_report
   else
-    no fit_mesh_on_one_core_runs; sed 's/^/  /' "$T/m1.err"
+    skip fit_mesh_on_one_core_gives_the_same_mask_and_report "(no taskset)"
   fi
 else
-  skip fit_mesh_on_one_core_gives_the_same_mask_and_report "(no taskset)"
+  no fit_mesh_on_one_core_runs; sed 's/^/  /' "$T/m1.err"
 fi
 # The stage times only when asked for: each stage once, the model read once.
 ! grep -q '^time: ' "$T/m2.err" && ok stage_times_only_when_asked || no stage_times_only_when_asked
-FACERENDER_TIMES=1 $FR $FIT -o "$T/m3.fsm" >/dev/null 2>"$T/m3.err"
-[ "$(grep -c '^time: model: reading the file' "$T/m3.err")" = 1 ] && grep -q '^time: import: head frame ' "$T/m3.err" \
-  && grep -q '^time: fit: written ' "$T/m3.err" && cmp -s "$T/m2.fsm" "$T/m3.fsm" \
+[ "$(grep -c '^time: model: reading the file' "$T/m1.err")" = 1 ] && grep -q '^time: import: head frame ' "$T/m1.err" \
+  && grep -q '^time: fit: written ' "$T/m1.err" && cmp -s "$T/m2.fsm" "$T/m1.fsm" \
   && ok stage_times_name_the_stages || no stage_times_name_the_stages
 # fit MESH --refine-points eyes: the eyes it pins moved, the mouth corners (and so the face
-# window, placed from dlib's own points) as they were.
-if command -v python3 >/dev/null 2>&1 && $FR $FIT -o "$T/r0.fsm" --json >"$T/r0.json" 2>/dev/null &&
+# window, placed from dlib's own points) as they were. (Which points move is the plain
+# pass's check: under the sanitizers fsp_landmarks_refine runs in test_landmark_detect's
+# refine_rejects_bad_seeds, and these would be two more fits of 8 s of CPU each.)
+if [ -n "$FSP_SANITIZED" ]; then
+  skip fit_mesh_refine_points_eyes_moves_the_eyes_only "(the plain pass's check)"
+elif command -v python3 >/dev/null 2>&1 && $FR $FIT -o "$T/r0.fsm" --json >"$T/r0.json" 2>/dev/null &&
    $FR $FIT -o "$T/r1.fsm" --json --refine-points eyes >"$T/r1.json" 2>/dev/null; then
   python3 -c 'import json,sys
 a = json.load(open(sys.argv[1]))["landmarks"]; b = json.load(open(sys.argv[2]))["landmarks"]

@@ -1,7 +1,8 @@
 # tests/cli_lib.sh — the prologue every tests/cli_*.sh sources (`. "$(dirname "$0")/cli_lib.sh"`):
 # FR (the facerender under test), a temporary folder T removed on exit, and the result
 # lines tests/run.sh counts: "ok NAME", "not ok NAME" (a failure) and "skip NAME (why)"
-# (neither a pass nor a failure). Helpers only one script uses stay in that script.
+# (neither a pass nor a failure), and `shared`, a run several scripts use made once.
+# Helpers only one script uses stay in that script.
 FR=${FACERENDER:-build/facerender}
 T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
 # st: 1 once bad() reported a failure, for the scripts that exit with it.
@@ -36,4 +37,20 @@ expect() { # expect NAME CODE PATTERN OUTPUT COMMAND...: exit CODE, stderr PATTE
 }
 no_temp() { # no_temp NAME DIR: no temporary file (a name starting with '.') left in DIR
   [ -z "$(ls -A "$2" | grep '^\.')" ] && ok "$1" || no "$1 ($(ls -A "$2" | grep '^\.'))"
+}
+shared() { # shared NAME ARGS...: `$FR ARGS -o DIR/NAME.fsm` run once for all the scripts of
+  # one tests/run.sh run that ask for NAME with the same ARGS (run.sh gives the folder,
+  # FSP_SHARED_RUNS; run alone, a script makes its own in $T): a script that finds NAME
+  # taken waits for it. Sets SR to DIR/NAME: $SR.fsm, $SR.out, $SR.err and $SR.rc (the exit code).
+  sr_name=$1; shift
+  sr_dir=${FSP_SHARED_RUNS:-$T/shared}; mkdir -p "$sr_dir"; SR=$sr_dir/$sr_name
+  if mkdir "$SR.lock" 2>/dev/null; then
+    echo "$*" >"$SR.args"
+    $FR "$@" -o "$SR.fsm" >"$SR.out" 2>"$SR.err"; echo $? >"$SR.rc.tmp" && mv "$SR.rc.tmp" "$SR.rc"
+  else
+    sr_wait=0; while [ ! -f "$SR.rc" ] && [ $sr_wait -lt 36000 ]; do sleep 0.1; sr_wait=$((sr_wait + 1)); done
+  fi
+  # the same name for another command would be a test's mistake: say so
+  [ "$(cat "$SR.args" 2>/dev/null)" = "$*" ] || { bad "shared_$sr_name" "asked for with '$*', made with '$(cat "$SR.args" 2>/dev/null)'"; echo 1 >"$SR.rc"; }
+  [ -f "$SR.rc" ] || echo 1 >"$SR.rc"
 }

@@ -71,8 +71,10 @@ expect_exit refine_needs_a_value 2 "needs a value" $FR fit "$T/face.fsg" -o "$T/
 [ -e "$T/bad.fsm" ] && no bad_options_write_nothing || ok bad_options_write_nothing
 
 # A mesh is refined by default (mouth and eyes, two levels), and the features still land.
-$FR fit data/ict/generic_neutral_mesh.obj.gz -o "$T/head.fsm" --json >"$T/out" 2>"$T/err" \
-  && ok fit_mesh_default || { no fit_mesh_default; sed 's/^/  /' "$T/err"; }
+# (the run cli_fit.sh and cli_export_holes.sh check too: made once, tests/cli_lib.sh)
+shared ict_head fit data/ict/generic_neutral_mesh.obj.gz --json
+cp "$SR.fsm" "$T/head.fsm"; cp "$SR.out" "$T/out"; cp "$SR.err" "$T/err"
+[ "$(cat "$SR.rc")" = 0 ] && ok fit_mesh_default || { no fit_mesh_default; sed 's/^/  /' "$T/err"; }
 [ "$(grep -c '^overlay ' "$T/head.fsm")" = 4 ] && ok mesh_default_is_refined || no mesh_default_is_refined
 wf=$(grep -o '"mask_error": [-0-9.e+]*' "$T/out" | awk '{ if ($2 > m) m = $2 } END { print m + 0 }')
 awk -v f="$wf" 'BEGIN { exit !(f > 0 && f <= 0.10) }' && ok refined_features_land || no "refined_features_land (worst $wf)"

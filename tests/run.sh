@@ -5,8 +5,8 @@
 # (cmocka's skips and the CLI scripts' "skip NAME" lines: a skip is never a pass).
 # RUN_ONLY="test_a test_b ..." runs those suites alone (a build of a few of them);
 # RUN_WRAP="qemu-aarch64" runs each suite through that command (make check-cross).
-# Each item's header gives its wall time, "== NAME (S s)", and a line "slowest: ..." before
-# the closing line names the six slowest.
+# Each item's header gives its wall and CPU (user + system) seconds, "== NAME (S s, cpu C s)",
+# and a line "slowest: ..." before the closing line names the six that took the most CPU.
 B=${1:-build}
 J=${2:-1}
 # run.sh --one BUILD DIR KIND NAME: runs one item into DIR/N.log and its exit code into
@@ -18,11 +18,17 @@ if [ "$1" = --one ]; then
   case $kind in
     test) ${RUN_WRAP:-} "$name" ;;
     fuzz) "$name" "tests/fuzz/seeds/$(basename "$name")" ;;
-    cli) FACERENDER="$B/facerender" BUILD="$B" sh "$name" ;;
+    cli) FACERENDER="$B/facerender" BUILD="$B" FSP_SHARED_RUNS="$dir/shared" sh "$name" ;;
   esac >"$out.log" 2>&1
   rc=$?
-  # wall seconds (GNU date's %N; a date without it gives whole seconds or none)
+  # wall seconds (GNU date's %N; a date without it gives whole seconds or none), then the
+  # CPU seconds (user + system) of the item's processes, from the shell's `times` (its
+  # second line: the children's, e.g. "1m2.50s 0m3.25s"), which load disturbs less
   echo "$t0 $(date +%s.%N)" | awk '{ d = $2 - $1; if (d == d + 0 && d >= 0) printf "%.1f\n", d }' >"$out.time"
+  # (not in a pipe: a subshell's children are not this shell's)
+  times >"$out.cpu"
+  awk 'function s(t, m) { m = t; sub(/m.*/, "", m); sub(/^[0-9]*m/, "", t); sub(/s$/, "", t); return 60 * m + t }
+       NR == 2 && NF == 2 { printf "%.1f\n", s($1) + s($2) }' "$out.cpu" >"$out.cpu1" && mv "$out.cpu1" "$out.cpu"
   echo $rc >"$out.rc"
   exit 0
 fi
@@ -57,9 +63,10 @@ list() {
   for s in tests/cli_*.sh; do [ -f "$s" ] && [ "$s" != tests/cli_lib.sh ] && echo "cli $s"; done
 }
 # Run in an order that keeps the cores busy to the end: the longest items first (RUN_FIRST,
-# in that order: the slowest of `make check`'s check-tests part, as its "slowest:" line and
-# docs/testing.md give them), then the other CLI scripts, then the rest.
-RUN_FIRST=${RUN_FIRST-test_detect cli_landmarks.sh test_landmark_detect cli_au_learn.sh cli_hostile.sh test_clip cli_render.sh}
+# in that order: those that took the most CPU in either pass, as the "slowest:" lines of
+# check-tests and check-san and docs/testing.md give them), then the other CLI scripts,
+# then the rest.
+RUN_FIRST=${RUN_FIRST-cli_landmarks.sh test_detect cli_export_holes.sh cli_hostile.sh cli_import.sh cli_au_learn.sh cli_render.sh cli_fit.sh test_export test_clip test_import test_landmark_detect}
 list >"$dir/all"
 for f in $RUN_FIRST; do grep " \(.*/\)\{0,1\}$f\$" "$dir/all"; done >"$dir/order"
 grep '^cli ' "$dir/all" | grep -v -x -F -f "$dir/order" >>"$dir/order"
@@ -77,8 +84,10 @@ while read -r kind name; do
     echo "== $name: not built"; fail=$((fail + 1)); failed_names="$failed_names $name"; continue
   fi
   secs=$(cat "$dir/$(echo "$name" | tr / _).time" 2>/dev/null)
-  echo "== $name${secs:+ ($secs s)}"
-  [ -n "$secs" ] && echo "$secs $name" >>"$dir/times"
+  cpu=$(cat "$dir/$(echo "$name" | tr / _).cpu" 2>/dev/null)
+  echo "== $name${secs:+ ($secs s${cpu:+, cpu $cpu s})}"
+  [ -n "$cpu" ] && echo "$cpu $name" >>"$dir/cpus"
+  [ -n "$cpu" ] && cpu_sum=$(echo "${cpu_sum:-0} $cpu" | awk '{ printf "%.1f", $1 + $2 }')
   [ -n "$rc" ] || { echo "(no result: the run did not finish)"; fail=$((fail + 1)); failed_names="$failed_names $name"; continue; }
   case $kind in
   test)
@@ -101,8 +110,9 @@ while read -r kind name; do
   esac
 done <"$dir/items"
 
-# The slowest items, for whoever shortens the run (docs/testing.md, "Where the time goes").
-[ -s "$dir/times" ] && echo "slowest: $(sort -rn "$dir/times" | head -n 6 | awk '{ printf "%s%s %s s", (NR > 1 ? ", " : ""), $2, $1 }')"
+# The items that took the most CPU, for whoever shortens the run (docs/testing.md, "Where
+# the time goes"), and the CPU seconds of all of them.
+[ -s "$dir/cpus" ] && echo "slowest: $(sort -rn "$dir/cpus" | head -n 6 | awk '{ printf "%s%s %s s", (NR > 1 ? ", " : ""), $2, $1 }') of cpu; all items ${cpu_sum} s of cpu"
 [ -n "$failed_names" ] && echo "failing:$failed_names"
 echo "check: $pass passed, $fail failed, $skip skipped"
 [ "$fail" -eq 0 ] && [ -z "$failed_names" ]

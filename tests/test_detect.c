@@ -342,7 +342,7 @@ static void dlib_import_takes_the_axis_from_the_head_not_the_shoulders(void **st
     char path[128];
     int q;
     (void)state;
-    if (!have_dlib() || !have_file(ICT_HEAD))
+    if (!have_dlib() || !have_file(ICT_HEAD) || plain_pass_only())
         skip();
     assert_int_equal(tool_load_mesh(&m, ICT_HEAD), 0);
     snprintf(path, sizeof path, "%s/bust.obj", g_dir);
