@@ -64,9 +64,9 @@ list() {
 }
 # Run in an order that keeps the cores busy to the end: the longest items first (RUN_FIRST,
 # in that order: those that took the most CPU in either pass, as the "slowest:" lines of
-# check-tests and check-san and docs/testing.md give them), then the other CLI scripts,
-# then the rest.
-RUN_FIRST=${RUN_FIRST-cli_landmarks.sh test_detect cli_export_holes.sh cli_hostile.sh cli_import.sh cli_au_learn.sh cli_render.sh cli_fit.sh test_export test_clip test_import test_landmark_detect}
+# check-tests and check-san and docs/testing.md give them; test_fit is the longest of
+# make check-cross's suites under qemu), then the other CLI scripts, then the rest.
+RUN_FIRST=${RUN_FIRST-cli_landmarks.sh test_detect cli_export_holes.sh cli_hostile.sh cli_import.sh cli_au_learn.sh cli_render.sh cli_fit.sh test_export test_clip test_import test_landmark_detect test_fit}
 list >"$dir/all"
 for f in $RUN_FIRST; do grep " \(.*/\)\{0,1\}$f\$" "$dir/all"; done >"$dir/order"
 grep '^cli ' "$dir/all" | grep -v -x -F -f "$dir/order" >>"$dir/order"
