@@ -619,6 +619,60 @@ static void dlib_mirrored_search_is_the_flipped_pictures_relabelled(void **state
     free(s);
 }
 
+/* The wrapper reads the shape model itself and runs the cascade over flat arrays (a
+ * fifth of dlib's load): its points are those of dlib's own shape_predictor, deserialised
+ * by dlib from the same file, to the pixel, on the head's front view for the face found
+ * and nine boxes about the middle (other sizes and places: every branch, pixels off the
+ * picture). */
+static void dlib_wrappers_model_gives_dlibs_own_points(void **state)
+{
+    enum { SIDE = 512 };
+    static unsigned char grey[SIDE * SIDE];
+    tool_dlib *d;
+    lmtruth t;
+    fsp_scan *s;
+    char err[600] = "";
+    int boxes = -1, differ = -1;
+    (void)state;
+    if (!have_dlib() || !have_file(ICT_HEAD) || plain_pass_only())
+        skip();
+    s = ict_head(&t, ICT_HEAD);
+    assert_int_equal(front_picture(grey, SIDE, s), 0);
+    assert_non_null(d = tool_dlib_open(NULL, err, sizeof err));
+    assert_int_equal(tool_dlib_check_reference(d, grey, SIDE, SIDE, &boxes, &differ, err, sizeof err), 0);
+    print_message("%d boxes, %d of their %d points differ from dlib's own predictor\n", boxes, differ, 68 * boxes);
+    assert_true(boxes >= 10); /* the face and the nine */
+    assert_int_equal(differ, 0);
+    tool_dlib_close(d);
+    /* A model the wrapper's reader declines (a byte after it, which dlib's reader leaves
+     * unread) comes through dlib's own reader and the same points. */
+    {
+        char path[128];
+        FILE *in = fopen(tool_dlib_model_path(), "rb"), *out;
+        static char buf[1 << 16];
+        size_t n;
+        snprintf(path, sizeof path, "%s/trailing.dat", g_dir);
+        assert_non_null(in);
+        assert_non_null(out = fopen(path, "wb"));
+        while ((n = fread(buf, 1, sizeof buf, in)) > 0)
+            assert_int_equal(fwrite(buf, 1, n, out), n);
+        fputc(0, out);
+        fclose(in);
+        assert_int_equal(fclose(out), 0);
+        assert_non_null(d = tool_dlib_open(path, err, sizeof err));
+        boxes = differ = -1;
+        assert_int_equal(tool_dlib_check_reference(d, grey, SIDE, SIDE, &boxes, &differ, err, sizeof err), 0);
+        assert_true(boxes >= 10);
+        assert_int_equal(differ, 0);
+        tool_dlib_close(d);
+        unlink(path);
+        /* the process's other tests use the default model again */
+        assert_non_null(d = tool_dlib_open(NULL, err, sizeof err));
+        tool_dlib_close(d);
+    }
+    free(s);
+}
+
 /* The view's direction comes from the points' mirror plane: two of its 21 pairs wrong by
  * tens of degrees (the inner lips 61 and 67 carried an eye distance deep, as the depth
  * buffer does when it sees between closed lips into a mouth) leave its turn where the
@@ -1036,6 +1090,7 @@ int main(void)
         cmocka_unit_test(dlib_follows_the_imports_guide_only_on_its_grid),
         cmocka_unit_test(dlib_final_points_are_the_median_of_the_views),
         cmocka_unit_test(dlib_mirrored_search_is_the_flipped_pictures_relabelled),
+        cmocka_unit_test(dlib_wrappers_model_gives_dlibs_own_points),
         cmocka_unit_test(dlib_quick_gives_the_full_detections_direction_from_one_view_fewer),
         cmocka_unit_test(dlib_view_direction_ignores_two_points_carried_into_the_mouth),
         cmocka_unit_test(dlib_refines_only_the_features_named),

@@ -2,16 +2,23 @@
 // face detector and 68-point shape predictor. Nothing leaves this file as an exception.
 #include "dlib_detect.h"
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <exception>
 #include <fstream>
+#include <limits>
+#include <memory>
 #include <mutex>
 #include <new>
 #include <sstream>
 #include <string>
+#include <vector>
+
+#include <sys/mman.h>
 
 #include <dlib/image_processing.h>
 #include <dlib/image_processing/frontal_face_detector.h>
@@ -22,6 +29,337 @@ extern "C" void tool_time_mark(const char *what); // tools/common/tool.h (C, nev
 
 namespace {
 
+// The 68-point model as this file keeps it: dlib's shape_predictor's data (the mean shape,
+// each cascade's feature pixels relative to it, the regression trees) in flat arrays, read
+// straight from dlib's serialisation. dlib's own deserialize reads the 16 million floats of
+// the leaves one virtual stream call and one small matrix allocation at a time (0.6 s of
+// CPU, 70 MB of fresh pages in 120 000 allocations); here they go into one mapping that may
+// take huge pages (about 0.1 s). predict() is shape_predictor::operator() over these
+// arrays, dlib's own helpers doing the geometry, so its points are dlib's, to the bit
+// (tool_dlib_check_reference compares them).
+struct split {
+    unsigned short idx1, idx2; // feature pixels of the tree's cascade
+    float thresh;
+};
+
+struct cascade {
+    std::vector<unsigned long> anchor_idx;
+    std::vector<dlib::vector<float, 2>> deltas;
+    size_t first_tree = 0, ntrees = 0;
+};
+
+// Memory of `bytes` mapped for one array that is written once and read after: anonymous,
+// huge pages asked for (each fresh 4 KiB page costs a fault; a 2 MiB page one).
+struct flat_block {
+    flat_block() = default;
+    flat_block(const flat_block &) = delete;
+    flat_block &operator=(const flat_block &) = delete;
+    void *base = nullptr;
+    size_t len = 0;
+    char *data = nullptr;
+    bool make(size_t bytes)
+    {
+        const size_t huge = (size_t)2 << 20;
+        len = bytes + huge;
+        base = mmap(nullptr, len, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+        if (base == MAP_FAILED) {
+            base = nullptr;
+            return false;
+        }
+        data = reinterpret_cast<char *>(((reinterpret_cast<size_t>(base) + huge - 1) / huge) * huge);
+#ifdef MADV_HUGEPAGE
+        (void)madvise(data, bytes, MADV_HUGEPAGE);
+#endif
+        return true;
+    }
+    ~flat_block()
+    {
+        if (base)
+            munmap(base, len);
+    }
+};
+
+struct shape_model {
+    dlib::matrix<float, 0, 1> initial_shape;
+    std::vector<cascade> cascades;
+    // tree t: splits [split_at[t], split_at[t + 1]), leaves (each initial_shape.size()
+    // floats) from leaf_at[t]
+    std::vector<size_t> split_at, leaf_at;
+    flat_block split_mem, leaf_mem;
+    split *splits = nullptr;
+    float *leaves = nullptr;
+
+    unsigned long num_parts() const { return (unsigned long)initial_shape.size() / 2; }
+
+    template <typename image_type>
+    dlib::full_object_detection predict(const image_type &img, const dlib::rectangle &rect) const
+    {
+        dlib::matrix<float, 0, 1> current_shape = initial_shape;
+        const long n = current_shape.size();
+        std::vector<float> feature_pixel_values;
+        for (const cascade &c : cascades) {
+            dlib::impl::extract_feature_pixel_values(img, rect, current_shape, initial_shape, c.anchor_idx, c.deltas,
+                                                     feature_pixel_values);
+            for (size_t t = c.first_tree; t < c.first_tree + c.ntrees; t++) {
+                const split *sp = splits + split_at[t];
+                const size_t ns = split_at[t + 1] - split_at[t];
+                size_t i = 0;
+                while (i < ns) {
+                    if ((float)feature_pixel_values[sp[i].idx1] - (float)feature_pixel_values[sp[i].idx2] >
+                        sp[i].thresh)
+                        i = 2 * i + 1;
+                    else
+                        i = 2 * i + 2;
+                }
+                const float *leaf = leaves + leaf_at[t] + (i - ns) * (size_t)n;
+                for (long k = 0; k < n; k++)
+                    current_shape(k) += leaf[k];
+            }
+        }
+        const dlib::point_transform_affine tform_to_img = dlib::impl::unnormalizing_tform(rect);
+        std::vector<dlib::point> parts(current_shape.size() / 2);
+        for (unsigned long i = 0; i < parts.size(); ++i)
+            parts[i] = tform_to_img(dlib::impl::location(current_shape, i));
+        return dlib::full_object_detection(rect, parts);
+    }
+};
+
+// dlib's serialisation (dlib/serialize.h) read from a file through one buffer. Every
+// read fails (false) on anything but the binary format dlib writes today; the caller then
+// leaves the file to dlib's own reader, which knows the older ones and words the errors.
+class model_reader {
+  public:
+    explicit model_reader(std::FILE *f) : f_(f), buf_(1 << 20) {}
+
+    // dlib's pack_int, unsigned: a byte holding the length (bits 0x70 reserved), then the
+    // value's bytes, least significant first.
+    bool get_unsigned(unsigned long &v)
+    {
+        if (!need(9))
+            return false;
+        unsigned size = buf_[pos_] & 0x8F;
+        if (size > 8 || size == 0 || len_ - pos_ < size + 1)
+            return false;
+        v = 0;
+        for (unsigned i = size; i >= 1; i--)
+            v = (v << 8) | buf_[pos_ + i];
+        pos_ += size + 1;
+        return true;
+    }
+    // pack_int, signed: the length byte's 0x80 is the sign; `max_bytes` = sizeof the type.
+    bool get_signed(long long &v, unsigned max_bytes)
+    {
+        if (!need(9))
+            return false;
+        unsigned char ch = buf_[pos_];
+        unsigned size = ch & 0x0F;
+        if (size > max_bytes || size == 0 || len_ - pos_ < size + 1)
+            return false;
+        unsigned long long u = 0;
+        for (unsigned i = size; i >= 1; i--)
+            u = (u << 8) | buf_[pos_ + i];
+        if (u >> (8 * max_bytes - 1)) // beyond the type's positive range: not written by dlib
+            return false;
+        pos_ += size + 1;
+        v = (ch & 0x80) ? -(long long)u : (long long)u;
+        return true;
+    }
+    // A float: dlib's float_details, a signed 64-bit mantissa and a signed 16-bit exponent,
+    // converted as float_details::convert_to_T<float> does.
+    bool get_float(float &x)
+    {
+        long long m, e;
+        if (!need(1) || (buf_[pos_] & 0x70) != 0) // dlib's older text format
+            return false;
+        if (!get_signed(m, 8) || !get_signed(e, 2))
+            return false;
+        if (e >= -126 && e <= 127) {
+            // std::ldexp's value: the product by a power of two in range is rounded once,
+            // as ldexp rounds (the mantissa's conversion is the same)
+            float p;
+            const unsigned bits = (unsigned)(e + 127) << 23;
+            std::memcpy(&p, &bits, sizeof p);
+            x = (float)m * p;
+        } else if (e < 32000)
+            x = std::ldexp((float)m, (int)e);
+        else if (e == 32000)
+            x = std::numeric_limits<float>::infinity();
+        else if (e == 32001)
+            x = -std::numeric_limits<float>::infinity();
+        else
+            x = std::numeric_limits<float>::quiet_NaN();
+        return true;
+    }
+    // A dlib::matrix<float,0,1>'s size: rows and columns (negated in the newer format).
+    bool get_matrix_size(long long &nr, long long &nc)
+    {
+        if (!get_signed(nr, 8) || !get_signed(nc, 8))
+            return false;
+        nr = nr < 0 ? -nr : nr;
+        nc = nc < 0 ? -nc : nc;
+        return true;
+    }
+    bool at_end() { return !need(1); }
+
+  private:
+    // At least n bytes buffered, or all that is left of the file.
+    bool need(size_t n)
+    {
+        if (len_ - pos_ >= n)
+            return true;
+        std::memmove(buf_.data(), buf_.data() + pos_, len_ - pos_);
+        len_ -= pos_;
+        pos_ = 0;
+        while (len_ < buf_.size() && !eof_) {
+            size_t got = std::fread(buf_.data() + len_, 1, buf_.size() - len_, f_);
+            len_ += got;
+            if (got == 0)
+                eof_ = true;
+        }
+        return len_ - pos_ >= 1;
+    }
+    std::FILE *f_;
+    std::vector<unsigned char> buf_;
+    size_t pos_ = 0, len_ = 0;
+    bool eof_ = false;
+};
+
+// Reads dlib's serialised shape_predictor (its version 1: the mean shape, the forests,
+// the anchors, the deltas) from f, of `bytes` bytes, into m. False on anything else.
+bool read_model(shape_model &m, std::FILE *f, size_t bytes)
+{
+    model_reader in(f);
+    long long version, nr, nc;
+    unsigned long ncasc, u;
+    if (!in.get_signed(version, 4) || version != 1 || !in.get_matrix_size(nr, nc) || nc != 1 || nr < 2 ||
+        nr % 2 != 0 || nr > 100000)
+        return false;
+    m.initial_shape.set_size((long)nr);
+    for (long k = 0; k < (long)nr; k++)
+        if (!in.get_float(m.initial_shape(k)))
+            return false;
+    if (!in.get_unsigned(ncasc) || ncasc == 0 || ncasc > 1000)
+        return false;
+    // Each serialised float takes 4 bytes or more, a split 8 or more: the file's size
+    // bounds both arrays (their pages are only mapped where written).
+    if (!m.split_mem.make(bytes / 8 * sizeof(split) + sizeof(split)) || !m.leaf_mem.make(bytes + sizeof(float)))
+        return false;
+    m.splits = reinterpret_cast<split *>(m.split_mem.data);
+    m.leaves = reinterpret_cast<float *>(m.leaf_mem.data);
+    const size_t max_splits = bytes / 8 + 1, max_leaf_floats = bytes / 4 + 1;
+    size_t nsplits = 0, nleaf_floats = 0;
+    std::vector<unsigned long> max_idx(ncasc, 0);
+    m.cascades.resize(ncasc);
+    m.split_at.assign(1, 0);
+    for (unsigned long c = 0; c < ncasc; c++) {
+        unsigned long ntrees;
+        if (!in.get_unsigned(ntrees) || ntrees > bytes)
+            return false;
+        m.cascades[c].first_tree = m.leaf_at.size();
+        m.cascades[c].ntrees = ntrees;
+        for (unsigned long t = 0; t < ntrees; t++) {
+            unsigned long ns, nl;
+            if (!in.get_unsigned(ns) || ns > max_splits - nsplits)
+                return false;
+            for (unsigned long i = 0; i < ns; i++) {
+                unsigned long a, b;
+                split &sp = m.splits[nsplits++];
+                if (!in.get_unsigned(a) || !in.get_unsigned(b) || a > 65535 || b > 65535 || !in.get_float(sp.thresh))
+                    return false;
+                sp.idx1 = (unsigned short)a;
+                sp.idx2 = (unsigned short)b;
+                max_idx[c] = std::max(max_idx[c], std::max(a, b));
+            }
+            // a full tree: the walk in predict ends on a leaf for every split index
+            if (!in.get_unsigned(nl) || nl != ns + 1 || (nl & (nl - 1)) != 0 ||
+                nl * (size_t)nr > max_leaf_floats - nleaf_floats)
+                return false;
+            m.split_at.push_back(nsplits);
+            m.leaf_at.push_back(nleaf_floats);
+            for (unsigned long l = 0; l < nl; l++) {
+                long long lr, lc;
+                if (!in.get_matrix_size(lr, lc) || lr != nr || lc != 1)
+                    return false;
+                for (long long k = 0; k < nr; k++)
+                    if (!in.get_float(m.leaves[nleaf_floats++]))
+                        return false;
+            }
+        }
+    }
+    if (!in.get_unsigned(u) || u != ncasc)
+        return false;
+    for (unsigned long c = 0; c < ncasc; c++) {
+        unsigned long n;
+        if (!in.get_unsigned(n) || n > bytes)
+            return false;
+        m.cascades[c].anchor_idx.resize(n);
+        for (unsigned long i = 0; i < n; i++)
+            if (!in.get_unsigned(m.cascades[c].anchor_idx[i]) || m.cascades[c].anchor_idx[i] >= (unsigned long)nr / 2)
+                return false;
+    }
+    if (!in.get_unsigned(u) || u != ncasc)
+        return false;
+    for (unsigned long c = 0; c < ncasc; c++) {
+        unsigned long n;
+        if (!in.get_unsigned(n) || n != m.cascades[c].anchor_idx.size() || (n == 0 && m.cascades[c].ntrees) ||
+            (n > 0 && max_idx[c] >= n))
+            return false;
+        m.cascades[c].deltas.resize(n);
+        for (unsigned long i = 0; i < n; i++)
+            if (!in.get_float(m.cascades[c].deltas[i].x()) || !in.get_float(m.cascades[c].deltas[i].y()))
+                return false;
+    }
+    return in.at_end();
+}
+
+// The model from path: read here, or, where this reader declines, by dlib's deserialize
+// (older formats; its words for a broken file, in why) and then carried over through its
+// own serialisation. nullptr with why.
+shape_model *load_model(const std::string &path, std::string &why)
+{
+    std::unique_ptr<shape_model> m(new shape_model);
+    std::FILE *f = std::fopen(path.c_str(), "rb");
+    if (!f) {
+        why = "cannot be read";
+        return nullptr;
+    }
+    long bytes = -1;
+    if (std::fseek(f, 0, SEEK_END) == 0)
+        bytes = std::ftell(f);
+    bool ok = bytes > 0 && std::fseek(f, 0, SEEK_SET) == 0 && read_model(*m, f, (size_t)bytes);
+    std::fclose(f);
+    if (ok)
+        return m.release();
+    try {
+        dlib::shape_predictor sp;
+        dlib::deserialize(path) >> sp;
+        std::string bytes_of;
+        {
+            std::ostringstream out(std::ios::binary);
+            dlib::serialize(sp, out);
+            bytes_of = out.str();
+        }
+        std::FILE *mf = fmemopen(&bytes_of[0], bytes_of.size(), "rb");
+        if (!mf) {
+            why = "cannot be read";
+            return nullptr;
+        }
+        m.reset(new shape_model);
+        ok = read_model(*m, mf, bytes_of.size());
+        std::fclose(mf);
+        if (!ok) {
+            why = "its layout is not dlib's shape_predictor of version 1";
+            return nullptr;
+        }
+        return m.release();
+    } catch (const std::exception &e) {
+        why = e.what();
+    } catch (...) {
+        why = "an unknown error";
+    }
+    return nullptr;
+}
+
 // The model, loaded once: the predictor is only read after loading, so threads share it.
 // The face detector is read once too, from the bytes the build serialised it to
 // (tools/data/gen_face_detector.cc; dlib's own get_frontal_face_detector decompresses a
@@ -30,7 +368,7 @@ namespace {
 struct model_store {
     std::mutex lock;
     std::string path;
-    dlib::shape_predictor *sp = nullptr;
+    shape_model *sp = nullptr;
     dlib::frontal_face_detector *detector = nullptr;
     double seconds = 0;
 };
@@ -79,7 +417,7 @@ void set_err(char *err, size_t n, const std::string &msg)
 
 struct tool_dlib {
     dlib::frontal_face_detector detector;
-    const dlib::shape_predictor *sp;
+    const shape_model *sp;
 };
 
 extern "C" const char *tool_dlib_model_path(void)
@@ -116,20 +454,11 @@ extern "C" tool_dlib *tool_dlib_open(const char *model, char *err, size_t errlen
                     return nullptr;
                 }
                 probe.close();
-                dlib::shape_predictor *sp = nullptr;
                 std::string bad;
-                try {
-                    sp = new dlib::shape_predictor;
-                    tool_time_mark("model: reading the file");
-                    dlib::deserialize(path) >> *sp;
-                    tool_time_mark("model: shape model read");
-                } catch (const std::exception &e) {
-                    bad = e.what();
-                } catch (...) {
-                    bad = "an unknown error";
-                }
-                if (!bad.empty()) {
-                    delete sp;
+                tool_time_mark("model: reading the file");
+                shape_model *sp = load_model(path, bad);
+                tool_time_mark("model: shape model read");
+                if (!sp) {
                     set_err(err, errlen, path + ": not a dlib shape predictor model (" + bad + ")");
                     return nullptr;
                 }
@@ -211,7 +540,7 @@ int find(tool_dlib *d, const unsigned char *grey, int w, int h, int mirror, tool
             if (dets[i].detection_confidence > dets[best].detection_confidence)
                 best = i;
         const dlib::rectangle &b = dets[best].rect;
-        dlib::full_object_detection shape = (*d->sp)(img, b);
+        dlib::full_object_detection shape = d->sp->predict(img, b);
         int to[68];
         for (int k = 0; k < 68; k++)
             to[k] = k;
@@ -252,4 +581,49 @@ extern "C" int tool_dlib_find_mirrored(tool_dlib *d, const unsigned char *grey, 
                                        tool_dlib_face *face, char *err, size_t errlen)
 {
     return find(d, grey, w, h, 1, face, err, errlen);
+}
+
+extern "C" int tool_dlib_check_reference(tool_dlib *d, const unsigned char *grey, int w, int h, int *boxes,
+                                         int *differ, char *err, size_t errlen)
+{
+    try {
+        if (!d || !grey || w < 1 || h < 1) {
+            set_err(err, errlen, "dlib: no detector or an empty image");
+            return -1;
+        }
+        std::string path;
+        {
+            std::lock_guard<std::mutex> g(store().lock);
+            path = store().path;
+        }
+        dlib::shape_predictor ref;
+        dlib::deserialize(path) >> ref;
+        dlib::array2d<unsigned char> img(h, w);
+        for (int y = 0; y < h; y++)
+            std::memcpy(&img[y][0], grey + (size_t)y * (size_t)w, (size_t)w);
+        std::vector<dlib::rectangle> rects;
+        std::vector<dlib::rect_detection> dets;
+        d->detector(img, dets, 0.0);
+        for (const auto &det : dets)
+            rects.push_back(det.rect);
+        // boxes about the picture's middle, moved and scaled, face or not: every branch of
+        // the trees and pixels outside the picture are met
+        for (int k = 0; k < 9; k++) {
+            long side = (long)(std::min(w, h) * (0.3 + 0.1 * k)), cx = w / 2 + (k - 4) * w / 16, cy = h / 2 - (k % 3 - 1) * h / 10;
+            rects.push_back(dlib::rectangle(cx - side / 2, cy - side / 2, cx + side / 2, cy + side / 2));
+        }
+        *boxes = (int)rects.size();
+        *differ = 0;
+        for (const auto &r : rects) {
+            dlib::full_object_detection a = d->sp->predict(img, r), b = ref(img, r);
+            for (unsigned long k = 0; k < a.num_parts(); k++)
+                *differ += a.part(k) != b.part(k);
+        }
+        return 0;
+    } catch (const std::exception &e) {
+        set_err(err, errlen, std::string("dlib: ") + e.what());
+    } catch (...) {
+        set_err(err, errlen, "dlib: an unknown error");
+    }
+    return -1;
 }
