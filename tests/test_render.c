@@ -1,5 +1,6 @@
 /* tests/test_render.c — librender: the OSMesa renderer, the hole texture, PNG and OpenEXR.
  * Images are small (64 x 64 .. 96 x 80) so the suite stays fast under llvmpipe and ASan. */
+#include <limits.h>
 #include <math.h>
 #include <pthread.h>
 #include <stdio.h>
@@ -468,6 +469,56 @@ static void a_scan_drawn_without_depth_has_the_same_colours(void **state)
     fsp_renderer_destroy(r);
 }
 
+/* Draw calls in batches (fspi_render_set_batch, which keeps llvmpipe's binning memory
+ * small) give the pixels of one call: the range grid with its depths and the mask with
+ * its holes, colours and depths compared bit for bit, in batches of 97 triangles (dozens
+ * of calls and flushes) against one call each. */
+static void batched_draw_calls_give_the_pixels_of_one_call(void **state)
+{
+    fsp_renderer *r = make(64, 64, FSP_PIXEL_F32, 0);
+    fsp_scene sc[2];
+    fsp_image img;
+    fsp_diag diag;
+    size_t bytes = fsp_image_bytes(64, 64, FSP_PIXEL_F32), zbytes = 64 * 64 * sizeof(float);
+    float *rgba[2], *z[2];
+    int k, b, seen = 0;
+    (void)state;
+    scene_of(&sc[0], &face);
+    sc[0].scan = &scan;
+    sc[0].scan_only = 1;
+    sc[0].lambert = 1;
+    scene_of(&sc[1], &face);
+    for (k = 0; k < 2; k++) {
+        for (b = 0; b < 2; b++) {
+            rgba[b] = malloc(bytes);
+            z[b] = malloc(zbytes);
+            assert_non_null(rgba[b]);
+            assert_non_null(z[b]);
+            test_poison(rgba[b], bytes);
+            test_poison(z[b], zbytes);
+            fspi_render_set_batch(r, b ? 97 : INT_MAX);
+            img.width = img.height = 64;
+            img.kind = FSP_PIXEL_F32;
+            img.rgba = rgba[b];
+            img.z = z[b];
+            assert_ok(fsp_renderer_draw(r, &sc[k], NULL, &diag), &diag);
+            assert_ok(fsp_renderer_read(r, &img, NULL), NULL);
+        }
+        for (b = 0, seen = 0; b < 64 * 64; b++)
+            seen += isfinite(z[0][b]) != 0;
+        print_message("%s: %d of 4096 pixels see it\n", k ? "mask" : "scan", seen);
+        assert_true(seen > 64 * 64 / 8);
+        assert_memory_equal(rgba[0], rgba[1], bytes);
+        assert_memory_equal(z[0], z[1], zbytes);
+        for (b = 0; b < 2; b++) {
+            free(rgba[b]);
+            free(z[b]);
+        }
+    }
+    fspi_render_set_batch(r, 0);
+    fsp_renderer_destroy(r);
+}
+
 static void png_16_bit_keeps_the_background_exact(void **state)
 {
     fsp_renderer *r = make(64, 64, FSP_PIXEL_U16, 0);
@@ -877,6 +928,7 @@ int main(void)
         cmocka_unit_test(exr_read_back_has_rgbaz_with_finite_z_on_the_face),
         cmocka_unit_test(png_16_bit_keeps_the_background_exact),
         cmocka_unit_test(a_scan_drawn_without_depth_has_the_same_colours),
+        cmocka_unit_test(batched_draw_calls_give_the_pixels_of_one_call),
         cmocka_unit_test(rendering_is_deterministic_across_renderers_and_profiles),
         cmocka_unit_test(a_released_renderer_draws_the_same_in_another_thread),
         cmocka_unit_test(transparent_background_gives_straight_alpha_edges),

@@ -52,8 +52,14 @@ struct fsp_renderer {
     int n_plain, n_edge, n_inside;         /* triangles: away from, across, inside holes */
     float view[16], proj[16];
     float background[4];
+    int batch;                             /* triangles a draw call (fspi_render_set_batch) */
     char info[320];
 };
+
+void fspi_render_set_batch(fsp_renderer *r, int triangles)
+{
+    r->batch = triangles;
+}
 
 void fspi_render_diag(fsp_diag *diag, const char *field, const char *fmt, ...)
 {
@@ -739,8 +745,21 @@ static int draw_geometry(fsp_renderer *r, const fsp_scene *sc, int first, int co
     glBindTexture(GL_TEXTURE_2D, r->tex_trim);
     glActiveTexture(GL_TEXTURE0);
     glBindVertexArray(r->vao);
-    glDrawElements(GL_TRIANGLES, 3 * count, GL_UNSIGNED_INT,
-                   (const void *)((size_t)first * 3 * sizeof(uint32_t)));
+    /* In batches, each flushed: llvmpipe bins a call's triangles in memory before any is
+     * rasterised, and a scan's grid of 256 x 256 samples in one call takes 70 MB of fresh
+     * pages (18 000 page faults, 0.2 s of CPU on a guest where a fault costs 10 us) where
+     * batches of 8192 reuse the same few MB. The same triangles in the same order give the
+     * same pixels (GL's invariance; test_render compares the two). */
+    {
+        int done, batch = r->batch > 0 ? r->batch : FSPI_RENDER_BATCH;
+        for (done = 0; done < count; done += batch) {
+            int n = count - done < batch ? count - done : batch;
+            glDrawElements(GL_TRIANGLES, 3 * n, GL_UNSIGNED_INT,
+                           (const void *)((size_t)(first + done) * 3 * sizeof(uint32_t)));
+            if (done + n < count)
+                glFlush();
+        }
+    }
     return 0;
 }
 
