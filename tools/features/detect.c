@@ -405,17 +405,16 @@ static void warm_draw(int rows, int cols, int color, shot *sh)
     free(s);
 }
 
-/* The views' pictures (the drawing thread's; warm_draw's first large draw maps it too). */
+/* The views' pictures: the drawing thread's, and the warmer's before it (the drawing
+ * thread joins the warmer before its first draw), whose draw maps its 6 MB of pages on
+ * the warmer's core instead of the drawing thread's. */
 static shot g_shot;
 
 static void *warmer(void *unused)
 {
-    shot *sh = malloc(sizeof *sh);
     (void)unused;
     tool_time_mark("render: warm-up starts");
-    if (sh)
-        warm_draw(8, 8, g_warm_color, sh);
-    free(sh);
+    warm_draw(8, 8, g_warm_color, &g_shot);
     if (g_renderer)
         fsp_renderer_release(g_renderer);
     tool_time_mark("render: warmed");
