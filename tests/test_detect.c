@@ -1052,6 +1052,49 @@ static void dlib_wrapper_names_a_missing_or_corrupt_model(void **state)
     unlink(path);
 }
 
+/* The model cut short anywhere (in its header, its first tree, its leaves, before its
+ * last byte) is refused with the wrapper's message, by its reader and then by dlib's. */
+static void dlib_wrapper_refuses_a_model_cut_short(void **state)
+{
+    static char buf[1 << 16];
+    char err[600], path[128];
+    FILE *in, *out;
+    long size, cut[5];
+    int k;
+    (void)state;
+    if (!have_dlib() || plain_pass_only())
+        skip();
+    in = fopen(tool_dlib_model_path(), "rb");
+    assert_non_null(in);
+    assert_int_equal(fseek(in, 0, SEEK_END), 0);
+    size = ftell(in);
+    assert_true(size > 1000000);
+    cut[0] = 1;
+    cut[1] = 100;
+    cut[2] = 5000;
+    cut[3] = size / 2;
+    cut[4] = size - 1;
+    snprintf(path, sizeof path, "%s/short.dat", g_dir);
+    for (k = 0; k < 5; k++) {
+        long left = cut[k];
+        assert_int_equal(fseek(in, 0, SEEK_SET), 0);
+        assert_non_null(out = fopen(path, "wb"));
+        while (left > 0) {
+            size_t n = fread(buf, 1, left < (long)sizeof buf ? (size_t)left : sizeof buf, in);
+            assert_true(n > 0);
+            assert_int_equal(fwrite(buf, 1, n, out), n);
+            left -= (long)n;
+        }
+        assert_int_equal(fclose(out), 0);
+        err[0] = 0;
+        assert_null(tool_dlib_open(path, err, sizeof err));
+        print_message("cut at %ld of %ld bytes: %.90s\n", cut[k], size, err);
+        assert_non_null(strstr(err, "not a dlib shape predictor model"));
+    }
+    fclose(in);
+    unlink(path);
+}
+
 /* --detector geometric is the core's detector, and says so. */
 static void geometric_detector_is_the_cores(void **state)
 {
@@ -1099,6 +1142,7 @@ int main(void)
         cmocka_unit_test(dlib_keeps_the_points_of_eyes_modelled_as_holes_on_the_surface),
         cmocka_unit_test(dlib_refuses_non_faces),
         cmocka_unit_test(dlib_wrapper_names_a_missing_or_corrupt_model),
+        cmocka_unit_test(dlib_wrapper_refuses_a_model_cut_short),
         cmocka_unit_test(geometric_detector_is_the_cores),
     };
     int rc;
