@@ -1,6 +1,9 @@
 /* tools/facerender.c — the facerender command: dispatches to the subcommands. */
 #include <stdio.h>
 #include <string.h>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 
 #include "commands.h"
 #include "detect.h"
@@ -38,6 +41,14 @@ int main(int argc, char **argv)
     size_t i;
     tool_name = "facerender";
     tool_time_mark("start");
+#ifdef __GLIBC__
+    /* Freed memory kept for the next allocation rather than handed back: a command's
+     * grids, meshes and the renderer's buffers come and go in sizes of MBs, and a page
+     * handed back costs a fault when it is taken again (fit MESH: 3 000 fewer faults,
+     * 30 ms less of the main thread's CPU on a guest where a fault costs 10 us). */
+    mallopt(M_MMAP_THRESHOLD, 32 << 20);
+    mallopt(M_TRIM_THRESHOLD, 1 << 30);
+#endif
     if (argc < 2) {
         usage(stderr);
         return TOOL_EXIT_USAGE;
