@@ -15,19 +15,24 @@
 # that ran it, the model's load and the renderer's warm-up on their own threads.
 #
 # usage: sh bench/fitmesh.sh [-n N] [--ref OLD_FACERENDER] [--facerender FR] [--no-1core]
-#                            [MESH...]
+#                            [--fifo] [MESH...]
 #   N runs each (default 5); MESH defaults to DATA/ict/identity002.obj with DATA
 #   $FSP_SHARED_DATA, else ../shared/data. Needs GNU date (%N) and /usr/bin/time.
+#   --fifo runs every command under `chrt -f 50` (the real-time FIFO class, root only): on a
+#   machine busy with other work each run takes the cores it uses before them (the caches,
+#   the memory and the host are still shared, so it is close to the idle figure, not it);
+#   the first line says so.
 # Run from the top of the source tree after `make`.
 set -e
-N=5 REF= ONE=1 D=${FSP_SHARED_DATA:-../shared/data} FR=${FACERENDER:-build/facerender}
+N=5 REF= ONE=1 FIFO= D=${FSP_SHARED_DATA:-../shared/data} FR=${FACERENDER:-build/facerender}
 while [ $# -gt 0 ]; do
   case $1 in
   -n) N=$2; shift 2 ;;
   --ref) REF=$2; shift 2 ;;
   --facerender) FR=$2; shift 2 ;;
   --no-1core) ONE=0; shift ;;
-  -*) echo "usage: $0 [-n N] [--ref OLD_FACERENDER] [--facerender FR] [--no-1core] [MESH...]" >&2; exit 2 ;;
+  --fifo) FIFO="chrt -f 50"; shift ;;
+  -*) echo "usage: $0 [-n N] [--ref OLD_FACERENDER] [--facerender FR] [--no-1core] [--fifo] [MESH...]" >&2; exit 2 ;;
   *) break ;;
   esac
 done
@@ -35,6 +40,10 @@ done
 for f in "$FR" $REF; do
   [ -x "$f" ] || { echo "fitmesh: $f: no such program (make first)" >&2; exit 1; }
 done
+if [ -n "$FIFO" ] && ! $FIFO true 2>/dev/null; then
+  echo "fitmesh: --fifo: chrt -f 50 is refused here (it needs root and chrt)" >&2
+  exit 1
+fi
 if [ "$ONE" = 1 ] && ! command -v taskset >/dev/null 2>&1; then
   echo "fitmesh: no taskset: the 1core row is left out" >&2
   ONE=0
@@ -46,9 +55,9 @@ trap 'rm -rf "$T"' EXIT INT TERM
 run() { # kind mesh
   kind=$1 mesh=$2
   case $kind in
-  this) set -- "$FR" ;;
-  1core) set -- taskset -c 0 "$FR" ;;
-  ref) set -- "$REF" ;;
+  this) set -- $FIFO "$FR" ;;
+  1core) set -- $FIFO taskset -c 0 "$FR" ;;
+  ref) set -- $FIFO "$REF" ;;
   esac
   t0=$(date +%s.%N)
   /usr/bin/time -f "%U %S" -o "$T/cpu" "$@" fit "$mesh" -o "$T/$kind.fsm" --quiet >/dev/null 2>"$T/err" ||
@@ -71,7 +80,7 @@ median() { # file [column]
 kinds=this
 [ "$ONE" = 1 ] && kinds="$kinds 1core"
 [ -n "$REF" ] && kinds="$kinds ref"
-echo "fitmesh: $N runs each, alternating ($kinds); $(nproc) cores; load average $(cut -d' ' -f1-3 /proc/loadavg)"
+echo "fitmesh: $N runs each, alternating ($kinds); $(nproc) cores; load average $(cut -d' ' -f1-3 /proc/loadavg)${FIFO:+; every run under $FIFO}"
 for mesh in "$@"; do
   rm -f "$T"/*.wall "$T"/*.cpu "$T"/first.fsm "$T"/differ
   i=0
@@ -94,7 +103,7 @@ for mesh in "$@"; do
     echo "  masks: identical ($N x $(echo $kinds | wc -w) runs)"
   fi
   echo "  stages of one more run of this (wall since start, CPU of the thread that ran it):"
-  FACERENDER_TIMES=1 "$FR" fit "$mesh" -o "$T/this.fsm" --quiet 2>&1 >/dev/null | awk '
+  FACERENDER_TIMES=1 $FIFO "$FR" fit "$mesh" -o "$T/this.fsm" --quiet 2>&1 >/dev/null | awk '
     /^time: / {
       line = substr($0, 7); w = index(line, " wall ")
       name = substr(line, 1, w - 1); sub(/ +$/, "", name)
