@@ -210,9 +210,11 @@ expect_exit missing_model_is_named 1 "none.dat: the 68-point shape model cannot 
 printf 'not a model' >"$T/bad.dat"
 expect_exit corrupt_model_is_named 1 "bad.dat: not a dlib shape predictor model" env FSP_DLIB_MODEL="$T/bad.dat" \
   $FR landmarks "$G" --detector dlib
-# auto without a usable model: the geometric detector, and the JSON says why
-FSP_DLIB_MODEL=$T/none.dat $FR landmarks "$G" --json >"$T/j" 2>/dev/null && grep -q '"detector": "geometric"' "$T/j" \
+# auto without a usable model: the geometric detector, and the JSON and stderr say why
+FSP_DLIB_MODEL=$T/none.dat $FR landmarks "$G" --json >"$T/j" 2>"$T/e" && grep -q '"detector": "geometric"' "$T/j" \
   && grep -q '"note": "auto: dlib' "$T/j" && ok auto_without_model_is_geometric_and_says_so || no auto_without_model_is_geometric_and_says_so
+grep -q "warning: --detector auto: dlib's model is not available (.*none.dat" "$T/e" \
+  && ok auto_without_model_warns_on_stderr || no auto_without_model_warns_on_stderr
 
 # ---- fit MESH's threads ----
 # The model's load, the views' renderer and the fit's error run work on threads of their

@@ -1800,7 +1800,11 @@ int tool_detect_hinted(tool_detection *out, const fsp_scan *scan, const tool_det
         }
     }
     if (want == TOOL_DETECTOR_AUTO && !dlib_get()) {
+        static int warned;
         snprintf(d.note, sizeof d.note, "auto: dlib's model is not available (%.200s)", g_dlib_err);
+        if (!warned++)
+            tool_error("warning: --detector auto: dlib's model is not available (%s); the geometric "
+                       "detector finds the points", g_dlib_err);
         want = TOOL_DETECTOR_GEOMETRIC;
     }
     if (want != TOOL_DETECTOR_GEOMETRIC) {
