@@ -319,6 +319,18 @@ fuzz:
 	  $(B)/libfuzzer/$$n -max_total_time=$${FUZZ_SECONDS:-60} $(B)/libfuzzer/corpus-$$n tests/fuzz/seeds/$$n || exit 1; \
 	done
 
+# The dlib wrapper's reader of the shape-model file (C++, needs dlib): seeded with the
+# head of the installed model, which is not shipped (FSP_DLIB_MODEL names another).
+fuzz-dlib: $(FACE_INC)
+	mkdir -p $(B)/libfuzzer/corpus-fuzz_dlib_model $(B)/libfuzzer/seeds-fuzz_dlib_model
+	clang++ -std=c++14 $(POSIX) -fsanitize=fuzzer,address,undefined -g -O1 -Itools/features -Itools/common \
+	  -I$(dir $(FACE_INC)) $(DLIB_CFLAGS) tests/fuzz/fuzz_dlib_model.cc $(DLIB_LIBS) -o $(B)/libfuzzer/fuzz_dlib_model
+	m=$${FSP_DLIB_MODEL:-/usr/share/dlib/shape_predictor_68_face_landmarks.dat}; \
+	  head -c 300 "$$m" >$(B)/libfuzzer/seeds-fuzz_dlib_model/head300; \
+	  head -c 65536 "$$m" >$(B)/libfuzzer/seeds-fuzz_dlib_model/head64k
+	$(B)/libfuzzer/fuzz_dlib_model -max_total_time=$${FUZZ_SECONDS:-60} -max_len=70000 -rss_limit_mb=4096 \
+	  $(B)/libfuzzer/corpus-fuzz_dlib_model $(B)/libfuzzer/seeds-fuzz_dlib_model
+
 install: all
 	mkdir -p $(DESTDIR)$(PREFIX)/lib $(DESTDIR)$(PREFIX)/include/facespline $(DESTDIR)$(PREFIX)/bin \
 	  $(DESTDIR)$(MANPREFIX)/man1 $(DESTDIR)$(MANPREFIX)/man3 $(DESTDIR)$(MANPREFIX)/man5 \
@@ -358,7 +370,7 @@ clean:
 	rm -rf $(B) demo
 
 FORCE:
-.PHONY: all core check-cross $(CROSS:%=check-cross-%) coverage memcheck mutate tests run-progs check check-build $(CHECK_PARTS) bench demo fuzz install uninstall options clean FORCE
+.PHONY: all core check-cross $(CROSS:%=check-cross-%) coverage memcheck mutate tests run-progs check check-build $(CHECK_PARTS) bench demo fuzz fuzz-dlib install uninstall options clean FORCE
 .SECONDARY:
 
 # Only this build's dependency files: a nested build ($(B)/san) may be compiling meanwhile.
