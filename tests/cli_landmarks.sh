@@ -135,6 +135,19 @@ if [ ! -r "${FSP_DLIB_MODEL:-/usr/share/dlib/shape_predictor_68_face_landmarks.d
   echo "skip dlib_json (libdlib-data: the 68-point model is not installed)"
   exit 0
 fi
+# A mesh that does not read is refused before the model starts to load (the stage marks
+# of FACERENDER_TIMES); one that reads (a lone triangle, refused later) starts it.
+printf 'v 1 2\nf 1 2 3\n' >"$T/short.obj"
+printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n' >"$T/tri.obj"
+FACERENDER_TIMES=1 $FR fit "$T/short.obj" -o "$T/short.fsm" 2>"$T/short.err"
+st=$?
+FACERENDER_TIMES=1 $FR fit "$T/tri.obj" -o "$T/tri.fsm" 2>"$T/tri.err"
+if [ $st -eq 1 ] && grep -q "short.obj:1: v:" "$T/short.err" && ! grep -q "model: load starts" "$T/short.err" &&
+  grep -q "model: load starts" "$T/tri.err"; then
+  ok unreadable_mesh_is_refused_before_the_model_loads
+else
+  no unreadable_mesh_is_refused_before_the_model_loads
+fi
 # The sanitizer pass runs these on Fran's 49 x 45 grid, imported above: the same dlib path
 # without the ICT head's import (the plain pass runs them on the ICT head).
 G=$T/fran.fsg

@@ -982,11 +982,13 @@ fsp_scan *tool_import(const char *path, const tool_import_opts *o, tool_import_i
     tool_detect_guide(NULL, NULL);
     g_bar = o->progress;
     stage(o, 0, "import: reading      ");
-    if (!o->legacy && o->region == TOOL_REGION_AUTO)
-        tool_detect_preload(&tool_detect_options);
     if (load_mesh(&mesh, path, o->texture || o->no_material ? NULL : &text, &tlen) != 0)
         return NULL;
     tool_time_mark("import: mesh read");
+    /* The model loads on its own thread while the head frame and the first views are made
+     * (it is done long before the first search); a mesh that does not read never pays for it. */
+    if (!o->legacy && o->region == TOOL_REGION_AUTO)
+        tool_detect_preload(&tool_detect_options);
     info.nvertices = mesh.nvertices;
     info.ntriangles = mesh.ntriangles;
     info.legacy = o->legacy;
