@@ -320,7 +320,9 @@ fuzz:
 	done
 
 # The dlib wrapper's reader of the shape-model file (C++, needs dlib): seeded with the
-# head of the installed model, which is not shipped (FSP_DLIB_MODEL names another).
+# head of the installed model, which is not shipped (FSP_DLIB_MODEL names another), and
+# with tests/fuzz/seeds/fuzz_dlib_model/tiny_model, a well-formed model of 2 parts and one
+# tree (tools/data/tiny_dlib_model.py writes it; dlib's own deserialize takes it too).
 fuzz-dlib: $(FACE_INC)
 	mkdir -p $(B)/libfuzzer/corpus-fuzz_dlib_model $(B)/libfuzzer/seeds-fuzz_dlib_model
 	clang++ -std=c++14 $(POSIX) -fsanitize=fuzzer,address,undefined -g -O1 -Itools/features -Itools/common \
@@ -329,7 +331,7 @@ fuzz-dlib: $(FACE_INC)
 	  head -c 300 "$$m" >$(B)/libfuzzer/seeds-fuzz_dlib_model/head300; \
 	  head -c 65536 "$$m" >$(B)/libfuzzer/seeds-fuzz_dlib_model/head64k
 	$(B)/libfuzzer/fuzz_dlib_model -max_total_time=$${FUZZ_SECONDS:-60} -max_len=70000 -rss_limit_mb=4096 \
-	  $(B)/libfuzzer/corpus-fuzz_dlib_model $(B)/libfuzzer/seeds-fuzz_dlib_model
+	  $(B)/libfuzzer/corpus-fuzz_dlib_model $(B)/libfuzzer/seeds-fuzz_dlib_model tests/fuzz/seeds/fuzz_dlib_model
 
 install: all
 	mkdir -p $(DESTDIR)$(PREFIX)/lib $(DESTDIR)$(PREFIX)/include/facespline $(DESTDIR)$(PREFIX)/bin \
