@@ -12,6 +12,7 @@
 #include "facespline/refine.h"
 #include "facespline/tess.h"
 #include "facespline/param.h"
+#include "facespline/register.h"
 #include "facespline/fit.h"
 #include "facespline/synth.h"
 #include "facespline/mesh.h"

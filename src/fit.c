@@ -1195,7 +1195,7 @@ fsp_result fsp_fit_grid(fsp_mask *mask, const fsp_scan *scan, const fsp_params *
     sm.mode = d.smooth == 0 ? SMOOTH_AUTO : d.smooth < 0 ? SMOOTH_NONE : SMOOTH_FIXED;
     sm.lambda = d.smooth > 0 ? d.smooth : FSP_FIT_SMOOTH_DEFAULT;
     sm.floor_cov = d.floor_coverage < 0 ? 0 : d.floor_coverage == 0 ? FSP_FIT_FLOOR_COVERAGE : d.floor_coverage;
-    hold = params->kind != FSP_PARAM_PINNED || d.hold_radius < 0 ? -1
+    hold = (params->kind != FSP_PARAM_PINNED && params->kind != FSP_PARAM_REGISTERED) || d.hold_radius < 0 ? -1
            : d.hold_radius == 0                                  ? FSP_FIT_HOLD_DEFAULT
                                                                  : d.hold_radius;
     layout(&wk, work_bytes, scan->rows, scan->cols);

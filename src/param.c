@@ -7,11 +7,11 @@
 #include "facespline/param.h"
 #include "text_int.h"
 
-static const char *const kind_names[] = { "equidistant", "chord", "pinned" };
+static const char *const kind_names[] = { "equidistant", "chord", "pinned", "registered" };
 
 const char *fsp_param_kind_name(fsp_param_kind kind)
 {
-    if ((int)kind < 0 || (int)kind > 2)
+    if ((int)kind < 0 || (int)kind > 3)
         return NULL;
     return kind_names[kind];
 }
@@ -19,7 +19,7 @@ const char *fsp_param_kind_name(fsp_param_kind kind)
 fsp_result fsp_param_kind_parse(const char *name, fsp_param_kind *kind)
 {
     int k;
-    for (k = 0; k < 3; k++)
+    for (k = 0; k < 4; k++)
         if (!strcmp(name, kind_names[k])) {
             *kind = (fsp_param_kind)k;
             return FSP_OK;

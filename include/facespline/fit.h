@@ -87,7 +87,7 @@
  * current values, evaluated on the bicubic polynomials of the fitted surface's knot
  * cells, a step kept only where it does not raise the distance, over-relaxed by
  * FSP_FIT_CORRECT_RELAX) and refits on the general path. With pinned parameters
- * (params->kind == FSP_PARAM_PINNED) the samples whose pinned (u, w) lie within
+ * (params->kind == FSP_PARAM_PINNED or FSP_PARAM_REGISTERED) the samples whose (u, w) lie within
  * hold_radius knot spans (max norm) of the Greville values of the four characteristic
  * control points, (4, 5), (4, 8), (7, 5), (7, 8) — the features and the AU regions
  * around them — keep their pinned parameters; the others are corrected.

@@ -23,7 +23,8 @@
 typedef enum fsp_param_kind {
     FSP_PARAM_EQUIDISTANT,
     FSP_PARAM_CHORD,
-    FSP_PARAM_PINNED
+    FSP_PARAM_PINNED,
+    FSP_PARAM_REGISTERED                  /* pinned, corrected to a template (register.h) */
 } fsp_param_kind;
 
 typedef struct fsp_params {
@@ -47,7 +48,7 @@ size_t fsp_params_bytes(int rows, int cols);
  * mem_size < fsp_params_bytes(rows, cols). On failure `params` is untouched. */
 fsp_result fsp_params_init(fsp_params *params, int rows, int cols, void *mem, size_t mem_size);
 
-/* "equidistant", "chord", "pinned"; NULL for other values. */
+/* "equidistant", "chord", "pinned", "registered"; NULL for other values. */
 const char *fsp_param_kind_name(fsp_param_kind kind);
 /* FSP_OK and *kind for a known name, FSP_E_UNKNOWN_NAME otherwise. */
 fsp_result fsp_param_kind_parse(const char *name, fsp_param_kind *kind);

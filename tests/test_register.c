@@ -1,0 +1,320 @@
+/* tests/test_register.c — registered parameters: pinned (u, w) corrected to a template. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "testutil.h"
+
+/* A 101 x 131 grid whose pinned parameters are u = g / 10, w = h / 10 exactly: the
+ * points at rows 40 and 70 and columns 50 and 80 put the pinned warp's knots on a line. */
+#define PI 3.14159265358979323846
+#define ROWS 101
+#define COLS 131
+
+static fsp_scan tscan, hscan;
+static fsp_params params, pinned;
+static fsp_template tpl;
+static void *work;
+static size_t work_size;
+static fsp_landmarks lm;
+
+/* A surface with a feature every 1.5 knot spans: bumps of 0.6 spans in z over the plane
+ * x = w, y = -u (the face frame's x along w, y up). */
+static void surface(fsp_real u, fsp_real w, fsp_real p[3], fsp_real seed)
+{
+    fsp_real z = 0;
+    int a, b;
+    for (a = 0; a < 8; a++)
+        for (b = 0; b < 10; b++) {
+            fsp_real cu = 0.5 + 1.5 * a + 0.3 * sin(seed + a * 1.7 + b), cw = 0.3 + 1.5 * b;
+            fsp_real h = 0.25 + 0.1 * cos(seed + 3.1 * a + 2.3 * b);
+            fsp_real d2 = (u - cu) * (u - cu) + (w - cw) * (w - cw);
+            z += h * exp(-d2 / (2 * 0.6 * 0.6));
+        }
+    p[0] = w;
+    p[1] = -u;
+    p[2] = z;
+}
+
+/* The known correction: 0 at the four points ((u-4)(u-7) + (w-5)(w-8) vanishes there)
+ * and du on u = 0, 10, dw on w = 0, 13; amplitude `amp` knot spans. */
+static void known_shift(fsp_real u, fsp_real w, fsp_real amp, fsp_real d[2])
+{
+    fsp_real q = ((u - 4) * (u - 7) + (w - 5) * (w - 8)) / 20;
+    d[0] = amp * sin(PI * u / 10) * q;
+    d[1] = -0.8 * amp * sin(PI * w / 13) * q;
+}
+
+/* scan sample (g, h) = surface at (u, w) + amp * shift(u, w), with u = g / 10, w = h / 10 */
+static void make_scan(fsp_scan *s, fsp_real amp, fsp_real seed)
+{
+    int g, h;
+    fsp_scan_reset(s, ROWS, COLS);
+    for (g = 0; g < ROWS; g++)
+        for (h = 0; h < COLS; h++) {
+            fsp_real u = g / 10.0, w = h / 10.0, d[2];
+            known_shift(u, w, amp, d);
+            surface(u + d[0], w + d[1], s->xyz[g * COLS + h], seed);
+            s->valid[g * COLS + h] = 1;
+        }
+}
+
+static int setup(void **state)
+{
+    (void)state;
+    test_scan_alloc(&tscan, ROWS, COLS);
+    test_scan_alloc(&hscan, ROWS, COLS);
+    test_params_alloc(&params, ROWS, COLS);
+    test_params_alloc(&pinned, ROWS, COLS);
+    work_size = fsp_register_workspace_size(ROWS, COLS);
+    work = malloc(work_size);
+    lm.row[FSP_RIGHT_EYE] = lm.row[FSP_LEFT_EYE] = 40;
+    lm.row[FSP_RIGHT_MOUTH] = lm.row[FSP_LEFT_MOUTH] = 70;
+    lm.col[FSP_RIGHT_EYE] = lm.col[FSP_RIGHT_MOUTH] = 50;
+    lm.col[FSP_LEFT_EYE] = lm.col[FSP_LEFT_MOUTH] = 80;
+    return work ? 0 : -1;
+}
+
+static void make_template(fsp_real seed)
+{
+    make_scan(&tscan, 0, seed);
+    assert_ok(fsp_param_pinned(&pinned, &tscan, &lm, NULL), NULL);
+    assert_ok(fsp_template_from_scan(&tpl, &tscan, &pinned, &lm, work, work_size, NULL), NULL);
+}
+
+static void pinned_is_the_uniform_grid(void **state)
+{
+    int g, h;
+    (void)state;
+    make_scan(&tscan, 0, 0);
+    assert_ok(fsp_param_pinned(&pinned, &tscan, &lm, NULL), NULL);
+    for (g = 0; g < ROWS; g++)
+        for (h = 0; h < COLS; h++) {
+            assert_near(pinned.uw[g * COLS + h][0], g / 10.0, 1e-12);
+            assert_near(pinned.uw[g * COLS + h][1], h / 10.0, 1e-12);
+        }
+}
+
+static void the_template_itself_gets_no_correction(void **state)
+{
+    fsp_register_report rep;
+    int i;
+    (void)state;
+    make_template(0);
+    assert_ok(fsp_param_pinned(&pinned, &tscan, &lm, NULL), NULL);
+    test_poison(params.uw, sizeof params.uw[0] * ROWS * COLS);
+    assert_ok(fsp_param_register(&params, &tscan, &lm, &tpl, NULL, work, work_size, &rep, NULL), NULL);
+    assert_int_equal(params.kind, FSP_PARAM_REGISTERED);
+    assert_int_equal(params.separable, 0);
+    for (i = 0; i < ROWS * COLS; i++) {
+        assert_near(params.uw[i][0], pinned.uw[i][0], 1e-9);
+        assert_near(params.uw[i][1], pinned.uw[i][1], 1e-9);
+    }
+    assert_near(rep.max_shift, 0, 1e-9);
+}
+
+/* The same surface under a known smooth shift of its parameters: registration recovers
+ * the shift (the head's sample at pinned p is the template's skin at p + shift(p)). */
+static void registration_recovers_a_known_parameter_shift(void **state)
+{
+    fsp_register_report rep;
+    double se = 0, s0 = 0;
+    int g, h, n = 0;
+    (void)state;
+    make_template(0);
+    make_scan(&hscan, 0.3, 0);
+    assert_ok(fsp_param_register(&params, &hscan, &lm, &tpl, NULL, work, work_size, &rep, NULL), NULL);
+    for (g = 10; g < ROWS - 10; g++)
+        for (h = 10; h < COLS - 10; h++) {
+            fsp_real d[2], u = g / 10.0, w = h / 10.0;
+            const fsp_real *p = params.uw[g * COLS + h];
+            known_shift(u, w, 0.3, d);
+            se += (p[0] - u - d[0]) * (p[0] - u - d[0]) + (p[1] - w - d[1]) * (p[1] - w - d[1]);
+            s0 += d[0] * d[0] + d[1] * d[1];
+            n++;
+        }
+    print_message("known shift rms %.4f, error after registration rms %.4f (cost %.5f -> %.5f)\n", sqrt(s0 / n),
+                  sqrt(se / n), rep.cost_before, rep.cost_after);
+    assert_true(sqrt(s0 / n) > 0.1);
+    assert_true(sqrt(se / n) < 0.25 * sqrt(s0 / n));
+}
+
+static int rows_and_columns_rise(const fsp_params *p)
+{
+    int g, h;
+    for (g = 0; g < p->rows; g++)
+        for (h = 0; h < p->cols; h++) {
+            int i = g * p->cols + h;
+            if (h + 1 < p->cols && !(p->uw[i + 1][1] > p->uw[i][1]))
+                return 0;
+            if (g + 1 < p->rows && !(p->uw[i + p->cols][0] > p->uw[i][0]))
+                return 0;
+        }
+    return 1;
+}
+
+/* Random surfaces, random shifts (up to 1.5 spans: beyond what the field may take),
+ * random points, weak smoothing: every grid row and column rises, the samples at the four
+ * points keep their Greville values exactly, the first and last rows keep u and the
+ * first and last columns w, and no sample moves by more than the bound. */
+static void random_inputs_stay_monotone_with_the_points_exact(void **state)
+{
+    test_rng rng = { 12345 };
+    int trial, folded = 0;
+    (void)state;
+    for (trial = 0; trial < 12; trial++) {
+        fsp_register_desc desc;
+        fsp_register_report rep;
+        fsp_landmarks l;
+        int f, g, h;
+        double mx = 0;
+        memset(&desc, 0, sizeof desc);
+        desc.smooth = trial % 2 ? 1e-7 : 0;
+        desc.max_shift = trial % 3 ? 0 : 0.4;
+        if (trial % 4 == 3) {
+            /* the finest field, almost no smoothing, a loose bound: a field that folds */
+            desc.spans_u = 10;
+            desc.spans_w = 13;
+            desc.smooth = 1e-12;
+            desc.max_shift = 8;
+        }
+        make_scan(&tscan, 0, test_rng_uniform(&rng, 0, 6));
+        make_scan(&hscan, test_rng_uniform(&rng, -1.5, 1.5), test_rng_uniform(&rng, 0, 6));
+        l.row[FSP_RIGHT_EYE] = (fsp_real)(int)test_rng_uniform(&rng, 30, 45);
+        l.row[FSP_LEFT_EYE] = (fsp_real)(int)test_rng_uniform(&rng, 30, 45);
+        l.row[FSP_RIGHT_MOUTH] = (fsp_real)(int)test_rng_uniform(&rng, 62, 80);
+        l.row[FSP_LEFT_MOUTH] = (fsp_real)(int)test_rng_uniform(&rng, 62, 80);
+        l.col[FSP_RIGHT_EYE] = (fsp_real)(int)test_rng_uniform(&rng, 40, 58);
+        l.col[FSP_RIGHT_MOUTH] = (fsp_real)(int)test_rng_uniform(&rng, 40, 58);
+        l.col[FSP_LEFT_EYE] = (fsp_real)(int)test_rng_uniform(&rng, 72, 90);
+        l.col[FSP_LEFT_MOUTH] = (fsp_real)(int)test_rng_uniform(&rng, 72, 90);
+        assert_ok(fsp_param_pinned(&pinned, &tscan, &lm, NULL), NULL);
+        assert_ok(fsp_template_from_scan(&tpl, &tscan, &pinned, &lm, work, work_size, NULL), NULL);
+        assert_ok(fsp_param_register(&params, &hscan, &l, &tpl, &desc, work, work_size, &rep, NULL), NULL);
+        assert_ok(fsp_param_pinned(&pinned, &hscan, &l, NULL), NULL);
+        assert_true(rows_and_columns_rise(&params));
+        for (f = 0; f < FSP_FEATURE_COUNT; f++) {
+            int i = (int)l.row[f] * COLS + (int)l.col[f], r, c;
+            fsp_feature_cp((fsp_feature)f, &r, &c);
+            assert_true(params.uw[i][0] == (fsp_real)(r - 1));
+            assert_true(params.uw[i][1] == (fsp_real)(c - 1));
+        }
+        for (g = 0; g < ROWS; g++)
+            for (h = 0; h < COLS; h++) {
+                int i = g * COLS + h;
+                double du = params.uw[i][0] - pinned.uw[i][0], dw = params.uw[i][1] - pinned.uw[i][1];
+                double near = 1e30;
+                int q;
+                for (q = 0; q < FSP_FEATURE_COUNT; q++) {
+                    int r, c;
+                    fsp_feature_cp((fsp_feature)q, &r, &c);
+                    near = fmin(near, fmax(fabs(pinned.uw[i][0] - (r - 1)), fabs(pinned.uw[i][1] - (c - 1))));
+                }
+                if (near <= 0.5) /* the default hold: these keep their pinned parameters */
+                    assert_true(du == 0 && dw == 0);
+                if (g == 0 || g == ROWS - 1)
+                    assert_true(du == 0);
+                if (h == 0 || h == COLS - 1)
+                    assert_true(dw == 0);
+                mx = fmax(mx, sqrt(du * du + dw * dw));
+            }
+        assert_true(mx <= (desc.max_shift > 0 ? desc.max_shift : 1.0) + 1e-12);
+        folded += rep.scale < 1 && rep.max_shift < (desc.max_shift > 0 ? desc.max_shift : 1.0) * 0.99;
+        assert_near(mx, rep.max_shift, 1e-12);
+    }
+    print_message("%d of 12 fields were scaled down so as not to fold\n", folded);
+    assert_true(folded > 0);
+}
+
+static void bad_input_is_refused_and_leaves_the_parameters(void **state)
+{
+    static fsp_template bad;
+    fsp_register_desc desc;
+    fsp_diag diag;
+    int i;
+    (void)state;
+    make_template(0);
+    make_scan(&hscan, 0.2, 0);
+    params.rows = params.cols = -5;
+    test_poison_reals(&params.uw[0][0], 2 * (size_t)ROWS * COLS);
+    assert_result(fsp_param_register(&params, &hscan, &lm, NULL, NULL, work, work_size, NULL, &diag),
+                  FSP_E_MISSING, &diag);
+    assert_result(fsp_param_register(&params, &hscan, &lm, &tpl, NULL, work, work_size - 1, NULL, &diag),
+                  FSP_E_BUFFER, &diag);
+    assert_result(fsp_param_register(&params, &hscan, &lm, &tpl, NULL, NULL, work_size, NULL, &diag),
+                  FSP_E_BUFFER, &diag);
+    memset(&desc, 0, sizeof desc);
+    desc.smooth = -1;
+    assert_result(fsp_param_register(&params, &hscan, &lm, &tpl, &desc, work, work_size, NULL, &diag),
+                  FSP_E_RANGE, &diag);
+    assert_string_equal(diag.field, "smooth");
+    memset(&desc, 0, sizeof desc);
+    desc.spans_u = 11;
+    desc.spans_w = 7;
+    assert_result(fsp_param_register(&params, &hscan, &lm, &tpl, &desc, work, work_size, NULL, &diag),
+                  FSP_E_RANGE, &diag);
+    /* a template with a NaN, with a normal not of unit length, with too few nodes */
+    bad = tpl;
+    bad.pos[20][30][1] = NAN;
+    assert_result(fsp_param_register(&params, &hscan, &lm, &bad, NULL, work, work_size, NULL, &diag),
+                  FSP_E_NOT_FINITE, &diag);
+    assert_int_equal(diag.index, 20 * FSP_TEMPLATE_NW + 30);
+    bad = tpl;
+    bad.nrm[5][6][2] *= 2;
+    assert_result(fsp_param_register(&params, &hscan, &lm, &bad, NULL, work, work_size, NULL, &diag),
+                  FSP_E_RANGE, &diag);
+    memset(&bad, 0, sizeof bad);
+    assert_result(fsp_param_register(&params, &hscan, &lm, &bad, NULL, work, work_size, NULL, &diag),
+                  FSP_E_TOO_FEW_POINTS, &diag);
+    /* a degenerate face frame: every sample at one point */
+    for (i = 0; i < ROWS * COLS; i++)
+        hscan.xyz[i][0] = hscan.xyz[i][1] = hscan.xyz[i][2] = 1.5;
+    assert_result(fsp_param_register(&params, &hscan, &lm, &tpl, NULL, work, work_size, NULL, &diag),
+                  FSP_E_DEGENERATE, &diag);
+    assert_result(fsp_template_from_scan(&bad, &hscan, &pinned, &lm, work, work_size, &diag), FSP_E_DEGENERATE,
+                  &diag);
+    assert_int_equal(params.rows, -5);
+    assert_int_equal(params.cols, -5);
+    assert_true(params.uw[0][0] == TEST_POISON);
+    assert_true(params.uw[ROWS * COLS - 1][1] == TEST_POISON);
+}
+
+/* An eye opening modelled as a hole: the points' samples are missing, the frame takes the
+ * nearest skin, and the registration still recovers the shift. */
+static void points_in_holes_take_the_nearest_skin(void **state)
+{
+    fsp_register_report rep;
+    int f, g, h;
+    (void)state;
+    make_template(0);
+    make_scan(&hscan, 0.3, 0);
+    for (f = 0; f < 2; f++)
+        for (g = -3; g <= 3; g++)
+            for (h = -4; h <= 4; h++)
+                hscan.valid[((int)lm.row[f] + g) * COLS + (int)lm.col[f] + h] = 0;
+    assert_ok(fsp_param_register(&params, &hscan, &lm, &tpl, NULL, work, work_size, &rep, NULL), NULL);
+    assert_true(rep.rms_shift > 0.05);
+    /* and with no skin within the search, refused naming the point */
+    for (g = 0; g < ROWS; g++)
+        for (h = 0; h < 70; h++)
+            hscan.valid[g * COLS + h] = 0;
+    {
+        fsp_diag diag;
+        assert_result(fsp_param_register(&params, &hscan, &lm, &tpl, NULL, work, work_size, &rep, &diag),
+                      FSP_E_LANDMARKS, &diag);
+        assert_string_equal(diag.field, "right_eye");
+    }
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(pinned_is_the_uniform_grid),
+        cmocka_unit_test(the_template_itself_gets_no_correction),
+        cmocka_unit_test(registration_recovers_a_known_parameter_shift),
+        cmocka_unit_test(random_inputs_stay_monotone_with_the_points_exact),
+        cmocka_unit_test(bad_input_is_refused_and_leaves_the_parameters),
+        cmocka_unit_test(points_in_holes_take_the_nearest_skin),
+    };
+    return cmocka_run_group_tests(tests, setup, NULL);
+}
