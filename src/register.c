@@ -829,3 +829,107 @@ fsp_result fsp_param_register(fsp_params *params, const fsp_scan *scan, const fs
         *report = rep;
     return FSP_OK;
 }
+
+/* One pass over a `facespline-template 1` file: validates everything; with `out`, stores
+ * the nodes too (the first pass has none, so a bad file leaves the output untouched). */
+static fsp_result template_pass(fsp_template *out, const char *buf, size_t len, fsp_diag *diag)
+{
+    unsigned char seen[NN];
+    fspi_text t;
+    fsp_result r;
+    int have_lattice = 0, nodes = 0, k;
+    memset(seen, 0, sizeof seen);
+    fspi_text_init(&t, buf, len);
+    if ((r = fspi_text_header(&t, "facespline-template", 1, diag)) != FSP_OK)
+        return r;
+    while (fspi_text_next_line(&t)) {
+        if (fspi_text_accept(&t, "lattice")) {
+            int a, b;
+            fsp_real s;
+            if (have_lattice)
+                return fspi_text_fail(&t, diag, FSP_E_DUPLICATE, "lattice", "a second lattice line");
+            if ((r = fspi_text_int(&t, 1, 100000, &a, "lattice", diag)) != FSP_OK ||
+                (r = fspi_text_int(&t, 1, 100000, &b, "lattice", diag)) != FSP_OK ||
+                (r = fspi_text_real(&t, &s, "lattice", diag)) != FSP_OK ||
+                (r = fspi_text_line_end(&t, "lattice", diag)) != FSP_OK)
+                return r;
+            if (a != NU || b != NW || !(fabs(s - STEP) <= 1e-9))
+                return fspi_text_fail(&t, diag, FSP_E_RANGE, "lattice", "the lattice must be %d %d %g", NU, NW,
+                                      STEP);
+            have_lattice = 1;
+        } else if (fspi_text_accept(&t, "node")) {
+            int i, j;
+            fsp_real v[6], len2;
+            if (!have_lattice)
+                return fspi_text_fail(&t, diag, FSP_E_MISSING, "lattice", "a node before the lattice line");
+            if ((r = fspi_text_int(&t, 0, NU - 1, &i, "node", diag)) != FSP_OK ||
+                (r = fspi_text_int(&t, 0, NW - 1, &j, "node", diag)) != FSP_OK)
+                return r;
+            for (k = 0; k < 6; k++)
+                if ((r = fspi_text_real(&t, &v[k], k < 3 ? "position" : "normal", diag)) != FSP_OK)
+                    return r;
+            if ((r = fspi_text_line_end(&t, "node", diag)) != FSP_OK)
+                return r;
+            if (seen[i * NW + j])
+                return fspi_diag_index(diag, i * NW + j,
+                                       fspi_text_fail(&t, diag, FSP_E_DUPLICATE, "node", "node %d %d given twice", i, j));
+            len2 = sqrt(v[3] * v[3] + v[4] * v[4] + v[5] * v[5]);
+            if (!(fabs(len2 - 1) <= 1e-3))
+                return fspi_diag_index(diag, i * NW + j,
+                                       fspi_text_fail(&t, diag, FSP_E_RANGE, "normal", "the normal is not of unit length"));
+            seen[i * NW + j] = 1;
+            nodes++;
+            if (out)
+                for (k = 0; k < 3; k++) {
+                    out->pos[i][j][k] = v[k];
+                    out->nrm[i][j][k] = v[3 + k] / len2; /* unit length, so it writes back */
+                }
+        } else {
+            return fspi_text_fail(&t, diag, FSP_E_SYNTAX, t.word, "unknown keyword '%s'", t.word);
+        }
+    }
+    if (!have_lattice)
+        return fspi_diag_fail(diag, FSP_E_MISSING, t.line, "lattice", "no lattice line");
+    if (nodes < NN / 4)
+        return fspi_diag_fail(diag, FSP_E_TOO_FEW_POINTS, t.line, "node",
+                              "%d nodes: fewer than a quarter of the lattice's %d", nodes, NN);
+    if (out)
+        for (k = 0; k < NN; k++) {
+            out->valid[k / NW][k % NW] = seen[k];
+            if (!seen[k]) {
+                memset(out->pos[k / NW][k % NW], 0, sizeof out->pos[0][0]);
+                memset(out->nrm[k / NW][k % NW], 0, sizeof out->nrm[0][0]);
+            }
+        }
+    return FSP_OK;
+}
+
+fsp_result fsp_template_read(fsp_template *tpl, const char *buf, size_t len, fsp_diag *diag)
+{
+    fsp_result r;
+    assert(tpl && (buf || len == 0));
+    if ((r = template_pass(NULL, buf, len, diag)) != FSP_OK)
+        return r;
+    return template_pass(tpl, buf, len, diag);
+}
+
+fsp_result fsp_template_write(const fsp_template *t, fsp_sink_fn sink, void *user)
+{
+    fspi_out o;
+    int i, j, k;
+    assert(t && sink);
+    fspi_out_init(&o, sink, user);
+    fspi_out_printf(&o, "facespline-template 1\nlattice %d %d %.1f\n", NU, NW, STEP);
+    for (i = 0; i < NU; i++)
+        for (j = 0; j < NW; j++) {
+            if (!t->valid[i][j])
+                continue;
+            fspi_out_printf(&o, "node %d %d", i, j);
+            for (k = 0; k < 3; k++)
+                fspi_out_printf(&o, " %.9g", t->pos[i][j][k]);
+            for (k = 0; k < 3; k++)
+                fspi_out_printf(&o, " %.9g", t->nrm[i][j][k]);
+            fspi_out_printf(&o, "\n");
+        }
+    return fspi_out_finish(&o);
+}

@@ -1,6 +1,7 @@
 /* tests/test_register.c — registered parameters: pinned (u, w) corrected to a template. */
 #include <math.h>
 #include <stdlib.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "testutil.h"
@@ -306,6 +307,99 @@ static void points_in_holes_take_the_nearest_skin(void **state)
     }
 }
 
+/* The template's text reads back to the written values (nine digits), with CRLF and
+ * comments too; every bad input gets its code and line, and leaves the output untouched. */
+static void template_file_reads_back_and_refuses_bad_input(void **state)
+{
+    static fsp_template back, out;
+    static const struct {
+        const char *text;
+        fsp_result r;
+        int line;
+    } bad[] = {
+        { "", FSP_E_TRUNCATED, 1 },
+        { "facespline-templat 1\n", FSP_E_MAGIC, 1 },
+        { "facespline-template 2\n", FSP_E_VERSION, 1 },
+        { "facespline-template 1\n", FSP_E_MISSING, 1 },
+        { "facespline-template 1\nnode 0 0 0 0 0 0 0 1\n", FSP_E_MISSING, 2 },
+        { "facespline-template 1\nlattice 51 66 0.25\n", FSP_E_RANGE, 2 },
+        { "facespline-template 1\nlattice 50 66 0.2\n", FSP_E_RANGE, 2 },
+        { "facespline-template 1\nlattice 51 66 0.2\nlattice 51 66 0.2\n", FSP_E_DUPLICATE, 3 },
+        { "facespline-template 1\nlattice 51 66 0.2\nnode 51 0 0 0 0 0 0 1\n", FSP_E_RANGE, 3 },
+        { "facespline-template 1\nlattice 51 66 0.2\nnode 0 99999999999999999999 0 0 0 0 0 1\n", FSP_E_RANGE, 3 },
+        { "facespline-template 1\nlattice 51 66 0.2\nnode 0 0 nan 0 0 0 0 1\n", FSP_E_NOT_FINITE, 3 },
+        { "facespline-template 1\nlattice 51 66 0.2\nnode 0 0 0 inf 0 0 0 1\n", FSP_E_NOT_FINITE, 3 },
+        { "facespline-template 1\nlattice 51 66 0.2\nnode 0 0 0 0 0 0 0 2\n", FSP_E_RANGE, 3 },
+        { "facespline-template 1\nlattice 51 66 0.2\nnode 0 0 0 0 0 0 0 1 7\n", FSP_E_SYNTAX, 3 },
+        { "facespline-template 1\nlattice 51 66 0.2\nnode 0 0 0 0 0 0 0\n", FSP_E_SYNTAX, 3 },
+        { "facespline-template 1\nlattice 51 66 0.2\nnodes 0 0 0 0 0 0 0 1\n", FSP_E_SYNTAX, 3 },
+        { "facespline-template 1\nlattice 51 66 0.2\nnode 0 0 0 0 0 0 0 1\nnode 0 0 0 0 0 0 0 1\n",
+          FSP_E_DUPLICATE, 4 },
+        { "facespline-template 1\nlattice 51 66 0.2\nnode 0 0 0 0 0 0 0 1\n", FSP_E_TOO_FEW_POINTS, 3 },
+    };
+    tool_membuf text = { NULL, 0, 0 };
+    char *crlf, *copy;
+    size_t k, n, m = 0, cut;
+    int i, j, a, lines = 0;
+    fsp_diag diag;
+    (void)state;
+    make_template(0);
+    assert_ok(fsp_template_write(&tpl, tool_membuf_sink, &text), NULL);
+    assert_ok(fsp_template_read(&back, text.data, text.len, &diag), &diag);
+    for (i = 0; i < FSP_TEMPLATE_NU; i++)
+        for (j = 0; j < FSP_TEMPLATE_NW; j++) {
+            assert_int_equal(back.valid[i][j], tpl.valid[i][j]);
+            for (a = 0; a < 3; a++) {
+                assert_near(back.pos[i][j][a], tpl.pos[i][j][a], 5e-7);
+                assert_near(back.nrm[i][j][a], tpl.nrm[i][j][a], 5e-7);
+            }
+        }
+    /* CRLF line ends and a comment: the same values */
+    crlf = malloc(2 * text.len + 64);
+    assert_non_null(crlf);
+    n = 0;
+    for (k = 0; k < text.len; k++) {
+        if (text.data[k] == '\n') {
+            crlf[n++] = '\r';
+            lines++;
+        }
+        crlf[n++] = text.data[k];
+    }
+    n += (size_t)sprintf(crlf + n, "# made by a test\r\n");
+    memset(&out, 0, sizeof out);
+    assert_ok(fsp_template_read(&out, crlf, n, &diag), &diag);
+    assert_true(memcmp(out.valid, back.valid, sizeof out.valid) == 0);
+    assert_true(out.pos[25][33][1] == back.pos[25][33][1]);
+    /* cut after every line: the first lines lack the lattice or too few nodes follow */
+    for (k = 0, cut = 0; k < text.len && cut < 40; k++)
+        if (text.data[k] == '\n') {
+            fsp_result r;
+            out.pos[0][0][0] = TEST_POISON;
+            r = fsp_template_read(&out, text.data, k + 1, &diag);
+            assert_true(r == FSP_E_MISSING || r == FSP_E_TOO_FEW_POINTS);
+            assert_true(out.pos[0][0][0] == TEST_POISON);
+            cut++;
+        }
+    /* trailing garbage on the last line */
+    copy = malloc(text.len + 8);
+    assert_non_null(copy);
+    memcpy(copy, text.data, text.len);
+    memcpy(copy + text.len - 1, " junk\n", 6);
+    assert_result(fsp_template_read(&out, copy, text.len + 5, &diag), FSP_E_SYNTAX, &diag);
+    assert_int_equal(diag.line, lines);
+    for (k = 0; k < sizeof bad / sizeof bad[0]; k++) {
+        out.pos[0][0][0] = TEST_POISON;
+        assert_result(fsp_template_read(&out, bad[k].text, strlen(bad[k].text), &diag), bad[k].r, &diag);
+        assert_int_equal(diag.line, bad[k].line);
+        assert_true(out.pos[0][0][0] == TEST_POISON);
+        m++;
+    }
+    assert_int_equal(m, sizeof bad / sizeof bad[0]);
+    free(copy);
+    free(crlf);
+    tool_membuf_free(&text);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -315,6 +409,7 @@ int main(void)
         cmocka_unit_test(random_inputs_stay_monotone_with_the_points_exact),
         cmocka_unit_test(bad_input_is_refused_and_leaves_the_parameters),
         cmocka_unit_test(points_in_holes_take_the_nearest_skin),
+        cmocka_unit_test(template_file_reads_back_and_refuses_bad_input),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
 }

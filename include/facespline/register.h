@@ -102,6 +102,19 @@ fsp_result fsp_template_from_scan(fsp_template *tpl, const fsp_scan *scan, const
  * the node i * FSP_TEMPLATE_NW + j. */
 fsp_result fsp_template_check(const fsp_template *tpl, fsp_diag *diag);
 
+/* Reads `facespline-template 1` from buf[0..len) (facespline-formats(5)): the lattice line
+ * (exactly FSP_TEMPLATE_NU FSP_TEMPLATE_NW FSP_TEMPLATE_STEP), then `node I J X Y Z NX NY
+ * NZ` lines, each node once, its normal of unit length within 1e-3, at least a quarter of
+ * the nodes. Returns FSP_OK or a code with diag naming the line and field (FSP_E_MAGIC,
+ * FSP_E_VERSION, FSP_E_SYNTAX, FSP_E_RANGE, FSP_E_NOT_FINITE, FSP_E_DUPLICATE,
+ * FSP_E_MISSING, FSP_E_TOO_FEW_POINTS); normals are stored scaled to unit length. On
+ * failure `tpl` is untouched. */
+fsp_result fsp_template_read(fsp_template *tpl, const char *buf, size_t len, fsp_diag *diag);
+
+/* Writes the valid nodes of `tpl` in that format (nine significant digits). FSP_OK or
+ * FSP_E_IO. */
+fsp_result fsp_template_write(const fsp_template *tpl, fsp_sink_fn sink, void *user);
+
 /* The registered parameters of `scan`: fsp_param_pinned(params, scan, lm), corrected by
  * registering the scan's features to `tpl` (see the top of this file). kind becomes
  * FSP_PARAM_REGISTERED and separable 0. `work` holds fsp_register_workspace_size(rows,
