@@ -51,6 +51,7 @@
 #include "detect.h"
 #include "files.h"
 #include "import.h"
+#include "template.h"
 #include "tool.h"
 
 #define LEARN_MAX_SHAPES 48
@@ -109,6 +110,8 @@ typedef struct learn_opts {
     learn_sample sample;
     double behind;           /* eye distances, --sample rays only */
     int behind_given;
+    int registered;          /* --param registered */
+    const char *template_path; /* --template */
 } learn_opts;
 
 static int usage(FILE *f)
@@ -117,6 +120,7 @@ static int usage(FILE *f)
                "                           [--landmarks FILE.fsl] [--rows R] [--cols C]\n"
                "                           [--region auto|whole|R0:R1,C0:C1] [--smooth auto|LAMBDA]\n"
                "                           [--sample topology|rays] [--behind D] [--quiet]\n"
+               "                           [--param pinned|registered] [--template FILE.fst]\n"
                "                           [--detector dlib|geometric|auto] [--refine-points none|eyes|mouth|nose|all]\n"
                "Learns action units from blend shapes of a neutral mesh. The neutral is imported as\n"
                "`facerender import` does it, its characteristic points are found (or read from\n"
@@ -130,6 +134,9 @@ static int usage(FILE *f)
                "rms of its surface displacement at the neutral's samples minus the shape's own motion\n"
                "there, relative to that motion (0: exact; in brackets the fit's, before the table\n"
                "keeps the largest control points).\n"
+               "--param registered corrects the pinned parameters by registering the neutral to\n"
+               "the template of --template (data/share/ict.fst: the ICT-FaceKit generic head), as\n"
+               "`fit --param registered` does; apply such a table to masks fitted that way.\n"
                "A stage bar goes to stderr when it is a terminal (not with --quiet).\n"
                "AU is a FACS identifier: 1, 12L, 20R, ...\n%s\n",
             LEARN_BEHIND_DEFAULT, LEARN_SMOOTH_DEFAULT, LEARN_NEUTRAL_SMOOTH, tool_detector_help());
@@ -227,6 +234,18 @@ static int parse_args(learn_opts *o, int argc, char **argv)
                 tool_error("--sample: '%s' is not rays or topology", v);
                 return TOOL_EXIT_USAGE;
             }
+        } else if (!strcmp(a, "--param")) {
+            const char *v = argv[++i];
+            if (!strcmp(v, "registered")) {
+                o->registered = 1;
+            } else if (!strcmp(v, "pinned")) {
+                o->registered = 0;
+            } else {
+                tool_error("--param: '%s' is not pinned or registered", v);
+                return TOOL_EXIT_USAGE;
+            }
+        } else if (!strcmp(a, "--template")) {
+            o->template_path = argv[++i];
         } else if (!strcmp(a, "--behind")) {
             double x;
             if (tool_parse_real(argv[i + 1], &x) != 0 || !(x > 0) || x > 100) {
@@ -249,6 +268,14 @@ static int parse_args(learn_opts *o, int argc, char **argv)
         /* a --behind meant for rays must not pass unused under the default */
         tool_error("--behind: applies to --sample rays only (the default is --sample topology, "
                    "which scans no second time and has no gaps)");
+        return TOOL_EXIT_USAGE;
+    }
+    if (o->registered && !o->template_path) {
+        tool_error("--param registered needs --template FILE.fst (the shipped one: data/share/ict.fst)");
+        return TOOL_EXIT_USAGE;
+    }
+    if (o->template_path && !o->registered) {
+        tool_error("--template: applies to --param registered only");
         return TOOL_EXIT_USAGE;
     }
     if (!tool_is_mesh_path(o->neutral)) {
@@ -667,6 +694,7 @@ int cmd_au_learn(int argc, char **argv)
     fsp_mesh nm, sm;
     fsp_landmarks lm;
     fsp_frame frame;
+    fsp_register_report reg;
     fsp_diag diag = { 0, 0, -1, "", "" };
     fsp_result r;
     fsp_real(*st)[2] = NULL, (*pn)[3] = NULL, size;
@@ -715,10 +743,15 @@ int cmd_au_learn(int argc, char **argv)
     } else if (tool_detect_landmarks(&lm, neutral, o.neutral, tool_import_hint(&o.import, 1)) != 0) {
         goto done;
     }
-    r = fsp_param_pinned(params, neutral, &lm, &diag);
-    if (r != FSP_OK) {
-        tool_report(o.landmarks ? o.landmarks : o.neutral, r, &diag);
-        goto done;
+    if (o.registered) {
+        if (tool_param_registered(params, neutral, &lm, o.template_path, NULL, &reg, o.neutral) != 0)
+            goto done;
+    } else {
+        r = fsp_param_pinned(params, neutral, &lm, &diag);
+        if (r != FSP_OK) {
+            tool_report(o.landmarks ? o.landmarks : o.neutral, r, &diag);
+            goto done;
+        }
     }
     if (fit_mask(&mask_neutral, neutral, params, LEARN_NEUTRAL_SMOOTH, o.neutral) != 0)
         goto done;
@@ -746,6 +779,10 @@ int cmd_au_learn(int argc, char **argv)
     printf("%s: %d x %d face window, %d valid samples, eye distance %.4g, %s sampling\n", tool_esc(o.neutral), rows,
            cols, fsp_scan_count_valid(neutral), frame.unit,
            o.sample == SAMPLE_RAYS ? "rays" : "topology");
+    if (o.registered)
+        printf("%s: parameters registered to %s: feature cost %.4f -> %.4f, correction largest %.3f, rms %.3f "
+               "knot spans\n", tool_esc(o.neutral), tool_esc(o.template_path), reg.cost_before, reg.cost_after,
+               reg.max_shift, reg.rms_shift);
     fflush(stdout);
     for (k = 0; k < o.nshapes; k++) {
         fsp_real mx = 0, resid, fresid;

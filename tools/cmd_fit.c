@@ -14,6 +14,7 @@
 #include "image.h"
 #include "import.h"
 #include "render_job.h"
+#include "template.h"
 #include "tool.h"
 
 /* The value of option argv[*i] (advancing *i), or NULL with a usage message. */
@@ -141,6 +142,7 @@ int cmd_synth(int argc, char **argv)
 
 typedef struct fit_opts {
     const char *scan, *mask, *out, *landmarks, *texture, *texture_out;
+    const char *template_path, *template_out; /* --template, --write-template */
     fsp_param_kind param;
     int param_given, corrections, corrections_given, json, quiet;
     double smooth, hold;
@@ -347,14 +349,16 @@ static void print_report(const fit_opts *o, const fsp_fit_report *rep, double ms
 static int usage_fit(FILE *f, int eval)
 {
     if (eval)
-        fprintf(f, "usage: facerender eval MASK.fsm SCAN.fsg [--param equidistant|chord|pinned]\n"
+        fprintf(f, "usage: facerender eval MASK.fsm SCAN.fsg [--param equidistant|chord|pinned|registered]\n"
+                   "                       [--template FILE.fst]\n"
                    "                       [--landmarks FILE.fsl] [--json]\n"
                    "                       [--heatmap OUT.png [--heatmap-max D]] [--quiet]\n"
                    "--heatmap draws each sample's distance to the mask on the scan, 0 (violet) to D\n"
                    "(yellow) in the scan's units; D defaults to the 99th percentile of the distances.\n");
     else
-        fprintf(f, "usage: facerender fit SCAN.fsg|MESH -o MASK.fsm [--param equidistant|chord|pinned]\n"
+        fprintf(f, "usage: facerender fit SCAN.fsg|MESH -o MASK.fsm [--param equidistant|chord|pinned|registered]\n"
                    "                      [--landmarks FILE.fsl] [--correct N] [--path auto|separable|general]\n"
+                   "                      [--param registered --template FILE.fst] [--write-template FILE.fst]\n"
                    "                      [--smooth auto|LAMBDA] [--hold RADIUS]\n"
                    "                      [--texture IMAGE | --texture-out IMAGE.png] [--json]\n"
                    "                      [--region auto|whole|R0:R1,C0:C1] [--rows R] [--cols C]\n"
@@ -366,7 +370,11 @@ static int usage_fit(FILE *f, int eval)
                    "--correct says otherwise. --smooth auto (the default) fits without the smoothness\n"
                    "term when the data decide every control point, with lambda %g where they do not,\n"
                    "and refuses a fit the data decide too little; --smooth LAMBDA insists, --smooth 0\n"
-                   "turns the term off (gaps then fail).\n%s\n", FSP_FIT_SMOOTH_DEFAULT, tool_detector_help());
+                   "turns the term off (gaps then fail).\n"
+                   "--param registered: the pinned parameters corrected by registering the head to\n"
+                   "--template FILE.fst (data/share/ict.fst: the ICT-FaceKit generic head), so that\n"
+                   "brows, lids, nose and chin land where they do on it; --write-template FILE.fst\n"
+                   "writes a pinned fit's head as a template.\n%s\n", FSP_FIT_SMOOTH_DEFAULT, tool_detector_help());
     return f == stdout ? TOOL_EXIT_OK : TOOL_EXIT_USAGE;
 }
 
@@ -449,10 +457,16 @@ static int parse_fit_args(fit_opts *o, int argc, char **argv, int eval)
             if (!(v = value(argc, argv, &i)))
                 return TOOL_EXIT_USAGE;
             if (fsp_param_kind_parse(v, &o->param) != FSP_OK) {
-                tool_error("--param: '%s' is not one of equidistant, chord, pinned", v);
+                tool_error("--param: '%s' is not one of equidistant, chord, pinned, registered", v);
                 return TOOL_EXIT_USAGE;
             }
             o->param_given = 1;
+        } else if (!strcmp(a, "--template")) {
+            if (!(o->template_path = value(argc, argv, &i)))
+                return TOOL_EXIT_USAGE;
+        } else if (!strcmp(a, "--write-template") && !eval) {
+            if (!(o->template_out = value(argc, argv, &i)))
+                return TOOL_EXIT_USAGE;
         } else if (!strcmp(a, "--correct") && !eval) {
             if (!(v = value(argc, argv, &i)))
                 return TOOL_EXIT_USAGE;
@@ -533,8 +547,20 @@ static int parse_fit_args(fit_opts *o, int argc, char **argv, int eval)
     if (!o->param_given)
         o->param = o->landmarks || o->mesh ? FSP_PARAM_PINNED : FSP_PARAM_EQUIDISTANT;
     /* Correction keeps the pinning and costs a few general fits: on for pinned fits. */
-    if (!o->corrections_given && o->param == FSP_PARAM_PINNED)
+    if (!o->corrections_given && (o->param == FSP_PARAM_PINNED || o->param == FSP_PARAM_REGISTERED))
         o->corrections = FIT_PINNED_CORRECTIONS;
+    if (o->param == FSP_PARAM_REGISTERED && !o->template_path) {
+        tool_error("--param registered needs --template FILE.fst (the shipped one: data/share/ict.fst)");
+        return TOOL_EXIT_USAGE;
+    }
+    if (o->template_path && o->param != FSP_PARAM_REGISTERED) {
+        tool_error("--template: applies to --param registered only");
+        return TOOL_EXIT_USAGE;
+    }
+    if (o->template_out && o->param != FSP_PARAM_PINNED) {
+        tool_error("--write-template: writes the template of a pinned fit (--param pinned)");
+        return TOOL_EXIT_USAGE;
+    }
     if (o->mesh) {
         /* The mesh's texture colours the scan; the mask gets the scan's colours. */
         o->import.texture = o->texture;
@@ -544,9 +570,9 @@ static int parse_fit_args(fit_opts *o, int argc, char **argv, int eval)
         tool_error("fit: --texture and --texture-out exclude each other");
         return TOOL_EXIT_USAGE;
     }
-    o->detect = o->param == FSP_PARAM_PINNED && !o->landmarks;
+    o->detect = (o->param == FSP_PARAM_PINNED || o->param == FSP_PARAM_REGISTERED) && !o->landmarks;
     if (o->detect && eval) {
-        tool_error("--param pinned needs --landmarks FILE.fsl");
+        tool_error("--param %s needs --landmarks FILE.fsl", fsp_param_kind_name(o->param));
         return TOOL_EXIT_USAGE;
     }
     return 0;
@@ -599,6 +625,34 @@ static void locate_points(fit_points *p, const fsp_mask *mask, const fsp_scan *s
     }
 }
 
+static fsp_register_report g_register;
+
+static fsp_result write_tpl(const void *t, fsp_sink_fn sink, void *user)
+{
+    return fsp_template_write(t, sink, user);
+}
+
+/* --write-template: the scan's features under its pinned parameters. */
+static int write_template(const fit_opts *o, const fsp_landmarks *lm)
+{
+    static fsp_template tpl;
+    fsp_diag diag = { 0, 0, -1, "", "" };
+    size_t size = fsp_register_workspace_size(g_scan->rows, g_scan->cols);
+    void *work = malloc(size);
+    fsp_result r;
+    if (!work) {
+        tool_error("out of memory");
+        return -1;
+    }
+    r = fsp_template_from_scan(&tpl, g_scan, g_params, lm, work, size, &diag);
+    free(work);
+    if (r != FSP_OK) {
+        tool_report(o->scan, r, &diag);
+        return -1;
+    }
+    return tool_save(o->template_out, write_tpl, &tpl);
+}
+
 /* Parameters for the loaded scan as the options say; 0 on success. */
 static int make_params(const fit_opts *o)
 {
@@ -607,15 +661,23 @@ static int make_params(const fit_opts *o)
     fsp_landmarks lm;
     if (!(g_params = tool_params_new(g_scan->rows, g_scan->cols)))
         return -1;
-    if (o->param == FSP_PARAM_PINNED) {
+    if (o->param == FSP_PARAM_PINNED || o->param == FSP_PARAM_REGISTERED) {
         if (o->detect ? tool_detect_landmarks(&lm, g_scan, o->scan, tool_import_hint(&o->import, o->mesh)) != 0
                       : tool_load_landmarks(&lm, o->landmarks) != 0)
             return -1;
-        r = fsp_param_pinned(g_params, g_scan, &lm, &diag);
-        if (r != FSP_OK) {
-            tool_report(o->detect ? o->scan : o->landmarks, r, &diag);
-            return -1;
+        if (o->param == FSP_PARAM_REGISTERED) {
+            if (tool_param_registered(g_params, g_scan, &lm, o->template_path, NULL, &g_register,
+                                      o->detect ? o->scan : o->landmarks) != 0)
+                return -1;
+        } else {
+            r = fsp_param_pinned(g_params, g_scan, &lm, &diag);
+            if (r != FSP_OK) {
+                tool_report(o->detect ? o->scan : o->landmarks, r, &diag);
+                return -1;
+            }
         }
+        if (o->template_out && write_template(o, &lm) != 0)
+            return -1;
         g_points.have = 1;
         g_points.lm = lm;
         return 0;
