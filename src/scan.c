@@ -346,16 +346,21 @@ fsp_result fsp_scan_cut_cavity(fsp_scan *scan, int *dropped, const fsp_real (*ri
                                const fsp_real dir[3], fsp_real behind)
 {
     rim_cross x[FSP_CAVITY_RIM_MAX];
-    fsp_real depth[FSP_CAVITY_RIM_MAX], d[3], len, cmin = HUGE_VAL, cmax = -HUGE_VAL;
+    fsp_real depth[FSP_CAVITY_RIM_MAX], d[3], len, big, cmin = HUGE_VAL, cmax = -HUGE_VAL;
     int a, k, c, c0, c1, count = 0;
     assert(scan && rim && dir);
     if (n < 3 || n > FSP_CAVITY_RIM_MAX || !isfinite(behind) || behind < 0)
         return FSP_E_RANGE;
-    len = sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
-    if (!isfinite(len) || !(len > 0))
+    /* by its largest component first: a finite dir of any length neither overflows nor
+     * underflows its squares */
+    big = fmax(fabs(dir[0]), fmax(fabs(dir[1]), fabs(dir[2])));
+    if (!isfinite(dir[0]) || !isfinite(dir[1]) || !isfinite(dir[2]) || !(big > 0))
         return FSP_E_RANGE;
     for (k = 0; k < 3; k++)
-        d[k] = dir[k] / len;
+        d[k] = dir[k] / big;
+    len = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    for (k = 0; k < 3; k++)
+        d[k] /= len;
     for (a = 0; a < n; a++) {
         for (k = 0; k < 5; k++)
             if (!isfinite(rim[a][k]))

@@ -692,10 +692,12 @@ static void dlib_wrappers_model_gives_dlibs_own_points(void **state)
     print_message("%d boxes, %d of their %d points differ from dlib's own predictor\n", boxes, differ, 68 * boxes);
     assert_true(boxes >= 10); /* the face and the nine */
     assert_int_equal(differ, 0);
-    tool_dlib_close(d);
+    /* d stays open: a handle keeps its model when another path's model replaces it in the
+     * store (below) */
     /* A model the wrapper's reader declines (a byte after it, which dlib's reader leaves
      * unread) comes through dlib's own reader and the same points. */
     {
+        tool_dlib *d0 = d;
         char path[128];
         FILE *in = fopen(tool_dlib_model_path(), "rb"), *out;
         static char buf[1 << 16];
@@ -714,6 +716,13 @@ static void dlib_wrappers_model_gives_dlibs_own_points(void **state)
         assert_true(boxes >= 10);
         assert_int_equal(differ, 0);
         tool_dlib_close(d);
+        /* the handle opened before the switch still predicts with its own model (the
+         * reference reads the default model's file) */
+        boxes = differ = -1;
+        assert_int_equal(tool_dlib_check_reference(d0, grey, SIDE, SIDE, &boxes, &differ, err, sizeof err), 0);
+        assert_true(boxes >= 10);
+        assert_int_equal(differ, 0);
+        tool_dlib_close(d0);
         unlink(path);
         /* the process's other tests use the default model again */
         assert_non_null(d = tool_dlib_open(NULL, err, sizeof err));

@@ -768,21 +768,25 @@ static void cav_dir(double dir[3])
 }
 
 /* An open mouth: the pit 1.0 behind the rim (local units) with behind = 0.3 is dropped,
- * sample for sample, and nothing else is, at the scales 1e-3, 1 and 1e4; a pit sample
- * already missing stays missing and is not counted. */
+ * sample for sample, and nothing else is, at the scales 1e-3, 1 and 1e4 (the direction's
+ * length 1, 1e200, 1e-200); a pit sample already missing stays missing and is not counted. */
 static void cut_cavity_drops_exactly_the_samples_behind_the_lips(void **state)
 {
     static const double scales[] = { 1e-3, 1.0, 1e4 };
+    /* dir of any length: its squares would overflow at 1e200 and underflow at 1e-200 */
+    static const double lengths[] = { 1.0, 1e200, 1e-200 };
     double rim[12][5], dir[3];
-    int i, r, c, dropped, want = 0;
+    int i, k, r, c, dropped, want = 0;
     (void)state;
-    cav_dir(dir);
     for (r = 0; r < CAV_ROWS; r++)
         for (c = 0; c < CAV_COLS; c++)
             want += cav_in_pit(r, c);
     want -= 1; /* (30, 40), the pit's centre, is made missing below */
     assert_true(want > 200);
     for (i = 0; i < 3; i++) {
+        cav_dir(dir);
+        for (k = 0; k < 3; k++)
+            dir[k] *= lengths[i];
         cav_face(&scan_a, rim, scales[i], 0.0, 1.0);
         scan_a.valid[30 * CAV_COLS + 40] = 0;
         dropped = -77;

@@ -368,7 +368,7 @@ shape_model *load_model(const std::string &path, std::string &why)
 struct model_store {
     std::mutex lock;
     std::string path;
-    shape_model *sp = nullptr;
+    std::shared_ptr<const shape_model> sp; // every handle holds it too: a path switch frees none in use
     dlib::frontal_face_detector *detector = nullptr;
     double seconds = 0;
 };
@@ -417,7 +417,8 @@ void set_err(char *err, size_t n, const std::string &msg)
 
 struct tool_dlib {
     dlib::frontal_face_detector detector;
-    const shape_model *sp;
+    std::shared_ptr<const shape_model> sp;
+    std::string path; // sp's file
 };
 
 extern "C" const char *tool_dlib_model_path(void)
@@ -468,8 +469,7 @@ extern "C" tool_dlib *tool_dlib_open(const char *model, char *err, size_t errlen
                     set_err(err, errlen, path + ": a shape model of " + n + " points, not 68");
                     return nullptr;
                 }
-                delete s.sp; // a model for another path (only when a caller switches paths)
-                s.sp = sp;
+                s.sp.reset(sp); // handles of the path before keep their model
                 s.path = path;
                 s.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
             }
@@ -480,6 +480,7 @@ extern "C" tool_dlib *tool_dlib_open(const char *model, char *err, size_t errlen
             }
             d = new tool_dlib;
             d->sp = s.sp;
+            d->path = s.path;
             d->detector = *s.detector;
         }
         return d;
@@ -591,13 +592,8 @@ extern "C" int tool_dlib_check_reference(tool_dlib *d, const unsigned char *grey
             set_err(err, errlen, "dlib: no detector or an empty image");
             return -1;
         }
-        std::string path;
-        {
-            std::lock_guard<std::mutex> g(store().lock);
-            path = store().path;
-        }
         dlib::shape_predictor ref;
-        dlib::deserialize(path) >> ref;
+        dlib::deserialize(d->path) >> ref;
         dlib::array2d<unsigned char> img(h, w);
         for (int y = 0; y < h; y++)
             std::memcpy(&img[y][0], grey + (size_t)y * (size_t)w, (size_t)w);

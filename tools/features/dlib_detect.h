@@ -54,8 +54,9 @@ int tool_dlib_find_mirrored(tool_dlib *d, const unsigned char *grey, int w, int 
                             char *err, size_t errlen);
 
 /* For the tests: the 68 points of this file's reader and predictor against dlib's own
- * (shape_predictor deserialised by dlib from the same model file, a slow load), in grey
- * for every face the detector finds and nine boxes about the middle, moved and scaled.
+ * (shape_predictor deserialised by dlib from the model file the handle was opened with, a
+ * slow load), in grey for every face the detector finds and nine boxes about the middle,
+ * moved and scaled.
  * 0 with *boxes compared and *differ points that are not the same pixel, or -1 with a
  * message in err. */
 int tool_dlib_check_reference(tool_dlib *d, const unsigned char *grey, int w, int h, int *boxes, int *differ,
