@@ -956,6 +956,51 @@ static void cut_cavity_rejects_bad_rims_leaving_the_scan(void **state)
     assert_true(dropped > 200);
 }
 
+/* A rim that runs off the grid on every side the grid has: a rectangle (so what lies
+ * inside is known without the even-odd rule) whose corners lie off the rows above and
+ * below and off the columns to the left, every sample 5 behind it. Exactly the samples of
+ * the grid's columns 0 .. 10 are dropped, every row of them; the flags past the grid's
+ * last sample (the memory a row or column past the grid would reach) are untouched; and
+ * the count may go to NULL. Then a rectangle round the whole grid drops every sample. */
+static void cut_cavity_clips_a_rim_that_runs_off_the_grid(void **state)
+{
+    static const double boxes[2][4] = { { -10.5, 70.5, -20.5, 10.5 },    /* rows, cols */
+                                        { -1e5, 1e5, -3.5, 1e5 } };
+    double rim[12][5], dir[3];
+    int b, k, r, c, dropped, beyond = 3 * CAV_COLS;
+    (void)state;
+    cav_dir(dir);
+    for (b = 0; b < 2; b++) {
+        cav_face(&scan_a, rim, 1.0, -5.0, 0.0);
+        /* the samples a row past the grid would be: valid, as deep as the grid's */
+        for (k = 0; k < beyond; k++) {
+            int i = CAV_ROWS * CAV_COLS + k;
+            cav_point(scan_a.xyz[i], 0.5 * (k % CAV_COLS), -0.5 * (CAV_ROWS + k / CAV_COLS), -5.0, 1.0);
+            scan_a.valid[i] = 1;
+        }
+        for (k = 0; k < 4; k++) {
+            rim[k][0] = boxes[b][k == 0 || k == 1 ? 0 : 1];
+            rim[k][1] = boxes[b][k == 0 || k == 3 ? 2 : 3];
+            cav_point(&rim[k][2], 0.5 * rim[k][1], -0.5 * rim[k][0], cav_plane(rim[k][1]), 1.0);
+        }
+        dropped = -77;
+        assert_ok(fsp_scan_cut_cavity(&scan_a, b ? NULL : &dropped, (const fsp_real(*)[5])rim, 4, dir, 0.3),
+                  NULL);
+        for (r = 0; r < CAV_ROWS; r++)
+            for (c = 0; c < CAV_COLS; c++) {
+                int inside = b || c <= 10;
+                if (scan_a.valid[r * CAV_COLS + c] != !inside)
+                    fail_msg("box %d: sample (%d, %d) valid %d, inside %d", b, r, c, scan_a.valid[r * CAV_COLS + c],
+                             inside);
+            }
+        if (!b)
+            assert_int_equal(dropped, CAV_ROWS * 11);
+        for (k = 0; k < beyond; k++)
+            if (!scan_a.valid[CAV_ROWS * CAV_COLS + k])
+                fail_msg("box %d: the flag %d past the grid's last sample was cleared", b, k);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -989,6 +1034,7 @@ int main(void)
         cmocka_unit_test(cut_cavity_keeps_the_notch_of_a_rim_that_is_not_convex),
         cmocka_unit_test(cut_cavity_drops_nothing_from_a_closed_mouth),
         cmocka_unit_test(cut_cavity_rejects_bad_rims_leaving_the_scan),
+        cmocka_unit_test(cut_cavity_clips_a_rim_that_runs_off_the_grid),
     };
     test_scan_alloc(&scan_a, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
     test_scan_alloc(&scan_b, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
