@@ -121,4 +121,59 @@ if python3 tools/data/make_testhead.py sculpted "$D/ict-random/train03.obj.gz" "
 else
   no "open_mouth: make_testhead.py failed"; sed 's/^/  /' "$T/err"
 fi
+# Where the cut falls. The whole head with its jaw open (teeth and tongue inside, which the
+# grid sees, so before the cut the mouth holds almost no missing sample) imported as it
+# comes; dlib's 68 points found afresh on the grid written (not the coarse grid's outline
+# the cut used) say where the mouth is: the samples left out lie at the mouth (inside the
+# outer lips 48-59 or within a sample of them: at least 95 % of the count import prints),
+# they are what the inner lips 60-67 open onto (at least 90 % of the samples more than a
+# sample inside the inner outline are missing), and the lips between the two outlines are
+# kept (at most 5 % of the count missing there).
+if python3 tools/data/make_testhead.py head "$D/ict-random/train03.obj.gz" "$D/ict/vertex_indices.json" \
+     "$T/hjaw.obj" "$T/hjaw.json" --scale 3.3 --shape "$D/ict/jawOpen.obj" \
+     --neutral "$D/ict/generic_neutral_mesh.obj" 2>"$T/err" &&
+   $FR import "$T/hjaw.obj" -o "$T/hjaw.fsg" >"$T/hout" 2>"$T/err" &&
+   $FR landmarks "$T/hjaw.fsg" --json >"$T/hlm.json" 2>"$T/err"; then
+  n=$(sed -n 's/.*open mouth: \([0-9]*\) samples.*/\1/p' "$T/hout")
+  if python3 -c 'import json, math, sys
+g = open(sys.argv[1]).read().split("\n")
+rows, cols = map(int, g[1].split()[1:3])
+first = 3 if g[2].startswith("cylinder") else 2
+miss = {(i // cols, i % cols) for i in range(rows * cols) if g[first + i].strip() == "nan"}
+p = json.load(open(sys.argv[2]))["points68"]
+cavity = int(sys.argv[3])
+def inside(poly, r, c):  # even-odd along the column
+    k = False
+    for a in range(len(poly)):
+        (r1, c1), (r2, c2) = poly[a], poly[(a + 1) % len(poly)]
+        if (c1 > c) != (c2 > c) and r1 + (c - c1) / (c2 - c1) * (r2 - r1) < r:
+            k = not k
+    return k
+def off(poly, r, c):  # distance to the outline
+    d = 1e9
+    for a in range(len(poly)):
+        (r1, c1), (r2, c2) = poly[a], poly[(a + 1) % len(poly)]
+        L = (r2 - r1) ** 2 + (c2 - c1) ** 2
+        t = max(0, min(1, ((r - r1) * (r2 - r1) + (c - c1) * (c2 - c1)) / L)) if L else 0
+        d = min(d, math.hypot(r - r1 - t * (r2 - r1), c - c1 - t * (c2 - c1)))
+    return d
+outer = [(q[0], q[1]) for q in p[48:60]]
+inner = [(q[0], q[1]) for q in p[60:68]]
+near = lambda poly, m: inside(poly, *m) or off(poly, *m) <= 1
+at_mouth = sum(near(outer, m) for m in miss)
+on_lips = sum(near(outer, m) and not near(inner, m) for m in miss)
+deep = [(r, c) for r in range(rows) for c in range(cols) if inside(inner, r, c) and off(inner, r, c) > 1]
+gone = sum(m in miss for m in deep)
+print("  left out %d: %d missing at the mouth, %d on the lips, %d of the %d inside the inner lips"
+      % (cavity, at_mouth, on_lips, gone, len(deep)))
+sys.exit(not (cavity > 100 and at_mouth >= 0.95 * cavity and len(deep) > 100 and gone >= 0.9 * len(deep)
+              and on_lips <= 0.05 * cavity))' "$T/hjaw.fsg" "$T/hlm.json" "${n:-0}"; then
+    ok import_open_mouth_leaves_out_what_the_inner_lips_open_onto
+  else
+    no "import_open_mouth_leaves_out_what_the_inner_lips_open_onto (open mouth: ${n:-none} samples)"
+  fi
+else
+  no "import_open_mouth_leaves_out_what_the_inner_lips_open_onto (the head, its import or its points failed)"
+  sed 's/^/  /' "$T/err"
+fi
 exit 0
