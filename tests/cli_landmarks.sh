@@ -228,6 +228,13 @@ FSP_DLIB_MODEL=$T/none.dat $FR landmarks "$G" --json >"$T/j" 2>"$T/e" && grep -q
   && grep -q '"note": "auto: dlib' "$T/j" && ok auto_without_model_is_geometric_and_says_so || no auto_without_model_is_geometric_and_says_so
 grep -q "warning: --detector auto: dlib's model is not available (.*none.dat" "$T/e" \
   && ok auto_without_model_warns_on_stderr || no auto_without_model_warns_on_stderr
+# once a run: fit MESH detects twice (the import's coarse grid, then the grid it fits) and
+# still warns once, and it fits with the geometric detector (exit 0)
+FSP_DLIB_MODEL=$T/none.dat $FR fit data/fran/fran_cut.vtk --rows 64 --cols 64 --refine none --quiet \
+  -o "$T/once.fsm" >/dev/null 2>"$T/e"; rc=$?
+n=$(grep -c "warning: --detector auto" "$T/e")
+[ $rc -eq 0 ] && [ "$n" = 1 ] && ok auto_without_model_warns_once_a_run ||
+  { no "auto_without_model_warns_once_a_run (exit $rc, $n warnings)"; sed 's/^/  /' "$T/e"; }
 
 # ---- fit MESH's threads ----
 # The model's load, the views' renderer and the fit's error run work on threads of their
