@@ -50,7 +50,11 @@ shared() { # shared NAME ARGS...: `$FR ARGS -o DIR/NAME.fsm` run once for all th
   else
     sr_wait=0; while [ ! -f "$SR.rc" ] && [ $sr_wait -lt 36000 ]; do sleep 0.1; sr_wait=$((sr_wait + 1)); done
   fi
-  # the same name for another command would be a test's mistake: say so
-  [ "$(cat "$SR.args" 2>/dev/null)" = "$*" ] || { bad "shared_$sr_name" "asked for with '$*', made with '$(cat "$SR.args" 2>/dev/null)'"; echo 1 >"$SR.rc"; }
+  # the same name for another command would be a test's mistake: say so, and fail this
+  # caller alone (its own SR in $T), not the scripts that asked as the run was made
+  if [ "$(cat "$SR.args" 2>/dev/null)" != "$*" ]; then
+    bad "shared_$sr_name" "asked for with '$*', made with '$(cat "$SR.args" 2>/dev/null)'"
+    SR=$T/shared-mismatch-$sr_name; echo 1 >"$SR.rc"
+  fi
   [ -f "$SR.rc" ] || echo 1 >"$SR.rc"
 }
