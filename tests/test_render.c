@@ -190,6 +190,65 @@ static void pixels_inside_a_trim_hole_are_background_unless_holes_are_off(void *
     fsp_renderer_destroy(r);
 }
 
+/* The skin round a hole is drawn: the cells across a hole's edge are drawn apart from the
+ * others (with the hole test, a range of their own in the index buffer), and their part
+ * outside the hole is the same face as without holes. Points of the mask outside every
+ * trim polygon by at least 0.12 in u and w, in a tessellation cell that also holds a point
+ * inside a polygon (fsp_mask_trim_at, the core's point-in-polygon test, on a 9 x 9 lattice
+ * of the cell), land on a pixel that is not background and has the colour of the drawing
+ * without holes. */
+static void skin_round_a_trim_hole_is_drawn_as_without_holes(void **state)
+{
+    enum { S = 192 };
+    fsp_renderer *r = make(S, S, FSP_PIXEL_U8, 0);
+    fsp_scene sc;
+    unsigned char *with, *without;
+    double du, dw;
+    int i, j, a, b, checked = 0;
+    (void)state;
+    scene_of(&sc, &face);
+    with = draw8(r, &sc, S, S);
+    sc.no_holes = 1;
+    without = draw8(r, &sc, S, S);
+    du = 10.0 / (sc.nu - 1);
+    dw = 13.0 / (sc.nw - 1);
+    for (i = 0; i + 1 < sc.nu; i++)
+        for (j = 0; j + 1 < sc.nw; j++) {
+            int across = 0;
+            for (a = 0; a <= 8 && !across; a++)
+                for (b = 0; b <= 8 && !across; b++)
+                    across = fsp_mask_trim_at(&face, (i + a / 8.0) * du, (j + b / 8.0) * dw) >= 0;
+            if (!across)
+                continue;
+            /* the cell's lattice points well outside every hole */
+            for (a = 1; a < 8; a += 2)
+                for (b = 1; b < 8; b += 2) {
+                    double u = (i + a / 8.0) * du, w = (j + b / 8.0) * dw;
+                    fsp_real p[FSP_MASK_DIM];
+                    int x, y, k, clear = 1;
+                    size_t o;
+                    for (k = 0; k < 9 && clear; k++)
+                        clear = fsp_mask_trim_at(&face, u + 0.12 * (k / 3 - 1), w + 0.12 * (k % 3 - 1)) < 0;
+                    if (!clear)
+                        continue;
+                    fsp_mask_eval(&face, u, w, p, NULL, NULL);
+                    pixel_of(&sc, S, S, p, &x, &y);
+                    assert_true(x >= 0 && x < S && y >= 0 && y < S);
+                    o = 4 * ((size_t)y * S + (size_t)x);
+                    if (is_bg8(with + o) || memcmp(with + o, without + o, 4) != 0)
+                        fail_msg("(u, w) = (%.3f, %.3f), pixel (%d, %d): with holes %d %d %d %d, without %d %d %d %d",
+                                 u, w, x, y, with[o], with[o + 1], with[o + 2], with[o + 3], without[o],
+                                 without[o + 1], without[o + 2], without[o + 3]);
+                    checked++;
+                }
+        }
+    print_message("%d points round the holes\n", checked);
+    assert_true(checked >= 24);
+    free(with);
+    free(without);
+    fsp_renderer_destroy(r);
+}
+
 /* The holes are cut in parameter space, so they move with the control points. */
 static void holes_follow_the_mask_when_it_moves(void **state)
 {
@@ -921,6 +980,7 @@ int main(void)
         cmocka_unit_test(png_reader_refuses_huge_and_truncated_files),
         cmocka_unit_test(exr_writer_refuses_integer_pixels_and_writes_without_depth),
         cmocka_unit_test(pixels_inside_a_trim_hole_are_background_unless_holes_are_off),
+        cmocka_unit_test(skin_round_a_trim_hole_is_drawn_as_without_holes),
         cmocka_unit_test(holes_follow_the_mask_when_it_moves),
         cmocka_unit_test(moving_rows_changes_only_their_part_of_the_face),
         cmocka_unit_test(posing_au12_and_au1_changes_only_their_half),
