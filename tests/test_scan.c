@@ -891,6 +891,37 @@ static void cut_cavity_keeps_the_notch_of_a_rim_that_is_not_convex(void **state)
     assert_int_equal(dropped, want);
 }
 
+/* The rim's depth at a sample is that of the crossings of its column nearest above and
+ * below it, not of the column's first and last: the C of the case above with its bottom
+ * edge (row 40.5) 2 behind the rest, every sample 0.5 behind the rest. The upper bar's
+ * columns 21-50 are crossed four times; their upper bar (rows 11-20) lies between
+ * crossings at the rim's own depth, 0.5 behind them: dropped. Their lower bar lies above
+ * the deep edge, and columns 11-20, crossed only at rows 10.5 and 40.5, reach it too: the
+ * deeper crossing decides, they lie in front of it: kept. */
+static void cut_cavity_takes_the_crossings_nearest_the_sample(void **state)
+{
+    static const double rc[8][2] = { { 10, 10 }, { 10, 50 }, { 20, 50 }, { 20, 20 },
+                                     { 30, 20 }, { 30, 50 }, { 40, 50 }, { 40, 10 } };
+    double rim[12][5], dir[3];
+    int dropped, k, r, c;
+    (void)state;
+    cav_dir(dir);
+    cav_face(&scan_a, rim, 1.0, -0.5, 0.0);
+    for (k = 0; k < 8; k++) {
+        rim[k][0] = rc[k][0] + 0.5;
+        rim[k][1] = rc[k][1] + 0.5;
+        cav_point(&rim[k][2], 0.5 * rim[k][1], -0.5 * rim[k][0], cav_plane(rim[k][1]) - (k >= 6 ? 2 : 0), 1.0);
+    }
+    assert_ok(fsp_scan_cut_cavity(&scan_a, &dropped, (const fsp_real(*)[5])rim, 8, dir, 0.3), NULL);
+    for (r = 0; r < CAV_ROWS; r++)
+        for (c = 0; c < CAV_COLS; c++) {
+            int gone = r >= 11 && r <= 20 && c >= 21 && c <= 50;
+            if (scan_a.valid[r * CAV_COLS + c] != !gone)
+                fail_msg("sample (%d, %d) valid %d, dropped %d", r, c, scan_a.valid[r * CAV_COLS + c], gone);
+        }
+    assert_int_equal(dropped, 10 * 30);
+}
+
 /* A closed mouth: the lips' outline as a closed mouth gives it (the upper and lower lip
  * 1.5 rows apart at the middle), the lips bulging up to 0.4 in front of the rim and their
  * line of contact a groove 0.05 behind it: nothing is dropped, every flag as it was. */
@@ -1032,6 +1063,7 @@ int main(void)
         cmocka_unit_test(cut_cavity_measures_depth_against_the_rim_at_the_samples_column),
         cmocka_unit_test(cut_cavity_measures_depth_against_the_deeper_lip),
         cmocka_unit_test(cut_cavity_keeps_the_notch_of_a_rim_that_is_not_convex),
+        cmocka_unit_test(cut_cavity_takes_the_crossings_nearest_the_sample),
         cmocka_unit_test(cut_cavity_drops_nothing_from_a_closed_mouth),
         cmocka_unit_test(cut_cavity_rejects_bad_rims_leaving_the_scan),
         cmocka_unit_test(cut_cavity_clips_a_rim_that_runs_off_the_grid),
