@@ -70,6 +70,76 @@ void fsp_mask_default_trims(fsp_mask *mask)
     add_trim(mask, "mouth", 7.0, 6.5, 0.28, 1.45, 1);
 }
 
+/* 1 when segments ab and cd meet (touching counts: the caller passes edges that share no vertex). */
+static int segments_cross(const fsp_real a[2], const fsp_real b[2], const fsp_real c[2],
+                          const fsp_real d[2])
+{
+    fsp_real d1 = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
+    fsp_real d2 = (b[0] - a[0]) * (d[1] - a[1]) - (b[1] - a[1]) * (d[0] - a[0]);
+    fsp_real d3 = (d[0] - c[0]) * (a[1] - c[1]) - (d[1] - c[1]) * (a[0] - c[0]);
+    fsp_real d4 = (d[0] - c[0]) * (b[1] - c[1]) - (d[1] - c[1]) * (b[0] - c[0]);
+    int q;
+    for (q = 0; q < 2; q++) /* the boxes overlap (collinear edges apart do not cross) */
+        if (fmax(a[q], b[q]) < fmin(c[q], d[q]) || fmax(c[q], d[q]) < fmin(a[q], b[q]))
+            return 0;
+    return ((d1 <= 0 && d2 >= 0) || (d1 >= 0 && d2 <= 0)) &&
+           ((d3 <= 0 && d4 >= 0) || (d3 >= 0 && d4 <= 0));
+}
+
+fsp_result fsp_mask_trim_spline(fsp_trim *trim, const char *name, const fsp_real (*uw)[2], int n,
+                                int steps)
+{
+    fsp_real v[FSP_TRIM_MAX_POINTS][2];
+    int i, j, m, q;
+    if (n < 3 || steps < 1 || n > FSP_TRIM_MAX_POINTS / steps)
+        return FSP_E_RANGE;
+    for (i = 0; i < n; i++)
+        if (!isfinite(uw[i][0]) || !isfinite(uw[i][1]))
+            return FSP_E_NOT_FINITE;
+    m = n * steps;
+    for (i = 0; i < n; i++) {
+        /* the span from point i to i + 1, with i - 1 and i + 2 beside it (Barry and
+         * Goldman's pyramid over the knots t0 < t1 < t2 < t3) */
+        const fsp_real *p[4];
+        fsp_real t[4];
+        for (q = 0; q < 4; q++)
+            p[q] = uw[(i + n - 1 + q) % n];
+        t[0] = 0;
+        for (q = 1; q < 4; q++) {
+            fsp_real du = p[q][0] - p[q - 1][0], dw = p[q][1] - p[q - 1][1];
+            fsp_real h = sqrt(sqrt(du * du + dw * dw));
+            if (!(h > 0))
+                return FSP_E_DEGENERATE;
+            t[q] = t[q - 1] + h;
+        }
+        for (j = 0; j < steps; j++) {
+            fsp_real s = t[1] + (t[2] - t[1]) * (fsp_real)j / (fsp_real)steps;
+            for (q = 0; q < 2; q++) {
+                fsp_real a1 = ((t[1] - s) * p[0][q] + (s - t[0]) * p[1][q]) / (t[1] - t[0]);
+                fsp_real a2 = ((t[2] - s) * p[1][q] + (s - t[1]) * p[2][q]) / (t[2] - t[1]);
+                fsp_real a3 = ((t[3] - s) * p[2][q] + (s - t[2]) * p[3][q]) / (t[3] - t[2]);
+                fsp_real b1 = ((t[2] - s) * a1 + (s - t[0]) * a2) / (t[2] - t[0]);
+                fsp_real b2 = ((t[3] - s) * a2 + (s - t[1]) * a3) / (t[3] - t[1]);
+                v[i * steps + j][q] = j ? ((t[2] - s) * b1 + (s - t[1]) * b2) / (t[2] - t[1])
+                                        : p[1][q];
+            }
+        }
+    }
+    for (i = 0; i < m; i++)
+        if (!(v[i][0] >= 0 && v[i][0] <= 10 && v[i][1] >= 0 && v[i][1] <= 13))
+            return FSP_E_RANGE;
+    /* every pair of edges that do not share a vertex */
+    for (i = 0; i < m; i++)
+        for (j = i + 2; j < m; j++)
+            if ((i || j != m - 1) && segments_cross(v[i], v[(i + 1) % m], v[j], v[(j + 1) % m]))
+                return FSP_E_DEGENERATE;
+    memset(trim, 0, sizeof *trim);
+    strncpy(trim->name, name, sizeof trim->name - 1);
+    trim->n = m;
+    memcpy(trim->uw, v, sizeof v[0] * (size_t)m);
+    return FSP_OK;
+}
+
 void fsp_mask_eval2(const fsp_mask *mask, fsp_real u, fsp_real w, fsp_real point[FSP_MASK_DIM],
                     fsp_real du[FSP_MASK_DIM], fsp_real dw[FSP_MASK_DIM],
                     fsp_real duu[FSP_MASK_DIM], fsp_real duw[FSP_MASK_DIM],

@@ -807,6 +807,101 @@ static void mask_trim_at_uses_the_even_odd_rule_on_a_hand_made_polygon(void **st
     assert_int_equal(fsp_mask_trim_at(&m, 8, 6), -1);
 }
 
+/* A trim made by fsp_mask_trim_spline from n points, its trim poisoned first. */
+static fsp_result spline_of(fsp_trim *t, const fsp_real (*uw)[2], int n, int steps)
+{
+    test_poison(t, sizeof *t);
+    return fsp_mask_trim_spline(t, "mouth", uw, n, steps);
+}
+
+static void mask_trim_spline_passes_its_points_and_rounds_a_regular_octagon(void **state)
+{
+    /* Eight points of a circle (radius 0.5 round (7, 6.5)): equal chords, so the centripetal
+     * knots are uniform and each span is the uniform Catmull-Rom segment, whose midpoint is
+     * (-P0 + 9 P1 + 9 P2 - P3) / 16: on the bisector of its span at radius
+     * 0.5 (9 cos(pi/8) - cos(3 pi/8)) / 8 = 0.49576... */
+    static fsp_trim t;
+    fsp_real uw[8][2];
+    const double pi = 3.14159265358979323846, r = 0.5;
+    const double mid = r * (9 * cos(pi / 8) - cos(3 * pi / 8)) / 8;
+    int i;
+    (void)state;
+    for (i = 0; i < 8; i++) {
+        uw[i][0] = 7 + r * cos(pi / 4 * i);
+        uw[i][1] = 6.5 + r * sin(pi / 4 * i);
+    }
+    assert_ok(spline_of(&t, (const fsp_real(*)[2])uw, 8, 12), NULL);
+    assert_string_equal(t.name, "mouth");
+    assert_int_equal(t.n, 96);
+    for (i = 0; i < 8; i++) {
+        double a = pi / 4 * (i + 0.5);
+        assert_true(t.uw[12 * i][0] == uw[i][0] && t.uw[12 * i][1] == uw[i][1]);
+        assert_near(t.uw[12 * i + 6][0], 7 + mid * cos(a), 1e-12);
+        assert_near(t.uw[12 * i + 6][1], 6.5 + mid * sin(a), 1e-12);
+    }
+    /* every vertex between the inscribed octagon (radius r cos(pi / 8)) and the circle */
+    for (i = 0; i < 96; i++) {
+        double d = hypot(t.uw[i][0] - 7, t.uw[i][1] - 6.5);
+        assert_true(d >= r * cos(pi / 8) - 1e-12 && d <= r + 1e-12);
+    }
+}
+
+static void mask_trim_spline_gives_no_loop_where_a_short_chord_meets_long_ones(void **state)
+{
+    /* A lens with one chord a hundredth of the others (an inner lip corner point next to
+     * its neighbour): uniform knots send the short span out beyond its neighbours and
+     * back across the outline, a loop; centripetal knots keep it simple. The polygon is
+     * a hole round the middle, and the short span stays within its own points' reach. */
+    static fsp_trim t;
+    static fsp_mask m;
+    const fsp_real uw[6][2] = { { 7.0, 5.0 }, { 7.01, 5.0 }, { 7.5, 6.5 },
+                                { 7.0, 8.0 }, { 6.5, 6.5 }, { 6.8, 5.3 } };
+    int i;
+    (void)state;
+    assert_ok(spline_of(&t, uw, 6, 16), NULL);
+    for (i = 0; i <= 16; i++) /* span 0 -> 1, and vertex 16 is point 1 */
+        assert_true(hypot(t.uw[i][0] - 7.005, t.uw[i][1] - 5.0) <= 0.02);
+    fsp_mask_init(&m);
+    m.ntrims = 1;
+    m.trims[0] = t;
+    assert_int_equal(fsp_mask_trim_at(&m, 7.0, 6.5), 0);
+    assert_int_equal(fsp_mask_trim_at(&m, 7.0, 8.2), -1);
+    assert_int_equal(fsp_mask_trim_at(&m, 7.0, 4.8), -1);
+    assert_int_equal(fsp_mask_trim_at(&m, 8.0, 6.5), -1);
+}
+
+static void mask_trim_spline_refuses_bad_outlines_and_leaves_the_trim_alone(void **state)
+{
+    static fsp_trim t, poison;
+    fsp_real sq[4][2] = { { 6, 5 }, { 6, 8 }, { 8, 8 }, { 8, 5 } };
+    const fsp_real bow[4][2] = { { 6, 5 }, { 8, 8 }, { 6, 8 }, { 8, 5 } };
+    const fsp_real twice[4][2] = { { 6, 5 }, { 6, 8 }, { 6, 8 }, { 8, 5 } };
+    const fsp_real edge[4][2] = { { 0, 5 }, { 0.5, 8 }, { 2, 8 }, { 2, 5 } };
+    (void)state;
+    test_poison(&poison, sizeof poison);
+    assert_result(spline_of(&t, (const fsp_real(*)[2])sq, 2, 12), FSP_E_RANGE, NULL);
+    assert_memory_equal(&t, &poison, sizeof t);
+    assert_result(spline_of(&t, (const fsp_real(*)[2])sq, 4, 0), FSP_E_RANGE, NULL);
+    assert_memory_equal(&t, &poison, sizeof t);
+    assert_result(spline_of(&t, (const fsp_real(*)[2])sq, 4, 33), FSP_E_RANGE, NULL);
+    assert_memory_equal(&t, &poison, sizeof t);
+    assert_ok(spline_of(&t, (const fsp_real(*)[2])sq, 4, 32), NULL); /* 128 vertices: the most */
+    assert_int_equal(t.n, FSP_TRIM_MAX_POINTS);
+    sq[2][1] = NAN;
+    assert_result(spline_of(&t, (const fsp_real(*)[2])sq, 4, 12), FSP_E_NOT_FINITE, NULL);
+    assert_memory_equal(&t, &poison, sizeof t);
+    sq[2][1] = INFINITY;
+    assert_result(spline_of(&t, (const fsp_real(*)[2])sq, 4, 12), FSP_E_NOT_FINITE, NULL);
+    assert_memory_equal(&t, &poison, sizeof t);
+    assert_result(spline_of(&t, bow, 4, 12), FSP_E_DEGENERATE, NULL);
+    assert_memory_equal(&t, &poison, sizeof t);
+    assert_result(spline_of(&t, twice, 4, 12), FSP_E_DEGENERATE, NULL);
+    assert_memory_equal(&t, &poison, sizeof t);
+    /* on the domain's edge u = 0 the rounded corner bulges past it: not a trim a file holds */
+    assert_result(spline_of(&t, edge, 4, 12), FSP_E_RANGE, NULL);
+    assert_memory_equal(&t, &poison, sizeof t);
+}
+
 /* ---- evaluation and features ---- */
 
 static void mask_eval_interpolates_the_corner_control_points(void **state)
@@ -866,6 +961,9 @@ int main(void)
         cmocka_unit_test(mask_write_reports_a_failing_sink_as_io),
         cmocka_unit_test(mask_default_trims_hold_the_eye_and_mouth_centres),
         cmocka_unit_test(mask_trim_at_uses_the_even_odd_rule_on_a_hand_made_polygon),
+        cmocka_unit_test(mask_trim_spline_passes_its_points_and_rounds_a_regular_octagon),
+        cmocka_unit_test(mask_trim_spline_gives_no_loop_where_a_short_chord_meets_long_ones),
+        cmocka_unit_test(mask_trim_spline_refuses_bad_outlines_and_leaves_the_trim_alone),
         cmocka_unit_test(mask_eval_interpolates_the_corner_control_points),
         cmocka_unit_test(mask_feature_points_are_the_pinned_control_points),
         cmocka_unit_test(mask_read_within_refuses_values_beyond_the_bound_naming_line_and_coordinate),

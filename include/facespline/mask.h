@@ -66,6 +66,18 @@ void fsp_mask_init(fsp_mask *mask);
  * (u, w) = (4, 5) and (4, 8), and one around the mouth between (7, 5) and (7, 8). */
 void fsp_mask_default_trims(fsp_mask *mask);
 
+/* Makes `trim` the closed polygon named `name` through the n points `uw` (n >= 3, in
+ * order round an outline, in (u, w)): a closed centripetal Catmull-Rom spline (knot
+ * spacing the square root of the chord, so uneven spacing gives no cusp or loop within a
+ * span), `steps` vertices a span, the points themselves vertices 0, steps, 2 steps, ...;
+ * n * steps <= FSP_TRIM_MAX_POINTS. Returns FSP_OK; FSP_E_RANGE when n or steps is out
+ * of range or a vertex lies outside the domain [0, 10] x [0, 13] (the mask file's rule);
+ * FSP_E_NOT_FINITE for a point that is not finite; FSP_E_DEGENERATE when two consecutive
+ * points coincide or the polygon crosses itself (the even-odd rule would leave a hole
+ * inside the hole). On failure `trim` is left as it was. */
+fsp_result fsp_mask_trim_spline(fsp_trim *trim, const char *name, const fsp_real (*uw)[2], int n,
+                                int steps);
+
 /* Point (x y z s t) and first partials at (u, w) of the refined surface: the base plus
  * the offsets of every overlay (facespline/refine.h; x y z only, s t are the base's).
  * du/dw may be NULL. Without overlays this is the base surface, bit for bit. */
