@@ -756,6 +756,45 @@ done:
     return rc;
 }
 
+int tool_mouth_open(const tool_detection *d, double *eye_out, double *gap_out)
+{
+    fsp_real eye = 0, gap = 0, dn = 0;
+    int k, q;
+    if (!d || !d->has68 || d->used != TOOL_DETECTOR_DLIB)
+        return 0;
+    for (q = 0; q < 3; q++) {
+        fsp_real a = 0, b = 0;
+        for (k = 0; k < 6; k++) {
+            a += d->p68[36 + k][2 + q] / 6;
+            b += d->p68[42 + k][2 + q] / 6;
+        }
+        eye += (a - b) * (a - b);
+    }
+    eye = sqrt(eye);
+    /* How far apart the inner lips are across the view (not along it: an inner lip point
+     * on a slit between closed lips can take the depth of the teeth behind it). */
+    for (q = 0; q < 3; q++)
+        dn += d->view_dir[q] * d->view_dir[q];
+    dn = sqrt(dn);
+    if (!(dn > 0))
+        return 0;
+    for (k = 0; k < 3; k++) {
+        fsp_real v[3], along = 0, g2 = 0;
+        for (q = 0; q < 3; q++) {
+            v[q] = d->p68[61 + k][2 + q] - d->p68[67 - k][2 + q];
+            along += v[q] * d->view_dir[q] / dn;
+        }
+        for (q = 0; q < 3; q++)
+            g2 += (v[q] - along * d->view_dir[q] / dn) * (v[q] - along * d->view_dir[q] / dn);
+        gap += sqrt(g2) / 3;
+    }
+    if (eye_out)
+        *eye_out = eye;
+    if (gap_out)
+        *gap_out = gap;
+    return gap >= TOOL_MOUTH_OPEN * eye;
+}
+
 /* Leaves out of the final grid `scan` (rows x cols over info->window) the samples seen
  * through an open mouth (fsp_scan_cut_cavity): inside the outline of the lips, the 68
  * points 48-59 the coarse grid's detection found (carried to this grid by their height
@@ -770,40 +809,14 @@ done:
 static void cut_cavity(fsp_scan *scan, tool_import_info *info)
 {
     const tool_detection *d = &info->coarse_det;
-    fsp_real rim[12][5], eye = 0, gap = 0, dn = 0;
+    fsp_real rim[12][5], eye = 0;
     int k, q;
     info->cavity = 0;
-    if (!info->have_landmarks || !d->has68 || d->used != TOOL_DETECTOR_DLIB)
+    info->mouth_open = 0;
+    /* a closed mouth leaves nothing out */
+    if (!info->have_landmarks || !tool_mouth_open(d, &eye, NULL))
         return;
-    for (q = 0; q < 3; q++) {
-        fsp_real a = 0, b = 0;
-        for (k = 0; k < 6; k++) {
-            a += d->p68[36 + k][2 + q] / 6;
-            b += d->p68[42 + k][2 + q] / 6;
-        }
-        eye += (a - b) * (a - b);
-    }
-    eye = sqrt(eye);
-    /* How far apart the inner lips are across the view (not along it: an inner lip point
-     * on a slit between closed lips can take the depth of the teeth behind it); a closed
-     * mouth leaves nothing out. */
-    for (q = 0; q < 3; q++)
-        dn += d->view_dir[q] * d->view_dir[q];
-    dn = sqrt(dn);
-    if (!(dn > 0))
-        return;
-    for (k = 0; k < 3; k++) {
-        fsp_real v[3], along = 0, g2 = 0;
-        for (q = 0; q < 3; q++) {
-            v[q] = d->p68[61 + k][2 + q] - d->p68[67 - k][2 + q];
-            along += v[q] * d->view_dir[q] / dn;
-        }
-        for (q = 0; q < 3; q++)
-            g2 += (v[q] - along * d->view_dir[q] / dn) * (v[q] - along * d->view_dir[q] / dn);
-        gap += sqrt(g2) / 3;
-    }
-    if (!(gap >= TOOL_MOUTH_OPEN * eye))
-        return;
+    info->mouth_open = 1;
     for (k = 0; k < 12; k++) {
         fsp_real y, theta;
         fsp_scan_window_from_grid(&info->coarse_window, info->coarse_rows, info->coarse_cols,

@@ -61,6 +61,8 @@ typedef struct tool_import_info {
     int coarse_rows, coarse_cols;  /* and its size */
     int cavity;                    /* samples seen through an open mouth left out of the grid
                                     * (tool_import) */
+    int mouth_open;                /* 1 when the mouth was found open (tool_mouth_open on the
+                                    * coarse grid's points: the cut was made) */
 } tool_import_info;
 
 /* How far behind the lips, in eye distances, a sample seen inside the lips' outline is a
@@ -77,6 +79,13 @@ typedef struct tool_import_info {
  * parts them by 0.44-0.48, at 0.6 with a smile by 0.30); they are kept, so a closed mouth
  * is fitted as it always was. */
 #define TOOL_MOUTH_OPEN 0.1
+
+/* 1 when detection d's 68 points (dlib's: 0 for any other) have the mouth open: the inner
+ * lips 61-63 and 67-65 at least TOOL_MOUTH_OPEN eye distances apart across d's view, on
+ * average. *eye (the distance between the eye centres, means of 36-41 and 42-47) and
+ * *gap (the inner lips' mean distance across the view) are set when d has the points and
+ * a view direction; either may be NULL. */
+int tool_mouth_open(const tool_detection *d, double *eye, double *gap);
 
 /* What the tools read of a mesh, so that memory stays bounded whatever a small file
  * inflates to: at most 256 MiB of text (a file, or a .gz once inflated), 2 097 152
