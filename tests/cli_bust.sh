@@ -90,6 +90,13 @@ done
 # The bust's mouth is closed (it smiles): its import left no sample out.
 grep -q '"cavity": 0' "$T/out" && ok fit_closed_mouth_leaves_no_sample_out ||
   no "fit_closed_mouth_leaves_no_sample_out ($(grep -o '"cavity": [0-9]*' "$T/out"))"
+# and keeps the canonical mouth trim: the same trims, byte for byte, as a grid's fit (no
+# detection, no 68 points) writes.
+$FR synth -o "$T/syn.fsg" && $FR fit "$T/syn.fsg" -o "$T/syn.fsm" --param chord --quiet >/dev/null &&
+  sed -n '/^trim /,$p' "$T/syn.fsm" >"$T/trims.syn" && sed -n '/^trim /,$p' "$T/bust.fsm" | sed '/^overlay /,$d' >"$T/trims.bust" &&
+  grep -q '"mouth_trim": "canonical"' "$T/out" && cmp -s "$T/trims.syn" "$T/trims.bust" &&
+  ok fit_closed_mouth_keeps_the_canonical_trim ||
+  no "fit_closed_mouth_keeps_the_canonical_trim ($(grep -o '"mouth_trim[^,}]*' "$T/out"))"
 # On the shared ICT-FaceKit meshes (skipped, saying so, when ../shared/data is absent): a
 # random identity as it comes, whose neutral lips are parted by a slit that shows its teeth
 # in a few samples, is a closed mouth too; the same identity with its jaw open (jawOpen)
@@ -107,7 +114,7 @@ $FR import "$D/ict-random/train07.obj.gz" -o "$T/slit.fsg" --quiet >"$T/iout" 2>
   no "import_lips_parted_by_a_slit_leave_no_sample_out ($(grep "open mouth" "$T/iout"))"
 if python3 tools/data/make_testhead.py sculpted "$D/ict-random/train03.obj.gz" "$D/ict/vertex_indices.json" \
      "$T/jaw.obj" "$T/jaw.json" --scale 0.05 --shape "$D/ict/jawOpen.obj" \
-     --neutral "$D/ict/generic_neutral_mesh.obj" 2>"$T/err"; then
+     --neutral "$D/ict/generic_neutral_mesh.obj" --points68 "$T/jaw68.json" 2>"$T/err"; then
   $FR fit "$T/jaw.obj" -o "$T/jaw.fsm" --json --quiet >"$T/jout" 2>"$T/err"; rc=$?
   n=$(sed -n 's/.*"cavity": \([0-9]*\).*/\1/p' "$T/jout")
   [ $rc -eq 0 ] && [ "${n:-0}" -gt 20 ] && ok "fit_open_mouth_leaves_the_samples_behind_the_lips_out ($n)" ||
@@ -118,6 +125,28 @@ if python3 tools/data/make_testhead.py sculpted "$D/ict-random/train03.obj.gz" "
   awk -v r="$1" -v w="$6" 'BEGIN { exit !(r > 0 && r <= 0.02 && w > 0 && w <= 0.10) }' &&
     ok fit_open_mouth_meets_the_targets ||
     no "fit_open_mouth_meets_the_targets (rms_closest $1 eye distances; the mask's points $2 $3 $4 $5: worst $6)"
+  # The mask's mouth hole follows the opening: the model's own lip vertices (iBUG 48-67,
+  # make_testhead.py --points68), put at their closest points of the fitted mask by
+  # tests/tools/mouth_trim.py (its own B-spline evaluation, not facerender's), lie so
+  # against the trim: the inner lips' middles (61-63, 65-67) inside it or within 0.10 knot
+  # spans of its outline (about 0.03 eye distances: the eyes are 3 spans apart), the inner
+  # corners (60, 64, where the opening narrows to the lips' seam) within 0.25, and every
+  # point of the outer outline (48-59) outside it. The canonical trim, the middle of the
+  # opening, leaves the lower inner lip 0.4-0.6 spans outside and cuts into the outer lips
+  # of an open smile (bench/smilegallery.sh's jaw heads).
+  grep -q '"mouth_trim": "inner lips"' "$T/jout" && ok fit_open_mouth_says_its_trim_follows_the_inner_lips ||
+    no "fit_open_mouth_says_its_trim_follows_the_inner_lips ($(grep -o '"mouth_trim[^,}]*' "$T/jout"))"
+  if python3 tests/tools/mouth_trim.py "$T/jaw.fsm" "$T/jout" "$T/jaw68.json" >"$T/lips" 2>"$T/err"; then
+    awk '{ out = $2 == "outside" ? $3 : 0 }
+         $1 >= 48 && $1 <= 59 && $2 != "outside" { bad = bad " " $1 " inside" }
+         ($1 == 60 || $1 == 64) && out > 0.25 { bad = bad " " $1 " " out " out" }
+         $1 >= 61 && $1 <= 67 && $1 != 64 && out > 0.10 { bad = bad " " $1 " " out " out" }
+         END { if (NR != 20) bad = bad " " NR " points"; if (bad != "") { print bad; exit 1 } }' "$T/lips" >"$T/bad" &&
+      ok fit_open_mouth_trim_holds_the_inner_lips_and_not_the_outer ||
+      no "fit_open_mouth_trim_holds_the_inner_lips_and_not_the_outer (knot spans:$(cat "$T/bad"))"
+  else
+    no "fit_open_mouth_trim_holds_the_inner_lips_and_not_the_outer (mouth_trim.py failed)"; sed 's/^/  /' "$T/err"
+  fi
 else
   no "open_mouth: make_testhead.py failed"; sed 's/^/  /' "$T/err"
 fi

@@ -9,6 +9,7 @@
 #include "commands.h"
 #include "detect.h"
 #include "files.h"
+#include "fit_mouth.h"
 #include "fit_refine.h"
 #include "heatmap.h"
 #include "image.h"
@@ -170,6 +171,9 @@ static fit_points g_points;
 static tool_import_info g_import;
 static int g_imported;
 
+/* The mouth trim the written mask has (fit_mouth.h). */
+static fit_mouth_report g_mouth;
+
 /* v as a JSON number when known, else null. */
 static void json_number_or_null(int known, double v)
 {
@@ -311,6 +315,7 @@ static void print_report(const fit_opts *o, const fsp_fit_report *rep, double ms
                 printf("}");
             }
             printf("], \"ms\": %.4f", ms);
+            fit_mouth_print(1, &g_mouth);
             fit_refine_print(1, g_base_errors);
         }
         printf("}\n");
@@ -340,6 +345,7 @@ static void print_report(const fit_opts *o, const fsp_fit_report *rep, double ms
             printf("  round %d    rms %.6g  rms_closest %.6g  max_closest %.6g\n", k,
                    rep->round[k].rms, rep->round[k].rms_closest, rep->round[k].max_closest);
         printf("ms           %.3f   (assembling and solving, corrections included)\n", ms);
+        fit_mouth_print(0, &g_mouth);
         fit_refine_print(0, g_base_errors);
     }
 }
@@ -597,6 +603,25 @@ static void locate_points(fit_points *p, const fsp_mask *mask, const fsp_scan *s
         for (k = 0; k < 3; k++)
             p->mask_xyz[f][k] = pt[k];
     }
+}
+
+/* The 68 points the mouth trim follows: this fit's detection's when it has them, else the
+ * import's (its coarse grid's, in the same head frame), else none. */
+static const tool_detection *mouth_points(const fit_opts *o)
+{
+    const tool_detection *d = o->detect ? tool_detect_last() : NULL;
+    if (d && d->has68 && d->used == TOOL_DETECTOR_DLIB)
+        return d;
+    return g_imported && g_import.have_landmarks ? &g_import.coarse_det : NULL;
+}
+
+/* Whether the mouth is open: a mesh's import decided it (and cut the cavity then); a grid
+ * given as a file by this fit's detection, by the same rule. */
+static int mouth_open(const fit_opts *o)
+{
+    if (o->mesh)
+        return g_imported && g_import.mouth_open;
+    return tool_mouth_open(o->detect ? tool_detect_last() : NULL, NULL, NULL);
 }
 
 /* Parameters for the loaded scan as the options say; 0 on success. */
@@ -949,6 +974,10 @@ int cmd_fit(int argc, char **argv)
      * the corrected ones jump between the valley's sides and the overlays fold (measured
      * with refinebench --corrected: eyes 0.51 -> 0.76 of the unrefined error, 26 overlays
      * left folded on 21 heads). */
+    /* An open mouth's hole follows its inner lips on the fitted surface, before the
+     * refinement, which leaves the samples inside the trims out of its rectangles. */
+    if (r == FSP_OK)
+        fit_mouth_trim(&mask, mouth_points(&o), mouth_open(&o), &g_mouth);
     st = r == FSP_OK ? fit_refine_run(&o.refine, &mask, g_scan, g_params, o.scan) : -1;
     if (r == FSP_OK)
         tool_time_mark("fit: refined");

@@ -3,7 +3,7 @@
 
 usage: make_testhead.py KIND SOURCE.obj[.gz] VERTEX_INDICES.json OUT.obj TRUTH.json
            [--name NAME] [--scale S] [--yaw DEG] [--pitch DEG] [--shape DELTA.obj[:W] ...]
-           [--neutral NEUTRAL.obj]
+           [--neutral NEUTRAL.obj] [--points68 POINTS.json]
 
 KIND:
   bust      the head's skin and eyeballs (what a scanner sees: no lashes, lacrimal
@@ -27,6 +27,7 @@ ict-random/landmarks_truth.json: the mean of the model's landmark vertices 36-41
 42-47 (eye centres; iBUG order, VERTEX_INDICES.json's idx_to_landmark_verts), 48 and 54
 (mouth corners), 30 (nose tip), and iod, the distance between the eye centres. They are
 the source's own landmark vertices, moved with the mesh (expression, scale and pose).
+--points68 writes all 68 of them so moved (iBUG order) to POINTS.json: {"points68": [[x, y, z], ...]}.
 Standard library only (gzip, json, math).
 """
 import gzip
@@ -118,7 +119,8 @@ def add_torso(verts, faces, skin_faces):
 
 
 def main(argv):
-    args, opts, shapes = [], {"--name": None, "--scale": "1", "--yaw": "0", "--pitch": "0", "--neutral": None}, []
+    args, opts, shapes = [], {"--name": None, "--scale": "1", "--yaw": "0", "--pitch": "0", "--neutral": None,
+                             "--points68": None}, []
     i = 1
     while i < len(argv):
         a = argv[i]
@@ -200,6 +202,11 @@ def main(argv):
         p = [sum(verts[idx[j]][k] for j in g) / len(g) for k in range(3)]
         truth[key] = move(p)
     truth["iod"] = math.dist(truth["right_eye"], truth["left_eye"])
+    if opts["--points68"]:
+        with open(opts["--points68"], "w") as f:
+            json.dump({"_how": "make_testhead.py %s: the source's 68 landmark vertices (iBUG order) moved with the mesh"
+                               % kind, "points68": [move(verts[j]) for j in idx]}, f)
+            f.write("\n")
     used = sorted({i for f in keep for i in f})
     renum = {v: k + 1 for k, v in enumerate(used)}
     with open(out, "w") as f:
