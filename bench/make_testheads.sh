@@ -17,6 +17,8 @@
 #                   as a hole into the skull (nothing inside), in units of 1/0.05 cm
 #   head-SRC-jawsmile, sculpted-SRC-jawsmile  an open smile (jawOpen at 0.6 with
 #                   mouthSmile_L + _R), in cm and in units of 1/25.4 cm
+#                   (the open mouths also get NAME.p68.json: all 68 true points, for
+#                   tests/tools/mouth_trim.py)
 # Then: build/landmarkbench --no-detectors --made-only --data DATA $(for f in OUT_DIR/*.obj;
 # do printf ' --head %s' "$f"; done). OUT_DIR defaults to /tmp/testheads, DATA to
 # ../shared/data. Run from the top of the source tree.
@@ -41,13 +43,17 @@ for src in "$@"; do
   # shellcheck disable=SC2086
   mk sculpted-bust "$S" "$V" "$G/sbust-$src.obj" "$G/sbust-$src.json" --scale 2.54 $smile
   # shellcheck disable=SC2086
-  mk head "$S" "$V" "$G/head-$src-jaw.obj" "$G/head-$src-jaw.json" --scale 3.3 $jaw
+  mk head "$S" "$V" "$G/head-$src-jaw.obj" "$G/head-$src-jaw.json" --scale 3.3 $jaw \
+      --points68 "$G/head-$src-jaw.p68.json"
   # shellcheck disable=SC2086
-  mk sculpted "$S" "$V" "$G/sculpted-$src-jaw.obj" "$G/sculpted-$src-jaw.json" --scale 0.05 $jaw
+  mk sculpted "$S" "$V" "$G/sculpted-$src-jaw.obj" "$G/sculpted-$src-jaw.json" --scale 0.05 $jaw \
+      --points68 "$G/sculpted-$src-jaw.p68.json"
   # shellcheck disable=SC2086
-  mk head "$S" "$V" "$G/head-$src-jawsmile.obj" "$G/head-$src-jawsmile.json" $jawsmile
+  mk head "$S" "$V" "$G/head-$src-jawsmile.obj" "$G/head-$src-jawsmile.json" $jawsmile \
+      --points68 "$G/head-$src-jawsmile.p68.json"
   # shellcheck disable=SC2086
-  mk sculpted "$S" "$V" "$G/sculpted-$src-jawsmile.obj" "$G/sculpted-$src-jawsmile.json" --scale 25.4 $jawsmile
+  mk sculpted "$S" "$V" "$G/sculpted-$src-jawsmile.obj" "$G/sculpted-$src-jawsmile.json" --scale 25.4 $jawsmile \
+      --points68 "$G/sculpted-$src-jawsmile.p68.json"
   for p in "25 10" "-25 -10" "35 0" "-35 0" "0 15" "0 -15" "-30 12"; do
     y=${p% *} q=${p#* }
     tag=y${y}p$q
