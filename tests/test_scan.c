@@ -768,21 +768,25 @@ static void cav_dir(double dir[3])
 }
 
 /* An open mouth: the pit 1.0 behind the rim (local units) with behind = 0.3 is dropped,
- * sample for sample, and nothing else is, at the scales 1e-3, 1 and 1e4; a pit sample
- * already missing stays missing and is not counted. */
+ * sample for sample, and nothing else is, at the scales 1e-3, 1 and 1e4 (the direction's
+ * length 1, 1e200, 1e-200); a pit sample already missing stays missing and is not counted. */
 static void cut_cavity_drops_exactly_the_samples_behind_the_lips(void **state)
 {
     static const double scales[] = { 1e-3, 1.0, 1e4 };
+    /* dir of any length: its squares would overflow at 1e200 and underflow at 1e-200 */
+    static const double lengths[] = { 1.0, 1e200, 1e-200 };
     double rim[12][5], dir[3];
-    int i, r, c, dropped, want = 0;
+    int i, k, r, c, dropped, want = 0;
     (void)state;
-    cav_dir(dir);
     for (r = 0; r < CAV_ROWS; r++)
         for (c = 0; c < CAV_COLS; c++)
             want += cav_in_pit(r, c);
     want -= 1; /* (30, 40), the pit's centre, is made missing below */
     assert_true(want > 200);
     for (i = 0; i < 3; i++) {
+        cav_dir(dir);
+        for (k = 0; k < 3; k++)
+            dir[k] *= lengths[i];
         cav_face(&scan_a, rim, scales[i], 0.0, 1.0);
         scan_a.valid[30 * CAV_COLS + 40] = 0;
         dropped = -77;
@@ -891,6 +895,37 @@ static void cut_cavity_keeps_the_notch_of_a_rim_that_is_not_convex(void **state)
     assert_int_equal(dropped, want);
 }
 
+/* The rim's depth at a sample is that of the crossings of its column nearest above and
+ * below it, not of the column's first and last: the C of the case above with its bottom
+ * edge (row 40.5) 2 behind the rest, every sample 0.5 behind the rest. The upper bar's
+ * columns 21-50 are crossed four times; their upper bar (rows 11-20) lies between
+ * crossings at the rim's own depth, 0.5 behind them: dropped. Their lower bar lies above
+ * the deep edge, and columns 11-20, crossed only at rows 10.5 and 40.5, reach it too: the
+ * deeper crossing decides, they lie in front of it: kept. */
+static void cut_cavity_takes_the_crossings_nearest_the_sample(void **state)
+{
+    static const double rc[8][2] = { { 10, 10 }, { 10, 50 }, { 20, 50 }, { 20, 20 },
+                                     { 30, 20 }, { 30, 50 }, { 40, 50 }, { 40, 10 } };
+    double rim[12][5], dir[3];
+    int dropped, k, r, c;
+    (void)state;
+    cav_dir(dir);
+    cav_face(&scan_a, rim, 1.0, -0.5, 0.0);
+    for (k = 0; k < 8; k++) {
+        rim[k][0] = rc[k][0] + 0.5;
+        rim[k][1] = rc[k][1] + 0.5;
+        cav_point(&rim[k][2], 0.5 * rim[k][1], -0.5 * rim[k][0], cav_plane(rim[k][1]) - (k >= 6 ? 2 : 0), 1.0);
+    }
+    assert_ok(fsp_scan_cut_cavity(&scan_a, &dropped, (const fsp_real(*)[5])rim, 8, dir, 0.3), NULL);
+    for (r = 0; r < CAV_ROWS; r++)
+        for (c = 0; c < CAV_COLS; c++) {
+            int gone = r >= 11 && r <= 20 && c >= 21 && c <= 50;
+            if (scan_a.valid[r * CAV_COLS + c] != !gone)
+                fail_msg("sample (%d, %d) valid %d, dropped %d", r, c, scan_a.valid[r * CAV_COLS + c], gone);
+        }
+    assert_int_equal(dropped, 10 * 30);
+}
+
 /* A closed mouth: the lips' outline as a closed mouth gives it (the upper and lower lip
  * 1.5 rows apart at the middle), the lips bulging up to 0.4 in front of the rim and their
  * line of contact a groove 0.05 behind it: nothing is dropped, every flag as it was. */
@@ -956,6 +991,51 @@ static void cut_cavity_rejects_bad_rims_leaving_the_scan(void **state)
     assert_true(dropped > 200);
 }
 
+/* A rim that runs off the grid on every side the grid has: a rectangle (so what lies
+ * inside is known without the even-odd rule) whose corners lie off the rows above and
+ * below and off the columns to the left, every sample 5 behind it. Exactly the samples of
+ * the grid's columns 0 .. 10 are dropped, every row of them; the flags past the grid's
+ * last sample (the memory a row or column past the grid would reach) are untouched; and
+ * the count may go to NULL. Then a rectangle round the whole grid drops every sample. */
+static void cut_cavity_clips_a_rim_that_runs_off_the_grid(void **state)
+{
+    static const double boxes[2][4] = { { -10.5, 70.5, -20.5, 10.5 },    /* rows, cols */
+                                        { -1e5, 1e5, -3.5, 1e5 } };
+    double rim[12][5], dir[3];
+    int b, k, r, c, dropped, beyond = 3 * CAV_COLS;
+    (void)state;
+    cav_dir(dir);
+    for (b = 0; b < 2; b++) {
+        cav_face(&scan_a, rim, 1.0, -5.0, 0.0);
+        /* the samples a row past the grid would be: valid, as deep as the grid's */
+        for (k = 0; k < beyond; k++) {
+            int i = CAV_ROWS * CAV_COLS + k;
+            cav_point(scan_a.xyz[i], 0.5 * (k % CAV_COLS), -0.5 * (CAV_ROWS + k / CAV_COLS), -5.0, 1.0);
+            scan_a.valid[i] = 1;
+        }
+        for (k = 0; k < 4; k++) {
+            rim[k][0] = boxes[b][k == 0 || k == 1 ? 0 : 1];
+            rim[k][1] = boxes[b][k == 0 || k == 3 ? 2 : 3];
+            cav_point(&rim[k][2], 0.5 * rim[k][1], -0.5 * rim[k][0], cav_plane(rim[k][1]), 1.0);
+        }
+        dropped = -77;
+        assert_ok(fsp_scan_cut_cavity(&scan_a, b ? NULL : &dropped, (const fsp_real(*)[5])rim, 4, dir, 0.3),
+                  NULL);
+        for (r = 0; r < CAV_ROWS; r++)
+            for (c = 0; c < CAV_COLS; c++) {
+                int inside = b || c <= 10;
+                if (scan_a.valid[r * CAV_COLS + c] != !inside)
+                    fail_msg("box %d: sample (%d, %d) valid %d, inside %d", b, r, c, scan_a.valid[r * CAV_COLS + c],
+                             inside);
+            }
+        if (!b)
+            assert_int_equal(dropped, CAV_ROWS * 11);
+        for (k = 0; k < beyond; k++)
+            if (!scan_a.valid[CAV_ROWS * CAV_COLS + k])
+                fail_msg("box %d: the flag %d past the grid's last sample was cleared", b, k);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -987,8 +1067,10 @@ int main(void)
         cmocka_unit_test(cut_cavity_measures_depth_against_the_rim_at_the_samples_column),
         cmocka_unit_test(cut_cavity_measures_depth_against_the_deeper_lip),
         cmocka_unit_test(cut_cavity_keeps_the_notch_of_a_rim_that_is_not_convex),
+        cmocka_unit_test(cut_cavity_takes_the_crossings_nearest_the_sample),
         cmocka_unit_test(cut_cavity_drops_nothing_from_a_closed_mouth),
         cmocka_unit_test(cut_cavity_rejects_bad_rims_leaving_the_scan),
+        cmocka_unit_test(cut_cavity_clips_a_rim_that_runs_off_the_grid),
     };
     test_scan_alloc(&scan_a, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
     test_scan_alloc(&scan_b, FSP_SCAN_MAX_ROWS, FSP_SCAN_MAX_COLS);
