@@ -79,6 +79,14 @@ struct flat_block {
     }
 };
 
+// x as %g prints it, for messages.
+std::string num(double x)
+{
+    char b[64];
+    std::snprintf(b, sizeof b, "%g", x);
+    return b;
+}
+
 struct shape_model {
     dlib::matrix<float, 0, 1> initial_shape;
     std::vector<cascade> cascades;
@@ -88,18 +96,71 @@ struct shape_model {
     flat_block split_mem, leaf_mem;
     split *splits = nullptr;
     float *leaves = nullptr;
+    std::string path; // the file it was read from, for messages
 
     unsigned long num_parts() const { return (unsigned long)initial_shape.size() / 2; }
 
+    // dlib's shape_predictor::operator() (its feature pixels by
+    // impl::extract_feature_pixel_values' own steps) on img in the box rect: true with the
+    // points in out. Whatever the model's floats, no float becomes an integer out of range
+    // and no point leaves that is not finite: false, with why, where the shape runs away
+    // from the box (beyond SHAPE_MAX box sides, or scaled from the mean shape beyond
+    // SCALE_MAX), a feature pixel lies beyond FEATURE_MAX box sides from the box, or a
+    // final point beyond the picture's own size from its edges (the picture shows the face
+    // its points belong to). A real model on a face, or on any box of a picture, stays
+    // within a few box sides and a scale near 1.
     template <typename image_type>
-    dlib::full_object_detection predict(const image_type &img, const dlib::rectangle &rect) const
+    bool predict(const image_type &img, const dlib::rectangle &rect, dlib::full_object_detection &out,
+                 std::string &why) const
     {
+        const double SHAPE_MAX = 100, SCALE_MAX = 1000, FEATURE_MAX = 100, PIXEL_MAX = 1 << 30;
         dlib::matrix<float, 0, 1> current_shape = initial_shape;
         const long n = current_shape.size();
         std::vector<float> feature_pixel_values;
-        for (const cascade &c : cascades) {
-            dlib::impl::extract_feature_pixel_values(img, rect, current_shape, initial_shape, c.anchor_idx, c.deltas,
-                                                     feature_pixel_values);
+        const dlib::point_transform_affine tform_to_img = dlib::impl::unnormalizing_tform(rect);
+        const dlib::rectangle area = dlib::get_rect(img);
+        const double side = (double)std::max(std::max(rect.width(), rect.height()), 1ul);
+        for (size_t ci = 0; ci <= cascades.size(); ci++) {
+            for (long k = 0; k < n; k++)
+                if (!(std::fabs(current_shape(k)) <= SHAPE_MAX)) {
+                    why = "the shape ran away from the face box " +
+                          (ci ? "after cascade " + std::to_string(ci) : std::string("at the start")) + " (point " +
+                          std::to_string(k / 2 + 1) + ": " + num(current_shape(k)) +
+                          " box sides; a shape stays within 100)";
+                    return false;
+                }
+            if (ci == cascades.size())
+                break;
+            const cascade &c = cascades[ci];
+            // extract_feature_pixel_values, with the scale and the pixels checked before
+            // their casts (to float, to a pixel's integers)
+            const dlib::matrix<double, 2, 2> tm =
+                dlib::impl::find_tform_between_shapes(initial_shape, current_shape).get_m();
+            for (long k = 0; k < 4; k++)
+                if (!(std::fabs(tm(k / 2, k % 2)) <= SCALE_MAX)) {
+                    why = "the shape's scale against the mean shape before cascade " + std::to_string(ci + 1) +
+                          " is " + num(tm(k / 2, k % 2)) + " (a shape's stays within 1000)";
+                    return false;
+                }
+            const dlib::matrix<float, 2, 2> tform = dlib::matrix_cast<float>(tm);
+            dlib::const_image_view<image_type> view(img);
+            feature_pixel_values.resize(c.deltas.size());
+            for (unsigned long i = 0; i < feature_pixel_values.size(); ++i) {
+                const dlib::vector<double, 2> q =
+                    tform_to_img(tform * c.deltas[i] + dlib::impl::location(current_shape, c.anchor_idx[i]));
+                if (!(q.x() >= rect.left() - FEATURE_MAX * side && q.x() <= rect.right() + FEATURE_MAX * side &&
+                      q.y() >= rect.top() - FEATURE_MAX * side && q.y() <= rect.bottom() + FEATURE_MAX * side &&
+                      std::fabs(q.x()) <= PIXEL_MAX && std::fabs(q.y()) <= PIXEL_MAX)) {
+                    why = "cascade " + std::to_string(ci + 1) + "'s feature pixel " + std::to_string(i + 1) +
+                          " lies at (" + num(q.x()) + ", " + num(q.y()) + "), beyond 100 box sides from the face box";
+                    return false;
+                }
+                const dlib::point p(q);
+                if (area.contains(p))
+                    feature_pixel_values[i] = dlib::get_pixel_intensity(view[p.y()][p.x()]);
+                else
+                    feature_pixel_values[i] = 0;
+            }
             for (size_t t = c.first_tree; t < c.first_tree + c.ntrees; t++) {
                 const split *sp = splits + split_at[t];
                 const size_t ns = split_at[t + 1] - split_at[t];
@@ -116,11 +177,20 @@ struct shape_model {
                     current_shape(k) += leaf[k];
             }
         }
-        const dlib::point_transform_affine tform_to_img = dlib::impl::unnormalizing_tform(rect);
+        const double w = (double)area.width(), h = (double)area.height();
         std::vector<dlib::point> parts(current_shape.size() / 2);
-        for (unsigned long i = 0; i < parts.size(); ++i)
-            parts[i] = tform_to_img(dlib::impl::location(current_shape, i));
-        return dlib::full_object_detection(rect, parts);
+        for (unsigned long i = 0; i < parts.size(); ++i) {
+            const dlib::vector<double, 2> q = tform_to_img(dlib::impl::location(current_shape, i));
+            if (!(q.x() >= -w && q.x() <= 2 * w && q.y() >= -h && q.y() <= 2 * h && std::fabs(q.x()) <= PIXEL_MAX &&
+                  std::fabs(q.y()) <= PIXEL_MAX)) {
+                why = "point " + std::to_string(i + 1) + " lies at (" + num(q.x()) + ", " + num(q.y()) +
+                      "), beyond the picture's own size from its edges";
+                return false;
+            }
+            parts[i] = q;
+        }
+        out = dlib::full_object_detection(rect, parts);
+        return true;
     }
 };
 
@@ -200,6 +270,8 @@ class model_reader {
         return true;
     }
     bool at_end() { return !need(1); }
+    // Bytes of the file read so far: where the next value starts.
+    size_t offset() const { return base_ + pos_; }
 
   private:
     // At least n bytes buffered, or all that is left of the file.
@@ -209,6 +281,7 @@ class model_reader {
             return true;
         std::memmove(buf_.data(), buf_.data() + pos_, len_ - pos_);
         len_ -= pos_;
+        base_ += pos_;
         pos_ = 0;
         while (len_ < buf_.size() && !eof_) {
             size_t got = std::fread(buf_.data() + len_, 1, buf_.size() - len_, f_);
@@ -220,30 +293,78 @@ class model_reader {
     }
     std::FILE *f_;
     std::vector<unsigned char> buf_;
-    size_t pos_ = 0, len_ = 0;
+    size_t pos_ = 0, len_ = 0, base_ = 0;
     bool eof_ = false;
 };
 
+// What a real model's values can be, from what each one means: dlib's shape_predictor
+// works in the face box's own frame (0 to 1 across the box), where a landmark of the mean
+// shape, a leaf (a step of every landmark) and a delta (a feature pixel's offset from its
+// anchor landmark) lie within GEOMETRY_MAX box sides, and a split's threshold is a
+// difference of two pixel intensities, within THRESH_MAX (16-bit pixels' range; an 8-bit
+// picture's differences are within 255). Every value is finite. Far beyond any trained
+// model (the installed one's largest are given in docs/landmarks.md), near enough that
+// predict's sums stay far from a float's range.
+const float GEOMETRY_MAX = 10, THRESH_MAX = 65536;
+
+enum read_result { READ_DECLINED = 0, READ_OK = 1, READ_REFUSED = -1 };
+
+// why for a value out of its range: what it is, where (`also`, and the byte when `at`
+// counts the file's own bytes), the value, and the range.
+std::string value_refusal(const std::string &what, const std::string &also, bool file_bytes, size_t at, float x,
+                          const char *range)
+{
+    std::string where = also;
+    if (file_bytes)
+        where += (where.empty() ? "" : ", ") + std::string("at byte ") + std::to_string(at);
+    return what + (where.empty() ? "" : " (" + where + ")") + " is " + num(x) + ": " + range;
+}
+
+const char *const MEAN_RANGE = "a landmark of the mean shape, in face-box sides (0 to 1 across the box), is finite "
+                               "and within -10 .. 10";
+const char *const THRESH_RANGE = "a split's threshold, a difference of two pixel intensities, is finite and within "
+                                 "-65536 .. 65536";
+const char *const LEAF_RANGE = "a leaf, a step of the landmarks in face-box sides, is finite and within -10 .. 10";
+const char *const DELTA_RANGE = "a feature pixel's offset from its landmark, in face-box sides, is finite and within "
+                                "-10 .. 10";
+
+std::string nth(unsigned long i, unsigned long n)
+{
+    return std::to_string(i + 1) + " of " + std::to_string(n);
+}
+
 // Reads dlib's serialised shape_predictor (its version 1: the mean shape, the forests,
-// the anchors, the deltas) from f, of `bytes` bytes, into m. False on anything else.
-bool read_model(shape_model &m, std::FILE *f, size_t bytes)
+// the anchors, the deltas) from f, of `bytes` bytes, into m. READ_DECLINED on any other
+// layout; READ_REFUSED, with why, on a value no model has (beyond the limits above: a
+// file of dlib's own layout, which dlib's reader would take as it is). `file_bytes`: the
+// reader's byte offsets are the file's (why gives them). `check_values` false takes any
+// float (for the fuzz target, which gives predict what a reader without the limits would).
+read_result read_model(shape_model &m, std::FILE *f, size_t bytes, std::string &why, bool file_bytes = true,
+                       bool check_values = true)
 {
     model_reader in(f);
     long long version, nr, nc;
     unsigned long ncasc, u;
     if (!in.get_signed(version, 4) || version != 1 || !in.get_matrix_size(nr, nc) || nc != 1 || nr < 2 ||
         nr % 2 != 0 || nr > 100000)
-        return false;
+        return READ_DECLINED;
     m.initial_shape.set_size((long)nr);
-    for (long k = 0; k < (long)nr; k++)
+    for (long k = 0; k < (long)nr; k++) {
+        const size_t at = in.offset();
         if (!in.get_float(m.initial_shape(k)))
-            return false;
+            return READ_DECLINED;
+        if (check_values && !(std::fabs(m.initial_shape(k)) <= GEOMETRY_MAX)) {
+            why = value_refusal("the mean shape's value " + nth((unsigned long)k, (unsigned long)nr),
+                                "point " + std::to_string(k / 2 + 1) + "'s " + (k % 2 ? "y" : "x"), file_bytes, at, m.initial_shape(k), MEAN_RANGE);
+            return READ_REFUSED;
+        }
+    }
     if (!in.get_unsigned(ncasc) || ncasc == 0 || ncasc > 1000)
-        return false;
+        return READ_DECLINED;
     // Each serialised float takes 4 bytes or more, a split 8 or more: the file's size
     // bounds both arrays (their pages are only mapped where written).
     if (!m.split_mem.make(bytes / 8 * sizeof(split) + sizeof(split)) || !m.leaf_mem.make(bytes + sizeof(float)))
-        return false;
+        return READ_DECLINED;
     m.splits = reinterpret_cast<split *>(m.split_mem.data);
     m.leaves = reinterpret_cast<float *>(m.leaf_mem.data);
     const size_t max_splits = bytes / 8 + 1, max_leaf_floats = bytes / 4 + 1;
@@ -254,18 +375,27 @@ bool read_model(shape_model &m, std::FILE *f, size_t bytes)
     for (unsigned long c = 0; c < ncasc; c++) {
         unsigned long ntrees;
         if (!in.get_unsigned(ntrees) || ntrees > bytes)
-            return false;
+            return READ_DECLINED;
         m.cascades[c].first_tree = m.leaf_at.size();
         m.cascades[c].ntrees = ntrees;
         for (unsigned long t = 0; t < ntrees; t++) {
             unsigned long ns, nl;
             if (!in.get_unsigned(ns) || ns > max_splits - nsplits)
-                return false;
+                return READ_DECLINED;
             for (unsigned long i = 0; i < ns; i++) {
                 unsigned long a, b;
                 split &sp = m.splits[nsplits++];
-                if (!in.get_unsigned(a) || !in.get_unsigned(b) || a > 65535 || b > 65535 || !in.get_float(sp.thresh))
-                    return false;
+                if (!in.get_unsigned(a) || !in.get_unsigned(b) || a > 65535 || b > 65535)
+                    return READ_DECLINED;
+                const size_t at = in.offset();
+                if (!in.get_float(sp.thresh))
+                    return READ_DECLINED;
+                if (check_values && !(std::fabs(sp.thresh) <= THRESH_MAX)) {
+                    why = value_refusal("cascade " + nth(c, ncasc) + ", tree " + nth(t, ntrees) + ", split " +
+                                            nth(i, ns) + ": its threshold",
+                                        "", file_bytes, at, sp.thresh, THRESH_RANGE);
+                    return READ_REFUSED;
+                }
                 sp.idx1 = (unsigned short)a;
                 sp.idx2 = (unsigned short)b;
                 max_idx[c] = std::max(max_idx[c], std::max(a, b));
@@ -273,50 +403,71 @@ bool read_model(shape_model &m, std::FILE *f, size_t bytes)
             // a full tree: the walk in predict ends on a leaf for every split index
             if (!in.get_unsigned(nl) || nl != ns + 1 || (nl & (nl - 1)) != 0 ||
                 nl * (size_t)nr > max_leaf_floats - nleaf_floats)
-                return false;
+                return READ_DECLINED;
             m.split_at.push_back(nsplits);
             m.leaf_at.push_back(nleaf_floats);
             for (unsigned long l = 0; l < nl; l++) {
                 long long lr, lc;
                 if (!in.get_matrix_size(lr, lc) || lr != nr || lc != 1)
-                    return false;
-                for (long long k = 0; k < nr; k++)
-                    if (!in.get_float(m.leaves[nleaf_floats++]))
-                        return false;
+                    return READ_DECLINED;
+                for (long long k = 0; k < nr; k++) {
+                    const size_t at = in.offset();
+                    float &x = m.leaves[nleaf_floats++];
+                    if (!in.get_float(x))
+                        return READ_DECLINED;
+                    if (check_values && !(std::fabs(x) <= GEOMETRY_MAX)) {
+                        why = value_refusal("cascade " + nth(c, ncasc) + ", tree " + nth(t, ntrees) + ", leaf " +
+                                                nth(l, nl) + ", value " +
+                                                nth((unsigned long)k, (unsigned long)nr),
+                                            "", file_bytes, at, x, LEAF_RANGE);
+                        return READ_REFUSED;
+                    }
+                }
             }
         }
     }
     if (!in.get_unsigned(u) || u != ncasc)
-        return false;
+        return READ_DECLINED;
     for (unsigned long c = 0; c < ncasc; c++) {
         unsigned long n;
         if (!in.get_unsigned(n) || n > bytes)
-            return false;
+            return READ_DECLINED;
         m.cascades[c].anchor_idx.resize(n);
         for (unsigned long i = 0; i < n; i++)
             if (!in.get_unsigned(m.cascades[c].anchor_idx[i]) || m.cascades[c].anchor_idx[i] >= (unsigned long)nr / 2)
-                return false;
+                return READ_DECLINED;
     }
     if (!in.get_unsigned(u) || u != ncasc)
-        return false;
+        return READ_DECLINED;
     for (unsigned long c = 0; c < ncasc; c++) {
         unsigned long n;
         if (!in.get_unsigned(n) || n != m.cascades[c].anchor_idx.size() || (n == 0 && m.cascades[c].ntrees) ||
             (n > 0 && max_idx[c] >= n))
-            return false;
+            return READ_DECLINED;
         m.cascades[c].deltas.resize(n);
         for (unsigned long i = 0; i < n; i++)
-            if (!in.get_float(m.cascades[c].deltas[i].x()) || !in.get_float(m.cascades[c].deltas[i].y()))
-                return false;
+            for (int xy = 0; xy < 2; xy++) {
+                const size_t at = in.offset();
+                float &x = m.cascades[c].deltas[i](xy);
+                if (!in.get_float(x))
+                    return READ_DECLINED;
+                if (check_values && !(std::fabs(x) <= GEOMETRY_MAX)) {
+                    why = value_refusal("cascade " + nth(c, ncasc) + ", feature pixel " + nth(i, n) + ": its delta " +
+                                            (xy ? "y" : "x"),
+                                        "", file_bytes, at, x, DELTA_RANGE);
+                    return READ_REFUSED;
+                }
+            }
     }
-    return in.at_end();
+    return in.at_end() ? READ_OK : READ_DECLINED;
 }
 
 // The model from path: read here, or, where this reader declines, by dlib's deserialize
 // (older formats; its words for a broken file, in why) and then carried over through its
-// own serialisation. nullptr with why.
-shape_model *load_model(const std::string &path, std::string &why)
+// own serialisation. nullptr with why; *refused when a value is out of its range.
+shape_model *load_model(const std::string &path, std::string &why, bool &refused)
 {
+    refused = false;
     std::unique_ptr<shape_model> m(new shape_model);
     std::FILE *f = std::fopen(path.c_str(), "rb");
     if (!f) {
@@ -326,10 +477,16 @@ shape_model *load_model(const std::string &path, std::string &why)
     long bytes = -1;
     if (std::fseek(f, 0, SEEK_END) == 0)
         bytes = std::ftell(f);
-    bool ok = bytes > 0 && std::fseek(f, 0, SEEK_SET) == 0 && read_model(*m, f, (size_t)bytes);
+    read_result r = READ_DECLINED;
+    if (bytes > 0 && std::fseek(f, 0, SEEK_SET) == 0)
+        r = read_model(*m, f, (size_t)bytes, why);
     std::fclose(f);
-    if (ok)
+    if (r == READ_OK)
         return m.release();
+    if (r == READ_REFUSED) { // dlib's own layout: its reader would give the same values
+        refused = true;
+        return nullptr;
+    }
     try {
         dlib::shape_predictor sp;
         dlib::deserialize(path) >> sp;
@@ -345,9 +502,14 @@ shape_model *load_model(const std::string &path, std::string &why)
             return nullptr;
         }
         m.reset(new shape_model);
-        ok = read_model(*m, mf, bytes_of.size());
+        r = read_model(*m, mf, bytes_of.size(), why, false);
         std::fclose(mf);
-        if (!ok) {
+        if (r == READ_REFUSED) {
+            why += " (as dlib's own reader reads the file)";
+            refused = true;
+            return nullptr;
+        }
+        if (r != READ_OK) {
             why = "its layout is not dlib's shape_predictor of version 1";
             return nullptr;
         }
@@ -369,6 +531,7 @@ struct model_store {
     std::mutex lock;
     std::string path;
     shape_model *sp = nullptr;
+    std::vector<shape_model *> retired; // the models of paths asked for before, kept
     dlib::frontal_face_detector *detector = nullptr;
     double seconds = 0;
 };
@@ -445,6 +608,13 @@ extern "C" tool_dlib *tool_dlib_open(const char *model, char *err, size_t errlen
         {
             std::lock_guard<std::mutex> g(s.lock);
             std::string why;
+            if (s.sp && s.path != path) // a path read before: its model again
+                for (shape_model *&r : s.retired)
+                    if (r->path == path) {
+                        std::swap(s.sp, r);
+                        s.path = path;
+                        break;
+                    }
             if (!s.sp || s.path != path) {
                 auto t0 = std::chrono::steady_clock::now();
                 std::ifstream probe(path, std::ios::binary);
@@ -455,11 +625,14 @@ extern "C" tool_dlib *tool_dlib_open(const char *model, char *err, size_t errlen
                 }
                 probe.close();
                 std::string bad;
+                bool refused;
                 tool_time_mark("model: reading the file");
-                shape_model *sp = load_model(path, bad);
+                shape_model *sp = load_model(path, bad, refused);
                 tool_time_mark("model: shape model read");
                 if (!sp) {
-                    set_err(err, errlen, path + ": not a dlib shape predictor model (" + bad + ")");
+                    set_err(err, errlen,
+                            path + (refused ? ": a dlib shape predictor model with a value no model has: " + bad
+                                            : ": not a dlib shape predictor model (" + bad + ")"));
                     return nullptr;
                 }
                 if (sp->num_parts() != 68) {
@@ -468,7 +641,11 @@ extern "C" tool_dlib *tool_dlib_open(const char *model, char *err, size_t errlen
                     set_err(err, errlen, path + ": a shape model of " + n + " points, not 68");
                     return nullptr;
                 }
-                delete s.sp; // a model for another path (only when a caller switches paths)
+                // A model for another path (a caller switching paths): the one before stays,
+                // as detectors opened with it hold it.
+                if (s.sp)
+                    s.retired.push_back(s.sp);
+                sp->path = path;
                 s.sp = sp;
                 s.path = path;
                 s.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -540,7 +717,12 @@ int find(tool_dlib *d, const unsigned char *grey, int w, int h, int mirror, tool
             if (dets[i].detection_confidence > dets[best].detection_confidence)
                 best = i;
         const dlib::rectangle &b = dets[best].rect;
-        dlib::full_object_detection shape = d->sp->predict(img, b);
+        dlib::full_object_detection shape;
+        std::string why;
+        if (!d->sp->predict(img, b, shape, why)) {
+            set_err(err, errlen, d->sp->path + ": the shape model's points for the face found are unusable: " + why);
+            return -1;
+        }
         int to[68];
         for (int k = 0; k < 68; k++)
             to[k] = k;
@@ -615,7 +797,12 @@ extern "C" int tool_dlib_check_reference(tool_dlib *d, const unsigned char *grey
         *boxes = (int)rects.size();
         *differ = 0;
         for (const auto &r : rects) {
-            dlib::full_object_detection a = d->sp->predict(img, r), b = ref(img, r);
+            dlib::full_object_detection a, b = ref(img, r);
+            std::string why;
+            if (!d->sp->predict(img, r, a, why)) {
+                set_err(err, errlen, path + ": the shape model's points are unusable: " + why);
+                return -1;
+            }
             for (unsigned long k = 0; k < a.num_parts(); k++)
                 *differ += a.part(k) != b.part(k);
         }

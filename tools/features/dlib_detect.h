@@ -31,8 +31,11 @@ typedef struct tool_dlib_face {
 const char *tool_dlib_model_path(void);
 
 /* A detector with the shape model of `model` (NULL: tool_dlib_model_path()), loading the
- * model the first time a path is asked for (later calls with the same path share it).
- * NULL with a message in err[0..errlen) when the file is missing or not a shape model. */
+ * model the first time a path is asked for (later calls with the same path share it; a
+ * model stays loaded while the process runs, for the detectors opened with it). NULL with
+ * a message in err[0..errlen) naming the file when it is missing, not a shape model, or
+ * one with a value no model has (a NaN, an infinity, a landmark, leaf or feature-pixel
+ * offset beyond 10 face-box sides, a threshold beyond 65536: what and where is said). */
 tool_dlib *tool_dlib_open(const char *model, char *err, size_t errlen);
 void tool_dlib_close(tool_dlib *d);
 
@@ -41,7 +44,9 @@ double tool_dlib_load_seconds(void);
 
 /* Finds the face of the highest score in the grey image grey[0..w*h) (row 0 at the top)
  * and its 68 points. Returns 1 with *face filled, 0 when no face was found, -1 with a
- * message in err on an error (dlib threw). */
+ * message in err on an error (dlib threw) or when the model's shape for the face found
+ * is unusable (it runs away from the face box, or a point lies beyond the picture's own
+ * size from its edges: the model file and the reason are named, *face is not written). */
 int tool_dlib_find(tool_dlib *d, const unsigned char *grey, int w, int h, tool_dlib_face *face,
                    char *err, size_t errlen);
 
