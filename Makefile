@@ -322,10 +322,13 @@ fuzz:
 # The dlib wrapper's reader of the shape-model file (C++, needs dlib): seeded with the
 # head of the installed model, which is not shipped (FSP_DLIB_MODEL names another), and
 # with tests/fuzz/seeds/fuzz_dlib_model/tiny_model, a well-formed model of 2 parts and one
-# tree (tools/data/tiny_dlib_model.py writes it; dlib's own deserialize takes it too).
+# tree (tools/data/tiny_dlib_model.py writes it; dlib's own deserialize takes it too) and
+# its variant with a NaN leaf. UBSan with float-cast-overflow (not in `undefined`), every
+# finding fatal: predict turns no NaN or out-of-range float into a pixel's integers.
 fuzz-dlib: $(FACE_INC)
 	mkdir -p $(B)/libfuzzer/corpus-fuzz_dlib_model $(B)/libfuzzer/seeds-fuzz_dlib_model
-	clang++ -std=c++14 $(POSIX) -fsanitize=fuzzer,address,undefined -g -O1 -Itools/features -Itools/common \
+	clang++ -std=c++14 $(POSIX) -fsanitize=fuzzer,address,undefined,float-cast-overflow -fno-sanitize-recover=all \
+	  -g -O1 -Itools/features -Itools/common \
 	  -I$(dir $(FACE_INC)) $(DLIB_CFLAGS) tests/fuzz/fuzz_dlib_model.cc $(DLIB_LIBS) -o $(B)/libfuzzer/fuzz_dlib_model
 	m=$${FSP_DLIB_MODEL:-/usr/share/dlib/shape_predictor_68_face_landmarks.dat}; \
 	  head -c 300 "$$m" >$(B)/libfuzzer/seeds-fuzz_dlib_model/head300; \
