@@ -223,6 +223,24 @@ expect_exit missing_model_is_named 1 "none.dat: the 68-point shape model cannot 
 printf 'not a model' >"$T/bad.dat"
 expect_exit corrupt_model_is_named 1 "bad.dat: not a dlib shape predictor model" env FSP_DLIB_MODEL="$T/bad.dat" \
   $FR landmarks "$G" --detector dlib
+# A model with a NaN or a magnitude no model has (tools/data/tiny_dlib_model.py's variants):
+# the file, the value's place and byte and the value named; the tiny model itself reads
+# (its 2 points are not 68).
+if command -v python3 >/dev/null 2>&1; then
+  python3 tools/data/tiny_dlib_model.py >"$T/tiny.dat"
+  expect_exit tiny_model_reads 1 "tiny.dat: a shape model of 2 points, not 68" env FSP_DLIB_MODEL="$T/tiny.dat" \
+    $FR landmarks "$G" --detector dlib
+  python3 tools/data/tiny_dlib_model.py leaf=nan >"$T/nan.dat"
+  expect_exit nan_leaf_model_is_named 1 \
+    "nan.dat: a dlib shape predictor model with a value no model has: cascade 1 of 1, tree 1 of 1, leaf 1 of 2, value 1 of 4 (at byte 42) is nan" \
+    env FSP_DLIB_MODEL="$T/nan.dat" $FR landmarks "$G" --detector dlib
+  python3 tools/data/tiny_dlib_model.py mean=1e38 >"$T/huge.dat"
+  expect_exit huge_mean_model_is_named 1 \
+    "huge.dat: a dlib shape predictor model with a value no model has: the mean shape's value 1 of 4 (point 1's x, at byte 6) is 1e+38" \
+    env FSP_DLIB_MODEL="$T/huge.dat" $FR landmarks "$G" --detector dlib
+else
+  for c in tiny_model_reads nan_leaf_model_is_named huge_mean_model_is_named; do skip $c "(no python3 to write the model)"; done
+fi
 # auto without a usable model: the geometric detector, and the JSON and stderr say why
 FSP_DLIB_MODEL=$T/none.dat $FR landmarks "$G" --json >"$T/j" 2>"$T/e" && grep -q '"detector": "geometric"' "$T/j" \
   && grep -q '"note": "auto: dlib' "$T/j" && ok auto_without_model_is_geometric_and_says_so || no auto_without_model_is_geometric_and_says_so

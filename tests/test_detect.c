@@ -1164,6 +1164,294 @@ static void dlib_wrapper_refuses_a_model_cut_short(void **state)
     unlink(path);
 }
 
+/* ---- shape-model files written here: values no model has, shapes that run away ----
+ * dlib's serialisation (dlib/serialize.h), written here apart from the wrapper's reader:
+ * an integer is a byte with its length (0x80: negative) and its bytes, least significant
+ * first; a float is a mantissa and a base-2 exponent so (dlib's float_details: the
+ * exponent 32000 is +inf, 32001 -inf, 32002 NaN). The model: 68 points, `ncasc` cascades
+ * of `ntrees` trees of one split and two leaves (both the same step, so the picture does
+ * not choose), two feature pixels a cascade (from points 1 and 2). */
+enum { SPEC_NONE, SPEC_MEAN, SPEC_THRESH, SPEC_LEAF, SPEC_DELTA };
+
+typedef struct {
+    double mean[136], leaf[136], delta[4], thresh;
+    int ncasc, ntrees;
+    int field, index; /* the field's value `index` (from 0, in the file's order) is `value` */
+    double value;
+    long value_at;    /* out: the byte where that value starts */
+} model_spec;
+
+static void put_int(FILE *f, long long v)
+{
+    unsigned long long m = v < 0 ? 0 - (unsigned long long)v : (unsigned long long)v;
+    unsigned char b[9];
+    int n = 0;
+    do {
+        b[1 + n++] = (unsigned char)(m & 0xff);
+        m >>= 8;
+    } while (m);
+    b[0] = (unsigned char)(n | (v < 0 ? 0x80 : 0));
+    assert_int_equal(fwrite(b, 1, (size_t)n + 1, f), (size_t)n + 1);
+}
+
+/* The value x of field `field` (its `*count`-th): the spec's value where it asks. */
+static void put_value(FILE *f, model_spec *m, int field, int *count, double x)
+{
+    int e;
+    if (m->field == field && m->index == (*count)++) {
+        x = m->value;
+        m->value_at = ftell(f);
+    }
+    if (isnan(x)) {
+        put_int(f, 0);
+        put_int(f, 32002);
+    } else if (isinf(x)) {
+        put_int(f, 0);
+        put_int(f, x > 0 ? 32000 : 32001);
+    } else {
+        double fr = frexp(x, &e); /* x = fr 2^e: 24 bits of mantissa, a float's */
+        put_int(f, llround(ldexp(fr, 24)));
+        put_int(f, e - 24);
+    }
+}
+
+static void write_model(const char *path, model_spec *m)
+{
+    FILE *f = fopen(path, "wb");
+    int c, t, l, k, n[5] = { 0, 0, 0, 0, 0 };
+    assert_non_null(f);
+    put_int(f, 1); /* version */
+    put_int(f, -136);
+    put_int(f, -1);
+    for (k = 0; k < 136; k++)
+        put_value(f, m, SPEC_MEAN, &n[SPEC_MEAN], m->mean[k]);
+    put_int(f, m->ncasc);
+    for (c = 0; c < m->ncasc; c++) {
+        put_int(f, m->ntrees);
+        for (t = 0; t < m->ntrees; t++) {
+            put_int(f, 1); /* one split: feature pixels 0 and 1, the threshold */
+            put_int(f, 0);
+            put_int(f, 1);
+            put_value(f, m, SPEC_THRESH, &n[SPEC_THRESH], m->thresh);
+            put_int(f, 2);
+            for (l = 0; l < 2; l++) {
+                put_int(f, -136);
+                put_int(f, -1);
+                for (k = 0; k < 136; k++)
+                    put_value(f, m, SPEC_LEAF, &n[SPEC_LEAF], m->leaf[k]);
+            }
+        }
+    }
+    put_int(f, m->ncasc); /* the anchors: points 1 and 2 */
+    for (c = 0; c < m->ncasc; c++) {
+        put_int(f, 2);
+        put_int(f, 0);
+        put_int(f, 1);
+    }
+    put_int(f, m->ncasc);
+    for (c = 0; c < m->ncasc; c++) {
+        put_int(f, 2);
+        for (k = 0; k < 4; k++)
+            put_value(f, m, SPEC_DELTA, &n[SPEC_DELTA], m->delta[k]);
+    }
+    assert_int_equal(fclose(f), 0);
+}
+
+/* A model of the layout above whose mean shape is an ellipse in the face box, its leaves
+ * no step, its feature pixels a twentieth of the box from their points. */
+static void plain_model(model_spec *m, int ncasc, int ntrees)
+{
+    int k;
+    memset(m, 0, sizeof *m);
+    for (k = 0; k < 68; k++) {
+        m->mean[2 * k] = 0.5 + 0.3 * cos(2 * acos(-1) * k / 68);
+        m->mean[2 * k + 1] = 0.5 + 0.35 * sin(2 * acos(-1) * k / 68);
+    }
+    m->delta[0] = m->delta[3] = 0.05;
+    m->delta[1] = m->delta[2] = -0.05;
+    m->ncasc = ncasc;
+    m->ntrees = ntrees;
+    m->field = SPEC_NONE;
+}
+
+/* The model store holds the last model opened: the default again for the other tests. */
+static void reopen_default_model(void)
+{
+    char err[600];
+    tool_dlib *d;
+    if (!have_file(tool_dlib_model_path()))
+        return;
+    assert_non_null(d = tool_dlib_open(NULL, err, sizeof err));
+    tool_dlib_close(d);
+}
+
+/* A NaN, an infinity or a magnitude no model has in the mean shape, a split's threshold,
+ * a leaf or a delta: refused with the file, the value's place and byte, and the value
+ * named. The limits (10 face-box sides for the geometry, 65536 for a threshold, a
+ * difference of pixel intensities) themselves are taken, and the plain model reads. */
+static void dlib_wrapper_refuses_a_model_with_a_value_no_model_has(void **state)
+{
+    static const struct {
+        int field, index;
+        double value;
+        const char *where, *shown;
+    } bad[] = {
+        { SPEC_MEAN, 3, NAN, "the mean shape's value 4 of 136 (point 2's y, at byte ", "is nan" },
+        { SPEC_MEAN, 0, -INFINITY, "the mean shape's value 1 of 136 (point 1's x, at byte ", "is -inf" },
+        { SPEC_MEAN, 135, 1e38, "the mean shape's value 136 of 136 (point 68's y, at byte ", "is 1e+38" },
+        { SPEC_MEAN, 7, 10.5, "the mean shape's value 8 of 136 (point 4's y, at byte ", "is 10.5" },
+        { SPEC_THRESH, 1, NAN, "cascade 2 of 2, tree 1 of 1, split 1 of 1: its threshold (at byte ", "is nan" },
+        { SPEC_THRESH, 0, INFINITY, "cascade 1 of 2, tree 1 of 1, split 1 of 1: its threshold (at byte ", "is inf" },
+        { SPEC_THRESH, 1, -1e38, "cascade 2 of 2, tree 1 of 1, split 1 of 1: its threshold (at byte ", "is -1e+38" },
+        { SPEC_THRESH, 0, 70000, "cascade 1 of 2, tree 1 of 1, split 1 of 1: its threshold (at byte ", "is 70000" },
+        { SPEC_LEAF, 140, NAN, "cascade 1 of 2, tree 1 of 1, leaf 2 of 2, value 5 of 136 (at byte ", "is nan" },
+        { SPEC_LEAF, 272, INFINITY, "cascade 2 of 2, tree 1 of 1, leaf 1 of 2, value 1 of 136 (at byte ", "is inf" },
+        { SPEC_LEAF, 9, 1e38, "cascade 1 of 2, tree 1 of 1, leaf 1 of 2, value 10 of 136 (at byte ", "is 1e+38" },
+        { SPEC_LEAF, 9, -10.5, "cascade 1 of 2, tree 1 of 1, leaf 1 of 2, value 10 of 136 (at byte ", "is -10.5" },
+        { SPEC_DELTA, 3, NAN, "cascade 1 of 2, feature pixel 2 of 2: its delta y (at byte ", "is nan" },
+        { SPEC_DELTA, 4, -INFINITY, "cascade 2 of 2, feature pixel 1 of 2: its delta x (at byte ", "is -inf" },
+        { SPEC_DELTA, 0, 1e38, "cascade 1 of 2, feature pixel 1 of 2: its delta x (at byte ", "is 1e+38" },
+        { SPEC_DELTA, 6, 10.5, "cascade 2 of 2, feature pixel 2 of 2: its delta x (at byte ", "is 10.5" },
+    };
+    static const struct {
+        int field;
+        double value;
+    } limit[] = { { SPEC_MEAN, -10 }, { SPEC_THRESH, 65536 }, { SPEC_LEAF, 10 }, { SPEC_DELTA, -10 } };
+    char err[600], path[128], want[200];
+    model_spec m;
+    tool_dlib *d;
+    size_t k;
+    (void)state;
+    if (!tool_detector_have_dlib()) {
+        print_message("skip: this build has no dlib\n");
+        skip();
+    }
+    /* a file of its own for each model: the store keeps the model of a path once read */
+    snprintf(path, sizeof path, "%s/values.dat", g_dir);
+    plain_model(&m, 2, 1);
+    write_model(path, &m);
+    err[0] = 0;
+    d = tool_dlib_open(path, err, sizeof err);
+    if (!d)
+        print_message("the plain model: %s\n", err);
+    assert_non_null(d);
+    tool_dlib_close(d);
+    for (k = 0; k < sizeof limit / sizeof limit[0]; k++) {
+        plain_model(&m, 2, 1);
+        m.field = limit[k].field;
+        m.index = 1;
+        m.value = limit[k].value;
+        snprintf(path, sizeof path, "%s/limit%d.dat", g_dir, (int)k);
+        write_model(path, &m);
+        assert_non_null(d = tool_dlib_open(path, err, sizeof err));
+        tool_dlib_close(d);
+        unlink(path);
+    }
+    for (k = 0; k < sizeof bad / sizeof bad[0]; k++) {
+        plain_model(&m, 2, 1);
+        m.field = bad[k].field;
+        m.index = bad[k].index;
+        m.value = bad[k].value;
+        m.value_at = -1;
+        snprintf(path, sizeof path, "%s/bad%d.dat", g_dir, (int)k);
+        write_model(path, &m);
+        assert_true(m.value_at > 0);
+        err[0] = 0;
+        assert_null(tool_dlib_open(path, err, sizeof err));
+        print_message("%s\n", err);
+        assert_non_null(strstr(err, path));
+        assert_non_null(strstr(err, "a dlib shape predictor model with a value no model has"));
+        snprintf(want, sizeof want, "%s%ld) %s: ", bad[k].where, m.value_at, bad[k].shown);
+        assert_non_null(strstr(err, want));
+        unlink(path);
+    }
+    snprintf(path, sizeof path, "%s/values.dat", g_dir);
+    unlink(path);
+    reopen_default_model();
+}
+
+/* A model the reader takes whose shape runs away on a face: its points are never given,
+ * -1 with the file and the reason, whichever guard of predict meets it first. */
+static void dlib_wrapper_gives_no_points_where_a_models_shape_runs_away(void **state)
+{
+    enum { SIDE = 512 };
+    static unsigned char grey[SIDE * SIDE];
+    char err[600], path[128];
+    model_spec m;
+    tool_dlib *d;
+    tool_dlib_face face;
+    lmtruth t;
+    fsp_scan *s;
+    int k, c;
+    (void)state;
+    if (!have_dlib() || !have_file(ICT_HEAD) || plain_pass_only())
+        skip();
+    s = ict_head(&t, ICT_HEAD);
+    assert_int_equal(front_picture(grey, SIDE, s), 0);
+    free(s);
+    for (c = 0; c < 5; c++) {
+        const char *want = NULL;
+        switch (c) {
+        case 0: /* the plain model: the face and its points */
+            plain_model(&m, 2, 1);
+            break;
+        case 1: /* eleven steps of 10 box sides right: 110 box sides after cascade 1 */
+            plain_model(&m, 2, 11);
+            for (k = 0; k < 68; k++)
+                m.leaf[2 * k] = 10;
+            want = "the shape ran away from the face box after cascade 1 (point 1: ";
+            break;
+        case 2: /* three such steps: 30 box sides right, within the shape's 100 but beyond
+                 * the picture's width to its right (a box of 512 / 30 pixels or more) */
+            plain_model(&m, 1, 3);
+            for (k = 0; k < 68; k++)
+                m.leaf[2 * k] = 10;
+            want = "point 1 lies at (";
+            break;
+        case 3: /* a mean shape of points 1e-30 apart spread to a tenth of the box: the
+                 * similarity from it scales by about 1e29 */
+            plain_model(&m, 2, 1);
+            for (k = 0; k < 136; k++) {
+                m.mean[k] = k == 0 ? 1e-30 : 0;
+                m.leaf[k] = 0.1 * cos(k);
+            }
+            want = "the shape's scale against the mean shape before cascade 2 is ";
+            break;
+        default: /* the ellipse a thirtieth of its size, spread to its size (a scale of
+                  * 30, within the 1000) and feature pixels 10 box sides from their points:
+                  * 300 box sides away */
+            plain_model(&m, 2, 1);
+            for (k = 0; k < 136; k++) {
+                m.leaf[k] = (m.mean[k] - 0.5) * (1 - 1.0 / 30);
+                m.mean[k] = 0.5 + (m.mean[k] - 0.5) / 30;
+            }
+            m.delta[0] = m.delta[1] = m.delta[2] = m.delta[3] = 10;
+            want = "cascade 2's feature pixel 1 lies at (";
+            break;
+        }
+        snprintf(path, sizeof path, "%s/runaway%d.dat", g_dir, c);
+        write_model(path, &m);
+        assert_non_null(d = tool_dlib_open(path, err, sizeof err));
+        test_poison(&face, sizeof face);
+        err[0] = 0;
+        k = tool_dlib_find(d, grey, SIDE, SIDE, &face, err, sizeof err);
+        print_message("case %d: %d %s\n", c, k, err);
+        if (!want) {
+            assert_int_equal(k, 1);
+            for (k = 0; k < 68; k++)
+                assert_true(isfinite(face.pts[k][0]) && isfinite(face.pts[k][1]));
+        } else {
+            assert_int_equal(k, -1);
+            assert_non_null(strstr(err, path));
+            assert_non_null(strstr(err, "the shape model's points for the face found are unusable: "));
+            assert_non_null(strstr(err, want));
+        }
+        tool_dlib_close(d);
+        unlink(path);
+    }
+    reopen_default_model();
+}
+
 /* --detector geometric is the core's detector, and says so. */
 static void geometric_detector_is_the_cores(void **state)
 {
@@ -1213,6 +1501,8 @@ int main(void)
         cmocka_unit_test(dlib_refuses_non_faces),
         cmocka_unit_test(dlib_wrapper_names_a_missing_or_corrupt_model),
         cmocka_unit_test(dlib_wrapper_refuses_a_model_cut_short),
+        cmocka_unit_test(dlib_wrapper_refuses_a_model_with_a_value_no_model_has),
+        cmocka_unit_test(dlib_wrapper_gives_no_points_where_a_models_shape_runs_away),
         cmocka_unit_test(geometric_detector_is_the_cores),
     };
     int rc;
