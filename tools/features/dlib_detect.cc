@@ -96,7 +96,6 @@ struct shape_model {
     flat_block split_mem, leaf_mem;
     split *splits = nullptr;
     float *leaves = nullptr;
-    std::string path; // the file it was read from, for messages
 
     unsigned long num_parts() const { return (unsigned long)initial_shape.size() / 2; }
 
@@ -530,8 +529,7 @@ shape_model *load_model(const std::string &path, std::string &why, bool &refused
 struct model_store {
     std::mutex lock;
     std::string path;
-    shape_model *sp = nullptr;
-    std::vector<shape_model *> retired; // the models of paths asked for before, kept
+    std::shared_ptr<const shape_model> sp; // every handle holds it too: a path switch frees none in use
     dlib::frontal_face_detector *detector = nullptr;
     double seconds = 0;
 };
@@ -580,7 +578,8 @@ void set_err(char *err, size_t n, const std::string &msg)
 
 struct tool_dlib {
     dlib::frontal_face_detector detector;
-    const shape_model *sp;
+    std::shared_ptr<const shape_model> sp;
+    std::string path; // sp's file
 };
 
 extern "C" const char *tool_dlib_model_path(void)
@@ -608,13 +607,6 @@ extern "C" tool_dlib *tool_dlib_open(const char *model, char *err, size_t errlen
         {
             std::lock_guard<std::mutex> g(s.lock);
             std::string why;
-            if (s.sp && s.path != path) // a path read before: its model again
-                for (shape_model *&r : s.retired)
-                    if (r->path == path) {
-                        std::swap(s.sp, r);
-                        s.path = path;
-                        break;
-                    }
             if (!s.sp || s.path != path) {
                 auto t0 = std::chrono::steady_clock::now();
                 std::ifstream probe(path, std::ios::binary);
@@ -641,12 +633,7 @@ extern "C" tool_dlib *tool_dlib_open(const char *model, char *err, size_t errlen
                     set_err(err, errlen, path + ": a shape model of " + n + " points, not 68");
                     return nullptr;
                 }
-                // A model for another path (a caller switching paths): the one before stays,
-                // as detectors opened with it hold it.
-                if (s.sp)
-                    s.retired.push_back(s.sp);
-                sp->path = path;
-                s.sp = sp;
+                s.sp.reset(sp); // handles of the path before keep their model
                 s.path = path;
                 s.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
             }
@@ -657,6 +644,7 @@ extern "C" tool_dlib *tool_dlib_open(const char *model, char *err, size_t errlen
             }
             d = new tool_dlib;
             d->sp = s.sp;
+            d->path = s.path;
             d->detector = *s.detector;
         }
         return d;
@@ -720,7 +708,7 @@ int find(tool_dlib *d, const unsigned char *grey, int w, int h, int mirror, tool
         dlib::full_object_detection shape;
         std::string why;
         if (!d->sp->predict(img, b, shape, why)) {
-            set_err(err, errlen, d->sp->path + ": the shape model's points for the face found are unusable: " + why);
+            set_err(err, errlen, d->path + ": the shape model's points for the face found are unusable: " + why);
             return -1;
         }
         int to[68];
@@ -773,13 +761,8 @@ extern "C" int tool_dlib_check_reference(tool_dlib *d, const unsigned char *grey
             set_err(err, errlen, "dlib: no detector or an empty image");
             return -1;
         }
-        std::string path;
-        {
-            std::lock_guard<std::mutex> g(store().lock);
-            path = store().path;
-        }
         dlib::shape_predictor ref;
-        dlib::deserialize(path) >> ref;
+        dlib::deserialize(d->path) >> ref;
         dlib::array2d<unsigned char> img(h, w);
         for (int y = 0; y < h; y++)
             std::memcpy(&img[y][0], grey + (size_t)y * (size_t)w, (size_t)w);
@@ -800,7 +783,7 @@ extern "C" int tool_dlib_check_reference(tool_dlib *d, const unsigned char *grey
             dlib::full_object_detection a, b = ref(img, r);
             std::string why;
             if (!d->sp->predict(img, r, a, why)) {
-                set_err(err, errlen, path + ": the shape model's points are unusable: " + why);
+                set_err(err, errlen, d->path + ": the shape model's points are unusable: " + why);
                 return -1;
             }
             for (unsigned long k = 0; k < a.num_parts(); k++)

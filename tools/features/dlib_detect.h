@@ -32,7 +32,7 @@ const char *tool_dlib_model_path(void);
 
 /* A detector with the shape model of `model` (NULL: tool_dlib_model_path()), loading the
  * model the first time a path is asked for (later calls with the same path share it; a
- * model stays loaded while the process runs, for the detectors opened with it). NULL with
+ * model stays while a detector opened with it is open). NULL with
  * a message in err[0..errlen) naming the file when it is missing, not a shape model, or
  * one with a value no model has (a NaN, an infinity, a landmark, leaf or feature-pixel
  * offset beyond 10 face-box sides, a threshold beyond 65536: what and where is said). */
@@ -59,8 +59,9 @@ int tool_dlib_find_mirrored(tool_dlib *d, const unsigned char *grey, int w, int 
                             char *err, size_t errlen);
 
 /* For the tests: the 68 points of this file's reader and predictor against dlib's own
- * (shape_predictor deserialised by dlib from the same model file, a slow load), in grey
- * for every face the detector finds and nine boxes about the middle, moved and scaled.
+ * (shape_predictor deserialised by dlib from the model file the handle was opened with, a
+ * slow load), in grey for every face the detector finds and nine boxes about the middle,
+ * moved and scaled.
  * 0 with *boxes compared and *differ points that are not the same pixel, or -1 with a
  * message in err. */
 int tool_dlib_check_reference(tool_dlib *d, const unsigned char *grey, int w, int h, int *boxes, int *differ,
