@@ -302,8 +302,9 @@ class model_reader {
 // anchor landmark) lie within GEOMETRY_MAX box sides, and a split's threshold is a
 // difference of two pixel intensities, within THRESH_MAX (16-bit pixels' range; an 8-bit
 // picture's differences are within 255). Every value is finite. Far beyond any trained
-// model (the installed one's largest are given in docs/landmarks.md), near enough that
-// predict's sums stay far from a float's range.
+// model (the installed one's largest: 1.07 in the mean shape, 0.061 in a leaf, 0.19 in a
+// delta, 64 for a threshold), near enough that predict's sums stay far from a float's
+// range.
 const float GEOMETRY_MAX = 10, THRESH_MAX = 65536;
 
 enum read_result { READ_DECLINED = 0, READ_OK = 1, READ_REFUSED = -1 };
