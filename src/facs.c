@@ -552,10 +552,12 @@ const char *fsp_au_arkit_name(const char *id)
 
 fsp_result fsp_facs_frame(fsp_frame *frame, const fsp_mask *mask)
 {
+    /* a mask's coordinates are its grid's, and a grid's y is up (the head frame) */
+    static const fsp_real up[3] = { 0, 1, 0 };
     fsp_real p[FSP_FEATURE_COUNT][3];
     const fsp_real (*cp)[3] = (const fsp_real (*)[3])p; /* C99: no implicit const here */
     fsp_mask_feature_points(mask, p);
-    return fsp_frame_from_points(frame, cp);
+    return fsp_frame_from_points_up(frame, cp, up);
 }
 
 fsp_result fsp_facs_displacement(fsp_real delta[FSP_MASK_ROWS][FSP_MASK_COLS][3],

@@ -167,6 +167,48 @@ fsp_result fsp_frame_from_points(fsp_frame *frame, const fsp_real p[FSP_FEATURE_
     return FSP_OK;
 }
 
+fsp_result fsp_frame_from_points_up(fsp_frame *frame, const fsp_real p[FSP_FEATURE_COUNT][3],
+                                    const fsp_real up[3])
+{
+    const fsp_real deg = 3.14159265358979323846 / 180.0;
+    fsp_frame f;
+    fsp_real a[3], b[3], len, c, phi, turn;
+    int i;
+    fsp_result r = fsp_frame_from_points(&f, p);
+    if (r != FSP_OK)
+        return r;
+    len = dot3(up, f.x);
+    for (i = 0; i < 3; i++)
+        a[i] = up[i] - len * f.x[i];
+    len = sqrt(dot3(a, a));
+    /* an up along the eye line (or none, or not finite) says nothing: the four points' y */
+    if (!(len > 1e-9 * sqrt(dot3(up, up))) || !isfinite(len))
+        goto done;
+    for (i = 0; i < 3; i++)
+        a[i] /= len;
+    /* phi: the four points' y against that up, a turn about the eye line (both are
+     * orthogonal to x); up to FSP_FRAME_UP_FULL y is the up, from FSP_FRAME_UP_NONE on the
+     * four points' y, and between them it turns from one to the other, continuously */
+    c = dot3(a, f.y);
+    phi = acos(c < -1.0 ? -1.0 : c > 1.0 ? 1.0 : c);
+    if (phi >= FSP_FRAME_UP_NONE * deg)
+        goto done;
+    turn = phi <= FSP_FRAME_UP_FULL * deg
+               ? 0.0
+               : phi * (phi - FSP_FRAME_UP_FULL * deg) / ((FSP_FRAME_UP_NONE - FSP_FRAME_UP_FULL) * deg);
+    for (i = 0; i < 3; i++)
+        b[i] = f.y[i] - c * a[i];
+    len = sqrt(dot3(b, b));
+    for (i = 0; i < 3; i++)
+        f.y[i] = turn > 0.0 ? cos(turn) * a[i] + sin(turn) * b[i] / len : a[i];
+    f.z[0] = f.x[1] * f.y[2] - f.x[2] * f.y[1];
+    f.z[1] = f.x[2] * f.y[0] - f.x[0] * f.y[2];
+    f.z[2] = f.x[0] * f.y[1] - f.x[1] * f.y[0];
+done:
+    *frame = f;
+    return FSP_OK;
+}
+
 void fsp_frame_vector_to_world(const fsp_frame *frame, const fsp_real local[3], fsp_real world[3])
 {
     int i;

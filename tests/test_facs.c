@@ -190,29 +190,33 @@ static void rotate(double R[3][3], double s, const double tr[3], fsp_mask *m)
         }
 }
 
-static void random_rotation(test_rng *rng, double R[3][3])
+static void expect_vec3(const fsp_real got[3], double x, double y, double z, double tol)
 {
-    double q[4], n = 0;
-    int i;
-    for (i = 0; i < 4; i++) {
-        q[i] = test_rng_normal(rng);
-        n += q[i] * q[i];
-    }
-    n = sqrt(n);
-    for (i = 0; i < 4; i++)
-        q[i] /= n;
-    R[0][0] = 1 - 2 * (q[2] * q[2] + q[3] * q[3]);
-    R[0][1] = 2 * (q[1] * q[2] - q[0] * q[3]);
-    R[0][2] = 2 * (q[1] * q[3] + q[0] * q[2]);
-    R[1][0] = 2 * (q[1] * q[2] + q[0] * q[3]);
-    R[1][1] = 1 - 2 * (q[1] * q[1] + q[3] * q[3]);
-    R[1][2] = 2 * (q[2] * q[3] - q[0] * q[1]);
-    R[2][0] = 2 * (q[1] * q[3] - q[0] * q[2]);
-    R[2][1] = 2 * (q[2] * q[3] + q[0] * q[1]);
-    R[2][2] = 1 - 2 * (q[1] * q[1] + q[2] * q[2]);
+    assert_near(got[0], x, tol);
+    assert_near(got[1], y, tol);
+    assert_near(got[2], z, tol);
 }
 
-static void pose_commutes_with_rotation_and_scale(void **state)
+/* R = R_y(yaw) R_z(roll): a turn about the up axis after a roll about the view axis. */
+static void yaw_roll(double R[3][3], double yaw, double roll)
+{
+    double cy = cos(yaw), sy = sin(yaw), cr = cos(roll), sr = sin(roll);
+    double Ry[3][3] = { { cy, 0, sy }, { 0, 1, 0 }, { -sy, 0, cy } };
+    double Rz[3][3] = { { cr, -sr, 0 }, { sr, cr, 0 }, { 0, 0, 1 } };
+    int i, j, k;
+    for (i = 0; i < 3; i++)
+        for (j = 0; j < 3; j++) {
+            R[i][j] = 0;
+            for (k = 0; k < 3; k++)
+                R[i][j] += Ry[i][k] * Rz[k][j];
+        }
+}
+
+/* The face frame's y is the mask's up (its grid's y) orthogonalised to the eye line, so
+ * posing commutes with what keeps that relation: a turn about the up axis, a roll of a
+ * face whose frame is the axes (the cylinder mask: y up, looking along z), a scale and a
+ * move. (A pitch does not commute, by design: posed_along_the_grids_up_when_pitched.) */
+static void pose_commutes_with_turns_about_the_up_rolls_and_scale(void **state)
 {
     test_rng rng = { 42 };
     const fsp_au_table *t = default_table();
@@ -224,7 +228,7 @@ static void pose_commutes_with_rotation_and_scale(void **state)
         double R[3][3], s = exp(test_rng_uniform(&rng, -3, 3)), tr[3];
         for (k = 0; k < 3; k++)
             tr[k] = test_rng_uniform(&rng, -10, 10);
-        random_rotation(&rng, R);
+        yaw_roll(R, test_rng_uniform(&rng, -3.14159, 3.14159), test_rng_uniform(&rng, -1.4, 1.4));
         cylinder_mask(&m);
         /* rotate and scale, then pose */
         a = m;
@@ -238,6 +242,96 @@ static void pose_commutes_with_rotation_and_scale(void **state)
                 for (k = 0; k < 3; k++)
                     assert_near(a.cp[r][c][k], b.cp[r][c][k], 1e-12 * (s + 10));
     }
+}
+
+static void matmul3(double o[3][3], double a[3][3], double b[3][3])
+{
+    int i, j, k;
+    for (i = 0; i < 3; i++)
+        for (j = 0; j < 3; j++) {
+            o[i][j] = 0;
+            for (k = 0; k < 3; k++)
+                o[i][j] += a[i][k] * b[k][j];
+        }
+}
+
+static void rot_x(double R[3][3], double a)
+{
+    double c = cos(a), s = sin(a);
+    double m[3][3] = { { 1, 0, 0 }, { 0, c, -s }, { 0, s, c } };
+    memcpy(R, m, sizeof m);
+}
+
+/* A face lying on its back in its grid (pitched 90 degrees, looking along the up) takes its
+ * four points' frame, which turns with the mask: posing commutes with rotations that keep
+ * it lying (75 degrees or more from the up): pitched by up to 13 degrees more or less,
+ * then turned about the up. A face frame that kept the grid's up would not commute with
+ * the pitch (posed_along_the_grids_up_when_pitched). */
+static void pose_commutes_with_any_rotation_of_a_face_lying_in_its_grid(void **state)
+{
+    test_rng rng = { 7 };
+    const fsp_au_table *t = default_table();
+    fsp_au_weights w = weights_of(t, "12L=0.8,1=0.5,26=0.3,45R=1,4=-0.2");
+    int trial, r, c, k;
+    (void)state;
+    for (trial = 0; trial < 10; trial++) {
+        fsp_mask m, a, b;
+        double lie[3][3], P[3][3], Y[3][3], R[3][3], zero[3] = { 0, 0, 0 }, tr[3] = { 1, -2, 3 };
+        double s = exp(test_rng_uniform(&rng, -2, 2));
+        cylinder_mask(&m);
+        rot_x(lie, -90 * 3.14159265358979323846 / 180);
+        rotate(lie, 1, zero, &m); /* looks along +y */
+        rot_x(P, test_rng_uniform(&rng, -13, 13) * 3.14159265358979323846 / 180);
+        yaw_roll(Y, test_rng_uniform(&rng, -3.14159, 3.14159), 0);
+        matmul3(R, Y, P);
+        a = m;
+        rotate(R, s, tr, &a);
+        assert_ok(fsp_facs_pose(&a, &a, t, &w), NULL);
+        assert_ok(fsp_facs_pose(&b, &m, t, &w), NULL);
+        rotate(R, s, tr, &b);
+        for (r = 0; r < FSP_MASK_ROWS; r++)
+            for (c = 0; c < FSP_MASK_COLS; c++)
+                for (k = 0; k < 3; k++)
+                    assert_near(a.cp[r][c][k], b.cp[r][c][k], 1e-12 * (s + 10));
+    }
+}
+
+/* The cylinder mask pitched 25 degrees about its eye line in its grid (the face looking
+ * down): its four points' y pitches with it, the face frame's stays the grid's up. An AU
+ * that moves one control point by (0.1, 0.2, 0.3) face-frame units moves it by that times
+ * the eye distance along the grid's x, y and z. */
+static void posed_along_the_grids_up_when_pitched(void **state)
+{
+    static const char text[] = "facespline-au 1\nau 1 test\ncp 4 7 0.1 0.2 0.3\n";
+    static fsp_au_table t;
+    fsp_au_weights w;
+    fsp_mask m, p;
+    fsp_frame f, old;
+    fsp_real pts[FSP_FEATURE_COUNT][3];
+    double P[3][3], zero[3] = { 0, 0, 0 }, e[3], unit, b = 25 * 3.14159265358979323846 / 180;
+    fsp_diag d;
+    int k;
+    (void)state;
+    assert_ok(fsp_au_table_read(&t, text, sizeof text - 1, &d), &d);
+    cylinder_mask(&m);
+    rot_x(P, b);
+    rotate(P, 1, zero, &m);
+    assert_ok(fsp_facs_frame(&f, &m), NULL);
+    expect_vec3(f.x, 1, 0, 0, 1e-15);
+    expect_vec3(f.y, 0, 1, 0, 1e-15);
+    expect_vec3(f.z, 0, 0, 1, 1e-15);
+    fsp_mask_feature_points(&m, pts);
+    assert_ok(fsp_frame_from_points(&old, (const fsp_real(*)[3])pts), NULL);
+    assert_true(old.y[2] > sin(b - 0.05) && old.y[2] < sin(b + 0.05)); /* pitched with it */
+    for (k = 0; k < 3; k++)
+        e[k] = m.cp[5][9][k] - m.cp[5][6][k];
+    unit = sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
+    fsp_au_weights_clear(&w);
+    w.w[0] = 1;
+    assert_ok(fsp_facs_pose(&p, &m, &t, &w), NULL);
+    expect_vec3((const fsp_real[3]){ p.cp[4][7][0] - m.cp[4][7][0], p.cp[4][7][1] - m.cp[4][7][1],
+                                     p.cp[4][7][2] - m.cp[4][7][2] },
+                0.1 * unit, 0.2 * unit, 0.3 * unit, 1e-14);
 }
 
 static void bilateral_au_equals_left_plus_right(void **state)
@@ -1001,7 +1095,9 @@ int main(void)
         cmocka_unit_test(default_expressions_use_the_prototype_aus),
         cmocka_unit_test(default_aus_move_only_their_documented_regions),
         cmocka_unit_test(intensity_zero_is_the_neutral_mask_bit_for_bit),
-        cmocka_unit_test(pose_commutes_with_rotation_and_scale),
+        cmocka_unit_test(pose_commutes_with_turns_about_the_up_rolls_and_scale),
+        cmocka_unit_test(pose_commutes_with_any_rotation_of_a_face_lying_in_its_grid),
+        cmocka_unit_test(posed_along_the_grids_up_when_pitched),
         cmocka_unit_test(bilateral_au_equals_left_plus_right),
         cmocka_unit_test(symmetric_mask_posed_with_a_bilateral_au_stays_symmetric),
         cmocka_unit_test(brow_aus_move_nothing_below_the_eye_row),

@@ -543,6 +543,155 @@ static void landmarks_check_rejects_two_points_closer_than_the_minimum_spacing(v
     assert_non_null(strstr(d.message, "right_eye and left_eye are 1e-06 samples apart"));
 }
 
+/* ---- the face frame with the grid's up ---- */
+
+#define DEG (3.14159265358979323846 / 180.0)
+
+/* The face of frame_of_a_front_facing_face_is_the_world_axes_with_the_eye_distance (its
+ * four points' y is (0, 1, 0)), turned by R = R_z(roll) R_x(pitch): pitched about the eye
+ * line (the face looking down for a positive pitch), then rolled about the view axis. */
+static void turned_face(fsp_real p[4][3], double pitch, double roll)
+{
+    static const fsp_real face[4][3] = { { -1, 1, 0 }, { 1, 1, 0 }, { -0.5, -1, 0 }, { 0.5, -1, 0 } };
+    double cp = cos(pitch), sp = sin(pitch), cr = cos(roll), sr = sin(roll);
+    int i;
+    for (i = 0; i < 4; i++) {
+        double x = face[i][0], y = cp * face[i][1] - sp * face[i][2], z = sp * face[i][1] + cp * face[i][2];
+        p[i][0] = cr * x - sr * y;
+        p[i][1] = sr * x + cr * y;
+        p[i][2] = z;
+    }
+}
+
+static void frame_up_is_the_grids_up_for_a_face_pitched_in_its_grid(void **state)
+{
+    /* Pitched by b about the eye line, the four points' y is (0, cos b, sin b); with the up
+     * (0, 1, 0), of any length, y is that up and z the view axis, origin and unit unchanged. */
+    static const double pitch[] = { -30, -10, 5, 20, 44 };
+    static const fsp_real up[3] = { 0, 2.5, 0 };
+    size_t i;
+    (void)state;
+    for (i = 0; i < sizeof pitch / sizeof pitch[0]; i++) {
+        fsp_real p[4][3];
+        fsp_frame f, old;
+        double b = pitch[i] * DEG;
+        turned_face(p, b, 0);
+        test_poison(&f, sizeof f);
+        assert_ok(fsp_frame_from_points_up(&f, (const fsp_real(*)[3])p, up), NULL);
+        assert_ok(fsp_frame_from_points(&old, (const fsp_real(*)[3])p), NULL);
+        expect_vec(f.x, 1, 0, 0, 1e-15);
+        expect_vec(f.y, 0, 1, 0, 1e-15);
+        expect_vec(f.z, 0, 0, 1, 1e-15);
+        expect_vec(f.origin, 0, 0, 0, 1e-15);
+        assert_near(f.unit, 2.0, 1e-15);
+        expect_orthonormal_right_handed(&f);
+        expect_vec(old.y, 0, cos(b), sin(b), 1e-15); /* the four points' y pitches with the face */
+    }
+}
+
+static void frame_up_follows_the_eyes_of_a_rolled_face(void **state)
+{
+    /* Pitched by 20 degrees and rolled by r: x is the eye line (cos r, sin r, 0), y the up
+     * without its part along x, cos r (-sin r, cos r, 0) normalised, z the view axis. */
+    static const double roll[] = { -60, -30, 15, 30, 80 };
+    static const fsp_real up[3] = { 0, 1, 0 };
+    size_t i;
+    (void)state;
+    for (i = 0; i < sizeof roll / sizeof roll[0]; i++) {
+        fsp_real p[4][3];
+        fsp_frame f;
+        double r = roll[i] * DEG;
+        turned_face(p, 20 * DEG, r);
+        assert_ok(fsp_frame_from_points_up(&f, (const fsp_real(*)[3])p, up), NULL);
+        expect_vec(f.x, cos(r), sin(r), 0, 1e-15);
+        expect_vec(f.y, -sin(r), cos(r), 0, 1e-14);
+        expect_vec(f.z, 0, 0, 1, 1e-14);
+        assert_near(f.unit, 2.0, 1e-14);
+        expect_orthonormal_right_handed(&f);
+    }
+}
+
+static void frame_up_turns_to_the_four_points_y_beyond_its_angles(void **state)
+{
+    /* Pitched by b, the four points' y is (0, cos b, sin b), b from the up. To 45 degrees y
+     * is the up; from 75 on it is the four points' y; between, it is turned from the up
+     * towards theirs by b (b - 45) / 30: by 30 degrees at b = 60. */
+    static const struct {
+        double pitch, want; /* degrees: the pitch of the face, y's turn from the up */
+    } cases[] = {
+        { 45, 0 }, { 60, 30 }, { -60, -30 }, { 75, 75 }, { 80, 80 }, { 90, 90 }, { -90, -90 },
+        { 120, 120 }, { 180, 180 },
+    };
+    static const fsp_real up[3] = { 0, 1, 0 };
+    size_t i;
+    (void)state;
+    for (i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        fsp_real p[4][3];
+        fsp_frame f;
+        double t = cases[i].want * DEG;
+        turned_face(p, cases[i].pitch * DEG, 0);
+        assert_ok(fsp_frame_from_points_up(&f, (const fsp_real(*)[3])p, up), NULL);
+        expect_vec(f.x, 1, 0, 0, 1e-15);
+        expect_vec(f.y, 0, cos(t), sin(t), 1e-12);
+        expect_vec(f.z, 0, -sin(t), cos(t), 1e-12);
+        expect_orthonormal_right_handed(&f);
+    }
+}
+
+static void frame_up_is_continuous_where_it_turns(void **state)
+{
+    /* either side of 45 and 75 degrees, 2e-7 degrees apart, y moves by about that much */
+    static const double at[] = { 45, 75, -45, -75 };
+    static const fsp_real up[3] = { 0, 1, 0 };
+    size_t i;
+    (void)state;
+    for (i = 0; i < sizeof at / sizeof at[0]; i++) {
+        fsp_real p[4][3];
+        fsp_frame a, b;
+        turned_face(p, (at[i] - 1e-7) * DEG, 0);
+        assert_ok(fsp_frame_from_points_up(&a, (const fsp_real(*)[3])p, up), NULL);
+        turned_face(p, (at[i] + 1e-7) * DEG, 0);
+        assert_ok(fsp_frame_from_points_up(&b, (const fsp_real(*)[3])p, up), NULL);
+        expect_vec(a.y, b.y[0], b.y[1], b.y[2], 2e-8);
+    }
+}
+
+static void frame_up_along_the_eye_line_or_none_gives_the_four_points_frame(void **state)
+{
+    /* a face rolled 90 degrees has its eye line along the up; an up of zero, NaN or infinity
+     * says nothing either: the frame is fsp_frame_from_points' to the bit */
+    static const fsp_real ups[][3] = { { 0, 1, 0 }, { 0, 0, 0 }, { 0, NAN, 0 }, { 0, INFINITY, 0 } };
+    static const double roll[] = { 90, 0, 0, 0 };
+    size_t i;
+    (void)state;
+    for (i = 0; i < sizeof ups / sizeof ups[0]; i++) {
+        fsp_real p[4][3];
+        fsp_frame f, old;
+        turned_face(p, 20 * DEG, roll[i] * DEG);
+        test_poison(&f, sizeof f);
+        assert_ok(fsp_frame_from_points_up(&f, (const fsp_real(*)[3])p, ups[i]), NULL);
+        assert_ok(fsp_frame_from_points(&old, (const fsp_real(*)[3])p), NULL);
+        assert_memory_equal(&f, &old, sizeof f);
+    }
+}
+
+static void frame_up_rejects_what_the_four_points_frame_rejects(void **state)
+{
+    static const fsp_real re[3] = { -1, 1, 0 }, rm[3] = { -0.5, -1, 0 }, lm[3] = { 0.5, -1, 0 },
+                          up[3] = { 0, 1, 0 };
+    fsp_real p[4][3];
+    fsp_frame f, ref;
+    (void)state;
+    test_poison(&f, sizeof f);
+    test_poison(&ref, sizeof ref);
+    frame_pts(p, re, re, rm, lm);
+    assert_int_equal(fsp_frame_from_points_up(&f, (const fsp_real(*)[3])p, up), FSP_E_DEGENERATE);
+    frame_pts(p, re, (const fsp_real[3]){ 1, 1, 0 }, (const fsp_real[3]){ -3, 1, 0 },
+              (const fsp_real[3]){ 5, 1, 0 });
+    assert_int_equal(fsp_frame_from_points_up(&f, (const fsp_real(*)[3])p, up), FSP_E_DEGENERATE);
+    assert_memory_equal(&f, &ref, sizeof f); /* untouched */
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -569,6 +718,12 @@ int main(void)
         cmocka_unit_test(frame_orthogonalises_y_against_the_eye_line),
         cmocka_unit_test(frame_vector_to_world_undoes_vector_to_local_for_random_faces),
         cmocka_unit_test(frame_rejects_coinciding_eyes_and_a_mouth_on_the_eye_line),
+        cmocka_unit_test(frame_up_is_the_grids_up_for_a_face_pitched_in_its_grid),
+        cmocka_unit_test(frame_up_follows_the_eyes_of_a_rolled_face),
+        cmocka_unit_test(frame_up_turns_to_the_four_points_y_beyond_its_angles),
+        cmocka_unit_test(frame_up_is_continuous_where_it_turns),
+        cmocka_unit_test(frame_up_along_the_eye_line_or_none_gives_the_four_points_frame),
+        cmocka_unit_test(frame_up_rejects_what_the_four_points_frame_rejects),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -63,6 +63,21 @@ typedef struct fsp_frame {
  * coincide or the mouth midpoint lies on the eye line. */
 fsp_result fsp_frame_from_points(fsp_frame *frame, const fsp_real p[FSP_FEATURE_COUNT][3]);
 
+/* Where the four points' y turns from the direction `up` to their own (degrees). */
+#define FSP_FRAME_UP_FULL 45.0
+#define FSP_FRAME_UP_NONE 75.0
+
+/* The frame of four points whose y is the direction `up` (any length) orthogonalised to
+ * x instead of the eye-to-mouth line: origin, x and unit as fsp_frame_from_points, z = x × y.
+ * The face's profile and a fitted mask's eye depth pitch the four points' y from face to
+ * face by some 15°, which an upright head's `up` does not do. Where the four points' y is
+ * more than FSP_FRAME_UP_FULL from that up (a turn about the eye line: a face lying back or
+ * face down in its coordinates) y turns towards the four points' y, continuously, and from
+ * FSP_FRAME_UP_NONE on it is theirs, as it is when `up` lies along the eye line (a head on
+ * its side) or is zero or not finite. FSP_E_DEGENERATE as fsp_frame_from_points. */
+fsp_result fsp_frame_from_points_up(fsp_frame *frame, const fsp_real p[FSP_FEATURE_COUNT][3],
+                                    const fsp_real up[3]);
+
 /* A displacement given in frame units and axes, as a world vector. */
 void fsp_frame_vector_to_world(const fsp_frame *frame, const fsp_real local[3], fsp_real world[3]);
 /* A world vector in frame units and axes. */
