@@ -5,8 +5,9 @@ expression shapes and writes the default AU table (data/share/default.fau).
 Run by hand (Debian's python3 + python3-numpy):
     /usr/bin/python3 tools/data/measure_ict_au.py ../shared/data/ict > data/share/default.fau
 
-Method. The ICT neutral face gives the face frame of DESIGN.md (eye centres = mean of the
-Multi-PIE landmarks 36-41 / 42-47, mouth corners = 48 / 54; unit = eye distance). Every
+Method. The ICT neutral face gives the face frame of fsp_facs_frame (eye centres = mean of
+the Multi-PIE landmarks 36-41 / 42-47, mouth corners = 48 / 54; x along the eye line, y the
+mesh's up orthogonalised to it, unit = eye distance: frame_y). Every
 skin vertex of the face (ICT vertices 0..9408) is given mask parameters (u, w) the way a
 pinned fit places them: w from the cylindrical angle about the vertical axis, u from the
 height, both linear so that the eyes land on (u, w) = (4, 5) / (4, 8) and the mouth
@@ -51,6 +52,30 @@ def basis(knots, n, t):
     return b[:n]
 
 
+def frame_y(x, eye_mouth, up):
+    """The face frame's y, as fsp_frame_from_points_up (src/landmark.c) makes it: the up
+    (the mesh's y, as a grid's) orthogonalised to the unit eye line x; where the four
+    points' y (eye midpoint minus mouth midpoint, orthogonalised) is more than 45 degrees
+    from it, turned towards theirs, and theirs from 75 degrees on."""
+    y4 = eye_mouth - eye_mouth.dot(x) * x
+    y4 /= np.linalg.norm(y4)
+    a = up - up.dot(x) * x
+    n = np.linalg.norm(a)
+    if not (n > 1e-9 * np.linalg.norm(up)) or not np.isfinite(n):
+        return y4
+    a /= n
+    c = float(np.clip(a.dot(y4), -1.0, 1.0))
+    phi = np.arccos(c)
+    full, none = np.radians(45.0), np.radians(75.0)
+    if phi >= none:
+        return y4
+    if phi <= full:
+        return a
+    turn = phi * (phi - full) / (none - full)
+    b = y4 - c * a
+    return np.cos(turn) * a + np.sin(turn) * b / np.linalg.norm(b)
+
+
 def load(path):
     v = []
     with open(path) as f:
@@ -71,9 +96,7 @@ def main():
     x = leye - reye
     unit = np.linalg.norm(x)
     x /= unit
-    up = (reye + leye) / 2 - (rmou + lmou) / 2
-    y = up - up.dot(x) * x
-    y /= np.linalg.norm(y)
+    y = frame_y(x, (reye + leye) / 2 - (rmou + lmou) / 2, np.array([0.0, 1.0, 0.0]))
     z = np.cross(x, y)
     R = np.stack([x, y, z])          # world -> frame axes
 
