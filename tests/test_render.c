@@ -292,25 +292,84 @@ static void moving_rows_changes_only_their_part_of_the_face(void **state)
     check_changes_in_half(&face, &upper, 0, 1, 20);
 }
 
-/* The same with the facs module's default table: AU12 acts on the lower half of the
- * face's box, AU1 on the upper half. Not strictly: the table's AU12 also lifts the cheek
- * points of row 7, whose basis functions reach up to the eyes' row (u = 4), a little
- * above the box's middle; AU1 moves row 4, which reaches down to u = 5. */
+/* Renders `base_mask` and `moved` (no holes) and checks that every changed pixel shows the
+ * surface on the side of the parameter line u = u0 it should: below that line's picture
+ * in its pixel column (lower = 1) or above it, a pixel of rounding allowed. The line's
+ * picture in a column is where the surface points S(u0, w), w across the mask, land in it:
+ * the highest of them (lower) or the lowest. */
+static void check_changes_beyond_u(const fsp_mask *base_mask, const fsp_mask *moved, double u0,
+                                   int lower, int min_changed)
+{
+    fsp_renderer *r = make(96, 96, FSP_PIXEL_U8, 0);
+    fsp_scene sc;
+    unsigned char *base, *mv;
+    int bound[96], x, y, changed = 0, wrong = 0, i;
+    scene_of(&sc, base_mask);
+    sc.no_holes = 1;
+    for (x = 0; x < 96; x++)
+        bound[x] = lower ? 96 : -1;
+    for (i = 0; i <= 1300; i++) {
+        fsp_real p[FSP_MASK_DIM];
+        fsp_mask_eval(base_mask, u0, FSP_MASK_WMAX * i / 1300.0, p, NULL, NULL);
+        pixel_of(&sc, 96, 96, p, &x, &y);
+        if (x >= 0 && x < 96)
+            bound[x] = lower ? (y < bound[x] ? y : bound[x]) : (y > bound[x] ? y : bound[x]);
+    }
+    base = draw8(r, &sc, 96, 96);
+    sc.mask = moved;
+    mv = draw8(r, &sc, 96, 96);
+    for (y = 0; y < 96; y++)
+        for (x = 0; x < 96; x++) {
+            size_t o = 4 * (size_t)(y * 96 + x);
+            if (memcmp(base + o, mv + o, 4) == 0)
+                continue;
+            changed++;
+            if (lower ? y < bound[x] - 1 : y > bound[x] + 1)
+                wrong++;
+        }
+    if (wrong)
+        print_message("%d of %d changed pixels lie %s the line u = %g\n", wrong, changed,
+                      lower ? "above" : "below", u0);
+    assert_int_equal(wrong, 0);
+    assert_true(changed >= min_changed);
+    free(base);
+    free(mv);
+    fsp_renderer_destroy(r);
+}
+
+/* The same with the facs module's default table, from the B-spline supports: row r of
+ * control points acts on u in [r - 3, r + 1], so AU12, which moves rows 7..10, changes no
+ * pixel above the line u = 4 (the eyes' row), and AU1, rows 1..4, none below u = 5. (The
+ * table's AU12 lifts the cheek points of row 7, which reach above the middle of the face's
+ * box; how far it shows in a front view depends on the face frame's y, the grid's up.) */
 static void posing_au12_and_au1_changes_only_their_half(void **state)
 {
     static fsp_au_table table;
     static fsp_mask posed;
     fsp_au_weights w;
+    int a, j, lo, hi;
     (void)state;
     assert_ok(fsp_au_table_default(&table), NULL);
+    for (a = 0; a < table.nau; a++) {
+        if (strcmp(table.au[a].id, "12L") && strcmp(table.au[a].id, "12R") && strcmp(table.au[a].id, "1"))
+            continue;
+        for (lo = 99, hi = -1, j = 0; j < table.au[a].ncp; j++) {
+            lo = table.au[a].cp[j].row < lo ? table.au[a].cp[j].row : lo;
+            hi = table.au[a].cp[j].row > hi ? table.au[a].cp[j].row : hi;
+        }
+        if (table.au[a].id[0] == '1' && table.au[a].id[1] == '2')
+            assert_true(lo == 7 && hi == 10);
+        else
+            assert_true(lo == 1 && hi == 4);
+    }
     fsp_au_weights_clear(&w);
     assert_ok(fsp_au_weights_add(&w, &table, "12", 1.0), NULL);
     assert_ok(fsp_facs_pose(&posed, &face, &table, &w), NULL);
-    check_changes_in_half(&face, &posed, 1, 0, 50);
+    check_changes_beyond_u(&face, &posed, 4.0, 1, 50);
     fsp_au_weights_clear(&w);
     assert_ok(fsp_au_weights_add(&w, &table, "1", 1.0), NULL);
     assert_ok(fsp_facs_pose(&posed, &face, &table, &w), NULL);
-    check_changes_in_half(&face, &posed, 0, 0, 20);
+    check_changes_beyond_u(&face, &posed, 5.0, 0, 20);
 }
 
 static void trim_raster_agrees_with_the_core_point_in_polygon_test(void **state)
