@@ -3,8 +3,9 @@
  *
  * An action unit (AU) moves a few control points of the 13 x 16 mask. Its displacements are
  * stored in the face frame of the mask (fsp_frame: origin the centroid of the four
- * characteristic control points, x from the right eye to the left eye, y up, z out of the
- * face, unit the distance between the eyes), so one table animates every fitted face:
+ * characteristic control points, x from the right eye to the left eye, y the mask's up
+ * axis orthogonalised to x, z out of the face, unit the distance between the eyes;
+ * fsp_facs_frame), so one table animates every fitted face:
  *
  *     posed(r, c) = neutral(r, c) + sum over AUs a of  weight(a) * frame_to_world(d_a(r, c))
  *
@@ -78,7 +79,7 @@ typedef struct fsp_au_weights {
 
 /* The largest displacement component, in face-frame units (eye distances), a table may
  * give one control point: an expression moves skin by a fraction of an eye distance (the
- * largest component of the shipped tables is 0.77 in default.fau, 0.48 in the learned
+ * largest component of the shipped tables is 0.80 in default.fau, 0.61 in the learned
  * ict.fau), and the bound keeps every posed control point, at FSP_AU_MAX_INTENSITY for
  * every AU, finite as a float, which export needs. */
 #define FSP_AU_MAX_DISPLACEMENT 100
@@ -152,8 +153,16 @@ fsp_result fsp_au_weights_parse(fsp_au_weights *weights, const fsp_au_table *tab
  *   45L/45R eyeBlinkLeft/Right */
 const char *fsp_au_arkit_name(const char *id);
 
-/* The face frame of a mask: fsp_frame_from_points of its four characteristic control
- * points. FSP_E_DEGENERATE when they do not span a frame. */
+/* The face frame of a mask: fsp_frame_from_points_up of its four characteristic control
+ * points with the up (0, 1, 0). A mask's coordinates are its grid's, and a grid is upright:
+ * y up, x to the subject's left, z toward the face (the head frame, facespline-formats(5)),
+ * so y is the grid's up orthogonalised to the eye line: it does not pitch with the face's
+ * profile or the fitted mask's eye depth, as the eye-to-mouth line does. A face lying in
+ * its grid (its eye-to-mouth line more than FSP_FRAME_UP_FULL from the up, about the eye
+ * line) or on its side (the eye line along the up) takes its four points' y instead, from
+ * FSP_FRAME_UP_NONE fully. Every caller poses in this frame: au learn's table, pose,
+ * animate, export's morph targets and an engine's fsp_facs_pose. FSP_E_DEGENERATE when the
+ * points do not span a frame. */
 fsp_result fsp_facs_frame(fsp_frame *frame, const fsp_mask *mask);
 
 /* The displacement of every control point (world units, x y z) for `weights`, in the

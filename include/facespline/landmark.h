@@ -51,8 +51,9 @@ fsp_result fsp_landmarks_write(const fsp_landmarks *lm, fsp_sink_fn sink, void *
 fsp_result fsp_landmarks_check(const fsp_landmarks *lm, int rows, int cols, fsp_diag *diag);
 
 /* The face frame: origin the centroid of the four characteristic points; x from the right
- * eye to the left eye; y up (eye midpoint minus mouth midpoint, orthogonalised to x);
- * z = x × y, out of the face; `unit` the distance between the eye centres. */
+ * eye to the left eye; y up, orthogonalised to x (fsp_frame_from_points: the eye midpoint
+ * minus the mouth midpoint; fsp_frame_from_points_up, what fsp_facs_frame takes: a given up
+ * axis); z = x × y, out of the face; `unit` the distance between the eye centres. */
 typedef struct fsp_frame {
     fsp_real origin[3];
     fsp_real x[3], y[3], z[3];
