@@ -154,8 +154,8 @@ fsp_result fsp_au_weights_parse(fsp_au_weights *weights, const fsp_au_table *tab
 const char *fsp_au_arkit_name(const char *id);
 
 /* The face frame of a mask: fsp_frame_from_points_up of its four characteristic control
- * points with the up (0, 1, 0). A mask's coordinates are its grid's, and a grid is upright:
- * y up, x to the subject's left, z toward the face (the head frame, facespline-formats(5)),
+ * points with the up (0, 1, 0). A mask's coordinates are its grid's, and a grid is upright,
+ * y up (the head frame: x to the subject's left, z toward the face; facespline-formats(5)),
  * so y is the grid's up orthogonalised to the eye line: it does not pitch with the face's
  * profile or the fitted mask's eye depth, as the eye-to-mouth line does. A face lying in
  * its grid (its eye-to-mouth line more than FSP_FRAME_UP_FULL from the up, about the eye
