@@ -71,9 +71,10 @@ fsp_result fsp_frame_from_points(fsp_frame *frame, const fsp_real p[FSP_FEATURE_
 /* The frame of four points whose y is the direction `up` (any length) orthogonalised to
  * x instead of the eye-to-mouth line: origin, x and unit as fsp_frame_from_points, z = x × y.
  * The face's profile and a fitted mask's eye depth pitch the four points' y from face to
- * face by some 15°, which an upright head's `up` does not do. Where the four points' y is
- * more than FSP_FRAME_UP_FULL from that up (a turn about the eye line: a face lying back or
- * face down in its coordinates) y turns towards the four points' y, continuously, and from
+ * face (by up to 19 degrees between ICT-FaceKit heads), which an upright head's `up` does
+ * not do. Where the four points' y is an angle phi beyond FSP_FRAME_UP_FULL from that up (a
+ * turn about the eye line: a face lying back or face down in its coordinates) y is the up
+ * turned towards it by phi (phi - FULL) / (NONE - FULL), continuously, and from
  * FSP_FRAME_UP_NONE on it is theirs, as it is when `up` lies along the eye line (a head on
  * its side) or is zero or not finite. FSP_E_DEGENERATE as fsp_frame_from_points. */
 fsp_result fsp_frame_from_points_up(fsp_frame *frame, const fsp_real p[FSP_FEATURE_COUNT][3],
