@@ -9,11 +9,13 @@
 #include "commands.h"
 #include "detect.h"
 #include "files.h"
+#include "fit_mouth.h"
 #include "fit_refine.h"
 #include "heatmap.h"
 #include "image.h"
 #include "import.h"
 #include "render_job.h"
+#include "template.h"
 #include "tool.h"
 
 /* The value of option argv[*i] (advancing *i), or NULL with a usage message. */
@@ -141,6 +143,7 @@ int cmd_synth(int argc, char **argv)
 
 typedef struct fit_opts {
     const char *scan, *mask, *out, *landmarks, *texture, *texture_out;
+    const char *template_path, *template_out; /* --template, --write-template */
     fsp_param_kind param;
     int param_given, corrections, corrections_given, json, quiet;
     double smooth, hold;
@@ -169,6 +172,9 @@ static fit_points g_points;
 /* What the import of a mesh found (for --json). */
 static tool_import_info g_import;
 static int g_imported;
+
+/* The mouth trim the written mask has (fit_mouth.h). */
+static fit_mouth_report g_mouth;
 
 /* v as a JSON number when known, else null. */
 static void json_number_or_null(int known, double v)
@@ -311,6 +317,7 @@ static void print_report(const fit_opts *o, const fsp_fit_report *rep, double ms
                 printf("}");
             }
             printf("], \"ms\": %.4f", ms);
+            fit_mouth_print(1, &g_mouth);
             fit_refine_print(1, g_base_errors);
         }
         printf("}\n");
@@ -340,6 +347,7 @@ static void print_report(const fit_opts *o, const fsp_fit_report *rep, double ms
             printf("  round %d    rms %.6g  rms_closest %.6g  max_closest %.6g\n", k,
                    rep->round[k].rms, rep->round[k].rms_closest, rep->round[k].max_closest);
         printf("ms           %.3f   (assembling and solving, corrections included)\n", ms);
+        fit_mouth_print(0, &g_mouth);
         fit_refine_print(0, g_base_errors);
     }
 }
@@ -347,14 +355,16 @@ static void print_report(const fit_opts *o, const fsp_fit_report *rep, double ms
 static int usage_fit(FILE *f, int eval)
 {
     if (eval)
-        fprintf(f, "usage: facerender eval MASK.fsm SCAN.fsg [--param equidistant|chord|pinned]\n"
+        fprintf(f, "usage: facerender eval MASK.fsm SCAN.fsg [--param equidistant|chord|pinned|registered]\n"
+                   "                       [--template FILE.fst]\n"
                    "                       [--landmarks FILE.fsl] [--json]\n"
                    "                       [--heatmap OUT.png [--heatmap-max D]] [--quiet]\n"
                    "--heatmap draws each sample's distance to the mask on the scan, 0 (violet) to D\n"
                    "(yellow) in the scan's units; D defaults to the 99th percentile of the distances.\n");
     else
-        fprintf(f, "usage: facerender fit SCAN.fsg|MESH -o MASK.fsm [--param equidistant|chord|pinned]\n"
+        fprintf(f, "usage: facerender fit SCAN.fsg|MESH -o MASK.fsm [--param equidistant|chord|pinned|registered]\n"
                    "                      [--landmarks FILE.fsl] [--correct N] [--path auto|separable|general]\n"
+                   "                      [--param registered --template FILE.fst] [--write-template FILE.fst]\n"
                    "                      [--smooth auto|LAMBDA] [--hold RADIUS]\n"
                    "                      [--texture IMAGE | --texture-out IMAGE.png] [--json]\n"
                    "                      [--region auto|whole|R0:R1,C0:C1] [--rows R] [--cols C]\n"
@@ -366,7 +376,11 @@ static int usage_fit(FILE *f, int eval)
                    "--correct says otherwise. --smooth auto (the default) fits without the smoothness\n"
                    "term when the data decide every control point, with lambda %g where they do not,\n"
                    "and refuses a fit the data decide too little; --smooth LAMBDA insists, --smooth 0\n"
-                   "turns the term off (gaps then fail).\n%s\n", FSP_FIT_SMOOTH_DEFAULT, tool_detector_help());
+                   "turns the term off (gaps then fail).\n"
+                   "--param registered: the pinned parameters corrected by registering the head to\n"
+                   "--template FILE.fst (data/share/ict.fst: the ICT-FaceKit generic head), so that\n"
+                   "brows, lids, nose and chin land where they do on it; --write-template FILE.fst\n"
+                   "writes a pinned fit's head as a template.\n%s\n", FSP_FIT_SMOOTH_DEFAULT, tool_detector_help());
     return f == stdout ? TOOL_EXIT_OK : TOOL_EXIT_USAGE;
 }
 
@@ -449,10 +463,16 @@ static int parse_fit_args(fit_opts *o, int argc, char **argv, int eval)
             if (!(v = value(argc, argv, &i)))
                 return TOOL_EXIT_USAGE;
             if (fsp_param_kind_parse(v, &o->param) != FSP_OK) {
-                tool_error("--param: '%s' is not one of equidistant, chord, pinned", v);
+                tool_error("--param: '%s' is not one of equidistant, chord, pinned, registered", v);
                 return TOOL_EXIT_USAGE;
             }
             o->param_given = 1;
+        } else if (!strcmp(a, "--template")) {
+            if (!(o->template_path = value(argc, argv, &i)))
+                return TOOL_EXIT_USAGE;
+        } else if (!strcmp(a, "--write-template") && !eval) {
+            if (!(o->template_out = value(argc, argv, &i)))
+                return TOOL_EXIT_USAGE;
         } else if (!strcmp(a, "--correct") && !eval) {
             if (!(v = value(argc, argv, &i)))
                 return TOOL_EXIT_USAGE;
@@ -533,8 +553,20 @@ static int parse_fit_args(fit_opts *o, int argc, char **argv, int eval)
     if (!o->param_given)
         o->param = o->landmarks || o->mesh ? FSP_PARAM_PINNED : FSP_PARAM_EQUIDISTANT;
     /* Correction keeps the pinning and costs a few general fits: on for pinned fits. */
-    if (!o->corrections_given && o->param == FSP_PARAM_PINNED)
+    if (!o->corrections_given && (o->param == FSP_PARAM_PINNED || o->param == FSP_PARAM_REGISTERED))
         o->corrections = FIT_PINNED_CORRECTIONS;
+    if (o->param == FSP_PARAM_REGISTERED && !o->template_path) {
+        tool_error("--param registered needs --template FILE.fst (the shipped one: data/share/ict.fst)");
+        return TOOL_EXIT_USAGE;
+    }
+    if (o->template_path && o->param != FSP_PARAM_REGISTERED) {
+        tool_error("--template: applies to --param registered only");
+        return TOOL_EXIT_USAGE;
+    }
+    if (o->template_out && o->param != FSP_PARAM_PINNED) {
+        tool_error("--write-template: writes the template of a pinned fit (--param pinned)");
+        return TOOL_EXIT_USAGE;
+    }
     if (o->mesh) {
         /* The mesh's texture colours the scan; the mask gets the scan's colours. */
         o->import.texture = o->texture;
@@ -544,9 +576,9 @@ static int parse_fit_args(fit_opts *o, int argc, char **argv, int eval)
         tool_error("fit: --texture and --texture-out exclude each other");
         return TOOL_EXIT_USAGE;
     }
-    o->detect = o->param == FSP_PARAM_PINNED && !o->landmarks;
+    o->detect = (o->param == FSP_PARAM_PINNED || o->param == FSP_PARAM_REGISTERED) && !o->landmarks;
     if (o->detect && eval) {
-        tool_error("--param pinned needs --landmarks FILE.fsl");
+        tool_error("--param %s needs --landmarks FILE.fsl", fsp_param_kind_name(o->param));
         return TOOL_EXIT_USAGE;
     }
     return 0;
@@ -599,6 +631,53 @@ static void locate_points(fit_points *p, const fsp_mask *mask, const fsp_scan *s
     }
 }
 
+static fsp_register_report g_register;
+
+static fsp_result write_tpl(const void *t, fsp_sink_fn sink, void *user)
+{
+    return fsp_template_write(t, sink, user);
+}
+
+/* --write-template: the scan's features under its pinned parameters. */
+static int write_template(const fit_opts *o, const fsp_landmarks *lm)
+{
+    static fsp_template tpl;
+    fsp_diag diag = { 0, 0, -1, "", "" };
+    size_t size = fsp_register_workspace_size(g_scan->rows, g_scan->cols);
+    void *work = malloc(size);
+    fsp_result r;
+    if (!work) {
+        tool_error("out of memory");
+        return -1;
+    }
+    r = fsp_template_from_scan(&tpl, g_scan, g_params, lm, work, size, &diag);
+    free(work);
+    if (r != FSP_OK) {
+        tool_report(o->scan, r, &diag);
+        return -1;
+    }
+    return tool_save(o->template_out, write_tpl, &tpl);
+}
+
+/* The 68 points the mouth trim follows: this fit's detection's when it has them, else the
+ * import's (its coarse grid's, in the same head frame), else none. */
+static const tool_detection *mouth_points(const fit_opts *o)
+{
+    const tool_detection *d = o->detect ? tool_detect_last() : NULL;
+    if (d && d->has68 && d->used == TOOL_DETECTOR_DLIB)
+        return d;
+    return g_imported && g_import.have_landmarks ? &g_import.coarse_det : NULL;
+}
+
+/* Whether the mouth is open: a mesh's import decided it (and cut the cavity then); a grid
+ * given as a file by this fit's detection, by the same rule. */
+static int mouth_open(const fit_opts *o)
+{
+    if (o->mesh)
+        return g_imported && g_import.mouth_open;
+    return tool_mouth_open(o->detect ? tool_detect_last() : NULL, NULL, NULL);
+}
+
 /* Parameters for the loaded scan as the options say; 0 on success. */
 static int make_params(const fit_opts *o)
 {
@@ -607,15 +686,23 @@ static int make_params(const fit_opts *o)
     fsp_landmarks lm;
     if (!(g_params = tool_params_new(g_scan->rows, g_scan->cols)))
         return -1;
-    if (o->param == FSP_PARAM_PINNED) {
+    if (o->param == FSP_PARAM_PINNED || o->param == FSP_PARAM_REGISTERED) {
         if (o->detect ? tool_detect_landmarks(&lm, g_scan, o->scan, tool_import_hint(&o->import, o->mesh)) != 0
                       : tool_load_landmarks(&lm, o->landmarks) != 0)
             return -1;
-        r = fsp_param_pinned(g_params, g_scan, &lm, &diag);
-        if (r != FSP_OK) {
-            tool_report(o->detect ? o->scan : o->landmarks, r, &diag);
-            return -1;
+        if (o->param == FSP_PARAM_REGISTERED) {
+            if (tool_param_registered(g_params, g_scan, &lm, o->template_path, NULL, &g_register,
+                                      o->detect ? o->scan : o->landmarks) != 0)
+                return -1;
+        } else {
+            r = fsp_param_pinned(g_params, g_scan, &lm, &diag);
+            if (r != FSP_OK) {
+                tool_report(o->detect ? o->scan : o->landmarks, r, &diag);
+                return -1;
+            }
         }
+        if (o->template_out && write_template(o, &lm) != 0)
+            return -1;
         g_points.have = 1;
         g_points.lm = lm;
         return 0;
@@ -949,6 +1036,10 @@ int cmd_fit(int argc, char **argv)
      * the corrected ones jump between the valley's sides and the overlays fold (measured
      * with refinebench --corrected: eyes 0.51 -> 0.76 of the unrefined error, 26 overlays
      * left folded on 21 heads). */
+    /* An open mouth's hole follows its inner lips on the fitted surface, before the
+     * refinement, which leaves the samples inside the trims out of its rectangles. */
+    if (r == FSP_OK)
+        fit_mouth_trim(&mask, mouth_points(&o), mouth_open(&o), &g_mouth);
     st = r == FSP_OK ? fit_refine_run(&o.refine, &mask, g_scan, g_params, o.scan) : -1;
     if (r == FSP_OK)
         tool_time_mark("fit: refined");
