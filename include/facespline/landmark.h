@@ -51,8 +51,9 @@ fsp_result fsp_landmarks_write(const fsp_landmarks *lm, fsp_sink_fn sink, void *
 fsp_result fsp_landmarks_check(const fsp_landmarks *lm, int rows, int cols, fsp_diag *diag);
 
 /* The face frame: origin the centroid of the four characteristic points; x from the right
- * eye to the left eye; y up (eye midpoint minus mouth midpoint, orthogonalised to x);
- * z = x × y, out of the face; `unit` the distance between the eye centres. */
+ * eye to the left eye; y up, orthogonalised to x (fsp_frame_from_points: the eye midpoint
+ * minus the mouth midpoint; fsp_frame_from_points_up, what fsp_facs_frame takes: a given up
+ * axis); z = x × y, out of the face; `unit` the distance between the eye centres. */
 typedef struct fsp_frame {
     fsp_real origin[3];
     fsp_real x[3], y[3], z[3];
@@ -62,6 +63,22 @@ typedef struct fsp_frame {
 /* The frame of four points p[FSP_FEATURE_COUNT][3]. FSP_E_DEGENERATE when the eyes
  * coincide or the mouth midpoint lies on the eye line. */
 fsp_result fsp_frame_from_points(fsp_frame *frame, const fsp_real p[FSP_FEATURE_COUNT][3]);
+
+/* Where the four points' y turns from the direction `up` to their own (degrees). */
+#define FSP_FRAME_UP_FULL 45.0
+#define FSP_FRAME_UP_NONE 75.0
+
+/* The frame of four points whose y is the direction `up` (any length) orthogonalised to
+ * x instead of the eye-to-mouth line: origin, x and unit as fsp_frame_from_points, z = x × y.
+ * The face's profile and a fitted mask's eye depth pitch the four points' y from face to
+ * face (by up to 19 degrees between ICT-FaceKit heads), which an upright head's `up` does
+ * not do. Where the four points' y is an angle phi beyond FSP_FRAME_UP_FULL from that up (a
+ * turn about the eye line: a face lying back or face down in its coordinates) y is the up
+ * turned towards it by phi (phi - FULL) / (NONE - FULL), continuously, and from
+ * FSP_FRAME_UP_NONE on it is theirs, as it is when `up` lies along the eye line (a head on
+ * its side) or is zero or not finite. FSP_E_DEGENERATE as fsp_frame_from_points. */
+fsp_result fsp_frame_from_points_up(fsp_frame *frame, const fsp_real p[FSP_FEATURE_COUNT][3],
+                                    const fsp_real up[3]);
 
 /* A displacement given in frame units and axes, as a world vector. */
 void fsp_frame_vector_to_world(const fsp_frame *frame, const fsp_real local[3], fsp_real world[3]);
