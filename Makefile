@@ -87,9 +87,11 @@ $(B)/obj/%.o: %.cc $(B)/flags
 $(B)/obj/tools/features/detect.o: OUT_CFLAGS += $(DLIB_CFLAGS)
 # dlib's face detector serialised once here (tools/data/gen_face_detector.cc): reading the
 # bytes takes milliseconds where dlib's own decompression takes 0.3 s of CPU at each start.
+# The generator runs once: built with -O0 and no debug information (6.6 s of CPU and a
+# 0.5 s run, against 9.8 s and 0.3 s with -O2 -g), it writes the same bytes.
 $(B)/gen/face_detector.inc: tools/data/gen_face_detector.cc $(B)/flags
 	@mkdir -p $(@D)
-	$(CXX) $(CXXFLAGS) $(DLIB_PKG_CFLAGS) $< -o $(B)/gen/gen_face_detector $(DLIB_LIBS)
+	$(CXX) -O0 -Wall -Wextra $(DLIB_PKG_CFLAGS) $< -o $(B)/gen/gen_face_detector $(DLIB_LIBS)
 	$(B)/gen/gen_face_detector >$@.tmp && mv $@.tmp $@
 # FACE_INC is where dlib_detect.cc finds it: the sanitizer pass takes check-build's (the
 # same bytes: the detector's data, whatever the flags) rather than compiling the generator
@@ -209,8 +211,13 @@ check:
 check_log = mkdir -p $(B)/check && t0=$$(date +%s) && ( $(1) ) >$(B)/check/$@.log 2>&1; st=$$?; \
   echo $$(( $$(date +%s) - t0 )) >$(B)/check/$@.time; cat $(B)/check/$@.log; exit $$st
 
+# make check's builds take G=-g1 (config.mk): line tables, so valgrind's and the
+# sanitizers' reports keep their files and lines, without the variable records nothing in
+# the checks reads (the same code: -g does not change it); from scratch this build took 66 s
+# of CPU where -g took 75. check-static's install and no-dlib build, check-vecext and
+# `make memcheck` pass the same, so none of them rebuilds for other flags.
 check-build:
-	$(MAKE) WERROR=-Werror tests
+	$(MAKE) WERROR=-Werror G=-g1 tests
 check-tests: check-build
 	@$(call check_log,sh tests/run.sh $(B) $(JOBS))
 check-clip-simd: check-build
@@ -225,13 +232,15 @@ check-static: check-build
 	  sh tests/check_test_deps.sh "$(MAKE)"; \
 	  sh tests/check_man.sh man/*.[0-9]; \
 	  sh tests/check_links.sh README.md docs/*.md; \
-	  sh tests/check_install.sh "$(MAKE) WERROR=-Werror"; \
-	  sh tests/check_nodlib.sh "$(MAKE) WERROR=-Werror" $(B); \
+	  sh tests/check_install.sh "$(MAKE) WERROR=-Werror G=-g1"; \
+	  sh tests/check_nodlib.sh "$(MAKE) WERROR=-Werror G=-g1" $(B); \
 	  echo "static checks passed: headers; symbols; exports; test deps; man pages; links; install; no-dlib build")
 # The sanitizer build is its own folder; it takes only dlib's serialised detector from
-# check-build's (FACE_INC above).
+# check-build's (FACE_INC above). -g1 (line tables, no variable records): the reports keep
+# their files and lines, UBSan's come from the instrumentation itself, and the build takes
+# 91 s of CPU where -g took 114 (the dlib wrapper 31 s where it took 42).
 check-san: check-build
-	$(MAKE) B=$(B)/san WERROR=-Werror EXTRA="$(SANFLAGS) -DFSP_NO_VECTOR_EXT" OPT="-O1 -g" \
+	$(MAKE) B=$(B)/san WERROR=-Werror EXTRA="$(SANFLAGS) -DFSP_NO_VECTOR_EXT" OPT="-O1 -g1" \
 	  $(if $(FEATXX_SRC),FACE_INC=$(B)/gen/face_detector.inc) run-progs
 	@$(call check_log,FSP_SANITIZED=1 sh tests/run.sh $(B)/san $(JOBS))
 
@@ -241,7 +250,7 @@ check-san: check-build
 # only), in its own folder.
 VECEXT_TESTS = test_tess test_mask test_bspline test_clip test_clip_counts test_facs test_anim
 check-vecext:
-	$(MAKE) B=$(B)/vecext WERROR=-Werror EXTRA="-DFSP_NO_SSE -DFSP_NO_AVX2" $(VECEXT_TESTS:%=$(B)/vecext/%)
+	$(MAKE) B=$(B)/vecext WERROR=-Werror G=-g1 EXTRA="-DFSP_NO_SSE -DFSP_NO_AVX2" $(VECEXT_TESTS:%=$(B)/vecext/%)
 	@$(call check_log,RUN_ONLY="$(VECEXT_TESTS)" sh tests/run.sh $(B)/vecext $(JOBS))
 
 # `make core`: libfacespline.a alone (libc and libm only), e.g. with a cross compiler:
@@ -251,7 +260,7 @@ core: $(CORE_LIB)
 # `make memcheck`: the subset of CLI runs of tests/memcheck.sh under valgrind (skipped
 # when valgrind is not installed); `make check` runs it too.
 memcheck:
-	$(MAKE) WERROR=-Werror $(FACERENDER) $(B)/clipbench
+	$(MAKE) WERROR=-Werror G=-g1 $(FACERENDER) $(B)/clipbench
 	sh tests/memcheck.sh $(B)
 
 # `make coverage`: the suite on a gcov build in $(B)/cov; the last line is the line

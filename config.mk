@@ -12,7 +12,10 @@ PKG_CONFIG = pkg-config
 # Warnings of STYLE.md; `make check` adds -Werror.
 WARN = -std=c99 -Wall -Wextra -Wpedantic -Wshadow -Wconversion \
        -Wstrict-prototypes -Wmissing-prototypes
-OPT = -O2 -g
+# G: the debug information (make check builds with G=-g1, line tables only: the reports
+# keep their files and lines, and the build takes less CPU).
+G = -g
+OPT = -O2 $(G)
 CFLAGS = $(OPT) $(WARN)
 CPPFLAGS = -Iinclude
 LDFLAGS =
