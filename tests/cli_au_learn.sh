@@ -99,8 +99,11 @@ for m in rays topology; do
 done
 # No --sample: the default is topology, the table byte for byte the one --sample topology
 # writes (and not the rays' table, which differs in its low digits: checked, so the
-# comparison can tell the two apart).
-if $FR au learn --neutral $N $S --shape "5=$T/up.obj" -o "$T/up-default.fau" >"$T/out" 2>"$T/err"; then
+# comparison can tell the two apart). (A comparison of tables the runs above make on the
+# same path: the plain pass's check, as are the defaults and the frame below.)
+if [ -n "$FSP_SANITIZED" ]; then
+  skip "default_sampling_is_topology (the plain pass's check)"
+elif $FR au learn --neutral $N $S --shape "5=$T/up.obj" -o "$T/up-default.fau" >"$T/out" 2>"$T/err"; then
   grep -q ', topology sampling$' "$T/out" && cmp -s "$T/up-default.fau" "$T/up-topology.fau" &&
     ! cmp -s "$T/up-rays.fau" "$T/up-topology.fau" && ok default_sampling_is_topology || { no default_sampling_is_topology; cat "$T/out"; }
 else
@@ -159,6 +162,13 @@ done
 # (not fit's auto, nor the 0.01 of before): the table byte for byte the one --smooth 0.1 writes,
 # and not auto's or 0.01's, which differ on this field (checked, so the comparison can tell
 # them apart).
+if [ -n "$FSP_SANITIZED" ]; then
+  # (--smooth auto's own path, the weight left off where the data decide a control point,
+  # still runs here; 0.1, 0.01 and 10 take the path the runs above take)
+  check smooth_auto_learns $FR au learn --neutral $N $S --smooth auto --shape "5=$T/lin.obj" -o "$T/lin-sauto.fau"
+  skip "default_smoothness_is_0.1 (the plain pass's check)"
+  skip "neutral_frame_does_not_follow_smooth (the plain pass's check)"
+else
 for v in default 0.1 0.01 auto; do
   a=""; [ "$v" = default ] || a="--smooth $v"
   # shellcheck disable=SC2086
@@ -175,6 +185,7 @@ done
 e1=$(sed -n 's/.*eye distance \([0-9.e+-]*\),.*/\1/p' "$T/lin-s0.01.out")
 e2=$($FR au learn --neutral $N $S --smooth 10 --shape "5=$T/lin.obj" -o "$T/e2.fau" 2>&1 | sed -n 's/.*eye distance \([0-9.e+-]*\),.*/\1/p')
 [ -n "$e1" ] && [ "$e1" = "$e2" ] && ok neutral_frame_does_not_follow_smooth || { no neutral_frame_does_not_follow_smooth; echo "  eye distance $e1 at 0.01, $e2 at 10"; }
+fi
 
 # ---- the ICT-FaceKit meshes ----
 D=${FSP_SHARED_DATA:-}

@@ -191,19 +191,24 @@ expect a_binary_ply_fault_names_the_face 1 "deep.ply: face: face 1234: vertex in
   $FR import "$T/deep.ply" -o "$T/d.fsg"
 grep -q 'deep.ply:[0-9]' "$T/err" && no a_binary_ply_fault_cites_no_line || ok a_binary_ply_fault_cites_no_line
 # A mesh with no face on it: --region whole failing does not suggest --region whole.
+# The hints are the tools' and follow the refusal, whichever detector refused: the sanitizer
+# pass takes the geometric one (dlib searching a non-face's eight views costs 7 s of CPU a
+# run there; its refusal of a non-face runs under the sanitizers in test_detect's blob and
+# cli_landmarks' plane).
+GB=""; [ -n "$FSP_SANITIZED" ] && GB="--detector geometric"
 awk 'BEGIN { pi = 3.14159265; R = 20; C = 40
   for (i = 0; i <= R; i++) for (j = 0; j < C; j++) { t = pi * i / R; p = 2 * pi * j / C
     printf "v %g %g %g\n", 0.1 * sin(t) * cos(p), 0.15 * cos(t), 0.1 * sin(t) * sin(p) }
   for (i = 0; i < R; i++) for (j = 0; j < C; j++) { a = i * C + j + 1; b = i * C + (j + 1) % C + 1
     print "f", a, b, b + C; print "f", a, b + C, a + C } }' >"$T/ball.obj"
 expect fit_region_whole_failing_suggests_a_box_or_landmarks 1 "give --region R0:R1,C0:C1 around the face, or --landmarks" "$T/b.fsm" \
-  $FR fit "$T/ball.obj" --region whole -o "$T/b.fsm"
+  $FR fit "$T/ball.obj" --region whole $GB -o "$T/b.fsm"
 grep -q 'give --region whole' "$T/err" && no fit_region_whole_failing_does_not_suggest_it_again || ok fit_region_whole_failing_does_not_suggest_it_again
 $FR import "$T/ball.obj" --region whole -o "$T/ball.fsg" >/dev/null 2>&1
 expect fit_of_a_grid_suggests_landmarks 1 "give --landmarks FILE.fsl with the points on the grid" "$T/b.fsm" \
-  $FR fit "$T/ball.fsg" --param pinned -o "$T/b.fsm"
+  $FR fit "$T/ball.fsg" --param pinned $GB -o "$T/b.fsm"
 expect import_auto_failing_suggests_the_region 1 "give --region whole or R0:R1,C0:C1" "$T/b.fsg" \
-  $FR import "$T/ball.obj" -o "$T/b.fsg"
+  $FR import "$T/ball.obj" $GB -o "$T/b.fsg"
 
 # ---- a mask beyond a 32-bit float's range (pose) ------------------------------------------
 # pose writes masks for export and render, which work in floats: a control point value or

@@ -93,9 +93,11 @@ expect_exit mesh_units_out_of_range_is_an_error 1 "cube300.obj: xyz: the vertice
 # fit MESH on a non-face: refused by the detector, naming --landmarks, no mask and no
 # temporary file left (fit opens its output only after the points and the fit, so the
 # check fails only if that order changes: mutation fit-opens-the-mask-before-the-points)
+# (The sanitizer pass takes the geometric detector: the refusal and what follows it are the
+# tool's either way, and dlib's refusal of a non-face, 7 s of CPU there, runs on the plane.)
 mkdir "$T/cubefit" && cp "$T/cube.obj" "$T/cubefit/"
 expect fit_mesh_refuses_a_cube 1 "the characteristic points were not found.*--landmarks" "$T/cubefit/cube.fsm" \
-  $FR fit "$T/cubefit/cube.obj" -o "$T/cubefit/cube.fsm"
+  $FR fit "$T/cubefit/cube.obj" $D1 -o "$T/cubefit/cube.fsm"
 no_temp fit_mesh_refusal_leaves_no_temporary "$T/cubefit"
 awk 'NR == 3 { $3 = "2e150" } { print }' "$T/cube.obj" >"$T/cube150.obj"
 expect_exit obj_coordinate_out_of_range_names_its_line 1 "cube150.obj:3: v: coordinate 2e+150 is beyond the scanner's range" \
