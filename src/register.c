@@ -562,6 +562,16 @@ static void reg_rows(const reg_ctx *x, row_fn emit, void *user)
         }
 }
 
+/* A row's value at the coefficients c: sum of val[p] c[idx[p]]. */
+static fsp_real row_dot(const int *idx, const fsp_real *val, int m, const fsp_real *c)
+{
+    fsp_real s = 0;
+    int p;
+    for (p = 0; p < m; p++)
+        s += val[p] * c[idx[p]];
+    return s;
+}
+
 typedef struct cost_acc {
     const fsp_real *c;
     fsp_real sum;
@@ -570,10 +580,7 @@ typedef struct cost_acc {
 static void cost_row(void *user, const int *idx, const fsp_real *val, int m, fsp_real weight)
 {
     cost_acc *ca = user;
-    fsp_real s = 0;
-    int p;
-    for (p = 0; p < m; p++)
-        s += val[p] * ca->c[idx[p]];
+    fsp_real s = row_dot(idx, val, m, ca->c);
     ca->sum += weight * s * s;
 }
 
@@ -586,11 +593,7 @@ typedef struct normal_acc {
 static void normal_row(void *user, const int *idx, const fsp_real *val, int m, fsp_real weight)
 {
     normal_acc *na = user;
-    fsp_real s = 0;
-    int p;
-    for (p = 0; p < m; p++)
-        s += val[p] * na->c[idx[p]];
-    add_row(na->a, na->b, na->n, idx, val, m, weight, -s);
+    add_row(na->a, na->b, na->n, idx, val, m, weight, -row_dot(idx, val, m, na->c));
 }
 
 /* The data cost (mean over the head's nodes) of c, and with a, b non-NULL the data part of
