@@ -119,6 +119,15 @@ int tool_load_landmarks(fsp_landmarks *lm, const char *path)
     return load(lm, path, read_landmarks, TOOL_MAX_SMALL_FILE);
 }
 
+static fsp_result read_template(void *o, const char *b, size_t n, fsp_diag *d)
+{
+    return fsp_template_read(o, b, n, d);
+}
+int tool_load_template(fsp_template *t, const char *path)
+{
+    return load(t, path, read_template, TOOL_MAX_SMALL_FILE);
+}
+
 int tool_save_begin(tool_out *o, const char *path, tool_writer_fn write, const void *obj)
 {
     fsp_result r;

@@ -23,6 +23,8 @@ int tool_load_mask(fsp_mask *mask, const char *path);
  * nor drawn. */
 int tool_load_mask_float(fsp_mask *mask, const char *path);
 int tool_load_landmarks(fsp_landmarks *lm, const char *path);
+/* A registration template (`facespline-template 1`), errors reported naming the file. */
+int tool_load_template(fsp_template *t, const char *path);
 
 /* Each save checks first that every value is finite (readers refuse inf and nan): an error
  * names the first one that is not, and nothing is written. */

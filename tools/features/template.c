@@ -1,27 +1,11 @@
-/* tools/features/template.c — the registration template's file, and --param registered. */
+/* tools/features/template.c — --param registered: the template loaded once per process. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "files.h"
 #include "template.h"
 #include "tool.h"
-
-int tool_template_load(fsp_template *t, const char *path)
-{
-    size_t len;
-    char *buf = tool_read_file_max(path, &len, TOOL_MAX_SMALL_FILE);
-    fsp_diag diag = { 0, 0, -1, "", "" };
-    fsp_result r;
-    if (!buf)
-        return -1;
-    r = fsp_template_read(t, buf, len, &diag);
-    free(buf);
-    if (r != FSP_OK) {
-        tool_report(path, r, &diag);
-        return -1;
-    }
-    return 0;
-}
 
 int tool_param_registered(fsp_params *params, const fsp_scan *scan, const fsp_landmarks *lm,
                           const char *template_path, const fsp_register_desc *desc,
@@ -39,7 +23,7 @@ int tool_param_registered(fsp_params *params, const fsp_scan *scan, const fsp_la
     }
     if (strcmp(loaded, template_path)) {
         loaded[0] = 0;
-        if (tool_template_load(tpl, template_path) != 0)
+        if (tool_load_template(tpl, template_path) != 0)
             return -1;
         snprintf(loaded, sizeof loaded, "%s", template_path);
     }

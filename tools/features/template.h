@@ -1,13 +1,10 @@
-/* tools/features/template.h — the registration template for facerender: loading a
- * `facespline-template 1` file (fsp_template_read, facespline-formats(5)) once per process,
- * and the glue fit and au learn share for --param registered. */
+/* tools/features/template.h — the registration template for facerender: the glue fit and
+ * au learn share for --param registered, which loads a `facespline-template 1` file
+ * (tool_load_template, facespline-formats(5)) once per process. */
 #ifndef FSP_TEMPLATE_H
 #define FSP_TEMPLATE_H
 
 #include "facespline.h"
-
-/* Loads PATH, reporting a failure as "NAME: PATH:LINE: FIELD: message"; 0 on success. */
-int tool_template_load(fsp_template *t, const char *path);
 
 /* The registered parameters of `scan` (fsp_param_register with the template in
  * TEMPLATE_PATH, loaded once per process, and desc), reporting a failure against
