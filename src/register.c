@@ -97,6 +97,21 @@ static int carve(reg_work *w, void *work, size_t size, int rows, int cols)
     return 1;
 }
 
+/* The template lattice's cell of (fu, fw), in lattice steps within [0, NU - 1] x [0, NW - 1]:
+ * its nodes (i, j), (i, j + 1), (i + 1, j), (i + 1, j + 1) as indices i NW + j, and their
+ * bilinear weights. */
+static void lattice_cell(fsp_real fu, fsp_real fw, int n[4], fsp_real wt[4])
+{
+    int i = (int)fu, j = (int)fw;
+    fsp_real a, b;
+    i = i > NU - 2 ? NU - 2 : i;
+    j = j > NW - 2 ? NW - 2 : j;
+    a = fu - i;
+    b = fw - j;
+    n[0] = i * NW + j, n[1] = n[0] + 1, n[2] = n[0] + NW, n[3] = n[2] + 1;
+    wt[0] = (1 - a) * (1 - b), wt[1] = (1 - a) * b, wt[2] = a * (1 - b), wt[3] = a * b;
+}
+
 static fsp_real dot3(const fsp_real a[3], const fsp_real b[3])
 {
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
@@ -170,7 +185,7 @@ static fsp_result make_features(fsp_template *t, fsp_real *wsum, const fsp_scan 
     for (g = 0; g < scan->rows; g++)
         for (h = 0; h < scan->cols; h++) {
             int s = g * scan->cols + h;
-            fsp_real dr[3], dc[3], n[3], q[3], loc[3], nl[3], len, fu, fw, a, b;
+            fsp_real dr[3], dc[3], n[3], q[3], loc[3], nl[3], len, fu, fw;
             if (!scan->valid[s] || !grid_diff(scan, g, h, 1, 0, dr) || !grid_diff(scan, g, h, 0, 1, dc))
                 continue;
             /* rows run down the face and columns to the subject's left: dr x dc points out */
@@ -192,25 +207,18 @@ static fsp_result make_features(fsp_template *t, fsp_real *wsum, const fsp_scan 
             fw = params->uw[s][1] / STEP;
             if (!(fu >= 0 && fu <= NU - 1 && fw >= 0 && fw <= NW - 1))
                 continue;
-            i = (int)fu;
-            j = (int)fw;
-            i = i > NU - 2 ? NU - 2 : i;
-            j = j > NW - 2 ? NW - 2 : j;
-            a = fu - i;
-            b = fw - j;
             {
                 fsp_real wt[4];
-                int di, dj, q4 = 0;
-                wt[0] = (1 - a) * (1 - b), wt[1] = (1 - a) * b, wt[2] = a * (1 - b), wt[3] = a * b;
-                for (di = 0; di < 2; di++)
-                    for (dj = 0; dj < 2; dj++, q4++) {
-                        int node = (i + di) * NW + j + dj;
-                        wsum[node] += wt[q4];
-                        for (k = 0; k < 3; k++) {
-                            t->pos[i + di][j + dj][k] += wt[q4] * loc[k];
-                            t->nrm[i + di][j + dj][k] += wt[q4] * nl[k];
-                        }
+                int cell[4], q4;
+                lattice_cell(fu, fw, cell, wt);
+                for (q4 = 0; q4 < 4; q4++) {
+                    int ni = cell[q4] / NW, nj = cell[q4] % NW;
+                    wsum[cell[q4]] += wt[q4];
+                    for (k = 0; k < 3; k++) {
+                        t->pos[ni][nj][k] += wt[q4] * loc[k];
+                        t->nrm[ni][nj][k] += wt[q4] * nl[k];
                     }
+                }
             }
         }
     for (i = 0; i < NU; i++)
@@ -402,21 +410,14 @@ static void feature_gradients(fsp_real *g, const fsp_real *f, const fsp_real *v,
 static int template_at(fsp_real f[NF], fsp_real gr[NF][2], const fsp_real *tf, const fsp_real *tv,
                        const fsp_real *tg, int nf, fsp_real u, fsp_real w)
 {
-    fsp_real fu = u / STEP, fw = w / STEP, a, b, wt[4];
-    int i, j, k, n[4], q;
+    fsp_real fu = u / STEP, fw = w / STEP, wt[4];
+    int k, n[4], q;
     /* a point pushed past the domain's edge takes the edge's value: no jump in the cost */
     if (!isfinite(fu) || !isfinite(fw))
         return 0;
     fu = fu < 0 ? 0 : fu > NU - 1 ? NU - 1 : fu;
     fw = fw < 0 ? 0 : fw > NW - 1 ? NW - 1 : fw;
-    i = (int)fu;
-    j = (int)fw;
-    i = i > NU - 2 ? NU - 2 : i;
-    j = j > NW - 2 ? NW - 2 : j;
-    a = fu - i;
-    b = fw - j;
-    n[0] = i * NW + j, n[1] = n[0] + 1, n[2] = n[0] + NW, n[3] = n[2] + 1;
-    wt[0] = (1 - a) * (1 - b), wt[1] = (1 - a) * b, wt[2] = a * (1 - b), wt[3] = a * b;
+    lattice_cell(fu, fw, n, wt);
     for (q = 0; q < 4; q++)
         if (!(tv[n[q]] > 0))
             return 0;
