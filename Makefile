@@ -100,6 +100,16 @@ FACE_INC = $(B)/gen/face_detector.inc
 $(B)/obj/tools/features/dlib_detect.o: $(FACE_INC)
 $(B)/obj/tools/features/dlib_detect.o: CXXFLAGS += -I$(dir $(FACE_INC))
 
+# The default registration template (fit and au learn's --param registered without
+# --template) compiled into the tools as the bytes of data/share/ict.fst, so an installed
+# facerender, one run from the tree and a copied binary find the same template; made from
+# the file at each build, never a copy of it.
+$(B)/gen/ict_fst.inc: data/share/ict.fst
+	@mkdir -p $(@D)
+	od -An -v -tx1 $< | sed 's/ *\([0-9a-f][0-9a-f]\)/0x\1,/g' >$@.tmp && mv $@.tmp $@
+$(B)/obj/tools/features/template.o: $(B)/gen/ict_fst.inc
+$(B)/obj/tools/features/template.o: OUT_CFLAGS += -I$(B)/gen
+
 $(CORE_LIB): $(call obj,$(CORE_SRC))
 	@rm -f $@
 	$(AR) rcs $@ $^

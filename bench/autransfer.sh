@@ -17,8 +17,9 @@
 # vertices' eye centres and mouth corners on the grid au learn imports, by --landmarks, as
 # tests/cli_au_learn.sh does): what remains is the window's and the face frame's doing.
 #
-# With --param registered, au learn registers every neutral's parameters to the template
-# (--template FILE, default data/share/ict.fst, the generic head's own).
+# au learn registers every neutral's parameters to the template (its default: the built-in
+# one, data/share/ict.fst, the generic head's own; --template FILE another); --param pinned
+# learns on the pinned parameters instead.
 #
 # usage: sh bench/autransfer.sh [--heads N] [--first K] [--points detected|model] [--smooth L]
 #                               [--param pinned|registered] [--template FILE]
@@ -27,7 +28,7 @@
 #   (default $FSP_SHARED_DATA, else ../shared/data); FR defaults to build/facerender.
 # Run from the top of the source tree after `make`.
 set -e
-N=5 K=0 P=detected S= PARAM=pinned TPL=data/share/ict.fst D=${FSP_SHARED_DATA:-../shared/data} FR=${FACERENDER:-build/facerender}
+N=5 K=0 P=detected S= PARAM=registered TPL= D=${FSP_SHARED_DATA:-../shared/data} FR=${FACERENDER:-build/facerender}
 while [ $# -gt 0 ]; do
   case $1 in
   --heads) N=$2; shift 2 ;;
@@ -42,7 +43,7 @@ while [ $# -gt 0 ]; do
   esac
 done
 case $P in detected|model) ;; *) echo "$0: --points takes detected or model" >&2; exit 2 ;; esac
-case $PARAM in pinned) reg= ;; registered) reg="--param registered --template $TPL" ;; *) echo "$0: --param takes pinned or registered" >&2; exit 2 ;; esac
+case $PARAM in pinned|registered) reg="--param $PARAM${TPL:+ --template $TPL}" ;; *) echo "$0: --param takes pinned or registered" >&2; exit 2 ;; esac
 case $N$K in *[!0-9]*) echo "$0: --heads and --first take whole numbers" >&2; exit 2 ;; esac
 I=$D/ict
 for f in "$I/generic_neutral_mesh.obj" "$D/ict-random/train00.obj.gz"; do
@@ -188,7 +189,7 @@ END {
 }' "$1"
 }
 echo "# AU transfer: generic head's expression deltas on random identities, au learn with $P points${S:+, --smooth $S}"
-echo "# command: sh bench/autransfer.sh --heads $N --first $K --points $P${S:+ --smooth $S}${reg:+ --param registered --template $TPL} --data $D ($(($(date +%s) - t0)) s)"
+echo "# command: sh bench/autransfer.sh --heads $N --first $K --points $P${S:+ --smooth $S}${reg:+ $reg} --data $D ($(($(date +%s) - t0)) s)"
 echo "# control points: relative difference |D_random - D_generic| / |D_generic| per AU (target <= 0.25)"
 table "$T/rel" "control points"
 echo "# surface: the same of the displacement fields on the 61 x 79 (u, w) lattice of the mask"

@@ -146,6 +146,7 @@ static int usage(FILE *f)
                "                     [--no-variants] [--no-fits] [--rows R] [--cols C] [--heads N]\n"
                "                     [--no-detectors] [--no-fit-mesh] [--made-only] [--facerender FR]\n"
                "                     [--head MESH ...] [--refine none|eyes|mouth|nose|all]\n"
+               "                     [--param pinned|registered]\n"
                "  DIR holds ict/ and ict-random/ (default $FSP_SHARED_DATA, else ../../shared/data);\n"
                "  --fran DIR holds fran_cut.vtk, fran_cut.png and fran.fsl (default data/fran);\n"
                "  --overlays DIR: the views dlib saw, with its 68 points, as landmarks-NAME.png there;\n"
@@ -159,7 +160,8 @@ static int usage(FILE *f)
                "    fitted too, its truth in MESH's folder as NAME.json (NAME: MESH's name to the first '.';\n"
                "    bench/make_testheads.sh makes a set);\n"
                "  --refine: dlib's points of these features moved on the surface (fsp_landmarks_refine),\n"
-               "    instead of detect's default\n");
+               "    instead of detect's default;\n"
+               "  --param: the parameters the fit MESH rows ask fit for (default: fit's own default)\n");
     return f == stdout ? 0 : 2;
 }
 
@@ -204,6 +206,7 @@ typedef struct fitrow {
 } fitrow;
 
 static const char *g_facerender = "build/facerender";
+static const char *g_param; /* --param: passed to fit, or NULL for fit's default */
 static int g_fits_run, g_fits_failed;
 
 /* The number after "KEY": in text (the first one), or NAN. */
@@ -224,8 +227,8 @@ static int run_fit(char *buf, size_t n, const char *mesh, const char *extra, con
     size_t len = 0, got;
     FILE *p;
     int rc;
-    snprintf(cmd, sizeof cmd, "'%s' fit '%s' %s -o '%s' --json --quiet 2>'%s'", g_facerender, mesh, extra, fsm,
-             errpath);
+    snprintf(cmd, sizeof cmd, "'%s' fit '%s' %s%s%s -o '%s' --json --quiet 2>'%s'", g_facerender, mesh, extra,
+             g_param ? " --param " : "", g_param ? g_param : "", fsm, errpath);
     if (!(p = popen(cmd, "r")))
         return -1;
     while (len + 1 < n && (got = fread(buf + len, 1, n - 1 - len, p)) > 0)
@@ -443,6 +446,9 @@ int main(int argc, char **argv)
                 return usage(stderr);
             i++;
         }
+        else if (!strcmp(argv[i], "--param") && i + 1 < argc &&
+                 (!strcmp(argv[i + 1], "pinned") || !strcmp(argv[i + 1], "registered")))
+            g_param = argv[++i];
         else if (!strcmp(argv[i], "--head") && i + 1 < argc && nextra < 64)
             extra_heads[nextra++] = argv[++i];
         else if (!strcmp(argv[i], "--heads") && i + 1 < argc && tool_parse_int(argv[i + 1], 0, 20, &lv) == 0) {
@@ -708,7 +714,8 @@ int main(int argc, char **argv)
             tool_error("cannot make a temporary folder");
             return 1;
         }
-        printf("\n## fit MESH: `%s fit MESH -o head.fsm` (the default pipeline and detector)\n\n", g_facerender);
+        printf("\n## fit MESH: `%s fit MESH%s%s -o head.fsm` (the default pipeline and detector)\n\n", g_facerender,
+               g_param ? " --param " : "", g_param ? g_param : "");
         printf("rms_closest over the eye distance (target <= 0.02); the mask's surface at the Greville values of "
                "the four control points the points are pinned to, (row, col) = (5, 6), (5, 9), (8, 6), (8, 9) "
                "(column, row: (6, 5), (9, 5), (6, 8), (9, 8)), its distance to the true point over the eye "

@@ -3,7 +3,8 @@
  * scanned skin, unrefined and refined, over the mouth, the eyes and the whole mask.
  *
  * Each head is fitted as `facerender fit MESH` does it (the head scanner's face window at
- * 200 x 200, points found, pinned, three corrections), then refined as `fit --refine
+ * 200 x 200, points found, registered to the built-in template (pinned where that refuses
+ * the head; --param pinned: pinned), three corrections), then refined as `fit --refine
  * mouth,eyes --levels 1` and `--levels 2` do it. Each mask is exported at --resolution
  * (default 121 x 157); every exported triangle's centroid is a sample weighted by the
  * triangle's area, and its distance is to the closest point of the mesh's triangles (the
@@ -17,6 +18,7 @@
  * usage: refinebench [--data DIR] [--fran DIR] [--heads N] [--resolution U W]
  *                    [--smooth LAMBDA] [--robust ROUNDS] [--corrections ROUNDS]
  *                    [--unfold N] (fsp_refine_desc's; 0: defaults) [--corrected]
+ *                    [--param pinned|registered]
  *   --corrected refines from the parameters the base fit ends at (fsp_fit_desc.uw_out)
  *   instead of the pinned ones fit gives the refinement.
  *                    [--calibration N]
@@ -33,6 +35,7 @@
 #include "files.h"
 #include "import.h"
 #include "lmtruth.h"
+#include "template.h"
 #include "tool.h"
 
 /* ---- closest points on a triangle mesh, through a uniform grid of cells ---- */
@@ -243,6 +246,7 @@ typedef struct measure {
 static int nu_out = 121, nw_out = 157;
 static double g_smooth, g_robust, g_corrections, g_unfold;
 static int g_corrected;
+static int g_pinned; /* --param pinned */
 /* the fold guard's work at level 2 (fsp_refine_overlay_report): overlays stiffened and
  * left out, heads with any */
 static int g_stiffened, g_dropped, g_guarded_heads;
@@ -393,7 +397,9 @@ static int fit_masks(fsp_mask masks[3], const fsp_scan *scan, const char *name)
         free(fitted);
         return -1; /* the detector said why */
     }
-    if ((r = fsp_param_pinned(params, scan, &lm, &d)) != FSP_OK)
+    /* fit MESH's parameters: registered, pinned where the registration refuses the head */
+    if ((g_pinned || tool_param_registered(params, scan, &lm, NULL, NULL, NULL, name, NULL, 0) != 0) &&
+        (r = fsp_param_pinned(params, scan, &lm, &d)) != FSP_OK)
         goto done;
     ws = fsp_fit_workspace_size(scan);
     rs = fsp_refine_workspace_size(scan, &rd);
@@ -502,7 +508,8 @@ static int usage(FILE *f)
     fprintf(f, "usage: refinebench [--data DIR] [--fran DIR] [--heads N] [--resolution U W]\n"
                "                   [--smooth LAMBDA] [--robust ROUNDS] [--corrections ROUNDS]\n"
                "                   [--unfold N] (negative: the fold guard off) [--corrected]\n"
-               "                   [--calibration N] (ict/identity000..N-1 instead, N 0..5)\n");
+               "                   [--calibration N] (ict/identity000..N-1 instead, N 0..5)\n"
+               "                   [--param pinned|registered] (default: registered, as fit MESH)\n");
     return f == stdout ? 0 : 2;
 }
 
@@ -542,6 +549,9 @@ int main(int argc, char **argv)
             i++;
         } else if (!strcmp(argv[i], "--corrected")) {
             g_corrected = 1;
+        } else if (!strcmp(argv[i], "--param") && i + 1 < argc &&
+                   (!strcmp(argv[i + 1], "pinned") || !strcmp(argv[i + 1], "registered"))) {
+            g_pinned = !strcmp(argv[++i], "pinned");
         } else if (!strcmp(argv[i], "--unfold") && i + 1 < argc && tool_parse_real(argv[i + 1], &g_unfold) == 0) {
             i++;
         } else if (!strcmp(argv[i], "--resolution") && i + 2 < argc &&
@@ -602,8 +612,8 @@ int main(int argc, char **argv)
             nrow++;
     }
     printf("# distance from the exported surface (%d x %d, holes cut) to the skin, rms per region;\n"
-           "# ratio = refined / unrefined; levels 1 and 2 of fit --refine mouth,eyes\n",
-           nu_out, nw_out);
+           "# ratio = refined / unrefined; levels 1 and 2 of fit --refine mouth,eyes; %s parameters\n",
+           nu_out, nw_out, g_pinned ? "pinned" : "registered");
     printf("%-8s %-6s %12s %12s %12s %8s %8s\n", "head", "region", "unrefined", "level1", "level2", "ratio1",
            "ratio2");
     memset(sum, 0, sizeof sum);

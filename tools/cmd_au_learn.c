@@ -110,8 +110,9 @@ typedef struct learn_opts {
     learn_sample sample;
     double behind;           /* eye distances, --sample rays only */
     int behind_given;
-    int registered;          /* --param registered */
-    const char *template_path; /* --template */
+    int registered;          /* registered parameters (the default), else pinned */
+    int param_given;         /* --param */
+    const char *template_path; /* --template; NULL: the built-in template */
 } learn_opts;
 
 static int usage(FILE *f)
@@ -124,7 +125,8 @@ static int usage(FILE *f)
                "                           [--detector dlib|geometric|auto] [--refine-points none|eyes|mouth|nose|all]\n"
                "Learns action units from blend shapes of a neutral mesh. The neutral is imported as\n"
                "`facerender import` does it, its characteristic points are found (or read from\n"
-               "--landmarks: points on that grid) and it is fitted pinned. Each shape is followed at\n"
+               "--landmarks: points on that grid) and it is fitted with registered parameters (below).\n"
+               "Each shape is followed at\n"
                "the neutral's samples (--sample topology, the default) or scanned with the neutral's\n"
                "scanner settings (--sample rays; hits on points the neutral's scan did not see, more\n"
                "than D eye distances behind it, default %g, are gaps). Shapes share the neutral's\n"
@@ -134,9 +136,11 @@ static int usage(FILE *f)
                "rms of its surface displacement at the neutral's samples minus the shape's own motion\n"
                "there, relative to that motion (0: exact; in brackets the fit's, before the table\n"
                "keeps the largest control points).\n"
-               "--param registered corrects the pinned parameters by registering the neutral to\n"
-               "the template of --template (data/share/ict.fst: the ICT-FaceKit generic head), as\n"
-               "`fit --param registered` does; apply such a table to masks fitted that way.\n"
+               "Registered parameters (the default) are the pinned ones corrected by registering the\n"
+               "neutral to the built-in template (data/share/ict.fst: the ICT-FaceKit generic head)\n"
+               "or --template FILE.fst, as `fit` does by default; where the default registration\n"
+               "refuses the neutral, it is pinned and the report says why (--param registered: an\n"
+               "error). --param pinned: the pinned parameters, for masks fitted --param pinned.\n"
                "A stage bar goes to stderr when it is a terminal (not with --quiet).\n"
                "AU is a FACS identifier: 1, 12L, 20R, ...\n%s\n",
             LEARN_BEHIND_DEFAULT, LEARN_SMOOTH_DEFAULT, LEARN_NEUTRAL_SMOOTH, tool_detector_help());
@@ -150,6 +154,7 @@ static int parse_args(learn_opts *o, int argc, char **argv)
     o->sample = SAMPLE_TOPOLOGY;
     o->smooth = LEARN_SMOOTH_DEFAULT;
     o->behind = LEARN_BEHIND_DEFAULT;
+    o->registered = 1;
     o->import.no_material = 1; /* colour plays no part in an AU */
     for (i = 1; i < argc; i++) {
         const char *a = argv[i];
@@ -244,6 +249,7 @@ static int parse_args(learn_opts *o, int argc, char **argv)
                 tool_error("--param: '%s' is not pinned or registered", v);
                 return TOOL_EXIT_USAGE;
             }
+            o->param_given = 1;
         } else if (!strcmp(a, "--template")) {
             o->template_path = argv[++i];
         } else if (!strcmp(a, "--behind")) {
@@ -270,12 +276,8 @@ static int parse_args(learn_opts *o, int argc, char **argv)
                    "which scans no second time and has no gaps)");
         return TOOL_EXIT_USAGE;
     }
-    if (o->registered && !o->template_path) {
-        tool_error("--param registered needs --template FILE.fst (the shipped one: data/share/ict.fst)");
-        return TOOL_EXIT_USAGE;
-    }
     if (o->template_path && !o->registered) {
-        tool_error("--template: applies to --param registered only");
+        tool_error("--template: applies to registered parameters only (the default; not --param pinned)");
         return TOOL_EXIT_USAGE;
     }
     if (!tool_is_mesh_path(o->neutral)) {
@@ -695,6 +697,7 @@ int cmd_au_learn(int argc, char **argv)
     fsp_landmarks lm;
     fsp_frame frame;
     fsp_register_report reg;
+    char note[256] = "";
     fsp_diag diag = { 0, 0, -1, "", "" };
     fsp_result r;
     fsp_real(*st)[2] = NULL, (*pn)[3] = NULL, size;
@@ -744,9 +747,14 @@ int cmd_au_learn(int argc, char **argv)
         goto done;
     }
     if (o.registered) {
-        if (tool_param_registered(params, neutral, &lm, o.template_path, NULL, &reg, o.neutral) != 0)
+        /* asked for, a refusal is an error; by default, the neutral is pinned instead */
+        int rst = tool_param_registered(params, neutral, &lm, o.template_path, NULL, &reg, o.neutral,
+                                        o.param_given ? NULL : note, sizeof note);
+        if (rst < 0)
             goto done;
-    } else {
+        o.registered = rst == 0;
+    }
+    if (!o.registered) {
         r = fsp_param_pinned(params, neutral, &lm, &diag);
         if (r != FSP_OK) {
             tool_report(o.landmarks ? o.landmarks : o.neutral, r, &diag);
@@ -781,8 +789,10 @@ int cmd_au_learn(int argc, char **argv)
            o.sample == SAMPLE_RAYS ? "rays" : "topology");
     if (o.registered)
         printf("%s: parameters registered to %s: feature cost %.4f -> %.4f, correction largest %.3f, rms %.3f "
-               "knot spans\n", tool_esc(o.neutral), tool_esc(o.template_path), reg.cost_before, reg.cost_after,
-               reg.max_shift, reg.rms_shift);
+               "knot spans\n", tool_esc(o.neutral), tool_esc(o.template_path ? o.template_path : tool_template_builtin),
+               reg.cost_before, reg.cost_after, reg.max_shift, reg.rms_shift);
+    else if (note[0])
+        printf("%s: parameters pinned: %s\n", tool_esc(o.neutral), note);
     fflush(stdout);
     for (k = 0; k < o.nshapes; k++) {
         fsp_real mx = 0, resid, fresid;

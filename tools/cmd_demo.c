@@ -17,6 +17,7 @@
 #include "fit_refine.h"
 #include "import.h"
 #include "render_job.h"
+#include "template.h"
 #include "image.h"
 #include "tool.h"
 
@@ -351,7 +352,7 @@ static int demo_ict(const char *dir, int quiet)
     char path[4096], row[256] = "";
     FILE *f = fopen(DEMO_ICT, "rb");
     int k, rc = -1;
-    printf("\nno hand work: %s (ICT-FaceKit, MIT) imported, its points found, fitted pinned\n",
+    printf("\nno hand work: %s (ICT-FaceKit, MIT) imported, its points found, fitted as fit MESH does\n",
            DEMO_ICT);
     if (!f) {
         printf("  skipped: no %s in this directory\n", DEMO_ICT);
@@ -371,12 +372,15 @@ static int demo_ict(const char *dir, int quiet)
         free(scan);
         return 0;
     }
+    /* fit MESH's default parameters: registered to the built-in template, else pinned */
     if (!(params = tool_params_new(scan->rows, scan->cols)) ||
-        fsp_param_pinned(params, scan, &lm, NULL) != FSP_OK) {
+        (tool_param_registered(params, scan, &lm, NULL, NULL, NULL, DEMO_ICT, row, sizeof row) != 0 &&
+         fsp_param_pinned(params, scan, &lm, NULL) != FSP_OK)) {
         tool_progress_end(&prog);
         tool_error("demo: the points found on %s do not pin", DEMO_ICT);
         goto done;
     }
+    row[0] = 0;
     tool_progress_step(&prog, 2, "ict head");
     fsp_mask_init(&mask);
     fsp_mask_default_trims(&mask);
@@ -388,7 +392,9 @@ static int demo_ict(const char *dir, int quiet)
             scan->xyz[k][1] *= 0.01;
             scan->xyz[k][2] *= 0.01;
         }
-    rc = demo_fit(&mask, scan, params, 3, "ICT head, pinned + 3", row, sizeof row);
+    rc = demo_fit(&mask, scan, params, 3,
+                  params->kind == FSP_PARAM_REGISTERED ? "ICT head, registered + 3" : "ICT head, pinned + 3", row,
+                  sizeof row);
     if (rc != 0)
         goto done;
     tool_progress_step(&prog, 3, "ict head");
@@ -523,8 +529,11 @@ int cmd_demo(int argc, char **argv)
     }
     if (demo_fit_row(&mask, scan, params, 0, "pinned") != 0)
         return TOOL_EXIT_FAIL;
-    /* what `facerender fit --landmarks` does by default: the mask the demo keeps */
     if (demo_fit_row(&mask, scan, params, 3, "pinned + 3 corr.") != 0)
+        return TOOL_EXIT_FAIL;
+    /* what `facerender fit --landmarks` does by default: the mask the demo keeps */
+    if (tool_param_registered(params, scan, &lm, NULL, NULL, NULL, "demo: the synthetic face", NULL, 0) != 0 ||
+        demo_fit_row(&mask, scan, params, 3, "registered + 3 corr.") != 0)
         return TOOL_EXIT_FAIL;
     snprintf(path, sizeof path, "%s/face.fsg", dir);
     if (tool_save_scan(scan, path) != 0)

@@ -204,6 +204,35 @@ static void json_string(FILE *f, const char *s)
 /* The base fit's figures when the written mask is refined (its own are rep.errors). */
 static const fsp_fit_errors *g_base_errors;
 
+/* The parameters the run used: the options' kind, or pinned where the default registration
+ * refused the head (g_param_note says why); the registration's figures when registered. */
+static fsp_param_kind g_param_used;
+static char g_param_note[256];
+static fsp_register_report g_register;
+
+/* The registration's lines of --json and the text report: none for other kinds. */
+static void print_registration(const fit_opts *o, int json)
+{
+    const fsp_register_report *g = &g_register;
+    if (json && g_param_used == FSP_PARAM_REGISTERED) {
+        printf("\"template\": ");
+        json_string(stdout, o->template_path ? o->template_path : "built-in");
+        printf(", \"registration\": {\"cost_before\": %.9g, \"cost_after\": %.9g, \"scale\": %.9g, "
+               "\"max_shift\": %.9g, \"rms_shift\": %.9g}, ",
+               g->cost_before, g->cost_after, g->scale, g->max_shift, g->rms_shift);
+    } else if (json && g_param_note[0]) {
+        printf("\"param_note\": ");
+        json_string(stdout, g_param_note);
+        printf(", ");
+    } else if (!json && g_param_used == FSP_PARAM_REGISTERED) {
+        printf("template     %s\nregistered   feature cost %.4g -> %.4g, correction largest %.3g, rms %.3g knot spans\n",
+               o->template_path ? o->template_path : tool_template_builtin, g->cost_before, g->cost_after,
+               g->max_shift, g->rms_shift);
+    } else if (!json && g_param_note[0]) {
+        printf("             (the default, registered, fell back to pinned: %s)\n", g_param_note);
+    }
+}
+
 static void print_errors_json(const fsp_fit_errors *e)
 {
     printf("\"rms\": %.9g, \"max\": %.9g, \"rms_closest\": %.9g, \"max_closest\": %.9g", e->rms,
@@ -220,7 +249,8 @@ static void print_report(const fit_opts *o, const fsp_fit_report *rep, double ms
     int k;
     const char *path = rep->path == FSP_FIT_SEPARABLE ? "separable" : "general";
     if (o->json) {
-        printf("{\"points\": %d, \"param\": \"%s\", ", rep->points, fsp_param_kind_name(o->param));
+        printf("{\"points\": %d, \"param\": \"%s\", ", rep->points, fsp_param_kind_name(g_param_used));
+        print_registration(o, 1);
         if (fit)
             printf("\"path\": \"%s\", \"smooth_mode\": \"%s\", \"smooth\": %.9g, \"undetermined\": %d, "
                    "\"min_pivot\": %.9g, \"floored\": %d, \"min_coverage\": %.9g, ",
@@ -323,7 +353,8 @@ static void print_report(const fit_opts *o, const fsp_fit_report *rep, double ms
         printf("}\n");
         return;
     }
-    printf("points       %d\nparam        %s\n", rep->points, fsp_param_kind_name(o->param));
+    printf("points       %d\nparam        %s\n", rep->points, fsp_param_kind_name(g_param_used));
+    print_registration(o, 0);
     if (fit) {
         printf("path         %s\n", path);
         printf("smooth       %g   (%s: ", rep->smooth, smooth_mode(o));
@@ -359,12 +390,13 @@ static int usage_fit(FILE *f, int eval)
                    "                       [--template FILE.fst]\n"
                    "                       [--landmarks FILE.fsl] [--json]\n"
                    "                       [--heatmap OUT.png [--heatmap-max D]] [--quiet]\n"
+                   "With --landmarks the parameters are registered by default, as fit's are.\n"
                    "--heatmap draws each sample's distance to the mask on the scan, 0 (violet) to D\n"
                    "(yellow) in the scan's units; D defaults to the 99th percentile of the distances.\n");
     else
         fprintf(f, "usage: facerender fit SCAN.fsg|MESH -o MASK.fsm [--param equidistant|chord|pinned|registered]\n"
                    "                      [--landmarks FILE.fsl] [--correct N] [--path auto|separable|general]\n"
-                   "                      [--param registered --template FILE.fst] [--write-template FILE.fst]\n"
+                   "                      [--template FILE.fst] [--write-template FILE.fst]\n"
                    "                      [--smooth auto|LAMBDA] [--hold RADIUS]\n"
                    "                      [--texture IMAGE | --texture-out IMAGE.png] [--json]\n"
                    "                      [--region auto|whole|R0:R1,C0:C1] [--rows R] [--cols C]\n"
@@ -372,15 +404,18 @@ static int usage_fit(FILE *f, int eval)
                    "                      [--refine none|mouth|eyes|mouth,eyes] [--levels 1|2]\n"
                    "                      [--detector dlib|geometric|auto] [--refine-points none|eyes|mouth|nose|all]\n"
                    "                      (MESH: .obj .ply .vtk [.gz]; a stage bar on a terminal)\n"
-                   "Pinned fits (--landmarks, or a mesh) do 3 rounds of parameter correction unless\n"
+                   "With --landmarks, or a mesh, the parameters are registered (the default) or pinned;\n"
+                   "those fits do 3 rounds of parameter correction unless\n"
                    "--correct says otherwise. --smooth auto (the default) fits without the smoothness\n"
                    "term when the data decide every control point, with lambda %g where they do not,\n"
                    "and refuses a fit the data decide too little; --smooth LAMBDA insists, --smooth 0\n"
                    "turns the term off (gaps then fail).\n"
-                   "--param registered: the pinned parameters corrected by registering the head to\n"
-                   "--template FILE.fst (data/share/ict.fst: the ICT-FaceKit generic head), so that\n"
-                   "brows, lids, nose and chin land where they do on it; --write-template FILE.fst\n"
-                   "writes a pinned fit's head as a template.\n%s\n", FSP_FIT_SMOOTH_DEFAULT, tool_detector_help());
+                   "Registered: the pinned parameters corrected by registering the head to the\n"
+                   "built-in template (data/share/ict.fst: the ICT-FaceKit generic head) or --template\n"
+                   "FILE.fst, so that brows, lids, nose and chin land where they do on it; where the\n"
+                   "default registration refuses a head, the fit is pinned and says why (--json:\n"
+                   "\"param_note\"); --param registered makes that an error, --param pinned skips it.\n"
+                   "--write-template FILE.fst writes a pinned fit's head as a template.\n%s\n", FSP_FIT_SMOOTH_DEFAULT, tool_detector_help());
     return f == stdout ? TOOL_EXIT_OK : TOOL_EXIT_USAGE;
 }
 
@@ -549,18 +584,18 @@ static int parse_fit_args(fit_opts *o, int argc, char **argv, int eval)
                    "own y axis instead: give one of them");
         return TOOL_EXIT_USAGE;
     }
-    /* A mesh is fitted pinned by default: with the points of --landmarks, or found. */
+    /* A mesh, or a grid with --landmarks, is fitted registered by default (pinned by the
+     * points of --landmarks, or found, and registered to the built-in template); the
+     * template --write-template writes is a pinned fit's. */
     if (!o->param_given)
-        o->param = o->landmarks || o->mesh ? FSP_PARAM_PINNED : FSP_PARAM_EQUIDISTANT;
+        o->param = !o->landmarks && !o->mesh ? FSP_PARAM_EQUIDISTANT
+                   : o->template_out         ? FSP_PARAM_PINNED
+                                             : FSP_PARAM_REGISTERED;
     /* Correction keeps the pinning and costs a few general fits: on for pinned fits. */
     if (!o->corrections_given && (o->param == FSP_PARAM_PINNED || o->param == FSP_PARAM_REGISTERED))
         o->corrections = FIT_PINNED_CORRECTIONS;
-    if (o->param == FSP_PARAM_REGISTERED && !o->template_path) {
-        tool_error("--param registered needs --template FILE.fst (the shipped one: data/share/ict.fst)");
-        return TOOL_EXIT_USAGE;
-    }
     if (o->template_path && o->param != FSP_PARAM_REGISTERED) {
-        tool_error("--template: applies to --param registered only");
+        tool_error("--template: applies to registered parameters only (the default with --landmarks or a mesh)");
         return TOOL_EXIT_USAGE;
     }
     if (o->template_out && o->param != FSP_PARAM_PINNED) {
@@ -631,8 +666,6 @@ static void locate_points(fit_points *p, const fsp_mask *mask, const fsp_scan *s
     }
 }
 
-static fsp_register_report g_register;
-
 static fsp_result write_tpl(const void *t, fsp_sink_fn sink, void *user)
 {
     return fsp_template_write(t, sink, user);
@@ -690,11 +723,22 @@ static int make_params(const fit_opts *o)
         if (o->detect ? tool_detect_landmarks(&lm, g_scan, o->scan, tool_import_hint(&o->import, o->mesh)) != 0
                       : tool_load_landmarks(&lm, o->landmarks) != 0)
             return -1;
+        g_param_used = o->param;
         if (o->param == FSP_PARAM_REGISTERED) {
-            if (tool_param_registered(g_params, g_scan, &lm, o->template_path, NULL, &g_register,
-                                      o->detect ? o->scan : o->landmarks) != 0)
+            /* asked for, a refusal is an error; by default, the fit falls back to pinned */
+            int st = tool_param_registered(g_params, g_scan, &lm, o->template_path, NULL, &g_register,
+                                           o->detect ? o->scan : o->landmarks,
+                                           o->param_given ? NULL : g_param_note, sizeof g_param_note);
+            if (st < 0)
                 return -1;
-        } else {
+            if (st > 0) {
+                g_param_used = FSP_PARAM_PINNED;
+                if (!o->quiet)
+                    tool_error("warning: %s: %s; pinned parameters instead", o->detect ? o->scan : o->landmarks,
+                               g_param_note);
+            }
+        }
+        if (g_param_used == FSP_PARAM_PINNED) {
             r = fsp_param_pinned(g_params, g_scan, &lm, &diag);
             if (r != FSP_OK) {
                 tool_report(o->detect ? o->scan : o->landmarks, r, &diag);
@@ -707,6 +751,7 @@ static int make_params(const fit_opts *o)
         g_points.lm = lm;
         return 0;
     }
+    g_param_used = o->param;
     r = o->param == FSP_PARAM_CHORD ? fsp_param_chord(g_params, g_scan)
                                     : fsp_param_equidistant(g_params, g_scan);
     if (r != FSP_OK) {
