@@ -18,6 +18,15 @@ echo "$out" | grep -q '^40000 samples' || exit 1
 cc -std=c99 -Wall -Werror examples/engine.c $flags -o "$T/engine" || { echo "install: examples/engine.c does not build"; exit 1; }
 "$T/usr/bin/facerender" synth -o "$T/face.fsg" >/dev/null &&
   "$T/usr/bin/facerender" fit "$T/face.fsg" -o "$T/face.fsm" >/dev/null || { echo "install: facerender cannot make a mask"; exit 1; }
+# The installed facerender registers a pinned fit to its built-in template, run far from
+# the tree (cwd /), and that template is the tree's data/share/ict.fst (the same mask).
+"$T/usr/bin/facerender" synth -o "$T/pts.fsg" --rows 120 --cols 130 --landmarks "$T/pts.fsl" >/dev/null &&
+  (cd / && "$T/usr/bin/facerender" fit "$T/pts.fsg" --landmarks "$T/pts.fsl" -o "$T/reg.fsm" --json) >"$T/reg.json" &&
+  grep -q '"param": "registered", "template": "built-in"' "$T/reg.json" ||
+  { echo "install: the installed facerender does not register to its built-in template"; exit 1; }
+"$T/usr/bin/facerender" fit "$T/pts.fsg" --landmarks "$T/pts.fsl" -o "$T/named.fsm" --template data/share/ict.fst >/dev/null &&
+  cmp -s "$T/reg.fsm" "$T/named.fsm" || { echo "install: the built-in template is not data/share/ict.fst"; exit 1; }
+echo "install: fit --landmarks registered to the built-in template, as to data/share/ict.fst"
 out=$("$T/engine" "$T/face.fsm" "$T/usr/share/facespline/default.fau") || { echo "install: the engine example failed"; exit 1; }
 echo "install: $out"
 echo "$out" | grep -q '^engine: 300 frames of 4819 vertices (61 x 79), 9360 triangles' || exit 1

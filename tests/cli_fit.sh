@@ -21,8 +21,8 @@ grep -q '"param": "equidistant"' "$T/out" && ok fit_defaults_to_equidistant_with
 head -n 1 "$T/face.fsm" | grep -q '^facespline-mask 1$' && ok fit_writes_a_mask || no fit_writes_a_mask
 [ "$(grep -c '^cp ' "$T/face.fsm")" = 208 ] && ok mask_has_208_control_points || no mask_has_208_control_points
 
-check fit_with_landmarks_is_pinned $FR fit "$T/face.fsg" -o "$T/pinned.fsm" --landmarks "$T/face.fsl" --json
-grep -q '"param": "pinned"' "$T/out" && ok fit_defaults_to_pinned_with_landmarks || no fit_defaults_to_pinned_with_landmarks
+check fit_with_landmarks_is_registered $FR fit "$T/face.fsg" -o "$T/pinned.fsm" --landmarks "$T/face.fsl" --json
+grep -q '"param": "registered"' "$T/out" && ok fit_defaults_to_registered_with_landmarks || no fit_defaults_to_registered_with_landmarks
 
 check fit_with_corrections $FR fit "$T/face.fsg" -o "$T/corr.fsm" --correct 2 --json
 c0=$(sed -n 's/.*"rounds": \[{"rms": [^,]*, "max": [^,]*, "rms_closest": \([-0-9.e+]*\).*/\1/p' "$T/out")
@@ -174,10 +174,10 @@ grep -q '"frame": {"origin": \[' "$T/out" && grep -q '"window": {"y_top": ' "$T/
   no fit_mesh_json_has_the_frame
 rms=$(json_field "$T/out" rms_closest)
 awk -v r="$rms" 'BEGIN { exit !(r > 0 && r < 0.002) }' && ok fit_mesh_is_within_2mm || no "fit_mesh_is_within_2mm ($rms)"
-# Pinned with a landmarks file: the JSON says where the points are and where the mask put them.
+# With a landmarks file (registered, the default): the JSON says where the points are and where the mask put them.
 printf 'facespline-landmarks 1\nright_eye 60 70\nleft_eye 60 130\nright_mouth 140 80\nleft_mouth 140 120\n' >"$T/m.fsl"
 $FR fit data/fran/fran_cut.vtk --region 150:380,200:310 --landmarks "$T/m.fsl" -o "$T/mp.fsm" --json >"$T/out" 2>"$T/err"; rc=$?
-[ $rc -eq 0 ] && grep -q '"param": "pinned"' "$T/out" && grep -q '"landmarks": {"source": "file", "eye_distance": ' "$T/out" &&
+[ $rc -eq 0 ] && grep -q '"param": "registered"' "$T/out" && grep -q '"landmarks": {"source": "file", "eye_distance": ' "$T/out" &&
   grep -q '"left_mouth": {"row": 140, "col": 120, "xyz": \[' "$T/out" && grep -q '"mask_error": ' "$T/out" &&
   ok fit_mesh_json_reports_the_points || { no "fit_mesh_json_reports_the_points (exit $rc)"; sed 's/^/  /' "$T/err"; }
 expect_exit fit_grid_refuses_import_options 2 "import a mesh" $FR fit "$T/face.fsg" -o "$T/x.fsm" --region whole

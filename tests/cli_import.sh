@@ -8,7 +8,7 @@ expect_exit fran_imports 0 "2205 valid samples, with colour" \
 head -n 2 "$T/fran.fsg" | grep -q '^size 49 45$' && ok fran_grid_has_the_scan_layout || no fran_grid_has_the_scan_layout
 # Colours come from the texture: the grid's samples have six values.
 [ "$(sed -n '5p' "$T/fran.fsg" | wc -w)" = 6 ] && ok fran_samples_have_colour || no fran_samples_have_colour
-expect_exit fran_fits_pinned 0 '"param": "pinned"' \
+expect_exit fran_fits_registered 0 '"param": "registered"' \
   $FR fit "$T/fran.fsg" -o "$T/fran.fsm" --landmarks data/fran/fran.fsl --json
 rms=$(sed -n 's/.*"rms_closest": \([-0-9.e+]*\).*/\1/p' "$T/out" | head -n 1)
 awk -v r="$rms" 'BEGIN { exit !(r > 0 && r < 0.005) }' && ok fran_fit_is_within_5mm || no "fran_fit_is_within_5mm ($rms)"

@@ -16,7 +16,7 @@ awk 'NR == FNR { if ($1 ~ /_(eye|mouth)$/) { r[$1] = $2; c[$1] = $3 } next }
      $1 in r { d = ($2 - r[$1]) ^ 2 + ($3 - c[$1]) ^ 2; if (d > 4) bad = 1; n++ }
      END { exit !(n == 4 && !bad) }' "$T/true.fsl" "$T/found.fsl" \
   && ok found_points_are_the_synthetic_truth || no found_points_are_the_synthetic_truth
-expect_exit fit_reads_the_found_points 0 '"param": "pinned"' \
+expect_exit fit_reads_the_found_points 0 '"param": "registered"' \
   $FR fit "$T/face.fsg" -o "$T/face.fsm" --landmarks "$T/found.fsl" --json
 
 expect_exit json_has_every_member 0 '"nose_tip": {"row"' $FR landmarks "$T/face.fsg" --json --detector geometric

@@ -17,10 +17,8 @@ d=$(grep '^cp ' "$T/pinned.fsm" >"$T/a"; grep '^cp ' "$T/reg.fsm" >"$T/b"; paste
   awk '{ n = NF / 2; for (k = 4; k <= 6; k++) { e = $k - $(k + n); e = e < 0 ? -e : e; if (e > m) m = e } } END { print m + 0 }')
 awk -v d="$d" 'BEGIN { exit !(d < 1e-4) }' && ok own_template_changes_nothing || no "own_template_changes_nothing ($d)"
 
-expect registered_needs_a_template 2 "needs --template" "$T/x.fsm" \
-  $FR fit "$T/face.fsg" -o "$T/x.fsm" --landmarks "$T/face.fsl" --param registered
-expect template_only_with_registered 2 "applies to --param registered" "$T/x.fsm" \
-  $FR fit "$T/face.fsg" -o "$T/x.fsm" --landmarks "$T/face.fsl" --template "$T/face.fst"
+expect template_only_with_registered 2 "applies to registered parameters" "$T/x.fsm" \
+  $FR fit "$T/face.fsg" -o "$T/x.fsm" --landmarks "$T/face.fsl" --param pinned --template "$T/face.fst"
 expect missing_template 1 "nothere.fst" "$T/x.fsm" \
   $FR fit "$T/face.fsg" -o "$T/x.fsm" --landmarks "$T/face.fsl" --param registered --template "$T/nothere.fst"
 sed '1s/template/tempel/' "$T/face.fst" >"$T/magic.fst"
@@ -44,6 +42,6 @@ expect template_too_few_nodes 1 "few.fst" "$T/x.fsm" \
 : >"$T/empty.fst"
 expect template_empty 1 "empty.fst" "$T/x.fsm" \
   $FR fit "$T/face.fsg" -o "$T/x.fsm" --landmarks "$T/face.fsl" --param registered --template "$T/empty.fst"
-expect au_learn_registered_needs_a_template 2 "needs --template" "$T/x.fau" \
-  $FR au learn --neutral nothere.obj --shape 1=nothere.obj -o "$T/x.fau" --param registered
+expect au_learn_template_only_with_registered 2 "applies to registered parameters" "$T/x.fau" \
+  $FR au learn --neutral nothere.obj --shape 1=nothere.obj -o "$T/x.fau" --param pinned --template "$T/face.fst"
 no_temp no_temporary_files_left "$T"
