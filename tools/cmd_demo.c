@@ -550,7 +550,7 @@ int cmd_demo(int argc, char **argv)
     snprintf(path, sizeof path, "%s/face.fsm", dir);
     if (tool_save_mask(&mask, path) != 0)
         return TOOL_EXIT_FAIL;
-    printf("\nwrote %s/face.fsg (scan), %s/face.fsl (landmarks), %s/face.fsm (pinned mask, 3 corrections)\n",
+    printf("\nwrote %s/face.fsg (scan), %s/face.fsl (landmarks), %s/face.fsm (registered mask, 3 corrections)\n",
            dir, dir, dir);
     if (demo_render(dir, &mask, scan, quiet) != 0)
         return TOOL_EXIT_FAIL;
