@@ -160,6 +160,9 @@ static int nearest_valid(const fsp_scan *s, fsp_real row, fsp_real col, fsp_real
     return 1;
 }
 
+/* A grid is upright, y up (the head frame; facespline-formats(5)). */
+static const fsp_real grid_up[3] = { 0, 1, 0 };
+
 /* The features of scan under params into t (w->wsum as scratch); see fsp_template_from_scan. */
 static fsp_result make_features(fsp_template *t, fsp_real *wsum, const fsp_scan *scan, const fsp_params *params,
                                 const fsp_landmarks *lm, fsp_diag *diag)
@@ -177,7 +180,9 @@ static fsp_result make_features(fsp_template *t, fsp_real *wsum, const fsp_scan 
         if (!fsp_scan_point(scan, lm->row[f], lm->col[f], p[f]) && !nearest_valid(scan, lm->row[f], lm->col[f], p[f]))
             return fspi_diag_fail(diag, FSP_E_LANDMARKS, 0, fsp_feature_name((fsp_feature)f),
                                   "no valid sample within %d samples of the point", NEAR_SEARCH);
-    if (fsp_frame_from_points(&fr, (const fsp_real(*)[3])p) != FSP_OK)
+    /* the posing paths' face frame (fsp_facs_frame): y is the grid's up made orthogonal to the
+     * eye line, which does not pitch with the face's profile as the eye-to-mouth line does */
+    if (fsp_frame_from_points_up(&fr, (const fsp_real(*)[3])p, grid_up) != FSP_OK)
         return fspi_diag_fail(diag, FSP_E_DEGENERATE, 0, "frame", "the four points span no face frame");
     memset(t, 0, sizeof *t);
     for (k = 0; k < NN; k++)

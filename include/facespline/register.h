@@ -6,11 +6,13 @@
  * differs between identities. A template is a head's surface features sampled on a regular
  * (u, w) lattice (FSP_TEMPLATE_NU x FSP_TEMPLATE_NW nodes, FSP_TEMPLATE_STEP apart, over the
  * whole domain [0, 10] x [0, 13]) under its own pinned parameters: each node's position
- * and unit normal in the head's face frame (fsp_frame: origin, axes and unit from the four
- * points). Registration finds a smooth correction field (du, dw)(u, w) — a uniform bicubic
- * B-spline over the parameter domain — such that the head's features at its pinned (u, w)
- * match the template's at (u + du, w + dw), by Gauss–Newton on a coarse-to-fine series of
- * Gaussian-blurred feature images, with a thin-plate smoothness term. The corrected
+ * and unit normal in the head's face frame (fsp_frame_from_points_up with the grid's up,
+ * the frame fsp_facs_frame poses in: origin, x and unit from the four points, y the grid's
+ * up made orthogonal to the eye line). Registration finds a smooth correction field
+ * (du, dw)(u, w) — a uniform bicubic B-spline over the parameter domain — such that the
+ * head's features at its pinned (u, w) match the template's at (u + du, w + dw), by
+ * Gauss–Newton on a coarse-to-fine series of Gaussian-blurred feature images, with a
+ * thin-plate smoothness term. The corrected
  * parameters are the pinned ones plus the field:
  *   - the four points keep their Greville values exactly: the field is 0 within
  *     desc.hold knot spans of them (the features and the AU regions round them keep their
