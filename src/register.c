@@ -18,9 +18,9 @@
 #define SPANS_W_MAX 13
 #define NC_MAX ((SPANS_U_MAX + 3) * (SPANS_W_MAX + 3))
 #define NX_MAX (2 * NC_MAX)                         /* unknowns: du's and dw's coefficients */
-#define DEFAULT_SPANS_U 5
-#define DEFAULT_SPANS_W 7
-#define DEFAULT_SMOOTH 1e-4
+#define DEFAULT_SPANS_U 10
+#define DEFAULT_SPANS_W 13
+#define DEFAULT_SMOOTH 3e-4
 #define DEFAULT_MAX_SHIFT 1.0
 #define DEFAULT_ITERATIONS 6
 #define DEFAULT_HOLD 0.5

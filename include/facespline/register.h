@@ -63,8 +63,8 @@ typedef enum fsp_register_data {
 typedef struct fsp_register_desc {
     fsp_register_data data;
     int spans_u, spans_w;    /* knot spans of the correction field over [0, 10] x [0, 13];
-                              * 0: 5 x 7; at most 10 x 13 */
-    fsp_real smooth;         /* weight of the field's second differences; 0: 1e-4 */
+                              * 0: 10 x 13 (one per knot span), the most */
+    fsp_real smooth;         /* weight of the field's second differences; 0: 3e-4 */
     fsp_real max_shift;      /* the largest correction, in knot spans; 0: 1.0 */
     int iterations;          /* Gauss–Newton steps per blur scale; 0: 6 */
     fsp_real hold;           /* the field is 0 within hold knot spans (max norm) of the four
