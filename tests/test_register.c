@@ -114,6 +114,36 @@ static void the_template_itself_gets_no_correction(void **state)
     assert_near(rep.max_shift, 0, 1e-9);
 }
 
+/* A plane pitched by 10 degrees about the eye line (z = tan 10deg * u): in the grid's-up
+ * face frame (fsp_facs_frame's) its normal leans 10 degrees up, (0, sin 10deg, cos 10deg);
+ * the eye-to-mouth line would pitch with the plane and give (0, 0, 1). */
+static void the_features_are_in_the_grids_up_frame(void **state)
+{
+    const double k = tan(10 * PI / 180);
+    int g, h, i, j, n = 0;
+    (void)state;
+    fsp_scan_reset(&tscan, ROWS, COLS);
+    for (g = 0; g < ROWS; g++)
+        for (h = 0; h < COLS; h++) {
+            tscan.xyz[g * COLS + h][0] = h / 10.0;
+            tscan.xyz[g * COLS + h][1] = -g / 10.0;
+            tscan.xyz[g * COLS + h][2] = k * g / 10.0;
+            tscan.valid[g * COLS + h] = 1;
+        }
+    assert_ok(fsp_param_pinned(&pinned, &tscan, &lm, NULL), NULL);
+    assert_ok(fsp_template_from_scan(&tpl, &tscan, &pinned, &lm, work, work_size, NULL), NULL);
+    for (i = 0; i < FSP_TEMPLATE_NU; i++)
+        for (j = 0; j < FSP_TEMPLATE_NW; j++) {
+            if (!tpl.valid[i][j])
+                continue;
+            assert_near(tpl.nrm[i][j][0], 0, 1e-9);
+            assert_near(tpl.nrm[i][j][1], sin(10 * PI / 180), 1e-9);
+            assert_near(tpl.nrm[i][j][2], cos(10 * PI / 180), 1e-9);
+            n++;
+        }
+    assert_true(n > FSP_TEMPLATE_NU * FSP_TEMPLATE_NW / 2);
+}
+
 /* The same surface under a known smooth shift of its parameters: registration recovers
  * the shift (the head's sample at pinned p is the template's skin at p + shift(p)). */
 static void registration_recovers_a_known_parameter_shift(void **state)
@@ -138,6 +168,64 @@ static void registration_recovers_a_known_parameter_shift(void **state)
                   sqrt(se / n), rep.cost_before, rep.cost_after);
     assert_true(sqrt(s0 / n) > 0.1);
     assert_true(sqrt(se / n) < 0.25 * sqrt(s0 / n));
+}
+
+/* A shift with detail on the scale of a few knot spans (periods 5 along u and 6.5 along w),
+ * still 0 at the four points and du on u = 0, 10, dw on w = 0, 13. */
+static void fine_shift(fsp_real u, fsp_real w, fsp_real amp, fsp_real d[2])
+{
+    fsp_real q = ((u - 4) * (u - 7) + (w - 5) * (w - 8)) / 20;
+    d[0] = amp * sin(2 * PI * u / 5) * q;
+    d[1] = -0.8 * amp * sin(2 * PI * w / 6.5) * q;
+}
+
+/* rms of the registered parameters' error against the fine shift, over the inner samples */
+static double fine_shift_error(fsp_real amp, double *rms_shift)
+{
+    double se = 0, s0 = 0;
+    int g, h, n = 0;
+    for (g = 10; g < ROWS - 10; g++)
+        for (h = 10; h < COLS - 10; h++) {
+            fsp_real d[2], u = g / 10.0, w = h / 10.0;
+            const fsp_real *p = params.uw[g * COLS + h];
+            fine_shift(u, w, amp, d);
+            se += (p[0] - u - d[0]) * (p[0] - u - d[0]) + (p[1] - w - d[1]) * (p[1] - w - d[1]);
+            s0 += d[0] * d[0] + d[1] * d[1];
+            n++;
+        }
+    *rms_shift = sqrt(s0 / n);
+    return sqrt(se / n);
+}
+
+/* The default field has a span per knot span: it follows a shift whose detail a field of
+ * 5 x 7 spans (two knot spans each) cannot hold. */
+static void the_default_field_follows_a_shift_of_finer_detail(void **state)
+{
+    fsp_register_desc coarse;
+    double e_default, e_coarse, s0;
+    int g, h;
+    (void)state;
+    make_template(0);
+    fsp_scan_reset(&hscan, ROWS, COLS);
+    for (g = 0; g < ROWS; g++)
+        for (h = 0; h < COLS; h++) {
+            fsp_real u = g / 10.0, w = h / 10.0, d[2];
+            fine_shift(u, w, 0.3, d);
+            surface(u + d[0], w + d[1], hscan.xyz[g * COLS + h], 0);
+            hscan.valid[g * COLS + h] = 1;
+        }
+    assert_ok(fsp_param_register(&params, &hscan, &lm, &tpl, NULL, work, work_size, NULL, NULL), NULL);
+    e_default = fine_shift_error(0.3, &s0);
+    memset(&coarse, 0, sizeof coarse);
+    coarse.spans_u = 5;
+    coarse.spans_w = 7;
+    assert_ok(fsp_param_register(&params, &hscan, &lm, &tpl, &coarse, work, work_size, NULL, NULL), NULL);
+    e_coarse = fine_shift_error(0.3, &s0);
+    print_message("fine shift rms %.4f, error after registration: default %.4f, 5 x 7 spans %.4f\n", s0,
+                  e_default, e_coarse);
+    assert_true(s0 > 0.1);
+    assert_true(e_default < 0.75 * s0);
+    assert_true(e_default < 0.8 * e_coarse);
 }
 
 static int rows_and_columns_rise(const fsp_params *p)
@@ -405,7 +493,9 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(pinned_is_the_uniform_grid),
         cmocka_unit_test(the_template_itself_gets_no_correction),
+        cmocka_unit_test(the_features_are_in_the_grids_up_frame),
         cmocka_unit_test(registration_recovers_a_known_parameter_shift),
+        cmocka_unit_test(the_default_field_follows_a_shift_of_finer_detail),
         cmocka_unit_test(random_inputs_stay_monotone_with_the_points_exact),
         cmocka_unit_test(bad_input_is_refused_and_leaves_the_parameters),
         cmocka_unit_test(points_in_holes_take_the_nearest_skin),
