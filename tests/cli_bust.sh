@@ -32,34 +32,8 @@ grep -q '"eye_distance": null' "$T/out" &&
   grep -q '"right_mouth": {"row": [-0-9.e+]*, "col": [-0-9.e+]*, "xyz": \[[-0-9.e+]*, [-0-9.e+]*, [-0-9.e+]*\], "mask_xyz": \[[^]]*\], "mask_error": null}' "$T/out" &&
   ok fit_json_says_null_for_points_over_an_opening ||
   no "fit_json_says_null_for_points_over_an_opening ($(grep -o '"eye_distance": [^,]*' "$T/out"))"
-# bust_errors JSON TRUTH: "RMS WORST ERRORS..." — rms_closest and the four mask points'
-# 3-D distances to the true points, over the true eye distance
-bust_errors() {
-  awk '
-  function vec(key,   at, s) { s = substr(js, index(js, "\"frame\": {")); at = index(s, "\"" key "\": [")
-                               s = substr(s, at + length(key) + 5); return substr(s, 1, index(s, "]") - 1) }
-  function mask(f,   at, s) { at = index(js, "\"" f "\": {"); s = substr(js, at)
-                               at = index(s, "\"mask_xyz\": ["); s = substr(s, at + 13); return substr(s, 1, index(s, "]") - 1) }
-  FNR == NR { js = js $0; next }
-  /"(right|left)_(eye|mouth)": \[/ { key = $1; gsub(/[":\[ ]/, "", key); want = key; k = 0; next }
-  want != "" && /^ *-?[0-9]/ { v = $1; gsub(/,/, "", v); t[want, ++k] = v + 0; if (k == 3) want = ""; next }
-  /"iod":/ { v = $2; gsub(/,/, "", v); iod = v + 0 }
-  END {
-      n = split(vec("origin"), O, ", "); split(vec("x"), X, ", "); split(vec("y"), Y, ", "); split(vec("z"), Z, ", ")
-      rms = substr(js, index(js, "\"rms_closest\": ") + 15) + 0
-      split("right_eye left_eye right_mouth left_mouth", F, " ")
-      out = sprintf("%.4f", rms / iod); worst = 0
-      for (f = 1; f <= 4; f++) {
-          split(mask(F[f]), M, ", "); d = 0
-          for (c = 1; c <= 3; c++) { p = O[c] + M[1] * X[c] + M[2] * Y[c] + M[3] * Z[c]; d += (p - t[F[f], c]) ^ 2 }
-          e = sqrt(d) / iod; if (e > worst) worst = e; out = out sprintf(" %.3f", e)
-      }
-      if (n != 3 || !(iod > 0)) { print "unreadable"; exit }
-      printf "%s %.3f\n", out, worst
-  }' "$1" "$2"
-}
 # shellcheck disable=SC2046
-set -- $(bust_errors "$T/out" tests/data/sculpted_bust.json)
+set -- $(mask_errors "$T/out" tests/data/sculpted_bust.json)
 # measured on the code of 24 December 2026 (dlib's points, the defaults): rms_closest 0.0095,
 # the mask's points 0.068 0.073 0.027 0.027 eye distances; the bounds are the targets
 echo "  rms_closest $1, the mask points $2 $3 $4 $5 (eye distances)"
@@ -120,7 +94,7 @@ if python3 tools/data/make_testhead.py sculpted "$D/ict-random/train03.obj.gz" "
   [ $rc -eq 0 ] && [ "${n:-0}" -gt 20 ] && ok "fit_open_mouth_leaves_the_samples_behind_the_lips_out ($n)" ||
     no "fit_open_mouth_leaves_the_samples_behind_the_lips_out (exit $rc, cavity ${n:-none})"
   # shellcheck disable=SC2046
-  set -- $(bust_errors "$T/jout" "$T/jaw.json")
+  set -- $(mask_errors "$T/jout" "$T/jaw.json")
   echo "  open mouth: rms_closest $1, the mask points $2 $3 $4 $5 (eye distances)"
   awk -v r="$1" -v w="$6" 'BEGIN { exit !(r > 0 && r <= 0.02 && w > 0 && w <= 0.10) }' &&
     ok fit_open_mouth_meets_the_targets ||

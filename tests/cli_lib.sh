@@ -58,3 +58,33 @@ shared() { # shared NAME ARGS...: `$FR ARGS -o DIR/NAME.fsm` run once for all th
   fi
   [ -f "$SR.rc" ] || echo 1 >"$SR.rc"
 }
+# mask_errors JSON TRUTH: "RMS E1 E2 E3 E4 WORST" for `fit MESH --json`'s report JSON and
+# make_testhead.py's TRUTH.json: rms_closest, then the 3-D distances of the mask's surface
+# at the Greville values of the four control points the points are pinned to (the JSON's
+# mask_xyz, taken back to the mesh's coordinates by its frame) to the true right eye, left
+# eye, right and left mouth corners, and the largest of them, all over the true eye distance
+# (cli_bust.sh, cli_open_mouth.sh)
+mask_errors() {
+  awk '
+  function vec(key,   at, s) { s = substr(js, index(js, "\"frame\": {")); at = index(s, "\"" key "\": [")
+                               s = substr(s, at + length(key) + 5); return substr(s, 1, index(s, "]") - 1) }
+  function mask(f,   at, s) { at = index(js, "\"" f "\": {"); s = substr(js, at)
+                               at = index(s, "\"mask_xyz\": ["); s = substr(s, at + 13); return substr(s, 1, index(s, "]") - 1) }
+  FNR == NR { js = js $0; next }
+  /"(right|left)_(eye|mouth)": \[/ { key = $1; gsub(/[":\[ ]/, "", key); want = key; k = 0; next }
+  want != "" && /^ *-?[0-9]/ { v = $1; gsub(/,/, "", v); t[want, ++k] = v + 0; if (k == 3) want = ""; next }
+  /"iod":/ { v = $2; gsub(/,/, "", v); iod = v + 0 }
+  END {
+      n = split(vec("origin"), O, ", "); split(vec("x"), X, ", "); split(vec("y"), Y, ", "); split(vec("z"), Z, ", ")
+      rms = substr(js, index(js, "\"rms_closest\": ") + 15) + 0
+      split("right_eye left_eye right_mouth left_mouth", F, " ")
+      out = sprintf("%.4f", rms / iod); worst = 0
+      for (f = 1; f <= 4; f++) {
+          split(mask(F[f]), M, ", "); d = 0
+          for (c = 1; c <= 3; c++) { p = O[c] + M[1] * X[c] + M[2] * Y[c] + M[3] * Z[c]; d += (p - t[F[f], c]) ^ 2 }
+          e = sqrt(d) / iod; if (e > worst) worst = e; out = out sprintf(" %.3f", e)
+      }
+      if (n != 3 || !(iod > 0)) { print "unreadable"; exit }
+      printf "%s %.3f\n", out, worst
+  }' "$1" "$2"
+}
