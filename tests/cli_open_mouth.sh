@@ -59,6 +59,14 @@ else
 fi
 
 # ---- fit MESH: the trim through the inner lips, the targets ----
+# Under the sanitizers the import above (its dlib views and the cut: 3.5 s of CPU there) is
+# what runs: the fit would add 8.5 s of CPU (1.6 s in the plain pass) and the renders 1.4,
+# for paths the sanitizer pass runs elsewhere (fit MESH with dlib in cli_fit and
+# cli_landmarks, fit_mouth.c's trim in test_fit_mouth, the trim holes in test_render).
+if [ -n "$FSP_SANITIZED" ]; then
+  echo "skip fit_open_mouth (under the sanitizers: the fit and the renders are the plain pass's)"
+  exit 0
+fi
 $FR fit "$T/head.obj" -o "$T/head.fsm" --json --quiet >"$T/fit.json" 2>"$T/err"; rc=$?
 if [ $rc -ne 0 ]; then
   no "fit_open_mouth (exit $rc)"; sed 's/^/  /' "$T/err"
