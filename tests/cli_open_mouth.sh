@@ -38,7 +38,9 @@ gzip -dc tests/data/open_mouth.obj.gz >"$T/head.obj"
 # inner lips missing (the mesh alone leaves about 88 % of them missing: the geometric
 # detector's import, which cuts nothing, keeps 207 of 1801 there), 492 of the 505 samples
 # on the lips kept (the geometric import keeps 94 %: a lip's edge seen edge-on leaves a
-# gap of its own).
+# gap of its own). What the opening shows here lies about an eye distance behind the lips,
+# so a cut five times as shallow leaves the same samples out: how deep the cut reaches is
+# test_scan's and, with ../shared/data, cli_bust.sh's whole head with its teeth.
 if $FR import "$T/head.obj" -o "$T/head.fsg" >"$T/imp" 2>"$T/err"; then
   n=$(sed -n 's/^  open mouth: \([0-9]*\) samples seen through it (behind the lips) left out$/\1/p' "$T/imp")
   [ "${n:-0}" -gt 20 ] && ok "import_open_mouth_says_what_it_left_out ($n samples)" ||
