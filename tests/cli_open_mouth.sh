@@ -34,13 +34,12 @@ gzip -dc tests/data/open_mouth.obj.gz >"$T/head.obj"
 
 # ---- import: the samples seen through the opening left out ----
 # The grid sees the inside of the skull through the opening. Measured on the code of 25
-# December 2026: 87 samples left out, all 537 samples more than a sample inside the true
-# inner lips missing (the mesh alone leaves about 88 % of them missing: the geometric
-# detector's import, which cuts nothing, keeps 207 of 1801 there), 492 of the 505 samples
-# on the lips kept (the geometric import keeps 94 %: a lip's edge seen edge-on leaves a
-# gap of its own). What the opening shows here lies about an eye distance behind the lips,
-# so a cut five times as shallow leaves the same samples out: how deep the cut reaches is
-# test_scan's and, with ../shared/data, cli_bust.sh's whole head with its teeth.
+# December 2026: 47 samples left out, all 526 samples more than a sample inside the true
+# inner lips missing (so at least 479 of them, 91 %, were missing before the cut: the
+# mesh's own gap), 680 of the 686 samples on the lips kept. What the opening shows here
+# lies about an eye distance behind the lips, so a cut five times as shallow leaves the
+# same samples out: how deep the cut reaches is test_scan's and, with ../shared/data,
+# cli_bust.sh's whole head with its teeth.
 if $FR import "$T/head.obj" -o "$T/head.fsg" >"$T/imp" 2>"$T/err"; then
   n=$(sed -n 's/^  open mouth: \([0-9]*\) samples seen through it (behind the lips) left out$/\1/p' "$T/imp")
   [ "${n:-0}" -gt 20 ] && ok "import_open_mouth_says_what_it_left_out ($n samples)" ||
@@ -61,8 +60,8 @@ else
 fi
 
 # ---- fit MESH: the trim through the inner lips, the targets ----
-# Under the sanitizers the import above (its dlib views and the cut: 3.5 s of CPU there) is
-# what runs: the fit would add 8.5 s of CPU (1.6 s in the plain pass) and the renders 1.4,
+# Under the sanitizers the import above (its dlib views and the cut: 3.7 s of CPU there) is
+# what runs: the fit would add 8.8 s of CPU (1.7 s in the plain pass) and the renders 1.5,
 # for paths the sanitizer pass runs elsewhere (fit MESH with dlib in cli_fit and
 # cli_landmarks, fit_mouth.c's trim in test_fit_mouth, the trim holes in test_render).
 if [ -n "$FSP_SANITIZED" ]; then
@@ -83,8 +82,8 @@ grep -q '"mouth_trim": "inner lips"' "$T/fit.json" && ok fit_open_mouth_says_its
   no "fit_open_mouth_says_its_trim_follows_the_inner_lips ($(grep -o '"mouth_trim[^,}]*' "$T/fit.json" | tr '\n' ' '))"
 # shellcheck disable=SC2046
 set -- $(mask_errors "$T/fit.json" tests/data/open_mouth.json)
-# measured on the code of 25 December 2026: rms_closest 0.0091, the mask's points 0.059
-# 0.056 0.055 0.053 eye distances; the bounds are the targets
+# measured on the code of 25 December 2026: rms_closest 0.0092, the mask's points 0.046
+# 0.071 0.083 0.083 eye distances; the bounds are the targets
 echo "  rms_closest $1, the mask points $2 $3 $4 $5 (eye distances)"
 awk -v r="$1" -v w="$6" 'BEGIN { exit !(r > 0 && r <= 0.02 && w > 0 && w <= 0.10) }' &&
   ok fit_open_mouth_meets_the_targets ||
@@ -93,8 +92,9 @@ awk -v r="$1" -v w="$6" 'BEGIN { exit !(r > 0 && r <= 0.02 && w > 0 && w <= 0.10
 # inner lips' middles (61-63, 65-67) inside it or within 0.10 knot spans of its outline
 # (about 0.03 eye distances: the eyes are 3 spans apart), the inner corners (60, 64, where
 # the opening narrows to the lips' seam) within 0.25, every point of the outer outline
-# (48-59) outside it. Measured: the inner lips 0.006-0.065 spans outside, the corners
-# 0.063 and 0.029; the canonical trim leaves a jaw's lower inner lip 0.4-0.6 spans outside.
+# (48-59) outside it. Measured: the upper inner lip 0.057-0.069 spans outside, the lower
+# one and the corners inside, the outer outline 0.15-0.70 spans outside; the canonical trim
+# leaves a jaw's lower inner lip 0.4-0.6 spans outside (fitting.md).
 if python3 tests/tools/mouth_trim.py "$T/head.fsm" "$T/fit.json" "$P68" >"$T/lips" 2>"$T/err"; then
   awk '{ out = $2 == "outside" ? $3 : 0 }
        $1 >= 48 && $1 <= 59 && $2 != "outside" { bad = bad " " $1 " inside" }
@@ -111,8 +111,8 @@ fi
 # The posed face drawn 256 x 256 on white with its holes and without (--no-holes); the
 # middle of the true inner lips' projected outline (shrunk to 60 % about its centroid)
 # must be background with the holes and drawn without them, the outer lip points drawn.
-# Measured: 313 of 313 pixels background (the canonical lens in its place leaves 259),
-# 313 drawn without the holes, 12 of 12 outer lip points drawn.
+# Measured: 268 of 268 pixels background (the canonical lens in its place leaves 183),
+# 268 drawn without the holes, 12 of 12 outer lip points drawn.
 S=256
 if $FR pose "$T/head.fsm" --expr friendly -o "$T/posed.fsm" >/dev/null 2>"$T/err" &&
    $FR render "$T/head.fsm" --expr friendly --size ${S}x$S --background ffffffff -o "$T/holes.png" 2>"$T/err" &&
