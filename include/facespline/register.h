@@ -6,11 +6,13 @@
  * differs between identities. A template is a head's surface features sampled on a regular
  * (u, w) lattice (FSP_TEMPLATE_NU x FSP_TEMPLATE_NW nodes, FSP_TEMPLATE_STEP apart, over the
  * whole domain [0, 10] x [0, 13]) under its own pinned parameters: each node's position
- * and unit normal in the head's face frame (fsp_frame: origin, axes and unit from the four
- * points). Registration finds a smooth correction field (du, dw)(u, w) — a uniform bicubic
- * B-spline over the parameter domain — such that the head's features at its pinned (u, w)
- * match the template's at (u + du, w + dw), by Gauss–Newton on a coarse-to-fine series of
- * Gaussian-blurred feature images, with a thin-plate smoothness term. The corrected
+ * and unit normal in the head's face frame (fsp_frame_from_points_up with the grid's up,
+ * the frame fsp_facs_frame poses in: origin, x and unit from the four points, y the grid's
+ * up made orthogonal to the eye line). Registration finds a smooth correction field
+ * (du, dw)(u, w) — a uniform bicubic B-spline over the parameter domain — such that the
+ * head's features at its pinned (u, w) match the template's at (u + du, w + dw), by
+ * Gauss–Newton on a coarse-to-fine series of Gaussian-blurred feature images, with a
+ * thin-plate smoothness term. The corrected
  * parameters are the pinned ones plus the field:
  *   - the four points keep their Greville values exactly: the field is 0 within
  *     desc.hold knot spans of them (the features and the AU regions round them keep their
@@ -61,8 +63,8 @@ typedef enum fsp_register_data {
 typedef struct fsp_register_desc {
     fsp_register_data data;
     int spans_u, spans_w;    /* knot spans of the correction field over [0, 10] x [0, 13];
-                              * 0: 5 x 7; at most 10 x 13 */
-    fsp_real smooth;         /* weight of the field's second differences; 0: 1e-4 */
+                              * 0: 10 x 13 (one per knot span), the most */
+    fsp_real smooth;         /* weight of the field's second differences; 0: 3e-4 */
     fsp_real max_shift;      /* the largest correction, in knot spans; 0: 1.0 */
     int iterations;          /* Gauss–Newton steps per blur scale; 0: 6 */
     fsp_real hold;           /* the field is 0 within hold knot spans (max norm) of the four
