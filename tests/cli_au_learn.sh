@@ -134,12 +134,15 @@ fi
 # around the skin point. Measured (100 x 100): the worst control point 3.2e-4 (rays, when a
 # ray's displacement was its hit minus the neutral point; 1.8e-4 with the displacement
 # interpolated) and 1.9e-4 (topology) of the largest displacement, 0.86; with the blend's
-# weights swapped 0.029. Bounds: twice the first figures.
+# weights swapped 0.029. Bounds: twice the first figures. Pinned parameters (--param pinned,
+# both): the fit's residual rounds to 0.000 there, while the registered field, which
+# bends the parameters without correction, leaves the neutral's own fit a little looser (the
+# residual 0.001); what is checked here is the sampling, not the parameterisation.
 gzip -dc $N | awk '$1 == "v" { $3 += 0.25 + 0.05 * $3 } { print }' >"$T/lin.obj"
-$FR fit $N $S --correct 0 --smooth 0.0001 -o "$T/neutral.fsm" >/dev/null 2>"$T/err" || sed 's/^/  /' "$T/err"
+$FR fit $N $S --param pinned --correct 0 --smooth 0.0001 -o "$T/neutral.fsm" >/dev/null 2>"$T/err" || sed 's/^/  /' "$T/err"
 for m in rays:0.00065 topology:0.0004; do
   bound=${m#*:} m=${m%%:*}
-  if $FR au learn --neutral $N $S --smooth 0.0001 --shape "5=$T/lin.obj" --sample $m -o "$T/lin-$m.fau" >"$T/out" 2>"$T/err"; then
+  if $FR au learn --neutral $N $S --param pinned --smooth 0.0001 --shape "5=$T/lin.obj" --sample $m -o "$T/lin-$m.fau" >"$T/out" 2>"$T/err"; then
     unit=$(sed -n 's/.*eye distance \([0-9.e+-]*\),.*/\1/p' "$T/out")
     if awk -v unit="$unit" -v bound="$bound" '
          FNR == 1 { file++ }
