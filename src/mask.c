@@ -140,6 +140,20 @@ fsp_result fsp_mask_trim_spline(fsp_trim *trim, const char *name, const fsp_real
     return FSP_OK;
 }
 
+fsp_result fsp_mask_trim_remove(fsp_mask *mask, const char *name)
+{
+    int k;
+    for (k = 0; k < mask->ntrims; k++)
+        if (!strncmp(mask->trims[k].name, name, sizeof mask->trims[k].name))
+            break;
+    if (k == mask->ntrims)
+        return FSP_E_UNKNOWN_NAME;
+    memmove(&mask->trims[k], &mask->trims[k + 1], sizeof mask->trims[0] * (size_t)(mask->ntrims - k - 1));
+    mask->ntrims--;
+    memset(&mask->trims[mask->ntrims], 0, sizeof mask->trims[0]);
+    return FSP_OK;
+}
+
 void fsp_mask_eval2(const fsp_mask *mask, fsp_real u, fsp_real w, fsp_real point[FSP_MASK_DIM],
                     fsp_real du[FSP_MASK_DIM], fsp_real dw[FSP_MASK_DIM],
                     fsp_real duu[FSP_MASK_DIM], fsp_real duw[FSP_MASK_DIM],

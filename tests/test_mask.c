@@ -807,6 +807,68 @@ static void mask_trim_at_uses_the_even_odd_rule_on_a_hand_made_polygon(void **st
     assert_int_equal(fsp_mask_trim_at(&m, 8, 6), -1);
 }
 
+static void mask_trim_remove_drops_the_named_trim_and_keeps_the_others_in_order(void **state)
+{
+    /* A closed eye's trim removed from the canonical three: the ellipse round (4, 8) is
+     * gone, (4, 8) is skin, the right eye and the mouth are the same polygons as before in
+     * the same order, and the freed slot is zero. */
+    static fsp_mask m, before, zero;
+    (void)state;
+    fsp_mask_init(&m);
+    fsp_mask_default_trims(&m);
+    before = m;
+    assert_ok(fsp_mask_trim_remove(&m, "left_eye"), NULL);
+    assert_int_equal(m.ntrims, 2);
+    assert_memory_equal(&m.trims[0], &before.trims[0], sizeof m.trims[0]);
+    assert_memory_equal(&m.trims[1], &before.trims[2], sizeof m.trims[0]);
+    assert_memory_equal(&m.trims[2], &zero.trims[0], sizeof m.trims[0]);
+    assert_int_equal(fsp_mask_trim_at(&m, 4.0, 8.0), -1);
+    assert_int_equal(fsp_mask_trim_at(&m, 4.0, 5.0), 0);
+    assert_int_equal(fsp_mask_trim_at(&m, 7.0, 6.5), 1);
+    /* a name it does not have, or only the start of one: refused, nothing changed */
+    before = m;
+    assert_result(fsp_mask_trim_remove(&m, "left_eye"), FSP_E_UNKNOWN_NAME, NULL);
+    assert_result(fsp_mask_trim_remove(&m, "right"), FSP_E_UNKNOWN_NAME, NULL);
+    assert_memory_equal(&m, &before, sizeof m);
+    /* the first of several, then the last one */
+    assert_ok(fsp_mask_trim_remove(&m, "right_eye"), NULL);
+    assert_int_equal(m.ntrims, 1);
+    assert_string_equal(m.trims[0].name, "mouth");
+    assert_ok(fsp_mask_trim_remove(&m, "mouth"), NULL);
+    assert_int_equal(m.ntrims, 0);
+    assert_int_equal(fsp_mask_trim_at(&m, 7.0, 6.5), -1);
+}
+
+static void mask_without_eye_trims_is_written_and_read_back(void **state)
+{
+    /* Both eyes closed: a mask whose only trim is the mouth (and one with none) is a file
+     * the reader takes back as it was. */
+    static fsp_mask m, back;
+    fsp_diag d;
+    int k;
+    (void)state;
+    for (k = 0; k < 2; k++) {
+        tool_membuf out = { 0 };
+        test_plane_mask(&m, 1);
+        fsp_mask_default_trims(&m);
+        assert_ok(fsp_mask_trim_remove(&m, "right_eye"), NULL);
+        assert_ok(fsp_mask_trim_remove(&m, "left_eye"), NULL);
+        if (k)
+            assert_ok(fsp_mask_trim_remove(&m, "mouth"), NULL);
+        assert_ok(fsp_mask_write(&m, tool_membuf_sink, &out), NULL);
+        test_poison(&back, sizeof back);
+        assert_ok(fsp_mask_read(&back, out.data, out.len, &d), &d);
+        assert_int_equal(back.ntrims, 1 - k);
+        if (!k) {
+            assert_string_equal(back.trims[0].name, "mouth");
+            assert_int_equal(back.trims[0].n, m.trims[0].n);
+        }
+        assert_int_equal(fsp_mask_trim_at(&back, 4.0, 5.0), -1);
+        assert_int_equal(fsp_mask_trim_at(&back, 7.0, 6.5), k ? -1 : 0);
+        tool_membuf_free(&out);
+    }
+}
+
 /* A trim made by fsp_mask_trim_spline from n points, its trim poisoned first. */
 static fsp_result spline_of(fsp_trim *t, const fsp_real (*uw)[2], int n, int steps)
 {
@@ -961,6 +1023,8 @@ int main(void)
         cmocka_unit_test(mask_write_reports_a_failing_sink_as_io),
         cmocka_unit_test(mask_default_trims_hold_the_eye_and_mouth_centres),
         cmocka_unit_test(mask_trim_at_uses_the_even_odd_rule_on_a_hand_made_polygon),
+        cmocka_unit_test(mask_trim_remove_drops_the_named_trim_and_keeps_the_others_in_order),
+        cmocka_unit_test(mask_without_eye_trims_is_written_and_read_back),
         cmocka_unit_test(mask_trim_spline_passes_its_points_and_rounds_a_regular_octagon),
         cmocka_unit_test(mask_trim_spline_gives_no_loop_where_a_short_chord_meets_long_ones),
         cmocka_unit_test(mask_trim_spline_refuses_bad_outlines_and_leaves_the_trim_alone),

@@ -9,6 +9,7 @@
 #include "commands.h"
 #include "detect.h"
 #include "files.h"
+#include "fit_eyes.h"
 #include "fit_mouth.h"
 #include "fit_refine.h"
 #include "heatmap.h"
@@ -175,6 +176,8 @@ static int g_imported;
 
 /* The mouth trim the written mask has (fit_mouth.h). */
 static fit_mouth_report g_mouth;
+/* and its eye trims (fit_eyes.h) */
+static fit_eye_report g_eyes;
 
 /* v as a JSON number when known, else null. */
 static void json_number_or_null(int known, double v)
@@ -318,6 +321,7 @@ static void print_report(const fit_opts *o, const fsp_fit_report *rep, double ms
             }
             printf("], \"ms\": %.4f", ms);
             fit_mouth_print(1, &g_mouth);
+            fit_eye_print(1, &g_eyes);
             fit_refine_print(1, g_base_errors);
         }
         printf("}\n");
@@ -348,6 +352,7 @@ static void print_report(const fit_opts *o, const fsp_fit_report *rep, double ms
                    rep->round[k].rms, rep->round[k].rms_closest, rep->round[k].max_closest);
         printf("ms           %.3f   (assembling and solving, corrections included)\n", ms);
         fit_mouth_print(0, &g_mouth);
+        fit_eye_print(0, &g_eyes);
         fit_refine_print(0, g_base_errors);
     }
 }
@@ -659,7 +664,7 @@ static int write_template(const fit_opts *o, const fsp_landmarks *lm)
     return tool_save(o->template_out, write_tpl, &tpl);
 }
 
-/* The 68 points the mouth trim follows: this fit's detection's when it has them, else the
+/* The 68 points the mouth and eye trims follow: this fit's detection's when it has them, else the
  * import's (its coarse grid's, in the same head frame), else none. */
 static const tool_detection *mouth_points(const fit_opts *o)
 {
@@ -1036,10 +1041,13 @@ int cmd_fit(int argc, char **argv)
      * the corrected ones jump between the valley's sides and the overlays fold (measured
      * with refinebench --corrected: eyes 0.51 -> 0.76 of the unrefined error, 26 overlays
      * left folded on 21 heads). */
-    /* An open mouth's hole follows its inner lips on the fitted surface, before the
-     * refinement, which leaves the samples inside the trims out of its rectangles. */
-    if (r == FSP_OK)
+    /* An open mouth's hole follows its inner lips on the fitted surface, and an open eye's
+     * its lids (a closed eye has none), before the refinement, which leaves the samples
+     * inside the trims out of its rectangles. */
+    if (r == FSP_OK) {
         fit_mouth_trim(&mask, mouth_points(&o), mouth_open(&o), &g_mouth);
+        fit_eye_trims(&mask, mouth_points(&o), &g_eyes);
+    }
     st = r == FSP_OK ? fit_refine_run(&o.refine, &mask, g_scan, g_params, o.scan) : -1;
     if (r == FSP_OK)
         tool_time_mark("fit: refined");

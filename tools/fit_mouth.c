@@ -6,16 +6,14 @@
 #include "fit_mouth.h"
 #include "import.h"
 
-/* The closest point of the (base) surface to p: the nearest of a lattice over the lower
- * face, a quarter of a knot span apart, then Newton from there (fsp_fit_project). The
- * grid's parameters are not a start: the fit's corrections moved the samples off them. */
-static double project(const fsp_mask *mask, const double p[3], double *u, double *w)
+double fit_trim_project(const fsp_mask *mask, const double p[3], double u0, double u1, double w0,
+                        double w1, double *u, double *w)
 {
-    double best = HUGE_VAL, bu = 7, bw = 6.5;
-    int i, j, q;
-    for (i = 0; i <= 6 * 4; i++)
-        for (j = 0; j <= 9 * 4; j++) {
-            fsp_real pt[FSP_MASK_DIM], d2 = 0, uu = 4 + 0.25 * i, ww = 2 + 0.25 * j;
+    double best = HUGE_VAL, bu = 0.5 * (u0 + u1), bw = 0.5 * (w0 + w1);
+    int i, j, q, nu = (int)(4 * (u1 - u0) + 0.5), nw = (int)(4 * (w1 - w0) + 0.5);
+    for (i = 0; i <= nu; i++)
+        for (j = 0; j <= nw; j++) {
+            fsp_real pt[FSP_MASK_DIM], d2 = 0, uu = u0 + 0.25 * i, ww = w0 + 0.25 * j;
             fsp_mask_eval(mask, uu, ww, pt, NULL, NULL);
             for (q = 0; q < 3; q++)
                 d2 += (pt[q] - p[q]) * (pt[q] - p[q]);
@@ -54,7 +52,7 @@ void fit_mouth_trim(fsp_mask *mask, const tool_detection *d, int open, fit_mouth
         return;
     }
     for (k = 0; k < 8; k++) {
-        double u, w, dist = project(mask, &d->p68[60 + k][2], &u, &w);
+        double u, w, dist = fit_trim_project(mask, &d->p68[60 + k][2], 4, 10, 2, 11, &u, &w);
         uw[k][0] = rep->uw[k][0] = u;
         uw[k][1] = rep->uw[k][1] = w;
         rep->distance[k] = dist / eye;

@@ -31,6 +31,14 @@ void fit_mouth_trim(fsp_mask *mask, const tool_detection *d, int open, fit_mouth
  * lip's thickness (0.1) from it at most. */
 #define FIT_MOUTH_FAR 0.25
 
+/* The closest point (u, w) of the mask's surface to p (the mask's frame), its distance
+ * returned: the nearest node of a lattice a quarter of a knot span apart over u0..u1,
+ * w0..w1, then Newton from there (fsp_fit_project). The grid's parameters are not a
+ * start: the fit's corrections moved the samples off them. The mouth's and the eyes'
+ * trims (fit_eyes.h) place their points so. */
+double fit_trim_project(const fsp_mask *mask, const double p[3], double u0, double u1, double w0,
+                        double w1, double *u, double *w);
+
 /* The report's line: JSON (", \"mouth_trim\": ...") or text. */
 void fit_mouth_print(int json, const fit_mouth_report *rep);
 

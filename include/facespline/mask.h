@@ -78,6 +78,13 @@ void fsp_mask_default_trims(fsp_mask *mask);
 fsp_result fsp_mask_trim_spline(fsp_trim *trim, const char *name, const fsp_real (*uw)[2], int n,
                                 int steps);
 
+/* Removes the trim named `name` (a closed eye's lids, say, where the mask's surface is
+ * skin and no hole belongs), the others keeping their order; the freed slot is zeroed.
+ * A mask with no trims is valid everywhere a mask is: drawn, tessellated, exported and
+ * written without holes. Returns FSP_OK, or FSP_E_UNKNOWN_NAME when the mask has no trim
+ * of that name (the mask unchanged). */
+fsp_result fsp_mask_trim_remove(fsp_mask *mask, const char *name);
+
 /* Point (x y z s t) and first partials at (u, w) of the refined surface: the base plus
  * the offsets of every overlay (facespline/refine.h; x y z only, s t are the base's).
  * du/dw may be NULL. Without overlays this is the base surface, bit for bit. */
