@@ -90,10 +90,11 @@ done
 # The bust's mouth is closed (it smiles): its import left no sample out.
 grep -q '"cavity": 0' "$T/out" && ok fit_closed_mouth_leaves_no_sample_out ||
   no "fit_closed_mouth_leaves_no_sample_out ($(grep -o '"cavity": [0-9]*' "$T/out"))"
-# and keeps the canonical mouth trim: the same trims, byte for byte, as a grid's fit (no
-# detection, no 68 points) writes.
+# and keeps the canonical mouth trim: the same trim, byte for byte, as a grid's fit (no
+# detection, no 68 points) writes (its eye trims follow its lids: cli_eyes.sh).
+mouth_trim() { awk '/^trim mouth / { n = $3; print; next } n > 0 { print; n-- }' "$1"; }
 $FR synth -o "$T/syn.fsg" && $FR fit "$T/syn.fsg" -o "$T/syn.fsm" --param chord --quiet >/dev/null &&
-  sed -n '/^trim /,$p' "$T/syn.fsm" >"$T/trims.syn" && sed -n '/^trim /,$p' "$T/bust.fsm" | sed '/^overlay /,$d' >"$T/trims.bust" &&
+  mouth_trim "$T/syn.fsm" >"$T/trims.syn" && mouth_trim "$T/bust.fsm" >"$T/trims.bust" && [ -s "$T/trims.syn" ] &&
   grep -q '"mouth_trim": "canonical"' "$T/out" && cmp -s "$T/trims.syn" "$T/trims.bust" &&
   ok fit_closed_mouth_keeps_the_canonical_trim ||
   no "fit_closed_mouth_keeps_the_canonical_trim ($(grep -o '"mouth_trim[^,}]*' "$T/out"))"
