@@ -54,6 +54,7 @@ void fit_eye_trims(fsp_mask *mask, const tool_detection *d, fit_eye_report *rep)
     int e, k, q, slot[2] = { -1, -1 }, set[2] = { 0, 0 };
     memset(rep, 0, sizeof *rep);
     rep->note[0] = rep->note[1] = "";
+    rep->opening[0] = rep->opening[1] = NAN;
     if (!d || !d->has68 || d->used != TOOL_DETECTOR_DLIB)
         return;
     rep->detected = 1;
@@ -127,8 +128,11 @@ void fit_eye_print(int json, const fit_eye_report *rep)
         printf(", \"eye_trim\": {\"right_eye\": \"%s\", \"left_eye\": \"%s\"}", kind_name[rep->kind[0]],
                kind_name[rep->kind[1]]);
         if (rep->detected) {
-            printf(", \"eye_opening\": {\"right_eye\": %.4g, \"left_eye\": %.4g}", rep->opening[0],
-                   rep->opening[1]);
+            printf(", \"eye_opening\": {");
+            for (e = 0; e < 2; e++) /* null where it was not measured (no width, no view) */
+                printf(isfinite(rep->opening[e]) ? "%s\"%s\": %.4g" : "%s\"%s\": null", e ? ", " : "",
+                       eye_name[e], rep->opening[e]);
+            printf("}");
             if (*rep->note[0] || *rep->note[1]) {
                 printf(", \"eye_trim_note\": {");
                 for (e = 0; e < 2; e++)

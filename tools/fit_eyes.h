@@ -29,7 +29,7 @@ typedef struct fit_eye_report {
     int detected;             /* the 68 points were there to decide by */
     int kind[2];              /* right, left: FIT_EYE_CANONICAL, _LIDS or _CLOSED_NONE */
     const char *note[2];      /* canonical although detected: why ("" otherwise) */
-    double opening[2];        /* the lids' gap over the eye's width (detected) */
+    double opening[2];        /* the lids' gap over the eye's width (NAN: not measured) */
     double uw[2][6][2];       /* the lid points on the fitted mask */
     double distance[2][6];    /* and their distances to it, in eye distances */
 } fit_eye_report;
