@@ -60,6 +60,15 @@ static void setup_mask(void)
     test_poison(&g_rep, sizeof g_rep);
 }
 
+/* The canonical mask and two open eyes, 1.2 wide and their lids 0.4 apart, round the
+ * eye-centre control points (4, 5) and (4, 8). */
+static void two_open_eyes(double r[6][2], double l[6][2])
+{
+    setup_mask();
+    hexagon(r, 4.0, 5.0, 1.2, 0.4);
+    hexagon(l, 4.0, 8.0, 1.2, 0.4);
+}
+
 static void fit_eyes_open_lids_become_trims_through_the_lid_points(void **state)
 {
     double r[6][2], l[6][2];
@@ -156,9 +165,7 @@ static void fit_eyes_without_the_68_points_keeps_the_canonical_trims(void **stat
 {
     double r[6][2], l[6][2];
     (void)state;
-    setup_mask();
-    hexagon(r, 4.0, 5.0, 1.2, 0.4);
-    hexagon(l, 4.0, 8.0, 1.2, 0.4);
+    two_open_eyes(r, l);
     detection_on(&g_d, &g_mask, r, l);
     g_d.has68 = 0;
     fit_eye_trims(&g_mask, &g_d, &g_rep);
@@ -180,9 +187,7 @@ static void fit_eyes_lid_point_off_the_surface_keeps_that_eye_canonical(void **s
     int k;
     (void)state;
     for (k = 0; k < 2; k++) {
-        setup_mask();
-        hexagon(r, 4.0, 5.0, 1.2, 0.4);
-        hexagon(l, 4.0, 8.0, 1.2, 0.4);
+        two_open_eyes(r, l);
         detection_on(&g_d, &g_mask, r, l);
         eye = 0;
         { /* the eye distance: the lid hexagons' centres (their means) apart */
@@ -212,9 +217,7 @@ static void fit_eyes_lids_out_of_order_keep_the_canonical_trim(void **state)
     double r[6][2], l[6][2], t[2];
     (void)state;
     /* the upper lid below the lower one (37 <-> 41, 38 <-> 40) */
-    setup_mask();
-    hexagon(r, 4.0, 5.0, 1.2, 0.4);
-    hexagon(l, 4.0, 8.0, 1.2, 0.4);
+    two_open_eyes(r, l);
     memcpy(t, r[1], sizeof t), memcpy(r[1], r[5], sizeof t), memcpy(r[5], t, sizeof t);
     memcpy(t, r[2], sizeof t), memcpy(r[2], r[4], sizeof t), memcpy(r[4], t, sizeof t);
     detection_on(&g_d, &g_mask, r, l);
@@ -222,9 +225,7 @@ static void fit_eyes_lids_out_of_order_keep_the_canonical_trim(void **state)
     expect_canonical(0, "the lid points are out of order");
     assert_int_equal(g_rep.kind[1], FIT_EYE_LIDS);
     /* a corner (45) inside the lids' span along w */
-    setup_mask();
-    hexagon(r, 4.0, 5.0, 1.2, 0.4);
-    hexagon(l, 4.0, 8.0, 1.2, 0.4);
+    two_open_eyes(r, l);
     l[3][1] = 8.1;
     detection_on(&g_d, &g_mask, r, l);
     fit_eye_trims(&g_mask, &g_d, &g_rep);
@@ -238,9 +239,7 @@ static void fit_eyes_crossing_outline_keeps_the_canonical_trim(void **state)
      * w 5.0 (both at u 3.867), though the corners lie beyond and the upper lid above */
     double r[6][2], l[6][2];
     (void)state;
-    setup_mask();
-    hexagon(r, 4.0, 5.0, 1.2, 0.4);
-    hexagon(l, 4.0, 8.0, 1.2, 0.4);
+    two_open_eyes(r, l);
     r[1][0] = r[2][0] = 3.8;
     r[1][1] = 5.3;
     r[2][1] = 4.7;
