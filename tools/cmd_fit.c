@@ -1047,6 +1047,7 @@ int cmd_fit(int argc, char **argv)
     if (r == FSP_OK) {
         fit_mouth_trim(&mask, mouth_points(&o), mouth_open(&o), &g_mouth);
         fit_eye_trims(&mask, mouth_points(&o), &g_eyes);
+        tool_time_mark("fit: trims");
     }
     st = r == FSP_OK ? fit_refine_run(&o.refine, &mask, g_scan, g_params, o.scan) : -1;
     if (r == FSP_OK)
