@@ -393,6 +393,20 @@ static double seg_dist(double pu, double pw, const double a[2], const double b[2
     return sqrt(du * du + dw * dw);
 }
 
+/* The (u, w) distance from (u, w) to trim t's outline. */
+static double outline_dist(const fsp_trim *t, double u, double w)
+{
+    double best = HUGE_VAL;
+    int q;
+    for (q = 0; q < t->n; q++) {
+        double a[2] = { t->uw[q][0], t->uw[q][1] };
+        double b[2] = { t->uw[(q + 1) % t->n][0], t->uw[(q + 1) % t->n][1] };
+        double d = seg_dist(u, w, a, b);
+        best = d < best ? d : best;
+    }
+    return best;
+}
+
 /* The hole outline of a mesh (positions, params, triangles): the edges one triangle uses
  * away from the domain's border. Returns the share of its vertices whose outline turns by
  * more than 45 degrees in 3-D; *on_curve gets the largest (u, w) distance of an outline
@@ -478,7 +492,7 @@ static double check_holes_at(const fsp_mask *m, int nu, int nw, double hole_area
 {
     tool_mesh mesh;
     double on_curve, share, area = 0;
-    int n, i;
+    int n, i, k;
     assert_int_equal(tool_mesh_build(&mesh, m, nu, nw), 0);
     /* every crossed triangle cut exactly, none the simple way */
     if (mesh.fallbacks)
@@ -496,9 +510,13 @@ static double check_holes_at(const fsp_mask *m, int nu, int nw, double hole_area
         const float *a = mesh.params + 2 * t[0], *b = mesh.params + 2 * t[1], *c = mesh.params + 2 * t[2];
         double u = ((double)a[0] + b[0] + c[0]) / 3, w = ((double)a[1] + b[1] + c[1]) / 3;
         area += fabs(((double)b[0] - a[0]) * ((double)c[1] - a[1]) - ((double)b[1] - a[1]) * ((double)c[0] - a[0])) / 2;
-        /* nothing kept inside a hole (a sliver's centroid may sit on the curve) */
-        assert_true(fsp_mask_trim_at(m, u, w) < 0 ||
-                    fabs(((double)b[0] - a[0]) * ((double)c[1] - a[1]) - ((double)b[1] - a[1]) * ((double)c[0] - a[0])) < 1e-9);
+        /* nothing kept inside a hole (a sliver's centroid may sit on the curve: a tiny one,
+         * or a long thin one along a segment of the outline where the outline runs almost
+         * along a grid line, as a lid's does, within the outline vertices' own 1e-5) */
+        k = fsp_mask_trim_at(m, u, w);
+        assert_true(k < 0 ||
+                    fabs(((double)b[0] - a[0]) * ((double)c[1] - a[1]) - ((double)b[1] - a[1]) * ((double)c[0] - a[0])) < 1e-9 ||
+                    outline_dist(&m->trims[k], u, w) < 1e-5);
     }
     /* the triangles cover the domain less the trim polygons' areas (the shoelace formula),
      * each once */
