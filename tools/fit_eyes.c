@@ -52,6 +52,7 @@ void fit_eye_trims(fsp_mask *mask, const tool_detection *d, fit_eye_report *rep)
     fsp_real uw[2][6][2];
     fsp_trim t[2];
     int e, k, q, slot[2] = { -1, -1 }, set[2] = { 0, 0 };
+    fsp_result r;
     memset(rep, 0, sizeof *rep);
     rep->note[0] = rep->note[1] = "";
     rep->opening[0] = rep->opening[1] = NAN;
@@ -91,8 +92,10 @@ void fit_eye_trims(fsp_mask *mask, const tool_detection *d, fit_eye_report *rep)
             rep->note[e] = "the lid points are out of order";
             continue;
         }
-        if (fsp_mask_trim_spline(&t[e], eye_name[e], (const fsp_real(*)[2])uw[e], 6, FIT_EYE_STEPS) != FSP_OK) {
-            rep->note[e] = "the lids' outline crosses itself";
+        r = fsp_mask_trim_spline(&t[e], eye_name[e], (const fsp_real(*)[2])uw[e], 6, FIT_EYE_STEPS);
+        if (r != FSP_OK) {
+            rep->note[e] = r == FSP_E_RANGE ? "the lids' outline leaves the mask's domain"
+                                            : "the lids' outline crosses itself";
             continue;
         }
         set[e] = FIT_EYE_LIDS;
@@ -100,12 +103,12 @@ void fit_eye_trims(fsp_mask *mask, const tool_detection *d, fit_eye_report *rep)
     /* the right eye (small w) right of the left one: two outlines that share a column of
      * the mask are not two eyes */
     if (set[0] && set[1]) {
-        double r = -HUGE_VAL, l = HUGE_VAL;
+        double right_w = -HUGE_VAL, left_w = HUGE_VAL;
         for (k = 0; k < 6; k++) {
-            r = fmax(r, uw[0][k][1]);
-            l = fmin(l, uw[1][k][1]);
+            right_w = fmax(right_w, uw[0][k][1]);
+            left_w = fmin(left_w, uw[1][k][1]);
         }
-        if (!(r < l)) {
+        if (!(right_w < left_w)) {
             set[0] = set[1] = 0;
             rep->note[0] = rep->note[1] = "the eyes' outlines overlap";
         }
