@@ -400,6 +400,274 @@ static void template_file_reads_back_and_refuses_bad_input(void **state)
     tool_membuf_free(&text);
 }
 
+/* ---- the review's additions: the options, the data terms, the report ---- */
+
+/* The plane x = w', y = -u', z = 0 at (u', w') = (u, w) + amp * shift(u, w): every normal is
+ * (0, 0, 1), so only the positions tell the samples apart. */
+static void make_flat_scan(fsp_scan *s, fsp_real amp)
+{
+    int g, h;
+    fsp_scan_reset(s, ROWS, COLS);
+    for (g = 0; g < ROWS; g++)
+        for (h = 0; h < COLS; h++) {
+            fsp_real u = g / 10.0, w = h / 10.0, d[2], *p = s->xyz[g * COLS + h];
+            known_shift(u, w, amp, d);
+            p[0] = w + d[1];
+            p[1] = -(u + d[0]);
+            p[2] = 0;
+            s->valid[g * COLS + h] = 1;
+        }
+}
+
+/* The rms, over the grid less a border of 10 samples, of the registered parameters' error
+ * against pinned + amp * shift, and of the shift itself. */
+static void shift_error(const fsp_params *p, fsp_real amp, double *err, double *size)
+{
+    double se = 0, s0 = 0;
+    int g, h, n = 0;
+    for (g = 10; g < ROWS - 10; g++)
+        for (h = 10; h < COLS - 10; h++) {
+            fsp_real d[2], u = g / 10.0, w = h / 10.0;
+            const fsp_real *q = p->uw[g * COLS + h];
+            known_shift(u, w, amp, d);
+            se += (q[0] - u - d[0]) * (q[0] - u - d[0]) + (q[1] - w - d[1]) * (q[1] - w - d[1]);
+            s0 += d[0] * d[0] + d[1] * d[1];
+            n++;
+        }
+    *err = sqrt(se / n);
+    *size = sqrt(s0 / n);
+}
+
+/* Each desc field beyond its range: FSP_E_RANGE naming the field, the parameters untouched. */
+static void register_refuses_each_option_out_of_range_naming_it(void **state)
+{
+    static const struct {
+        const char *field;
+        int data, spans_u, spans_w, iterations;
+        double smooth, max_shift, hold;
+    } bad[] = {
+        { "data", 3, 0, 0, 0, 0, 0, 0 },
+        { "data", -1, 0, 0, 0, 0, 0, 0 },
+        { "spans", 0, 5, 0, 0, 0, 0, 0 },
+        { "spans", 0, 0, 7, 0, 0, 0, 0 },
+        { "spans", 0, 10, 14, 0, 0, 0, 0 },
+        { "spans", 0, -1, 7, 0, 0, 0, 0 },
+        { "smooth", 0, 0, 0, 0, INFINITY, 0, 0 },
+        { "smooth", 0, 0, 0, 0, NAN, 0, 0 },
+        { "max_shift", 0, 0, 0, 0, 0, -0.5, 0 },
+        { "max_shift", 0, 0, 0, 0, 0, NAN, 0 },
+        { "max_shift", 0, 0, 0, 0, 0, INFINITY, 0 },
+        { "hold", 0, 0, 0, 0, 0, 0, 3.5 },
+        { "hold", 0, 0, 0, 0, 0, 0, NAN },
+        { "hold", 0, 0, 0, 0, 0, 0, -INFINITY },
+        { "iterations", 0, 0, 0, 101, 0, 0, 0 },
+        { "iterations", 0, 0, 0, -1, 0, 0, 0 },
+    };
+    size_t k;
+    (void)state;
+    make_template(0);
+    make_scan(&hscan, 0.2, 0);
+    for (k = 0; k < sizeof bad / sizeof bad[0]; k++) {
+        fsp_register_desc desc;
+        fsp_diag diag;
+        memset(&desc, 0, sizeof desc);
+        desc.data = (fsp_register_data)bad[k].data;
+        desc.spans_u = bad[k].spans_u;
+        desc.spans_w = bad[k].spans_w;
+        desc.iterations = bad[k].iterations;
+        desc.smooth = bad[k].smooth;
+        desc.max_shift = bad[k].max_shift;
+        desc.hold = bad[k].hold;
+        params.rows = params.cols = -5;
+        params.uw[0][0] = TEST_POISON;
+        assert_result(fsp_param_register(&params, &hscan, &lm, &tpl, &desc, work, work_size, NULL, &diag),
+                      FSP_E_RANGE, &diag);
+        assert_string_equal(diag.field, bad[k].field);
+        assert_int_equal(params.rows, -5);
+        assert_true(params.uw[0][0] == TEST_POISON);
+    }
+    /* and the edges of each range are taken */
+    {
+        fsp_register_desc desc;
+        memset(&desc, 0, sizeof desc);
+        desc.data = FSP_REGISTER_BOTH;
+        desc.spans_u = 10;
+        desc.spans_w = 13;
+        desc.hold = 3;
+        desc.iterations = 1;
+        assert_ok(fsp_param_register(&params, &hscan, &lm, &tpl, &desc, work, work_size, NULL, NULL), NULL);
+    }
+}
+
+/* fsp_template_from_scan: parameters of another grid (whose uw would be read past their
+ * end), a short, missing or misaligned workspace are refused, the template untouched. */
+static void template_from_scan_refuses_other_parameters_and_a_short_workspace(void **state)
+{
+    static fsp_template out, poison;
+    fsp_params other;
+    fsp_diag diag;
+    (void)state;
+    make_scan(&tscan, 0, 0);
+    assert_ok(fsp_param_pinned(&pinned, &tscan, &lm, NULL), NULL);
+    other = pinned;
+    other.rows = ROWS - 1;
+    test_poison(&poison, sizeof poison);
+    out = poison;
+    assert_result(fsp_template_from_scan(&out, &tscan, &other, &lm, work, work_size, &diag), FSP_E_RANGE, &diag);
+    assert_memory_equal(&out, &poison, sizeof out);
+    other = pinned;
+    other.cols = COLS + 1;
+    assert_result(fsp_template_from_scan(&out, &tscan, &other, &lm, work, work_size, &diag), FSP_E_RANGE, &diag);
+    assert_result(fsp_template_from_scan(&out, &tscan, &pinned, &lm, work, work_size - 1, &diag), FSP_E_BUFFER,
+                  &diag);
+    assert_result(fsp_template_from_scan(&out, &tscan, &pinned, &lm, NULL, work_size, &diag), FSP_E_BUFFER, &diag);
+    /* a workspace of the full size, but not 8-byte aligned */
+    {
+        char *big = malloc(work_size + 8);
+        assert_non_null(big);
+        assert_result(fsp_template_from_scan(&out, &tscan, &pinned, &lm, big + 4, work_size, &diag), FSP_E_BUFFER,
+                      &diag);
+        free(big);
+    }
+    assert_memory_equal(&out, &poison, sizeof out);
+}
+
+/* hold < 0: no fade; the field is then removed at the four points by the bilinear
+ * interpolant of what the penalty left there, so the samples at the points still keep
+ * their Greville values exactly, while samples 0.3 knot spans from them (inside the
+ * default hold of 0.5, where they would keep their pinned values) move. */
+static void without_the_fade_the_four_points_still_keep_their_greville_values(void **state)
+{
+    fsp_register_desc desc;
+    fsp_register_report rep;
+    double near_move = 0;
+    int f;
+    (void)state;
+    make_template(0);
+    make_scan(&hscan, 0.6, 0);
+    memset(&desc, 0, sizeof desc);
+    desc.hold = -1;
+    assert_ok(fsp_param_register(&params, &hscan, &lm, &tpl, &desc, work, work_size, &rep, NULL), NULL);
+    assert_ok(fsp_param_pinned(&pinned, &hscan, &lm, NULL), NULL);
+    for (f = 0; f < FSP_FEATURE_COUNT; f++) {
+        int i = (int)lm.row[f] * COLS + (int)lm.col[f], r, c, dg, dh;
+        fsp_feature_cp((fsp_feature)f, &r, &c);
+        assert_true(params.uw[i][0] == (fsp_real)(r - 1));
+        assert_true(params.uw[i][1] == (fsp_real)(c - 1));
+        for (dg = -3; dg <= 3; dg += 6)
+            for (dh = -3; dh <= 3; dh += 6) {
+                int j = i + dg * COLS + dh;
+                near_move = fmax(near_move,
+                                 hypot(params.uw[j][0] - pinned.uw[j][0], params.uw[j][1] - pinned.uw[j][1]));
+            }
+    }
+    print_message("without the fade, samples 0.3 spans from the points move up to %.4f spans\n", near_move);
+    assert_true(near_move > 1e-3);
+}
+
+/* On a flat face every normal is the same: the normals (the default) see no shift and
+ * leave the pinned parameters as they are, while the positions recover it, and both
+ * together too. The report's costs fall, over most of the lattice's nodes. */
+static void positions_see_a_shift_of_a_flat_face_that_normals_cannot(void **state)
+{
+    static const fsp_register_data kinds[] = { FSP_REGISTER_NORMALS, FSP_REGISTER_POSITIONS, FSP_REGISTER_BOTH };
+    int k;
+    (void)state;
+    make_flat_scan(&tscan, 0);
+    assert_ok(fsp_param_pinned(&pinned, &tscan, &lm, NULL), NULL);
+    assert_ok(fsp_template_from_scan(&tpl, &tscan, &pinned, &lm, work, work_size, NULL), NULL);
+    make_flat_scan(&hscan, 0.3);
+    for (k = 0; k < 3; k++) {
+        fsp_register_desc desc;
+        fsp_register_report rep;
+        double err, size;
+        memset(&desc, 0, sizeof desc);
+        desc.data = kinds[k];
+        test_poison(&rep, sizeof rep);
+        assert_ok(fsp_param_register(&params, &hscan, &lm, &tpl, &desc, work, work_size, &rep, NULL), NULL);
+        shift_error(&params, 0.3, &err, &size);
+        {
+            /* the report's shifts, measured again over the samples */
+            double ss = 0, mx = 0;
+            int i;
+            for (i = 0; i < ROWS * COLS; i++) {
+                double d2 = (params.uw[i][0] - pinned.uw[i][0]) * (params.uw[i][0] - pinned.uw[i][0]) +
+                            (params.uw[i][1] - pinned.uw[i][1]) * (params.uw[i][1] - pinned.uw[i][1]);
+                ss += d2;
+                mx = fmax(mx, sqrt(d2));
+            }
+            assert_near(rep.rms_shift, sqrt(ss / (ROWS * COLS)), 1e-12);
+            assert_near(rep.max_shift, mx, 1e-12);
+        }
+        print_message("data %d: shift rms %.4f, error %.4f, largest correction %.4f, cost %.3g -> %.3g, "
+                      "%d nodes\n", k, size, err, rep.max_shift, rep.cost_before, rep.cost_after, rep.nodes);
+        assert_true(size > 0.1);
+        if (kinds[k] == FSP_REGISTER_NORMALS) {
+            /* (what cost there is: nodes by the lattice's corners, whose template cell
+             * reaches off the blurred skin) */
+            assert_true(rep.max_shift < 1e-9);
+            assert_near(rep.cost_after, rep.cost_before, 1e-15);
+        } else {
+            assert_true(err < 0.25 * size);
+            assert_true(rep.cost_after < 0.5 * rep.cost_before);
+            assert_true(rep.nodes > FSP_TEMPLATE_NU * FSP_TEMPLATE_NW / 2);
+        }
+    }
+}
+
+/* A rounder head with the same features (the template's surface on a bowl, its slope 0.4 at
+ * the grid's sides): the bowl turns the normals linearly across the
+ * face, which their blur over 2 knot spans takes away, so over the face (u 2..8, w 3..10)
+ * the correction stays under 0.025 knot spans rms (0.0145 measured; 0.040 without the
+ * high-pass; a known shift of 0.19 is recovered to 0.03 above). */
+static void a_rounder_head_with_the_same_features_gets_little_correction(void **state)
+{
+    fsp_register_report rep;
+    double ss = 0;
+    int i, g, h, n = 0;
+    (void)state;
+    make_template(0);
+    make_scan(&hscan, 0, 0);
+    for (i = 0; i < ROWS * COLS; i++) {
+        fsp_real *p = hscan.xyz[i];
+        p[2] += 0.03 * ((p[0] - 6.5) * (p[0] - 6.5) + (p[1] + 5.5) * (p[1] + 5.5));
+    }
+    assert_ok(fsp_param_register(&params, &hscan, &lm, &tpl, NULL, work, work_size, &rep, NULL), NULL);
+    assert_ok(fsp_param_pinned(&pinned, &hscan, &lm, NULL), NULL);
+    for (g = 20; g <= 80; g++)
+        for (h = 30; h <= 100; h++) {
+            const fsp_real *a = params.uw[g * COLS + h], *b = pinned.uw[g * COLS + h];
+            ss += (a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]);
+            n++;
+        }
+    print_message("a bowl under the same features: correction rms %.4f over the face, %.4f over the grid, "
+                  "largest %.4f spans\n", sqrt(ss / n), rep.rms_shift, rep.max_shift);
+    assert_true(sqrt(ss / n) < 0.025);
+}
+
+/* The reader stores a normal given within 1e-3 of unit length scaled to unit length. */
+static void template_read_scales_normals_to_unit_length(void **state)
+{
+    static fsp_template back;
+    tool_membuf text = { NULL, 0, 0 };
+    char line[128];
+    int i, j;
+    (void)state;
+    tool_membuf_sink(&text, "facespline-template 1\nlattice 51 66 0.2\n", 40);
+    for (i = 0; i < FSP_TEMPLATE_NU; i++)
+        for (j = 0; j < FSP_TEMPLATE_NW / 2; j++) {
+            int n = sprintf(line, "node %d %d 0 0 0 %.17g 0 %.17g\n", i, j, 0.6 * 1.0008, 0.8 * 1.0008);
+            tool_membuf_sink(&text, line, (size_t)n);
+        }
+    assert_ok(fsp_template_read(&back, text.data, text.len, NULL), NULL);
+    assert_int_equal(back.valid[3][4], 1);
+    assert_int_equal(back.valid[3][FSP_TEMPLATE_NW - 1], 0);
+    assert_near(back.nrm[3][4][0], 0.6, 1e-15);
+    assert_near(back.nrm[3][4][2], 0.8, 1e-15);
+    assert_near(hypot(back.nrm[50][32][0], back.nrm[50][32][2]), 1.0, 1e-15);
+    tool_membuf_free(&text);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -410,6 +678,12 @@ int main(void)
         cmocka_unit_test(bad_input_is_refused_and_leaves_the_parameters),
         cmocka_unit_test(points_in_holes_take_the_nearest_skin),
         cmocka_unit_test(template_file_reads_back_and_refuses_bad_input),
+        cmocka_unit_test(register_refuses_each_option_out_of_range_naming_it),
+        cmocka_unit_test(template_from_scan_refuses_other_parameters_and_a_short_workspace),
+        cmocka_unit_test(without_the_fade_the_four_points_still_keep_their_greville_values),
+        cmocka_unit_test(positions_see_a_shift_of_a_flat_face_that_normals_cannot),
+        cmocka_unit_test(a_rounder_head_with_the_same_features_gets_little_correction),
+        cmocka_unit_test(template_read_scales_normals_to_unit_length),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
 }
