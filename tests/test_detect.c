@@ -1185,6 +1185,8 @@ enum { SPEC_NONE, SPEC_MEAN, SPEC_THRESH, SPEC_LEAF, SPEC_DELTA };
 typedef struct {
     double mean[136], leaf[136], delta[4], thresh;
     int ncasc, ntrees;
+    long split[2], anchor[2]; /* each split's feature pixels, the feature pixels' points */
+    int nleaves;              /* leaves a tree (2: a full tree of its one split) */
     int field, index; /* the field's value `index` (from 0, in the file's order) is `value` */
     double value;
     long value_at;    /* out: the byte where that value starts */
@@ -1239,11 +1241,11 @@ static void write_model(const char *path, model_spec *m)
         put_int(f, m->ntrees);
         for (t = 0; t < m->ntrees; t++) {
             put_int(f, 1); /* one split: feature pixels 0 and 1, the threshold */
-            put_int(f, 0);
-            put_int(f, 1);
+            put_int(f, m->split[0]);
+            put_int(f, m->split[1]);
             put_value(f, m, SPEC_THRESH, &n[SPEC_THRESH], m->thresh);
-            put_int(f, 2);
-            for (l = 0; l < 2; l++) {
+            put_int(f, m->nleaves);
+            for (l = 0; l < m->nleaves; l++) {
                 put_int(f, -136);
                 put_int(f, -1);
                 for (k = 0; k < 136; k++)
@@ -1254,8 +1256,8 @@ static void write_model(const char *path, model_spec *m)
     put_int(f, m->ncasc); /* the anchors: points 1 and 2 */
     for (c = 0; c < m->ncasc; c++) {
         put_int(f, 2);
-        put_int(f, 0);
-        put_int(f, 1);
+        put_int(f, m->anchor[0]);
+        put_int(f, m->anchor[1]);
     }
     put_int(f, m->ncasc);
     for (c = 0; c < m->ncasc; c++) {
@@ -1281,6 +1283,8 @@ static void plain_model(model_spec *m, int ncasc, int ntrees)
     m->ncasc = ncasc;
     m->ntrees = ntrees;
     m->field = SPEC_NONE;
+    m->split[1] = m->anchor[1] = 1;
+    m->nleaves = 2;
 }
 
 /* The model store holds the last model opened: the default again for the other tests. */
@@ -1375,6 +1379,52 @@ static void dlib_wrapper_refuses_a_model_with_a_value_no_model_has(void **state)
         unlink(path);
     }
     snprintf(path, sizeof path, "%s/values.dat", g_dir);
+    unlink(path);
+    reopen_default_model();
+}
+
+/* Indices that leave the arrays predict walks: a split's feature pixel beyond its cascade's
+ * (two here), a feature pixel's point beyond the 68, a tree whose leaves are not its splits
+ * plus one (three, four). dlib's own reader takes each (it checks none of them), so each
+ * is refused with the wrapper's words, never read. */
+static void dlib_wrapper_refuses_a_model_whose_indices_leave_its_arrays(void **state)
+{
+    static const struct {
+        long split, anchor;
+        int nleaves;
+    } bad[] = { { 2, 1, 2 }, { 1, 68, 2 }, { 1, 1, 3 }, { 1, 1, 4 } };
+    char err[600], path[128];
+    model_spec m;
+    size_t k;
+    (void)state;
+    if (!tool_detector_have_dlib()) {
+        print_message("skip: this build has no dlib\n");
+        skip();
+    }
+    for (k = 0; k < sizeof bad / sizeof bad[0]; k++) {
+        plain_model(&m, 2, 1);
+        m.split[1] = bad[k].split;
+        m.anchor[1] = bad[k].anchor;
+        m.nleaves = bad[k].nleaves;
+        snprintf(path, sizeof path, "%s/index%d.dat", g_dir, (int)k);
+        write_model(path, &m);
+        err[0] = 0;
+        assert_null(tool_dlib_open(path, err, sizeof err));
+        print_message("split pixel %ld, anchor %ld, %d leaves: %s\n", bad[k].split, bad[k].anchor, bad[k].nleaves,
+                      err);
+        assert_non_null(strstr(err, path));
+        assert_non_null(strstr(err, "not a dlib shape predictor model"));
+        unlink(path);
+    }
+    /* the same model with the indices in range reads */
+    plain_model(&m, 2, 1);
+    snprintf(path, sizeof path, "%s/index_ok.dat", g_dir);
+    write_model(path, &m);
+    {
+        tool_dlib *d = tool_dlib_open(path, err, sizeof err);
+        assert_non_null(d);
+        tool_dlib_close(d);
+    }
     unlink(path);
     reopen_default_model();
 }
@@ -1511,6 +1561,7 @@ int main(void)
         cmocka_unit_test(dlib_wrapper_names_a_missing_or_corrupt_model),
         cmocka_unit_test(dlib_wrapper_refuses_a_model_cut_short),
         cmocka_unit_test(dlib_wrapper_refuses_a_model_with_a_value_no_model_has),
+        cmocka_unit_test(dlib_wrapper_refuses_a_model_whose_indices_leave_its_arrays),
         cmocka_unit_test(dlib_wrapper_gives_no_points_where_a_models_shape_runs_away),
         cmocka_unit_test(geometric_detector_is_the_cores),
     };
