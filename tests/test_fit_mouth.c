@@ -161,7 +161,7 @@ static void open_mouth_without_the_68_points_keeps_the_canonical_trim(void **sta
     m.ntrims = mouth_slot(&plane);
     fit_mouth_trim(&m, &det, 1, &rep);
     assert_int_equal(rep.inner, 0);
-    assert_string_equal(rep.note, "no inner lip points");
+    assert_string_equal(rep.note, "the mask has no mouth trim");
     assert_int_equal(m.ntrims, mouth_slot(&plane));
 }
 
@@ -247,6 +247,23 @@ static void inner_lips_that_cross_keep_the_canonical_trim(void **state)
     keeps_canonical(&d, 1, "the inner lips' outline crosses itself");
 }
 
+/* Inner lips on the domain's lower edge: the lower lip 65-67 at u = 10, the corners and
+ * the upper lip above it. Every point lies on the surface and in order, but the spline
+ * leaving 65 runs on towards larger u (its tangent there points from 64 to 66), past the
+ * domain: the canonical trim, and the note says why. */
+static void inner_lips_past_the_domain_keep_the_canonical_trim(void **state)
+{
+    static tool_detection d;
+    static const double at[8][2] = {{9.7, 5.3}, {9.5, 5.7}, {9.5, 6.5}, {9.5, 7.3},
+                                    {9.7, 7.7}, {10, 7.3},  {10, 6.5},  {10, 5.7}};
+    int k;
+    (void)state;
+    d = det;
+    for (k = 0; k < 8; k++)
+        put(&d, 60 + k, at[k][0], at[k][1]);
+    keeps_canonical(&d, 1, "the inner lips' outline leaves the mask's domain");
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -257,6 +274,7 @@ int main(void)
         cmocka_unit_test_setup(inner_lip_point_off_the_surface_keeps_the_canonical_trim, setup),
         cmocka_unit_test_setup(inner_lips_out_of_order_keep_the_canonical_trim, setup),
         cmocka_unit_test_setup(inner_lips_that_cross_keep_the_canonical_trim, setup),
+        cmocka_unit_test_setup(inner_lips_past_the_domain_keep_the_canonical_trim, setup),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

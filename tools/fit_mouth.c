@@ -34,6 +34,7 @@ void fit_mouth_trim(fsp_mask *mask, const tool_detection *d, int open, fit_mouth
     fsp_real uw[8][2];
     fsp_trim t;
     int k, slot = -1;
+    fsp_result r;
     memset(rep, 0, sizeof *rep);
     rep->note = "";
     rep->open = open;
@@ -42,7 +43,11 @@ void fit_mouth_trim(fsp_mask *mask, const tool_detection *d, int open, fit_mouth
     for (k = 0; k < mask->ntrims; k++)
         if (!strcmp(mask->trims[k].name, "mouth"))
             slot = k;
-    if (slot < 0 || !d || !d->has68 || d->used != TOOL_DETECTOR_DLIB) {
+    if (slot < 0) {
+        rep->note = "the mask has no mouth trim";
+        return;
+    }
+    if (!d || !d->has68 || d->used != TOOL_DETECTOR_DLIB) {
         rep->note = "no inner lip points";
         return;
     }
@@ -70,8 +75,10 @@ void fit_mouth_trim(fsp_mask *mask, const tool_detection *d, int open, fit_mouth
             rep->note = "the inner lips are out of order";
     if (*rep->note)
         return;
-    if (fsp_mask_trim_spline(&t, "mouth", (const fsp_real(*)[2])uw, 8, FIT_MOUTH_STEPS) != FSP_OK) {
-        rep->note = "the inner lips' outline crosses itself";
+    r = fsp_mask_trim_spline(&t, "mouth", (const fsp_real(*)[2])uw, 8, FIT_MOUTH_STEPS);
+    if (r != FSP_OK) {
+        rep->note = r == FSP_E_RANGE ? "the inner lips' outline leaves the mask's domain"
+                                     : "the inner lips' outline crosses itself";
         return;
     }
     mask->trims[slot] = t;
