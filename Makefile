@@ -156,8 +156,12 @@ $(B)/test_scanner $(B)/test_import $(B)/test_image $(B)/test_landmark_detect $(B
 $(B)/test_scanner $(B)/test_import $(B)/test_image $(B)/test_landmark_detect $(B)/test_detect: $(FEAT_LIB) $(RENDER_LIB)
 # test_fit_mouth links facerender's own object of tools/fit_mouth.c (in no library)
 $(B)/obj/tests/test_fit_mouth.o: TOOL_CFLAGS += -Itools
-$(B)/test_fit_mouth: USES = $(B)/obj/tools/fit_mouth.o $(FEAT_LIBS) $(RENDER_LIBS)
-$(B)/test_fit_mouth: $(B)/obj/tools/fit_mouth.o $(FEAT_LIB) $(RENDER_LIB)
+$(B)/test_fit_mouth: USES = $(call obj,tools/fit_mouth.c) $(FEAT_LIBS) $(RENDER_LIBS)
+$(B)/test_fit_mouth: $(call obj,tools/fit_mouth.c) $(FEAT_LIB) $(RENDER_LIB)
+# test_fit_eyes likewise, with tools/fit_eyes.c
+$(B)/test_fit_eyes: USES = $(call obj,tools/fit_eyes.c tools/fit_mouth.c) $(FEAT_LIBS) $(RENDER_LIBS)
+$(B)/test_fit_eyes: $(call obj,tools/fit_eyes.c tools/fit_mouth.c) $(FEAT_LIB) $(RENDER_LIB)
+$(B)/obj/tests/test_fit_eyes.o: TOOL_CFLAGS += -Itools
 $(B)/test_clip $(B)/test_clip_counts: USES = $(KIT_LIB) $(QHULL_LIBS)
 $(B)/test_clip $(B)/test_clip_counts: $(KIT_LIB)
 $(B)/test_%: $(B)/obj/tests/test_%.o $(call obj,$(TUTIL_SRC)) $(TOOLC_LIB) $(CORE_LIB)
