@@ -44,4 +44,14 @@ expect template_empty 1 "empty.fst" "$T/x.fsm" \
   $FR fit "$T/face.fsg" -o "$T/x.fsm" --landmarks "$T/face.fsl" --param registered --template "$T/empty.fst"
 expect au_learn_template_only_with_registered 2 "applies to registered parameters" "$T/x.fau" \
   $FR au learn --neutral nothere.obj --shape 1=nothere.obj -o "$T/x.fau" --param pinned --template "$T/face.fst"
+# a pinned fit that fails after its points (a grid whose top 30 rows are holes: the first
+# knot span holds no sample, --smooth 0) writes neither the mask nor the template, which
+# is written with the mask
+awk 'NR >= 4 && NR < 4 + 30 * 130 { print "nan"; next } { print }' "$T/face.fsg" >"$T/holes.fsg"
+expect failed_fit_writes_no_template 1 "holes.fsg: u span" "$T/holes.fst" \
+  $FR fit "$T/holes.fsg" -o "$T/holes.fsm" --landmarks "$T/face.fsl" --smooth 0 --write-template "$T/holes.fst"
+[ ! -e "$T/holes.fsm" ] && ok failed_fit_writes_no_mask || no failed_fit_writes_no_mask
+# the template is an output: it may not overwrite an input
+expect write_template_is_not_an_input 2 "face.fsl" "$T/face.fsm2" \
+  $FR fit "$T/face.fsg" -o "$T/face.fsm2" --landmarks "$T/face.fsl" --write-template "$T/face.fsl"
 no_temp no_temporary_files_left "$T"

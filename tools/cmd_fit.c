@@ -676,10 +676,13 @@ static fsp_result write_tpl(const void *t, fsp_sink_fn sink, void *user)
     return fsp_template_write(t, sink, user);
 }
 
-/* --write-template: the scan's features under its pinned parameters. */
-static int write_template(const fit_opts *o, const fsp_landmarks *lm)
+/* --write-template: the scan's features under its pinned parameters, made with the
+ * parameters (its errors are the points' and the scan's) and written with the mask. */
+static fsp_template g_template_out;
+
+static int make_template(const fit_opts *o, const fsp_landmarks *lm)
 {
-    static fsp_template tpl;
+    fsp_template *tpl = &g_template_out;
     fsp_diag diag = { 0, 0, -1, "", "" };
     size_t size = fsp_register_workspace_size(g_scan->rows, g_scan->cols);
     void *work = malloc(size);
@@ -688,13 +691,13 @@ static int write_template(const fit_opts *o, const fsp_landmarks *lm)
         tool_error("out of memory");
         return -1;
     }
-    r = fsp_template_from_scan(&tpl, g_scan, g_params, lm, work, size, &diag);
+    r = fsp_template_from_scan(tpl, g_scan, g_params, lm, work, size, &diag);
     free(work);
     if (r != FSP_OK) {
         tool_report(o->scan, r, &diag);
         return -1;
     }
-    return tool_save(o->template_out, write_tpl, &tpl);
+    return 0;
 }
 
 /* The 68 points the mouth and eye trims follow: this fit's detection's when it has them, else the
@@ -750,7 +753,7 @@ static int make_params(const fit_opts *o)
                 return -1;
             }
         }
-        if (o->template_out && write_template(o, &lm) != 0)
+        if (o->template_out && make_template(o, &lm) != 0)
             return -1;
         g_points.have = 1;
         g_points.lm = lm;
@@ -970,7 +973,7 @@ int cmd_fit(int argc, char **argv)
     error_run *er = NULL;
     pthread_t er_thread;
     int er_threaded = 0, failed, k;
-    tool_out mo;
+    tool_out mo, tplo, *group[3];
     tool_progress prog;
     char texpath[4096] = "", texture[FSP_PATH_MAX] = "";
     int st = parse_fit_args(&o, argc, argv, 0);
@@ -987,13 +990,14 @@ int cmd_fit(int argc, char **argv)
         snprintf(texpath, sizeof texpath, "%.*s%s", dirlen, o.out, o.texture_out);
     }
     {
-        const char *outs[2], *ins[3];
+        const char *outs[3], *ins[3];
         outs[0] = o.out;
         outs[1] = o.texture_out ? texpath : NULL;
+        outs[2] = o.template_out;
         ins[0] = o.scan;
         ins[1] = o.landmarks;
         ins[2] = o.import.texture;
-        if ((st = tool_check_files(outs, 2, ins, 3)) != 0)
+        if ((st = tool_check_files(outs, 3, ins, 3)) != 0)
             return st;
     }
     /* --texture names the image from here; the mask names it from its own folder. */
@@ -1008,16 +1012,17 @@ int cmd_fit(int argc, char **argv)
     if (g_imported && g_import.texture_source == TOOL_TEXTURE_MATERIAL && !o.texture_out) {
         /* The OBJ's material coloured the scan: the colours go beside the mask, as with
          * --texture, under a name checked now that it is known. */
-        const char *outs[2], *ins[2];
+        const char *outs[3], *ins[2];
         const char *slash = strrchr(o.out, '/');
         o.texture_out = mesh_texture_name(o.out);
         snprintf(texpath, sizeof texpath, "%.*s%s", slash ? (int)(slash - o.out + 1) : 0, o.out,
                  o.texture_out);
         outs[0] = o.out;
         outs[1] = texpath;
+        outs[2] = o.template_out;
         ins[0] = o.scan;
         ins[1] = g_import.texture;
-        if ((st = tool_check_files(outs, 2, ins, 2)) != 0) {
+        if ((st = tool_check_files(outs, 3, ins, 2)) != 0) {
             tool_progress_end(&prog);
             return st;
         }
@@ -1145,8 +1150,8 @@ int cmd_fit(int argc, char **argv)
     }
     if (o.texture_out)
         snprintf(mask.texture, sizeof mask.texture, "%s", o.texture_out);
-    /* The mask and its texture are written in full to temporaries and committed as one:
-     * a failed write or rename of either leaves neither behind. */
+    /* The mask, its texture and the template are written in full to temporaries and
+     * committed as one: a failed fit, write or rename of any leaves none behind. */
     if (tool_out_open(&mo, o.out) != 0)
         return TOOL_EXIT_FAIL;
     r = fsp_mask_write(&mask, tool_out_sink, &mo);
@@ -1157,11 +1162,15 @@ int cmd_fit(int argc, char **argv)
     }
     if (tool_out_close(&mo) != 0)
         return TOOL_EXIT_FAIL;
+    if (o.template_out && tool_save_begin(&tplo, o.template_out, write_tpl, &g_template_out) != 0) {
+        tool_out_abort(&mo);
+        return TOOL_EXIT_FAIL;
+    }
     if (o.texture_out) {
         /* The scan's colours, laid out as the fitted (s, t) address them, beside the mask. */
         fsp_image img;
         tool_membuf png = { NULL, 0, 0 };
-        tool_out to, *both[2];
+        tool_out to;
         int rc;
         img.width = g_scan->cols;
         img.height = g_scan->rows;
@@ -1171,6 +1180,8 @@ int cmd_fit(int argc, char **argv)
         if (!img.rgba) {
             tool_error("out of memory");
             tool_out_abort(&mo);
+            if (o.template_out)
+                tool_out_abort(&tplo);
             return TOOL_EXIT_FAIL;
         }
         rc = render_encode(&png, &img, 6, texpath);
@@ -1181,14 +1192,20 @@ int cmd_fit(int argc, char **argv)
             tool_out_abort(&to);
         }
         tool_membuf_free(&png);
-        both[0] = &to;
-        both[1] = &mo;
-        if (rc != 0 || tool_out_commit_all(both, 2) != 0) {
+        group[0] = &to;
+        group[1] = &mo;
+        group[2] = &tplo;
+        if (rc != 0 || tool_out_commit_all(group, o.template_out ? 3 : 2) != 0) {
             tool_out_abort(&mo);
+            if (o.template_out)
+                tool_out_abort(&tplo);
             return TOOL_EXIT_FAIL;
         }
-    } else if (tool_out_commit(&mo) != 0) {
-        return TOOL_EXIT_FAIL;
+    } else {
+        group[0] = &mo;
+        group[1] = &tplo;
+        if (tool_out_commit_all(group, o.template_out ? 2 : 1) != 0)
+            return TOOL_EXIT_FAIL;
     }
     if (g_points.have)
         locate_points(&g_points, &mask, g_scan);
