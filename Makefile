@@ -49,7 +49,7 @@ POSIX = -D_POSIX_C_SOURCE=200809L
 TOOL_CFLAGS = $(POSIX) -Itools/common -Itools/features
 OUT_CFLAGS = $(TOOL_CFLAGS) $(PNG_CFLAGS) $(OSMESA_CFLAGS) $(EXR_CFLAGS) $(ZLIB_CFLAGS) $(JPEG_CFLAGS)
 # The renderer and what it links; OUT_LIBS adds the core.
-RENDER_LIBS = $(RENDER_LIB) $(OSMESA_LIBS) $(EXR_LIBS) $(PNG_LIBS) $(ZLIB_LIBS)
+RENDER_LIBS = $(RENDER_LIB) $(EXR_LIBS) $(PNG_LIBS) $(ZLIB_LIBS) $(LOAD_LIBS)
 OUT_LIBS = $(RENDER_LIBS) $(CORE_LIB) -lm -lpthread
 
 all: $(CORE_LIB) $(RENDER_LIB) $(FACERENDER) $(BENCHES)
@@ -62,6 +62,7 @@ $(B)/flags: FORCE
 $(B)/obj/src/render/%.o: src/render/%.c $(B)/flags
 	@mkdir -p $(@D)
 	$(CC) $(ALL_CFLAGS) $(OSMESA_CFLAGS) $(PNG_CFLAGS) $(EXR_CFLAGS) -c $< -o $@
+$(B)/obj/src/render/gl_load.o: ALL_CFLAGS += -DFSPI_OSMESA_SONAME='"$(OSMESA_SONAME)"'
 
 $(B)/obj/src/%.o: src/%.c $(B)/flags
 	@mkdir -p $(@D)
@@ -123,7 +124,7 @@ $(FACERENDER): $(call obj,$(TOOL_SRC)) $(FEAT_LIB) $(TOOLC_LIB) $(RENDER_LIB) $(
 # tests/util and cmocka) by default; USES adds libraries. A test of the core alone, such
 # as test_bspline, builds without the renderer's -dev packages
 # (tests/check_test_deps.sh keeps it so).
-$(B)/renderbench: USES = $(RENDER_LIBS)
+$(B)/renderbench: USES = $(RENDER_LIBS) $(OSMESA_LIBS)
 $(B)/renderbench: $(RENDER_LIB)
 $(B)/landmarkbench: USES = $(FEAT_LIBS) $(RENDER_LIBS)
 $(B)/landmarkbench: $(FEAT_LIB) $(RENDER_LIB)
@@ -138,7 +139,7 @@ $(BENCHES): $(B)/%: $(B)/obj/bench/%.o $(TOOLC_LIB) $(CORE_LIB)
 $(B)/obj/tests/test_render.o: TOOL_CFLAGS += $(PNG_CFLAGS) $(EXR_CFLAGS)
 $(B)/obj/tests/test_import.o: TOOL_CFLAGS += $(ZLIB_CFLAGS)
 $(B)/obj/tests/test_image.o: TOOL_CFLAGS += $(ZLIB_CFLAGS) $(JPEG_CFLAGS)
-$(B)/test_render: USES = $(RENDER_LIBS)
+$(B)/test_render: USES = $(RENDER_LIBS) $(OSMESA_LIBS)
 $(B)/test_render: $(RENDER_LIB)
 $(B)/test_export: USES = $(FEAT_LIBS)
 $(B)/test_export: $(FEAT_LIB)

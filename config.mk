@@ -27,7 +27,14 @@ SANFLAGS = -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-re
 PNG_CFLAGS = $$($(PKG_CONFIG) --cflags libpng)
 PNG_LIBS = $$($(PKG_CONFIG) --libs libpng)
 OSMESA_CFLAGS = $$($(PKG_CONFIG) --cflags osmesa)
+# The renderer loads OSMesa at its first drawing (src/render/gl_load.c: dlopen of
+# OSMESA_SONAME, or of $FSP_OSMESA_LIBRARY), not at each start: libOSMesa brings libLLVM,
+# whose loading costs a run 0.06 s of CPU (2 s under valgrind). So what links the renderer
+# links LOAD_LIBS, not OSMESA_LIBS; only code that calls OSMesa itself (test_render,
+# renderbench's bare loop) links that.
+OSMESA_SONAME = libOSMesa.so.8
 OSMESA_LIBS = $$($(PKG_CONFIG) --libs osmesa)
+LOAD_LIBS = -ldl -lpthread
 EXR_CFLAGS = $$($(PKG_CONFIG) --cflags OpenEXR)
 EXR_LIBS = -lOpenEXRCore-3_1
 CMOCKA_CFLAGS = $$($(PKG_CONFIG) --cflags cmocka)

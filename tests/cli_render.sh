@@ -78,6 +78,23 @@ check missing_mask_texture_with_no_texture_renders $FR render "$T/tm.fsm" -o "$T
 LP_NUM_THREADS=1 $FR render "$T/face.fsm" -o "$T/one_thread.png" --size 96x64 --background 336699ff 2>"$T/err"
 cmp -s "$T/a.png" "$T/one_thread.png" && ok render_does_not_depend_on_llvmpipe_threads || no render_does_not_depend_on_llvmpipe_threads
 
+# ---- OSMesa is loaded at the first drawing (FSP_OSMESA_LIBRARY names another library) ------
+# What draws fails naming the library, leaving nothing; what does not draw runs without it.
+nogl=libfsp-no-such-osmesa.so.8
+expect_fail render_without_osmesa_names_the_library "OSMesa: cannot load $nogl, which drawing needs" "$T/o/x.png" \
+  env FSP_OSMESA_LIBRARY=$nogl $FR render "$T/face.fsm" -o "$T/o/x.png" --size 16x16
+printf 'facespline-seq 1\nfps 10\nkey 0 neutral smooth\nkey 0.1 friendly\n' >"$T/nogl.fsq"
+expect_fail animate_without_osmesa_names_the_library "OSMesa: cannot load $nogl" "$T/o/f_0.png" \
+  env FSP_OSMESA_LIBRARY=$nogl $FR animate "$T/face.fsm" "$T/nogl.fsq" -o "$T/o/f_%d.png" --size 16x16 --frames 0:1 --quiet
+expect_fail render_with_a_library_that_is_not_osmesa "libz.so.1 has no OSMesaCreateContextAttribs" "$T/o/x.png" \
+  env FSP_OSMESA_LIBRARY=libz.so.1 $FR render "$T/face.fsm" -o "$T/o/x.png" --size 16x16
+check fit_runs_without_osmesa env FSP_OSMESA_LIBRARY=$nogl $FR fit "$T/face.fsg" -o "$T/nogl.fsm" --landmarks "$T/face.fsl"
+check export_runs_without_osmesa env FSP_OSMESA_LIBRARY=$nogl $FR export "$T/face.fsm" -o "$T/nogl.obj" --resolution 12 12
+# (the link line has no -lOSMesa: a start does not load it)
+if command -v ldd >/dev/null 2>&1; then
+  ldd "$FR" | grep -q 'libOSMesa\|libLLVM' && no facerender_does_not_link_osmesa || ok facerender_does_not_link_osmesa
+fi
+
 # ---- animate ------------------------------------------------------------------------------
 # Every frame differs: neutral to friendly over 20 frames.
 printf 'facespline-seq 1\nfps 10\nkey 0 neutral smooth\nkey 1.9 friendly\n' >"$T/seq.fsq"

@@ -1,8 +1,11 @@
 /* include/facespline/render.h — librender (libfacespline-render.a): offline rendering of a
  * mask with OSMesa, and the PNG and OpenEXR encoders.
  *
- * Not part of the core: this library links OSMesa, libpng and OpenEXRCore, allocates
- * (the GL context and its buffers) and is not thread-safe (one fsp_renderer per thread).
+ * Not part of the core: this library links libpng and OpenEXRCore (and -ldl -lpthread),
+ * loads OSMesa at the first fsp_renderer_create (libOSMesa.so.8, or the library the
+ * environment variable FSP_OSMESA_LIBRARY names; a program that never draws never loads
+ * it), allocates (the GL context and its buffers) and is not thread-safe (one fsp_renderer
+ * per thread).
  * It never prints and never touches the file system: encoders write to an fsp_sink_fn,
  * so the caller decides where the bytes go (the tools write a temporary file and rename).
  * No GL type appears here. Each function below lists every result code it returns; a
@@ -56,8 +59,9 @@ typedef struct fsp_renderer fsp_renderer;
 
 /* Creates the OSMesa context (OpenGL 3.3 core when available, otherwise a compatibility
  * context of at least 3.0), the multisampled framebuffer and the shaders. Returns FSP_OK,
- * FSP_E_RANGE for a bad size or sample count (diag says which), FSP_E_UNSUPPORTED when no
- * context or framebuffer can be made (diag holds the GL reason), or FSP_E_NOMEM. */
+ * FSP_E_RANGE for a bad size or sample count (diag says which), FSP_E_UNSUPPORTED when the
+ * OSMesa library cannot be loaded (diag field "OSMesa", its message naming the library) or
+ * no context or framebuffer can be made (diag holds the GL reason), or FSP_E_NOMEM. */
 fsp_result fsp_renderer_create(fsp_renderer **out, const fsp_renderer_desc *desc, fsp_diag *diag);
 void fsp_renderer_destroy(fsp_renderer *r);
 /* A renderer draws in one thread at a time: creating, drawing and reading make its context

@@ -7,13 +7,13 @@
 #include <string.h>
 #include <time.h>
 
-#define GL_GLEXT_PROTOTYPES 1
-#include <GL/osmesa.h>
-#include <GL/gl.h>
-#include <GL/glext.h>
-
 #include "facespline/render.h"
+#include "gl_int.h"
 #include "render_int.h"
+
+/* Every OpenGL and OSMesa call goes through the table fspi_gl_load fills (gl_int.h): a
+ * renderer exists only once it has. */
+static const fspi_gl_table *const gl = &fspi_gl;
 
 /* Attribute locations, bound before linking (GLSL 1.30 has no layout qualifiers). */
 enum { A_POS, A_NRM, A_TEX, A_UW };
@@ -76,15 +76,15 @@ void fspi_render_diag(fsp_diag *diag, const char *field, const char *fmt, ...)
 
 void fsp_renderer_release(fsp_renderer *r)
 {
-    if (r && OSMesaGetCurrentContext() == r->ctx)
-        OSMesaMakeCurrent(NULL, NULL, 0, 0, 0);
+    if (r && gl->OSMesaGetCurrentContext() == r->ctx)
+        gl->OSMesaMakeCurrent(NULL, NULL, 0, 0, 0);
 }
 
 /* Makes r's context current only when it is not: each OSMesaMakeCurrent call allocates. */
 static void make_current(fsp_renderer *r)
 {
-    if (OSMesaGetCurrentContext() != r->ctx)
-        OSMesaMakeCurrent(r->ctx, r->osbuf, GL_UNSIGNED_BYTE, 4, 4);
+    if (gl->OSMesaGetCurrentContext() != r->ctx)
+        gl->OSMesaMakeCurrent(r->ctx, r->osbuf, GL_UNSIGNED_BYTE, 4, 4);
 }
 
 static double now(void)
@@ -168,20 +168,20 @@ static const char *flat_fs_src =
 static GLuint compile(GLenum type, const char *version, const char *defs, const char *src,
                       fsp_diag *diag)
 {
-    GLuint s = glCreateShader(type);
+    GLuint s = gl->glCreateShader(type);
     const char *parts[3];
     GLint ok = 0;
     parts[0] = version;
     parts[1] = defs;
     parts[2] = src;
-    glShaderSource(s, 3, parts, NULL);
-    glCompileShader(s);
-    glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
+    gl->glShaderSource(s, 3, parts, NULL);
+    gl->glCompileShader(s);
+    gl->glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
     if (!ok) {
         char log[512];
-        glGetShaderInfoLog(s, (GLsizei)sizeof log, NULL, log);
+        gl->glGetShaderInfoLog(s, (GLsizei)sizeof log, NULL, log);
         fspi_render_diag(diag, "shader", "%s", log);
-        glDeleteShader(s);
+        gl->glDeleteShader(s);
         return 0;
     }
     return s;
@@ -196,26 +196,26 @@ static GLuint link_program(const char *version, const char *defs, const char *vs
         return 0;
     f = compile(GL_FRAGMENT_SHADER, version, defs, fs, diag);
     if (!f) {
-        glDeleteShader(v);
+        gl->glDeleteShader(v);
         return 0;
     }
-    p = glCreateProgram();
-    glAttachShader(p, v);
-    glAttachShader(p, f);
-    glBindAttribLocation(p, A_POS, "a_pos");
-    glBindAttribLocation(p, A_NRM, "a_nrm");
-    glBindAttribLocation(p, A_TEX, "a_tex");
-    glBindAttribLocation(p, A_UW, "a_uw");
-    glBindFragDataLocation(p, 0, "o_color");
-    glLinkProgram(p);
-    glDeleteShader(v);
-    glDeleteShader(f);
-    glGetProgramiv(p, GL_LINK_STATUS, &ok);
+    p = gl->glCreateProgram();
+    gl->glAttachShader(p, v);
+    gl->glAttachShader(p, f);
+    gl->glBindAttribLocation(p, A_POS, "a_pos");
+    gl->glBindAttribLocation(p, A_NRM, "a_nrm");
+    gl->glBindAttribLocation(p, A_TEX, "a_tex");
+    gl->glBindAttribLocation(p, A_UW, "a_uw");
+    gl->glBindFragDataLocation(p, 0, "o_color");
+    gl->glLinkProgram(p);
+    gl->glDeleteShader(v);
+    gl->glDeleteShader(f);
+    gl->glGetProgramiv(p, GL_LINK_STATUS, &ok);
     if (!ok) {
         char log[512];
-        glGetProgramInfoLog(p, (GLsizei)sizeof log, NULL, log);
+        gl->glGetProgramInfoLog(p, (GLsizei)sizeof log, NULL, log);
         fspi_render_diag(diag, "shader", "%s", log);
-        glDeleteProgram(p);
+        gl->glDeleteProgram(p);
         return 0;
     }
     return p;
@@ -233,15 +233,15 @@ static int skin_prog_get(fsp_renderer *r, int k, fsp_diag *diag)
                          fs_src, diag);
     if (!sp->p)
         return -1;
-    sp->view = glGetUniformLocation(sp->p, "u_view");
-    sp->proj = glGetUniformLocation(sp->p, "u_proj");
-    sp->mode = glGetUniformLocation(sp->p, "u_mode");
-    sp->albedo = glGetUniformLocation(sp->p, "u_albedo");
-    sp->key = glGetUniformLocation(sp->p, "u_key");
-    sp->fill = glGetUniformLocation(sp->p, "u_fill");
-    sp->tex = glGetUniformLocation(sp->p, "u_tex");
-    sp->trim = glGetUniformLocation(sp->p, "u_trim");
-    sp->lambert = glGetUniformLocation(sp->p, "u_lambert");
+    sp->view = gl->glGetUniformLocation(sp->p, "u_view");
+    sp->proj = gl->glGetUniformLocation(sp->p, "u_proj");
+    sp->mode = gl->glGetUniformLocation(sp->p, "u_mode");
+    sp->albedo = gl->glGetUniformLocation(sp->p, "u_albedo");
+    sp->key = gl->glGetUniformLocation(sp->p, "u_key");
+    sp->fill = gl->glGetUniformLocation(sp->p, "u_fill");
+    sp->tex = gl->glGetUniformLocation(sp->p, "u_tex");
+    sp->trim = gl->glGetUniformLocation(sp->p, "u_trim");
+    sp->lambert = gl->glGetUniformLocation(sp->p, "u_lambert");
     return 0;
 }
 
@@ -252,7 +252,7 @@ static GLenum color_format(fsp_pixel_kind k)
 
 static int check_fbo(const char *what, fsp_diag *diag)
 {
-    GLenum st = glCheckFramebufferStatus(GL_FRAMEBUFFER);
+    GLenum st = gl->glCheckFramebufferStatus(GL_FRAMEBUFFER);
     if (st != GL_FRAMEBUFFER_COMPLETE) {
         fspi_render_diag(diag, what, "framebuffer incomplete (status 0x%x)", (unsigned)st);
         return -1;
@@ -266,7 +266,7 @@ static OSMesaContext make_context(int core)
                    core ? OSMESA_CORE_PROFILE : OSMESA_COMPAT_PROFILE,
                    OSMESA_CONTEXT_MAJOR_VERSION, 3, OSMESA_CONTEXT_MINOR_VERSION,
                    core ? 3 : 0, 0 };
-    return OSMesaCreateContextAttribs(attr, NULL);
+    return gl->OSMesaCreateContextAttribs(attr, NULL);
 }
 
 fsp_result fsp_renderer_create(fsp_renderer **out, const fsp_renderer_desc *desc, fsp_diag *diag)
@@ -287,6 +287,8 @@ fsp_result fsp_renderer_create(fsp_renderer **out, const fsp_renderer_desc *desc
         fspi_render_diag(diag, "samples", "%d samples: expected 1..64", samples);
         return FSP_E_RANGE;
     }
+    if (fspi_gl_load(diag) != 0)
+        return FSP_E_UNSUPPORTED;
     r = calloc(1, sizeof *r);
     if (!r) {
         fspi_render_diag(diag, "renderer", "out of memory");
@@ -306,20 +308,20 @@ fsp_result fsp_renderer_create(fsp_renderer **out, const fsp_renderer_desc *desc
         free(r);
         return FSP_E_UNSUPPORTED;
     }
-    if (!OSMesaMakeCurrent(r->ctx, r->osbuf, GL_UNSIGNED_BYTE, 4, 4)) {
+    if (!gl->OSMesaMakeCurrent(r->ctx, r->osbuf, GL_UNSIGNED_BYTE, 4, 4)) {
         fspi_render_diag(diag, "OSMesa", "OSMesaMakeCurrent failed");
-        OSMesaDestroyContext(r->ctx);
+        gl->OSMesaDestroyContext(r->ctx);
         free(r);
         return FSP_E_UNSUPPORTED;
     }
-    version = (const char *)glGetString(GL_VERSION);
-    glGetIntegerv(GL_MAJOR_VERSION, &major);
+    version = (const char *)gl->glGetString(GL_VERSION);
+    gl->glGetIntegerv(GL_MAJOR_VERSION, &major);
     if (!version || major < 3) {
         fspi_render_diag(diag, "OpenGL", "version %s: need 3.0 or later", version ? version : "?");
         goto fail;
     }
-    glGetIntegerv(GL_MAX_SAMPLES, &max_samples);
-    glGetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &max_rb);
+    gl->glGetIntegerv(GL_MAX_SAMPLES, &max_samples);
+    gl->glGetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &max_rb);
     if (w > max_rb || h > max_rb) {
         fspi_render_diag(diag, "size", "%dx%d exceeds the driver's %d", w, h, (int)max_rb);
         fsp_renderer_destroy(r);
@@ -327,7 +329,7 @@ fsp_result fsp_renderer_create(fsp_renderer **out, const fsp_renderer_desc *desc
     }
     r->samples = samples > max_samples ? (int)max_samples : samples;
     snprintf(r->info, sizeof r->info, "OpenGL %s, %s, %dx MSAA", version,
-             (const char *)glGetString(GL_RENDERER), r->samples);
+             (const char *)gl->glGetString(GL_RENDERER), r->samples);
 
     {
         const char *ver = r->core ? "#version 330 core\n" : "#version 130\n";
@@ -340,63 +342,69 @@ fsp_result fsp_renderer_create(fsp_renderer **out, const fsp_renderer_desc *desc
             goto fail;
     }
     fmt = color_format(r->kind);
-    glGenFramebuffers(1, &r->ms_fbo);
-    glGenRenderbuffers(1, &r->ms_color);
-    glGenRenderbuffers(1, &r->ms_depth);
-    glBindFramebuffer(GL_FRAMEBUFFER, r->ms_fbo);
-    glBindRenderbuffer(GL_RENDERBUFFER, r->ms_color);
-    glRenderbufferStorageMultisample(GL_RENDERBUFFER, r->samples > 1 ? r->samples : 0, fmt, w, h);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, r->ms_color);
-    glBindRenderbuffer(GL_RENDERBUFFER, r->ms_depth);
-    glRenderbufferStorageMultisample(GL_RENDERBUFFER, r->samples > 1 ? r->samples : 0,
+    gl->glGenFramebuffers(1, &r->ms_fbo);
+    gl->glGenRenderbuffers(1, &r->ms_color);
+    gl->glGenRenderbuffers(1, &r->ms_depth);
+    gl->glBindFramebuffer(GL_FRAMEBUFFER, r->ms_fbo);
+    gl->glBindRenderbuffer(GL_RENDERBUFFER, r->ms_color);
+    gl->glRenderbufferStorageMultisample(GL_RENDERBUFFER, r->samples > 1 ? r->samples : 0, fmt, w,
+                                         h);
+    gl->glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER,
+                                  r->ms_color);
+    gl->glBindRenderbuffer(GL_RENDERBUFFER, r->ms_depth);
+    gl->glRenderbufferStorageMultisample(GL_RENDERBUFFER, r->samples > 1 ? r->samples : 0,
                                      GL_DEPTH_COMPONENT24, w, h);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, r->ms_depth);
+    gl->glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER,
+                                  r->ms_depth);
     if (check_fbo("multisample framebuffer", diag))
         goto fail;
-    glGenFramebuffers(1, &r->res_fbo);
-    glGenRenderbuffers(1, &r->res_color);
-    glBindFramebuffer(GL_FRAMEBUFFER, r->res_fbo);
-    glBindRenderbuffer(GL_RENDERBUFFER, r->res_color);
-    glRenderbufferStorage(GL_RENDERBUFFER, fmt, w, h);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, r->res_color);
+    gl->glGenFramebuffers(1, &r->res_fbo);
+    gl->glGenRenderbuffers(1, &r->res_color);
+    gl->glBindFramebuffer(GL_FRAMEBUFFER, r->res_fbo);
+    gl->glBindRenderbuffer(GL_RENDERBUFFER, r->res_color);
+    gl->glRenderbufferStorage(GL_RENDERBUFFER, fmt, w, h);
+    gl->glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER,
+                                  r->res_color);
     if (check_fbo("resolve framebuffer", diag))
         goto fail;
     if (r->kind == FSP_PIXEL_F32) {
-        glGenFramebuffers(1, &r->z_fbo);
-        glGenRenderbuffers(1, &r->z_color);
-        glGenRenderbuffers(1, &r->z_depth);
-        glBindFramebuffer(GL_FRAMEBUFFER, r->z_fbo);
-        glBindRenderbuffer(GL_RENDERBUFFER, r->z_color);
-        glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA32F, w, h);
-        glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, r->z_color);
-        glBindRenderbuffer(GL_RENDERBUFFER, r->z_depth);
-        glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, w, h);
-        glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, r->z_depth);
+        gl->glGenFramebuffers(1, &r->z_fbo);
+        gl->glGenRenderbuffers(1, &r->z_color);
+        gl->glGenRenderbuffers(1, &r->z_depth);
+        gl->glBindFramebuffer(GL_FRAMEBUFFER, r->z_fbo);
+        gl->glBindRenderbuffer(GL_RENDERBUFFER, r->z_color);
+        gl->glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA32F, w, h);
+        gl->glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER,
+                                      r->z_color);
+        gl->glBindRenderbuffer(GL_RENDERBUFFER, r->z_depth);
+        gl->glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, w, h);
+        gl->glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER,
+                                      r->z_depth);
         if (check_fbo("depth framebuffer", diag))
             goto fail;
     }
-    glGenVertexArrays(1, &r->vao);
-    glGenBuffers(4, r->vbo);
-    glGenBuffers(1, &r->ibo);
-    glGenVertexArrays(1, &r->net_vao);
-    glGenBuffers(1, &r->net_vbo);
-    glGenTextures(1, &r->tex_skin);
-    glGenTextures(1, &r->tex_trim);
-    glGenTextures(1, &r->tex_scan);
-    glBindTexture(GL_TEXTURE_2D, r->tex_trim);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    gl->glGenVertexArrays(1, &r->vao);
+    gl->glGenBuffers(4, r->vbo);
+    gl->glGenBuffers(1, &r->ibo);
+    gl->glGenVertexArrays(1, &r->net_vao);
+    gl->glGenBuffers(1, &r->net_vbo);
+    gl->glGenTextures(1, &r->tex_skin);
+    gl->glGenTextures(1, &r->tex_trim);
+    gl->glGenTextures(1, &r->tex_scan);
+    gl->glBindTexture(GL_TEXTURE_2D, r->tex_trim);
+    gl->glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    gl->glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    gl->glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    gl->glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
     r->trim_img = malloc((size_t)FSP_RENDER_TRIM_SIZE * FSP_RENDER_TRIM_SIZE);
     if (!r->trim_img) {
         fspi_render_diag(diag, "renderer", "out of memory");
         fsp_renderer_destroy(r);
         return FSP_E_NOMEM;
     }
-    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-    glPixelStorei(GL_PACK_ALIGNMENT, 1);
-    if (glGetError() != GL_NO_ERROR) {
+    gl->glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    gl->glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    if (gl->glGetError() != GL_NO_ERROR) {
         fspi_render_diag(diag, "OpenGL", "set-up failed");
         goto fail;
     }
@@ -413,32 +421,32 @@ void fsp_renderer_destroy(fsp_renderer *r)
         return;
     if (r->ctx) {
         make_current(r);
-        glDeleteFramebuffers(1, &r->ms_fbo);
-        glDeleteFramebuffers(1, &r->res_fbo);
-        glDeleteFramebuffers(1, &r->z_fbo);
-        glDeleteRenderbuffers(1, &r->ms_color);
-        glDeleteRenderbuffers(1, &r->ms_depth);
-        glDeleteRenderbuffers(1, &r->res_color);
-        glDeleteRenderbuffers(1, &r->z_color);
-        glDeleteRenderbuffers(1, &r->z_depth);
-        glDeleteBuffers(4, r->vbo);
-        glDeleteBuffers(1, &r->ibo);
-        glDeleteBuffers(1, &r->net_vbo);
-        glDeleteVertexArrays(1, &r->vao);
-        glDeleteVertexArrays(1, &r->net_vao);
-        glDeleteTextures(1, &r->tex_skin);
-        glDeleteTextures(1, &r->tex_trim);
-        glDeleteTextures(1, &r->tex_scan);
+        gl->glDeleteFramebuffers(1, &r->ms_fbo);
+        gl->glDeleteFramebuffers(1, &r->res_fbo);
+        gl->glDeleteFramebuffers(1, &r->z_fbo);
+        gl->glDeleteRenderbuffers(1, &r->ms_color);
+        gl->glDeleteRenderbuffers(1, &r->ms_depth);
+        gl->glDeleteRenderbuffers(1, &r->res_color);
+        gl->glDeleteRenderbuffers(1, &r->z_color);
+        gl->glDeleteRenderbuffers(1, &r->z_depth);
+        gl->glDeleteBuffers(4, r->vbo);
+        gl->glDeleteBuffers(1, &r->ibo);
+        gl->glDeleteBuffers(1, &r->net_vbo);
+        gl->glDeleteVertexArrays(1, &r->vao);
+        gl->glDeleteVertexArrays(1, &r->net_vao);
+        gl->glDeleteTextures(1, &r->tex_skin);
+        gl->glDeleteTextures(1, &r->tex_trim);
+        gl->glDeleteTextures(1, &r->tex_scan);
         {
             int k;
             for (k = 0; k < 4; k++)
                 if (r->skin[k].p)
-                    glDeleteProgram(r->skin[k].p);
+                    gl->glDeleteProgram(r->skin[k].p);
         }
         if (r->flat)
-            glDeleteProgram(r->flat);
-        OSMesaMakeCurrent(NULL, NULL, 0, 0, 0);
-        OSMesaDestroyContext(r->ctx);
+            gl->glDeleteProgram(r->flat);
+        gl->OSMesaMakeCurrent(NULL, NULL, 0, 0, 0);
+        gl->OSMesaDestroyContext(r->ctx);
     }
     free(r->plan_mem);
     free(r->trim_img);
@@ -471,14 +479,14 @@ void fsp_renderer_set_texture(fsp_renderer *r, const unsigned char *rgba, int wi
     if (!r->has_texture)
         return;
     make_current(r);
-    glBindTexture(GL_TEXTURE_2D, r->tex_skin);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    gl->glBindTexture(GL_TEXTURE_2D, r->tex_skin);
+    gl->glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+    gl->glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    gl->glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    gl->glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
     /* Row 0 of the image is uploaded first, so t = 0 samples the top row. */
-    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, width, height, 0, GL_RGBA, GL_UNSIGNED_BYTE, rgba);
-    glGenerateMipmap(GL_TEXTURE_2D);
+    gl->glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, width, height, 0, GL_RGBA, GL_UNSIGNED_BYTE, rgba);
+    gl->glGenerateMipmap(GL_TEXTURE_2D);
 }
 
 /* The core's plan for nu x nw, made again only when the grid changes. 0, or -1 out of
@@ -529,11 +537,11 @@ static int grow(fsp_renderer *r, int nv, int ni)
 
 static void upload(GLuint vbo, GLuint loc, int comps, const float *data, int n)
 {
-    glBindBuffer(GL_ARRAY_BUFFER, vbo);
-    glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)((size_t)n * (size_t)comps * sizeof(float)), data,
+    gl->glBindBuffer(GL_ARRAY_BUFFER, vbo);
+    gl->glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)((size_t)n * (size_t)comps * sizeof(float)), data,
                  GL_STREAM_DRAW);
-    glEnableVertexAttribArray(loc);
-    glVertexAttribPointer(loc, comps, GL_FLOAT, GL_FALSE, 0, NULL);
+    gl->glEnableVertexAttribArray(loc);
+    gl->glVertexAttribPointer(loc, comps, GL_FLOAT, GL_FALSE, 0, NULL);
 }
 
 /* The scan as triangles: a cell with four valid corners gives two, with three gives one.
@@ -620,12 +628,13 @@ static int scan_upload_colors(fsp_renderer *r, const fsp_scan *s)
         }
         img[4 * i + 3] = 255;
     }
-    glBindTexture(GL_TEXTURE_2D, r->tex_scan);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, s->cols, s->rows, 0, GL_RGBA, GL_UNSIGNED_BYTE, img);
+    gl->glBindTexture(GL_TEXTURE_2D, r->tex_scan);
+    gl->glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    gl->glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    gl->glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    gl->glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    gl->glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, s->cols, s->rows, 0, GL_RGBA, GL_UNSIGNED_BYTE,
+                     img);
     free(img);
     return 0;
 }
@@ -729,22 +738,22 @@ static int draw_geometry(fsp_renderer *r, const fsp_scene *sc, int first, int co
     } else {
         memcpy(a, sc->skin, sizeof a);
     }
-    glUseProgram(sp->p);
-    glUniformMatrix4fv(sp->view, 1, GL_FALSE, r->view);
-    glUniformMatrix4fv(sp->proj, 1, GL_FALSE, r->proj);
-    glUniform1i(sp->mode, mode);
-    glUniform1i(sp->lambert, sc->lambert != 0);
-    glUniform3fv(sp->key, 1, kn);
-    glUniform3fv(sp->fill, 1, fn);
-    glUniform1i(sp->tex, 0);
-    glUniform1i(sp->trim, 1);
-    glUniform3fv(sp->albedo, 1, a);
-    glActiveTexture(GL_TEXTURE0);
-    glBindTexture(GL_TEXTURE_2D, scan_tex ? r->tex_scan : r->tex_skin);
-    glActiveTexture(GL_TEXTURE1);
-    glBindTexture(GL_TEXTURE_2D, r->tex_trim);
-    glActiveTexture(GL_TEXTURE0);
-    glBindVertexArray(r->vao);
+    gl->glUseProgram(sp->p);
+    gl->glUniformMatrix4fv(sp->view, 1, GL_FALSE, r->view);
+    gl->glUniformMatrix4fv(sp->proj, 1, GL_FALSE, r->proj);
+    gl->glUniform1i(sp->mode, mode);
+    gl->glUniform1i(sp->lambert, sc->lambert != 0);
+    gl->glUniform3fv(sp->key, 1, kn);
+    gl->glUniform3fv(sp->fill, 1, fn);
+    gl->glUniform1i(sp->tex, 0);
+    gl->glUniform1i(sp->trim, 1);
+    gl->glUniform3fv(sp->albedo, 1, a);
+    gl->glActiveTexture(GL_TEXTURE0);
+    gl->glBindTexture(GL_TEXTURE_2D, scan_tex ? r->tex_scan : r->tex_skin);
+    gl->glActiveTexture(GL_TEXTURE1);
+    gl->glBindTexture(GL_TEXTURE_2D, r->tex_trim);
+    gl->glActiveTexture(GL_TEXTURE0);
+    gl->glBindVertexArray(r->vao);
     /* In batches, each flushed: llvmpipe bins a call's triangles in memory before any is
      * rasterised, and a scan's grid of 256 x 256 samples in one call takes 70 MB of fresh
      * pages (18 000 page faults, 0.2 s of CPU on a guest where a fault costs 10 us) where
@@ -754,10 +763,10 @@ static int draw_geometry(fsp_renderer *r, const fsp_scene *sc, int first, int co
         int done, batch = r->batch > 0 ? r->batch : FSPI_RENDER_BATCH;
         for (done = 0; done < count; done += batch) {
             int n = count - done < batch ? count - done : batch;
-            glDrawElements(GL_TRIANGLES, 3 * n, GL_UNSIGNED_INT,
+            gl->glDrawElements(GL_TRIANGLES, 3 * n, GL_UNSIGNED_INT,
                            (const void *)((size_t)(first + done) * 3 * sizeof(uint32_t)));
             if (done + n < count)
-                glFlush();
+                gl->glFlush();
         }
     }
     return 0;
@@ -868,8 +877,8 @@ fsp_result fsp_renderer_draw(fsp_renderer *r, const fsp_scene *sc, fsp_render_ti
                       memcmp(r->trims, sc->mask->trims,
                              (size_t)r->ntrims * sizeof r->trims[0]) != 0)) {
             fsp_render_trim_raster(r->trim_img, FSP_RENDER_TRIM_SIZE, sc->mask);
-            glBindTexture(GL_TEXTURE_2D, r->tex_trim);
-            glTexImage2D(GL_TEXTURE_2D, 0, GL_R8, FSP_RENDER_TRIM_SIZE, FSP_RENDER_TRIM_SIZE, 0,
+            gl->glBindTexture(GL_TEXTURE_2D, r->tex_trim);
+            gl->glTexImage2D(GL_TEXTURE_2D, 0, GL_R8, FSP_RENDER_TRIM_SIZE, FSP_RENDER_TRIM_SIZE, 0,
                          GL_RED, GL_UNSIGNED_BYTE, r->trim_img);
             r->ntrims = sc->mask->ntrims;
             memcpy(r->trims, sc->mask->trims, (size_t)r->ntrims * sizeof r->trims[0]);
@@ -878,9 +887,9 @@ fsp_result fsp_renderer_draw(fsp_renderer *r, const fsp_scene *sc, fsp_render_ti
         }
         if (r->ibo_nu != nu || r->ibo_nw != nw || r->ibo_holes != holes) {
             sort_cells(r, nu, nw, holes);
-            glBindVertexArray(r->vao);
-            glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, r->ibo);
-            glBufferData(GL_ELEMENT_ARRAY_BUFFER,
+            gl->glBindVertexArray(r->vao);
+            gl->glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, r->ibo);
+            gl->glBufferData(GL_ELEMENT_ARRAY_BUFFER,
                          (GLsizeiptr)((size_t)mask_tris * 3 * sizeof(uint32_t)), r->idx,
                          GL_STATIC_DRAW);
             r->ibo_nu = nu;
@@ -897,42 +906,42 @@ fsp_result fsp_renderer_draw(fsp_renderer *r, const fsp_scene *sc, fsp_render_ti
     if (times)
         times->tessellate = t1 - t0;
 
-    glBindFramebuffer(GL_FRAMEBUFFER, r->ms_fbo);
-    glViewport(0, 0, r->width, r->height);
-    glClearColor(sc->background[0], sc->background[1], sc->background[2], sc->background[3]);
-    glClearDepth(1.0);
-    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-    glEnable(GL_DEPTH_TEST);
-    glDepthFunc(GL_LESS);
-    glDisable(GL_CULL_FACE);
-    glDisable(GL_BLEND);
+    gl->glBindFramebuffer(GL_FRAMEBUFFER, r->ms_fbo);
+    gl->glViewport(0, 0, r->width, r->height);
+    gl->glClearColor(sc->background[0], sc->background[1], sc->background[2], sc->background[3]);
+    gl->glClearDepth(1.0);
+    gl->glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    gl->glEnable(GL_DEPTH_TEST);
+    gl->glDepthFunc(GL_LESS);
+    gl->glDisable(GL_CULL_FACE);
+    gl->glDisable(GL_BLEND);
     /* The projection flips y, which turns the front faces clockwise on screen. */
-    glFrontFace(GL_CW);
+    gl->glFrontFace(GL_CW);
     if (r->samples > 1)
-        glEnable(GL_MULTISAMPLE);
+        gl->glEnable(GL_MULTISAMPLE);
 
-    glBindVertexArray(r->vao);
+    gl->glBindVertexArray(r->vao);
     if (want_mask) {
         upload(r->vbo[0], A_POS, 3, r->pos, nverts);
         upload(r->vbo[1], A_NRM, 3, r->nrm, nverts);
         upload(r->vbo[2], A_TEX, 2, r->tex, nverts);
         upload(r->vbo[3], A_UW, 2, r->uw, nverts);
-        glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, r->ibo);
+        gl->glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, r->ibo);
         if (draw_mask(r, sc, holes, 0, diag))
             return FSP_E_UNSUPPORTED;
         if (r->kind == FSP_PIXEL_F32) {
-            glBindFramebuffer(GL_FRAMEBUFFER, r->z_fbo);
-            glClearColor(-1.0f, 0.0f, 0.0f, 0.0f);
-            glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+            gl->glBindFramebuffer(GL_FRAMEBUFFER, r->z_fbo);
+            gl->glClearColor(-1.0f, 0.0f, 0.0f, 0.0f);
+            gl->glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
             if (draw_mask(r, sc, holes, 1, diag))
                 return FSP_E_UNSUPPORTED;
-            glBindFramebuffer(GL_FRAMEBUFFER, r->ms_fbo);
+            gl->glBindFramebuffer(GL_FRAMEBUFFER, r->ms_fbo);
         }
     } else if (r->kind == FSP_PIXEL_F32) {
-        glBindFramebuffer(GL_FRAMEBUFFER, r->z_fbo);
-        glClearColor(-1.0f, 0.0f, 0.0f, 0.0f);
-        glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-        glBindFramebuffer(GL_FRAMEBUFFER, r->ms_fbo);
+        gl->glBindFramebuffer(GL_FRAMEBUFFER, r->z_fbo);
+        gl->glClearColor(-1.0f, 0.0f, 0.0f, 0.0f);
+        gl->glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+        gl->glBindFramebuffer(GL_FRAMEBUFFER, r->ms_fbo);
     }
     if (sc->scan) {
         int ntri = 0, nv = sc->scan->rows * sc->scan->cols;
@@ -946,8 +955,8 @@ fsp_result fsp_renderer_draw(fsp_renderer *r, const fsp_scene *sc, fsp_render_ti
         upload(r->vbo[1], A_NRM, 3, r->nrm, nv);
         upload(r->vbo[2], A_TEX, 2, r->tex, nv);
         upload(r->vbo[3], A_UW, 2, r->uw, nv);
-        glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, r->ibo);
-        glBufferData(GL_ELEMENT_ARRAY_BUFFER, (GLsizeiptr)((size_t)ntri * 3 * sizeof(uint32_t)),
+        gl->glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, r->ibo);
+        gl->glBufferData(GL_ELEMENT_ARRAY_BUFFER, (GLsizeiptr)((size_t)ntri * 3 * sizeof(uint32_t)),
                      r->idx, GL_STREAM_DRAW);
         r->ibo_nu = r->ibo_nw = 0; /* the mask's triangles must be uploaded again */
         plain.textured = 0;
@@ -963,36 +972,36 @@ fsp_result fsp_renderer_draw(fsp_renderer *r, const fsp_scene *sc, fsp_render_ti
         if (draw_geometry(r, &plain, 0, ntri, 0, 0, scan_tex, diag))
             return FSP_E_UNSUPPORTED;
         if (r->kind == FSP_PIXEL_F32 && !sc->no_depth) {
-            glBindFramebuffer(GL_FRAMEBUFFER, r->z_fbo);
+            gl->glBindFramebuffer(GL_FRAMEBUFFER, r->z_fbo);
             if (draw_geometry(r, &plain, 0, ntri, 0, 1, scan_tex, diag))
                 return FSP_E_UNSUPPORTED;
-            glBindFramebuffer(GL_FRAMEBUFFER, r->ms_fbo);
+            gl->glBindFramebuffer(GL_FRAMEBUFFER, r->ms_fbo);
         }
     }
     if (sc->net && sc->mask) {
         enum { NET_FLOATS = 6 * 6 * (2 * FSP_MASK_CPS + FSP_MASK_CPS) };
         static float netbuf[NET_FLOATS];
         int nv = net_mesh(r, sc->mask, netbuf, NET_FLOATS);
-        glDisable(GL_DEPTH_TEST);
-        glUseProgram(r->flat);
-        glBindVertexArray(r->net_vao);
-        glBindBuffer(GL_ARRAY_BUFFER, r->net_vbo);
-        glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)((size_t)nv * 6 * sizeof(float)), netbuf,
+        gl->glDisable(GL_DEPTH_TEST);
+        gl->glUseProgram(r->flat);
+        gl->glBindVertexArray(r->net_vao);
+        gl->glBindBuffer(GL_ARRAY_BUFFER, r->net_vbo);
+        gl->glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)((size_t)nv * 6 * sizeof(float)), netbuf,
                      GL_STREAM_DRAW);
-        glEnableVertexAttribArray(A_POS);
-        glVertexAttribPointer(A_POS, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), NULL);
-        glEnableVertexAttribArray(A_NRM);
-        glVertexAttribPointer(A_NRM, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float),
+        gl->glEnableVertexAttribArray(A_POS);
+        gl->glVertexAttribPointer(A_POS, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), NULL);
+        gl->glEnableVertexAttribArray(A_NRM);
+        gl->glVertexAttribPointer(A_NRM, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float),
                               (const void *)(3 * sizeof(float)));
-        glDrawArrays(GL_TRIANGLES, 0, nv);
-        glEnable(GL_DEPTH_TEST);
+        gl->glDrawArrays(GL_TRIANGLES, 0, nv);
+        gl->glEnable(GL_DEPTH_TEST);
     }
-    glBindFramebuffer(GL_READ_FRAMEBUFFER, r->ms_fbo);
-    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, r->res_fbo);
-    glBlitFramebuffer(0, 0, r->width, r->height, 0, 0, r->width, r->height, GL_COLOR_BUFFER_BIT,
+    gl->glBindFramebuffer(GL_READ_FRAMEBUFFER, r->ms_fbo);
+    gl->glBindFramebuffer(GL_DRAW_FRAMEBUFFER, r->res_fbo);
+    gl->glBlitFramebuffer(0, 0, r->width, r->height, 0, 0, r->width, r->height, GL_COLOR_BUFFER_BIT,
                       GL_NEAREST);
-    glFinish();
-    err = glGetError();
+    gl->glFinish();
+    err = gl->glGetError();
     if (times)
         times->draw = now() - t1;
     if (err != GL_NO_ERROR) {
@@ -1019,11 +1028,11 @@ fsp_result fsp_renderer_read(fsp_renderer *r, fsp_image *img, fsp_render_times *
     if (img->width != r->width || img->height != r->height || img->kind != r->kind)
         return FSP_E_RANGE;
     make_current(r);
-    glBindFramebuffer(GL_READ_FRAMEBUFFER, r->res_fbo);
-    glReadBuffer(GL_COLOR_ATTACHMENT0);
+    gl->glBindFramebuffer(GL_READ_FRAMEBUFFER, r->res_fbo);
+    gl->glReadBuffer(GL_COLOR_ATTACHMENT0);
     if (r->kind == FSP_PIXEL_U8) {
         unsigned char *p = img->rgba;
-        glReadPixels(0, 0, r->width, r->height, GL_RGBA, GL_UNSIGNED_BYTE, p);
+        gl->glReadPixels(0, 0, r->width, r->height, GL_RGBA, GL_UNSIGNED_BYTE, p);
         if (transparent)
             for (i = 0; i < n; i++, p += 4)
                 if (p[3] > 0 && p[3] < 255) {
@@ -1035,7 +1044,7 @@ fsp_result fsp_renderer_read(fsp_renderer *r, fsp_image *img, fsp_render_times *
                 }
     } else if (r->kind == FSP_PIXEL_U16) {
         uint16_t *p = img->rgba;
-        glReadPixels(0, 0, r->width, r->height, GL_RGBA, GL_UNSIGNED_SHORT, p);
+        gl->glReadPixels(0, 0, r->width, r->height, GL_RGBA, GL_UNSIGNED_SHORT, p);
         if (transparent)
             for (i = 0; i < n; i++, p += 4)
                 if (p[3] > 0 && p[3] < 65535) {
@@ -1046,13 +1055,13 @@ fsp_result fsp_renderer_read(fsp_renderer *r, fsp_image *img, fsp_render_times *
                     }
                 }
     } else {
-        glReadPixels(0, 0, r->width, r->height, GL_RGBA, GL_FLOAT, img->rgba);
+        gl->glReadPixels(0, 0, r->width, r->height, GL_RGBA, GL_FLOAT, img->rgba);
         if (img->z) {
             float *tmp = malloc(n * 4 * sizeof *tmp);
             if (!tmp)
                 return FSP_E_NOMEM;
-            glBindFramebuffer(GL_READ_FRAMEBUFFER, r->z_fbo);
-            glReadPixels(0, 0, r->width, r->height, GL_RGBA, GL_FLOAT, tmp);
+            gl->glBindFramebuffer(GL_READ_FRAMEBUFFER, r->z_fbo);
+            gl->glReadPixels(0, 0, r->width, r->height, GL_RGBA, GL_FLOAT, tmp);
             for (i = 0; i < n; i++)
                 img->z[i] = tmp[4 * i] < 0.0f ? (float)HUGE_VAL : tmp[4 * i];
             free(tmp);
@@ -1060,5 +1069,5 @@ fsp_result fsp_renderer_read(fsp_renderer *r, fsp_image *img, fsp_render_times *
     }
     if (times)
         times->read = now() - t0;
-    return glGetError() == GL_NO_ERROR ? FSP_OK : FSP_E_UNSUPPORTED;
+    return gl->glGetError() == GL_NO_ERROR ? FSP_OK : FSP_E_UNSUPPORTED;
 }
