@@ -199,7 +199,8 @@ $(B)/nodlib/facerender: $(call obj,$(TOOL_SRC)) $(NODLIB_FEAT) $(TOOLC_LIB) $(RE
 # CLI scripts source one prologue (tests/cli_lib.sh), which makes a run several scripts
 # check once (shared); dlib's accuracy
 # cases run in the plain pass, the sanitizer pass keeps one small case (Fran's grid) and
-# the error paths (docs/testing.md, "What runs where").
+# the error paths (docs/testing.md, "What runs where"); check-vecext's suites reuse this
+# build's objects but those that read FSP_NO_SSE or FSP_NO_AVX2.
 CHECK_PARTS = check-tests check-clip-simd check-memcheck check-static check-san check-vecext
 check:
 	@$(MAKE) $(if $(filter -j%,$(MAKEFLAGS)),,-j$(JOBS)) --output-sync=target $(CHECK_PARTS)
@@ -248,11 +249,38 @@ check-san: check-build
 # The core's suites of the code aarch64 runs, on this machine: the vector extensions'
 # generic code without SSE intrinsics in the tessellator (-DFSP_NO_SSE) and the clip
 # module without its x86 paths (-DFSP_NO_AVX2: the portable path in vector extensions
-# only), in its own folder.
+# only), the suites in $(B)/vecext.
+# Only the files that read FSP_NO_SSE or FSP_NO_AVX2 (VECEXT_SRC: tess.c, the clip module,
+# test_clip.c; src/clip/clip_int.h is theirs alone) are compiled again, into
+# $(B)/obj/vecext; the suites link them with check-build's other objects (as the no-dlib
+# facerender does), not a second build. The part fails if another file reads them.
 VECEXT_TESTS = test_tess test_mask test_bspline test_clip test_clip_counts test_facs test_anim
-check-vecext:
-	$(MAKE) B=$(B)/vecext WERROR=-Werror G=-g1 EXTRA="-DFSP_NO_SSE -DFSP_NO_AVX2" $(VECEXT_TESTS:%=$(B)/vecext/%)
-	@$(call check_log,RUN_ONLY="$(VECEXT_TESTS)" sh tests/run.sh $(B)/vecext $(JOBS))
+VECEXT_SRC = src/tess.c $(wildcard src/clip/*.c) tests/test_clip.c
+VX = $(B)/vecext
+VECEXT_CORE = $(filter-out $(call obj,$(VECEXT_SRC)),$(call obj,$(CORE_SRC))) $(patsubst %.c,$(B)/obj/vecext/%.o,$(filter src/%,$(VECEXT_SRC)))
+$(B)/obj/vecext/src/%.o: src/%.c $(B)/flags
+	@mkdir -p $(@D)
+	$(CC) $(ALL_CFLAGS) -DFSP_NO_SSE -DFSP_NO_AVX2 -c $< -o $@
+$(B)/obj/vecext/tests/%.o: tests/%.c $(B)/flags
+	@mkdir -p $(@D)
+	$(CC) $(ALL_CFLAGS) -DFSP_NO_SSE -DFSP_NO_AVX2 $(TOOL_CFLAGS) -Itests/util $(CMOCKA_CFLAGS) -c $< -o $@
+$(VX)/libfacespline.a: $(VECEXT_CORE)
+	@mkdir -p $(@D)
+	@rm -f $@
+	$(AR) rcs $@ $^
+$(VX)/test_clip $(VX)/test_clip_counts: USES = $(KIT_LIB) $(QHULL_LIBS)
+$(VX)/test_clip $(VX)/test_clip_counts: $(KIT_LIB)
+$(VX)/test_clip: $(B)/obj/vecext/tests/test_clip.o
+$(VECEXT_TESTS:%=$(VX)/%): $(VX)/%: $(call obj,$(TUTIL_SRC)) $(TOOLC_LIB) $(VX)/libfacespline.a
+	$(CC) $(EXTRA) $(LDFLAGS) -o $@ $(if $(filter test_clip,$*),$(B)/obj/vecext/tests/test_clip.o,$(B)/obj/tests/$*.o) \
+	  $(call obj,$(TUTIL_SRC)) $(USES) $(TOOLC_LIB) $(VX)/libfacespline.a $(CMOCKA_LIBS) -lm
+$(filter-out $(VX)/test_clip,$(VECEXT_TESTS:%=$(VX)/%)): $(VX)/%: $(B)/obj/tests/%.o
+check-vecext: check-build
+	@f=$$(grep -l -E 'FSP_NO_(SSE|AVX2)' $(CORE_SRC) $(TEST_SRC) $(TUTIL_SRC) $(KIT_SRC) $(wildcard src/*.h src/clip/*.h include/facespline/*.h) | \
+	  grep -v -x -F "$$(printf '%s\n' $(VECEXT_SRC) src/clip/clip_int.h)"); \
+	  [ -z "$$f" ] || { echo "check-vecext: $$f read FSP_NO_SSE or FSP_NO_AVX2: add them to VECEXT_SRC"; exit 1; }
+	$(MAKE) WERROR=-Werror G=-g1 $(VECEXT_TESTS:%=$(VX)/%)
+	@$(call check_log,RUN_ONLY="$(VECEXT_TESTS)" sh tests/run.sh $(VX) $(JOBS))
 
 # `make core`: libfacespline.a alone (libc and libm only), e.g. with a cross compiler:
 #   make B=build/aarch64 CC=aarch64-linux-gnu-gcc AR=aarch64-linux-gnu-ar core
