@@ -219,11 +219,7 @@ $(B)/nodlib/facerender: $(call obj,$(TOOL_SRC)) $(NODLIB_FEAT) $(TOOLC_LIB) $(RE
 # cases run in the plain pass, the sanitizer pass keeps one small case (Fran's grid) and
 # the error paths (docs/testing.md, "What runs where"); check-vecext's suites reuse this
 # build's objects but those that read FSP_NO_SSE or FSP_NO_AVX2.
-# The order is the order the parts start in: the sanitizer pass, the longest, as soon as
-# check-build has ended, the parts that run one thing at a time (memcheck, the clip suites,
-# check-vecext's test_clip, the static checks) beside it, and check-tests, which runs JOBS
-# items at a time as the sanitizer pass does, last, so that neither core idles at the end.
-CHECK_PARTS = check-san check-memcheck check-clip-simd check-vecext check-static check-tests
+CHECK_PARTS = check-tests check-clip-simd check-memcheck check-static check-san check-vecext
 check:
 	@$(MAKE) $(if $(filter -j%,$(MAKEFLAGS)),,-j$(JOBS)) --output-sync=target $(CHECK_PARTS)
 	@echo "== make check: every part passed"
