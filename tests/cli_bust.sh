@@ -111,17 +111,7 @@ if python3 tools/data/make_testhead.py sculpted "$D/ict-random/train03.obj.gz" "
   # of an open smile (bench/smilegallery.sh's jaw heads).
   grep -q '"mouth_trim": "inner lips"' "$T/jout" && ok fit_open_mouth_says_its_trim_follows_the_inner_lips ||
     no "fit_open_mouth_says_its_trim_follows_the_inner_lips ($(grep -o '"mouth_trim[^,}]*' "$T/jout"))"
-  if python3 tests/tools/mouth_trim.py "$T/jaw.fsm" "$T/jout" "$T/jaw68.json" >"$T/lips" 2>"$T/err"; then
-    awk '{ out = $2 == "outside" ? $3 : 0 }
-         $1 >= 48 && $1 <= 59 && $2 != "outside" { bad = bad " " $1 " inside" }
-         ($1 == 60 || $1 == 64) && out > 0.25 { bad = bad " " $1 " " out " out" }
-         $1 >= 61 && $1 <= 67 && $1 != 64 && out > 0.10 { bad = bad " " $1 " " out " out" }
-         END { if (NR != 20) bad = bad " " NR " points"; if (bad != "") { print bad; exit 1 } }' "$T/lips" >"$T/bad" &&
-      ok fit_open_mouth_trim_holds_the_inner_lips_and_not_the_outer ||
-      no "fit_open_mouth_trim_holds_the_inner_lips_and_not_the_outer (knot spans:$(cat "$T/bad"))"
-  else
-    no "fit_open_mouth_trim_holds_the_inner_lips_and_not_the_outer (mouth_trim.py failed)"; sed 's/^/  /' "$T/err"
-  fi
+  lips_in_trim fit_open_mouth_trim_holds_the_inner_lips_and_not_the_outer "$T/jaw.fsm" "$T/jout" "$T/jaw68.json"
 else
   no "open_mouth: make_testhead.py failed"; sed 's/^/  /' "$T/err"
 fi

@@ -88,3 +88,19 @@ mask_errors() {
       printf "%s %.3f\n", out, worst
   }' "$1" "$2"
 }
+# lips_in_trim NAME MASK JSON P68: the mask's mouth trim against a head's 68 true points by
+# tests/tools/mouth_trim.py: every outer lip point (48-59) outside the trim, the inner
+# corners (60, 64) at most 0.25 knot spans outside it and the other inner lip points at
+# most 0.10 (cli_bust.sh, cli_open_mouth.sh)
+lips_in_trim() {
+  if python3 tests/tools/mouth_trim.py "$2" "$3" "$4" >"$T/lips" 2>"$T/err"; then
+    awk '{ out = $2 == "outside" ? $3 : 0 }
+         $1 >= 48 && $1 <= 59 && $2 != "outside" { bad = bad " " $1 " inside" }
+         ($1 == 60 || $1 == 64) && out > 0.25 { bad = bad " " $1 " " out " out" }
+         $1 >= 61 && $1 <= 67 && $1 != 64 && out > 0.10 { bad = bad " " $1 " " out " out" }
+         END { if (NR != 20) bad = bad " " NR " points"; if (bad != "") { print bad; exit 1 } }' "$T/lips" >"$T/bad" &&
+      ok "$1" || no "$1 (knot spans:$(cat "$T/bad"))"
+  else
+    no "$1 (mouth_trim.py failed)"; sed 's/^/  /' "$T/err"
+  fi
+}

@@ -95,17 +95,7 @@ awk -v r="$1" -v w="$6" 'BEGIN { exit !(r > 0 && r <= 0.02 && w > 0 && w <= 0.10
 # (48-59) outside it. Measured: the upper inner lip 0.057-0.069 spans outside, the lower
 # one and the corners inside, the outer outline 0.15-0.70 spans outside; the canonical trim
 # leaves a jaw's lower inner lip 0.4-0.6 spans outside (fitting.md).
-if python3 tests/tools/mouth_trim.py "$T/head.fsm" "$T/fit.json" "$P68" >"$T/lips" 2>"$T/err"; then
-  awk '{ out = $2 == "outside" ? $3 : 0 }
-       $1 >= 48 && $1 <= 59 && $2 != "outside" { bad = bad " " $1 " inside" }
-       ($1 == 60 || $1 == 64) && out > 0.25 { bad = bad " " $1 " " out " out" }
-       $1 >= 61 && $1 <= 67 && $1 != 64 && out > 0.10 { bad = bad " " $1 " " out " out" }
-       END { if (NR != 20) bad = bad " " NR " points"; if (bad != "") { print bad; exit 1 } }' "$T/lips" >"$T/bad" &&
-    ok fit_open_mouth_trim_holds_the_inner_lips_and_not_the_outer ||
-    no "fit_open_mouth_trim_holds_the_inner_lips_and_not_the_outer (knot spans:$(cat "$T/bad"))"
-else
-  no "fit_open_mouth_trim_holds_the_inner_lips_and_not_the_outer (mouth_trim.py failed)"; sed 's/^/  /' "$T/err"
-fi
+lips_in_trim fit_open_mouth_trim_holds_the_inner_lips_and_not_the_outer "$T/head.fsm" "$T/fit.json" "$P68"
 
 # ---- render --expr friendly: the opening is a hole ----
 # The posed face drawn 256 x 256 on white with its holes and without (--no-holes); the
