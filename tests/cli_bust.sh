@@ -129,28 +129,15 @@ if python3 tools/data/make_testhead.py head "$D/ict-random/train03.obj.gz" "$D/i
    $FR import "$T/hjaw.obj" -o "$T/hjaw.fsg" >"$T/hout" 2>"$T/err" &&
    $FR landmarks "$T/hjaw.fsg" --json >"$T/hlm.json" 2>"$T/err"; then
   n=$(sed -n 's/.*open mouth: \([0-9]*\) samples.*/\1/p' "$T/hout")
-  if python3 -c 'import json, math, sys
+  if python3 -c 'import json, sys
 g = open(sys.argv[1]).read().split("\n")
 rows, cols = map(int, g[1].split()[1:3])
 first = 3 if g[2].startswith("cylinder") else 2
 miss = {(i // cols, i % cols) for i in range(rows * cols) if g[first + i].strip() == "nan"}
 p = json.load(open(sys.argv[2]))["points68"]
 cavity = int(sys.argv[3])
-def inside(poly, r, c):  # even-odd along the column
-    k = False
-    for a in range(len(poly)):
-        (r1, c1), (r2, c2) = poly[a], poly[(a + 1) % len(poly)]
-        if (c1 > c) != (c2 > c) and r1 + (c - c1) / (c2 - c1) * (r2 - r1) < r:
-            k = not k
-    return k
-def off(poly, r, c):  # distance to the outline
-    d = 1e9
-    for a in range(len(poly)):
-        (r1, c1), (r2, c2) = poly[a], poly[(a + 1) % len(poly)]
-        L = (r2 - r1) ** 2 + (c2 - c1) ** 2
-        t = max(0, min(1, ((r - r1) * (r2 - r1) + (c - c1) * (c2 - c1)) / L)) if L else 0
-        d = min(d, math.hypot(r - r1 - t * (r2 - r1), c - c1 - t * (c2 - c1)))
-    return d
+sys.path.insert(0, "tests/tools")
+from mouth_cut import inside, off  # even-odd along the column; distance to the outline
 outer = [(q[0], q[1]) for q in p[48:60]]
 inner = [(q[0], q[1]) for q in p[60:68]]
 near = lambda poly, m: inside(poly, *m) or off(poly, *m) <= 1
