@@ -129,7 +129,7 @@ if python3 tools/data/make_testhead.py head "$D/ict-random/train03.obj.gz" "$D/i
    $FR import "$T/hjaw.obj" -o "$T/hjaw.fsg" >"$T/hout" 2>"$T/err" &&
    $FR landmarks "$T/hjaw.fsg" --json >"$T/hlm.json" 2>"$T/err"; then
   n=$(sed -n 's/.*open mouth: \([0-9]*\) samples.*/\1/p' "$T/hout")
-  if python3 -c 'import json, sys
+  if python3 -B -c 'import json, sys
 g = open(sys.argv[1]).read().split("\n")
 rows, cols = map(int, g[1].split()[1:3])
 first = 3 if g[2].startswith("cylinder") else 2
