@@ -17,31 +17,30 @@ d=$(grep '^cp ' "$T/pinned.fsm" >"$T/a"; grep '^cp ' "$T/reg.fsm" >"$T/b"; paste
   awk '{ n = NF / 2; for (k = 4; k <= 6; k++) { e = $k - $(k + n); e = e < 0 ? -e : e; if (e > m) m = e } } END { print m + 0 }')
 awk -v d="$d" 'BEGIN { exit !(d < 1e-4) }' && ok own_template_changes_nothing || no "own_template_changes_nothing ($d)"
 
+# bad_template NAME PATTERN FILE: a registered fit with FILE as its template fails (exit 1),
+# stderr matching PATTERN, nothing written
+bad_template() {
+  expect "$1" 1 "$2" "$T/x.fsm" \
+    $FR fit "$T/face.fsg" -o "$T/x.fsm" --landmarks "$T/face.fsl" --param registered --template "$3"
+}
 expect template_only_with_registered 2 "applies to registered parameters" "$T/x.fsm" \
   $FR fit "$T/face.fsg" -o "$T/x.fsm" --landmarks "$T/face.fsl" --param pinned --template "$T/face.fst"
-expect missing_template 1 "nothere.fst" "$T/x.fsm" \
-  $FR fit "$T/face.fsg" -o "$T/x.fsm" --landmarks "$T/face.fsl" --param registered --template "$T/nothere.fst"
+bad_template missing_template "nothere.fst" "$T/nothere.fst"
 sed '1s/template/tempel/' "$T/face.fst" >"$T/magic.fst"
-expect template_bad_magic 1 "magic.fst:1: magic" "$T/x.fsm" \
-  $FR fit "$T/face.fsg" -o "$T/x.fsm" --landmarks "$T/face.fsl" --param registered --template "$T/magic.fst"
+bad_template template_bad_magic "magic.fst:1: magic" "$T/magic.fst"
 sed '2s/.*/lattice 51 66 0.25/' "$T/face.fst" >"$T/lattice.fst"
-expect template_other_lattice 1 "lattice.fst:2: lattice" "$T/x.fsm" \
-  $FR fit "$T/face.fsg" -o "$T/x.fsm" --landmarks "$T/face.fsl" --param registered --template "$T/lattice.fst"
+bad_template template_other_lattice "lattice.fst:2: lattice" "$T/lattice.fst"
 sed '5s/^node \([0-9]*\) \([0-9]*\) [^ ]*/node \1 \2 nan/' "$T/face.fst" >"$T/nan.fst"
-expect template_nan 1 "nan.fst:5: position" "$T/x.fsm" \
-  $FR fit "$T/face.fsg" -o "$T/x.fsm" --landmarks "$T/face.fsl" --param registered --template "$T/nan.fst"
+bad_template template_nan "nan.fst:5: position" "$T/nan.fst"
 sed '7s/ [^ ]*$/ 3.0/' "$T/face.fst" >"$T/normal.fst"
-expect template_normal_not_unit 1 "normal.fst:7: normal" "$T/x.fsm" \
-  $FR fit "$T/face.fsg" -o "$T/x.fsm" --landmarks "$T/face.fsl" --param registered --template "$T/normal.fst"
+bad_template template_normal_not_unit "normal.fst:7: normal" "$T/normal.fst"
 { cat "$T/face.fst"; sed -n 4p "$T/face.fst"; } >"$T/twice.fst"
 expect template_node_twice 1 "twice.fst:$(($(wc -l <"$T/face.fst") + 1)): node" "$T/x.fsm" \
   $FR fit "$T/face.fsg" -o "$T/x.fsm" --landmarks "$T/face.fsl" --param registered --template "$T/twice.fst"
 head -n 40 "$T/face.fst" >"$T/few.fst"
-expect template_too_few_nodes 1 "few.fst" "$T/x.fsm" \
-  $FR fit "$T/face.fsg" -o "$T/x.fsm" --landmarks "$T/face.fsl" --param registered --template "$T/few.fst"
+bad_template template_too_few_nodes "few.fst" "$T/few.fst"
 : >"$T/empty.fst"
-expect template_empty 1 "empty.fst" "$T/x.fsm" \
-  $FR fit "$T/face.fsg" -o "$T/x.fsm" --landmarks "$T/face.fsl" --param registered --template "$T/empty.fst"
+bad_template template_empty "empty.fst" "$T/empty.fst"
 expect au_learn_template_only_with_registered 2 "applies to registered parameters" "$T/x.fau" \
   $FR au learn --neutral nothere.obj --shape 1=nothere.obj -o "$T/x.fau" --param pinned --template "$T/face.fst"
 # a pinned fit that fails after its points (a grid whose top 30 rows are holes: the first
