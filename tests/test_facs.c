@@ -212,6 +212,24 @@ static void yaw_roll(double R[3][3], double yaw, double roll)
         }
 }
 
+/* Posing m with t, w, then rotating by R, scaling by s and moving by tr gives the same
+ * control points as the rotation, scale and move first and the pose after. */
+static void assert_pose_commutes(const fsp_mask *m, double R[3][3], double s, const double tr[3],
+                                 const fsp_au_table *t, const fsp_au_weights *w)
+{
+    static fsp_mask a, b;
+    int r, c, k;
+    a = *m;
+    rotate(R, s, tr, &a); /* rotate and scale, then pose */
+    assert_ok(fsp_facs_pose(&a, &a, t, w), NULL);
+    assert_ok(fsp_facs_pose(&b, m, t, w), NULL); /* pose, then rotate and scale */
+    rotate(R, s, tr, &b);
+    for (r = 0; r < FSP_MASK_ROWS; r++)
+        for (c = 0; c < FSP_MASK_COLS; c++)
+            for (k = 0; k < 3; k++)
+                assert_near(a.cp[r][c][k], b.cp[r][c][k], 1e-12 * (s + 10));
+}
+
 /* The face frame's y is the mask's up (its grid's y) orthogonalised to the eye line, so
  * posing commutes with what keeps that relation: a turn about the up axis, a roll of a
  * face whose frame is the axes (the cylinder mask: y up, looking along z), a scale and a
@@ -221,26 +239,16 @@ static void pose_commutes_with_turns_about_the_up_rolls_and_scale(void **state)
     test_rng rng = { 42 };
     const fsp_au_table *t = default_table();
     fsp_au_weights w = weights_of(t, "12L=0.8,1=0.5,26=0.3,45R=1,4=-0.2");
-    int trial, r, c, k;
+    int trial, k;
     (void)state;
     for (trial = 0; trial < 20; trial++) {
-        fsp_mask m, a, b;
+        fsp_mask m;
         double R[3][3], s = exp(test_rng_uniform(&rng, -3, 3)), tr[3];
         for (k = 0; k < 3; k++)
             tr[k] = test_rng_uniform(&rng, -10, 10);
         yaw_roll(R, test_rng_uniform(&rng, -3.14159, 3.14159), test_rng_uniform(&rng, -1.4, 1.4));
         cylinder_mask(&m);
-        /* rotate and scale, then pose */
-        a = m;
-        rotate(R, s, tr, &a);
-        assert_ok(fsp_facs_pose(&a, &a, t, &w), NULL);
-        /* pose, then rotate and scale */
-        assert_ok(fsp_facs_pose(&b, &m, t, &w), NULL);
-        rotate(R, s, tr, &b);
-        for (r = 0; r < FSP_MASK_ROWS; r++)
-            for (c = 0; c < FSP_MASK_COLS; c++)
-                for (k = 0; k < 3; k++)
-                    assert_near(a.cp[r][c][k], b.cp[r][c][k], 1e-12 * (s + 10));
+        assert_pose_commutes(&m, R, s, tr, t, &w);
     }
 }
 
@@ -272,10 +280,10 @@ static void pose_commutes_with_any_rotation_of_a_face_lying_in_its_grid(void **s
     test_rng rng = { 7 };
     const fsp_au_table *t = default_table();
     fsp_au_weights w = weights_of(t, "12L=0.8,1=0.5,26=0.3,45R=1,4=-0.2");
-    int trial, r, c, k;
+    int trial;
     (void)state;
     for (trial = 0; trial < 10; trial++) {
-        fsp_mask m, a, b;
+        fsp_mask m;
         double lie[3][3], P[3][3], Y[3][3], R[3][3], zero[3] = { 0, 0, 0 }, tr[3] = { 1, -2, 3 };
         double s = exp(test_rng_uniform(&rng, -2, 2));
         cylinder_mask(&m);
@@ -284,15 +292,7 @@ static void pose_commutes_with_any_rotation_of_a_face_lying_in_its_grid(void **s
         rot_x(P, test_rng_uniform(&rng, -13, 13) * 3.14159265358979323846 / 180);
         yaw_roll(Y, test_rng_uniform(&rng, -3.14159, 3.14159), 0);
         matmul3(R, Y, P);
-        a = m;
-        rotate(R, s, tr, &a);
-        assert_ok(fsp_facs_pose(&a, &a, t, &w), NULL);
-        assert_ok(fsp_facs_pose(&b, &m, t, &w), NULL);
-        rotate(R, s, tr, &b);
-        for (r = 0; r < FSP_MASK_ROWS; r++)
-            for (c = 0; c < FSP_MASK_COLS; c++)
-                for (k = 0; k < 3; k++)
-                    assert_near(a.cp[r][c][k], b.cp[r][c][k], 1e-12 * (s + 10));
+        assert_pose_commutes(&m, R, s, tr, t, &w);
     }
 }
 
